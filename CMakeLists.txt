@@ -1,0 +1,73 @@
+cmake_minimum_required(VERSION 3.16)
+project(raygrasp VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+
+option(RAYGRASP_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
+option(RAYGRASP_FUZZ "Build libFuzzer targets (needs clang)" OFF)
+option(RAYGRASP_BENCHMARKS "Build Google Benchmark targets" ON)
+option(RAYGRASP_TESTS "Build GoogleTest targets" ON)
+
+find_program(CCACHE_PROGRAM ccache)
+if(CCACHE_PROGRAM)
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${CCACHE_PROGRAM})
+  set(CMAKE_C_COMPILER_LAUNCHER ${CCACHE_PROGRAM})
+endif()
+
+add_compile_options(-Wall -Wextra -Wno-unused-parameter)
+if(RAYGRASP_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+if(RAYGRASP_FUZZ)
+  # Instrument the libraries for coverage; the fuzz targets add -fsanitize=fuzzer at link time.
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(Threads REQUIRED)
+
+# raygrasp_module(NAME) : one static library per top-level module, public headers in
+# NAME/include/raygrasp/NAME/, sources in NAME/src/. Dependencies are added by the module.
+function(raygrasp_module name)
+  file(GLOB_RECURSE _src CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+  if(NOT _src)  # a module with no code yet still gets its target
+    file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/empty_${name}.cpp "")
+    set(_src ${CMAKE_CURRENT_BINARY_DIR}/empty_${name}.cpp)
+  endif()
+  add_library(raygrasp_${name} STATIC ${_src})
+  add_library(raygrasp::${name} ALIAS raygrasp_${name})
+  target_include_directories(raygrasp_${name} PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
+                                               PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+  target_link_libraries(raygrasp_${name} PUBLIC Eigen3::Eigen)
+  set_target_properties(raygrasp_${name} PROPERTIES POSITION_INDEPENDENT_CODE ON)
+endfunction()
+
+# Link dependencies point one way (see README "Layout"):
+#   geometry <- hand <- grasping;  geometry <- perception <- reconstruction (-> hand for occupancy);
+#   pipelines uses everything; nothing uses pipelines.
+add_subdirectory(geometry)
+add_subdirectory(hand)
+add_subdirectory(grasping)
+add_subdirectory(perception)
+add_subdirectory(reconstruction)
+add_subdirectory(pipelines)
+
+if(RAYGRASP_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(RAYGRASP_BENCHMARKS)
+  add_subdirectory(benchmarks)
+endif()
+if(RAYGRASP_FUZZ)
+  add_subdirectory(fuzz)
+endif()

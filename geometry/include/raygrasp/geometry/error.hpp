@@ -1,0 +1,40 @@
+#pragma once
+// Error conventions (DESIGN.md "Errors"): bad input at a boundary throws InputError with a message
+// naming what was expected and what was found; broken internal invariants throw via RAYGRASP_CHECK.
+// Expected outcomes ("no grasp", "not force-closure") are values in results, never exceptions.
+
+#include <sstream>
+#include <stdexcept>
+#include <string>
+
+namespace raygrasp {
+
+/// Bad user input (file content, option values, API preconditions). The command line maps it to
+/// exit code 2 and prints what() as one line on stderr.
+class InputError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// A broken internal invariant: a bug in raygrasp, never the user's fault.
+class InternalError : public std::logic_error {
+ public:
+  using std::logic_error::logic_error;
+};
+
+namespace detail {
+[[noreturn]] inline void checkFailed(const char* cond, const char* file, int line, const std::string& msg) {
+  std::ostringstream os;
+  os << "internal check failed: " << cond << " at " << file << ":" << line;
+  if (!msg.empty()) os << ": " << msg;
+  throw InternalError(os.str());
+}
+}  // namespace detail
+
+}  // namespace raygrasp
+
+/// Always-on invariant check (also in release builds).
+#define RAYGRASP_CHECK(cond, msg)                                                      \
+  do {                                                                                 \
+    if (!(cond)) ::raygrasp::detail::checkFailed(#cond, __FILE__, __LINE__, (msg));   \
+  } while (0)

@@ -1,0 +1,11 @@
+// raygrasp quality: PLACEHOLDER registration until the owning issue lands its implementation.
+#include "commands.hpp"
+#include "raygrasp/geometry/error.hpp"
+
+namespace raygrasp::cli {
+void addQualityCommand(CLI::App& app, Action& action) {
+  auto* sub = app.add_subcommand("quality", "(not built yet)");
+  sub->allow_extras();
+  sub->callback([&action] { action = [] () -> int { throw InputError("'quality' is not implemented yet"); }; });
+}
+}  // namespace raygrasp::cli

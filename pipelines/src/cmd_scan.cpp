@@ -1,0 +1,11 @@
+// raygrasp scan: PLACEHOLDER registration until the owning issue lands its implementation.
+#include "commands.hpp"
+#include "raygrasp/geometry/error.hpp"
+
+namespace raygrasp::cli {
+void addScanCommand(CLI::App& app, Action& action) {
+  auto* sub = app.add_subcommand("scan", "(not built yet)");
+  sub->allow_extras();
+  sub->callback([&action] { action = [] () -> int { throw InputError("'scan' is not implemented yet"); }; });
+}
+}  // namespace raygrasp::cli

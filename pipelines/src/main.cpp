@@ -1,0 +1,55 @@
+// raygrasp: the command line. See DESIGN.md "Command line" and `raygrasp --help`.
+
+#include <exception>
+#include <iostream>
+#include <new>
+
+#include "commands.hpp"
+#include "raygrasp/geometry/error.hpp"
+
+int main(int argc, char** argv) {
+  using namespace raygrasp;
+  CLI::App app{"raygrasp: fast, certified precision-grasp planning for robot hands "
+               "(Borst, Fischer & Hirzinger, ICRA 1999, and beyond)."};
+  app.require_subcommand(1, 1);
+  app.set_version_flag("--version", "raygrasp 0.1.0");
+  cli::Action action;
+  cli::addQualityCommand(app, action);
+  cli::addPlanCommand(app, action);
+  cli::addExperimentCommand(app, action);
+  cli::addScanCommand(app, action);
+  cli::addSynthCommand(app, action);
+  cli::addRunCommand(app, action);
+  cli::addBenchCommand(app, action);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::cerr << "raygrasp: usage error: " << e.what() << " (see --help)\n";
+    return 2;
+  } catch (const InputError& e) {
+    std::cerr << "raygrasp: error: " << e.what() << "\n";
+    return 2;
+  }
+  if (!action) {
+    std::cerr << "raygrasp: usage error: no subcommand given (see --help)\n";
+    return 2;
+  }
+  try {
+    return action();
+  } catch (const InputError& e) {
+    std::cerr << "raygrasp: error: " << e.what() << "\n";
+    return 2;
+  } catch (const std::bad_alloc&) {
+    std::cerr << "raygrasp: error: out of memory (input too large?)\n";
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "raygrasp: internal error: " << e.what() << "\n";
+    return 3;
+  }
+}
