@@ -1,0 +1,36 @@
+#pragma once
+// Grasp and quality results as JSON (DESIGN.md "The grasp file"). nlohmann/json is allowed in
+// pipelines headers.
+
+#include <functional>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "raygrasp/grasping/grasp.hpp"
+#include "raygrasp/grasping/quality.hpp"
+
+namespace raygrasp {
+
+/// A grasp from its JSON object: "friction", "contacts" [{"position","normal"}], optional
+/// "torque_origin" (default 0) and "torque_scale" (default 1). Other keys are ignored. The result
+/// is validated (validatedGrasp). Throws InputError "source: what is wrong (expected vs found)".
+Grasp graspFromJson(const nlohmann::json& j, const std::string& source);
+
+/// A grasp JSON file (one object, possibly spanning several lines) or JSON Lines (one grasp
+/// object per non-empty line). InputError names the path (and line for JSON Lines).
+std::vector<Grasp> readGraspFile(const std::string& path);
+
+/// Streams the grasps of a file (same formats as readGraspFile) to `fn(grasp, source)` with
+/// constant memory for JSON Lines; `source` is "path" or "path:line". A bad line throws
+/// InputError after the earlier lines were delivered.
+void forEachGraspInFile(const std::string& path,
+                        const std::function<void(const Grasp&, const std::string& source)>& fn);
+
+/// DESIGN.md grasp-file keys: friction, torque_origin, torque_scale, contacts.
+nlohmann::json graspToJson(const Grasp& g);
+
+/// {"value","lower","upper","force_closure","iterations","weakest_direction"}.
+nlohmann::json qualityToJson(const QualityResult& r);
+
+}  // namespace raygrasp

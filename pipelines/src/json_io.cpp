@@ -1,0 +1,142 @@
+#include "raygrasp/pipelines/json_io.hpp"
+
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+#include "raygrasp/geometry/error.hpp"
+
+namespace raygrasp {
+namespace {
+
+using nlohmann::json;
+
+const char* typeName(const json& j) { return j.type_name(); }
+
+double getNumber(const json& j, const std::string& key, const std::string& source) {
+  if (!j.is_number()) {
+    throw InputError(source + ": \"" + key + "\" must be a number, found " + typeName(j));
+  }
+  return j.get<double>();
+}
+
+Eigen::Vector3d getVec3(const json& j, const std::string& key, const std::string& source) {
+  if (!j.is_array() || j.size() != 3) {
+    throw InputError(source + ": \"" + key + "\" must be an array of 3 numbers, found " +
+                     (j.is_array() ? "an array of " + std::to_string(j.size()) : std::string(typeName(j))));
+  }
+  Eigen::Vector3d v;
+  for (int k = 0; k < 3; ++k) v[k] = getNumber(j[k], key + "[" + std::to_string(k) + "]", source);
+  return v;
+}
+
+json vec3(const Eigen::Vector3d& v) { return json::array({v.x(), v.y(), v.z()}); }
+
+// Reads the first non-blank line; returns false at end of file.
+bool nextNonBlank(std::istream& in, std::string* line, int* line_no) {
+  while (std::getline(in, *line)) {
+    ++*line_no;
+    if (line->find_first_not_of(" \t\r\n") != std::string::npos) return true;
+  }
+  return false;
+}
+
+}  // namespace
+
+Grasp graspFromJson(const json& j, const std::string& source) {
+  if (!j.is_object()) throw InputError(source + ": expected a grasp JSON object, found " + typeName(j));
+  Grasp g;
+  if (!j.contains("friction")) throw InputError(source + ": missing \"friction\" (expected a number > 0)");
+  g.friction = getNumber(j.at("friction"), "friction", source);
+  if (j.contains("torque_origin")) g.torque_origin = getVec3(j.at("torque_origin"), "torque_origin", source);
+  if (j.contains("torque_scale")) g.torque_scale = getNumber(j.at("torque_scale"), "torque_scale", source);
+  if (!j.contains("contacts")) throw InputError(source + ": missing \"contacts\" (expected an array of contacts)");
+  const json& cs = j.at("contacts");
+  if (!cs.is_array()) throw InputError(source + ": \"contacts\" must be an array, found " + typeName(cs));
+  for (std::size_t i = 0; i < cs.size(); ++i) {
+    const std::string key = "contacts[" + std::to_string(i) + "]";
+    const json& c = cs[i];
+    if (!c.is_object()) throw InputError(source + ": " + key + " must be an object, found " + typeName(c));
+    if (!c.contains("position")) throw InputError(source + ": " + key + " is missing \"position\"");
+    if (!c.contains("normal")) throw InputError(source + ": " + key + " is missing \"normal\"");
+    Contact contact;
+    contact.position = getVec3(c.at("position"), key + ".position", source);
+    contact.normal = getVec3(c.at("normal"), key + ".normal", source);
+    g.contacts.push_back(contact);
+  }
+  try {
+    return validatedGrasp(std::move(g));
+  } catch (const InputError& e) {
+    throw InputError(source + ": " + e.what());
+  }
+}
+
+void forEachGraspInFile(const std::string& path, const std::function<void(const Grasp&, const std::string&)>& fn) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path + ": cannot open grasp file (missing or unreadable)");
+  std::string first;
+  int line_no = 0;
+  if (!nextNonBlank(in, &first, &line_no)) throw InputError(path + ": empty grasp file (expected a grasp JSON object)");
+  const int first_line = line_no;
+  json j = json::parse(first, nullptr, /*allow_exceptions=*/false);
+  if (!j.is_discarded()) {
+    // JSON Lines (or a whole document on its first line): one grasp per non-blank line, streamed.
+    std::string line = std::move(first);
+    int at = first_line;
+    bool have = true;
+    while (have) {
+      const std::string source = path + ":" + std::to_string(at);
+      json item;
+      try {
+        item = json::parse(line);
+      } catch (const json::parse_error& e) {
+        throw InputError(source + ": malformed JSON (" + e.what() + ")");
+      }
+      fn(graspFromJson(item, source), source);
+      have = nextNonBlank(in, &line, &line_no);
+      at = line_no;
+    }
+    return;
+  }
+  // A (pretty-printed) single JSON document.
+  std::ostringstream rest;
+  rest << first << '\n' << in.rdbuf();
+  json doc;
+  try {
+    doc = json::parse(rest.str());
+  } catch (const json::parse_error& e) {
+    throw InputError(path + ": malformed JSON (" + e.what() + ")");
+  }
+  if (doc.is_array()) {
+    for (std::size_t i = 0; i < doc.size(); ++i) {
+      const std::string source = path + "[" + std::to_string(i) + "]";
+      fn(graspFromJson(doc[i], source), source);
+    }
+    return;
+  }
+  fn(graspFromJson(doc, path), path);
+}
+
+std::vector<Grasp> readGraspFile(const std::string& path) {
+  std::vector<Grasp> out;
+  forEachGraspInFile(path, [&out](const Grasp& g, const std::string&) { out.push_back(g); });
+  return out;
+}
+
+json graspToJson(const Grasp& g) {
+  json cs = json::array();
+  for (const Contact& c : g.contacts) cs.push_back({{"position", vec3(c.position)}, {"normal", vec3(c.normal)}});
+  return {{"friction", g.friction},
+          {"torque_origin", vec3(g.torque_origin)},
+          {"torque_scale", g.torque_scale},
+          {"contacts", cs}};
+}
+
+json qualityToJson(const QualityResult& r) {
+  json w = json::array();
+  for (int k = 0; k < 6; ++k) w.push_back(r.weakest_direction[k]);
+  return {{"value", r.value},         {"lower", r.lower},           {"upper", r.upper},
+          {"force_closure", r.force_closure}, {"iterations", r.iterations}, {"weakest_direction", w}};
+}
+
+}  // namespace raygrasp
