@@ -1,0 +1,42 @@
+#pragma once
+// The scan -> objects -> grasps flow: read a scan (PCD or 16-bit depth PNG), segment the support
+// plane and the objects on it, build a partial mesh, a scene occupancy map and a symmetry
+// completion per object, plan grasps on each object and write the results. Called by
+// `raygrasp scan` and by the dataset runner (`raygrasp run`).
+// CONTRACT for `raygrasp run`: extend freely, do not rename.
+
+#include <nlohmann/json.hpp>
+#include <string>
+
+namespace raygrasp {
+
+struct ScanFlowOptions {
+  std::string intrinsics_path;       ///< required for depth PNGs: fx fy cx cy (YAML or JSON)
+  std::string hand = "dlr4";         ///< built-in hand name or hand YAML file
+  int candidates = 100;              ///< grasp candidates per object
+  unsigned long seed = 1;            ///< planner seed (objects get seed, seed+1, ...)
+  int threads = 0;                   ///< planner threads; 0 = all cores
+  int max_grasps_per_object = 10;    ///< best grasps kept per object in the outputs
+  double occupancy_resolution_m = 0.005;  ///< OctoMap cell size near the objects
+  bool completion = true;            ///< mirror-symmetry completion of the unseen back
+  bool write_meshes = true;          ///< objects/<id>/partial.ply and completed.ply
+  bool write_picture = true;         ///< DIR/scene.png when the picture module is available
+  bool progress = false;             ///< progress lines on stderr (callers pass isatty(2))
+};
+
+struct ScanFlowResult {
+  /// 0: every stage ran and at least one object has a grasp; 1: ran, but no object or no grasp
+  /// (see `reason`). Bad input throws InputError instead (exit 2 for the command line).
+  int exit_status = 0;
+  std::string reason;          ///< why exit_status is 1 (empty otherwise)
+  nlohmann::json summary;      ///< exactly what DIR/summary.json holds
+};
+
+/// Runs the flow on `scan_path` and writes into `out_dir` (created if missing):
+/// summary.json, objects/<id>/{partial.ply, completed.ply, grasps.json}, and scene.png.
+/// Every file is written atomically. Throws InputError on a broken/empty/all-NaN scan, a bad
+/// intrinsics file, an unknown hand or an unwritable out_dir.
+ScanFlowResult runScanFlow(const std::string& scan_path, const ScanFlowOptions& options,
+                           const std::string& out_dir);
+
+}  // namespace raygrasp
