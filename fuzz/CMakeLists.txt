@@ -1,0 +1,10 @@
+# libFuzzer targets, one per reader: fuzz_<reader>.cpp -> build-fuzz/bin/fuzz_<reader>.
+# Built with clang and -DRAYGRASP_FUZZ=ON (see `make fuzz`); seed corpora in tests/fuzz_corpus/<reader>/.
+file(GLOB _fuzzers CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_*.cpp)
+foreach(_f ${_fuzzers})
+  get_filename_component(_name ${_f} NAME_WE)
+  add_executable(${_name} ${_f})
+  target_include_directories(${_name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(${_name} PRIVATE raygrasp::pipelines)
+  target_link_options(${_name} PRIVATE -fsanitize=fuzzer)
+endforeach()

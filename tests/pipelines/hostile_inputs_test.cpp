@@ -1,0 +1,216 @@
+// The hostile-input catalogue (issue 7): every case must end with exit 2 (or 1 for "nothing
+// found") and exactly one line on stderr naming the offending file or option, never a signal, a
+// hang, exit 0 or a partly written output file.
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "pipelines/cli_runner.hpp"
+
+namespace fs = std::filesystem;
+using raygrasp::test::runCli;
+
+namespace {
+
+struct Case {
+  std::string name;
+  std::vector<std::string> args;
+  std::set<int> allowed_exit;   ///< {2} or {1, 2}
+  std::string must_mention;     ///< substring of stderr (file or option name), may be empty
+  std::string must_not_exist;   ///< output path that must not be created, may be empty
+};
+
+class HostileInputs : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = fs::temp_directory_path() / ("rg_hostile_" + std::to_string(::getpid()));
+    fs::create_directories(dir_);
+  }
+  static void TearDownTestSuite() { fs::remove_all(dir_); }
+
+  static std::string file(const std::string& name, const std::string& content) {
+    const fs::path p = dir_ / name;
+    std::ofstream(p, std::ios::binary) << content;
+    return p.string();
+  }
+  static std::string randomBytes(std::size_t n, unsigned seed) {
+    std::mt19937 rng(seed);
+    std::string s(n, '\0');
+    for (auto& c : s) c = static_cast<char>(rng() & 0xff);
+    return s;
+  }
+  static std::string out(const std::string& name) { return (dir_ / "out" / name).string(); }
+
+  static void expectClean(const Case& c) {
+    SCOPED_TRACE(c.name);
+    const auto r = runCli(c.args, 120.0);
+    EXPECT_FALSE(r.timed_out) << "hang";
+    EXPECT_EQ(r.signal, 0) << "killed by signal " << r.signal << "\nstderr: " << r.err;
+    EXPECT_TRUE(c.allowed_exit.count(r.exit_code)) << "exit " << r.exit_code << "\nstderr: " << r.err;
+    std::string err = r.err;
+    while (!err.empty() && err.back() == '\n') err.pop_back();
+    EXPECT_FALSE(err.empty()) << "no message on stderr";
+    EXPECT_EQ(err.find('\n'), std::string::npos) << "more than one stderr line:\n" << r.err;
+    if (!c.must_mention.empty())
+      EXPECT_NE(r.err.find(c.must_mention), std::string::npos) << "stderr does not name '" << c.must_mention << "': " << r.err;
+    if (!c.must_not_exist.empty()) EXPECT_FALSE(fs::exists(c.must_not_exist)) << c.must_not_exist << " was written";
+    // No temporary leftovers next to outputs.
+    if (fs::exists(dir_ / "out"))
+      for (const auto& e : fs::directory_iterator(dir_ / "out"))
+        EXPECT_EQ(e.path().string().find(".tmp"), std::string::npos) << "leftover " << e.path();
+  }
+  static fs::path dir_;
+};
+fs::path HostileInputs::dir_;
+
+const char* kGoodGrasp =
+    R"({"friction":0.5,"contacts":[{"position":[1,0,0],"normal":[1,0,0]},{"position":[-1,0,0],"normal":[-1,0,0]},)"
+    R"({"position":[0,1,0],"normal":[0,1,0]},{"position":[0,-1,0],"normal":[0,-1,0]}]})";
+
+std::string cubeObj(const std::string& extra_face = "") {
+  std::string s =
+      "v -0.03 -0.03 -0.03\nv 0.03 -0.03 -0.03\nv 0.03 0.03 -0.03\nv -0.03 0.03 -0.03\n"
+      "v -0.03 -0.03 0.03\nv 0.03 -0.03 0.03\nv 0.03 0.03 0.03\nv -0.03 0.03 0.03\n"
+      "f 1 3 2\nf 1 4 3\nf 5 6 7\nf 5 7 8\nf 1 2 6\nf 1 6 5\nf 2 3 7\nf 2 7 6\nf 3 4 8\nf 3 8 7\nf 4 1 5\nf 4 5 8\n";
+  return s + extra_face;
+}
+
+}  // namespace
+
+TEST_F(HostileInputs, GraspFiles) {
+  fs::create_directories(dir_ / "out");
+  std::string g = kGoodGrasp;
+  auto replaced = [&](const std::string& from, const std::string& to) {
+    std::string s = g;
+    s.replace(s.find(from), from.size(), to);
+    return s;
+  };
+  const std::vector<std::pair<std::string, std::string>> files = {
+      {"empty.json", ""},
+      {"random.json", randomBytes(4096, 1)},
+      {"truncated.json", g.substr(0, g.size() / 2)},
+      {"nan.json", replaced("[1,0,0],\"normal\"", "[NaN,0,0],\"normal\"")},
+      {"inf.json", replaced("[1,0,0],\"normal\"", "[1e999,0,0],\"normal\"")},
+      {"huge.json", replaced("[1,0,0],\"normal\"", "[1e308,1e308,0],\"normal\"")},
+      {"zero_normal.json", replaced("\"normal\":[1,0,0]", "\"normal\":[0,0,0]")},
+      {"neg_friction.json", replaced("\"friction\":0.5", "\"friction\":-0.5")},
+      {"zero_friction.json", replaced("\"friction\":0.5", "\"friction\":0")},
+      {"one_contact.json", R"({"friction":0.5,"contacts":[{"position":[1,0,0],"normal":[1,0,0]}]})"},
+      {"wrong_type.json", replaced("\"friction\":0.5", "\"friction\":\"high\"")},
+      {"bad_line.jsonl", g + "\n" + g.substr(0, 20) + "\n"},
+  };
+  for (const auto& [name, content] : files)
+    expectClean({name, {"quality", file(name, content)}, {2}, name, ""});
+  expectClean({"missing", {"quality", (dir_ / "no_such.json").string()}, {2}, "no_such.json", ""});
+  expectClean({"directory", {"quality", dir_.string()}, {2}, dir_.filename().string(), ""});
+  expectClean({"bad measure", {"quality", file("good.json", g), "--measure", "q7"}, {2}, "measure", ""});
+  expectClean({"bad tolerance", {"quality", file("good.json", g), "--tolerance", "-1"}, {2}, "tolerance", ""});
+}
+
+TEST_F(HostileInputs, MeshFiles) {
+  fs::create_directories(dir_ / "out");
+  const std::vector<std::pair<std::string, std::string>> files = {
+      {"empty.obj", ""},
+      {"random.obj", randomBytes(8192, 2)},
+      {"random.ply", "ply\nformat binary_little_endian 1.0\nelement vertex 100000000\nproperty float x\n" + randomBytes(512, 3)},
+      {"random.stl", randomBytes(8192, 4)},
+      {"random.off", "OFF\n99999999 99999999 0\n" + randomBytes(256, 5)},
+      {"nan.obj", "v nan 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 2 3\nf 1 3 4\nf 1 4 2\nf 2 4 3\n"},
+      {"inf.obj", "v inf 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 2 3\nf 1 3 4\nf 1 4 2\nf 2 4 3\n"},
+      {"huge.obj", "v 1e308 0 0\nv -1e308 0 0\nv 0 1e308 0\nv 0 0 1e308\nf 1 2 3\nf 1 3 4\nf 1 4 2\nf 2 4 3\n"},
+      {"bad_index.obj", cubeObj("f 1 2 99\n")},
+      {"zero_area.obj", "v 0 0 0\nv 0 0 0\nv 0 0 0\nf 1 2 3\n"},
+      {"no_faces.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\n"},
+  };
+  for (const auto& [name, content] : files) {
+    const std::string o = out(name + ".grasps.json");
+    expectClean({name, {"plan", file(name, content), "--candidates", "10", "--out", o}, {2}, name, o});
+  }
+  // A flat (zero-volume) mesh has area but nothing to grasp: refused or nothing found.
+  const std::string flat = file("flat.obj", "v 0 0 0\nv 0.1 0 0\nv 0.1 0.1 0\nv 0 0.1 0\nf 1 2 3\nf 1 3 4\n");
+  expectClean({"flat", {"plan", flat, "--candidates", "10", "--out", out("flat.json")}, {1, 2}, "", out("flat.json")});
+  expectClean({"missing mesh", {"plan", (dir_ / "missing.obj").string()}, {2}, "missing.obj", ""});
+}
+
+TEST_F(HostileInputs, PlanOptions) {
+  fs::create_directories(dir_ / "out");
+  const std::string cube = file("cube.obj", cubeObj());
+  const std::string o = out("opt.json");
+  expectClean({"unknown hand", {"plan", cube, "--hand", "octopus", "--out", o}, {2}, "octopus", o});
+  expectClean({"negative candidates", {"plan", cube, "--candidates", "-5", "--out", o}, {2}, "candidates", o});
+  expectClean({"zero candidates", {"plan", cube, "--candidates", "0", "--out", o}, {2}, "candidates", o});
+  expectClean({"negative friction", {"plan", cube, "--friction", "-1", "--out", o}, {2}, "friction", o});
+  expectClean({"bad support", {"plan", cube, "--support", "1 2", "--out", o}, {2}, "support", o});
+  expectClean({"bad threads", {"plan", cube, "--threads", "-2", "--out", o}, {2}, "threads", o});
+  expectClean({"unwritable out", {"plan", cube, "--candidates", "10", "--out", "/nonexistent_rg_dir/g.json"}, {2},
+               "/nonexistent_rg_dir/g.json", "/nonexistent_rg_dir/g.json"});
+  const std::string bad_hand = file("bad_hand.yaml", "fingertips: [\n");
+  expectClean({"broken hand yaml", {"plan", cube, "--hand", bad_hand, "--out", o}, {2}, "bad_hand.yaml", o});
+}
+
+TEST_F(HostileInputs, ScanFiles) {
+  const std::string header =
+      "# .PCD v0.7\nVERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 1000\nHEIGHT 1\n"
+      "VIEWPOINT 0 0 0 1 0 0 0\nPOINTS 1000\nDATA ";
+  std::string nan_ascii = header + "ascii\n";
+  for (int i = 0; i < 1000; ++i) nan_ascii += "nan nan nan\n";
+  const std::vector<std::pair<std::string, std::string>> files = {
+      {"empty.pcd", ""},
+      {"random.pcd", randomBytes(16384, 6)},
+      {"lying_binary.pcd", header + "binary\n" + std::string(12 * 10, '\0')},
+      {"lying_ascii.pcd", header + "ascii\n0 0 1\n0.1 0 1\n"},
+      {"lying_compressed.pcd", header + "binary_compressed\n" + randomBytes(64, 7)},
+      {"all_nan.pcd", nan_ascii},
+      {"inf.pcd", header.substr(0, header.find("WIDTH")) + "WIDTH 3\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS 3\nDATA ascii\ninf 0 1\n0 inf 1\n1 1 inf\n"},
+      {"bad_fields.pcd", "# .PCD v0.7\nVERSION 0.7\nFIELDS x y z\nSIZE 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 1\nHEIGHT 1\nPOINTS 1\nDATA ascii\n0 0 1\n"},
+      {"random.png", "\x89PNG\r\n\x1a\n" + randomBytes(512, 8)},
+  };
+  for (const auto& [name, content] : files) {
+    const std::string o = out(name + "_dir");
+    expectClean({name, {"scan", file(name, content), "--out", o}, {1, 2}, name, o + "/summary.json"});
+  }
+}
+
+TEST_F(HostileInputs, ManifestFiles) {
+  const std::vector<std::pair<std::string, std::string>> files = {
+      {"empty.yaml", ""},
+      {"random.yaml", randomBytes(2048, 9)},
+      {"not_a_map.yaml", "- a\n- b\n"},
+      {"bad_candidates.yaml", "candidates: -3\nitems:\n  - {id: a, mesh: cube.obj}\n"},
+      {"dup_ids.yaml", "items:\n  - {id: a, mesh: cube.obj}\n  - {id: a, mesh: cube.obj}\n"},
+      {"unsafe_id.yaml", "items:\n  - {id: ../../etc, mesh: cube.obj}\n"},
+  };
+  for (const auto& [name, content] : files)
+    expectClean({name, {"run", file(name, content), "--out", out(name + "_run")}, {2}, name, out(name + "_run") + "/summary.csv"});
+  file("cube.obj", cubeObj());
+  const std::string ok = file("ok.yaml", "candidates: 5\nitems:\n  - {id: a, mesh: cube.obj}\n");
+  expectClean({"bad shard", {"run", ok, "--out", out("shard_run"), "--shard", "5/2"}, {2}, "shard", ""});
+}
+
+TEST_F(HostileInputs, SynthOptions) {
+  const std::string cube = file("cube.obj", cubeObj());
+  expectClean({"bad view", {"synth", cube, "--view", "1,2", "--out", out("s.pcd")}, {2}, "view", out("s.pcd")});
+  expectClean({"negative noise", {"synth", cube, "--view", "0,30,0.5", "--noise", "-1", "--out", out("s.pcd")}, {2}, "noise", out("s.pcd")});
+  expectClean({"unwritable", {"synth", cube, "--view", "0,30,0.5", "--out", "/nonexistent_rg_dir/s.pcd"}, {2}, "/nonexistent_rg_dir/s.pcd", ""});
+}
+
+TEST(CliBasics, HelpEverywhere) {
+  for (const std::string sub : {"", "quality", "plan", "scan", "synth", "run", "experiment", "bench"}) {
+    std::vector<std::string> args;
+    if (!sub.empty()) args.push_back(sub);
+    args.push_back("--help");
+    const auto r = runCli(args, 30.0);
+    EXPECT_EQ(r.exit_code, 0) << sub;
+    EXPECT_NE(r.out.find("Usage"), std::string::npos) << sub;
+  }
+  const auto r = runCli({"frobnicate"}, 30.0);
+  EXPECT_EQ(r.exit_code, 2);
+}
