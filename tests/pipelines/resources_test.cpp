@@ -1,0 +1,59 @@
+// Resource limits (issue 7): memory does not grow with the length of a JSON Lines quality run,
+// and the bundled real scan is processed within 500 MB peak RSS.
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <random>
+
+#include "pipelines/cli_runner.hpp"
+
+namespace fs = std::filesystem;
+using raygrasp::test::runCli;
+
+namespace {
+// Random 4-contact grasps on a unit sphere (outward normals), one JSON object per line.
+std::string writeGraspLines(const fs::path& path, int n, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> g(0.0, 1.0);
+  std::ofstream out(path);
+  for (int i = 0; i < n; ++i) {
+    out << "{\"friction\":0.5,\"contacts\":[";
+    for (int k = 0; k < 4; ++k) {
+      double x = g(rng), y = g(rng), z = g(rng);
+      const double r = std::sqrt(x * x + y * y + z * z);
+      x /= r, y /= r, z /= r;
+      out << (k ? "," : "") << "{\"position\":[" << x << "," << y << "," << z << "],\"normal\":[" << x << "," << y
+          << "," << z << "]}";
+    }
+    out << "]}\n";
+  }
+  return path.string();
+}
+}  // namespace
+
+TEST(Resources, JsonLinesQualityRunHasFlatMemory) {
+  const fs::path dir = fs::temp_directory_path() / ("rg_res_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  const auto small = runCli({"quality", writeGraspLines(dir / "small.jsonl", 100, 1), "--measure", "q1"}, 300);
+  const auto large = runCli({"quality", writeGraspLines(dir / "large.jsonl", 1000, 2), "--measure", "q1"}, 600);
+  fs::remove_all(dir);
+  ASSERT_EQ(small.exit_code, 0) << small.err;
+  ASSERT_EQ(large.exit_code, 0) << large.err;
+  // One result line per grasp line.
+  EXPECT_EQ(std::count(large.out.begin(), large.out.end(), '\n'), 1000);
+  // Ten times the input must not cost ten times the memory: allow a few MB of slack.
+  EXPECT_LT(large.max_rss_kb, small.max_rss_kb + 8 * 1024)
+      << "peak RSS " << small.max_rss_kb << " kB for 100 grasps, " << large.max_rss_kb << " kB for 1000";
+}
+
+TEST(Resources, BundledScanPeakMemoryUnder500MB) {
+  const fs::path out = fs::temp_directory_path() / ("rg_res_scan_" + std::to_string(::getpid()));
+  const auto r = runCli({"scan", std::string(RAYGRASP_DATA_DIR) + "/scans/table_scene_mug_stereo_textured.pcd",
+                         "--out", out.string()}, 600);
+  fs::remove_all(out);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_LT(r.max_rss_kb, 500 * 1024) << "peak RSS " << r.max_rss_kb << " kB";
+}
