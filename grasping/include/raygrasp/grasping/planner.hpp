@@ -1,0 +1,140 @@
+#pragma once
+// The ray-cast grasp planner of Borst, Fischer & Hirzinger (ICRA 1999): random ray-cast
+// candidates (§5), a filter hierarchy in order of cost (§6), robust contact placement (§7),
+// the wrench-space quality (§3-4) and the best of n candidates.
+//
+// Per-candidate random streams are derived from (seed, candidate index), so a plan is identical
+// for any number of threads, and candidate i of a plan with n candidates is candidate i of any
+// plan with more candidates and the same seed.
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <cstdint>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "raygrasp/geometry/mesh.hpp"
+#include "raygrasp/grasping/grasp.hpp"
+#include "raygrasp/grasping/quality.hpp"
+#include "raygrasp/hand/hand_model.hpp"
+
+namespace raygrasp {
+
+class OccupancyMap;  // raygrasp/hand/occupancy.hpp
+
+/// How the supporting surface (table) is chosen.
+enum class SupportMode {
+  Auto,   ///< the mesh's resting plane: z = lowest vertex z, normal +z (meshes are z-up)
+  None,   ///< no supporting surface
+  Plane,  ///< the explicit plane in SupportSpec
+};
+
+/// A supporting plane n.x = d, unit n pointing away from the solid side (up, into free space).
+struct SupportSpec {
+  SupportMode mode = SupportMode::Auto;
+  Eigen::Vector3d n_W = Eigen::Vector3d::UnitZ();
+  double d = 0.0;
+};
+
+struct PlannerOptions {
+  int num_candidates = 100;      ///< n of "best of n"
+  std::uint64_t seed = 1;
+  int threads = 1;               ///< TBB worker count; 0 = all cores. Never changes the result.
+  Measure measure = Measure::Q1;
+  double friction = 0.5;         ///< Coulomb mu; the ray-2 deviation std dev is atan(mu)
+  QualityOptions quality;
+
+  SupportSpec support;
+  /// Contacts closer than this to the support plane are rejected; < 0: the hand's pad radius.
+  double support_clearance_m = -1.0;
+  bool check_collision = true;   ///< pose the hand (reach) and check it against object/support
+
+  /// Robust contact placement (§7). r and h < 0: the hand's pad radius.
+  bool robust_placement = true;
+  double robust_radius_m = -1.0;
+  double robust_height_m = -1.0;
+  int robust_rays = 8;           ///< rays on the circle around each contact normal
+
+  /// Scan pipeline: optional scene occupancy for the collision check (not owned; must outlive
+  /// the call). Unknown cells inside `unknown_as_occupied` count as occupied.
+  const OccupancyMap* occupancy = nullptr;
+  Eigen::AlignedBox3d unknown_as_occupied;  ///< empty box: unknown counts as free
+  /// Per-triangle flags (empty, or one per triangle): 1 = "completed" (hypothesised, unseen)
+  /// surface. Contacts on such triangles are flagged in the result.
+  std::vector<std::uint8_t> completed_triangles;
+  /// Torque origin / scale of the wrench map; NaN origin or scale <= 0: from the mesh
+  /// (centre of mass, 1 / max radius: DESIGN.md).
+  Eigen::Vector3d torque_origin = Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
+  double torque_scale = -1.0;
+
+  int max_grasps = 10;           ///< grasps kept in the result (best first); <= 0: all
+
+  /// Throws InputError naming the bad option (expected vs found).
+  void validate() const;
+};
+
+/// One planned contact: the grasp contact plus where it came from.
+struct PlannedContact {
+  int triangle = -1;          ///< mesh triangle the contact lies on
+  double robustness = 0.0;    ///< §7 smoothness in [0, 1]: 1 - max deviation / r (1 = flat)
+  bool moved = false;         ///< robust placement moved it
+  bool completed = false;     ///< lies on "completed" (unseen, hypothesised) surface
+};
+
+struct PlannedGrasp {
+  int candidate = -1;                  ///< index of the candidate that produced it
+  Grasp grasp;                         ///< a valid grasp for evaluateQuality / `raygrasp quality`
+  std::vector<PlannedContact> contacts;  ///< same order as grasp.contacts (finger i -> contact i)
+  QualityResult quality;
+  Eigen::Isometry3d X_WH = Eigen::Isometry3d::Identity();
+  std::vector<Eigen::VectorXd> joint_angles;
+};
+
+/// What happened to each candidate; every candidate ends in exactly one bucket.
+enum class CandidateOutcome {
+  GenerationFailed,  ///< a ray missed / no exit point (degenerate or open surface)
+  Spread,            ///< finger spread out of the hand's range
+  Support,           ///< a contact too close to the supporting surface
+  Reach,             ///< no hand pose reaches the contacts
+  Collision,         ///< the posed hand collides with object, support or occupied space
+  NotForceClosure,   ///< quality 0
+  Accepted,
+};
+const char* candidateOutcomeName(CandidateOutcome o);
+
+struct PlannerStats {
+  int candidates = 0;
+  int generation_failed = 0, spread = 0, support = 0, reach = 0, collision = 0,
+      not_force_closure = 0, accepted = 0;
+  /// Seconds summed over threads per stage (CPU time of the stage), and wall time.
+  double generation_s = 0.0, robust_s = 0.0, filter_s = 0.0, collision_s = 0.0, quality_s = 0.0,
+         total_wall_s = 0.0;
+  long long rays_cast = 0;
+};
+
+struct PlanResult {
+  std::vector<PlannedGrasp> grasps;           ///< best first (ties: lower candidate index first)
+  std::vector<CandidateOutcome> outcomes;     ///< per candidate
+  std::vector<double> candidate_quality;      ///< per candidate, 0 unless Accepted
+  PlannerStats stats;
+  MeshProperties mesh_properties;
+  bool has_support = false;
+  Eigen::Vector3d support_n_W = Eigen::Vector3d::UnitZ();
+  double support_d = 0.0;
+  Eigen::Vector3d torque_origin = Eigen::Vector3d::Zero();
+  double torque_scale = 1.0;
+  std::string summary() const;
+};
+
+/// Plans grasps on `mesh_W` (validated; InputError if broken) for `hand`.
+PlanResult planGrasps(const TriangleMesh& mesh_W, const HandModel& hand, const PlannerOptions& options = {});
+
+/// Robustness (§7) of a surface point p with outward normal n on a mesh: a circle of `rays`
+/// rays at radius r, height h above the tangent plane, cast back along -n; the largest distance
+/// of a hit below the tangent plane (a miss counts as h + r) gives 1 - min(1, dev / r).
+class RayCaster;
+double contactRobustness(const RayCaster& caster, const Eigen::Vector3d& p, const Eigen::Vector3d& n,
+                         double r, double h, int rays);
+
+}  // namespace raygrasp

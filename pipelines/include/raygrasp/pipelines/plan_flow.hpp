@@ -1,0 +1,60 @@
+#pragma once
+// The mesh -> grasps flow: load a mesh, plan grasps for a hand (grasping/planner.hpp), build the
+// output JSON and optionally write it and a picture. Called by `raygrasp plan`, by the dataset
+// runner (`raygrasp run`) and by `raygrasp experiment candidates`.
+// CONTRACT for `raygrasp run`: extend freely, do not rename.
+
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "raygrasp/geometry/mesh.hpp"
+#include "raygrasp/grasping/planner.hpp"
+
+namespace CLI {
+class App;
+}
+
+namespace raygrasp {
+
+struct PlanFlowOptions {
+  std::string hand = "dlr4";     ///< built-in hand name or hand YAML file
+  PlannerOptions planner;        ///< candidates, seed, threads, measure, friction, support, ...
+  std::string out_path;          ///< grasps JSON (atomic); empty: not written (caller prints)
+  std::string render_path;       ///< PNG picture of the best grasp; empty: none
+
+  /// "q1" | "q2" (case-insensitive); InputError otherwise.
+  void setMeasure(const std::string& name);
+  /// "auto" | "none" | "a b c d" (plane a x + b y + c z + d = 0, (a,b,c) pointing away from the
+  /// solid side; normalised). InputError otherwise.
+  void setSupport(const std::string& spec);
+};
+
+struct PlanFlowResult {
+  int exit_status = 0;           ///< 0: grasps found; 1: ran, no candidate survived (see reason)
+  std::string reason;            ///< one line, why exit_status is 1
+  /// {"mesh", "hand", "measure", "seed", "grasps": [...best first...], "stats": {...},
+  ///  "timing": {...}}. Each grasp holds graspToJson keys (a valid `raygrasp quality` input)
+  /// plus "quality", "robustness", "completed", "X_WH" (4x4 row-major), "joint_angles",
+  /// "candidate". Everything but "timing" is deterministic for a given seed.
+  nlohmann::json output;
+};
+
+/// Loads `mesh_path` (InputError naming it if broken), plans and writes the outputs that
+/// `options` names. Throws InputError on bad options, unknown hand, or unwritable outputs.
+PlanFlowResult runPlanFlow(const std::string& mesh_path, const PlanFlowOptions& options);
+
+/// Same on an already loaded mesh; `mesh_name` goes into the JSON "mesh" field.
+PlanFlowResult runPlanFlowOnMesh(const TriangleMesh& mesh_W, const std::string& mesh_name,
+                                 const PlanFlowOptions& options);
+
+/// The JSON of a plan result (what runPlanFlow puts in `output`).
+nlohmann::json planResultToJson(const PlanResult& result, const std::string& mesh_name,
+                                const std::string& hand_name, const PlannerOptions& options);
+
+/// Registers the shared planner options on a CLI11 (sub)command: --hand, --candidates, --seed,
+/// --threads, --measure, --friction, --support, --no-robust, --robust-radius, --robust-height,
+/// --max-grasps, --no-collision. Values land in `options` after parsing (strings are converted
+/// by a parse callback, so call nothing else).
+void addPlanFlowOptions(CLI::App& app, PlanFlowOptions& options);
+
+}  // namespace raygrasp
