@@ -1,2 +1,5 @@
 # Plain geometric data (meshes, point clouds), mesh file IO, ray casting, atomic file output.
 raygrasp_module(geometry)
+find_package(assimp REQUIRED)   # mesh_io.cpp: OBJ / PLY / STL / OFF
+find_package(embree 3 REQUIRED) # raycast.cpp: BVH ray casting
+target_link_libraries(raygrasp_geometry PRIVATE assimp::assimp embree)

@@ -1,0 +1,128 @@
+// loadMesh through Assimp: OBJ, PLY, STL, OFF (and whatever else Assimp reads), then welding,
+// degenerate-triangle removal, validation and outward orientation of closed meshes.
+#include <assimp/Importer.hpp>
+#include <assimp/postprocess.h>
+#include <assimp/scene.h>
+
+#include <Eigen/Geometry>
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <functional>
+#include <sstream>
+#include <unordered_map>
+
+#include "raygrasp/geometry/error.hpp"
+#include "raygrasp/geometry/mesh.hpp"
+
+namespace raygrasp {
+
+namespace {
+
+struct Vec3Hash {
+  std::size_t operator()(const Eigen::Vector3d& v) const {
+    std::size_t h = 1469598103934665603ull;
+    for (int k = 0; k < 3; ++k) {
+      const double x = v[k] == 0.0 ? 0.0 : v[k];  // +0 and -0 weld together
+      std::size_t bits;
+      static_assert(sizeof(bits) == sizeof(x), "64-bit size_t");
+      std::memcpy(&bits, &x, sizeof(bits));
+      h = (h ^ bits) * 1099511628211ull;
+    }
+    return h;
+  }
+};
+
+void collect(const aiScene* scene, const aiNode* node, const aiMatrix4x4& parent, const std::string& path,
+             std::vector<Eigen::Vector3d>* corners, std::vector<Eigen::Vector3i>* tris) {
+  const aiMatrix4x4 X = parent * node->mTransformation;
+  for (unsigned m = 0; m < node->mNumMeshes; ++m) {
+    const aiMesh* mesh = scene->mMeshes[node->mMeshes[m]];
+    const int base = static_cast<int>(corners->size());
+    for (unsigned i = 0; i < mesh->mNumVertices; ++i) {
+      const aiVector3D v = X * mesh->mVertices[i];
+      corners->emplace_back(v.x, v.y, v.z);
+    }
+    for (unsigned f = 0; f < mesh->mNumFaces; ++f) {
+      const aiFace& face = mesh->mFaces[f];
+      if (face.mNumIndices != 3) continue;  // points and lines carry no surface
+      Eigen::Vector3i t;
+      for (int k = 0; k < 3; ++k) {
+        if (face.mIndices[k] >= mesh->mNumVertices) {
+          std::ostringstream os;
+          os << path << ": face " << f << " has vertex index " << face.mIndices[k] << " (expected < "
+             << mesh->mNumVertices << ")";
+          throw InputError(os.str());
+        }
+        t[k] = base + static_cast<int>(face.mIndices[k]);
+      }
+      tris->push_back(t);
+    }
+  }
+  for (unsigned c = 0; c < node->mNumChildren; ++c) collect(scene, node->mChildren[c], X, path, corners, tris);
+}
+
+}  // namespace
+
+TriangleMesh loadMesh(const std::string& path) {
+  {
+    std::ifstream probe(path, std::ios::binary | std::ios::ate);
+    if (!probe) throw InputError(path + ": cannot open mesh file (missing or unreadable)");
+    if (probe.tellg() <= 0) throw InputError(path + ": empty file (expected an OBJ, PLY, STL or OFF mesh)");
+  }
+  Assimp::Importer importer;
+  importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE, aiPrimitiveType_POINT | aiPrimitiveType_LINE);
+  const aiScene* scene = importer.ReadFile(
+      path, aiProcess_Triangulate | aiProcess_JoinIdenticalVertices | aiProcess_SortByPType |
+                aiProcess_ValidateDataStructure);
+  if (scene == nullptr) {
+    std::string why = importer.GetErrorString();
+    for (char& c : why)
+      if (c == '\n' || c == '\r') c = ' ';
+    throw InputError(path + ": not a readable mesh (" + (why.empty() ? std::string("unknown format") : why) + ")");
+  }
+  std::vector<Eigen::Vector3d> corners;
+  std::vector<Eigen::Vector3i> raw;
+  if (scene->mRootNode != nullptr) collect(scene, scene->mRootNode, aiMatrix4x4(), path, &corners, &raw);
+  for (std::size_t i = 0; i < corners.size(); ++i) {
+    if (!corners[i].allFinite()) {
+      std::ostringstream os;
+      os << path << ": vertex " << i << " has a non-finite coordinate (expected finite metres)";
+      throw InputError(os.str());
+    }
+  }
+  if (raw.empty()) throw InputError(path + ": no triangles (expected a surface mesh, found none)");
+
+  // Weld exactly equal positions (UV seams and per-face STL vertices split the surface) and keep
+  // only referenced vertices, so closedness and the max radius see the real surface.
+  TriangleMesh mesh;
+  std::unordered_map<Eigen::Vector3d, int, Vec3Hash> index_of;
+  index_of.reserve(corners.size());
+  std::vector<int> remap(corners.size(), -1);
+  auto weld = [&](int i) {
+    if (remap[i] >= 0) return remap[i];
+    auto [it, inserted] = index_of.emplace(corners[i], static_cast<int>(mesh.vertices.size()));
+    if (inserted) mesh.vertices.push_back(corners[i]);
+    return remap[i] = it->second;
+  };
+  mesh.triangles.reserve(raw.size());
+  for (const auto& t : raw) {
+    const Eigen::Vector3d& a = corners[t[0]];
+    const Eigen::Vector3d& b = corners[t[1]];
+    const Eigen::Vector3d& c = corners[t[2]];
+    if (!((b - a).cross(c - a).squaredNorm() > 0.0)) continue;  // degenerate: no area, no normal
+    Eigen::Vector3i w(weld(t[0]), weld(t[1]), weld(t[2]));
+    if (w[0] == w[1] || w[1] == w[2] || w[0] == w[2]) continue;
+    mesh.triangles.push_back(w);
+  }
+  if (mesh.triangles.empty()) throw InputError(path + ": every triangle is degenerate (expected positive area)");
+  validateMesh(mesh, path);
+
+  // A closed mesh with negative volume is inside out: flip it so normals point outward.
+  const MeshProperties props = computeMassProperties(mesh);
+  if (props.closed && props.volume_m3 < 0.0)
+    for (auto& t : mesh.triangles) std::swap(t[1], t[2]);
+  return mesh;
+}
+
+}  // namespace raygrasp

@@ -1,0 +1,190 @@
+#include "raygrasp/geometry/mesh.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <unistd.h>
+
+#include "raygrasp/geometry/error.hpp"
+#include "raygrasp/geometry/primitives.hpp"
+
+namespace fs = std::filesystem;
+using namespace raygrasp;
+
+namespace {
+
+class TempDir {
+ public:
+  TempDir() {
+    path_ = fs::temp_directory_path() / ("raygrasp_mesh_test_" + std::to_string(::getpid()) + "_" +
+                                         ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::create_directories(path_);
+  }
+  ~TempDir() { fs::remove_all(path_); }
+  std::string file(const std::string& name, const std::string& content) const {
+    const std::string p = (path_ / name).string();
+    std::ofstream(p, std::ios::binary) << content;
+    return p;
+  }
+  std::string path(const std::string& name) const { return (path_ / name).string(); }
+
+ private:
+  fs::path path_;
+};
+
+const char* kTetraObj =
+    "v 0 0 0\nv 0.1 0 0\nv 0 0.1 0\nv 0 0 0.1\n"
+    "f 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n";
+
+std::string expectInputError(const std::string& path) {
+  try {
+    loadMesh(path);
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  ADD_FAILURE() << "no InputError for " << path;
+  return "";
+}
+
+}  // namespace
+
+TEST(MeshIo, LoadsTetrahedronObjWithExactMassProperties) {
+  TempDir dir;
+  const TriangleMesh m = loadMesh(dir.file("tetra.obj", kTetraObj));
+  ASSERT_EQ(m.vertices.size(), 4u);
+  ASSERT_EQ(m.triangles.size(), 4u);
+  const MeshProperties p = computeMassProperties(m);
+  EXPECT_TRUE(p.closed);
+  // Assimp reads coordinates as float: ~1e-7 relative.
+  EXPECT_NEAR(p.volume_m3, 0.1 * 0.1 * 0.1 / 6.0, 1e-7 * p.volume_m3);  // a^3 / 6
+  // Volume centroid of a tetrahedron: mean of its vertices (0.025 each), not the area centroid.
+  EXPECT_NEAR((p.center_of_mass - Eigen::Vector3d::Constant(0.025)).norm(), 0.0, 1e-8);
+  EXPECT_NEAR(p.area_m2, 3 * 0.005 + std::sqrt(3.0) / 4 * 0.02, 1e-8);
+}
+
+TEST(MeshIo, InsideOutClosedMeshIsFlipped) {
+  TempDir dir;
+  const TriangleMesh m = loadMesh(dir.file("inv.obj",
+                                           "v 0 0 0\nv 0.1 0 0\nv 0 0.1 0\nv 0 0 0.1\n"
+                                           "f 1 2 3\nf 1 4 2\nf 1 3 4\nf 2 4 3\n"));
+  EXPECT_GT(computeMassProperties(m).volume_m3, 0.0);
+}
+
+TEST(MeshIo, ReadsAllFourFormatsWithTheSameGeometry) {
+  TempDir dir;
+  const std::string off = "OFF\n4 4 0\n0 0 0\n0.1 0 0\n0 0.1 0\n0 0 0.1\n3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n";
+  const std::string stl =
+      "solid t\n"
+      "facet normal 0 0 -1\nouter loop\nvertex 0 0 0\nvertex 0 0.1 0\nvertex 0.1 0 0\nendloop\nendfacet\n"
+      "facet normal 0 -1 0\nouter loop\nvertex 0 0 0\nvertex 0.1 0 0\nvertex 0 0 0.1\nendloop\nendfacet\n"
+      "facet normal -1 0 0\nouter loop\nvertex 0 0 0\nvertex 0 0 0.1\nvertex 0 0.1 0\nendloop\nendfacet\n"
+      "facet normal 1 1 1\nouter loop\nvertex 0.1 0 0\nvertex 0 0.1 0\nvertex 0 0 0.1\nendloop\nendfacet\n"
+      "endsolid t\n";
+  const TriangleMesh a = loadMesh(dir.file("t.obj", kTetraObj));
+  const TriangleMesh b = loadMesh(dir.file("t.off", off));
+  const TriangleMesh c = loadMesh(dir.file("t.stl", stl));
+  writePly(dir.path("t.ply"), a);
+  const TriangleMesh d = loadMesh(dir.path("t.ply"));
+  for (const TriangleMesh* m : {&a, &b, &c, &d}) {
+    const MeshProperties p = computeMassProperties(*m);
+    EXPECT_EQ(m->triangles.size(), 4u);
+    EXPECT_TRUE(p.closed);
+    EXPECT_NEAR(p.volume_m3, 1e-3 / 6.0, 1e-9);
+  }
+}
+
+TEST(MeshIo, PlyRoundTripKeepsVerticesAndColours) {
+  TempDir dir;
+  const TriangleMesh s = makeIcosphereMesh(0.05, 2);
+  std::vector<Eigen::Vector3f> rgb(s.vertices.size(), Eigen::Vector3f(1.0f, 0.5f, 0.0f));
+  writePly(dir.path("s.ply"), s, rgb);
+  const TriangleMesh r = loadMesh(dir.path("s.ply"));
+  EXPECT_EQ(r.triangles.size(), s.triangles.size());
+  EXPECT_EQ(r.vertices.size(), s.vertices.size());
+  const MeshProperties ps = computeMassProperties(s), pr = computeMassProperties(r);
+  EXPECT_TRUE(pr.closed);
+  EXPECT_NEAR(ps.volume_m3, pr.volume_m3, 1e-9);
+  EXPECT_THROW(writePly(dir.path("bad.ply"), s, {Eigen::Vector3f::Zero()}), InputError);
+}
+
+TEST(MeshIo, BundledYcbMeshLoads) {
+  const TriangleMesh m = loadMesh(std::string(RAYGRASP_DATA_DIR) + "/objects/banana.obj");
+  EXPECT_GT(m.triangles.size(), 15000u);
+  const MeshProperties p = computeMassProperties(m);
+  EXPECT_GT(p.max_radius_m, 0.05);  // a banana is ~19 cm long
+  EXPECT_LT(p.max_radius_m, 0.2);
+  EXPECT_GT(p.area_m2, 0.0);
+}
+
+TEST(MeshIo, HostileFilesAreRefusedNamingTheFile) {
+  TempDir dir;
+  const std::string missing = dir.path("nope.obj");
+  EXPECT_NE(expectInputError(missing).find("nope.obj"), std::string::npos);
+  EXPECT_NE(expectInputError(dir.file("empty.obj", "")).find("empty"), std::string::npos);
+  expectInputError(dir.file("garbage.ply", "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nend_header\n1\n"));
+  expectInputError(dir.file("nan.obj", "v 0 0 0\nv nan 0 0\nv 0 1 0\nv 0 0 1\nf 1 2 3\nf 1 3 4\n"));
+  expectInputError(dir.file("badidx.off", "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 7\n"));
+  expectInputError(dir.file("flat.obj", "v 0 0 0\nv 0.1 0 0\nv 0 0.1 0\nv 0.1 0.1 0\nf 1 2 3\nf 2 4 3\n"));
+  expectInputError(dir.file("degenerate.obj", "v 0 0 0\nv 0.1 0 0\nv 0.2 0 0\nf 1 2 3\n"));
+  expectInputError(dir.file("huge.obj", "v 0 0 0\nv 1e9 0 0\nv 0 1 0\nv 0 0 1\nf 1 2 3\nf 1 3 4\n"));
+  expectInputError(dir.file("points.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\n"));
+}
+
+TEST(MeshValidate, RejectsBrokenPlainData) {
+  TriangleMesh m = makeBoxMesh(Eigen::Vector3d(0.1, 0.1, 0.1));
+  EXPECT_NO_THROW(validateMesh(m));
+  TriangleMesh bad = m;
+  bad.triangles[3][1] = 99;
+  EXPECT_THROW(validateMesh(bad), InputError);
+  bad = m;
+  bad.vertices[2].x() = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_THROW(validateMesh(bad), InputError);
+  EXPECT_THROW(validateMesh(TriangleMesh{}), InputError);
+}
+
+TEST(MeshProperties, OpenMeshUsesAreaCentroid) {
+  // A box without its top: open; area centroid is below the volume centroid (origin).
+  TriangleMesh m = makeBoxMesh(Eigen::Vector3d(0.1, 0.1, 0.1));
+  std::vector<Eigen::Vector3i> keep;
+  for (const auto& t : m.triangles) {
+    const bool top = m.vertices[t[0]].z() > 0 && m.vertices[t[1]].z() > 0 && m.vertices[t[2]].z() > 0;
+    if (!top) keep.push_back(t);
+  }
+  m.triangles = keep;
+  const MeshProperties p = computeMassProperties(m);
+  EXPECT_FALSE(p.closed);
+  // Five faces of area 0.04: bottom at z = -0.1, four sides at z = 0 -> centroid z = -0.02.
+  EXPECT_NEAR(p.center_of_mass.z(), -0.02, 1e-12);
+  EXPECT_NEAR(p.area_m2, 0.2, 1e-12);
+}
+
+TEST(MeshPrimitives, ClosedWithAnalyticVolumes) {
+  const MeshProperties box = computeMassProperties(makeBoxMesh(Eigen::Vector3d(0.1, 0.2, 0.3)));
+  EXPECT_TRUE(box.closed);
+  EXPECT_NEAR(box.volume_m3, 0.2 * 0.4 * 0.6, 1e-12);
+  EXPECT_NEAR(box.max_radius_m, std::sqrt(0.01 + 0.04 + 0.09), 1e-12);
+  const TriangleMesh s = makeIcosphereMesh(0.05, 4);
+  const MeshProperties sp = computeMassProperties(s);
+  EXPECT_TRUE(sp.closed);
+  EXPECT_NEAR(sp.volume_m3, 4.0 / 3.0 * M_PI * 0.05 * 0.05 * 0.05, 0.01 * sp.volume_m3);
+  EXPECT_LT(sp.center_of_mass.norm(), 1e-12);
+  const TriangleMesh sub = subdivideMidpoint(makeBoxMesh(Eigen::Vector3d(0.1, 0.1, 0.1)));
+  EXPECT_EQ(sub.triangles.size(), 48u);
+  EXPECT_TRUE(computeMassProperties(sub).closed);
+  EXPECT_NEAR(computeMassProperties(sub).volume_m3, 0.008, 1e-12);
+  const MeshProperties cyl = computeMassProperties(makeCylinderMesh(0.03, 0.1, 64));
+  EXPECT_TRUE(cyl.closed);
+  EXPECT_NEAR(cyl.volume_m3, 0.5 * 64 * std::sin(2 * M_PI / 64) * 0.03 * 0.03 * 0.1, 1e-12);
+}
+
+TEST(MeshMerge, ShiftsIndices) {
+  const TriangleMesh a = makeBoxMesh(Eigen::Vector3d(0.1, 0.1, 0.1));
+  const TriangleMesh m = mergeMeshes({a, a});
+  EXPECT_EQ(m.vertices.size(), 16u);
+  EXPECT_EQ(m.triangles.size(), 24u);
+  EXPECT_EQ(m.triangles[12], (a.triangles[0] + Eigen::Vector3i::Constant(8)).eval());
+  EXPECT_NO_THROW(validateMesh(m));
+}
