@@ -1,3 +1,9 @@
 # Scan input (PCD, depth PNG), cropping, support plane and object segmentation, normals (PCL, OpenCV).
 raygrasp_module(perception)
 target_link_libraries(raygrasp_perception PUBLIC raygrasp::geometry)
+find_package(PCL 1.13 REQUIRED COMPONENTS common io features segmentation search kdtree filters sample_consensus)
+find_package(OpenCV REQUIRED COMPONENTS core imgcodecs)
+find_package(yaml-cpp REQUIRED)
+target_include_directories(raygrasp_perception SYSTEM PRIVATE ${PCL_INCLUDE_DIRS} ${OpenCV_INCLUDE_DIRS})
+target_compile_definitions(raygrasp_perception PRIVATE ${PCL_DEFINITIONS})
+target_link_libraries(raygrasp_perception PRIVATE ${PCL_LIBRARIES} ${OpenCV_LIBS} yaml-cpp)

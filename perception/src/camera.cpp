@@ -1,0 +1,126 @@
+// Pinhole model, intrinsics files (yaml-cpp reads both YAML and JSON) and intrinsics estimation.
+#include "raygrasp/perception/camera.hpp"
+
+#include <yaml-cpp/yaml.h>
+
+#include <Eigen/Dense>
+#include <cmath>
+
+#include "raygrasp/geometry/error.hpp"
+
+namespace raygrasp {
+
+bool CameraIntrinsics::project(const Eigen::Vector3d& p_S, double* u, double* v) const {
+  if (!(p_S.z() > 1e-9)) return false;
+  *u = fx * p_S.x() / p_S.z() + cx;
+  *v = fy * p_S.y() / p_S.z() + cy;
+  return true;
+}
+
+Eigen::Vector3d CameraIntrinsics::rayDirection(double u, double v) const {
+  return Eigen::Vector3d((u - cx) / fx, (v - cy) / fy, 1.0).normalized();
+}
+
+namespace {
+double positiveNumber(const YAML::Node& node, const std::string& key, const std::string& path) {
+  double value = 0.0;
+  try {
+    value = node.as<double>();
+  } catch (const YAML::Exception&) {
+    throw InputError(path + ": intrinsics key '" + key + "' is not a number");
+  }
+  if (!std::isfinite(value)) throw InputError(path + ": intrinsics key '" + key + "' is not finite");
+  return value;
+}
+}  // namespace
+
+CameraIntrinsics loadIntrinsics(const std::string& path) {
+  YAML::Node root;
+  try {
+    root = YAML::LoadFile(path);
+  } catch (const YAML::BadFile&) {
+    throw InputError(path + ": cannot open intrinsics file");
+  } catch (const YAML::Exception& e) {
+    throw InputError(path + ": not valid YAML/JSON intrinsics (" + std::string(e.what()) + ")");
+  }
+  if (!root.IsMap()) throw InputError(path + ": expected a map with fx, fy, cx, cy");
+  CameraIntrinsics k;
+  k.width = 0;
+  k.height = 0;
+  YAML::Node matrix;
+  if (root["K"]) matrix = root["K"];
+  else if (root["camera_matrix"] && root["camera_matrix"]["data"]) matrix = root["camera_matrix"]["data"];
+  if (matrix) {
+    if (!matrix.IsSequence() || matrix.size() != 9)
+      throw InputError(path + ": camera matrix must have 9 entries (3x3 row-major)");
+    k.fx = positiveNumber(matrix[0], "K[0]", path);
+    k.cx = positiveNumber(matrix[2], "K[2]", path);
+    k.fy = positiveNumber(matrix[4], "K[4]", path);
+    k.cy = positiveNumber(matrix[5], "K[5]", path);
+  } else {
+    for (const char* key : {"fx", "fy", "cx", "cy"})
+      if (!root[key]) throw InputError(path + ": intrinsics key '" + std::string(key) + "' is missing");
+    k.fx = positiveNumber(root["fx"], "fx", path);
+    k.fy = positiveNumber(root["fy"], "fy", path);
+    k.cx = positiveNumber(root["cx"], "cx", path);
+    k.cy = positiveNumber(root["cy"], "cy", path);
+  }
+  const char* wkey = root["width"] ? "width" : (root["image_width"] ? "image_width" : nullptr);
+  const char* hkey = root["height"] ? "height" : (root["image_height"] ? "image_height" : nullptr);
+  if (wkey) k.width = static_cast<int>(positiveNumber(root[wkey], wkey, path));
+  if (hkey) k.height = static_cast<int>(positiveNumber(root[hkey], hkey, path));
+  if (!(k.fx > 0 && k.fy > 0)) throw InputError(path + ": focal lengths fx, fy must be > 0");
+  if (k.width < 0 || k.height < 0) throw InputError(path + ": width/height must be >= 0");
+  return k;
+}
+
+bool estimateIntrinsics(const PointCloud& cloud, CameraIntrinsics* intrinsics, double max_rms_px) {
+  if (!cloud.organized() || cloud.width <= 0) return false;
+  // Points in the sensor frame: p_S = R^T (p - origin).
+  const Eigen::Matrix3d R_T = cloud.sensor_orientation.normalized().toRotationMatrix().transpose();
+  // u = fx * (x/z) + cx is linear in (fx, cx); same for v. Subsample for speed.
+  Eigen::Matrix2d Au = Eigen::Matrix2d::Zero(), Av = Eigen::Matrix2d::Zero();
+  Eigen::Vector2d bu = Eigen::Vector2d::Zero(), bv = Eigen::Vector2d::Zero();
+  int n = 0;
+  const int step = std::max<int>(1, static_cast<int>(cloud.size() / 20000));
+  for (std::size_t i = 0; i < cloud.size(); i += step) {
+    const Eigen::Vector3f& p = cloud.points[i];
+    if (!p.allFinite()) continue;
+    const Eigen::Vector3d s = R_T * (p.cast<double>() - cloud.sensor_origin);
+    if (s.z() <= 1e-6) continue;
+    const double u = static_cast<double>(i % cloud.width), v = static_cast<double>(i / cloud.width);
+    const Eigen::Vector2d xu(s.x() / s.z(), 1.0), xv(s.y() / s.z(), 1.0);
+    Au += xu * xu.transpose();
+    bu += xu * u;
+    Av += xv * xv.transpose();
+    bv += xv * v;
+    ++n;
+  }
+  if (n < 100) return false;
+  const Eigen::Vector2d su = Au.ldlt().solve(bu), sv = Av.ldlt().solve(bv);
+  CameraIntrinsics k;
+  k.fx = su[0];
+  k.cx = su[1];
+  k.fy = sv[0];
+  k.cy = sv[1];
+  k.width = cloud.width;
+  k.height = cloud.height;
+  if (!(k.fx > 0 && k.fy > 0) || !std::isfinite(k.fx + k.fy + k.cx + k.cy)) return false;
+  double sq = 0.0;
+  int m = 0;
+  for (std::size_t i = 0; i < cloud.size(); i += step) {
+    const Eigen::Vector3f& p = cloud.points[i];
+    if (!p.allFinite()) continue;
+    const Eigen::Vector3d s = R_T * (p.cast<double>() - cloud.sensor_origin);
+    double u, v;
+    if (!k.project(s, &u, &v)) continue;
+    const double du = u - static_cast<double>(i % cloud.width), dv = v - static_cast<double>(i / cloud.width);
+    sq += du * du + dv * dv;
+    ++m;
+  }
+  if (m == 0 || std::sqrt(sq / m) > max_rms_px) return false;
+  *intrinsics = k;
+  return true;
+}
+
+}  // namespace raygrasp

@@ -1,0 +1,361 @@
+// Scan files: PCD (header validated here, data decoded by PCL's reader), depth PNG (OpenCV),
+// binary PCD writer.
+#include "raygrasp/perception/scan_io.hpp"
+
+#include <pcl/PCLPointCloud2.h>
+#include <pcl/console/print.h>
+#include <pcl/io/pcd_io.h>
+
+#include <opencv2/imgcodecs.hpp>
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <fstream>
+#include <limits>
+#include <sstream>
+#include <vector>
+
+#include "raygrasp/geometry/atomic_file.hpp"
+#include "raygrasp/geometry/error.hpp"
+
+namespace raygrasp {
+namespace {
+
+constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
+
+struct PcdHeader {
+  std::vector<std::string> fields;
+  std::vector<int> sizes, counts;
+  std::vector<char> types;
+  long long width = -1, height = -1, points = -1;
+  std::string data;
+  std::size_t data_offset = 0;
+  long long point_step = 0;
+};
+
+std::string lower(std::string s) {
+  for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return s;
+}
+
+long long parseCount(const std::string& token, const std::string& key, const std::string& path) {
+  std::size_t used = 0;
+  long long v = -1;
+  try {
+    v = std::stoll(token, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used != token.size() || v < 0)
+    throw InputError(path + ": PCD header " + key + " expects a non-negative integer, found '" + token + "'");
+  return v;
+}
+
+// Validates the header and that the data section really holds POINTS points, so that PCL's reader
+// never sees a lying file (it may read past the end or crash on those).
+PcdHeader validatePcd(const std::string& path, const std::string& bytes) {
+  PcdHeader h;
+  std::size_t pos = 0;
+  bool have_version = false;
+  while (pos < bytes.size()) {
+    std::size_t end = bytes.find('\n', pos);
+    if (end == std::string::npos) end = bytes.size();
+    std::string line = bytes.substr(pos, end - pos);
+    pos = end + 1;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line.empty() || line[0] == '#') continue;
+    std::istringstream is(line);
+    std::string key;
+    is >> key;
+    std::vector<std::string> tok;
+    for (std::string t; is >> t;) tok.push_back(t);
+    key = lower(key);
+    if (key == "version") {
+      have_version = true;
+    } else if (key == "fields") {
+      h.fields = tok;
+    } else if (key == "size") {
+      for (auto& t : tok) h.sizes.push_back(static_cast<int>(parseCount(t, "SIZE", path)));
+    } else if (key == "type") {
+      for (auto& t : tok) {
+        if (t.size() != 1 || std::string("IUF").find(static_cast<char>(std::toupper(t[0]))) == std::string::npos)
+          throw InputError(path + ": PCD header TYPE expects I, U or F, found '" + t + "'");
+        h.types.push_back(static_cast<char>(std::toupper(t[0])));
+      }
+    } else if (key == "count") {
+      for (auto& t : tok) h.counts.push_back(static_cast<int>(parseCount(t, "COUNT", path)));
+    } else if (key == "width") {
+      if (tok.size() != 1) throw InputError(path + ": PCD header WIDTH expects one integer");
+      h.width = parseCount(tok[0], "WIDTH", path);
+    } else if (key == "height") {
+      if (tok.size() != 1) throw InputError(path + ": PCD header HEIGHT expects one integer");
+      h.height = parseCount(tok[0], "HEIGHT", path);
+    } else if (key == "points") {
+      if (tok.size() != 1) throw InputError(path + ": PCD header POINTS expects one integer");
+      h.points = parseCount(tok[0], "POINTS", path);
+    } else if (key == "viewpoint") {
+      if (tok.size() != 7) throw InputError(path + ": PCD header VIEWPOINT expects 7 numbers (tx ty tz qw qx qy qz)");
+      for (auto& t : tok) {
+        char* e = nullptr;
+        const double v = std::strtod(t.c_str(), &e);
+        if (e == t.c_str() || *e != '\0' || !std::isfinite(v))
+          throw InputError(path + ": PCD header VIEWPOINT has a non-numeric value '" + t + "'");
+      }
+    } else if (key == "data") {
+      if (tok.size() != 1) throw InputError(path + ": PCD header DATA expects ascii, binary or binary_compressed");
+      h.data = lower(tok[0]);
+      h.data_offset = std::min(pos, bytes.size());
+      break;
+    } else {
+      throw InputError(path + ": not a PCD file (unexpected header line '" + line.substr(0, 40) + "')");
+    }
+  }
+  if (h.data.empty()) throw InputError(path + ": not a PCD file (no DATA line in the header)");
+  if (!have_version && h.fields.empty()) throw InputError(path + ": not a PCD file (no VERSION/FIELDS)");
+  if (h.data != "ascii" && h.data != "binary" && h.data != "binary_compressed")
+    throw InputError(path + ": PCD DATA must be ascii, binary or binary_compressed, found '" + h.data + "'");
+  if (h.fields.empty()) throw InputError(path + ": PCD header has no FIELDS");
+  if (h.counts.empty()) h.counts.assign(h.fields.size(), 1);
+  if (h.sizes.size() != h.fields.size() || h.types.size() != h.fields.size() || h.counts.size() != h.fields.size())
+    throw InputError(path + ": PCD header FIELDS/SIZE/TYPE/COUNT have different lengths");
+  for (std::size_t i = 0; i < h.fields.size(); ++i) {
+    const int s = h.sizes[i];
+    if (s != 1 && s != 2 && s != 4 && s != 8)
+      throw InputError(path + ": PCD field '" + h.fields[i] + "' has SIZE " + std::to_string(s) + " (expected 1, 2, 4 or 8)");
+    if (h.types[i] == 'F' && s != 4 && s != 8)
+      throw InputError(path + ": PCD float field '" + h.fields[i] + "' must have SIZE 4 or 8");
+    if (h.counts[i] < 1 || h.counts[i] > 100000)
+      throw InputError(path + ": PCD field '" + h.fields[i] + "' has an invalid COUNT");
+    h.point_step += static_cast<long long>(s) * h.counts[i];
+  }
+  for (const char* axis : {"x", "y", "z"}) {
+    auto it = std::find(h.fields.begin(), h.fields.end(), axis);
+    if (it == h.fields.end()) throw InputError(path + ": PCD has no '" + std::string(axis) + "' field");
+    if (h.types[it - h.fields.begin()] != 'F') throw InputError(path + ": PCD field '" + std::string(axis) + "' is not a float");
+  }
+  if (h.width < 0) throw InputError(path + ": PCD header has no WIDTH");
+  if (h.height < 0) h.height = 1;
+  if (h.points < 0) h.points = h.width * h.height;
+  if (h.width > (1LL << 31) || h.height > (1LL << 31) || h.width * h.height != h.points)
+    throw InputError(path + ": PCD header WIDTH*HEIGHT (" + std::to_string(h.width) + "*" + std::to_string(h.height) +
+                     ") != POINTS (" + std::to_string(h.points) + ")");
+  if (h.points == 0) throw InputError(path + ": PCD has no points (POINTS 0)");
+  const long long available = static_cast<long long>(bytes.size() - h.data_offset);
+  const long long needed = h.points * h.point_step;
+  if (h.data == "binary") {
+    if (available < needed)
+      throw InputError(path + ": PCD is truncated: header promises " + std::to_string(h.points) + " points (" +
+                       std::to_string(needed) + " bytes), file holds " + std::to_string(available) + " bytes of data");
+  } else if (h.data == "binary_compressed") {
+    if (available < 8) throw InputError(path + ": PCD is truncated: no compressed data block");
+    std::uint32_t sizes[2];
+    std::memcpy(sizes, bytes.data() + h.data_offset, 8);
+    if (static_cast<long long>(sizes[1]) != needed)
+      throw InputError(path + ": PCD header promises " + std::to_string(h.points) + " points (" + std::to_string(needed) +
+                       " bytes) but the compressed block holds " + std::to_string(sizes[1]) + " bytes");
+    if (static_cast<long long>(sizes[0]) > available - 8 || sizes[0] == 0)
+      throw InputError(path + ": PCD is truncated: compressed block of " + std::to_string(sizes[0]) + " bytes, file holds " +
+                       std::to_string(available - 8));
+  } else {  // ascii: one line per point with all values
+    long long expected_tokens = 0;
+    for (int c : h.counts) expected_tokens += c;
+    long long lines = 0;
+    std::size_t p = h.data_offset;
+    while (p < bytes.size() && lines < h.points) {
+      std::size_t e = bytes.find('\n', p);
+      if (e == std::string::npos) e = bytes.size();
+      std::istringstream is(bytes.substr(p, e - p));
+      p = e + 1;
+      long long tokens = 0;
+      for (std::string t; is >> t;) ++tokens;
+      if (tokens == 0) continue;
+      if (tokens != expected_tokens)
+        throw InputError(path + ": PCD ascii line " + std::to_string(lines + 1) + " has " + std::to_string(tokens) +
+                         " values, expected " + std::to_string(expected_tokens));
+      ++lines;
+    }
+    if (lines < h.points)
+      throw InputError(path + ": PCD is truncated: header promises " + std::to_string(h.points) + " points, file holds " +
+                       std::to_string(lines));
+  }
+  return h;
+}
+
+double readScalar(const std::uint8_t* p, std::uint8_t datatype) {
+  switch (datatype) {
+    case pcl::PCLPointField::FLOAT32: { float v; std::memcpy(&v, p, 4); return v; }
+    case pcl::PCLPointField::FLOAT64: { double v; std::memcpy(&v, p, 8); return v; }
+    default: return std::numeric_limits<double>::quiet_NaN();
+  }
+}
+
+const pcl::PCLPointField* findField(const pcl::PCLPointCloud2& blob, const std::string& name) {
+  for (const auto& f : blob.fields)
+    if (f.name == name) return &f;
+  return nullptr;
+}
+
+}  // namespace
+
+PointCloud loadPcd(const std::string& path) {
+  std::ifstream probe(path, std::ios::binary);
+  if (!probe) throw InputError(path + ": cannot open scan file");
+  probe.close();
+  const std::string bytes = readFile(path);
+  if (bytes.empty()) throw InputError(path + ": scan file is empty");
+  const PcdHeader header = validatePcd(path, bytes);
+
+  pcl::console::setVerbosityLevel(pcl::console::L_ALWAYS);
+  pcl::PCDReader reader;
+  pcl::PCLPointCloud2 blob;
+  Eigen::Vector4f origin = Eigen::Vector4f::Zero();
+  Eigen::Quaternionf orientation = Eigen::Quaternionf::Identity();
+  int version = 0;
+  int rc = -1;
+  try {
+    rc = reader.read(path, blob, origin, orientation, version);
+  } catch (const std::exception& e) {
+    throw InputError(path + ": PCD data could not be decoded (" + std::string(e.what()) + ")");
+  }
+  if (rc < 0) throw InputError(path + ": PCD data could not be decoded (corrupt data section)");
+  const std::size_t n = static_cast<std::size_t>(blob.width) * blob.height;
+  if (n != static_cast<std::size_t>(header.points) || blob.data.size() < n * blob.point_step)
+    throw InputError(path + ": PCD data holds fewer points than its header says");
+
+  PointCloud cloud;
+  cloud.width = static_cast<int>(blob.width);
+  cloud.height = static_cast<int>(blob.height);
+  cloud.points.resize(n);
+  const pcl::PCLPointField* fx = findField(blob, "x");
+  const pcl::PCLPointField* fy = findField(blob, "y");
+  const pcl::PCLPointField* fz = findField(blob, "z");
+  if (!fx || !fy || !fz) throw InputError(path + ": PCD has no x/y/z fields");
+  const pcl::PCLPointField* frgb = findField(blob, "rgba");
+  if (!frgb) frgb = findField(blob, "rgb");
+  if (frgb && frgb->datatype != pcl::PCLPointField::FLOAT32 && frgb->datatype != pcl::PCLPointField::UINT32 &&
+      frgb->datatype != pcl::PCLPointField::INT32)
+    frgb = nullptr;
+  const pcl::PCLPointField* fnx = findField(blob, "normal_x");
+  const pcl::PCLPointField* fny = findField(blob, "normal_y");
+  const pcl::PCLPointField* fnz = findField(blob, "normal_z");
+  const bool normals = fnx && fny && fnz;
+  if (frgb) cloud.rgb.resize(n);
+  if (normals) cloud.normals.resize(n);
+  int finite = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::uint8_t* base = blob.data.data() + i * blob.point_step;
+    Eigen::Vector3f p(static_cast<float>(readScalar(base + fx->offset, fx->datatype)),
+                      static_cast<float>(readScalar(base + fy->offset, fy->datatype)),
+                      static_cast<float>(readScalar(base + fz->offset, fz->datatype)));
+    if (!p.allFinite()) p.setConstant(kNaN);
+    else ++finite;
+    cloud.points[i] = p;
+    if (frgb) {
+      std::uint32_t packed;
+      std::memcpy(&packed, base + frgb->offset, 4);
+      cloud.rgb[i] << static_cast<std::uint8_t>((packed >> 16) & 0xff), static_cast<std::uint8_t>((packed >> 8) & 0xff),
+          static_cast<std::uint8_t>(packed & 0xff);
+    }
+    if (normals) {
+      Eigen::Vector3f nv(static_cast<float>(readScalar(base + fnx->offset, fnx->datatype)),
+                         static_cast<float>(readScalar(base + fny->offset, fny->datatype)),
+                         static_cast<float>(readScalar(base + fnz->offset, fnz->datatype)));
+      if (!nv.allFinite()) nv.setConstant(kNaN);
+      cloud.normals[i] = nv;
+    }
+  }
+  if (finite == 0) throw InputError(path + ": scan has no finite point (all " + std::to_string(n) + " are NaN/inf)");
+  if (!origin.head<3>().allFinite() || !orientation.coeffs().allFinite() || orientation.norm() < 1e-6)
+    throw InputError(path + ": PCD VIEWPOINT is not a valid pose");
+  cloud.sensor_origin = origin.head<3>().cast<double>();
+  cloud.sensor_orientation = orientation.cast<double>().normalized();
+  return cloud;
+}
+
+PointCloud loadDepthPng(const std::string& path, const CameraIntrinsics& k, double depth_scale_m) {
+  std::ifstream probe(path, std::ios::binary);
+  if (!probe) throw InputError(path + ": cannot open depth image");
+  probe.close();
+  if (!(depth_scale_m > 0) || !std::isfinite(depth_scale_m)) throw InputError(path + ": depth scale must be > 0");
+  cv::Mat depth;
+  try {
+    depth = cv::imread(path, cv::IMREAD_UNCHANGED);
+  } catch (const std::exception& e) {
+    throw InputError(path + ": cannot decode depth image (" + std::string(e.what()) + ")");
+  }
+  if (depth.empty()) throw InputError(path + ": cannot decode as an image (broken or not a PNG)");
+  if (depth.type() != CV_16UC1)
+    throw InputError(path + ": expected a 16-bit single-channel depth PNG (millimetres), found " +
+                     std::to_string(depth.channels()) + " channel(s) of " + std::to_string(depth.elemSize1() * 8) + "-bit");
+  if ((k.width > 0 && depth.cols != k.width) || (k.height > 0 && depth.rows != k.height))
+    throw InputError(path + ": depth image is " + std::to_string(depth.cols) + "x" + std::to_string(depth.rows) +
+                     " but the intrinsics say " + std::to_string(k.width) + "x" + std::to_string(k.height));
+  PointCloud cloud;
+  cloud.width = depth.cols;
+  cloud.height = depth.rows;
+  cloud.points.assign(static_cast<std::size_t>(depth.cols) * depth.rows, Eigen::Vector3f::Constant(kNaN));
+  int finite = 0;
+  for (int v = 0; v < depth.rows; ++v) {
+    const std::uint16_t* row = depth.ptr<std::uint16_t>(v);
+    for (int u = 0; u < depth.cols; ++u) {
+      if (row[u] == 0) continue;
+      const double z = row[u] * depth_scale_m;
+      cloud.points[static_cast<std::size_t>(v) * depth.cols + u] =
+          Eigen::Vector3f(static_cast<float>((u - k.cx) * z / k.fx), static_cast<float>((v - k.cy) * z / k.fy),
+                          static_cast<float>(z));
+      ++finite;
+    }
+  }
+  if (finite == 0) throw InputError(path + ": depth image has no valid depth (all pixels are 0)");
+  return cloud;
+}
+
+PointCloud loadScan(const std::string& path, const std::string& intrinsics_path) {
+  const auto dot = path.find_last_of('.');
+  const std::string ext = dot == std::string::npos ? "" : lower(path.substr(dot + 1));
+  if (ext == "pcd") return loadPcd(path);
+  if (ext == "png") {
+    if (intrinsics_path.empty())
+      throw InputError(path + ": a depth PNG needs --intrinsics FILE (fx fy cx cy, YAML or JSON)");
+    return loadDepthPng(path, loadIntrinsics(intrinsics_path));
+  }
+  throw InputError(path + ": unknown scan format (expected .pcd or a 16-bit depth .png)");
+}
+
+void writePcd(const std::string& path, const PointCloud& cloud, const std::string& comment) {
+  if (cloud.points.empty()) throw InputError(path + ": refusing to write an empty cloud");
+  if (static_cast<std::size_t>(cloud.width) * cloud.height != cloud.points.size())
+    throw InputError(path + ": cloud width*height != number of points");
+  const bool rgb = !cloud.rgb.empty();
+  if (rgb && cloud.rgb.size() != cloud.points.size()) throw InputError(path + ": rgb size differs from points");
+  std::ostringstream os;
+  os << "# .PCD v0.7 - Point Cloud Data file format\n";
+  std::istringstream cs(comment);
+  for (std::string line; std::getline(cs, line);) os << "# " << line << "\n";
+  const Eigen::Quaterniond q = cloud.sensor_orientation.normalized();
+  os.precision(17);
+  os << "VERSION 0.7\n"
+     << (rgb ? "FIELDS x y z rgb\nSIZE 4 4 4 4\nTYPE F F F U\nCOUNT 1 1 1 1\n" : "FIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\n")
+     << "WIDTH " << cloud.width << "\nHEIGHT " << cloud.height << "\nVIEWPOINT " << cloud.sensor_origin.x() << " "
+     << cloud.sensor_origin.y() << " " << cloud.sensor_origin.z() << " " << q.w() << " " << q.x() << " " << q.y() << " "
+     << q.z() << "\nPOINTS " << cloud.points.size() << "\nDATA binary\n";
+  std::string out = os.str();
+  const std::size_t step = rgb ? 16 : 12;
+  const std::size_t head = out.size();
+  out.resize(head + step * cloud.points.size());
+  char* dst = &out[head];
+  for (std::size_t i = 0; i < cloud.points.size(); ++i, dst += step) {
+    std::memcpy(dst, cloud.points[i].data(), 12);
+    if (rgb) {
+      const std::uint32_t packed = (static_cast<std::uint32_t>(cloud.rgb[i][0]) << 16) |
+                                   (static_cast<std::uint32_t>(cloud.rgb[i][1]) << 8) | cloud.rgb[i][2];
+      std::memcpy(dst + 12, &packed, 4);
+    }
+  }
+  writeFileAtomic(path, out);
+}
+
+}  // namespace raygrasp
