@@ -108,8 +108,10 @@ struct PlannerStats {
   int generation_failed = 0, spread = 0, support = 0, reach = 0, collision = 0,
       not_force_closure = 0, accepted = 0;
   /// Seconds summed over threads per stage (CPU time of the stage), and wall time.
-  double generation_s = 0.0, robust_s = 0.0, filter_s = 0.0, collision_s = 0.0, quality_s = 0.0,
-         total_wall_s = 0.0;
+  double generation_s = 0.0, robust_s = 0.0, filter_s = 0.0, collision_s = 0.0, quality_s = 0.0;
+  double setup_s = 0.0;      ///< wall: validation, mass properties, BVH and collision world
+  double loop_wall_s = 0.0;  ///< wall: all candidates
+  double total_wall_s = 0.0;
   long long rays_cast = 0;
 };
 
@@ -129,12 +131,5 @@ struct PlanResult {
 
 /// Plans grasps on `mesh_W` (validated; InputError if broken) for `hand`.
 PlanResult planGrasps(const TriangleMesh& mesh_W, const HandModel& hand, const PlannerOptions& options = {});
-
-/// Robustness (§7) of a surface point p with outward normal n on a mesh: a circle of `rays`
-/// rays at radius r, height h above the tangent plane, cast back along -n; the largest distance
-/// of a hit below the tangent plane (a miss counts as h + r) gives 1 - min(1, dev / r).
-class RayCaster;
-double contactRobustness(const RayCaster& caster, const Eigen::Vector3d& p, const Eigen::Vector3d& n,
-                         double r, double h, int rays);
 
 }  // namespace raygrasp

@@ -1,0 +1,74 @@
+#pragma once
+// Ray-cast grasp candidates (Borst, Fischer & Hirzinger 1999, §5) and the seeded random stream
+// they draw from.
+//
+// 1. Contact 1: a point drawn area-uniformly on the surface, n1 its outward normal.
+// 2. Ray 2 from contact 1 into the object along -n1, tilted by a Gaussian angle whose standard
+//    deviation is the friction-cone half angle atan(mu) (uniform azimuth).
+// 3. Contact 2: where ray 2 leaves the object (an inside -> outside crossing), drawn uniformly
+//    among all such crossings on non-convex objects. Two fingers stop here.
+// 4. The centre point c = (p1 + p2) / 2 and the grasp axis a = unit(p1 - p2).
+// 5. Rays 5a (3 and 4 fingers) and 5b (4 fingers), directions d = cos(phi) a + sin(phi) u:
+//    - 3 fingers: phi = 90 deg +- s * 30 deg, s ~ U[0, 1]: from the configuration perpendicular
+//      to the axis (phi = 90) to the planar 120-degree configuration (phi = 60 / 120);
+//    - 4 fingers: both rays tilt away from contact 1 by phi ~ U[90, 109.47] deg (perpendicular
+//      cross .. tetrahedral angle) and are separated in azimuth by U[120, 180] deg (planar
+//      120-degree spacing .. perpendicular cross).
+//    The contact is the first surface point met by a ray cast from outside the object toward the
+//    centre, c + L d -> c (the finger approaches from outside along d), which is entering.
+// Finger i is assigned contact i.
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "raygrasp/geometry/mesh.hpp"
+#include "raygrasp/geometry/raycast.hpp"
+
+namespace raygrasp {
+
+/// splitmix64-based stream with platform-independent uniform and normal draws (the standard
+/// library's distributions differ between implementations).
+class SplitMix64 {
+ public:
+  explicit SplitMix64(std::uint64_t seed) : state_(seed) {}
+  std::uint64_t next();
+  double uniform();                 ///< [0, 1)
+  double uniform(double a, double b) { return a + (b - a) * uniform(); }
+  double normal();                  ///< standard normal (Box-Muller)
+  int index(int n);                 ///< uniform in [0, n)
+
+ private:
+  std::uint64_t state_;
+};
+
+/// The seed of candidate `index` of a plan seeded with `seed`: independent of threads and of n.
+std::uint64_t candidateSeed(std::uint64_t seed, std::uint64_t index);
+
+/// Area-uniform sampling of surface points.
+class SurfaceSampler {
+ public:
+  explicit SurfaceSampler(const TriangleMesh& mesh);
+  /// A point on triangle *triangle (area-weighted), uniform inside it.
+  Eigen::Vector3d sample(SplitMix64& rng, int* triangle) const;
+
+ private:
+  const TriangleMesh* mesh_;
+  std::vector<double> cumulative_area_;
+};
+
+struct CandidateContacts {
+  bool ok = false;
+  std::string failure;                       ///< why not ok, e.g. "ray 2 has no exit"
+  std::vector<Eigen::Vector3d> p_W, n_W;     ///< contacts and outward unit normals
+  std::vector<int> triangles;
+  Eigen::Vector3d center_W = Eigen::Vector3d::Zero();
+  int rays = 0;                              ///< rays cast
+};
+
+/// One candidate with `num_contacts` (2, 3 or 4) contacts. `friction` > 0 sets the ray-2 spread.
+CandidateContacts generateCandidate(const RayCaster& caster, const SurfaceSampler& sampler, int num_contacts,
+                                    double friction, SplitMix64& rng);
+
+}  // namespace raygrasp

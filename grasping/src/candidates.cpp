@@ -1,0 +1,166 @@
+#include "raygrasp/grasping/candidates.hpp"
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
+
+#include "raygrasp/geometry/error.hpp"
+
+namespace raygrasp {
+
+std::uint64_t SplitMix64::next() {
+  std::uint64_t z = (state_ += 0x9E3779B97F4A7C15ull);
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+  return z ^ (z >> 31);
+}
+
+double SplitMix64::uniform() { return static_cast<double>(next() >> 11) * 0x1.0p-53; }
+
+double SplitMix64::normal() {
+  const double u1 = 1.0 - uniform();  // (0, 1]
+  const double u2 = uniform();
+  return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * M_PI * u2);
+}
+
+int SplitMix64::index(int n) {
+  RAYGRASP_CHECK(n > 0, "index() needs n > 0");
+  return std::min(n - 1, static_cast<int>(uniform() * n));
+}
+
+std::uint64_t candidateSeed(std::uint64_t seed, std::uint64_t index) {
+  SplitMix64 a(seed);
+  const std::uint64_t s = a.next();
+  SplitMix64 b(s ^ (index * 0xD1B54A32D192ED03ull + 0x8CB92BA72F3D8DD7ull));
+  return b.next();
+}
+
+SurfaceSampler::SurfaceSampler(const TriangleMesh& mesh) : mesh_(&mesh) {
+  cumulative_area_.resize(mesh.triangles.size());
+  double acc = 0.0;
+  for (std::size_t i = 0; i < mesh.triangles.size(); ++i) {
+    const Eigen::Vector3i& t = mesh.triangles[i];
+    acc += 0.5 * (mesh.vertices[t[1]] - mesh.vertices[t[0]]).cross(mesh.vertices[t[2]] - mesh.vertices[t[0]]).norm();
+    cumulative_area_[i] = acc;
+  }
+  RAYGRASP_CHECK(acc > 0.0, "SurfaceSampler needs a mesh with area (validateMesh first)");
+}
+
+Eigen::Vector3d SurfaceSampler::sample(SplitMix64& rng, int* triangle) const {
+  const double x = rng.uniform() * cumulative_area_.back();
+  auto it = std::upper_bound(cumulative_area_.begin(), cumulative_area_.end(), x);
+  if (it == cumulative_area_.end()) --it;
+  const int ti = static_cast<int>(it - cumulative_area_.begin());
+  const Eigen::Vector3i& t = mesh_->triangles[ti];
+  // Uniform in the triangle: sqrt trick (Osada et al. 2002).
+  const double r1 = std::sqrt(rng.uniform()), r2 = rng.uniform();
+  if (triangle != nullptr) *triangle = ti;
+  return (1.0 - r1) * mesh_->vertices[t[0]] + r1 * (1.0 - r2) * mesh_->vertices[t[1]] +
+         r1 * r2 * mesh_->vertices[t[2]];
+}
+
+namespace {
+
+Eigen::Vector3d anyPerpendicular(const Eigen::Vector3d& a) {
+  const Eigen::Vector3d helper = std::abs(a.x()) < 0.9 ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitY();
+  return a.cross(helper).normalized();
+}
+
+// The finger ray from outside toward the centre along -d; contact = first (entering) surface point.
+bool contactFromOutside(const RayCaster& caster, const Eigen::Vector3d& c, const Eigen::Vector3d& d, double L,
+                        CandidateContacts* out, const char* name) {
+  RayHit h;
+  ++out->rays;
+  if (!caster.firstHit(c + L * d, -d, &h, 0.0, L)) {
+    out->failure = std::string(name) + " meets no surface before the centre";
+    return false;
+  }
+  if (!h.entering) {
+    out->failure = std::string(name) + " meets an inward-facing surface first";
+    return false;
+  }
+  out->p_W.push_back(h.point);
+  out->n_W.push_back(h.normal);
+  out->triangles.push_back(h.triangle);
+  return true;
+}
+
+}  // namespace
+
+CandidateContacts generateCandidate(const RayCaster& caster, const SurfaceSampler& sampler, int num_contacts,
+                                    double friction, SplitMix64& rng) {
+  RAYGRASP_CHECK(num_contacts >= 2 && num_contacts <= 4, "2..4 contacts");
+  RAYGRASP_CHECK(friction > 0.0, "friction > 0");
+  const TriangleMesh& mesh = caster.mesh();
+  CandidateContacts out;
+
+  // 1. Contact 1, area-uniform.
+  int t1 = -1;
+  const Eigen::Vector3d p1 = sampler.sample(rng, &t1);
+  const Eigen::Vector3i& tri = mesh.triangles[t1];
+  const Eigen::Vector3d n1 =
+      (mesh.vertices[tri[1]] - mesh.vertices[tri[0]]).cross(mesh.vertices[tri[2]] - mesh.vertices[tri[0]]).normalized();
+
+  // 2. Ray 2: -n1 tilted by |N(0, atan mu)|, capped below 90 deg so it still goes inward.
+  const double sigma = std::atan(friction);
+  const double tilt = std::min(std::abs(rng.normal()) * sigma, 85.0 * M_PI / 180.0);
+  const double azimuth = rng.uniform(0.0, 2.0 * M_PI);
+  const Eigen::Vector3d e1 = anyPerpendicular(n1), e2 = n1.cross(e1);
+  const Eigen::Vector3d d2 =
+      (std::cos(tilt) * (-n1) + std::sin(tilt) * (std::cos(azimuth) * e1 + std::sin(azimuth) * e2)).normalized();
+
+  // 3. Contact 2: an inside -> outside crossing of ray 2 (random among several).
+  Eigen::AlignedBox3d box;
+  for (const auto& v : mesh.vertices) box.extend(v);
+  const double diag = (box.max() - box.min()).norm();
+  ++out.rays;
+  std::vector<RayHit> hits = caster.allHits(p1, d2, 1e-9 * diag + 1e-12, 2.0 * diag);
+  hits.erase(std::remove_if(hits.begin(), hits.end(), [t1](const RayHit& h) { return h.entering || h.triangle == t1; }),
+             hits.end());
+  if (hits.empty()) {
+    out.failure = "ray 2 never leaves the object";
+    return out;
+  }
+  const RayHit& exit = hits[rng.index(static_cast<int>(hits.size()))];
+  out.p_W = {p1, exit.point};
+  out.n_W = {n1, exit.normal};
+  out.triangles = {t1, exit.triangle};
+
+  // 4. Centre and axis.
+  const Eigen::Vector3d c = 0.5 * (p1 + exit.point);
+  out.center_W = c;
+  const double gap = (p1 - exit.point).norm();
+  if (!(gap > 1e-9 * diag)) {
+    out.failure = "contacts 1 and 2 coincide";
+    return out;
+  }
+  if (num_contacts == 2) {
+    out.ok = true;
+    return out;
+  }
+  const Eigen::Vector3d a = (p1 - exit.point) / gap;
+  const Eigen::Vector3d b1 = anyPerpendicular(a), b2 = a.cross(b1);
+  const double psi = rng.uniform(0.0, 2.0 * M_PI);
+  auto around = [&](double azim) { return std::cos(azim) * b1 + std::sin(azim) * b2; };
+  const double L = 2.0 * diag;  // from well outside the object
+
+  // 5. Rays 5a / 5b and contacts 3 / 4.
+  if (num_contacts == 3) {
+    const double s = rng.uniform();
+    const double sign = rng.uniform() < 0.5 ? -1.0 : 1.0;
+    const double phi = M_PI / 2.0 + sign * s * (M_PI / 6.0);
+    const Eigen::Vector3d d3 = std::cos(phi) * a + std::sin(phi) * around(psi);
+    if (!contactFromOutside(caster, c, d3, L, &out, "ray 5a")) return out;
+  } else {
+    const double phi = rng.uniform(M_PI / 2.0, std::acos(-1.0 / 3.0));  // 90 .. 109.47 deg
+    const double sep = rng.uniform(2.0 * M_PI / 3.0, M_PI);            // 120 .. 180 deg
+    const Eigen::Vector3d d3 = std::cos(phi) * a + std::sin(phi) * around(psi);
+    const Eigen::Vector3d d4 = std::cos(phi) * a + std::sin(phi) * around(psi + sep);
+    if (!contactFromOutside(caster, c, d3, L, &out, "ray 5a")) return out;
+    if (!contactFromOutside(caster, c, d4, L, &out, "ray 5b")) return out;
+  }
+  out.ok = true;
+  return out;
+}
+
+}  // namespace raygrasp

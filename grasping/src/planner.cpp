@@ -1,0 +1,265 @@
+// The planner: candidates (§5) -> robust placement (§7) -> filters in order of cost (§6) ->
+// quality (§3-4) -> best of n. Candidates are independent (own seed, own result slot), so TBB
+// may run them in any order on any number of threads without changing the result.
+#include "raygrasp/grasping/planner.hpp"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <sstream>
+
+#include "raygrasp/geometry/error.hpp"
+#include "raygrasp/geometry/raycast.hpp"
+#include "raygrasp/grasping/candidates.hpp"
+#include "raygrasp/grasping/robust_contact.hpp"
+#include "raygrasp/hand/collision.hpp"
+#include "raygrasp/hand/occupancy.hpp"
+
+namespace raygrasp {
+
+namespace {
+using Clock = std::chrono::steady_clock;
+double seconds(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double>(b - a).count(); }
+
+struct CandidateRecord {
+  CandidateOutcome outcome = CandidateOutcome::GenerationFailed;
+  PlannedGrasp grasp;
+  double t_gen = 0, t_robust = 0, t_filter = 0, t_collision = 0, t_quality = 0;
+  long long rays = 0;
+};
+}  // namespace
+
+const char* candidateOutcomeName(CandidateOutcome o) {
+  switch (o) {
+    case CandidateOutcome::GenerationFailed: return "generation_failed";
+    case CandidateOutcome::Spread: return "spread";
+    case CandidateOutcome::Support: return "support";
+    case CandidateOutcome::Reach: return "reach";
+    case CandidateOutcome::Collision: return "collision";
+    case CandidateOutcome::NotForceClosure: return "not_force_closure";
+    case CandidateOutcome::Accepted: return "accepted";
+  }
+  return "unknown";
+}
+
+void PlannerOptions::validate() const {
+  auto fail = [](const std::string& m) { throw InputError("planner options: " + m); };
+  if (num_candidates < 1 || num_candidates > 10000000)
+    fail("candidates must be 1..10000000, found " + std::to_string(num_candidates));
+  if (threads < 0 || threads > 1024) fail("threads must be 0 (all cores) .. 1024, found " + std::to_string(threads));
+  if (!(friction > 0.0) || !std::isfinite(friction) || friction > 10.0)
+    fail("friction must be in (0, 10], found " + std::to_string(friction));
+  quality.validate();
+  if (support.mode == SupportMode::Plane && (!support.n_W.allFinite() || !(support.n_W.norm() > 0.0) ||
+                                             !std::isfinite(support.d)))
+    fail("support plane needs a finite non-zero normal and finite offset");
+  if (!std::isfinite(support_clearance_m)) fail("support clearance must be finite");
+  // Robustness is reported even without placement, so these always matter.
+  if (!std::isfinite(robust_radius_m) || !std::isfinite(robust_height_m))
+    fail("robust radius / height must be finite");
+  if (robust_rays < 3 || robust_rays > 256) fail("robust rays must be 3..256, found " + std::to_string(robust_rays));
+  if (!(torque_scale <= 0.0) && !std::isfinite(torque_scale)) fail("torque scale must be finite");
+}
+
+std::string PlanResult::summary() const {
+  std::ostringstream os;
+  os << stats.candidates << " candidates: " << stats.accepted << " accepted, rejected " << stats.generation_failed
+     << " generation, " << stats.spread << " spread, " << stats.support << " support, " << stats.reach << " reach, "
+     << stats.collision << " collision, " << stats.not_force_closure << " not force-closure";
+  if (!grasps.empty()) os << "; best " << grasps.front().quality.value;
+  os << " (" << stats.total_wall_s * 1e3 << " ms)";
+  return os.str();
+}
+
+PlanResult planGrasps(const TriangleMesh& mesh_W, const HandModel& hand, const PlannerOptions& options) {
+  const Clock::time_point t_start = Clock::now();
+  options.validate();
+  validateMesh(mesh_W, "planner mesh");
+  if (!options.completed_triangles.empty() && options.completed_triangles.size() != mesh_W.triangles.size()) {
+    std::ostringstream os;
+    os << "planner options: completed_triangles has " << options.completed_triangles.size() << " flags for "
+       << mesh_W.triangles.size() << " triangles (expected one per triangle or none)";
+    throw InputError(os.str());
+  }
+  const int k = hand.numFingers();
+  RAYGRASP_CHECK(k >= 2 && k <= 4, "hand with 2..4 fingers");
+
+  PlanResult result;
+  result.mesh_properties = computeMassProperties(mesh_W);
+  const MeshProperties& props = result.mesh_properties;
+  result.torque_origin = options.torque_origin.allFinite() ? options.torque_origin : props.center_of_mass;
+  result.torque_scale = options.torque_scale > 0.0 ? options.torque_scale
+                                                   : (props.max_radius_m > 0.0 ? 1.0 / props.max_radius_m : 1.0);
+  switch (options.support.mode) {
+    case SupportMode::Auto:
+      result.has_support = true;
+      result.support_n_W = Eigen::Vector3d::UnitZ();
+      result.support_d = props.bbox_min.z();  // z-up meshes rest on their lowest point
+      break;
+    case SupportMode::Plane: {
+      const double len = options.support.n_W.norm();
+      result.has_support = true;
+      result.support_n_W = options.support.n_W / len;
+      result.support_d = options.support.d / len;
+      break;
+    }
+    case SupportMode::None: break;
+  }
+  const double pad = hand.padRadius_m();
+  const double clearance = options.support_clearance_m >= 0.0 ? options.support_clearance_m : pad;
+  RobustnessOptions robust;
+  robust.radius_m = options.robust_radius_m > 0.0 ? options.robust_radius_m : pad;
+  robust.height_m = options.robust_height_m > 0.0 ? options.robust_height_m : pad;
+  robust.rays = options.robust_rays;
+  robust.validate();
+
+  const RayCaster caster(mesh_W);
+  const SurfaceSampler sampler(caster.mesh());
+  CollisionWorld world;
+  if (options.check_collision) {
+    world.setObject(mesh_W);
+    if (result.has_support) world.addSupportPlane(result.support_n_W, result.support_d);
+    if (options.occupancy != nullptr) world.addOccupancy(*options.occupancy, options.unknown_as_occupied);
+  }
+  const double setup_s = seconds(t_start, Clock::now());
+
+  const int n = options.num_candidates;
+  std::vector<CandidateRecord> records(n);
+  auto runOne = [&](int i) {
+    CandidateRecord& rec = records[i];
+    SplitMix64 rng(candidateSeed(options.seed, static_cast<std::uint64_t>(i)));
+    Clock::time_point t0 = Clock::now();
+    const CandidateContacts cand = generateCandidate(caster, sampler, k, options.friction, rng);
+    rec.rays += cand.rays;
+    Clock::time_point t1 = Clock::now();
+    rec.t_gen = seconds(t0, t1);
+    if (!cand.ok) return;  // GenerationFailed
+
+    PlannedGrasp& g = rec.grasp;
+    g.candidate = i;
+    g.grasp.friction = options.friction;
+    g.grasp.torque_origin = result.torque_origin;
+    g.grasp.torque_scale = result.torque_scale;
+    for (int c = 0; c < k; ++c) {
+      PlacedContact pc;
+      if (options.robust_placement) {
+        pc = placeRobustly(caster, cand.p_W[c], cand.n_W[c], cand.triangles[c], robust);
+      } else {
+        const RobustnessProbe probe = probeRobustness(caster, cand.p_W[c], cand.n_W[c], robust);
+        pc.p_W = cand.p_W[c];
+        pc.n_W = cand.n_W[c];
+        pc.triangle = cand.triangles[c];
+        pc.robustness = probe.robustness;
+        pc.rays = probe.rays;
+      }
+      rec.rays += pc.rays;
+      Contact contact;
+      contact.position = pc.p_W;
+      contact.normal = pc.n_W;
+      g.grasp.contacts.push_back(contact);
+      PlannedContact meta;
+      meta.triangle = pc.triangle;
+      meta.robustness = pc.robustness;
+      meta.moved = pc.moved;
+      meta.completed = !options.completed_triangles.empty() && options.completed_triangles[pc.triangle] != 0;
+      g.contacts.push_back(meta);
+    }
+    Clock::time_point t2 = Clock::now();
+    rec.t_robust = seconds(t1, t2);
+
+    // §6 filters, cheapest first.
+    std::vector<FingertipTarget> targets(k);
+    for (int c = 0; c < k; ++c) {
+      targets[c].p_W = g.grasp.contacts[c].position;
+      targets[c].n_W = g.grasp.contacts[c].normal;
+    }
+    const bool spread_ok = spreadFeasible(hand, targets);
+    bool support_ok = true;
+    if (spread_ok && result.has_support)
+      for (const auto& t : targets)
+        if (result.support_n_W.dot(t.p_W) - result.support_d < clearance) support_ok = false;
+    Clock::time_point t3 = Clock::now();
+    rec.t_filter = seconds(t2, t3);
+    if (!spread_ok) { rec.outcome = CandidateOutcome::Spread; return; }
+    if (!support_ok) { rec.outcome = CandidateOutcome::Support; return; }
+
+    if (options.check_collision) {
+      const HandPose pose = poseFromContacts(hand, targets);
+      if (!pose.reachable) {
+        rec.t_collision = seconds(t3, Clock::now());
+        rec.outcome = CandidateOutcome::Reach;
+        return;
+      }
+      g.X_WH = pose.X_WH;
+      g.joint_angles = pose.joint_angles;
+      const CollisionResult col = world.check(hand, pose);
+      rec.t_collision = seconds(t3, Clock::now());
+      if (col.collision) { rec.outcome = CandidateOutcome::Collision; return; }
+    }
+    Clock::time_point t4 = Clock::now();
+    g.quality = evaluateQuality(g.grasp, options.measure, options.quality);
+    rec.t_quality = seconds(t4, Clock::now());
+    rec.outcome = g.quality.force_closure ? CandidateOutcome::Accepted : CandidateOutcome::NotForceClosure;
+  };
+
+  const Clock::time_point t_loop = Clock::now();
+  const int threads = options.threads > 0 ? options.threads : tbb::this_task_arena::max_concurrency();
+  if (threads == 1) {
+    for (int i = 0; i < n; ++i) runOne(i);
+  } else {
+    tbb::task_arena arena(threads);
+    arena.execute([&] {
+      tbb::parallel_for(tbb::blocked_range<int>(0, n, 1), [&](const tbb::blocked_range<int>& r) {
+        for (int i = r.begin(); i != r.end(); ++i) runOne(i);
+      });
+    });
+  }
+  const Clock::time_point t_end = Clock::now();
+
+  PlannerStats& st = result.stats;
+  st.candidates = n;
+  result.outcomes.resize(n);
+  result.candidate_quality.assign(n, 0.0);
+  std::vector<int> accepted;
+  for (int i = 0; i < n; ++i) {
+    const CandidateRecord& rec = records[i];
+    result.outcomes[i] = rec.outcome;
+    st.generation_s += rec.t_gen;
+    st.robust_s += rec.t_robust;
+    st.filter_s += rec.t_filter;
+    st.collision_s += rec.t_collision;
+    st.quality_s += rec.t_quality;
+    st.rays_cast += rec.rays;
+    switch (rec.outcome) {
+      case CandidateOutcome::GenerationFailed: ++st.generation_failed; break;
+      case CandidateOutcome::Spread: ++st.spread; break;
+      case CandidateOutcome::Support: ++st.support; break;
+      case CandidateOutcome::Reach: ++st.reach; break;
+      case CandidateOutcome::Collision: ++st.collision; break;
+      case CandidateOutcome::NotForceClosure: ++st.not_force_closure; break;
+      case CandidateOutcome::Accepted:
+        ++st.accepted;
+        result.candidate_quality[i] = rec.grasp.quality.value;
+        accepted.push_back(i);
+        break;
+    }
+  }
+  std::stable_sort(accepted.begin(), accepted.end(), [&](int a, int b) {
+    return records[a].grasp.quality.value > records[b].grasp.quality.value;
+  });
+  const std::size_t keep = options.max_grasps > 0 ? std::min<std::size_t>(accepted.size(), options.max_grasps)
+                                                  : accepted.size();
+  result.grasps.reserve(keep);
+  for (std::size_t j = 0; j < keep; ++j) result.grasps.push_back(std::move(records[accepted[j]].grasp));
+  st.setup_s = setup_s;
+  st.loop_wall_s = seconds(t_loop, t_end);
+  st.total_wall_s = seconds(t_start, Clock::now());
+  return result;
+}
+
+}  // namespace raygrasp
