@@ -1,0 +1,211 @@
+// The mesh -> grasps flow shared by `raygrasp plan`, `raygrasp run` and `raygrasp experiment`.
+#include "raygrasp/pipelines/plan_flow.hpp"
+
+#include <CLI/CLI.hpp>
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <sstream>
+
+#include "raygrasp/geometry/atomic_file.hpp"
+#include "raygrasp/geometry/error.hpp"
+#include "raygrasp/hand/collision.hpp"
+#include "raygrasp/hand/hand_model.hpp"
+#include "raygrasp/pipelines/json_io.hpp"
+#include "raygrasp/pipelines/render.hpp"
+
+namespace raygrasp {
+
+namespace {
+std::string lower(std::string s) {
+  for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return s;
+}
+nlohmann::json vec(const Eigen::Vector3d& v) { return nlohmann::json::array({v.x(), v.y(), v.z()}); }
+}  // namespace
+
+void PlanFlowOptions::setMeasure(const std::string& name) {
+  const std::string m = lower(name);
+  if (m == "q1") planner.measure = Measure::Q1;
+  else if (m == "q2") planner.measure = Measure::Q2;
+  else throw InputError("--measure: expected q1 or q2, found '" + name + "'");
+}
+
+void PlanFlowOptions::setSupport(const std::string& spec) {
+  const std::string s = lower(spec);
+  if (s == "auto") { planner.support.mode = SupportMode::Auto; return; }
+  if (s == "none") { planner.support.mode = SupportMode::None; return; }
+  std::istringstream is(spec);
+  double a, b, c, d;
+  std::string rest;
+  if (!(is >> a >> b >> c >> d) || (is >> rest) || !std::isfinite(a) || !std::isfinite(b) || !std::isfinite(c) ||
+      !std::isfinite(d) || !(Eigen::Vector3d(a, b, c).norm() > 0.0))
+    throw InputError("--support: expected auto, none or \"a b c d\" (plane a x + b y + c z + d = 0, (a,b,c) "
+                     "non-zero, pointing up), found '" + spec + "'");
+  const double len = Eigen::Vector3d(a, b, c).norm();
+  planner.support.mode = SupportMode::Plane;
+  planner.support.n_W = Eigen::Vector3d(a, b, c) / len;
+  planner.support.d = -d / len;  // n.x = d form
+}
+
+nlohmann::json planResultToJson(const PlanResult& r, const std::string& mesh_name, const std::string& hand_name,
+                                const PlannerOptions& o) {
+  using nlohmann::json;
+  json out;
+  out["mesh"] = mesh_name;
+  out["hand"] = hand_name;
+  out["measure"] = measureName(o.measure);
+  out["seed"] = o.seed;
+  out["friction"] = o.friction;
+  out["torque_origin"] = vec(r.torque_origin);
+  out["torque_scale"] = r.torque_scale;
+  const MeshProperties& p = r.mesh_properties;
+  out["mesh_properties"] = {{"closed", p.closed},         {"area_m2", p.area_m2},
+                            {"volume_m3", p.volume_m3},   {"center_of_mass", vec(p.center_of_mass)},
+                            {"bbox_min", vec(p.bbox_min)}, {"bbox_max", vec(p.bbox_max)},
+                            {"max_radius_m", p.max_radius_m}};
+  if (r.has_support)
+    out["support"] = {{"mode", o.support.mode == SupportMode::Auto ? "auto" : "plane"},
+                      {"normal", vec(r.support_n_W)},
+                      {"d", r.support_d}};
+  else
+    out["support"] = {{"mode", "none"}};
+  json grasps = json::array();
+  for (const PlannedGrasp& g : r.grasps) {
+    json jg = graspToJson(g.grasp);
+    json q = qualityToJson(g.quality);
+    q["measure"] = measureName(o.measure);
+    jg["quality"] = q;
+    json rob = json::array(), comp = json::array(), moved = json::array(), tris = json::array();
+    for (const PlannedContact& c : g.contacts) {
+      rob.push_back(c.robustness);
+      comp.push_back(c.completed);
+      moved.push_back(c.moved);
+      tris.push_back(c.triangle);
+    }
+    // Per contact, also inside each contact object, so either layout can be read.
+    for (std::size_t i = 0; i < g.contacts.size() && i < jg["contacts"].size(); ++i) {
+      jg["contacts"][i]["robustness"] = g.contacts[i].robustness;
+      jg["contacts"][i]["completed"] = g.contacts[i].completed;
+    }
+    jg["robustness"] = rob;
+    jg["completed"] = comp;
+    jg["moved"] = moved;
+    jg["triangles"] = tris;
+    json X = json::array();
+    for (int i = 0; i < 4; ++i) {
+      json row = json::array();
+      for (int j = 0; j < 4; ++j) row.push_back(g.X_WH.matrix()(i, j));
+      X.push_back(row);
+    }
+    jg["X_WH"] = X;
+    json ja = json::array();
+    for (const Eigen::VectorXd& q_f : g.joint_angles) ja.push_back(std::vector<double>(q_f.data(), q_f.data() + q_f.size()));
+    jg["joint_angles"] = ja;
+    jg["candidate"] = g.candidate;
+    grasps.push_back(jg);
+  }
+  out["grasps"] = grasps;
+  const PlannerStats& s = r.stats;
+  out["stats"] = {{"candidates", s.candidates},
+                  {"accepted", s.accepted},
+                  {"rejected",
+                   {{"generation_failed", s.generation_failed},
+                    {"spread", s.spread},
+                    {"support", s.support},
+                    {"reach", s.reach},
+                    {"collision", s.collision},
+                    {"not_force_closure", s.not_force_closure}}},
+                  {"rays_cast", s.rays_cast}};
+  out["timing"] = {{"threads", o.threads},
+                   {"setup_s", s.setup_s},
+                   {"generation_s", s.generation_s},
+                   {"robust_placement_s", s.robust_s},
+                   {"filters_s", s.filter_s},
+                   {"collision_s", s.collision_s},
+                   {"quality_s", s.quality_s},
+                   {"candidates_wall_s", s.loop_wall_s},
+                   {"total_wall_s", s.total_wall_s}};
+  return out;
+}
+
+PlanFlowResult runPlanFlowOnMesh(const TriangleMesh& mesh_W, const std::string& mesh_name,
+                                 const PlanFlowOptions& options) {
+  options.planner.validate();
+  const HandModel hand = HandModel::load(options.hand);
+  const PlanResult plan = planGrasps(mesh_W, hand, options.planner);
+  PlanFlowResult res;
+  res.output = planResultToJson(plan, mesh_name, hand.name(), options.planner);
+  if (plan.grasps.empty()) {
+    res.exit_status = 1;
+    res.reason = "no grasp found on " + mesh_name + ": " + plan.summary();
+  }
+  if (!options.out_path.empty()) writeFileAtomic(options.out_path, res.output.dump(2) + "\n");
+  if (!options.render_path.empty()) {
+    std::vector<RenderGrasp> pictures;
+    for (std::size_t i = 0; i < plan.grasps.size() && i < 3; ++i) {
+      const PlannedGrasp& g = plan.grasps[i];
+      RenderGrasp rg;
+      for (std::size_t c = 0; c < g.grasp.contacts.size(); ++c)
+        rg.contacts.push_back({g.grasp.contacts[c].position, g.grasp.contacts[c].normal, g.contacts[c].completed});
+      rg.friction = g.grasp.friction;
+      rg.quality = g.quality.value;
+      rg.label = i == 0 ? "best" : "#" + std::to_string(i + 1);
+      if (!g.joint_angles.empty()) {
+        HandPose pose;
+        pose.reachable = true;
+        pose.X_WH = g.X_WH;
+        pose.joint_angles = g.joint_angles;
+        rg.hand_W = posedHandMesh(hand, pose);
+      }
+      pictures.push_back(std::move(rg));
+    }
+    RenderOptions ro;
+    ro.title = mesh_name + "  (" + hand.name() + ", " + measureName(options.planner.measure) + ")";
+    renderGraspPng(options.render_path, mesh_W, pictures, ro);
+  }
+  return res;
+}
+
+PlanFlowResult runPlanFlow(const std::string& mesh_path, const PlanFlowOptions& options) {
+  const TriangleMesh mesh = loadMesh(mesh_path);
+  return runPlanFlowOnMesh(mesh, mesh_path, options);
+}
+
+void addPlanFlowOptions(CLI::App& app, PlanFlowOptions& o) {
+  app.add_option("--hand", o.hand, "hand: built-in name (dlr4, three_finger, parallel_jaw) or a hand YAML file")
+      ->capture_default_str();
+  app.add_option("--candidates", o.planner.num_candidates, "number of grasp candidates n (best of n)")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 10000000));
+  app.add_option("--seed", o.planner.seed, "random seed; the result depends only on it, never on --threads")
+      ->capture_default_str();
+  app.add_option("--threads", o.planner.threads, "worker threads (0 = all cores)")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 1024));
+  app.add_option_function<std::string>(
+         "--measure", [&o](const std::string& s) { o.setMeasure(s); },
+         "grasp quality: q1 (sum of normal forces <= 1, default) or q2 (each normal force <= 1)")
+      ->default_str("q1");
+  app.add_option("--friction", o.planner.friction, "Coulomb friction coefficient mu")
+      ->capture_default_str()
+      ->check(CLI::Range(1e-6, 10.0));
+  app.add_option_function<std::string>(
+         "--support", [&o](const std::string& s) { o.setSupport(s); },
+         "supporting surface: auto (the mesh's lowest z, normal +z), none, or \"a b c d\" (plane "
+         "ax+by+cz+d=0, normal (a,b,c) pointing up); contacts within the pad radius of it are rejected")
+      ->default_str("auto");
+  app.add_flag_callback("--no-robust", [&o] { o.planner.robust_placement = false; },
+                        "do not move contacts toward smoother surface (robustness is still reported)");
+  app.add_option("--robust-radius", o.planner.robust_radius_m,
+                 "robust placement circle radius r in metres (default: the hand's pad radius)");
+  app.add_option("--robust-height", o.planner.robust_height_m,
+                 "robust placement circle height h in metres (default: the hand's pad radius)");
+  app.add_option("--max-grasps", o.planner.max_grasps, "grasps kept in the output, best first (0 = all)")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 10000000));
+  app.add_flag_callback("--no-collision", [&o] { o.planner.check_collision = false; },
+                        "skip hand pose and collision filters (contacts only)");
+}
+
+}  // namespace raygrasp
