@@ -13,7 +13,7 @@ struct PlotSeries {
   std::vector<double> x, y;
   bool scatter = false;  ///< points instead of a polyline
   /// Optional symmetric error bars (e.g. one standard deviation): empty, or one per point, >= 0.
-  std::vector<double> y_err;
+  std::vector<double> y_err = {};
 };
 
 struct PlotOptions {
