@@ -1,11 +1,62 @@
-// raygrasp scan: PLACEHOLDER registration until the owning issue lands its implementation.
+// raygrasp scan: scan -> segmented objects -> partial mesh + occupancy + completion -> grasps
+// (pipelines/scan_flow.hpp).
+#include <unistd.h>
+
+#include <iostream>
+#include <memory>
+
 #include "commands.hpp"
 #include "raygrasp/geometry/error.hpp"
+#include "raygrasp/pipelines/scan_flow.hpp"
 
 namespace raygrasp::cli {
+
 void addScanCommand(CLI::App& app, Action& action) {
-  auto* sub = app.add_subcommand("scan", "(not built yet)");
-  sub->allow_extras();
-  sub->callback([&action] { action = [] () -> int { throw InputError("'scan' is not implemented yet"); }; });
+  auto* sub = app.add_subcommand(
+      "scan",
+      "Plan grasps for every object on a table in a depth scan: supporting plane and object segmentation, a partial "
+      "mesh per object, an OctoMap of the scene (occupied/free/unknown), mirror-symmetry completion of the unseen "
+      "back, then the planner (table and unknown space as obstacles). Writes DIR/summary.json, "
+      "DIR/objects/<id>/{partial.ply,completed.ply,grasps.json} and DIR/scene.png (scan frame). Exit 1 if no "
+      "object or no grasp is found.");
+  auto scan = std::make_shared<std::string>();
+  auto out = std::make_shared<std::string>();
+  auto opt = std::make_shared<ScanFlowOptions>();
+  opt->threads = 0;
+  sub->add_option("SCAN", *scan, "organized or unorganized PCD (ascii/binary/binary_compressed), or a 16-bit depth PNG in mm")
+      ->required();
+  sub->add_option("--intrinsics", opt->intrinsics_path, "camera intrinsics for a depth PNG: fx fy cx cy (YAML or JSON)");
+  sub->add_option("--hand", opt->hand, "built-in hand (dlr4, three_finger, parallel_jaw) or a hand YAML file")
+      ->capture_default_str();
+  sub->add_option("--candidates", opt->candidates, "grasp candidates per object")->capture_default_str();
+  sub->add_option("--seed", opt->seed, "planner seed (object k uses seed + k)")->capture_default_str();
+  sub->add_option("--threads", opt->threads, "planner threads (0 = all cores; never changes the result)")
+      ->capture_default_str();
+  sub->add_option("--max-grasps", opt->max_grasps_per_object, "grasps kept per object (best first)")->capture_default_str();
+  sub->add_option("--resolution", opt->occupancy_resolution_m, "occupancy cell size near the objects (m)")
+      ->capture_default_str();
+  sub->add_flag("!--no-completion", opt->completion, "plan on the partial mesh alone (no symmetry completion)");
+  sub->add_flag("!--no-picture", opt->write_picture, "do not write DIR/scene.png");
+  sub->add_option("--max-range", opt->segmentation.max_range_m, "workspace: farthest point from the sensor (m)")
+      ->capture_default_str();
+  sub->add_option("--min-range", opt->segmentation.min_range_m, "workspace: nearest point from the sensor (m)")
+      ->capture_default_str();
+  sub->add_option("--cluster-tolerance", opt->segmentation.cluster_tolerance_m,
+                  "neighbour distance within one object (m)")
+      ->capture_default_str();
+  sub->add_option("--min-object-points", opt->segmentation.min_object_points, "smallest object (points)")
+      ->capture_default_str();
+  sub->add_option("--max-object-points", opt->segmentation.max_object_points, "largest object (points)")
+      ->capture_default_str();
+  sub->add_option("--out", *out, "output folder")->required();
+  sub->callback([&action, scan, out, opt] {
+    action = [scan, out, opt]() -> int {
+      opt->progress = isatty(STDERR_FILENO) != 0;
+      const ScanFlowResult r = runScanFlow(*scan, *opt, *out);
+      if (r.exit_status != 0) std::cerr << "raygrasp scan: " << r.reason << "\n";
+      return r.exit_status;
+    };
+  });
 }
+
 }  // namespace raygrasp::cli

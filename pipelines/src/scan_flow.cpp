@@ -1,0 +1,286 @@
+// The scan -> objects -> grasps flow (scan_flow.hpp).
+#include "raygrasp/pipelines/scan_flow.hpp"
+
+#include <chrono>
+#include <filesystem>
+#include <iostream>
+
+#include "raygrasp/geometry/atomic_file.hpp"
+#include "raygrasp/geometry/error.hpp"
+#include "raygrasp/geometry/mesh.hpp"
+#include "raygrasp/grasping/planner.hpp"
+#include "raygrasp/hand/collision.hpp"
+#include "raygrasp/hand/hand_model.hpp"
+#include "raygrasp/hand/occupancy.hpp"
+#include "raygrasp/perception/camera.hpp"
+#include "raygrasp/perception/scan_io.hpp"
+#include "raygrasp/perception/segmentation.hpp"
+#include "raygrasp/pipelines/plan_flow.hpp"
+#include "raygrasp/pipelines/render.hpp"
+#include "raygrasp/reconstruction/completion.hpp"
+#include "raygrasp/reconstruction/partial_mesh.hpp"
+#include "raygrasp/reconstruction/scene_occupancy.hpp"
+
+namespace raygrasp {
+namespace {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+double seconds(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double>(b - a).count(); }
+
+nlohmann::json vec(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
+
+nlohmann::json boxJson(const Eigen::AlignedBox3d& b) { return {{"min", vec(b.min())}, {"max", vec(b.max())}}; }
+
+Eigen::AlignedBox3d dilate(Eigen::AlignedBox3d b, double m) {
+  b.min().array() -= m;
+  b.max().array() += m;
+  return b;
+}
+
+}  // namespace
+
+void ScanFlowOptions::validate() const {
+  if (candidates < 1) throw InputError("--candidates must be >= 1, found " + std::to_string(candidates));
+  if (threads < 0) throw InputError("--threads must be >= 0, found " + std::to_string(threads));
+  if (max_grasps_per_object < 1) throw InputError("max grasps per object must be >= 1");
+  if (!(unknown_margin_m >= 0)) throw InputError("unknown margin must be >= 0 m");
+  if (!(occupancy_margin_m >= 0)) throw InputError("occupancy margin must be >= 0 m");
+  segmentation.validate();
+  meshing.validate();
+  completion_options.validate();
+  SceneOccupancyOptions o;
+  o.resolution_m = occupancy_resolution_m;
+  o.validate();
+}
+
+ScanFlowResult runScanFlow(const std::string& scan_path, const ScanFlowOptions& options, const std::string& out_dir) {
+  options.validate();
+  const auto t_start = Clock::now();
+  auto progress = [&](const std::string& line) {
+    if (options.progress) std::cerr << "raygrasp scan: " << line << "\n";
+  };
+  ScanFlowResult result;
+  nlohmann::json& summary = result.summary;
+  nlohmann::json timing;
+
+  // Inputs first: nothing is written for a broken scan, hand or options.
+  const HandModel hand = HandModel::load(options.hand);
+  CameraIntrinsics camera;
+  bool has_camera = false;
+  const bool is_png = scan_path.size() >= 4 && (scan_path.substr(scan_path.size() - 4) == ".png" ||
+                                                 scan_path.substr(scan_path.size() - 4) == ".PNG");
+  PointCloud scan;
+  if (is_png) {
+    if (options.intrinsics_path.empty())
+      throw InputError(scan_path + ": a depth PNG needs --intrinsics FILE (fx fy cx cy, YAML or JSON)");
+    camera = loadIntrinsics(options.intrinsics_path);
+    scan = loadDepthPng(scan_path, camera);
+    camera.width = scan.width;
+    camera.height = scan.height;
+    has_camera = true;
+  } else {
+    scan = loadScan(scan_path, options.intrinsics_path);
+    if (scan.organized()) has_camera = estimateIntrinsics(scan, &camera);
+  }
+  auto t = Clock::now();
+  timing["load_s"] = seconds(t_start, t);
+  progress("loaded " + std::to_string(scan.width) + "x" + std::to_string(scan.height) + " points");
+
+  std::error_code ec;
+  fs::create_directories(out_dir, ec);
+  if (ec || !fs::is_directory(out_dir)) throw InputError(out_dir + ": cannot create the output folder (" + ec.message() + ")");
+
+  auto t0 = Clock::now();
+  const SceneSegmentation seg = segmentScene(scan, options.segmentation);
+  t = Clock::now();
+  timing["segment_s"] = seconds(t0, t);
+  progress("segmented: " + std::to_string(seg.objects.size()) + " object(s)");
+
+  summary["scan"] = scan_path;
+  summary["hand"] = hand.name();
+  summary["candidates"] = options.candidates;
+  summary["seed"] = options.seed;
+  summary["frame"] = "scan";
+  summary["width"] = scan.width;
+  summary["height"] = scan.height;
+  summary["finite_points"] = seg.finite_points;
+  summary["sensor_origin"] = vec(scan.sensor_origin);
+  if (has_camera)
+    summary["camera"] = {{"fx", camera.fx}, {"fy", camera.fy}, {"cx", camera.cx}, {"cy", camera.cy}};
+  if (seg.plane_found)
+    summary["support_plane"] = {{"normal", vec(seg.plane.normal)}, {"d", seg.plane.d}, {"inliers", seg.plane.inliers},
+                                {"equation", "normal . x + d = 0, normal up (toward the sensor)"}};
+  else
+    summary["support_plane"] = nullptr;
+  summary["objects"] = nlohmann::json::array();
+
+  auto finish = [&](int status, const std::string& reason) {
+    result.exit_status = status;
+    result.reason = reason;
+    summary["status"] = status == 0 ? "ok" : "nothing found";
+    if (!reason.empty()) summary["reason"] = reason;
+    timing["total_s"] = seconds(t_start, Clock::now());
+    summary["timing"] = timing;
+    writeFileAtomic((fs::path(out_dir) / "summary.json").string(), summary.dump(2) + "\n");
+    return result;
+  };
+  if (!seg.plane_found) return finish(1, "no supporting plane found: " + seg.note);
+  if (seg.objects.empty()) return finish(1, "no object found on the supporting plane: " + seg.note);
+
+  // Scene occupancy around all objects (bounded work: only points in that region are inserted).
+  t0 = Clock::now();
+  Eigen::AlignedBox3d region;
+  region.setEmpty();
+  for (const auto& o : seg.objects) region.extend(o.bbox);
+  region = dilate(region, options.occupancy_margin_m);
+  SceneOccupancyOptions occ_opt;
+  occ_opt.resolution_m = options.occupancy_resolution_m;
+  const OccupancyMap occupancy = buildSceneOccupancy(seg.cloud, region, occ_opt);
+  t = Clock::now();
+  timing["occupancy_s"] = seconds(t0, t);
+  progress("occupancy map built");
+
+  double mesh_s = 0, completion_s = 0, plan_s = 0, write_s = 0;
+  int objects_with_grasps = 0;
+  std::vector<TriangleMesh> object_meshes;
+  std::vector<RenderGrasp> best_grasps;
+  PlanFlowOptions flow;  // for the JSON layout of `raygrasp plan`
+  flow.hand = options.hand;
+  for (const SegmentedObject& obj : seg.objects) {
+    nlohmann::json oj;
+    oj["id"] = obj.id;
+    oj["points"] = obj.indices.size();
+    oj["bbox"] = boxJson(obj.bbox);
+    oj["centroid"] = vec(obj.centroid);
+    const fs::path odir = fs::path(out_dir) / "objects" / std::to_string(obj.id);
+
+    t0 = Clock::now();
+    const TriangleMesh partial = buildPartialMesh(obj.cloud, options.meshing);
+    t = Clock::now();
+    mesh_s += seconds(t0, t);
+    oj["partial_triangles"] = partial.triangles.size();
+    if (partial.triangles.empty()) {
+      oj["grasps"] = nlohmann::json::array();
+      oj["reason"] = "no partial mesh (too few connected points)";
+      summary["objects"].push_back(oj);
+      continue;
+    }
+
+    t0 = Clock::now();
+    CompletionResult completion;
+    if (options.completion) {
+      std::vector<Eigen::Vector3f> pts;
+      pts.reserve(obj.indices.size());
+      for (int i : obj.indices) pts.push_back(seg.cloud.points[i]);
+      CompletionEvidence ev;
+      ev.scan = scan.organized() ? &seg.cloud : nullptr;
+      ev.camera = camera;
+      ev.has_camera = has_camera && scan.organized();
+      ev.occupancy = &occupancy;
+      completion = completeBySymmetry(partial, pts, seg.plane, scan.sensor_origin, ev, options.completion_options);
+    } else {
+      completion.mesh = partial;
+      completion.completed_triangles.assign(partial.triangles.size(), 0);
+      completion.reason = "completion disabled";
+    }
+    t = Clock::now();
+    completion_s += seconds(t0, t);
+    nlohmann::json cj;
+    cj["completed"] = completion.completed;
+    if (completion.completed) {
+      cj["plane_point"] = vec(completion.plane_point);
+      cj["plane_normal"] = vec(completion.plane_normal);
+    } else {
+      cj["reason"] = completion.reason;
+    }
+    cj["violation"] = completion.violation;
+    cj["hypotheses"] = completion.hypotheses;
+    oj["completion"] = cj;
+
+    // Plan on the completed model: the table is an obstacle, unknown space near the object is
+    // occupied, contacts on the mirrored part are flagged.
+    t0 = Clock::now();
+    PlannerOptions& po = flow.planner;
+    po = PlannerOptions{};
+    po.num_candidates = options.candidates;
+    po.seed = options.seed + static_cast<std::uint64_t>(obj.id);
+    po.threads = options.threads;
+    po.support.mode = SupportMode::Plane;
+    po.support.n_W = seg.plane.normal;
+    po.support.d = -seg.plane.d;
+    po.occupancy = &occupancy;
+    po.unknown_as_occupied = dilate(obj.bbox, options.unknown_margin_m);
+    po.completed_triangles = completion.completed_triangles;
+    po.max_grasps = options.max_grasps_per_object;
+    const PlanResult plan = planGrasps(completion.mesh, hand, po);
+    t = Clock::now();
+    plan_s += seconds(t0, t);
+    nlohmann::json pj = planResultToJson(plan, "object " + std::to_string(obj.id), hand.name(), po);
+    pj.erase("timing");
+    oj["grasps"] = pj.contains("grasps") ? pj["grasps"] : nlohmann::json::array();
+    if (pj.contains("stats")) oj["stats"] = pj["stats"];
+    oj["planner_wall_s"] = plan.stats.total_wall_s;
+    if (plan.grasps.empty()) oj["reason"] = "no force-closure, reachable, collision-free grasp among the candidates";
+    else ++objects_with_grasps;
+
+    t0 = Clock::now();
+    if (options.write_meshes) {
+      fs::create_directories(odir, ec);
+      if (ec) throw InputError(odir.string() + ": cannot create the object folder (" + ec.message() + ")");
+      writePly((odir / "partial.ply").string(), partial);
+      std::vector<Eigen::Vector3f> colours(completion.mesh.vertices.size(), Eigen::Vector3f(0.75f, 0.75f, 0.75f));
+      for (std::size_t i = partial.vertices.size(); i < colours.size(); ++i) colours[i] = Eigen::Vector3f(0.95f, 0.6f, 0.2f);
+      writePly((odir / "completed.ply").string(), completion.mesh, colours);
+      pj["object"] = obj.id;
+      pj["completion"] = cj;
+      writeFileAtomic((odir / "grasps.json").string(), pj.dump(2) + "\n");
+    }
+    write_s += seconds(t0, Clock::now());
+
+    object_meshes.push_back(completion.mesh);
+    if (!plan.grasps.empty()) {
+      const PlannedGrasp& g = plan.grasps.front();
+      RenderGrasp rg;
+      rg.friction = g.grasp.friction;
+      rg.quality = g.quality.value;
+      rg.label = "object " + std::to_string(obj.id);
+      for (std::size_t c = 0; c < g.grasp.contacts.size(); ++c) {
+        RenderContact rc;
+        rc.p_W = g.grasp.contacts[c].position;
+        rc.n_W = g.grasp.contacts[c].normal;
+        rc.completed = c < g.contacts.size() && g.contacts[c].completed;
+        rg.contacts.push_back(rc);
+      }
+      HandPose pose;
+      pose.reachable = true;
+      pose.X_WH = g.X_WH;
+      pose.joint_angles = g.joint_angles;
+      rg.hand_W = posedHandMesh(hand, pose);
+      best_grasps.push_back(std::move(rg));
+    }
+    summary["objects"].push_back(oj);
+    progress("object " + std::to_string(obj.id) + ": " + std::to_string(plan.grasps.size()) + " grasp(s)");
+  }
+  timing["mesh_s"] = mesh_s;
+  timing["completion_s"] = completion_s;
+  timing["plan_s"] = plan_s;
+
+  if (options.write_picture) {
+    t0 = Clock::now();
+    try {
+      renderScenePng((fs::path(out_dir) / "scene.png").string(), seg.cloud, object_meshes, best_grasps);
+      summary["picture"] = "scene.png";
+    } catch (const InputError& e) {
+      summary["picture_error"] = e.what();
+    }
+    write_s += seconds(t0, Clock::now());
+  }
+  timing["write_s"] = write_s;
+  if (objects_with_grasps == 0)
+    return finish(1, "no grasp found on any of the " + std::to_string(seg.objects.size()) + " object(s)");
+  return finish(0, "");
+}
+
+}  // namespace raygrasp

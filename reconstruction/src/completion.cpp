@@ -1,0 +1,147 @@
+// Mirror-symmetry completion (Bohg et al. 2011), scored against the depth image, the occupancy
+// map and the table.
+#include "raygrasp/reconstruction/completion.hpp"
+
+#include <Eigen/Geometry>
+#include <cmath>
+#include <limits>
+
+#include "raygrasp/geometry/error.hpp"
+#include "raygrasp/hand/occupancy.hpp"
+
+namespace raygrasp {
+
+void CompletionOptions::validate() const {
+  auto need = [](bool ok, const char* what) {
+    if (!ok) throw InputError(std::string("completion options: ") + what);
+  };
+  need(max_angle_rad >= 0 && max_angle_rad < 1.6, "max_angle_rad in [0, pi/2)");
+  need(angle_steps >= 1 && angle_steps <= 101, "angle_steps in [1, 101]");
+  need(offset_step_m > 0 && max_offset_m >= 0 && max_offset_m / offset_step_m < 10000, "offset_step_m > 0, max_offset_m >= 0");
+  need(visibility_tolerance_m >= 0, "visibility_tolerance_m must be >= 0");
+  need(max_score_points >= 10, "max_score_points must be >= 10");
+  need(compactness_weight >= 0, "compactness_weight must be >= 0");
+  need(max_violation >= 0 && max_violation <= 1, "max_violation in [0, 1]");
+}
+
+namespace {
+
+struct Scorer {
+  const CompletionEvidence& ev;
+  const SupportPlane& table;
+  Eigen::Vector3d sensor;
+  double tol;
+  Eigen::Matrix3d R_SW;  // scan frame -> sensor frame rotation
+
+  // 1 if a mirrored point contradicts what was observed.
+  int violates(const Eigen::Vector3d& q) const {
+    if (table.signedDistance(q) < -tol) return 1;
+    if (ev.has_camera && ev.scan) {
+      const Eigen::Vector3d q_S = R_SW * (q - sensor);
+      double u, v;
+      if (ev.camera.project(q_S, &u, &v)) {
+        const int iu = static_cast<int>(std::lround(u)), iv = static_cast<int>(std::lround(v));
+        if (iu >= 0 && iv >= 0 && iu < ev.scan->width && iv < ev.scan->height) {
+          const Eigen::Vector3f& seen = ev.scan->points[static_cast<std::size_t>(iv) * ev.scan->width + iu];
+          if (seen.allFinite() && q_S.norm() < (seen.cast<double>() - sensor).norm() - tol) return 1;
+        }
+      }
+    }
+    if (ev.occupancy && ev.occupancy->query(q) == Occupancy::Free) return 1;
+    return 0;
+  }
+};
+
+Eigen::Vector3d mirror(const Eigen::Vector3d& p, const Eigen::Vector3d& x0, const Eigen::Vector3d& m) {
+  return p - 2.0 * (p - x0).dot(m) * m;
+}
+
+}  // namespace
+
+CompletionResult completeBySymmetry(const TriangleMesh& partial, const std::vector<Eigen::Vector3f>& object_points,
+                                    const SupportPlane& table, const Eigen::Vector3d& sensor_origin,
+                                    const CompletionEvidence& ev, const CompletionOptions& opt) {
+  opt.validate();
+  CompletionResult res;
+  res.mesh = partial;
+  res.completed_triangles.assign(partial.triangles.size(), 0);
+  std::vector<Eigen::Vector3d> pts;
+  pts.reserve(object_points.size());
+  for (const auto& p : object_points)
+    if (p.allFinite()) pts.push_back(p.cast<double>());
+  if (pts.size() < 10 || partial.triangles.empty()) {
+    res.reason = "too few points or no partial mesh to complete";
+    return res;
+  }
+  Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
+  for (const auto& p : pts) centroid += p;
+  centroid /= static_cast<double>(pts.size());
+
+  // Horizontal viewing direction (on the table plane, away from the sensor).
+  const Eigen::Vector3d up = table.normal.normalized();
+  Eigen::Vector3d view = centroid - sensor_origin;
+  view -= view.dot(up) * up;
+  if (view.norm() < 1e-6) {
+    res.reason = "view from straight above: no horizontal viewing direction for the symmetry planes";
+    return res;
+  }
+  view.normalize();
+
+  // Object extent along the view direction bounds the plane positions.
+  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+  for (const auto& p : pts) {
+    const double s = (p - centroid).dot(view);
+    lo = std::min(lo, s);
+    hi = std::max(hi, s);
+  }
+  const double max_offset = std::min(opt.max_offset_m, std::max(hi - lo, opt.offset_step_m));
+
+  std::vector<Eigen::Vector3d> sample;
+  const std::size_t stride = std::max<std::size_t>(1, pts.size() / static_cast<std::size_t>(opt.max_score_points));
+  for (std::size_t i = 0; i < pts.size(); i += stride) sample.push_back(pts[i]);
+
+  Scorer scorer{ev, table, sensor_origin, opt.visibility_tolerance_m,
+                ev.scan ? Eigen::Matrix3d(ev.scan->sensor_orientation.normalized().toRotationMatrix().transpose())
+                        : Eigen::Matrix3d(Eigen::Matrix3d::Identity())};
+  double best = std::numeric_limits<double>::infinity();
+  double best_violation = 1.0;
+  Eigen::Vector3d best_x0 = centroid, best_m = view;
+  const int steps = opt.angle_steps;
+  for (int a = 0; a < steps; ++a) {
+    const double ang = steps == 1 ? 0.0 : -opt.max_angle_rad + 2.0 * opt.max_angle_rad * a / (steps - 1);
+    const Eigen::Vector3d m = Eigen::AngleAxisd(ang, up) * view;
+    for (double s = 0.0; s <= max_offset + 1e-12; s += opt.offset_step_m) {
+      const Eigen::Vector3d x0 = centroid + s * m;
+      int bad = 0;
+      for (const auto& p : sample) bad += scorer.violates(mirror(p, x0, m));
+      ++res.hypotheses;
+      const double violation = static_cast<double>(bad) / static_cast<double>(sample.size());
+      const double score = violation + opt.compactness_weight * (max_offset > 0 ? s / max_offset : 0.0);
+      if (score < best) {
+        best = score;
+        best_violation = violation;
+        best_x0 = x0;
+        best_m = m;
+      }
+    }
+  }
+  res.violation = best_violation;
+  res.plane_point = best_x0;
+  res.plane_normal = best_m;
+  if (best_violation > opt.max_violation) {
+    res.reason = "every symmetry hypothesis contradicts the observation (best: " +
+                 std::to_string(static_cast<int>(std::lround(100 * best_violation))) + "% of mirrored points would have been seen)";
+    return res;
+  }
+  // Completed mesh: partial + mirrored copy (mirroring flips orientation: reverse the winding).
+  const int nv = static_cast<int>(partial.vertices.size());
+  res.mesh.vertices.reserve(2 * nv);
+  for (int i = 0; i < nv; ++i) res.mesh.vertices.push_back(mirror(partial.vertices[i], best_x0, best_m));
+  res.mesh.triangles.reserve(2 * partial.triangles.size());
+  for (const auto& t : partial.triangles) res.mesh.triangles.emplace_back(t[0] + nv, t[2] + nv, t[1] + nv);
+  res.completed_triangles.resize(res.mesh.triangles.size(), 1);
+  res.completed = true;
+  return res;
+}
+
+}  // namespace raygrasp

@@ -1,0 +1,155 @@
+// Partial meshes: OrganizedFastMesh on image windows, greedy projection on unorganized points.
+#include "raygrasp/reconstruction/partial_mesh.hpp"
+
+#include <pcl/console/print.h>
+#include <pcl/features/normal_3d.h>
+#include <pcl/point_cloud.h>
+#include <pcl/point_types.h>
+#include <pcl/search/kdtree.h>
+#include <pcl/surface/gp3.h>
+#include <pcl/surface/organized_fast_mesh.h>
+
+#include <cmath>
+#include <unordered_map>
+
+#include "raygrasp/geometry/error.hpp"
+
+namespace raygrasp {
+
+void PartialMeshOptions::validate() const {
+  auto need = [](bool ok, const char* what) {
+    if (!ok) throw InputError(std::string("partial mesh options: ") + what);
+  };
+  need(triangle_pixel_size >= 1, "triangle_pixel_size must be >= 1");
+  need(max_edge_a_m > 0 && max_edge_b >= 0 && max_edge_c_per_m >= 0, "max edge length terms must be >= 0 (a > 0)");
+  need(shadow_angle_rad >= 0 && shadow_angle_rad < 1.5, "shadow_angle_rad in [0, 1.5)");
+  need(greedy_search_radius_m > 0, "greedy_search_radius_m must be > 0");
+  need(greedy_mu > 0, "greedy_mu must be > 0");
+  need(greedy_max_neighbours >= 3, "greedy_max_neighbours must be >= 3");
+}
+
+namespace {
+
+// Keeps used vertices, orients every triangle toward the sensor and drops grazing (shadow) faces.
+TriangleMesh compactAndOrient(const std::vector<Eigen::Vector3f>& points, const std::vector<pcl::Vertices>& polys,
+                              const Eigen::Vector3d& sensor, double shadow_angle_rad) {
+  TriangleMesh mesh;
+  std::unordered_map<std::uint32_t, int> remap;
+  const double min_sin = std::sin(shadow_angle_rad);
+  auto vertex = [&](std::uint32_t i) {
+    auto it = remap.find(i);
+    if (it != remap.end()) return it->second;
+    const int k = static_cast<int>(mesh.vertices.size());
+    mesh.vertices.push_back(points[i].cast<double>());
+    remap.emplace(i, k);
+    return k;
+  };
+  for (const auto& poly : polys) {
+    if (poly.vertices.size() != 3) continue;
+    const std::uint32_t a = poly.vertices[0], b = poly.vertices[1], c = poly.vertices[2];
+    if (a >= points.size() || b >= points.size() || c >= points.size()) continue;
+    const Eigen::Vector3d pa = points[a].cast<double>(), pb = points[b].cast<double>(), pc = points[c].cast<double>();
+    if (!(pa.allFinite() && pb.allFinite() && pc.allFinite())) continue;
+    const Eigen::Vector3d nrm = (pb - pa).cross(pc - pa);
+    const double len = nrm.norm();
+    if (!(len > 1e-14)) continue;
+    const Eigen::Vector3d to_sensor = (sensor - (pa + pb + pc) / 3.0).normalized();
+    const double cosang = nrm.dot(to_sensor) / len;
+    if (std::abs(cosang) < min_sin) continue;  // face seen edge-on: a depth-discontinuity shadow
+    const int ia = vertex(a), ib = vertex(b), ic = vertex(c);
+    if (cosang > 0) mesh.triangles.emplace_back(ia, ib, ic);
+    else mesh.triangles.emplace_back(ia, ic, ib);
+  }
+  return mesh;
+}
+
+}  // namespace
+
+TriangleMesh buildPartialMesh(const PointCloud& cloud, const PartialMeshOptions& opt) {
+  opt.validate();
+  pcl::console::setVerbosityLevel(pcl::console::L_ALWAYS);
+  const Eigen::Vector3d sensor = cloud.sensor_origin;
+  int finite = 0;
+  for (const auto& p : cloud.points) finite += p.allFinite() ? 1 : 0;
+  if (finite < 3) return {};
+
+  std::vector<pcl::Vertices> polys;
+  if (cloud.organized() && cloud.width >= 2) {
+    pcl::PointCloud<pcl::PointXYZ>::Ptr pc(new pcl::PointCloud<pcl::PointXYZ>);
+    pc->width = static_cast<std::uint32_t>(cloud.width);
+    pc->height = static_cast<std::uint32_t>(cloud.height);
+    pc->is_dense = false;
+    pc->points.resize(cloud.points.size());
+    for (std::size_t i = 0; i < cloud.points.size(); ++i) (*pc)[i].getVector3fMap() = cloud.points[i];
+    pcl::OrganizedFastMesh<pcl::PointXYZ> ofm;
+    ofm.setTrianglePixelSize(opt.triangle_pixel_size);
+    ofm.setTriangulationType(pcl::OrganizedFastMesh<pcl::PointXYZ>::TRIANGLE_ADAPTIVE_CUT);
+    // Note: in PCL 1.13 a set max edge length overrides the edge-angle shadow test inside
+    // OrganizedFastMesh, so the shadow test is done on the faces in compactAndOrient instead.
+    ofm.setMaxEdgeLength(static_cast<float>(opt.max_edge_a_m), static_cast<float>(opt.max_edge_b),
+                         static_cast<float>(opt.max_edge_c_per_m));
+    ofm.storeShadowedFaces(false);
+    ofm.setViewpoint(sensor.cast<float>());
+    ofm.setInputCloud(pc);
+    ofm.reconstruct(polys);
+    return compactAndOrient(cloud.points, polys, sensor, opt.shadow_angle_rad);
+  }
+
+  // Unorganized: greedy projection on the finite points with normals toward the sensor.
+  std::vector<Eigen::Vector3f> pts;
+  pcl::PointCloud<pcl::PointNormal>::Ptr pn(new pcl::PointCloud<pcl::PointNormal>);
+  const bool have_normals = cloud.normals.size() == cloud.points.size();
+  pcl::PointCloud<pcl::PointXYZ>::Ptr xyz(new pcl::PointCloud<pcl::PointXYZ>);
+  for (std::size_t i = 0; i < cloud.points.size(); ++i) {
+    if (!cloud.points[i].allFinite()) continue;
+    pts.push_back(cloud.points[i]);
+    pcl::PointXYZ q;
+    q.getVector3fMap() = cloud.points[i];
+    xyz->push_back(q);
+  }
+  pcl::PointCloud<pcl::Normal> normals;
+  bool normals_ok = have_normals;
+  if (have_normals) {
+    for (std::size_t i = 0; i < cloud.points.size(); ++i) {
+      if (!cloud.points[i].allFinite()) continue;
+      pcl::Normal nn;
+      nn.getNormalVector3fMap() = cloud.normals[i];
+      if (!cloud.normals[i].allFinite()) normals_ok = false;
+      normals.push_back(nn);
+    }
+  }
+  if (!normals_ok) {
+    normals.clear();
+    pcl::NormalEstimation<pcl::PointXYZ, pcl::Normal> ne;
+    pcl::search::KdTree<pcl::PointXYZ>::Ptr tree(new pcl::search::KdTree<pcl::PointXYZ>);
+    ne.setSearchMethod(tree);
+    ne.setKSearch(std::min<int>(20, static_cast<int>(xyz->size()) - 1));
+    ne.setViewPoint(static_cast<float>(sensor.x()), static_cast<float>(sensor.y()), static_cast<float>(sensor.z()));
+    ne.setInputCloud(xyz);
+    ne.compute(normals);
+  }
+  for (std::size_t i = 0; i < xyz->size(); ++i) {
+    pcl::PointNormal q;
+    q.getVector3fMap() = (*xyz)[i].getVector3fMap();
+    Eigen::Vector3f nv = normals[i].getNormalVector3fMap();
+    if (!nv.allFinite()) nv = (sensor.cast<float>() - q.getVector3fMap()).normalized();
+    q.getNormalVector3fMap() = nv;
+    pn->push_back(q);
+  }
+  pcl::search::KdTree<pcl::PointNormal>::Ptr tree(new pcl::search::KdTree<pcl::PointNormal>);
+  tree->setInputCloud(pn);
+  pcl::GreedyProjectionTriangulation<pcl::PointNormal> gp3;
+  gp3.setSearchRadius(opt.greedy_search_radius_m);
+  gp3.setMu(opt.greedy_mu);
+  gp3.setMaximumNearestNeighbors(opt.greedy_max_neighbours);
+  gp3.setMaximumSurfaceAngle(M_PI / 4);
+  gp3.setMinimumAngle(M_PI / 18);
+  gp3.setMaximumAngle(2 * M_PI / 3);
+  gp3.setNormalConsistency(false);
+  gp3.setInputCloud(pn);
+  gp3.setSearchMethod(tree);
+  gp3.reconstruct(polys);
+  return compactAndOrient(pts, polys, sensor, 0.0);
+}
+
+}  // namespace raygrasp
