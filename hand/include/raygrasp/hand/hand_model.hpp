@@ -35,6 +35,21 @@ class HandModel {
   double minSpread_m() const;          ///< min distance between any two fingertip contacts
   double maxSpread_m() const;          ///< max distance between any two fingertip contacts
 
+  // --- Extensions (hand/ engineer) ---
+  /// "builtin:<name>" or the YAML path the hand was loaded from.
+  const std::string& source() const;
+  const std::string& fingerName(int finger) const;
+  /// Independent joint coordinates of a finger (coupled joints follow their master).
+  int fingerDofs(int finger) const;
+  std::vector<std::string> fingerJointNames(int finger) const;
+  Eigen::VectorXd jointLower(int finger) const;   ///< effective limits (couplings included), rad or m
+  Eigen::VectorXd jointUpper(int finger) const;
+  Eigen::VectorXd nominalJoints(int finger) const;  ///< mid-range: IK seed and heuristic preshape
+  /// Palm normal in H: from the palm towards the object (the approach direction).
+  Eigen::Vector3d approachAxis_H() const;
+  /// A contact is reachable only if the pad normal is within this angle of -n (the inward normal).
+  double maxPadAngle_rad() const;
+
   HandModel(const HandModel&);
   HandModel& operator=(const HandModel&);
   HandModel(HandModel&&) noexcept;
@@ -55,16 +70,40 @@ bool spreadFeasible(const HandModel& hand, const std::vector<FingertipTarget>& t
 struct HandPoseOptions {
   int max_iterations = 30;
   double tolerance_m = 1e-4;
+  // --- Extensions ---
+  /// Preferred approach direction in W (palm towards object), e.g. -support-plane normal. Zero:
+  /// none. It orders the initial guesses; the solution may still approach from elsewhere.
+  Eigen::Vector3d approach_hint_W = Eigen::Vector3d::Zero();
+  /// Initial palm guesses tried (heuristic placements with different approach directions/signs);
+  /// the first reachable solution is returned, else the one with the smallest residual.
+  int max_seeds = 6;
+  /// Throws InputError unless the values are usable.
+  void validate() const;
 };
 
 /// Hand pose from contacts: the paper's heuristic as the initial guess, then least-squares palm
-/// refinement with per-finger IK. Finger i is assigned to targets[i].
+/// refinement with per-finger IK. Finger i is assigned to targets[i] (no search over assignments:
+/// the planner passes contacts in the hand's canonical finger order, thumb first).
+///
+/// Each pad centre is driven to p + r_pad * n (the pad sphere touches the surface at p) with the
+/// highest priority; the pad normals are brought towards -n in the remaining freedom. The
+/// initial guess (Borst et al. 1999): palm normal along the approach direction (the normal of
+/// the contacts' plane, facing the side the surface normals point to; for two contacts, a
+/// direction perpendicular to the contact line), twisted about it so the nominal fingertip
+/// layout matches the contacts (2-D Procrustes; for a parallel jaw this puts the jaw axis along
+/// the contact line), at the height where each finger base is about D_i from its contact (D_i:
+/// base-to-pad distance at the nominal joints). Then damped Gauss-Newton over the palm pose
+/// (6 DoF) and all finger joints together, clamped to the joint limits. reachable is false
+/// (with a reason) when residual_m > tolerance_m or a pad normal is more than
+/// maxPadAngle_rad() from -n.
 struct HandPose {
   bool reachable = false;
   std::string reason;                          ///< why not reachable (empty if reachable)
   Eigen::Isometry3d X_WH = Eigen::Isometry3d::Identity();  ///< palm frame H in W
   std::vector<Eigen::VectorXd> joint_angles;   ///< per finger, radians
   double residual_m = 0.0;                     ///< max fingertip-to-target distance
+  // --- Extensions ---
+  std::vector<double> pad_angle_rad;           ///< per finger: angle between pad normal and -n
 };
 
 HandPose poseFromContacts(const HandModel& hand, const std::vector<FingertipTarget>& targets,

@@ -5,7 +5,10 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <cstddef>
+#include <functional>
 #include <memory>
+#include <string>
 #include <vector>
 
 namespace raygrasp {
@@ -14,6 +17,7 @@ enum class Occupancy { Free, Occupied, Unknown };
 
 class OccupancyMap {
  public:
+  /// InputError unless resolution_m is finite and > 0.
   explicit OccupancyMap(double resolution_m);
   ~OccupancyMap();
   OccupancyMap(OccupancyMap&&) noexcept;
@@ -25,6 +29,36 @@ class OccupancyMap {
                   double max_range_m = -1.0);
   Occupancy query(const Eigen::Vector3d& p_W) const;
   double resolution_m() const;
+
+  // --- Extensions (hand/ engineer) ---
+  // Cells are the voxels of the finest level: voxel i along an axis spans
+  // [i * resolution, (i + 1) * resolution). "Cells in a box" are the voxels whose centre lies in
+  // the box; the reported boxes are merged runs of equal state (pruned octree nodes) clipped to
+  // those voxels.
+
+  /// Marks the voxel containing p_W as Free or Occupied (clamped log-odds, like a sure
+  /// measurement). InputError for Occupancy::Unknown.
+  void setCell(const Eigen::Vector3d& p_W, Occupancy state);
+  /// Marks every voxel with its centre in `box_W` as Free or Occupied.
+  void setBox(const Eigen::AlignedBox3d& box_W, Occupancy state);
+  /// No voxel known yet.
+  bool empty() const;
+  /// Bounding box of the known (free or occupied) voxels; an empty box when nothing is known.
+  Eigen::AlignedBox3d knownBounds() const;
+
+  struct CellCounts {
+    std::size_t free = 0, occupied = 0, unknown = 0;  ///< voxels
+  };
+  CellCounts countCells(const Eigen::AlignedBox3d& box_W) const;
+  /// Calls fn(cell box in W) for every region of the given state inside box_W (voxel-aligned,
+  /// possibly several voxels merged). Unknown regions are the voxels nothing is known about.
+  void forEachCell(const Eigen::AlignedBox3d& box_W, Occupancy state,
+                   const std::function<void(const Eigen::AlignedBox3d& cell_W)>& fn) const;
+  /// Writes an OctoMap binary tree (.bt, readable by octovis) atomically. InputError on failure.
+  void writeBinary(const std::string& path) const;
+  /// Reads a .bt file. InputError naming the file if it is not a binary OctoMap.
+  static OccupancyMap readBinary(const std::string& path);
+  OccupancyMap clone() const;
 
   struct Impl;
   const Impl& impl() const { return *impl_; }

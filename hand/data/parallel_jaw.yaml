@@ -1,0 +1,16 @@
+# raygrasp built-in hand "parallel_jaw": a two-finger parallel gripper with Franka-Hand-like
+# dimensions. Source: Franka Emika, "Panda / Franka Hand" datasheet and the franka_description
+# URDF (each finger a prismatic joint of 0..40 mm, i.e. an 80 mm stroke; finger joints 58.4 mm
+# above the flange; tool centre point 103.4 mm above the flange; hand body about 200 x 60 mm).
+# The flat finger pads are modelled as 8 mm-radius spheres whose surface is the pad face.
+name: parallel_jaw
+urdf: parallel_jaw.urdf
+palm_link: hand
+approach_axis: [0, 0, 1]
+pad_radius_m: 0.008
+pad_normal_axis: [0, -1, 0]
+max_pad_angle_deg: 30
+spread: {min_m: 0.004, max_m: 0.08}
+fingers:
+  - {name: finger1, tip_link: finger1_pad}
+  - {name: finger2, tip_link: finger2_pad}

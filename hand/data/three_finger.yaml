@@ -1,0 +1,23 @@
+# raygrasp built-in hand "three_finger": a Barrett-like three-finger hand.
+# Source for the figures: Barrett Technology, "BH8-Series User Manual" (BH8-282 kinematics:
+# spread axes 25 mm from the palm centre, inner flexion axis 50 mm out, inner link 70 mm, outer
+# link ~50 mm to the tip, inner flexion 0..140 deg, spread 0..180 deg, outer link coupled to the
+# inner one with a fixed bend). Simplifications: the two spread joints are independent here (the
+# real hand couples them symmetrically), the coupling is linear (outer = inner / 3 + 40 deg), and
+# the palm is a 60 mm-radius cylinder.
+name: three_finger
+urdf: three_finger.urdf
+palm_link: palm
+approach_axis: [0, 0, 1]
+pad_radius_m: 0.009
+pad_normal_axis: [-0.70710678, 0, 0.70710678]
+max_pad_angle_deg: 60
+spread: {min_m: 0.02, max_m: 0.28}
+fingers:
+  - {name: thumb, tip_link: thumb_pad}
+  - {name: finger1, tip_link: finger1_pad}
+  - {name: finger2, tip_link: finger2_pad}
+couplings:
+  - {joint: thumb_outer, master: thumb_inner, ratio: 0.3333333333, offset: 0.6981317}
+  - {joint: finger1_outer, master: finger1_inner, ratio: 0.3333333333, offset: 0.6981317}
+  - {joint: finger2_outer, master: finger2_inner, ratio: 0.3333333333, offset: 0.6981317}

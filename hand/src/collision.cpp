@@ -1,0 +1,254 @@
+// Collision of the posed hand (FCL primitives) against the object mesh (FCL BVH), support planes
+// (FCL halfspaces), other fingers, and occupancy (OctoMap cells tested with FCL boxes).
+#include "raygrasp/hand/collision.hpp"
+
+#include <fcl/geometry/bvh/BVH_model.h>
+#include <fcl/geometry/shape/box.h>
+#include <fcl/geometry/shape/cylinder.h>
+#include <fcl/geometry/shape/halfspace.h>
+#include <fcl/geometry/shape/sphere.h>
+#include <fcl/math/bv/OBBRSS.h>
+#include <fcl/narrowphase/collision.h>
+
+#include <cmath>
+#include <sstream>
+
+#include "hand_impl.hpp"
+#include "occupancy_impl.hpp"
+#include "raygrasp/geometry/error.hpp"
+#include "raygrasp/hand/kinematics.hpp"
+#include "raygrasp/hand/occupancy.hpp"
+
+namespace raygrasp {
+
+namespace {
+using Geometry = fcl::CollisionGeometryd;
+
+struct OccupancyLayer {
+  std::shared_ptr<const octomap::OcTree> tree;
+  std::vector<Eigen::AlignedBox3d> unknown;  ///< unknown regions inside the explicit box, clipped
+  Eigen::AlignedBox3d unknown_bounds;
+  double res = 0.0;
+};
+
+struct PosedPrimitive {
+  const HandShape* shape = nullptr;
+  std::shared_ptr<Geometry> geom;
+  fcl::Transform3d tf;
+  Eigen::AlignedBox3d aabb;
+};
+
+std::shared_ptr<Geometry> makeGeometry(const HandShape& s) {
+  switch (s.type) {
+    case HandShape::Type::Box: return std::make_shared<fcl::Boxd>(s.size.x(), s.size.y(), s.size.z());
+    case HandShape::Type::Cylinder: return std::make_shared<fcl::Cylinderd>(s.size.x(), s.size.y());
+    case HandShape::Type::Sphere: return std::make_shared<fcl::Sphered>(s.size.x());
+  }
+  return nullptr;
+}
+
+Eigen::AlignedBox3d worldAabb(const HandShape& s) {
+  Eigen::Vector3d h;
+  switch (s.type) {
+    case HandShape::Type::Box: h = 0.5 * s.size; break;
+    case HandShape::Type::Cylinder: h = Eigen::Vector3d(s.size.x(), s.size.x(), 0.5 * s.size.y()); break;
+    default: h = Eigen::Vector3d::Constant(s.size.x()); break;
+  }
+  const Eigen::Vector3d e = s.X_WS.linear().cwiseAbs() * h;
+  const Eigen::Vector3d c = s.X_WS.translation();
+  return Eigen::AlignedBox3d(c - e, c + e);
+}
+
+bool collide(const Geometry* a, const fcl::Transform3d& ta, const Geometry* b, const fcl::Transform3d& tb) {
+  fcl::CollisionRequestd req;  // boolean query: one contact, no contact data
+  fcl::CollisionResultd res;
+  return fcl::collide(a, ta, b, tb, req, res) > 0;
+}
+
+std::string where(const Eigen::Vector3d& c) {
+  std::ostringstream os;
+  os.precision(4);
+  os << "(" << c.x() << ", " << c.y() << ", " << c.z() << ")";
+  return os.str();
+}
+
+// Distance from point p to a box (0 inside).
+double boxDistance(const Eigen::AlignedBox3d& b, const Eigen::Vector3d& p) {
+  return (p - p.cwiseMax(b.min()).cwiseMin(b.max())).norm();
+}
+double boxFarthest(const Eigen::AlignedBox3d& b, const Eigen::Vector3d& p) {
+  Eigen::Vector3d d;
+  for (int a = 0; a < 3; ++a) d[a] = std::max(std::abs(p[a] - b.min()[a]), std::abs(p[a] - b.max()[a]));
+  return d.norm();
+}
+
+struct Zone {
+  Eigen::Vector3d c;
+  double r;
+};
+
+// Does `cell` (occupied or unknown-as-occupied) collide with the primitive, ignoring the parts
+// inside the contact zones? Cells overlapping a zone are split down to voxel size; voxels that
+// touch a zone are ignored.
+bool cellHits(const Eigen::AlignedBox3d& cell, const PosedPrimitive& prim, const std::vector<Zone>& zones, double res) {
+  if (!cell.intersects(prim.aabb)) return false;
+  bool touches = false;
+  for (const Zone& z : zones) {
+    if (boxDistance(cell, z.c) >= z.r) continue;
+    if (boxFarthest(cell, z.c) <= z.r) return false;  // entirely inside a contact zone
+    touches = true;
+  }
+  if (touches) {
+    if (cell.sizes().maxCoeff() <= 1.01 * res) return false;
+    const Eigen::Vector3d mid = cell.center();
+    for (int c = 0; c < 8; ++c) {
+      Eigen::Vector3d lo, hi;
+      for (int a = 0; a < 3; ++a) {
+        const bool upper = (c >> a) & 1;
+        // Split at a voxel boundary so the pieces stay voxel-aligned.
+        double m = std::round(mid[a] / res) * res;
+        if (m <= cell.min()[a] || m >= cell.max()[a]) m = mid[a];
+        lo[a] = upper ? m : cell.min()[a];
+        hi[a] = upper ? cell.max()[a] : m;
+      }
+      if ((hi - lo).minCoeff() <= 0.0) continue;
+      if (cellHits(Eigen::AlignedBox3d(lo, hi), prim, zones, res)) return true;
+    }
+    return false;
+  }
+  const Eigen::Vector3d sz = cell.sizes();
+  fcl::Boxd box(sz.x(), sz.y(), sz.z());
+  fcl::Transform3d tf = fcl::Transform3d::Identity();
+  tf.translation() = cell.center();
+  return collide(prim.geom.get(), prim.tf, &box, tf);
+}
+
+}  // namespace
+
+struct CollisionWorld::Impl {
+  std::shared_ptr<fcl::BVHModel<fcl::OBBRSSd>> object;
+  std::vector<std::shared_ptr<fcl::Halfspaced>> planes;
+  std::vector<OccupancyLayer> layers;
+};
+
+CollisionWorld::CollisionWorld() : impl_(std::make_unique<Impl>()) {}
+CollisionWorld::~CollisionWorld() = default;
+CollisionWorld::CollisionWorld(CollisionWorld&&) noexcept = default;
+CollisionWorld& CollisionWorld::operator=(CollisionWorld&&) noexcept = default;
+
+void CollisionWorld::setObject(const TriangleMesh& mesh_W) {
+  if (mesh_W.vertices.empty() || mesh_W.triangles.empty())
+    throw InputError("CollisionWorld::setObject: the object mesh is empty");
+  const int nv = static_cast<int>(mesh_W.vertices.size());
+  std::vector<fcl::Vector3d> pts(mesh_W.vertices.begin(), mesh_W.vertices.end());
+  std::vector<fcl::Triangle> tris;
+  tris.reserve(mesh_W.triangles.size());
+  for (const auto& t : mesh_W.triangles) {
+    if ((t.array() < 0).any() || (t.array() >= nv).any())
+      throw InputError("CollisionWorld::setObject: triangle index out of range [0, " + std::to_string(nv) + ")");
+    tris.emplace_back(t.x(), t.y(), t.z());
+  }
+  for (const auto& v : pts)
+    if (!v.allFinite()) throw InputError("CollisionWorld::setObject: non-finite vertex");
+  auto model = std::make_shared<fcl::BVHModel<fcl::OBBRSSd>>();
+  model->beginModel(static_cast<int>(tris.size()), nv);
+  model->addSubModel(pts, tris);
+  model->endModel();
+  model->computeLocalAABB();
+  impl_->object = model;
+}
+
+void CollisionWorld::addSupportPlane(const Eigen::Vector3d& n_W, double d) {
+  if (!n_W.allFinite() || !std::isfinite(d) || n_W.norm() < 1e-12)
+    throw InputError("CollisionWorld::addSupportPlane: need a finite non-zero normal and a finite offset");
+  const double len = n_W.norm();
+  auto hs = std::make_shared<fcl::Halfspaced>(n_W / len, d / len);  // solid side: n.x <= d
+  hs->computeLocalAABB();
+  impl_->planes.push_back(hs);
+}
+
+void CollisionWorld::addOccupancy(const OccupancyMap& map, const Eigen::AlignedBox3d& unknown_as_occupied) {
+  OccupancyLayer layer;
+  layer.tree = std::make_shared<const octomap::OcTree>(*map.impl().tree);
+  layer.res = map.resolution_m();
+  // Precompute the unknown regions inside the box once: check() then tests them like occupied
+  // cells (FCL's own OcTree collision would treat them as free).
+  if (!unknown_as_occupied.isEmpty()) {
+    const Eigen::AlignedBox3d region = detail::snapToVoxels(unknown_as_occupied, layer.res);
+    detail::visitOctree(*layer.tree, region, [&](const Eigen::AlignedBox3d& cube, Occupancy st) {
+      if (st == Occupancy::Unknown) {
+        layer.unknown.push_back(cube.intersection(region));
+        layer.unknown_bounds.extend(layer.unknown.back());
+      }
+      return false;
+    });
+  }
+  impl_->layers.push_back(std::move(layer));
+}
+
+CollisionResult CollisionWorld::check(const HandModel& hand, const HandPose& pose) const {
+  CollisionResult result;
+  const std::vector<HandShape> shapes = posedHandShapes(hand, pose);
+  std::vector<PosedPrimitive> prims(shapes.size());
+  std::vector<Eigen::Vector3d> pad_centres;
+  for (std::size_t i = 0; i < shapes.size(); ++i) {
+    prims[i].shape = &shapes[i];
+    prims[i].geom = makeGeometry(shapes[i]);
+    prims[i].geom->computeLocalAABB();
+    prims[i].tf = shapes[i].X_WS;
+    prims[i].aabb = worldAabb(shapes[i]);
+    if (shapes[i].pad && shapes[i].type == HandShape::Type::Sphere &&
+        std::abs(shapes[i].size.x() - hand.padRadius_m()) < 1e-15)
+      pad_centres.push_back(shapes[i].X_WS.translation());
+  }
+  auto hit = [&](const PosedPrimitive& p, const std::string& other) {
+    result.collision = true;
+    result.first_pair = p.shape->link + " vs " + other;
+    return result;
+  };
+
+  // 1. Object: every part except the fingertip pads (which touch it at the contacts by design).
+  if (impl_->object) {
+    const fcl::Transform3d I = fcl::Transform3d::Identity();
+    for (const auto& p : prims)
+      if (!p.shape->pad && collide(p.geom.get(), p.tf, impl_->object.get(), I)) return hit(p, "object");
+  }
+  // 2. Support planes: every part, pads included.
+  for (const auto& plane : impl_->planes) {
+    const fcl::Transform3d I = fcl::Transform3d::Identity();
+    for (const auto& p : prims)
+      if (collide(p.geom.get(), p.tf, plane.get(), I)) return hit(p, "support plane");
+  }
+  // 3. Fingers against each other.
+  for (std::size_t i = 0; i < prims.size(); ++i) {
+    const int fi = prims[i].shape->finger;
+    if (fi < 0) continue;
+    for (std::size_t j = i + 1; j < prims.size(); ++j) {
+      const int fj = prims[j].shape->finger;
+      if (fj < 0 || fj == fi || !prims[i].aabb.intersects(prims[j].aabb)) continue;
+      if (collide(prims[i].geom.get(), prims[i].tf, prims[j].geom.get(), prims[j].tf))
+        return hit(prims[i], prims[j].shape->link);
+    }
+  }
+  // 4. Occupancy: occupied cells, and unknown regions inside the explicit box. Cells near the
+  //    contacts (within pad radius + one voxel of a pad centre) are the object's own surface.
+  for (const auto& layer : impl_->layers) {
+    std::vector<Zone> zones;
+    for (const auto& c : pad_centres) zones.push_back({c, hand.padRadius_m() + layer.res});
+    for (const auto& p : prims) {
+      Eigen::Vector3d at;
+      if (detail::visitOctree(*layer.tree, p.aabb, [&](const Eigen::AlignedBox3d& cube, Occupancy st) {
+            if (st != Occupancy::Occupied || !cellHits(cube, p, zones, layer.res)) return false;
+            at = cube.center();
+            return true;
+          }))
+        return hit(p, "occupied cell at " + where(at));
+      if (!layer.unknown_bounds.isEmpty() && layer.unknown_bounds.intersects(p.aabb))
+        for (const auto& u : layer.unknown)
+          if (cellHits(u, p, zones, layer.res)) return hit(p, "unknown cell at " + where(u.center()));
+    }
+  }
+  return result;
+}
+
+}  // namespace raygrasp

@@ -1,0 +1,80 @@
+#pragma once
+// HandModel::Impl: the kinematic tree loaded from URDF + YAML (private to hand/).
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <string>
+#include <vector>
+
+#include "raygrasp/hand/hand_model.hpp"
+#include "raygrasp/hand/kinematics.hpp"
+
+namespace raygrasp {
+
+struct HandJoint {
+  enum class Type { Fixed, Revolute, Prismatic };
+  std::string name;
+  Type type = Type::Fixed;
+  int parent_link = -1;
+  int child_link = -1;
+  Eigen::Isometry3d X_PJ = Eigen::Isometry3d::Identity();  ///< parent link -> joint frame
+  Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();          ///< unit, in the joint frame
+  double lower = 0.0, upper = 0.0;                          ///< URDF limits
+  // Coordinate mapping: value = ratio * q_finger[dof] + offset (dof < 0: held at `rest`).
+  int finger = -1;
+  int dof = -1;
+  double ratio = 1.0, offset = 0.0;
+  double rest = 0.0;
+};
+
+struct LinkShape {
+  HandShape::Type type = HandShape::Type::Sphere;
+  Eigen::Vector3d size = Eigen::Vector3d::Zero();
+  Eigen::Isometry3d X_LS = Eigen::Isometry3d::Identity();  ///< link -> shape
+};
+
+struct HandLink {
+  std::string name;
+  int parent_joint = -1;  ///< -1 for the root
+  std::vector<LinkShape> shapes;
+  int finger = -1;
+  bool pad = false;
+};
+
+struct HandFinger {
+  std::string name;
+  int tip_link = -1;
+  std::vector<int> chain;             ///< joint indices from the palm down to the tip link
+  std::vector<int> dof_joints;        ///< master joint of each independent coordinate
+  Eigen::VectorXd lower, upper, nominal;
+  Eigen::Vector3d pad_normal_T = Eigen::Vector3d::UnitZ();  ///< in the tip link frame
+  Eigen::Vector3d base_H = Eigen::Vector3d::Zero();  ///< first movable joint's origin (nominal)
+  double reach_D_m = 0.0;             ///< |pad centre - base| at the nominal joints
+  Eigen::Vector3d nominal_pad_H = Eigen::Vector3d::Zero();
+};
+
+struct HandModel::Impl {
+  std::string name;
+  std::string source;
+  std::vector<HandLink> links;    ///< topological order: a parent before its children
+  std::vector<HandJoint> joints;
+  int palm_link = -1;
+  std::vector<HandFinger> fingers;
+  double pad_radius_m = 0.0;
+  double min_spread_m = 0.0, max_spread_m = 0.0;
+  Eigen::Vector3d approach_H = Eigen::Vector3d::UnitZ();
+  double max_pad_angle_rad = 0.0;
+};
+
+/// Motion of a joint at value v (joint frame -> child link frame).
+Eigen::Isometry3d jointMotion(const HandJoint& j, double v);
+/// Joint values of all URDF joints from per-finger coordinates (empty vector: nominal).
+std::vector<double> allJointValues(const HandModel::Impl& m, const std::vector<Eigen::VectorXd>& q);
+/// X_H_link for every link (index as in m.links).
+std::vector<Eigen::Isometry3d> allLinkPoses_H(const HandModel::Impl& m, const std::vector<double>& values);
+/// The finger's tip link pose in H at q (chain only) and, optionally, the Jacobians of the pad
+/// centre and pad normal.
+Eigen::Isometry3d fingerTipPose_H(const HandModel::Impl& m, int finger, const Eigen::VectorXd& q,
+                                  Eigen::Matrix<double, 3, Eigen::Dynamic>* J_p = nullptr,
+                                  Eigen::Matrix<double, 3, Eigen::Dynamic>* J_n = nullptr);
+
+}  // namespace raygrasp

@@ -1,0 +1,288 @@
+// Hand pose from contacts (Borst et al. 1999 heuristic + least-squares refinement) and the
+// spread filter.
+#include <Eigen/SVD>
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+#include "hand_impl.hpp"
+#include "lsq_solver.hpp"
+#include "raygrasp/geometry/error.hpp"
+#include "raygrasp/hand/hand_model.hpp"
+#include "raygrasp/hand/kinematics.hpp"
+
+namespace raygrasp {
+
+namespace {
+constexpr double kPi = 3.14159265358979323846;
+
+void checkTargets(const HandModel& hand, const std::vector<FingertipTarget>& targets, const char* fn) {
+  if (static_cast<int>(targets.size()) != hand.numFingers())
+    throw InputError(std::string(fn) + ": hand '" + hand.name() + "' has " + std::to_string(hand.numFingers()) +
+                     " fingers, found " + std::to_string(targets.size()) + " contacts");
+  for (const auto& t : targets)
+    if (!t.p_W.allFinite() || !t.n_W.allFinite() || t.n_W.norm() < 1e-9)
+      throw InputError(std::string(fn) + ": contacts need finite points and non-zero normals");
+}
+
+Eigen::Vector3d anyPerpendicular(const Eigen::Vector3d& v) {
+  Eigen::Vector3d a = std::abs(v.x()) < 0.9 ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitY();
+  return v.cross(a).normalized();
+}
+
+// Rotation that takes unit a to unit b (any, when they are opposite).
+Eigen::Matrix3d rotationTaking(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+  if (a.dot(b) < -1.0 + 1e-12) return Eigen::AngleAxisd(kPi, anyPerpendicular(a)).toRotationMatrix();
+  return Eigen::Quaterniond::FromTwoVectors(a, b).toRotationMatrix();
+}
+
+Eigen::Matrix3d skew(const Eigen::Vector3d& v) {
+  Eigen::Matrix3d S;
+  S << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
+  return S;
+}
+
+Eigen::Matrix3d expSO3(const Eigen::Vector3d& w) {
+  const double t = w.norm();
+  if (t < 1e-300) return Eigen::Matrix3d::Identity();
+  return Eigen::AngleAxisd(t, w / t).toRotationMatrix();
+}
+
+std::string mm(double m) {
+  std::ostringstream os;
+  os.precision(3);
+  os << m * 1e3 << " mm";
+  return os.str();
+}
+}  // namespace
+
+bool spreadFeasible(const HandModel& hand, const std::vector<FingertipTarget>& targets) {
+  checkTargets(hand, targets, "spreadFeasible");
+  for (std::size_t i = 0; i < targets.size(); ++i)
+    for (std::size_t j = i + 1; j < targets.size(); ++j) {
+      const double d = (targets[i].p_W - targets[j].p_W).norm();
+      if (d < hand.minSpread_m() || d > hand.maxSpread_m()) return false;
+    }
+  return true;
+}
+
+void HandPoseOptions::validate() const {
+  if (max_iterations < 1) throw InputError("HandPoseOptions: max_iterations must be >= 1, found " + std::to_string(max_iterations));
+  if (!(tolerance_m > 0.0) || !std::isfinite(tolerance_m)) throw InputError("HandPoseOptions: tolerance_m must be > 0");
+  if (max_seeds < 1) throw InputError("HandPoseOptions: max_seeds must be >= 1, found " + std::to_string(max_seeds));
+  if (!approach_hint_W.allFinite()) throw InputError("HandPoseOptions: approach_hint_W must be finite");
+}
+
+namespace {
+
+// Approach directions (palm -> object) to try, best first.
+std::vector<Eigen::Vector3d> approachCandidates(const std::vector<Eigen::Vector3d>& t,
+                                                const std::vector<Eigen::Vector3d>& n,
+                                                const Eigen::Vector3d& hint) {
+  const std::size_t k = t.size();
+  Eigen::Vector3d c = Eigen::Vector3d::Zero(), mean_n = Eigen::Vector3d::Zero();
+  for (std::size_t i = 0; i < k; ++i) {
+    c += t[i] / double(k);
+    mean_n += n[i] / double(k);
+  }
+  Eigen::MatrixXd P(3, k);
+  for (std::size_t i = 0; i < k; ++i) P.col(i) = t[i] - c;
+  Eigen::JacobiSVD<Eigen::MatrixXd> svd(P, Eigen::ComputeFullU);
+  const Eigen::Vector3d sv = svd.singularValues().head<3>().eval();
+  const bool has_hint = hint.norm() > 1e-9;
+  const Eigen::Vector3d h = has_hint ? hint.normalized() : Eigen::Vector3d::Zero();
+  std::vector<Eigen::Vector3d> cands;
+  const bool planar = k >= 3 && sv[1] > 1e-3 * std::max(sv[0], 1e-12);
+  if (planar) {
+    Eigen::Vector3d m = svd.matrixU().col(2);
+    // The palm sits on the side the surface normals point to: approach against them.
+    double side = -m.dot(mean_n);
+    if (std::abs(side) < 1e-9 && has_hint) side = m.dot(h);
+    if (side < 0.0) m = -m;
+    cands.push_back(m);
+    cands.push_back(-m);
+    if (mean_n.norm() > 0.2) cands.push_back(-mean_n.normalized());
+  } else {
+    // Contacts on a line (two contacts, parallel jaw): any direction perpendicular to the line.
+    const Eigen::Vector3d l = svd.matrixU().col(0);
+    Eigen::Vector3d u0;
+    auto perp = [&](const Eigen::Vector3d& v) { return (v - v.dot(l) * l).eval(); };
+    if (has_hint && perp(h).norm() > 1e-3) u0 = perp(h).normalized();
+    else if (perp(-mean_n).norm() > 1e-3) u0 = perp(-mean_n).normalized();
+    else if (perp(-Eigen::Vector3d::UnitZ()).norm() > 1e-3) u0 = perp(-Eigen::Vector3d::UnitZ()).normalized();
+    else u0 = anyPerpendicular(l);
+    for (int r = 0; r < 8; ++r) {
+      static const double order[8] = {0, 4, 2, 6, 1, 7, 3, 5};  // 0, 180, 90, 270, 45, ... deg
+      cands.push_back(Eigen::AngleAxisd(order[r] * kPi / 4.0, l) * u0);
+    }
+  }
+  if (has_hint)
+    std::stable_sort(cands.begin(), cands.end(), [&](const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+      return a.dot(h) > b.dot(h) + 1e-9;
+    });
+  return cands;
+}
+
+// The paper's placement for one approach direction a_W.
+Eigen::Isometry3d heuristicPalm(const HandModel::Impl& m, const std::vector<Eigen::Vector3d>& t,
+                                const Eigen::Vector3d& a_W) {
+  const std::size_t k = t.size();
+  const Eigen::Matrix3d R0 = rotationTaking(m.approach_H, a_W);
+  Eigen::Vector3d tbar = Eigen::Vector3d::Zero(), pbar_H = Eigen::Vector3d::Zero();
+  for (std::size_t i = 0; i < k; ++i) {
+    tbar += t[i] / double(k);
+    pbar_H += m.fingers[i].nominal_pad_H / double(k);
+  }
+  // Twist about a_W: 2-D Procrustes between the nominal pad layout and the contacts.
+  double s = 0.0, c = 0.0;
+  for (std::size_t i = 0; i < k; ++i) {
+    Eigen::Vector3d u = R0 * (m.fingers[i].nominal_pad_H - pbar_H);
+    Eigen::Vector3d v = t[i] - tbar;
+    u -= u.dot(a_W) * a_W;
+    v -= v.dot(a_W) * a_W;
+    s += a_W.dot(u.cross(v));
+    c += u.dot(v);
+  }
+  const double phi = (std::abs(s) + std::abs(c) > 1e-15) ? std::atan2(s, c) : 0.0;
+  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+  X.linear() = Eigen::AngleAxisd(phi, a_W).toRotationMatrix() * R0;
+  // Height along a_W so that each finger base is about D_i from its contact.
+  const Eigen::Vector3d o0 = tbar - X.linear() * pbar_H;
+  double maxD = 0.0;
+  for (const auto& f : m.fingers) maxD = std::max(maxD, f.reach_D_m);
+  double best_h = 0.0, best_cost = 1e300;
+  for (int si = -40; si <= 40; ++si) {
+    const double h = maxD * si / 40.0;
+    const Eigen::Vector3d o = o0 - h * a_W;
+    double cost = 0.0;
+    for (std::size_t i = 0; i < k; ++i) {
+      const double d = (X.linear() * m.fingers[i].base_H + o - t[i]).norm() - m.fingers[i].reach_D_m;
+      cost += d * d;
+    }
+    if (cost < best_cost - 1e-15 || (std::abs(cost - best_cost) <= 1e-15 && std::abs(h) < std::abs(best_h))) {
+      best_cost = cost;
+      best_h = h;
+    }
+  }
+  X.translation() = o0 - best_h * a_W;
+  return X;
+}
+
+}  // namespace
+
+HandPose poseFromContacts(const HandModel& hand, const std::vector<FingertipTarget>& targets,
+                          const HandPoseOptions& options) {
+  options.validate();
+  checkTargets(hand, targets, "poseFromContacts");
+  const auto& m = hand.impl();
+  const int F = hand.numFingers();
+  std::vector<Eigen::Vector3d> c_star(F), n_star(F), normals(F);
+  for (int i = 0; i < F; ++i) {
+    normals[i] = targets[i].n_W.normalized();
+    c_star[i] = targets[i].p_W + m.pad_radius_m * normals[i];
+    n_star[i] = -normals[i];
+  }
+  std::vector<int> offset(F + 1, 6);
+  for (int i = 0; i < F; ++i) offset[i + 1] = offset[i] + static_cast<int>(m.fingers[i].dof_joints.size());
+  const int nx = offset[F];
+
+  // x = [xi (6: translation, rotation; left increment of X_ref) ; q_0 ; ... ; q_{F-1}]
+  Eigen::Isometry3d X_ref = Eigen::Isometry3d::Identity();
+  auto poseOf = [&](const Eigen::VectorXd& x) {
+    Eigen::Isometry3d D = Eigen::Isometry3d::Identity();
+    D.linear() = expSO3(x.segment<3>(3));
+    D.translation() = x.head<3>();
+    return Eigen::Isometry3d(D * X_ref);
+  };
+  detail::LsqProblem prob;
+  prob.lower = Eigen::VectorXd::Constant(nx, -std::numeric_limits<double>::infinity());
+  prob.upper = Eigen::VectorXd::Constant(nx, std::numeric_limits<double>::infinity());
+  for (int i = 0; i < F; ++i) {
+    prob.lower.segment(offset[i], m.fingers[i].lower.size()) = m.fingers[i].lower;
+    prob.upper.segment(offset[i], m.fingers[i].upper.size()) = m.fingers[i].upper;
+  }
+  prob.eval = [&](const Eigen::VectorXd& x, detail::LsqEval* e) {
+    const Eigen::Isometry3d X_WH = poseOf(x);
+    e->e1.resize(3 * F);
+    e->e2.resize(3 * F);
+    e->J1.setZero(3 * F, nx);
+    e->J2.setZero(3 * F, nx);
+    for (int i = 0; i < F; ++i) {
+      const int d = static_cast<int>(m.fingers[i].dof_joints.size());
+      Eigen::Matrix<double, 3, Eigen::Dynamic> Jp, Jn;
+      const Eigen::Isometry3d X_HT = fingerTipPose_H(m, i, x.segment(offset[i], d), &Jp, &Jn);
+      const Eigen::Vector3d p = X_WH * X_HT.translation();
+      const Eigen::Vector3d n = X_WH.linear() * (X_HT.linear() * m.fingers[i].pad_normal_T);
+      e->e1.segment<3>(3 * i) = c_star[i] - p;
+      e->e2.segment<3>(3 * i) = n_star[i] - n;
+      // Left increment: dp = v + w x p, dn = w x n.
+      e->J1.block<3, 3>(3 * i, 0).setIdentity();
+      e->J1.block<3, 3>(3 * i, 3) = -skew(p);
+      e->J2.block<3, 3>(3 * i, 3) = -skew(n);
+      e->J1.block(3 * i, offset[i], 3, d) = X_WH.linear() * Jp;
+      e->J2.block(3 * i, offset[i], 3, d) = X_WH.linear() * Jn;
+    }
+  };
+  prob.rebase = [&](Eigen::VectorXd& x) {
+    X_ref = poseOf(x);
+    x.head<6>().setZero();
+  };
+
+  const auto cands = approachCandidates(c_star, normals, options.approach_hint_W);
+  HandPose best;
+  bool have = false;
+  double best_excess = 1e300;
+  const int seeds = std::min<int>(options.max_seeds, static_cast<int>(cands.size()));
+  for (int s = 0; s < seeds; ++s) {
+    X_ref = heuristicPalm(m, c_star, cands[s]);
+    Eigen::VectorXd x = Eigen::VectorXd::Zero(nx);
+    for (int i = 0; i < F; ++i) x.segment(offset[i], m.fingers[i].nominal.size()) = m.fingers[i].nominal;
+    const detail::LsqOutcome out =
+        detail::solvePrioritized(prob, x, options.max_iterations, 1e-3 * options.tolerance_m);
+    HandPose pose;
+    pose.X_WH = poseOf(out.x);
+    pose.joint_angles.resize(F);
+    pose.pad_angle_rad.resize(F);
+    pose.residual_m = 0.0;
+    double angle_excess = 0.0;
+    int worst_finger = 0, worst_angle_finger = -1;
+    for (int i = 0; i < F; ++i) {
+      pose.joint_angles[i] = out.x.segment(offset[i], m.fingers[i].dof_joints.size());
+      const Eigen::Isometry3d X_HT = fingerTipPose_H(m, i, pose.joint_angles[i]);
+      const Eigen::Vector3d p = pose.X_WH * X_HT.translation();
+      const Eigen::Vector3d n = pose.X_WH.linear() * (X_HT.linear() * m.fingers[i].pad_normal_T);
+      const double r = (p - c_star[i]).norm();
+      if (r > pose.residual_m) {
+        pose.residual_m = r;
+        worst_finger = i;
+      }
+      pose.pad_angle_rad[i] = std::atan2(n.cross(n_star[i]).norm(), n.dot(n_star[i]));
+      const double ex = pose.pad_angle_rad[i] - m.max_pad_angle_rad;
+      if (ex > angle_excess) {
+        angle_excess = ex;
+        worst_angle_finger = i;
+      }
+    }
+    pose.reachable = pose.residual_m <= options.tolerance_m && angle_excess <= 0.0;
+    if (!pose.reachable) {
+      if (pose.residual_m > options.tolerance_m)
+        pose.reason = "finger '" + m.fingers[worst_finger].name + "' cannot reach its contact: residual " +
+                      mm(pose.residual_m) + " > tolerance " + mm(options.tolerance_m);
+      else
+        pose.reason = "finger '" + m.fingers[worst_angle_finger].name + "': pad normal " +
+                      std::to_string(static_cast<int>(std::lround(pose.pad_angle_rad[worst_angle_finger] * 180 / kPi))) +
+                      " deg from the inward surface normal (max " +
+                      std::to_string(static_cast<int>(std::lround(m.max_pad_angle_rad * 180 / kPi))) + " deg)";
+    }
+    const double excess = std::max(pose.residual_m - options.tolerance_m, 0.0) + 0.01 * angle_excess;
+    if (!have || (pose.reachable && !best.reachable) || (!best.reachable && excess < best_excess)) {
+      best = pose;
+      best_excess = excess;
+      have = true;
+    }
+    if (best.reachable) break;
+  }
+  return best;
+}
+
+}  // namespace raygrasp

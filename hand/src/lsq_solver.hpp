@@ -1,0 +1,137 @@
+#pragma once
+// A small prioritised, box-constrained damped least-squares solver (private to hand/).
+// Primary task e1(x) -> 0 (Levenberg-Marquardt damping that vanishes as it converges, so a
+// reachable target is met to machine precision); secondary task e2(x) -> 0 inside the null space
+// of the primary Jacobian. Variables are clamped to [lower, upper]; variables at a bound that the
+// step would push outside are frozen for that step (a simple active set).
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
+#include <functional>
+#include <limits>
+
+namespace raygrasp::detail {
+
+/// Residuals are "target - current"; J = d current / d x.
+struct LsqEval {
+  Eigen::VectorXd e1;
+  Eigen::MatrixXd J1;
+  Eigen::VectorXd e2;  ///< may be empty
+  Eigen::MatrixXd J2;
+};
+
+struct LsqProblem {
+  std::function<void(const Eigen::VectorXd& x, LsqEval* out)> eval;
+  /// Optional: called with an accepted x; may re-linearise (e.g. fold a pose increment into a
+  /// reference pose and zero it). Must leave the evaluated point unchanged.
+  std::function<void(Eigen::VectorXd& x)> rebase;
+  Eigen::VectorXd lower, upper;  ///< +-inf for unbounded
+};
+
+struct LsqOutcome {
+  Eigen::VectorXd x;
+  double err1 = 0.0;  ///< |e1| at x
+  double err2 = 0.0;
+  int iterations = 0;
+};
+
+inline Eigen::VectorXd clampTo(const Eigen::VectorXd& x, const LsqProblem& p) {
+  return x.cwiseMax(p.lower).cwiseMin(p.upper);
+}
+
+inline Eigen::VectorXd lsqStep(const LsqEval& e, const Eigen::VectorXd& x, const LsqProblem& p, double mu) {
+  const Eigen::Index n = x.size();
+  Eigen::VectorXd freev = Eigen::VectorXd::Ones(n);
+  Eigen::VectorXd dx = Eigen::VectorXd::Zero(n);
+  for (int pass = 0; pass < 3; ++pass) {
+    const Eigen::MatrixXd J1 = e.J1 * freev.asDiagonal();
+    const Eigen::Index m1 = J1.rows();
+    const double scale1 = std::max(J1.squaredNorm() / std::max<Eigen::Index>(m1, 1), 1e-12);
+    if (n <= m1) {  // the well-conditioned form for tall or square Jacobians
+      Eigen::MatrixXd A = J1.transpose() * J1;
+      A.diagonal().array() += mu * scale1;
+      dx = A.ldlt().solve(J1.transpose() * e.e1);
+    } else {
+      Eigen::MatrixXd A = J1 * J1.transpose();
+      A.diagonal().array() += mu * scale1;
+      dx = J1.transpose() * A.ldlt().solve(e.e1);
+    }
+    if (e.e2.size() > 0) {
+      // Null-space projector of the (undamped) primary Jacobian.
+      Eigen::CompleteOrthogonalDecomposition<Eigen::MatrixXd> cod(J1);
+      cod.setThreshold(1e-9);
+      Eigen::MatrixXd N = Eigen::MatrixXd::Identity(n, n) - cod.pseudoInverse() * J1;
+      N = freev.asDiagonal() * N * freev.asDiagonal();
+      const Eigen::MatrixXd J2N = e.J2 * N;
+      const double scale2 = std::max(J2N.squaredNorm() / std::max<Eigen::Index>(J2N.rows(), 1), 1e-12);
+      if (J2N.squaredNorm() > 1e-20) {
+        Eigen::MatrixXd B = J2N * J2N.transpose();
+        B.diagonal().array() += std::max(mu, 1e-3) * scale2;
+        dx += N * J2N.transpose() * B.ldlt().solve(e.e2 - e.J2 * dx);
+      }
+    }
+    bool changed = false;
+    for (Eigen::Index i = 0; i < n; ++i) {
+      if (freev[i] == 0.0) continue;
+      const double span = 1e-12 * std::max(1.0, std::abs(x[i]));
+      if ((x[i] <= p.lower[i] + span && dx[i] < 0.0) || (x[i] >= p.upper[i] - span && dx[i] > 0.0)) {
+        freev[i] = 0.0;
+        changed = true;
+      }
+    }
+    if (!changed) break;
+  }
+  return dx.cwiseProduct(freev);
+}
+
+/// Iterates until |e1| <= stop_err1 with no secondary progress left, or max_iterations.
+inline LsqOutcome solvePrioritized(const LsqProblem& p, Eigen::VectorXd x, int max_iterations, double stop_err1) {
+  x = clampTo(x, p);
+  LsqEval e, et;
+  p.eval(x, &e);
+  double err1 = e.e1.norm(), err2 = e.e2.size() ? e.e2.norm() : 0.0;
+  double mu = 1e-2;
+  int it = 0;
+  int stalls = 0;
+  for (; it < max_iterations; ++it) {
+    const bool primary_done = err1 <= stop_err1;
+    if (primary_done && (e.e2.size() == 0 || stalls >= 2)) break;
+    const Eigen::VectorXd dx = lsqStep(e, x, p, mu);
+    if (dx.squaredNorm() < 1e-30) {
+      if (++stalls >= 3) break;
+      mu = std::min(mu * 10.0, 1e6);
+      continue;
+    }
+    Eigen::VectorXd xt = clampTo(x + dx, p);
+    p.eval(xt, &et);
+    const double t1 = et.e1.norm(), t2 = et.e2.size() ? et.e2.norm() : 0.0;
+    // Primary progress first; a secondary improvement is taken if the primary stays tiny.
+    const bool better1 = t1 < err1 * (1.0 - 1e-12) || (t1 <= err1 && t2 < err2);
+    const bool better2 = t2 < err2 * (1.0 - 1e-9) && t1 <= std::max(err1, 1e-9) * 1.001;
+    if (better1 || better2) {
+      x = xt;
+      if (p.rebase) {
+        p.rebase(x);
+        p.eval(x, &e);
+      } else {
+        e = et;
+      }
+      const bool tiny = std::abs(err1 - t1) < 1e-16 && std::abs(err2 - t2) < 1e-12;
+      stalls = tiny ? stalls + 1 : 0;
+      err1 = e.e1.norm();
+      err2 = e.e2.size() ? e.e2.norm() : 0.0;
+      mu = std::max(mu * 0.1, 1e-12);
+    } else {
+      mu *= 10.0;
+      if (mu > 1e8) break;
+    }
+  }
+  LsqOutcome out;
+  out.x = x;
+  out.err1 = err1;
+  out.err2 = err2;
+  out.iterations = it;
+  return out;
+}
+
+}  // namespace raygrasp::detail
