@@ -26,6 +26,25 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double seconds(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double>(b - a).count(); }
 
+// Finger assignments worth trying, most plausible first (finger 0 is the thumb, DESIGN of the
+// built-in hands): contact 1 and 2 are the antipodal pair of §5.
+std::vector<std::vector<int>> fingerOrders(const std::vector<Contact>& c) {
+  switch (c.size()) {
+    case 2: return {{0, 1}, {1, 0}};
+    case 3: {
+      // The thumb opposes the two fingers: of the antipodal pair, the contact farther from contact 3.
+      const bool first = (c[0].position - c[2].position).norm() >= (c[1].position - c[2].position).norm();
+      const int t = first ? 0 : 1, o = first ? 1 : 0;
+      return {{t, o, 2}, {t, 2, o}};
+    }
+    case 4: return {{0, 2, 1, 3}, {0, 3, 1, 2}};  // thumb, index, middle (opposite), ring
+    default: break;
+  }
+  std::vector<int> id(c.size());
+  for (std::size_t i = 0; i < id.size(); ++i) id[i] = static_cast<int>(i);
+  return {id};
+}
+
 struct CandidateRecord {
   CandidateOutcome outcome = CandidateOutcome::GenerationFailed;
   PlannedGrasp grasp;
@@ -54,7 +73,8 @@ void PlannerOptions::validate() const {
   if (threads < 0 || threads > 1024) fail("threads must be 0 (all cores) .. 1024, found " + std::to_string(threads));
   if (!(friction > 0.0) || !std::isfinite(friction) || friction > 10.0)
     fail("friction must be in (0, 10], found " + std::to_string(friction));
-  quality.validate();
+  if (!(quality.tolerance > 0.0 && quality.tolerance < 1.0) || quality.max_iterations < 0)
+    fail("quality tolerance must be in (0, 1) and max iterations >= 0");
   if (support.mode == SupportMode::Plane && (!support.n_W.allFinite() || !(support.n_W.norm() > 0.0) ||
                                              !std::isfinite(support.d)))
     fail("support plane needs a finite non-zero normal and finite offset");
@@ -126,6 +146,8 @@ PlanResult planGrasps(const TriangleMesh& mesh_W, const HandModel& hand, const P
     if (result.has_support) world.addSupportPlane(result.support_n_W, result.support_d);
     if (options.occupancy != nullptr) world.addOccupancy(*options.occupancy, options.unknown_as_occupied);
   }
+  HandPoseOptions pose_options;
+  if (result.has_support) pose_options.approach_hint_W = -result.support_n_W;  // from above the table
   const double setup_s = seconds(t_start, Clock::now());
 
   const int n = options.num_candidates;
@@ -189,17 +211,34 @@ PlanResult planGrasps(const TriangleMesh& mesh_W, const HandModel& hand, const P
     if (!support_ok) { rec.outcome = CandidateOutcome::Support; return; }
 
     if (options.check_collision) {
-      const HandPose pose = poseFromContacts(hand, targets);
-      if (!pose.reachable) {
-        rec.t_collision = seconds(t3, Clock::now());
-        rec.outcome = CandidateOutcome::Reach;
-        return;
+      // Finger i takes contact order[i]; try the hand's plausible assignments in turn.
+      bool reached = false, free = false;
+      std::vector<int> chosen;
+      for (const std::vector<int>& order : fingerOrders(g.grasp.contacts)) {
+        std::vector<FingertipTarget> ordered(k);
+        for (int c = 0; c < k; ++c) ordered[c] = targets[order[c]];
+        const HandPose pose = poseFromContacts(hand, ordered, pose_options);
+        if (!pose.reachable) continue;
+        reached = true;
+        if (world.check(hand, pose).collision) continue;
+        free = true;
+        chosen = order;
+        g.X_WH = pose.X_WH;
+        g.joint_angles = pose.joint_angles;
+        break;
       }
-      g.X_WH = pose.X_WH;
-      g.joint_angles = pose.joint_angles;
-      const CollisionResult col = world.check(hand, pose);
       rec.t_collision = seconds(t3, Clock::now());
-      if (col.collision) { rec.outcome = CandidateOutcome::Collision; return; }
+      if (!reached) { rec.outcome = CandidateOutcome::Reach; return; }
+      if (!free) { rec.outcome = CandidateOutcome::Collision; return; }
+      // Contacts in finger order, so grasp.contacts[i] is finger i's.
+      Grasp reordered = g.grasp;
+      std::vector<PlannedContact> meta(k);
+      for (int c = 0; c < k; ++c) {
+        reordered.contacts[c] = g.grasp.contacts[chosen[c]];
+        meta[c] = g.contacts[chosen[c]];
+      }
+      g.grasp = std::move(reordered);
+      g.contacts = std::move(meta);
     }
     Clock::time_point t4 = Clock::now();
     g.quality = evaluateQuality(g.grasp, options.measure, options.quality);
