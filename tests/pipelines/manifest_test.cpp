@@ -1,0 +1,160 @@
+// Manifest parsing: defaults and overrides, path resolution, strict refusal of everything else
+// with a message naming the manifest, the line and the item; shards.
+#include <gtest/gtest.h>
+
+#include <set>
+
+#include "raygrasp/geometry/error.hpp"
+#include "raygrasp/pipelines/manifest.hpp"
+
+using namespace raygrasp;
+
+namespace {
+
+Manifest parse(const std::string& text) { return parseManifest(text, "m.yaml", "/data/sets"); }
+
+/// The InputError message of parsing `text` ("" if it parsed).
+std::string errorOf(const std::string& text) {
+  try {
+    parse(text);
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+void expectError(const std::string& text, const std::vector<std::string>& fragments) {
+  const std::string msg = errorOf(text);
+  ASSERT_FALSE(msg.empty()) << "accepted:\n" << text;
+  EXPECT_EQ(msg.rfind("m.yaml", 0), 0u) << msg;
+  for (const auto& f : fragments) EXPECT_NE(msg.find(f), std::string::npos) << "'" << f << "' not in: " << msg;
+}
+
+}  // namespace
+
+TEST(Manifest, DefaultsOverridesAndPaths) {
+  const Manifest m = parse(R"(
+hand: three_finger
+candidates: 40
+seed: 7
+measure: Q2
+friction: 0.3
+items:
+  - {id: banana, mesh: objects/banana.obj}
+  - id: mug_scene
+    scan: ../scans/mug.pcd
+    candidates: 12
+    seed: 99
+    friction: 0.8
+    hand: hands/my_hand.yaml
+  - {id: abs, mesh: /tmp/x.obj, measure: q1, render: true}
+)");
+  ASSERT_EQ(m.items.size(), 3u);
+  EXPECT_EQ(m.defaults.hand, "three_finger");
+  EXPECT_EQ(m.defaults.measure, "q2");
+  const ManifestItem& a = m.items[0];
+  EXPECT_EQ(a.id, "banana");
+  EXPECT_EQ(a.kind, ItemKind::Mesh);
+  EXPECT_EQ(a.source, "objects/banana.obj");
+  EXPECT_EQ(a.path, "/data/sets/objects/banana.obj");
+  EXPECT_EQ(a.settings.hand, "three_finger");
+  EXPECT_EQ(a.settings.candidates, 40);
+  EXPECT_EQ(a.settings.seed, 7u);
+  EXPECT_EQ(a.settings.measure, "q2");
+  EXPECT_DOUBLE_EQ(a.settings.friction, 0.3);
+  EXPECT_FALSE(a.settings.render);
+  const ManifestItem& b = m.items[1];
+  EXPECT_EQ(b.kind, ItemKind::Scan);
+  EXPECT_EQ(b.path, "/data/scans/mug.pcd");
+  EXPECT_EQ(b.settings.candidates, 12);
+  EXPECT_EQ(b.settings.seed, 99u);
+  EXPECT_DOUBLE_EQ(b.settings.friction, 0.8);
+  EXPECT_EQ(b.settings.hand, "/data/sets/hands/my_hand.yaml");  // a hand file resolves like item paths
+  EXPECT_EQ(b.settings.measure, "q2");
+  EXPECT_EQ(b.index, 1u);
+  EXPECT_EQ(m.items[2].path, "/tmp/x.obj");
+  EXPECT_EQ(m.items[2].settings.measure, "q1");
+  EXPECT_TRUE(m.items[2].settings.render);
+  EXPECT_EQ(m.items[2].settings.candidates, 40);  // overrides touch only their own keys
+}
+
+TEST(Manifest, BuiltInDefaultsWhenManifestSetsNone) {
+  const Manifest m = parse("items:\n  - {id: a, mesh: a.obj}\n");
+  const ItemSettings def;
+  EXPECT_EQ(m.items[0].settings.hand, def.hand);
+  EXPECT_EQ(m.items[0].settings.candidates, def.candidates);
+  EXPECT_EQ(m.items[0].settings.seed, def.seed);
+}
+
+TEST(Manifest, RefusesBadManifestsNamingLineItemAndProblem) {
+  expectError("items: [\n", {"not valid YAML"});
+  expectError("- a\n- b\n", {"expected a YAML mapping"});
+  expectError("hand: dlr4\n", {"missing 'items'"});
+  expectError("items: []\n", {"non-empty list"});
+  expectError("colour: red\nitems:\n  - {id: a, mesh: a.obj}\n", {"unknown key 'colour'", ":1:"});
+  expectError("items:\n  - {id: a, mesh: a.obj}\n  - {id: b, mesh: b.obj, candidtes: 3}\n",
+              {"item 1 (id 'b')", "unknown key 'candidtes'", ":3:"});
+  expectError("items:\n  - {id: a, mesh: a.obj}\n  - {id: a, mesh: b.obj}\n", {"item 1", "duplicate id 'a'"});
+  expectError("items:\n  - {id: ../evil, mesh: a.obj}\n", {"item 0", "not a safe file name"});
+  expectError("items:\n  - {id: 'a b', mesh: a.obj}\n", {"not a safe file name"});
+  expectError("items:\n  - {id: .hidden, mesh: a.obj}\n", {"not a safe file name"});
+  expectError("items:\n  - {mesh: a.obj}\n", {"item 0", "missing 'id'"});
+  expectError("items:\n  - {id: a}\n", {"item 0 (id 'a')", "needs 'mesh' or 'scan'"});
+  expectError("items:\n  - {id: a, mesh: a.obj, scan: b.pcd}\n", {"both 'mesh' and 'scan'"});
+  expectError("items:\n  - {id: a, mesh: [a.obj]}\n", {"'mesh' must be a non-empty string", "a list"});
+  expectError("items:\n  - {id: a, mesh: a.obj, candidates: many}\n", {"'candidates' must be an integer", "'many'"});
+  expectError("items:\n  - {id: a, mesh: a.obj, candidates: 2.5}\n", {"'candidates' must be an integer"});
+  expectError("items:\n  - {id: a, mesh: a.obj, candidates: 0}\n", {"'candidates' must be an integer in 1..1000000"});
+  expectError("seed: -1\nitems:\n  - {id: a, mesh: a.obj}\n", {"'seed' must be an integer"});
+  expectError("items:\n  - {id: a, mesh: a.obj, friction: -0.5}\n", {"'friction' must be a finite number > 0"});
+  expectError("items:\n  - {id: a, mesh: a.obj, friction: .nan}\n", {"'friction'"});
+  expectError("items:\n  - {id: a, mesh: a.obj, measure: q3}\n", {"'measure' must be q1 or q2", "'q3'"});
+  expectError("items:\n  - {id: a, mesh: a.obj, render: maybe}\n", {"'render' must be true or false"});
+  expectError("items:\n  - 42\n", {"item 0", "expected a mapping"});
+  expectError("hand: dlr4\nhand: three_finger\nitems:\n  - {id: a, mesh: a.obj}\n", {"duplicate key 'hand'"});
+  expectError("items:\n  - {id: a, mesh: a.obj, mesh: b.obj}\n", {"duplicate key 'mesh'"});
+}
+
+TEST(Manifest, SafeIds) {
+  for (const char* ok : {"banana", "ycb-003_cracker.box", "A1", "x"}) EXPECT_TRUE(isSafeItemId(ok)) << ok;
+  for (const char* bad : {"", ".", "..", ".x", "a/b", "a\\b", "a b", "a:b", "é"}) EXPECT_FALSE(isSafeItemId(bad)) << bad;
+  EXPECT_FALSE(isSafeItemId(std::string(101, 'a')));
+}
+
+TEST(Manifest, MissingManifestFileIsNamed) {
+  try {
+    loadManifest("/no/such/manifest.yaml");
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("/no/such/manifest.yaml"), std::string::npos);
+  }
+}
+
+TEST(Shard, ParsesZeroBasedAndRefusesNonsense) {
+  const Shard s = parseShard("2/4");
+  EXPECT_EQ(s.index, 2);
+  EXPECT_EQ(s.count, 4);
+  EXPECT_EQ(parseShard("0/1").count, 1);
+  for (const char* bad : {"4/4", "1/0", "-1/4", "a/4", "2", "/4", "2/", "2/4/1", " 1/4", "1/4x", "99999999999/3"})
+    EXPECT_THROW(parseShard(bad), InputError) << bad;
+}
+
+TEST(Shard, ShardsPartitionTheItems) {
+  const std::size_t n = 11;
+  for (int count = 1; count <= 5; ++count) {
+    std::set<std::size_t> seen;
+    std::size_t total = 0;
+    for (int k = 0; k < count; ++k) {
+      const auto idx = shardIndices(n, Shard{k, count});
+      for (std::size_t i = 0; i < idx.size(); ++i) {
+        EXPECT_EQ(idx[i] % count, std::size_t(k));  // every N-th item starting at K
+        if (i) EXPECT_EQ(idx[i] - idx[i - 1], std::size_t(count));
+        seen.insert(idx[i]);
+      }
+      total += idx.size();
+    }
+    EXPECT_EQ(total, n);
+    EXPECT_EQ(seen.size(), n);
+  }
+  EXPECT_TRUE(shardIndices(2, Shard{3, 4}).empty());
+}
