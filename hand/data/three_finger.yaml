@@ -12,7 +12,7 @@ approach_axis: [0, 0, 1]
 pad_radius_m: 0.009
 pad_normal_axis: [-0.70710678, 0, 0.70710678]
 max_pad_angle_deg: 60
-spread: {min_m: 0.02, max_m: 0.28}
+spread: {min_m: 0.02, max_m: 0.22}
 fingers:
   - {name: thumb, tip_link: thumb_pad}
   - {name: finger1, tip_link: finger1_pad}

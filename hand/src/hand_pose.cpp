@@ -186,12 +186,16 @@ HandPose poseFromContacts(const HandModel& hand, const std::vector<FingertipTarg
   for (int i = 0; i < F; ++i) offset[i + 1] = offset[i] + static_cast<int>(m.fingers[i].dof_joints.size());
   const int nx = offset[F];
 
-  // x = [xi (6: translation, rotation; left increment of X_ref) ; q_0 ; ... ; q_{F-1}]
+  // x = [xi (6: translation, rotation about the contacts' centroid c; a left increment of
+  // X_ref) ; q_0 ; ... ; q_{F-1}]. Rotating about c rather than the world origin keeps the
+  // rotation and translation columns well conditioned wherever the object is.
+  Eigen::Vector3d c_mid = Eigen::Vector3d::Zero();
+  for (int i = 0; i < F; ++i) c_mid += c_star[i] / F;
   Eigen::Isometry3d X_ref = Eigen::Isometry3d::Identity();
   auto poseOf = [&](const Eigen::VectorXd& x) {
     Eigen::Isometry3d D = Eigen::Isometry3d::Identity();
     D.linear() = expSO3(x.segment<3>(3));
-    D.translation() = x.head<3>();
+    D.translation() = c_mid + x.head<3>() - D.linear() * c_mid;
     return Eigen::Isometry3d(D * X_ref);
   };
   detail::LsqProblem prob;
@@ -215,9 +219,9 @@ HandPose poseFromContacts(const HandModel& hand, const std::vector<FingertipTarg
       const Eigen::Vector3d n = X_WH.linear() * (X_HT.linear() * m.fingers[i].pad_normal_T);
       e->e1.segment<3>(3 * i) = c_star[i] - p;
       e->e2.segment<3>(3 * i) = n_star[i] - n;
-      // Left increment: dp = v + w x p, dn = w x n.
+      // Left increment about c: dp = v + w x (p - c), dn = w x n.
       e->J1.block<3, 3>(3 * i, 0).setIdentity();
-      e->J1.block<3, 3>(3 * i, 3) = -skew(p);
+      e->J1.block<3, 3>(3 * i, 3) = -skew(p - c_mid);
       e->J2.block<3, 3>(3 * i, 3) = -skew(n);
       e->J1.block(3 * i, offset[i], 3, d) = X_WH.linear() * Jp;
       e->J2.block(3 * i, offset[i], 3, d) = X_WH.linear() * Jn;

@@ -151,23 +151,54 @@ OccupancyMap::CellCounts OccupancyMap::countCells(const Eigen::AlignedBox3d& box
   return c;
 }
 
+// The .bt header is written and parsed here: OctoMap's own readBinary/writeBinary print progress
+// on stderr, and library code stays silent. Format: see octomap::AbstractOccupancyOcTree.
 void OccupancyMap::writeBinary(const std::string& path) const {
+  auto& t = *impl_->tree;
   std::ostringstream os;
-  if (!impl_->tree->writeBinaryConst(os)) throw InputError(path + ": could not serialise the occupancy map");
+  os.precision(17);
+  os << "# Octomap OcTree binary file\n# (written by raygrasp)\n";
+  os << "id " << t.getTreeType() << "\n";
+  os << "size " << t.size() << "\n";
+  os << "res " << t.getResolution() << "\n";
+  os << "data\n";
+  t.writeBinaryData(os);
+  if (!os) throw InputError(path + ": could not serialise the occupancy map");
   writeFileAtomic(path, os.str());
 }
 
 OccupancyMap OccupancyMap::readBinary(const std::string& path) {
   const std::string data = readFile(path);
-  // Check the header ourselves: OctoMap reports a bad file on stderr, and library code is silent.
-  const std::string magic = "# Octomap OcTree binary file";
-  if (data.compare(0, magic.size(), magic) != 0 || data.find("\nid OcTree") == std::string::npos)
-    throw InputError(path + ": not a binary OctoMap OcTree (.bt) file (expected the header '" + magic + "')");
   std::istringstream is(data);
-  OccupancyMap m(0.01);
-  auto t = std::make_shared<octomap::OcTree>(0.01);
-  if (!t->readBinary(is)) throw InputError(path + ": not a binary OctoMap (.bt) file");
-  m.impl_->tree = t;
+  auto fail = [&](const std::string& what) -> void {
+    throw InputError(path + ": not a binary OctoMap OcTree (.bt) file: " + what);
+  };
+  std::string line;
+  if (!std::getline(is, line) || line.compare(0, 28, "# Octomap OcTree binary file") != 0)
+    fail("expected the header '# Octomap OcTree binary file'");
+  std::string id;
+  double res = 0.0;
+  std::size_t size = 0;
+  bool have_data = false;
+  while (!have_data && std::getline(is, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    std::istringstream ls(line);
+    std::string key;
+    ls >> key;
+    if (key == "id") ls >> id;
+    else if (key == "res") ls >> res;
+    else if (key == "size") ls >> size;
+    else if (key == "data") have_data = true;
+    else fail("unexpected header line '" + line + "'");
+  }
+  if (!have_data) fail("no 'data' line");
+  if (id != "OcTree") fail("tree type '" + id + "', expected 'OcTree'");
+  if (!(res > 0.0) || !std::isfinite(res)) fail("bad resolution");
+  OccupancyMap m(res);
+  if (size > 0) {
+    m.impl_->tree->readBinaryData(is);
+    if (!is || m.impl_->tree->size() != size) fail("truncated or corrupt data");
+  }
   return m;
 }
 
