@@ -1,0 +1,233 @@
+// Collision of the posed hand: known free / colliding configurations of a parallel-jaw grasp on a
+// 4 cm cube against the mesh, a support plane, an octree, and unknown space in explicit mode.
+#include "raygrasp/hand/collision.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <thread>
+
+#include "raygrasp/geometry/error.hpp"
+#include "raygrasp/hand/kinematics.hpp"
+#include "raygrasp/hand/occupancy.hpp"
+
+using raygrasp::CollisionWorld;
+using raygrasp::FingertipTarget;
+using raygrasp::HandModel;
+using raygrasp::HandPose;
+using raygrasp::Occupancy;
+using raygrasp::OccupancyMap;
+using raygrasp::TriangleMesh;
+
+namespace {
+constexpr double kPi = 3.14159265358979323846;
+
+TriangleMesh boxMesh(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
+  TriangleMesh m;
+  for (int i = 0; i < 8; ++i)
+    m.vertices.emplace_back((i & 1) ? hi.x() : lo.x(), (i & 2) ? hi.y() : lo.y(), (i & 4) ? hi.z() : lo.z());
+  const int f[12][3] = {{0, 2, 1}, {1, 2, 3}, {4, 5, 6}, {5, 7, 6}, {0, 1, 4}, {1, 5, 4},
+                        {2, 6, 3}, {3, 6, 7}, {0, 4, 2}, {2, 4, 6}, {1, 3, 5}, {3, 7, 5}};
+  for (const auto& t : f) m.triangles.emplace_back(t[0], t[1], t[2]);
+  return m;
+}
+
+// The cube [-2, 2] x [-2, 2] x [0, 4] cm on the table z = 0.
+const Eigen::Vector3d kLo(-0.02, -0.02, 0.0), kHi(0.02, 0.02, 0.04);
+
+// Parallel jaw from above, contacts at mid height on the +-x faces, `inset` metres inside them.
+HandPose jawGrasp(const HandModel& h, double inset = 0.0) {
+  std::vector<FingertipTarget> t(2);
+  t[0].p_W = Eigen::Vector3d(0.02 - inset, 0, 0.02);
+  t[0].n_W = Eigen::Vector3d(1, 0, 0);
+  t[1].p_W = Eigen::Vector3d(-0.02 + inset, 0, 0.02);
+  t[1].n_W = Eigen::Vector3d(-1, 0, 0);
+  raygrasp::HandPoseOptions opt;
+  opt.approach_hint_W = Eigen::Vector3d(0, 0, -1);
+  HandPose p = raygrasp::poseFromContacts(h, t, opt);
+  EXPECT_TRUE(p.reachable) << p.reason;
+  return p;
+}
+
+double signedVolume(const TriangleMesh& m) {
+  double v = 0.0;
+  for (const auto& t : m.triangles)
+    v += m.vertices[t[0]].dot(m.vertices[t[1]].cross(m.vertices[t[2]])) / 6.0;
+  return v;
+}
+}  // namespace
+
+TEST(Collision, ObjectMesh) {
+  const HandModel h = HandModel::builtin("parallel_jaw");
+  CollisionWorld world;
+  world.setObject(boxMesh(kLo, kHi));
+  const HandPose pose = jawGrasp(h);
+  const auto free = world.check(h, pose);
+  EXPECT_FALSE(free.collision) << free.first_pair;
+  EXPECT_TRUE(free.first_pair.empty());
+
+  // Pads pushed 2 mm into the faces: the pads may overlap the object at the contacts, nothing
+  // else touches it.
+  EXPECT_FALSE(world.check(h, jawGrasp(h, 0.002)).collision);
+  // 15 mm inside: the finger bodies behind the pads now cut the cube.
+  const auto deep = world.check(h, jawGrasp(h, 0.015));
+  EXPECT_TRUE(deep.collision);
+  EXPECT_NE(deep.first_pair.find("finger"), std::string::npos) << deep.first_pair;
+  EXPECT_NE(deep.first_pair.find("vs object"), std::string::npos) << deep.first_pair;
+
+  // A taller object (top at 7 cm) reaches the hand body (its underside is at 6.5 cm).
+  CollisionWorld tall;
+  tall.setObject(boxMesh(kLo, Eigen::Vector3d(0.02, 0.02, 0.07)));
+  const auto r = tall.check(h, pose);
+  EXPECT_TRUE(r.collision);
+  EXPECT_EQ(r.first_pair, "hand vs object");
+  EXPECT_THROW(world.setObject(TriangleMesh{}), raygrasp::InputError);
+}
+
+TEST(Collision, SupportPlane) {
+  const HandModel h = HandModel::builtin("parallel_jaw");
+  const HandPose pose = jawGrasp(h);  // pad spheres reach down to z = 12 mm
+  CollisionWorld table;
+  table.addSupportPlane(Eigen::Vector3d(0, 0, 1), 0.0);
+  EXPECT_FALSE(table.check(h, pose).collision);
+  CollisionWorld high;
+  high.addSupportPlane(Eigen::Vector3d(0, 0, 2), 2 * 0.014);  // z = 14 mm, normal not unit
+  const auto r = high.check(h, pose);
+  EXPECT_TRUE(r.collision);
+  EXPECT_NE(r.first_pair.find("vs support plane"), std::string::npos) << r.first_pair;
+  CollisionWorld just_below;
+  just_below.addSupportPlane(Eigen::Vector3d(0, 0, 1), 0.011);
+  EXPECT_FALSE(just_below.check(h, pose).collision);
+}
+
+TEST(Collision, FingersAgainstEachOther) {
+  const HandModel h = HandModel::builtin("dlr4");
+  HandPose pose;
+  pose.joint_angles = {h.nominalJoints(0), h.nominalJoints(1), h.nominalJoints(2), h.nominalJoints(3)};
+  for (auto& q : pose.joint_angles) q << 0.0, 0.1, 0.1;
+  CollisionWorld empty;
+  const auto open = empty.check(h, pose);
+  EXPECT_FALSE(open.collision) << open.first_pair;
+  // Curled further, the thumb tip meets the middle fingertip opposite it.
+  for (auto& q : pose.joint_angles) q << 0.0, 0.2, 0.2;
+  const auto curled = empty.check(h, pose);
+  EXPECT_TRUE(curled.collision);
+  EXPECT_NE(curled.first_pair.find("thumb"), std::string::npos) << curled.first_pair;
+  for (auto& q : pose.joint_angles) q << 0.0, 0.1, 0.1;
+  // Index (y = -35 mm) and middle (y = 0) abducted towards each other by 30 deg: 55 mm
+  // proximal links of radius 8 mm cross.
+  pose.joint_angles[1][0] = -0.52;  // +x abduction axis: a negative angle swings the tip to +y
+  pose.joint_angles[2][0] = 0.52;
+  const auto r = empty.check(h, pose);
+  EXPECT_TRUE(r.collision);
+  EXPECT_NE(r.first_pair.find("index"), std::string::npos) << r.first_pair;
+  EXPECT_NE(r.first_pair.find("middle"), std::string::npos) << r.first_pair;
+}
+
+TEST(Collision, Octree) {
+  const HandModel h = HandModel::builtin("parallel_jaw");
+  const HandPose pose = jawGrasp(h);
+  OccupancyMap map(0.005);
+  map.setBox(Eigen::AlignedBox3d(Eigen::Vector3d(-0.1, -0.15, 0), Eigen::Vector3d(0.1, 0.15, 0.2)), Occupancy::Free);
+  map.setBox(Eigen::AlignedBox3d(kLo, kHi), Occupancy::Occupied);
+  {
+    CollisionWorld w;
+    w.addOccupancy(map, Eigen::AlignedBox3d());
+    const auto r = w.check(h, pose);
+    EXPECT_FALSE(r.collision) << r.first_pair;  // the cube's cells at the contacts are excluded
+  }
+  // Pads 15 mm deep: the finger bodies hit the cube's occupied cells.
+  {
+    CollisionWorld w;
+    w.addOccupancy(map, Eigen::AlignedBox3d());
+    const auto r = w.check(h, jawGrasp(h, 0.015));
+    EXPECT_TRUE(r.collision);
+    EXPECT_NE(r.first_pair.find("occupied cell"), std::string::npos) << r.first_pair;
+  }
+  // One occupied voxel inside the hand body's volume (the body's long side is along the jaw
+  // axis, world x here).
+  map.setCell(Eigen::Vector3d(0.05, 0.0, 0.09), Occupancy::Occupied);
+  {
+    CollisionWorld w;
+    w.addOccupancy(map, Eigen::AlignedBox3d());
+    const auto r = w.check(h, pose);
+    EXPECT_TRUE(r.collision);
+    EXPECT_EQ(r.first_pair.rfind("hand vs occupied cell", 0), 0u) << r.first_pair;
+  }
+}
+
+TEST(Collision, UnknownSpaceOnlyInExplicitMode) {
+  const HandModel h = HandModel::builtin("parallel_jaw");
+  const HandPose pose = jawGrasp(h);
+  // Known: the cube (occupied) and free space up to z = 7 cm. The hand body (z >= 6.5 cm) is
+  // partly in unknown space.
+  OccupancyMap map(0.005);
+  map.setBox(Eigen::AlignedBox3d(Eigen::Vector3d(-0.15, -0.15, 0), Eigen::Vector3d(0.15, 0.15, 0.07)), Occupancy::Free);
+  map.setBox(Eigen::AlignedBox3d(kLo, kHi), Occupancy::Occupied);
+  CollisionWorld as_free;  // FCL's convention: unknown = free
+  as_free.addOccupancy(map, Eigen::AlignedBox3d());
+  EXPECT_FALSE(as_free.check(h, pose).collision);
+  CollisionWorld elsewhere;  // explicit box away from the hand
+  elsewhere.addOccupancy(map, Eigen::AlignedBox3d(Eigen::Vector3d(0.5, 0.5, 0), Eigen::Vector3d(0.6, 0.6, 0.1)));
+  EXPECT_FALSE(elsewhere.check(h, pose).collision);
+  CollisionWorld explicit_mode;
+  explicit_mode.addOccupancy(map, Eigen::AlignedBox3d(Eigen::Vector3d(-0.2, -0.2, 0), Eigen::Vector3d(0.2, 0.2, 0.3)));
+  const auto r = explicit_mode.check(h, pose);
+  EXPECT_TRUE(r.collision);
+  EXPECT_EQ(r.first_pair.rfind("hand vs unknown cell", 0), 0u) << r.first_pair;
+  // Explicit box ending below the hand body: free again.
+  CollisionWorld low_box;
+  low_box.addOccupancy(map, Eigen::AlignedBox3d(Eigen::Vector3d(-0.2, -0.2, 0), Eigen::Vector3d(0.2, 0.2, 0.064)));
+  const auto low = low_box.check(h, pose);
+  EXPECT_FALSE(low.collision) << low.first_pair;
+}
+
+TEST(Collision, ConcurrentChecksAgree) {
+  const HandModel h = HandModel::builtin("parallel_jaw");
+  CollisionWorld world;
+  world.setObject(boxMesh(kLo, kHi));
+  world.addSupportPlane(Eigen::Vector3d::UnitZ(), 0.0);
+  OccupancyMap map(0.01);
+  map.setBox(Eigen::AlignedBox3d(Eigen::Vector3d(-0.15, -0.15, 0), Eigen::Vector3d(0.15, 0.15, 0.2)), Occupancy::Free);
+  world.addOccupancy(map, Eigen::AlignedBox3d(Eigen::Vector3d(-0.2, -0.2, 0), Eigen::Vector3d(0.2, 0.2, 0.3)));
+  const HandPose free_pose = jawGrasp(h, 0.0);
+  HandPose low = free_pose;
+  low.X_WH.translation().z() -= 0.05;
+  const bool expect_free = world.check(h, free_pose).collision;
+  const bool expect_low = world.check(h, low).collision;
+  EXPECT_FALSE(expect_free);
+  EXPECT_TRUE(expect_low);  // 5 cm lower: the pads go through the table
+  std::vector<std::thread> threads;
+  std::vector<int> mismatches(4, 0);
+  for (int t = 0; t < 4; ++t)
+    threads.emplace_back([&, t] {
+      for (int i = 0; i < 50; ++i) {
+        mismatches[t] += world.check(h, free_pose).collision != expect_free;
+        mismatches[t] += world.check(h, low).collision != expect_low;
+      }
+    });
+  for (auto& th : threads) th.join();
+  for (int m : mismatches) EXPECT_EQ(m, 0);
+}
+
+TEST(Collision, PosedHandMeshIsClosedAndOutward) {
+  // Every primitive is a closed, outward-wound shell: the mesh's signed volume is the sum of the
+  // primitives' volumes (up to tessellation, which only loses volume).
+  for (const char* name : {"dlr4", "three_finger", "parallel_jaw"}) {
+    const HandModel h = HandModel::builtin(name);
+    HandPose pose;
+    pose.X_WH = Eigen::Translation3d(0.3, -0.2, 0.5) * Eigen::AngleAxisd(1.0, Eigen::Vector3d(1, 2, 3).normalized());
+    const TriangleMesh mesh = raygrasp::posedHandMesh(h, pose);
+    double analytic = 0.0;
+    for (const auto& s : raygrasp::posedHandShapes(h, pose)) {
+      if (s.type == raygrasp::HandShape::Type::Box) analytic += s.size.prod();
+      if (s.type == raygrasp::HandShape::Type::Cylinder) analytic += kPi * s.size.x() * s.size.x() * s.size.y();
+      if (s.type == raygrasp::HandShape::Type::Sphere) analytic += 4.0 / 3.0 * kPi * std::pow(s.size.x(), 3);
+    }
+    const double v = signedVolume(mesh);
+    EXPECT_GT(v, 0.93 * analytic) << name;
+    EXPECT_LE(v, analytic * (1 + 1e-9)) << name;
+    for (const auto& t : mesh.triangles)
+      for (int k = 0; k < 3; ++k) ASSERT_LT(t[k], static_cast<int>(mesh.vertices.size()));
+  }
+}
