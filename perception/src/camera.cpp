@@ -35,22 +35,29 @@ double positiveNumber(const YAML::Node& node, const std::string& key, const std:
 }  // namespace
 
 CameraIntrinsics loadIntrinsics(const std::string& path) {
-  YAML::Node root;
+  YAML::Node loaded;
   try {
-    root = YAML::LoadFile(path);
+    loaded = YAML::LoadFile(path);
   } catch (const YAML::BadFile&) {
     throw InputError(path + ": cannot open intrinsics file");
   } catch (const YAML::Exception& e) {
     throw InputError(path + ": not valid YAML/JSON intrinsics (" + std::string(e.what()) + ")");
   }
+  const YAML::Node& root = loaded;  // const: operator[] must not insert keys
   if (!root.IsMap()) throw InputError(path + ": expected a map with fx, fy, cx, cy");
   CameraIntrinsics k;
   k.width = 0;
   k.height = 0;
   YAML::Node matrix;
-  if (root["K"]) matrix = root["K"];
-  else if (root["camera_matrix"] && root["camera_matrix"]["data"]) matrix = root["camera_matrix"]["data"];
-  if (matrix) {
+  bool has_matrix = false;
+  if (root["K"]) {
+    matrix = root["K"];
+    has_matrix = true;
+  } else if (root["camera_matrix"] && root["camera_matrix"]["data"]) {
+    matrix = root["camera_matrix"]["data"];
+    has_matrix = true;
+  }
+  if (has_matrix) {
     if (!matrix.IsSequence() || matrix.size() != 9)
       throw InputError(path + ": camera matrix must have 9 entries (3x3 row-major)");
     k.fx = positiveNumber(matrix[0], "K[0]", path);

@@ -272,6 +272,22 @@ PointCloud loadPcd(const std::string& path) {
     throw InputError(path + ": PCD VIEWPOINT is not a valid pose");
   cloud.sensor_origin = origin.head<3>().cast<double>();
   cloud.sensor_orientation = orientation.cast<double>().normalized();
+  // Files written by old PCL versions (e.g. PCL's own table_scene_mug_stereo_textured.pcd) carry
+  // VIEWPOINT 0 0 0 0 1 0 0, a half turn about x that would put every point behind the sensor.
+  // A scan cannot see behind itself: in that case the orientation is taken as the identity.
+  auto in_front = [&](const Eigen::Quaterniond& q) {
+    const Eigen::Vector3d z_W = q.toRotationMatrix().col(2);
+    std::size_t front = 0, total = 0;
+    const std::size_t step = std::max<std::size_t>(1, n / 5000);
+    for (std::size_t i = 0; i < n; i += step) {
+      if (!cloud.points[i].allFinite()) continue;
+      ++total;
+      front += (cloud.points[i].cast<double>() - cloud.sensor_origin).dot(z_W) > 0 ? 1 : 0;
+    }
+    return total ? static_cast<double>(front) / total : 1.0;
+  };
+  if (in_front(cloud.sensor_orientation) < 0.05 && in_front(Eigen::Quaterniond::Identity()) > 0.95)
+    cloud.sensor_orientation = Eigen::Quaterniond::Identity();
   return cloud;
 }
 

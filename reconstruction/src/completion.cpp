@@ -36,6 +36,8 @@ struct Scorer {
   // 1 if a mirrored point contradicts what was observed.
   int violates(const Eigen::Vector3d& q) const {
     if (table.signedDistance(q) < -tol) return 1;
+    // With the depth image at hand it decides (it is the exact free space of this view); the
+    // occupancy map's cells are coarser and mark the surface's own neighbourhood free.
     if (ev.has_camera && ev.scan) {
       const Eigen::Vector3d q_S = R_SW * (q - sensor);
       double u, v;
@@ -46,6 +48,7 @@ struct Scorer {
           if (seen.allFinite() && q_S.norm() < (seen.cast<double>() - sensor).norm() - tol) return 1;
         }
       }
+      return 0;
     }
     if (ev.occupancy && ev.occupancy->query(q) == Occupancy::Free) return 1;
     return 0;

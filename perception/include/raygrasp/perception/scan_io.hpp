@@ -11,7 +11,8 @@ namespace raygrasp {
 
 /// Reads a PCD file (ascii, binary or binary_compressed; organized or not; fields x y z required,
 /// rgb/rgba and normal_x/y/z used when present). VIEWPOINT sets sensor_origin and
-/// sensor_orientation; points stay in the file's frame. Invalid points become NaN, keeping the
+/// sensor_orientation (an orientation that puts every point behind the sensor, as old PCL files
+/// write it, is replaced by the identity); points stay in the file's frame. Invalid points become NaN, keeping the
 /// organized structure. Throws InputError naming the file for a missing file, a malformed or
 /// lying header (e.g. POINTS larger than the data, WIDTH*HEIGHT != POINTS), truncated data, an
 /// empty cloud or a cloud without a single finite point.

@@ -1,0 +1,221 @@
+// Scan input: the bundled binary_compressed PCD, ascii/binary round trips, hostile headers,
+// 16-bit depth PNGs (written here by a minimal independent PNG encoder) and intrinsics files.
+#include "raygrasp/perception/scan_io.hpp"
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdint>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+
+#include "raygrasp/geometry/error.hpp"
+
+using namespace raygrasp;
+namespace fs = std::filesystem;
+
+namespace {
+
+const std::string kMug = std::string(RAYGRASP_DATA_DIR) + "/scans/table_scene_mug_stereo_textured.pcd";
+
+class ScanIo : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() / ("rg_scanio_" + std::to_string(::getpid()) + "_" +
+                                        ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  std::string file(const std::string& name, const std::string& content) {
+    const std::string p = (dir_ / name).string();
+    std::ofstream(p, std::ios::binary) << content;
+    return p;
+  }
+  fs::path dir_;
+};
+
+// Expects InputError whose message names the file.
+void expectRefused(const std::string& path) {
+  try {
+    loadScan(path);
+    ADD_FAILURE() << path << " was accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find(fs::path(path).filename().string()), std::string::npos) << e.what();
+  }
+}
+
+// --- a minimal PNG writer: 16-bit greyscale, stored (uncompressed) deflate blocks ---
+std::uint32_t crc32(const std::string& s) {
+  std::uint32_t c = 0xffffffffu;
+  for (unsigned char ch : s) {
+    c ^= ch;
+    for (int k = 0; k < 8; ++k) c = (c >> 1) ^ (0xedb88320u & (0u - (c & 1u)));
+  }
+  return ~c;
+}
+void be32(std::string& s, std::uint32_t v) {
+  for (int k = 3; k >= 0; --k) s.push_back(static_cast<char>((v >> (8 * k)) & 0xff));
+}
+void chunk(std::string& png, const std::string& type, const std::string& data) {
+  be32(png, static_cast<std::uint32_t>(data.size()));
+  const std::string td = type + data;
+  png += td;
+  be32(png, crc32(td));
+}
+std::string png16(int w, int h, const std::vector<std::uint16_t>& depth) {
+  std::string raw;
+  for (int v = 0; v < h; ++v) {
+    raw.push_back('\0');  // filter: none
+    for (int u = 0; u < w; ++u) {
+      raw.push_back(static_cast<char>(depth[v * w + u] >> 8));
+      raw.push_back(static_cast<char>(depth[v * w + u] & 0xff));
+    }
+  }
+  std::string z = "\x78\x01";
+  for (std::size_t off = 0; off < raw.size(); off += 65535) {
+    const std::size_t n = std::min<std::size_t>(65535, raw.size() - off);
+    z.push_back(off + n == raw.size() ? 1 : 0);
+    z.push_back(static_cast<char>(n & 0xff));
+    z.push_back(static_cast<char>(n >> 8));
+    z.push_back(static_cast<char>(~n & 0xff));
+    z.push_back(static_cast<char>((~n >> 8) & 0xff));
+    z += raw.substr(off, n);
+  }
+  std::uint32_t a = 1, b = 0;
+  for (unsigned char ch : raw) {
+    a = (a + ch) % 65521;
+    b = (b + a) % 65521;
+  }
+  be32(z, (b << 16) | a);
+  std::string png = "\x89PNG\r\n\x1a\n";
+  std::string ihdr;
+  be32(ihdr, w);
+  be32(ihdr, h);
+  ihdr += std::string("\x10\x00\x00\x00\x00", 5);  // 16-bit, greyscale, deflate, no filter, no interlace
+  chunk(png, "IHDR", ihdr);
+  chunk(png, "IDAT", z);
+  chunk(png, "IEND", "");
+  return png;
+}
+
+}  // namespace
+
+TEST_F(ScanIo, BundledMugScanIsOrganizedWithColourAndNaNs) {
+  const PointCloud c = loadPcd(kMug);
+  EXPECT_EQ(c.width, 640);
+  EXPECT_EQ(c.height, 480);
+  ASSERT_EQ(c.points.size(), 640u * 480u);
+  ASSERT_EQ(c.rgb.size(), c.points.size());
+  int finite = 0;
+  for (const auto& p : c.points) finite += p.allFinite();
+  EXPECT_GT(finite, 150000);
+  EXPECT_LT(finite, 307200);  // stereo holes stay NaN in place
+  EXPECT_TRUE(c.sensor_origin.isZero());
+  // A mug/table scene a metre or so in front of the camera.
+  double zsum = 0;
+  for (const auto& p : c.points)
+    if (p.allFinite()) zsum += p.z();
+  EXPECT_GT(zsum / finite, 0.5);
+  EXPECT_LT(zsum / finite, 2.0);
+}
+
+TEST_F(ScanIo, BinaryRoundTripKeepsLayoutNaNsColourAndViewpoint) {
+  PointCloud c;
+  c.width = 4;
+  c.height = 3;
+  for (int i = 0; i < 12; ++i) {
+    c.points.emplace_back(0.01f * i, -0.02f * i, 1.0f + 0.1f * i);
+    c.rgb.emplace_back(static_cast<std::uint8_t>(i), static_cast<std::uint8_t>(2 * i), static_cast<std::uint8_t>(200 - i));
+  }
+  c.points[5].setConstant(std::numeric_limits<float>::quiet_NaN());
+  c.sensor_origin = Eigen::Vector3d(0.5, -1.0, 2.0);
+  c.sensor_orientation = Eigen::Quaterniond(Eigen::AngleAxisd(0.3, Eigen::Vector3d(1, 2, 3).normalized()));
+  const std::string p = (dir_ / "rt.pcd").string();
+  writePcd(p, c, "round trip\nsecond line");
+  const PointCloud r = loadPcd(p);
+  ASSERT_EQ(r.width, 4);
+  ASSERT_EQ(r.height, 3);
+  ASSERT_EQ(r.rgb.size(), 12u);
+  for (int i = 0; i < 12; ++i) {
+    if (i == 5) {
+      EXPECT_FALSE(r.points[i].allFinite());
+      continue;
+    }
+    EXPECT_EQ(r.points[i], c.points[i]);
+    EXPECT_EQ(r.rgb[i], c.rgb[i]);
+  }
+  EXPECT_NEAR((r.sensor_origin - c.sensor_origin).norm(), 0.0, 1e-6);
+  EXPECT_NEAR(r.sensor_orientation.angularDistance(c.sensor_orientation), 0.0, 1e-6);
+}
+
+TEST_F(ScanIo, AsciiUnorganizedWithViewpoint) {
+  const std::string p = file("a.pcd",
+                             "# .PCD v0.7\nVERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 3\n"
+                             "HEIGHT 1\nVIEWPOINT 1 2 3 1 0 0 0\nPOINTS 3\nDATA ascii\n0 0 1\n0.5 0.25 2\nnan nan nan\n");
+  const PointCloud c = loadPcd(p);
+  EXPECT_FALSE(c.organized());
+  ASSERT_EQ(c.size(), 3u);
+  EXPECT_FLOAT_EQ(c.points[1].y(), 0.25f);
+  EXPECT_FALSE(c.points[2].allFinite());
+  EXPECT_EQ(c.sensor_origin, Eigen::Vector3d(1, 2, 3));
+}
+
+TEST_F(ScanIo, HostileFilesAreRefusedNamingTheFile) {
+  const std::string header =
+      "# .PCD v0.7\nVERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 100\nHEIGHT 1\n"
+      "VIEWPOINT 0 0 0 1 0 0 0\nPOINTS 100\nDATA ";
+  std::string all_nan = header + "ascii\n";
+  for (int i = 0; i < 100; ++i) all_nan += "nan nan nan\n";
+  std::string compressed_lie = header + "binary_compressed\n";
+  const std::uint32_t sizes[2] = {1000000u, 1200u};  // claims more compressed bytes than the file holds
+  compressed_lie.append(reinterpret_cast<const char*>(sizes), 8);
+  compressed_lie += std::string(40, 'x');
+  std::string compressed_garbage = header + "binary_compressed\n";
+  const std::uint32_t sizes2[2] = {40u, 1200u};
+  compressed_garbage.append(reinterpret_cast<const char*>(sizes2), 8);
+  compressed_garbage += std::string(40, '\xff');
+  expectRefused(file("empty.pcd", ""));
+  expectRefused(file("text.pcd", "hello world\n"));
+  expectRefused(file("lying_binary.pcd", header + "binary\n" + std::string(12 * 10, '\0')));
+  expectRefused(file("lying_ascii.pcd", header + "ascii\n0 0 1\n0.1 0 1\n"));
+  expectRefused(file("short_line.pcd", header + "ascii\n" + std::string("0 0\n")));
+  expectRefused(file("lying_compressed.pcd", compressed_lie));
+  expectRefused(file("garbage_compressed.pcd", compressed_garbage));
+  expectRefused(file("all_nan.pcd", all_nan));
+  expectRefused(file("wh_mismatch.pcd", "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nWIDTH 2\nHEIGHT 2\nPOINTS 3\nDATA ascii\n0 0 1\n0 0 1\n0 0 1\n"));
+  expectRefused(file("bad_fields.pcd", "VERSION 0.7\nFIELDS x y z\nSIZE 4 4\nTYPE F F F\nWIDTH 1\nHEIGHT 1\nPOINTS 1\nDATA ascii\n0 0 1\n"));
+  expectRefused(file("no_z.pcd", "VERSION 0.7\nFIELDS x y\nSIZE 4 4\nTYPE F F\nWIDTH 1\nHEIGHT 1\nPOINTS 1\nDATA ascii\n0 0\n"));
+  expectRefused(file("huge.pcd", "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nWIDTH 4000000000\nHEIGHT 4000000000\nPOINTS 1\nDATA binary\n"));
+  expectRefused(file("scan.xyz", "0 0 1\n"));
+  expectRefused((dir_ / "missing.pcd").string());
+  expectRefused(file("depth.png", png16(2, 2, {0, 0, 0, 0})));  // no intrinsics
+}
+
+TEST_F(ScanIo, DepthPngBackProjectsWithIntrinsics) {
+  const int w = 8, h = 6;
+  std::vector<std::uint16_t> depth(w * h, 0);
+  depth[2 * w + 5] = 1234;  // (u=5, v=2): 1.234 m
+  depth[0] = 800;
+  const std::string png = file("d.png", png16(w, h, depth));
+  const std::string yaml = file("k.yaml", "fx: 100\nfy: 120\ncx: 3.5\ncy: 2.5\n");
+  const std::string json = file("k.json", "{\"K\": [100, 0, 3.5, 0, 120, 2.5, 0, 0, 1], \"width\": 8, \"height\": 6}");
+  for (const std::string& k : {yaml, json}) {
+    const PointCloud c = loadScan(png, k);
+    ASSERT_EQ(c.width, w);
+    ASSERT_EQ(c.height, h);
+    const Eigen::Vector3f p = c.points[2 * w + 5];
+    EXPECT_NEAR(p.z(), 1.234f, 1e-6);
+    EXPECT_NEAR(p.x(), (5 - 3.5) * 1.234 / 100.0, 1e-6);
+    EXPECT_NEAR(p.y(), (2 - 2.5) * 1.234 / 120.0, 1e-6);
+    EXPECT_NEAR(c.points[0].z(), 0.8f, 1e-6);
+    EXPECT_FALSE(c.points[1].allFinite());  // 0 = no measurement, kept as NaN in place
+  }
+  // Wrong size for the intrinsics, missing keys, all-zero depth.
+  const std::string small = file("k_small.json", "{\"fx\": 1, \"fy\": 1, \"cx\": 0, \"cy\": 0, \"width\": 4, \"height\": 4}");
+  EXPECT_THROW(loadScan(png, small), InputError);
+  EXPECT_THROW(loadScan(png, file("k_bad.yaml", "fx: 100\nfy: 100\ncx: 3\n")), InputError);
+  EXPECT_THROW(loadScan(file("zero.png", png16(w, h, std::vector<std::uint16_t>(w * h, 0))), yaml), InputError);
+  EXPECT_THROW(loadScan(file("broken.png", "\x89PNG\r\n\x1a\nnot really"), yaml), InputError);
+}
