@@ -173,6 +173,19 @@ std::vector<Eigen::Vector3d> coneRim(const Eigen::Vector3d& p, const Eigen::Vect
   return rim;
 }
 
+/// What drawing needs: triangles whose indices are valid and vertices finite. (validateMesh
+/// would also refuse flat meshes, which are fine to draw: a partial scan of a box face.)
+void checkDrawable(const TriangleMesh& m, const std::string& what) {
+  if (m.vertices.empty() || m.triangles.empty()) throw InputError(what + " is empty (expected triangles)");
+  for (const auto& v : m.vertices)
+    if (!v.allFinite()) throw InputError(what + " has a non-finite vertex");
+  for (const auto& t : m.triangles)
+    for (int k = 0; k < 3; ++k)
+      if (t[k] < 0 || t[k] >= int(m.vertices.size()))
+        throw InputError(what + " has vertex index " + std::to_string(t[k]) + " out of range (" +
+                         std::to_string(m.vertices.size()) + " vertices)");
+}
+
 void validateGrasps(const std::vector<RenderGrasp>& grasps, const std::string& where) {
   for (size_t i = 0; i < grasps.size(); ++i) {
     const RenderGrasp& g = grasps[i];
@@ -186,14 +199,7 @@ void validateGrasps(const std::vector<RenderGrasp>& grasps, const std::string& w
         throw InputError(name + ": contact " + std::to_string(k) +
                          " needs a finite position and a finite non-zero normal");
     }
-    if (!g.hand_W.vertices.empty() || !g.hand_W.triangles.empty()) {
-      for (const auto& v : g.hand_W.vertices)
-        if (!v.allFinite()) throw InputError(name + ": hand mesh has a non-finite vertex");
-      for (const auto& t : g.hand_W.triangles)
-        for (int k = 0; k < 3; ++k)
-          if (t[k] < 0 || t[k] >= int(g.hand_W.vertices.size()))
-            throw InputError(name + ": hand mesh has a vertex index out of range");
-    }
+    if (!g.hand_W.vertices.empty() || !g.hand_W.triangles.empty()) checkDrawable(g.hand_W, name + ": hand mesh");
   }
 }
 
@@ -368,7 +374,7 @@ TriangleMesh frictionConeMesh(const Eigen::Vector3d& p_W, const Eigen::Vector3d&
 void renderGraspPng(const std::string& path, const TriangleMesh& object_W, const std::vector<RenderGrasp>& all_grasps,
                     const RenderOptions& options) {
   options.validate();
-  validateMesh(object_W, "render " + path + ": object mesh");
+  checkDrawable(object_W, "render " + path + ": object mesh");
   validateGrasps(all_grasps, "render " + path);
   const std::vector<RenderGrasp> grasps = selected(all_grasps, options.max_grasps);
   const int W = options.width_px, H = options.height_px;
@@ -419,7 +425,7 @@ void renderGraspPng(const std::string& path, const TriangleMesh& object_W, const
 void renderScenePng(const std::string& path, const PointCloud& scan, const std::vector<TriangleMesh>& objects,
                     const std::vector<RenderGrasp>& best_per_object, const RenderOptions& options) {
   options.validate();
-  for (size_t i = 0; i < objects.size(); ++i) validateMesh(objects[i], "render " + path + ": object " + std::to_string(i));
+  for (size_t i = 0; i < objects.size(); ++i) checkDrawable(objects[i], "render " + path + ": object " + std::to_string(i));
   validateGrasps(best_per_object, "render " + path);
   if (!scan.rgb.empty() && scan.rgb.size() != scan.points.size())
     throw InputError("render " + path + ": scan has " + std::to_string(scan.rgb.size()) + " colours for " +
@@ -461,7 +467,23 @@ void renderScenePng(const std::string& path, const PointCloud& scan, const std::
 
   // Points as small depth-tested squares; size from the organized grid if there is one.
   Layer base(W, H);
-  const int splat = scan.organized() ? std::max(1, int(std::ceil(1.2 * W / std::max(1, scan.width)))) : 2;
+  int splat = 2;
+  if (scan.organized()) {
+    // The sensor's angular pixel pitch (median over horizontal neighbours) times our focal
+    // length: the size of one scan pixel in the picture, so the surface shows without holes.
+    std::vector<double> pitch;
+    for (int v = 0; v < scan.height; v += std::max(1, scan.height / 60))
+      for (int u = 0; u + 1 < scan.width; ++u) {
+        const Eigen::Vector3d a = cam.toCamera(scan.points[std::size_t(v) * scan.width + u].cast<double>());
+        const Eigen::Vector3d b = cam.toCamera(scan.points[std::size_t(v) * scan.width + u + 1].cast<double>());
+        if (a.allFinite() && b.allFinite() && a.z() > cam.near_m && b.z() > cam.near_m)
+          pitch.push_back(std::abs(a.x() / a.z() - b.x() / b.z()));
+      }
+    if (!pitch.empty()) {
+      std::nth_element(pitch.begin(), pitch.begin() + pitch.size() / 2, pitch.end());
+      splat = std::clamp(int(std::ceil(1.15 * cam.f * pitch[pitch.size() / 2])), 1, 12);
+    }
+  }
   float zmin = kInf, zmax = 0;
   for (int i : valid) {
     const float z = float(cam.toCamera(scan.points[i].cast<double>()).z());
@@ -525,7 +547,7 @@ void renderScenePng(const std::string& path, const PointCloud& scan, const std::
 
 void writeScenePly(const std::string& path, const TriangleMesh& object, const std::vector<RenderGrasp>& grasps,
                    double cone_length_m) {
-  validateMesh(object, "scene PLY " + path + ": object mesh");
+  checkDrawable(object, "scene PLY " + path + ": object mesh");
   validateGrasps(grasps, "scene PLY " + path);
   Eigen::AlignedBox3d box;
   for (const auto& v : object.vertices) box.extend(v);
