@@ -1,32 +1,142 @@
+// Segmentation on synthetic table-top scenes (known table and object) through both paths
+// (organized: integral-image normals + OMPS + connected components; unorganized: RANSAC +
+// Euclidean clusters), and on the bundled real mug scan.
 #include "raygrasp/perception/segmentation.hpp"
 
 #include <gtest/gtest.h>
 
-#include <chrono>
 #include <cmath>
-#include <random>
+#include <limits>
 
 #include "raygrasp/geometry/error.hpp"
+#include "raygrasp/geometry/primitives.hpp"
 #include "raygrasp/perception/scan_io.hpp"
+#include "raygrasp/perception/synthetic_scan.hpp"
 
 using namespace raygrasp;
 
 namespace {
 const std::string kMug = std::string(RAYGRASP_DATA_DIR) + "/scans/table_scene_mug_stereo_textured.pcd";
+
+SyntheticScan boxOnTable(double noise) {
+  const TriangleMesh box = makeBoxMesh(Eigen::Vector3d(0.04, 0.03, 0.06));
+  SyntheticView view;
+  view.azimuth_rad = 0.4;
+  view.elevation_rad = 0.6;
+  view.distance_m = 0.7;
+  SyntheticScanOptions opt;
+  opt.table = true;
+  opt.noise_sigma_m = noise;
+  opt.table_half_size_m = 0.3;
+  return renderSyntheticScan(box, view, opt);
 }
 
-TEST(Segmentation, MugSceneGivesTableAndMug) {
+// Object points that are really on the box (in O: inside the box grown by 3 mm).
+int onBox(const SceneSegmentation& seg, const SegmentedObject& o, const Eigen::Isometry3d& X_SO) {
+  const Eigen::Isometry3d X_OS = X_SO.inverse();
+  int n = 0;
+  for (int i : o.indices) {
+    const Eigen::Vector3d q = X_OS * seg.cloud.points[i].cast<double>();
+    n += (q.cwiseAbs() - Eigen::Vector3d(0.043, 0.033, 0.063)).maxCoeff() <= 0;
+  }
+  return n;
+}
+
+void expectBoxScene(const SceneSegmentation& seg, const SyntheticScan& s, int keep_every = 1) {
+  ASSERT_TRUE(seg.plane_found) << seg.note;
+  const Eigen::Vector3d n_true = s.table_S.head<3>();
+  EXPECT_GT(seg.plane.normal.dot(n_true), std::cos(2.0 * M_PI / 180.0));
+  EXPECT_NEAR(seg.plane.d, s.table_S[3], 0.005);
+  ASSERT_EQ(seg.objects.size(), 1u);
+  const SegmentedObject& o = seg.objects[0];
+  EXPECT_GT(static_cast<int>(o.indices.size()), s.object_pixels * 8 / 10 / keep_every);
+  EXPECT_LE(static_cast<int>(o.indices.size()), s.object_pixels / keep_every + 50);
+  EXPECT_GE(onBox(seg, o, s.X_SO), static_cast<int>(o.indices.size()) * 99 / 100);
+  // Normals face the sensor.
+  int facing = 0, with_normal = 0;
+  for (int i : o.indices) {
+    const Eigen::Vector3f nv = seg.cloud.normals[i];
+    if (!nv.allFinite()) continue;
+    ++with_normal;
+    facing += nv.dot(-seg.cloud.points[i]) > 0;
+  }
+  EXPECT_GT(with_normal, static_cast<int>(o.indices.size()) * 9 / 10);
+  EXPECT_EQ(facing, with_normal);
+}
+}  // namespace
+
+TEST(Segmentation, OrganizedBoxOnTable) {
+  const SyntheticScan s = boxOnTable(0.003);
+  const SceneSegmentation seg = segmentScene(s.cloud);
+  expectBoxScene(seg, s);
+  const SegmentedObject& o = seg.objects[0];
+  ASSERT_TRUE(o.cloud.organized());
+  // The window holds exactly the object's points, at their pixels.
+  int finite = 0;
+  for (int v = 0; v < o.cloud.height; ++v)
+    for (int u = 0; u < o.cloud.width; ++u) {
+      const Eigen::Vector3f& p = o.cloud.points[v * o.cloud.width + u];
+      if (!p.allFinite()) continue;
+      ++finite;
+      EXPECT_EQ(p, seg.cloud.points[(v + o.window_v0) * seg.cloud.width + u + o.window_u0]);
+    }
+  EXPECT_EQ(finite, static_cast<int>(o.indices.size()));
+}
+
+TEST(Segmentation, UnorganizedBoxOnTable) {
+  const SyntheticScan s = boxOnTable(0.003);
+  PointCloud flat;  // every 4th finite point, no image structure
+  int k = 0;
+  for (const auto& p : s.cloud.points)
+    if (p.allFinite() && k++ % 4 == 0) flat.points.push_back(p);
+  flat.width = static_cast<int>(flat.points.size());
+  flat.height = 1;
+  SegmentationOptions opt;
+  opt.min_object_points = 100;
+  const SceneSegmentation seg = segmentScene(flat, opt);
+  expectBoxScene(seg, s, 4);
+}
+
+TEST(Segmentation, CropAndRefusals) {
+  const SyntheticScan s = boxOnTable(0.0);
+  SegmentationOptions opt;
+  opt.max_range_m = 0.3;  // everything is farther: nothing left
+  EXPECT_THROW(segmentScene(s.cloud, opt), InputError);
+  PointCloud nan = s.cloud;
+  for (auto& p : nan.points) p.setConstant(std::numeric_limits<float>::quiet_NaN());
+  EXPECT_THROW(segmentScene(nan), InputError);
+  opt = SegmentationOptions{};
+  opt.min_object_points = 10;
+  opt.max_object_points = 5;
+  EXPECT_THROW(segmentScene(s.cloud, opt), InputError);
+  // Too large a minimum object size: the plane is found but no object.
+  opt = SegmentationOptions{};
+  opt.min_object_points = 1000000;
+  opt.max_object_points = 1000000;
+  const SceneSegmentation seg = segmentScene(s.cloud, opt);
+  EXPECT_TRUE(seg.plane_found);
+  EXPECT_TRUE(seg.objects.empty());
+  EXPECT_FALSE(seg.note.empty());
+}
+
+TEST(Segmentation, RealMugScanGivesTheTableAndTheMug) {
   const PointCloud scan = loadPcd(kMug);
-  auto t0 = std::chrono::steady_clock::now();
   const SceneSegmentation seg = segmentScene(scan);
-  auto t1 = std::chrono::steady_clock::now();
-  std::printf("segment %.1f ms plane n=(%.3f %.3f %.3f) d=%.3f inliers %d objects %zu\n",
-              std::chrono::duration<double, std::milli>(t1 - t0).count(), seg.plane.normal.x(), seg.plane.normal.y(),
-              seg.plane.normal.z(), seg.plane.d, seg.plane.inliers, seg.objects.size());
-  for (auto& o : seg.objects)
-    std::printf(" obj %d: %zu pts bbox (%.3f %.3f %.3f)-(%.3f %.3f %.3f) window %dx%d\n", o.id, o.indices.size(),
-                o.bbox.min().x(), o.bbox.min().y(), o.bbox.min().z(), o.bbox.max().x(), o.bbox.max().y(),
-                o.bbox.max().z(), o.cloud.width, o.cloud.height);
   ASSERT_TRUE(seg.plane_found);
-  ASSERT_FALSE(seg.objects.empty());
+  EXPECT_GT(seg.plane.inliers, 50000);
+  // The camera looks down at the table: the plane's up normal points toward the camera (-y, -z).
+  EXPECT_LT(seg.plane.normal.y(), -0.5);
+  ASSERT_EQ(seg.objects.size(), 1u);
+  const SegmentedObject& mug = seg.objects[0];
+  EXPECT_GT(mug.indices.size(), 5000u);
+  const Eigen::Vector3d extent = mug.bbox.max() - mug.bbox.min();
+  // A mug: about 8-14 cm across with its handle, about 0.75 m in front of the camera.
+  EXPECT_GT(extent.maxCoeff(), 0.07);
+  EXPECT_LT(extent.maxCoeff(), 0.2);
+  EXPECT_GT(mug.centroid.z(), 0.6);
+  EXPECT_LT(mug.centroid.z(), 0.9);
+  double hmax = 0;
+  for (int i : mug.indices) hmax = std::max(hmax, seg.plane.signedDistance(seg.cloud.points[i].cast<double>()));
+  EXPECT_GT(hmax, 0.07);
+  EXPECT_LT(hmax, 0.15);
 }
