@@ -1,0 +1,118 @@
+// Symmetry completion of a synthetic cylinder on a table: the chosen plane passes through the
+// true axis and the mirrored surface lies on the true (unseen) back; contradicting evidence makes
+// it fall back to the partial model.
+#include "raygrasp/reconstruction/completion.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "raygrasp/geometry/error.hpp"
+#include "raygrasp/geometry/primitives.hpp"
+#include "raygrasp/perception/synthetic_scan.hpp"
+#include "raygrasp/reconstruction/partial_mesh.hpp"
+
+using namespace raygrasp;
+
+namespace {
+constexpr double kR = 0.035, kH = 0.11;
+
+struct Scene {
+  SyntheticScan scan;
+  SceneSegmentation seg;
+  TriangleMesh partial;
+  std::vector<Eigen::Vector3f> points;
+};
+
+Scene cylinderScene(double noise, double azimuth) {
+  Scene s;
+  SyntheticView view;
+  view.azimuth_rad = azimuth;
+  view.elevation_rad = 0.55;
+  view.distance_m = 0.65;
+  SyntheticScanOptions opt;
+  opt.table = true;
+  opt.noise_sigma_m = noise;
+  s.scan = renderSyntheticScan(makeCylinderMesh(kR, kH, 96), view, opt);
+  s.seg = segmentScene(s.scan.cloud);
+  EXPECT_EQ(s.seg.objects.size(), 1u);
+  if (s.seg.objects.empty()) return s;
+  s.partial = buildPartialMesh(s.seg.objects[0].cloud);
+  for (int i : s.seg.objects[0].indices) s.points.push_back(s.seg.cloud.points[i]);
+  return s;
+}
+
+CompletionEvidence imageEvidence(const Scene& s) {
+  CompletionEvidence ev;
+  ev.scan = &s.seg.cloud;
+  ev.camera = CameraIntrinsics{};  // the synthetic camera: 525, 525, 319.5, 239.5
+  ev.has_camera = true;
+  return ev;
+}
+}  // namespace
+
+class CylinderCompletion : public ::testing::TestWithParam<std::pair<double, double>> {};
+
+TEST_P(CylinderCompletion, MirroredBackLiesOnTheTrueCylinder) {
+  const auto [noise, azimuth] = GetParam();
+  const Scene s = cylinderScene(noise, azimuth);
+  ASSERT_FALSE(s.partial.triangles.empty());
+  const CompletionResult r =
+      completeBySymmetry(s.partial, s.points, s.seg.plane, Eigen::Vector3d::Zero(), imageEvidence(s));
+  ASSERT_TRUE(r.completed) << r.reason;
+  EXPECT_GT(r.hypotheses, 20);
+  ASSERT_EQ(r.completed_triangles.size(), r.mesh.triangles.size());
+  EXPECT_EQ(r.mesh.triangles.size(), 2 * s.partial.triangles.size());
+  const Eigen::Isometry3d X_OS = s.scan.X_SO.inverse();
+  // The plane is vertical (normal in the table plane) and passes within 6 mm of the axis.
+  EXPECT_NEAR(r.plane_normal.dot(s.seg.plane.normal), 0.0, 1e-6);
+  const Eigen::Vector3d axis_point = s.scan.X_SO * Eigen::Vector3d::Zero();
+  EXPECT_LT(std::abs((axis_point - r.plane_point).dot(r.plane_normal)), 0.006);
+  // Mirrored vertices lie on the true surface (side wall or top cap): within 4 mm.
+  std::size_t on_back = 0;
+  const std::size_t nv = s.partial.vertices.size();
+  for (std::size_t i = nv; i < r.mesh.vertices.size(); ++i) {
+    const Eigen::Vector3d q = X_OS * r.mesh.vertices[i];
+    const double radial = std::hypot(q.x(), q.y());
+    const double d_side = std::abs(radial - kR), d_top = std::abs(q.z() - kH / 2) + std::max(0.0, radial - kR);
+    ASSERT_LT(std::min(d_side, d_top), 0.004 + 3 * noise) << q.transpose();
+    // Mirrored points are on the far side of the axis from the sensor.
+    const Eigen::Vector3d s_O = X_OS * Eigen::Vector3d::Zero();
+    on_back += Eigen::Vector2d(q.x(), q.y()).dot(Eigen::Vector2d(s_O.x(), s_O.y())) < 0;
+  }
+  EXPECT_GT(on_back, (r.mesh.vertices.size() - nv) * 8 / 10);
+  // Flags: partial triangles 0, mirrored 1.
+  for (std::size_t t = 0; t < r.mesh.triangles.size(); ++t)
+    ASSERT_EQ(r.completed_triangles[t], t < s.partial.triangles.size() ? 0 : 1);
+}
+
+INSTANTIATE_TEST_SUITE_P(Views, CylinderCompletion,
+                         ::testing::Values(std::make_pair(0.0, 0.3), std::make_pair(0.002, 2.0)));
+
+TEST(Completion, ContradictingEvidenceFallsBackToThePartialModel) {
+  const Scene s = cylinderScene(0.0, 0.3);
+  ASSERT_FALSE(s.partial.triangles.empty());
+  // A "scan" that saw a wall 3 m away in every pixel: any mirrored point would have been seen.
+  PointCloud far = s.seg.cloud;
+  for (int v = 0; v < far.height; ++v)
+    for (int u = 0; u < far.width; ++u)
+      far.points[v * far.width + u] = (CameraIntrinsics{}.rayDirection(u, v) * 3.0).cast<float>();
+  CompletionEvidence ev;
+  ev.scan = &far;
+  ev.has_camera = true;
+  const CompletionResult r = completeBySymmetry(s.partial, s.points, s.seg.plane, Eigen::Vector3d::Zero(), ev);
+  EXPECT_FALSE(r.completed);
+  EXPECT_FALSE(r.reason.empty());
+  EXPECT_EQ(r.mesh.triangles.size(), s.partial.triangles.size());
+  for (auto f : r.completed_triangles) EXPECT_EQ(f, 0);
+  EXPECT_GT(r.violation, 0.5);
+}
+
+TEST(Completion, BadOptionsAreRefused) {
+  CompletionOptions o;
+  o.offset_step_m = 0;
+  EXPECT_THROW(o.validate(), InputError);
+  o = CompletionOptions{};
+  o.max_violation = 2;
+  EXPECT_THROW(o.validate(), InputError);
+}
