@@ -17,17 +17,23 @@ using Wrench = Eigen::Matrix<double, 6, 1>;
 enum class Measure { Q1, Q2 };  ///< Q1: L1 (sum of normal forces <= 1); Q2: L-infinity (each <= 1)
 
 const char* measureName(Measure m);
+/// "q1" / "q2" (case-insensitive); InputError otherwise.
+Measure parseMeasure(const std::string& name);
 
 struct QualityOptions {
   double tolerance = 1e-4;   ///< stop when (upper - lower) / upper <= tolerance
   int max_iterations = 500;  ///< refinement steps before giving up (interval still valid)
+  /// An upper bound below zero_tolerance * (wrench-set size) counts as "not force-closure".
+  double zero_tolerance = 1e-7;
+  /// Throws InputError unless 0 < tolerance < 1, max_iterations >= 0, 0 <= zero_tolerance < 1e-3.
+  void validate() const;
 };
 
 struct QualityResult {
   double value = 0.0;            ///< best estimate (lower bound when certified), 0 if not force-closure
   double lower = 0.0;            ///< certified lower bound
   double upper = 0.0;            ///< certified upper bound
-  bool force_closure = false;
+  bool force_closure = false;    ///< lower > 0 (for a task wrench space: the grasp resists it)
   int iterations = 0;
   Wrench weakest_direction = Wrench::Zero();  ///< unit wrench direction of the binding facet
   std::string summary() const;
@@ -36,5 +42,14 @@ struct QualityResult {
 /// Quality of `grasp` under `measure`. Preconditions as validatedGrasp (throws InputError).
 /// Two contacts are never force-closure for point contacts: quality 0, no error.
 QualityResult evaluateQuality(const Grasp& grasp, Measure measure, const QualityOptions& options = {});
+
+/// The exact support function of the grasp wrench space in direction u (any non-zero 6-vector):
+/// h(u) = max over w in GWS of u.w, with GWS containing 0. Q1: max(0, max_i s_i(u)); Q2:
+/// sum_i max(0, s_i(u)), where s_i(u) = v.(-n_i) + mu |v - (v.n_i) n_i|, v = G_i^T u. If
+/// `point` is given it receives a maximiser (a wrench on the exact set). `grasp` must be valid.
+double wrenchSupport(const Grasp& grasp, Measure measure, const Wrench& u, Wrench* point = nullptr);
+
+/// G_i: the 6x3 map from a contact force at contact i to its wrench [f ; lambda (p_i - c) x f].
+Eigen::Matrix<double, 6, 3> contactWrenchMap(const Grasp& grasp, int i);
 
 }  // namespace raygrasp

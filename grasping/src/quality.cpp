@@ -1,0 +1,310 @@
+// Certified Ferrari–Canny quality on the exact friction cones (DESIGN.md, paper §4).
+//
+// Inner polytope P: conv of wrenches that lie on the exact GWS (cone boundary rays, exact support
+// points, and 0, which both GWS contain). Each step takes the facet of P that binds (smallest
+// offset / h_T(normal)), evaluates the exact support function h in its normal u, tightens
+// upper = min h(u) / h_T(u), and adds the support point, which lies beyond that facet unless the
+// facet already touches the exact boundary. lower = min over P's facets of offset / h_T(normal),
+// with each offset taken as the minimum over the facet's vertices so merged (slightly non-planar)
+// Qhull facets can only push the bound down.
+
+#include "raygrasp/grasping/quality.hpp"
+
+#include <Eigen/Geometry>
+#include <Eigen/SVD>
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <limits>
+#include <random>
+#include <sstream>
+
+#include "hull_qhull.hpp"
+#include "quality_core.hpp"
+#include "raygrasp/geometry/error.hpp"
+
+namespace raygrasp {
+namespace detail {
+
+ConeSet makeCones(const Grasp& g) {
+  ConeSet c;
+  c.mu = g.friction;
+  for (const Contact& k : g.contacts) {
+    Eigen::Matrix<double, 6, 3> G;
+    G.topRows<3>().setIdentity();
+    const Eigen::Vector3d r = g.torque_scale * (k.position - g.torque_origin);
+    // r x f as a matrix.
+    G.bottomRows<3>() << 0.0, -r.z(), r.y(), r.z(), 0.0, -r.x(), -r.y(), r.x(), 0.0;
+    c.G.push_back(G);
+    const Eigen::Vector3d n = k.normal.normalized();
+    int axis = 0;
+    n.cwiseAbs().minCoeff(&axis);
+    const Eigen::Vector3d t1 = n.cross(Eigen::Vector3d::Unit(axis)).normalized();
+    c.n.push_back(n);
+    c.t1.push_back(t1);
+    c.t2.push_back(n.cross(t1));
+  }
+  return c;
+}
+
+double coneSupport(const ConeSet& c, int i, const Wrench& u, Wrench* point) {
+  const Eigen::Vector3d v = c.G[i].transpose() * u;
+  const Eigen::Vector3d& n = c.n[i];
+  const double vn = v.dot(n);
+  const Eigen::Vector3d vt = v - vn * n;
+  const double tn = vt.norm();
+  if (point) {
+    const Eigen::Vector3d f = -n + (tn > 1e-300 ? Eigen::Vector3d(c.mu / tn * vt) : Eigen::Vector3d(c.mu * c.t1[i]));
+    *point = c.G[i] * f;
+  }
+  return -vn + c.mu * tn;
+}
+
+double gwsSupport(const ConeSet& c, Measure m, const Wrench& u, Wrench* point) {
+  if (m == Measure::Q1) {
+    double best = 0.0;
+    int arg = -1;
+    for (int i = 0; i < c.size(); ++i) {
+      const double s = coneSupport(c, i, u, nullptr);
+      if (s > best) { best = s; arg = i; }
+    }
+    if (point) {
+      if (arg >= 0) coneSupport(c, arg, u, point);
+      else point->setZero();
+    }
+    return best;
+  }
+  double sum = 0.0;
+  if (point) point->setZero();
+  Wrench p;
+  for (int i = 0; i < c.size(); ++i) {
+    const double s = coneSupport(c, i, u, point ? &p : nullptr);
+    if (s > 0.0) {
+      sum += s;
+      if (point) *point += p;
+    }
+  }
+  return sum;
+}
+
+Wrench coneRay(const ConeSet& c, int i, double a, double tangent_scale) {
+  const Eigen::Vector3d f = -c.n[i] + tangent_scale * c.mu * (std::cos(a) * c.t1[i] + std::sin(a) * c.t2[i]);
+  return c.G[i] * f;
+}
+
+namespace {
+
+double unitBall(const Wrench& u) { return u.norm(); }
+
+// Adds the support points of directions orthogonal to the span of `pts` until it is 6-D (or a
+// direction proves the GWS flat). Returns false when no more dimensions can be gained.
+bool makeFullDimensional(const ConeSet& c, Measure m, std::vector<Vec6>* pts, double scale,
+                         const std::function<void(const Wrench&, double)>& visit) {
+  for (int round = 0; round < 7; ++round) {
+    Eigen::Matrix<double, Eigen::Dynamic, 6> X(pts->size(), 6);
+    for (size_t i = 0; i < pts->size(); ++i) X.row(i) = (*pts)[i].transpose();
+    Eigen::JacobiSVD<Eigen::Matrix<double, Eigen::Dynamic, 6>> svd(X, Eigen::ComputeFullV);
+    const auto& sv = svd.singularValues();
+    if (sv.size() == 6 && sv[5] > 1e-9 * std::max(sv[0], 1e-300)) return true;
+    const Wrench u = svd.matrixV().col(5);
+    bool gained = false;
+    for (const Wrench& d : {Wrench(u), Wrench(-u)}) {
+      Wrench p;
+      const double h = gwsSupport(c, m, d, &p);
+      visit(d, h);
+      if (h > 1e-12 * scale) { pts->push_back(p); gained = true; }
+    }
+    if (!gained) return false;
+  }
+  return false;
+}
+
+}  // namespace
+
+QualityResult refine(const ConeSet& c, Measure m, const std::function<double(const Wrench&)>& tws_support,
+                     bool is_ball, const QualityOptions& opt) {
+  QualityResult res;
+  const auto hT = [&](const Wrench& u) { return is_ball ? unitBall(u) : tws_support(u); };
+
+  // Initial points: 0, four boundary rays per cone, exact support points in the 12 axis
+  // directions. Every one lies in the exact GWS.
+  std::vector<Vec6> pts;
+  pts.push_back(Vec6::Zero());
+  for (int i = 0; i < c.size(); ++i)
+    for (int k = 0; k < 4; ++k) pts.push_back(coneRay(c, i, k * M_PI / 2.0));
+  double scale = 0.0;
+  for (const Vec6& p : pts) scale = std::max(scale, p.norm());
+  const double zero = opt.zero_tolerance * scale;
+
+  double upper = std::numeric_limits<double>::infinity();
+  Wrench upper_dir = Wrench::Zero();
+  bool proven_zero = false;
+  const auto visit = [&](const Wrench& u_in, double h) {
+    const double un = u_in.norm();
+    if (!(un > 0.0)) return;
+    const Wrench u = u_in / un;
+    const double t = hT(u);
+    if (!(t > 0.0)) return;
+    const double r = h / t;
+    if (r < upper) { upper = r; upper_dir = u; }
+    if (h <= zero) proven_zero = true;
+  };
+  for (int k = 0; k < 12; ++k) {
+    Wrench u = Wrench::Zero();
+    u[k / 2] = (k % 2) ? -1.0 : 1.0;
+    Wrench p;
+    const double h = gwsSupport(c, m, u, &p);
+    visit(u, h);
+    if (h > zero) pts.push_back(p);
+  }
+
+  const auto finish_zero = [&]() {
+    res.lower = 0.0;
+    res.value = 0.0;
+    res.upper = std::max(0.0, upper);
+    res.force_closure = false;
+    res.weakest_direction = upper_dir;
+    return res;
+  };
+  if (proven_zero) return finish_zero();
+
+  const bool full = makeFullDimensional(c, m, &pts, scale, visit);
+  if (proven_zero) return finish_zero();
+
+  detail::QhullHull6 hull(static_cast<int>(pts.size()) + opt.max_iterations + 64);
+  bool built = full && hull.build(pts);
+  if (!built && full) {
+    // A thin but full-dimensional set can still trip Qhull: widen it with seeded extra supports.
+    std::mt19937 rng(12345);
+    std::normal_distribution<double> g;
+    for (int k = 0; k < 24; ++k) {
+      Wrench u;
+      for (int j = 0; j < 6; ++j) u[j] = g(rng);
+      Wrench p;
+      const double h = gwsSupport(c, m, u, &p);
+      visit(u, h);
+      if (h > zero) pts.push_back(p);
+    }
+    if (proven_zero) return finish_zero();
+    built = hull.build(pts);
+  }
+  if (!built) {
+    // No 6-D inner polytope: 0 is always a valid lower bound.
+    res.lower = 0.0;
+    res.value = 0.0;
+    res.upper = std::isfinite(upper) ? std::max(0.0, upper) : 0.0;
+    res.force_closure = false;
+    res.weakest_direction = upper_dir;
+    return res;
+  }
+
+  int it = 0;
+  Wrench u;
+  double ratio = 0.0;
+  for (; it < opt.max_iterations; ++it) {
+    if (!hull.weakestFacet(hT, &u, &ratio)) break;
+    Wrench p;
+    const double h = gwsSupport(c, m, u, &p);
+    visit(u, h);
+    if (proven_zero) break;
+    const double lower_fast = std::max(0.0, ratio);
+    if (lower_fast > 0.0 && upper - lower_fast <= opt.tolerance * upper) break;
+    if (!hull.add(p)) {
+      // Qhull refused the point (precision, e.g. QH6271 on a near-duplicate): rebuild the last
+      // good polytope and stop there; its bound is still certified.
+      hull.build(pts);
+      break;
+    }
+    pts.push_back(p);
+  }
+  res.iterations = it;
+  if (proven_zero) {
+    res.iterations = it + 1;
+    return finish_zero();
+  }
+  if (!hull.valid()) {
+    res.lower = 0.0;
+    res.value = 0.0;
+    res.upper = std::max(0.0, upper);
+    res.weakest_direction = upper_dir;
+    return res;
+  }
+  Wrench w = Wrench::Zero();
+  double lower = hull.certifiedMinRatio(hT, &w);
+  lower = std::max(0.0, std::min(lower, upper));
+  res.lower = lower;
+  res.upper = std::max(0.0, upper);
+  res.value = lower;
+  res.force_closure = lower > 0.0;
+  res.weakest_direction = w;
+  return res;
+}
+
+}  // namespace detail
+
+const char* measureName(Measure m) { return m == Measure::Q1 ? "q1" : "q2"; }
+
+Measure parseMeasure(const std::string& name) {
+  std::string s = name;
+  for (char& ch : s) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+  if (s == "q1") return Measure::Q1;
+  if (s == "q2") return Measure::Q2;
+  throw InputError("unknown measure '" + name + "' (expected q1 or q2)");
+}
+
+void QualityOptions::validate() const {
+  if (!(tolerance > 0.0 && tolerance < 1.0)) {
+    std::ostringstream os;
+    os << "tolerance must be in (0, 1), found " << tolerance;
+    throw InputError(os.str());
+  }
+  if (max_iterations < 0) throw InputError("max_iterations must be >= 0, found " + std::to_string(max_iterations));
+  if (!(zero_tolerance >= 0.0 && zero_tolerance < 1e-3)) {
+    std::ostringstream os;
+    os << "zero_tolerance must be in [0, 1e-3), found " << zero_tolerance;
+    throw InputError(os.str());
+  }
+}
+
+std::string QualityResult::summary() const {
+  std::ostringstream os;
+  os.precision(6);
+  os << (force_closure ? "force-closure" : "not force-closure") << ": value " << value << " in [" << lower
+     << ", " << upper << "] after " << iterations << " iterations";
+  return os.str();
+}
+
+Eigen::Matrix<double, 6, 3> contactWrenchMap(const Grasp& grasp, int i) {
+  RAYGRASP_CHECK(i >= 0 && i < static_cast<int>(grasp.contacts.size()), "contact index out of range");
+  Grasp one = grasp;
+  one.contacts = {grasp.contacts[i]};
+  return detail::makeCones(one).G[0];
+}
+
+double wrenchSupport(const Grasp& grasp, Measure measure, const Wrench& u, Wrench* point) {
+  return detail::gwsSupport(detail::makeCones(grasp), measure, u, point);
+}
+
+QualityResult evaluateQuality(const Grasp& grasp_in, Measure measure, const QualityOptions& options) {
+  options.validate();
+  const Grasp grasp = validatedGrasp(grasp_in);
+  const detail::ConeSet cones = detail::makeCones(grasp);
+  if (cones.size() == 2) {
+    // Point contacts cannot resist torque about the line through both: certificate direction
+    // u = [-lambda d x (p1 - c) ; d] has v_i = 0 for both contacts, so h(u) = 0.
+    QualityResult res;
+    Eigen::Vector3d d = grasp.contacts[1].position - grasp.contacts[0].position;
+    if (d.norm() < 1e-300) d = grasp.contacts[0].normal;
+    d.normalize();
+    Wrench u;
+    u.head<3>() = -grasp.torque_scale * d.cross(grasp.contacts[0].position - grasp.torque_origin);
+    u.tail<3>() = d;
+    u.normalize();
+    res.upper = std::max(0.0, detail::gwsSupport(cones, measure, u, nullptr));
+    res.weakest_direction = u;
+    return res;
+  }
+  return detail::refine(cones, measure, nullptr, /*is_ball=*/true, options);
+}
+
+}  // namespace raygrasp
