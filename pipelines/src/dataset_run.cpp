@@ -12,6 +12,7 @@
 #include <optional>
 #include <cstdio>
 #include <filesystem>
+#include <regex>
 #include <set>
 #include <sstream>
 #include <system_error>
@@ -60,7 +61,8 @@ void addStats(json& acc, const json& stats) {
 
 /// The table figures of an item from its flow output: best quality, summed planner stats and,
 /// for scans, the number of objects.
-json itemFigures(ItemKind kind, const json& result) {
+json itemFigures(ItemKind kind, const json& result_in) {
+  const json result = result_in.is_object() ? result_in : json::object();
   json fig = json::object();
   json stats = json::object();
   std::optional<double> best;
@@ -70,6 +72,7 @@ json itemFigures(ItemKind kind, const json& result) {
   } else if (result.contains("objects") && result["objects"].is_array()) {
     fig["objects"] = result["objects"].size();
     for (const json& o : result["objects"]) {
+      if (!o.is_object()) continue;
       const auto q = firstQuality(o.value("grasps", json()));
       if (q && (!best || *q > *best)) best = q;
       addStats(stats, o.value("stats", json()));
@@ -82,6 +85,13 @@ json itemFigures(ItemKind kind, const json& result) {
   for (const char* k : kRejections) rej[k] = stats.value(k, json(nullptr));
   fig["rejections"] = rej;
   return fig;
+}
+
+/// The flows end some reasons with their run time, e.g. "... (231.7 ms)"; the item file keeps
+/// timing in "timing" only, so that results of two runs compare equal.
+std::string withoutTrailingTime(std::string reason) {
+  static const std::regex time_suffix(R"(\s*\(\s*[0-9]+(\.[0-9]+)?\s*(ms|s)\s*\)\s*$)");
+  return std::regex_replace(reason, time_suffix, "");
 }
 
 json settingsJson(const ManifestItem& item) {
@@ -102,7 +112,7 @@ std::string existingStatus(const fs::path& file) {
   if (!fs::is_regular_file(file, ec)) return "";
   try {
     const json j = json::parse(readFile(file.string()));
-    return j.value("status", std::string());
+    return j.is_object() && j.contains("status") && j["status"].is_string() ? j["status"].get<std::string>() : "";
   } catch (const std::exception&) {
     return "";  // unreadable: treat as not done (cannot happen with atomic writes)
   }
@@ -249,14 +259,19 @@ std::size_t rebuildSummaryCsv(const Manifest& manifest, const std::string& out_d
     } catch (const std::exception&) {
       continue;  // not one of ours
     }
-    const json rej = j.value("rejections", json::object());
-    csv << csvField(item.id) << ',' << j.value("kind", "") << ',' << j.value("status", "") << ','
-        << csvNumber(j.value("best_quality", json())) << ',' << csvNumber(j.value("candidates", json())) << ','
-        << csvNumber(j.value("accepted", json()));
-    for (const char* k : kRejections) csv << ',' << csvNumber(rej.is_object() ? rej.value(k, json()) : json());
-    csv << ',' << csvNumber(j.value("objects", json())) << ','
-        << csvNumber(j.value("timing", json::object()).value("wall_s", json())) << ','
-        << csvField(j.value("reason", "")) << '\n';
+    if (!j.is_object()) continue;
+    auto get = [](const json& o, const char* key) { return o.is_object() && o.contains(key) ? o[key] : json(); };
+    auto str = [&](const json& o, const char* key) {
+      const json v = get(o, key);
+      return v.is_string() ? v.get<std::string>() : std::string();
+    };
+    const json rej = get(j, "rejections");
+    csv << csvField(item.id) << ',' << csvField(str(j, "kind")) << ',' << csvField(str(j, "status")) << ','
+        << csvNumber(get(j, "best_quality")) << ',' << csvNumber(get(j, "candidates")) << ','
+        << csvNumber(get(j, "accepted"));
+    for (const char* k : kRejections) csv << ',' << csvNumber(get(rej, k));
+    csv << ',' << csvNumber(get(j, "objects")) << ',' << csvNumber(get(get(j, "timing"), "wall_s")) << ','
+        << csvField(str(j, "reason")) << '\n';
     ++rows;
   }
   writeFileAtomic((fs::path(out_dir) / "summary.csv").string(), csv.str());
@@ -349,7 +364,7 @@ DatasetRunResult runDataset(const Manifest& manifest, const DatasetRunOptions& o
               {"source", item.source},
               {"settings", settingsJson(item)},
               {"status", out.status},
-              {"reason", out.reason}};
+              {"reason", withoutTrailingTime(out.reason)}};
     j.update(itemFigures(item.kind, out.result));
     if (item.kind == ItemKind::Scan && out.status != "failed") j["folder"] = item.id;
     if (item.kind == ItemKind::Mesh && item.settings.render && out.status != "failed") j["picture"] = item.id + ".png";
