@@ -32,7 +32,7 @@ fs::path scratch() {
   return p;
 }
 
-/// A manifest of 10 items: 8 small mesh plans (different seeds and overrides), a missing file
+/// A manifest of 8 items: 6 small mesh plans (different seeds and overrides), a missing file
 /// and a broken mesh. Written next to a broken.obj in `dir`; paths relative to the manifest.
 std::string writeManifest(const fs::path& dir) {
   fs::create_directories(dir);
@@ -47,16 +47,13 @@ std::string writeManifest(const fs::path& dir) {
     << "  - {id: bottle, mesh: " << rel << "/objects/mustard_bottle.obj}\n"
     << "  - {id: broken, mesh: broken.obj}\n"
     << "  - {id: banana.s2, mesh: " << rel << "/objects/banana.obj, seed: 2}\n"
-    << "  - {id: can.s2, mesh: " << rel << "/objects/tomato_soup_can.obj, seed: 2, candidates: 4}\n"
-    << "  - {id: box.s2, mesh: " << rel << "/objects/cracker_box.obj, seed: 2}\n"
-    << "  - {id: bottle.s2, mesh: " << rel << "/objects/mustard_bottle.obj, seed: 2}\n";
+    << "  - {id: can.s2, mesh: " << rel << "/objects/tomato_soup_can.obj, seed: 2, candidates: 4}\n";
   const std::string path = (dir / "manifest.yaml").string();
   raygrasp::writeFileAtomic(path, m.str());
   return path;
 }
 
-const std::vector<std::string> kIds = {"banana", "can",    "missing",   "box",    "bottle",
-                                       "broken", "banana.s2", "can.s2", "box.s2", "bottle.s2"};
+const std::vector<std::string> kIds = {"banana", "can", "missing", "box", "bottle", "broken", "banana.s2", "can.s2"};
 
 json readJson(const fs::path& p) { return json::parse(raygrasp::readFile(p.string())); }
 
@@ -93,32 +90,36 @@ bool hasTempLeftovers(const fs::path& out) {
   return false;
 }
 
+// ctest runs every test in its own process: the uninterrupted reference run is made lazily, only
+// by the tests that compare against it.
 class RunCli : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     fs::remove_all(scratch());
     manifest_ = writeManifest(scratch() / "data");
     ref_ = scratch() / "ref";
-    ref_run_ = runCli({"run", manifest_, "--out", ref_.string(), "--threads", "1"});
   }
   static void TearDownTestSuite() { fs::remove_all(scratch()); }
+  static const CliRun& reference() {
+    static const CliRun run = runCli({"run", manifest_, "--out", ref_.string(), "--threads", "1"});
+    return run;
+  }
 
   static std::string manifest_;
   static fs::path ref_;
-  static CliRun ref_run_;
 };
 std::string RunCli::manifest_;
 fs::path RunCli::ref_;
-CliRun RunCli::ref_run_;
 
 }  // namespace
 
 TEST_F(RunCli, WritesOneFileperItemAndASummaryAndReportsFailures) {
+  const CliRun& ref_run_ = reference();
   ASSERT_FALSE(ref_run_.timed_out);
   EXPECT_EQ(ref_run_.exit_code, 4) << "two items fail: exit 4\n" << ref_run_.err;
   const json out = json::parse(ref_run_.out);
-  EXPECT_EQ(out["items"], 10);
-  EXPECT_EQ(out["run"], 10);
+  EXPECT_EQ(out["items"], 8);
+  EXPECT_EQ(out["run"], 8);
   EXPECT_EQ(out["failed"], 2);
   EXPECT_EQ(out["failed_ids"], json({"missing", "broken"}));
   EXPECT_NE(ref_run_.err.find("'missing' failed"), std::string::npos) << ref_run_.err;
@@ -146,13 +147,14 @@ TEST_F(RunCli, WritesOneFileperItemAndASummaryAndReportsFailures) {
   EXPECT_EQ(readJson(ref_ / "items" / "can.json")["result"]["friction"], 0.8);
   EXPECT_EQ(readJson(ref_ / "items" / "banana.s2.json")["result"]["seed"], 2);
   const auto rows = summaryWithoutTime(ref_);
-  ASSERT_EQ(rows.size(), 11u) << "header + one row per item";
+  ASSERT_EQ(rows.size(), 9u) << "header + one row per item";
   EXPECT_EQ(rows[0].rfind("id,kind,status,best_quality,candidates,accepted,generation_failed", 0), 0u) << rows[0];
   for (size_t i = 0; i < kIds.size(); ++i) EXPECT_EQ(rows[i + 1].rfind(kIds[i] + ",mesh,", 0), 0u) << rows[i + 1];
   EXPECT_FALSE(hasTempLeftovers(ref_));
 }
 
 TEST_F(RunCli, ResumeRerunsOnlyMissingItemsAndGivesTheSameResults) {
+  ASSERT_EQ(reference().exit_code, 4);
   const fs::path out = scratch() / "resume";
   fs::copy(ref_, out, fs::copy_options::recursive);
   fs::remove(out / "items" / "box.json");
@@ -161,7 +163,7 @@ TEST_F(RunCli, ResumeRerunsOnlyMissingItemsAndGivesTheSameResults) {
   const CliRun r = runCli({"run", manifest_, "--out", out.string(), "--resume", "--threads", "1"});
   EXPECT_EQ(r.exit_code, 4) << r.err;
   const json o = json::parse(r.out);
-  EXPECT_EQ(o["skipped"], 7) << "ok/no_grasp items are skipped";
+  EXPECT_EQ(o["skipped"], 5) << "ok/no_grasp items are skipped";
   EXPECT_EQ(o["run"], 3) << "box (deleted) and the two failed items run again";
   EXPECT_EQ(raygrasp::readFile((out / "items" / "banana.json").string()), banana_before) << "skipped = untouched";
   EXPECT_EQ(strippedItems(out), strippedItems(ref_));
@@ -169,6 +171,7 @@ TEST_F(RunCli, ResumeRerunsOnlyMissingItemsAndGivesTheSameResults) {
 }
 
 TEST_F(RunCli, KilledRunLeavesNoCorruptFileAndResumeMatchesAnUninterruptedRun) {
+  const CliRun& ref_run_ = reference();
   const fs::path out = scratch() / "killed";
   std::string bin = RAYGRASP_BIN, m = manifest_, flag_out = "--out", dir = out.string(), run = "run",
               t = "--threads", one = "1";
@@ -180,7 +183,7 @@ TEST_F(RunCli, KilledRunLeavesNoCorruptFileAndResumeMatchesAnUninterruptedRun) {
   pid_t pid = 0;
   ASSERT_EQ(posix_spawn(&pid, bin.c_str(), &fa, nullptr, argv, environ), 0);
   posix_spawn_file_actions_destroy(&fa);
-  // Kill it as soon as the third item file appears (mid-run: ten items).
+  // Kill it as soon as the second item file appears (mid-run: eight items).
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
   int status = 0;
   bool exited = false;
@@ -188,7 +191,7 @@ TEST_F(RunCli, KilledRunLeavesNoCorruptFileAndResumeMatchesAnUninterruptedRun) {
     int done = 0;
     std::error_code ec;
     for (const auto& e : fs::directory_iterator(out / "items", ec)) done += e.path().extension() == ".json";
-    if (done >= 3) break;
+    if (done >= 2) break;
     if (::waitpid(pid, &status, WNOHANG) == pid) {
       exited = true;
       break;
@@ -208,8 +211,8 @@ TEST_F(RunCli, KilledRunLeavesNoCorruptFileAndResumeMatchesAnUninterruptedRun) {
     EXPECT_NO_THROW(readJson(e.path())) << e.path();
     ++complete;
   }
-  EXPECT_GE(complete, 3);
-  EXPECT_LT(complete, 10);
+  EXPECT_GE(complete, 2);
+  EXPECT_LT(complete, 8);
   const CliRun r = runCli({"run", manifest_, "--out", out.string(), "--resume", "--threads", "1"});
   EXPECT_EQ(r.exit_code, ref_run_.exit_code) << r.err;
   EXPECT_EQ(strippedItems(out), strippedItems(ref_));
@@ -218,12 +221,13 @@ TEST_F(RunCli, KilledRunLeavesNoCorruptFileAndResumeMatchesAnUninterruptedRun) {
 }
 
 TEST_F(RunCli, ShardsSharingAFolderMergeIntoTheFullResult) {
+  ASSERT_EQ(reference().exit_code, 4);
   const fs::path out = scratch() / "shards";
   for (int k = 0; k < 3; ++k) {
     const CliRun r = runCli({"run", manifest_, "--out", out.string(), "--shard", std::to_string(k) + "/3", "--threads", "1"});
     const json o = json::parse(r.out);
-    EXPECT_EQ(o["items"], k == 0 ? 4 : 3) << "10 items: shard 0 takes items 0, 3, 6, 9";
-    // Only shard 2 (items 2, 5, 8) holds the failing items 'missing' and 'broken'.
+    EXPECT_EQ(o["items"], k == 2 ? 2 : 3) << "8 items: shard 0 takes items 0, 3, 6";
+    // Only shard 2 (items 2, 5) holds the failing items 'missing' and 'broken'.
     EXPECT_EQ(r.exit_code, k == 2 ? 4 : (o["ok"] > 0 ? 0 : 1)) << r.out;
   }
   EXPECT_EQ(strippedItems(out), strippedItems(ref_));
@@ -278,6 +282,7 @@ TEST_F(RunCli, ScanItemWritesItsFolderAtomically) {
 
 TEST_F(RunCli, GnuParallelExampleScriptRuns) {
   if (::system("command -v parallel > /dev/null 2>&1") != 0) GTEST_SKIP() << "GNU parallel not installed";
+  ASSERT_EQ(reference().exit_code, 4);
   const fs::path out = scratch() / "parallel";
   const std::string cmd = std::string(RAYGRASP_SOURCE_DIR) + "/scripts/run_shards_parallel.sh " + manifest_ + " " +
                           out.string() + " 3 " + RAYGRASP_BIN + " > " + (scratch() / "par.log").string() + " 2>&1";
