@@ -6,7 +6,7 @@
 # skipped (--resume), so the script can simply be run again after an interruption.
 #
 # usage: scripts/run_shards_parallel.sh MANIFEST OUT [N (default: nproc)] [RAYGRASP_BIN]
-# exit:  the worst shard status (0 ok, 1 nothing found, 2 bad input, 4 some items failed).
+# exit:  as one unsharded run: 0 ok, 1 nothing found, 2 bad input, 4 some items failed.
 set -euo pipefail
 if [ $# -lt 2 ]; then
   echo "usage: $0 MANIFEST OUT [N] [RAYGRASP_BIN]" >&2
@@ -26,7 +26,10 @@ trap 'rm -f "$JOBLOG"' EXIT
 parallel --will-cite --halt never --line-buffer --jobs "$N" --joblog "$JOBLOG" \
   "$BIN" run "$MANIFEST" --out "$OUT" --shard {}/"$N" --threads 1 --resume ::: $(seq 0 $((N - 1))) || true
 
-# The joblog's 7th column is each shard's exit value; pass on the worst one.
-worst=$(awk 'NR > 1 { if ($7 > w) w = $7 } END { print w + 0 }' "$JOBLOG")
-echo "run_shards_parallel: $N shards done, worst exit status $worst; table: $OUT/summary.csv" >&2
-exit "$worst"
+# The joblog's 7th column is each shard's exit value (8th: the signal that killed it). Combined
+# like one unsharded run: a crash or bad input (anything but 0, 1, 4) wins, then 4 (some items
+# failed), then 0 (some shard found grasps), else 1 (nothing found anywhere).
+status=$(awk 'NR > 1 { v = ($8 != 0) ? 128 + $8 : $7; seen[v] = 1; if (v != 0 && v != 1 && v != 4 && v > other) other = v }
+              END { if (other) print other; else if (4 in seen) print 4; else if (0 in seen) print 0; else print 1 }' "$JOBLOG")
+echo "run_shards_parallel: $N shards done, exit status $status; table: $OUT/summary.csv" >&2
+exit "$status"

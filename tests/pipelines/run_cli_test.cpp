@@ -288,7 +288,7 @@ TEST_F(RunCli, GnuParallelExampleScriptRuns) {
                           out.string() + " 3 " + RAYGRASP_BIN + " > " + (scratch() / "par.log").string() + " 2>&1";
   const int rc = ::system(cmd.c_str());
   ASSERT_TRUE(WIFEXITED(rc));
-  EXPECT_EQ(WEXITSTATUS(rc), 4) << "the script passes on the worst shard status\n"
+  EXPECT_EQ(WEXITSTATUS(rc), 4) << "the script combines the shard statuses like one run\n"
                                 << raygrasp::readFile((scratch() / "par.log").string());
   EXPECT_EQ(strippedItems(out), strippedItems(ref_));
   EXPECT_EQ(summaryWithoutTime(out), summaryWithoutTime(ref_));
