@@ -125,18 +125,24 @@ std::vector<Eigen::Vector3d> approachCandidates(const std::vector<Eigen::Vector3
 
 // The paper's placement for one approach direction a_W.
 Eigen::Isometry3d heuristicPalm(const HandModel::Impl& m, const std::vector<Eigen::Vector3d>& t,
-                                const Eigen::Vector3d& a_W) {
+                                const Eigen::Vector3d& a_W, const std::vector<Eigen::VectorXd>& preshape) {
   const std::size_t k = t.size();
+  std::vector<Eigen::Vector3d> pad_H(k);
+  std::vector<double> D(k);
+  for (std::size_t i = 0; i < k; ++i) {
+    pad_H[i] = fingerTipPose_H(m, static_cast<int>(i), preshape[i]).translation();
+    D[i] = (pad_H[i] - m.fingers[i].base_H).norm();
+  }
   const Eigen::Matrix3d R0 = rotationTaking(m.approach_H, a_W);
   Eigen::Vector3d tbar = Eigen::Vector3d::Zero(), pbar_H = Eigen::Vector3d::Zero();
   for (std::size_t i = 0; i < k; ++i) {
     tbar += t[i] / double(k);
-    pbar_H += m.fingers[i].nominal_pad_H / double(k);
+    pbar_H += pad_H[i] / double(k);
   }
   // Twist about a_W: 2-D Procrustes between the nominal pad layout and the contacts.
   double s = 0.0, c = 0.0;
   for (std::size_t i = 0; i < k; ++i) {
-    Eigen::Vector3d u = R0 * (m.fingers[i].nominal_pad_H - pbar_H);
+    Eigen::Vector3d u = R0 * (pad_H[i] - pbar_H);
     Eigen::Vector3d v = t[i] - tbar;
     u -= u.dot(a_W) * a_W;
     v -= v.dot(a_W) * a_W;
@@ -149,14 +155,14 @@ Eigen::Isometry3d heuristicPalm(const HandModel::Impl& m, const std::vector<Eige
   // Height along a_W so that each finger base is about D_i from its contact.
   const Eigen::Vector3d o0 = tbar - X.linear() * pbar_H;
   double maxD = 0.0;
-  for (const auto& f : m.fingers) maxD = std::max(maxD, f.reach_D_m);
+  for (double d : D) maxD = std::max(maxD, d);
   double best_h = 0.0, best_cost = 1e300;
   for (int si = -40; si <= 40; ++si) {
     const double h = maxD * si / 40.0;
     const Eigen::Vector3d o = o0 - h * a_W;
     double cost = 0.0;
     for (std::size_t i = 0; i < k; ++i) {
-      const double d = (X.linear() * m.fingers[i].base_H + o - t[i]).norm() - m.fingers[i].reach_D_m;
+      const double d = (X.linear() * m.fingers[i].base_H + o - t[i]).norm() - D[i];
       cost += d * d;
     }
     if (cost < best_cost - 1e-15 || (std::abs(cost - best_cost) <= 1e-15 && std::abs(h) < std::abs(best_h))) {
@@ -233,14 +239,23 @@ HandPose poseFromContacts(const HandModel& hand, const std::vector<FingertipTarg
   };
 
   const auto cands = approachCandidates(c_star, normals, options.approach_hint_W);
+  // Preshapes: the fingers half open (25% of each range: typical of precision grasps) and at
+  // mid-range. Each initial guess is an (approach, preshape) pair.
+  std::vector<std::vector<Eigen::VectorXd>> preshapes(2);
+  for (int i = 0; i < F; ++i) {
+    const HandFinger& f = m.fingers[i];
+    preshapes[0].push_back(f.lower + 0.25 * (f.upper - f.lower));
+    preshapes[1].push_back(f.nominal);
+  }
   HandPose best;
   bool have = false;
   double best_excess = 1e300;
-  const int seeds = std::min<int>(options.max_seeds, static_cast<int>(cands.size()));
+  const int seeds = std::min<int>(options.max_seeds, 2 * static_cast<int>(cands.size()));
   for (int s = 0; s < seeds; ++s) {
-    X_ref = heuristicPalm(m, c_star, cands[s]);
+    const auto& pre = preshapes[s % 2];
+    X_ref = heuristicPalm(m, c_star, cands[s / 2], pre);
     Eigen::VectorXd x = Eigen::VectorXd::Zero(nx);
-    for (int i = 0; i < F; ++i) x.segment(offset[i], m.fingers[i].nominal.size()) = m.fingers[i].nominal;
+    for (int i = 0; i < F; ++i) x.segment(offset[i], pre[i].size()) = pre[i];
     const detail::LsqOutcome out =
         detail::solvePrioritized(prob, x, options.max_iterations, 1e-3 * options.tolerance_m);
     HandPose pose;

@@ -84,11 +84,19 @@ inline Eigen::VectorXd lsqStep(const LsqEval& e, const Eigen::VectorXd& x, const
   return dx.cwiseProduct(freev);
 }
 
-/// Iterates until |e1| <= stop_err1 with no secondary progress left, or max_iterations.
-inline LsqOutcome solvePrioritized(const LsqProblem& p, Eigen::VectorXd x, int max_iterations, double stop_err1) {
+// One Levenberg-Marquardt run; with use_secondary, also the null-space task.
+inline LsqOutcome runLm(const LsqProblem& p, Eigen::VectorXd x, int max_iterations, double stop_err1,
+                        bool use_secondary) {
   x = clampTo(x, p);
   LsqEval e, et;
-  p.eval(x, &e);
+  auto evaluate = [&](const Eigen::VectorXd& at, LsqEval* out) {
+    p.eval(at, out);
+    if (!use_secondary) {
+      out->e2.resize(0);
+      out->J2.resize(0, at.size());
+    }
+  };
+  evaluate(x, &e);
   double err1 = e.e1.norm(), err2 = e.e2.size() ? e.e2.norm() : 0.0;
   double mu = 1e-2;
   int it = 0;
@@ -103,16 +111,16 @@ inline LsqOutcome solvePrioritized(const LsqProblem& p, Eigen::VectorXd x, int m
       continue;
     }
     Eigen::VectorXd xt = clampTo(x + dx, p);
-    p.eval(xt, &et);
+    evaluate(xt, &et);
     const double t1 = et.e1.norm(), t2 = et.e2.size() ? et.e2.norm() : 0.0;
-    // Primary progress first; a secondary improvement is taken if the primary stays tiny.
+    // Primary progress first; a secondary improvement is taken if the primary stays put.
     const bool better1 = t1 < err1 * (1.0 - 1e-12) || (t1 <= err1 && t2 < err2);
-    const bool better2 = t2 < err2 * (1.0 - 1e-9) && t1 <= std::max(err1, 1e-9) * 1.001;
+    const bool better2 = t2 < err2 * (1.0 - 1e-9) && t1 <= std::max(err1 * 1.0001, stop_err1);
     if (better1 || better2) {
       x = xt;
       if (p.rebase) {
         p.rebase(x);
-        p.eval(x, &e);
+        evaluate(x, &e);
       } else {
         e = et;
       }
@@ -132,6 +140,43 @@ inline LsqOutcome solvePrioritized(const LsqProblem& p, Eigen::VectorXd x, int m
   out.err2 = err2;
   out.iterations = it;
   return out;
+}
+
+/// Two phases. (A) the primary and the secondary stacked, the secondary weighted by
+/// `secondary_weight` (units of e1 per unit of e2): a compromise that finds the basin where
+/// both are good; (B) the primary alone from there (minimal-norm LM steps keep the secondary
+/// close to A's), so the primary ends exact whenever it is reachable. Problems without a
+/// secondary task run B only.
+inline LsqOutcome solvePrioritized(const LsqProblem& p, Eigen::VectorXd x, int max_iterations, double stop_err1,
+                                   double secondary_weight = 0.01) {
+  LsqEval probe;
+  p.eval(clampTo(x, p), &probe);
+  int used = 0;
+  if (probe.e2.size() > 0 && secondary_weight > 0.0) {
+    LsqProblem stacked;
+    stacked.lower = p.lower;
+    stacked.upper = p.upper;
+    stacked.rebase = p.rebase;
+    stacked.eval = [&](const Eigen::VectorXd& at, LsqEval* out) {
+      p.eval(at, out);
+      Eigen::VectorXd e(out->e1.size() + out->e2.size());
+      e << out->e1, secondary_weight * out->e2;
+      Eigen::MatrixXd J(e.size(), at.size());
+      J << out->J1, secondary_weight * out->J2;
+      out->e1 = std::move(e);
+      out->J1 = std::move(J);
+      out->e2.resize(0);
+      out->J2.resize(0, at.size());
+    };
+    LsqOutcome a = runLm(stacked, std::move(x), max_iterations, 0.0, false);
+    x = a.x;
+    used = a.iterations;
+  }
+  LsqOutcome b = runLm(p, std::move(x), std::max(1, max_iterations - used / 2), stop_err1, false);
+  p.eval(b.x, &probe);
+  b.err2 = probe.e2.size() ? probe.e2.norm() : 0.0;
+  b.iterations += used;
+  return b;
 }
 
 }  // namespace raygrasp::detail

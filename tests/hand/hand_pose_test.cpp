@@ -54,7 +54,7 @@ TEST(HandPose, RecoversRandomReachableGrasps) {
   for (const char* name : {"dlr4", "three_finger", "parallel_jaw"}) {
     const HandModel h = HandModel::builtin(name);
     int ok = 0;
-    const int trials = 20;
+    const int trials = 30;
     for (int trial = 0; trial < trials; ++trial) {
       const Eigen::Isometry3d X = randomPose(rng);
       std::vector<Eigen::VectorXd> q;
@@ -81,7 +81,7 @@ TEST(HandPose, RecoversRandomReachableGrasps) {
         EXPECT_FALSE(pose.reason.empty());
       }
     }
-    EXPECT_GE(ok, trials * 8 / 10) << name;
+    EXPECT_GE(ok, trials * 9 / 10) << name;  // measured: 30 of 30 for each hand
   }
 }
 
