@@ -146,14 +146,12 @@ CandidateContacts generateCandidate(const RayCaster& caster, const SurfaceSample
 
   // 5. Rays 5a / 5b and contacts 3 / 4.
   if (num_contacts == 3) {
-    const double s = rng.uniform();
-    const double sign = rng.uniform() < 0.5 ? -1.0 : 1.0;
-    const double phi = M_PI / 2.0 + sign * s * (M_PI / 6.0);
+    const double phi = rng.uniform(M_PI / 2.0, 2.0 * M_PI / 3.0);  // 90 .. 120 deg from contact 1
     const Eigen::Vector3d d3 = std::cos(phi) * a + std::sin(phi) * around(psi);
     if (!contactFromOutside(caster, c, d3, L, &out, "ray 5a")) return out;
   } else {
-    const double phi = rng.uniform(M_PI / 2.0, std::acos(-1.0 / 3.0));  // 90 .. 109.47 deg
-    const double sep = rng.uniform(2.0 * M_PI / 3.0, M_PI);            // 120 .. 180 deg
+    const double phi = rng.uniform(M_PI / 2.0, 2.0 * M_PI / 3.0);  // 90 .. 120 deg from contact 1
+    const double sep = rng.uniform(2.0 * M_PI / 3.0, M_PI);       // 120 .. 180 deg apart around a
     const Eigen::Vector3d d3 = std::cos(phi) * a + std::sin(phi) * around(psi);
     const Eigen::Vector3d d4 = std::cos(phi) * a + std::sin(phi) * around(psi + sep);
     if (!contactFromOutside(caster, c, d3, L, &out, "ray 5a")) return out;

@@ -31,12 +31,7 @@ double seconds(Clock::time_point a, Clock::time_point b) { return std::chrono::d
 std::vector<std::vector<int>> fingerOrders(const std::vector<Contact>& c) {
   switch (c.size()) {
     case 2: return {{0, 1}, {1, 0}};
-    case 3: {
-      // The thumb opposes the two fingers: of the antipodal pair, the contact farther from contact 3.
-      const bool first = (c[0].position - c[2].position).norm() >= (c[1].position - c[2].position).norm();
-      const int t = first ? 0 : 1, o = first ? 1 : 0;
-      return {{t, o, 2}, {t, 2, o}};
-    }
+    case 3: return {{0, 1, 2}, {0, 2, 1}};        // thumb = contact 1 (§5 tilts rays 5 away from it)
     case 4: return {{0, 2, 1, 3}, {0, 3, 1, 2}};  // thumb, index, middle (opposite), ring
     default: break;
   }
@@ -48,6 +43,7 @@ std::vector<std::vector<int>> fingerOrders(const std::vector<Contact>& c) {
 struct CandidateRecord {
   CandidateOutcome outcome = CandidateOutcome::GenerationFailed;
   PlannedGrasp grasp;
+  double score = 0.0;  // ranking key: quality, or the antipodal margin for two fingers
   double t_gen = 0, t_robust = 0, t_filter = 0, t_collision = 0, t_quality = 0;
   long long rays = 0;
 };
@@ -73,8 +69,10 @@ void PlannerOptions::validate() const {
   if (threads < 0 || threads > 1024) fail("threads must be 0 (all cores) .. 1024, found " + std::to_string(threads));
   if (!(friction > 0.0) || !std::isfinite(friction) || friction > 10.0)
     fail("friction must be in (0, 10], found " + std::to_string(friction));
-  if (!(quality.tolerance > 0.0 && quality.tolerance < 1.0) || quality.max_iterations < 0)
-    fail("quality tolerance must be in (0, 1) and max iterations >= 0");
+  for (const QualityOptions* q : {&quality, &ranking_quality})
+    if (!(q->tolerance > 0.0 && q->tolerance < 1.0) || q->max_iterations < 0)
+      fail("quality tolerance must be in (0, 1) and max iterations >= 0");
+  hand_pose.validate();
   if (support.mode == SupportMode::Plane && (!support.n_W.allFinite() || !(support.n_W.norm() > 0.0) ||
                                              !std::isfinite(support.d)))
     fail("support plane needs a finite non-zero normal and finite offset");
@@ -146,8 +144,8 @@ PlanResult planGrasps(const TriangleMesh& mesh_W, const HandModel& hand, const P
     if (result.has_support) world.addSupportPlane(result.support_n_W, result.support_d);
     if (options.occupancy != nullptr) world.addOccupancy(*options.occupancy, options.unknown_as_occupied);
   }
-  HandPoseOptions pose_options;
-  if (result.has_support) pose_options.approach_hint_W = -result.support_n_W;  // from above the table
+  HandPoseOptions pose_options = options.hand_pose;
+  if (result.has_support && pose_options.approach_hint_W.isZero()) pose_options.approach_hint_W = -result.support_n_W;  // from above the table
   const double setup_s = seconds(t_start, Clock::now());
 
   const int n = options.num_candidates;
@@ -241,9 +239,22 @@ PlanResult planGrasps(const TriangleMesh& mesh_W, const HandModel& hand, const P
       g.contacts = std::move(meta);
     }
     Clock::time_point t4 = Clock::now();
-    g.quality = evaluateQuality(g.grasp, options.measure, options.quality);
+    g.quality = evaluateQuality(g.grasp, options.measure, options.ranking_quality);
+    if (k == 2) {
+      // Two point contacts are never force-closure (quality 0); a parallel jaw holds by the
+      // pads' torsional friction when the pair is antipodal (Nguyen 1988): the contact line
+      // inside both friction cones. Rank such pairs by their margin to the cone boundary.
+      const Eigen::Vector3d line = (g.grasp.contacts[1].position - g.grasp.contacts[0].position).normalized();
+      const double a0 = std::acos(std::clamp(line.dot(-g.grasp.contacts[0].normal), -1.0, 1.0));
+      const double a1 = std::acos(std::clamp((-line).dot(-g.grasp.contacts[1].normal), -1.0, 1.0));
+      g.antipodal_margin_rad = std::atan(options.friction) - std::max(a0, a1);
+      rec.score = g.antipodal_margin_rad;
+      rec.outcome = g.antipodal_margin_rad > 0.0 ? CandidateOutcome::Accepted : CandidateOutcome::NotForceClosure;
+    } else {
+      rec.score = g.quality.value;
+      rec.outcome = g.quality.force_closure ? CandidateOutcome::Accepted : CandidateOutcome::NotForceClosure;
+    }
     rec.t_quality = seconds(t4, Clock::now());
-    rec.outcome = g.quality.force_closure ? CandidateOutcome::Accepted : CandidateOutcome::NotForceClosure;
   };
 
   const Clock::time_point t_loop = Clock::now();
@@ -283,18 +294,37 @@ PlanResult planGrasps(const TriangleMesh& mesh_W, const HandModel& hand, const P
       case CandidateOutcome::NotForceClosure: ++st.not_force_closure; break;
       case CandidateOutcome::Accepted:
         ++st.accepted;
-        result.candidate_quality[i] = rec.grasp.quality.value;
+        result.candidate_quality[i] = rec.score;
         accepted.push_back(i);
         break;
     }
   }
   std::stable_sort(accepted.begin(), accepted.end(), [&](int a, int b) {
-    return records[a].grasp.quality.value > records[b].grasp.quality.value;
+    return records[a].score > records[b].score;
   });
   const std::size_t keep = options.max_grasps > 0 ? std::min<std::size_t>(accepted.size(), options.max_grasps)
                                                   : accepted.size();
   result.grasps.reserve(keep);
   for (std::size_t j = 0; j < keep; ++j) result.grasps.push_back(std::move(records[accepted[j]].grasp));
+  // Certify the kept grasps to the requested tolerance (in parallel too; slot per grasp).
+  const Clock::time_point t_refine = Clock::now();
+  auto refine = [&](std::size_t j) {
+    PlannedGrasp& g = result.grasps[j];
+    g.quality = evaluateQuality(g.grasp, options.measure, options.quality);
+  };
+  if (threads == 1) {
+    for (std::size_t j = 0; j < keep; ++j) refine(j);
+  } else {
+    tbb::task_arena arena(threads);
+    arena.execute([&] {
+      tbb::parallel_for(std::size_t(0), keep, [&](std::size_t j) { refine(j); });
+    });
+  }
+  if (k > 2)
+    std::stable_sort(result.grasps.begin(), result.grasps.end(), [](const PlannedGrasp& a, const PlannedGrasp& b) {
+      return a.quality.value > b.quality.value;
+    });
+  st.refine_s = seconds(t_refine, Clock::now());
   st.setup_s = setup_s;
   st.loop_wall_s = seconds(t_loop, t_end);
   st.total_wall_s = seconds(t_start, Clock::now());

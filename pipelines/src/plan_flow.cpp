@@ -103,6 +103,7 @@ nlohmann::json planResultToJson(const PlanResult& r, const std::string& mesh_nam
     for (const Eigen::VectorXd& q_f : g.joint_angles) ja.push_back(std::vector<double>(q_f.data(), q_f.data() + q_f.size()));
     jg["joint_angles"] = ja;
     jg["candidate"] = g.candidate;
+    if (g.grasp.contacts.size() == 2) jg["antipodal_margin_rad"] = g.antipodal_margin_rad;
     grasps.push_back(jg);
   }
   out["grasps"] = grasps;
@@ -124,6 +125,7 @@ nlohmann::json planResultToJson(const PlanResult& r, const std::string& mesh_nam
                    {"filters_s", s.filter_s},
                    {"collision_s", s.collision_s},
                    {"quality_s", s.quality_s},
+                   {"refine_quality_s", s.refine_s},
                    {"candidates_wall_s", s.loop_wall_s},
                    {"total_wall_s", s.total_wall_s}};
   return out;

@@ -101,7 +101,7 @@ TEST(Candidates, TwoFingerChordTiltFollowsTheFrictionCone) {
   EXPECT_NEAR(sum / ok, std::atan(mu) * std::sqrt(2.0 / M_PI), 0.03 * std::atan(mu));
 }
 
-TEST(Candidates, FourFingerRaysLieBetweenPerpendicularAndTetrahedral) {
+TEST(Candidates, FourFingerRaysSpanPlanar120PerpendicularAndTetrahedral) {
   const TriangleMesh sphere = makeIcosphereMesh(0.05, 4);
   RayCaster rc(sphere);
   SurfaceSampler s(rc.mesh());
@@ -128,9 +128,9 @@ TEST(Candidates, FourFingerRaysLieBetweenPerpendicularAndTetrahedral) {
     max_sep = std::max(max_sep, sep);
   }
   EXPECT_GE(min_phi, 90.0 - 1e-6);
-  EXPECT_LE(max_phi, 109.4713 + 1e-6);
+  EXPECT_LE(max_phi, 120.0 + 1e-6);
   EXPECT_LT(min_phi, 91.0);   // the whole range is used
-  EXPECT_GT(max_phi, 108.5);
+  EXPECT_GT(max_phi, 119.0);
   EXPECT_GE(min_sep, 120.0 - 1e-6);
   EXPECT_LE(max_sep, 180.0 + 1e-6);
   EXPECT_LT(min_sep, 122.0);
@@ -151,9 +151,9 @@ TEST(Candidates, ThreeFingerRayBetweenPlanar120AndPerpendicular) {
     lo = std::min(lo, phi);
     hi = std::max(hi, phi);
   }
-  EXPECT_GE(lo, 60.0 - 1e-6);
+  EXPECT_GE(lo, 90.0 - 1e-6);
   EXPECT_LE(hi, 120.0 + 1e-6);
-  EXPECT_LT(lo, 61.0);
+  EXPECT_LT(lo, 91.0);
   EXPECT_GT(hi, 119.0);
 }
 

@@ -8,15 +8,17 @@
 // 3. Contact 2: where ray 2 leaves the object (an inside -> outside crossing), drawn uniformly
 //    among all such crossings on non-convex objects. Two fingers stop here.
 // 4. The centre point c = (p1 + p2) / 2 and the grasp axis a = unit(p1 - p2).
-// 5. Rays 5a (3 and 4 fingers) and 5b (4 fingers), directions d = cos(phi) a + sin(phi) u:
-//    - 3 fingers: phi = 90 deg +- s * 30 deg, s ~ U[0, 1]: from the configuration perpendicular
-//      to the axis (phi = 90) to the planar 120-degree configuration (phi = 60 / 120);
-//    - 4 fingers: both rays tilt away from contact 1 by phi ~ U[90, 109.47] deg (perpendicular
-//      cross .. tetrahedral angle) and are separated in azimuth by U[120, 180] deg (planar
-//      120-degree spacing .. perpendicular cross).
+// 5. Rays 5a (3 and 4 fingers) and 5b (4 fingers), d = cos(phi) a + sin(phi) u(azimuth), tilted
+//    away from contact 1 (the thumb, which opposes the other fingers) by phi ~ U[90, 120] deg:
+//    - 3 fingers: from the configuration perpendicular to the axis (phi = 90) to the planar
+//      120-degree one (phi = 120);
+//    - 4 fingers: the two rays are also separated in azimuth around a by U[120, 180] deg, so the
+//      draws span the planar 120-degree configuration (phi = 120, both rays in one plane with a:
+//      thumb at 0, fingers at 120, 180, 240 deg), the perpendicular cross (phi = 90, 180 apart)
+//      and the tetrahedral one (phi = 109.47, 120 apart).
 //    The contact is the first surface point met by a ray cast from outside the object toward the
 //    centre, c + L d -> c (the finger approaches from outside along d), which is entering.
-// Finger i is assigned contact i.
+// Contact 1 is meant for the thumb; the planner assigns the others to fingers (see planner.hpp).
 
 #include <Eigen/Core>
 #include <cstdint>

@@ -43,7 +43,24 @@ struct PlannerOptions {
   int threads = 1;               ///< TBB worker count; 0 = all cores. Never changes the result.
   Measure measure = Measure::Q1;
   double friction = 0.5;         ///< Coulomb mu; the ray-2 deviation std dev is atan(mu)
+  /// Quality of the grasps kept in the result (certified to this tolerance).
   QualityOptions quality;
+  /// Ranking pass over every surviving candidate: cheaper (looser tolerance, fewer iterations);
+  /// a candidate whose lower bound is still 0 after it counts as not force-closure. The kept
+  /// grasps are then re-evaluated with `quality` and re-sorted.
+  QualityOptions ranking_quality = [] {
+    QualityOptions q;
+    q.tolerance = 1e-2;
+    q.max_iterations = 60;
+    return q;
+  }();
+  /// Hand pose from contacts (reach filter). The fingertip must come within tolerance_m of its
+  /// target; 1 mm by default (pad compliance), the hand module's default is 0.1 mm.
+  HandPoseOptions hand_pose = [] {
+    HandPoseOptions o;
+    o.tolerance_m = 1e-3;
+    return o;
+  }();
 
   SupportSpec support;
   /// Contacts closer than this to the support plane are rejected; < 0: the hand's pad radius.
@@ -87,6 +104,9 @@ struct PlannedGrasp {
   Grasp grasp;                         ///< a valid grasp for evaluateQuality / `raygrasp quality`
   std::vector<PlannedContact> contacts;  ///< same order as grasp.contacts (finger i -> contact i)
   QualityResult quality;
+  /// Two-finger hands only: atan(mu) minus the larger angle between the contact line and an
+  /// inward normal (> 0: antipodal). Two point contacts have quality 0, so pairs rank by this.
+  double antipodal_margin_rad = 0.0;
   Eigen::Isometry3d X_WH = Eigen::Isometry3d::Identity();
   std::vector<Eigen::VectorXd> joint_angles;
 };
@@ -98,7 +118,7 @@ enum class CandidateOutcome {
   Support,           ///< a contact too close to the supporting surface
   Reach,             ///< no hand pose reaches the contacts
   Collision,         ///< the posed hand collides with object, support or occupied space
-  NotForceClosure,   ///< quality 0
+  NotForceClosure,   ///< quality 0 (two fingers: not antipodal)
   Accepted,
 };
 const char* candidateOutcomeName(CandidateOutcome o);
@@ -109,6 +129,7 @@ struct PlannerStats {
       not_force_closure = 0, accepted = 0;
   /// Seconds summed over threads per stage (CPU time of the stage), and wall time.
   double generation_s = 0.0, robust_s = 0.0, filter_s = 0.0, collision_s = 0.0, quality_s = 0.0;
+  double refine_s = 0.0;     ///< wall: re-evaluating the kept grasps with PlannerOptions::quality
   double setup_s = 0.0;      ///< wall: validation, mass properties, BVH and collision world
   double loop_wall_s = 0.0;  ///< wall: all candidates
   double total_wall_s = 0.0;
@@ -116,9 +137,12 @@ struct PlannerStats {
 };
 
 struct PlanResult {
-  std::vector<PlannedGrasp> grasps;           ///< best first (ties: lower candidate index first)
+  /// Best first (ties: lower candidate index first), at most max_grasps. With 3-4 fingers,
+  /// accepted = force-closure; with 2 fingers, accepted = antipodal (see antipodal_margin_rad).
+  std::vector<PlannedGrasp> grasps;
   std::vector<CandidateOutcome> outcomes;     ///< per candidate
-  std::vector<double> candidate_quality;      ///< per candidate, 0 unless Accepted
+  /// Per candidate, 0 unless Accepted: the ranking-pass quality (antipodal margin for two fingers).
+  std::vector<double> candidate_quality;
   PlannerStats stats;
   MeshProperties mesh_properties;
   bool has_support = false;
