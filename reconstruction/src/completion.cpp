@@ -5,6 +5,8 @@
 #include <Eigen/Geometry>
 #include <cmath>
 #include <limits>
+#include <map>
+#include <unordered_map>
 
 #include "raygrasp/geometry/error.hpp"
 #include "raygrasp/hand/occupancy.hpp"
@@ -22,6 +24,7 @@ void CompletionOptions::validate() const {
   need(max_score_points >= 10, "max_score_points must be >= 10");
   need(compactness_weight >= 0, "compactness_weight must be >= 0");
   need(max_violation >= 0 && max_violation <= 1, "max_violation in [0, 1]");
+  need(max_hole_edges >= 0, "max_hole_edges must be >= 0");
 }
 
 namespace {
@@ -57,6 +60,96 @@ struct Scorer {
 
 Eigen::Vector3d mirror(const Eigen::Vector3d& p, const Eigen::Vector3d& x0, const Eigen::Vector3d& m) {
   return p - 2.0 * (p - x0).dot(m) * m;
+}
+
+// Boundary loops of a mesh: directed edges (a -> b, as wound in their triangle) whose reverse
+// is not in the mesh and that are used once, chained head to tail.
+std::vector<std::vector<int>> boundaryLoops(const TriangleMesh& m) {
+  std::map<std::pair<int, int>, int> count;
+  for (const auto& t : m.triangles)
+    for (int k = 0; k < 3; ++k) {
+      const int a = t[k], b = t[(k + 1) % 3];
+      ++count[{std::min(a, b), std::max(a, b)}];
+    }
+  std::unordered_map<int, std::vector<int>> next;  // a -> b for boundary edges a -> b
+  for (const auto& t : m.triangles)
+    for (int k = 0; k < 3; ++k) {
+      const int a = t[k], b = t[(k + 1) % 3];
+      if (count[{std::min(a, b), std::max(a, b)}] == 1) next[a].push_back(b);
+    }
+  std::vector<std::vector<int>> loops;
+  std::unordered_map<int, std::size_t> used;  // edges consumed per start vertex
+  for (auto& [start, outs] : next) {
+    while (used[start] < outs.size()) {
+      std::vector<int> loop{start};
+      int cur = start;
+      bool closed = false;
+      for (std::size_t guard = 0; guard < m.triangles.size() * 3 + 3; ++guard) {
+        auto it = next.find(cur);
+        if (it == next.end() || used[cur] >= it->second.size()) break;
+        const int nxt = it->second[used[cur]++];
+        if (nxt == start) {
+          closed = true;
+          break;
+        }
+        loop.push_back(nxt);
+        cur = nxt;
+      }
+      if (closed && loop.size() >= 3) loops.push_back(std::move(loop));
+    }
+  }
+  return loops;
+}
+
+// Joins the partial surface to its mirror image along the outer boundary (the silhouette) with a
+// strip of triangles and fills the small holes of both copies, so that rays entering the model
+// leave it again. The partial mesh is vertices [0, nv), its mirror [nv, 2 nv) in `mesh`.
+void closeSeams(const TriangleMesh& partial, int nv, int max_hole_edges, TriangleMesh* mesh) {
+  std::vector<std::vector<int>> loops = boundaryLoops(partial);
+  if (loops.empty()) return;
+  auto length = [&](const std::vector<int>& l) {
+    double len = 0;
+    for (std::size_t i = 0; i < l.size(); ++i)
+      len += (partial.vertices[l[i]] - partial.vertices[l[(i + 1) % l.size()]]).norm();
+    return len;
+  };
+  std::size_t outer = 0;
+  double best = -1;
+  for (std::size_t i = 0; i < loops.size(); ++i) {
+    const double len = length(loops[i]);
+    if (len > best) {
+      best = len;
+      outer = i;
+    }
+  }
+  for (std::size_t li = 0; li < loops.size(); ++li) {
+    const std::vector<int>& l = loops[li];
+    if (li == outer) {
+      // Boundary edge a -> b of the partial surface; in the mirror it runs b' -> a'.
+      for (std::size_t i = 0; i < l.size(); ++i) {
+        const int a = l[i], b = l[(i + 1) % l.size()];
+        mesh->triangles.emplace_back(b, a, a + nv);
+        mesh->triangles.emplace_back(b, a + nv, b + nv);
+      }
+    } else if (static_cast<int>(l.size()) <= max_hole_edges) {
+      Eigen::Vector3d c = Eigen::Vector3d::Zero();
+      for (int v : l) c += partial.vertices[v];
+      c /= static_cast<double>(l.size());
+      const int ci = static_cast<int>(mesh->vertices.size());
+      mesh->vertices.push_back(c);
+      mesh->vertices.push_back(mesh->vertices[0] * 0.0);  // placeholder, set below
+      // Mirror of the centre: the mirror copy's vertices are an isometric image, so take the
+      // centroid of the mirrored loop.
+      Eigen::Vector3d cm = Eigen::Vector3d::Zero();
+      for (int v : l) cm += mesh->vertices[v + nv];
+      mesh->vertices[ci + 1] = cm / static_cast<double>(l.size());
+      for (std::size_t i = 0; i < l.size(); ++i) {
+        const int a = l[i], b = l[(i + 1) % l.size()];
+        mesh->triangles.emplace_back(b, a, ci);                 // fills the partial copy's hole
+        mesh->triangles.emplace_back(a + nv, b + nv, ci + 1);   // and the mirror's (reversed)
+      }
+    }
+  }
 }
 
 }  // namespace
@@ -142,6 +235,7 @@ CompletionResult completeBySymmetry(const TriangleMesh& partial, const std::vect
   for (int i = 0; i < nv; ++i) res.mesh.vertices.push_back(mirror(partial.vertices[i], best_x0, best_m));
   res.mesh.triangles.reserve(2 * partial.triangles.size());
   for (const auto& t : partial.triangles) res.mesh.triangles.emplace_back(t[0] + nv, t[2] + nv, t[1] + nv);
+  if (opt.close_seams) closeSeams(partial, nv, opt.max_hole_edges, &res.mesh);
   res.completed_triangles.resize(res.mesh.triangles.size(), 1);
   res.completed = true;
   return res;

@@ -34,6 +34,11 @@ struct CompletionOptions {
   int max_score_points = 600;       ///< mirrored points scored per hypothesis (even subsample)
   double compactness_weight = 0.05; ///< score += weight * offset / max offset
   double max_violation = 0.15;      ///< best hypothesis with more contradicting points: no completion
+  /// Join the partial surface and its mirror along the outer boundary with a strip and fill holes
+  /// of at most max_hole_edges boundary edges (all flagged completed), so that the model is
+  /// closed enough for ray casting.
+  bool close_seams = true;
+  int max_hole_edges = 200;
   void validate() const;            ///< InputError naming the invalid field
 };
 
@@ -48,8 +53,10 @@ struct CompletionEvidence {
 struct CompletionResult {
   bool completed = false;                   ///< a hypothesis was accepted
   std::string reason;                       ///< why not (empty when completed)
-  TriangleMesh mesh;                        ///< partial + mirrored part (or partial alone)
-  std::vector<std::uint8_t> completed_triangles;  ///< one per triangle: 1 = mirrored (hypothesised)
+  /// Partial triangles first (same order), then the mirrored copy, seam strip and hole fills
+  /// (or the partial model alone).
+  TriangleMesh mesh;
+  std::vector<std::uint8_t> completed_triangles;  ///< one per triangle: 1 = hypothesised (not seen)
   Eigen::Vector3d plane_point = Eigen::Vector3d::Zero();   ///< the symmetry plane (scan frame)
   Eigen::Vector3d plane_normal = Eigen::Vector3d::UnitX();
   double violation = 1.0;                   ///< fraction of contradicting points of the best hypothesis

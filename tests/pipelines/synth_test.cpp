@@ -1,0 +1,169 @@
+// Regression tests of the scan -> grasps flow on synthetic scans of YCB meshes with known pose:
+// the object is segmented; every contact lies within 3 mm of the TRUE full mesh; the best grasp
+// is force-closure when re-evaluated with the true mesh's normals (closest-point normals); the
+// posed hand does not penetrate the true mesh.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <filesystem>
+#include <limits>
+
+#include "raygrasp/geometry/mesh.hpp"
+#include "raygrasp/grasping/quality.hpp"
+#include "raygrasp/hand/collision.hpp"
+#include "raygrasp/hand/hand_model.hpp"
+#include "raygrasp/perception/scan_io.hpp"
+#include "raygrasp/perception/synthetic_scan.hpp"
+#include "raygrasp/pipelines/scan_flow.hpp"
+
+using namespace raygrasp;
+namespace fs = std::filesystem;
+
+namespace {
+
+// Closest point on triangle (Ericson, Real-Time Collision Detection, 5.1.5).
+Eigen::Vector3d closestOnTriangle(const Eigen::Vector3d& p, const Eigen::Vector3d& a, const Eigen::Vector3d& b,
+                                  const Eigen::Vector3d& c) {
+  const Eigen::Vector3d ab = b - a, ac = c - a, ap = p - a;
+  const double d1 = ab.dot(ap), d2 = ac.dot(ap);
+  if (d1 <= 0 && d2 <= 0) return a;
+  const Eigen::Vector3d bp = p - b;
+  const double d3 = ab.dot(bp), d4 = ac.dot(bp);
+  if (d3 >= 0 && d4 <= d3) return b;
+  const double vc = d1 * d4 - d3 * d2;
+  if (vc <= 0 && d1 >= 0 && d3 <= 0) return a + d1 / (d1 - d3) * ab;
+  const Eigen::Vector3d cp = p - c;
+  const double d5 = ab.dot(cp), d6 = ac.dot(cp);
+  if (d6 >= 0 && d5 <= d6) return c;
+  const double vb = d5 * d2 - d1 * d6;
+  if (vb <= 0 && d2 >= 0 && d6 <= 0) return a + d2 / (d2 - d6) * ac;
+  const double va = d3 * d6 - d5 * d4;
+  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) return b + (d4 - d3) / ((d4 - d3) + (d5 - d6)) * (c - b);
+  const double denom = 1.0 / (va + vb + vc);
+  return a + ab * (vb * denom) + ac * (vc * denom);
+}
+
+struct Closest {
+  double distance = std::numeric_limits<double>::infinity();
+  Eigen::Vector3d normal = Eigen::Vector3d::Zero();
+};
+
+Closest closestOnMesh(const TriangleMesh& m, const Eigen::Vector3d& p) {
+  Closest best;
+  for (const auto& t : m.triangles) {
+    const Eigen::Vector3d& a = m.vertices[t[0]];
+    const Eigen::Vector3d& b = m.vertices[t[1]];
+    const Eigen::Vector3d& c = m.vertices[t[2]];
+    const double d = (closestOnTriangle(p, a, b, c) - p).norm();
+    const Eigen::Vector3d n = (b - a).cross(c - a);
+    if (d < best.distance - 1e-12 && n.norm() > 1e-15) {
+      best.distance = d;
+      best.normal = n.normalized();
+    }
+  }
+  return best;
+}
+
+TriangleMesh transformed(const TriangleMesh& m, const Eigen::Isometry3d& X) {
+  TriangleMesh out = m;
+  for (auto& v : out.vertices) v = X * v;
+  return out;
+}
+
+struct Case {
+  const char* mesh;
+  double az_deg, el_deg, dist_m, noise;
+};
+
+class SyntheticScanFlow : public ::testing::TestWithParam<Case> {};
+
+}  // namespace
+
+TEST_P(SyntheticScanFlow, GraspsHoldOnTheTrueMesh) {
+  const Case c = GetParam();
+  const TriangleMesh mesh_O = loadMesh(std::string(RAYGRASP_DATA_DIR) + "/objects/" + c.mesh);
+  SyntheticView view;
+  view.azimuth_rad = c.az_deg * M_PI / 180;
+  view.elevation_rad = c.el_deg * M_PI / 180;
+  view.distance_m = c.dist_m;
+  SyntheticScanOptions sopt;
+  sopt.table = true;
+  sopt.noise_sigma_m = c.noise;
+  sopt.seed = 3;
+  const SyntheticScan scan = renderSyntheticScan(mesh_O, view, sopt);
+  const fs::path dir = fs::temp_directory_path() / ("rg_synth_" + std::to_string(::getpid()) + "_" + c.mesh);
+  fs::create_directories(dir);
+  const std::string pcd = (dir / "scan.pcd").string();
+  writePcd(pcd, scan.cloud);
+
+  ScanFlowOptions opt;
+  opt.candidates = 150;
+  opt.threads = 2;
+  opt.write_picture = false;
+  const ScanFlowResult r = runScanFlow(pcd, opt, (dir / "out").string());
+  const nlohmann::json& s = r.summary;
+  ASSERT_TRUE(s.contains("objects"));
+  // The object is segmented: exactly one, and its box overlaps the true mesh's box.
+  ASSERT_EQ(s["objects"].size(), 1u) << s.dump(1);
+  const TriangleMesh true_S = transformed(mesh_O, scan.X_SO);
+  const MeshProperties props = computeMassProperties(true_S);
+  const auto& obj = s["objects"][0];
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_LT(obj["bbox"]["min"][k].get<double>(), props.bbox_max[k]);
+    EXPECT_GT(obj["bbox"]["max"][k].get<double>(), props.bbox_min[k]);
+  }
+  ASSERT_EQ(r.exit_status, 0) << r.reason << "\n" << obj.dump(1);
+  ASSERT_GE(obj["grasps"].size(), 1u);
+
+  // Every contact of every grasp within 3 mm of the true mesh.
+  for (const auto& g : obj["grasps"])
+    for (const auto& ct : g["contacts"]) {
+      const Eigen::Vector3d p(ct["position"][0].get<double>(), ct["position"][1].get<double>(),
+                              ct["position"][2].get<double>());
+      EXPECT_LT(closestOnMesh(true_S, p).distance, 0.003) << "contact " << p.transpose();
+    }
+
+  // The best grasp, re-evaluated with the true mesh's normals at the closest points.
+  const auto& best = obj["grasps"][0];
+  Grasp g;
+  g.friction = best["friction"].get<double>();
+  if (best.contains("torque_origin"))
+    for (int k = 0; k < 3; ++k) g.torque_origin[k] = best["torque_origin"][k].get<double>();
+  if (best.contains("torque_scale")) g.torque_scale = best["torque_scale"].get<double>();
+  for (const auto& ct : best["contacts"]) {
+    Contact k;
+    k.position = Eigen::Vector3d(ct["position"][0].get<double>(), ct["position"][1].get<double>(),
+                                 ct["position"][2].get<double>());
+    k.normal = closestOnMesh(true_S, k.position).normal;
+    g.contacts.push_back(k);
+  }
+  const QualityResult q = evaluateQuality(g, Measure::Q1);
+  EXPECT_TRUE(q.force_closure) << q.summary();
+
+  // The posed hand does not penetrate the true mesh (pads may touch it at their contacts).
+  const HandModel hand = HandModel::load(opt.hand);
+  HandPose pose;
+  pose.reachable = true;
+  ASSERT_TRUE(best.contains("X_WH"));
+  for (int row = 0; row < 4; ++row)
+    for (int col = 0; col < 4; ++col) pose.X_WH.matrix()(row, col) = best["X_WH"][row * 4 + col].get<double>();
+  for (const auto& f : best["joint_angles"]) {
+    Eigen::VectorXd q_f(f.size());
+    for (std::size_t j = 0; j < f.size(); ++j) q_f[j] = f[j].get<double>();
+    pose.joint_angles.push_back(q_f);
+  }
+  CollisionWorld world;
+  world.setObject(true_S);
+  const CollisionResult col = world.check(hand, pose);
+  EXPECT_FALSE(col.collision) << col.first_pair;
+  fs::remove_all(dir);
+}
+
+INSTANTIATE_TEST_SUITE_P(Ycb, SyntheticScanFlow,
+                         ::testing::Values(Case{"tomato_soup_can.obj", 30, 35, 0.6, 0.0},
+                                           Case{"mustard_bottle.obj", -50, 30, 0.7, 0.002}),
+                         [](const auto& info) {
+                           std::string n = info.param.mesh;
+                           return n.substr(0, n.find('.'));
+                         });
