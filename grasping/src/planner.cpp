@@ -4,6 +4,7 @@
 #include "raygrasp/grasping/planner.hpp"
 
 #include <tbb/blocked_range.h>
+#include <tbb/info.h>
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
@@ -258,7 +259,9 @@ PlanResult planGrasps(const TriangleMesh& mesh_W, const HandModel& hand, const P
   };
 
   const Clock::time_point t_loop = Clock::now();
-  const int threads = options.threads > 0 ? options.threads : tbb::this_task_arena::max_concurrency();
+  // More threads than cores only makes TBB warn; the result is the same for any count.
+  const int cores = std::max(1, tbb::info::default_concurrency());
+  const int threads = options.threads > 0 ? std::min(options.threads, cores) : cores;
   if (threads == 1) {
     for (int i = 0; i < n; ++i) runOne(i);
   } else {

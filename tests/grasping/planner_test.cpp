@@ -1,0 +1,258 @@
+#include "raygrasp/grasping/planner.hpp"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <cmath>
+
+#include "raygrasp/geometry/error.hpp"
+#include "raygrasp/geometry/primitives.hpp"
+#include "raygrasp/hand/hand_model.hpp"
+
+using namespace raygrasp;
+
+namespace {
+
+double distanceToTriangle(const TriangleMesh& m, int t, const Eigen::Vector3d& p) {
+  const Eigen::Vector3d a = m.vertices[m.triangles[t][0]], b = m.vertices[m.triangles[t][1]],
+                        c = m.vertices[m.triangles[t][2]];
+  const Eigen::Vector3d n = (b - a).cross(c - a).normalized();
+  const Eigen::Vector3d q = p - n.dot(p - a) * n;
+  const double w0 = n.dot((b - q).cross(c - q)), w1 = n.dot((c - q).cross(a - q)), w2 = n.dot((a - q).cross(b - q));
+  const double area2 = n.dot((b - a).cross(c - a));
+  return std::abs(n.dot(p - a)) + std::max({0.0, -w0, -w1, -w2}) / area2 * (b - a).norm();
+}
+
+PlannerOptions contactOnly(int n = 100) {
+  PlannerOptions o;
+  o.num_candidates = n;
+  o.check_collision = false;
+  o.support.mode = SupportMode::None;
+  return o;
+}
+
+void expectCountsAddUp(const PlanResult& r) {
+  const PlannerStats& s = r.stats;
+  EXPECT_EQ(s.generation_failed + s.spread + s.support + s.reach + s.collision + s.not_force_closure + s.accepted,
+            s.candidates);
+  ASSERT_EQ(static_cast<int>(r.outcomes.size()), s.candidates);
+  int accepted = 0;
+  for (CandidateOutcome o : r.outcomes) accepted += o == CandidateOutcome::Accepted;
+  EXPECT_EQ(accepted, s.accepted);
+}
+
+Grasp analyticGrasp(const std::vector<Eigen::Vector3d>& normals, double R, const PlanResult& r, double mu) {
+  Grasp g;
+  g.friction = mu;
+  g.torque_origin = r.torque_origin;
+  g.torque_scale = r.torque_scale;
+  for (const auto& n : normals) {
+    Contact c;
+    c.position = R * n.normalized();
+    c.normal = n.normalized();
+    g.contacts.push_back(c);
+  }
+  return g;
+}
+
+}  // namespace
+
+TEST(Planner, SphereFourFingersContactsOnSurfaceAndQualityBelowTheTetrahedralOptimum) {
+  const double R = 0.04;
+  const TriangleMesh sphere = makeIcosphereMesh(R, 4);
+  const HandModel hand = HandModel::load("dlr4");
+  const PlanResult r = planGrasps(sphere, hand, contactOnly(60));
+  expectCountsAddUp(r);
+  ASSERT_GT(r.stats.accepted, 5);
+  ASSERT_FALSE(r.grasps.empty());
+  for (std::size_t j = 0; j < r.grasps.size(); ++j) {
+    const PlannedGrasp& g = r.grasps[j];
+    ASSERT_EQ(g.grasp.contacts.size(), 4u);
+    if (j > 0) EXPECT_GE(r.grasps[j - 1].quality.value, g.quality.value);
+    for (std::size_t c = 0; c < 4; ++c) {
+      EXPECT_LT(distanceToTriangle(sphere, g.contacts[c].triangle, g.grasp.contacts[c].position), 1e-6);
+      EXPECT_NEAR(g.grasp.contacts[c].normal.norm(), 1.0, 1e-12);
+      EXPECT_GT(g.grasp.contacts[c].normal.dot(g.grasp.contacts[c].position.normalized()), 0.98);
+      EXPECT_GE(g.contacts[c].robustness, 0.0);
+      EXPECT_LE(g.contacts[c].robustness, 1.0);
+    }
+    // The reported quality is the evaluator's on exactly these contacts (certified interval).
+    const QualityResult q = evaluateQuality(g.grasp, Measure::Q1, PlannerOptions().quality);
+    EXPECT_NEAR(q.value, g.quality.value, 1e-12);
+    EXPECT_LE(g.quality.lower, g.quality.upper);
+  }
+  // Independent reference: the regular tetrahedron of contacts on the same sphere (same mu,
+  // torque origin and scale). Random candidates cannot beat it by more than the tessellation
+  // error, and the best of 100 comes reasonably close.
+  const double s = 1.0 / std::sqrt(3.0);
+  const Grasp tetra = analyticGrasp({{s, s, s}, {s, -s, -s}, {-s, s, -s}, {-s, -s, s}}, R, r, 0.5);
+  const QualityResult qt = evaluateQuality(tetra, Measure::Q1);
+  ASSERT_TRUE(qt.force_closure);
+  EXPECT_LE(r.grasps.front().quality.value, qt.upper * 1.05);
+  EXPECT_GT(r.grasps.front().quality.value, 0.4 * qt.value);
+  // The torque scale is 1 / max radius (DESIGN.md), the origin the centre.
+  EXPECT_NEAR(r.torque_scale, 1.0 / R, 1e-9 / R);
+  EXPECT_LT(r.torque_origin.norm(), 1e-12);
+}
+
+TEST(Planner, CubeThreeFingersOpposingFacesAndAnalyticQuality) {
+  const double h = 0.03;
+  const TriangleMesh cube = subdivideMidpoint(subdivideMidpoint(makeBoxMesh(Eigen::Vector3d::Constant(h))));
+  const HandModel hand = HandModel::load("three_finger");
+  PlannerOptions o = contactOnly(100);
+  o.friction = 0.3;
+  const PlanResult r = planGrasps(cube, hand, o);
+  expectCountsAddUp(r);
+  ASSERT_FALSE(r.grasps.empty());
+  // Ray 2 deviates from -n1 by a Gaussian of std atan(0.3) ~ 17 deg: on a cube it leaves through
+  // the opposite face in most candidates, so most kept grasps have anti-parallel n1, n2.
+  int opposite = 0;
+  for (const PlannedGrasp& g : r.grasps) {
+    for (const Contact& c : g.grasp.contacts) EXPECT_NEAR(c.position.cwiseAbs().maxCoeff(), h, 1e-9);
+    if (g.grasp.contacts[0].normal.dot(g.grasp.contacts[1].normal) < -0.999) ++opposite;
+  }
+  EXPECT_GE(opposite, static_cast<int>(r.grasps.size()) / 2);
+  // Cross-check against the evaluator on a hand-made cube grasp: two opposite face centres
+  // plus a third face centre is a symmetric, force-closure grasp; the planner's best (found at
+  // random) must not exceed the best of this family by more than 50 %, and must be positive.
+  Grasp g;
+  g.friction = 0.3;
+  g.torque_origin = r.torque_origin;
+  g.torque_scale = r.torque_scale;
+  g.contacts = {{Eigen::Vector3d(h, 0, 0), Eigen::Vector3d::UnitX()},
+                {Eigen::Vector3d(-h, 0, 0), -Eigen::Vector3d::UnitX()},
+                {Eigen::Vector3d(0, h, 0), Eigen::Vector3d::UnitY()}};
+  const QualityResult q = evaluateQuality(g, Measure::Q1);
+  EXPECT_GT(r.grasps.front().quality.value, 0.0);
+  EXPECT_LT(r.grasps.front().quality.value, 1.5 * q.upper + 1e-9);
+}
+
+TEST(Planner, IdenticalForAnyThreadCount) {
+  const TriangleMesh sphere = makeIcosphereMesh(0.04, 3);
+  const HandModel hand = HandModel::load("dlr4");
+  PlannerOptions o = contactOnly(30);
+  o.max_grasps = 0;
+  o.threads = 1;
+  const PlanResult a = planGrasps(sphere, hand, o);
+  for (int threads : {2, 4}) {
+    o.threads = threads;
+    const PlanResult b = planGrasps(sphere, hand, o);
+    ASSERT_EQ(a.grasps.size(), b.grasps.size());
+    EXPECT_EQ(a.outcomes, b.outcomes);
+    EXPECT_EQ(a.candidate_quality, b.candidate_quality);
+    for (std::size_t j = 0; j < a.grasps.size(); ++j) {
+      EXPECT_EQ(a.grasps[j].candidate, b.grasps[j].candidate);
+      EXPECT_EQ(a.grasps[j].quality.value, b.grasps[j].quality.value);
+      for (std::size_t c = 0; c < a.grasps[j].grasp.contacts.size(); ++c)
+        EXPECT_EQ(a.grasps[j].grasp.contacts[c].position, b.grasps[j].grasp.contacts[c].position);
+    }
+  }
+}
+
+TEST(Planner, CandidatePrefixDoesNotDependOnN) {
+  // Candidate i depends on (seed, i) only: the Fig. 7 experiment relies on this.
+  const TriangleMesh sphere = makeIcosphereMesh(0.04, 3);
+  const HandModel hand = HandModel::load("three_finger");
+  const PlanResult a = planGrasps(sphere, hand, contactOnly(15));
+  const PlanResult b = planGrasps(sphere, hand, contactOnly(30));
+  for (int i = 0; i < 15; ++i) {
+    EXPECT_EQ(a.outcomes[i], b.outcomes[i]);
+    EXPECT_EQ(a.candidate_quality[i], b.candidate_quality[i]);
+  }
+  PlannerOptions other = contactOnly(15);
+  other.seed = 2;
+  EXPECT_NE(planGrasps(sphere, hand, other).candidate_quality, a.candidate_quality);
+}
+
+TEST(Planner, SupportFilterKeepsContactsAwayFromTheTable) {
+  const TriangleMesh sphere = makeIcosphereMesh(0.04, 3);
+  const HandModel hand = HandModel::load("three_finger");
+  PlannerOptions o = contactOnly(100);
+  o.support.mode = SupportMode::Auto;  // z = -0.04, normal +z
+  o.support_clearance_m = 0.03;
+  o.max_grasps = 0;
+  const PlanResult r = planGrasps(sphere, hand, o);
+  expectCountsAddUp(r);
+  EXPECT_TRUE(r.has_support);
+  EXPECT_NEAR(r.support_d, -0.04, 1e-12);
+  EXPECT_GT(r.stats.support, 0);
+  for (const PlannedGrasp& g : r.grasps)
+    for (const Contact& c : g.grasp.contacts) EXPECT_GE(c.position.z() + 0.04, 0.03);
+  // An explicit plane n.x = d (normalised on the way).
+  o.support.mode = SupportMode::Plane;
+  o.support.n_W = Eigen::Vector3d(0, 0, 2);
+  o.support.d = 0.0;  // z = 0: the lower half is within clearance or below
+  const PlanResult p = planGrasps(sphere, hand, o);
+  for (const PlannedGrasp& g : p.grasps)
+    for (const Contact& c : g.grasp.contacts) EXPECT_GE(c.position.z(), 0.03);
+}
+
+TEST(Planner, CompletedSurfaceIsFlagged) {
+  const TriangleMesh sphere = makeIcosphereMesh(0.04, 3);
+  const HandModel hand = HandModel::load("dlr4");
+  PlannerOptions o = contactOnly(40);
+  o.max_grasps = 0;
+  o.completed_triangles.resize(sphere.triangles.size());
+  for (std::size_t t = 0; t < sphere.triangles.size(); ++t) {
+    const Eigen::Vector3d c = (sphere.vertices[sphere.triangles[t][0]] + sphere.vertices[sphere.triangles[t][1]] +
+                               sphere.vertices[sphere.triangles[t][2]]) / 3.0;
+    o.completed_triangles[t] = c.x() > 0.0;
+  }
+  const PlanResult r = planGrasps(sphere, hand, o);
+  int flagged = 0, total = 0;
+  for (const PlannedGrasp& g : r.grasps)
+    for (const PlannedContact& c : g.contacts) {
+      EXPECT_EQ(c.completed, o.completed_triangles[c.triangle] != 0);
+      flagged += c.completed;
+      ++total;
+    }
+  EXPECT_GT(flagged, 0);
+  EXPECT_LT(flagged, total);
+  o.completed_triangles.pop_back();
+  EXPECT_THROW(planGrasps(sphere, hand, o), InputError);
+}
+
+TEST(Planner, TwoFingerHandRanksAntipodalPairs) {
+  const TriangleMesh sphere = makeIcosphereMesh(0.03, 3);
+  const HandModel hand = HandModel::load("parallel_jaw");
+  PlannerOptions o = contactOnly(50);
+  const PlanResult r = planGrasps(sphere, hand, o);
+  expectCountsAddUp(r);
+  ASSERT_FALSE(r.grasps.empty());
+  for (std::size_t j = 0; j < r.grasps.size(); ++j) {
+    EXPECT_GT(r.grasps[j].antipodal_margin_rad, 0.0);
+    EXPECT_LE(r.grasps[j].antipodal_margin_rad, std::atan(o.friction));
+    if (j > 0) EXPECT_GE(r.grasps[j - 1].antipodal_margin_rad, r.grasps[j].antipodal_margin_rad);
+  }
+}
+
+TEST(Planner, WithTheHandEveryAcceptedGraspHasAPose) {
+  const TriangleMesh box = subdivideMidpoint(makeBoxMesh(Eigen::Vector3d(0.025, 0.025, 0.05)));
+  const HandModel hand = HandModel::load("dlr4");
+  PlannerOptions o;
+  o.num_candidates = 40;
+  const PlanResult r = planGrasps(box, hand, o);
+  expectCountsAddUp(r);
+  EXPECT_GT(r.stats.reach + r.stats.collision + r.stats.accepted + r.stats.not_force_closure, 0);
+  for (const PlannedGrasp& g : r.grasps) {
+    EXPECT_EQ(g.joint_angles.size(), 4u);
+    EXPECT_TRUE(g.X_WH.matrix().allFinite());
+  }
+}
+
+TEST(Planner, RejectsBadInput) {
+  const HandModel hand = HandModel::load("dlr4");
+  TriangleMesh bad = makeBoxMesh(Eigen::Vector3d::Constant(0.05));
+  bad.vertices[0].x() = std::nan("");
+  EXPECT_THROW(planGrasps(bad, hand, contactOnly(5)), InputError);
+  EXPECT_THROW(planGrasps(TriangleMesh{}, hand, contactOnly(5)), InputError);
+  const TriangleMesh box = makeBoxMesh(Eigen::Vector3d::Constant(0.05));
+  PlannerOptions o = contactOnly(0);
+  EXPECT_THROW(planGrasps(box, hand, o), InputError);
+  o = contactOnly(5);
+  o.friction = -1.0;
+  EXPECT_THROW(planGrasps(box, hand, o), InputError);
+  o = contactOnly(5);
+  o.robust_rays = 1;
+  EXPECT_THROW(planGrasps(box, hand, o), InputError);
+}
