@@ -1,0 +1,165 @@
+// `raygrasp plan` and `raygrasp experiment candidates` through the real binary.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "pipelines/cli_runner.hpp"
+#include "raygrasp/geometry/mesh.hpp"
+#include "raygrasp/geometry/primitives.hpp"
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+using raygrasp::test::runCli;
+using raygrasp::test::slurp;
+
+namespace {
+
+class PlanCli : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           ("rg_plan_cli_" + std::to_string(::getpid()) + "_" + ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  std::string path(const std::string& name) const { return (dir_ / name).string(); }
+  std::string sphere() const {
+    const std::string p = path("sphere.ply");
+    if (!fs::exists(p)) raygrasp::writePly(p, raygrasp::makeIcosphereMesh(0.04, 3));
+    return p;
+  }
+  fs::path dir_;
+};
+
+const std::string kMustard = std::string(RAYGRASP_DATA_DIR) + "/objects/mustard_bottle.obj";
+
+json withoutTiming(json j) {
+  j.erase("timing");
+  return j;
+}
+
+}  // namespace
+
+TEST_F(PlanCli, GraspsReEvaluateToTheSameQualityThroughRaygraspQuality) {
+  const std::string out = path("grasps.json");
+  const auto r = runCli({"plan", kMustard, "--no-collision", "--candidates", "30", "--threads", "2", "--out", out});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(r.out.empty());  // JSON went to the file
+  const json j = json::parse(slurp(out));
+  ASSERT_TRUE(j["grasps"].is_array());
+  ASSERT_FALSE(j["grasps"].empty());
+  EXPECT_EQ(j["measure"], "q1");
+  const json& st = j["stats"];
+  int rejected = 0;
+  for (const auto& [k, v] : st["rejected"].items()) rejected += v.get<int>();
+  EXPECT_EQ(rejected + st["accepted"].get<int>(), 30);
+  double prev = 1e300;
+  int checked = 0;
+  for (const json& g : j["grasps"]) {
+    const double q = g["quality"]["value"].get<double>();
+    EXPECT_LE(q, prev);
+    prev = q;
+    EXPECT_EQ(g["robustness"].size(), g["contacts"].size());
+    EXPECT_EQ(g["X_WH"].size(), 4u);
+    if (checked++ >= 3) continue;
+    const std::string gf = path("g" + std::to_string(checked) + ".json");
+    std::ofstream(gf) << g.dump();
+    const auto qr = runCli({"quality", gf});
+    ASSERT_EQ(qr.exit_code, 0) << qr.err;
+    const json qj = json::parse(qr.out);
+    EXPECT_NEAR(qj["q1"]["value"].get<double>(), q, 1e-9 * q) << gf;
+  }
+}
+
+TEST_F(PlanCli, OutputIsIdenticalForAnyThreadCountApartFromTiming) {
+  const std::string m = sphere();
+  const auto a = runCli({"plan", m, "--no-collision", "--support", "none", "--candidates", "20", "--threads", "1"});
+  const auto b = runCli({"plan", m, "--no-collision", "--support", "none", "--candidates", "20", "--threads", "2"});
+  ASSERT_EQ(a.exit_code, 0) << a.err;
+  ASSERT_EQ(b.exit_code, 0) << b.err;
+  EXPECT_EQ(withoutTiming(json::parse(a.out)), withoutTiming(json::parse(b.out)));
+  const auto c = runCli({"plan", m, "--no-collision", "--support", "none", "--candidates", "20", "--seed", "7"});
+  EXPECT_NE(withoutTiming(json::parse(a.out)), withoutTiming(json::parse(c.out)));
+}
+
+TEST_F(PlanCli, FullFilterChainOnABundledMeshReportsEveryCandidate) {
+  const std::string out = path("b.json");
+  const auto r = runCli({"plan", std::string(RAYGRASP_DATA_DIR) + "/objects/banana.obj", "--candidates", "20", "--out", out});
+  ASSERT_TRUE(r.exit_code == 0 || r.exit_code == 1) << r.err;
+  const json j = json::parse(slurp(out));
+  int total = j["stats"]["accepted"].get<int>();
+  for (const auto& [k, v] : j["stats"]["rejected"].items()) total += v.get<int>();
+  EXPECT_EQ(total, 20);
+  if (r.exit_code == 1) {
+    EXPECT_TRUE(j["grasps"].empty());
+    EXPECT_NE(r.err.find("no grasp found"), std::string::npos);
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1);
+  }
+  EXPECT_EQ(j["support"]["mode"], "auto");
+}
+
+TEST_F(PlanCli, BadInputExitsTwoWithOneLine) {
+  const std::string m = sphere();
+  for (const std::vector<std::string>& args :
+       {std::vector<std::string>{"plan", path("missing.obj")},
+        {"plan", m, "--measure", "q9"},
+        {"plan", m, "--support", "1 2"},
+        {"plan", m, "--candidates", "0"},
+        {"plan", m, "--hand", "octopus"},
+        {"experiment", "candidates", m, "--trials", "0", "--out", path("e")}}) {
+    const auto r = runCli(args);
+    EXPECT_EQ(r.exit_code, 2) << args[1] << " " << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  }
+  std::ofstream(path("empty.obj")).close();
+  const auto r = runCli({"plan", path("empty.obj"), "--out", path("o.json")});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("empty.obj"), std::string::npos);
+  EXPECT_FALSE(fs::exists(path("o.json")));
+}
+
+TEST_F(PlanCli, HelpDescribesTheOptions) {
+  const auto r = runCli({"plan", "--help"});
+  EXPECT_EQ(r.exit_code, 0);
+  for (const char* opt : {"--candidates", "--seed", "--threads", "--measure", "--support", "--friction", "--render"})
+    EXPECT_NE(r.out.find(opt), std::string::npos) << opt;
+}
+
+TEST_F(PlanCli, RenderWritesAPng) {
+  const auto r = runCli({"plan", sphere(), "--hand", "three_finger", "--no-collision", "--candidates", "10", "--out",
+                         path("g.json"), "--render", path("g.png")});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::string png = slurp(path("g.png"));
+  ASSERT_GT(png.size(), 1000u);
+  EXPECT_EQ(png.substr(1, 3), "PNG");
+}
+
+TEST_F(PlanCli, CandidatesExperimentWritesCsvAndPlot) {
+  const std::string dir = path("exp");
+  const auto r = runCli({"experiment", "candidates", sphere(), "--hand", "three_finger", "--no-collision", "--support",
+                         "none", "--trials", "3", "--max-candidates", "20", "--step", "10", "--out", dir});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  std::istringstream csv(slurp(dir + "/candidates.csv"));
+  std::string line;
+  std::getline(csv, line);
+  EXPECT_EQ(line, "n,best,worst,mean,worst_over_best");
+  int rows = 0;
+  double prev_best = 0.0;
+  while (std::getline(csv, line)) {
+    double n, best, worst, mean, ratio;
+    char c;
+    std::istringstream ls(line);
+    ls >> n >> c >> best >> c >> worst >> c >> mean >> c >> ratio;
+    EXPECT_EQ(n, 10.0 * (rows + 1));
+    EXPECT_GE(best, worst);
+    EXPECT_GE(mean, worst);
+    EXPECT_LE(mean, best);
+    EXPECT_GE(best, prev_best);  // more candidates never make the best of a trial worse
+    prev_best = best;
+    ++rows;
+  }
+  EXPECT_EQ(rows, 2);
+  EXPECT_TRUE(fs::exists(dir + "/candidates.png"));
+}
