@@ -1,0 +1,175 @@
+// Planner speed (paper §8): time per stage and total for 100 candidates on the bundled YCB
+// objects with dlr4, 1 vs 2 threads; ray casting rate; plan time against mesh size and n.
+// Counters: *_ms are per plan (stage times summed over threads), rays_per_s from the ray bench.
+#include <benchmark/benchmark.h>
+
+#include <map>
+#include <random>
+
+#include "raygrasp/geometry/mesh.hpp"
+#include "raygrasp/geometry/primitives.hpp"
+#include "raygrasp/geometry/raycast.hpp"
+#include "raygrasp/grasping/planner.hpp"
+#include "raygrasp/hand/hand_model.hpp"
+
+using namespace raygrasp;
+
+namespace {
+
+const char* kObjects[] = {"banana", "mustard_bottle", "cracker_box", "tomato_soup_can"};
+
+const TriangleMesh& object(const std::string& name) {
+  static std::map<std::string, TriangleMesh> cache;
+  auto it = cache.find(name);
+  if (it == cache.end())
+    it = cache.emplace(name, loadMesh(std::string(RAYGRASP_DATA_DIR) + "/objects/" + name + ".obj")).first;
+  return it->second;
+}
+
+const HandModel& dlr4() {
+  static const HandModel hand = HandModel::load("dlr4");
+  return hand;
+}
+
+void report(benchmark::State& state, const PlanResult& r, double plans) {
+  const PlannerStats& s = r.stats;
+  auto ms = [plans](double sum_s) { return benchmark::Counter(1e3 * sum_s / plans); };
+  state.counters["setup_ms"] = ms(s.setup_s);
+  state.counters["generation_ms"] = ms(s.generation_s);
+  state.counters["robust_ms"] = ms(s.robust_s);
+  state.counters["filters_ms"] = ms(s.filter_s);
+  state.counters["collision_ms"] = ms(s.collision_s);
+  state.counters["quality_ms"] = ms(s.quality_s + s.refine_s);
+  state.counters["candidates_wall_ms"] = ms(s.loop_wall_s);
+  state.counters["accepted"] = s.accepted;
+}
+
+// Stage accumulators over the iterations of one benchmark.
+struct Acc {
+  PlanResult sum;
+  int n = 0;
+  void add(const PlanResult& r) {
+    PlannerStats& a = sum.stats;
+    const PlannerStats& b = r.stats;
+    a.setup_s += b.setup_s;
+    a.generation_s += b.generation_s;
+    a.robust_s += b.robust_s;
+    a.filter_s += b.filter_s;
+    a.collision_s += b.collision_s;
+    a.quality_s += b.quality_s;
+    a.refine_s += b.refine_s;
+    a.loop_wall_s += b.loop_wall_s;
+    a.accepted = b.accepted;
+    ++n;
+  }
+};
+
+void BM_PlanYcb(benchmark::State& state) {
+  const std::string name = kObjects[state.range(0)];
+  const TriangleMesh& mesh = object(name);
+  PlannerOptions o;
+  o.num_candidates = 100;
+  o.threads = static_cast<int>(state.range(1));
+  Acc acc;
+  for (auto _ : state) {
+    const PlanResult r = planGrasps(mesh, dlr4(), o);
+    benchmark::DoNotOptimize(r.grasps.data());
+    acc.add(r);
+  }
+  state.SetLabel(name + " dlr4 n=100");
+  report(state, acc.sum, acc.n);
+}
+BENCHMARK(BM_PlanYcb)
+    ->ArgsProduct({{0, 1, 2, 3}, {1, 2}})
+    ->ArgNames({"object", "threads"})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->Iterations(3);
+
+// Contacts only (no hand pose / collision): the planner's own stages.
+void BM_PlanYcbContactsOnly(benchmark::State& state) {
+  const std::string name = kObjects[state.range(0)];
+  PlannerOptions o;
+  o.num_candidates = 100;
+  o.threads = static_cast<int>(state.range(1));
+  o.check_collision = false;
+  Acc acc;
+  for (auto _ : state) {
+    const PlanResult r = planGrasps(object(name), dlr4(), o);
+    acc.add(r);
+  }
+  state.SetLabel(name + " dlr4 n=100, no hand pose/collision");
+  report(state, acc.sum, acc.n);
+}
+BENCHMARK(BM_PlanYcbContactsOnly)
+    ->ArgsProduct({{0, 1}, {1, 2}})
+    ->ArgNames({"object", "threads"})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->Iterations(3);
+
+void BM_RayCast(benchmark::State& state) {
+  const TriangleMesh& mesh = object("banana");
+  static const RayCaster caster(mesh);
+  const MeshProperties p = computeMassProperties(mesh);
+  std::mt19937_64 rng(1);
+  std::normal_distribution<double> g;
+  std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>> rays(4096);
+  for (auto& r : rays) {
+    r.first = p.center_of_mass + Eigen::Vector3d(g(rng), g(rng), g(rng)).normalized() * 0.3;
+    r.second = (p.center_of_mass + 0.02 * Eigen::Vector3d(g(rng), g(rng), g(rng)) - r.first).normalized();
+  }
+  const bool all = state.range(0) == 1;
+  std::size_t i = 0, hits = 0;
+  for (auto _ : state) {
+    const auto& r = rays[i++ & 4095];
+    if (all) hits += caster.allHits(r.first, r.second).size();
+    else {
+      RayHit h;
+      hits += caster.firstHit(r.first, r.second, &h);
+    }
+  }
+  benchmark::DoNotOptimize(hits);
+  state.counters["rays_per_s"] = benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+  state.SetLabel(all ? "banana allHits" : "banana firstHit");
+}
+BENCHMARK(BM_RayCast)->Arg(0)->Arg(1)->ArgName("all_hits");
+
+// Plan time against mesh size: the banana subdivided 0..3 times (15.7k .. 1M triangles).
+void BM_PlanVsMeshSize(benchmark::State& state) {
+  static std::map<int, TriangleMesh> meshes;
+  const int level = static_cast<int>(state.range(0));
+  if (!meshes.count(level)) {
+    TriangleMesh m = object("banana");
+    for (int i = 0; i < level; ++i) m = subdivideMidpoint(m);
+    meshes[level] = std::move(m);
+  }
+  const TriangleMesh& mesh = meshes[level];
+  PlannerOptions o;
+  o.num_candidates = 100;
+  o.check_collision = state.range(1) == 1;
+  Acc acc;
+  for (auto _ : state) acc.add(planGrasps(mesh, dlr4(), o));
+  state.SetLabel(std::to_string(mesh.triangles.size()) + " triangles" + (o.check_collision ? "" : ", no collision"));
+  report(state, acc.sum, acc.n);
+}
+BENCHMARK(BM_PlanVsMeshSize)
+    ->ArgsProduct({{0, 1, 2, 3}, {0, 1}})
+    ->ArgNames({"subdiv", "collision"})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->Iterations(1);
+
+void BM_PlanVsN(benchmark::State& state) {
+  PlannerOptions o;
+  o.num_candidates = static_cast<int>(state.range(0));
+  Acc acc;
+  for (auto _ : state) acc.add(planGrasps(object("banana"), dlr4(), o));
+  state.SetLabel("banana dlr4");
+  report(state, acc.sum, acc.n);
+}
+BENCHMARK(BM_PlanVsN)->Arg(10)->Arg(50)->Arg(100)->Arg(200)->Arg(400)->ArgName("n")->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(2);
+
+}  // namespace
+
+BENCHMARK_MAIN();
