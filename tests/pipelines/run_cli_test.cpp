@@ -293,3 +293,24 @@ TEST_F(RunCli, GnuParallelExampleScriptRuns) {
   EXPECT_EQ(strippedItems(out), strippedItems(ref_));
   EXPECT_EQ(summaryWithoutTime(out), summaryWithoutTime(ref_));
 }
+
+TEST_F(RunCli, ProgressBarWithEtaOnlyWhenStderrIsATerminal) {
+  const fs::path dir = scratch() / "progress";
+  fs::create_directories(dir);
+  const std::string m = (dir / "m.yaml").string();
+  raygrasp::writeFileAtomic(m, "candidates: 4\nitems:\n  - {id: a, mesh: " + kData + "/objects/banana.obj}\n" +
+                                   "  - {id: b, mesh: " + kData + "/objects/tomato_soup_can.obj}\n");
+  const CliRun plain = runCli({"run", m, "--out", (dir / "o1").string(), "--threads", "1"});
+  EXPECT_EQ(plain.err.find("ETA"), std::string::npos) << "no progress bar into a file:\n" << plain.err;
+  if (::system("command -v script > /dev/null 2>&1") != 0) GTEST_SKIP() << "script(1) (bsdutils) not installed";
+  // script(1) runs the command on a pseudo-terminal and copies what it shows into a file.
+  const std::string log = (dir / "tty.log").string();
+  const std::string cmd = "script -qec '" + std::string(RAYGRASP_BIN) + " run " + m + " --out " + (dir / "o2").string() +
+                          " --threads 1' /dev/null > " + log + " 2>&1";
+  ASSERT_EQ(::system(cmd.c_str()) == -1, false);
+  const std::string shown = raygrasp::readFile(log);
+  EXPECT_NE(shown.find("] 0/2  a"), std::string::npos) << shown;
+  EXPECT_NE(shown.find("] 1/2  b"), std::string::npos) << shown;
+  EXPECT_NE(shown.find("ETA"), std::string::npos) << shown;
+  EXPECT_NE(shown.find("[##############################] 2/2"), std::string::npos) << shown;
+}
