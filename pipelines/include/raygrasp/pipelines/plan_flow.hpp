@@ -35,7 +35,9 @@ struct PlanFlowResult {
   /// {"mesh", "hand", "measure", "seed", "grasps": [...best first...], "stats": {...},
   ///  "timing": {...}}. Each grasp holds graspToJson keys (a valid `raygrasp quality` input)
   /// plus "quality", "robustness", "completed", "X_WH" (4x4 row-major), "joint_angles",
-  /// "candidate". Everything but "timing" is deterministic for a given seed.
+  /// "candidate" ("antipodal_margin_rad" for two-finger hands). With check_collision off no hand
+  /// pose is computed: "X_WH" is the identity and "joint_angles" empty. Everything but "timing"
+  /// is deterministic for a given seed, whatever the thread count.
   nlohmann::json output;
 };
 
