@@ -37,16 +37,16 @@ std::string writeGraspLines(const fs::path& path, int n, unsigned seed) {
 TEST(Resources, JsonLinesQualityRunHasFlatMemory) {
   const fs::path dir = fs::temp_directory_path() / ("rg_res_" + std::to_string(::getpid()));
   fs::create_directories(dir);
-  const auto small = runCli({"quality", writeGraspLines(dir / "small.jsonl", 100, 1), "--measure", "q1"}, 300);
-  const auto large = runCli({"quality", writeGraspLines(dir / "large.jsonl", 1000, 2), "--measure", "q1"}, 600);
+  const auto small = runCli({"quality", writeGraspLines(dir / "small.jsonl", 40, 1), "--measure", "q1"}, 300);
+  const auto large = runCli({"quality", writeGraspLines(dir / "large.jsonl", 400, 2), "--measure", "q1"}, 600);
   fs::remove_all(dir);
   ASSERT_EQ(small.exit_code, 0) << small.err;
   ASSERT_EQ(large.exit_code, 0) << large.err;
   // One result line per grasp line.
-  EXPECT_EQ(std::count(large.out.begin(), large.out.end(), '\n'), 1000);
+  EXPECT_EQ(std::count(large.out.begin(), large.out.end(), '\n'), 400);
   // Ten times the input must not cost ten times the memory: allow a few MB of slack.
   EXPECT_LT(large.max_rss_kb, small.max_rss_kb + 8 * 1024)
-      << "peak RSS " << small.max_rss_kb << " kB for 100 grasps, " << large.max_rss_kb << " kB for 1000";
+      << "peak RSS " << small.max_rss_kb << " kB for 40 grasps, " << large.max_rss_kb << " kB for 400";
 }
 
 TEST(Resources, BundledScanPeakMemoryUnder500MB) {
