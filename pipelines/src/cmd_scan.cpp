@@ -29,6 +29,9 @@ void addScanCommand(CLI::App& app, Action& action) {
   sub->add_option("--hand", opt->hand, "built-in hand (dlr4, three_finger, parallel_jaw) or a hand YAML file")
       ->capture_default_str();
   sub->add_option("--candidates", opt->candidates, "grasp candidates per object")->capture_default_str();
+  sub->add_option("--max-candidates", opt->max_candidates,
+                  "if an object gets no grasp, retry with 4x the candidates up to this many (<= --candidates: never)")
+      ->capture_default_str();
   sub->add_option("--seed", opt->seed, "planner seed (object k uses seed + k)")->capture_default_str();
   sub->add_option("--threads", opt->threads, "planner threads (0 = all cores; never changes the result)")
       ->capture_default_str();

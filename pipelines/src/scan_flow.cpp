@@ -43,6 +43,7 @@ Eigen::AlignedBox3d dilate(Eigen::AlignedBox3d b, double m) {
 
 void ScanFlowOptions::validate() const {
   if (candidates < 1) throw InputError("--candidates must be >= 1, found " + std::to_string(candidates));
+  if (max_candidates > 1000000) throw InputError("--max-candidates must be <= 1000000");
   if (threads < 0) throw InputError("--threads must be >= 0, found " + std::to_string(threads));
   if (max_grasps_per_object < 1) throw InputError("max grasps per object must be >= 1");
   if (!(unknown_margin_m >= 0)) throw InputError("unknown margin must be >= 0 m");
@@ -214,7 +215,12 @@ ScanFlowResult runScanFlow(const std::string& scan_path, const ScanFlowOptions& 
     po.unknown_as_occupied = dilate(obj.bbox, options.unknown_margin_m);
     po.completed_triangles = completion.completed_triangles;
     po.max_grasps = options.max_grasps_per_object;
-    const PlanResult plan = planGrasps(completion.mesh, hand, po);
+    PlanResult plan = planGrasps(completion.mesh, hand, po);
+    while (plan.grasps.empty() && po.num_candidates < options.max_candidates) {
+      po.num_candidates = std::min(options.max_candidates, 4 * po.num_candidates);
+      plan = planGrasps(completion.mesh, hand, po);
+    }
+    oj["candidates_used"] = po.num_candidates;
     t = Clock::now();
     plan_s += seconds(t0, t);
     nlohmann::json pj = planResultToJson(plan, "object " + std::to_string(obj.id), hand.name(), po);

@@ -18,6 +18,10 @@ struct ScanFlowOptions {
   std::string intrinsics_path;       ///< required for depth PNGs: fx fy cx cy (YAML or JSON)
   std::string hand = "dlr4";         ///< built-in hand name or hand YAML file
   int candidates = 100;              ///< grasp candidates per object
+  /// When an object gets no grasp from `candidates`, plan again with 4x as many (the first
+  /// candidates are the same: the planner's streams are per candidate index) up to this many;
+  /// <= candidates: never escalate.
+  int max_candidates = 400;
   unsigned long seed = 1;            ///< planner seed (objects get seed, seed+1, ...)
   int threads = 0;                   ///< planner threads; 0 = all cores
   int max_grasps_per_object = 10;    ///< best grasps kept per object in the outputs
