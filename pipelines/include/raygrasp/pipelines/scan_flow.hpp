@@ -30,7 +30,7 @@ struct ScanFlowOptions {
   bool write_meshes = true;          ///< objects/<id>/partial.ply and completed.ply
   bool write_picture = true;         ///< DIR/scene.png when the picture module is available
   bool progress = false;             ///< progress lines on stderr (callers pass isatty(2))
-  double occupancy_margin_m = 0.12;  ///< occupancy covers the objects' boxes grown by this
+  double occupancy_margin_m = 0.06;  ///< occupancy covers the objects' boxes grown by this
   double unknown_margin_m = 0.01;    ///< unknown space within the object's box grown by this is occupied
   SegmentationOptions segmentation;  ///< crop, normals, support plane, objects
   PartialMeshOptions meshing;        ///< partial mesh per object
