@@ -56,9 +56,9 @@ TriangleMesh boxMesh(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
 std::vector<FingertipTarget> boxContacts() {
   std::vector<FingertipTarget> t(4);
   t[0] = {Eigen::Vector3d(-0.03, 0.0, 0.04), Eigen::Vector3d(-1, 0, 0)};
-  t[1] = {Eigen::Vector3d(0.03, -0.02, 0.04), Eigen::Vector3d(1, 0, 0)};
+  t[1] = {Eigen::Vector3d(0.03, -0.025, 0.04), Eigen::Vector3d(1, 0, 0)};
   t[2] = {Eigen::Vector3d(0.03, 0.0, 0.04), Eigen::Vector3d(1, 0, 0)};
-  t[3] = {Eigen::Vector3d(0.03, 0.02, 0.04), Eigen::Vector3d(1, 0, 0)};
+  t[3] = {Eigen::Vector3d(0.03, 0.025, 0.04), Eigen::Vector3d(1, 0, 0)};
   return t;
 }
 
@@ -153,7 +153,9 @@ void BM_Collision_Dlr4(benchmark::State& state, bool on_banana, bool with_octree
   const HandModel h = HandModel::builtin("dlr4");
   const TriangleMesh mesh = on_banana ? banana() : boxMesh(Eigen::Vector3d(-0.03, -0.03, 0.01), Eigen::Vector3d(0.03, 0.03, 0.07));
   const auto t = on_banana ? bananaContacts(mesh) : boxContacts();
-  const HandPose pose = poseFromContacts(h, t);
+  HandPoseOptions opt;
+  opt.approach_hint_W = -Eigen::Vector3d::UnitZ();  // from above: the object lies on a table
+  const HandPose pose = poseFromContacts(h, t, opt);
   CollisionWorld world;
   world.setObject(mesh);
   Eigen::AlignedBox3d bb;

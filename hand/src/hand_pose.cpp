@@ -71,6 +71,8 @@ void HandPoseOptions::validate() const {
   if (!(tolerance_m > 0.0) || !std::isfinite(tolerance_m)) throw InputError("HandPoseOptions: tolerance_m must be > 0");
   if (max_seeds < 1) throw InputError("HandPoseOptions: max_seeds must be >= 1, found " + std::to_string(max_seeds));
   if (!approach_hint_W.allFinite()) throw InputError("HandPoseOptions: approach_hint_W must be finite");
+  if (!(normal_weight_m >= 0.0) || !std::isfinite(normal_weight_m))
+    throw InputError("HandPoseOptions: normal_weight_m must be >= 0");
 }
 
 namespace {
@@ -123,26 +125,35 @@ std::vector<Eigen::Vector3d> approachCandidates(const std::vector<Eigen::Vector3
   return cands;
 }
 
-// The paper's placement for one approach direction a_W.
+// The paper's placement for one approach direction a_W: palm normal along a_W, twisted so the
+// preshape's pads line up with the pad targets t (2-D Procrustes; the finger bases alone are a
+// poor layout for spread joints and coincide on a parallel jaw), at the height where each
+// finger base is about D_i from its target (D_i: base-to-pad distance at the preshape). fit_cost scores the placement (used to
+// choose the finger-to-contact assignment): base distances vs D, preshape pads vs targets, and
+// preshape pad normals vs the wanted ones n_t.
 Eigen::Isometry3d heuristicPalm(const HandModel::Impl& m, const std::vector<Eigen::Vector3d>& t,
-                                const Eigen::Vector3d& a_W, const std::vector<Eigen::VectorXd>& preshape) {
+                                const std::vector<Eigen::Vector3d>& n_t, const Eigen::Vector3d& a_W,
+                                const std::vector<Eigen::VectorXd>& preshape, double* fit_cost = nullptr) {
   const std::size_t k = t.size();
-  std::vector<Eigen::Vector3d> pad_H(k);
+  std::vector<Eigen::Vector3d> pad_H(k), npad_H(k), base_H(k);
   std::vector<double> D(k);
   for (std::size_t i = 0; i < k; ++i) {
-    pad_H[i] = fingerTipPose_H(m, static_cast<int>(i), preshape[i]).translation();
-    D[i] = (pad_H[i] - m.fingers[i].base_H).norm();
+    const Eigen::Isometry3d X_HT = fingerTipPose_H(m, static_cast<int>(i), preshape[i]);
+    pad_H[i] = X_HT.translation();
+    npad_H[i] = X_HT.linear() * m.fingers[i].pad_normal_T;
+    base_H[i] = m.fingers[i].base_H;
+    D[i] = (pad_H[i] - base_H[i]).norm();
   }
+  const std::vector<Eigen::Vector3d>& layout = pad_H;
   const Eigen::Matrix3d R0 = rotationTaking(m.approach_H, a_W);
-  Eigen::Vector3d tbar = Eigen::Vector3d::Zero(), pbar_H = Eigen::Vector3d::Zero();
+  Eigen::Vector3d tbar = Eigen::Vector3d::Zero(), lbar_H = Eigen::Vector3d::Zero();
   for (std::size_t i = 0; i < k; ++i) {
     tbar += t[i] / double(k);
-    pbar_H += pad_H[i] / double(k);
+    lbar_H += layout[i] / double(k);
   }
-  // Twist about a_W: 2-D Procrustes between the nominal pad layout and the contacts.
   double s = 0.0, c = 0.0;
   for (std::size_t i = 0; i < k; ++i) {
-    Eigen::Vector3d u = R0 * (pad_H[i] - pbar_H);
+    Eigen::Vector3d u = R0 * (layout[i] - lbar_H);
     Eigen::Vector3d v = t[i] - tbar;
     u -= u.dot(a_W) * a_W;
     v -= v.dot(a_W) * a_W;
@@ -152,17 +163,17 @@ Eigen::Isometry3d heuristicPalm(const HandModel::Impl& m, const std::vector<Eige
   const double phi = (std::abs(s) + std::abs(c) > 1e-15) ? std::atan2(s, c) : 0.0;
   Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
   X.linear() = Eigen::AngleAxisd(phi, a_W).toRotationMatrix() * R0;
-  // Height along a_W so that each finger base is about D_i from its contact.
-  const Eigen::Vector3d o0 = tbar - X.linear() * pbar_H;
+  // Pad centroid on the targets' centroid, then shifted along a_W by the D criterion.
+  const Eigen::Vector3d o0 = tbar - X.linear() * lbar_H;
   double maxD = 0.0;
   for (double d : D) maxD = std::max(maxD, d);
   double best_h = 0.0, best_cost = 1e300;
-  for (int si = -40; si <= 40; ++si) {
-    const double h = maxD * si / 40.0;
+  for (int si = -60; si <= 60; ++si) {
+    const double h = maxD * si / 60.0;
     const Eigen::Vector3d o = o0 - h * a_W;
     double cost = 0.0;
     for (std::size_t i = 0; i < k; ++i) {
-      const double d = (X.linear() * m.fingers[i].base_H + o - t[i]).norm() - D[i];
+      const double d = (X.linear() * base_H[i] + o - t[i]).norm() - D[i];
       cost += d * d;
     }
     if (cost < best_cost - 1e-15 || (std::abs(cost - best_cost) <= 1e-15 && std::abs(h) < std::abs(best_h))) {
@@ -171,6 +182,13 @@ Eigen::Isometry3d heuristicPalm(const HandModel::Impl& m, const std::vector<Eige
     }
   }
   X.translation() = o0 - best_h * a_W;
+  if (fit_cost) {
+    constexpr double kNormalScale_m = 0.02;
+    *fit_cost = best_cost;
+    for (std::size_t i = 0; i < k; ++i)
+      *fit_cost += 0.5 * (X * pad_H[i] - t[i]).squaredNorm() +
+                   kNormalScale_m * kNormalScale_m * (X.linear() * npad_H[i] - n_t[i]).squaredNorm();
+  }
   return X;
 }
 
@@ -182,12 +200,16 @@ HandPose poseFromContacts(const HandModel& hand, const std::vector<FingertipTarg
   checkTargets(hand, targets, "poseFromContacts");
   const auto& m = hand.impl();
   const int F = hand.numFingers();
-  std::vector<Eigen::Vector3d> c_star(F), n_star(F), normals(F);
+  std::vector<Eigen::Vector3d> c_in(F), n_in(F), normals(F);
   for (int i = 0; i < F; ++i) {
     normals[i] = targets[i].n_W.normalized();
-    c_star[i] = targets[i].p_W + m.pad_radius_m * normals[i];
-    n_star[i] = -normals[i];
+    c_in[i] = targets[i].p_W + m.pad_radius_m * normals[i];
+    n_in[i] = -normals[i];
   }
+  // Targets in finger order for the current assignment.
+  std::vector<Eigen::Vector3d> c_star = c_in, n_star = n_in;
+  std::vector<int> perm(F);
+  for (int i = 0; i < F; ++i) perm[i] = i;
   std::vector<int> offset(F + 1, 6);
   for (int i = 0; i < F; ++i) offset[i + 1] = offset[i] + static_cast<int>(m.fingers[i].dof_joints.size());
   const int nx = offset[F];
@@ -196,7 +218,7 @@ HandPose poseFromContacts(const HandModel& hand, const std::vector<FingertipTarg
   // X_ref) ; q_0 ; ... ; q_{F-1}]. Rotating about c rather than the world origin keeps the
   // rotation and translation columns well conditioned wherever the object is.
   Eigen::Vector3d c_mid = Eigen::Vector3d::Zero();
-  for (int i = 0; i < F; ++i) c_mid += c_star[i] / F;
+  for (int i = 0; i < F; ++i) c_mid += c_in[i] / F;
   Eigen::Isometry3d X_ref = Eigen::Isometry3d::Identity();
   auto poseOf = [&](const Eigen::VectorXd& x) {
     Eigen::Isometry3d D = Eigen::Isometry3d::Identity();
@@ -204,6 +226,7 @@ HandPose poseFromContacts(const HandModel& hand, const std::vector<FingertipTarg
     D.translation() = c_mid + x.head<3>() - D.linear() * c_mid;
     return Eigen::Isometry3d(D * X_ref);
   };
+  const double free_angle = 0.5 * m.max_pad_angle_rad;
   detail::LsqProblem prob;
   prob.lower = Eigen::VectorXd::Constant(nx, -std::numeric_limits<double>::infinity());
   prob.upper = Eigen::VectorXd::Constant(nx, std::numeric_limits<double>::infinity());
@@ -224,13 +247,17 @@ HandPose poseFromContacts(const HandModel& hand, const std::vector<FingertipTarg
       const Eigen::Vector3d p = X_WH * X_HT.translation();
       const Eigen::Vector3d n = X_WH.linear() * (X_HT.linear() * m.fingers[i].pad_normal_T);
       e->e1.segment<3>(3 * i) = c_star[i] - p;
-      e->e2.segment<3>(3 * i) = n_star[i] - n;
+      // Pad normals only need to lie inside the allowed cone: penalise the part of the angle
+      // beyond `free_angle` (a hinge), so orientation does not fight the positions needlessly.
+      const double ang = std::atan2(n.cross(n_star[i]).norm(), n.dot(n_star[i]));
+      const double hinge = ang > free_angle ? 1.0 - free_angle / ang : 0.0;
+      e->e2.segment<3>(3 * i) = hinge * (n_star[i] - n);
       // Left increment about c: dp = v + w x (p - c), dn = w x n.
       e->J1.block<3, 3>(3 * i, 0).setIdentity();
       e->J1.block<3, 3>(3 * i, 3) = -skew(p - c_mid);
-      e->J2.block<3, 3>(3 * i, 3) = -skew(n);
+      e->J2.block<3, 3>(3 * i, 3) = -hinge * skew(n);
       e->J1.block(3 * i, offset[i], 3, d) = X_WH.linear() * Jp;
-      e->J2.block(3 * i, offset[i], 3, d) = X_WH.linear() * Jn;
+      e->J2.block(3 * i, offset[i], 3, d) = hinge * (X_WH.linear() * Jn);
     }
   };
   prob.rebase = [&](Eigen::VectorXd& x) {
@@ -238,30 +265,53 @@ HandPose poseFromContacts(const HandModel& hand, const std::vector<FingertipTarg
     x.head<6>().setZero();
   };
 
-  const auto cands = approachCandidates(c_star, normals, options.approach_hint_W);
+  const auto cands = approachCandidates(c_in, normals, options.approach_hint_W);
   // Preshapes: the fingers half open (25% of each range: typical of precision grasps) and at
   // mid-range. Each initial guess is an (approach, preshape) pair.
-  std::vector<std::vector<Eigen::VectorXd>> preshapes(2);
+  const std::vector<double> fractions = {0.25, 0.5};
+  std::vector<std::vector<Eigen::VectorXd>> preshapes(fractions.size());
   for (int i = 0; i < F; ++i) {
     const HandFinger& f = m.fingers[i];
-    preshapes[0].push_back(f.lower + 0.25 * (f.upper - f.lower));
-    preshapes[1].push_back(f.nominal);
+    for (std::size_t k = 0; k < fractions.size(); ++k) preshapes[k].push_back(f.lower + fractions[k] * (f.upper - f.lower));
   }
+  const int np = static_cast<int>(preshapes.size());
   HandPose best;
   bool have = false;
   double best_excess = 1e300;
-  const int seeds = std::min<int>(options.max_seeds, 2 * static_cast<int>(cands.size()));
+  const int seeds = std::min<int>(options.max_seeds, np * static_cast<int>(cands.size()));
   for (int s = 0; s < seeds; ++s) {
-    const auto& pre = preshapes[s % 2];
-    X_ref = heuristicPalm(m, c_star, cands[s / 2], pre);
+    const auto& pre = preshapes[s % np];
+    // The assignment whose heuristic placement fits best (identity unless searching).
+    std::vector<int> p(F);
+    for (int i = 0; i < F; ++i) p[i] = i;
+    double best_fit = 1e300;
+    do {
+      std::vector<Eigen::Vector3d> t(F), nt(F);
+      for (int i = 0; i < F; ++i) {
+        t[i] = c_in[p[i]];
+        nt[i] = n_in[p[i]];
+      }
+      double fit = 0.0;
+      const Eigen::Isometry3d X = heuristicPalm(m, t, nt, cands[s / np], pre, &fit);
+      if (fit < best_fit - 1e-15) {
+        best_fit = fit;
+        perm = p;
+        X_ref = X;
+      }
+    } while (options.search_assignments && std::next_permutation(p.begin(), p.end()));
+    for (int i = 0; i < F; ++i) {
+      c_star[i] = c_in[perm[i]];
+      n_star[i] = n_in[perm[i]];
+    }
     Eigen::VectorXd x = Eigen::VectorXd::Zero(nx);
     for (int i = 0; i < F; ++i) x.segment(offset[i], pre[i].size()) = pre[i];
     const detail::LsqOutcome out =
-        detail::solvePrioritized(prob, x, options.max_iterations, 1e-3 * options.tolerance_m);
+        detail::solvePrioritized(prob, x, options.max_iterations, 1e-3 * options.tolerance_m, options.normal_weight_m);
     HandPose pose;
     pose.X_WH = poseOf(out.x);
     pose.joint_angles.resize(F);
     pose.pad_angle_rad.resize(F);
+    pose.target_of_finger = perm;
     pose.residual_m = 0.0;
     double angle_excess = 0.0;
     int worst_finger = 0, worst_angle_finger = -1;

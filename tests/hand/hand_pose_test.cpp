@@ -2,7 +2,9 @@
 // and random joints) are recovered; known cases; unreachable cases and the spread filter.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <random>
 
 #include "raygrasp/geometry/error.hpp"
@@ -43,7 +45,8 @@ double maxPadError(const HandModel& h, const HandPose& pose, const std::vector<F
   double e = 0.0;
   for (int f = 0; f < h.numFingers(); ++f) {
     const auto pf = raygrasp::fingertipFK(h, f, pose.joint_angles[f]);
-    e = std::max(e, (pose.X_WH * pf.p_H - (t[f].p_W + h.padRadius_m() * t[f].n_W.normalized())).norm());
+    const FingertipTarget& tf = t[pose.target_of_finger[f]];
+    e = std::max(e, (pose.X_WH * pf.p_H - (tf.p_W + h.padRadius_m() * tf.n_W.normalized())).norm());
   }
   return e;
 }
@@ -67,6 +70,10 @@ TEST(HandPose, RecoversRandomReachableGrasps) {
       const auto targets = contactsOf(h, X, q);
       const HandPose pose = raygrasp::poseFromContacts(h, targets);
       ASSERT_EQ(pose.joint_angles.size(), static_cast<std::size_t>(h.numFingers()));
+      ASSERT_EQ(pose.target_of_finger.size(), static_cast<std::size_t>(h.numFingers()));
+      std::vector<int> sorted = pose.target_of_finger;
+      std::sort(sorted.begin(), sorted.end());
+      for (int f = 0; f < h.numFingers(); ++f) EXPECT_EQ(sorted[f], f);  // a permutation
       for (int f = 0; f < h.numFingers(); ++f) {
         EXPECT_TRUE((pose.joint_angles[f].array() >= h.jointLower(f).array()).all());
         EXPECT_TRUE((pose.joint_angles[f].array() <= h.jointUpper(f).array()).all());
@@ -82,6 +89,7 @@ TEST(HandPose, RecoversRandomReachableGrasps) {
       }
     }
     EXPECT_GE(ok, trials * 9 / 10) << name;  // measured: 30 of 30 for each hand
+    std::printf("%s: %d of %d reachable\n", name, ok, trials);
   }
 }
 
@@ -138,4 +146,27 @@ TEST(HandPose, SpreadFilter) {
     t[1].p_W = Eigen::Vector3d(d, 0, 0);
     EXPECT_EQ(raygrasp::spreadFeasible(h, t), d >= 0.004 && d <= 0.08) << d;
   }
+}
+
+TEST(HandPose, AssignmentSearch) {
+  // Contacts of a known dlr4 grasp handed over in a shuffled order: with the search the pose is
+  // recovered and the reported assignment maps each finger to its own contact; without it,
+  // finger i is held to targets[i].
+  const HandModel h = HandModel::builtin("dlr4");
+  std::vector<Eigen::VectorXd> q;
+  for (int f = 0; f < 4; ++f) q.push_back(h.jointLower(f) + 0.3 * (h.jointUpper(f) - h.jointLower(f)));
+  const Eigen::Isometry3d X = Eigen::Translation3d(0.1, 0, 0.2) * Eigen::AngleAxisd(2.5, Eigen::Vector3d::UnitX());
+  const auto ordered = contactsOf(h, X, q);
+  const std::vector<int> shuffle = {2, 0, 3, 1};  // shuffled[k] = ordered[shuffle[k]]
+  std::vector<FingertipTarget> shuffled;
+  for (int k : shuffle) shuffled.push_back(ordered[k]);
+  const HandPose searched = raygrasp::poseFromContacts(h, shuffled);
+  ASSERT_TRUE(searched.reachable) << searched.reason;
+  EXPECT_LT(maxPadError(h, searched, shuffled), 1e-6);
+  raygrasp::HandPoseOptions fixed;
+  fixed.search_assignments = false;
+  const HandPose identity = raygrasp::poseFromContacts(h, ordered, fixed);
+  ASSERT_TRUE(identity.reachable) << identity.reason;
+  EXPECT_EQ(identity.target_of_finger, (std::vector<int>{0, 1, 2, 3}));
+  EXPECT_LT(maxPadError(h, identity, ordered), 1e-6);
 }

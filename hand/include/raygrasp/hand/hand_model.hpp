@@ -77,13 +77,22 @@ struct HandPoseOptions {
   /// Initial palm guesses tried (heuristic placements with different approach directions/signs);
   /// the first reachable solution is returned, else the one with the smallest residual.
   int max_seeds = 6;
+  /// Weight of the pad-normal error (metres per unit of |n_pad + n|) in the first solver phase,
+  /// which looks for a pose where positions and pad normals are both good; the second phase
+  /// then meets the positions exactly.
+  double normal_weight_m = 0.01;
+  /// Search the finger-to-contact assignment (see poseFromContacts); false: finger i -> targets[i].
+  bool search_assignments = true;
   /// Throws InputError unless the values are usable.
   void validate() const;
 };
 
 /// Hand pose from contacts: the paper's heuristic as the initial guess, then least-squares palm
-/// refinement with per-finger IK. Finger i is assigned to targets[i] (no search over assignments:
-/// the planner passes contacts in the hand's canonical finger order, thumb first).
+/// refinement with per-finger IK. Finger i is assigned to targets[i] when
+/// HandPoseOptions::search_assignments is false (contacts in the hand's canonical finger order,
+/// thumb first). By default the assignment is searched: for each initial guess the permutation
+/// whose heuristic palm placement fits the contacts best is used, and HandPose::target_of_finger
+/// reports it (finger i touches targets[target_of_finger[i]]).
 ///
 /// Each pad centre is driven to p + r_pad * n (the pad sphere touches the surface at p) with the
 /// highest priority; the pad normals are brought towards -n in the remaining freedom. The
@@ -104,6 +113,7 @@ struct HandPose {
   double residual_m = 0.0;                     ///< max fingertip-to-target distance
   // --- Extensions ---
   std::vector<double> pad_angle_rad;           ///< per finger: angle between pad normal and -n
+  std::vector<int> target_of_finger;           ///< finger i touches targets[target_of_finger[i]]
 };
 
 HandPose poseFromContacts(const HandModel& hand, const std::vector<FingertipTarget>& targets,
