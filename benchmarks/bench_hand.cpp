@@ -184,6 +184,32 @@ BENCHMARK_CAPTURE(BM_Collision_Dlr4, box_mesh_octree, false, true)->Unit(benchma
 BENCHMARK_CAPTURE(BM_Collision_Dlr4, banana_mesh, true, false)->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(BM_Collision_Dlr4, banana_mesh_octree, true, true)->Unit(benchmark::kMicrosecond);
 
+// A collision-free configuration (every stage runs to the end): the parallel jaw from above on
+// a 4 cm cube on the table; baseline mesh + plane, then with a 5 mm octree in explicit mode.
+void BM_Collision_JawBox(benchmark::State& state, bool with_octree) {
+  const HandModel h = HandModel::builtin("parallel_jaw");
+  const Eigen::Vector3d lo(-0.02, -0.02, 0.0), hi(0.02, 0.02, 0.04);
+  std::vector<FingertipTarget> t = {{Eigen::Vector3d(0.02, 0, 0.02), Eigen::Vector3d(1, 0, 0)},
+                                    {Eigen::Vector3d(-0.02, 0, 0.02), Eigen::Vector3d(-1, 0, 0)}};
+  HandPoseOptions opt;
+  opt.approach_hint_W = -Eigen::Vector3d::UnitZ();
+  const HandPose pose = poseFromContacts(h, t, opt);
+  CollisionWorld world;
+  world.setObject(boxMesh(lo, hi));
+  world.addSupportPlane(Eigen::Vector3d::UnitZ(), 0.0);
+  if (with_octree) {
+    OccupancyMap map(0.005);
+    map.setBox(Eigen::AlignedBox3d(Eigen::Vector3d(-0.15, -0.15, 0), Eigen::Vector3d(0.15, 0.15, 0.2)), Occupancy::Free);
+    map.setBox(Eigen::AlignedBox3d(lo, hi), Occupancy::Occupied);
+    world.addOccupancy(map, Eigen::AlignedBox3d(Eigen::Vector3d(-0.3, -0.3, 0), Eigen::Vector3d(0.3, 0.3, 0.4)));
+  }
+  CollisionResult r;
+  for (auto _ : state) benchmark::DoNotOptimize(r = world.check(h, pose));
+  state.counters["collision"] = r.collision;
+}
+BENCHMARK_CAPTURE(BM_Collision_JawBox, mesh_plane, false)->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_Collision_JawBox, mesh_plane_octree, true)->Unit(benchmark::kMicrosecond);
+
 void BM_FingertipIK_Dlr4(benchmark::State& state) {
   const HandModel h = HandModel::builtin("dlr4");
   Eigen::VectorXd q(3);

@@ -19,7 +19,19 @@ struct CollisionResult {
   std::string first_pair;   ///< e.g. "finger2_link1 vs object" (empty when free)
 };
 
-/// Obstacles in W. Immutable once built; check() is safe to call from many threads.
+/// Obstacles in W. Immutable once built; check() is safe to call from many threads (it builds
+/// its FCL shapes per call and only reads the shared BVH, halfspaces and octrees).
+///
+/// What check() tests, in this order (first hit wins, reported in first_pair):
+///  1. every hand primitive except the fingertip pads (each tip link's collision geometry and
+///     its pad sphere of radius padRadius_m()) against the object mesh (FCL BVH, OBBRSS): the
+///     pads touch the object at the contacts by design;
+///  2. every primitive, pads included, against each support plane (FCL halfspace);
+///  3. primitives of different fingers against each other (no palm-finger or same-finger test);
+///  4. every primitive against each occupancy map: occupied cells, and unknown cells inside the
+///     `unknown_as_occupied` box (precomputed when added), each cell tested as an FCL box.
+///     Cells within padRadius_m() + one voxel of a pad centre are the object's own surface at
+///     the contact and are ignored (large cells there are split down to voxels first).
 class CollisionWorld {
  public:
   CollisionWorld();
@@ -32,7 +44,8 @@ class CollisionWorld {
   void setObject(const TriangleMesh& mesh_W);
   /// A supporting plane n.x = d with unit n pointing away from the solid side.
   void addSupportPlane(const Eigen::Vector3d& n_W, double d);
-  /// Scene occupancy; unknown cells inside `unknown_as_occupied` count as occupied.
+  /// Scene occupancy (copied); unknown cells inside `unknown_as_occupied` count as occupied,
+  /// unknown cells elsewhere as free (FCL's OcTree convention). An empty box: unknown = free.
   void addOccupancy(const OccupancyMap& map, const Eigen::AlignedBox3d& unknown_as_occupied);
 
   CollisionResult check(const HandModel& hand, const HandPose& pose) const;
@@ -42,7 +55,9 @@ class CollisionWorld {
   std::unique_ptr<Impl> impl_;
 };
 
-/// The posed hand as a triangle mesh in W (for pictures and PLY export).
+/// The posed hand as a triangle mesh in W (for pictures and PLY export): each collision
+/// primitive tessellated as a closed, outward-wound shell (boxes exact; cylinders 20-gons;
+/// spheres 16 x 10). Export with raygrasp::writePly.
 TriangleMesh posedHandMesh(const HandModel& hand, const HandPose& pose);
 
 }  // namespace raygrasp
