@@ -17,19 +17,33 @@ struct QhullHull6::Impl {
   size_t err_len = 0;
   FILE* err = nullptr;
   std::vector<facetT*> snapshot;  // reused between scans
+  facetT* hint = nullptr;          // the facet chosen by the last weakestFacet scan
 };
 
 namespace {
 
 // No C++ objects with destructors live in these frames: longjmp from Qhull lands here.
-int addPointGuarded(qhT* qh, double* point) {
+// *added = 1 when the point went into the hull. `hint`: a facet the point is known to be beyond.
+int addPointGuarded(qhT* qh, double* point, facetT* hint, int* added) {
+  *added = 0;
   int exitcode = setjmp(qh->errexit);
   if (exitcode == 0) {
     qh->NOerrexit = False;
-    boolT isoutside = False;
-    realT bestdist = 0.0;
-    facetT* facet = qh_findbestfacet(qh, point, !qh_ALL, &bestdist, &isoutside);
-    if (isoutside) qh_addpoint(qh, point, facet, False);
+    realT dist = 0.0;
+    facetT* facet = nullptr;
+    if (hint && !hint->visible) {
+      qh_distplane(qh, point, hint, &dist);
+      if (dist > qh->MINoutside) facet = hint;
+    }
+    if (!facet) {
+      boolT isoutside = False;
+      facetT* best = qh_findbestfacet(qh, point, qh_ALL, &dist, &isoutside);
+      if (isoutside) facet = best;
+    }
+    if (facet) {
+      qh_addpoint(qh, point, facet, False);
+      *added = 1;
+    }
   }
   qh->NOerrexit = True;
   return exitcode;
@@ -111,7 +125,14 @@ bool QhullHull6::add(const Vec6& point) {
   double* p = impl_->coords.data() + static_cast<size_t>(num_points_) * 6;
   for (int k = 0; k < 6; ++k) p[k] = point[k];
   ++num_points_;
-  const int exitcode = addPointGuarded(&impl_->qh, p);
+  int added = 0;
+  const int exitcode = addPointGuarded(&impl_->qh, p, impl_->hint, &added);
+  impl_->hint = nullptr;
+  if (exitcode == 0 && !added) {
+    --num_points_;
+    error_ = "point not outside the hull";
+    return false;
+  }
   if (exitcode != 0) {
     std::fflush(impl_->err);
     error_ = firstLine(impl_->err_buf, impl_->err_len);
@@ -120,6 +141,8 @@ bool QhullHull6::add(const Vec6& point) {
   }
   return true;
 }
+
+void QhullHull6::setHint(int i) const { impl_->hint = (i >= 0) ? impl_->snapshot[i] : nullptr; }
 
 int QhullHull6::facetCount() const {
   impl_->snapshot.clear();

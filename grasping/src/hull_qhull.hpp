@@ -22,7 +22,9 @@ class QhullHull6 {
 
   /// Hull of `points` (no joggle). False on a Qhull error (e.g. not full-dimensional).
   bool build(const std::vector<Vec6>& points);
-  /// Adds one point (a no-op if it is inside). False on a Qhull error: the hull is then invalid.
+  /// Adds one point beyond the hull (preferably beyond the facet of the last weakestFacet call).
+  /// False if the point is not outside (hull unchanged, still valid) or on a Qhull error (then
+  /// valid() is false).
   bool add(const Vec6& point);
 
   /// Facet minimising offset / weight(normal) among facets with weight > 0, where a facet is
@@ -61,7 +63,8 @@ class QhullHull6 {
 
  private:
   void release();
-  int facetCount() const;  // snapshots the facet list for facetData
+  int facetCount() const;
+  void setHint(int snapshot_index) const;  // snapshots the facet list for facetData
   void facetData(int i, double* normal, double* offset) const;
   struct Impl;
   std::unique_ptr<Impl> impl_;
@@ -75,12 +78,16 @@ template <class Weight>
 bool QhullHull6::weakestFacet(const Weight& weight, Vec6* normal, double* ratio) const {
   bool found = false;
   double best = 0.0;
+  int index = -1, at = 0;
   forEachFacet([&](const Vec6& n, double offset) {
     const double w = weight(n);
-    if (!(w > 0.0)) return;
-    const double r = offset / w;
-    if (!found || r < best) { best = r; *normal = n; found = true; }
+    if (w > 0.0) {
+      const double r = offset / w;
+      if (!found || r < best) { best = r; *normal = n; found = true; index = at; }
+    }
+    ++at;
   });
+  setHint(index);
   *ratio = best;
   return found;
 }

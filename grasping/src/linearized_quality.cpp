@@ -8,7 +8,10 @@
 
 namespace raygrasp {
 
-LinearizedResult linearizedQuality(const Grasp& grasp_in, Measure measure, const LinearizedOptions& opt) {
+namespace {
+
+LinearizedResult linearized(const Grasp& grasp_in, Measure measure, const TaskWrenchSpace* tws,
+                            const LinearizedOptions& opt) {
   if (opt.edges < 3) throw InputError("linearised cone needs >= 3 edges, found " + std::to_string(opt.edges));
   if (!std::isfinite(opt.rotation_rad)) throw InputError("linearised cone rotation must be finite");
   const Grasp grasp = validatedGrasp(grasp_in);
@@ -48,11 +51,32 @@ LinearizedResult linearizedQuality(const Grasp& grasp_in, Measure measure, const
       pts.swap(next);
     }
   }
-  bool ok = false;
-  res.value = detail::hullEpsilon(pts, &ok);
-  res.hull_ok = ok;
   res.num_points = static_cast<int>(pts.size());
+  if (!tws) {
+    bool ok = false;
+    res.value = detail::hullEpsilon(pts, &ok);
+    res.hull_ok = ok;
+    return res;
+  }
+  detail::QhullHull6 hull(static_cast<int>(pts.size()));
+  res.hull_ok = hull.build(pts);
+  if (res.hull_ok) {
+    const double s = hull.certifiedMinRatio([tws](const detail::Vec6& u) { return tws->support(u); }, nullptr);
+    res.value = s > 0.0 ? s : 0.0;
+  }
   return res;
+}
+
+}  // namespace
+
+LinearizedResult linearizedQuality(const Grasp& grasp, Measure measure, const LinearizedOptions& options) {
+  return linearized(grasp, measure, nullptr, options);
+}
+
+LinearizedResult linearizedTaskQuality(const Grasp& grasp, Measure measure, const TaskWrenchSpace& tws,
+                                       const LinearizedOptions& options) {
+  tws.validate();
+  return linearized(grasp, measure, &tws, options);
 }
 
 }  // namespace raygrasp

@@ -51,10 +51,13 @@ double coneSupport(const ConeSet& c, int i, const Wrench& u, Wrench* point) {
   const Eigen::Vector3d v = c.G[i].transpose() * u;
   const Eigen::Vector3d& n = c.n[i];
   const double vn = v.dot(n);
-  const Eigen::Vector3d vt = v - vn * n;
-  const double tn = vt.norm();
+  // Tangential part in the orthonormal tangent basis: exactly orthogonal to n even when it is
+  // pure rounding noise (v - (v.n) n is not), so the support force stays on the cone.
+  const double a = v.dot(c.t1[i]), b = v.dot(c.t2[i]);
+  const double tn = std::hypot(a, b);
   if (point) {
-    const Eigen::Vector3d f = -n + (tn > 1e-300 ? Eigen::Vector3d(c.mu / tn * vt) : Eigen::Vector3d(c.mu * c.t1[i]));
+    const Eigen::Vector3d f =
+        -n + (tn > 0.0 ? Eigen::Vector3d(c.mu / tn * (a * c.t1[i] + b * c.t2[i])) : Eigen::Vector3d(c.mu * c.t1[i]));
     *point = c.G[i] * f;
   }
   return -vn + c.mu * tn;
@@ -209,10 +212,12 @@ QualityResult refine(const ConeSet& c, Measure m, const std::function<double(con
     if (proven_zero) break;
     const double lower_fast = std::max(0.0, ratio);
     if (lower_fast > 0.0 && upper - lower_fast <= opt.tolerance * upper) break;
+    if (hull.numFacets() >= opt.max_facets) break;
     if (!hull.add(p)) {
-      // Qhull refused the point (precision, e.g. QH6271 on a near-duplicate): rebuild the last
-      // good polytope and stop there; its bound is still certified.
-      hull.build(pts);
+      // Not outside within Qhull's precision (the facet is as tight as Qhull can resolve), or
+      // Qhull refused it (e.g. QH6271 on a near-duplicate): keep / rebuild the last good
+      // polytope and stop there; its bound is still certified.
+      if (!hull.valid()) hull.build(pts);
       break;
     }
     pts.push_back(p);
@@ -258,6 +263,7 @@ void QualityOptions::validate() const {
     os << "tolerance must be in (0, 1), found " << tolerance;
     throw InputError(os.str());
   }
+  if (max_facets < 1) throw InputError("max_facets must be >= 1, found " + std::to_string(max_facets));
   if (max_iterations < 0) throw InputError("max_iterations must be >= 0, found " + std::to_string(max_iterations));
   if (!(zero_tolerance >= 0.0 && zero_tolerance < 1e-3)) {
     std::ostringstream os;

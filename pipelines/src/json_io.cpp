@@ -139,4 +139,57 @@ json qualityToJson(const QualityResult& r) {
           {"force_closure", r.force_closure}, {"iterations", r.iterations}, {"weakest_direction", w}};
 }
 
+TaskWrenchSpace taskWrenchSpaceFromJson(const json& j, const std::string& source) {
+  if (!j.is_object()) throw InputError(source + ": expected a task wrench space JSON object, found " + typeName(j));
+  if (!j.contains("vertices") && !j.contains("ellipsoid") && !j.contains("ball_radius"))
+    throw InputError(source + ": expected \"vertices\", \"ellipsoid\" or \"ball_radius\" in the task wrench space");
+  TaskWrenchSpace t;
+  if (j.contains("vertices")) {
+    const json& vs = j.at("vertices");
+    if (!vs.is_array() || vs.empty()) throw InputError(source + ": \"vertices\" must be a non-empty array of 6-vectors");
+    for (std::size_t i = 0; i < vs.size(); ++i) {
+      const std::string key = "vertices[" + std::to_string(i) + "]";
+      if (!vs[i].is_array() || vs[i].size() != 6) throw InputError(source + ": " + key + " must be an array of 6 numbers");
+      Wrench w;
+      for (int k = 0; k < 6; ++k) w[k] = getNumber(vs[i][k], key, source);
+      t.vertices.push_back(w);
+    }
+  }
+  if (j.contains("ellipsoid")) {
+    const json& e = j.at("ellipsoid");
+    if (!e.is_array() || e.size() != 6) throw InputError(source + ": \"ellipsoid\" must be 6 rows of 6 numbers");
+    for (int r = 0; r < 6; ++r) {
+      if (!e[r].is_array() || e[r].size() != 6) throw InputError(source + ": \"ellipsoid\" row " + std::to_string(r) + " must have 6 numbers");
+      for (int c = 0; c < 6; ++c) t.ellipsoid(r, c) = getNumber(e[r][c], "ellipsoid", source);
+    }
+  }
+  if (j.contains("ball_radius")) t.ball_radius = getNumber(j.at("ball_radius"), "ball_radius", source);
+  try {
+    t.validate();
+  } catch (const InputError& e) {
+    throw InputError(source + ": " + e.what());
+  }
+  return t;
+}
+
+TaskWrenchSpace readTaskWrenchSpace(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path + ": cannot open task wrench space file (missing or unreadable)");
+  json j;
+  try {
+    j = json::parse(in);
+  } catch (const json::parse_error& e) {
+    throw InputError(path + ": malformed JSON (" + e.what() + ")");
+  }
+  return taskWrenchSpaceFromJson(j, path);
+}
+
+json gravityToJson(const GravityResult& r) {
+  json out = {{"resist", qualityToJson(r.resist)},
+              {"with_disturbance", qualityToJson(r.with_disturbance)},
+              {"disturbance", r.disturbance}};
+  out["required_normal_force_N"] = r.resist.lower > 0.0 ? json(1.0 / r.resist.lower) : json(nullptr);
+  return out;
+}
+
 }  // namespace raygrasp

@@ -4,6 +4,7 @@
 // exact value from below, circumscribed ones from above) and by the benchmarks.
 
 #include "raygrasp/grasping/quality.hpp"
+#include "raygrasp/grasping/task_wrench.hpp"
 
 namespace raygrasp {
 
@@ -26,5 +27,10 @@ struct LinearizedResult {
 /// with hull-vertex pruning; (k+1)^n points before pruning, so keep k and n small.
 /// Throws InputError on an invalid grasp or options.
 LinearizedResult linearizedQuality(const Grasp& grasp, Measure measure, const LinearizedOptions& options = {});
+
+/// The same linearised GWS, scored against a task wrench space: the largest s with s * TWS inside
+/// it (min over hull facets of offset / h_T(normal)).
+LinearizedResult linearizedTaskQuality(const Grasp& grasp, Measure measure, const TaskWrenchSpace& tws,
+                                       const LinearizedOptions& options = {});
 
 }  // namespace raygrasp

@@ -22,10 +22,13 @@ Measure parseMeasure(const std::string& name);
 
 struct QualityOptions {
   double tolerance = 1e-4;   ///< stop when (upper - lower) / upper <= tolerance
-  int max_iterations = 500;  ///< refinement steps before giving up (interval still valid)
+  int max_iterations = 300;  ///< refinement steps before giving up (interval still valid)
+  /// Stop refining once the inner polytope has this many facets (6-D hulls grow fast near a
+  /// slowly converging facet); the interval is still certified, only wider.
+  int max_facets = 20000;
   /// An upper bound below zero_tolerance * (wrench-set size) counts as "not force-closure".
   double zero_tolerance = 1e-7;
-  /// Throws InputError unless 0 < tolerance < 1, max_iterations >= 0, 0 <= zero_tolerance < 1e-3.
+  /// Throws InputError unless 0 < tolerance < 1, max_iterations >= 0, max_facets >= 1, 0 <= zero_tolerance < 1e-3.
   void validate() const;
 };
 

@@ -9,6 +9,7 @@
 
 #include "raygrasp/grasping/grasp.hpp"
 #include "raygrasp/grasping/quality.hpp"
+#include "raygrasp/grasping/task_wrench.hpp"
 
 namespace raygrasp {
 
@@ -32,5 +33,14 @@ nlohmann::json graspToJson(const Grasp& g);
 
 /// {"value","lower","upper","force_closure","iterations","weakest_direction"}.
 nlohmann::json qualityToJson(const QualityResult& r);
+
+/// A task wrench space: {"vertices": [[6 numbers], ...]} and/or {"ellipsoid": 6x6 rows} and/or
+/// {"ball_radius": r} (their Minkowski sum; see TaskWrenchSpace). InputError "source: problem".
+TaskWrenchSpace taskWrenchSpaceFromJson(const nlohmann::json& j, const std::string& source);
+TaskWrenchSpace readTaskWrenchSpace(const std::string& path);
+
+/// {"resist": quality, "with_disturbance": quality, "disturbance": r,
+///  "required_normal_force_N": 1 / resist.lower (null when it cannot be held)}.
+nlohmann::json gravityToJson(const GravityResult& r);
 
 }  // namespace raygrasp
