@@ -62,7 +62,7 @@ TEST_P(CylinderCompletion, MirroredBackLiesOnTheTrueCylinder) {
   ASSERT_TRUE(r.completed) << r.reason;
   EXPECT_GT(r.hypotheses, 20);
   ASSERT_EQ(r.completed_triangles.size(), r.mesh.triangles.size());
-  EXPECT_EQ(r.mesh.triangles.size(), 2 * s.partial.triangles.size());
+  EXPECT_GT(r.mesh.triangles.size(), 2 * s.partial.triangles.size());  // plus the seam strip
   const Eigen::Isometry3d X_OS = s.scan.X_SO.inverse();
   // The plane is vertical (normal in the table plane) and passes within 6 mm of the axis.
   EXPECT_NEAR(r.plane_normal.dot(s.seg.plane.normal), 0.0, 1e-6);
