@@ -1,0 +1,103 @@
+// `raygrasp quality` end to end: exit codes, stderr lines, JSON and JSON Lines output.
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <sys/wait.h>
+#include <unistd.h>
+
+namespace {
+
+struct CliRun {
+  int code = -1;
+  std::string out, err;
+};
+
+std::string tmpPath(const std::string& name) {
+  return ::testing::TempDir() + "/rg_quality_" + std::to_string(getpid()) + "_" + name;
+}
+
+CliRun run(const std::string& args) {
+  const std::string err_path = tmpPath("stderr.txt");
+  const std::string cmd = std::string(RAYGRASP_BIN) + " " + args + " 2>" + err_path;
+  CliRun r;
+  FILE* p = popen(cmd.c_str(), "r");
+  std::array<char, 4096> buf;
+  size_t n;
+  while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) r.out.append(buf.data(), n);
+  const int st = pclose(p);
+  r.code = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+  std::ifstream e(err_path);
+  r.err.assign(std::istreambuf_iterator<char>(e), {});
+  return r;
+}
+
+std::string write(const std::string& name, const std::string& text) {
+  const std::string path = tmpPath(name);
+  std::ofstream(path) << text;
+  return path;
+}
+
+const char* kCube =
+    R"({"friction": 0.5, "torque_scale": 25.0, "contacts": [
+  {"position": [0.04, 0, 0], "normal": [1, 0, 0]}, {"position": [-0.04, 0, 0], "normal": [-1, 0, 0]},
+  {"position": [0, 0.04, 0], "normal": [0, 1, 0]}, {"position": [0, -0.04, 0], "normal": [0, -1, 0]},
+  {"position": [0, 0, 0.04], "normal": [0, 0, 1]}, {"position": [0, 0, -0.04], "normal": [0, 0, -1]}]})";
+
+int lines(const std::string& s) { return static_cast<int>(std::count(s.begin(), s.end(), '\n')); }
+
+TEST(QualityCli, CubeGraspQ1IsHandDerivedValue) {
+  const CliRun r = run("quality " + write("cube.json", kCube) + " --measure q1 --mass 0.3");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_NEAR(j["q1"]["value"].get<double>(), 0.5 * std::sqrt(2.0 / 3.0), 1e-4);
+  EXPECT_LE(j["q1"]["lower"].get<double>(), j["q1"]["upper"].get<double>());
+  EXPECT_TRUE(j["q1"]["force_closure"].get<bool>());
+  EXPECT_FALSE(j.contains("q2"));
+  EXPECT_NEAR(j["gravity"]["q1"]["required_normal_force_N"].get<double>(), 0.3 * 9.81, 1e-3);
+}
+
+TEST(QualityCli, JsonLinesGiveOneResultPerLineAndExit1WhenNoneIsForceClosure) {
+  const std::string two = R"({"friction": 0.5, "contacts": [{"position": [1,0,0], "normal": [1,0,0]}, {"position": [-1,0,0], "normal": [-1,0,0]}]})";
+  const CliRun r = run("quality " + write("two.jsonl", two + "\n\n" + two + "\n"));
+  EXPECT_EQ(r.code, 1) << r.err;
+  EXPECT_EQ(lines(r.out), 2);
+  std::string cube_line = nlohmann::json::parse(kCube).dump();
+  const CliRun r2 = run("quality " + write("mix.jsonl", two + "\n" + cube_line + "\n") + " --measure q2");
+  EXPECT_EQ(r2.code, 0) << r2.err;
+  EXPECT_EQ(lines(r2.out), 2);
+}
+
+void expectBadInput(const std::string& args, const std::string& needle) {
+  const CliRun r = run(args);
+  EXPECT_EQ(r.code, 2) << args << "\n" << r.out;
+  EXPECT_EQ(lines(r.err), 1) << r.err;
+  EXPECT_NE(r.err.find(needle), std::string::npos) << r.err;
+}
+
+TEST(QualityCli, BadInputExits2WithOneLine) {
+  expectBadInput("quality " + tmpPath("missing.json"), "missing.json");
+  expectBadInput("quality " + write("malformed.json", "{\"friction\": 0.5, \"contacts\": ["), "malformed JSON");
+  expectBadInput("quality " + write("nan.json", R"({"friction": 0.5, "contacts": [{"position": [NaN,0,0], "normal": [1,0,0]}, {"position": [0,0,0], "normal": [1,0,0]}]})"),
+                 "nan.json");
+  expectBadInput("quality " + write("zero.json", R"({"friction": 0.5, "contacts": [{"position": [1,0,0], "normal": [0,0,0]}, {"position": [0,0,0], "normal": [1,0,0]}]})"),
+                 "normal");
+  expectBadInput("quality " + write("mu.json", R"({"friction": 0, "contacts": [{"position": [1,0,0], "normal": [1,0,0]}, {"position": [0,0,0], "normal": [1,0,0]}]})"),
+                 "friction");
+  expectBadInput("quality " + write("one.json", R"({"friction": 0.5, "contacts": [{"position": [1,0,0], "normal": [1,0,0]}]})"),
+                 "contacts");
+  expectBadInput("quality " + write("type.json", R"({"friction": "high", "contacts": []})"), "friction");
+  const std::string good = nlohmann::json::parse(kCube).dump();
+  expectBadInput("quality " + write("line3.jsonl", good + "\n" + good + "\n{\"friction\": -1}\n"), "line3.jsonl:3");
+  expectBadInput("quality " + write("cube2.json", kCube) + " --tolerance 0", "tolerance");
+  expectBadInput("quality " + write("cube3.json", kCube) + " --measure q7", "measure");
+  expectBadInput("quality " + write("cube4.json", kCube) + " --mass 1 --gravity 1,2", "gravity");
+}
+
+}  // namespace
