@@ -148,7 +148,9 @@ TEST(Shard, ShardsPartitionTheItems) {
       const auto idx = shardIndices(n, Shard{k, count});
       for (std::size_t i = 0; i < idx.size(); ++i) {
         EXPECT_EQ(idx[i] % count, std::size_t(k));  // every N-th item starting at K
-        if (i) EXPECT_EQ(idx[i] - idx[i - 1], std::size_t(count));
+        if (i) {
+          EXPECT_EQ(idx[i] - idx[i - 1], std::size_t(count));
+        }
         seen.insert(idx[i]);
       }
       total += idx.size();
