@@ -1,0 +1,107 @@
+// Certified Q1/Q2 vs the field's linearised Qhull baseline (4, 8, 16 edges), on one fixed seeded
+// set of random 4-contact grasps on a sphere (mu 0.5, lambda = 1/radius). Each benchmark reports
+// the median microseconds per grasp (median_us) and, for the baselines, the median and max
+// relative error of the linearised Q1 against the certified value (force-closure grasps only).
+// Argument: number of grasps (1000 by default; e.g. --benchmark_filter=.../200 for a quick run).
+
+#include <benchmark/benchmark.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <random>
+#include <vector>
+
+#include "raygrasp/grasping/linearized_quality.hpp"
+#include "raygrasp/grasping/quality.hpp"
+
+namespace {
+
+using namespace raygrasp;
+
+std::vector<Grasp> graspSet(int n) {
+  std::mt19937 rng(2026);
+  std::normal_distribution<double> g;
+  std::vector<Grasp> out;
+  const double radius = 0.05;
+  for (int s = 0; s < n; ++s) {
+    Grasp grasp;
+    grasp.friction = 0.5;
+    grasp.torque_scale = 1.0 / radius;
+    for (int i = 0; i < 4; ++i) {
+      Eigen::Vector3d d(g(rng), g(rng), g(rng));
+      d.normalize();
+      grasp.contacts.push_back({radius * d, d});
+    }
+    out.push_back(grasp);
+  }
+  return out;
+}
+
+double median(std::vector<double> v) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  return v[v.size() / 2];
+}
+
+const std::vector<QualityResult>& certifiedQ1(const std::vector<Grasp>& set) {
+  static std::vector<QualityResult> cache;
+  if (cache.size() != set.size()) {
+    cache.clear();
+    QualityOptions o;
+    o.tolerance = 1e-3;
+    for (const Grasp& g : set) cache.push_back(evaluateQuality(g, Measure::Q1, o));
+  }
+  return cache;
+}
+
+void BM_Certified(benchmark::State& state, Measure m) {
+  const auto set = graspSet(static_cast<int>(state.range(0)));
+  QualityOptions o;
+  o.tolerance = 1e-3;
+  std::vector<double> us;
+  double gap = 0.0;
+  for (auto _ : state) {
+    us.clear();
+    for (const Grasp& g : set) {
+      const auto t0 = std::chrono::steady_clock::now();
+      const QualityResult r = evaluateQuality(g, m, o);
+      us.push_back(std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count());
+      if (r.force_closure) gap = std::max(gap, (r.upper - r.lower) / r.upper);
+      benchmark::DoNotOptimize(r.value);
+    }
+  }
+  state.counters["median_us"] = median(us);
+  state.counters["max_rel_gap"] = gap;
+}
+
+void BM_Linearized(benchmark::State& state, int edges) {
+  const auto set = graspSet(static_cast<int>(state.range(0)));
+  const auto& exact = certifiedQ1(set);
+  LinearizedOptions lo;
+  lo.edges = edges;
+  std::vector<double> us, err;
+  for (auto _ : state) {
+    us.clear();
+    err.clear();
+    for (size_t i = 0; i < set.size(); ++i) {
+      const auto t0 = std::chrono::steady_clock::now();
+      const LinearizedResult r = linearizedQuality(set[i], Measure::Q1, lo);
+      us.push_back(std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count());
+      if (exact[i].force_closure) err.push_back(std::abs(r.value - exact[i].value) / exact[i].value);
+    }
+  }
+  state.counters["median_us"] = median(us);
+  state.counters["median_rel_err"] = median(err);
+  state.counters["max_rel_err"] = err.empty() ? 0.0 : *std::max_element(err.begin(), err.end());
+}
+
+BENCHMARK_CAPTURE(BM_Certified, q1, Measure::Q1)->Arg(1000)->Arg(100)->Iterations(1)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Certified, q2, Measure::Q2)->Arg(1000)->Arg(100)->Iterations(1)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Linearized, q1_4_edges, 4)->Arg(1000)->Arg(100)->Iterations(1)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Linearized, q1_8_edges, 8)->Arg(1000)->Arg(100)->Iterations(1)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Linearized, q1_16_edges, 16)->Arg(1000)->Arg(100)->Iterations(1)->Unit(benchmark::kMillisecond);
+
+}  // namespace
+
+BENCHMARK_MAIN();
