@@ -8,6 +8,7 @@
 #include "hand_impl.hpp"
 #include "lsq_solver.hpp"
 #include "raygrasp/geometry/error.hpp"
+#include "raygrasp/hand/collision.hpp"
 #include "raygrasp/hand/hand_model.hpp"
 #include "raygrasp/hand/kinematics.hpp"
 
@@ -343,13 +344,19 @@ HandPose poseFromContacts(const HandModel& hand, const std::vector<FingertipTarg
                       " deg from the inward surface normal (max " +
                       std::to_string(static_cast<int>(std::lround(m.max_pad_angle_rad * 180 / kPi))) + " deg)";
     }
+    if (pose.reachable && options.collision_world) {
+      const CollisionResult cr = options.collision_world->check(hand, pose);
+      pose.collision = cr.collision;
+      pose.collision_pair = cr.first_pair;
+    }
     const double excess = std::max(pose.residual_m - options.tolerance_m, 0.0) + 0.01 * angle_excess;
-    if (!have || (pose.reachable && !best.reachable) || (!best.reachable && excess < best_excess)) {
+    const auto rank = [](const HandPose& p) { return p.reachable ? (p.collision ? 1 : 2) : 0; };
+    if (!have || rank(pose) > rank(best) || (rank(best) == 0 && rank(pose) == 0 && excess < best_excess)) {
       best = pose;
       best_excess = excess;
       have = true;
     }
-    if (best.reachable) break;
+    if (rank(best) == 2) break;
   }
   return best;
 }

@@ -231,3 +231,29 @@ TEST(Collision, PosedHandMeshIsClosedAndOutward) {
       for (int k = 0; k < 3; ++k) ASSERT_LT(t[k], static_cast<int>(mesh.vertices.size()));
   }
 }
+
+TEST(Collision, PoseSearchReportsCollisions) {
+  // With a world given, poseFromContacts reports the collision state of what it returns (and
+  // keeps searching past colliding seeds). From above the jaw grasp on the cube is free.
+  const HandModel h = HandModel::builtin("parallel_jaw");
+  CollisionWorld world;
+  world.setObject(boxMesh(kLo, kHi));
+  world.addSupportPlane(Eigen::Vector3d::UnitZ(), 0.0);
+  std::vector<FingertipTarget> t(2);
+  t[0].p_W = Eigen::Vector3d(0.02, 0, 0.02);
+  t[0].n_W = Eigen::Vector3d(1, 0, 0);
+  t[1].p_W = Eigen::Vector3d(-0.02, 0, 0.02);
+  t[1].n_W = Eigen::Vector3d(-1, 0, 0);
+  raygrasp::HandPoseOptions opt;
+  opt.collision_world = &world;
+  for (const Eigen::Vector3d& hint : {Eigen::Vector3d(0, 0, 1), Eigen::Vector3d(0, 0, -1)}) {
+    opt.approach_hint_W = hint;
+    const HandPose p = raygrasp::poseFromContacts(h, t, opt);
+    ASSERT_TRUE(p.reachable) << p.reason;
+    const auto r = world.check(h, p);
+    EXPECT_EQ(p.collision, r.collision);
+    EXPECT_EQ(p.collision_pair, r.first_pair);
+  }
+  opt.approach_hint_W = Eigen::Vector3d(0, 0, -1);
+  EXPECT_FALSE(raygrasp::poseFromContacts(h, t, opt).collision);
+}

@@ -83,6 +83,10 @@ struct HandPoseOptions {
   double normal_weight_m = 0.01;
   /// Search the finger-to-contact assignment (see poseFromContacts); false: finger i -> targets[i].
   bool search_assignments = true;
+  /// Optional obstacles (raygrasp/hand/collision.hpp): when set, a reachable pose that collides
+  /// does not end the search; the first reachable collision-free one is returned, else the
+  /// first reachable one (with HandPose::collision set).
+  const class CollisionWorld* collision_world = nullptr;
   /// Throws InputError unless the values are usable.
   void validate() const;
 };
@@ -114,6 +118,8 @@ struct HandPose {
   // --- Extensions ---
   std::vector<double> pad_angle_rad;           ///< per finger: angle between pad normal and -n
   std::vector<int> target_of_finger;           ///< finger i touches targets[target_of_finger[i]]
+  bool collision = false;                      ///< only with HandPoseOptions::collision_world
+  std::string collision_pair;                  ///< CollisionResult::first_pair when collision
 };
 
 HandPose poseFromContacts(const HandModel& hand, const std::vector<FingertipTarget>& targets,
