@@ -12,6 +12,7 @@
 #include <sstream>
 #include <unordered_map>
 
+#include "mesh_header_check.hpp"
 #include "raygrasp/geometry/error.hpp"
 #include "raygrasp/geometry/mesh.hpp"
 
@@ -70,6 +71,7 @@ TriangleMesh loadMesh(const std::string& path) {
     if (!probe) throw InputError(path + ": cannot open mesh file (missing or unreadable)");
     if (probe.tellg() <= 0) throw InputError(path + ": empty file (expected an OBJ, PLY, STL or OFF mesh)");
   }
+  detail::checkMeshHeaderSizes(path);
   Assimp::Importer importer;
   importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE, aiPrimitiveType_POINT | aiPrimitiveType_LINE);
   const aiScene* scene = importer.ReadFile(

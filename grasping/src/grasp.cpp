@@ -18,6 +18,8 @@ std::string vecStr(const Eigen::Vector3d& v) {
 
 }  // namespace
 
+constexpr double kMaxCoordinate_m = 1e6;
+
 Grasp validatedGrasp(Grasp grasp, int max_contacts) {
   const int n = static_cast<int>(grasp.contacts.size());
   if (n < 2 || n > max_contacts) {
@@ -40,6 +42,13 @@ Grasp validatedGrasp(Grasp grasp, int max_contacts) {
     Contact& c = grasp.contacts[i];
     if (!c.position.allFinite()) {
       throw InputError("contact " + std::to_string(i) + " position must be finite, found " + vecStr(c.position));
+    }
+    // Same bound as mesh coordinates: beyond it products like lambda (p - c) x f overflow or lose
+    // all precision, and no real object is that large.
+    if (c.position.cwiseAbs().maxCoeff() > kMaxCoordinate_m || grasp.torque_origin.cwiseAbs().maxCoeff() > kMaxCoordinate_m ||
+        !(grasp.torque_scale * (c.position - grasp.torque_origin).norm() <= kMaxCoordinate_m)) {
+      throw InputError("contact " + std::to_string(i) + " position " + vecStr(c.position) +
+                       " is absurdly large (expected metres below 1e6 and torque_scale * |p - torque_origin| <= 1e6)");
     }
     const double len = c.normal.allFinite() ? c.normal.norm() : 0.0;
     if (!c.normal.allFinite() || !(len > 1e-12) || !std::isfinite(len)) {

@@ -16,6 +16,5 @@ void addExperimentCommand(CLI::App& app, Action& action);  // cmd_experiment.cpp
 void addScanCommand(CLI::App& app, Action& action);        // cmd_scan.cpp
 void addSynthCommand(CLI::App& app, Action& action);       // cmd_synth.cpp
 void addRunCommand(CLI::App& app, Action& action);         // cmd_run.cpp
-void addBenchCommand(CLI::App& app, Action& action);       // cmd_bench.cpp
 
 }  // namespace raygrasp::cli

@@ -89,7 +89,7 @@ void forEachGraspInFile(const std::string& path, const std::function<void(const 
       json item;
       try {
         item = json::parse(line);
-      } catch (const json::parse_error& e) {
+      } catch (const json::exception& e) {  // parse_error, and out_of_range for numbers like 1e999
         throw InputError(source + ": malformed JSON (" + e.what() + ")");
       }
       fn(graspFromJson(item, source), source);
@@ -104,7 +104,7 @@ void forEachGraspInFile(const std::string& path, const std::function<void(const 
   json doc;
   try {
     doc = json::parse(rest.str());
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {  // parse_error, and out_of_range for numbers like 1e999
     throw InputError(path + ": malformed JSON (" + e.what() + ")");
   }
   if (doc.is_array()) {
@@ -178,7 +178,7 @@ TaskWrenchSpace readTaskWrenchSpace(const std::string& path) {
   json j;
   try {
     j = json::parse(in);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {  // parse_error, and out_of_range for numbers like 1e999
     throw InputError(path + ": malformed JSON (" + e.what() + ")");
   }
   return taskWrenchSpaceFromJson(j, path);

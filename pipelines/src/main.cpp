@@ -20,7 +20,6 @@ int main(int argc, char** argv) {
   cli::addScanCommand(app, action);
   cli::addSynthCommand(app, action);
   cli::addRunCommand(app, action);
-  cli::addBenchCommand(app, action);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -188,3 +188,25 @@ TEST(MeshMerge, ShiftsIndices) {
   EXPECT_EQ(m.triangles[12], (a.triangles[0] + Eigen::Vector3i::Constant(8)).eval());
   EXPECT_NO_THROW(validateMesh(m));
 }
+
+// A lying header (more elements than the file can hold) is refused before Assimp would try to
+// allocate or parse them: found by the hostile-input catalogue as a multi-minute hang.
+TEST(MeshHeaderCheck, LyingPlyAndOffCountsRefusedQuickly) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / ("rg_lying_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  const std::string ply = (dir / "lying.ply").string();
+  std::ofstream(ply) << "ply\nformat binary_little_endian 1.0\nelement vertex 100000000\nproperty float x\n"
+                        "property float y\nproperty float z\nend_header\n0123456789";
+  const std::string off = (dir / "lying.off").string();
+  std::ofstream(off) << "OFF\n99999999 99999999 0\n0 0 0\n";
+  for (const auto& p : {ply, off}) {
+    try {
+      (void)raygrasp::loadMesh(p);
+      ADD_FAILURE() << p << " accepted";
+    } catch (const raygrasp::InputError& e) {
+      EXPECT_NE(std::string(e.what()).find("header declares"), std::string::npos) << e.what();
+    }
+  }
+  fs::remove_all(dir);
+}

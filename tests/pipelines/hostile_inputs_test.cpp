@@ -203,7 +203,7 @@ TEST_F(HostileInputs, SynthOptions) {
 }
 
 TEST(CliBasics, HelpEverywhere) {
-  for (const std::string sub : {"", "quality", "plan", "scan", "synth", "run", "experiment", "bench"}) {
+  for (const std::string sub : {"", "quality", "plan", "scan", "synth", "run", "experiment"}) {
     std::vector<std::string> args;
     if (!sub.empty()) args.push_back(sub);
     args.push_back("--help");
