@@ -12,7 +12,9 @@ for f in "$BUILD"/bin/fuzz_*; do
   work=$(mktemp -d)
   [ -d "tests/fuzz_corpus/$reader" ] && cp -r "tests/fuzz_corpus/$reader/." "$work/"
   echo "fuzz: $name for ${SECONDS_EACH}s ($(ls "$work" | wc -l) seeds)"
-  if ! "$f" "$work" -max_total_time="$SECONDS_EACH" -timeout=20 -rss_limit_mb=3000 \
+  # allocator_may_return_null: an absurd allocation throws std::bad_alloc (which the readers turn into
+  # InputError, as in a normal build) instead of ASan aborting.
+  if ! ASAN_OPTIONS=allocator_may_return_null=1:fast_unwind_on_malloc=0 "$f" "$work" -max_total_time="$SECONDS_EACH" -timeout=20 -rss_limit_mb=3000 \
        -artifact_prefix="results/fuzz/$name-" -print_final_stats=0 > "results/fuzz/$name.log" 2>&1; then
     echo "fuzz: $name FAILED — see results/fuzz/$name.log"; tail -40 "results/fuzz/$name.log"; status=1
   else

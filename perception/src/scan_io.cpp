@@ -135,6 +135,8 @@ PcdHeader validatePcd(const std::string& path, const std::string& bytes) {
     auto it = std::find(h.fields.begin(), h.fields.end(), axis);
     if (it == h.fields.end()) throw InputError(path + ": PCD has no '" + std::string(axis) + "' field");
     if (h.types[it - h.fields.begin()] != 'F') throw InputError(path + ": PCD field '" + std::string(axis) + "' is not a float");
+    // Coordinates are scalars; PCL's reader mis-sizes its buffers on vector-valued x/y/z (found by fuzz_pcd).
+    if (h.counts[it - h.fields.begin()] != 1) throw InputError(path + ": PCD field '" + std::string(axis) + "' must have COUNT 1");
   }
   if (h.width < 0) throw InputError(path + ": PCD header has no WIDTH");
   if (h.height < 0) h.height = 1;

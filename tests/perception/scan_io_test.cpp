@@ -219,3 +219,14 @@ TEST_F(ScanIo, DepthPngBackProjectsWithIntrinsics) {
   EXPECT_THROW(loadScan(file("zero.png", png16(w, h, std::vector<std::uint16_t>(w * h, 0))), yaml), InputError);
   EXPECT_THROW(loadScan(file("broken.png", "\x89PNG\r\n\x1a\nnot really"), yaml), InputError);
 }
+
+// Regression (fuzz_pcd): vector-valued coordinates made PCL's reader request a ~100 TB buffer.
+TEST(ScanIoRegression, VectorValuedCoordinatesRefused) {
+  const std::string path = std::string(RAYGRASP_SOURCE_DIR) + "/tests/fuzz_corpus/pcd/regression_vector_xyz_count.pcd";
+  try {
+    (void)raygrasp::loadPcd(path);
+    FAIL() << "accepted";
+  } catch (const raygrasp::InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("regression_vector_xyz_count.pcd"), std::string::npos) << e.what();
+  }
+}
