@@ -118,14 +118,9 @@ RayCaster::RayCaster(const TriangleMesh& mesh) : impl_(std::make_unique<Impl>())
   impl_->scene = scene;
 }
 
-RayCaster::~RayCaster() {
-  if (impl_ && impl_->scene != nullptr) rtcReleaseScene(impl_->scene);
-}
-
-const TriangleMesh& RayCaster::mesh() const { return impl_->mesh; }
-
-bool RayCaster::firstHit(const Eigen::Vector3d& origin, const Eigen::Vector3d& unit_dir, RayHit* hit,
-                         double t_min, double t_max) const {
+namespace {
+// One Embree ray query record, with no hit yet.
+RTCRayHit makeRayHit(const Eigen::Vector3d& origin, const Eigen::Vector3d& unit_dir, double t_min, double t_max) {
   RTCRayHit rh;
   rh.ray.org_x = static_cast<float>(origin.x());
   rh.ray.org_y = static_cast<float>(origin.y());
@@ -142,6 +137,20 @@ bool RayCaster::firstHit(const Eigen::Vector3d& origin, const Eigen::Vector3d& u
   rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
   rh.hit.primID = RTC_INVALID_GEOMETRY_ID;
   rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+  return rh;
+}
+
+}  // namespace
+
+RayCaster::~RayCaster() {
+  if (impl_ && impl_->scene != nullptr) rtcReleaseScene(impl_->scene);
+}
+
+const TriangleMesh& RayCaster::mesh() const { return impl_->mesh; }
+
+bool RayCaster::firstHit(const Eigen::Vector3d& origin, const Eigen::Vector3d& unit_dir, RayHit* hit,
+                         double t_min, double t_max) const {
+  RTCRayHit rh = makeRayHit(origin, unit_dir, t_min, t_max);
   RTCIntersectContext ctx;
   rtcInitIntersectContext(&ctx);
   rtcIntersect1(impl_->scene, &ctx, &rh);
@@ -158,22 +167,7 @@ std::vector<RayHit> RayCaster::allHits(const Eigen::Vector3d& origin, const Eige
   cc.ctx.filter = collectFilter;
   cc.hits = &raw;
   cc.t_min = static_cast<float>(t_min);
-  RTCRayHit rh;
-  rh.ray.org_x = static_cast<float>(origin.x());
-  rh.ray.org_y = static_cast<float>(origin.y());
-  rh.ray.org_z = static_cast<float>(origin.z());
-  rh.ray.dir_x = static_cast<float>(unit_dir.x());
-  rh.ray.dir_y = static_cast<float>(unit_dir.y());
-  rh.ray.dir_z = static_cast<float>(unit_dir.z());
-  rh.ray.tnear = static_cast<float>(std::max(0.0, t_min));
-  rh.ray.tfar = toFloatT(t_max);
-  rh.ray.time = 0.0f;
-  rh.ray.mask = 0xFFFFFFFFu;
-  rh.ray.id = 0;
-  rh.ray.flags = 0;
-  rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
-  rh.hit.primID = RTC_INVALID_GEOMETRY_ID;
-  rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+  RTCRayHit rh = makeRayHit(origin, unit_dir, t_min, t_max);
   rtcIntersect1(impl_->scene, &cc.ctx, &rh);
 
   // Embree may report a primitive more than once (BVH leaves overlap): keep one per primitive.
