@@ -7,6 +7,7 @@
 
 #include "commands.hpp"
 #include "raygrasp/geometry/error.hpp"
+#include "raygrasp/grasping/quality.hpp"
 #include "raygrasp/pipelines/scan_flow.hpp"
 
 namespace raygrasp::cli {
@@ -33,6 +34,11 @@ void addScanCommand(CLI::App& app, Action& action) {
                   "if an object gets no grasp, retry with 4x the candidates up to this many (<= --candidates: never)")
       ->capture_default_str();
   sub->add_option("--seed", opt->seed, "planner seed (object k uses seed + k)")->capture_default_str();
+  sub->add_option_function<std::string>(
+         "--measure", [opt](const std::string& m) { opt->measure = parseMeasure(m); },
+         "grasp quality measure: q1 (L1, sum of normal forces <= 1) or q2 (L-infinity, each <= 1)")
+      ->default_str("q1");
+  sub->add_option("--friction", opt->friction, "Coulomb friction coefficient mu (> 0)")->capture_default_str();
   sub->add_option("--threads", opt->threads, "planner threads (0 = all cores; never changes the result)")
       ->capture_default_str();
   sub->add_option("--max-grasps", opt->max_grasps_per_object, "grasps kept per object (best first)")->capture_default_str();

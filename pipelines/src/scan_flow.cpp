@@ -2,6 +2,7 @@
 #include "raygrasp/pipelines/scan_flow.hpp"
 
 #include <chrono>
+#include <cmath>
 #include <filesystem>
 #include <iostream>
 
@@ -44,6 +45,8 @@ Eigen::AlignedBox3d dilate(Eigen::AlignedBox3d b, double m) {
 void ScanFlowOptions::validate() const {
   if (candidates < 1) throw InputError("--candidates must be >= 1, found " + std::to_string(candidates));
   if (max_candidates > 1000000) throw InputError("--max-candidates must be <= 1000000");
+  if (!(friction > 0) || !std::isfinite(friction))
+    throw InputError("--friction must be a finite number > 0, found " + std::to_string(friction));
   if (threads < 0) throw InputError("--threads must be >= 0, found " + std::to_string(threads));
   if (max_grasps_per_object < 1) throw InputError("max grasps per object must be >= 1");
   if (!(unknown_margin_m >= 0)) throw InputError("unknown margin must be >= 0 m");
@@ -103,6 +106,8 @@ ScanFlowResult runScanFlow(const std::string& scan_path, const ScanFlowOptions& 
   summary["hand"] = hand.name();
   summary["candidates"] = options.candidates;
   summary["seed"] = options.seed;
+  summary["measure"] = measureName(options.measure);
+  summary["friction"] = options.friction;
   summary["frame"] = "scan";
   summary["width"] = scan.width;
   summary["height"] = scan.height;
@@ -208,6 +213,8 @@ ScanFlowResult runScanFlow(const std::string& scan_path, const ScanFlowOptions& 
     po.num_candidates = options.candidates;
     po.seed = options.seed + static_cast<std::uint64_t>(obj.id);
     po.threads = options.threads;
+    po.measure = options.measure;
+    po.friction = options.friction;
     po.support.mode = SupportMode::Plane;
     po.support.n_W = seg.plane.normal;
     po.support.d = -seg.plane.d;

@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "raygrasp/grasping/quality.hpp"
 #include "raygrasp/perception/segmentation.hpp"
 #include "raygrasp/reconstruction/completion.hpp"
 #include "raygrasp/reconstruction/partial_mesh.hpp"
@@ -23,6 +24,8 @@ struct ScanFlowOptions {
   /// <= candidates: never escalate.
   int max_candidates = 400;
   unsigned long seed = 1;            ///< planner seed (objects get seed, seed+1, ...)
+  Measure measure = Measure::Q1;     ///< grasp quality measure the planner ranks by
+  double friction = 0.5;             ///< Coulomb friction coefficient mu of the contacts
   int threads = 0;                   ///< planner threads; 0 = all cores
   int max_grasps_per_object = 10;    ///< best grasps kept per object in the outputs
   double occupancy_resolution_m = 0.005;  ///< OctoMap cell size near the objects
