@@ -23,6 +23,8 @@ void addPlanCommand(CLI::App& app, Action& action) {
   addPlanFlowOptions(*sub, *opts);
   sub->add_option("--out", opts->out_path, "write the grasps JSON here (atomically) instead of stdout");
   sub->add_option("--render", opts->render_path, "write a PNG picture of the best grasps (object, cones, hand)");
+  sub->add_option("--scene-ply", opts->scene_ply_path,
+                  "write a PLY scene of the best grasps (object, hands, contacts, friction cones; MeshLab/Open3D)");
   sub->callback([&action, mesh, opts] {
     action = [mesh, opts]() -> int {
       const PlanFlowResult r = runPlanFlow(*mesh, *opts);

@@ -142,31 +142,42 @@ PlanFlowResult runPlanFlowOnMesh(const TriangleMesh& mesh_W, const std::string& 
     res.exit_status = 1;
     res.reason = "no grasp found on " + mesh_name + ": " + plan.summary();
   }
-  if (!options.out_path.empty()) writeFileAtomic(options.out_path, res.output.dump(2) + "\n");
-  if (!options.render_path.empty()) {
-    std::vector<RenderGrasp> pictures;
-    for (std::size_t i = 0; i < plan.grasps.size() && i < 3; ++i) {
-      const PlannedGrasp& g = plan.grasps[i];
-      RenderGrasp rg;
-      for (std::size_t c = 0; c < g.grasp.contacts.size(); ++c)
-        rg.contacts.push_back({g.grasp.contacts[c].position, g.grasp.contacts[c].normal, g.contacts[c].completed});
-      rg.friction = g.grasp.friction;
-      rg.quality = g.quality.value;
-      rg.label = i == 0 ? "best" : "#" + std::to_string(i + 1);
-      if (!g.joint_angles.empty()) {
-        HandPose pose;
-        pose.reachable = true;
-        pose.X_WH = g.X_WH;
-        pose.joint_angles = g.joint_angles;
-        rg.hand_W = posedHandMesh(hand, pose);
-      }
-      pictures.push_back(std::move(rg));
+  // Pictures first: an unwritable picture path fails before the JSON lands.
+  if (!options.render_path.empty() || !options.scene_ply_path.empty()) {
+    const std::vector<RenderGrasp> pictures = renderGraspsOf(plan.grasps, hand, 3);
+    if (!options.render_path.empty()) {
+      RenderOptions ro;
+      ro.title = mesh_name + "  (" + hand.name() + ", " + measureName(options.planner.measure) + ")";
+      renderGraspPng(options.render_path, mesh_W, pictures, ro);
     }
-    RenderOptions ro;
-    ro.title = mesh_name + "  (" + hand.name() + ", " + measureName(options.planner.measure) + ")";
-    renderGraspPng(options.render_path, mesh_W, pictures, ro);
+    if (!options.scene_ply_path.empty()) writeScenePly(options.scene_ply_path, mesh_W, pictures);
   }
+  if (!options.out_path.empty()) writeFileAtomic(options.out_path, res.output.dump(2) + "\n");
   return res;
+}
+
+std::vector<RenderGrasp> renderGraspsOf(const std::vector<PlannedGrasp>& grasps, const HandModel& hand,
+                                        int max_grasps, const std::string& label_prefix) {
+  std::vector<RenderGrasp> out;
+  for (std::size_t i = 0; i < grasps.size() && (max_grasps <= 0 || static_cast<int>(i) < max_grasps); ++i) {
+    const PlannedGrasp& g = grasps[i];
+    RenderGrasp rg;
+    for (std::size_t c = 0; c < g.grasp.contacts.size(); ++c)
+      rg.contacts.push_back({g.grasp.contacts[c].position, g.grasp.contacts[c].normal,
+                             c < g.contacts.size() && g.contacts[c].completed});
+    rg.friction = g.grasp.friction;
+    rg.quality = g.quality.value;
+    rg.label = label_prefix + (i == 0 ? "best" : "#" + std::to_string(i + 1));
+    if (!g.joint_angles.empty()) {
+      HandPose pose;
+      pose.reachable = true;
+      pose.X_WH = g.X_WH;
+      pose.joint_angles = g.joint_angles;
+      rg.hand_W = posedHandMesh(hand, pose);
+    }
+    out.push_back(std::move(rg));
+  }
+  return out;
 }
 
 PlanFlowResult runPlanFlow(const std::string& mesh_path, const PlanFlowOptions& options) {

@@ -136,6 +136,31 @@ TEST_F(PlanCli, RenderWritesAPng) {
   EXPECT_EQ(png.substr(1, 3), "PNG");
 }
 
+TEST_F(PlanCli, ScenePlyHoldsTheObjectHandsContactsAndConesAndReloads) {
+  const std::string mesh = sphere();
+  const auto r = runCli({"plan", mesh, "--hand", "parallel_jaw", "--candidates", "30", "--out", path("g.json"),
+                         "--scene-ply", path("scene.ply")});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const raygrasp::TriangleMesh object = raygrasp::loadMesh(mesh);
+  const raygrasp::TriangleMesh scene = raygrasp::loadMesh(path("scene.ply"));  // a real PLY reader (Assimp)
+  // Object plus, per drawn grasp, a hand, 2 contact spheres and 2 cones: strictly more than the object.
+  EXPECT_GT(scene.triangles.size(), object.triangles.size() + 2 * 24u);
+  // The object is in the scene unchanged: every object vertex is a scene vertex.
+  std::size_t found = 0;
+  for (const auto& v : object.vertices)
+    for (const auto& w : scene.vertices)
+      if ((v - w).norm() < 1e-6) { ++found; break; }
+  EXPECT_EQ(found, object.vertices.size());
+}
+
+TEST_F(PlanCli, UnwritableScenePlyFailsBeforeTheGraspFileIsWritten) {
+  const auto r = runCli({"plan", sphere(), "--hand", "parallel_jaw", "--candidates", "10", "--out", path("g.json"),
+                         "--scene-ply", path("no/such/dir/scene.ply")});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("scene.ply"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(path("g.json")));
+}
+
 TEST_F(PlanCli, CandidatesExperimentWritesCsvAndPlot) {
   const std::string dir = path("exp");
   const auto r = runCli({"experiment", "candidates", sphere(), "--hand", "three_finger", "--no-collision", "--support",

@@ -9,6 +9,7 @@
 
 #include "raygrasp/geometry/mesh.hpp"
 #include "raygrasp/grasping/planner.hpp"
+#include "raygrasp/pipelines/render.hpp"
 
 namespace CLI {
 class App;
@@ -21,6 +22,7 @@ struct PlanFlowOptions {
   PlannerOptions planner;        ///< candidates, seed, threads, measure, friction, support, ...
   std::string out_path;          ///< grasps JSON (atomic); empty: not written (caller prints)
   std::string render_path;       ///< PNG picture of the best grasp; empty: none
+  std::string scene_ply_path;    ///< PLY scene (object + hands + contacts + cones); empty: none
 
   /// "q1" | "q2" (case-insensitive); InputError otherwise.
   void setMeasure(const std::string& name);
@@ -52,6 +54,13 @@ PlanFlowResult runPlanFlowOnMesh(const TriangleMesh& mesh_W, const std::string& 
 /// The JSON of a plan result (what runPlanFlow puts in `output`).
 nlohmann::json planResultToJson(const PlanResult& result, const std::string& mesh_name,
                                 const std::string& hand_name, const PlannerOptions& options);
+
+class HandModel;
+/// The first `max_grasps` planned grasps (all when <= 0) as pictures' grasps: contacts with their
+/// completed flags, friction, quality, label ("best", "#2", ... after `label_prefix`) and the
+/// posed hand mesh when the grasp has a hand pose.
+std::vector<RenderGrasp> renderGraspsOf(const std::vector<PlannedGrasp>& grasps, const HandModel& hand,
+                                        int max_grasps, const std::string& label_prefix = "");
 
 /// Registers the shared planner options on a CLI11 (sub)command: --hand, --candidates, --seed,
 /// --threads, --measure, --friction, --support, --no-robust, --robust-radius, --robust-height,
