@@ -231,6 +231,8 @@ ItemRunner defaultItemRunner() {
       o.candidates = s.candidates;
       o.seed = s.seed;
       o.threads = threads;
+      o.friction = s.friction;
+      o.measure = parseMeasure(s.measure);
       o.intrinsics_path = s.intrinsics;
       o.progress = false;
       const ScanFlowResult r = runScanFlow(item.path, o, work_dir);

@@ -259,11 +259,11 @@ TEST_F(RunCli, RefusesBadManifestsAndOptionsWithExit2) {
     EXPECT_NE(r.out.find(opt), std::string::npos) << opt;
 }
 
-TEST_F(RunCli, ScanItemWritesItsFolderAtomically) {
+TEST_F(RunCli, ScanItemWritesItsFolderAtomicallyWithTheManifestSettings) {
   const fs::path dir = scratch() / "scan";
   fs::create_directories(dir);
   const std::string m = (dir / "m.yaml").string();
-  raygrasp::writeFileAtomic(m, "candidates: 6\nitems:\n  - {id: mug, scan: " + kData +
+  raygrasp::writeFileAtomic(m, "candidates: 6\nmeasure: q2\nfriction: 0.3\nitems:\n  - {id: mug, scan: " + kData +
                                    "/scans/table_scene_mug_stereo_textured.pcd}\n");
   const fs::path out = dir / "out";
   CliRun r = runCli({"run", m, "--out", out.string(), "--threads", "1"});
@@ -275,6 +275,13 @@ TEST_F(RunCli, ScanItemWritesItsFolderAtomically) {
   EXPECT_EQ(raygrasp::withoutTiming(readJson(out / "items" / "mug" / "summary.json")),
             raygrasp::withoutTiming(j["result"]));
   EXPECT_GE(j["objects"].get<int>(), 1);
+  EXPECT_EQ(j["result"]["measure"], "q2");
+  EXPECT_DOUBLE_EQ(j["result"]["friction"].get<double>(), 0.3);
+  for (const json& o : j["result"]["objects"])
+    for (const json& g : o["grasps"]) {
+      EXPECT_DOUBLE_EQ(g["friction"].get<double>(), 0.3);
+      EXPECT_EQ(g["quality"]["measure"], "q2");
+    }
   EXPECT_FALSE(hasTempLeftovers(out));
   r = runCli({"run", m, "--out", out.string(), "--resume"});
   EXPECT_EQ(json::parse(r.out)["skipped"], 1);
