@@ -27,18 +27,18 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double seconds(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double>(b - a).count(); }
 
-// Finger assignments worth trying, most plausible first (finger 0 is the thumb, DESIGN of the
-// built-in hands): contact 1 and 2 are the antipodal pair of §5.
-std::vector<std::vector<int>> fingerOrders(const std::vector<Contact>& c) {
-  switch (c.size()) {
-    case 2: return {{0, 1}, {1, 0}};
-    case 3: return {{0, 1, 2}, {0, 2, 1}};        // thumb = contact 1 (§5 tilts rays 5 away from it)
-    case 4: return {{0, 2, 1, 3}, {0, 3, 1, 2}};  // thumb, index, middle (opposite), ring
-    default: break;
-  }
-  std::vector<int> id(c.size());
-  for (std::size_t i = 0; i < id.size(); ++i) id[i] = static_cast<int>(i);
-  return {id};
+// Spread filter (§6) on what the fingers can realise: contacts at most maxSpread apart (the
+// hand's reach), and pad centres p + r n at least minSpread apart (two pads cannot share space;
+// contacts closer than that are fine when the surface turns between them, e.g. across an edge).
+bool padSpreadFeasible(const HandModel& hand, const std::vector<FingertipTarget>& t) {
+  const double r = hand.padRadius_m();
+  for (std::size_t i = 0; i < t.size(); ++i)
+    for (std::size_t j = i + 1; j < t.size(); ++j) {
+      if ((t[i].p_W - t[j].p_W).norm() > hand.maxSpread_m()) return false;
+      const Eigen::Vector3d ci = t[i].p_W + r * t[i].n_W.normalized(), cj = t[j].p_W + r * t[j].n_W.normalized();
+      if ((ci - cj).norm() < hand.minSpread_m()) return false;
+    }
+  return true;
 }
 
 struct CandidateRecord {
@@ -146,6 +146,7 @@ PlanResult planGrasps(const TriangleMesh& mesh_W, const HandModel& hand, const P
     if (options.occupancy != nullptr) world.addOccupancy(*options.occupancy, options.unknown_as_occupied);
   }
   HandPoseOptions pose_options = options.hand_pose;
+  if (options.check_collision) pose_options.collision_world = &world;
   if (result.has_support && pose_options.approach_hint_W.isZero()) pose_options.approach_hint_W = -result.support_n_W;  // from above the table
   const double setup_s = seconds(t_start, Clock::now());
 
@@ -199,7 +200,7 @@ PlanResult planGrasps(const TriangleMesh& mesh_W, const HandModel& hand, const P
       targets[c].p_W = g.grasp.contacts[c].position;
       targets[c].n_W = g.grasp.contacts[c].normal;
     }
-    const bool spread_ok = spreadFeasible(hand, targets);
+    const bool spread_ok = padSpreadFeasible(hand, targets);
     bool support_ok = true;
     if (spread_ok && result.has_support)
       for (const auto& t : targets)
@@ -210,31 +211,22 @@ PlanResult planGrasps(const TriangleMesh& mesh_W, const HandModel& hand, const P
     if (!support_ok) { rec.outcome = CandidateOutcome::Support; return; }
 
     if (options.check_collision) {
-      // Finger i takes contact order[i]; try the hand's plausible assignments in turn.
-      bool reached = false, free = false;
-      std::vector<int> chosen;
-      for (const std::vector<int>& order : fingerOrders(g.grasp.contacts)) {
-        std::vector<FingertipTarget> ordered(k);
-        for (int c = 0; c < k; ++c) ordered[c] = targets[order[c]];
-        const HandPose pose = poseFromContacts(hand, ordered, pose_options);
-        if (!pose.reachable) continue;
-        reached = true;
-        if (world.check(hand, pose).collision) continue;
-        free = true;
-        chosen = order;
-        g.X_WH = pose.X_WH;
-        g.joint_angles = pose.joint_angles;
-        break;
-      }
+      // One pose search over the finger-to-contact assignments (poseFromContacts searches them)
+      // and its seeds; with the world given it keeps the palm out of the object and returns the
+      // first reachable collision-free pose.
+      const HandPose pose = poseFromContacts(hand, targets, pose_options);
       rec.t_collision = seconds(t3, Clock::now());
-      if (!reached) { rec.outcome = CandidateOutcome::Reach; return; }
-      if (!free) { rec.outcome = CandidateOutcome::Collision; return; }
+      if (!pose.reachable) { rec.outcome = CandidateOutcome::Reach; return; }
+      if (pose.collision) { rec.outcome = CandidateOutcome::Collision; return; }
+      g.X_WH = pose.X_WH;
+      g.joint_angles = pose.joint_angles;
       // Contacts in finger order, so grasp.contacts[i] is finger i's.
       Grasp reordered = g.grasp;
       std::vector<PlannedContact> meta(k);
       for (int c = 0; c < k; ++c) {
-        reordered.contacts[c] = g.grasp.contacts[chosen[c]];
-        meta[c] = g.contacts[chosen[c]];
+        const int src = pose.target_of_finger.empty() ? c : pose.target_of_finger[c];
+        reordered.contacts[c] = g.grasp.contacts[src];
+        meta[c] = g.contacts[src];
       }
       g.grasp = std::move(reordered);
       g.contacts = std::move(meta);

@@ -10,7 +10,10 @@
 #include <fcl/math/bv/OBBRSS.h>
 #include <fcl/narrowphase/collision.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <unordered_set>
 #include <sstream>
 
 #include "hand_impl.hpp"
@@ -127,6 +130,8 @@ bool cellHits(const Eigen::AlignedBox3d& cell, const PosedPrimitive& prim, const
 
 struct CollisionWorld::Impl {
   std::shared_ptr<fcl::BVHModel<fcl::OBBRSSd>> object;
+  std::vector<Eigen::Vector3d> samples;
+  double sample_spacing = 0.0;
   std::vector<std::shared_ptr<fcl::Halfspaced>> planes;
   std::vector<OccupancyLayer> layers;
 };
@@ -156,7 +161,34 @@ void CollisionWorld::setObject(const TriangleMesh& mesh_W) {
   model->endModel();
   model->computeLocalAABB();
   impl_->object = model;
+
+  // Surface samples, at most one per cube of side s (first come first kept: deterministic).
+  Eigen::AlignedBox3d box;
+  for (const auto& v : mesh_W.vertices) box.extend(v);
+  const double s = std::clamp(box.diagonal().norm() / 50.0, 1.5e-3, 1e-2);
+  impl_->sample_spacing = s;
+  impl_->samples.clear();
+  std::unordered_set<std::uint64_t> taken;
+  auto add = [&](const Eigen::Vector3d& p) {
+    const Eigen::Vector3d g = ((p - box.min()) / s).array().floor();
+    const std::uint64_t key = (static_cast<std::uint64_t>(g.x()) & 0x1FFFFF) |
+                              ((static_cast<std::uint64_t>(g.y()) & 0x1FFFFF) << 21) |
+                              ((static_cast<std::uint64_t>(g.z()) & 0x1FFFFF) << 42);
+    if (taken.insert(key).second) impl_->samples.push_back(p);
+  };
+  for (const auto& v : mesh_W.vertices) add(v);
+  for (const auto& t : mesh_W.triangles) {
+    const Eigen::Vector3d &a = mesh_W.vertices[t.x()], &b = mesh_W.vertices[t.y()], &c = mesh_W.vertices[t.z()];
+    const double longest = std::max({(b - a).norm(), (c - b).norm(), (a - c).norm()});
+    if (!(longest > s)) continue;
+    const int m = static_cast<int>(std::min(std::ceil(longest / s), 1000.0));
+    for (int i = 0; i <= m; ++i)
+      for (int j = 0; i + j <= m; ++j) add(a + (b - a) * (double(i) / m) + (c - a) * (double(j) / m));
+  }
 }
+
+const std::vector<Eigen::Vector3d>& CollisionWorld::objectSamples_W() const { return impl_->samples; }
+double CollisionWorld::objectSampleSpacing_m() const { return impl_->sample_spacing; }
 
 void CollisionWorld::addSupportPlane(const Eigen::Vector3d& n_W, double d) {
   if (!n_W.allFinite() || !std::isfinite(d) || n_W.norm() < 1e-12)

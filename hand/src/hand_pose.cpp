@@ -3,6 +3,7 @@
 #include <Eigen/SVD>
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <sstream>
 
 #include "hand_impl.hpp"
@@ -16,6 +17,8 @@ namespace raygrasp {
 
 namespace {
 constexpr double kPi = 3.14159265358979323846;
+// Approaches tried per candidate beyond the contact-plane ones (see approachCandidates).
+constexpr int kApproachRing = 8;
 
 void checkTargets(const HandModel& hand, const std::vector<FingertipTarget>& targets, const char* fn) {
   if (static_cast<int>(targets.size()) != hand.numFingers())
@@ -81,7 +84,7 @@ namespace {
 // Approach directions (palm -> object) to try, best first.
 std::vector<Eigen::Vector3d> approachCandidates(const std::vector<Eigen::Vector3d>& t,
                                                 const std::vector<Eigen::Vector3d>& n,
-                                                const Eigen::Vector3d& hint) {
+                                                const Eigen::Vector3d& hint, int ring) {
   const std::size_t k = t.size();
   Eigen::Vector3d c = Eigen::Vector3d::Zero(), mean_n = Eigen::Vector3d::Zero();
   for (std::size_t i = 0; i < k; ++i) {
@@ -114,15 +117,34 @@ std::vector<Eigen::Vector3d> approachCandidates(const std::vector<Eigen::Vector3
     else if (perp(-mean_n).norm() > 1e-3) u0 = perp(-mean_n).normalized();
     else if (perp(-Eigen::Vector3d::UnitZ()).norm() > 1e-3) u0 = perp(-Eigen::Vector3d::UnitZ()).normalized();
     else u0 = anyPerpendicular(l);
-    for (int r = 0; r < 8; ++r) {
-      static const double order[8] = {0, 4, 2, 6, 1, 7, 3, 5};  // 0, 180, 90, 270, 45, ... deg
-      cands.push_back(Eigen::AngleAxisd(order[r] * kPi / 4.0, l) * u0);
-    }
+    // Rolls about the line: 0, 180, 90, 270 deg, then the diagonals, then the 30-degree steps.
+    static const double order[12] = {0, 6, 3, 9, 1.5, 10.5, 4.5, 7.5, 1, 11, 5, 7};
+    for (int r = 0; r < 12; ++r) cands.push_back(Eigen::AngleAxisd(order[r] * kPi / 6.0, l) * u0);
   }
   if (has_hint)
     std::stable_sort(cands.begin(), cands.end(), [&](const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
       return a.dot(h) > b.dot(h) + 1e-9;
     });
+  if (k >= 3 && ring > 0) {
+    // Then a ring of approaches perpendicular to the thumb's opposition axis (targets[0], the
+    // thumb in the canonical order, against the other contacts' centroid), nearest to the first
+    // candidate first: the palm's thumb-finger axis along the opposition, rolled about it.
+    Eigen::Vector3d o = Eigen::Vector3d::Zero();
+    for (std::size_t i = 1; i < k; ++i) o += t[i] / double(k - 1);
+    if ((t[0] - o).norm() > 1e-9) {
+      const Eigen::Vector3d l = (t[0] - o).normalized();
+      Eigen::Vector3d u0 = cands[0] - cands[0].dot(l) * l;
+      u0 = u0.norm() > 1e-6 ? u0.normalized() : anyPerpendicular(l);
+      // u0 first unless it repeats the first candidate, then +-1, +-2, ... steps of 360/ring deg.
+      if (u0.dot(cands[0]) < std::cos(10.0 * kPi / 180.0)) cands.push_back(u0);
+      for (int j = 1; j < ring; ++j) {
+        const int step = (j + 1) / 2 * (j % 2 ? 1 : -1);
+        if (ring % 2 == 0 && j == ring - 1) break;  // the opposite direction comes once
+        cands.push_back(Eigen::AngleAxisd(step * 2.0 * kPi / ring, l) * u0);
+      }
+      if (ring % 2 == 0) cands.push_back(-u0);
+    }
+  }
   return cands;
 }
 
@@ -193,6 +215,63 @@ Eigen::Isometry3d heuristicPalm(const HandModel::Impl& m, const std::vector<Eige
   return X;
 }
 
+// The palm (every collision shape not on a finger) as a box in an approach-aligned frame of H:
+// u = B^T p_H with B = [e1 e2 a]; the palm occupies lo <= u <= hi, its front face is u.z = hi.z.
+struct PalmBlock {
+  Eigen::Matrix3d B = Eigen::Matrix3d::Identity();
+  Eigen::Vector3d lo = Eigen::Vector3d::Zero(), hi = Eigen::Vector3d::Zero();
+  bool valid = false;
+};
+
+PalmBlock palmBlock(const HandModel::Impl& m) {
+  PalmBlock pb;
+  const Eigen::Vector3d a = m.approach_H.normalized();
+  pb.B.col(2) = a;
+  pb.B.col(0) = anyPerpendicular(a);
+  pb.B.col(1) = a.cross(pb.B.col(0));
+  const auto X = allLinkPoses_H(m, allJointValues(m, {}));
+  Eigen::AlignedBox3d box;
+  for (std::size_t l = 0; l < m.links.size(); ++l) {
+    if (m.links[l].finger >= 0) continue;
+    for (const LinkShape& sh : m.links[l].shapes) {
+      Eigen::Vector3d h;
+      switch (sh.type) {
+        case HandShape::Type::Box: h = 0.5 * sh.size; break;
+        case HandShape::Type::Cylinder: h = Eigen::Vector3d(sh.size.x(), sh.size.x(), 0.5 * sh.size.y()); break;
+        default: h = Eigen::Vector3d::Constant(sh.size.x()); break;
+      }
+      const Eigen::Isometry3d X_HS = X[l] * sh.X_LS;
+      for (int c = 0; c < 8; ++c) {
+        const Eigen::Vector3d corner((c & 1) ? h.x() : -h.x(), (c & 2) ? h.y() : -h.y(), (c & 4) ? h.z() : -h.z());
+        box.extend(pb.B.transpose() * (X_HS * corner));
+      }
+    }
+  }
+  if (!box.isEmpty()) {
+    pb.lo = box.min();
+    pb.hi = box.max();
+    pb.valid = true;
+  }
+  return pb;
+}
+
+// How far the palm must back off along -approach so that no object sample lies in its column
+// (footprint + margin) less than `clearance` in front of its front face: 0 when already clear.
+double palmIntrusion(const PalmBlock& pb, const Eigen::Isometry3d& X_WH, const std::vector<Eigen::Vector3d>& pts,
+                     double margin, double clearance) {
+  if (!pb.valid) return 0.0;
+  const Eigen::Matrix3d Rt = (X_WH.linear() * pb.B).transpose();
+  const Eigen::Vector3d o = X_WH.translation();
+  const double front = pb.hi.z() + clearance;
+  const double x0 = pb.lo.x() - margin, x1 = pb.hi.x() + margin, y0 = pb.lo.y() - margin, y1 = pb.hi.y() + margin;
+  double need = 0.0;
+  for (const Eigen::Vector3d& p : pts) {
+    const Eigen::Vector3d u = Rt * (p - o);
+    if (u.z() < front && u.x() > x0 && u.x() < x1 && u.y() > y0 && u.y() < y1) need = std::max(need, front - u.z());
+  }
+  return need;
+}
+
 }  // namespace
 
 HandPose poseFromContacts(const HandModel& hand, const std::vector<FingertipTarget>& targets,
@@ -228,6 +307,20 @@ HandPose poseFromContacts(const HandModel& hand, const std::vector<FingertipTarg
     return Eigen::Isometry3d(D * X_ref);
   };
   const double free_angle = 0.5 * m.max_pad_angle_rad;
+  // Standoff (with an object): the palm origin stays at least h_min behind the contacts'
+  // centroid along the approach axis, h = (c - o).a; a one-sided (hinge) row of the primary task.
+  // h is invariant under rotations about c, so only the translation columns are non-zero.
+  const CollisionWorld* world = options.collision_world;
+  const std::vector<Eigen::Vector3d>* samples =
+      world != nullptr && !world->objectSamples_W().empty() ? &world->objectSamples_W() : nullptr;
+  const PalmBlock palm = samples ? palmBlock(m) : PalmBlock{};
+  const double margin = samples ? world->objectSampleSpacing_m() : 0.0;
+  const double clearance = samples ? 0.5 * world->objectSampleSpacing_m() + 1e-3 : 0.0;
+  const bool standoff = samples != nullptr && palm.valid;
+  double h_min = -std::numeric_limits<double>::infinity();
+  auto standoffOf = [&](const Eigen::Isometry3d& X) {
+    return (c_mid - X.translation()).dot(X.linear() * m.approach_H);
+  };
   detail::LsqProblem prob;
   prob.lower = Eigen::VectorXd::Constant(nx, -std::numeric_limits<double>::infinity());
   prob.upper = Eigen::VectorXd::Constant(nx, std::numeric_limits<double>::infinity());
@@ -237,9 +330,17 @@ HandPose poseFromContacts(const HandModel& hand, const std::vector<FingertipTarg
   }
   prob.eval = [&](const Eigen::VectorXd& x, detail::LsqEval* e) {
     const Eigen::Isometry3d X_WH = poseOf(x);
-    e->e1.resize(3 * F);
+    const int rows1 = 3 * F + (standoff ? 1 : 0);
+    e->e1.resize(rows1);
     e->e2.resize(3 * F);
-    e->J1.setZero(3 * F, nx);
+    e->J1.setZero(rows1, nx);
+    if (standoff) {
+      const Eigen::Vector3d a = X_WH.linear() * m.approach_H;
+      const double h = (c_mid - X_WH.translation()).dot(a);
+      const bool active = h < h_min;
+      e->e1[3 * F] = active ? h_min - h : 0.0;
+      if (active) e->J1.block<1, 3>(3 * F, 0) = -a.transpose();
+    }
     e->J2.setZero(3 * F, nx);
     for (int i = 0; i < F; ++i) {
       const int d = static_cast<int>(m.fingers[i].dof_joints.size());
@@ -266,10 +367,11 @@ HandPose poseFromContacts(const HandModel& hand, const std::vector<FingertipTarg
     x.head<6>().setZero();
   };
 
-  const auto cands = approachCandidates(c_in, normals, options.approach_hint_W);
+  const auto cands = approachCandidates(c_in, normals, options.approach_hint_W, kApproachRing);
   // Preshapes: the fingers half open (25% of each range: typical of precision grasps) and at
   // mid-range. Each initial guess is an (approach, preshape) pair.
-  const std::vector<double> fractions = {0.25, 0.5};
+  // Two fingers (a gripper): one preshape; the jaw opening is solved exactly anyway.
+  const std::vector<double> fractions = F == 2 ? std::vector<double>{0.5} : std::vector<double>{0.25, 0.5};
   std::vector<std::vector<Eigen::VectorXd>> preshapes(fractions.size());
   for (int i = 0; i < F; ++i) {
     const HandFinger& f = m.fingers[i];
@@ -306,8 +408,23 @@ HandPose poseFromContacts(const HandModel& hand, const std::vector<FingertipTarg
     }
     Eigen::VectorXd x = Eigen::VectorXd::Zero(nx);
     for (int i = 0; i < F; ++i) x.segment(offset[i], pre[i].size()) = pre[i];
-    const detail::LsqOutcome out =
+    if (standoff) {
+      // Start outside the object: back the heuristic palm off until its column is clear, and
+      // keep it at least that far back (the fingers extend instead).
+      const double back = palmIntrusion(palm, X_ref, *samples, margin, clearance);
+      X_ref.translation() -= back * (X_ref.linear() * m.approach_H);
+      h_min = standoffOf(X_ref);
+    }
+    detail::LsqOutcome out =
         detail::solvePrioritized(prob, x, options.max_iterations, 1e-3 * options.tolerance_m, options.normal_weight_m);
+    for (int pass = 0; standoff && pass < 2; ++pass) {
+      // The palm turned into the object while the fingers converged: raise the standoff, re-solve.
+      const double back = palmIntrusion(palm, poseOf(out.x), *samples, margin, clearance);
+      if (back <= 0.0) break;
+      h_min = standoffOf(poseOf(out.x)) + back;
+      out = detail::solvePrioritized(prob, out.x, options.max_iterations, 1e-3 * options.tolerance_m,
+                                     options.normal_weight_m);
+    }
     HandPose pose;
     pose.X_WH = poseOf(out.x);
     pose.joint_angles.resize(F);

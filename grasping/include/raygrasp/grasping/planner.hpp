@@ -55,10 +55,16 @@ struct PlannerOptions {
     return q;
   }();
   /// Hand pose from contacts (reach filter). The fingertip must come within tolerance_m of its
-  /// target; 1 mm by default (pad compliance), the hand module's default is 0.1 mm.
+  /// target; 1 mm by default (pad compliance), the hand module's default is 0.1 mm. The planner
+  /// sets collision_world itself (object + support + occupancy) when check_collision is on, so
+  /// the pose search keeps the palm out of the object and skips colliding seeds. More seeds than
+  /// the hand module's default (the ring of approaches around the thumb axis) and a stronger
+  /// pad-normal weight in the first solver phase: measured to find more collision-free poses.
   HandPoseOptions hand_pose = [] {
     HandPoseOptions o;
     o.tolerance_m = 1e-3;
+    o.max_seeds = 16;
+    o.normal_weight_m = 0.03;
     return o;
   }();
 

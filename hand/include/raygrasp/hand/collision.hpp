@@ -6,6 +6,7 @@
 #include <Eigen/Geometry>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "raygrasp/geometry/mesh.hpp"
 #include "raygrasp/hand/hand_model.hpp"
@@ -49,6 +50,15 @@ class CollisionWorld {
   void addOccupancy(const OccupancyMap& map, const Eigen::AlignedBox3d& unknown_as_occupied);
 
   CollisionResult check(const HandModel& hand, const HandPose& pose) const;
+
+  // --- Extensions (planner engineer) ---
+  /// Points on the object surface (set by setObject; empty without an object): every vertex and,
+  /// on triangles larger than the spacing, a barycentric grid, thinned to at most one point per
+  /// cube of objectSampleSpacing_m(). poseFromContacts uses them to keep the palm out of the
+  /// object before the exact check.
+  const std::vector<Eigen::Vector3d>& objectSamples_W() const;
+  /// The sample spacing: the object's bounding-box diagonal / 50, clamped to [1.5 mm, 10 mm].
+  double objectSampleSpacing_m() const;
 
  private:
   struct Impl;
