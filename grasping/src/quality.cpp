@@ -19,6 +19,7 @@
 #include <random>
 #include <sstream>
 
+#include "hull_incremental.hpp"
 #include "hull_qhull.hpp"
 #include "quality_core.hpp"
 #include "raygrasp/geometry/error.hpp"
@@ -124,6 +125,75 @@ bool makeFullDimensional(const ConeSet& c, Measure m, std::vector<Vec6>* pts, do
 
 }  // namespace
 
+namespace {
+
+// The custom-hull refinement (hull_incremental.cpp). Returns false when its hull cannot be built
+// or certified; the caller then runs the Qhull path from scratch. `visit` tightens the upper
+// bound and flags a proof of zero in *proven_zero.
+template <class HT, class Visit>
+bool refineIncremental(const ConeSet& c, Measure m, const HT& hT, const std::vector<Vec6>& pts,
+                       const QualityOptions& opt, const Visit& visit, const bool* proven_zero,
+                       const double* upper, QualityResult* res) {
+  IncrementalHull6 hull;
+  if (!hull.build(pts)) return false;
+  struct Item {
+    double key;
+    int facet;
+    unsigned serial;
+  };
+  const auto later = [](const Item& a, const Item& b) { return a.key > b.key; };
+  std::vector<Item> heap;
+  heap.reserve(4 * hull.numFacetSlots() + 64);
+  const auto push_new = [&]() {
+    for (const int f : hull.newFacets()) {
+      const IncrementalHull6::Facet& F = hull.facet(f);
+      const double w = hT(F.normal);
+      if (!(w > 0.0)) continue;  // cannot bind s from above (see certifiedLower)
+      heap.push_back({F.offset / w, f, F.serial});
+      std::push_heap(heap.begin(), heap.end(), later);
+    }
+  };
+  push_new();
+  int it = 0;
+  for (; it < opt.max_iterations; ++it) {
+    while (!heap.empty()) {
+      const IncrementalHull6::Facet& F = hull.facet(heap.front().facet);
+      if (F.alive && F.serial == heap.front().serial) break;
+      std::pop_heap(heap.begin(), heap.end(), later);
+      heap.pop_back();
+    }
+    if (heap.empty()) break;
+    const Item top = heap.front();
+    const Wrench u = hull.facet(top.facet).normal;
+    Wrench p;
+    const double h = gwsSupport(c, m, u, &p);
+    visit(u, h);
+    if (*proven_zero) break;
+    const double lower_fast = std::max(0.0, top.key);
+    if (lower_fast > 0.0 && *upper - lower_fast <= opt.tolerance * *upper) break;
+    if (hull.numFacets() >= opt.max_facets) break;
+    const IncrementalHull6::AddStatus st = hull.add(p, top.facet);
+    if (st == IncrementalHull6::AddStatus::NotBeyond) break;  // tight to working precision
+    if (st == IncrementalHull6::AddStatus::Failed) return false;
+    push_new();
+  }
+  res->iterations = *proven_zero ? it + 1 : it;
+  if (*proven_zero) return true;  // the caller reports the proof of zero
+  double lower = 0.0;
+  Wrench w = Wrench::Zero();
+  if (!hull.certifiedLower(hT, &lower, &w)) return false;
+  lower = std::max(0.0, std::min(lower, *upper));
+  res->lower = lower;
+  res->value = lower;
+  res->upper = std::max(0.0, *upper);
+  res->force_closure = lower > 0.0;
+  res->weakest_direction = w;
+  res->hull_used = QualityHull::Incremental;
+  return true;
+}
+
+}  // namespace
+
 QualityResult refine(const ConeSet& c, Measure m, const std::function<double(const Wrench&)>& tws_support,
                      bool is_ball, const QualityOptions& opt) {
   QualityResult res;
@@ -135,6 +205,7 @@ QualityResult refine(const ConeSet& c, Measure m, const std::function<double(con
   pts.push_back(Vec6::Zero());
   for (int i = 0; i < c.size(); ++i)
     for (int k = 0; k < 4; ++k) pts.push_back(coneRay(c, i, k * M_PI / 2.0));
+  const size_t rays_end = pts.size();
   double scale = 0.0;
   for (const Vec6& p : pts) scale = std::max(scale, p.norm());
   const double zero = opt.zero_tolerance * scale;
@@ -174,6 +245,30 @@ QualityResult refine(const ConeSet& c, Measure m, const std::function<double(con
   const bool full = makeFullDimensional(c, m, &pts, scale, visit);
   if (proven_zero) return finish_zero();
 
+  if (full && opt.hull == QualityHull::Incremental) {
+    // A smaller start than Qhull's: the axis supports (and any extra dimensions) plus one ray per
+    // cone. Every point costs facets (~20 per point in 6-D) and the refinement places its
+    // points where they matter; with all four rays per cone the final hull has ~1.7x the facets
+    // for fewer iterations (measured on the bench_quality grasps). For the ball every facet has
+    // weight > 0, so 0 need not be a vertex; a task wrench space keeps it so that no facet ever
+    // passes beyond 0.
+    std::vector<Vec6> start;
+    if (!is_ball) start.push_back(pts[0]);
+    for (size_t i = 1; i < rays_end; i += 4) start.push_back(pts[i]);
+    start.insert(start.end(), pts.begin() + static_cast<std::ptrdiff_t>(rays_end), pts.end());
+    QualityResult r;
+    if (refineIncremental(c, m, hT, start, opt, visit, &proven_zero, &upper, &r)) {
+      if (proven_zero) {
+        finish_zero();
+        res.iterations = r.iterations;
+        res.hull_used = QualityHull::Incremental;
+        return res;
+      }
+      return r;
+    }
+    proven_zero = false;  // the Qhull path below proves everything again
+  }
+
   detail::QhullHull6 hull(static_cast<int>(pts.size()) + opt.max_iterations + 64);
   bool built = full && hull.build(pts);
   if (!built && full) {
@@ -191,6 +286,7 @@ QualityResult refine(const ConeSet& c, Measure m, const std::function<double(con
     if (proven_zero) return finish_zero();
     built = hull.build(pts);
   }
+  res.hull_used = QualityHull::Qhull;
   if (!built) {
     // No 6-D inner polytope: 0 is always a valid lower bound.
     res.lower = 0.0;

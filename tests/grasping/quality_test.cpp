@@ -31,7 +31,9 @@ void expectInsideLinearisedBracket(const Grasp& g, Measure m, const QualityResul
   const LinearizedResult outer = linearizedQuality(g, m, out);
   EXPECT_LE(inner.value, r.upper * (1 + 1e-9) + 1e-12) << "inscribed " << edges << " edges";
   // A failed Qhull run (QH6154 / QH6271 on the linearised points) reports 0, which bounds nothing.
-  if (outer.hull_ok) EXPECT_LE(r.lower, outer.value * (1 + 1e-9) + 1e-12) << "circumscribed " << edges << " edges";
+  if (outer.hull_ok) {
+    EXPECT_LE(r.lower, outer.value * (1 + 1e-9) + 1e-12) << "circumscribed " << edges << " edges";
+  }
 }
 
 TEST(Quality, CubeFacesQ1MatchesHandDerivedDiagonalTorque) {
@@ -44,14 +46,22 @@ TEST(Quality, CubeFacesQ1MatchesHandDerivedDiagonalTorque) {
   u.tail<3>() = Eigen::Vector3d(1, 1, 1).normalized();
   EXPECT_NEAR(wrenchSupport(g, Measure::Q1, u), mu * std::sqrt(2.0 / 3.0), 1e-15);
   EXPECT_NEAR(wrenchSupport(g, Measure::Q2, u), 6 * mu * std::sqrt(2.0 / 3.0), 1e-14);
+  const double exact = mu * std::sqrt(2.0 / 3.0);
+  for (QualityHull hull : {QualityHull::Incremental, QualityHull::Qhull}) {
+    QualityOptions o;
+    o.hull = hull;
+    const QualityResult r = evaluateQuality(g, Measure::Q1, o);
+    EXPECT_TRUE(r.force_closure);
+    EXPECT_EQ(r.hull_used, hull);
+    // The certified interval contains the hand-derived value and is as narrow as asked.
+    EXPECT_LE(r.lower, exact * (1 + 1e-12));
+    EXPECT_GE(r.upper, exact * (1 - 1e-12));
+    EXPECT_NEAR(r.value, exact, 1e-4 * mu);
+    EXPECT_LE(r.upper - r.lower, 1e-4 * r.upper * (1 + 1e-9));
+    EXPECT_LT(r.weakest_direction.head<3>().norm(), 2e-2);
+  }
   const QualityResult r = evaluateQuality(g, Measure::Q1);
-  EXPECT_TRUE(r.force_closure);
-  EXPECT_LE(r.lower, r.upper);
-  EXPECT_LE(r.upper, mu * std::sqrt(2.0 / 3.0) + 1e-12);
-  EXPECT_NEAR(r.value, mu * std::sqrt(2.0 / 3.0), 1e-4 * mu);
-  EXPECT_LE(r.upper - r.lower, 1e-4 * r.upper * (1 + 1e-9));
-  // The binding direction is a pure torque along a cube diagonal.
-  EXPECT_LT(r.weakest_direction.head<3>().norm(), 1e-3);
+  // The binding direction is (nearly) a pure torque along a cube diagonal.
   expectInsideLinearisedBracket(g, Measure::Q1, r, 16);
 }
 

@@ -20,6 +20,11 @@ const char* measureName(Measure m);
 /// "q1" / "q2" (case-insensitive); InputError otherwise.
 Measure parseMeasure(const std::string& name);
 
+/// Which 6-D hull the refinement grows. Incremental: the evaluator's own simplicial hull (fast;
+/// whenever it cannot certify its complex it falls back to Qhull by itself). Qhull: Qhull's
+/// libqhull_r only (the cross-check).
+enum class QualityHull { Incremental, Qhull };
+
 struct QualityOptions {
   double tolerance = 1e-4;   ///< stop when (upper - lower) / upper <= tolerance
   int max_iterations = 300;  ///< refinement steps before giving up (interval still valid)
@@ -28,6 +33,7 @@ struct QualityOptions {
   int max_facets = 20000;
   /// An upper bound below zero_tolerance * (wrench-set size) counts as "not force-closure".
   double zero_tolerance = 1e-7;
+  QualityHull hull = QualityHull::Incremental;
   /// Throws InputError unless 0 < tolerance < 1, max_iterations >= 0, max_facets >= 1, 0 <= zero_tolerance < 1e-3.
   void validate() const;
 };
@@ -39,6 +45,8 @@ struct QualityResult {
   bool force_closure = false;    ///< lower > 0 (for a task wrench space: the grasp resists it)
   int iterations = 0;
   Wrench weakest_direction = Wrench::Zero();  ///< unit wrench direction of the binding facet
+  /// The hull that produced `lower` (Qhull when the incremental hull fell back, or was not asked).
+  QualityHull hull_used = QualityHull::Incremental;
   std::string summary() const;
 };
 

@@ -1,0 +1,139 @@
+#pragma once
+// Internal: a small incremental 6-D convex hull (beneath-beyond) for the certified evaluator.
+// Why a custom hull instead of Qhull, and the numbers that justify it: hull_incremental.cpp.
+//
+// Facets are simplices (6 point indices, positively oriented as seen from an interior reference
+// point c) with their 6 neighbours; a point is added beyond a known facet, the visible facets are
+// found by a search over the adjacency from that facet, and the horizon ridges are coned to the
+// new point. Nothing is ever merged: a numerical doubt (a sliver whose orientation cannot be
+// trusted, a horizon that does not close up) marks the hull invalid and the caller falls back
+// to Qhull.
+
+#include <Eigen/Core>
+#include <array>
+#include <utility>
+#include <vector>
+
+namespace raygrasp::detail {
+
+using Vec6 = Eigen::Matrix<double, 6, 1>;
+
+class IncrementalHull6 {
+ public:
+  struct Facet {
+    std::array<int, 6> v;   ///< point indices, det[v_j - c] > 0 in this order
+    std::array<int, 6> nb;  ///< nb[k]: the facet across the ridge opposite v[k]
+    Vec6 normal;            ///< unit outward normal (working precision, see add)
+    double offset = 0.0;    ///< plane normal . x = offset
+    unsigned serial = 0;    ///< changes whenever the slot is reused
+    bool alive = false;
+  };
+
+  enum class AddStatus { Added, NotBeyond, Failed };
+
+  /// Builds the hull of `points`: a 7-point simplex chosen greedily, then the rest inserted.
+  /// False when the points are not (numerically) full-dimensional or the construction failed.
+  bool build(const std::vector<Vec6>& points);
+
+  /// Adds `p`, which should lie beyond facet `facet` (e.g. the support point in its normal).
+  /// NotBeyond: p is not beyond it by more than the visibility margin (hull unchanged).
+  /// Failed: a combinatorial or numerical failure (valid() is false afterwards).
+  AddStatus add(const Vec6& p, int facet);
+
+  /// Facets created by the last build / add.
+  const std::vector<int>& newFacets() const { return new_facets_; }
+  const Facet& facet(int i) const { return facets_[i]; }
+  int numFacetSlots() const { return static_cast<int>(facets_.size()); }
+  int numFacets() const { return num_alive_; }
+  int numPoints() const { return static_cast<int>(points_.size()); }
+  /// Facets ever created (a cost measure).
+  unsigned numCreated() const { return next_serial_ - 1; }
+  const Vec6& point(int i) const { return points_[i]; }
+  const Vec6& reference() const { return c_; }
+  bool valid() const { return valid_; }
+
+  /// The certified lower bound: the largest s >= 0 with s * T inside conv(points), T given by its
+  /// support function `weight` (e.g. |u| for the ball), from the facet complex (see the .cpp for
+  /// the argument). False when the complex cannot be certified (then use another method).
+  /// *normal receives the binding facet's normal.
+  template <class Weight>
+  bool certifiedLower(const Weight& weight, double* lower, Vec6* normal) const;
+
+  /// Every alive facet: neighbours alive and mutual, sharing exactly 5 vertices, with opposite
+  /// induced orientations on the shared ridge (a closed, consistently oriented complex).
+  bool checkComplex() const;
+
+  /// Largest n . p - offset over all facets and all points (how far the complex is from convex;
+  /// <= a rounding-level slack for a correct hull). For tests.
+  double maxOutsideDistance() const;
+
+ private:
+  /// The plane through the facet's vertices by elimination; returns det[v_j - c] (0: singular).
+  double exactPlane(const std::array<int, 6>& v, Vec6* normal, double* offset, double* hadamard) const;
+  bool makeFacet(int slot, const std::array<int, 6>& v);
+  int allocFacet();
+  void freeFacet(int i);
+  double distance(int f, const Vec6& p) const { return facets_[f].normal.dot(p) - facets_[f].offset; }
+  /// Per-facet part of the certificate: a fresh normal by elimination, the orientation sign with
+  /// its margin, d_lo = min over the vertices of n . v (rounded down), c strictly beneath it.
+  bool certifyFacet(const Facet& f, Vec6* normal, double* d_lo) const;
+
+  std::vector<Vec6> points_;
+  std::vector<Facet> facets_;
+  std::vector<int> free_;
+  std::vector<int> new_facets_;
+  std::vector<unsigned> stamp_;  // per facet slot: visited in the current add
+  std::vector<char> visible_;
+  std::vector<double> dist_;     // per facet slot: signed distance of the point being added
+  unsigned current_stamp_ = 0;
+  unsigned next_serial_ = 1;
+  Vec6 c_ = Vec6::Zero();
+  double scale_ = 1.0;    // max |p - c| over the simplex, for the margins
+  double margin_ = 0.0;   // visibility margin
+  int num_alive_ = 0;
+  bool valid_ = false;
+  // Scratch reused between adds.
+  std::vector<int> stack_, visible_list_;
+  struct RidgeKey {
+    std::array<int, 4> key;
+    int facet, slot;
+  };
+  std::vector<RidgeKey> ridges_;
+  std::vector<int> table_;  // open-addressing hash of ridges_ for the pairing
+};
+
+template <class Weight>
+bool IncrementalHull6::certifiedLower(const Weight& weight, double* lower, Vec6* normal) const {
+  if (!valid_) return false;
+  double best = 0.0;
+  bool found = false;
+  // Facets with weight <= 0 do not limit s from above; they only need s * weight <= d_lo.
+  std::vector<std::pair<double, double>> nonpositive;  // (weight, d_lo)
+  for (const Facet& f : facets_) {
+    if (!f.alive) continue;
+    Vec6 n;
+    double d_lo = 0.0;
+    if (!certifyFacet(f, &n, &d_lo)) return false;
+    const double w = weight(n);
+    if (!(w > 0.0)) {
+      nonpositive.emplace_back(w, d_lo);
+      continue;
+    }
+    const double r = d_lo / w;
+    if (!found || r < best) {
+      best = r;
+      if (normal) *normal = n;
+      found = true;
+    }
+  }
+  if (!found) return false;
+  // Division rounding: step one part in 1e-14 down.
+  double s = best > 0.0 ? best * (1.0 - 1e-14) : 0.0;
+  for (const auto& [w, d_lo] : nonpositive)
+    if (s * w > d_lo) s = 0.0;
+  // s = 0 needs 0 in the hull; the GWS always contains 0, so s = 0 is always a valid bound.
+  *lower = s;
+  return true;
+}
+
+}  // namespace raygrasp::detail
