@@ -94,7 +94,9 @@ std::vector<Eigen::Vector3d> approachCandidates(const std::vector<Eigen::Vector3
   Eigen::MatrixXd P(3, k);
   for (std::size_t i = 0; i < k; ++i) P.col(i) = t[i] - c;
   Eigen::JacobiSVD<Eigen::MatrixXd> svd(P, Eigen::ComputeFullU);
-  const Eigen::Vector3d sv = svd.singularValues().head<3>().eval();
+  // min(3, k) singular values; the missing ones (fewer than 3 contacts) are zero.
+  Eigen::Vector3d sv = Eigen::Vector3d::Zero();
+  sv.head(svd.singularValues().size()) = svd.singularValues();
   const bool has_hint = hint.norm() > 1e-9;
   const Eigen::Vector3d h = has_hint ? hint.normalized() : Eigen::Vector3d::Zero();
   std::vector<Eigen::Vector3d> cands;
