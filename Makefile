@@ -9,10 +9,10 @@ SUDO        := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 DEB_PACKAGES := build-essential cmake ninja-build ccache pkg-config \
   libeigen3-dev libqhull-dev libtbb-dev libembree-dev libassimp-dev \
   libfcl-dev liboctomap-dev liburdfdom-dev libyaml-cpp-dev \
-  libpcl-dev libopencv-dev nlohmann-json3-dev libcli11-dev \
+  libpcl-dev libopencv-dev libpng-dev nlohmann-json3-dev libcli11-dev \
   libgtest-dev libgmock-dev libbenchmark-dev parallel
 
-.PHONY: all deps configure build test test-asan fuzz demo bench clean
+.PHONY: all deps clang-deps configure san-configure build test test-asan fuzz demo bench clean
 
 all: build
 
@@ -32,19 +32,37 @@ build: configure
 test: build
 	cd $(BUILD) && ctest --output-on-failure -j $(JOBS)
 
-# The whole suite again under AddressSanitizer + UndefinedBehaviorSanitizer (second build dir).
-test-asan: deps
-	@cmake -S . -B $(BUILD)-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DRAYGRASP_SANITIZE=ON -DRAYGRASP_BENCHMARKS=OFF > /dev/null
-	cmake --build $(BUILD)-asan -j $(JOBS)
-	cd $(BUILD)-asan && ASAN_OPTIONS=detect_leaks=0:abort_on_error=0 UBSAN_OPTIONS=print_stacktrace=1 ctest --output-on-failure -j $(JOBS)
+# One sanitized tree ($(BUILD)-asan, clang) serves both: the whole test suite under
+# AddressSanitizer + UndefinedBehaviorSanitizer (+ LeakSanitizer), and the libFuzzer targets.
+# -O1 with line tables keeps the build and the run short enough for CI; benchmarks are skipped.
+SAN_BUILD   := $(BUILD)-asan
+SAN_CFLAGS  := -O1 -gline-tables-only -DNDEBUG
+SAN_ENV     := ASAN_OPTIONS=detect_leaks=1:abort_on_error=0 \
+               LSAN_OPTIONS=suppressions=$(CURDIR)/scripts/sanitizers/lsan.supp \
+               UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1:suppressions=$(CURDIR)/scripts/sanitizers/ubsan.supp
+CLANG_PACKAGES := clang libclang-rt-14-dev lld
 
-# libFuzzer targets (clang), each run for FUZZ_SECONDS on a copy of its seed corpus.
+clang-deps: deps
+	@missing=$$(for p in $(CLANG_PACKAGES); do dpkg-query -W -f='$${Status}\n' $$p 2>/dev/null | grep -q 'install ok installed' || echo $$p; done); \
+	if [ -n "$$missing" ]; then \
+	  echo "make: installing Debian packages:" $$missing; \
+	  $(SUDO) apt-get update -q && DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get install -y -q --no-install-recommends $$missing; \
+	fi
+
+san-configure: clang-deps
+	@cmake -S . -B $(SAN_BUILD) -G Ninja -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++ \
+	  -DCMAKE_BUILD_TYPE=RelWithDebInfo "-DCMAKE_C_FLAGS_RELWITHDEBINFO=$(SAN_CFLAGS)" "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=$(SAN_CFLAGS)" \
+	  -DRAYGRASP_SANITIZE=ON -DRAYGRASP_FUZZ=ON -DRAYGRASP_BENCHMARKS=OFF $(CMAKE_FLAGS) > /dev/null
+
+test-asan: san-configure
+	cmake --build $(SAN_BUILD) -j $(JOBS)
+	cd $(SAN_BUILD) && $(SAN_ENV) ctest --output-on-failure -j $(JOBS) --timeout 900
+
+# libFuzzer targets, each run for FUZZ_SECONDS on a scratch copy of its seed corpus.
 FUZZ_SECONDS ?= 30
-fuzz: deps
-	@for p in clang libclang-rt-14-dev; do dpkg-query -W -f='$${Status}\n' $$p 2>/dev/null | grep -q 'install ok installed' || { $(SUDO) apt-get update -q && DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get install -y -q --no-install-recommends clang libclang-rt-14-dev; break; }; done
-	@CC=clang CXX=clang++ cmake -S . -B $(BUILD)-fuzz -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DRAYGRASP_FUZZ=ON -DRAYGRASP_TESTS=OFF -DRAYGRASP_BENCHMARKS=OFF > /dev/null
-	cmake --build $(BUILD)-fuzz -j $(JOBS)
-	./scripts/fuzz.sh $(BUILD)-fuzz $(FUZZ_SECONDS)
+fuzz: san-configure
+	cmake --build $(SAN_BUILD) -j $(JOBS) --target fuzzers
+	./scripts/fuzz.sh $(SAN_BUILD) $(FUZZ_SECONDS)
 
 bench: build
 	./scripts/bench.sh $(BUILD)

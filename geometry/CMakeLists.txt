@@ -1,5 +1,6 @@
-# Plain geometric data (meshes, point clouds), mesh file IO, ray casting, atomic file output.
+# Plain geometric data (meshes, point clouds), mesh file IO, ray casting, atomic file output, PNG IO.
 raygrasp_module(geometry)
 find_package(assimp REQUIRED)   # mesh_io.cpp: OBJ / PLY / STL / OFF
 find_package(embree 3 REQUIRED) # raycast.cpp: BVH ray casting
-target_link_libraries(raygrasp_geometry PRIVATE assimp::assimp embree)
+find_package(PNG REQUIRED)      # png.cpp: pictures and depth images (see png.hpp for why not imgcodecs)
+target_link_libraries(raygrasp_geometry PRIVATE assimp::assimp embree PNG::PNG)

@@ -15,7 +15,7 @@ add_executable(raygrasp src/main.cpp)
 target_link_libraries(raygrasp PRIVATE raygrasp::pipelines)
 
 # Pictures and plots (plot.cpp, render.cpp) and dataset manifests (manifest.cpp): PRIVATE.
-find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc)  # drawing; PNG encoding is libpng (geometry/png.hpp)
 find_package(yaml-cpp REQUIRED)
 target_include_directories(raygrasp_pipelines PRIVATE ${OpenCV_INCLUDE_DIRS})
 target_link_libraries(raygrasp_pipelines PRIVATE ${OpenCV_LIBS} yaml-cpp)

@@ -6,8 +6,6 @@
 #include <pcl/console/print.h>
 #include <pcl/io/pcd_io.h>
 
-#include <opencv2/imgcodecs.hpp>
-
 #include <algorithm>
 #include <cctype>
 #include <cmath>
@@ -20,6 +18,7 @@
 
 #include "raygrasp/geometry/atomic_file.hpp"
 #include "raygrasp/geometry/error.hpp"
+#include "raygrasp/geometry/png.hpp"
 
 namespace raygrasp {
 namespace {
@@ -298,30 +297,25 @@ PointCloud loadDepthPng(const std::string& path, const CameraIntrinsics& k, doub
   if (!probe) throw InputError(path + ": cannot open depth image");
   probe.close();
   if (!(depth_scale_m > 0) || !std::isfinite(depth_scale_m)) throw InputError(path + ": depth scale must be > 0");
-  cv::Mat depth;
-  try {
-    depth = cv::imread(path, cv::IMREAD_UNCHANGED);
-  } catch (const std::exception& e) {
-    throw InputError(path + ": cannot decode depth image (" + std::string(e.what()) + ")");
-  }
-  if (depth.empty()) throw InputError(path + ": cannot decode as an image (broken or not a PNG)");
-  if (depth.type() != CV_16UC1)
+  // libpng, not OpenCV's imgcodecs: see geometry/png.hpp (process start-up cost of GDAL).
+  const PngImage depth = decodePng(readFile(path), path);
+  if (depth.channels != 1 || depth.bit_depth != 16)
     throw InputError(path + ": expected a 16-bit single-channel depth PNG (millimetres), found " +
-                     std::to_string(depth.channels()) + " channel(s) of " + std::to_string(depth.elemSize1() * 8) + "-bit");
-  if ((k.width > 0 && depth.cols != k.width) || (k.height > 0 && depth.rows != k.height))
-    throw InputError(path + ": depth image is " + std::to_string(depth.cols) + "x" + std::to_string(depth.rows) +
+                     std::to_string(depth.channels) + " channel(s) of " + std::to_string(depth.bit_depth) + "-bit");
+  if ((k.width > 0 && depth.width != k.width) || (k.height > 0 && depth.height != k.height))
+    throw InputError(path + ": depth image is " + std::to_string(depth.width) + "x" + std::to_string(depth.height) +
                      " but the intrinsics say " + std::to_string(k.width) + "x" + std::to_string(k.height));
   PointCloud cloud;
-  cloud.width = depth.cols;
-  cloud.height = depth.rows;
-  cloud.points.assign(static_cast<std::size_t>(depth.cols) * depth.rows, Eigen::Vector3f::Constant(kNaN));
+  cloud.width = depth.width;
+  cloud.height = depth.height;
+  cloud.points.assign(static_cast<std::size_t>(depth.width) * depth.height, Eigen::Vector3f::Constant(kNaN));
   int finite = 0;
-  for (int v = 0; v < depth.rows; ++v) {
-    const std::uint16_t* row = depth.ptr<std::uint16_t>(v);
-    for (int u = 0; u < depth.cols; ++u) {
+  for (int v = 0; v < depth.height; ++v) {
+    const std::uint16_t* row = depth.samples.data() + static_cast<std::size_t>(v) * depth.width;
+    for (int u = 0; u < depth.width; ++u) {
       if (row[u] == 0) continue;
       const double z = row[u] * depth_scale_m;
-      cloud.points[static_cast<std::size_t>(v) * depth.cols + u] =
+      cloud.points[static_cast<std::size_t>(v) * depth.width + u] =
           Eigen::Vector3f(static_cast<float>((u - k.cx) * z / k.fx), static_cast<float>((v - k.cy) * z / k.fy),
                           static_cast<float>(z));
       ++finite;

@@ -1,25 +1,23 @@
 #include "raygrasp/pipelines/image.hpp"
 
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
-
 #include "raygrasp/geometry/atomic_file.hpp"
 #include "raygrasp/geometry/error.hpp"
+#include "raygrasp/geometry/png.hpp"
 
 namespace raygrasp {
 
 RgbImage readPngImage(const std::string& path) {
-  const std::string bytes = readFile(path);
-  const std::vector<unsigned char> buf(bytes.begin(), bytes.end());
-  cv::Mat img = buf.empty() ? cv::Mat() : cv::imdecode(buf, cv::IMREAD_COLOR);
-  if (img.empty()) throw InputError(path + ": not a decodable image (expected PNG)");
-  cv::cvtColor(img, img, cv::COLOR_BGR2RGB);
+  const PngImage png = decodePng(readFile(path), path);
   RgbImage out;
-  out.width = img.cols;
-  out.height = img.rows;
-  out.rgb.resize(static_cast<std::size_t>(img.cols) * img.rows * 3);
-  for (int y = 0; y < img.rows; ++y)
-    std::copy(img.ptr<std::uint8_t>(y), img.ptr<std::uint8_t>(y) + 3 * img.cols, out.rgb.data() + 3 * y * img.cols);
+  out.width = png.width;
+  out.height = png.height;
+  out.rgb.resize(static_cast<std::size_t>(png.width) * png.height * 3);
+  const int shift = png.bit_depth == 16 ? 8 : 0;
+  for (std::size_t p = 0; p < static_cast<std::size_t>(png.width) * png.height; ++p) {
+    const std::uint16_t* s = &png.samples[p * png.channels];
+    const bool grey = png.channels <= 2;  // grey or grey + alpha; alpha dropped
+    for (int c = 0; c < 3; ++c) out.rgb[3 * p + c] = static_cast<std::uint8_t>((grey ? s[0] : s[c]) >> shift);
+  }
   return out;
 }
 

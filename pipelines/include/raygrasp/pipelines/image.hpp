@@ -1,5 +1,5 @@
 #pragma once
-// An 8-bit RGB image as plain data, and PNG reading (OpenCV inside), so tests and tools can look
+// An 8-bit RGB image as plain data, and PNG reading (libpng inside), so tests and tools can look
 // at the pictures raygrasp writes without including OpenCV.
 
 #include <cstdint>
