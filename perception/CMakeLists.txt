@@ -6,4 +6,8 @@ find_package(OpenCV REQUIRED COMPONENTS core imgcodecs)
 find_package(yaml-cpp REQUIRED)
 target_include_directories(raygrasp_perception SYSTEM PRIVATE ${PCL_INCLUDE_DIRS} ${OpenCV_INCLUDE_DIRS})
 target_compile_definitions(raygrasp_perception PRIVATE ${PCL_DEFINITIONS})
-target_link_libraries(raygrasp_perception PRIVATE ${PCL_LIBRARIES} ${OpenCV_LIBS} yaml-cpp)
+# Only the PCL libraries whose non-template code we call: the algorithms' templates are compiled
+# from PCL's headers in segmentation.cpp (PCL_NO_PRECOMPILE). ${PCL_LIBRARIES} would also pull
+# VTK, OpenNI and every precompiled PCL module into the binary's start-up.
+target_link_libraries(raygrasp_perception PRIVATE ${PCL_COMMON_LIBRARIES} ${PCL_SEARCH_LIBRARIES} ${PCL_KDTREE_LIBRARIES}
+                      ${PCL_SAMPLE_CONSENSUS_LIBRARIES} ${PCL_IO_LIBRARIES} lz4 ${OpenCV_LIBS} yaml-cpp)

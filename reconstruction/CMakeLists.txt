@@ -4,4 +4,7 @@ target_link_libraries(raygrasp_reconstruction PUBLIC raygrasp::geometry raygrasp
 find_package(PCL 1.13 REQUIRED COMPONENTS common features surface search kdtree)
 target_include_directories(raygrasp_reconstruction SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 target_compile_definitions(raygrasp_reconstruction PRIVATE ${PCL_DEFINITIONS})
-target_link_libraries(raygrasp_reconstruction PRIVATE ${PCL_LIBRARIES})
+# Templates compiled from PCL's headers in partial_mesh.cpp (PCL_NO_PRECOMPILE): no libpcl_surface
+# (which pulls VTK) nor libpcl_features at start-up.
+target_link_libraries(raygrasp_reconstruction PRIVATE ${PCL_COMMON_LIBRARIES} ${PCL_SEARCH_LIBRARIES} ${PCL_KDTREE_LIBRARIES}
+                      lz4)  # FLANN, compiled from its headers, decompresses with LZ4

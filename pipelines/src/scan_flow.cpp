@@ -49,7 +49,7 @@ void ScanFlowOptions::validate() const {
     throw InputError("--friction must be a finite number > 0, found " + std::to_string(friction));
   if (threads < 0) throw InputError("--threads must be >= 0, found " + std::to_string(threads));
   if (max_grasps_per_object < 1) throw InputError("max grasps per object must be >= 1");
-  if (!(unknown_margin_m >= 0)) throw InputError("unknown margin must be >= 0 m");
+  if (!(shell_m <= 0.1)) throw InputError("shell must be <= 0.1 m (< 0: pad radius + one cell), found " + std::to_string(shell_m));
   if (!(occupancy_margin_m >= 0)) throw InputError("occupancy margin must be >= 0 m");
   segmentation.validate();
   meshing.validate();
@@ -148,7 +148,7 @@ ScanFlowResult runScanFlow(const std::string& scan_path, const ScanFlowOptions& 
   timing["occupancy_s"] = seconds(t0, t);
   progress("occupancy map built");
 
-  double mesh_s = 0, completion_s = 0, plan_s = 0, write_s = 0;
+  double mesh_s = 0, completion_s = 0, planning_occupancy_s = 0, plan_s = 0, write_s = 0;
   int objects_with_grasps = 0;
   std::vector<TriangleMesh> object_meshes;
   std::vector<RenderGrasp> best_grasps;
@@ -205,8 +205,8 @@ ScanFlowResult runScanFlow(const std::string& scan_path, const ScanFlowOptions& 
     cj["hypotheses"] = completion.hypotheses;
     oj["completion"] = cj;
 
-    // Plan on the completed model: the table is an obstacle, unknown space near the object is
-    // occupied, contacts on the mirrored part are flagged.
+    // Plan on the completed model: the table is an obstacle, unknown space is occupied (but for
+    // the object's own model), contacts on the mirrored part are flagged.
     t0 = Clock::now();
     PlannerOptions& po = flow.planner;
     po = PlannerOptions{};
@@ -218,8 +218,19 @@ ScanFlowResult runScanFlow(const std::string& scan_path, const ScanFlowOptions& 
     po.support.mode = SupportMode::Plane;
     po.support.n_W = seg.plane.normal;
     po.support.d = -seg.plane.d;
-    po.occupancy = &occupancy;
-    po.unknown_as_occupied = dilate(obj.bbox, options.unknown_margin_m);
+    // Unknown space in the region is an obstacle, except this object's own model and the shell
+    // around it where the fingertips go: the model stands in for them (CollisionWorld object).
+    PlanningOccupancyOptions pocc;
+    pocc.shell_m = options.shell_m >= 0 ? options.shell_m : hand.padRadius_m() + options.occupancy_resolution_m;
+    const PlanningOccupancy planning = planningOccupancy(occupancy, completion.mesh, pocc);
+    po.occupancy = &planning.map;
+    po.unknown_as_occupied = region;
+    oj["occupancy"] = {{"shell_m", pocc.shell_m}, {"volume_found", planning.volume_found},
+                       {"released_unknown_cells", planning.released_unknown},
+                       {"released_occupied_cells", planning.released_occupied}};
+    t = Clock::now();
+    planning_occupancy_s += seconds(t0, t);
+    t0 = t;
     po.completed_triangles = completion.completed_triangles;
     po.max_grasps = options.max_grasps_per_object;
     PlanResult plan = planGrasps(completion.mesh, hand, po);
@@ -278,6 +289,7 @@ ScanFlowResult runScanFlow(const std::string& scan_path, const ScanFlowOptions& 
   }
   timing["mesh_s"] = mesh_s;
   timing["completion_s"] = completion_s;
+  timing["planning_occupancy_s"] = planning_occupancy_s;
   timing["plan_s"] = plan_s;
 
   if (options.write_picture) {

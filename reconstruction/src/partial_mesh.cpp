@@ -1,6 +1,10 @@
 // Partial meshes: OrganizedFastMesh on image windows, greedy projection on unorganized points.
 #include "raygrasp/reconstruction/partial_mesh.hpp"
 
+// PCL's templates are instantiated here from its headers (PCL_NO_PRECOMPILE) rather than taken
+// from libpcl_segmentation / libpcl_features / libpcl_surface: those libraries hold thousands of
+// precompiled instantiations whose relocations cost ~0.2 s at every start of the binary.
+#define PCL_NO_PRECOMPILE
 #include <pcl/console/print.h>
 #include <pcl/features/normal_3d.h>
 #include <pcl/point_cloud.h>

@@ -1,8 +1,12 @@
-// Scene occupancy: the scan's points near the objects, one per cell, ray-cast from the sensor.
+// Scene occupancy: the scan's rays through the region, one per cell, ray-cast from the sensor;
+// and the planning occupancy of one object (its own cells released to its model).
 #include "raygrasp/reconstruction/scene_occupancy.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <unordered_set>
+#include <vector>
 
 #include "raygrasp/geometry/error.hpp"
 
@@ -13,28 +17,182 @@ void SceneOccupancyOptions::validate() const {
     throw InputError("occupancy options: resolution_m must be in [0.001, 1] m, found " + std::to_string(resolution_m));
 }
 
+void PlanningOccupancyOptions::validate() const {
+  if (!(shell_m >= 0.0 && shell_m <= 0.1))
+    throw InputError("planning occupancy options: shell_m must be in [0, 0.1] m, found " + std::to_string(shell_m));
+}
+
+namespace {
+
+std::uint64_t cellKey(const Eigen::Vector3d& q, double inv) {
+  auto k = [&](double x) { return static_cast<std::uint64_t>(static_cast<std::int64_t>(std::floor(x * inv)) & 0x1fffff); };
+  return k(q.x()) | (k(q.y()) << 21) | (k(q.z()) << 42);
+}
+
+// Segment o + t (p - o), t in [0, 1], against the box (slabs): the entry and exit parameters.
+bool clipSegment(const Eigen::Vector3d& o, const Eigen::Vector3d& p, const Eigen::AlignedBox3d& box, double* t0,
+                 double* t1) {
+  double lo = 0.0, hi = 1.0;
+  const Eigen::Vector3d d = p - o;
+  for (int a = 0; a < 3; ++a) {
+    if (std::abs(d[a]) < 1e-15) {
+      if (o[a] < box.min()[a] || o[a] > box.max()[a]) return false;
+      continue;
+    }
+    double ta = (box.min()[a] - o[a]) / d[a], tb = (box.max()[a] - o[a]) / d[a];
+    if (ta > tb) std::swap(ta, tb);
+    lo = std::max(lo, ta);
+    hi = std::min(hi, tb);
+    if (lo > hi) return false;
+  }
+  *t0 = lo;
+  *t1 = hi;
+  return true;
+}
+
+}  // namespace
+
 OccupancyMap buildSceneOccupancy(const PointCloud& scan, const Eigen::AlignedBox3d& region_W,
                                  const SceneOccupancyOptions& opt) {
   opt.validate();
   OccupancyMap map(opt.resolution_m);
   if (region_W.isEmpty()) return map;
+  const Eigen::Vector3d o = scan.sensor_origin;
   std::vector<Eigen::Vector3f> pts;
   pts.reserve(20000);
-  std::unordered_set<std::uint64_t> cells;
+  std::unordered_set<std::uint64_t> end_cells, entry_cells;
   const double inv = 1.0 / opt.resolution_m;
+  double far_m = 0.0;  // rays ending beyond the region are cut at its farthest corner
+  for (int c = 0; c < 8; ++c) far_m = std::max(far_m, (region_W.corner(static_cast<Eigen::AlignedBox3d::CornerType>(c)) - o).norm());
   for (const auto& p : scan.points) {
     if (!p.allFinite()) continue;
     const Eigen::Vector3d q = p.cast<double>();
-    if (!region_W.contains(q)) continue;
-    if (opt.downsample) {
-      const auto key = [&](double x) { return static_cast<std::uint64_t>(static_cast<std::int64_t>(std::floor(x * inv)) & 0x1fffff); };
-      const std::uint64_t k = key(q.x()) | (key(q.y()) << 21) | (key(q.z()) << 42);
-      if (!cells.insert(k).second) continue;
+    if (region_W.contains(q)) {
+      if (opt.downsample && !end_cells.insert(cellKey(q, inv)).second) continue;
+    } else {
+      double t0, t1;
+      if (!clipSegment(o, q, region_W, &t0, &t1) || t1 >= 1.0) continue;
+      if (opt.downsample && !entry_cells.insert(cellKey(o + t0 * (q - o), 2.0 * inv)).second) continue;
     }
     pts.push_back(p);
   }
-  if (!pts.empty()) map.insertScan(pts, scan.sensor_origin);
+  // One batch: OctoMap keeps a cell that some ray ends in occupied even if other rays cross it.
+  if (!pts.empty()) map.insertScan(pts, o, far_m + opt.resolution_m);
   return map;
+}
+
+PlanningOccupancy planningOccupancy(const OccupancyMap& scene, const TriangleMesh& model_W,
+                                    const PlanningOccupancyOptions& opt) {
+  opt.validate();
+  validateMesh(model_W, "planning occupancy: object model");
+  const double res = scene.resolution_m();
+  PlanningOccupancy out;
+  out.map = scene.clone();
+
+  // The grid: map voxels (voxel i spans [i res, (i + 1) res)) over the model's box grown by the
+  // shell and two cells, so that its boundary layer is outside the dilated surface.
+  Eigen::AlignedBox3d box;
+  for (const auto& v : model_W.vertices) box.extend(v);
+  const double grow = opt.shell_m + 2.0 * res;
+  const Eigen::Vector3i i0 = ((box.min().array() - grow) / res).floor().cast<int>();
+  const Eigen::Vector3i i1 = ((box.max().array() + grow) / res).floor().cast<int>();
+  const Eigen::Vector3i n = i1 - i0 + Eigen::Vector3i::Ones();
+  if (static_cast<double>(n.x()) * n.y() * n.z() > 2e7)
+    throw InputError("planning occupancy: object model too large for the map resolution (more than 2e7 cells)");
+  const auto index = [&](int x, int y, int z) { return (static_cast<std::size_t>(z) * n.y() + y) * n.x() + x; };
+  const std::size_t total = static_cast<std::size_t>(n.x()) * n.y() * n.z();
+  const auto cellOf = [&](const Eigen::Vector3d& p) {
+    return Eigen::Vector3i(((p.array() / res).floor().cast<int>() - i0.array()).matrix());
+  };
+  const auto centre = [&](int x, int y, int z) -> Eigen::Vector3d {
+    return (Eigen::Vector3d(x + i0.x(), y + i0.y(), z + i0.z()).array() + 0.5) * res;
+  };
+
+  // 1. Surface cells: each triangle sampled at most half a cell apart.
+  std::vector<std::uint8_t> surface(total, 0);
+  std::vector<Eigen::Vector3i> surface_cells;
+  for (const auto& t : model_W.triangles) {
+    const Eigen::Vector3d a = model_W.vertices[t[0]], b = model_W.vertices[t[1]], c = model_W.vertices[t[2]];
+    const double edge = std::max({(b - a).norm(), (c - b).norm(), (a - c).norm()});
+    const int m = std::max(1, static_cast<int>(std::ceil(edge / (0.5 * res))));
+    for (int u = 0; u <= m; ++u)
+      for (int v = 0; u + v <= m; ++v) {
+        const Eigen::Vector3d p = a + (b - a) * (double(u) / m) + (c - a) * (double(v) / m);
+        const Eigen::Vector3i k = cellOf(p);
+        std::uint8_t& s = surface[index(k.x(), k.y(), k.z())];
+        if (!s) {
+          s = 1;
+          surface_cells.push_back(k);
+        }
+      }
+  }
+
+  // 2. The shell: cells whose centre is within shell_m of a surface cell's centre, plus half a
+  //    cell for the surface's position inside its cell. `near` marks one cell diagonal.
+  const auto dilate = [&](double radius_cells, std::vector<std::uint8_t>* mask) {
+    const int r = static_cast<int>(std::floor(radius_cells));
+    std::vector<Eigen::Vector3i> offsets;
+    for (int dz = -r; dz <= r; ++dz)
+      for (int dy = -r; dy <= r; ++dy)
+        for (int dx = -r; dx <= r; ++dx)
+          if (dx * dx + dy * dy + dz * dz <= radius_cells * radius_cells + 1e-9) offsets.emplace_back(dx, dy, dz);
+    for (const auto& k : surface_cells)
+      for (const auto& d : offsets) {
+        const Eigen::Vector3i q = k + d;
+        if ((q.array() < 0).any() || (q.array() >= n.array()).any()) continue;
+        (*mask)[index(q.x(), q.y(), q.z())] = 1;
+      }
+  };
+  std::vector<std::uint8_t> shell(total, 0), near(total, 0);
+  dilate(opt.shell_m / res + 0.5, &shell);
+  dilate(std::sqrt(3.0), &near);
+
+  // 3. Outside: flood fill (6-connected) from the grid's boundary through cells off the shell.
+  std::vector<std::uint8_t> outside(total, 0);
+  std::vector<Eigen::Vector3i> stack;
+  auto seed = [&](int x, int y, int z) {
+    const std::size_t i = index(x, y, z);
+    if (!shell[i] && !outside[i]) {
+      outside[i] = 1;
+      stack.emplace_back(x, y, z);
+    }
+  };
+  for (int z = 0; z < n.z(); ++z)
+    for (int y = 0; y < n.y(); ++y)
+      for (int x = 0; x < n.x(); ++x)
+        if (x == 0 || y == 0 || z == 0 || x == n.x() - 1 || y == n.y() - 1 || z == n.z() - 1) seed(x, y, z);
+  while (!stack.empty()) {
+    const Eigen::Vector3i k = stack.back();
+    stack.pop_back();
+    for (int a = 0; a < 3; ++a)
+      for (int s : {-1, 1}) {
+        Eigen::Vector3i q = k;
+        q[a] += s;
+        if (q[a] < 0 || q[a] >= n[a]) continue;
+        seed(q.x(), q.y(), q.z());
+      }
+  }
+
+  // 4. Release: unknown cells of the shell and the inside, occupied cells next to the surface
+  //    or inside (the object's own).
+  for (int z = 0; z < n.z(); ++z)
+    for (int y = 0; y < n.y(); ++y)
+      for (int x = 0; x < n.x(); ++x) {
+        const std::size_t i = index(x, y, z);
+        if (outside[i]) continue;
+        const bool inside = !shell[i];
+        if (inside) out.volume_found = true;
+        const Eigen::Vector3d c = centre(x, y, z);
+        const Occupancy st = scene.query(c);
+        if (st == Occupancy::Unknown) {
+          out.map.setCell(c, Occupancy::Free);
+          ++out.released_unknown;
+        } else if (st == Occupancy::Occupied && (inside || near[i])) {
+          out.map.setCell(c, Occupancy::Free);
+          ++out.released_occupied;
+        }
+      }
+  return out;
 }
 
 }  // namespace raygrasp

@@ -6,6 +6,7 @@
 
 #include "raygrasp/geometry/error.hpp"
 #include "raygrasp/geometry/primitives.hpp"
+#include "raygrasp/geometry/mesh.hpp"
 #include "raygrasp/perception/synthetic_scan.hpp"
 
 using namespace raygrasp;
@@ -49,4 +50,122 @@ TEST(SceneOccupancy, BadResolutionIsRefused) {
   SceneOccupancyOptions o;
   o.resolution_m = 0.0;
   EXPECT_THROW(o.validate(), InputError);
+}
+
+namespace {
+
+// A 10 cm cube standing on a table at the origin of O (z up), and a second, 6 cm cube 16 cm to
+// its side, seen from the +x side: the scene and the frames of the tests below.
+struct TwoBoxScene {
+  TriangleMesh box_O, other_O, scene_O;
+  SyntheticScan scan;
+  Eigen::AlignedBox3d region_S;
+  TwoBoxScene() {
+    box_O = makeBoxMesh(Eigen::Vector3d(0.05, 0.05, 0.05));
+    other_O = makeBoxMesh(Eigen::Vector3d(0.03, 0.03, 0.03));
+    for (auto& v : other_O.vertices) v += Eigen::Vector3d(0.0, 0.16, -0.02);
+    scene_O = mergeMeshes({box_O, other_O});
+    SyntheticView view;
+    view.azimuth_rad = 0.0;
+    view.elevation_rad = 0.5;
+    view.distance_m = 0.7;
+    SyntheticScanOptions opt;
+    opt.table = true;
+    scan = renderSyntheticScan(scene_O, view, opt);
+    // The region hugs the objects: the table points behind them are outside it.
+    region_S.setEmpty();
+    for (double x : {-0.12, 0.12})
+      for (double y : {-0.1, 0.25})
+        for (double z : {-0.06, 0.12}) region_S.extend(scan.X_SO * Eigen::Vector3d(x, y, z));
+  }
+  TriangleMesh boxInS() const {
+    TriangleMesh m = box_O;
+    for (auto& v : m.vertices) v = scan.X_SO * v;
+    return m;
+  }
+};
+
+}  // namespace
+
+TEST(SceneOccupancy, RaysToPointsBeyondTheRegionClearTheCellsTheyCross) {
+  const TwoBoxScene s;
+  const OccupancyMap map = buildSceneOccupancy(s.scan.cloud, s.region_S);
+  auto at = [&](const Eigen::Vector3d& p_O) { return map.query(s.scan.X_SO * p_O); };
+  // Above the cube and above the table behind it: the sensor saw through these cells to the
+  // table beyond the region.
+  EXPECT_EQ(at(Eigen::Vector3d(0.0, 0.0, 0.09)), Occupancy::Free);
+  EXPECT_EQ(at(Eigen::Vector3d(-0.1, -0.05, 0.06)), Occupancy::Free);
+  // The cube's back and the shadow right behind it were not seen.
+  EXPECT_EQ(at(Eigen::Vector3d(-0.03, 0.0, 0.0)), Occupancy::Unknown);
+  EXPECT_EQ(at(Eigen::Vector3d(-0.07, 0.0, -0.03)), Occupancy::Unknown);
+  // The table surface inside the region in front of the cube is occupied.
+  EXPECT_EQ(at(Eigen::Vector3d(0.1, -0.05, -0.05)), Occupancy::Occupied);
+}
+
+TEST(SceneOccupancy, PlanningOccupancyReleasesOnlyTheObjectsOwnVolumeAndShell) {
+  const TwoBoxScene s;
+  const OccupancyMap scene = buildSceneOccupancy(s.scan.cloud, s.region_S);
+  PlanningOccupancyOptions po;
+  po.shell_m = 0.015;
+  const PlanningOccupancy plan = planningOccupancy(scene, s.boxInS(), po);
+  EXPECT_TRUE(plan.volume_found);
+  EXPECT_GT(plan.released_unknown, 0);
+  EXPECT_GT(plan.released_occupied, 0);
+  auto before = [&](const Eigen::Vector3d& p_O) { return scene.query(s.scan.X_SO * p_O); };
+  auto after = [&](const Eigen::Vector3d& p_O) { return plan.map.query(s.scan.X_SO * p_O); };
+  struct Probe {
+    Eigen::Vector3d p_O;
+    Occupancy scene, planning;
+    const char* what;
+  };
+  const std::vector<Probe> probes = {
+      // The cube's hidden inside and its hidden back face: unknown in the scene, the model's.
+      {{-0.02, 0.0, 0.0}, Occupancy::Unknown, Occupancy::Free, "inside the cube"},
+      {{-0.0525, 0.0, 0.0}, Occupancy::Unknown, Occupancy::Free, "at the cube's back face"},
+      // Within the shell behind the back face: where a fingertip pad goes.
+      {{-0.0625, 0.0, 0.0}, Occupancy::Unknown, Occupancy::Free, "1 cm behind the back face"},
+      // Farther back in the cube's shadow: still unknown (an obstacle for the hand).
+      {{-0.09, 0.0, -0.03}, Occupancy::Unknown, Occupancy::Unknown, "4 cm behind the back face"},
+      // The seen front face: occupied in the scene, represented by the model.
+      {{0.05, 0.0, 0.0}, Occupancy::Occupied, Occupancy::Free, "on the seen front face"},
+      // Seen free space stays free.
+      {{0.09, 0.0, 0.0}, Occupancy::Free, Occupancy::Free, "in front of the cube"},
+      // The other object keeps its seen surface and its hidden back.
+      {{0.0325, 0.16, -0.02}, Occupancy::Occupied, Occupancy::Occupied, "the other cube's front face"},
+      {{-0.01, 0.16, -0.02}, Occupancy::Unknown, Occupancy::Unknown, "inside the other cube"},
+  };
+  for (const Probe& p : probes) {
+    EXPECT_EQ(before(p.p_O), p.scene) << p.what;
+    EXPECT_EQ(after(p.p_O), p.planning) << p.what;
+  }
+}
+
+TEST(SceneOccupancy, APartialModelReleasesOnlyItsShell) {
+  const TwoBoxScene s;
+  const OccupancyMap scene = buildSceneOccupancy(s.scan.cloud, s.region_S);
+  // Only the seen +x face of the cube (two triangles): no inside can be told from the outside,
+  // so the unseen volume behind the shell stays unknown.
+  const TriangleMesh cube = s.boxInS();
+  TriangleMesh face;
+  face.vertices = cube.vertices;
+  for (const auto& t : cube.triangles) {
+    bool front = true;
+    for (int k = 0; k < 3; ++k) front = front && (s.scan.X_SO.inverse() * cube.vertices[t[k]]).x() > 0.049;
+    if (front) face.triangles.push_back(t);
+  }
+  ASSERT_EQ(face.triangles.size(), 2u);
+  const PlanningOccupancy plan = planningOccupancy(scene, face);
+  EXPECT_FALSE(plan.volume_found);
+  auto after = [&](const Eigen::Vector3d& p_O) { return plan.map.query(s.scan.X_SO * p_O); };
+  EXPECT_EQ(after(Eigen::Vector3d(0.045, 0.0, 0.0)), Occupancy::Free);      // within the shell
+  EXPECT_EQ(after(Eigen::Vector3d(0.0, 0.0, 0.0)), Occupancy::Unknown);     // hidden, beyond it
+  EXPECT_EQ(after(Eigen::Vector3d(0.05, 0.0, 0.0)), Occupancy::Free);       // the face itself
+}
+
+TEST(SceneOccupancy, PlanningOccupancyRefusesABadShellOrModel) {
+  const OccupancyMap scene(0.005);
+  PlanningOccupancyOptions po;
+  po.shell_m = -0.01;
+  EXPECT_THROW(po.validate(), InputError);
+  EXPECT_THROW(planningOccupancy(scene, TriangleMesh{}), InputError);
 }

@@ -33,8 +33,14 @@ struct ScanFlowOptions {
   bool write_meshes = true;          ///< objects/<id>/partial.ply and completed.ply
   bool write_picture = true;         ///< DIR/scene.png when the picture module is available
   bool progress = false;             ///< progress lines on stderr (callers pass isatty(2))
-  double occupancy_margin_m = 0.06;  ///< occupancy covers the objects' boxes grown by this
-  double unknown_margin_m = 0.01;    ///< unknown space within the object's box grown by this is occupied
+  /// The occupancy region: the objects' boxes grown by this (bigger than the hand, so that a
+  /// posed hand stays inside it). Inside the region unknown space counts as occupied except an
+  /// object's own completed volume and a shell around it (see planningOccupancy); outside it the
+  /// scene is not modelled.
+  double occupancy_margin_m = 0.12;
+  /// Shell around the object's model left to the model itself (the fingertips touch it there);
+  /// < 0: the hand's pad radius plus one occupancy cell.
+  double shell_m = -1.0;
   SegmentationOptions segmentation;  ///< crop, normals, support plane, objects
   PartialMeshOptions meshing;        ///< partial mesh per object
   CompletionOptions completion_options;  ///< symmetry hypotheses and their scoring
