@@ -89,6 +89,8 @@ int runCandidatesExperiment(const ExperimentArgs& a) {
 
 }  // namespace
 
+void addRotationExperiment(CLI::App& experiment, Action& action);  // cmd_experiment_rotation.cpp (Fig. 4)
+
 void addExperimentCommand(CLI::App& app, Action& action) {
   auto* sub = app.add_subcommand("experiment", "Experiments that reproduce the paper's figures.");
   sub->require_subcommand(1, 1);
@@ -109,6 +111,7 @@ void addExperimentCommand(CLI::App& app, Action& action) {
   cand->add_option("--out", args->out_dir, "output folder (created if missing)")->required();
   addPlanFlowOptions(*cand, args->plan);
   cand->callback([&action, args] { action = [args]() -> int { return runCandidatesExperiment(*args); }; });
+  addRotationExperiment(*sub, action);
 }
 
 }  // namespace raygrasp::cli
