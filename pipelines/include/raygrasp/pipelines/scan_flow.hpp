@@ -37,7 +37,7 @@ struct ScanFlowOptions {
   /// posed hand stays inside it). Inside the region unknown space counts as occupied except an
   /// object's own completed volume and a shell around it (see planningOccupancy); outside it the
   /// scene is not modelled.
-  double occupancy_margin_m = 0.12;
+  double occupancy_margin_m = 0.08;
   /// Shell around the object's model left to the model itself (the fingertips touch it there);
   /// < 0: the hand's pad radius plus one occupancy cell.
   double shell_m = -1.0;
