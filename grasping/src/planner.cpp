@@ -6,11 +6,13 @@
 #include <tbb/blocked_range.h>
 #include <tbb/info.h>
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_invoke.h>
 #include <tbb/task_arena.h>
 
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <chrono>
+#include <memory>
 #include <cmath>
 #include <sstream>
 
@@ -109,7 +111,30 @@ PlanResult planGrasps(const TriangleMesh& mesh_W, const HandModel& hand, const P
   RAYGRASP_CHECK(k >= 2 && k <= 4, "hand with 2..4 fingers");
 
   PlanResult result;
-  result.mesh_properties = computeMassProperties(mesh_W);
+  // Set-up: mass properties, the ray caster's BVH and the collision world's triangle tree are
+  // independent; with several threads they are built side by side.
+  const int cores = std::max(1, tbb::info::default_concurrency());
+  const int threads = options.threads > 0 ? std::min(options.threads, cores) : cores;
+  std::unique_ptr<RayCaster> caster_ptr;
+  CollisionWorld world;
+  {
+    auto mass = [&] { result.mesh_properties = computeMassProperties(mesh_W); };
+    auto rays = [&] { caster_ptr = std::make_unique<RayCaster>(mesh_W); };
+    auto objects = [&] {
+      if (!options.check_collision) return;
+      world.setObject(mesh_W);
+      if (options.occupancy != nullptr) world.addOccupancy(*options.occupancy, options.unknown_as_occupied);
+    };
+    if (threads == 1) {
+      mass();
+      rays();
+      objects();
+    } else {
+      tbb::task_arena arena(threads);
+      arena.execute([&] { tbb::parallel_invoke(mass, rays, objects); });
+    }
+  }
+  const RayCaster& caster = *caster_ptr;
   const MeshProperties& props = result.mesh_properties;
   result.torque_origin = options.torque_origin.allFinite() ? options.torque_origin : props.center_of_mass;
   result.torque_scale = options.torque_scale > 0.0 ? options.torque_scale
@@ -137,14 +162,8 @@ PlanResult planGrasps(const TriangleMesh& mesh_W, const HandModel& hand, const P
   robust.rays = options.robust_rays;
   robust.validate();
 
-  const RayCaster caster(mesh_W);
   const SurfaceSampler sampler(caster.mesh());
-  CollisionWorld world;
-  if (options.check_collision) {
-    world.setObject(mesh_W);
-    if (result.has_support) world.addSupportPlane(result.support_n_W, result.support_d);
-    if (options.occupancy != nullptr) world.addOccupancy(*options.occupancy, options.unknown_as_occupied);
-  }
+  if (options.check_collision && result.has_support) world.addSupportPlane(result.support_n_W, result.support_d);
   HandPoseOptions pose_options = options.hand_pose;
   if (options.check_collision) pose_options.collision_world = &world;
   if (result.has_support && pose_options.approach_hint_W.isZero()) pose_options.approach_hint_W = -result.support_n_W;  // from above the table
@@ -251,9 +270,8 @@ PlanResult planGrasps(const TriangleMesh& mesh_W, const HandModel& hand, const P
   };
 
   const Clock::time_point t_loop = Clock::now();
-  // More threads than cores only makes TBB warn; the result is the same for any count.
-  const int cores = std::max(1, tbb::info::default_concurrency());
-  const int threads = options.threads > 0 ? std::min(options.threads, cores) : cores;
+  // More threads than cores only makes TBB warn (threads is capped above); the result is the
+  // same for any count.
   if (threads == 1) {
     for (int i = 0; i < n; ++i) runOne(i);
   } else {

@@ -1,16 +1,17 @@
-// Collision of the posed hand (FCL primitives) against the object mesh (FCL BVH), support planes
+// Collision of the posed hand (FCL primitives) against the object mesh (an AABB tree whose leaves
+// use FCL's primitive-triangle test), support planes
 // (FCL halfspaces), other fingers, and occupancy (OctoMap cells tested with FCL boxes).
 #include "raygrasp/hand/collision.hpp"
 
-#include <fcl/geometry/bvh/BVH_model.h>
 #include <fcl/geometry/shape/box.h>
 #include <fcl/geometry/shape/cylinder.h>
 #include <fcl/geometry/shape/halfspace.h>
 #include <fcl/geometry/shape/sphere.h>
-#include <fcl/math/bv/OBBRSS.h>
 #include <fcl/narrowphase/collision.h>
+#include <fcl/narrowphase/detail/gjk_solver_libccd.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <unordered_set>
@@ -126,10 +127,145 @@ bool cellHits(const Eigen::AlignedBox3d& cell, const PosedPrimitive& prim, const
   return collide(prim.geom.get(), prim.tf, &box, tf);
 }
 
+
+// The object's triangles in a binary AABB tree (median split on the longest centroid axis, up
+// to 4 triangles per leaf): built in a few milliseconds where FCL's OBBRSS fit takes ~100 ms on
+// a 16k-triangle mesh. The leaf test is FCL's own primitive-triangle test (the libccd GJK solver
+// that fcl::collide uses for meshes by default), so the answer is FCL's.
+struct TriangleTree {
+  struct Node {
+    Eigen::AlignedBox3d box;
+    int left = -1, right = -1;  ///< children; leaf when left < 0
+    int begin = 0, end = 0;     ///< triangle range in `tri` (leaves)
+  };
+  std::vector<Node> nodes;
+  std::vector<std::array<Eigen::Vector3d, 3>> tri;  ///< triangles in leaf order
+  std::vector<Eigen::AlignedBox3d> tri_box;
+
+  void build(const TriangleMesh& mesh) {
+    const int n = static_cast<int>(mesh.triangles.size());
+    std::vector<int> order(n);
+    std::vector<Eigen::Vector3d> centroid(n);
+    for (int i = 0; i < n; ++i) {
+      order[i] = i;
+      const auto& t = mesh.triangles[i];
+      centroid[i] = (mesh.vertices[t[0]] + mesh.vertices[t[1]] + mesh.vertices[t[2]]) / 3.0;
+    }
+    nodes.clear();
+    nodes.reserve(2 * (n / 2 + 1));
+    struct Job { int node, begin, end; };
+    std::vector<Job> stack;
+    nodes.emplace_back();
+    stack.push_back({0, 0, n});
+    while (!stack.empty()) {
+      const Job j = stack.back();
+      stack.pop_back();
+      Eigen::AlignedBox3d box, cbox;
+      for (int i = j.begin; i < j.end; ++i) {
+        const auto& t = mesh.triangles[order[i]];
+        for (int v = 0; v < 3; ++v) box.extend(mesh.vertices[t[v]]);
+        cbox.extend(centroid[order[i]]);
+      }
+      nodes[j.node].box = box;
+      if (j.end - j.begin <= 4) {
+        nodes[j.node].begin = j.begin;
+        nodes[j.node].end = j.end;
+        continue;
+      }
+      int axis = 0;
+      cbox.sizes().maxCoeff(&axis);
+      const int mid = (j.begin + j.end) / 2;
+      std::nth_element(order.begin() + j.begin, order.begin() + mid, order.begin() + j.end,
+                       [&](int a, int b) { return centroid[a][axis] < centroid[b][axis]; });
+      const int l = static_cast<int>(nodes.size());
+      nodes.emplace_back();
+      nodes.emplace_back();
+      nodes[j.node].left = l;
+      nodes[j.node].right = l + 1;
+      stack.push_back({l + 1, mid, j.end});
+      stack.push_back({l, j.begin, mid});
+    }
+    tri.resize(n);
+    tri_box.resize(n);
+    for (int i = 0; i < n; ++i) {
+      const auto& t = mesh.triangles[order[i]];
+      tri[i] = {mesh.vertices[t[0]], mesh.vertices[t[1]], mesh.vertices[t[2]]};
+      tri_box[i] = Eigen::AlignedBox3d(tri[i][0]);
+      tri_box[i].extend(tri[i][1]);
+      tri_box[i].extend(tri[i][2]);
+    }
+  }
+};
+
+// An oriented box bounding a primitive, for culling: centre c, axes R (columns), half extents h.
+struct Obb {
+  Eigen::Vector3d c;
+  Eigen::Matrix3d R;
+  Eigen::Vector3d h;
+  Eigen::Vector3d world_half;  ///< half extents of its world AABB (|R| h)
+};
+
+// Separating-axis test on the 3 world and 3 box axes: false only if the two are disjoint (the 9
+// edge-edge axes are skipped, so some disjoint pairs pass: culling stays conservative).
+bool obbMayOverlap(const Obb& o, const Eigen::AlignedBox3d& b) {
+  const Eigen::Vector3d m = b.center(), e = 0.5 * b.sizes();
+  const Eigen::Vector3d d = o.c - m;
+  if ((d.cwiseAbs() - e - o.world_half).maxCoeff() > 0.0) return false;
+  for (int j = 0; j < 3; ++j) {
+    const Eigen::Vector3d ax = o.R.col(j);
+    if (std::abs(ax.dot(d)) > o.h[j] + e.dot(ax.cwiseAbs())) return false;
+  }
+  return true;
+}
+
+template <class Shape>
+bool shapeHitsTree(const Shape& shape, const fcl::Transform3d& tf, const Obb& obb, const TriangleTree& tree) {
+  if (tree.nodes.empty()) return false;
+  fcl::detail::GJKSolver_libccd<double> solver;
+  int stack[128];
+  int top = 0;
+  stack[top++] = 0;
+  while (top > 0) {
+    const TriangleTree::Node& nd = tree.nodes[stack[--top]];
+    if (!obbMayOverlap(obb, nd.box)) continue;
+    if (nd.left < 0) {
+      for (int i = nd.begin; i < nd.end; ++i) {
+        if (!obbMayOverlap(obb, tree.tri_box[i])) continue;
+        const auto& t = tree.tri[i];
+        if (solver.shapeTriangleIntersect(shape, tf, t[0], t[1], t[2])) return true;
+      }
+      continue;
+    }
+    RAYGRASP_CHECK(top + 2 <= 128, "triangle tree deeper than 64 levels");
+    stack[top++] = nd.right;
+    stack[top++] = nd.left;
+  }
+  return false;
+}
+
+bool primitiveHitsTree(const HandShape& s, const Geometry* g, const fcl::Transform3d& tf, const TriangleTree& tree) {
+  Obb o;
+  o.c = s.X_WS.translation();
+  o.R = s.X_WS.linear();
+  o.h = Eigen::Vector3d::Constant(s.size.x());
+  switch (s.type) {
+    case HandShape::Type::Box: o.h = 0.5 * s.size; break;
+    case HandShape::Type::Cylinder: o.h = Eigen::Vector3d(s.size.x(), s.size.x(), 0.5 * s.size.y()); break;
+    case HandShape::Type::Sphere: o.h = Eigen::Vector3d::Constant(s.size.x()); break;
+  }
+  o.world_half = o.R.cwiseAbs() * o.h;
+  switch (s.type) {
+    case HandShape::Type::Box: return shapeHitsTree(*static_cast<const fcl::Boxd*>(g), tf, o, tree);
+    case HandShape::Type::Cylinder: return shapeHitsTree(*static_cast<const fcl::Cylinderd*>(g), tf, o, tree);
+    case HandShape::Type::Sphere: return shapeHitsTree(*static_cast<const fcl::Sphered*>(g), tf, o, tree);
+  }
+  return false;
+}
+
 }  // namespace
 
 struct CollisionWorld::Impl {
-  std::shared_ptr<fcl::BVHModel<fcl::OBBRSSd>> object;
+  std::shared_ptr<const TriangleTree> object;
   std::vector<Eigen::Vector3d> samples;
   double sample_spacing = 0.0;
   std::vector<std::shared_ptr<fcl::Halfspaced>> planes;
@@ -145,22 +281,14 @@ void CollisionWorld::setObject(const TriangleMesh& mesh_W) {
   if (mesh_W.vertices.empty() || mesh_W.triangles.empty())
     throw InputError("CollisionWorld::setObject: the object mesh is empty");
   const int nv = static_cast<int>(mesh_W.vertices.size());
-  std::vector<fcl::Vector3d> pts(mesh_W.vertices.begin(), mesh_W.vertices.end());
-  std::vector<fcl::Triangle> tris;
-  tris.reserve(mesh_W.triangles.size());
-  for (const auto& t : mesh_W.triangles) {
+  for (const auto& t : mesh_W.triangles)
     if ((t.array() < 0).any() || (t.array() >= nv).any())
       throw InputError("CollisionWorld::setObject: triangle index out of range [0, " + std::to_string(nv) + ")");
-    tris.emplace_back(t.x(), t.y(), t.z());
-  }
-  for (const auto& v : pts)
+  for (const auto& v : mesh_W.vertices)
     if (!v.allFinite()) throw InputError("CollisionWorld::setObject: non-finite vertex");
-  auto model = std::make_shared<fcl::BVHModel<fcl::OBBRSSd>>();
-  model->beginModel(static_cast<int>(tris.size()), nv);
-  model->addSubModel(pts, tris);
-  model->endModel();
-  model->computeLocalAABB();
-  impl_->object = model;
+  auto tree = std::make_shared<TriangleTree>();
+  tree->build(mesh_W);
+  impl_->object = tree;
 
   // Surface samples, at most one per cube of side s (first come first kept: deterministic).
   Eigen::AlignedBox3d box;
@@ -241,9 +369,8 @@ CollisionResult CollisionWorld::check(const HandModel& hand, const HandPose& pos
 
   // 1. Object: every part except the fingertip pads (which touch it at the contacts by design).
   if (impl_->object) {
-    const fcl::Transform3d I = fcl::Transform3d::Identity();
     for (const auto& p : prims)
-      if (!p.shape->pad && collide(p.geom.get(), p.tf, impl_->object.get(), I)) return hit(p, "object");
+      if (!p.shape->pad && primitiveHitsTree(*p.shape, p.geom.get(), p.tf, *impl_->object)) return hit(p, "object");
   }
   // 2. Support planes: every part, pads included.
   for (const auto& plane : impl_->planes) {

@@ -419,8 +419,18 @@ HandPose poseFromContacts(const HandModel& hand, const std::vector<FingertipTarg
     }
     detail::LsqOutcome out =
         detail::solvePrioritized(prob, x, options.max_iterations, 1e-3 * options.tolerance_m, options.normal_weight_m);
-    for (int pass = 0; standoff && pass < 2; ++pass) {
-      // The palm turned into the object while the fingers converged: raise the standoff, re-solve.
+    auto positionsMet = [&](const Eigen::VectorXd& xs) {
+      const Eigen::Isometry3d X = poseOf(xs);
+      for (int i = 0; i < F; ++i) {
+        const Eigen::Vector3d p =
+            X * fingerTipPose_H(m, i, xs.segment(offset[i], m.fingers[i].dof_joints.size())).translation();
+        if ((p - c_star[i]).norm() > options.tolerance_m) return false;
+      }
+      return true;
+    };
+    for (int pass = 0; standoff && pass < 2 && positionsMet(out.x); ++pass) {
+      // The palm turned into the object while the fingers converged: raise the standoff, re-solve
+      // (pointless when the fingers already miss their contacts: that seed is lost either way).
       const double back = palmIntrusion(palm, poseOf(out.x), *samples, margin, clearance);
       if (back <= 0.0) break;
       h_min = standoffOf(poseOf(out.x)) + back;

@@ -48,11 +48,12 @@ inline Eigen::VectorXd lsqStep(const LsqEval& e, const Eigen::VectorXd& x, const
     const Eigen::Index m1 = J1.rows();
     const double scale1 = std::max(J1.squaredNorm() / std::max<Eigen::Index>(m1, 1), 1e-12);
     if (n <= m1) {  // the well-conditioned form for tall or square Jacobians
-      Eigen::MatrixXd A = J1.transpose() * J1;
+      // lazyProduct: coefficient-wise products beat the blocked GEMM at these sizes (<= ~25 x 18).
+      Eigen::MatrixXd A = J1.transpose().lazyProduct(J1);
       A.diagonal().array() += mu * scale1;
       dx = A.ldlt().solve(J1.transpose() * e.e1);
     } else {
-      Eigen::MatrixXd A = J1 * J1.transpose();
+      Eigen::MatrixXd A = J1.lazyProduct(J1.transpose());
       A.diagonal().array() += mu * scale1;
       dx = J1.transpose() * A.ldlt().solve(e.e1);
     }
@@ -65,7 +66,7 @@ inline Eigen::VectorXd lsqStep(const LsqEval& e, const Eigen::VectorXd& x, const
       const Eigen::MatrixXd J2N = e.J2 * N;
       const double scale2 = std::max(J2N.squaredNorm() / std::max<Eigen::Index>(J2N.rows(), 1), 1e-12);
       if (J2N.squaredNorm() > 1e-20) {
-        Eigen::MatrixXd B = J2N * J2N.transpose();
+        Eigen::MatrixXd B = J2N.lazyProduct(J2N.transpose());
         B.diagonal().array() += std::max(mu, 1e-3) * scale2;
         dx += N * J2N.transpose() * B.ldlt().solve(e.e2 - e.J2 * dx);
       }
@@ -85,8 +86,10 @@ inline Eigen::VectorXd lsqStep(const LsqEval& e, const Eigen::VectorXd& x, const
 }
 
 // One Levenberg-Marquardt run; with use_secondary, also the null-space task.
+// rel_stop > 0: also stop after two accepted steps in a row that each lower |e1| by less than
+// this fraction (converged to a compromise that cannot reach zero, e.g. the stacked phase).
 inline LsqOutcome runLm(const LsqProblem& p, Eigen::VectorXd x, int max_iterations, double stop_err1,
-                        bool use_secondary) {
+                        bool use_secondary, double rel_stop = 0.0) {
   x = clampTo(x, p);
   LsqEval e, et;
   auto evaluate = [&](const Eigen::VectorXd& at, LsqEval* out) {
@@ -104,6 +107,7 @@ inline LsqOutcome runLm(const LsqProblem& p, Eigen::VectorXd x, int max_iteratio
   for (; it < max_iterations; ++it) {
     const bool primary_done = err1 <= stop_err1;
     if (primary_done && (e.e2.size() == 0 || stalls >= 2)) break;
+    if (rel_stop > 0.0 && stalls >= 2) break;
     const Eigen::VectorXd dx = lsqStep(e, x, p, mu);
     if (dx.squaredNorm() < 1e-30) {
       if (++stalls >= 3) break;
@@ -124,7 +128,8 @@ inline LsqOutcome runLm(const LsqProblem& p, Eigen::VectorXd x, int max_iteratio
       } else {
         e = et;
       }
-      const bool tiny = std::abs(err1 - t1) < 1e-16 && std::abs(err2 - t2) < 1e-12;
+      const bool tiny = (std::abs(err1 - t1) < 1e-16 && std::abs(err2 - t2) < 1e-12) ||
+                        (rel_stop > 0.0 && err1 - t1 < rel_stop * err1);
       stalls = tiny ? stalls + 1 : 0;
       err1 = e.e1.norm();
       err2 = e.e2.size() ? e.e2.norm() : 0.0;
@@ -168,7 +173,8 @@ inline LsqOutcome solvePrioritized(const LsqProblem& p, Eigen::VectorXd x, int m
       out->e2.resize(0);
       out->J2.resize(0, at.size());
     };
-    LsqOutcome a = runLm(stacked, std::move(x), max_iterations, 0.0, false);
+    // The compromise only has to find the basin: stop once it converges (0.1 % per step).
+    LsqOutcome a = runLm(stacked, std::move(x), max_iterations, 0.0, false, 1e-3);
     x = a.x;
     used = a.iterations;
   }

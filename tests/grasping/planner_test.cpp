@@ -2,12 +2,23 @@
 
 #include <gtest/gtest.h>
 
+#include <fcl/geometry/bvh/BVH_model.h>
+#include <fcl/geometry/shape/box.h>
+#include <fcl/geometry/shape/cylinder.h>
+#include <fcl/geometry/shape/halfspace.h>
+#include <fcl/geometry/shape/sphere.h>
+#include <fcl/math/bv/OBBRSS.h>
+#include <fcl/narrowphase/collision.h>
+#include <fcl/narrowphase/distance.h>
+
 #include <Eigen/Geometry>
 #include <cmath>
+#include <memory>
 
 #include "raygrasp/geometry/error.hpp"
 #include "raygrasp/geometry/primitives.hpp"
 #include "raygrasp/hand/hand_model.hpp"
+#include "raygrasp/hand/kinematics.hpp"
 
 using namespace raygrasp;
 
@@ -255,4 +266,108 @@ TEST(Planner, RejectsBadInput) {
   o = contactOnly(5);
   o.robust_rays = 1;
   EXPECT_THROW(planGrasps(box, hand, o), InputError);
+}
+
+namespace {
+
+std::shared_ptr<fcl::CollisionGeometryd> fclShape(const HandShape& s) {
+  switch (s.type) {
+    case HandShape::Type::Box: return std::make_shared<fcl::Boxd>(s.size.x(), s.size.y(), s.size.z());
+    case HandShape::Type::Cylinder: return std::make_shared<fcl::Cylinderd>(s.size.x(), s.size.y());
+    case HandShape::Type::Sphere: return std::make_shared<fcl::Sphered>(s.size.x());
+  }
+  return nullptr;
+}
+
+// Checks every accepted grasp's posed hand with FCL directly (independent of the planner's own
+// collision code): no non-pad primitive within -1e-4 m of the object (FCL distance on an OBBRSS
+// BVH), nothing below the support plane, each finger's pad centre on p + r n of its contact (the
+// planner's reach tolerance, 1 mm), every contact on its triangle.
+void expectPosedGraspsValid(const TriangleMesh& mesh, const HandModel& hand, const PlanResult& r) {
+  auto bvh = std::make_shared<fcl::BVHModel<fcl::OBBRSSd>>();
+  bvh->beginModel();
+  for (const auto& t : mesh.triangles) bvh->addTriangle(mesh.vertices[t[0]], mesh.vertices[t[1]], mesh.vertices[t[2]]);
+  bvh->endModel();
+  const fcl::Halfspaced table(r.support_n_W, r.support_d);
+  for (const PlannedGrasp& g : r.grasps) {
+    HandPose pose;
+    pose.X_WH = g.X_WH;
+    pose.joint_angles = g.joint_angles;
+    ASSERT_EQ(static_cast<int>(g.joint_angles.size()), hand.numFingers());
+    for (const HandShape& s : posedHandShapes(hand, pose)) {
+      const auto geom = fclShape(s);
+      if (!s.pad) {
+        fcl::DistanceRequestd req;
+        fcl::DistanceResultd res;
+        const double d = fcl::distance(geom.get(), fcl::Transform3d(s.X_WS), bvh.get(), fcl::Transform3d::Identity(), req, res);
+        EXPECT_GE(d, -1e-4) << "candidate " << g.candidate << ": " << s.link << " penetrates the object";
+      }
+      if (r.has_support) {
+        fcl::CollisionRequestd req;
+        fcl::CollisionResultd res;
+        EXPECT_EQ(fcl::collide(geom.get(), fcl::Transform3d(s.X_WS), &table, fcl::Transform3d::Identity(), req, res), 0u)
+            << "candidate " << g.candidate << ": " << s.link << " below the support plane";
+      }
+    }
+    for (int f = 0; f < hand.numFingers(); ++f) {
+      const Contact& c = g.grasp.contacts[f];
+      EXPECT_LT(distanceToTriangle(mesh, g.contacts[f].triangle, c.position), 1e-6);
+      const Eigen::Vector3d pad_W = g.X_WH * fingertipFK(hand, f, g.joint_angles[f]).p_H;
+      EXPECT_LT((pad_W - (c.position + hand.padRadius_m() * c.normal)).norm(), 1e-3 + 1e-9)
+          << "candidate " << g.candidate << ", finger " << f;
+    }
+  }
+}
+
+}  // namespace
+
+TEST(Planner, EveryBuiltinHandGraspsASphereAndABoxWithoutPenetration) {
+  // The sphere held in the air (no support: the hand may come from any side), the box on a table.
+  const TriangleMesh sphere = makeIcosphereMesh(0.04, 3);
+  const TriangleMesh box = subdivideMidpoint(subdivideMidpoint(makeBoxMesh(Eigen::Vector3d(0.025, 0.025, 0.04))));
+  for (const std::string& name : HandModel::builtinNames()) {
+    const HandModel hand = HandModel::load(name);
+    for (const TriangleMesh* mesh : {&sphere, &box}) {
+      PlannerOptions o;
+      o.num_candidates = 80;
+      o.max_grasps = 0;
+      if (mesh == &sphere) o.support.mode = SupportMode::None;
+      const PlanResult r = planGrasps(*mesh, hand, o);
+      expectCountsAddUp(r);
+      expectPosedGraspsValid(*mesh, hand, r);
+      // dlr4's three fingers sit in a row opposite the thumb and abduct +-30 deg: a pad can face
+      // at most ~66 deg away from the thumb-finger plane, past its 60 deg pad-angle limit, so the
+      // sphere's perpendicular contacts 3/4 (§5: 90..120 deg from the thumb) are rarely
+      // reachable (3 of 300 candidates, seed 1). Every other pairing must find grasps.
+      if (name == "dlr4" && mesh == &sphere) {
+        EXPECT_EQ(r.stats.reach + r.stats.collision + r.stats.spread + r.stats.accepted, r.stats.candidates) << r.summary();
+        continue;
+      }
+      EXPECT_GT(r.stats.accepted, 0) << name << (mesh == &sphere ? " sphere: " : " box: ") << r.summary();
+    }
+  }
+}
+
+TEST(Planner, PosedGraspsIdenticalForAnyThreadCount) {
+  const TriangleMesh box = subdivideMidpoint(makeBoxMesh(Eigen::Vector3d(0.03, 0.025, 0.04)));
+  const HandModel hand = HandModel::load("dlr4");
+  PlannerOptions o;
+  o.num_candidates = 40;
+  o.max_grasps = 0;
+  o.threads = 1;
+  const PlanResult a = planGrasps(box, hand, o);
+  o.threads = 2;
+  const PlanResult b = planGrasps(box, hand, o);
+  ASSERT_EQ(a.outcomes, b.outcomes);
+  ASSERT_EQ(a.grasps.size(), b.grasps.size());
+  ASSERT_GT(a.grasps.size(), 0u) << a.summary();
+  for (std::size_t j = 0; j < a.grasps.size(); ++j) {
+    EXPECT_EQ(a.grasps[j].candidate, b.grasps[j].candidate);
+    EXPECT_EQ(a.grasps[j].X_WH.matrix(), b.grasps[j].X_WH.matrix());
+    for (std::size_t f = 0; f < a.grasps[j].joint_angles.size(); ++f)
+      EXPECT_EQ(a.grasps[j].joint_angles[f], b.grasps[j].joint_angles[f]);
+    for (std::size_t c = 0; c < a.grasps[j].grasp.contacts.size(); ++c)
+      EXPECT_EQ(a.grasps[j].grasp.contacts[c].position, b.grasps[j].grasp.contacts[c].position);
+    EXPECT_EQ(a.grasps[j].quality.value, b.grasps[j].quality.value);
+  }
 }

@@ -4,10 +4,19 @@
 
 #include <gtest/gtest.h>
 
+#include <fcl/geometry/bvh/BVH_model.h>
+#include <fcl/geometry/shape/box.h>
+#include <fcl/geometry/shape/cylinder.h>
+#include <fcl/geometry/shape/sphere.h>
+#include <fcl/math/bv/OBBRSS.h>
+#include <fcl/narrowphase/collision.h>
+
 #include <cmath>
+#include <random>
 #include <thread>
 
 #include "raygrasp/geometry/error.hpp"
+#include "raygrasp/geometry/primitives.hpp"
 #include "raygrasp/hand/kinematics.hpp"
 #include "raygrasp/hand/occupancy.hpp"
 
@@ -256,4 +265,56 @@ TEST(Collision, PoseSearchReportsCollisions) {
   }
   opt.approach_hint_W = Eigen::Vector3d(0, 0, -1);
   EXPECT_FALSE(raygrasp::poseFromContacts(h, t, opt).collision);
+}
+
+TEST(Collision, ObjectTreeAgreesWithFclBvh) {
+  // The object check (own AABB tree, FCL's primitive-triangle test at the leaves) against an
+  // independent reference: fcl::collide of every non-pad primitive with an FCL OBBRSS BVHModel.
+  // Random dlr4 poses (palm around the object, random joints) on a faceted sphere and on a cube
+  // of 12 large triangles; both answers must agree on every pose, with both outcomes present.
+  const HandModel h = HandModel::builtin("dlr4");
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> u(-1.0, 1.0), u01(0.0, 1.0);
+  for (const TriangleMesh& mesh : {raygrasp::makeIcosphereMesh(0.04, 3), boxMesh(kLo, kHi)}) {
+    CollisionWorld world;
+    world.setObject(mesh);
+    auto bvh = std::make_shared<fcl::BVHModel<fcl::OBBRSSd>>();
+    bvh->beginModel();
+    for (const auto& t : mesh.triangles)
+      bvh->addTriangle(mesh.vertices[t[0]], mesh.vertices[t[1]], mesh.vertices[t[2]]);
+    bvh->endModel();
+    int hits = 0, free = 0;
+    for (int trial = 0; trial < 150; ++trial) {
+      HandPose pose;
+      pose.X_WH.linear() = Eigen::Quaterniond(u(rng), u(rng), u(rng), u(rng)).normalized().toRotationMatrix();
+      pose.X_WH.translation() = Eigen::Vector3d(u(rng), u(rng), u(rng)) * 0.12;
+      for (int f = 0; f < h.numFingers(); ++f) {
+        const Eigen::VectorXd lo = h.jointLower(f), hi = h.jointUpper(f);
+        Eigen::VectorXd q(lo.size());
+        for (Eigen::Index i = 0; i < q.size(); ++i) q[i] = lo[i] + u01(rng) * (hi[i] - lo[i]);
+        pose.joint_angles.push_back(q);
+      }
+      bool reference = false;
+      for (const raygrasp::HandShape& s : raygrasp::posedHandShapes(h, pose)) {
+        if (s.pad) continue;
+        std::shared_ptr<fcl::CollisionGeometryd> g;
+        if (s.type == raygrasp::HandShape::Type::Box) g = std::make_shared<fcl::Boxd>(s.size.x(), s.size.y(), s.size.z());
+        if (s.type == raygrasp::HandShape::Type::Cylinder) g = std::make_shared<fcl::Cylinderd>(s.size.x(), s.size.y());
+        if (s.type == raygrasp::HandShape::Type::Sphere) g = std::make_shared<fcl::Sphered>(s.size.x());
+        fcl::CollisionRequestd req;
+        fcl::CollisionResultd res;
+        if (fcl::collide(g.get(), fcl::Transform3d(s.X_WS), bvh.get(), fcl::Transform3d::Identity(), req, res) > 0) {
+          reference = true;
+          break;
+        }
+      }
+      const auto r = world.check(h, pose);
+      const bool object_hit = r.collision && r.first_pair.find("vs object") != std::string::npos;
+      // The object is checked first, so a finger-finger report means the object was free.
+      EXPECT_EQ(object_hit, reference) << "trial " << trial << ": " << r.first_pair;
+      (reference ? hits : free)++;
+    }
+    EXPECT_GT(hits, 15);
+    EXPECT_GT(free, 15);
+  }
 }

@@ -25,8 +25,10 @@ struct CollisionResult {
 ///
 /// What check() tests, in this order (first hit wins, reported in first_pair):
 ///  1. every hand primitive except the fingertip pads (each tip link's collision geometry and
-///     its pad sphere of radius padRadius_m()) against the object mesh (FCL BVH, OBBRSS): the
-///     pads touch the object at the contacts by design;
+///     its pad sphere of radius padRadius_m()) against the object's triangles (an AABB tree with
+///     FCL's primitive-triangle test, the one fcl::collide uses on a BVH mesh, at the leaves; a
+///     primitive wholly inside a closed mesh touches no triangle and is not reported, as in
+///     FCL): the pads touch the object at the contacts by design;
 ///  2. every primitive, pads included, against each support plane (FCL halfspace);
 ///  3. primitives of different fingers against each other (no palm-finger or same-finger test);
 ///  4. every primitive against each occupancy map: occupied cells, and unknown cells inside the
