@@ -1,6 +1,8 @@
 // The scan -> grasps flow on the bundled real mug scan, whole and per stage (load, segment,
-// occupancy, partial mesh, completion, plan with 100 candidates). Comparison point: GPD takes
-// 5.5 s on this scan on this kind of machine (30 samples). Goal: whole flow <= 1 s on 2 cores.
+// occupancy, partial mesh, completion, planning occupancy, plan with 100 candidates), 5
+// repetitions each, medians reported. Comparison point: GPD takes 5.5 s on this scan on this kind
+// of machine (30 samples). Goal: whole flow <= 1 s wall on 2 cores (plus process start-up, see
+// `raygrasp --help`), peak RSS <= 500 MB.
 #include <benchmark/benchmark.h>
 
 #include <filesystem>
@@ -31,6 +33,7 @@ struct Prepared {
   Eigen::AlignedBox3d region;
   OccupancyMap map{0.005};
   CompletionResult completion;
+  PlanningOccupancy planning;
 };
 
 const Prepared& prepared() {
@@ -43,14 +46,19 @@ const Prepared& prepared() {
     q->partial = buildPartialMesh(o.cloud);
     for (int i : o.indices) q->points.push_back(q->seg.cloud.points[i]);
     q->region = o.bbox;
-    q->region.min().array() -= 0.12;
-    q->region.max().array() += 0.12;
+    const double margin = ScanFlowOptions{}.occupancy_margin_m;
+    q->region.min().array() -= margin;
+    q->region.max().array() += margin;
     q->map = buildSceneOccupancy(q->seg.cloud, q->region);
     CompletionEvidence ev;
     ev.scan = &q->seg.cloud;
     ev.camera = q->camera;
     ev.has_camera = q->has_camera;
+    ev.occupancy = &q->map;
     q->completion = completeBySymmetry(q->partial, q->points, q->seg.plane, q->scan.sensor_origin, ev);
+    PlanningOccupancyOptions po;
+    po.shell_m = HandModel::load(ScanFlowOptions{}.hand).padRadius_m() + 0.005;
+    q->planning = planningOccupancy(q->map, q->completion.mesh, po);
     return q;
   }();
   return *p;
@@ -68,23 +76,25 @@ static void BM_ScanFlowWhole(benchmark::State& state) {
     const ScanFlowResult r = runScanFlow(kMug, opt, out);
     benchmark::DoNotOptimize(r.exit_status);
     const auto& t = r.summary["timing"];
-    for (const char* k : {"load_s", "segment_s", "occupancy_s", "mesh_s", "completion_s", "plan_s", "write_s"})
+    for (const char* k : {"load_s", "segment_s", "occupancy_s", "mesh_s", "completion_s", "planning_occupancy_s", "plan_s",
+                          "write_s"})
       state.counters[k] = t.value(k, 0.0);
   }
   std::filesystem::remove_all(out);
 }
-BENCHMARK(BM_ScanFlowWhole)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(5);
+BENCHMARK(BM_ScanFlowWhole)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1)
+    ->Repetitions(5)->ReportAggregatesOnly(true);
 
 static void BM_LoadPcd(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(loadPcd(kMug).points.data());
 }
-BENCHMARK(BM_LoadPcd)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_LoadPcd)->Unit(benchmark::kMillisecond)->UseRealTime()->Repetitions(5)->ReportAggregatesOnly(true);
 
 static void BM_Segment(benchmark::State& state) {
   const Prepared& p = prepared();
   for (auto _ : state) benchmark::DoNotOptimize(segmentScene(p.scan).objects.size());
 }
-BENCHMARK(BM_Segment)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_Segment)->Unit(benchmark::kMillisecond)->UseRealTime()->Repetitions(5)->ReportAggregatesOnly(true);
 
 static void BM_Occupancy(benchmark::State& state) {
   const Prepared& p = prepared();
@@ -93,13 +103,13 @@ static void BM_Occupancy(benchmark::State& state) {
     benchmark::DoNotOptimize(m.resolution_m());
   }
 }
-BENCHMARK(BM_Occupancy)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_Occupancy)->Unit(benchmark::kMillisecond)->UseRealTime()->Repetitions(5)->ReportAggregatesOnly(true);
 
 static void BM_PartialMesh(benchmark::State& state) {
   const Prepared& p = prepared();
   for (auto _ : state) benchmark::DoNotOptimize(buildPartialMesh(p.seg.objects[0].cloud).triangles.size());
 }
-BENCHMARK(BM_PartialMesh)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_PartialMesh)->Unit(benchmark::kMillisecond)->UseRealTime()->Repetitions(5)->ReportAggregatesOnly(true);
 
 static void BM_Completion(benchmark::State& state) {
   const Prepared& p = prepared();
@@ -110,22 +120,30 @@ static void BM_Completion(benchmark::State& state) {
   for (auto _ : state)
     benchmark::DoNotOptimize(completeBySymmetry(p.partial, p.points, p.seg.plane, p.scan.sensor_origin, ev).hypotheses);
 }
-BENCHMARK(BM_Completion)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_Completion)->Unit(benchmark::kMillisecond)->UseRealTime()->Repetitions(5)->ReportAggregatesOnly(true);
+
+static void BM_PlanningOccupancy(benchmark::State& state) {
+  const Prepared& p = prepared();
+  PlanningOccupancyOptions po;
+  po.shell_m = 0.015;
+  for (auto _ : state) benchmark::DoNotOptimize(planningOccupancy(p.map, p.completion.mesh, po).released_unknown);
+}
+BENCHMARK(BM_PlanningOccupancy)->Unit(benchmark::kMillisecond)->UseRealTime()->Repetitions(5)->ReportAggregatesOnly(true);
 
 static void BM_Plan100(benchmark::State& state) {
   const Prepared& p = prepared();
-  const HandModel hand = HandModel::load("dlr4");
+  const HandModel hand = HandModel::load(ScanFlowOptions{}.hand);
   PlannerOptions po;
   po.num_candidates = 100;
   po.threads = 2;
   po.support.mode = SupportMode::Plane;
   po.support.n_W = p.seg.plane.normal;
   po.support.d = -p.seg.plane.d;
-  po.occupancy = &p.map;
-  po.unknown_as_occupied = p.seg.objects[0].bbox;
+  po.occupancy = &p.planning.map;
+  po.unknown_as_occupied = p.region;
   po.completed_triangles = p.completion.completed_triangles;
   for (auto _ : state) benchmark::DoNotOptimize(planGrasps(p.completion.mesh, hand, po).stats.candidates);
 }
-BENCHMARK(BM_Plan100)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_Plan100)->Unit(benchmark::kMillisecond)->UseRealTime()->Repetitions(5)->ReportAggregatesOnly(true);
 
 BENCHMARK_MAIN();
