@@ -2,7 +2,8 @@
 // set of random 4-contact grasps on a sphere (mu 0.5, lambda = 1/radius). Each benchmark reports
 // the median microseconds per grasp (median_us) and, for the baselines, the median and max
 // relative error of the linearised Q1 against the certified value (force-closure grasps only).
-// Argument: number of grasps (1000 by default; e.g. --benchmark_filter=.../200 for a quick run).
+// Certified runs: the incremental hull (counter qhull_fallbacks: grasps where it handed over to
+// Qhull) and Qhull only, gap <= 1e-3. Argument: number of grasps (1000).
 
 #include <benchmark/benchmark.h>
 
@@ -55,24 +56,32 @@ const std::vector<QualityResult>& certifiedQ1(const std::vector<Grasp>& set) {
   return cache;
 }
 
-void BM_Certified(benchmark::State& state, Measure m) {
+// hull: the evaluator's own incremental hull (with its Qhull fallback) or Qhull only.
+void BM_Certified(benchmark::State& state, Measure m, QualityHull hull) {
   const auto set = graspSet(static_cast<int>(state.range(0)));
   QualityOptions o;
   o.tolerance = 1e-3;
+  o.hull = hull;
   std::vector<double> us;
   double gap = 0.0;
+  int fallback = 0;
   for (auto _ : state) {
     us.clear();
+    fallback = 0;
     for (const Grasp& g : set) {
       const auto t0 = std::chrono::steady_clock::now();
       const QualityResult r = evaluateQuality(g, m, o);
       us.push_back(std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count());
       if (r.force_closure) gap = std::max(gap, (r.upper - r.lower) / r.upper);
+      fallback += hull == QualityHull::Incremental && r.hull_used == QualityHull::Qhull;
       benchmark::DoNotOptimize(r.value);
     }
   }
   state.counters["median_us"] = median(us);
+  std::sort(us.begin(), us.end());
+  state.counters["p90_us"] = us.empty() ? 0.0 : us[us.size() * 9 / 10];
   state.counters["max_rel_gap"] = gap;
+  state.counters["qhull_fallbacks"] = fallback;
 }
 
 void BM_Linearized(benchmark::State& state, int edges) {
@@ -96,11 +105,13 @@ void BM_Linearized(benchmark::State& state, int edges) {
   state.counters["max_rel_err"] = err.empty() ? 0.0 : *std::max_element(err.begin(), err.end());
 }
 
-BENCHMARK_CAPTURE(BM_Certified, q1, Measure::Q1)->Arg(1000)->Arg(100)->Iterations(1)->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_Certified, q2, Measure::Q2)->Arg(1000)->Arg(100)->Iterations(1)->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_Linearized, q1_4_edges, 4)->Arg(1000)->Arg(100)->Iterations(1)->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_Linearized, q1_8_edges, 8)->Arg(1000)->Arg(100)->Iterations(1)->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_Linearized, q1_16_edges, 16)->Arg(1000)->Arg(100)->Iterations(1)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Certified, q1_incremental, Measure::Q1, QualityHull::Incremental)->Arg(1000)->Iterations(1)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Certified, q1_qhull, Measure::Q1, QualityHull::Qhull)->Arg(1000)->Iterations(1)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Certified, q2_incremental, Measure::Q2, QualityHull::Incremental)->Arg(1000)->Iterations(1)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Certified, q2_qhull, Measure::Q2, QualityHull::Qhull)->Arg(1000)->Iterations(1)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Linearized, q1_4_edges, 4)->Arg(1000)->Iterations(1)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Linearized, q1_8_edges, 8)->Arg(1000)->Iterations(1)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Linearized, q1_16_edges, 16)->Arg(1000)->Iterations(1)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

@@ -197,6 +197,7 @@ bool refineIncremental(const ConeSet& c, Measure m, const HT& hT, const std::vec
 QualityResult refine(const ConeSet& c, Measure m, const std::function<double(const Wrench&)>& tws_support,
                      bool is_ball, const QualityOptions& opt) {
   QualityResult res;
+  res.hull_used = opt.hull;
   const auto hT = [&](const Wrench& u) { return is_ball ? unitBall(u) : tws_support(u); };
 
   // Initial points: 0, four boundary rays per cone, exact support points in the 12 axis
@@ -395,6 +396,7 @@ QualityResult evaluateQuality(const Grasp& grasp_in, Measure measure, const Qual
     // Point contacts cannot resist torque about the line through both: certificate direction
     // u = [-lambda d x (p1 - c) ; d] has v_i = 0 for both contacts, so h(u) = 0.
     QualityResult res;
+    res.hull_used = options.hull;
     Eigen::Vector3d d = grasp.contacts[1].position - grasp.contacts[0].position;
     if (d.norm() < 1e-300) d = grasp.contacts[0].normal;
     d.normalize();

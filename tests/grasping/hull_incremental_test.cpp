@@ -1,0 +1,175 @@
+// The evaluator's incremental 6-D hull against Qhull (an independent implementation): facet
+// counts and epsilon on random point sets, a closed and consistently oriented complex after every
+// insertion, refusal of flat sets, and the certified evaluator on both hulls against the dense
+// 32-edge linearised bracket.
+
+#include "../grasping/src/hull_incremental.hpp"
+
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "../grasping/src/hull_qhull.hpp"
+#include "grasping/grasp_samples.hpp"
+#include "raygrasp/grasping/linearized_quality.hpp"
+#include "raygrasp/grasping/quality.hpp"
+
+namespace raygrasp {
+namespace {
+
+using detail::IncrementalHull6;
+using detail::Vec6;
+
+std::vector<Vec6> spherePoints(std::mt19937& rng, int n, const Vec6& centre = Vec6::Zero()) {
+  std::normal_distribution<double> g;
+  std::vector<Vec6> pts;
+  for (int i = 0; i < n; ++i) {
+    Vec6 p;
+    for (int k = 0; k < 6; ++k) p[k] = g(rng);
+    pts.push_back(centre + p.normalized());
+  }
+  return pts;
+}
+
+const auto kBall = [](const Vec6& u) { return u.norm(); };
+
+TEST(IncrementalHull, RandomPointsMatchQhull) {
+  std::mt19937 rng(31);
+  for (int trial = 0; trial < 6; ++trial) {
+    Vec6 centre = Vec6::Zero();
+    centre[trial % 6] = 0.2 * trial;  // the origin off-centre but inside
+    const auto pts = spherePoints(rng, 14 + 3 * trial, centre);
+    IncrementalHull6 hull;
+    ASSERT_TRUE(hull.build(pts));
+    EXPECT_TRUE(hull.checkComplex());
+    EXPECT_LT(hull.maxOutsideDistance(), 1e-12);
+    detail::QhullHull6 qh(static_cast<int>(pts.size()));
+    ASSERT_TRUE(qh.build(pts));
+    // Points in general position: Qhull's facets are simplices too, the same number.
+    EXPECT_EQ(hull.numFacets(), qh.numFacets()) << trial;
+    double lower = 0.0;
+    Vec6 n;
+    ASSERT_TRUE(hull.certifiedLower(kBall, &lower, &n));
+    bool ok = false;
+    const double eps_qhull = detail::hullEpsilon(pts, &ok);
+    ASSERT_TRUE(ok);
+    EXPECT_LE(lower, eps_qhull * (1 + 1e-12));
+    EXPECT_NEAR(lower, eps_qhull, 1e-10);
+    // The bound's direction: a facet whose plane is at distance `lower` from the origin.
+    EXPECT_NEAR(n.norm(), 1.0, 1e-12);
+  }
+}
+
+TEST(IncrementalHull, GrowsBeyondTheWeakestFacetAndStaysClosed) {
+  std::mt19937 rng(5);
+  const auto pts = spherePoints(rng, 10);
+  IncrementalHull6 hull;
+  ASSERT_TRUE(hull.build(pts));
+  std::vector<Vec6> all = pts;
+  std::normal_distribution<double> g;
+  for (int step = 0; step < 60; ++step) {
+    // Weakest facet: smallest offset; add a point on the unit sphere in its normal direction
+    // (the support point of the ball), as the evaluator does.
+    int best = -1;
+    for (int f = 0; f < hull.numFacetSlots(); ++f)
+      if (hull.facet(f).alive && (best < 0 || hull.facet(f).offset < hull.facet(best).offset)) best = f;
+    ASSERT_GE(best, 0);
+    const Vec6 p = hull.facet(best).normal;
+    const auto st = hull.add(p, best);
+    ASSERT_NE(st, IncrementalHull6::AddStatus::Failed) << step;
+    if (st == IncrementalHull6::AddStatus::Added) all.push_back(p);
+    ASSERT_TRUE(hull.checkComplex()) << step;
+  }
+  EXPECT_LT(hull.maxOutsideDistance(), 1e-12);
+  double lower = 0.0;
+  ASSERT_TRUE(hull.certifiedLower(kBall, &lower, nullptr));
+  bool ok = false;
+  EXPECT_NEAR(lower, detail::hullEpsilon(all, &ok), 1e-10);
+  EXPECT_TRUE(ok);
+  EXPECT_GT(lower, 0.5);   // 70 points on the unit sphere, refined where the hull is thinnest
+  EXPECT_LT(lower, 1.0);
+  // A point inside is refused; the hull is unchanged and still valid.
+  const int facets = hull.numFacets();
+  EXPECT_EQ(hull.add(Vec6::Zero(), hull.newFacets().front()), IncrementalHull6::AddStatus::NotBeyond);
+  EXPECT_EQ(hull.numFacets(), facets);
+  EXPECT_TRUE(hull.valid());
+}
+
+TEST(IncrementalHull, FlatOrTinySetsAreRefused) {
+  std::mt19937 rng(8);
+  auto pts = spherePoints(rng, 20);
+  for (Vec6& p : pts) p[5] = 0.0;  // all in a hyperplane
+  IncrementalHull6 hull;
+  EXPECT_FALSE(hull.build(pts));
+  EXPECT_FALSE(hull.valid());
+  EXPECT_FALSE(hull.build(spherePoints(rng, 6)));
+  // A duplicate-heavy but full-dimensional set still builds and certifies.
+  auto dup = spherePoints(rng, 12);
+  const auto copy = dup;
+  dup.insert(dup.end(), copy.begin(), copy.end());
+  for (int i = 0; i < 5; ++i) dup.push_back(copy[i] + Vec6::Constant(1e-15));
+  ASSERT_TRUE(hull.build(dup));
+  EXPECT_TRUE(hull.checkComplex());
+  double lower = 0.0;
+  EXPECT_TRUE(hull.certifiedLower(kBall, &lower, nullptr));
+  bool ok = false;
+  EXPECT_NEAR(lower, detail::hullEpsilon(copy, &ok), 1e-10);
+}
+
+void expectBracket(const Grasp& g, Measure m, const QualityResult& r, int edges) {
+  LinearizedOptions in;
+  in.edges = edges;
+  LinearizedOptions out = in;
+  out.circumscribed = true;
+  const LinearizedResult inner = linearizedQuality(g, m, in);
+  const LinearizedResult outer = linearizedQuality(g, m, out);
+  EXPECT_LE(inner.value, r.upper * (1 + 1e-9) + 1e-12);
+  if (outer.hull_ok) {
+    EXPECT_LE(r.lower, outer.value * (1 + 1e-9) + 1e-12);
+  }
+}
+
+TEST(IncrementalHull, EvaluatorAgreesWithQhullPathAndDenseBracket) {
+  std::mt19937 rng(2024);
+  int fc = 0, incremental = 0;
+  for (int s = 0; s < 10; ++s) {
+    const Grasp g = testing::randomSphereGrasp(rng, 3 + s % 4, 0.3 + 0.1 * (s % 4));
+    QualityOptions a, b;
+    a.tolerance = b.tolerance = 1e-3;
+    b.hull = QualityHull::Qhull;
+    const QualityResult ra = evaluateQuality(g, Measure::Q1, a);
+    const QualityResult rb = evaluateQuality(g, Measure::Q1, b);
+    EXPECT_EQ(rb.hull_used, QualityHull::Qhull);
+    incremental += ra.hull_used == QualityHull::Incremental;
+    EXPECT_EQ(ra.force_closure, rb.force_closure) << ra.summary() << " / " << rb.summary();
+    // Both intervals contain the true value: they overlap.
+    EXPECT_LE(ra.lower, rb.upper * (1 + 1e-12) + 1e-15);
+    EXPECT_LE(rb.lower, ra.upper * (1 + 1e-12) + 1e-15);
+    if (ra.force_closure) {
+      ++fc;
+      EXPECT_LE(ra.upper - ra.lower, 1e-3 * ra.upper * (1 + 1e-9));
+    }
+    // Dense bracket: 32 edges. (256 edges would be the ideal reference, but Qhull needs 5-20 s per
+    // pair at 64 edges on 3-5 contacts and fails with precision errors at 128 and 256.)
+    if (s < 3) expectBracket(g, Measure::Q1, ra, 32);
+  }
+  EXPECT_GE(fc, 4);
+  EXPECT_GE(incremental, 8);  // the custom hull is the normal path, Qhull the rare fallback
+}
+
+TEST(IncrementalHull, Q2AndTaskWrenchOnBothHulls) {
+  std::mt19937 rng(77);
+  for (int s = 0; s < 3; ++s) {
+    const Grasp g = testing::randomSphereGrasp(rng, 3, 0.6);
+    QualityOptions a, b;
+    b.hull = QualityHull::Qhull;
+    const QualityResult ra = evaluateQuality(g, Measure::Q2, a);
+    const QualityResult rb = evaluateQuality(g, Measure::Q2, b);
+    EXPECT_LE(ra.lower, rb.upper * (1 + 1e-12) + 1e-15);
+    EXPECT_LE(rb.lower, ra.upper * (1 + 1e-12) + 1e-15);
+    expectBracket(g, Measure::Q2, ra, 5);
+  }
+}
+
+}  // namespace
+}  // namespace raygrasp
