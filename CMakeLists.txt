@@ -22,14 +22,28 @@ if(CCACHE_PROGRAM)
 endif()
 
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
-if(RAYGRASP_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+if(RAYGRASP_SANITIZE OR RAYGRASP_FUZZ)
+  # ASan + UBSan; any UB finding aborts (fails the test / is a fuzz crash).
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)
+  # Eigen stops trusting malloc's 16-byte alignment under ASan and switches to its hand-made
+  # aligned allocator; the distribution's PCL/FCL are built with the plain one, so memory
+  # allocated inside them and freed in our code (pcl::PointCloud::points) would be corrupted.
+  # malloc is 16-byte aligned under ASan on x86-64 too: keep the ABI of the system libraries.
+  add_compile_definitions(EIGEN_MALLOC_ALREADY_ALIGNED=1)
+  find_program(RAYGRASP_LLD ld.lld)
+  if(RAYGRASP_LLD AND CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    add_link_options(-fuse-ld=lld)  # instrumented binaries are large: lld links them in seconds
+  endif()
 endif()
 if(RAYGRASP_FUZZ)
-  # Instrument the libraries for coverage; the fuzz targets add -fsanitize=fuzzer at link time.
-  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer)
-  add_link_options(-fsanitize=address,undefined)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "RAYGRASP_FUZZ needs clang (libFuzzer): configure with CC=clang CXX=clang++")
+  endif()
+  # Coverage instrumentation for the libraries; the fuzz targets add -fsanitize=fuzzer at link
+  # time. Tests and the raygrasp binary in the same tree link without libFuzzer (the sanitizer
+  # runtime provides the coverage callbacks), so one sanitized tree serves both.
+  add_compile_options(-fsanitize=fuzzer-no-link)
 endif()
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)

@@ -35,11 +35,13 @@ test: build
 # One sanitized tree ($(BUILD)-asan, clang) serves both: the whole test suite under
 # AddressSanitizer + UndefinedBehaviorSanitizer (+ LeakSanitizer), and the libFuzzer targets.
 # -O1 with line tables keeps the build and the run short enough for CI; benchmarks are skipped.
+# abort_on_error: a finding in a child raygrasp process kills it with SIGABRT, so a CLI test that
+# accepts exit 1 ("nothing found") cannot mistake a sanitizer report for a result.
 SAN_BUILD   := $(BUILD)-asan
 SAN_CFLAGS  := -O1 -gline-tables-only -DNDEBUG
-SAN_ENV     := ASAN_OPTIONS=detect_leaks=1:abort_on_error=0 \
+SAN_ENV     := ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 \
                LSAN_OPTIONS=suppressions=$(CURDIR)/scripts/sanitizers/lsan.supp \
-               UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1:suppressions=$(CURDIR)/scripts/sanitizers/ubsan.supp
+               UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1:abort_on_error=1:suppressions=$(CURDIR)/scripts/sanitizers/ubsan.supp
 CLANG_PACKAGES := clang libclang-rt-14-dev lld
 
 clang-deps: deps

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <random>
@@ -37,6 +38,10 @@ std::string writeGraspLines(const fs::path& path, int n, unsigned seed) {
 TEST(Resources, JsonLinesQualityRunHasFlatMemory) {
   const fs::path dir = fs::temp_directory_path() / ("rg_res_" + std::to_string(::getpid()));
   fs::create_directories(dir);
+  // Under AddressSanitizer freed blocks wait in a quarantine (256 MB) before reuse, which reads
+  // as growth; without it the child's RSS follows its live heap. No effect in other builds.
+  const char* asan = std::getenv("ASAN_OPTIONS");
+  ::setenv("ASAN_OPTIONS", (asan && *asan ? std::string(asan) + ":" : std::string()).append("quarantine_size_mb=0").c_str(), 1);
   const auto small = runCli({"quality", writeGraspLines(dir / "small.jsonl", 40, 1), "--measure", "q1"}, 300);
   const auto large = runCli({"quality", writeGraspLines(dir / "large.jsonl", 400, 2), "--measure", "q1"}, 600);
   fs::remove_all(dir);
