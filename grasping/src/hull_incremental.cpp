@@ -78,6 +78,32 @@ double solveOnes(double A[6][6], double x[6]) {
   return det;
 }
 
+// det(A) by elimination with partial pivoting (A overwritten).
+double determinant(double A[6][6]) {
+  double det = 1.0;
+  for (int col = 0; col < 6; ++col) {
+    int piv = col;
+    double best = std::abs(A[col][col]);
+    for (int r = col + 1; r < 6; ++r) {
+      const double a = std::abs(A[r][col]);
+      if (a > best) { best = a; piv = r; }
+    }
+    if (!(best > 0.0)) return 0.0;
+    if (piv != col) {
+      for (int k = col; k < 6; ++k) std::swap(A[piv][k], A[col][k]);
+      det = -det;
+    }
+    const double d = A[col][col];
+    det *= d;
+    const double inv = 1.0 / d;
+    for (int r = col + 1; r < 6; ++r) {
+      const double f = A[r][col] * inv;
+      for (int k = col + 1; k < 6; ++k) A[r][k] -= f * A[col][k];
+    }
+  }
+  return det;
+}
+
 // Sign (+1 / -1) of the orientation a facet induces on its ridge opposite `slot`:
 // (-1)^slot times the parity of the permutation that sorts the remaining five indices.
 int inducedSign(const std::array<int, 6>& v, int slot, std::array<int, 5>* sorted) {
@@ -338,17 +364,28 @@ IncrementalHull6::AddStatus IncrementalHull6::add(const Vec6& p, int f0) {
         }
       if (replaced != 1) ok = false;
       new_facets_.push_back(g);
+      // Ridges of G through p, keyed by their other four vertices. p is the newest, largest index.
+      // With r_j the rank of v[j] among the six, the orientation G induces on the ridge opposite
+      // slot j is parity(v) * (-1)^r_j (removing v[j] changes the inversion count by j + r_j mod 2,
+      // and the boundary sign is (-1)^j).
+      int rank[6] = {0, 0, 0, 0, 0, 0}, inversions = 0;
+      for (int i = 0; i < 6; ++i)
+        for (int j = i + 1; j < 6; ++j) {
+          if (v[i] < v[j]) ++rank[j];
+          else { ++rank[i]; ++inversions; }
+        }
+      std::array<int, 6> sorted;
+      for (int j = 0; j < 6; ++j) sorted[rank[j]] = v[j];  // sorted[5] == pid
+      const int parity = (inversions % 2 == 0) ? 1 : -1;
       for (int j = 0; j < 6; ++j) {
         if (j == k) continue;
         RidgeKey r;
         int n = 0;
-        for (int m = 0; m < 6; ++m)
-          if (m != j && m != k) r.key[n++] = v[m];
-        // Sorting network for four.
-        auto cs = [&r](int i, int j) { if (r.key[i] > r.key[j]) std::swap(r.key[i], r.key[j]); };
-        cs(0, 1); cs(2, 3); cs(0, 2); cs(1, 3); cs(1, 2);
+        for (int m = 0; m < 5; ++m)
+          if (m != rank[j]) r.key[n++] = sorted[m];
         r.facet = g;
         r.slot = j;
+        r.sign = (rank[j] % 2 == 0) ? parity : -parity;
         ridges_.push_back(r);
       }
     }
@@ -374,7 +411,7 @@ IncrementalHull6::AddStatus IncrementalHull6::add(const Vec6& p, int f0) {
       const int j = table_[at];
       if (ridges_[j].facet >= 0 && ridges_[j].key == r.key) {
         const RidgeKey& o = ridges_[j];
-        if (inducedSign(facets_[r.facet].v, r.slot, nullptr) == inducedSign(facets_[o.facet].v, o.slot, nullptr)) {
+        if (r.sign == o.sign) {  // the same induced orientation: not a consistently oriented cone
           valid_ = false;
           return AddStatus::Failed;
         }
@@ -400,9 +437,22 @@ IncrementalHull6::AddStatus IncrementalHull6::add(const Vec6& p, int f0) {
 }
 
 bool IncrementalHull6::certifyFacet(const Facet& f, Vec6* normal, double* d_lo) const {
-  double offset = 0.0, hadamard = 0.0;
-  const double det = exactPlane(f.v, normal, &offset, &hadamard);
-  if (!(det > kOrientationMargin * hadamard)) return false;
+  // Orientation: det[v_j - c] > 0 with a margin far above the elimination's rounding.
+  double A[6][6];
+  double h2 = 1.0;
+  const double* cp = c_.data();
+  for (int j = 0; j < 6; ++j) {
+    const double* pj = points_[f.v[j]].data();
+    double sq = 0.0;
+    for (int k = 0; k < 6; ++k) {
+      A[j][k] = pj[k] - cp[k];
+      sq += A[j][k] * A[j][k];
+    }
+    h2 *= sq;
+  }
+  if (!(determinant(A) > kOrientationMargin * std::sqrt(h2))) return false;
+  // The working normal (any vector would keep the bound valid; an accurate one keeps it tight).
+  *normal = f.normal;
   double d = std::numeric_limits<double>::infinity();
   double vmax = 0.0;
   for (int j = 0; j < 6; ++j) {
@@ -410,10 +460,10 @@ bool IncrementalHull6::certifyFacet(const Facet& f, Vec6* normal, double* d_lo) 
     d = std::min(d, normal->dot(v));
     vmax = std::max(vmax, v.norm());
   }
-  // A 6-term dot product with |n| = 1 is off by at most ~7e-16 |v|.
+  // A 6-term dot product with |n| ~ 1 is off by at most ~7e-16 |v|.
   *d_lo = d - 2e-15 * vmax;
   const double nc = normal->dot(c_) + 2e-15 * c_.norm();
-  return std::isfinite(*d_lo) && *d_lo > nc;
+  return std::isfinite(*d_lo) && *d_lo > nc && std::abs(normal->norm() - 1.0) < 1e-9;
 }
 
 bool IncrementalHull6::checkComplex() const {

@@ -74,8 +74,8 @@ class IncrementalHull6 {
   int allocFacet();
   void freeFacet(int i);
   double distance(int f, const Vec6& p) const { return facets_[f].normal.dot(p) - facets_[f].offset; }
-  /// Per-facet part of the certificate: a fresh normal by elimination, the orientation sign with
-  /// its margin, d_lo = min over the vertices of n . v (rounded down), c strictly beneath it.
+  /// Per-facet part of the certificate: the orientation sign by elimination with its margin,
+  /// d_lo = min over the vertices of n . v (rounded down), c strictly beneath it.
   bool certifyFacet(const Facet& f, Vec6* normal, double* d_lo) const;
 
   std::vector<Vec6> points_;
@@ -96,7 +96,7 @@ class IncrementalHull6 {
   std::vector<int> stack_, visible_list_;
   struct RidgeKey {
     std::array<int, 4> key;
-    int facet, slot;
+    int facet, slot, sign;
   };
   std::vector<RidgeKey> ridges_;
   std::vector<int> table_;  // open-addressing hash of ridges_ for the pairing

@@ -247,15 +247,14 @@ QualityResult refine(const ConeSet& c, Measure m, const std::function<double(con
   if (proven_zero) return finish_zero();
 
   if (full && opt.hull == QualityHull::Incremental) {
-    // A smaller start than Qhull's: the axis supports (and any extra dimensions) plus one ray per
-    // cone. Every point costs facets (~20 per point in 6-D) and the refinement places its
-    // points where they matter; with all four rays per cone the final hull has ~1.7x the facets
-    // for fewer iterations (measured on the bench_quality grasps). For the ball every facet has
-    // weight > 0, so 0 need not be a vertex; a task wrench space keeps it so that no facet ever
-    // passes beyond 0.
+    // A smaller start than Qhull's: only the exact support points in the 12 axis directions (and
+    // any extra dimensions). Every point costs facets (~20 per point in 6-D) while the refinement
+    // puts its points where they matter. Measured on the bench_quality grasps: with one boundary
+    // ray per cone added the final hull has ~10 % more facets, with all four rays ~1.7x, for 1-4
+    // fewer iterations. For the ball every facet has weight > 0, so 0 need not be a vertex; a task
+    // wrench space keeps it so that no facet ever passes beyond 0.
     std::vector<Vec6> start;
     if (!is_ball) start.push_back(pts[0]);
-    for (size_t i = 1; i < rays_end; i += 4) start.push_back(pts[i]);
     start.insert(start.end(), pts.begin() + static_cast<std::ptrdiff_t>(rays_end), pts.end());
     QualityResult r;
     if (refineIncremental(c, m, hT, start, opt, visit, &proven_zero, &upper, &r)) {
