@@ -1,6 +1,8 @@
 // Planner speed (paper §8): time per stage and total for 100 candidates on the bundled YCB
 // objects with dlr4, 1 vs 2 threads; ray casting rate; plan time against mesh size and n.
 // Counters: *_ms are per plan (stage times summed over threads), rays_per_s from the ray bench.
+// The YCB and contacts-only plans run 5 repetitions of one plan each: read the _median rows.
+// Baseline in the same run: BM_PlanYcbContactsOnly (no hand pose / collision).
 #include <benchmark/benchmark.h>
 
 #include <map>
@@ -84,7 +86,9 @@ BENCHMARK(BM_PlanYcb)
     ->ArgNames({"object", "threads"})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime()
-    ->Iterations(3);
+    ->Iterations(1)
+    ->Repetitions(5)
+    ->ReportAggregatesOnly(true);
 
 // Contacts only (no hand pose / collision): the planner's own stages.
 void BM_PlanYcbContactsOnly(benchmark::State& state) {
@@ -102,11 +106,13 @@ void BM_PlanYcbContactsOnly(benchmark::State& state) {
   report(state, acc.sum, acc.n);
 }
 BENCHMARK(BM_PlanYcbContactsOnly)
-    ->ArgsProduct({{0, 1}, {1, 2}})
+    ->ArgsProduct({{0, 1, 2, 3}, {1, 2}})
     ->ArgNames({"object", "threads"})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime()
-    ->Iterations(3);
+    ->Iterations(1)
+    ->Repetitions(5)
+    ->ReportAggregatesOnly(true);
 
 void BM_RayCast(benchmark::State& state) {
   const TriangleMesh& mesh = object("banana");

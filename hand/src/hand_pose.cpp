@@ -370,10 +370,14 @@ HandPose poseFromContacts(const HandModel& hand, const std::vector<FingertipTarg
   };
 
   const auto cands = approachCandidates(c_in, normals, options.approach_hint_W, kApproachRing);
-  // Preshapes: the fingers half open (25% of each range: typical of precision grasps) and at
-  // mid-range. Each initial guess is an (approach, preshape) pair.
-  // Two fingers (a gripper): one preshape; the jaw opening is solved exactly anyway.
+  // Preshapes: the fingers at 25% of each joint range (typical of precision grasps) and at
+  // mid-range; grippers at mid-range only (the jaw opening is solved exactly anyway). Each
+  // initial guess is an (approach, preshape) pair. In free space they alternate per approach.
+  // Against an object every approach is tried with the 25% preshape first: the mid-range one
+  // gave no first collision-free pose in the YCB runs (dlr4 / three_finger: 15 of 15 from the
+  // 25% one) and doubled the cost of every rejected candidate.
   const std::vector<double> fractions = F == 2 ? std::vector<double>{0.5} : std::vector<double>{0.25, 0.5};
+  const bool approach_major = standoff;
   std::vector<std::vector<Eigen::VectorXd>> preshapes(fractions.size());
   for (int i = 0; i < F; ++i) {
     const HandFinger& f = m.fingers[i];
@@ -385,7 +389,9 @@ HandPose poseFromContacts(const HandModel& hand, const std::vector<FingertipTarg
   double best_excess = 1e300;
   const int seeds = std::min<int>(options.max_seeds, np * static_cast<int>(cands.size()));
   for (int s = 0; s < seeds; ++s) {
-    const auto& pre = preshapes[s % np];
+    const int nc = static_cast<int>(cands.size());
+    const int pi = approach_major ? s / nc : s % np, ci = approach_major ? s % nc : s / np;
+    const auto& pre = preshapes[pi];
     // The assignment whose heuristic placement fits best (identity unless searching).
     std::vector<int> p(F);
     for (int i = 0; i < F; ++i) p[i] = i;
@@ -397,7 +403,7 @@ HandPose poseFromContacts(const HandModel& hand, const std::vector<FingertipTarg
         nt[i] = n_in[p[i]];
       }
       double fit = 0.0;
-      const Eigen::Isometry3d X = heuristicPalm(m, t, nt, cands[s / np], pre, &fit);
+      const Eigen::Isometry3d X = heuristicPalm(m, t, nt, cands[ci], pre, &fit);
       if (fit < best_fit - 1e-15) {
         best_fit = fit;
         perm = p;

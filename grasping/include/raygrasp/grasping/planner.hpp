@@ -63,7 +63,7 @@ struct PlannerOptions {
   HandPoseOptions hand_pose = [] {
     HandPoseOptions o;
     o.tolerance_m = 1e-3;
-    o.max_seeds = 16;
+    o.max_seeds = 12;
     o.normal_weight_m = 0.03;
     return o;
   }();
