@@ -8,7 +8,7 @@
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
-#include <chrono>
+#include <ctime>
 #include <cmath>
 #include <random>
 #include <vector>
@@ -37,6 +37,14 @@ std::vector<Grasp> graspSet(int n) {
     out.push_back(grasp);
   }
   return out;
+}
+
+// Per-grasp times are this thread's CPU time (CLOCK_THREAD_CPUTIME_ID): on a shared machine wall
+// time per grasp also counts the time the thread was descheduled.
+double threadMicros() {
+  timespec ts;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return ts.tv_sec * 1e6 + ts.tv_nsec * 1e-3;
 }
 
 double median(std::vector<double> v) {
@@ -69,9 +77,9 @@ void BM_Certified(benchmark::State& state, Measure m, QualityHull hull) {
     us.clear();
     fallback = 0;
     for (const Grasp& g : set) {
-      const auto t0 = std::chrono::steady_clock::now();
+      const double t0 = threadMicros();
       const QualityResult r = evaluateQuality(g, m, o);
-      us.push_back(std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count());
+      us.push_back(threadMicros() - t0);
       if (r.force_closure) gap = std::max(gap, (r.upper - r.lower) / r.upper);
       fallback += hull == QualityHull::Incremental && r.hull_used == QualityHull::Qhull;
       benchmark::DoNotOptimize(r.value);
@@ -94,9 +102,9 @@ void BM_Linearized(benchmark::State& state, int edges) {
     us.clear();
     err.clear();
     for (size_t i = 0; i < set.size(); ++i) {
-      const auto t0 = std::chrono::steady_clock::now();
+      const double t0 = threadMicros();
       const LinearizedResult r = linearizedQuality(set[i], Measure::Q1, lo);
-      us.push_back(std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count());
+      us.push_back(threadMicros() - t0);
       if (exact[i].force_closure) err.push_back(std::abs(r.value - exact[i].value) / exact[i].value);
     }
   }
