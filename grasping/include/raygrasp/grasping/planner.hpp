@@ -71,7 +71,10 @@ struct PlannerOptions {
   SupportSpec support;
   /// Contacts closer than this to the support plane are rejected; < 0: the hand's pad radius.
   double support_clearance_m = -1.0;
-  bool check_collision = true;   ///< pose the hand (reach) and check it against object/support
+  /// Pose the hand (reach) and check it against object/support/occupancy. The pose search keeps
+  /// the palm out of the object (CollisionWorld::objectSamples_W) and returns the first
+  /// reachable collision-free seed: no hand part but the pads touches the object's triangles.
+  bool check_collision = true;
 
   /// Robust contact placement (§7). r and h < 0: the hand's pad radius.
   bool robust_placement = true;
@@ -120,7 +123,8 @@ struct PlannedGrasp {
 /// What happened to each candidate; every candidate ends in exactly one bucket.
 enum class CandidateOutcome {
   GenerationFailed,  ///< a ray missed / no exit point (degenerate or open surface)
-  Spread,            ///< finger spread out of the hand's range
+  Spread,            ///< contacts farther apart than the hand's maxSpread_m, or pad centres
+                     ///< p + r n closer than its minSpread_m (pads cannot overlap)
   Support,           ///< a contact too close to the supporting surface
   Reach,             ///< no hand pose reaches the contacts
   Collision,         ///< the posed hand collides with object, support or occupied space
