@@ -1,6 +1,7 @@
 // raygrasp quality: certified Q1/Q2 (and task-wrench / gravity) quality of grasp files.
 #include <unistd.h>
 
+#include <cctype>
 #include <cstdio>
 #include <iostream>
 #include <optional>
@@ -24,6 +25,7 @@ struct QualityArgs {
   double mass_kg = 0.0;
   std::string gravity = "0,0,-9.81";
   double disturbance = 0.0;
+  std::string hull = "incremental";
 };
 
 Eigen::Vector3d parseVec3(const std::string& text, const std::string& what) {
@@ -42,6 +44,9 @@ int runQuality(const QualityArgs& a, bool have_mass, bool have_gravity) {
   QualityOptions opt;
   opt.tolerance = a.tolerance;
   opt.max_iterations = a.max_iterations;
+  std::string hull = a.hull;
+  for (char& ch : hull) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+  opt.hull = hull == "qhull" ? QualityHull::Qhull : QualityHull::Incremental;
   opt.validate();
   std::vector<Measure> measures;
   if (a.measure == "both") measures = {Measure::Q1, Measure::Q2};
@@ -92,6 +97,11 @@ void addQualityCommand(CLI::App& app, Action& action) {
       ->capture_default_str();
   sub->add_option("--tolerance", args->tolerance, "stop when (upper - lower) / upper <= REL")->capture_default_str();
   sub->add_option("--max-iterations", args->max_iterations, "refinement steps per evaluation")->capture_default_str();
+  sub->add_option("--hull", args->hull,
+                  "6-D hull of the refinement: incremental (the evaluator's own, falls back to Qhull when it "
+                  "cannot certify) or qhull (Qhull only, the cross-check)")
+      ->check(CLI::IsMember({"incremental", "qhull"}, CLI::ignore_case))
+      ->capture_default_str();
   sub->add_option("--tws", args->tws_file,
                   "task wrench space JSON: {\"vertices\": [[6]...]} / {\"ellipsoid\": 6x6} / {\"ball_radius\": r}; "
                   "adds the largest s with s*TWS inside the GWS");

@@ -74,6 +74,22 @@ TEST(QualityCli, JsonLinesGiveOneResultPerLineAndExit1WhenNoneIsForceClosure) {
   EXPECT_EQ(lines(r2.out), 2);
 }
 
+TEST(QualityCli, BothHullsGiveOverlappingIntervalsContainingTheHandDerivedValue) {
+  // Pure torque along a cube diagonal binds: Q1 = mu sqrt(2/3) (see quality_test).
+  const double exact = 0.5 * std::sqrt(2.0 / 3.0);
+  const std::string f = write("cube_hull.json", kCube);
+  for (const char* hull : {"incremental", "qhull", "QHULL"}) {
+    const CliRun r = run("quality " + f + " --measure q1 --hull " + hull);
+    ASSERT_EQ(r.code, 0) << hull << ": " << r.err;
+    const auto j = nlohmann::json::parse(r.out);
+    EXPECT_LE(j["q1"]["lower"].get<double>(), exact * (1 + 1e-12)) << hull;
+    EXPECT_GE(j["q1"]["upper"].get<double>(), exact * (1 - 1e-12)) << hull;
+  }
+  const CliRun bad = run("quality " + f + " --hull cgal");
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_EQ(lines(bad.err), 1) << bad.err;
+}
+
 void expectBadInput(const std::string& args, const std::string& needle) {
   const CliRun r = run(args);
   EXPECT_EQ(r.code, 2) << args << "\n" << r.out;
