@@ -14,6 +14,7 @@
 #include <pcl/surface/organized_fast_mesh.h>
 
 #include <cmath>
+#include <map>
 #include <unordered_map>
 
 #include "raygrasp/geometry/error.hpp"
@@ -30,6 +31,7 @@ void PartialMeshOptions::validate() const {
   need(greedy_search_radius_m > 0, "greedy_search_radius_m must be > 0");
   need(greedy_mu > 0, "greedy_mu must be > 0");
   need(greedy_max_neighbours >= 3, "greedy_max_neighbours must be >= 3");
+  need(smoothing_iterations >= 0 && smoothing_iterations <= 100, "smoothing_iterations in [0, 100]");
 }
 
 namespace {
@@ -69,7 +71,52 @@ TriangleMesh compactAndOrient(const std::vector<Eigen::Vector3f>& points, const 
 
 }  // namespace
 
+namespace {
+TriangleMesh buildRawPartialMesh(const PointCloud& cloud, const PartialMeshOptions& opt);
+
+// Taubin's lambda|mu smoothing (SIGGRAPH 1995): a shrinking umbrella step then an inflating one,
+// a low-pass filter on the vertex positions that removes sensor noise without shrinking the
+// surface. Boundary vertices move along their boundary neighbours only, so the silhouette stays.
+void taubinSmooth(TriangleMesh* mesh, int iterations) {
+  if (iterations <= 0 || mesh->triangles.empty()) return;
+  const std::size_t n = mesh->vertices.size();
+  std::map<std::pair<int, int>, int> edge_use;
+  for (const auto& t : mesh->triangles)
+    for (int k = 0; k < 3; ++k) ++edge_use[{std::min(t[k], t[(k + 1) % 3]), std::max(t[k], t[(k + 1) % 3])}];
+  std::vector<std::vector<int>> all(n), boundary(n);
+  for (const auto& [e, uses] : edge_use) {
+    all[e.first].push_back(e.second);
+    all[e.second].push_back(e.first);
+    if (uses == 1) {
+      boundary[e.first].push_back(e.second);
+      boundary[e.second].push_back(e.first);
+    }
+  }
+  std::vector<Eigen::Vector3d> next(n);
+  for (int it = 0; it < iterations; ++it)
+    for (const double f : {0.5, -0.53}) {
+      for (std::size_t i = 0; i < n; ++i) {
+        const std::vector<int>& nb = boundary[i].empty() ? all[i] : boundary[i];
+        next[i] = mesh->vertices[i];
+        if (nb.empty()) continue;
+        Eigen::Vector3d c = Eigen::Vector3d::Zero();
+        for (int j : nb) c += mesh->vertices[j];
+        next[i] += f * (c / static_cast<double>(nb.size()) - mesh->vertices[i]);
+      }
+      mesh->vertices.swap(next);
+    }
+}
+
+}  // namespace
+
 TriangleMesh buildPartialMesh(const PointCloud& cloud, const PartialMeshOptions& opt) {
+  TriangleMesh mesh = buildRawPartialMesh(cloud, opt);
+  taubinSmooth(&mesh, opt.smoothing_iterations);
+  return mesh;
+}
+
+namespace {
+TriangleMesh buildRawPartialMesh(const PointCloud& cloud, const PartialMeshOptions& opt) {
   opt.validate();
   pcl::console::setVerbosityLevel(pcl::console::L_ALWAYS);
   const Eigen::Vector3d sensor = cloud.sensor_origin;
@@ -155,5 +202,7 @@ TriangleMesh buildPartialMesh(const PointCloud& cloud, const PartialMeshOptions&
   gp3.reconstruct(polys);
   return compactAndOrient(pts, polys, sensor, 0.0);
 }
+
+}  // namespace
 
 }  // namespace raygrasp

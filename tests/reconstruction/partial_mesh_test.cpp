@@ -37,7 +37,9 @@ TEST(PartialMesh, SyntheticBoxScanGivesTheVisibleFacesFacingTheSensor) {
   const SyntheticScan s = renderSyntheticScan(makeBoxMesh(half), view, opt);
   const SceneSegmentation seg = segmentScene(s.cloud);
   ASSERT_EQ(seg.objects.size(), 1u);
-  const TriangleMesh m = buildPartialMesh(seg.objects[0].cloud);
+  PartialMeshOptions raw;
+  raw.smoothing_iterations = 0;  // exact depths: the vertices are the measured points
+  const TriangleMesh m = buildPartialMesh(seg.objects[0].cloud, raw);
   ASSERT_GT(m.triangles.size(), 1000u);
   const Eigen::Isometry3d X_OS = s.X_SO.inverse();
   for (const auto& v : m.vertices) {
@@ -97,7 +99,9 @@ TEST(PartialMesh, UnorganizedCapUsesGreedyProjection) {
     c.points.push_back((centre + R * d).cast<float>());
   }
   c.width = static_cast<int>(c.points.size());
-  const TriangleMesh m = buildPartialMesh(c);
+  PartialMeshOptions raw;
+  raw.smoothing_iterations = 0;
+  const TriangleMesh m = buildPartialMesh(c, raw);
   ASSERT_GT(m.triangles.size(), 2000u);
   for (const auto& v : m.vertices) ASSERT_NEAR((v - centre).norm(), R, 1e-5);
   int facing = 0;
@@ -109,4 +113,44 @@ TEST(PartialMesh, UnorganizedCapUsesGreedyProjection) {
   const double cap = 2 * M_PI * R * R * (1 - std::cos(M_PI / 3));
   EXPECT_GT(area(m), 0.7 * cap);  // ragged random boundary and a few holes
   EXPECT_LT(area(m), 1.01 * cap);
+}
+
+// Taubin smoothing takes sensor noise off a synthetic box scan: the vertices come closer to the
+// true faces (analytic distance), and the silhouette does not shrink.
+TEST(PartialMesh, SmoothingBringsNoisyVerticesToTheTrueSurface) {
+  const Eigen::Vector3d half(0.04, 0.03, 0.06);
+  SyntheticView view;
+  view.azimuth_rad = 0.4;
+  view.elevation_rad = 0.6;
+  view.distance_m = 0.7;
+  SyntheticScanOptions opt;
+  opt.table = true;
+  opt.noise_sigma_m = 0.004;
+  opt.seed = 5;
+  const SyntheticScan s = renderSyntheticScan(makeBoxMesh(half), view, opt);
+  const SceneSegmentation seg = segmentScene(s.cloud);
+  ASSERT_EQ(seg.objects.size(), 1u);
+  const Eigen::Isometry3d X_OS = s.X_SO.inverse();
+  auto stats = [&](int iterations, double* rms, double* extent) {
+    PartialMeshOptions o;
+    o.smoothing_iterations = iterations;
+    const TriangleMesh m = buildPartialMesh(seg.objects[0].cloud, o);
+    ASSERT_GT(m.triangles.size(), 1000u);
+    double sum = 0;
+    Eigen::AlignedBox3d box;
+    for (const auto& v : m.vertices) {
+      const Eigen::Vector3d q = X_OS * v;
+      const double d = (q.cwiseAbs() - half).maxCoeff();  // distance to the nearest face (off the edges)
+      sum += d * d;
+      box.extend(q);
+    }
+    *rms = std::sqrt(sum / m.vertices.size());
+    *extent = box.sizes().head<2>().norm();
+  };
+  double rms_raw, rms_smooth, extent_raw, extent_smooth;
+  stats(0, &rms_raw, &extent_raw);
+  stats(5, &rms_smooth, &extent_smooth);
+  EXPECT_GT(rms_raw, 4e-4);
+  EXPECT_LT(rms_smooth, 0.7 * rms_raw) << rms_raw;
+  EXPECT_GT(extent_smooth, 0.97 * extent_raw);
 }

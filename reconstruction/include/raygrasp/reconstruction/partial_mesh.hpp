@@ -20,6 +20,9 @@ struct PartialMeshOptions {
   double greedy_search_radius_m = 0.025;
   double greedy_mu = 2.5;
   int greedy_max_neighbours = 100;
+  /// Taubin lambda|mu smoothing passes over the vertices (sensor noise off the normals the
+  /// planner uses; the surface does not shrink). 0: the raw measured points.
+  int smoothing_iterations = 5;
   void validate() const;  ///< InputError naming the invalid field
 };
 
