@@ -20,9 +20,12 @@ fs::path tempDir(const std::string& tag) {
 }
 }  // namespace
 
-// DISABLED until the hand pose solver finds collision-free dlr4 poses on scanned objects
-// (issue 5 stays open): today every candidate on this scene is rejected at reach/collision,
-// so the flow exits 1. Run with --gtest_also_run_disabled_tests to see the current state.
+// DISABLED: the flow segments, meshes, completes the mug and builds its planning occupancy, but
+// no candidate survives yet (default parallel jaw, 400 candidates: reach 288 - pad normals more
+// than 30 deg off the contact normals, the pairs on this noisy stereo surface are rarely
+// antipodal -, collision 33, all of them the posed palm or a finger inside the mug model; dlr4:
+// generation 164, spread 114, support 73, reach 36, collision 13). Issue 5 stays open; run with
+// --gtest_also_run_disabled_tests to see the current state.
 TEST(ScanCli, DISABLED_RealMugScanGivesTheMugWithAGrasp) {
   const fs::path out = tempDir("mug");
   const auto r = runCli({"scan", std::string(RAYGRASP_DATA_DIR) + "/scans/table_scene_mug_stereo_textured.pcd",

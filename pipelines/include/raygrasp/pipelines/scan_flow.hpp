@@ -17,7 +17,9 @@ namespace raygrasp {
 
 struct ScanFlowOptions {
   std::string intrinsics_path;       ///< required for depth PNGs: fx fy cx cy (YAML or JSON)
-  std::string hand = "dlr4";         ///< built-in hand name or hand YAML file
+  /// Built-in hand name or hand YAML file. The parallel jaw by default: the gripper a table-top
+  /// robot carries (and the one point-cloud grasp detectors such as GPD plan for).
+  std::string hand = "parallel_jaw";
   int candidates = 100;              ///< grasp candidates per object
   /// When an object gets no grasp from `candidates`, plan again with 4x as many (the first
   /// candidates are the same: the planner's streams are per candidate index) up to this many;
