@@ -7,9 +7,13 @@
 // step to find the weakest facet. Here facets stay simplicial (no merging; a numerical doubt is
 // reported instead), the visible set is found from the known facet, and the caller keeps a heap
 // of facets. Measured in one bench_quality run (1,000 seeded 4-contact grasps, gap <= 1e-3,
-// medians): see BENCH_NUMBERS below. Qhull stays the fallback and the tests' cross-check.
-//
-// BENCH_NUMBERS
+// per-grasp thread CPU time, median of 5 repetitions, 2-core machine under load):
+//   certified Q1: this hull 294 us (p90 674 us, 11 of 1,000 grasps handed to Qhull),
+//                 Qhull only 3,391 us (and Qhull stops early on precision: max gap 0.19);
+//   certified Q2: this hull 1,522 us (17 handed to Qhull).
+// The remaining cost is inherent to 6-D hulls: ~500 facets alive at the end (~900 created) for
+// ~25 points; per created facet ~400 instructions, per certified facet ~700 (callgrind).
+// Qhull stays the fallback and the tests' cross-check.
 //
 // The certificate (certifiedLower). Let V be the inserted points (all in the exact GWS), c the
 // reference point (centroid of the first simplex, so inside conv V), and the alive facets F with
