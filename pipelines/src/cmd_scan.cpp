@@ -45,6 +45,9 @@ void addScanCommand(CLI::App& app, Action& action) {
   sub->add_option("--resolution", opt->occupancy_resolution_m, "occupancy cell size near the objects (m)")
       ->capture_default_str();
   sub->add_flag("!--no-completion", opt->completion, "plan on the partial mesh alone (no symmetry completion)");
+  sub->add_flag("--convex", opt->convex_model,
+                "plan on the convex hull of the seen (and mirrored) points: a closed model without the slivers of a "
+                "noisy surface; hull faces over unseen space are flagged completed");
   sub->add_flag("!--no-picture", opt->write_picture, "do not write DIR/scene.png");
   sub->add_option("--max-range", opt->segmentation.max_range_m, "workspace: farthest point from the sensor (m)")
       ->capture_default_str();

@@ -191,6 +191,7 @@ ScanFlowResult runScanFlow(const std::string& scan_path, const ScanFlowOptions& 
       completion.completed_triangles.assign(partial.triangles.size(), 0);
       completion.reason = "completion disabled";
     }
+    if (options.convex_model) completion = convexModel(completion, partial.vertices.size(), 0.015);
     t = Clock::now();
     completion_s += seconds(t0, t);
     nlohmann::json cj;

@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "pipelines/cli_runner.hpp"
+#include "raygrasp/geometry/mesh.hpp"
 
 using namespace raygrasp::test;
 namespace fs = std::filesystem;
@@ -72,6 +73,24 @@ TEST(ScanCli, SynthThenScan) {
   const auto sum = nlohmann::json::parse(slurp((d / "out" / "summary.json").string()));
   ASSERT_EQ(sum["objects"].size(), 1u);
   EXPECT_TRUE(sum["objects"][0]["completion"]["completed"].get<bool>());
+  fs::remove_all(d);
+}
+
+TEST(ScanCli, ConvexModelIsClosedAndGraspsTheSyntheticCan) {
+  const fs::path d = tempDir("convex");
+  const std::string pcd = (d / "can.pcd").string();
+  ASSERT_EQ(runCli({"synth", std::string(RAYGRASP_DATA_DIR) + "/objects/tomato_soup_can.obj", "--view", "30,35,0.6",
+                    "--table", "--out", pcd})
+                .exit_code,
+            0);
+  const auto r = runCli({"scan", pcd, "--convex", "--no-picture", "--out", (d / "out").string()}, 300);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const raygrasp::TriangleMesh model = raygrasp::loadMesh((d / "out" / "objects" / "0" / "completed.ply").string());
+  EXPECT_TRUE(raygrasp::computeMassProperties(model).closed);
+  const auto sum = nlohmann::json::parse(slurp((d / "out" / "summary.json").string()));
+  ASSERT_EQ(sum["objects"].size(), 1u);
+  ASSERT_FALSE(sum["objects"][0]["grasps"].empty());
+  for (const auto& g : sum["objects"][0]["grasps"]) EXPECT_EQ(g["completed"].size(), g["contacts"].size());
   fs::remove_all(d);
 }
 

@@ -5,7 +5,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <random>
 
 #include "raygrasp/geometry/error.hpp"
 #include "raygrasp/geometry/primitives.hpp"
@@ -115,4 +117,46 @@ TEST(Completion, BadOptionsAreRefused) {
   o = CompletionOptions{};
   o.max_violation = 2;
   EXPECT_THROW(o.validate(), InputError);
+}
+
+// The convex planning model: a cube's corners plus points inside and on its faces give the closed,
+// outward cube (volume, area, closedness from the independent mass-property code).
+TEST(ConvexModel, HullOfACubeWithInnerPointsIsTheClosedOutwardCube) {
+  std::vector<Eigen::Vector3d> pts;
+  for (int i = 0; i < 8; ++i) pts.emplace_back(0.1 * (i & 1), 0.1 * ((i >> 1) & 1), 0.1 * ((i >> 2) & 1));
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> u(0.0, 0.1);
+  for (int i = 0; i < 200; ++i) pts.emplace_back(u(rng), u(rng), u(rng));
+  for (int i = 0; i < 50; ++i) pts.emplace_back(u(rng), u(rng), 0.1);  // on the top face
+  std::vector<int> src;
+  const TriangleMesh hull = convexHullMesh(pts, &src);
+  const MeshProperties p = computeMassProperties(hull);
+  EXPECT_TRUE(p.closed);
+  EXPECT_NEAR(p.volume_m3, 1e-3, 1e-9);  // positive: outward winding
+  EXPECT_NEAR(p.area_m2, 0.06, 1e-9);
+  ASSERT_EQ(src.size(), hull.vertices.size());
+  for (std::size_t v = 0; v < hull.vertices.size(); ++v) EXPECT_EQ((hull.vertices[v] - pts[src[v]]).norm(), 0.0);
+}
+
+TEST(ConvexModel, FlagsHullFacesOverUnseenSpaceAsCompleted) {
+  // "Seen": the bottom face's corners; "mirrored": the top corners. Only the bottom (two
+  // triangles, all vertices seen, edges 10 cm <= 20 cm) counts as seen.
+  CompletionResult c;
+  for (int i = 0; i < 8; ++i) c.mesh.vertices.emplace_back(0.1 * (i & 1), 0.1 * ((i >> 1) & 1), 0.1 * ((i >> 2) & 1));
+  const CompletionResult m = convexModel(c, 4, 0.2);
+  ASSERT_EQ(m.completed_triangles.size(), m.mesh.triangles.size());
+  int seen = 0;
+  for (std::size_t t = 0; t < m.mesh.triangles.size(); ++t)
+    if (!m.completed_triangles[t]) {
+      ++seen;
+      for (int j = 0; j < 3; ++j) EXPECT_EQ(m.mesh.vertices[m.mesh.triangles[t][j]].z(), 0.0);
+    }
+  EXPECT_EQ(seen, 2);
+  const CompletionResult short_edges = convexModel(c, 4, 0.05);  // every edge 10 cm > 5 cm: nothing seen
+  EXPECT_EQ(std::count(short_edges.completed_triangles.begin(), short_edges.completed_triangles.end(), 0), 0);
+}
+
+TEST(ConvexModel, RefusesFlatOrTooFewPoints) {
+  EXPECT_THROW(convexHullMesh({{0, 0, 0}, {1, 0, 0}, {0, 1, 0}}), InputError);
+  EXPECT_THROW(convexHullMesh({{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {1, 1, 0}, {0.5, 0.5, 0}}), InputError);
 }

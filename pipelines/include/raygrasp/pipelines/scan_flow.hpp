@@ -32,6 +32,10 @@ struct ScanFlowOptions {
   int max_grasps_per_object = 10;    ///< best grasps kept per object in the outputs
   double occupancy_resolution_m = 0.005;  ///< OctoMap cell size near the objects
   bool completion = true;            ///< mirror-symmetry completion of the unseen back
+  /// Plan on the convex hull of the seen and mirrored points instead of the stitched mesh: closed
+  /// and free of the slivers a noisy stereo surface leaves (hull triangles that bridge unseen
+  /// space are flagged completed).
+  bool convex_model = false;
   bool write_meshes = true;          ///< objects/<id>/partial.ply and completed.ply
   bool write_picture = true;         ///< DIR/scene.png when the picture module is available
   bool progress = false;             ///< progress lines on stderr (callers pass isatty(2))

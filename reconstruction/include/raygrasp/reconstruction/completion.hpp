@@ -69,4 +69,15 @@ CompletionResult completeBySymmetry(const TriangleMesh& partial, const std::vect
                                     const SupportPlane& table, const Eigen::Vector3d& sensor_origin,
                                     const CompletionEvidence& evidence, const CompletionOptions& options = {});
 
+/// The convex hull of `points` as a closed, outward-oriented triangle mesh (Qhull). Optionally the
+/// index in `points` of each mesh vertex. InputError when there are fewer than 4 points, a
+/// non-finite one, or they are flat.
+TriangleMesh convexHullMesh(const std::vector<Eigen::Vector3d>& points, std::vector<int>* point_of_vertex = nullptr);
+
+/// A closed convex planning model from a completion: the hull of its vertices (the first
+/// `num_seen_vertices` are the seen ones). A hull triangle counts as seen only when its three
+/// vertices are seen points and its edges are at most `max_seen_edge_m` (a longer edge bridges
+/// something the sensor did not see: an opening, a handle's gap, the mirrored back).
+CompletionResult convexModel(const CompletionResult& completion, std::size_t num_seen_vertices, double max_seen_edge_m);
+
 }  // namespace raygrasp
