@@ -10,7 +10,8 @@
 // per-grasp thread CPU time, median of 5 repetitions, 2-core machine under load):
 //   certified Q1: this hull 294 us (p90 674 us, 11 of 1,000 grasps handed to Qhull),
 //                 Qhull only 3,391 us (and Qhull stops early on precision: max gap 0.19);
-//   certified Q2: this hull 1,522 us (17 handed to Qhull).
+//   certified Q2: this hull 1,522 us (17 handed to Qhull), Qhull only 6,590 us (3 repetitions);
+//   for scale, Qhull on linearised cones (Q1): 4 / 8 / 16 edges 463 / 3,368 / 25,206 us.
 // The remaining cost is inherent to 6-D hulls: ~500 facets alive at the end (~900 created) for
 // ~25 points; per created facet ~400 instructions, per certified facet ~700 (callgrind).
 // Qhull stays the fallback and the tests' cross-check.
