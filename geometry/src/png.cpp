@@ -53,6 +53,7 @@ struct Decoder {
   ReadState st;
   png_structp png = nullptr;
   png_infop info = nullptr;
+  std::vector<png_byte> pixels;
   std::vector<png_bytep> rows;
   PngImage img;
   ~Decoder() {
@@ -78,9 +79,9 @@ bool decodeInto(Decoder& d) {
   d.img.channels = png_get_channels(d.png, d.info);
   d.img.bit_depth = png_get_bit_depth(d.png, d.info);
   const std::size_t rowbytes = png_get_rowbytes(d.png, d.info);
-  std::vector<png_byte> pixels(rowbytes * static_cast<std::size_t>(d.img.height));
+  d.pixels.assign(rowbytes * static_cast<std::size_t>(d.img.height), 0);  // a member: libpng may longjmp past here
   d.rows.resize(static_cast<std::size_t>(d.img.height));
-  for (int y = 0; y < d.img.height; ++y) d.rows[y] = pixels.data() + rowbytes * y;
+  for (int y = 0; y < d.img.height; ++y) d.rows[y] = d.pixels.data() + rowbytes * y;
   png_read_image(d.png, d.rows.data());
   png_read_end(d.png, nullptr);
   const std::size_t n = static_cast<std::size_t>(d.img.width) * d.img.height * d.img.channels;
