@@ -299,9 +299,10 @@ void CollisionWorld::setObject(const TriangleMesh& mesh_W) {
   std::unordered_set<std::uint64_t> taken;
   auto add = [&](const Eigen::Vector3d& p) {
     const Eigen::Vector3d g = ((p - box.min()) / s).array().floor();
-    const std::uint64_t key = (static_cast<std::uint64_t>(g.x()) & 0x1FFFFF) |
-                              ((static_cast<std::uint64_t>(g.y()) & 0x1FFFFF) << 21) |
-                              ((static_cast<std::uint64_t>(g.z()) & 0x1FFFFF) << 42);
+    // Through int64: a point on a triangle can round to just below box.min() (cell -1), and a
+    // negative double cast straight to an unsigned type is undefined behaviour.
+    auto cell = [](double c) { return static_cast<std::uint64_t>(static_cast<std::int64_t>(c)) & 0x1FFFFF; };
+    const std::uint64_t key = cell(g.x()) | (cell(g.y()) << 21) | (cell(g.z()) << 42);
     if (taken.insert(key).second) impl_->samples.push_back(p);
   };
   for (const auto& v : mesh_W.vertices) add(v);
