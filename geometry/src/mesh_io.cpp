@@ -46,18 +46,18 @@ void collect(const aiScene* scene, const aiNode* node, const aiMatrix4x4& parent
     }
     for (unsigned f = 0; f < mesh->mNumFaces; ++f) {
       const aiFace& face = mesh->mFaces[f];
-      if (face.mNumIndices != 3) continue;  // points and lines carry no surface
-      Eigen::Vector3i t;
-      for (int k = 0; k < 3; ++k) {
+      if (face.mNumIndices < 3) continue;  // points and lines carry no surface
+      for (unsigned k = 0; k < face.mNumIndices; ++k)
         if (face.mIndices[k] >= mesh->mNumVertices) {
           std::ostringstream os;
           os << path << ": face " << f << " has vertex index " << face.mIndices[k] << " (expected < "
              << mesh->mNumVertices << ")";
           throw InputError(os.str());
         }
-        t[k] = base + static_cast<int>(face.mIndices[k]);
-      }
-      tris->push_back(t);
+      // Polygons as fans (0, k, k + 1): our own triangulation, see loadMesh.
+      for (unsigned k = 1; k + 1 < face.mNumIndices; ++k)
+        tris->push_back(Eigen::Vector3i(base + static_cast<int>(face.mIndices[0]), base + static_cast<int>(face.mIndices[k]),
+                                        base + static_cast<int>(face.mIndices[k + 1])));
     }
   }
   for (unsigned c = 0; c < node->mNumChildren; ++c) collect(scene, node->mChildren[c], X, path, corners, tris);
@@ -73,10 +73,11 @@ TriangleMesh loadMesh(const std::string& path) {
   }
   detail::checkMeshHeaderSizes(path);
   Assimp::Importer importer;
-  importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE, aiPrimitiveType_POINT | aiPrimitiveType_LINE);
-  const aiScene* scene = importer.ReadFile(
-      path, aiProcess_Triangulate | aiProcess_JoinIdenticalVertices | aiProcess_SortByPType |
-                aiProcess_ValidateDataStructure);
+  // No post-processing steps: Debian's Assimp is built with assertions on, and on malformed ASCII
+  // PLY faces its triangulation step aborts the process (ai_assert, TriangulateProcess.cpp) and
+  // its vertex joining dies with SIGBUS (both found by fuzz_mesh). collect() checks every index,
+  // fans polygons into triangles, and loadMesh welds equal positions itself.
+  const aiScene* scene = importer.ReadFile(path, 0);
   if (scene == nullptr) {
     std::string why = importer.GetErrorString();
     for (char& c : why)

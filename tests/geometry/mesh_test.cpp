@@ -133,6 +133,37 @@ TEST(MeshIo, HostileFilesAreRefusedNamingTheFile) {
   expectInputError(dir.file("points.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\n"));
 }
 
+// fuzz_mesh found it: malformed ASCII PLY face lines made Assimp's triangulation step abort the
+// process (ai_assert is on in Debian's build). Now an error or a mesh, never a signal.
+TEST(MeshIo, MalformedPlyFacesNeverAbort) {
+  TempDir dir;
+  const std::string ply = dir.file("faces.ply",
+                                   "ply\nformat ascii 1.0\nelement vertex 8\nproperty float x\nproperty float y\n"
+                                   "property float z\nelement face 12\nproperty list uchar int vertex_indices\nend_header\n"
+                                   "-0.03 -0.03 -0.03\n0.03 -0.03 -0.03\n0.03 0.03 -0.03\n-0.03 0.03 -0.03\n"
+                                   "-0.03 -0.03 0.03\n0.03 -0.03 0.03\n0.03 0.03 0.03\n-0.03 0.03 0.03\n"
+                                   "3 0 2 1\n3 0 3 2\n3 , 5 6\n3 4 6 Y\n");
+  try {
+    const TriangleMesh m = loadMesh(ply);
+    EXPECT_FALSE(m.triangles.empty());
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("faces.ply"), std::string::npos) << e.what();
+  }
+}
+
+TEST(MeshIo, PolygonsAreFannedIntoTriangles) {
+  TempDir dir;
+  // A unit cube of quads (OBJ, outward winding): 6 quads -> 12 triangles, volume 1e-3.
+  const std::string obj = dir.file("cube.obj",
+                                   "v 0 0 0\nv 0.1 0 0\nv 0.1 0.1 0\nv 0 0.1 0\nv 0 0 0.1\nv 0.1 0 0.1\nv 0.1 0.1 0.1\nv 0 0.1 0.1\n"
+                                   "f 1 4 3 2\nf 5 6 7 8\nf 1 2 6 5\nf 2 3 7 6\nf 3 4 8 7\nf 4 1 5 8\n");
+  const TriangleMesh m = loadMesh(obj);
+  EXPECT_EQ(m.triangles.size(), 12u);
+  const MeshProperties p = computeMassProperties(m);
+  EXPECT_TRUE(p.closed);
+  EXPECT_NEAR(p.volume_m3, 1e-3, 1e-9);  // float coordinates in the loader
+}
+
 TEST(MeshValidate, RejectsBrokenPlainData) {
   TriangleMesh m = makeBoxMesh(Eigen::Vector3d(0.1, 0.1, 0.1));
   EXPECT_NO_THROW(validateMesh(m));
