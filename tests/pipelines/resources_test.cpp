@@ -61,5 +61,17 @@ TEST(Resources, BundledScanPeakMemoryUnder500MB) {
   fs::remove_all(out);
   // The whole flow runs either way; exit 1 ("no grasp found") still measures the full workload.
   ASSERT_TRUE(r.exit_code == 0 || r.exit_code == 1) << r.err;
+#if defined(__SANITIZE_ADDRESS__)
+#define RAYGRASP_UNDER_ASAN 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define RAYGRASP_UNDER_ASAN 1
+#endif
+#endif
+#ifdef RAYGRASP_UNDER_ASAN
+  // ASan's shadow memory and quarantine add hundreds of MB: the 500 MB goal is for real builds.
+  EXPECT_LT(r.max_rss_kb, 2000 * 1024) << "peak RSS " << r.max_rss_kb << " kB (ASan build)";
+#else
   EXPECT_LT(r.max_rss_kb, 500 * 1024) << "peak RSS " << r.max_rss_kb << " kB";
+#endif
 }

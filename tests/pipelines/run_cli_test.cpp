@@ -266,7 +266,8 @@ TEST_F(RunCli, ScanItemWritesItsFolderAtomicallyWithTheManifestSettings) {
   raygrasp::writeFileAtomic(m, "candidates: 6\nmeasure: q2\nfriction: 0.3\nitems:\n  - {id: mug, scan: " + kData +
                                    "/scans/table_scene_mug_stereo_textured.pcd}\n");
   const fs::path out = dir / "out";
-  CliRun r = runCli({"run", m, "--out", out.string(), "--threads", "1"});
+  // The whole real scan: generous time for sanitizer builds on a loaded machine.
+  CliRun r = runCli({"run", m, "--out", out.string(), "--threads", "1"}, 900);
   EXPECT_TRUE(r.exit_code == 0 || r.exit_code == 1) << r.err;
   const json j = readJson(out / "items" / "mug.json");
   EXPECT_EQ(j["kind"], "scan");
