@@ -168,6 +168,9 @@ std::vector<RenderGrasp> renderGraspsOf(const std::vector<PlannedGrasp>& grasps,
     rg.friction = g.grasp.friction;
     rg.quality = g.quality.value;
     rg.label = label_prefix + (i == 0 ? "best" : "#" + std::to_string(i + 1));
+    // Two point contacts always have Q = 0; the pair ranks by its antipodal margin: show it.
+    if (g.grasp.contacts.size() == 2)
+      rg.label += " (antipodal margin " + std::to_string(static_cast<int>(std::lround(g.antipodal_margin_rad * 180.0 / 3.14159265358979))) + " deg)";
     if (!g.joint_angles.empty()) {
       HandPose pose;
       pose.reachable = true;

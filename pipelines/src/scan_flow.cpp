@@ -266,24 +266,7 @@ ScanFlowResult runScanFlow(const std::string& scan_path, const ScanFlowOptions& 
 
     object_meshes.push_back(completion.mesh);
     if (!plan.grasps.empty()) {
-      const PlannedGrasp& g = plan.grasps.front();
-      RenderGrasp rg;
-      rg.friction = g.grasp.friction;
-      rg.quality = g.quality.value;
-      rg.label = "object " + std::to_string(obj.id);
-      for (std::size_t c = 0; c < g.grasp.contacts.size(); ++c) {
-        RenderContact rc;
-        rc.p_W = g.grasp.contacts[c].position;
-        rc.n_W = g.grasp.contacts[c].normal;
-        rc.completed = c < g.contacts.size() && g.contacts[c].completed;
-        rg.contacts.push_back(rc);
-      }
-      HandPose pose;
-      pose.reachable = true;
-      pose.X_WH = g.X_WH;
-      pose.joint_angles = g.joint_angles;
-      rg.hand_W = posedHandMesh(hand, pose);
-      best_grasps.push_back(std::move(rg));
+      best_grasps.push_back(renderGraspsOf(plan.grasps, hand, 1, "object " + std::to_string(obj.id) + ": ").front());
     }
     summary["objects"].push_back(oj);
     progress("object " + std::to_string(obj.id) + ": " + std::to_string(plan.grasps.size()) + " grasp(s)");

@@ -57,8 +57,8 @@ nlohmann::json planResultToJson(const PlanResult& result, const std::string& mes
 
 class HandModel;
 /// The first `max_grasps` planned grasps (all when <= 0) as pictures' grasps: contacts with their
-/// completed flags, friction, quality, label ("best", "#2", ... after `label_prefix`) and the
-/// posed hand mesh when the grasp has a hand pose.
+/// completed flags, friction, quality, label ("best", "#2", ... after `label_prefix`; two-finger
+/// grasps add their antipodal margin) and the posed hand mesh when the grasp has a hand pose.
 std::vector<RenderGrasp> renderGraspsOf(const std::vector<PlannedGrasp>& grasps, const HandModel& hand,
                                         int max_grasps, const std::string& label_prefix = "");
 
