@@ -66,53 +66,38 @@ struct Acc {
   }
 };
 
-void BM_PlanYcb(benchmark::State& state) {
+// 100 dlr4 candidates on a bundled object; range(0) = object, range(1) = threads.
+void planYcb(benchmark::State& state, bool check_collision, const std::string& label) {
   const std::string name = kObjects[state.range(0)];
   const TriangleMesh& mesh = object(name);
   PlannerOptions o;
   o.num_candidates = 100;
   o.threads = static_cast<int>(state.range(1));
+  o.check_collision = check_collision;
   Acc acc;
   for (auto _ : state) {
     const PlanResult r = planGrasps(mesh, dlr4(), o);
     benchmark::DoNotOptimize(r.grasps.data());
     acc.add(r);
   }
-  state.SetLabel(name + " dlr4 n=100");
+  state.SetLabel(name + label);
   report(state, acc.sum, acc.n);
 }
-BENCHMARK(BM_PlanYcb)
-    ->ArgsProduct({{0, 1, 2, 3}, {1, 2}})
-    ->ArgNames({"object", "threads"})
-    ->Unit(benchmark::kMillisecond)
-    ->UseRealTime()
-    ->Iterations(1)
-    ->Repetitions(5)
-    ->ReportAggregatesOnly(true);
 
+void BM_PlanYcb(benchmark::State& state) { planYcb(state, true, " dlr4 n=100"); }
 // Contacts only (no hand pose / collision): the planner's own stages.
-void BM_PlanYcbContactsOnly(benchmark::State& state) {
-  const std::string name = kObjects[state.range(0)];
-  PlannerOptions o;
-  o.num_candidates = 100;
-  o.threads = static_cast<int>(state.range(1));
-  o.check_collision = false;
-  Acc acc;
-  for (auto _ : state) {
-    const PlanResult r = planGrasps(object(name), dlr4(), o);
-    acc.add(r);
-  }
-  state.SetLabel(name + " dlr4 n=100, no hand pose/collision");
-  report(state, acc.sum, acc.n);
+void BM_PlanYcbContactsOnly(benchmark::State& state) { planYcb(state, false, " dlr4 n=100, no hand pose/collision"); }
+void ycbArgs(benchmark::internal::Benchmark* b) {
+  b->ArgsProduct({{0, 1, 2, 3}, {1, 2}})
+      ->ArgNames({"object", "threads"})
+      ->Unit(benchmark::kMillisecond)
+      ->UseRealTime()
+      ->Iterations(1)
+      ->Repetitions(5)
+      ->ReportAggregatesOnly(true);
 }
-BENCHMARK(BM_PlanYcbContactsOnly)
-    ->ArgsProduct({{0, 1, 2, 3}, {1, 2}})
-    ->ArgNames({"object", "threads"})
-    ->Unit(benchmark::kMillisecond)
-    ->UseRealTime()
-    ->Iterations(1)
-    ->Repetitions(5)
-    ->ReportAggregatesOnly(true);
+BENCHMARK(BM_PlanYcb)->Apply(ycbArgs);
+BENCHMARK(BM_PlanYcbContactsOnly)->Apply(ycbArgs);
 
 void BM_RayCast(benchmark::State& state) {
   const TriangleMesh& mesh = object("banana");

@@ -14,14 +14,22 @@ namespace raygrasp {
 
 namespace {
 
-struct ReadState {
-  const std::string* bytes = nullptr;
-  std::size_t pos = 0;
+// libpng's error callback target: the message, kept for the InputError after the longjmp.
+struct ErrorSink {
   char message[256] = {0};
 };
 
+struct ReadState : ErrorSink {
+  const std::string* bytes = nullptr;
+  std::size_t pos = 0;
+};
+
+struct WriteState : ErrorSink {
+  std::string out;
+};
+
 void onError(png_structp png, png_const_charp msg) {
-  auto* st = static_cast<ReadState*>(png_get_error_ptr(png));
+  auto* st = static_cast<ErrorSink*>(png_get_error_ptr(png));
   if (st) std::snprintf(st->message, sizeof(st->message), "%s", msg ? msg : "libpng error");
   png_longjmp(png, 1);
 }
@@ -34,19 +42,10 @@ void readBytes(png_structp png, png_bytep out, png_size_t n) {
   st->pos += n;
 }
 
-struct WriteState {
-  std::string out;
-  char message[256] = {0};
-};
 void writeBytes(png_structp png, png_bytep data, png_size_t n) {
   static_cast<WriteState*>(png_get_io_ptr(png))->out.append(reinterpret_cast<const char*>(data), n);
 }
 void flushNothing(png_structp) {}
-void onWriteError(png_structp png, png_const_charp msg) {
-  auto* st = static_cast<WriteState*>(png_get_error_ptr(png));
-  if (st) std::snprintf(st->message, sizeof(st->message), "%s", msg ? msg : "libpng error");
-  png_longjmp(png, 1);
-}
 
 // Everything that must survive a longjmp lives here, outside the setjmp frame's locals.
 struct Decoder {
@@ -133,7 +132,7 @@ PngImage decodePng(const std::string& bytes, const std::string& what) {
     throw InputError(what + ": not a PNG file (bad signature)");
   Decoder d;
   d.st.bytes = &bytes;
-  d.png = png_create_read_struct(PNG_LIBPNG_VER_STRING, &d.st, onError, onWarning);
+  d.png = png_create_read_struct(PNG_LIBPNG_VER_STRING, static_cast<ErrorSink*>(&d.st), onError, onWarning);
   if (!d.png) throw std::bad_alloc();
   d.info = png_create_info_struct(d.png);
   if (!d.info) throw std::bad_alloc();
@@ -167,7 +166,7 @@ std::string encodePng(const PngImage& img) {
   }
   e.rows.resize(img.height);
   for (int y = 0; y < img.height; ++y) e.rows[y] = e.pixels.data() + per_row * bytes_per_sample * y;
-  e.png = png_create_write_struct(PNG_LIBPNG_VER_STRING, &e.st, onWriteError, onWarning);
+  e.png = png_create_write_struct(PNG_LIBPNG_VER_STRING, static_cast<ErrorSink*>(&e.st), onError, onWarning);
   if (!e.png) throw std::bad_alloc();
   e.info = png_create_info_struct(e.png);
   if (!e.info) throw std::bad_alloc();

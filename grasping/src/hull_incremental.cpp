@@ -48,43 +48,9 @@ namespace {
 // 1e-15 relative (pivot growth <= 32), which moves det by well under 1e-12 of the Hadamard bound.
 constexpr double kOrientationMargin = 1e-11;
 
-// Solves A x = (1,...,1) for the 6x6 matrix A (row-major, overwritten). Returns det(A).
-double solveOnes(double A[6][6], double x[6]) {
-  double b[6] = {1, 1, 1, 1, 1, 1};
-  double det = 1.0;
-  for (int col = 0; col < 6; ++col) {
-    int piv = col;
-    double best = std::abs(A[col][col]);
-    for (int r = col + 1; r < 6; ++r) {
-      const double a = std::abs(A[r][col]);
-      if (a > best) { best = a; piv = r; }
-    }
-    if (!(best > 0.0)) return 0.0;
-    if (piv != col) {
-      for (int k = 0; k < 6; ++k) std::swap(A[piv][k], A[col][k]);
-      std::swap(b[piv], b[col]);
-      det = -det;
-    }
-    const double d = A[col][col];
-    det *= d;
-    const double inv = 1.0 / d;
-    for (int r = col + 1; r < 6; ++r) {
-      const double f = A[r][col] * inv;
-      if (f == 0.0) continue;
-      for (int k = col + 1; k < 6; ++k) A[r][k] -= f * A[col][k];
-      b[r] -= f * b[col];
-    }
-  }
-  for (int r = 5; r >= 0; --r) {
-    double s = b[r];
-    for (int k = r + 1; k < 6; ++k) s -= A[r][k] * x[k];
-    x[r] = s / A[r][r];
-  }
-  return det;
-}
-
-// det(A) by elimination with partial pivoting (A overwritten).
-double determinant(double A[6][6]) {
+// Gaussian elimination with partial pivoting of the 6x6 matrix A (row-major, overwritten: upper
+// triangle), applied to the right-hand side b too when given. Returns det(A) (0 when singular).
+double eliminate(double A[6][6], double* b) {
   double det = 1.0;
   for (int col = 0; col < 6; ++col) {
     int piv = col;
@@ -96,6 +62,7 @@ double determinant(double A[6][6]) {
     if (!(best > 0.0)) return 0.0;
     if (piv != col) {
       for (int k = col; k < 6; ++k) std::swap(A[piv][k], A[col][k]);
+      if (b) std::swap(b[piv], b[col]);
       det = -det;
     }
     const double d = A[col][col];
@@ -103,11 +70,29 @@ double determinant(double A[6][6]) {
     const double inv = 1.0 / d;
     for (int r = col + 1; r < 6; ++r) {
       const double f = A[r][col] * inv;
+      if (f == 0.0) continue;
       for (int k = col + 1; k < 6; ++k) A[r][k] -= f * A[col][k];
+      if (b) b[r] -= f * b[col];
     }
   }
   return det;
 }
+
+// Solves A x = (1,...,1) for the 6x6 matrix A (row-major, overwritten). Returns det(A).
+double solveOnes(double A[6][6], double x[6]) {
+  double b[6] = {1, 1, 1, 1, 1, 1};
+  const double det = eliminate(A, b);
+  if (det == 0.0) return 0.0;
+  for (int r = 5; r >= 0; --r) {
+    double s = b[r];
+    for (int k = r + 1; k < 6; ++k) s -= A[r][k] * x[k];
+    x[r] = s / A[r][r];
+  }
+  return det;
+}
+
+// det(A) by elimination with partial pivoting (A overwritten).
+double determinant(double A[6][6]) { return eliminate(A, nullptr); }
 
 // Sign (+1 / -1) of the orientation a facet induces on its ridge opposite `slot`:
 // (-1)^slot times the parity of the permutation that sorts the remaining five indices.

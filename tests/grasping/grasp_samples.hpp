@@ -1,11 +1,16 @@
 #pragma once
-// Test helpers: seeded random grasps on a sphere and hand-built symmetric grasps.
+// Test helpers: seeded random grasps on a sphere, hand-built symmetric grasps, and the
+// linearised bracket every certified interval must respect.
+
+#include <gtest/gtest.h>
 
 #include <Eigen/Core>
 #include <cmath>
 #include <random>
 
 #include "raygrasp/grasping/grasp.hpp"
+#include "raygrasp/grasping/linearized_quality.hpp"
+#include "raygrasp/grasping/quality.hpp"
 
 namespace raygrasp::testing {
 
@@ -37,6 +42,23 @@ inline Grasp cubeFaceGrasp(double mu, double a = 0.04) {
       g.contacts.push_back({a * n, n});
     }
   return g;
+}
+
+/// Inscribed k-pyramids lie inside the exact cones (value <= true <= upper); circumscribed ones
+/// contain them (lower <= true <= value). Both are Qhull on linearised cones, no shared code path
+/// with the refinement except the wrench map.
+inline void expectInsideLinearisedBracket(const Grasp& g, Measure m, const QualityResult& r, int edges) {
+  LinearizedOptions in;
+  in.edges = edges;
+  LinearizedOptions out = in;
+  out.circumscribed = true;
+  const LinearizedResult inner = linearizedQuality(g, m, in);
+  const LinearizedResult outer = linearizedQuality(g, m, out);
+  EXPECT_LE(inner.value, r.upper * (1 + 1e-9) + 1e-12) << "inscribed " << edges << " edges";
+  // A failed Qhull run (QH6154 / QH6271 on the linearised points) reports 0, which bounds nothing.
+  if (outer.hull_ok) {
+    EXPECT_LE(r.lower, outer.value * (1 + 1e-9) + 1e-12) << "circumscribed " << edges << " edges";
+  }
 }
 
 }  // namespace raygrasp::testing

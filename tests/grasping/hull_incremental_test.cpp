@@ -116,19 +116,6 @@ TEST(IncrementalHull, FlatOrTinySetsAreRefused) {
   EXPECT_NEAR(lower, detail::hullEpsilon(copy, &ok), 1e-10);
 }
 
-void expectBracket(const Grasp& g, Measure m, const QualityResult& r, int edges) {
-  LinearizedOptions in;
-  in.edges = edges;
-  LinearizedOptions out = in;
-  out.circumscribed = true;
-  const LinearizedResult inner = linearizedQuality(g, m, in);
-  const LinearizedResult outer = linearizedQuality(g, m, out);
-  EXPECT_LE(inner.value, r.upper * (1 + 1e-9) + 1e-12);
-  if (outer.hull_ok) {
-    EXPECT_LE(r.lower, outer.value * (1 + 1e-9) + 1e-12);
-  }
-}
-
 TEST(IncrementalHull, EvaluatorAgreesWithQhullPathAndDenseBracket) {
   std::mt19937 rng(2024);
   int fc = 0, incremental = 0;
@@ -151,7 +138,7 @@ TEST(IncrementalHull, EvaluatorAgreesWithQhullPathAndDenseBracket) {
     }
     // Dense bracket: 32 edges. (256 edges would be the ideal reference, but Qhull needs 5-20 s per
     // pair at 64 edges on 3-5 contacts and fails with precision errors at 128 and 256.)
-    if (s < 3) expectBracket(g, Measure::Q1, ra, 32);
+    if (s < 3) testing::expectInsideLinearisedBracket(g, Measure::Q1, ra, 32);
   }
   EXPECT_GE(fc, 4);
   EXPECT_GE(incremental, 8);  // the custom hull is the normal path, Qhull the rare fallback
@@ -167,7 +154,7 @@ TEST(IncrementalHull, Q2AndTaskWrenchOnBothHulls) {
     const QualityResult rb = evaluateQuality(g, Measure::Q2, b);
     EXPECT_LE(ra.lower, rb.upper * (1 + 1e-12) + 1e-15);
     EXPECT_LE(rb.lower, ra.upper * (1 + 1e-12) + 1e-15);
-    expectBracket(g, Measure::Q2, ra, 5);
+    testing::expectInsideLinearisedBracket(g, Measure::Q2, ra, 5);
   }
 }
 

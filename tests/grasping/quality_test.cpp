@@ -17,24 +17,8 @@ namespace raygrasp {
 namespace {
 
 using testing::cubeFaceGrasp;
+using testing::expectInsideLinearisedBracket;
 using testing::randomSphereGrasp;
-
-// Inscribed k-pyramids lie inside the exact cones (value <= true <= upper); circumscribed ones
-// contain them (lower <= true <= value). Both are Qhull on linearised cones, no shared code path
-// with the refinement except the wrench map.
-void expectInsideLinearisedBracket(const Grasp& g, Measure m, const QualityResult& r, int edges) {
-  LinearizedOptions in;
-  in.edges = edges;
-  LinearizedOptions out = in;
-  out.circumscribed = true;
-  const LinearizedResult inner = linearizedQuality(g, m, in);
-  const LinearizedResult outer = linearizedQuality(g, m, out);
-  EXPECT_LE(inner.value, r.upper * (1 + 1e-9) + 1e-12) << "inscribed " << edges << " edges";
-  // A failed Qhull run (QH6154 / QH6271 on the linearised points) reports 0, which bounds nothing.
-  if (outer.hull_ok) {
-    EXPECT_LE(r.lower, outer.value * (1 + 1e-9) + 1e-12) << "circumscribed " << edges << " edges";
-  }
-}
 
 TEST(Quality, CubeFacesQ1MatchesHandDerivedDiagonalTorque) {
   // Six contacts at the face centres of a cube, lambda = 1/a. For a pure torque direction

@@ -24,17 +24,24 @@ double area(const TriangleMesh& m) {
 Eigen::Vector3d faceNormal(const TriangleMesh& m, const Eigen::Vector3i& t) {
   return (m.vertices[t[1]] - m.vertices[t[0]]).cross(m.vertices[t[2]] - m.vertices[t[0]]).normalized();
 }
-}  // namespace
-
-TEST(PartialMesh, SyntheticBoxScanGivesTheVisibleFacesFacingTheSensor) {
-  const Eigen::Vector3d half(0.04, 0.03, 0.06);
+// The box both scan tests look at, on a table, from azimuth 0.4, elevation 0.6, 0.7 m.
+const Eigen::Vector3d kBoxHalf(0.04, 0.03, 0.06);
+SyntheticScan boxOnTableScan(double noise_sigma_m, unsigned long seed = 1) {
   SyntheticView view;
   view.azimuth_rad = 0.4;
   view.elevation_rad = 0.6;
   view.distance_m = 0.7;
   SyntheticScanOptions opt;
   opt.table = true;
-  const SyntheticScan s = renderSyntheticScan(makeBoxMesh(half), view, opt);
+  opt.noise_sigma_m = noise_sigma_m;
+  opt.seed = seed;
+  return renderSyntheticScan(makeBoxMesh(kBoxHalf), view, opt);
+}
+}  // namespace
+
+TEST(PartialMesh, SyntheticBoxScanGivesTheVisibleFacesFacingTheSensor) {
+  const Eigen::Vector3d half = kBoxHalf;
+  const SyntheticScan s = boxOnTableScan(0.0);
   const SceneSegmentation seg = segmentScene(s.cloud);
   ASSERT_EQ(seg.objects.size(), 1u);
   PartialMeshOptions raw;
@@ -118,16 +125,8 @@ TEST(PartialMesh, UnorganizedCapUsesGreedyProjection) {
 // Taubin smoothing takes sensor noise off a synthetic box scan: the vertices come closer to the
 // true faces (analytic distance), and the silhouette does not shrink.
 TEST(PartialMesh, SmoothingBringsNoisyVerticesToTheTrueSurface) {
-  const Eigen::Vector3d half(0.04, 0.03, 0.06);
-  SyntheticView view;
-  view.azimuth_rad = 0.4;
-  view.elevation_rad = 0.6;
-  view.distance_m = 0.7;
-  SyntheticScanOptions opt;
-  opt.table = true;
-  opt.noise_sigma_m = 0.004;
-  opt.seed = 5;
-  const SyntheticScan s = renderSyntheticScan(makeBoxMesh(half), view, opt);
+  const Eigen::Vector3d half = kBoxHalf;
+  const SyntheticScan s = boxOnTableScan(0.004, 5);
   const SceneSegmentation seg = segmentScene(s.cloud);
   ASSERT_EQ(seg.objects.size(), 1u);
   const Eigen::Isometry3d X_OS = s.X_SO.inverse();
