@@ -29,20 +29,6 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double seconds(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double>(b - a).count(); }
 
-// Spread filter (§6) on what the fingers can realise: contacts at most maxSpread apart (the
-// hand's reach), and pad centres p + r n at least minSpread apart (two pads cannot share space;
-// contacts closer than that are fine when the surface turns between them, e.g. across an edge).
-bool padSpreadFeasible(const HandModel& hand, const std::vector<FingertipTarget>& t) {
-  const double r = hand.padRadius_m();
-  for (std::size_t i = 0; i < t.size(); ++i)
-    for (std::size_t j = i + 1; j < t.size(); ++j) {
-      if ((t[i].p_W - t[j].p_W).norm() > hand.maxSpread_m()) return false;
-      const Eigen::Vector3d ci = t[i].p_W + r * t[i].n_W.normalized(), cj = t[j].p_W + r * t[j].n_W.normalized();
-      if ((ci - cj).norm() < hand.minSpread_m()) return false;
-    }
-  return true;
-}
-
 struct CandidateRecord {
   CandidateOutcome outcome = CandidateOutcome::GenerationFailed;
   PlannedGrasp grasp;
@@ -219,7 +205,7 @@ PlanResult planGrasps(const TriangleMesh& mesh_W, const HandModel& hand, const P
       targets[c].p_W = g.grasp.contacts[c].position;
       targets[c].n_W = g.grasp.contacts[c].normal;
     }
-    const bool spread_ok = padSpreadFeasible(hand, targets);
+    const bool spread_ok = spreadFeasible(hand, targets);
     bool support_ok = true;
     if (spread_ok && result.has_support)
       for (const auto& t : targets)

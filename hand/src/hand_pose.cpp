@@ -62,10 +62,16 @@ std::string mm(double m) {
 
 bool spreadFeasible(const HandModel& hand, const std::vector<FingertipTarget>& targets) {
   checkTargets(hand, targets, "spreadFeasible");
+  // Contacts at most maxSpread apart (the hand's reach); pad centres p + r n at least minSpread
+  // apart (two pads cannot share space; contacts closer than that are fine when the surface
+  // turns between them, e.g. across an edge).
+  const double r = hand.padRadius_m();
   for (std::size_t i = 0; i < targets.size(); ++i)
     for (std::size_t j = i + 1; j < targets.size(); ++j) {
-      const double d = (targets[i].p_W - targets[j].p_W).norm();
-      if (d < hand.minSpread_m() || d > hand.maxSpread_m()) return false;
+      if ((targets[i].p_W - targets[j].p_W).norm() > hand.maxSpread_m()) return false;
+      const Eigen::Vector3d ci = targets[i].p_W + r * targets[i].n_W.normalized();
+      const Eigen::Vector3d cj = targets[j].p_W + r * targets[j].n_W.normalized();
+      if ((ci - cj).norm() < hand.minSpread_m()) return false;
     }
   return true;
 }

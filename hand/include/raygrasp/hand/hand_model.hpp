@@ -64,7 +64,8 @@ class HandModel {
   std::unique_ptr<Impl> impl_;
 };
 
-/// Cheap first filter (paper §6): are the pairwise contact distances within the hand's spread?
+/// Cheap first filter (paper §6): contacts at most maxSpread_m apart, and pad centres
+/// (p + pad radius * n) at least minSpread_m apart. InputError on a wrong count or zero normal.
 bool spreadFeasible(const HandModel& hand, const std::vector<FingertipTarget>& targets);
 
 struct HandPoseOptions {
