@@ -191,7 +191,9 @@ ScanFlowResult runScanFlow(const std::string& scan_path, const ScanFlowOptions& 
       completion.completed_triangles.assign(partial.triangles.size(), 0);
       completion.reason = "completion disabled";
     }
-    if (options.convex_model) completion = convexModel(completion, partial.vertices.size(), 0.015);
+    // A hull edge longer than 1.5 cm (3 cells, ~2 pad radii) bridges space the sensor did not see.
+    constexpr double kMaxSeenHullEdge_m = 0.015;
+    if (options.convex_model) completion = convexModel(completion, partial.vertices.size(), kMaxSeenHullEdge_m);
     t = Clock::now();
     completion_s += seconds(t0, t);
     nlohmann::json cj;
