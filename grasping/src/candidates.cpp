@@ -88,7 +88,7 @@ bool contactFromOutside(const RayCaster& caster, const Eigen::Vector3d& c, const
 }  // namespace
 
 CandidateContacts generateCandidate(const RayCaster& caster, const SurfaceSampler& sampler, int num_contacts,
-                                    double friction, SplitMix64& rng) {
+                                    double friction, SplitMix64& rng, const RobustnessOptions* footprint) {
   RAYGRASP_CHECK(num_contacts >= 2 && num_contacts <= 4, "2..4 contacts");
   RAYGRASP_CHECK(friction > 0.0, "friction > 0");
   const TriangleMesh& mesh = caster.mesh();
@@ -98,8 +98,13 @@ CandidateContacts generateCandidate(const RayCaster& caster, const SurfaceSample
   int t1 = -1;
   const Eigen::Vector3d p1 = sampler.sample(rng, &t1);
   const Eigen::Vector3i& tri = mesh.triangles[t1];
-  const Eigen::Vector3d n1 =
+  Eigen::Vector3d n1 =
       (mesh.vertices[tri[1]] - mesh.vertices[tri[0]]).cross(mesh.vertices[tri[2]] - mesh.vertices[tri[0]]).normalized();
+  if (footprint != nullptr) {
+    const RobustnessProbe probe = probeRobustness(caster, p1, n1, *footprint);
+    out.rays += probe.rays;
+    n1 = probe.footprint_normal_W;
+  }
 
   // 2. Ray 2: -n1 tilted by |N(0, atan mu)|, capped below 90 deg so it still goes inward.
   const double sigma = std::atan(friction);

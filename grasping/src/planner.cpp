@@ -146,6 +146,7 @@ PlanResult planGrasps(const TriangleMesh& mesh_W, const HandModel& hand, const P
   robust.radius_m = options.robust_radius_m > 0.0 ? options.robust_radius_m : pad;
   robust.height_m = options.robust_height_m > 0.0 ? options.robust_height_m : pad;
   robust.rays = options.robust_rays;
+  robust.footprint_plane = options.pad_footprint_normals;
   robust.validate();
 
   const SurfaceSampler sampler(caster.mesh());
@@ -161,7 +162,8 @@ PlanResult planGrasps(const TriangleMesh& mesh_W, const HandModel& hand, const P
     CandidateRecord& rec = records[i];
     SplitMix64 rng(candidateSeed(options.seed, static_cast<std::uint64_t>(i)));
     Clock::time_point t0 = Clock::now();
-    const CandidateContacts cand = generateCandidate(caster, sampler, k, options.friction, rng);
+    const CandidateContacts cand =
+        generateCandidate(caster, sampler, k, options.friction, rng, options.pad_footprint_normals ? &robust : nullptr);
     rec.rays += cand.rays;
     Clock::time_point t1 = Clock::now();
     rec.t_gen = seconds(t0, t1);
@@ -183,11 +185,12 @@ PlanResult planGrasps(const TriangleMesh& mesh_W, const HandModel& hand, const P
         pc.triangle = cand.triangles[c];
         pc.robustness = probe.robustness;
         pc.rays = probe.rays;
+        pc.footprint_n_W = probe.footprint_normal_W;
       }
       rec.rays += pc.rays;
       Contact contact;
       contact.position = pc.p_W;
-      contact.normal = pc.n_W;
+      contact.normal = options.pad_footprint_normals ? pc.footprint_n_W : pc.n_W;
       g.grasp.contacts.push_back(contact);
       PlannedContact meta;
       meta.triangle = pc.triangle;

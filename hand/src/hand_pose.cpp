@@ -280,6 +280,23 @@ double palmIntrusion(const PalmBlock& pb, const Eigen::Isometry3d& X_WH, const s
   return need;
 }
 
+// How far the palm may still advance along +approach before an object sample enters that zone
+// (+infinity when its column holds no sample in front of it).
+double palmFreeAdvance(const PalmBlock& pb, const Eigen::Isometry3d& X_WH, const std::vector<Eigen::Vector3d>& pts,
+                       double margin, double clearance) {
+  if (!pb.valid) return std::numeric_limits<double>::infinity();
+  const Eigen::Matrix3d Rt = (X_WH.linear() * pb.B).transpose();
+  const Eigen::Vector3d o = X_WH.translation();
+  const double front = pb.hi.z() + clearance;
+  const double x0 = pb.lo.x() - margin, x1 = pb.hi.x() + margin, y0 = pb.lo.y() - margin, y1 = pb.hi.y() + margin;
+  double advance = std::numeric_limits<double>::infinity();
+  for (const Eigen::Vector3d& p : pts) {
+    const Eigen::Vector3d u = Rt * (p - o);
+    if (u.z() >= front && u.x() > x0 && u.x() < x1 && u.y() > y0 && u.y() < y1) advance = std::min(advance, u.z() - front);
+  }
+  return advance;
+}
+
 }  // namespace
 
 HandPose poseFromContacts(const HandModel& hand, const std::vector<FingertipTarget>& targets,
@@ -425,9 +442,11 @@ HandPose poseFromContacts(const HandModel& hand, const std::vector<FingertipTarg
     if (standoff) {
       // Start outside the object: back the heuristic palm off until its column is clear, and
       // keep it at least that far back (the fingers extend instead).
+      // The heuristic height is only a guess (for a narrow pinch it is too far back): the palm
+      // may come as close as its column stays clear.
       const double back = palmIntrusion(palm, X_ref, *samples, margin, clearance);
       X_ref.translation() -= back * (X_ref.linear() * m.approach_H);
-      h_min = standoffOf(X_ref);
+      h_min = standoffOf(X_ref) - palmFreeAdvance(palm, X_ref, *samples, margin, clearance);
     }
     detail::LsqOutcome out =
         detail::solvePrioritized(prob, x, options.max_iterations, 1e-3 * options.tolerance_m, options.normal_weight_m);

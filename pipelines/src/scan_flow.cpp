@@ -143,7 +143,9 @@ ScanFlowResult runScanFlow(const std::string& scan_path, const ScanFlowOptions& 
   region = dilate(region, options.occupancy_margin_m);
   SceneOccupancyOptions occ_opt;
   occ_opt.resolution_m = options.occupancy_resolution_m;
-  const OccupancyMap occupancy = buildSceneOccupancy(seg.cloud, region, occ_opt);
+  // Every measured ray, not only the cropped workspace: a return beyond the workspace (the room
+  // behind the table) still proves the space in front of it free, e.g. above the objects.
+  const OccupancyMap occupancy = buildSceneOccupancy(scan, region, occ_opt);
   t = Clock::now();
   timing["occupancy_s"] = seconds(t0, t);
   progress("occupancy map built");
@@ -218,6 +220,11 @@ ScanFlowResult runScanFlow(const std::string& scan_path, const ScanFlowOptions& 
     po.threads = options.threads;
     po.measure = options.measure;
     po.friction = options.friction;
+    po.pad_footprint_normals = options.pad_footprint_normals;
+    // A jaw's two pads are coupled: moving one contact alone toward smoother surface (§7) turns
+    // the contact line by atan(r / width), which on a thin wall (a cup's rim) breaks the
+    // opposition the pair was drawn for. Robustness is still reported.
+    if (hand.numFingers() == 2) po.robust_placement = false;
     po.support.mode = SupportMode::Plane;
     po.support.n_W = seg.plane.normal;
     po.support.d = -seg.plane.d;

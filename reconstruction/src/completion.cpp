@@ -104,7 +104,21 @@ std::vector<std::vector<int>> boundaryLoops(const TriangleMesh& m) {
 // Joins the partial surface to its mirror image along the outer boundary (the silhouette) with a
 // strip of triangles and fills the small holes of both copies, so that rays entering the model
 // leave it again. The partial mesh is vertices [0, nv), its mirror [nv, 2 nv) in `mesh`.
-void closeSeams(const TriangleMesh& partial, int nv, int max_hole_edges, TriangleMesh* mesh) {
+// A seam quad or hole fill is a guess about unseen surface: it is dropped when a point inside it
+// contradicts the observation (it would have been seen in front of the observed surface, e.g. a
+// "lid" strip across a cup's opening through which the sensor saw the inner wall, or a fill across
+// a handle's see-through gap).
+template <typename Contradicts>
+void closeSeams(const TriangleMesh& partial, int nv, int max_hole_edges, const Contradicts& contradicts,
+                TriangleMesh* mesh) {
+  // Interior sample points of a triangle (barycentric), none on its edges: the edges of a seam
+  // quad are the seen boundary itself.
+  static const double kBary[4][3] = {{1 / 3.0, 1 / 3.0, 1 / 3.0}, {0.6, 0.2, 0.2}, {0.2, 0.6, 0.2}, {0.2, 0.2, 0.6}};
+  auto triangleContradicts = [&](const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c) {
+    for (const auto& w : kBary)
+      if (contradicts(w[0] * a + w[1] * b + w[2] * c)) return true;
+    return false;
+  };
   std::vector<std::vector<int>> loops = boundaryLoops(partial);
   if (loops.empty()) return;
   auto length = [&](const std::vector<int>& l) {
@@ -128,6 +142,8 @@ void closeSeams(const TriangleMesh& partial, int nv, int max_hole_edges, Triangl
       // Boundary edge a -> b of the partial surface; in the mirror it runs b' -> a'.
       for (std::size_t i = 0; i < l.size(); ++i) {
         const int a = l[i], b = l[(i + 1) % l.size()];
+        const auto& V = mesh->vertices;
+        if (triangleContradicts(V[b], V[a], V[a + nv]) || triangleContradicts(V[b], V[a + nv], V[b + nv])) continue;
         mesh->triangles.emplace_back(b, a, a + nv);
         mesh->triangles.emplace_back(b, a + nv, b + nv);
       }
@@ -143,6 +159,14 @@ void closeSeams(const TriangleMesh& partial, int nv, int max_hole_edges, Triangl
       Eigen::Vector3d cm = Eigen::Vector3d::Zero();
       for (int v : l) cm += mesh->vertices[v + nv];
       mesh->vertices[ci + 1] = cm / static_cast<double>(l.size());
+      // The fill is kept whole or not at all: part of a fan would leave a ragged hole.
+      bool seen_through = false;
+      for (std::size_t i = 0; i < l.size() && !seen_through; ++i)
+        seen_through = triangleContradicts(partial.vertices[l[(i + 1) % l.size()]], partial.vertices[l[i]], c);
+      if (seen_through) {
+        mesh->vertices.resize(ci);
+        continue;
+      }
       for (std::size_t i = 0; i < l.size(); ++i) {
         const int a = l[i], b = l[(i + 1) % l.size()];
         mesh->triangles.emplace_back(b, a, ci);                 // fills the partial copy's hole
@@ -235,7 +259,9 @@ CompletionResult completeBySymmetry(const TriangleMesh& partial, const std::vect
   for (int i = 0; i < nv; ++i) res.mesh.vertices.push_back(mirror(partial.vertices[i], best_x0, best_m));
   res.mesh.triangles.reserve(2 * partial.triangles.size());
   for (const auto& t : partial.triangles) res.mesh.triangles.emplace_back(t[0] + nv, t[2] + nv, t[1] + nv);
-  if (opt.close_seams) closeSeams(partial, nv, opt.max_hole_edges, &res.mesh);
+  if (opt.close_seams)
+    closeSeams(partial, nv, opt.max_hole_edges, [&](const Eigen::Vector3d& q) { return scorer.violates(q) != 0; },
+               &res.mesh);
   res.completed_triangles.resize(res.mesh.triangles.size(), 1);
   res.completed = true;
   return res;

@@ -27,6 +27,7 @@
 
 #include "raygrasp/geometry/mesh.hpp"
 #include "raygrasp/geometry/raycast.hpp"
+#include "raygrasp/grasping/robust_contact.hpp"
 
 namespace raygrasp {
 
@@ -70,7 +71,11 @@ struct CandidateContacts {
 };
 
 /// One candidate with `num_contacts` (2, 3 or 4) contacts. `friction` > 0 sets the ray-2 spread.
+/// With `footprint` set, n1 (the axis of ray 2 and contact 1's normal) is contact 1's
+/// pad-footprint normal (probeRobustness with these options) instead of its triangle's normal:
+/// on a noisy scanned surface the triangle normal is off by tens of degrees, and the pair would
+/// be drawn around a direction the pad does not see.
 CandidateContacts generateCandidate(const RayCaster& caster, const SurfaceSampler& sampler, int num_contacts,
-                                    double friction, SplitMix64& rng);
+                                    double friction, SplitMix64& rng, const RobustnessOptions* footprint = nullptr);
 
 }  // namespace raygrasp

@@ -81,6 +81,11 @@ struct PlannerOptions {
   double robust_radius_m = -1.0;
   double robust_height_m = -1.0;
   int robust_rays = 8;           ///< rays on the circle around each contact normal
+  /// Contact normals from the pad footprint (RobustnessProbe::footprint_normal_W: the plane
+  /// through the §7 circle's hits) instead of the contact triangle's normal. For scanned
+  /// surfaces, whose triangle normals scatter with the sensor noise; a flat pad rests on the
+  /// surface over its footprint. Off by default (CAD meshes: the triangle normal is exact).
+  bool pad_footprint_normals = false;
 
   /// Scan pipeline: optional scene occupancy for the collision check (not owned; must outlive
   /// the call). Unknown cells inside `unknown_as_occupied` count as occupied.

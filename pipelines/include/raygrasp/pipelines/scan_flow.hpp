@@ -36,6 +36,9 @@ struct ScanFlowOptions {
   /// and free of the slivers a noisy stereo surface leaves (hull triangles that bridge unseen
   /// space are flagged completed).
   bool convex_model = false;
+  /// Contact normals from the pad footprint, not the noisy scan triangle (PlannerOptions::
+  /// pad_footprint_normals).
+  bool pad_footprint_normals = true;
   bool write_meshes = true;          ///< objects/<id>/partial.ply and completed.ply
   bool write_picture = true;         ///< DIR/scene.png when the picture module is available
   bool progress = false;             ///< progress lines on stderr (callers pass isatty(2))
