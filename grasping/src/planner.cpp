@@ -12,7 +12,9 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <chrono>
+#include <map>
 #include <memory>
+#include <mutex>
 #include <cmath>
 #include <sstream>
 
@@ -28,6 +30,19 @@ namespace raygrasp {
 namespace {
 using Clock = std::chrono::steady_clock;
 double seconds(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double>(b - a).count(); }
+
+// One arena per thread count for the whole process. With Debian's oneTBB 2021.8 a task_arena
+// made after an earlier one was destroyed often gets no worker at all (measured: benchmarks/
+// bench_planner's repeated 2-thread plans ran every candidate on the calling thread from the
+// second plan on), so arenas are kept, not made per call. task_arena::execute is thread-safe.
+tbb::task_arena& arenaFor(int threads) {
+  static std::mutex mutex;
+  static std::map<int, std::unique_ptr<tbb::task_arena>> arenas;
+  std::lock_guard<std::mutex> lock(mutex);
+  auto& a = arenas[threads];
+  if (!a) a = std::make_unique<tbb::task_arena>(threads);
+  return *a;
+}
 
 struct CandidateRecord {
   CandidateOutcome outcome = CandidateOutcome::GenerationFailed;
@@ -116,8 +131,7 @@ PlanResult planGrasps(const TriangleMesh& mesh_W, const HandModel& hand, const P
       rays();
       objects();
     } else {
-      tbb::task_arena arena(threads);
-      arena.execute([&] { tbb::parallel_invoke(mass, rays, objects); });
+      arenaFor(threads).execute([&] { tbb::parallel_invoke(mass, rays, objects); });
     }
   }
   const RayCaster& caster = *caster_ptr;
@@ -264,8 +278,7 @@ PlanResult planGrasps(const TriangleMesh& mesh_W, const HandModel& hand, const P
   if (threads == 1) {
     for (int i = 0; i < n; ++i) runOne(i);
   } else {
-    tbb::task_arena arena(threads);
-    arena.execute([&] {
+    arenaFor(threads).execute([&] {
       tbb::parallel_for(tbb::blocked_range<int>(0, n, 1), [&](const tbb::blocked_range<int>& r) {
         for (int i = r.begin(); i != r.end(); ++i) runOne(i);
       });
@@ -317,8 +330,7 @@ PlanResult planGrasps(const TriangleMesh& mesh_W, const HandModel& hand, const P
   if (threads == 1) {
     for (std::size_t j = 0; j < keep; ++j) refine(j);
   } else {
-    tbb::task_arena arena(threads);
-    arena.execute([&] {
+    arenaFor(threads).execute([&] {
       tbb::parallel_for(std::size_t(0), keep, [&](std::size_t j) { refine(j); });
     });
   }
