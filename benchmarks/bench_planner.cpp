@@ -12,6 +12,7 @@
 #include "raygrasp/geometry/primitives.hpp"
 #include "raygrasp/geometry/raycast.hpp"
 #include "raygrasp/grasping/planner.hpp"
+#include "raygrasp/hand/collision.hpp"
 #include "raygrasp/hand/hand_model.hpp"
 
 using namespace raygrasp;
@@ -160,6 +161,31 @@ void BM_PlanVsN(benchmark::State& state) {
   report(state, acc.sum, acc.n);
 }
 BENCHMARK(BM_PlanVsN)->Arg(10)->Arg(50)->Arg(100)->Arg(200)->Arg(400)->ArgName("n")->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(2);
+
+// The planner's set-up pieces on the banana, one at a time (CPU time; they run side by side
+// with several threads, so the slowest bounds the set-up's wall time).
+void BM_SetupMassProperties(benchmark::State& state) {
+  const TriangleMesh& mesh = object("banana");
+  for (auto _ : state) benchmark::DoNotOptimize(computeMassProperties(mesh).center_of_mass);
+}
+void BM_SetupRayCaster(benchmark::State& state) {
+  const TriangleMesh& mesh = object("banana");
+  for (auto _ : state) {
+    RayCaster caster(mesh);
+    benchmark::DoNotOptimize(&caster);
+  }
+}
+void BM_SetupCollisionWorld(benchmark::State& state) {
+  const TriangleMesh& mesh = object("banana");
+  for (auto _ : state) {
+    CollisionWorld world;
+    world.setObject(mesh);
+    benchmark::DoNotOptimize(world.objectSamples_W().data());
+  }
+}
+BENCHMARK(BM_SetupMassProperties)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_SetupRayCaster)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_SetupCollisionWorld)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

@@ -97,18 +97,28 @@ MeshProperties computeMassProperties(const TriangleMesh& mesh) {
   p.bbox_min = box.min();
   p.bbox_max = box.max();
 
-  // Closed: every directed edge (a,b) appears once and its reverse (b,a) once.
-  std::unordered_map<std::uint64_t, int> directed;
-  directed.reserve(mesh.triangles.size() * 3);
-  auto key = [](int a, int b) { return (static_cast<std::uint64_t>(static_cast<std::uint32_t>(a)) << 32) | static_cast<std::uint32_t>(b); };
-  for (const auto& t : mesh.triangles)
-    for (int k = 0; k < 3; ++k) ++directed[key(t[k], t[(k + 1) % 3])];
+  // Closed: every directed edge (a,b) appears once and its reverse (b,a) once. Outgoing edges
+  // are bucketed per vertex (counting sort), so the check is linear; a hash map of edges made
+  // this the planner's slowest set-up step (bench_planner BM_SetupMassProperties).
+  const std::size_t nv = mesh.vertices.size();
+  std::vector<int> start(nv + 1, 0);
   bool closed = !mesh.triangles.empty();
-  for (const auto& [k, count] : directed) {
-    if (count != 1) { closed = false; break; }
-    const int a = static_cast<int>(k >> 32), b = static_cast<int>(k & 0xffffffffu);
-    auto it = directed.find(key(b, a));
-    if (it == directed.end() || it->second != 1) { closed = false; break; }
+  for (const auto& t : mesh.triangles)
+    for (int k = 0; k < 3; ++k) {
+      if (t[k] < 0 || static_cast<std::size_t>(t[k]) >= nv) closed = false;
+      else ++start[t[k] + 1];
+    }
+  if (closed) {
+    for (std::size_t v = 0; v < nv; ++v) start[v + 1] += start[v];
+    std::vector<int> head(start.begin(), start.end() - 1), to(start[nv]);
+    for (const auto& t : mesh.triangles)
+      for (int k = 0; k < 3; ++k) to[head[t[k]]++] = t[(k + 1) % 3];
+    auto count = [&](int a, int b) {
+      return static_cast<int>(std::count(to.begin() + start[a], to.begin() + start[a + 1], b));
+    };
+    for (std::size_t a = 0; a < nv && closed; ++a)
+      for (int e = start[a]; e < start[a + 1]; ++e)
+        if (count(static_cast<int>(a), to[e]) != 1 || count(to[e], static_cast<int>(a)) != 1) { closed = false; break; }
   }
   p.closed = closed;
 

@@ -192,6 +192,25 @@ TEST(MeshProperties, OpenMeshUsesAreaCentroid) {
   EXPECT_NEAR(p.area_m2, 0.2, 1e-12);
 }
 
+TEST(MeshProperties, ClosedNeedsEveryEdgeOnceEachWay) {
+  const TriangleMesh box = makeBoxMesh(Eigen::Vector3d(0.1, 0.1, 0.1));
+  ASSERT_TRUE(computeMassProperties(box).closed);
+  TriangleMesh flipped = box;  // one face turned over: its edges now run the same way as the neighbours'
+  std::swap(flipped.triangles[3][1], flipped.triangles[3][2]);
+  EXPECT_FALSE(computeMassProperties(flipped).closed);
+  TriangleMesh doubled = box;  // a face twice over a closed box: its edges appear twice
+  doubled.triangles.push_back(box.triangles[0]);
+  EXPECT_FALSE(computeMassProperties(doubled).closed);
+  TriangleMesh two = box;  // two disjoint closed boxes are closed
+  const int nv = static_cast<int>(box.vertices.size());
+  for (const auto& v : box.vertices) two.vertices.push_back(v + Eigen::Vector3d(1, 0, 0));
+  for (const auto& t : box.triangles) two.triangles.push_back(t + Eigen::Vector3i::Constant(nv));
+  EXPECT_TRUE(computeMassProperties(two).closed);
+  TriangleMesh pinched = two;  // a stray vertex no face uses does not open it
+  pinched.vertices.push_back(Eigen::Vector3d(5, 5, 5));
+  EXPECT_TRUE(computeMassProperties(pinched).closed);
+}
+
 TEST(MeshPrimitives, ClosedWithAnalyticVolumes) {
   const MeshProperties box = computeMassProperties(makeBoxMesh(Eigen::Vector3d(0.1, 0.2, 0.3)));
   EXPECT_TRUE(box.closed);
