@@ -160,3 +160,101 @@ TEST(ConvexModel, RefusesFlatOrTooFewPoints) {
   EXPECT_THROW(convexHullMesh({{0, 0, 0}, {1, 0, 0}, {0, 1, 0}}), InputError);
   EXPECT_THROW(convexHullMesh({{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {1, 1, 0}, {0.5, 0.5, 0}}), InputError);
 }
+
+namespace {
+// An open cup standing on z = 0 (outward CCW winding): outer wall, rim annulus, inner wall
+// (facing the axis), inner floor at floor_m and the outer bottom.
+TriangleMesh makeCupMesh(double r_out, double r_in, double height, double floor_m, int segments) {
+  TriangleMesh m;
+  auto ring = [&](double r, double z) {
+    const int first = static_cast<int>(m.vertices.size());
+    for (int i = 0; i < segments; ++i) {
+      const double a = 2.0 * M_PI * i / segments;
+      m.vertices.emplace_back(r * std::cos(a), r * std::sin(a), z);
+    }
+    return first;
+  };
+  const int ob = ring(r_out, 0.0), ot = ring(r_out, height), it = ring(r_in, height), ib = ring(r_in, floor_m);
+  m.vertices.emplace_back(0, 0, 0);
+  const int cb = static_cast<int>(m.vertices.size()) - 1;
+  m.vertices.emplace_back(0, 0, floor_m);
+  const int cf = static_cast<int>(m.vertices.size()) - 1;
+  for (int i = 0; i < segments; ++i) {
+    const int j = (i + 1) % segments;
+    m.triangles.emplace_back(ob + i, ob + j, ot + j);  // outer wall, normal outward
+    m.triangles.emplace_back(ob + i, ot + j, ot + i);
+    m.triangles.emplace_back(ot + i, ot + j, it + j);  // rim, normal up
+    m.triangles.emplace_back(ot + i, it + j, it + i);
+    m.triangles.emplace_back(it + i, it + j, ib + j);  // inner wall, normal toward the axis
+    m.triangles.emplace_back(it + i, ib + j, ib + i);
+    m.triangles.emplace_back(ib + i, ib + j, cf);      // inner floor, normal up
+    m.triangles.emplace_back(ob + j, ob + i, cb);      // bottom, normal down
+  }
+  return m;
+}
+
+// First hit of the segment a -> b with a completed triangle (Moller-Trumbore), as a fraction
+// of its length; 2 if none.
+double firstCompletedHit(const CompletionResult& r, const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+  const Eigen::Vector3d d = b - a;
+  double best = 2.0;
+  for (std::size_t t = 0; t < r.mesh.triangles.size(); ++t) {
+    if (!r.completed_triangles[t]) continue;
+    const Eigen::Vector3d& v0 = r.mesh.vertices[r.mesh.triangles[t][0]];
+    const Eigen::Vector3d e1 = r.mesh.vertices[r.mesh.triangles[t][1]] - v0;
+    const Eigen::Vector3d e2 = r.mesh.vertices[r.mesh.triangles[t][2]] - v0;
+    const Eigen::Vector3d p = d.cross(e2);
+    const double det = e1.dot(p);
+    if (std::abs(det) < 1e-18) continue;
+    const Eigen::Vector3d s = a - v0;
+    const double u = s.dot(p) / det;
+    if (u < 0 || u > 1) continue;
+    const Eigen::Vector3d q = s.cross(e1);
+    const double v = d.dot(q) / det;
+    if (v < 0 || u + v > 1) continue;
+    const double f = e2.dot(q) / det;
+    if (f > 0 && f < best) best = f;
+  }
+  return best;
+}
+}  // namespace
+
+// The sensor looks down into an open cup and sees its far inner wall through the opening. The
+// seam that joins the seen surface to its mirror image must not close the opening with a lid
+// (nor fill any gap the sensor saw through): no completed triangle lies between the sensor and
+// a seen point.
+TEST(Completion, TheSeamDoesNotCloseWhatTheSensorSawThrough) {
+  constexpr double kOut = 0.04, kIn = 0.037, kHeight = 0.1;
+  const TriangleMesh cup = makeCupMesh(kOut, kIn, kHeight, 0.006, 96);
+  SyntheticView view;
+  view.azimuth_rad = 0.4;
+  view.elevation_rad = 0.7;
+  view.distance_m = 0.6;
+  SyntheticScanOptions opt;
+  opt.table = true;
+  const SyntheticScan scan = renderSyntheticScan(cup, view, opt);
+  const SceneSegmentation seg = segmentScene(scan.cloud);
+  ASSERT_EQ(seg.objects.size(), 1u);
+  const TriangleMesh partial = buildPartialMesh(seg.objects[0].cloud);
+  std::vector<Eigen::Vector3f> points;
+  for (int i : seg.objects[0].indices) points.push_back(seg.cloud.points[i]);
+  CompletionEvidence ev;
+  ev.scan = &seg.cloud;
+  ev.has_camera = true;
+  const CompletionResult r = completeBySymmetry(partial, points, seg.plane, Eigen::Vector3d::Zero(), ev);
+  ASSERT_TRUE(r.completed) << r.reason;
+  // Seen points inside the opening (the far inner wall, seen over the near rim).
+  const Eigen::Isometry3d X_OS = scan.X_SO.inverse();
+  int inside = 0, blocked = 0;
+  for (std::size_t i = 0; i < points.size(); i += 7) {
+    const Eigen::Vector3d p = points[i].cast<double>();
+    const Eigen::Vector3d q = X_OS * p;
+    if (std::hypot(q.x(), q.y()) > 0.5 * (kIn + kOut) || q.z() > kHeight - 0.004) continue;
+    ++inside;
+    // The segment from the sensor to 5 mm before the point.
+    const Eigen::Vector3d stop = p - 0.005 * p.normalized();
+    if (firstCompletedHit(r, Eigen::Vector3d::Zero(), stop) <= 1.0) ++blocked;
+  }
+  ASSERT_GT(inside, 50);
+  EXPECT_EQ(blocked, 0) << blocked << " of " << inside << " seen points inside the cup are hidden by completed surface";
+}
