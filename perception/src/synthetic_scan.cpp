@@ -28,9 +28,11 @@ SyntheticScan renderSyntheticScan(const TriangleMesh& mesh_O, const SyntheticVie
                                   const SyntheticScanOptions& opt) {
   opt.validate();
   validateMesh(mesh_O, "synthetic scan mesh");
-  if (!(view.distance_m > 0) || !std::isfinite(view.distance_m) || !std::isfinite(view.azimuth_rad) ||
+  // The distance bound is the mesh-coordinate bound: a farther camera overflows Embree's float
+  // rays (its ray.valid() assertion aborts the process).
+  if (!(view.distance_m > 0) || !(view.distance_m <= 1e6) || !std::isfinite(view.azimuth_rad) ||
       !std::isfinite(view.elevation_rad) || std::abs(view.elevation_rad) >= M_PI / 2 - 1e-3)
-    throw InputError("synthetic scan view: need distance > 0 and |elevation| < 90 degrees");
+    throw InputError("synthetic scan view: need 0 < distance <= 1e6 m and |elevation| < 90 degrees");
   const MeshProperties props = computeMassProperties(mesh_O);
   const Eigen::Vector3d target = 0.5 * (props.bbox_min + props.bbox_max);
   const double ce = std::cos(view.elevation_rad);
