@@ -67,6 +67,57 @@ void checkPly(std::ifstream& in, const std::string& path, std::uintmax_t size) {
   throw InputError(path + ": PLY header has no end_header line (truncated or not a PLY file)");
 }
 
+// Assimp's OFF reader clamps an out-of-range face index to the last vertex and accepts a file
+// with fewer faces than its header declares, so a broken file would load as a different mesh:
+// the body is checked line by line here (ASCII OFF, one vertex or face per line, '#' comments).
+void checkOffBody(std::ifstream& in, const std::string& path, std::uintmax_t nv, std::uintmax_t nf) {
+  std::string line;
+  auto next = [&](std::istringstream* ls) {
+    while (std::getline(in, line)) {
+      const auto first = line.find_first_not_of(" \t\r");
+      if (first == std::string::npos || line[first] == '#') continue;
+      ls->clear();
+      ls->str(line);
+      return true;
+    }
+    return false;
+  };
+  auto lying = [&](const std::string& what) {
+    std::ostringstream os;
+    os << path << ": header declares " << nv << " vertices, " << nf << " faces but " << what
+       << " (truncated or lying header)";
+    throw InputError(os.str());
+  };
+  std::istringstream ls;
+  for (std::uintmax_t i = 0; i < nv; ++i) {
+    double x, y, z;
+    if (!next(&ls)) lying("the file ends after " + std::to_string(i) + " vertices");
+    if (!(ls >> x >> y >> z)) {
+      std::ostringstream os;
+      os << path << ": OFF vertex " << i << " is not three numbers: '" << line.substr(0, 80) << "'";
+      throw InputError(os.str());
+    }
+  }
+  for (std::uintmax_t f = 0; f < nf; ++f) {
+    if (!next(&ls)) lying("the file ends after " + std::to_string(f) + " faces");
+    long long k = -1;
+    if (!(ls >> k) || k < 1 || k > 1000) {
+      std::ostringstream os;
+      os << path << ": OFF face " << f << " does not start with a vertex count in 1..1000: '" << line.substr(0, 80) << "'";
+      throw InputError(os.str());
+    }
+    for (long long j = 0; j < k; ++j) {
+      long long idx = -1;
+      if (!(ls >> idx) || idx < 0 || static_cast<std::uintmax_t>(idx) >= nv) {
+        std::ostringstream os;
+        os << path << ": OFF face " << f << " has a missing or out-of-range vertex index (expected " << k
+           << " indices in 0.." << (nv == 0 ? 0 : nv - 1) << "): '" << line.substr(0, 80) << "'";
+        throw InputError(os.str());
+      }
+    }
+  }
+}
+
 void checkOff(std::ifstream& in, const std::string& path, std::uintmax_t size) {
   std::string line;
   std::getline(in, line);  // "OFF" (possibly followed by the counts)
@@ -87,6 +138,7 @@ void checkOff(std::ifstream& in, const std::string& path, std::uintmax_t size) {
     refuse(path, std::to_string(static_cast<std::uintmax_t>(nv)) + " vertices, " +
                      std::to_string(static_cast<std::uintmax_t>(nf)) + " faces",
            min_bytes, size);
+  checkOffBody(in, path, static_cast<std::uintmax_t>(nv), static_cast<std::uintmax_t>(nf));
 }
 
 }  // namespace
