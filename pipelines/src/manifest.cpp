@@ -121,6 +121,8 @@ bool applySetting(const Ctx& c, ItemSettings& s, const std::string& key, const Y
     s.measure = m;
   } else if (key == "friction") {
     s.friction = scalarDouble(c, v, where, key);
+    // The planner's range, so an absurd value is a bad manifest, not a failed item at run time.
+    if (!(s.friction <= 10.0)) c.fail(v, where, "'friction' must be in (0, 10], found '" + v.Scalar() + "'");
   } else if (key == "render") {
     s.render = scalarBool(c, v, where, key);
   } else if (key == "intrinsics") {
