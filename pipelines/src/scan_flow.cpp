@@ -97,7 +97,13 @@ ScanFlowResult runScanFlow(const std::string& scan_path, const ScanFlowOptions& 
   if (ec || !fs::is_directory(out_dir)) throw InputError(out_dir + ": cannot create the output folder (" + ec.message() + ")");
 
   auto t0 = Clock::now();
-  const SceneSegmentation seg = segmentScene(scan, options.segmentation);
+  // Segmentation refuses scans with nothing usable (no finite point in the workspace): name the file.
+  SceneSegmentation seg;
+  try {
+    seg = segmentScene(scan, options.segmentation);
+  } catch (const InputError& e) {
+    throw InputError(scan_path + ": " + e.what());
+  }
   t = Clock::now();
   timing["segment_s"] = seconds(t0, t);
   progress("segmented: " + std::to_string(seg.objects.size()) + " object(s)");
