@@ -83,6 +83,16 @@ std::string cubeObj(const std::string& extra_face = "") {
   return s + extra_face;
 }
 
+// A tetrahedron whose last face is `last_face` (empty: the header's fourth face is missing).
+std::string tetraOff(const std::string& last_face) {
+  return "OFF\n4 4 0\n0 0 0\n0.1 0 0\n0 0.1 0\n0 0 0.1\n3 0 2 1\n3 0 1 3\n3 0 3 2\n" + last_face;
+}
+std::string tetraPly(const std::string& last_face, const std::string& first_vertex = "0 0 0") {
+  return "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\nproperty float y\nproperty float z\n"
+         "element face 4\nproperty list uchar int vertex_indices\nend_header\n" +
+         first_vertex + "\n0.1 0 0\n0 0.1 0\n0 0 0.1\n3 0 2 1\n3 0 1 3\n3 0 3 2\n" + last_face;
+}
+
 }  // namespace
 
 TEST_F(HostileInputs, GraspFiles) {
@@ -106,6 +116,13 @@ TEST_F(HostileInputs, GraspFiles) {
       {"one_contact.json", R"({"friction":0.5,"contacts":[{"position":[1,0,0],"normal":[1,0,0]}]})"},
       {"wrong_type.json", replaced("\"friction\":0.5", "\"friction\":\"high\"")},
       {"bad_line.jsonl", g + "\n" + g.substr(0, 20) + "\n"},
+      // Beyond ~1e15 the cone edges lose the normal and Q1 would call this grasp not force-closure.
+      {"huge_friction.json", replaced("\"friction\":0.5", "\"friction\":1e100")},
+      {"huge_torque_scale.json", replaced("\"friction\":0.5", "\"friction\":0.5,\"torque_scale\":1e308")},
+      {"huge_torque_origin.json", replaced("\"friction\":0.5", "\"friction\":0.5,\"torque_origin\":[1e308,0,0]")},
+      {"denormal_normal.json", replaced("\"normal\":[1,0,0]", "\"normal\":[1e-320,0,0]")},
+      {"no_contacts.json", R"({"friction":0.5,"contacts":[]})"},
+      {"not_an_object.json", "[1, 2, 3]"},
   };
   for (const auto& [name, content] : files)
     expectClean({name, {"quality", file(name, content)}, {2}, name, ""});
@@ -113,6 +130,10 @@ TEST_F(HostileInputs, GraspFiles) {
   expectClean({"directory", {"quality", dir_.string()}, {2}, dir_.filename().string(), ""});
   expectClean({"bad measure", {"quality", file("good.json", g), "--measure", "q7"}, {2}, "measure", ""});
   expectClean({"bad tolerance", {"quality", file("good.json", g), "--tolerance", "-1"}, {2}, "tolerance", ""});
+  expectClean({"missing tws", {"quality", file("good.json", g), "--tws", (dir_ / "no_tws.json").string()}, {2}, "no_tws.json", ""});
+  expectClean({"huge mass", {"quality", file("good.json", g), "--mass", "1e308"}, {2}, "", ""});
+  expectClean({"huge gravity", {"quality", file("good.json", g), "--mass", "1", "--gravity", "1e308,0,0"}, {2}, "", ""});
+  expectClean({"negative mass", {"quality", file("good.json", g), "--mass", "-1"}, {2}, "mass", ""});
 }
 
 TEST_F(HostileInputs, MeshFiles) {
@@ -129,6 +150,22 @@ TEST_F(HostileInputs, MeshFiles) {
       {"bad_index.obj", cubeObj("f 1 2 99\n")},
       {"zero_area.obj", "v 0 0 0\nv 0 0 0\nv 0 0 0\nf 1 2 3\n"},
       {"no_faces.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\n"},
+      {"neg_index.obj", cubeObj("f 1 2 -99\n")},
+      {"bad_index.ply", tetraPly("3 1 2 7\n")},
+      {"neg_index.ply", tetraPly("3 1 2 -1\n")},
+      // Assimp's OFF reader clamps a bad index to the last vertex and accepts missing faces.
+      {"bad_index.off", tetraOff("3 1 2 9\n")},
+      {"neg_index.off", tetraOff("3 1 2 -3\n")},
+      {"lying_faces.off", tetraOff("")},
+      {"lying_vertices.ply", "ply\nformat ascii 1.0\nelement vertex 8\nproperty float x\nproperty float y\nproperty float z\n"
+                             "element face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n"},
+      {"lying_binary.stl", std::string(80, '\0') + std::string("\xe8\x03\0\0", 4) + std::string(500, '\1')},
+      {"truncated.stl", "solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\n"},
+      {"huge.off", "OFF\n4 4 0\n1e308 0 0\n0 1e308 0\n0 0 1e308\n-1e308 0 0\n3 0 1 2\n3 0 1 3\n3 0 3 2\n3 1 2 3\n"},
+      {"nan.ply", tetraPly("3 1 2 3\n", "nan 0 0")},
+      {"empty.ply", ""},
+      {"empty.stl", ""},
+      {"empty.off", ""},
   };
   for (const auto& [name, content] : files) {
     const std::string o = out(name + ".grasps.json");
@@ -154,6 +191,24 @@ TEST_F(HostileInputs, PlanOptions) {
                "/nonexistent_rg_dir/g.json", "/nonexistent_rg_dir/g.json"});
   const std::string bad_hand = file("bad_hand.yaml", "fingertips: [\n");
   expectClean({"broken hand yaml", {"plan", cube, "--hand", bad_hand, "--out", o}, {2}, "bad_hand.yaml", o});
+  const std::string empty_hand = file("empty_hand.yaml", "");
+  expectClean({"empty hand yaml", {"plan", cube, "--hand", empty_hand, "--out", o}, {2}, "empty_hand.yaml", o});
+  expectClean({"huge friction", {"plan", cube, "--friction", "1e308", "--out", o}, {2}, "friction", o});
+  expectClean({"huge candidates", {"plan", cube, "--candidates", "1e308", "--out", o}, {2}, "candidates", o});
+  expectClean({"huge support", {"plan", cube, "--support", "0 0 1e308 0", "--out", o}, {2}, "support", o});
+  // Unwritable even for root: a path below a regular file (ENOTDIR). Checked before planning, so
+  // no other output appears either. This plan finds grasps, so exit 1 would be wrong here.
+  const std::string not_dir = file("a_file", "x") + "/sub";
+  expectClean({"out below a file", {"plan", cube, "--hand", "parallel_jaw", "--candidates", "20", "--out", not_dir + "/g.json"},
+               {2}, not_dir + "/g.json", ""});
+  expectClean({"render below a file", {"plan", cube, "--hand", "parallel_jaw", "--candidates", "20", "--render", not_dir + "/p.png",
+                "--out", o}, {2}, not_dir + "/p.png", o});
+  expectClean({"scene ply below a file", {"plan", cube, "--hand", "parallel_jaw", "--candidates", "20", "--scene-ply",
+                not_dir + "/s.ply", "--out", o}, {2}, not_dir + "/s.ply", o});
+  expectClean({"experiment below a file", {"experiment", "candidates", cube, "--trials", "2", "--max-candidates", "20",
+                "--out", not_dir + "/ex"}, {2}, not_dir + "/ex", ""});
+  expectClean({"experiment negative trials", {"experiment", "candidates", cube, "--trials", "-1", "--out", out("ex")}, {2}, "trials",
+               out("ex")});
 }
 
 TEST_F(HostileInputs, ScanFiles) {
@@ -162,7 +217,7 @@ TEST_F(HostileInputs, ScanFiles) {
       "VIEWPOINT 0 0 0 1 0 0 0\nPOINTS 1000\nDATA ";
   std::string nan_ascii = header + "ascii\n";
   for (int i = 0; i < 1000; ++i) nan_ascii += "nan nan nan\n";
-  const std::vector<std::pair<std::string, std::string>> files = {
+  std::vector<std::pair<std::string, std::string>> files = {
       {"empty.pcd", ""},
       {"random.pcd", randomBytes(16384, 6)},
       {"lying_binary.pcd", header + "binary\n" + std::string(12 * 10, '\0')},
@@ -173,10 +228,25 @@ TEST_F(HostileInputs, ScanFiles) {
       {"bad_fields.pcd", "# .PCD v0.7\nVERSION 0.7\nFIELDS x y z\nSIZE 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 1\nHEIGHT 1\nPOINTS 1\nDATA ascii\n0 0 1\n"},
       {"random.png", "\x89PNG\r\n\x1a\n" + randomBytes(512, 8)},
   };
+  files.push_back({"huge.pcd", header.substr(0, header.find("WIDTH")) +
+                                   "WIDTH 3\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS 3\nDATA ascii\n1e308 0 1\n0 -3e38 1\n1 1 1e308\n"});
   for (const auto& [name, content] : files) {
     const std::string o = out(name + "_dir");
     expectClean({name, {"scan", file(name, content), "--out", o}, {1, 2}, name, o + "/summary.json"});
   }
+  // Options on a valid scan (a synthetic box on a table).
+  const std::string pcd = (dir_ / "box.pcd").string();
+  const auto s = runCli({"synth", file("box.obj", cubeObj()), "--view", "0,40,0.5", "--table", "--out", pcd}, 300);
+  ASSERT_EQ(s.exit_code, 0) << s.err;
+  const std::string o = out("scan_opt");
+  expectClean({"scan unknown hand", {"scan", pcd, "--hand", "octopus", "--out", o}, {2}, "octopus", o + "/summary.json"});
+  expectClean({"scan negative candidates", {"scan", pcd, "--candidates", "-1", "--out", o}, {2}, "candidates", o + "/summary.json"});
+  expectClean({"scan negative friction", {"scan", pcd, "--friction", "-1", "--out", o}, {2}, "friction", o + "/summary.json"});
+  expectClean({"scan huge resolution", {"scan", pcd, "--resolution", "1e308", "--out", o}, {2}, "resolution", o + "/summary.json"});
+  const std::string not_dir = file("a_file", "x") + "/sub";
+  expectClean({"scan out below a file", {"scan", pcd, "--candidates", "5", "--out", not_dir}, {2}, not_dir, ""});
+  expectClean({"depth png without intrinsics", {"scan", file("depth.png", "\x89PNG\r\n\x1a\n" + randomBytes(64, 10)), "--out", o},
+               {2}, "", o + "/summary.json"});
 }
 
 TEST_F(HostileInputs, ManifestFiles) {
@@ -187,12 +257,20 @@ TEST_F(HostileInputs, ManifestFiles) {
       {"bad_candidates.yaml", "candidates: -3\nitems:\n  - {id: a, mesh: cube.obj}\n"},
       {"dup_ids.yaml", "items:\n  - {id: a, mesh: cube.obj}\n  - {id: a, mesh: cube.obj}\n"},
       {"unsafe_id.yaml", "items:\n  - {id: ../../etc, mesh: cube.obj}\n"},
+      {"neg_friction.yaml", "friction: -1\nitems:\n  - {id: a, mesh: cube.obj}\n"},
+      {"huge_friction.yaml", "friction: 1e308\nitems:\n  - {id: a, mesh: cube.obj}\n"},
+      {"huge_candidates.yaml", "candidates: 1e308\nitems:\n  - {id: a, mesh: cube.obj}\n"},
+      {"no_items.yaml", "candidates: 5\nitems: []\n"},
+      {"both_sources.yaml", "items:\n  - {id: a, mesh: cube.obj, scan: s.pcd}\n"},
   };
   for (const auto& [name, content] : files)
     expectClean({name, {"run", file(name, content), "--out", out(name + "_run")}, {2}, name, out(name + "_run") + "/summary.csv"});
   file("cube.obj", cubeObj());
   const std::string ok = file("ok.yaml", "candidates: 5\nitems:\n  - {id: a, mesh: cube.obj}\n");
   expectClean({"bad shard", {"run", ok, "--out", out("shard_run"), "--shard", "5/2"}, {2}, "shard", ""});
+  expectClean({"negative shard", {"run", ok, "--out", out("shard_run"), "--shard", "-1/2"}, {2}, "shard", ""});
+  const std::string not_dir = file("a_file", "x") + "/sub";
+  expectClean({"run out below a file", {"run", ok, "--out", not_dir}, {2}, not_dir, ""});
 }
 
 TEST_F(HostileInputs, SynthOptions) {
@@ -200,6 +278,10 @@ TEST_F(HostileInputs, SynthOptions) {
   expectClean({"bad view", {"synth", cube, "--view", "1,2", "--out", out("s.pcd")}, {2}, "view", out("s.pcd")});
   expectClean({"negative noise", {"synth", cube, "--view", "0,30,0.5", "--noise", "-1", "--out", out("s.pcd")}, {2}, "noise", out("s.pcd")});
   expectClean({"unwritable", {"synth", cube, "--view", "0,30,0.5", "--out", "/nonexistent_rg_dir/s.pcd"}, {2}, "/nonexistent_rg_dir/s.pcd", ""});
+  // A camera 1e308 m away overflowed Embree's float rays (assertion, SIGABRT) before the bound.
+  expectClean({"huge distance", {"synth", cube, "--view", "0,30,1e308", "--out", out("s.pcd")}, {2}, "distance", out("s.pcd")});
+  expectClean({"nan view", {"synth", cube, "--view", "nan,30,0.5", "--out", out("s.pcd")}, {2}, "view", out("s.pcd")});
+  expectClean({"huge noise", {"synth", cube, "--view", "0,30,0.5", "--noise", "1e308", "--out", out("s.pcd")}, {2}, "noise", out("s.pcd")});
 }
 
 TEST(CliBasics, HelpEverywhere) {
