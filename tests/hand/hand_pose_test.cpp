@@ -8,6 +8,8 @@
 #include <random>
 
 #include "raygrasp/geometry/error.hpp"
+#include "raygrasp/geometry/primitives.hpp"
+#include "raygrasp/hand/collision.hpp"
 #include "raygrasp/hand/hand_model.hpp"
 #include "raygrasp/hand/kinematics.hpp"
 
@@ -169,4 +171,33 @@ TEST(HandPose, AssignmentSearch) {
   ASSERT_TRUE(identity.reachable) << identity.reason;
   EXPECT_EQ(identity.target_of_finger, (std::vector<int>{0, 1, 2, 3}));
   EXPECT_LT(maxPadError(h, identity, ordered), 1e-6);
+}
+
+// A jaw pinching a 3 mm wall 20 mm below its top edge (a cup's rim), with the wall as the
+// collision object: the pads only open ~1.5 mm each, so the heuristic palm height (finger bases
+// about as far from the contacts as at the mid-range preshape) is well above the one that meets
+// the contacts. The standoff that keeps the palm out of the object must still let it come down
+// while its column stays clear: the pose is reachable, collision-free, palm face above the wall.
+TEST(HandPose, NarrowPinchBelowAWallTopIsReachableWithTheObject) {
+  const HandModel h = HandModel::builtin("parallel_jaw");
+  const raygrasp::TriangleMesh wall = raygrasp::makeBoxMesh(Eigen::Vector3d(0.0015, 0.04, 0.05));  // x: 3 mm thick, top z = 0.05
+  raygrasp::CollisionWorld world;
+  world.setObject(wall);
+  std::vector<FingertipTarget> t(2);
+  t[0].p_W = Eigen::Vector3d(0.0015, 0, 0.03);
+  t[0].n_W = Eigen::Vector3d(1, 0, 0);
+  t[1].p_W = Eigen::Vector3d(-0.0015, 0, 0.03);
+  t[1].n_W = Eigen::Vector3d(-1, 0, 0);
+  raygrasp::HandPoseOptions opt;
+  opt.approach_hint_W = Eigen::Vector3d(0, 0, -1);
+  opt.tolerance_m = 1e-3;
+  opt.collision_world = &world;
+  const HandPose pose = raygrasp::poseFromContacts(h, t, opt);
+  ASSERT_TRUE(pose.reachable) << pose.reason;
+  EXPECT_FALSE(pose.collision) << pose.collision_pair;
+  EXPECT_LT(pose.residual_m, 1e-3);
+  // Palm front face (58.4 mm in front of the flange along the approach) above the wall's top.
+  const Eigen::Vector3d face = pose.X_WH * Eigen::Vector3d(0, 0, 0.0584);
+  EXPECT_GT(face.z(), 0.05);
+  EXPECT_FALSE(world.check(h, pose).collision);
 }

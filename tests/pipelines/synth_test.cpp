@@ -11,6 +11,11 @@
 #include <limits>
 
 #include "raygrasp/geometry/mesh.hpp"
+#include "raygrasp/geometry/raycast.hpp"
+#include "raygrasp/grasping/candidates.hpp"
+#include "raygrasp/grasping/robust_contact.hpp"
+#include "raygrasp/perception/segmentation.hpp"
+#include "raygrasp/reconstruction/partial_mesh.hpp"
 #include "raygrasp/grasping/quality.hpp"
 #include "raygrasp/hand/collision.hpp"
 #include "raygrasp/hand/hand_model.hpp"
@@ -199,3 +204,83 @@ INSTANTIATE_TEST_SUITE_P(Ycb, SyntheticScanFlow,
                            const int az = static_cast<int>(info.param.az_deg);
                            return n.substr(0, n.find('.')) + "_az" + (az < 0 ? "m" : "") + std::to_string(std::abs(az));
                          });
+
+// On a noisy scanned surface one triangle's normal scatters by tens of degrees; a flat pad rests
+// on the surface over its footprint. The pad-footprint normal (the plane through the robust-
+// placement circle's hits, r = the jaw's 8 mm pad) must be closer to the TRUE normal than the
+// triangle normal, on synthetic stereo-like scans of YCB meshes. True normal: the area-weighted
+// normal of the true mesh within 4 mm of the point; only where the true surface is smooth over
+// the footprint (area-weighted normals within 12 mm have a resultant length >= 0.97).
+TEST(PadFootprintNormal, CloserToTheTrueNormalThanTheScanTriangle) {
+  for (const char* name : {"tomato_soup_can.obj", "mustard_bottle.obj"}) {
+    const TriangleMesh mesh_O = loadMesh(std::string(RAYGRASP_DATA_DIR) + "/objects/" + name);
+    SyntheticView view;
+    view.azimuth_rad = 0.5;
+    view.elevation_rad = 0.6;
+    view.distance_m = 0.7;
+    SyntheticScanOptions sopt;
+    sopt.table = true;
+    sopt.noise_sigma_m = 0.003;
+    sopt.seed = 5;
+    const SyntheticScan scan = renderSyntheticScan(mesh_O, view, sopt);
+    const SceneSegmentation seg = segmentScene(scan.cloud);
+    ASSERT_EQ(seg.objects.size(), 1u) << name;
+    const TriangleMesh partial = buildPartialMesh(seg.objects[0].cloud);
+    ASSERT_GT(partial.triangles.size(), 1000u) << name;
+    const TriangleMesh true_S = transformed(mesh_O, scan.X_SO);
+    std::vector<Eigen::Vector3d> centroid, area_normal;  // of the true mesh's triangles
+    for (const auto& f : true_S.triangles) {
+      const Eigen::Vector3d &a = true_S.vertices[f[0]], &b = true_S.vertices[f[1]], &c = true_S.vertices[f[2]];
+      centroid.push_back((a + b + c) / 3.0);
+      area_normal.push_back(0.5 * (b - a).cross(c - a));
+    }
+    auto trueNormal = [&](const Eigen::Vector3d& p, double radius, double* resultant) {
+      Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+      double area = 0.0;
+      for (std::size_t t = 0; t < centroid.size(); ++t)
+        if ((centroid[t] - p).squaredNorm() < radius * radius) {
+          sum += area_normal[t];
+          area += area_normal[t].norm();
+        }
+      if (resultant) *resultant = area > 0 ? sum.norm() / area : 0.0;
+      return sum.norm() > 0 ? Eigen::Vector3d(sum.normalized()) : Eigen::Vector3d::Zero();
+    };
+    const RayCaster caster(partial);
+    const SurfaceSampler sampler(partial);
+    RobustnessOptions ro;
+    ro.radius_m = 0.008;
+    ro.height_m = 0.008;
+    ro.footprint_plane = true;
+    SplitMix64 rng(11);
+    auto angle = [](const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+      return std::atan2(a.cross(b).norm(), a.dot(b)) * 180.0 / M_PI;
+    };
+    std::vector<double> tri_err, pad_err;
+    for (int s = 0; s < 1500 && pad_err.size() < 150; ++s) {
+      int t = -1;
+      const Eigen::Vector3d p = sampler.sample(rng, &t);
+      const Eigen::Vector3i& f = partial.triangles[t];
+      const Eigen::Vector3d n_tri = (partial.vertices[f[1]] - partial.vertices[f[0]])
+                                        .cross(partial.vertices[f[2]] - partial.vertices[f[0]])
+                                        .normalized();
+      double resultant = 0.0;
+      const Eigen::Vector3d n_true = trueNormal(p, 0.004, nullptr);
+      trueNormal(p, 0.012, &resultant);
+      if (n_true.isZero() || resultant < 0.97) continue;  // off the object, or not smooth there
+      const RobustnessProbe probe = probeRobustness(caster, p, n_tri, ro);
+      if (probe.footprint_hits < 6) continue;  // the footprint leaves the seen surface
+      tri_err.push_back(angle(n_tri, n_true));
+      pad_err.push_back(angle(probe.footprint_normal_W, n_true));
+    }
+    ASSERT_GE(pad_err.size(), 100u) << name;
+    auto median = [](std::vector<double> v) {
+      std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+      return v[v.size() / 2];
+    };
+    const double tri_med = median(tri_err), pad_med = median(pad_err);
+    std::printf("%s: median normal error triangle %.1f deg, pad footprint %.1f deg (%zu contacts)\n", name, tri_med,
+                pad_med, pad_err.size());
+    EXPECT_LT(pad_med, 0.6 * tri_med) << name;
+    EXPECT_LT(pad_med, 8.0) << name;
+  }
+}
