@@ -49,6 +49,9 @@ void addScanCommand(CLI::App& app, Action& action) {
                 "plan on the convex hull of the seen (and mirrored) points: a closed model without the slivers of a "
                 "noisy surface; hull faces over unseen space are flagged completed");
   sub->add_flag("!--no-picture", opt->write_picture, "do not write DIR/scene.png");
+  sub->add_flag("--pad-normals", opt->pad_footprint_normals,
+                "contact normals from the pad footprint (plane through the robust-placement circle's hits) "
+                "instead of the scan triangle's normal");
   sub->add_option("--max-range", opt->segmentation.max_range_m, "workspace: farthest point from the sensor (m)")
       ->capture_default_str();
   sub->add_option("--min-range", opt->segmentation.min_range_m, "workspace: nearest point from the sensor (m)")

@@ -227,10 +227,6 @@ ScanFlowResult runScanFlow(const std::string& scan_path, const ScanFlowOptions& 
     po.measure = options.measure;
     po.friction = options.friction;
     po.pad_footprint_normals = options.pad_footprint_normals;
-    // A jaw's two pads are coupled: moving one contact alone toward smoother surface (§7) turns
-    // the contact line by atan(r / width), which on a thin wall (a cup's rim) breaks the
-    // opposition the pair was drawn for. Robustness is still reported.
-    if (hand.numFingers() == 2) po.robust_placement = false;
     po.support.mode = SupportMode::Plane;
     po.support.n_W = seg.plane.normal;
     po.support.d = -seg.plane.d;

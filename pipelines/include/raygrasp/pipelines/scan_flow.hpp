@@ -37,8 +37,10 @@ struct ScanFlowOptions {
   /// space are flagged completed).
   bool convex_model = false;
   /// Contact normals from the pad footprint, not the noisy scan triangle (PlannerOptions::
-  /// pad_footprint_normals).
-  bool pad_footprint_normals = true;
+  /// pad_footprint_normals; `scan --pad-normals`). Closer to the true normal on smooth surface
+  /// (synth_test), but off by default: on the synthetic mustard bottle it made the jaw settle for
+  /// one marginal pair near an edge (robustness 0.6) that the triangle normals did not pick.
+  bool pad_footprint_normals = false;
   bool write_meshes = true;          ///< objects/<id>/partial.ply and completed.ply
   bool write_picture = true;         ///< DIR/scene.png when the picture module is available
   bool progress = false;             ///< progress lines on stderr (callers pass isatty(2))
