@@ -37,10 +37,12 @@ test: build
 # -O1 with line tables keeps the build and the run short enough for CI; benchmarks are skipped.
 # abort_on_error: a finding in a child raygrasp process kills it with SIGABRT, so a CLI test that
 # accepts exit 1 ("nothing found") cannot mistake a sanitizer report for a result.
+# print_suppressions=0: a used (third-party) leak suppression would otherwise add a report block
+# to stderr, which the CLI tests that demand exactly one stderr line would count.
 SAN_BUILD   := $(BUILD)-asan
 SAN_CFLAGS  := -O1 -gline-tables-only -DNDEBUG
 SAN_ENV     := ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 \
-               LSAN_OPTIONS=suppressions=$(CURDIR)/scripts/sanitizers/lsan.supp \
+               LSAN_OPTIONS=suppressions=$(CURDIR)/scripts/sanitizers/lsan.supp:print_suppressions=0 \
                UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1:abort_on_error=1:suppressions=$(CURDIR)/scripts/sanitizers/ubsan.supp
 CLANG_PACKAGES := clang libclang-rt-14-dev lld
 

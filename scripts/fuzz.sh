@@ -20,7 +20,7 @@ for f in "${targets[@]}"; do
   # into InputError, as in a normal build) instead of ASan aborting. -timeout: one input taking
   # longer than 20 s is a hang.
   if ! ASAN_OPTIONS=allocator_may_return_null=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-       LSAN_OPTIONS=suppressions="$PWD/scripts/sanitizers/lsan.supp" \
+       LSAN_OPTIONS=suppressions="$PWD/scripts/sanitizers/lsan.supp":print_suppressions=0 \
        "$f" "$work" -max_total_time="$SECONDS_EACH" -timeout=20 -rss_limit_mb=3000 \
        -artifact_prefix="results/fuzz/$name-" -print_final_stats=1 > "results/fuzz/$name.log" 2>&1; then
     echo "fuzz: $name FAILED — see results/fuzz/$name.log"; tail -40 "results/fuzz/$name.log"; status=1
