@@ -16,6 +16,7 @@
 
 #include "pipelines/cli_runner.hpp"
 #include "raygrasp/geometry/atomic_file.hpp"
+#include "sanitizer_build.hpp"
 #include "raygrasp/pipelines/dataset_run.hpp"
 
 namespace fs = std::filesystem;
@@ -263,10 +264,16 @@ TEST_F(RunCli, ScanItemWritesItsFolderAtomicallyWithTheManifestSettings) {
   const fs::path dir = scratch() / "scan";
   fs::create_directories(dir);
   const std::string m = (dir / "m.yaml").string();
-  raygrasp::writeFileAtomic(m, "candidates: 6\nmeasure: q2\nfriction: 0.3\nitems:\n  - {id: mug, scan: " + kData +
-                                   "/scans/table_scene_mug_stereo_textured.pcd}\n");
+  // The real mug scan; in the sanitized tree (10x slower, and Resources.BundledScan already runs
+  // the real scan there) a synthetic can on a table, so the same item code runs in minutes.
+  std::string scan = kData + "/scans/table_scene_mug_stereo_textured.pcd";
+  if (raygrasp::test::kSanitizedBuild) {
+    scan = (dir / "can.pcd").string();
+    const CliRun s = runCli({"synth", kData + "/objects/tomato_soup_can.obj", "--view", "20,35,0.6", "--table", "--out", scan});
+    ASSERT_EQ(s.exit_code, 0) << s.err;
+  }
+  raygrasp::writeFileAtomic(m, "candidates: 6\nmeasure: q2\nfriction: 0.3\nitems:\n  - {id: mug, scan: " + scan + "}\n");
   const fs::path out = dir / "out";
-  // The whole real scan: generous time for sanitizer builds on a loaded machine.
   CliRun r = runCli({"run", m, "--out", out.string(), "--threads", "1"}, 900);
   EXPECT_TRUE(r.exit_code == 0 || r.exit_code == 1) << r.err;
   const json j = readJson(out / "items" / "mug.json");
