@@ -3,11 +3,17 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 
 #include "pipelines/cli_runner.hpp"
 #include "raygrasp/geometry/mesh.hpp"
+#include "raygrasp/geometry/point_cloud.hpp"
+#include "raygrasp/hand/hand_model.hpp"
+#include "raygrasp/hand/kinematics.hpp"
+#include "raygrasp/perception/scan_io.hpp"
 
 using namespace raygrasp::test;
 namespace fs = std::filesystem;
@@ -21,23 +27,25 @@ fs::path tempDir(const std::string& tag) {
 }
 }  // namespace
 
-// DISABLED: the flow segments, meshes, completes the mug and builds its planning occupancy, but
-// no candidate survives yet (default parallel jaw, 400 candidates: reach 288 - pad normals more
-// than 30 deg off the contact normals, the pairs on this noisy stereo surface are rarely
-// antipodal -, collision 33, all of them the posed palm or a finger inside the mug model; dlr4:
-// generation 164, spread 114, support 73, reach 36, collision 13). Issue 5 stays open; run with
-// --gtest_also_run_disabled_tests to see the current state.
+// DISABLED: no grasp yet. Measured (seed 1, 400 candidates, default parallel jaw): generation 45,
+// spread 24, reach 200, collision 131, accepted 0; with unknown space counted as free (a
+// diagnostic only) ~60 of 400 would pass. What the conservative check rejects is right: every
+// posed Franka-sized hand body (200 x 60 x 58 mm over the pads) crosses space the sensor never
+// observed - a band of no-return pixels at the table's far edge that passes 40-90 mm above the
+// mug's back rim, the mug's own shadow beyond the 13 mm shell around the mirrored back, and a
+// cluster of seen flying pixels 20-30 mm above the front-left rim. Issue 5 stays open; run
+// with --gtest_also_run_disabled_tests to see the current state.
 TEST(ScanCli, DISABLED_RealMugScanGivesTheMugWithAGrasp) {
   const fs::path out = tempDir("mug");
-  const auto r = runCli({"scan", std::string(RAYGRASP_DATA_DIR) + "/scans/table_scene_mug_stereo_textured.pcd",
-                         "--candidates", "100", "--threads", "2", "--out", out.string()},
-                        300);
+  const std::string pcd = std::string(RAYGRASP_DATA_DIR) + "/scans/table_scene_mug_stereo_textured.pcd";
+  const auto r = runCli({"scan", pcd, "--candidates", "100", "--threads", "2", "--out", out.string()}, 300);
   ASSERT_TRUE(fs::exists(out / "summary.json")) << r.err;
   const auto s = nlohmann::json::parse(slurp((out / "summary.json").string()));
   ASSERT_FALSE(s["support_plane"].is_null());
   ASSERT_EQ(s["objects"].size(), 1u) << s.dump(1);
   const auto& mug = s["objects"][0];
   EXPECT_GT(mug["points"].get<int>(), 5000);
+  EXPECT_GE(mug["candidates_used"].get<int>(), 100);
   for (const char* stage : {"load_s", "segment_s", "occupancy_s", "mesh_s", "completion_s", "plan_s", "total_s"})
     EXPECT_TRUE(s["timing"].contains(stage)) << stage;
   EXPECT_TRUE(fs::exists(out / "objects" / "0" / "partial.ply"));
@@ -46,14 +54,76 @@ TEST(ScanCli, DISABLED_RealMugScanGivesTheMugWithAGrasp) {
   EXPECT_EQ(r.exit_code, 0) << r.err << "\n" << mug.dump(1);
   ASSERT_GE(mug["grasps"].size(), 1u);
   const auto& g = mug["grasps"][0];
-  EXPECT_GE(g["contacts"].size(), 2u);
-  EXPECT_GT(g["quality"]["value"].get<double>(), 0.0);
-  // Contacts lie on the mug: inside its bounding box grown by 1 cm.
-  for (const auto& c : g["contacts"])
-    for (int k = 0; k < 3; ++k) {
-      EXPECT_GT(c["position"][k].get<double>(), mug["bbox"]["min"][k].get<double>() - 0.01);
-      EXPECT_LT(c["position"][k].get<double>(), mug["bbox"]["max"][k].get<double>() + 0.01);
+  ASSERT_GE(g["contacts"].size(), 2u);
+  if (g["contacts"].size() == 2)
+    EXPECT_GT(g["antipodal_margin_rad"].get<double>(), 0.0);  // two point contacts: Q = 0 by definition
+  else
+    EXPECT_GT(g["quality"]["value"].get<double>(), 0.0);
+  auto vec3 = [](const nlohmann::json& a) {
+    return Eigen::Vector3d(a[0].get<double>(), a[1].get<double>(), a[2].get<double>());
+  };
+  // Contacts lie on the object's model (the partial mesh or its completion): on one of its
+  // triangles' planes, inside the triangle.
+  const raygrasp::TriangleMesh model = raygrasp::loadMesh((out / "objects" / "0" / "completed.ply").string());
+  for (std::size_t k = 0; k < g["contacts"].size(); ++k) {
+    const int t = g["triangles"][k].get<int>();
+    ASSERT_GE(t, 0);
+    ASSERT_LT(t, static_cast<int>(model.triangles.size()));
+    const Eigen::Vector3d p = vec3(g["contacts"][k]["position"]);
+    const Eigen::Vector3d a = model.vertices[model.triangles[t][0]], b = model.vertices[model.triangles[t][1]],
+                          c = model.vertices[model.triangles[t][2]];
+    const Eigen::Vector3d n = (b - a).cross(c - a).normalized();
+    EXPECT_LT(std::abs(n.dot(p - a)), 1e-4) << "contact " << k << " off its triangle's plane";
+    const double area = (b - a).cross(c - a).norm();
+    const double sum = (b - p).cross(c - p).norm() + (c - p).cross(a - p).norm() + (a - p).cross(b - p).norm();
+    EXPECT_LT(sum, area * (1 + 1e-6) + 1e-12) << "contact " << k << " outside its triangle";
+  }
+  // The posed hand penetrates neither the seen points nor the table: no scan point inside a hand
+  // primitive other than the pads (which touch the surface at the contacts) shrunk by 1 mm, and
+  // every primitive above the support plane.
+  const raygrasp::HandModel hand = raygrasp::HandModel::load(s["hand"].get<std::string>());
+  raygrasp::HandPose pose;
+  pose.reachable = true;
+  for (int row = 0; row < 4; ++row)
+    for (int col = 0; col < 4; ++col) pose.X_WH.matrix()(row, col) = g["X_WH"][row][col].get<double>();
+  for (const auto& f : g["joint_angles"]) {
+    Eigen::VectorXd q(f.size());
+    for (std::size_t j = 0; j < f.size(); ++j) q[j] = f[j].get<double>();
+    pose.joint_angles.push_back(q);
+  }
+  const auto shapes = raygrasp::posedHandShapes(hand, pose);
+  const Eigen::Vector3d up = vec3(s["support_plane"]["normal"]);
+  const double d = s["support_plane"]["d"].get<double>();
+  using Shape = raygrasp::HandShape;
+  for (const Shape& sh : shapes) {
+    double lowest = 0.0;  // lowest point of the primitive along `up`, relative to its centre
+    const Eigen::Vector3d u = sh.X_WS.linear().transpose() * up;
+    if (sh.type == Shape::Type::Box) lowest = -0.5 * (sh.size.cwiseProduct(u.cwiseAbs())).sum();
+    if (sh.type == Shape::Type::Sphere) lowest = -sh.size.x();
+    if (sh.type == Shape::Type::Cylinder)
+      lowest = -0.5 * sh.size.y() * std::abs(u.z()) - sh.size.x() * std::sqrt(std::max(0.0, 1 - u.z() * u.z()));
+    EXPECT_GT(up.dot(sh.X_WS.translation()) + d + lowest, -1e-3) << sh.link << " below the table";
+  }
+  const raygrasp::PointCloud scan = raygrasp::loadPcd(pcd);
+  int inside = 0;
+  for (const auto& p32 : scan.points) {
+    if (!p32.allFinite()) continue;
+    const Eigen::Vector3d p = p32.cast<double>();
+    for (const Shape& sh : shapes) {
+      if (sh.pad) continue;
+      const Eigen::Vector3d q = sh.X_WS.inverse() * p;
+      bool in = false;
+      if (sh.type == Shape::Type::Box) in = ((q.cwiseAbs() - 0.5 * sh.size).array() < -1e-3).all();
+      if (sh.type == Shape::Type::Sphere) in = q.norm() < sh.size.x() - 1e-3;
+      if (sh.type == Shape::Type::Cylinder)
+        in = std::hypot(q.x(), q.y()) < sh.size.x() - 1e-3 && std::abs(q.z()) < 0.5 * sh.size.y() - 1e-3;
+      if (in) {
+        ++inside;
+        break;
+      }
     }
+  }
+  EXPECT_EQ(inside, 0) << "scan points inside the posed hand";
   fs::remove_all(out);
 }
 
