@@ -49,7 +49,7 @@ const Prepared& prepared() {
     const double margin = ScanFlowOptions{}.occupancy_margin_m;
     q->region.min().array() -= margin;
     q->region.max().array() += margin;
-    q->map = buildSceneOccupancy(q->seg.cloud, q->region);
+    q->map = buildSceneOccupancy(q->scan, q->region);  // every measured ray, as the flow
     CompletionEvidence ev;
     ev.scan = &q->seg.cloud;
     ev.camera = q->camera;
@@ -99,7 +99,7 @@ BENCHMARK(BM_Segment)->Unit(benchmark::kMillisecond)->UseRealTime()->Repetitions
 static void BM_Occupancy(benchmark::State& state) {
   const Prepared& p = prepared();
   for (auto _ : state) {
-    OccupancyMap m = buildSceneOccupancy(p.seg.cloud, p.region);
+    OccupancyMap m = buildSceneOccupancy(p.scan, p.region);
     benchmark::DoNotOptimize(m.resolution_m());
   }
 }
