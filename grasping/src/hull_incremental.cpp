@@ -46,53 +46,77 @@ namespace {
 // |det| must exceed this fraction of the Hadamard bound (product of row norms) for the sign to be
 // trusted. Gaussian elimination with partial pivoting on a 6x6 matrix perturbs the rows by a few
 // 1e-15 relative (pivot growth <= 32), which moves det by well under 1e-12 of the Hadamard bound.
+// The margin is ~1e5 unit roundoffs; a facet that misses it in double is re-tested in long double
+// with the margin scaled by that type's unit roundoff (sound whatever long double is).
 constexpr double kOrientationMargin = 1e-11;
 
-// Gaussian elimination with partial pivoting of the 6x6 matrix A (row-major, overwritten: upper
-// triangle), applied to the right-hand side b too when given. Returns det(A) (0 when singular).
-double eliminate(double A[6][6], double* b) {
-  double det = 1.0;
-  for (int col = 0; col < 6; ++col) {
-    int piv = col;
-    double best = std::abs(A[col][col]);
-    for (int r = col + 1; r < 6; ++r) {
-      const double a = std::abs(A[r][col]);
-      if (a > best) { best = a; piv = r; }
-    }
-    if (!(best > 0.0)) return 0.0;
-    if (piv != col) {
-      for (int k = col; k < 6; ++k) std::swap(A[piv][k], A[col][k]);
-      if (b) std::swap(b[piv], b[col]);
-      det = -det;
-    }
-    const double d = A[col][col];
-    det *= d;
-    const double inv = 1.0 / d;
-    for (int r = col + 1; r < 6; ++r) {
-      const double f = A[r][col] * inv;
-      if (f == 0.0) continue;
-      for (int k = col + 1; k < 6; ++k) A[r][k] -= f * A[col][k];
-      if (b) b[r] -= f * b[col];
-    }
+// One column of Gaussian elimination with partial pivoting (rows swapped by pointer, `perm`
+// tracks them for the right-hand side b). Constant trip counts: the compiler unrolls it fully.
+template <class T, int C, bool kRhs>
+bool eliminateColumn(T** row, int* perm, T* det, T* b) {
+  int piv = C;
+  T best = std::abs(row[C][C]);
+  for (int r = C + 1; r < 6; ++r) {
+    const T a = std::abs(row[r][C]);
+    piv = a > best ? r : piv;
+    best = a > best ? a : best;
   }
+  if (!(best > 0)) return false;
+  if (piv != C) {
+    std::swap(row[piv], row[C]);
+    if (kRhs) std::swap(perm[piv], perm[C]);
+    *det = -*det;
+  }
+  const T* __restrict pr = row[C];
+  const T d = pr[C];
+  *det *= d;
+  const T inv = 1 / d;
+  for (int r = C + 1; r < 6; ++r) {
+    T* __restrict rr = row[r];
+    const T f = rr[C] * inv;
+    for (int k = C + 1; k < 6; ++k) rr[k] -= f * pr[k];
+    if (kRhs) b[perm[r]] -= f * b[perm[C]];
+  }
+  if constexpr (C < 5) return eliminateColumn<T, C + 1, kRhs>(row, perm, det, b);
+  return true;
+}
+
+// Gaussian elimination with partial pivoting of the 6x6 matrix A (row-major, overwritten; row[i]
+// points at the i-th row of the upper triangle), applied to the right-hand side b too when given
+// (b returned in row order). Returns det(A) (0 when singular).
+template <class T>
+T eliminate(T A[6][6], T* b, T** row) {
+  for (int i = 0; i < 6; ++i) row[i] = A[i];
+  int perm[6] = {0, 1, 2, 3, 4, 5};
+  T det = 1;
+  if (!b) return eliminateColumn<T, 0, false>(row, perm, &det, nullptr) ? det : T(0);
+  if (!eliminateColumn<T, 0, true>(row, perm, &det, b)) return 0;
+  T pb[6];
+  for (int i = 0; i < 6; ++i) pb[i] = b[perm[i]];
+  for (int i = 0; i < 6; ++i) b[i] = pb[i];
   return det;
 }
 
 // Solves A x = (1,...,1) for the 6x6 matrix A (row-major, overwritten). Returns det(A).
 double solveOnes(double A[6][6], double x[6]) {
   double b[6] = {1, 1, 1, 1, 1, 1};
-  const double det = eliminate(A, b);
+  double* row[6];
+  const double det = eliminate(A, b, row);
   if (det == 0.0) return 0.0;
   for (int r = 5; r >= 0; --r) {
     double s = b[r];
-    for (int k = r + 1; k < 6; ++k) s -= A[r][k] * x[k];
-    x[r] = s / A[r][r];
+    for (int k = r + 1; k < 6; ++k) s -= row[r][k] * x[k];
+    x[r] = s / row[r][r];
   }
   return det;
 }
 
 // det(A) by elimination with partial pivoting (A overwritten).
-double determinant(double A[6][6]) { return eliminate(A, nullptr); }
+template <class T>
+T determinant(T A[6][6]) {
+  T* row[6];
+  return eliminate<T>(A, nullptr, row);
+}
 
 // Sign (+1 / -1) of the orientation a facet induces on its ridge opposite `slot`:
 // (-1)^slot times the parity of the permutation that sorts the remaining five indices.
@@ -121,14 +145,12 @@ int IncrementalHull6::allocFacet() {
   } else {
     i = static_cast<int>(facets_.size());
     facets_.emplace_back();
-    stamp_.push_back(0);
-    visible_.push_back(0);
-    dist_.push_back(0.0);
   }
-  facets_[i].serial = next_serial_++;
-  facets_[i].alive = true;
-  stamp_[i] = 0;
-  visible_[i] = 0;
+  Facet& f = facets_[i];
+  f.serial = next_serial_++;
+  f.alive = true;
+  f.stamp = 0;
+  f.visible = false;
   ++num_alive_;
   return i;
 }
@@ -186,9 +208,7 @@ bool IncrementalHull6::build(const std::vector<Vec6>& pts) {
   points_.clear();
   facets_.clear();
   free_.clear();
-  stamp_.clear();
-  visible_.clear();
-  dist_.clear();
+  facets_.reserve(512);
   new_facets_.clear();
   num_alive_ = 0;
   valid_ = false;
@@ -234,6 +254,7 @@ bool IncrementalHull6::build(const std::vector<Vec6>& pts) {
   scale_ = 0.0;
   for (const Vec6& p : points_) scale_ = std::max(scale_, (p - c_).norm());
   margin_ = 1e-12 * scale_;
+  c_norm_ = c_.norm();
 
   // Seven facets; facet j omits simplex vertex j, its slot k opposite vertex m faces facet m.
   std::array<int, 7> fid;
@@ -288,9 +309,9 @@ IncrementalHull6::AddStatus IncrementalHull6::add(const Vec6& p, int f0) {
   // Visible facets: connected (in exact arithmetic) and containing f0.
   const unsigned cur = ++current_stamp_;
   stack_.assign(1, f0);
-  stamp_[f0] = cur;
-  visible_[f0] = 1;
-  dist_[f0] = distance(f0, p);
+  facets_[f0].stamp = cur;
+  facets_[f0].visible = true;
+  facets_[f0].dist = distance(f0, p);
   visible_list_.clear();
   while (!stack_.empty()) {
     const int f = stack_.back();
@@ -298,12 +319,13 @@ IncrementalHull6::AddStatus IncrementalHull6::add(const Vec6& p, int f0) {
     visible_list_.push_back(f);
     for (int k = 0; k < 6; ++k) {
       const int nb = facets_[f].nb[k];
-      if (stamp_[nb] == cur) continue;
-      stamp_[nb] = cur;
-      const double d = distance(nb, p);
-      dist_[nb] = d;
+      Facet& N = facets_[nb];
+      if (N.stamp == cur) continue;
+      N.stamp = cur;
+      const double d = N.normal.dot(p) - N.offset;
+      N.dist = d;
       const bool vis = d > margin_;
-      visible_[nb] = vis;
+      N.visible = vis;
       if (vis) stack_.push_back(nb);
     }
   }
@@ -315,111 +337,109 @@ IncrementalHull6::AddStatus IncrementalHull6::add(const Vec6& p, int f0) {
   const int pid = static_cast<int>(points_.size());
   points_.push_back(p);
   new_facets_.clear();
-  ridges_.clear();
+  new_parent_.clear();
+  const unsigned first_new = next_serial_;  // facets with a serial >= this are new in this add
   bool ok = true;
   for (const int f : visible_list_) {
     for (int k = 0; k < 6; ++k) {
       const int nb = facets_[f].nb[k];
-      if (stamp_[nb] == cur && visible_[nb]) continue;
-      std::array<int, 6> v = facets_[f].v;
-      v[k] = pid;
+      if (facets_[nb].stamp == cur && facets_[nb].visible) continue;
       const int g = allocFacet();  // may reallocate facets_: no references kept across it
+      Facet& G = facets_[g];
+      const Facet& F = facets_[f];
+      Facet& N = facets_[nb];
+      G.v = F.v;
+      G.v[k] = pid;  // F's vertex order with p in slot k: G induces F's orientation on the ridge
+      G.nb.fill(-1);
+      G.nb[k] = nb;
       // G's plane is in the pencil of F's and N's planes (all three contain the ridge) and
       // passes through p: pi_G = pi_F(p) pi_N - pi_N(p) pi_F, a few flops instead of an
       // elimination. Under heavy cancellation (F, N, G nearly coplanar) eliminate instead. The
-      // certificate recomputes every surviving plane by elimination, so this only steers.
-      {
-        const double a = dist_[f], b = dist_[nb];
-        const Facet& F = facets_[f];
-        const Facet& N = facets_[nb];
-        Facet& G = facets_[g];
-        G.v = v;
-        Vec6 n = a * N.normal - b * F.normal;
-        double d = a * N.offset - b * F.offset;
-        const double len = n.norm();
-        if (len > 1e-6 * (std::abs(a) + std::abs(b)) && std::isfinite(len)) {
-          G.normal = n / len;
-          G.offset = d / len;
-          if (!(G.normal.dot(c_) < G.offset)) ok = false;
-        } else if (!makeFacet(g, v)) {
-          ok = false;
-        }
+      // certificate does not trust these planes (see certifiedLower); they only steer.
+      const double a = F.dist, b = N.dist;
+      const Vec6 n = a * N.normal - b * F.normal;
+      const double len = n.norm();
+      if (len > 1e-6 * (std::abs(a) + std::abs(b)) && std::isfinite(len)) {
+        G.normal = n / len;
+        G.offset = (a * N.offset - b * F.offset) / len;
+        if (!(G.normal.dot(c_) < G.offset)) ok = false;
+      } else if (!makeFacet(g, G.v)) {
+        ok = false;
       }
-      facets_[g].nb[k] = nb;
       int replaced = 0;
       for (int m = 0; m < 6; ++m)
-        if (facets_[nb].nb[m] == f) {
-          facets_[nb].nb[m] = g;
+        if (N.nb[m] == f) {
+          N.nb[m] = g;
           ++replaced;
         }
       if (replaced != 1) ok = false;
+      // F is dying: its slot k now leads to the new facet, which the pairing walk below uses.
+      facets_[f].nb[k] = g;
       new_facets_.push_back(g);
-      // Ridges of G through p, keyed by their other four vertices. p is the newest, largest index.
-      // With r_j the rank of v[j] among the six, the orientation G induces on the ridge opposite
-      // slot j is parity(v) * (-1)^r_j (removing v[j] changes the inversion count by j + r_j mod 2,
-      // and the boundary sign is (-1)^j).
-      int rank[6] = {0, 0, 0, 0, 0, 0}, inversions = 0;
-      for (int i = 0; i < 6; ++i)
-        for (int j = i + 1; j < 6; ++j) {
-          if (v[i] < v[j]) ++rank[j];
-          else { ++rank[i]; ++inversions; }
-        }
-      std::array<int, 6> sorted;
-      for (int j = 0; j < 6; ++j) sorted[rank[j]] = v[j];  // sorted[5] == pid
-      const int parity = (inversions % 2 == 0) ? 1 : -1;
-      for (int j = 0; j < 6; ++j) {
-        if (j == k) continue;
-        RidgeKey r;
-        int n = 0;
-        for (int m = 0; m < 5; ++m)
-          if (m != rank[j]) r.key[n++] = sorted[m];
-        r.facet = g;
-        r.slot = j;
-        r.sign = (rank[j] % 2 == 0) ? parity : -parity;
-        ridges_.push_back(r);
-      }
+      new_parent_.push_back({f, k});
     }
   }
-  for (const int f : visible_list_) freeFacet(f);
   if (!ok || new_facets_.empty()) {
+    for (const int f : visible_list_) freeFacet(f);
     valid_ = false;
     return AddStatus::Failed;
   }
-  // Ridges through p pair up the new facets: each must appear exactly twice, with opposite
-  // induced orientations (the visible region was a ball). Paired through a small hash table.
-  size_t cap = 16;
-  while (cap < 2 * ridges_.size()) cap <<= 1;
-  table_.assign(cap, -1);
-  size_t unmatched = 0;
-  for (int i = 0; i < static_cast<int>(ridges_.size()); ++i) {
-    const RidgeKey& r = ridges_[i];
-    std::uint64_t h = 1469598103934665603ull;
-    for (int x : r.key) h = (h ^ static_cast<std::uint64_t>(x)) * 1099511628211ull;
-    size_t at = static_cast<size_t>(h ^ (h >> 29)) & (cap - 1);
-    bool paired = false;
-    while (table_[at] >= 0) {
-      const int j = table_[at];
-      if (ridges_[j].facet >= 0 && ridges_[j].key == r.key) {
-        const RidgeKey& o = ridges_[j];
-        if (r.sign == o.sign) {  // the same induced orientation: not a consistently oriented cone
-          valid_ = false;
-          return AddStatus::Failed;
+  // Ridges through p pair the new facets. G = F with v_k -> p; its ridge opposite slot j is
+  // S + p with S = F minus {v_j, v_k}. Walk around S through the visible facets, away from F's
+  // invisible neighbour: cross F's ridge opposite v_j, then in each next facet the ridge opposite
+  // the vertex shared with the previous one, until the crossing leads to a new facet G' (built on
+  // the horizon ridge where the walk leaves the visible set); G' pairs with G across S + p.
+  // Orientation: every facet containing S is [S x y] up to sign, an edge x -> y of the link of S,
+  // and consistent orientation makes these edges a directed cycle. The walk follows it from
+  // G = (v_j -> p) to G' = (p -> b), so G and G' induce opposite orientations on S + p, and G and
+  // N do on F's old ridge (G keeps F's order). The new complex stays a consistently oriented
+  // cycle whatever the visible set looks like; what is checked here is that the walks end and
+  // that the pairing is mutual, once per slot.
+  const int max_steps = static_cast<int>(visible_list_.size()) + 2;
+  for (size_t i = 0; i < new_facets_.size() && ok; ++i) {
+    const int g = new_facets_[i];
+    const int f = new_parent_[i].first, k = new_parent_[i].second;
+    for (int j = 0; j < 6 && ok; ++j) {
+      if (j == k || facets_[g].nb[j] >= 0) continue;
+      int x = f, cross = facets_[f].v[j], other = facets_[f].v[k];
+      int partner = -1, partner_slot = -1;
+      for (int step = 0; step < max_steps; ++step) {
+        const Facet& X = facets_[x];
+        int sx = -1, so = -1;
+        for (int m = 0; m < 6; ++m) {
+          if (X.v[m] == cross) sx = m;
+          if (X.v[m] == other) so = m;
         }
-        facets_[r.facet].nb[r.slot] = o.facet;
-        facets_[o.facet].nb[o.slot] = r.facet;
-        ridges_[j].facet = -1;  // consumed: a third copy would stay unmatched
-        paired = true;
-        --unmatched;
-        break;
+        if (sx < 0 || so < 0) break;
+        const int y = X.nb[sx];
+        const Facet& Y = facets_[y];
+        if (Y.alive && Y.serial >= first_new) {  // a new facet: X with `cross` -> p
+          partner = y;
+          partner_slot = so;
+          break;
+        }
+        if (!(Y.stamp == cur && Y.visible)) break;  // neither visible nor new: no valid walk
+        int t = -1;
+        for (int m = 0; m < 6; ++m)
+          if (Y.nb[m] == x) t = m;
+        if (t < 0) break;
+        cross = other;
+        other = Y.v[t];
+        x = y;
       }
-      at = (at + 1) & (cap - 1);
-    }
-    if (!paired) {
-      table_[at] = i;
-      ++unmatched;
+      if (partner < 0 || partner == g) { ok = false; break; }
+      Facet& P = facets_[partner];
+      if (P.nb[partner_slot] >= 0 && P.nb[partner_slot] != g) { ok = false; break; }
+      facets_[g].nb[j] = partner;
+      P.nb[partner_slot] = g;
     }
   }
-  if (unmatched != 0) {
+  for (const int f : visible_list_) freeFacet(f);
+  if (ok)
+    for (const int g : new_facets_)
+      for (int j = 0; j < 6; ++j)
+        if (facets_[g].nb[j] < 0) ok = false;
+  if (!ok) {
     valid_ = false;
     return AddStatus::Failed;
   }
@@ -427,6 +447,22 @@ IncrementalHull6::AddStatus IncrementalHull6::add(const Vec6& p, int f0) {
 }
 
 bool IncrementalHull6::certifyFacet(const Facet& f, Vec6* normal, double* d_lo) const {
+  // The working normal (any vector would keep the bound valid; an accurate one keeps it tight).
+  *normal = f.normal;
+  const double n2 = normal->squaredNorm();
+  if (!(std::abs(n2 - 1.0) < 1e-9)) return false;
+  double d = std::numeric_limits<double>::infinity();
+  double v2max = 0.0;
+  for (int j = 0; j < 6; ++j) {
+    const Vec6& v = points_[f.v[j]];
+    d = std::min(d, normal->dot(v));
+    v2max = std::max(v2max, v.squaredNorm());
+  }
+  // A 6-term dot product with |n| ~ 1 is off by at most ~7e-16 |v|.
+  *d_lo = d - 2e-15 * std::sqrt(v2max);
+  const double nc = normal->dot(c_) + 2e-15 * c_norm_;
+  if (!(std::isfinite(*d_lo) && *d_lo > nc)) return false;
+
   // Orientation: det[v_j - c] > 0 with a margin far above the elimination's rounding.
   double A[6][6];
   double h2 = 1.0;
@@ -440,20 +476,20 @@ bool IncrementalHull6::certifyFacet(const Facet& f, Vec6* normal, double* d_lo) 
     }
     h2 *= sq;
   }
-  if (!(determinant(A) > kOrientationMargin * std::sqrt(h2))) return false;
-  // The working normal (any vector would keep the bound valid; an accurate one keeps it tight).
-  *normal = f.normal;
-  double d = std::numeric_limits<double>::infinity();
-  double vmax = 0.0;
+  const double hadamard = std::sqrt(h2);
+  const double det = determinant(A);
+  if (det > kOrientationMargin * hadamard) return true;
+  if (!(det > 0.0) || std::numeric_limits<long double>::epsilon() >= std::numeric_limits<double>::epsilon())
+    return false;
+  // A thin but genuine sliver (refinement puts points close together): the same elimination in
+  // long double, whose rounding is eps_ld / eps_d times smaller, with the margin scaled alike.
+  long double L[6][6];
   for (int j = 0; j < 6; ++j) {
-    const Vec6& v = points_[f.v[j]];
-    d = std::min(d, normal->dot(v));
-    vmax = std::max(vmax, v.norm());
+    const Vec6& p = points_[f.v[j]];
+    for (int k = 0; k < 6; ++k) L[j][k] = static_cast<long double>(p[k]) - static_cast<long double>(cp[k]);
   }
-  // A 6-term dot product with |n| ~ 1 is off by at most ~7e-16 |v|.
-  *d_lo = d - 2e-15 * vmax;
-  const double nc = normal->dot(c_) + 2e-15 * c_.norm();
-  return std::isfinite(*d_lo) && *d_lo > nc && std::abs(normal->norm() - 1.0) < 1e-9;
+  const long double ratio = std::numeric_limits<long double>::epsilon() / std::numeric_limits<double>::epsilon();
+  return determinant(L) > static_cast<long double>(kOrientationMargin) * ratio * static_cast<long double>(hadamard);
 }
 
 bool IncrementalHull6::checkComplex() const {

@@ -27,6 +27,9 @@ class IncrementalHull6 {
     double offset = 0.0;    ///< plane normal . x = offset
     unsigned serial = 0;    ///< changes whenever the slot is reused
     bool alive = false;
+    bool visible = false;   ///< scratch of add: beyond the point being added
+    unsigned stamp = 0;     ///< scratch of add: visited in the current add
+    double dist = 0.0;      ///< scratch of add: signed distance of the point being added
   };
 
   enum class AddStatus { Added, NotBeyond, Failed };
@@ -82,24 +85,17 @@ class IncrementalHull6 {
   std::vector<Facet> facets_;
   std::vector<int> free_;
   std::vector<int> new_facets_;
-  std::vector<unsigned> stamp_;  // per facet slot: visited in the current add
-  std::vector<char> visible_;
-  std::vector<double> dist_;     // per facet slot: signed distance of the point being added
   unsigned current_stamp_ = 0;
   unsigned next_serial_ = 1;
   Vec6 c_ = Vec6::Zero();
+  double c_norm_ = 0.0;
   double scale_ = 1.0;    // max |p - c| over the simplex, for the margins
   double margin_ = 0.0;   // visibility margin
   int num_alive_ = 0;
   bool valid_ = false;
   // Scratch reused between adds.
   std::vector<int> stack_, visible_list_;
-  struct RidgeKey {
-    std::array<int, 4> key;
-    int facet, slot, sign;
-  };
-  std::vector<RidgeKey> ridges_;
-  std::vector<int> table_;  // open-addressing hash of ridges_ for the pairing
+  std::vector<std::pair<int, int>> new_parent_;  // per new facet: (dying visible facet, slot)
 };
 
 template <class Weight>

@@ -131,11 +131,19 @@ namespace {
 // or certified; the caller then runs the Qhull path from scratch. `visit` tightens the upper
 // bound and flags a proof of zero in *proven_zero.
 template <class HT, class Visit>
-bool refineIncremental(const ConeSet& c, Measure m, const HT& hT, const std::vector<Vec6>& pts,
+bool refineIncremental(const ConeSet& c, Measure m, const HT& hT, const std::vector<std::vector<Vec6>>& starts,
                        const QualityOptions& opt, const Visit& visit, const bool* proven_zero,
-                       const double* upper, QualityResult* res) {
+                       const double* upper, QualityResult* res, std::vector<Vec6>* refined) {
   IncrementalHull6 hull;
-  if (!hull.build(pts)) return false;
+  bool built = false;
+  for (const std::vector<Vec6>& pts : starts)
+    if ((built = hull.build(pts))) break;
+  if (!built) return false;
+  // On a later failure the caller hands the points found so far (all on the exact GWS) to Qhull.
+  const auto fail = [&]() {
+    for (int i = 0; i < hull.numPoints(); ++i) refined->push_back(hull.point(i));
+    return false;
+  };
   struct Item {
     double key;
     int facet;
@@ -174,14 +182,14 @@ bool refineIncremental(const ConeSet& c, Measure m, const HT& hT, const std::vec
     if (hull.numFacets() >= opt.max_facets) break;
     const IncrementalHull6::AddStatus st = hull.add(p, top.facet);
     if (st == IncrementalHull6::AddStatus::NotBeyond) break;  // tight to working precision
-    if (st == IncrementalHull6::AddStatus::Failed) return false;
+    if (st == IncrementalHull6::AddStatus::Failed) return fail();
     push_new();
   }
   res->iterations = *proven_zero ? it + 1 : it;
   if (*proven_zero) return true;  // the caller reports the proof of zero
   double lower = 0.0;
   Wrench w = Wrench::Zero();
-  if (!hull.certifiedLower(hT, &lower, &w)) return false;
+  if (!hull.certifiedLower(hT, &lower, &w)) return fail();
   lower = std::max(0.0, std::min(lower, *upper));
   res->lower = lower;
   res->value = lower;
@@ -247,17 +255,32 @@ QualityResult refine(const ConeSet& c, Measure m, const std::function<double(con
   if (proven_zero) return finish_zero();
 
   if (full && opt.hull == QualityHull::Incremental) {
-    // A smaller start than Qhull's: only the exact support points in the 12 axis directions (and
-    // any extra dimensions). Every point costs facets (~20 per point in 6-D) while the refinement
-    // puts its points where they matter. Measured on the bench_quality grasps: with one boundary
-    // ray per cone added the final hull has ~10 % more facets, with all four rays ~1.7x, for 1-4
-    // fewer iterations. For the ball every facet has weight > 0, so 0 need not be a vertex; a task
-    // wrench space keeps it so that no facet ever passes beyond 0.
-    std::vector<Vec6> start;
-    if (!is_ball) start.push_back(pts[0]);
-    start.insert(start.end(), pts.begin() + static_cast<std::ptrdiff_t>(rays_end), pts.end());
+    // A smaller start than Qhull's. Every point costs facets (~30 per point in 6-D) while the
+    // refinement puts its points where they matter, so start from few: the exact support points
+    // in the directions +-G_i(-n_i) of the contact-normal wrenches (8 points for 4 contacts).
+    // Measured on the bench_quality grasps (Q1, gap 1e-3, median): 667 facets created and 21
+    // points, against 953 and 25 from the 12 axis supports, 13 iterations either way; adding the
+    // axis supports as well: 1,585 facets. If those points are not full-dimensional the axis
+    // supports (and any extra dimensions) are the second start. For the ball every facet has
+    // weight > 0, so 0 need not be a vertex; a task wrench space keeps it so that no facet ever
+    // passes beyond 0.
+    std::vector<std::vector<Vec6>> starts(2);
+    for (auto& st : starts)
+      if (!is_ball) st.push_back(pts[0]);
+    for (int i = 0; i < c.size(); ++i) {
+      const Wrench wn = (c.G[i] * -c.n[i]).normalized();
+      for (const Wrench& d : {Wrench(wn), Wrench(-wn)}) {
+        Wrench p;
+        const double h = gwsSupport(c, m, d, &p);
+        visit(d, h);
+        if (h > zero) starts[0].push_back(p);
+      }
+    }
+    if (proven_zero) return finish_zero();
+    starts[1].insert(starts[1].end(), pts.begin() + static_cast<std::ptrdiff_t>(rays_end), pts.end());
     QualityResult r;
-    if (refineIncremental(c, m, hT, start, opt, visit, &proven_zero, &upper, &r)) {
+    std::vector<Vec6> refined;
+    if (refineIncremental(c, m, hT, starts, opt, visit, &proven_zero, &upper, &r, &refined)) {
       if (proven_zero) {
         finish_zero();
         res.iterations = r.iterations;
@@ -267,6 +290,9 @@ QualityResult refine(const ConeSet& c, Measure m, const std::function<double(con
       return r;
     }
     proven_zero = false;  // the Qhull path below proves everything again
+    // Qhull starts from the points refined so far: the interval is then nearly closed already.
+    for (const Vec6& q : refined)
+      if (std::none_of(pts.begin(), pts.end(), [&](const Vec6& x) { return x == q; })) pts.push_back(q);
   }
 
   detail::QhullHull6 hull(static_cast<int>(pts.size()) + opt.max_iterations + 64);
