@@ -206,6 +206,9 @@ bool IncrementalHull6::makeFacet(int slot, const std::array<int, 6>& v) {
 
 bool IncrementalHull6::build(const std::vector<Vec6>& pts) {
   points_.clear();
+  rel_.clear();
+  rel2_.clear();
+  norm2_.clear();
   facets_.clear();
   free_.clear();
   facets_.reserve(512);
@@ -255,6 +258,7 @@ bool IncrementalHull6::build(const std::vector<Vec6>& pts) {
   for (const Vec6& p : points_) scale_ = std::max(scale_, (p - c_).norm());
   margin_ = 1e-12 * scale_;
   c_norm_ = c_.norm();
+  for (const Vec6& p : points_) notePoint(p);
 
   // Seven facets; facet j omits simplex vertex j, its slot k opposite vertex m faces facet m.
   std::array<int, 7> fid;
@@ -336,6 +340,7 @@ IncrementalHull6::AddStatus IncrementalHull6::add(const Vec6& p, int f0) {
 
   const int pid = static_cast<int>(points_.size());
   points_.push_back(p);
+  notePoint(p);
   new_facets_.clear();
   new_parent_.clear();
   const unsigned first_new = next_serial_;  // facets with a serial >= this are new in this add
@@ -401,31 +406,31 @@ IncrementalHull6::AddStatus IncrementalHull6::add(const Vec6& p, int f0) {
     const int f = new_parent_[i].first, k = new_parent_[i].second;
     for (int j = 0; j < 6 && ok; ++j) {
       if (j == k || facets_[g].nb[j] >= 0) continue;
-      int x = f, cross = facets_[f].v[j], other = facets_[f].v[k];
+      // x: the facet reached; sx / so: the slots in x of `cross` (the vertex whose opposite ridge
+      // is crossed next) and `other` (the remaining vertex of x outside S).
+      int x = f, sx = j, so = k;
       int partner = -1, partner_slot = -1;
       for (int step = 0; step < max_steps; ++step) {
-        const Facet& X = facets_[x];
-        int sx = -1, so = -1;
-        for (int m = 0; m < 6; ++m) {
-          if (X.v[m] == cross) sx = m;
-          if (X.v[m] == other) so = m;
-        }
-        if (sx < 0 || so < 0) break;
-        const int y = X.nb[sx];
+        const int y = facets_[x].nb[sx];
         const Facet& Y = facets_[y];
-        if (Y.alive && Y.serial >= first_new) {  // a new facet: X with `cross` -> p
+        if (Y.alive && Y.serial >= first_new) {  // a new facet: x with `cross` -> p
           partner = y;
           partner_slot = so;
           break;
         }
         if (!(Y.stamp == cur && Y.visible)) break;  // neither visible nor new: no valid walk
-        int t = -1;
-        for (int m = 0; m < 6; ++m)
+        // In y the shared ridge is opposite its vertex outside x (the next `other`); the next
+        // ridge to cross is the one opposite x's `other`.
+        const int keep = facets_[x].v[so];
+        int t = -1, s_keep = -1;
+        for (int m = 0; m < 6; ++m) {
           if (Y.nb[m] == x) t = m;
-        if (t < 0) break;
-        cross = other;
-        other = Y.v[t];
+          if (Y.v[m] == keep) s_keep = m;
+        }
+        if (t < 0 || s_keep < 0 || t == s_keep) break;
         x = y;
+        sx = s_keep;
+        so = t;
       }
       if (partner < 0 || partner == g) { ok = false; break; }
       Facet& P = facets_[partner];
@@ -446,6 +451,12 @@ IncrementalHull6::AddStatus IncrementalHull6::add(const Vec6& p, int f0) {
   return AddStatus::Added;
 }
 
+void IncrementalHull6::notePoint(const Vec6& p) {
+  rel_.push_back(p - c_);
+  rel2_.push_back(rel_.back().squaredNorm());
+  norm2_.push_back(p.squaredNorm());
+}
+
 bool IncrementalHull6::certifyFacet(const Facet& f, Vec6* normal, double* d_lo) const {
   // The working normal (any vector would keep the bound valid; an accurate one keeps it tight).
   *normal = f.normal;
@@ -454,28 +465,24 @@ bool IncrementalHull6::certifyFacet(const Facet& f, Vec6* normal, double* d_lo) 
   double d = std::numeric_limits<double>::infinity();
   double v2max = 0.0;
   for (int j = 0; j < 6; ++j) {
-    const Vec6& v = points_[f.v[j]];
-    d = std::min(d, normal->dot(v));
-    v2max = std::max(v2max, v.squaredNorm());
+    d = std::min(d, normal->dot(points_[f.v[j]]));
+    v2max = std::max(v2max, norm2_[f.v[j]]);
   }
   // A 6-term dot product with |n| ~ 1 is off by at most ~7e-16 |v|.
   *d_lo = d - 2e-15 * std::sqrt(v2max);
   const double nc = normal->dot(c_) + 2e-15 * c_norm_;
   if (!(std::isfinite(*d_lo) && *d_lo > nc)) return false;
 
-  // Orientation: det[v_j - c] > 0 with a margin far above the elimination's rounding.
+  // Orientation: det[v_j - c] > 0 with a margin far above the elimination's rounding. The rows
+  // v_j - c are the ones stored at insertion (the same rounded differences every time).
   double A[6][6];
   double h2 = 1.0;
-  const double* cp = c_.data();
   for (int j = 0; j < 6; ++j) {
-    const double* pj = points_[f.v[j]].data();
-    double sq = 0.0;
-    for (int k = 0; k < 6; ++k) {
-      A[j][k] = pj[k] - cp[k];
-      sq += A[j][k] * A[j][k];
-    }
-    h2 *= sq;
+    const double* r = rel_[f.v[j]].data();
+    for (int k = 0; k < 6; ++k) A[j][k] = r[k];
+    h2 *= rel2_[f.v[j]];
   }
+  // The Hadamard bound of the stored rows, up to a relative 1e-14 (covered by the margin).
   const double hadamard = std::sqrt(h2);
   const double det = determinant(A);
   if (det > kOrientationMargin * hadamard) return true;
@@ -484,6 +491,7 @@ bool IncrementalHull6::certifyFacet(const Facet& f, Vec6* normal, double* d_lo) 
   // A thin but genuine sliver (refinement puts points close together): the same elimination in
   // long double, whose rounding is eps_ld / eps_d times smaller, with the margin scaled alike.
   long double L[6][6];
+  const double* cp = c_.data();
   for (int j = 0; j < 6; ++j) {
     const Vec6& p = points_[f.v[j]];
     for (int k = 0; k < 6; ++k) L[j][k] = static_cast<long double>(p[k]) - static_cast<long double>(cp[k]);

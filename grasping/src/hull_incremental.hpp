@@ -81,7 +81,11 @@ class IncrementalHull6 {
   /// d_lo = min over the vertices of n . v (rounded down), c strictly beneath it.
   bool certifyFacet(const Facet& f, Vec6* normal, double* d_lo) const;
 
+  void notePoint(const Vec6& p);  // caches p - c, |p - c|^2, |p|^2 (c must be set)
+
   std::vector<Vec6> points_;
+  std::vector<Vec6> rel_;        // points_[i] - c_ as rounded once
+  std::vector<double> rel2_, norm2_;
   std::vector<Facet> facets_;
   std::vector<int> free_;
   std::vector<int> new_facets_;

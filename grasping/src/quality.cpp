@@ -251,19 +251,17 @@ QualityResult refine(const ConeSet& c, Measure m, const std::function<double(con
   };
   if (proven_zero) return finish_zero();
 
-  const bool full = makeFullDimensional(c, m, &pts, scale, visit);
-  if (proven_zero) return finish_zero();
-
-  if (full && opt.hull == QualityHull::Incremental) {
+  bool full = false, full_checked = false;
+  if (opt.hull == QualityHull::Incremental) {
     // A smaller start than Qhull's. Every point costs facets (~30 per point in 6-D) while the
     // refinement puts its points where they matter, so start from few: the exact support points
     // in the directions +-G_i(-n_i) of the contact-normal wrenches (8 points for 4 contacts).
     // Measured on the bench_quality grasps (Q1, gap 1e-3, median): 667 facets created and 21
     // points, against 953 and 25 from the 12 axis supports, 13 iterations either way; adding the
     // axis supports as well: 1,585 facets. If those points are not full-dimensional the axis
-    // supports (and any extra dimensions) are the second start. For the ball every facet has
-    // weight > 0, so 0 need not be a vertex; a task wrench space keeps it so that no facet ever
-    // passes beyond 0.
+    // supports are the second start, and if neither is, the extra dimensions the Qhull path
+    // looks for (its SVD is only paid then). For the ball every facet has weight > 0, so 0 need
+    // not be a vertex; a task wrench space keeps it so that no facet ever passes beyond 0.
     std::vector<std::vector<Vec6>> starts(2);
     for (auto& st : starts)
       if (!is_ball) st.push_back(pts[0]);
@@ -280,7 +278,19 @@ QualityResult refine(const ConeSet& c, Measure m, const std::function<double(con
     starts[1].insert(starts[1].end(), pts.begin() + static_cast<std::ptrdiff_t>(rays_end), pts.end());
     QualityResult r;
     std::vector<Vec6> refined;
-    if (refineIncremental(c, m, hT, starts, opt, visit, &proven_zero, &upper, &r, &refined)) {
+    bool done = refineIncremental(c, m, hT, starts, opt, visit, &proven_zero, &upper, &r, &refined);
+    if (!done && refined.empty()) {  // no start was full-dimensional
+      full = makeFullDimensional(c, m, &pts, scale, visit);
+      full_checked = true;
+      if (proven_zero) return finish_zero();
+      if (full) {
+        std::vector<std::vector<Vec6>> wide(1);
+        if (!is_ball) wide[0].push_back(pts[0]);
+        wide[0].insert(wide[0].end(), pts.begin() + static_cast<std::ptrdiff_t>(rays_end), pts.end());
+        done = refineIncremental(c, m, hT, wide, opt, visit, &proven_zero, &upper, &r, &refined);
+      }
+    }
+    if (done) {
       if (proven_zero) {
         finish_zero();
         res.iterations = r.iterations;
@@ -293,6 +303,10 @@ QualityResult refine(const ConeSet& c, Measure m, const std::function<double(con
     // Qhull starts from the points refined so far: the interval is then nearly closed already.
     for (const Vec6& q : refined)
       if (std::none_of(pts.begin(), pts.end(), [&](const Vec6& x) { return x == q; })) pts.push_back(q);
+  }
+  if (!full_checked) {
+    full = makeFullDimensional(c, m, &pts, scale, visit);
+    if (proven_zero) return finish_zero();
   }
 
   detail::QhullHull6 hull(static_cast<int>(pts.size()) + opt.max_iterations + 64);
