@@ -5,7 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
-#include <unordered_set>
+#include <limits>
 #include <vector>
 
 #include "raygrasp/geometry/error.hpp"
@@ -24,10 +24,6 @@ void PlanningOccupancyOptions::validate() const {
 
 namespace {
 
-std::uint64_t cellKey(const Eigen::Vector3d& q, double inv) {
-  auto k = [&](double x) { return static_cast<std::uint64_t>(static_cast<std::int64_t>(std::floor(x * inv)) & 0x1fffff); };
-  return k(q.x()) | (k(q.y()) << 21) | (k(q.z()) << 42);
-}
 
 // Segment o + t (p - o), t in [0, 1], against the box (slabs): the entry and exit parameters.
 bool clipSegment(const Eigen::Vector3d& o, const Eigen::Vector3d& p, const Eigen::AlignedBox3d& box, double* t0,
@@ -58,26 +54,72 @@ OccupancyMap buildSceneOccupancy(const PointCloud& scan, const Eigen::AlignedBox
   OccupancyMap map(opt.resolution_m);
   if (region_W.isEmpty()) return map;
   const Eigen::Vector3d o = scan.sensor_origin;
-  std::vector<Eigen::Vector3f> pts;
-  pts.reserve(20000);
-  std::unordered_set<std::uint64_t> end_cells, entry_cells;
-  const double inv = 1.0 / opt.resolution_m;
-  double far_m = 0.0;  // rays ending beyond the region are cut at its farthest corner
-  for (int c = 0; c < 8; ++c) far_m = std::max(far_m, (region_W.corner(static_cast<Eigen::AlignedBox3d::CornerType>(c)) - o).norm());
+  const double res = opt.resolution_m, inv = 1.0 / res;
+  // The region's voxels (voxel i spans [i res, (i + 1) res), the map's grid) in a dense array:
+  // 0 unknown, 1 free (some ray crossed it), 2 occupied (some ray ended in it; wins, as in one
+  // OctoMap batch). Every ray is traversed exactly (Amanatides & Woo) from where it enters the
+  // region: thinning the rays (one per entry or end cell) left cells that only a dropped ray
+  // crossed unknown - on the mug scan, cells above the rim that then blocked every posed hand.
+  const Eigen::Vector3i i0 = (region_W.min().array() * inv).floor().cast<int>();
+  const Eigen::Vector3i i1 = (region_W.max().array() * inv).floor().cast<int>();
+  const Eigen::Vector3i n = i1 - i0 + Eigen::Vector3i::Ones();
+  if (static_cast<double>(n.x()) * n.y() * n.z() > 5e7)
+    throw InputError("scene occupancy: region too large for the resolution (more than 5e7 cells)");
+  std::vector<std::uint8_t> state(static_cast<std::size_t>(n.x()) * n.y() * n.z(), 0);
+  auto at = [&](const Eigen::Vector3i& c) -> std::uint8_t& {
+    const Eigen::Vector3i d = c - i0;
+    return state[(static_cast<std::size_t>(d.z()) * n.y() + d.y()) * n.x() + d.x()];
+  };
+  auto inGrid = [&](const Eigen::Vector3i& c) -> bool { return (c.array() >= i0.array()).all() && (c.array() <= i1.array()).all(); };
+  auto cellOf = [&](const Eigen::Vector3d& q) -> Eigen::Vector3i {
+    return Eigen::Vector3i((q.array() * inv).floor().cast<int>()).cwiseMax(i0).cwiseMin(i1);
+  };
   for (const auto& p : scan.points) {
     if (!p.allFinite()) continue;
     const Eigen::Vector3d q = p.cast<double>();
-    if (region_W.contains(q)) {
-      if (opt.downsample && !end_cells.insert(cellKey(q, inv)).second) continue;
-    } else {
-      double t0, t1;
-      if (!clipSegment(o, q, region_W, &t0, &t1) || t1 >= 1.0) continue;
-      if (opt.downsample && !entry_cells.insert(cellKey(o + t0 * (q - o), 2.0 * inv)).second) continue;
+    double t0, t1;
+    if (!clipSegment(o, q, region_W, &t0, &t1)) continue;
+    const bool ends_inside = t1 >= 1.0;  // the point itself is in the region
+    const Eigen::Vector3d a = o + t0 * (q - o), b = ends_inside ? q : Eigen::Vector3d(o + t1 * (q - o));
+    const Eigen::Vector3i end = cellOf(b);
+    Eigen::Vector3i c = cellOf(a);
+    const Eigen::Vector3d d = b - a;
+    Eigen::Vector3i step;
+    Eigen::Vector3d t_max, t_delta;
+    for (int k = 0; k < 3; ++k) {
+      step[k] = d[k] > 0 ? 1 : (d[k] < 0 ? -1 : 0);
+      if (step[k] == 0) {
+        t_max[k] = t_delta[k] = std::numeric_limits<double>::infinity();
+        continue;
+      }
+      const double boundary = (c[k] + (step[k] > 0 ? 1 : 0)) * res;
+      t_max[k] = (boundary - a[k]) / d[k];
+      t_delta[k] = res / std::abs(d[k]);
     }
-    pts.push_back(p);
+    // Cells crossed before the end cell are free; the end cell is occupied when the point is in
+    // the region, else free too (the ray goes on beyond it).
+    for (int guard = 0; guard < n.sum() + 3; ++guard) {
+      if (c == end) break;
+      if (at(c) == 0) at(c) = 1;
+      int k = 0;
+      if (t_max[1] < t_max[k]) k = 1;
+      if (t_max[2] < t_max[k]) k = 2;
+      if (t_max[k] > 1.0) break;
+      c[k] += step[k];
+      t_max[k] += t_delta[k];
+      if (!inGrid(c)) break;
+    }
+    if (ends_inside) at(end) = 2;
+    else if (at(end) == 0) at(end) = 1;
   }
-  // One batch: OctoMap keeps a cell that some ray ends in occupied even if other rays cross it.
-  if (!pts.empty()) map.insertScan(pts, o, far_m + opt.resolution_m);
+  for (int z = 0; z < n.z(); ++z)
+    for (int y = 0; y < n.y(); ++y)
+      for (int x = 0; x < n.x(); ++x) {
+        const std::uint8_t v = state[(static_cast<std::size_t>(z) * n.y() + y) * n.x() + x];
+        if (v == 0) continue;
+        const Eigen::Vector3d centre = (i0 + Eigen::Vector3i(x, y, z)).cast<double>().array() * res + 0.5 * res;
+        map.setCell(centre, v == 2 ? Occupancy::Occupied : Occupancy::Free);
+      }
   return map;
 }
 

@@ -14,9 +14,8 @@ namespace raygrasp {
 
 struct SceneOccupancyOptions {
   double resolution_m = 0.005;   ///< cell size
-  /// One ray per cell: points inside the region are deduplicated by end cell, rays that end beyond
-  /// the region by their entry point into it (on a grid of half a cell, so that no cell the
-  /// sensor saw through is missed).
+  /// Unused (kept for source compatibility): every ray is traversed exactly; thinning them
+  /// left cells that only a dropped ray crossed unknown.
   bool downsample = true;
   void validate() const;         ///< InputError naming the invalid field
 };
