@@ -27,15 +27,9 @@ fs::path tempDir(const std::string& tag) {
 }
 }  // namespace
 
-// DISABLED: no grasp yet. Measured (seed 1, 400 candidates, default parallel jaw): generation 45,
-// spread 24, reach 200, collision 131, accepted 0; with unknown space counted as free (a
-// diagnostic only) ~60 of 400 would pass. What the conservative check rejects is right: every
-// posed Franka-sized hand body (200 x 60 x 58 mm over the pads) crosses space the sensor never
-// observed - a band of no-return pixels at the table's far edge that passes 40-90 mm above the
-// mug's back rim, the mug's own shadow beyond the 13 mm shell around the mirrored back, and a
-// cluster of seen flying pixels 20-30 mm above the front-left rim. Issue 5 stays open; run
-// with --gtest_also_run_disabled_tests to see the current state.
-TEST(ScanCli, DISABLED_RealMugScanGivesTheMugWithAGrasp) {
+// The bundled real stereo scan: the mug is segmented, completed and grasped by the default hand
+// (the parallel jaw) within 100 candidates, with the scene's unknown space as an obstacle.
+TEST(ScanCli, RealMugScanGivesTheMugWithAGrasp) {
   const fs::path out = tempDir("mug");
   const std::string pcd = std::string(RAYGRASP_DATA_DIR) + "/scans/table_scene_mug_stereo_textured.pcd";
   const auto r = runCli({"scan", pcd, "--candidates", "100", "--threads", "2", "--out", out.string()}, 300);

@@ -169,3 +169,24 @@ TEST(SceneOccupancy, PlanningOccupancyRefusesABadShellOrModel) {
   EXPECT_THROW(po.validate(), InputError);
   EXPECT_THROW(planningOccupancy(scene, TriangleMesh{}), InputError);
 }
+
+// Two rays from the sensor that enter the region within 2.5 mm of each other and then diverge
+// into different cells: each cell either crosses is free (no ray may be thinned away), a cell
+// neither crosses stays unknown, and the cell a point inside the region ends in is occupied.
+TEST(SceneOccupancy, EveryRayClearsTheCellsItCrosses) {
+  PointCloud cloud;
+  cloud.points = {Eigen::Vector3f(3.0f, 0.003f, 0.0003f),    // slope 0.001: y-cell 0 all the way
+                  Eigen::Vector3f(3.0f, 0.0135f, 0.0003f),   // slope 0.0045: enters at y = 2.25 mm, leaves at 9 mm
+                  Eigen::Vector3f(1.5f, 0.0412f, 0.0001f)};   // ends inside the region
+  const Eigen::AlignedBox3d region(Eigen::Vector3d(0.5, -0.05, -0.05), Eigen::Vector3d(2.0, 0.05, 0.05));
+  SceneOccupancyOptions o;
+  o.resolution_m = 0.005;
+  const OccupancyMap map = buildSceneOccupancy(cloud, region, o);
+  EXPECT_EQ(map.query(Eigen::Vector3d(1.8, 0.0025, 0.0025)), Occupancy::Free);   // ray 1
+  EXPECT_EQ(map.query(Eigen::Vector3d(1.8, 0.0075, 0.0025)), Occupancy::Free);   // only ray 2
+  EXPECT_EQ(map.query(Eigen::Vector3d(0.6, 0.0025, 0.0025)), Occupancy::Free);   // both, near the entry
+  EXPECT_EQ(map.query(Eigen::Vector3d(1.8, 0.0325, 0.0025)), Occupancy::Unknown);
+  EXPECT_EQ(map.query(Eigen::Vector3d(1.2, 0.0325, 0.0025)), Occupancy::Free);   // ray 3 on its way
+  EXPECT_EQ(map.query(Eigen::Vector3d(1.5, 0.0412, 0.0001)), Occupancy::Occupied);  // ray 3's end
+  EXPECT_EQ(map.query(Eigen::Vector3d(1.8, 0.048, 0.0025)), Occupancy::Unknown);  // behind ray 3's end
+}
