@@ -74,7 +74,11 @@ bool eliminateColumn(T** row, int* perm, T* det, T* b) {
   for (int r = C + 1; r < 6; ++r) {
     T* __restrict rr = row[r];
     const T f = rr[C] * inv;
-    for (int k = C + 1; k < 6; ++k) rr[k] -= f * pr[k];
+    if constexpr (C < 5) {  // rr[C+1..5] -= f * pr[C+1..5], as one vectorised fixed-size segment
+      Eigen::Map<Eigen::Matrix<T, 5 - C, 1>, Eigen::Unaligned> dst(rr + C + 1);
+      Eigen::Map<const Eigen::Matrix<T, 5 - C, 1>, Eigen::Unaligned> src(pr + C + 1);
+      dst -= f * src;
+    }
     if (kRhs) b[perm[r]] -= f * b[perm[C]];
   }
   if constexpr (C < 5) return eliminateColumn<T, C + 1, kRhs>(row, perm, det, b);

@@ -7,6 +7,7 @@
 
 #include <gtest/gtest.h>
 
+#include <limits>
 #include <random>
 
 #include "../grasping/src/hull_qhull.hpp"
@@ -95,6 +96,41 @@ TEST(IncrementalHull, GrowsBeyondTheWeakestFacetAndStaysClosed) {
   EXPECT_TRUE(hull.valid());
 }
 
+TEST(IncrementalHull, FarPointsWithLargeVisibleSetsKeepTheComplexClosed) {
+  // Points far outside see many facets at once (visible sets of tens of facets, horizons whose
+  // ridges pair through long walks around their 4-faces); the result must match Qhull.
+  std::mt19937 rng(17);
+  const auto pts = spherePoints(rng, 16);
+  IncrementalHull6 hull;
+  ASSERT_TRUE(hull.build(pts));
+  std::vector<Vec6> all = pts;
+  for (int step = 0; step < 12; ++step) {
+    Vec6 p = spherePoints(rng, 1).front() * (1.3 + 0.25 * step);
+    int best = -1;
+    double dist = 0.0;
+    for (int f = 0; f < hull.numFacetSlots(); ++f) {
+      if (!hull.facet(f).alive) continue;
+      const double d = hull.facet(f).normal.dot(p) - hull.facet(f).offset;
+      if (d > dist) { dist = d; best = f; }
+    }
+    if (best < 0) continue;
+    ASSERT_EQ(hull.add(p, best), IncrementalHull6::AddStatus::Added) << step;
+    all.push_back(p);
+    ASSERT_TRUE(hull.checkComplex()) << step;
+  }
+  EXPECT_LT(hull.maxOutsideDistance(), 1e-11);
+  detail::QhullHull6 qh(static_cast<int>(all.size()));
+  ASSERT_TRUE(qh.build(all));
+  EXPECT_EQ(hull.numFacets(), qh.numFacets());
+  double lower = 0.0;
+  ASSERT_TRUE(hull.certifiedLower(kBall, &lower, nullptr));
+  bool ok = false;
+  const double eps = detail::hullEpsilon(all, &ok);
+  ASSERT_TRUE(ok);
+  EXPECT_LE(lower, eps * (1 + 1e-12));
+  EXPECT_NEAR(lower, eps, 1e-10);
+}
+
 TEST(IncrementalHull, FlatOrTinySetsAreRefused) {
   std::mt19937 rng(8);
   auto pts = spherePoints(rng, 20);
@@ -155,6 +191,9 @@ TEST(IncrementalHull, Q2AndTaskWrenchOnBothHulls) {
     EXPECT_LE(ra.lower, rb.upper * (1 + 1e-12) + 1e-15);
     EXPECT_LE(rb.lower, ra.upper * (1 + 1e-12) + 1e-15);
     testing::expectInsideLinearisedBracket(g, Measure::Q2, ra, 5);
+    // Three contacts give six contact-normal supports, too few for a 6-D start: the evaluator
+    // falls back to its axis-support start, still on its own hull.
+    if (ra.force_closure) EXPECT_EQ(ra.hull_used, QualityHull::Incremental) << ra.summary();
   }
 }
 

@@ -7,6 +7,7 @@
 
 #include <Eigen/Geometry>
 #include <cmath>
+#include <limits>
 #include <random>
 
 #include "grasping/grasp_samples.hpp"
@@ -232,6 +233,36 @@ TEST(Quality, DegenerateInputNeverThrowsNorOverstates) {
       if (m == Measure::Q1) expectInsideLinearisedBracket(g, m, r, 8);
     }
   }
+}
+
+TEST(Quality, WeakGraspWithSliverFacetsStaysOnTheIncrementalHull) {
+  // bench_quality grasp 69: a weak grasp (Q1 ~ 6.1e-4) whose refined hull has a facet with an
+  // orientation determinant below the double-precision margin; the long-double re-test certifies
+  // it, so the evaluator neither gives up nor hands the grasp to Qhull.
+  Grasp g;
+  g.friction = 0.5;
+  g.torque_scale = 20.0;
+  g.contacts = {{{-0.0013166062736564667, -0.024676855561196542, -0.04346630128653705},
+                 {-0.026332125473129332, -0.49353711122393079, -0.86932602573074091}},
+                {{-0.02220451066254478, -0.044739156980250584, -0.0023167949700892789},
+                 {-0.44409021325089554, -0.89478313960501166, -0.046335899401785577}},
+                {{-0.036023198310742417, 0.02948233976671329, 0.018251597884705911},
+                 {-0.72046396621484832, 0.58964679533426578, 0.36503195769411817}},
+                {{-0.018673242901881212, -0.045943179959194391, -0.0063666486289430521},
+                 {-0.37346485803762419, -0.91886359918388782, -0.12733297257886103}}};
+  QualityOptions o;
+  o.tolerance = 1e-3;
+  const QualityResult r = evaluateQuality(g, Measure::Q1, o);
+  ASSERT_TRUE(r.force_closure) << r.summary();
+  EXPECT_LE(r.upper - r.lower, 1e-3 * r.upper * (1 + 1e-9));
+  if (std::numeric_limits<long double>::epsilon() < 1e-3 * std::numeric_limits<double>::epsilon())
+    EXPECT_EQ(r.hull_used, QualityHull::Incremental);
+  QualityOptions q = o;
+  q.hull = QualityHull::Qhull;
+  const QualityResult rq = evaluateQuality(g, Measure::Q1, q);
+  EXPECT_LE(r.lower, rq.upper * (1 + 1e-12));
+  EXPECT_LE(rq.lower, r.upper * (1 + 1e-12));
+  expectInsideLinearisedBracket(g, Measure::Q1, r, 16);
 }
 
 TEST(Quality, BadInputThrowsInputError) {
