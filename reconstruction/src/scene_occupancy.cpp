@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <unordered_map>
 #include <vector>
 
 #include "raygrasp/geometry/error.hpp"
@@ -63,12 +64,18 @@ OccupancyMap buildSceneOccupancy(const PointCloud& scan, const Eigen::AlignedBox
   const Eigen::Vector3i i0 = (region_W.min().array() * inv).floor().cast<int>();
   const Eigen::Vector3i i1 = (region_W.max().array() * inv).floor().cast<int>();
   const Eigen::Vector3i n = i1 - i0 + Eigen::Vector3i::Ones();
-  if (static_cast<double>(n.x()) * n.y() * n.z() > 5e7)
-    throw InputError("scene occupancy: region too large for the resolution (more than 5e7 cells)");
-  std::vector<std::uint8_t> state(static_cast<std::size_t>(n.x()) * n.y() * n.z(), 0);
+  if (!o.allFinite()) throw InputError("scene occupancy: the scan's sensor origin must be finite");
+  if (static_cast<double>(n.x()) * n.y() * n.z() > 1e15)
+    throw InputError("scene occupancy: region too large for the resolution (more than 1e15 cells)");
+  // Dense for a table-top region (~1e5 cells); a hash map when the objects span a whole room.
+  const std::size_t cells = static_cast<std::size_t>(n.x()) * n.y() * n.z();
+  const bool dense = cells <= 20000000;
+  std::vector<std::uint8_t> state(dense ? cells : 0, 0);
+  std::unordered_map<std::size_t, std::uint8_t> sparse;
   auto at = [&](const Eigen::Vector3i& c) -> std::uint8_t& {
     const Eigen::Vector3i d = c - i0;
-    return state[(static_cast<std::size_t>(d.z()) * n.y() + d.y()) * n.x() + d.x()];
+    const std::size_t i = (static_cast<std::size_t>(d.z()) * n.y() + d.y()) * n.x() + d.x();
+    return dense ? state[i] : sparse[i];
   };
   auto inGrid = [&](const Eigen::Vector3i& c) -> bool { return (c.array() >= i0.array()).all() && (c.array() <= i1.array()).all(); };
   auto cellOf = [&](const Eigen::Vector3d& q) -> Eigen::Vector3i {
@@ -112,14 +119,20 @@ OccupancyMap buildSceneOccupancy(const PointCloud& scan, const Eigen::AlignedBox
     if (ends_inside) at(end) = 2;
     else if (at(end) == 0) at(end) = 1;
   }
-  for (int z = 0; z < n.z(); ++z)
-    for (int y = 0; y < n.y(); ++y)
-      for (int x = 0; x < n.x(); ++x) {
-        const std::uint8_t v = state[(static_cast<std::size_t>(z) * n.y() + y) * n.x() + x];
-        if (v == 0) continue;
-        const Eigen::Vector3d centre = (i0 + Eigen::Vector3i(x, y, z)).cast<double>().array() * res + 0.5 * res;
-        map.setCell(centre, v == 2 ? Occupancy::Occupied : Occupancy::Free);
-      }
+  auto set = [&](std::size_t i, std::uint8_t v) {
+    if (v == 0) return;
+    const Eigen::Vector3i d(static_cast<int>(i % n.x()), static_cast<int>(i / n.x() % n.y()),
+                            static_cast<int>(i / (static_cast<std::size_t>(n.x()) * n.y())));
+    const Eigen::Vector3d centre = (i0 + d).cast<double>().array() * res + 0.5 * res;
+    map.setCell(centre, v == 2 ? Occupancy::Occupied : Occupancy::Free);
+  };
+  if (dense) {
+    for (std::size_t i = 0; i < state.size(); ++i) set(i, state[i]);
+  } else {
+    std::vector<std::pair<std::size_t, std::uint8_t>> sorted(sparse.begin(), sparse.end());
+    std::sort(sorted.begin(), sorted.end());  // a deterministic insertion order
+    for (const auto& [i, v] : sorted) set(i, v);
+  }
   return map;
 }
 
