@@ -405,6 +405,7 @@ IncrementalHull6::AddStatus IncrementalHull6::add(const Vec6& p, int f0) {
   // cycle whatever the visible set looks like; what is checked here is that the walks end and
   // that the pairing is mutual, once per slot.
   const int max_steps = static_cast<int>(visible_list_.size()) + 2;
+  size_t paired = 0;  // slots through p assigned; all of them when it reaches 5 per new facet
   for (size_t i = 0; i < new_facets_.size() && ok; ++i) {
     const int g = new_facets_[i];
     const int f = new_parent_[i].first, k = new_parent_[i].second;
@@ -438,16 +439,14 @@ IncrementalHull6::AddStatus IncrementalHull6::add(const Vec6& p, int f0) {
       }
       if (partner < 0 || partner == g) { ok = false; break; }
       Facet& P = facets_[partner];
-      if (P.nb[partner_slot] >= 0 && P.nb[partner_slot] != g) { ok = false; break; }
+      if (P.nb[partner_slot] >= 0) { ok = false; break; }  // assignments are mutual: taken = a clash
       facets_[g].nb[j] = partner;
       P.nb[partner_slot] = g;
+      paired += 2;
     }
   }
   for (const int f : visible_list_) freeFacet(f);
-  if (ok)
-    for (const int g : new_facets_)
-      for (int j = 0; j < 6; ++j)
-        if (facets_[g].nb[j] < 0) ok = false;
+  if (paired != 5 * new_facets_.size()) ok = false;
   if (!ok) {
     valid_ = false;
     return AddStatus::Failed;

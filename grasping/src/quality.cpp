@@ -55,7 +55,8 @@ double coneSupport(const ConeSet& c, int i, const Wrench& u, Wrench* point) {
   // Tangential part in the orthonormal tangent basis: exactly orthogonal to n even when it is
   // pure rounding noise (v - (v.n) n is not), so the support force stays on the cone.
   const double a = v.dot(c.t1[i]), b = v.dot(c.t2[i]);
-  const double tn = std::hypot(a, b);
+  // hypot only where the squares could overflow (it is several times slower than sqrt).
+  const double tn = std::max(std::abs(a), std::abs(b)) < 1e150 ? std::sqrt(a * a + b * b) : std::hypot(a, b);
   if (point) {
     const Eigen::Vector3d f =
         -n + (tn > 0.0 ? Eigen::Vector3d(c.mu / tn * (a * c.t1[i] + b * c.t2[i])) : Eigen::Vector3d(c.mu * c.t1[i]));
@@ -253,19 +254,26 @@ QualityResult refine(const ConeSet& c, Measure m, const std::function<double(con
 
   bool full = false, full_checked = false;
   if (opt.hull == QualityHull::Incremental) {
-    // A smaller start than Qhull's. Every point costs facets (~30 per point in 6-D) while the
-    // refinement puts its points where they matter, so start from few: the exact support points
-    // in the directions +-G_i(-n_i) of the contact-normal wrenches (8 points for 4 contacts).
-    // Measured on the bench_quality grasps (Q1, gap 1e-3, median): 667 facets created and 21
-    // points, against 953 and 25 from the 12 axis supports, 13 iterations either way; adding the
-    // axis supports as well: 1,585 facets. If those points are not full-dimensional the axis
-    // supports are the second start, and if neither is, the extra dimensions the Qhull path
-    // looks for (its SVD is only paid then). For the ball every facet has weight > 0, so 0 need
-    // not be a vertex; a task wrench space keeps it so that no facet ever passes beyond 0.
+    // A smaller start than Qhull's. Every point costs facets (~30-100 per point in 6-D) while
+    // the refinement puts its points where they matter, so start from 8 points for 4 contacts:
+    // for Q1 the exact support points in the directions +-G_i(-n_i) of the contact-normal
+    // wrenches, for Q2 two opposite boundary rays per cone. Measured on the bench_quality grasps
+    // (gap 1e-3, medians of facets created / alive at the end): Q1 667 / 362 (rays: 705 / 394;
+    // the 12 axis supports: 953 / 517; normal supports and axis supports: 1,585), Q2 4,285 /
+    // 1,674 (normal supports: 4,791 / 1,984; three rays per cone: 4,725 / 1,731). If the start
+    // is not full-dimensional (e.g. 3 contacts) the axis supports are the second start, and if
+    // neither is, the extra dimensions the Qhull path looks for (its SVD is only paid then).
+    // For the ball every facet has weight > 0, so 0 need not be a vertex; a task wrench space
+    // keeps it so that no facet ever passes beyond 0.
     std::vector<std::vector<Vec6>> starts(2);
     for (auto& st : starts)
       if (!is_ball) st.push_back(pts[0]);
     for (int i = 0; i < c.size(); ++i) {
+      if (m == Measure::Q2) {
+        starts[0].push_back(coneRay(c, i, 0.0));
+        starts[0].push_back(coneRay(c, i, M_PI));
+        continue;
+      }
       const Wrench wn = (c.G[i] * -c.n[i]).normalized();
       for (const Wrench& d : {Wrench(wn), Wrench(-wn)}) {
         Wrench p;
