@@ -3,7 +3,8 @@
 // the median microseconds per grasp (median_us) and, for the baselines, the median and max
 // relative error of the linearised Q1 against the certified value (force-closure grasps only).
 // Certified runs: the incremental hull (counter qhull_fallbacks: grasps where it handed over to
-// Qhull) and Qhull only, gap <= 1e-3. Argument: number of grasps (1000).
+// Qhull) and Qhull only, gap <= 1e-3, with the median refinement steps of the force-closure
+// grasps (median_iterations). Argument: number of grasps (1000).
 
 #include <benchmark/benchmark.h>
 
@@ -70,17 +71,21 @@ void BM_Certified(benchmark::State& state, Measure m, QualityHull hull) {
   QualityOptions o;
   o.tolerance = 1e-3;
   o.hull = hull;
-  std::vector<double> us;
+  std::vector<double> us, iterations;
   double gap = 0.0;
   int fallback = 0;
   for (auto _ : state) {
     us.clear();
+    iterations.clear();
     fallback = 0;
     for (const Grasp& g : set) {
       const double t0 = threadMicros();
       const QualityResult r = evaluateQuality(g, m, o);
       us.push_back(threadMicros() - t0);
-      if (r.force_closure) gap = std::max(gap, (r.upper - r.lower) / r.upper);
+      if (r.force_closure) {
+        gap = std::max(gap, (r.upper - r.lower) / r.upper);
+        iterations.push_back(r.iterations);
+      }
       fallback += hull == QualityHull::Incremental && r.hull_used == QualityHull::Qhull;
       benchmark::DoNotOptimize(r.value);
     }
@@ -89,6 +94,7 @@ void BM_Certified(benchmark::State& state, Measure m, QualityHull hull) {
   std::sort(us.begin(), us.end());
   state.counters["p90_us"] = us.empty() ? 0.0 : us[us.size() * 9 / 10];
   state.counters["max_rel_gap"] = gap;
+  state.counters["median_iterations"] = median(iterations);  // force-closure grasps
   state.counters["qhull_fallbacks"] = fallback;
 }
 
