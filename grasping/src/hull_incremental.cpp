@@ -7,23 +7,35 @@
 // step to find the weakest facet. Here facets stay simplicial (no merging; a numerical doubt is
 // reported instead), the visible set is found from the known facet, and the caller keeps a heap
 // of facets. Measured in one bench_quality run (1,000 seeded 4-contact grasps, gap <= 1e-3,
-// per-grasp thread CPU time, median of 5 repetitions, 2-core machine under load):
-//   certified Q1: this hull 294 us (p90 674 us, 11 of 1,000 grasps handed to Qhull),
-//                 Qhull only 3,391 us (and Qhull stops early on precision: max gap 0.19);
-//   certified Q2: this hull 1,522 us (17 handed to Qhull), Qhull only 6,590 us (3 repetitions);
-//   for scale, Qhull on linearised cones (Q1): 4 / 8 / 16 edges 463 / 3,368 / 25,206 us.
-// The remaining cost is inherent to 6-D hulls: ~500 facets alive at the end (~900 created) for
-// ~25 points; per created facet ~400 instructions, per certified facet ~700 (callgrind).
+// per-grasp thread CPU time, median of 5 repetitions, 2-core machine at load average ~7):
+//   certified Q1: this hull 152 us (p90 399 us, 0 of 1,000 grasps handed to Qhull),
+//                 Qhull only 2,946 us (p90 96 ms; Qhull stops early on precision: max gap 0.19);
+//   certified Q2: this hull 958 us (p90 2,384 us, 1 handed to Qhull), Qhull only 6,968 us;
+//   for scale, Qhull on linearised cones (Q1): 4 / 8 / 16 edges 500 / 4,037 / 32,526 us at a
+//   median error of 29 / 5.9 / 1.4 %.
+// Where the time goes (callgrind, Q1 over the 1,000 grasps: 880 M instructions; 2,333 M with
+// the previous start set, hash-table ridge pairing and looped elimination, ~20 % of it in 11
+// Qhull fallbacks): adding points 52 % (~670 instructions per facet created, the visible-set
+// search, pencil planes and the ridge pairing included), the certificate 27 % (~650 per facet
+// certified, roughly half of it the orientation determinant), building the start 5 %, the
+// exact support function 3 %. A force-closure grasp needs a median 13 refinement steps; its hull
+// ends with 21 points, 362 facets alive and 667 created (~50 per added point: a 6-D hull of
+// points on 4 ellipses has ~n^3 facets for n points per ellipse). Knowing the optimal direction
+// beforehand would save ~20 % of the facets (measured with the optimum as an oracle); several
+// points per step (+10 % to +320 % facets), extra upper-bound probes at the new facets' normals
+// (no fewer facets) and other start sets (quality.cpp) were measured and are slower.
 // Qhull stays the fallback and the tests' cross-check.
 //
 // The certificate (certifiedLower). Let V be the inserted points (all in the exact GWS), c the
 // reference point (centroid of the first simplex, so inside conv V), and the alive facets F with
 // their computed unit normals n_F (any vectors will do) and d_F = min over F's vertices of
 // n_F . v, rounded down. Suppose
-//   (1) the facets form a closed pseudomanifold (each ridge in exactly two facets) with a
-//       consistent orientation (the two facets induce opposite orientations on their ridge), and
+//   (1) the facets, each oriented by its vertex order, form a cycle: every ridge slot of every
+//       facet is paired with one slot of another facet on the same five vertices, the two
+//       inducing opposite orientations (kept by construction in add, see the pairing walk), and
 //   (2) every facet is positively oriented as seen from c (det[v_j - c] > 0, checked with a margin
-//       far above the rounding error of the elimination), and c lies strictly beneath n_F . x = d_F.
+//       far above the rounding error of the elimination, in long double when double is too
+//       coarse for a sliver), and c lies strictly beneath n_F . x = d_F.
 // By (1) and (2) the radial projection from c of the complex onto the sphere of directions is a
 // map of degree >= 1, so every ray from c meets some facet simplex F. Take x in
 // Q = { x : n_F . x <= d_F for all F } and the facet F met by the ray from c through x, at
