@@ -12,10 +12,8 @@ echo "      on datasets/scans/table_scene_mug_stereo_textured.pcd (parallel_jaw 
 "$BIN" scan datasets/scans/table_scene_mug_stereo_textured.pcd --out "$OUT/mug_scene"
 rc=$?
 case $rc in
-  0) echo "demo: grasps found: $OUT/mug_scene/summary.json, picture $OUT/mug_scene/scene.png" ;;
-  1) echo "demo: the mug was segmented, meshed and completed ($OUT/mug_scene/objects/), but no candidate survived" \
-          "the hand pose / collision filters (a known open problem, see README 'Status'); the scene picture is" \
-          "$OUT/mug_scene/scene.png" ;;
+  0) echo "demo: grasps found: $OUT/mug_scene/summary.json (best first per object), picture $OUT/mug_scene/scene.png" ;;
+  1) echo "demo: the scan ran but found no grasp on the mug (see $OUT/mug_scene/summary.json): this is a regression"; exit 1 ;;
   *) echo "demo: scan failed (exit $rc)"; exit $rc ;;
 esac
 
