@@ -264,15 +264,17 @@ TEST_F(RunCli, ScanItemWritesItsFolderAtomicallyWithTheManifestSettings) {
   const fs::path dir = scratch() / "scan";
   fs::create_directories(dir);
   const std::string m = (dir / "m.yaml").string();
-  // The real mug scan; in the sanitized tree (10x slower, and Resources.BundledScan already runs
-  // the real scan there) a synthetic can on a table, so the same item code runs in minutes.
-  std::string scan = kData + "/scans/table_scene_mug_stereo_textured.pcd";
+  // The real mug scan with the default hand (dlr4). In the sanitized tree, where dlr4's pose
+  // solver runs ~50x slower (Eigen at -O1 under UBSan: 573 s for this item) and
+  // Resources.BundledScan already runs the real scan, a synthetic can with the parallel jaw.
+  std::string scan = kData + "/scans/table_scene_mug_stereo_textured.pcd", hand;
   if (raygrasp::test::kSanitizedBuild) {
     scan = (dir / "can.pcd").string();
+    hand = "hand: parallel_jaw\n";
     const CliRun s = runCli({"synth", kData + "/objects/tomato_soup_can.obj", "--view", "20,35,0.6", "--table", "--out", scan});
     ASSERT_EQ(s.exit_code, 0) << s.err;
   }
-  raygrasp::writeFileAtomic(m, "candidates: 6\nmeasure: q2\nfriction: 0.3\nitems:\n  - {id: mug, scan: " + scan + "}\n");
+  raygrasp::writeFileAtomic(m, hand + "candidates: 6\nmeasure: q2\nfriction: 0.3\nitems:\n  - {id: mug, scan: " + scan + "}\n");
   const fs::path out = dir / "out";
   CliRun r = runCli({"run", m, "--out", out.string(), "--threads", "1"}, 900);
   EXPECT_TRUE(r.exit_code == 0 || r.exit_code == 1) << r.err;
