@@ -265,36 +265,33 @@ PalmBlock palmBlock(const HandModel::Impl& m) {
 
 // How far the palm must back off along -approach so that no object sample lies in its column
 // (footprint + margin) less than `clearance` in front of its front face: 0 when already clear.
-double palmIntrusion(const PalmBlock& pb, const Eigen::Isometry3d& X_WH, const std::vector<Eigen::Vector3d>& pts,
-                     double margin, double clearance) {
-  if (!pb.valid) return 0.0;
+// The object samples in the palm's column (its cross-section widened by `margin`), measured
+// along +approach from the palm front plus `clearance`: `need` is how far the palm must back off
+// to clear them all (0 when none is behind the front), `gap` how far the front may still advance
+// before the nearest one reaches it (+infinity when the column is empty; negative when need > 0).
+struct PalmColumn {
+  double need = 0.0;
+  double gap = std::numeric_limits<double>::infinity();
+};
+PalmColumn palmColumn(const PalmBlock& pb, const Eigen::Isometry3d& X_WH, const std::vector<Eigen::Vector3d>& pts,
+                      double margin, double clearance) {
+  PalmColumn col;
+  if (!pb.valid) return col;
   const Eigen::Matrix3d Rt = (X_WH.linear() * pb.B).transpose();
   const Eigen::Vector3d o = X_WH.translation();
   const double front = pb.hi.z() + clearance;
   const double x0 = pb.lo.x() - margin, x1 = pb.hi.x() + margin, y0 = pb.lo.y() - margin, y1 = pb.hi.y() + margin;
-  double need = 0.0;
   for (const Eigen::Vector3d& p : pts) {
     const Eigen::Vector3d u = Rt * (p - o);
-    if (u.z() < front && u.x() > x0 && u.x() < x1 && u.y() > y0 && u.y() < y1) need = std::max(need, front - u.z());
+    if (u.x() > x0 && u.x() < x1 && u.y() > y0 && u.y() < y1) col.gap = std::min(col.gap, u.z() - front);
   }
-  return need;
+  col.need = col.gap < 0.0 ? -col.gap : 0.0;
+  return col;
 }
 
-// How far the palm may still advance along +approach before an object sample enters that zone
-// (+infinity when its column holds no sample in front of it).
-double palmFreeAdvance(const PalmBlock& pb, const Eigen::Isometry3d& X_WH, const std::vector<Eigen::Vector3d>& pts,
-                       double margin, double clearance) {
-  if (!pb.valid) return std::numeric_limits<double>::infinity();
-  const Eigen::Matrix3d Rt = (X_WH.linear() * pb.B).transpose();
-  const Eigen::Vector3d o = X_WH.translation();
-  const double front = pb.hi.z() + clearance;
-  const double x0 = pb.lo.x() - margin, x1 = pb.hi.x() + margin, y0 = pb.lo.y() - margin, y1 = pb.hi.y() + margin;
-  double advance = std::numeric_limits<double>::infinity();
-  for (const Eigen::Vector3d& p : pts) {
-    const Eigen::Vector3d u = Rt * (p - o);
-    if (u.z() >= front && u.x() > x0 && u.x() < x1 && u.y() > y0 && u.y() < y1) advance = std::min(advance, u.z() - front);
-  }
-  return advance;
+double palmIntrusion(const PalmBlock& pb, const Eigen::Isometry3d& X_WH, const std::vector<Eigen::Vector3d>& pts,
+                     double margin, double clearance) {
+  return palmColumn(pb, X_WH, pts, margin, clearance).need;
 }
 
 }  // namespace
@@ -444,9 +441,11 @@ HandPose poseFromContacts(const HandModel& hand, const std::vector<FingertipTarg
       // keep it at least that far back (the fingers extend instead).
       // The heuristic height is only a guess (for a narrow pinch it is too far back): the palm
       // may come as close as its column stays clear.
-      const double back = palmIntrusion(palm, X_ref, *samples, margin, clearance);
-      X_ref.translation() -= back * (X_ref.linear() * m.approach_H);
-      h_min = standoffOf(X_ref) - palmFreeAdvance(palm, X_ref, *samples, margin, clearance);
+      // One pass over the samples: backed off by `need`, the nearest column sample sits at the
+      // front (advance 0); otherwise the palm may advance by the gap.
+      const PalmColumn col = palmColumn(palm, X_ref, *samples, margin, clearance);
+      X_ref.translation() -= col.need * (X_ref.linear() * m.approach_H);
+      h_min = standoffOf(X_ref) - (col.need > 0.0 ? 0.0 : col.gap);
     }
     detail::LsqOutcome out =
         detail::solvePrioritized(prob, x, options.max_iterations, 1e-3 * options.tolerance_m, options.normal_weight_m);
