@@ -131,7 +131,10 @@ PlanResult planGrasps(const TriangleMesh& mesh_W, const HandModel& hand, const P
       rays();
       objects();
     } else {
-      arenaFor(threads).execute([&] { tbb::parallel_invoke(mass, rays, objects); });
+      // parallel_invoke runs its last functor on this thread and spawns the others (a late
+      // worker steals the first): the BVH build, the longest piece and parallel inside
+      // Embree, starts at once here; the collision world and mass properties go to the worker.
+      arenaFor(threads).execute([&] { tbb::parallel_invoke(objects, mass, rays); });
     }
   }
   const RayCaster& caster = *caster_ptr;
@@ -167,6 +170,9 @@ PlanResult planGrasps(const TriangleMesh& mesh_W, const HandModel& hand, const P
   if (options.check_collision && result.has_support) world.addSupportPlane(result.support_n_W, result.support_d);
   HandPoseOptions pose_options = options.hand_pose;
   if (options.check_collision) pose_options.collision_world = &world;
+  // With several threads, a candidate's pose seeds are solved side by side too: the few
+  // candidates that reach the pose search cost ~100x the others and would leave a thread idle.
+  if (threads > 1 && pose_options.seed_batch == 1) pose_options.seed_batch = threads;
   if (result.has_support && pose_options.approach_hint_W.isZero()) pose_options.approach_hint_W = -result.support_n_W;  // from above the table
   const double setup_s = seconds(t_start, Clock::now());
 

@@ -1,5 +1,7 @@
 // Hand pose from contacts (Borst et al. 1999 heuristic + least-squares refinement) and the
 // spread filter.
+#include <tbb/parallel_for.h>
+
 #include <Eigen/SVD>
 #include <algorithm>
 #include <cmath>
@@ -81,6 +83,7 @@ void HandPoseOptions::validate() const {
   if (!(tolerance_m > 0.0) || !std::isfinite(tolerance_m)) throw InputError("HandPoseOptions: tolerance_m must be > 0");
   if (max_seeds < 1) throw InputError("HandPoseOptions: max_seeds must be >= 1, found " + std::to_string(max_seeds));
   if (!approach_hint_W.allFinite()) throw InputError("HandPoseOptions: approach_hint_W must be finite");
+  if (seed_batch < 1) throw InputError("HandPoseOptions: seed_batch must be >= 1, found " + std::to_string(seed_batch));
   if (!(normal_weight_m >= 0.0) || !std::isfinite(normal_weight_m))
     throw InputError("HandPoseOptions: normal_weight_m must be >= 0");
 }
@@ -308,10 +311,6 @@ HandPose poseFromContacts(const HandModel& hand, const std::vector<FingertipTarg
     c_in[i] = targets[i].p_W + m.pad_radius_m * normals[i];
     n_in[i] = -normals[i];
   }
-  // Targets in finger order for the current assignment.
-  std::vector<Eigen::Vector3d> c_star = c_in, n_star = n_in;
-  std::vector<int> perm(F);
-  for (int i = 0; i < F; ++i) perm[i] = i;
   std::vector<int> offset(F + 1, 6);
   for (int i = 0; i < F; ++i) offset[i + 1] = offset[i] + static_cast<int>(m.fingers[i].dof_joints.size());
   const int nx = offset[F];
@@ -321,13 +320,6 @@ HandPose poseFromContacts(const HandModel& hand, const std::vector<FingertipTarg
   // rotation and translation columns well conditioned wherever the object is.
   Eigen::Vector3d c_mid = Eigen::Vector3d::Zero();
   for (int i = 0; i < F; ++i) c_mid += c_in[i] / F;
-  Eigen::Isometry3d X_ref = Eigen::Isometry3d::Identity();
-  auto poseOf = [&](const Eigen::VectorXd& x) {
-    Eigen::Isometry3d D = Eigen::Isometry3d::Identity();
-    D.linear() = expSO3(x.segment<3>(3));
-    D.translation() = c_mid + x.head<3>() - D.linear() * c_mid;
-    return Eigen::Isometry3d(D * X_ref);
-  };
   const double free_angle = 0.5 * m.max_pad_angle_rad;
   // Standoff (with an object): the palm origin stays at least h_min behind the contacts'
   // centroid along the approach axis, h = (c - o).a; a one-sided (hinge) row of the primary task.
@@ -339,54 +331,8 @@ HandPose poseFromContacts(const HandModel& hand, const std::vector<FingertipTarg
   const double margin = samples ? world->objectSampleSpacing_m() : 0.0;
   const double clearance = samples ? 0.5 * world->objectSampleSpacing_m() + 1e-3 : 0.0;
   const bool standoff = samples != nullptr && palm.valid;
-  double h_min = -std::numeric_limits<double>::infinity();
   auto standoffOf = [&](const Eigen::Isometry3d& X) {
     return (c_mid - X.translation()).dot(X.linear() * m.approach_H);
-  };
-  detail::LsqProblem prob;
-  prob.lower = Eigen::VectorXd::Constant(nx, -std::numeric_limits<double>::infinity());
-  prob.upper = Eigen::VectorXd::Constant(nx, std::numeric_limits<double>::infinity());
-  for (int i = 0; i < F; ++i) {
-    prob.lower.segment(offset[i], m.fingers[i].lower.size()) = m.fingers[i].lower;
-    prob.upper.segment(offset[i], m.fingers[i].upper.size()) = m.fingers[i].upper;
-  }
-  prob.eval = [&](const Eigen::VectorXd& x, detail::LsqEval* e) {
-    const Eigen::Isometry3d X_WH = poseOf(x);
-    const int rows1 = 3 * F + (standoff ? 1 : 0);
-    e->e1.resize(rows1);
-    e->e2.resize(3 * F);
-    e->J1.setZero(rows1, nx);
-    if (standoff) {
-      const Eigen::Vector3d a = X_WH.linear() * m.approach_H;
-      const double h = (c_mid - X_WH.translation()).dot(a);
-      const bool active = h < h_min;
-      e->e1[3 * F] = active ? h_min - h : 0.0;
-      if (active) e->J1.block<1, 3>(3 * F, 0) = -a.transpose();
-    }
-    e->J2.setZero(3 * F, nx);
-    for (int i = 0; i < F; ++i) {
-      const int d = static_cast<int>(m.fingers[i].dof_joints.size());
-      Eigen::Matrix<double, 3, Eigen::Dynamic> Jp, Jn;
-      const Eigen::Isometry3d X_HT = fingerTipPose_H(m, i, x.segment(offset[i], d), &Jp, &Jn);
-      const Eigen::Vector3d p = X_WH * X_HT.translation();
-      const Eigen::Vector3d n = X_WH.linear() * (X_HT.linear() * m.fingers[i].pad_normal_T);
-      e->e1.segment<3>(3 * i) = c_star[i] - p;
-      // Pad normals only need to lie inside the allowed cone: penalise the part of the angle
-      // beyond `free_angle` (a hinge), so orientation does not fight the positions needlessly.
-      const double ang = std::atan2(n.cross(n_star[i]).norm(), n.dot(n_star[i]));
-      const double hinge = ang > free_angle ? 1.0 - free_angle / ang : 0.0;
-      e->e2.segment<3>(3 * i) = hinge * (n_star[i] - n);
-      // Left increment about c: dp = v + w x (p - c), dn = w x n.
-      e->J1.block<3, 3>(3 * i, 0).setIdentity();
-      e->J1.block<3, 3>(3 * i, 3) = -skew(p - c_mid);
-      e->J2.block<3, 3>(3 * i, 3) = -hinge * skew(n);
-      e->J1.block(3 * i, offset[i], 3, d) = X_WH.linear() * Jp;
-      e->J2.block(3 * i, offset[i], 3, d) = hinge * (X_WH.linear() * Jn);
-    }
-  };
-  prob.rebase = [&](Eigen::VectorXd& x) {
-    X_ref = poseOf(x);
-    x.head<6>().setZero();
   };
 
   const auto cands = approachCandidates(c_in, normals, options.approach_hint_W, kApproachRing);
@@ -404,118 +350,200 @@ HandPose poseFromContacts(const HandModel& hand, const std::vector<FingertipTarg
     for (std::size_t k = 0; k < fractions.size(); ++k) preshapes[k].push_back(f.lower + fractions[k] * (f.upper - f.lower));
   }
   const int np = static_cast<int>(preshapes.size());
+  const int seeds = std::min<int>(options.max_seeds, np * static_cast<int>(cands.size()));
+
+  // One seed's solve. Seeds share nothing mutable, so a batch of them may run side by side;
+  // the choice below walks them in seed order, so the pose is the same for any batch size.
+  struct SeedOutcome {
+    HandPose pose;
+    double excess = 0.0;
+  };
+  auto trySeed = [&](int s) {
+    // Targets in finger order for the current assignment.
+    std::vector<Eigen::Vector3d> c_star = c_in, n_star = n_in;
+    std::vector<int> perm(F);
+    for (int i = 0; i < F; ++i) perm[i] = i;
+    Eigen::Isometry3d X_ref = Eigen::Isometry3d::Identity();
+    auto poseOf = [&](const Eigen::VectorXd& x) {
+      Eigen::Isometry3d D = Eigen::Isometry3d::Identity();
+      D.linear() = expSO3(x.segment<3>(3));
+      D.translation() = c_mid + x.head<3>() - D.linear() * c_mid;
+      return Eigen::Isometry3d(D * X_ref);
+    };
+    double h_min = -std::numeric_limits<double>::infinity();
+    detail::LsqProblem prob;
+    prob.lower = Eigen::VectorXd::Constant(nx, -std::numeric_limits<double>::infinity());
+    prob.upper = Eigen::VectorXd::Constant(nx, std::numeric_limits<double>::infinity());
+    for (int i = 0; i < F; ++i) {
+      prob.lower.segment(offset[i], m.fingers[i].lower.size()) = m.fingers[i].lower;
+      prob.upper.segment(offset[i], m.fingers[i].upper.size()) = m.fingers[i].upper;
+    }
+    prob.eval = [&](const Eigen::VectorXd& x, detail::LsqEval* e) {
+      const Eigen::Isometry3d X_WH = poseOf(x);
+      const int rows1 = 3 * F + (standoff ? 1 : 0);
+      e->e1.resize(rows1);
+      e->e2.resize(3 * F);
+      e->J1.setZero(rows1, nx);
+      if (standoff) {
+        const Eigen::Vector3d a = X_WH.linear() * m.approach_H;
+        const double h = (c_mid - X_WH.translation()).dot(a);
+        const bool active = h < h_min;
+        e->e1[3 * F] = active ? h_min - h : 0.0;
+        if (active) e->J1.block<1, 3>(3 * F, 0) = -a.transpose();
+      }
+      e->J2.setZero(3 * F, nx);
+      for (int i = 0; i < F; ++i) {
+        const int d = static_cast<int>(m.fingers[i].dof_joints.size());
+        Eigen::Matrix<double, 3, Eigen::Dynamic> Jp, Jn;
+        const Eigen::Isometry3d X_HT = fingerTipPose_H(m, i, x.segment(offset[i], d), &Jp, &Jn);
+        const Eigen::Vector3d p = X_WH * X_HT.translation();
+        const Eigen::Vector3d n = X_WH.linear() * (X_HT.linear() * m.fingers[i].pad_normal_T);
+        e->e1.segment<3>(3 * i) = c_star[i] - p;
+        // Pad normals only need to lie inside the allowed cone: penalise the part of the angle
+        // beyond `free_angle` (a hinge), so orientation does not fight the positions needlessly.
+        const double ang = std::atan2(n.cross(n_star[i]).norm(), n.dot(n_star[i]));
+        const double hinge = ang > free_angle ? 1.0 - free_angle / ang : 0.0;
+        e->e2.segment<3>(3 * i) = hinge * (n_star[i] - n);
+        // Left increment about c: dp = v + w x (p - c), dn = w x n.
+        e->J1.block<3, 3>(3 * i, 0).setIdentity();
+        e->J1.block<3, 3>(3 * i, 3) = -skew(p - c_mid);
+        e->J2.block<3, 3>(3 * i, 3) = -hinge * skew(n);
+        e->J1.block(3 * i, offset[i], 3, d) = X_WH.linear() * Jp;
+        e->J2.block(3 * i, offset[i], 3, d) = hinge * (X_WH.linear() * Jn);
+      }
+    };
+    prob.rebase = [&](Eigen::VectorXd& x) {
+      X_ref = poseOf(x);
+      x.head<6>().setZero();
+    };
+      const int nc = static_cast<int>(cands.size());
+      const int pi = approach_major ? s / nc : s % np, ci = approach_major ? s % nc : s / np;
+      const auto& pre = preshapes[pi];
+      // The assignment whose heuristic placement fits best (identity unless searching).
+      std::vector<int> p(F);
+      for (int i = 0; i < F; ++i) p[i] = i;
+      double best_fit = 1e300;
+      do {
+        std::vector<Eigen::Vector3d> t(F), nt(F);
+        for (int i = 0; i < F; ++i) {
+          t[i] = c_in[p[i]];
+          nt[i] = n_in[p[i]];
+        }
+        double fit = 0.0;
+        const Eigen::Isometry3d X = heuristicPalm(m, t, nt, cands[ci], pre, &fit);
+        if (fit < best_fit - 1e-15) {
+          best_fit = fit;
+          perm = p;
+          X_ref = X;
+        }
+      } while (options.search_assignments && std::next_permutation(p.begin(), p.end()));
+      for (int i = 0; i < F; ++i) {
+        c_star[i] = c_in[perm[i]];
+        n_star[i] = n_in[perm[i]];
+      }
+      Eigen::VectorXd x = Eigen::VectorXd::Zero(nx);
+      for (int i = 0; i < F; ++i) x.segment(offset[i], pre[i].size()) = pre[i];
+      if (standoff) {
+        // Start outside the object: back the heuristic palm off until its column is clear, and
+        // keep it at least that far back (the fingers extend instead).
+        // The heuristic height is only a guess (for a narrow pinch it is too far back): the palm
+        // may come as close as its column stays clear.
+        // One pass over the samples: backed off by `need`, the nearest column sample sits at the
+        // front (advance 0); otherwise the palm may advance by the gap.
+        const PalmColumn col = palmColumn(palm, X_ref, *samples, margin, clearance);
+        X_ref.translation() -= col.need * (X_ref.linear() * m.approach_H);
+        h_min = standoffOf(X_ref) - (col.need > 0.0 ? 0.0 : col.gap);
+      }
+      detail::LsqOutcome out =
+          detail::solvePrioritized(prob, x, options.max_iterations, 1e-3 * options.tolerance_m, options.normal_weight_m);
+      auto positionsMet = [&](const Eigen::VectorXd& xs) {
+        const Eigen::Isometry3d X = poseOf(xs);
+        for (int i = 0; i < F; ++i) {
+          const Eigen::Vector3d p =
+              X * fingerTipPose_H(m, i, xs.segment(offset[i], m.fingers[i].dof_joints.size())).translation();
+          if ((p - c_star[i]).norm() > options.tolerance_m) return false;
+        }
+        return true;
+      };
+      for (int pass = 0; standoff && pass < 2 && positionsMet(out.x); ++pass) {
+        // The palm turned into the object while the fingers converged: raise the standoff, re-solve
+        // (pointless when the fingers already miss their contacts: that seed is lost either way).
+        const double back = palmIntrusion(palm, poseOf(out.x), *samples, margin, clearance);
+        if (back <= 0.0) break;
+        h_min = standoffOf(poseOf(out.x)) + back;
+        out = detail::solvePrioritized(prob, out.x, options.max_iterations, 1e-3 * options.tolerance_m,
+                                       options.normal_weight_m);
+      }
+      HandPose pose;
+      pose.X_WH = poseOf(out.x);
+      pose.joint_angles.resize(F);
+      pose.pad_angle_rad.resize(F);
+      pose.target_of_finger = perm;
+      pose.residual_m = 0.0;
+      double angle_excess = 0.0;
+      int worst_finger = 0, worst_angle_finger = -1;
+      for (int i = 0; i < F; ++i) {
+        pose.joint_angles[i] = out.x.segment(offset[i], m.fingers[i].dof_joints.size());
+        const Eigen::Isometry3d X_HT = fingerTipPose_H(m, i, pose.joint_angles[i]);
+        const Eigen::Vector3d p = pose.X_WH * X_HT.translation();
+        const Eigen::Vector3d n = pose.X_WH.linear() * (X_HT.linear() * m.fingers[i].pad_normal_T);
+        const double r = (p - c_star[i]).norm();
+        if (r > pose.residual_m) {
+          pose.residual_m = r;
+          worst_finger = i;
+        }
+        pose.pad_angle_rad[i] = std::atan2(n.cross(n_star[i]).norm(), n.dot(n_star[i]));
+        const double ex = pose.pad_angle_rad[i] - m.max_pad_angle_rad;
+        if (ex > angle_excess) {
+          angle_excess = ex;
+          worst_angle_finger = i;
+        }
+      }
+      pose.reachable = pose.residual_m <= options.tolerance_m && angle_excess <= 0.0;
+      if (!pose.reachable) {
+        if (pose.residual_m > options.tolerance_m)
+          pose.reason = "finger '" + m.fingers[worst_finger].name + "' cannot reach its contact: residual " +
+                        mm(pose.residual_m) + " > tolerance " + mm(options.tolerance_m);
+        else
+          pose.reason = "finger '" + m.fingers[worst_angle_finger].name + "': pad normal " +
+                        std::to_string(static_cast<int>(std::lround(pose.pad_angle_rad[worst_angle_finger] * 180 / kPi))) +
+                        " deg from the inward surface normal (max " +
+                        std::to_string(static_cast<int>(std::lround(m.max_pad_angle_rad * 180 / kPi))) + " deg)";
+      }
+      if (pose.reachable && options.collision_world) {
+        const CollisionResult cr = options.collision_world->check(hand, pose);
+        pose.collision = cr.collision;
+        pose.collision_pair = cr.first_pair;
+      }
+    SeedOutcome o;
+    o.excess = std::max(pose.residual_m - options.tolerance_m, 0.0) + 0.01 * angle_excess;
+    o.pose = std::move(pose);
+    return o;
+  };
+
   HandPose best;
   bool have = false;
   double best_excess = 1e300;
-  const int seeds = std::min<int>(options.max_seeds, np * static_cast<int>(cands.size()));
-  for (int s = 0; s < seeds; ++s) {
-    const int nc = static_cast<int>(cands.size());
-    const int pi = approach_major ? s / nc : s % np, ci = approach_major ? s % nc : s / np;
-    const auto& pre = preshapes[pi];
-    // The assignment whose heuristic placement fits best (identity unless searching).
-    std::vector<int> p(F);
-    for (int i = 0; i < F; ++i) p[i] = i;
-    double best_fit = 1e300;
-    do {
-      std::vector<Eigen::Vector3d> t(F), nt(F);
-      for (int i = 0; i < F; ++i) {
-        t[i] = c_in[p[i]];
-        nt[i] = n_in[p[i]];
+  const auto rank = [](const HandPose& p) { return p.reachable ? (p.collision ? 1 : 2) : 0; };
+  const int batch = std::max(1, options.seed_batch);
+  std::vector<SeedOutcome> outcomes(batch);
+  for (int s0 = 0; s0 < seeds; s0 += batch) {
+    const int s1 = std::min(seeds, s0 + batch);
+    if (s1 - s0 == 1) {
+      outcomes[0] = trySeed(s0);
+    } else {
+      tbb::parallel_for(s0, s1, [&](int s) { outcomes[s - s0] = trySeed(s); });
+    }
+    for (int s = s0; s < s1; ++s) {
+      const HandPose& pose = outcomes[s - s0].pose;
+      const double excess = outcomes[s - s0].excess;
+      if (!have || rank(pose) > rank(best) || (rank(best) == 0 && rank(pose) == 0 && excess < best_excess)) {
+        best = pose;
+        best_excess = excess;
+        have = true;
       }
-      double fit = 0.0;
-      const Eigen::Isometry3d X = heuristicPalm(m, t, nt, cands[ci], pre, &fit);
-      if (fit < best_fit - 1e-15) {
-        best_fit = fit;
-        perm = p;
-        X_ref = X;
-      }
-    } while (options.search_assignments && std::next_permutation(p.begin(), p.end()));
-    for (int i = 0; i < F; ++i) {
-      c_star[i] = c_in[perm[i]];
-      n_star[i] = n_in[perm[i]];
+      if (rank(best) == 2) return best;
     }
-    Eigen::VectorXd x = Eigen::VectorXd::Zero(nx);
-    for (int i = 0; i < F; ++i) x.segment(offset[i], pre[i].size()) = pre[i];
-    if (standoff) {
-      // Start outside the object: back the heuristic palm off until its column is clear, and
-      // keep it at least that far back (the fingers extend instead).
-      // The heuristic height is only a guess (for a narrow pinch it is too far back): the palm
-      // may come as close as its column stays clear.
-      // One pass over the samples: backed off by `need`, the nearest column sample sits at the
-      // front (advance 0); otherwise the palm may advance by the gap.
-      const PalmColumn col = palmColumn(palm, X_ref, *samples, margin, clearance);
-      X_ref.translation() -= col.need * (X_ref.linear() * m.approach_H);
-      h_min = standoffOf(X_ref) - (col.need > 0.0 ? 0.0 : col.gap);
-    }
-    detail::LsqOutcome out =
-        detail::solvePrioritized(prob, x, options.max_iterations, 1e-3 * options.tolerance_m, options.normal_weight_m);
-    auto positionsMet = [&](const Eigen::VectorXd& xs) {
-      const Eigen::Isometry3d X = poseOf(xs);
-      for (int i = 0; i < F; ++i) {
-        const Eigen::Vector3d p =
-            X * fingerTipPose_H(m, i, xs.segment(offset[i], m.fingers[i].dof_joints.size())).translation();
-        if ((p - c_star[i]).norm() > options.tolerance_m) return false;
-      }
-      return true;
-    };
-    for (int pass = 0; standoff && pass < 2 && positionsMet(out.x); ++pass) {
-      // The palm turned into the object while the fingers converged: raise the standoff, re-solve
-      // (pointless when the fingers already miss their contacts: that seed is lost either way).
-      const double back = palmIntrusion(palm, poseOf(out.x), *samples, margin, clearance);
-      if (back <= 0.0) break;
-      h_min = standoffOf(poseOf(out.x)) + back;
-      out = detail::solvePrioritized(prob, out.x, options.max_iterations, 1e-3 * options.tolerance_m,
-                                     options.normal_weight_m);
-    }
-    HandPose pose;
-    pose.X_WH = poseOf(out.x);
-    pose.joint_angles.resize(F);
-    pose.pad_angle_rad.resize(F);
-    pose.target_of_finger = perm;
-    pose.residual_m = 0.0;
-    double angle_excess = 0.0;
-    int worst_finger = 0, worst_angle_finger = -1;
-    for (int i = 0; i < F; ++i) {
-      pose.joint_angles[i] = out.x.segment(offset[i], m.fingers[i].dof_joints.size());
-      const Eigen::Isometry3d X_HT = fingerTipPose_H(m, i, pose.joint_angles[i]);
-      const Eigen::Vector3d p = pose.X_WH * X_HT.translation();
-      const Eigen::Vector3d n = pose.X_WH.linear() * (X_HT.linear() * m.fingers[i].pad_normal_T);
-      const double r = (p - c_star[i]).norm();
-      if (r > pose.residual_m) {
-        pose.residual_m = r;
-        worst_finger = i;
-      }
-      pose.pad_angle_rad[i] = std::atan2(n.cross(n_star[i]).norm(), n.dot(n_star[i]));
-      const double ex = pose.pad_angle_rad[i] - m.max_pad_angle_rad;
-      if (ex > angle_excess) {
-        angle_excess = ex;
-        worst_angle_finger = i;
-      }
-    }
-    pose.reachable = pose.residual_m <= options.tolerance_m && angle_excess <= 0.0;
-    if (!pose.reachable) {
-      if (pose.residual_m > options.tolerance_m)
-        pose.reason = "finger '" + m.fingers[worst_finger].name + "' cannot reach its contact: residual " +
-                      mm(pose.residual_m) + " > tolerance " + mm(options.tolerance_m);
-      else
-        pose.reason = "finger '" + m.fingers[worst_angle_finger].name + "': pad normal " +
-                      std::to_string(static_cast<int>(std::lround(pose.pad_angle_rad[worst_angle_finger] * 180 / kPi))) +
-                      " deg from the inward surface normal (max " +
-                      std::to_string(static_cast<int>(std::lround(m.max_pad_angle_rad * 180 / kPi))) + " deg)";
-    }
-    if (pose.reachable && options.collision_world) {
-      const CollisionResult cr = options.collision_world->check(hand, pose);
-      pose.collision = cr.collision;
-      pose.collision_pair = cr.first_pair;
-    }
-    const double excess = std::max(pose.residual_m - options.tolerance_m, 0.0) + 0.01 * angle_excess;
-    const auto rank = [](const HandPose& p) { return p.reachable ? (p.collision ? 1 : 2) : 0; };
-    if (!have || rank(pose) > rank(best) || (rank(best) == 0 && rank(pose) == 0 && excess < best_excess)) {
-      best = pose;
-      best_excess = excess;
-      have = true;
-    }
-    if (rank(best) == 2) break;
   }
   return best;
 }

@@ -201,3 +201,48 @@ TEST(HandPose, NarrowPinchBelowAWallTopIsReachableWithTheObject) {
   EXPECT_GT(face.z(), 0.05);
   EXPECT_FALSE(world.check(h, pose).collision);
 }
+
+TEST(HandPose, SeedBatchNeverChangesThePose) {
+  // Random 4-contact sets on a sphere with the sphere as obstacle: early seeds often fail (reach
+  // or collision), so later seeds decide. Solving seeds side by side must give the same pose.
+  const HandModel h = HandModel::builtin("dlr4");
+  const double r = 0.04;
+  raygrasp::CollisionWorld world;
+  world.setObject(raygrasp::makeIcosphereMesh(r, 3));
+  std::mt19937_64 rng(11);
+  std::normal_distribution<double> g(0.0, 1.0);
+  int reachable = 0, later_seed = 0;
+  for (int trial = 0; trial < 12; ++trial) {
+    std::vector<FingertipTarget> t(4);
+    for (auto& c : t) {
+      c.n_W = Eigen::Vector3d(g(rng), g(rng), g(rng) - 1.5).normalized();  // mostly the lower half
+      c.p_W = r * c.n_W;
+    }
+    raygrasp::HandPoseOptions opt;
+    opt.approach_hint_W = Eigen::Vector3d(0, 0, 1);
+    opt.collision_world = &world;
+    const HandPose ref = raygrasp::poseFromContacts(h, t, opt);
+    reachable += ref.reachable && !ref.collision;
+    raygrasp::HandPoseOptions one = opt;
+    one.max_seeds = 1;
+    const HandPose first = raygrasp::poseFromContacts(h, t, one);
+    later_seed += !(first.X_WH.matrix() == ref.X_WH.matrix());
+    for (int batch : {2, 3, 6}) {
+      opt.seed_batch = batch;
+      const HandPose p = raygrasp::poseFromContacts(h, t, opt);
+      EXPECT_EQ(p.X_WH.matrix(), ref.X_WH.matrix()) << "trial " << trial << " batch " << batch;
+      EXPECT_EQ(p.reachable, ref.reachable);
+      EXPECT_EQ(p.collision, ref.collision);
+      EXPECT_EQ(p.target_of_finger, ref.target_of_finger);
+      ASSERT_EQ(p.joint_angles.size(), ref.joint_angles.size());
+      for (std::size_t f = 0; f < p.joint_angles.size(); ++f) EXPECT_EQ(p.joint_angles[f], ref.joint_angles[f]);
+      EXPECT_EQ(p.reason, ref.reason);
+    }
+  }
+  // The cases must exercise both outcomes and seeds beyond the first, or the test proves little.
+  EXPECT_GT(reachable, 0);
+  EXPECT_GT(later_seed, 0);
+  raygrasp::HandPoseOptions bad;
+  bad.seed_batch = 0;
+  EXPECT_THROW(bad.validate(), raygrasp::InputError);
+}

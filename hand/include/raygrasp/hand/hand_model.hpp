@@ -88,6 +88,9 @@ struct HandPoseOptions {
   /// does not end the search; the first reachable collision-free one is returned, else the
   /// first reachable one (with HandPose::collision set).
   const class CollisionWorld* collision_world = nullptr;
+  /// Seeds solved side by side (TBB, in the caller's task arena; 1: one after another). The pose
+  /// is the same for any value; more than 1 only costs work when an early seed succeeds.
+  int seed_batch = 1;
   /// Throws InputError unless the values are usable.
   void validate() const;
 };
