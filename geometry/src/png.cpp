@@ -118,7 +118,11 @@ bool encodeInto(Encoder& e, const PngImage& img) {
   png_set_write_fn(e.png, &e.st, writeBytes, flushNothing);
   png_set_IHDR(e.png, e.info, img.width, img.height, img.bit_depth, kColor[img.channels], PNG_INTERLACE_NONE,
                PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
-  png_set_compression_level(e.png, 6);
+  // Speed over size: pictures are written on every scan and plan (the scan flow's picture was
+  // 13 % of its instructions at level 6 with adaptive filters, callgrind); SUB suits rendered
+  // images, and level 2 loses little against 6 on them.
+  png_set_filter(e.png, PNG_FILTER_TYPE_BASE, PNG_FILTER_SUB);
+  png_set_compression_level(e.png, 2);
   png_write_info(e.png, e.info);
   png_write_image(e.png, e.rows.data());
   png_write_end(e.png, nullptr);
