@@ -71,6 +71,19 @@ PcdHeader validatePcd(const std::string& path, const std::string& bytes) {
     is >> key;
     std::vector<std::string> tok;
     for (std::string t; is >> t;) tok.push_back(t);
+    // PCL's reader matches the keywords case-sensitively and without VERSION takes an older
+    // layout (a misspelt 'VERSiON' made pcl::PCDReader::read dereference null: fuzz_pcd), so
+    // the header is held to PCL's spelling.
+    const std::string upper_key = [&] {
+      std::string u = key;
+      for (char& ch : u) ch = static_cast<char>(std::toupper(static_cast<unsigned char>(ch)));
+      return u;
+    }();
+    static const char* const kKeys[] = {"VERSION", "FIELDS", "SIZE", "TYPE", "COUNT", "WIDTH", "HEIGHT",
+                                        "VIEWPOINT", "POINTS", "DATA"};
+    for (const char* k : kKeys)
+      if (upper_key == k && key != k)
+        throw InputError(path + ": PCD header keyword '" + key + "' must be written '" + k + "'");
     key = lower(key);
     if (key == "version") {
       have_version = true;
@@ -113,7 +126,7 @@ PcdHeader validatePcd(const std::string& path, const std::string& bytes) {
     }
   }
   if (h.data.empty()) throw InputError(path + ": not a PCD file (no DATA line in the header)");
-  if (!have_version && h.fields.empty()) throw InputError(path + ": not a PCD file (no VERSION/FIELDS)");
+  if (!have_version) throw InputError(path + ": not a PCD file (no VERSION line in the header)");
   if (h.data != "ascii" && h.data != "binary" && h.data != "binary_compressed")
     throw InputError(path + ": PCD DATA must be ascii, binary or binary_compressed, found '" + h.data + "'");
   if (h.fields.empty()) throw InputError(path + ": PCD header has no FIELDS");

@@ -162,6 +162,13 @@ SceneSegmentation segmentScene(const PointCloud& scan, const SegmentationOptions
   std::vector<int> valid;  // unorganized: indices of finite points
   Cloud::Ptr compact(new Cloud);
   if (scan.organized()) {
+    // PCL's integral-image normals read outside an image smaller than the smoothing window
+    // (a 4 x 3 organized PCD crashed in computeFeatureFull).
+    const int min_px = 2 * static_cast<int>(std::ceil(opt.normal_smoothing_px)) + 2;
+    if (scan.width < min_px || scan.height < min_px)
+      throw InputError("scan: organized image of " + std::to_string(scan.width) + " x " + std::to_string(scan.height) +
+                       " pixels is smaller than the normal window (needs at least " + std::to_string(min_px) + " x " +
+                       std::to_string(min_px) + ")");
     pcl::IntegralImageNormalEstimation<pcl::PointXYZ, pcl::Normal> ne;
     ne.setNormalEstimationMethod(ne.COVARIANCE_MATRIX);
     ne.setMaxDepthChangeFactor(static_cast<float>(opt.normal_max_depth_change));

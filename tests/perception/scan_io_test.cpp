@@ -230,3 +230,17 @@ TEST(ScanIoRegression, VectorValuedCoordinatesRefused) {
     EXPECT_NE(std::string(e.what()).find("regression_vector_xyz_count.pcd"), std::string::npos) << e.what();
   }
 }
+
+// fuzz_pcd: 'VERSiON' passed a case-blind header check, and pcl::PCDReader (case-sensitive, no
+// VERSION = an older layout) dereferenced null on the binary data. Keywords are held to PCL's.
+TEST(ScanIoRegression, MisspeltKeywordRefusedBeforePcl) {
+  const std::string path = std::string(RAYGRASP_SOURCE_DIR) + "/tests/fuzz_corpus/pcd/regression_misspelt_version.pcd";
+  try {
+    (void)raygrasp::loadPcd(path);
+    FAIL() << "accepted";
+  } catch (const raygrasp::InputError& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find("regression_misspelt_version.pcd"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("VERSiON"), std::string::npos) << msg;
+  }
+}

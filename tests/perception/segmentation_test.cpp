@@ -140,3 +140,14 @@ TEST(Segmentation, RealMugScanGivesTheTableAndTheMug) {
   EXPECT_GT(hmax, 0.07);
   EXPECT_LT(hmax, 0.15);
 }
+
+// A 4 x 3 organized scan (tests/fuzz_corpus/pcd/organized_ascii.pcd through `raygrasp scan`)
+// crashed inside PCL's integral-image normals; an image smaller than the window is refused.
+TEST(Segmentation, OrganizedImageSmallerThanTheNormalWindowIsRefused) {
+  PointCloud tiny;
+  tiny.width = 4;
+  tiny.height = 3;
+  for (int v = 0; v < 3; ++v)
+    for (int u = 0; u < 4; ++u) tiny.points.emplace_back(0.01f * u, 0.01f * v, 1.0f);
+  EXPECT_THROW(segmentScene(tiny, SegmentationOptions{}), InputError);
+}
