@@ -43,7 +43,7 @@ RobustnessProbe probeRobustness(const RayCaster& caster, const Eigen::Vector3d& 
   // Footprint plane: p and the hits on the same sheet of surface (deviation below r; farther
   // hits belong to another surface, misses to none).
   probe.footprint_normal_W = n;
-  {
+  if (o.footprint_plane) {  // the mesh planner's default path does not pay for the fit
     std::vector<Eigen::Vector3d> pts{p};
     for (int k = 0; k < o.rays; ++k)
       if (dev[k] < r) pts.push_back(p + h * n + r * dirs[k] - hit_t[k] * n);

@@ -30,14 +30,15 @@ struct RobustnessProbe {
   /// Normal of the plane a flat pad of radius r would rest on: the least-squares plane through
   /// p and the circle's hits that lie within r of the tangent plane, oriented like n. On a noisy
   /// scanned surface one triangle's normal scatters by tens of degrees; the pad touches the
-  /// surface over its footprint. Equals n when fewer than 3 circle rays hit (or they are collinear).
+  /// surface over its footprint. Fitted only with RobustnessOptions::footprint_plane; equals n
+  /// otherwise, or when fewer than 3 circle rays hit (or they are collinear).
   Eigen::Vector3d footprint_normal_W = Eigen::Vector3d::UnitZ();
   int footprint_hits = 0;  ///< circle hits the plane was fitted to (0: footprint_normal_W = n)
 };
 
 /// Casts `rays` rays from the circle of radius r at height h above the tangent plane at p (outward
 /// normal n) back along -n; each ray's deviation is |t - h| (a miss within h + r counts as r).
-/// Also fits the pad-footprint plane to the hits (RobustnessProbe::footprint_normal_W).
+/// With footprint_plane, also fits the pad-footprint plane to the hits (footprint_normal_W).
 RobustnessProbe probeRobustness(const RayCaster& caster, const Eigen::Vector3d& p_W, const Eigen::Vector3d& n_W,
                                 const RobustnessOptions& options);
 
