@@ -292,11 +292,6 @@ PalmColumn palmColumn(const PalmBlock& pb, const Eigen::Isometry3d& X_WH, const 
   return col;
 }
 
-double palmIntrusion(const PalmBlock& pb, const Eigen::Isometry3d& X_WH, const std::vector<Eigen::Vector3d>& pts,
-                     double margin, double clearance) {
-  return palmColumn(pb, X_WH, pts, margin, clearance).need;
-}
-
 }  // namespace
 
 HandPose poseFromContacts(const HandModel& hand, const std::vector<FingertipTarget>& targets,
@@ -468,7 +463,7 @@ HandPose poseFromContacts(const HandModel& hand, const std::vector<FingertipTarg
       for (int pass = 0; standoff && pass < 2 && positionsMet(out.x); ++pass) {
         // The palm turned into the object while the fingers converged: raise the standoff, re-solve
         // (pointless when the fingers already miss their contacts: that seed is lost either way).
-        const double back = palmIntrusion(palm, poseOf(out.x), *samples, margin, clearance);
+        const double back = palmColumn(palm, poseOf(out.x), *samples, margin, clearance).need;
         if (back <= 0.0) break;
         h_min = standoffOf(poseOf(out.x)) + back;
         out = detail::solvePrioritized(prob, out.x, options.max_iterations, 1e-3 * options.tolerance_m,
