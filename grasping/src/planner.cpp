@@ -8,14 +8,17 @@
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_invoke.h>
 #include <tbb/task_arena.h>
+#include <tbb/task_group.h>
 
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <map>
 #include <memory>
 #include <mutex>
 #include <cmath>
+#include <limits>
 #include <sstream>
 
 #include "raygrasp/geometry/error.hpp"
@@ -112,41 +115,16 @@ PlanResult planGrasps(const TriangleMesh& mesh_W, const HandModel& hand, const P
   RAYGRASP_CHECK(k >= 2 && k <= 4, "hand with 2..4 fingers");
 
   PlanResult result;
-  // Set-up: mass properties, the ray caster's BVH and the collision world's triangle tree are
-  // independent; with several threads they are built side by side.
   const int cores = std::max(1, tbb::info::default_concurrency());
   const int threads = options.threads > 0 ? std::min(options.threads, cores) : cores;
-  std::unique_ptr<RayCaster> caster_ptr;
-  CollisionWorld world;
-  {
-    auto mass = [&] { result.mesh_properties = computeMassProperties(mesh_W); };
-    auto rays = [&] { caster_ptr = std::make_unique<RayCaster>(mesh_W); };
-    auto objects = [&] {
-      if (!options.check_collision) return;
-      world.setObject(mesh_W);
-      if (options.occupancy != nullptr) world.addOccupancy(*options.occupancy, options.unknown_as_occupied);
-    };
-    if (threads == 1) {
-      mass();
-      rays();
-      objects();
-    } else {
-      // parallel_invoke runs its last functor on this thread and spawns the others (a late
-      // worker steals the first): the BVH build, the longest piece and parallel inside
-      // Embree, starts at once here; the collision world and mass properties go to the worker.
-      arenaFor(threads).execute([&] { tbb::parallel_invoke(objects, mass, rays); });
-    }
-  }
-  const RayCaster& caster = *caster_ptr;
-  const MeshProperties& props = result.mesh_properties;
-  result.torque_origin = options.torque_origin.allFinite() ? options.torque_origin : props.center_of_mass;
-  result.torque_scale = options.torque_scale > 0.0 ? options.torque_scale
-                                                   : (props.max_radius_m > 0.0 ? 1.0 / props.max_radius_m : 1.0);
+  // The support plane first: the candidate filters need it before the mass properties are in.
+  Eigen::AlignedBox3d bbox_W;
+  for (const auto& v : mesh_W.vertices) bbox_W.extend(v);
   switch (options.support.mode) {
     case SupportMode::Auto:
       result.has_support = true;
       result.support_n_W = Eigen::Vector3d::UnitZ();
-      result.support_d = props.bbox_min.z();  // z-up meshes rest on their lowest point
+      result.support_d = bbox_W.min().z();  // z-up meshes rest on their lowest point
       break;
     case SupportMode::Plane: {
       const double len = options.support.n_W.norm();
@@ -166,24 +144,22 @@ PlanResult planGrasps(const TriangleMesh& mesh_W, const HandModel& hand, const P
   robust.footprint_plane = options.pad_footprint_normals;
   robust.validate();
 
-  const SurfaceSampler sampler(caster.mesh());
-  if (options.check_collision && result.has_support) world.addSupportPlane(result.support_n_W, result.support_d);
-  HandPoseOptions pose_options = options.hand_pose;
-  if (options.check_collision) pose_options.collision_world = &world;
-  // With several threads, a candidate's pose seeds are solved side by side too: the few
-  // candidates that reach the pose search cost ~100x the others and would leave a thread idle.
-  if (threads > 1 && pose_options.seed_batch == 1) pose_options.seed_batch = threads;
-  if (result.has_support && pose_options.approach_hint_W.isZero()) pose_options.approach_hint_W = -result.support_n_W;  // from above the table
-  const double setup_s = seconds(t_start, Clock::now());
-
   const int n = options.num_candidates;
   std::vector<CandidateRecord> records(n);
-  auto runOne = [&](int i) {
+  std::vector<std::vector<FingertipTarget>> targets_of(n);
+  std::unique_ptr<RayCaster> caster_ptr;
+  std::unique_ptr<SurfaceSampler> sampler_ptr;
+  CollisionWorld world;
+
+  // Stage 1 of a candidate (§5 generation, §7 robust placement, §6 spread and support
+  // filters): cheap and alike for all candidates; it needs only the ray caster.
+  auto contactsOf = [&](int i) {
+    const RayCaster& caster = *caster_ptr;
     CandidateRecord& rec = records[i];
     SplitMix64 rng(candidateSeed(options.seed, static_cast<std::uint64_t>(i)));
     Clock::time_point t0 = Clock::now();
     const CandidateContacts cand =
-        generateCandidate(caster, sampler, k, options.friction, rng, options.pad_footprint_normals ? &robust : nullptr);
+        generateCandidate(caster, *sampler_ptr, k, options.friction, rng, options.pad_footprint_normals ? &robust : nullptr);
     rec.rays += cand.rays;
     Clock::time_point t1 = Clock::now();
     rec.t_gen = seconds(t0, t1);
@@ -192,8 +168,6 @@ PlanResult planGrasps(const TriangleMesh& mesh_W, const HandModel& hand, const P
     PlannedGrasp& g = rec.grasp;
     g.candidate = i;
     g.grasp.friction = options.friction;
-    g.grasp.torque_origin = result.torque_origin;
-    g.grasp.torque_scale = result.torque_scale;
     for (int c = 0; c < k; ++c) {
       PlacedContact pc;
       if (options.robust_placement) {
@@ -223,7 +197,8 @@ PlanResult planGrasps(const TriangleMesh& mesh_W, const HandModel& hand, const P
     rec.t_robust = seconds(t1, t2);
 
     // §6 filters, cheapest first.
-    std::vector<FingertipTarget> targets(k);
+    std::vector<FingertipTarget>& targets = targets_of[i];
+    targets.resize(k);
     for (int c = 0; c < k; ++c) {
       targets[c].p_W = g.grasp.contacts[c].position;
       targets[c].n_W = g.grasp.contacts[c].normal;
@@ -233,17 +208,140 @@ PlanResult planGrasps(const TriangleMesh& mesh_W, const HandModel& hand, const P
     if (spread_ok && result.has_support)
       for (const auto& t : targets)
         if (result.support_n_W.dot(t.p_W) - result.support_d < clearance) support_ok = false;
-    Clock::time_point t3 = Clock::now();
-    rec.t_filter = seconds(t2, t3);
-    if (!spread_ok) { rec.outcome = CandidateOutcome::Spread; return; }
-    if (!support_ok) { rec.outcome = CandidateOutcome::Support; return; }
+    rec.t_filter = seconds(t2, Clock::now());
+    rec.outcome = !spread_ok ? CandidateOutcome::Spread
+                             : (!support_ok ? CandidateOutcome::Support : CandidateOutcome::NotForceClosure);
+  };
 
+  // Set-up and stage 1. Mass properties, the ray caster's BVH and the collision world's triangle
+  // tree are independent; with several threads the BVH is built here while a worker builds the
+  // collision world, and the candidates' first stage starts as soon as the BVH is in (it does
+  // not need the collision world).
+  auto mass = [&] { result.mesh_properties = computeMassProperties(mesh_W); };
+  auto rays = [&] {
+    caster_ptr = std::make_unique<RayCaster>(mesh_W);
+    sampler_ptr = std::make_unique<SurfaceSampler>(caster_ptr->mesh());
+  };
+  auto objects = [&] {
+    if (!options.check_collision) return;
+    world.setObject(mesh_W);
+    if (options.occupancy != nullptr) world.addOccupancy(*options.occupancy, options.unknown_as_occupied);
+  };
+  // Set-up time: until the candidates can start (with several threads the collision world
+  // and mass properties are still being built then).
+  Clock::time_point t_loop;
+  if (threads == 1) {
+    mass();
+    rays();
+    objects();
+    t_loop = Clock::now();
+    for (int i = 0; i < n; ++i) contactsOf(i);
+  } else {
+    arenaFor(threads).execute([&] {
+      tbb::task_group tg;
+      tg.run(objects);
+      tg.run(mass);
+      rays();
+      t_loop = Clock::now();
+      tbb::parallel_for(tbb::blocked_range<int>(0, n, 1), [&](const tbb::blocked_range<int>& r) {
+        for (int i = r.begin(); i != r.end(); ++i) contactsOf(i);
+      });
+      tg.wait();
+    });
+  }
+  const double setup_s = seconds(t_start, t_loop);
+  const MeshProperties& props = result.mesh_properties;
+  result.torque_origin = options.torque_origin.allFinite() ? options.torque_origin : props.center_of_mass;
+  result.torque_scale = options.torque_scale > 0.0 ? options.torque_scale
+                                                   : (props.max_radius_m > 0.0 ? 1.0 / props.max_radius_m : 1.0);
+  if (options.check_collision && result.has_support) world.addSupportPlane(result.support_n_W, result.support_d);
+  HandPoseOptions pose_options = options.hand_pose;
+  if (options.check_collision) pose_options.collision_world = &world;
+  if (result.has_support && pose_options.approach_hint_W.isZero()) pose_options.approach_hint_W = -result.support_n_W;  // from above the table
+
+  // Survivors of stage 1 (NotForceClosure marks "not decided yet" until quality is known).
+  std::vector<int> alive;
+  for (int i = 0; i < n; ++i)
+    if (records[i].outcome == CandidateOutcome::NotForceClosure) alive.push_back(i);
+
+  // Stage 2, the hand filter (§6): one pose search per survivor over the finger-to-contact
+  // assignments and its seeds; with the world given it keeps the palm out of the object and
+  // takes the first reachable collision-free pose. The few survivors cost ~100x the others,
+  // so with several threads all their seeds form one queue, seed-major (seed 0 of every
+  // survivor first): a thread is never left alone with one candidate's seeds, and a search
+  // that ends early rarely has later seeds solved in vain. The choice walks each search's
+  // seeds in order, so the result is the same for any thread count.
+  std::vector<HandPose> pose_of(n);
+  if (options.check_collision && !alive.empty()) {
+    const int m = static_cast<int>(alive.size());
+    std::vector<PoseSearch> searches;
+    searches.reserve(m);
+    for (int j = 0; j < m; ++j) searches.emplace_back(hand, targets_of[alive[j]], pose_options);
+    std::vector<std::vector<PoseSeed>> seeds_of(m);
+    std::vector<std::vector<double>> seconds_of(m);
+    for (int j = 0; j < m; ++j) {
+      seeds_of[j].resize(searches[j].numSeeds());
+      seconds_of[j].assign(searches[j].numSeeds(), 0.0);
+    }
+    auto solve = [&](int j, int s) {
+      const Clock::time_point t0 = Clock::now();
+      seeds_of[j][s] = searches[j].solveSeed(s);
+      seconds_of[j][s] = seconds(t0, Clock::now());
+    };
+    std::vector<int> ends(m);  // one past the last seed choose() needs
+    if (threads == 1) {
+      for (int j = 0; j < m; ++j) {
+        ends[j] = searches[j].numSeeds();
+        for (int s = 0; s < ends[j]; ++s) {
+          solve(j, s);
+          if (PoseSearch::endsSearch(seeds_of[j][s])) ends[j] = s + 1;
+        }
+      }
+    } else {
+      std::vector<std::pair<int, int>> queue;  // (survivor, seed), seed-major
+      int max_seeds = 0;
+      for (const auto& sr : searches) max_seeds = std::max(max_seeds, sr.numSeeds());
+      for (int s = 0; s < max_seeds; ++s)
+        for (int j = 0; j < m; ++j)
+          if (s < searches[j].numSeeds()) queue.emplace_back(j, s);
+      std::vector<std::atomic<int>> first_end(m);
+      for (auto& e : first_end) e.store(std::numeric_limits<int>::max());
+      std::atomic<std::size_t> next{0};
+      arenaFor(threads).execute([&] {
+        tbb::parallel_for(0, threads, [&](int) {
+          for (std::size_t q; (q = next.fetch_add(1)) < queue.size();) {
+            const auto [j, s] = queue[q];
+            if (first_end[j].load() < s) continue;  // an earlier seed already ended this search
+            solve(j, s);
+            if (PoseSearch::endsSearch(seeds_of[j][s])) {
+              int cur = first_end[j].load();
+              while (s < cur && !first_end[j].compare_exchange_weak(cur, s)) {
+              }
+            }
+          }
+        }, tbb::simple_partitioner());
+      });
+      for (int j = 0; j < m; ++j) {
+        const int f = first_end[j].load();
+        ends[j] = f == std::numeric_limits<int>::max() ? searches[j].numSeeds() : f + 1;
+      }
+    }
+    for (int j = 0; j < m; ++j) {
+      seeds_of[j].resize(ends[j]);
+      CandidateRecord& rec = records[alive[j]];
+      for (int s = 0; s < ends[j]; ++s) rec.t_collision += seconds_of[j][s];
+      pose_of[alive[j]] = PoseSearch::choose(seeds_of[j]);
+    }
+  }
+
+  // Stage 3: the pose's verdict, then the quality.
+  auto finish = [&](int i) {
+    CandidateRecord& rec = records[i];
+    PlannedGrasp& g = rec.grasp;
+    g.grasp.torque_origin = result.torque_origin;
+    g.grasp.torque_scale = result.torque_scale;
     if (options.check_collision) {
-      // One pose search over the finger-to-contact assignments (poseFromContacts searches them)
-      // and its seeds; with the world given it keeps the palm out of the object and returns the
-      // first reachable collision-free pose.
-      const HandPose pose = poseFromContacts(hand, targets, pose_options);
-      rec.t_collision = seconds(t3, Clock::now());
+      const HandPose& pose = pose_of[i];
       if (!pose.reachable) { rec.outcome = CandidateOutcome::Reach; return; }
       if (pose.collision) { rec.outcome = CandidateOutcome::Collision; return; }
       g.X_WH = pose.X_WH;
@@ -277,17 +375,11 @@ PlanResult planGrasps(const TriangleMesh& mesh_W, const HandModel& hand, const P
     }
     rec.t_quality = seconds(t4, Clock::now());
   };
-
-  const Clock::time_point t_loop = Clock::now();
-  // More threads than cores only makes TBB warn (threads is capped above); the result is the
-  // same for any count.
   if (threads == 1) {
-    for (int i = 0; i < n; ++i) runOne(i);
+    for (int i : alive) finish(i);
   } else {
     arenaFor(threads).execute([&] {
-      tbb::parallel_for(tbb::blocked_range<int>(0, n, 1), [&](const tbb::blocked_range<int>& r) {
-        for (int i = r.begin(); i != r.end(); ++i) runOne(i);
-      });
+      tbb::parallel_for(std::size_t(0), alive.size(), [&](std::size_t j) { finish(alive[j]); });
     });
   }
   const Clock::time_point t_end = Clock::now();

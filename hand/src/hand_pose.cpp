@@ -294,43 +294,68 @@ PalmColumn palmColumn(const PalmBlock& pb, const Eigen::Isometry3d& X_WH, const 
 
 }  // namespace
 
-HandPose poseFromContacts(const HandModel& hand, const std::vector<FingertipTarget>& targets,
-                          const HandPoseOptions& options) {
+// The state one pose search shares between its seeds (read-only once built).
+struct PoseSearch::Impl {
+  const HandModel* hand = nullptr;
+  const HandModel::Impl* model = nullptr;
+  HandPoseOptions options;
+  int F = 0, nx = 0, seeds = 0, np = 0;
+  std::vector<Eigen::Vector3d> c_in, n_in, normals;
+  std::vector<int> offset;
+  Eigen::Vector3d c_mid = Eigen::Vector3d::Zero();
+  double free_angle = 0.0;
+  const std::vector<Eigen::Vector3d>* samples = nullptr;
+  PalmBlock palm;
+  double margin = 0.0, clearance = 0.0;
+  bool standoff = false, approach_major = false;
+  std::vector<Eigen::Vector3d> cands;
+  std::vector<std::vector<Eigen::VectorXd>> preshapes;
+
+  double standoffOf(const Eigen::Isometry3d& X) const {
+    return (c_mid - X.translation()).dot(X.linear() * model->approach_H);
+  }
+  PoseSeed trySeed(int s) const;
+};
+
+PoseSearch::PoseSearch(const HandModel& hand, const std::vector<FingertipTarget>& targets,
+                       const HandPoseOptions& options)
+    : impl_(std::make_unique<Impl>()) {
   options.validate();
   checkTargets(hand, targets, "poseFromContacts");
+  Impl& S = *impl_;
+  S.hand = &hand;
+  S.model = &hand.impl();
+  S.options = options;
   const auto& m = hand.impl();
-  const int F = hand.numFingers();
-  std::vector<Eigen::Vector3d> c_in(F), n_in(F), normals(F);
+  const int F = S.F = hand.numFingers();
+  S.c_in.resize(F);
+  S.n_in.resize(F);
+  S.normals.resize(F);
   for (int i = 0; i < F; ++i) {
-    normals[i] = targets[i].n_W.normalized();
-    c_in[i] = targets[i].p_W + m.pad_radius_m * normals[i];
-    n_in[i] = -normals[i];
+    S.normals[i] = targets[i].n_W.normalized();
+    S.c_in[i] = targets[i].p_W + m.pad_radius_m * S.normals[i];
+    S.n_in[i] = -S.normals[i];
   }
-  std::vector<int> offset(F + 1, 6);
-  for (int i = 0; i < F; ++i) offset[i + 1] = offset[i] + static_cast<int>(m.fingers[i].dof_joints.size());
-  const int nx = offset[F];
+  S.offset.assign(F + 1, 6);
+  for (int i = 0; i < F; ++i) S.offset[i + 1] = S.offset[i] + static_cast<int>(m.fingers[i].dof_joints.size());
+  S.nx = S.offset[F];
 
   // x = [xi (6: translation, rotation about the contacts' centroid c; a left increment of
   // X_ref) ; q_0 ; ... ; q_{F-1}]. Rotating about c rather than the world origin keeps the
   // rotation and translation columns well conditioned wherever the object is.
-  Eigen::Vector3d c_mid = Eigen::Vector3d::Zero();
-  for (int i = 0; i < F; ++i) c_mid += c_in[i] / F;
-  const double free_angle = 0.5 * m.max_pad_angle_rad;
+  for (int i = 0; i < F; ++i) S.c_mid += S.c_in[i] / F;
+  S.free_angle = 0.5 * m.max_pad_angle_rad;
   // Standoff (with an object): the palm origin stays at least h_min behind the contacts'
   // centroid along the approach axis, h = (c - o).a; a one-sided (hinge) row of the primary task.
   // h is invariant under rotations about c, so only the translation columns are non-zero.
   const CollisionWorld* world = options.collision_world;
-  const std::vector<Eigen::Vector3d>* samples =
-      world != nullptr && !world->objectSamples_W().empty() ? &world->objectSamples_W() : nullptr;
-  const PalmBlock palm = samples ? palmBlock(m) : PalmBlock{};
-  const double margin = samples ? world->objectSampleSpacing_m() : 0.0;
-  const double clearance = samples ? 0.5 * world->objectSampleSpacing_m() + 1e-3 : 0.0;
-  const bool standoff = samples != nullptr && palm.valid;
-  auto standoffOf = [&](const Eigen::Isometry3d& X) {
-    return (c_mid - X.translation()).dot(X.linear() * m.approach_H);
-  };
+  S.samples = world != nullptr && !world->objectSamples_W().empty() ? &world->objectSamples_W() : nullptr;
+  S.palm = S.samples ? palmBlock(m) : PalmBlock{};
+  S.margin = S.samples ? world->objectSampleSpacing_m() : 0.0;
+  S.clearance = S.samples ? 0.5 * world->objectSampleSpacing_m() + 1e-3 : 0.0;
+  S.standoff = S.samples != nullptr && S.palm.valid;
 
-  const auto cands = approachCandidates(c_in, normals, options.approach_hint_W, kApproachRing);
+  S.cands = approachCandidates(S.c_in, S.normals, options.approach_hint_W, kApproachRing);
   // Preshapes: the fingers at 25% of each joint range (typical of precision grasps) and at
   // mid-range; grippers at mid-range only (the jaw opening is solved exactly anyway). Each
   // initial guess is an (approach, preshape) pair. In free space they alternate per approach.
@@ -338,209 +363,231 @@ HandPose poseFromContacts(const HandModel& hand, const std::vector<FingertipTarg
   // gave no first collision-free pose in the YCB runs (dlr4 / three_finger: 15 of 15 from the
   // 25% one) and doubled the cost of every rejected candidate.
   const std::vector<double> fractions = F == 2 ? std::vector<double>{0.5} : std::vector<double>{0.25, 0.5};
-  const bool approach_major = standoff;
-  std::vector<std::vector<Eigen::VectorXd>> preshapes(fractions.size());
+  S.approach_major = S.standoff;
+  S.preshapes.resize(fractions.size());
   for (int i = 0; i < F; ++i) {
     const HandFinger& f = m.fingers[i];
-    for (std::size_t k = 0; k < fractions.size(); ++k) preshapes[k].push_back(f.lower + fractions[k] * (f.upper - f.lower));
+    for (std::size_t k = 0; k < fractions.size(); ++k) S.preshapes[k].push_back(f.lower + fractions[k] * (f.upper - f.lower));
   }
-  const int np = static_cast<int>(preshapes.size());
-  const int seeds = std::min<int>(options.max_seeds, np * static_cast<int>(cands.size()));
+  S.np = static_cast<int>(S.preshapes.size());
+  S.seeds = std::min<int>(options.max_seeds, S.np * static_cast<int>(S.cands.size()));
+}
 
-  // One seed's solve. Seeds share nothing mutable, so a batch of them may run side by side;
-  // the choice below walks them in seed order, so the pose is the same for any batch size.
-  struct SeedOutcome {
-    HandPose pose;
-    double excess = 0.0;
-  };
-  auto trySeed = [&](int s) {
-    // Targets in finger order for the current assignment.
-    std::vector<Eigen::Vector3d> c_star = c_in, n_star = n_in;
-    std::vector<int> perm(F);
-    for (int i = 0; i < F; ++i) perm[i] = i;
-    Eigen::Isometry3d X_ref = Eigen::Isometry3d::Identity();
-    auto poseOf = [&](const Eigen::VectorXd& x) {
-      Eigen::Isometry3d D = Eigen::Isometry3d::Identity();
-      D.linear() = expSO3(x.segment<3>(3));
-      D.translation() = c_mid + x.head<3>() - D.linear() * c_mid;
-      return Eigen::Isometry3d(D * X_ref);
-    };
-    double h_min = -std::numeric_limits<double>::infinity();
-    detail::LsqProblem prob;
-    prob.lower = Eigen::VectorXd::Constant(nx, -std::numeric_limits<double>::infinity());
-    prob.upper = Eigen::VectorXd::Constant(nx, std::numeric_limits<double>::infinity());
-    for (int i = 0; i < F; ++i) {
-      prob.lower.segment(offset[i], m.fingers[i].lower.size()) = m.fingers[i].lower;
-      prob.upper.segment(offset[i], m.fingers[i].upper.size()) = m.fingers[i].upper;
-    }
-    prob.eval = [&](const Eigen::VectorXd& x, detail::LsqEval* e) {
-      const Eigen::Isometry3d X_WH = poseOf(x);
-      const int rows1 = 3 * F + (standoff ? 1 : 0);
-      e->e1.resize(rows1);
-      e->e2.resize(3 * F);
-      e->J1.setZero(rows1, nx);
-      if (standoff) {
-        const Eigen::Vector3d a = X_WH.linear() * m.approach_H;
-        const double h = (c_mid - X_WH.translation()).dot(a);
-        const bool active = h < h_min;
-        e->e1[3 * F] = active ? h_min - h : 0.0;
-        if (active) e->J1.block<1, 3>(3 * F, 0) = -a.transpose();
-      }
-      e->J2.setZero(3 * F, nx);
-      for (int i = 0; i < F; ++i) {
-        const int d = static_cast<int>(m.fingers[i].dof_joints.size());
-        Eigen::Matrix<double, 3, Eigen::Dynamic> Jp, Jn;
-        const Eigen::Isometry3d X_HT = fingerTipPose_H(m, i, x.segment(offset[i], d), &Jp, &Jn);
-        const Eigen::Vector3d p = X_WH * X_HT.translation();
-        const Eigen::Vector3d n = X_WH.linear() * (X_HT.linear() * m.fingers[i].pad_normal_T);
-        e->e1.segment<3>(3 * i) = c_star[i] - p;
-        // Pad normals only need to lie inside the allowed cone: penalise the part of the angle
-        // beyond `free_angle` (a hinge), so orientation does not fight the positions needlessly.
-        const double ang = std::atan2(n.cross(n_star[i]).norm(), n.dot(n_star[i]));
-        const double hinge = ang > free_angle ? 1.0 - free_angle / ang : 0.0;
-        e->e2.segment<3>(3 * i) = hinge * (n_star[i] - n);
-        // Left increment about c: dp = v + w x (p - c), dn = w x n.
-        e->J1.block<3, 3>(3 * i, 0).setIdentity();
-        e->J1.block<3, 3>(3 * i, 3) = -skew(p - c_mid);
-        e->J2.block<3, 3>(3 * i, 3) = -hinge * skew(n);
-        e->J1.block(3 * i, offset[i], 3, d) = X_WH.linear() * Jp;
-        e->J2.block(3 * i, offset[i], 3, d) = hinge * (X_WH.linear() * Jn);
-      }
-    };
-    prob.rebase = [&](Eigen::VectorXd& x) {
-      X_ref = poseOf(x);
-      x.head<6>().setZero();
-    };
-      const int nc = static_cast<int>(cands.size());
-      const int pi = approach_major ? s / nc : s % np, ci = approach_major ? s % nc : s / np;
-      const auto& pre = preshapes[pi];
-      // The assignment whose heuristic placement fits best (identity unless searching).
-      std::vector<int> p(F);
-      for (int i = 0; i < F; ++i) p[i] = i;
-      double best_fit = 1e300;
-      do {
-        std::vector<Eigen::Vector3d> t(F), nt(F);
-        for (int i = 0; i < F; ++i) {
-          t[i] = c_in[p[i]];
-          nt[i] = n_in[p[i]];
-        }
-        double fit = 0.0;
-        const Eigen::Isometry3d X = heuristicPalm(m, t, nt, cands[ci], pre, &fit);
-        if (fit < best_fit - 1e-15) {
-          best_fit = fit;
-          perm = p;
-          X_ref = X;
-        }
-      } while (options.search_assignments && std::next_permutation(p.begin(), p.end()));
-      for (int i = 0; i < F; ++i) {
-        c_star[i] = c_in[perm[i]];
-        n_star[i] = n_in[perm[i]];
-      }
-      Eigen::VectorXd x = Eigen::VectorXd::Zero(nx);
-      for (int i = 0; i < F; ++i) x.segment(offset[i], pre[i].size()) = pre[i];
-      if (standoff) {
-        // Start outside the object: back the heuristic palm off until its column is clear, and
-        // keep it at least that far back (the fingers extend instead).
-        // The heuristic height is only a guess (for a narrow pinch it is too far back): the palm
-        // may come as close as its column stays clear.
-        // One pass over the samples: backed off by `need`, the nearest column sample sits at the
-        // front (advance 0); otherwise the palm may advance by the gap.
-        const PalmColumn col = palmColumn(palm, X_ref, *samples, margin, clearance);
-        X_ref.translation() -= col.need * (X_ref.linear() * m.approach_H);
-        h_min = standoffOf(X_ref) - (col.need > 0.0 ? 0.0 : col.gap);
-      }
-      detail::LsqOutcome out =
-          detail::solvePrioritized(prob, x, options.max_iterations, 1e-3 * options.tolerance_m, options.normal_weight_m);
-      auto positionsMet = [&](const Eigen::VectorXd& xs) {
-        const Eigen::Isometry3d X = poseOf(xs);
-        for (int i = 0; i < F; ++i) {
-          const Eigen::Vector3d p =
-              X * fingerTipPose_H(m, i, xs.segment(offset[i], m.fingers[i].dof_joints.size())).translation();
-          if ((p - c_star[i]).norm() > options.tolerance_m) return false;
-        }
-        return true;
-      };
-      for (int pass = 0; standoff && pass < 2 && positionsMet(out.x); ++pass) {
-        // The palm turned into the object while the fingers converged: raise the standoff, re-solve
-        // (pointless when the fingers already miss their contacts: that seed is lost either way).
-        const double back = palmColumn(palm, poseOf(out.x), *samples, margin, clearance).need;
-        if (back <= 0.0) break;
-        h_min = standoffOf(poseOf(out.x)) + back;
-        out = detail::solvePrioritized(prob, out.x, options.max_iterations, 1e-3 * options.tolerance_m,
-                                       options.normal_weight_m);
-      }
-      HandPose pose;
-      pose.X_WH = poseOf(out.x);
-      pose.joint_angles.resize(F);
-      pose.pad_angle_rad.resize(F);
-      pose.target_of_finger = perm;
-      pose.residual_m = 0.0;
-      double angle_excess = 0.0;
-      int worst_finger = 0, worst_angle_finger = -1;
-      for (int i = 0; i < F; ++i) {
-        pose.joint_angles[i] = out.x.segment(offset[i], m.fingers[i].dof_joints.size());
-        const Eigen::Isometry3d X_HT = fingerTipPose_H(m, i, pose.joint_angles[i]);
-        const Eigen::Vector3d p = pose.X_WH * X_HT.translation();
-        const Eigen::Vector3d n = pose.X_WH.linear() * (X_HT.linear() * m.fingers[i].pad_normal_T);
-        const double r = (p - c_star[i]).norm();
-        if (r > pose.residual_m) {
-          pose.residual_m = r;
-          worst_finger = i;
-        }
-        pose.pad_angle_rad[i] = std::atan2(n.cross(n_star[i]).norm(), n.dot(n_star[i]));
-        const double ex = pose.pad_angle_rad[i] - m.max_pad_angle_rad;
-        if (ex > angle_excess) {
-          angle_excess = ex;
-          worst_angle_finger = i;
-        }
-      }
-      pose.reachable = pose.residual_m <= options.tolerance_m && angle_excess <= 0.0;
-      if (!pose.reachable) {
-        if (pose.residual_m > options.tolerance_m)
-          pose.reason = "finger '" + m.fingers[worst_finger].name + "' cannot reach its contact: residual " +
-                        mm(pose.residual_m) + " > tolerance " + mm(options.tolerance_m);
-        else
-          pose.reason = "finger '" + m.fingers[worst_angle_finger].name + "': pad normal " +
-                        std::to_string(static_cast<int>(std::lround(pose.pad_angle_rad[worst_angle_finger] * 180 / kPi))) +
-                        " deg from the inward surface normal (max " +
-                        std::to_string(static_cast<int>(std::lround(m.max_pad_angle_rad * 180 / kPi))) + " deg)";
-      }
-      if (pose.reachable && options.collision_world) {
-        const CollisionResult cr = options.collision_world->check(hand, pose);
-        pose.collision = cr.collision;
-        pose.collision_pair = cr.first_pair;
-      }
-    SeedOutcome o;
-    o.excess = std::max(pose.residual_m - options.tolerance_m, 0.0) + 0.01 * angle_excess;
-    o.pose = std::move(pose);
-    return o;
-  };
+PoseSearch::PoseSearch(PoseSearch&&) noexcept = default;
+PoseSearch& PoseSearch::operator=(PoseSearch&&) noexcept = default;
+PoseSearch::~PoseSearch() = default;
 
-  HandPose best;
-  bool have = false;
-  double best_excess = 1e300;
+int PoseSearch::numSeeds() const { return impl_->seeds; }
+
+PoseSeed PoseSearch::solveSeed(int s) const {
+  RAYGRASP_CHECK(s >= 0 && s < impl_->seeds, "PoseSearch::solveSeed: seed in range");
+  return impl_->trySeed(s);
+}
+
+bool PoseSearch::endsSearch(const PoseSeed& seed) { return seed.pose.reachable && !seed.pose.collision; }
+
+HandPose PoseSearch::choose(const std::vector<PoseSeed>& outcomes) {
+  RAYGRASP_CHECK(!outcomes.empty(), "PoseSearch::choose: at least one seed");
   const auto rank = [](const HandPose& p) { return p.reachable ? (p.collision ? 1 : 2) : 0; };
+  const PoseSeed* best = nullptr;
+  for (const PoseSeed& o : outcomes) {
+    if (best == nullptr || rank(o.pose) > rank(best->pose) ||
+        (rank(best->pose) == 0 && rank(o.pose) == 0 && o.excess_m < best->excess_m))
+      best = &o;
+    if (rank(best->pose) == 2) break;
+  }
+  return best->pose;
+}
+
+// One seed's solve. Seeds share nothing mutable, so they may run side by side; choose() walks
+// them in seed order, so the pose is the same however they were scheduled.
+PoseSeed PoseSearch::Impl::trySeed(int s) const {
+  const auto& m = *model;
+  const HandModel& hand = *this->hand;
+  // Targets in finger order for the current assignment.
+  std::vector<Eigen::Vector3d> c_star = c_in, n_star = n_in;
+  std::vector<int> perm(F);
+  for (int i = 0; i < F; ++i) perm[i] = i;
+  Eigen::Isometry3d X_ref = Eigen::Isometry3d::Identity();
+  auto poseOf = [&](const Eigen::VectorXd& x) {
+    Eigen::Isometry3d D = Eigen::Isometry3d::Identity();
+    D.linear() = expSO3(x.segment<3>(3));
+    D.translation() = c_mid + x.head<3>() - D.linear() * c_mid;
+    return Eigen::Isometry3d(D * X_ref);
+  };
+  double h_min = -std::numeric_limits<double>::infinity();
+  detail::LsqProblem prob;
+  prob.lower = Eigen::VectorXd::Constant(nx, -std::numeric_limits<double>::infinity());
+  prob.upper = Eigen::VectorXd::Constant(nx, std::numeric_limits<double>::infinity());
+  for (int i = 0; i < F; ++i) {
+    prob.lower.segment(offset[i], m.fingers[i].lower.size()) = m.fingers[i].lower;
+    prob.upper.segment(offset[i], m.fingers[i].upper.size()) = m.fingers[i].upper;
+  }
+  prob.eval = [&](const Eigen::VectorXd& x, detail::LsqEval* e) {
+    const Eigen::Isometry3d X_WH = poseOf(x);
+    const int rows1 = 3 * F + (standoff ? 1 : 0);
+    e->e1.resize(rows1);
+    e->e2.resize(3 * F);
+    e->J1.setZero(rows1, nx);
+    if (standoff) {
+      const Eigen::Vector3d a = X_WH.linear() * m.approach_H;
+      const double h = (c_mid - X_WH.translation()).dot(a);
+      const bool active = h < h_min;
+      e->e1[3 * F] = active ? h_min - h : 0.0;
+      if (active) e->J1.block<1, 3>(3 * F, 0) = -a.transpose();
+    }
+    e->J2.setZero(3 * F, nx);
+    for (int i = 0; i < F; ++i) {
+      const int d = static_cast<int>(m.fingers[i].dof_joints.size());
+      Eigen::Matrix<double, 3, Eigen::Dynamic> Jp, Jn;
+      const Eigen::Isometry3d X_HT = fingerTipPose_H(m, i, x.segment(offset[i], d), &Jp, &Jn);
+      const Eigen::Vector3d p = X_WH * X_HT.translation();
+      const Eigen::Vector3d n = X_WH.linear() * (X_HT.linear() * m.fingers[i].pad_normal_T);
+      e->e1.segment<3>(3 * i) = c_star[i] - p;
+      // Pad normals only need to lie inside the allowed cone: penalise the part of the angle
+      // beyond `free_angle` (a hinge), so orientation does not fight the positions needlessly.
+      const double ang = std::atan2(n.cross(n_star[i]).norm(), n.dot(n_star[i]));
+      const double hinge = ang > free_angle ? 1.0 - free_angle / ang : 0.0;
+      e->e2.segment<3>(3 * i) = hinge * (n_star[i] - n);
+      // Left increment about c: dp = v + w x (p - c), dn = w x n.
+      e->J1.block<3, 3>(3 * i, 0).setIdentity();
+      e->J1.block<3, 3>(3 * i, 3) = -skew(p - c_mid);
+      e->J2.block<3, 3>(3 * i, 3) = -hinge * skew(n);
+      e->J1.block(3 * i, offset[i], 3, d) = X_WH.linear() * Jp;
+      e->J2.block(3 * i, offset[i], 3, d) = hinge * (X_WH.linear() * Jn);
+    }
+  };
+  prob.rebase = [&](Eigen::VectorXd& x) {
+    X_ref = poseOf(x);
+    x.head<6>().setZero();
+  };
+    const int nc = static_cast<int>(cands.size());
+    const int pi = approach_major ? s / nc : s % np, ci = approach_major ? s % nc : s / np;
+    const auto& pre = preshapes[pi];
+    // The assignment whose heuristic placement fits best (identity unless searching).
+    std::vector<int> p(F);
+    for (int i = 0; i < F; ++i) p[i] = i;
+    double best_fit = 1e300;
+    do {
+      std::vector<Eigen::Vector3d> t(F), nt(F);
+      for (int i = 0; i < F; ++i) {
+        t[i] = c_in[p[i]];
+        nt[i] = n_in[p[i]];
+      }
+      double fit = 0.0;
+      const Eigen::Isometry3d X = heuristicPalm(m, t, nt, cands[ci], pre, &fit);
+      if (fit < best_fit - 1e-15) {
+        best_fit = fit;
+        perm = p;
+        X_ref = X;
+      }
+    } while (options.search_assignments && std::next_permutation(p.begin(), p.end()));
+    for (int i = 0; i < F; ++i) {
+      c_star[i] = c_in[perm[i]];
+      n_star[i] = n_in[perm[i]];
+    }
+    Eigen::VectorXd x = Eigen::VectorXd::Zero(nx);
+    for (int i = 0; i < F; ++i) x.segment(offset[i], pre[i].size()) = pre[i];
+    if (standoff) {
+      // Start outside the object: back the heuristic palm off until its column is clear, and
+      // keep it at least that far back (the fingers extend instead).
+      // The heuristic height is only a guess (for a narrow pinch it is too far back): the palm
+      // may come as close as its column stays clear.
+      // One pass over the samples: backed off by `need`, the nearest column sample sits at the
+      // front (advance 0); otherwise the palm may advance by the gap.
+      const PalmColumn col = palmColumn(palm, X_ref, *samples, margin, clearance);
+      X_ref.translation() -= col.need * (X_ref.linear() * m.approach_H);
+      h_min = standoffOf(X_ref) - (col.need > 0.0 ? 0.0 : col.gap);
+    }
+    detail::LsqOutcome out =
+        detail::solvePrioritized(prob, x, options.max_iterations, 1e-3 * options.tolerance_m, options.normal_weight_m);
+    auto positionsMet = [&](const Eigen::VectorXd& xs) {
+      const Eigen::Isometry3d X = poseOf(xs);
+      for (int i = 0; i < F; ++i) {
+        const Eigen::Vector3d p =
+            X * fingerTipPose_H(m, i, xs.segment(offset[i], m.fingers[i].dof_joints.size())).translation();
+        if ((p - c_star[i]).norm() > options.tolerance_m) return false;
+      }
+      return true;
+    };
+    for (int pass = 0; standoff && pass < 2 && positionsMet(out.x); ++pass) {
+      // The palm turned into the object while the fingers converged: raise the standoff, re-solve
+      // (pointless when the fingers already miss their contacts: that seed is lost either way).
+      const double back = palmColumn(palm, poseOf(out.x), *samples, margin, clearance).need;
+      if (back <= 0.0) break;
+      h_min = standoffOf(poseOf(out.x)) + back;
+      out = detail::solvePrioritized(prob, out.x, options.max_iterations, 1e-3 * options.tolerance_m,
+                                     options.normal_weight_m);
+    }
+    HandPose pose;
+    pose.X_WH = poseOf(out.x);
+    pose.joint_angles.resize(F);
+    pose.pad_angle_rad.resize(F);
+    pose.target_of_finger = perm;
+    pose.residual_m = 0.0;
+    double angle_excess = 0.0;
+    int worst_finger = 0, worst_angle_finger = -1;
+    for (int i = 0; i < F; ++i) {
+      pose.joint_angles[i] = out.x.segment(offset[i], m.fingers[i].dof_joints.size());
+      const Eigen::Isometry3d X_HT = fingerTipPose_H(m, i, pose.joint_angles[i]);
+      const Eigen::Vector3d p = pose.X_WH * X_HT.translation();
+      const Eigen::Vector3d n = pose.X_WH.linear() * (X_HT.linear() * m.fingers[i].pad_normal_T);
+      const double r = (p - c_star[i]).norm();
+      if (r > pose.residual_m) {
+        pose.residual_m = r;
+        worst_finger = i;
+      }
+      pose.pad_angle_rad[i] = std::atan2(n.cross(n_star[i]).norm(), n.dot(n_star[i]));
+      const double ex = pose.pad_angle_rad[i] - m.max_pad_angle_rad;
+      if (ex > angle_excess) {
+        angle_excess = ex;
+        worst_angle_finger = i;
+      }
+    }
+    pose.reachable = pose.residual_m <= options.tolerance_m && angle_excess <= 0.0;
+    if (!pose.reachable) {
+      if (pose.residual_m > options.tolerance_m)
+        pose.reason = "finger '" + m.fingers[worst_finger].name + "' cannot reach its contact: residual " +
+                      mm(pose.residual_m) + " > tolerance " + mm(options.tolerance_m);
+      else
+        pose.reason = "finger '" + m.fingers[worst_angle_finger].name + "': pad normal " +
+                      std::to_string(static_cast<int>(std::lround(pose.pad_angle_rad[worst_angle_finger] * 180 / kPi))) +
+                      " deg from the inward surface normal (max " +
+                      std::to_string(static_cast<int>(std::lround(m.max_pad_angle_rad * 180 / kPi))) + " deg)";
+    }
+    if (pose.reachable && options.collision_world) {
+      const CollisionResult cr = options.collision_world->check(hand, pose);
+      pose.collision = cr.collision;
+      pose.collision_pair = cr.first_pair;
+    }
+  PoseSeed o;
+  o.excess_m = std::max(pose.residual_m - options.tolerance_m, 0.0) + 0.01 * angle_excess;
+  o.pose = std::move(pose);
+  return o;
+}
+
+HandPose poseFromContacts(const HandModel& hand, const std::vector<FingertipTarget>& targets,
+                          const HandPoseOptions& options) {
+  const PoseSearch search(hand, targets, options);
+  const int seeds = search.numSeeds();
   const int batch = std::max(1, options.seed_batch);
-  std::vector<SeedOutcome> outcomes(batch);
+  std::vector<PoseSeed> outcomes;
+  outcomes.reserve(seeds);
   for (int s0 = 0; s0 < seeds; s0 += batch) {
     const int s1 = std::min(seeds, s0 + batch);
+    outcomes.resize(s1);
     if (s1 - s0 == 1) {
-      outcomes[0] = trySeed(s0);
+      outcomes[s0] = search.solveSeed(s0);
     } else {
-      tbb::parallel_for(s0, s1, [&](int s) { outcomes[s - s0] = trySeed(s); });
+      tbb::parallel_for(s0, s1, [&](int s) { outcomes[s] = search.solveSeed(s); });
     }
-    for (int s = s0; s < s1; ++s) {
-      const HandPose& pose = outcomes[s - s0].pose;
-      const double excess = outcomes[s - s0].excess;
-      if (!have || rank(pose) > rank(best) || (rank(best) == 0 && rank(pose) == 0 && excess < best_excess)) {
-        best = pose;
-        best_excess = excess;
-        have = true;
+    for (int s = s0; s < s1; ++s)
+      if (PoseSearch::endsSearch(outcomes[s])) {
+        outcomes.resize(s + 1);
+        return PoseSearch::choose(outcomes);
       }
-      if (rank(best) == 2) return best;
-    }
   }
-  return best;
+  return PoseSearch::choose(outcomes);
 }
 
 }  // namespace raygrasp

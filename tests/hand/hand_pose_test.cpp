@@ -202,7 +202,7 @@ TEST(HandPose, NarrowPinchBelowAWallTopIsReachableWithTheObject) {
   EXPECT_FALSE(world.check(h, pose).collision);
 }
 
-TEST(HandPose, SeedBatchNeverChangesThePose) {
+TEST(HandPose, SeedScheduleNeverChangesThePose) {
   // Random 4-contact sets on a sphere with the sphere as obstacle: early seeds often fail (reach
   // or collision), so later seeds decide. Solving seeds side by side must give the same pose.
   const HandModel h = HandModel::builtin("dlr4");
@@ -238,6 +238,24 @@ TEST(HandPose, SeedBatchNeverChangesThePose) {
       for (std::size_t f = 0; f < p.joint_angles.size(); ++f) EXPECT_EQ(p.joint_angles[f], ref.joint_angles[f]);
       EXPECT_EQ(p.reason, ref.reason);
     }
+    // The planner's way: every seed solved, last first (a scheduler may run them in any order),
+    // then the choice over the seeds up to the first that ends the search.
+    const raygrasp::PoseSearch search(h, t, opt);
+    std::vector<raygrasp::PoseSeed> all(search.numSeeds());
+    for (int s = search.numSeeds() - 1; s >= 0; --s) all[s] = search.solveSeed(s);
+    std::vector<raygrasp::PoseSeed> prefix;
+    for (const auto& o : all) {
+      prefix.push_back(o);
+      if (raygrasp::PoseSearch::endsSearch(o)) break;
+    }
+    const HandPose q = raygrasp::PoseSearch::choose(prefix);
+    EXPECT_EQ(q.X_WH.matrix(), ref.X_WH.matrix()) << "trial " << trial;
+    EXPECT_EQ(q.reachable, ref.reachable);
+    EXPECT_EQ(q.collision, ref.collision);
+    EXPECT_EQ(q.target_of_finger, ref.target_of_finger);
+    EXPECT_EQ(q.reason, ref.reason);
+    // Every seed given: the choice is the same (seeds after the deciding one never win).
+    EXPECT_EQ(raygrasp::PoseSearch::choose(all).X_WH.matrix(), ref.X_WH.matrix()) << "trial " << trial;
   }
   // The cases must exercise both outcomes and seeds beyond the first, or the test proves little.
   EXPECT_GT(reachable, 0);

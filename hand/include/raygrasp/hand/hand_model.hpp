@@ -129,4 +129,38 @@ struct HandPose {
 HandPose poseFromContacts(const HandModel& hand, const std::vector<FingertipTarget>& targets,
                           const HandPoseOptions& options = {});
 
+/// One initial guess's solve in a PoseSearch.
+struct PoseSeed {
+  HandPose pose;
+  double excess_m = 0.0;  ///< residual beyond tolerance (+ 0.01 m per radian of pad-angle excess)
+};
+
+/// poseFromContacts split into its seeds, for callers that schedule seeds themselves (the
+/// planner solves the seeds of all its candidates in one parallel loop). With outcomes[s] =
+/// solveSeed(s) for s = 0, 1, ... up to the first seed that endsSearch() (or all of them),
+/// choose(outcomes) is poseFromContacts(hand, targets, options). seed_batch is ignored here.
+class PoseSearch {
+ public:
+  /// Validates like poseFromContacts (InputError). Keeps references to hand and to
+  /// options.collision_world: both must outlive the search.
+  PoseSearch(const HandModel& hand, const std::vector<FingertipTarget>& targets, const HandPoseOptions& options = {});
+  PoseSearch(PoseSearch&&) noexcept;
+  PoseSearch& operator=(PoseSearch&&) noexcept;
+  ~PoseSearch();
+
+  int numSeeds() const;
+  /// Seed s, 0 <= s < numSeeds(). Thread-safe: seeds share nothing mutable.
+  PoseSeed solveSeed(int s) const;
+  /// True when later seeds cannot change the choice (reachable and collision-free).
+  static bool endsSearch(const PoseSeed& seed);
+  /// The first reachable collision-free pose, else the first reachable one, else the one with
+  /// the smallest excess, walking the outcomes in seed order.
+  static HandPose choose(const std::vector<PoseSeed>& outcomes);
+
+  struct Impl;
+
+ private:
+  std::unique_ptr<Impl> impl_;
+};
+
 }  // namespace raygrasp
