@@ -291,6 +291,13 @@ bool IncrementalHull6::build(const std::vector<Vec6>& pts) {
     }
     for (int k = 0; k < 6; ++k) facets_[fid[j]].nb[k] = fid[owner[k]];
   }
+  for (int j = 0; j < 7; ++j)
+    for (int k = 0; k < 6; ++k) {
+      const Facet& N = facets_[facets_[fid[j]].nb[k]];
+      int back = 0;
+      while (back < 5 && N.nb[back] != fid[j]) ++back;
+      facets_[fid[j]].nbs[k] = static_cast<signed char>(back);
+    }
   valid_ = true;
   if (!checkComplex()) {
     valid_ = false;
@@ -391,6 +398,8 @@ IncrementalHull6::AddStatus IncrementalHull6::add(const Vec6& p, int f0) {
       for (int m = 0; m < 6; ++m)
         if (N.nb[m] == f) {
           N.nb[m] = g;
+          N.nbs[m] = static_cast<signed char>(k);
+          G.nbs[k] = static_cast<signed char>(m);
           ++replaced;
         }
       if (replaced != 1) ok = false;
@@ -439,12 +448,10 @@ IncrementalHull6::AddStatus IncrementalHull6::add(const Vec6& p, int f0) {
         // In y the shared ridge is opposite its vertex outside x (the next `other`); the next
         // ridge to cross is the one opposite x's `other`.
         const int keep = facets_[x].v[so];
-        int t = -1, s_keep = -1;
-        for (int m = 0; m < 6; ++m) {
-          if (Y.nb[m] == x) t = m;
-          if (Y.v[m] == keep) s_keep = m;
-        }
-        if (t < 0 || s_keep < 0 || t == s_keep) break;
+        const int t = facets_[x].nbs[sx];  // Y.nb[t] == x (kept mutual by every update)
+        int s_keep = -1;
+        for (int m = 0; m < 6; ++m) s_keep = Y.v[m] == keep ? m : s_keep;
+        if (s_keep < 0 || t == s_keep) break;
         x = y;
         sx = s_keep;
         so = t;
@@ -453,7 +460,9 @@ IncrementalHull6::AddStatus IncrementalHull6::add(const Vec6& p, int f0) {
       Facet& P = facets_[partner];
       if (P.nb[partner_slot] >= 0) { ok = false; break; }  // assignments are mutual: taken = a clash
       facets_[g].nb[j] = partner;
+      facets_[g].nbs[j] = static_cast<signed char>(partner_slot);
       P.nb[partner_slot] = g;
+      P.nbs[partner_slot] = static_cast<signed char>(j);
       paired += 2;
     }
   }
@@ -472,7 +481,78 @@ void IncrementalHull6::notePoint(const Vec6& p) {
   norm2_.push_back(p.squaredNorm());
 }
 
-bool IncrementalHull6::certifyFacet(const Facet& f, Vec6* normal, double* d_lo) const {
+bool IncrementalHull6::positiveOrientation(const Facet& f, double* ratio) const {
+  // det[v_j - c] > 0 with a margin far above the elimination's rounding. The rows v_j - c are the
+  // ones stored at insertion (the same rounded differences every time).
+  *ratio = 0.0;
+  double A[6][6];
+  double h2 = 1.0;
+  for (int j = 0; j < 6; ++j) {
+    const double* r = rel_[f.v[j]].data();
+    for (int k = 0; k < 6; ++k) A[j][k] = r[k];
+    h2 *= rel2_[f.v[j]];
+  }
+  // The Hadamard bound of the stored rows, up to a relative 1e-14 (covered by the margin).
+  const double hadamard = std::sqrt(h2);
+  const double det = determinant(A);
+  if (det > kOrientationMargin * hadamard) {
+    *ratio = det / hadamard;
+    return true;
+  }
+  if (!(det > 0.0) || std::numeric_limits<long double>::epsilon() >= std::numeric_limits<double>::epsilon())
+    return false;
+  // A thin but genuine sliver (refinement puts points close together): the same elimination in
+  // long double, whose rounding is eps_ld / eps_d times smaller, with the margin scaled alike.
+  long double L[6][6];
+  const double* cp = c_.data();
+  for (int j = 0; j < 6; ++j) {
+    const Vec6& p = points_[f.v[j]];
+    for (int k = 0; k < 6; ++k) L[j][k] = static_cast<long double>(p[k]) - static_cast<long double>(cp[k]);
+  }
+  const long double ratio_ld = std::numeric_limits<long double>::epsilon() / std::numeric_limits<double>::epsilon();
+  return determinant(L) > static_cast<long double>(kOrientationMargin) * ratio_ld * static_cast<long double>(hadamard);
+}
+
+bool IncrementalHull6::prepareRay() const {
+  // F0 must be met inside by the ray r = mean of its rows a_j = v_j - c (as rounded). The exact
+  // mean differs from r by |e| <= 2e-15 max|a_j|; by Cramer the ray's barycentric coordinates in
+  // F0 are (det A / 6 + det(A with row j -> e)) / det A, positive when
+  // det A > 6 |e| prod_{i != j} |a_i|, i.e. det / Hadamard > 1.2e-14 max|a| / min|a|. The exact
+  // det is within 2e-12 Hadamard of the computed one (see kOrientationMargin).
+  ray_facet_ = -1;
+  int tried = 0;
+  for (int i = 0; i < static_cast<int>(facets_.size()) && tried < 16; ++i) {
+    const Facet& F = facets_[i];
+    if (!F.alive) continue;
+    ++tried;
+    double ratio = 0.0;
+    if (!positiveOrientation(F, &ratio)) continue;
+    Vec6 r = Vec6::Zero();
+    double amax = 0.0, amin = std::numeric_limits<double>::infinity();
+    for (int j = 0; j < 6; ++j) {
+      r += rel_[F.v[j]];
+      const double a = std::sqrt(rel2_[F.v[j]]);
+      amax = std::max(amax, a);
+      amin = std::min(amin, a);
+    }
+    if (!(amin > 0.0) || !(ratio > 2e-12 + 1.3e-14 * amax / amin)) continue;
+    ray_ = r / 6.0;
+    ray_facet_ = i;
+    break;
+  }
+  if (ray_facet_ < 0) return false;
+  ray_norm_ = ray_.norm();
+  ray_r2_lo_ = ray_.squaredNorm() * (1.0 - 1e-15);
+  if (!(ray_r2_lo_ > 0.0) || !std::isfinite(ray_norm_)) return false;
+  // r . a_k for the exact a_k = p_k - c: the stored row is within 1.2e-16 |a_k| of it and the
+  // 6-term dot product within 7e-16 |r| |row|; 2e-15 covers both.
+  ray_dot_hi_.resize(points_.size());
+  for (size_t k = 0; k < points_.size(); ++k)
+    ray_dot_hi_[k] = std::max(0.0, ray_.dot(rel_[k]) + 2e-15 * ray_norm_ * std::sqrt(rel2_[k]));
+  return true;
+}
+
+bool IncrementalHull6::certifyFacet(const Facet& f, int index, Vec6* normal, double* d_lo) const {
   // The working normal (any vector would keep the bound valid; an accurate one keeps it tight).
   *normal = f.normal;
   const double n2 = normal->squaredNorm();
@@ -487,32 +567,22 @@ bool IncrementalHull6::certifyFacet(const Facet& f, Vec6* normal, double* d_lo) 
   *d_lo = d - 2e-15 * std::sqrt(v2max);
   const double nc = normal->dot(c_) + 2e-15 * c_norm_;
   if (!(std::isfinite(*d_lo) && *d_lo > nc)) return false;
+  if (index == ray_facet_) return true;  // positively oriented, checked by prepareRay
 
-  // Orientation: det[v_j - c] > 0 with a margin far above the elimination's rounding. The rows
-  // v_j - c are the ones stored at insertion (the same rounded differences every time).
-  double A[6][6];
-  double h2 = 1.0;
-  for (int j = 0; j < 6; ++j) {
-    const double* r = rel_[f.v[j]].data();
-    for (int k = 0; k < 6; ++k) A[j][k] = r[k];
-    h2 *= rel2_[f.v[j]];
+  // Does the ray {c + t r, t > 0} miss the facet? It does if some w has w . r <= 0 and
+  // w . (v_j - c) > 0 for all six vertices. Try w = n - alpha r, alpha >= 0 just large enough
+  // for w . r <= 0: w . (v_j - c) >= (d_lo - nc) - alpha max(0, r . (v_j - c)).
+  const double nr_hi = normal->dot(ray_) + 2.1e-15 * ray_norm_;  // |n| <= 1 + 1e-9
+  bool missed = nr_hi <= 0.0;  // alpha = 0: the facet faces away from r
+  if (!missed) {
+    const double alpha = nr_hi / ray_r2_lo_ * (1.0 + 1e-15);
+    double m = 0.0;
+    for (int j = 0; j < 6; ++j) m = std::max(m, ray_dot_hi_[f.v[j]]);
+    missed = (*d_lo - nc) * (1.0 - 1e-14) > alpha * m * (1.0 + 1e-14);
   }
-  // The Hadamard bound of the stored rows, up to a relative 1e-14 (covered by the margin).
-  const double hadamard = std::sqrt(h2);
-  const double det = determinant(A);
-  if (det > kOrientationMargin * hadamard) return true;
-  if (!(det > 0.0) || std::numeric_limits<long double>::epsilon() >= std::numeric_limits<double>::epsilon())
-    return false;
-  // A thin but genuine sliver (refinement puts points close together): the same elimination in
-  // long double, whose rounding is eps_ld / eps_d times smaller, with the margin scaled alike.
-  long double L[6][6];
-  const double* cp = c_.data();
-  for (int j = 0; j < 6; ++j) {
-    const Vec6& p = points_[f.v[j]];
-    for (int k = 0; k < 6; ++k) L[j][k] = static_cast<long double>(p[k]) - static_cast<long double>(cp[k]);
-  }
-  const long double ratio = std::numeric_limits<long double>::epsilon() / std::numeric_limits<double>::epsilon();
-  return determinant(L) > static_cast<long double>(kOrientationMargin) * ratio * static_cast<long double>(hadamard);
+  if (missed) return true;
+  double ratio = 0.0;
+  return positiveOrientation(f, &ratio);
 }
 
 bool IncrementalHull6::checkComplex() const {
@@ -527,7 +597,7 @@ bool IncrementalHull6::checkComplex() const {
       int back = -1, count = 0;
       for (int m = 0; m < 6; ++m)
         if (n.nb[m] == fi) { back = m; ++count; }
-      if (count != 1) return false;
+      if (count != 1 || f.nbs[k] != back) return false;
       std::array<int, 5> a, b;
       const int sa = inducedSign(f.v, k, &a);
       const int sb = inducedSign(n.v, back, &b);

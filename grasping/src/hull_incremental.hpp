@@ -24,6 +24,7 @@ class IncrementalHull6 {
   struct Facet {
     std::array<int, 6> v;   ///< point indices, det[v_j - c] > 0 in this order
     std::array<int, 6> nb;  ///< nb[k]: the facet across the ridge opposite v[k]
+    std::array<signed char, 6> nbs;  ///< nbs[k]: the slot of nb[k] that leads back here
     Vec6 normal;            ///< unit outward normal (working precision, see add)
     double offset = 0.0;    ///< plane normal . x = offset
     unsigned serial = 0;    ///< changes whenever the slot is reused
@@ -78,9 +79,16 @@ class IncrementalHull6 {
   int allocFacet();
   void freeFacet(int i);
   double distance(int f, const Vec6& p) const { return facets_[f].normal.dot(p) - facets_[f].offset; }
-  /// Per-facet part of the certificate: the orientation sign by elimination with its margin,
-  /// d_lo = min over the vertices of n . v (rounded down), c strictly beneath it.
-  bool certifyFacet(const Facet& f, Vec6* normal, double* d_lo) const;
+  /// Per-facet part of the certificate: d_lo = min over the vertices of n . v (rounded down),
+  /// c strictly beneath it, and either the ray from c along ray_ provably misses the facet or its
+  /// orientation is positive (elimination with a margin). `index`: the facet's slot.
+  bool certifyFacet(const Facet& f, int index, Vec6* normal, double* d_lo) const;
+  /// det[v_j - c] > 0 with the margin (long double for thin facets); *ratio = det / Hadamard
+  /// bound in double (0 when only long double could decide).
+  bool positiveOrientation(const Facet& f, double* ratio) const;
+  /// Picks the ray of the degree count (certifiedLower): from c through the centroid of a fat,
+  /// positively oriented facet F0, which it provably meets inside. False when none is found.
+  bool prepareRay() const;
 
   void notePoint(const Vec6& p);  // caches p - c, |p - c|^2, |p|^2 (c must be set)
 
@@ -101,20 +109,27 @@ class IncrementalHull6 {
   // Scratch reused between adds.
   std::vector<int> stack_, visible_list_;
   std::vector<std::pair<int, int>> new_parent_;  // per new facet: (dying visible facet, slot)
+  // Scratch of certifiedLower (a hull is used by one thread at a time): the ray direction r,
+  // its facet, rounded-down |r|^2, |r|, and per point an upper bound of max(0, r . (p - c)).
+  mutable Vec6 ray_ = Vec6::Zero();
+  mutable int ray_facet_ = -1;
+  mutable double ray_r2_lo_ = 0.0, ray_norm_ = 0.0;
+  mutable std::vector<double> ray_dot_hi_;
 };
 
 template <class Weight>
 bool IncrementalHull6::certifiedLower(const Weight& weight, double* lower, Vec6* normal) const {
-  if (!valid_) return false;
+  if (!valid_ || !prepareRay()) return false;
   double best = 0.0;
   bool found = false;
   // Facets with weight <= 0 do not limit s from above; they only need s * weight <= d_lo.
   std::vector<std::pair<double, double>> nonpositive;  // (weight, d_lo)
-  for (const Facet& f : facets_) {
+  for (int fi = 0; fi < static_cast<int>(facets_.size()); ++fi) {
+    const Facet& f = facets_[fi];
     if (!f.alive) continue;
     Vec6 n;
     double d_lo = 0.0;
-    if (!certifyFacet(f, &n, &d_lo)) return false;
+    if (!certifyFacet(f, fi, &n, &d_lo)) return false;
     const double w = weight(n);
     if (!(w > 0.0)) {
       nonpositive.emplace_back(w, d_lo);

@@ -135,7 +135,9 @@ template <class HT, class Visit>
 bool refineIncremental(const ConeSet& c, Measure m, const HT& hT, const std::vector<std::vector<Vec6>>& starts,
                        const QualityOptions& opt, const Visit& visit, const bool* proven_zero,
                        const double* upper, QualityResult* res, std::vector<Vec6>* refined) {
-  IncrementalHull6 hull;
+  // Reused across calls (capacity kept, no allocation per grasp); one per thread, as the planner
+  // evaluates from TBB workers. Nothing in a call depends on the previous call's contents.
+  thread_local IncrementalHull6 hull;
   bool built = false;
   for (const std::vector<Vec6>& pts : starts)
     if ((built = hull.build(pts))) break;
@@ -151,8 +153,8 @@ bool refineIncremental(const ConeSet& c, Measure m, const HT& hT, const std::vec
     unsigned serial;
   };
   const auto later = [](const Item& a, const Item& b) { return a.key > b.key; };
-  std::vector<Item> heap;
-  heap.reserve(4 * hull.numFacetSlots() + 64);
+  thread_local std::vector<Item> heap;
+  heap.clear();
   const auto push_new = [&]() {
     for (const int f : hull.newFacets()) {
       const IncrementalHull6::Facet& F = hull.facet(f);
