@@ -152,6 +152,22 @@ BENCHMARK(BM_PlanVsMeshSize)
     ->UseRealTime()
     ->Iterations(1);
 
+// The low end of the size range: an icosphere (r = 4 cm, a ball in the hand) subdivided 3..8
+// times, 1.3k .. 1.3M triangles, with all filters.
+void BM_PlanVsSphereSize(benchmark::State& state) {
+  static std::map<int, TriangleMesh> meshes;
+  const int level = static_cast<int>(state.range(0));
+  if (!meshes.count(level)) meshes[level] = makeIcosphereMesh(0.04, level);
+  const TriangleMesh& mesh = meshes[level];
+  PlannerOptions o;
+  o.num_candidates = 100;
+  Acc acc;
+  for (auto _ : state) acc.add(planGrasps(mesh, dlr4(), o));
+  state.SetLabel(std::to_string(mesh.triangles.size()) + " triangles, icosphere");
+  report(state, acc.sum, acc.n);
+}
+BENCHMARK(BM_PlanVsSphereSize)->DenseRange(3, 8)->ArgName("subdiv")->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1);
+
 void BM_PlanVsN(benchmark::State& state) {
   PlannerOptions o;
   o.num_candidates = static_cast<int>(state.range(0));
