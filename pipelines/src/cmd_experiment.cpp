@@ -9,6 +9,7 @@
 #include <memory>
 #include <sstream>
 
+#include "cli_checks.hpp"
 #include "commands.hpp"
 #include "raygrasp/geometry/atomic_file.hpp"
 #include "raygrasp/geometry/error.hpp"
@@ -103,11 +104,11 @@ void addExperimentCommand(CLI::App& app, Action& action) {
   cand->add_option("MESH", args->mesh, "object mesh file (metres, z up)")->required();
   cand->add_option("--trials", args->trials, "plans per n (different seeds)")
       ->capture_default_str()
-      ->check(CLI::Range(1, 100000));
+      ->check(countIn(1, 100000));
   cand->add_option("--max-candidates", args->max_candidates, "largest n")
       ->capture_default_str()
-      ->check(CLI::Range(1, 1000000));
-  cand->add_option("--step", args->step, "n goes step, 2 step, ... max")->capture_default_str()->check(CLI::Range(1, 1000000));
+      ->check(countIn(1, 1000000));
+  cand->add_option("--step", args->step, "n goes step, 2 step, ... max")->capture_default_str()->check(countIn(1, 1000000));
   cand->add_option("--out", args->out_dir, "output folder (created if missing)")->required();
   addPlanFlowOptions(*cand, args->plan);
   cand->callback([&action, args] { action = [args]() -> int { return runCandidatesExperiment(*args); }; });

@@ -16,6 +16,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "cli_checks.hpp"
 #include "commands.hpp"
 #include "raygrasp/geometry/atomic_file.hpp"
 #include "raygrasp/geometry/error.hpp"
@@ -148,14 +149,14 @@ void addRotationExperiment(CLI::App& experiment, Action& action) {
   auto args = std::make_shared<RotationArgs>();
   rot->add_option("--grasps", args->grasps, "number of force-closure grasps")
       ->capture_default_str()
-      ->check(CLI::Range(1, 1000));
+      ->check(countIn(1, 1000));
   rot->add_option("--steps", args->steps, "rotation steps per symmetry period")
       ->capture_default_str()
-      ->check(CLI::Range(2, 10000));
+      ->check(countIn(2, 10000));
   rot->add_option("--contacts", args->contacts, "contacts per grasp (random on a 5 cm sphere)")
       ->capture_default_str()
-      ->check(CLI::Range(3, 6));
-  rot->add_option("--seed", args->seed, "random seed of the grasps")->capture_default_str();
+      ->check(countIn(3, 6));
+  rot->add_option("--seed", args->seed, "random seed of the grasps")->capture_default_str()->check(countIn(0, 4294967295ULL));
   rot->add_option("--friction", args->friction, "Coulomb friction coefficient mu")->capture_default_str();
   rot->add_option("--min-quality", args->min_quality,
                   "skip grasps whose certified Q1 is below this (near-degenerate grasps, where every "

@@ -7,6 +7,7 @@
 #include <iostream>
 #include <memory>
 
+#include "cli_checks.hpp"
 #include "commands.hpp"
 #include "raygrasp/geometry/error.hpp"
 #include "raygrasp/pipelines/dataset_run.hpp"
@@ -98,7 +99,7 @@ void addRunCommand(CLI::App& app, Action& action) {
                 "items are run again");
   sub->add_option("--threads", args->threads, "planner threads per item; 0 = all cores (results do not depend on it)")
       ->capture_default_str()
-      ->check(CLI::NonNegativeNumber);
+      ->check(countIn(0, 1024));
   sub->callback([&action, args] { action = [args]() -> int { return runCommand(*args); }; });
 }
 

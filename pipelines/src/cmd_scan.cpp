@@ -5,6 +5,7 @@
 #include <iostream>
 #include <memory>
 
+#include "cli_checks.hpp"
 #include "commands.hpp"
 #include "raygrasp/geometry/error.hpp"
 #include "raygrasp/grasping/quality.hpp"
@@ -29,19 +30,23 @@ void addScanCommand(CLI::App& app, Action& action) {
   sub->add_option("--intrinsics", opt->intrinsics_path, "camera intrinsics for a depth PNG: fx fy cx cy (YAML or JSON)");
   sub->add_option("--hand", opt->hand, "built-in hand (dlr4, three_finger, parallel_jaw) or a hand YAML file")
       ->capture_default_str();
-  sub->add_option("--candidates", opt->candidates, "grasp candidates per object")->capture_default_str();
+  sub->add_option("--candidates", opt->candidates, "grasp candidates per object")->capture_default_str()->check(countIn(1, 1000000));
   sub->add_option("--max-candidates", opt->max_candidates,
                   "if an object gets no grasp, retry with 4x the candidates up to this many (<= --candidates: never)")
-      ->capture_default_str();
-  sub->add_option("--seed", opt->seed, "planner seed (object k uses seed + k)")->capture_default_str();
+      ->capture_default_str()
+      ->check(countIn(0, 1000000));
+  sub->add_option("--seed", opt->seed, "planner seed (object k uses seed + k)")->capture_default_str()->check(seedValue());
   sub->add_option_function<std::string>(
          "--measure", [opt](const std::string& m) { opt->measure = parseMeasure(m); },
          "grasp quality measure: q1 (L1, sum of normal forces <= 1) or q2 (L-infinity, each <= 1)")
       ->default_str("q1");
   sub->add_option("--friction", opt->friction, "Coulomb friction coefficient mu (> 0)")->capture_default_str();
   sub->add_option("--threads", opt->threads, "planner threads (0 = all cores; never changes the result)")
-      ->capture_default_str();
-  sub->add_option("--max-grasps", opt->max_grasps_per_object, "grasps kept per object (best first)")->capture_default_str();
+      ->capture_default_str()
+      ->check(countIn(0, 1024));
+  sub->add_option("--max-grasps", opt->max_grasps_per_object, "grasps kept per object (best first)")
+      ->capture_default_str()
+      ->check(countIn(1, 1000000));
   sub->add_option("--resolution", opt->occupancy_resolution_m, "occupancy cell size near the objects (m)")
       ->capture_default_str();
   sub->add_flag("!--no-completion", opt->completion, "plan on the partial mesh alone (no symmetry completion)");
@@ -60,9 +65,11 @@ void addScanCommand(CLI::App& app, Action& action) {
                   "neighbour distance within one object (m)")
       ->capture_default_str();
   sub->add_option("--min-object-points", opt->segmentation.min_object_points, "smallest object (points)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(countIn(1, 2147483647));
   sub->add_option("--max-object-points", opt->segmentation.max_object_points, "largest object (points)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(countIn(1, 2147483647));
   sub->add_option("--out", *out, "output folder")->required();
   sub->callback([&action, scan, out, opt] {
     action = [scan, out, opt]() -> int {

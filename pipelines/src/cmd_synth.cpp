@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "cli_checks.hpp"
 #include "commands.hpp"
 #include "raygrasp/geometry/atomic_file.hpp"
 #include "raygrasp/geometry/error.hpp"
@@ -100,7 +101,7 @@ void addSynthCommand(CLI::App& app, Action& action) {
                   "7.5 cm, 1/8 px). 0 = exact")
       ->capture_default_str();
   sub->add_flag("--table", args->table, "Add a table plane under the mesh's lowest point (1 m x 1 m)");
-  sub->add_option("--seed", args->seed, "Noise seed")->capture_default_str();
+  sub->add_option("--seed", args->seed, "Noise seed")->capture_default_str()->check(seedValue());
   sub->add_option("--out", args->out, "Output SCAN.pcd (the pose goes to SCAN.pose.json)")->required();
   sub->callback([&action, args] { action = [args]() { return runSynth(*args); }; });
 }

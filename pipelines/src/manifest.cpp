@@ -3,6 +3,7 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
 #include <cctype>
 #include <cerrno>
 #include <cmath>
@@ -12,6 +13,7 @@
 
 #include "raygrasp/geometry/atomic_file.hpp"
 #include "raygrasp/geometry/error.hpp"
+#include "raygrasp/hand/hand_model.hpp"
 
 namespace fs = std::filesystem;
 
@@ -109,6 +111,16 @@ bool applySetting(const Ctx& c, ItemSettings& s, const std::string& key, const Y
     const std::string h = scalarString(c, v, where, key);
     const bool is_file = h.find('/') != std::string::npos || (h.size() > 5 && h.substr(h.size() - 5) == ".yaml") ||
                          (h.size() > 4 && h.substr(h.size() - 4) == ".yml");
+    if (!is_file) {
+      // Refused here, like a bad friction: an unknown name would otherwise be a failed item at run time.
+      const auto names = HandModel::builtinNames();
+      if (std::find(names.begin(), names.end(), h) == names.end()) {
+        std::string list;
+        for (const auto& n : names) list += (list.empty() ? "" : ", ") + n;
+        c.fail(v, where, "unknown hand '" + h + "' (expected a built-in hand: " + list +
+                             ", or a hand YAML file: a path with '/' or ending in .yaml)");
+      }
+    }
     s.hand = is_file ? c.resolve(h) : h;
   } else if (key == "candidates") {
     s.candidates = static_cast<int>(scalarInt(c, v, where, key, 1, 1000000));

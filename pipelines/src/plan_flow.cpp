@@ -7,6 +7,7 @@
 #include <cmath>
 #include <sstream>
 
+#include "cli_checks.hpp"
 #include "raygrasp/geometry/atomic_file.hpp"
 #include "raygrasp/geometry/error.hpp"
 #include "raygrasp/hand/collision.hpp"
@@ -193,12 +194,13 @@ void addPlanFlowOptions(CLI::App& app, PlanFlowOptions& o) {
       ->capture_default_str();
   app.add_option("--candidates", o.planner.num_candidates, "number of grasp candidates n (best of n)")
       ->capture_default_str()
-      ->check(CLI::Range(1, 10000000));
+      ->check(cli::countIn(1, 10000000));
   app.add_option("--seed", o.planner.seed, "random seed; the result depends only on it, never on --threads")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(cli::seedValue());
   app.add_option("--threads", o.planner.threads, "worker threads (0 = all cores)")
       ->capture_default_str()
-      ->check(CLI::Range(0, 1024));
+      ->check(cli::countIn(0, 1024));
   app.add_option_function<std::string>(
          "--measure", [&o](const std::string& s) { o.setMeasure(s); },
          "grasp quality: q1 (sum of normal forces <= 1, default) or q2 (each normal force <= 1)")
@@ -219,7 +221,7 @@ void addPlanFlowOptions(CLI::App& app, PlanFlowOptions& o) {
                  "robust placement circle height h in metres (default: the hand's pad radius)");
   app.add_option("--max-grasps", o.planner.max_grasps, "grasps kept in the output, best first (0 = all)")
       ->capture_default_str()
-      ->check(CLI::Range(0, 10000000));
+      ->check(cli::countIn(0, 10000000));
   app.add_flag_callback("--no-collision", [&o] { o.planner.check_collision = false; },
                         "skip hand pose and collision filters (contacts only)");
 }

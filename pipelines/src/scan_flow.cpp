@@ -5,6 +5,7 @@
 #include <cmath>
 #include <filesystem>
 #include <iostream>
+#include <vector>
 
 #include "raygrasp/geometry/atomic_file.hpp"
 #include "raygrasp/geometry/error.hpp"
@@ -39,6 +40,47 @@ Eigen::AlignedBox3d dilate(Eigen::AlignedBox3d b, double m) {
   b.max().array() += m;
   return b;
 }
+
+// What the flow puts on disk, removed again unless the flow gets to its summary: a failed scan
+// leaves nothing behind. A folder we created goes whole; in a folder that existed before (a
+// dataset run's work folder, a re-used output folder) only the files and folders we added go.
+class OutputGuard {
+ public:
+  /// Creates `dir` (and missing parents), remembering the topmost folder it had to create.
+  explicit OutputGuard(const fs::path& dir) {
+    std::error_code ec;
+    for (fs::path p = dir; !p.empty() && !fs::exists(p, ec); p = p.parent_path()) {
+      created_root_ = p;
+      if (p == p.parent_path()) break;
+    }
+    fs::create_directories(dir, ec);
+    if (ec || !fs::is_directory(dir)) {
+      rollback();
+      throw InputError(dir.string() + ": cannot create the output folder (" + ec.message() + ")");
+    }
+  }
+  OutputGuard(const OutputGuard&) = delete;
+  OutputGuard& operator=(const OutputGuard&) = delete;
+  ~OutputGuard() {
+    if (!committed_) rollback();
+  }
+  /// Call before creating `p` (a file or a folder): it is removed on failure if it is new.
+  void willCreate(const fs::path& p) {
+    std::error_code ec;
+    if (created_root_.empty() && !fs::exists(p, ec)) added_.push_back(p);
+  }
+  void commit() { committed_ = true; }
+
+ private:
+  void rollback() {
+    std::error_code ec;
+    if (!created_root_.empty()) fs::remove_all(created_root_, ec);
+    for (auto it = added_.rbegin(); it != added_.rend(); ++it) fs::remove_all(*it, ec);
+  }
+  fs::path created_root_;
+  std::vector<fs::path> added_;
+  bool committed_ = false;
+};
 
 }  // namespace
 
@@ -93,8 +135,7 @@ ScanFlowResult runScanFlow(const std::string& scan_path, const ScanFlowOptions& 
   progress("loaded " + std::to_string(scan.width) + "x" + std::to_string(scan.height) + " points");
 
   std::error_code ec;
-  fs::create_directories(out_dir, ec);
-  if (ec || !fs::is_directory(out_dir)) throw InputError(out_dir + ": cannot create the output folder (" + ec.message() + ")");
+  OutputGuard guard{fs::path(out_dir)};
 
   auto t0 = Clock::now();
   // Segmentation refuses scans with nothing usable (no finite point in the workspace): name the file.
@@ -135,7 +176,10 @@ ScanFlowResult runScanFlow(const std::string& scan_path, const ScanFlowOptions& 
     if (!reason.empty()) summary["reason"] = reason;
     timing["total_s"] = seconds(t_start, Clock::now());
     summary["timing"] = timing;
-    writeFileAtomic((fs::path(out_dir) / "summary.json").string(), summary.dump(2) + "\n");
+    const fs::path summary_path = fs::path(out_dir) / "summary.json";
+    guard.willCreate(summary_path);
+    writeFileAtomic(summary_path.string(), summary.dump(2) + "\n");
+    guard.commit();
     return result;
   };
   if (!seg.plane_found) return finish(1, "no supporting plane found: " + seg.note);
@@ -263,6 +307,9 @@ ScanFlowResult runScanFlow(const std::string& scan_path, const ScanFlowOptions& 
 
     t0 = Clock::now();
     if (options.write_meshes) {
+      guard.willCreate(odir.parent_path());
+      guard.willCreate(odir);
+      for (const char* f : {"partial.ply", "completed.ply", "grasps.json"}) guard.willCreate(odir / f);
       fs::create_directories(odir, ec);
       if (ec) throw InputError(odir.string() + ": cannot create the object folder (" + ec.message() + ")");
       writePly((odir / "partial.ply").string(), partial);
@@ -290,6 +337,7 @@ ScanFlowResult runScanFlow(const std::string& scan_path, const ScanFlowOptions& 
   if (options.write_picture) {
     t0 = Clock::now();
     try {
+      guard.willCreate(fs::path(out_dir) / "scene.png");
       renderScenePng((fs::path(out_dir) / "scene.png").string(), seg.cloud, object_meshes, best_grasps);
       summary["picture"] = "scene.png";
     } catch (const InputError& e) {

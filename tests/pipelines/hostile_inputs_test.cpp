@@ -26,6 +26,7 @@ struct Case {
   std::set<int> allowed_exit;   ///< {2} or {1, 2}
   std::string must_mention;     ///< substring of stderr (file or option name), may be empty
   std::string must_not_exist;   ///< output path that must not be created, may be empty
+  std::string absent_on_error = {};  ///< output path that must not exist after an exit 2, may be empty
 };
 
 class HostileInputs : public ::testing::Test {
@@ -59,13 +60,21 @@ class HostileInputs : public ::testing::Test {
     while (!err.empty() && err.back() == '\n') err.pop_back();
     EXPECT_FALSE(err.empty()) << "no message on stderr";
     EXPECT_EQ(err.find('\n'), std::string::npos) << "more than one stderr line:\n" << r.err;
-    if (!c.must_mention.empty())
+    if (!c.must_mention.empty()) {
       EXPECT_NE(r.err.find(c.must_mention), std::string::npos) << "stderr does not name '" << c.must_mention << "': " << r.err;
-    if (!c.must_not_exist.empty()) EXPECT_FALSE(fs::exists(c.must_not_exist)) << c.must_not_exist << " was written";
+    }
+    if (!c.must_not_exist.empty()) {
+      EXPECT_FALSE(fs::exists(c.must_not_exist)) << c.must_not_exist << " was written";
+    }
+    if (!c.absent_on_error.empty() && r.exit_code == 2) {
+      EXPECT_FALSE(fs::exists(c.absent_on_error)) << c.absent_on_error << " left behind by a failed run";
+    }
     // No temporary leftovers next to outputs.
-    if (fs::exists(dir_ / "out"))
-      for (const auto& e : fs::directory_iterator(dir_ / "out"))
+    if (fs::exists(dir_ / "out")) {
+      for (const auto& e : fs::directory_iterator(dir_ / "out")) {
         EXPECT_EQ(e.path().string().find(".tmp"), std::string::npos) << "leftover " << e.path();
+      }
+    }
   }
   static fs::path dir_;
 };
@@ -171,6 +180,15 @@ TEST_F(HostileInputs, MeshFiles) {
     const std::string o = out(name + ".grasps.json");
     expectClean({name, {"plan", file(name, content), "--candidates", "10", "--out", o}, {2}, name, o});
   }
+  // A lying vertex count says so (it used to load the missing vertices as zeros: "mesh is flat").
+  expectClean({"lying vertex count says truncated", {"plan", (dir_ / "lying_vertices.ply").string(), "--out", out("lv.json")}, {2},
+               "lying_vertices.ply: truncated or lying PLY header: expected 8 vertices, found 3", out("lv.json")});
+  expectClean({"lying face count says truncated",
+               {"plan", file("lying_faces.ply", tetraPly("")), "--out", out("lf.json")}, {2},
+               "lying_faces.ply: truncated or lying PLY header: expected 4 faces, found 3", out("lf.json")});
+  // fuzz_mesh: an OFF file without the OFF keyword whose faces Assimp dropped crashed it (SEGV).
+  expectClean({"headerless off", {"plan", file("headerless.off", "3 4 0\n0 0 0\n0.1 0 0\n0 0.1 0\n0 3 2\n3 0 1 2\n"), "--out",
+                out("ho.json")}, {2}, "headerless.off", out("ho.json")});
   // A flat (zero-volume) mesh has area but nothing to grasp: refused or nothing found.
   const std::string flat = file("flat.obj", "v 0 0 0\nv 0.1 0 0\nv 0.1 0.1 0\nv 0 0.1 0\nf 1 2 3\nf 1 3 4\n");
   expectClean({"flat", {"plan", flat, "--candidates", "10", "--out", out("flat.json")}, {1, 2}, "", out("flat.json")});
@@ -232,19 +250,41 @@ TEST_F(HostileInputs, ScanFiles) {
                                    "WIDTH 3\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS 3\nDATA ascii\n1e308 0 1\n0 -3e38 1\n1 1 1e308\n"});
   for (const auto& [name, content] : files) {
     const std::string o = out(name + "_dir");
-    expectClean({name, {"scan", file(name, content), "--out", o}, {1, 2}, name, o + "/summary.json"});
+    expectClean({name, {"scan", file(name, content), "--out", o}, {1, 2}, name, o + "/summary.json", o});
   }
+  // Finite points, none in the workspace: refused after the output folder was made; it must go again.
+  std::string far = header + "ascii\n";
+  for (int i = 0; i < 1000; ++i) far += std::to_string(0.01 * i) + " 0 50\n";
+  const std::string far_out = out("far_dir/sub");
+  expectClean({"far.pcd", {"scan", file("far.pcd", far), "--out", far_out}, {2}, "far.pcd", "", out("far_dir")});
+  // A folder that existed before is kept, with what was in it, and nothing is added.
+  const fs::path pre = dir_ / "out" / "pre_dir";
+  fs::create_directories(pre);
+  std::ofstream(pre / "keep.txt") << "x";
+  expectClean({"far.pcd into an existing folder", {"scan", (dir_ / "far.pcd").string(), "--out", pre.string()}, {2}, "far.pcd", ""});
+  EXPECT_TRUE(fs::exists(pre / "keep.txt"));
+  EXPECT_EQ(std::distance(fs::directory_iterator(pre), fs::directory_iterator()), 1);
   // Options on a valid scan (a synthetic box on a table).
   const std::string pcd = (dir_ / "box.pcd").string();
   const auto s = runCli({"synth", file("box.obj", cubeObj()), "--view", "0,40,0.5", "--table", "--out", pcd}, 300);
   ASSERT_EQ(s.exit_code, 0) << s.err;
   const std::string o = out("scan_opt");
-  expectClean({"scan unknown hand", {"scan", pcd, "--hand", "octopus", "--out", o}, {2}, "octopus", o + "/summary.json"});
+  expectClean({"scan unknown hand", {"scan", pcd, "--hand", "octopus", "--out", o}, {2}, "octopus", o + "/summary.json", o});
   expectClean({"scan negative candidates", {"scan", pcd, "--candidates", "-1", "--out", o}, {2}, "candidates", o + "/summary.json"});
   expectClean({"scan negative friction", {"scan", pcd, "--friction", "-1", "--out", o}, {2}, "friction", o + "/summary.json"});
   expectClean({"scan huge resolution", {"scan", pcd, "--resolution", "1e308", "--out", o}, {2}, "resolution", o + "/summary.json"});
   const std::string not_dir = file("a_file", "x") + "/sub";
   expectClean({"scan out below a file", {"scan", pcd, "--candidates", "5", "--out", not_dir}, {2}, not_dir, ""});
+  // A late failure (the object folder cannot be made: 'objects' is a file) after planning: the
+  // folder we created goes again, partial files and all.
+  {
+    const fs::path late = dir_ / "out" / "late_dir";
+    fs::create_directories(late);
+    std::ofstream(late / "objects") << "x";
+    expectClean({"scan late failure", {"scan", pcd, "--candidates", "5", "--max-candidates", "5", "--out", late.string()}, {2},
+                 "objects", ""});
+    EXPECT_EQ(std::distance(fs::directory_iterator(late), fs::directory_iterator()), 1) << "files added to " << late;
+  }
   expectClean({"depth png without intrinsics", {"scan", file("depth.png", "\x89PNG\r\n\x1a\n" + randomBytes(64, 10)), "--out", o},
                {2}, "", o + "/summary.json"});
 }
@@ -262,9 +302,15 @@ TEST_F(HostileInputs, ManifestFiles) {
       {"huge_candidates.yaml", "candidates: 1e308\nitems:\n  - {id: a, mesh: cube.obj}\n"},
       {"no_items.yaml", "candidates: 5\nitems: []\n"},
       {"both_sources.yaml", "items:\n  - {id: a, mesh: cube.obj, scan: s.pcd}\n"},
+      {"unknown_default_hand.yaml", "hand: octopus\nitems:\n  - {id: a, mesh: cube.obj}\n"},
   };
   for (const auto& [name, content] : files)
     expectClean({name, {"run", file(name, content), "--out", out(name + "_run")}, {2}, name, out(name + "_run") + "/summary.csv"});
+  // An unknown hand on an item is refused when the manifest is read (it used to be a failed item,
+  // exit 4): one line naming the manifest, the item and the known hands.
+  const std::string octopus = file("item_hand.yaml", "items:\n  - {id: a, mesh: cube.obj}\n  - {id: b, mesh: cube.obj, hand: octopus}\n");
+  for (const std::string mention : {"item_hand.yaml:3", "item 1 (id 'b')", "unknown hand 'octopus'", "dlr4, parallel_jaw, three_finger"})
+    expectClean({"unknown item hand", {"run", octopus, "--out", out("hand_run")}, {2}, mention, out("hand_run")});
   file("cube.obj", cubeObj());
   const std::string ok = file("ok.yaml", "candidates: 5\nitems:\n  - {id: a, mesh: cube.obj}\n");
   expectClean({"bad shard", {"run", ok, "--out", out("shard_run"), "--shard", "5/2"}, {2}, "shard", ""});
@@ -282,6 +328,37 @@ TEST_F(HostileInputs, SynthOptions) {
   expectClean({"huge distance", {"synth", cube, "--view", "0,30,1e308", "--out", out("s.pcd")}, {2}, "distance", out("s.pcd")});
   expectClean({"nan view", {"synth", cube, "--view", "nan,30,0.5", "--out", out("s.pcd")}, {2}, "view", out("s.pcd")});
   expectClean({"huge noise", {"synth", cube, "--view", "0,30,0.5", "--noise", "1e308", "--out", out("s.pcd")}, {2}, "noise", out("s.pcd")});
+}
+
+// Every count and size option of every command goes through one validator (pipelines/src/
+// cli_checks.hpp): negative, fractional, hex and overflowing values are usage errors naming it.
+TEST_F(HostileInputs, CountOptionsOfEveryCommand) {
+  const std::string mesh = file("cube.obj", cubeObj()), pcd = (dir_ / "none.pcd").string();
+  const std::string yaml = (dir_ / "none.yaml").string(), grasp = file("good.json", kGoodGrasp);
+  const std::vector<std::pair<std::vector<std::string>, std::vector<std::string>>> commands = {
+      {{"plan", mesh}, {"--candidates", "--seed", "--threads", "--max-grasps"}},
+      {{"scan", pcd, "--out", out("c_scan")},
+       {"--candidates", "--max-candidates", "--seed", "--threads", "--max-grasps", "--min-object-points", "--max-object-points"}},
+      {{"run", yaml, "--out", out("c_run")}, {"--threads"}},
+      {{"experiment", "candidates", mesh, "--out", out("c_ex")}, {"--trials", "--max-candidates", "--step", "--candidates", "--seed", "--threads"}},
+      {{"experiment", "rotation", "--out", out("c_rot")}, {"--grasps", "--steps", "--contacts", "--seed"}},
+      {{"synth", mesh, "--view", "0,30,0.5", "--out", out("c.pcd")}, {"--seed"}},
+      {{"quality", grasp}, {"--max-iterations"}},
+  };
+  for (const auto& [prefix, options] : commands)
+    for (const auto& opt : options)
+      for (const std::string bad : {"-1", "2.5"}) {
+        if (bad == "2.5" && opt != options.front()) continue;  // one fraction per command is enough
+        auto args = prefix;
+        args.push_back(opt);
+        args.push_back(bad);
+        // quality's option is checked by the evaluator's options (its own file): it names "max_iterations".
+        expectClean({prefix[0] + " " + opt + " " + bad, args, {2}, prefix[0] == "quality" ? "max" : opt, "", ""});
+      }
+  for (const std::string bad : {"0x10", "1e308", "99999999999999999999999", "", "+-3", "010a"})
+    expectClean({"scan --max-candidates '" + bad + "'", {"scan", pcd, "--out", out("c_scan"), "--max-candidates", bad}, {2},
+                 "max-candidates", out("c_scan")});
+  EXPECT_FALSE(fs::exists(out("c_scan")));
 }
 
 TEST(CliBasics, HelpEverywhere) {

@@ -113,6 +113,20 @@ TEST(Manifest, RefusesBadManifestsNamingLineItemAndProblem) {
   expectError("items:\n  - 42\n", {"item 0", "expected a mapping"});
   expectError("hand: dlr4\nhand: three_finger\nitems:\n  - {id: a, mesh: a.obj}\n", {"duplicate key 'hand'"});
   expectError("items:\n  - {id: a, mesh: a.obj, mesh: b.obj}\n", {"duplicate key 'mesh'"});
+  // Unknown hand names are a bad manifest (exit 2), not a failed item at run time.
+  expectError("items:\n  - {id: a, mesh: a.obj}\n  - {id: b, mesh: b.obj, hand: octopus}\n",
+              {":3:", "item 1 (id 'b')", "unknown hand 'octopus'", "dlr4", "parallel_jaw", "three_finger"});
+  expectError("hand: Dlr4\nitems:\n  - {id: a, mesh: a.obj}\n", {":1:", "unknown hand 'Dlr4'"});
+}
+
+TEST(Manifest, HandNamesAndHandFiles) {
+  // Built-in names pass; a path (a '/' or a .yaml/.yml ending) is a hand file, resolved like item
+  // paths and checked when the item runs, like its mesh.
+  const Manifest m = parse("hand: parallel_jaw\nitems:\n  - {id: a, mesh: a.obj}\n  - {id: b, mesh: b.obj, hand: my_hand.yaml}\n"
+                           "  - {id: c, mesh: c.obj, hand: hands/h}\n");
+  EXPECT_EQ(m.items[0].settings.hand, "parallel_jaw");
+  EXPECT_EQ(m.items[1].settings.hand, "/data/sets/my_hand.yaml");
+  EXPECT_EQ(m.items[2].settings.hand, "/data/sets/hands/h");
 }
 
 TEST(Manifest, SafeIds) {

@@ -16,13 +16,16 @@ struct Contact {
 /// Contacts plus the constants of the wrench map w = [f ; torque_scale * (p - torque_origin) x f].
 struct Grasp {
   std::vector<Contact> contacts;
-  double friction = 0.5;                                      ///< Coulomb coefficient mu > 0
+  double friction = 0.5;                                      ///< Coulomb coefficient mu, 0 < mu <= 1e6
   Eigen::Vector3d torque_origin = Eigen::Vector3d::Zero();    ///< c: centre of mass / centroid
   double torque_scale = 1.0;                                  ///< lambda, 1/m
 };
 
-/// Throws InputError unless: 2..max_contacts contacts, finite positions, finite non-zero normals
-/// (normalised on return), 0 < friction finite, torque_scale > 0 finite, finite torque_origin.
+/// Throws InputError unless: 2..max_contacts contacts; 0 < friction <= 1e6 (above ~1e15 the cone
+/// edges n + mu t lose n in double precision and Q1 would read a force-closure grasp as 0);
+/// torque_scale > 0 and finite; positions and torque_origin finite with every coordinate
+/// |x| <= 1e6 m and torque_scale * |p - torque_origin| <= 1e6; normals finite with length > 1e-12
+/// (normalised on return).
 Grasp validatedGrasp(Grasp grasp, int max_contacts = 6);
 
 }  // namespace raygrasp
