@@ -277,18 +277,27 @@ bool IncrementalHull6::build(const std::vector<Vec6>& pts) {
   for (const Vec6& p : points_) notePoint(p);
 
   // Seven facets; facet j omits simplex vertex j, its slot k opposite vertex m faces facet m.
+  // The boundary of the simplex [0..6] is sum_j (-1)^j [0..^j..6]: the facets form a consistently
+  // oriented cycle iff (swapped_j xor j odd) is the same for all j (checked instead of the general
+  // checkComplex).
   std::array<int, 7> fid;
   for (int j = 0; j < 7; ++j) fid[j] = allocFacet();
+  int parity = -1;
   for (int j = 0; j < 7; ++j) {
     std::array<int, 6> v, owner;
     int n = 0;
     for (int m = 0; m < 7; ++m)
       if (m != j) { v[n] = m; owner[n] = m; ++n; }
+    bool swapped = false;
     if (!makeFacet(fid[j], v)) {
       std::swap(v[0], v[1]);
       std::swap(owner[0], owner[1]);
+      swapped = true;
       if (!makeFacet(fid[j], v)) return false;
     }
+    const int pj = static_cast<int>(swapped) ^ (j & 1);
+    if (parity >= 0 && pj != parity) return false;
+    parity = pj;
     for (int k = 0; k < 6; ++k) facets_[fid[j]].nb[k] = fid[owner[k]];
   }
   for (int j = 0; j < 7; ++j)
@@ -299,10 +308,6 @@ bool IncrementalHull6::build(const std::vector<Vec6>& pts) {
       facets_[fid[j]].nbs[k] = static_cast<signed char>(back);
     }
   valid_ = true;
-  if (!checkComplex()) {
-    valid_ = false;
-    return false;
-  }
 
   std::vector<char> used(pts.size(), 0);
   for (int i : chosen) used[i] = 1;

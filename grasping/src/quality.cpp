@@ -160,7 +160,11 @@ bool refineIncremental(const ConeSet& c, Measure m, const HT& hT, const std::vec
       const IncrementalHull6::Facet& F = hull.facet(f);
       const double w = hT(F.normal);
       if (!(w > 0.0)) continue;  // cannot bind s from above (see certifiedLower)
-      heap.push_back({F.offset / w, f, F.serial});
+      const double key = F.offset / w;
+      // A facet at or above the upper bound cannot become the top before the loop stops (the
+      // top's key is the working lower bound); the certificate reads all facets anyway.
+      if (!(key < *upper)) continue;
+      heap.push_back({key, f, F.serial});
       std::push_heap(heap.begin(), heap.end(), later);
     }
   };
