@@ -109,7 +109,11 @@ struct Yaml {
   }
   void onlyKeys(const YAML::Node& n, const std::set<std::string>& allowed, const std::string& where) const {
     for (const auto& kv : n) {
-      const std::string k = kv.first.as<std::string>();
+      // A non-scalar key (or a list where a mapping belongs) made as<std::string>() throw a
+      // YAML::TypedBadConversion past fromFile (fuzz_hand).
+      if (!kv.first.IsScalar())
+        fail((where.empty() ? std::string("the hand file") : "'" + where + "'") + " must be a mapping with plain key names");
+      const std::string k = kv.first.Scalar();
       if (!allowed.count(k)) {
         std::string list;
         for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
