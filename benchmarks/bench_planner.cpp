@@ -5,6 +5,8 @@
 // Baseline in the same run: BM_PlanYcbContactsOnly (no hand pose / collision).
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
+#include <chrono>
 #include <map>
 #include <random>
 
@@ -99,6 +101,41 @@ void ycbArgs(benchmark::internal::Benchmark* b) {
 }
 BENCHMARK(BM_PlanYcb)->Apply(ycbArgs);
 BENCHMARK(BM_PlanYcbContactsOnly)->Apply(ycbArgs);
+
+// The 2-thread speed-up, from pairs: each iteration plans with 1 thread and then 2, and the
+// ratio is taken per pair. On a shared machine the load drifts between separate runs; within a
+// pair both plans see about the same load, so the median of the pair ratios is the fair figure.
+void BM_ThreadSpeedup(benchmark::State& state) {
+  const std::string name = kObjects[state.range(0)];
+  const TriangleMesh& mesh = object(name);
+  PlannerOptions o;
+  o.num_candidates = 100;
+  std::vector<double> t1, t2, ratio;
+  auto wall = [&](int threads) {
+    o.threads = threads;
+    const auto t0 = std::chrono::steady_clock::now();
+    const PlanResult r = planGrasps(mesh, dlr4(), o);
+    benchmark::DoNotOptimize(r.grasps.data());
+    return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  };
+  wall(2);  // warm the arenas and caches
+  for (auto _ : state) {
+    const double a = wall(1), b = wall(2);
+    t1.push_back(a);
+    t2.push_back(b);
+    ratio.push_back(a / b);
+  }
+  auto median = [](std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    const std::size_t m = v.size() / 2;
+    return v.size() % 2 ? v[m] : 0.5 * (v[m - 1] + v[m]);
+  };
+  state.counters["t1_ms"] = median(t1);
+  state.counters["t2_ms"] = median(t2);
+  state.counters["speedup"] = median(ratio);
+  state.SetLabel(name + " dlr4 n=100, all filters, median of " + std::to_string(ratio.size()) + " pairs");
+}
+BENCHMARK(BM_ThreadSpeedup)->DenseRange(0, 1)->ArgName("object")->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(21);
 
 void BM_RayCast(benchmark::State& state) {
   const TriangleMesh& mesh = object("banana");
