@@ -541,11 +541,15 @@ bool IncrementalHull6::prepareRay() const {
       amin = std::min(amin, a);
     }
     if (!(amin > 0.0) || !(ratio > 2e-12 + 1.3e-14 * amax / amin)) continue;
-    ray_ = r / 6.0;
+    ray_ = r / 6.0;  // the exact ray is this rounded vector; what is bounded is its distance to the mean
     ray_facet_ = i;
     break;
   }
-  if (ray_facet_ < 0) return false;
+  return ray_facet_ >= 0 && setRay(ray_);
+}
+
+bool IncrementalHull6::setRay(const Vec6& r) const {
+  ray_ = r;
   ray_norm_ = ray_.norm();
   ray_r2_lo_ = ray_.squaredNorm() * (1.0 - 1e-15);
   if (!(ray_r2_lo_ > 0.0) || !std::isfinite(ray_norm_)) return false;
@@ -557,37 +561,61 @@ bool IncrementalHull6::prepareRay() const {
   return true;
 }
 
-bool IncrementalHull6::certifyFacet(const Facet& f, int index, Vec6* normal, double* d_lo) const {
-  // The working normal (any vector would keep the bound valid; an accurate one keeps it tight).
-  *normal = f.normal;
-  const double n2 = normal->squaredNorm();
-  if (!(std::abs(n2 - 1.0) < 1e-9)) return false;
+inline bool IncrementalHull6::vertexOffsets(const Facet& f, double* d_lo, double* nc) const {
+  const Vec6& n = f.normal;
+  if (!(std::abs(n.squaredNorm() - 1.0) < 1e-9)) return false;
   double d = std::numeric_limits<double>::infinity();
   double v2max = 0.0;
   for (int j = 0; j < 6; ++j) {
-    d = std::min(d, normal->dot(points_[f.v[j]]));
+    d = std::min(d, n.dot(points_[f.v[j]]));
     v2max = std::max(v2max, norm2_[f.v[j]]);
   }
   // A 6-term dot product with |n| ~ 1 is off by at most ~7e-16 |v|.
   *d_lo = d - 2e-15 * std::sqrt(v2max);
-  const double nc = normal->dot(c_) + 2e-15 * c_norm_;
-  if (!(std::isfinite(*d_lo) && *d_lo > nc)) return false;
-  if (index == ray_facet_) return true;  // positively oriented, checked by prepareRay
+  *nc = n.dot(c_) + 2e-15 * c_norm_;
+  return std::isfinite(*d_lo) && *d_lo > *nc;
+}
 
-  // Does the ray {c + t r, t > 0} miss the facet? It does if some w has w . r <= 0 and
-  // w . (v_j - c) > 0 for all six vertices. Try w = n - alpha r, alpha >= 0 just large enough
-  // for w . r <= 0: w . (v_j - c) >= (d_lo - nc) - alpha max(0, r . (v_j - c)).
-  const double nr_hi = normal->dot(ray_) + 2.1e-15 * ray_norm_;  // |n| <= 1 + 1e-9
-  bool missed = nr_hi <= 0.0;  // alpha = 0: the facet faces away from r
-  if (!missed) {
-    const double alpha = nr_hi / ray_r2_lo_ * (1.0 + 1e-15);
-    double m = 0.0;
-    for (int j = 0; j < 6; ++j) m = std::max(m, ray_dot_hi_[f.v[j]]);
-    missed = (*d_lo - nc) * (1.0 - 1e-14) > alpha * m * (1.0 + 1e-14);
-  }
-  if (missed) return true;
+inline bool IncrementalHull6::rayMisses(const Facet& f, double d_lo, double nc) const {
+  // The ray {c + t r, t > 0} misses the facet if some w has w . r <= 0 and w . (v_j - c) > 0 for
+  // all six vertices. Try w = n - alpha r, alpha >= 0 just large enough for w . r <= 0:
+  // w . (v_j - c) >= (d_lo - nc) - alpha max(0, r . (v_j - c)).
+  const double nr_hi = f.normal.dot(ray_) + 2.1e-15 * ray_norm_;  // |n| <= 1 + 1e-9
+  if (nr_hi <= 0.0) return true;  // alpha = 0: the facet faces away from r
+  const double alpha = nr_hi / ray_r2_lo_ * (1.0 + 1e-15);
+  double m = 0.0;
+  for (int j = 0; j < 6; ++j) m = std::max(m, ray_dot_hi_[f.v[j]]);
+  return (d_lo - nc) * (1.0 - 1e-14) > alpha * m * (1.0 + 1e-14);
+}
+
+bool IncrementalHull6::certifyFacet(const Facet& f, int index, Vec6* normal, double* d_lo) const {
+  // The working normal (any vector would keep the bound valid; an accurate one keeps it tight).
+  *normal = f.normal;
+  double nc = 0.0;
+  if (!vertexOffsets(f, d_lo, &nc)) return false;
+  if (index == ray_facet_) return true;  // positively oriented, checked by prepareRay
+  if (rayMisses(f, *d_lo, nc)) return true;
   double ratio = 0.0;
   return positiveOrientation(f, &ratio);
+}
+
+bool IncrementalHull6::rayClassification(Vec6* ray, std::vector<int>* cls, const Vec6* ray_in) const {
+  cls->assign(facets_.size(), -1);
+  if (!valid_) return false;
+  if (ray_in) {
+    ray_facet_ = -1;
+    if (!setRay(*ray_in)) return false;
+  } else if (!prepareRay()) {
+    return false;
+  }
+  *ray = ray_;
+  for (int i = 0; i < static_cast<int>(facets_.size()); ++i) {
+    const Facet& f = facets_[i];
+    double d_lo = 0.0, nc = 0.0;
+    if (!f.alive || !vertexOffsets(f, &d_lo, &nc)) continue;
+    (*cls)[i] = i == ray_facet_ ? 2 : rayMisses(f, d_lo, nc) ? 1 : 0;
+  }
+  return true;
 }
 
 bool IncrementalHull6::checkComplex() const {

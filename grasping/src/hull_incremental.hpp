@@ -64,6 +64,12 @@ class IncrementalHull6 {
   template <class Weight>
   bool certifiedLower(const Weight& weight, double* lower, Vec6* normal) const;
 
+  /// For tests: the ray of the certificate (certifiedLower; or `ray_in` when given) and per facet
+  /// slot 2 = the facet the ray is shot through, 1 = proven missed without a determinant, 0 =
+  /// left to the orientation determinant, -1 = not alive (or c not beneath it). False when no
+  /// ray could be chosen.
+  bool rayClassification(Vec6* ray, std::vector<int>* cls, const Vec6* ray_in = nullptr) const;
+
   /// Every alive facet: neighbours alive and mutual, sharing exactly 5 vertices, with opposite
   /// induced orientations on the shared ridge (a closed, consistently oriented complex).
   bool checkComplex() const;
@@ -89,6 +95,11 @@ class IncrementalHull6 {
   /// Picks the ray of the degree count (certifiedLower): from c through the centroid of a fat,
   /// positively oriented facet F0, which it provably meets inside. False when none is found.
   bool prepareRay() const;
+  bool setRay(const Vec6& r) const;  // ray_ and the bounds that go with it
+  /// The facet's rounded-down vertex offset d_lo and rounded-up n . c (false unless d_lo > nc).
+  bool vertexOffsets(const Facet& f, double* d_lo, double* nc) const;
+  /// The cheap test: the ray provably misses the facet (needs vertexOffsets' bounds).
+  bool rayMisses(const Facet& f, double d_lo, double nc) const;
 
   void notePoint(const Vec6& p);  // caches p - c, |p - c|^2, |p|^2 (c must be set)
 

@@ -7,6 +7,8 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/LU>
+#include <algorithm>
 #include <limits>
 #include <random>
 
@@ -131,6 +133,77 @@ TEST(IncrementalHull, FarPointsWithLargeVisibleSetsKeepTheComplexClosed) {
   EXPECT_NEAR(lower, eps, 1e-10);
 }
 
+// The certificate counts the degree of the complex around c along one ray and needs an
+// orientation determinant only for facets the ray is not proven to miss. Checked against the
+// ray's barycentric coordinates in every facet, solved independently in long double: a facet
+// the cheap test calls missed must have a negative coordinate, the ray's own facet all positive,
+// and a convex hull is met exactly once.
+TEST(IncrementalHull, CertificateRayMissesWhatItClaims) {
+  std::mt19937 rng(123);
+  for (int trial = 0; trial < 4; ++trial) {
+    Vec6 centre = Vec6::Zero();
+    centre[trial] = 0.3 * trial;
+    auto pts = spherePoints(rng, 12, centre);
+    IncrementalHull6 hull;
+    ASSERT_TRUE(hull.build(pts));
+    for (int step = 0; step < 25 * trial; ++step) {  // refined like the evaluator: thin facets
+      int best = -1;
+      for (int f = 0; f < hull.numFacetSlots(); ++f)
+        if (hull.facet(f).alive && (best < 0 || hull.facet(f).offset < hull.facet(best).offset)) best = f;
+      ASSERT_NE(hull.add(centre + hull.facet(best).normal, best), IncrementalHull6::AddStatus::Failed);
+    }
+    Vec6 ray;
+    std::vector<int> cls;
+    ASSERT_TRUE(hull.rayClassification(&ray, &cls));
+    using Mat6L = Eigen::Matrix<long double, 6, 6>;
+    int missed = 0, hit = 0, alive = 0;
+    for (int f = 0; f < hull.numFacetSlots(); ++f) {
+      if (!hull.facet(f).alive) continue;
+      ++alive;
+      ASSERT_GE(cls[f], 0) << "c beneath every facet";
+      Mat6L A;
+      for (int j = 0; j < 6; ++j)
+        A.col(j) = (hull.point(hull.facet(f).v[j]) - hull.reference()).cast<long double>();
+      const Eigen::Matrix<long double, 6, 1> beta = A.fullPivLu().solve(ray.cast<long double>());
+      const bool met = beta.minCoeff() > 0;
+      hit += met;
+      if (cls[f] == 1) {
+        ++missed;
+        EXPECT_LT(beta.minCoeff(), 0) << "trial " << trial << " facet " << f;
+      }
+      if (cls[f] == 2) {
+        EXPECT_TRUE(met);
+        for (int j = 0; j < 6; ++j) EXPECT_NEAR(static_cast<double>(beta[j] / beta.sum()), 1.0 / 6.0, 1e-9);
+      }
+    }
+    EXPECT_EQ(hit, 1) << "a convex hull is met once by a ray from inside";
+    EXPECT_EQ(std::count(cls.begin(), cls.end(), 2), 1);
+    EXPECT_GT(missed, alive / 4) << "the cheap test should settle many facets (~80 % on evaluator hulls)";
+    // Arbitrary rays: the facet each one meets must never be called missed.
+    std::normal_distribution<double> g;
+    for (int r = 0; r < 20; ++r) {
+      Vec6 dir;
+      for (int k = 0; k < 6; ++k) dir[k] = g(rng);
+      ASSERT_TRUE(hull.rayClassification(&ray, &cls, &dir));
+      int met_count = 0;
+      for (int f = 0; f < hull.numFacetSlots(); ++f) {
+        if (!hull.facet(f).alive) continue;
+        Mat6L A;
+        for (int j = 0; j < 6; ++j)
+          A.col(j) = (hull.point(hull.facet(f).v[j]) - hull.reference()).cast<long double>();
+        const Eigen::Matrix<long double, 6, 1> beta = A.fullPivLu().solve(dir.cast<long double>());
+        if (beta.minCoeff() >= 0) {
+          ++met_count;
+          EXPECT_EQ(cls[f], 0) << "trial " << trial << " ray " << r << ": a met facet called missed";
+        }
+      }
+      EXPECT_EQ(met_count, 1);
+    }
+    double lower = 0.0;
+    ASSERT_TRUE(hull.certifiedLower(kBall, &lower, nullptr));
+  }
+}
+
 TEST(IncrementalHull, FlatOrTinySetsAreRefused) {
   std::mt19937 rng(8);
   auto pts = spherePoints(rng, 20);
@@ -193,7 +266,9 @@ TEST(IncrementalHull, Q2AndTaskWrenchOnBothHulls) {
     testing::expectInsideLinearisedBracket(g, Measure::Q2, ra, 5);
     // Three contacts give six contact-normal supports, too few for a 6-D start: the evaluator
     // falls back to its axis-support start, still on its own hull.
-    if (ra.force_closure) EXPECT_EQ(ra.hull_used, QualityHull::Incremental) << ra.summary();
+    if (ra.force_closure) {
+      EXPECT_EQ(ra.hull_used, QualityHull::Incremental) << ra.summary();
+    }
   }
 }
 
