@@ -50,6 +50,9 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 namespace raygrasp::detail {
 
@@ -132,6 +135,24 @@ template <class T>
 T determinant(T A[6][6]) {
   T* row[6];
   return eliminate<T>(A, nullptr, row);
+}
+
+// The slot of vertex `x` in v (-1 if absent): the walk's inner search, two overlapping 4-lane
+// compares where SSE2 is there (always on x86-64).
+inline int slotOf(const std::array<int, 6>& v, int x) {
+#if defined(__SSE2__)
+  const __m128i key = _mm_set1_epi32(x);
+  const int lo = _mm_movemask_ps(_mm_castsi128_ps(
+      _mm_cmpeq_epi32(_mm_loadu_si128(reinterpret_cast<const __m128i*>(v.data())), key)));
+  const int hi = _mm_movemask_ps(_mm_castsi128_ps(
+      _mm_cmpeq_epi32(_mm_loadu_si128(reinterpret_cast<const __m128i*>(v.data() + 2)), key)));
+  const int mask = lo | (hi << 2);
+  return mask ? __builtin_ctz(static_cast<unsigned>(mask)) : -1;
+#else
+  for (int m = 0; m < 6; ++m)
+    if (v[m] == x) return m;
+  return -1;
+#endif
 }
 
 // Sign (+1 / -1) of the orientation a facet induces on its ridge opposite `slot`:
@@ -454,8 +475,7 @@ IncrementalHull6::AddStatus IncrementalHull6::add(const Vec6& p, int f0) {
         // ridge to cross is the one opposite x's `other`.
         const int keep = facets_[x].v[so];
         const int t = facets_[x].nbs[sx];  // Y.nb[t] == x (kept mutual by every update)
-        int s_keep = -1;
-        for (int m = 0; m < 6; ++m) s_keep = Y.v[m] == keep ? m : s_keep;
+        const int s_keep = slotOf(Y.v, keep);
         if (s_keep < 0 || t == s_keep) break;
         x = y;
         sx = s_keep;
