@@ -5,15 +5,14 @@
 // Each returns normally when the reader accepted the input or refused it with InputError; any
 // other exception escapes, and a crash, a sanitizer report or a hang is a finding.
 
-#include <sys/stat.h>
-#include <unistd.h>
-
 #include <algorithm>
 #include <cstddef>
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
+#include <stdexcept>
 #include <string>
 
 #include "raygrasp/geometry/error.hpp"
@@ -27,21 +26,29 @@
 
 namespace raygrasp::fuzz {
 
-/// Readers take paths: each input is written to a per-process temporary file first.
-inline std::string writeInput(const uint8_t* data, size_t size, const std::string& suffix) {
-  const std::string path = "/tmp/rg_fuzz_" + std::to_string(::getpid()) + suffix;
-  std::ofstream(path, std::ios::binary).write(reinterpret_cast<const char*>(data), static_cast<std::streamsize>(size));
-  return path;
+/// Where inputs are written (readers take paths). The fuzz targets set a relative folder of the
+/// same name in every checkout (results/fuzz/scratch-<reader>): no process id or random name in
+/// the paths, whose bytes the comparison tracing would feed into the mutations (scripts/fuzz.sh
+/// on determinism), and no clash between checkouts fuzzing side by side.
+inline std::filesystem::path& scratchDir() {
+  static std::filesystem::path dir = "results/fuzz/scratch";
+  return dir;
+}
+inline void setScratchDir(const std::filesystem::path& dir) {
+  scratchDir() = dir;
+  std::filesystem::create_directories(dir);
 }
 
-/// Removes this process's temporary inputs (libFuzzer never returns; the replay test does).
-inline void removeInputs() {
-  for (const char* suffix : {".jsonl", ".urdf", ".obj", ".ply", ".stl", ".off", ".png", ".pcd"})
-    std::remove(("/tmp/rg_fuzz_" + std::to_string(::getpid()) + suffix).c_str());
-  const std::string dir = "/tmp/rg_fuzz_hand_" + std::to_string(::getpid());
-  std::remove((dir + "/hand.urdf").c_str());
-  std::remove((dir + "/hand.yaml").c_str());
-  ::rmdir(dir.c_str());
+/// Writes an input file; throws (a finding, never a silently untested input) if it cannot.
+inline std::string writeFile(const std::string& path, const uint8_t* data, size_t size) {
+  std::ofstream out(path, std::ios::binary | std::ios::trunc);
+  out.write(reinterpret_cast<const char*>(data), static_cast<std::streamsize>(size));
+  out.close();
+  if (!out) throw std::runtime_error("fuzz harness: cannot write " + path);
+  return path;
+}
+inline std::string writeInput(const uint8_t* data, size_t size, const std::string& suffix) {
+  return writeFile((scratchDir() / ("input" + suffix)).string(), data, size);
 }
 
 template <class F>
@@ -70,12 +77,9 @@ inline void graspJson(const uint8_t* data, size_t size) {
 inline void hand(const uint8_t* data, size_t size) {
   const uint8_t* nul = std::find(data, data + size, uint8_t{0});
   const size_t yaml_size = static_cast<size_t>(nul - data);
-  const std::string urdf = writeInput(nul == data + size ? nul : nul + 1, nul == data + size ? 0 : size - yaml_size - 1, ".urdf");
-  const std::string dir = "/tmp/rg_fuzz_hand_" + std::to_string(::getpid());
-  ::mkdir(dir.c_str(), 0755);
-  std::rename(urdf.c_str(), (dir + "/hand.urdf").c_str());
-  const std::string yaml = dir + "/hand.yaml";
-  std::ofstream(yaml, std::ios::binary).write(reinterpret_cast<const char*>(data), static_cast<std::streamsize>(yaml_size));
+  const bool has_urdf = nul != data + size;
+  writeFile((scratchDir() / "hand.urdf").string(), has_urdf ? nul + 1 : nul, has_urdf ? size - yaml_size - 1 : 0);
+  const std::string yaml = writeFile((scratchDir() / "hand.yaml").string(), data, yaml_size);
   expectOnlyInputErrors([&] { (void)HandModel::fromFile(yaml); });
 }
 

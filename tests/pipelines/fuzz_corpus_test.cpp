@@ -3,6 +3,7 @@
 // (fuzz/fuzz_targets.hpp), in the Release tree and under ASan/UBSan: only a result or an
 // InputError may come out; a crash, a sanitizer report or another exception fails the test.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
@@ -35,7 +36,17 @@ std::vector<fs::path> corpus(const std::string& reader) {
 
 }  // namespace
 
-TEST(FuzzCorpus, EveryReaderHasACorpusAndEveryFileReplaysCleanly) {
+class FuzzCorpus : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() / ("rg_fuzz_replay_" + std::to_string(::getpid()));
+    raygrasp::fuzz::setScratchDir(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  fs::path dir_;
+};
+
+TEST_F(FuzzCorpus, EveryReaderHasACorpusAndEveryFileReplaysCleanly) {
   std::size_t regressions = 0;
   for (const auto& [reader, run] : targets()) {
     const auto files = corpus(reader);
@@ -48,13 +59,12 @@ TEST(FuzzCorpus, EveryReaderHasACorpusAndEveryFileReplaysCleanly) {
       regressions += f.filename().string().rfind("regression_", 0) == 0;
     }
   }
-  raygrasp::fuzz::removeInputs();
   EXPECT_GE(regressions, 7u);  // the findings so far (README "Reliability")
 }
 
 // The fuzz_mesh finding of this session, beyond "no crash": the headerless OFF whose faces
 // Assimp silently dropped is refused, naming the file and the face.
-TEST(FuzzCorpus, HeaderlessOffWithDroppedFacesIsRefused) {
+TEST_F(FuzzCorpus, HeaderlessOffWithDroppedFacesIsRefused) {
   const auto path = fs::path(RAYGRASP_SOURCE_DIR) / "tests/fuzz_corpus/mesh/regression_off_headerless_dropped_faces";
   std::ifstream in(path, std::ios::binary);
   const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
@@ -66,5 +76,4 @@ TEST(FuzzCorpus, HeaderlessOffWithDroppedFacesIsRefused) {
   } catch (const raygrasp::InputError& e) {
     EXPECT_NE(std::string(e.what()).find(off + ": OFF face 0"), std::string::npos) << e.what();
   }
-  raygrasp::fuzz::removeInputs();
 }

@@ -175,6 +175,9 @@ TEST_F(HostileInputs, MeshFiles) {
       {"empty.ply", ""},
       {"empty.stl", ""},
       {"empty.off", ""},
+      {"nan.off", "OFF\n4 4 0\n0 0 0\nnan 0 0\n0 0.1 0\n0 0 0.1\n3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n"},
+      {"inf.stl", "solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex inf 0 0\nvertex 0 1 0\nendloop\nendfacet\n"
+                  "endsolid x\n"},
   };
   for (const auto& [name, content] : files) {
     const std::string o = out(name + ".grasps.json");
@@ -225,6 +228,13 @@ TEST_F(HostileInputs, PlanOptions) {
                 not_dir + "/s.ply", "--out", o}, {2}, not_dir + "/s.ply", o});
   expectClean({"experiment below a file", {"experiment", "candidates", cube, "--trials", "2", "--max-candidates", "20",
                 "--out", not_dir + "/ex"}, {2}, not_dir + "/ex", ""});
+  expectClean({"experiment unknown hand", {"experiment", "candidates", cube, "--hand", "octopus", "--trials", "2", "--out",
+                out("ex_hand")}, {2}, "octopus", out("ex_hand") + "/candidates.csv"});
+  expectClean({"rotation below a file", {"experiment", "rotation", "--grasps", "1", "--out", not_dir + "/rot"}, {2}, not_dir + "/rot", ""});
+  expectClean({"rotation negative friction", {"experiment", "rotation", "--friction", "-1", "--out", out("rot")}, {2}, "friction",
+               out("rot") + "/rotation.json"});
+  const std::string nan_hand = file("nan_hand.yaml", "urdf: hand.urdf\npad_radius_m: .nan\n");
+  expectClean({"nan hand yaml", {"plan", cube, "--hand", nan_hand, "--out", o}, {2}, "nan_hand.yaml", o});
   expectClean({"experiment negative trials", {"experiment", "candidates", cube, "--trials", "-1", "--out", out("ex")}, {2}, "trials",
                out("ex")});
 }
@@ -285,6 +295,12 @@ TEST_F(HostileInputs, ScanFiles) {
                  "objects", ""});
     EXPECT_EQ(std::distance(fs::directory_iterator(late), fs::directory_iterator()), 1) << "files added to " << late;
   }
+  expectClean({"empty depth png", {"scan", file("empty.png", ""), "--intrinsics", file("k.yaml", "fx: 525\nfy: 525\ncx: 319.5\ncy: 239.5\n"),
+                "--out", o}, {2}, "empty.png", o + "/summary.json", o});
+  expectClean({"empty intrinsics", {"scan", file("d.png", "\x89PNG\r\n\x1a\n" + randomBytes(64, 11)), "--intrinsics", file("k0.yaml", ""),
+                "--out", o}, {2}, "k0.yaml", o + "/summary.json", o});
+  expectClean({"nan intrinsics", {"scan", (dir_ / "d.png").string(), "--intrinsics", file("knan.yaml", "fx: .nan\nfy: 525\ncx: 1\ncy: 1\n"),
+                "--out", o}, {2}, "knan.yaml", o + "/summary.json", o});
   expectClean({"depth png without intrinsics", {"scan", file("depth.png", "\x89PNG\r\n\x1a\n" + randomBytes(64, 10)), "--out", o},
                {2}, "", o + "/summary.json"});
 }

@@ -10,6 +10,7 @@
 #include <random>
 
 #include "pipelines/cli_runner.hpp"
+#include "sanitizer_build.hpp"
 
 namespace fs = std::filesystem;
 using raygrasp::test::runCli;
@@ -42,16 +43,18 @@ TEST(Resources, JsonLinesQualityRunHasFlatMemory) {
   // as growth; without it the child's RSS follows its live heap. No effect in other builds.
   const char* asan = std::getenv("ASAN_OPTIONS");
   ::setenv("ASAN_OPTIONS", (asan && *asan ? std::string(asan) + ":" : std::string()).append("quarantine_size_mb=0").c_str(), 1);
-  const auto small = runCli({"quality", writeGraspLines(dir / "small.jsonl", 40, 1), "--measure", "q1"}, 300);
-  const auto large = runCli({"quality", writeGraspLines(dir / "large.jsonl", 400, 2), "--measure", "q1"}, 600);
+  // The 1,000-grasp run against 100 grasps; a tenth of both under ASan (~10x slower).
+  const int n_large = raygrasp::test::kSanitizedBuild ? 400 : 1000, n_small = n_large / 10;
+  const auto small = runCli({"quality", writeGraspLines(dir / "small.jsonl", n_small, 1), "--measure", "q1"}, 300);
+  const auto large = runCli({"quality", writeGraspLines(dir / "large.jsonl", n_large, 2), "--measure", "q1"}, 600);
   fs::remove_all(dir);
   ASSERT_EQ(small.exit_code, 0) << small.err;
   ASSERT_EQ(large.exit_code, 0) << large.err;
   // One result line per grasp line.
-  EXPECT_EQ(std::count(large.out.begin(), large.out.end(), '\n'), 400);
+  EXPECT_EQ(std::count(large.out.begin(), large.out.end(), '\n'), n_large);
   // Ten times the input must not cost ten times the memory: allow a few MB of slack.
   EXPECT_LT(large.max_rss_kb, small.max_rss_kb + 8 * 1024)
-      << "peak RSS " << small.max_rss_kb << " kB for 40 grasps, " << large.max_rss_kb << " kB for 400";
+      << "peak RSS " << small.max_rss_kb << " kB for " << n_small << " grasps, " << large.max_rss_kb << " kB for " << n_large;
 }
 
 TEST(Resources, BundledScanPeakMemoryUnder500MB) {
