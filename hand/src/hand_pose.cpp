@@ -437,9 +437,9 @@ PoseSeed PoseSearch::Impl::trySeed(int s) const {
       if (active) e->J1.block<1, 3>(3 * F, 0) = -a.transpose();
     }
     e->J2.setZero(3 * F, nx);
+    Eigen::Matrix<double, 3, Eigen::Dynamic> Jp, Jn;  // reused across fingers
     for (int i = 0; i < F; ++i) {
       const int d = static_cast<int>(m.fingers[i].dof_joints.size());
-      Eigen::Matrix<double, 3, Eigen::Dynamic> Jp, Jn;
       const Eigen::Isometry3d X_HT = fingerTipPose_H(m, i, x.segment(offset[i], d), &Jp, &Jn);
       const Eigen::Vector3d p = X_WH * X_HT.translation();
       const Eigen::Vector3d n = X_WH.linear() * (X_HT.linear() * m.fingers[i].pad_normal_T);

@@ -9,6 +9,7 @@
 #include <cmath>
 #include <functional>
 #include <limits>
+#include <utility>
 
 namespace raygrasp::detail {
 
@@ -43,8 +44,12 @@ inline Eigen::VectorXd lsqStep(const LsqEval& e, const Eigen::VectorXd& x, const
   const Eigen::Index n = x.size();
   Eigen::VectorXd freev = Eigen::VectorXd::Ones(n);
   Eigen::VectorXd dx = Eigen::VectorXd::Zero(n);
+  Eigen::MatrixXd J1_masked;
+  bool all_free = true;
   for (int pass = 0; pass < 3; ++pass) {
-    const Eigen::MatrixXd J1 = e.J1 * freev.asDiagonal();
+    // Frozen variables' columns zeroed; with none frozen (the usual case) J1 is e.J1 itself.
+    if (!all_free) J1_masked = e.J1 * freev.asDiagonal();
+    const Eigen::MatrixXd& J1 = all_free ? e.J1 : J1_masked;
     const Eigen::Index m1 = J1.rows();
     const double scale1 = std::max(J1.squaredNorm() / std::max<Eigen::Index>(m1, 1), 1e-12);
     if (n <= m1) {  // the well-conditioned form for tall or square Jacobians
@@ -78,6 +83,7 @@ inline Eigen::VectorXd lsqStep(const LsqEval& e, const Eigen::VectorXd& x, const
       if ((x[i] <= p.lower[i] + span && dx[i] < 0.0) || (x[i] >= p.upper[i] - span && dx[i] > 0.0)) {
         freev[i] = 0.0;
         changed = true;
+        all_free = false;
       }
     }
     if (!changed) break;
@@ -126,7 +132,7 @@ inline LsqOutcome runLm(const LsqProblem& p, Eigen::VectorXd x, int max_iteratio
         p.rebase(x);
         evaluate(x, &e);
       } else {
-        e = et;
+        std::swap(e, et);  // et is overwritten by the next trial
       }
       const bool tiny = (std::abs(err1 - t1) < 1e-16 && std::abs(err2 - t2) < 1e-12) ||
                         (rel_stop > 0.0 && err1 - t1 < rel_stop * err1);
