@@ -7,23 +7,25 @@
 // step to find the weakest facet. Here facets stay simplicial (no merging; a numerical doubt is
 // reported instead), the visible set is found from the known facet, and the caller keeps a heap
 // of facets. Measured in one bench_quality run (1,000 seeded 4-contact grasps, gap <= 1e-3,
-// per-grasp thread CPU time, median of 5 repetitions, 2-core machine at load average ~7):
-//   certified Q1: this hull 152 us (p90 399 us, 0 of 1,000 grasps handed to Qhull),
-//                 Qhull only 2,946 us (p90 96 ms; Qhull stops early on precision: max gap 0.19);
-//   certified Q2: this hull 958 us (p90 2,384 us, 1 handed to Qhull), Qhull only 6,968 us;
-//   for scale, Qhull on linearised cones (Q1): 4 / 8 / 16 edges 500 / 4,037 / 32,526 us at a
+// per-grasp thread CPU time, median of 5 repetitions, 2-core machine at load average ~4-6):
+//   certified Q1: this hull 112 us (p90 285 us, 0 of 1,000 grasps handed to Qhull),
+//                 Qhull only 3,130 us (p90 115 ms; Qhull stops early on precision: max gap 0.19);
+//   certified Q2: this hull 657 us (p90 1,615 us, 0 handed to Qhull), Qhull only 7,726 us;
+//   for scale, Qhull on linearised cones (Q1): 4 / 8 / 16 edges 501 / 4,682 / 32,097 us at a
 //   median error of 29 / 5.9 / 1.4 %.
-// Where the time goes (callgrind, Q1 over the 1,000 grasps: 880 M instructions; 2,333 M with
-// the previous start set, hash-table ridge pairing and looped elimination, ~20 % of it in 11
-// Qhull fallbacks): adding points 52 % (~670 instructions per facet created, the visible-set
-// search, pencil planes and the ridge pairing included), the certificate 27 % (~650 per facet
-// certified, roughly half of it the orientation determinant), building the start 5 %, the
-// exact support function 3 %. A force-closure grasp needs a median 13 refinement steps; its hull
-// ends with 21 points, 362 facets alive and 667 created (~50 per added point: a 6-D hull of
-// points on 4 ellipses has ~n^3 facets for n points per ellipse). Knowing the optimal direction
-// beforehand would save ~20 % of the facets (measured with the optimum as an oracle); several
-// points per step (+10 % to +320 % facets), extra upper-bound probes at the new facets' normals
-// (no fewer facets) and other start sets (quality.cpp) were measured and are slower.
+// Where the time goes (callgrind, Q1 over the 1,000 grasps: 600 M instructions; 870 M before
+// the one-ray certificate, back-slot pairing, SIMD vertex search, 128-byte facets and reused
+// scratch): adding points 60 % (~530 instructions per facet created: visible-set search, pencil
+// planes, the ridge-pairing walk, slot allocation), the certificate 20 % (~330 per alive facet:
+// the vertex offsets and the ray's miss test; only ~18 % of the facets need the orientation
+// determinant), building the start 4 %, the exact support function 4 %, the facet heap 3 %. A
+// force-closure grasp needs a median 13 refinement steps; its hull ends with 21 points, 362
+// facets alive and 667 created (~50 per added point: a 6-D hull of points on 4 ellipses has
+// ~n^3 facets for n points per ellipse). An exact upper bound from the start (the optimum as an
+// oracle) saves one step of 13 in the median, so local minimisation of h(u) (Newton on the
+// active cones and compass search were tried) cannot pay much; several points per step (+10 %
+// to +320 % facets), extra upper-bound probes at the new or the next-weakest facets' normals
+// (no fewer steps) and other start sets (quality.cpp) were measured and are slower.
 // Qhull stays the fallback and the tests' cross-check.
 //
 // The certificate (certifiedLower). Let V be the inserted points (all in the exact GWS), c the
@@ -32,17 +34,24 @@
 // n_F . v, rounded down. Suppose
 //   (1) the facets, each oriented by its vertex order, form a cycle: every ridge slot of every
 //       facet is paired with one slot of another facet on the same five vertices, the two
-//       inducing opposite orientations (kept by construction in add, see the pairing walk), and
-//   (2) every facet is positively oriented as seen from c (det[v_j - c] > 0, checked with a margin
-//       far above the rounding error of the elimination, in long double when double is too
-//       coarse for a sliver), and c lies strictly beneath n_F . x = d_F.
-// By (1) and (2) the radial projection from c of the complex onto the sphere of directions is a
-// map of degree >= 1, so every ray from c meets some facet simplex F. Take x in
+//       inducing opposite orientations (kept by construction in add, see the pairing walk),
+//   (2) c lies strictly beneath every n_F . x = d_F (so c is on no facet), and
+//   (3) the radial projection from c of the complex onto the sphere of directions has degree
+//       >= 1. The degree is counted along one ray r from c (prepareRay): r goes through the
+//       centroid of a fat facet F0 (its det[v_j - c] is far above the elimination's rounding,
+//       enough that r provably meets F0 inside), and every other facet is either proven missed
+//       by a cheap test (a w with w . r <= 0 < w . (v_j - c) for its six vertices, w = n_F
+//       tilted towards -r, all with rounding bounds; ~80 % of the facets on the bench grasps)
+//       or proven positively oriented (det[v_j - c] > 0 with the margin, long double for
+//       slivers). A regular direction next to r then meets F0 (+1) and possibly some of the
+//       positively oriented facets (+1 each) and nothing else: degree >= 1.
+// A map of degree >= 1 is onto, so every ray from c meets some facet simplex F. Take x in
 // Q = { x : n_F . x <= d_F for all F } and the facet F met by the ray from c through x, at
 // y = c + (x - c) / t. Then n_F . y >= d_F >= n_F . x and n_F . (y - c) > 0 give t <= 1, i.e.
 // x in conv(c, F), inside conv V. So Q is inside the GWS, whatever the normals' rounding, and
-// s T lies in Q when s h_T(n_F) <= d_F for every facet. Convexity of the complex is not needed
-// (it only makes the bound tight); closure, orientation and the vertex offsets are checked.
+// s T lies in Q when s h_T(n_F) <= d_F for every facet. Neither convexity nor the orientation of
+// every facet is needed (they make the bound tight and the count simple); closure, the one-ray
+// degree count and the vertex offsets are checked.
 
 #include "hull_incremental.hpp"
 

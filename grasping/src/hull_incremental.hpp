@@ -21,17 +21,17 @@ using Vec6 = Eigen::Matrix<double, 6, 1>;
 
 class IncrementalHull6 {
  public:
-  struct Facet {
-    std::array<int, 6> v;   ///< point indices, det[v_j - c] > 0 in this order
-    std::array<int, 6> nb;  ///< nb[k]: the facet across the ridge opposite v[k]
-    std::array<signed char, 6> nbs;  ///< nbs[k]: the slot of nb[k] that leads back here
+  struct Facet {  // 128 bytes (a shift to index; the normal 16-byte aligned for Eigen)
     Vec6 normal;            ///< unit outward normal (working precision, see add)
     double offset = 0.0;    ///< plane normal . x = offset
+    double dist = 0.0;      ///< scratch of add: signed distance of the point being added
+    std::array<int, 6> v;   ///< point indices, det[v_j - c] > 0 in this order
+    std::array<int, 6> nb;  ///< nb[k]: the facet across the ridge opposite v[k]
     unsigned serial = 0;    ///< changes whenever the slot is reused
+    unsigned stamp = 0;     ///< scratch of add: visited in the current add
+    std::array<signed char, 6> nbs;  ///< nbs[k]: the slot of nb[k] that leads back here
     bool alive = false;
     bool visible = false;   ///< scratch of add: beyond the point being added
-    unsigned stamp = 0;     ///< scratch of add: visited in the current add
-    double dist = 0.0;      ///< scratch of add: signed distance of the point being added
   };
 
   enum class AddStatus { Added, NotBeyond, Failed };

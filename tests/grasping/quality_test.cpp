@@ -224,6 +224,16 @@ TEST(Quality, DegenerateInputNeverThrowsNorOverstates) {
   for (Contact& c : same_point.contacts) c.position = base.contacts[0].position;
   cases.push_back(same_point);
   cases.push_back(cubeFaceGrasp(1e-6));
+  Grasp high_mu = base;
+  high_mu.friction = 1e6;  // cones nearly half-spaces: huge, thin wrench sets
+  cases.push_back(high_mu);
+  Grasp coplanar = base;  // all four contacts on one great circle, normals in its plane
+  for (int i = 0; i < 4; ++i) {
+    const double a = 0.4 + 1.7 * i;
+    const Eigen::Vector3d d(std::cos(a), std::sin(a), 0.0);
+    coplanar.contacts[i] = {0.05 * d, d};
+  }
+  cases.push_back(coplanar);
   for (const Grasp& g : cases) {
     for (Measure m : {Measure::Q1, Measure::Q2}) {
       QualityResult r;
@@ -255,14 +265,50 @@ TEST(Quality, WeakGraspWithSliverFacetsStaysOnTheIncrementalHull) {
   const QualityResult r = evaluateQuality(g, Measure::Q1, o);
   ASSERT_TRUE(r.force_closure) << r.summary();
   EXPECT_LE(r.upper - r.lower, 1e-3 * r.upper * (1 + 1e-9));
-  if (std::numeric_limits<long double>::epsilon() < 1e-3 * std::numeric_limits<double>::epsilon())
+  if (std::numeric_limits<long double>::epsilon() < 1e-3 * std::numeric_limits<double>::epsilon()) {
     EXPECT_EQ(r.hull_used, QualityHull::Incremental);
+  }
   QualityOptions q = o;
   q.hull = QualityHull::Qhull;
   const QualityResult rq = evaluateQuality(g, Measure::Q1, q);
   EXPECT_LE(r.lower, rq.upper * (1 + 1e-12));
   EXPECT_LE(rq.lower, r.upper * (1 + 1e-12));
   expectInsideLinearisedBracket(g, Measure::Q1, r, 16);
+}
+
+// The bench_quality generator's first grasps (seed 2026): the incremental hull's certificate
+// (one-ray degree count, hull_incremental.cpp) against the Qhull-only path, both measures at the
+// bench's gap. Certified intervals of the same quantity must overlap, and the incremental one
+// must be closed to the gap without handing the grasp to Qhull.
+TEST(Quality, BenchGraspsAgreeWithTheQhullPath) {
+  std::mt19937 rng(2026);
+  std::normal_distribution<double> gauss;
+  int fc = 0;
+  for (int s = 0; s < 12; ++s) {
+    Grasp g;
+    g.friction = 0.5;
+    g.torque_scale = 20.0;
+    for (int i = 0; i < 4; ++i) {
+      Eigen::Vector3d d(gauss(rng), gauss(rng), gauss(rng));
+      d.normalize();
+      g.contacts.push_back({0.05 * d, d});
+    }
+    for (Measure m : {Measure::Q1, Measure::Q2}) {
+      QualityOptions a, b;
+      a.tolerance = b.tolerance = 1e-3;
+      b.hull = QualityHull::Qhull;
+      const QualityResult ra = evaluateQuality(g, m, a);
+      const QualityResult rb = evaluateQuality(g, m, b);
+      EXPECT_EQ(ra.hull_used, QualityHull::Incremental) << s << " " << measureName(m);
+      EXPECT_LE(ra.lower, rb.upper * (1 + 1e-12) + 1e-15) << s << " " << measureName(m);
+      EXPECT_LE(rb.lower, ra.upper * (1 + 1e-12) + 1e-15) << s << " " << measureName(m);
+      if (ra.force_closure) {
+        fc += m == Measure::Q1;
+        EXPECT_LE(ra.upper - ra.lower, 1e-3 * ra.upper * (1 + 1e-9));
+      }
+    }
+  }
+  EXPECT_GE(fc, 5);
 }
 
 TEST(Quality, BadInputThrowsInputError) {
