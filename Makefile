@@ -62,11 +62,13 @@ test-asan: san-configure
 	cmake --build $(SAN_BUILD) -j $(JOBS)
 	cd $(SAN_BUILD) && $(SAN_ENV) ctest --output-on-failure -j $(JOBS) --timeout 900
 
-# libFuzzer targets, each run for FUZZ_SECONDS on a scratch copy of its seed corpus.
-FUZZ_SECONDS ?= 30
+# libFuzzer targets on scratch copies of their seed corpora, deterministically: a fixed seed and
+# a fixed number of inputs per target (~30 s each, table in scripts/fuzz.sh); FUZZ_CAP_SECONDS
+# only caps a slow machine. `make fuzz FUZZ_RUNS=-1 FUZZ_CAP_SECONDS=300` explores 5 min each.
+FUZZ_CAP_SECONDS ?= 90
 fuzz: san-configure
 	cmake --build $(SAN_BUILD) -j $(JOBS) --target fuzzers
-	./scripts/fuzz.sh $(SAN_BUILD) $(FUZZ_SECONDS)
+	./scripts/fuzz.sh $(SAN_BUILD) $(FUZZ_CAP_SECONDS)
 
 bench: build
 	./scripts/bench.sh $(BUILD)
