@@ -102,9 +102,12 @@ void ycbArgs(benchmark::internal::Benchmark* b) {
 BENCHMARK(BM_PlanYcb)->Apply(ycbArgs);
 BENCHMARK(BM_PlanYcbContactsOnly)->Apply(ycbArgs);
 
-// The 2-thread speed-up, from pairs: each iteration plans with 1 thread and then 2, and the
-// ratio is taken per pair. On a shared machine the load drifts between separate runs; within a
-// pair both plans see about the same load, so the median of the pair ratios is the fair figure.
+// The 2-thread speed-up, from pairs: each iteration plans with 1 thread and with 2 (the order
+// alternates, so neither always finds the caches warm), and the ratio is taken per pair. On a
+// shared machine the load drifts between separate runs; within a pair both plans see about the
+// same load, so the median of the pair ratios is the fair figure. The time column is the sum
+// of both plans; on a machine with one core the "2-thread" plan runs on one (the planner caps
+// threads at the cores).
 void BM_ThreadSpeedup(benchmark::State& state) {
   const std::string name = kObjects[state.range(0)];
   const TriangleMesh& mesh = object(name);
@@ -120,7 +123,14 @@ void BM_ThreadSpeedup(benchmark::State& state) {
   };
   wall(2);  // warm the arenas and caches
   for (auto _ : state) {
-    const double a = wall(1), b = wall(2);
+    double a = 0.0, b = 0.0;
+    if (t1.size() % 2 == 0) {
+      a = wall(1);
+      b = wall(2);
+    } else {
+      b = wall(2);
+      a = wall(1);
+    }
     t1.push_back(a);
     t2.push_back(b);
     ratio.push_back(a / b);
@@ -190,7 +200,8 @@ BENCHMARK(BM_PlanVsMeshSize)
     ->Iterations(1);
 
 // The low end of the size range: an icosphere (r = 4 cm, a ball in the hand) subdivided 3..8
-// times, 1.3k .. 1.3M triangles, with all filters.
+// times, 1.3k .. 1.3M triangles, with all filters (one plan each: the largest takes seconds;
+// the meshes stay cached for the run).
 void BM_PlanVsSphereSize(benchmark::State& state) {
   static std::map<int, TriangleMesh> meshes;
   const int level = static_cast<int>(state.range(0));
@@ -215,8 +226,9 @@ void BM_PlanVsN(benchmark::State& state) {
 }
 BENCHMARK(BM_PlanVsN)->Arg(10)->Arg(50)->Arg(100)->Arg(200)->Arg(400)->ArgName("n")->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(2);
 
-// The planner's set-up pieces on the banana, one at a time (CPU time; they run side by side
-// with several threads, so the slowest bounds the set-up's wall time).
+// The planner's set-up pieces on the banana, one at a time (CPU time). With several threads the
+// BVH is built while a worker builds the collision world and mass properties, and the
+// candidates' first stage starts when the BVH is in; setup_ms then counts the BVH only.
 void BM_SetupMassProperties(benchmark::State& state) {
   const TriangleMesh& mesh = object("banana");
   for (auto _ : state) benchmark::DoNotOptimize(computeMassProperties(mesh).center_of_mass);

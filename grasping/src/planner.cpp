@@ -6,7 +6,6 @@
 #include <tbb/blocked_range.h>
 #include <tbb/info.h>
 #include <tbb/parallel_for.h>
-#include <tbb/parallel_invoke.h>
 #include <tbb/task_arena.h>
 #include <tbb/task_group.h>
 
@@ -211,6 +210,7 @@ PlanResult planGrasps(const TriangleMesh& mesh_W, const HandModel& hand, const P
     rec.t_filter = seconds(t2, Clock::now());
     rec.outcome = !spread_ok ? CandidateOutcome::Spread
                              : (!support_ok ? CandidateOutcome::Support : CandidateOutcome::NotForceClosure);
+    if (rec.outcome != CandidateOutcome::NotForceClosure) targets = {};  // only survivors keep theirs
   };
 
   // Set-up and stage 1. Mass properties, the ray caster's BVH and the collision world's triangle
@@ -241,7 +241,9 @@ PlanResult planGrasps(const TriangleMesh& mesh_W, const HandModel& hand, const P
       tbb::task_group tg;
       tg.run(objects);
       tg.run(mass);
-      rays();
+      // Isolated: while Embree waits inside its own parallel build this thread must not pick up
+      // the collision world, which would hold back the BVH and with it every candidate.
+      tbb::this_task_arena::isolate([&] { rays(); });
       t_loop = Clock::now();
       tbb::parallel_for(tbb::blocked_range<int>(0, n, 1), [&](const tbb::blocked_range<int>& r) {
         for (int i = r.begin(); i != r.end(); ++i) contactsOf(i);
@@ -271,12 +273,16 @@ PlanResult planGrasps(const TriangleMesh& mesh_W, const HandModel& hand, const P
   // survivor first): a thread is never left alone with one candidate's seeds, and a search
   // that ends early rarely has later seeds solved in vain. The choice walks each search's
   // seeds in order, so the result is the same for any thread count.
-  std::vector<HandPose> pose_of(n);
+  std::vector<HandPose> pose_of(alive.size());  // per survivor
   if (options.check_collision && !alive.empty()) {
     const int m = static_cast<int>(alive.size());
     std::vector<PoseSearch> searches;
     searches.reserve(m);
-    for (int j = 0; j < m; ++j) searches.emplace_back(hand, targets_of[alive[j]], pose_options);
+    for (int j = 0; j < m; ++j) {
+      const Clock::time_point t0 = Clock::now();
+      searches.emplace_back(hand, targets_of[alive[j]], pose_options);
+      records[alive[j]].t_collision += seconds(t0, Clock::now());
+    }
     std::vector<std::vector<PoseSeed>> seeds_of(m);
     std::vector<std::vector<double>> seconds_of(m);
     for (int j = 0; j < m; ++j) {
@@ -329,19 +335,20 @@ PlanResult planGrasps(const TriangleMesh& mesh_W, const HandModel& hand, const P
     for (int j = 0; j < m; ++j) {
       seeds_of[j].resize(ends[j]);
       CandidateRecord& rec = records[alive[j]];
-      for (int s = 0; s < ends[j]; ++s) rec.t_collision += seconds_of[j][s];
-      pose_of[alive[j]] = PoseSearch::choose(seeds_of[j]);
+      for (double t : seconds_of[j]) rec.t_collision += t;  // seeds solved in vain too (0 when skipped)
+      pose_of[j] = PoseSearch::choose(seeds_of[j]);
     }
   }
 
   // Stage 3: the pose's verdict, then the quality.
-  auto finish = [&](int i) {
+  auto finish = [&](int j) {
+    const int i = alive[j];
     CandidateRecord& rec = records[i];
     PlannedGrasp& g = rec.grasp;
     g.grasp.torque_origin = result.torque_origin;
     g.grasp.torque_scale = result.torque_scale;
     if (options.check_collision) {
-      const HandPose& pose = pose_of[i];
+      const HandPose& pose = pose_of[j];
       if (!pose.reachable) { rec.outcome = CandidateOutcome::Reach; return; }
       if (pose.collision) { rec.outcome = CandidateOutcome::Collision; return; }
       g.X_WH = pose.X_WH;
@@ -376,10 +383,10 @@ PlanResult planGrasps(const TriangleMesh& mesh_W, const HandModel& hand, const P
     rec.t_quality = seconds(t4, Clock::now());
   };
   if (threads == 1) {
-    for (int i : alive) finish(i);
+    for (int j = 0; j < static_cast<int>(alive.size()); ++j) finish(j);
   } else {
     arenaFor(threads).execute([&] {
-      tbb::parallel_for(std::size_t(0), alive.size(), [&](std::size_t j) { finish(alive[j]); });
+      tbb::parallel_for(0, static_cast<int>(alive.size()), [&](int j) { finish(j); });
     });
   }
   const Clock::time_point t_end = Clock::now();

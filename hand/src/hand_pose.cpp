@@ -377,9 +377,13 @@ PoseSearch::PoseSearch(PoseSearch&&) noexcept = default;
 PoseSearch& PoseSearch::operator=(PoseSearch&&) noexcept = default;
 PoseSearch::~PoseSearch() = default;
 
-int PoseSearch::numSeeds() const { return impl_->seeds; }
+int PoseSearch::numSeeds() const {
+  RAYGRASP_CHECK(impl_ != nullptr, "PoseSearch used after a move");
+  return impl_->seeds;
+}
 
 PoseSeed PoseSearch::solveSeed(int s) const {
+  RAYGRASP_CHECK(impl_ != nullptr, "PoseSearch used after a move");
   RAYGRASP_CHECK(s >= 0 && s < impl_->seeds, "PoseSearch::solveSeed: seed in range");
   return impl_->trySeed(s);
 }
@@ -461,105 +465,105 @@ PoseSeed PoseSearch::Impl::trySeed(int s) const {
     X_ref = poseOf(x);
     x.head<6>().setZero();
   };
-    const int nc = static_cast<int>(cands.size());
-    const int pi = approach_major ? s / nc : s % np, ci = approach_major ? s % nc : s / np;
-    const auto& pre = preshapes[pi];
-    // The assignment whose heuristic placement fits best (identity unless searching).
-    std::vector<int> p(F);
-    for (int i = 0; i < F; ++i) p[i] = i;
-    double best_fit = 1e300;
-    do {
-      std::vector<Eigen::Vector3d> t(F), nt(F);
-      for (int i = 0; i < F; ++i) {
-        t[i] = c_in[p[i]];
-        nt[i] = n_in[p[i]];
-      }
-      double fit = 0.0;
-      const Eigen::Isometry3d X = heuristicPalm(m, t, nt, cands[ci], pre, &fit);
-      if (fit < best_fit - 1e-15) {
-        best_fit = fit;
-        perm = p;
-        X_ref = X;
-      }
-    } while (options.search_assignments && std::next_permutation(p.begin(), p.end()));
+  const int nc = static_cast<int>(cands.size());
+  const int pi = approach_major ? s / nc : s % np, ci = approach_major ? s % nc : s / np;
+  const auto& pre = preshapes[pi];
+  // The assignment whose heuristic placement fits best (identity unless searching).
+  std::vector<int> p(F);
+  for (int i = 0; i < F; ++i) p[i] = i;
+  double best_fit = 1e300;
+  do {
+    std::vector<Eigen::Vector3d> t(F), nt(F);
     for (int i = 0; i < F; ++i) {
-      c_star[i] = c_in[perm[i]];
-      n_star[i] = n_in[perm[i]];
+      t[i] = c_in[p[i]];
+      nt[i] = n_in[p[i]];
     }
-    Eigen::VectorXd x = Eigen::VectorXd::Zero(nx);
-    for (int i = 0; i < F; ++i) x.segment(offset[i], pre[i].size()) = pre[i];
-    if (standoff) {
-      // Start outside the object: back the heuristic palm off until its column is clear, and
-      // keep it at least that far back (the fingers extend instead).
-      // The heuristic height is only a guess (for a narrow pinch it is too far back): the palm
-      // may come as close as its column stays clear.
-      // One pass over the samples: backed off by `need`, the nearest column sample sits at the
-      // front (advance 0); otherwise the palm may advance by the gap.
-      const PalmColumn col = palmColumn(palm, X_ref, *samples, margin, clearance);
-      X_ref.translation() -= col.need * (X_ref.linear() * m.approach_H);
-      h_min = standoffOf(X_ref) - (col.need > 0.0 ? 0.0 : col.gap);
+    double fit = 0.0;
+    const Eigen::Isometry3d X = heuristicPalm(m, t, nt, cands[ci], pre, &fit);
+    if (fit < best_fit - 1e-15) {
+      best_fit = fit;
+      perm = p;
+      X_ref = X;
     }
-    detail::LsqOutcome out =
-        detail::solvePrioritized(prob, x, options.max_iterations, 1e-3 * options.tolerance_m, options.normal_weight_m);
-    auto positionsMet = [&](const Eigen::VectorXd& xs) {
-      const Eigen::Isometry3d X = poseOf(xs);
-      for (int i = 0; i < F; ++i) {
-        const Eigen::Vector3d p =
-            X * fingerTipPose_H(m, i, xs.segment(offset[i], m.fingers[i].dof_joints.size())).translation();
-        if ((p - c_star[i]).norm() > options.tolerance_m) return false;
-      }
-      return true;
-    };
-    for (int pass = 0; standoff && pass < 2 && positionsMet(out.x); ++pass) {
-      // The palm turned into the object while the fingers converged: raise the standoff, re-solve
-      // (pointless when the fingers already miss their contacts: that seed is lost either way).
-      const double back = palmColumn(palm, poseOf(out.x), *samples, margin, clearance).need;
-      if (back <= 0.0) break;
-      h_min = standoffOf(poseOf(out.x)) + back;
-      out = detail::solvePrioritized(prob, out.x, options.max_iterations, 1e-3 * options.tolerance_m,
-                                     options.normal_weight_m);
-    }
-    HandPose pose;
-    pose.X_WH = poseOf(out.x);
-    pose.joint_angles.resize(F);
-    pose.pad_angle_rad.resize(F);
-    pose.target_of_finger = perm;
-    pose.residual_m = 0.0;
-    double angle_excess = 0.0;
-    int worst_finger = 0, worst_angle_finger = -1;
+  } while (options.search_assignments && std::next_permutation(p.begin(), p.end()));
+  for (int i = 0; i < F; ++i) {
+    c_star[i] = c_in[perm[i]];
+    n_star[i] = n_in[perm[i]];
+  }
+  Eigen::VectorXd x = Eigen::VectorXd::Zero(nx);
+  for (int i = 0; i < F; ++i) x.segment(offset[i], pre[i].size()) = pre[i];
+  if (standoff) {
+    // Start outside the object: back the heuristic palm off until its column is clear, and
+    // keep it at least that far back (the fingers extend instead).
+    // The heuristic height is only a guess (for a narrow pinch it is too far back): the palm
+    // may come as close as its column stays clear.
+    // One pass over the samples: backed off by `need`, the nearest column sample sits at the
+    // front (advance 0); otherwise the palm may advance by the gap.
+    const PalmColumn col = palmColumn(palm, X_ref, *samples, margin, clearance);
+    X_ref.translation() -= col.need * (X_ref.linear() * m.approach_H);
+    h_min = standoffOf(X_ref) - (col.need > 0.0 ? 0.0 : col.gap);
+  }
+  detail::LsqOutcome out =
+      detail::solvePrioritized(prob, x, options.max_iterations, 1e-3 * options.tolerance_m, options.normal_weight_m);
+  auto positionsMet = [&](const Eigen::VectorXd& xs) {
+    const Eigen::Isometry3d X = poseOf(xs);
     for (int i = 0; i < F; ++i) {
-      pose.joint_angles[i] = out.x.segment(offset[i], m.fingers[i].dof_joints.size());
-      const Eigen::Isometry3d X_HT = fingerTipPose_H(m, i, pose.joint_angles[i]);
-      const Eigen::Vector3d p = pose.X_WH * X_HT.translation();
-      const Eigen::Vector3d n = pose.X_WH.linear() * (X_HT.linear() * m.fingers[i].pad_normal_T);
-      const double r = (p - c_star[i]).norm();
-      if (r > pose.residual_m) {
-        pose.residual_m = r;
-        worst_finger = i;
-      }
-      pose.pad_angle_rad[i] = std::atan2(n.cross(n_star[i]).norm(), n.dot(n_star[i]));
-      const double ex = pose.pad_angle_rad[i] - m.max_pad_angle_rad;
-      if (ex > angle_excess) {
-        angle_excess = ex;
-        worst_angle_finger = i;
-      }
+      const Eigen::Vector3d p =
+          X * fingerTipPose_H(m, i, xs.segment(offset[i], m.fingers[i].dof_joints.size())).translation();
+      if ((p - c_star[i]).norm() > options.tolerance_m) return false;
     }
-    pose.reachable = pose.residual_m <= options.tolerance_m && angle_excess <= 0.0;
-    if (!pose.reachable) {
-      if (pose.residual_m > options.tolerance_m)
-        pose.reason = "finger '" + m.fingers[worst_finger].name + "' cannot reach its contact: residual " +
-                      mm(pose.residual_m) + " > tolerance " + mm(options.tolerance_m);
-      else
-        pose.reason = "finger '" + m.fingers[worst_angle_finger].name + "': pad normal " +
-                      std::to_string(static_cast<int>(std::lround(pose.pad_angle_rad[worst_angle_finger] * 180 / kPi))) +
-                      " deg from the inward surface normal (max " +
-                      std::to_string(static_cast<int>(std::lround(m.max_pad_angle_rad * 180 / kPi))) + " deg)";
+    return true;
+  };
+  for (int pass = 0; standoff && pass < 2 && positionsMet(out.x); ++pass) {
+    // The palm turned into the object while the fingers converged: raise the standoff, re-solve
+    // (pointless when the fingers already miss their contacts: that seed is lost either way).
+    const double back = palmColumn(palm, poseOf(out.x), *samples, margin, clearance).need;
+    if (back <= 0.0) break;
+    h_min = standoffOf(poseOf(out.x)) + back;
+    out = detail::solvePrioritized(prob, out.x, options.max_iterations, 1e-3 * options.tolerance_m,
+                                   options.normal_weight_m);
+  }
+  HandPose pose;
+  pose.X_WH = poseOf(out.x);
+  pose.joint_angles.resize(F);
+  pose.pad_angle_rad.resize(F);
+  pose.target_of_finger = perm;
+  pose.residual_m = 0.0;
+  double angle_excess = 0.0;
+  int worst_finger = 0, worst_angle_finger = -1;
+  for (int i = 0; i < F; ++i) {
+    pose.joint_angles[i] = out.x.segment(offset[i], m.fingers[i].dof_joints.size());
+    const Eigen::Isometry3d X_HT = fingerTipPose_H(m, i, pose.joint_angles[i]);
+    const Eigen::Vector3d p = pose.X_WH * X_HT.translation();
+    const Eigen::Vector3d n = pose.X_WH.linear() * (X_HT.linear() * m.fingers[i].pad_normal_T);
+    const double r = (p - c_star[i]).norm();
+    if (r > pose.residual_m) {
+      pose.residual_m = r;
+      worst_finger = i;
     }
-    if (pose.reachable && options.collision_world) {
-      const CollisionResult cr = options.collision_world->check(hand, pose);
-      pose.collision = cr.collision;
-      pose.collision_pair = cr.first_pair;
+    pose.pad_angle_rad[i] = std::atan2(n.cross(n_star[i]).norm(), n.dot(n_star[i]));
+    const double ex = pose.pad_angle_rad[i] - m.max_pad_angle_rad;
+    if (ex > angle_excess) {
+      angle_excess = ex;
+      worst_angle_finger = i;
     }
+  }
+  pose.reachable = pose.residual_m <= options.tolerance_m && angle_excess <= 0.0;
+  if (!pose.reachable) {
+    if (pose.residual_m > options.tolerance_m)
+      pose.reason = "finger '" + m.fingers[worst_finger].name + "' cannot reach its contact: residual " +
+                    mm(pose.residual_m) + " > tolerance " + mm(options.tolerance_m);
+    else
+      pose.reason = "finger '" + m.fingers[worst_angle_finger].name + "': pad normal " +
+                    std::to_string(static_cast<int>(std::lround(pose.pad_angle_rad[worst_angle_finger] * 180 / kPi))) +
+                    " deg from the inward surface normal (max " +
+                    std::to_string(static_cast<int>(std::lround(m.max_pad_angle_rad * 180 / kPi))) + " deg)";
+  }
+  if (pose.reachable && options.collision_world) {
+    const CollisionResult cr = options.collision_world->check(hand, pose);
+    pose.collision = cr.collision;
+    pose.collision_pair = cr.first_pair;
+  }
   PoseSeed o;
   o.excess_m = std::max(pose.residual_m - options.tolerance_m, 0.0) + 0.01 * angle_excess;
   o.pose = std::move(pose);

@@ -22,6 +22,7 @@ struct LsqEval {
 };
 
 struct LsqProblem {
+  /// Must set every member of *out (the solver reuses LsqEval objects between evaluations).
   std::function<void(const Eigen::VectorXd& x, LsqEval* out)> eval;
   /// Optional: called with an accepted x; may re-linearise (e.g. fold a pose increment into a
   /// reference pose and zero it). Must leave the evaluated point unchanged.

@@ -356,18 +356,21 @@ TEST(Planner, PosedGraspsIdenticalForAnyThreadCount) {
   o.max_grasps = 0;
   o.threads = 1;
   const PlanResult a = planGrasps(box, hand, o);
-  o.threads = 2;
-  const PlanResult b = planGrasps(box, hand, o);
-  ASSERT_EQ(a.outcomes, b.outcomes);
-  ASSERT_EQ(a.grasps.size(), b.grasps.size());
-  ASSERT_GT(a.grasps.size(), 0u) << a.summary();
-  for (std::size_t j = 0; j < a.grasps.size(); ++j) {
-    EXPECT_EQ(a.grasps[j].candidate, b.grasps[j].candidate);
-    EXPECT_EQ(a.grasps[j].X_WH.matrix(), b.grasps[j].X_WH.matrix());
-    for (std::size_t f = 0; f < a.grasps[j].joint_angles.size(); ++f)
-      EXPECT_EQ(a.grasps[j].joint_angles[f], b.grasps[j].joint_angles[f]);
-    for (std::size_t c = 0; c < a.grasps[j].grasp.contacts.size(); ++c)
-      EXPECT_EQ(a.grasps[j].grasp.contacts[c].position, b.grasps[j].grasp.contacts[c].position);
-    EXPECT_EQ(a.grasps[j].quality.value, b.grasps[j].quality.value);
+  for (int threads : {2, 3}) {
+    SCOPED_TRACE("threads " + std::to_string(threads));
+    o.threads = threads;
+    const PlanResult b = planGrasps(box, hand, o);
+    ASSERT_EQ(a.outcomes, b.outcomes);
+    ASSERT_EQ(a.grasps.size(), b.grasps.size());
+    ASSERT_GT(a.grasps.size(), 0u) << a.summary();
+    for (std::size_t j = 0; j < a.grasps.size(); ++j) {
+      EXPECT_EQ(a.grasps[j].candidate, b.grasps[j].candidate);
+      EXPECT_EQ(a.grasps[j].X_WH.matrix(), b.grasps[j].X_WH.matrix());
+      for (std::size_t f = 0; f < a.grasps[j].joint_angles.size(); ++f)
+        EXPECT_EQ(a.grasps[j].joint_angles[f], b.grasps[j].joint_angles[f]);
+      for (std::size_t c = 0; c < a.grasps[j].grasp.contacts.size(); ++c)
+        EXPECT_EQ(a.grasps[j].grasp.contacts[c].position, b.grasps[j].grasp.contacts[c].position);
+      EXPECT_EQ(a.grasps[j].quality.value, b.grasps[j].quality.value);
+    }
   }
 }

@@ -60,6 +60,7 @@ struct PlannerOptions {
   /// the pose search keeps the palm out of the object and skips colliding seeds. More seeds than
   /// the hand module's default (the ring of approaches around the thumb axis) and a stronger
   /// pad-normal weight in the first solver phase: measured to find more collision-free poses.
+  /// seed_batch is not used: the planner schedules the seeds of all its candidates itself.
   HandPoseOptions hand_pose = [] {
     HandPoseOptions o;
     o.tolerance_m = 1e-3;
@@ -142,11 +143,16 @@ struct PlannerStats {
   int candidates = 0;
   int generation_failed = 0, spread = 0, support = 0, reach = 0, collision = 0,
       not_force_closure = 0, accepted = 0;
-  /// Seconds summed over threads per stage (CPU time of the stage), and wall time.
+  /// Seconds summed over threads per stage (CPU time of the stage), and wall time. collision_s
+  /// is the hand filter: the pose searches' set-up and every seed solved (with several threads
+  /// a seed may be solved before an earlier one is known to end its search).
   double generation_s = 0.0, robust_s = 0.0, filter_s = 0.0, collision_s = 0.0, quality_s = 0.0;
   double refine_s = 0.0;     ///< wall: re-evaluating the kept grasps with PlannerOptions::quality
-  double setup_s = 0.0;      ///< wall: validation, mass properties, BVH and collision world
-  double loop_wall_s = 0.0;  ///< wall: all candidates
+  /// wall: until the candidates can start (validation and the ray caster's BVH; with one thread
+  /// also the mass properties and the collision world, which with several threads are built
+  /// while the candidates' first stage runs, inside loop_wall_s)
+  double setup_s = 0.0;
+  double loop_wall_s = 0.0;  ///< wall: from the end of setup_s to the last candidate's verdict
   double total_wall_s = 0.0;
   long long rays_cast = 0;
 };
