@@ -231,9 +231,13 @@ PlanResult planGrasps(const TriangleMesh& mesh_W, const HandModel& hand, const P
   // and mass properties are still being built then).
   Clock::time_point t_loop;
   if (threads == 1) {
-    mass();
-    rays();
-    objects();
+    // In a one-thread arena: Embree builds its BVH with TBB, and outside an arena it would take
+    // every core (a --threads 1 plan, e.g. one of several shards run side by side, must not).
+    arenaFor(1).execute([&] {
+      mass();
+      rays();
+      objects();
+    });
     t_loop = Clock::now();
     for (int i = 0; i < n; ++i) contactsOf(i);
   } else {
