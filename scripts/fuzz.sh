@@ -38,7 +38,10 @@ declare -A RUNS=(
 
 mkdir -p results/fuzz
 shopt -s nullglob
-targets=("$BUILD"/bin/fuzz_*)
+targets=()
+for f in "$BUILD"/bin/fuzz_*; do
+  case "$f" in *_test) ;; *) targets+=("$f") ;; esac  # fuzz_corpus_test is a GoogleTest binary
+done
 [ ${#targets[@]} -gt 0 ] || { echo "fuzz: no fuzz_* targets in $BUILD/bin (build the 'fuzzers' target)"; exit 2; }
 
 # One run of target $1 with log $2, its grown corpus kept in $3 (the caller removes it).
