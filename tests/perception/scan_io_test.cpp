@@ -220,27 +220,31 @@ TEST_F(ScanIo, DepthPngBackProjectsWithIntrinsics) {
   EXPECT_THROW(loadScan(file("broken.png", "\x89PNG\r\n\x1a\nnot really"), yaml), InputError);
 }
 
-// Regression (fuzz_pcd): vector-valued coordinates made PCL's reader request a ~100 TB buffer.
-TEST(ScanIoRegression, VectorValuedCoordinatesRefused) {
-  const std::string path = std::string(RAYGRASP_SOURCE_DIR) + "/tests/fuzz_corpus/pcd/regression_vector_xyz_count.pcd";
+// A fuzz_pcd regression file from tests/fuzz_corpus/pcd/ must be refused with an InputError
+// naming the file; the message is returned for further checks.
+namespace {
+std::string refusalOfPcdRegression(const std::string& name) {
+  const std::string path = std::string(RAYGRASP_SOURCE_DIR) + "/tests/fuzz_corpus/pcd/" + name;
   try {
     (void)raygrasp::loadPcd(path);
-    FAIL() << "accepted";
   } catch (const raygrasp::InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("regression_vector_xyz_count.pcd"), std::string::npos) << e.what();
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find(name), std::string::npos) << msg;
+    return msg;
   }
+  ADD_FAILURE() << name << " accepted";
+  return {};
+}
+}  // namespace
+
+// Regression (fuzz_pcd): vector-valued coordinates made PCL's reader request a ~100 TB buffer.
+TEST(ScanIoRegression, VectorValuedCoordinatesRefused) {
+  refusalOfPcdRegression("regression_vector_xyz_count.pcd");
 }
 
 // fuzz_pcd: 'VERSiON' passed a case-blind header check, and pcl::PCDReader (case-sensitive, no
 // VERSION = an older layout) dereferenced null on the binary data. Keywords are held to PCL's.
 TEST(ScanIoRegression, MisspeltKeywordRefusedBeforePcl) {
-  const std::string path = std::string(RAYGRASP_SOURCE_DIR) + "/tests/fuzz_corpus/pcd/regression_misspelt_version.pcd";
-  try {
-    (void)raygrasp::loadPcd(path);
-    FAIL() << "accepted";
-  } catch (const raygrasp::InputError& e) {
-    const std::string msg = e.what();
-    EXPECT_NE(msg.find("regression_misspelt_version.pcd"), std::string::npos) << msg;
-    EXPECT_NE(msg.find("VERSiON"), std::string::npos) << msg;
-  }
+  const std::string msg = refusalOfPcdRegression("regression_misspelt_version.pcd");
+  EXPECT_NE(msg.find("VERSiON"), std::string::npos) << msg;
 }
