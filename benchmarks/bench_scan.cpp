@@ -6,6 +6,7 @@
 #include <benchmark/benchmark.h>
 
 #include <filesystem>
+#include <sys/resource.h>
 #include <unistd.h>
 
 #include "raygrasp/grasping/planner.hpp"
@@ -80,6 +81,11 @@ static void BM_ScanFlowWhole(benchmark::State& state) {
                           "write_s"})
       state.counters[k] = t.value(k, 0.0);
   }
+  // The process's peak resident memory so far (issue goal: < 500 MB on the bundled scan). This
+  // benchmark is registered first, so the peak is the whole flow's, not the later stage caches'.
+  rusage ru{};
+  getrusage(RUSAGE_SELF, &ru);
+  state.counters["peak_rss_mb"] = static_cast<double>(ru.ru_maxrss) / 1024.0;
   std::filesystem::remove_all(out);
 }
 BENCHMARK(BM_ScanFlowWhole)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1)
