@@ -368,30 +368,39 @@ IncrementalHull6::AddStatus IncrementalHull6::add(const Vec6& p, int f0) {
   }
   if (!(distance(f0, p) > margin_)) return AddStatus::NotBeyond;
 
-  // Visible facets: connected (in exact arithmetic) and containing f0.
+  // Visible facets: connected (in exact arithmetic) and containing f0. Branch-free search: every
+  // neighbour's distance is evaluated (a facet met again gets the same value, kept unchanged) and
+  // pushed only when first met and visible; whether a neighbour is fresh or visible is data that
+  // no branch predictor can learn.
   const unsigned cur = ++current_stamp_;
-  stack_.assign(1, f0);
+  const size_t slots = facets_.size();
+  if (stack_.size() < slots + 1) stack_.resize(slots + 1);
+  if (visible_list_.size() < slots + 1) visible_list_.resize(slots + 1);
+  int* const stack = stack_.data();
+  int* const vlist = visible_list_.data();
+  int top = 0, nvis = 0;
+  stack[top++] = f0;
   facets_[f0].stamp = cur;
   facets_[f0].visible = true;
   facets_[f0].dist = distance(f0, p);
-  visible_list_.clear();
-  while (!stack_.empty()) {
-    const int f = stack_.back();
-    stack_.pop_back();
-    visible_list_.push_back(f);
+  const double margin = margin_;
+  while (top > 0) {
+    const int f = stack[--top];
+    vlist[nvis++] = f;
     for (int k = 0; k < 6; ++k) {
       const int nb = facets_[f].nb[k];
       Facet& N = facets_[nb];
-      if (N.stamp == cur) continue;
-      N.stamp = cur;
+      const bool fresh = N.stamp != cur;
       const double d = N.normal.dot(p) - N.offset;
-      N.dist = d;
-      const bool vis = d > margin_;
-      N.visible = vis;
-      if (vis) stack_.push_back(nb);
+      const bool vis = d > margin;
+      N.stamp = cur;
+      N.dist = fresh ? d : N.dist;
+      N.visible = fresh ? vis : N.visible;
+      stack[top] = nb;
+      top += static_cast<int>(fresh & vis);
     }
   }
-  if (static_cast<int>(visible_list_.size()) >= num_alive_) {  // c itself would be visible
+  if (nvis >= num_alive_) {  // c itself would be visible
     valid_ = false;
     return AddStatus::Failed;
   }
@@ -403,10 +412,19 @@ IncrementalHull6::AddStatus IncrementalHull6::add(const Vec6& p, int f0) {
   new_parent_.clear();
   const unsigned first_new = next_serial_;  // facets with a serial >= this are new in this add
   bool ok = true;
-  for (const int f : visible_list_) {
+  size_t paired = 0;  // slots through p assigned; all of them when it reaches 5 per new facet
+  for (int vi = 0; vi < nvis; ++vi) {
+    const int f = vlist[vi];
+    // Horizon slots of f: the neighbour across is not visible (bit k: slot k).
+    unsigned horizon = 0;
     for (int k = 0; k < 6; ++k) {
+      const Facet& N = facets_[facets_[f].nb[k]];
+      horizon |= static_cast<unsigned>(!((N.stamp == cur) & N.visible)) << k;
+    }
+    int made[6];
+    for (unsigned rest = horizon; rest; rest &= rest - 1) {
+      const int k = __builtin_ctz(rest);
       const int nb = facets_[f].nb[k];
-      if (facets_[nb].stamp == cur && facets_[nb].visible) continue;
       const int g = allocFacet();  // may reallocate facets_: no references kept across it
       Facet& G = facets_[g];
       const Facet& F = facets_[f];
@@ -429,44 +447,60 @@ IncrementalHull6::AddStatus IncrementalHull6::add(const Vec6& p, int f0) {
       } else if (!makeFacet(g, G.v)) {
         ok = false;
       }
-      int replaced = 0;
-      for (int m = 0; m < 6; ++m)
-        if (N.nb[m] == f) {
-          N.nb[m] = g;
-          N.nbs[m] = static_cast<signed char>(k);
-          G.nbs[k] = static_cast<signed char>(m);
-          ++replaced;
-        }
-      if (replaced != 1) ok = false;
+      // N's slot back to F (mutual by every update) now leads to G.
+      const int m = F.nbs[k];
+      if (N.nb[m] != f) ok = false;
+      N.nb[m] = g;
+      N.nbs[m] = static_cast<signed char>(k);
+      G.nbs[k] = static_cast<signed char>(m);
       // F is dying: its slot k now leads to the new facet, which the pairing walk below uses.
       facets_[f].nb[k] = g;
       new_facets_.push_back(g);
-      new_parent_.push_back({f, k});
+      new_parent_.push_back({f, k | static_cast<int>(horizon << 8)});  // k and f's horizon mask
+      made[k] = g;
+    }
+    // New facets on two horizon ridges of the same dying facet F (slots k1, k2) share the ridge
+    // F - {v_k1, v_k2} + p: the pairing walk below would end after one step (F's slot k2 leads to
+    // G_k2 directly), so pair them here; G_k1's slot k2 faces G_k2's slot k1.
+    for (unsigned r1 = horizon; r1; r1 &= r1 - 1) {
+      const int k1 = __builtin_ctz(r1);
+      for (unsigned r2 = r1 & (r1 - 1); r2; r2 &= r2 - 1) {
+        const int k2 = __builtin_ctz(r2);
+        Facet& A = facets_[made[k1]];
+        Facet& B = facets_[made[k2]];
+        A.nb[k2] = made[k2];
+        A.nbs[k2] = static_cast<signed char>(k1);
+        B.nb[k1] = made[k1];
+        B.nbs[k1] = static_cast<signed char>(k2);
+        paired += 2;
+      }
     }
   }
   if (!ok || new_facets_.empty()) {
-    for (const int f : visible_list_) freeFacet(f);
+    for (int vi = 0; vi < nvis; ++vi) freeFacet(vlist[vi]);
     valid_ = false;
     return AddStatus::Failed;
   }
-  // Ridges through p pair the new facets. G = F with v_k -> p; its ridge opposite slot j is
-  // S + p with S = F minus {v_j, v_k}. Walk around S through the visible facets, away from F's
-  // invisible neighbour: cross F's ridge opposite v_j, then in each next facet the ridge opposite
-  // the vertex shared with the previous one, until the crossing leads to a new facet G' (built on
-  // the horizon ridge where the walk leaves the visible set); G' pairs with G across S + p.
+  // The other ridges through p pair new facets of different dying facets. G = F with v_k -> p;
+  // its ridge opposite slot j is S + p with S = F minus {v_j, v_k}. Walk around S through the
+  // visible facets, away from F's invisible neighbour: cross F's ridge opposite v_j, then in each
+  // next facet the ridge opposite the vertex shared with the previous one, until the crossing
+  // leads to a new facet G' (built on the horizon ridge where the walk leaves the visible set);
+  // G' pairs with G across S + p. (A walk of one step is a pair within F, done above.)
   // Orientation: every facet containing S is [S x y] up to sign, an edge x -> y of the link of S,
   // and consistent orientation makes these edges a directed cycle. The walk follows it from
   // G = (v_j -> p) to G' = (p -> b), so G and G' induce opposite orientations on S + p, and G and
   // N do on F's old ridge (G keeps F's order). The new complex stays a consistently oriented
   // cycle whatever the visible set looks like; what is checked here is that the walks end and
   // that the pairing is mutual, once per slot.
-  const int max_steps = static_cast<int>(visible_list_.size()) + 2;
-  size_t paired = 0;  // slots through p assigned; all of them when it reaches 5 per new facet
+  const int max_steps = nvis + 2;
   for (size_t i = 0; i < new_facets_.size() && ok; ++i) {
     const int g = new_facets_[i];
-    const int f = new_parent_[i].first, k = new_parent_[i].second;
-    for (int j = 0; j < 6 && ok; ++j) {
-      if (j == k || facets_[g].nb[j] >= 0) continue;
+    const int f = new_parent_[i].first, k = new_parent_[i].second & 255;
+    const unsigned horizon = static_cast<unsigned>(new_parent_[i].second) >> 8;
+    for (unsigned rest = ~horizon & 63u; rest && ok; rest &= rest - 1) {
+      const int j = __builtin_ctz(rest);
+      if (facets_[g].nb[j] >= 0) continue;  // paired from the other end
       // x: the facet reached; sx / so: the slots in x of `cross` (the vertex whose opposite ridge
       // is crossed next) and `other` (the remaining vertex of x outside S).
       int x = f, sx = j, so = k;
@@ -500,7 +534,7 @@ IncrementalHull6::AddStatus IncrementalHull6::add(const Vec6& p, int f0) {
       paired += 2;
     }
   }
-  for (const int f : visible_list_) freeFacet(f);
+  for (int vi = 0; vi < nvis; ++vi) freeFacet(vlist[vi]);
   if (paired != 5 * new_facets_.size()) ok = false;
   if (!ok) {
     valid_ = false;
