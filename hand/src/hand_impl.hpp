@@ -73,7 +73,8 @@ std::vector<double> allJointValues(const HandModel::Impl& m, const std::vector<E
 std::vector<Eigen::Isometry3d> allLinkPoses_H(const HandModel::Impl& m, const std::vector<double>& values);
 /// The finger's tip link pose in H at q (chain only) and, optionally, the Jacobians of the pad
 /// centre and pad normal.
-Eigen::Isometry3d fingerTipPose_H(const HandModel::Impl& m, int finger, const Eigen::VectorXd& q,
+/// q is a Ref so a segment of the pose solver's state binds without a copy.
+Eigen::Isometry3d fingerTipPose_H(const HandModel::Impl& m, int finger, const Eigen::Ref<const Eigen::VectorXd>& q,
                                   Eigen::Matrix<double, 3, Eigen::Dynamic>* J_p = nullptr,
                                   Eigen::Matrix<double, 3, Eigen::Dynamic>* J_n = nullptr);
 

@@ -21,6 +21,8 @@ namespace {
 constexpr double kPi = 3.14159265358979323846;
 // Approaches tried per candidate beyond the contact-plane ones (see approachCandidates).
 constexpr int kApproachRing = 8;
+// Fingers a hand may have (HandModel refuses more).
+constexpr std::size_t kMaxFingers = 5;
 
 void checkTargets(const HandModel& hand, const std::vector<FingertipTarget>& targets, const char* fn) {
   if (static_cast<int>(targets.size()) != hand.numFingers())
@@ -165,26 +167,46 @@ std::vector<Eigen::Vector3d> approachCandidates(const std::vector<Eigen::Vector3
 // finger base is about D_i from its target (D_i: base-to-pad distance at the preshape). fit_cost scores the placement (used to
 // choose the finger-to-contact assignment): base distances vs D, preshape pads vs targets, and
 // preshape pad normals vs the wanted ones n_t.
-Eigen::Isometry3d heuristicPalm(const HandModel::Impl& m, const std::vector<Eigen::Vector3d>& t,
-                                const std::vector<Eigen::Vector3d>& n_t, const Eigen::Vector3d& a_W,
-                                const std::vector<Eigen::VectorXd>& preshape, double* fit_cost = nullptr) {
-  const std::size_t k = t.size();
-  std::vector<Eigen::Vector3d> pad_H(k), npad_H(k), base_H(k);
-  std::vector<double> D(k);
+// The preshape's fingertip layout in H (what heuristicPalm needs of it; the same for every
+// approach and assignment, so a pose search computes it once per preshape).
+struct PreshapeLayout {
+  std::vector<Eigen::Vector3d> pad_H, npad_H, base_H;
+  std::vector<double> D;
+  Eigen::Vector3d lbar_H = Eigen::Vector3d::Zero();
+  double maxD = 0.0;
+};
+
+PreshapeLayout preshapeLayout(const HandModel::Impl& m, const std::vector<Eigen::VectorXd>& preshape) {
+  const std::size_t k = m.fingers.size();
+  PreshapeLayout L;
+  L.pad_H.resize(k);
+  L.npad_H.resize(k);
+  L.base_H.resize(k);
+  L.D.resize(k);
   for (std::size_t i = 0; i < k; ++i) {
     const Eigen::Isometry3d X_HT = fingerTipPose_H(m, static_cast<int>(i), preshape[i]);
-    pad_H[i] = X_HT.translation();
-    npad_H[i] = X_HT.linear() * m.fingers[i].pad_normal_T;
-    base_H[i] = m.fingers[i].base_H;
-    D[i] = (pad_H[i] - base_H[i]).norm();
+    L.pad_H[i] = X_HT.translation();
+    L.npad_H[i] = X_HT.linear() * m.fingers[i].pad_normal_T;
+    L.base_H[i] = m.fingers[i].base_H;
+    L.D[i] = (L.pad_H[i] - L.base_H[i]).norm();
   }
-  const std::vector<Eigen::Vector3d>& layout = pad_H;
+  for (std::size_t i = 0; i < k; ++i) L.lbar_H += L.pad_H[i] / double(k);
+  for (double d : L.D) L.maxD = std::max(L.maxD, d);
+  return L;
+}
+
+Eigen::Isometry3d heuristicPalm(const HandModel::Impl& m, const std::vector<Eigen::Vector3d>& t,
+                                const std::vector<Eigen::Vector3d>& n_t, const Eigen::Vector3d& a_W,
+                                const PreshapeLayout& L, double* fit_cost = nullptr) {
+  const std::size_t k = t.size();
+  const std::vector<Eigen::Vector3d>& layout = L.pad_H;
+  const std::vector<Eigen::Vector3d>& pad_H = L.pad_H;
+  const std::vector<Eigen::Vector3d>& npad_H = L.npad_H;
+  const std::vector<double>& D = L.D;
+  const Eigen::Vector3d& lbar_H = L.lbar_H;
   const Eigen::Matrix3d R0 = rotationTaking(m.approach_H, a_W);
-  Eigen::Vector3d tbar = Eigen::Vector3d::Zero(), lbar_H = Eigen::Vector3d::Zero();
-  for (std::size_t i = 0; i < k; ++i) {
-    tbar += t[i] / double(k);
-    lbar_H += layout[i] / double(k);
-  }
+  Eigen::Vector3d tbar = Eigen::Vector3d::Zero();
+  for (std::size_t i = 0; i < k; ++i) tbar += t[i] / double(k);
   double s = 0.0, c = 0.0;
   for (std::size_t i = 0; i < k; ++i) {
     Eigen::Vector3d u = R0 * (layout[i] - lbar_H);
@@ -199,15 +221,16 @@ Eigen::Isometry3d heuristicPalm(const HandModel::Impl& m, const std::vector<Eige
   X.linear() = Eigen::AngleAxisd(phi, a_W).toRotationMatrix() * R0;
   // Pad centroid on the targets' centroid, then shifted along a_W by the D criterion.
   const Eigen::Vector3d o0 = tbar - X.linear() * lbar_H;
-  double maxD = 0.0;
-  for (double d : D) maxD = std::max(maxD, d);
+  RAYGRASP_CHECK(k <= kMaxFingers, "heuristicPalm: at most 5 fingers");
+  Eigen::Vector3d Rb[kMaxFingers];
+  for (std::size_t i = 0; i < k; ++i) Rb[i] = X.linear() * L.base_H[i];
   double best_h = 0.0, best_cost = 1e300;
   for (int si = -60; si <= 60; ++si) {
-    const double h = maxD * si / 60.0;
+    const double h = L.maxD * si / 60.0;
     const Eigen::Vector3d o = o0 - h * a_W;
     double cost = 0.0;
     for (std::size_t i = 0; i < k; ++i) {
-      const double d = (X.linear() * base_H[i] + o - t[i]).norm() - D[i];
+      const double d = (Rb[i] + o - t[i]).norm() - D[i];
       cost += d * d;
     }
     if (cost < best_cost - 1e-15 || (std::abs(cost - best_cost) <= 1e-15 && std::abs(h) < std::abs(best_h))) {
@@ -310,6 +333,7 @@ struct PoseSearch::Impl {
   bool standoff = false, approach_major = false;
   std::vector<Eigen::Vector3d> cands;
   std::vector<std::vector<Eigen::VectorXd>> preshapes;
+  std::vector<PreshapeLayout> layouts;  ///< per preshape
 
   double standoffOf(const Eigen::Isometry3d& X) const {
     return (c_mid - X.translation()).dot(X.linear() * model->approach_H);
@@ -370,6 +394,7 @@ PoseSearch::PoseSearch(const HandModel& hand, const std::vector<FingertipTarget>
     for (std::size_t k = 0; k < fractions.size(); ++k) S.preshapes[k].push_back(f.lower + fractions[k] * (f.upper - f.lower));
   }
   S.np = static_cast<int>(S.preshapes.size());
+  for (const auto& pre : S.preshapes) S.layouts.push_back(preshapeLayout(m, pre));
   S.seeds = std::min<int>(options.max_seeds, S.np * static_cast<int>(S.cands.size()));
 }
 
@@ -427,6 +452,7 @@ PoseSeed PoseSearch::Impl::trySeed(int s) const {
     prob.lower.segment(offset[i], m.fingers[i].lower.size()) = m.fingers[i].lower;
     prob.upper.segment(offset[i], m.fingers[i].upper.size()) = m.fingers[i].upper;
   }
+  Eigen::Matrix<double, 3, Eigen::Dynamic> Jp, Jn;  // reused across fingers and evaluations
   prob.eval = [&](const Eigen::VectorXd& x, detail::LsqEval* e) {
     const Eigen::Isometry3d X_WH = poseOf(x);
     const int rows1 = 3 * F + (standoff ? 1 : 0);
@@ -441,7 +467,6 @@ PoseSeed PoseSearch::Impl::trySeed(int s) const {
       if (active) e->J1.block<1, 3>(3 * F, 0) = -a.transpose();
     }
     e->J2.setZero(3 * F, nx);
-    Eigen::Matrix<double, 3, Eigen::Dynamic> Jp, Jn;  // reused across fingers
     for (int i = 0; i < F; ++i) {
       const int d = static_cast<int>(m.fingers[i].dof_joints.size());
       const Eigen::Isometry3d X_HT = fingerTipPose_H(m, i, x.segment(offset[i], d), &Jp, &Jn);
@@ -479,7 +504,7 @@ PoseSeed PoseSearch::Impl::trySeed(int s) const {
       nt[i] = n_in[p[i]];
     }
     double fit = 0.0;
-    const Eigen::Isometry3d X = heuristicPalm(m, t, nt, cands[ci], pre, &fit);
+    const Eigen::Isometry3d X = heuristicPalm(m, t, nt, cands[ci], layouts[pi], &fit);
     if (fit < best_fit - 1e-15) {
       best_fit = fit;
       perm = p;

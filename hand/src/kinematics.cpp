@@ -20,7 +20,7 @@ Eigen::Isometry3d jointMotion(const HandJoint& j, double v) {
 }
 
 namespace {
-double jointValue(const HandJoint& J, const Eigen::VectorXd& q) {
+double jointValue(const HandJoint& J, const Eigen::Ref<const Eigen::VectorXd>& q) {
   if (J.type == HandJoint::Type::Fixed) return 0.0;
   if (J.dof < 0) return J.rest;
   return J.ratio * q[J.dof] + J.offset;
@@ -70,7 +70,7 @@ std::vector<Eigen::Isometry3d> allLinkPoses_H(const HandModel::Impl& m, const st
   return X_R;
 }
 
-Eigen::Isometry3d fingerTipPose_H(const HandModel::Impl& m, int finger, const Eigen::VectorXd& q,
+Eigen::Isometry3d fingerTipPose_H(const HandModel::Impl& m, int finger, const Eigen::Ref<const Eigen::VectorXd>& q,
                                   Eigen::Matrix<double, 3, Eigen::Dynamic>* J_p,
                                   Eigen::Matrix<double, 3, Eigen::Dynamic>* J_n) {
   const HandFinger& f = m.fingers[finger];

@@ -41,55 +41,88 @@ inline Eigen::VectorXd clampTo(const Eigen::VectorXd& x, const LsqProblem& p) {
   return x.cwiseMax(p.lower).cwiseMin(p.upper);
 }
 
-inline Eigen::VectorXd lsqStep(const LsqEval& e, const Eigen::VectorXd& x, const LsqProblem& p, double mu) {
+/// Scratch of one solver run, reused between its steps (sized once, no allocation per step).
+struct LsqWork {
+  Eigen::VectorXd freev, dx, rhs, y;
+  Eigen::MatrixXd J1_masked, G, A;
+  Eigen::LDLT<Eigen::MatrixXd> ldlt;
+};
+
+// A = J^T J (tall) or J J^T (wide) from column / row dot products, lower triangle computed and
+// mirrored. Each coefficient is the same dot product Eigen's lazyProduct evaluates, so A is bit
+// for bit J.transpose().lazyProduct(J) (resp. J.lazyProduct(J.transpose())) at half the work.
+inline void gramInto(const Eigen::MatrixXd& J, bool tall, Eigen::MatrixXd* A) {
+  const Eigen::Index n = tall ? J.cols() : J.rows();
+  A->resize(n, n);
+  for (Eigen::Index j = 0; j < n; ++j)
+    for (Eigen::Index i = j; i < n; ++i)
+      (*A)(i, j) = (*A)(j, i) = tall ? J.col(i).dot(J.col(j)) : J.row(i).dot(J.row(j));
+}
+
+inline const Eigen::VectorXd& lsqStep(const LsqEval& e, const Eigen::VectorXd& x, const LsqProblem& p, double mu,
+                                      bool use_secondary, LsqWork& w) {
   const Eigen::Index n = x.size();
-  Eigen::VectorXd freev = Eigen::VectorXd::Ones(n);
-  Eigen::VectorXd dx = Eigen::VectorXd::Zero(n);
-  Eigen::MatrixXd J1_masked;
+  w.freev.setOnes(n);
+  w.dx.setZero(n);
   bool all_free = true;
   for (int pass = 0; pass < 3; ++pass) {
     // Frozen variables' columns zeroed; with none frozen (the usual case) J1 is e.J1 itself.
-    if (!all_free) J1_masked = e.J1 * freev.asDiagonal();
-    const Eigen::MatrixXd& J1 = all_free ? e.J1 : J1_masked;
+    if (!all_free) w.J1_masked = e.J1 * w.freev.asDiagonal();
+    const Eigen::MatrixXd& J1 = all_free ? e.J1 : w.J1_masked;
     const Eigen::Index m1 = J1.rows();
     const double scale1 = std::max(J1.squaredNorm() / std::max<Eigen::Index>(m1, 1), 1e-12);
     if (n <= m1) {  // the well-conditioned form for tall or square Jacobians
-      // lazyProduct: coefficient-wise products beat the blocked GEMM at these sizes (<= ~25 x 18).
-      Eigen::MatrixXd A = J1.transpose().lazyProduct(J1);
-      A.diagonal().array() += mu * scale1;
-      dx = A.ldlt().solve(J1.transpose() * e.e1);
+      // Freezing only zeroes columns: J^T J keeps every coefficient between free columns, so
+      // later passes recompute just the frozen rows and columns (the same dots, bit for bit).
+      if (pass == 0) {
+        gramInto(J1, true, &w.G);
+        w.A = w.G;
+      } else {
+        w.A = w.G;
+        for (Eigen::Index i = 0; i < n; ++i) {
+          if (w.freev[i] != 0.0) continue;
+          for (Eigen::Index j = 0; j < n; ++j) w.A(i, j) = w.A(j, i) = J1.col(std::max(i, j)).dot(J1.col(std::min(i, j)));
+        }
+      }
+      w.A.diagonal().array() += mu * scale1;
+      w.ldlt.compute(w.A);
+      w.rhs.noalias() = J1.transpose() * e.e1;
+      w.dx = w.ldlt.solve(w.rhs);
     } else {
-      Eigen::MatrixXd A = J1.lazyProduct(J1.transpose());
-      A.diagonal().array() += mu * scale1;
-      dx = J1.transpose() * A.ldlt().solve(e.e1);
+      gramInto(J1, false, &w.A);
+      w.A.diagonal().array() += mu * scale1;
+      w.ldlt.compute(w.A);
+      w.y = w.ldlt.solve(e.e1);
+      w.dx.noalias() = J1.transpose() * w.y;
     }
-    if (e.e2.size() > 0) {
+    if (use_secondary && e.e2.size() > 0) {
       // Null-space projector of the (undamped) primary Jacobian.
       Eigen::CompleteOrthogonalDecomposition<Eigen::MatrixXd> cod(J1);
       cod.setThreshold(1e-9);
       Eigen::MatrixXd N = Eigen::MatrixXd::Identity(n, n) - cod.pseudoInverse() * J1;
-      N = freev.asDiagonal() * N * freev.asDiagonal();
+      N = w.freev.asDiagonal() * N * w.freev.asDiagonal();
       const Eigen::MatrixXd J2N = e.J2 * N;
       const double scale2 = std::max(J2N.squaredNorm() / std::max<Eigen::Index>(J2N.rows(), 1), 1e-12);
       if (J2N.squaredNorm() > 1e-20) {
         Eigen::MatrixXd B = J2N.lazyProduct(J2N.transpose());
         B.diagonal().array() += std::max(mu, 1e-3) * scale2;
-        dx += N * J2N.transpose() * B.ldlt().solve(e.e2 - e.J2 * dx);
+        w.dx += N * J2N.transpose() * B.ldlt().solve(e.e2 - e.J2 * w.dx);
       }
     }
     bool changed = false;
     for (Eigen::Index i = 0; i < n; ++i) {
-      if (freev[i] == 0.0) continue;
+      if (w.freev[i] == 0.0) continue;
       const double span = 1e-12 * std::max(1.0, std::abs(x[i]));
-      if ((x[i] <= p.lower[i] + span && dx[i] < 0.0) || (x[i] >= p.upper[i] - span && dx[i] > 0.0)) {
-        freev[i] = 0.0;
+      if ((x[i] <= p.lower[i] + span && w.dx[i] < 0.0) || (x[i] >= p.upper[i] - span && w.dx[i] > 0.0)) {
+        w.freev[i] = 0.0;
         changed = true;
         all_free = false;
       }
     }
     if (!changed) break;
   }
-  return dx.cwiseProduct(freev);
+  w.dx = w.dx.cwiseProduct(w.freev);
+  return w.dx;
 }
 
 // One Levenberg-Marquardt run; with use_secondary, also the null-space task.
@@ -99,23 +132,21 @@ inline LsqOutcome runLm(const LsqProblem& p, Eigen::VectorXd x, int max_iteratio
                         bool use_secondary, double rel_stop = 0.0) {
   x = clampTo(x, p);
   LsqEval e, et;
-  auto evaluate = [&](const Eigen::VectorXd& at, LsqEval* out) {
-    p.eval(at, out);
-    if (!use_secondary) {
-      out->e2.resize(0);
-      out->J2.resize(0, at.size());
-    }
-  };
+  LsqWork work;
+  // Without use_secondary the secondary residuals are ignored, not cleared (clearing freed
+  // them, and every evaluation allocated them again).
+  const auto secondaryErr = [&](const LsqEval& v) { return use_secondary && v.e2.size() ? v.e2.norm() : 0.0; };
+  const auto& evaluate = p.eval;
   evaluate(x, &e);
-  double err1 = e.e1.norm(), err2 = e.e2.size() ? e.e2.norm() : 0.0;
+  double err1 = e.e1.norm(), err2 = secondaryErr(e);
   double mu = 1e-2;
   int it = 0;
   int stalls = 0;
   for (; it < max_iterations; ++it) {
     const bool primary_done = err1 <= stop_err1;
-    if (primary_done && (e.e2.size() == 0 || stalls >= 2)) break;
+    if (primary_done && (!use_secondary || e.e2.size() == 0 || stalls >= 2)) break;
     if (rel_stop > 0.0 && stalls >= 2) break;
-    const Eigen::VectorXd dx = lsqStep(e, x, p, mu);
+    const Eigen::VectorXd& dx = lsqStep(e, x, p, mu, use_secondary, work);
     if (dx.squaredNorm() < 1e-30) {
       if (++stalls >= 3) break;
       mu = std::min(mu * 10.0, 1e6);
@@ -123,7 +154,7 @@ inline LsqOutcome runLm(const LsqProblem& p, Eigen::VectorXd x, int max_iteratio
     }
     Eigen::VectorXd xt = clampTo(x + dx, p);
     evaluate(xt, &et);
-    const double t1 = et.e1.norm(), t2 = et.e2.size() ? et.e2.norm() : 0.0;
+    const double t1 = et.e1.norm(), t2 = secondaryErr(et);
     // Primary progress first; a secondary improvement is taken if the primary stays put.
     const bool better1 = t1 < err1 * (1.0 - 1e-12) || (t1 <= err1 && t2 < err2);
     const bool better2 = t2 < err2 * (1.0 - 1e-9) && t1 <= std::max(err1 * 1.0001, stop_err1);
@@ -139,7 +170,7 @@ inline LsqOutcome runLm(const LsqProblem& p, Eigen::VectorXd x, int max_iteratio
                         (rel_stop > 0.0 && err1 - t1 < rel_stop * err1);
       stalls = tiny ? stalls + 1 : 0;
       err1 = e.e1.norm();
-      err2 = e.e2.size() ? e.e2.norm() : 0.0;
+      err2 = secondaryErr(e);
       mu = std::max(mu * 0.1, 1e-12);
     } else {
       mu *= 10.0;
@@ -169,14 +200,16 @@ inline LsqOutcome solvePrioritized(const LsqProblem& p, Eigen::VectorXd x, int m
     stacked.lower = p.lower;
     stacked.upper = p.upper;
     stacked.rebase = p.rebase;
+    LsqEval inner;  // the unstacked evaluation, kept between calls (no allocation per call)
     stacked.eval = [&](const Eigen::VectorXd& at, LsqEval* out) {
-      p.eval(at, out);
-      Eigen::VectorXd e(out->e1.size() + out->e2.size());
-      e << out->e1, secondary_weight * out->e2;
-      Eigen::MatrixXd J(e.size(), at.size());
-      J << out->J1, secondary_weight * out->J2;
-      out->e1 = std::move(e);
-      out->J1 = std::move(J);
+      p.eval(at, &inner);
+      const Eigen::Index r1 = inner.e1.size(), r2 = inner.e2.size();
+      out->e1.resize(r1 + r2);
+      out->e1.head(r1) = inner.e1;
+      out->e1.tail(r2) = secondary_weight * inner.e2;
+      out->J1.resize(r1 + r2, at.size());
+      out->J1.topRows(r1) = inner.J1;
+      out->J1.bottomRows(r2) = secondary_weight * inner.J2;
       out->e2.resize(0);
       out->J2.resize(0, at.size());
     };
