@@ -184,13 +184,15 @@ int inducedSign(const std::array<int, 6>& v, int slot, std::array<int, 5>* sorte
 }  // namespace
 
 int IncrementalHull6::allocFacet() {
-  int i;
-  if (!free_.empty()) {
-    i = free_.back();
-    free_.pop_back();
-  } else {
-    i = static_cast<int>(facets_.size());
-    facets_.emplace_back();
+  // A freed slot if there is one, else the next unused one; free_[0] is a dummy so that the
+  // choice is a select, not a branch (which of the two is data the predictor cannot learn).
+  const bool reuse = num_free_ > 0;
+  const int i = reuse ? free_[num_free_] : num_slots_;
+  num_free_ -= static_cast<int>(reuse);
+  num_slots_ += static_cast<int>(!reuse);
+  if (num_slots_ > static_cast<int>(facets_.size())) {  // slots are kept across builds: rare
+    facets_.resize(facets_.size() + facets_.size() / 2 + 64);
+    free_.resize(facets_.size() + 1);
   }
   Facet& f = facets_[i];
   f.serial = next_serial_++;
@@ -203,7 +205,7 @@ int IncrementalHull6::allocFacet() {
 
 void IncrementalHull6::freeFacet(int i) {
   facets_[i].alive = false;
-  free_.push_back(i);
+  free_[++num_free_] = i;  // free_ has a slot per facet slot, plus the dummy
   --num_alive_;
 }
 
@@ -255,9 +257,11 @@ bool IncrementalHull6::build(const std::vector<Vec6>& pts) {
   rel_.clear();
   rel2_.clear();
   norm2_.clear();
-  facets_.clear();
-  free_.clear();
-  facets_.reserve(512);
+  // Facet slots are kept across builds (no per-grasp construction); only num_slots_ are in use.
+  num_slots_ = 0;
+  num_free_ = 0;
+  if (facets_.size() < 512) facets_.resize(512);
+  free_.resize(facets_.size() + 1);
   new_facets_.clear();
   num_alive_ = 0;
   valid_ = false;
@@ -345,7 +349,7 @@ bool IncrementalHull6::build(const std::vector<Vec6>& pts) {
     if (used[i]) continue;
     int arg = -1;
     double best = margin_;
-    for (int f = 0; f < static_cast<int>(facets_.size()); ++f) {
+    for (int f = 0; f < num_slots_; ++f) {
       if (!facets_[f].alive) continue;
       const double d = distance(f, pts[i]);
       if (d > best) { best = d; arg = f; }
@@ -354,14 +358,14 @@ bool IncrementalHull6::build(const std::vector<Vec6>& pts) {
     if (add(pts[i], arg) == AddStatus::Failed) return false;
   }
   new_facets_.clear();
-  for (int f = 0; f < static_cast<int>(facets_.size()); ++f)
+  for (int f = 0; f < num_slots_; ++f)
     if (facets_[f].alive) new_facets_.push_back(f);
   return true;
 }
 
 IncrementalHull6::AddStatus IncrementalHull6::add(const Vec6& p, int f0) {
   if (!valid_) return AddStatus::Failed;
-  if (f0 < 0 || f0 >= static_cast<int>(facets_.size()) || !facets_[f0].alive) return AddStatus::NotBeyond;
+  if (f0 < 0 || f0 >= num_slots_ || !facets_[f0].alive) return AddStatus::NotBeyond;
   if (!p.allFinite()) {
     valid_ = false;
     return AddStatus::Failed;
@@ -391,15 +395,17 @@ IncrementalHull6::AddStatus IncrementalHull6::add(const Vec6& p, int f0) {
       const int nb = facets_[f].nb[k];
       Facet& N = facets_[nb];
       const bool fresh = N.stamp != cur;
+      // The same expression as distance(): a facet met again gets the same bits.
       const double d = N.normal.dot(p) - N.offset;
       const bool vis = d > margin;
       N.stamp = cur;
-      N.dist = fresh ? d : N.dist;
-      N.visible = fresh ? vis : N.visible;
+      N.dist = d;
+      N.visible = vis;
       stack[top] = nb;
       top += static_cast<int>(fresh & vis);
     }
   }
+  facets_[f0].visible = true;  // (it was met again with the same distance; kept explicit)
   if (nvis >= num_alive_) {  // c itself would be visible
     valid_ = false;
     return AddStatus::Failed;
@@ -408,85 +414,99 @@ IncrementalHull6::AddStatus IncrementalHull6::add(const Vec6& p, int f0) {
   const int pid = static_cast<int>(points_.size());
   points_.push_back(p);
   notePoint(p);
-  new_facets_.clear();
-  new_parent_.clear();
   const unsigned first_new = next_serial_;  // facets with a serial >= this are new in this add
   bool ok = true;
-  size_t paired = 0;  // slots through p assigned; all of them when it reaches 5 per new facet
+  // Flat passes with fixed inner trip counts (the number of horizon slots per dying facet varies
+  // unpredictably, so loops over them mispredict). A: the horizon slots (the neighbour across is
+  // not visible), listed per dying facet in slot order.
+  if (hz_.size() < 6 * static_cast<size_t>(nvis) + 1) hz_.resize(6 * static_cast<size_t>(nvis) + 1);
+  if (hmask_.size() < static_cast<size_t>(nvis)) hmask_.resize(nvis), hcount_.resize(nvis), hmade_.resize(nvis);
+  int* const hz = hz_.data();
+  int nnew = 0;
   for (int vi = 0; vi < nvis; ++vi) {
-    const int f = vlist[vi];
-    // Horizon slots of f: the neighbour across is not visible (bit k: slot k).
+    const Facet& F = facets_[vlist[vi]];
     unsigned horizon = 0;
     for (int k = 0; k < 6; ++k) {
-      const Facet& N = facets_[facets_[f].nb[k]];
+      const Facet& N = facets_[F.nb[k]];
       horizon |= static_cast<unsigned>(!((N.stamp == cur) & N.visible)) << k;
     }
-    int made[6];
-    for (unsigned rest = horizon; rest; rest &= rest - 1) {
-      const int k = __builtin_ctz(rest);
-      const int nb = facets_[f].nb[k];
-      const int g = allocFacet();  // may reallocate facets_: no references kept across it
-      Facet& G = facets_[g];
-      const Facet& F = facets_[f];
-      Facet& N = facets_[nb];
-      G.v = F.v;
-      G.v[k] = pid;  // F's vertex order with p in slot k: G induces F's orientation on the ridge
-      G.nb.fill(-1);
-      G.nb[k] = nb;
-      // G's plane is in the pencil of F's and N's planes (all three contain the ridge) and
-      // passes through p: pi_G = pi_F(p) pi_N - pi_N(p) pi_F, a few flops instead of an
-      // elimination. Under heavy cancellation (F, N, G nearly coplanar) eliminate instead. The
-      // certificate does not trust these planes (see certifiedLower); they only steer.
-      const double a = F.dist, b = N.dist;
-      const Vec6 n = a * N.normal - b * F.normal;
-      const double len = n.norm();
-      if (len > 1e-6 * (std::abs(a) + std::abs(b)) && std::isfinite(len)) {
-        G.normal = n / len;
-        G.offset = (a * N.offset - b * F.offset) / len;
-        if (!(G.normal.dot(c_) < G.offset)) ok = false;
-      } else if (!makeFacet(g, G.v)) {
-        ok = false;
-      }
-      // N's slot back to F (mutual by every update) now leads to G.
-      const int m = F.nbs[k];
-      if (N.nb[m] != f) ok = false;
-      N.nb[m] = g;
-      N.nbs[m] = static_cast<signed char>(k);
-      G.nbs[k] = static_cast<signed char>(m);
-      // F is dying: its slot k now leads to the new facet, which the pairing walk below uses.
-      facets_[f].nb[k] = g;
-      new_facets_.push_back(g);
-      new_parent_.push_back({f, k | static_cast<int>(horizon << 8)});  // k and f's horizon mask
-      made[k] = g;
+    hmask_[vi] = static_cast<unsigned char>(horizon);
+    hmade_[vi].fill(-1);
+    const int first = nnew;
+    for (int k = 0; k < 6; ++k) {
+      hz[nnew] = vi << 3 | k;
+      nnew += static_cast<int>((horizon >> k) & 1u);
     }
-    // New facets on two horizon ridges of the same dying facet F (slots k1, k2) share the ridge
-    // F - {v_k1, v_k2} + p: the pairing walk below would end after one step (F's slot k2 leads to
-    // G_k2 directly), so pair them here; G_k1's slot k2 faces G_k2's slot k1.
-    for (unsigned r1 = horizon; r1; r1 &= r1 - 1) {
-      const int k1 = __builtin_ctz(r1);
-      for (unsigned r2 = r1 & (r1 - 1); r2; r2 &= r2 - 1) {
-        const int k2 = __builtin_ctz(r2);
-        Facet& A = facets_[made[k1]];
-        Facet& B = facets_[made[k2]];
-        A.nb[k2] = made[k2];
-        A.nbs[k2] = static_cast<signed char>(k1);
-        B.nb[k1] = made[k1];
-        B.nbs[k1] = static_cast<signed char>(k2);
-        paired += 2;
-      }
-    }
+    hcount_[vi] = nnew - first;
   }
-  if (!ok || new_facets_.empty()) {
+  if (nnew == 0) {
+    valid_ = false;
+    return AddStatus::Failed;
+  }
+  // B: one new facet per horizon slot, G = F with v_k -> p.
+  new_facets_.resize(nnew);
+  for (int i = 0; i < nnew; ++i) {
+    const int vi = hz[i] >> 3, k = hz[i] & 7;
+    const int f = vlist[vi];
+    const int nb = facets_[f].nb[k];
+    const int g = allocFacet();  // may reallocate facets_: no references kept across it
+    Facet& G = facets_[g];
+    const Facet& F = facets_[f];
+    Facet& N = facets_[nb];
+    G.v = F.v;
+    G.v[k] = pid;  // F's vertex order with p in slot k: G induces F's orientation on the ridge
+    G.nb[k] = nb;  // the other slots: pass C
+    // G's plane is in the pencil of F's and N's planes (all three contain the ridge) and
+    // passes through p: pi_G = pi_F(p) pi_N - pi_N(p) pi_F, a few flops instead of an
+    // elimination. Under heavy cancellation (F, N, G nearly coplanar) eliminate instead. The
+    // certificate does not trust these planes (see certifiedLower); they only steer.
+    const double a = F.dist, b = N.dist;
+    const Vec6 n = a * N.normal - b * F.normal;
+    const double len = n.norm();
+    if (len > 1e-6 * (std::abs(a) + std::abs(b)) && std::isfinite(len)) {
+      G.normal = n / len;
+      G.offset = (a * N.offset - b * F.offset) / len;
+      if (!(G.normal.dot(c_) < G.offset)) ok = false;
+    } else if (!makeFacet(g, G.v)) {
+      ok = false;
+    }
+    // N's slot back to F (mutual by every update) now leads to G.
+    const int m = F.nbs[k];
+    if (N.nb[m] != f) ok = false;
+    N.nb[m] = g;
+    N.nbs[m] = static_cast<signed char>(k);
+    G.nbs[k] = static_cast<signed char>(m);
+    // F is dying: its slot k now leads to the new facet, which the pairing walk below uses.
+    facets_[f].nb[k] = g;
+    new_facets_[i] = g;
+    hmade_[vi][k] = g;
+  }
+  if (!ok) {
     for (int vi = 0; vi < nvis; ++vi) freeFacet(vlist[vi]);
     valid_ = false;
     return AddStatus::Failed;
   }
-  // The other ridges through p pair new facets of different dying facets. G = F with v_k -> p;
+  // C: new facets on two horizon ridges of the same dying facet F (slots k, j) share the ridge
+  // F - {v_k, v_j} + p: the pairing walk below would end after one step (F's slot j leads to G_j
+  // directly), so pair them here, without a branch: G_k's slot j faces G_j's slot k.
+  size_t paired = 0;  // slots through p assigned; all of them when it reaches 5 per new facet
+  for (int i = 0; i < nnew; ++i) {
+    const int vi = hz[i] >> 3, k = hz[i] & 7;
+    Facet& G = facets_[new_facets_[i]];
+    const int across = G.nb[k];
+    const signed char back = G.nbs[k];
+    G.nb = hmade_[vi];  // G_j on F's horizon slots j, -1 on the others (paired by the walks)
+    G.nb[k] = across;
+    G.nbs.fill(static_cast<signed char>(k));
+    G.nbs[k] = back;
+    paired += static_cast<size_t>(hcount_[vi] - 1);
+  }
+  // D: the other ridges through p pair new facets of different dying facets. G = F with v_k -> p;
   // its ridge opposite slot j is S + p with S = F minus {v_j, v_k}. Walk around S through the
   // visible facets, away from F's invisible neighbour: cross F's ridge opposite v_j, then in each
   // next facet the ridge opposite the vertex shared with the previous one, until the crossing
   // leads to a new facet G' (built on the horizon ridge where the walk leaves the visible set);
-  // G' pairs with G across S + p. (A walk of one step is a pair within F, done above.)
+  // G' pairs with G across S + p.
   // Orientation: every facet containing S is [S x y] up to sign, an edge x -> y of the link of S,
   // and consistent orientation makes these edges a directed cycle. The walk follows it from
   // G = (v_j -> p) to G' = (p -> b), so G and G' induce opposite orientations on S + p, and G and
@@ -494,11 +514,11 @@ IncrementalHull6::AddStatus IncrementalHull6::add(const Vec6& p, int f0) {
   // cycle whatever the visible set looks like; what is checked here is that the walks end and
   // that the pairing is mutual, once per slot.
   const int max_steps = nvis + 2;
-  for (size_t i = 0; i < new_facets_.size() && ok; ++i) {
+  for (int i = 0; i < nnew && ok; ++i) {
     const int g = new_facets_[i];
-    const int f = new_parent_[i].first, k = new_parent_[i].second & 255;
-    const unsigned horizon = static_cast<unsigned>(new_parent_[i].second) >> 8;
-    for (unsigned rest = ~horizon & 63u; rest && ok; rest &= rest - 1) {
+    const int vi = hz[i] >> 3, k = hz[i] & 7;
+    const int f = vlist[vi];
+    for (unsigned rest = ~static_cast<unsigned>(hmask_[vi]) & 63u; rest && ok; rest &= rest - 1) {
       const int j = __builtin_ctz(rest);
       if (facets_[g].nb[j] >= 0) continue;  // paired from the other end
       // x: the facet reached; sx / so: the slots in x of `cross` (the vertex whose opposite ridge
@@ -589,7 +609,7 @@ bool IncrementalHull6::prepareRay() const {
   // det is within 2e-12 Hadamard of the computed one (see kOrientationMargin).
   ray_facet_ = -1;
   int tried = 0;
-  for (int i = 0; i < static_cast<int>(facets_.size()) && tried < 16; ++i) {
+  for (int i = 0; i < num_slots_ && tried < 16; ++i) {
     const Facet& F = facets_[i];
     if (!F.alive) continue;
     ++tried;
@@ -663,7 +683,7 @@ bool IncrementalHull6::certifyFacet(const Facet& f, int index, Vec6* normal, dou
 }
 
 bool IncrementalHull6::rayClassification(Vec6* ray, std::vector<int>* cls, const Vec6* ray_in) const {
-  cls->assign(facets_.size(), -1);
+  cls->assign(num_slots_, -1);
   if (!valid_) return false;
   if (ray_in) {
     ray_facet_ = -1;
@@ -672,7 +692,7 @@ bool IncrementalHull6::rayClassification(Vec6* ray, std::vector<int>* cls, const
     return false;
   }
   *ray = ray_;
-  for (int i = 0; i < static_cast<int>(facets_.size()); ++i) {
+  for (int i = 0; i < num_slots_; ++i) {
     const Facet& f = facets_[i];
     double d_lo = 0.0, nc = 0.0;
     if (!f.alive || !vertexOffsets(f, &d_lo, &nc)) continue;
@@ -683,12 +703,12 @@ bool IncrementalHull6::rayClassification(Vec6* ray, std::vector<int>* cls, const
 
 bool IncrementalHull6::checkComplex() const {
   if (!valid_) return false;
-  for (int fi = 0; fi < static_cast<int>(facets_.size()); ++fi) {
+  for (int fi = 0; fi < num_slots_; ++fi) {
     const Facet& f = facets_[fi];
     if (!f.alive) continue;
     for (int k = 0; k < 6; ++k) {
       const int ni = f.nb[k];
-      if (ni < 0 || ni >= static_cast<int>(facets_.size()) || !facets_[ni].alive) return false;
+      if (ni < 0 || ni >= num_slots_ || !facets_[ni].alive) return false;
       const Facet& n = facets_[ni];
       int back = -1, count = 0;
       for (int m = 0; m < 6; ++m)
@@ -705,7 +725,7 @@ bool IncrementalHull6::checkComplex() const {
 
 double IncrementalHull6::maxOutsideDistance() const {
   double worst = -std::numeric_limits<double>::infinity();
-  for (int f = 0; f < static_cast<int>(facets_.size()); ++f) {
+  for (int f = 0; f < num_slots_; ++f) {
     if (!facets_[f].alive) continue;
     for (const Vec6& p : points_) worst = std::max(worst, distance(f, p));
   }

@@ -48,7 +48,7 @@ class IncrementalHull6 {
   /// Facets created by the last build / add.
   const std::vector<int>& newFacets() const { return new_facets_; }
   const Facet& facet(int i) const { return facets_[i]; }
-  int numFacetSlots() const { return static_cast<int>(facets_.size()); }
+  int numFacetSlots() const { return num_slots_; }
   int numFacets() const { return num_alive_; }
   int numPoints() const { return static_cast<int>(points_.size()); }
   /// Facets ever created (a cost measure).
@@ -106,8 +106,9 @@ class IncrementalHull6 {
   std::vector<Vec6> points_;
   std::vector<Vec6> rel_;        // points_[i] - c_ as rounded once
   std::vector<double> rel2_, norm2_;
-  std::vector<Facet> facets_;
-  std::vector<int> free_;
+  std::vector<Facet> facets_;  // slots [0, num_slots_) in use; kept across builds
+  std::vector<int> free_;      // free_[1..num_free_]: freed slots (free_[0] a dummy)
+  int num_slots_ = 0, num_free_ = 0;
   std::vector<int> new_facets_;
   unsigned current_stamp_ = 0;
   unsigned next_serial_ = 1;
@@ -119,7 +120,10 @@ class IncrementalHull6 {
   bool valid_ = false;
   // Scratch reused between adds.
   std::vector<int> stack_, visible_list_;
-  std::vector<std::pair<int, int>> new_parent_;  // per new facet: (dying visible facet, slot)
+  std::vector<int> hz_;              // per new facet: index in the visible list << 3 | slot
+  std::vector<unsigned char> hmask_;  // per visible facet: bit k = slot k is on the horizon
+  std::vector<int> hcount_;           // per visible facet: its number of horizon slots
+  std::vector<std::array<int, 6>> hmade_;  // per visible facet: the new facet on slot k, or -1
   // Scratch of certifiedLower (a hull is used by one thread at a time): the ray direction r,
   // its facet, rounded-down |r|^2, |r|, and per point an upper bound of max(0, r . (p - c)).
   mutable Vec6 ray_ = Vec6::Zero();
@@ -135,7 +139,7 @@ bool IncrementalHull6::certifiedLower(const Weight& weight, double* lower, Vec6*
   bool found = false;
   // Facets with weight <= 0 do not limit s from above; they only need s * weight <= d_lo.
   std::vector<std::pair<double, double>> nonpositive;  // (weight, d_lo)
-  for (int fi = 0; fi < static_cast<int>(facets_.size()); ++fi) {
+  for (int fi = 0; fi < num_slots_; ++fi) {
     const Facet& f = facets_[fi];
     if (!f.alive) continue;
     Vec6 n;
