@@ -345,7 +345,7 @@ PoseSearch::PoseSearch(const HandModel& hand, const std::vector<FingertipTarget>
                        const HandPoseOptions& options)
     : impl_(std::make_unique<Impl>()) {
   options.validate();
-  checkTargets(hand, targets, "poseFromContacts");
+  checkTargets(hand, targets, "PoseSearch");
   Impl& S = *impl_;
   S.hand = &hand;
   S.model = &hand.impl();
@@ -428,40 +428,80 @@ HandPose PoseSearch::choose(const std::vector<PoseSeed>& outcomes) {
   return best->pose;
 }
 
-// One seed's solve. Seeds share nothing mutable, so they may run side by side; choose() walks
-// them in seed order, so the pose is the same however they were scheduled.
-PoseSeed PoseSearch::Impl::trySeed(int s) const {
-  const auto& m = *model;
-  const HandModel& hand = *this->hand;
-  // Targets in finger order for the current assignment.
-  std::vector<Eigen::Vector3d> c_star = c_in, n_star = n_in;
-  std::vector<int> perm(F);
-  for (int i = 0; i < F; ++i) perm[i] = i;
+namespace {
+
+// The mutable state of one seed's solve: the finger-to-contact assignment, the reference pose
+// the solver's pose increment is relative to, and the standoff floor. The solver's variables x
+// are as in the PoseSearch constructor.
+struct SeedProblem {
+  const PoseSearch::Impl& S;
+  const HandModel::Impl& m;
+  std::vector<Eigen::Vector3d> c_star, n_star;  // pad targets and inward normals, in finger order
+  std::vector<int> perm;                         // target of each finger
   Eigen::Isometry3d X_ref = Eigen::Isometry3d::Identity();
-  auto poseOf = [&](const Eigen::VectorXd& x) {
+  double h_min = -std::numeric_limits<double>::infinity();
+  Eigen::Matrix<double, 3, Eigen::Dynamic> Jp, Jn;  // reused across fingers and evaluations
+
+  explicit SeedProblem(const PoseSearch::Impl& search)
+      : S(search), m(*search.model), c_star(search.c_in), n_star(search.n_in), perm(search.F) {
+    for (int i = 0; i < S.F; ++i) perm[i] = i;
+  }
+
+  Eigen::Isometry3d poseOf(const Eigen::VectorXd& x) const {
     Eigen::Isometry3d D = Eigen::Isometry3d::Identity();
     D.linear() = expSO3(x.segment<3>(3));
-    D.translation() = c_mid + x.head<3>() - D.linear() * c_mid;
+    D.translation() = S.c_mid + x.head<3>() - D.linear() * S.c_mid;
     return Eigen::Isometry3d(D * X_ref);
-  };
-  double h_min = -std::numeric_limits<double>::infinity();
-  detail::LsqProblem prob;
-  prob.lower = Eigen::VectorXd::Constant(nx, -std::numeric_limits<double>::infinity());
-  prob.upper = Eigen::VectorXd::Constant(nx, std::numeric_limits<double>::infinity());
-  for (int i = 0; i < F; ++i) {
-    prob.lower.segment(offset[i], m.fingers[i].lower.size()) = m.fingers[i].lower;
-    prob.upper.segment(offset[i], m.fingers[i].upper.size()) = m.fingers[i].upper;
   }
-  Eigen::Matrix<double, 3, Eigen::Dynamic> Jp, Jn;  // reused across fingers and evaluations
-  prob.eval = [&](const Eigen::VectorXd& x, detail::LsqEval* e) {
+
+  // The assignment whose heuristic placement (approach ci, preshape pi) fits best (identity
+  // unless searching): sets perm, the targets and X_ref.
+  void chooseAssignment(int ci, int pi) {
+    const int F = S.F;
+    std::vector<int> p(F);
+    for (int i = 0; i < F; ++i) p[i] = i;
+    double best_fit = 1e300;
+    do {
+      std::vector<Eigen::Vector3d> t(F), nt(F);
+      for (int i = 0; i < F; ++i) {
+        t[i] = S.c_in[p[i]];
+        nt[i] = S.n_in[p[i]];
+      }
+      double fit = 0.0;
+      const Eigen::Isometry3d X = heuristicPalm(m, t, nt, S.cands[ci], S.layouts[pi], &fit);
+      if (fit < best_fit - 1e-15) {
+        best_fit = fit;
+        perm = p;
+        X_ref = X;
+      }
+    } while (S.options.search_assignments && std::next_permutation(p.begin(), p.end()));
+    for (int i = 0; i < F; ++i) {
+      c_star[i] = S.c_in[perm[i]];
+      n_star[i] = S.n_in[perm[i]];
+    }
+  }
+
+  // Start outside the object: back the heuristic palm off until its column is clear, and keep it
+  // at least that far back (the fingers extend instead). The heuristic height is only a guess
+  // (for a narrow pinch it is too far back): the palm may come as close as its column stays
+  // clear. One pass over the samples: backed off by `need`, the nearest column sample sits at the
+  // front (advance 0); otherwise the palm may advance by the gap.
+  void placeStandoff() {
+    const PalmColumn col = palmColumn(S.palm, X_ref, *S.samples, S.margin, S.clearance);
+    X_ref.translation() -= col.need * (X_ref.linear() * m.approach_H);
+    h_min = S.standoffOf(X_ref) - (col.need > 0.0 ? 0.0 : col.gap);
+  }
+
+  void eval(const Eigen::VectorXd& x, detail::LsqEval* e) {
+    const int F = S.F, nx = S.nx;
     const Eigen::Isometry3d X_WH = poseOf(x);
-    const int rows1 = 3 * F + (standoff ? 1 : 0);
+    const int rows1 = 3 * F + (S.standoff ? 1 : 0);
     e->e1.resize(rows1);
     e->e2.resize(3 * F);
     e->J1.setZero(rows1, nx);
-    if (standoff) {
+    if (S.standoff) {
       const Eigen::Vector3d a = X_WH.linear() * m.approach_H;
-      const double h = (c_mid - X_WH.translation()).dot(a);
+      const double h = (S.c_mid - X_WH.translation()).dot(a);
       const bool active = h < h_min;
       e->e1[3 * F] = active ? h_min - h : 0.0;
       if (active) e->J1.block<1, 3>(3 * F, 0) = -a.transpose();
@@ -469,134 +509,134 @@ PoseSeed PoseSearch::Impl::trySeed(int s) const {
     e->J2.setZero(3 * F, nx);
     for (int i = 0; i < F; ++i) {
       const int d = static_cast<int>(m.fingers[i].dof_joints.size());
-      const Eigen::Isometry3d X_HT = fingerTipPose_H(m, i, x.segment(offset[i], d), &Jp, &Jn);
+      const Eigen::Isometry3d X_HT = fingerTipPose_H(m, i, x.segment(S.offset[i], d), &Jp, &Jn);
       const Eigen::Vector3d p = X_WH * X_HT.translation();
       const Eigen::Vector3d n = X_WH.linear() * (X_HT.linear() * m.fingers[i].pad_normal_T);
       e->e1.segment<3>(3 * i) = c_star[i] - p;
       // Pad normals only need to lie inside the allowed cone: penalise the part of the angle
       // beyond `free_angle` (a hinge), so orientation does not fight the positions needlessly.
       const double ang = std::atan2(n.cross(n_star[i]).norm(), n.dot(n_star[i]));
-      const double hinge = ang > free_angle ? 1.0 - free_angle / ang : 0.0;
+      const double hinge = ang > S.free_angle ? 1.0 - S.free_angle / ang : 0.0;
       e->e2.segment<3>(3 * i) = hinge * (n_star[i] - n);
       // Left increment about c: dp = v + w x (p - c), dn = w x n.
       e->J1.block<3, 3>(3 * i, 0).setIdentity();
-      e->J1.block<3, 3>(3 * i, 3) = -skew(p - c_mid);
+      e->J1.block<3, 3>(3 * i, 3) = -skew(p - S.c_mid);
       e->J2.block<3, 3>(3 * i, 3) = -hinge * skew(n);
-      e->J1.block(3 * i, offset[i], 3, d) = X_WH.linear() * Jp;
-      e->J2.block(3 * i, offset[i], 3, d) = hinge * (X_WH.linear() * Jn);
+      e->J1.block(3 * i, S.offset[i], 3, d) = X_WH.linear() * Jp;
+      e->J2.block(3 * i, S.offset[i], 3, d) = hinge * (X_WH.linear() * Jn);
     }
-  };
-  prob.rebase = [&](Eigen::VectorXd& x) {
-    X_ref = poseOf(x);
-    x.head<6>().setZero();
-  };
-  const int nc = static_cast<int>(cands.size());
-  const int pi = approach_major ? s / nc : s % np, ci = approach_major ? s % nc : s / np;
-  const auto& pre = preshapes[pi];
-  // The assignment whose heuristic placement fits best (identity unless searching).
-  std::vector<int> p(F);
-  for (int i = 0; i < F; ++i) p[i] = i;
-  double best_fit = 1e300;
-  do {
-    std::vector<Eigen::Vector3d> t(F), nt(F);
-    for (int i = 0; i < F; ++i) {
-      t[i] = c_in[p[i]];
-      nt[i] = n_in[p[i]];
-    }
-    double fit = 0.0;
-    const Eigen::Isometry3d X = heuristicPalm(m, t, nt, cands[ci], layouts[pi], &fit);
-    if (fit < best_fit - 1e-15) {
-      best_fit = fit;
-      perm = p;
-      X_ref = X;
-    }
-  } while (options.search_assignments && std::next_permutation(p.begin(), p.end()));
-  for (int i = 0; i < F; ++i) {
-    c_star[i] = c_in[perm[i]];
-    n_star[i] = n_in[perm[i]];
   }
-  Eigen::VectorXd x = Eigen::VectorXd::Zero(nx);
-  for (int i = 0; i < F; ++i) x.segment(offset[i], pre[i].size()) = pre[i];
-  if (standoff) {
-    // Start outside the object: back the heuristic palm off until its column is clear, and
-    // keep it at least that far back (the fingers extend instead).
-    // The heuristic height is only a guess (for a narrow pinch it is too far back): the palm
-    // may come as close as its column stays clear.
-    // One pass over the samples: backed off by `need`, the nearest column sample sits at the
-    // front (advance 0); otherwise the palm may advance by the gap.
-    const PalmColumn col = palmColumn(palm, X_ref, *samples, margin, clearance);
-    X_ref.translation() -= col.need * (X_ref.linear() * m.approach_H);
-    h_min = standoffOf(X_ref) - (col.need > 0.0 ? 0.0 : col.gap);
+
+  // The solver's problem: joint limits as bounds, eval and rebase bound to this state.
+  detail::LsqProblem problem() {
+    detail::LsqProblem prob;
+    prob.lower = Eigen::VectorXd::Constant(S.nx, -std::numeric_limits<double>::infinity());
+    prob.upper = Eigen::VectorXd::Constant(S.nx, std::numeric_limits<double>::infinity());
+    for (int i = 0; i < S.F; ++i) {
+      prob.lower.segment(S.offset[i], m.fingers[i].lower.size()) = m.fingers[i].lower;
+      prob.upper.segment(S.offset[i], m.fingers[i].upper.size()) = m.fingers[i].upper;
+    }
+    prob.eval = [this](const Eigen::VectorXd& x, detail::LsqEval* e) { eval(x, e); };
+    prob.rebase = [this](Eigen::VectorXd& x) {
+      X_ref = poseOf(x);
+      x.head<6>().setZero();
+    };
+    return prob;
   }
-  detail::LsqOutcome out =
-      detail::solvePrioritized(prob, x, options.max_iterations, 1e-3 * options.tolerance_m, options.normal_weight_m);
-  auto positionsMet = [&](const Eigen::VectorXd& xs) {
-    const Eigen::Isometry3d X = poseOf(xs);
-    for (int i = 0; i < F; ++i) {
+
+  bool positionsMet(const Eigen::VectorXd& x) const {
+    const Eigen::Isometry3d X = poseOf(x);
+    for (int i = 0; i < S.F; ++i) {
       const Eigen::Vector3d p =
-          X * fingerTipPose_H(m, i, xs.segment(offset[i], m.fingers[i].dof_joints.size())).translation();
-      if ((p - c_star[i]).norm() > options.tolerance_m) return false;
+          X * fingerTipPose_H(m, i, x.segment(S.offset[i], m.fingers[i].dof_joints.size())).translation();
+      if ((p - c_star[i]).norm() > S.options.tolerance_m) return false;
     }
     return true;
-  };
-  for (int pass = 0; standoff && pass < 2 && positionsMet(out.x); ++pass) {
+  }
+
+  // The solved pose, its reach verdict (and reason), and its collision check.
+  PoseSeed outcome(const Eigen::VectorXd& x) const {
+    const int F = S.F;
+    const HandPoseOptions& options = S.options;
+    HandPose pose;
+    pose.X_WH = poseOf(x);
+    pose.joint_angles.resize(F);
+    pose.pad_angle_rad.resize(F);
+    pose.target_of_finger = perm;
+    pose.residual_m = 0.0;
+    double angle_excess = 0.0;
+    int worst_finger = 0, worst_angle_finger = -1;
+    for (int i = 0; i < F; ++i) {
+      pose.joint_angles[i] = x.segment(S.offset[i], m.fingers[i].dof_joints.size());
+      const Eigen::Isometry3d X_HT = fingerTipPose_H(m, i, pose.joint_angles[i]);
+      const Eigen::Vector3d p = pose.X_WH * X_HT.translation();
+      const Eigen::Vector3d n = pose.X_WH.linear() * (X_HT.linear() * m.fingers[i].pad_normal_T);
+      const double r = (p - c_star[i]).norm();
+      if (r > pose.residual_m) {
+        pose.residual_m = r;
+        worst_finger = i;
+      }
+      pose.pad_angle_rad[i] = std::atan2(n.cross(n_star[i]).norm(), n.dot(n_star[i]));
+      const double ex = pose.pad_angle_rad[i] - m.max_pad_angle_rad;
+      if (ex > angle_excess) {
+        angle_excess = ex;
+        worst_angle_finger = i;
+      }
+    }
+    pose.reachable = pose.residual_m <= options.tolerance_m && angle_excess <= 0.0;
+    if (!pose.reachable) {
+      if (pose.residual_m > options.tolerance_m)
+        pose.reason = "finger '" + m.fingers[worst_finger].name + "' cannot reach its contact: residual " +
+                      mm(pose.residual_m) + " > tolerance " + mm(options.tolerance_m);
+      else
+        pose.reason = "finger '" + m.fingers[worst_angle_finger].name + "': pad normal " +
+                      std::to_string(static_cast<int>(std::lround(pose.pad_angle_rad[worst_angle_finger] * 180 / kPi))) +
+                      " deg from the inward surface normal (max " +
+                      std::to_string(static_cast<int>(std::lround(m.max_pad_angle_rad * 180 / kPi))) + " deg)";
+    }
+    if (pose.reachable && options.collision_world) {
+      const CollisionResult cr = options.collision_world->check(*S.hand, pose);
+      pose.collision = cr.collision;
+      pose.collision_pair = cr.first_pair;
+    }
+    PoseSeed o;
+    o.excess_m = std::max(pose.residual_m - options.tolerance_m, 0.0) + 0.01 * angle_excess;
+    o.pose = std::move(pose);
+    return o;
+  }
+};
+
+}  // namespace
+
+// One seed's solve. Seeds share nothing mutable, so they may run side by side; choose() walks
+// them in seed order, so the pose is the same however they were scheduled.
+PoseSeed PoseSearch::Impl::trySeed(int s) const {
+  SeedProblem sp(*this);
+  const int nc = static_cast<int>(cands.size());
+  const int pi = approach_major ? s / nc : s % np, ci = approach_major ? s % nc : s / np;
+  sp.chooseAssignment(ci, pi);
+  const detail::LsqProblem prob = sp.problem();
+  const auto& pre = preshapes[pi];
+  Eigen::VectorXd x = Eigen::VectorXd::Zero(nx);
+  for (int i = 0; i < F; ++i) x.segment(offset[i], pre[i].size()) = pre[i];
+  if (standoff) sp.placeStandoff();
+  const double stop_m = 1e-3 * options.tolerance_m;
+  detail::LsqOutcome out = detail::solvePrioritized(prob, x, options.max_iterations, stop_m, options.normal_weight_m);
+  for (int pass = 0; standoff && pass < 2 && sp.positionsMet(out.x); ++pass) {
     // The palm turned into the object while the fingers converged: raise the standoff, re-solve
     // (pointless when the fingers already miss their contacts: that seed is lost either way).
-    const double back = palmColumn(palm, poseOf(out.x), *samples, margin, clearance).need;
+    const double back = palmColumn(palm, sp.poseOf(out.x), *samples, margin, clearance).need;
     if (back <= 0.0) break;
-    h_min = standoffOf(poseOf(out.x)) + back;
-    out = detail::solvePrioritized(prob, out.x, options.max_iterations, 1e-3 * options.tolerance_m,
-                                   options.normal_weight_m);
+    sp.h_min = standoffOf(sp.poseOf(out.x)) + back;
+    out = detail::solvePrioritized(prob, out.x, options.max_iterations, stop_m, options.normal_weight_m);
   }
-  HandPose pose;
-  pose.X_WH = poseOf(out.x);
-  pose.joint_angles.resize(F);
-  pose.pad_angle_rad.resize(F);
-  pose.target_of_finger = perm;
-  pose.residual_m = 0.0;
-  double angle_excess = 0.0;
-  int worst_finger = 0, worst_angle_finger = -1;
-  for (int i = 0; i < F; ++i) {
-    pose.joint_angles[i] = out.x.segment(offset[i], m.fingers[i].dof_joints.size());
-    const Eigen::Isometry3d X_HT = fingerTipPose_H(m, i, pose.joint_angles[i]);
-    const Eigen::Vector3d p = pose.X_WH * X_HT.translation();
-    const Eigen::Vector3d n = pose.X_WH.linear() * (X_HT.linear() * m.fingers[i].pad_normal_T);
-    const double r = (p - c_star[i]).norm();
-    if (r > pose.residual_m) {
-      pose.residual_m = r;
-      worst_finger = i;
-    }
-    pose.pad_angle_rad[i] = std::atan2(n.cross(n_star[i]).norm(), n.dot(n_star[i]));
-    const double ex = pose.pad_angle_rad[i] - m.max_pad_angle_rad;
-    if (ex > angle_excess) {
-      angle_excess = ex;
-      worst_angle_finger = i;
-    }
-  }
-  pose.reachable = pose.residual_m <= options.tolerance_m && angle_excess <= 0.0;
-  if (!pose.reachable) {
-    if (pose.residual_m > options.tolerance_m)
-      pose.reason = "finger '" + m.fingers[worst_finger].name + "' cannot reach its contact: residual " +
-                    mm(pose.residual_m) + " > tolerance " + mm(options.tolerance_m);
-    else
-      pose.reason = "finger '" + m.fingers[worst_angle_finger].name + "': pad normal " +
-                    std::to_string(static_cast<int>(std::lround(pose.pad_angle_rad[worst_angle_finger] * 180 / kPi))) +
-                    " deg from the inward surface normal (max " +
-                    std::to_string(static_cast<int>(std::lround(m.max_pad_angle_rad * 180 / kPi))) + " deg)";
-  }
-  if (pose.reachable && options.collision_world) {
-    const CollisionResult cr = options.collision_world->check(hand, pose);
-    pose.collision = cr.collision;
-    pose.collision_pair = cr.first_pair;
-  }
-  PoseSeed o;
-  o.excess_m = std::max(pose.residual_m - options.tolerance_m, 0.0) + 0.01 * angle_excess;
-  o.pose = std::move(pose);
-  return o;
+  return sp.outcome(out.x);
 }
 
 HandPose poseFromContacts(const HandModel& hand, const std::vector<FingertipTarget>& targets,
                           const HandPoseOptions& options) {
+  options.validate();
+  checkTargets(hand, targets, "poseFromContacts");  // named for the caller, before PoseSearch's check
   const PoseSearch search(hand, targets, options);
   const int seeds = search.numSeeds();
   const int batch = std::max(1, options.seed_batch);
