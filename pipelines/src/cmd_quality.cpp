@@ -7,6 +7,7 @@
 #include <optional>
 #include <sstream>
 
+#include "cli_checks.hpp"
 #include "commands.hpp"
 #include "raygrasp/geometry/error.hpp"
 #include "raygrasp/grasping/quality.hpp"
@@ -96,7 +97,9 @@ void addQualityCommand(CLI::App& app, Action& action) {
       ->check(CLI::IsMember({"q1", "q2", "both"}, CLI::ignore_case))
       ->capture_default_str();
   sub->add_option("--tolerance", args->tolerance, "stop when (upper - lower) / upper <= REL")->capture_default_str();
-  sub->add_option("--max-iterations", args->max_iterations, "refinement steps per evaluation")->capture_default_str();
+  sub->add_option("--max-iterations", args->max_iterations, "refinement steps per evaluation (0 = the start polytope's interval)")
+      ->capture_default_str()
+      ->check(cli::countIn(0, 100000));
   sub->add_option("--hull", args->hull,
                   "6-D hull of the refinement: incremental (the evaluator's own, falls back to Qhull when it "
                   "cannot certify) or qhull (Qhull only, the cross-check)")

@@ -368,8 +368,7 @@ TEST_F(HostileInputs, CountOptionsOfEveryCommand) {
         auto args = prefix;
         args.push_back(opt);
         args.push_back(bad);
-        // quality's option is checked by the evaluator's options (its own file): it names "max_iterations".
-        expectClean({prefix[0] + " " + opt + " " + bad, args, {2}, prefix[0] == "quality" ? "max" : opt, "", ""});
+        expectClean({prefix[0] + " " + opt + " " + bad, args, {2}, opt, "", ""});
       }
   for (const std::string bad : {"0x10", "1e308", "99999999999999999999999", "", "+-3", "010a"})
     expectClean({"scan --max-candidates '" + bad + "'", {"scan", pcd, "--out", out("c_scan"), "--max-candidates", bad}, {2},
