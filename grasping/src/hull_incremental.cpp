@@ -263,6 +263,7 @@ bool IncrementalHull6::build(const std::vector<Vec6>& pts) {
   if (facets_.size() < 512) facets_.resize(512);
   free_.resize(facets_.size() + 1);
   new_facets_.clear();
+  num_removed_ = 0;
   num_alive_ = 0;
   valid_ = false;
   current_stamp_ = 0;
@@ -358,6 +359,7 @@ bool IncrementalHull6::build(const std::vector<Vec6>& pts) {
     if (add(pts[i], arg) == AddStatus::Failed) return false;
   }
   new_facets_.clear();
+  num_removed_ = 0;
   for (int f = 0; f < num_slots_; ++f)
     if (facets_[f].alive) new_facets_.push_back(f);
   return true;
@@ -522,18 +524,22 @@ IncrementalHull6::AddStatus IncrementalHull6::add(const Vec6& p, int f0) {
       const int j = __builtin_ctz(rest);
       if (facets_[g].nb[j] >= 0) continue;  // paired from the other end
       // x: the facet reached; sx / so: the slots in x of `cross` (the vertex whose opposite ridge
-      // is crossed next) and `other` (the remaining vertex of x outside S).
+      // is crossed next) and `other` (the remaining vertex of x outside S). The first crossing
+      // leads to a visible facet (j is not a horizon slot of F) and is taken without a test:
+      // ~80 % of the walks end at the next one, a branch then easy to predict.
       int x = f, sx = j, so = k;
       int partner = -1, partner_slot = -1;
       for (int step = 0; step < max_steps; ++step) {
         const int y = facets_[x].nb[sx];
         const Facet& Y = facets_[y];
-        if (Y.alive && Y.serial >= first_new) {  // a new facet: x with `cross` -> p
-          partner = y;
-          partner_slot = so;
-          break;
+        if (step > 0) {
+          if (Y.alive && Y.serial >= first_new) {  // a new facet: x with `cross` -> p
+            partner = y;
+            partner_slot = so;
+            break;
+          }
+          if (!(Y.stamp == cur && Y.visible)) break;  // neither visible nor new: no valid walk
         }
-        if (!(Y.stamp == cur && Y.visible)) break;  // neither visible nor new: no valid walk
         // In y the shared ridge is opposite its vertex outside x (the next `other`); the next
         // ridge to cross is the one opposite x's `other`.
         const int keep = facets_[x].v[so];
@@ -554,6 +560,7 @@ IncrementalHull6::AddStatus IncrementalHull6::add(const Vec6& p, int f0) {
       paired += 2;
     }
   }
+  num_removed_ = nvis;
   for (int vi = 0; vi < nvis; ++vi) freeFacet(vlist[vi]);
   if (paired != 5 * new_facets_.size()) ok = false;
   if (!ok) {

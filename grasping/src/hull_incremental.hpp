@@ -47,6 +47,14 @@ class IncrementalHull6 {
 
   /// Facets created by the last build / add.
   const std::vector<int>& newFacets() const { return new_facets_; }
+  /// Facet slots freed by the last successful add (the facets the point saw), as a range.
+  struct SlotRange {
+    const int* b;
+    const int* e;
+    const int* begin() const { return b; }
+    const int* end() const { return e; }
+  };
+  SlotRange removedFacets() const { return {visible_list_.data(), visible_list_.data() + num_removed_}; }
   const Facet& facet(int i) const { return facets_[i]; }
   int numFacetSlots() const { return num_slots_; }
   int numFacets() const { return num_alive_; }
@@ -109,6 +117,7 @@ class IncrementalHull6 {
   std::vector<Facet> facets_;  // slots [0, num_slots_) in use; kept across builds
   std::vector<int> free_;      // free_[1..num_free_]: freed slots (free_[0] a dummy)
   int num_slots_ = 0, num_free_ = 0;
+  int num_removed_ = 0;  // the first num_removed_ entries of visible_list_ were freed by the last add
   std::vector<int> new_facets_;
   unsigned current_stamp_ = 0;
   unsigned next_serial_ = 1;
