@@ -147,49 +147,49 @@ bool refineIncremental(const ConeSet& c, Measure m, const HT& hT, const std::vec
     for (int i = 0; i < hull.numPoints(); ++i) refined->push_back(hull.point(i));
     return false;
   };
-  struct Item {
-    double key;
-    int facet;
-    unsigned serial;
-  };
-  const auto later = [](const Item& a, const Item& b) { return a.key > b.key; };
-  thread_local std::vector<Item> heap;
-  heap.clear();
+  // The working key of every facet slot: offset / h_T(normal), +inf for dead slots and for facets
+  // that cannot bind (weight <= 0: see certifiedLower) or sit at or above the upper bound (the
+  // top's key is the working lower bound, so such a facet cannot be the top before the loop
+  // stops; the certificate reads all facets anyway). The weakest facet is the first slot with the
+  // smallest key: a linear scan over a few hundred contiguous doubles, cheaper than keeping a
+  // heap (its pushes and the pops of dead entries are branchy).
+  thread_local std::vector<double> keys;
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  keys.assign(static_cast<size_t>(hull.numFacetSlots()), kInf);
   const auto push_new = [&]() {
+    if (keys.size() < static_cast<size_t>(hull.numFacetSlots())) keys.resize(hull.numFacetSlots(), kInf);
     for (const int f : hull.newFacets()) {
       const IncrementalHull6::Facet& F = hull.facet(f);
       const double w = hT(F.normal);
-      if (!(w > 0.0)) continue;  // cannot bind s from above (see certifiedLower)
       const double key = F.offset / w;
-      // A facet at or above the upper bound cannot become the top before the loop stops (the
-      // top's key is the working lower bound); the certificate reads all facets anyway.
-      if (!(key < *upper)) continue;
-      heap.push_back({key, f, F.serial});
-      std::push_heap(heap.begin(), heap.end(), later);
+      keys[f] = (w > 0.0 && key < *upper) ? key : kInf;
     }
   };
   push_new();
   int it = 0;
   for (; it < opt.max_iterations; ++it) {
-    while (!heap.empty()) {
-      const IncrementalHull6::Facet& F = hull.facet(heap.front().facet);
-      if (F.alive && F.serial == heap.front().serial) break;
-      std::pop_heap(heap.begin(), heap.end(), later);
-      heap.pop_back();
+    const double* kp = keys.data();
+    const int n = hull.numFacetSlots();
+    double best = kInf;
+    int top = -1;
+    for (int s = 0; s < n; ++s) {
+      const bool lt = kp[s] < best;
+      best = lt ? kp[s] : best;
+      top = lt ? s : top;
     }
-    if (heap.empty()) break;
-    const Item top = heap.front();
-    const Wrench u = hull.facet(top.facet).normal;
+    if (top < 0) break;
+    const Wrench u = hull.facet(top).normal;
     Wrench p;
     const double h = gwsSupport(c, m, u, &p);
     visit(u, h);
     if (*proven_zero) break;
-    const double lower_fast = std::max(0.0, top.key);
+    const double lower_fast = std::max(0.0, best);
     if (lower_fast > 0.0 && *upper - lower_fast <= opt.tolerance * *upper) break;
     if (hull.numFacets() >= opt.max_facets) break;
-    const IncrementalHull6::AddStatus st = hull.add(p, top.facet);
+    const IncrementalHull6::AddStatus st = hull.add(p, top);
     if (st == IncrementalHull6::AddStatus::NotBeyond) break;  // tight to working precision
     if (st == IncrementalHull6::AddStatus::Failed) return fail();
+    for (const int f : hull.removedFacets()) keys[f] = kInf;
     push_new();
   }
   res->iterations = *proven_zero ? it + 1 : it;
