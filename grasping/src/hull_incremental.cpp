@@ -256,7 +256,7 @@ bool IncrementalHull6::build(const std::vector<Vec6>& pts) {
   points_.clear();
   rel_.clear();
   rel2_.clear();
-  norm2_.clear();
+  norm_.clear();
   // Facet slots are kept across builds (no per-grasp construction); only num_slots_ are in use.
   num_slots_ = 0;
   num_free_ = 0;
@@ -265,6 +265,7 @@ bool IncrementalHull6::build(const std::vector<Vec6>& pts) {
   new_facets_.clear();
   num_removed_ = 0;
   num_alive_ = 0;
+  next_serial_ = 1;  // serials only order facets within one build (add's "new in this add")
   valid_ = false;
   current_stamp_ = 0;
   if (pts.size() < 7) return false;
@@ -573,7 +574,7 @@ IncrementalHull6::AddStatus IncrementalHull6::add(const Vec6& p, int f0) {
 void IncrementalHull6::notePoint(const Vec6& p) {
   rel_.push_back(p - c_);
   rel2_.push_back(rel_.back().squaredNorm());
-  norm2_.push_back(p.squaredNorm());
+  norm_.push_back(std::sqrt(p.squaredNorm()));  // |p|: max of these = sqrt of the max of |p|^2, bit for bit
 }
 
 bool IncrementalHull6::positiveOrientation(const Facet& f, double* ratio) const {
@@ -655,13 +656,13 @@ inline bool IncrementalHull6::vertexOffsets(const Facet& f, double* d_lo, double
   const Vec6& n = f.normal;
   if (!(std::abs(n.squaredNorm() - 1.0) < 1e-9)) return false;
   double d = std::numeric_limits<double>::infinity();
-  double v2max = 0.0;
+  double vmax = 0.0;
   for (int j = 0; j < 6; ++j) {
     d = std::min(d, n.dot(points_[f.v[j]]));
-    v2max = std::max(v2max, norm2_[f.v[j]]);
+    vmax = std::max(vmax, norm_[f.v[j]]);
   }
   // A 6-term dot product with |n| ~ 1 is off by at most ~7e-16 |v|.
-  *d_lo = d - 2e-15 * std::sqrt(v2max);
+  *d_lo = d - 2e-15 * vmax;
   *nc = n.dot(c_) + 2e-15 * c_norm_;
   return std::isfinite(*d_lo) && *d_lo > *nc;
 }

@@ -59,7 +59,7 @@ class IncrementalHull6 {
   int numFacetSlots() const { return num_slots_; }
   int numFacets() const { return num_alive_; }
   int numPoints() const { return static_cast<int>(points_.size()); }
-  /// Facets ever created (a cost measure).
+  /// Facets created since the last build began (a cost measure).
   unsigned numCreated() const { return next_serial_ - 1; }
   const Vec6& point(int i) const { return points_[i]; }
   const Vec6& reference() const { return c_; }
@@ -109,11 +109,11 @@ class IncrementalHull6 {
   /// The cheap test: the ray provably misses the facet (needs vertexOffsets' bounds).
   bool rayMisses(const Facet& f, double d_lo, double nc) const;
 
-  void notePoint(const Vec6& p);  // caches p - c, |p - c|^2, |p|^2 (c must be set)
+  void notePoint(const Vec6& p);  // caches p - c, |p - c|^2, |p| (c must be set)
 
   std::vector<Vec6> points_;
   std::vector<Vec6> rel_;        // points_[i] - c_ as rounded once
-  std::vector<double> rel2_, norm2_;
+  std::vector<double> rel2_, norm_;
   std::vector<Facet> facets_;  // slots [0, num_slots_) in use; kept across builds
   std::vector<int> free_;      // free_[1..num_free_]: freed slots (free_[0] a dummy)
   int num_slots_ = 0, num_free_ = 0;

@@ -133,6 +133,56 @@ TEST(IncrementalHull, FarPointsWithLargeVisibleSetsKeepTheComplexClosed) {
   EXPECT_NEAR(lower, eps, 1e-10);
 }
 
+// One hull object serves every grasp of a thread (the evaluator keeps it thread_local): facet
+// slots, free list and scratch survive a build. A large hull, then a small one in the same
+// object, must be exactly the small set's hull (facet count as Qhull's, closed complex); every
+// add reports the slots it freed (dead, disjoint from the new facets, which are alive).
+TEST(IncrementalHull, ReusedAcrossBuildsAndReportsRemovedFacets) {
+  std::mt19937 rng(99);
+  IncrementalHull6 hull;
+  const auto big = spherePoints(rng, 40);
+  ASSERT_TRUE(hull.build(big));
+  const int big_slots = hull.numFacetSlots();
+  const auto small = spherePoints(rng, 11);
+  ASSERT_TRUE(hull.build(small));
+  EXPECT_TRUE(hull.checkComplex());
+  EXPECT_LT(hull.numFacetSlots(), big_slots);
+  detail::QhullHull6 qh(static_cast<int>(small.size()));
+  ASSERT_TRUE(qh.build(small));
+  EXPECT_EQ(hull.numFacets(), qh.numFacets());
+  for (int step = 0; step < 30; ++step) {
+    int best = -1;
+    for (int f = 0; f < hull.numFacetSlots(); ++f)
+      if (hull.facet(f).alive && (best < 0 || hull.facet(f).offset < hull.facet(best).offset)) best = f;
+    ASSERT_GE(best, 0);
+    const int before = hull.numFacets();
+    ASSERT_EQ(hull.add(hull.facet(best).normal, best), IncrementalHull6::AddStatus::Added) << step;
+    int removed = 0;
+    std::vector<char> is_new(hull.numFacetSlots(), 0);
+    for (const int f : hull.newFacets()) {
+      EXPECT_TRUE(hull.facet(f).alive);
+      is_new[f] = 1;
+    }
+    bool has_best = false;
+    for (const int f : hull.removedFacets()) {
+      ++removed;
+      has_best |= f == best;
+      EXPECT_FALSE(hull.facet(f).alive) << step;
+      EXPECT_FALSE(is_new[f]) << step;
+    }
+    EXPECT_TRUE(has_best) << "the facet the point was added beyond is removed";
+    EXPECT_EQ(hull.numFacets(), before - removed + static_cast<int>(hull.newFacets().size()));
+    ASSERT_TRUE(hull.checkComplex()) << step;
+  }
+  EXPECT_LT(hull.maxOutsideDistance(), 1e-12);
+  // Rebuilding the big set in the same object gives its hull again.
+  ASSERT_TRUE(hull.build(big));
+  EXPECT_TRUE(hull.checkComplex());
+  detail::QhullHull6 qb(static_cast<int>(big.size()));
+  ASSERT_TRUE(qb.build(big));
+  EXPECT_EQ(hull.numFacets(), qb.numFacets());
+}
+
 // The certificate counts the degree of the complex around c along one ray and needs an
 // orientation determinant only for facets the ray is not proven to miss. Checked against the
 // ray's barycentric coordinates in every facet, solved independently in long double: a facet
