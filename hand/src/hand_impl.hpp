@@ -1,5 +1,7 @@
 #pragma once
 // HandModel::Impl: the kinematic tree loaded from URDF + YAML (private to hand/).
+#include <cstddef>
+
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <string>
@@ -51,6 +53,9 @@ struct HandFinger {
   double reach_D_m = 0.0;             ///< |pad centre - base| at the nominal joints
   Eigen::Vector3d nominal_pad_H = Eigen::Vector3d::Zero();
 };
+
+/// Fingers a hand may have (the hand file reader refuses more; the pose search sizes by it).
+constexpr std::size_t kMaxFingers = 5;
 
 struct HandModel::Impl {
   std::string name;

@@ -258,8 +258,8 @@ std::unique_ptr<HandModel::Impl> buildModel(const std::string& yaml_text, const 
 
   // ---- Fingers ----
   const YAML::Node fingers = y.need(root, "fingers");
-  if (!fingers.IsSequence() || fingers.size() < 2 || fingers.size() > 5)
-    y.fail("'fingers' must be a list of 2 to 5 fingers, found " +
+  if (!fingers.IsSequence() || fingers.size() < 2 || fingers.size() > kMaxFingers)
+    y.fail("'fingers' must be a list of 2 to " + std::to_string(kMaxFingers) + " fingers, found " +
            (fingers.IsSequence() ? std::to_string(fingers.size()) : std::string("no list")));
   std::set<int> used_joints;
   for (std::size_t fi = 0; fi < fingers.size(); ++fi) {

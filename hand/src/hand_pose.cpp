@@ -21,8 +21,6 @@ namespace {
 constexpr double kPi = 3.14159265358979323846;
 // Approaches tried per candidate beyond the contact-plane ones (see approachCandidates).
 constexpr int kApproachRing = 8;
-// Fingers a hand may have (HandModel refuses more).
-constexpr std::size_t kMaxFingers = 5;
 
 void checkTargets(const HandModel& hand, const std::vector<FingertipTarget>& targets, const char* fn) {
   if (static_cast<int>(targets.size()) != hand.numFingers())
@@ -161,12 +159,6 @@ std::vector<Eigen::Vector3d> approachCandidates(const std::vector<Eigen::Vector3
   return cands;
 }
 
-// The paper's placement for one approach direction a_W: palm normal along a_W, twisted so the
-// preshape's pads line up with the pad targets t (2-D Procrustes; the finger bases alone are a
-// poor layout for spread joints and coincide on a parallel jaw), at the height where each
-// finger base is about D_i from its target (D_i: base-to-pad distance at the preshape). fit_cost scores the placement (used to
-// choose the finger-to-contact assignment): base distances vs D, preshape pads vs targets, and
-// preshape pad normals vs the wanted ones n_t.
 // The preshape's fingertip layout in H (what heuristicPalm needs of it; the same for every
 // approach and assignment, so a pose search computes it once per preshape).
 struct PreshapeLayout {
@@ -195,12 +187,17 @@ PreshapeLayout preshapeLayout(const HandModel::Impl& m, const std::vector<Eigen:
   return L;
 }
 
+// The paper's placement for one approach direction a_W: palm normal along a_W, twisted so the
+// preshape's pads line up with the pad targets t (2-D Procrustes; the finger bases alone are a
+// poor layout for spread joints and coincide on a parallel jaw), at the height where each finger
+// base is about D_i from its target (D_i: base-to-pad distance at the preshape). fit_cost scores
+// the placement (used to choose the finger-to-contact assignment): base distances vs D, preshape
+// pads vs targets, and preshape pad normals vs the wanted ones n_t.
 Eigen::Isometry3d heuristicPalm(const HandModel::Impl& m, const std::vector<Eigen::Vector3d>& t,
                                 const std::vector<Eigen::Vector3d>& n_t, const Eigen::Vector3d& a_W,
                                 const PreshapeLayout& L, double* fit_cost = nullptr) {
   const std::size_t k = t.size();
-  const std::vector<Eigen::Vector3d>& layout = L.pad_H;
-  const std::vector<Eigen::Vector3d>& pad_H = L.pad_H;
+  const std::vector<Eigen::Vector3d>& pad_H = L.pad_H;  // the layout the targets are matched to
   const std::vector<Eigen::Vector3d>& npad_H = L.npad_H;
   const std::vector<double>& D = L.D;
   const Eigen::Vector3d& lbar_H = L.lbar_H;
@@ -209,7 +206,7 @@ Eigen::Isometry3d heuristicPalm(const HandModel::Impl& m, const std::vector<Eige
   for (std::size_t i = 0; i < k; ++i) tbar += t[i] / double(k);
   double s = 0.0, c = 0.0;
   for (std::size_t i = 0; i < k; ++i) {
-    Eigen::Vector3d u = R0 * (layout[i] - lbar_H);
+    Eigen::Vector3d u = R0 * (pad_H[i] - lbar_H);
     Eigen::Vector3d v = t[i] - tbar;
     u -= u.dot(a_W) * a_W;
     v -= v.dot(a_W) * a_W;
@@ -221,7 +218,7 @@ Eigen::Isometry3d heuristicPalm(const HandModel::Impl& m, const std::vector<Eige
   X.linear() = Eigen::AngleAxisd(phi, a_W).toRotationMatrix() * R0;
   // Pad centroid on the targets' centroid, then shifted along a_W by the D criterion.
   const Eigen::Vector3d o0 = tbar - X.linear() * lbar_H;
-  RAYGRASP_CHECK(k <= kMaxFingers, "heuristicPalm: at most 5 fingers");
+  RAYGRASP_CHECK(k <= kMaxFingers, "heuristicPalm: at most kMaxFingers fingers");
   Eigen::Vector3d Rb[kMaxFingers];
   for (std::size_t i = 0; i < k; ++i) Rb[i] = X.linear() * L.base_H[i];
   double best_h = 0.0, best_cost = 1e300;
@@ -446,6 +443,9 @@ struct SeedProblem {
       : S(search), m(*search.model), c_star(search.c_in), n_star(search.n_in), perm(search.F) {
     for (int i = 0; i < S.F; ++i) perm[i] = i;
   }
+  // problem()'s functions point at this object: it must stay where it is.
+  SeedProblem(const SeedProblem&) = delete;
+  SeedProblem& operator=(const SeedProblem&) = delete;
 
   Eigen::Isometry3d poseOf(const Eigen::VectorXd& x) const {
     Eigen::Isometry3d D = Eigen::Isometry3d::Identity();
@@ -528,7 +528,7 @@ struct SeedProblem {
   }
 
   // The solver's problem: joint limits as bounds, eval and rebase bound to this state.
-  detail::LsqProblem problem() {
+  detail::LsqProblem problem() & {
     detail::LsqProblem prob;
     prob.lower = Eigen::VectorXd::Constant(S.nx, -std::numeric_limits<double>::infinity());
     prob.upper = Eigen::VectorXd::Constant(S.nx, std::numeric_limits<double>::infinity());

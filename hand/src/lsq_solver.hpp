@@ -1,9 +1,9 @@
 #pragma once
 // A small prioritised, box-constrained damped least-squares solver (private to hand/).
 // Primary task e1(x) -> 0 (Levenberg-Marquardt damping that vanishes as it converges, so a
-// reachable target is met to machine precision); secondary task e2(x) -> 0 inside the null space
-// of the primary Jacobian. Variables are clamped to [lower, upper]; variables at a bound that the
-// step would push outside are frozen for that step (a simple active set).
+// reachable target is met to machine precision); a secondary task e2(x) -> 0 is traded off in a
+// first, stacked phase (see solvePrioritized). Variables are clamped to [lower, upper]; variables
+// at a bound that the step would push outside are frozen for that step (a simple active set).
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
@@ -43,24 +43,23 @@ inline Eigen::VectorXd clampTo(const Eigen::VectorXd& x, const LsqProblem& p) {
 
 /// Scratch of one solver run, reused between its steps (sized once, no allocation per step).
 struct LsqWork {
-  Eigen::VectorXd freev, dx, rhs, y;
+  Eigen::VectorXd freev, dx, rhs, y, xt;
   Eigen::MatrixXd J1_masked, G, A;
   Eigen::LDLT<Eigen::MatrixXd> ldlt;
 };
 
-// A = J^T J (tall) or J J^T (wide) from column / row dot products, lower triangle computed and
-// mirrored. Each coefficient is the same dot product Eigen's lazyProduct evaluates, so A is bit
-// for bit J.transpose().lazyProduct(J) (resp. J.lazyProduct(J.transpose())) at half the work.
-inline void gramInto(const Eigen::MatrixXd& J, bool tall, Eigen::MatrixXd* A) {
-  const Eigen::Index n = tall ? J.cols() : J.rows();
-  A->resize(n, n);
+// The lower triangle of J^T J from column dot products, mirrored. Each coefficient is the dot
+// product Eigen's lazyProduct evaluates for it (contiguous columns, the same reduction), so G is
+// bit for bit J.transpose().lazyProduct(J), at half the work.
+inline void gramOfColumns(const Eigen::MatrixXd& J, Eigen::MatrixXd* G) {
+  const Eigen::Index n = J.cols();
+  G->resize(n, n);
   for (Eigen::Index j = 0; j < n; ++j)
-    for (Eigen::Index i = j; i < n; ++i)
-      (*A)(i, j) = (*A)(j, i) = tall ? J.col(i).dot(J.col(j)) : J.row(i).dot(J.row(j));
+    for (Eigen::Index i = j; i < n; ++i) (*G)(i, j) = (*G)(j, i) = J.col(i).dot(J.col(j));
 }
 
-inline const Eigen::VectorXd& lsqStep(const LsqEval& e, const Eigen::VectorXd& x, const LsqProblem& p, double mu,
-                                      bool use_secondary, LsqWork& w) {
+// One damped Gauss-Newton step of the primary task at x, into w.dx (valid until the next call).
+inline void lsqStep(const LsqEval& e, const Eigen::VectorXd& x, const LsqProblem& p, double mu, LsqWork& w) {
   const Eigen::Index n = x.size();
   w.freev.setOnes(n);
   w.dx.setZero(n);
@@ -74,40 +73,25 @@ inline const Eigen::VectorXd& lsqStep(const LsqEval& e, const Eigen::VectorXd& x
     if (n <= m1) {  // the well-conditioned form for tall or square Jacobians
       // Freezing only zeroes columns: J^T J keeps every coefficient between free columns, so
       // later passes recompute just the frozen rows and columns (the same dots, bit for bit).
-      if (pass == 0) {
-        gramInto(J1, true, &w.G);
-        w.A = w.G;
-      } else {
-        w.A = w.G;
+      if (pass == 0) gramOfColumns(J1, &w.G);
+      w.A = w.G;
+      if (pass > 0)
         for (Eigen::Index i = 0; i < n; ++i) {
           if (w.freev[i] != 0.0) continue;
-          for (Eigen::Index j = 0; j < n; ++j) w.A(i, j) = w.A(j, i) = J1.col(std::max(i, j)).dot(J1.col(std::min(i, j)));
+          for (Eigen::Index j = 0; j < n; ++j)
+            w.A(i, j) = w.A(j, i) = J1.col(std::max(i, j)).dot(J1.col(std::min(i, j)));
         }
-      }
       w.A.diagonal().array() += mu * scale1;
       w.ldlt.compute(w.A);
       w.rhs.noalias() = J1.transpose() * e.e1;
       w.dx = w.ldlt.solve(w.rhs);
     } else {
-      gramInto(J1, false, &w.A);
+      // lazyProduct: coefficient-wise products beat the blocked GEMM at these sizes (<= ~25 x 18).
+      w.A = J1.lazyProduct(J1.transpose());
       w.A.diagonal().array() += mu * scale1;
       w.ldlt.compute(w.A);
       w.y = w.ldlt.solve(e.e1);
       w.dx.noalias() = J1.transpose() * w.y;
-    }
-    if (use_secondary && e.e2.size() > 0) {
-      // Null-space projector of the (undamped) primary Jacobian.
-      Eigen::CompleteOrthogonalDecomposition<Eigen::MatrixXd> cod(J1);
-      cod.setThreshold(1e-9);
-      Eigen::MatrixXd N = Eigen::MatrixXd::Identity(n, n) - cod.pseudoInverse() * J1;
-      N = w.freev.asDiagonal() * N * w.freev.asDiagonal();
-      const Eigen::MatrixXd J2N = e.J2 * N;
-      const double scale2 = std::max(J2N.squaredNorm() / std::max<Eigen::Index>(J2N.rows(), 1), 1e-12);
-      if (J2N.squaredNorm() > 1e-20) {
-        Eigen::MatrixXd B = J2N.lazyProduct(J2N.transpose());
-        B.diagonal().array() += std::max(mu, 1e-3) * scale2;
-        w.dx += N * J2N.transpose() * B.ldlt().solve(e.e2 - e.J2 * w.dx);
-      }
     }
     bool changed = false;
     for (Eigen::Index i = 0; i < n; ++i) {
@@ -122,55 +106,44 @@ inline const Eigen::VectorXd& lsqStep(const LsqEval& e, const Eigen::VectorXd& x
     if (!changed) break;
   }
   w.dx = w.dx.cwiseProduct(w.freev);
-  return w.dx;
 }
 
-// One Levenberg-Marquardt run; with use_secondary, also the null-space task.
+// One Levenberg-Marquardt run on the primary task e1 (e2 is not looked at).
 // rel_stop > 0: also stop after two accepted steps in a row that each lower |e1| by less than
 // this fraction (converged to a compromise that cannot reach zero, e.g. the stacked phase).
 inline LsqOutcome runLm(const LsqProblem& p, Eigen::VectorXd x, int max_iterations, double stop_err1,
-                        bool use_secondary, double rel_stop = 0.0) {
+                        double rel_stop = 0.0) {
   x = clampTo(x, p);
   LsqEval e, et;
-  LsqWork work;
-  // Without use_secondary the secondary residuals are ignored, not cleared (clearing freed
-  // them, and every evaluation allocated them again).
-  const auto secondaryErr = [&](const LsqEval& v) { return use_secondary && v.e2.size() ? v.e2.norm() : 0.0; };
-  const auto& evaluate = p.eval;
-  evaluate(x, &e);
-  double err1 = e.e1.norm(), err2 = secondaryErr(e);
+  LsqWork w;
+  p.eval(x, &e);
+  double err1 = e.e1.norm();
   double mu = 1e-2;
   int it = 0;
   int stalls = 0;
   for (; it < max_iterations; ++it) {
-    const bool primary_done = err1 <= stop_err1;
-    if (primary_done && (!use_secondary || e.e2.size() == 0 || stalls >= 2)) break;
+    if (err1 <= stop_err1) break;
     if (rel_stop > 0.0 && stalls >= 2) break;
-    const Eigen::VectorXd& dx = lsqStep(e, x, p, mu, use_secondary, work);
-    if (dx.squaredNorm() < 1e-30) {
+    lsqStep(e, x, p, mu, w);
+    if (w.dx.squaredNorm() < 1e-30) {
       if (++stalls >= 3) break;
       mu = std::min(mu * 10.0, 1e6);
       continue;
     }
-    Eigen::VectorXd xt = clampTo(x + dx, p);
-    evaluate(xt, &et);
-    const double t1 = et.e1.norm(), t2 = secondaryErr(et);
-    // Primary progress first; a secondary improvement is taken if the primary stays put.
-    const bool better1 = t1 < err1 * (1.0 - 1e-12) || (t1 <= err1 && t2 < err2);
-    const bool better2 = t2 < err2 * (1.0 - 1e-9) && t1 <= std::max(err1 * 1.0001, stop_err1);
-    if (better1 || better2) {
-      x = xt;
+    w.xt = (x + w.dx).cwiseMax(p.lower).cwiseMin(p.upper);
+    p.eval(w.xt, &et);
+    const double t1 = et.e1.norm();
+    if (t1 < err1 * (1.0 - 1e-12)) {
+      x = w.xt;
       if (p.rebase) {
         p.rebase(x);
-        evaluate(x, &e);
+        p.eval(x, &e);
       } else {
         std::swap(e, et);  // et is overwritten by the next trial
       }
-      const bool tiny = (std::abs(err1 - t1) < 1e-16 && std::abs(err2 - t2) < 1e-12) ||
-                        (rel_stop > 0.0 && err1 - t1 < rel_stop * err1);
+      const bool tiny = std::abs(err1 - t1) < 1e-16 || (rel_stop > 0.0 && err1 - t1 < rel_stop * err1);
       stalls = tiny ? stalls + 1 : 0;
       err1 = e.e1.norm();
-      err2 = secondaryErr(e);
       mu = std::max(mu * 0.1, 1e-12);
     } else {
       mu *= 10.0;
@@ -180,7 +153,6 @@ inline LsqOutcome runLm(const LsqProblem& p, Eigen::VectorXd x, int max_iteratio
   LsqOutcome out;
   out.x = x;
   out.err1 = err1;
-  out.err2 = err2;
   out.iterations = it;
   return out;
 }
@@ -214,11 +186,11 @@ inline LsqOutcome solvePrioritized(const LsqProblem& p, Eigen::VectorXd x, int m
       out->J2.resize(0, at.size());
     };
     // The compromise only has to find the basin: stop once it converges (0.1 % per step).
-    LsqOutcome a = runLm(stacked, std::move(x), max_iterations, 0.0, false, 1e-3);
+    LsqOutcome a = runLm(stacked, std::move(x), max_iterations, 0.0, 1e-3);
     x = a.x;
     used = a.iterations;
   }
-  LsqOutcome b = runLm(p, std::move(x), std::max(1, max_iterations - used / 2), stop_err1, false);
+  LsqOutcome b = runLm(p, std::move(x), std::max(1, max_iterations - used / 2), stop_err1);
   p.eval(b.x, &probe);
   b.err2 = probe.e2.size() ? probe.e2.norm() : 0.0;
   b.iterations += used;
