@@ -97,7 +97,8 @@ void addQualityCommand(CLI::App& app, Action& action) {
       ->check(CLI::IsMember({"q1", "q2", "both"}, CLI::ignore_case))
       ->capture_default_str();
   sub->add_option("--tolerance", args->tolerance, "stop when (upper - lower) / upper <= REL")->capture_default_str();
-  sub->add_option("--max-iterations", args->max_iterations, "refinement steps per evaluation (0 = the start polytope's interval)")
+  sub->add_option("--max-iterations", args->max_iterations, "refinement steps per evaluation; force_closure means lower > 0 was proven, "
+                  "which a small count may leave undone")
       ->capture_default_str()
       ->check(cli::countIn(0, 100000));
   sub->add_option("--hull", args->hull,

@@ -133,8 +133,21 @@ TEST(HandPose, UnreachableAndWrongInput) {
   EXPECT_GT(pose.residual_m, 0.1);
 
   t.pop_back();
-  EXPECT_THROW(raygrasp::poseFromContacts(h, t), raygrasp::InputError);
-  EXPECT_THROW(raygrasp::spreadFeasible(h, t), raygrasp::InputError);
+  // Each entry point names itself in the error, so a user sees the call that was wrong.
+  const auto messageOf = [&](auto&& call) {
+    try {
+      call();
+    } catch (const raygrasp::InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no InputError");
+  };
+  for (const auto& [name, msg] :
+       {std::pair<std::string, std::string>{"poseFromContacts", messageOf([&] { raygrasp::poseFromContacts(h, t); })},
+        {"PoseSearch", messageOf([&] { raygrasp::PoseSearch(h, t, raygrasp::HandPoseOptions{}); })},
+        {"spreadFeasible", messageOf([&] { raygrasp::spreadFeasible(h, t); })}}) {
+    EXPECT_EQ(msg.rfind(name + ": hand 'dlr4' has 4 fingers, found 3 contacts", 0), 0u) << msg;
+  }
   raygrasp::HandPoseOptions bad;
   bad.tolerance_m = -1;
   EXPECT_THROW(bad.validate(), raygrasp::InputError);

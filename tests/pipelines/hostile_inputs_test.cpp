@@ -370,6 +370,12 @@ TEST_F(HostileInputs, CountOptionsOfEveryCommand) {
         args.push_back(bad);
         expectClean({prefix[0] + " " + opt + " " + bad, args, {2}, opt, "", ""});
       }
+  // Above the range: refused; its ends: accepted (the grasp file is force-closure: exit 0 or 1).
+  expectClean({"quality --max-iterations 100001", {"quality", grasp, "--max-iterations", "100001"}, {2}, "--max-iterations", ""});
+  for (const std::string ok : {"0", "100000"}) {
+    const auto r = runCli({"quality", grasp, "--max-iterations", ok}, 60.0);
+    EXPECT_TRUE(r.exit_code == 0 || r.exit_code == 1) << ok << ": exit " << r.exit_code << " " << r.err;
+  }
   for (const std::string bad : {"0x10", "1e308", "99999999999999999999999", "", "+-3", "010a"})
     expectClean({"scan --max-candidates '" + bad + "'", {"scan", pcd, "--out", out("c_scan"), "--max-candidates", bad}, {2},
                  "max-candidates", out("c_scan")});
