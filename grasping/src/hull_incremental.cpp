@@ -5,27 +5,41 @@
 // spends ~90 % of the evaluator's instructions inside qh_addpoint, most of it merging facets
 // (qh_premerge / qh_mergecycle_all / qh_mergesimplex: ~50 %), plus a full facet-list scan per
 // step to find the weakest facet. Here facets stay simplicial (no merging; a numerical doubt is
-// reported instead), the visible set is found from the known facet, and the caller keeps a heap
-// of facets. Measured in one bench_quality run (1,000 seeded 4-contact grasps, gap <= 1e-3,
-// per-grasp thread CPU time, median of 5 repetitions, 2-core machine at load average ~4-6):
-//   certified Q1: this hull 112 us (p90 285 us, 0 of 1,000 grasps handed to Qhull),
-//                 Qhull only 3,130 us (p90 115 ms; Qhull stops early on precision: max gap 0.19);
-//   certified Q2: this hull 657 us (p90 1,615 us, 0 handed to Qhull), Qhull only 7,726 us;
-//   for scale, Qhull on linearised cones (Q1): 4 / 8 / 16 edges 501 / 4,682 / 32,097 us at a
+// reported instead), the visible set is found from the known facet, and the caller keeps one key
+// per facet slot. Measured in one bench_quality run (1,000 seeded 4-contact grasps, gap <= 1e-3,
+// per-grasp thread CPU time, median of 5 repetitions, 2-core machine at load average ~2):
+//   certified Q1: this hull 58.6 us (p90 150 us, 0 of 1,000 grasps handed to Qhull),
+//                 Qhull only 2,825 us (p90 71 ms; Qhull stops early on precision: max gap 0.19);
+//   certified Q2: this hull 452 us (p90 1,118 us, 0 handed to Qhull), Qhull only 7,444 us;
+//   for scale, Qhull on linearised cones (Q1): 4 / 8 / 16 edges 583 / 4,301 / 28,324 us at a
 //   median error of 29 / 5.9 / 1.4 %.
-// Where the time goes (callgrind, Q1 over the 1,000 grasps: 600 M instructions; 870 M before
-// the one-ray certificate, back-slot pairing, SIMD vertex search, 128-byte facets and reused
-// scratch): adding points 60 % (~530 instructions per facet created: visible-set search, pencil
-// planes, the ridge-pairing walk, slot allocation), the certificate 20 % (~330 per alive facet:
-// the vertex offsets and the ray's miss test; only ~18 % of the facets need the orientation
-// determinant), building the start 4 %, the exact support function 4 %, the facet heap 3 %. A
-// force-closure grasp needs a median 13 refinement steps; its hull ends with 21 points, 362
-// facets alive and 667 created (~50 per added point: a 6-D hull of points on 4 ellipses has
-// ~n^3 facets for n points per ellipse). An exact upper bound from the start (the optimum as an
-// oracle) saves one step of 13 in the median, so local minimisation of h(u) (Newton on the
-// active cones and compass search were tried) cannot pay much; several points per step (+10 %
-// to +320 % facets), extra upper-bound probes at the new or the next-weakest facets' normals
-// (no fewer steps) and other start sets (quality.cpp) were measured and are slower.
+// (The previous version, alternated with this one in one run: Q1 95.1 -> 58.5 us, Q2 588 ->
+// 363 us; same instruction count, so the gain is the branches below.)
+// Where the time goes (Q1 over the 1,000 grasps; callgrind: 600 M instructions, 2.8 M branch
+// mispredictions in its simulator, 8.8 M before the branch-free passes below; rdtsc per phase):
+// adding points 61 % of the time (~520 instructions per facet created): the ridge-pairing walks
+// 26 %, the new facets' pencil planes and links 19 %, the visible-set search 9 %, listing the
+// horizon 5 %; the certificate 24 % (~330 instructions per alive facet: the vertex offsets and
+// the ray's miss test; only ~18 % of the facets need the orientation determinant); building the
+// start 6 %; the facet keys 4 % and the weakest-facet scan 3.5 %; the exact support function 1 %.
+// On this kind of machine (no hardware counters to read) the data-dependent branches were what
+// cost: which neighbours are fresh / visible, how many horizon slots a dying facet has, whether
+// a slot was paired from its other end, a heap's sift and lazy pops. The search, the horizon
+// listing, the slot allocation and the same-facet pairs are now selects and fixed-count loops
+// (-20 % and -9 % of the time), the walks skip the test on their first crossing (~80 % of them
+// end at the second), the weakest facet is a linear scan over contiguous keys (-11 %) and the
+// vertex bound reads cached |p| (-3 %). Measured and not kept: walking each pair from one end only, decided
+// by the orientation sign of its link edge (fewer mispredictions in simulation, no faster),
+// -fno-math-errno and -funroll-loops (no change), the whole file built for AVX2 (-1.7 %, so no
+// dispatched SIMD kernels), multiplying by 1 / |n| instead of dividing in the pencil (-1 %,
+// results would change bits). A force-closure grasp needs a median 13 refinement steps; its
+// hull ends with 21 points, 362 facets alive and 667 created (~50 per added point: a 6-D hull of
+// points on 4 ellipses has ~n^3 facets for n points per ellipse). An exact upper bound from the
+// start (the optimum as an oracle) saves one step of 13 in the median, so local minimisation of
+// h(u) (Newton on the active cones and compass search were tried) cannot pay much; several
+// points per step (+10 % to +320 % facets), extra upper-bound probes at the new or the
+// next-weakest facets' normals (no fewer steps) and other start sets (quality.cpp) were
+// measured and are slower.
 // Qhull stays the fallback and the tests' cross-check.
 //
 // The certificate (certifiedLower). Let V be the inserted points (all in the exact GWS), c the
@@ -183,17 +197,22 @@ int inducedSign(const std::array<int, 6>& v, int slot, std::array<int, 5>* sorte
 
 }  // namespace
 
-int IncrementalHull6::allocFacet() {
-  // A freed slot if there is one, else the next unused one; free_[0] is a dummy so that the
-  // choice is a select, not a branch (which of the two is data the predictor cannot learn).
+void IncrementalHull6::growSlots(int fresh) {
+  // Slots are kept across builds, so this is rare.
+  const size_t need = static_cast<size_t>(num_slots_) + static_cast<size_t>(fresh);
+  if (need <= facets_.size()) return;
+  facets_.resize(need + need / 2 + 64);
+  free_.resize(facets_.size() + 1);
+}
+
+inline int IncrementalHull6::takeSlot() {
+  // A freed slot if there is one, else the next unused one (growSlots made room); free_[0] is a
+  // dummy so that the choice is a select, not a branch (which of the two is data the predictor
+  // cannot learn).
   const bool reuse = num_free_ > 0;
   const int i = reuse ? free_[num_free_] : num_slots_;
   num_free_ -= static_cast<int>(reuse);
   num_slots_ += static_cast<int>(!reuse);
-  if (num_slots_ > static_cast<int>(facets_.size())) {  // slots are kept across builds: rare
-    facets_.resize(facets_.size() + facets_.size() / 2 + 64);
-    free_.resize(facets_.size() + 1);
-  }
   Facet& f = facets_[i];
   f.serial = next_serial_++;
   f.alive = true;
@@ -201,6 +220,11 @@ int IncrementalHull6::allocFacet() {
   f.visible = false;
   ++num_alive_;
   return i;
+}
+
+int IncrementalHull6::allocFacet() {
+  growSlots(1);
+  return takeSlot();
 }
 
 void IncrementalHull6::freeFacet(int i) {
@@ -448,11 +472,12 @@ IncrementalHull6::AddStatus IncrementalHull6::add(const Vec6& p, int f0) {
   }
   // B: one new facet per horizon slot, G = F with v_k -> p.
   new_facets_.resize(nnew);
+  growSlots(nnew);  // room for all of them: no reallocation below
   for (int i = 0; i < nnew; ++i) {
     const int vi = hz[i] >> 3, k = hz[i] & 7;
     const int f = vlist[vi];
     const int nb = facets_[f].nb[k];
-    const int g = allocFacet();  // may reallocate facets_: no references kept across it
+    const int g = takeSlot();
     Facet& G = facets_[g];
     const Facet& F = facets_[f];
     Facet& N = facets_[nb];

@@ -90,7 +90,9 @@ class IncrementalHull6 {
   /// The plane through the facet's vertices by elimination; returns det[v_j - c] (0: singular).
   double exactPlane(const std::array<int, 6>& v, Vec6* normal, double* offset, double* hadamard) const;
   bool makeFacet(int slot, const std::array<int, 6>& v);
-  int allocFacet();
+  int allocFacet();               // growSlots(1) + takeSlot()
+  void growSlots(int fresh);      // room for `fresh` more never-used slots (may reallocate facets_)
+  int takeSlot();                 // a free or never-used slot, marked alive (no reallocation)
   void freeFacet(int i);
   double distance(int f, const Vec6& p) const { return facets_[f].normal.dot(p) - facets_[f].offset; }
   /// Per-facet part of the certificate: d_lo = min over the vertices of n . v (rounded down),
