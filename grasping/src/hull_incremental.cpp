@@ -13,26 +13,28 @@
 //   certified Q2: this hull 452 us (p90 1,118 us, 0 handed to Qhull), Qhull only 7,444 us;
 //   for scale, Qhull on linearised cones (Q1): 4 / 8 / 16 edges 583 / 4,301 / 28,324 us at a
 //   median error of 29 / 5.9 / 1.4 %.
-// (The previous version, alternated with this one in one run: Q1 95.1 -> 58.5 us, Q2 588 ->
-// 363 us; same instruction count, so the gain is the branches below.)
-// Where the time goes (Q1 over the 1,000 grasps; callgrind: 600 M instructions, 2.8 M branch
+// (The session's starting version, alternated with a nearly final one in one run: Q1 95.1 ->
+// 58.5 us, Q2 588 -> 363 us, at about the same instruction count: the gain is the branches.)
+// Where the time goes (Q1 over the 1,000 grasps; callgrind: 572 M instructions, 2.8 M branch
 // mispredictions in its simulator, 8.8 M before the branch-free passes below; rdtsc per phase):
-// adding points 61 % of the time (~520 instructions per facet created): the ridge-pairing walks
-// 26 %, the new facets' pencil planes and links 19 %, the visible-set search 9 %, listing the
-// horizon 5 %; the certificate 24 % (~330 instructions per alive facet: the vertex offsets and
-// the ray's miss test; only ~18 % of the facets need the orientation determinant); building the
-// start 6 %; the facet keys 4 % and the weakest-facet scan 3.5 %; the exact support function 1 %.
+// adding points ~69 % of the time (~520 instructions per facet created): the ridge-pairing walks
+// ~33 %, the new facets' pencil planes and links ~20 %, the visible-set search ~10 %, listing
+// the horizon ~5 %, same-facet pairs 2 %; the certificate ~15 % (~250 instructions per alive
+// facet: the vertex offsets and the ray's two-tilt miss test; 0.5 % of the facets need the
+// orientation determinant, 18 % with the first tilt alone); building the start 6 %; the facet
+// keys 4 % and the weakest-facet scan 3.5 %; the exact support function 1.5 %.
 // On this kind of machine (no hardware counters to read) the data-dependent branches were what
 // cost: which neighbours are fresh / visible, how many horizon slots a dying facet has, whether
 // a slot was paired from its other end, a heap's sift and lazy pops. The search, the horizon
 // listing, the slot allocation and the same-facet pairs are now selects and fixed-count loops
 // (-20 % and -9 % of the time), the walks skip the test on their first crossing (~80 % of them
-// end at the second), the weakest facet is a linear scan over contiguous keys (-11 %) and the
-// vertex bound reads cached |p| (-3 %). Measured and not kept: walking each pair from one end only, decided
-// by the orientation sign of its link edge (fewer mispredictions in simulation, no faster),
-// -fno-math-errno and -funroll-loops (no change), the whole file built for AVX2 (-1.7 %, so no
-// dispatched SIMD kernels), multiplying by 1 / |n| instead of dividing in the pencil (-1 %,
-// results would change bits). A force-closure grasp needs a median 13 refinement steps; its
+// end at the second), the weakest facet is a linear scan over contiguous keys (-11 %), the
+// vertex bound reads cached |p| (-3 %) and the certificate's miss test has a second tilt that
+// spares nearly all orientation determinants (-10 %). Measured and not kept: walking each pair
+// from one end only, decided by the orientation sign of its link edge (fewer mispredictions in
+// simulation, no faster), -fno-math-errno and -funroll-loops (no change), the whole file built
+// for AVX2 (-1.7 %, so no dispatched SIMD kernels), multiplying by 1 / |n| instead of dividing
+// in the pencil (-1 %, results would change bits). A force-closure grasp needs a median 13 refinement steps; its
 // hull ends with 21 points, 362 facets alive and 667 created (~50 per added point: a 6-D hull of
 // points on 4 ellipses has ~n^3 facets for n points per ellipse). An exact upper bound from the
 // start (the optimum as an oracle) saves one step of 13 in the median, so local minimisation of
@@ -55,8 +57,8 @@
 //       centroid of a fat facet F0 (its det[v_j - c] is far above the elimination's rounding,
 //       enough that r provably meets F0 inside), and every other facet is either proven missed
 //       by a cheap test (a w with w . r <= 0 < w . (v_j - c) for its six vertices, w = n_F
-//       tilted towards -r, all with rounding bounds; ~80 % of the facets on the bench grasps)
-//       or proven positively oriented (det[v_j - c] > 0 with the margin, long double for
+//       tilted towards -r or towards -n_F0, all with rounding bounds; 99.5 % of the facets on
+//       the bench grasps) or proven positively oriented (det[v_j - c] > 0 with the margin, long double for
 //       slivers). A regular direction next to r then meets F0 (+1) and possibly some of the
 //       positively oriented facets (+1 each) and nothing else: degree >= 1.
 // A map of degree >= 1 is onto, so every ray from c meets some facet simplex F. Take x in
@@ -661,10 +663,11 @@ bool IncrementalHull6::prepareRay() const {
     ray_facet_ = i;
     break;
   }
-  return ray_facet_ >= 0 && setRay(ray_);
+  // The tilt of the second miss test (rayMisses): F0's normal, which r crosses from below.
+  return ray_facet_ >= 0 && setRay(ray_, &facets_[ray_facet_].normal);
 }
 
-bool IncrementalHull6::setRay(const Vec6& r) const {
+bool IncrementalHull6::setRay(const Vec6& r, const Vec6* tilt) const {
   ray_ = r;
   ray_norm_ = ray_.norm();
   ray_r2_lo_ = ray_.squaredNorm() * (1.0 - 1e-15);
@@ -674,6 +677,18 @@ bool IncrementalHull6::setRay(const Vec6& r) const {
   ray_dot_hi_.resize(points_.size());
   for (size_t k = 0; k < points_.size(); ++k)
     ray_dot_hi_[k] = std::max(0.0, ray_.dot(rel_[k]) + 2e-15 * ray_norm_ * std::sqrt(rel2_[k]));
+  // The same bounds for the tilt q, and q . r rounded down (the test needs q . r > 0).
+  has_tilt_ = false;
+  if (tilt) {
+    const double q_norm = tilt->norm();
+    tilt_r_lo_ = tilt->dot(ray_) - 2e-15 * q_norm * ray_norm_;
+    if (tilt_r_lo_ > 0.0 && std::isfinite(q_norm)) {
+      has_tilt_ = true;
+      tilt_dot_hi_.resize(points_.size());
+      for (size_t k = 0; k < points_.size(); ++k)
+        tilt_dot_hi_[k] = std::max(0.0, tilt->dot(rel_[k]) + 2e-15 * q_norm * std::sqrt(rel2_[k]));
+    }
+  }
   return true;
 }
 
@@ -694,14 +709,24 @@ inline bool IncrementalHull6::vertexOffsets(const Facet& f, double* d_lo, double
 
 inline bool IncrementalHull6::rayMisses(const Facet& f, double d_lo, double nc) const {
   // The ray {c + t r, t > 0} misses the facet if some w has w . r <= 0 and w . (v_j - c) > 0 for
-  // all six vertices. Try w = n - alpha r, alpha >= 0 just large enough for w . r <= 0:
-  // w . (v_j - c) >= (d_lo - nc) - alpha max(0, r . (v_j - c)).
+  // all six vertices. Try w = n - beta q with q . r > 0, beta >= 0 just large enough for
+  // w . r <= 0: w . (v_j - c) >= (d_lo - nc) - beta max(0, q . (v_j - c)). First q = r; then
+  // q = the normal of the facet F0 the ray goes through (prepareRay): F0's plane has the
+  // vertices of a convex hull beneath it, so max q . (v_j - c) <= q . r and the test holds when
+  // F0's centroid c + r lies beneath the facet's plane by the rounding, i.e. for nearly every
+  // facet (with q = r it fails for the facets around r, whose vertices reach far along r).
   const double nr_hi = f.normal.dot(ray_) + 2.1e-15 * ray_norm_;  // |n| <= 1 + 1e-9
-  if (nr_hi <= 0.0) return true;  // alpha = 0: the facet faces away from r
+  if (nr_hi <= 0.0) return true;  // beta = 0: the facet faces away from r
   const double alpha = nr_hi / ray_r2_lo_ * (1.0 + 1e-15);
   double m = 0.0;
   for (int j = 0; j < 6; ++j) m = std::max(m, ray_dot_hi_[f.v[j]]);
-  return (d_lo - nc) * (1.0 - 1e-14) > alpha * m * (1.0 + 1e-14);
+  const double gap = (d_lo - nc) * (1.0 - 1e-14);
+  if (gap > alpha * m * (1.0 + 1e-14)) return true;
+  if (!has_tilt_) return false;
+  const double beta = nr_hi / tilt_r_lo_ * (1.0 + 1e-15);
+  double mq = 0.0;
+  for (int j = 0; j < 6; ++j) mq = std::max(mq, tilt_dot_hi_[f.v[j]]);
+  return gap > beta * mq * (1.0 + 1e-14);
 }
 
 bool IncrementalHull6::certifyFacet(const Facet& f, int index, Vec6* normal, double* d_lo) const {
@@ -715,12 +740,13 @@ bool IncrementalHull6::certifyFacet(const Facet& f, int index, Vec6* normal, dou
   return positiveOrientation(f, &ratio);
 }
 
-bool IncrementalHull6::rayClassification(Vec6* ray, std::vector<int>* cls, const Vec6* ray_in) const {
+bool IncrementalHull6::rayClassification(Vec6* ray, std::vector<int>* cls, const Vec6* ray_in,
+                                         const Vec6* tilt_in) const {
   cls->assign(num_slots_, -1);
   if (!valid_) return false;
   if (ray_in) {
     ray_facet_ = -1;
-    if (!setRay(*ray_in)) return false;
+    if (!setRay(*ray_in, tilt_in)) return false;
   } else if (!prepareRay()) {
     return false;
   }

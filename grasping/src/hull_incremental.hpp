@@ -72,11 +72,13 @@ class IncrementalHull6 {
   template <class Weight>
   bool certifiedLower(const Weight& weight, double* lower, Vec6* normal) const;
 
-  /// For tests: the ray of the certificate (certifiedLower; or `ray_in` when given) and per facet
-  /// slot 2 = the facet the ray is shot through, 1 = proven missed without a determinant, 0 =
-  /// left to the orientation determinant, -1 = not alive (or c not beneath it). False when no
-  /// ray could be chosen.
-  bool rayClassification(Vec6* ray, std::vector<int>* cls, const Vec6* ray_in = nullptr) const;
+  /// For tests: the ray of the certificate (certifiedLower; or `ray_in` when given, with
+  /// `tilt_in` as the miss test's second tilt, see rayMisses) and per facet slot 2 = the facet
+  /// the ray is shot through, 1 = proven missed without a determinant, 0 = left to the
+  /// orientation determinant, -1 = not alive (or c not beneath it). False when no ray could be
+  /// chosen.
+  bool rayClassification(Vec6* ray, std::vector<int>* cls, const Vec6* ray_in = nullptr,
+                         const Vec6* tilt_in = nullptr) const;
 
   /// Every alive facet: neighbours alive and mutual, sharing exactly 5 vertices, with opposite
   /// induced orientations on the shared ridge (a closed, consistently oriented complex).
@@ -105,7 +107,7 @@ class IncrementalHull6 {
   /// Picks the ray of the degree count (certifiedLower): from c through the centroid of a fat,
   /// positively oriented facet F0, which it provably meets inside. False when none is found.
   bool prepareRay() const;
-  bool setRay(const Vec6& r) const;  // ray_ and the bounds that go with it
+  bool setRay(const Vec6& r, const Vec6* tilt = nullptr) const;  // ray_, tilt and their bounds
   /// The facet's rounded-down vertex offset d_lo and rounded-up n . c (false unless d_lo > nc).
   bool vertexOffsets(const Facet& f, double* d_lo, double* nc) const;
   /// The cheap test: the ray provably misses the facet (needs vertexOffsets' bounds).
@@ -141,6 +143,11 @@ class IncrementalHull6 {
   mutable int ray_facet_ = -1;
   mutable double ray_r2_lo_ = 0.0, ray_norm_ = 0.0;
   mutable std::vector<double> ray_dot_hi_;
+  // The miss test's second tilt q (F0's normal): q . r rounded down, and per point an upper
+  // bound of max(0, q . (p - c)).
+  mutable bool has_tilt_ = false;
+  mutable double tilt_r_lo_ = 0.0;
+  mutable std::vector<double> tilt_dot_hi_;
 };
 
 template <class Weight>

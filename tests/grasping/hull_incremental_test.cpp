@@ -228,13 +228,19 @@ TEST(IncrementalHull, CertificateRayMissesWhatItClaims) {
     }
     EXPECT_EQ(hit, 1) << "a convex hull is met once by a ray from inside";
     EXPECT_EQ(std::count(cls.begin(), cls.end(), 2), 1);
-    EXPECT_GT(missed, alive / 4) << "the cheap test should settle many facets (~80 % on evaluator hulls)";
-    // Arbitrary rays: the facet each one meets must never be called missed.
+    // Tilted towards the ray's own facet's normal, the cheap test settles nearly every facet of a
+    // convex hull (all but a few near-coplanar neighbours of that facet; ~99.5 % on the
+    // evaluator's hulls).
+    EXPECT_GE(missed, alive - 1 - alive / 20) << "trial " << trial << ": " << missed << " of " << alive;
+    // Arbitrary rays, with an arbitrary second tilt q (q . r > 0) or none: the facet each one
+    // meets must never be called missed.
     std::normal_distribution<double> g;
-    for (int r = 0; r < 20; ++r) {
-      Vec6 dir;
-      for (int k = 0; k < 6; ++k) dir[k] = g(rng);
-      ASSERT_TRUE(hull.rayClassification(&ray, &cls, &dir));
+    for (int r = 0; r < 40; ++r) {
+      Vec6 dir, tilt;
+      for (int k = 0; k < 6; ++k) dir[k] = g(rng), tilt[k] = g(rng);
+      if (tilt.dot(dir) < 0) tilt = -tilt;
+      if (r % 4 == 3) tilt = dir + 0.01 * tilt;  // nearly the ray itself
+      ASSERT_TRUE(hull.rayClassification(&ray, &cls, &dir, r % 2 ? &tilt : nullptr));
       int met_count = 0;
       for (int f = 0; f < hull.numFacetSlots(); ++f) {
         if (!hull.facet(f).alive) continue;
