@@ -8,14 +8,15 @@
 // reported instead), the visible set is found from the known facet, and the caller keeps one key
 // per facet slot. Measured in one bench_quality run (1,000 seeded 4-contact grasps, gap <= 1e-3,
 // per-grasp thread CPU time, median of 5 repetitions, 2-core machine at load average ~2):
-//   certified Q1: this hull 58.6 us (p90 150 us, 0 of 1,000 grasps handed to Qhull),
-//                 Qhull only 2,825 us (p90 71 ms; Qhull stops early on precision: max gap 0.19);
-//   certified Q2: this hull 452 us (p90 1,118 us, 0 handed to Qhull), Qhull only 7,444 us;
-//   for scale, Qhull on linearised cones (Q1): 4 / 8 / 16 edges 583 / 4,301 / 28,324 us at a
+//   certified Q1: this hull 68.2 us (p90 176 us, 0 of 1,000 grasps handed to Qhull),
+//                 Qhull only 3,318 us (p90 87 ms; Qhull stops early on precision: max gap 0.19);
+//   certified Q2: this hull 352 us (p90 867 us, 0 handed to Qhull), Qhull only 6,599 us;
+//   for scale, Qhull on linearised cones (Q1): 4 / 8 / 16 edges 480 / 3,481 / 25,168 us at a
 //   median error of 29 / 5.9 / 1.4 %.
-// (The session's starting version, alternated with a nearly final one in one run: Q1 95.1 ->
-// 58.5 us, Q2 588 -> 363 us, at about the same instruction count: the gain is the branches.)
-// Where the time goes (Q1 over the 1,000 grasps; callgrind: 572 M instructions, 2.8 M branch
+// The machine's speed drifts by ~25 % between runs: the Q1 set again minutes later gave 51.2 us
+// against Qhull's 2,613 us. The session's starting version alternated with this one (5 pairs in
+// one run): Q1 100.1 -> 55.5 us, Q2 605 -> 346 us.
+// Where the time goes (Q1 over the 1,000 grasps; callgrind: 572 M instructions, 2.6 M branch
 // mispredictions in its simulator, 8.8 M before the branch-free passes below; rdtsc per phase):
 // adding points ~69 % of the time (~520 instructions per facet created): the ridge-pairing walks
 // ~33 %, the new facets' pencil planes and links ~20 %, the visible-set search ~10 %, listing
