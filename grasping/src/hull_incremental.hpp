@@ -5,8 +5,9 @@
 // Facets are simplices (6 point indices, positively oriented as seen from an interior reference
 // point c) with their 6 neighbours; a point is added beyond a known facet, the visible facets are
 // found by a search over the adjacency from that facet, and the horizon ridges are coned to the
-// new point; the new facets are paired across their ridges through the new point by walking
-// around each ridge's 4-face. Nothing is ever merged: a numerical doubt (a sliver whose
+// new point; the new facets are paired across their ridges through the new point, two built on
+// one dying facet directly, the others by walking around the ridge's 4-face (branch-free passes
+// where the outcome is data: see add). Nothing is ever merged: a numerical doubt (a sliver whose
 // orientation cannot be trusted even in long double, a walk that does not end at a new facet, a
 // pairing clash) marks the hull invalid and the caller falls back to Qhull.
 
