@@ -414,7 +414,9 @@ void QualityOptions::validate() const {
     throw InputError(os.str());
   }
   if (max_facets < 1) throw InputError("max_facets must be >= 1, found " + std::to_string(max_facets));
-  if (max_iterations < 0) throw InputError("max_iterations must be >= 0, found " + std::to_string(max_iterations));
+  // The cap keeps the Qhull path's point buffer (points + max_iterations) well inside an int.
+  if (max_iterations < 0 || max_iterations > 1000000)
+    throw InputError("max_iterations must be in 0..1000000, found " + std::to_string(max_iterations));
   if (!(zero_tolerance >= 0.0 && zero_tolerance < 1e-3)) {
     std::ostringstream os;
     os << "zero_tolerance must be in [0, 1e-3), found " << zero_tolerance;

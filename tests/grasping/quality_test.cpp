@@ -331,6 +331,13 @@ TEST(Quality, BadInputThrowsInputError) {
   QualityOptions bad;
   bad.tolerance = 0.0;
   EXPECT_THROW(evaluateQuality(g, Measure::Q1, bad), InputError);
+  // An absurd step count is refused up front (it used to overflow the Qhull path's buffer size).
+  for (const int steps : {-1, 1000001, std::numeric_limits<int>::max()}) {
+    QualityOptions many;
+    many.max_iterations = steps;
+    many.hull = QualityHull::Qhull;
+    EXPECT_THROW(evaluateQuality(g, Measure::Q1, many), InputError) << steps;
+  }
   EXPECT_THROW(parseMeasure("q3"), InputError);
   EXPECT_EQ(parseMeasure("Q2"), Measure::Q2);
 }

@@ -27,7 +27,7 @@ enum class QualityHull { Incremental, Qhull };
 
 struct QualityOptions {
   double tolerance = 1e-4;   ///< stop when (upper - lower) / upper <= tolerance
-  int max_iterations = 300;  ///< refinement steps before giving up (interval still valid)
+  int max_iterations = 300;  ///< refinement steps before giving up (interval still valid); 0..1000000
   /// Stop refining once the inner polytope has this many facets (6-D hulls grow fast near a
   /// slowly converging facet); the interval is still certified, only wider.
   int max_facets = 20000;
