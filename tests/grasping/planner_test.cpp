@@ -79,7 +79,9 @@ TEST(Planner, SphereFourFingersContactsOnSurfaceAndQualityBelowTheTetrahedralOpt
   for (std::size_t j = 0; j < r.grasps.size(); ++j) {
     const PlannedGrasp& g = r.grasps[j];
     ASSERT_EQ(g.grasp.contacts.size(), 4u);
-    if (j > 0) EXPECT_GE(r.grasps[j - 1].quality.value, g.quality.value);
+    if (j > 0) {
+      EXPECT_GE(r.grasps[j - 1].quality.value, g.quality.value);
+    }
     for (std::size_t c = 0; c < 4; ++c) {
       EXPECT_LT(distanceToTriangle(sphere, g.contacts[c].triangle, g.grasp.contacts[c].position), 1e-6);
       EXPECT_NEAR(g.grasp.contacts[c].normal.norm(), 1.0, 1e-12);
@@ -233,7 +235,9 @@ TEST(Planner, TwoFingerHandRanksAntipodalPairs) {
   for (std::size_t j = 0; j < r.grasps.size(); ++j) {
     EXPECT_GT(r.grasps[j].antipodal_margin_rad, 0.0);
     EXPECT_LE(r.grasps[j].antipodal_margin_rad, std::atan(o.friction));
-    if (j > 0) EXPECT_GE(r.grasps[j - 1].antipodal_margin_rad, r.grasps[j].antipodal_margin_rad);
+    if (j > 0) {
+      EXPECT_GE(r.grasps[j - 1].antipodal_margin_rad, r.grasps[j].antipodal_margin_rad);
+    }
   }
 }
 

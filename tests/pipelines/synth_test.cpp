@@ -145,7 +145,9 @@ TEST_P(SyntheticScanFlow, GraspsHoldOnTheTrueMesh) {
       EXPECT_EQ(g["completed"][k].get<bool>(), !on_seen) << "contact " << k;
       const Eigen::Vector3d p(g["contacts"][k]["position"][0].get<double>(), g["contacts"][k]["position"][1].get<double>(),
                               g["contacts"][k]["position"][2].get<double>());
-      if (on_seen) EXPECT_LT(closestOnMesh(partial, p).distance, 1e-5) << "seen contact off the partial model";
+      if (on_seen) {
+        EXPECT_LT(closestOnMesh(partial, p).distance, 1e-5) << "seen contact off the partial model";
+      }
     }
   }
 
