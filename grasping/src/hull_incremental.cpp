@@ -51,7 +51,9 @@
 // n_F . v, rounded down. Suppose
 //   (1) the facets, each oriented by its vertex order, form a cycle: every ridge slot of every
 //       facet is paired with one slot of another facet on the same five vertices, the two
-//       inducing opposite orientations (kept by construction in add, see the pairing walk),
+//       inducing opposite orientations (kept by construction in add: the pairing walk and the
+//       direct pairs of new facets on one dying facet; checkComplex tests it, it is not
+//       re-checked at certification),
 //   (2) c lies strictly beneath every n_F . x = d_F (so c is on no facet), and
 //   (3) the radial projection from c of the complex onto the sphere of directions has degree
 //       >= 1. The degree is counted along one ray r from c (prepareRay): r goes through the
@@ -67,8 +69,8 @@
 // y = c + (x - c) / t. Then n_F . y >= d_F >= n_F . x and n_F . (y - c) > 0 give t <= 1, i.e.
 // x in conv(c, F), inside conv V. So Q is inside the GWS, whatever the normals' rounding, and
 // s T lies in Q when s h_T(n_F) <= d_F for every facet. Neither convexity nor the orientation of
-// every facet is needed (they make the bound tight and the count simple); closure, the one-ray
-// degree count and the vertex offsets are checked.
+// every facet is needed (they make the bound tight and the count simple); the one-ray degree
+// count and the vertex offsets are checked at certification, closure holds by construction.
 
 #include "hull_incremental.hpp"
 
@@ -203,9 +205,10 @@ int inducedSign(const std::array<int, 6>& v, int slot, std::array<int, 5>* sorte
 void IncrementalHull6::growSlots(int fresh) {
   // Slots are kept across builds, so this is rare.
   const size_t need = static_cast<size_t>(num_slots_) + static_cast<size_t>(fresh);
-  if (need <= facets_.size()) return;
-  facets_.resize(need + need / 2 + 64);
-  free_.resize(facets_.size() + 1);
+  // Each buffer is checked on its own: a resize that throws must not leave them out of step for
+  // the next evaluation on this thread (the hull is thread_local).
+  if (need > facets_.size()) facets_.resize(need + need / 2 + 64);
+  if (free_.size() < facets_.size() + 1) free_.resize(facets_.size() + 1);
 }
 
 inline int IncrementalHull6::takeSlot() {
@@ -428,9 +431,11 @@ IncrementalHull6::AddStatus IncrementalHull6::add(const Vec6& p, int f0) {
       // The same expression as distance(): a facet met again gets the same bits.
       const double d = N.normal.dot(p) - N.offset;
       const bool vis = d > margin;
+      // Only the first meeting sets the flags (a later one gives the same bits anyway): the
+      // visible list's membership is read off them, so they must never change once pushed.
       N.stamp = cur;
-      N.dist = d;
-      N.visible = vis;
+      N.dist = fresh ? d : N.dist;
+      N.visible = fresh ? vis : N.visible;
       stack[top] = nb;
       top += static_cast<int>(fresh & vis);
     }
@@ -450,7 +455,11 @@ IncrementalHull6::AddStatus IncrementalHull6::add(const Vec6& p, int f0) {
   // unpredictably, so loops over them mispredict). A: the horizon slots (the neighbour across is
   // not visible), listed per dying facet in slot order.
   if (hz_.size() < 6 * static_cast<size_t>(nvis) + 1) hz_.resize(6 * static_cast<size_t>(nvis) + 1);
-  if (hmask_.size() < static_cast<size_t>(nvis)) hmask_.resize(nvis), hcount_.resize(nvis), hmade_.resize(nvis);
+  // Each checked on its own, so a resize that throws leaves no buffer shorter than its size test.
+  const size_t nv = static_cast<size_t>(nvis);
+  if (hmask_.size() < nv) hmask_.resize(nv);
+  if (hcount_.size() < nv) hcount_.resize(nv);
+  if (hmade_.size() < nv) hmade_.resize(nv);
   int* const hz = hz_.data();
   int nnew = 0;
   for (int vi = 0; vi < nvis; ++vi) {
@@ -770,10 +779,10 @@ bool IncrementalHull6::checkComplex() const {
       const int ni = f.nb[k];
       if (ni < 0 || ni >= num_slots_ || !facets_[ni].alive) return false;
       const Facet& n = facets_[ni];
-      int back = -1, count = 0;
-      for (int m = 0; m < 6; ++m)
-        if (n.nb[m] == fi) { back = m; ++count; }
-      if (count != 1 || f.nbs[k] != back) return false;
+      // Paired through nbs, mutually. (Near-duplicate points can make two facets share more than
+      // one ridge, so "the" slot of n that points back is found through nbs, not by search.)
+      const int back = f.nbs[k];
+      if (back < 0 || back >= 6 || n.nb[back] != fi || n.nbs[back] != k) return false;
       std::array<int, 5> a, b;
       const int sa = inducedSign(f.v, k, &a);
       const int sb = inducedSign(n.v, back, &b);

@@ -28,7 +28,7 @@ class IncrementalHull6 {
     double dist = 0.0;      ///< scratch of add: signed distance of the point being added
     std::array<int, 6> v;   ///< point indices, det[v_j - c] > 0 in this order
     std::array<int, 6> nb;  ///< nb[k]: the facet across the ridge opposite v[k]
-    unsigned serial = 0;    ///< changes whenever the slot is reused
+    unsigned serial = 0;    ///< creation order within one build (restarts at each build)
     unsigned stamp = 0;     ///< scratch of add: visited in the current add
     std::array<signed char, 6> nbs;  ///< nbs[k]: the slot of nb[k] that leads back here
     bool alive = false;
@@ -60,8 +60,6 @@ class IncrementalHull6 {
   int numFacetSlots() const { return num_slots_; }
   int numFacets() const { return num_alive_; }
   int numPoints() const { return static_cast<int>(points_.size()); }
-  /// Facets created since the last build began (a cost measure).
-  unsigned numCreated() const { return next_serial_ - 1; }
   const Vec6& point(int i) const { return points_[i]; }
   const Vec6& reference() const { return c_; }
   bool valid() const { return valid_; }
@@ -81,8 +79,9 @@ class IncrementalHull6 {
   bool rayClassification(Vec6* ray, std::vector<int>* cls, const Vec6* ray_in = nullptr,
                          const Vec6* tilt_in = nullptr) const;
 
-  /// Every alive facet: neighbours alive and mutual, sharing exactly 5 vertices, with opposite
-  /// induced orientations on the shared ridge (a closed, consistently oriented complex).
+  /// Every slot k of every alive facet is paired through nbs[k] with a slot of an alive facet
+  /// that points back, on the same 5 vertices, with the opposite induced orientation (a cycle:
+  /// closed and consistently oriented; two facets may share more than one ridge).
   bool checkComplex() const;
 
   /// Largest n . p - offset over all facets and all points (how far the complex is from convex;
