@@ -35,9 +35,9 @@
 // from one end only, decided by the orientation sign of its link edge (fewer mispredictions in
 // simulation, no faster), -fno-math-errno and -funroll-loops (no change), the whole file built
 // for AVX2 (-1.7 %, so no dispatched SIMD kernels), multiplying by 1 / |n| instead of dividing
-// in the pencil (-1 %, results would change bits). A force-closure grasp needs a median 13 refinement steps; its
-// hull ends with 21 points, 362 facets alive and 667 created (~50 per added point: a 6-D hull of
-// points on 4 ellipses has ~n^3 facets for n points per ellipse). An exact upper bound from the
+// in the pencil (-1 %, results would change bits). A force-closure grasp needs a median 13
+// refinement steps; its hull ends with 21 points, 362 facets alive and 667 created (~50 per added
+// point: a 6-D hull of points on 4 ellipses has ~n^3 facets for n points per ellipse). An exact upper bound from the
 // start (the optimum as an oracle) saves one step of 13 in the median, so local minimisation of
 // h(u) (Newton on the active cones and compass search were tried) cannot pay much; several
 // points per step (+10 % to +320 % facets), extra upper-bound probes at the new or the
@@ -440,7 +440,6 @@ IncrementalHull6::AddStatus IncrementalHull6::add(const Vec6& p, int f0) {
       top += static_cast<int>(fresh & vis);
     }
   }
-  facets_[f0].visible = true;  // (it was met again with the same distance; kept explicit)
   if (nvis >= num_alive_) {  // c itself would be visible
     valid_ = false;
     return AddStatus::Failed;

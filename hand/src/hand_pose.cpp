@@ -162,7 +162,7 @@ std::vector<Eigen::Vector3d> approachCandidates(const std::vector<Eigen::Vector3
 // The preshape's fingertip layout in H (what heuristicPalm needs of it; the same for every
 // approach and assignment, so a pose search computes it once per preshape).
 struct PreshapeLayout {
-  std::vector<Eigen::Vector3d> pad_H, npad_H, base_H;
+  std::vector<Eigen::Vector3d> pad_H, npad_H;
   std::vector<double> D;
   Eigen::Vector3d lbar_H = Eigen::Vector3d::Zero();
   double maxD = 0.0;
@@ -173,17 +173,15 @@ PreshapeLayout preshapeLayout(const HandModel::Impl& m, const std::vector<Eigen:
   PreshapeLayout L;
   L.pad_H.resize(k);
   L.npad_H.resize(k);
-  L.base_H.resize(k);
   L.D.resize(k);
   for (std::size_t i = 0; i < k; ++i) {
     const Eigen::Isometry3d X_HT = fingerTipPose_H(m, static_cast<int>(i), preshape[i]);
     L.pad_H[i] = X_HT.translation();
     L.npad_H[i] = X_HT.linear() * m.fingers[i].pad_normal_T;
-    L.base_H[i] = m.fingers[i].base_H;
-    L.D[i] = (L.pad_H[i] - L.base_H[i]).norm();
+    L.D[i] = (L.pad_H[i] - m.fingers[i].base_H).norm();
+    L.lbar_H += L.pad_H[i] / double(k);
+    L.maxD = std::max(L.maxD, L.D[i]);
   }
-  for (std::size_t i = 0; i < k; ++i) L.lbar_H += L.pad_H[i] / double(k);
-  for (double d : L.D) L.maxD = std::max(L.maxD, d);
   return L;
 }
 
@@ -220,7 +218,7 @@ Eigen::Isometry3d heuristicPalm(const HandModel::Impl& m, const std::vector<Eige
   const Eigen::Vector3d o0 = tbar - X.linear() * lbar_H;
   RAYGRASP_CHECK(k <= kMaxFingers, "heuristicPalm: at most kMaxFingers fingers");
   Eigen::Vector3d Rb[kMaxFingers];
-  for (std::size_t i = 0; i < k; ++i) Rb[i] = X.linear() * L.base_H[i];
+  for (std::size_t i = 0; i < k; ++i) Rb[i] = X.linear() * m.fingers[i].base_H;
   double best_h = 0.0, best_cost = 1e300;
   for (int si = -60; si <= 60; ++si) {
     const double h = L.maxD * si / 60.0;
@@ -625,9 +623,10 @@ PoseSeed PoseSearch::Impl::trySeed(int s) const {
   for (int pass = 0; standoff && pass < 2 && sp.positionsMet(out.x); ++pass) {
     // The palm turned into the object while the fingers converged: raise the standoff, re-solve
     // (pointless when the fingers already miss their contacts: that seed is lost either way).
-    const double back = palmColumn(palm, sp.poseOf(out.x), *samples, margin, clearance).need;
+    const Eigen::Isometry3d X_WH = sp.poseOf(out.x);
+    const double back = palmColumn(palm, X_WH, *samples, margin, clearance).need;
     if (back <= 0.0) break;
-    sp.h_min = standoffOf(sp.poseOf(out.x)) + back;
+    sp.h_min = standoffOf(X_WH) + back;
     out = detail::solvePrioritized(prob, out.x, options.max_iterations, stop_m, options.normal_weight_m);
   }
   return sp.outcome(out.x);

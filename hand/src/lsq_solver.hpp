@@ -37,7 +37,9 @@ struct LsqOutcome {
   int iterations = 0;
 };
 
-inline Eigen::VectorXd clampTo(const Eigen::VectorXd& x, const LsqProblem& p) {
+// x clamped to the bounds, as an expression (assigning it to a sized vector allocates nothing).
+template <class Derived>
+inline auto clampTo(const Eigen::MatrixBase<Derived>& x, const LsqProblem& p) {
   return x.cwiseMax(p.lower).cwiseMin(p.upper);
 }
 
@@ -130,7 +132,7 @@ inline LsqOutcome runLm(const LsqProblem& p, Eigen::VectorXd x, int max_iteratio
       mu = std::min(mu * 10.0, 1e6);
       continue;
     }
-    w.xt = (x + w.dx).cwiseMax(p.lower).cwiseMin(p.upper);
+    w.xt = clampTo(x + w.dx, p);
     p.eval(w.xt, &et);
     const double t1 = et.e1.norm();
     if (t1 < err1 * (1.0 - 1e-12)) {
