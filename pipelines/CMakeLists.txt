@@ -19,3 +19,5 @@ find_package(OpenCV REQUIRED COMPONENTS core imgproc)  # drawing; PNG encoding i
 find_package(yaml-cpp REQUIRED)
 target_include_directories(raygrasp_pipelines PRIVATE ${OpenCV_INCLUDE_DIRS})
 target_link_libraries(raygrasp_pipelines PRIVATE ${OpenCV_LIBS} yaml-cpp)
+find_package(TBB REQUIRED)  # `quality --threads`: several grasps of a JSON Lines file in flight
+target_link_libraries(raygrasp_pipelines PRIVATE TBB::tbb)

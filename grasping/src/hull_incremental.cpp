@@ -1,48 +1,14 @@
 // A small incremental 6-D convex hull (beneath-beyond) for the certified evaluator.
 //
 // Why not Qhull here. The refinement adds one point at a time beyond a known facet and needs the
-// facet that binds after each step. Profiled with callgrind on the bench_quality grasps, Qhull
-// spends ~90 % of the evaluator's instructions inside qh_addpoint, most of it merging facets
-// (qh_premerge / qh_mergecycle_all / qh_mergesimplex: ~50 %), plus a full facet-list scan per
-// step to find the weakest facet. Here facets stay simplicial (no merging; a numerical doubt is
-// reported instead), the visible set is found from the known facet, and the caller keeps one key
-// per facet slot. Measured in one bench_quality run (1,000 seeded 4-contact grasps, gap <= 1e-3,
-// per-grasp thread CPU time, median of 5 repetitions, 2-core machine at load average ~2):
-//   certified Q1: this hull 68.2 us (p90 176 us, 0 of 1,000 grasps handed to Qhull),
-//                 Qhull only 3,318 us (p90 87 ms; Qhull stops early on precision: max gap 0.19);
-//   certified Q2: this hull 352 us (p90 867 us, 0 handed to Qhull), Qhull only 6,599 us;
-//   for scale, Qhull on linearised cones (Q1): 4 / 8 / 16 edges 480 / 3,481 / 25,168 us at a
-//   median error of 29 / 5.9 / 1.4 %.
-// The machine's speed drifts by ~25 % between runs: the Q1 set again minutes later gave 51.2 us
-// against Qhull's 2,613 us. The session's starting version alternated with this one (5 pairs in
-// one run): Q1 100.1 -> 55.5 us, Q2 605 -> 346 us.
-// Where the time goes (Q1 over the 1,000 grasps; callgrind: 572 M instructions, 2.6 M branch
-// mispredictions in its simulator, 8.8 M before the branch-free passes below; rdtsc per phase):
-// adding points ~69 % of the time (~520 instructions per facet created): the ridge-pairing walks
-// ~33 %, the new facets' pencil planes and links ~20 %, the visible-set search ~10 %, listing
-// the horizon ~5 %, same-facet pairs 2 %; the certificate ~15 % (~250 instructions per alive
-// facet: the vertex offsets and the ray's two-tilt miss test; 0.5 % of the facets need the
-// orientation determinant, 18 % with the first tilt alone); building the start 6 %; the facet
-// keys 4 % and the weakest-facet scan 3.5 %; the exact support function 1.5 %.
-// On this kind of machine (no hardware counters to read) the data-dependent branches were what
-// cost: which neighbours are fresh / visible, how many horizon slots a dying facet has, whether
-// a slot was paired from its other end, a heap's sift and lazy pops. The search, the horizon
-// listing, the slot allocation and the same-facet pairs are now selects and fixed-count loops
-// (-20 % and -9 % of the time), the walks skip the test on their first crossing (~80 % of them
-// end at the second), the weakest facet is a linear scan over contiguous keys (-11 %), the
-// vertex bound reads cached |p| (-3 %) and the certificate's miss test has a second tilt that
-// spares nearly all orientation determinants (-10 %). Measured and not kept: walking each pair
-// from one end only, decided by the orientation sign of its link edge (fewer mispredictions in
-// simulation, no faster), -fno-math-errno and -funroll-loops (no change), the whole file built
-// for AVX2 (-1.7 %, so no dispatched SIMD kernels), multiplying by 1 / |n| instead of dividing
-// in the pencil (-1 %, results would change bits). A force-closure grasp needs a median 13
-// refinement steps; its hull ends with 21 points, 362 facets alive and 667 created (~50 per added
-// point: a 6-D hull of points on 4 ellipses has ~n^3 facets for n points per ellipse). An exact upper bound from the
-// start (the optimum as an oracle) saves one step of 13 in the median, so local minimisation of
-// h(u) (Newton on the active cones and compass search were tried) cannot pay much; several
-// points per step (+10 % to +320 % facets), extra upper-bound probes at the new or the
-// next-weakest facets' normals (no fewer steps) and other start sets (quality.cpp) were
-// measured and are slower.
+// facet that binds after each step. Qhull's qh_addpoint merges facets (qh_premerge /
+// qh_mergecycle_all / qh_mergesimplex) and the caller would scan Qhull's whole facet list per step.
+// Here facets stay simplicial (no merging; a numerical doubt is reported instead and the caller
+// falls back to Qhull), the visible set is found from the known facet, and the caller keeps one key
+// per facet slot. The passes whose outcome is data (which neighbours are fresh or visible, how many
+// horizon slots a dying facet has, whether a slot was paired from its other end) are selects and
+// fixed-count loops, and the pairing walks skip the test on their first crossing, because
+// mispredicted branches are what these loops cost. Speed figures: README (bench_quality).
 // Qhull stays the fallback and the tests' cross-check.
 //
 // The certificate (certifiedLower). Let V be the inserted points (all in the exact GWS), c the
@@ -60,9 +26,8 @@
 //       centroid of a fat facet F0 (its det[v_j - c] is far above the elimination's rounding,
 //       enough that r provably meets F0 inside), and every other facet is either proven missed
 //       by a cheap test (a w with w . r <= 0 < w . (v_j - c) for its six vertices, w = n_F
-//       tilted towards -r or towards -n_F0, all with rounding bounds; 99.5 % of the facets on
-//       the bench grasps) or proven positively oriented (det[v_j - c] > 0 with the margin, long double for
-//       slivers). A regular direction next to r then meets F0 (+1) and possibly some of the
+//       tilted towards -r or towards -n_F0, all with rounding bounds; nearly every facet) or
+//       proven positively oriented (det[v_j - c] > 0 with the margin, long double for slivers). A regular direction next to r then meets F0 (+1) and possibly some of the
 //       positively oriented facets (+1 each) and nothing else: degree >= 1.
 // A map of degree >= 1 is onto, so every ray from c meets some facet simplex F. Take x in
 // Q = { x : n_F . x <= d_F for all F } and the facet F met by the ray from c through x, at

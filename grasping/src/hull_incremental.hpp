@@ -1,6 +1,6 @@
 #pragma once
 // Internal: a small incremental 6-D convex hull (beneath-beyond) for the certified evaluator.
-// Why a custom hull instead of Qhull, and the numbers that justify it: hull_incremental.cpp.
+// Why a custom hull instead of Qhull: hull_incremental.cpp.
 //
 // Facets are simplices (6 point indices, positively oriented as seen from an interior reference
 // point c) with their 6 neighbours; a point is added beyond a known facet, the visible facets are

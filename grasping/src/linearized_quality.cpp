@@ -19,8 +19,23 @@ LinearizedResult linearized(const Grasp& grasp_in, Measure measure, const TaskWr
   const int k = opt.edges;
   const double scale = opt.circumscribed ? 1.0 / std::cos(M_PI / k) : 1.0;
   std::vector<std::vector<detail::Vec6>> cone_pts(c.size());
-  for (int i = 0; i < c.size(); ++i)
-    for (int j = 0; j < k; ++j) cone_pts[i].push_back(detail::coneRay(c, i, opt.rotation_rad + 2.0 * M_PI * j / k, scale));
+  for (int i = 0; i < c.size(); ++i) {
+    // A soft contact's set is the cone's disc times the torsion interval [-gamma, gamma] (per unit
+    // normal force): its k-gon (inscribed or circumscribed) times the interval's two ends, the
+    // torsion wrench [0 ; lambda gamma n] written out here rather than taken from the evaluator.
+    const double gamma = contactTorsionalFriction_m(grasp, i);
+    detail::Vec6 tw = detail::Vec6::Zero();
+    tw.tail<3>() = grasp.torque_scale * gamma * grasp.contacts[i].normal;
+    for (int j = 0; j < k; ++j) {
+      const detail::Vec6 ray = detail::coneRay(c, i, opt.rotation_rad + 2.0 * M_PI * j / k, scale);
+      if (gamma > 0.0) {
+        cone_pts[i].push_back(ray + tw);
+        cone_pts[i].push_back(ray - tw);
+      } else {
+        cone_pts[i].push_back(ray);
+      }
+    }
+  }
 
   LinearizedResult res;
   std::vector<detail::Vec6> pts;

@@ -112,6 +112,7 @@ PlanResult planGrasps(const TriangleMesh& mesh_W, const HandModel& hand, const P
   }
   const int k = hand.numFingers();
   RAYGRASP_CHECK(k >= 2 && k <= 4, "hand with 2..4 fingers");
+  const double gamma_m = plannedTorsionalFriction_m(hand, options);  // > 0: soft contacts
 
   PlanResult result;
   const int cores = std::max(1, tbb::info::default_concurrency());
@@ -167,6 +168,10 @@ PlanResult planGrasps(const TriangleMesh& mesh_W, const HandModel& hand, const P
     PlannedGrasp& g = rec.grasp;
     g.candidate = i;
     g.grasp.friction = options.friction;
+    if (gamma_m > 0.0) {
+      g.grasp.contact_model = ContactModel::Soft;
+      g.grasp.torsional_friction_m = gamma_m;
+    }
     for (int c = 0; c < k; ++c) {
       PlacedContact pc;
       if (options.robust_placement) {
@@ -373,11 +378,15 @@ PlanResult planGrasps(const TriangleMesh& mesh_W, const HandModel& hand, const P
     if (k == 2) {
       // Two point contacts are never force-closure (quality 0); a parallel jaw holds by the
       // pads' torsional friction when the pair is antipodal (Nguyen 1988): the contact line
-      // inside both friction cones. Rank such pairs by their margin to the cone boundary.
+      // inside both friction cones. With point contacts such pairs rank by their margin to the
+      // cone boundary; with soft contacts (gamma_m > 0) the margin is reported and the certified
+      // quality ranks them, as for more fingers.
       const Eigen::Vector3d line = (g.grasp.contacts[1].position - g.grasp.contacts[0].position).normalized();
       const double a0 = std::acos(std::clamp(line.dot(-g.grasp.contacts[0].normal), -1.0, 1.0));
       const double a1 = std::acos(std::clamp((-line).dot(-g.grasp.contacts[1].normal), -1.0, 1.0));
       g.antipodal_margin_rad = std::atan(options.friction) - std::max(a0, a1);
+    }
+    if (k == 2 && !(gamma_m > 0.0)) {
       rec.score = g.antipodal_margin_rad;
       rec.outcome = g.antipodal_margin_rad > 0.0 ? CandidateOutcome::Accepted : CandidateOutcome::NotForceClosure;
     } else {
@@ -443,7 +452,7 @@ PlanResult planGrasps(const TriangleMesh& mesh_W, const HandModel& hand, const P
       tbb::parallel_for(std::size_t(0), keep, [&](std::size_t j) { refine(j); });
     });
   }
-  if (k > 2)
+  if (k > 2 || gamma_m > 0.0)
     std::stable_sort(result.grasps.begin(), result.grasps.end(), [](const PlannedGrasp& a, const PlannedGrasp& b) {
       return a.quality.value > b.quality.value;
     });

@@ -44,6 +44,8 @@ ConeSet makeCones(const Grasp& g) {
     c.n.push_back(n);
     c.t1.push_back(t1);
     c.t2.push_back(n.cross(t1));
+    c.torsion.push_back(g.torque_scale * contactTorsionalFriction_m(g, static_cast<int>(c.torsion.size())));
+    c.soft = c.soft || c.torsion.back() > 0.0;
   }
   return c;
 }
@@ -62,7 +64,13 @@ double coneSupport(const ConeSet& c, int i, const Wrench& u, Wrench* point) {
         -n + (tn > 0.0 ? Eigen::Vector3d(c.mu / tn * (a * c.t1[i] + b * c.t2[i])) : Eigen::Vector3d(c.mu * c.t1[i]));
     *point = c.G[i] * f;
   }
-  return -vn + c.mu * tn;
+  if (!c.soft) return -vn + c.mu * tn;
+  // Torsion: tau in [-torsion_i, torsion_i] about n_i adds tau u_tau . n_i; the maximiser takes
+  // the sign of u_tau . n_i (either end when it is 0).
+  const double un = u.tail<3>().dot(n);
+  const double t = c.torsion[i];
+  if (point && t > 0.0) point->tail<3>() += (un < 0.0 ? -t : t) * n;
+  return -vn + c.mu * tn + t * std::abs(un);
 }
 
 double gwsSupport(const ConeSet& c, Measure m, const Wrench& u, Wrench* point) {
@@ -260,17 +268,14 @@ QualityResult refine(const ConeSet& c, Measure m, const std::function<double(con
 
   bool full = false, full_checked = false;
   if (opt.hull == QualityHull::Incremental) {
-    // A smaller start than Qhull's. Every point costs facets (~30-100 per point in 6-D) while
-    // the refinement puts its points where they matter, so start from 8 points for 4 contacts:
-    // for Q1 the exact support points in the directions +-G_i(-n_i) of the contact-normal
-    // wrenches, for Q2 two opposite boundary rays per cone. Measured on the bench_quality grasps
-    // (gap 1e-3, medians of facets created / alive at the end): Q1 667 / 362 (rays: 705 / 394;
-    // the 12 axis supports: 953 / 517; normal supports and axis supports: 1,585), Q2 4,285 /
-    // 1,674 (normal supports: 4,791 / 1,984; three rays per cone: 4,725 / 1,731). If the start
-    // is not full-dimensional (e.g. 3 contacts) the axis supports are the second start, and if
-    // neither is, the extra dimensions the Qhull path looks for (its SVD is only paid then).
-    // For the ball every facet has weight > 0, so 0 need not be a vertex; a task wrench space
-    // keeps it so that no facet ever passes beyond 0.
+    // A smaller start than Qhull's: every point costs facets (tens per point in 6-D) while the
+    // refinement puts its points where they bind. Q1 starts from the exact support points in the
+    // directions +-G_i(-n_i) of the contact-normal wrenches, Q2 from two opposite boundary rays
+    // per cone. If that start is not full-dimensional (e.g. 2 or 3 contacts) the axis supports
+    // are the second start, and if neither is, the extra dimensions the Qhull path looks for
+    // (its SVD is only paid then). Every start point lies in the exact GWS, so any hull of them
+    // is an inner polytope. For the ball every facet has weight > 0, so 0 need not be a vertex;
+    // a task wrench space keeps it so that no facet ever passes beyond 0.
     std::vector<std::vector<Vec6>> starts(2);
     for (auto& st : starts)
       if (!is_ball) st.push_back(pts[0]);
@@ -447,7 +452,7 @@ QualityResult evaluateQuality(const Grasp& grasp_in, Measure measure, const Qual
   options.validate();
   const Grasp grasp = validatedGrasp(grasp_in);
   const detail::ConeSet cones = detail::makeCones(grasp);
-  if (cones.size() == 2) {
+  if (cones.size() == 2 && !cones.soft) {
     // Point contacts cannot resist torque about the line through both: certificate direction
     // u = [-lambda d x (p1 - c) ; d] has v_i = 0 for both contacts, so h(u) = 0.
     QualityResult res;

@@ -8,6 +8,11 @@ urdf: parallel_jaw.urdf
 palm_link: hand
 approach_axis: [0, 0, 1]
 pad_radius_m: 0.008
+# The flat rubber pads are soft contacts: the patch a pad presses on a rigid, curved object is
+# taken as a uniform-pressure disc of this radius (a round figure well inside the Franka pad's
+# ~20 mm face, chosen for raygrasp, not measured), so the planner's torsional friction is
+# gamma = (2/3) mu a (DESIGN.md "Contact models").
+pad_contact_radius_m: 0.005
 pad_normal_axis: [0, -1, 0]
 max_pad_angle_deg: 30
 spread: {min_m: 0.004, max_m: 0.08}

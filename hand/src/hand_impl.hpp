@@ -65,6 +65,7 @@ struct HandModel::Impl {
   int palm_link = -1;
   std::vector<HandFinger> fingers;
   double pad_radius_m = 0.0;
+  double pad_contact_radius_m = 0.0;  ///< 0: no pad patch given (point contacts)
   double min_spread_m = 0.0, max_spread_m = 0.0;
   Eigen::Vector3d approach_H = Eigen::Vector3d::UnitZ();
   double max_pad_angle_rad = 0.0;

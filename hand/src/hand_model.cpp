@@ -141,7 +141,7 @@ std::unique_ptr<HandModel::Impl> buildModel(const std::string& yaml_text, const 
   }
   if (!root.IsMap()) y.fail("expected a YAML mapping with keys urdf, palm_link, fingers, ...");
   y.onlyKeys(root, {"name", "urdf", "palm_link", "approach_axis", "pad_radius_m", "pad_normal_axis",
-                    "max_pad_angle_deg", "spread", "fingers", "couplings"}, "");
+                    "max_pad_angle_deg", "spread", "fingers", "couplings", "pad_contact_radius_m"}, "");
 
   auto m = std::make_unique<HandModel::Impl>();
   const std::string urdf_rel = y.string(y.need(root, "urdf"), "urdf");
@@ -149,6 +149,12 @@ std::unique_ptr<HandModel::Impl> buildModel(const std::string& yaml_text, const 
                          : std::filesystem::path(yaml_what).stem().string();
   m->pad_radius_m = y.number(y.need(root, "pad_radius_m"), "pad_radius_m");
   if (!(m->pad_radius_m > 0.0)) y.fail("pad_radius_m must be > 0, found " + fmt(m->pad_radius_m));
+  // Optional: radius of the flat pad's contact patch; the planner's soft-contact gamma (DESIGN.md).
+  if (root["pad_contact_radius_m"]) {
+    m->pad_contact_radius_m = y.number(root["pad_contact_radius_m"], "pad_contact_radius_m");
+    if (!(m->pad_contact_radius_m > 0.0 && m->pad_contact_radius_m <= 1.0))
+      y.fail("pad_contact_radius_m must be in (0, 1] metres, found " + fmt(m->pad_contact_radius_m));
+  }
   m->approach_H = root["approach_axis"] ? y.unit3(root["approach_axis"], "approach_axis")
                                         : Eigen::Vector3d::UnitZ();
   const Eigen::Vector3d pad_normal_default = y.unit3(y.need(root, "pad_normal_axis"), "pad_normal_axis");
@@ -466,6 +472,7 @@ HandModel HandModel::load(const std::string& name_or_path) {
 const std::string& HandModel::name() const { return impl_->name; }
 int HandModel::numFingers() const { return static_cast<int>(impl_->fingers.size()); }
 double HandModel::padRadius_m() const { return impl_->pad_radius_m; }
+double HandModel::padContactRadius_m() const { return impl_->pad_contact_radius_m; }
 double HandModel::minSpread_m() const { return impl_->min_spread_m; }
 double HandModel::maxSpread_m() const { return impl_->max_spread_m; }
 const std::string& HandModel::source() const { return impl_->source; }

@@ -1,5 +1,6 @@
 // raygrasp scan: scan -> segmented objects -> partial mesh + occupancy + completion -> grasps
 // (pipelines/scan_flow.hpp).
+#include <cctype>
 #include <unistd.h>
 
 #include <iostream>
@@ -41,6 +42,16 @@ void addScanCommand(CLI::App& app, Action& action) {
          "grasp quality measure: q1 (L1, sum of normal forces <= 1) or q2 (L-infinity, each <= 1)")
       ->default_str("q1");
   sub->add_option("--friction", opt->friction, "Coulomb friction coefficient mu (> 0)")->capture_default_str();
+  sub->add_option_function<std::string>(
+         "--contact-model",
+         [opt](const std::string& m) {
+           std::string s = m;
+           for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+           if (s == "auto") opt->contact_model.reset();
+           else opt->contact_model = parseContactModel(m, "--contact-model");
+         },
+         "auto (soft when the hand's YAML gives pad_contact_radius_m, else point), point (the paper) or soft")
+      ->default_str("auto");
   sub->add_option("--threads", opt->threads, "planner threads (0 = all cores; never changes the result)")
       ->capture_default_str()
       ->check(countIn(0, 1024));

@@ -103,6 +103,7 @@ json settingsJson(const ManifestItem& item) {
     j["render"] = s.render;
   }
   if (!s.intrinsics.empty()) j["intrinsics"] = s.intrinsics;
+  if (s.contact_model != "auto") j["contact_model"] = s.contact_model;
   return j;
 }
 
@@ -220,6 +221,7 @@ ItemRunner defaultItemRunner() {
       o.planner.threads = threads;
       o.planner.friction = s.friction;
       o.setMeasure(s.measure);
+      o.setContactModel(s.contact_model);
       o.render_path = picture_path;
       const PlanFlowResult r = runPlanFlow(item.path, o);
       out.status = r.exit_status == 0 ? "ok" : "no_grasp";
@@ -233,6 +235,7 @@ ItemRunner defaultItemRunner() {
       o.threads = threads;
       o.friction = s.friction;
       o.measure = parseMeasure(s.measure);
+      if (s.contact_model != "auto") o.contact_model = parseContactModel(s.contact_model);
       o.intrinsics_path = s.intrinsics;
       o.progress = false;
       const ScanFlowResult r = runScanFlow(item.path, o, work_dir);

@@ -4,6 +4,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "json_fast.hpp"
 #include "raygrasp/geometry/error.hpp"
 
 namespace raygrasp {
@@ -30,6 +31,11 @@ Eigen::Vector3d getVec3(const json& j, const std::string& key, const std::string
   return v;
 }
 
+ContactModel getContactModel(const json& j, const std::string& key, const std::string& source) {
+  if (!j.is_string()) throw InputError(source + ": \"" + key + "\" must be \"point\" or \"soft\", found " + typeName(j));
+  return parseContactModel(j.get<std::string>(), source + ": \"" + key + "\"");
+}
+
 json vec3(const Eigen::Vector3d& v) { return json::array({v.x(), v.y(), v.z()}); }
 
 // Reads the first non-blank line; returns false at end of file.
@@ -41,6 +47,22 @@ bool nextNonBlank(std::istream& in, std::string* line, int* line_no) {
   return false;
 }
 
+// The checks after extraction, shared by the nlohmann and the fast path: every soft contact has a
+// gamma, then validatedGrasp.
+Grasp finishGrasp(Grasp g, bool has_gamma, const std::string& source) {
+  for (std::size_t i = 0; i < g.contacts.size(); ++i) {
+    const Contact& c = g.contacts[i];
+    if (c.model.value_or(g.contact_model) == ContactModel::Soft && !c.torsional_friction_m && !has_gamma)
+      throw InputError(source + ": contacts[" + std::to_string(i) + "] is a soft contact without \"torsional_friction\" "
+                       "(expected gamma in metres, in the grasp or the contact)");
+  }
+  try {
+    return validatedGrasp(std::move(g));
+  } catch (const InputError& e) {
+    throw InputError(source + ": " + e.what());
+  }
+}
+
 }  // namespace
 
 Grasp graspFromJson(const json& j, const std::string& source) {
@@ -50,6 +72,9 @@ Grasp graspFromJson(const json& j, const std::string& source) {
   g.friction = getNumber(j.at("friction"), "friction", source);
   if (j.contains("torque_origin")) g.torque_origin = getVec3(j.at("torque_origin"), "torque_origin", source);
   if (j.contains("torque_scale")) g.torque_scale = getNumber(j.at("torque_scale"), "torque_scale", source);
+  if (j.contains("contact_model")) g.contact_model = getContactModel(j.at("contact_model"), "contact_model", source);
+  const bool has_gamma = j.contains("torsional_friction");
+  if (has_gamma) g.torsional_friction_m = getNumber(j.at("torsional_friction"), "torsional_friction", source);
   if (!j.contains("contacts")) throw InputError(source + ": missing \"contacts\" (expected an array of contacts)");
   const json& cs = j.at("contacts");
   if (!cs.is_array()) throw InputError(source + ": \"contacts\" must be an array, found " + typeName(cs));
@@ -62,13 +87,25 @@ Grasp graspFromJson(const json& j, const std::string& source) {
     Contact contact;
     contact.position = getVec3(c.at("position"), key + ".position", source);
     contact.normal = getVec3(c.at("normal"), key + ".normal", source);
+    if (c.contains("contact_model"))
+      contact.model = getContactModel(c.at("contact_model"), key + ".contact_model", source);
+    if (c.contains("torsional_friction"))
+      contact.torsional_friction_m = getNumber(c.at("torsional_friction"), key + ".torsional_friction", source);
     g.contacts.push_back(contact);
   }
+  return finishGrasp(std::move(g), has_gamma, source);
+}
+
+Grasp graspFromJsonLine(std::string_view line, const std::string& source) {
+  detail::RawGrasp raw;
+  if (detail::fastGraspLine(line, &raw)) return finishGrasp(std::move(raw.grasp), raw.has_gamma, source);
+  json item;
   try {
-    return validatedGrasp(std::move(g));
-  } catch (const InputError& e) {
-    throw InputError(source + ": " + e.what());
+    item = json::parse(line);
+  } catch (const json::exception& e) {  // parse_error, and out_of_range for numbers like 1e999
+    throw InputError(source + ": malformed JSON (" + e.what() + ")");
   }
+  return graspFromJson(item, source);
 }
 
 void forEachGraspInFile(const std::string& path, const std::function<void(const Grasp&, const std::string&)>& fn) {
@@ -78,21 +115,15 @@ void forEachGraspInFile(const std::string& path, const std::function<void(const 
   int line_no = 0;
   if (!nextNonBlank(in, &first, &line_no)) throw InputError(path + ": empty grasp file (expected a grasp JSON object)");
   const int first_line = line_no;
-  json j = json::parse(first, nullptr, /*allow_exceptions=*/false);
-  if (!j.is_discarded()) {
+  detail::RawGrasp probe;
+  if (detail::fastGraspLine(first, &probe) || !json::parse(first, nullptr, /*allow_exceptions=*/false).is_discarded()) {
     // JSON Lines (or a whole document on its first line): one grasp per non-blank line, streamed.
     std::string line = std::move(first);
     int at = first_line;
     bool have = true;
     while (have) {
       const std::string source = path + ":" + std::to_string(at);
-      json item;
-      try {
-        item = json::parse(line);
-      } catch (const json::exception& e) {  // parse_error, and out_of_range for numbers like 1e999
-        throw InputError(source + ": malformed JSON (" + e.what() + ")");
-      }
-      fn(graspFromJson(item, source), source);
+      fn(graspFromJsonLine(line, source), source);
       have = nextNonBlank(in, &line, &line_no);
       at = line_no;
     }
@@ -125,11 +156,22 @@ std::vector<Grasp> readGraspFile(const std::string& path) {
 
 json graspToJson(const Grasp& g) {
   json cs = json::array();
-  for (const Contact& c : g.contacts) cs.push_back({{"position", vec3(c.position)}, {"normal", vec3(c.normal)}});
-  return {{"friction", g.friction},
-          {"torque_origin", vec3(g.torque_origin)},
-          {"torque_scale", g.torque_scale},
-          {"contacts", cs}};
+  for (const Contact& c : g.contacts) {
+    json jc = {{"position", vec3(c.position)}, {"normal", vec3(c.normal)}};
+    if (c.model) jc["contact_model"] = contactModelName(*c.model);
+    if (c.torsional_friction_m) jc["torsional_friction"] = *c.torsional_friction_m;
+    cs.push_back(std::move(jc));
+  }
+  json out = {{"friction", g.friction},
+              {"torque_origin", vec3(g.torque_origin)},
+              {"torque_scale", g.torque_scale},
+              {"contacts", cs}};
+  // Point-contact grasps keep the original keys only (files identical to the point-only format).
+  if (g.contact_model == ContactModel::Soft) {
+    out["contact_model"] = contactModelName(g.contact_model);
+    out["torsional_friction"] = g.torsional_friction_m;
+  }
+  return out;
 }
 
 json qualityToJson(const QualityResult& r) {
@@ -191,5 +233,7 @@ json gravityToJson(const GravityResult& r) {
   out["required_normal_force_N"] = r.resist.lower > 0.0 ? json(1.0 / r.resist.lower) : json(nullptr);
   return out;
 }
+
+void appendQualityJson(std::string* out, const QualityResult& r) { detail::appendQualityJson(out, r); }
 
 }  // namespace raygrasp

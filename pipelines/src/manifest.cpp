@@ -20,7 +20,8 @@ namespace fs = std::filesystem;
 namespace raygrasp {
 namespace {
 
-const std::set<std::string> kSettingKeys = {"hand", "candidates", "seed", "measure", "friction", "render", "intrinsics"};
+const std::set<std::string> kSettingKeys = {"hand", "candidates", "seed", "measure", "friction", "render", "intrinsics",
+                                            "contact_model"};
 
 struct Ctx {
   std::string source;    // manifest name for messages
@@ -135,6 +136,12 @@ bool applySetting(const Ctx& c, ItemSettings& s, const std::string& key, const Y
     s.friction = scalarDouble(c, v, where, key);
     // The planner's range, so an absurd value is a bad manifest, not a failed item at run time.
     if (!(s.friction <= 10.0)) c.fail(v, where, "'friction' must be in (0, 10], found '" + v.Scalar() + "'");
+  } else if (key == "contact_model") {
+    std::string m = scalarString(c, v, where, key);
+    for (auto& ch : m) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+    if (m != "auto" && m != "point" && m != "soft")
+      c.fail(v, where, "'contact_model' must be auto, point or soft, found '" + v.Scalar() + "'");
+    s.contact_model = m;
   } else if (key == "render") {
     s.render = scalarBool(c, v, where, key);
   } else if (key == "intrinsics") {

@@ -32,6 +32,13 @@ void PlanFlowOptions::setMeasure(const std::string& name) {
   else throw InputError("--measure: expected q1 or q2, found '" + name + "'");
 }
 
+void PlanFlowOptions::setContactModel(const std::string& name) {
+  std::string m = name;
+  for (char& c : m) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  if (m == "auto") planner.contact_model.reset();
+  else planner.contact_model = parseContactModel(name, "--contact-model");
+}
+
 void PlanFlowOptions::setSupport(const std::string& spec) {
   const std::string s = lower(spec);
   if (s == "auto") { planner.support.mode = SupportMode::Auto; return; }
@@ -71,6 +78,12 @@ nlohmann::json planResultToJson(const PlanResult& r, const std::string& mesh_nam
                       {"d", r.support_d}};
   else
     out["support"] = {{"mode", "none"}};
+  // Soft contacts (the hand's pads): the model and gamma every grasp below carries. Point-contact
+  // plans keep the original keys only.
+  if (!r.grasps.empty() && r.grasps.front().grasp.contact_model == ContactModel::Soft) {
+    out["contact_model"] = contactModelName(ContactModel::Soft);
+    out["torsional_friction"] = r.grasps.front().grasp.torsional_friction_m;
+  }
   json grasps = json::array();
   for (const PlannedGrasp& g : r.grasps) {
     json jg = graspToJson(g.grasp);
@@ -168,8 +181,11 @@ std::vector<RenderGrasp> renderGraspsOf(const std::vector<PlannedGrasp>& grasps,
                              c < g.contacts.size() && g.contacts[c].completed});
     rg.friction = g.grasp.friction;
     rg.quality = g.quality.value;
+    rg.quality_lower = g.quality.lower;
+    rg.quality_upper = g.quality.upper;
+    rg.soft = hasSoftContact(g.grasp);
     rg.label = label_prefix + (i == 0 ? "best" : "#" + std::to_string(i + 1));
-    // Two point contacts always have Q = 0; the pair ranks by its antipodal margin: show it.
+    // Two contacts: the antipodal margin too (two point contacts have Q = 0 and rank by it).
     if (g.grasp.contacts.size() == 2)
       rg.label += " (antipodal margin " + std::to_string(static_cast<int>(std::lround(g.antipodal_margin_rad * 180.0 / 3.14159265358979))) + " deg)";
     if (!g.joint_angles.empty()) {
@@ -208,6 +224,11 @@ void addPlanFlowOptions(CLI::App& app, PlanFlowOptions& o) {
   app.add_option("--friction", o.planner.friction, "Coulomb friction coefficient mu")
       ->capture_default_str()
       ->check(CLI::Range(1e-6, 10.0));
+  app.add_option_function<std::string>(
+         "--contact-model", [&o](const std::string& s) { o.setContactModel(s); },
+         "auto (soft when the hand's YAML gives pad_contact_radius_m, else point), point (friction cones only: "
+         "the paper) or soft (plus torsional friction gamma = (2/3) mu a of the pad patch radius a)")
+      ->default_str("auto");
   app.add_option_function<std::string>(
          "--support", [&o](const std::string& s) { o.setSupport(s); },
          "supporting surface: auto (the mesh's lowest z, normal +z), none, or \"a b c d\" (plane "

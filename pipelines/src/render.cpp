@@ -209,8 +209,12 @@ std::vector<RenderGrasp> selected(const std::vector<RenderGrasp>& grasps, int ma
 }
 
 std::string qualityText(const RenderGrasp& g) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "Q=%.4g  mu=%.3g", g.quality, g.friction);
+  char buf[128];
+  if (std::isfinite(g.quality_lower) && std::isfinite(g.quality_upper))
+    std::snprintf(buf, sizeof buf, "Q=%.4g in [%.4g, %.4g]  mu=%.3g%s", g.quality, g.quality_lower, g.quality_upper,
+                  g.friction, g.soft ? " soft" : "");
+  else
+    std::snprintf(buf, sizeof buf, "Q=%.4g  mu=%.3g%s", g.quality, g.friction, g.soft ? " soft" : "");
   return (g.label.empty() ? std::string() : g.label + "  ") + buf;
 }
 

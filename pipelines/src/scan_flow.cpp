@@ -113,6 +113,12 @@ ScanFlowResult runScanFlow(const std::string& scan_path, const ScanFlowOptions& 
 
   // Inputs first: nothing is written for a broken scan, hand or options.
   const HandModel hand = HandModel::load(options.hand);
+  {
+    PlannerOptions contact;  // a soft contact model asked of a hand without pads fails here
+    contact.friction = options.friction;
+    contact.contact_model = options.contact_model;
+    plannedTorsionalFriction_m(hand, contact);
+  }
   CameraIntrinsics camera;
   bool has_camera = false;
   const bool is_png = scan_path.size() >= 4 && (scan_path.substr(scan_path.size() - 4) == ".png" ||
@@ -270,6 +276,7 @@ ScanFlowResult runScanFlow(const std::string& scan_path, const ScanFlowOptions& 
     po.threads = options.threads;
     po.measure = options.measure;
     po.friction = options.friction;
+    po.contact_model = options.contact_model;
     po.pad_footprint_normals = options.pad_footprint_normals;
     po.support.mode = SupportMode::Plane;
     po.support.n_W = seg.plane.normal;

@@ -30,6 +30,21 @@ inline Grasp randomSphereGrasp(std::mt19937& rng, int n, double mu = 0.5, double
   return grasp;
 }
 
+/// n soft contacts (gamma in metres) on a sphere; for n = 2 the second contact is near the
+/// antipode of the first (within ~0.15 rad), so most pairs are force-closure.
+inline Grasp randomSoftSphereGrasp(std::mt19937& rng, int n, double mu, double gamma_m, double radius = 0.05) {
+  Grasp grasp = randomSphereGrasp(rng, n, mu, radius);
+  if (n == 2) {
+    std::normal_distribution<double> g;
+    Eigen::Vector3d d = -grasp.contacts[0].normal + 0.1 * Eigen::Vector3d(g(rng), g(rng), g(rng));
+    d.normalize();
+    grasp.contacts[1] = {radius * d, d};
+  }
+  grasp.contact_model = ContactModel::Soft;
+  grasp.torsional_friction_m = gamma_m;
+  return grasp;
+}
+
 /// Contacts at the centres of the six faces of a cube of half-width a, lambda = 1/a.
 inline Grasp cubeFaceGrasp(double mu, double a = 0.04) {
   Grasp g;

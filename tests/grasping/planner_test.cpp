@@ -15,6 +15,7 @@
 #include <cmath>
 #include <memory>
 
+#include "grasping/grasp_samples.hpp"
 #include "raygrasp/geometry/error.hpp"
 #include "raygrasp/geometry/primitives.hpp"
 #include "raygrasp/hand/hand_model.hpp"
@@ -229,6 +230,7 @@ TEST(Planner, TwoFingerHandRanksAntipodalPairs) {
   const TriangleMesh sphere = makeIcosphereMesh(0.03, 3);
   const HandModel hand = HandModel::load("parallel_jaw");
   PlannerOptions o = contactOnly(50);
+  o.contact_model = ContactModel::Point;  // the paper's model: pairs rank by their margin
   const PlanResult r = planGrasps(sphere, hand, o);
   expectCountsAddUp(r);
   ASSERT_FALSE(r.grasps.empty());
@@ -239,6 +241,42 @@ TEST(Planner, TwoFingerHandRanksAntipodalPairs) {
       EXPECT_GE(r.grasps[j - 1].antipodal_margin_rad, r.grasps[j].antipodal_margin_rad);
     }
   }
+}
+
+TEST(Planner, SoftJawGraspsRankByTheirCertifiedQuality) {
+  // The jaw's YAML gives a pad patch: soft contacts by default, gamma = (2/3) mu a.
+  const TriangleMesh sphere = makeIcosphereMesh(0.03, 3);
+  const HandModel hand = HandModel::load("parallel_jaw");
+  ASSERT_GT(hand.padContactRadius_m(), 0.0);
+  PlannerOptions o = contactOnly(50);
+  const double gamma = 2.0 / 3.0 * o.friction * hand.padContactRadius_m();
+  EXPECT_NEAR(plannedTorsionalFriction_m(hand, o), gamma, 1e-18);
+  const PlanResult r = planGrasps(sphere, hand, o);
+  expectCountsAddUp(r);
+  ASSERT_FALSE(r.grasps.empty());
+  for (std::size_t j = 0; j < r.grasps.size(); ++j) {
+    const PlannedGrasp& g = r.grasps[j];
+    EXPECT_EQ(g.grasp.contact_model, ContactModel::Soft);
+    EXPECT_NEAR(g.grasp.torsional_friction_m, gamma, 1e-18);
+    EXPECT_TRUE(g.quality.force_closure) << g.quality.summary();
+    EXPECT_GT(g.antipodal_margin_rad, 0.0);  // force-closure soft pairs are antipodal
+    // Inside the bracket of the linearised soft sets (inscribed / circumscribed 12-gons x {+-gamma}).
+    raygrasp::testing::expectInsideLinearisedBracket(g.grasp, o.measure, g.quality, 12);
+    if (j > 0) {
+      EXPECT_GE(r.grasps[j - 1].quality.value, g.quality.value);
+    }
+  }
+  // The point model reproduces the paper: the same candidates, Q = 0, ranked by the margin.
+  o.contact_model = ContactModel::Point;
+  const PlanResult p = planGrasps(sphere, hand, o);
+  ASSERT_FALSE(p.grasps.empty());
+  EXPECT_EQ(p.grasps.front().grasp.contact_model, ContactModel::Point);
+  EXPECT_EQ(p.grasps.front().quality.value, 0.0);
+  // Soft contacts asked of a hand without pads are refused.
+  PlannerOptions soft = contactOnly(5);
+  soft.contact_model = ContactModel::Soft;
+  EXPECT_THROW(planGrasps(sphere, HandModel::load("dlr4"), soft), InputError);
+  EXPECT_EQ(plannedTorsionalFriction_m(HandModel::load("dlr4"), contactOnly(5)), 0.0);
 }
 
 TEST(Planner, WithTheHandEveryAcceptedGraspHasAPose) {

@@ -19,6 +19,7 @@ namespace {
 
 using testing::cubeFaceGrasp;
 using testing::expectInsideLinearisedBracket;
+using testing::randomSoftSphereGrasp;
 using testing::randomSphereGrasp;
 
 TEST(Quality, CubeFacesQ1MatchesHandDerivedDiagonalTorque) {
@@ -352,6 +353,247 @@ TEST(Quality, CoarseToleranceStillBracketsTheFineValue) {
   EXPECT_LE(a.lower, b.upper * (1 + 1e-12));
   EXPECT_GE(a.upper, b.lower * (1 - 1e-12));
   EXPECT_LE(a.iterations, b.iterations);
+}
+
+
+// ---- Soft-finger contacts (Murray, Li & Sastry §5.2.1): cone plus |tau_n| <= gamma f_n. ----
+
+// Two opposed soft contacts on a sphere of radius R (p = +-R x, outward normals +-x, lambda = 1/R).
+// With u = [a ; b] and g = lambda gamma, v_1 = a + b x e_x, v_2 = a - b x e_x, so with P = (a_y, a_z)
+// and B = (b_z, -b_y): s_1 = -a_x + mu |P + B| + g |b_x|, s_2 = a_x + mu |P - B| + g |b_x|.
+// max(s_1, s_2) >= max(|a_x|, mu m) + g |b_x| with m = max(|P|, |B|) (triangle inequality; the
+// a_x that balances s_1 = s_2 is at most mu min(|P|, |B|)), while |u|^2 <= a_x^2 + 2 m^2 + b_x^2.
+// With t = max(|a_x|, mu m): 1 <= (1 + 2/mu^2) t^2 + b_x^2, and t + g |b_x| is concave along that
+// ellipse, so the minimum is at an end: Q1 = min(mu / sqrt(2 + mu^2), g), attained by P = B,
+// a_x = mu |P| (a force along y with the torque about z that cancels it at one contact) or by
+// the pure torque about the contact line.
+double opposedSoftQ1(double mu, double gamma_m, double radius_m) {
+  return std::min(mu / std::sqrt(2.0 + mu * mu), gamma_m / radius_m);
+}
+
+Grasp opposedSoftGrasp(double mu, double gamma_m, double radius_m) {
+  Grasp g;
+  g.friction = mu;
+  g.torque_scale = 1.0 / radius_m;
+  g.contact_model = ContactModel::Soft;
+  g.torsional_friction_m = gamma_m;
+  g.contacts = {{{radius_m, 0, 0}, {1, 0, 0}}, {{-radius_m, 0, 0}, {-1, 0, 0}}};
+  return g;
+}
+
+TEST(SoftContact, SupportFunctionIsTheMaximumOverTheCylinder) {
+  // h_i(u) against brute force over the set's extreme points: the cone circle at tau = +-gamma.
+  std::mt19937 rng(31);
+  std::normal_distribution<double> gauss;
+  for (int s = 0; s < 20; ++s) {
+    Grasp g = randomSoftSphereGrasp(rng, 3, 0.4 + 0.05 * (s % 5), 0.002 + 0.001 * (s % 7));
+    g.contacts[1].model = ContactModel::Point;  // a mixed grasp: contact 1 has no torsion
+    Wrench u;
+    for (int j = 0; j < 6; ++j) u[j] = gauss(rng);
+    double brute = 0.0;  // Q1: max(0, max over contacts and extreme points)
+    for (int i = 0; i < 3; ++i) {
+      const Eigen::Vector3d n = g.contacts[i].normal;
+      const Eigen::Vector3d t1 = n.unitOrthogonal(), t2 = n.cross(t1);
+      const Eigen::Vector3d r = g.torque_scale * (g.contacts[i].position - g.torque_origin);
+      const double gamma = i == 1 ? 0.0 : g.torsional_friction_m;
+      for (int k = 0; k < 20000; ++k) {
+        const double a = 2 * M_PI * k / 20000;
+        const Eigen::Vector3d f = -n + g.friction * (std::cos(a) * t1 + std::sin(a) * t2);
+        for (double tau : {gamma, -gamma}) {
+          Wrench w;
+          w.head<3>() = f;
+          w.tail<3>() = r.cross(f) + g.torque_scale * tau * n;
+          brute = std::max(brute, u.dot(w));
+        }
+      }
+    }
+    Wrench p;
+    const double h = wrenchSupport(g, Measure::Q1, u, &p);
+    EXPECT_GE(h, brute - 1e-12);
+    EXPECT_LE(h, brute + 1e-6 * u.norm());  // the 20,000-gon misses at most ~1.2e-8 of mu |v_t|
+    EXPECT_NEAR(u.dot(p), h, 1e-12 * (1 + h));  // the maximiser attains it
+  }
+}
+
+TEST(SoftContact, TwoOpposedSoftContactsOnASphereMatchTheHandDerivedValue) {
+  const double R = 0.05;
+  for (const auto& [mu, gamma] : {std::pair{0.5, 0.002}, std::pair{0.5, 0.05}, std::pair{0.8, 0.01}, std::pair{0.3, 1.0}}) {
+    const double exact = opposedSoftQ1(mu, gamma, R);
+    const Grasp g = opposedSoftGrasp(mu, gamma, R);
+    for (QualityHull hull : {QualityHull::Incremental, QualityHull::Qhull}) {
+      QualityOptions o;
+      o.tolerance = 1e-4;
+      o.hull = hull;
+      const QualityResult r = evaluateQuality(g, Measure::Q1, o);
+      SCOPED_TRACE(std::to_string(mu) + " " + std::to_string(gamma) + " " + r.summary());
+      ASSERT_TRUE(r.force_closure);
+      EXPECT_LE(r.lower, exact * (1 + 1e-12));
+      EXPECT_GE(r.upper, exact * (1 - 1e-12));
+      // Torsion-limited: a flat face of the set binds and the interval closes. Force-limited: the
+      // minimum is attained on a whole circle of directions (P = B turned about x), which a
+      // polytope approaches slowly; the interval stays certified, only wider.
+      const bool torsion_limited = gamma / R < mu / std::sqrt(2.0 + mu * mu);
+      EXPECT_LE(r.upper - r.lower, (torsion_limited ? 1e-4 : 1e-2) * r.upper * (1 + 1e-9));
+    }
+    // The point-contact pair is never force-closure; a soft pair with gamma = 0 is the same grasp.
+    Grasp point = g;
+    point.contact_model = ContactModel::Point;
+    EXPECT_FALSE(evaluateQuality(point, Measure::Q1).force_closure);
+    Grasp zero = g;
+    zero.torsional_friction_m = 0.0;
+    EXPECT_FALSE(evaluateQuality(zero, Measure::Q1).force_closure);
+  }
+  // The two branches: torsion-limited (pure torque about the contact line binds) and force-limited.
+  Wrench torsion = Wrench::Zero();
+  torsion[3] = 1.0;
+  EXPECT_NEAR(wrenchSupport(opposedSoftGrasp(0.5, 0.002, R), Measure::Q1, torsion), 0.002 / R, 1e-15);
+  Wrench mixed = Wrench::Zero();
+  const double mu = 0.5, p = 1.0 / std::sqrt(2.0 + mu * mu);
+  mixed << mu * p, p, 0, 0, 0, p;
+  EXPECT_NEAR(wrenchSupport(opposedSoftGrasp(mu, 0.05, R), Measure::Q1, mixed), mu * p, 1e-15);
+}
+
+TEST(SoftContact, RandomGraspsStayInsideTheLinearisedBracket) {
+  // Inscribed k-gon x {+-gamma} lies inside each soft set, circumscribed k-gon x {+-gamma}
+  // contains it: Qhull on them brackets the certified interval, for 2, 3 and 4 contacts.
+  std::mt19937 rng(41);
+  int force_closure = 0;
+  for (int s = 0; s < 24; ++s) {
+    const int n = 2 + s % 3;
+    const Grasp g = randomSoftSphereGrasp(rng, n, 0.3 + 0.1 * (s % 5), 0.001 + 0.002 * (s % 6));
+    for (Measure m : {Measure::Q1, Measure::Q2}) {
+      if (m == Measure::Q2 && n == 4) continue;  // (2k+1)^4 Minkowski points: too many for a unit test
+      QualityOptions o;
+      o.tolerance = 1e-3;
+      const QualityResult r = evaluateQuality(g, m, o);
+      SCOPED_TRACE(std::to_string(s) + " " + measureName(m) + " " + r.summary());
+      ASSERT_LE(r.lower, r.upper);
+      force_closure += r.force_closure && m == Measure::Q1;
+      if (r.force_closure) {
+        EXPECT_LE(r.upper - r.lower, 1e-3 * r.upper * (1 + 1e-9));
+      }
+      expectInsideLinearisedBracket(g, m, r, m == Measure::Q1 ? 16 : 4);
+    }
+  }
+  EXPECT_GE(force_closure, 12);
+}
+
+TEST(SoftContact, TaskWrenchAndGravityStayInsideTheLinearisedBracket) {
+  std::mt19937 rng(43);
+  std::normal_distribution<double> gauss;
+  for (int s = 0; s < 9; ++s) {
+    const int n = 2 + s % 3;
+    const Grasp g = randomSoftSphereGrasp(rng, n, 0.5, 0.004);
+    TaskWrenchSpace tws;
+    for (int v = 0; v < 3; ++v) {
+      Wrench w;
+      for (int j = 0; j < 6; ++j) w[j] = gauss(rng);
+      tws.vertices.push_back(w);
+    }
+    tws.ball_radius = 0.2;
+    for (Measure m : {Measure::Q1}) {
+      QualityOptions o;
+      o.tolerance = 1e-3;
+      const QualityResult r = evaluateTaskQuality(g, m, tws, o);
+      ASSERT_LE(r.lower, r.upper);
+      LinearizedOptions in, out;
+      in.edges = out.edges = 16;
+      out.circumscribed = true;
+      const LinearizedResult li = linearizedTaskQuality(g, m, tws, in), lo = linearizedTaskQuality(g, m, tws, out);
+      EXPECT_LE(li.value, r.upper * (1 + 1e-9) + 1e-12) << s;
+      if (lo.hull_ok) {
+        EXPECT_LE(r.lower, lo.value * (1 + 1e-9) + 1e-12) << s;
+      }
+      // Gravity: resisting -m g is the task wrench space {-m g}.
+      GravityLoad load;
+      load.mass_kg = 0.2;
+      const GravityResult gr = evaluateGravity(g, m, load, o);
+      const TaskWrenchSpace counter = TaskWrenchSpace::polytope({-gravityWrench(load)});
+      const LinearizedResult gi = linearizedTaskQuality(g, m, counter, in), go = linearizedTaskQuality(g, m, counter, out);
+      EXPECT_LE(gi.value, gr.resist.upper * (1 + 1e-9) + 1e-12) << s;
+      if (go.hull_ok) {
+        EXPECT_LE(gr.resist.lower, go.value * (1 + 1e-9) + 1e-12) << s;
+      }
+    }
+  }
+}
+
+TEST(SoftContact, OpposedSoftPinchHoldsAgainstGravity) {
+  // The pinch of TwoOpposedSoftContacts... with gravity along -z: the fingers' friction carries
+  // the weight, so the grasp resists it (point contacts do too: a pure force needs no torsion).
+  const Grasp g = opposedSoftGrasp(0.5, 0.003, 0.05);
+  GravityLoad load;
+  load.mass_kg = 0.3;
+  const GravityResult r = evaluateGravity(g, Measure::Q1, load);
+  EXPECT_TRUE(r.resist.force_closure);
+  EXPECT_TRUE(r.with_disturbance.force_closure);
+  // Q1 budget: sum of normal forces 1 -> friction force 2 * mu * 1/2 = mu at best: s <= mu / (m g).
+  EXPECT_LE(r.resist.lower, 0.5 / (0.3 * 9.81) * (1 + 1e-9));
+  EXPECT_GE(r.resist.upper, 0.5 / (0.3 * 9.81) * (1 - 1e-9));
+}
+
+TEST(SoftContact, ZeroTorsionIsThePointContactModel) {
+  std::mt19937 rng(47);
+  for (int s = 0; s < 4; ++s) {
+    Grasp point = randomSphereGrasp(rng, 4);
+    Grasp soft = point;
+    soft.contact_model = ContactModel::Soft;  // gamma 0
+    for (Measure m : {Measure::Q1, Measure::Q2}) {
+      const QualityResult a = evaluateQuality(point, m), b = evaluateQuality(soft, m);
+      EXPECT_EQ(a.lower, b.lower);
+      EXPECT_EQ(a.upper, b.upper);
+      EXPECT_EQ(a.iterations, b.iterations);
+    }
+  }
+}
+
+TEST(SoftContact, TorsionNeverLowersTheQuality) {
+  // W_i(point) is inside W_i(soft): the soft lower bound may not undercut... rather, the point
+  // value is a lower bound of the soft value, so soft.upper >= point.lower always.
+  std::mt19937 rng(53);
+  for (int s = 0; s < 8; ++s) {
+    Grasp point = randomSphereGrasp(rng, 3 + s % 2);
+    Grasp soft = point;
+    soft.contact_model = ContactModel::Soft;
+    soft.torsional_friction_m = 0.003;
+    const QualityResult a = evaluateQuality(point, Measure::Q1), b = evaluateQuality(soft, Measure::Q1);
+    EXPECT_GE(b.upper, a.lower * (1 - 1e-12));
+    if (a.force_closure) {
+      EXPECT_TRUE(b.force_closure);
+    }
+  }
+}
+
+TEST(SoftContact, PerContactModelOverridesTheGrasp) {
+  Grasp g = opposedSoftGrasp(0.5, 0.002, 0.05);
+  EXPECT_NEAR(contactTorsionalFriction_m(g, 0), 0.002, 0);
+  g.contacts[0].model = ContactModel::Point;
+  g.contacts[1].torsional_friction_m = 0.004;
+  EXPECT_EQ(contactTorsionalFriction_m(g, 0), 0.0);
+  EXPECT_EQ(contactTorsionalFriction_m(g, 1), 0.004);
+  // One soft contact of the opposed pair is enough to resist torque about the contact line.
+  const QualityResult r = evaluateQuality(g, Measure::Q1);
+  EXPECT_TRUE(r.force_closure);
+  EXPECT_LE(r.lower, 0.004 / 0.05 * (1 + 1e-12));
+  g.contacts[1].model = ContactModel::Point;
+  EXPECT_FALSE(hasSoftContact(g));
+  EXPECT_FALSE(evaluateQuality(g, Measure::Q1).force_closure);
+}
+
+TEST(SoftContact, BadTorsionalFrictionThrowsInputError) {
+  Grasp g = opposedSoftGrasp(0.5, 0.002, 0.05);
+  for (double bad : {-1e-3, std::nan(""), std::numeric_limits<double>::infinity(), 1e300}) {
+    Grasp a = g;
+    a.torsional_friction_m = bad;
+    EXPECT_THROW(evaluateQuality(a, Measure::Q1), InputError) << bad;
+    Grasp b = g;
+    b.contacts[1].torsional_friction_m = bad;
+    EXPECT_THROW(evaluateQuality(b, Measure::Q1), InputError) << bad;
+  }
+  EXPECT_THROW(parseContactModel("rigid"), InputError);
+  EXPECT_EQ(parseContactModel("SOFT"), ContactModel::Soft);
+  EXPECT_NEAR(patchTorsionalFriction_m(0.5, 0.006), 0.002, 1e-18);
+  EXPECT_THROW(patchTorsionalFriction_m(0.5, -1.0), InputError);
 }
 
 }  // namespace

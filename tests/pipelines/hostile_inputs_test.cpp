@@ -11,6 +11,7 @@
 #include <random>
 #include <set>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include "pipelines/cli_runner.hpp"
@@ -143,6 +144,29 @@ TEST_F(HostileInputs, GraspFiles) {
   expectClean({"huge mass", {"quality", file("good.json", g), "--mass", "1e308"}, {2}, "", ""});
   expectClean({"huge gravity", {"quality", file("good.json", g), "--mass", "1", "--gravity", "1e308,0,0"}, {2}, "", ""});
   expectClean({"negative mass", {"quality", file("good.json", g), "--mass", "-1"}, {2}, "mass", ""});
+  // Contact models (issue 15): each names the field.
+  const std::string soft = "\"friction\":0.5,\"contact_model\":\"soft\"";
+  const std::vector<std::tuple<std::string, std::string, std::string>> contact_files = {
+      {"neg_torsion.json", replaced("\"friction\":0.5", soft + ",\"torsional_friction\":-0.001"), "torsional_friction"},
+      {"huge_torsion.json", replaced("\"friction\":0.5", soft + ",\"torsional_friction\":1e300"), "torsional_friction"},
+      {"inf_torsion.json", replaced("\"friction\":0.5", soft + ",\"torsional_friction\":1e999"), "inf_torsion.json"},
+      {"text_torsion.json", replaced("\"friction\":0.5", soft + ",\"torsional_friction\":\"high\""), "torsional_friction"},
+      {"neg_contact_torsion.json", replaced("\"normal\":[1,0,0]}", "\"normal\":[1,0,0],\"torsional_friction\":-1}"),
+       "contact 0 torsional_friction"},
+      {"unknown_model.json", replaced("\"friction\":0.5", "\"friction\":0.5,\"contact_model\":\"rigid\""), "contact_model"},
+      {"unknown_contact_model.json", replaced("\"normal\":[1,0,0]}", "\"normal\":[1,0,0],\"contact_model\":7}"),
+       "contacts[0].contact_model"},
+      {"soft_without_gamma.json", replaced("\"friction\":0.5", soft), "torsional_friction"},
+  };
+  for (const auto& [name, content, field] : contact_files)
+    expectClean({name, {"quality", file(name, content)}, {2}, field, ""});
+  expectClean({"soft asked, no gamma", {"quality", file("good.json", g), "--contact-model", "soft"}, {2}, "torsional_friction", ""});
+  expectClean({"unknown --contact-model", {"quality", file("good.json", g), "--contact-model", "rigid"}, {2}, "--contact-model", ""});
+  for (const char* bad : {"-1", "nan", "inf", "1e999"})
+    expectClean({std::string("bad --torsional-friction ") + bad,
+                 {"quality", file("good.json", g), "--contact-model", "soft", "--torsional-friction", bad}, {2},
+                 "--torsional-friction", ""});
+  expectClean({"bad --linearized", {"quality", file("good.json", g), "--linearized", "2"}, {2}, "--linearized", ""});
 }
 
 TEST_F(HostileInputs, MeshFiles) {
@@ -235,6 +259,18 @@ TEST_F(HostileInputs, PlanOptions) {
                out("rot") + "/rotation.json"});
   const std::string nan_hand = file("nan_hand.yaml", "urdf: hand.urdf\npad_radius_m: .nan\n");
   expectClean({"nan hand yaml", {"plan", cube, "--hand", nan_hand, "--out", o}, {2}, "nan_hand.yaml", o});
+  // Soft contacts asked of a hand without pads; an unknown model; a bad pad patch in a hand YAML.
+  expectClean({"soft on a hand without pads", {"plan", cube, "--hand", "dlr4", "--contact-model", "soft", "--out", o}, {2},
+               "pad_contact_radius_m", o});
+  expectClean({"unknown plan --contact-model", {"plan", cube, "--contact-model", "rigid", "--out", o}, {2}, "--contact-model", o});
+  {
+    std::ifstream jaw(std::string(RAYGRASP_SOURCE_DIR) + "/hand/data/parallel_jaw.yaml");
+    std::string yaml((std::istreambuf_iterator<char>(jaw)), std::istreambuf_iterator<char>());
+    yaml.replace(yaml.find("urdf: parallel_jaw.urdf"), 23, "urdf: " + std::string(RAYGRASP_SOURCE_DIR) + "/hand/data/parallel_jaw.urdf");
+    yaml.replace(yaml.find("pad_contact_radius_m: 0.005"), 27, "pad_contact_radius_m: -0.005");
+    expectClean({"negative pad patch", {"plan", cube, "--hand", file("neg_patch.yaml", yaml), "--out", o}, {2},
+                 "pad_contact_radius_m", o});
+  }
   expectClean({"experiment negative trials", {"experiment", "candidates", cube, "--trials", "-1", "--out", out("ex")}, {2}, "trials",
                out("ex")});
 }
@@ -282,6 +318,8 @@ TEST_F(HostileInputs, ScanFiles) {
   expectClean({"scan unknown hand", {"scan", pcd, "--hand", "octopus", "--out", o}, {2}, "octopus", o + "/summary.json", o});
   expectClean({"scan negative candidates", {"scan", pcd, "--candidates", "-1", "--out", o}, {2}, "candidates", o + "/summary.json"});
   expectClean({"scan negative friction", {"scan", pcd, "--friction", "-1", "--out", o}, {2}, "friction", o + "/summary.json"});
+  expectClean({"scan soft on a hand without pads", {"scan", pcd, "--hand", "dlr4", "--contact-model", "soft", "--out", o}, {2},
+               "pad_contact_radius_m", o + "/summary.json", o});
   expectClean({"scan huge resolution", {"scan", pcd, "--resolution", "1e308", "--out", o}, {2}, "resolution", o + "/summary.json"});
   const std::string not_dir = file("a_file", "x") + "/sub";
   expectClean({"scan out below a file", {"scan", pcd, "--candidates", "5", "--out", not_dir}, {2}, not_dir, ""});

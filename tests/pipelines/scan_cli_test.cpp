@@ -49,10 +49,14 @@ TEST(ScanCli, RealMugScanGivesTheMugWithAGrasp) {
   ASSERT_GE(mug["grasps"].size(), 1u);
   const auto& g = mug["grasps"][0];
   ASSERT_GE(g["contacts"].size(), 2u);
-  if (g["contacts"].size() == 2)
-    EXPECT_GT(g["antipodal_margin_rad"].get<double>(), 0.0);  // two point contacts: Q = 0 by definition
-  else
-    EXPECT_GT(g["quality"]["value"].get<double>(), 0.0);
+  if (g["contacts"].size() == 2) {
+    EXPECT_GT(g["antipodal_margin_rad"].get<double>(), 0.0);
+    // The jaw's pads are soft contacts: a real, certified quality (issue 15).
+    EXPECT_EQ(g["contact_model"], "soft");
+    EXPECT_GT(g["torsional_friction"].get<double>(), 0.0);
+  }
+  EXPECT_GT(g["quality"]["lower"].get<double>(), 0.0);
+  EXPECT_GE(g["quality"]["upper"].get<double>(), g["quality"]["lower"].get<double>());
   auto vec3 = [](const nlohmann::json& a) {
     return Eigen::Vector3d(a[0].get<double>(), a[1].get<double>(), a[2].get<double>());
   };

@@ -23,7 +23,8 @@ struct LinearizedResult {
   int num_points = 0;       ///< points given to the final hull
 };
 
-/// Q1: conv of k edges per cone (+ 0). Q2: Minkowski sum of conv(0, edges_i), built cone by cone
+/// Q1: conv of k edges per cone (+ 0); a soft contact contributes each edge shifted by
+/// +-lambda gamma n in torque (2k points). Q2: Minkowski sum of conv(0, edges_i), built cone by cone
 /// with hull-vertex pruning; (k+1)^n points before pruning, so keep k and n small.
 /// Throws InputError on an invalid grasp or options.
 LinearizedResult linearizedQuality(const Grasp& grasp, Measure measure, const LinearizedOptions& options = {});

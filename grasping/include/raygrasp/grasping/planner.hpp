@@ -11,6 +11,7 @@
 #include <Eigen/Geometry>
 #include <cstdint>
 #include <limits>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -43,6 +44,11 @@ struct PlannerOptions {
   int threads = 1;               ///< TBB worker count; 0 = all cores. Never changes the result.
   Measure measure = Measure::Q1;
   double friction = 0.5;         ///< Coulomb mu; the ray-2 deviation std dev is atan(mu)
+  /// Contact model of the planned grasps. Unset: soft when the hand's YAML gives a pad contact
+  /// patch (HandModel::padContactRadius_m), else point. Soft contacts have gamma = (2/3) mu a
+  /// (patchTorsionalFriction_m); two soft contacts can be force-closure, so jaw grasps then rank
+  /// by their certified quality. Point reproduces the paper.
+  std::optional<ContactModel> contact_model;
   /// Quality of the grasps kept in the result (certified to this tolerance).
   QualityOptions quality;
   /// Ranking pass over every surviving candidate: cheaper (looser tolerance, fewer iterations);
@@ -120,7 +126,8 @@ struct PlannedGrasp {
   std::vector<PlannedContact> contacts;  ///< same order as grasp.contacts (finger i -> contact i)
   QualityResult quality;
   /// Two-finger hands only: atan(mu) minus the larger angle between the contact line and an
-  /// inward normal (> 0: antipodal). Two point contacts have quality 0, so pairs rank by this.
+  /// inward normal (> 0: antipodal). Two point contacts have quality 0, so pairs then rank by
+  /// this; soft pairs rank by their quality.
   double antipodal_margin_rad = 0.0;
   Eigen::Isometry3d X_WH = Eigen::Isometry3d::Identity();
   std::vector<Eigen::VectorXd> joint_angles;
@@ -158,8 +165,9 @@ struct PlannerStats {
 };
 
 struct PlanResult {
-  /// Best first (ties: lower candidate index first), at most max_grasps. With 3-4 fingers,
-  /// accepted = force-closure; with 2 fingers, accepted = antipodal (see antipodal_margin_rad).
+  /// Best first (ties: lower candidate index first), at most max_grasps. With 3-4 fingers or soft
+  /// contacts, accepted = force-closure; with 2 point-contact fingers, accepted = antipodal (see
+  /// antipodal_margin_rad).
   std::vector<PlannedGrasp> grasps;
   std::vector<CandidateOutcome> outcomes;     ///< per candidate
   /// Per candidate, 0 unless Accepted: the ranking-pass quality (antipodal margin for two fingers).
@@ -173,6 +181,11 @@ struct PlanResult {
   double torque_scale = 1.0;
   std::string summary() const;
 };
+
+/// The torsional friction gamma (metres) of the grasps planGrasps(., hand, options) makes: 0 for
+/// point contacts. InputError "contact_model soft: ..." when soft contacts are asked of a hand
+/// whose YAML gives no pad_contact_radius_m.
+double plannedTorsionalFriction_m(const HandModel& hand, const PlannerOptions& options);
 
 /// Plans grasps on `mesh_W` (validated; InputError if broken) for `hand`.
 PlanResult planGrasps(const TriangleMesh& mesh_W, const HandModel& hand, const PlannerOptions& options = {});

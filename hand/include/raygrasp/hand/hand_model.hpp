@@ -32,6 +32,9 @@ class HandModel {
   const std::string& name() const;
   int numFingers() const;              ///< 2, 3 or 4: the planner's number of contacts
   double padRadius_m() const;          ///< fingertip pad radius
+  /// Radius of a flat pad's contact patch (YAML pad_contact_radius_m); 0 when the YAML gives none.
+  /// Hands with a patch plan with soft contacts, gamma = (2/3) mu a (patchTorsionalFriction_m).
+  double padContactRadius_m() const;
   double minSpread_m() const;          ///< min distance between any two fingertip contacts
   double maxSpread_m() const;          ///< max distance between any two fingertip contacts
 

@@ -6,6 +6,7 @@
 //   seed: 7
 //   measure: q1           # q1 | q2
 //   friction: 0.5
+//   contact_model: auto   # auto (soft for hands with pads) | point (the paper) | soft
 //   render: false         # mesh items: also write items/<id>.png
 //   items:
 //     - {id: banana, mesh: objects/banana.obj}
@@ -28,6 +29,7 @@ struct ItemSettings {
   std::uint64_t seed = 1;
   std::string measure = "q1";  ///< "q1" | "q2" (lower case)
   double friction = 0.5;       ///< finite, > 0
+  std::string contact_model = "auto";  ///< "auto" (soft for hands with pads) | "point" | "soft"
   bool render = false;         ///< mesh items: write items/<id>.png
   std::string intrinsics;      ///< depth-PNG scans: intrinsics file (resolved), else empty
 };

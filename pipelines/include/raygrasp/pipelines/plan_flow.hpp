@@ -26,6 +26,8 @@ struct PlanFlowOptions {
 
   /// "q1" | "q2" (case-insensitive); InputError otherwise.
   void setMeasure(const std::string& name);
+  /// "auto" (from the hand) | "point" | "soft" (case-insensitive); InputError otherwise.
+  void setContactModel(const std::string& name);
   /// "auto" | "none" | "a b c d" (plane a x + b y + c z + d = 0, (a,b,c) pointing away from the
   /// solid side; normalised). InputError otherwise.
   void setSupport(const std::string& spec);
@@ -63,7 +65,7 @@ std::vector<RenderGrasp> renderGraspsOf(const std::vector<PlannedGrasp>& grasps,
                                         int max_grasps, const std::string& label_prefix = "");
 
 /// Registers the shared planner options on a CLI11 (sub)command: --hand, --candidates, --seed,
-/// --threads, --measure, --friction, --support, --no-robust, --robust-radius, --robust-height,
+/// --threads, --measure, --friction, --contact-model, --support, --no-robust, --robust-radius, --robust-height,
 /// --max-grasps, --no-collision. Values land in `options` after parsing (strings are converted
 /// by a parse callback, so call nothing else).
 void addPlanFlowOptions(CLI::App& app, PlanFlowOptions& options);

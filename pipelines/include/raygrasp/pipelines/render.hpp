@@ -10,6 +10,7 @@
 // i of a fixed palette; contacts on completed (hypothesised) surface are drawn hollow.
 
 #include <Eigen/Core>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -28,6 +29,10 @@ struct RenderGrasp {
   std::vector<RenderContact> contacts;
   double friction = 0.5;    ///< Coulomb mu (> 0): the cone half-angle is atan(mu)
   double quality = 0.0;     ///< shown as text ("Q=...")
+  /// The certified interval, shown after Q when both are finite ("Q=... in [lower, upper]").
+  double quality_lower = std::numeric_limits<double>::quiet_NaN();
+  double quality_upper = std::numeric_limits<double>::quiet_NaN();
+  bool soft = false;        ///< soft-finger contacts: "soft" after mu
   std::string label;        ///< e.g. "best", "#2", "mug/0"; shown before the quality
   TriangleMesh hand_W;      ///< the posed hand in W; may be empty
 };

@@ -6,6 +6,7 @@
 // CONTRACT for `raygrasp run`: extend freely, do not rename.
 
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 
 #include "raygrasp/grasping/quality.hpp"
@@ -28,6 +29,8 @@ struct ScanFlowOptions {
   unsigned long seed = 1;            ///< planner seed (objects get seed, seed+1, ...)
   Measure measure = Measure::Q1;     ///< grasp quality measure the planner ranks by
   double friction = 0.5;             ///< Coulomb friction coefficient mu of the contacts
+  /// PlannerOptions::contact_model: unset = soft for a hand with pads (the parallel jaw), else point.
+  std::optional<ContactModel> contact_model;
   int threads = 0;                   ///< planner threads; 0 = all cores
   int max_grasps_per_object = 10;    ///< best grasps kept per object in the outputs
   double occupancy_resolution_m = 0.005;  ///< OctoMap cell size near the objects
