@@ -97,11 +97,12 @@ void BM_CertifiedSoft(benchmark::State& state, Measure m, QualityHull hull) {
   QualityOptions o;
   o.tolerance = 1e-3;
   o.hull = hull;
-  std::vector<double> us, iterations;
+  std::vector<double> us, us_fc, iterations;
   double gap = 0.0;
   int fallback = 0, fc = 0;
   for (auto _ : state) {
     us.clear();
+    us_fc.clear();
     iterations.clear();
     fallback = fc = 0;
     for (const Grasp& g : set) {
@@ -110,6 +111,7 @@ void BM_CertifiedSoft(benchmark::State& state, Measure m, QualityHull hull) {
       us.push_back(threadMicros() - t0);
       if (r.force_closure) {
         ++fc;
+        us_fc.push_back(us.back());
         gap = std::max(gap, (r.upper - r.lower) / r.upper);
         iterations.push_back(r.iterations);
       }
@@ -122,6 +124,7 @@ void BM_CertifiedSoft(benchmark::State& state, Measure m, QualityHull hull) {
   state.counters["p90_us"] = us.empty() ? 0.0 : us[us.size() * 9 / 10];
   state.counters["max_rel_gap"] = gap;
   state.counters["force_closure"] = fc;
+  state.counters["median_fc_us"] = median(us_fc);  // the force-closure grasps only
   state.counters["median_iterations"] = median(iterations);
   state.counters["qhull_fallbacks"] = fallback;
 }

@@ -67,9 +67,11 @@ class IncrementalHull6 {
   /// The certified lower bound: the largest s >= 0 with s * T inside conv(points), T given by its
   /// support function `weight` (e.g. |u| for the ball), from the facet complex (see the .cpp for
   /// the argument). False when the complex cannot be certified (then use another method).
-  /// *normal receives the binding facet's normal.
+  /// *normal receives the binding facet's normal. `vertex_error`: a bound on how far each
+  /// inserted point may lie from the exact set it stands for (rounding of the support points);
+  /// every facet offset is lowered by it, so the bound holds for the exact set too.
   template <class Weight>
-  bool certifiedLower(const Weight& weight, double* lower, Vec6* normal) const;
+  bool certifiedLower(const Weight& weight, double* lower, Vec6* normal, double vertex_error = 0.0) const;
 
   /// For tests: the ray of the certificate (certifiedLower; or `ray_in` when given, with
   /// `tilt_in` as the miss test's second tilt, see rayMisses) and per facet slot 2 = the facet
@@ -151,7 +153,7 @@ class IncrementalHull6 {
 };
 
 template <class Weight>
-bool IncrementalHull6::certifiedLower(const Weight& weight, double* lower, Vec6* normal) const {
+bool IncrementalHull6::certifiedLower(const Weight& weight, double* lower, Vec6* normal, double vertex_error) const {
   if (!valid_ || !prepareRay()) return false;
   double best = 0.0;
   bool found = false;
@@ -168,7 +170,8 @@ bool IncrementalHull6::certifiedLower(const Weight& weight, double* lower, Vec6*
       nonpositive.emplace_back(w, d_lo);
       continue;
     }
-    const double r = d_lo / w;
+    // Unit normals: a vertex off the exact set by <= vertex_error moves n . v by no more.
+    const double r = (d_lo - vertex_error) / w;
     if (!found || r < best) {
       best = r;
       if (normal) *normal = n;

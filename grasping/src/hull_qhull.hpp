@@ -35,8 +35,9 @@ class QhullHull6 {
 
   /// Same minimum, but each facet's offset replaced by min over its vertices of normal . v, so a
   /// slightly non-planar merged facet is pushed inward (the certified lower bound).
+  /// `vertex_error`: lowers every facet's vertex offset (see IncrementalHull6::certifiedLower).
   template <class Weight>
-  double certifiedMinRatio(const Weight& weight, Vec6* normal) const;
+  double certifiedMinRatio(const Weight& weight, Vec6* normal, double vertex_error = 0.0) const;
 
   int numFacets() const;
   /// Marks (*is_vertex)[i] = 1 for every input point i that is a hull vertex.
@@ -93,13 +94,13 @@ bool QhullHull6::weakestFacet(const Weight& weight, Vec6* normal, double* ratio)
 }
 
 template <class Weight>
-double QhullHull6::certifiedMinRatio(const Weight& weight, Vec6* normal) const {
+double QhullHull6::certifiedMinRatio(const Weight& weight, Vec6* normal, double vertex_error) const {
   bool found = false;
   double best = 0.0;
   for (const FacetView& f : facets(true)) {
     const double w = weight(f.normal);
     if (!(w > 0.0)) continue;
-    const double r = f.vertex_min / w;
+    const double r = (f.vertex_min - vertex_error) / w;
     if (!found || r < best) { best = r; if (normal) *normal = f.normal; found = true; }
   }
   return found ? best : 0.0;

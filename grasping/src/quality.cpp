@@ -136,6 +136,21 @@ bool makeFullDimensional(const ConeSet& c, Measure m, std::vector<Vec6>* pts, do
 
 namespace {
 
+// A bound on the distance between a computed support point (or cone ray) and the exact wrench it
+// stands for: G_i f (+ torsion) is a handful of roundings of terms no larger than the point's
+// norm, and a Q2 point sums up to one such point per contact. The certificates lower every facet
+// offset by it, so the lower bound holds for the exact wrench sets, not only for the rounded points.
+double vertexErrorOf(const ConeSet& c, Measure m, double max_point_norm) {
+  const double per_point = 64.0 * std::numeric_limits<double>::epsilon() * max_point_norm;
+  return m == Measure::Q2 ? per_point * c.size() : per_point;
+}
+
+double vertexError(const ConeSet& c, Measure m, const IncrementalHull6& hull) {
+  double max_norm = 0.0;
+  for (int i = 0; i < hull.numPoints(); ++i) max_norm = std::max(max_norm, hull.point(i).norm());
+  return vertexErrorOf(c, m, max_norm);
+}
+
 // The custom-hull refinement (hull_incremental.cpp). Returns false when its hull cannot be built
 // or certified; the caller then runs the Qhull path from scratch. `visit` tightens the upper
 // bound and flags a proof of zero in *proven_zero.
@@ -204,7 +219,7 @@ bool refineIncremental(const ConeSet& c, Measure m, const HT& hT, const std::vec
   if (*proven_zero) return true;  // the caller reports the proof of zero
   double lower = 0.0;
   Wrench w = Wrench::Zero();
-  if (!hull.certifiedLower(hT, &lower, &w)) return fail();
+  if (!hull.certifiedLower(hT, &lower, &w, vertexError(c, m, hull))) return fail();
   lower = std::max(0.0, std::min(lower, *upper));
   res->lower = lower;
   res->value = lower;
@@ -390,7 +405,9 @@ QualityResult refine(const ConeSet& c, Measure m, const std::function<double(con
     return res;
   }
   Wrench w = Wrench::Zero();
-  double lower = hull.certifiedMinRatio(hT, &w);
+  double max_norm = 0.0;
+  for (const Vec6& p : pts) max_norm = std::max(max_norm, p.norm());
+  double lower = hull.certifiedMinRatio(hT, &w, vertexErrorOf(c, m, max_norm));
   lower = std::max(0.0, std::min(lower, upper));
   res.lower = lower;
   res.upper = std::max(0.0, upper);
