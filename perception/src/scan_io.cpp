@@ -1,4 +1,4 @@
-// Scan files: PCD (header validated here, data decoded by PCL's reader), depth PNG (OpenCV),
+// Scan files: PCD (header validated here, data decoded by PCL's reader), depth PNG (libpng),
 // binary PCD writer.
 #include "raygrasp/perception/scan_io.hpp"
 

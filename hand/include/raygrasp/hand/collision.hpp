@@ -1,7 +1,6 @@
 #pragma once
 // Collision of the posed hand against the object mesh, a supporting plane and an occupancy map
 // (FCL inside; no FCL in this header).
-// CONTRACT for the planner (grasping/): extend freely, do not rename.
 
 #include <Eigen/Geometry>
 #include <memory>
@@ -53,7 +52,6 @@ class CollisionWorld {
 
   CollisionResult check(const HandModel& hand, const HandPose& pose) const;
 
-  // --- Extensions (planner engineer) ---
   /// Points on the object surface (set by setObject; empty without an object): every vertex and,
   /// on triangles larger than the spacing, a barycentric grid, thinned to at most one point per
   /// cube of objectSampleSpacing_m(). poseFromContacts uses them to keep the palm out of the

@@ -1,8 +1,6 @@
 #pragma once
 // Hand descriptions (URDF + YAML sidecar), kinematics and the hand pose from contacts.
 // Pinocchio-style: HandModel is const after loading.
-// CONTRACT for the planner (grasping/): the names declared here are used by grasping/; extend
-// freely, do not rename.
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
@@ -35,7 +33,6 @@ class HandModel {
   double minSpread_m() const;          ///< min distance between any two fingertip contacts
   double maxSpread_m() const;          ///< max distance between any two fingertip contacts
 
-  // --- Extensions (hand/ engineer) ---
   /// "builtin:<name>" or the YAML path the hand was loaded from.
   const std::string& source() const;
   const std::string& fingerName(int finger) const;
@@ -71,7 +68,6 @@ bool spreadFeasible(const HandModel& hand, const std::vector<FingertipTarget>& t
 struct HandPoseOptions {
   int max_iterations = 30;
   double tolerance_m = 1e-4;
-  // --- Extensions ---
   /// Preferred approach direction in W (palm towards object), e.g. -support-plane normal. Zero:
   /// none. It orders the initial guesses; the solution may still approach from elsewhere.
   Eigen::Vector3d approach_hint_W = Eigen::Vector3d::Zero();
@@ -119,7 +115,6 @@ struct HandPose {
   Eigen::Isometry3d X_WH = Eigen::Isometry3d::Identity();  ///< palm frame H in W
   std::vector<Eigen::VectorXd> joint_angles;   ///< per finger, radians
   double residual_m = 0.0;                     ///< max fingertip-to-target distance
-  // --- Extensions ---
   std::vector<double> pad_angle_rad;           ///< per finger: angle between pad normal and -n
   std::vector<int> target_of_finger;           ///< finger i touches targets[target_of_finger[i]]
   bool collision = false;                      ///< only with HandPoseOptions::collision_world

@@ -1,7 +1,6 @@
 #pragma once
 // Scene occupancy (occupied / free / unknown), an OctoMap OcTree inside. Built by
 // reconstruction/ from a scan, used by the collision check here.
-// CONTRACT: extend freely, do not rename.
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
@@ -30,7 +29,6 @@ class OccupancyMap {
   Occupancy query(const Eigen::Vector3d& p_W) const;
   double resolution_m() const;
 
-  // --- Extensions (hand/ engineer) ---
   // Cells are the voxels of the finest level: voxel i along an axis spans
   // [i * resolution, (i + 1) * resolution). "Cells in a box" are the voxels whose centre lies in
   // the box; the reported boxes are merged runs of equal state (pruned octree nodes) clipped to

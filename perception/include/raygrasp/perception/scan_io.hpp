@@ -1,6 +1,6 @@
 #pragma once
 // Scan input and output: PCD files (PCL's reader, after our own header validation), 16-bit depth
-// PNGs in millimetres (OpenCV), and a binary organized PCD writer for synthetic scans.
+// PNGs in millimetres (libpng, geometry/png.hpp), and a binary organized PCD writer for synthetic scans.
 
 #include <string>
 

@@ -2,7 +2,6 @@
 // The mesh -> grasps flow: load a mesh, plan grasps for a hand (grasping/planner.hpp), build the
 // output JSON and optionally write it and a picture. Called by `raygrasp plan`, by the dataset
 // runner (`raygrasp run`) and by `raygrasp experiment candidates`.
-// CONTRACT for `raygrasp run`: extend freely, do not rename.
 
 #include <nlohmann/json.hpp>
 #include <string>

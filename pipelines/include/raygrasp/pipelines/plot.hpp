@@ -1,6 +1,5 @@
 #pragma once
 // Line and scatter plots as PNG (OpenCV inside), for the paper's figures (Fig. 4, Fig. 7).
-// CONTRACT used by several commands: extend freely, do not rename.
 
 #include <limits>
 #include <string>

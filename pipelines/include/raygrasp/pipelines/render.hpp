@@ -1,7 +1,6 @@
 #pragma once
 // Pictures of grasps (PNG, a small z-buffer rasteriser with OpenCV inside) and a coloured PLY
 // scene export (object + hand + contacts + friction cones) that opens in MeshLab or Open3D.
-// CONTRACT used by `plan --render` and `scan` (scene.png): extend freely, do not rename.
 //
 // Every picture shows the object (shaded mesh, or the scan's points in their colours), each
 // grasp's contacts with their friction cones (apex at the contact, opening outward along the

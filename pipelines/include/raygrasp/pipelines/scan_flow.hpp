@@ -3,7 +3,6 @@
 // plane and the objects on it, build a partial mesh, a scene occupancy map and a symmetry
 // completion per object, plan grasps on each object and write the results. Called by
 // `raygrasp scan` and by the dataset runner (`raygrasp run`).
-// CONTRACT for `raygrasp run`: extend freely, do not rename.
 
 #include <nlohmann/json.hpp>
 #include <string>
