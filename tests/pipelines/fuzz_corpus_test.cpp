@@ -62,7 +62,7 @@ TEST_F(FuzzCorpus, EveryReaderHasACorpusAndEveryFileReplaysCleanly) {
   EXPECT_GE(regressions, 7u);  // the findings so far (README "Reliability")
 }
 
-// The fuzz_mesh finding of this session, beyond "no crash": the headerless OFF whose faces
+// A fuzz_mesh finding, beyond "no crash": the headerless OFF whose faces
 // Assimp silently dropped is refused, naming the file and the face.
 TEST_F(FuzzCorpus, HeaderlessOffWithDroppedFacesIsRefused) {
   const auto path = fs::path(RAYGRASP_SOURCE_DIR) / "tests/fuzz_corpus/mesh/regression_off_headerless_dropped_faces";
