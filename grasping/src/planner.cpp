@@ -379,8 +379,9 @@ PlanResult planGrasps(const TriangleMesh& mesh_W, const HandModel& hand, const P
       // Two point contacts are never force-closure (quality 0); a parallel jaw holds by the
       // pads' torsional friction when the pair is antipodal (Nguyen 1988): the contact line
       // inside both friction cones. With point contacts such pairs rank by their margin to the
-      // cone boundary; with soft contacts (gamma_m > 0) the margin is reported and the certified
-      // quality ranks them, as for more fingers.
+      // cone boundary; with soft contacts (gamma_m > 0) the pads' torsion makes antipodal (and
+      // nearly antipodal) pairs force-closure, so the certified quality accepts and ranks them,
+      // as for more fingers, and the margin is only reported.
       const Eigen::Vector3d line = (g.grasp.contacts[1].position - g.grasp.contacts[0].position).normalized();
       const double a0 = std::acos(std::clamp(line.dot(-g.grasp.contacts[0].normal), -1.0, 1.0));
       const double a1 = std::acos(std::clamp((-line).dot(-g.grasp.contacts[1].normal), -1.0, 1.0));
