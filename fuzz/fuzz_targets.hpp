@@ -105,17 +105,23 @@ inline void mesh(const uint8_t* data, size_t size) {
   });
 }
 
-/// Scan readers: PCD (ascii / binary / binary_compressed) and, when the input starts with the PNG
-/// signature, the 16-bit depth PNG reader.
+/// Scan readers: PCD (ascii / binary / binary_compressed) and, when the input holds the PNG
+/// signature, the 16-bit depth PNG reader: an input starting with it gets fixed intrinsics; bytes
+/// before it are an intrinsics file (YAML or JSON) read by loadIntrinsics and used for the PNG.
 inline void pcd(const uint8_t* data, size_t size) {
-  const bool png = size >= 8 && std::memcmp(data, "\x89PNG", 4) == 0;
-  const std::string path = writeInput(data, size, png ? ".png" : ".pcd");
+  static const uint8_t kPng[4] = {0x89, 'P', 'N', 'G'};
+  const uint8_t* sig = std::search(data, data + size, kPng, kPng + 4);
+  const bool png = sig != data + size && size - static_cast<size_t>(sig - data) >= 8;
+  const size_t prefix = png ? static_cast<size_t>(sig - data) : 0;
+  const std::string path = png ? writeInput(sig, size - prefix, ".png") : writeInput(data, size, ".pcd");
+  const std::string intrinsics = prefix > 0 ? writeInput(data, prefix, "_intrinsics.yaml") : std::string();
   expectOnlyInputErrors([&] {
     if (png) {
       CameraIntrinsics k;
       k.fx = k.fy = 525.0;
       k.cx = 319.5;
       k.cy = 239.5;
+      if (!intrinsics.empty()) k = loadIntrinsics(intrinsics);
       (void)loadDepthPng(path, k);
     } else {
       (void)loadPcd(path);

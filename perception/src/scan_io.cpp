@@ -19,6 +19,7 @@
 #include "raygrasp/geometry/atomic_file.hpp"
 #include "raygrasp/geometry/error.hpp"
 #include "raygrasp/geometry/png.hpp"
+#include "voxel_budget.hpp"
 
 namespace raygrasp {
 namespace {
@@ -214,9 +215,40 @@ const pcl::PCLPointField* findField(const pcl::PCLPointCloud2& blob, const std::
 
 }  // namespace
 
-PointCloud loadPcd(const std::string& path) {
+PointCloud loadPcd(const std::string& path) { return loadPcd(path, ScanLoadOptions{}); }
+
+PointCloud loadPcd(const std::string& path, const ScanLoadOptions& budget, ScanLoadInfo* info) {
   std::ifstream probe(path, std::ios::binary);
   if (!probe) throw InputError(path + ": cannot open scan file");
+  // Point budget, part 1 (issue 19): a file far over it is refused from its header alone,
+  // before the whole file is read into memory.
+  if (budget.max_points > 0) {
+    std::string head(65536, '\0');
+    probe.read(head.data(), static_cast<std::streamsize>(head.size()));
+    head.resize(static_cast<std::size_t>(probe.gcount()));
+    std::istringstream lines(head);
+    long long width = -1, height = 1, points = -1;
+    for (std::string line; std::getline(lines, line);) {
+      std::istringstream is(line);
+      std::string key;
+      long long v = -1;
+      is >> key >> v;
+      if (key == "WIDTH") width = v;
+      if (key == "HEIGHT") height = v;
+      if (key == "POINTS") points = v;
+      if (key == "DATA") break;
+    }
+    if (points < 0 && width >= 0 && height >= 0) points = width * height;
+    const long long cap = static_cast<long long>(budget.max_points);
+    if (points > cap * static_cast<long long>(ScanLoadOptions::kRefuseFactor))
+      throw InputError(path + ": PCD holds " + std::to_string(points) + " points, more than " +
+                       std::to_string(ScanLoadOptions::kRefuseFactor) + " x --max-points (" + std::to_string(cap) +
+                       ") that are read and downsampled; raise --max-points or downsample the file first");
+    if (height > 1 && points > cap)
+      throw InputError(path + ": organized PCD of " + std::to_string(width) + " x " + std::to_string(height) + " = " +
+                       std::to_string(points) + " points is above --max-points (" + std::to_string(cap) +
+                       "; an image is never downsampled); raise --max-points");
+  }
   probe.close();
   const std::string bytes = readFile(path);
   if (bytes.empty()) throw InputError(path + ": scan file is empty");
@@ -302,6 +334,10 @@ PointCloud loadPcd(const std::string& path) {
   };
   if (in_front(cloud.sensor_orientation) < 0.05 && in_front(Eigen::Quaterniond::Identity()) > 0.95)
     cloud.sensor_orientation = Eigen::Quaterniond::Identity();
+  // Point budget, part 2: a big unorganized cloud is voxel-downsampled (voxel_budget.hpp).
+  if (info) *info = ScanLoadInfo{n, n, 0.0};
+  if (budget.max_points > 0 && !cloud.organized() && n > budget.max_points)
+    detail::voxelDownsampleToBudget(cloud, budget.max_points, info);
   return cloud;
 }
 
@@ -339,13 +375,20 @@ PointCloud loadDepthPng(const std::string& path, const CameraIntrinsics& k, doub
 }
 
 PointCloud loadScan(const std::string& path, const std::string& intrinsics_path) {
+  return loadScan(path, intrinsics_path, ScanLoadOptions{});
+}
+
+PointCloud loadScan(const std::string& path, const std::string& intrinsics_path, const ScanLoadOptions& budget,
+                    ScanLoadInfo* info) {
   const auto dot = path.find_last_of('.');
   const std::string ext = dot == std::string::npos ? "" : lower(path.substr(dot + 1));
-  if (ext == "pcd") return loadPcd(path);
+  if (ext == "pcd") return loadPcd(path, budget, info);
   if (ext == "png") {
     if (intrinsics_path.empty())
       throw InputError(path + ": a depth PNG needs --intrinsics FILE (fx fy cx cy, YAML or JSON)");
-    return loadDepthPng(path, loadIntrinsics(intrinsics_path));
+    PointCloud cloud = loadDepthPng(path, loadIntrinsics(intrinsics_path));
+    if (info) *info = ScanLoadInfo{cloud.size(), cloud.size(), 0.0};
+    return cloud;
   }
   throw InputError(path + ": unknown scan format (expected .pcd or a 16-bit depth .png)");
 }

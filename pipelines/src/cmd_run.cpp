@@ -1,4 +1,5 @@
-// raygrasp run MANIFEST.yaml --out DIR [--shard K/N] [--resume] [--threads T]
+// raygrasp run MANIFEST.yaml --out DIR [--shard K/N] [--resume [--retry-failed]] [--threads T]
+//              [--item-timeout S]
 // Dataset runs over a YAML manifest (README "Dataset runs"; dataset_run.hpp).
 #include <unistd.h>
 
@@ -18,8 +19,9 @@ namespace {
 
 struct RunArgs {
   std::string manifest, out_dir, shard = "0/1";
-  bool resume = false;
+  bool resume = false, retry_failed = false;
   int threads = 0;
+  double item_timeout_s = 0.0;
 };
 
 std::string clock(double s) {
@@ -53,6 +55,8 @@ int runCommand(const RunArgs& a) {
   o.out_dir = a.out_dir;
   o.shard = parseShard(a.shard);
   o.resume = a.resume;
+  o.retry_failed = a.retry_failed;
+  o.item_timeout_s = a.item_timeout_s;
   o.threads = a.threads;
   if (::isatty(STDERR_FILENO)) o.on_progress = drawProgress;
   const DatasetRunResult r = runDataset(manifest, o);
@@ -67,6 +71,7 @@ int runCommand(const RunArgs& a) {
                       {"no_grasp", r.no_grasp},
                       {"failed", r.failed},
                       {"failed_ids", r.failed_ids},
+                      {"timed_out", r.timed_out},
                       {"summary_csv", a.out_dir + "/summary.csv"},
                       {"summary_rows", r.summary_rows},
                       {"exit_status", r.exit_status}};
@@ -96,7 +101,15 @@ void addRunCommand(CLI::App& app, Action& action) {
       ->capture_default_str();
   sub->add_flag("--resume", args->resume,
                 "skip items whose DIR/items/<id>.json already records a result (ok or no_grasp); failed "
-                "items are run again");
+                "items are run again (items that timed out only with --retry-failed)");
+  sub->add_flag("--retry-failed", args->retry_failed,
+                "with --resume: also run again the items that failed by timing out");
+  sub->add_option("--item-timeout", args->item_timeout_s,
+                  "wall-time limit per item in seconds (items whose manifest sets no item_timeout); an item over it "
+                  "is stopped and recorded as failed (\"timed out after S s\"), the run goes on. With a limit every "
+                  "item runs in its own worker process. 0 = none")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 1e6));
   sub->add_option("--threads", args->threads, "planner threads per item; 0 = all cores (results do not depend on it)")
       ->capture_default_str()
       ->check(countIn(0, 1024));

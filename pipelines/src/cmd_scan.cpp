@@ -70,6 +70,12 @@ void addScanCommand(CLI::App& app, Action& action) {
   sub->add_option("--max-object-points", opt->segmentation.max_object_points, "largest object (points)")
       ->capture_default_str()
       ->check(countIn(1, 2147483647));
+  sub->add_option("--max-points", opt->load.max_points,
+                  "point budget: an unorganized cloud with more points is voxel-downsampled on load to at most this many "
+                  "(summary.json \"downsampled\" gives the factor and cell size); an organized scan with more, or a PCD "
+                  "with more than 20x as many, is refused. 0 = no limit")
+      ->capture_default_str()
+      ->check(countIn(0, 1000000000));
   sub->add_option("--out", *out, "output folder")->required();
   sub->callback([&action, scan, out, opt] {
     action = [scan, out, opt]() -> int {

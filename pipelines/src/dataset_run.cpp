@@ -2,7 +2,11 @@
 #include "raygrasp/pipelines/dataset_run.hpp"
 
 #include <fcntl.h>
+#include <poll.h>
+#include <signal.h>
 #include <sys/file.h>
+#include <sys/prctl.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <chrono>
@@ -11,6 +15,7 @@
 #include <cmath>
 #include <optional>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <regex>
 #include <set>
@@ -94,7 +99,7 @@ std::string withoutTrailingTime(std::string reason) {
   return std::regex_replace(reason, time_suffix, "");
 }
 
-json settingsJson(const ManifestItem& item) {
+json settingsJson(const ManifestItem& item, double timeout_s) {
   const ItemSettings& s = item.settings;
   json j = {{"hand", s.hand}, {"candidates", s.candidates}, {"seed", s.seed}};
   if (item.kind == ItemKind::Mesh) {
@@ -103,39 +108,192 @@ json settingsJson(const ManifestItem& item) {
     j["render"] = s.render;
   }
   if (!s.intrinsics.empty()) j["intrinsics"] = s.intrinsics;
+  if (timeout_s > 0) j["item_timeout_s"] = timeout_s;
   return j;
 }
 
+/// What an item file says about resuming: its status, and whether it failed by timing out.
+struct ExistingResult {
+  std::string status;  ///< "" when there is no readable item file
+  bool timed_out = false;
+};
+
 /// The item file's status if it exists and parses ("" otherwise).
-std::string existingStatus(const fs::path& file) {
+ExistingResult existingResult(const fs::path& file) {
   std::error_code ec;
-  if (!fs::is_regular_file(file, ec)) return "";
+  if (!fs::is_regular_file(file, ec)) return {};
   try {
     const json j = json::parse(readFile(file.string()));
-    return j.is_object() && j.contains("status") && j["status"].is_string() ? j["status"].get<std::string>() : "";
+    if (!j.is_object() || !j.contains("status") || !j["status"].is_string()) return {};
+    ExistingResult r;
+    r.status = j["status"].get<std::string>();
+    r.timed_out = j.value("timed_out", false) == true;
+    return r;
   } catch (const std::exception&) {
-    return "";  // unreadable: treat as not done (cannot happen with atomic writes)
+    return {};  // unreadable: treat as not done (cannot happen with atomic writes)
   }
 }
 
-/// Removes what a killed earlier attempt at `id` may have left: its temp folders and the temp
-/// files of writeFileAtomic ("<name>.tmp.XXXXXX") next to its outputs.
-void removeLeftovers(const fs::path& dir, const std::string& id, const std::set<std::string>& item_files) {
+// The previous result file of an item while the item runs again: restored if the run stops on a
+// write fault, removed when the new result is in place (a kill in between leaves it: it is a
+// leftover then, removed by the next run of the shard).
+const char* const kPrevSuffix = ".json.prev";
+
+/// The item id a leftover name in DIR/items belongs to, or "" if `name` is no leftover: a temp
+/// folder ".tmp#<id>#<host-pid>", a writeFileAtomic temp file "<id>.json.tmp.XXXXXX" or
+/// "<id>.png.tmp.XXXXXX", or a previous result "<id>.json.prev". A name that is some item's own
+/// result file ("<id>.json" for an id ending in ".json.tmp.XXXXXX") is never a leftover.
+std::string leftoverOwner(const std::string& name, const std::set<std::string>& item_files) {
+  if (name.rfind(".tmp#", 0) == 0) {
+    const auto end = name.find('#', 5);
+    return end == std::string::npos ? std::string() : name.substr(5, end - 5);
+  }
+  if (item_files.count(name)) return "";
+  for (const char* ext : {".json.tmp.", ".png.tmp."}) {
+    const std::size_t len = std::strlen(ext) + 6;
+    if (name.size() > len && name.compare(name.size() - len, std::strlen(ext), ext) == 0) return name.substr(0, name.size() - len);
+  }
+  const std::size_t len = std::strlen(kPrevSuffix);
+  if (name.size() > len && name.compare(name.size() - len, len, kPrevSuffix) == 0) return name.substr(0, name.size() - len);
+  return "";
+}
+
+/// Removes everything a killed earlier attempt at the items `ids` may have left in `dir` (one
+/// pass over the folder). Only the process running an item creates its temp files, so the
+/// leftovers of this shard's items are never in use by another shard.
+void removeLeftovers(const fs::path& dir, const std::set<std::string>& ids, const std::set<std::string>& item_files) {
   std::error_code ec;
-  const std::string prefix = tempDirPrefix(id);
   std::vector<fs::path> doomed;
   for (const auto& e : fs::directory_iterator(dir, ec)) {
-    const std::string name = e.path().filename().string();
-    if (name.rfind(prefix, 0) == 0) {
-      doomed.push_back(e.path());
-      continue;
-    }
-    for (const char* ext : {".json.tmp.", ".png.tmp."}) {
-      const std::string p = id + ext;
-      if (name.size() == p.size() + 6 && name.rfind(p, 0) == 0 && !item_files.count(name)) doomed.push_back(e.path());
-    }
+    const std::string owner = leftoverOwner(e.path().filename().string(), item_files);
+    if (!owner.empty() && ids.count(owner)) doomed.push_back(e.path());
   }
   for (const auto& p : doomed) fs::remove_all(p, ec);
+}
+
+// ---- Worker processes (item time limits) ----------------------------------------------------
+
+/// What a worker sends back through its pipe: the outcome, or the error that ended the item.
+json outcomeToJson(const ItemOutcome& o) { return {{"status", o.status}, {"reason", o.reason}, {"result", o.result}}; }
+
+struct WorkerReport {
+  ItemOutcome outcome;
+  bool timed_out = false;
+  std::string output_error;  ///< non-empty: the worker hit a write fault (rethrown as OutputError)
+};
+
+bool writeAll(int fd, const std::string& bytes) {
+  const char* p = bytes.data();
+  std::size_t left = bytes.size();
+  while (left > 0) {
+    const ssize_t n = ::write(fd, p, left);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) return false;
+    p += n;
+    left -= static_cast<std::size_t>(n);
+  }
+  return true;
+}
+
+std::string formatSeconds(double s) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", s);
+  return buf;
+}
+
+/// Runs one item in a forked worker with a wall-time limit (timeout_s <= 0: none). The worker
+/// runs the flow exactly as the run would in-process (same code, same seed: same result) and
+/// writes its outcome as JSON into a pipe; the parent waits for the end of the pipe or the
+/// deadline, whichever comes first, and kills the worker at the deadline. The worker dies with
+/// its parent (PR_SET_PDEATHSIG), so a killed shard leaves no orphan writing into DIR.
+WorkerReport runInWorker(const ItemRunner& runner, const ManifestItem& item, const std::string& work_dir,
+                         const std::string& picture_path, int threads, double timeout_s) {
+  WorkerReport rep;
+  int fds[2];
+  if (::pipe2(fds, O_CLOEXEC) != 0) throw InputError(std::string("run: cannot create a pipe (") + std::strerror(errno) + ")");
+  const pid_t parent = ::getpid();
+  std::fflush(nullptr);  // nothing buffered is written twice
+  const pid_t pid = ::fork();
+  if (pid < 0) {
+    const int err = errno;
+    ::close(fds[0]);
+    ::close(fds[1]);
+    throw InputError(std::string("run: cannot start a worker process (") + std::strerror(err) + ")");
+  }
+  if (pid == 0) {
+    ::close(fds[0]);
+    ::prctl(PR_SET_PDEATHSIG, SIGKILL);
+    if (::getppid() != parent) ::_exit(3);  // the parent died before the line above
+    ::signal(SIGPIPE, SIG_DFL);
+    json msg;
+    try {
+      msg = outcomeToJson(runner(item, work_dir, picture_path, threads));
+    } catch (const OutputError& e) {
+      msg = {{"output_error", e.what()}};
+    } catch (const InputError& e) {
+      msg = outcomeToJson(ItemOutcome{"failed", e.what(), json()});
+    } catch (const std::bad_alloc&) {
+      msg = outcomeToJson(ItemOutcome{"failed", "internal error: out of memory", json()});
+    } catch (const std::exception& e) {
+      msg = outcomeToJson(ItemOutcome{"failed", std::string("internal error: ") + e.what(), json()});
+    }
+    const bool sent = writeAll(fds[1], msg.dump());
+    ::_exit(sent ? 0 : 3);  // no atexit handlers, no stdio flush: the parent owns those
+  }
+  ::close(fds[1]);
+  const auto deadline = Clock::now() + std::chrono::duration<double>(timeout_s > 0 ? timeout_s : 0.0);
+  std::string bytes;
+  char buf[65536];
+  for (;;) {
+    int wait_ms = -1;
+    if (timeout_s > 0) {
+      const double left_s = std::chrono::duration<double>(deadline - Clock::now()).count();
+      if (left_s <= 0) {
+        rep.timed_out = true;
+        break;
+      }
+      wait_ms = static_cast<int>(std::min(left_s * 1000.0 + 1.0, 3600.0 * 1000.0));
+    }
+    pollfd pfd{fds[0], POLLIN, 0};
+    const int pr = ::poll(&pfd, 1, wait_ms);
+    if (pr < 0 && errno == EINTR) continue;
+    if (pr == 0) continue;  // the deadline is checked above
+    const ssize_t n = ::read(fds[0], buf, sizeof buf);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) break;  // the worker is done (or died)
+    bytes.append(buf, static_cast<std::size_t>(n));
+  }
+  ::close(fds[0]);
+  if (rep.timed_out) ::kill(pid, SIGKILL);
+  int status = 0;
+  while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+  }
+  if (rep.timed_out) {
+    rep.outcome = ItemOutcome{"failed", "timed out after " + formatSeconds(timeout_s) + " s", json()};
+    return rep;
+  }
+  json msg;
+  try {
+    msg = json::parse(bytes);
+  } catch (const std::exception&) {
+    msg = json();
+  }
+  const bool clean_exit = WIFEXITED(status) && WEXITSTATUS(status) == 0;
+  if (!clean_exit || !msg.is_object()) {
+    std::string how = WIFSIGNALED(status) ? "was killed by signal " + std::to_string(WTERMSIG(status)) + " (" +
+                                                strsignal(WTERMSIG(status)) + ")"
+                                          : "exited with status " + std::to_string(WEXITSTATUS(status));
+    rep.outcome = ItemOutcome{"failed", "internal error: the item's worker process " + how, json()};
+    return rep;
+  }
+  if (msg.contains("output_error")) {
+    rep.output_error = msg["output_error"].get<std::string>();
+    return rep;
+  }
+  rep.outcome.status = msg.value("status", std::string("failed"));
+  rep.outcome.reason = msg.value("reason", std::string());
+  rep.outcome.result = msg.value("result", json());
+  return rep;
 }
 
 std::string hostTag() {
@@ -171,7 +329,7 @@ std::string csvNumber(const json& v) {
 class FileLock {
  public:
   explicit FileLock(const std::string& path) : fd_(::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644)) {
-    if (fd_ < 0) throw InputError(path + ": cannot create the lock file");
+    if (fd_ < 0) throw OutputError(path + ": cannot create the lock file (" + describeErrno(errno) + ")");
     while (::flock(fd_, LOCK_EX) != 0) {
       if (errno != EINTR) break;
     }
@@ -245,7 +403,17 @@ ItemRunner defaultItemRunner() {
 }
 
 std::size_t rebuildSummaryCsv(const Manifest& manifest, const std::string& out_dir) {
+  ignoreFileSizeSignal();
   FileLock lock((fs::path(out_dir) / ".summary.lock").string());
+  // Only the holder of the lock writes summary.csv: any temp file of it now is a killed
+  // writer's leftover.
+  {
+    std::error_code ec;
+    std::vector<fs::path> stale;
+    for (const auto& e : fs::directory_iterator(out_dir, ec))
+      if (e.path().filename().string().rfind("summary.csv.tmp.", 0) == 0) stale.push_back(e.path());
+    for (const auto& p : stale) fs::remove(p, ec);
+  }
   std::ostringstream csv;
   csv << "id,kind,status,best_quality,candidates,accepted";
   for (const char* k : kRejections) csv << ',' << k;
@@ -283,12 +451,15 @@ std::size_t rebuildSummaryCsv(const Manifest& manifest, const std::string& out_d
 DatasetRunResult runDataset(const Manifest& manifest, const DatasetRunOptions& options, const ItemRunner& runner) {
   if (options.out_dir.empty()) throw InputError("run: --out DIR is required");
   if (options.threads < 0) throw InputError("run: --threads must be >= 0, found " + std::to_string(options.threads));
+  if (!(options.item_timeout_s >= 0) || !std::isfinite(options.item_timeout_s))
+    throw InputError("run: --item-timeout must be a finite number of seconds >= 0");
+  ignoreFileSizeSignal();
   const fs::path items_dir = itemsDir(options.out_dir);
   std::error_code ec;
   fs::create_directories(items_dir, ec);
   if (ec || !fs::is_directory(items_dir))
-    throw InputError(options.out_dir + ": cannot create the output folder (" + ec.message() + ")");
-  if (::access(items_dir.c_str(), W_OK) != 0) throw InputError(items_dir.string() + ": folder is not writable");
+    throw OutputError(options.out_dir + ": cannot create the output folder (" + (ec ? describeErrno(ec.value()) : std::string("not a folder")) + ")");
+  if (::access(items_dir.c_str(), W_OK) != 0) throw OutputError(items_dir.string() + ": folder is not writable");
 
   std::set<std::string> item_files;
   for (const auto& it : manifest.items) item_files.insert(it.id + ".json");
@@ -299,6 +470,21 @@ DatasetRunResult runDataset(const Manifest& manifest, const DatasetRunOptions& o
   const auto t_start = Clock::now();
   double run_s = 0.0;
   const std::string tag = hostTag();
+
+  // The shard's items are run by this process only: whatever a killed earlier run of the shard
+  // left behind for them goes now, in one pass over the folder (a pass per item would cost
+  // O(items) each: a 10,000-item run would spend seconds per item listing the folder).
+  std::set<std::string> my_ids;
+  for (std::size_t k : mine) my_ids.insert(manifest.items[k].id);
+  removeLeftovers(items_dir, my_ids, item_files);
+
+  auto timeoutOf = [&](const ManifestItem& item) {
+    return item.settings.item_timeout_s > 0 ? item.settings.item_timeout_s : options.item_timeout_s;
+  };
+  // With a time limit anywhere in the shard every item runs in a worker process: the planner's
+  // thread pool (TBB) must never have been started in a process that forks.
+  bool use_workers = false;
+  for (std::size_t k : mine) use_workers = use_workers || timeoutOf(manifest.items[k]) > 0;
 
   auto report = [&](std::size_t done, const std::string& current) {
     if (!options.on_progress) return;
@@ -311,38 +497,66 @@ DatasetRunResult runDataset(const Manifest& manifest, const DatasetRunOptions& o
     options.on_progress(p);
   };
 
-  std::vector<std::string> final_status;
+  std::vector<ExistingResult> final_status;
   for (std::size_t n = 0; n < mine.size(); ++n) {
     const ManifestItem& item = manifest.items[mine[n]];
     const fs::path file = itemFile(options.out_dir, item.id);
     if (options.resume) {
-      const std::string st = existingStatus(file);
-      if (st == "ok" || st == "no_grasp") {
+      const ExistingResult prev = existingResult(file);
+      if (prev.status == "ok" || prev.status == "no_grasp" ||
+          (prev.status == "failed" && prev.timed_out && !options.retry_failed)) {
         ++res.skipped;
-        final_status.push_back(st);
+        final_status.push_back(prev);
+        if (prev.status == "failed") res.failed_ids.push_back(item.id);
         continue;
       }
     }
     report(n, item.id);
     // The item is "not done" from here until its file is written last: a kill at any point
-    // leaves no result for it, and --resume runs it again.
-    fs::remove(file, ec);
-    removeLeftovers(items_dir, item.id, item_files);
+    // leaves no result for it, and --resume runs it again. The previous result is kept aside
+    // (not deleted) so that a write fault can put it back.
+    const fs::path prev_file = items_dir / (item.id + kPrevSuffix);
+    fs::rename(file, prev_file, ec);
+    const bool has_prev = !ec;
     const fs::path work = items_dir / (tempDirPrefix(item.id) + tag);
     const fs::path final_dir = items_dir / item.id;
     const fs::path picture = items_dir / (item.id + ".png");
+    // A write fault stops the run: this item's temp outputs go, its previous result comes back.
+    auto abandonItem = [&] {
+      std::error_code e2;
+      fs::remove_all(work, e2);
+      if (has_prev) fs::rename(prev_file, file, e2);
+    };
     fs::create_directories(work, ec);
-    if (ec) throw InputError(work.string() + ": cannot create a temporary folder (" + ec.message() + ")");
+    if (ec) {
+      abandonItem();
+      throw OutputError(work.string() + ": cannot create a temporary folder (" + describeErrno(ec.value()) + ")");
+    }
 
+    const double timeout_s = timeoutOf(item);
+    const bool picture_wanted = item.kind == ItemKind::Mesh && item.settings.render;
+    const std::string picture_arg = picture_wanted ? picture.string() : std::string();
     const auto t0 = Clock::now();
     ItemOutcome out;
+    bool timed_out = false;
     try {
-      const bool picture_wanted = item.kind == ItemKind::Mesh && item.settings.render;
-      out = runner(item, work.string(), picture_wanted ? picture.string() : std::string(), options.threads);
+      if (use_workers) {
+        WorkerReport w = runInWorker(runner, item, work.string(), picture_arg, options.threads, timeout_s);
+        if (!w.output_error.empty()) throw OutputError(w.output_error);
+        out = std::move(w.outcome);
+        timed_out = w.timed_out;
+        // A killed or crashed worker may have been inside writeFileAtomic next to its outputs.
+        if (out.status == "failed") removeLeftovers(items_dir, {item.id}, item_files);
+      } else {
+        out = runner(item, work.string(), picture_arg, options.threads);
+      }
       if (out.status != "ok" && out.status != "no_grasp") {
         if (out.reason.empty()) out.reason = "runner returned status '" + out.status + "'";
         out.status = "failed";
       }
+    } catch (const OutputError&) {
+      abandonItem();
+      throw;
     } catch (const InputError& e) {
       out = ItemOutcome{"failed", e.what(), json()};
     } catch (const std::exception& e) {
@@ -364,25 +578,36 @@ DatasetRunResult runDataset(const Manifest& manifest, const DatasetRunOptions& o
     json j = {{"id", item.id},
               {"kind", itemKindName(item.kind)},
               {"source", item.source},
-              {"settings", settingsJson(item)},
+              {"settings", settingsJson(item, timeout_s)},
               {"status", out.status},
               {"reason", withoutTrailingTime(out.reason)}};
+    if (timed_out) j["timed_out"] = true;
     j.update(itemFigures(item.kind, out.result));
     if (item.kind == ItemKind::Scan && out.status != "failed") j["folder"] = item.id;
     if (item.kind == ItemKind::Mesh && item.settings.render && out.status != "failed") j["picture"] = item.id + ".png";
     j["result"] = out.result;
     j["timing"] = {{"wall_s", wall_s}, {"threads", options.threads}};
-    writeFileAtomic(file.string(), j.dump(2) + "\n");
+    try {
+      writeFileAtomic(file.string(), j.dump(2) + "\n");
+    } catch (const OutputError&) {
+      abandonItem();
+      throw;
+    }
+    if (has_prev) fs::remove(prev_file, ec);
 
     ++res.run;
     run_s += wall_s;
-    final_status.push_back(out.status);
+    ExistingResult done;
+    done.status = out.status;
+    done.timed_out = timed_out;
+    final_status.push_back(done);
     if (out.status == "failed") res.failed_ids.push_back(item.id);
   }
   for (const auto& st : final_status) {
-    if (st == "ok") ++res.ok;
-    else if (st == "no_grasp") ++res.no_grasp;
+    if (st.status == "ok") ++res.ok;
+    else if (st.status == "no_grasp") ++res.no_grasp;
     else ++res.failed;
+    if (st.status == "failed" && st.timed_out) ++res.timed_out;
   }
   report(mine.size(), "");
   res.summary_rows = rebuildSummaryCsv(manifest, options.out_dir);

@@ -20,7 +20,8 @@ namespace fs = std::filesystem;
 namespace raygrasp {
 namespace {
 
-const std::set<std::string> kSettingKeys = {"hand", "candidates", "seed", "measure", "friction", "render", "intrinsics"};
+const std::set<std::string> kSettingKeys = {"hand", "candidates", "seed", "measure", "friction", "render", "intrinsics",
+                                           "item_timeout"};
 
 struct Ctx {
   std::string source;    // manifest name for messages
@@ -139,6 +140,9 @@ bool applySetting(const Ctx& c, ItemSettings& s, const std::string& key, const Y
     s.render = scalarBool(c, v, where, key);
   } else if (key == "intrinsics") {
     s.intrinsics = c.resolve(scalarString(c, v, where, key));
+  } else if (key == "item_timeout") {
+    s.item_timeout_s = scalarDouble(c, v, where, key);
+    if (!(s.item_timeout_s <= 1e6)) c.fail(v, where, "'item_timeout' must be in (0, 1e6] seconds, found '" + v.Scalar() + "'");
   }
   return true;
 }

@@ -118,6 +118,7 @@ ScanFlowResult runScanFlow(const std::string& scan_path, const ScanFlowOptions& 
   const bool is_png = scan_path.size() >= 4 && (scan_path.substr(scan_path.size() - 4) == ".png" ||
                                                  scan_path.substr(scan_path.size() - 4) == ".PNG");
   PointCloud scan;
+  ScanLoadInfo load_info;
   if (is_png) {
     if (options.intrinsics_path.empty())
       throw InputError(scan_path + ": a depth PNG needs --intrinsics FILE (fx fy cx cy, YAML or JSON)");
@@ -127,7 +128,7 @@ ScanFlowResult runScanFlow(const std::string& scan_path, const ScanFlowOptions& 
     camera.height = scan.height;
     has_camera = true;
   } else {
-    scan = loadScan(scan_path, options.intrinsics_path);
+    scan = loadScan(scan_path, options.intrinsics_path, options.load, &load_info);
     if (scan.organized()) has_camera = estimateIntrinsics(scan, &camera);
   }
   auto t = Clock::now();
@@ -159,6 +160,9 @@ ScanFlowResult runScanFlow(const std::string& scan_path, const ScanFlowOptions& 
   summary["width"] = scan.width;
   summary["height"] = scan.height;
   summary["finite_points"] = seg.finite_points;
+  if (load_info.downsampled())
+    summary["downsampled"] = {{"points_in_file", load_info.points_in_file}, {"points_kept", load_info.points_kept},
+                              {"factor", load_info.factor()}, {"voxel_m", load_info.voxel_m}};
   summary["sensor_origin"] = vec(scan.sensor_origin);
   if (has_camera)
     summary["camera"] = {{"fx", camera.fx}, {"fy", camera.fy}, {"cx", camera.cx}, {"cy", camera.cy}};

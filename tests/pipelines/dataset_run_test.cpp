@@ -1,6 +1,7 @@
 // runDataset with a scripted item runner (no planner): statuses and exit codes, the summary table,
 // scan folders, resume, leftovers of killed runs, progress reports.
 #include <gtest/gtest.h>
+#include <signal.h>
 #include <unistd.h>
 
 #include <filesystem>
@@ -211,4 +212,151 @@ TEST(DatasetRun, RefusesAnUnwritableOutputFolder) {
 TEST(DatasetRun, WithoutTimingStripsTimingAtAnyDepth) {
   const json j = {{"a", 1}, {"timing", {{"x", 2}}}, {"r", {{"objects", {{{"planner_wall_s", 3}, {"b", 4}}}}}}};
   EXPECT_EQ(withoutTiming(j), json({{"a", 1}, {"r", {{"objects", {{{"b", 4}}}}}}}));
+}
+
+// ---- Item time limits (issue 19): every item runs in a worker process that is killed at its
+// deadline. The scripted runner below runs inside the worker, so it reports through files.
+
+namespace {
+
+/// "slow*" items sleep far past any limit used here, "segv*" crash, the others succeed at once;
+/// each call leaves a marker file "<id>.<n>" in `calls_dir` (the runner runs in a worker process).
+ItemRunner markingRunner(const fs::path& calls_dir, bool slow_items_sleep = true) {
+  return [calls_dir, slow_items_sleep](const ManifestItem& item, const std::string&, const std::string&, int) {
+    int n = 0;
+    while (fs::exists(calls_dir / (item.id + "." + std::to_string(n)))) ++n;
+    writeFileAtomic((calls_dir / (item.id + "." + std::to_string(n))).string(), "");
+    if (item.id.rfind("slow", 0) == 0 && slow_items_sleep) ::sleep(60);
+    if (item.id.rfind("segv", 0) == 0) ::raise(SIGSEGV);
+    ItemOutcome o;
+    o.result = {{"grasps", json::array({{{"quality", {{"value", 0.25}}}}})},
+                {"stats", {{"candidates", 4}, {"accepted", 1}}}};
+    return o;
+  };
+}
+
+int callsOf(const fs::path& calls_dir, const std::string& id) {
+  int n = 0;
+  while (fs::exists(calls_dir / (id + "." + std::to_string(n)))) ++n;
+  return n;
+}
+
+}  // namespace
+
+TEST(DatasetRun, ItemOverItsTimeIsRecordedAsFailedAndTheRunGoesOn) {
+  TempDir dir;
+  const fs::path calls = dir.path / "calls";
+  fs::create_directories(calls);
+  const Manifest m = manifestOf("items:\n  - {id: a, mesh: a.obj}\n  - {id: slow1, mesh: b.obj, item_timeout: 0.3}\n"
+                                "  - {id: c, mesh: c.obj}\n");
+  DatasetRunOptions o;
+  o.out_dir = (dir.path / "out").string();
+  o.item_timeout_s = 600;  // the manifest's own limit wins for slow1
+  const DatasetRunResult r = runDataset(m, o, markingRunner(calls));
+  EXPECT_EQ(r.exit_status, 4);
+  EXPECT_EQ(r.ok, 2u);
+  EXPECT_EQ(r.failed, 1u);
+  EXPECT_EQ(r.timed_out, 1u);
+  EXPECT_EQ(r.failed_ids, std::vector<std::string>{"slow1"});
+  const json j = json::parse(readFile((dir.path / "out/items/slow1.json").string()));
+  EXPECT_EQ(j["status"], "failed");
+  EXPECT_EQ(j["reason"], "timed out after 0.3 s");
+  EXPECT_EQ(j["timed_out"], true);
+  EXPECT_EQ(j["settings"]["item_timeout_s"], 0.3);
+  EXPECT_GE(j["timing"]["wall_s"].get<double>(), 0.3);
+  const json a = json::parse(readFile((dir.path / "out/items/a.json").string()));
+  EXPECT_EQ(a["status"], "ok");
+  EXPECT_EQ(a["best_quality"], 0.25) << "the worker's outcome arrives whole";
+  EXPECT_EQ(a["settings"]["item_timeout_s"], 600);
+  EXPECT_EQ(callsOf(calls, "c"), 1) << "the run goes on after the timed-out item";
+
+  // --resume leaves a timed-out item alone; --retry-failed runs it again.
+  o.resume = true;
+  DatasetRunResult r2 = runDataset(m, o, markingRunner(calls));
+  EXPECT_EQ(r2.skipped, 3u);
+  EXPECT_EQ(r2.timed_out, 1u);
+  EXPECT_EQ(r2.exit_status, 4) << "the skipped timed-out item still counts as failed";
+  EXPECT_EQ(callsOf(calls, "slow1"), 1);
+  o.retry_failed = true;
+  r2 = runDataset(m, o, markingRunner(calls, /*slow_items_sleep=*/false));
+  EXPECT_EQ(r2.run, 1u);
+  EXPECT_EQ(r2.exit_status, 0);
+  EXPECT_EQ(callsOf(calls, "slow1"), 2);
+  EXPECT_FALSE(json::parse(readFile((dir.path / "out/items/slow1.json").string())).contains("timed_out"));
+}
+
+TEST(DatasetRun, WorkerGivesTheSameItemFilesAsAnInProcessRun) {
+  TempDir dir;
+  const std::string yaml = "items:\n  - {id: a, mesh: a.obj}\n  - {id: none1, mesh: b.obj}\n  - {id: fail1, mesh: c.obj}\n"
+                           "  - {id: s, scan: s.pcd}\n  - {id: crash1, mesh: d.obj}\n";
+  ScriptedRunner sr;
+  DatasetRunOptions o;
+  o.out_dir = (dir.path / "inproc").string();
+  runDataset(manifestOf(yaml), o, sr.runner());
+  o.out_dir = (dir.path / "worker").string();
+  o.item_timeout_s = 300;
+  runDataset(manifestOf(yaml), o, sr.runner());
+  for (const char* id : {"a", "none1", "fail1", "s", "crash1"}) {
+    json x = withoutTiming(json::parse(readFile((dir.path / "inproc/items" / (std::string(id) + ".json")).string())));
+    json y = withoutTiming(json::parse(readFile((dir.path / "worker/items" / (std::string(id) + ".json")).string())));
+    y["settings"].erase("item_timeout_s");
+    EXPECT_EQ(x, y) << id;
+  }
+  EXPECT_TRUE(fs::is_regular_file(dir.path / "worker/items/s/summary.json")) << "the worker's scan folder is moved in place";
+}
+
+TEST(DatasetRun, CrashingWorkerIsAFailedItem) {
+  TempDir dir;
+  const fs::path calls = dir.path / "calls";
+  fs::create_directories(calls);
+  DatasetRunOptions o;
+  o.out_dir = (dir.path / "out").string();
+  o.item_timeout_s = 60;
+  const DatasetRunResult r =
+      runDataset(manifestOf("items:\n  - {id: segv1, mesh: a.obj}\n  - {id: b, mesh: b.obj}\n"), o, markingRunner(calls));
+  EXPECT_EQ(r.exit_status, 4);
+  EXPECT_EQ(r.ok, 1u);
+  const json j = json::parse(readFile((dir.path / "out/items/segv1.json").string()));
+  EXPECT_EQ(j["status"], "failed");
+  EXPECT_NE(j["reason"].get<std::string>().find("signal 11"), std::string::npos) << j["reason"];
+  EXPECT_FALSE(j.contains("timed_out"));
+}
+
+TEST(DatasetRun, WriteFaultStopsTheRunAndRestoresThePreviousResult) {
+  TempDir dir;
+  const Manifest m = manifestOf("items:\n  - {id: a, mesh: a.obj}\n  - {id: b, scan: b.pcd}\n  - {id: c, mesh: c.obj}\n");
+  ScriptedRunner sr;
+  DatasetRunOptions o;
+  o.out_dir = dir.path.string();
+  runDataset(m, o, sr.runner());
+  // Every file as it is; item a runs again before the fault, so its file compares without timing.
+  auto snapshot = [&] {
+    std::map<std::string, std::string> files;
+    for (const auto& e : fs::recursive_directory_iterator(dir.path)) {
+      if (!e.is_regular_file()) continue;
+      const std::string text = readFile(e.path().string());
+      files[e.path().string()] = e.path().filename() == "a.json" ? withoutTiming(json::parse(text)).dump() : text;
+    }
+    return files;
+  };
+  const auto before = snapshot();
+  for (const bool worker : {false, true}) {
+    SCOPED_TRACE(worker ? "worker process" : "in process");
+    o.item_timeout_s = worker ? 60 : 0;
+    // Item b's flow hits a full disk half way through its folder.
+    const ItemRunner full_disk = [&](const ManifestItem& item, const std::string& work, const std::string& pic, int t) {
+      if (item.id == "b") {
+        writeFileAtomic(work + "/partial.ply", "ply");
+        throw OutputError(work + "/completed.ply: write failed (ENOSPC: No space left on device)");
+      }
+      return sr.runner()(item, work, pic, t);
+    };
+    try {
+      runDataset(m, o, full_disk);
+      ADD_FAILURE() << "a write fault must stop the run";
+    } catch (const OutputError& e) {
+      EXPECT_NE(std::string(e.what()).find("ENOSPC"), std::string::npos) << e.what();
+    }
+    EXPECT_EQ(snapshot(), before) << "item b's previous result and folder, item a's new (equal) file, c and summary.csv intact";
+  }
 }

@@ -174,3 +174,17 @@ TEST(Shard, ShardsPartitionTheItems) {
   }
   EXPECT_TRUE(shardIndices(2, Shard{3, 4}).empty());
 }
+
+TEST(Manifest, ItemTimeoutAsDefaultAndPerItem) {
+  const Manifest m = parseManifest("item_timeout: 30\nitems:\n  - {id: a, mesh: a.obj}\n"
+                                   "  - {id: b, scan: b.pcd, item_timeout: 0.5}\n",
+                                   "t.yaml", "/d");
+  EXPECT_DOUBLE_EQ(m.items[0].settings.item_timeout_s, 30.0);
+  EXPECT_DOUBLE_EQ(m.items[1].settings.item_timeout_s, 0.5);
+  EXPECT_DOUBLE_EQ(parseManifest("items:\n  - {id: a, mesh: a.obj}\n", "t.yaml", "/d").items[0].settings.item_timeout_s, 0.0)
+      << "none unless set";
+  expectError("items:\n  - {id: a, mesh: a.obj, item_timeout: 0}\n", {"item 0 (id 'a')", "'item_timeout'"});
+  expectError("items:\n  - {id: a, mesh: a.obj, item_timeout: -3}\n", {"'item_timeout'"});
+  expectError("items:\n  - {id: a, mesh: a.obj, item_timeout: soon}\n", {"'item_timeout'", "'soon'"});
+  expectError("item_timeout: 1e9\nitems:\n  - {id: a, mesh: a.obj}\n", {":1:", "'item_timeout' must be in (0, 1e6]"});
+}

@@ -331,3 +331,48 @@ TEST_F(RunCli, ProgressBarWithEtaOnlyWhenStderrIsATerminal) {
   EXPECT_NE(shown.find("ETA"), std::string::npos) << shown;
   EXPECT_NE(shown.find("[##############################] 2/2"), std::string::npos) << shown;
 }
+
+// Item time limits (issue 19) on real flows: a runaway mesh item (far more candidates than its
+// time allows) and a scan item are stopped, recorded as failed, and the run goes on; --resume
+// leaves them alone, --retry-failed runs them again.
+TEST_F(RunCli, ItemTimeoutStopsRunawayMeshAndScanItems) {
+  const fs::path dir = scratch() / "timeout";
+  fs::create_directories(dir);
+  const std::string m = (dir / "m.yaml").string();
+  raygrasp::writeFileAtomic(m, "candidates: 6\nitems:\n"
+                               "  - {id: banana, mesh: " + kData + "/objects/banana.obj}\n"
+                               "  - {id: runaway, mesh: " + kData + "/objects/mustard_bottle.obj, candidates: 200000}\n"
+                               "  - {id: scene, scan: " + kData + "/scans/table_scene_mug_stereo_textured.pcd, item_timeout: 0.05}\n"
+                               "  - {id: can, mesh: " + kData + "/objects/tomato_soup_can.obj}\n");
+  const fs::path out = dir / "out";
+  CliRun r = runCli({"run", m, "--out", out.string(), "--threads", "1", "--item-timeout", "1.5"}, 600);
+  EXPECT_EQ(r.exit_code, 4) << r.err;
+  json o = json::parse(r.out);
+  EXPECT_EQ(o["failed_ids"], json({"runaway", "scene"}));
+  EXPECT_EQ(o["timed_out"], 2);
+  const json runaway = readJson(out / "items" / "runaway.json");
+  EXPECT_EQ(runaway["status"], "failed");
+  EXPECT_EQ(runaway["reason"], "timed out after 1.5 s");
+  EXPECT_EQ(runaway["timed_out"], true);
+  EXPECT_LT(runaway["timing"]["wall_s"].get<double>(), 60.0) << "stopped near its limit, not run to the end";
+  const json scene = readJson(out / "items" / "scene.json");
+  EXPECT_EQ(scene["reason"], "timed out after 0.05 s") << "the manifest's own limit wins over --item-timeout";
+  EXPECT_FALSE(fs::exists(out / "items" / "scene")) << "a stopped scan item leaves no folder";
+  for (const char* id : {"banana", "can"}) EXPECT_NE(readJson(out / "items" / (std::string(id) + ".json"))["status"], "failed") << id;
+  EXPECT_FALSE(hasTempLeftovers(out));
+
+  r = runCli({"run", m, "--out", out.string(), "--resume", "--item-timeout", "1.5"}, 600);
+  o = json::parse(r.out);
+  EXPECT_EQ(o["skipped"], 4) << "timed-out items are not retried by --resume alone";
+  EXPECT_EQ(r.exit_code, 4);
+  r = runCli({"run", m, "--out", out.string(), "--resume", "--retry-failed", "--item-timeout", "1.5"}, 600);
+  o = json::parse(r.out);
+  EXPECT_EQ(o["run"], 2) << r.out;
+  EXPECT_EQ(o["timed_out"], 2);
+  EXPECT_FALSE(hasTempLeftovers(out));
+  r = runCli({"run", "--help"});
+  for (const char* opt : {"--item-timeout", "--retry-failed"}) EXPECT_NE(r.out.find(opt), std::string::npos) << opt;
+  r = runCli({"run", m, "--out", out.string(), "--item-timeout", "-1"});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("--item-timeout"), std::string::npos) << r.err;
+}

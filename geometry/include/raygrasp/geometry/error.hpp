@@ -16,6 +16,15 @@ class InputError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+/// An output that could not be written (full disk, file-size limit or quota reached, I/O error,
+/// unwritable folder). A kind of InputError, so the command line exits 2 with its one line; a
+/// dataset run stops on it instead of recording a failed item (the next item would hit the same
+/// disk), leaving every earlier output intact (issue 19).
+class OutputError : public InputError {
+ public:
+  using InputError::InputError;
+};
+
 /// A broken internal invariant: a bug in raygrasp, never the user's fault.
 class InternalError : public std::logic_error {
  public:

@@ -2,12 +2,35 @@
 // Scan input and output: PCD files (PCL's reader, after our own header validation), 16-bit depth
 // PNGs in millimetres (OpenCV), and a binary organized PCD writer for synthetic scans.
 
+#include <cstddef>
 #include <string>
 
 #include "raygrasp/geometry/point_cloud.hpp"
 #include "raygrasp/perception/camera.hpp"
 
 namespace raygrasp {
+
+/// How many points a scan may bring into the flow (issue 19: a 5-million-point cloud is scanned
+/// within 2 GB peak). `scan --max-points`.
+struct ScanLoadOptions {
+  /// An unorganized cloud with more points is voxel-downsampled on load to at most this many
+  /// (PCL's VoxelGrid, the smallest cell that fits; ScanLoadInfo reports it). An organized scan
+  /// (an image, whose pixel grid the flow needs) with more points, and any PCD whose header
+  /// promises more than kRefuseFactor times this many, are refused before the data is decoded,
+  /// with InputError naming --max-points. 0: no limit.
+  std::size_t max_points = 2000000;
+  static constexpr std::size_t kRefuseFactor = 20;
+};
+
+/// What loading did to the cloud.
+struct ScanLoadInfo {
+  std::size_t points_in_file = 0;  ///< points the file holds
+  std::size_t points_kept = 0;     ///< points after downsampling (== points_in_file if none)
+  double voxel_m = 0.0;            ///< voxel cell size used; 0: not downsampled
+  bool downsampled() const { return voxel_m > 0.0; }
+  /// points_in_file / points_kept (1 when not downsampled).
+  double factor() const { return points_kept ? static_cast<double>(points_in_file) / points_kept : 1.0; }
+};
 
 /// Reads a PCD file (ascii, binary or binary_compressed; organized or not; fields x y z required,
 /// rgb/rgba and normal_x/y/z used when present). VIEWPOINT sets sensor_origin and
@@ -17,6 +40,8 @@ namespace raygrasp {
 /// lying header (e.g. POINTS larger than the data, WIDTH*HEIGHT != POINTS), truncated data, an
 /// empty cloud or a cloud without a single finite point.
 PointCloud loadPcd(const std::string& path);
+/// Same with a point budget (ScanLoadOptions); `info` (optional) says what was kept.
+PointCloud loadPcd(const std::string& path, const ScanLoadOptions& options, ScanLoadInfo* info = nullptr);
 
 /// Reads a 16-bit single-channel PNG of depths (`depth_scale_m` metres per unit, 0 = no
 /// measurement) and back-projects it with `intrinsics` into an organized cloud in the sensor
@@ -28,6 +53,9 @@ PointCloud loadDepthPng(const std::string& path, const CameraIntrinsics& intrins
 /// loadPcd for *.pcd; loadDepthPng for *.png (intrinsics_path is then required: InputError if
 /// empty). Any other extension is refused.
 PointCloud loadScan(const std::string& path, const std::string& intrinsics_path = "");
+/// Same with a point budget for PCD files (ScanLoadOptions); `info` (optional) says what was kept.
+PointCloud loadScan(const std::string& path, const std::string& intrinsics_path, const ScanLoadOptions& options,
+                    ScanLoadInfo* info = nullptr);
 
 /// Writes a binary PCD (fields x y z, plus rgb when present) with WIDTH/HEIGHT of the cloud and
 /// the VIEWPOINT of its sensor pose, atomically. `comment` lines (without the leading '#') go

@@ -31,7 +31,8 @@ struct ItemOutcome {
 /// write their folder there; it becomes DIR/items/<id>/ when the item succeeds or finds
 /// nothing); `picture_path` is where a mesh item's picture goes if settings.render (else empty).
 /// May throw: InputError becomes a failed item with its message as the reason, so does any
-/// other std::exception (reason prefixed "internal error: ").
+/// other std::exception (reason prefixed "internal error: "); OutputError (an output could not
+/// be written: full disk, file-size limit) stops the whole run instead (see runDataset).
 using ItemRunner = std::function<ItemOutcome(const ManifestItem& item, const std::string& work_dir,
                                              const std::string& picture_path, int threads)>;
 
@@ -50,6 +51,16 @@ struct DatasetRunOptions {
   std::string out_dir;
   Shard shard;
   bool resume = false;   ///< skip items whose DIR/items/<id>.json says ok or no_grasp
+  /// With resume: also run items again that failed by timing out (other failed items always
+  /// run again on resume; a timed-out item would most likely time out again).
+  bool retry_failed = false;
+  /// Wall-time limit per item in seconds for items whose manifest sets no `item_timeout`;
+  /// 0: none. With a limit (here or in the manifest) every item of the shard runs in a worker
+  /// process (fork) that is killed (SIGKILL) when its time is up: the item is recorded as
+  /// failed, reason "timed out after S s", "timed_out": true, and the run goes on. Whatever
+  /// the flow was doing (mesh loading, segmentation, planning) stops, and nothing it left
+  /// behind survives. A worker that crashes is a failed item too.
+  double item_timeout_s = 0.0;
   int threads = 0;       ///< planner threads per item; 0 = all cores (never changes results)
   /// Called before each item and once at the end (the command line draws its progress bar).
   std::function<void(const DatasetProgress&)> on_progress;
@@ -60,13 +71,17 @@ struct DatasetRunResult {
   std::size_t run = 0, skipped = 0;    ///< run now / skipped by --resume
   std::size_t ok = 0, no_grasp = 0, failed = 0;  ///< final status of the shard's items
   std::vector<std::string> failed_ids;
+  std::size_t timed_out = 0;           ///< of `failed`: stopped by the time limit (run now or skipped)
   std::size_t summary_rows = 0;        ///< rows of DIR/summary.csv after the rebuild
   /// 0: no item of the shard failed and at least one found a grasp (or the shard is empty);
   /// 1: nothing failed but no item found a grasp; 4: some items failed (see failed_ids).
   int exit_status = 0;
 };
 
-/// Runs the shard's items in manifest order. InputError if DIR cannot be created or written.
+/// Runs the shard's items in manifest order. InputError if DIR cannot be created. OutputError
+/// when an output cannot be written (full disk, file-size limit): the run stops at once, the
+/// item being run keeps its previous result file (or none, like an item never run), its temp
+/// files and folders are removed, every other file of DIR is untouched; --resume continues.
 DatasetRunResult runDataset(const Manifest& manifest, const DatasetRunOptions& options,
                             const ItemRunner& runner = defaultItemRunner());
 

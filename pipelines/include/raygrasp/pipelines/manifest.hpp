@@ -12,7 +12,7 @@
 //     - {id: mug_scene, scan: scans/table_scene_mug_stereo_textured.pcd, candidates: 50}
 //
 // Item keys: id, exactly one of mesh / scan, and overrides of any default; `intrinsics` (depth
-// PNG scans) may be set per item or as a default. Paths are relative to the manifest's folder.
+// PNG scans) and `item_timeout` (seconds) may be set per item or as a default. Paths are relative to the manifest's folder.
 
 #include <cstddef>
 #include <cstdint>
@@ -30,6 +30,9 @@ struct ItemSettings {
   double friction = 0.5;       ///< finite, > 0
   bool render = false;         ///< mesh items: write items/<id>.png
   std::string intrinsics;      ///< depth-PNG scans: intrinsics file (resolved), else empty
+  /// Wall-time limit of the item in seconds (key `item_timeout`); 0: none here, the run's
+  /// `--item-timeout` applies. An item over it is stopped and recorded as failed.
+  double item_timeout_s = 0.0;
 };
 
 enum class ItemKind { Mesh, Scan };

@@ -9,6 +9,7 @@
 #include <string>
 
 #include "raygrasp/grasping/quality.hpp"
+#include "raygrasp/perception/scan_io.hpp"
 #include "raygrasp/perception/segmentation.hpp"
 #include "raygrasp/reconstruction/completion.hpp"
 #include "raygrasp/reconstruction/partial_mesh.hpp"
@@ -52,6 +53,9 @@ struct ScanFlowOptions {
   /// Shell around the object's model left to the model itself (the fingertips touch it there);
   /// < 0: the hand's pad radius plus one occupancy cell.
   double shell_m = -1.0;
+  /// Point budget of the scan (`--max-points`): big unorganized clouds are voxel-downsampled on
+  /// load, summary.json "downsampled" reports it (perception/scan_io.hpp ScanLoadOptions).
+  ScanLoadOptions load;
   SegmentationOptions segmentation;  ///< crop, normals, support plane, objects
   PartialMeshOptions meshing;        ///< partial mesh per object
   CompletionOptions completion_options;  ///< symmetry hypotheses and their scoring
