@@ -4,11 +4,17 @@
 #include <iostream>
 #include <new>
 
+#include <cerrno>
+
 #include "commands.hpp"
+#include "raygrasp/geometry/atomic_file.hpp"
 #include "raygrasp/geometry/error.hpp"
 
 int main(int argc, char** argv) {
   using namespace raygrasp;
+  // A file-size limit (or quota) reached while writing must be an error with a message, never
+  // a kill by SIGXFSZ with a temp file left behind (issue 19).
+  ignoreFileSizeSignal();
   CLI::App app{"raygrasp: fast, certified precision-grasp planning for robot hands "
                "(Borst, Fischer & Hirzinger, ICRA 1999, and beyond)."};
   app.require_subcommand(1, 1);
@@ -40,7 +46,15 @@ int main(int argc, char** argv) {
     return 2;
   }
   try {
-    return action();
+    const int status = action();
+    // A report on stdout that could not be written (redirected to a full disk) is a failure too.
+    errno = 0;
+    std::cout.flush();
+    if (!std::cout) {
+      std::cerr << "raygrasp: error: standard output: write failed (" << describeErrno(errno ? errno : EIO) << ")\n";
+      return 2;
+    }
+    return status;
   } catch (const InputError& e) {
     std::cerr << "raygrasp: error: " << e.what() << "\n";
     return 2;
