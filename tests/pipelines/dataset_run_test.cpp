@@ -329,13 +329,20 @@ TEST(DatasetRun, WriteFaultStopsTheRunAndRestoresThePreviousResult) {
   DatasetRunOptions o;
   o.out_dir = dir.path.string();
   runDataset(m, o, sr.runner());
-  // Every file as it is; item a runs again before the fault, so its file compares without timing.
+  // Every file as it is; item a runs again before the fault, so its file compares without timing
+  // (and without the limit of the worker pass).
   auto snapshot = [&] {
     std::map<std::string, std::string> files;
     for (const auto& e : fs::recursive_directory_iterator(dir.path)) {
       if (!e.is_regular_file()) continue;
       const std::string text = readFile(e.path().string());
-      files[e.path().string()] = e.path().filename() == "a.json" ? withoutTiming(json::parse(text)).dump() : text;
+      if (e.path().filename() != "a.json") {
+        files[e.path().string()] = text;
+        continue;
+      }
+      json a = withoutTiming(json::parse(text));
+      a["settings"].erase("item_timeout_s");  // the worker pass runs it with a limit
+      files[e.path().string()] = a.dump();
     }
     return files;
   };
