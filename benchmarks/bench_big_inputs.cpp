@@ -10,6 +10,7 @@
 // Counters: peak_rss_MB and wall_s of the child; for the scans the downsampling factor and the
 // objects found; for runs the per-item overhead: (wall - sum of the items' own wall_s) / items.
 #include <benchmark/benchmark.h>
+#include <fcntl.h>
 #include <spawn.h>
 #include <sys/resource.h>
 #include <sys/wait.h>
