@@ -1,6 +1,7 @@
 // loadMesh through Assimp: OBJ, PLY, STL, OFF (and whatever else Assimp reads), then welding,
 // degenerate-triangle removal, validation and outward orientation of closed meshes.
 #include <assimp/Importer.hpp>
+#include <assimp/config.h>
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
 
@@ -65,6 +66,17 @@ void collect(const aiScene* scene, const aiNode* node, const aiMatrix4x4& parent
 
 }  // namespace
 
+namespace {
+TriangleMesh meshFromScene(Assimp::Importer& importer, const aiScene* scene, const std::string& path);
+
+// COLLADA files keep their own axes: Assimp would rotate a Z_UP file into Y-up, which is not the
+// convention of URDF meshes (ROS: z up; MoveIt's geometric_shapes and RViz keep the file's axes).
+// The file's <unit> scale still applies (metres out).
+void configureImporter(Assimp::Importer& importer) {
+  importer.SetPropertyBool(AI_CONFIG_IMPORT_COLLADA_IGNORE_UP_DIRECTION, true);
+}
+}  // namespace
+
 TriangleMesh loadMesh(const std::string& path) {
   {
     std::ifstream probe(path, std::ios::binary | std::ios::ate);
@@ -73,11 +85,25 @@ TriangleMesh loadMesh(const std::string& path) {
   }
   detail::checkMeshHeaderSizes(path);
   Assimp::Importer importer;
+  configureImporter(importer);
   // No post-processing steps: Debian's Assimp is built with assertions on, and on malformed ASCII
   // PLY faces its triangulation step aborts the process (ai_assert, TriangulateProcess.cpp) and
   // its vertex joining dies with SIGBUS (both found by fuzz_mesh). collect() checks every index,
   // fans polygons into triangles, and loadMesh welds equal positions itself.
-  const aiScene* scene = importer.ReadFile(path, 0);
+  return meshFromScene(importer, importer.ReadFile(path, 0), path);
+}
+
+TriangleMesh loadMeshFromMemory(const std::string& bytes, const std::string& name) {
+  if (bytes.empty()) throw InputError(name + ": empty mesh data");
+  const std::string::size_type dot = name.rfind('.');
+  const std::string hint = dot == std::string::npos ? std::string() : name.substr(dot + 1);
+  Assimp::Importer importer;
+  configureImporter(importer);
+  return meshFromScene(importer, importer.ReadFileFromMemory(bytes.data(), bytes.size(), 0, hint.c_str()), name);
+}
+
+namespace {
+TriangleMesh meshFromScene(Assimp::Importer& importer, const aiScene* scene, const std::string& path) {
   if (scene == nullptr) {
     std::string why = importer.GetErrorString();
     for (char& c : why)
@@ -127,5 +153,7 @@ TriangleMesh loadMesh(const std::string& path) {
     for (auto& t : mesh.triangles) std::swap(t[1], t[2]);
   return mesh;
 }
+
+}  // namespace
 
 }  // namespace raygrasp

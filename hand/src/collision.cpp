@@ -1,8 +1,9 @@
-// Collision of the posed hand (FCL primitives) against the object mesh (an AABB tree whose leaves
-// use FCL's primitive-triangle test), support planes
+// Collision of the posed hand (FCL primitives, and FCL BVH models for URDF mesh geometry)
+// against the object mesh (an AABB tree whose leaves use FCL's primitive-triangle test), support planes
 // (FCL halfspaces), other fingers, and occupancy (OctoMap cells tested with FCL boxes).
 #include "raygrasp/hand/collision.hpp"
 
+#include <fcl/geometry/bvh/BVH_model.h>
 #include <fcl/geometry/shape/box.h>
 #include <fcl/geometry/shape/cylinder.h>
 #include <fcl/geometry/shape/halfspace.h>
@@ -35,23 +36,43 @@ struct OccupancyLayer {
   double res = 0.0;
 };
 
+using MeshBvh = fcl::BVHModel<fcl::OBBRSSd>;
+
 struct PosedPrimitive {
   const HandShape* shape = nullptr;
-  std::shared_ptr<Geometry> geom;
+  std::shared_ptr<const Geometry> geom;
   fcl::Transform3d tf;
   Eigen::AlignedBox3d aabb;
 };
 
-std::shared_ptr<Geometry> makeGeometry(const HandShape& s) {
+std::shared_ptr<const Geometry> makeGeometry(const HandShape& s) {
+  std::shared_ptr<Geometry> g;
   switch (s.type) {
-    case HandShape::Type::Box: return std::make_shared<fcl::Boxd>(s.size.x(), s.size.y(), s.size.z());
-    case HandShape::Type::Cylinder: return std::make_shared<fcl::Cylinderd>(s.size.x(), s.size.y());
-    case HandShape::Type::Sphere: return std::make_shared<fcl::Sphered>(s.size.x());
+    case HandShape::Type::Box: g = std::make_shared<fcl::Boxd>(s.size.x(), s.size.y(), s.size.z()); break;
+    case HandShape::Type::Cylinder: g = std::make_shared<fcl::Cylinderd>(s.size.x(), s.size.y()); break;
+    case HandShape::Type::Sphere: g = std::make_shared<fcl::Sphered>(s.size.x()); break;
+    case HandShape::Type::Mesh:
+      // The model's BVH, shared read-only by every check (its local AABB is computed at load).
+      RAYGRASP_CHECK(s.collision_geometry != nullptr, "mesh shape without its collision geometry");
+      return std::static_pointer_cast<const MeshBvh>(s.collision_geometry);
   }
-  return nullptr;
+  g->computeLocalAABB();
+  return g;
+}
+
+// A mesh shape's bounding box in its own frame S.
+Eigen::AlignedBox3d meshLocalBox(const HandShape& s) {
+  const auto* bvh = static_cast<const MeshBvh*>(s.collision_geometry.get());
+  return Eigen::AlignedBox3d(bvh->aabb_local.min_, bvh->aabb_local.max_);
 }
 
 Eigen::AlignedBox3d worldAabb(const HandShape& s) {
+  if (s.type == HandShape::Type::Mesh) {
+    const Eigen::AlignedBox3d local = meshLocalBox(s);
+    const Eigen::Vector3d e = s.X_WS.linear().cwiseAbs() * (0.5 * local.sizes());
+    const Eigen::Vector3d c = s.X_WS * local.center();
+    return Eigen::AlignedBox3d(c - e, c + e);
+  }
   Eigen::Vector3d h;
   switch (s.type) {
     case HandShape::Type::Box: h = 0.5 * s.size; break;
@@ -256,7 +277,42 @@ bool shapeHitsTree(const Shape& shape, const fcl::Transform3d& tf, const Obb& ob
   return false;
 }
 
+// A mesh shape against the object: the object triangles whose boxes meet the mesh's oriented
+// bounding box go into a BVH of their own, tested triangle against triangle with the shape's BVH
+// by fcl::collide (both OBBRSS). A palm clear of the object, the usual case, builds nothing.
+bool meshHitsTree(const HandShape& s, const Geometry* g, const fcl::Transform3d& tf, const TriangleTree& tree) {
+  if (tree.nodes.empty()) return false;
+  const Eigen::AlignedBox3d local = meshLocalBox(s);
+  Obb o;
+  o.c = s.X_WS * local.center();
+  o.R = s.X_WS.linear();
+  o.h = 0.5 * local.sizes();
+  o.world_half = o.R.cwiseAbs() * o.h;
+  std::vector<int> hits;
+  std::vector<int> stack{0};
+  while (!stack.empty()) {
+    const TriangleTree::Node& nd = tree.nodes[stack.back()];
+    stack.pop_back();
+    if (!obbMayOverlap(o, nd.box)) continue;
+    if (nd.left < 0) {
+      for (int i = nd.begin; i < nd.end; ++i)
+        if (obbMayOverlap(o, tree.tri_box[i])) hits.push_back(i);
+      continue;
+    }
+    stack.push_back(nd.right);
+    stack.push_back(nd.left);
+  }
+  if (hits.empty()) return false;
+  MeshBvh part;
+  part.beginModel(static_cast<int>(hits.size()), static_cast<int>(3 * hits.size()));
+  for (int i : hits) part.addTriangle(tree.tri[i][0], tree.tri[i][1], tree.tri[i][2]);
+  part.endModel();
+  part.computeLocalAABB();
+  return collide(g, tf, &part, fcl::Transform3d::Identity());
+}
+
 bool primitiveHitsTree(const HandShape& s, const Geometry* g, const fcl::Transform3d& tf, const TriangleTree& tree) {
+  if (s.type == HandShape::Type::Mesh) return meshHitsTree(s, g, tf, tree);
   Obb o;
   o.c = s.X_WS.translation();
   o.R = s.X_WS.linear();
@@ -265,17 +321,32 @@ bool primitiveHitsTree(const HandShape& s, const Geometry* g, const fcl::Transfo
     case HandShape::Type::Box: o.h = 0.5 * s.size; break;
     case HandShape::Type::Cylinder: o.h = Eigen::Vector3d(s.size.x(), s.size.x(), 0.5 * s.size.y()); break;
     case HandShape::Type::Sphere: o.h = Eigen::Vector3d::Constant(s.size.x()); break;
+    case HandShape::Type::Mesh: break;  // meshHitsTree
   }
   o.world_half = o.R.cwiseAbs() * o.h;
   switch (s.type) {
     case HandShape::Type::Box: return shapeHitsTree(*static_cast<const fcl::Boxd*>(g), tf, o, tree);
     case HandShape::Type::Cylinder: return shapeHitsTree(*static_cast<const fcl::Cylinderd*>(g), tf, o, tree);
     case HandShape::Type::Sphere: return shapeHitsTree(*static_cast<const fcl::Sphered*>(g), tf, o, tree);
+    case HandShape::Type::Mesh: break;  // meshHitsTree
   }
   return false;
 }
 
 }  // namespace
+
+std::shared_ptr<const void> meshCollisionGeometry(const TriangleMesh& mesh) {
+  if (mesh.vertices.empty() || mesh.triangles.empty()) throw InputError("mesh collision geometry: the mesh is empty");
+  auto bvh = std::make_shared<MeshBvh>();
+  bvh->beginModel(static_cast<int>(mesh.triangles.size()), static_cast<int>(mesh.vertices.size()));
+  std::vector<fcl::Triangle> tris;
+  tris.reserve(mesh.triangles.size());
+  for (const auto& t : mesh.triangles) tris.emplace_back(t[0], t[1], t[2]);
+  bvh->addSubModel(mesh.vertices, tris);
+  bvh->endModel();
+  bvh->computeLocalAABB();
+  return bvh;
+}
 
 struct CollisionWorld::Impl {
   std::shared_ptr<const TriangleTree> object;
@@ -368,7 +439,6 @@ CollisionResult CollisionWorld::check(const HandModel& hand, const HandPose& pos
   for (std::size_t i = 0; i < shapes.size(); ++i) {
     prims[i].shape = &shapes[i];
     prims[i].geom = makeGeometry(shapes[i]);
-    prims[i].geom->computeLocalAABB();
     prims[i].tf = shapes[i].X_WS;
     prims[i].aabb = worldAabb(shapes[i]);
     if (shapes[i].pad && shapes[i].type == HandShape::Type::Sphere &&

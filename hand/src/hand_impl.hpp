@@ -4,6 +4,7 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -32,7 +33,14 @@ struct LinkShape {
   HandShape::Type type = HandShape::Type::Sphere;
   Eigen::Vector3d size = Eigen::Vector3d::Zero();
   Eigen::Isometry3d X_LS = Eigen::Isometry3d::Identity();  ///< link -> shape
+  std::shared_ptr<const TriangleMesh> mesh;           ///< Mesh: triangles in S, scale applied
+  std::shared_ptr<const void> collision_geometry;     ///< Mesh: meshCollisionGeometry(*mesh)
+  std::string source;                                 ///< Mesh: the file it came from
 };
+
+/// The FCL BVH (OBBRSS) of a mesh in its own frame, built once per loaded hand (collision.cpp:
+/// the only place FCL types are complete). InputError on an empty mesh.
+std::shared_ptr<const void> meshCollisionGeometry(const TriangleMesh& mesh);
 
 struct HandLink {
   std::string name;
@@ -57,6 +65,11 @@ struct HandFinger {
 /// Fingers a hand may have (the hand file reader refuses more; the pose search sizes by it).
 constexpr std::size_t kMaxFingers = 5;
 
+/// A coupling between fingers (a URDF <mimic> whose master is on another finger, as on a
+/// parallel gripper whose second finger mirrors the first). Both coordinates stay in their
+/// fingers' joint vectors; the pose search keeps them tied.
+using CrossFingerCoupling = HandModel::FingerCoupling;
+
 struct HandModel::Impl {
   std::string name;
   std::string source;
@@ -68,6 +81,8 @@ struct HandModel::Impl {
   double min_spread_m = 0.0, max_spread_m = 0.0;
   Eigen::Vector3d approach_H = Eigen::Vector3d::UnitZ();
   double max_pad_angle_rad = 0.0;
+  std::vector<CrossFingerCoupling> finger_couplings;
+  bool spread_from_kinematics = false;  ///< the YAML gave no spread: sampled from the kinematics
 };
 
 /// Motion of a joint at value v (joint frame -> child link frame).

@@ -1,4 +1,4 @@
-// The posed hand as a triangle mesh (tessellated collision primitives).
+// The posed hand as a triangle mesh (tessellated collision primitives, mesh shapes as they are).
 #include <cmath>
 
 #include "raygrasp/hand/collision.hpp"
@@ -72,6 +72,13 @@ TriangleMesh posedHandMesh(const HandModel& hand, const HandPose& pose) {
       case HandShape::Type::Box: addBox(mesh, s.X_WS, s.size); break;
       case HandShape::Type::Cylinder: addCylinder(mesh, s.X_WS, s.size.x(), s.size.y()); break;
       case HandShape::Type::Sphere: addSphere(mesh, s.X_WS, s.size.x()); break;
+      case HandShape::Type::Mesh: {
+        if (!s.mesh) break;
+        const int b = static_cast<int>(mesh.vertices.size());
+        for (const auto& v : s.mesh->vertices) mesh.vertices.push_back(s.X_WS * v);
+        for (const auto& t : s.mesh->triangles) addTri(mesh, b + t[0], b + t[1], b + t[2]);
+        break;
+      }
     }
   }
   return mesh;

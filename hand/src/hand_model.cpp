@@ -12,6 +12,9 @@
 #include <functional>
 #include <map>
 #include <mutex>
+#include <cstdlib>
+#include <limits>
+#include <random>
 #include <set>
 #include <sstream>
 
@@ -19,6 +22,7 @@
 #include "hand_impl.hpp"
 #include "raygrasp/geometry/atomic_file.hpp"
 #include "raygrasp/geometry/error.hpp"
+#include "raygrasp/geometry/mesh.hpp"
 
 namespace raygrasp {
 namespace {
@@ -126,12 +130,59 @@ struct Yaml {
 struct Coupling {
   std::string joint, master;
   double ratio = 1.0, offset = 0.0;
+  bool mimic = false;  ///< from a URDF <mimic> (errors name the URDF)
 };
+
+/// Loads the mesh a URDF <mesh filename="..."> names, given the URDF's name in messages: the
+/// triangles in metres (before the URDF's scale) and the resolved file or resource name.
+using MeshLoader = std::function<std::pair<TriangleMesh, std::string>(const std::string& filename, const std::string& urdf_what)>;
+
+// Spread limits from the kinematics (the YAML gave none): the largest distance between two
+// fingers' contact points (pad centre + r * pad normal) and the smallest distance between their
+// pad centres, over sampled joint configurations, every coordinate at a limit or uniform between
+// (extremes of the spread lie at joint limits for the usual grippers), cross-finger couplings
+// applied. The pads are spheres of radius r, so the pad centres never come closer than 2 r.
+// Deterministic: a fixed seed.
+void spreadFromKinematics(HandModel::Impl& m) {
+  constexpr int kSamples = 4096;
+  std::mt19937_64 rng(18);
+  std::uniform_real_distribution<double> u01(0.0, 1.0);
+  const std::size_t F = m.fingers.size();
+  double max_contact = 0.0, min_centre = std::numeric_limits<double>::infinity();
+  std::vector<Eigen::VectorXd> q(F);
+  std::vector<Eigen::Vector3d> centre(F), contact(F);
+  for (int s = 0; s < kSamples; ++s) {
+    for (std::size_t f = 0; f < F; ++f) {
+      const HandFinger& hf = m.fingers[f];
+      q[f].resize(hf.lower.size());
+      for (Eigen::Index k = 0; k < q[f].size(); ++k) {
+        const double u = u01(rng);
+        q[f][k] = u < 0.25 ? hf.lower[k] : u < 0.5 ? hf.upper[k] : hf.lower[k] + u01(rng) * (hf.upper[k] - hf.lower[k]);
+      }
+    }
+    for (const CrossFingerCoupling& c : m.finger_couplings)
+      q[c.finger][c.dof] = c.ratio * q[c.master_finger][c.master_dof] + c.offset;
+    for (std::size_t f = 0; f < F; ++f) {
+      const Eigen::Isometry3d X = fingerTipPose_H(m, static_cast<int>(f), q[f]);
+      centre[f] = X.translation();
+      contact[f] = centre[f] + m.pad_radius_m * (X.linear() * m.fingers[f].pad_normal_T).normalized();
+    }
+    for (std::size_t i = 0; i < F; ++i)
+      for (std::size_t j = i + 1; j < F; ++j) {
+        max_contact = std::max(max_contact, (contact[i] - contact[j]).norm());
+        min_centre = std::min(min_centre, (centre[i] - centre[j]).norm());
+      }
+  }
+  m.min_spread_m = std::max(min_centre, 2.0 * m.pad_radius_m);
+  m.max_spread_m = max_contact;
+  m.spread_from_kinematics = true;
+}
 
 // Builds the model from parsed inputs. `yaml_what`/`urdf_what` name the files in messages.
 std::unique_ptr<HandModel::Impl> buildModel(const std::string& yaml_text, const std::string& yaml_what,
                                             const std::string& yaml_dir,
-                                            const std::function<std::pair<std::string, std::string>(const std::string&)>& read_urdf) {
+                                            const std::function<std::pair<std::string, std::string>(const std::string&)>& read_urdf,
+                                            const MeshLoader& load_mesh) {
   Yaml y{yaml_what};
   YAML::Node root;
   try {
@@ -157,13 +208,16 @@ std::unique_ptr<HandModel::Impl> buildModel(const std::string& yaml_text, const 
   if (!(max_angle_deg > 0.0 && max_angle_deg <= 180.0))
     y.fail("max_pad_angle_deg must be in (0, 180], found " + fmt(max_angle_deg));
   m->max_pad_angle_rad = max_angle_deg * kPi / 180.0;
-  const YAML::Node spread = y.need(root, "spread");
-  y.onlyKeys(spread, {"min_m", "max_m"}, "spread.");
-  m->min_spread_m = y.number(y.need(spread, "min_m", "spread."), "spread.min_m");
-  m->max_spread_m = y.number(y.need(spread, "max_m", "spread."), "spread.max_m");
-  if (!(m->min_spread_m >= 0.0 && m->min_spread_m < m->max_spread_m))
-    y.fail("spread limits must satisfy 0 <= min_m < max_m, found min_m=" + fmt(m->min_spread_m) +
-           " max_m=" + fmt(m->max_spread_m));
+  // No `spread`: both limits come from the kinematics once the fingers are known.
+  if (root["spread"]) {
+    const YAML::Node spread = root["spread"];
+    y.onlyKeys(spread, {"min_m", "max_m"}, "spread.");
+    m->min_spread_m = y.number(y.need(spread, "min_m", "spread."), "spread.min_m");
+    m->max_spread_m = y.number(y.need(spread, "max_m", "spread."), "spread.max_m");
+    if (!(m->min_spread_m >= 0.0 && m->min_spread_m < m->max_spread_m))
+      y.fail("spread limits must satisfy 0 <= min_m < max_m, found min_m=" + fmt(m->min_spread_m) +
+             " max_m=" + fmt(m->max_spread_m));
+  }
   const std::string palm_name = y.string(y.need(root, "palm_link"), "palm_link");
 
   // ---- URDF ----
@@ -174,6 +228,7 @@ std::unique_ptr<HandModel::Impl> buildModel(const std::string& yaml_text, const 
 
   // Links in breadth-first order from the root, joints with them.
   std::map<std::string, int> link_index, joint_index;
+  std::map<std::string, std::pair<TriangleMesh, std::string>> mesh_cache;  // by the URDF's file name
   std::vector<urdf::LinkConstSharedPtr> order{urdf_model->getRoot()};
   for (std::size_t i = 0; i < order.size(); ++i)
     for (const auto& c : order[i]->child_links) order.push_back(c);
@@ -205,8 +260,32 @@ std::unique_ptr<HandModel::Impl> buildModel(const std::string& yaml_text, const 
           s.size = Eigen::Vector3d(sp->radius, 0.0, 0.0);
           break;
         }
+        case urdf::Geometry::MESH: {
+          // Any format Assimp reads (STL, OBJ, DAE, PLY, ...), the URDF's per-axis scale applied
+          // to the vertices; the BVH is built once here and shared by every posed copy.
+          auto me = std::static_pointer_cast<urdf::Mesh>(c->geometry);
+          const Eigen::Vector3d scale(me->scale.x, me->scale.y, me->scale.z);
+          if (!finite3(scale) || (scale.array() == 0.0).any())
+            u.fail("link '" + l->name + "': mesh '" + me->filename + "' needs a finite non-zero scale");
+          auto cached = mesh_cache.find(me->filename);
+          if (cached == mesh_cache.end())
+            cached = mesh_cache.emplace(me->filename, load_mesh(me->filename, urdf_what)).first;
+          auto mesh = std::make_shared<TriangleMesh>(cached->second.first);
+          for (auto& v : mesh->vertices) v = v.cwiseProduct(scale);
+          // A mirroring scale (an odd number of negative factors) turns the winding inside out.
+          if (scale.prod() < 0.0)
+            for (auto& t : mesh->triangles) std::swap(t[1], t[2]);
+          Eigen::AlignedBox3d box;
+          for (const auto& v : mesh->vertices) box.extend(v);
+          s.type = HandShape::Type::Mesh;
+          s.size = box.sizes();
+          s.source = cached->second.second;
+          s.collision_geometry = meshCollisionGeometry(*mesh);
+          s.mesh = std::move(mesh);
+          break;
+        }
         default:
-          u.fail("link '" + l->name + "': mesh collision geometry is not supported (use box, cylinder or sphere)");
+          u.fail("link '" + l->name + "': unsupported collision geometry (use box, cylinder, sphere or mesh)");
       }
       if (!finite3(s.size) || (s.size.array() < 0.0).any() || s.size.maxCoeff() <= 0.0)
         u.fail("link '" + l->name + "': collision geometry needs positive finite dimensions");
@@ -266,7 +345,7 @@ std::unique_ptr<HandModel::Impl> buildModel(const std::string& yaml_text, const 
     const YAML::Node f = fingers[fi];
     const std::string where = "fingers[" + std::to_string(fi) + "].";
     if (!f.IsMap()) y.fail("'" + where.substr(0, where.size() - 1) + "' must be a mapping with name and tip_link");
-    y.onlyKeys(f, {"name", "tip_link", "pad_normal_axis"}, where);
+    y.onlyKeys(f, {"name", "tip_link", "pad_normal_axis", "pad_origin_m"}, where);
     HandFinger hf;
     hf.name = f["name"] ? y.string(f["name"], where + "name") : "finger" + std::to_string(fi);
     const std::string tip = y.string(y.need(f, "tip_link", where), where + "tip_link");
@@ -294,6 +373,26 @@ std::unique_ptr<HandModel::Impl> buildModel(const std::string& yaml_text, const 
     }
     for (int j : chain) m->links[m->joints[j].child_link].finger = static_cast<int>(fi);
     m->links[hf.tip_link].pad = true;
+    if (f["pad_origin_m"]) {
+      // The pad centre in the tip link's frame (upstream URDFs seldom have a pad frame): a frame
+      // "<tip_link>#pad" fixed to the tip link becomes the finger's tip; the tip link itself stays
+      // part of the pad (its collision geometry may touch the object).
+      const Eigen::Vector3d o = y.vec3(f["pad_origin_m"], where + "pad_origin_m");
+      HandJoint pj;
+      pj.name = tip + "#pad_fixed";
+      pj.parent_link = hf.tip_link;
+      pj.child_link = static_cast<int>(m->links.size());
+      pj.X_PJ.translation() = o;
+      HandLink pl;
+      pl.name = tip + "#pad";
+      pl.parent_joint = static_cast<int>(m->joints.size());
+      pl.finger = static_cast<int>(fi);
+      pl.pad = true;
+      m->joints.push_back(pj);
+      m->links.push_back(pl);
+      hf.chain.push_back(pl.parent_joint);
+      hf.tip_link = pj.child_link;
+    }
     m->fingers.push_back(hf);
   }
 
@@ -316,27 +415,64 @@ std::unique_ptr<HandModel::Impl> buildModel(const std::string& yaml_text, const 
   }
   for (const auto& l : order) {
     const auto& j = l->parent_joint;
-    if (j && j->mimic) couplings.push_back({j->name, j->mimic->joint_name, j->mimic->multiplier, j->mimic->offset});
+    if (j && j->mimic) {
+      if (!std::isfinite(j->mimic->multiplier) || !std::isfinite(j->mimic->offset))
+        u.fail("joint '" + j->name + "': <mimic> multiplier and offset must be finite");
+      couplings.push_back({j->name, j->mimic->joint_name, j->mimic->multiplier, j->mimic->offset, true});
+    }
   }
-  std::set<std::string> coupled;
-  for (const auto& c : couplings) {
+  // Check each coupling, then resolve chains (a mimic of a mimic: joint = r1 (r2 m + o2) + o1)
+  // to their independent joint; a chain that returns to itself is a mimic cycle.
+  std::map<std::string, std::size_t> coupling_of;
+  for (std::size_t ci = 0; ci < couplings.size(); ++ci) {
+    const Coupling& c = couplings[ci];
+    const Yaml& e = c.mimic ? u : y;
     auto ji = joint_index.find(c.joint), mi = joint_index.find(c.master);
-    if (ji == joint_index.end()) y.fail("coupling: joint '" + c.joint + "' is not a joint of " + urdf_what);
-    if (mi == joint_index.end()) y.fail("coupling: master '" + c.master + "' is not a joint of " + urdf_what);
-    HandJoint& J = m->joints[ji->second];
+    if (ji == joint_index.end()) e.fail("coupling: joint '" + c.joint + "' is not a joint of " + urdf_what);
+    if (mi == joint_index.end())
+      e.fail((c.mimic ? "joint '" + c.joint + "': <mimic> joint '" : "coupling: master '") + c.master + "' is not a joint of " + urdf_what);
+    const HandJoint& J = m->joints[ji->second];
     const HandJoint& M = m->joints[mi->second];
     if (J.type == HandJoint::Type::Fixed || M.type == HandJoint::Type::Fixed)
-      y.fail("coupling '" + c.joint + "' -> '" + c.master + "': both joints must be movable");
-    if (J.finger < 0 || J.finger != M.finger)
-      y.fail("coupling '" + c.joint + "' -> '" + c.master + "': both joints must be on the same finger");
-    if (!coupled.insert(c.joint).second) y.fail("joint '" + c.joint + "' is coupled twice");
-    if (c.ratio == 0.0) y.fail("coupling '" + c.joint + "': ratio must be non-zero");
+      e.fail("coupling '" + c.joint + "' -> '" + c.master + "': both joints must be movable");
+    if (J.finger < 0 || M.finger < 0)
+      e.fail("coupling '" + c.joint + "' -> '" + c.master + "': both joints must be on fingers (between palm_link and a tip_link)");
+    if (!coupling_of.emplace(c.joint, ci).second) e.fail("joint '" + c.joint + "' is coupled twice");
+    if (c.ratio == 0.0) e.fail("coupling '" + c.joint + "': ratio must be non-zero");
+  }
+  std::vector<Coupling> resolved;
+  for (const Coupling& c0 : couplings) {
+    Coupling c = c0;
+    std::vector<std::string> path{c.joint};
+    while (coupling_of.count(c.master)) {
+      const Coupling& next = couplings[coupling_of.at(c.master)];
+      if (std::find(path.begin(), path.end(), c.master) != path.end()) {
+        std::string cycle;
+        for (const auto& p : path) cycle += p + " -> ";
+        (c0.mimic || next.mimic ? u : y).fail("mimic cycle: " + cycle + c.master);
+      }
+      path.push_back(c.master);
+      c.offset += c.ratio * next.offset;
+      c.ratio *= next.ratio;
+      c.master = next.master;
+    }
+    resolved.push_back(c);
+  }
+  // Same-finger couplings remove a coordinate; a coupling across fingers keeps the follower's
+  // coordinate in its finger and ties it to the master's (CrossFingerCoupling).
+  std::vector<Coupling> same_finger, cross_finger;
+  for (const Coupling& c : resolved) {
+    HandJoint& J = m->joints[joint_index.at(c.joint)];
+    const HandJoint& M = m->joints[joint_index.at(c.master)];
     J.ratio = c.ratio;
     J.offset = c.offset;
-    J.dof = -2;  // marker: coupled, master resolved below
+    if (J.finger == M.finger) {
+      J.dof = -2;  // marker: coupled, master resolved below
+      same_finger.push_back(c);
+    } else {
+      cross_finger.push_back(c);
+    }
   }
-  for (const auto& c : couplings)
-    if (coupled.count(c.master)) y.fail("coupling: master '" + c.master + "' is itself coupled");
 
   // Independent coordinates per finger, effective limits (a master's range shrinks so every joint
   // coupled to it stays within its own limits).
@@ -353,25 +489,53 @@ std::unique_ptr<HandModel::Impl> buildModel(const std::string& yaml_text, const 
     hf.lower.resize(n);
     hf.upper.resize(n);
     for (int d = 0; d < n; ++d) {
-      hf.lower[d] = m->joints[hf.dof_joints[d]].lower;
-      hf.upper[d] = m->joints[hf.dof_joints[d]].upper;
+      // A cross-finger follower's coordinate is its own joint value (ratio 1 in its finger).
+      HandJoint& J = m->joints[hf.dof_joints[d]];
+      if (std::find_if(cross_finger.begin(), cross_finger.end(), [&](const Coupling& c) { return c.joint == J.name; }) !=
+          cross_finger.end()) {
+        J.ratio = 1.0;
+        J.offset = 0.0;
+      }
+      hf.lower[d] = J.lower;
+      hf.upper[d] = J.upper;
     }
   }
-  for (const auto& c : couplings) {
+  auto intersect = [&](HandFinger& hf, int dof, double a, double b, const Coupling& c) {
+    if (a > b) std::swap(a, b);
+    hf.lower[dof] = std::max(hf.lower[dof], a);
+    hf.upper[dof] = std::min(hf.upper[dof], b);
+    if (!(hf.lower[dof] < hf.upper[dof]))
+      (c.mimic ? u : y).fail("coupling '" + c.joint + "' -> '" + c.master + "': no master value keeps both joints within their limits");
+  };
+  for (const auto& c : same_finger) {
     HandJoint& J = m->joints[joint_index.at(c.joint)];
     const HandJoint& M = m->joints[joint_index.at(c.master)];
     J.dof = M.dof;
-    HandFinger& hf = m->fingers[J.finger];
-    double a = (J.lower - J.offset) / J.ratio, b = (J.upper - J.offset) / J.ratio;
-    if (a > b) std::swap(a, b);
-    hf.lower[J.dof] = std::max(hf.lower[J.dof], a);
-    hf.upper[J.dof] = std::min(hf.upper[J.dof], b);
-    if (!(hf.lower[J.dof] < hf.upper[J.dof]))
-      y.fail("coupling '" + c.joint + "' -> '" + c.master + "': no master value keeps both joints within their limits");
+    intersect(m->fingers[J.finger], J.dof, (J.lower - J.offset) / J.ratio, (J.upper - J.offset) / J.ratio, c);
   }
+  for (const auto& c : cross_finger) {
+    const HandJoint& J = m->joints[joint_index.at(c.joint)];
+    const HandJoint& M = m->joints[joint_index.at(c.master)];
+    CrossFingerCoupling x;
+    x.finger = J.finger;
+    x.dof = J.dof;
+    x.master_finger = M.finger;
+    x.master_dof = M.dof;
+    // The follower's coordinate is its joint value; the master's coordinate maps to the master
+    // joint's value through M.ratio / M.offset (1 / 0 unless it is itself coupled in its finger).
+    x.ratio = c.ratio * M.ratio;
+    x.offset = c.ratio * M.offset + c.offset;
+    HandFinger& mf = m->fingers[x.master_finger];
+    HandFinger& ff = m->fingers[x.finger];
+    intersect(mf, x.master_dof, (ff.lower[x.dof] - x.offset) / x.ratio, (ff.upper[x.dof] - x.offset) / x.ratio, c);
+    intersect(ff, x.dof, x.ratio * mf.lower[x.master_dof] + x.offset, x.ratio * mf.upper[x.master_dof] + x.offset, c);
+    m->finger_couplings.push_back(x);
+  }
+  for (auto& hf : m->fingers) hf.nominal = 0.5 * (hf.lower + hf.upper);
+  for (const CrossFingerCoupling& c : m->finger_couplings)
+    m->fingers[c.finger].nominal[c.dof] = c.ratio * m->fingers[c.master_finger].nominal[c.master_dof] + c.offset;
   for (std::size_t fi = 0; fi < m->fingers.size(); ++fi) {
     HandFinger& hf = m->fingers[fi];
-    hf.nominal = 0.5 * (hf.lower + hf.upper);
     const Eigen::Isometry3d X_HT = fingerTipPose_H(*m, static_cast<int>(fi), hf.nominal);
     hf.nominal_pad_H = X_HT.translation();
     // Base: origin of the first movable joint at the nominal joints.
@@ -383,6 +547,12 @@ std::unique_ptr<HandModel::Impl> buildModel(const std::string& yaml_text, const 
     }
     hf.base_H = X.translation();
     hf.reach_D_m = (hf.nominal_pad_H - hf.base_H).norm();
+  }
+  if (!root["spread"]) {
+    spreadFromKinematics(*m);
+    if (!(m->max_spread_m > m->min_spread_m))
+      y.fail("no 'spread' given, and the kinematics give no usable one (max contact distance " + fmt(m->max_spread_m) +
+             " m <= min pad distance " + fmt(m->min_spread_m) + " m): add spread: {min_m, max_m}");
   }
   (void)yaml_dir;
   return m;
@@ -423,20 +593,83 @@ HandModel HandModel::builtin(const std::string& name) {
     throw InputError("unknown built-in hand '" + name + "' (expected one of: " + list + ")");
   }
   HandModel h;
-  h.impl_ = buildModel(yaml->content, "builtin:" + name + ".yaml", "", [](const std::string& rel) {
+  const auto read_urdf = [](const std::string& rel) {
     const detail::EmbeddedFile* f = findEmbedded(rel);
     if (!f) throw InputError("built-in hand file '" + rel + "' is missing from the library");
-    return std::make_pair(std::string(f->content), "builtin:" + rel);
-  });
+    return std::make_pair(std::string(f->content, f->size), "builtin:" + rel);
+  };
+  // Built-in meshes live below hand/data/ in ROS package layout: package://P/F is entry "P/F".
+  const auto load_mesh = [](const std::string& uri, const std::string& urdf_what) {
+    const std::string scheme = "package://";
+    const detail::EmbeddedFile* f =
+        uri.compare(0, scheme.size(), scheme) == 0 ? findEmbedded(uri.substr(scheme.size())) : nullptr;
+    if (!f) throw InputError(urdf_what + ": mesh '" + uri + "' is missing from the library");
+    return std::make_pair(loadMeshFromMemory(std::string(f->content, f->size), "builtin:" + std::string(f->name)),
+                          "builtin:" + std::string(f->name));
+  };
+  h.impl_ = buildModel(yaml->content, "builtin:" + name + ".yaml", "", read_urdf, load_mesh);
   h.impl_->source = "builtin:" + name;
   return h;
 }
 
-HandModel HandModel::fromFile(const std::string& yaml_path) {
+namespace {
+std::vector<std::string> packageSearchPath(const HandLoadOptions& options) {
+  std::vector<std::string> dirs = options.package_paths;
+  if (options.use_ros_package_path) {
+    if (const char* env = std::getenv("ROS_PACKAGE_PATH")) {
+      std::string rest = env;
+      for (std::size_t start = 0; start <= rest.size();) {
+        const std::size_t colon = rest.find(':', start);
+        const std::string d = rest.substr(start, colon == std::string::npos ? std::string::npos : colon - start);
+        if (!d.empty()) dirs.push_back(d);
+        if (colon == std::string::npos) break;
+        start = colon + 1;
+      }
+    }
+  }
+  return dirs;
+}
+
+std::string resolveMeshFile(const std::string& uri, const std::filesystem::path& urdf_dir, const HandLoadOptions& options,
+                            const std::string& urdf_what) {
+  namespace fs = std::filesystem;
+  const std::string pkg = "package://", file = "file://";
+  if (uri.compare(0, pkg.size(), pkg) == 0) {
+    // package://NAME/REST: NAME is a folder directly inside one of the search folders (or the
+    // search folder itself is named NAME), first match wins; ROS_PACKAGE_PATH after --package-path.
+    const std::string rest = uri.substr(pkg.size());
+    const std::size_t slash = rest.find('/');
+    const std::string name = rest.substr(0, slash);
+    const std::string inner = slash == std::string::npos ? std::string() : rest.substr(slash + 1);
+    if (name.empty() || inner.empty()) throw InputError(urdf_what + ": malformed URI '" + uri + "' (expected package://NAME/PATH)");
+    const std::vector<std::string> dirs = packageSearchPath(options);
+    std::error_code ec;
+    for (const auto& d : dirs) {
+      if (fs::is_directory(fs::path(d) / name, ec)) return (fs::path(d) / name / inner).string();
+      if (fs::path(d).filename() == name && fs::is_directory(d, ec)) return (fs::path(d) / inner).string();
+    }
+    std::string searched;
+    for (const auto& d : dirs) searched += (searched.empty() ? "" : ", ") + d;
+    throw InputError(urdf_what + ": cannot resolve '" + uri + "': package '" + name + "' is in no --package-path folder" +
+                     (options.use_ros_package_path ? " nor ROS_PACKAGE_PATH" : "") +
+                     (searched.empty() ? std::string(" (none given)") : " (searched: " + searched + ")"));
+  }
+  if (uri.compare(0, file.size(), file) == 0) return uri.substr(file.size());
+  if (uri.find("://") != std::string::npos)
+    throw InputError(urdf_what + ": mesh '" + uri + "': only package://, file:// and plain paths are supported");
+  fs::path p(uri);
+  if (p.is_relative()) p = urdf_dir / p;
+  return p.string();
+}
+
+}  // namespace
+
+HandModel HandModel::fromFile(const std::string& yaml_path, const HandLoadOptions& options) {
   const std::string text = readFile(yaml_path);
   const std::filesystem::path dir = std::filesystem::path(yaml_path).parent_path();
   HandModel h;
-  h.impl_ = buildModel(text, yaml_path, dir.string(), [&](const std::string& rel) {
+  std::filesystem::path urdf_dir;
+  const auto read_urdf = [&](const std::string& rel) {
     std::filesystem::path p(rel);
     if (p.is_relative()) p = dir / p;
     std::string xml;
@@ -445,13 +678,23 @@ HandModel HandModel::fromFile(const std::string& yaml_path) {
     } catch (const InputError& e) {
       throw InputError(yaml_path + ": cannot read the URDF it names: " + e.what());
     }
+    urdf_dir = p.parent_path();
     return std::make_pair(xml, p.string());
-  });
+  };
+  const auto load_mesh = [&](const std::string& uri, const std::string& urdf_what) {
+    const std::string path = resolveMeshFile(uri, urdf_dir, options, urdf_what);
+    try {
+      return std::make_pair(loadMesh(path), path);
+    } catch (const InputError& e) {
+      throw InputError(urdf_what + ": mesh " + e.what());
+    }
+  };
+  h.impl_ = buildModel(text, yaml_path, dir.string(), read_urdf, load_mesh);
   h.impl_->source = yaml_path;
   return h;
 }
 
-HandModel HandModel::load(const std::string& name_or_path) {
+HandModel HandModel::load(const std::string& name_or_path, const HandLoadOptions& options) {
   const auto names = builtinNames();
   if (std::find(names.begin(), names.end(), name_or_path) != names.end()) return builtin(name_or_path);
   std::error_code ec;
@@ -460,7 +703,7 @@ HandModel HandModel::load(const std::string& name_or_path) {
     for (const auto& n : names) list += (list.empty() ? "" : ", ") + n;
     throw InputError("hand '" + name_or_path + "': not a built-in hand (" + list + ") and no such file");
   }
-  return fromFile(name_or_path);
+  return fromFile(name_or_path, options);
 }
 
 const std::string& HandModel::name() const { return impl_->name; }
@@ -493,5 +736,43 @@ Eigen::VectorXd HandModel::jointUpper(int finger) const { return fingerOf(*impl_
 Eigen::VectorXd HandModel::nominalJoints(int finger) const { return fingerOf(*impl_, finger).nominal; }
 Eigen::Vector3d HandModel::approachAxis_H() const { return impl_->approach_H; }
 double HandModel::maxPadAngle_rad() const { return impl_->max_pad_angle_rad; }
+bool HandModel::spreadFromKinematics() const { return impl_->spread_from_kinematics; }
+const std::string& HandModel::rootLinkName() const { return impl_->links.front().name; }
+Eigen::Isometry3d HandModel::X_H_root() const {
+  return allLinkPoses_H(*impl_, allJointValues(*impl_, {})).front();
+}
+std::vector<std::string> HandModel::fingerJointNamesAll() const {
+  std::vector<std::string> names;
+  for (const HandJoint& J : impl_->joints)
+    if (J.finger >= 0 && J.type != HandJoint::Type::Fixed) names.push_back(J.name);
+  return names;
+}
+std::vector<double> HandModel::fingerJointValuesAll(const std::vector<Eigen::VectorXd>& joint_angles) const {
+  const std::vector<double> all = allJointValues(*impl_, joint_angles);
+  std::vector<double> values;
+  for (std::size_t j = 0; j < impl_->joints.size(); ++j)
+    if (impl_->joints[j].finger >= 0 && impl_->joints[j].type != HandJoint::Type::Fixed) values.push_back(all[j]);
+  return values;
+}
+std::vector<Eigen::VectorXd> HandModel::fingerCoordinatesFromNamed(const std::vector<std::string>& names,
+                                                                   const std::vector<double>& values) const {
+  if (names.size() != values.size())
+    throw InputError("hand '" + impl_->name + "': " + std::to_string(names.size()) + " joint names but " +
+                     std::to_string(values.size()) + " values");
+  std::vector<Eigen::VectorXd> q;
+  for (const auto& f : impl_->fingers) q.push_back(f.nominal);
+  for (std::size_t i = 0; i < names.size(); ++i) {
+    const auto it = std::find_if(impl_->joints.begin(), impl_->joints.end(), [&](const HandJoint& J) { return J.name == names[i]; });
+    if (it == impl_->joints.end() || it->finger < 0 || it->type == HandJoint::Type::Fixed)
+      throw InputError("hand '" + impl_->name + "': '" + names[i] + "' is not a finger joint");
+    if (!std::isfinite(values[i])) throw InputError("hand '" + impl_->name + "': joint '" + names[i] + "' has a non-finite value");
+    // A joint that carries a coordinate gives it back (value = ratio * q + offset); a coupled
+    // joint's value follows its master, which is named too.
+    const bool owns = it->dof >= 0 && impl_->fingers[it->finger].dof_joints[it->dof] == static_cast<int>(it - impl_->joints.begin());
+    if (owns) q[it->finger][it->dof] = (values[i] - it->offset) / it->ratio;
+  }
+  return q;
+}
+std::vector<HandModel::FingerCoupling> HandModel::fingerCouplings() const { return impl_->finger_couplings; }
 
 }  // namespace raygrasp

@@ -263,6 +263,11 @@ PalmBlock palmBlock(const HandModel::Impl& m) {
   for (std::size_t l = 0; l < m.links.size(); ++l) {
     if (m.links[l].finger >= 0) continue;
     for (const LinkShape& sh : m.links[l].shapes) {
+      if (sh.type == HandShape::Type::Mesh) {
+        const Eigen::Isometry3d X_HS = X[l] * sh.X_LS;
+        for (const Eigen::Vector3d& v : sh.mesh->vertices) box.extend(pb.B.transpose() * (X_HS * v));
+        continue;
+      }
       Eigen::Vector3d h;
       switch (sh.type) {
         case HandShape::Type::Box: h = 0.5 * sh.size; break;
@@ -388,6 +393,9 @@ PoseSearch::PoseSearch(const HandModel& hand, const std::vector<FingertipTarget>
     const HandFinger& f = m.fingers[i];
     for (std::size_t k = 0; k < fractions.size(); ++k) S.preshapes[k].push_back(f.lower + fractions[k] * (f.upper - f.lower));
   }
+  for (auto& pre : S.preshapes)
+    for (const CrossFingerCoupling& k : m.finger_couplings)
+      pre[k.finger][k.dof] = k.ratio * pre[k.master_finger][k.master_dof] + k.offset;
   S.np = static_cast<int>(S.preshapes.size());
   for (const auto& pre : S.preshapes) S.layouts.push_back(preshapeLayout(m, pre));
   S.seeds = std::min<int>(options.max_seeds, S.np * static_cast<int>(S.cands.size()));
@@ -493,10 +501,21 @@ struct SeedProblem {
   void eval(const Eigen::VectorXd& x, detail::LsqEval* e) {
     const int F = S.F, nx = S.nx;
     const Eigen::Isometry3d X_WH = poseOf(x);
-    const int rows1 = 3 * F + (S.standoff ? 1 : 0);
+    const int nc = static_cast<int>(m.finger_couplings.size());
+    const int rows1 = 3 * F + (S.standoff ? 1 : 0) + nc;
     e->e1.resize(rows1);
     e->e2.resize(3 * F);
     e->J1.setZero(rows1, nx);
+    // Coordinates tied across fingers (a <mimic> on a gripper's second finger): linear equality
+    // rows of the primary task, met with the contact positions; outcome() then sets each follower
+    // from its master exactly.
+    for (int c = 0; c < nc; ++c) {
+      const CrossFingerCoupling& k = m.finger_couplings[c];
+      const int row = rows1 - nc + c, fi = S.offset[k.finger] + k.dof, mi = S.offset[k.master_finger] + k.master_dof;
+      e->e1[row] = k.ratio * x[mi] + k.offset - x[fi];
+      e->J1(row, fi) = 1.0;
+      e->J1(row, mi) = -k.ratio;
+    }
     if (S.standoff) {
       const Eigen::Vector3d a = X_WH.linear() * m.approach_H;
       const double h = (S.c_mid - X_WH.translation()).dot(a);
@@ -553,8 +572,11 @@ struct SeedProblem {
   }
 
   // The solved pose, its reach verdict (and reason), and its collision check.
-  PoseSeed outcome(const Eigen::VectorXd& x) const {
+  PoseSeed outcome(const Eigen::VectorXd& x_solved) const {
     const int F = S.F;
+    Eigen::VectorXd x = x_solved;
+    for (const CrossFingerCoupling& k : m.finger_couplings)
+      x[S.offset[k.finger] + k.dof] = k.ratio * x[S.offset[k.master_finger] + k.master_dof] + k.offset;
     const HandPoseOptions& options = S.options;
     HandPose pose;
     pose.X_WH = poseOf(x);

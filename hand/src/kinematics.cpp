@@ -243,6 +243,8 @@ std::vector<HandShape> posedHandShapes(const HandModel& hand, const HandPose& po
       h.link = L.name;
       h.finger = L.finger;
       h.pad = L.pad;
+      h.mesh = s.mesh;
+      h.collision_geometry = s.collision_geometry;
       shapes.push_back(h);
     }
     if (L.pad) {

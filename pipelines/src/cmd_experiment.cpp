@@ -35,7 +35,7 @@ int runCandidatesExperiment(const ExperimentArgs& a) {
   if (ec || !std::filesystem::is_directory(a.out_dir))
     throw InputError(a.out_dir + ": cannot create output folder (" + ec.message() + ")");
   const TriangleMesh mesh = loadMesh(a.mesh);
-  const HandModel hand = HandModel::load(a.plan.hand);
+  const HandModel hand = HandModel::load(a.plan.hand, a.plan.hand_load);
   PlannerOptions po = a.plan.planner;
   po.num_candidates = a.max_candidates;
   po.max_grasps = 1;

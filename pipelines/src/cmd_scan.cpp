@@ -19,7 +19,7 @@ void addScanCommand(CLI::App& app, Action& action) {
       "Plan grasps for every object on a table in a depth scan: supporting plane and object segmentation, a partial "
       "mesh per object, an OctoMap of the scene (occupied/free/unknown), mirror-symmetry completion of the unseen "
       "back, then the planner (table and unknown space as obstacles). Writes DIR/summary.json, "
-      "DIR/objects/<id>/{partial.ply,completed.ply,grasps.json} and DIR/scene.png (scan frame). Exit 1 if no "
+      "DIR/objects/<id>/{partial.ply,completed.ply,grasps.json}, DIR/scene.png and DIR/scene.bt (OctoMap; scan frame). Exit 1 if no "
       "object or no grasp is found.");
   auto scan = std::make_shared<std::string>();
   auto out = std::make_shared<std::string>();
@@ -28,8 +28,12 @@ void addScanCommand(CLI::App& app, Action& action) {
   sub->add_option("SCAN", *scan, "organized or unorganized PCD (ascii/binary/binary_compressed), or a 16-bit depth PNG in mm")
       ->required();
   sub->add_option("--intrinsics", opt->intrinsics_path, "camera intrinsics for a depth PNG: fx fy cx cy (YAML or JSON)");
-  sub->add_option("--hand", opt->hand, "built-in hand (dlr4, three_finger, parallel_jaw) or a hand YAML file")
+  sub->add_option("--hand", opt->hand, "built-in hand (dlr4, three_finger, parallel_jaw, franka_hand) or a hand YAML file")
       ->capture_default_str();
+  sub->add_option("--package-path", opt->hand_load.package_paths,
+                  "folder holding ROS packages, for the package:// meshes of a hand's URDF (repeatable; searched "
+                  "before ROS_PACKAGE_PATH)");
+  addRobotGraspOptions(*sub, opt->robot, true);
   sub->add_option("--candidates", opt->candidates, "grasp candidates per object")->capture_default_str()->check(countIn(1, 1000000));
   sub->add_option("--max-candidates", opt->max_candidates,
                   "if an object gets no grasp, retry with 4x the candidates up to this many (<= --candidates: never)")

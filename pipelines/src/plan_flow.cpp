@@ -135,10 +135,11 @@ nlohmann::json planResultToJson(const PlanResult& r, const std::string& mesh_nam
 PlanFlowResult runPlanFlowOnMesh(const TriangleMesh& mesh_W, const std::string& mesh_name,
                                  const PlanFlowOptions& options) {
   options.planner.validate();
-  const HandModel hand = HandModel::load(options.hand);
+  const HandModel hand = HandModel::load(options.hand, options.hand_load);
   const PlanResult plan = planGrasps(mesh_W, hand, options.planner);
   PlanFlowResult res;
   res.output = planResultToJson(plan, mesh_name, hand.name(), options.planner);
+  addRobotGraspFields(res.output["grasps"], plan.grasps, hand, options.robot, "object");
   if (plan.grasps.empty()) {
     res.exit_status = 1;
     res.reason = "no grasp found on " + mesh_name + ": " + plan.summary();
@@ -190,8 +191,12 @@ PlanFlowResult runPlanFlow(const std::string& mesh_path, const PlanFlowOptions& 
 }
 
 void addPlanFlowOptions(CLI::App& app, PlanFlowOptions& o) {
-  app.add_option("--hand", o.hand, "hand: built-in name (dlr4, three_finger, parallel_jaw) or a hand YAML file")
+  app.add_option("--hand", o.hand, "hand: built-in name (dlr4, three_finger, parallel_jaw, franka_hand) or a hand YAML file")
       ->capture_default_str();
+  app.add_option("--package-path", o.hand_load.package_paths,
+                 "folder holding ROS packages, for the package:// meshes of a hand's URDF (repeatable; searched "
+                 "before ROS_PACKAGE_PATH)");
+  addRobotGraspOptions(app, o.robot, false);
   app.add_option("--candidates", o.planner.num_candidates, "number of grasp candidates n (best of n)")
       ->capture_default_str()
       ->check(cli::countIn(1, 10000000));

@@ -112,7 +112,7 @@ ScanFlowResult runScanFlow(const std::string& scan_path, const ScanFlowOptions& 
   nlohmann::json timing;
 
   // Inputs first: nothing is written for a broken scan, hand or options.
-  const HandModel hand = HandModel::load(options.hand);
+  const HandModel hand = HandModel::load(options.hand, options.hand_load);
   CameraIntrinsics camera;
   bool has_camera = false;
   const bool is_png = scan_path.size() >= 4 && (scan_path.substr(scan_path.size() - 4) == ".png" ||
@@ -199,6 +199,8 @@ ScanFlowResult runScanFlow(const std::string& scan_path, const ScanFlowOptions& 
   t = Clock::now();
   timing["occupancy_s"] = seconds(t0, t);
   progress("occupancy map built");
+  guard.willCreate(fs::path(out_dir) / "scene.bt");
+  occupancy.writeBinary((fs::path(out_dir) / "scene.bt").string());  // octovis / RViz (scan frame)
 
   double mesh_s = 0, completion_s = 0, planning_occupancy_s = 0, plan_s = 0, write_s = 0;
   int objects_with_grasps = 0;
@@ -299,6 +301,7 @@ ScanFlowResult runScanFlow(const std::string& scan_path, const ScanFlowOptions& 
     plan_s += seconds(t0, t);
     nlohmann::json pj = planResultToJson(plan, "object " + std::to_string(obj.id), hand.name(), po);
     pj.erase("timing");
+    addRobotGraspFields(pj["grasps"], plan.grasps, hand, options.robot, "scan", "object_" + std::to_string(obj.id) + "_");
     oj["grasps"] = pj.contains("grasps") ? pj["grasps"] : nlohmann::json::array();
     if (pj.contains("stats")) oj["stats"] = pj["stats"];
     oj["planner_wall_s"] = plan.stats.total_wall_s;

@@ -318,3 +318,82 @@ TEST(Collision, ObjectTreeAgreesWithFclBvh) {
     EXPECT_GT(free, 15);
   }
 }
+
+// The Franka Hand's body is a mesh (the upstream STL, an FCL BVH): random 8-25 mm boxes around
+// it collide exactly when they meet its surface. The reference is independent of FCL: points
+// sampled densely on the STL's triangles (at most `spacing` apart) inside the box mean the surface
+// crosses it (a hit); no sample within `spacing` of the box means it does not (free, whether the
+// box is outside the body or wholly inside it). Boxes in between are skipped. The fingers sit
+// open and away from every box (their links are pads: they may touch the object).
+TEST(Collision, FrankaMeshBodyAgainstBoxes) {
+  const HandModel h = HandModel::builtin("franka_hand");
+  HandPose pose;
+  pose.reachable = true;
+  pose.joint_angles = {Eigen::VectorXd::Constant(1, 0.04), Eigen::VectorXd::Constant(1, 0.04)};
+  const raygrasp::HandShape* body = nullptr;
+  const auto shapes = raygrasp::posedHandShapes(h, pose);
+  for (const auto& s : shapes)
+    if (s.type == raygrasp::HandShape::Type::Mesh) body = &s;
+  ASSERT_NE(body, nullptr);
+  EXPECT_EQ(body->link, "panda_hand");
+  std::vector<Eigen::Vector3d> samples;
+  double spacing = 0.0;
+  constexpr int kN = 60;
+  for (const auto& t : body->mesh->triangles) {
+    const Eigen::Vector3d a = body->mesh->vertices[t[0]], b = body->mesh->vertices[t[1]], c = body->mesh->vertices[t[2]];
+    spacing = std::max(spacing, std::max({(b - a).norm(), (c - a).norm(), (c - b).norm()}) / kN);
+    for (int i = 0; i <= kN; ++i)
+      for (int j = 0; i + j <= kN; ++j) samples.push_back(a + (b - a) * (double(i) / kN) + (c - a) * (double(j) / kN));
+  }
+  ASSERT_LT(spacing, 3e-3);
+  std::mt19937_64 rng(18);
+  std::uniform_real_distribution<double> ux(-0.05, 0.05), uy(-0.12, 0.12), uz(-0.04, 0.057), us(0.008, 0.025);
+  int hits = 0, frees = 0;
+  for (int trial = 0; trial < 400; ++trial) {
+    const Eigen::Vector3d c(ux(rng), uy(rng), uz(rng));
+    const Eigen::Vector3d half = 0.5 * Eigen::Vector3d(us(rng), us(rng), us(rng));
+    const Eigen::AlignedBox3d box(c - half, c + half);
+    bool inside = false;
+    double nearest = 1e9;
+    for (const auto& p : samples) {
+      if (box.contains(p)) inside = true;
+      nearest = std::min(nearest, box.exteriorDistance(p));
+    }
+    if (!inside && nearest <= spacing) continue;  // grazing: undecided by the samples
+    CollisionWorld world;
+    world.setObject(boxMesh(box.min(), box.max()));
+    const raygrasp::CollisionResult r = world.check(h, pose);
+    EXPECT_EQ(r.collision, inside) << "box " << box.min().transpose() << " .. " << box.max().transpose();
+    if (r.collision) EXPECT_EQ(r.first_pair, "panda_hand vs object");
+    (inside ? hits : frees)++;
+  }
+  EXPECT_GT(hits, 40);
+  EXPECT_GT(frees, 40);
+}
+
+// The Franka Hand grasping a 5 cm cube from above: free; lowered until its body meets the cube:
+// the body's mesh is what collides.
+TEST(Collision, FrankaGraspOnACube) {
+  const HandModel h = HandModel::builtin("franka_hand");
+  const Eigen::Vector3d lo(-0.025, -0.025, 0.0), hi(0.025, 0.025, 0.05);
+  std::vector<FingertipTarget> t(2);
+  t[0].p_W = Eigen::Vector3d(0, 0.025, 0.035);
+  t[0].n_W = Eigen::Vector3d(0, 1, 0);
+  t[1].p_W = Eigen::Vector3d(0, -0.025, 0.035);
+  t[1].n_W = Eigen::Vector3d(0, -1, 0);
+  raygrasp::HandPoseOptions opt;
+  opt.approach_hint_W = Eigen::Vector3d(0, 0, -1);
+  const HandPose p = raygrasp::poseFromContacts(h, t, opt);
+  ASSERT_TRUE(p.reachable) << p.reason;
+  // The mimic holds: both fingers open by half the cube's width.
+  EXPECT_NEAR(p.joint_angles[0][0], 0.025, 1e-6);
+  EXPECT_NEAR(p.joint_angles[1][0], 0.025, 1e-6);
+  CollisionWorld world;
+  world.setObject(boxMesh(lo, hi));
+  EXPECT_FALSE(world.check(h, p).collision) << world.check(h, p).first_pair;
+  HandPose low = p;
+  low.X_WH.translation() += 0.04 * (p.X_WH.linear() * h.approachAxis_H());
+  const raygrasp::CollisionResult r = world.check(h, low);
+  EXPECT_TRUE(r.collision);
+  EXPECT_EQ(r.first_pair, "panda_hand vs object");
+}

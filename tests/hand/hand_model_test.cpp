@@ -221,3 +221,259 @@ TEST(HandModel, CouplingFollowsTheMaster) {
   EXPECT_NEAR(rel.angle(), 0.7, 1e-12);
   EXPECT_NEAR(std::abs(rel.axis().dot(Eigen::Vector3d::UnitY())), 1.0, 1e-12);
 }
+
+// ---- URDF meshes, package://, <mimic>, spread from the kinematics, the built-in franka_hand ----
+
+namespace {
+
+// A 1 m cube [0,1]^3 in four formats Assimp reads (triangles wound outward).
+const int kCubeTris[12][3] = {{0, 2, 1}, {0, 3, 2}, {4, 5, 6}, {4, 6, 7}, {0, 1, 5}, {0, 5, 4},
+                              {1, 2, 6}, {1, 6, 5}, {2, 3, 7}, {2, 7, 6}, {3, 0, 4}, {3, 4, 7}};
+const double kCubeV[8][3] = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}, {0, 0, 1}, {1, 0, 1}, {1, 1, 1}, {0, 1, 1}};
+
+std::string cubeObj() {
+  std::string s;
+  for (const auto& v : kCubeV) s += "v " + std::to_string(v[0]) + " " + std::to_string(v[1]) + " " + std::to_string(v[2]) + "\n";
+  for (const auto& t : kCubeTris) s += "f " + std::to_string(t[0] + 1) + " " + std::to_string(t[1] + 1) + " " + std::to_string(t[2] + 1) + "\n";
+  return s;
+}
+std::string cubePly() {
+  std::string s = "ply\nformat ascii 1.0\nelement vertex 8\nproperty float x\nproperty float y\nproperty float z\n"
+                  "element face 12\nproperty list uchar int vertex_indices\nend_header\n";
+  for (const auto& v : kCubeV) s += std::to_string(v[0]) + " " + std::to_string(v[1]) + " " + std::to_string(v[2]) + "\n";
+  for (const auto& t : kCubeTris) s += "3 " + std::to_string(t[0]) + " " + std::to_string(t[1]) + " " + std::to_string(t[2]) + "\n";
+  return s;
+}
+std::string cubeStl() {
+  std::string s = "solid cube\n";
+  for (const auto& t : kCubeTris) {
+    s += " facet normal 0 0 0\n  outer loop\n";
+    for (int k = 0; k < 3; ++k)
+      s += "   vertex " + std::to_string(kCubeV[t[k]][0]) + " " + std::to_string(kCubeV[t[k]][1]) + " " + std::to_string(kCubeV[t[k]][2]) + "\n";
+    s += "  endloop\n endfacet\n";
+  }
+  return s + "endsolid cube\n";
+}
+// COLLADA, Z_UP and in centimetres: the loader keeps the axes and applies the unit (0.01 m).
+std::string cubeDae() {
+  std::string pos, idx;
+  for (const auto& v : kCubeV) pos += std::to_string(100 * v[0]) + " " + std::to_string(100 * v[1]) + " " + std::to_string(100 * v[2]) + " ";
+  for (const auto& t : kCubeTris) idx += std::to_string(t[0]) + " " + std::to_string(t[1]) + " " + std::to_string(t[2]) + " ";
+  return R"(<?xml version="1.0" encoding="utf-8"?>
+<COLLADA xmlns="http://www.collada.org/2005/11/COLLADASchema" version="1.4.1">
+  <asset><unit name="centimeter" meter="0.01"/><up_axis>Z_UP</up_axis></asset>
+  <library_geometries><geometry id="cube" name="cube"><mesh>
+    <source id="cube-pos"><float_array id="cube-pos-array" count="24">)" + pos + R"(</float_array>
+      <technique_common><accessor source="#cube-pos-array" count="8" stride="3">
+        <param name="X" type="float"/><param name="Y" type="float"/><param name="Z" type="float"/>
+      </accessor></technique_common></source>
+    <vertices id="cube-vtx"><input semantic="POSITION" source="#cube-pos"/></vertices>
+    <triangles count="12"><input semantic="VERTEX" source="#cube-vtx" offset="0"/><p>)" + idx + R"(</p></triangles>
+  </mesh></geometry></library_geometries>
+  <library_visual_scenes><visual_scene id="scene"><node id="n"><instance_geometry url="#cube"/></node></visual_scene></library_visual_scenes>
+  <scene><instance_visual_scene url="#scene"/></scene>
+</COLLADA>
+)";
+}
+
+// The parallel jaw with its palm box replaced by a mesh `filename` scaled by `scale`.
+fs::path jawWithMeshPalm(const fs::path& dir, const std::string& filename, const std::string& scale) {
+  return writeHand(dir, "parallel_jaw", [&](std::string&, std::string& u) {
+    replaceOnce(u, "<geometry><box size=\"0.06 0.20 0.0584\"/></geometry>",
+                "<geometry><mesh filename=\"" + filename + "\" scale=\"" + scale + "\"/></geometry>");
+  });
+}
+
+const raygrasp::HandShape& palmShape(const std::vector<raygrasp::HandShape>& shapes) {
+  for (const auto& s : shapes)
+    if (s.link == "hand" || s.link == "panda_hand") return s;
+  throw std::runtime_error("no palm shape");
+}
+
+raygrasp::HandPose nominalPose(const HandModel& h) {
+  raygrasp::HandPose p;
+  p.reachable = true;
+  for (int f = 0; f < h.numFingers(); ++f) p.joint_angles.push_back(h.nominalJoints(f));
+  return p;
+}
+
+}  // namespace
+
+TEST(HandModel, UrdfMeshCollisionInEveryFormatWithScale) {
+  TempDir dir;
+  const std::vector<std::pair<std::string, std::string>> files = {
+      {"cube.stl", cubeStl()}, {"cube.obj", cubeObj()}, {"cube.ply", cubePly()}, {"cube.dae", cubeDae()}};
+  for (const auto& [name, text] : files) {
+    SCOPED_TRACE(name);
+    spit(dir.path() / name, text);
+    const HandModel h = HandModel::fromFile(jawWithMeshPalm(dir.path(), name, "0.06 0.2 0.05").string());
+    const raygrasp::HandShape& s = palmShape(raygrasp::posedHandShapes(h, nominalPose(h)));
+    ASSERT_EQ(s.type, raygrasp::HandShape::Type::Mesh);
+    ASSERT_TRUE(s.mesh != nullptr);
+    // The DAE's centimetres come out as metres: the same unit cube before the URDF scale.
+    EXPECT_TRUE(s.size.isApprox(Eigen::Vector3d(0.06, 0.2, 0.05), 1e-6)) << s.size.transpose();
+    EXPECT_EQ(s.mesh->triangles.size(), 12u);
+    // The COLLADA file is Z_UP: no axis swap (the cube's z extent stays the scaled z).
+    Eigen::AlignedBox3d box;
+    for (const auto& v : s.mesh->vertices) box.extend(v);
+    EXPECT_NEAR(box.max().z(), 0.05, 1e-6);
+    EXPECT_NEAR(box.min().z(), 0.0, 1e-9);
+  }
+}
+
+TEST(HandModel, PackageUrisResolveAgainstThePackagePath) {
+  TempDir dir;
+  fs::create_directories(dir.path() / "pkgs" / "my_gripper" / "meshes");
+  spit(dir.path() / "pkgs" / "my_gripper" / "meshes" / "palm.obj", cubeObj());
+  const fs::path yaml = jawWithMeshPalm(dir.path(), "package://my_gripper/meshes/palm.obj", "0.06 0.2 0.05");
+  raygrasp::HandLoadOptions opt;
+  opt.use_ros_package_path = false;
+  opt.package_paths = {(dir.path() / "elsewhere").string(), (dir.path() / "pkgs").string()};
+  const HandModel h = HandModel::fromFile(yaml.string(), opt);
+  EXPECT_EQ(palmShape(raygrasp::posedHandShapes(h, nominalPose(h))).type, raygrasp::HandShape::Type::Mesh);
+  // A search folder that is the package itself works too.
+  opt.package_paths = {(dir.path() / "pkgs" / "my_gripper").string()};
+  EXPECT_NO_THROW(HandModel::fromFile(yaml.string(), opt));
+  // ROS_PACKAGE_PATH.
+  ::setenv("ROS_PACKAGE_PATH", ("/nonexistent:" + (dir.path() / "pkgs").string()).c_str(), 1);
+  EXPECT_NO_THROW(HandModel::fromFile(yaml.string()));
+  ::unsetenv("ROS_PACKAGE_PATH");
+  // Unresolvable: names the URDF and the URI.
+  opt.package_paths = {(dir.path() / "elsewhere").string()};
+  try {
+    HandModel::fromFile(yaml.string(), opt);
+    FAIL();
+  } catch (const InputError& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find("parallel_jaw.urdf"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("package://my_gripper/meshes/palm.obj"), std::string::npos) << msg;
+    EXPECT_EQ(msg.find('\n'), std::string::npos);
+  }
+}
+
+TEST(HandModel, MissingOrBrokenMeshNamesTheFile) {
+  TempDir dir;
+  expectInputError(jawWithMeshPalm(dir.path(), "missing.stl", "1 1 1"), "missing.stl", "cannot open mesh file");
+  spit(dir.path() / "broken.stl", "solid x\n facet normal 0 0 0\n");
+  expectInputError(jawWithMeshPalm(dir.path(), "broken.stl", "1 1 1"), "broken.stl", "broken.stl");
+  spit(dir.path() / "cube.obj", cubeObj());
+  expectInputError(jawWithMeshPalm(dir.path(), "cube.obj", "1 0 1"), "parallel_jaw.urdf", "non-zero scale");
+}
+
+TEST(HandModel, MimicJointsBecomeCouplingsAndCyclesAreRefused) {
+  TempDir dir;
+  // finger2 mimics finger1 (across fingers, as the Franka Hand): one tied coordinate.
+  const fs::path yaml = writeHand(dir.path(), "parallel_jaw", [](std::string&, std::string& u) {
+    replaceOnce(u, "<limit lower=\"0.0000\" upper=\"0.0400\" effort=\"10\" velocity=\"1\"/>\n  </joint>\n  <link name=\"finger2\">",
+                "<limit lower=\"0.0000\" upper=\"0.0400\" effort=\"10\" velocity=\"1\"/>\n    <mimic joint=\"finger1_joint\" "
+                "multiplier=\"0.5\" offset=\"0.01\"/>\n  </joint>\n  <link name=\"finger2\">");
+  });
+  const HandModel h = HandModel::fromFile(yaml.string());
+  const auto c = h.fingerCouplings();
+  ASSERT_EQ(c.size(), 1u);
+  EXPECT_EQ(c[0].finger, 1);
+  EXPECT_EQ(c[0].master_finger, 0);
+  EXPECT_DOUBLE_EQ(c[0].ratio, 0.5);
+  EXPECT_DOUBLE_EQ(c[0].offset, 0.01);
+  // finger2 = 0.5 finger1 + 0.01 within [0, 0.04] for finger1 in [0, 0.04]: ranges [0, 0.04] / [0.01, 0.03].
+  EXPECT_NEAR(h.jointUpper(0)[0], 0.04, 1e-12);
+  EXPECT_NEAR(h.jointLower(1)[0], 0.01, 1e-12);
+  EXPECT_NEAR(h.jointUpper(1)[0], 0.03, 1e-12);
+  EXPECT_NEAR(h.nominalJoints(1)[0], 0.5 * h.nominalJoints(0)[0] + 0.01, 1e-12);
+  EXPECT_EQ(h.fingerJointNamesAll(), (std::vector<std::string>{"finger1_joint", "finger2_joint"}));
+
+  // A cycle: finger1 mimics finger2 and finger2 mimics finger1.
+  const fs::path cyc = writeHand(dir.path(), "parallel_jaw", [](std::string&, std::string& u) {
+    replaceOnce(u, "<limit lower=\"0.0000\" upper=\"0.0400\" effort=\"10\" velocity=\"1\"/>\n  </joint>\n  <link name=\"finger1\">",
+                "<limit lower=\"0.0000\" upper=\"0.0400\" effort=\"10\" velocity=\"1\"/>\n    <mimic joint=\"finger2_joint\"/>\n"
+                "  </joint>\n  <link name=\"finger1\">");
+    replaceOnce(u, "<limit lower=\"0.0000\" upper=\"0.0400\" effort=\"10\" velocity=\"1\"/>\n  </joint>\n  <link name=\"finger2\">",
+                "<limit lower=\"0.0000\" upper=\"0.0400\" effort=\"10\" velocity=\"1\"/>\n    <mimic joint=\"finger1_joint\"/>\n"
+                "  </joint>\n  <link name=\"finger2\">");
+  });
+  expectInputError(cyc, "parallel_jaw.urdf", "mimic cycle");
+  // A mimic of an unknown joint names the URDF.
+  const fs::path ghost = writeHand(dir.path(), "parallel_jaw", [](std::string&, std::string& u) {
+    replaceOnce(u, "<limit lower=\"0.0000\" upper=\"0.0400\" effort=\"10\" velocity=\"1\"/>\n  </joint>\n  <link name=\"finger2\">",
+                "<limit lower=\"0.0000\" upper=\"0.0400\" effort=\"10\" velocity=\"1\"/>\n    <mimic joint=\"ghost\"/>\n"
+                "  </joint>\n  <link name=\"finger2\">");
+  });
+  expectInputError(ghost, "parallel_jaw.urdf", "'ghost' is not a joint");
+}
+
+TEST(HandModel, SpreadFromTheKinematicsWhenTheYamlOmitsIt) {
+  // The parallel jaw's pads face each other across 2 x 40 mm of stroke: with its YAML spread
+  // removed, the sampled limits are the analytic ones (contacts 0.08 m apart fully open; pad
+  // centres never closer than two pad radii).
+  TempDir dir;
+  const fs::path yaml = writeHand(dir.path(), "parallel_jaw", [](std::string& y, std::string&) {
+    replaceOnce(y, "spread: {min_m: 0.004, max_m: 0.08}\n", "");
+  });
+  const HandModel h = HandModel::fromFile(yaml.string());
+  EXPECT_TRUE(h.spreadFromKinematics());
+  EXPECT_FALSE(HandModel::builtin("parallel_jaw").spreadFromKinematics());
+  EXPECT_NEAR(h.maxSpread_m(), 0.08, 1e-9);
+  EXPECT_NEAR(h.minSpread_m(), 2 * 0.008, 1e-9);
+}
+
+TEST(HandModel, FrankaHandMatchesItsUrdf) {
+  const HandModel h = HandModel::builtin("franka_hand");
+  ASSERT_EQ(h.numFingers(), 2);
+  EXPECT_EQ(h.rootLinkName(), "panda_hand");
+  EXPECT_TRUE(h.X_H_root().isApprox(Eigen::Isometry3d::Identity()));
+  EXPECT_EQ(h.fingerJointNamesAll(), (std::vector<std::string>{"panda_finger_joint1", "panda_finger_joint2"}));
+  // The mimic: finger joint 2 follows joint 1, 1:1, across fingers.
+  const auto c = h.fingerCouplings();
+  ASSERT_EQ(c.size(), 1u);
+  EXPECT_EQ(c[0].finger, 1);
+  EXPECT_EQ(c[0].master_finger, 0);
+  EXPECT_EQ(c[0].ratio, 1.0);
+  EXPECT_EQ(c[0].offset, 0.0);
+  for (int f = 0; f < 2; ++f) {
+    EXPECT_EQ(h.jointLower(f)[0], 0.0);
+    EXPECT_EQ(h.jointUpper(f)[0], 0.04);
+  }
+  // FK against the URDF's numbers: both finger joints at (0, 0, 0.0584) in panda_hand, axes +y
+  // and -y; the pad centre (YAML pad_origin_m) 7.48 mm behind the rubber tip's inner face
+  // (finger y = 0), 45.25 mm up the finger.
+  for (double q : {0.0, 0.013, 0.04}) {
+    const std::vector<Eigen::VectorXd> qq = {Eigen::VectorXd::Constant(1, q), Eigen::VectorXd::Constant(1, q)};
+    for (const auto& [name, X] : raygrasp::linkPoses_H(h, qq)) {
+      if (name == "panda_leftfinger") EXPECT_TRUE(X.translation().isApprox(Eigen::Vector3d(0, q, 0.0584), 1e-12)) << q;
+      if (name == "panda_rightfinger") EXPECT_TRUE(X.translation().isApprox(Eigen::Vector3d(0, -q, 0.0584), 1e-12)) << q;
+      if (name == "panda_hand_tcp") EXPECT_TRUE(X.translation().isApprox(Eigen::Vector3d(0, 0, 0.1034), 1e-12));
+    }
+    const auto left = raygrasp::fingertipFK(h, 0, qq[0]), right = raygrasp::fingertipFK(h, 1, qq[1]);
+    EXPECT_NEAR((left.p_H - Eigen::Vector3d(0, q + 0.00748, 0.0584 + 0.04525)).norm(), 0.0, 1e-12);
+    EXPECT_NEAR((right.p_H - Eigen::Vector3d(0, -q - 0.00748, 0.0584 + 0.04525)).norm(), 0.0, 1e-12);
+    EXPECT_TRUE(left.n_H.isApprox(-Eigen::Vector3d::UnitY()));
+    EXPECT_TRUE(right.n_H.isApprox(Eigen::Vector3d::UnitY()));
+  }
+  // Spread from the kinematics: the 80 mm stroke between the contacts (the fingertip faces).
+  EXPECT_TRUE(h.spreadFromKinematics());
+  EXPECT_NEAR(h.maxSpread_m(), 0.08, 1e-9);
+  EXPECT_NEAR(h.minSpread_m(), 2 * 0.00748, 1e-9);
+  // The body is the upstream STL (200 triangles, about 63 x 205 x 92 mm).
+  const raygrasp::HandShape& body = palmShape(raygrasp::posedHandShapes(h, nominalPose(h)));
+  ASSERT_EQ(body.type, raygrasp::HandShape::Type::Mesh);
+  EXPECT_EQ(body.mesh->triangles.size(), 200u);
+  EXPECT_NEAR(body.size.x(), 0.0633, 5e-4);
+  EXPECT_NEAR(body.size.y(), 0.2044, 5e-4);
+  EXPECT_NEAR(body.size.z(), 0.0919, 5e-4);
+  // The shipped files load from disk too, through the package path (hand/data holds the package).
+  raygrasp::HandLoadOptions opt;
+  opt.package_paths = {kData.string()};
+  const HandModel d = HandModel::fromFile((kData / "franka_hand.yaml").string(), opt);
+  EXPECT_EQ(palmShape(raygrasp::posedHandShapes(d, nominalPose(d))).mesh->vertices.size(), body.mesh->vertices.size());
+}
+
+TEST(HandModel, NamedJointValuesRoundTrip) {
+  for (const char* name : {"franka_hand", "dlr4", "three_finger"}) {
+    const HandModel h = HandModel::builtin(name);
+    std::vector<Eigen::VectorXd> q;
+    for (int f = 0; f < h.numFingers(); ++f) q.push_back(0.3 * h.jointLower(f) + 0.7 * h.jointUpper(f));
+    const auto back = h.fingerCoordinatesFromNamed(h.fingerJointNamesAll(), h.fingerJointValuesAll(q));
+    for (int f = 0; f < h.numFingers(); ++f) EXPECT_TRUE(back[f].isApprox(q[f], 1e-12)) << name << " " << f;
+  }
+  EXPECT_THROW(HandModel::builtin("franka_hand").fingerCoordinatesFromNamed({"ghost"}, {0.0}), InputError);
+}

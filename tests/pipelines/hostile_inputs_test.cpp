@@ -394,3 +394,51 @@ TEST(CliBasics, HelpEverywhere) {
   const auto r = runCli({"frobnicate"}, 30.0);
   EXPECT_EQ(r.exit_code, 2);
 }
+
+// Hands from robot descriptions (issue 18): a mesh the URDF names missing or unreadable, a mimic
+// cycle, a package:// URI nothing resolves, and a --base-from-camera that is not rigid.
+TEST_F(HostileInputs, RobotDescriptions) {
+  fs::create_directories(dir_ / "out");
+  const std::string cube = file("cube.obj", cubeObj());
+  const std::string o = out("robot.json");
+  // A two-finger jaw whose palm is `palm` (a <geometry> body) and whose second joint has `mimic`.
+  auto hand = [&](const std::string& name, const std::string& palm, const std::string& mimic1, const std::string& mimic2) {
+    const std::string finger = R"(<axis xyz="0 1 0"/><limit lower="0" upper="0.04" effort="1" velocity="1"/>)";
+    file(name + ".urdf",
+         "<robot name=\"j\"><link name=\"palm\"><collision><geometry>" + palm + "</geometry></collision></link>"
+         "<joint name=\"j1\" type=\"prismatic\"><parent link=\"palm\"/><child link=\"f1\"/><origin xyz=\"0 0 0.06\"/>" +
+             finger + mimic1 + "</joint><link name=\"f1\"/>"
+         "<joint name=\"j2\" type=\"prismatic\"><parent link=\"palm\"/><child link=\"f2\"/><origin xyz=\"0 0 0.06\" rpy=\"0 0 3.14159265\"/>" +
+             finger + mimic2 + "</joint><link name=\"f2\"/></robot>");
+    return file(name + ".yaml", "urdf: " + name + ".urdf\npalm_link: palm\npad_radius_m: 0.008\npad_normal_axis: [0, -1, 0]\n"
+                                "fingers:\n  - {tip_link: f1}\n  - {tip_link: f2}\n");
+  };
+  const std::string box = "<box size=\"0.06 0.2 0.06\"/>";
+  expectClean({"urdf mesh missing", {"plan", cube, "--hand", hand("h_missing", "<mesh filename=\"gone.stl\"/>", "", ""), "--out", o},
+               {2}, "gone.stl", o});
+  file("broken.stl", "solid x\n facet normal 0 0 1\n  outer loop\n");
+  expectClean({"urdf mesh unreadable", {"plan", cube, "--hand", hand("h_broken", "<mesh filename=\"broken.stl\"/>", "", ""), "--out", o},
+               {2}, "broken.stl", o});
+  expectClean({"mimic cycle", {"plan", cube, "--hand", hand("h_cycle", box, "<mimic joint=\"j2\"/>", "<mimic joint=\"j1\"/>"), "--out", o},
+               {2}, "h_cycle.urdf", o});
+  expectClean({"unresolvable package uri",
+               {"plan", cube, "--hand", hand("h_pkg", "<mesh filename=\"package://nowhere_pkg/m.stl\"/>", "", ""), "--package-path",
+                (dir_ / "out").string(), "--out", o},
+               {2}, "package://nowhere_pkg/m.stl", o});
+  const std::string scaled = file("scaled_base.txt", "2 0 0 0\n0 2 0 0\n0 0 2 0\n0 0 0 1\n");
+  expectClean({"non-rigid base", {"scan", (dir_ / "none.pcd").string(), "--base-from-camera", scaled, "--out", out("rb")}, {2},
+               "scaled_base.txt", out("rb")});
+  const std::string short_base = file("short_base.txt", "1 2 3\n");
+  expectClean({"short base", {"scan", (dir_ / "none.pcd").string(), "--base-from-camera", short_base, "--out", out("rb")}, {2},
+               "short_base.txt", out("rb")});
+  // The same hand with a resolvable mesh and the mimic plans (exit 0 or 1, never 2).
+  fs::create_directories(dir_ / "pkgs" / "jaw_description" / "meshes");
+  file("pkgs/jaw_description/meshes/palm.obj",
+       "v -0.03 -0.1 0\nv 0.03 -0.1 0\nv 0.03 0.1 0\nv -0.03 0.1 0\nv -0.03 -0.1 0.05\nv 0.03 -0.1 0.05\nv 0.03 0.1 0.05\nv -0.03 0.1 0.05\n"
+       "f 1 3 2\nf 1 4 3\nf 5 6 7\nf 5 7 8\nf 1 2 6\nf 1 6 5\nf 2 3 7\nf 2 7 6\nf 3 4 8\nf 3 8 7\nf 4 1 5\nf 4 5 8\n");
+  const auto ok = runCli({"plan", cube, "--hand", hand("h_ok", "<mesh filename=\"package://jaw_description/meshes/palm.obj\"/>", "",
+                                                      "<mimic joint=\"j1\"/>"),
+                          "--package-path", (dir_ / "pkgs").string(), "--candidates", "30", "--out", o},
+                         120.0);
+  EXPECT_TRUE(ok.exit_code == 0 || ok.exit_code == 1) << ok.err;
+}

@@ -31,6 +31,10 @@ struct MeshProperties {
 /// indices. Degenerate (zero-area) triangles are dropped; a mesh with no area left is refused.
 TriangleMesh loadMesh(const std::string& path);
 
+/// loadMesh on a file's bytes held in memory (the format from `name`'s extension, else by
+/// content); `name` names the data in messages. For data the program ships (built-in hands).
+TriangleMesh loadMeshFromMemory(const std::string& bytes, const std::string& name);
+
 /// Throws InputError (prefixed with `what`) unless the mesh is non-empty, finite, index-valid and
 /// has positive area.
 void validateMesh(const TriangleMesh& mesh, const std::string& what = "mesh");

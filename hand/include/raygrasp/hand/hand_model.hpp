@@ -19,14 +19,25 @@ struct FingertipTarget {
   Eigen::Vector3d n_W = Eigen::Vector3d::UnitZ();
 };
 
+/// Where a hand file's URDF finds the meshes it names.
+struct HandLoadOptions {
+  /// Folders searched for package://NAME/... (NAME a folder inside one of them, or the folder
+  /// itself named NAME), in order, before ROS_PACKAGE_PATH (`--package-path DIR`, repeatable).
+  std::vector<std::string> package_paths;
+  bool use_ros_package_path = true;  ///< also search ROS_PACKAGE_PATH (':'-separated)
+};
+
 class HandModel {
  public:
-  /// Built-in hands: "dlr4", "three_finger", "parallel_jaw".
+  /// Built-in hands: "dlr4", "three_finger", "parallel_jaw", "franka_hand".
   static HandModel builtin(const std::string& name);
-  /// A hand from a YAML sidecar file that names its URDF (relative to the YAML file).
-  static HandModel fromFile(const std::string& yaml_path);
+  /// A hand from a YAML sidecar file that names its URDF (relative to the YAML file). The URDF's
+  /// collision meshes (STL, OBJ, DAE, PLY; `scale` applied) are found by `options`: package://
+  /// URIs through the package path, file:// and plain paths as files (relative to the URDF).
+  /// InputError naming the file on an unresolvable URI, a missing/unreadable mesh, a mimic cycle.
+  static HandModel fromFile(const std::string& yaml_path, const HandLoadOptions& options = {});
   /// builtin(name) if `name_or_path` is a built-in name, else fromFile. InputError otherwise.
-  static HandModel load(const std::string& name_or_path);
+  static HandModel load(const std::string& name_or_path, const HandLoadOptions& options = {});
   static std::vector<std::string> builtinNames();
 
   const std::string& name() const;
@@ -49,6 +60,27 @@ class HandModel {
   Eigen::Vector3d approachAxis_H() const;
   /// A contact is reachable only if the pad normal is within this angle of -n (the inward normal).
   double maxPadAngle_rad() const;
+  /// True when the YAML gave no `spread` and minSpread_m / maxSpread_m were sampled from the
+  /// kinematics (largest contact distance, smallest pad-centre distance, at least 2 pad radii).
+  bool spreadFromKinematics() const;
+  /// The URDF's root link (the frame a robot stack attaches the hand by) and its pose in H.
+  const std::string& rootLinkName() const;
+  Eigen::Isometry3d X_H_root() const;
+  /// Every movable URDF joint on a finger, mimic joints included, in URDF (breadth-first) order,
+  /// and their values for per-finger coordinates `joint_angles` (empty: nominal).
+  std::vector<std::string> fingerJointNamesAll() const;
+  std::vector<double> fingerJointValuesAll(const std::vector<Eigen::VectorXd>& joint_angles) const;
+  /// The per-finger coordinates for named joint values (names as fingerJointNamesAll; joints
+  /// not named keep their nominal values). InputError on an unknown name or a size mismatch.
+  std::vector<Eigen::VectorXd> fingerCoordinatesFromNamed(const std::vector<std::string>& names,
+                                                          const std::vector<double>& values) const;
+  /// Coordinates tied across fingers (a URDF <mimic> whose master is on another finger):
+  /// q[finger][dof] = ratio * q[master_finger][master_dof] + offset.
+  struct FingerCoupling {
+    int finger = -1, dof = -1, master_finger = -1, master_dof = -1;
+    double ratio = 1.0, offset = 0.0;
+  };
+  std::vector<FingerCoupling> fingerCouplings() const;
 
   HandModel(const HandModel&);
   HandModel& operator=(const HandModel&);

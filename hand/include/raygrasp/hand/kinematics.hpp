@@ -7,9 +7,11 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
+#include "raygrasp/geometry/mesh.hpp"
 #include "raygrasp/hand/hand_model.hpp"
 
 namespace raygrasp {
@@ -57,9 +59,16 @@ FingerIKResult fingertipIK(const HandModel& hand, int finger, const FingertipTar
 /// One collision primitive of the posed hand (from the URDF collision elements; each tip link
 /// also carries the pad sphere of radius padRadius_m()).
 struct HandShape {
-  enum class Type { Box, Cylinder, Sphere };
+  enum class Type { Box, Cylinder, Sphere, Mesh };
   Type type = Type::Sphere;
-  Eigen::Vector3d size = Eigen::Vector3d::Zero();  ///< box: full extents; cylinder: (radius, length, 0) along z; sphere: (radius, 0, 0)
+  /// box: full extents; cylinder: (radius, length, 0) along z; sphere: (radius, 0, 0); mesh: the
+  /// full extents of the mesh's bounding box in its own frame (which need not be centred).
+  Eigen::Vector3d size = Eigen::Vector3d::Zero();
+  /// Mesh shapes: the triangles in the shape frame S (URDF scale applied), shared with the model.
+  std::shared_ptr<const TriangleMesh> mesh;
+  /// Mesh shapes: the model's collision geometry of `mesh` (an FCL BVH, built once when the hand
+  /// is loaded; opaque here so that no FCL type appears in this header). CollisionWorld uses it.
+  std::shared_ptr<const void> collision_geometry;
   Eigen::Isometry3d X_WS = Eigen::Isometry3d::Identity();
   std::string link;
   int finger = -1;   ///< -1: palm (or any link that is not on a finger chain)

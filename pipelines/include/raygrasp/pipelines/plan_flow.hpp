@@ -9,6 +9,8 @@
 
 #include "raygrasp/geometry/mesh.hpp"
 #include "raygrasp/grasping/planner.hpp"
+#include "raygrasp/hand/hand_model.hpp"
+#include "raygrasp/pipelines/grasp_output.hpp"
 #include "raygrasp/pipelines/render.hpp"
 
 namespace CLI {
@@ -23,6 +25,8 @@ struct PlanFlowOptions {
   std::string out_path;          ///< grasps JSON (atomic); empty: not written (caller prints)
   std::string render_path;       ///< PNG picture of the best grasp; empty: none
   std::string scene_ply_path;    ///< PLY scene (object + hands + contacts + cones); empty: none
+  HandLoadOptions hand_load;     ///< where a hand file's meshes are found (--package-path)
+  RobotGraspOptions robot;       ///< the moveit_msgs/Grasp fields of each grasp (--frame-id)
 
   /// "q1" | "q2" (case-insensitive); InputError otherwise.
   void setMeasure(const std::string& name);
@@ -64,7 +68,7 @@ std::vector<RenderGrasp> renderGraspsOf(const std::vector<PlannedGrasp>& grasps,
 
 /// Registers the shared planner options on a CLI11 (sub)command: --hand, --candidates, --seed,
 /// --threads, --measure, --friction, --support, --no-robust, --robust-radius, --robust-height,
-/// --max-grasps, --no-collision. Values land in `options` after parsing (strings are converted
+/// --max-grasps, --no-collision, --package-path, --frame-id. Values land in `options` after parsing (strings are converted
 /// by a parse callback, so call nothing else).
 void addPlanFlowOptions(CLI::App& app, PlanFlowOptions& options);
 

@@ -9,6 +9,8 @@
 #include <string>
 
 #include "raygrasp/grasping/quality.hpp"
+#include "raygrasp/hand/hand_model.hpp"
+#include "raygrasp/pipelines/grasp_output.hpp"
 #include "raygrasp/perception/segmentation.hpp"
 #include "raygrasp/reconstruction/completion.hpp"
 #include "raygrasp/reconstruction/partial_mesh.hpp"
@@ -20,6 +22,8 @@ struct ScanFlowOptions {
   /// Built-in hand name or hand YAML file. The parallel jaw by default: the gripper a table-top
   /// robot carries (and the one point-cloud grasp detectors such as GPD plan for).
   std::string hand = "parallel_jaw";
+  HandLoadOptions hand_load;         ///< where a hand file's meshes are found (--package-path)
+  RobotGraspOptions robot;           ///< moveit_msgs/Grasp fields (--frame-id, --base-from-camera)
   int candidates = 100;              ///< grasp candidates per object
   /// When an object gets no grasp from `candidates`, plan again with 4x as many (the first
   /// candidates are the same: the planner's streams are per candidate index) up to this many;
@@ -69,7 +73,8 @@ struct ScanFlowResult {
 };
 
 /// Runs the flow on `scan_path` and writes into `out_dir` (created if missing):
-/// summary.json, objects/<id>/{partial.ply, completed.ply, grasps.json}, and scene.png.
+/// summary.json, objects/<id>/{partial.ply, completed.ply, grasps.json}, scene.png and scene.bt
+/// (the scene occupancy as an OctoMap binary tree, scan frame: octovis, RViz).
 /// Every file is written atomically. Throws InputError on a broken/empty/all-NaN scan, a bad
 /// intrinsics file, an unknown hand or an unwritable out_dir.
 ScanFlowResult runScanFlow(const std::string& scan_path, const ScanFlowOptions& options,
