@@ -3,4 +3,5 @@ raygrasp_module(geometry)
 find_package(assimp REQUIRED)   # mesh_io.cpp: OBJ / PLY / STL / OFF
 find_package(embree 3 REQUIRED) # raycast.cpp: BVH ray casting
 find_package(PNG REQUIRED)      # png.cpp: pictures and depth images (see png.hpp for why not imgcodecs)
-target_link_libraries(raygrasp_geometry PRIVATE assimp::assimp embree PNG::PNG)
+find_package(CGAL REQUIRED)     # mesh_repair.cpp: polygon-soup repair and orientation (GPL-3.0-or-later)
+target_link_libraries(raygrasp_geometry PRIVATE assimp::assimp embree PNG::PNG CGAL::CGAL)

@@ -133,13 +133,18 @@ nlohmann::json planResultToJson(const PlanResult& r, const std::string& mesh_nam
 }
 
 PlanFlowResult runPlanFlowOnMesh(const TriangleMesh& mesh_W, const std::string& mesh_name,
-                                 const PlanFlowOptions& options) {
+                                 const PlanFlowOptions& options, const MeshRepairReport* repair) {
   options.planner.validate();
   const HandModel hand = HandModel::load(options.hand, options.hand_load);
   const PlanResult plan = planGrasps(mesh_W, hand, options.planner);
   PlanFlowResult res;
   res.output = planResultToJson(plan, mesh_name, hand.name(), options.planner);
   addRobotGraspFields(res.output["grasps"], plan.grasps, hand, options.robot, "object");
+  if (repair)
+    res.output["mesh_repair"] = {{"needed", repair->needed}, {"points_merged", repair->points_merged},
+                                 {"faces_removed", repair->faces_removed}, {"points_duplicated", repair->points_duplicated},
+                                 {"oriented", repair->oriented}, {"flipped", repair->flipped},
+                                 {"closed_after", repair->closed_after}, {"summary", repair->summary()}};
   if (plan.grasps.empty()) {
     res.exit_status = 1;
     res.reason = "no grasp found on " + mesh_name + ": " + plan.summary();
@@ -186,8 +191,9 @@ std::vector<RenderGrasp> renderGraspsOf(const std::vector<PlannedGrasp>& grasps,
 }
 
 PlanFlowResult runPlanFlow(const std::string& mesh_path, const PlanFlowOptions& options) {
-  const TriangleMesh mesh = loadMesh(mesh_path);
-  return runPlanFlowOnMesh(mesh, mesh_path, options);
+  TriangleMesh mesh = loadMesh(mesh_path);
+  const MeshRepairReport repair = repairMesh(mesh, mesh_path);
+  return runPlanFlowOnMesh(mesh, mesh_path, options, &repair);
 }
 
 void addPlanFlowOptions(CLI::App& app, PlanFlowOptions& o) {

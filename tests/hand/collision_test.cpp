@@ -338,7 +338,7 @@ TEST(Collision, FrankaMeshBodyAgainstBoxes) {
   EXPECT_EQ(body->link, "panda_hand");
   std::vector<Eigen::Vector3d> samples;
   double spacing = 0.0;
-  constexpr int kN = 60;
+  constexpr int kN = 80;
   for (const auto& t : body->mesh->triangles) {
     const Eigen::Vector3d a = body->mesh->vertices[t[0]], b = body->mesh->vertices[t[1]], c = body->mesh->vertices[t[2]];
     spacing = std::max(spacing, std::max({(b - a).norm(), (c - a).norm(), (c - b).norm()}) / kN);
@@ -364,7 +364,9 @@ TEST(Collision, FrankaMeshBodyAgainstBoxes) {
     world.setObject(boxMesh(box.min(), box.max()));
     const raygrasp::CollisionResult r = world.check(h, pose);
     EXPECT_EQ(r.collision, inside) << "box " << box.min().transpose() << " .. " << box.max().transpose();
-    if (r.collision) EXPECT_EQ(r.first_pair, "panda_hand vs object");
+    if (r.collision) {
+      EXPECT_EQ(r.first_pair, "panda_hand vs object");
+    }
     (inside ? hits : frees)++;
   }
   EXPECT_GT(hits, 40);

@@ -284,7 +284,7 @@ fs::path jawWithMeshPalm(const fs::path& dir, const std::string& filename, const
   });
 }
 
-const raygrasp::HandShape& palmShape(const std::vector<raygrasp::HandShape>& shapes) {
+raygrasp::HandShape palmShape(const std::vector<raygrasp::HandShape>& shapes) {
   for (const auto& s : shapes)
     if (s.link == "hand" || s.link == "panda_hand") return s;
   throw std::runtime_error("no palm shape");
@@ -307,7 +307,7 @@ TEST(HandModel, UrdfMeshCollisionInEveryFormatWithScale) {
     SCOPED_TRACE(name);
     spit(dir.path() / name, text);
     const HandModel h = HandModel::fromFile(jawWithMeshPalm(dir.path(), name, "0.06 0.2 0.05").string());
-    const raygrasp::HandShape& s = palmShape(raygrasp::posedHandShapes(h, nominalPose(h)));
+    const raygrasp::HandShape s = palmShape(raygrasp::posedHandShapes(h, nominalPose(h)));
     ASSERT_EQ(s.type, raygrasp::HandShape::Type::Mesh);
     ASSERT_TRUE(s.mesh != nullptr);
     // The DAE's centimetres come out as metres: the same unit cube before the URDF scale.
@@ -439,9 +439,13 @@ TEST(HandModel, FrankaHandMatchesItsUrdf) {
   for (double q : {0.0, 0.013, 0.04}) {
     const std::vector<Eigen::VectorXd> qq = {Eigen::VectorXd::Constant(1, q), Eigen::VectorXd::Constant(1, q)};
     for (const auto& [name, X] : raygrasp::linkPoses_H(h, qq)) {
-      if (name == "panda_leftfinger") EXPECT_TRUE(X.translation().isApprox(Eigen::Vector3d(0, q, 0.0584), 1e-12)) << q;
-      if (name == "panda_rightfinger") EXPECT_TRUE(X.translation().isApprox(Eigen::Vector3d(0, -q, 0.0584), 1e-12)) << q;
-      if (name == "panda_hand_tcp") EXPECT_TRUE(X.translation().isApprox(Eigen::Vector3d(0, 0, 0.1034), 1e-12));
+      Eigen::Vector3d want;
+      if (name == "panda_leftfinger") want = Eigen::Vector3d(0, q, 0.0584);
+      else if (name == "panda_rightfinger") want = Eigen::Vector3d(0, -q, 0.0584);
+      else if (name == "panda_hand_tcp") want = Eigen::Vector3d(0, 0, 0.1034);
+      else continue;
+      EXPECT_NEAR((X.translation() - want).norm(), 0.0, 1e-12) << name << " at q = " << q;
+      EXPECT_TRUE(X.linear().isApprox(Eigen::Matrix3d::Identity(), 1e-12)) << name;
     }
     const auto left = raygrasp::fingertipFK(h, 0, qq[0]), right = raygrasp::fingertipFK(h, 1, qq[1]);
     EXPECT_NEAR((left.p_H - Eigen::Vector3d(0, q + 0.00748, 0.0584 + 0.04525)).norm(), 0.0, 1e-12);
@@ -454,7 +458,7 @@ TEST(HandModel, FrankaHandMatchesItsUrdf) {
   EXPECT_NEAR(h.maxSpread_m(), 0.08, 1e-9);
   EXPECT_NEAR(h.minSpread_m(), 2 * 0.00748, 1e-9);
   // The body is the upstream STL (200 triangles, about 63 x 205 x 92 mm).
-  const raygrasp::HandShape& body = palmShape(raygrasp::posedHandShapes(h, nominalPose(h)));
+  const raygrasp::HandShape body = palmShape(raygrasp::posedHandShapes(h, nominalPose(h)));
   ASSERT_EQ(body.type, raygrasp::HandShape::Type::Mesh);
   EXPECT_EQ(body.mesh->triangles.size(), 200u);
   EXPECT_NEAR(body.size.x(), 0.0633, 5e-4);

@@ -8,6 +8,7 @@
 #include <string>
 
 #include "raygrasp/geometry/mesh.hpp"
+#include "raygrasp/geometry/mesh_repair.hpp"
 #include "raygrasp/grasping/planner.hpp"
 #include "raygrasp/hand/hand_model.hpp"
 #include "raygrasp/pipelines/grasp_output.hpp"
@@ -47,13 +48,15 @@ struct PlanFlowResult {
   nlohmann::json output;
 };
 
-/// Loads `mesh_path` (InputError naming it if broken), plans and writes the outputs that
+/// Loads `mesh_path` (InputError naming it if broken), repairs it when it is not closed and
+/// consistently wound (repairMesh; reported under "mesh_repair"), plans and writes the outputs that
 /// `options` names. Throws InputError on bad options, unknown hand, or unwritable outputs.
 PlanFlowResult runPlanFlow(const std::string& mesh_path, const PlanFlowOptions& options);
 
-/// Same on an already loaded mesh; `mesh_name` goes into the JSON "mesh" field.
+/// Same on an already loaded mesh; `mesh_name` goes into the JSON "mesh" field, and `repair`
+/// (when given) into "mesh_repair".
 PlanFlowResult runPlanFlowOnMesh(const TriangleMesh& mesh_W, const std::string& mesh_name,
-                                 const PlanFlowOptions& options);
+                                 const PlanFlowOptions& options, const MeshRepairReport* repair = nullptr);
 
 /// The JSON of a plan result (what runPlanFlow puts in `output`).
 nlohmann::json planResultToJson(const PlanResult& result, const std::string& mesh_name,
