@@ -27,6 +27,9 @@ struct HandJoint {
   int dof = -1;
   double ratio = 1.0, offset = 0.0;
   double rest = 0.0;
+  /// A <mimic> joint off every finger chain (a linkage's passive knuckle): its value is
+  /// ratio * value(joint `follows`) + offset, `follows` an independent finger joint; -1: none.
+  int follows = -1;
 };
 
 struct LinkShape {

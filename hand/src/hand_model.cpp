@@ -435,8 +435,11 @@ std::unique_ptr<HandModel::Impl> buildModel(const std::string& yaml_text, const 
     const HandJoint& M = m->joints[mi->second];
     if (J.type == HandJoint::Type::Fixed || M.type == HandJoint::Type::Fixed)
       e.fail("coupling '" + c.joint + "' -> '" + c.master + "': both joints must be movable");
-    if (J.finger < 0 || M.finger < 0)
-      e.fail("coupling '" + c.joint + "' -> '" + c.master + "': both joints must be on fingers (between palm_link and a tip_link)");
+    // A mimic joint off the fingers (a linkage's passive joint) follows its master for the
+    // collision geometry; the master must be on a finger, something must drive it.
+    if (M.finger < 0 || (J.finger < 0 && !c.mimic))
+      e.fail("coupling '" + c.joint + "' -> '" + c.master + "': the " + (M.finger < 0 ? "master" : "joint") +
+             " must be on a finger (between palm_link and a tip_link)");
     if (!coupling_of.emplace(c.joint, ci).second) e.fail("joint '" + c.joint + "' is coupled twice");
     if (c.ratio == 0.0) e.fail("coupling '" + c.joint + "': ratio must be non-zero");
   }
@@ -466,7 +469,9 @@ std::unique_ptr<HandModel::Impl> buildModel(const std::string& yaml_text, const 
     const HandJoint& M = m->joints[joint_index.at(c.master)];
     J.ratio = c.ratio;
     J.offset = c.offset;
-    if (J.finger == M.finger) {
+    if (J.finger < 0) {
+      J.follows = joint_index.at(c.master);
+    } else if (J.finger == M.finger) {
       J.dof = -2;  // marker: coupled, master resolved below
       same_finger.push_back(c);
     } else {
@@ -741,17 +746,21 @@ const std::string& HandModel::rootLinkName() const { return impl_->links.front()
 Eigen::Isometry3d HandModel::X_H_root() const {
   return allLinkPoses_H(*impl_, allJointValues(*impl_, {})).front();
 }
+namespace {
+// Finger joints and the mimic joints that follow them off the fingers.
+bool handJoint(const HandJoint& J) { return J.type != HandJoint::Type::Fixed && (J.finger >= 0 || J.follows >= 0); }
+}  // namespace
 std::vector<std::string> HandModel::fingerJointNamesAll() const {
   std::vector<std::string> names;
   for (const HandJoint& J : impl_->joints)
-    if (J.finger >= 0 && J.type != HandJoint::Type::Fixed) names.push_back(J.name);
+    if (handJoint(J)) names.push_back(J.name);
   return names;
 }
 std::vector<double> HandModel::fingerJointValuesAll(const std::vector<Eigen::VectorXd>& joint_angles) const {
   const std::vector<double> all = allJointValues(*impl_, joint_angles);
   std::vector<double> values;
   for (std::size_t j = 0; j < impl_->joints.size(); ++j)
-    if (impl_->joints[j].finger >= 0 && impl_->joints[j].type != HandJoint::Type::Fixed) values.push_back(all[j]);
+    if (handJoint(impl_->joints[j])) values.push_back(all[j]);
   return values;
 }
 std::vector<Eigen::VectorXd> HandModel::fingerCoordinatesFromNamed(const std::vector<std::string>& names,
@@ -763,12 +772,13 @@ std::vector<Eigen::VectorXd> HandModel::fingerCoordinatesFromNamed(const std::ve
   for (const auto& f : impl_->fingers) q.push_back(f.nominal);
   for (std::size_t i = 0; i < names.size(); ++i) {
     const auto it = std::find_if(impl_->joints.begin(), impl_->joints.end(), [&](const HandJoint& J) { return J.name == names[i]; });
-    if (it == impl_->joints.end() || it->finger < 0 || it->type == HandJoint::Type::Fixed)
+    if (it == impl_->joints.end() || !handJoint(*it))
       throw InputError("hand '" + impl_->name + "': '" + names[i] + "' is not a finger joint");
     if (!std::isfinite(values[i])) throw InputError("hand '" + impl_->name + "': joint '" + names[i] + "' has a non-finite value");
     // A joint that carries a coordinate gives it back (value = ratio * q + offset); a coupled
     // joint's value follows its master, which is named too.
-    const bool owns = it->dof >= 0 && impl_->fingers[it->finger].dof_joints[it->dof] == static_cast<int>(it - impl_->joints.begin());
+    const bool owns = it->finger >= 0 && it->dof >= 0 &&
+                      impl_->fingers[it->finger].dof_joints[it->dof] == static_cast<int>(it - impl_->joints.begin());
     if (owns) q[it->finger][it->dof] = (values[i] - it->offset) / it->ratio;
   }
   return q;

@@ -53,6 +53,8 @@ std::vector<double> allJointValues(const HandModel::Impl& m, const std::vector<E
     checkedFinger(m, J.finger, &qf);
     values[j] = jointValue(J, qf);
   }
+  for (std::size_t j = 0; j < m.joints.size(); ++j)
+    if (m.joints[j].follows >= 0) values[j] = m.joints[j].ratio * values[m.joints[j].follows] + m.joints[j].offset;
   return values;
 }
 

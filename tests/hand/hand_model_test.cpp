@@ -481,3 +481,29 @@ TEST(HandModel, NamedJointValuesRoundTrip) {
   }
   EXPECT_THROW(HandModel::builtin("franka_hand").fingerCoordinatesFromNamed({"ghost"}, {0.0}), InputError);
 }
+
+TEST(HandModel, PassiveMimicJointOffTheFingersFollowsItsMaster) {
+  // A linkage's passive knuckle (as on Robotiq-style grippers): a prismatic joint off every finger
+  // chain that mimics finger1's joint, x2 + 1 mm. Its link moves with the master.
+  TempDir dir;
+  const fs::path yaml = writeHand(dir.path(), "parallel_jaw", [](std::string&, std::string& u) {
+    replaceOnce(u, "</robot>",
+                "  <joint name=\"knuckle_joint\" type=\"prismatic\"><parent link=\"hand\"/><child link=\"knuckle\"/>"
+                "<origin xyz=\"0 0 0.03\"/><axis xyz=\"0 1 0\"/><limit lower=\"0\" upper=\"0.1\" effort=\"1\" velocity=\"1\"/>"
+                "<mimic joint=\"finger1_joint\" multiplier=\"2\" offset=\"0.001\"/></joint>\n  <link name=\"knuckle\"/>\n</robot>");
+  });
+  const HandModel h = HandModel::fromFile(yaml.string());
+  EXPECT_EQ(h.fingerJointNamesAll(), (std::vector<std::string>{"finger1_joint", "finger2_joint", "knuckle_joint"}));
+  const std::vector<Eigen::VectorXd> q = {Eigen::VectorXd::Constant(1, 0.01), Eigen::VectorXd::Constant(1, 0.02)};
+  for (const auto& [name, X] : raygrasp::linkPoses_H(h, q)) {
+    if (name == "knuckle") {
+      EXPECT_NEAR((X.translation() - Eigen::Vector3d(0, 0.021, 0.03)).norm(), 0.0, 1e-12);
+    }
+  }
+  const std::vector<double> values = h.fingerJointValuesAll(q);
+  ASSERT_EQ(values.size(), 3u);
+  EXPECT_NEAR(values[2], 0.021, 1e-12);
+  const auto back = h.fingerCoordinatesFromNamed(h.fingerJointNamesAll(), values);
+  EXPECT_NEAR(back[0][0], 0.01, 1e-12);
+  EXPECT_NEAR(back[1][0], 0.02, 1e-12);
+}

@@ -13,6 +13,7 @@
 #include "raygrasp/geometry/point_cloud.hpp"
 #include "raygrasp/hand/hand_model.hpp"
 #include "raygrasp/hand/kinematics.hpp"
+#include "raygrasp/hand/occupancy.hpp"
 #include "raygrasp/perception/scan_io.hpp"
 
 using namespace raygrasp::test;
@@ -118,6 +119,41 @@ TEST(ScanCli, RealMugScanGivesTheMugWithAGrasp) {
     }
   }
   EXPECT_EQ(inside, 0) << "scan points inside the posed hand";
+
+  // The robot-stack fields, in the scan frame.
+  EXPECT_EQ(g["id"], "object_0_grasp_0");
+  EXPECT_EQ(g["grasp_pose"]["frame_id"], "scan");
+  EXPECT_EQ(g["grasp_posture"]["joint_names"].size(), 2u);
+
+  // scene.bt: an OctoMap binary tree (the header octovis reads), whose cells agree with the
+  // scan: the seen points in the mapped region (the objects' boxes grown by 8 cm) end in occupied
+  // cells, and the points 3 cm in front of them, on their rays, are free.
+  ASSERT_TRUE(fs::exists(out / "scene.bt"));
+  EXPECT_EQ(slurp((out / "scene.bt").string()).rfind("# Octomap OcTree binary file", 0), 0u);
+  const raygrasp::OccupancyMap map = raygrasp::OccupancyMap::readBinary((out / "scene.bt").string());
+  EXPECT_NEAR(map.resolution_m(), 0.005, 1e-12);
+  Eigen::AlignedBox3d region(vec3(mug["bbox"]["min"]), vec3(mug["bbox"]["max"]));
+  region.min().array() -= 0.08;
+  region.max().array() += 0.08;
+  const Eigen::Vector3d origin = vec3(s["sensor_origin"]);
+  int ends = 0, ends_occupied = 0, mids = 0, mids_free = 0;
+  for (std::size_t i = 0; i < scan.points.size(); i += 7) {
+    const Eigen::Vector3d p = scan.points[i].cast<double>();
+    if (!p.allFinite()) continue;
+    if (region.contains(p)) {
+      ++ends;
+      ends_occupied += map.query(p) == raygrasp::Occupancy::Occupied;
+    }
+    const Eigen::Vector3d m = p - 0.03 * (p - origin).normalized();
+    if (region.contains(m)) {
+      ++mids;
+      mids_free += map.query(m) == raygrasp::Occupancy::Free;
+    }
+  }
+  ASSERT_GT(ends, 1000);
+  EXPECT_GT(ends_occupied, 0.9 * ends) << ends_occupied << " of " << ends;
+  ASSERT_GT(mids, 1000);
+  EXPECT_GT(mids_free, 0.8 * mids) << mids_free << " of " << mids;
   fs::remove_all(out);
 }
 

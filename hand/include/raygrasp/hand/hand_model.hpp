@@ -66,8 +66,9 @@ class HandModel {
   /// The URDF's root link (the frame a robot stack attaches the hand by) and its pose in H.
   const std::string& rootLinkName() const;
   Eigen::Isometry3d X_H_root() const;
-  /// Every movable URDF joint on a finger, mimic joints included, in URDF (breadth-first) order,
-  /// and their values for per-finger coordinates `joint_angles` (empty: nominal).
+  /// Every movable URDF joint on a finger, mimic joints included (also a linkage's passive mimic
+  /// joints off the finger chains), in URDF (breadth-first) order, and their values for
+  /// per-finger coordinates `joint_angles` (empty: nominal).
   std::vector<std::string> fingerJointNamesAll() const;
   std::vector<double> fingerJointValuesAll(const std::vector<Eigen::VectorXd>& joint_angles) const;
   /// The per-finger coordinates for named joint values (names as fingerJointNamesAll; joints
