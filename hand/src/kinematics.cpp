@@ -53,6 +53,8 @@ std::vector<double> allJointValues(const HandModel::Impl& m, const std::vector<E
     checkedFinger(m, J.finger, &qf);
     values[j] = jointValue(J, qf);
   }
+  for (std::size_t j = 0; j < m.joints.size(); ++j)
+    if (m.joints[j].follows >= 0) values[j] = m.joints[j].ratio * values[m.joints[j].follows] + m.joints[j].offset;
   return values;
 }
 
@@ -243,6 +245,8 @@ std::vector<HandShape> posedHandShapes(const HandModel& hand, const HandPose& po
       h.link = L.name;
       h.finger = L.finger;
       h.pad = L.pad;
+      h.mesh = s.mesh;
+      h.collision_geometry = s.collision_geometry;
       shapes.push_back(h);
     }
     if (L.pad) {

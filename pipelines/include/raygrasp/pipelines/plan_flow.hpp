@@ -7,7 +7,10 @@
 #include <string>
 
 #include "raygrasp/geometry/mesh.hpp"
+#include "raygrasp/geometry/mesh_repair.hpp"
 #include "raygrasp/grasping/planner.hpp"
+#include "raygrasp/hand/hand_model.hpp"
+#include "raygrasp/pipelines/grasp_output.hpp"
 #include "raygrasp/pipelines/render.hpp"
 
 namespace CLI {
@@ -22,6 +25,8 @@ struct PlanFlowOptions {
   std::string out_path;          ///< grasps JSON (atomic); empty: not written (caller prints)
   std::string render_path;       ///< PNG picture of the best grasp; empty: none
   std::string scene_ply_path;    ///< PLY scene (object + hands + contacts + cones); empty: none
+  HandLoadOptions hand_load;     ///< where a hand file's meshes are found (--package-path)
+  RobotGraspOptions robot;       ///< the moveit_msgs/Grasp fields of each grasp (--frame-id)
 
   /// "q1" | "q2" (case-insensitive); InputError otherwise.
   void setMeasure(const std::string& name);
@@ -44,13 +49,15 @@ struct PlanFlowResult {
   nlohmann::json output;
 };
 
-/// Loads `mesh_path` (InputError naming it if broken), plans and writes the outputs that
+/// Loads `mesh_path` (InputError naming it if broken), repairs it when it is not closed and
+/// consistently wound (repairMesh; reported under "mesh_repair"), plans and writes the outputs that
 /// `options` names. Throws InputError on bad options, unknown hand, or unwritable outputs.
 PlanFlowResult runPlanFlow(const std::string& mesh_path, const PlanFlowOptions& options);
 
-/// Same on an already loaded mesh; `mesh_name` goes into the JSON "mesh" field.
+/// Same on an already loaded mesh; `mesh_name` goes into the JSON "mesh" field, and `repair`
+/// (when given) into "mesh_repair".
 PlanFlowResult runPlanFlowOnMesh(const TriangleMesh& mesh_W, const std::string& mesh_name,
-                                 const PlanFlowOptions& options);
+                                 const PlanFlowOptions& options, const MeshRepairReport* repair = nullptr);
 
 /// The JSON of a plan result (what runPlanFlow puts in `output`).
 nlohmann::json planResultToJson(const PlanResult& result, const std::string& mesh_name,
@@ -65,7 +72,7 @@ std::vector<RenderGrasp> renderGraspsOf(const std::vector<PlannedGrasp>& grasps,
 
 /// Registers the shared planner options on a CLI11 (sub)command: --hand, --candidates, --seed,
 /// --threads, --measure, --friction, --contact-model, --support, --no-robust, --robust-radius, --robust-height,
-/// --max-grasps, --no-collision. Values land in `options` after parsing (strings are converted
+/// --max-grasps, --no-collision, --package-path, --frame-id. Values land in `options` after parsing (strings are converted
 /// by a parse callback, so call nothing else).
 void addPlanFlowOptions(CLI::App& app, PlanFlowOptions& options);
 
