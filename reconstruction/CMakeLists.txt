@@ -10,3 +10,7 @@ target_link_libraries(raygrasp_reconstruction PRIVATE ${PCL_COMMON_LIBRARIES} ${
                       lz4)  # FLANN, compiled from its headers, decompresses with LZ4
 find_package(Qhull REQUIRED)  # convex_model.cpp: convex planning model (reentrant libqhull_r)
 target_link_libraries(raygrasp_reconstruction PRIVATE Qhull::qhull_r)
+# alpha_wrap.cpp only: CGAL 3D Alpha Wrapping + Polygon Mesh Processing (header-only; GMP/MPFR for
+# the exact predicates). GPL-3.0-or-later: see README "Licence".
+find_package(CGAL 5.5 REQUIRED)
+target_link_libraries(raygrasp_reconstruction PRIVATE CGAL::CGAL)

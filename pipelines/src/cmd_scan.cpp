@@ -53,6 +53,19 @@ void addScanCommand(CLI::App& app, Action& action) {
   sub->add_flag("--convex", opt->convex_model,
                 "plan on the convex hull of the seen (and mirrored) points: a closed model without the slivers of a "
                 "noisy surface; hull faces over unseen space are flagged completed");
+  sub->add_option_function<std::string>(
+         "--completion-model",
+         [opt](const std::string& m) {
+           if (m == "wrap") opt->completion_options.model = CompletionModel::AlphaWrap;
+           else if (m == "stitched") opt->completion_options.model = CompletionModel::Stitched;
+           else throw InputError("--completion-model must be wrap or stitched, found '" + m + "'");
+         },
+         "model of an accepted symmetry hypothesis: wrap (CGAL alpha wrap of the seen and mirrored surface: closed, "
+         "2-manifold) or stitched (partial + mirror + seam strip + hole fills)")
+      ->default_str("wrap");
+  sub->add_option("--completed-weight", opt->completed_contact_weight,
+                  "grasps rank by the planner's key times this per contact on completed (unseen) surface, in [0, 1]")
+      ->capture_default_str();
   sub->add_flag("!--no-picture", opt->write_picture, "do not write DIR/scene.png");
   sub->add_flag("--pad-normals", opt->pad_footprint_normals,
                 "contact normals from the pad footprint (plane through the robust-placement circle's hits) "

@@ -10,6 +10,7 @@
 #include "raygrasp/geometry/atomic_file.hpp"
 #include "raygrasp/geometry/error.hpp"
 #include "raygrasp/geometry/mesh.hpp"
+#include "raygrasp/grasping/grasp_ranking.hpp"
 #include "raygrasp/grasping/planner.hpp"
 #include "raygrasp/hand/collision.hpp"
 #include "raygrasp/hand/hand_model.hpp"
@@ -91,6 +92,8 @@ void ScanFlowOptions::validate() const {
     throw InputError("--friction must be a finite number > 0, found " + std::to_string(friction));
   if (threads < 0) throw InputError("--threads must be >= 0, found " + std::to_string(threads));
   if (max_grasps_per_object < 1) throw InputError("max grasps per object must be >= 1");
+  if (!(completed_contact_weight >= 0 && completed_contact_weight <= 1))
+    throw InputError("--completed-weight must be in [0, 1], found " + std::to_string(completed_contact_weight));
   if (!(shell_m <= 0.1)) throw InputError("shell must be <= 0.1 m (< 0: pad radius + one cell), found " + std::to_string(shell_m));
   if (!(occupancy_margin_m >= 0)) throw InputError("occupancy margin must be >= 0 m");
   segmentation.validate();
@@ -204,6 +207,7 @@ ScanFlowResult runScanFlow(const std::string& scan_path, const ScanFlowOptions& 
   int objects_with_grasps = 0;
   std::vector<TriangleMesh> object_meshes;
   std::vector<RenderGrasp> best_grasps;
+  const std::vector<Eigen::Vector3d> table_polygon = supportPolygon(seg.cloud, seg.plane_indices, seg.plane);
   PlanFlowOptions flow;  // for the JSON layout of `raygrasp plan`
   flow.hand = options.hand;
   for (const SegmentedObject& obj : seg.objects) {
@@ -237,6 +241,7 @@ ScanFlowResult runScanFlow(const std::string& scan_path, const ScanFlowOptions& 
       ev.camera = camera;
       ev.has_camera = has_camera && scan.organized();
       ev.occupancy = &occupancy;
+      ev.table_polygon = table_polygon;
       completion = completeBySymmetry(partial, pts, seg.plane, scan.sensor_origin, ev, options.completion_options);
     } else {
       completion.mesh = partial;
@@ -258,6 +263,11 @@ ScanFlowResult runScanFlow(const std::string& scan_path, const ScanFlowOptions& 
     }
     cj["violation"] = completion.violation;
     cj["hypotheses"] = completion.hypotheses;
+    cj["rejected"] = {{"below_table", completion.rejected_below_table}, {"off_table", completion.rejected_off_table},
+                      {"behind", completion.rejected_behind}, {"free_space", completion.rejected_free_space}};
+    if (completion.completed)
+      cj["model"] = {{"kind", completion.model == CompletionModel::AlphaWrap ? "alpha_wrap" : "stitched"},
+                     {"resolution_m", completion.resolution_m}, {"alpha_m", completion.alpha_m}, {"offset_m", completion.offset_m}};
     oj["completion"] = cj;
 
     // Plan on the completed model: the table is an obstacle, unknown space is occupied (but for
@@ -288,12 +298,13 @@ ScanFlowResult runScanFlow(const std::string& scan_path, const ScanFlowOptions& 
     planning_occupancy_s += seconds(t0, t);
     t0 = t;
     po.completed_triangles = completion.completed_triangles;
-    po.max_grasps = options.max_grasps_per_object;
+    po.max_grasps = 0;  // all, ranked by seen contacts below
     PlanResult plan = planGrasps(completion.mesh, hand, po);
     while (plan.grasps.empty() && po.num_candidates < options.max_candidates) {
       po.num_candidates = std::min(options.max_candidates, 4 * po.num_candidates);
       plan = planGrasps(completion.mesh, hand, po);
     }
+    rankBySeenContacts(&plan.grasps, options.completed_contact_weight, options.max_grasps_per_object);
     oj["candidates_used"] = po.num_candidates;
     t = Clock::now();
     plan_s += seconds(t0, t);
@@ -313,9 +324,7 @@ ScanFlowResult runScanFlow(const std::string& scan_path, const ScanFlowOptions& 
       fs::create_directories(odir, ec);
       if (ec) throw InputError(odir.string() + ": cannot create the object folder (" + ec.message() + ")");
       writePly((odir / "partial.ply").string(), partial);
-      std::vector<Eigen::Vector3f> colours(completion.mesh.vertices.size(), Eigen::Vector3f(0.75f, 0.75f, 0.75f));
-      for (std::size_t i = partial.vertices.size(); i < colours.size(); ++i) colours[i] = Eigen::Vector3f(0.95f, 0.6f, 0.2f);
-      writePly((odir / "completed.ply").string(), completion.mesh, colours);
+      writePly((odir / "completed.ply").string(), completion.mesh, completionColours(completion));
       pj["object"] = obj.id;
       pj["completion"] = cj;
       writeFileAtomic((odir / "grasps.json").string(), pj.dump(2) + "\n");

@@ -1,8 +1,9 @@
-// Mirror-symmetry completion (Bohg et al. 2011), scored against the depth image, the occupancy
-// map and the table.
+// Mirror-symmetry completion (Bohg et al. 2011), checked against the depth image, the occupancy
+// map and the table, and closed by alpha wrapping.
 #include "raygrasp/reconstruction/completion.hpp"
 
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <map>
@@ -10,6 +11,7 @@
 
 #include "raygrasp/geometry/error.hpp"
 #include "raygrasp/hand/occupancy.hpp"
+#include "raygrasp/reconstruction/alpha_wrap.hpp"
 
 namespace raygrasp {
 
@@ -25,6 +27,14 @@ void CompletionOptions::validate() const {
   need(compactness_weight >= 0, "compactness_weight must be >= 0");
   need(max_violation >= 0 && max_violation <= 1, "max_violation in [0, 1]");
   need(max_hole_edges >= 0, "max_hole_edges must be >= 0");
+  need(table_tolerance_m >= 0 && std::isfinite(table_tolerance_m), "table_tolerance_m must be >= 0");
+  need(max_below_table_fraction >= 0 && max_below_table_fraction <= 1, "max_below_table_fraction in [0, 1]");
+  need(max_off_table_fraction >= 0 && max_off_table_fraction <= 1, "max_off_table_fraction in [0, 1]");
+  need(max_behind_ratio >= 0 && std::isfinite(max_behind_ratio), "max_behind_ratio must be >= 0");
+  need(alpha_resolutions > 0 && alpha_resolutions <= 1000, "alpha_resolutions in (0, 1000]");
+  need(offset_resolutions > 0 && offset_resolutions <= 100, "offset_resolutions in (0, 100]");
+  need(seen_resolutions >= 0 && seen_resolutions <= 100, "seen_resolutions in [0, 100]");
+  need(base_band_alphas >= 0 && base_band_alphas <= 100, "base_band_alphas in [0, 100]");
 }
 
 namespace {
@@ -36,9 +46,14 @@ struct Scorer {
   double tol;
   Eigen::Matrix3d R_SW;  // scan frame -> sensor frame rotation
 
-  // 1 if a mirrored point contradicts what was observed.
+  // 1 if a mirrored point contradicts what was observed: below the table, or in seen free space.
   int violates(const Eigen::Vector3d& q) const {
     if (table.signedDistance(q) < -tol) return 1;
+    return inFreeSpace(q);
+  }
+  // 1 if the point lies in space the sensor saw through.
+  int inFreeSpace(const Eigen::Vector3d& q) const { return inFreeSpace(q, tol); }
+  int inFreeSpace(const Eigen::Vector3d& q, double tol_m) const {
     // With the depth image at hand it decides (it is the exact free space of this view); the
     // occupancy map's cells are coarser and mark the surface's own neighbourhood free.
     if (ev.has_camera && ev.scan) {
@@ -48,7 +63,7 @@ struct Scorer {
         const int iu = static_cast<int>(std::lround(u)), iv = static_cast<int>(std::lround(v));
         if (iu >= 0 && iv >= 0 && iu < ev.scan->width && iv < ev.scan->height) {
           const Eigen::Vector3f& seen = ev.scan->points[static_cast<std::size_t>(iv) * ev.scan->width + iu];
-          if (seen.allFinite() && q_S.norm() < (seen.cast<double>() - sensor).norm() - tol) return 1;
+          if (seen.allFinite() && q_S.norm() < (seen.cast<double>() - sensor).norm() - tol_m) return 1;
         }
       }
       return 0;
@@ -178,12 +193,247 @@ void closeSeams(const TriangleMesh& partial, int nv, int max_hole_edges, const C
 
 }  // namespace
 
+namespace {
+
+// What every hypothesis of one object is checked against.
+struct HypothesisContext {
+  const std::vector<Eigen::Vector3d>& seen;
+  const SupportPlane& table;
+  const CompletionOptions& opt;
+  Scorer scorer;
+  Eigen::Vector3d centroid, up, view;  // view: horizontal, away from the sensor
+  double seen_lo = 0, seen_hi = 0;     // seen extent along view, relative to the centroid
+  // The table polygon in plane coordinates (e1, e2), counter-clockwise.
+  Eigen::Vector3d e1, e2;
+  std::vector<Eigen::Vector2d> polygon;
+  bool valid = false;                  // a horizontal viewing direction exists
+
+  HypothesisContext(const std::vector<Eigen::Vector3d>& seen_points, const SupportPlane& t,
+                    const Eigen::Vector3d& sensor, const CompletionEvidence& ev, const CompletionOptions& o)
+      : seen(seen_points),
+        table(t),
+        opt(o),
+        scorer{ev, t, sensor, o.visibility_tolerance_m,
+               ev.scan ? Eigen::Matrix3d(ev.scan->sensor_orientation.normalized().toRotationMatrix().transpose())
+                       : Eigen::Matrix3d(Eigen::Matrix3d::Identity())} {
+    centroid.setZero();
+    for (const auto& p : seen) centroid += p;
+    if (!seen.empty()) centroid /= static_cast<double>(seen.size());
+    up = t.normal.normalized();
+    view = centroid - sensor;
+    view -= view.dot(up) * up;
+    valid = view.norm() > 1e-6 && !seen.empty();
+    if (!valid) return;
+    view.normalize();
+    seen_lo = std::numeric_limits<double>::infinity();
+    seen_hi = -seen_lo;
+    for (const auto& p : seen) {
+      const double s = (p - centroid).dot(view);
+      seen_lo = std::min(seen_lo, s);
+      seen_hi = std::max(seen_hi, s);
+    }
+    e1 = view;
+    e2 = up.cross(e1);
+    for (const auto& q : ev.table_polygon) polygon.emplace_back((q - centroid).dot(e1), (q - centroid).dot(e2));
+  }
+
+  // Outside the convex polygon by more than the tolerance (an empty polygon bounds nothing).
+  bool offTable(const Eigen::Vector3d& q) const {
+    if (polygon.size() < 3) return false;
+    const Eigen::Vector2d p((q - centroid).dot(e1), (q - centroid).dot(e2));
+    // Orientation-independent: signed area sign of the polygon.
+    double area = 0;
+    for (std::size_t i = 0; i < polygon.size(); ++i) {
+      const Eigen::Vector2d &a = polygon[i], &b = polygon[(i + 1) % polygon.size()];
+      area += a.x() * b.y() - a.y() * b.x();
+    }
+    const double sign = area >= 0 ? 1.0 : -1.0;
+    for (std::size_t i = 0; i < polygon.size(); ++i) {
+      const Eigen::Vector2d &a = polygon[i], &b = polygon[(i + 1) % polygon.size()];
+      const Eigen::Vector2d edge = b - a;
+      const double len = edge.norm();
+      if (!(len > 0)) continue;
+      // Distance of p to the left of a -> b (inside for a counter-clockwise polygon).
+      const double left = sign * (edge.x() * (p.y() - a.y()) - edge.y() * (p.x() - a.x())) / len;
+      if (left < -opt.table_tolerance_m) return true;
+    }
+    return false;
+  }
+
+  HypothesisCheck check(const std::vector<Eigen::Vector3d>& sample, const Eigen::Vector3d& x0,
+                        const Eigen::Vector3d& m) const {
+    HypothesisCheck c;
+    int below = 0, off = 0, free_space = 0;
+    double far = -std::numeric_limits<double>::infinity();
+    for (const auto& p : sample) {
+      const Eigen::Vector3d q = mirror(p, x0, m);
+      below += table.signedDistance(q) < -opt.table_tolerance_m;
+      off += offTable(q);
+      free_space += scorer.inFreeSpace(q);
+      far = std::max(far, (q - centroid).dot(view));
+    }
+    const double n = std::max<double>(1.0, static_cast<double>(sample.size()));
+    c.below_table_fraction = below / n;
+    c.off_table_fraction = off / n;
+    c.free_space_fraction = free_space / n;
+    c.behind_m = std::max(0.0, far - seen_hi);
+    c.max_behind_m = opt.max_behind_ratio * (seen_hi - seen_lo) + opt.table_tolerance_m;
+    auto pct = [](double f) { return std::to_string(static_cast<int>(std::lround(100 * f))) + "%"; };
+    auto mm = [](double m_) { return std::to_string(static_cast<int>(std::lround(1000 * m_))) + " mm"; };
+    if (c.below_table_fraction > opt.max_below_table_fraction)
+      c.reason = pct(c.below_table_fraction) + " of the mirrored points lie below the table";
+    else if (c.off_table_fraction > opt.max_off_table_fraction)
+      c.reason = pct(c.off_table_fraction) + " of the mirrored points lie outside the table's extent";
+    else if (c.behind_m > c.max_behind_m)
+      c.reason = "the mirrored surface reaches " + mm(c.behind_m) + " behind the seen surface (plausible: " +
+                 mm(c.max_behind_m) + ", the seen depth)";
+    else if (c.free_space_fraction > opt.max_violation)
+      c.reason = pct(c.free_space_fraction) + " of the mirrored points would have been seen";
+    c.accepted = c.reason.empty();
+    return c;
+  }
+};
+
+double medianEdge(const TriangleMesh& m) {
+  std::vector<double> e;
+  e.reserve(m.triangles.size() * 3);
+  for (const auto& t : m.triangles)
+    for (int k = 0; k < 3; ++k) e.push_back((m.vertices[t[k]] - m.vertices[t[(k + 1) % 3]]).norm());
+  if (e.empty()) return 0.0;
+  std::nth_element(e.begin(), e.begin() + e.size() / 2, e.end());
+  return e[e.size() / 2];
+}
+
+// 2-D convex hull (Andrew's monotone chain), counter-clockwise; indices into pts.
+std::vector<int> hull2d(const std::vector<Eigen::Vector2d>& pts) {
+  std::vector<int> idx(pts.size());
+  for (std::size_t i = 0; i < idx.size(); ++i) idx[i] = static_cast<int>(i);
+  std::sort(idx.begin(), idx.end(), [&](int a, int b) {
+    return pts[a].x() < pts[b].x() || (pts[a].x() == pts[b].x() && pts[a].y() < pts[b].y());
+  });
+  if (idx.size() < 3) return idx;
+  auto cross = [&](int o, int a, int b) {
+    return (pts[a] - pts[o]).x() * (pts[b] - pts[o]).y() - (pts[a] - pts[o]).y() * (pts[b] - pts[o]).x();
+  };
+  std::vector<int> h(2 * idx.size());
+  std::size_t k = 0;
+  for (int i : idx) {
+    while (k >= 2 && cross(h[k - 2], h[k - 1], i) <= 0) --k;
+    h[k++] = i;
+  }
+  for (std::size_t j = idx.size() - 1, t = k + 1; j-- > 0;) {
+    const int i = idx[j];
+    while (k >= t && cross(h[k - 2], h[k - 1], i) <= 0) --k;
+    h[k++] = i;
+  }
+  h.resize(k - 1);
+  return h;
+}
+
+// The wrap's input: seen triangles, their mirror images, and the object's base: the triangles of
+// its lowest band repeated down to the table (the foot the segmentation cut off) and a fan over
+// the convex footprint at table height.
+TriangleMesh wrapInput(const TriangleMesh& stitched_pair, const SupportPlane& table, double band_m) {
+  TriangleMesh in = stitched_pair;
+  const Eigen::Vector3d up = table.normal.normalized();
+  double h_min = std::numeric_limits<double>::infinity();
+  for (const auto& v : in.vertices) h_min = std::min(h_min, table.signedDistance(v));
+  if (!std::isfinite(h_min) || band_m <= 0) return in;
+  const double top = h_min + band_m;
+  std::vector<Eigen::Vector3i> band;
+  for (const auto& t : stitched_pair.triangles)
+    if (table.signedDistance(in.vertices[t[0]]) <= top && table.signedDistance(in.vertices[t[1]]) <= top &&
+        table.signedDistance(in.vertices[t[2]]) <= top)
+      band.push_back(t);
+  const double drop = std::max(0.0, h_min);
+  const double step = 0.5 * band_m;
+  for (int k = 1; drop > 0; ++k) {
+    const double shift = std::min(k * step, drop);
+    std::vector<int> copy(stitched_pair.vertices.size(), -1);
+    for (const auto& t : band) {
+      Eigen::Vector3i nt;
+      for (int j = 0; j < 3; ++j) {
+        int& c = copy[t[j]];
+        if (c < 0) {
+          c = static_cast<int>(in.vertices.size());
+          in.vertices.push_back(stitched_pair.vertices[t[j]] - shift * up);
+        }
+        nt[j] = c;
+      }
+      in.triangles.push_back(nt);
+    }
+    if (shift >= drop) break;
+  }
+  // Footprint: the band's vertices projected onto the table, their convex hull as a fan.
+  Eigen::Vector3d e1 = up.unitOrthogonal(), e2 = up.cross(e1);
+  std::vector<Eigen::Vector3d> foot3;
+  std::vector<Eigen::Vector2d> foot;
+  for (const auto& v : stitched_pair.vertices) {
+    const double h = table.signedDistance(v);
+    if (h > top) continue;
+    const Eigen::Vector3d p = v - h * up;
+    foot3.push_back(p);
+    foot.emplace_back(p.dot(e1), p.dot(e2));
+  }
+  const std::vector<int> hull = hull2d(foot);
+  if (hull.size() >= 3) {
+    Eigen::Vector3d c = Eigen::Vector3d::Zero();
+    for (int i : hull) c += foot3[i];
+    c /= static_cast<double>(hull.size());
+    const int ci = static_cast<int>(in.vertices.size());
+    in.vertices.push_back(c);
+    for (int i : hull) in.vertices.push_back(foot3[i]);
+    const int n = static_cast<int>(hull.size());
+    for (int i = 0; i < n; ++i) in.triangles.emplace_back(ci, ci + 1 + (i + 1) % n, ci + 1 + i);  // facing down
+  }
+  return in;
+}
+
+}  // namespace
+
+HypothesisCheck checkSymmetryHypothesis(const std::vector<Eigen::Vector3d>& seen, const Eigen::Vector3d& plane_point,
+                                        const Eigen::Vector3d& plane_normal, const SupportPlane& table,
+                                        const Eigen::Vector3d& sensor_origin, const CompletionEvidence& evidence,
+                                        const CompletionOptions& options) {
+  options.validate();
+  if (!(plane_normal.norm() > 1e-12)) throw InputError("symmetry hypothesis: zero plane normal");
+  const HypothesisContext ctx(seen, table, sensor_origin, evidence, options);
+  if (!ctx.valid) {
+    HypothesisCheck c;
+    c.reason = "no seen points, or a view from straight above";
+    return c;
+  }
+  return ctx.check(seen, plane_point, plane_normal.normalized());
+}
+
+std::vector<Eigen::Vector3d> supportPolygon(const PointCloud& cloud, const std::vector<int>& indices,
+                                            const SupportPlane& table, int stride) {
+  const Eigen::Vector3d up = table.normal.normalized();
+  const Eigen::Vector3d e1 = up.unitOrthogonal(), e2 = up.cross(e1);
+  std::vector<Eigen::Vector3d> p3;
+  std::vector<Eigen::Vector2d> p2;
+  const std::size_t step = static_cast<std::size_t>(std::max(1, stride));
+  for (std::size_t i = 0; i < indices.size(); i += step) {
+    const int k = indices[i];
+    if (k < 0 || static_cast<std::size_t>(k) >= cloud.points.size() || !cloud.points[k].allFinite()) continue;
+    const Eigen::Vector3d v = cloud.points[k].cast<double>();
+    const Eigen::Vector3d q = v - table.signedDistance(v) * up;
+    p3.push_back(q);
+    p2.emplace_back(q.dot(e1), q.dot(e2));
+  }
+  std::vector<Eigen::Vector3d> out;
+  for (int i : hull2d(p2)) out.push_back(p3[i]);
+  if (out.size() < 3) out.clear();
+  return out;
+}
+
 CompletionResult completeBySymmetry(const TriangleMesh& partial, const std::vector<Eigen::Vector3f>& object_points,
                                     const SupportPlane& table, const Eigen::Vector3d& sensor_origin,
                                     const CompletionEvidence& ev, const CompletionOptions& opt) {
   opt.validate();
   CompletionResult res;
   res.mesh = partial;
+  res.points = partial.vertices;
   res.completed_triangles.assign(partial.triangles.size(), 0);
   std::vector<Eigen::Vector3d> pts;
   pts.reserve(object_points.size());
@@ -193,38 +443,25 @@ CompletionResult completeBySymmetry(const TriangleMesh& partial, const std::vect
     res.reason = "too few points or no partial mesh to complete";
     return res;
   }
-  Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
-  for (const auto& p : pts) centroid += p;
-  centroid /= static_cast<double>(pts.size());
-
-  // Horizontal viewing direction (on the table plane, away from the sensor).
-  const Eigen::Vector3d up = table.normal.normalized();
-  Eigen::Vector3d view = centroid - sensor_origin;
-  view -= view.dot(up) * up;
-  if (view.norm() < 1e-6) {
+  const HypothesisContext ctx(pts, table, sensor_origin, ev, opt);
+  if (!ctx.valid) {
     res.reason = "view from straight above: no horizontal viewing direction for the symmetry planes";
     return res;
   }
-  view.normalize();
-
+  const Eigen::Vector3d& centroid = ctx.centroid;
+  const Eigen::Vector3d& up = ctx.up;
+  const Eigen::Vector3d& view = ctx.view;
   // Object extent along the view direction bounds the plane positions.
-  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
-  for (const auto& p : pts) {
-    const double s = (p - centroid).dot(view);
-    lo = std::min(lo, s);
-    hi = std::max(hi, s);
-  }
-  const double max_offset = std::min(opt.max_offset_m, std::max(hi - lo, opt.offset_step_m));
+  const double max_offset = std::min(opt.max_offset_m, std::max(ctx.seen_hi - ctx.seen_lo, opt.offset_step_m));
 
   std::vector<Eigen::Vector3d> sample;
   const std::size_t stride = std::max<std::size_t>(1, pts.size() / static_cast<std::size_t>(opt.max_score_points));
   for (std::size_t i = 0; i < pts.size(); i += stride) sample.push_back(pts[i]);
 
-  Scorer scorer{ev, table, sensor_origin, opt.visibility_tolerance_m,
-                ev.scan ? Eigen::Matrix3d(ev.scan->sensor_orientation.normalized().toRotationMatrix().transpose())
-                        : Eigen::Matrix3d(Eigen::Matrix3d::Identity())};
   double best = std::numeric_limits<double>::infinity();
-  double best_violation = 1.0;
+  bool found = false;
+  HypothesisCheck best_check, closest_rejected;
+  double closest_rejected_score = std::numeric_limits<double>::infinity();
   Eigen::Vector3d best_x0 = centroid, best_m = view;
   const int steps = opt.angle_steps;
   for (int a = 0; a < steps; ++a) {
@@ -232,39 +469,116 @@ CompletionResult completeBySymmetry(const TriangleMesh& partial, const std::vect
     const Eigen::Vector3d m = Eigen::AngleAxisd(ang, up) * view;
     for (double s = 0.0; s <= max_offset + 1e-12; s += opt.offset_step_m) {
       const Eigen::Vector3d x0 = centroid + s * m;
-      int bad = 0;
-      for (const auto& p : sample) bad += scorer.violates(mirror(p, x0, m));
       ++res.hypotheses;
-      const double violation = static_cast<double>(bad) / static_cast<double>(sample.size());
-      const double score = violation + opt.compactness_weight * (max_offset > 0 ? s / max_offset : 0.0);
+      const HypothesisCheck c = ctx.check(sample, x0, m);
+      const double score = c.free_space_fraction + opt.compactness_weight * (max_offset > 0 ? s / max_offset : 0.0);
+      if (!c.accepted) {
+        if (c.below_table_fraction > opt.max_below_table_fraction) ++res.rejected_below_table;
+        else if (c.off_table_fraction > opt.max_off_table_fraction) ++res.rejected_off_table;
+        else if (c.behind_m > c.max_behind_m) ++res.rejected_behind;
+        else ++res.rejected_free_space;
+        if (score < closest_rejected_score) {
+          closest_rejected_score = score;
+          closest_rejected = c;
+        }
+        continue;
+      }
       if (score < best) {
         best = score;
-        best_violation = violation;
+        found = true;
+        best_check = c;
         best_x0 = x0;
         best_m = m;
       }
     }
   }
-  res.violation = best_violation;
-  res.plane_point = best_x0;
-  res.plane_normal = best_m;
-  if (best_violation > opt.max_violation) {
-    res.reason = "every symmetry hypothesis contradicts the observation (best: " +
-                 std::to_string(static_cast<int>(std::lround(100 * best_violation))) + "% of mirrored points would have been seen)";
+  if (!found) {
+    res.violation = closest_rejected.free_space_fraction;
+    res.reason = "no symmetry hypothesis survives its checks (" + std::to_string(res.hypotheses) +
+                 " tried; the most plausible: " + closest_rejected.reason + ")";
     return res;
   }
-  // Completed mesh: partial + mirrored copy (mirroring flips orientation: reverse the winding).
+  // Local refinement of the plane's position at a quarter of the step, scored with the free-space
+  // test at two resolutions: the coarse score's tolerance cannot tell planes a step apart, and a
+  // plane off by d puts the mirrored surface 2 d off (inside a cup's opening, say).
+  res.resolution_m = medianEdge(partial);
+  if (res.resolution_m > 0) {
+    const double fine_tol = 2.0 * res.resolution_m;
+    auto fineScore = [&](const Eigen::Vector3d& x0) {
+      int bad = 0;
+      for (const auto& p : sample) bad += ctx.scorer.inFreeSpace(mirror(p, x0, best_m), fine_tol);
+      return static_cast<double>(bad) / static_cast<double>(sample.size());
+    };
+    const double s_best = (best_x0 - centroid).dot(best_m);
+    double best_fine = fineScore(best_x0);
+    for (int k = -4; k <= 4; ++k) {
+      const double s = s_best + k * 0.25 * opt.offset_step_m;
+      if (k == 0 || s < 0) continue;
+      const Eigen::Vector3d x0 = centroid + s * best_m;
+      const double f = fineScore(x0);
+      if (f + 1e-12 < best_fine) {
+        const HypothesisCheck c = ctx.check(sample, x0, best_m);
+        if (!c.accepted) continue;
+        best_fine = f;
+        best_x0 = x0;
+        best_check = c;
+      }
+    }
+  }
+  res.violation = best_check.free_space_fraction;
+  res.plane_point = best_x0;
+  res.plane_normal = best_m;
+  // Partial + mirrored copy (mirroring flips orientation: reverse the winding).
   const int nv = static_cast<int>(partial.vertices.size());
-  res.mesh.vertices.reserve(2 * nv);
-  for (int i = 0; i < nv; ++i) res.mesh.vertices.push_back(mirror(partial.vertices[i], best_x0, best_m));
-  res.mesh.triangles.reserve(2 * partial.triangles.size());
-  for (const auto& t : partial.triangles) res.mesh.triangles.emplace_back(t[0] + nv, t[2] + nv, t[1] + nv);
-  if (opt.close_seams)
-    closeSeams(partial, nv, opt.max_hole_edges, [&](const Eigen::Vector3d& q) { return scorer.violates(q) != 0; },
-               &res.mesh);
-  res.completed_triangles.resize(res.mesh.triangles.size(), 1);
+  TriangleMesh pair = partial;
+  pair.vertices.reserve(2 * nv);
+  for (int i = 0; i < nv; ++i) pair.vertices.push_back(mirror(partial.vertices[i], best_x0, best_m));
+  pair.triangles.reserve(2 * partial.triangles.size());
+  for (const auto& t : partial.triangles) pair.triangles.emplace_back(t[0] + nv, t[2] + nv, t[1] + nv);
+  res.points = pair.vertices;
   res.completed = true;
+
+  if (opt.model == CompletionModel::AlphaWrap && res.resolution_m > 0) {
+    AlphaWrapOptions wo;
+    wo.alpha_m = opt.alpha_resolutions * res.resolution_m;
+    wo.offset_m = opt.offset_resolutions * res.resolution_m;
+    // Mirrored triangles in space the sensor saw through stay out of the wrap (a mirrored rim
+    // across a cup's opening, where the plane is off by a fraction of its step): the seen free
+    // space overrides the symmetry. Tested at two resolutions, finer than the hypothesis score's
+    // tolerance (which must absorb a whole hypothesis's misfit).
+    TriangleMesh kept = pair;
+    kept.triangles.resize(partial.triangles.size());
+    for (std::size_t t = partial.triangles.size(); t < pair.triangles.size(); ++t) {
+      const Eigen::Vector3i& f = pair.triangles[t];
+      const Eigen::Vector3d c = (pair.vertices[f[0]] + pair.vertices[f[1]] + pair.vertices[f[2]]) / 3.0;
+      if (!ctx.scorer.inFreeSpace(c, 2.0 * res.resolution_m)) kept.triangles.push_back(f);
+    }
+    TriangleMesh wrap = alphaWrap(wrapInput(kept, table, opt.base_band_alphas * wo.alpha_m), wo);
+    if (wrap.triangles.size() >= 4) {
+      res.model = CompletionModel::AlphaWrap;
+      res.alpha_m = wo.alpha_m;
+      res.offset_m = wo.offset_m;
+      res.completed_triangles = flagUnseenTriangles(wrap, partial, wo.offset_m + opt.seen_resolutions * res.resolution_m);
+      res.mesh = std::move(wrap);
+      return res;
+    }
+  }
+  res.model = CompletionModel::Stitched;
+  res.mesh = std::move(pair);
+  if (opt.close_seams)
+    closeSeams(partial, nv, opt.max_hole_edges, [&](const Eigen::Vector3d& q) { return ctx.scorer.violates(q) != 0; },
+               &res.mesh);
+  res.completed_triangles.assign(partial.triangles.size(), 0);
+  res.completed_triangles.resize(res.mesh.triangles.size(), 1);
   return res;
+}
+
+std::vector<Eigen::Vector3f> completionColours(const CompletionResult& completion) {
+  std::vector<Eigen::Vector3f> colours(completion.mesh.vertices.size(), Eigen::Vector3f(0.75f, 0.75f, 0.75f));
+  for (std::size_t t = 0; t < completion.mesh.triangles.size() && t < completion.completed_triangles.size(); ++t)
+    if (completion.completed_triangles[t])
+      for (int k = 0; k < 3; ++k) colours[completion.mesh.triangles[t][k]] = Eigen::Vector3f(0.95f, 0.6f, 0.2f);
+  return colours;
 }
 
 }  // namespace raygrasp

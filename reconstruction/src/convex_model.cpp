@@ -87,7 +87,7 @@ TriangleMesh convexHullMesh(const std::vector<Eigen::Vector3d>& points, std::vec
 CompletionResult convexModel(const CompletionResult& completion, std::size_t num_seen_vertices, double max_seen_edge_m) {
   CompletionResult out = completion;
   std::vector<int> point_of_vertex;
-  out.mesh = convexHullMesh(completion.mesh.vertices, &point_of_vertex);
+  out.mesh = convexHullMesh(completion.points.empty() ? completion.mesh.vertices : completion.points, &point_of_vertex);
   out.completed_triangles.assign(out.mesh.triangles.size(), 1);
   for (std::size_t t = 0; t < out.mesh.triangles.size(); ++t) {
     const Eigen::Vector3i& tri = out.mesh.triangles[t];

@@ -7,10 +7,13 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <random>
 
 #include "raygrasp/geometry/error.hpp"
 #include "raygrasp/geometry/primitives.hpp"
+#include "raygrasp/geometry/raycast.hpp"
+#include "raygrasp/reconstruction/alpha_wrap.hpp"
 #include "raygrasp/perception/synthetic_scan.hpp"
 #include "raygrasp/reconstruction/partial_mesh.hpp"
 
@@ -59,8 +62,11 @@ TEST_P(CylinderCompletion, MirroredBackLiesOnTheTrueCylinder) {
   const auto [noise, azimuth] = GetParam();
   const Scene s = cylinderScene(noise, azimuth);
   ASSERT_FALSE(s.partial.triangles.empty());
+  CompletionOptions stitched;  // the layout below: partial, then its mirror image
+  stitched.model = CompletionModel::Stitched;
   const CompletionResult r =
-      completeBySymmetry(s.partial, s.points, s.seg.plane, Eigen::Vector3d::Zero(), imageEvidence(s));
+      completeBySymmetry(s.partial, s.points, s.seg.plane, Eigen::Vector3d::Zero(), imageEvidence(s), stitched);
+  ASSERT_EQ(r.model, CompletionModel::Stitched);
   ASSERT_TRUE(r.completed) << r.reason;
   EXPECT_GT(r.hypotheses, 20);
   ASSERT_EQ(r.completed_triangles.size(), r.mesh.triangles.size());
@@ -223,7 +229,9 @@ double firstCompletedHit(const CompletionResult& r, const Eigen::Vector3d& a, co
 // seam that joins the seen surface to its mirror image must not close the opening with a lid
 // (nor fill any gap the sensor saw through): no completed triangle lies between the sensor and
 // a seen point.
-TEST(Completion, TheSeamDoesNotCloseWhatTheSensorSawThrough) {
+class SeeThrough : public ::testing::TestWithParam<CompletionModel> {};
+
+TEST_P(SeeThrough, TheModelDoesNotCloseWhatTheSensorSawThrough) {
   constexpr double kOut = 0.04, kIn = 0.037, kHeight = 0.1;
   const TriangleMesh cup = makeCupMesh(kOut, kIn, kHeight, 0.006, 96);
   SyntheticView view;
@@ -241,8 +249,11 @@ TEST(Completion, TheSeamDoesNotCloseWhatTheSensorSawThrough) {
   CompletionEvidence ev;
   ev.scan = &seg.cloud;
   ev.has_camera = true;
-  const CompletionResult r = completeBySymmetry(partial, points, seg.plane, Eigen::Vector3d::Zero(), ev);
+  CompletionOptions o;
+  o.model = GetParam();
+  const CompletionResult r = completeBySymmetry(partial, points, seg.plane, Eigen::Vector3d::Zero(), ev, o);
   ASSERT_TRUE(r.completed) << r.reason;
+  ASSERT_EQ(r.model, GetParam());
   // Seen points inside the opening (the far inner wall, seen over the near rim).
   const Eigen::Isometry3d X_OS = scan.X_SO.inverse();
   int inside = 0, blocked = 0;
@@ -253,8 +264,210 @@ TEST(Completion, TheSeamDoesNotCloseWhatTheSensorSawThrough) {
     ++inside;
     // The segment from the sensor to 5 mm before the point.
     const Eigen::Vector3d stop = p - 0.005 * p.normalized();
-    if (firstCompletedHit(r, Eigen::Vector3d::Zero(), stop) <= 1.0) ++blocked;
+    const double f = firstCompletedHit(r, Eigen::Vector3d::Zero(), stop);
+    if (f > 1.0) continue;
+    // The wrap is a skin `offset` outside the measured surface: a sight line grazing a seen edge
+    // (the near rim) within that skin is not surface invented across the opening.
+    const Eigen::Vector3d hit = f * stop;
+    double nearest_seen = std::numeric_limits<double>::infinity();
+    for (const auto& q : points) nearest_seen = std::min(nearest_seen, (q.cast<double>() - hit).norm());
+    const double skin = r.model == CompletionModel::AlphaWrap ? r.offset_m + 2.0 * r.resolution_m : 0.0;
+    if (nearest_seen > skin) ++blocked;
   }
   ASSERT_GT(inside, 50);
   EXPECT_EQ(blocked, 0) << blocked << " of " << inside << " seen points inside the cup are hidden by completed surface";
+}
+
+INSTANTIATE_TEST_SUITE_P(Models, SeeThrough, ::testing::Values(CompletionModel::Stitched, CompletionModel::AlphaWrap),
+                         [](const auto& info) { return info.param == CompletionModel::Stitched ? "stitched" : "wrap"; });
+
+namespace {
+// Analytic set-up for the hypothesis checks: a table z = 0 (normal up), the sensor at
+// (-0.6, 0, 0.4) looking along +x, and the seen front half (x <= 0) of the side wall of a
+// cylinder r = 4 cm, h = 10 cm on the axis x = y = 0. Seen depth along the view: 4 cm.
+std::vector<Eigen::Vector3d> frontHalfCylinder() {
+  std::vector<Eigen::Vector3d> pts;
+  for (int i = 0; i <= 36; ++i)
+    for (int j = 0; j <= 18; ++j) {
+      const double a = M_PI / 2 + M_PI * i / 36.0;
+      pts.emplace_back(0.04 * std::cos(a), 0.04 * std::sin(a), 0.01 + 0.09 * j / 18.0);
+    }
+  return pts;
+}
+const Eigen::Vector3d kSensor(-0.6, 0.0, 0.4);
+SupportPlane floorTable() {
+  SupportPlane t;
+  t.normal = Eigen::Vector3d::UnitZ();
+  t.d = 0.0;
+  return t;
+}
+std::vector<Eigen::Vector3d> square(double x0, double x1, double y0, double y1) {
+  return {{x0, y0, 0}, {x1, y0, 0}, {x1, y1, 0}, {x0, y1, 0}};
+}
+}  // namespace
+
+TEST(HypothesisCheck, ThePlaneThroughTheAxisIsAccepted) {
+  const HypothesisCheck c = checkSymmetryHypothesis(frontHalfCylinder(), Eigen::Vector3d::Zero(), Eigen::Vector3d::UnitX(),
+                                                    floorTable(), kSensor, CompletionEvidence{});
+  EXPECT_TRUE(c.accepted) << c.reason;
+  EXPECT_NEAR(c.behind_m, 0.04, 1e-9);  // the mirrored back reaches x = 4 cm, the seen surface x = 0
+  EXPECT_NEAR(c.max_behind_m, 0.04 + CompletionOptions{}.table_tolerance_m, 1e-9);
+  EXPECT_EQ(c.below_table_fraction, 0.0);
+}
+
+TEST(HypothesisCheck, AMirrorFarBehindTheObjectIsRejected) {
+  // Plane at x = 10 cm: the mirrored wall lies at x in [20, 24] cm, 24 cm behind the seen surface
+  // whose own depth is 4 cm (the power-drill case of issue 16).
+  const HypothesisCheck c = checkSymmetryHypothesis(frontHalfCylinder(), Eigen::Vector3d(0.1, 0, 0),
+                                                    Eigen::Vector3d::UnitX(), floorTable(), kSensor, CompletionEvidence{});
+  EXPECT_FALSE(c.accepted);
+  EXPECT_NEAR(c.behind_m, 0.24, 1e-9);
+  EXPECT_NE(c.reason.find("behind"), std::string::npos) << c.reason;
+}
+
+TEST(HypothesisCheck, AMirrorBelowTheTableIsRejected) {
+  // A plane tilted 45 degrees through (0, 0, 5 cm): points below 5 cm mirror below z = 0 ... and
+  // every mirrored point of the wall lands under the table or behind; the table check comes first.
+  const HypothesisCheck c = checkSymmetryHypothesis(frontHalfCylinder(), Eigen::Vector3d(0, 0, 0.03),
+                                                    Eigen::Vector3d(-1, 0, 1).normalized(), floorTable(), kSensor,
+                                                    CompletionEvidence{});
+  EXPECT_FALSE(c.accepted);
+  EXPECT_GT(c.below_table_fraction, 0.2);
+  EXPECT_NE(c.reason.find("below the table"), std::string::npos) << c.reason;
+}
+
+TEST(HypothesisCheck, AMirrorBeyondTheTablesEdgeIsRejected) {
+  CompletionEvidence ev;
+  ev.table_polygon = square(-0.5, 0.02, -0.5, 0.5);  // the table ends 2 cm behind the axis
+  const HypothesisCheck off = checkSymmetryHypothesis(frontHalfCylinder(), Eigen::Vector3d::Zero(),
+                                                      Eigen::Vector3d::UnitX(), floorTable(), kSensor, ev);
+  EXPECT_FALSE(off.accepted);
+  EXPECT_GT(off.off_table_fraction, 0.2);
+  EXPECT_NE(off.reason.find("outside the table"), std::string::npos) << off.reason;
+  ev.table_polygon = square(-0.5, 0.5, -0.5, 0.5);
+  EXPECT_TRUE(checkSymmetryHypothesis(frontHalfCylinder(), Eigen::Vector3d::Zero(), Eigen::Vector3d::UnitX(),
+                                      floorTable(), kSensor, ev)
+                  .accepted);
+}
+
+TEST(HypothesisCheck, SupportPolygonIsTheHullOfTheInliers) {
+  PointCloud cloud;
+  std::vector<int> idx;
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (int i = 0; i < 400; ++i) {
+    cloud.points.emplace_back(static_cast<float>(0.3 * u(rng)), static_cast<float>(0.2 * u(rng)), 0.0f);
+    idx.push_back(i);
+  }
+  for (const auto& c : square(-0.3, 0.3, -0.2, 0.2)) {
+    cloud.points.push_back(c.cast<float>());
+    idx.push_back(static_cast<int>(cloud.points.size()) - 1);
+  }
+  const std::vector<Eigen::Vector3d> poly = supportPolygon(cloud, idx, floorTable(), 1);
+  ASSERT_EQ(poly.size(), 4u);
+  for (const auto& p : poly) EXPECT_NEAR(std::abs(p.x()) + std::abs(p.y()), 0.5, 1e-6);
+}
+
+// When no hypothesis survives (here: the table's extent does not hold the object), the partial
+// model stands alone, every triangle seen (the unseen space stays unknown for the planner).
+TEST(Completion, NoSurvivingHypothesisFallsBackToTheSeenSurface) {
+  const Scene s = cylinderScene(0.0, 0.3);
+  ASSERT_FALSE(s.partial.triangles.empty());
+  CompletionEvidence ev = imageEvidence(s);
+  // A table that does not hold the object: 1 m to its side.
+  const Eigen::Vector3d c = s.scan.X_SO * Eigen::Vector3d::Zero();
+  const Eigen::Vector3d up = s.seg.plane.normal, side = up.unitOrthogonal(), side2 = up.cross(side);
+  const Eigen::Vector3d far = c - s.seg.plane.signedDistance(c) * up + 1.0 * side;
+  ev.table_polygon = {far - 0.1 * side - 0.1 * side2, far + 0.1 * side - 0.1 * side2, far + 0.1 * side + 0.1 * side2,
+                      far - 0.1 * side + 0.1 * side2};
+  const CompletionResult r = completeBySymmetry(s.partial, s.points, s.seg.plane, Eigen::Vector3d::Zero(), ev);
+  EXPECT_FALSE(r.completed);
+  EXPECT_NE(r.reason.find("no symmetry hypothesis survives"), std::string::npos) << r.reason;
+  EXPECT_EQ(r.rejected_off_table, r.hypotheses);
+  EXPECT_EQ(r.mesh.triangles.size(), s.partial.triangles.size());
+  for (auto f : r.completed_triangles) EXPECT_EQ(f, 0);
+}
+
+// The default model: the alpha wrap of the seen cylinder, its mirror and its base is closed,
+// 2-manifold and free of self intersections (CGAL), closed by edge pairing with about the true
+// volume (independent), and its completed surface lies on the true cylinder.
+TEST(Completion, AlphaWrappedCylinderIsClosedManifoldAndOnTheTrueSurface) {
+  const Scene s = cylinderScene(0.002, 2.0);
+  ASSERT_FALSE(s.partial.triangles.empty());
+  const CompletionResult r =
+      completeBySymmetry(s.partial, s.points, s.seg.plane, Eigen::Vector3d::Zero(), imageEvidence(s));
+  ASSERT_TRUE(r.completed) << r.reason;
+  ASSERT_EQ(r.model, CompletionModel::AlphaWrap);
+  EXPECT_GT(r.resolution_m, 0.0005);
+  EXPECT_LT(r.resolution_m, 0.003);
+  EXPECT_NEAR(r.alpha_m, CompletionOptions{}.alpha_resolutions * r.resolution_m, 1e-12);
+  ASSERT_EQ(r.completed_triangles.size(), r.mesh.triangles.size());
+  const SurfaceCheck c = checkSurface(r.mesh);
+  EXPECT_TRUE(c.polygon_mesh);
+  EXPECT_TRUE(c.closed);
+  EXPECT_FALSE(c.self_intersecting);
+  EXPECT_TRUE(c.outward);
+  const MeshProperties p = computeMassProperties(r.mesh);
+  EXPECT_TRUE(p.closed);
+  const double v_true = M_PI * kR * kR * kH;
+  EXPECT_GT(p.volume_m3, 0.85 * v_true);
+  EXPECT_LT(p.volume_m3, 1.25 * v_true);
+  const Eigen::Isometry3d X_OS = s.scan.X_SO.inverse();
+  int seen = 0, completed = 0;
+  std::vector<double> dist;
+  for (std::size_t t = 0; t < r.mesh.triangles.size(); ++t) {
+    const auto& f = r.mesh.triangles[t];
+    const Eigen::Vector3d q = X_OS * ((r.mesh.vertices[f[0]] + r.mesh.vertices[f[1]] + r.mesh.vertices[f[2]]) / 3.0);
+    const double radial = std::hypot(q.x(), q.y());
+    const double d_side = std::abs(radial - kR) + std::max(0.0, std::abs(q.z()) - kH / 2);
+    const double d_cap = std::abs(std::abs(q.z()) - kH / 2) + std::max(0.0, radial - kR);
+    dist.push_back(std::min(d_side, d_cap));
+    (r.completed_triangles[t] ? completed : seen)++;
+  }
+  EXPECT_GT(seen, 50);
+  EXPECT_GT(completed, 50);
+  std::sort(dist.begin(), dist.end());
+  EXPECT_LT(dist[dist.size() / 2], 0.002);
+  EXPECT_LT(dist[dist.size() * 95 / 100], 0.004);
+}
+
+// A cup seen from above at an angle: the wrap goes into the opening down to the base; no surface
+// across the cup ("false floor") above its true 6 mm floor plus the base's band.
+TEST(Completion, AlphaWrappedCupHasNoFalseFloor) {
+  constexpr double kOut = 0.04, kIn = 0.037, kHeight = 0.1, kFloor = 0.006;
+  const TriangleMesh cup = makeCupMesh(kOut, kIn, kHeight, kFloor, 96);
+  SyntheticView view;
+  view.azimuth_rad = 0.4;
+  view.elevation_rad = 0.7;
+  view.distance_m = 0.6;
+  SyntheticScanOptions opt;
+  opt.table = true;
+  const SyntheticScan scan = renderSyntheticScan(cup, view, opt);
+  const SceneSegmentation seg = segmentScene(scan.cloud);
+  ASSERT_EQ(seg.objects.size(), 1u);
+  const TriangleMesh partial = buildPartialMesh(seg.objects[0].cloud);
+  std::vector<Eigen::Vector3f> points;
+  for (int i : seg.objects[0].indices) points.push_back(seg.cloud.points[i]);
+  CompletionEvidence ev;
+  ev.scan = &seg.cloud;
+  ev.has_camera = true;
+  const CompletionResult r = completeBySymmetry(partial, points, seg.plane, Eigen::Vector3d::Zero(), ev);
+  ASSERT_TRUE(r.completed) << r.reason;
+  ASSERT_EQ(r.model, CompletionModel::AlphaWrap);
+  EXPECT_TRUE(checkSurface(r.mesh).closed);
+  // Vertical rays down the cup from above the rim, within 2 cm of the axis: the first hit is
+  // near the bottom, not across the cup.
+  TriangleMesh model_O = r.mesh;
+  const Eigen::Isometry3d X_OS = scan.X_SO.inverse();
+  for (auto& v : model_O.vertices) v = X_OS * v;
+  const RayCaster caster(model_O);
+  int rays = 0;
+  for (double x = -0.02; x <= 0.02 + 1e-9; x += 0.01)
+    for (double y = -0.02; y <= 0.02 + 1e-9; y += 0.01) {
+      RayHit hit;
+      ASSERT_TRUE(caster.firstHit(Eigen::Vector3d(x, y, kHeight + 0.05), -Eigen::Vector3d::UnitZ(), &hit));
+      EXPECT_LT(hit.point.z(), kFloor + 0.01) << "surface across the cup at z = " << hit.point.z();
+      ++rays;
+    }
+  EXPECT_EQ(rays, 25);
 }

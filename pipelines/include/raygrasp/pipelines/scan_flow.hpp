@@ -30,6 +30,9 @@ struct ScanFlowOptions {
   double friction = 0.5;             ///< Coulomb friction coefficient mu of the contacts
   int threads = 0;                   ///< planner threads; 0 = all cores
   int max_grasps_per_object = 10;    ///< best grasps kept per object in the outputs
+  /// Grasps rank by the planner's key times this per contact on completed (unseen) surface
+  /// (grasping/grasp_ranking.hpp; `scan --completed-weight`). 1: completed contacts count fully.
+  double completed_contact_weight = 0.5;
   double occupancy_resolution_m = 0.005;  ///< OctoMap cell size near the objects
   bool completion = true;            ///< mirror-symmetry completion of the unseen back
   /// Plan on the convex hull of the seen and mirrored points instead of the stitched mesh: closed

@@ -8,8 +8,19 @@
 //    been seen),
 //  - the point lies in known free space of the occupancy map,
 //  - the point lies below the table;
-// plus a small preference for compact objects. The best hypothesis is kept unless too many of
-// its points contradict the observation; then the partial model stands alone.
+// plus a small preference for compact objects. A hypothesis is checked before it is trusted
+// (issue 16): it is rejected when too many of its mirrored points lie in observed free space, go
+// below the table or outside the table's extent, or when its mirrored surface reaches farther
+// behind the seen surface than the seen surface's own depth (a single view of an object sees at
+// least its near half, up to the silhouette). The best surviving hypothesis is kept; when none
+// survives, the seen surface stands alone and the unseen space behind it stays unknown, which
+// the planner's occupancy treats as an obstacle (collision-safe).
+//
+// The model of an accepted hypothesis is the alpha wrap (alpha_wrap.hpp) of the seen surface,
+// its mirror image and the object's base down to the table: closed, 2-manifold and free of self
+// intersections, with alpha and offset in multiples of the scan's resolution (the partial mesh's
+// median edge). The stitched model (partial + mirror + seam strip + hole fills) remains as an
+// option and as the benchmark's baseline (bench_completion).
 
 #include <Eigen/Core>
 #include <cstdint>
@@ -25,6 +36,12 @@ namespace raygrasp {
 
 class OccupancyMap;
 
+/// How the completed model is built from an accepted hypothesis.
+enum class CompletionModel {
+  AlphaWrap,  ///< alpha wrap of seen + mirrored surface + base (closed, 2-manifold)
+  Stitched,   ///< partial + mirrored copy + seam strip + hole fills (open where the seam fails)
+};
+
 struct CompletionOptions {
   double max_angle_rad = 0.5;       ///< orientations in [-max, max] around the viewing direction
   int angle_steps = 5;              ///< number of orientations (odd: includes the view direction)
@@ -33,7 +50,30 @@ struct CompletionOptions {
   double visibility_tolerance_m = 0.01;  ///< a mirrored point this much in front of the seen depth is a contradiction
   int max_score_points = 600;       ///< mirrored points scored per hypothesis (even subsample)
   double compactness_weight = 0.05; ///< score += weight * offset / max offset
-  double max_violation = 0.15;      ///< best hypothesis with more contradicting points: no completion
+  double max_violation = 0.15;      ///< more mirrored points in observed free space: rejected
+  /// Mirrored points more than table_tolerance_m below the table, or outside the table's extent
+  /// (CompletionEvidence::table_polygon) by more than it: a hypothesis with a larger fraction of
+  /// either is rejected (an object stands on the table).
+  double table_tolerance_m = 0.005;
+  double max_below_table_fraction = 0.02;
+  double max_off_table_fraction = 0.02;
+  /// The farthest mirrored point may lie at most this many times the seen surface's depth
+  /// extent (along the horizontal viewing direction) behind the farthest seen point, plus
+  /// table_tolerance_m.
+  double max_behind_ratio = 1.0;
+  CompletionModel model = CompletionModel::AlphaWrap;
+  /// Alpha wrap, in multiples of the scan's resolution r (the partial mesh's median edge length):
+  /// alpha = alpha_resolutions * r (gaps narrower than this close: the seam at the silhouettes),
+  /// offset = offset_resolutions * r (the wrap's distance outside the measured surface: the
+  /// contacts' bias). A wrap triangle within offset + seen_resolutions * r of the seen surface,
+  /// facing the same way, counts as seen.
+  double alpha_resolutions = 8.0;
+  double offset_resolutions = 0.5;
+  double seen_resolutions = 1.5;
+  /// The lowest band of the object (this many alphas above its lowest point) is extended down to
+  /// the table and its footprint closed there: segmentation cuts the object's foot off with the
+  /// table, and an open bottom would let the wrap hollow the object out.
+  double base_band_alphas = 1.0;
   /// Join the partial surface and its mirror along the outer boundary with a strip and fill holes
   /// of at most max_hole_edges boundary edges (all flagged completed), so that the model is
   /// closed enough for ray casting.
@@ -48,19 +88,52 @@ struct CompletionEvidence {
   CameraIntrinsics camera;              ///< its pinhole model (valid when has_camera)
   bool has_camera = false;
   const OccupancyMap* occupancy = nullptr;  ///< free-space test
+  /// The table's extent: a convex polygon on the table plane (supportPolygon); empty: unbounded.
+  std::vector<Eigen::Vector3d> table_polygon;
 };
+
+/// The verdict on one symmetry hypothesis.
+struct HypothesisCheck {
+  bool accepted = false;
+  std::string reason;                 ///< why rejected (empty when accepted)
+  double free_space_fraction = 0.0;   ///< mirrored points that would have been seen (or lie in free cells)
+  double below_table_fraction = 0.0;
+  double off_table_fraction = 0.0;
+  double behind_m = 0.0;              ///< farthest mirrored point behind the farthest seen point
+  double max_behind_m = 0.0;          ///< the plausible limit
+};
+
+/// Checks the hypothesis "the object is symmetric about the plane through `plane_point` with unit
+/// normal `plane_normal`" for the seen points `seen` (scan frame), as completeBySymmetry does for
+/// each of its hypotheses.
+HypothesisCheck checkSymmetryHypothesis(const std::vector<Eigen::Vector3d>& seen, const Eigen::Vector3d& plane_point,
+                                        const Eigen::Vector3d& plane_normal, const SupportPlane& table,
+                                        const Eigen::Vector3d& sensor_origin, const CompletionEvidence& evidence,
+                                        const CompletionOptions& options = {});
+
+/// The table's extent from its inlier points (`indices` into `cloud`; every `stride`-th used):
+/// their convex hull projected onto the plane, counter-clockwise around the normal.
+std::vector<Eigen::Vector3d> supportPolygon(const PointCloud& cloud, const std::vector<int>& indices,
+                                            const SupportPlane& table, int stride = 8);
 
 struct CompletionResult {
   bool completed = false;                   ///< a hypothesis was accepted
   std::string reason;                       ///< why not (empty when completed)
-  /// Partial triangles first (same order), then the mirrored copy, seam strip and hole fills
-  /// (or the partial model alone).
+  /// Alpha wrap: the closed wrap. Stitched: partial triangles first (same order), then the
+  /// mirrored copy, seam strip and hole fills. Not completed: the partial model alone.
   TriangleMesh mesh;
+  /// The seen vertices (the partial mesh's, same order), then their mirror images when completed.
+  std::vector<Eigen::Vector3d> points;
   std::vector<std::uint8_t> completed_triangles;  ///< one per triangle: 1 = hypothesised (not seen)
   Eigen::Vector3d plane_point = Eigen::Vector3d::Zero();   ///< the symmetry plane (scan frame)
   Eigen::Vector3d plane_normal = Eigen::Vector3d::UnitX();
   double violation = 1.0;                   ///< fraction of contradicting points of the best hypothesis
   int hypotheses = 0;
+  /// Hypotheses rejected for each reason (one reason each, in this order of checking).
+  int rejected_below_table = 0, rejected_off_table = 0, rejected_behind = 0, rejected_free_space = 0;
+  CompletionModel model = CompletionModel::Stitched;   ///< how `mesh` was built (when completed)
+  double resolution_m = 0.0;     ///< the scan's resolution r (median partial edge)
+  double alpha_m = 0.0, offset_m = 0.0;  ///< of the wrap (alpha-wrap model)
 };
 
 /// Completes `partial` (scan frame) of the object whose seen points are `object_points`, standing
@@ -74,8 +147,12 @@ CompletionResult completeBySymmetry(const TriangleMesh& partial, const std::vect
 /// non-finite one, or they are flat.
 TriangleMesh convexHullMesh(const std::vector<Eigen::Vector3d>& points, std::vector<int>* point_of_vertex = nullptr);
 
-/// A closed convex planning model from a completion: the hull of its vertices (the first
-/// `num_seen_vertices` are the seen ones). A hull triangle counts as seen only when its three
+/// Vertex colours for completed.ply: grey where every triangle around the vertex is seen, orange
+/// where one is completed.
+std::vector<Eigen::Vector3f> completionColours(const CompletionResult& completion);
+
+/// A closed convex planning model from a completion: the hull of its points (`points`, or the
+/// mesh vertices when empty; the first `num_seen_vertices` are the seen ones). A hull triangle counts as seen only when its three
 /// vertices are seen points and its edges are at most `max_seen_edge_m` (a longer edge bridges
 /// something the sensor did not see: an opening, a handle's gap, the mirrored back).
 CompletionResult convexModel(const CompletionResult& completion, std::size_t num_seen_vertices, double max_seen_edge_m);

@@ -1,0 +1,314 @@
+// Completion quality on synthetic single views of YCB objects with known truth (issue 16): for
+// each object, in the same run: today's completion (`today`: unchecked hypotheses, the stitched
+// model partial + mirror + seam strip + hole fills, completed contacts ranked like seen ones),
+// the checked hypotheses on the stitched model (`checked`), and the defaults (`wrap`: checked
+// hypotheses, alpha wrap, completed contacts weighted).
+//
+// Counters per object and model:
+//   completed_med_mm, completed_p95_mm  distance of the completed-only surface (triangles flagged
+//                                       completed, 4,000 area-weighted samples) to the true mesh
+//   completed_cm2                       its area (0 when no hypothesis survived)
+//   grasp_max_mm                        the best grasp's farthest contact from the true mesh
+//   grasp_holds                         1: contacts within 3 mm and, for two fingers, antipodal on
+//                                       the true normals (force-closure on them otherwise)
+//   grasp_completed                     contacts of the best grasp on completed surface
+//   completion_ms                       completeBySymmetry wall time (one thread)
+//
+// Objects: every .obj in $RAYGRASP_OBJECTS_DIR, default ../shared/datasets/objects beside the
+// repository (the 8 shared YCB objects), else the bundled datasets/objects. View: azimuth 30 deg,
+// elevation 35 deg, 0.6 m, a table, no noise; the scan flow's defaults (parallel jaw, 100
+// candidates, seed 1, 2 threads). The true surface of a mesh made of overlapping closed parts
+// (V-HACD) leaves out the faces inside another part.
+#include <benchmark/benchmark.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <map>
+#include <random>
+
+#include "raygrasp/geometry/mesh.hpp"
+#include "raygrasp/grasping/quality.hpp"
+#include "raygrasp/perception/camera.hpp"
+#include "raygrasp/perception/scan_io.hpp"
+#include "raygrasp/perception/segmentation.hpp"
+#include "raygrasp/perception/synthetic_scan.hpp"
+#include "raygrasp/pipelines/scan_flow.hpp"
+#include "raygrasp/reconstruction/completion.hpp"
+#include "raygrasp/reconstruction/partial_mesh.hpp"
+#include "raygrasp/reconstruction/scene_occupancy.hpp"
+
+using namespace raygrasp;
+namespace fs = std::filesystem;
+
+namespace {
+
+Eigen::Vector3d closestOnTriangle(const Eigen::Vector3d& p, const Eigen::Vector3d& a, const Eigen::Vector3d& b,
+                                  const Eigen::Vector3d& c) {  // Ericson, Real-Time Collision Detection 5.1.5
+  const Eigen::Vector3d ab = b - a, ac = c - a, ap = p - a;
+  const double d1 = ab.dot(ap), d2 = ac.dot(ap);
+  if (d1 <= 0 && d2 <= 0) return a;
+  const Eigen::Vector3d bp = p - b;
+  const double d3 = ab.dot(bp), d4 = ac.dot(bp);
+  if (d3 >= 0 && d4 <= d3) return b;
+  const double vc = d1 * d4 - d3 * d2;
+  if (vc <= 0 && d1 >= 0 && d3 <= 0) return a + d1 / (d1 - d3) * ab;
+  const Eigen::Vector3d cp = p - c;
+  const double d5 = ab.dot(cp), d6 = ac.dot(cp);
+  if (d6 >= 0 && d5 <= d6) return c;
+  const double vb = d5 * d2 - d1 * d6;
+  if (vb <= 0 && d2 >= 0 && d6 <= 0) return a + d2 / (d2 - d6) * ac;
+  const double va = d3 * d6 - d5 * d4;
+  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) return b + (d4 - d3) / ((d4 - d3) + (d5 - d6)) * (c - b);
+  const double denom = 1.0 / (va + vb + vc);
+  return a + ab * (vb * denom) + ac * (vc * denom);
+}
+
+// Brute-force closest point on a mesh, with the face normal there.
+double closest(const TriangleMesh& m, const Eigen::Vector3d& p, Eigen::Vector3d* normal = nullptr) {
+  double best = std::numeric_limits<double>::infinity();
+  for (const auto& t : m.triangles) {
+    const Eigen::Vector3d &a = m.vertices[t[0]], &b = m.vertices[t[1]], &c = m.vertices[t[2]];
+    const double d = (closestOnTriangle(p, a, b, c) - p).squaredNorm();
+    if (d < best) {
+      best = d;
+      if (normal) *normal = (b - a).cross(c - a).normalized();
+    }
+  }
+  return std::sqrt(best);
+}
+
+// The outer surface of a union of closed parts: drops faces whose centroid lies strictly inside
+// another closed, convex connected component (V-HACD pieces). Open components (UV seams of the
+// textured YCB meshes) are never occluders.
+TriangleMesh outerSurface(const TriangleMesh& m) {
+  const int nv = static_cast<int>(m.vertices.size());
+  std::vector<int> parent(nv);
+  for (int i = 0; i < nv; ++i) parent[i] = i;
+  auto find = [&](int x) {
+    while (parent[x] != x) x = parent[x] = parent[parent[x]];
+    return x;
+  };
+  for (const auto& t : m.triangles) {
+    parent[find(t[0])] = find(t[1]);
+    parent[find(t[1])] = find(t[2]);
+  }
+  std::map<int, TriangleMesh> parts;
+  std::map<int, std::vector<int>> faces_of;
+  for (std::size_t f = 0; f < m.triangles.size(); ++f) faces_of[find(m.triangles[f][0])].push_back(static_cast<int>(f));
+  if (faces_of.size() < 2) return m;
+  std::vector<std::pair<int, std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>>>> convex;  // root, planes
+  for (const auto& [root, faces] : faces_of) {
+    std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>> planes;
+    TriangleMesh indexed;
+    indexed.vertices = m.vertices;
+    for (int f : faces) indexed.triangles.push_back(m.triangles[f]);
+    if (!computeMassProperties(indexed).closed) continue;
+    for (int f : faces) {
+      const auto& t = m.triangles[f];
+      const Eigen::Vector3d n = (m.vertices[t[1]] - m.vertices[t[0]]).cross(m.vertices[t[2]] - m.vertices[t[0]]);
+      if (n.norm() > 1e-15) planes.emplace_back(m.vertices[t[0]], n.normalized());
+    }
+    convex.emplace_back(root, std::move(planes));
+  }
+  TriangleMesh out;
+  out.vertices = m.vertices;
+  for (std::size_t f = 0; f < m.triangles.size(); ++f) {
+    const auto& t = m.triangles[f];
+    const Eigen::Vector3d c = (m.vertices[t[0]] + m.vertices[t[1]] + m.vertices[t[2]]) / 3.0;
+    const int own = find(t[0]);
+    bool hidden = false;
+    for (const auto& [root, planes] : convex) {
+      if (root == own) continue;
+      bool inside = true;
+      for (const auto& [p0, n] : planes)
+        if ((c - p0).dot(n) > -1e-5) {
+          inside = false;
+          break;
+        }
+      if (inside) {
+        hidden = true;
+        break;
+      }
+    }
+    if (!hidden) out.triangles.push_back(t);
+  }
+  return out;
+}
+
+fs::path objectsDir() {
+  if (const char* env = std::getenv("RAYGRASP_OBJECTS_DIR")) return env;
+  const fs::path shared = fs::path(RAYGRASP_DATA_DIR) / ".." / ".." / "shared" / "datasets" / "objects";
+  if (fs::is_directory(shared)) return shared;
+  return fs::path(RAYGRASP_DATA_DIR) / "objects";
+}
+
+struct View {
+  SyntheticScan scan;
+  TriangleMesh truth_S;  // outer surface, scan frame
+  std::string pcd;
+};
+
+const View& viewOf(const fs::path& mesh_path) {
+  static std::map<std::string, View> cache;
+  auto it = cache.find(mesh_path.string());
+  if (it != cache.end()) return it->second;
+  View v;
+  SyntheticView sv;
+  sv.azimuth_rad = 30 * M_PI / 180;
+  sv.elevation_rad = 35 * M_PI / 180;
+  sv.distance_m = 0.6;
+  SyntheticScanOptions so;
+  so.table = true;
+  const TriangleMesh mesh_O = loadMesh(mesh_path.string());
+  v.scan = renderSyntheticScan(mesh_O, sv, so);
+  v.truth_S = outerSurface(mesh_O);
+  for (auto& p : v.truth_S.vertices) p = v.scan.X_SO * p;
+  v.pcd = (fs::temp_directory_path() / ("rg_bench_completion_" + std::to_string(::getpid()) + "_" +
+                                        mesh_path.stem().string() + ".pcd"))
+              .string();
+  writePcd(v.pcd, v.scan.cloud);
+  return cache.emplace(mesh_path.string(), std::move(v)).first->second;
+}
+
+enum class Variant {
+  Today,    // stitched model, no table/depth checks on the hypotheses, completed contacts count fully
+  Checked,  // stitched model, checked hypotheses, completed contacts count fully
+  Wrap,     // the defaults: checked hypotheses, alpha wrap, completed contacts weighted
+};
+
+void BM_Completion(benchmark::State& state, const fs::path& mesh_path, Variant variant) {
+  const View& v = viewOf(mesh_path);
+  ScanFlowOptions flow;
+  flow.threads = 2;
+  flow.write_picture = false;
+  if (variant != Variant::Wrap) {
+    flow.completion_options.model = CompletionModel::Stitched;
+    flow.completed_contact_weight = 1.0;
+  }
+  if (variant == Variant::Today) {
+    flow.completion_options.max_below_table_fraction = 1.0;
+    flow.completion_options.max_off_table_fraction = 1.0;
+    flow.completion_options.max_behind_ratio = 1e9;
+  }
+  for (auto _ : state) {
+    // The flow's completion, stage by stage (same evidence as runScanFlow).
+    const SceneSegmentation seg = segmentScene(v.scan.cloud, flow.segmentation);
+    if (seg.objects.empty()) {
+      state.SkipWithError("no object segmented");
+      return;
+    }
+    const SegmentedObject& obj = seg.objects[0];
+    const TriangleMesh partial = buildPartialMesh(obj.cloud, flow.meshing);
+    Eigen::AlignedBox3d region = obj.bbox;
+    region.min().array() -= flow.occupancy_margin_m;
+    region.max().array() += flow.occupancy_margin_m;
+    SceneOccupancyOptions oo;
+    oo.resolution_m = flow.occupancy_resolution_m;
+    const OccupancyMap occ = buildSceneOccupancy(v.scan.cloud, region, oo);
+    std::vector<Eigen::Vector3f> pts;
+    for (int i : obj.indices) pts.push_back(seg.cloud.points[i]);
+    CompletionEvidence ev;
+    ev.scan = &seg.cloud;
+    ev.has_camera = true;  // the synthetic camera (CameraIntrinsics defaults)
+    ev.occupancy = &occ;
+    ev.table_polygon = supportPolygon(seg.cloud, seg.plane_indices, seg.plane);
+    const auto t0 = std::chrono::steady_clock::now();
+    const CompletionResult c =
+        completeBySymmetry(partial, pts, seg.plane, v.scan.cloud.sensor_origin, ev, flow.completion_options);
+    state.counters["completion_ms"] =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+
+    // Completed-only surface against the truth.
+    std::vector<double> cum;
+    std::vector<int> tri;
+    double area = 0;
+    for (std::size_t t = 0; t < c.mesh.triangles.size(); ++t) {
+      if (!c.completed_triangles[t]) continue;
+      const auto& f = c.mesh.triangles[t];
+      area += 0.5 * (c.mesh.vertices[f[1]] - c.mesh.vertices[f[0]]).cross(c.mesh.vertices[f[2]] - c.mesh.vertices[f[0]]).norm();
+      cum.push_back(area);
+      tri.push_back(static_cast<int>(t));
+    }
+    state.counters["completed_cm2"] = area * 1e4;
+    state.counters["completed"] = c.completed ? 1 : 0;
+    if (area > 0) {
+      std::mt19937_64 rng(7);
+      std::uniform_real_distribution<double> u(0.0, 1.0);
+      std::vector<double> d;
+      for (int s = 0; s < 4000; ++s) {
+        const std::size_t k = std::lower_bound(cum.begin(), cum.end(), u(rng) * area) - cum.begin();
+        const auto& f = c.mesh.triangles[tri[std::min(k, tri.size() - 1)]];
+        double a = u(rng), b = u(rng);
+        if (a + b > 1) a = 1 - a, b = 1 - b;
+        const Eigen::Vector3d p = c.mesh.vertices[f[0]] + a * (c.mesh.vertices[f[1]] - c.mesh.vertices[f[0]]) +
+                                  b * (c.mesh.vertices[f[2]] - c.mesh.vertices[f[0]]);
+        d.push_back(closest(v.truth_S, p));
+      }
+      std::sort(d.begin(), d.end());
+      state.counters["completed_med_mm"] = 1e3 * d[d.size() / 2];
+      state.counters["completed_p95_mm"] = 1e3 * d[d.size() * 95 / 100];
+    }
+
+    // The whole flow's best grasp against the truth.
+    const fs::path out = fs::temp_directory_path() / ("rg_bench_completion_out_" + std::to_string(::getpid()));
+    const ScanFlowResult r = runScanFlow(v.pcd, flow, out.string());
+    fs::remove_all(out);
+    const nlohmann::json& objs = r.summary["objects"];
+    state.counters["grasp_holds"] = 0;
+    if (objs.empty() || objs[0]["grasps"].empty()) continue;
+    const nlohmann::json& best = objs[0]["grasps"][0];
+    Grasp g;
+    g.friction = best["friction"].get<double>();
+    double worst = 0;
+    int on_completed = 0;
+    for (std::size_t k = 0; k < best["contacts"].size(); ++k) {
+      const auto& ct = best["contacts"][k];
+      Contact cc;
+      cc.position = Eigen::Vector3d(ct["position"][0].get<double>(), ct["position"][1].get<double>(),
+                                    ct["position"][2].get<double>());
+      worst = std::max(worst, closest(v.truth_S, cc.position, &cc.normal));
+      on_completed += ct.value("completed", false) ? 1 : 0;
+      g.contacts.push_back(cc);
+    }
+    if (best.contains("torque_origin"))
+      for (int k = 0; k < 3; ++k) g.torque_origin[k] = best["torque_origin"][k].get<double>();
+    if (best.contains("torque_scale")) g.torque_scale = best["torque_scale"].get<double>();
+    bool holds = worst <= 0.003;
+    if (g.contacts.size() == 2) {
+      const Eigen::Vector3d line = (g.contacts[1].position - g.contacts[0].position).normalized();
+      const double cone = std::atan(g.friction);
+      holds = holds && std::acos(std::clamp(line.dot(-g.contacts[0].normal), -1.0, 1.0)) < cone &&
+              std::acos(std::clamp((-line).dot(-g.contacts[1].normal), -1.0, 1.0)) < cone;
+    } else {
+      holds = holds && evaluateQuality(g, Measure::Q1).force_closure;
+    }
+    state.counters["grasp_max_mm"] = 1e3 * worst;
+    state.counters["grasp_holds"] = holds ? 1 : 0;
+    state.counters["grasp_completed"] = on_completed;
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::vector<fs::path> meshes;
+  for (const auto& e : fs::directory_iterator(objectsDir()))
+    if (e.path().extension() == ".obj") meshes.push_back(e.path());
+  std::sort(meshes.begin(), meshes.end());
+  for (const fs::path& m : meshes) {
+    const std::string name = m.stem().string();
+    // Today's completion first (the baseline), then the checked hypotheses, then the alpha wrap.
+    for (const auto& [label, variant] : {std::make_pair("today", Variant::Today), std::make_pair("checked", Variant::Checked),
+                                         std::make_pair("wrap", Variant::Wrap)})
+      benchmark::RegisterBenchmark(("BM_Completion/" + name + "/" + label).c_str(), BM_Completion, m, variant)
+          ->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1);
+  }
+  benchmark::Initialize(&argc, argv);
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}
