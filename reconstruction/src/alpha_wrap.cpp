@@ -135,16 +135,11 @@ std::vector<std::uint8_t> flagUnseenTriangles(const TriangleMesh& model, const T
     const Eigen::Vector3d n = (b - a).cross(c - a);
     if (!(n.norm() > 1e-18)) continue;
     const Eigen::Vector3d n_model = n.normalized();
-    bool seen_here = true;
-    for (const Eigen::Vector3d& q : {Eigen::Vector3d((a + b + c) / 3.0), a, b, c}) {
-      const Point p(q.x(), q.y(), q.z());
-      const auto hit = tree.closest_point_and_primitive(p);
-      if (CGAL::squared_distance(p, hit.first) > max_d2 ||
-          n_model.dot(normals[static_cast<std::size_t>(hit.second - tris.begin())]) < min_cos) {
-        seen_here = false;
-        break;
-      }
-    }
+    const Eigen::Vector3d q = (a + b + c) / 3.0;
+    const Point p(q.x(), q.y(), q.z());
+    const auto hit = tree.closest_point_and_primitive(p);
+    const bool seen_here = CGAL::squared_distance(p, hit.first) <= max_d2 &&
+                           n_model.dot(normals[static_cast<std::size_t>(hit.second - tris.begin())]) >= min_cos;
     flags[i] = seen_here ? 0 : 1;
   }
   return flags;

@@ -34,7 +34,8 @@ void CompletionOptions::validate() const {
   need(alpha_resolutions > 0 && alpha_resolutions <= 1000, "alpha_resolutions in (0, 1000]");
   need(offset_resolutions > 0 && offset_resolutions <= 100, "offset_resolutions in (0, 100]");
   need(seen_resolutions >= 0 && seen_resolutions <= 100, "seen_resolutions in [0, 100]");
-  need(base_band_alphas >= 0 && base_band_alphas <= 100, "base_band_alphas in [0, 100]");
+  need(base_band_resolutions >= 0 && base_band_resolutions <= 1000, "base_band_resolutions in [0, 1000]");
+  need(input_cell_alphas >= 0 && input_cell_alphas <= 1, "input_cell_alphas in [0, 1]");
 }
 
 namespace {
@@ -389,6 +390,43 @@ TriangleMesh wrapInput(const TriangleMesh& stitched_pair, const SupportPlane& ta
   return in;
 }
 
+// Vertex clustering (Rossignac and Borrel 1993) on a grid of `cell_m`: the vertices of a cell
+// merge into their mean, triangles that lose a corner or repeat one go. The alpha wrap samples
+// its input at about alpha; a denser input only slows its oracle's queries down.
+TriangleMesh clusterVertices(const TriangleMesh& in, double cell_m) {
+  TriangleMesh out;
+  if (!(cell_m > 0)) return in;
+  std::unordered_map<std::uint64_t, int> cell_index;
+  std::vector<int> vertex_cell(in.vertices.size());
+  std::vector<int> count;
+  for (std::size_t i = 0; i < in.vertices.size(); ++i) {
+    const Eigen::Vector3d& v = in.vertices[i];
+    const auto key = [&](double x) { return static_cast<std::uint64_t>(static_cast<std::int64_t>(std::floor(x / cell_m)) & 0x1FFFFF); };
+    const std::uint64_t k = key(v.x()) | (key(v.y()) << 21) | (key(v.z()) << 42);
+    auto [it, fresh] = cell_index.emplace(k, static_cast<int>(out.vertices.size()));
+    if (fresh) {
+      out.vertices.push_back(Eigen::Vector3d::Zero());
+      count.push_back(0);
+    }
+    vertex_cell[i] = it->second;
+    out.vertices[it->second] += v;
+    ++count[it->second];
+  }
+  for (std::size_t c = 0; c < out.vertices.size(); ++c) out.vertices[c] /= static_cast<double>(count[c]);
+  std::unordered_map<std::uint64_t, char> seen_tri;
+  for (const auto& t : in.triangles) {
+    Eigen::Vector3i n(vertex_cell[t[0]], vertex_cell[t[1]], vertex_cell[t[2]]);
+    if (n[0] == n[1] || n[1] == n[2] || n[0] == n[2]) continue;
+    Eigen::Vector3i s = n;
+    std::sort(s.data(), s.data() + 3);
+    const std::uint64_t k = (static_cast<std::uint64_t>(s[0]) << 42) ^ (static_cast<std::uint64_t>(s[1]) << 21) ^
+                            static_cast<std::uint64_t>(s[2]);
+    if (!seen_tri.emplace(k, 1).second) continue;
+    out.triangles.push_back(n);
+  }
+  return out;
+}
+
 }  // namespace
 
 HypothesisCheck checkSymmetryHypothesis(const std::vector<Eigen::Vector3d>& seen, const Eigen::Vector3d& plane_point,
@@ -553,7 +591,9 @@ CompletionResult completeBySymmetry(const TriangleMesh& partial, const std::vect
       const Eigen::Vector3d c = (pair.vertices[f[0]] + pair.vertices[f[1]] + pair.vertices[f[2]]) / 3.0;
       if (!ctx.scorer.inFreeSpace(c, 2.0 * res.resolution_m)) kept.triangles.push_back(f);
     }
-    TriangleMesh wrap = alphaWrap(wrapInput(kept, table, opt.base_band_alphas * wo.alpha_m), wo);
+    const TriangleMesh input = clusterVertices(wrapInput(kept, table, opt.base_band_resolutions * res.resolution_m),
+                                               opt.input_cell_alphas * wo.alpha_m);
+    TriangleMesh wrap = alphaWrap(input, wo);
     if (wrap.triangles.size() >= 4) {
       res.model = CompletionModel::AlphaWrap;
       res.alpha_m = wo.alpha_m;

@@ -36,8 +36,8 @@ struct SurfaceCheck {
 SurfaceCheck checkSurface(const TriangleMesh& mesh);
 
 /// Per-triangle flags of `model` (1 = completed, not measured): a triangle counts as seen (0) when
-/// its centroid and its three vertices lie within `max_distance_m` of the `seen` surface and its
-/// normal is within 60 degrees of the nearest seen triangle's (outward, toward the sensor) normal.
+/// its centroid lies within `max_distance_m` of the `seen` surface and its normal is within 60
+/// degrees of the nearest seen triangle's (outward, toward the sensor) normal.
 /// The normal test keeps the far side of a thin wrapped sheet, which is as close to the seen
 /// surface as the near side, flagged completed.
 std::vector<std::uint8_t> flagUnseenTriangles(const TriangleMesh& model, const TriangleMesh& seen, double max_distance_m);

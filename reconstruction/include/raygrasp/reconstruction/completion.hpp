@@ -67,13 +67,16 @@ struct CompletionOptions {
   /// offset = offset_resolutions * r (the wrap's distance outside the measured surface: the
   /// contacts' bias). A wrap triangle within offset + seen_resolutions * r of the seen surface,
   /// facing the same way, counts as seen.
-  double alpha_resolutions = 8.0;
+  double alpha_resolutions = 10.0;
   double offset_resolutions = 0.5;
   double seen_resolutions = 1.5;
-  /// The lowest band of the object (this many alphas above its lowest point) is extended down to
-  /// the table and its footprint closed there: segmentation cuts the object's foot off with the
-  /// table, and an open bottom would let the wrap hollow the object out.
-  double base_band_alphas = 1.0;
+  /// The lowest band of the object (this many resolutions above its lowest point) is extended
+  /// down to the table and its footprint's convex hull closed there: segmentation cuts the
+  /// object's foot off with the table, and an open bottom would let the wrap hollow it out.
+  double base_band_resolutions = 4.0;
+  /// The wrap's input is thinned by vertex clustering on a grid of this many alphas (the wrap
+  /// samples its input at about alpha; a denser input only slows its queries down). 0: off.
+  double input_cell_alphas = 0.5;
   /// Join the partial surface and its mirror along the outer boundary with a strip and fill holes
   /// of at most max_hole_edges boundary edges (all flagged completed), so that the model is
   /// closed enough for ray casting.
