@@ -13,7 +13,7 @@
 #include "raygrasp/hand/collision.hpp"
 #include "raygrasp/hand/hand_model.hpp"
 #include "raygrasp/hand/kinematics.hpp"
-#include "raygrasp/hand/occupancy.hpp"
+#include "raygrasp/geometry/occupancy.hpp"
 
 using namespace raygrasp;
 

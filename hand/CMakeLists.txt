@@ -1,14 +1,13 @@
-# Hand models, kinematics, hand pose from contacts, collision (FCL), occupancy (OctoMap).
+# Hand models, kinematics, hand pose from contacts, collision (FCL).
 raygrasp_module(hand)
 target_link_libraries(raygrasp_hand PUBLIC raygrasp::geometry)
 
 find_package(urdfdom REQUIRED)
 find_package(yaml-cpp REQUIRED)
 find_package(fcl 0.7 REQUIRED)
-find_package(octomap REQUIRED)
 find_package(TBB REQUIRED)    # pose search: seeds side by side
-target_include_directories(raygrasp_hand SYSTEM PRIVATE ${urdfdom_INCLUDE_DIRS} ${OCTOMAP_INCLUDE_DIRS})
-target_link_libraries(raygrasp_hand PRIVATE ${urdfdom_LIBRARIES} yaml-cpp fcl ${OCTOMAP_LIBRARIES} TBB::tbb)
+target_include_directories(raygrasp_hand SYSTEM PRIVATE ${urdfdom_INCLUDE_DIRS})
+target_link_libraries(raygrasp_hand PRIVATE ${urdfdom_LIBRARIES} yaml-cpp fcl TBB::tbb)
 
 # Built-in hands: hand/data/*.yaml and *.urdf are embedded into the library at configure time so
 # HandModel::builtin() works from any working directory and from installed binaries.

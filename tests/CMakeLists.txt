@@ -8,7 +8,8 @@ foreach(_module geometry hand grasping perception reconstruction pipelines)
   foreach(_t ${_tests})
     get_filename_component(_name ${_t} NAME_WE)
     add_executable(${_name} ${_t})
-    target_include_directories(${_name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+    # Tests may include their module's private headers (<module>/src) by name, as its sources do.
+    target_include_directories(${_name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/${_module}/src)
     target_link_libraries(${_name} PRIVATE raygrasp::${_module} GTest::gtest GTest::gtest_main Threads::Threads)
     target_compile_definitions(${_name} PRIVATE
       RAYGRASP_DATA_DIR="${PROJECT_SOURCE_DIR}/datasets"
@@ -16,6 +17,7 @@ foreach(_module geometry hand grasping perception reconstruction pipelines)
     if(_module STREQUAL "pipelines")  # command-line tests run the real binary
       target_compile_definitions(${_name} PRIVATE RAYGRASP_BIN="$<TARGET_FILE:raygrasp>")
       add_dependencies(${_name} raygrasp)
+      target_include_directories(${_name} PRIVATE ${PROJECT_SOURCE_DIR}/fuzz)  # the fuzz targets' corpus replay
     endif()
     gtest_discover_tests(${_name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
   endforeach()

@@ -5,28 +5,9 @@
 #include <cmath>
 
 #include "raygrasp/geometry/error.hpp"
+#include "raygrasp/geometry/math.hpp"
 
 namespace raygrasp {
-
-std::uint64_t SplitMix64::next() {
-  std::uint64_t z = (state_ += 0x9E3779B97F4A7C15ull);
-  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-  return z ^ (z >> 31);
-}
-
-double SplitMix64::uniform() { return static_cast<double>(next() >> 11) * 0x1.0p-53; }
-
-double SplitMix64::normal() {
-  const double u1 = 1.0 - uniform();  // (0, 1]
-  const double u2 = uniform();
-  return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * M_PI * u2);
-}
-
-int SplitMix64::index(int n) {
-  RAYGRASP_CHECK(n > 0, "index() needs n > 0");
-  return std::min(n - 1, static_cast<int>(uniform() * n));
-}
 
 std::uint64_t candidateSeed(std::uint64_t seed, std::uint64_t index) {
   SplitMix64 a(seed);
@@ -60,11 +41,6 @@ Eigen::Vector3d SurfaceSampler::sample(SplitMix64& rng, int* triangle) const {
 }
 
 namespace {
-
-Eigen::Vector3d anyPerpendicular(const Eigen::Vector3d& a) {
-  const Eigen::Vector3d helper = std::abs(a.x()) < 0.9 ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitY();
-  return a.cross(helper).normalized();
-}
 
 // The finger ray from outside toward the centre along -d; contact = first (entering) surface point.
 bool contactFromOutside(const RayCaster& caster, const Eigen::Vector3d& c, const Eigen::Vector3d& d, double L,

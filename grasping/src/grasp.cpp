@@ -19,7 +19,13 @@ std::string vecStr(const Eigen::Vector3d& v) {
 }  // namespace
 
 constexpr double kMaxCoordinate_m = 1e6;
-constexpr double kMaxFriction = 1e6;
+
+std::string frictionError(double mu) {
+  if (std::isfinite(mu) && mu > 0.0 && mu <= kMaxFriction) return "";
+  std::ostringstream os;
+  os << "friction must be a finite number in (0, 1e6], found " << mu;
+  return os.str();
+}
 
 Grasp validatedGrasp(Grasp grasp, int max_contacts) {
   const int n = static_cast<int>(grasp.contacts.size());
@@ -27,11 +33,7 @@ Grasp validatedGrasp(Grasp grasp, int max_contacts) {
     throw InputError("expected 2.." + std::to_string(max_contacts) + " contacts, found " + std::to_string(n));
   }
   // Above ~1e15 the cone edges n + mu t lose n entirely and Q1 reads a force-closure grasp as 0.
-  if (!std::isfinite(grasp.friction) || !(grasp.friction > 0.0) || grasp.friction > kMaxFriction) {
-    std::ostringstream os;
-    os << "friction must be a finite number in (0, 1e6], found " << grasp.friction;
-    throw InputError(os.str());
-  }
+  if (const std::string e = frictionError(grasp.friction); !e.empty()) throw InputError(e);
   if (!std::isfinite(grasp.torque_scale) || !(grasp.torque_scale > 0.0)) {
     std::ostringstream os;
     os << "torque_scale must be a finite number > 0, found " << grasp.torque_scale;

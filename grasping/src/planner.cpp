@@ -21,17 +21,17 @@
 #include <sstream>
 
 #include "raygrasp/geometry/error.hpp"
+#include "raygrasp/geometry/math.hpp"
 #include "raygrasp/geometry/raycast.hpp"
 #include "raygrasp/grasping/candidates.hpp"
 #include "raygrasp/grasping/robust_contact.hpp"
 #include "raygrasp/hand/collision.hpp"
-#include "raygrasp/hand/occupancy.hpp"
+#include "raygrasp/geometry/occupancy.hpp"
 
 namespace raygrasp {
 
 namespace {
 using Clock = std::chrono::steady_clock;
-double seconds(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double>(b - a).count(); }
 
 // One arena per thread count for the whole process. With Debian's oneTBB 2021.8 a task_arena
 // made after an earlier one was destroyed often gets no worker at all (measured: benchmarks/
@@ -73,11 +73,9 @@ void PlannerOptions::validate() const {
   if (num_candidates < 1 || num_candidates > 10000000)
     fail("candidates must be 1..10000000, found " + std::to_string(num_candidates));
   if (threads < 0 || threads > 1024) fail("threads must be 0 (all cores) .. 1024, found " + std::to_string(threads));
-  if (!(friction > 0.0) || !std::isfinite(friction) || friction > 10.0)
-    fail("friction must be in (0, 10], found " + std::to_string(friction));
-  for (const QualityOptions* q : {&quality, &ranking_quality})
-    if (!(q->tolerance > 0.0 && q->tolerance < 1.0) || q->max_iterations < 0)
-      fail("quality tolerance must be in (0, 1) and max iterations >= 0");
+  if (const std::string e = frictionError(friction); !e.empty()) fail(e);
+  quality.validate();
+  ranking_quality.validate();
   hand_pose.validate();
   if (support.mode == SupportMode::Plane && (!support.n_W.allFinite() || !(support.n_W.norm() > 0.0) ||
                                              !std::isfinite(support.d)))
@@ -161,7 +159,7 @@ PlanResult planGrasps(const TriangleMesh& mesh_W, const HandModel& hand, const P
         generateCandidate(caster, *sampler_ptr, k, options.friction, rng, options.pad_footprint_normals ? &robust : nullptr);
     rec.rays += cand.rays;
     Clock::time_point t1 = Clock::now();
-    rec.t_gen = seconds(t0, t1);
+    rec.t_gen = secondsBetween(t0, t1);
     if (!cand.ok) return;  // GenerationFailed
 
     PlannedGrasp& g = rec.grasp;
@@ -193,7 +191,7 @@ PlanResult planGrasps(const TriangleMesh& mesh_W, const HandModel& hand, const P
       g.contacts.push_back(meta);
     }
     Clock::time_point t2 = Clock::now();
-    rec.t_robust = seconds(t1, t2);
+    rec.t_robust = secondsBetween(t1, t2);
 
     // §6 filters, cheapest first.
     std::vector<FingertipTarget>& targets = targets_of[i];
@@ -207,7 +205,7 @@ PlanResult planGrasps(const TriangleMesh& mesh_W, const HandModel& hand, const P
     if (spread_ok && result.has_support)
       for (const auto& t : targets)
         if (result.support_n_W.dot(t.p_W) - result.support_d < clearance) support_ok = false;
-    rec.t_filter = seconds(t2, Clock::now());
+    rec.t_filter = secondsBetween(t2, Clock::now());
     rec.outcome = !spread_ok ? CandidateOutcome::Spread
                              : (!support_ok ? CandidateOutcome::Support : CandidateOutcome::NotForceClosure);
     if (rec.outcome != CandidateOutcome::NotForceClosure) targets = {};  // only survivors keep theirs
@@ -255,7 +253,7 @@ PlanResult planGrasps(const TriangleMesh& mesh_W, const HandModel& hand, const P
       tg.wait();
     });
   }
-  const double setup_s = seconds(t_start, t_loop);
+  const double setup_s = secondsBetween(t_start, t_loop);
   const MeshProperties& props = result.mesh_properties;
   result.torque_origin = options.torque_origin.allFinite() ? options.torque_origin : props.center_of_mass;
   result.torque_scale = options.torque_scale > 0.0 ? options.torque_scale
@@ -285,7 +283,7 @@ PlanResult planGrasps(const TriangleMesh& mesh_W, const HandModel& hand, const P
     for (int j = 0; j < m; ++j) {
       const Clock::time_point t0 = Clock::now();
       searches.emplace_back(hand, targets_of[alive[j]], pose_options);
-      records[alive[j]].t_collision += seconds(t0, Clock::now());
+      records[alive[j]].t_collision += secondsBetween(t0, Clock::now());
     }
     std::vector<std::vector<PoseSeed>> seeds_of(m);
     std::vector<std::vector<double>> seconds_of(m);
@@ -296,7 +294,7 @@ PlanResult planGrasps(const TriangleMesh& mesh_W, const HandModel& hand, const P
     auto solve = [&](int j, int s) {
       const Clock::time_point t0 = Clock::now();
       seeds_of[j][s] = searches[j].solveSeed(s);
-      seconds_of[j][s] = seconds(t0, Clock::now());
+      seconds_of[j][s] = secondsBetween(t0, Clock::now());
     };
     std::vector<int> ends(m);  // one past the last seed choose() needs
     if (threads == 1) {
@@ -384,7 +382,7 @@ PlanResult planGrasps(const TriangleMesh& mesh_W, const HandModel& hand, const P
       rec.score = g.quality.value;
       rec.outcome = g.quality.force_closure ? CandidateOutcome::Accepted : CandidateOutcome::NotForceClosure;
     }
-    rec.t_quality = seconds(t4, Clock::now());
+    rec.t_quality = secondsBetween(t4, Clock::now());
   };
   if (threads == 1) {
     for (int j = 0; j < static_cast<int>(alive.size()); ++j) finish(j);
@@ -447,10 +445,10 @@ PlanResult planGrasps(const TriangleMesh& mesh_W, const HandModel& hand, const P
     std::stable_sort(result.grasps.begin(), result.grasps.end(), [](const PlannedGrasp& a, const PlannedGrasp& b) {
       return a.quality.value > b.quality.value;
     });
-  st.refine_s = seconds(t_refine, Clock::now());
+  st.refine_s = secondsBetween(t_refine, Clock::now());
   st.setup_s = setup_s;
-  st.loop_wall_s = seconds(t_loop, t_end);
-  st.total_wall_s = seconds(t_start, Clock::now());
+  st.loop_wall_s = secondsBetween(t_loop, t_end);
+  st.total_wall_s = secondsBetween(t_start, Clock::now());
   return result;
 }
 

@@ -18,10 +18,9 @@
 #include <sstream>
 
 #include "hand_impl.hpp"
-#include "occupancy_impl.hpp"
 #include "raygrasp/geometry/error.hpp"
+#include "raygrasp/geometry/occupancy.hpp"
 #include "raygrasp/hand/kinematics.hpp"
-#include "raygrasp/hand/occupancy.hpp"
 
 namespace raygrasp {
 
@@ -29,7 +28,7 @@ namespace {
 using Geometry = fcl::CollisionGeometryd;
 
 struct OccupancyLayer {
-  std::shared_ptr<const octomap::OcTree> tree;
+  std::shared_ptr<const OccupancyMap> map;  ///< a copy: the world outlives the caller's map
   std::vector<Eigen::AlignedBox3d> unknown;  ///< unknown regions inside the explicit box, clipped
   Eigen::AlignedBox3d unknown_bounds;
   double res = 0.0;
@@ -343,13 +342,13 @@ void CollisionWorld::addSupportPlane(const Eigen::Vector3d& n_W, double d) {
 
 void CollisionWorld::addOccupancy(const OccupancyMap& map, const Eigen::AlignedBox3d& unknown_as_occupied) {
   OccupancyLayer layer;
-  layer.tree = std::make_shared<const octomap::OcTree>(*map.impl().tree);
+  layer.map = std::make_shared<const OccupancyMap>(map.clone());
   layer.res = map.resolution_m();
   // Precompute the unknown regions inside the box once: check() then tests them like occupied
   // cells (FCL's own OcTree collision would treat them as free).
   if (!unknown_as_occupied.isEmpty()) {
-    const Eigen::AlignedBox3d region = detail::snapToVoxels(unknown_as_occupied, layer.res);
-    detail::visitOctree(*layer.tree, region, [&](const Eigen::AlignedBox3d& cube, Occupancy st) {
+    const Eigen::AlignedBox3d region = layer.map->snapToVoxels(unknown_as_occupied);
+    layer.map->visitRegions(region, [&](const Eigen::AlignedBox3d& cube, Occupancy st) {
       if (st == Occupancy::Unknown) {
         layer.unknown.push_back(cube.intersection(region));
         layer.unknown_bounds.extend(layer.unknown.back());
@@ -410,7 +409,7 @@ CollisionResult CollisionWorld::check(const HandModel& hand, const HandPose& pos
     for (const auto& c : pad_centres) zones.push_back({c, hand.padRadius_m() + layer.res});
     for (const auto& p : prims) {
       Eigen::Vector3d at;
-      if (detail::visitOctree(*layer.tree, p.aabb, [&](const Eigen::AlignedBox3d& cube, Occupancy st) {
+      if (layer.map->visitRegions(p.aabb, [&](const Eigen::AlignedBox3d& cube, Occupancy st) {
             if (st != Occupancy::Occupied || !cellHits(cube, p, zones, layer.res)) return false;
             at = cube.center();
             return true;

@@ -1,13 +1,13 @@
 // The posed hand as a triangle mesh (tessellated collision primitives).
 #include <cmath>
 
+#include "raygrasp/geometry/math.hpp"
 #include "raygrasp/hand/collision.hpp"
 #include "raygrasp/hand/kinematics.hpp"
 
 namespace raygrasp {
 
 namespace {
-constexpr double kPi = 3.14159265358979323846;
 
 void addTri(TriangleMesh& m, int a, int b, int c) { m.triangles.emplace_back(a, b, c); }
 

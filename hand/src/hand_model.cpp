@@ -19,11 +19,11 @@
 #include "hand_impl.hpp"
 #include "raygrasp/geometry/atomic_file.hpp"
 #include "raygrasp/geometry/error.hpp"
+#include "raygrasp/geometry/math.hpp"
 
 namespace raygrasp {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 
 // urdfdom reports problems through console_bridge (to stderr by default). Library code must not
 // print, and the message belongs in the InputError, so capture it while parsing.

@@ -11,6 +11,7 @@
 #include "hand_impl.hpp"
 #include "lsq_solver.hpp"
 #include "raygrasp/geometry/error.hpp"
+#include "raygrasp/geometry/math.hpp"
 #include "raygrasp/hand/collision.hpp"
 #include "raygrasp/hand/hand_model.hpp"
 #include "raygrasp/hand/kinematics.hpp"
@@ -18,7 +19,6 @@
 namespace raygrasp {
 
 namespace {
-constexpr double kPi = 3.14159265358979323846;
 // Approaches tried per candidate beyond the contact-plane ones (see approachCandidates).
 constexpr int kApproachRing = 8;
 
@@ -29,11 +29,6 @@ void checkTargets(const HandModel& hand, const std::vector<FingertipTarget>& tar
   for (const auto& t : targets)
     if (!t.p_W.allFinite() || !t.n_W.allFinite() || t.n_W.norm() < 1e-9)
       throw InputError(std::string(fn) + ": contacts need finite points and non-zero normals");
-}
-
-Eigen::Vector3d anyPerpendicular(const Eigen::Vector3d& v) {
-  Eigen::Vector3d a = std::abs(v.x()) < 0.9 ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitY();
-  return v.cross(a).normalized();
 }
 
 // Rotation that takes unit a to unit b (any, when they are opposite).

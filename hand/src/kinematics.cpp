@@ -3,12 +3,12 @@
 
 #include <algorithm>
 #include <cmath>
-#include <random>
 #include <sstream>
 
 #include "hand_impl.hpp"
 #include "lsq_solver.hpp"
 #include "raygrasp/geometry/error.hpp"
+#include "raygrasp/geometry/random.hpp"
 
 namespace raygrasp {
 
@@ -177,8 +177,7 @@ FingerIKResult fingertipIK(const HandModel& hand, int finger, const FingertipTar
     e->J2 = Jn;
   };
 
-  std::mt19937_64 rng(options.seed);
-  std::uniform_real_distribution<double> u01(0.0, 1.0);
+  SplitMix64 rng(options.seed);
   FingerIKResult best;
   bool have = false;
   for (int s = 0; s < options.num_seeds; ++s) {
@@ -188,7 +187,7 @@ FingerIKResult fingertipIK(const HandModel& hand, int finger, const FingertipTar
       q0 = q0.cwiseMax(f.lower).cwiseMin(f.upper);
     } else {
       q0.resize(f.nominal.size());
-      for (Eigen::Index i = 0; i < q0.size(); ++i) q0[i] = f.lower[i] + u01(rng) * (f.upper[i] - f.lower[i]);
+      for (Eigen::Index i = 0; i < q0.size(); ++i) q0[i] = rng.uniform(f.lower[i], f.upper[i]);
     }
     const detail::LsqOutcome out = detail::solvePrioritized(prob, q0, options.max_iterations, 1e-14);
     const PadFrame pf = fingertipFK(hand, finger, out.x);

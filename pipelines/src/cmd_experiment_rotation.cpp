@@ -11,7 +11,6 @@
 #include <iomanip>
 #include <iostream>
 #include <memory>
-#include <random>
 #include <sstream>
 
 #include <nlohmann/json.hpp>
@@ -20,6 +19,7 @@
 #include "commands.hpp"
 #include "raygrasp/geometry/atomic_file.hpp"
 #include "raygrasp/geometry/error.hpp"
+#include "raygrasp/geometry/random.hpp"
 #include "raygrasp/grasping/linearized_quality.hpp"
 #include "raygrasp/grasping/quality.hpp"
 #include "raygrasp/pipelines/plot.hpp"
@@ -39,14 +39,14 @@ struct RotationArgs {
 };
 
 // n contacts uniformly on a sphere of radius 5 cm with outward normals, lambda = 1 / radius.
-Grasp sphereGrasp(std::mt19937& rng, int n, double mu) {
-  std::normal_distribution<double> g;
+Grasp sphereGrasp(SplitMix64& rng, int n, double mu) {
   const double radius = 0.05;
   Grasp grasp;
   grasp.friction = mu;
   grasp.torque_scale = 1.0 / radius;
   for (int i = 0; i < n; ++i) {
-    Eigen::Vector3d d(g(rng), g(rng), g(rng));
+    Eigen::Vector3d d;
+    for (int k = 0; k < 3; ++k) d[k] = rng.normal();
     d.normalize();
     grasp.contacts.push_back({radius * d, d});
   }
@@ -64,7 +64,7 @@ int runRotationExperiment(const RotationArgs& a) {
     throw InputError(a.out_dir + ": cannot create output folder (" + ec.message() + ")");
   const std::string dir = std::filesystem::path(a.out_dir).string();
 
-  std::mt19937 rng(a.seed);
+  SplitMix64 rng(a.seed);
   QualityOptions certified_options;  // default tolerance 1e-4: far finer than the spread
   const bool progress = isatty(STDERR_FILENO);
   std::ostringstream csv;

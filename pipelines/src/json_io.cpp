@@ -30,7 +30,6 @@ Eigen::Vector3d getVec3(const json& j, const std::string& key, const std::string
   return v;
 }
 
-json vec3(const Eigen::Vector3d& v) { return json::array({v.x(), v.y(), v.z()}); }
 
 // Reads the first non-blank line; returns false at end of file.
 bool nextNonBlank(std::istream& in, std::string* line, int* line_no) {
@@ -42,6 +41,8 @@ bool nextNonBlank(std::istream& in, std::string* line, int* line_no) {
 }
 
 }  // namespace
+
+json vec3ToJson(const Eigen::Vector3d& v) { return json::array({v.x(), v.y(), v.z()}); }
 
 Grasp graspFromJson(const json& j, const std::string& source) {
   if (!j.is_object()) throw InputError(source + ": expected a grasp JSON object, found " + typeName(j));
@@ -125,9 +126,9 @@ std::vector<Grasp> readGraspFile(const std::string& path) {
 
 json graspToJson(const Grasp& g) {
   json cs = json::array();
-  for (const Contact& c : g.contacts) cs.push_back({{"position", vec3(c.position)}, {"normal", vec3(c.normal)}});
+  for (const Contact& c : g.contacts) cs.push_back({{"position", vec3ToJson(c.position)}, {"normal", vec3ToJson(c.normal)}});
   return {{"friction", g.friction},
-          {"torque_origin", vec3(g.torque_origin)},
+          {"torque_origin", vec3ToJson(g.torque_origin)},
           {"torque_scale", g.torque_scale},
           {"contacts", cs}};
 }

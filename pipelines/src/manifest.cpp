@@ -13,6 +13,7 @@
 
 #include "raygrasp/geometry/atomic_file.hpp"
 #include "raygrasp/geometry/error.hpp"
+#include "raygrasp/grasping/grasp.hpp"
 #include "raygrasp/hand/hand_model.hpp"
 
 namespace fs = std::filesystem;
@@ -134,7 +135,7 @@ bool applySetting(const Ctx& c, ItemSettings& s, const std::string& key, const Y
   } else if (key == "friction") {
     s.friction = scalarDouble(c, v, where, key);
     // The planner's range, so an absurd value is a bad manifest, not a failed item at run time.
-    if (!(s.friction <= 10.0)) c.fail(v, where, "'friction' must be in (0, 10], found '" + v.Scalar() + "'");
+    if (const std::string e = frictionError(s.friction); !e.empty()) c.fail(v, where, e);
   } else if (key == "render") {
     s.render = scalarBool(c, v, where, key);
   } else if (key == "intrinsics") {

@@ -22,7 +22,6 @@ std::string lower(std::string s) {
   for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
   return s;
 }
-nlohmann::json vec(const Eigen::Vector3d& v) { return nlohmann::json::array({v.x(), v.y(), v.z()}); }
 }  // namespace
 
 void PlanFlowOptions::setMeasure(const std::string& name) {
@@ -58,16 +57,16 @@ nlohmann::json planResultToJson(const PlanResult& r, const std::string& mesh_nam
   out["measure"] = measureName(o.measure);
   out["seed"] = o.seed;
   out["friction"] = o.friction;
-  out["torque_origin"] = vec(r.torque_origin);
+  out["torque_origin"] = vec3ToJson(r.torque_origin);
   out["torque_scale"] = r.torque_scale;
   const MeshProperties& p = r.mesh_properties;
   out["mesh_properties"] = {{"closed", p.closed},         {"area_m2", p.area_m2},
-                            {"volume_m3", p.volume_m3},   {"center_of_mass", vec(p.center_of_mass)},
-                            {"bbox_min", vec(p.bbox_min)}, {"bbox_max", vec(p.bbox_max)},
+                            {"volume_m3", p.volume_m3},   {"center_of_mass", vec3ToJson(p.center_of_mass)},
+                            {"bbox_min", vec3ToJson(p.bbox_min)}, {"bbox_max", vec3ToJson(p.bbox_max)},
                             {"max_radius_m", p.max_radius_m}};
   if (r.has_support)
     out["support"] = {{"mode", o.support.mode == SupportMode::Auto ? "auto" : "plane"},
-                      {"normal", vec(r.support_n_W)},
+                      {"normal", vec3ToJson(r.support_n_W)},
                       {"d", r.support_d}};
   else
     out["support"] = {{"mode", "none"}};

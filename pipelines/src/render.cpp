@@ -12,12 +12,12 @@
 
 #include "png_io.hpp"
 #include "raygrasp/geometry/error.hpp"
+#include "raygrasp/geometry/math.hpp"
 
 namespace raygrasp {
 namespace {
 
 constexpr float kInf = std::numeric_limits<float>::infinity();
-constexpr double kPi = 3.14159265358979323846;
 constexpr int kFont = cv::FONT_HERSHEY_SIMPLEX;
 
 // Grasp colours (BGR): red, blue, green, purple, orange, teal, ...
@@ -154,11 +154,6 @@ void drawSegment3d(cv::Mat3f& img, const cv::Mat1f& depth, const Camera& cam, co
         img(yy, xx) = img(yy, xx) * (1 - alpha) + colour * alpha;
       }
   }
-}
-
-Eigen::Vector3d anyPerpendicular(const Eigen::Vector3d& n) {
-  const Eigen::Vector3d helper = std::abs(n.x()) < 0.9 ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitY();
-  return n.cross(helper).normalized();
 }
 
 /// Circle of the cone's base: `segments` points.

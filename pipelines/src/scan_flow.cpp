@@ -9,14 +9,16 @@
 
 #include "raygrasp/geometry/atomic_file.hpp"
 #include "raygrasp/geometry/error.hpp"
+#include "raygrasp/geometry/math.hpp"
 #include "raygrasp/geometry/mesh.hpp"
 #include "raygrasp/grasping/planner.hpp"
 #include "raygrasp/hand/collision.hpp"
 #include "raygrasp/hand/hand_model.hpp"
-#include "raygrasp/hand/occupancy.hpp"
+#include "raygrasp/geometry/occupancy.hpp"
 #include "raygrasp/perception/camera.hpp"
 #include "raygrasp/perception/scan_io.hpp"
 #include "raygrasp/perception/segmentation.hpp"
+#include "raygrasp/pipelines/json_io.hpp"
 #include "raygrasp/pipelines/plan_flow.hpp"
 #include "raygrasp/pipelines/render.hpp"
 #include "raygrasp/reconstruction/completion.hpp"
@@ -29,11 +31,7 @@ namespace {
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
 
-double seconds(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double>(b - a).count(); }
-
-nlohmann::json vec(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
-
-nlohmann::json boxJson(const Eigen::AlignedBox3d& b) { return {{"min", vec(b.min())}, {"max", vec(b.max())}}; }
+nlohmann::json boxJson(const Eigen::AlignedBox3d& b) { return {{"min", vec3ToJson(b.min())}, {"max", vec3ToJson(b.max())}}; }
 
 Eigen::AlignedBox3d dilate(Eigen::AlignedBox3d b, double m) {
   b.min().array() -= m;
@@ -87,8 +85,7 @@ class OutputGuard {
 void ScanFlowOptions::validate() const {
   if (candidates < 1) throw InputError("--candidates must be >= 1, found " + std::to_string(candidates));
   if (max_candidates > 1000000) throw InputError("--max-candidates must be <= 1000000");
-  if (!(friction > 0) || !std::isfinite(friction))
-    throw InputError("--friction must be a finite number > 0, found " + std::to_string(friction));
+  if (const std::string e = frictionError(friction); !e.empty()) throw InputError(e);
   if (threads < 0) throw InputError("--threads must be >= 0, found " + std::to_string(threads));
   if (max_grasps_per_object < 1) throw InputError("max grasps per object must be >= 1");
   if (!(shell_m <= 0.1)) throw InputError("shell must be <= 0.1 m (< 0: pad radius + one cell), found " + std::to_string(shell_m));
@@ -131,7 +128,7 @@ ScanFlowResult runScanFlow(const std::string& scan_path, const ScanFlowOptions& 
     if (scan.organized()) has_camera = estimateIntrinsics(scan, &camera);
   }
   auto t = Clock::now();
-  timing["load_s"] = seconds(t_start, t);
+  timing["load_s"] = secondsBetween(t_start, t);
   progress("loaded " + std::to_string(scan.width) + "x" + std::to_string(scan.height) + " points");
 
   std::error_code ec;
@@ -146,7 +143,7 @@ ScanFlowResult runScanFlow(const std::string& scan_path, const ScanFlowOptions& 
     throw InputError(scan_path + ": " + e.what());
   }
   t = Clock::now();
-  timing["segment_s"] = seconds(t0, t);
+  timing["segment_s"] = secondsBetween(t0, t);
   progress("segmented: " + std::to_string(seg.objects.size()) + " object(s)");
 
   summary["scan"] = scan_path;
@@ -159,11 +156,11 @@ ScanFlowResult runScanFlow(const std::string& scan_path, const ScanFlowOptions& 
   summary["width"] = scan.width;
   summary["height"] = scan.height;
   summary["finite_points"] = seg.finite_points;
-  summary["sensor_origin"] = vec(scan.sensor_origin);
+  summary["sensor_origin"] = vec3ToJson(scan.sensor_origin);
   if (has_camera)
     summary["camera"] = {{"fx", camera.fx}, {"fy", camera.fy}, {"cx", camera.cx}, {"cy", camera.cy}};
   if (seg.plane_found)
-    summary["support_plane"] = {{"normal", vec(seg.plane.normal)}, {"d", seg.plane.d}, {"inliers", seg.plane.inliers},
+    summary["support_plane"] = {{"normal", vec3ToJson(seg.plane.normal)}, {"d", seg.plane.d}, {"inliers", seg.plane.inliers},
                                 {"equation", "normal . x + d = 0, normal up (toward the sensor)"}};
   else
     summary["support_plane"] = nullptr;
@@ -174,7 +171,7 @@ ScanFlowResult runScanFlow(const std::string& scan_path, const ScanFlowOptions& 
     result.reason = reason;
     summary["status"] = status == 0 ? "ok" : "nothing found";
     if (!reason.empty()) summary["reason"] = reason;
-    timing["total_s"] = seconds(t_start, Clock::now());
+    timing["total_s"] = secondsBetween(t_start, Clock::now());
     summary["timing"] = timing;
     const fs::path summary_path = fs::path(out_dir) / "summary.json";
     guard.willCreate(summary_path);
@@ -197,7 +194,7 @@ ScanFlowResult runScanFlow(const std::string& scan_path, const ScanFlowOptions& 
   // behind the table) still proves the space in front of it free, e.g. above the objects.
   const OccupancyMap occupancy = buildSceneOccupancy(scan, region, occ_opt);
   t = Clock::now();
-  timing["occupancy_s"] = seconds(t0, t);
+  timing["occupancy_s"] = secondsBetween(t0, t);
   progress("occupancy map built");
 
   double mesh_s = 0, completion_s = 0, planning_occupancy_s = 0, plan_s = 0, write_s = 0;
@@ -211,13 +208,13 @@ ScanFlowResult runScanFlow(const std::string& scan_path, const ScanFlowOptions& 
     oj["id"] = obj.id;
     oj["points"] = obj.indices.size();
     oj["bbox"] = boxJson(obj.bbox);
-    oj["centroid"] = vec(obj.centroid);
+    oj["centroid"] = vec3ToJson(obj.centroid);
     const fs::path odir = fs::path(out_dir) / "objects" / std::to_string(obj.id);
 
     t0 = Clock::now();
     const TriangleMesh partial = buildPartialMesh(obj.cloud, options.meshing);
     t = Clock::now();
-    mesh_s += seconds(t0, t);
+    mesh_s += secondsBetween(t0, t);
     oj["partial_triangles"] = partial.triangles.size();
     if (partial.triangles.empty()) {
       oj["grasps"] = nlohmann::json::array();
@@ -247,12 +244,12 @@ ScanFlowResult runScanFlow(const std::string& scan_path, const ScanFlowOptions& 
     constexpr double kMaxSeenHullEdge_m = 0.015;
     if (options.convex_model) completion = convexModel(completion, partial.vertices.size(), kMaxSeenHullEdge_m);
     t = Clock::now();
-    completion_s += seconds(t0, t);
+    completion_s += secondsBetween(t0, t);
     nlohmann::json cj;
     cj["completed"] = completion.completed;
     if (completion.completed) {
-      cj["plane_point"] = vec(completion.plane_point);
-      cj["plane_normal"] = vec(completion.plane_normal);
+      cj["plane_point"] = vec3ToJson(completion.plane_point);
+      cj["plane_normal"] = vec3ToJson(completion.plane_normal);
     } else {
       cj["reason"] = completion.reason;
     }
@@ -285,7 +282,7 @@ ScanFlowResult runScanFlow(const std::string& scan_path, const ScanFlowOptions& 
                        {"released_unknown_cells", planning.released_unknown},
                        {"released_occupied_cells", planning.released_occupied}};
     t = Clock::now();
-    planning_occupancy_s += seconds(t0, t);
+    planning_occupancy_s += secondsBetween(t0, t);
     t0 = t;
     po.completed_triangles = completion.completed_triangles;
     po.max_grasps = options.max_grasps_per_object;
@@ -296,7 +293,7 @@ ScanFlowResult runScanFlow(const std::string& scan_path, const ScanFlowOptions& 
     }
     oj["candidates_used"] = po.num_candidates;
     t = Clock::now();
-    plan_s += seconds(t0, t);
+    plan_s += secondsBetween(t0, t);
     nlohmann::json pj = planResultToJson(plan, "object " + std::to_string(obj.id), hand.name(), po);
     pj.erase("timing");
     oj["grasps"] = pj.contains("grasps") ? pj["grasps"] : nlohmann::json::array();
@@ -320,7 +317,7 @@ ScanFlowResult runScanFlow(const std::string& scan_path, const ScanFlowOptions& 
       pj["completion"] = cj;
       writeFileAtomic((odir / "grasps.json").string(), pj.dump(2) + "\n");
     }
-    write_s += seconds(t0, Clock::now());
+    write_s += secondsBetween(t0, Clock::now());
 
     object_meshes.push_back(completion.mesh);
     if (!plan.grasps.empty()) {
@@ -343,7 +340,7 @@ ScanFlowResult runScanFlow(const std::string& scan_path, const ScanFlowOptions& 
     } catch (const InputError& e) {
       summary["picture_error"] = e.what();
     }
-    write_s += seconds(t0, Clock::now());
+    write_s += secondsBetween(t0, Clock::now());
   }
   timing["write_s"] = write_s;
   if (objects_with_grasps == 0)

@@ -9,7 +9,7 @@
 #include <unordered_map>
 
 #include "raygrasp/geometry/error.hpp"
-#include "raygrasp/hand/occupancy.hpp"
+#include "raygrasp/geometry/occupancy.hpp"
 
 namespace raygrasp {
 

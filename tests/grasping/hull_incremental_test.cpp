@@ -3,7 +3,7 @@
 // insertion, refusal of flat sets, and the certified evaluator on both hulls against the dense
 // 32-edge linearised bracket.
 
-#include "../grasping/src/hull_incremental.hpp"
+#include "hull_incremental.hpp"
 
 #include <gtest/gtest.h>
 
@@ -12,7 +12,7 @@
 #include <limits>
 #include <random>
 
-#include "../grasping/src/hull_qhull.hpp"
+#include "hull_qhull.hpp"
 #include "grasping/grasp_samples.hpp"
 #include "raygrasp/grasping/linearized_quality.hpp"
 #include "raygrasp/grasping/quality.hpp"

@@ -15,10 +15,11 @@
 #include <random>
 #include <thread>
 
+#include "raygrasp/geometry/math.hpp"
 #include "raygrasp/geometry/error.hpp"
 #include "raygrasp/geometry/primitives.hpp"
 #include "raygrasp/hand/kinematics.hpp"
-#include "raygrasp/hand/occupancy.hpp"
+#include "raygrasp/geometry/occupancy.hpp"
 
 using raygrasp::CollisionWorld;
 using raygrasp::FingertipTarget;
@@ -29,7 +30,6 @@ using raygrasp::OccupancyMap;
 using raygrasp::TriangleMesh;
 
 namespace {
-constexpr double kPi = 3.14159265358979323846;
 
 TriangleMesh boxMesh(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
   TriangleMesh m;

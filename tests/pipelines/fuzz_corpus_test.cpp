@@ -12,7 +12,7 @@
 #include <map>
 #include <vector>
 
-#include "../../fuzz/fuzz_targets.hpp"
+#include "fuzz_targets.hpp"
 
 namespace fs = std::filesystem;
 

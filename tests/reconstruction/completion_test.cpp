@@ -89,7 +89,11 @@ TEST_P(CylinderCompletion, MirroredBackLiesOnTheTrueCylinder) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Views, CylinderCompletion,
-                         ::testing::Values(std::make_pair(0.0, 0.3), std::make_pair(0.002, 2.0)));
+                         ::testing::Values(std::make_pair(0.0, 0.3), std::make_pair(0.002, 2.0)),
+                         [](const auto& info) {  // noise in um, view azimuth in mrad
+                           return "noise" + std::to_string(static_cast<int>(info.param.first * 1e6)) + "um_az" +
+                                  std::to_string(static_cast<int>(info.param.second * 1e3)) + "mrad";
+                         });
 
 TEST(Completion, ContradictingEvidenceFallsBackToThePartialModel) {
   const Scene s = cylinderScene(0.0, 0.3);

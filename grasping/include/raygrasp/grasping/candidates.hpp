@@ -27,24 +27,10 @@
 
 #include "raygrasp/geometry/mesh.hpp"
 #include "raygrasp/geometry/raycast.hpp"
+#include "raygrasp/geometry/random.hpp"
 #include "raygrasp/grasping/robust_contact.hpp"
 
 namespace raygrasp {
-
-/// splitmix64-based stream with platform-independent uniform and normal draws (the standard
-/// library's distributions differ between implementations).
-class SplitMix64 {
- public:
-  explicit SplitMix64(std::uint64_t seed) : state_(seed) {}
-  std::uint64_t next();
-  double uniform();                 ///< [0, 1)
-  double uniform(double a, double b) { return a + (b - a) * uniform(); }
-  double normal();                  ///< standard normal (Box-Muller)
-  int index(int n);                 ///< uniform in [0, n)
-
- private:
-  std::uint64_t state_;
-};
 
 /// The seed of candidate `index` of a plan seeded with `seed`: independent of threads and of n.
 std::uint64_t candidateSeed(std::uint64_t seed, std::uint64_t index);

@@ -2,6 +2,7 @@
 // The grasp as plain data (DESIGN.md "Conventions" and "The grasp file").
 
 #include <Eigen/Core>
+#include <string>
 #include <vector>
 
 namespace raygrasp {
@@ -27,5 +28,11 @@ struct Grasp {
 /// |x| <= 1e6 m and torque_scale * |p - torque_origin| <= 1e6; normals finite with length > 1e-12
 /// (normalised on return).
 Grasp validatedGrasp(Grasp grasp, int max_contacts = 6);
+
+/// The one friction range of raygrasp, for grasp files, the planner, scans and manifests alike:
+/// a finite Coulomb coefficient in (0, kMaxFriction].
+constexpr double kMaxFriction = 1e6;
+/// "" when `mu` is in range, else "friction must be a finite number in (0, 1e6], found <mu>".
+std::string frictionError(double mu);
 
 }  // namespace raygrasp

@@ -21,7 +21,7 @@
 
 namespace raygrasp {
 
-class OccupancyMap;  // raygrasp/hand/occupancy.hpp
+class OccupancyMap;  // raygrasp/geometry/occupancy.hpp
 
 /// How the supporting surface (table) is chosen.
 enum class SupportMode {

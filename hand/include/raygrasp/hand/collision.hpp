@@ -12,7 +12,7 @@
 
 namespace raygrasp {
 
-class OccupancyMap;  // raygrasp/hand/occupancy.hpp
+class OccupancyMap;  // raygrasp/geometry/occupancy.hpp
 
 struct CollisionResult {
   bool collision = false;

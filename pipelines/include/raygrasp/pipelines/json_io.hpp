@@ -28,6 +28,9 @@ std::vector<Grasp> readGraspFile(const std::string& path);
 void forEachGraspInFile(const std::string& path,
                         const std::function<void(const Grasp&, const std::string& source)>& fn);
 
+/// [x, y, z].
+nlohmann::json vec3ToJson(const Eigen::Vector3d& v);
+
 /// DESIGN.md grasp-file keys: friction, torque_origin, torque_scale, contacts.
 nlohmann::json graspToJson(const Grasp& g);
 

@@ -8,7 +8,7 @@
 
 #include "raygrasp/geometry/mesh.hpp"
 #include "raygrasp/geometry/point_cloud.hpp"
-#include "raygrasp/hand/occupancy.hpp"
+#include "raygrasp/geometry/occupancy.hpp"
 
 namespace raygrasp {
 

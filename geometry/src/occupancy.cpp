@@ -1,5 +1,5 @@
 // Scene occupancy on an OctoMap OcTree.
-#include "raygrasp/hand/occupancy.hpp"
+#include "raygrasp/geometry/occupancy.hpp"
 
 #include <octomap/OcTree.h>
 
@@ -58,6 +58,15 @@ bool visitOctree(const octomap::OcTree& tree, const Eigen::AlignedBox3d& region_
 }
 
 }  // namespace detail
+
+bool OccupancyMap::visitRegions(const Eigen::AlignedBox3d& region_W,
+                                const std::function<bool(const Eigen::AlignedBox3d&, Occupancy)>& fn) const {
+  return detail::visitOctree(*impl_->tree, region_W, fn);
+}
+
+Eigen::AlignedBox3d OccupancyMap::snapToVoxels(const Eigen::AlignedBox3d& box_W) const {
+  return detail::snapToVoxels(box_W, resolution_m());
+}
 
 OccupancyMap::OccupancyMap(double resolution_m) : impl_(std::make_unique<Impl>()) {
   if (!(resolution_m > 0.0) || !std::isfinite(resolution_m))

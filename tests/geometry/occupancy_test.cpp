@@ -1,6 +1,6 @@
 // OccupancyMap: scans, queries, counts and unknown regions checked against constructions whose
 // answer is known by hand, and the .bt round trip.
-#include "raygrasp/hand/occupancy.hpp"
+#include "raygrasp/geometry/occupancy.hpp"
 
 #include <gtest/gtest.h>
 

@@ -1,6 +1,6 @@
 #pragma once
-// Scene occupancy (occupied / free / unknown), an OctoMap OcTree inside. Built by
-// reconstruction/ from a scan, used by the collision check here.
+// Scene occupancy (occupied / free / unknown), an OctoMap OcTree inside (no OctoMap type in
+// this header). Built by reconstruction/ from a scan, read by the hand's collision check.
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
@@ -58,10 +58,16 @@ class OccupancyMap {
   static OccupancyMap readBinary(const std::string& path);
   OccupancyMap clone() const;
 
-  struct Impl;
-  const Impl& impl() const { return *impl_; }
+  /// Visits the octree regions intersecting `region_W` (closed box): known leaves with their
+  /// state, and unknown regions (missing children, or everything if nothing is known), as whole,
+  /// unclipped voxel-aligned cubes in W. Stops early, returning true, when fn returns true.
+  bool visitRegions(const Eigen::AlignedBox3d& region_W,
+                    const std::function<bool(const Eigen::AlignedBox3d& cube_W, Occupancy state)>& fn) const;
+  /// The voxels whose centre lies in box_W, as a voxel-aligned box (empty if none).
+  Eigen::AlignedBox3d snapToVoxels(const Eigen::AlignedBox3d& box_W) const;
 
  private:
+  struct Impl;
   std::unique_ptr<Impl> impl_;
 };
 

@@ -1,12 +1,12 @@
 #pragma once
-// OccupancyMap::Impl and the octree traversal shared with the collision check (private).
+// OccupancyMap::Impl and its octree traversal (private to occupancy.cpp).
 #include <octomap/OcTree.h>
 
 #include <Eigen/Geometry>
 #include <functional>
 #include <memory>
 
-#include "raygrasp/hand/occupancy.hpp"
+#include "raygrasp/geometry/occupancy.hpp"
 
 namespace raygrasp {
 
