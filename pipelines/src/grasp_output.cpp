@@ -12,11 +12,11 @@
 #include "raygrasp/geometry/error.hpp"
 #include "raygrasp/hand/hand_model.hpp"
 #include "raygrasp/hand/kinematics.hpp"
+#include "raygrasp/pipelines/json_io.hpp"
 
 namespace raygrasp {
 
 namespace {
-nlohmann::json vec(const Eigen::Vector3d& v) { return nlohmann::json::array({v.x(), v.y(), v.z()}); }
 
 nlohmann::json posture(const HandModel& hand, const std::vector<Eigen::VectorXd>& q) {
   return {{"joint_names", hand.fingerJointNamesAll()}, {"positions", hand.fingerJointValuesAll(q)}};
@@ -69,12 +69,12 @@ void addRobotGraspFields(nlohmann::json& grasps_json, const std::vector<PlannedG
     quat.normalize();
     if (quat.w() < 0.0) quat.coeffs() = -quat.coeffs();
     jg["grasp_pose"] = {{"frame_id", frame},
-                        {"position", vec(X_BR.translation())},
+                        {"position", vec3ToJson(X_BR.translation())},
                         {"orientation", {quat.x(), quat.y(), quat.z(), quat.w()}}};
-    jg["pre_grasp_approach"] = {{"direction", {{"frame_id", hand.rootLinkName()}, {"vector", vec(approach_R)}}},
+    jg["pre_grasp_approach"] = {{"direction", {{"frame_id", hand.rootLinkName()}, {"vector", vec3ToJson(approach_R)}}},
                                 {"desired_distance", options.approach_desired_m},
                                 {"min_distance", options.approach_min_m}};
-    jg["post_grasp_retreat"] = {{"direction", {{"frame_id", hand.rootLinkName()}, {"vector", vec(-approach_R)}}},
+    jg["post_grasp_retreat"] = {{"direction", {{"frame_id", hand.rootLinkName()}, {"vector", vec3ToJson(-approach_R)}}},
                                 {"desired_distance", options.retreat_desired_m},
                                 {"min_distance", options.retreat_min_m}};
     jg["pre_grasp_posture"] = posture(hand, openPosture(hand, g.joint_angles));

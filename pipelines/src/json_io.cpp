@@ -36,7 +36,6 @@ ContactModel getContactModel(const json& j, const std::string& key, const std::s
   return parseContactModel(j.get<std::string>(), source + ": \"" + key + "\"");
 }
 
-json vec3(const Eigen::Vector3d& v) { return json::array({v.x(), v.y(), v.z()}); }
 
 // Reads the first non-blank line; returns false at end of file.
 bool nextNonBlank(std::istream& in, std::string* line, int* line_no) {
@@ -64,6 +63,8 @@ Grasp finishGrasp(Grasp g, bool has_gamma, const std::string& source) {
 }
 
 }  // namespace
+
+json vec3ToJson(const Eigen::Vector3d& v) { return json::array({v.x(), v.y(), v.z()}); }
 
 Grasp graspFromJson(const json& j, const std::string& source) {
   if (!j.is_object()) throw InputError(source + ": expected a grasp JSON object, found " + typeName(j));
@@ -157,13 +158,13 @@ std::vector<Grasp> readGraspFile(const std::string& path) {
 json graspToJson(const Grasp& g) {
   json cs = json::array();
   for (const Contact& c : g.contacts) {
-    json jc = {{"position", vec3(c.position)}, {"normal", vec3(c.normal)}};
+    json jc = {{"position", vec3ToJson(c.position)}, {"normal", vec3ToJson(c.normal)}};
     if (c.model) jc["contact_model"] = contactModelName(*c.model);
     if (c.torsional_friction_m) jc["torsional_friction"] = *c.torsional_friction_m;
     cs.push_back(std::move(jc));
   }
   json out = {{"friction", g.friction},
-              {"torque_origin", vec3(g.torque_origin)},
+              {"torque_origin", vec3ToJson(g.torque_origin)},
               {"torque_scale", g.torque_scale},
               {"contacts", cs}};
   // Point-contact grasps keep the original keys only (files identical to the point-only format).

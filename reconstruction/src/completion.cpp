@@ -10,7 +10,7 @@
 #include <unordered_map>
 
 #include "raygrasp/geometry/error.hpp"
-#include "raygrasp/hand/occupancy.hpp"
+#include "raygrasp/geometry/occupancy.hpp"
 #include "raygrasp/reconstruction/alpha_wrap.hpp"
 
 namespace raygrasp {

@@ -13,7 +13,7 @@
 #include "raygrasp/geometry/point_cloud.hpp"
 #include "raygrasp/hand/hand_model.hpp"
 #include "raygrasp/hand/kinematics.hpp"
-#include "raygrasp/hand/occupancy.hpp"
+#include "raygrasp/geometry/occupancy.hpp"
 #include "raygrasp/perception/scan_io.hpp"
 
 using namespace raygrasp::test;

@@ -60,4 +60,10 @@ double patchTorsionalFriction_m(double mu, double patch_radius_m);
 /// torque_scale * gamma <= 1e6.
 Grasp validatedGrasp(Grasp grasp, int max_contacts = 6);
 
+/// The one friction range of raygrasp, for grasp files, the planner, scans and manifests alike:
+/// a finite Coulomb coefficient in (0, kMaxFriction].
+constexpr double kMaxFriction = 1e6;
+/// "" when `mu` is in range, else "friction must be a finite number in (0, 1e6], found <mu>".
+std::string frictionError(double mu);
+
 }  // namespace raygrasp
