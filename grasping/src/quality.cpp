@@ -16,13 +16,13 @@
 #include <cctype>
 #include <cmath>
 #include <limits>
-#include <random>
 #include <sstream>
 
 #include "hull_incremental.hpp"
 #include "hull_qhull.hpp"
 #include "quality_core.hpp"
 #include "raygrasp/geometry/error.hpp"
+#include "raygrasp/geometry/random.hpp"
 
 namespace raygrasp {
 namespace detail {
@@ -347,11 +347,10 @@ QualityResult refine(const ConeSet& c, Measure m, const std::function<double(con
   bool built = full && hull.build(pts);
   if (!built && full) {
     // A thin but full-dimensional set can still trip Qhull: widen it with seeded extra supports.
-    std::mt19937 rng(12345);
-    std::normal_distribution<double> g;
+    SplitMix64 rng(12345);
     for (int k = 0; k < 24; ++k) {
       Wrench u;
-      for (int j = 0; j < 6; ++j) u[j] = g(rng);
+      for (int j = 0; j < 6; ++j) u[j] = rng.normal();
       Wrench p;
       const double h = gwsSupport(c, m, u, &p);
       visit(u, h);

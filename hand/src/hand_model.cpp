@@ -24,6 +24,7 @@
 #include "raygrasp/geometry/error.hpp"
 #include "raygrasp/geometry/math.hpp"
 #include "raygrasp/geometry/mesh.hpp"
+#include "raygrasp/geometry/random.hpp"
 
 namespace raygrasp {
 namespace {
@@ -145,8 +146,7 @@ using MeshLoader = std::function<std::pair<TriangleMesh, std::string>(const std:
 // Deterministic: a fixed seed.
 void spreadFromKinematics(HandModel::Impl& m) {
   constexpr int kSamples = 4096;
-  std::mt19937_64 rng(18);
-  std::uniform_real_distribution<double> u01(0.0, 1.0);
+  SplitMix64 rng(18);
   const std::size_t F = m.fingers.size();
   double max_contact = 0.0, min_centre = std::numeric_limits<double>::infinity();
   std::vector<Eigen::VectorXd> q(F);
@@ -156,8 +156,8 @@ void spreadFromKinematics(HandModel::Impl& m) {
       const HandFinger& hf = m.fingers[f];
       q[f].resize(hf.lower.size());
       for (Eigen::Index k = 0; k < q[f].size(); ++k) {
-        const double u = u01(rng);
-        q[f][k] = u < 0.25 ? hf.lower[k] : u < 0.5 ? hf.upper[k] : hf.lower[k] + u01(rng) * (hf.upper[k] - hf.lower[k]);
+        const double u = rng.uniform();
+        q[f][k] = u < 0.25 ? hf.lower[k] : u < 0.5 ? hf.upper[k] : rng.uniform(hf.lower[k], hf.upper[k]);
       }
     }
     for (const CrossFingerCoupling& c : m.finger_couplings)
