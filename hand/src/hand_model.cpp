@@ -14,7 +14,6 @@
 #include <mutex>
 #include <cstdlib>
 #include <limits>
-#include <random>
 #include <set>
 #include <sstream>
 
