@@ -16,7 +16,9 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -70,11 +72,20 @@ ChildRun runRaygrasp(const std::vector<std::string>& args) {
   pid_t pid = 0;
   if (posix_spawn(&pid, RAYGRASP_BIN, &fa, nullptr, argv.data(), environ) != 0) return r;
   posix_spawn_file_actions_destroy(&fa);
+  // Peak RSS from /proc/<pid>/status VmHWM, sampled until the child exits: the child's
+  // ru_maxrss would include this process's own memory, which posix_spawn's child shares until
+  // its exec.
   int status = 0;
-  struct rusage ru {};
-  ::wait4(pid, &status, 0, &ru);
+  long hwm_kb = 0;
+  for (;;) {
+    std::ifstream st("/proc/" + std::to_string(pid) + "/status");
+    for (std::string line; std::getline(st, line);)
+      if (line.rfind("VmHWM:", 0) == 0) hwm_kb = std::max(hwm_kb, std::atol(line.c_str() + 6));
+    if (::waitpid(pid, &status, WNOHANG) == pid) break;
+    ::usleep(5000);
+  }
   r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  r.peak_rss_mb = ru.ru_maxrss / 1024.0;
+  r.peak_rss_mb = hwm_kb / 1024.0;
   r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   return r;
 }

@@ -20,6 +20,7 @@
 #include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <random>
 #include <sstream>
 #include <thread>
@@ -137,8 +138,10 @@ std::vector<pid_t> shardProcesses(pid_t root) {
 }
 
 /// One pass of GNU parallel over the 4 shards (--resume), killing random shards with SIGKILL
-/// until `kill_until`. Returns the number of kills.
-int parallelPass(const std::string& manifest, const fs::path& out, std::mt19937& rng, Clock::time_point kill_until) {
+/// until `kill_until`, which the first pass sets to `kill_s` after it first sees a shard running
+/// (GNU parallel itself takes a while to start on a loaded machine). Returns the number of kills.
+int parallelPass(const std::string& manifest, const fs::path& out, std::mt19937& rng, double kill_s,
+                 std::optional<Clock::time_point>& kill_until) {
   std::vector<std::string> args = {"parallel", "--will-cite", "--halt", "never", "--jobs", "4",
                                    RAYGRASP_BIN, "run", manifest, "--out", out.string(), "--shard", "{}/4",
                                    "--threads", "1", "--resume", ":::", "0", "1", "2", "3"};
@@ -158,10 +161,12 @@ int parallelPass(const std::string& manifest, const fs::path& out, std::mt19937&
   std::uniform_int_distribution<int> pause_ms(20, 400);
   for (;;) {
     if (::waitpid(pid, &status, WNOHANG) == pid) break;
-    if (Clock::now() < kill_until) {
+    if (!kill_until || Clock::now() < *kill_until) {
       std::this_thread::sleep_for(std::chrono::milliseconds(pause_ms(rng)));
       const std::vector<pid_t> shards = shardProcesses(pid);
       if (shards.empty()) continue;
+      if (!kill_until)
+        kill_until = Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(kill_s));
       const pid_t victim = shards[std::uniform_int_distribution<std::size_t>(0, shards.size() - 1)(rng)];
       if (::kill(victim, SIGKILL) == 0) ++kills;
     } else {
@@ -190,14 +195,15 @@ TEST(RunChaos, KilledShardsResumedUntilDoneEqualACleanRun) {
     const int w = rep % 2;
     std::mt19937 rng(static_cast<unsigned>(rep + 1));
     const fs::path out = scratch() / ("chaos_" + std::to_string(rep));
-    const auto kill_until = Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(kill_s));
+    std::optional<Clock::time_point> kill_until;
     int passes = 0, kills = 0;
     for (;;) {
-      const int k = parallelPass(manifests[w], out, rng, kill_until);
+      const int k = parallelPass(manifests[w], out, rng, kill_s, kill_until);
       ASSERT_GE(k, 0) << "cannot start GNU parallel";
       kills += k;
       ++passes;
-      if (k == 0 && Clock::now() >= kill_until) break;  // a pass without kills: every shard ended by itself
+      // A pass without kills after the kill window: every shard ended by itself.
+      if (k == 0 && kill_until && Clock::now() >= *kill_until) break;
       ASSERT_LT(passes, 100);
     }
     total_kills += kills;
