@@ -7,6 +7,7 @@
 #include <cmath>
 #include <filesystem>
 #include <nlohmann/json.hpp>
+#include <random>
 
 #include "pipelines/cli_runner.hpp"
 #include "raygrasp/geometry/mesh.hpp"
@@ -175,4 +176,54 @@ TEST(ScanCli, BadInputExitsTwoWithoutOutput) {
   EXPECT_EQ(view.exit_code, 2);
   EXPECT_FALSE(fs::exists(d / "x.pcd"));
   fs::remove_all(d);
+}
+
+// Point budget on load (issue 19): an unorganized cloud above --max-points is voxel-downsampled
+// (summary.json says by how much), an organized one, or a file of more than 20x the budget, is
+// refused before anything is written, naming --max-points.
+TEST(ScanCli, PointBudgetDownsamplesUnorganizedCloudsAndRefusesTheRest) {
+  const fs::path dir = tempDir("budget");
+  const std::string organized = (dir / "can.pcd").string();
+  const auto s = runCli({"synth", std::string(RAYGRASP_DATA_DIR) + "/objects/tomato_soup_can.obj", "--view", "20,35,0.6",
+                         "--table", "--out", organized});
+  ASSERT_EQ(s.exit_code, 0) << s.err;
+  // The scan's finite points, each three times with a seeded 1 mm jitter, as one unorganized cloud.
+  const raygrasp::PointCloud scan = raygrasp::loadPcd(organized);
+  raygrasp::PointCloud cloud;
+  std::mt19937 rng(3);
+  std::normal_distribution<float> jitter(0.0f, 0.001f);
+  for (int copy = 0; copy < 3; ++copy)
+    for (const auto& p : scan.points)
+      if (p.allFinite()) cloud.points.emplace_back(p.x() + jitter(rng), p.y() + jitter(rng), p.z() + jitter(rng));
+  cloud.width = static_cast<int>(cloud.points.size());
+  cloud.height = 1;
+  const std::string unorganized = (dir / "dense.pcd").string();
+  raygrasp::writePcd(unorganized, cloud);
+  const std::size_t budget = cloud.points.size() / 4;
+
+  const fs::path out = dir / "out";
+  auto r = runCli({"scan", unorganized, "--max-points", std::to_string(budget), "--candidates", "10", "--threads", "1",
+                   "--out", out.string()}, 600);
+  ASSERT_TRUE(r.exit_code == 0 || r.exit_code == 1) << r.err;
+  const nlohmann::json summary = nlohmann::json::parse(slurp((out / "summary.json").string()));
+  ASSERT_TRUE(summary.contains("downsampled")) << summary.dump();
+  const nlohmann::json& d = summary["downsampled"];
+  EXPECT_EQ(d["points_in_file"], cloud.points.size());
+  EXPECT_LE(d["points_kept"].get<std::size_t>(), budget);
+  EXPECT_GT(d["points_kept"].get<std::size_t>(), budget / 4) << "the smallest cell that fits, not a far coarser one";
+  EXPECT_NEAR(d["factor"].get<double>(), double(cloud.points.size()) / d["points_kept"].get<double>(), 1e-9);
+  EXPECT_GT(d["voxel_m"].get<double>(), 0.0);
+  EXPECT_GE(summary["objects"].size(), 1u) << "the can is still found on the downsampled cloud";
+
+  for (const auto& [file, max_points] : {std::pair<std::string, std::size_t>{organized, 1000}, {unorganized, budget / 25}}) {
+    SCOPED_TRACE(file);
+    const fs::path refused = dir / "refused";
+    r = runCli({"scan", file, "--max-points", std::to_string(max_points), "--out", refused.string()});
+    EXPECT_EQ(r.exit_code, 2) << r.err;
+    EXPECT_NE(r.err.find("--max-points"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find(file), std::string::npos) << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+    EXPECT_FALSE(fs::exists(refused));
+  }
+  fs::remove_all(dir);
 }
