@@ -201,100 +201,172 @@ std::string formatSeconds(double s) {
   return buf;
 }
 
-/// Runs one item in a forked worker with a wall-time limit (timeout_s <= 0: none). The worker
-/// runs the flow exactly as the run would in-process (same code, same seed: same result) and
-/// writes its outcome as JSON into a pipe; the parent waits for the end of the pipe or the
-/// deadline, whichever comes first, and kills the worker at the deadline. The worker dies with
-/// its parent (PR_SET_PDEATHSIG), so a killed shard leaves no orphan writing into DIR.
-WorkerReport runInWorker(const ItemRunner& runner, const ManifestItem& item, const std::string& work_dir,
-                         const std::string& picture_path, int threads, double timeout_s) {
-  WorkerReport rep;
-  int fds[2];
-  if (::pipe2(fds, O_CLOEXEC) != 0) throw InputError(std::string("run: cannot create a pipe (") + std::strerror(errno) + ")");
-  const pid_t parent = ::getpid();
-  std::fflush(nullptr);  // nothing buffered is written twice
-  const pid_t pid = ::fork();
-  if (pid < 0) {
-    const int err = errno;
-    ::close(fds[0]);
-    ::close(fds[1]);
-    throw InputError(std::string("run: cannot start a worker process (") + std::strerror(err) + ")");
-  }
-  if (pid == 0) {
-    ::close(fds[0]);
-    ::prctl(PR_SET_PDEATHSIG, SIGKILL);
-    if (::getppid() != parent) ::_exit(3);  // the parent died before the line above
-    ::signal(SIGPIPE, SIG_DFL);
-    json msg;
-    try {
-      msg = outcomeToJson(runner(item, work_dir, picture_path, threads));
-    } catch (const OutputError& e) {
-      msg = {{"output_error", e.what()}};
-    } catch (const InputError& e) {
-      msg = outcomeToJson(ItemOutcome{"failed", e.what(), json()});
-    } catch (const std::bad_alloc&) {
-      msg = outcomeToJson(ItemOutcome{"failed", "internal error: out of memory", json()});
-    } catch (const std::exception& e) {
-      msg = outcomeToJson(ItemOutcome{"failed", std::string("internal error: ") + e.what(), json()});
-    }
-    const bool sent = writeAll(fds[1], msg.dump());
-    ::_exit(sent ? 0 : 3);  // no atexit handlers, no stdio flush: the parent owns those
-  }
-  ::close(fds[1]);
-  const auto deadline = Clock::now() + std::chrono::duration<double>(timeout_s > 0 ? timeout_s : 0.0);
-  std::string bytes;
-  char buf[65536];
-  for (;;) {
+/// Reads exactly `n` bytes by `deadline` (none when `timed`is false). 1: done, 0: end of pipe or
+/// error (the worker died), -1: the deadline passed.
+int readExactly(int fd, char* dst, std::size_t n, bool timed, Clock::time_point deadline) {
+  while (n > 0) {
     int wait_ms = -1;
-    if (timeout_s > 0) {
+    if (timed) {
       const double left_s = std::chrono::duration<double>(deadline - Clock::now()).count();
-      if (left_s <= 0) {
-        rep.timed_out = true;
-        break;
-      }
+      if (left_s <= 0) return -1;
       wait_ms = static_cast<int>(std::min(left_s * 1000.0 + 1.0, 3600.0 * 1000.0));
     }
-    pollfd pfd{fds[0], POLLIN, 0};
+    pollfd pfd{fd, POLLIN, 0};
     const int pr = ::poll(&pfd, 1, wait_ms);
     if (pr < 0 && errno == EINTR) continue;
     if (pr == 0) continue;  // the deadline is checked above
-    const ssize_t n = ::read(fds[0], buf, sizeof buf);
-    if (n < 0 && errno == EINTR) continue;
-    if (n <= 0) break;  // the worker is done (or died)
-    bytes.append(buf, static_cast<std::size_t>(n));
+    const ssize_t got = ::read(fd, dst, n);
+    if (got < 0 && errno == EINTR) continue;
+    if (got <= 0) return 0;
+    dst += got;
+    n -= static_cast<std::size_t>(got);
   }
-  ::close(fds[0]);
-  if (rep.timed_out) ::kill(pid, SIGKILL);
-  int status = 0;
-  while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
-  }
-  if (rep.timed_out) {
-    rep.outcome = ItemOutcome{"failed", "timed out after " + formatSeconds(timeout_s) + " s", json()};
-    return rep;
-  }
-  json msg;
-  try {
-    msg = json::parse(bytes);
-  } catch (const std::exception&) {
-    msg = json();
-  }
-  const bool clean_exit = WIFEXITED(status) && WEXITSTATUS(status) == 0;
-  if (!clean_exit || !msg.is_object()) {
-    std::string how = WIFSIGNALED(status) ? "was killed by signal " + std::to_string(WTERMSIG(status)) + " (" +
-                                                strsignal(WTERMSIG(status)) + ")"
-                                          : "exited with status " + std::to_string(WEXITSTATUS(status));
-    rep.outcome = ItemOutcome{"failed", "internal error: the item's worker process " + how, json()};
-    return rep;
-  }
-  if (msg.contains("output_error")) {
-    rep.output_error = msg["output_error"].get<std::string>();
-    return rep;
-  }
-  rep.outcome.status = msg.value("status", std::string("failed"));
-  rep.outcome.reason = msg.value("reason", std::string());
-  rep.outcome.result = msg.value("result", json());
-  return rep;
+  return 1;
 }
+
+/// A forked worker process that runs items one after another (the library start-up, ~0.4 s of
+/// TBB/Embree initialisation, is paid once per worker, not per item) and answers each request
+/// with the item's outcome as JSON through a pipe. The parent waits for an answer until the
+/// item's deadline and kills the worker there (a new worker serves the next item). The worker
+/// runs the flow exactly as the run would in-process (same code, same seed: same result) and dies
+/// with its parent (PR_SET_PDEATHSIG), so a killed shard leaves no orphan writing into DIR.
+/// Messages are a 4-byte length and JSON: request {item, work, picture, threads}, answer
+/// {status, reason, result} or {output_error}.
+class WorkerProcess {
+ public:
+  WorkerProcess(const Manifest& manifest, const ItemRunner& runner) : manifest_(manifest), runner_(runner) {}
+  WorkerProcess(const WorkerProcess&) = delete;
+  WorkerProcess& operator=(const WorkerProcess&) = delete;
+  ~WorkerProcess() { stop(false); }
+
+  WorkerReport run(std::size_t item_index, const std::string& work_dir, const std::string& picture_path, int threads,
+                   double timeout_s) {
+    const auto deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                             std::chrono::duration<double>(timeout_s > 0 ? timeout_s : 0.0));
+    if (pid_ < 0) start();
+    WorkerReport rep;
+    const json request = {{"item", item_index}, {"work", work_dir}, {"picture", picture_path}, {"threads", threads}};
+    const std::string req = request.dump();
+    const std::uint32_t len = static_cast<std::uint32_t>(req.size());
+    int got = writeAll(to_fd_, std::string(reinterpret_cast<const char*>(&len), 4) + req) ? 1 : 0;
+    std::uint32_t answer_len = 0;
+    std::string answer;
+    if (got == 1) got = readExactly(from_fd_, reinterpret_cast<char*>(&answer_len), 4, timeout_s > 0, deadline);
+    if (got == 1) {
+      answer.resize(answer_len);
+      got = readExactly(from_fd_, answer.data(), answer_len, timeout_s > 0, deadline);
+    }
+    if (got == -1) {
+      stop(true);
+      rep.timed_out = true;
+      rep.outcome = ItemOutcome{"failed", "timed out after " + formatSeconds(timeout_s) + " s", json()};
+      return rep;
+    }
+    if (got == 0) {
+      const int status = stop(false);
+      const std::string how = WIFSIGNALED(status) ? "was killed by signal " + std::to_string(WTERMSIG(status)) + " (" +
+                                                        strsignal(WTERMSIG(status)) + ")"
+                                                  : "exited with status " + std::to_string(WEXITSTATUS(status));
+      rep.outcome = ItemOutcome{"failed", "internal error: the item's worker process " + how, json()};
+      return rep;
+    }
+    json msg;
+    try {
+      msg = json::parse(answer);
+    } catch (const std::exception&) {
+      msg = json();
+    }
+    if (msg.is_object() && msg.contains("output_error")) {
+      rep.output_error = msg["output_error"].get<std::string>();
+      return rep;
+    }
+    rep.outcome.status = msg.value("status", std::string("failed"));
+    rep.outcome.reason = msg.value("reason", std::string("internal error: unreadable answer from the worker process"));
+    rep.outcome.result = msg.value("result", json());
+    return rep;
+  }
+
+ private:
+  void start() {
+    int down[2], up[2];
+    if (::pipe2(down, O_CLOEXEC) != 0) throw InputError(std::string("run: cannot create a pipe (") + std::strerror(errno) + ")");
+    if (::pipe2(up, O_CLOEXEC) != 0) {
+      ::close(down[0]);
+      ::close(down[1]);
+      throw InputError(std::string("run: cannot create a pipe (") + std::strerror(errno) + ")");
+    }
+    const pid_t parent = ::getpid();
+    std::fflush(nullptr);  // nothing buffered is written twice
+    const pid_t pid = ::fork();
+    if (pid < 0) {
+      const int err = errno;
+      for (int fd : {down[0], down[1], up[0], up[1]}) ::close(fd);
+      throw InputError(std::string("run: cannot start a worker process (") + std::strerror(err) + ")");
+    }
+    if (pid == 0) {
+      ::close(down[1]);
+      ::close(up[0]);
+      ::prctl(PR_SET_PDEATHSIG, SIGKILL);
+      if (::getppid() != parent) ::_exit(3);  // the parent died before the line above
+      ::signal(SIGPIPE, SIG_DFL);
+      serve(down[0], up[1]);
+      ::_exit(0);  // no atexit handlers, no stdio flush: the parent owns those
+    }
+    ::close(down[0]);
+    ::close(up[1]);
+    // A worker that died between two items must not kill the run through its closed pipe: the
+    // write fails with EPIPE instead and the item is recorded as failed.
+    ::signal(SIGPIPE, SIG_IGN);
+    pid_ = pid;
+    to_fd_ = down[1];
+    from_fd_ = up[0];
+  }
+
+  [[noreturn]] void serve(int in, int out) {
+    for (;;) {
+      std::uint32_t len = 0;
+      if (readExactly(in, reinterpret_cast<char*>(&len), 4, false, Clock::now()) != 1) ::_exit(0);
+      std::string req(len, '\0');
+      if (readExactly(in, req.data(), len, false, Clock::now()) != 1) ::_exit(0);
+      json msg;
+      try {
+        const json r = json::parse(req);
+        const ManifestItem& item = manifest_.items.at(r["item"].get<std::size_t>());
+        msg = outcomeToJson(runner_(item, r["work"].get<std::string>(), r["picture"].get<std::string>(), r["threads"].get<int>()));
+      } catch (const OutputError& e) {
+        msg = {{"output_error", e.what()}};
+      } catch (const InputError& e) {
+        msg = outcomeToJson(ItemOutcome{"failed", e.what(), json()});
+      } catch (const std::bad_alloc&) {
+        msg = outcomeToJson(ItemOutcome{"failed", "internal error: out of memory", json()});
+      } catch (const std::exception& e) {
+        msg = outcomeToJson(ItemOutcome{"failed", std::string("internal error: ") + e.what(), json()});
+      }
+      const std::string body = msg.dump();
+      const std::uint32_t n = static_cast<std::uint32_t>(body.size());
+      if (!writeAll(out, std::string(reinterpret_cast<const char*>(&n), 4) + body)) ::_exit(3);
+    }
+  }
+
+  /// Ends the worker (SIGKILL if `kill`, else closing its request pipe); its wait status.
+  int stop(bool kill) {
+    if (pid_ < 0) return 0;
+    if (kill) ::kill(pid_, SIGKILL);
+    ::close(to_fd_);
+    ::close(from_fd_);
+    int status = 0;
+    while (::waitpid(pid_, &status, 0) < 0 && errno == EINTR) {
+    }
+    pid_ = -1;
+    to_fd_ = from_fd_ = -1;
+    return status;
+  }
+
+  const Manifest& manifest_;
+  const ItemRunner& runner_;
+  pid_t pid_ = -1;
+  int to_fd_ = -1, from_fd_ = -1;
+};
 
 std::string hostTag() {
   char host[256] = {0};
@@ -485,6 +557,8 @@ DatasetRunResult runDataset(const Manifest& manifest, const DatasetRunOptions& o
   // thread pool (TBB) must never have been started in a process that forks.
   bool use_workers = false;
   for (std::size_t k : mine) use_workers = use_workers || timeoutOf(manifest.items[k]) > 0;
+  std::optional<WorkerProcess> worker;
+  if (use_workers) worker.emplace(manifest, runner);
 
   auto report = [&](std::size_t done, const std::string& current) {
     if (!options.on_progress) return;
@@ -541,7 +615,7 @@ DatasetRunResult runDataset(const Manifest& manifest, const DatasetRunOptions& o
     bool timed_out = false;
     try {
       if (use_workers) {
-        WorkerReport w = runInWorker(runner, item, work.string(), picture_arg, options.threads, timeout_s);
+        WorkerReport w = worker->run(mine[n], work.string(), picture_arg, options.threads, timeout_s);
         if (!w.output_error.empty()) throw OutputError(w.output_error);
         out = std::move(w.outcome);
         timed_out = w.timed_out;
