@@ -55,11 +55,11 @@ struct DatasetRunOptions {
   /// run again on resume; a timed-out item would most likely time out again).
   bool retry_failed = false;
   /// Wall-time limit per item in seconds for items whose manifest sets no `item_timeout`;
-  /// 0: none. With a limit (here or in the manifest) every item of the shard runs in a worker
-  /// process (fork) that is killed (SIGKILL) when its time is up: the item is recorded as
-  /// failed, reason "timed out after S s", "timed_out": true, and the run goes on. Whatever
-  /// the flow was doing (mesh loading, segmentation, planning) stops, and nothing it left
-  /// behind survives. A worker that crashes is a failed item too.
+  /// 0: none. With a limit (here or in the manifest) the items of the shard run in a forked
+  /// worker process, killed (SIGKILL) when an item's time is up: the item is recorded as
+  /// failed, reason "timed out after S s", "timed_out": true, and the run goes on with a new
+  /// worker. Whatever the flow was doing (mesh loading, segmentation, planning) stops, and
+  /// nothing it left behind survives. A worker that crashes is a failed item too.
   double item_timeout_s = 0.0;
   int threads = 0;       ///< planner threads per item; 0 = all cores (never changes results)
   /// Called before each item and once at the end (the command line draws its progress bar).
