@@ -21,6 +21,7 @@
 #include "raygrasp/hand/kinematics.hpp"
 #include "raygrasp/geometry/occupancy.hpp"
 
+using raygrasp::kPi;
 using raygrasp::CollisionWorld;
 using raygrasp::FingertipTarget;
 using raygrasp::HandModel;
