@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <random>
 #include <string>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -114,6 +115,66 @@ TEST(QualityCli, BadInputExits2WithOneLine) {
   expectBadInput("quality " + write("cube2.json", kCube) + " --tolerance 0", "tolerance");
   expectBadInput("quality " + write("cube3.json", kCube) + " --measure q7", "measure");
   expectBadInput("quality " + write("cube4.json", kCube) + " --mass 1 --gravity 1,2", "gravity");
+}
+
+TEST(QualityCli, JsonLinesInFlightKeepInputOrderAndStopAtTheBadLine) {
+  // 150 grasps (more than one batch): the same bytes with 1 and 3 threads; a bad line 140 ends
+  // the output after the 139 lines before it, with the same one-line error.
+  std::mt19937 rng(151);
+  std::normal_distribution<double> gauss;
+  std::string text;
+  for (int s = 0; s < 150; ++s) {
+    nlohmann::json g = {{"friction", 0.5}, {"torque_scale", 20.0}, {"contacts", nlohmann::json::array()}};
+    for (int i = 0; i < 3 + s % 2; ++i) {
+      double d[3] = {gauss(rng), gauss(rng), gauss(rng)};
+      const double n = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+      g["contacts"].push_back({{"position", {0.05 * d[0] / n, 0.05 * d[1] / n, 0.05 * d[2] / n}},
+                               {"normal", {d[0] / n, d[1] / n, d[2] / n}}});
+    }
+    text += g.dump() + "\n";
+  }
+  const std::string f = write("many.jsonl", text);
+  const CliRun one = run("quality " + f + " --measure q1 --tolerance 1e-3 --threads 1");
+  const CliRun three = run("quality " + f + " --measure q1 --tolerance 1e-3 --threads 3");
+  EXPECT_EQ(one.code, 0) << one.err;
+  EXPECT_EQ(lines(one.out), 150);
+  EXPECT_EQ(one.out, three.out);
+  std::string bad = text;
+  size_t at = 0;
+  for (int k = 0; k < 139; ++k) at = bad.find('\n', at) + 1;
+  bad.insert(at, "{\"friction\": -1}\n");
+  const std::string fb = write("bad_at_140.jsonl", bad);
+  const CliRun b1 = run("quality " + fb + " --measure q1 --tolerance 1e-3 --threads 1");
+  const CliRun b3 = run("quality " + fb + " --measure q1 --tolerance 1e-3 --threads 3");
+  EXPECT_EQ(b1.code, 2);
+  EXPECT_EQ(lines(b1.out), 139);
+  EXPECT_EQ(b1.out, one.out.substr(0, b1.out.size()));
+  EXPECT_EQ(b1.out, b3.out);
+  EXPECT_EQ(b1.err, b3.err);
+  EXPECT_NE(b1.err.find("bad_at_140.jsonl:140"), std::string::npos) << b1.err;
+}
+
+TEST(QualityCli, SoftContactsFromTheFileOrTheCommandLine) {
+  // Two opposed soft contacts on a sphere of radius 5 cm (quality_test's hand-derived case):
+  // torsion-limited, Q1 = lambda gamma = 20 * 0.002.
+  const std::string pair = R"({"friction": 0.5, "torque_scale": 20, "contacts": [{"position": [0.05,0,0], "normal": [1,0,0]}, {"position": [-0.05,0,0], "normal": [-1,0,0]}]})";
+  const std::string f = write("pair.json", pair);
+  const CliRun point = run("quality " + f + " --measure q1");
+  EXPECT_EQ(point.code, 1);  // two point contacts: never force-closure
+  const CliRun soft = run("quality " + f + " --measure q1 --contact-model soft --torsional-friction 0.002");
+  ASSERT_EQ(soft.code, 0) << soft.err;
+  const auto j = nlohmann::json::parse(soft.out);
+  EXPECT_EQ(j["contact_model"], "soft");
+  EXPECT_LE(j["q1"]["lower"].get<double>(), 0.04);
+  EXPECT_GE(j["q1"]["upper"].get<double>(), 0.04 * (1 - 1e-12));
+  nlohmann::json in_file = nlohmann::json::parse(pair);
+  in_file["contact_model"] = "soft";
+  in_file["torsional_friction"] = 0.002;
+  const CliRun from_file = run("quality " + write("pair_soft.json", in_file.dump()) + " --measure q1");
+  EXPECT_EQ(from_file.out, soft.out);
+  const CliRun back = run("quality " + write("pair_soft2.json", in_file.dump()) + " --measure q1 --contact-model point");
+  EXPECT_EQ(back.code, 1);
+  EXPECT_EQ(back.out, point.out);
 }
 
 }  // namespace
