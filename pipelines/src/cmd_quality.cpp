@@ -2,9 +2,11 @@
 #include <unistd.h>
 
 #include <tbb/blocked_range.h>
+#include <tbb/info.h>
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
+#include <algorithm>
 #include <cctype>
 #include <cmath>
 #include <cstdio>
@@ -13,7 +15,6 @@
 #include <memory>
 #include <optional>
 #include <sstream>
-#include <thread>
 
 #include "cli_checks.hpp"
 #include "commands.hpp"
@@ -183,7 +184,9 @@ int runQuality(const QualityArgs& a, bool have_mass, bool have_gravity, bool hav
   // Grasps are read in order and evaluated in batches (in parallel with --threads); each batch is
   // written in input order and flushed, and an error stops the output at the grasp that raised it
   // (the earlier grasps' lines are all written first), as a one-grasp-at-a-time loop would.
-  const int threads = a.threads > 0 ? a.threads : static_cast<int>(std::thread::hardware_concurrency());
+  // At most the cores TBB sees (asking an arena for more workers makes TBB warn on stderr).
+  const int cores = std::max(1, tbb::info::default_concurrency());
+  const int threads = a.threads > 0 ? std::min(a.threads, cores) : cores;
   std::unique_ptr<tbb::task_arena> arena;
   if (threads > 1) arena = std::make_unique<tbb::task_arena>(threads);
   const size_t batch_size = threads > 1 ? 64 * static_cast<size_t>(threads) : 64;
