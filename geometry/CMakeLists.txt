@@ -3,5 +3,11 @@ raygrasp_module(geometry)
 find_package(assimp REQUIRED)   # mesh_io.cpp: OBJ / PLY / STL / OFF
 find_package(embree 3 REQUIRED) # raycast.cpp: BVH ray casting
 find_package(PNG REQUIRED)      # png.cpp: pictures and depth images (see png.hpp for why not imgcodecs)
-find_package(CGAL REQUIRED)     # mesh_repair.cpp: polygon-soup repair and orientation (GPL-3.0-or-later)
-target_link_libraries(raygrasp_geometry PRIVATE assimp::assimp embree PNG::PNG CGAL::CGAL)
+target_link_libraries(raygrasp_geometry PRIVATE assimp::assimp embree PNG::PNG)
+# mesh_repair.cpp: CGAL's polygon-soup repair and orientation (Polygon Mesh Processing,
+# GPL-3.0-or-later; header-only, exact predicates through GMP/MPFR). CGAL's compile flag
+# (-frounding-math, for its interval arithmetic) goes on that file only, so the other sources
+# compile as before.
+find_package(CGAL REQUIRED)
+set_source_files_properties(src/mesh_repair.cpp PROPERTIES COMPILE_OPTIONS "-frounding-math")
+target_link_libraries(raygrasp_geometry PRIVATE gmp mpfr)

@@ -71,10 +71,11 @@ void checkGrasp(const HandModel& h, const json& g, const Eigen::Isometry3d& X_WB
   ASSERT_EQ(static_cast<int>(contacts.size()), h.numFingers());
   for (int f = 0; f < h.numFingers(); ++f) {
     const raygrasp::PadFrame pad = raygrasp::fingertipFK(h, f, p.joint_angles[f]);
-    const Eigen::Vector3d touch_W = p.X_WH * (pad.p_H + h.padRadius_m() * pad.n_H);
-    // The pad touches one of the contacts (finger i -> contact i), facing into the surface.
+    // The pad sphere touches its contact (finger i -> contact i): its centre one pad radius out
+    // along the surface normal (within the planner's reach tolerance, PlannerOptions::hand_pose:
+    // 1 mm), its face within the allowed angle of the inward normal.
     const Eigen::Vector3d c = v3(contacts[f]["position"]), n = v3(contacts[f]["normal"]).normalized();
-    EXPECT_LT((touch_W - c).norm(), 2e-4) << "finger " << f;
+    EXPECT_LT((p.X_WH * pad.p_H - (c + h.padRadius_m() * n)).norm(), 1e-3 + 1e-9) << "finger " << f;
     EXPECT_LT(std::acos(std::clamp((p.X_WH.linear() * pad.n_H).dot(-n), -1.0, 1.0)), h.maxPadAngle_rad() + 1e-6);
     // Joint limits and mimic couplings hold in the posture.
     EXPECT_TRUE((p.joint_angles[f].array() >= h.jointLower(f).array() - 1e-9).all());
@@ -106,8 +107,9 @@ void checkGrasp(const HandModel& h, const json& g, const Eigen::Isometry3d& X_WB
     const raygrasp::PadFrame b = raygrasp::fingertipFK(h, f, open.joint_angles[f]);
     EXPECT_LE((b.p_H - a.p_H).dot(a.n_H), 1e-12) << "finger " << f << " closes in the pre-grasp posture";
   }
-  if (h.numFingers() == 2)
+  if (h.numFingers() == 2) {
     EXPECT_NEAR(g["width"].get<double>(), (v3(contacts[0]["position"]) - v3(contacts[1]["position"])).norm(), 1e-12);
+  }
 }
 
 }  // namespace
@@ -117,7 +119,7 @@ TEST(GraspOutput, EveryFieldMatchesThePosedHand) {
   for (const char* hand : {"franka_hand", "parallel_jaw", "dlr4"}) {
     SCOPED_TRACE(hand);
     const HandModel h = HandModel::builtin(hand);
-    const raygrasp::PlanFlowResult r = planOn(box, hand, 60);
+    const raygrasp::PlanFlowResult r = planOn(box, hand, std::string(hand) == "dlr4" ? 300 : 60);
     ASSERT_EQ(r.exit_status, 0) << r.reason;
     const json& grasps = r.output["grasps"];
     ASSERT_FALSE(grasps.empty());
