@@ -325,7 +325,7 @@ TEST_F(HostileInputs, ManifestFiles) {
   // An unknown hand on an item is refused when the manifest is read (it used to be a failed item,
   // exit 4): one line naming the manifest, the item and the known hands.
   const std::string octopus = file("item_hand.yaml", "items:\n  - {id: a, mesh: cube.obj}\n  - {id: b, mesh: cube.obj, hand: octopus}\n");
-  for (const std::string mention : {"item_hand.yaml:3", "item 1 (id 'b')", "unknown hand 'octopus'", "dlr4, parallel_jaw, three_finger"})
+  for (const std::string mention : {"item_hand.yaml:3", "item 1 (id 'b')", "unknown hand 'octopus'", "dlr4, franka_hand, parallel_jaw, three_finger"})
     expectClean({"unknown item hand", {"run", octopus, "--out", out("hand_run")}, {2}, mention, out("hand_run")});
   file("cube.obj", cubeObj());
   const std::string ok = file("ok.yaml", "candidates: 5\nitems:\n  - {id: a, mesh: cube.obj}\n");
