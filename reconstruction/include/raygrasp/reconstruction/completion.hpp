@@ -68,7 +68,7 @@ struct CompletionOptions {
   /// contacts' bias). A wrap triangle within offset + seen_resolutions * r of the seen surface,
   /// facing the same way, counts as seen.
   double alpha_resolutions = 10.0;
-  double offset_resolutions = 0.5;
+  double offset_resolutions = 0.75;
   double seen_resolutions = 1.5;
   /// The lowest band of the object (this many resolutions above its lowest point) is extended
   /// down to the table and its footprint's convex hull closed there: segmentation cuts the
