@@ -1,8 +1,8 @@
 // Completion quality on synthetic single views of YCB objects with known truth (issue 16): for
 // each object, in the same run: today's completion (`today`: unchecked hypotheses, the stitched
 // model partial + mirror + seam strip + hole fills, completed contacts ranked like seen ones),
-// the checked hypotheses on the stitched model (`checked`), and the defaults (`wrap`: checked
-// hypotheses, alpha wrap, completed contacts weighted).
+// the checked hypotheses on the stitched model (`checked`), and the alpha wrap (`wrap`: checked
+// hypotheses, alpha-wrapped model, completed contacts weighted).
 //
 // Counters per object and model:
 //   completed_med_mm, completed_p95_mm  distance of the completed-only surface (triangles flagged
@@ -177,7 +177,7 @@ const View& viewOf(const fs::path& mesh_path) {
 enum class Variant {
   Today,    // stitched model, no table/depth checks on the hypotheses, completed contacts count fully
   Checked,  // stitched model, checked hypotheses, completed contacts count fully
-  Wrap,     // the defaults: checked hypotheses, alpha wrap, completed contacts weighted
+  Wrap,     // checked hypotheses, alpha wrap, completed contacts weighted (the default weight)
 };
 
 void BM_Completion(benchmark::State& state, const fs::path& mesh_path, Variant variant) {
@@ -185,10 +185,8 @@ void BM_Completion(benchmark::State& state, const fs::path& mesh_path, Variant v
   ScanFlowOptions flow;
   flow.threads = 2;
   flow.write_picture = false;
-  if (variant != Variant::Wrap) {
-    flow.completion_options.model = CompletionModel::Stitched;
-    flow.completed_contact_weight = 1.0;
-  }
+  flow.completion_options.model = variant == Variant::Wrap ? CompletionModel::AlphaWrap : CompletionModel::Stitched;
+  if (variant != Variant::Wrap) flow.completed_contact_weight = 1.0;
   if (variant == Variant::Today) {
     flow.completion_options.max_below_table_fraction = 1.0;
     flow.completion_options.max_off_table_fraction = 1.0;

@@ -60,9 +60,9 @@ void addScanCommand(CLI::App& app, Action& action) {
            else if (m == "stitched") opt->completion_options.model = CompletionModel::Stitched;
            else throw InputError("--completion-model must be wrap or stitched, found '" + m + "'");
          },
-         "model of an accepted symmetry hypothesis: wrap (CGAL alpha wrap of the seen and mirrored surface: closed, "
-         "2-manifold) or stitched (partial + mirror + seam strip + hole fills)")
-      ->default_str("wrap");
+         "model of an accepted symmetry hypothesis: stitched (partial + mirror + seam strip + hole fills) or wrap "
+         "(CGAL alpha wrap of the seen and mirrored surface and the base: closed, 2-manifold)")
+      ->default_str("stitched");
   sub->add_option("--completed-weight", opt->completed_contact_weight,
                   "grasps rank by the planner's key times this per contact on completed (unseen) surface, in [0, 1]")
       ->capture_default_str();

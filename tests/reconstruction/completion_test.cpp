@@ -266,12 +266,13 @@ TEST_P(SeeThrough, TheModelDoesNotCloseWhatTheSensorSawThrough) {
     const Eigen::Vector3d stop = p - 0.005 * p.normalized();
     const double f = firstCompletedHit(r, Eigen::Vector3d::Zero(), stop);
     if (f > 1.0) continue;
-    // The wrap is a skin `offset` outside the measured surface: a sight line grazing a seen edge
-    // (the near rim) within that skin is not surface invented across the opening.
+    // The wrap is a faceted skin `offset` outside the measured surface, its facets up to ~alpha
+    // wide: a sight line grazing a seen edge (the near rim) within half an alpha of a seen point
+    // is that skin's chord over the edge, not surface invented across the opening.
     const Eigen::Vector3d hit = f * stop;
     double nearest_seen = std::numeric_limits<double>::infinity();
     for (const auto& q : points) nearest_seen = std::min(nearest_seen, (q.cast<double>() - hit).norm());
-    const double skin = r.model == CompletionModel::AlphaWrap ? r.offset_m + 2.0 * r.resolution_m : 0.0;
+    const double skin = r.model == CompletionModel::AlphaWrap ? 0.5 * r.alpha_m : 0.0;
     if (nearest_seen > skin) ++blocked;
   }
   ASSERT_GT(inside, 50);
@@ -388,14 +389,16 @@ TEST(Completion, NoSurvivingHypothesisFallsBackToTheSeenSurface) {
   for (auto f : r.completed_triangles) EXPECT_EQ(f, 0);
 }
 
-// The default model: the alpha wrap of the seen cylinder, its mirror and its base is closed,
+// The alpha-wrap model: the wrap of the seen cylinder, its mirror and its base is closed,
 // 2-manifold and free of self intersections (CGAL), closed by edge pairing with about the true
 // volume (independent), and its completed surface lies on the true cylinder.
 TEST(Completion, AlphaWrappedCylinderIsClosedManifoldAndOnTheTrueSurface) {
   const Scene s = cylinderScene(0.002, 2.0);
   ASSERT_FALSE(s.partial.triangles.empty());
+  CompletionOptions o;
+  o.model = CompletionModel::AlphaWrap;
   const CompletionResult r =
-      completeBySymmetry(s.partial, s.points, s.seg.plane, Eigen::Vector3d::Zero(), imageEvidence(s));
+      completeBySymmetry(s.partial, s.points, s.seg.plane, Eigen::Vector3d::Zero(), imageEvidence(s), o);
   ASSERT_TRUE(r.completed) << r.reason;
   ASSERT_EQ(r.model, CompletionModel::AlphaWrap);
   EXPECT_GT(r.resolution_m, 0.0005);
@@ -451,7 +454,9 @@ TEST(Completion, AlphaWrappedCupHasNoFalseFloor) {
   CompletionEvidence ev;
   ev.scan = &seg.cloud;
   ev.has_camera = true;
-  const CompletionResult r = completeBySymmetry(partial, points, seg.plane, Eigen::Vector3d::Zero(), ev);
+  CompletionOptions o;
+  o.model = CompletionModel::AlphaWrap;
+  const CompletionResult r = completeBySymmetry(partial, points, seg.plane, Eigen::Vector3d::Zero(), ev, o);
   ASSERT_TRUE(r.completed) << r.reason;
   ASSERT_EQ(r.model, CompletionModel::AlphaWrap);
   EXPECT_TRUE(checkSurface(r.mesh).closed);

@@ -16,11 +16,11 @@
 // survives, the seen surface stands alone and the unseen space behind it stays unknown, which
 // the planner's occupancy treats as an obstacle (collision-safe).
 //
-// The model of an accepted hypothesis is the alpha wrap (alpha_wrap.hpp) of the seen surface,
-// its mirror image and the object's base down to the table: closed, 2-manifold and free of self
+// The model of an accepted hypothesis is either the stitched one (partial + mirror + seam strip +
+// hole fills, the default) or the alpha wrap (alpha_wrap.hpp) of the seen surface, its mirror
+// image and the object's base down to the table: closed, 2-manifold and free of self
 // intersections, with alpha and offset in multiples of the scan's resolution (the partial mesh's
-// median edge). The stitched model (partial + mirror + seam strip + hole fills) remains as an
-// option and as the benchmark's baseline (bench_completion).
+// median edge). bench_completion measures both.
 
 #include <Eigen/Core>
 #include <cstdint>
@@ -61,7 +61,10 @@ struct CompletionOptions {
   /// extent (along the horizontal viewing direction) behind the farthest seen point, plus
   /// table_tolerance_m.
   double max_behind_ratio = 1.0;
-  CompletionModel model = CompletionModel::AlphaWrap;
+  /// Stitched by default: on synthetic views of the shared YCB objects the wrap's completed
+  /// surface is farther from the truth in the median (bench_completion) and the scan regression
+  /// views (synth_test) lose their grasps with it.
+  CompletionModel model = CompletionModel::Stitched;
   /// Alpha wrap, in multiples of the scan's resolution r (the partial mesh's median edge length):
   /// alpha = alpha_resolutions * r (gaps narrower than this close: the seam at the silhouettes),
   /// offset = offset_resolutions * r (the wrap's distance outside the measured surface: the
