@@ -4,9 +4,9 @@
 
 #include <cmath>
 #include <limits>
+#include <random>
 
 #include "raygrasp/geometry/error.hpp"
-#include "raygrasp/geometry/random.hpp"
 #include "raygrasp/geometry/raycast.hpp"
 
 namespace raygrasp {
@@ -66,7 +66,8 @@ SyntheticScan renderSyntheticScan(const TriangleMesh& mesh_O, const SyntheticVie
   cloud.points.assign(static_cast<std::size_t>(k.width) * k.height,
                       Eigen::Vector3f::Constant(std::numeric_limits<float>::quiet_NaN()));
   RayCaster caster(mesh_O);
-  SplitMix64 rng(opt.seed);
+  std::mt19937_64 rng(opt.seed);
+  std::normal_distribution<double> gauss(0.0, 1.0);
   for (int v = 0; v < k.height; ++v) {
     for (int u = 0; u < k.width; ++u) {
       const Eigen::Vector3d d_S((u - k.cx) / k.fx, (v - k.cy) / k.fy, 1.0);  // z = 1: t is depth per unit
@@ -91,7 +92,7 @@ SyntheticScan renderSyntheticScan(const TriangleMesh& mesh_O, const SyntheticVie
       const double norm_d = d_S.norm();
       double depth = t / norm_d;  // z in S
       if (opt.noise_sigma_m > 0) {
-        depth += opt.noise_sigma_m * depth * depth * rng.normal();
+        depth += opt.noise_sigma_m * depth * depth * gauss(rng);
         const double disparity = k.fx * opt.baseline_m / depth;
         const double dq = std::round(disparity * opt.disparity_subpixel) / opt.disparity_subpixel;
         if (!(dq > 0)) continue;
