@@ -279,6 +279,14 @@ std::shared_ptr<fcl::CollisionGeometryd> fclShape(const HandShape& s) {
     case HandShape::Type::Box: return std::make_shared<fcl::Boxd>(s.size.x(), s.size.y(), s.size.z());
     case HandShape::Type::Cylinder: return std::make_shared<fcl::Cylinderd>(s.size.x(), s.size.y());
     case HandShape::Type::Sphere: return std::make_shared<fcl::Sphered>(s.size.x());
+    case HandShape::Type::Mesh: {
+      // Built here from the shape's triangles, not the model's own BVH.
+      auto bvh = std::make_shared<fcl::BVHModel<fcl::OBBRSSd>>();
+      bvh->beginModel();
+      for (const auto& t : s.mesh->triangles) bvh->addTriangle(s.mesh->vertices[t[0]], s.mesh->vertices[t[1]], s.mesh->vertices[t[2]]);
+      bvh->endModel();
+      return bvh;
+    }
   }
   return nullptr;
 }
