@@ -318,7 +318,10 @@ TEST(DatasetRun, CrashingWorkerIsAFailedItem) {
   EXPECT_EQ(r.ok, 1u);
   const json j = json::parse(readFile((dir.path / "out/items/segv1.json").string()));
   EXPECT_EQ(j["status"], "failed");
-  EXPECT_NE(j["reason"].get<std::string>().find("signal 11"), std::string::npos) << j["reason"];
+  // SIGSEGV (11) in a plain build; under AddressSanitizer with abort_on_error the sanitizer turns
+  // the fault into SIGABRT (6). Either way the worker died by a signal and the item failed.
+  const std::string reason = j["reason"];
+  EXPECT_TRUE(reason.find("signal 11") != std::string::npos || reason.find("signal 6") != std::string::npos) << reason;
   EXPECT_FALSE(j.contains("timed_out"));
 }
 
