@@ -345,14 +345,16 @@ TEST_F(RunCli, ItemTimeoutStopsRunawayMeshAndScanItems) {
                                "  - {id: scene, scan: " + kData + "/scans/table_scene_mug_stereo_textured.pcd, item_timeout: 0.05}\n"
                                "  - {id: can, mesh: " + kData + "/objects/tomato_soup_can.obj}\n");
   const fs::path out = dir / "out";
-  CliRun r = runCli({"run", m, "--out", out.string(), "--threads", "1", "--item-timeout", "1.5"}, 600);
+  // The ordinary items need well under 1.5 s; the sanitized tree runs ~10x slower (sanitizer_build.hpp).
+  const std::string limit = raygrasp::test::kSanitizedBuild ? "30" : "1.5";
+  CliRun r = runCli({"run", m, "--out", out.string(), "--threads", "1", "--item-timeout", limit}, 600);
   EXPECT_EQ(r.exit_code, 4) << r.err;
   json o = json::parse(r.out);
   EXPECT_EQ(o["failed_ids"], json({"runaway", "scene"}));
   EXPECT_EQ(o["timed_out"], 2);
   const json runaway = readJson(out / "items" / "runaway.json");
   EXPECT_EQ(runaway["status"], "failed");
-  EXPECT_EQ(runaway["reason"], "timed out after 1.5 s");
+  EXPECT_EQ(runaway["reason"], "timed out after " + limit + " s");
   EXPECT_EQ(runaway["timed_out"], true);
   EXPECT_LT(runaway["timing"]["wall_s"].get<double>(), 60.0) << "stopped near its limit, not run to the end";
   const json scene = readJson(out / "items" / "scene.json");
@@ -361,11 +363,11 @@ TEST_F(RunCli, ItemTimeoutStopsRunawayMeshAndScanItems) {
   for (const char* id : {"banana", "can"}) EXPECT_NE(readJson(out / "items" / (std::string(id) + ".json"))["status"], "failed") << id;
   EXPECT_FALSE(hasTempLeftovers(out));
 
-  r = runCli({"run", m, "--out", out.string(), "--resume", "--item-timeout", "1.5"}, 600);
+  r = runCli({"run", m, "--out", out.string(), "--resume", "--item-timeout", limit}, 600);
   o = json::parse(r.out);
   EXPECT_EQ(o["skipped"], 4) << "timed-out items are not retried by --resume alone";
   EXPECT_EQ(r.exit_code, 4);
-  r = runCli({"run", m, "--out", out.string(), "--resume", "--retry-failed", "--item-timeout", "1.5"}, 600);
+  r = runCli({"run", m, "--out", out.string(), "--resume", "--retry-failed", "--item-timeout", limit}, 600);
   o = json::parse(r.out);
   EXPECT_EQ(o["run"], 2) << r.out;
   EXPECT_EQ(o["timed_out"], 2);
