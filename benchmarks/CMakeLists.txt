@@ -5,6 +5,7 @@ foreach(_b ${_benches})
   get_filename_component(_name ${_b} NAME_WE)
   add_executable(${_name} ${_b})
   target_link_libraries(${_name} PRIVATE raygrasp::pipelines benchmark::benchmark)
+  target_include_directories(${_name} PRIVATE ${PROJECT_SOURCE_DIR}/tests)  # test-support headers
   target_compile_definitions(${_name} PRIVATE RAYGRASP_DATA_DIR="${PROJECT_SOURCE_DIR}/datasets"
                                                RAYGRASP_BIN="$<TARGET_FILE:raygrasp>")
   add_dependencies(${_name} raygrasp)  # bench_big_inputs runs the binary
