@@ -160,7 +160,7 @@ void BM_Collision_Dlr4(benchmark::State& state, bool on_banana, bool with_octree
   world.setObject(mesh);
   Eigen::AlignedBox3d bb;
   for (const auto& v : mesh.vertices) bb.extend(v);
-  world.addSupportPlane(Eigen::Vector3d::UnitZ(), bb.min().z() - 0.001);
+  world.addSupportPlane(Plane{Eigen::Vector3d::UnitZ(), bb.min().z() - 0.001});
   if (with_octree) {
     // The object's voxels occupied, a known-free shell around it, unknown beyond (explicit mode).
     OccupancyMap map(0.005);
@@ -196,7 +196,7 @@ void BM_Collision_JawBox(benchmark::State& state, bool with_octree) {
   const HandPose pose = poseFromContacts(h, t, opt);
   CollisionWorld world;
   world.setObject(boxMesh(lo, hi));
-  world.addSupportPlane(Eigen::Vector3d::UnitZ(), 0.0);
+  world.addSupportPlane(Plane{Eigen::Vector3d::UnitZ(), 0.0});
   if (with_octree) {
     OccupancyMap map(0.005);
     map.setBox(Eigen::AlignedBox3d(Eigen::Vector3d(-0.15, -0.15, 0), Eigen::Vector3d(0.15, 0.15, 0.2)), Occupancy::Free);

@@ -143,8 +143,7 @@ static void BM_Plan100(benchmark::State& state) {
   po.num_candidates = 100;
   po.threads = 2;
   po.support.mode = SupportMode::Plane;
-  po.support.n_W = p.seg.plane.normal;
-  po.support.d = -p.seg.plane.d;
+  po.support.plane_W = p.seg.plane;
   po.occupancy = &p.planning.map;
   po.unknown_as_occupied = p.region;
   po.completed_triangles = p.completion.completed_triangles;

@@ -77,8 +77,8 @@ void PlannerOptions::validate() const {
   quality.validate();
   ranking_quality.validate();
   hand_pose.validate();
-  if (support.mode == SupportMode::Plane && (!support.n_W.allFinite() || !(support.n_W.norm() > 0.0) ||
-                                             !std::isfinite(support.d)))
+  if (support.mode == SupportMode::Plane && (!support.plane_W.normal.allFinite() ||
+                                             !(support.plane_W.normal.norm() > 0.0) || !std::isfinite(support.plane_W.d)))
     fail("support plane needs a finite non-zero normal and finite offset");
   if (!std::isfinite(support_clearance_m)) fail("support clearance must be finite");
   // Robustness is reported even without placement, so these always matter.
@@ -121,14 +121,12 @@ PlanResult planGrasps(const TriangleMesh& mesh_W, const HandModel& hand, const P
   switch (options.support.mode) {
     case SupportMode::Auto:
       result.has_support = true;
-      result.support_n_W = Eigen::Vector3d::UnitZ();
-      result.support_d = bbox_W.min().z();  // z-up meshes rest on their lowest point
+      result.support_W = Plane{Eigen::Vector3d::UnitZ(), bbox_W.min().z()};  // z-up meshes rest on their lowest point
       break;
     case SupportMode::Plane: {
-      const double len = options.support.n_W.norm();
+      const double len = options.support.plane_W.normal.norm();
       result.has_support = true;
-      result.support_n_W = options.support.n_W / len;
-      result.support_d = options.support.d / len;
+      result.support_W = Plane{options.support.plane_W.normal / len, options.support.plane_W.d / len};
       break;
     }
     case SupportMode::None: break;
@@ -209,7 +207,7 @@ PlanResult planGrasps(const TriangleMesh& mesh_W, const HandModel& hand, const P
     bool support_ok = true;
     if (spread_ok && result.has_support)
       for (const auto& t : targets)
-        if (result.support_n_W.dot(t.p_W) - result.support_d < clearance) support_ok = false;
+        if (result.support_W.signedDistance(t.p_W) < clearance) support_ok = false;
     rec.t_filter = secondsBetween(t2, Clock::now());
     rec.outcome = !spread_ok ? CandidateOutcome::Spread
                              : (!support_ok ? CandidateOutcome::Support : CandidateOutcome::NotForceClosure);
@@ -263,10 +261,10 @@ PlanResult planGrasps(const TriangleMesh& mesh_W, const HandModel& hand, const P
   result.torque_origin = options.torque_origin.allFinite() ? options.torque_origin : props.center_of_mass;
   result.torque_scale = options.torque_scale > 0.0 ? options.torque_scale
                                                    : (props.max_radius_m > 0.0 ? 1.0 / props.max_radius_m : 1.0);
-  if (options.check_collision && result.has_support) world.addSupportPlane(result.support_n_W, result.support_d);
+  if (options.check_collision && result.has_support) world.addSupportPlane(result.support_W);
   HandPoseOptions pose_options = options.hand_pose;
   if (options.check_collision) pose_options.collision_world = &world;
-  if (result.has_support && pose_options.approach_hint_W.isZero()) pose_options.approach_hint_W = -result.support_n_W;  // from above the table
+  if (result.has_support && pose_options.approach_hint_W.isZero()) pose_options.approach_hint_W = -result.support_W.normal;  // from above the table
 
   // Survivors of stage 1 (NotForceClosure marks "not decided yet" until quality is known).
   std::vector<int> alive;

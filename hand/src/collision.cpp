@@ -402,11 +402,12 @@ void CollisionWorld::setObject(const TriangleMesh& mesh_W) {
 const std::vector<Eigen::Vector3d>& CollisionWorld::objectSamples_W() const { return impl_->samples; }
 double CollisionWorld::objectSampleSpacing_m() const { return impl_->sample_spacing; }
 
-void CollisionWorld::addSupportPlane(const Eigen::Vector3d& n_W, double d) {
-  if (!n_W.allFinite() || !std::isfinite(d) || n_W.norm() < 1e-12)
+void CollisionWorld::addSupportPlane(const Plane& plane_W) {
+  const Eigen::Vector3d& n_W = plane_W.normal;
+  if (!n_W.allFinite() || !std::isfinite(plane_W.d) || n_W.norm() < 1e-12)
     throw InputError("CollisionWorld::addSupportPlane: need a finite non-zero normal and a finite offset");
   const double len = n_W.norm();
-  auto hs = std::make_shared<fcl::Halfspaced>(n_W / len, d / len);  // solid side: n.x <= d
+  auto hs = std::make_shared<fcl::Halfspaced>(n_W / len, plane_W.d / len);  // solid side: n.x <= d
   hs->computeLocalAABB();
   impl_->planes.push_back(hs);
 }

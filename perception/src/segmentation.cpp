@@ -97,19 +97,10 @@ void planeBasis(const Eigen::Vector3d& n, Eigen::Vector3d* e1, Eigen::Vector3d* 
   *e2 = n.cross(*e1);
 }
 
-// Plane n.x + d = 0 (scan frame) from coefficients in frame S, oriented toward the sensor.
-SupportPlane orientPlane(Eigen::Vector3d n, double d, const Eigen::Vector3d& sensor) {
-  const double len = n.norm();
-  n /= len;
-  d /= len;
-  if (n.dot(sensor) + d < 0) {
-    n = -n;
-    d = -d;
-  }
-  SupportPlane p;
-  p.normal = n;
-  p.d = d;
-  return p;
+// The plane a x + b y + c z + e = 0 of frame S, oriented toward the sensor.
+Plane orientPlane(const Eigen::Vector3d& abc, double e, const Eigen::Vector3d& sensor) {
+  const Plane p = Plane::fromCoefficients(abc.x(), abc.y(), abc.z(), e);
+  return p.signedDistance(sensor) < 0 ? p.flipped() : p;
 }
 
 }  // namespace
@@ -206,7 +197,7 @@ SceneSegmentation segmentScene(const PointCloud& scan, const SegmentationOptions
 
   // Support plane (in S, then the scan frame).
   const Eigen::Vector3d o_S = Eigen::Vector3d::Zero();
-  SupportPlane plane_S;
+  Plane plane_S;
   std::vector<int> plane_idx;
   if (scan.organized()) {
     pcl::OrganizedMultiPlaneSegmentation<pcl::PointXYZ, pcl::Normal, pcl::Label> mps;
@@ -248,8 +239,8 @@ SceneSegmentation segmentScene(const PointCloud& scan, const SegmentationOptions
   }
   result.plane_found = true;
   result.plane.normal = R_WS * plane_S.normal;
-  result.plane.d = plane_S.d - result.plane.normal.dot(o_W);
-  result.plane.inliers = static_cast<int>(plane_idx.size());
+  result.plane.d = plane_S.d + result.plane.normal.dot(o_W);
+  result.plane_inliers = static_cast<int>(plane_idx.size());
   result.plane_indices = plane_idx;
 
   // Points above the table (and above its hull).

@@ -56,7 +56,7 @@ SyntheticScan renderSyntheticScan(const TriangleMesh& mesh_O, const SyntheticVie
     // Plane z = table_z in O, normal +z, expressed in S.
     const Eigen::Vector3d n_S = R_OS.transpose() * Eigen::Vector3d::UnitZ();
     const Eigen::Vector3d p_S = out.X_SO * Eigen::Vector3d(target.x(), target.y(), table_z);
-    out.table_S << n_S, -n_S.dot(p_S);
+    out.table_S = Plane{n_S, n_S.dot(p_S)};
   }
 
   const CameraIntrinsics& k = opt.camera;

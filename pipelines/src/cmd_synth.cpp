@@ -1,7 +1,7 @@
 // raygrasp synth: a synthetic organized depth scan of a mesh (perception/synthetic_scan.hpp).
 // Output: SCAN.pcd (binary, points in the sensor frame, identity VIEWPOINT) and the sidecar
 // SCAN.pose.json: {"X_SO": 4x4 row-major pose of the mesh frame O in the sensor frame S,
-// "camera": {fx, fy, cx, cy, width, height}, "view", "noise_sigma_m", "table_S": [a b c d] or
+// "camera": {fx, fy, cx, cy, width, height}, "view", "noise_sigma_m", "table_S": the table plane in S (planeToJson) or
 // null, "mesh", "object_pixels"}.
 #include <cmath>
 #include <nlohmann/json.hpp>
@@ -13,6 +13,7 @@
 #include "raygrasp/geometry/error.hpp"
 #include "raygrasp/geometry/mesh.hpp"
 #include "raygrasp/perception/scan_io.hpp"
+#include "raygrasp/pipelines/json_io.hpp"
 #include "raygrasp/perception/synthetic_scan.hpp"
 
 namespace raygrasp::cli {
@@ -73,8 +74,7 @@ int runSynth(const SynthArgs& a) {
                   {"distance_m", view.distance_m}};
   pose["noise_sigma_m"] = a.noise;
   pose["seed"] = a.seed;
-  pose["table_S"] = a.table ? nlohmann::json{scan.table_S[0], scan.table_S[1], scan.table_S[2], scan.table_S[3]}
-                            : nlohmann::json(nullptr);
+  pose["table_S"] = a.table ? planeToJson(scan.table_S) : nlohmann::json(nullptr);
   pose["object_pixels"] = scan.object_pixels;
   const std::string comment = "raygrasp synth of " + a.mesh + "; object pose in " + poseSidecarPath(a.out);
   writePcd(a.out, scan.cloud, comment);

@@ -66,6 +66,10 @@ Grasp finishGrasp(Grasp g, bool has_gamma, const std::string& source) {
 
 json vec3ToJson(const Eigen::Vector3d& v) { return json::array({v.x(), v.y(), v.z()}); }
 
+json planeToJson(const Plane& p) {
+  return {{"equation", kPlaneEquation}, {"normal", vec3ToJson(p.normal)}, {"d", p.d}};
+}
+
 Grasp graspFromJson(const json& j, const std::string& source) {
   if (!j.is_object()) throw InputError(source + ": expected a grasp JSON object, found " + typeName(j));
   Grasp g;

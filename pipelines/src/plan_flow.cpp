@@ -49,10 +49,8 @@ void PlanFlowOptions::setSupport(const std::string& spec) {
       !std::isfinite(d) || !(Eigen::Vector3d(a, b, c).norm() > 0.0))
     throw InputError("--support: expected auto, none or \"a b c d\" (plane a x + b y + c z + d = 0, (a,b,c) "
                      "non-zero, pointing up), found '" + spec + "'");
-  const double len = Eigen::Vector3d(a, b, c).norm();
   planner.support.mode = SupportMode::Plane;
-  planner.support.n_W = Eigen::Vector3d(a, b, c) / len;
-  planner.support.d = -d / len;  // n.x = d form
+  planner.support.plane_W = Plane::fromCoefficients(a, b, c, d);
 }
 
 nlohmann::json planResultToJson(const PlanResult& r, const std::string& mesh_name, const std::string& hand_name,
@@ -72,9 +70,10 @@ nlohmann::json planResultToJson(const PlanResult& r, const std::string& mesh_nam
                             {"bbox_min", vec3ToJson(p.bbox_min)}, {"bbox_max", vec3ToJson(p.bbox_max)},
                             {"max_radius_m", p.max_radius_m}};
   if (r.has_support)
-    out["support"] = {{"mode", o.support.mode == SupportMode::Auto ? "auto" : "plane"},
-                      {"normal", vec3ToJson(r.support_n_W)},
-                      {"d", r.support_d}};
+  {
+    out["support"] = planeToJson(r.support_W);
+    out["support"]["mode"] = o.support.mode == SupportMode::Auto ? "auto" : "plane";
+  }
   else
     out["support"] = {{"mode", "none"}};
   // Soft contacts (the hand's pads): the model and gamma every grasp below carries. Point-contact

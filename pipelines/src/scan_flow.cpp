@@ -173,8 +173,10 @@ ScanFlowResult runScanFlow(const std::string& scan_path, const ScanFlowOptions& 
   if (has_camera)
     summary["camera"] = {{"fx", camera.fx}, {"fy", camera.fy}, {"cx", camera.cx}, {"cy", camera.cy}};
   if (seg.plane_found)
-    summary["support_plane"] = {{"normal", vec3ToJson(seg.plane.normal)}, {"d", seg.plane.d}, {"inliers", seg.plane.inliers},
-                                {"equation", "normal . x + d = 0, normal up (toward the sensor)"}};
+  {
+    summary["support_plane"] = planeToJson(seg.plane);
+    summary["support_plane"]["inliers"] = seg.plane_inliers;
+  }
   else
     summary["support_plane"] = nullptr;
   summary["objects"] = nlohmann::json::array();
@@ -292,8 +294,7 @@ ScanFlowResult runScanFlow(const std::string& scan_path, const ScanFlowOptions& 
     po.contact_model = options.contact_model;
     po.pad_footprint_normals = options.pad_footprint_normals;
     po.support.mode = SupportMode::Plane;
-    po.support.n_W = seg.plane.normal;
-    po.support.d = -seg.plane.d;
+    po.support.plane_W = seg.plane;
     // Unknown space in the region is an obstacle, except this object's own model and the shell
     // around it where the fingertips go: the model stands in for them (CollisionWorld object).
     PlanningOccupancyOptions pocc;

@@ -42,7 +42,7 @@ namespace {
 
 struct Scorer {
   const CompletionEvidence& ev;
-  const SupportPlane& table;
+  const Plane& table;
   Eigen::Vector3d sensor;
   double tol;
   Eigen::Matrix3d R_SW;  // scan frame -> sensor frame rotation
@@ -199,7 +199,7 @@ namespace {
 // What every hypothesis of one object is checked against.
 struct HypothesisContext {
   const std::vector<Eigen::Vector3d>& seen;
-  const SupportPlane& table;
+  const Plane& table;
   const CompletionOptions& opt;
   Scorer scorer;
   Eigen::Vector3d centroid, up, view;  // view: horizontal, away from the sensor
@@ -209,7 +209,7 @@ struct HypothesisContext {
   std::vector<Eigen::Vector2d> polygon;
   bool valid = false;                  // a horizontal viewing direction exists
 
-  HypothesisContext(const std::vector<Eigen::Vector3d>& seen_points, const SupportPlane& t,
+  HypothesisContext(const std::vector<Eigen::Vector3d>& seen_points, const Plane& t,
                     const Eigen::Vector3d& sensor, const CompletionEvidence& ev, const CompletionOptions& o)
       : seen(seen_points),
         table(t),
@@ -334,7 +334,7 @@ std::vector<int> hull2d(const std::vector<Eigen::Vector2d>& pts) {
 // The wrap's input: seen triangles, their mirror images, and the object's base: the triangles of
 // its lowest band repeated down to the table (the foot the segmentation cut off) and a fan over
 // the convex footprint at table height.
-TriangleMesh wrapInput(const TriangleMesh& stitched_pair, const SupportPlane& table, double band_m) {
+TriangleMesh wrapInput(const TriangleMesh& stitched_pair, const Plane& table, double band_m) {
   TriangleMesh in = stitched_pair;
   const Eigen::Vector3d up = table.normal.normalized();
   double h_min = std::numeric_limits<double>::infinity();
@@ -430,7 +430,7 @@ TriangleMesh clusterVertices(const TriangleMesh& in, double cell_m) {
 }  // namespace
 
 HypothesisCheck checkSymmetryHypothesis(const std::vector<Eigen::Vector3d>& seen, const Eigen::Vector3d& plane_point,
-                                        const Eigen::Vector3d& plane_normal, const SupportPlane& table,
+                                        const Eigen::Vector3d& plane_normal, const Plane& table,
                                         const Eigen::Vector3d& sensor_origin, const CompletionEvidence& evidence,
                                         const CompletionOptions& options) {
   options.validate();
@@ -445,7 +445,7 @@ HypothesisCheck checkSymmetryHypothesis(const std::vector<Eigen::Vector3d>& seen
 }
 
 std::vector<Eigen::Vector3d> supportPolygon(const PointCloud& cloud, const std::vector<int>& indices,
-                                            const SupportPlane& table, int stride) {
+                                            const Plane& table, int stride) {
   const Eigen::Vector3d up = table.normal.normalized();
   const Eigen::Vector3d e1 = up.unitOrthogonal(), e2 = up.cross(e1);
   std::vector<Eigen::Vector3d> p3;
@@ -466,7 +466,7 @@ std::vector<Eigen::Vector3d> supportPolygon(const PointCloud& cloud, const std::
 }
 
 CompletionResult completeBySymmetry(const TriangleMesh& partial, const std::vector<Eigen::Vector3f>& object_points,
-                                    const SupportPlane& table, const Eigen::Vector3d& sensor_origin,
+                                    const Plane& table, const Eigen::Vector3d& sensor_origin,
                                     const CompletionEvidence& ev, const CompletionOptions& opt) {
   opt.validate();
   CompletionResult res;

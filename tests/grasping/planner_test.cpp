@@ -188,14 +188,13 @@ TEST(Planner, SupportFilterKeepsContactsAwayFromTheTable) {
   const PlanResult r = planGrasps(sphere, hand, o);
   expectCountsAddUp(r);
   EXPECT_TRUE(r.has_support);
-  EXPECT_NEAR(r.support_d, -0.04, 1e-12);
+  EXPECT_NEAR(r.support_W.d, -0.04, 1e-12);
   EXPECT_GT(r.stats.support, 0);
   for (const PlannedGrasp& g : r.grasps)
     for (const Contact& c : g.grasp.contacts) EXPECT_GE(c.position.z() + 0.04, 0.03);
   // An explicit plane n.x = d (normalised on the way).
   o.support.mode = SupportMode::Plane;
-  o.support.n_W = Eigen::Vector3d(0, 0, 2);
-  o.support.d = 0.0;  // z = 0: the lower half is within clearance or below
+  o.support.plane_W = Plane{Eigen::Vector3d(0, 0, 2), 0.0};  // z = 0: the lower half is within clearance or below
   const PlanResult p = planGrasps(sphere, hand, o);
   for (const PlannedGrasp& g : p.grasps)
     for (const Contact& c : g.grasp.contacts) EXPECT_GE(c.position.z(), 0.03);
@@ -338,7 +337,7 @@ void expectPosedGraspsValid(const TriangleMesh& mesh, const HandModel& hand, con
   bvh->beginModel();
   for (const auto& t : mesh.triangles) bvh->addTriangle(mesh.vertices[t[0]], mesh.vertices[t[1]], mesh.vertices[t[2]]);
   bvh->endModel();
-  const fcl::Halfspaced table(r.support_n_W, r.support_d);
+  const fcl::Halfspaced table(r.support_W.normal, r.support_W.d);
   for (const PlannedGrasp& g : r.grasps) {
     HandPose pose;
     pose.X_WH = g.X_WH;

@@ -98,15 +98,15 @@ TEST(Collision, SupportPlane) {
   const HandModel h = HandModel::builtin("parallel_jaw");
   const HandPose pose = jawGrasp(h);  // pad spheres reach down to z = 12 mm
   CollisionWorld table;
-  table.addSupportPlane(Eigen::Vector3d(0, 0, 1), 0.0);
+  table.addSupportPlane(raygrasp::Plane{Eigen::Vector3d(0, 0, 1), 0.0});
   EXPECT_FALSE(table.check(h, pose).collision);
   CollisionWorld high;
-  high.addSupportPlane(Eigen::Vector3d(0, 0, 2), 2 * 0.014);  // z = 14 mm, normal not unit
+  high.addSupportPlane(raygrasp::Plane{Eigen::Vector3d(0, 0, 2), 2 * 0.014});  // z = 14 mm, normal not unit
   const auto r = high.check(h, pose);
   EXPECT_TRUE(r.collision);
   EXPECT_NE(r.first_pair.find("vs support plane"), std::string::npos) << r.first_pair;
   CollisionWorld just_below;
-  just_below.addSupportPlane(Eigen::Vector3d(0, 0, 1), 0.011);
+  just_below.addSupportPlane(raygrasp::Plane{Eigen::Vector3d(0, 0, 1), 0.011});
   EXPECT_FALSE(just_below.check(h, pose).collision);
 }
 
@@ -196,7 +196,7 @@ TEST(Collision, ConcurrentChecksAgree) {
   const HandModel h = HandModel::builtin("parallel_jaw");
   CollisionWorld world;
   world.setObject(boxMesh(kLo, kHi));
-  world.addSupportPlane(Eigen::Vector3d::UnitZ(), 0.0);
+  world.addSupportPlane(raygrasp::Plane{Eigen::Vector3d::UnitZ(), 0.0});
   OccupancyMap map(0.01);
   map.setBox(Eigen::AlignedBox3d(Eigen::Vector3d(-0.15, -0.15, 0), Eigen::Vector3d(0.15, 0.15, 0.2)), Occupancy::Free);
   world.addOccupancy(map, Eigen::AlignedBox3d(Eigen::Vector3d(-0.2, -0.2, 0), Eigen::Vector3d(0.2, 0.2, 0.3)));
@@ -248,7 +248,7 @@ TEST(Collision, PoseSearchReportsCollisions) {
   const HandModel h = HandModel::builtin("parallel_jaw");
   CollisionWorld world;
   world.setObject(boxMesh(kLo, kHi));
-  world.addSupportPlane(Eigen::Vector3d::UnitZ(), 0.0);
+  world.addSupportPlane(raygrasp::Plane{Eigen::Vector3d::UnitZ(), 0.0});
   std::vector<FingertipTarget> t(2);
   t[0].p_W = Eigen::Vector3d(0.02, 0, 0.02);
   t[0].n_W = Eigen::Vector3d(1, 0, 0);

@@ -44,9 +44,9 @@ int onBox(const SceneSegmentation& seg, const SegmentedObject& o, const Eigen::I
 
 void expectBoxScene(const SceneSegmentation& seg, const SyntheticScan& s, int keep_every = 1) {
   ASSERT_TRUE(seg.plane_found) << seg.note;
-  const Eigen::Vector3d n_true = s.table_S.head<3>();
+  const Eigen::Vector3d n_true = s.table_S.normal;
   EXPECT_GT(seg.plane.normal.dot(n_true), std::cos(2.0 * M_PI / 180.0));
-  EXPECT_NEAR(seg.plane.d, s.table_S[3], 0.005);
+  EXPECT_NEAR(seg.plane.d, s.table_S.d, 0.005);
   ASSERT_EQ(seg.objects.size(), 1u);
   const SegmentedObject& o = seg.objects[0];
   EXPECT_GT(static_cast<int>(o.indices.size()), s.object_pixels * 8 / 10 / keep_every);
@@ -123,7 +123,7 @@ TEST(Segmentation, RealMugScanGivesTheTableAndTheMug) {
   const PointCloud scan = loadPcd(kMug);
   const SceneSegmentation seg = segmentScene(scan);
   ASSERT_TRUE(seg.plane_found);
-  EXPECT_GT(seg.plane.inliers, 50000);
+  EXPECT_GT(seg.plane_inliers, 50000);
   // The camera looks down at the table: the plane's up normal points toward the camera (-y, -z).
   EXPECT_LT(seg.plane.normal.y(), -0.5);
   ASSERT_EQ(seg.objects.size(), 1u);

@@ -62,14 +62,14 @@ TEST(SyntheticScan, PointsLieOnTheTrueSurfaceAndTheTable) {
     else ++on_table;
     if (table_dist < 1e-5 && std::abs(box_dist) >= 1e-5) {
       // The table plane reported in S holds for the table points.
-      EXPECT_NEAR(s.table_S.head<3>().dot(p.cast<double>()) + s.table_S[3], 0.0, 1e-5);
+      EXPECT_NEAR(s.table_S.signedDistance(p.cast<double>()), 0.0, 1e-5);
     }
   }
   EXPECT_GT(on_box, 5000);
   EXPECT_GT(on_table, 50000);
-  EXPECT_NEAR(s.table_S.head<3>().norm(), 1.0, 1e-9);
-  // The table normal points toward the camera (up).
-  EXPECT_GT(s.table_S[3], 0.0);
+  EXPECT_NEAR(s.table_S.normal.norm(), 1.0, 1e-9);
+  // The table normal points toward the camera (up): the camera, S's origin, is above the table.
+  EXPECT_GT(s.table_S.signedDistance(Eigen::Vector3d::Zero()), 0.0);
   (void)on_table;
 }
 

@@ -47,6 +47,24 @@ TEST(ScanCli, RealMugScanGivesTheMugWithAGrasp) {
   EXPECT_TRUE(fs::exists(out / "objects" / "0" / "partial.ply"));
   EXPECT_TRUE(fs::exists(out / "objects" / "0" / "completed.ply"));
   EXPECT_TRUE(fs::exists(out / "objects" / "0" / "grasps.json"));
+  // One plane form in every output (issue 17): the scan's table and the object's support plane
+  // are the same plane, written the same way, with the equation stated. The table lies under the
+  // mug: every mug point has a positive height n.x - d.
+  {
+    const auto plan = nlohmann::json::parse(slurp((out / "objects" / "0" / "grasps.json").string()));
+    const auto& table = s["support_plane"];
+    const auto& support = plan["support"];
+    EXPECT_EQ(table["equation"], "normal . x = d");
+    EXPECT_EQ(support["equation"], "normal . x = d");
+    EXPECT_EQ(support["mode"], "plane");
+    for (int i = 0; i < 3; ++i) EXPECT_NEAR(table["normal"][i].get<double>(), support["normal"][i].get<double>(), 1e-12);
+    EXPECT_NEAR(table["d"].get<double>(), support["d"].get<double>(), 1e-12);
+    const Eigen::Vector3d n(table["normal"][0].get<double>(), table["normal"][1].get<double>(),
+                            table["normal"][2].get<double>());
+    const Eigen::Vector3d c(mug["centroid"][0].get<double>(), mug["centroid"][1].get<double>(),
+                            mug["centroid"][2].get<double>());
+    EXPECT_GT(n.dot(c) - table["d"].get<double>(), 0.01);
+  }
   EXPECT_EQ(r.exit_code, 0) << r.err << "\n" << mug.dump(1);
   ASSERT_GE(mug["grasps"].size(), 1u);
   const auto& g = mug["grasps"][0];
@@ -102,7 +120,7 @@ TEST(ScanCli, RealMugScanGivesTheMugWithAGrasp) {
     if (sh.type == Shape::Type::Sphere) lowest = -sh.size.x();
     if (sh.type == Shape::Type::Cylinder)
       lowest = -0.5 * sh.size.y() * std::abs(u.z()) - sh.size.x() * std::sqrt(std::max(0.0, 1 - u.z() * u.z()));
-    EXPECT_GT(up.dot(sh.X_WS.translation()) + d + lowest, -1e-3) << sh.link << " below the table";
+    EXPECT_GT(up.dot(sh.X_WS.translation()) - d + lowest, -1e-3) << sh.link << " below the table";
   }
   const raygrasp::PointCloud scan = raygrasp::loadPcd(pcd);
   int inside = 0;

@@ -300,12 +300,7 @@ std::vector<Eigen::Vector3d> frontHalfCylinder() {
   return pts;
 }
 const Eigen::Vector3d kSensor(-0.6, 0.0, 0.4);
-SupportPlane floorTable() {
-  SupportPlane t;
-  t.normal = Eigen::Vector3d::UnitZ();
-  t.d = 0.0;
-  return t;
-}
+Plane floorTable() { return Plane{Eigen::Vector3d::UnitZ(), 0.0}; }
 std::vector<Eigen::Vector3d> square(double x0, double x1, double y0, double y1) {
   return {{x0, y0, 0}, {x1, y0, 0}, {x1, y1, 0}, {x0, y1, 0}};
 }

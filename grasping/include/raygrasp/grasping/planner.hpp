@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "raygrasp/geometry/mesh.hpp"
+#include "raygrasp/geometry/plane.hpp"
 #include "raygrasp/grasping/grasp.hpp"
 #include "raygrasp/grasping/quality.hpp"
 #include "raygrasp/hand/hand_model.hpp"
@@ -31,11 +32,11 @@ enum class SupportMode {
   Plane,  ///< the explicit plane in SupportSpec
 };
 
-/// A supporting plane n.x = d, unit n pointing away from the solid side (up, into free space).
+/// The supporting plane; its normal points away from the solid side (up, into free space) and is
+/// normalised by the planner.
 struct SupportSpec {
   SupportMode mode = SupportMode::Auto;
-  Eigen::Vector3d n_W = Eigen::Vector3d::UnitZ();
-  double d = 0.0;
+  Plane plane_W;
 };
 
 struct PlannerOptions {
@@ -175,8 +176,7 @@ struct PlanResult {
   PlannerStats stats;
   MeshProperties mesh_properties;
   bool has_support = false;
-  Eigen::Vector3d support_n_W = Eigen::Vector3d::UnitZ();
-  double support_d = 0.0;
+  Plane support_W;  ///< unit normal; meaningful when has_support
   Eigen::Vector3d torque_origin = Eigen::Vector3d::Zero();
   double torque_scale = 1.0;
   std::string summary() const;

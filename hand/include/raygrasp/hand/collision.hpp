@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "raygrasp/geometry/mesh.hpp"
+#include "raygrasp/geometry/plane.hpp"
 #include "raygrasp/hand/hand_model.hpp"
 
 namespace raygrasp {
@@ -44,8 +45,9 @@ class CollisionWorld {
   /// The object being grasped. Fingertip pads may touch it at their contacts (a pad's contact
   /// patch is not a collision); every other hand part may not.
   void setObject(const TriangleMesh& mesh_W);
-  /// A supporting plane n.x = d with unit n pointing away from the solid side.
-  void addSupportPlane(const Eigen::Vector3d& n_W, double d);
+  /// A supporting plane; its normal points away from the solid side (normalised here, so a
+  /// non-unit normal scales d with it).
+  void addSupportPlane(const Plane& plane_W);
   /// Scene occupancy (copied); unknown cells inside `unknown_as_occupied` count as occupied,
   /// unknown cells elsewhere as free (FCL's OcTree convention). An empty box: unknown = free.
   void addOccupancy(const OccupancyMap& map, const Eigen::AlignedBox3d& unknown_as_occupied);

@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "raygrasp/geometry/plane.hpp"
 #include "raygrasp/geometry/point_cloud.hpp"
 
 namespace raygrasp {
@@ -39,13 +40,6 @@ struct SegmentationOptions {
   void validate() const;
 };
 
-/// A plane n.x + d = 0 in the scan frame, unit n pointing to the side of the sensor ("up").
-struct SupportPlane {
-  Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();
-  double d = 0.0;
-  int inliers = 0;
-  double signedDistance(const Eigen::Vector3d& p) const { return normal.dot(p) + d; }
-};
 
 struct SegmentedObject {
   int id = 0;                      ///< 0, 1, ... by decreasing point count
@@ -61,7 +55,8 @@ struct SegmentedObject {
 struct SceneSegmentation {
   PointCloud cloud;                ///< the cropped scan with normals (same layout as the input)
   bool plane_found = false;
-  SupportPlane plane;
+  Plane plane;                     ///< the table, scan frame, normal toward the sensor (up)
+  int plane_inliers = 0;
   std::vector<int> plane_indices;  ///< support inliers, into cloud
   std::vector<SegmentedObject> objects;
   int finite_points = 0;           ///< finite points after the crop

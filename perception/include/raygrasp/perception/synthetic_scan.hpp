@@ -12,6 +12,7 @@
 #include <Eigen/Geometry>
 
 #include "raygrasp/geometry/mesh.hpp"
+#include "raygrasp/geometry/plane.hpp"
 #include "raygrasp/geometry/point_cloud.hpp"
 #include "raygrasp/perception/camera.hpp"
 
@@ -38,7 +39,7 @@ struct SyntheticScanOptions {
 struct SyntheticScan {
   PointCloud cloud;                   ///< organized, sensor frame (identity VIEWPOINT)
   Eigen::Isometry3d X_SO = Eigen::Isometry3d::Identity();  ///< mesh frame O in the sensor frame S
-  Eigen::Vector4d table_S = Eigen::Vector4d::Zero();  ///< n.x + d = 0 in S (n up), if table
+  Plane table_S;  ///< the table in S, normal up (toward the camera), if table
   int object_pixels = 0;              ///< pixels that see the mesh
 };
 

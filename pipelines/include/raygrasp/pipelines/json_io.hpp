@@ -8,6 +8,7 @@
 #include <string_view>
 #include <vector>
 
+#include "raygrasp/geometry/plane.hpp"
 #include "raygrasp/grasping/grasp.hpp"
 #include "raygrasp/grasping/quality.hpp"
 #include "raygrasp/grasping/task_wrench.hpp"
@@ -38,6 +39,9 @@ void forEachGraspInFile(const std::string& path,
 
 /// [x, y, z].
 nlohmann::json vec3ToJson(const Eigen::Vector3d& v);
+
+/// Every plane raygrasp writes (DESIGN.md "Planes"): {"equation": "normal . x = d", "normal", "d"}.
+nlohmann::json planeToJson(const Plane& p);
 
 /// DESIGN.md grasp-file keys: friction, torque_origin, torque_scale, contacts; contact_model and
 /// torsional_friction when soft (and per contact when a contact overrides them).

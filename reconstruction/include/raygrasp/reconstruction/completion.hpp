@@ -113,14 +113,14 @@ struct HypothesisCheck {
 /// normal `plane_normal`" for the seen points `seen` (scan frame), as completeBySymmetry does for
 /// each of its hypotheses.
 HypothesisCheck checkSymmetryHypothesis(const std::vector<Eigen::Vector3d>& seen, const Eigen::Vector3d& plane_point,
-                                        const Eigen::Vector3d& plane_normal, const SupportPlane& table,
+                                        const Eigen::Vector3d& plane_normal, const Plane& table,
                                         const Eigen::Vector3d& sensor_origin, const CompletionEvidence& evidence,
                                         const CompletionOptions& options = {});
 
 /// The table's extent from its inlier points (`indices` into `cloud`; every `stride`-th used):
 /// their convex hull projected onto the plane, counter-clockwise around the normal.
 std::vector<Eigen::Vector3d> supportPolygon(const PointCloud& cloud, const std::vector<int>& indices,
-                                            const SupportPlane& table, int stride = 8);
+                                            const Plane& table, int stride = 8);
 
 struct CompletionResult {
   bool completed = false;                   ///< a hypothesis was accepted
@@ -145,7 +145,7 @@ struct CompletionResult {
 /// Completes `partial` (scan frame) of the object whose seen points are `object_points`, standing
 /// on `table`, seen from `sensor_origin`.
 CompletionResult completeBySymmetry(const TriangleMesh& partial, const std::vector<Eigen::Vector3f>& object_points,
-                                    const SupportPlane& table, const Eigen::Vector3d& sensor_origin,
+                                    const Plane& table, const Eigen::Vector3d& sensor_origin,
                                     const CompletionEvidence& evidence, const CompletionOptions& options = {});
 
 /// The convex hull of `points` as a closed, outward-oriented triangle mesh (Qhull). Optionally the
