@@ -49,14 +49,11 @@ endif()
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(Threads REQUIRED)
 
-# raygrasp_module(NAME) : one static library per top-level module, public headers in
-# NAME/include/raygrasp/NAME/, sources in NAME/src/. Dependencies are added by the module.
+# raygrasp_module(NAME SRC...) : one static library per top-level module, public headers in
+# NAME/include/raygrasp/NAME/, the listed sources in NAME/src/ (every source is named: a file
+# added to src/ builds only once it is listed). Dependencies are added by the module.
 function(raygrasp_module name)
-  file(GLOB_RECURSE _src CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
-  if(NOT _src)  # a module with no code yet still gets its target
-    file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/empty_${name}.cpp "")
-    set(_src ${CMAKE_CURRENT_BINARY_DIR}/empty_${name}.cpp)
-  endif()
+  list(TRANSFORM ARGN PREPEND ${CMAKE_CURRENT_SOURCE_DIR}/src/ OUTPUT_VARIABLE _src)
   add_library(raygrasp_${name} STATIC ${_src})
   add_library(raygrasp::${name} ALIAS raygrasp_${name})
   target_include_directories(raygrasp_${name} PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
@@ -66,7 +63,7 @@ function(raygrasp_module name)
 endfunction()
 
 # Link dependencies point one way (see README "Layout"):
-#   geometry <- hand <- grasping;  geometry <- perception <- reconstruction (-> hand for occupancy);
+#   geometry <- hand <- grasping;  geometry <- perception <- reconstruction;
 #   pipelines uses everything; nothing uses pipelines.
 add_subdirectory(geometry)
 add_subdirectory(hand)

@@ -1,6 +1,9 @@
 # The `raygrasp` command line and end-to-end flows. Each subcommand lives in src/cmd_<name>.cpp.
-file(GLOB _cmd_src CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
-list(REMOVE_ITEM _cmd_src ${CMAKE_CURRENT_SOURCE_DIR}/src/main.cpp)
+set(_cmd_src
+  cli_checks.cpp cmd_experiment.cpp cmd_experiment_rotation.cpp cmd_plan.cpp cmd_quality.cpp
+  cmd_run.cpp cmd_scan.cpp cmd_synth.cpp dataset_run.cpp grasp_output.cpp image.cpp json_fast.cpp
+  json_io.cpp manifest.cpp plan_flow.cpp plot.cpp render.cpp scan_flow.cpp)
+list(TRANSFORM _cmd_src PREPEND ${CMAKE_CURRENT_SOURCE_DIR}/src/)
 add_library(raygrasp_pipelines STATIC ${_cmd_src})
 add_library(raygrasp::pipelines ALIAS raygrasp_pipelines)
 target_include_directories(raygrasp_pipelines PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include

@@ -63,6 +63,11 @@ struct Case {
   double az_deg, el_deg, dist_m, noise;
   const char* hand;
 };
+// gtest prints a parameter with PrintTo (ctest lists it): the case's values, not its bytes.
+void PrintTo(const Case& c, std::ostream* os) {
+  *os << c.mesh << " az " << c.az_deg << " deg, el " << c.el_deg << " deg, " << c.dist_m << " m, noise " << c.noise
+      << " m, " << c.hand;
+}
 
 class SyntheticScanFlow : public ::testing::TestWithParam<Case> {};
 
