@@ -660,9 +660,10 @@ std::string resolveMeshFile(const std::string& uri, const std::filesystem::path&
     }
     std::string searched;
     for (const auto& d : dirs) searched += (searched.empty() ? "" : ", ") + d;
-    throw InputError(urdf_what + ": cannot resolve '" + uri + "': package '" + name + "' is in no --package-path folder" +
-                     (options.use_ros_package_path ? " nor ROS_PACKAGE_PATH" : "") +
-                     (searched.empty() ? std::string(" (none given)") : " (searched: " + searched + ")"));
+    throw InputError(urdf_what + ": cannot resolve '" + uri + "': package '" + name + "' is in no package folder" +
+                         (options.use_ros_package_path ? " nor ROS_PACKAGE_PATH" : "") +
+                         (searched.empty() ? std::string(" (none given)") : " (searched: " + searched + ")"),
+                     "package_paths");
   }
   if (uri.compare(0, file.size(), file) == 0) return uri.substr(file.size());
   if (uri.find("://") != std::string::npos)
@@ -686,7 +687,7 @@ HandModel HandModel::fromFile(const std::string& yaml_path, const HandLoadOption
     try {
       xml = readFile(p.string());
     } catch (const InputError& e) {
-      throw InputError(yaml_path + ": cannot read the URDF it names: " + e.what());
+      throw InputError(yaml_path + ": cannot read the URDF it names: " + e.what(), e.field());
     }
     urdf_dir = p.parent_path();
     return std::make_pair(xml, p.string());
@@ -696,7 +697,7 @@ HandModel HandModel::fromFile(const std::string& yaml_path, const HandLoadOption
     try {
       return std::make_pair(loadMesh(path), path);
     } catch (const InputError& e) {
-      throw InputError(urdf_what + ": mesh " + e.what());
+      throw InputError(urdf_what + ": mesh " + e.what(), e.field());
     }
   };
   h.impl_ = buildModel(text, yaml_path, dir.string(), read_urdf, load_mesh);

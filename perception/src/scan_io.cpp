@@ -242,12 +242,14 @@ PointCloud loadPcd(const std::string& path, const ScanLoadOptions& budget, ScanL
     const long long cap = static_cast<long long>(budget.max_points);
     if (points > cap * static_cast<long long>(ScanLoadOptions::kRefuseFactor))
       throw InputError(path + ": PCD holds " + std::to_string(points) + " points, more than " +
-                       std::to_string(ScanLoadOptions::kRefuseFactor) + " x --max-points (" + std::to_string(cap) +
-                       ") that are read and downsampled; raise --max-points or downsample the file first");
+                           std::to_string(ScanLoadOptions::kRefuseFactor) + " x the point budget max_points (" +
+                           std::to_string(cap) + ") that are read and downsampled; raise it or downsample the file first",
+                       "max_points");
     if (height > 1 && points > cap)
       throw InputError(path + ": organized PCD of " + std::to_string(width) + " x " + std::to_string(height) + " = " +
-                       std::to_string(points) + " points is above --max-points (" + std::to_string(cap) +
-                       "; an image is never downsampled); raise --max-points");
+                           std::to_string(points) + " points is above the point budget max_points (" +
+                           std::to_string(cap) + "; an image is never downsampled); raise it",
+                       "max_points");
   }
   probe.close();
   const std::string bytes = readFile(path);
@@ -385,7 +387,8 @@ PointCloud loadScan(const std::string& path, const std::string& intrinsics_path,
   if (ext == "pcd") return loadPcd(path, budget, info);
   if (ext == "png") {
     if (intrinsics_path.empty())
-      throw InputError(path + ": a depth PNG needs --intrinsics FILE (fx fy cx cy, YAML or JSON)");
+      throw InputError(path + ": a depth PNG needs a camera intrinsics file (fx fy cx cy, YAML or JSON)",
+                       "intrinsics_path");
     PointCloud cloud = loadDepthPng(path, loadIntrinsics(intrinsics_path));
     if (info) *info = ScanLoadInfo{cloud.size(), cloud.size(), 0.0};
     return cloud;

@@ -58,7 +58,7 @@ Grasp finishGrasp(Grasp g, bool has_gamma, const std::string& source) {
   try {
     return validatedGrasp(std::move(g));
   } catch (const InputError& e) {
-    throw InputError(source + ": " + e.what());
+    throw InputError(source + ": " + e.what(), e.field());
   }
 }
 
@@ -214,7 +214,7 @@ TaskWrenchSpace taskWrenchSpaceFromJson(const json& j, const std::string& source
   try {
     t.validate();
   } catch (const InputError& e) {
-    throw InputError(source + ": " + e.what());
+    throw InputError(source + ": " + e.what(), e.field());
   }
   return t;
 }

@@ -10,6 +10,21 @@
 #include "raygrasp/geometry/atomic_file.hpp"
 #include "raygrasp/geometry/error.hpp"
 
+namespace {
+
+// The command-line option behind a library options field (InputError::field), so an error names
+// what the user typed; fields without an option here are named by the library's text alone.
+std::string errorLine(const raygrasp::InputError& e) {
+  static const std::pair<const char*, const char*> kOptions[] = {
+      {"max_points", "--max-points"}, {"intrinsics_path", "--intrinsics"}, {"package_paths", "--package-path"}};
+  std::string line = e.what();
+  for (const auto& [field, option] : kOptions)
+    if (e.field() == field) line += " (option " + std::string(option) + ")";
+  return line;
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
   using namespace raygrasp;
   // A file-size limit (or quota) reached while writing must be an error with a message, never
@@ -38,7 +53,7 @@ int main(int argc, char** argv) {
     std::cerr << "raygrasp: usage error: " << e.what() << " (see --help)\n";
     return 2;
   } catch (const InputError& e) {
-    std::cerr << "raygrasp: error: " << e.what() << "\n";
+    std::cerr << "raygrasp: error: " << errorLine(e) << "\n";
     return 2;
   }
   if (!action) {
@@ -56,7 +71,7 @@ int main(int argc, char** argv) {
     }
     return status;
   } catch (const InputError& e) {
-    std::cerr << "raygrasp: error: " << e.what() << "\n";
+    std::cerr << "raygrasp: error: " << errorLine(e) << "\n";
     return 2;
   } catch (const std::bad_alloc&) {
     std::cerr << "raygrasp: error: out of memory (input too large?)\n";

@@ -150,7 +150,7 @@ ScanFlowResult runScanFlow(const std::string& scan_path, const ScanFlowOptions& 
   try {
     seg = segmentScene(scan, options.segmentation);
   } catch (const InputError& e) {
-    throw InputError(scan_path + ": " + e.what());
+    throw InputError(scan_path + ": " + e.what(), e.field());
   }
   t = Clock::now();
   timing["segment_s"] = secondsBetween(t0, t);

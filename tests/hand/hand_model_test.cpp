@@ -348,6 +348,9 @@ TEST(HandModel, PackageUrisResolveAgainstThePackagePath) {
     EXPECT_NE(msg.find("parallel_jaw.urdf"), std::string::npos) << msg;
     EXPECT_NE(msg.find("package://my_gripper/meshes/palm.obj"), std::string::npos) << msg;
     EXPECT_EQ(msg.find('\n'), std::string::npos);
+    // The library names its options field; a front end maps it to its own option name.
+    EXPECT_EQ(e.field(), "package_paths");
+    EXPECT_EQ(msg.find("--"), std::string::npos) << msg;
   }
 }
 

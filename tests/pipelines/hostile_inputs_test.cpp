@@ -463,6 +463,9 @@ TEST_F(HostileInputs, RobotDescriptions) {
                {"plan", cube, "--hand", hand("h_pkg", "<mesh filename=\"package://nowhere_pkg/m.stl\"/>", "", ""), "--package-path",
                 (dir_ / "out").string(), "--out", o},
                {2}, "package://nowhere_pkg/m.stl", o});
+  // The command line names its option for the library's field (InputError::field).
+  expectClean({"unresolvable package uri names the option",
+               {"plan", cube, "--hand", (dir_ / "h_pkg.yaml").string(), "--out", o}, {2}, "(option --package-path)", o});
   const std::string scaled = file("scaled_base.txt", "2 0 0 0\n0 2 0 0\n0 0 2 0\n0 0 0 1\n");
   expectClean({"non-rigid base", {"scan", (dir_ / "none.pcd").string(), "--base-from-camera", scaled, "--out", out("rb")}, {2},
                "scaled_base.txt", out("rb")});

@@ -6,14 +6,22 @@
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <utility>
 
 namespace raygrasp {
 
 /// Bad user input (file content, option values, API preconditions). The command line maps it to
-/// exit code 2 and prints what() as one line on stderr.
+/// exit code 2 and prints what() as one line on stderr. The library names its own fields, never a
+/// front end's options: `field()` is the options field at fault (e.g. "max_points"), from which
+/// the command line names its option (DESIGN.md "Errors").
 class InputError : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
+  InputError(const std::string& what, std::string field) : std::runtime_error(what), field_(std::move(field)) {}
+  const std::string& field() const { return field_; }
+
+ private:
+  std::string field_;
 };
 
 /// An output that could not be written (full disk, file-size limit or quota reached, I/O error,
