@@ -103,19 +103,19 @@ json settingsJson(const ManifestItem& item, double timeout_s) {
   const ItemSettings& s = item.settings;
   json j = {{"hand", s.hand}, {"candidates", s.candidates}, {"seed", s.seed}};
   if (item.kind == ItemKind::Mesh) {
-    j["measure"] = s.measure;
+    j["measure"] = measureName(s.measure);
     j["friction"] = s.friction;
     j["render"] = s.render;
   }
   if (!s.intrinsics.empty()) j["intrinsics"] = s.intrinsics;
-  if (s.contact_model != "auto") j["contact_model"] = s.contact_model;
+  if (s.contact_model) j["contact_model"] = contactModelName(*s.contact_model);
   if (timeout_s > 0) j["item_timeout_s"] = timeout_s;
   return j;
 }
 
 /// What an item file says about resuming: its status, and whether it failed by timing out.
 struct ExistingResult {
-  std::string status;  ///< "" when there is no readable item file
+  std::optional<ItemStatus> status;  ///< unset when there is no readable item file
   bool timed_out = false;
 };
 
@@ -127,7 +127,7 @@ ExistingResult existingResult(const fs::path& file) {
     const json j = json::parse(readFile(file.string()));
     if (!j.is_object() || !j.contains("status") || !j["status"].is_string()) return {};
     ExistingResult r;
-    r.status = j["status"].get<std::string>();
+    r.status = parseItemStatus(j["status"].get<std::string>());
     r.timed_out = j.value("timed_out", false) == true;
     return r;
   } catch (const std::exception&) {
@@ -175,7 +175,9 @@ void removeLeftovers(const fs::path& dir, const std::set<std::string>& ids, cons
 // ---- Worker processes (item time limits) ----------------------------------------------------
 
 /// What a worker sends back through its pipe: the outcome, or the error that ended the item.
-json outcomeToJson(const ItemOutcome& o) { return {{"status", o.status}, {"reason", o.reason}, {"result", o.result}}; }
+json outcomeToJson(const ItemOutcome& o) {
+  return {{"status", itemStatusName(o.status)}, {"reason", o.reason}, {"result", o.result}};
+}
 
 struct WorkerReport {
   ItemOutcome outcome;
@@ -260,7 +262,7 @@ class WorkerProcess {
     if (got == -1) {
       stop(true);
       rep.timed_out = true;
-      rep.outcome = ItemOutcome{"failed", "timed out after " + formatSeconds(timeout_s) + " s", json()};
+      rep.outcome = ItemOutcome{ItemStatus::Failed, "timed out after " + formatSeconds(timeout_s) + " s", json()};
       return rep;
     }
     if (got == 0) {
@@ -268,7 +270,7 @@ class WorkerProcess {
       const std::string how = WIFSIGNALED(status) ? "was killed by signal " + std::to_string(WTERMSIG(status)) + " (" +
                                                         strsignal(WTERMSIG(status)) + ")"
                                                   : "exited with status " + std::to_string(WEXITSTATUS(status));
-      rep.outcome = ItemOutcome{"failed", "internal error: the item's worker process " + how, json()};
+      rep.outcome = ItemOutcome{ItemStatus::Failed, "internal error: the item's worker process " + how, json()};
       return rep;
     }
     json msg;
@@ -281,7 +283,8 @@ class WorkerProcess {
       rep.output_error = msg["output_error"].get<std::string>();
       return rep;
     }
-    rep.outcome.status = msg.value("status", std::string("failed"));
+    const std::optional<ItemStatus> status = parseItemStatus(msg.value("status", std::string()));
+    rep.outcome.status = status.value_or(ItemStatus::Failed);
     rep.outcome.reason = msg.value("reason", std::string("internal error: unreadable answer from the worker process"));
     rep.outcome.result = msg.value("result", json());
     return rep;
@@ -337,11 +340,11 @@ class WorkerProcess {
       } catch (const OutputError& e) {
         msg = {{"output_error", e.what()}};
       } catch (const InputError& e) {
-        msg = outcomeToJson(ItemOutcome{"failed", e.what(), json()});
+        msg = outcomeToJson(ItemOutcome{ItemStatus::Failed, e.what(), json()});
       } catch (const std::bad_alloc&) {
-        msg = outcomeToJson(ItemOutcome{"failed", "internal error: out of memory", json()});
+        msg = outcomeToJson(ItemOutcome{ItemStatus::Failed, "internal error: out of memory", json()});
       } catch (const std::exception& e) {
-        msg = outcomeToJson(ItemOutcome{"failed", std::string("internal error: ") + e.what(), json()});
+        msg = outcomeToJson(ItemOutcome{ItemStatus::Failed, std::string("internal error: ") + e.what(), json()});
       }
       const std::string body = msg.dump();
       const std::uint32_t n = static_cast<std::uint32_t>(body.size());
@@ -438,6 +441,21 @@ json withoutTiming(json j) {
   return j;
 }
 
+const char* itemStatusName(ItemStatus s) {
+  switch (s) {
+    case ItemStatus::Ok: return "ok";
+    case ItemStatus::NoGrasp: return "no_grasp";
+    case ItemStatus::Failed: return "failed";
+  }
+  return "failed";
+}
+
+std::optional<ItemStatus> parseItemStatus(const std::string& name) {
+  for (ItemStatus s : {ItemStatus::Ok, ItemStatus::NoGrasp, ItemStatus::Failed})
+    if (name == itemStatusName(s)) return s;
+  return std::nullopt;
+}
+
 ItemRunner defaultItemRunner() {
   return [](const ManifestItem& item, const std::string& work_dir, const std::string& picture_path,
             int threads) -> ItemOutcome {
@@ -450,11 +468,11 @@ ItemRunner defaultItemRunner() {
       o.planner.seed = s.seed;
       o.planner.threads = threads;
       o.planner.friction = s.friction;
-      o.setMeasure(s.measure);
-      o.setContactModel(s.contact_model);
+      o.planner.measure = s.measure;
+      o.planner.contact_model = s.contact_model;
       o.render_path = picture_path;
       const PlanFlowResult r = runPlanFlow(item.path, o);
-      out.status = r.exit_status == 0 ? "ok" : "no_grasp";
+      out.status = r.exit_status == 0 ? ItemStatus::Ok : ItemStatus::NoGrasp;
       out.reason = r.reason;
       out.result = r.output;
     } else {
@@ -464,12 +482,12 @@ ItemRunner defaultItemRunner() {
       o.seed = s.seed;
       o.threads = threads;
       o.friction = s.friction;
-      o.measure = parseMeasure(s.measure);
-      if (s.contact_model != "auto") o.contact_model = parseContactModel(s.contact_model);
+      o.measure = s.measure;
+      o.contact_model = s.contact_model;
       o.intrinsics_path = s.intrinsics;
       o.progress = false;
       const ScanFlowResult r = runScanFlow(item.path, o, work_dir);
-      out.status = r.exit_status == 0 ? "ok" : "no_grasp";
+      out.status = r.exit_status == 0 ? ItemStatus::Ok : ItemStatus::NoGrasp;
       out.reason = r.reason;
       out.result = r.summary;
     }
@@ -580,11 +598,11 @@ DatasetRunResult runDataset(const Manifest& manifest, const DatasetRunOptions& o
     const fs::path file = itemFile(options.out_dir, item.id);
     if (options.resume) {
       const ExistingResult prev = existingResult(file);
-      if (prev.status == "ok" || prev.status == "no_grasp" ||
-          (prev.status == "failed" && prev.timed_out && !options.retry_failed)) {
+      if (prev.status == ItemStatus::Ok || prev.status == ItemStatus::NoGrasp ||
+          (prev.status == ItemStatus::Failed && prev.timed_out && !options.retry_failed)) {
         ++res.skipped;
         final_status.push_back(prev);
-        if (prev.status == "failed") res.failed_ids.push_back(item.id);
+        if (prev.status == ItemStatus::Failed) res.failed_ids.push_back(item.id);
         continue;
       }
     }
@@ -623,45 +641,42 @@ DatasetRunResult runDataset(const Manifest& manifest, const DatasetRunOptions& o
         out = std::move(w.outcome);
         timed_out = w.timed_out;
         // A killed or crashed worker may have been inside writeFileAtomic next to its outputs.
-        if (out.status == "failed") removeLeftovers(items_dir, {item.id}, item_files);
+        if (out.status == ItemStatus::Failed) removeLeftovers(items_dir, {item.id}, item_files);
       } else {
         out = runner(item, work.string(), picture_arg, options.threads);
-      }
-      if (out.status != "ok" && out.status != "no_grasp") {
-        if (out.reason.empty()) out.reason = "runner returned status '" + out.status + "'";
-        out.status = "failed";
       }
     } catch (const OutputError&) {
       abandonItem();
       throw;
     } catch (const InputError& e) {
-      out = ItemOutcome{"failed", e.what(), json()};
+      out = ItemOutcome{ItemStatus::Failed, e.what(), json()};
     } catch (const std::exception& e) {
-      out = ItemOutcome{"failed", std::string("internal error: ") + e.what(), json()};
+      out = ItemOutcome{ItemStatus::Failed, std::string("internal error: ") + e.what(), json()};
     }
     const double wall_s = std::chrono::duration<double>(Clock::now() - t0).count();
 
     // Scan outputs: replace the item's folder by the finished temp folder.
     fs::remove_all(final_dir, ec);
-    if (out.status != "failed" && item.kind == ItemKind::Scan) {
+    if (out.status != ItemStatus::Failed && item.kind == ItemKind::Scan) {
       fs::rename(work, final_dir, ec);
       if (ec) {
-        out = ItemOutcome{"failed", final_dir.string() + ": cannot move the item folder in place (" + ec.message() + ")", json()};
+        out = ItemOutcome{ItemStatus::Failed, final_dir.string() + ": cannot move the item folder in place (" + ec.message() + ")", json()};
       }
     }
     fs::remove_all(work, ec);
-    if (out.status == "failed") fs::remove(picture, ec);
+    if (out.status == ItemStatus::Failed) fs::remove(picture, ec);
 
     json j = {{"id", item.id},
               {"kind", itemKindName(item.kind)},
               {"source", item.source},
               {"settings", settingsJson(item, timeout_s)},
-              {"status", out.status},
+              {"status", itemStatusName(out.status)},
               {"reason", withoutTrailingTime(out.reason)}};
     if (timed_out) j["timed_out"] = true;
     j.update(itemFigures(item.kind, out.result));
-    if (item.kind == ItemKind::Scan && out.status != "failed") j["folder"] = item.id;
-    if (item.kind == ItemKind::Mesh && item.settings.render && out.status != "failed") j["picture"] = item.id + ".png";
+    if (item.kind == ItemKind::Scan && out.status != ItemStatus::Failed) j["folder"] = item.id;
+    if (item.kind == ItemKind::Mesh && item.settings.render && out.status != ItemStatus::Failed)
+      j["picture"] = item.id + ".png";
     j["result"] = out.result;
     j["timing"] = {{"wall_s", wall_s}, {"threads", options.threads}};
     try {
@@ -678,13 +693,13 @@ DatasetRunResult runDataset(const Manifest& manifest, const DatasetRunOptions& o
     done.status = out.status;
     done.timed_out = timed_out;
     final_status.push_back(done);
-    if (out.status == "failed") res.failed_ids.push_back(item.id);
+    if (out.status == ItemStatus::Failed) res.failed_ids.push_back(item.id);
   }
   for (const auto& st : final_status) {
-    if (st.status == "ok") ++res.ok;
-    else if (st.status == "no_grasp") ++res.no_grasp;
+    if (st.status == ItemStatus::Ok) ++res.ok;
+    else if (st.status == ItemStatus::NoGrasp) ++res.no_grasp;
     else ++res.failed;
-    if (st.status == "failed" && st.timed_out) ++res.timed_out;
+    if (st.status == ItemStatus::Failed && st.timed_out) ++res.timed_out;
   }
   report(mine.size(), "");
   res.summary_rows = rebuildSummaryCsv(manifest, options.out_dir);

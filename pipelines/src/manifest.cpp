@@ -132,7 +132,7 @@ bool applySetting(const Ctx& c, ItemSettings& s, const std::string& key, const Y
     std::string m = scalarString(c, v, where, key);
     for (auto& ch : m) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
     if (m != "q1" && m != "q2") c.fail(v, where, "'measure' must be q1 or q2, found '" + v.Scalar() + "'");
-    s.measure = m;
+    s.measure = parseMeasure(m);
   } else if (key == "friction") {
     s.friction = scalarDouble(c, v, where, key);
     // The planner's range, so an absurd value is a bad manifest, not a failed item at run time.
@@ -142,7 +142,8 @@ bool applySetting(const Ctx& c, ItemSettings& s, const std::string& key, const Y
     for (auto& ch : m) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
     if (m != "auto" && m != "point" && m != "soft")
       c.fail(v, where, "'contact_model' must be auto, point or soft, found '" + v.Scalar() + "'");
-    s.contact_model = m;
+    if (m == "auto") s.contact_model.reset();
+    else s.contact_model = parseContactModel(m, "contact_model");
   } else if (key == "render") {
     s.render = scalarBool(c, v, where, key);
   } else if (key == "intrinsics") {

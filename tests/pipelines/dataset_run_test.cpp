@@ -45,7 +45,7 @@ struct ScriptedRunner {
                           {"rejected", {{"generation_failed", 0}, {"spread", n - n / 2}, {"support", 0},
                                         {"reach", 0}, {"collision", 0}, {"not_force_closure", 0}}}};
       const bool none = item.id.rfind("none", 0) == 0;
-      o.status = none ? "no_grasp" : "ok";
+      o.status = none ? ItemStatus::NoGrasp : ItemStatus::Ok;
       o.reason = none ? "no grasp found: 3 candidates (12.5 ms)" : "";
       const json grasps = none ? json::array() : json::array({{{"quality", {{"value", n / 1000.0}}}}});
       if (item.kind == ItemKind::Mesh) {
@@ -369,4 +369,15 @@ TEST(DatasetRun, WriteFaultStopsTheRunAndRestoresThePreviousResult) {
     }
     EXPECT_EQ(snapshot(), before) << "item b's previous result and folder, item a's new (equal) file, c and summary.csv intact";
   }
+}
+
+// Item files and summary.csv write the status by name; a name read back from a file gives the
+// same status, and any other text (a damaged or foreign file) is no status at all.
+TEST(DatasetRun, ItemStatusNamesRoundTrip) {
+  EXPECT_STREQ(itemStatusName(ItemStatus::Ok), "ok");
+  EXPECT_STREQ(itemStatusName(ItemStatus::NoGrasp), "no_grasp");
+  EXPECT_STREQ(itemStatusName(ItemStatus::Failed), "failed");
+  for (ItemStatus s : {ItemStatus::Ok, ItemStatus::NoGrasp, ItemStatus::Failed})
+    EXPECT_EQ(parseItemStatus(itemStatusName(s)), s);
+  for (const char* bad : {"", "OK", "nothing found", "failed "}) EXPECT_FALSE(parseItemStatus(bad).has_value()) << bad;
 }

@@ -51,7 +51,7 @@ items:
 )");
   ASSERT_EQ(m.items.size(), 3u);
   EXPECT_EQ(m.defaults.hand, "three_finger");
-  EXPECT_EQ(m.defaults.measure, "q2");
+  EXPECT_EQ(m.defaults.measure, raygrasp::Measure::Q2);
   const ManifestItem& a = m.items[0];
   EXPECT_EQ(a.id, "banana");
   EXPECT_EQ(a.kind, ItemKind::Mesh);
@@ -60,7 +60,7 @@ items:
   EXPECT_EQ(a.settings.hand, "three_finger");
   EXPECT_EQ(a.settings.candidates, 40);
   EXPECT_EQ(a.settings.seed, 7u);
-  EXPECT_EQ(a.settings.measure, "q2");
+  EXPECT_EQ(a.settings.measure, raygrasp::Measure::Q2);
   EXPECT_DOUBLE_EQ(a.settings.friction, 0.3);
   EXPECT_FALSE(a.settings.render);
   const ManifestItem& b = m.items[1];
@@ -70,10 +70,10 @@ items:
   EXPECT_EQ(b.settings.seed, 99u);
   EXPECT_DOUBLE_EQ(b.settings.friction, 0.8);
   EXPECT_EQ(b.settings.hand, "/data/sets/hands/my_hand.yaml");  // a hand file resolves like item paths
-  EXPECT_EQ(b.settings.measure, "q2");
+  EXPECT_EQ(b.settings.measure, raygrasp::Measure::Q2);
   EXPECT_EQ(b.index, 1u);
   EXPECT_EQ(m.items[2].path, "/tmp/x.obj");
-  EXPECT_EQ(m.items[2].settings.measure, "q1");
+  EXPECT_EQ(m.items[2].settings.measure, raygrasp::Measure::Q1);
   EXPECT_TRUE(m.items[2].settings.render);
   EXPECT_EQ(m.items[2].settings.candidates, 40);  // overrides touch only their own keys
 }

@@ -12,17 +12,23 @@
 #include <functional>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <optional>
 #include <vector>
 
 #include "raygrasp/pipelines/manifest.hpp"
 
 namespace raygrasp {
 
+/// How an item ended: Ok (grasps found), NoGrasp (ran, nothing force-closure / no object) or
+/// Failed (bad input: missing file, broken mesh, ...; a crash or a timeout).
+enum class ItemStatus { Ok, NoGrasp, Failed };
+const char* itemStatusName(ItemStatus s);  ///< "ok" | "no_grasp" | "failed" (item files, summary.csv)
+/// The status a name stands for; nullopt for anything else.
+std::optional<ItemStatus> parseItemStatus(const std::string& name);
+
 /// What one item's flow produced.
 struct ItemOutcome {
-  /// "ok" (grasps found), "no_grasp" (ran, nothing force-closure / no object) or "failed"
-  /// (bad input: missing file, broken mesh, ...).
-  std::string status = "ok";
+  ItemStatus status = ItemStatus::Ok;
   std::string reason;         ///< one line; why no_grasp / failed
   nlohmann::json result;      ///< the flow's output JSON (plan output, or the scan summary.json)
 };

@@ -17,8 +17,12 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
+
+#include "raygrasp/grasping/grasp.hpp"
+#include "raygrasp/grasping/quality.hpp"
 
 namespace raygrasp {
 
@@ -27,9 +31,9 @@ struct ItemSettings {
   std::string hand = "dlr4";   ///< built-in name, or a hand YAML path (resolved like item paths)
   int candidates = 100;        ///< 1 .. 1,000,000
   std::uint64_t seed = 1;
-  std::string measure = "q1";  ///< "q1" | "q2" (lower case)
+  Measure measure = Measure::Q1;
   double friction = 0.5;       ///< finite, > 0
-  std::string contact_model = "auto";  ///< "auto" (soft for hands with pads) | "point" | "soft"
+  std::optional<ContactModel> contact_model;  ///< unset ("auto"): soft for hands with pads
   bool render = false;         ///< mesh items: write items/<id>.png
   std::string intrinsics;      ///< depth-PNG scans: intrinsics file (resolved), else empty
   /// Wall-time limit of the item in seconds (key `item_timeout`); 0: none here, the run's
