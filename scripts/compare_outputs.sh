@@ -2,8 +2,9 @@
 # compare_outputs.sh REF_BIN NEW_BIN [WORK_DIR]
 # Runs two raygrasp binaries on the bundled data (4 YCB meshes x 3 hands x 2 seeds with `plan`,
 # and the bundled mug scan with `scan`) and compares every output file byte for byte after
-# removing timing fields (keys named timing, *_s, *_ms, wall*, time*). Prints one line per
-# difference and exits 1 if any; a behaviour-preserving change must print nothing.
+# removing timing fields (keys named timing, *_s, *_ms, wall*, time*) and comparing planes as
+# planes (whatever equation form a file states). Prints one line per difference and exits 1 if
+# any; a behaviour-preserving change must print nothing.
 set -euo pipefail
 REF=${1:?usage: compare_outputs.sh REF_BIN NEW_BIN [WORK_DIR]}
 NEW=${2:?usage: compare_outputs.sh REF_BIN NEW_BIN [WORK_DIR]}
@@ -33,8 +34,18 @@ import json, os, sys
 ref, new = sys.argv[1], sys.argv[2]
 def timing(k):
     return k == "timing" or k.endswith("_s") or k.endswith("_ms") or k.startswith("wall") or k.startswith("time")
+def plane(o):
+    # Planes compare as the plane they describe: "normal . x = d" (DESIGN.md), the form every
+    # plane is written in; a file in the form n.x + d = 0 (its "equation" says so) has d negated.
+    o = dict(o)
+    eq = o.pop("equation", "normal . x = d")
+    if eq.startswith("normal . x + d = 0"):
+        o["d"] = -o["d"]
+    return o
 def strip(o):
     if isinstance(o, dict):
+        if "normal" in o and "d" in o:
+            o = plane(o)
         return {k: strip(v) for k, v in o.items() if not timing(k)}
     if isinstance(o, list):
         return [strip(v) for v in o]
