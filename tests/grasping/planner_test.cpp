@@ -258,7 +258,7 @@ TEST(Planner, SoftJawGraspsRankByTheirCertifiedQuality) {
     EXPECT_EQ(g.grasp.contact_model, ContactModel::Soft);
     EXPECT_NEAR(g.grasp.torsional_friction_m, gamma, 1e-18);
     EXPECT_TRUE(g.quality.force_closure) << g.quality.summary();
-    EXPECT_TRUE(std::isfinite(g.antipodal_margin_rad));  // reported, no longer the ranking key
+    EXPECT_TRUE(std::isfinite(g.antipodal_margin_rad));  // reported; soft pairs rank by quality
     // Inside the bracket of the linearised soft sets (inscribed / circumscribed 12-gons x {+-gamma}).
     raygrasp::testing::expectInsideLinearisedBracket(g.grasp, o.measure, g.quality, 12);
     if (j > 0) {

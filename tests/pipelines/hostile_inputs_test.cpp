@@ -207,7 +207,7 @@ TEST_F(HostileInputs, MeshFiles) {
     const std::string o = out(name + ".grasps.json");
     expectClean({name, {"plan", file(name, content), "--candidates", "10", "--out", o}, {2}, name, o});
   }
-  // A lying vertex count says so (it used to load the missing vertices as zeros: "mesh is flat").
+  // A lying vertex count says so (not missing vertices read as zeros, which would report "mesh is flat").
   expectClean({"lying vertex count says truncated", {"plan", (dir_ / "lying_vertices.ply").string(), "--out", out("lv.json")}, {2},
                "lying_vertices.ply: truncated or lying PLY header: expected 8 vertices, found 3", out("lv.json")});
   expectClean({"lying face count says truncated",
@@ -360,8 +360,8 @@ TEST_F(HostileInputs, ManifestFiles) {
   };
   for (const auto& [name, content] : files)
     expectClean({name, {"run", file(name, content), "--out", out(name + "_run")}, {2}, name, out(name + "_run") + "/summary.csv"});
-  // An unknown hand on an item is refused when the manifest is read (it used to be a failed item,
-  // exit 4): one line naming the manifest, the item and the known hands.
+  // An unknown hand on an item is refused when the manifest is read (exit 2, not a failed item
+  // with exit 4 at run time): one line naming the manifest, the item and the known hands.
   const std::string octopus = file("item_hand.yaml", "items:\n  - {id: a, mesh: cube.obj}\n  - {id: b, mesh: cube.obj, hand: octopus}\n");
   for (const std::string mention : {"item_hand.yaml:3", "item 1 (id 'b')", "unknown hand 'octopus'", "dlr4, franka_hand, parallel_jaw, three_finger"})
     expectClean({"unknown item hand", {"run", octopus, "--out", out("hand_run")}, {2}, mention, out("hand_run")});
