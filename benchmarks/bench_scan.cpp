@@ -1,4 +1,5 @@
-// The scan -> grasps flow on the bundled real mug scan, whole and per stage (load, segment,
+// The scan -> grasps flow on the bundled real mug scan and the two bundled OSD scenes, whole and
+// per stage (load, segment,
 // occupancy, partial mesh, completion, planning occupancy, plan with 100 candidates), 5
 // repetitions each, medians reported. Comparison point: GPD takes 5.5 s on this scan on this kind
 // of machine (30 samples). Goal: whole flow <= 1 s wall on 2 cores (plus process start-up, see
@@ -77,8 +78,8 @@ static void BM_ScanFlowWhole(benchmark::State& state) {
     const ScanFlowResult r = runScanFlow(kMug, opt, out);
     benchmark::DoNotOptimize(r.exit_status);
     const auto& t = r.summary["timing"];
-    for (const char* k : {"load_s", "segment_s", "occupancy_s", "mesh_s", "completion_s", "planning_occupancy_s", "plan_s",
-                          "write_s"})
+    for (const char* k : {"load_s", "segment_s", "occupancy_s", "objects_s", "mesh_s", "completion_s",
+                          "planning_occupancy_s", "plan_s", "write_s"})
       state.counters[k] = t.value(k, 0.0);
   }
   // The process's peak resident memory so far (issue goal: < 500 MB on the bundled scan). This
@@ -89,6 +90,26 @@ static void BM_ScanFlowWhole(benchmark::State& state) {
   std::filesystem::remove_all(out);
 }
 BENCHMARK(BM_ScanFlowWhole)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1)
+    ->Repetitions(5)->ReportAggregatesOnly(true);
+
+// The bundled labelled Kinect scenes (datasets/scans/osd): two boxes (learn0) and a pile of
+// cylinders (learn33, 8 labelled parts), default options (objects planned in parallel on 2
+// threads). Goal: <= 1 s wall per scene.
+static void BM_ScanFlowOsd(benchmark::State& state) {
+  const std::string scene = std::string(RAYGRASP_DATA_DIR) + (state.range(0) == 0 ? "/scans/osd/learn0.pcd" : "/scans/osd/learn33.pcd");
+  const std::string out = "/tmp/rg_bench_scan_osd_" + std::to_string(::getpid());
+  ScanFlowOptions opt;
+  opt.threads = 2;
+  opt.write_picture = false;
+  for (auto _ : state) {
+    const ScanFlowResult r = runScanFlow(scene, opt, out);
+    const auto& t = r.summary["timing"];
+    for (const char* k : {"segment_s", "occupancy_s", "objects_s", "plan_s"}) state.counters[k] = t.value(k, 0.0);
+    state.counters["objects"] = static_cast<double>(r.summary["objects"].size());
+  }
+  std::filesystem::remove_all(out);
+}
+BENCHMARK(BM_ScanFlowOsd)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1)
     ->Repetitions(5)->ReportAggregatesOnly(true);
 
 static void BM_LoadPcd(benchmark::State& state) {

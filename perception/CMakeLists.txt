@@ -4,10 +4,12 @@ raygrasp_module(perception)
 target_link_libraries(raygrasp_perception PUBLIC raygrasp::geometry)
 find_package(PCL 1.13 REQUIRED COMPONENTS common io features segmentation search kdtree filters sample_consensus)
 find_package(yaml-cpp REQUIRED)
-target_include_directories(raygrasp_perception SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+find_package(OpenCV REQUIRED COMPONENTS core)  # cv::FileStorage for OpenCV calibration files
+target_include_directories(raygrasp_perception SYSTEM PRIVATE ${PCL_INCLUDE_DIRS} ${OpenCV_INCLUDE_DIRS})
 target_compile_definitions(raygrasp_perception PRIVATE ${PCL_DEFINITIONS})
 # Only the PCL libraries whose non-template code we call: the algorithms' templates are compiled
 # from PCL's headers in segmentation.cpp (PCL_NO_PRECOMPILE). ${PCL_LIBRARIES} would also pull
-# VTK, OpenNI and every precompiled PCL module into the binary's start-up.
+# VTK, OpenNI and every precompiled PCL module into the binary's start-up; libpcl_segmentation
+# alone adds ~1.8 s of start-up relocations.
 target_link_libraries(raygrasp_perception PRIVATE ${PCL_COMMON_LIBRARIES} ${PCL_SEARCH_LIBRARIES} ${PCL_KDTREE_LIBRARIES}
-                      ${PCL_SAMPLE_CONSENSUS_LIBRARIES} ${PCL_IO_LIBRARIES} lz4 yaml-cpp)
+                      ${PCL_SAMPLE_CONSENSUS_LIBRARIES} ${PCL_IO_LIBRARIES} lz4 yaml-cpp opencv_core)

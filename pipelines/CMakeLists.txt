@@ -17,5 +17,6 @@ target_link_libraries(raygrasp PRIVATE raygrasp::pipelines)
 # Pictures and plots (plot.cpp, render.cpp) and dataset manifests (manifest.cpp): PRIVATE.
 find_package(OpenCV REQUIRED COMPONENTS core imgproc)  # drawing; PNG encoding is libpng (geometry/png.hpp)
 find_package(yaml-cpp REQUIRED)
+find_package(TBB REQUIRED)  # the scan flow plans the objects of a scene in parallel
 target_include_directories(raygrasp_pipelines PRIVATE ${OpenCV_INCLUDE_DIRS})
-target_link_libraries(raygrasp_pipelines PRIVATE ${OpenCV_LIBS} yaml-cpp)
+target_link_libraries(raygrasp_pipelines PRIVATE ${OpenCV_LIBS} yaml-cpp TBB::tbb)

@@ -1,10 +1,15 @@
-// Pinhole model, intrinsics files (yaml-cpp reads both YAML and JSON) and intrinsics estimation.
+// Pinhole model, intrinsics files (yaml-cpp reads YAML and JSON; OpenCV's cv::FileStorage its own
+// %YAML:1.0 calibration files) and intrinsics estimation.
 #include "raygrasp/perception/camera.hpp"
 
 #include <yaml-cpp/yaml.h>
 
 #include <Eigen/Dense>
 #include <cmath>
+#include <fstream>
+#include <opencv2/core.hpp>
+#include <sstream>
+#include <vector>
 
 #include "raygrasp/geometry/error.hpp"
 
@@ -32,9 +37,77 @@ double positiveNumber(const YAML::Node& node, const std::string& key, const std:
   if (!std::isfinite(value)) throw InputError(path + ": intrinsics key '" + key + "' is not finite");
   return value;
 }
+
+// A pinhole back-projection is exact only for an undistorted image: non-zero distortion is refused
+// rather than ignored (a 0.1 radial k1 moves a corner pixel of a VGA image by ~10 px).
+void refuseDistortion(const std::vector<double>& d, const std::string& path) {
+  for (std::size_t i = 0; i < d.size(); ++i) {
+    if (!std::isfinite(d[i])) throw InputError(path + ": distortion coefficient " + std::to_string(i) + " is not finite");
+    if (d[i] != 0.0) {
+      std::ostringstream os;
+      os << path << ": non-zero distortion coefficient " << i << " (" << d[i]
+         << "): depth images must be undistorted (e.g. cv::initUndistortRectifyMap + cv::remap with INTER_NEAREST) "
+            "and given with zero distortion";
+      throw InputError(os.str());
+    }
+  }
+}
+
+// OpenCV's calibration output (cv::FileStorage, %YAML:1.0): camera_matrix (3x3),
+// distortion_coefficients, image_width, image_height.
+CameraIntrinsics loadOpenCvIntrinsics(const std::string& path) {
+  cv::Mat K, D;
+  int width = 0, height = 0;
+  try {
+    cv::FileStorage fs(path, cv::FileStorage::READ | cv::FileStorage::FORMAT_YAML);
+    if (!fs.isOpened()) throw InputError(path + ": cannot open intrinsics file");
+    fs["camera_matrix"] >> K;
+    fs["distortion_coefficients"] >> D;
+    if (!fs["image_width"].empty()) fs["image_width"] >> width;
+    if (!fs["image_height"].empty()) fs["image_height"] >> height;
+  } catch (const cv::Exception& e) {
+    throw InputError(path + ": not a valid OpenCV calibration file (" + e.msg + ")");
+  }
+  if (K.empty()) throw InputError(path + ": OpenCV calibration file has no camera_matrix");
+  if (K.rows != 3 || K.cols != 3 || K.channels() != 1)
+    throw InputError(path + ": camera_matrix must be a 3x3 matrix");
+  K.convertTo(K, CV_64F);
+  std::vector<double> d;
+  if (!D.empty()) {
+    D.convertTo(D, CV_64F);
+    d.assign(D.begin<double>(), D.end<double>());
+  }
+  refuseDistortion(d, path);
+  CameraIntrinsics k;
+  k.fx = K.at<double>(0, 0);
+  k.fy = K.at<double>(1, 1);
+  k.cx = K.at<double>(0, 2);
+  k.cy = K.at<double>(1, 2);
+  k.width = width;
+  k.height = height;
+  if (!std::isfinite(k.fx + k.fy + k.cx + k.cy)) throw InputError(path + ": camera_matrix is not finite");
+  if (!(k.fx > 0 && k.fy > 0)) throw InputError(path + ": focal lengths fx, fy must be > 0");
+  if (k.width < 0 || k.height < 0) throw InputError(path + ": image_width/image_height must be >= 0");
+  return k;
+}
+
+bool isOpenCvYaml(const std::string& path) {
+  std::ifstream in(path);
+  std::string first;
+  std::getline(in, first);
+  return first.rfind("%YAML:1.", 0) == 0 || first.rfind("%YAML 1.0", 0) == 0;
+}
+
+std::vector<double> numbers(const YAML::Node& seq, const std::string& key, const std::string& path) {
+  std::vector<double> v;
+  if (!seq.IsSequence()) throw InputError(path + ": intrinsics key '" + key + "' must be a list of numbers");
+  for (std::size_t i = 0; i < seq.size(); ++i) v.push_back(positiveNumber(seq[i], key, path));
+  return v;
+}
 }  // namespace
 
 CameraIntrinsics loadIntrinsics(const std::string& path) {
+  if (isOpenCvYaml(path)) return loadOpenCvIntrinsics(path);
   YAML::Node loaded;
   try {
     loaded = YAML::LoadFile(path);
@@ -72,6 +145,10 @@ CameraIntrinsics loadIntrinsics(const std::string& path) {
     k.cx = positiveNumber(root["cx"], "cx", path);
     k.cy = positiveNumber(root["cy"], "cy", path);
   }
+  // ROS camera_info: D (plumb_bob k1 k2 t1 t2 k3); ROS calibration YAML: distortion_coefficients.data.
+  if (root["D"]) refuseDistortion(numbers(root["D"], "D", path), path);
+  if (root["distortion_coefficients"] && root["distortion_coefficients"]["data"])
+    refuseDistortion(numbers(root["distortion_coefficients"]["data"], "distortion_coefficients", path), path);
   const char* wkey = root["width"] ? "width" : (root["image_width"] ? "image_width" : nullptr);
   const char* hkey = root["height"] ? "height" : (root["image_height"] ? "image_height" : nullptr);
   if (wkey) k.width = static_cast<int>(positiveNumber(root[wkey], wkey, path));

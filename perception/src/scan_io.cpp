@@ -305,6 +305,33 @@ PointCloud loadPcd(const std::string& path) {
   return cloud;
 }
 
+std::vector<std::uint32_t> loadPcdLabels(const std::string& path, const std::string& field) {
+  const std::string bytes = readFile(path);
+  if (bytes.empty()) throw InputError(path + ": scan file is empty");
+  const PcdHeader header = validatePcd(path, bytes);
+  pcl::console::setVerbosityLevel(pcl::console::L_ALWAYS);
+  pcl::PCDReader reader;
+  pcl::PCLPointCloud2 blob;
+  if (reader.read(path, blob) < 0) throw InputError(path + ": PCD data could not be decoded (corrupt data section)");
+  const std::size_t n = static_cast<std::size_t>(blob.width) * blob.height;
+  if (n != static_cast<std::size_t>(header.points) || blob.data.size() < n * blob.point_step)
+    throw InputError(path + ": PCD data holds fewer points than its header says");
+  const pcl::PCLPointField* f = findField(blob, field);
+  if (!f) throw InputError(path + ": PCD has no '" + field + "' field");
+  using F = pcl::PCLPointField;
+  const int size = f->datatype == F::UINT8 || f->datatype == F::INT8 ? 1
+                   : f->datatype == F::UINT16 || f->datatype == F::INT16 ? 2
+                   : f->datatype == F::UINT32 || f->datatype == F::INT32 ? 4 : 0;
+  if (size == 0) throw InputError(path + ": PCD field '" + field + "' is not an integer field");
+  std::vector<std::uint32_t> out(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    std::uint32_t v = 0;
+    std::memcpy(&v, blob.data.data() + i * blob.point_step + f->offset, static_cast<std::size_t>(size));
+    out[i] = v;
+  }
+  return out;
+}
+
 PointCloud loadDepthPng(const std::string& path, const CameraIntrinsics& k, double depth_scale_m) {
   std::ifstream probe(path, std::ios::binary);
   if (!probe) throw InputError(path + ": cannot open depth image");
@@ -313,7 +340,7 @@ PointCloud loadDepthPng(const std::string& path, const CameraIntrinsics& k, doub
   // libpng, not OpenCV's imgcodecs: see geometry/png.hpp (process start-up cost of GDAL).
   const PngImage depth = decodePng(readFile(path), path);
   if (depth.channels != 1 || depth.bit_depth != 16)
-    throw InputError(path + ": expected a 16-bit single-channel depth PNG (millimetres), found " +
+    throw InputError(path + ": expected a 16-bit single-channel depth PNG, found " +
                      std::to_string(depth.channels) + " channel(s) of " + std::to_string(depth.bit_depth) + "-bit");
   if ((k.width > 0 && depth.width != k.width) || (k.height > 0 && depth.height != k.height))
     throw InputError(path + ": depth image is " + std::to_string(depth.width) + "x" + std::to_string(depth.height) +
@@ -338,14 +365,26 @@ PointCloud loadDepthPng(const std::string& path, const CameraIntrinsics& k, doub
   return cloud;
 }
 
-PointCloud loadScan(const std::string& path, const std::string& intrinsics_path) {
+namespace {
+std::string extensionOf(const std::string& path) {
   const auto dot = path.find_last_of('.');
-  const std::string ext = dot == std::string::npos ? "" : lower(path.substr(dot + 1));
+  const auto slash = path.find_last_of('/');
+  if (dot == std::string::npos || (slash != std::string::npos && dot < slash)) return "";
+  return lower(path.substr(dot + 1));
+}
+}  // namespace
+
+bool isDepthImagePath(const std::string& path) { return extensionOf(path) == "png"; }
+
+PointCloud loadScan(const std::string& path, const std::string& intrinsics_path, double depth_units_per_m) {
+  const std::string ext = extensionOf(path);
   if (ext == "pcd") return loadPcd(path);
   if (ext == "png") {
     if (intrinsics_path.empty())
-      throw InputError(path + ": a depth PNG needs --intrinsics FILE (fx fy cx cy, YAML or JSON)");
-    return loadDepthPng(path, loadIntrinsics(intrinsics_path));
+      throw InputError(path + ": a depth PNG needs --intrinsics FILE (fx fy cx cy: YAML, JSON or OpenCV YAML)");
+    if (!(depth_units_per_m > 0) || !std::isfinite(depth_units_per_m))
+      throw InputError(path + ": depth scale must be a finite number > 0 (units per metre)");
+    return loadDepthPng(path, loadIntrinsics(intrinsics_path), 1.0 / depth_units_per_m);
   }
   throw InputError(path + ": unknown scan format (expected .pcd or a 16-bit depth .png)");
 }

@@ -1,6 +1,6 @@
-// Table-top segmentation with PCL. Organized clouds are processed in the sensor frame (where the
-// integral-image normals and the depth-dependent comparators expect z to be depth); results are
-// returned in the scan frame.
+// Table-top segmentation with PCL (segmentation.hpp). Clouds are processed in the sensor frame
+// (where the integral-image normals and the supervoxels' single-camera transform expect z to be
+// depth); results are returned in the scan frame.
 #include "raygrasp/perception/segmentation.hpp"
 
 // PCL's templates are instantiated here from its headers (PCL_NO_PRECOMPILE) rather than taken
@@ -16,9 +16,6 @@
 #include <pcl/sample_consensus/method_types.h>
 #include <pcl/sample_consensus/model_types.h>
 #include <pcl/search/kdtree.h>
-#include <pcl/segmentation/euclidean_cluster_comparator.h>
-#include <pcl/segmentation/extract_clusters.h>
-#include <pcl/segmentation/organized_connected_component_segmentation.h>
 #include <pcl/segmentation/organized_multi_plane_segmentation.h>
 #include <pcl/segmentation/sac_segmentation.h>
 
@@ -26,9 +23,12 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <map>
 #include <numeric>
+#include <set>
 
 #include "raygrasp/geometry/error.hpp"
+#include "supervoxel_lccp.hpp"
 
 namespace raygrasp {
 
@@ -47,6 +47,15 @@ void SegmentationOptions::validate() const {
   need(min_height_m >= 0 && max_height_m > min_height_m, "need 0 <= min_height_m < max_height_m");
   need(cluster_tolerance_m > 0, "cluster_tolerance_m must be > 0");
   need(min_object_points >= 1 && max_object_points >= min_object_points, "need 1 <= min_object_points <= max_object_points");
+  need(voxel_resolution_m >= 0.001 && voxel_resolution_m <= 0.1, "voxel_resolution_m must be in [0.001, 0.1]");
+  need(seed_resolution_m >= voxel_resolution_m && seed_resolution_m <= 1.0,
+       "seed_resolution_m must be in [voxel_resolution_m, 1]");
+  need(spatial_importance >= 0 && normal_importance >= 0 && std::isfinite(spatial_importance + normal_importance),
+       "supervoxel importances must be finite and >= 0");
+  need(concavity_tolerance_deg >= 0 && concavity_tolerance_deg <= 90, "concavity_tolerance_deg must be in [0, 90]");
+  need(smoothness_threshold > 0 && std::isfinite(smoothness_threshold), "smoothness_threshold must be > 0");
+  need(lccp_k_factor == 0 || lccp_k_factor == 1, "lccp_k_factor must be 0 or 1");
+  need(min_segment_supervoxels >= 0, "min_segment_supervoxels must be >= 0");
 }
 
 namespace {
@@ -112,34 +121,21 @@ SupportPlane orientPlane(Eigen::Vector3d n, double d, const Eigen::Vector3d& sen
   return p;
 }
 
-}  // namespace
 
-SceneSegmentation segmentScene(const PointCloud& scan, const SegmentationOptions& opt) {
-  opt.validate();
-  if (scan.points.empty()) throw InputError("scan: the cloud is empty");
-  if (static_cast<std::size_t>(scan.width) * static_cast<std::size_t>(scan.height) != scan.points.size())
-    throw InputError("scan: width*height != number of points");
-  pcl::console::setVerbosityLevel(pcl::console::L_ALWAYS);
-
+// Stage 1: the workspace crop. Points outside [min_range, max_range] from the sensor become NaN
+// in `cropped` (the scan frame); `cloud_S` holds the same points in the sensor frame.
+int cropToSensorFrame(const PointCloud& scan, const SegmentationOptions& opt, PointCloud* cropped, Cloud* cloud_S) {
   const Eigen::Matrix3d R_WS = scan.sensor_orientation.normalized().toRotationMatrix();
-  const Eigen::Vector3d o_W = scan.sensor_origin;
   const std::size_t n = scan.points.size();
-
-  SceneSegmentation result;
-  result.cloud = scan;
-  result.cloud.normals.assign(n, Eigen::Vector3f::Constant(kNaN));
-
-  // Crop, and the points in the sensor frame.
-  Cloud::Ptr cloud_S(new Cloud);
   cloud_S->width = static_cast<std::uint32_t>(scan.width);
   cloud_S->height = static_cast<std::uint32_t>(scan.height);
   cloud_S->is_dense = false;
   cloud_S->points.resize(n);
   const Eigen::Matrix3f R_SW = R_WS.transpose().cast<float>();
-  const Eigen::Vector3f o_Wf = o_W.cast<float>();
+  const Eigen::Vector3f o_Wf = scan.sensor_origin.cast<float>();
   int finite = 0;
   for (std::size_t i = 0; i < n; ++i) {
-    Eigen::Vector3f& p = result.cloud.points[i];
+    Eigen::Vector3f& p = cropped->points[i];
     bool keep = p.allFinite();
     if (keep) {
       const float r = (p - o_Wf).norm();
@@ -153,14 +149,15 @@ SceneSegmentation segmentScene(const PointCloud& scan, const SegmentationOptions
       ++finite;
     }
   }
-  result.finite_points = finite;
-  if (finite == 0) throw InputError("scan: no finite point within the workspace (" + std::to_string(opt.min_range_m) +
-                                    " .. " + std::to_string(opt.max_range_m) + " m from the sensor)");
+  return finite;
+}
 
-  // Normals (sensor frame), oriented toward the sensor (the origin of S).
-  Normals::Ptr normals_S(new Normals);
-  std::vector<int> valid;  // unorganized: indices of finite points
-  Cloud::Ptr compact(new Cloud);
+// Stage 2: normals in the sensor frame, oriented toward the sensor (the origin of S); also
+// written to `cropped->normals` in the scan frame. `valid` gets the finite points' indices and
+// `compact` those points (unorganized clouds only).
+void estimateNormals(const PointCloud& scan, const SegmentationOptions& opt, const Cloud::Ptr& cloud_S,
+                     PointCloud* cropped, Normals* normals_S, std::vector<int>* valid, Cloud* compact) {
+  const std::size_t n = scan.points.size();
   if (scan.organized()) {
     // PCL's integral-image normals read outside an image smaller than the smoothing window
     // (a 4 x 3 organized PCD crashed in computeFeatureFull).
@@ -178,22 +175,24 @@ SceneSegmentation segmentScene(const PointCloud& scan, const SegmentationOptions
     ne.compute(*normals_S);
   } else {
     for (std::size_t i = 0; i < n; ++i)
-      if (std::isfinite((*cloud_S)[i].x)) valid.push_back(static_cast<int>(i));
-    compact->points.reserve(valid.size());
-    for (int i : valid) compact->push_back((*cloud_S)[i]);
+      if (std::isfinite((*cloud_S)[i].x)) valid->push_back(static_cast<int>(i));
+    compact->points.reserve(valid->size());
+    for (int i : *valid) compact->push_back((*cloud_S)[i]);
     pcl::NormalEstimation<pcl::PointXYZ, pcl::Normal> ne;
     pcl::search::KdTree<pcl::PointXYZ>::Ptr tree(new pcl::search::KdTree<pcl::PointXYZ>);
     ne.setSearchMethod(tree);
-    ne.setKSearch(std::min<int>(opt.normal_k, std::max<int>(3, static_cast<int>(valid.size()) - 1)));
+    ne.setKSearch(std::min<int>(opt.normal_k, std::max<int>(3, static_cast<int>(valid->size()) - 1)));
     ne.setViewPoint(0.f, 0.f, 0.f);
-    ne.setInputCloud(compact);
+    Cloud::Ptr compact_ptr(new Cloud(*compact));
+    ne.setInputCloud(compact_ptr);
     Normals nc;
-    if (valid.size() >= 3) ne.compute(nc);
+    if (valid->size() >= 3) ne.compute(nc);
     normals_S->points.assign(n, pcl::Normal(kNaN, kNaN, kNaN));
     normals_S->width = static_cast<std::uint32_t>(n);
     normals_S->height = 1;
-    for (std::size_t k = 0; k < nc.size(); ++k) (*normals_S)[valid[k]] = nc[k];
+    for (std::size_t k = 0; k < nc.size(); ++k) (*normals_S)[(*valid)[k]] = nc[k];
   }
+  const Eigen::Matrix3f R_WS = scan.sensor_orientation.normalized().toRotationMatrix().cast<float>();
   for (std::size_t i = 0; i < n; ++i) {
     Eigen::Vector3f nv = (*normals_S)[i].getNormalVector3fMap();
     const Eigen::Vector3f p = (*cloud_S)[i].getVector3fMap();
@@ -201,13 +200,16 @@ SceneSegmentation segmentScene(const PointCloud& scan, const SegmentationOptions
     if (nv.dot(-p) < 0) nv = -nv;
     nv.normalize();
     (*normals_S)[i].getNormalVector3fMap() = nv;
-    result.cloud.normals[i] = R_WS.cast<float>() * nv;
+    cropped->normals[i] = R_WS * nv;
   }
+}
 
-  // Support plane (in S, then the scan frame).
+// Stage 3: the support plane in S (the largest planar region of an organized cloud; RANSAC with
+// PCL's fixed seed otherwise) and its inliers. False if none has plane_min_inliers points.
+bool findSupportPlane(const PointCloud& scan, const SegmentationOptions& opt, const Cloud::Ptr& cloud_S,
+                      const Normals::Ptr& normals_S, const std::vector<int>& valid, const Cloud& compact,
+                      SupportPlane* plane_S, std::vector<int>* plane_idx) {
   const Eigen::Vector3d o_S = Eigen::Vector3d::Zero();
-  SupportPlane plane_S;
-  std::vector<int> plane_idx;
   if (scan.organized()) {
     pcl::OrganizedMultiPlaneSegmentation<pcl::PointXYZ, pcl::Normal, pcl::Label> mps;
     mps.setMinInliers(static_cast<unsigned>(opt.plane_min_inliers));
@@ -223,26 +225,143 @@ SceneSegmentation segmentScene(const PointCloud& scan, const SegmentationOptions
       if (best == inliers.size() || inliers[k].indices.size() > inliers[best].indices.size()) best = k;
     if (best < inliers.size() && coeffs[best].values.size() == 4) {
       const auto& c = coeffs[best].values;
-      plane_S = orientPlane(Eigen::Vector3d(c[0], c[1], c[2]), c[3], o_S);
-      plane_idx.assign(inliers[best].indices.begin(), inliers[best].indices.end());
+      *plane_S = orientPlane(Eigen::Vector3d(c[0], c[1], c[2]), c[3], o_S);
+      // OMPS returns connected planar regions: objects standing on the table cut it into several,
+      // and the largest region alone would leave part of the table outside its extent. The table
+      // is every point of that plane (within the distance threshold, normal within the angular
+      // threshold), as RANSAC takes it, refitted by least squares.
+      const double cos_max = std::cos(opt.plane_angular_threshold_rad);
+      std::vector<int> all;
+      Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+      for (std::size_t i = 0; i < cloud_S->size(); ++i) {
+        const Eigen::Vector3f p = (*cloud_S)[i].getVector3fMap();
+        const Eigen::Vector3f nv = (*normals_S)[i].getNormalVector3fMap();
+        if (!p.allFinite() || !nv.allFinite()) continue;
+        if (std::abs(plane_S->signedDistance(p.cast<double>())) > opt.plane_distance_threshold_m) continue;
+        if (std::abs(nv.cast<double>().dot(plane_S->normal)) < cos_max) continue;
+        all.push_back(static_cast<int>(i));
+        mean += p.cast<double>();
+      }
+      if (all.size() >= inliers[best].indices.size()) {
+        mean /= static_cast<double>(all.size());
+        Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+        for (int i : all) {
+          const Eigen::Vector3d q = (*cloud_S)[i].getVector3fMap().cast<double>() - mean;
+          cov += q * q.transpose();
+        }
+        const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(cov);
+        const Eigen::Vector3d n = es.eigenvectors().col(0);
+        *plane_S = orientPlane(n, -n.dot(mean), o_S);
+        *plane_idx = std::move(all);
+      } else {
+        plane_idx->assign(inliers[best].indices.begin(), inliers[best].indices.end());
+      }
     }
-  } else if (compact->size() >= 3) {
+  } else if (compact.size() >= 3) {
+    Cloud::Ptr compact_ptr(new Cloud(compact));
     pcl::SACSegmentation<pcl::PointXYZ> sac;
     sac.setOptimizeCoefficients(true);
     sac.setModelType(pcl::SACMODEL_PLANE);
     sac.setMethodType(pcl::SAC_RANSAC);
     sac.setMaxIterations(opt.ransac_iterations);
     sac.setDistanceThreshold(opt.plane_distance_threshold_m);
-    sac.setInputCloud(compact);
+    sac.setInputCloud(compact_ptr);
     pcl::ModelCoefficients c;
     pcl::PointIndices in;
     sac.segment(in, c);
     if (static_cast<int>(in.indices.size()) >= opt.plane_min_inliers && c.values.size() == 4) {
-      plane_S = orientPlane(Eigen::Vector3d(c.values[0], c.values[1], c.values[2]), c.values[3], o_S);
-      for (int k : in.indices) plane_idx.push_back(valid[k]);
+      *plane_S = orientPlane(Eigen::Vector3d(c.values[0], c.values[1], c.values[2]), c.values[3], o_S);
+      for (int k : in.indices) plane_idx->push_back(valid[k]);
     }
   }
-  if (static_cast<int>(plane_idx.size()) < opt.plane_min_inliers) {
+  return static_cast<int>(plane_idx->size()) >= opt.plane_min_inliers;
+}
+
+// The object record of one segment: box, centroid and its points (an image window for organized
+// scans, see SegmentedObject).
+SegmentedObject makeObject(const PointCloud& scan, const PointCloud& cropped, std::vector<int> idx) {
+  std::sort(idx.begin(), idx.end());
+  SegmentedObject obj;
+  obj.indices = idx;
+  obj.bbox.setEmpty();
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  for (int i : idx) {
+    const Eigen::Vector3d p = cropped.points[i].cast<double>();
+    obj.bbox.extend(p);
+    sum += p;
+  }
+  obj.centroid = sum / static_cast<double>(idx.size());
+  PointCloud& oc = obj.cloud;
+  oc.sensor_origin = scan.sensor_origin;
+  oc.sensor_orientation = scan.sensor_orientation;
+  const std::size_t n = scan.points.size();
+  const bool has_rgb = scan.rgb.size() == n;
+  if (scan.organized()) {
+    int u0 = scan.width, v0 = scan.height, u1 = -1, v1 = -1;
+    for (int i : idx) {
+      const int u = i % scan.width, v = i / scan.width;
+      u0 = std::min(u0, u);
+      v0 = std::min(v0, v);
+      u1 = std::max(u1, u);
+      v1 = std::max(v1, v);
+    }
+    obj.window_u0 = u0;
+    obj.window_v0 = v0;
+    oc.width = u1 - u0 + 1;
+    oc.height = v1 - v0 + 1;
+    const std::size_t m = static_cast<std::size_t>(oc.width) * oc.height;
+    oc.points.assign(m, Eigen::Vector3f::Constant(kNaN));
+    oc.normals.assign(m, Eigen::Vector3f::Constant(kNaN));
+    if (has_rgb) oc.rgb.assign(m, Eigen::Matrix<std::uint8_t, 3, 1>::Zero());
+    for (int i : idx) {
+      const int u = i % scan.width - u0, v = i / scan.width - v0;
+      const std::size_t j = static_cast<std::size_t>(v) * oc.width + u;
+      oc.points[j] = cropped.points[i];
+      oc.normals[j] = cropped.normals[i];
+      if (has_rgb) oc.rgb[j] = scan.rgb[i];
+    }
+  } else {
+    oc.width = static_cast<int>(idx.size());
+    oc.height = 1;
+    for (int i : idx) {
+      oc.points.push_back(cropped.points[i]);
+      oc.normals.push_back(cropped.normals[i]);
+      if (has_rgb) oc.rgb.push_back(scan.rgb[i]);
+    }
+  }
+  return obj;
+}
+
+}  // namespace
+
+SceneSegmentation segmentScene(const PointCloud& scan, const SegmentationOptions& opt) {
+  opt.validate();
+  if (scan.points.empty()) throw InputError("scan: the cloud is empty");
+  if (static_cast<std::size_t>(scan.width) * static_cast<std::size_t>(scan.height) != scan.points.size())
+    throw InputError("scan: width*height != number of points");
+  pcl::console::setVerbosityLevel(pcl::console::L_ALWAYS);
+
+  const Eigen::Matrix3d R_WS = scan.sensor_orientation.normalized().toRotationMatrix();
+  const Eigen::Vector3d o_W = scan.sensor_origin;
+  const std::size_t n = scan.points.size();
+
+  SceneSegmentation result;
+  result.cloud = scan;
+  result.cloud.normals.assign(n, Eigen::Vector3f::Constant(kNaN));
+  Cloud::Ptr cloud_S(new Cloud);
+  result.finite_points = cropToSensorFrame(scan, opt, &result.cloud, cloud_S.get());
+  if (result.finite_points == 0)
+    throw InputError("scan: no finite point within the workspace (" + std::to_string(opt.min_range_m) + " .. " +
+                     std::to_string(opt.max_range_m) + " m from the sensor)");
+
+  Normals::Ptr normals_S(new Normals);
+  std::vector<int> valid;
+  Cloud compact;
+  estimateNormals(scan, opt, cloud_S, &result.cloud, normals_S.get(), &valid, &compact);
+
+  SupportPlane plane_S;
+  std::vector<int> plane_idx;
+  if (!findSupportPlane(scan, opt, cloud_S, normals_S, valid, compact, &plane_S, &plane_idx)) {
     result.note = "no supporting plane with >= " + std::to_string(opt.plane_min_inliers) + " points";
     return result;
   }
@@ -252,7 +371,7 @@ SceneSegmentation segmentScene(const PointCloud& scan, const SegmentationOptions
   result.plane.inliers = static_cast<int>(plane_idx.size());
   result.plane_indices = plane_idx;
 
-  // Points above the table (and above its hull).
+  // The table's extent: the convex hull of its inliers in the plane.
   Eigen::Vector3d e1, e2;
   planeBasis(plane_S.normal, &e1, &e2);
   std::vector<Eigen::Vector2d> table2;
@@ -262,127 +381,61 @@ SceneSegmentation segmentScene(const PointCloud& scan, const SegmentationOptions
     table2.emplace_back(e1.dot(p), e2.dot(p));
   }
   const Hull2 hull = convexHull(table2);
-  std::vector<char> candidate(n, 0);
+  for (const Eigen::Vector2d& q : hull.ccw) {
+    const Eigen::Vector3d p_S = q.x() * e1 + q.y() * e2 - plane_S.d * plane_S.normal;
+    result.table_hull.push_back(R_WS * p_S + o_W);
+  }
+
+  // Everything in the height band is segmented, on the table or not.
+  std::vector<int> above;
+  std::vector<float> height(n, kNaN);
   for (std::size_t i = 0; i < n; ++i) {
     const Eigen::Vector3f pf = (*cloud_S)[i].getVector3fMap();
     if (!pf.allFinite()) continue;
-    const Eigen::Vector3d p = pf.cast<double>();
-    const double h = plane_S.signedDistance(p);
-    if (h < opt.min_height_m || h > opt.max_height_m) continue;
-    if (opt.require_above_support && !hull.contains(Eigen::Vector2d(e1.dot(p), e2.dot(p)), 0.0)) continue;
-    candidate[i] = 1;
+    const double h = plane_S.signedDistance(pf.cast<double>());
+    height[i] = static_cast<float>(h);
+    if (h >= opt.min_height_m && h <= opt.max_height_m) above.push_back(static_cast<int>(i));
   }
+  std::vector<Eigen::Vector3f> above_S;
+  above_S.reserve(above.size());
+  for (int i : above) above_S.push_back((*cloud_S)[i].getVector3fMap());
+  Segments segments = segmentSupervoxelsLccp(above_S, scan.organized(), opt);
+  for (auto& members : segments.members)
+    for (int& k : members) k = above[k];
 
-  // Connected components of the candidates.
-  std::vector<std::vector<int>> clusters;
-  if (scan.organized()) {
-    pcl::PointCloud<pcl::Label>::Ptr labels(new pcl::PointCloud<pcl::Label>);
-    labels->width = cloud_S->width;
-    labels->height = cloud_S->height;
-    labels->points.resize(n);
-    for (std::size_t i = 0; i < n; ++i) (*labels)[i].label = candidate[i] ? 0u : 1u;
-    auto comparator = std::make_shared<pcl::EuclideanClusterComparator<pcl::PointXYZ, pcl::Label>>();
-    comparator->setInputCloud(cloud_S);
-    comparator->setLabels(labels);
-    // PCL 1.13 quirk: EuclideanClusterComparator joins two points only if BOTH labels are in the
-    // "exclude" set (the set acts as an include list), so it gets the candidates' label.
-    auto exclude = std::make_shared<std::set<std::uint32_t>>();
-    exclude->insert(0u);
-    comparator->setExcludeLabels(exclude);
-    comparator->setDistanceThreshold(static_cast<float>(opt.cluster_tolerance_m), false);
-    pcl::PointCloud<pcl::Label> out_labels;
-    std::vector<pcl::PointIndices> comps;
-    pcl::OrganizedConnectedComponentSegmentation<pcl::PointXYZ, pcl::Label> occs(comparator);
-    occs.setInputCloud(cloud_S);
-    occs.segment(out_labels, comps);
-    for (auto& c : comps) {
-      if (c.indices.empty() || !candidate[c.indices.front()]) continue;
-      const int sz = static_cast<int>(c.indices.size());
-      if (sz < opt.min_object_points || sz > opt.max_object_points) continue;
-      clusters.emplace_back(c.indices.begin(), c.indices.end());
-    }
-  } else {
-    Cloud::Ptr cand(new Cloud);
-    std::vector<int> cand_idx;
-    for (std::size_t i = 0; i < n; ++i)
-      if (candidate[i]) {
-        cand->push_back((*cloud_S)[i]);
-        cand_idx.push_back(static_cast<int>(i));
-      }
-    if (!cand->empty()) {
-      pcl::search::KdTree<pcl::PointXYZ>::Ptr tree(new pcl::search::KdTree<pcl::PointXYZ>);
-      tree->setInputCloud(cand);
-      pcl::EuclideanClusterExtraction<pcl::PointXYZ> ec;
-      ec.setClusterTolerance(opt.cluster_tolerance_m);
-      ec.setMinClusterSize(opt.min_object_points);
-      ec.setMaxClusterSize(opt.max_object_points);
-      ec.setSearchMethod(tree);
-      ec.setInputCloud(cand);
-      std::vector<pcl::PointIndices> comps;
-      ec.extract(comps);
-      for (auto& c : comps) {
-        std::vector<int> idx;
-        for (int k : c.indices) idx.push_back(cand_idx[k]);
-        clusters.push_back(std::move(idx));
-      }
-    }
-  }
-  std::sort(clusters.begin(), clusters.end(), [](const auto& a, const auto& b) { return a.size() > b.size(); });
-
-  for (auto& idx : clusters) {
-    std::sort(idx.begin(), idx.end());
-    SegmentedObject obj;
-    obj.id = static_cast<int>(result.objects.size());
-    obj.indices = idx;
-    obj.bbox.setEmpty();
-    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  // A segment is on the table when most of its points project into the table's hull (the
+  // ExtractPolygonalPrismData idiom, per segment): things beyond the table's edge are not. Its
+  // foot need not be seen: an object behind another is often visible only above it.
+  const std::size_t m = segments.members.size();
+  std::vector<char> inside(m, 0);
+  for (std::size_t s = 0; s < m; ++s) {
+    const auto& idx = segments.members[s];
+    std::size_t in = 0;
     for (int i : idx) {
-      const Eigen::Vector3d p = result.cloud.points[i].cast<double>();
-      obj.bbox.extend(p);
-      sum += p;
+      const Eigen::Vector3d p = (*cloud_S)[i].getVector3fMap().cast<double>();
+      in += !opt.require_above_support || hull.contains(Eigen::Vector2d(e1.dot(p), e2.dot(p)), 0.0);
     }
-    obj.centroid = sum / static_cast<double>(idx.size());
-    PointCloud& oc = obj.cloud;
-    oc.sensor_origin = scan.sensor_origin;
-    oc.sensor_orientation = scan.sensor_orientation;
-    const bool has_rgb = scan.rgb.size() == n;
-    if (scan.organized()) {
-      int u0 = scan.width, v0 = scan.height, u1 = -1, v1 = -1;
-      for (int i : idx) {
-        const int u = i % scan.width, v = i / scan.width;
-        u0 = std::min(u0, u);
-        v0 = std::min(v0, v);
-        u1 = std::max(u1, u);
-        v1 = std::max(v1, v);
-      }
-      obj.window_u0 = u0;
-      obj.window_v0 = v0;
-      oc.width = u1 - u0 + 1;
-      oc.height = v1 - v0 + 1;
-      const std::size_t m = static_cast<std::size_t>(oc.width) * oc.height;
-      oc.points.assign(m, Eigen::Vector3f::Constant(kNaN));
-      oc.normals.assign(m, Eigen::Vector3f::Constant(kNaN));
-      if (has_rgb) oc.rgb.assign(m, Eigen::Matrix<std::uint8_t, 3, 1>::Zero());
-      for (int i : idx) {
-        const int u = i % scan.width - u0, v = i / scan.width - v0;
-        const std::size_t j = static_cast<std::size_t>(v) * oc.width + u;
-        oc.points[j] = result.cloud.points[i];
-        oc.normals[j] = result.cloud.normals[i];
-        if (has_rgb) oc.rgb[j] = scan.rgb[i];
-      }
-      if (oc.height == 1) {  // keep a one-row window organized-looking only if it really is an image
-        oc.height = 1;
-      }
+    inside[s] = !idx.empty() && 2 * in >= idx.size();
+  }
+  std::vector<std::size_t> order(m);
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(),
+                   [&](std::size_t a, std::size_t b) { return segments.members[a].size() > segments.members[b].size(); });
+  for (std::size_t s : order) {
+    const int size = static_cast<int>(segments.members[s].size());
+    if (size < opt.min_object_points || size > opt.max_object_points) continue;
+    SegmentedObject obj = makeObject(scan, result.cloud, segments.members[s]);
+    if (inside[s]) {
+      obj.id = static_cast<int>(result.objects.size());
+      result.objects.push_back(std::move(obj));
     } else {
-      oc.width = static_cast<int>(idx.size());
-      oc.height = 1;
-      for (int i : idx) {
-        oc.points.push_back(result.cloud.points[i]);
-        oc.normals.push_back(result.cloud.normals[i]);
-        if (has_rgb) oc.rgb.push_back(scan.rgb[i]);
-      }
+      OffTableSegment off;
+      off.indices = std::move(obj.indices);
+      off.bbox = obj.bbox;
+      off.centroid = obj.centroid;
+      off.reason = "outside the table's extent";
+      result.off_table.push_back(std::move(off));
     }
-    result.objects.push_back(std::move(obj));
   }
   if (result.objects.empty()) result.note = "no object above the supporting plane";
   return result;

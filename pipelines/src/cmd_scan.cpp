@@ -16,7 +16,8 @@ namespace raygrasp::cli {
 void addScanCommand(CLI::App& app, Action& action) {
   auto* sub = app.add_subcommand(
       "scan",
-      "Plan grasps for every object on a table in a depth scan: supporting plane and object segmentation, a partial "
+      "Plan grasps for every object standing on a table in a depth scan: supporting plane, objects segmented by "
+      "supervoxels and LCCP (things beyond the table's edge are listed as off_table, not planned), a partial "
       "mesh per object, an OctoMap of the scene (occupied/free/unknown), mirror-symmetry completion of the unseen "
       "back, then the planner (table and unknown space as obstacles). Writes DIR/summary.json, "
       "DIR/objects/<id>/{partial.ply,completed.ply,grasps.json} and DIR/scene.png (scan frame). Exit 1 if no "
@@ -25,9 +26,15 @@ void addScanCommand(CLI::App& app, Action& action) {
   auto out = std::make_shared<std::string>();
   auto opt = std::make_shared<ScanFlowOptions>();
   opt->threads = 0;
-  sub->add_option("SCAN", *scan, "organized or unorganized PCD (ascii/binary/binary_compressed), or a 16-bit depth PNG in mm")
+  sub->add_option("SCAN", *scan,
+                  "organized or unorganized PCD (ascii/binary/binary_compressed), or a 16-bit depth PNG (see --depth-scale)")
       ->required();
-  sub->add_option("--intrinsics", opt->intrinsics_path, "camera intrinsics for a depth PNG: fx fy cx cy (YAML or JSON)");
+  sub->add_option("--intrinsics", opt->intrinsics_path,
+                  "camera intrinsics for a depth PNG: fx fy cx cy (YAML or JSON), a ROS camera_info, or an OpenCV "
+                  "calibration file (%YAML:1.0, camera_matrix); non-zero distortion is refused");
+  sub->add_option("--depth-scale", opt->depth_units_per_m,
+                  "depth PNG units per metre (1000: millimetres; TUM RGB-D: 5000)")
+      ->capture_default_str();
   sub->add_option("--hand", opt->hand, "built-in hand (dlr4, three_finger, parallel_jaw) or a hand YAML file")
       ->capture_default_str();
   sub->add_option("--candidates", opt->candidates, "grasp candidates per object")->capture_default_str()->check(countIn(1, 1000000));
@@ -41,7 +48,8 @@ void addScanCommand(CLI::App& app, Action& action) {
          "grasp quality measure: q1 (L1, sum of normal forces <= 1) or q2 (L-infinity, each <= 1)")
       ->default_str("q1");
   sub->add_option("--friction", opt->friction, "Coulomb friction coefficient mu (> 0)")->capture_default_str();
-  sub->add_option("--threads", opt->threads, "planner threads (0 = all cores; never changes the result)")
+  sub->add_option("--threads", opt->threads,
+                  "threads for the objects (planned in parallel) and the planner (0 = all cores; never changes the result)")
       ->capture_default_str()
       ->check(countIn(0, 1024));
   sub->add_option("--max-grasps", opt->max_grasps_per_object, "grasps kept per object (best first)")
@@ -62,7 +70,25 @@ void addScanCommand(CLI::App& app, Action& action) {
   sub->add_option("--min-range", opt->segmentation.min_range_m, "workspace: nearest point from the sensor (m)")
       ->capture_default_str();
   sub->add_option("--cluster-tolerance", opt->segmentation.cluster_tolerance_m,
-                  "neighbour distance within one object (m)")
+                  "unused: objects are separated by supervoxels + LCCP (kept for compatibility) (m)")
+      ->capture_default_str();
+  sub->add_option("--voxel-resolution", opt->segmentation.voxel_resolution_m, "supervoxel octree leaf size (m)")
+      ->capture_default_str();
+  sub->add_option("--seed-resolution", opt->segmentation.seed_resolution_m, "supervoxel seed spacing (m)")
+      ->capture_default_str();
+  sub->add_option("--normal-importance", opt->segmentation.normal_importance,
+                  "supervoxel weight of normal differences (spatial distance weighs 1)")
+      ->capture_default_str();
+  sub->add_option("--concavity-tolerance", opt->segmentation.concavity_tolerance_deg,
+                  "LCCP: concave edges flatter than this still join two patches (degrees)")
+      ->capture_default_str();
+  sub->add_option("--lccp-k-factor", opt->segmentation.lccp_k_factor,
+                  "LCCP extended convexity: 1 = an edge is convex only if a common neighbour agrees, 0 = off")
+      ->capture_default_str();
+  sub->add_flag("--lccp-sanity", opt->segmentation.lccp_sanity_check,
+                "LCCP sanity criterion: singular convex edges (patches meeting at a step) do not join");
+  sub->add_option("--min-segment-supervoxels", opt->segmentation.min_segment_supervoxels,
+                  "LCCP segments with fewer supervoxels merge into their largest neighbour")
       ->capture_default_str();
   sub->add_option("--min-object-points", opt->segmentation.min_object_points, "smallest object (points)")
       ->capture_default_str()
@@ -73,7 +99,8 @@ void addScanCommand(CLI::App& app, Action& action) {
   sub->add_option("--out", *out, "output folder")->required();
   sub->callback([&action, scan, out, opt] {
     action = [scan, out, opt]() -> int {
-      opt->progress = isatty(STDERR_FILENO) != 0;
+      if (isatty(STDERR_FILENO) != 0)
+        opt->on_progress = [](const std::string& line) { std::cerr << "raygrasp scan: " << line << "\n"; };
       const ScanFlowResult r = runScanFlow(*scan, *opt, *out);
       if (r.exit_status != 0) std::cerr << "raygrasp scan: " << r.reason << "\n";
       return r.exit_status;

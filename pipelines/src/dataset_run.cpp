@@ -234,7 +234,6 @@ ItemRunner defaultItemRunner() {
       o.friction = s.friction;
       o.measure = parseMeasure(s.measure);
       o.intrinsics_path = s.intrinsics;
-      o.progress = false;
       const ScanFlowResult r = runScanFlow(item.path, o, work_dir);
       out.status = r.exit_status == 0 ? "ok" : "no_grasp";
       out.reason = r.reason;

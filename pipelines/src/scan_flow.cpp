@@ -1,10 +1,15 @@
 // The scan -> objects -> grasps flow (scan_flow.hpp).
 #include "raygrasp/pipelines/scan_flow.hpp"
 
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
 #include <chrono>
 #include <cmath>
 #include <filesystem>
-#include <iostream>
+#include <map>
+#include <memory>
+#include <mutex>
 #include <vector>
 
 #include "raygrasp/geometry/atomic_file.hpp"
@@ -93,6 +98,9 @@ void ScanFlowOptions::validate() const {
   if (max_grasps_per_object < 1) throw InputError("max grasps per object must be >= 1");
   if (!(shell_m <= 0.1)) throw InputError("shell must be <= 0.1 m (< 0: pad radius + one cell), found " + std::to_string(shell_m));
   if (!(occupancy_margin_m >= 0)) throw InputError("occupancy margin must be >= 0 m");
+  if (!(depth_units_per_m > 0) || !std::isfinite(depth_units_per_m))
+    throw InputError("--depth-scale must be a finite number > 0 (depth units per metre), found " +
+                     std::to_string(depth_units_per_m));
   segmentation.validate();
   meshing.validate();
   completion_options.validate();
@@ -101,11 +109,215 @@ void ScanFlowOptions::validate() const {
   o.validate();
 }
 
+namespace {
+
+// Everything one object's planning reads: the scene's segmentation and occupancy, shared
+// read-only by the objects planned in parallel.
+struct SceneContext {
+  const PointCloud* scan = nullptr;
+  const SceneSegmentation* seg = nullptr;
+  const OccupancyMap* occupancy = nullptr;
+  Eigen::AlignedBox3d region;
+  CameraIntrinsics camera;
+  bool has_camera = false;
+  const HandModel* hand = nullptr;
+};
+
+// One arena per thread count, kept for the process: with Debian's oneTBB 2021.8 an arena made
+// after an earlier one was destroyed may get no worker (see grasping/src/planner.cpp).
+tbb::task_arena& objectArena(int threads) {
+  static std::mutex mutex;
+  static std::map<int, std::unique_ptr<tbb::task_arena>> arenas;
+  std::lock_guard<std::mutex> lock(mutex);
+  auto& a = arenas[threads];
+  if (!a) a = std::make_unique<tbb::task_arena>(threads > 0 ? threads : static_cast<int>(tbb::task_arena::automatic));
+  return *a;
+}
+
+// One object's result, kept until the serializer writes it (in object order).
+struct ObjectResult {
+  nlohmann::json summary;      ///< the object's entry in summary.json
+  nlohmann::json grasps_file;  ///< objects/<id>/grasps.json (null: no partial mesh)
+  TriangleMesh partial, model;
+  bool has_grasp = false;
+  RenderGrasp best;
+  double mesh_s = 0, completion_s = 0, planning_occupancy_s = 0, plan_s = 0;
+};
+
+// Mesh, completion, planning occupancy and plan of one object. Deterministic whatever runs
+// beside it: the planner's seed is seed + object id (its streams are per candidate index).
+ObjectResult planObject(const SegmentedObject& obj, const SceneContext& scene, const ScanFlowOptions& options) {
+  ObjectResult r;
+  nlohmann::json& oj = r.summary;
+  oj["id"] = obj.id;
+  oj["points"] = obj.indices.size();
+  oj["bbox"] = boxJson(obj.bbox);
+  oj["centroid"] = vec(obj.centroid);
+
+  auto t0 = Clock::now();
+  r.partial = buildPartialMesh(obj.cloud, options.meshing);
+  auto t = Clock::now();
+  r.mesh_s = seconds(t0, t);
+  oj["partial_triangles"] = r.partial.triangles.size();
+  if (r.partial.triangles.empty()) {
+    oj["grasps"] = nlohmann::json::array();
+    oj["reason"] = "no partial mesh (too few connected points)";
+    return r;
+  }
+
+  t0 = Clock::now();
+  const SceneSegmentation& seg = *scene.seg;
+  CompletionResult completion;
+  if (options.completion) {
+    std::vector<Eigen::Vector3f> pts;
+    pts.reserve(obj.indices.size());
+    for (int i : obj.indices) pts.push_back(seg.cloud.points[i]);
+    CompletionEvidence ev;
+    ev.scan = scene.scan->organized() ? &seg.cloud : nullptr;
+    ev.camera = scene.camera;
+    ev.has_camera = scene.has_camera && scene.scan->organized();
+    ev.occupancy = scene.occupancy;
+    completion = completeBySymmetry(r.partial, pts, seg.plane, scene.scan->sensor_origin, ev, options.completion_options);
+  } else {
+    completion.mesh = r.partial;
+    completion.completed_triangles.assign(r.partial.triangles.size(), 0);
+    completion.reason = "completion disabled";
+  }
+  // A hull edge longer than 1.5 cm (3 cells, ~2 pad radii) bridges space the sensor did not see.
+  constexpr double kMaxSeenHullEdge_m = 0.015;
+  if (options.convex_model) completion = convexModel(completion, r.partial.vertices.size(), kMaxSeenHullEdge_m);
+  t = Clock::now();
+  r.completion_s = seconds(t0, t);
+  nlohmann::json cj;
+  cj["completed"] = completion.completed;
+  if (completion.completed) {
+    cj["plane_point"] = vec(completion.plane_point);
+    cj["plane_normal"] = vec(completion.plane_normal);
+  } else {
+    cj["reason"] = completion.reason;
+  }
+  cj["violation"] = completion.violation;
+  cj["hypotheses"] = completion.hypotheses;
+  oj["completion"] = cj;
+
+  // Plan on the completed model: the table is an obstacle, unknown space is occupied (but for
+  // the object's own model), contacts on the mirrored part are flagged.
+  t0 = Clock::now();
+  const HandModel& hand = *scene.hand;
+  PlannerOptions po;
+  po.num_candidates = options.candidates;
+  po.seed = options.seed + static_cast<std::uint64_t>(obj.id);
+  po.threads = options.threads;
+  po.measure = options.measure;
+  po.friction = options.friction;
+  po.pad_footprint_normals = options.pad_footprint_normals;
+  po.support.mode = SupportMode::Plane;
+  po.support.n_W = seg.plane.normal;
+  po.support.d = -seg.plane.d;
+  // Unknown space in the region is an obstacle, except this object's own model and the shell
+  // around it where the fingertips go: the model stands in for them (CollisionWorld object).
+  PlanningOccupancyOptions pocc;
+  pocc.shell_m = options.shell_m >= 0 ? options.shell_m : hand.padRadius_m() + options.occupancy_resolution_m;
+  const PlanningOccupancy planning = planningOccupancy(*scene.occupancy, completion.mesh, pocc);
+  po.occupancy = &planning.map;
+  po.unknown_as_occupied = scene.region;
+  oj["occupancy"] = {{"shell_m", pocc.shell_m}, {"volume_found", planning.volume_found},
+                     {"released_unknown_cells", planning.released_unknown},
+                     {"released_occupied_cells", planning.released_occupied}};
+  t = Clock::now();
+  r.planning_occupancy_s = seconds(t0, t);
+  t0 = t;
+  po.completed_triangles = completion.completed_triangles;
+  po.max_grasps = options.max_grasps_per_object;
+  PlanResult plan = planGrasps(completion.mesh, hand, po);
+  while (plan.grasps.empty() && po.num_candidates < options.max_candidates) {
+    po.num_candidates = std::min(options.max_candidates, 4 * po.num_candidates);
+    plan = planGrasps(completion.mesh, hand, po);
+  }
+  oj["candidates_used"] = po.num_candidates;
+  t = Clock::now();
+  r.plan_s = seconds(t0, t);
+  nlohmann::json pj = planResultToJson(plan, "object " + std::to_string(obj.id), hand.name(), po);
+  pj.erase("timing");
+  oj["grasps"] = pj.contains("grasps") ? pj["grasps"] : nlohmann::json::array();
+  if (pj.contains("stats")) oj["stats"] = pj["stats"];
+  oj["planner_wall_s"] = plan.stats.total_wall_s;
+  oj["timing"] = {{"mesh_s", r.mesh_s}, {"completion_s", r.completion_s},
+                  {"planning_occupancy_s", r.planning_occupancy_s}, {"plan_s", r.plan_s}};
+  if (plan.grasps.empty()) {
+    oj["reason"] = "no force-closure, reachable, collision-free grasp among the candidates";
+  } else {
+    r.has_grasp = true;
+    r.best = renderGraspsOf(plan.grasps, hand, 1, "object " + std::to_string(obj.id) + ": ").front();
+  }
+  pj["object"] = obj.id;
+  pj["completion"] = cj;
+  r.grasps_file = std::move(pj);
+  r.model = std::move(completion.mesh);
+  return r;
+}
+
+// The serializer: one object's files under out_dir/objects/<id>/ (atomic writes).
+void writeObject(const ObjectResult& r, int id, const fs::path& out_dir, OutputGuard& guard) {
+  if (r.grasps_file.is_null()) return;
+  const fs::path odir = out_dir / "objects" / std::to_string(id);
+  guard.willCreate(odir.parent_path());
+  guard.willCreate(odir);
+  for (const char* f : {"partial.ply", "completed.ply", "grasps.json"}) guard.willCreate(odir / f);
+  std::error_code ec;
+  fs::create_directories(odir, ec);
+  if (ec) throw InputError(odir.string() + ": cannot create the object folder (" + ec.message() + ")");
+  writePly((odir / "partial.ply").string(), r.partial);
+  std::vector<Eigen::Vector3f> colours(r.model.vertices.size(), Eigen::Vector3f(0.75f, 0.75f, 0.75f));
+  for (std::size_t i = r.partial.vertices.size(); i < colours.size(); ++i) colours[i] = Eigen::Vector3f(0.95f, 0.6f, 0.2f);
+  writePly((odir / "completed.ply").string(), r.model, colours);
+  writeFileAtomic((odir / "grasps.json").string(), r.grasps_file.dump(2) + "\n");
+}
+
+// The scan: a PCD, or a depth PNG back-projected with the intrinsics file (undistorted pinhole
+// only) and depth_units_per_m.
+PointCloud loadScanInput(const std::string& scan_path, const ScanFlowOptions& options, CameraIntrinsics* camera,
+                         bool* has_camera) {
+  if (isDepthImagePath(scan_path)) {
+    if (options.intrinsics_path.empty())
+      throw InputError(scan_path + ": a depth PNG needs --intrinsics FILE (fx fy cx cy: YAML, JSON or OpenCV YAML)");
+    *camera = loadIntrinsics(options.intrinsics_path);
+    PointCloud scan = loadDepthPng(scan_path, *camera, 1.0 / options.depth_units_per_m);
+    camera->width = scan.width;
+    camera->height = scan.height;
+    *has_camera = true;
+    return scan;
+  }
+  PointCloud scan = loadScan(scan_path, options.intrinsics_path);
+  *has_camera = scan.organized() && estimateIntrinsics(scan, camera);
+  return scan;
+}
+
+// The occupancy region: the objects' boxes grown by the margin, within the table's region (its
+// hull's box grown by the margin, from below the plane to the objects' top plus the margin):
+// the hand moves there, and rays elsewhere are not traversed.
+Eigen::AlignedBox3d occupancyRegion(const SceneSegmentation& seg, double margin_m) {
+  Eigen::AlignedBox3d objects;
+  objects.setEmpty();
+  for (const auto& o : seg.objects) objects.extend(o.bbox);
+  Eigen::AlignedBox3d region = dilate(objects, margin_m);
+  if (seg.table_hull.size() >= 3) {
+    Eigen::AlignedBox3d table;
+    table.setEmpty();
+    for (const auto& p : seg.table_hull) table.extend(p);
+    table.extend(objects);
+    region = region.intersection(dilate(table, margin_m));
+  }
+  return region;
+}
+
+}  // namespace
+
 ScanFlowResult runScanFlow(const std::string& scan_path, const ScanFlowOptions& options, const std::string& out_dir) {
   options.validate();
   const auto t_start = Clock::now();
   auto progress = [&](const std::string& line) {
-    if (options.progress) std::cerr << "raygrasp scan: " << line << "\n";
+    if (options.on_progress) options.on_progress(line);
   };
   ScanFlowResult result;
   nlohmann::json& summary = result.summary;
@@ -115,26 +327,11 @@ ScanFlowResult runScanFlow(const std::string& scan_path, const ScanFlowOptions& 
   const HandModel hand = HandModel::load(options.hand);
   CameraIntrinsics camera;
   bool has_camera = false;
-  const bool is_png = scan_path.size() >= 4 && (scan_path.substr(scan_path.size() - 4) == ".png" ||
-                                                 scan_path.substr(scan_path.size() - 4) == ".PNG");
-  PointCloud scan;
-  if (is_png) {
-    if (options.intrinsics_path.empty())
-      throw InputError(scan_path + ": a depth PNG needs --intrinsics FILE (fx fy cx cy, YAML or JSON)");
-    camera = loadIntrinsics(options.intrinsics_path);
-    scan = loadDepthPng(scan_path, camera);
-    camera.width = scan.width;
-    camera.height = scan.height;
-    has_camera = true;
-  } else {
-    scan = loadScan(scan_path, options.intrinsics_path);
-    if (scan.organized()) has_camera = estimateIntrinsics(scan, &camera);
-  }
+  const PointCloud scan = loadScanInput(scan_path, options, &camera, &has_camera);
   auto t = Clock::now();
   timing["load_s"] = seconds(t_start, t);
   progress("loaded " + std::to_string(scan.width) + "x" + std::to_string(scan.height) + " points");
 
-  std::error_code ec;
   OutputGuard guard{fs::path(out_dir)};
 
   auto t0 = Clock::now();
@@ -147,7 +344,8 @@ ScanFlowResult runScanFlow(const std::string& scan_path, const ScanFlowOptions& 
   }
   t = Clock::now();
   timing["segment_s"] = seconds(t0, t);
-  progress("segmented: " + std::to_string(seg.objects.size()) + " object(s)");
+  progress("segmented: " + std::to_string(seg.objects.size()) + " object(s), " + std::to_string(seg.off_table.size()) +
+           " off the table");
 
   summary["scan"] = scan_path;
   summary["hand"] = hand.name();
@@ -168,6 +366,10 @@ ScanFlowResult runScanFlow(const std::string& scan_path, const ScanFlowOptions& 
   else
     summary["support_plane"] = nullptr;
   summary["objects"] = nlohmann::json::array();
+  summary["off_table"] = nlohmann::json::array();
+  for (const OffTableSegment& o : seg.off_table)
+    summary["off_table"].push_back({{"points", o.indices.size()}, {"bbox", boxJson(o.bbox)},
+                                    {"centroid", vec(o.centroid)}, {"reason", o.reason}});
 
   auto finish = [&](int status, const std::string& reason) {
     result.exit_status = status;
@@ -182,153 +384,68 @@ ScanFlowResult runScanFlow(const std::string& scan_path, const ScanFlowOptions& 
     guard.commit();
     return result;
   };
-  if (!seg.plane_found) return finish(1, "no supporting plane found: " + seg.note);
-  if (seg.objects.empty()) return finish(1, "no object found on the supporting plane: " + seg.note);
+  if (!seg.plane_found) return finish(1, scan_path + ": no supporting plane found: " + seg.note);
+  if (seg.objects.empty()) return finish(1, scan_path + ": no object found on the supporting plane: " + seg.note);
 
-  // Scene occupancy around all objects (bounded work: only points in that region are inserted).
+  // The scene occupancy, once for all objects, over the table's region. Every measured ray, not
+  // only the cropped workspace: a return beyond the workspace (the room behind the table) still
+  // proves the space in front of it free, e.g. above the objects.
   t0 = Clock::now();
-  Eigen::AlignedBox3d region;
-  region.setEmpty();
-  for (const auto& o : seg.objects) region.extend(o.bbox);
-  region = dilate(region, options.occupancy_margin_m);
+  SceneContext scene;
+  scene.scan = &scan;
+  scene.seg = &seg;
+  scene.region = occupancyRegion(seg, options.occupancy_margin_m);
+  scene.camera = camera;
+  scene.has_camera = has_camera;
+  scene.hand = &hand;
   SceneOccupancyOptions occ_opt;
   occ_opt.resolution_m = options.occupancy_resolution_m;
-  // Every measured ray, not only the cropped workspace: a return beyond the workspace (the room
-  // behind the table) still proves the space in front of it free, e.g. above the objects.
-  const OccupancyMap occupancy = buildSceneOccupancy(scan, region, occ_opt);
+  const OccupancyMap occupancy = buildSceneOccupancy(scan, scene.region, occ_opt);
+  scene.occupancy = &occupancy;
   t = Clock::now();
   timing["occupancy_s"] = seconds(t0, t);
   progress("occupancy map built");
 
-  double mesh_s = 0, completion_s = 0, planning_occupancy_s = 0, plan_s = 0, write_s = 0;
+  // The objects in parallel (each planner call shares the same thread budget through TBB's
+  // work stealing); results are kept per object and written in object order.
+  t0 = Clock::now();
+  const std::size_t n_objects = seg.objects.size();
+  std::vector<ObjectResult> objects(n_objects);
+  auto plan_one = [&](std::size_t k) { objects[k] = planObject(seg.objects[k], scene, options); };
+  if (options.threads == 1) {
+    for (std::size_t k = 0; k < n_objects; ++k) plan_one(k);
+  } else {
+    objectArena(options.threads).execute([&] {
+      tbb::parallel_for(std::size_t(0), n_objects, std::size_t(1), plan_one);
+    });
+  }
+  t = Clock::now();
+  timing["objects_s"] = seconds(t0, t);
+
+  double mesh_s = 0, completion_s = 0, planning_occupancy_s = 0, plan_s = 0;
   int objects_with_grasps = 0;
   std::vector<TriangleMesh> object_meshes;
   std::vector<RenderGrasp> best_grasps;
-  PlanFlowOptions flow;  // for the JSON layout of `raygrasp plan`
-  flow.hand = options.hand;
-  for (const SegmentedObject& obj : seg.objects) {
-    nlohmann::json oj;
-    oj["id"] = obj.id;
-    oj["points"] = obj.indices.size();
-    oj["bbox"] = boxJson(obj.bbox);
-    oj["centroid"] = vec(obj.centroid);
-    const fs::path odir = fs::path(out_dir) / "objects" / std::to_string(obj.id);
-
-    t0 = Clock::now();
-    const TriangleMesh partial = buildPartialMesh(obj.cloud, options.meshing);
-    t = Clock::now();
-    mesh_s += seconds(t0, t);
-    oj["partial_triangles"] = partial.triangles.size();
-    if (partial.triangles.empty()) {
-      oj["grasps"] = nlohmann::json::array();
-      oj["reason"] = "no partial mesh (too few connected points)";
-      summary["objects"].push_back(oj);
-      continue;
+  t0 = Clock::now();
+  for (std::size_t k = 0; k < n_objects; ++k) {
+    ObjectResult& r = objects[k];
+    mesh_s += r.mesh_s;
+    completion_s += r.completion_s;
+    planning_occupancy_s += r.planning_occupancy_s;
+    plan_s += r.plan_s;
+    if (options.write_meshes) writeObject(r, seg.objects[k].id, fs::path(out_dir), guard);
+    if (!r.grasps_file.is_null()) object_meshes.push_back(std::move(r.model));
+    if (r.has_grasp) {
+      ++objects_with_grasps;
+      best_grasps.push_back(std::move(r.best));
     }
-
-    t0 = Clock::now();
-    CompletionResult completion;
-    if (options.completion) {
-      std::vector<Eigen::Vector3f> pts;
-      pts.reserve(obj.indices.size());
-      for (int i : obj.indices) pts.push_back(seg.cloud.points[i]);
-      CompletionEvidence ev;
-      ev.scan = scan.organized() ? &seg.cloud : nullptr;
-      ev.camera = camera;
-      ev.has_camera = has_camera && scan.organized();
-      ev.occupancy = &occupancy;
-      completion = completeBySymmetry(partial, pts, seg.plane, scan.sensor_origin, ev, options.completion_options);
-    } else {
-      completion.mesh = partial;
-      completion.completed_triangles.assign(partial.triangles.size(), 0);
-      completion.reason = "completion disabled";
-    }
-    // A hull edge longer than 1.5 cm (3 cells, ~2 pad radii) bridges space the sensor did not see.
-    constexpr double kMaxSeenHullEdge_m = 0.015;
-    if (options.convex_model) completion = convexModel(completion, partial.vertices.size(), kMaxSeenHullEdge_m);
-    t = Clock::now();
-    completion_s += seconds(t0, t);
-    nlohmann::json cj;
-    cj["completed"] = completion.completed;
-    if (completion.completed) {
-      cj["plane_point"] = vec(completion.plane_point);
-      cj["plane_normal"] = vec(completion.plane_normal);
-    } else {
-      cj["reason"] = completion.reason;
-    }
-    cj["violation"] = completion.violation;
-    cj["hypotheses"] = completion.hypotheses;
-    oj["completion"] = cj;
-
-    // Plan on the completed model: the table is an obstacle, unknown space is occupied (but for
-    // the object's own model), contacts on the mirrored part are flagged.
-    t0 = Clock::now();
-    PlannerOptions& po = flow.planner;
-    po = PlannerOptions{};
-    po.num_candidates = options.candidates;
-    po.seed = options.seed + static_cast<std::uint64_t>(obj.id);
-    po.threads = options.threads;
-    po.measure = options.measure;
-    po.friction = options.friction;
-    po.pad_footprint_normals = options.pad_footprint_normals;
-    po.support.mode = SupportMode::Plane;
-    po.support.n_W = seg.plane.normal;
-    po.support.d = -seg.plane.d;
-    // Unknown space in the region is an obstacle, except this object's own model and the shell
-    // around it where the fingertips go: the model stands in for them (CollisionWorld object).
-    PlanningOccupancyOptions pocc;
-    pocc.shell_m = options.shell_m >= 0 ? options.shell_m : hand.padRadius_m() + options.occupancy_resolution_m;
-    const PlanningOccupancy planning = planningOccupancy(occupancy, completion.mesh, pocc);
-    po.occupancy = &planning.map;
-    po.unknown_as_occupied = region;
-    oj["occupancy"] = {{"shell_m", pocc.shell_m}, {"volume_found", planning.volume_found},
-                       {"released_unknown_cells", planning.released_unknown},
-                       {"released_occupied_cells", planning.released_occupied}};
-    t = Clock::now();
-    planning_occupancy_s += seconds(t0, t);
-    t0 = t;
-    po.completed_triangles = completion.completed_triangles;
-    po.max_grasps = options.max_grasps_per_object;
-    PlanResult plan = planGrasps(completion.mesh, hand, po);
-    while (plan.grasps.empty() && po.num_candidates < options.max_candidates) {
-      po.num_candidates = std::min(options.max_candidates, 4 * po.num_candidates);
-      plan = planGrasps(completion.mesh, hand, po);
-    }
-    oj["candidates_used"] = po.num_candidates;
-    t = Clock::now();
-    plan_s += seconds(t0, t);
-    nlohmann::json pj = planResultToJson(plan, "object " + std::to_string(obj.id), hand.name(), po);
-    pj.erase("timing");
-    oj["grasps"] = pj.contains("grasps") ? pj["grasps"] : nlohmann::json::array();
-    if (pj.contains("stats")) oj["stats"] = pj["stats"];
-    oj["planner_wall_s"] = plan.stats.total_wall_s;
-    if (plan.grasps.empty()) oj["reason"] = "no force-closure, reachable, collision-free grasp among the candidates";
-    else ++objects_with_grasps;
-
-    t0 = Clock::now();
-    if (options.write_meshes) {
-      guard.willCreate(odir.parent_path());
-      guard.willCreate(odir);
-      for (const char* f : {"partial.ply", "completed.ply", "grasps.json"}) guard.willCreate(odir / f);
-      fs::create_directories(odir, ec);
-      if (ec) throw InputError(odir.string() + ": cannot create the object folder (" + ec.message() + ")");
-      writePly((odir / "partial.ply").string(), partial);
-      std::vector<Eigen::Vector3f> colours(completion.mesh.vertices.size(), Eigen::Vector3f(0.75f, 0.75f, 0.75f));
-      for (std::size_t i = partial.vertices.size(); i < colours.size(); ++i) colours[i] = Eigen::Vector3f(0.95f, 0.6f, 0.2f);
-      writePly((odir / "completed.ply").string(), completion.mesh, colours);
-      pj["object"] = obj.id;
-      pj["completion"] = cj;
-      writeFileAtomic((odir / "grasps.json").string(), pj.dump(2) + "\n");
-    }
-    write_s += seconds(t0, Clock::now());
-
-    object_meshes.push_back(completion.mesh);
-    if (!plan.grasps.empty()) {
-      best_grasps.push_back(renderGraspsOf(plan.grasps, hand, 1, "object " + std::to_string(obj.id) + ": ").front());
-    }
-    summary["objects"].push_back(oj);
-    progress("object " + std::to_string(obj.id) + ": " + std::to_string(plan.grasps.size()) + " grasp(s)");
+    summary["objects"].push_back(std::move(r.summary));
+    progress("object " + std::to_string(seg.objects[k].id) + ": " +
+             std::to_string(summary["objects"].back()["grasps"].size()) + " grasp(s)");
   }
+  double write_s = seconds(t0, Clock::now());
+  // Per-stage sums over the objects (CPU-side; with objects in parallel they add up to more
+  // than objects_s, the stage's wall time).
   timing["mesh_s"] = mesh_s;
   timing["completion_s"] = completion_s;
   timing["planning_occupancy_s"] = planning_occupancy_s;

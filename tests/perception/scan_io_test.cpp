@@ -220,6 +220,92 @@ TEST_F(ScanIo, DepthPngBackProjectsWithIntrinsics) {
   EXPECT_THROW(loadScan(file("broken.png", "\x89PNG\r\n\x1a\nnot really"), yaml), InputError);
 }
 
+// Depth units per metre (TUM RGB-D: 5000) and OpenCV calibration files (cv::FileStorage's
+// %YAML:1.0 with !!opencv-matrix), written here by hand as OpenCV writes them.
+TEST_F(ScanIo, DepthScaleAndOpenCvCalibration) {
+  const int w = 8, h = 6;
+  std::vector<std::uint16_t> depth(w * h, 0);
+  depth[2 * w + 5] = 6170;  // 1.234 m at 5000 units per metre
+  const std::string png = file("tum.png", png16(w, h, depth));
+  const std::string opencv = file("calib.yml",
+                                  "%YAML:1.0
+---
+image_width: 8
+image_height: 6
+camera_matrix: !!opencv-matrix
+"
+                                  "   rows: 3
+   cols: 3
+   dt: d
+   data: [ 100., 0., 3.5, 0., 120., 2.5, 0., 0., 1. ]
+"
+                                  "distortion_coefficients: !!opencv-matrix
+   rows: 1
+   cols: 5
+   dt: d
+"
+                                  "   data: [ 0., 0., 0., 0., 0. ]
+");
+  const CameraIntrinsics k = loadIntrinsics(opencv);
+  EXPECT_EQ(k.fx, 100.0);
+  EXPECT_EQ(k.fy, 120.0);
+  EXPECT_EQ(k.cx, 3.5);
+  EXPECT_EQ(k.cy, 2.5);
+  EXPECT_EQ(k.width, 8);
+  EXPECT_EQ(k.height, 6);
+  const PointCloud c = loadScan(png, opencv, 5000.0);
+  const Eigen::Vector3f p = c.points[2 * w + 5];
+  EXPECT_NEAR(p.z(), 1.234f, 1e-6);
+  EXPECT_NEAR(p.x(), (5 - 3.5) * 1.234 / 100.0, 1e-6);
+  EXPECT_NEAR(p.y(), (2 - 2.5) * 1.234 / 120.0, 1e-6);
+  // Millimetres by default: the same pixel is 6.17 m away.
+  EXPECT_NEAR(loadScan(png, opencv).points[2 * w + 5].z(), 6.17f, 1e-5);
+  EXPECT_THROW(loadScan(png, opencv, -5000.0), InputError);
+  EXPECT_THROW(loadScan(png, opencv, 0.0), InputError);
+  // Non-zero distortion is refused, naming the file, in every intrinsics dialect.
+  std::string distorted = opencv;
+  distorted.replace(distorted.rfind("0., 0., 0., 0., 0."), 18, "0.1, -0.2, 0., 0., 0.");
+  const std::string ros = "K: [100, 0, 3.5, 0, 120, 2.5, 0, 0, 1]
+D: [0.05, 0, 0, 0, 0]
+";
+  const std::string ros_calib =
+      "camera_matrix:
+  data: [100, 0, 3.5, 0, 120, 2.5, 0, 0, 1]
+distortion_coefficients:
+  data: [0, 0, 0.001, 0, 0]
+";
+  for (const auto& [name, text] : std::vector<std::pair<std::string, std::string>>{
+           {"d_opencv.yml", distorted}, {"d_ros.yaml", ros}, {"d_ros_calib.yaml", ros_calib}}) {
+    const std::string path = file(name, text);
+    try {
+      (void)loadIntrinsics(path);
+      ADD_FAILURE() << name << " accepted";
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find(name), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("distortion"), std::string::npos) << e.what();
+    }
+  }
+  // Zero distortion in the ROS dialect is accepted.
+  EXPECT_EQ(loadIntrinsics(file("z_ros.yaml", "K: [100, 0, 3.5, 0, 120, 2.5, 0, 0, 1]
+D: [0, 0, 0, 0, 0]
+")).fx, 100.0);
+  // An OpenCV file without a camera matrix, or with a broken one.
+  EXPECT_THROW(loadIntrinsics(file("no_k.yml", "%YAML:1.0
+---
+image_width: 8
+")), InputError);
+  EXPECT_THROW(loadIntrinsics(file("bad_k.yml", "%YAML:1.0
+---
+camera_matrix: !!opencv-matrix
+   rows: 2
+   cols: 2
+"
+                                                "   dt: d
+   data: [ 1., 0., 0., 1. ]
+")),
+               InputError);
+}
+
 // A fuzz_pcd regression file from tests/fuzz_corpus/pcd/ must be refused with an InputError
 // naming the file; the message is returned for further checks.
 namespace {

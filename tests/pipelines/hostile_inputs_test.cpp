@@ -301,6 +301,11 @@ TEST_F(HostileInputs, ScanFiles) {
                 "--out", o}, {2}, "k0.yaml", o + "/summary.json", o});
   expectClean({"nan intrinsics", {"scan", (dir_ / "d.png").string(), "--intrinsics", file("knan.yaml", "fx: .nan\nfy: 525\ncx: 1\ncy: 1\n"),
                 "--out", o}, {2}, "knan.yaml", o + "/summary.json", o});
+  expectClean({"negative depth scale", {"scan", (dir_ / "d.png").string(), "--intrinsics", (dir_ / "k.yaml").string(),
+                "--depth-scale", "-5000", "--out", o}, {2}, "--depth-scale", o + "/summary.json", o});
+  expectClean({"distorted intrinsics", {"scan", (dir_ / "d.png").string(), "--intrinsics",
+                file("kd.yaml", "K: [525, 0, 319.5, 0, 525, 239.5, 0, 0, 1]\nD: [0.1, 0, 0, 0, 0]\n"), "--out", o},
+               {2}, "kd.yaml", o + "/summary.json", o});
   expectClean({"depth png without intrinsics", {"scan", file("depth.png", "\x89PNG\r\n\x1a\n" + randomBytes(64, 10)), "--out", o},
                {2}, "", o + "/summary.json"});
 }

@@ -1,8 +1,11 @@
 #pragma once
 // Scan input and output: PCD files (PCL's reader, after our own header validation), 16-bit depth
-// PNGs in millimetres (OpenCV), and a binary organized PCD writer for synthetic scans.
+// PNGs (libpng, geometry/png.hpp; any depth unit), and a binary organized PCD writer for
+// synthetic scans.
 
+#include <cstdint>
 #include <string>
+#include <vector>
 
 #include "raygrasp/geometry/point_cloud.hpp"
 #include "raygrasp/perception/camera.hpp"
@@ -18,6 +21,11 @@ namespace raygrasp {
 /// empty cloud or a cloud without a single finite point.
 PointCloud loadPcd(const std::string& path);
 
+/// One scalar integer field of a PCD file (e.g. the per-point ground-truth `label` of a labelled
+/// data set), one value per point in file order. Throws InputError naming the file if it is not a
+/// valid PCD or has no such field (or the field is not a 1-, 2- or 4-byte integer).
+std::vector<std::uint32_t> loadPcdLabels(const std::string& path, const std::string& field = "label");
+
 /// Reads a 16-bit single-channel PNG of depths (`depth_scale_m` metres per unit, 0 = no
 /// measurement) and back-projects it with `intrinsics` into an organized cloud in the sensor
 /// frame. Throws InputError for a missing/unreadable file, a non-16-bit image, an image whose size
@@ -25,9 +33,14 @@ PointCloud loadPcd(const std::string& path);
 PointCloud loadDepthPng(const std::string& path, const CameraIntrinsics& intrinsics,
                         double depth_scale_m = 0.001);
 
+/// True for a path ending in .png (any case): a depth image; .pcd (any case) is a point cloud.
+bool isDepthImagePath(const std::string& path);
+
 /// loadPcd for *.pcd; loadDepthPng for *.png (intrinsics_path is then required: InputError if
-/// empty). Any other extension is refused.
-PointCloud loadScan(const std::string& path, const std::string& intrinsics_path = "");
+/// empty; depth_units_per_m: 1000 for millimetres, 5000 for TUM RGB-D). Any other extension is
+/// refused.
+PointCloud loadScan(const std::string& path, const std::string& intrinsics_path = "",
+                    double depth_units_per_m = 1000.0);
 
 /// Writes a binary PCD (fields x y z, plus rgb when present) with WIDTH/HEIGHT of the cloud and
 /// the VIEWPOINT of its sensor pose, atomically. `comment` lines (without the leading '#') go

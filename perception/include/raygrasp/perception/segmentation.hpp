@@ -1,8 +1,12 @@
 #pragma once
 // Table-top scene segmentation: workspace crop, normals oriented toward the sensor, the supporting
-// plane, and the objects standing on it. Organized clouds use integral-image normals,
-// OrganizedMultiPlaneSegmentation and organized connected components; unorganized clouds use
-// k-nearest-neighbour normals, RANSAC and Euclidean clustering. All in the scan frame.
+// plane, and the objects standing on it. Organized clouds use integral-image normals and
+// OrganizedMultiPlaneSegmentation for the table; unorganized clouds k-nearest-neighbour normals
+// and RANSAC. The points above the table are split into objects model-free by supervoxels and
+// Locally Convex Connected Patches (Papon et al., CVPR 2013; Stein et al., CVPR 2014): touching
+// objects meet at a concave edge, which LCCP does not cross. A segment is an object when most of
+// its points lie inside the table's extent (the ExtractPolygonalPrismData idiom: the convex hull
+// of the table's inliers); the others are reported as off-table. All in the scan frame.
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
@@ -30,10 +34,24 @@ struct SegmentationOptions {
   // Objects above the plane.
   double min_height_m = 0.008;             ///< points closer to the plane belong to the table
   double max_height_m = 0.5;               ///< above this: not on the table
-  double cluster_tolerance_m = 0.015;      ///< neighbour distance within one object
+  double cluster_tolerance_m = 0.015;      ///< unused by the supervoxel segmentation (CLI compatibility)
   int min_object_points = 300;
   int max_object_points = 200000;
-  bool require_above_support = true;       ///< object centroid projects inside the table's hull
+  /// Objects must stand inside the table's extent: most of their points project into the convex
+  /// hull of the table's inliers. false: anything above the plane counts.
+  bool require_above_support = true;
+  // Supervoxels (pcl::SupervoxelClustering) and LCCP (pcl::LCCPSegmentation); the defaults are
+  // Stein et al.'s for Kinect table-top scenes.
+  double voxel_resolution_m = 0.0075;      ///< supervoxel octree leaf size
+  double seed_resolution_m = 0.03;         ///< supervoxel seed spacing
+  double color_importance = 0.0;           ///< supervoxel distance weights
+  double spatial_importance = 1.0;
+  double normal_importance = 4.0;
+  double concavity_tolerance_deg = 10.0;   ///< LCCP: concave edges flatter than this still join
+  double smoothness_threshold = 0.1;       ///< LCCP: step between patches (in seed resolutions)
+  int lccp_k_factor = 0;                   ///< LCCP extended convexity (0 = off, 1 = on)
+  bool lccp_sanity_check = false;          ///< LCCP sanity criterion (singular convex edges)
+  int min_segment_supervoxels = 3;         ///< smaller LCCP segments merge into their neighbour
 
   /// Throws InputError naming the first invalid field.
   void validate() const;
@@ -58,17 +76,31 @@ struct SegmentedObject {
   Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
 };
 
+/// A segment above the plane that is not planned: outside the table's extent.
+struct OffTableSegment {
+  std::vector<int> indices;        ///< into SceneSegmentation::cloud
+  Eigen::AlignedBox3d bbox;
+  Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
+  std::string reason;              ///< "outside the table's extent"
+};
+
 struct SceneSegmentation {
   PointCloud cloud;                ///< the cropped scan with normals (same layout as the input)
   bool plane_found = false;
   SupportPlane plane;
   std::vector<int> plane_indices;  ///< support inliers, into cloud
   std::vector<SegmentedObject> objects;
+  std::vector<OffTableSegment> off_table;  ///< segments beyond the table's extent
+  /// Convex hull of the table's inliers projected into the plane (scan frame, counter-clockwise
+  /// seen from above), the table's extent.
+  std::vector<Eigen::Vector3d> table_hull;
   int finite_points = 0;           ///< finite points after the crop
   std::string note;                ///< why no plane / no object (empty otherwise)
 };
 
-/// Crops, estimates normals, finds the support plane and the objects on it.
+/// Crops, estimates normals, finds the support plane and the objects on it. Deterministic: the
+/// same scan and options give the same objects (LCCP and supervoxels have no randomness; the
+/// unorganized RANSAC is seeded).
 /// Throws InputError if the cloud is empty or has no finite point inside the workspace.
 SceneSegmentation segmentScene(const PointCloud& scan, const SegmentationOptions& options = {});
 

@@ -1,10 +1,11 @@
 #pragma once
 // The scan -> objects -> grasps flow: read a scan (PCD or 16-bit depth PNG), segment the support
-// plane and the objects on it, build a partial mesh, a scene occupancy map and a symmetry
-// completion per object, plan grasps on each object and write the results. Called by
+// plane and the objects standing on it, build the scene occupancy map once over the table's
+// region, then per object (in parallel, each with its own seed) a partial mesh, a symmetry
+// completion and the planner; the results are written in object order. Called by
 // `raygrasp scan` and by the dataset runner (`raygrasp run`).
-// CONTRACT for `raygrasp run`: extend freely, do not rename.
 
+#include <functional>
 #include <nlohmann/json.hpp>
 #include <string>
 
@@ -16,7 +17,11 @@
 namespace raygrasp {
 
 struct ScanFlowOptions {
-  std::string intrinsics_path;       ///< required for depth PNGs: fx fy cx cy (YAML or JSON)
+  /// Required for depth PNGs: fx fy cx cy (YAML or JSON, perception/camera.hpp) or an OpenCV
+  /// calibration file (%YAML:1.0: camera_matrix, distortion_coefficients).
+  std::string intrinsics_path;
+  /// Depth PNG units per metre: 1000 for millimetres (Kinect, RealSense), 5000 for TUM RGB-D.
+  double depth_units_per_m = 1000.0;
   /// Built-in hand name or hand YAML file. The parallel jaw by default: the gripper a table-top
   /// robot carries (and the one point-cloud grasp detectors such as GPD plan for).
   std::string hand = "parallel_jaw";
@@ -43,7 +48,9 @@ struct ScanFlowOptions {
   bool pad_footprint_normals = false;
   bool write_meshes = true;          ///< objects/<id>/partial.ply and completed.ply
   bool write_picture = true;         ///< DIR/scene.png when the picture module is available
-  bool progress = false;             ///< progress lines on stderr (callers pass isatty(2))
+  /// Called with one line per stage ("segmented: 3 object(s), 0 off the table", ...), from the
+  /// calling thread; empty: silent. The command line prints them on a terminal.
+  std::function<void(const std::string&)> on_progress;
   /// The occupancy region: the objects' boxes grown by this (bigger than the hand, so that a
   /// posed hand stays inside it). Inside the region unknown space counts as occupied except an
   /// object's own completed volume and a shell around it (see planningOccupancy); outside it the
@@ -70,6 +77,8 @@ struct ScanFlowResult {
 
 /// Runs the flow on `scan_path` and writes into `out_dir` (created if missing):
 /// summary.json, objects/<id>/{partial.ply, completed.ply, grasps.json}, and scene.png.
+/// summary.json lists the planned objects under "objects" and the segments not standing on the
+/// table (not planned) under "off_table". Identical for any `threads` apart from timing fields.
 /// Every file is written atomically. Throws InputError on a broken/empty/all-NaN scan, a bad
 /// intrinsics file, an unknown hand or an unwritable out_dir.
 ScanFlowResult runScanFlow(const std::string& scan_path, const ScanFlowOptions& options,
