@@ -92,11 +92,11 @@ static void BM_ScanFlowWhole(benchmark::State& state) {
 BENCHMARK(BM_ScanFlowWhole)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1)
     ->Repetitions(5)->ReportAggregatesOnly(true);
 
-// The bundled labelled Kinect scenes (datasets/scans/osd): two boxes (learn0) and a pile of
+// The bundled labelled Kinect scenes (datasets/scans/osd): a box standing on a box (learn20) and a pile of
 // cylinders (learn33, 8 labelled parts), default options (objects planned in parallel on 2
 // threads). Goal: <= 1 s wall per scene.
 static void BM_ScanFlowOsd(benchmark::State& state) {
-  const std::string scene = std::string(RAYGRASP_DATA_DIR) + (state.range(0) == 0 ? "/scans/osd/learn0.pcd" : "/scans/osd/learn33.pcd");
+  const std::string scene = std::string(RAYGRASP_DATA_DIR) + (state.range(0) == 0 ? "/scans/osd/learn20.pcd" : "/scans/osd/learn33.pcd");
   const std::string out = "/tmp/rg_bench_scan_osd_" + std::to_string(::getpid());
   ScanFlowOptions opt;
   opt.threads = 2;

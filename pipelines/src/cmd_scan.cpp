@@ -85,8 +85,9 @@ void addScanCommand(CLI::App& app, Action& action) {
   sub->add_option("--lccp-k-factor", opt->segmentation.lccp_k_factor,
                   "LCCP extended convexity: 1 = an edge is convex only if a common neighbour agrees, 0 = off")
       ->capture_default_str();
-  sub->add_flag("--lccp-sanity", opt->segmentation.lccp_sanity_check,
-                "LCCP sanity criterion: singular convex edges (patches meeting at a step) do not join");
+  sub->add_flag("!--no-lccp-sanity", opt->segmentation.lccp_sanity_check,
+                "LCCP without its sanity criterion (by default singular convex edges, patches meeting at a step, do not "
+                "join)");
   sub->add_option("--min-segment-supervoxels", opt->segmentation.min_segment_supervoxels,
                   "LCCP segments with fewer supervoxels merge into their largest neighbour")
       ->capture_default_str();

@@ -50,7 +50,7 @@ struct SegmentationOptions {
   double concavity_tolerance_deg = 10.0;   ///< LCCP: concave edges flatter than this still join
   double smoothness_threshold = 0.1;       ///< LCCP: step between patches (in seed resolutions)
   int lccp_k_factor = 0;                   ///< LCCP extended convexity (0 = off, 1 = on)
-  bool lccp_sanity_check = false;          ///< LCCP sanity criterion (singular convex edges)
+  bool lccp_sanity_check = true;           ///< LCCP sanity criterion (singular convex edges do not join)
   int min_segment_supervoxels = 3;         ///< smaller LCCP segments merge into their neighbour
 
   /// Throws InputError naming the first invalid field.
