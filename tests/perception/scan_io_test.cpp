@@ -227,25 +227,12 @@ TEST_F(ScanIo, DepthScaleAndOpenCvCalibration) {
   std::vector<std::uint16_t> depth(w * h, 0);
   depth[2 * w + 5] = 6170;  // 1.234 m at 5000 units per metre
   const std::string png = file("tum.png", png16(w, h, depth));
-  const std::string opencv = file("calib.yml",
-                                  "%YAML:1.0
----
-image_width: 8
-image_height: 6
-camera_matrix: !!opencv-matrix
-"
-                                  "   rows: 3
-   cols: 3
-   dt: d
-   data: [ 100., 0., 3.5, 0., 120., 2.5, 0., 0., 1. ]
-"
-                                  "distortion_coefficients: !!opencv-matrix
-   rows: 1
-   cols: 5
-   dt: d
-"
-                                  "   data: [ 0., 0., 0., 0., 0. ]
-");
+  const std::string opencv_text =
+                                  "%YAML:1.0\n---\nimage_width: 8\nimage_height: 6\ncamera_matrix: !!opencv-matrix\n"
+                                  "   rows: 3\n   cols: 3\n   dt: d\n   data: [ 100., 0., 3.5, 0., 120., 2.5, 0., 0., 1. ]\n"
+                                  "distortion_coefficients: !!opencv-matrix\n   rows: 1\n   cols: 5\n   dt: d\n"
+                                  "   data: [ 0., 0., 0., 0., 0. ]\n";
+  const std::string opencv = file("calib.yml", opencv_text);
   const CameraIntrinsics k = loadIntrinsics(opencv);
   EXPECT_EQ(k.fx, 100.0);
   EXPECT_EQ(k.fy, 120.0);
@@ -263,17 +250,11 @@ camera_matrix: !!opencv-matrix
   EXPECT_THROW(loadScan(png, opencv, -5000.0), InputError);
   EXPECT_THROW(loadScan(png, opencv, 0.0), InputError);
   // Non-zero distortion is refused, naming the file, in every intrinsics dialect.
-  std::string distorted = opencv;
+  std::string distorted = opencv_text;
   distorted.replace(distorted.rfind("0., 0., 0., 0., 0."), 18, "0.1, -0.2, 0., 0., 0.");
-  const std::string ros = "K: [100, 0, 3.5, 0, 120, 2.5, 0, 0, 1]
-D: [0.05, 0, 0, 0, 0]
-";
+  const std::string ros = "K: [100, 0, 3.5, 0, 120, 2.5, 0, 0, 1]\nD: [0.05, 0, 0, 0, 0]\n";
   const std::string ros_calib =
-      "camera_matrix:
-  data: [100, 0, 3.5, 0, 120, 2.5, 0, 0, 1]
-distortion_coefficients:
-  data: [0, 0, 0.001, 0, 0]
-";
+      "camera_matrix:\n  data: [100, 0, 3.5, 0, 120, 2.5, 0, 0, 1]\ndistortion_coefficients:\n  data: [0, 0, 0.001, 0, 0]\n";
   for (const auto& [name, text] : std::vector<std::pair<std::string, std::string>>{
            {"d_opencv.yml", distorted}, {"d_ros.yaml", ros}, {"d_ros_calib.yaml", ros_calib}}) {
     const std::string path = file(name, text);
@@ -286,23 +267,11 @@ distortion_coefficients:
     }
   }
   // Zero distortion in the ROS dialect is accepted.
-  EXPECT_EQ(loadIntrinsics(file("z_ros.yaml", "K: [100, 0, 3.5, 0, 120, 2.5, 0, 0, 1]
-D: [0, 0, 0, 0, 0]
-")).fx, 100.0);
+  EXPECT_EQ(loadIntrinsics(file("z_ros.yaml", "K: [100, 0, 3.5, 0, 120, 2.5, 0, 0, 1]\nD: [0, 0, 0, 0, 0]\n")).fx, 100.0);
   // An OpenCV file without a camera matrix, or with a broken one.
-  EXPECT_THROW(loadIntrinsics(file("no_k.yml", "%YAML:1.0
----
-image_width: 8
-")), InputError);
-  EXPECT_THROW(loadIntrinsics(file("bad_k.yml", "%YAML:1.0
----
-camera_matrix: !!opencv-matrix
-   rows: 2
-   cols: 2
-"
-                                                "   dt: d
-   data: [ 1., 0., 0., 1. ]
-")),
+  EXPECT_THROW(loadIntrinsics(file("no_k.yml", "%YAML:1.0\n---\nimage_width: 8\n")), InputError);
+  EXPECT_THROW(loadIntrinsics(file("bad_k.yml", "%YAML:1.0\n---\ncamera_matrix: !!opencv-matrix\n   rows: 2\n   cols: 2\n"
+                                                "   dt: d\n   data: [ 1., 0., 0., 1. ]\n")),
                InputError);
 }
 
