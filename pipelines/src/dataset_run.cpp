@@ -467,7 +467,6 @@ ItemRunner defaultItemRunner() {
       o.measure = parseMeasure(s.measure);
       if (s.contact_model != "auto") o.contact_model = parseContactModel(s.contact_model);
       o.intrinsics_path = s.intrinsics;
-      o.progress = false;
       const ScanFlowResult r = runScanFlow(item.path, o, work_dir);
       out.status = r.exit_status == 0 ? "ok" : "no_grasp";
       out.reason = r.reason;
