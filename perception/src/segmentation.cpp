@@ -21,6 +21,7 @@
 
 #include <Eigen/Dense>
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <map>
@@ -28,6 +29,7 @@
 #include <set>
 
 #include "raygrasp/geometry/error.hpp"
+#include "raygrasp/geometry/math.hpp"
 #include "supervoxel_lccp.hpp"
 
 namespace raygrasp {
@@ -56,6 +58,7 @@ void SegmentationOptions::validate() const {
   need(smoothness_threshold > 0 && std::isfinite(smoothness_threshold), "smoothness_threshold must be > 0");
   need(lccp_k_factor == 0 || lccp_k_factor == 1, "lccp_k_factor must be 0 or 1");
   need(min_segment_supervoxels >= 0, "min_segment_supervoxels must be >= 0");
+  need(support_gap_m >= 0 && support_gap_m <= 0.1, "support_gap_m must be in [0, 0.1]");
 }
 
 namespace {
@@ -332,6 +335,152 @@ SegmentedObject makeObject(const PointCloud& scan, const PointCloud& cropped, st
   return obj;
 }
 
+// A segment's height band above the table: robust lowest and highest heights (the k-th point
+// from either end, k = 0.5 % of its points, so that a stray pixel moves neither).
+struct Band {
+  double low = 0, high = 0;
+};
+
+Band heightBand(const std::vector<int>& members, const std::vector<float>& height) {
+  std::vector<float> h;
+  h.reserve(members.size());
+  for (int i : members) h.push_back(height[i]);
+  Band b;
+  if (h.empty()) return b;
+  const std::size_t k = std::min(h.size() - 1, h.size() / 200);
+  std::nth_element(h.begin(), h.begin() + static_cast<std::ptrdiff_t>(k), h.end());
+  b.low = h[k];
+  std::nth_element(h.begin(), h.end() - 1 - static_cast<std::ptrdiff_t>(k), h.end());
+  b.high = h[h.size() - 1 - k];
+  return b;
+}
+
+// Segment `a` joins segment `into`: members and adjacency.
+void absorb(Segments* seg, std::size_t a, std::size_t into) {
+  auto& dst = seg->members[into];
+  dst.insert(dst.end(), seg->members[a].begin(), seg->members[a].end());
+  std::sort(dst.begin(), dst.end());
+  seg->members[a].clear();
+  for (std::size_t c : seg->neighbours[a]) {
+    if (c == into) continue;
+    seg->neighbours[c].erase(a);
+    seg->neighbours[c].insert(into);
+    seg->neighbours[into].insert(c);
+  }
+  seg->neighbours[into].erase(a);
+  seg->neighbours[a].clear();
+}
+
+// The junction of two adjacent segments: the points of `a` within `reach` of some point of `b`,
+// their centroid and mean normal. False if there are none.
+struct Junction {
+  Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
+  Eigen::Vector3d normal = Eigen::Vector3d::Zero();
+};
+
+bool junctionSide(const Cloud& cloud_S, const Normals& normals_S, const std::vector<int>& a, const std::vector<int>& b,
+                  double reach, Junction* out) {
+  auto key = [reach](const Eigen::Vector3f& p) {
+    return std::array<long, 3>{static_cast<long>(std::floor(p.x() / reach)), static_cast<long>(std::floor(p.y() / reach)),
+                               static_cast<long>(std::floor(p.z() / reach))};
+  };
+  std::map<std::array<long, 3>, std::vector<int>> grid;  // b's points, cell = reach
+  for (int i : b) grid[key(cloud_S[i].getVector3fMap())].push_back(i);
+  std::size_t count = 0;
+  Eigen::Vector3d c = Eigen::Vector3d::Zero(), n = Eigen::Vector3d::Zero();
+  const double r2 = reach * reach;
+  for (int i : a) {
+    const Eigen::Vector3f p = cloud_S[i].getVector3fMap();
+    const Eigen::Vector3f nv = normals_S[i].getNormalVector3fMap();
+    if (!nv.allFinite()) continue;
+    const auto k = key(p);
+    bool hit = false;
+    for (long dx = -1; dx <= 1 && !hit; ++dx)
+      for (long dy = -1; dy <= 1 && !hit; ++dy)
+        for (long dz = -1; dz <= 1 && !hit; ++dz) {
+          const auto it = grid.find({k[0] + dx, k[1] + dy, k[2] + dz});
+          if (it == grid.end()) continue;
+          for (int j : it->second)
+            if ((cloud_S[j].getVector3fMap() - p).squaredNorm() <= r2) {
+              hit = true;
+              break;
+            }
+        }
+    if (!hit) continue;
+    c += p.cast<double>();
+    n += nv.cast<double>();
+    ++count;
+  }
+  if (count == 0 || n.norm() < 1e-9) return false;
+  out->centroid = c / static_cast<double>(count);
+  out->normal = n.normalized();
+  return true;
+}
+
+// Support reasoning over LCCP's segments (the support relations of Silberman et al., ECCV 2012;
+// Jia et al., CVPR 2013). LCCP cuts at every concave edge, so one object whose surface turns
+// concavely comes out in pieces: a mug's handle, the inside of its far wall seen over the rim, a
+// bottle's collar under sensor noise. A rigid object on a table rests on the table or on top of
+// another object; two rules join the pieces that do neither as separate objects would:
+//   1. Hanging: a segment whose lowest point is more than support_gap_m above the table band
+//      (min_height_m) does not stand on the table. If it is not on top of an adjacent segment
+//      (its lowest point is below that neighbour's top), does not carry it (the neighbour's
+//      lowest point is below its own top) and does not rise above it (its top is not above the
+//      neighbour's), it hangs inside the neighbour's height band and is part of it. An object
+//      behind another, foot hidden, is seen from over the front one's top, so it rises above it.
+//   2. Shallow stacking: a segment on top of an adjacent one is part of it when their junction
+//      bends by less than twice LCCP's concavity tolerance (mean normals of the points of each
+//      within seed_resolution_m of the other: averaging over the junction removes the noise that
+//      made single supervoxel edges concave). An object resting on another meets its top face at
+//      its own sides, a bend near 90 degrees; a bend of a few degrees is one surface's profile.
+// Height comparisons between two segments allow twice support_gap_m (two noisy ends). Smallest
+// segments first, repeated until none merges; of several candidates the largest neighbour takes
+// the segment. Adjacency is LCCP's (supervoxels touching in the octree).
+void mergeBySupport(const Cloud& cloud_S, const Normals& normals_S, const std::vector<float>& height,
+                    const SegmentationOptions& opt, Segments* seg) {
+  const std::size_t m = seg->members.size();
+  std::vector<Band> band(m);
+  for (std::size_t s = 0; s < m; ++s) band[s] = heightBand(seg->members[s], height);
+  const double grounded = opt.min_height_m + opt.support_gap_m;
+  const double pair_gap = 2 * opt.support_gap_m;
+  const double cos_shallow = std::cos(std::min(90.0, 2 * opt.concavity_tolerance_deg) * kPi / 180.0);
+  auto partOf = [&](std::size_t a, std::size_t b) {
+    const bool on_top = band[a].low >= band[b].high - pair_gap;
+    if (!on_top) {
+      if (band[a].low <= grounded) return false;                // stands on the table
+      if (band[b].low >= band[a].high - pair_gap) return false;  // b is on top of a
+      return band[a].high <= band[b].high + pair_gap;           // hangs inside b's band
+    }
+    Junction ja, jb;
+    if (!junctionSide(cloud_S, normals_S, seg->members[a], seg->members[b], opt.seed_resolution_m, &ja) ||
+        !junctionSide(cloud_S, normals_S, seg->members[b], seg->members[a], opt.seed_resolution_m, &jb))
+      return false;
+    return ja.normal.dot(jb.normal) >= cos_shallow;
+  };
+  for (bool changed = true; changed;) {
+    changed = false;
+    std::vector<std::size_t> order;
+    for (std::size_t s = 0; s < m; ++s)
+      if (!seg->members[s].empty()) order.push_back(s);
+    std::stable_sort(order.begin(), order.end(),
+                     [&](std::size_t a, std::size_t b) { return seg->members[a].size() < seg->members[b].size(); });
+    for (std::size_t a : order) {
+      if (seg->members[a].empty()) continue;
+      std::size_t into = m;
+      for (std::size_t b : seg->neighbours[a]) {
+        if (b == a || seg->members[b].empty()) continue;
+        if (into != m && seg->members[b].size() <= seg->members[into].size()) continue;
+        if (partOf(a, b)) into = b;
+      }
+      if (into == m) continue;
+      absorb(seg, a, into);
+      band[into].low = std::min(band[into].low, band[a].low);
+      band[into].high = std::max(band[into].high, band[a].high);
+      changed = true;
+    }
+  }
+}
+
 }  // namespace
 
 SceneSegmentation segmentScene(const PointCloud& scan, const SegmentationOptions& opt) {
@@ -402,6 +551,7 @@ SceneSegmentation segmentScene(const PointCloud& scan, const SegmentationOptions
   Segments segments = segmentSupervoxelsLccp(above_S, scan.organized(), opt);
   for (auto& members : segments.members)
     for (int& k : members) k = above[k];
+  if (opt.support_merge) mergeBySupport(*cloud_S, *normals_S, height, opt, &segments);
 
   // A segment is on the table when most of its points project into the table's hull (the
   // ExtractPolygonalPrismData idiom, per segment): things beyond the table's edge are not. Its

@@ -119,6 +119,13 @@ void addScanCommand(CLI::App& app, Action& action) {
   sub->add_option("--min-segment-supervoxels", opt->segmentation.min_segment_supervoxels,
                   "LCCP segments with fewer supervoxels merge into their largest neighbour")
       ->capture_default_str();
+  sub->add_flag("!--no-support-merge", opt->segmentation.support_merge,
+                "keep LCCP's segments as they are (by default a segment that neither stands on the table nor rests on "
+                "another but hangs on a neighbour's side, or sits on it across a shallow junction, is part of it)");
+  sub->add_option("--support-gap", opt->segmentation.support_gap_m,
+                  "support reasoning: height tolerance of standing on the table and of one segment's ends against "
+                  "another's (twice this) (m)")
+      ->capture_default_str();
   sub->add_option("--min-object-points", opt->segmentation.min_object_points, "smallest object (points)")
       ->capture_default_str()
       ->check(countIn(1, 2147483647));

@@ -52,6 +52,12 @@ struct SegmentationOptions {
   int lccp_k_factor = 0;                   ///< LCCP extended convexity (0 = off, 1 = on)
   bool lccp_sanity_check = true;           ///< LCCP sanity criterion (singular convex edges do not join)
   int min_segment_supervoxels = 3;         ///< smaller LCCP segments merge into their neighbour
+  /// Support reasoning over the LCCP segments (segmentation.cpp): a segment that neither stands
+  /// on the table (lowest point within support_gap_m of the table band) nor rests on, carries or
+  /// rises above an adjacent segment hangs on it and is part of it; a segment on top of an
+  /// adjacent one whose junction bends by less than 2 x concavity_tolerance_deg is part of it.
+  bool support_merge = true;
+  double support_gap_m = 0.005;
 
   /// Throws InputError naming the first invalid field.
   void validate() const;
