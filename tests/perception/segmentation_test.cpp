@@ -151,3 +151,60 @@ TEST(Segmentation, OrganizedImageSmallerThanTheNormalWindowIsRefused) {
     for (int u = 0; u < 4; ++u) tiny.points.emplace_back(0.01f * u, 0.01f * v, 1.0f);
   EXPECT_THROW(segmentScene(tiny, SegmentationOptions{}), InputError);
 }
+
+namespace {
+// Two boxes in one mesh (O frame, z up, the table at the lowest z): `a` standing on the table,
+// `b` of half extents hb centred at cb.
+TriangleMesh twoBoxes(const Eigen::Vector3d& ha, const Eigen::Vector3d& hb, const Eigen::Vector3d& cb) {
+  TriangleMesh m = makeBoxMesh(ha);
+  for (auto& v : m.vertices) v.z() += ha.z();
+  const TriangleMesh b = makeBoxMesh(hb);
+  const int off = static_cast<int>(m.vertices.size());
+  for (const auto& v : b.vertices) m.vertices.push_back(v + cb);
+  for (const auto& t : b.triangles) m.triangles.push_back(t + Eigen::Vector3i::Constant(off));
+  return m;
+}
+
+SceneSegmentation segmentTwoBoxes(const TriangleMesh& mesh, const SegmentationOptions& opt) {
+  SyntheticView view;
+  view.azimuth_rad = 0.5;
+  view.elevation_rad = 0.6;
+  view.distance_m = 0.7;
+  SyntheticScanOptions sopt;
+  sopt.table = true;
+  sopt.noise_sigma_m = 0.001;
+  sopt.seed = 5;
+  sopt.table_half_size_m = 0.3;
+  return segmentScene(renderSyntheticScan(mesh, view, sopt).cloud, opt);
+}
+}  // namespace
+
+// Support reasoning: a block fixed to a box's side, 5 cm above the table and below the box's top
+// (a handle), meets the box at a concave edge that LCCP does not cross; it neither stands on the
+// table nor rests on the box, so it is part of the box. A box standing on top of another is an
+// object of its own.
+TEST(Segmentation, HangingPartJoinsItsObjectStackedBoxStaysApart) {
+  const Eigen::Vector3d body(0.04, 0.04, 0.06);
+  const TriangleMesh handle = twoBoxes(body, Eigen::Vector3d(0.012, 0.015, 0.02), Eigen::Vector3d(0, 0.055, 0.07));
+  SegmentationOptions lccp_only;
+  lccp_only.support_merge = false;
+  const SceneSegmentation split = segmentTwoBoxes(handle, lccp_only);
+  ASSERT_TRUE(split.plane_found) << split.note;
+  EXPECT_GE(split.objects.size(), 2u);  // LCCP alone cuts the block off
+  const SceneSegmentation joined = segmentTwoBoxes(handle, SegmentationOptions{});
+  ASSERT_EQ(joined.objects.size(), 1u);
+  EXPECT_GT(joined.objects[0].bbox.volume(), split.objects[0].bbox.volume());
+
+  const TriangleMesh stacked = twoBoxes(body, Eigen::Vector3d(0.03, 0.03, 0.03), Eigen::Vector3d(0, 0, 0.15));
+  const SceneSegmentation two = segmentTwoBoxes(stacked, SegmentationOptions{});
+  ASSERT_TRUE(two.plane_found) << two.note;
+  EXPECT_EQ(two.objects.size(), 2u);
+}
+
+TEST(Segmentation, SupportGapIsValidated) {
+  SegmentationOptions opt;
+  opt.support_gap_m = -0.001;
+  EXPECT_THROW(opt.validate(), InputError);
+  opt.support_gap_m = 0.2;
+  EXPECT_THROW(opt.validate(), InputError);
+}
