@@ -2,13 +2,13 @@
 // the segmentation is scored against the per-point labels the way ../shared/tools/osd-score.py
 // scores a scan (tests/osd_score.hpp), and every grasp the scan flow reports must lie on its
 // object's labelled parts (within 10 mm of their seen points, or behind their seen surface inside
-// their image mask). The labels are only read here, never by the segmentation. The test segments
-// before it runs the flow: PCL's supervoxel octree orders some neighbours by address, and after
-// a whole flow in the same process one scene's segments can come out differently.
+// their image mask; each object's points are its partial mesh's vertices, as osd-score.py reads
+// them). The labels are only read here, never by the segmentation.
 #include <gtest/gtest.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <filesystem>
 #include <map>
@@ -17,6 +17,7 @@
 #include <set>
 
 #include "osd_score.hpp"
+#include "raygrasp/geometry/mesh.hpp"
 #include "raygrasp/geometry/point_cloud.hpp"
 #include "raygrasp/perception/scan_io.hpp"
 #include "raygrasp/perception/segmentation.hpp"
@@ -42,14 +43,45 @@ Score scoreSegmentation(const Labelled& s, const SceneSegmentation& seg) { retur
 
 // The labelled parts an object holds: parts with at least half their points in its segment (a
 // can's lid and body, labelled as two parts, are one object to grasp).
-std::vector<std::uint32_t> partsOf(const Labelled& s, const SegmentedObject& o) {
+std::vector<std::uint32_t> partsOf(const Labelled& s, const std::vector<int>& indices_sorted) {
   std::vector<std::uint32_t> out;
   for (const auto& [l, idx] : s.parts) {
     std::vector<int> common;
-    std::set_intersection(o.indices.begin(), o.indices.end(), idx.begin(), idx.end(), std::back_inserter(common));
+    std::set_intersection(indices_sorted.begin(), indices_sorted.end(), idx.begin(), idx.end(), std::back_inserter(common));
     if (2 * common.size() >= idx.size()) out.push_back(l);
   }
   return out;
+}
+
+// The scan points of an object as the flow wrote it: its partial mesh's vertices snapped to the
+// nearest scan point within 5 mm (as osd-score.py reads them).
+std::vector<int> flowObjectIndices(const Labelled& s, const fs::path& partial_ply) {
+  constexpr double kCell = 0.005;
+  auto key = [](const Eigen::Vector3d& p) {
+    return std::array<long, 3>{static_cast<long>(std::floor(p.x() / kCell)), static_cast<long>(std::floor(p.y() / kCell)),
+                               static_cast<long>(std::floor(p.z() / kCell))};
+  };
+  std::map<std::array<long, 3>, std::vector<int>> grid;
+  for (std::size_t i = 0; i < s.scan.points.size(); ++i)
+    if (s.scan.points[i].allFinite()) grid[key(s.scan.points[i].cast<double>())].push_back(static_cast<int>(i));
+  std::set<int> idx;
+  for (const Eigen::Vector3d& v : loadMesh(partial_ply.string()).vertices) {
+    const auto k = key(v);
+    int best = -1;
+    double best_d = kCell * kCell;
+    for (long dx = -1; dx <= 1; ++dx)
+      for (long dy = -1; dy <= 1; ++dy)
+        for (long dz = -1; dz <= 1; ++dz) {
+          const auto it = grid.find({k[0] + dx, k[1] + dy, k[2] + dz});
+          if (it == grid.end()) continue;
+          for (int i : it->second) {
+            const double d = (s.scan.points[i].cast<double>() - v).squaredNorm();
+            if (d <= best_d) best_d = d, best = i;
+          }
+        }
+    if (best >= 0) idx.insert(best);
+  }
+  return {idx.begin(), idx.end()};
 }
 
 // The scorer's rule for one contact of a grasp on part `idx`.
@@ -121,24 +153,24 @@ TEST_P(OsdScene, EveryPartSegmentedNoFalseSegment) {
 TEST_P(OsdScene, ScanFlowGraspsLieOnTheirObjects) {
   const SceneCase& c = GetParam();
   const Labelled s = load(c.file);
-  const SceneSegmentation seg = segmentScene(s.scan);
-  const Score sc = scoreSegmentation(s, seg);
   const fs::path out = fs::temp_directory_path() / ("rg_osd_" + std::to_string(::getpid()) + "_" + c.file);
   fs::remove_all(out);
   ScanFlowOptions opt;
   opt.threads = 2;
   opt.write_picture = false;
   const ScanFlowResult r = runScanFlow(kOsd + c.file, opt, out.string());
-  fs::remove_all(out);
   if (c.min_grasped > 0) EXPECT_EQ(r.exit_status, 0) << r.reason;
   const auto& objects = r.summary["objects"];
-  ASSERT_EQ(objects.size(), seg.objects.size());
   EXPECT_TRUE(r.summary["off_table"].empty());
-  std::map<int, bool> object_grasped;  // object id -> its best grasp lies on its parts
-  for (const SegmentedObject& so : seg.objects) {
-    const auto& o = objects[static_cast<std::size_t>(so.id)];
-    ASSERT_EQ(o["id"].get<int>(), so.id);
-    const std::vector<std::uint32_t> parts = partsOf(s, so);
+  int grasped = 0;
+  for (std::size_t k = 0; k < objects.size(); ++k) {
+    const auto& o = objects[k];
+    ASSERT_EQ(o["id"].get<std::size_t>(), k);
+    const std::vector<int> indices = flowObjectIndices(s, out / "objects" / std::to_string(k) / "partial.ply");
+    EXPECT_GT(indices.size(), o["points"].get<std::size_t>() * 9 / 10);
+    const std::vector<std::uint32_t> parts = partsOf(s, indices);
+    int segmented_parts = 0;  // parts this object segments (IoU >= 0.5)
+    for (const auto& [l, idx] : s.parts) segmented_parts += osd::iou(indices, idx) >= 0.5;
     for (std::size_t g = 0; g < o["grasps"].size(); ++g) {
       bool on_object = !parts.empty();
       for (const auto& contact : o["grasps"][g]["contacts"]) {
@@ -146,20 +178,19 @@ TEST_P(OsdScene, ScanFlowGraspsLieOnTheirObjects) {
                                 contact["position"][2].get<double>());
         bool ok = false;
         for (std::uint32_t part : parts) ok = ok || contactOnPart(x, s, s.parts.at(part));
-        EXPECT_TRUE(ok) << "object " << so.id << " grasp " << g << " contact " << x.transpose();
+        EXPECT_TRUE(ok) << "object " << k << " grasp " << g << " contact " << x.transpose();
         on_object = on_object && ok;
       }
-      if (g == 0) object_grasped[so.id] = on_object;
+      if (g == 0 && on_object) grasped += segmented_parts;
     }
   }
-  int grasped = 0;
-  for (const auto& [part, id] : sc.object_of_part) grasped += object_grasped.count(id) && object_grasped[id];
+  fs::remove_all(out);
   EXPECT_GE(grasped, c.min_grasped);
-  std::printf("%s: %d of %d parts grasped\n", c.file.c_str(), grasped, sc.parts);
+  std::printf("%s: %d of %zu parts grasped\n", c.file.c_str(), grasped, s.parts.size());
 }
 
 INSTANTIATE_TEST_SUITE_P(Bundled, OsdScene,
-                         ::testing::Values(SceneCase{"learn20.pcd", 0, 0, 0}, SceneCase{"learn33.pcd", 1, 0, 1}),
+                         ::testing::Values(SceneCase{"learn20.pcd", 0, 0, 0}, SceneCase{"learn33.pcd", 1, 1, 1}),
                          [](const ::testing::TestParamInfo<SceneCase>& i) {
                            return i.param.file.substr(0, i.param.file.find('.'));
                          });
