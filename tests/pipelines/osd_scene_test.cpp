@@ -186,6 +186,12 @@ TEST_P(OsdScene, ScanFlowGraspsLieOnTheirObjects) {
   }
   fs::remove_all(out);
   EXPECT_GE(grasped, c.min_grasped);
+  // The same segments again after a whole flow in this process (LCCP's graph is ordered by heap
+  // address; supervoxel_lccp.cpp keeps the result independent of it).
+  const SceneSegmentation again = segmentScene(s.scan);
+  ASSERT_EQ(again.objects.size(), objects.size());
+  for (std::size_t k = 0; k < objects.size(); ++k)
+    EXPECT_EQ(again.objects[k].indices.size(), objects[k]["points"].get<std::size_t>()) << "object " << k;
   std::printf("%s: %d of %zu parts grasped\n", c.file.c_str(), grasped, s.parts.size());
 }
 
