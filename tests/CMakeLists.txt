@@ -16,7 +16,7 @@ set(_tests_reconstruction
   alpha_wrap_test completion_test partial_mesh_test scene_occupancy_test)
 set(_tests_pipelines
   dataset_run_test determinism_test experiment_rotation_test fuzz_corpus_test grasp_output_test
-  hostile_inputs_test json_io_test manifest_test plan_cli_test plot_test quality_cli_test
+  hostile_inputs_test json_io_test manifest_test osd_scene_test plan_cli_test plot_test quality_cli_test
   render_test resources_test run_chaos_test run_cli_test scan_cli_test synth_test write_faults_test)
 foreach(_module geometry hand grasping perception reconstruction pipelines)
   foreach(_name ${_tests_${_module}})

@@ -17,7 +17,8 @@ namespace raygrasp::cli {
 void addScanCommand(CLI::App& app, Action& action) {
   auto* sub = app.add_subcommand(
       "scan",
-      "Plan grasps for every object on a table in a depth scan: supporting plane and object segmentation, a partial "
+      "Plan grasps for every object standing on a table in a depth scan: supporting plane, objects segmented by "
+      "supervoxels and LCCP (things beyond the table's edge are listed as off_table, not planned), a partial "
       "mesh per object, an OctoMap of the scene (occupied/free/unknown), mirror-symmetry completion of the unseen "
       "back, then the planner (table and unknown space as obstacles). Writes DIR/summary.json, "
       "DIR/objects/<id>/{partial.ply,completed.ply,grasps.json}, DIR/scene.png and DIR/scene.bt (OctoMap; scan frame). Exit 1 if no "
@@ -26,9 +27,15 @@ void addScanCommand(CLI::App& app, Action& action) {
   auto out = std::make_shared<std::string>();
   auto opt = std::make_shared<ScanFlowOptions>();
   opt->threads = 0;
-  sub->add_option("SCAN", *scan, "organized or unorganized PCD (ascii/binary/binary_compressed), or a 16-bit depth PNG in mm")
+  sub->add_option("SCAN", *scan,
+                  "organized or unorganized PCD (ascii/binary/binary_compressed), or a 16-bit depth PNG (see --depth-scale)")
       ->required();
-  sub->add_option("--intrinsics", opt->intrinsics_path, "camera intrinsics for a depth PNG: fx fy cx cy (YAML or JSON)");
+  sub->add_option("--intrinsics", opt->intrinsics_path,
+                  "camera intrinsics for a depth PNG: fx fy cx cy (YAML or JSON), a ROS camera_info, or an OpenCV "
+                  "calibration file (%YAML:1.0, camera_matrix); non-zero distortion is refused");
+  sub->add_option("--depth-scale", opt->depth_units_per_m,
+                  "depth PNG units per metre (1000: millimetres; TUM RGB-D: 5000)")
+      ->capture_default_str();
   sub->add_option("--hand", opt->hand, "built-in hand (dlr4, three_finger, parallel_jaw, franka_hand) or a hand YAML file")
       ->capture_default_str();
   sub->add_option("--package-path", opt->hand_load.package_paths,
@@ -56,7 +63,8 @@ void addScanCommand(CLI::App& app, Action& action) {
          },
          "auto (soft when the hand's YAML gives pad_contact_radius_m, else point), point (the paper) or soft")
       ->default_str("auto");
-  sub->add_option("--threads", opt->threads, "planner threads (0 = all cores; never changes the result)")
+  sub->add_option("--threads", opt->threads,
+                  "threads for the objects (planned in parallel) and the planner (0 = all cores; never changes the result)")
       ->capture_default_str()
       ->check(countIn(0, 1024));
   sub->add_option("--max-grasps", opt->max_grasps_per_object, "grasps kept per object (best first)")
@@ -90,7 +98,33 @@ void addScanCommand(CLI::App& app, Action& action) {
   sub->add_option("--min-range", opt->segmentation.min_range_m, "workspace: nearest point from the sensor (m)")
       ->capture_default_str();
   sub->add_option("--cluster-tolerance", opt->segmentation.cluster_tolerance_m,
-                  "neighbour distance within one object (m)")
+                  "unused: objects are separated by supervoxels + LCCP (kept for compatibility) (m)")
+      ->capture_default_str();
+  sub->add_option("--voxel-resolution", opt->segmentation.voxel_resolution_m, "supervoxel octree leaf size (m)")
+      ->capture_default_str();
+  sub->add_option("--seed-resolution", opt->segmentation.seed_resolution_m, "supervoxel seed spacing (m)")
+      ->capture_default_str();
+  sub->add_option("--normal-importance", opt->segmentation.normal_importance,
+                  "supervoxel weight of normal differences (spatial distance weighs 1)")
+      ->capture_default_str();
+  sub->add_option("--concavity-tolerance", opt->segmentation.concavity_tolerance_deg,
+                  "LCCP: concave edges flatter than this still join two patches (degrees)")
+      ->capture_default_str();
+  sub->add_option("--lccp-k-factor", opt->segmentation.lccp_k_factor,
+                  "LCCP extended convexity: 1 = an edge is convex only if a common neighbour agrees, 0 = off")
+      ->capture_default_str();
+  sub->add_flag("!--no-lccp-sanity", opt->segmentation.lccp_sanity_check,
+                "LCCP without its sanity criterion (by default singular convex edges, patches meeting at a step, do not "
+                "join)");
+  sub->add_option("--min-segment-supervoxels", opt->segmentation.min_segment_supervoxels,
+                  "LCCP segments with fewer supervoxels merge into their largest neighbour")
+      ->capture_default_str();
+  sub->add_flag("!--no-support-merge", opt->segmentation.support_merge,
+                "keep LCCP's segments as they are (by default a segment that neither stands on the table nor rests on "
+                "another but hangs on a neighbour's side, or sits on it across a shallow junction, is part of it)");
+  sub->add_option("--support-gap", opt->segmentation.support_gap_m,
+                  "support reasoning: height tolerance of standing on the table and of one segment's ends against "
+                  "another's (twice this) (m)")
       ->capture_default_str();
   sub->add_option("--min-object-points", opt->segmentation.min_object_points, "smallest object (points)")
       ->capture_default_str()
@@ -107,7 +141,8 @@ void addScanCommand(CLI::App& app, Action& action) {
   sub->add_option("--out", *out, "output folder")->required();
   sub->callback([&action, scan, out, opt] {
     action = [scan, out, opt]() -> int {
-      opt->progress = isatty(STDERR_FILENO) != 0;
+      if (isatty(STDERR_FILENO) != 0)
+        opt->on_progress = [](const std::string& line) { std::cerr << "raygrasp scan: " << line << "\n"; };
       const ScanFlowResult r = runScanFlow(*scan, *opt, *out);
       if (r.exit_status != 0) std::cerr << "raygrasp scan: " << r.reason << "\n";
       return r.exit_status;

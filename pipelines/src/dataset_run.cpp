@@ -485,7 +485,6 @@ ItemRunner defaultItemRunner() {
       o.measure = s.measure;
       o.contact_model = s.contact_model;
       o.intrinsics_path = s.intrinsics;
-      o.progress = false;
       const ScanFlowResult r = runScanFlow(item.path, o, work_dir);
       out.status = r.exit_status == 0 ? ItemStatus::Ok : ItemStatus::NoGrasp;
       out.reason = r.reason;

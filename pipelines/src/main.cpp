@@ -16,7 +16,8 @@ namespace {
 // what the user typed; fields without an option here are named by the library's text alone.
 std::string errorLine(const raygrasp::InputError& e) {
   static const std::pair<const char*, const char*> kOptions[] = {
-      {"max_points", "--max-points"}, {"intrinsics_path", "--intrinsics"}, {"package_paths", "--package-path"}};
+      {"max_points", "--max-points"}, {"intrinsics_path", "--intrinsics"}, {"package_paths", "--package-path"},
+      {"depth_units_per_m", "--depth-scale"}};
   std::string line = e.what();
   for (const auto& [field, option] : kOptions)
     if (e.field() == field) line += " (option " + std::string(option) + ")";
