@@ -3,10 +3,15 @@
 // Counters: *_ms are per plan (stage times summed over threads), rays_per_s from the ray bench.
 // The YCB and contacts-only plans run 5 repetitions of one plan each: read the _median rows.
 // Baseline in the same run: BM_PlanYcbContactsOnly (no hand pose / collision).
+// BM_Generators (issue 14): the 8 shared YCB objects x dlr4 / three_finger / parallel_jaw, 100
+// candidates, one thread, seed 1, for the hand's default generator (approach / antipodal) and the
+// paper's contacts generator as the same-run baseline: accepted share, grasps, ms per plan.
+// Objects from RAYGRASP_SHARED_OBJECTS (default: ../shared/datasets/objects next to the tree).
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
 #include <chrono>
+#include <cstdlib>
 #include <map>
 #include <random>
 
@@ -88,6 +93,53 @@ void planYcb(benchmark::State& state, bool check_collision, const std::string& l
 }
 
 void BM_PlanYcb(benchmark::State& state) { planYcb(state, true, " dlr4 n=100"); }
+
+const char* kSharedObjects[] = {"banana",          "cracker_box",      "medium_clamp_vhacd", "mustard_bottle",
+                                "pear_vhacd",      "strawberry_vhacd", "tennis_ball_vhacd",  "tomato_soup_can"};
+const char* kHands[] = {"dlr4", "three_finger", "parallel_jaw"};
+
+const TriangleMesh& sharedObject(const std::string& name) {
+  static std::map<std::string, TriangleMesh> cache;
+  auto it = cache.find(name);
+  if (it == cache.end()) {
+    const char* env = std::getenv("RAYGRASP_SHARED_OBJECTS");
+    const std::string dir = env != nullptr ? env : std::string(RAYGRASP_DATA_DIR) + "/../../shared/datasets/objects";
+    it = cache.emplace(name, loadMesh(dir + "/" + name + ".obj")).first;
+  }
+  return it->second;
+}
+
+// range(0) = object, range(1) = hand, range(2) = 0: the hand's default generator, 1: contacts.
+void BM_Generators(benchmark::State& state) {
+  const std::string name = kSharedObjects[state.range(0)];
+  const TriangleMesh& mesh = sharedObject(name);
+  static std::map<std::string, HandModel> hands;
+  const std::string hand_name = kHands[state.range(1)];
+  if (!hands.count(hand_name)) hands.emplace(hand_name, HandModel::load(hand_name));
+  const HandModel& hand = hands.at(hand_name);
+  PlannerOptions o;
+  o.num_candidates = 100;
+  o.threads = 1;
+  o.max_grasps = 0;
+  o.generator = state.range(2) == 0 ? Generator::Default : Generator::Contacts;
+  Acc acc;
+  PlanResult last;
+  for (auto _ : state) {
+    last = planGrasps(mesh, hand, o);
+    acc.add(last);
+  }
+  state.SetLabel(name + " " + hand_name + " " + generatorName(last.generator));
+  report(state, acc.sum, acc.n);
+  state.counters["accepted_share"] = static_cast<double>(last.stats.accepted) / last.stats.candidates;
+  state.counters["grasps"] = static_cast<double>(last.grasps.size());
+  state.counters["plan_ms"] = 1e3 * last.stats.total_wall_s;
+}
+BENCHMARK(BM_Generators)
+    ->ArgsProduct({{0, 1, 2, 3, 4, 5, 6, 7}, {0, 1, 2}, {0, 1}})
+    ->ArgNames({"object", "hand", "contacts"})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->Iterations(1);
 // Contacts only (no hand pose / collision): the planner's own stages.
 void BM_PlanYcbContactsOnly(benchmark::State& state) { planYcb(state, false, " dlr4 n=100, no hand pose/collision"); }
 void ycbArgs(benchmark::internal::Benchmark* b) {
@@ -113,6 +165,7 @@ void BM_ThreadSpeedup(benchmark::State& state) {
   const TriangleMesh& mesh = object(name);
   PlannerOptions o;
   o.num_candidates = 100;
+  o.generator = state.range(1) == 0 ? Generator::Default : Generator::Contacts;
   std::vector<double> t1, t2, ratio;
   auto wall = [&](int threads) {
     o.threads = threads;
@@ -143,9 +196,15 @@ void BM_ThreadSpeedup(benchmark::State& state) {
   state.counters["t1_ms"] = median(t1);
   state.counters["t2_ms"] = median(t2);
   state.counters["speedup"] = median(ratio);
-  state.SetLabel(name + " dlr4 n=100, all filters, median of " + std::to_string(ratio.size()) + " pairs");
+  state.SetLabel(name + " dlr4 n=100, " + (state.range(1) == 0 ? "approach" : "contacts") + ", median of " +
+                 std::to_string(ratio.size()) + " pairs");
 }
-BENCHMARK(BM_ThreadSpeedup)->DenseRange(0, 1)->ArgName("object")->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(21);
+BENCHMARK(BM_ThreadSpeedup)
+    ->ArgsProduct({{0, 1}, {0, 1}})
+    ->ArgNames({"object", "contacts"})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->Iterations(21);
 
 void BM_RayCast(benchmark::State& state) {
   const TriangleMesh& mesh = object("banana");

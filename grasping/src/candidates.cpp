@@ -59,6 +59,19 @@ Eigen::Vector3d SurfaceSampler::sample(SplitMix64& rng, int* triangle) const {
          r1 * r2 * mesh_->vertices[t[2]];
 }
 
+bool SurfaceSampler::sampleSurface(SplitMix64& rng, const RayCaster& caster, Eigen::Vector3d* p, int* triangle) const {
+  for (int draw = 0; draw < 16; ++draw) {
+    int t = -1;
+    const Eigen::Vector3d x = sample(rng, &t);
+    if (caster.isSurface(x, t)) {
+      *p = x;
+      if (triangle != nullptr) *triangle = t;
+      return true;
+    }
+  }
+  return false;
+}
+
 namespace {
 
 Eigen::Vector3d anyPerpendicular(const Eigen::Vector3d& a) {
@@ -94,9 +107,13 @@ CandidateContacts generateCandidate(const RayCaster& caster, const SurfaceSample
   const TriangleMesh& mesh = caster.mesh();
   CandidateContacts out;
 
-  // 1. Contact 1, area-uniform.
+  // 1. Contact 1, area-uniform on the boundary.
   int t1 = -1;
-  const Eigen::Vector3d p1 = sampler.sample(rng, &t1);
+  Eigen::Vector3d p1;
+  if (!sampler.sampleSurface(rng, caster, &p1, &t1)) {
+    out.failure = "no boundary point drawn (internal faces only)";
+    return out;
+  }
   const Eigen::Vector3i& tri = mesh.triangles[t1];
   Eigen::Vector3d n1 =
       (mesh.vertices[tri[1]] - mesh.vertices[tri[0]]).cross(mesh.vertices[tri[2]] - mesh.vertices[tri[0]]).normalized();

@@ -1,6 +1,9 @@
-// The planner: candidates (§5) -> robust placement (§7) -> filters in order of cost (§6) ->
-// quality (§3-4) -> best of n. Candidates are independent (own seed, own result slot), so TBB
-// may run them in any order on any number of threads without changing the result.
+// The planner as stages over candidate records: set-up -> a generator stage (contacts: §5 +
+// §7 + the §6 spread/support filters, then the hand pose search; approach / antipodal: the
+// hand-first stage) -> the quality and ranking stage -> best of n -> certification of the kept
+// grasps. Every candidate starts Pending and ends in exactly one outcome. Candidates are
+// independent (own seed, own record), so any stage may run them in any order on any number of
+// threads (forEachIndex) without changing the result.
 #include "raygrasp/grasping/planner.hpp"
 
 #include <tbb/blocked_range.h>
@@ -9,8 +12,10 @@
 #include <tbb/task_arena.h>
 #include <tbb/task_group.h>
 
+#include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <cctype>
 #include <atomic>
 #include <chrono>
 #include <map>
@@ -25,6 +30,8 @@
 #include "raygrasp/grasping/candidates.hpp"
 #include "raygrasp/grasping/robust_contact.hpp"
 #include "raygrasp/hand/collision.hpp"
+#include "raygrasp/hand/finger_closing.hpp"
+#include "raygrasp/hand/kinematics.hpp"
 #include "raygrasp/hand/occupancy.hpp"
 
 namespace raygrasp {
@@ -46,18 +53,557 @@ tbb::task_arena& arenaFor(int threads) {
   return *a;
 }
 
+// fn(i) for i in [0, n): in order on the calling thread with one thread, else in the thread
+// count's arena (any order; fn must only touch slot i's state).
+template <class Fn>
+void forEachIndex(int threads, int n, const Fn& fn) {
+  if (n <= 0) return;
+  if (threads == 1) {
+    for (int i = 0; i < n; ++i) fn(i);
+    return;
+  }
+  arenaFor(threads).execute([&] {
+    tbb::parallel_for(tbb::blocked_range<int>(0, n, 1), [&](const tbb::blocked_range<int>& r) {
+      for (int i = r.begin(); i != r.end(); ++i) fn(i);
+    });
+  });
+}
+
 struct CandidateRecord {
-  CandidateOutcome outcome = CandidateOutcome::GenerationFailed;
+  CandidateOutcome outcome = CandidateOutcome::Pending;
   PlannedGrasp grasp;
-  double score = 0.0;  // ranking key: quality, or the antipodal margin for two fingers
+  std::vector<FingertipTarget> targets;  // contacts generator: the pose search's input
+  double score = 0.0;  // ranking key (rankingScore)
   double t_gen = 0, t_robust = 0, t_filter = 0, t_collision = 0, t_quality = 0;
   long long rays = 0;
 };
+
+// The ranking key of a grasp whose quality is known, and whether it is accepted. Three or more
+// contacts: the certified quality, accepted when force-closure. Two contacts are never
+// force-closure (quality 0); a parallel jaw holds by the pads' torsional friction when the pair
+// is antipodal (Nguyen 1988): the contact line inside both friction cones. Such pairs rank by
+// their margin to the cone boundary.
+bool rankingScore(PlannedGrasp& g, double friction, double* score) {
+  if (g.grasp.contacts.size() == 2) {
+    const Eigen::Vector3d line = (g.grasp.contacts[1].position - g.grasp.contacts[0].position).normalized();
+    const double a0 = std::acos(std::clamp(line.dot(-g.grasp.contacts[0].normal), -1.0, 1.0));
+    const double a1 = std::acos(std::clamp((-line).dot(-g.grasp.contacts[1].normal), -1.0, 1.0));
+    g.antipodal_margin_rad = std::atan(friction) - std::max(a0, a1);
+    *score = g.antipodal_margin_rad;
+    return g.antipodal_margin_rad > 0.0;
+  }
+  *score = g.quality.value;
+  return g.quality.force_closure;
+}
+
+double angleBetween(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+  return std::atan2(a.cross(b).norm(), a.dot(b));
+}
+
+// Rotation taking unit a to unit b (a half turn about a perpendicular when they are opposite).
+Eigen::Matrix3d rotationTaking(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+  if (a.dot(b) < -1.0 + 1e-12) return Eigen::AngleAxisd(M_PI, a.unitOrthogonal()).toRotationMatrix();
+  return Eigen::Quaterniond::FromTwoVectors(a, b).toRotationMatrix();
+}
+
+// Everything the stages share; read-only once set up.
+struct PlanContext {
+  const TriangleMesh& mesh;
+  const HandModel& hand;
+  const PlannerOptions& o;
+  int k = 0, threads = 1;
+  Generator generator = Generator::Contacts;
+  bool has_support = false;
+  Eigen::Vector3d support_n = Eigen::Vector3d::UnitZ();
+  double support_d = 0.0, clearance = 0.0, diag = 0.0;
+  RobustnessOptions robust;
+  std::unique_ptr<RayCaster> caster;
+  std::unique_ptr<SurfaceSampler> sampler;
+  CollisionWorld world;
+  Eigen::Vector3d torque_origin = Eigen::Vector3d::Zero();
+  double torque_scale = 1.0;
+  // Hand-first generators.
+  std::vector<std::string> preshape_names;
+  std::vector<std::vector<Eigen::VectorXd>> preshapes;
+  double standoff_max = 0.0;
+  std::vector<Eigen::Vector3d> closing_axis_H;  ///< per preshape: thumb pad -> other pads, across the approach
+  Eigen::Matrix3d covariance = Eigen::Matrix3d::Identity();  ///< of the mesh vertices
+  ClosingScene scene;
+  PlanContext(const TriangleMesh& m, const HandModel& h, const PlannerOptions& opt) : mesh(m), hand(h), o(opt) {}
+};
+
+// Outward unit normal of triangle t.
+Eigen::Vector3d faceNormal(const TriangleMesh& mesh, int t) {
+  const Eigen::Vector3i& tri = mesh.triangles[t];
+  return (mesh.vertices[tri[1]] - mesh.vertices[tri[0]]).cross(mesh.vertices[tri[2]] - mesh.vertices[tri[0]]).normalized();
+}
+
+// ---- Contacts generator ---------------------------------------------------------------------
+
+// §5 generation, §7 robust placement, §6 spread and support filters: cheap and alike for all
+// candidates; needs only the ray caster. Survivors stay Pending with their pose-search targets.
+void contactsStage(const PlanContext& c, int i, CandidateRecord& rec) {
+  const PlannerOptions& o = c.o;
+  const int k = c.k;
+  SplitMix64 rng(candidateSeed(o.seed, static_cast<std::uint64_t>(i)));
+  Clock::time_point t0 = Clock::now();
+  const CandidateContacts cand =
+      generateCandidate(*c.caster, *c.sampler, k, o.friction, rng, o.pad_footprint_normals ? &c.robust : nullptr);
+  rec.rays += cand.rays;
+  Clock::time_point t1 = Clock::now();
+  rec.t_gen = seconds(t0, t1);
+  if (!cand.ok) {
+    rec.outcome = CandidateOutcome::GenerationFailed;
+    return;
+  }
+  PlannedGrasp& g = rec.grasp;
+  g.candidate = i;
+  g.grasp.friction = o.friction;
+  for (int j = 0; j < k; ++j) {
+    PlacedContact pc;
+    if (o.robust_placement) {
+      pc = placeRobustly(*c.caster, cand.p_W[j], cand.n_W[j], cand.triangles[j], c.robust);
+    } else {
+      const RobustnessProbe probe = probeRobustness(*c.caster, cand.p_W[j], cand.n_W[j], c.robust);
+      pc.p_W = cand.p_W[j];
+      pc.n_W = cand.n_W[j];
+      pc.triangle = cand.triangles[j];
+      pc.robustness = probe.robustness;
+      pc.rays = probe.rays;
+      pc.footprint_n_W = probe.footprint_normal_W;
+    }
+    rec.rays += pc.rays;
+    Contact contact;
+    contact.position = pc.p_W;
+    contact.normal = o.pad_footprint_normals ? pc.footprint_n_W : pc.n_W;
+    g.grasp.contacts.push_back(contact);
+    PlannedContact meta;
+    meta.triangle = pc.triangle;
+    meta.robustness = pc.robustness;
+    meta.moved = pc.moved;
+    meta.completed = !o.completed_triangles.empty() && o.completed_triangles[pc.triangle] != 0;
+    g.contacts.push_back(meta);
+  }
+  Clock::time_point t2 = Clock::now();
+  rec.t_robust = seconds(t1, t2);
+
+  // §6 filters, cheapest first.
+  std::vector<FingertipTarget> targets(k);
+  for (int j = 0; j < k; ++j) {
+    targets[j].p_W = g.grasp.contacts[j].position;
+    targets[j].n_W = g.grasp.contacts[j].normal;
+  }
+  const bool spread_ok = spreadFeasible(c.hand, targets);
+  bool support_ok = true;
+  if (spread_ok && c.has_support)
+    for (const auto& t : targets)
+      if (c.support_n.dot(t.p_W) - c.support_d < c.clearance) support_ok = false;
+  rec.t_filter = seconds(t2, Clock::now());
+  if (!spread_ok) rec.outcome = CandidateOutcome::Spread;
+  else if (!support_ok) rec.outcome = CandidateOutcome::Support;
+  else rec.targets = std::move(targets);  // only survivors keep theirs
+}
+
+// The hand filter (§6) for the Pending records: one pose search per survivor over the
+// finger-to-contact assignments and its seeds; with the world given it keeps the palm out of
+// the object and takes the first reachable collision-free pose. The few survivors cost ~100x
+// the others, so with several threads all their seeds form one queue, seed-major (seed 0 of
+// every survivor first): a thread is never left alone with one candidate's seeds, and a search
+// that ends early rarely has later seeds solved in vain. The choice walks each search's seeds in
+// order, so the result is the same for any thread count. Then the verdict: Reach, Collision,
+// or the contacts in finger order.
+void poseStage(const PlanContext& c, const HandPoseOptions& pose_options, std::vector<CandidateRecord>& records) {
+  std::vector<int> alive;
+  for (int i = 0; i < static_cast<int>(records.size()); ++i)
+    if (records[i].outcome == CandidateOutcome::Pending) alive.push_back(i);
+  const int m = static_cast<int>(alive.size());
+  if (m == 0) return;
+  std::vector<PoseSearch> searches;
+  searches.reserve(m);
+  for (int j = 0; j < m; ++j) {
+    const Clock::time_point t0 = Clock::now();
+    searches.emplace_back(c.hand, records[alive[j]].targets, pose_options);
+    records[alive[j]].t_collision += seconds(t0, Clock::now());
+  }
+  std::vector<std::vector<PoseSeed>> seeds_of(m);
+  std::vector<std::vector<double>> seconds_of(m);
+  std::vector<std::pair<int, int>> queue;  // (survivor, seed), seed-major
+  int max_seeds = 0;
+  for (int j = 0; j < m; ++j) {
+    seeds_of[j].resize(searches[j].numSeeds());
+    seconds_of[j].assign(searches[j].numSeeds(), 0.0);
+    max_seeds = std::max(max_seeds, searches[j].numSeeds());
+  }
+  for (int s = 0; s < max_seeds; ++s)
+    for (int j = 0; j < m; ++j)
+      if (s < searches[j].numSeeds()) queue.emplace_back(j, s);
+  std::vector<std::atomic<int>> first_end(m);
+  for (auto& e : first_end) e.store(std::numeric_limits<int>::max());
+  std::atomic<std::size_t> next{0};
+  // One worker per thread pulls from the queue; a seed after one that ended its search is skipped.
+  forEachIndex(c.threads, c.threads, [&](int) {
+    for (std::size_t q; (q = next.fetch_add(1)) < queue.size();) {
+      const auto [j, s] = queue[q];
+      if (first_end[j].load() < s) continue;
+      const Clock::time_point t0 = Clock::now();
+      seeds_of[j][s] = searches[j].solveSeed(s);
+      seconds_of[j][s] = seconds(t0, Clock::now());
+      if (PoseSearch::endsSearch(seeds_of[j][s])) {
+        int cur = first_end[j].load();
+        while (s < cur && !first_end[j].compare_exchange_weak(cur, s)) {
+        }
+      }
+    }
+  });
+  for (int j = 0; j < m; ++j) {
+    const int f = first_end[j].load();
+    seeds_of[j].resize(f == std::numeric_limits<int>::max() ? searches[j].numSeeds() : f + 1);
+    CandidateRecord& rec = records[alive[j]];
+    for (double t : seconds_of[j]) rec.t_collision += t;  // seeds solved in vain too (0 when skipped)
+    const HandPose pose = PoseSearch::choose(seeds_of[j]);
+    rec.targets = {};
+    if (!pose.reachable) {
+      rec.outcome = CandidateOutcome::Reach;
+      continue;
+    }
+    if (pose.collision) {
+      rec.outcome = CandidateOutcome::Collision;
+      continue;
+    }
+    PlannedGrasp& g = rec.grasp;
+    g.X_WH = pose.X_WH;
+    g.joint_angles = pose.joint_angles;
+    // Contacts in finger order, so grasp.contacts[i] is finger i's.
+    Grasp reordered = g.grasp;
+    std::vector<PlannedContact> meta(c.k);
+    for (int f = 0; f < c.k; ++f) {
+      const int src = pose.target_of_finger.empty() ? f : pose.target_of_finger[f];
+      reordered.contacts[f] = g.grasp.contacts[src];
+      meta[f] = g.contacts[src];
+      meta[f].finger = f;
+    }
+    g.grasp = std::move(reordered);
+    g.contacts = std::move(meta);
+  }
+}
+
+// ---- Hand-first generators ------------------------------------------------------------------
+
+// Issue 14: in a scan, approaches come from the sensor's side or from above; never from below
+// the table (a direction rising more than 10 deg against the support normal).
+bool approachAllowed(const PlanContext& c, const Eigen::Vector3d& a_W, const Eigen::Vector3d& p_W) {
+  if (c.has_support && a_W.dot(c.support_n) > std::sin(10.0 * M_PI / 180.0)) return false;
+  if (!c.o.view_point_W.allFinite()) return true;
+  const Eigen::Vector3d away = p_W - c.o.view_point_W;  // from the sensor to the object
+  if (away.norm() > 0.0 && a_W.dot(away.normalized()) >= 0.0) return true;
+  return c.has_support && a_W.dot(-c.support_n) >= std::cos(M_PI / 4.0);
+}
+
+// The hand in its preshape at X_WH is free: no collision (object but the pads, support, other
+// fingers, occupancy) and no pad centre inside the object.
+bool preshapeFree(const PlanContext& c, const Eigen::Isometry3d& X_WH, const std::vector<Eigen::VectorXd>& q,
+                  long long* rays) {
+  for (int f = 0; f < c.k; ++f) {
+    ++*rays;
+    if (c.caster->inside(X_WH * fingertipFK(c.hand, f, q[f]).p_H)) return false;
+  }
+  if (!c.o.check_collision) return true;
+  HandPose pose;
+  pose.reachable = true;
+  pose.X_WH = X_WH;
+  pose.joint_angles = q;
+  return !c.world.check(c.hand, pose).collision;
+}
+
+// Closes every finger from the preshape; the contacts are where the pads stop (a finger that
+// touches nothing keeps its preshape and adds none). Fills the record's grasp, or rejects it
+// (FewContacts, Collision).
+void closeAndRecord(const PlanContext& c, int i, const Eigen::Isometry3d& X_WH, const std::vector<Eigen::VectorXd>& q_pre,
+                    int preshape, CandidateRecord& rec) {
+  const int need = c.k == 2 ? 2 : 3;
+  PlannedGrasp& g = rec.grasp;
+  g.candidate = i;
+  g.grasp.friction = c.o.friction;
+  g.X_WH = X_WH;
+  g.joint_angles = q_pre;
+  g.preshape = c.preshape_names[preshape];
+  Clock::time_point t0 = Clock::now();
+  std::vector<FingerClosing> closed(c.k);
+  int touching = 0;
+  for (int f = 0; f < c.k; ++f) {
+    closed[f] = closeFinger(c.hand, f, X_WH, q_pre[f], c.scene);
+    if (closed[f].stop == FingerStop::Contact) {
+      ++touching;
+      g.joint_angles[f] = closed[f].q;
+    }
+  }
+  if (touching < need) {
+    rec.t_collision += seconds(t0, Clock::now());
+    rec.outcome = CandidateOutcome::FewContacts;
+    return;
+  }
+  if (c.o.check_collision) {
+    HandPose pose;
+    pose.reachable = true;
+    pose.X_WH = X_WH;
+    pose.joint_angles = g.joint_angles;
+    if (c.world.check(c.hand, pose).collision) {
+      rec.t_collision += seconds(t0, Clock::now());
+      rec.outcome = CandidateOutcome::Collision;
+      return;
+    }
+  }
+  Clock::time_point t1 = Clock::now();
+  rec.t_collision += seconds(t0, t1);
+  // §7: the pads rest where they touch, so the contacts are not moved; their robustness (and,
+  // with pad_footprint_normals, the footprint normal) is measured there.
+  for (int f = 0; f < c.k; ++f) {
+    if (closed[f].stop != FingerStop::Contact) continue;
+    const RobustnessProbe probe = probeRobustness(*c.caster, closed[f].p_W, closed[f].n_W, c.robust);
+    rec.rays += probe.rays;
+    Contact contact;
+    contact.position = closed[f].p_W;
+    contact.normal = c.o.pad_footprint_normals ? probe.footprint_normal_W : closed[f].n_W;
+    g.grasp.contacts.push_back(contact);
+    PlannedContact meta;
+    meta.triangle = closed[f].triangle;
+    meta.robustness = probe.robustness;
+    meta.completed = !c.o.completed_triangles.empty() && c.o.completed_triangles[closed[f].triangle] != 0;
+    meta.finger = f;
+    g.contacts.push_back(meta);
+  }
+  rec.t_robust += seconds(t1, Clock::now());
+}
+
+int drawPreshape(const PlanContext& c, SplitMix64& rng) {
+  if (!c.o.preshape.empty()) {
+    for (std::size_t j = 0; j < c.preshape_names.size(); ++j)
+      if (c.preshape_names[j] == c.o.preshape) return static_cast<int>(j);
+  }
+  return rng.index(static_cast<int>(c.preshapes.size()));
+}
+
+// The direction across the approach a_W in which the object is thinnest (its vertex covariance
+// projected on the plane normal to a_W, least eigenvector): the fingers close across it.
+Eigen::Vector3d thinnestAcross(const PlanContext& c, const Eigen::Vector3d& a_W) {
+  const Eigen::Matrix3d P = Eigen::Matrix3d::Identity() - a_W * a_W.transpose();
+  const Eigen::Matrix3d C = P * c.covariance * P + a_W * a_W.transpose() * (c.covariance.trace() + 1.0);
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(C);
+  return es.eigenvectors().col(0);
+}
+
+// One approach: an area-uniform boundary point, its inward normal tilted (and, over a table,
+// drawn towards straight down), a roll that closes the fingers across the object's thinnest
+// direction (or a uniform one), a preshape and a standoff. Points whose approach would come from
+// below the table or the sensor's far side are redrawn (up to 8 times, from the candidate's own
+// stream). The hand moves along the approach until it touches, backs off, and closes.
+void approachStage(const PlanContext& c, int i, CandidateRecord& rec) {
+  SplitMix64 rng(candidateSeed(c.o.seed, static_cast<std::uint64_t>(i)));
+  const Clock::time_point t0 = Clock::now();
+  CandidateOutcome failure = CandidateOutcome::GenerationFailed;
+  // Up to kAttempts approaches per candidate (all from its own stream): the first whose hand
+  // reaches the object before the table and is free in its preshape is closed.
+  constexpr int kAttempts = 4;
+  for (int attempt = 0; attempt < kAttempts; ++attempt) {
+    Eigen::Vector3d p, a;
+    bool drawn = false, allowed = false;
+    for (int draw = 0; draw < 8 && !allowed; ++draw) {
+      int tri = -1;
+      drawn = c.sampler->sampleSurface(rng, *c.caster, &p, &tri);
+      const double tilt = std::min(std::abs(rng.normal()) * c.o.approach_tilt_rad, 3.0 * c.o.approach_tilt_rad);
+      const double azimuth = rng.uniform(0.0, 2.0 * M_PI);
+      const double down = c.has_support ? rng.uniform(0.0, 1.0) : 0.0;
+      if (!drawn) break;
+      const Eigen::Vector3d n = faceNormal(c.mesh, tri);
+      const Eigen::Vector3d e1 = n.unitOrthogonal(), e2 = n.cross(e1);
+      a = -(std::cos(tilt) * n + std::sin(tilt) * (std::cos(azimuth) * e1 + std::sin(azimuth) * e2));
+      a = (a - down * c.support_n).normalized();
+      allowed = approachAllowed(c, a, p);
+    }
+    if (!drawn) break;
+    if (!allowed) {
+      failure = std::max(failure, CandidateOutcome::Approach);
+      continue;
+    }
+    const int preshape = drawPreshape(c, rng);
+    const double standoff = rng.uniform(2e-3, std::max(2e-3, c.standoff_max));
+    const bool aligned = rng.uniform() < 0.75;
+    const double roll_noise = 0.35 * rng.normal();
+    const double roll_uniform = rng.uniform(0.0, 2.0 * M_PI);
+    const bool flip = rng.uniform() < 0.5;
+
+    const std::vector<Eigen::VectorXd>& q_pre = c.preshapes[preshape];
+    Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+    const Eigen::Matrix3d R0 = rotationTaking(c.hand.approachAxis_H(), a);
+    double roll = roll_uniform;
+    if (aligned) {
+      // Roll that takes the preshape's closing axis onto the thinnest direction across a.
+      const Eigen::Vector3d u_W = R0 * c.closing_axis_H[preshape];
+      const Eigen::Vector3d target = thinnestAcross(c, a) * (flip ? -1.0 : 1.0);
+      roll = std::atan2(u_W.cross(target).dot(a), u_W.dot(target)) + roll_noise;
+    }
+    X.linear() = Eigen::AngleAxisd(roll, a).toRotationMatrix() * R0;
+    const double far = c.diag + 0.5;  // behind the object, farther than any hand part reaches
+    X.translation() = p - far * a;
+    int rays = 0;
+    double to_object = 0.0;
+    const double d = approachDistance(c.hand, X, q_pre, a, c.scene, 2.0 * far + c.diag, 0.01, &rays, &to_object);
+    rec.rays += rays;
+    if (!std::isfinite(to_object)) continue;  // GenerationFailed unless a later attempt gets further
+    // The hand must come within its standoff of the object before the table stops it.
+    if (d < to_object - standoff) {
+      failure = std::max(failure, CandidateOutcome::PalmCollision);
+      continue;
+    }
+    X.translation() += (to_object - standoff) * a;
+    const Clock::time_point t1 = Clock::now();
+    const bool free = preshapeFree(c, X, q_pre, &rec.rays);
+    rec.t_collision += seconds(t1, Clock::now());
+    if (!free) {
+      failure = std::max(failure, CandidateOutcome::PalmCollision);
+      continue;
+    }
+    rec.t_gen = seconds(t0, Clock::now()) - rec.t_collision;  // sampling and approach rays
+    closeAndRecord(c, i, X, q_pre, preshape, rec);
+    return;
+  }
+  rec.t_gen = seconds(t0, Clock::now()) - rec.t_collision;
+  rec.outcome = failure;
+}
+
+// One antipodal pair (Dex-Net / GPD style) and the open jaw placed across it at up to jaw_rolls
+// rolls about its axis, then closed.
+void antipodalStage(const PlanContext& c, int i, CandidateRecord& rec) {
+  SplitMix64 rng(candidateSeed(c.o.seed, static_cast<std::uint64_t>(i)));
+  const Clock::time_point t0 = Clock::now();
+  const double cone = std::atan(c.o.friction);
+  Eigen::Vector3d p1;
+  int t1 = -1;
+  const bool drawn = c.sampler->sampleSurface(rng, *c.caster, &p1, &t1);
+  // Inside half the cone, area-uniform: pairs with a margin left for the exit's normal.
+  const double tilt = 0.5 * cone * std::sqrt(rng.uniform());
+  const double azimuth = rng.uniform(0.0, 2.0 * M_PI);
+  const double roll0 = rng.uniform(0.0, 2.0 * M_PI);
+  const int preshape = drawPreshape(c, rng);
+  auto reject = [&](CandidateOutcome o) {
+    rec.t_gen = seconds(t0, Clock::now());
+    rec.outcome = o;
+  };
+  if (!drawn) return reject(CandidateOutcome::GenerationFailed);
+  const Eigen::Vector3d n1 = faceNormal(c.mesh, t1);
+  const Eigen::Vector3d e1 = n1.unitOrthogonal(), e2 = n1.cross(e1);
+  const Eigen::Vector3d d =
+      -(std::cos(tilt) * n1 + std::sin(tilt) * (std::cos(azimuth) * e1 + std::sin(azimuth) * e2)).normalized();
+  ++rec.rays;
+  const std::vector<RayHit> hits = c.caster->allHits(p1, d, 1e-9 * c.diag + 1e-12, 2.0 * c.diag);
+  const RayHit* exit = nullptr;
+  for (const RayHit& h : hits)
+    if (!h.entering && h.triangle != t1) {
+      exit = &h;
+      break;
+    }
+  if (exit == nullptr) return reject(CandidateOutcome::GenerationFailed);
+  const Eigen::Vector3d p2 = exit->point, n2 = exit->normal;
+  std::vector<FingertipTarget> pair(2);
+  pair[0].p_W = p1;
+  pair[0].n_W = n1;
+  pair[1].p_W = p2;
+  pair[1].n_W = n2;
+  if ((p2 - p1).norm() < 1e-9 * c.diag || !spreadFeasible(c.hand, pair)) return reject(CandidateOutcome::Spread);
+  const Eigen::Vector3d line = (p2 - p1).normalized();
+  if (std::max(angleBetween(line, -n1), angleBetween(-line, -n2)) > cone)
+    return reject(CandidateOutcome::FrictionCone);
+
+  // The jaw in H: its closing axis (finger 0's pad from finger 1's, across the approach axis)
+  // and the pads' midpoint in the preshape.
+  const std::vector<Eigen::VectorXd>& q_pre = c.preshapes[preshape];
+  const Eigen::Vector3d pad0 = fingertipFK(c.hand, 0, q_pre[0]).p_H, pad1 = fingertipFK(c.hand, 1, q_pre[1]).p_H;
+  const Eigen::Vector3d z_H = c.hand.approachAxis_H();
+  Eigen::Vector3d y_H = pad0 - pad1;
+  y_H -= y_H.dot(z_H) * z_H;
+  if (y_H.norm() < 1e-9) return reject(CandidateOutcome::GenerationFailed);
+  y_H.normalize();
+  const Eigen::Vector3d mid_H = 0.5 * (pad0 + pad1);
+  Eigen::Matrix3d B_H;
+  B_H << y_H, z_H, y_H.cross(z_H);
+  const Eigen::Vector3d u = (p1 - p2).normalized();  // finger 0 goes to p1
+  const Eigen::Vector3d b1 = u.unitOrthogonal(), b2 = u.cross(b1);
+  const Eigen::Vector3d mid_W = 0.5 * (p1 + p2);
+  const Clock::time_point t1c = Clock::now();
+  rec.t_gen = seconds(t0, t1c);
+  // Over a table the first roll is the one nearest straight down (the others follow evenly
+  // spaced), jittered by up to +-30 deg; else a uniform one.
+  double start = roll0;
+  if (c.has_support) {
+    const Eigen::Vector3d down = -c.support_n - (-c.support_n).dot(u) * u;
+    if (down.norm() > 1e-6) start = std::atan2(down.dot(b2), down.dot(b1)) + (roll0 / M_PI - 1.0) * (M_PI / 6.0);
+  }
+  bool any_allowed = false;
+  for (int r = 0; r < std::max(1, c.o.jaw_rolls); ++r) {
+    const double roll = start + 2.0 * M_PI * r / std::max(1, c.o.jaw_rolls);
+    const Eigen::Vector3d a = std::cos(roll) * b1 + std::sin(roll) * b2;
+    if (!approachAllowed(c, a, mid_W)) continue;
+    any_allowed = true;
+    Eigen::Matrix3d B_W;
+    B_W << u, a, u.cross(a);
+    Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+    X.linear() = B_W * B_H.transpose();
+    X.translation() = mid_W - X.linear() * mid_H;
+    if (!preshapeFree(c, X, q_pre, &rec.rays)) continue;
+    rec.t_collision += seconds(t1c, Clock::now());
+    closeAndRecord(c, i, X, q_pre, preshape, rec);
+    return;
+  }
+  rec.t_collision += seconds(t1c, Clock::now());
+  rec.outcome = any_allowed ? CandidateOutcome::PalmCollision : CandidateOutcome::Approach;
+}
+
+// ---- Quality and ranking --------------------------------------------------------------------
+
+void scoreStage(const PlanContext& c, CandidateRecord& rec) {
+  if (rec.outcome != CandidateOutcome::Pending) return;
+  PlannedGrasp& g = rec.grasp;
+  g.grasp.torque_origin = c.torque_origin;
+  g.grasp.torque_scale = c.torque_scale;
+  const Clock::time_point t0 = Clock::now();
+  g.quality = evaluateQuality(g.grasp, c.o.measure, c.o.ranking_quality);
+  rec.outcome = rankingScore(g, c.o.friction, &rec.score) ? CandidateOutcome::Accepted : CandidateOutcome::NotForceClosure;
+  rec.t_quality = seconds(t0, Clock::now());
+}
+
 }  // namespace
+
+const char* generatorName(Generator g) {
+  switch (g) {
+    case Generator::Default: return "default";
+    case Generator::Contacts: return "contacts";
+    case Generator::Approach: return "approach";
+    case Generator::Antipodal: return "antipodal";
+  }
+  return "unknown";
+}
+
+Generator parseGenerator(const std::string& name) {
+  std::string s = name;
+  for (char& ch : s) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+  for (Generator g : {Generator::Approach, Generator::Antipodal, Generator::Contacts, Generator::Default})
+    if (s == generatorName(g)) return g;
+  throw InputError("generator: expected approach, antipodal, contacts or default, found '" + name + "'");
+}
+
+Generator resolveGenerator(Generator g, int fingers) {
+  if (g != Generator::Default) return g;
+  return fingers == 2 ? Generator::Antipodal : Generator::Approach;
+}
 
 const char* candidateOutcomeName(CandidateOutcome o) {
   switch (o) {
+    case CandidateOutcome::Pending: return "pending";
     case CandidateOutcome::GenerationFailed: return "generation_failed";
+    case CandidateOutcome::Approach: return "approach";
+    case CandidateOutcome::FrictionCone: return "friction_cone";
+    case CandidateOutcome::PalmCollision: return "palm_collision";
+    case CandidateOutcome::FewContacts: return "few_contacts";
     case CandidateOutcome::Spread: return "spread";
     case CandidateOutcome::Support: return "support";
     case CandidateOutcome::Reach: return "reach";
@@ -88,6 +634,10 @@ void PlannerOptions::validate() const {
     fail("robust radius / height must be finite");
   if (robust_rays < 3 || robust_rays > 256) fail("robust rays must be 3..256, found " + std::to_string(robust_rays));
   if (!(torque_scale <= 0.0) && !std::isfinite(torque_scale)) fail("torque scale must be finite");
+  if (!(approach_tilt_rad >= 0.0 && approach_tilt_rad <= 1.0)) fail("approach tilt must be in [0, 1] rad");
+  if (!std::isfinite(standoff_max_m) || standoff_max_m > 1.0) fail("standoff max must be finite and <= 1 m");
+  if (jaw_rolls < 1 || jaw_rolls > 64) fail("jaw rolls must be 1..64, found " + std::to_string(jaw_rolls));
+  if (!view_point_W.allFinite() && !view_point_W.hasNaN()) fail("view point must be finite or NaN");
 }
 
 std::string PlanResult::summary() const {
@@ -95,6 +645,10 @@ std::string PlanResult::summary() const {
   os << stats.candidates << " candidates: " << stats.accepted << " accepted, rejected " << stats.generation_failed
      << " generation, " << stats.spread << " spread, " << stats.support << " support, " << stats.reach << " reach, "
      << stats.collision << " collision, " << stats.not_force_closure << " not force-closure";
+  if (generator != Generator::Contacts)
+    os << ", " << stats.approach << " approach, " << stats.friction_cone << " friction cone, " << stats.palm_collision
+       << " palm collision, " << stats.few_contacts << " few contacts";
+  os << " [" << generatorName(generator) << "]";
   if (!grasps.empty()) os << "; best " << grasps.front().quality.value;
   os << " (" << stats.total_wall_s * 1e3 << " ms)";
   return os.str();
@@ -114,123 +668,91 @@ PlanResult planGrasps(const TriangleMesh& mesh_W, const HandModel& hand, const P
   RAYGRASP_CHECK(k >= 2 && k <= 4, "hand with 2..4 fingers");
 
   PlanResult result;
+  PlanContext c(mesh_W, hand, options);
+  c.k = k;
+  c.generator = resolveGenerator(options.generator, k);
+  result.generator = c.generator;
+  if (c.generator == Generator::Antipodal && k != 2)
+    throw InputError("planner options: generator antipodal needs a two-finger hand, '" + hand.name() + "' has " +
+                     std::to_string(k) + " fingers");
+  const bool hand_first = c.generator != Generator::Contacts;
+  if (hand_first) {
+    c.preshape_names = hand.preshapeNames();
+    if (!options.preshape.empty()) hand.preshapeJoints(options.preshape);  // InputError naming the preshapes
+    for (const auto& name : c.preshape_names) c.preshapes.push_back(hand.preshapeJoints(name));
+  }
   const int cores = std::max(1, tbb::info::default_concurrency());
-  const int threads = options.threads > 0 ? std::min(options.threads, cores) : cores;
+  c.threads = options.threads > 0 ? std::min(options.threads, cores) : cores;
   // The support plane first: the candidate filters need it before the mass properties are in.
   Eigen::AlignedBox3d bbox_W;
   for (const auto& v : mesh_W.vertices) bbox_W.extend(v);
+  c.diag = (bbox_W.max() - bbox_W.min()).norm();
   switch (options.support.mode) {
     case SupportMode::Auto:
-      result.has_support = true;
-      result.support_n_W = Eigen::Vector3d::UnitZ();
-      result.support_d = bbox_W.min().z();  // z-up meshes rest on their lowest point
+      c.has_support = true;
+      c.support_n = Eigen::Vector3d::UnitZ();
+      c.support_d = bbox_W.min().z();  // z-up meshes rest on their lowest point
       break;
     case SupportMode::Plane: {
       const double len = options.support.n_W.norm();
-      result.has_support = true;
-      result.support_n_W = options.support.n_W / len;
-      result.support_d = options.support.d / len;
+      c.has_support = true;
+      c.support_n = options.support.n_W / len;
+      c.support_d = options.support.d / len;
       break;
     }
     case SupportMode::None: break;
   }
+  result.has_support = c.has_support;
+  result.support_n_W = c.support_n;
+  result.support_d = c.support_d;
   const double pad = hand.padRadius_m();
-  const double clearance = options.support_clearance_m >= 0.0 ? options.support_clearance_m : pad;
-  RobustnessOptions robust;
-  robust.radius_m = options.robust_radius_m > 0.0 ? options.robust_radius_m : pad;
-  robust.height_m = options.robust_height_m > 0.0 ? options.robust_height_m : pad;
-  robust.rays = options.robust_rays;
-  robust.footprint_plane = options.pad_footprint_normals;
-  robust.validate();
+  c.clearance = options.support_clearance_m >= 0.0 ? options.support_clearance_m : pad;
+  c.robust.radius_m = options.robust_radius_m > 0.0 ? options.robust_radius_m : pad;
+  c.robust.height_m = options.robust_height_m > 0.0 ? options.robust_height_m : pad;
+  c.robust.rays = options.robust_rays;
+  c.robust.footprint_plane = options.pad_footprint_normals;
+  c.robust.validate();
+  if (hand_first) {
+    // 0.3 of how far the open fingertips reach beyond the palm origin along the approach.
+    double reach = 0.0;
+    for (const auto& q : c.preshapes)
+      for (int f = 0; f < k; ++f) reach = std::max(reach, fingertipFK(hand, f, q[f]).p_H.dot(hand.approachAxis_H()));
+    c.standoff_max = options.standoff_max_m > 0.0 ? options.standoff_max_m : 0.3 * reach;
+    const Eigen::Vector3d z_H = hand.approachAxis_H();
+    for (const auto& q : c.preshapes) {
+      Eigen::Vector3d others = Eigen::Vector3d::Zero();
+      for (int f = 1; f < k; ++f) others += fingertipFK(hand, f, q[f]).p_H / (k - 1);
+      Eigen::Vector3d u = others - fingertipFK(hand, 0, q[0]).p_H;
+      u -= u.dot(z_H) * z_H;
+      c.closing_axis_H.push_back(u.norm() > 1e-9 ? Eigen::Vector3d(u.normalized()) : z_H.unitOrthogonal());
+    }
+    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+    for (const auto& v : mesh_W.vertices) mean += v / static_cast<double>(mesh_W.vertices.size());
+    c.covariance.setZero();
+    for (const auto& v : mesh_W.vertices) c.covariance += (v - mean) * (v - mean).transpose();
+    c.covariance /= static_cast<double>(mesh_W.vertices.size());
+  }
 
   const int n = options.num_candidates;
   std::vector<CandidateRecord> records(n);
-  std::vector<std::vector<FingertipTarget>> targets_of(n);
-  std::unique_ptr<RayCaster> caster_ptr;
-  std::unique_ptr<SurfaceSampler> sampler_ptr;
-  CollisionWorld world;
 
-  // Stage 1 of a candidate (§5 generation, §7 robust placement, §6 spread and support
-  // filters): cheap and alike for all candidates; it needs only the ray caster.
-  auto contactsOf = [&](int i) {
-    const RayCaster& caster = *caster_ptr;
-    CandidateRecord& rec = records[i];
-    SplitMix64 rng(candidateSeed(options.seed, static_cast<std::uint64_t>(i)));
-    Clock::time_point t0 = Clock::now();
-    const CandidateContacts cand =
-        generateCandidate(caster, *sampler_ptr, k, options.friction, rng, options.pad_footprint_normals ? &robust : nullptr);
-    rec.rays += cand.rays;
-    Clock::time_point t1 = Clock::now();
-    rec.t_gen = seconds(t0, t1);
-    if (!cand.ok) return;  // GenerationFailed
-
-    PlannedGrasp& g = rec.grasp;
-    g.candidate = i;
-    g.grasp.friction = options.friction;
-    for (int c = 0; c < k; ++c) {
-      PlacedContact pc;
-      if (options.robust_placement) {
-        pc = placeRobustly(caster, cand.p_W[c], cand.n_W[c], cand.triangles[c], robust);
-      } else {
-        const RobustnessProbe probe = probeRobustness(caster, cand.p_W[c], cand.n_W[c], robust);
-        pc.p_W = cand.p_W[c];
-        pc.n_W = cand.n_W[c];
-        pc.triangle = cand.triangles[c];
-        pc.robustness = probe.robustness;
-        pc.rays = probe.rays;
-        pc.footprint_n_W = probe.footprint_normal_W;
-      }
-      rec.rays += pc.rays;
-      Contact contact;
-      contact.position = pc.p_W;
-      contact.normal = options.pad_footprint_normals ? pc.footprint_n_W : pc.n_W;
-      g.grasp.contacts.push_back(contact);
-      PlannedContact meta;
-      meta.triangle = pc.triangle;
-      meta.robustness = pc.robustness;
-      meta.moved = pc.moved;
-      meta.completed = !options.completed_triangles.empty() && options.completed_triangles[pc.triangle] != 0;
-      g.contacts.push_back(meta);
-    }
-    Clock::time_point t2 = Clock::now();
-    rec.t_robust = seconds(t1, t2);
-
-    // §6 filters, cheapest first.
-    std::vector<FingertipTarget>& targets = targets_of[i];
-    targets.resize(k);
-    for (int c = 0; c < k; ++c) {
-      targets[c].p_W = g.grasp.contacts[c].position;
-      targets[c].n_W = g.grasp.contacts[c].normal;
-    }
-    const bool spread_ok = spreadFeasible(hand, targets);
-    bool support_ok = true;
-    if (spread_ok && result.has_support)
-      for (const auto& t : targets)
-        if (result.support_n_W.dot(t.p_W) - result.support_d < clearance) support_ok = false;
-    rec.t_filter = seconds(t2, Clock::now());
-    rec.outcome = !spread_ok ? CandidateOutcome::Spread
-                             : (!support_ok ? CandidateOutcome::Support : CandidateOutcome::NotForceClosure);
-    if (rec.outcome != CandidateOutcome::NotForceClosure) targets = {};  // only survivors keep theirs
-  };
-
-  // Set-up and stage 1. Mass properties, the ray caster's BVH and the collision world's triangle
-  // tree are independent; with several threads the BVH is built here while a worker builds the
-  // collision world, and the candidates' first stage starts as soon as the BVH is in (it does
-  // not need the collision world).
+  // ---- Set-up: mass properties, the ray caster's BVH and the collision world are independent.
+  // With several threads the BVH is built here while a worker builds the collision world; the
+  // contacts generator's first stage starts as soon as the BVH is in (it does not need the
+  // collision world), the hand-first stages wait for everything.
   auto mass = [&] { result.mesh_properties = computeMassProperties(mesh_W); };
   auto rays = [&] {
-    caster_ptr = std::make_unique<RayCaster>(mesh_W);
-    sampler_ptr = std::make_unique<SurfaceSampler>(caster_ptr->mesh());
+    c.caster = std::make_unique<RayCaster>(mesh_W);
+    c.sampler = std::make_unique<SurfaceSampler>(c.caster->mesh());
   };
   auto objects = [&] {
     if (!options.check_collision) return;
-    world.setObject(mesh_W);
-    if (options.occupancy != nullptr) world.addOccupancy(*options.occupancy, options.unknown_as_occupied);
+    c.world.setObject(mesh_W);
+    if (options.occupancy != nullptr) c.world.addOccupancy(*options.occupancy, options.unknown_as_occupied);
   };
-  // Set-up time: until the candidates can start (with several threads the collision world
-  // and mass properties are still being built then).
+  auto contacts = [&](int i) { contactsStage(c, i, records[i]); };
   Clock::time_point t_loop;
-  if (threads == 1) {
+  if (c.threads == 1) {
     // In a one-thread arena: Embree builds its BVH with TBB, and outside an arena it would take
     // every core (a --threads 1 plan, e.g. one of several shards run side by side, must not).
     arenaFor(1).execute([&] {
@@ -239,9 +761,9 @@ PlanResult planGrasps(const TriangleMesh& mesh_W, const HandModel& hand, const P
       objects();
     });
     t_loop = Clock::now();
-    for (int i = 0; i < n; ++i) contactsOf(i);
+    if (!hand_first) forEachIndex(1, n, contacts);
   } else {
-    arenaFor(threads).execute([&] {
+    arenaFor(c.threads).execute([&] {
       tbb::task_group tg;
       tg.run(objects);
       tg.run(mass);
@@ -249,152 +771,45 @@ PlanResult planGrasps(const TriangleMesh& mesh_W, const HandModel& hand, const P
       // the collision world, which would hold back the BVH and with it every candidate.
       tbb::this_task_arena::isolate([&] { rays(); });
       t_loop = Clock::now();
-      tbb::parallel_for(tbb::blocked_range<int>(0, n, 1), [&](const tbb::blocked_range<int>& r) {
-        for (int i = r.begin(); i != r.end(); ++i) contactsOf(i);
-      });
+      if (!hand_first)
+        tbb::parallel_for(tbb::blocked_range<int>(0, n, 1), [&](const tbb::blocked_range<int>& r) {
+          for (int i = r.begin(); i != r.end(); ++i) contacts(i);
+        });
       tg.wait();
     });
   }
   const double setup_s = seconds(t_start, t_loop);
   const MeshProperties& props = result.mesh_properties;
-  result.torque_origin = options.torque_origin.allFinite() ? options.torque_origin : props.center_of_mass;
-  result.torque_scale = options.torque_scale > 0.0 ? options.torque_scale
-                                                   : (props.max_radius_m > 0.0 ? 1.0 / props.max_radius_m : 1.0);
-  if (options.check_collision && result.has_support) world.addSupportPlane(result.support_n_W, result.support_d);
-  HandPoseOptions pose_options = options.hand_pose;
-  if (options.check_collision) pose_options.collision_world = &world;
-  if (result.has_support && pose_options.approach_hint_W.isZero()) pose_options.approach_hint_W = -result.support_n_W;  // from above the table
+  c.torque_origin = options.torque_origin.allFinite() ? options.torque_origin : props.center_of_mass;
+  c.torque_scale = options.torque_scale > 0.0 ? options.torque_scale
+                                              : (props.max_radius_m > 0.0 ? 1.0 / props.max_radius_m : 1.0);
+  result.torque_origin = c.torque_origin;
+  result.torque_scale = c.torque_scale;
+  if (options.check_collision && c.has_support) c.world.addSupportPlane(c.support_n, c.support_d);
 
-  // Survivors of stage 1 (NotForceClosure marks "not decided yet" until quality is known).
-  std::vector<int> alive;
-  for (int i = 0; i < n; ++i)
-    if (records[i].outcome == CandidateOutcome::NotForceClosure) alive.push_back(i);
-
-  // Stage 2, the hand filter (§6): one pose search per survivor over the finger-to-contact
-  // assignments and its seeds; with the world given it keeps the palm out of the object and
-  // takes the first reachable collision-free pose. The few survivors cost ~100x the others,
-  // so with several threads all their seeds form one queue, seed-major (seed 0 of every
-  // survivor first): a thread is never left alone with one candidate's seeds, and a search
-  // that ends early rarely has later seeds solved in vain. The choice walks each search's
-  // seeds in order, so the result is the same for any thread count.
-  std::vector<HandPose> pose_of(alive.size());  // per survivor
-  if (options.check_collision && !alive.empty()) {
-    const int m = static_cast<int>(alive.size());
-    std::vector<PoseSearch> searches;
-    searches.reserve(m);
-    for (int j = 0; j < m; ++j) {
-      const Clock::time_point t0 = Clock::now();
-      searches.emplace_back(hand, targets_of[alive[j]], pose_options);
-      records[alive[j]].t_collision += seconds(t0, Clock::now());
-    }
-    std::vector<std::vector<PoseSeed>> seeds_of(m);
-    std::vector<std::vector<double>> seconds_of(m);
-    for (int j = 0; j < m; ++j) {
-      seeds_of[j].resize(searches[j].numSeeds());
-      seconds_of[j].assign(searches[j].numSeeds(), 0.0);
-    }
-    auto solve = [&](int j, int s) {
-      const Clock::time_point t0 = Clock::now();
-      seeds_of[j][s] = searches[j].solveSeed(s);
-      seconds_of[j][s] = seconds(t0, Clock::now());
-    };
-    std::vector<int> ends(m);  // one past the last seed choose() needs
-    if (threads == 1) {
-      for (int j = 0; j < m; ++j) {
-        ends[j] = searches[j].numSeeds();
-        for (int s = 0; s < ends[j]; ++s) {
-          solve(j, s);
-          if (PoseSearch::endsSearch(seeds_of[j][s])) ends[j] = s + 1;
-        }
-      }
-    } else {
-      std::vector<std::pair<int, int>> queue;  // (survivor, seed), seed-major
-      int max_seeds = 0;
-      for (const auto& sr : searches) max_seeds = std::max(max_seeds, sr.numSeeds());
-      for (int s = 0; s < max_seeds; ++s)
-        for (int j = 0; j < m; ++j)
-          if (s < searches[j].numSeeds()) queue.emplace_back(j, s);
-      std::vector<std::atomic<int>> first_end(m);
-      for (auto& e : first_end) e.store(std::numeric_limits<int>::max());
-      std::atomic<std::size_t> next{0};
-      arenaFor(threads).execute([&] {
-        tbb::parallel_for(0, threads, [&](int) {
-          for (std::size_t q; (q = next.fetch_add(1)) < queue.size();) {
-            const auto [j, s] = queue[q];
-            if (first_end[j].load() < s) continue;  // an earlier seed already ended this search
-            solve(j, s);
-            if (PoseSearch::endsSearch(seeds_of[j][s])) {
-              int cur = first_end[j].load();
-              while (s < cur && !first_end[j].compare_exchange_weak(cur, s)) {
-              }
-            }
-          }
-        }, tbb::simple_partitioner());
-      });
-      for (int j = 0; j < m; ++j) {
-        const int f = first_end[j].load();
-        ends[j] = f == std::numeric_limits<int>::max() ? searches[j].numSeeds() : f + 1;
-      }
-    }
-    for (int j = 0; j < m; ++j) {
-      seeds_of[j].resize(ends[j]);
-      CandidateRecord& rec = records[alive[j]];
-      for (double t : seconds_of[j]) rec.t_collision += t;  // seeds solved in vain too (0 when skipped)
-      pose_of[j] = PoseSearch::choose(seeds_of[j]);
-    }
+  // ---- Generator stages.
+  if (hand_first) {
+    c.scene.object = c.caster.get();
+    c.scene.has_support = c.has_support;
+    c.scene.support_n_W = c.support_n;
+    c.scene.support_d = c.support_d;
+    c.scene.world = options.check_collision ? &c.world : nullptr;
+    if (c.generator == Generator::Approach)
+      forEachIndex(c.threads, n, [&](int i) { approachStage(c, i, records[i]); });
+    else
+      forEachIndex(c.threads, n, [&](int i) { antipodalStage(c, i, records[i]); });
+  } else if (options.check_collision) {
+    HandPoseOptions pose_options = options.hand_pose;
+    pose_options.collision_world = &c.world;
+    if (c.has_support && pose_options.approach_hint_W.isZero()) pose_options.approach_hint_W = -c.support_n;  // from above the table
+    poseStage(c, pose_options, records);
   }
 
-  // Stage 3: the pose's verdict, then the quality.
-  auto finish = [&](int j) {
-    const int i = alive[j];
-    CandidateRecord& rec = records[i];
-    PlannedGrasp& g = rec.grasp;
-    g.grasp.torque_origin = result.torque_origin;
-    g.grasp.torque_scale = result.torque_scale;
-    if (options.check_collision) {
-      const HandPose& pose = pose_of[j];
-      if (!pose.reachable) { rec.outcome = CandidateOutcome::Reach; return; }
-      if (pose.collision) { rec.outcome = CandidateOutcome::Collision; return; }
-      g.X_WH = pose.X_WH;
-      g.joint_angles = pose.joint_angles;
-      // Contacts in finger order, so grasp.contacts[i] is finger i's.
-      Grasp reordered = g.grasp;
-      std::vector<PlannedContact> meta(k);
-      for (int c = 0; c < k; ++c) {
-        const int src = pose.target_of_finger.empty() ? c : pose.target_of_finger[c];
-        reordered.contacts[c] = g.grasp.contacts[src];
-        meta[c] = g.contacts[src];
-      }
-      g.grasp = std::move(reordered);
-      g.contacts = std::move(meta);
-    }
-    Clock::time_point t4 = Clock::now();
-    g.quality = evaluateQuality(g.grasp, options.measure, options.ranking_quality);
-    if (k == 2) {
-      // Two point contacts are never force-closure (quality 0); a parallel jaw holds by the
-      // pads' torsional friction when the pair is antipodal (Nguyen 1988): the contact line
-      // inside both friction cones. Rank such pairs by their margin to the cone boundary.
-      const Eigen::Vector3d line = (g.grasp.contacts[1].position - g.grasp.contacts[0].position).normalized();
-      const double a0 = std::acos(std::clamp(line.dot(-g.grasp.contacts[0].normal), -1.0, 1.0));
-      const double a1 = std::acos(std::clamp((-line).dot(-g.grasp.contacts[1].normal), -1.0, 1.0));
-      g.antipodal_margin_rad = std::atan(options.friction) - std::max(a0, a1);
-      rec.score = g.antipodal_margin_rad;
-      rec.outcome = g.antipodal_margin_rad > 0.0 ? CandidateOutcome::Accepted : CandidateOutcome::NotForceClosure;
-    } else {
-      rec.score = g.quality.value;
-      rec.outcome = g.quality.force_closure ? CandidateOutcome::Accepted : CandidateOutcome::NotForceClosure;
-    }
-    rec.t_quality = seconds(t4, Clock::now());
-  };
-  if (threads == 1) {
-    for (int j = 0; j < static_cast<int>(alive.size()); ++j) finish(j);
-  } else {
-    arenaFor(threads).execute([&] {
-      tbb::parallel_for(0, static_cast<int>(alive.size()), [&](int j) { finish(j); });
-    });
-  }
+  // ---- Quality and ranking of every candidate still pending.
+  forEachIndex(c.threads, n, [&](int i) { scoreStage(c, records[i]); });
   const Clock::time_point t_end = Clock::now();
 
+  // ---- Best of n.
   PlannerStats& st = result.stats;
   st.candidates = n;
   result.outcomes.resize(n);
@@ -410,7 +825,12 @@ PlanResult planGrasps(const TriangleMesh& mesh_W, const HandModel& hand, const P
     st.quality_s += rec.t_quality;
     st.rays_cast += rec.rays;
     switch (rec.outcome) {
+      case CandidateOutcome::Pending: RAYGRASP_CHECK(false, "every candidate has an outcome"); break;
       case CandidateOutcome::GenerationFailed: ++st.generation_failed; break;
+      case CandidateOutcome::Approach: ++st.approach; break;
+      case CandidateOutcome::FrictionCone: ++st.friction_cone; break;
+      case CandidateOutcome::PalmCollision: ++st.palm_collision; break;
+      case CandidateOutcome::FewContacts: ++st.few_contacts; break;
       case CandidateOutcome::Spread: ++st.spread; break;
       case CandidateOutcome::Support: ++st.support; break;
       case CandidateOutcome::Reach: ++st.reach; break;
@@ -430,19 +850,13 @@ PlanResult planGrasps(const TriangleMesh& mesh_W, const HandModel& hand, const P
                                                   : accepted.size();
   result.grasps.reserve(keep);
   for (std::size_t j = 0; j < keep; ++j) result.grasps.push_back(std::move(records[accepted[j]].grasp));
-  // Certify the kept grasps to the requested tolerance (in parallel too; slot per grasp).
+
+  // ---- Certify the kept grasps to the requested tolerance (slot per grasp).
   const Clock::time_point t_refine = Clock::now();
-  auto refine = [&](std::size_t j) {
+  forEachIndex(c.threads, static_cast<int>(keep), [&](int j) {
     PlannedGrasp& g = result.grasps[j];
     g.quality = evaluateQuality(g.grasp, options.measure, options.quality);
-  };
-  if (threads == 1) {
-    for (std::size_t j = 0; j < keep; ++j) refine(j);
-  } else {
-    arenaFor(threads).execute([&] {
-      tbb::parallel_for(std::size_t(0), keep, [&](std::size_t j) { refine(j); });
-    });
-  }
+  });
   if (k > 2)
     std::stable_sort(result.grasps.begin(), result.grasps.end(), [](const PlannedGrasp& a, const PlannedGrasp& b) {
       return a.quality.value > b.quality.value;

@@ -32,3 +32,27 @@ couplings:
   - {joint: index_distal_flex, master: index_middle_flex, ratio: 1.0, offset: 0.0}
   - {joint: middle_distal_flex, master: middle_middle_flex, ratio: 1.0, offset: 0.0}
   - {joint: ring_distal_flex, master: ring_middle_flex, ratio: 1.0, offset: 0.0}
+# Closing motion of the hand-first generators (issue 14): each listed joint moves from its
+# preshape value towards this one (the distal joints follow their coupled middle joints);
+# abduction keeps its preshape value.
+closing:
+  thumb_proximal_flex: 1.5708
+  thumb_middle_flex: 1.9199
+  index_proximal_flex: 1.5708
+  index_middle_flex: 1.9199
+  middle_proximal_flex: 1.5708
+  middle_middle_flex: 1.9199
+  ring_proximal_flex: 1.5708
+  ring_middle_flex: 1.9199
+# Preshapes (radians; joints not named take the "open" value: flexion at the limit away from
+# closing, abduction 0). cylindrical: fingers straight and parallel, slightly spread back (the
+# widest opening, ~105 mm between thumb and fingertips); spherical: the same with index and ring
+# abducted outwards; pinch: fingers slightly flexed (~35 mm between the tips), for small objects.
+preshapes:
+  - name: cylindrical
+    joints: {}
+  - name: spherical
+    joints: {index_abduction: 0.35, ring_abduction: -0.35}
+  - name: pinch
+    joints: {thumb_proximal_flex: 0.1, thumb_middle_flex: 0.1, index_proximal_flex: 0.1, index_middle_flex: 0.1,
+             middle_proximal_flex: 0.1, middle_middle_flex: 0.1, ring_proximal_flex: 0.1, ring_middle_flex: 0.1}

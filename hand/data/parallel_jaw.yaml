@@ -14,3 +14,9 @@ spread: {min_m: 0.004, max_m: 0.08}
 fingers:
   - {name: finger1, tip_link: finger1_pad}
   - {name: finger2, tip_link: finger2_pad}
+# Closing motion of the hand-first generators (issue 14): both fingers close to the centre.
+closing: {finger1_joint: 0.0, finger2_joint: 0.0}
+# The jaw's one preshape: fully open (80 mm between the pads).
+preshapes:
+  - name: open
+    joints: {finger1_joint: 0.04, finger2_joint: 0.04}

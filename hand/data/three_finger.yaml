@@ -21,3 +21,16 @@ couplings:
   - {joint: thumb_outer, master: thumb_inner, ratio: 0.3333333333, offset: 0.6981317}
   - {joint: finger1_outer, master: finger1_inner, ratio: 0.3333333333, offset: 0.6981317}
   - {joint: finger2_outer, master: finger2_inner, ratio: 0.3333333333, offset: 0.6981317}
+# Closing motion of the hand-first generators (issue 14): the inner joints flex (the outer
+# joints follow through the coupling); the spread joints keep their preshape value.
+closing: {thumb_inner: 2.4435, finger1_inner: 2.4435, finger2_inner: 2.4435}
+# Preshapes (radians; joints not named take the "open" value: inner joints straight, spread at
+# mid-range). cylindrical: both fingers opposite the thumb (spread 0); spherical: fingers 60 deg
+# round, three-fold symmetric; pinch: cylindrical with the inner joints 30 deg flexed.
+preshapes:
+  - name: cylindrical
+    joints: {finger1_spread: 0.0, finger2_spread: 0.0}
+  - name: spherical
+    joints: {finger1_spread: 1.0472, finger2_spread: 1.0472}
+  - name: pinch
+    joints: {finger1_spread: 0.0, finger2_spread: 0.0, thumb_inner: 0.5236, finger1_inner: 0.5236, finger2_inner: 0.5236}

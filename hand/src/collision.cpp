@@ -424,4 +424,26 @@ CollisionResult CollisionWorld::check(const HandModel& hand, const HandPose& pos
   return result;
 }
 
+CollisionResult CollisionWorld::checkFinger(const HandModel& hand, const HandPose& pose, int finger) const {
+  CollisionResult result;
+  for (const HandShape& s : posedHandShapes(hand, pose)) {
+    if (s.finger != finger) continue;
+    const std::shared_ptr<Geometry> g = makeGeometry(s);
+    g->computeLocalAABB();
+    const fcl::Transform3d tf(s.X_WS);
+    if (!s.pad && impl_->object && primitiveHitsTree(s, g.get(), tf, *impl_->object)) {
+      result.collision = true;
+      result.first_pair = s.link + " vs object";
+      return result;
+    }
+    for (const auto& plane : impl_->planes)
+      if (collide(g.get(), tf, plane.get(), fcl::Transform3d::Identity())) {
+        result.collision = true;
+        result.first_pair = s.link + " vs support plane";
+        return result;
+      }
+  }
+  return result;
+}
+
 }  // namespace raygrasp

@@ -54,6 +54,12 @@ struct HandFinger {
   Eigen::Vector3d nominal_pad_H = Eigen::Vector3d::Zero();
 };
 
+/// A named hand preshape (hand YAML `preshapes`): independent joint coordinates per finger.
+struct HandPreshape {
+  std::string name;
+  std::vector<Eigen::VectorXd> q;
+};
+
 /// Fingers a hand may have (the hand file reader refuses more; the pose search sizes by it).
 constexpr std::size_t kMaxFingers = 5;
 
@@ -68,6 +74,11 @@ struct HandModel::Impl {
   double min_spread_m = 0.0, max_spread_m = 0.0;
   Eigen::Vector3d approach_H = Eigen::Vector3d::UnitZ();
   double max_pad_angle_rad = 0.0;
+  /// Preshapes in file order ("open" alone when the file names none).
+  std::vector<HandPreshape> preshapes;
+  /// Per finger, the value each independent coordinate closes towards (hand YAML `closing`);
+  /// NaN: the coordinate keeps its preshape value while the finger closes.
+  std::vector<Eigen::VectorXd> closing;
 };
 
 /// Motion of a joint at value v (joint frame -> child link frame).

@@ -10,6 +10,7 @@
 #include <cmath>
 #include <filesystem>
 #include <functional>
+#include <limits>
 #include <map>
 #include <mutex>
 #include <set>
@@ -128,6 +129,119 @@ struct Coupling {
   double ratio = 1.0, offset = 0.0;
 };
 
+// Independent coordinate (finger, dof) named `joint`, for the closing and preshapes blocks.
+std::pair<int, int> dofOfJoint(const Yaml& y, const HandModel::Impl& m, const std::string& joint,
+                               const std::string& where) {
+  for (std::size_t j = 0; j < m.joints.size(); ++j) {
+    if (m.joints[j].name != joint) continue;
+    const HandJoint& J = m.joints[j];
+    if (J.finger < 0 || J.dof < 0) y.fail(where + "joint '" + joint + "' is not a finger joint");
+    const HandFinger& f = m.fingers[J.finger];
+    if (f.dof_joints[J.dof] != static_cast<int>(j))
+      y.fail(where + "joint '" + joint + "' is coupled to '" + m.joints[f.dof_joints[J.dof]].name +
+             "' (give the master joint)");
+    return {J.finger, J.dof};
+  }
+  y.fail(where + "joint '" + joint + "' is not a joint of the hand");
+}
+
+// The closing motion (`closing`: independent joint -> the value it closes towards; without the
+// key, each coordinate whose pad motion points at the other fingers closes to that limit) and
+// the named preshapes (`preshapes`: [{name, joints: {joint: value}}], values within the joint
+// limits; unnamed coordinates take the "open" value). Issue 14: the hand-first generators start
+// from a preshape and close along this motion.
+void parsePreshapes(const Yaml& y, const YAML::Node& root, HandModel::Impl& m) {
+  const int F = static_cast<int>(m.fingers.size());
+  m.closing.assign(F, Eigen::VectorXd());
+  for (int f = 0; f < F; ++f)
+    m.closing[f] = Eigen::VectorXd::Constant(m.fingers[f].lower.size(), std::numeric_limits<double>::quiet_NaN());
+  auto checkLimits = [&](int f, int d, double v, const std::string& what) {
+    const HandFinger& hf = m.fingers[f];
+    const double tol = 1e-9 * (1.0 + std::abs(hf.upper[d] - hf.lower[d]));
+    if (!(v >= hf.lower[d] - tol && v <= hf.upper[d] + tol))
+      y.fail(what + " = " + fmt(v) + " is outside the joint limits [" + fmt(hf.lower[d]) + ", " + fmt(hf.upper[d]) +
+             "]");
+  };
+  if (root["closing"]) {
+    const YAML::Node c = root["closing"];
+    if (!c.IsMap()) y.fail("'closing' must be a mapping from joint names to the values they close towards");
+    for (const auto& kv : c) {
+      if (!kv.first.IsScalar()) y.fail("'closing' must be a mapping with plain joint names");
+      const std::string joint = kv.first.Scalar();
+      const auto [f, d] = dofOfJoint(y, m, joint, "closing: ");
+      const double v = y.number(kv.second, "closing." + joint);
+      checkLimits(f, d, v, "closing." + joint);
+      m.closing[f][d] = v;
+    }
+  } else {
+    Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
+    for (const HandFinger& hf : m.fingers) centroid += hf.nominal_pad_H / F;
+    for (int f = 0; f < F; ++f) {
+      const HandFinger& hf = m.fingers[f];
+      Eigen::Matrix<double, 3, Eigen::Dynamic> Jp;
+      fingerTipPose_H(m, f, hf.nominal, &Jp, nullptr);
+      Eigen::Vector3d u = centroid - hf.nominal_pad_H;
+      u -= u.dot(m.approach_H) * m.approach_H;  // across the approach axis
+      if (u.norm() < 1e-9) continue;
+      u.normalize();
+      int best = -1;
+      double best_cos = 0.0;
+      for (int d = 0; d < Jp.cols(); ++d) {
+        const double len = Jp.col(d).norm();
+        if (len < 1e-12) continue;
+        const double cos = Jp.col(d).dot(u) / len;
+        if (std::abs(cos) >= 0.5) m.closing[f][d] = cos > 0.0 ? hf.upper[d] : hf.lower[d];
+        if (std::abs(cos) > std::abs(best_cos)) {
+          best_cos = cos;
+          best = d;
+        }
+      }
+      if (best >= 0 && !m.closing[f].array().isFinite().any())
+        m.closing[f][best] = best_cos > 0.0 ? hf.upper[best] : hf.lower[best];
+    }
+  }
+  // "open": every closing coordinate at the limit it closes away from, the others mid-range.
+  HandPreshape open;
+  open.name = "open";
+  for (int f = 0; f < F; ++f) {
+    const HandFinger& hf = m.fingers[f];
+    Eigen::VectorXd q = hf.nominal;
+    for (Eigen::Index d = 0; d < q.size(); ++d)
+      if (std::isfinite(m.closing[f][d])) q[d] = m.closing[f][d] > hf.nominal[d] ? hf.lower[d] : hf.upper[d];
+    open.q.push_back(q);
+  }
+  m.preshapes.clear();
+  if (!root["preshapes"]) {
+    m.preshapes.push_back(open);
+    return;
+  }
+  const YAML::Node ps = root["preshapes"];
+  if (!ps.IsSequence() || ps.size() == 0) y.fail("'preshapes' must be a non-empty list of {name, joints}");
+  std::set<std::string> names;
+  for (std::size_t i = 0; i < ps.size(); ++i) {
+    const std::string where = "preshapes[" + std::to_string(i) + "]";
+    if (!ps[i].IsMap()) y.fail("'" + where + "' must be a mapping with name and joints");
+    y.onlyKeys(ps[i], {"name", "joints"}, where + ".");
+    HandPreshape p = open;
+    p.name = y.string(y.need(ps[i], "name", where + "."), where + ".name");
+    if (!names.insert(p.name).second) y.fail("preshape '" + p.name + "' is named twice");
+    if (ps[i]["joints"]) {
+      const YAML::Node js = ps[i]["joints"];
+      if (!js.IsMap()) y.fail("preshape '" + p.name + "': 'joints' must be a mapping from joint names to values");
+      for (const auto& kv : js) {
+        if (!kv.first.IsScalar()) y.fail("preshape '" + p.name + "': 'joints' must have plain joint names");
+        const std::string joint = kv.first.Scalar();
+        const auto [f, d] = dofOfJoint(y, m, joint, "preshape '" + p.name + "': ");
+        const std::string what = "preshape '" + p.name + "': joint '" + joint + "'";
+        const double v = y.number(kv.second, what);
+        checkLimits(f, d, v, what);
+        p.q[f][d] = std::clamp(v, m.fingers[f].lower[d], m.fingers[f].upper[d]);
+      }
+    }
+    m.preshapes.push_back(p);
+  }
+}
+
 // Builds the model from parsed inputs. `yaml_what`/`urdf_what` name the files in messages.
 std::unique_ptr<HandModel::Impl> buildModel(const std::string& yaml_text, const std::string& yaml_what,
                                             const std::string& yaml_dir,
@@ -141,7 +255,7 @@ std::unique_ptr<HandModel::Impl> buildModel(const std::string& yaml_text, const 
   }
   if (!root.IsMap()) y.fail("expected a YAML mapping with keys urdf, palm_link, fingers, ...");
   y.onlyKeys(root, {"name", "urdf", "palm_link", "approach_axis", "pad_radius_m", "pad_normal_axis",
-                    "max_pad_angle_deg", "spread", "fingers", "couplings"}, "");
+                    "max_pad_angle_deg", "spread", "fingers", "couplings", "closing", "preshapes"}, "");
 
   auto m = std::make_unique<HandModel::Impl>();
   const std::string urdf_rel = y.string(y.need(root, "urdf"), "urdf");
@@ -384,6 +498,7 @@ std::unique_ptr<HandModel::Impl> buildModel(const std::string& yaml_text, const 
     hf.base_H = X.translation();
     hf.reach_D_m = (hf.nominal_pad_H - hf.base_H).norm();
   }
+  parsePreshapes(y, root, *m);
   (void)yaml_dir;
   return m;
 }
@@ -493,5 +608,24 @@ Eigen::VectorXd HandModel::jointUpper(int finger) const { return fingerOf(*impl_
 Eigen::VectorXd HandModel::nominalJoints(int finger) const { return fingerOf(*impl_, finger).nominal; }
 Eigen::Vector3d HandModel::approachAxis_H() const { return impl_->approach_H; }
 double HandModel::maxPadAngle_rad() const { return impl_->max_pad_angle_rad; }
+
+std::vector<std::string> HandModel::preshapeNames() const {
+  std::vector<std::string> names;
+  for (const auto& p : impl_->preshapes) names.push_back(p.name);
+  return names;
+}
+
+std::vector<Eigen::VectorXd> HandModel::preshapeJoints(const std::string& name) const {
+  for (const auto& p : impl_->preshapes)
+    if (p.name == name) return p.q;
+  std::string list;
+  for (const auto& p : impl_->preshapes) list += (list.empty() ? "" : ", ") + p.name;
+  throw InputError("hand '" + impl_->name + "': unknown preshape '" + name + "' (expected one of: " + list + ")");
+}
+
+Eigen::VectorXd HandModel::closingJoints(int finger) const {
+  fingerOf(*impl_, finger);
+  return impl_->closing[finger];
+}
 
 }  // namespace raygrasp

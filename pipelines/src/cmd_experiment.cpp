@@ -36,46 +36,70 @@ int runCandidatesExperiment(const ExperimentArgs& a) {
     throw InputError(a.out_dir + ": cannot create output folder (" + ec.message() + ")");
   const TriangleMesh mesh = loadMesh(a.mesh);
   const HandModel hand = HandModel::load(a.plan.hand);
+  checkGeneratorOptions(hand, a.plan.planner);
   PlannerOptions po = a.plan.planner;
   po.num_candidates = a.max_candidates;
   po.max_grasps = 1;
+  // Both generators side by side (issue 14): the one asked for, and the paper's §5 contacts
+  // generator as the baseline (alone when it is the one asked for).
+  std::vector<Generator> generators{resolveGenerator(po.generator, hand.numFingers())};
+  if (generators.front() != Generator::Contacts) generators.push_back(Generator::Contacts);
   // Candidate i depends only on (seed, i): the best of the first n candidates of a plan with
   // max_candidates is exactly the result of planning with n candidates and the same seed.
   std::vector<int> ns;
   for (int n = a.step; n <= a.max_candidates; n += a.step) ns.push_back(n);
-  std::vector<std::vector<double>> best_of_n(ns.size(), std::vector<double>(a.trials, 0.0));
+  std::vector<std::vector<std::vector<double>>> best_of_n(
+      generators.size(), std::vector<std::vector<double>>(ns.size(), std::vector<double>(a.trials, 0.0)));
   const bool progress = isatty(STDERR_FILENO);
-  for (int t = 0; t < a.trials; ++t) {
-    po.seed = a.plan.planner.seed + static_cast<std::uint64_t>(t);
-    const PlanResult r = planGrasps(mesh, hand, po);
-    double running = 0.0;
-    std::size_t j = 0;
-    for (int i = 0; i < a.max_candidates && j < ns.size(); ++i) {
-      running = std::max(running, r.candidate_quality[i]);
-      if (i + 1 == ns[j]) best_of_n[j++][t] = running;
+  for (std::size_t gi = 0; gi < generators.size(); ++gi) {
+    po.generator = generators[gi];
+    for (int t = 0; t < a.trials; ++t) {
+      po.seed = a.plan.planner.seed + static_cast<std::uint64_t>(t);
+      const PlanResult r = planGrasps(mesh, hand, po);
+      double running = 0.0;
+      std::size_t j = 0;
+      for (int i = 0; i < a.max_candidates && j < ns.size(); ++i) {
+        running = std::max(running, r.candidate_quality[i]);
+        if (i + 1 == ns[j]) best_of_n[gi][j++][t] = running;
+      }
+      if (progress)
+        std::cerr << "\rraygrasp experiment: " << generatorName(generators[gi]) << " trial " << t + 1 << "/"
+                  << a.trials << std::flush;
     }
-    if (progress) std::cerr << "\rraygrasp experiment: trial " << t + 1 << "/" << a.trials << std::flush;
   }
   if (progress) std::cerr << "\n";
 
+  // Columns: n, then best/worst/mean/worst_over_best of the generator asked for (the layout of a
+  // single-generator run), then the same prefixed with each further generator's name.
   std::ostringstream csv;
-  csv << "n,best,worst,mean,worst_over_best\n" << std::setprecision(10);
-  PlotSeries best{"best of " + std::to_string(a.trials) + " trials", {}, {}, false};
-  PlotSeries worst{"worst of " + std::to_string(a.trials) + " trials", {}, {}, false};
-  PlotSeries mean{"mean", {}, {}, false};
+  csv << "n,best,worst,mean,worst_over_best";
+  for (std::size_t gi = 1; gi < generators.size(); ++gi) {
+    const std::string g = generatorName(generators[gi]);
+    csv << "," << g << "_best," << g << "_worst," << g << "_mean," << g << "_worst_over_best";
+  }
+  csv << "\n" << std::setprecision(10);
+  std::vector<PlotSeries> series;
+  for (std::size_t gi = 0; gi < generators.size(); ++gi) {
+    const std::string g = generatorName(generators[gi]);
+    series.push_back({g + ": best of " + std::to_string(a.trials) + " trials", {}, {}, false});
+    series.push_back({g + ": mean", {}, {}, false});
+    series.push_back({g + ": worst of " + std::to_string(a.trials) + " trials", {}, {}, false});
+  }
   for (std::size_t j = 0; j < ns.size(); ++j) {
-    const auto& v = best_of_n[j];
-    const double b = *std::max_element(v.begin(), v.end()), w = *std::min_element(v.begin(), v.end());
-    double m = 0.0;
-    for (double x : v) m += x;
-    m /= static_cast<double>(v.size());
-    csv << ns[j] << "," << b << "," << w << "," << m << "," << (b > 0.0 ? w / b : 0.0) << "\n";
-    best.x.push_back(ns[j]);
-    best.y.push_back(b);
-    worst.x.push_back(ns[j]);
-    worst.y.push_back(w);
-    mean.x.push_back(ns[j]);
-    mean.y.push_back(m);
+    csv << ns[j];
+    for (std::size_t gi = 0; gi < generators.size(); ++gi) {
+      const auto& v = best_of_n[gi][j];
+      const double b = *std::max_element(v.begin(), v.end()), w = *std::min_element(v.begin(), v.end());
+      double m = 0.0;
+      for (double x : v) m += x;
+      m /= static_cast<double>(v.size());
+      csv << "," << b << "," << w << "," << m << "," << (b > 0.0 ? w / b : 0.0);
+      for (int s = 0; s < 3; ++s) series[3 * gi + s].x.push_back(ns[j]);
+      series[3 * gi].y.push_back(b);
+      series[3 * gi + 1].y.push_back(m);
+      series[3 * gi + 2].y.push_back(w);
+    }
+    csv << "\n";
   }
   const std::string dir = std::filesystem::path(a.out_dir).string();
   writeFileAtomic(dir + "/candidates.csv", csv.str());
@@ -84,7 +108,7 @@ int runCandidatesExperiment(const ExperimentArgs& a) {
                hand.name() + ", " + measureName(po.measure) + ")";
   plot.x_label = "candidates n";
   plot.y_label = std::string("quality ") + measureName(po.measure);
-  writePlotPng(dir + "/candidates.png", {best, mean, worst}, plot);
+  writePlotPng(dir + "/candidates.png", series, plot);
   return 0;
 }
 
@@ -98,7 +122,8 @@ void addExperimentCommand(CLI::App& app, Action& action) {
   auto* cand = sub->add_subcommand(
       "candidates",
       "Paper Fig. 7: for n = step..max, plan `trials` times (seeds seed, seed+1, ...) and record the best "
-      "and worst (and mean) quality of the best of n. Writes DIR/candidates.csv and DIR/candidates.png.");
+      "and worst (and mean) quality of the best of n, for --generator and the paper's contacts generator side "
+      "by side. Writes DIR/candidates.csv and DIR/candidates.png.");
   auto args = std::make_shared<ExperimentArgs>();
   args->plan.planner.threads = 0;
   cand->add_option("MESH", args->mesh, "object mesh file (metres, z up)")->required();

@@ -30,6 +30,18 @@ void addScanCommand(CLI::App& app, Action& action) {
   sub->add_option("--intrinsics", opt->intrinsics_path, "camera intrinsics for a depth PNG: fx fy cx cy (YAML or JSON)");
   sub->add_option("--hand", opt->hand, "built-in hand (dlr4, three_finger, parallel_jaw) or a hand YAML file")
       ->capture_default_str();
+  sub->add_option_function<std::string>(
+         "--generator",
+         [opt](const std::string& g) {
+           try {
+             opt->generator = parseGenerator(g);
+           } catch (const InputError&) {
+             throw InputError("--generator: expected approach, antipodal, contacts or default, found '" + g + "'");
+           }
+         },
+         "candidate generator: approach (hand first; default for 3+ fingers), antipodal (default for two fingers) "
+         "or contacts (the paper's section 5); hand-first approaches come from the sensor's side and from above")
+      ->default_str("default");
   sub->add_option("--candidates", opt->candidates, "grasp candidates per object")->capture_default_str()->check(countIn(1, 1000000));
   sub->add_option("--max-candidates", opt->max_candidates,
                   "if an object gets no grasp, retry with 4x the candidates up to this many (<= --candidates: never)")

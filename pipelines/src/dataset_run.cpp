@@ -31,6 +31,8 @@ namespace {
 using Clock = std::chrono::steady_clock;
 
 const char* const kRejections[] = {"generation_failed", "spread", "support", "reach", "collision", "not_force_closure"};
+// The hand-first generators' stages (issue 14): summed and reported in the figures' JSON.
+const char* const kHandFirstRejections[] = {"approach", "friction_cone", "palm_collision", "few_contacts"};
 
 // '#' never occurs in an item id, so a temp folder ".tmp#<id>#..." belongs to exactly one item.
 std::string tempDirPrefix(const std::string& id) { return ".tmp#" + id + "#"; }
@@ -57,6 +59,8 @@ void addStats(json& acc, const json& stats) {
   add("accepted", stats.value("accepted", json()));
   const json rej = stats.value("rejected", json::object());
   for (const char* k : kRejections) add(k, rej.is_object() ? rej.value(k, json()) : stats.value(k, json()));
+  for (const char* k : kHandFirstRejections)
+    if (rej.is_object() && rej.contains(k)) add(k, rej[k]);
 }
 
 /// The table figures of an item from its flow output: best quality, summed planner stats and,
@@ -83,6 +87,8 @@ json itemFigures(ItemKind kind, const json& result_in) {
   fig["accepted"] = stats.value("accepted", json(nullptr));
   json rej = json::object();
   for (const char* k : kRejections) rej[k] = stats.value(k, json(nullptr));
+  for (const char* k : kHandFirstRejections)
+    if (stats.contains(k)) rej[k] = stats[k];
   fig["rejections"] = rej;
   return fig;
 }
@@ -103,6 +109,7 @@ json settingsJson(const ManifestItem& item) {
     j["render"] = s.render;
   }
   if (!s.intrinsics.empty()) j["intrinsics"] = s.intrinsics;
+  if (s.generator != "default") j["generator"] = s.generator;
   return j;
 }
 
@@ -220,6 +227,7 @@ ItemRunner defaultItemRunner() {
       o.planner.threads = threads;
       o.planner.friction = s.friction;
       o.setMeasure(s.measure);
+      o.setGenerator(s.generator);
       o.render_path = picture_path;
       const PlanFlowResult r = runPlanFlow(item.path, o);
       out.status = r.exit_status == 0 ? "ok" : "no_grasp";
@@ -234,6 +242,7 @@ ItemRunner defaultItemRunner() {
       o.friction = s.friction;
       o.measure = parseMeasure(s.measure);
       o.intrinsics_path = s.intrinsics;
+      o.generator = parseGenerator(s.generator);
       o.progress = false;
       const ScanFlowResult r = runScanFlow(item.path, o, work_dir);
       out.status = r.exit_status == 0 ? "ok" : "no_grasp";

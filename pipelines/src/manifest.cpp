@@ -13,6 +13,7 @@
 
 #include "raygrasp/geometry/atomic_file.hpp"
 #include "raygrasp/geometry/error.hpp"
+#include "raygrasp/grasping/planner.hpp"
 #include "raygrasp/hand/hand_model.hpp"
 
 namespace fs = std::filesystem;
@@ -20,7 +21,8 @@ namespace fs = std::filesystem;
 namespace raygrasp {
 namespace {
 
-const std::set<std::string> kSettingKeys = {"hand", "candidates", "seed", "measure", "friction", "render", "intrinsics"};
+const std::set<std::string> kSettingKeys = {"hand",   "candidates", "seed",      "measure",
+                                            "friction", "render",   "intrinsics", "generator"};
 
 struct Ctx {
   std::string source;    // manifest name for messages
@@ -137,6 +139,13 @@ bool applySetting(const Ctx& c, ItemSettings& s, const std::string& key, const Y
     if (!(s.friction <= 10.0)) c.fail(v, where, "'friction' must be in (0, 10], found '" + v.Scalar() + "'");
   } else if (key == "render") {
     s.render = scalarBool(c, v, where, key);
+  } else if (key == "generator") {
+    const std::string g = scalarString(c, v, where, key);
+    try {
+      s.generator = generatorName(parseGenerator(g));
+    } catch (const InputError&) {
+      c.fail(v, where, "'generator' must be approach, antipodal, contacts or default, found '" + g + "'");
+    }
   } else if (key == "intrinsics") {
     s.intrinsics = c.resolve(scalarString(c, v, where, key));
   }

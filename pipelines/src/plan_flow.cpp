@@ -32,6 +32,14 @@ void PlanFlowOptions::setMeasure(const std::string& name) {
   else throw InputError("--measure: expected q1 or q2, found '" + name + "'");
 }
 
+void PlanFlowOptions::setGenerator(const std::string& name) {
+  try {
+    planner.generator = parseGenerator(name);
+  } catch (const InputError&) {
+    throw InputError("--generator: expected approach, antipodal, contacts or default, found '" + name + "'");
+  }
+}
+
 void PlanFlowOptions::setSupport(const std::string& spec) {
   const std::string s = lower(spec);
   if (s == "auto") { planner.support.mode = SupportMode::Auto; return; }
@@ -57,6 +65,7 @@ nlohmann::json planResultToJson(const PlanResult& r, const std::string& mesh_nam
   out["hand"] = hand_name;
   out["measure"] = measureName(o.measure);
   out["seed"] = o.seed;
+  out["generator"] = generatorName(r.generator);
   out["friction"] = o.friction;
   out["torque_origin"] = vec(r.torque_origin);
   out["torque_scale"] = r.torque_scale;
@@ -104,6 +113,10 @@ nlohmann::json planResultToJson(const PlanResult& r, const std::string& mesh_nam
     for (const Eigen::VectorXd& q_f : g.joint_angles) ja.push_back(std::vector<double>(q_f.data(), q_f.data() + q_f.size()));
     jg["joint_angles"] = ja;
     jg["candidate"] = g.candidate;
+    json fingers = json::array();
+    for (const PlannedContact& c : g.contacts) fingers.push_back(c.finger);
+    jg["fingers"] = fingers;
+    if (!g.preshape.empty()) jg["preshape"] = g.preshape;
     if (g.grasp.contacts.size() == 2) jg["antipodal_margin_rad"] = g.antipodal_margin_rad;
     grasps.push_back(jg);
   }
@@ -117,7 +130,11 @@ nlohmann::json planResultToJson(const PlanResult& r, const std::string& mesh_nam
                     {"support", s.support},
                     {"reach", s.reach},
                     {"collision", s.collision},
-                    {"not_force_closure", s.not_force_closure}}},
+                    {"not_force_closure", s.not_force_closure},
+                    {"approach", s.approach},
+                    {"friction_cone", s.friction_cone},
+                    {"palm_collision", s.palm_collision},
+                    {"few_contacts", s.few_contacts}}},
                   {"rays_cast", s.rays_cast}};
   out["timing"] = {{"threads", o.threads},
                    {"setup_s", s.setup_s},
@@ -132,10 +149,24 @@ nlohmann::json planResultToJson(const PlanResult& r, const std::string& mesh_nam
   return out;
 }
 
+void checkGeneratorOptions(const HandModel& hand, const PlannerOptions& planner) {
+  const auto names = hand.preshapeNames();
+  if (!planner.preshape.empty() && std::find(names.begin(), names.end(), planner.preshape) == names.end()) {
+    std::string list;
+    for (const auto& n : names) list += (list.empty() ? "" : ", ") + n;
+    throw InputError("--preshape: hand '" + hand.name() + "' has no preshape '" + planner.preshape +
+                     "' (expected one of: " + list + ")");
+  }
+  if (planner.generator == Generator::Antipodal && hand.numFingers() != 2)
+    throw InputError("--generator: antipodal needs a two-finger hand, '" + hand.name() + "' has " +
+                     std::to_string(hand.numFingers()) + " fingers");
+}
+
 PlanFlowResult runPlanFlowOnMesh(const TriangleMesh& mesh_W, const std::string& mesh_name,
                                  const PlanFlowOptions& options) {
   options.planner.validate();
   const HandModel hand = HandModel::load(options.hand);
+  checkGeneratorOptions(hand, options.planner);
   const PlanResult plan = planGrasps(mesh_W, hand, options.planner);
   PlanFlowResult res;
   res.output = planResultToJson(plan, mesh_name, hand.name(), options.planner);
@@ -224,6 +255,15 @@ void addPlanFlowOptions(CLI::App& app, PlanFlowOptions& o) {
       ->check(cli::countIn(0, 10000000));
   app.add_flag_callback("--no-collision", [&o] { o.planner.check_collision = false; },
                         "skip hand pose and collision filters (contacts only)");
+  app.add_option_function<std::string>(
+         "--generator", [&o](const std::string& s) { o.setGenerator(s); },
+         "candidate generator: approach (hand first: approach along a surface normal in a preshape and close the "
+         "fingers; default for 3+ fingers), antipodal (antipodal pairs, the open jaw closed across them; default "
+         "for two fingers) or contacts (the paper's section 5 ray-cast contacts)")
+      ->default_str("default");
+  app.add_option("--preshape", o.planner.preshape,
+                 "hand-first generators: start every candidate from this preshape of the hand YAML (default: drawn "
+                 "among all of the hand's preshapes)");
 }
 
 }  // namespace raygrasp

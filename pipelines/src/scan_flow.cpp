@@ -266,6 +266,8 @@ ScanFlowResult runScanFlow(const std::string& scan_path, const ScanFlowOptions& 
     PlannerOptions& po = flow.planner;
     po = PlannerOptions{};
     po.num_candidates = options.candidates;
+    po.generator = options.generator;
+    po.view_point_W = scan.sensor_origin;
     po.seed = options.seed + static_cast<std::uint64_t>(obj.id);
     po.threads = options.threads;
     po.measure = options.measure;

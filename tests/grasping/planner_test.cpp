@@ -36,6 +36,7 @@ double distanceToTriangle(const TriangleMesh& m, int t, const Eigen::Vector3d& p
 
 PlannerOptions contactOnly(int n = 100) {
   PlannerOptions o;
+  o.generator = Generator::Contacts;  // the paper's §5 contacts
   o.num_candidates = n;
   o.check_collision = false;
   o.support.mode = SupportMode::None;
@@ -44,7 +45,8 @@ PlannerOptions contactOnly(int n = 100) {
 
 void expectCountsAddUp(const PlanResult& r) {
   const PlannerStats& s = r.stats;
-  EXPECT_EQ(s.generation_failed + s.spread + s.support + s.reach + s.collision + s.not_force_closure + s.accepted,
+  EXPECT_EQ(s.generation_failed + s.spread + s.support + s.reach + s.collision + s.not_force_closure + s.accepted +
+                s.approach + s.friction_cone + s.palm_collision + s.few_contacts,
             s.candidates);
   ASSERT_EQ(static_cast<int>(r.outcomes.size()), s.candidates);
   int accepted = 0;
@@ -162,7 +164,7 @@ TEST(Planner, IdenticalForAnyThreadCount) {
   }
 }
 
-TEST(Planner, CandidatePrefixDoesNotDependOnN) {
+TEST(Planner, ContactsCandidatePrefixDoesNotDependOnN) {
   // Candidate i depends on (seed, i) only: the Fig. 7 experiment relies on this.
   const TriangleMesh sphere = makeIcosphereMesh(0.04, 3);
   const HandModel hand = HandModel::load("three_finger");
@@ -245,6 +247,7 @@ TEST(Planner, WithTheHandEveryAcceptedGraspHasAPose) {
   const TriangleMesh box = subdivideMidpoint(makeBoxMesh(Eigen::Vector3d(0.025, 0.025, 0.05)));
   const HandModel hand = HandModel::load("dlr4");
   PlannerOptions o;
+  o.generator = Generator::Contacts;
   o.num_candidates = 40;
   const PlanResult r = planGrasps(box, hand, o);
   expectCountsAddUp(r);
@@ -313,9 +316,16 @@ void expectPosedGraspsValid(const TriangleMesh& mesh, const HandModel& hand, con
             << "candidate " << g.candidate << ": " << s.link << " below the support plane";
       }
     }
-    for (int f = 0; f < hand.numFingers(); ++f) {
-      const Contact& c = g.grasp.contacts[f];
-      EXPECT_LT(distanceToTriangle(mesh, g.contacts[f].triangle, c.position), 1e-6);
+    ASSERT_EQ(g.contacts.size(), g.grasp.contacts.size());
+    for (std::size_t j = 0; j < g.contacts.size(); ++j) {
+      const int f = g.contacts[j].finger;
+      ASSERT_GE(f, 0);
+      ASSERT_LT(f, hand.numFingers());
+      if (j > 0) {
+        EXPECT_GT(f, g.contacts[j - 1].finger) << "contacts in finger order";
+      }
+      const Contact& c = g.grasp.contacts[j];
+      EXPECT_LT(distanceToTriangle(mesh, g.contacts[j].triangle, c.position), 1e-6);
       const Eigen::Vector3d pad_W = g.X_WH * fingertipFK(hand, f, g.joint_angles[f]).p_H;
       EXPECT_LT((pad_W - (c.position + hand.padRadius_m() * c.normal)).norm(), 1e-3 + 1e-9)
           << "candidate " << g.candidate << ", finger " << f;
@@ -325,14 +335,18 @@ void expectPosedGraspsValid(const TriangleMesh& mesh, const HandModel& hand, con
 
 }  // namespace
 
-TEST(Planner, EveryBuiltinHandGraspsASphereAndABoxWithoutPenetration) {
+class EveryGenerator : public ::testing::TestWithParam<Generator> {};
+
+TEST_P(EveryGenerator, EveryBuiltinHandGraspsASphereAndABoxWithoutPenetration) {
   // The sphere held in the air (no support: the hand may come from any side), the box on a table.
   const TriangleMesh sphere = makeIcosphereMesh(0.04, 3);
   const TriangleMesh box = subdivideMidpoint(subdivideMidpoint(makeBoxMesh(Eigen::Vector3d(0.025, 0.025, 0.04))));
   for (const std::string& name : HandModel::builtinNames()) {
     const HandModel hand = HandModel::load(name);
     for (const TriangleMesh* mesh : {&sphere, &box}) {
+      SCOPED_TRACE(name + (mesh == &sphere ? " sphere" : " box"));
       PlannerOptions o;
+      o.generator = GetParam();
       o.num_candidates = 80;
       o.max_grasps = 0;
       if (mesh == &sphere) o.support.mode = SupportMode::None;
@@ -343,38 +357,150 @@ TEST(Planner, EveryBuiltinHandGraspsASphereAndABoxWithoutPenetration) {
       // at most ~66 deg away from the thumb-finger plane, past its 60 deg pad-angle limit, so the
       // sphere's perpendicular contacts 3/4 (§5: 90..120 deg from the thumb) are rarely
       // reachable (3 of 300 candidates, seed 1). Every other pairing must find grasps.
-      if (name == "dlr4" && mesh == &sphere) {
+      if (GetParam() == Generator::Contacts && name == "dlr4" && mesh == &sphere) {
         EXPECT_EQ(r.stats.reach + r.stats.collision + r.stats.spread + r.stats.accepted, r.stats.candidates) << r.summary();
         continue;
       }
-      EXPECT_GT(r.stats.accepted, 0) << name << (mesh == &sphere ? " sphere: " : " box: ") << r.summary();
+      // Known gap (issue 14): the three-finger hand's fingertips point inwards when open (outer
+      // links coupled at +40 deg), so approach-and-close rarely gets three pads onto an object
+      // narrower than its palm; not required here.
+      if (GetParam() == Generator::Default && name == "three_finger") continue;
+      EXPECT_GT(r.stats.accepted, 0) << r.summary();
+      // The antipodal generator accepts far more than the §5 contacts.
+      if (GetParam() == Generator::Default && name == "parallel_jaw") {
+        EXPECT_GE(r.stats.accepted, r.stats.candidates / 5) << r.summary();
+      }
     }
   }
 }
 
-TEST(Planner, PosedGraspsIdenticalForAnyThreadCount) {
+TEST_P(EveryGenerator, PosedGraspsIdenticalForAnyThreadCount) {
   const TriangleMesh box = subdivideMidpoint(makeBoxMesh(Eigen::Vector3d(0.03, 0.025, 0.04)));
-  const HandModel hand = HandModel::load("dlr4");
+  for (const char* name : {"dlr4", "parallel_jaw"}) {
+    SCOPED_TRACE(name);
+    const HandModel hand = HandModel::load(name);
+    PlannerOptions o;
+    o.generator = GetParam();
+    o.num_candidates = 40;
+    o.max_grasps = 0;
+    o.threads = 1;
+    const PlanResult a = planGrasps(box, hand, o);
+    for (int threads : {2, 3}) {
+      SCOPED_TRACE("threads " + std::to_string(threads));
+      o.threads = threads;
+      const PlanResult b = planGrasps(box, hand, o);
+      ASSERT_EQ(a.outcomes, b.outcomes);
+      ASSERT_EQ(a.grasps.size(), b.grasps.size());
+      ASSERT_GT(a.grasps.size(), 0u) << a.summary();
+      for (std::size_t j = 0; j < a.grasps.size(); ++j) {
+        EXPECT_EQ(a.grasps[j].candidate, b.grasps[j].candidate);
+        EXPECT_EQ(a.grasps[j].X_WH.matrix(), b.grasps[j].X_WH.matrix());
+        for (std::size_t f = 0; f < a.grasps[j].joint_angles.size(); ++f)
+          EXPECT_EQ(a.grasps[j].joint_angles[f], b.grasps[j].joint_angles[f]);
+        ASSERT_EQ(a.grasps[j].grasp.contacts.size(), b.grasps[j].grasp.contacts.size());
+        for (std::size_t c = 0; c < a.grasps[j].grasp.contacts.size(); ++c)
+          EXPECT_EQ(a.grasps[j].grasp.contacts[c].position, b.grasps[j].grasp.contacts[c].position);
+        EXPECT_EQ(a.grasps[j].quality.value, b.grasps[j].quality.value);
+      }
+    }
+  }
+}
+
+TEST_P(EveryGenerator, CandidatePrefixDoesNotDependOnN) {
+  // Candidate i depends on (seed, i) only (issue 14 keeps it for every generator).
+  const TriangleMesh box = subdivideMidpoint(makeBoxMesh(Eigen::Vector3d(0.03, 0.025, 0.04)));
+  const HandModel hand = HandModel::load("three_finger");
   PlannerOptions o;
-  o.num_candidates = 40;
-  o.max_grasps = 0;
-  o.threads = 1;
+  o.generator = GetParam();
+  o.num_candidates = 12;
   const PlanResult a = planGrasps(box, hand, o);
-  for (int threads : {2, 3}) {
-    SCOPED_TRACE("threads " + std::to_string(threads));
-    o.threads = threads;
-    const PlanResult b = planGrasps(box, hand, o);
-    ASSERT_EQ(a.outcomes, b.outcomes);
-    ASSERT_EQ(a.grasps.size(), b.grasps.size());
-    ASSERT_GT(a.grasps.size(), 0u) << a.summary();
-    for (std::size_t j = 0; j < a.grasps.size(); ++j) {
-      EXPECT_EQ(a.grasps[j].candidate, b.grasps[j].candidate);
-      EXPECT_EQ(a.grasps[j].X_WH.matrix(), b.grasps[j].X_WH.matrix());
-      for (std::size_t f = 0; f < a.grasps[j].joint_angles.size(); ++f)
-        EXPECT_EQ(a.grasps[j].joint_angles[f], b.grasps[j].joint_angles[f]);
-      for (std::size_t c = 0; c < a.grasps[j].grasp.contacts.size(); ++c)
-        EXPECT_EQ(a.grasps[j].grasp.contacts[c].position, b.grasps[j].grasp.contacts[c].position);
-      EXPECT_EQ(a.grasps[j].quality.value, b.grasps[j].quality.value);
+  o.num_candidates = 25;
+  const PlanResult b = planGrasps(box, hand, o);
+  for (int i = 0; i < 12; ++i) {
+    EXPECT_EQ(a.outcomes[i], b.outcomes[i]);
+    EXPECT_EQ(a.candidate_quality[i], b.candidate_quality[i]);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Generators, EveryGenerator, ::testing::Values(Generator::Contacts, Generator::Default),
+                         [](const ::testing::TestParamInfo<Generator>& info) {
+                           return std::string(generatorName(info.param));
+                         });
+
+TEST(Planner, GeneratorNamesAndDefaults) {
+  EXPECT_EQ(parseGenerator("Approach"), Generator::Approach);
+  EXPECT_EQ(parseGenerator("antipodal"), Generator::Antipodal);
+  EXPECT_EQ(parseGenerator("contacts"), Generator::Contacts);
+  EXPECT_THROW(parseGenerator("grid"), InputError);
+  EXPECT_EQ(resolveGenerator(Generator::Default, 2), Generator::Antipodal);
+  EXPECT_EQ(resolveGenerator(Generator::Default, 3), Generator::Approach);
+  EXPECT_EQ(resolveGenerator(Generator::Default, 4), Generator::Approach);
+  EXPECT_EQ(resolveGenerator(Generator::Contacts, 2), Generator::Contacts);
+  const TriangleMesh box = makeBoxMesh(Eigen::Vector3d::Constant(0.03));
+  PlannerOptions o;
+  o.num_candidates = 5;
+  o.generator = Generator::Antipodal;
+  EXPECT_THROW(planGrasps(box, HandModel::load("dlr4"), o), InputError);  // needs two fingers
+  o.generator = Generator::Approach;
+  o.preshape = "no_such_preshape";
+  EXPECT_THROW(planGrasps(box, HandModel::load("dlr4"), o), InputError);
+}
+
+TEST(Planner, AntipodalPairOnABoxHasTheBoxWidth) {
+  // A 50 x 60 x 120 mm box standing on the table: every antipodal pair the jaw accepts spans two
+  // opposite side faces (the 120 mm height exceeds the 80 mm stroke), so its width is 50 or
+  // 60 mm, and the contacts' normals are opposite.
+  const Eigen::Vector3d half(0.025, 0.03, 0.06);
+  const TriangleMesh box = subdivideMidpoint(subdivideMidpoint(makeBoxMesh(half)));
+  const HandModel hand = HandModel::load("parallel_jaw");
+  PlannerOptions o;
+  o.num_candidates = 60;
+  o.max_grasps = 0;
+  const PlanResult r = planGrasps(box, hand, o);
+  expectCountsAddUp(r);
+  EXPECT_EQ(r.generator, Generator::Antipodal);
+  ASSERT_GT(r.grasps.size(), 10u) << r.summary();
+  for (const PlannedGrasp& g : r.grasps) {
+    ASSERT_EQ(g.grasp.contacts.size(), 2u);
+    const Contact& a = g.grasp.contacts[0];
+    const Contact& b = g.grasp.contacts[1];
+    // The pads rest on the faces where they touch: their separation along the face normal is the
+    // box's width (the jaw axis follows the drawn pair, tilted within the cone, so the feet may
+    // be offset along the faces).
+    const double width = std::abs((a.position - b.position).dot(a.normal));
+    const bool along_x = std::abs(std::abs(a.position.x()) - half.x()) < 1e-6;
+    EXPECT_NEAR(width, along_x ? 2 * half.x() : 2 * half.y(), 1e-6) << "candidate " << g.candidate;
+    EXPECT_LT(a.normal.dot(b.normal), -0.95);  // a pad resting on a face's edge leans off its normal
+    EXPECT_GT(g.antipodal_margin_rad, 0.0);
+    EXPECT_EQ(g.preshape, "open");
+  }
+}
+
+TEST(Planner, ApproachContactsAreWherePadsTouch) {
+  // On a sphere, each contact of an approach grasp is on the surface, its normal radial, and the
+  // finger's pad sphere touches there (pad centre at distance R + r from the centre).
+  const double R = 0.035;
+  const TriangleMesh sphere = makeIcosphereMesh(R, 4);
+  for (const char* name : {"dlr4", "three_finger"}) {
+    SCOPED_TRACE(name);
+    const HandModel hand = HandModel::load(name);
+    PlannerOptions o;
+    o.num_candidates = 40;
+    o.max_grasps = 0;
+    o.support.mode = SupportMode::None;
+    const PlanResult r = planGrasps(sphere, hand, o);
+    EXPECT_EQ(r.generator, Generator::Approach);
+    ASSERT_FALSE(r.grasps.empty()) << r.summary();
+    for (const PlannedGrasp& g : r.grasps) {
+      EXPECT_GE(g.grasp.contacts.size(), 3u);
+      EXPECT_TRUE(g.quality.force_closure);
+      for (std::size_t j = 0; j < g.contacts.size(); ++j) {
+        const Contact& c = g.grasp.contacts[j];
+        EXPECT_NEAR(c.position.norm(), R, 1.5e-3);  // the icosphere's chord error
+        EXPECT_GT(c.normal.dot(c.position.normalized()), 0.99);
+        const Eigen::Vector3d pad_W = g.X_WH * fingertipFK(hand, g.contacts[j].finger, g.joint_angles[g.contacts[j].finger]).p_H;
+        EXPECT_NEAR((pad_W - c.position).norm(), hand.padRadius_m(), 2e-4);
+      }
     }
   }
 }

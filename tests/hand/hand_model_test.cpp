@@ -221,3 +221,78 @@ TEST(HandModel, CouplingFollowsTheMaster) {
   EXPECT_NEAR(rel.angle(), 0.7, 1e-12);
   EXPECT_NEAR(std::abs(rel.axis().dot(Eigen::Vector3d::UnitY())), 1.0, 1e-12);
 }
+
+TEST(HandModel, PreshapesAreWithinTheLimitsAndClosingMovesThePadsInwards) {
+  for (const std::string& name : HandModel::builtinNames()) {
+    SCOPED_TRACE(name);
+    const HandModel hand = HandModel::load(name);
+    const auto names = hand.preshapeNames();
+    ASSERT_FALSE(names.empty());
+    Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
+    const auto first = hand.preshapeJoints(names.front());
+    for (int f = 0; f < hand.numFingers(); ++f) centroid += raygrasp::fingertipFK(hand, f, first[f]).p_H;
+    centroid /= hand.numFingers();
+    for (const std::string& p : names) {
+      const auto q = hand.preshapeJoints(p);
+      const bool check_closing = p == names.front() && p != "pinch";
+      ASSERT_EQ(static_cast<int>(q.size()), hand.numFingers());
+      for (int f = 0; f < hand.numFingers(); ++f) {
+        EXPECT_TRUE((q[f].array() >= hand.jointLower(f).array()).all()) << p;
+        EXPECT_TRUE((q[f].array() <= hand.jointUpper(f).array()).all()) << p;
+        const Eigen::VectorXd close = hand.closingJoints(f);
+        ASSERT_TRUE(close.array().isFinite().any());
+        if (!check_closing) continue;
+        // From the first (widest) preshape, closing starts by bringing the pad nearer the
+        // approach axis through the pads' centroid.
+        Eigen::VectorXd q1 = q[f];
+        for (Eigen::Index d = 0; d < q1.size(); ++d)
+          if (std::isfinite(close[d])) q1[d] = q[f][d] + 0.02 * (close[d] - q[f][d]);
+        const Eigen::Vector3d a = hand.approachAxis_H();
+        auto across = [&](const Eigen::Vector3d& p_H) {
+          const Eigen::Vector3d v = p_H - centroid;
+          return (v - v.dot(a) * a).norm();
+        };
+        EXPECT_LT(across(raygrasp::fingertipFK(hand, f, q1).p_H), across(raygrasp::fingertipFK(hand, f, q[f]).p_H))
+            << p << " finger " << f;
+      }
+    }
+  }
+  const HandModel dlr4 = HandModel::load("dlr4");
+  EXPECT_EQ(dlr4.preshapeNames(), (std::vector<std::string>{"cylindrical", "spherical", "pinch"}));
+  EXPECT_FALSE(std::isfinite(dlr4.closingJoints(0)[0]));  // abduction keeps its preshape value
+  EXPECT_THROW(dlr4.preshapeJoints("fist"), InputError);
+}
+
+TEST(HandModel, AHandWithoutPreshapesGetsFullyOpenAndAClosingDirection) {
+  TempDir dir;
+  const fs::path yaml = writeHand(dir.path(), "parallel_jaw", [](std::string& y, std::string&) {
+    y = y.substr(0, y.find("# Closing motion"));
+  });
+  const HandModel hand = HandModel::fromFile(yaml.string());
+  EXPECT_EQ(hand.preshapeNames(), std::vector<std::string>{"open"});
+  for (int f = 0; f < 2; ++f) {
+    EXPECT_DOUBLE_EQ(hand.preshapeJoints("open")[f][0], 0.04);  // fully open
+    EXPECT_DOUBLE_EQ(hand.closingJoints(f)[0], 0.0);           // closes to the centre
+  }
+}
+
+TEST(HandModel, BadPreshapesNameTheFile) {
+  TempDir dir;
+  const std::string yaml = (dir.path() / "parallel_jaw.yaml").string();
+  using Edit = std::function<void(std::string&, std::string&)>;
+  const std::vector<std::pair<Edit, std::string>> cases = {
+      {[](std::string& y, std::string&) { replaceOnce(y, "{finger1_joint: 0.04, finger2_joint: 0.04}", "{finger1_joint: 0.05}"); },
+       "preshape 'open': joint 'finger1_joint' = 0.05 is outside the joint limits"},
+      {[](std::string& y, std::string&) { replaceOnce(y, "{finger1_joint: 0.04, finger2_joint: 0.04}", "{thumb: 0.01}"); },
+       "joint 'thumb' is not a joint of the hand"},
+      {[](std::string& y, std::string&) { replaceOnce(y, "closing: {finger1_joint: 0.0,", "closing: {finger1_joint: -1,"); },
+       "closing.finger1_joint = -1 is outside the joint limits"},
+      {[](std::string& y, std::string&) { y += "  - name: open\n"; }, "preshape 'open' is named twice"},
+      {[](std::string& y, std::string&) { y = y.substr(0, y.find("preshapes:")) + "preshapes: 3\n"; }, "'preshapes' must be"},
+  };
+  for (const auto& [edit, what] : cases) {
+    writeHand(dir.path(), "parallel_jaw", edit);
+    SCOPED_TRACE(what);
+    expectInputError(yaml, yaml, what);
+  }
+}

@@ -204,6 +204,11 @@ TEST_F(HostileInputs, PlanOptions) {
   const std::string o = out("opt.json");
   expectClean({"unknown hand", {"plan", cube, "--hand", "octopus", "--out", o}, {2}, "octopus", o});
   expectClean({"negative candidates", {"plan", cube, "--candidates", "-5", "--out", o}, {2}, "candidates", o});
+  expectClean({"unknown generator", {"plan", cube, "--generator", "grid", "--out", o}, {2}, "--generator", o});
+  expectClean({"antipodal on dlr4", {"plan", cube, "--generator", "antipodal", "--out", o}, {2}, "--generator", o});
+  expectClean({"unknown preshape", {"plan", cube, "--preshape", "fist", "--out", o}, {2}, "--preshape", o});
+  expectClean({"experiment unknown generator", {"experiment", "candidates", cube, "--generator", "grid", "--trials", "2",
+                "--out", out("ex_gen")}, {2}, "--generator", out("ex_gen") + "/candidates.csv"});
   expectClean({"zero candidates", {"plan", cube, "--candidates", "0", "--out", o}, {2}, "candidates", o});
   expectClean({"negative friction", {"plan", cube, "--friction", "-1", "--out", o}, {2}, "friction", o});
   expectClean({"bad support", {"plan", cube, "--support", "1 2", "--out", o}, {2}, "support", o});
@@ -280,6 +285,8 @@ TEST_F(HostileInputs, ScanFiles) {
   ASSERT_EQ(s.exit_code, 0) << s.err;
   const std::string o = out("scan_opt");
   expectClean({"scan unknown hand", {"scan", pcd, "--hand", "octopus", "--out", o}, {2}, "octopus", o + "/summary.json", o});
+  expectClean({"scan unknown generator", {"scan", pcd, "--generator", "grid", "--out", o}, {2}, "--generator",
+               o + "/summary.json", o});
   expectClean({"scan negative candidates", {"scan", pcd, "--candidates", "-1", "--out", o}, {2}, "candidates", o + "/summary.json"});
   expectClean({"scan negative friction", {"scan", pcd, "--friction", "-1", "--out", o}, {2}, "friction", o + "/summary.json"});
   expectClean({"scan huge resolution", {"scan", pcd, "--resolution", "1e308", "--out", o}, {2}, "resolution", o + "/summary.json"});

@@ -100,6 +100,32 @@ TEST_F(PlanCli, FullFilterChainOnABundledMeshReportsEveryCandidate) {
   EXPECT_EQ(j["support"]["mode"], "auto");
 }
 
+TEST_F(PlanCli, GeneratorIsReportedAndEveryStageCounted) {
+  for (const auto& [hand, generator] : std::vector<std::pair<std::string, std::string>>{
+           {"dlr4", "approach"}, {"parallel_jaw", "antipodal"}, {"three_finger", "contacts"}}) {
+    SCOPED_TRACE(hand);
+    const std::string out = path(hand + ".json");
+    std::vector<std::string> args{"plan", kMustard, "--hand", hand, "--candidates", "30", "--out", out};
+    if (generator == "contacts") {
+      args.push_back("--generator");
+      args.push_back("contacts");
+    }
+    const auto r = runCli(args);
+    ASSERT_TRUE(r.exit_code == 0 || r.exit_code == 1) << r.err;
+    const json j = json::parse(slurp(out));
+    EXPECT_EQ(j["generator"], generator);
+    int total = j["stats"]["accepted"].get<int>();
+    for (const auto& [k, v] : j["stats"]["rejected"].items()) total += v.get<int>();
+    EXPECT_EQ(total, 30);
+    for (const char* k : {"approach", "friction_cone", "palm_collision", "few_contacts", "reach", "spread"})
+      EXPECT_TRUE(j["stats"]["rejected"].contains(k)) << k;
+    for (const auto& g : j["grasps"]) {
+      EXPECT_EQ(g["fingers"].size(), g["contacts"].size());
+      EXPECT_EQ(g.contains("preshape"), generator != "contacts");
+    }
+  }
+}
+
 TEST_F(PlanCli, BadInputExitsTwoWithOneLine) {
   const std::string m = sphere();
   for (const std::vector<std::string>& args :
@@ -108,6 +134,8 @@ TEST_F(PlanCli, BadInputExitsTwoWithOneLine) {
         {"plan", m, "--support", "1 2"},
         {"plan", m, "--candidates", "0"},
         {"plan", m, "--hand", "octopus"},
+        {"plan", m, "--generator", "grid"},
+        {"plan", m, "--preshape", "fist"},
         {"experiment", "candidates", m, "--trials", "0", "--out", path("e")}}) {
     const auto r = runCli(args);
     EXPECT_EQ(r.exit_code, 2) << args[1] << " " << r.err;
@@ -123,7 +151,8 @@ TEST_F(PlanCli, BadInputExitsTwoWithOneLine) {
 TEST_F(PlanCli, HelpDescribesTheOptions) {
   const auto r = runCli({"plan", "--help"});
   EXPECT_EQ(r.exit_code, 0);
-  for (const char* opt : {"--candidates", "--seed", "--threads", "--measure", "--support", "--friction", "--render"})
+  for (const char* opt : {"--candidates", "--seed", "--threads", "--measure", "--support", "--friction", "--render",
+                          "--generator", "--preshape"})
     EXPECT_NE(r.out.find(opt), std::string::npos) << opt;
 }
 
@@ -169,7 +198,9 @@ TEST_F(PlanCli, CandidatesExperimentWritesCsvAndPlot) {
   std::istringstream csv(slurp(dir + "/candidates.csv"));
   std::string line;
   std::getline(csv, line);
-  EXPECT_EQ(line, "n,best,worst,mean,worst_over_best");
+  // The generator asked for (approach, the default for three fingers) and the paper's contacts
+  // generator side by side.
+  EXPECT_EQ(line, "n,best,worst,mean,worst_over_best,contacts_best,contacts_worst,contacts_mean,contacts_worst_over_best");
   int rows = 0;
   double prev_best = 0.0;
   while (std::getline(csv, line)) {

@@ -55,6 +55,10 @@ class SurfaceSampler {
   explicit SurfaceSampler(const TriangleMesh& mesh);
   /// A point on triangle *triangle (area-weighted), uniform inside it.
   Eigen::Vector3d sample(SplitMix64& rng, int* triangle) const;
+  /// sample() redrawn (up to 16 times) until the point is on the solid's boundary
+  /// (RayCaster::isSurface: a face inside another piece of a union mesh is not surface; on a
+  /// single piece the first draw is kept). False if every draw was internal.
+  bool sampleSurface(SplitMix64& rng, const RayCaster& caster, Eigen::Vector3d* p, int* triangle) const;
 
  private:
   const TriangleMesh* mesh_;

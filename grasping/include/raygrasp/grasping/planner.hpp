@@ -1,7 +1,17 @@
 #pragma once
-// The ray-cast grasp planner of Borst, Fischer & Hirzinger (ICRA 1999): random ray-cast
-// candidates (§5), a filter hierarchy in order of cost (§6), robust contact placement (§7),
-// the wrench-space quality (§3-4) and the best of n candidates.
+// The ray-cast grasp planner of Borst, Fischer & Hirzinger (ICRA 1999): random candidates, a
+// filter hierarchy in order of cost (§6), robust contact placement (§7), the wrench-space
+// quality (§3-4) and the best of n candidates. Three candidate generators (issue 14):
+//  - contacts: the paper's §5 ray-cast contacts, then the hand pose from contacts (reach) and
+//    the posed hand's collision;
+//  - approach (default for 3+ fingers): hand first, as GraspIt!'s auto-grasp and Simox's
+//    approach movements: an area-uniform surface point, approach along its inward normal in a
+//    preshape until the hand touches, back off by a standoff, close every finger until its pad
+//    touches (raygrasp/hand/finger_closing.hpp); the contacts are where the pads stop;
+//  - antipodal (default for two fingers, as Dex-Net and GPD): a surface point, a ray into the
+//    object inside the friction cone to its exit, the pair kept when its width fits the stroke
+//    and both normals are inside the cone; the open jaw is placed across it at a sampled roll
+//    and closed.
 //
 // Per-candidate random streams are derived from (seed, candidate index), so a plan is identical
 // for any number of threads, and candidate i of a plan with n candidates is candidate i of any
@@ -37,8 +47,39 @@ struct SupportSpec {
   double d = 0.0;
 };
 
+/// The candidate generator (see the top of this file).
+enum class Generator {
+  Default,    ///< approach for 3+ fingers, antipodal for two
+  Contacts,   ///< the paper's §5 ray-cast contacts
+  Approach,   ///< approach along a surface normal in a preshape and close the fingers
+  Antipodal,  ///< antipodal pairs for two-finger hands
+};
+const char* generatorName(Generator g);  ///< "default", "contacts", "approach", "antipodal"
+/// "approach" | "antipodal" | "contacts" | "default" (case-insensitive); InputError naming the
+/// option and the expected values otherwise.
+Generator parseGenerator(const std::string& name);
+/// The generator a plan with `g` uses for a hand with `fingers` fingers.
+Generator resolveGenerator(Generator g, int fingers);
+
 struct PlannerOptions {
   int num_candidates = 100;      ///< n of "best of n"
+  Generator generator = Generator::Default;
+  /// Hand-first generators: the preshape every candidate starts from (a name of
+  /// HandModel::preshapeNames()); empty: drawn per candidate among all of the hand's.
+  std::string preshape;
+  /// Approach generator: the approach direction is the inward surface normal tilted by
+  /// |N(0, approach_tilt_rad)| (capped at 3 sigma), so flat faces are met from several angles.
+  double approach_tilt_rad = 0.15;
+  /// Approach generator: after the hand touches, it backs off by U[2 mm, standoff_max_m] before
+  /// closing; <= 0: 0.3 of how far the open fingertips reach beyond the palm origin.
+  double standoff_max_m = -1.0;
+  /// Antipodal generator: rolls of the jaw about the pair's axis tried per candidate (evenly
+  /// spaced from a random one), the first whose open jaw is free is closed.
+  int jaw_rolls = 4;
+  /// Hand-first generators in a scan: the sensor position. Approaches then come from the
+  /// sensor's side of the object or from above the table (within 45 deg of straight down), never
+  /// from below the table. NaN: no sensor (only "never from below the table" applies).
+  Eigen::Vector3d view_point_W = Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
   std::uint64_t seed = 1;
   int threads = 1;               ///< TBB worker count; 0 = all cores. Never changes the result.
   Measure measure = Measure::Q1;
@@ -112,12 +153,17 @@ struct PlannedContact {
   double robustness = 0.0;    ///< §7 smoothness in [0, 1]: 1 - max deviation / r (1 = flat)
   bool moved = false;         ///< robust placement moved it
   bool completed = false;     ///< lies on "completed" (unseen, hypothesised) surface
+  int finger = -1;            ///< the hand's finger touching there (-1: no hand pose)
 };
 
 struct PlannedGrasp {
   int candidate = -1;                  ///< index of the candidate that produced it
   Grasp grasp;                         ///< a valid grasp for evaluateQuality / `raygrasp quality`
-  std::vector<PlannedContact> contacts;  ///< same order as grasp.contacts (finger i -> contact i)
+  /// Same order as grasp.contacts, in finger order. The contacts generator gives one contact per
+  /// finger; the hand-first generators one per finger whose pad touches (a four-finger hand may
+  /// hold with three), PlannedContact::finger names it.
+  std::vector<PlannedContact> contacts;
+  std::string preshape;                ///< hand-first generators: the preshape closed from
   QualityResult quality;
   /// Two-finger hands only: atan(mu) minus the larger angle between the contact line and an
   /// inward normal (> 0: antipodal). Two point contacts have quality 0, so pairs rank by this.
@@ -128,12 +174,17 @@ struct PlannedGrasp {
 
 /// What happened to each candidate; every candidate ends in exactly one bucket.
 enum class CandidateOutcome {
+  Pending,           ///< not decided yet (never in a PlanResult)
   GenerationFailed,  ///< a ray missed / no exit point (degenerate or open surface)
+  Approach,          ///< hand-first: the approach comes from below the table or the sensor's far side
+  FrictionCone,      ///< antipodal: a normal of the pair is outside the friction cone
+  PalmCollision,     ///< hand-first: the hand placed in its preshape collides
+  FewContacts,       ///< hand-first: fewer pads touch than a grasp needs (3; 2 for two fingers)
   Spread,            ///< contacts farther apart than the hand's maxSpread_m, or pad centres
                      ///< p + r n closer than its minSpread_m (pads cannot overlap)
   Support,           ///< a contact too close to the supporting surface
   Reach,             ///< no hand pose reaches the contacts
-  Collision,         ///< the posed hand collides with object, support or occupied space
+  Collision,         ///< the posed (closed) hand collides with object, support or occupied space
   NotForceClosure,   ///< quality 0 (two fingers: not antipodal)
   Accepted,
 };
@@ -143,6 +194,7 @@ struct PlannerStats {
   int candidates = 0;
   int generation_failed = 0, spread = 0, support = 0, reach = 0, collision = 0,
       not_force_closure = 0, accepted = 0;
+  int approach = 0, friction_cone = 0, palm_collision = 0, few_contacts = 0;  ///< hand-first stages
   /// Seconds summed over threads per stage (CPU time of the stage), and wall time. collision_s
   /// is the hand filter: the pose searches' set-up and every seed solved (with several threads
   /// a seed may be solved before an earlier one is known to end its search).
@@ -165,6 +217,7 @@ struct PlanResult {
   /// Per candidate, 0 unless Accepted: the ranking-pass quality (antipodal margin for two fingers).
   std::vector<double> candidate_quality;
   PlannerStats stats;
+  Generator generator = Generator::Contacts;  ///< the generator used (never Default)
   MeshProperties mesh_properties;
   bool has_support = false;
   Eigen::Vector3d support_n_W = Eigen::Vector3d::UnitZ();

@@ -52,6 +52,10 @@ class CollisionWorld {
   void addOccupancy(const OccupancyMap& map, const Eigen::AlignedBox3d& unknown_as_occupied);
 
   CollisionResult check(const HandModel& hand, const HandPose& pose) const;
+  /// Tests 1 and 2 of check() for one finger's primitives only (its links but the pad against
+  /// the object, all of them against the support planes): the stop test of a closing finger
+  /// (raygrasp/hand/finger_closing.hpp).
+  CollisionResult checkFinger(const HandModel& hand, const HandPose& pose, int finger) const;
 
   // --- Extensions (planner engineer) ---
   /// Points on the object surface (set by setObject; empty without an object): every vertex and,

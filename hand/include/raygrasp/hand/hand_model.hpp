@@ -49,6 +49,16 @@ class HandModel {
   Eigen::Vector3d approachAxis_H() const;
   /// A contact is reachable only if the pad normal is within this angle of -n (the inward normal).
   double maxPadAngle_rad() const;
+  /// Named preshapes of the hand YAML (`preshapes`), in file order; "open" (every closing
+  /// coordinate at the limit it closes away from, the others mid-range) when it names none.
+  std::vector<std::string> preshapeNames() const;
+  /// Joint coordinates per finger of a preshape; InputError naming the hand and its preshapes
+  /// when `name` is not one of them.
+  std::vector<Eigen::VectorXd> preshapeJoints(const std::string& name) const;
+  /// Per independent coordinate of `finger`, the value it closes towards (hand YAML `closing`,
+  /// else the limit that moves the pad towards the other fingers); NaN: the coordinate does not
+  /// move while the finger closes (e.g. abduction).
+  Eigen::VectorXd closingJoints(int finger) const;
 
   HandModel(const HandModel&);
   HandModel& operator=(const HandModel&);

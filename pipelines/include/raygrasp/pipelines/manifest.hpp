@@ -30,6 +30,8 @@ struct ItemSettings {
   double friction = 0.5;       ///< finite, > 0
   bool render = false;         ///< mesh items: write items/<id>.png
   std::string intrinsics;      ///< depth-PNG scans: intrinsics file (resolved), else empty
+  /// Candidate generator (PlannerOptions::generator): "default" | "approach" | "antipodal" | "contacts".
+  std::string generator = "default";
 };
 
 enum class ItemKind { Mesh, Scan };

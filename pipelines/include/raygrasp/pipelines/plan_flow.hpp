@@ -26,6 +26,9 @@ struct PlanFlowOptions {
 
   /// "q1" | "q2" (case-insensitive); InputError otherwise.
   void setMeasure(const std::string& name);
+  /// "approach" | "antipodal" | "contacts" | "default" (case-insensitive); InputError naming
+  /// --generator otherwise.
+  void setGenerator(const std::string& name);
   /// "auto" | "none" | "a b c d" (plane a x + b y + c z + d = 0, (a,b,c) pointing away from the
   /// solid side; normalised). InputError otherwise.
   void setSupport(const std::string& spec);
@@ -37,7 +40,9 @@ struct PlanFlowResult {
   /// {"mesh", "hand", "measure", "seed", "grasps": [...best first...], "stats": {...},
   ///  "timing": {...}}. Each grasp holds graspToJson keys (a valid `raygrasp quality` input)
   /// plus "quality", "robustness", "completed", "X_WH" (4x4 row-major), "joint_angles",
-  /// "candidate" ("antipodal_margin_rad" for two-finger hands). With check_collision off no hand
+  /// "candidate" ("antipodal_margin_rad" for two-finger hands), "fingers" (the finger at each
+  /// contact) and, from the hand-first generators, "preshape". Top level: "generator" (the one
+  /// used) and stats.rejected per stage, the hand-first stages included. With check_collision off no hand
   /// pose is computed: "X_WH" is the identity and "joint_angles" empty. Everything but "timing"
   /// is deterministic for a given seed, whatever the thread count.
   nlohmann::json output;
@@ -56,6 +61,10 @@ nlohmann::json planResultToJson(const PlanResult& result, const std::string& mes
                                 const std::string& hand_name, const PlannerOptions& options);
 
 class HandModel;
+/// InputError naming --preshape / --generator when the hand has no such preshape or the
+/// generator does not fit the hand (antipodal needs two fingers).
+void checkGeneratorOptions(const HandModel& hand, const PlannerOptions& planner);
+
 /// The first `max_grasps` planned grasps (all when <= 0) as pictures' grasps: contacts with their
 /// completed flags, friction, quality, label ("best", "#2", ... after `label_prefix`; two-finger
 /// grasps add their antipodal margin) and the posed hand mesh when the grasp has a hand pose.
@@ -64,7 +73,7 @@ std::vector<RenderGrasp> renderGraspsOf(const std::vector<PlannedGrasp>& grasps,
 
 /// Registers the shared planner options on a CLI11 (sub)command: --hand, --candidates, --seed,
 /// --threads, --measure, --friction, --support, --no-robust, --robust-radius, --robust-height,
-/// --max-grasps, --no-collision. Values land in `options` after parsing (strings are converted
+/// --max-grasps, --no-collision, --generator, --preshape. Values land in `options` after parsing (strings are converted
 /// by a parse callback, so call nothing else).
 void addPlanFlowOptions(CLI::App& app, PlanFlowOptions& options);
 

@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "raygrasp/grasping/planner.hpp"
 #include "raygrasp/grasping/quality.hpp"
 #include "raygrasp/perception/segmentation.hpp"
 #include "raygrasp/reconstruction/completion.hpp"
@@ -21,6 +22,9 @@ struct ScanFlowOptions {
   /// robot carries (and the one point-cloud grasp detectors such as GPD plan for).
   std::string hand = "parallel_jaw";
   int candidates = 100;              ///< grasp candidates per object
+  /// Candidate generator (PlannerOptions::generator); the hand-first ones approach from the
+  /// sensor's side and from above the table, never through it (PlannerOptions::view_point_W).
+  Generator generator = Generator::Default;
   /// When an object gets no grasp from `candidates`, plan again with 4x as many (the first
   /// candidates are the same: the planner's streams are per candidate index) up to this many;
   /// <= candidates: never escalate.

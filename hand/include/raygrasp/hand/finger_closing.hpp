@@ -1,0 +1,83 @@
+#pragma once
+// Hand-first grasping (issue 14; GraspIt!'s auto-grasp, Miller & Allen 2004; Simox GraspStudio's
+// approach movements): move the hand in a preshape along an approach direction until it touches
+// the object, then close every finger along its joint path (HandModel::closingJoints, coupled
+// joints together) until its pad touches the object.
+//
+// The pad's first contact is found by sphere tracing along the joint path against the ray
+// caster's closest-point query: a step never moves the pad centre farther than its clearance (or
+// a quarter pad radius when closer), so it cannot pass through a surface; the touching point is
+// then bisected to contact_tolerance_m. The finger's other links are tested exactly (FCL,
+// CollisionWorld::checkFinger) where the pad stops, or at the end of the path when it touches
+// nothing; if they collide there, the finger stops where they first touch (bisected) and adds no
+// contact. A link that passes through a thin part and out again before that is not seen; the
+// planner's final check of the closed hand judges the grasp itself.
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <vector>
+
+#include "raygrasp/geometry/raycast.hpp"
+#include "raygrasp/hand/hand_model.hpp"
+
+namespace raygrasp {
+
+class CollisionWorld;  // raygrasp/hand/collision.hpp
+
+/// What the fingers close against, in W.
+struct ClosingScene {
+  const RayCaster* object = nullptr;        ///< required: the object's surface
+  bool has_support = false;                 ///< a supporting plane n.x = d (n up, into free space)
+  Eigen::Vector3d support_n_W = Eigen::Vector3d::UnitZ();
+  double support_d = 0.0;
+  /// Optional: the exact stop test of the finger's links (object and support planes). Without
+  /// it only the pad is traced.
+  const CollisionWorld* world = nullptr;
+};
+
+struct FingerClosingOptions {
+  double contact_tolerance_m = 1e-4;  ///< the pad touches when its clearance is below this
+  int max_steps = 256;                ///< trace steps along the joint path
+  int bisection_steps = 20;
+  void validate() const;  ///< InputError unless usable
+};
+
+enum class FingerStop {
+  Contact,  ///< the pad touches the object
+  Link,     ///< another link of the finger would hit the object or the support first
+  Support,  ///< the pad would hit the supporting plane first
+  Open,     ///< closed to the end of its path without touching anything
+};
+
+struct FingerClosing {
+  FingerStop stop = FingerStop::Open;
+  double t = 1.0;                   ///< where along the path (0: preshape, 1: fully closed)
+  Eigen::VectorXd q;                ///< joint coordinates there
+  /// Contact only: the object's closest point to the pad centre, the outward normal there
+  /// (from the point to the pad centre: a sphere's contact normal), its triangle.
+  Eigen::Vector3d p_W = Eigen::Vector3d::Zero();
+  Eigen::Vector3d n_W = Eigen::Vector3d::UnitZ();
+  int triangle = -1;
+  int queries = 0;                  ///< closest-point queries made
+};
+
+/// The joint coordinates of `finger` at fraction t of its closing path from q_preshape.
+Eigen::VectorXd closingPath(const HandModel& hand, int finger, const Eigen::VectorXd& q_preshape, double t);
+
+/// Closes `finger` of the hand at X_WH from q_preshape (InputError on a bad finger, size or scene).
+FingerClosing closeFinger(const HandModel& hand, int finger, const Eigen::Isometry3d& X_WH,
+                          const Eigen::VectorXd& q_preshape, const ClosingScene& scene,
+                          const FingerClosingOptions& options = {});
+
+/// How far the hand at X_WH with `joint_angles` can translate along unit a_W before a part
+/// touches the object or the support plane: the smallest hit distance of rays cast along a_W
+/// from points on the front of every collision primitive and pad (spaced <= spacing_m). +inf if
+/// no ray hits within max_m. `rays` (optional) counts the rays cast; `object_m` (optional) gets
+/// the distance to the object alone (+inf if no ray meets it), so a caller can tell a hand that
+/// would meet the support plane first.
+double approachDistance(const HandModel& hand, const Eigen::Isometry3d& X_WH,
+                        const std::vector<Eigen::VectorXd>& joint_angles, const Eigen::Vector3d& a_W,
+                        const ClosingScene& scene, double max_m, double spacing_m = 0.01, int* rays = nullptr,
+                        double* object_m = nullptr);
+
+}  // namespace raygrasp

@@ -1,0 +1,280 @@
+// Closing fingers along their joint paths onto an object, and the approach distance of a posed
+// hand (see finger_closing.hpp).
+#include "raygrasp/hand/finger_closing.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "hand_impl.hpp"
+#include "raygrasp/geometry/error.hpp"
+#include "raygrasp/hand/collision.hpp"
+#include "raygrasp/hand/kinematics.hpp"
+
+namespace raygrasp {
+
+void FingerClosingOptions::validate() const {
+  if (!(contact_tolerance_m > 0.0) || !std::isfinite(contact_tolerance_m))
+    throw InputError("FingerClosingOptions: contact_tolerance_m must be > 0");
+  if (max_steps < 1) throw InputError("FingerClosingOptions: max_steps must be >= 1");
+  if (bisection_steps < 0 || bisection_steps > 60) throw InputError("FingerClosingOptions: bisection_steps must be 0..60");
+}
+
+Eigen::VectorXd closingPath(const HandModel& hand, int finger, const Eigen::VectorXd& q_preshape, double t) {
+  const Eigen::VectorXd close = hand.closingJoints(finger);
+  if (q_preshape.size() != close.size())
+    throw InputError("closingPath: finger '" + hand.fingerName(finger) + "' has " + std::to_string(close.size()) +
+                     " joint coordinates, found " + std::to_string(q_preshape.size()));
+  Eigen::VectorXd q = q_preshape;
+  for (Eigen::Index d = 0; d < q.size(); ++d)
+    if (std::isfinite(close[d])) q[d] = q_preshape[d] + t * (close[d] - q_preshape[d]);
+  return q;
+}
+
+namespace {
+
+// An upper bound on the pad centre's speed |dc/dt| along the closing path: each joint's rate
+// times the largest distance from its axis to the pad (the chain's offsets beyond it, plus the
+// prismatic travel beyond it).
+double padSpeedBound(const HandModel::Impl& m, int finger, const Eigen::VectorXd& dq) {
+  const HandFinger& f = m.fingers[finger];
+  double v = 0.0;
+  for (std::size_t k = 0; k < f.chain.size(); ++k) {
+    const HandJoint& J = m.joints[f.chain[k]];
+    if (J.type == HandJoint::Type::Fixed || J.dof < 0) continue;
+    const double rate = std::abs(J.ratio * dq[J.dof]);
+    if (rate == 0.0) continue;
+    if (J.type == HandJoint::Type::Prismatic) {
+      v += rate;
+      continue;
+    }
+    double reach = 0.0;
+    for (std::size_t l = k + 1; l < f.chain.size(); ++l) {
+      const HandJoint& L = m.joints[f.chain[l]];
+      reach += L.X_PJ.translation().norm();
+      if (L.type == HandJoint::Type::Prismatic) reach += std::max(std::abs(L.lower), std::abs(L.upper)) * std::abs(L.ratio);
+    }
+    v += rate * reach;
+  }
+  return v;
+}
+
+struct Clearance {
+  double value = std::numeric_limits<double>::infinity();
+  bool support = false;  // the plane is the nearest obstacle
+  ClosestPoint closest;
+  bool has_closest = false;
+};
+
+}  // namespace
+
+FingerClosing closeFinger(const HandModel& hand, int finger, const Eigen::Isometry3d& X_WH,
+                          const Eigen::VectorXd& q_preshape, const ClosingScene& scene,
+                          const FingerClosingOptions& options) {
+  options.validate();
+  if (scene.object == nullptr) throw InputError("closeFinger: the scene has no object");
+  const HandModel::Impl& m = hand.impl();
+  const Eigen::VectorXd close = hand.closingJoints(finger);  // checks the index
+  if (q_preshape.size() != close.size() || !q_preshape.allFinite())
+    throw InputError("closeFinger: finger '" + hand.fingerName(finger) + "' needs " + std::to_string(close.size()) +
+                     " finite joint coordinates, found " + std::to_string(q_preshape.size()));
+  const double r = m.pad_radius_m;
+  Eigen::VectorXd dq = Eigen::VectorXd::Zero(close.size());
+  for (Eigen::Index d = 0; d < dq.size(); ++d)
+    if (std::isfinite(close[d])) dq[d] = close[d] - q_preshape[d];
+  const double V = padSpeedBound(m, finger, dq);
+  // Beyond this, nothing the pad could reach on its path is near.
+  const double horizon = V + r + 0.01;
+
+  FingerClosing out;
+  auto clearance = [&](double t) {
+    const Eigen::VectorXd q = closingPath(hand, finger, q_preshape, t);
+    const Eigen::Vector3d c = X_WH * fingerTipPose_H(m, finger, q).translation();
+    Clearance cl;
+    ++out.queries;
+    if (scene.object->closestPoint(c, &cl.closest, horizon)) {
+      cl.has_closest = true;
+      cl.value = cl.closest.distance - r;
+    }
+    if (scene.has_support) {
+      const double ds = scene.support_n_W.dot(c) - scene.support_d - r;
+      if (ds < cl.value) {
+        cl.value = ds;
+        cl.support = true;
+      }
+    }
+    return cl;
+  };
+  const double tol = options.contact_tolerance_m;
+
+  double t = 0.0;
+  Clearance cl = clearance(0.0);
+  bool stopped = cl.value <= tol;
+  if (!stopped && V > 0.0) {
+    for (int step = 0; step < options.max_steps && t < 1.0; ++step) {
+      const double dt = std::max(cl.value, 0.25 * r) / V;
+      const double t_next = std::min(1.0, t + dt);
+      const Clearance next = clearance(t_next);
+      if (next.value > tol) {
+        t = t_next;
+        cl = next;
+        continue;
+      }
+      // The pad touches between t (clear) and t_next: bisect to the last clear parameter.
+      double lo = t, hi = t_next;
+      Clearance at_lo = cl, at_hi = next;
+      for (int b = 0; b < options.bisection_steps; ++b) {
+        const double mid = 0.5 * (lo + hi);
+        const Clearance c = clearance(mid);
+        if (c.value > tol) {
+          lo = mid;
+          at_lo = c;
+        } else {
+          hi = mid;
+          at_hi = c;
+        }
+      }
+      // The obstacle touching at hi stopped the pad; the contact is the closest point at lo.
+      t = lo;
+      cl = at_lo;
+      cl.support = at_hi.support;
+      if (!cl.has_closest && at_hi.has_closest) {
+        cl.closest = at_hi.closest;
+        cl.has_closest = true;
+      }
+      stopped = true;
+      break;
+    }
+  }
+  out.t = stopped ? t : 1.0;
+  out.q = closingPath(hand, finger, q_preshape, out.t);
+  if (stopped && (cl.support || !cl.has_closest)) {
+    out.stop = FingerStop::Support;
+    return out;
+  }
+  if (stopped) {
+    // The contact: the closest point, normal from it to the pad centre.
+    const Eigen::Vector3d c = X_WH * fingertipFK(hand, finger, out.q).p_H;
+    out.stop = FingerStop::Contact;
+    out.p_W = cl.closest.point;
+    out.triangle = cl.closest.triangle;
+    const Eigen::Vector3d to_pad = c - cl.closest.point;
+    out.n_W = to_pad.norm() > 1e-12 ? Eigen::Vector3d(to_pad.normalized()) : Eigen::Vector3d::UnitZ();
+  } else {
+    out.stop = FingerStop::Open;
+  }
+  if (scene.world != nullptr) {
+    HandPose pose;
+    pose.reachable = true;
+    pose.X_WH = X_WH;
+    for (int f = 0; f < hand.numFingers(); ++f) pose.joint_angles.push_back(hand.nominalJoints(f));
+    pose.joint_angles[finger] = out.q;
+    if (scene.world->checkFinger(hand, pose, finger).collision) {
+      // A link hits first: find where (collision-free at lo, colliding at hi) and stop there.
+      double lo = 0.0, hi = out.t;
+      for (int b = 0; b < 8; ++b) {
+        const double mid = 0.5 * (lo + hi);
+        pose.joint_angles[finger] = closingPath(hand, finger, q_preshape, mid);
+        if (scene.world->checkFinger(hand, pose, finger).collision) hi = mid;
+        else lo = mid;
+      }
+      out.stop = FingerStop::Link;
+      out.t = lo;
+      out.q = closingPath(hand, finger, q_preshape, lo);
+      out.triangle = -1;
+    }
+  }
+  return out;
+}
+
+namespace {
+
+// Points on the front (facing a) of a posed primitive, spaced <= h.
+void frontPoints(const HandShape& s, const Eigen::Vector3d& a, double h, std::vector<Eigen::Vector3d>* out) {
+  const Eigen::Matrix3d R = s.X_WS.linear();
+  const Eigen::Vector3d o = s.X_WS.translation();
+  const Eigen::Vector3d a_S = R.transpose() * a;
+  auto add = [&](const Eigen::Vector3d& p_S) { out->push_back(o + R * p_S); };
+  auto steps = [h](double len) { return std::max(1, static_cast<int>(std::ceil(len / h))); };
+  switch (s.type) {
+    case HandShape::Type::Sphere: {
+      const double rad = s.size.x();
+      add(rad * a_S);
+      const Eigen::Vector3d e1 = a_S.unitOrthogonal(), e2 = a_S.cross(e1);
+      for (double polar : {0.9, 1.5}) {  // ~52 and ~86 deg off the front
+        for (int k = 0; k < 6; ++k) {
+          const double az = k * M_PI / 3.0 + (polar > 1.0 ? M_PI / 6.0 : 0.0);
+          add(rad * (std::cos(polar) * a_S + std::sin(polar) * (std::cos(az) * e1 + std::sin(az) * e2)));
+        }
+      }
+      break;
+    }
+    case HandShape::Type::Box: {
+      const Eigen::Vector3d half = 0.5 * s.size;
+      for (int ax = 0; ax < 3; ++ax) {
+        if (std::abs(a_S[ax]) < 1e-6) continue;
+        const double sign = a_S[ax] > 0.0 ? 1.0 : -1.0;
+        const int u = (ax + 1) % 3, v = (ax + 2) % 3;
+        const int nu = steps(s.size[u]), nv = steps(s.size[v]);
+        for (int i = 0; i <= nu; ++i)
+          for (int j = 0; j <= nv; ++j) {
+            Eigen::Vector3d p;
+            p[ax] = sign * half[ax];
+            p[u] = -half[u] + s.size[u] * i / nu;
+            p[v] = -half[v] + s.size[v] * j / nv;
+            add(p);
+          }
+      }
+      break;
+    }
+    case HandShape::Type::Cylinder: {
+      const double rad = s.size.x(), len = s.size.y();
+      const int ns = steps(len);
+      constexpr int kAround = 8;
+      for (int i = 0; i <= ns; ++i) {
+        const double z = -0.5 * len + len * i / ns;
+        for (int k = 0; k < kAround; ++k) {
+          const double az = 2.0 * M_PI * k / kAround;
+          const Eigen::Vector3d radial(std::cos(az), std::sin(az), 0.0);
+          if (radial.dot(a_S) < -1e-6 && i != 0 && i != ns) continue;  // the back of the side
+          add(Eigen::Vector3d(rad * radial.x(), rad * radial.y(), z));
+        }
+      }
+      if (std::abs(a_S.z()) > 1e-6) add(Eigen::Vector3d(0.0, 0.0, a_S.z() > 0.0 ? 0.5 * len : -0.5 * len));
+      break;
+    }
+  }
+}
+
+}  // namespace
+
+double approachDistance(const HandModel& hand, const Eigen::Isometry3d& X_WH,
+                        const std::vector<Eigen::VectorXd>& joint_angles, const Eigen::Vector3d& a_W,
+                        const ClosingScene& scene, double max_m, double spacing_m, int* rays, double* object_m) {
+  if (scene.object == nullptr) throw InputError("approachDistance: the scene has no object");
+  if (!a_W.allFinite() || std::abs(a_W.norm() - 1.0) > 1e-6) throw InputError("approachDistance: a_W must be a unit vector");
+  if (!(spacing_m > 0.0)) throw InputError("approachDistance: spacing_m must be > 0");
+  HandPose pose;
+  pose.reachable = true;
+  pose.X_WH = X_WH;
+  pose.joint_angles = joint_angles;
+  std::vector<Eigen::Vector3d> pts;
+  for (const HandShape& s : posedHandShapes(hand, pose)) frontPoints(s, a_W, spacing_m, &pts);
+  const double inf = std::numeric_limits<double>::infinity();
+  double plane_best = inf, object_best = inf;
+  const bool plane = scene.has_support && scene.support_n_W.dot(a_W) < -1e-12;
+  for (const Eigen::Vector3d& x : pts) {
+    if (plane) {
+      const double t = (scene.support_n_W.dot(x) - scene.support_d) / -scene.support_n_W.dot(a_W);
+      plane_best = std::min(plane_best, std::max(0.0, t));
+    }
+    RayHit h;
+    if (rays != nullptr) ++*rays;
+    if (scene.object->firstHit(x, a_W, &h, 0.0, std::min(object_best, max_m))) object_best = std::min(object_best, h.t);
+  }
+  if (object_m != nullptr) *object_m = object_best <= max_m ? object_best : inf;
+  const double best = std::min(plane_best, object_best);
+  return best <= max_m ? best : inf;
+}
+
+}  // namespace raygrasp

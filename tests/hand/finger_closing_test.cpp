@@ -1,0 +1,207 @@
+#include "raygrasp/hand/finger_closing.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+
+#include "raygrasp/geometry/error.hpp"
+#include "raygrasp/geometry/primitives.hpp"
+#include "raygrasp/hand/collision.hpp"
+#include "raygrasp/hand/kinematics.hpp"
+
+using namespace raygrasp;
+
+namespace {
+
+TriangleMesh translated(TriangleMesh m, const Eigen::Vector3d& t) {
+  for (auto& v : m.vertices) v += t;
+  return m;
+}
+
+}  // namespace
+
+TEST(FingerClosing, JawPadStopsOnABoxFaceAtItsHalfWidth) {
+  // The jaw at the origin (fingers along y, pad surface at y = q for finger 1); a box of half
+  // width w between the fingers: finger 1 closes from q = 40 mm until its pad touches y = w.
+  const HandModel hand = HandModel::load("parallel_jaw");
+  const std::vector<Eigen::VectorXd> open = hand.preshapeJoints("open");
+  const Eigen::Vector3d pad_H = fingertipFK(hand, 0, open[0]).p_H;
+  for (double w : {0.012, 0.025, 0.033}) {
+    SCOPED_TRACE(w);
+    // A box of half width w in y, centred at the pads' height.
+    const TriangleMesh box = translated(subdivideMidpoint(makeBoxMesh(Eigen::Vector3d(0.03, w, 0.03))),
+                                        Eigen::Vector3d(0.0, 0.0, pad_H.z()));
+    const RayCaster caster(box);
+    ClosingScene scene;
+    scene.object = &caster;
+    const FingerClosing fc = closeFinger(hand, 0, Eigen::Isometry3d::Identity(), open[0], scene);
+    ASSERT_EQ(fc.stop, FingerStop::Contact);
+    const double r = hand.padRadius_m();
+    // The pad centre is at y = q + r, its surface at y = q (parallel_jaw.urdf).
+    EXPECT_NEAR(fc.q[0], w, 2e-4);
+    EXPECT_NEAR(fc.p_W.y(), w, 1e-9);
+    EXPECT_NEAR(fc.p_W.x(), 0.0, 1e-9);
+    EXPECT_NEAR(fc.p_W.z(), pad_H.z(), 1e-9);
+    EXPECT_NEAR(fc.n_W.dot(Eigen::Vector3d::UnitY()), 1.0, 1e-9);
+    const Eigen::Vector3d c = fingertipFK(hand, 0, fc.q).p_H;
+    EXPECT_NEAR((c - fc.p_W).norm(), r, 2e-4);
+    EXPECT_GE((c - fc.p_W).norm(), r);  // never inside
+    EXPECT_GT(fc.t, 0.0);
+    EXPECT_LT(fc.t, 1.0);
+  }
+}
+
+TEST(FingerClosing, DlrFingerMeetsASphereWhereADenseWalkOfThePathFirstTouchesIt) {
+  // Independent reference: walk the closing path in 1e-5 steps of t with forward kinematics and
+  // the analytic sphere distance; the first t where the pad sphere touches the ball.
+  const HandModel hand = HandModel::load("dlr4");
+  const int finger = 1;  // index
+  const Eigen::VectorXd q0 = hand.preshapeJoints("cylindrical")[finger];
+  const double r = hand.padRadius_m();
+  // A ball on the palmar side of the extended finger.
+  const Eigen::Vector3d pad0 = fingertipFK(hand, finger, q0).p_H;
+  for (double R : {0.015, 0.03}) {
+    SCOPED_TRACE(R);
+    const Eigen::Vector3d centre = pad0 + Eigen::Vector3d(-0.05 - R, 0.0, -0.03);
+    const TriangleMesh ball = translated(makeIcosphereMesh(R, 5), centre);
+    // The icosphere's faces lie up to the sagitta inside the sphere: reference on the mesh's
+    // inscribed radius range.
+    double r_min = 1e9;
+    for (const auto& t : ball.triangles) {
+      const Eigen::Vector3d m = (ball.vertices[t[0]] + ball.vertices[t[1]] + ball.vertices[t[2]]) / 3.0;
+      r_min = std::min(r_min, (m - centre).norm());
+    }
+    double t_ref_lo = -1.0, t_ref_hi = -1.0;
+    for (int s = 0; s <= 100000; ++s) {
+      const double t = s * 1e-5;
+      const Eigen::Vector3d c = fingertipFK(hand, finger, closingPath(hand, finger, q0, t)).p_H;
+      const double d = (c - centre).norm();
+      if (t_ref_hi < 0.0 && d <= R + r) t_ref_hi = t;
+      if (t_ref_lo < 0.0 && d <= r_min + r) t_ref_lo = t;
+    }
+    ASSERT_GT(t_ref_hi, 0.0) << "the ball must lie on the path";
+    const RayCaster caster(ball);
+    ClosingScene scene;
+    scene.object = &caster;
+    const FingerClosing fc = closeFinger(hand, finger, Eigen::Isometry3d::Identity(), q0, scene);
+    ASSERT_EQ(fc.stop, FingerStop::Contact);
+    EXPECT_GE(fc.t, t_ref_hi - 1e-3);  // the pad stops within contact_tolerance_m (0.1 mm) of touching
+    EXPECT_LE(fc.t, t_ref_lo + 2e-5);
+    // The contact is on the ball, its normal radial, the pad touching it.
+    const Eigen::Vector3d c = fingertipFK(hand, finger, fc.q).p_H;
+    EXPECT_NEAR((fc.p_W - centre).norm(), R, R - r_min + 1e-9);
+    EXPECT_GT(fc.n_W.dot((c - centre).normalized()), 0.999);
+    EXPECT_NEAR((c - fc.p_W).norm(), r, 2e-4);
+  }
+}
+
+TEST(FingerClosing, AFingerThatMeetsNothingClosesFullyAndCoupledJointsFollow) {
+  const HandModel hand = HandModel::load("dlr4");
+  const TriangleMesh far_box = translated(makeBoxMesh(Eigen::Vector3d::Constant(0.02)), Eigen::Vector3d(1.0, 1.0, 1.0));
+  const RayCaster caster(far_box);
+  ClosingScene scene;
+  scene.object = &caster;
+  const Eigen::VectorXd q0 = hand.preshapeJoints("spherical")[2];
+  const FingerClosing fc = closeFinger(hand, 2, Eigen::Isometry3d::Identity(), q0, scene);
+  EXPECT_EQ(fc.stop, FingerStop::Open);
+  EXPECT_EQ(fc.t, 1.0);
+  const Eigen::VectorXd close = hand.closingJoints(2);
+  for (Eigen::Index d = 0; d < q0.size(); ++d) {
+    if (std::isfinite(close[d])) {
+      EXPECT_DOUBLE_EQ(fc.q[d], close[d]);
+    } else {
+      EXPECT_EQ(fc.q[d], q0[d]);  // abduction does not move
+    }
+  }
+}
+
+TEST(FingerClosing, ALinkHittingFirstStopsTheFingerWithoutContact) {
+  // A slab below the jaw's pads (z 60..80 mm; pad spheres span z 95..111 mm) reaching y = 10 mm:
+  // finger 1's box (inner face at y = q + 8 mm, z 58..108 mm) meets it at q = 2 mm, the pad never.
+  const HandModel hand = HandModel::load("parallel_jaw");
+  const std::vector<Eigen::VectorXd> open = hand.preshapeJoints("open");
+  const TriangleMesh slab = translated(makeBoxMesh(Eigen::Vector3d(0.005, 0.01, 0.01)), Eigen::Vector3d(0.0, 0.0, 0.07));
+  const RayCaster caster(slab);
+  CollisionWorld world;
+  world.setObject(slab);
+  ClosingScene scene;
+  scene.object = &caster;
+  scene.world = &world;
+  const FingerClosing fc = closeFinger(hand, 0, Eigen::Isometry3d::Identity(), open[0], scene);
+  EXPECT_EQ(fc.stop, FingerStop::Link);
+  EXPECT_NEAR(fc.q[0], 0.002, 3e-4);
+  EXPECT_GE(fc.q[0], 0.002 - 1e-9);  // the last free opening
+  // Where it stopped, the finger is free.
+  HandPose pose;
+  pose.X_WH = Eigen::Isometry3d::Identity();
+  pose.joint_angles = open;
+  pose.joint_angles[0] = fc.q;
+  EXPECT_FALSE(world.checkFinger(hand, pose, 0).collision);
+  // Without the exact link test only the pad is traced: it closes on nothing.
+  scene.world = nullptr;
+  EXPECT_EQ(closeFinger(hand, 0, Eigen::Isometry3d::Identity(), open[0], scene).stop, FingerStop::Open);
+}
+
+TEST(FingerClosing, PadStopsAtTheSupportPlane) {
+  const HandModel hand = HandModel::load("parallel_jaw");
+  const std::vector<Eigen::VectorXd> open = hand.preshapeJoints("open");
+  const TriangleMesh far_box = translated(makeBoxMesh(Eigen::Vector3d::Constant(0.02)), Eigen::Vector3d(1.0, 1.0, 1.0));
+  const RayCaster caster(far_box);
+  ClosingScene scene;
+  scene.object = &caster;
+  // Planes n.x = d, free where n.x >= d. Finger 1's pad centre starts at y = 48 mm and moves
+  // towards -y.
+  scene.has_support = true;
+  scene.support_n_W = -Eigen::Vector3d::UnitY();
+  scene.support_d = -0.03;  // free where y <= 0.03
+  // The pad centre starts at y = 0.048 > 0.03: in the solid side already: stops at once.
+  EXPECT_EQ(closeFinger(hand, 0, Eigen::Isometry3d::Identity(), open[0], scene).stop, FingerStop::Support);
+  scene.support_n_W = Eigen::Vector3d::UnitY();
+  scene.support_d = 0.02;  // free where y >= 0.02: the pad (radius 8 mm) stops with its centre at 0.028
+  const FingerClosing fc = closeFinger(hand, 0, Eigen::Isometry3d::Identity(), open[0], scene);
+  EXPECT_EQ(fc.stop, FingerStop::Support);
+  EXPECT_NEAR(fingertipFK(hand, 0, fc.q).p_H.y(), 0.02 + hand.padRadius_m(), 2e-4);
+}
+
+TEST(FingerClosing, ApproachDistanceIsTheGapBetweenTheLowestHandPointAndTheTableTop) {
+  // The open jaw pointing down (approach axis z_H -> -z) with its flange at z = 0.3 above a wide
+  // box whose top is z = 0: the pad spheres' lowest points are lowest.
+  const HandModel hand = HandModel::load("parallel_jaw");
+  const std::vector<Eigen::VectorXd> open = hand.preshapeJoints("open");
+  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+  X.linear() = Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  X.translation() = Eigen::Vector3d(0.0, 0.0, 0.3);
+  const TriangleMesh box = translated(makeBoxMesh(Eigen::Vector3d(0.2, 0.2, 0.05)), Eigen::Vector3d(0.0, 0.0, -0.05));
+  const RayCaster caster(box);
+  ClosingScene scene;
+  scene.object = &caster;
+  double lowest = 1e9;
+  HandPose pose;
+  pose.X_WH = X;
+  pose.joint_angles = open;
+  for (const HandShape& s : posedHandShapes(hand, pose)) {
+    if (s.type == HandShape::Type::Sphere) lowest = std::min(lowest, s.X_WS.translation().z() - s.size.x());
+  }
+  int rays = 0;
+  const double d = approachDistance(hand, X, open, -Eigen::Vector3d::UnitZ(), scene, 1.0, 0.01, &rays);
+  EXPECT_NEAR(d, lowest, 1e-9);
+  EXPECT_GT(rays, 10);
+  // A support plane above the box top stops the hand first.
+  scene.has_support = true;
+  scene.support_n_W = Eigen::Vector3d::UnitZ();
+  scene.support_d = 0.05;
+  EXPECT_NEAR(approachDistance(hand, X, open, -Eigen::Vector3d::UnitZ(), scene, 1.0), lowest - 0.05, 1e-9);
+  // Nothing within reach: infinite.
+  EXPECT_TRUE(std::isinf(approachDistance(hand, X, open, Eigen::Vector3d::UnitZ(), ClosingScene{&caster}, 1.0)));
+}
+
+TEST(FingerClosing, RejectsBadInput) {
+  const HandModel hand = HandModel::load("dlr4");
+  const RayCaster caster(makeBoxMesh(Eigen::Vector3d::Constant(0.02)));
+  ClosingScene scene;
+  EXPECT_THROW(closeFinger(hand, 0, Eigen::Isometry3d::Identity(), hand.nominalJoints(0), scene), InputError);
+  scene.object = &caster;
+  EXPECT_THROW(closeFinger(hand, 7, Eigen::Isometry3d::Identity(), hand.nominalJoints(0), scene), InputError);
+  EXPECT_THROW(closeFinger(hand, 0, Eigen::Isometry3d::Identity(), Eigen::VectorXd::Zero(1), scene), InputError);
+}
