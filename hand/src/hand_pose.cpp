@@ -377,10 +377,9 @@ PoseSearch::PoseSearch(const HandModel& hand, const std::vector<FingertipTarget>
   S.cands = approachCandidates(S.c_in, S.normals, options.approach_hint_W, kApproachRing);
   // Preshapes: the fingers at 25% of each joint range (typical of precision grasps) and at
   // mid-range; grippers at mid-range only (the jaw opening is solved exactly anyway). Each
-  // initial guess is an (approach, preshape) pair. In free space they alternate per approach.
-  // Against an object every approach is tried with the 25% preshape first: the mid-range one
-  // gave no first collision-free pose in the YCB runs (dlr4 / three_finger: 15 of 15 from the
-  // 25% one) and doubled the cost of every rejected candidate.
+  // initial guess is an (approach, preshape) pair. In free space they alternate per approach;
+  // against an object every approach is tried with the 25% preshape first, the one that keeps
+  // the flexed fingers clear of the object most often.
   const std::vector<double> fractions = F == 2 ? std::vector<double>{0.5} : std::vector<double>{0.25, 0.5};
   S.approach_major = S.standoff;
   S.preshapes.resize(fractions.size());
