@@ -39,9 +39,10 @@ void addScanCommand(CLI::App& app, Action& action) {
              throw InputError("--generator: expected approach, antipodal, contacts or default, found '" + g + "'");
            }
          },
-         "candidate generator: approach (hand first; default for 3+ fingers), antipodal (default for two fingers) "
-         "or contacts (the paper's section 5); hand-first approaches come from the sensor's side and from above")
-      ->default_str("default");
+         "candidate generator: contacts (the paper's section 5, the default here), approach (hand first), "
+         "antipodal (two fingers) or default (approach for 3+ fingers, antipodal for two); hand-first approaches "
+         "come from the sensor's side and from above")
+      ->default_str("contacts");
   sub->add_option("--candidates", opt->candidates, "grasp candidates per object")->capture_default_str()->check(countIn(1, 1000000));
   sub->add_option("--max-candidates", opt->max_candidates,
                   "if an object gets no grasp, retry with 4x the candidates up to this many (<= --candidates: never)")

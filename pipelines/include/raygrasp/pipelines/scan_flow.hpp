@@ -3,7 +3,6 @@
 // plane and the objects on it, build a partial mesh, a scene occupancy map and a symmetry
 // completion per object, plan grasps on each object and write the results. Called by
 // `raygrasp scan` and by the dataset runner (`raygrasp run`).
-// CONTRACT for `raygrasp run`: extend freely, do not rename.
 
 #include <nlohmann/json.hpp>
 #include <string>
@@ -24,7 +23,10 @@ struct ScanFlowOptions {
   int candidates = 100;              ///< grasp candidates per object
   /// Candidate generator (PlannerOptions::generator); the hand-first ones approach from the
   /// sensor's side and from above the table, never through it (PlannerOptions::view_point_W).
-  Generator generator = Generator::Default;
+  /// The paper's contacts by default in scans: on the bundled mug scan the hand-first
+  /// generators find fewer grasps than it for the jaw (0 vs 1, README), so `scan` keeps it
+  /// until they do; Default picks the hand's (approach / antipodal).
+  Generator generator = Generator::Contacts;
   /// When an object gets no grasp from `candidates`, plan again with 4x as many (the first
   /// candidates are the same: the planner's streams are per candidate index) up to this many;
   /// <= candidates: never escalate.
