@@ -1,6 +1,16 @@
-# Plain geometric data (meshes, point clouds), mesh file IO, ray casting, atomic file output, PNG IO.
+# Plain geometric data (meshes, point clouds), mesh file IO, ray casting, scene occupancy,
+# atomic file output, PNG IO.
 raygrasp_module(geometry)
 find_package(assimp REQUIRED)   # mesh_io.cpp: OBJ / PLY / STL / OFF
 find_package(embree 3 REQUIRED) # raycast.cpp: BVH ray casting
 find_package(PNG REQUIRED)      # png.cpp: pictures and depth images (see png.hpp for why not imgcodecs)
-target_link_libraries(raygrasp_geometry PRIVATE assimp::assimp embree PNG::PNG)
+find_package(octomap REQUIRED)  # occupancy.cpp: scene occupancy (OcTree)
+target_include_directories(raygrasp_geometry SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})
+target_link_libraries(raygrasp_geometry PRIVATE assimp::assimp embree PNG::PNG ${OCTOMAP_LIBRARIES})
+# mesh_repair.cpp: CGAL's polygon-soup repair and orientation (Polygon Mesh Processing,
+# GPL-3.0-or-later; header-only, exact predicates through GMP/MPFR). CGAL's compile flag
+# (-frounding-math, for its interval arithmetic) goes on that file only, so the other sources
+# compile as before.
+find_package(CGAL REQUIRED)
+set_source_files_properties(src/mesh_repair.cpp PROPERTIES COMPILE_OPTIONS "-frounding-math")
+target_link_libraries(raygrasp_geometry PRIVATE gmp mpfr)

@@ -1,6 +1,6 @@
-# Partial meshes from segmented clouds, shape completion, scene occupancy (PCL, OctoMap via hand/).
+# Partial meshes from segmented clouds, shape completion, scene occupancy (PCL; OctoMap via geometry/).
 raygrasp_module(reconstruction)
-target_link_libraries(raygrasp_reconstruction PUBLIC raygrasp::geometry raygrasp::perception raygrasp::hand)
+target_link_libraries(raygrasp_reconstruction PUBLIC raygrasp::geometry raygrasp::perception)
 find_package(PCL 1.13 REQUIRED COMPONENTS common features surface search kdtree)
 target_include_directories(raygrasp_reconstruction SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 target_compile_definitions(raygrasp_reconstruction PRIVATE ${PCL_DEFINITIONS})
@@ -10,3 +10,7 @@ target_link_libraries(raygrasp_reconstruction PRIVATE ${PCL_COMMON_LIBRARIES} ${
                       lz4)  # FLANN, compiled from its headers, decompresses with LZ4
 find_package(Qhull REQUIRED)  # convex_model.cpp: convex planning model (reentrant libqhull_r)
 target_link_libraries(raygrasp_reconstruction PRIVATE Qhull::qhull_r)
+# alpha_wrap.cpp only: CGAL 3D Alpha Wrapping + Polygon Mesh Processing (header-only; GMP/MPFR for
+# the exact predicates). GPL-3.0-or-later: see README "Licence".
+find_package(CGAL 5.5 REQUIRED)
+target_link_libraries(raygrasp_reconstruction PRIVATE CGAL::CGAL)

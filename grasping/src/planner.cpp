@@ -26,19 +26,19 @@
 #include <sstream>
 
 #include "raygrasp/geometry/error.hpp"
+#include "raygrasp/geometry/math.hpp"
+#include "raygrasp/geometry/occupancy.hpp"
 #include "raygrasp/geometry/raycast.hpp"
 #include "raygrasp/grasping/candidates.hpp"
 #include "raygrasp/grasping/robust_contact.hpp"
 #include "raygrasp/hand/collision.hpp"
 #include "raygrasp/hand/finger_closing.hpp"
 #include "raygrasp/hand/kinematics.hpp"
-#include "raygrasp/hand/occupancy.hpp"
 
 namespace raygrasp {
 
 namespace {
 using Clock = std::chrono::steady_clock;
-double seconds(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double>(b - a).count(); }
 
 // One arena per thread count for the whole process. With Debian's oneTBB 2021.8 a task_arena
 // made after an earlier one was destroyed often gets no worker at all (measured: benchmarks/
@@ -78,22 +78,34 @@ struct CandidateRecord {
   long long rays = 0;
 };
 
-// The ranking key of a grasp whose quality is known, and whether it is accepted. Three or more
-// contacts: the certified quality, accepted when force-closure. Two contacts are never
-// force-closure (quality 0); a parallel jaw holds by the pads' torsional friction when the pair
-// is antipodal (Nguyen 1988): the contact line inside both friction cones. Such pairs rank by
-// their margin to the cone boundary.
-bool rankingScore(PlannedGrasp& g, double friction, double* score) {
+// The ranking key of a grasp whose quality is known, and whether it is accepted. Two point
+// contacts are never force-closure (quality 0); a parallel jaw holds by the pads' torsional
+// friction when the pair is antipodal (Nguyen 1988): the contact line inside both friction
+// cones. With point contacts such pairs rank by their margin to the cone boundary; with soft
+// contacts (torsional friction > 0) the pads' torsion makes antipodal (and nearly antipodal)
+// pairs force-closure, so the certified quality accepts and ranks them, as for more fingers,
+// and the margin is only reported.
+bool rankingScore(PlannedGrasp& g, double friction, bool soft, double* score) {
   if (g.grasp.contacts.size() == 2) {
     const Eigen::Vector3d line = (g.grasp.contacts[1].position - g.grasp.contacts[0].position).normalized();
     const double a0 = std::acos(std::clamp(line.dot(-g.grasp.contacts[0].normal), -1.0, 1.0));
     const double a1 = std::acos(std::clamp((-line).dot(-g.grasp.contacts[1].normal), -1.0, 1.0));
     g.antipodal_margin_rad = std::atan(friction) - std::max(a0, a1);
-    *score = g.antipodal_margin_rad;
-    return g.antipodal_margin_rad > 0.0;
+    if (!soft) {
+      *score = g.antipodal_margin_rad;
+      return g.antipodal_margin_rad > 0.0;
+    }
   }
   *score = g.quality.value;
   return g.quality.force_closure;
+}
+
+// Soft contacts when the hand's pads give torsional friction (planner_contact.cpp).
+void setContactModel(Grasp& grasp, double gamma_m) {
+  if (gamma_m > 0.0) {
+    grasp.contact_model = ContactModel::Soft;
+    grasp.torsional_friction_m = gamma_m;
+  }
 }
 
 double angleBetween(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
@@ -122,6 +134,7 @@ struct PlanContext {
   CollisionWorld world;
   Eigen::Vector3d torque_origin = Eigen::Vector3d::Zero();
   double torque_scale = 1.0;
+  double gamma_m = 0.0;  ///< torsional friction of the pads; > 0: soft contacts
   // Hand-first generators.
   std::vector<std::string> preshape_names;
   std::vector<std::vector<Eigen::VectorXd>> preshapes;
@@ -151,7 +164,7 @@ void contactsStage(const PlanContext& c, int i, CandidateRecord& rec) {
       generateCandidate(*c.caster, *c.sampler, k, o.friction, rng, o.pad_footprint_normals ? &c.robust : nullptr);
   rec.rays += cand.rays;
   Clock::time_point t1 = Clock::now();
-  rec.t_gen = seconds(t0, t1);
+  rec.t_gen = secondsBetween(t0, t1);
   if (!cand.ok) {
     rec.outcome = CandidateOutcome::GenerationFailed;
     return;
@@ -159,6 +172,7 @@ void contactsStage(const PlanContext& c, int i, CandidateRecord& rec) {
   PlannedGrasp& g = rec.grasp;
   g.candidate = i;
   g.grasp.friction = o.friction;
+  setContactModel(g.grasp, c.gamma_m);
   for (int j = 0; j < k; ++j) {
     PlacedContact pc;
     if (o.robust_placement) {
@@ -185,7 +199,7 @@ void contactsStage(const PlanContext& c, int i, CandidateRecord& rec) {
     g.contacts.push_back(meta);
   }
   Clock::time_point t2 = Clock::now();
-  rec.t_robust = seconds(t1, t2);
+  rec.t_robust = secondsBetween(t1, t2);
 
   // §6 filters, cheapest first.
   std::vector<FingertipTarget> targets(k);
@@ -198,7 +212,7 @@ void contactsStage(const PlanContext& c, int i, CandidateRecord& rec) {
   if (spread_ok && c.has_support)
     for (const auto& t : targets)
       if (c.support_n.dot(t.p_W) - c.support_d < c.clearance) support_ok = false;
-  rec.t_filter = seconds(t2, Clock::now());
+  rec.t_filter = secondsBetween(t2, Clock::now());
   if (!spread_ok) rec.outcome = CandidateOutcome::Spread;
   else if (!support_ok) rec.outcome = CandidateOutcome::Support;
   else rec.targets = std::move(targets);  // only survivors keep theirs
@@ -223,7 +237,7 @@ void poseStage(const PlanContext& c, const HandPoseOptions& pose_options, std::v
   for (int j = 0; j < m; ++j) {
     const Clock::time_point t0 = Clock::now();
     searches.emplace_back(c.hand, records[alive[j]].targets, pose_options);
-    records[alive[j]].t_collision += seconds(t0, Clock::now());
+    records[alive[j]].t_collision += secondsBetween(t0, Clock::now());
   }
   std::vector<std::vector<PoseSeed>> seeds_of(m);
   std::vector<std::vector<double>> seconds_of(m);
@@ -247,7 +261,7 @@ void poseStage(const PlanContext& c, const HandPoseOptions& pose_options, std::v
       if (first_end[j].load() < s) continue;
       const Clock::time_point t0 = Clock::now();
       seeds_of[j][s] = searches[j].solveSeed(s);
-      seconds_of[j][s] = seconds(t0, Clock::now());
+      seconds_of[j][s] = secondsBetween(t0, Clock::now());
       if (PoseSearch::endsSearch(seeds_of[j][s])) {
         int cur = first_end[j].load();
         while (s < cur && !first_end[j].compare_exchange_weak(cur, s)) {
@@ -324,6 +338,7 @@ void closeAndRecord(const PlanContext& c, int i, const Eigen::Isometry3d& X_WH, 
   PlannedGrasp& g = rec.grasp;
   g.candidate = i;
   g.grasp.friction = c.o.friction;
+  setContactModel(g.grasp, c.gamma_m);
   g.X_WH = X_WH;
   g.joint_angles = q_pre;
   g.preshape = c.preshape_names[preshape];
@@ -338,7 +353,7 @@ void closeAndRecord(const PlanContext& c, int i, const Eigen::Isometry3d& X_WH, 
     }
   }
   if (touching < need) {
-    rec.t_collision += seconds(t0, Clock::now());
+    rec.t_collision += secondsBetween(t0, Clock::now());
     rec.outcome = CandidateOutcome::FewContacts;
     return;
   }
@@ -348,13 +363,13 @@ void closeAndRecord(const PlanContext& c, int i, const Eigen::Isometry3d& X_WH, 
     pose.X_WH = X_WH;
     pose.joint_angles = g.joint_angles;
     if (c.world.check(c.hand, pose).collision) {
-      rec.t_collision += seconds(t0, Clock::now());
+      rec.t_collision += secondsBetween(t0, Clock::now());
       rec.outcome = CandidateOutcome::Collision;
       return;
     }
   }
   Clock::time_point t1 = Clock::now();
-  rec.t_collision += seconds(t0, t1);
+  rec.t_collision += secondsBetween(t0, t1);
   // §7: the pads rest where they touch, so the contacts are not moved; their robustness (and,
   // with pad_footprint_normals, the footprint normal) is measured there.
   for (int f = 0; f < c.k; ++f) {
@@ -372,7 +387,7 @@ void closeAndRecord(const PlanContext& c, int i, const Eigen::Isometry3d& X_WH, 
     meta.finger = f;
     g.contacts.push_back(meta);
   }
-  rec.t_robust += seconds(t1, Clock::now());
+  rec.t_robust += secondsBetween(t1, Clock::now());
 }
 
 int drawPreshape(const PlanContext& c, SplitMix64& rng) {
@@ -458,16 +473,16 @@ void approachStage(const PlanContext& c, int i, CandidateRecord& rec) {
     X.translation() += (to_object - standoff) * a;
     const Clock::time_point t1 = Clock::now();
     const bool free = preshapeFree(c, X, q_pre, &rec.rays);
-    rec.t_collision += seconds(t1, Clock::now());
+    rec.t_collision += secondsBetween(t1, Clock::now());
     if (!free) {
       failure = std::max(failure, CandidateOutcome::PalmCollision);
       continue;
     }
-    rec.t_gen = seconds(t0, Clock::now()) - rec.t_collision;  // sampling and approach rays
+    rec.t_gen = secondsBetween(t0, Clock::now()) - rec.t_collision;  // sampling and approach rays
     closeAndRecord(c, i, X, q_pre, preshape, rec);
     return;
   }
-  rec.t_gen = seconds(t0, Clock::now()) - rec.t_collision;
+  rec.t_gen = secondsBetween(t0, Clock::now()) - rec.t_collision;
   rec.outcome = failure;
 }
 
@@ -486,7 +501,7 @@ void antipodalStage(const PlanContext& c, int i, CandidateRecord& rec) {
   const double roll0 = rng.uniform(0.0, 2.0 * M_PI);
   const int preshape = drawPreshape(c, rng);
   auto reject = [&](CandidateOutcome o) {
-    rec.t_gen = seconds(t0, Clock::now());
+    rec.t_gen = secondsBetween(t0, Clock::now());
     rec.outcome = o;
   };
   if (!drawn) return reject(CandidateOutcome::GenerationFailed);
@@ -530,7 +545,7 @@ void antipodalStage(const PlanContext& c, int i, CandidateRecord& rec) {
   const Eigen::Vector3d b1 = u.unitOrthogonal(), b2 = u.cross(b1);
   const Eigen::Vector3d mid_W = 0.5 * (p1 + p2);
   const Clock::time_point t1c = Clock::now();
-  rec.t_gen = seconds(t0, t1c);
+  rec.t_gen = secondsBetween(t0, t1c);
   // Over a table the first roll is the one nearest straight down (the others follow evenly
   // spaced), jittered by up to +-30 deg; else a uniform one.
   double start = roll0;
@@ -550,11 +565,11 @@ void antipodalStage(const PlanContext& c, int i, CandidateRecord& rec) {
     X.linear() = B_W * B_H.transpose();
     X.translation() = mid_W - X.linear() * mid_H;
     if (!preshapeFree(c, X, q_pre, &rec.rays)) continue;
-    rec.t_collision += seconds(t1c, Clock::now());
+    rec.t_collision += secondsBetween(t1c, Clock::now());
     closeAndRecord(c, i, X, q_pre, preshape, rec);
     return;
   }
-  rec.t_collision += seconds(t1c, Clock::now());
+  rec.t_collision += secondsBetween(t1c, Clock::now());
   rec.outcome = any_allowed ? CandidateOutcome::PalmCollision : CandidateOutcome::Approach;
 }
 
@@ -567,8 +582,8 @@ void scoreStage(const PlanContext& c, CandidateRecord& rec) {
   g.grasp.torque_scale = c.torque_scale;
   const Clock::time_point t0 = Clock::now();
   g.quality = evaluateQuality(g.grasp, c.o.measure, c.o.ranking_quality);
-  rec.outcome = rankingScore(g, c.o.friction, &rec.score) ? CandidateOutcome::Accepted : CandidateOutcome::NotForceClosure;
-  rec.t_quality = seconds(t0, Clock::now());
+  rec.outcome = rankingScore(g, c.o.friction, c.gamma_m > 0.0, &rec.score) ? CandidateOutcome::Accepted : CandidateOutcome::NotForceClosure;
+  rec.t_quality = secondsBetween(t0, Clock::now());
 }
 
 }  // namespace
@@ -619,11 +634,9 @@ void PlannerOptions::validate() const {
   if (num_candidates < 1 || num_candidates > 10000000)
     fail("candidates must be 1..10000000, found " + std::to_string(num_candidates));
   if (threads < 0 || threads > 1024) fail("threads must be 0 (all cores) .. 1024, found " + std::to_string(threads));
-  if (!(friction > 0.0) || !std::isfinite(friction) || friction > 10.0)
-    fail("friction must be in (0, 10], found " + std::to_string(friction));
-  for (const QualityOptions* q : {&quality, &ranking_quality})
-    if (!(q->tolerance > 0.0 && q->tolerance < 1.0) || q->max_iterations < 0)
-      fail("quality tolerance must be in (0, 1) and max iterations >= 0");
+  if (const std::string e = frictionError(friction); !e.empty()) fail(e);
+  quality.validate();
+  ranking_quality.validate();
   hand_pose.validate();
   if (support.mode == SupportMode::Plane && (!support.n_W.allFinite() || !(support.n_W.norm() > 0.0) ||
                                              !std::isfinite(support.d)))
@@ -666,10 +679,12 @@ PlanResult planGrasps(const TriangleMesh& mesh_W, const HandModel& hand, const P
   }
   const int k = hand.numFingers();
   RAYGRASP_CHECK(k >= 2 && k <= 4, "hand with 2..4 fingers");
+  const double gamma_m = plannedTorsionalFriction_m(hand, options);  // > 0: soft contacts
 
   PlanResult result;
   PlanContext c(mesh_W, hand, options);
   c.k = k;
+  c.gamma_m = gamma_m;
   c.generator = resolveGenerator(options.generator, k);
   result.generator = c.generator;
   if (c.generator == Generator::Antipodal && k != 2)
@@ -778,7 +793,7 @@ PlanResult planGrasps(const TriangleMesh& mesh_W, const HandModel& hand, const P
       tg.wait();
     });
   }
-  const double setup_s = seconds(t_start, t_loop);
+  const double setup_s = secondsBetween(t_start, t_loop);
   const MeshProperties& props = result.mesh_properties;
   c.torque_origin = options.torque_origin.allFinite() ? options.torque_origin : props.center_of_mass;
   c.torque_scale = options.torque_scale > 0.0 ? options.torque_scale
@@ -857,14 +872,14 @@ PlanResult planGrasps(const TriangleMesh& mesh_W, const HandModel& hand, const P
     PlannedGrasp& g = result.grasps[j];
     g.quality = evaluateQuality(g.grasp, options.measure, options.quality);
   });
-  if (k > 2)
+  if (k > 2 || gamma_m > 0.0)
     std::stable_sort(result.grasps.begin(), result.grasps.end(), [](const PlannedGrasp& a, const PlannedGrasp& b) {
       return a.quality.value > b.quality.value;
     });
-  st.refine_s = seconds(t_refine, Clock::now());
+  st.refine_s = secondsBetween(t_refine, Clock::now());
   st.setup_s = setup_s;
-  st.loop_wall_s = seconds(t_loop, t_end);
-  st.total_wall_s = seconds(t_start, Clock::now());
+  st.loop_wall_s = secondsBetween(t_loop, t_end);
+  st.total_wall_s = secondsBetween(t_start, Clock::now());
   return result;
 }
 

@@ -11,6 +11,7 @@
 #include "hand_impl.hpp"
 #include "lsq_solver.hpp"
 #include "raygrasp/geometry/error.hpp"
+#include "raygrasp/geometry/math.hpp"
 #include "raygrasp/hand/collision.hpp"
 #include "raygrasp/hand/hand_model.hpp"
 #include "raygrasp/hand/kinematics.hpp"
@@ -18,7 +19,6 @@
 namespace raygrasp {
 
 namespace {
-constexpr double kPi = 3.14159265358979323846;
 // Approaches tried per candidate beyond the contact-plane ones (see approachCandidates).
 constexpr int kApproachRing = 8;
 
@@ -29,11 +29,6 @@ void checkTargets(const HandModel& hand, const std::vector<FingertipTarget>& tar
   for (const auto& t : targets)
     if (!t.p_W.allFinite() || !t.n_W.allFinite() || t.n_W.norm() < 1e-9)
       throw InputError(std::string(fn) + ": contacts need finite points and non-zero normals");
-}
-
-Eigen::Vector3d anyPerpendicular(const Eigen::Vector3d& v) {
-  Eigen::Vector3d a = std::abs(v.x()) < 0.9 ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitY();
-  return v.cross(a).normalized();
 }
 
 // Rotation that takes unit a to unit b (any, when they are opposite).
@@ -263,6 +258,11 @@ PalmBlock palmBlock(const HandModel::Impl& m) {
   for (std::size_t l = 0; l < m.links.size(); ++l) {
     if (m.links[l].finger >= 0) continue;
     for (const LinkShape& sh : m.links[l].shapes) {
+      if (sh.type == HandShape::Type::Mesh) {
+        const Eigen::Isometry3d X_HS = X[l] * sh.X_LS;
+        for (const Eigen::Vector3d& v : sh.mesh->vertices) box.extend(pb.B.transpose() * (X_HS * v));
+        continue;
+      }
       Eigen::Vector3d h;
       switch (sh.type) {
         case HandShape::Type::Box: h = 0.5 * sh.size; break;
@@ -387,6 +387,9 @@ PoseSearch::PoseSearch(const HandModel& hand, const std::vector<FingertipTarget>
     const HandFinger& f = m.fingers[i];
     for (std::size_t k = 0; k < fractions.size(); ++k) S.preshapes[k].push_back(f.lower + fractions[k] * (f.upper - f.lower));
   }
+  for (auto& pre : S.preshapes)
+    for (const CrossFingerCoupling& k : m.finger_couplings)
+      pre[k.finger][k.dof] = k.ratio * pre[k.master_finger][k.master_dof] + k.offset;
   S.np = static_cast<int>(S.preshapes.size());
   for (const auto& pre : S.preshapes) S.layouts.push_back(preshapeLayout(m, pre));
   S.seeds = std::min<int>(options.max_seeds, S.np * static_cast<int>(S.cands.size()));
@@ -492,10 +495,21 @@ struct SeedProblem {
   void eval(const Eigen::VectorXd& x, detail::LsqEval* e) {
     const int F = S.F, nx = S.nx;
     const Eigen::Isometry3d X_WH = poseOf(x);
-    const int rows1 = 3 * F + (S.standoff ? 1 : 0);
+    const int nc = static_cast<int>(m.finger_couplings.size());
+    const int rows1 = 3 * F + (S.standoff ? 1 : 0) + nc;
     e->e1.resize(rows1);
     e->e2.resize(3 * F);
     e->J1.setZero(rows1, nx);
+    // Coordinates tied across fingers (a <mimic> on a gripper's second finger): linear equality
+    // rows of the primary task, met with the contact positions; outcome() then sets each follower
+    // from its master exactly.
+    for (int c = 0; c < nc; ++c) {
+      const CrossFingerCoupling& k = m.finger_couplings[c];
+      const int row = rows1 - nc + c, fi = S.offset[k.finger] + k.dof, mi = S.offset[k.master_finger] + k.master_dof;
+      e->e1[row] = k.ratio * x[mi] + k.offset - x[fi];
+      e->J1(row, fi) = 1.0;
+      e->J1(row, mi) = -k.ratio;
+    }
     if (S.standoff) {
       const Eigen::Vector3d a = X_WH.linear() * m.approach_H;
       const double h = (S.c_mid - X_WH.translation()).dot(a);
@@ -552,8 +566,11 @@ struct SeedProblem {
   }
 
   // The solved pose, its reach verdict (and reason), and its collision check.
-  PoseSeed outcome(const Eigen::VectorXd& x) const {
+  PoseSeed outcome(const Eigen::VectorXd& x_solved) const {
     const int F = S.F;
+    Eigen::VectorXd x = x_solved;
+    for (const CrossFingerCoupling& k : m.finger_couplings)
+      x[S.offset[k.finger] + k.dof] = k.ratio * x[S.offset[k.master_finger] + k.master_dof] + k.offset;
     const HandPoseOptions& options = S.options;
     HandPose pose;
     pose.X_WH = poseOf(x);

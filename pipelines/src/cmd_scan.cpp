@@ -1,5 +1,6 @@
 // raygrasp scan: scan -> segmented objects -> partial mesh + occupancy + completion -> grasps
 // (pipelines/scan_flow.hpp).
+#include <cctype>
 #include <unistd.h>
 
 #include <iostream>
@@ -19,7 +20,7 @@ void addScanCommand(CLI::App& app, Action& action) {
       "Plan grasps for every object on a table in a depth scan: supporting plane and object segmentation, a partial "
       "mesh per object, an OctoMap of the scene (occupied/free/unknown), mirror-symmetry completion of the unseen "
       "back, then the planner (table and unknown space as obstacles). Writes DIR/summary.json, "
-      "DIR/objects/<id>/{partial.ply,completed.ply,grasps.json} and DIR/scene.png (scan frame). Exit 1 if no "
+      "DIR/objects/<id>/{partial.ply,completed.ply,grasps.json}, DIR/scene.png and DIR/scene.bt (OctoMap; scan frame). Exit 1 if no "
       "object or no grasp is found.");
   auto scan = std::make_shared<std::string>();
   auto out = std::make_shared<std::string>();
@@ -28,7 +29,7 @@ void addScanCommand(CLI::App& app, Action& action) {
   sub->add_option("SCAN", *scan, "organized or unorganized PCD (ascii/binary/binary_compressed), or a 16-bit depth PNG in mm")
       ->required();
   sub->add_option("--intrinsics", opt->intrinsics_path, "camera intrinsics for a depth PNG: fx fy cx cy (YAML or JSON)");
-  sub->add_option("--hand", opt->hand, "built-in hand (dlr4, three_finger, parallel_jaw) or a hand YAML file")
+  sub->add_option("--hand", opt->hand, "built-in hand (dlr4, three_finger, parallel_jaw, franka_hand) or a hand YAML file")
       ->capture_default_str();
   sub->add_option_function<std::string>(
          "--generator",
@@ -43,6 +44,10 @@ void addScanCommand(CLI::App& app, Action& action) {
          "antipodal (two fingers) or default (approach for 3+ fingers, antipodal for two); hand-first approaches "
          "come from the sensor's side and from above")
       ->default_str("contacts");
+  sub->add_option("--package-path", opt->hand_load.package_paths,
+                  "folder holding ROS packages, for the package:// meshes of a hand's URDF (repeatable; searched "
+                  "before ROS_PACKAGE_PATH)");
+  addRobotGraspOptions(*sub, opt->robot, true);
   sub->add_option("--candidates", opt->candidates, "grasp candidates per object")->capture_default_str()->check(countIn(1, 1000000));
   sub->add_option("--max-candidates", opt->max_candidates,
                   "if an object gets no grasp, retry with 4x the candidates up to this many (<= --candidates: never)")
@@ -54,6 +59,16 @@ void addScanCommand(CLI::App& app, Action& action) {
          "grasp quality measure: q1 (L1, sum of normal forces <= 1) or q2 (L-infinity, each <= 1)")
       ->default_str("q1");
   sub->add_option("--friction", opt->friction, "Coulomb friction coefficient mu (> 0)")->capture_default_str();
+  sub->add_option_function<std::string>(
+         "--contact-model",
+         [opt](const std::string& m) {
+           std::string s = m;
+           for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+           if (s == "auto") opt->contact_model.reset();
+           else opt->contact_model = parseContactModel(m, "--contact-model");
+         },
+         "auto (soft when the hand's YAML gives pad_contact_radius_m, else point), point (the paper) or soft")
+      ->default_str("auto");
   sub->add_option("--threads", opt->threads, "planner threads (0 = all cores; never changes the result)")
       ->capture_default_str()
       ->check(countIn(0, 1024));
@@ -66,6 +81,19 @@ void addScanCommand(CLI::App& app, Action& action) {
   sub->add_flag("--convex", opt->convex_model,
                 "plan on the convex hull of the seen (and mirrored) points: a closed model without the slivers of a "
                 "noisy surface; hull faces over unseen space are flagged completed");
+  sub->add_option_function<std::string>(
+         "--completion-model",
+         [opt](const std::string& m) {
+           if (m == "wrap") opt->completion_options.model = CompletionModel::AlphaWrap;
+           else if (m == "stitched") opt->completion_options.model = CompletionModel::Stitched;
+           else throw InputError("--completion-model must be wrap or stitched, found '" + m + "'");
+         },
+         "model of an accepted symmetry hypothesis: stitched (partial + mirror + seam strip + hole fills) or wrap "
+         "(CGAL alpha wrap of the seen and mirrored surface and the base: closed, 2-manifold)")
+      ->default_str("stitched");
+  sub->add_option("--completed-weight", opt->completed_contact_weight,
+                  "grasps rank by the planner's key times this per contact on completed (unseen) surface, in [0, 1]")
+      ->capture_default_str();
   sub->add_flag("!--no-picture", opt->write_picture, "do not write DIR/scene.png");
   sub->add_flag("--pad-normals", opt->pad_footprint_normals,
                 "contact normals from the pad footprint (plane through the robust-placement circle's hits) "
@@ -83,6 +111,12 @@ void addScanCommand(CLI::App& app, Action& action) {
   sub->add_option("--max-object-points", opt->segmentation.max_object_points, "largest object (points)")
       ->capture_default_str()
       ->check(countIn(1, 2147483647));
+  sub->add_option("--max-points", opt->load.max_points,
+                  "point budget: an unorganized cloud with more points is voxel-downsampled on load to at most this many "
+                  "(summary.json \"downsampled\" gives the factor and cell size); an organized scan with more, or a PCD "
+                  "with more than 20x as many, is refused. 0 = no limit")
+      ->capture_default_str()
+      ->check(countIn(0, 1000000000));
   sub->add_option("--out", *out, "output folder")->required();
   sub->callback([&action, scan, out, opt] {
     action = [scan, out, opt]() -> int {

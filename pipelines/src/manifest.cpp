@@ -14,6 +14,7 @@
 #include "raygrasp/geometry/atomic_file.hpp"
 #include "raygrasp/geometry/error.hpp"
 #include "raygrasp/grasping/planner.hpp"
+#include "raygrasp/grasping/grasp.hpp"
 #include "raygrasp/hand/hand_model.hpp"
 
 namespace fs = std::filesystem;
@@ -21,8 +22,8 @@ namespace fs = std::filesystem;
 namespace raygrasp {
 namespace {
 
-const std::set<std::string> kSettingKeys = {"hand",   "candidates", "seed",      "measure",
-                                            "friction", "render",   "intrinsics", "generator"};
+const std::set<std::string> kSettingKeys = {"hand",          "candidates",  "seed",     "measure",  "friction",
+                                            "render",        "intrinsics",  "generator", "contact_model", "item_timeout"};
 
 struct Ctx {
   std::string source;    // manifest name for messages
@@ -136,7 +137,13 @@ bool applySetting(const Ctx& c, ItemSettings& s, const std::string& key, const Y
   } else if (key == "friction") {
     s.friction = scalarDouble(c, v, where, key);
     // The planner's range, so an absurd value is a bad manifest, not a failed item at run time.
-    if (!(s.friction <= 10.0)) c.fail(v, where, "'friction' must be in (0, 10], found '" + v.Scalar() + "'");
+    if (const std::string e = frictionError(s.friction); !e.empty()) c.fail(v, where, e);
+  } else if (key == "contact_model") {
+    std::string m = scalarString(c, v, where, key);
+    for (auto& ch : m) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+    if (m != "auto" && m != "point" && m != "soft")
+      c.fail(v, where, "'contact_model' must be auto, point or soft, found '" + v.Scalar() + "'");
+    s.contact_model = m;
   } else if (key == "render") {
     s.render = scalarBool(c, v, where, key);
   } else if (key == "generator") {
@@ -148,6 +155,9 @@ bool applySetting(const Ctx& c, ItemSettings& s, const std::string& key, const Y
     }
   } else if (key == "intrinsics") {
     s.intrinsics = c.resolve(scalarString(c, v, where, key));
+  } else if (key == "item_timeout") {
+    s.item_timeout_s = scalarDouble(c, v, where, key);
+    if (!(s.item_timeout_s <= 1e6)) c.fail(v, where, "'item_timeout' must be in (0, 1e6] seconds, found '" + v.Scalar() + "'");
   }
   return true;
 }

@@ -22,7 +22,6 @@ std::string lower(std::string s) {
   for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
   return s;
 }
-nlohmann::json vec(const Eigen::Vector3d& v) { return nlohmann::json::array({v.x(), v.y(), v.z()}); }
 }  // namespace
 
 void PlanFlowOptions::setMeasure(const std::string& name) {
@@ -38,6 +37,13 @@ void PlanFlowOptions::setGenerator(const std::string& name) {
   } catch (const InputError&) {
     throw InputError("--generator: expected approach, antipodal, contacts or default, found '" + name + "'");
   }
+}
+
+void PlanFlowOptions::setContactModel(const std::string& name) {
+  std::string m = name;
+  for (char& c : m) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  if (m == "auto") planner.contact_model.reset();
+  else planner.contact_model = parseContactModel(name, "--contact-model");
 }
 
 void PlanFlowOptions::setSupport(const std::string& spec) {
@@ -67,19 +73,25 @@ nlohmann::json planResultToJson(const PlanResult& r, const std::string& mesh_nam
   out["seed"] = o.seed;
   out["generator"] = generatorName(r.generator);
   out["friction"] = o.friction;
-  out["torque_origin"] = vec(r.torque_origin);
+  out["torque_origin"] = vec3ToJson(r.torque_origin);
   out["torque_scale"] = r.torque_scale;
   const MeshProperties& p = r.mesh_properties;
   out["mesh_properties"] = {{"closed", p.closed},         {"area_m2", p.area_m2},
-                            {"volume_m3", p.volume_m3},   {"center_of_mass", vec(p.center_of_mass)},
-                            {"bbox_min", vec(p.bbox_min)}, {"bbox_max", vec(p.bbox_max)},
+                            {"volume_m3", p.volume_m3},   {"center_of_mass", vec3ToJson(p.center_of_mass)},
+                            {"bbox_min", vec3ToJson(p.bbox_min)}, {"bbox_max", vec3ToJson(p.bbox_max)},
                             {"max_radius_m", p.max_radius_m}};
   if (r.has_support)
     out["support"] = {{"mode", o.support.mode == SupportMode::Auto ? "auto" : "plane"},
-                      {"normal", vec(r.support_n_W)},
+                      {"normal", vec3ToJson(r.support_n_W)},
                       {"d", r.support_d}};
   else
     out["support"] = {{"mode", "none"}};
+  // Soft contacts (the hand's pads): the model and gamma every grasp below carries. Point-contact
+  // plans keep the original keys only.
+  if (!r.grasps.empty() && r.grasps.front().grasp.contact_model == ContactModel::Soft) {
+    out["contact_model"] = contactModelName(ContactModel::Soft);
+    out["torsional_friction"] = r.grasps.front().grasp.torsional_friction_m;
+  }
   json grasps = json::array();
   for (const PlannedGrasp& g : r.grasps) {
     json jg = graspToJson(g.grasp);
@@ -163,13 +175,19 @@ void checkGeneratorOptions(const HandModel& hand, const PlannerOptions& planner)
 }
 
 PlanFlowResult runPlanFlowOnMesh(const TriangleMesh& mesh_W, const std::string& mesh_name,
-                                 const PlanFlowOptions& options) {
+                                 const PlanFlowOptions& options, const MeshRepairReport* repair) {
   options.planner.validate();
-  const HandModel hand = HandModel::load(options.hand);
+  const HandModel hand = HandModel::load(options.hand, options.hand_load);
   checkGeneratorOptions(hand, options.planner);
   const PlanResult plan = planGrasps(mesh_W, hand, options.planner);
   PlanFlowResult res;
   res.output = planResultToJson(plan, mesh_name, hand.name(), options.planner);
+  addRobotGraspFields(res.output["grasps"], plan.grasps, hand, options.robot, "object");
+  if (repair)
+    res.output["mesh_repair"] = {{"needed", repair->needed}, {"points_merged", repair->points_merged},
+                                 {"faces_removed", repair->faces_removed}, {"points_duplicated", repair->points_duplicated},
+                                 {"oriented", repair->oriented}, {"flipped", repair->flipped},
+                                 {"closed_after", repair->closed_after}, {"summary", repair->summary()}};
   if (plan.grasps.empty()) {
     res.exit_status = 1;
     res.reason = "no grasp found on " + mesh_name + ": " + plan.summary();
@@ -199,8 +217,11 @@ std::vector<RenderGrasp> renderGraspsOf(const std::vector<PlannedGrasp>& grasps,
                              c < g.contacts.size() && g.contacts[c].completed});
     rg.friction = g.grasp.friction;
     rg.quality = g.quality.value;
+    rg.quality_lower = g.quality.lower;
+    rg.quality_upper = g.quality.upper;
+    rg.soft = hasSoftContact(g.grasp);
     rg.label = label_prefix + (i == 0 ? "best" : "#" + std::to_string(i + 1));
-    // Two point contacts always have Q = 0; the pair ranks by its antipodal margin: show it.
+    // Two contacts: the antipodal margin too (two point contacts have Q = 0 and rank by it).
     if (g.grasp.contacts.size() == 2)
       rg.label += " (antipodal margin " + std::to_string(static_cast<int>(std::lround(g.antipodal_margin_rad * 180.0 / 3.14159265358979))) + " deg)";
     if (!g.joint_angles.empty()) {
@@ -216,13 +237,18 @@ std::vector<RenderGrasp> renderGraspsOf(const std::vector<PlannedGrasp>& grasps,
 }
 
 PlanFlowResult runPlanFlow(const std::string& mesh_path, const PlanFlowOptions& options) {
-  const TriangleMesh mesh = loadMesh(mesh_path);
-  return runPlanFlowOnMesh(mesh, mesh_path, options);
+  TriangleMesh mesh = loadMesh(mesh_path);
+  const MeshRepairReport repair = repairMesh(mesh, mesh_path);
+  return runPlanFlowOnMesh(mesh, mesh_path, options, &repair);
 }
 
 void addPlanFlowOptions(CLI::App& app, PlanFlowOptions& o) {
-  app.add_option("--hand", o.hand, "hand: built-in name (dlr4, three_finger, parallel_jaw) or a hand YAML file")
+  app.add_option("--hand", o.hand, "hand: built-in name (dlr4, three_finger, parallel_jaw, franka_hand) or a hand YAML file")
       ->capture_default_str();
+  app.add_option("--package-path", o.hand_load.package_paths,
+                 "folder holding ROS packages, for the package:// meshes of a hand's URDF (repeatable; searched "
+                 "before ROS_PACKAGE_PATH)");
+  addRobotGraspOptions(app, o.robot, false);
   app.add_option("--candidates", o.planner.num_candidates, "number of grasp candidates n (best of n)")
       ->capture_default_str()
       ->check(cli::countIn(1, 10000000));
@@ -239,6 +265,11 @@ void addPlanFlowOptions(CLI::App& app, PlanFlowOptions& o) {
   app.add_option("--friction", o.planner.friction, "Coulomb friction coefficient mu")
       ->capture_default_str()
       ->check(CLI::Range(1e-6, 10.0));
+  app.add_option_function<std::string>(
+         "--contact-model", [&o](const std::string& s) { o.setContactModel(s); },
+         "auto (soft when the hand's YAML gives pad_contact_radius_m, else point), point (friction cones only: "
+         "the paper) or soft (plus torsional friction gamma = (2/3) mu a of the pad patch radius a)")
+      ->default_str("auto");
   app.add_option_function<std::string>(
          "--support", [&o](const std::string& s) { o.setSupport(s); },
          "supporting surface: auto (the mesh's lowest z, normal +z), none, or \"a b c d\" (plane "

@@ -12,12 +12,12 @@
 
 #include "png_io.hpp"
 #include "raygrasp/geometry/error.hpp"
+#include "raygrasp/geometry/math.hpp"
 
 namespace raygrasp {
 namespace {
 
 constexpr float kInf = std::numeric_limits<float>::infinity();
-constexpr double kPi = 3.14159265358979323846;
 constexpr int kFont = cv::FONT_HERSHEY_SIMPLEX;
 
 // Grasp colours (BGR): red, blue, green, purple, orange, teal, ...
@@ -156,11 +156,6 @@ void drawSegment3d(cv::Mat3f& img, const cv::Mat1f& depth, const Camera& cam, co
   }
 }
 
-Eigen::Vector3d anyPerpendicular(const Eigen::Vector3d& n) {
-  const Eigen::Vector3d helper = std::abs(n.x()) < 0.9 ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitY();
-  return n.cross(helper).normalized();
-}
-
 /// Circle of the cone's base: `segments` points.
 std::vector<Eigen::Vector3d> coneRim(const Eigen::Vector3d& p, const Eigen::Vector3d& n, double mu, double L,
                                      int segments) {
@@ -209,8 +204,12 @@ std::vector<RenderGrasp> selected(const std::vector<RenderGrasp>& grasps, int ma
 }
 
 std::string qualityText(const RenderGrasp& g) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "Q=%.4g  mu=%.3g", g.quality, g.friction);
+  char buf[128];
+  if (std::isfinite(g.quality_lower) && std::isfinite(g.quality_upper))
+    std::snprintf(buf, sizeof buf, "Q=%.4g in [%.4g, %.4g]  mu=%.3g%s", g.quality, g.quality_lower, g.quality_upper,
+                  g.friction, g.soft ? " soft" : "");
+  else
+    std::snprintf(buf, sizeof buf, "Q=%.4g  mu=%.3g%s", g.quality, g.friction, g.soft ? " soft" : "");
   return (g.label.empty() ? std::string() : g.label + "  ") + buf;
 }
 

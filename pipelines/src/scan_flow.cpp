@@ -9,14 +9,17 @@
 
 #include "raygrasp/geometry/atomic_file.hpp"
 #include "raygrasp/geometry/error.hpp"
+#include "raygrasp/geometry/math.hpp"
 #include "raygrasp/geometry/mesh.hpp"
+#include "raygrasp/grasping/grasp_ranking.hpp"
 #include "raygrasp/grasping/planner.hpp"
 #include "raygrasp/hand/collision.hpp"
 #include "raygrasp/hand/hand_model.hpp"
-#include "raygrasp/hand/occupancy.hpp"
+#include "raygrasp/geometry/occupancy.hpp"
 #include "raygrasp/perception/camera.hpp"
 #include "raygrasp/perception/scan_io.hpp"
 #include "raygrasp/perception/segmentation.hpp"
+#include "raygrasp/pipelines/json_io.hpp"
 #include "raygrasp/pipelines/plan_flow.hpp"
 #include "raygrasp/pipelines/render.hpp"
 #include "raygrasp/reconstruction/completion.hpp"
@@ -29,11 +32,7 @@ namespace {
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
 
-double seconds(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double>(b - a).count(); }
-
-nlohmann::json vec(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
-
-nlohmann::json boxJson(const Eigen::AlignedBox3d& b) { return {{"min", vec(b.min())}, {"max", vec(b.max())}}; }
+nlohmann::json boxJson(const Eigen::AlignedBox3d& b) { return {{"min", vec3ToJson(b.min())}, {"max", vec3ToJson(b.max())}}; }
 
 Eigen::AlignedBox3d dilate(Eigen::AlignedBox3d b, double m) {
   b.min().array() -= m;
@@ -87,10 +86,11 @@ class OutputGuard {
 void ScanFlowOptions::validate() const {
   if (candidates < 1) throw InputError("--candidates must be >= 1, found " + std::to_string(candidates));
   if (max_candidates > 1000000) throw InputError("--max-candidates must be <= 1000000");
-  if (!(friction > 0) || !std::isfinite(friction))
-    throw InputError("--friction must be a finite number > 0, found " + std::to_string(friction));
+  if (const std::string e = frictionError(friction); !e.empty()) throw InputError(e);
   if (threads < 0) throw InputError("--threads must be >= 0, found " + std::to_string(threads));
   if (max_grasps_per_object < 1) throw InputError("max grasps per object must be >= 1");
+  if (!(completed_contact_weight >= 0 && completed_contact_weight <= 1))
+    throw InputError("--completed-weight must be in [0, 1], found " + std::to_string(completed_contact_weight));
   if (!(shell_m <= 0.1)) throw InputError("shell must be <= 0.1 m (< 0: pad radius + one cell), found " + std::to_string(shell_m));
   if (!(occupancy_margin_m >= 0)) throw InputError("occupancy margin must be >= 0 m");
   segmentation.validate();
@@ -112,12 +112,19 @@ ScanFlowResult runScanFlow(const std::string& scan_path, const ScanFlowOptions& 
   nlohmann::json timing;
 
   // Inputs first: nothing is written for a broken scan, hand or options.
-  const HandModel hand = HandModel::load(options.hand);
+  const HandModel hand = HandModel::load(options.hand, options.hand_load);
+  {
+    PlannerOptions contact;  // a soft contact model asked of a hand without pads fails here
+    contact.friction = options.friction;
+    contact.contact_model = options.contact_model;
+    plannedTorsionalFriction_m(hand, contact);
+  }
   CameraIntrinsics camera;
   bool has_camera = false;
   const bool is_png = scan_path.size() >= 4 && (scan_path.substr(scan_path.size() - 4) == ".png" ||
                                                  scan_path.substr(scan_path.size() - 4) == ".PNG");
   PointCloud scan;
+  ScanLoadInfo load_info;
   if (is_png) {
     if (options.intrinsics_path.empty())
       throw InputError(scan_path + ": a depth PNG needs --intrinsics FILE (fx fy cx cy, YAML or JSON)");
@@ -127,11 +134,11 @@ ScanFlowResult runScanFlow(const std::string& scan_path, const ScanFlowOptions& 
     camera.height = scan.height;
     has_camera = true;
   } else {
-    scan = loadScan(scan_path, options.intrinsics_path);
+    scan = loadScan(scan_path, options.intrinsics_path, options.load, &load_info);
     if (scan.organized()) has_camera = estimateIntrinsics(scan, &camera);
   }
   auto t = Clock::now();
-  timing["load_s"] = seconds(t_start, t);
+  timing["load_s"] = secondsBetween(t_start, t);
   progress("loaded " + std::to_string(scan.width) + "x" + std::to_string(scan.height) + " points");
 
   std::error_code ec;
@@ -146,7 +153,7 @@ ScanFlowResult runScanFlow(const std::string& scan_path, const ScanFlowOptions& 
     throw InputError(scan_path + ": " + e.what());
   }
   t = Clock::now();
-  timing["segment_s"] = seconds(t0, t);
+  timing["segment_s"] = secondsBetween(t0, t);
   progress("segmented: " + std::to_string(seg.objects.size()) + " object(s)");
 
   summary["scan"] = scan_path;
@@ -159,11 +166,14 @@ ScanFlowResult runScanFlow(const std::string& scan_path, const ScanFlowOptions& 
   summary["width"] = scan.width;
   summary["height"] = scan.height;
   summary["finite_points"] = seg.finite_points;
-  summary["sensor_origin"] = vec(scan.sensor_origin);
+  if (load_info.downsampled())
+    summary["downsampled"] = {{"points_in_file", load_info.points_in_file}, {"points_kept", load_info.points_kept},
+                              {"factor", load_info.factor()}, {"voxel_m", load_info.voxel_m}};
+  summary["sensor_origin"] = vec3ToJson(scan.sensor_origin);
   if (has_camera)
     summary["camera"] = {{"fx", camera.fx}, {"fy", camera.fy}, {"cx", camera.cx}, {"cy", camera.cy}};
   if (seg.plane_found)
-    summary["support_plane"] = {{"normal", vec(seg.plane.normal)}, {"d", seg.plane.d}, {"inliers", seg.plane.inliers},
+    summary["support_plane"] = {{"normal", vec3ToJson(seg.plane.normal)}, {"d", seg.plane.d}, {"inliers", seg.plane.inliers},
                                 {"equation", "normal . x + d = 0, normal up (toward the sensor)"}};
   else
     summary["support_plane"] = nullptr;
@@ -174,7 +184,7 @@ ScanFlowResult runScanFlow(const std::string& scan_path, const ScanFlowOptions& 
     result.reason = reason;
     summary["status"] = status == 0 ? "ok" : "nothing found";
     if (!reason.empty()) summary["reason"] = reason;
-    timing["total_s"] = seconds(t_start, Clock::now());
+    timing["total_s"] = secondsBetween(t_start, Clock::now());
     summary["timing"] = timing;
     const fs::path summary_path = fs::path(out_dir) / "summary.json";
     guard.willCreate(summary_path);
@@ -197,13 +207,16 @@ ScanFlowResult runScanFlow(const std::string& scan_path, const ScanFlowOptions& 
   // behind the table) still proves the space in front of it free, e.g. above the objects.
   const OccupancyMap occupancy = buildSceneOccupancy(scan, region, occ_opt);
   t = Clock::now();
-  timing["occupancy_s"] = seconds(t0, t);
+  timing["occupancy_s"] = secondsBetween(t0, t);
   progress("occupancy map built");
+  guard.willCreate(fs::path(out_dir) / "scene.bt");
+  occupancy.writeBinary((fs::path(out_dir) / "scene.bt").string());  // octovis / RViz (scan frame)
 
   double mesh_s = 0, completion_s = 0, planning_occupancy_s = 0, plan_s = 0, write_s = 0;
   int objects_with_grasps = 0;
   std::vector<TriangleMesh> object_meshes;
   std::vector<RenderGrasp> best_grasps;
+  const std::vector<Eigen::Vector3d> table_polygon = supportPolygon(seg.cloud, seg.plane_indices, seg.plane);
   PlanFlowOptions flow;  // for the JSON layout of `raygrasp plan`
   flow.hand = options.hand;
   for (const SegmentedObject& obj : seg.objects) {
@@ -211,13 +224,13 @@ ScanFlowResult runScanFlow(const std::string& scan_path, const ScanFlowOptions& 
     oj["id"] = obj.id;
     oj["points"] = obj.indices.size();
     oj["bbox"] = boxJson(obj.bbox);
-    oj["centroid"] = vec(obj.centroid);
+    oj["centroid"] = vec3ToJson(obj.centroid);
     const fs::path odir = fs::path(out_dir) / "objects" / std::to_string(obj.id);
 
     t0 = Clock::now();
     const TriangleMesh partial = buildPartialMesh(obj.cloud, options.meshing);
     t = Clock::now();
-    mesh_s += seconds(t0, t);
+    mesh_s += secondsBetween(t0, t);
     oj["partial_triangles"] = partial.triangles.size();
     if (partial.triangles.empty()) {
       oj["grasps"] = nlohmann::json::array();
@@ -237,6 +250,7 @@ ScanFlowResult runScanFlow(const std::string& scan_path, const ScanFlowOptions& 
       ev.camera = camera;
       ev.has_camera = has_camera && scan.organized();
       ev.occupancy = &occupancy;
+      ev.table_polygon = table_polygon;
       completion = completeBySymmetry(partial, pts, seg.plane, scan.sensor_origin, ev, options.completion_options);
     } else {
       completion.mesh = partial;
@@ -247,17 +261,22 @@ ScanFlowResult runScanFlow(const std::string& scan_path, const ScanFlowOptions& 
     constexpr double kMaxSeenHullEdge_m = 0.015;
     if (options.convex_model) completion = convexModel(completion, partial.vertices.size(), kMaxSeenHullEdge_m);
     t = Clock::now();
-    completion_s += seconds(t0, t);
+    completion_s += secondsBetween(t0, t);
     nlohmann::json cj;
     cj["completed"] = completion.completed;
     if (completion.completed) {
-      cj["plane_point"] = vec(completion.plane_point);
-      cj["plane_normal"] = vec(completion.plane_normal);
+      cj["plane_point"] = vec3ToJson(completion.plane_point);
+      cj["plane_normal"] = vec3ToJson(completion.plane_normal);
     } else {
       cj["reason"] = completion.reason;
     }
     cj["violation"] = completion.violation;
     cj["hypotheses"] = completion.hypotheses;
+    cj["rejected"] = {{"below_table", completion.rejected_below_table}, {"off_table", completion.rejected_off_table},
+                      {"behind", completion.rejected_behind}, {"free_space", completion.rejected_free_space}};
+    if (completion.completed)
+      cj["model"] = {{"kind", completion.model == CompletionModel::AlphaWrap ? "alpha_wrap" : "stitched"},
+                     {"resolution_m", completion.resolution_m}, {"alpha_m", completion.alpha_m}, {"offset_m", completion.offset_m}};
     oj["completion"] = cj;
 
     // Plan on the completed model: the table is an obstacle, unknown space is occupied (but for
@@ -272,6 +291,7 @@ ScanFlowResult runScanFlow(const std::string& scan_path, const ScanFlowOptions& 
     po.threads = options.threads;
     po.measure = options.measure;
     po.friction = options.friction;
+    po.contact_model = options.contact_model;
     po.pad_footprint_normals = options.pad_footprint_normals;
     po.support.mode = SupportMode::Plane;
     po.support.n_W = seg.plane.normal;
@@ -287,20 +307,22 @@ ScanFlowResult runScanFlow(const std::string& scan_path, const ScanFlowOptions& 
                        {"released_unknown_cells", planning.released_unknown},
                        {"released_occupied_cells", planning.released_occupied}};
     t = Clock::now();
-    planning_occupancy_s += seconds(t0, t);
+    planning_occupancy_s += secondsBetween(t0, t);
     t0 = t;
     po.completed_triangles = completion.completed_triangles;
-    po.max_grasps = options.max_grasps_per_object;
+    po.max_grasps = 0;  // all, ranked by seen contacts below
     PlanResult plan = planGrasps(completion.mesh, hand, po);
     while (plan.grasps.empty() && po.num_candidates < options.max_candidates) {
       po.num_candidates = std::min(options.max_candidates, 4 * po.num_candidates);
       plan = planGrasps(completion.mesh, hand, po);
     }
+    rankBySeenContacts(&plan.grasps, options.completed_contact_weight, options.max_grasps_per_object);
     oj["candidates_used"] = po.num_candidates;
     t = Clock::now();
-    plan_s += seconds(t0, t);
+    plan_s += secondsBetween(t0, t);
     nlohmann::json pj = planResultToJson(plan, "object " + std::to_string(obj.id), hand.name(), po);
     pj.erase("timing");
+    addRobotGraspFields(pj["grasps"], plan.grasps, hand, options.robot, "scan", "object_" + std::to_string(obj.id) + "_");
     oj["grasps"] = pj.contains("grasps") ? pj["grasps"] : nlohmann::json::array();
     if (pj.contains("stats")) oj["stats"] = pj["stats"];
     oj["planner_wall_s"] = plan.stats.total_wall_s;
@@ -315,14 +337,12 @@ ScanFlowResult runScanFlow(const std::string& scan_path, const ScanFlowOptions& 
       fs::create_directories(odir, ec);
       if (ec) throw InputError(odir.string() + ": cannot create the object folder (" + ec.message() + ")");
       writePly((odir / "partial.ply").string(), partial);
-      std::vector<Eigen::Vector3f> colours(completion.mesh.vertices.size(), Eigen::Vector3f(0.75f, 0.75f, 0.75f));
-      for (std::size_t i = partial.vertices.size(); i < colours.size(); ++i) colours[i] = Eigen::Vector3f(0.95f, 0.6f, 0.2f);
-      writePly((odir / "completed.ply").string(), completion.mesh, colours);
+      writePly((odir / "completed.ply").string(), completion.mesh, completionColours(completion));
       pj["object"] = obj.id;
       pj["completion"] = cj;
       writeFileAtomic((odir / "grasps.json").string(), pj.dump(2) + "\n");
     }
-    write_s += seconds(t0, Clock::now());
+    write_s += secondsBetween(t0, Clock::now());
 
     object_meshes.push_back(completion.mesh);
     if (!plan.grasps.empty()) {
@@ -345,7 +365,7 @@ ScanFlowResult runScanFlow(const std::string& scan_path, const ScanFlowOptions& 
     } catch (const InputError& e) {
       summary["picture_error"] = e.what();
     }
-    write_s += seconds(t0, Clock::now());
+    write_s += secondsBetween(t0, Clock::now());
   }
   timing["write_s"] = write_s;
   if (objects_with_grasps == 0)

@@ -11,6 +11,7 @@
 #include <random>
 #include <set>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include "pipelines/cli_runner.hpp"
@@ -143,6 +144,29 @@ TEST_F(HostileInputs, GraspFiles) {
   expectClean({"huge mass", {"quality", file("good.json", g), "--mass", "1e308"}, {2}, "", ""});
   expectClean({"huge gravity", {"quality", file("good.json", g), "--mass", "1", "--gravity", "1e308,0,0"}, {2}, "", ""});
   expectClean({"negative mass", {"quality", file("good.json", g), "--mass", "-1"}, {2}, "mass", ""});
+  // Contact models (issue 15): each names the field.
+  const std::string soft = "\"friction\":0.5,\"contact_model\":\"soft\"";
+  const std::vector<std::tuple<std::string, std::string, std::string>> contact_files = {
+      {"neg_torsion.json", replaced("\"friction\":0.5", soft + ",\"torsional_friction\":-0.001"), "torsional_friction"},
+      {"huge_torsion.json", replaced("\"friction\":0.5", soft + ",\"torsional_friction\":1e300"), "torsional_friction"},
+      {"inf_torsion.json", replaced("\"friction\":0.5", soft + ",\"torsional_friction\":1e999"), "inf_torsion.json"},
+      {"text_torsion.json", replaced("\"friction\":0.5", soft + ",\"torsional_friction\":\"high\""), "torsional_friction"},
+      {"neg_contact_torsion.json", replaced("\"normal\":[1,0,0]}", "\"normal\":[1,0,0],\"torsional_friction\":-1}"),
+       "contact 0 torsional_friction"},
+      {"unknown_model.json", replaced("\"friction\":0.5", "\"friction\":0.5,\"contact_model\":\"rigid\""), "contact_model"},
+      {"unknown_contact_model.json", replaced("\"normal\":[1,0,0]}", "\"normal\":[1,0,0],\"contact_model\":7}"),
+       "contacts[0].contact_model"},
+      {"soft_without_gamma.json", replaced("\"friction\":0.5", soft), "torsional_friction"},
+  };
+  for (const auto& [name, content, field] : contact_files)
+    expectClean({name, {"quality", file(name, content)}, {2}, field, ""});
+  expectClean({"soft asked, no gamma", {"quality", file("good.json", g), "--contact-model", "soft"}, {2}, "torsional_friction", ""});
+  expectClean({"unknown --contact-model", {"quality", file("good.json", g), "--contact-model", "rigid"}, {2}, "--contact-model", ""});
+  for (const char* bad : {"-1", "nan", "inf", "1e999"})
+    expectClean({std::string("bad --torsional-friction ") + bad,
+                 {"quality", file("good.json", g), "--contact-model", "soft", "--torsional-friction", bad}, {2},
+                 "--torsional-friction", ""});
+  expectClean({"bad --linearized", {"quality", file("good.json", g), "--linearized", "2"}, {2}, "--linearized", ""});
 }
 
 TEST_F(HostileInputs, MeshFiles) {
@@ -240,6 +264,18 @@ TEST_F(HostileInputs, PlanOptions) {
                out("rot") + "/rotation.json"});
   const std::string nan_hand = file("nan_hand.yaml", "urdf: hand.urdf\npad_radius_m: .nan\n");
   expectClean({"nan hand yaml", {"plan", cube, "--hand", nan_hand, "--out", o}, {2}, "nan_hand.yaml", o});
+  // Soft contacts asked of a hand without pads; an unknown model; a bad pad patch in a hand YAML.
+  expectClean({"soft on a hand without pads", {"plan", cube, "--hand", "dlr4", "--contact-model", "soft", "--out", o}, {2},
+               "pad_contact_radius_m", o});
+  expectClean({"unknown plan --contact-model", {"plan", cube, "--contact-model", "rigid", "--out", o}, {2}, "--contact-model", o});
+  {
+    std::ifstream jaw(std::string(RAYGRASP_SOURCE_DIR) + "/hand/data/parallel_jaw.yaml");
+    std::string yaml((std::istreambuf_iterator<char>(jaw)), std::istreambuf_iterator<char>());
+    yaml.replace(yaml.find("urdf: parallel_jaw.urdf"), 23, "urdf: " + std::string(RAYGRASP_SOURCE_DIR) + "/hand/data/parallel_jaw.urdf");
+    yaml.replace(yaml.find("pad_contact_radius_m: 0.005"), 27, "pad_contact_radius_m: -0.005");
+    expectClean({"negative pad patch", {"plan", cube, "--hand", file("neg_patch.yaml", yaml), "--out", o}, {2},
+                 "pad_contact_radius_m", o});
+  }
   expectClean({"experiment negative trials", {"experiment", "candidates", cube, "--trials", "-1", "--out", out("ex")}, {2}, "trials",
                out("ex")});
 }
@@ -289,6 +325,8 @@ TEST_F(HostileInputs, ScanFiles) {
                o + "/summary.json", o});
   expectClean({"scan negative candidates", {"scan", pcd, "--candidates", "-1", "--out", o}, {2}, "candidates", o + "/summary.json"});
   expectClean({"scan negative friction", {"scan", pcd, "--friction", "-1", "--out", o}, {2}, "friction", o + "/summary.json"});
+  expectClean({"scan soft on a hand without pads", {"scan", pcd, "--hand", "dlr4", "--contact-model", "soft", "--out", o}, {2},
+               "pad_contact_radius_m", o + "/summary.json", o});
   expectClean({"scan huge resolution", {"scan", pcd, "--resolution", "1e308", "--out", o}, {2}, "resolution", o + "/summary.json"});
   const std::string not_dir = file("a_file", "x") + "/sub";
   expectClean({"scan out below a file", {"scan", pcd, "--candidates", "5", "--out", not_dir}, {2}, not_dir, ""});
@@ -332,7 +370,7 @@ TEST_F(HostileInputs, ManifestFiles) {
   // An unknown hand on an item is refused when the manifest is read (it used to be a failed item,
   // exit 4): one line naming the manifest, the item and the known hands.
   const std::string octopus = file("item_hand.yaml", "items:\n  - {id: a, mesh: cube.obj}\n  - {id: b, mesh: cube.obj, hand: octopus}\n");
-  for (const std::string mention : {"item_hand.yaml:3", "item 1 (id 'b')", "unknown hand 'octopus'", "dlr4, parallel_jaw, three_finger"})
+  for (const std::string mention : {"item_hand.yaml:3", "item 1 (id 'b')", "unknown hand 'octopus'", "dlr4, franka_hand, parallel_jaw, three_finger"})
     expectClean({"unknown item hand", {"run", octopus, "--out", out("hand_run")}, {2}, mention, out("hand_run")});
   file("cube.obj", cubeObj());
   const std::string ok = file("ok.yaml", "candidates: 5\nitems:\n  - {id: a, mesh: cube.obj}\n");
@@ -400,4 +438,52 @@ TEST(CliBasics, HelpEverywhere) {
   }
   const auto r = runCli({"frobnicate"}, 30.0);
   EXPECT_EQ(r.exit_code, 2);
+}
+
+// Hands from robot descriptions (issue 18): a mesh the URDF names missing or unreadable, a mimic
+// cycle, a package:// URI nothing resolves, and a --base-from-camera that is not rigid.
+TEST_F(HostileInputs, RobotDescriptions) {
+  fs::create_directories(dir_ / "out");
+  const std::string cube = file("cube.obj", cubeObj());
+  const std::string o = out("robot.json");
+  // A two-finger jaw whose palm is `palm` (a <geometry> body) and whose second joint has `mimic`.
+  auto hand = [&](const std::string& name, const std::string& palm, const std::string& mimic1, const std::string& mimic2) {
+    const std::string finger = R"(<axis xyz="0 1 0"/><limit lower="0" upper="0.04" effort="1" velocity="1"/>)";
+    file(name + ".urdf",
+         "<robot name=\"j\"><link name=\"palm\"><collision><geometry>" + palm + "</geometry></collision></link>"
+         "<joint name=\"j1\" type=\"prismatic\"><parent link=\"palm\"/><child link=\"f1\"/><origin xyz=\"0 0 0.06\"/>" +
+             finger + mimic1 + "</joint><link name=\"f1\"/>"
+         "<joint name=\"j2\" type=\"prismatic\"><parent link=\"palm\"/><child link=\"f2\"/><origin xyz=\"0 0 0.06\" rpy=\"0 0 3.14159265\"/>" +
+             finger + mimic2 + "</joint><link name=\"f2\"/></robot>");
+    return file(name + ".yaml", "urdf: " + name + ".urdf\npalm_link: palm\npad_radius_m: 0.008\npad_normal_axis: [0, -1, 0]\n"
+                                "fingers:\n  - {tip_link: f1}\n  - {tip_link: f2}\n");
+  };
+  const std::string box = "<box size=\"0.06 0.2 0.06\"/>";
+  expectClean({"urdf mesh missing", {"plan", cube, "--hand", hand("h_missing", "<mesh filename=\"gone.stl\"/>", "", ""), "--out", o},
+               {2}, "gone.stl", o});
+  file("broken.stl", "solid x\n facet normal 0 0 1\n  outer loop\n");
+  expectClean({"urdf mesh unreadable", {"plan", cube, "--hand", hand("h_broken", "<mesh filename=\"broken.stl\"/>", "", ""), "--out", o},
+               {2}, "broken.stl", o});
+  expectClean({"mimic cycle", {"plan", cube, "--hand", hand("h_cycle", box, "<mimic joint=\"j2\"/>", "<mimic joint=\"j1\"/>"), "--out", o},
+               {2}, "h_cycle.urdf", o});
+  expectClean({"unresolvable package uri",
+               {"plan", cube, "--hand", hand("h_pkg", "<mesh filename=\"package://nowhere_pkg/m.stl\"/>", "", ""), "--package-path",
+                (dir_ / "out").string(), "--out", o},
+               {2}, "package://nowhere_pkg/m.stl", o});
+  const std::string scaled = file("scaled_base.txt", "2 0 0 0\n0 2 0 0\n0 0 2 0\n0 0 0 1\n");
+  expectClean({"non-rigid base", {"scan", (dir_ / "none.pcd").string(), "--base-from-camera", scaled, "--out", out("rb")}, {2},
+               "scaled_base.txt", out("rb")});
+  const std::string short_base = file("short_base.txt", "1 2 3\n");
+  expectClean({"short base", {"scan", (dir_ / "none.pcd").string(), "--base-from-camera", short_base, "--out", out("rb")}, {2},
+               "short_base.txt", out("rb")});
+  // The same hand with a resolvable mesh and the mimic plans (exit 0 or 1, never 2).
+  fs::create_directories(dir_ / "pkgs" / "jaw_description" / "meshes");
+  file("pkgs/jaw_description/meshes/palm.obj",
+       "v -0.03 -0.1 0\nv 0.03 -0.1 0\nv 0.03 0.1 0\nv -0.03 0.1 0\nv -0.03 -0.1 0.05\nv 0.03 -0.1 0.05\nv 0.03 0.1 0.05\nv -0.03 0.1 0.05\n"
+       "f 1 3 2\nf 1 4 3\nf 5 6 7\nf 5 7 8\nf 1 2 6\nf 1 6 5\nf 2 3 7\nf 2 7 6\nf 3 4 8\nf 3 8 7\nf 4 1 5\nf 4 5 8\n");
+  const auto ok = runCli({"plan", cube, "--hand", hand("h_ok", "<mesh filename=\"package://jaw_description/meshes/palm.obj\"/>", "",
+                                                      "<mimic joint=\"j1\"/>"),
+                          "--package-path", (dir_ / "pkgs").string(), "--candidates", "30", "--out", o},
+                         120.0);
+  EXPECT_TRUE(ok.exit_code == 0 || ok.exit_code == 1) << ok.err;
 }

@@ -7,12 +7,14 @@
 #include <cmath>
 #include <filesystem>
 #include <nlohmann/json.hpp>
+#include <random>
 
 #include "pipelines/cli_runner.hpp"
 #include "raygrasp/geometry/mesh.hpp"
 #include "raygrasp/geometry/point_cloud.hpp"
 #include "raygrasp/hand/hand_model.hpp"
 #include "raygrasp/hand/kinematics.hpp"
+#include "raygrasp/geometry/occupancy.hpp"
 #include "raygrasp/perception/scan_io.hpp"
 
 using namespace raygrasp::test;
@@ -49,10 +51,14 @@ TEST(ScanCli, RealMugScanGivesTheMugWithAGrasp) {
   ASSERT_GE(mug["grasps"].size(), 1u);
   const auto& g = mug["grasps"][0];
   ASSERT_GE(g["contacts"].size(), 2u);
-  if (g["contacts"].size() == 2)
-    EXPECT_GT(g["antipodal_margin_rad"].get<double>(), 0.0);  // two point contacts: Q = 0 by definition
-  else
-    EXPECT_GT(g["quality"]["value"].get<double>(), 0.0);
+  if (g["contacts"].size() == 2) {
+    EXPECT_TRUE(g.contains("antipodal_margin_rad"));
+    // The jaw's pads are soft contacts: a real, certified quality (issue 15).
+    EXPECT_EQ(g["contact_model"], "soft");
+    EXPECT_GT(g["torsional_friction"].get<double>(), 0.0);
+  }
+  EXPECT_GT(g["quality"]["lower"].get<double>(), 0.0);
+  EXPECT_GE(g["quality"]["upper"].get<double>(), g["quality"]["lower"].get<double>());
   auto vec3 = [](const nlohmann::json& a) {
     return Eigen::Vector3d(a[0].get<double>(), a[1].get<double>(), a[2].get<double>());
   };
@@ -118,6 +124,41 @@ TEST(ScanCli, RealMugScanGivesTheMugWithAGrasp) {
     }
   }
   EXPECT_EQ(inside, 0) << "scan points inside the posed hand";
+
+  // The robot-stack fields, in the scan frame.
+  EXPECT_EQ(g["id"], "object_0_grasp_0");
+  EXPECT_EQ(g["grasp_pose"]["frame_id"], "scan");
+  EXPECT_EQ(g["grasp_posture"]["joint_names"].size(), 2u);
+
+  // scene.bt: an OctoMap binary tree (the header octovis reads), whose cells agree with the
+  // scan: the seen points in the mapped region (the objects' boxes grown by 8 cm) end in occupied
+  // cells, and the points 3 cm in front of them, on their rays, are free.
+  ASSERT_TRUE(fs::exists(out / "scene.bt"));
+  EXPECT_EQ(slurp((out / "scene.bt").string()).rfind("# Octomap OcTree binary file", 0), 0u);
+  const raygrasp::OccupancyMap map = raygrasp::OccupancyMap::readBinary((out / "scene.bt").string());
+  EXPECT_NEAR(map.resolution_m(), 0.005, 1e-12);
+  Eigen::AlignedBox3d region(vec3(mug["bbox"]["min"]), vec3(mug["bbox"]["max"]));
+  region.min().array() -= 0.08;
+  region.max().array() += 0.08;
+  const Eigen::Vector3d origin = vec3(s["sensor_origin"]);
+  int ends = 0, ends_occupied = 0, mids = 0, mids_free = 0;
+  for (std::size_t i = 0; i < scan.points.size(); i += 7) {
+    const Eigen::Vector3d p = scan.points[i].cast<double>();
+    if (!p.allFinite()) continue;
+    if (region.contains(p)) {
+      ++ends;
+      ends_occupied += map.query(p) == raygrasp::Occupancy::Occupied;
+    }
+    const Eigen::Vector3d m = p - 0.03 * (p - origin).normalized();
+    if (region.contains(m)) {
+      ++mids;
+      mids_free += map.query(m) == raygrasp::Occupancy::Free;
+    }
+  }
+  ASSERT_GT(ends, 1000);
+  EXPECT_GT(ends_occupied, 0.9 * ends) << ends_occupied << " of " << ends;
+  ASSERT_GT(mids, 1000);
+  EXPECT_GT(mids_free, 0.8 * mids) << mids_free << " of " << mids;
   fs::remove_all(out);
 }
 
@@ -175,4 +216,54 @@ TEST(ScanCli, BadInputExitsTwoWithoutOutput) {
   EXPECT_EQ(view.exit_code, 2);
   EXPECT_FALSE(fs::exists(d / "x.pcd"));
   fs::remove_all(d);
+}
+
+// Point budget on load (issue 19): an unorganized cloud above --max-points is voxel-downsampled
+// (summary.json says by how much), an organized one, or a file of more than 20x the budget, is
+// refused before anything is written, naming --max-points.
+TEST(ScanCli, PointBudgetDownsamplesUnorganizedCloudsAndRefusesTheRest) {
+  const fs::path dir = tempDir("budget");
+  const std::string organized = (dir / "can.pcd").string();
+  const auto s = runCli({"synth", std::string(RAYGRASP_DATA_DIR) + "/objects/tomato_soup_can.obj", "--view", "20,35,0.6",
+                         "--table", "--out", organized});
+  ASSERT_EQ(s.exit_code, 0) << s.err;
+  // The scan's finite points, each three times with a seeded 1 mm jitter, as one unorganized cloud.
+  const raygrasp::PointCloud scan = raygrasp::loadPcd(organized);
+  raygrasp::PointCloud cloud;
+  std::mt19937 rng(3);
+  std::normal_distribution<float> jitter(0.0f, 0.001f);
+  for (int copy = 0; copy < 3; ++copy)
+    for (const auto& p : scan.points)
+      if (p.allFinite()) cloud.points.emplace_back(p.x() + jitter(rng), p.y() + jitter(rng), p.z() + jitter(rng));
+  cloud.width = static_cast<int>(cloud.points.size());
+  cloud.height = 1;
+  const std::string unorganized = (dir / "dense.pcd").string();
+  raygrasp::writePcd(unorganized, cloud);
+  const std::size_t budget = cloud.points.size() / 4;
+
+  const fs::path out = dir / "out";
+  auto r = runCli({"scan", unorganized, "--max-points", std::to_string(budget), "--candidates", "10", "--threads", "1",
+                   "--out", out.string()}, 600);
+  ASSERT_TRUE(r.exit_code == 0 || r.exit_code == 1) << r.err;
+  const nlohmann::json summary = nlohmann::json::parse(slurp((out / "summary.json").string()));
+  ASSERT_TRUE(summary.contains("downsampled")) << summary.dump();
+  const nlohmann::json& d = summary["downsampled"];
+  EXPECT_EQ(d["points_in_file"], cloud.points.size());
+  EXPECT_LE(d["points_kept"].get<std::size_t>(), budget);
+  EXPECT_GT(d["points_kept"].get<std::size_t>(), budget / 4) << "the smallest cell that fits, not a far coarser one";
+  EXPECT_NEAR(d["factor"].get<double>(), double(cloud.points.size()) / d["points_kept"].get<double>(), 1e-9);
+  EXPECT_GT(d["voxel_m"].get<double>(), 0.0);
+  EXPECT_GE(summary["objects"].size(), 1u) << "the can is still found on the downsampled cloud";
+
+  for (const auto& [file, max_points] : {std::pair<std::string, std::size_t>{organized, 1000}, {unorganized, budget / 25}}) {
+    SCOPED_TRACE(file);
+    const fs::path refused = dir / "refused";
+    r = runCli({"scan", file, "--max-points", std::to_string(max_points), "--out", refused.string()});
+    EXPECT_EQ(r.exit_code, 2) << r.err;
+    EXPECT_NE(r.err.find("--max-points"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find(file), std::string::npos) << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+    EXPECT_FALSE(fs::exists(refused));
+  }
+  fs::remove_all(dir);
 }

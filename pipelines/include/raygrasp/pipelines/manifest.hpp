@@ -6,13 +6,14 @@
 //   seed: 7
 //   measure: q1           # q1 | q2
 //   friction: 0.5
+//   contact_model: auto   # auto (soft for hands with pads) | point (the paper) | soft
 //   render: false         # mesh items: also write items/<id>.png
 //   items:
 //     - {id: banana, mesh: objects/banana.obj}
 //     - {id: mug_scene, scan: scans/table_scene_mug_stereo_textured.pcd, candidates: 50}
 //
 // Item keys: id, exactly one of mesh / scan, and overrides of any default; `intrinsics` (depth
-// PNG scans) may be set per item or as a default. Paths are relative to the manifest's folder.
+// PNG scans) and `item_timeout` (seconds) may be set per item or as a default. Paths are relative to the manifest's folder.
 
 #include <cstddef>
 #include <cstdint>
@@ -28,10 +29,14 @@ struct ItemSettings {
   std::uint64_t seed = 1;
   std::string measure = "q1";  ///< "q1" | "q2" (lower case)
   double friction = 0.5;       ///< finite, > 0
+  std::string contact_model = "auto";  ///< "auto" (soft for hands with pads) | "point" | "soft"
   bool render = false;         ///< mesh items: write items/<id>.png
   std::string intrinsics;      ///< depth-PNG scans: intrinsics file (resolved), else empty
   /// Candidate generator (PlannerOptions::generator): "default" | "approach" | "antipodal" | "contacts".
   std::string generator = "default";
+  /// Wall-time limit of the item in seconds (key `item_timeout`); 0: none here, the run's
+  /// `--item-timeout` applies. An item over it is stopped and recorded as failed.
+  double item_timeout_s = 0.0;
 };
 
 enum class ItemKind { Mesh, Scan };

@@ -5,10 +5,14 @@
 // `raygrasp scan` and by the dataset runner (`raygrasp run`).
 
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 
 #include "raygrasp/grasping/planner.hpp"
 #include "raygrasp/grasping/quality.hpp"
+#include "raygrasp/hand/hand_model.hpp"
+#include "raygrasp/perception/scan_io.hpp"
+#include "raygrasp/pipelines/grasp_output.hpp"
 #include "raygrasp/perception/segmentation.hpp"
 #include "raygrasp/reconstruction/completion.hpp"
 #include "raygrasp/reconstruction/partial_mesh.hpp"
@@ -20,6 +24,8 @@ struct ScanFlowOptions {
   /// Built-in hand name or hand YAML file. The parallel jaw by default: the gripper a table-top
   /// robot carries (and the one point-cloud grasp detectors such as GPD plan for).
   std::string hand = "parallel_jaw";
+  HandLoadOptions hand_load;         ///< where a hand file's meshes are found (--package-path)
+  RobotGraspOptions robot;           ///< moveit_msgs/Grasp fields (--frame-id, --base-from-camera)
   int candidates = 100;              ///< grasp candidates per object
   /// Candidate generator (PlannerOptions::generator); the hand-first ones approach from the
   /// sensor's side and from above the table, never through it (PlannerOptions::view_point_W).
@@ -34,8 +40,13 @@ struct ScanFlowOptions {
   unsigned long seed = 1;            ///< planner seed (objects get seed, seed+1, ...)
   Measure measure = Measure::Q1;     ///< grasp quality measure the planner ranks by
   double friction = 0.5;             ///< Coulomb friction coefficient mu of the contacts
+  /// PlannerOptions::contact_model: unset = soft for a hand with pads (the parallel jaw), else point.
+  std::optional<ContactModel> contact_model;
   int threads = 0;                   ///< planner threads; 0 = all cores
   int max_grasps_per_object = 10;    ///< best grasps kept per object in the outputs
+  /// Grasps rank by the planner's key times this per contact on completed (unseen) surface
+  /// (grasping/grasp_ranking.hpp; `scan --completed-weight`). 1: completed contacts count fully.
+  double completed_contact_weight = 0.5;
   double occupancy_resolution_m = 0.005;  ///< OctoMap cell size near the objects
   bool completion = true;            ///< mirror-symmetry completion of the unseen back
   /// Plan on the convex hull of the seen and mirrored points instead of the stitched mesh: closed
@@ -58,6 +69,9 @@ struct ScanFlowOptions {
   /// Shell around the object's model left to the model itself (the fingertips touch it there);
   /// < 0: the hand's pad radius plus one occupancy cell.
   double shell_m = -1.0;
+  /// Point budget of the scan (`--max-points`): big unorganized clouds are voxel-downsampled on
+  /// load, summary.json "downsampled" reports it (perception/scan_io.hpp ScanLoadOptions).
+  ScanLoadOptions load;
   SegmentationOptions segmentation;  ///< crop, normals, support plane, objects
   PartialMeshOptions meshing;        ///< partial mesh per object
   CompletionOptions completion_options;  ///< symmetry hypotheses and their scoring
@@ -75,7 +89,8 @@ struct ScanFlowResult {
 };
 
 /// Runs the flow on `scan_path` and writes into `out_dir` (created if missing):
-/// summary.json, objects/<id>/{partial.ply, completed.ply, grasps.json}, and scene.png.
+/// summary.json, objects/<id>/{partial.ply, completed.ply, grasps.json}, scene.png and scene.bt
+/// (the scene occupancy as an OctoMap binary tree, scan frame: octovis, RViz).
 /// Every file is written atomically. Throws InputError on a broken/empty/all-NaN scan, a bad
 /// intrinsics file, an unknown hand or an unwritable out_dir.
 ScanFlowResult runScanFlow(const std::string& scan_path, const ScanFlowOptions& options,
