@@ -24,6 +24,7 @@
 #include <cmath>
 #include <limits>
 #include <sstream>
+#include <functional>
 
 #include "raygrasp/geometry/error.hpp"
 #include "raygrasp/geometry/math.hpp"
@@ -142,6 +143,10 @@ struct PlanContext {
   std::vector<Eigen::Vector3d> closing_axis_H;  ///< per preshape: thumb pad -> other pads, across the approach
   Eigen::Matrix3d covariance = Eigen::Matrix3d::Identity();  ///< of the mesh vertices
   ClosingScene scene;
+  std::vector<std::vector<int>> coupled_groups;
+  std::vector<double> pad_depth;
+  std::vector<Eigen::Vector3d> pad_mid_H;  ///< per preshape: the middle of that pad pair, across the approach
+  std::vector<double> opening;  ///< per preshape: the gap between the pads across its closing axis  ///< per preshape: the pads' mean depth along the approach in H  ///< fingers tied by cross-finger couplings (2+ each)
   PlanContext(const TriangleMesh& m, const HandModel& h, const PlannerOptions& opt) : mesh(m), hand(h), o(opt) {}
 };
 
@@ -329,28 +334,85 @@ bool preshapeFree(const PlanContext& c, const Eigen::Isometry3d& X_WH, const std
   return !c.world.check(c.hand, pose).collision;
 }
 
+// The fingers closed from q_pre at X_WH (closeFinger each), fingers tied by a cross-finger
+// coupling (URDF <mimic>, e.g. a jaw driven by one motor) stopped together where the first of
+// them stops, so the coupling holds in the closed posture.
+std::vector<FingerClosing> closeHand(const PlanContext& c, const Eigen::Isometry3d& X_WH,
+                                     const std::vector<Eigen::VectorXd>& q_pre) {
+  std::vector<FingerClosing> closed(c.k);
+  for (int f = 0; f < c.k; ++f) closed[f] = closeFinger(c.hand, f, X_WH, q_pre[f], c.scene);
+  for (const std::vector<int>& group : c.coupled_groups) {
+    double t = 1.0;
+    for (int f : group) t = std::min(t, closed[f].t);
+    for (int f : group) {
+      if (closed[f].t <= t) continue;
+      closed[f].t = t;
+      closed[f].q = closingPath(c.hand, f, q_pre[f], t);
+      closed[f].stop = FingerStop::Open;  // held back by its master: touching is decided below
+    }
+  }
+  return closed;
+}
+
+// A finger held back short of the object counts as touching when its pad is within
+// kCoupledGap_m of the surface (the planner's pose tolerance, HandPoseOptions: 1 mm); its
+// contact is then the surface point nearest the pad.
+constexpr double kCoupledGap_m = 1e-3;
+
+bool touchesAfterAll(const PlanContext& c, int f, const Eigen::Isometry3d& X_WH, FingerClosing& fc) {
+  const Eigen::Vector3d centre = X_WH * fingertipFK(c.hand, f, fc.q).p_H;
+  ClosestPoint cp;
+  if (!c.caster->closestPoint(centre, &cp, c.hand.padRadius_m() + kCoupledGap_m)) return false;
+  if (cp.distance < 1e-12) return false;
+  fc.stop = FingerStop::Contact;
+  fc.p_W = cp.point;
+  fc.n_W = (centre - cp.point) / cp.distance;
+  fc.triangle = cp.triangle;
+  return true;
+}
+
 // Closes every finger from the preshape; the contacts are where the pads stop (a finger that
-// touches nothing keeps its preshape and adds none). Fills the record's grasp, or rejects it
-// (FewContacts, Collision).
-void closeAndRecord(const PlanContext& c, int i, const Eigen::Isometry3d& X_WH, const std::vector<Eigen::VectorXd>& q_pre,
+// touches nothing keeps its preshape and adds none; so does one whose pad meets the surface
+// more than maxPadAngle_rad() off its face, the hand model's reach rule for a pad contact).
+// A two-finger hand whose coupled fingers do not both touch is re-centred once along the line
+// between the pads by half the gap and closed again (a coupled jaw centres on the object as its
+// fingers close). Fills the record's grasp, or rejects it (FewContacts, Collision).
+void closeAndRecord(const PlanContext& c, int i, Eigen::Isometry3d X_WH, const std::vector<Eigen::VectorXd>& q_pre,
                     int preshape, CandidateRecord& rec) {
   const int need = c.k == 2 ? 2 : 3;
   PlannedGrasp& g = rec.grasp;
   g.candidate = i;
   g.grasp.friction = c.o.friction;
   setContactModel(g.grasp, c.gamma_m);
-  g.X_WH = X_WH;
-  g.joint_angles = q_pre;
   g.preshape = c.preshape_names[preshape];
   Clock::time_point t0 = Clock::now();
-  std::vector<FingerClosing> closed(c.k);
+  std::vector<FingerClosing> closed = closeHand(c, X_WH, q_pre);
+  if (c.k == 2 && !c.coupled_groups.empty()) {
+    const int first = closed[0].t <= closed[1].t ? 0 : 1, other = 1 - first;
+    FingerClosing alone = closeFinger(c.hand, other, X_WH, q_pre[other], c.scene);
+    if (closed[first].stop == FingerStop::Contact && alone.stop == FingerStop::Contact && alone.t > closed[other].t) {
+      const Eigen::Vector3d gap = X_WH * fingertipFK(c.hand, other, alone.q).p_H -
+                                  X_WH * fingertipFK(c.hand, other, closed[other].q).p_H;
+      if (gap.norm() > kCoupledGap_m) {
+        X_WH.pretranslate(0.5 * gap);
+        closed = closeHand(c, X_WH, q_pre);
+      }
+    }
+  }
+  g.X_WH = X_WH;
+  g.joint_angles = q_pre;
   int touching = 0;
   for (int f = 0; f < c.k; ++f) {
-    closed[f] = closeFinger(c.hand, f, X_WH, q_pre[f], c.scene);
-    if (closed[f].stop == FingerStop::Contact) {
-      ++touching;
-      g.joint_angles[f] = closed[f].q;
+    FingerClosing& fc = closed[f];
+    if (fc.stop == FingerStop::Open && !c.coupled_groups.empty()) touchesAfterAll(c, f, X_WH, fc);
+    g.joint_angles[f] = fc.q;
+    if (fc.stop != FingerStop::Contact) continue;
+    const Eigen::Vector3d n_pad = X_WH.linear() * fingertipFK(c.hand, f, fc.q).n_H;
+    if (angleBetween(n_pad, -fc.n_W) > c.hand.maxPadAngle_rad()) {
+      fc.stop = FingerStop::Link;  // touches, but not with its pad
+      continue;
     }
+    ++touching;
   }
   if (touching < need) {
     rec.t_collision += secondsBetween(t0, Clock::now());
@@ -440,37 +502,77 @@ void approachStage(const PlanContext& c, int i, CandidateRecord& rec) {
       failure = std::max(failure, CandidateOutcome::Approach);
       continue;
     }
-    const int preshape = drawPreshape(c, rng);
     const double standoff = rng.uniform(2e-3, std::max(2e-3, c.standoff_max));
+    const double depth_fraction = rng.uniform(0.3, 0.6);
     const bool aligned = rng.uniform() < 0.75;
     const double roll_noise = 0.35 * rng.normal();
     const double roll_uniform = rng.uniform(0.0, 2.0 * M_PI);
     const bool flip = rng.uniform() < 0.5;
+    const double preshape_u = rng.uniform();
+
+    // Fingertip grasps: the pads close at a depth behind p where the object has a cross-section,
+    // a fraction of its thickness along a (the ray from p to its exit), across the direction u
+    // the fingers close along (the thinnest one across a, or a uniform roll of it).
+    double thickness = 0.0;
+    ++rec.rays;
+    for (const RayHit& h : c.caster->allHits(p, a, 1e-9 * c.diag + 1e-12, 2.0 * c.diag))
+      if (!h.entering) {
+        thickness = h.t;
+        break;
+      }
+    Eigen::Vector3d u = thinnestAcross(c, a) * (flip ? -1.0 : 1.0);
+    if (!aligned) u = Eigen::AngleAxisd(roll_uniform, a) * u;
+    // The object's width along u through the pads' point: the span of its boundary crossings.
+    const Eigen::Vector3d m = p + depth_fraction * thickness * a;
+    ++rec.rays;
+    const std::vector<RayHit> across = c.caster->allHits(m - c.diag * u, u, 0.0, 2.0 * c.diag);
+    const double width = across.empty() ? 0.0 : across.back().t - across.front().t;
+    // The hand goes in on the line through the middle of that span, not through p: a tilted
+    // approach meets a round body off its axis.
+    const double shift = across.empty() ? 0.0 : 0.5 * (across.front().t + across.back().t) - c.diag;
+    // The preshape: the fixed one, else one drawn among those whose opening takes the width (a
+    // pinch does not open round a can; the widest does not suit a pen), preferring the drawn one.
+    int preshape = -1;
+    if (!c.o.preshape.empty()) {
+      preshape = drawPreshape(c, rng);
+    } else {
+      std::vector<int> fits;
+      for (int j = 0; j < static_cast<int>(c.preshapes.size()); ++j)
+        if (c.opening[j] >= width + 4e-3) fits.push_back(j);
+      if (!fits.empty()) preshape = fits[std::min<int>(static_cast<int>(fits.size()) - 1, static_cast<int>(preshape_u * fits.size()))];
+    }
+    if (preshape < 0 || c.opening[preshape] < width + 4e-3) {
+      failure = std::max(failure, CandidateOutcome::Spread);
+      continue;
+    }
 
     const std::vector<Eigen::VectorXd>& q_pre = c.preshapes[preshape];
     Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
     const Eigen::Matrix3d R0 = rotationTaking(c.hand.approachAxis_H(), a);
-    double roll = roll_uniform;
-    if (aligned) {
-      // Roll that takes the preshape's closing axis onto the thinnest direction across a.
-      const Eigen::Vector3d u_W = R0 * c.closing_axis_H[preshape];
-      const Eigen::Vector3d target = thinnestAcross(c, a) * (flip ? -1.0 : 1.0);
-      roll = std::atan2(u_W.cross(target).dot(a), u_W.dot(target)) + roll_noise;
-    }
+    // Roll that takes the preshape's closing axis onto u.
+    const Eigen::Vector3d u_W = R0 * c.closing_axis_H[preshape];
+    const double roll = std::atan2(u_W.cross(u).dot(a), u_W.dot(u)) + (aligned ? roll_noise : 0.0);
     X.linear() = Eigen::AngleAxisd(roll, a).toRotationMatrix() * R0;
     const double far = c.diag + 0.5;  // behind the object, farther than any hand part reaches
-    X.translation() = p - far * a;
+    // The pads' mid-point across the closing axis onto that line.
+    X.translation() = p + shift * u - far * a;
+    X.translation() -= X.linear() * (c.pad_mid_H[preshape] - c.pad_mid_H[preshape].dot(c.hand.approachAxis_H()) * c.hand.approachAxis_H());
     int rays = 0;
     double to_object = 0.0;
     const double d = approachDistance(c.hand, X, q_pre, a, c.scene, 2.0 * far + c.diag, 0.01, &rays, &to_object);
     rec.rays += rays;
     if (!std::isfinite(to_object)) continue;  // GenerationFailed unless a later attempt gets further
-    // The hand must come within its standoff of the object before the table stops it.
-    if (d < to_object - standoff) {
+    // The hand goes in until the pads are at m, or until it comes within its standoff of
+    // touching the object or the table.
+    const double in =
+        std::min({far + depth_fraction * thickness - c.pad_depth[preshape], to_object - standoff, d - 1e-3});
+    // A hand stopped well short of that (a fingertip or the palm meets the object first) would
+    // close its pads on nothing: the next approach instead.
+    if (in < far + depth_fraction * thickness - c.pad_depth[preshape] - 0.5 * thickness * depth_fraction - 0.005) {
       failure = std::max(failure, CandidateOutcome::PalmCollision);
       continue;
     }
-    X.translation() += (to_object - standoff) * a;
+    X.translation() += in * a;
     const Clock::time_point t1 = Clock::now();
     const bool free = preshapeFree(c, X, q_pre, &rec.rays);
     rec.t_collision += secondsBetween(t1, Clock::now());
@@ -733,12 +835,46 @@ PlanResult planGrasps(const TriangleMesh& mesh_W, const HandModel& hand, const P
     for (const auto& q : c.preshapes)
       for (int f = 0; f < k; ++f) reach = std::max(reach, fingertipFK(hand, f, q[f]).p_H.dot(hand.approachAxis_H()));
     c.standoff_max = options.standoff_max_m > 0.0 ? options.standoff_max_m : 0.3 * reach;
-    const Eigen::Vector3d z_H = hand.approachAxis_H();
+    // Per preshape, how far beyond the palm origin along the approach the pads close: the
+    // fingertips' mean depth, where the object's cross-section must be for a fingertip grasp.
     for (const auto& q : c.preshapes) {
+      double depth = 0.0;
+      for (int f = 0; f < k; ++f) depth += fingertipFK(hand, f, q[f]).p_H.dot(hand.approachAxis_H()) / k;
+      c.pad_depth.push_back(depth);
+    }
+    // Fingers tied across fingers (union of the couplings' finger pairs).
+    std::vector<int> group(k);
+    for (int f = 0; f < k; ++f) group[f] = f;
+    std::function<int(int)> root = [&](int f) { return group[f] == f ? f : group[f] = root(group[f]); };
+    for (const auto& cp : hand.fingerCouplings()) group[root(cp.finger)] = root(cp.master_finger);
+    for (int r = 0; r < k; ++r) {
+      std::vector<int> members;
+      for (int f = 0; f < k; ++f)
+        if (root(f) == r) members.push_back(f);
+      if (members.size() > 1) c.coupled_groups.push_back(members);
+    }
+    const Eigen::Vector3d z_H = hand.approachAxis_H();
+    // Per preshape, its closing axis and opening: the pad pair farthest apart across the
+    // approach (thumb and the other fingers' mean for a hand whose thumb opposes them, the two
+    // fingers of a wide spread), and the gap between those pads' surfaces.
+    for (const auto& q : c.preshapes) {
+      std::vector<Eigen::Vector3d> pads;
+      for (int f = 0; f < k; ++f) {
+        const Eigen::Vector3d p_H = fingertipFK(hand, f, q[f]).p_H;
+        pads.push_back(p_H - p_H.dot(z_H) * z_H);
+      }
       Eigen::Vector3d others = Eigen::Vector3d::Zero();
-      for (int f = 1; f < k; ++f) others += fingertipFK(hand, f, q[f]).p_H / (k - 1);
-      Eigen::Vector3d u = others - fingertipFK(hand, 0, q[0]).p_H;
-      u -= u.dot(z_H) * z_H;
+      for (int f = 1; f < k; ++f) others += pads[f] / (k - 1);
+      Eigen::Vector3d u = others - pads[0];
+      for (int f = 1; f < k; ++f)
+        for (int g = f + 1; g < k; ++g)
+          if ((pads[g] - pads[f]).norm() > 1.2 * u.norm()) u = pads[g] - pads[f];
+      c.opening.push_back(u.norm() - 2.0 * hand.padRadius_m());
+      Eigen::Vector3d mid = 0.5 * (others + pads[0]);
+      for (int f = 1; f < k; ++f)
+        for (int g = f + 1; g < k; ++g)
+          if ((pads[g] - pads[f] - u).norm() < 1e-12) mid = 0.5 * (pads[f] + pads[g]);
+      c.pad_mid_H.push_back(mid);
       c.closing_axis_H.push_back(u.norm() > 1e-9 ? Eigen::Vector3d(u.normalized()) : z_H.unitOrthogonal());
     }
     Eigen::Vector3d mean = Eigen::Vector3d::Zero();

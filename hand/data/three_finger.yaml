@@ -26,7 +26,10 @@ couplings:
 closing: {thumb_inner: 2.4435, finger1_inner: 2.4435, finger2_inner: 2.4435}
 # Preshapes (radians; joints not named take the "open" value: inner joints straight, spread at
 # mid-range). cylindrical: both fingers opposite the thumb (spread 0); spherical: fingers 60 deg
-# round, three-fold symmetric; pinch: cylindrical with the inner joints 30 deg flexed.
+# round, three-fold symmetric; pinch: cylindrical with the inner joints 30 deg flexed; wide: the
+# fingers spread 90 deg to face each other (bases 150 mm apart, ~78 mm between their pads), the
+# thumb closing across them: the only opening wider than the ~28 mm between the pads of the
+# others, whose open fingertips lean inwards by the outer joints' 40 deg offset.
 preshapes:
   - name: cylindrical
     joints: {finger1_spread: 0.0, finger2_spread: 0.0}
@@ -34,3 +37,5 @@ preshapes:
     joints: {finger1_spread: 1.0472, finger2_spread: 1.0472}
   - name: pinch
     joints: {finger1_spread: 0.0, finger2_spread: 0.0, thumb_inner: 0.5236, finger1_inner: 0.5236, finger2_inner: 0.5236}
+  - name: wide
+    joints: {finger1_spread: 1.5708, finger2_spread: 1.5708}

@@ -160,6 +160,17 @@ void parsePreshapes(const Yaml& y, const YAML::Node& root, HandModel::Impl& m) {
   m.closing.assign(F, Eigen::VectorXd());
   for (int f = 0; f < F; ++f)
     m.closing[f] = Eigen::VectorXd::Constant(m.fingers[f].lower.size(), std::numeric_limits<double>::quiet_NaN());
+  // A coordinate tied to another finger's (URDF <mimic>) closes and is preshaped with its
+  // master, so a coupled jaw stays coupled in every posture the generators produce.
+  auto isFollower = [&](int f, int d) {
+    for (const CrossFingerCoupling& c : m.finger_couplings)
+      if (c.finger == f && c.dof == d) return true;
+    return false;
+  };
+  auto follow = [&](std::vector<Eigen::VectorXd>& q) {
+    for (const CrossFingerCoupling& c : m.finger_couplings)
+      q[c.finger][c.dof] = c.ratio * q[c.master_finger][c.master_dof] + c.offset;
+  };
   auto checkLimits = [&](int f, int d, double v, const std::string& what) {
     const HandFinger& hf = m.fingers[f];
     const double tol = 1e-9 * (1.0 + std::abs(hf.upper[d] - hf.lower[d]));
@@ -175,6 +186,7 @@ void parsePreshapes(const Yaml& y, const YAML::Node& root, HandModel::Impl& m) {
       const std::string joint = kv.first.Scalar();
       const auto [f, d] = dofOfJoint(y, m, joint, "closing: ");
       const double v = y.number(kv.second, "closing." + joint);
+      if (isFollower(f, d)) continue;  // follows its master (below)
       checkLimits(f, d, v, "closing." + joint);
       m.closing[f][d] = v;
     }
@@ -205,6 +217,11 @@ void parsePreshapes(const Yaml& y, const YAML::Node& root, HandModel::Impl& m) {
         m.closing[f][best] = best_cos > 0.0 ? hf.upper[best] : hf.lower[best];
     }
   }
+  for (const CrossFingerCoupling& c : m.finger_couplings) {
+    const double master = m.closing[c.master_finger][c.master_dof];
+    m.closing[c.finger][c.dof] =
+        std::isfinite(master) ? c.ratio * master + c.offset : std::numeric_limits<double>::quiet_NaN();
+  }
   // "open": every closing coordinate at the limit it closes away from, the others mid-range.
   HandPreshape open;
   open.name = "open";
@@ -215,6 +232,7 @@ void parsePreshapes(const Yaml& y, const YAML::Node& root, HandModel::Impl& m) {
       if (std::isfinite(m.closing[f][d])) q[d] = m.closing[f][d] > hf.nominal[d] ? hf.lower[d] : hf.upper[d];
     open.q.push_back(q);
   }
+  follow(open.q);
   m.preshapes.clear();
   if (!root["preshapes"]) {
     m.preshapes.push_back(open);
@@ -243,6 +261,7 @@ void parsePreshapes(const Yaml& y, const YAML::Node& root, HandModel::Impl& m) {
         p.q[f][d] = std::clamp(v, m.fingers[f].lower[d], m.fingers[f].upper[d]);
       }
     }
+    follow(p.q);
     m.preshapes.push_back(p);
   }
 }
