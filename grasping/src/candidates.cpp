@@ -3,6 +3,7 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <vector>
 
 #include "raygrasp/geometry/error.hpp"
 #include "raygrasp/geometry/math.hpp"
@@ -27,6 +28,37 @@ SurfaceSampler::SurfaceSampler(const TriangleMesh& mesh) : mesh_(&mesh) {
   RAYGRASP_CHECK(acc > 0.0, "SurfaceSampler needs a mesh with area (validateMesh first)");
 }
 
+SurfaceSampler::SurfaceSampler(const RayCaster& caster) : SurfaceSampler(caster.mesh()) {
+  if (!caster.isUnionOfPieces()) return;
+  const TriangleMesh& mesh = *mesh_;
+  // The triangle cut into kSplit^2 congruent sub-triangles (lines parallel to its edges); their
+  // centroids are the probes.
+  constexpr int kSplit = 5;
+  std::vector<Eigen::Vector3d> bary;  // barycentric (w0, w1, w2)
+  for (int i = 0; i < kSplit; ++i)
+    for (int j = 0; i + j < kSplit; ++j) {
+      bary.emplace_back((i + 1.0 / 3.0) / kSplit, (j + 1.0 / 3.0) / kSplit, 0.0);  // upward sub-triangle
+      if (i + j + 1 < kSplit) bary.emplace_back((i + 2.0 / 3.0) / kSplit, (j + 2.0 / 3.0) / kSplit, 0.0);  // downward
+    }
+  for (auto& w : bary) w.z() = 1.0 - w.x() - w.y();
+  double acc = 0.0, prev = 0.0;
+  for (std::size_t i = 0; i < mesh.triangles.size(); ++i) {
+    const Eigen::Vector3i& t = mesh.triangles[i];
+    const double area = cumulative_area_[i] - prev;
+    prev = cumulative_area_[i];
+    int boundary = 0;
+    for (const Eigen::Vector3d& w : bary) {
+      const Eigen::Vector3d x = w.x() * mesh.vertices[t[0]] + w.y() * mesh.vertices[t[1]] + w.z() * mesh.vertices[t[2]];
+      if (caster.isSurface(x, static_cast<int>(i))) ++boundary;
+    }
+    // sampleSurface's rejection keeps a drawn triangle's exposed part only, so a weight of the
+    // full area keeps the draws area-uniform on the boundary; only triangles whose probes are
+    // all internal are down-weighted.
+    acc += boundary > 0 ? area : area / 50.0;
+    cumulative_area_[i] = acc;
+  }
+}
+
 Eigen::Vector3d SurfaceSampler::sample(SplitMix64& rng, int* triangle) const {
   const double x = rng.uniform() * cumulative_area_.back();
   auto it = std::upper_bound(cumulative_area_.begin(), cumulative_area_.end(), x);
@@ -41,7 +73,7 @@ Eigen::Vector3d SurfaceSampler::sample(SplitMix64& rng, int* triangle) const {
 }
 
 bool SurfaceSampler::sampleSurface(SplitMix64& rng, const RayCaster& caster, Eigen::Vector3d* p, int* triangle) const {
-  for (int draw = 0; draw < 16; ++draw) {
+  for (int draw = 0; draw < 32; ++draw) {
     int t = -1;
     const Eigen::Vector3d x = sample(rng, &t);
     if (caster.isSurface(x, t)) {

@@ -869,11 +869,24 @@ PlanResult planGrasps(const TriangleMesh& mesh_W, const HandModel& hand, const P
       for (int f = 1; f < k; ++f)
         for (int g = f + 1; g < k; ++g)
           if ((pads[g] - pads[f]).norm() > 1.2 * u.norm()) u = pads[g] - pads[f];
-      c.opening.push_back(u.norm() - 2.0 * hand.padRadius_m());
+      double opening = u.norm() - 2.0 * hand.padRadius_m();
       Eigen::Vector3d mid = 0.5 * (others + pads[0]);
       for (int f = 1; f < k; ++f)
-        for (int g = f + 1; g < k; ++g)
-          if ((pads[g] - pads[f] - u).norm() < 1e-12) mid = 0.5 * (pads[f] + pads[g]);
+        for (int g = f + 1; g < k; ++g) {
+          if ((pads[g] - pads[f] - u).norm() > 1e-12) continue;
+          // Two fingers facing each other with the thumb between them: the object goes where it
+          // touches all three pads, the centre of the circle through them (across the approach).
+          const Eigen::Vector3d e = (pads[g] - pads[f]).normalized(), m0 = 0.5 * (pads[f] + pads[g]);
+          const Eigen::Vector3d w = pads[0] - m0 - (pads[0] - m0).dot(e) * e;  // thumb off the pair's line
+          const double h = 0.5 * (pads[g] - pads[f]).norm();
+          mid = m0;
+          if (w.norm() > 1e-9) {
+            const double x = (w.squaredNorm() - h * h) / (2.0 * w.norm());  // centre along w from m0
+            mid = m0 + x * w.normalized();
+            opening = 2.0 * (std::hypot(x, h) - hand.padRadius_m());
+          }
+        }
+      c.opening.push_back(opening);
       c.pad_mid_H.push_back(mid);
       c.closing_axis_H.push_back(u.norm() > 1e-9 ? Eigen::Vector3d(u.normalized()) : z_H.unitOrthogonal());
     }
@@ -894,7 +907,7 @@ PlanResult planGrasps(const TriangleMesh& mesh_W, const HandModel& hand, const P
   auto mass = [&] { result.mesh_properties = computeMassProperties(mesh_W); };
   auto rays = [&] {
     c.caster = std::make_unique<RayCaster>(mesh_W);
-    c.sampler = std::make_unique<SurfaceSampler>(c.caster->mesh());
+    c.sampler = std::make_unique<SurfaceSampler>(*c.caster);
   };
   auto objects = [&] {
     if (!options.check_collision) return;

@@ -257,6 +257,7 @@ void parsePreshapes(const Yaml& y, const YAML::Node& root, HandModel::Impl& m) {
         const auto [f, d] = dofOfJoint(y, m, joint, "preshape '" + p.name + "': ");
         const std::string what = "preshape '" + p.name + "': joint '" + joint + "'";
         const double v = y.number(kv.second, what);
+        if (isFollower(f, d)) continue;  // follows its master (below)
         checkLimits(f, d, v, what);
         p.q[f][d] = std::clamp(v, m.fingers[f].lower[d], m.fingers[f].upper[d]);
       }

@@ -77,7 +77,10 @@ void addRobotGraspFields(nlohmann::json& grasps_json, const std::vector<PlannedG
     jg["post_grasp_retreat"] = {{"direction", {{"frame_id", hand.rootLinkName()}, {"vector", vec3ToJson(-approach_R)}}},
                                 {"desired_distance", options.retreat_desired_m},
                                 {"min_distance", options.retreat_min_m}};
-    jg["pre_grasp_posture"] = posture(hand, openPosture(hand, g.joint_angles));
+    // A hand-first grasp opens to the preshape its fingers closed from (the posture the planner
+    // found free at X_WH); a contacts-generator grasp to the limits that move its pads away.
+    jg["pre_grasp_posture"] =
+        posture(hand, g.preshape.empty() ? openPosture(hand, g.joint_angles) : hand.preshapeJoints(g.preshape));
     jg["grasp_posture"] = posture(hand, g.joint_angles);
   }
 }

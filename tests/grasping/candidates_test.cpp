@@ -189,3 +189,45 @@ TEST(Candidates, SameSeedSameCandidate) {
   ASSERT_TRUE(a.ok && b.ok);
   for (int k = 0; k < 4; ++k) EXPECT_EQ(a.p_W[k], b.p_W[k]);
 }
+
+namespace {
+
+// The closed box [lo, hi] as a mesh (outward faces).
+raygrasp::TriangleMesh boxBetween(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
+  raygrasp::TriangleMesh m = raygrasp::makeBoxMesh(0.5 * (hi - lo));
+  for (auto& v : m.vertices) v += 0.5 * (lo + hi);
+  return m;
+}
+
+}  // namespace
+
+TEST(SurfaceSampler, OverlappingBoxesDrawOnlyTheUnionsBoundaryByArea) {
+  // A = [0,2] x [0,1]^2 and B = [1,3] x [0.2,0.8]^2: the union's boundary is A's surface but the
+  // 0.6 x 0.6 patch of its face x = 2 inside B (area 10 - 0.36 = 9.64), and B's surface outside
+  // A (faces x = 3, and the four sides over x in [2, 3]: 0.36 + 4 * 0.6 = 2.76). Every draw lies
+  // on that boundary, and the share on A's part is 9.64 / 12.4.
+  raygrasp::TriangleMesh m = boxBetween({0, 0, 0}, {2, 1, 1});
+  const raygrasp::TriangleMesh b = boxBetween({1, 0.2, 0.2}, {3, 0.8, 0.8});
+  const int offset = static_cast<int>(m.vertices.size());
+  m.vertices.insert(m.vertices.end(), b.vertices.begin(), b.vertices.end());
+  for (const auto& t : b.triangles) m.triangles.push_back(t + Eigen::Vector3i::Constant(offset));
+  const raygrasp::RayCaster caster(m);
+  ASSERT_TRUE(caster.isUnionOfPieces());
+  const raygrasp::SurfaceSampler s(caster);
+  raygrasp::SplitMix64 rng(3);
+  auto strictlyInside = [](const Eigen::Vector3d& p, const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
+    return (p.array() > lo.array() + 1e-9).all() && (p.array() < hi.array() - 1e-9).all();
+  };
+  const int n = 20000;
+  int on_a = 0;
+  for (int i = 0; i < n; ++i) {
+    Eigen::Vector3d p;
+    int t = -1;
+    ASSERT_TRUE(s.sampleSurface(rng, caster, &p, &t));
+    const bool from_a = t < 12;
+    EXPECT_FALSE(from_a ? strictlyInside(p, {1, 0.2, 0.2}, {3, 0.8, 0.8}) : strictlyInside(p, {0, 0, 0}, {2, 1, 1}))
+        << p.transpose();
+    on_a += from_a;
+  }
+  EXPECT_NEAR(static_cast<double>(on_a) / n, 9.64 / 12.4, 0.03);
+}

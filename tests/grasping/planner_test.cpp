@@ -407,10 +407,9 @@ TEST_P(EveryGenerator, EveryBuiltinHandGraspsASphereAndABoxWithoutPenetration) {
         EXPECT_EQ(r.stats.reach + r.stats.collision + r.stats.spread + r.stats.accepted, r.stats.candidates) << r.summary();
         continue;
       }
-      // Known gap (issue 14): the three-finger hand's fingertips point inwards when open (outer
-      // links coupled at +40 deg), so approach-and-close rarely gets three pads onto an object
-      // narrower than its palm; not required here.
-      if (GetParam() == Generator::Default && name == "three_finger") continue;
+      // The three-finger hand's widest opening (its "wide" preshape) is 78 mm between the pads:
+      // the 80 mm ball does not fit it.
+      if (GetParam() == Generator::Default && name == "three_finger" && mesh == &sphere) continue;
       EXPECT_GT(r.stats.accepted, 0) << r.summary();
       // The antipodal generator accepts far more than the §5 contacts.
       if (GetParam() == Generator::Default && name == "parallel_jaw") {
@@ -496,9 +495,12 @@ TEST(Planner, AntipodalPairOnABoxHasTheBoxWidth) {
   // A 50 x 60 x 120 mm box standing on the table: every antipodal pair the jaw accepts spans two
   // opposite side faces (the 120 mm height exceeds the 80 mm stroke), so its width is 50 or
   // 60 mm, and the contacts' normals are opposite.
+  // The Franka Hand's fingers are one coupled (mimic) coordinate: both stay equal.
   const Eigen::Vector3d half(0.025, 0.03, 0.06);
   const TriangleMesh box = subdivideMidpoint(subdivideMidpoint(makeBoxMesh(half)));
-  const HandModel hand = HandModel::load("parallel_jaw");
+  for (const char* name : {"parallel_jaw", "franka_hand"}) {
+  SCOPED_TRACE(name);
+  const HandModel hand = HandModel::load(name);
   PlannerOptions o;
   o.num_candidates = 60;
   o.max_grasps = 0;
@@ -519,6 +521,35 @@ TEST(Planner, AntipodalPairOnABoxHasTheBoxWidth) {
     EXPECT_LT(a.normal.dot(b.normal), -0.95);  // a pad resting on a face's edge leans off its normal
     EXPECT_GT(g.antipodal_margin_rad, 0.0);
     EXPECT_EQ(g.preshape, "open");
+    for (const auto& k : hand.fingerCouplings())
+      EXPECT_NEAR(g.joint_angles[k.finger][k.dof], k.ratio * g.joint_angles[k.master_finger][k.master_dof] + k.offset,
+                  1e-12);
+  }
+  }
+}
+
+TEST(Planner, AntipodalPairsOnACylinderSpanItsDiameterWithinTheCone) {
+  // A 50 mm cylinder, 150 mm tall (taller than the 80 mm stroke): every accepted pair is a chord
+  // between two side points whose radial normals are within the friction cone of the chord, so
+  // its length is in [2 R cos(atan mu), 2 R] and its midpoint on the axis' plane of symmetry.
+  const double R = 0.025, mu = 0.5;
+  const TriangleMesh cyl = makeCylinderMesh(R, 0.15, 96);
+  for (const char* name : {"parallel_jaw", "franka_hand"}) {
+    SCOPED_TRACE(name);
+    const HandModel hand = HandModel::load(name);
+    PlannerOptions o;
+    o.num_candidates = 60;
+    o.max_grasps = 0;
+    o.friction = mu;
+    const PlanResult r = planGrasps(cyl, hand, o);
+    ASSERT_GT(r.grasps.size(), 5u) << r.summary();
+    for (const PlannedGrasp& g : r.grasps) {
+      ASSERT_EQ(g.grasp.contacts.size(), 2u);
+      const Eigen::Vector3d a = g.grasp.contacts[0].position, b = g.grasp.contacts[1].position;
+      const double chord = Eigen::Vector2d(a.x() - b.x(), a.y() - b.y()).norm();
+      EXPECT_LE(chord, 2 * R + 1e-6) << "candidate " << g.candidate;
+      EXPECT_GE(chord, 2 * R * std::cos(std::atan(mu)) * std::cos(M_PI / 96) - 1e-6) << "candidate " << g.candidate;
+    }
   }
 }
 
@@ -527,8 +558,7 @@ TEST(Planner, ApproachContactsAreWherePadsTouch) {
   // finger's pad sphere touches there (pad centre at distance R + r from the centre).
   const double R = 0.035;
   const TriangleMesh sphere = makeIcosphereMesh(R, 4);
-  // dlr4 only: three_finger's approach grasps are a known gap (see above).
-  for (const char* name : {"dlr4"}) {
+  for (const char* name : {"dlr4", "three_finger"}) {
     SCOPED_TRACE(name);
     const HandModel hand = HandModel::load(name);
     PlannerOptions o;

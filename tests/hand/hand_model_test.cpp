@@ -582,3 +582,28 @@ TEST(HandModel, PassiveMimicJointOffTheFingersFollowsItsMaster) {
   EXPECT_NEAR(back[0][0], 0.01, 1e-12);
   EXPECT_NEAR(back[1][0], 0.02, 1e-12);
 }
+
+TEST(HandModel, MimicFollowersCloseAndArePreshapedWithTheirMaster) {
+  // finger2 = 0.5 finger1 + 0.01 (a URDF <mimic>): its closing target and every preshape value
+  // follow finger1's, whatever the YAML names for it, so closing keeps the coupling.
+  TempDir dir;
+  const fs::path yaml = writeHand(dir.path(), "parallel_jaw", [](std::string&, std::string& u) {
+    replaceOnce(u, "<limit lower=\"0.0000\" upper=\"0.0400\" effort=\"10\" velocity=\"1\"/>\n  </joint>\n  <link name=\"finger2\">",
+                "<limit lower=\"0.0000\" upper=\"0.0400\" effort=\"10\" velocity=\"1\"/>\n    <mimic joint=\"finger1_joint\" "
+                "multiplier=\"0.5\" offset=\"0.01\"/>\n  </joint>\n  <link name=\"finger2\">");
+  });
+  const HandModel h = HandModel::fromFile(yaml.string());
+  EXPECT_NEAR(h.closingJoints(0)[0], 0.0, 1e-12);
+  EXPECT_NEAR(h.closingJoints(1)[0], 0.01, 1e-12);
+  for (const std::string& p : h.preshapeNames()) {
+    const auto q = h.preshapeJoints(p);
+    EXPECT_NEAR(q[1][0], 0.5 * q[0][0] + 0.01, 1e-12) << p;
+  }
+  // The Franka Hand: 1:1, both open at 40 mm and closing to 0.
+  const HandModel f = HandModel::builtin("franka_hand");
+  EXPECT_EQ(f.closingJoints(0)[0], 0.0);
+  EXPECT_EQ(f.closingJoints(1)[0], 0.0);
+  const auto open = f.preshapeJoints(f.preshapeNames().front());
+  EXPECT_EQ(open[0][0], 0.04);
+  EXPECT_EQ(open[1][0], 0.04);
+}

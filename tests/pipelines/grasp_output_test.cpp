@@ -10,6 +10,7 @@
 
 #include "raygrasp/geometry/error.hpp"
 #include "raygrasp/geometry/primitives.hpp"
+#include "raygrasp/hand/collision.hpp"
 #include "raygrasp/hand/hand_model.hpp"
 #include "raygrasp/hand/kinematics.hpp"
 #include "raygrasp/pipelines/plan_flow.hpp"
@@ -68,16 +69,25 @@ void checkGrasp(const HandModel& h, const json& g, const Eigen::Isometry3d& X_WB
 
   const raygrasp::HandPose p = rebuild(h, g, X_WB);
   const json& contacts = g["contacts"];
-  ASSERT_EQ(static_cast<int>(contacts.size()), h.numFingers());
-  for (int f = 0; f < h.numFingers(); ++f) {
+  // Every finger touches (contacts generator), or at least min(3, fingers) do (hand-first: a
+  // finger that closes on nothing adds no contact); "fingers" names each contact's finger.
+  ASSERT_LE(static_cast<int>(contacts.size()), h.numFingers());
+  ASSERT_GE(static_cast<int>(contacts.size()), std::min(3, h.numFingers()));
+  ASSERT_EQ(g["fingers"].size(), contacts.size());
+  for (std::size_t j = 0; j < contacts.size(); ++j) {
+    const int f = g["fingers"][j].get<int>();
+    ASSERT_GE(f, 0);
+    ASSERT_LT(f, h.numFingers());
     const raygrasp::PadFrame pad = raygrasp::fingertipFK(h, f, p.joint_angles[f]);
-    // The pad sphere touches its contact (finger i -> contact i): its centre one pad radius out
-    // along the surface normal (within the planner's reach tolerance, PlannerOptions::hand_pose:
-    // 1 mm), its face within the allowed angle of the inward normal.
-    const Eigen::Vector3d c = v3(contacts[f]["position"]), n = v3(contacts[f]["normal"]).normalized();
+    // The pad sphere touches its contact: its centre one pad radius out along the surface
+    // normal (within the planner's reach tolerance, PlannerOptions::hand_pose: 1 mm), its face
+    // within the allowed angle of the inward normal.
+    const Eigen::Vector3d c = v3(contacts[j]["position"]), n = v3(contacts[j]["normal"]).normalized();
     EXPECT_LT((p.X_WH * pad.p_H - (c + h.padRadius_m() * n)).norm(), 1e-3 + 1e-9) << "finger " << f;
     EXPECT_LT(std::acos(std::clamp((p.X_WH.linear() * pad.n_H).dot(-n), -1.0, 1.0)), h.maxPadAngle_rad() + 1e-6);
-    // Joint limits and mimic couplings hold in the posture.
+  }
+  // Joint limits and mimic couplings hold in the posture.
+  for (int f = 0; f < h.numFingers(); ++f) {
     EXPECT_TRUE((p.joint_angles[f].array() >= h.jointLower(f).array() - 1e-9).all());
     EXPECT_TRUE((p.joint_angles[f].array() <= h.jointUpper(f).array() + 1e-9).all());
   }
@@ -102,10 +112,17 @@ void checkGrasp(const HandModel& h, const json& g, const Eigen::Isometry3d& X_WB
   raygrasp::HandPose open = p;
   open.joint_angles = h.fingerCoordinatesFromNamed(g["pre_grasp_posture"]["joint_names"].get<std::vector<std::string>>(),
                                                    g["pre_grasp_posture"]["positions"].get<std::vector<double>>());
-  for (int f = 0; f < h.numFingers(); ++f) {
-    const raygrasp::PadFrame a = raygrasp::fingertipFK(h, f, p.joint_angles[f]);
-    const raygrasp::PadFrame b = raygrasp::fingertipFK(h, f, open.joint_angles[f]);
-    EXPECT_LE((b.p_H - a.p_H).dot(a.n_H), 1e-12) << "finger " << f << " closes in the pre-grasp posture";
+  // (A hand-first grasp's pre-grasp posture is the preshape it closed from, checked free.)
+  if (g.contains("preshape")) {
+    const auto pre = h.preshapeJoints(g["preshape"].get<std::string>());
+    for (int f = 0; f < h.numFingers(); ++f) EXPECT_TRUE(open.joint_angles[f].isApprox(pre[f], 1e-12)) << "finger " << f;
+    EXPECT_FALSE(raygrasp::CollisionWorld().check(h, open).collision);
+  } else {
+    for (int f = 0; f < h.numFingers(); ++f) {
+      const raygrasp::PadFrame a = raygrasp::fingertipFK(h, f, p.joint_angles[f]);
+      const raygrasp::PadFrame b = raygrasp::fingertipFK(h, f, open.joint_angles[f]);
+      EXPECT_LE((b.p_H - a.p_H).dot(a.n_H), 1e-12) << "finger " << f << " closes in the pre-grasp posture";
+    }
   }
   if (h.numFingers() == 2) {
     EXPECT_NEAR(g["width"].get<double>(), (v3(contacts[0]["position"]) - v3(contacts[1]["position"])).norm(), 1e-12);

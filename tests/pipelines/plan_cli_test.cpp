@@ -157,8 +157,10 @@ TEST_F(PlanCli, HelpDescribesTheOptions) {
 }
 
 TEST_F(PlanCli, RenderWritesAPng) {
-  const auto r = runCli({"plan", sphere(), "--hand", "three_finger", "--no-collision", "--candidates", "10", "--out",
-                         path("g.json"), "--render", path("g.png")});
+  // The contacts generator: the 80 mm ball is wider than any opening of the three-finger hand's
+  // preshapes, so the hand-first generator finds no grasp on it.
+  const auto r = runCli({"plan", sphere(), "--hand", "three_finger", "--generator", "contacts", "--no-collision",
+                         "--candidates", "10", "--out", path("g.json"), "--render", path("g.png")});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const std::string png = slurp(path("g.png"));
   ASSERT_GT(png.size(), 1000u);

@@ -39,9 +39,16 @@ std::uint64_t candidateSeed(std::uint64_t seed, std::uint64_t index);
 class SurfaceSampler {
  public:
   explicit SurfaceSampler(const TriangleMesh& mesh);
+  /// For `caster`'s mesh. On a union of overlapping pieces (RayCaster::isUnionOfPieces) a
+  /// triangle none of whose 25 sub-triangle centroids is boundary is drawn with 1/50 of its
+  /// area (the others with their area), and sampleSurface rejects internal draws: most of a
+  /// V-HACD decomposition's faces lie inside another piece, and drawing by area alone would
+  /// spend nearly every draw on them. Area-uniform on the boundary except for the exposed slivers
+  /// of triangles whose probes all miss them.
+  explicit SurfaceSampler(const RayCaster& caster);
   /// A point on triangle *triangle (area-weighted), uniform inside it.
   Eigen::Vector3d sample(SplitMix64& rng, int* triangle) const;
-  /// sample() redrawn (up to 16 times) until the point is on the solid's boundary
+  /// sample() redrawn (up to 32 times) until the point is on the solid's boundary
   /// (RayCaster::isSurface: a face inside another piece of a union mesh is not surface; on a
   /// single piece the first draw is kept). False if every draw was internal.
   bool sampleSurface(SplitMix64& rng, const RayCaster& caster, Eigen::Vector3d* p, int* triangle) const;
