@@ -146,7 +146,8 @@ struct PlanContext {
   std::vector<std::vector<int>> coupled_groups;
   std::vector<double> pad_depth;
   std::vector<Eigen::Vector3d> pad_mid_H;  ///< per preshape: the middle of that pad pair, across the approach
-  std::vector<double> opening;  ///< per preshape: the gap between the pads across its closing axis  ///< per preshape: the pads' mean depth along the approach in H  ///< fingers tied by cross-finger couplings (2+ each)
+  std::vector<double> opening;
+  std::vector<double> palm_clearance;  ///< per preshape: the pads' midpoint ahead of the palm's front  ///< per preshape: the gap between the pads across its closing axis  ///< per preshape: the pads' mean depth along the approach in H  ///< fingers tied by cross-finger couplings (2+ each)
   PlanContext(const TriangleMesh& m, const HandModel& h, const PlannerOptions& opt) : mesh(m), hand(h), o(opt) {}
 };
 
@@ -661,6 +662,12 @@ void antipodalStage(const PlanContext& c, int i, CandidateRecord& rec) {
     const Eigen::Vector3d a = std::cos(roll) * b1 + std::sin(roll) * b2;
     if (!approachAllowed(c, a, mid_W)) continue;
     any_allowed = true;
+    // A ray from the pads' midpoint towards the palm: where it leaves the object must be short
+    // of the palm's front, else the open jaw's palm is in the object (one ray instead of a
+    // collision test of the whole hand for the rolls that cannot be free).
+    RayHit back;
+    ++rec.rays;
+    if (c.caster->firstHit(mid_W, -a, &back, 0.0, 2.0 * c.diag) && back.t > c.palm_clearance[preshape]) continue;
     Eigen::Matrix3d B_W;
     B_W << u, a, u.cross(a);
     Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
@@ -841,6 +848,35 @@ PlanResult planGrasps(const TriangleMesh& mesh_W, const HandModel& hand, const P
       double depth = 0.0;
       for (int f = 0; f < k; ++f) depth += fingertipFK(hand, f, q[f]).p_H.dot(hand.approachAxis_H()) / k;
       c.pad_depth.push_back(depth);
+    }
+    // Per preshape, how far the pads' midpoint is ahead of the palm's front (the foremost point
+    // of the parts off the fingers) along the approach.
+    for (std::size_t j = 0; j < c.preshapes.size(); ++j) {
+      HandPose open;
+      open.reachable = true;
+      open.joint_angles = c.preshapes[j];
+      double front = -std::numeric_limits<double>::infinity();
+      const Eigen::Vector3d z = hand.approachAxis_H();
+      for (const HandShape& sh : posedHandShapes(hand, open)) {
+        if (sh.finger >= 0) continue;
+        const Eigen::Matrix3d& R = sh.X_WS.linear();
+        const Eigen::Vector3d zs = R.transpose() * z;  // the approach axis in the shape's frame
+        const double o = sh.X_WS.translation().dot(z);
+        switch (sh.type) {
+          case HandShape::Type::Box: front = std::max(front, o + 0.5 * sh.size.cwiseProduct(zs.cwiseAbs()).sum()); break;
+          case HandShape::Type::Sphere: front = std::max(front, o + sh.size.x()); break;
+          case HandShape::Type::Cylinder:
+            front = std::max(front, o + 0.5 * sh.size.y() * std::abs(zs.z()) +
+                                        sh.size.x() * std::sqrt(std::max(0.0, 1.0 - zs.z() * zs.z())));
+            break;
+          case HandShape::Type::Mesh:
+            for (const auto& v : sh.mesh->vertices) front = std::max(front, (sh.X_WS * v).dot(z));
+            break;
+        }
+      }
+      double mid = 0.0;
+      for (int f = 0; f < k; ++f) mid += fingertipFK(hand, f, c.preshapes[j][f]).p_H.dot(z) / k;
+      c.palm_clearance.push_back(std::isfinite(front) ? mid - front : std::numeric_limits<double>::infinity());
     }
     // Fingers tied across fingers (union of the couplings' finger pairs).
     std::vector<int> group(k);

@@ -75,8 +75,10 @@ struct PlannerOptions {
   /// closing; <= 0: 0.3 of how far the open fingertips reach beyond the palm origin.
   double standoff_max_m = -1.0;
   /// Antipodal generator: rolls of the jaw about the pair's axis tried per candidate (evenly
-  /// spaced from a random one), the first whose open jaw is free is closed.
-  int jaw_rolls = 4;
+  /// spaced from a random one), the first whose open jaw is free is closed. A roll whose palm
+  /// would be inside the object (the ray from the pair's midpoint towards the palm leaves the
+  /// object behind the palm's front) costs one ray, not a collision test.
+  int jaw_rolls = 8;
   /// Hand-first generators in a scan: the sensor position. Approaches then come from the
   /// sensor's side of the object or from above the table (within 45 deg of straight down), never
   /// from below the table. NaN: no sensor (only "never from below the table" applies).
