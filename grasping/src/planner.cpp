@@ -470,18 +470,25 @@ Eigen::Vector3d thinnestAcross(const PlanContext& c, const Eigen::Vector3d& a_W)
   return es.eigenvectors().col(0);
 }
 
-// One approach: an area-uniform boundary point, its inward normal tilted (and, over a table,
-// drawn towards straight down), a roll that closes the fingers across the object's thinnest
-// direction (or a uniform one), a preshape and a standoff. Points whose approach would come from
-// below the table or the sensor's far side are redrawn (up to 8 times, from the candidate's own
-// stream). The hand moves along the approach until it touches, backs off, and closes.
+// One candidate of the approach generator (issue 14; GraspIt!'s auto-grasp, Simox GraspStudio):
+// an area-uniform boundary point p and an approach a (its inward normal tilted, over a table
+// drawn towards straight down; never from below the table or the sensor's far side), the
+// direction u across a the fingers close along (the object's thinnest, or a uniform roll of
+// it), and a depth behind p where the pads are to close: a fraction of the object's thickness
+// along a. The object's width along u there picks a preshape whose opening takes it, the hand is
+// centred on that cross-section, moved in along a until its pads are at that depth (or it
+// comes within its standoff of touching), checked free in its preshape, and closed.
+// Approaches whose hand cannot get its pads there are redrawn (up to kAttempts per candidate,
+// from the candidate's own stream, so the candidate still depends on (seed, i) only): a
+// candidate is one approach that reaches its depth, its rejections count once.
 void approachStage(const PlanContext& c, int i, CandidateRecord& rec) {
   SplitMix64 rng(candidateSeed(c.o.seed, static_cast<std::uint64_t>(i)));
   const Clock::time_point t0 = Clock::now();
   CandidateOutcome failure = CandidateOutcome::GenerationFailed;
-  // Up to kAttempts approaches per candidate (all from its own stream): the first whose hand
-  // reaches the object before the table and is free in its preshape is closed.
-  constexpr int kAttempts = 4;
+  // Up to kAttempts approaches per candidate: the first whose hand gets its pads to their depth
+  // and is free in its preshape is closed (16 keep the stage near 1 ms a candidate on the
+  // shared objects, issue 14's speed goal).
+  constexpr int kAttempts = 16;
   for (int attempt = 0; attempt < kAttempts; ++attempt) {
     Eigen::Vector3d p, a;
     bool drawn = false, allowed = false;
