@@ -636,7 +636,16 @@ void antipodalStage(const PlanContext& c, int i, CandidateRecord& rec) {
   pair[1].n_W = n2;
   if ((p2 - p1).norm() < 1e-9 * c.diag || !spreadFeasible(c.hand, pair)) return reject(CandidateOutcome::Spread);
   const Eigen::Vector3d line = (p2 - p1).normalized();
-  if (std::max(angleBetween(line, -n1), angleBetween(-line, -n2)) > cone)
+  // With pad_footprint_normals (scans) the cone test uses the normals the grasp's contacts get:
+  // the planes the pads rest on, not one noisy triangle's.
+  Eigen::Vector3d m1 = n1, m2 = n2;
+  if (c.o.pad_footprint_normals) {
+    const RobustnessProbe f1 = probeRobustness(*c.caster, p1, n1, c.robust), f2 = probeRobustness(*c.caster, p2, n2, c.robust);
+    rec.rays += f1.rays + f2.rays;
+    m1 = f1.footprint_normal_W;
+    m2 = f2.footprint_normal_W;
+  }
+  if (std::max(angleBetween(line, -m1), angleBetween(-line, -m2)) > cone)
     return reject(CandidateOutcome::FrictionCone);
 
   // The jaw in H: its closing axis (finger 0's pad from finger 1's, across the approach axis)
