@@ -3,9 +3,10 @@
 // Counters: *_ms are per plan (stage times summed over threads), rays_per_s from the ray bench.
 // The YCB and contacts-only plans run 5 repetitions of one plan each: read the _median rows.
 // Baseline in the same run: BM_PlanYcbContactsOnly (no hand pose / collision).
-// BM_Generators (issue 14): the 8 shared YCB objects x dlr4 / three_finger / parallel_jaw, 100
-// candidates, one thread, seed 1, for the hand's default generator (approach / antipodal) and the
-// paper's contacts generator as the same-run baseline: accepted share, grasps, ms per plan.
+// BM_Generators (issue 14): the 8 shared YCB objects x dlr4 / three_finger / parallel_jaw /
+// franka_hand, 100 candidates, one thread, seed 1, for the hand's default generator (approach /
+// antipodal) and the paper's contacts generator as the same-run baseline: accepted share,
+// grasps, ms per plan.
 // Objects from RAYGRASP_SHARED_OBJECTS (default: ../shared/datasets/objects next to the tree).
 #include <benchmark/benchmark.h>
 
@@ -96,7 +97,7 @@ void BM_PlanYcb(benchmark::State& state) { planYcb(state, true, " dlr4 n=100"); 
 
 const char* kSharedObjects[] = {"banana",          "cracker_box",      "medium_clamp_vhacd", "mustard_bottle",
                                 "pear_vhacd",      "strawberry_vhacd", "tennis_ball_vhacd",  "tomato_soup_can"};
-const char* kHands[] = {"dlr4", "three_finger", "parallel_jaw"};
+const char* kHands[] = {"dlr4", "three_finger", "parallel_jaw", "franka_hand"};
 
 const TriangleMesh& sharedObject(const std::string& name) {
   static std::map<std::string, TriangleMesh> cache;
@@ -135,7 +136,7 @@ void BM_Generators(benchmark::State& state) {
   state.counters["plan_ms"] = 1e3 * last.stats.total_wall_s;
 }
 BENCHMARK(BM_Generators)
-    ->ArgsProduct({{0, 1, 2, 3, 4, 5, 6, 7}, {0, 1, 2}, {0, 1}})
+    ->ArgsProduct({{0, 1, 2, 3, 4, 5, 6, 7}, {0, 1, 2, 3}, {0, 1}})
     ->ArgNames({"object", "hand", "contacts"})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime()

@@ -6,7 +6,8 @@
 //    the posed hand's collision;
 //  - approach (default for 3+ fingers): hand first, as GraspIt!'s auto-grasp and Simox's
 //    approach movements: an area-uniform surface point, approach along its inward normal in a
-//    preshape until the hand touches, back off by a standoff, close every finger until its pad
+//    preshape that fits the object's width, centred on it, until the pads are at a sampled depth
+//    into its cross-section (or the hand is about to touch), close every finger until its pad
 //    touches (raygrasp/hand/finger_closing.hpp); the contacts are where the pads stop;
 //  - antipodal (default for two fingers, as Dex-Net and GPD): a surface point, a ray into the
 //    object inside the friction cone to its exit, the pair kept when its width fits the stroke
@@ -71,8 +72,9 @@ struct PlannerOptions {
   /// Approach generator: the approach direction is the inward surface normal tilted by
   /// |N(0, approach_tilt_rad)| (capped at 3 sigma), so flat faces are met from several angles.
   double approach_tilt_rad = 0.15;
-  /// Approach generator: after the hand touches, it backs off by U[2 mm, standoff_max_m] before
-  /// closing; <= 0: 0.3 of how far the open fingertips reach beyond the palm origin.
+  /// Approach generator: a hand that would touch the object before its pads reach their depth
+  /// stops U[2 mm, standoff_max_m] short of touching; <= 0: 0.3 of how far the open fingertips
+  /// reach beyond the palm origin.
   double standoff_max_m = -1.0;
   /// Antipodal generator: rolls of the jaw about the pair's axis tried per candidate (evenly
   /// spaced from a random one), the first whose open jaw is free is closed. A roll whose palm
