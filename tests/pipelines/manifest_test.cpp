@@ -188,3 +188,16 @@ TEST(Manifest, ItemTimeoutAsDefaultAndPerItem) {
   expectError("items:\n  - {id: a, mesh: a.obj, item_timeout: soon}\n", {"'item_timeout'", "'soon'"});
   expectError("item_timeout: 1e9\nitems:\n  - {id: a, mesh: a.obj}\n", {":1:", "'item_timeout' must be in (0, 1e6]"});
 }
+
+TEST(Manifest, GeneratorAsDefaultAndPerItem) {
+  // Key `generator` (issue 14): run-wide and per item, case-insensitive, stored by its name;
+  // anything else is a bad manifest naming the line, the item and the choices.
+  const Manifest m = parseManifest("generator: Contacts\nitems:\n  - {id: a, mesh: a.obj}\n"
+                                   "  - {id: b, mesh: b.obj, generator: approach}\n",
+                                   "g.yaml", "/d");
+  EXPECT_EQ(m.items[0].settings.generator, "contacts");
+  EXPECT_EQ(m.items[1].settings.generator, "approach");
+  EXPECT_EQ(parseManifest("items:\n  - {id: a, mesh: a.obj}\n", "g.yaml", "/d").items[0].settings.generator, "default");
+  expectError("items:\n  - {id: a, mesh: a.obj}\n  - {id: b, mesh: b.obj, generator: grid}\n",
+              {":3:", "item 1 (id 'b')", "'generator' must be approach, antipodal, contacts or default", "'grid'"});
+}
