@@ -47,12 +47,16 @@ closing:
 # Preshapes (radians; joints not named take the "open" value: flexion at the limit away from
 # closing, abduction 0). cylindrical: fingers straight and parallel, slightly spread back (the
 # widest opening, ~105 mm between thumb and fingertips); spherical: the same with index and ring
-# abducted outwards; pinch: fingers slightly flexed (~35 mm between the tips), for small objects.
+# abducted outwards; tripod: the same with index and ring abducted inwards (fingertips ~21 mm
+# apart, the pads not quite touching), so all three meet a ball narrower than their 70 mm row;
+# pinch: fingers slightly flexed (~35 mm between the tips), for small objects.
 preshapes:
   - name: cylindrical
     joints: {}
   - name: spherical
     joints: {index_abduction: 0.35, ring_abduction: -0.35}
+  - name: tripod
+    joints: {index_abduction: -0.13, ring_abduction: 0.13}
   - name: pinch
     joints: {thumb_proximal_flex: 0.1, thumb_middle_flex: 0.1, index_proximal_flex: 0.1, index_middle_flex: 0.1,
              middle_proximal_flex: 0.1, middle_middle_flex: 0.1, ring_proximal_flex: 0.1, ring_middle_flex: 0.1}

@@ -11,6 +11,7 @@
 #include <unistd.h>
 
 #include "raygrasp/geometry/error.hpp"
+#include "raygrasp/hand/collision.hpp"
 #include "raygrasp/hand/kinematics.hpp"
 
 namespace fs = std::filesystem;
@@ -234,6 +235,11 @@ TEST(HandModel, PreshapesAreWithinTheLimitsAndClosingMovesThePadsInwards) {
     centroid /= hand.numFingers();
     for (const std::string& p : names) {
       const auto q = hand.preshapeJoints(p);
+      // Every built-in preshape is a posture the hand can take: no finger touches another.
+      raygrasp::HandPose pose;
+      pose.reachable = true;
+      pose.joint_angles = q;
+      EXPECT_FALSE(raygrasp::CollisionWorld().check(hand, pose).collision) << p;
       const bool check_closing = p == names.front() && p != "pinch";
       ASSERT_EQ(static_cast<int>(q.size()), hand.numFingers());
       for (int f = 0; f < hand.numFingers(); ++f) {
@@ -258,7 +264,9 @@ TEST(HandModel, PreshapesAreWithinTheLimitsAndClosingMovesThePadsInwards) {
     }
   }
   const HandModel dlr4 = HandModel::load("dlr4");
-  EXPECT_EQ(dlr4.preshapeNames(), (std::vector<std::string>{"cylindrical", "spherical", "pinch"}));
+  EXPECT_EQ(dlr4.preshapeNames(), (std::vector<std::string>{"cylindrical", "spherical", "tripod", "pinch"}));
+  EXPECT_EQ(HandModel::load("three_finger").preshapeNames(),
+            (std::vector<std::string>{"cylindrical", "spherical", "pinch", "wide"}));
   EXPECT_FALSE(std::isfinite(dlr4.closingJoints(0)[0]));  // abduction keeps its preshape value
   EXPECT_THROW(dlr4.preshapeJoints("fist"), InputError);
 }
