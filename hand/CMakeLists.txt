@@ -1,6 +1,6 @@
 # Hand models, kinematics, hand pose from contacts, collision (FCL).
 raygrasp_module(hand
-  collision.cpp hand_mesh.cpp hand_model.cpp hand_pose.cpp kinematics.cpp)
+  collision.cpp finger_closing.cpp hand_mesh.cpp hand_model.cpp hand_pose.cpp kinematics.cpp)
 target_link_libraries(raygrasp_hand PUBLIC raygrasp::geometry)
 
 find_package(urdfdom REQUIRED)

@@ -6,7 +6,7 @@ include(GoogleTest)
 set(_tests_geometry
   atomic_file_test mesh_repair_test mesh_test occupancy_test png_test raycast_test)
 set(_tests_hand
-  collision_test hand_model_test hand_pose_test kinematics_test)
+  collision_test finger_closing_test hand_model_test hand_pose_test kinematics_test)
 set(_tests_grasping
   candidates_test grasp_ranking_test hull_incremental_test planner_test quality_test
   robust_contact_test task_wrench_test)

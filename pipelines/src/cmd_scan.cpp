@@ -38,6 +38,19 @@ void addScanCommand(CLI::App& app, Action& action) {
       ->capture_default_str();
   sub->add_option("--hand", opt->hand, "built-in hand (dlr4, three_finger, parallel_jaw, franka_hand) or a hand YAML file")
       ->capture_default_str();
+  sub->add_option_function<std::string>(
+         "--generator",
+         [opt](const std::string& g) {
+           try {
+             opt->generator = parseGenerator(g);
+           } catch (const InputError&) {
+             throw InputError("--generator: expected approach, antipodal, contacts or default, found '" + g + "'");
+           }
+         },
+         "candidate generator: contacts (the paper's section 5, the default here), approach (hand first), "
+         "antipodal (two fingers) or default (approach for 3+ fingers, antipodal for two); hand-first approaches "
+         "come from the sensor's side and from above")
+      ->default_str("contacts");
   sub->add_option("--package-path", opt->hand_load.package_paths,
                   "folder holding ROS packages, for the package:// meshes of a hand's URDF (repeatable; searched "
                   "before ROS_PACKAGE_PATH)");

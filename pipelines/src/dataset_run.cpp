@@ -36,6 +36,8 @@ namespace {
 using Clock = std::chrono::steady_clock;
 
 const char* const kRejections[] = {"generation_failed", "spread", "support", "reach", "collision", "not_force_closure"};
+// The hand-first generators' stages (issue 14): summed and reported in the figures' JSON.
+const char* const kHandFirstRejections[] = {"approach", "friction_cone", "palm_collision", "few_contacts"};
 
 // '#' never occurs in an item id, so a temp folder ".tmp#<id>#..." belongs to exactly one item.
 std::string tempDirPrefix(const std::string& id) { return ".tmp#" + id + "#"; }
@@ -62,6 +64,8 @@ void addStats(json& acc, const json& stats) {
   add("accepted", stats.value("accepted", json()));
   const json rej = stats.value("rejected", json::object());
   for (const char* k : kRejections) add(k, rej.is_object() ? rej.value(k, json()) : stats.value(k, json()));
+  for (const char* k : kHandFirstRejections)
+    if (rej.is_object() && rej.contains(k)) add(k, rej[k]);
 }
 
 /// The table figures of an item from its flow output: best quality, summed planner stats and,
@@ -88,6 +92,8 @@ json itemFigures(ItemKind kind, const json& result_in) {
   fig["accepted"] = stats.value("accepted", json(nullptr));
   json rej = json::object();
   for (const char* k : kRejections) rej[k] = stats.value(k, json(nullptr));
+  for (const char* k : kHandFirstRejections)
+    if (stats.contains(k)) rej[k] = stats[k];
   fig["rejections"] = rej;
   return fig;
 }
@@ -108,6 +114,7 @@ json settingsJson(const ManifestItem& item, double timeout_s) {
     j["render"] = s.render;
   }
   if (!s.intrinsics.empty()) j["intrinsics"] = s.intrinsics;
+  if (s.generator != Generator::Default) j["generator"] = generatorName(s.generator);
   if (s.contact_model) j["contact_model"] = contactModelName(*s.contact_model);
   if (timeout_s > 0) j["item_timeout_s"] = timeout_s;
   return j;
@@ -469,6 +476,7 @@ ItemRunner defaultItemRunner() {
       o.planner.threads = threads;
       o.planner.friction = s.friction;
       o.planner.measure = s.measure;
+      o.planner.generator = s.generator;
       o.planner.contact_model = s.contact_model;
       o.render_path = picture_path;
       const PlanFlowResult r = runPlanFlow(item.path, o);
@@ -485,6 +493,7 @@ ItemRunner defaultItemRunner() {
       o.measure = s.measure;
       o.contact_model = s.contact_model;
       o.intrinsics_path = s.intrinsics;
+      o.generator = s.generator;
       const ScanFlowResult r = runScanFlow(item.path, o, work_dir);
       out.status = r.exit_status == 0 ? ItemStatus::Ok : ItemStatus::NoGrasp;
       out.reason = r.reason;

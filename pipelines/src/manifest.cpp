@@ -13,6 +13,7 @@
 
 #include "raygrasp/geometry/atomic_file.hpp"
 #include "raygrasp/geometry/error.hpp"
+#include "raygrasp/grasping/planner.hpp"
 #include "raygrasp/grasping/grasp.hpp"
 #include "raygrasp/hand/hand_model.hpp"
 
@@ -21,8 +22,8 @@ namespace fs = std::filesystem;
 namespace raygrasp {
 namespace {
 
-const std::set<std::string> kSettingKeys = {"hand", "candidates", "seed", "measure", "friction", "render", "intrinsics",
-                                            "contact_model", "item_timeout"};
+const std::set<std::string> kSettingKeys = {"hand",          "candidates",  "seed",     "measure",  "friction",
+                                            "render",        "intrinsics",  "generator", "contact_model", "item_timeout"};
 
 struct Ctx {
   std::string source;    // manifest name for messages
@@ -146,6 +147,13 @@ bool applySetting(const Ctx& c, ItemSettings& s, const std::string& key, const Y
     else s.contact_model = parseContactModel(m, "contact_model");
   } else if (key == "render") {
     s.render = scalarBool(c, v, where, key);
+  } else if (key == "generator") {
+    const std::string g = scalarString(c, v, where, key);
+    try {
+      s.generator = parseGenerator(g);
+    } catch (const InputError&) {
+      c.fail(v, where, "'generator' must be approach, antipodal, contacts or default, found '" + g + "'");
+    }
   } else if (key == "intrinsics") {
     s.intrinsics = c.resolve(scalarString(c, v, where, key));
   } else if (key == "item_timeout") {

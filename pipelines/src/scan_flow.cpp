@@ -215,6 +215,8 @@ ObjectResult planObject(const SegmentedObject& obj, const SceneContext& scene, c
   const HandModel& hand = *scene.hand;
   PlannerOptions po;
   po.num_candidates = options.candidates;
+  po.generator = options.generator;
+  po.view_point_W = scene.scan->sensor_origin;
   po.seed = options.seed + static_cast<std::uint64_t>(obj.id);
   po.threads = options.threads;
   po.measure = options.measure;

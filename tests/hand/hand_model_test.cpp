@@ -11,6 +11,7 @@
 #include <unistd.h>
 
 #include "raygrasp/geometry/error.hpp"
+#include "raygrasp/hand/collision.hpp"
 #include "raygrasp/hand/kinematics.hpp"
 
 namespace fs = std::filesystem;
@@ -220,6 +221,88 @@ TEST(HandModel, CouplingFollowsTheMaster) {
   const Eigen::AngleAxisd rel((mid.linear().transpose() * dist.linear()).eval());
   EXPECT_NEAR(rel.angle(), 0.7, 1e-12);
   EXPECT_NEAR(std::abs(rel.axis().dot(Eigen::Vector3d::UnitY())), 1.0, 1e-12);
+}
+
+TEST(HandModel, PreshapesAreWithinTheLimitsAndClosingMovesThePadsInwards) {
+  for (const std::string& name : HandModel::builtinNames()) {
+    SCOPED_TRACE(name);
+    const HandModel hand = HandModel::load(name);
+    const auto names = hand.preshapeNames();
+    ASSERT_FALSE(names.empty());
+    Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
+    const auto first = hand.preshapeJoints(names.front());
+    for (int f = 0; f < hand.numFingers(); ++f) centroid += raygrasp::fingertipFK(hand, f, first[f]).p_H;
+    centroid /= hand.numFingers();
+    for (const std::string& p : names) {
+      const auto q = hand.preshapeJoints(p);
+      // Every built-in preshape is a posture the hand can take: no finger touches another.
+      raygrasp::HandPose pose;
+      pose.reachable = true;
+      pose.joint_angles = q;
+      EXPECT_FALSE(raygrasp::CollisionWorld().check(hand, pose).collision) << p;
+      const bool check_closing = p == names.front() && p != "pinch";
+      ASSERT_EQ(static_cast<int>(q.size()), hand.numFingers());
+      for (int f = 0; f < hand.numFingers(); ++f) {
+        EXPECT_TRUE((q[f].array() >= hand.jointLower(f).array()).all()) << p;
+        EXPECT_TRUE((q[f].array() <= hand.jointUpper(f).array()).all()) << p;
+        const Eigen::VectorXd close = hand.closingJoints(f);
+        ASSERT_TRUE(close.array().isFinite().any());
+        if (!check_closing) continue;
+        // From the first (widest) preshape, closing starts by bringing the pad nearer the
+        // approach axis through the pads' centroid.
+        Eigen::VectorXd q1 = q[f];
+        for (Eigen::Index d = 0; d < q1.size(); ++d)
+          if (std::isfinite(close[d])) q1[d] = q[f][d] + 0.02 * (close[d] - q[f][d]);
+        const Eigen::Vector3d a = hand.approachAxis_H();
+        auto across = [&](const Eigen::Vector3d& p_H) {
+          const Eigen::Vector3d v = p_H - centroid;
+          return (v - v.dot(a) * a).norm();
+        };
+        EXPECT_LT(across(raygrasp::fingertipFK(hand, f, q1).p_H), across(raygrasp::fingertipFK(hand, f, q[f]).p_H))
+            << p << " finger " << f;
+      }
+    }
+  }
+  const HandModel dlr4 = HandModel::load("dlr4");
+  EXPECT_EQ(dlr4.preshapeNames(), (std::vector<std::string>{"cylindrical", "spherical", "tripod", "pinch"}));
+  EXPECT_EQ(HandModel::load("three_finger").preshapeNames(),
+            (std::vector<std::string>{"cylindrical", "spherical", "pinch", "wide"}));
+  EXPECT_FALSE(std::isfinite(dlr4.closingJoints(0)[0]));  // abduction keeps its preshape value
+  EXPECT_THROW(dlr4.preshapeJoints("fist"), InputError);
+}
+
+TEST(HandModel, AHandWithoutPreshapesGetsFullyOpenAndAClosingDirection) {
+  TempDir dir;
+  const fs::path yaml = writeHand(dir.path(), "parallel_jaw", [](std::string& y, std::string&) {
+    y = y.substr(0, y.find("# Closing motion"));
+  });
+  const HandModel hand = HandModel::fromFile(yaml.string());
+  EXPECT_EQ(hand.preshapeNames(), std::vector<std::string>{"open"});
+  for (int f = 0; f < 2; ++f) {
+    EXPECT_DOUBLE_EQ(hand.preshapeJoints("open")[f][0], 0.04);  // fully open
+    EXPECT_DOUBLE_EQ(hand.closingJoints(f)[0], 0.0);           // closes to the centre
+  }
+}
+
+TEST(HandModel, BadPreshapesNameTheFile) {
+  TempDir dir;
+  const std::string yaml = (dir.path() / "parallel_jaw.yaml").string();
+  using Edit = std::function<void(std::string&, std::string&)>;
+  const std::vector<std::pair<Edit, std::string>> cases = {
+      {[](std::string& y, std::string&) { replaceOnce(y, "{finger1_joint: 0.04, finger2_joint: 0.04}", "{finger1_joint: 0.05}"); },
+       "preshape 'open': joint 'finger1_joint' = 0.05 is outside the joint limits"},
+      {[](std::string& y, std::string&) { replaceOnce(y, "{finger1_joint: 0.04, finger2_joint: 0.04}", "{thumb: 0.01}"); },
+       "joint 'thumb' is not a joint of the hand"},
+      {[](std::string& y, std::string&) { replaceOnce(y, "closing: {finger1_joint: 0.0,", "closing: {finger1_joint: -1,"); },
+       "closing.finger1_joint = -1 is outside the joint limits"},
+      {[](std::string& y, std::string&) { y += "  - name: open\n"; }, "preshape 'open' is named twice"},
+      {[](std::string& y, std::string&) { y = y.substr(0, y.find("preshapes:")) + "preshapes: 3\n"; }, "'preshapes' must be"},
+  };
+  for (const auto& [edit, what] : cases) {
+    writeHand(dir.path(), "parallel_jaw", edit);
+    SCOPED_TRACE(what);
+    expectInputError(yaml, yaml, what);
+  }
 }
 
 // ---- URDF meshes, package://, <mimic>, spread from the kinematics, the built-in franka_hand ----
@@ -509,4 +592,29 @@ TEST(HandModel, PassiveMimicJointOffTheFingersFollowsItsMaster) {
   const auto back = h.fingerCoordinatesFromNamed(h.fingerJointNamesAll(), values);
   EXPECT_NEAR(back[0][0], 0.01, 1e-12);
   EXPECT_NEAR(back[1][0], 0.02, 1e-12);
+}
+
+TEST(HandModel, MimicFollowersCloseAndArePreshapedWithTheirMaster) {
+  // finger2 = 0.5 finger1 + 0.01 (a URDF <mimic>): its closing target and every preshape value
+  // follow finger1's, whatever the YAML names for it, so closing keeps the coupling.
+  TempDir dir;
+  const fs::path yaml = writeHand(dir.path(), "parallel_jaw", [](std::string&, std::string& u) {
+    replaceOnce(u, "<limit lower=\"0.0000\" upper=\"0.0400\" effort=\"10\" velocity=\"1\"/>\n  </joint>\n  <link name=\"finger2\">",
+                "<limit lower=\"0.0000\" upper=\"0.0400\" effort=\"10\" velocity=\"1\"/>\n    <mimic joint=\"finger1_joint\" "
+                "multiplier=\"0.5\" offset=\"0.01\"/>\n  </joint>\n  <link name=\"finger2\">");
+  });
+  const HandModel h = HandModel::fromFile(yaml.string());
+  EXPECT_NEAR(h.closingJoints(0)[0], 0.0, 1e-12);
+  EXPECT_NEAR(h.closingJoints(1)[0], 0.01, 1e-12);
+  for (const std::string& p : h.preshapeNames()) {
+    const auto q = h.preshapeJoints(p);
+    EXPECT_NEAR(q[1][0], 0.5 * q[0][0] + 0.01, 1e-12) << p;
+  }
+  // The Franka Hand: 1:1, both open at 40 mm and closing to 0.
+  const HandModel f = HandModel::builtin("franka_hand");
+  EXPECT_EQ(f.closingJoints(0)[0], 0.0);
+  EXPECT_EQ(f.closingJoints(1)[0], 0.0);
+  const auto open = f.preshapeJoints(f.preshapeNames().front());
+  EXPECT_EQ(open[0][0], 0.04);
+  EXPECT_EQ(open[1][0], 0.04);
 }

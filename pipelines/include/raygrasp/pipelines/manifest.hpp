@@ -22,6 +22,7 @@
 #include <vector>
 
 #include "raygrasp/grasping/grasp.hpp"
+#include "raygrasp/grasping/planner.hpp"
 #include "raygrasp/grasping/quality.hpp"
 
 namespace raygrasp {
@@ -36,6 +37,7 @@ struct ItemSettings {
   std::optional<ContactModel> contact_model;  ///< unset ("auto"): soft for hands with pads
   bool render = false;         ///< mesh items: write items/<id>.png
   std::string intrinsics;      ///< depth-PNG scans: intrinsics file (resolved), else empty
+  Generator generator = Generator::Default;  ///< PlannerOptions::generator (key `generator`)
   /// Wall-time limit of the item in seconds (key `item_timeout`); 0: none here, the run's
   /// `--item-timeout` applies. An item over it is stopped and recorded as failed.
   double item_timeout_s = 0.0;

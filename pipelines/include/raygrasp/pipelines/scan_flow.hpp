@@ -10,6 +10,7 @@
 #include <optional>
 #include <string>
 
+#include "raygrasp/grasping/planner.hpp"
 #include "raygrasp/grasping/quality.hpp"
 #include "raygrasp/hand/hand_model.hpp"
 #include "raygrasp/perception/scan_io.hpp"
@@ -32,6 +33,12 @@ struct ScanFlowOptions {
   HandLoadOptions hand_load;         ///< where a hand file's meshes are found (--package-path)
   RobotGraspOptions robot;           ///< moveit_msgs/Grasp fields (--frame-id, --base-from-camera)
   int candidates = 100;              ///< grasp candidates per object
+  /// Candidate generator (PlannerOptions::generator); the hand-first ones approach from the
+  /// sensor's side and from above the table, never through it (PlannerOptions::view_point_W).
+  /// The paper's contacts by default in scans: on the bundled mug scan the hand-first
+  /// generators find fewer grasps than it for the jaw (0 vs 1, README), so `scan` keeps it
+  /// until they do; Default picks the hand's (approach / antipodal).
+  Generator generator = Generator::Contacts;
   /// When an object gets no grasp from `candidates`, plan again with 4x as many (the first
   /// candidates are the same: the planner's streams are per candidate index) up to this many;
   /// <= candidates: never escalate.
