@@ -64,7 +64,7 @@ struct SegmentationOptions {
   void validate() const;
 };
 
-
+struct SegmentedObject {
   int id = 0;                      ///< 0, 1, ... by decreasing point count
   std::vector<int> indices;        ///< into SceneSegmentation::cloud
   /// The object's points with normals. For organized scans: the image window holding the object
