@@ -47,10 +47,10 @@ void addScanCommand(CLI::App& app, Action& action) {
              throw InputError("--generator: expected approach, antipodal, contacts or default, found '" + g + "'");
            }
          },
-         "candidate generator: contacts (the paper's section 5, the default here), approach (hand first), "
-         "antipodal (two fingers) or default (approach for 3+ fingers, antipodal for two); hand-first approaches "
-         "come from the sensor's side and from above")
-      ->default_str("contacts");
+         "candidate generator: default (approach for 3+ fingers, contacts for two), contacts (the paper's "
+         "section 5), approach (hand first) or antipodal (two fingers); hand-first approaches come from the "
+         "sensor's side and from above")
+      ->default_str("default");
   sub->add_option("--package-path", opt->hand_load.package_paths,
                   "folder holding ROS packages, for the package:// meshes of a hand's URDF (repeatable; searched "
                   "before ROS_PACKAGE_PATH)");

@@ -147,6 +147,15 @@ struct ObjectResult {
   double mesh_s = 0, completion_s = 0, planning_occupancy_s = 0, plan_s = 0;
 };
 
+}  // namespace
+
+Generator scanGenerator(Generator g, int fingers) {
+  if (g != Generator::Default) return g;
+  return fingers >= 3 ? Generator::Approach : Generator::Contacts;
+}
+
+namespace {
+
 // Mesh, completion, planning occupancy and plan of one object. Deterministic whatever runs
 // beside it: the planner's seed is seed + object id (its streams are per candidate index).
 ObjectResult planObject(const SegmentedObject& obj, const SceneContext& scene, const ScanFlowOptions& options) {
@@ -215,7 +224,7 @@ ObjectResult planObject(const SegmentedObject& obj, const SceneContext& scene, c
   const HandModel& hand = *scene.hand;
   PlannerOptions po;
   po.num_candidates = options.candidates;
-  po.generator = options.generator;
+  po.generator = scanGenerator(options.generator, hand.numFingers());
   po.view_point_W = scene.scan->sensor_origin;
   po.seed = options.seed + static_cast<std::uint64_t>(obj.id);
   po.threads = options.threads;

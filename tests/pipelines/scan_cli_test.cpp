@@ -12,6 +12,7 @@
 #include "pipelines/cli_runner.hpp"
 #include "raygrasp/geometry/mesh.hpp"
 #include "raygrasp/geometry/point_cloud.hpp"
+#include "raygrasp/pipelines/scan_flow.hpp"
 #include "raygrasp/hand/hand_model.hpp"
 #include "raygrasp/hand/kinematics.hpp"
 #include "raygrasp/geometry/occupancy.hpp"
@@ -57,6 +58,7 @@ TEST(ScanCli, RealMugScanGivesTheMugWithAGrasp) {
     EXPECT_EQ(table["equation"], "normal . x = d");
     EXPECT_EQ(support["equation"], "normal . x = d");
     EXPECT_EQ(support["mode"], "plane");
+    EXPECT_EQ(plan["generator"], "contacts");  // the scan default for a two-finger hand
     for (int i = 0; i < 3; ++i) EXPECT_NEAR(table["normal"][i].get<double>(), support["normal"][i].get<double>(), 1e-12);
     EXPECT_NEAR(table["d"].get<double>(), support["d"].get<double>(), 1e-12);
     const Eigen::Vector3d n(table["normal"][0].get<double>(), table["normal"][1].get<double>(),
@@ -284,4 +286,15 @@ TEST(ScanCli, PointBudgetDownsamplesUnorganizedCloudsAndRefusesTheRest) {
     EXPECT_FALSE(fs::exists(refused));
   }
   fs::remove_all(dir);
+}
+
+// The scan default generator: hand first (approach) for 3+ fingers, the paper's contacts for two;
+// an explicit choice is kept.
+TEST(ScanFlow, DefaultGeneratorDependsOnTheFingers) {
+  using raygrasp::Generator;
+  EXPECT_EQ(raygrasp::scanGenerator(Generator::Default, 2), Generator::Contacts);
+  EXPECT_EQ(raygrasp::scanGenerator(Generator::Default, 3), Generator::Approach);
+  EXPECT_EQ(raygrasp::scanGenerator(Generator::Default, 4), Generator::Approach);
+  for (Generator g : {Generator::Contacts, Generator::Approach, Generator::Antipodal})
+    for (int fingers : {2, 3, 4}) EXPECT_EQ(raygrasp::scanGenerator(g, fingers), g);
 }

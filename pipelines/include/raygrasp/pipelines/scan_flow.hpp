@@ -21,6 +21,10 @@
 
 namespace raygrasp {
 
+/// The generator a scan plans with: `g` unless Default, then approach for 3+ fingers and
+/// contacts for two.
+Generator scanGenerator(Generator g, int fingers);
+
 struct ScanFlowOptions {
   /// Required for depth PNGs: fx fy cx cy (YAML or JSON, perception/camera.hpp) or an OpenCV
   /// calibration file (%YAML:1.0: camera_matrix, distortion_coefficients).
@@ -35,10 +39,10 @@ struct ScanFlowOptions {
   int candidates = 100;              ///< grasp candidates per object
   /// Candidate generator (PlannerOptions::generator); the hand-first ones approach from the
   /// sensor's side and from above the table, never through it (PlannerOptions::view_point_W).
-  /// The paper's contacts by default in scans: on the bundled mug scan the hand-first
-  /// generators find fewer grasps than it for the jaw (0 vs 1, README), so `scan` keeps it
-  /// until they do; Default picks the hand's (approach / antipodal).
-  Generator generator = Generator::Contacts;
+  /// Default in a scan (scanGenerator): approach for hands of 3+ fingers, the paper's contacts
+  /// for two, which on the OSD scenes and the mug scan find grasps on as many objects as the
+  /// antipodal sampler (README).
+  Generator generator = Generator::Default;
   /// When an object gets no grasp from `candidates`, plan again with 4x as many (the first
   /// candidates are the same: the planner's streams are per candidate index) up to this many;
   /// <= candidates: never escalate.
