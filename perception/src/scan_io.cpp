@@ -215,6 +215,33 @@ const pcl::PCLPointField* findField(const pcl::PCLPointCloud2& blob, const std::
 
 }  // namespace
 
+namespace {
+
+// The file's data as PCL's blob, after the header checks (validatePcd), holding the header's
+// number of points; InputError naming `path` otherwise.
+PcdHeader readPcdBlob(const std::string& path, pcl::PCLPointCloud2* blob, Eigen::Vector4f* origin,
+                      Eigen::Quaternionf* orientation) {
+  const std::string bytes = readFile(path);
+  if (bytes.empty()) throw InputError(path + ": scan file is empty");
+  const PcdHeader header = validatePcd(path, bytes);
+  pcl::console::setVerbosityLevel(pcl::console::L_ALWAYS);
+  pcl::PCDReader reader;
+  int version = 0;
+  int rc = -1;
+  try {
+    rc = reader.read(path, *blob, *origin, *orientation, version);
+  } catch (const std::exception& e) {
+    throw InputError(path + ": PCD data could not be decoded (" + std::string(e.what()) + ")");
+  }
+  if (rc < 0) throw InputError(path + ": PCD data could not be decoded (corrupt data section)");
+  const std::size_t n = static_cast<std::size_t>(blob->width) * blob->height;
+  if (n != static_cast<std::size_t>(header.points) || blob->data.size() < n * blob->point_step)
+    throw InputError(path + ": PCD data holds fewer points than its header says");
+  return header;
+}
+
+}  // namespace
+
 PointCloud loadPcd(const std::string& path) { return loadPcd(path, ScanLoadOptions{}); }
 
 PointCloud loadPcd(const std::string& path, const ScanLoadOptions& budget, ScanLoadInfo* info) {
@@ -252,26 +279,11 @@ PointCloud loadPcd(const std::string& path, const ScanLoadOptions& budget, ScanL
                        "max_points");
   }
   probe.close();
-  const std::string bytes = readFile(path);
-  if (bytes.empty()) throw InputError(path + ": scan file is empty");
-  const PcdHeader header = validatePcd(path, bytes);
-
-  pcl::console::setVerbosityLevel(pcl::console::L_ALWAYS);
-  pcl::PCDReader reader;
   pcl::PCLPointCloud2 blob;
   Eigen::Vector4f origin = Eigen::Vector4f::Zero();
   Eigen::Quaternionf orientation = Eigen::Quaternionf::Identity();
-  int version = 0;
-  int rc = -1;
-  try {
-    rc = reader.read(path, blob, origin, orientation, version);
-  } catch (const std::exception& e) {
-    throw InputError(path + ": PCD data could not be decoded (" + std::string(e.what()) + ")");
-  }
-  if (rc < 0) throw InputError(path + ": PCD data could not be decoded (corrupt data section)");
+  readPcdBlob(path, &blob, &origin, &orientation);
   const std::size_t n = static_cast<std::size_t>(blob.width) * blob.height;
-  if (n != static_cast<std::size_t>(header.points) || blob.data.size() < n * blob.point_step)
-    throw InputError(path + ": PCD data holds fewer points than its header says");
 
   PointCloud cloud;
   cloud.width = static_cast<int>(blob.width);
@@ -344,16 +356,11 @@ PointCloud loadPcd(const std::string& path, const ScanLoadOptions& budget, ScanL
 }
 
 std::vector<std::uint32_t> loadPcdLabels(const std::string& path, const std::string& field) {
-  const std::string bytes = readFile(path);
-  if (bytes.empty()) throw InputError(path + ": scan file is empty");
-  const PcdHeader header = validatePcd(path, bytes);
-  pcl::console::setVerbosityLevel(pcl::console::L_ALWAYS);
-  pcl::PCDReader reader;
   pcl::PCLPointCloud2 blob;
-  if (reader.read(path, blob) < 0) throw InputError(path + ": PCD data could not be decoded (corrupt data section)");
+  Eigen::Vector4f origin = Eigen::Vector4f::Zero();
+  Eigen::Quaternionf orientation = Eigen::Quaternionf::Identity();
+  readPcdBlob(path, &blob, &origin, &orientation);
   const std::size_t n = static_cast<std::size_t>(blob.width) * blob.height;
-  if (n != static_cast<std::size_t>(header.points) || blob.data.size() < n * blob.point_step)
-    throw InputError(path + ": PCD data holds fewer points than its header says");
   const pcl::PCLPointField* f = findField(blob, field);
   if (!f) throw InputError(path + ": PCD has no '" + field + "' field");
   using F = pcl::PCLPointField;
