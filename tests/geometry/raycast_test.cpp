@@ -251,8 +251,7 @@ TEST(RayCaster, ClosestPointMatchesBruteForce) {
 TEST(RayCaster, VhacdClampIsTheUnionOfItsConvexPieces) {
   // medium_clamp_vhacd.obj: 33 overlapping convex pieces. Independent inside test: a point is in
   // a convex piece iff it is behind all of the piece's face planes.
-  const std::string path = std::string(RAYGRASP_SOURCE_DIR) + "/../shared/datasets/objects/medium_clamp_vhacd.obj";
-  if (!std::filesystem::exists(path)) GTEST_SKIP() << path << " not present";
+  const std::string path = std::string(RAYGRASP_DATA_DIR) + "/objects/medium_clamp_vhacd.obj";
   const raygrasp::TriangleMesh m = raygrasp::loadMesh(path);
   const raygrasp::RayCaster caster(m);
   ASSERT_GE(caster.numPieces(), 2);
