@@ -311,24 +311,26 @@ void spreadFromKinematics(HandModel::Impl& m) {
   m.spread_from_kinematics = true;
 }
 
-// Builds the model from parsed inputs. `yaml_what`/`urdf_what` name the files in messages.
-std::unique_ptr<HandModel::Impl> buildModel(const std::string& yaml_text, const std::string& yaml_what,
-                                            const std::string& yaml_dir,
-                                            const std::function<std::pair<std::string, std::string>(const std::string&)>& read_urdf,
-                                            const MeshLoader& load_mesh) {
-  Yaml y{yaml_what};
-  YAML::Node root;
-  try {
-    root = YAML::Load(yaml_text);
-  } catch (const YAML::Exception& e) {
-    y.fail("YAML parse error: " + std::string(e.what()));
-  }
-  if (!root.IsMap()) y.fail("expected a YAML mapping with keys urdf, palm_link, fingers, ...");
-  y.onlyKeys(root, {"name", "urdf", "palm_link", "approach_axis", "pad_radius_m", "pad_normal_axis",
-                    "max_pad_angle_deg", "spread", "fingers", "couplings", "pad_contact_radius_m", "closing", "preshapes"}, "");
+// The YAML's hand-wide keys; the URDF, the fingers and the couplings are read after it.
+struct HandHeader {
+  std::string urdf_rel;                ///< `urdf`, as written (relative to the YAML's folder)
+  std::string palm_name;               ///< `palm_link`
+  Eigen::Vector3d pad_normal_default;  ///< `pad_normal_axis`, for fingers that give none
+};
 
-  auto m = std::make_unique<HandModel::Impl>();
-  const std::string urdf_rel = y.string(y.need(root, "urdf"), "urdf");
+// The URDF's links in breadth-first order from the root (with their collision shapes) and joints,
+// each indexed by name.
+struct UrdfTree {
+  Yaml u;                                        ///< errors naming the URDF
+  std::string what;                              ///< the URDF's name in messages
+  std::vector<urdf::LinkConstSharedPtr> order;   ///< links, breadth-first
+  std::map<std::string, int> link_index, joint_index;
+};
+
+// Stage 1: pad radii, approach and pad axes, pad angle, spread, palm name.
+HandHeader parseHandHeader(const Yaml& y, const YAML::Node& root, const std::string& yaml_what, HandModel::Impl* m) {
+  HandHeader h;
+  h.urdf_rel = y.string(y.need(root, "urdf"), "urdf");
   m->name = root["name"] ? y.string(root["name"], "name")
                          : std::filesystem::path(yaml_what).stem().string();
   m->pad_radius_m = y.number(y.need(root, "pad_radius_m"), "pad_radius_m");
@@ -341,7 +343,7 @@ std::unique_ptr<HandModel::Impl> buildModel(const std::string& yaml_text, const 
   }
   m->approach_H = root["approach_axis"] ? y.unit3(root["approach_axis"], "approach_axis")
                                         : Eigen::Vector3d::UnitZ();
-  const Eigen::Vector3d pad_normal_default = y.unit3(y.need(root, "pad_normal_axis"), "pad_normal_axis");
+  h.pad_normal_default = y.unit3(y.need(root, "pad_normal_axis"), "pad_normal_axis");
   const double max_angle_deg =
       root["max_pad_angle_deg"] ? y.number(root["max_pad_angle_deg"], "max_pad_angle_deg") : 60.0;
   if (!(max_angle_deg > 0.0 && max_angle_deg <= 180.0))
@@ -357,11 +359,15 @@ std::unique_ptr<HandModel::Impl> buildModel(const std::string& yaml_text, const 
       y.fail("spread limits must satisfy 0 <= min_m < max_m, found min_m=" + fmt(m->min_spread_m) +
              " max_m=" + fmt(m->max_spread_m));
   }
-  const std::string palm_name = y.string(y.need(root, "palm_link"), "palm_link");
+  h.palm_name = y.string(y.need(root, "palm_link"), "palm_link");
 
-  // ---- URDF ----
-  const auto [urdf_xml, urdf_what] = read_urdf(urdf_rel);
-  urdf::ModelInterfaceSharedPtr urdf_model = parseUrdf(urdf_xml, urdf_what);
+  return h;
+}
+
+// Stage 2: the links with their collision shapes (primitives, meshes through `load_mesh`) and the
+// joints with their types, axes and limits.
+UrdfTree loadUrdfTree(const urdf::ModelInterfaceSharedPtr& urdf_model, const std::string& urdf_what,
+                      const MeshLoader& load_mesh, HandModel::Impl* m) {
   Yaml u{urdf_what};
   if (!urdf_model->getRoot()) u.fail("URDF has no root link");
 
@@ -470,6 +476,16 @@ std::unique_ptr<HandModel::Impl> buildModel(const std::string& yaml_text, const 
     m->joints.push_back(hj);
   }
 
+  return UrdfTree{u, urdf_what, std::move(order), std::move(link_index), std::move(joint_index)};
+}
+
+// Stage 3: the palm and each finger's joint chain from it to the tip (with a pad frame where the
+// YAML gives `pad_origin_m`).
+void parseFingers(const Yaml& y, const YAML::Node& root, const HandHeader& h, const UrdfTree& t, HandModel::Impl* m) {
+  const std::map<std::string, int>& link_index = t.link_index;
+  const std::string& urdf_what = t.what;
+  const std::string& palm_name = h.palm_name;
+  const Eigen::Vector3d& pad_normal_default = h.pad_normal_default;
   auto palm_it = link_index.find(palm_name);
   if (palm_it == link_index.end()) y.fail("palm_link '" + palm_name + "' is not a link of " + urdf_what);
   m->palm_link = palm_it->second;
@@ -535,6 +551,15 @@ std::unique_ptr<HandModel::Impl> buildModel(const std::string& yaml_text, const 
     m->fingers.push_back(hf);
   }
 
+}
+
+// Stage 4: couplings from the YAML and the URDF's <mimic>, checked and resolved to independent
+// joints; each finger's independent coordinates and their effective limits.
+void applyCouplings(const Yaml& y, const YAML::Node& root, const UrdfTree& t, HandModel::Impl* m) {
+  const std::map<std::string, int>& joint_index = t.joint_index;
+  const std::string& urdf_what = t.what;
+  const Yaml& u = t.u;
+  const std::vector<urdf::LinkConstSharedPtr>& order = t.order;
   // ---- Couplings (YAML, and URDF <mimic>) ----
   std::vector<Coupling> couplings;
   if (root["couplings"]) {
@@ -675,6 +700,11 @@ std::unique_ptr<HandModel::Impl> buildModel(const std::string& yaml_text, const 
     intersect(ff, x.dof, x.ratio * mf.lower[x.master_dof] + x.offset, x.ratio * mf.upper[x.master_dof] + x.offset, c);
     m->finger_couplings.push_back(x);
   }
+}
+
+// Stage 5: the nominal posture (mid-range, cross-finger couplings applied), each finger's base and
+// reach at it.
+void nominalPosture(HandModel::Impl* m) {
   for (auto& hf : m->fingers) hf.nominal = 0.5 * (hf.lower + hf.upper);
   for (const CrossFingerCoupling& c : m->finger_couplings)
     m->fingers[c.finger].nominal[c.dof] = c.ratio * m->fingers[c.master_finger].nominal[c.master_dof] + c.offset;
@@ -692,6 +722,31 @@ std::unique_ptr<HandModel::Impl> buildModel(const std::string& yaml_text, const 
     hf.base_H = X.translation();
     hf.reach_D_m = (hf.nominal_pad_H - hf.base_H).norm();
   }
+}
+
+// Builds the model from parsed inputs. `yaml_what`/`urdf_what` name the files in messages.
+std::unique_ptr<HandModel::Impl> buildModel(const std::string& yaml_text, const std::string& yaml_what,
+                                            const std::string& yaml_dir,
+                                            const std::function<std::pair<std::string, std::string>(const std::string&)>& read_urdf,
+                                            const MeshLoader& load_mesh) {
+  Yaml y{yaml_what};
+  YAML::Node root;
+  try {
+    root = YAML::Load(yaml_text);
+  } catch (const YAML::Exception& e) {
+    y.fail("YAML parse error: " + std::string(e.what()));
+  }
+  if (!root.IsMap()) y.fail("expected a YAML mapping with keys urdf, palm_link, fingers, ...");
+  y.onlyKeys(root, {"name", "urdf", "palm_link", "approach_axis", "pad_radius_m", "pad_normal_axis",
+                    "max_pad_angle_deg", "spread", "fingers", "couplings", "pad_contact_radius_m", "closing", "preshapes"}, "");
+
+  auto m = std::make_unique<HandModel::Impl>();
+  const HandHeader h = parseHandHeader(y, root, yaml_what, m.get());
+  const auto [urdf_xml, urdf_what] = read_urdf(h.urdf_rel);
+  const UrdfTree tree = loadUrdfTree(parseUrdf(urdf_xml, urdf_what), urdf_what, load_mesh, m.get());
+  parseFingers(y, root, h, tree, m.get());
+  applyCouplings(y, root, tree, m.get());
+  nominalPosture(m.get());
   parsePreshapes(y, root, *m);
   if (!root["spread"]) {
     spreadFromKinematics(*m);
