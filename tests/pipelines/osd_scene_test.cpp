@@ -126,6 +126,11 @@ struct SceneCase {
   int max_false_segments;
   int min_grasped;
 };
+// ctest lists a parameter by PrintTo: the scene and its floors, not the struct's bytes.
+void PrintTo(const SceneCase& c, std::ostream* os) {
+  *os << c.file << ", missing <= " << c.max_missing_parts << ", false <= " << c.max_false_segments
+      << ", grasped >= " << c.min_grasped;
+}
 
 class OsdScene : public ::testing::TestWithParam<SceneCase> {};
 
@@ -159,7 +164,9 @@ TEST_P(OsdScene, ScanFlowGraspsLieOnTheirObjects) {
   opt.threads = 2;
   opt.write_picture = false;
   const ScanFlowResult r = runScanFlow(kOsd + c.file, opt, out.string());
-  if (c.min_grasped > 0) EXPECT_EQ(r.exit_status, 0) << r.reason;
+  if (c.min_grasped > 0) {
+    EXPECT_EQ(r.exit_status, 0) << r.reason;
+  }
   const auto& objects = r.summary["objects"];
   EXPECT_TRUE(r.summary["off_table"].empty());
   int grasped = 0;
