@@ -446,14 +446,22 @@ TEST(HandModel, MissingOrBrokenMeshNamesTheFile) {
   expectInputError(jawWithMeshPalm(dir.path(), "cube.obj", "1 0 1"), "parallel_jaw.urdf", "non-zero scale");
 }
 
-TEST(HandModel, MimicJointsBecomeCouplingsAndCyclesAreRefused) {
-  TempDir dir;
-  // finger2 mimics finger1 (across fingers, as the Franka Hand): one tied coordinate.
-  const fs::path yaml = writeHand(dir.path(), "parallel_jaw", [](std::string&, std::string& u) {
+namespace {
+// The parallel jaw with finger2 = 0.5 finger1 + 0.01 through a URDF <mimic> (across fingers,
+// as the Franka Hand).
+fs::path jawWithMimicFinger2(const fs::path& dir) {
+  return writeHand(dir, "parallel_jaw", [](std::string&, std::string& u) {
     replaceOnce(u, "<limit lower=\"0.0000\" upper=\"0.0400\" effort=\"10\" velocity=\"1\"/>\n  </joint>\n  <link name=\"finger2\">",
                 "<limit lower=\"0.0000\" upper=\"0.0400\" effort=\"10\" velocity=\"1\"/>\n    <mimic joint=\"finger1_joint\" "
                 "multiplier=\"0.5\" offset=\"0.01\"/>\n  </joint>\n  <link name=\"finger2\">");
   });
+}
+}  // namespace
+
+TEST(HandModel, MimicJointsBecomeCouplingsAndCyclesAreRefused) {
+  TempDir dir;
+  // finger2 mimics finger1 (across fingers, as the Franka Hand): one tied coordinate.
+  const fs::path yaml = jawWithMimicFinger2(dir.path());
   const HandModel h = HandModel::fromFile(yaml.string());
   const auto c = h.fingerCouplings();
   ASSERT_EQ(c.size(), 1u);
@@ -598,11 +606,7 @@ TEST(HandModel, MimicFollowersCloseAndArePreshapedWithTheirMaster) {
   // finger2 = 0.5 finger1 + 0.01 (a URDF <mimic>): its closing target and every preshape value
   // follow finger1's, whatever the YAML names for it, so closing keeps the coupling.
   TempDir dir;
-  const fs::path yaml = writeHand(dir.path(), "parallel_jaw", [](std::string&, std::string& u) {
-    replaceOnce(u, "<limit lower=\"0.0000\" upper=\"0.0400\" effort=\"10\" velocity=\"1\"/>\n  </joint>\n  <link name=\"finger2\">",
-                "<limit lower=\"0.0000\" upper=\"0.0400\" effort=\"10\" velocity=\"1\"/>\n    <mimic joint=\"finger1_joint\" "
-                "multiplier=\"0.5\" offset=\"0.01\"/>\n  </joint>\n  <link name=\"finger2\">");
-  });
+  const fs::path yaml = jawWithMimicFinger2(dir.path());
   const HandModel h = HandModel::fromFile(yaml.string());
   EXPECT_NEAR(h.closingJoints(0)[0], 0.0, 1e-12);
   EXPECT_NEAR(h.closingJoints(1)[0], 0.01, 1e-12);
