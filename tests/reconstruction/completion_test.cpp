@@ -233,29 +233,46 @@ double firstCompletedHit(const CompletionResult& r, const Eigen::Vector3d& a, co
 // seam that joins the seen surface to its mirror image must not close the opening with a lid
 // (nor fill any gap the sensor saw through): no completed triangle lies between the sensor and
 // a seen point.
-class SeeThrough : public ::testing::TestWithParam<CompletionModel> {};
-
-TEST_P(SeeThrough, TheModelDoesNotCloseWhatTheSensorSawThrough) {
-  constexpr double kOut = 0.04, kIn = 0.037, kHeight = 0.1;
-  const TriangleMesh cup = makeCupMesh(kOut, kIn, kHeight, 0.006, 96);
+namespace {
+// A cup seen from above at an angle (azimuth 0.4 rad, elevation 0.7 rad, 0.6 m, on a table):
+// segmented (one object), meshed and completed with `model`; the seen points of the object.
+struct CupView {
+  SyntheticScan scan;
+  std::vector<Eigen::Vector3f> points;
+  CompletionResult r;
+};
+void completeCupView(const TriangleMesh& cup, CompletionModel model, CupView* out) {
   SyntheticView view;
   view.azimuth_rad = 0.4;
   view.elevation_rad = 0.7;
   view.distance_m = 0.6;
   SyntheticScanOptions opt;
   opt.table = true;
-  const SyntheticScan scan = renderSyntheticScan(cup, view, opt);
-  const SceneSegmentation seg = segmentScene(scan.cloud);
+  out->scan = renderSyntheticScan(cup, view, opt);
+  const SceneSegmentation seg = segmentScene(out->scan.cloud);
   ASSERT_EQ(seg.objects.size(), 1u);
   const TriangleMesh partial = buildPartialMesh(seg.objects[0].cloud);
-  std::vector<Eigen::Vector3f> points;
-  for (int i : seg.objects[0].indices) points.push_back(seg.cloud.points[i]);
+  for (int i : seg.objects[0].indices) out->points.push_back(seg.cloud.points[i]);
   CompletionEvidence ev;
   ev.scan = &seg.cloud;
   ev.has_camera = true;
   CompletionOptions o;
-  o.model = GetParam();
-  const CompletionResult r = completeBySymmetry(partial, points, seg.plane, Eigen::Vector3d::Zero(), ev, o);
+  o.model = model;
+  out->r = completeBySymmetry(partial, out->points, seg.plane, Eigen::Vector3d::Zero(), ev, o);
+}
+}  // namespace
+
+class SeeThrough : public ::testing::TestWithParam<CompletionModel> {};
+
+TEST_P(SeeThrough, TheModelDoesNotCloseWhatTheSensorSawThrough) {
+  constexpr double kOut = 0.04, kIn = 0.037, kHeight = 0.1;
+  const TriangleMesh cup = makeCupMesh(kOut, kIn, kHeight, 0.006, 96);
+  CupView v;
+  completeCupView(cup, GetParam(), &v);
+  if (HasFatalFailure()) return;
+  const SyntheticScan& scan = v.scan;
+  const std::vector<Eigen::Vector3f>& points = v.points;
+  const CompletionResult& r = v.r;
   ASSERT_TRUE(r.completed) << r.reason;
   ASSERT_EQ(r.model, GetParam());
   // Seen points inside the opening (the far inner wall, seen over the near rim).
@@ -438,24 +455,11 @@ TEST(Completion, AlphaWrappedCylinderIsClosedManifoldAndOnTheTrueSurface) {
 TEST(Completion, AlphaWrappedCupHasNoFalseFloor) {
   constexpr double kOut = 0.04, kIn = 0.037, kHeight = 0.1, kFloor = 0.006;
   const TriangleMesh cup = makeCupMesh(kOut, kIn, kHeight, kFloor, 96);
-  SyntheticView view;
-  view.azimuth_rad = 0.4;
-  view.elevation_rad = 0.7;
-  view.distance_m = 0.6;
-  SyntheticScanOptions opt;
-  opt.table = true;
-  const SyntheticScan scan = renderSyntheticScan(cup, view, opt);
-  const SceneSegmentation seg = segmentScene(scan.cloud);
-  ASSERT_EQ(seg.objects.size(), 1u);
-  const TriangleMesh partial = buildPartialMesh(seg.objects[0].cloud);
-  std::vector<Eigen::Vector3f> points;
-  for (int i : seg.objects[0].indices) points.push_back(seg.cloud.points[i]);
-  CompletionEvidence ev;
-  ev.scan = &seg.cloud;
-  ev.has_camera = true;
-  CompletionOptions o;
-  o.model = CompletionModel::AlphaWrap;
-  const CompletionResult r = completeBySymmetry(partial, points, seg.plane, Eigen::Vector3d::Zero(), ev, o);
+  CupView v;
+  completeCupView(cup, CompletionModel::AlphaWrap, &v);
+  if (HasFatalFailure()) return;
+  const SyntheticScan& scan = v.scan;
+  const CompletionResult& r = v.r;
   ASSERT_TRUE(r.completed) << r.reason;
   ASSERT_EQ(r.model, CompletionModel::AlphaWrap);
   EXPECT_TRUE(checkSurface(r.mesh).closed);
