@@ -10,7 +10,7 @@ DEB_PACKAGES := build-essential cmake ninja-build ccache pkg-config \
   libeigen3-dev libqhull-dev libtbb-dev libembree-dev libassimp-dev \
   libfcl-dev liboctomap-dev liburdfdom-dev libyaml-cpp-dev \
   libpcl-dev libopencv-dev libpng-dev nlohmann-json3-dev libcli11-dev \
-  libgtest-dev libgmock-dev libbenchmark-dev parallel libcgal-dev
+  libgtest-dev libgmock-dev libbenchmark-dev parallel libcgal-dev clang-format
 
 .PHONY: all deps clang-deps configure san-configure build test test-asan fuzz demo bench clean
 

@@ -190,10 +190,11 @@ std::string manyItemsManifest(int n) {
   const fs::path dir = inputDir() / ("many_" + std::to_string(n));
   fs::create_directories(dir);
   const fs::path cube = dir / "cube.obj";
-  writeFileAtomic(cube.string(),
-                  "v -0.03 -0.03 0\nv 0.03 -0.03 0\nv 0.03 0.03 0\nv -0.03 0.03 0\nv -0.03 -0.03 0.06\nv 0.03 -0.03 0.06\n"
-                  "v 0.03 0.03 0.06\nv -0.03 0.03 0.06\nf 1 3 2\nf 1 4 3\nf 5 6 7\nf 5 7 8\nf 1 2 6\nf 1 6 5\nf 2 3 7\n"
-                  "f 2 7 6\nf 3 4 8\nf 3 8 7\nf 4 1 5\nf 4 5 8\n");
+  writeFileAtomic(
+      cube.string(),
+      "v -0.03 -0.03 0\nv 0.03 -0.03 0\nv 0.03 0.03 0\nv -0.03 0.03 0\nv -0.03 -0.03 0.06\nv 0.03 -0.03 0.06\n"
+      "v 0.03 0.03 0.06\nv -0.03 0.03 0.06\nf 1 3 2\nf 1 4 3\nf 5 6 7\nf 5 7 8\nf 1 2 6\nf 1 6 5\nf 2 3 7\n"
+      "f 2 7 6\nf 3 4 8\nf 3 8 7\nf 4 1 5\nf 4 5 8\n");
   std::ostringstream m;
   m << "hand: parallel_jaw\ncandidates: 2\nitems:\n";
   for (int i = 0; i < n; ++i) m << "  - {id: cube" << i << ", mesh: cube.obj, seed: " << i << "}\n";

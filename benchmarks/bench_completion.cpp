@@ -149,8 +149,8 @@ const View& viewOf(const fs::path& mesh_path) {
   v.scan = renderSyntheticScan(mesh_O, sv, so);
   v.truth_S = outerSurface(mesh_O);
   for (auto& p : v.truth_S.vertices) p = v.scan.X_SO * p;
-  v.pcd = (fs::temp_directory_path() / ("rg_bench_completion_" + std::to_string(::getpid()) + "_" +
-                                        mesh_path.stem().string() + ".pcd"))
+  v.pcd = (fs::temp_directory_path() /
+           ("rg_bench_completion_" + std::to_string(::getpid()) + "_" + mesh_path.stem().string() + ".pcd"))
               .string();
   writePcd(v.pcd, v.scan.cloud);
   return cache.emplace(mesh_path.string(), std::move(v)).first->second;
@@ -209,7 +209,9 @@ void BM_Completion(benchmark::State& state, const fs::path& mesh_path, Variant v
     for (std::size_t t = 0; t < c.mesh.triangles.size(); ++t) {
       if (!c.completed_triangles[t]) continue;
       const auto& f = c.mesh.triangles[t];
-      area += 0.5 * (c.mesh.vertices[f[1]] - c.mesh.vertices[f[0]]).cross(c.mesh.vertices[f[2]] - c.mesh.vertices[f[0]]).norm();
+      area +=
+          0.5 *
+          (c.mesh.vertices[f[1]] - c.mesh.vertices[f[0]]).cross(c.mesh.vertices[f[2]] - c.mesh.vertices[f[0]]).norm();
       cum.push_back(area);
       tri.push_back(static_cast<int>(t));
     }
@@ -282,10 +284,13 @@ int main(int argc, char** argv) {
   for (const fs::path& m : meshes) {
     const std::string name = m.stem().string();
     // Today's completion first (the baseline), then the checked hypotheses, then the alpha wrap.
-    for (const auto& [label, variant] : {std::make_pair("today", Variant::Today), std::make_pair("checked", Variant::Checked),
-                                         std::make_pair("wrap", Variant::Wrap)})
+    for (const auto& [label, variant] :
+         {std::make_pair("today", Variant::Today), std::make_pair("checked", Variant::Checked),
+          std::make_pair("wrap", Variant::Wrap)})
       benchmark::RegisterBenchmark(("BM_Completion/" + name + "/" + label).c_str(), BM_Completion, m, variant)
-          ->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1);
+          ->Unit(benchmark::kMillisecond)
+          ->UseRealTime()
+          ->Iterations(1);
   }
   benchmark::Initialize(&argc, argv);
   benchmark::RunSpecifiedBenchmarks();

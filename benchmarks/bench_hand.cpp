@@ -151,7 +151,8 @@ BENCHMARK(BM_PoseFromContacts_Dlr4_BananaRandom)->Unit(benchmark::kMicrosecond);
 
 void BM_Collision_Dlr4(benchmark::State& state, bool on_banana, bool with_octree) {
   const HandModel h = HandModel::builtin("dlr4");
-  const TriangleMesh mesh = on_banana ? banana() : boxMesh(Eigen::Vector3d(-0.03, -0.03, 0.01), Eigen::Vector3d(0.03, 0.03, 0.07));
+  const TriangleMesh mesh =
+      on_banana ? banana() : boxMesh(Eigen::Vector3d(-0.03, -0.03, 0.01), Eigen::Vector3d(0.03, 0.03, 0.07));
   const auto t = on_banana ? bananaContacts(mesh) : boxContacts();
   HandPoseOptions opt;
   opt.approach_hint_W = -Eigen::Vector3d::UnitZ();  // from above: the object lies on a table
@@ -199,7 +200,8 @@ void BM_Collision_JawBox(benchmark::State& state, bool with_octree) {
   world.addSupportPlane(Plane{Eigen::Vector3d::UnitZ(), 0.0});
   if (with_octree) {
     OccupancyMap map(0.005);
-    map.setBox(Eigen::AlignedBox3d(Eigen::Vector3d(-0.15, -0.15, 0), Eigen::Vector3d(0.15, 0.15, 0.2)), Occupancy::Free);
+    map.setBox(Eigen::AlignedBox3d(Eigen::Vector3d(-0.15, -0.15, 0), Eigen::Vector3d(0.15, 0.15, 0.2)),
+               Occupancy::Free);
     map.setBox(Eigen::AlignedBox3d(lo, hi), Occupancy::Occupied);
     world.addOccupancy(map, Eigen::AlignedBox3d(Eigen::Vector3d(-0.3, -0.3, 0), Eigen::Vector3d(0.3, 0.3, 0.4)));
   }

@@ -95,8 +95,8 @@ void planYcb(benchmark::State& state, bool check_collision, const std::string& l
 
 void BM_PlanYcb(benchmark::State& state) { planYcb(state, true, " dlr4 n=100"); }
 
-const char* kSharedObjects[] = {"banana",          "cracker_box",      "medium_clamp_vhacd", "mustard_bottle",
-                                "pear_vhacd",      "strawberry_vhacd", "tennis_ball_vhacd",  "tomato_soup_can"};
+const char* kSharedObjects[] = {"banana",     "cracker_box",      "medium_clamp_vhacd", "mustard_bottle",
+                                "pear_vhacd", "strawberry_vhacd", "tennis_ball_vhacd",  "tomato_soup_can"};
 const char* kHands[] = {"dlr4", "three_finger", "parallel_jaw", "franka_hand"};
 
 const TriangleMesh& sharedObject(const std::string& name) {
@@ -222,14 +222,16 @@ void BM_RayCast(benchmark::State& state) {
   std::size_t i = 0, hits = 0;
   for (auto _ : state) {
     const auto& r = rays[i++ & 4095];
-    if (all) hits += caster.allHits(r.first, r.second).size();
+    if (all)
+      hits += caster.allHits(r.first, r.second).size();
     else {
       RayHit h;
       hits += caster.firstHit(r.first, r.second, &h);
     }
   }
   benchmark::DoNotOptimize(hits);
-  state.counters["rays_per_s"] = benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+  state.counters["rays_per_s"] =
+      benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
   state.SetLabel(all ? "banana allHits" : "banana firstHit");
 }
 BENCHMARK(BM_RayCast)->Arg(0)->Arg(1)->ArgName("all_hits");
@@ -274,7 +276,12 @@ void BM_PlanVsSphereSize(benchmark::State& state) {
   state.SetLabel(std::to_string(mesh.triangles.size()) + " triangles, icosphere");
   report(state, acc.sum, acc.n);
 }
-BENCHMARK(BM_PlanVsSphereSize)->DenseRange(3, 8)->ArgName("subdiv")->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1);
+BENCHMARK(BM_PlanVsSphereSize)
+    ->DenseRange(3, 8)
+    ->ArgName("subdiv")
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->Iterations(1);
 
 void BM_PlanVsN(benchmark::State& state) {
   PlannerOptions o;
@@ -284,7 +291,16 @@ void BM_PlanVsN(benchmark::State& state) {
   state.SetLabel("banana dlr4");
   report(state, acc.sum, acc.n);
 }
-BENCHMARK(BM_PlanVsN)->Arg(10)->Arg(50)->Arg(100)->Arg(200)->Arg(400)->ArgName("n")->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(2);
+BENCHMARK(BM_PlanVsN)
+    ->Arg(10)
+    ->Arg(50)
+    ->Arg(100)
+    ->Arg(200)
+    ->Arg(400)
+    ->ArgName("n")
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->Iterations(2);
 
 // The planner's set-up pieces on the banana, one at a time (CPU time). With several threads the
 // BVH is built while a worker builds the collision world and mass properties, and the

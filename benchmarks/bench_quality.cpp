@@ -183,12 +183,30 @@ void BM_Linearized(benchmark::State& state, int edges) {
   state.counters["max_rel_err"] = err.empty() ? 0.0 : *std::max_element(err.begin(), err.end());
 }
 
-BENCHMARK_CAPTURE(BM_Certified, q1_incremental, Measure::Q1, QualityHull::Incremental)->Arg(1000)->Iterations(1)->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_Certified, q1_qhull, Measure::Q1, QualityHull::Qhull)->Arg(1000)->Iterations(1)->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_Certified, q2_incremental, Measure::Q2, QualityHull::Incremental)->Arg(1000)->Iterations(1)->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_Certified, q2_qhull, Measure::Q2, QualityHull::Qhull)->Arg(1000)->Iterations(1)->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_CertifiedSoft, q1_soft_incremental, Measure::Q1, QualityHull::Incremental)->Arg(1000)->Iterations(1)->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_CertifiedSoft, q2_soft_incremental, Measure::Q2, QualityHull::Incremental)->Arg(1000)->Iterations(1)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Certified, q1_incremental, Measure::Q1, QualityHull::Incremental)
+    ->Arg(1000)
+    ->Iterations(1)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Certified, q1_qhull, Measure::Q1, QualityHull::Qhull)
+    ->Arg(1000)
+    ->Iterations(1)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Certified, q2_incremental, Measure::Q2, QualityHull::Incremental)
+    ->Arg(1000)
+    ->Iterations(1)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Certified, q2_qhull, Measure::Q2, QualityHull::Qhull)
+    ->Arg(1000)
+    ->Iterations(1)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_CertifiedSoft, q1_soft_incremental, Measure::Q1, QualityHull::Incremental)
+    ->Arg(1000)
+    ->Iterations(1)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_CertifiedSoft, q2_soft_incremental, Measure::Q2, QualityHull::Incremental)
+    ->Arg(1000)
+    ->Iterations(1)
+    ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Linearized, q1_4_edges, 4)->Arg(1000)->Iterations(1)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Linearized, q1_8_edges, 8)->Arg(1000)->Iterations(1)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Linearized, q1_16_edges, 16)->Arg(1000)->Iterations(1)->Unit(benchmark::kMillisecond);

@@ -89,14 +89,21 @@ static void BM_ScanFlowWhole(benchmark::State& state) {
   state.counters["peak_rss_mb"] = static_cast<double>(ru.ru_maxrss) / 1024.0;
   std::filesystem::remove_all(out);
 }
-BENCHMARK(BM_ScanFlowWhole)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1)
-    ->Repetitions(5)->ReportAggregatesOnly(true);
+BENCHMARK(BM_ScanFlowWhole)
+    ->Arg(0)
+    ->Arg(1)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->Iterations(1)
+    ->Repetitions(5)
+    ->ReportAggregatesOnly(true);
 
 // The bundled labelled Kinect scenes (datasets/scans/osd): a box standing on a box (learn20) and a pile of
 // cylinders (learn33, 8 labelled parts), default options (objects planned in parallel on 2
 // threads). Goal: <= 1 s wall per scene.
 static void BM_ScanFlowOsd(benchmark::State& state) {
-  const std::string scene = std::string(RAYGRASP_DATA_DIR) + (state.range(0) == 0 ? "/scans/osd/learn20.pcd" : "/scans/osd/learn33.pcd");
+  const std::string scene =
+      std::string(RAYGRASP_DATA_DIR) + (state.range(0) == 0 ? "/scans/osd/learn20.pcd" : "/scans/osd/learn33.pcd");
   const std::string out = "/tmp/rg_bench_scan_osd_" + std::to_string(::getpid());
   ScanFlowOptions opt;
   opt.threads = 2;
@@ -109,8 +116,14 @@ static void BM_ScanFlowOsd(benchmark::State& state) {
   }
   std::filesystem::remove_all(out);
 }
-BENCHMARK(BM_ScanFlowOsd)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1)
-    ->Repetitions(5)->ReportAggregatesOnly(true);
+BENCHMARK(BM_ScanFlowOsd)
+    ->Arg(0)
+    ->Arg(1)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->Iterations(1)
+    ->Repetitions(5)
+    ->ReportAggregatesOnly(true);
 
 static void BM_LoadPcd(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(loadPcd(kMug).points.data());
@@ -155,7 +168,11 @@ static void BM_PlanningOccupancy(benchmark::State& state) {
   po.shell_m = 0.015;
   for (auto _ : state) benchmark::DoNotOptimize(planningOccupancy(p.map, p.completion.mesh, po).released_unknown);
 }
-BENCHMARK(BM_PlanningOccupancy)->Unit(benchmark::kMillisecond)->UseRealTime()->Repetitions(5)->ReportAggregatesOnly(true);
+BENCHMARK(BM_PlanningOccupancy)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->Repetitions(5)
+    ->ReportAggregatesOnly(true);
 
 static void BM_Plan100(benchmark::State& state) {
   const Prepared& p = prepared();

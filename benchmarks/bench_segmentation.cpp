@@ -49,7 +49,9 @@ int main(int argc, char** argv) {
   std::sort(scenes.begin(), scenes.end());
   for (const fs::path& p : scenes)
     benchmark::RegisterBenchmark(("BM_Segmentation/" + p.stem().string()).c_str(), BM_Segmentation, p)
-        ->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1);
+        ->Unit(benchmark::kMillisecond)
+        ->UseRealTime()
+        ->Iterations(1);
   benchmark::Initialize(&argc, argv);
   benchmark::RunSpecifiedBenchmarks();
   benchmark::Shutdown();

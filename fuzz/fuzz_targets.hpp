@@ -55,8 +55,7 @@ template <class F>
 void expectOnlyInputErrors(F&& f) {
   try {
     f();
-  } catch (const raygrasp::InputError&) {
-  }
+  } catch (const raygrasp::InputError&) {}
 }
 
 /// Grasp JSON / JSON Lines reader and the evaluator behind it (its interval must stay ordered).

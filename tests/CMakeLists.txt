@@ -38,3 +38,5 @@ endforeach()
 
 # Sources are listed explicitly (no file(GLOB)): this test names any .cpp the lists miss.
 add_test(NAME Build.EverySourceIsListed COMMAND ${PROJECT_SOURCE_DIR}/scripts/check_sources_listed.sh ${PROJECT_SOURCE_DIR})
+# Every C++ file is in its .clang-format form: this test names any file that is not.
+add_test(NAME Build.EverySourceIsFormatted COMMAND ${PROJECT_SOURCE_DIR}/scripts/check_format.sh ${PROJECT_SOURCE_DIR})

@@ -29,23 +29,52 @@ void ignoreFileSizeSignal() {
 std::string describeErrno(int err) {
   const char* name = nullptr;
   switch (err) {
-    case EFBIG: name = "EFBIG"; break;
-    case ENOSPC: name = "ENOSPC"; break;
+    case EFBIG:
+      name = "EFBIG";
+      break;
+    case ENOSPC:
+      name = "ENOSPC";
+      break;
 #if defined(EDQUOT)
-    case EDQUOT: name = "EDQUOT"; break;
+    case EDQUOT:
+      name = "EDQUOT";
+      break;
 #endif
-    case EIO: name = "EIO"; break;
-    case EROFS: name = "EROFS"; break;
-    case EACCES: name = "EACCES"; break;
-    case EPERM: name = "EPERM"; break;
-    case ENOENT: name = "ENOENT"; break;
-    case ENOTDIR: name = "ENOTDIR"; break;
-    case EISDIR: name = "EISDIR"; break;
-    case EMFILE: name = "EMFILE"; break;
-    case ENFILE: name = "ENFILE"; break;
-    case ENAMETOOLONG: name = "ENAMETOOLONG"; break;
-    case EXDEV: name = "EXDEV"; break;
-    default: break;
+    case EIO:
+      name = "EIO";
+      break;
+    case EROFS:
+      name = "EROFS";
+      break;
+    case EACCES:
+      name = "EACCES";
+      break;
+    case EPERM:
+      name = "EPERM";
+      break;
+    case ENOENT:
+      name = "ENOENT";
+      break;
+    case ENOTDIR:
+      name = "ENOTDIR";
+      break;
+    case EISDIR:
+      name = "EISDIR";
+      break;
+    case EMFILE:
+      name = "EMFILE";
+      break;
+    case ENFILE:
+      name = "ENFILE";
+      break;
+    case ENAMETOOLONG:
+      name = "ENAMETOOLONG";
+      break;
+    case EXDEV:
+      name = "EXDEV";
+      break;
+    default:
+      break;
   }
   const std::string what = std::strerror(err);
   return (name ? std::string(name) : "errno " + std::to_string(err)) + ": " + what;

@@ -28,8 +28,8 @@ double meshScale(const TriangleMesh& mesh) {
 void validateMesh(const TriangleMesh& mesh, const std::string& what) {
   if (mesh.vertices.empty() || mesh.triangles.empty()) {
     std::ostringstream os;
-    os << what << ": empty mesh (expected vertices and triangles, found " << mesh.vertices.size()
-       << " vertices and " << mesh.triangles.size() << " triangles)";
+    os << what << ": empty mesh (expected vertices and triangles, found " << mesh.vertices.size() << " vertices and "
+       << mesh.triangles.size() << " triangles)";
     throw InputError(os.str());
   }
   for (std::size_t i = 0; i < mesh.vertices.size(); ++i) {
@@ -105,8 +105,10 @@ MeshProperties computeMassProperties(const TriangleMesh& mesh) {
   bool closed = !mesh.triangles.empty();
   for (const auto& t : mesh.triangles)
     for (int k = 0; k < 3; ++k) {
-      if (t[k] < 0 || static_cast<std::size_t>(t[k]) >= nv) closed = false;
-      else ++start[t[k] + 1];
+      if (t[k] < 0 || static_cast<std::size_t>(t[k]) >= nv)
+        closed = false;
+      else
+        ++start[t[k] + 1];
     }
   if (closed) {
     for (std::size_t v = 0; v < nv; ++v) start[v + 1] += start[v];
@@ -118,7 +120,10 @@ MeshProperties computeMassProperties(const TriangleMesh& mesh) {
     };
     for (std::size_t a = 0; a < nv && closed; ++a)
       for (int e = start[a]; e < start[a + 1]; ++e)
-        if (count(static_cast<int>(a), to[e]) != 1 || count(to[e], static_cast<int>(a)) != 1) { closed = false; break; }
+        if (count(static_cast<int>(a), to[e]) != 1 || count(to[e], static_cast<int>(a)) != 1) {
+          closed = false;
+          break;
+        }
   }
   p.closed = closed;
 
@@ -177,7 +182,8 @@ void writePly(const std::string& path, const TriangleMesh& mesh, const std::vect
     put(xyz, 12);
     if (!rgb.empty()) {
       unsigned char c[3];
-      for (int k = 0; k < 3; ++k) c[k] = static_cast<unsigned char>(std::lround(std::clamp(rgb[i][k], 0.0f, 1.0f) * 255.0f));
+      for (int k = 0; k < 3; ++k)
+        c[k] = static_cast<unsigned char>(std::lround(std::clamp(rgb[i][k], 0.0f, 1.0f) * 255.0f));
       put(c, 3);
     }
   }
@@ -193,7 +199,10 @@ void writePly(const std::string& path, const TriangleMesh& mesh, const std::vect
 TriangleMesh mergeMeshes(const std::vector<TriangleMesh>& parts) {
   TriangleMesh out;
   std::size_t nv = 0, nt = 0;
-  for (const auto& p : parts) { nv += p.vertices.size(); nt += p.triangles.size(); }
+  for (const auto& p : parts) {
+    nv += p.vertices.size();
+    nt += p.triangles.size();
+  }
   out.vertices.reserve(nv);
   out.triangles.reserve(nt);
   for (const auto& p : parts) {

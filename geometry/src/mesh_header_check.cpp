@@ -108,8 +108,8 @@ void checkPlyAsciiBody(std::ifstream& in, const std::string& path, const std::ve
         for (std::uintmax_t j = 0; ok && j < n; ++j) ok = k < tok.size() && isNumber(tok[k++]);
       }
       if (!ok || k != tok.size())
-        throw InputError(os.str() + " (data line " + std::to_string(line_no) + " '" + excerpt(line) + "' is not a " + e.name +
-                         " record of " + std::to_string(e.properties.size()) + " properties)");
+        throw InputError(os.str() + " (data line " + std::to_string(line_no) + " '" + excerpt(line) + "' is not a " +
+                         e.name + " record of " + std::to_string(e.properties.size()) + " properties)");
     }
   }
 }
@@ -137,7 +137,8 @@ void checkPly(std::ifstream& in, const std::string& path, std::uintmax_t size) {
       PlyElement e;
       std::string count;
       ls >> e.name >> count;
-      if (!ls || !isCount(count, &e.count)) throw InputError(path + ": malformed PLY element line '" + excerpt(line) + "'");
+      if (!ls || !isCount(count, &e.count))
+        throw InputError(path + ": malformed PLY element line '" + excerpt(line) + "'");
       element_bytes = 0.0;
       summary += (summary.empty() ? "" : ", ") + std::to_string(e.count) + " " + e.name;
       elements.push_back(e);
@@ -213,8 +214,8 @@ class OffReader {
       for (std::uintmax_t j = 0; j < k; ++j) {
         std::uintmax_t idx = 0;
         if (!(ls >> tok) || !isCount(tok, &idx) || idx >= nv)
-          fail("face " + std::to_string(f) + " has a missing or out-of-range vertex index (expected " + std::to_string(k) +
-               " indices in 0.." + std::to_string(nv - 1) + "): '" + excerpt(line) + "'");
+          fail("face " + std::to_string(f) + " has a missing or out-of-range vertex index (expected " +
+               std::to_string(k) + " indices in 0.." + std::to_string(nv - 1) + "): '" + excerpt(line) + "'");
       }
     }
   }
@@ -248,7 +249,8 @@ class OffReader {
     std::uintmax_t v = 0;
     const bool end_ok = pos_ == s_.size() || space(s_[pos_]) || lineEnd(s_[pos_]) || s_[pos_] == '#';
     if (!end_ok || !isCount(s_.substr(start, pos_ - start), &v) || v > 0xffffffffu)
-      fail(std::string("header: expected the ") + what + " (a whole number), found '" + excerpt(s_.substr(start, 20)) + "'");
+      fail(std::string("header: expected the ") + what + " (a whole number), found '" + excerpt(s_.substr(start, 20)) +
+           "'");
     return v;
   }
 

@@ -57,7 +57,8 @@ void collect(const aiScene* scene, const aiNode* node, const aiMatrix4x4& parent
         }
       // Polygons as fans (0, k, k + 1): our own triangulation, see loadMesh.
       for (unsigned k = 1; k + 1 < face.mNumIndices; ++k)
-        tris->push_back(Eigen::Vector3i(base + static_cast<int>(face.mIndices[0]), base + static_cast<int>(face.mIndices[k]),
+        tris->push_back(Eigen::Vector3i(base + static_cast<int>(face.mIndices[0]),
+                                        base + static_cast<int>(face.mIndices[k]),
                                         base + static_cast<int>(face.mIndices[k + 1])));
     }
   }

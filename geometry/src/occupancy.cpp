@@ -54,7 +54,8 @@ bool visitOctree(const octomap::OcTree& tree, const Eigen::AlignedBox3d& region_
                  const std::function<bool(const Eigen::AlignedBox3d&, Occupancy)>& fn) {
   if (region_W.isEmpty()) return false;
   const int half = 32768;  // OctoMap key of coordinate 0 (16 levels)
-  return visitNode(tree, tree.getRoot(), Eigen::Vector3i::Constant(-half), 2 * half, tree.getResolution(), region_W, fn);
+  return visitNode(tree, tree.getRoot(), Eigen::Vector3i::Constant(-half), 2 * half, tree.getResolution(), region_W,
+                   fn);
 }
 
 }  // namespace detail
@@ -87,9 +88,9 @@ void OccupancyMap::insertScan(const std::vector<Eigen::Vector3f>& points_W, cons
   for (const auto& p : points_W)
     if (p.allFinite()) cloud.push_back(p.x(), p.y(), p.z());
   if (cloud.size() == 0) return;
-  impl_->tree->insertPointCloud(cloud, octomap::point3d(float(sensor_origin_W.x()), float(sensor_origin_W.y()),
-                                                        float(sensor_origin_W.z())),
-                                max_range_m > 0.0 ? max_range_m : -1.0);
+  impl_->tree->insertPointCloud(
+      cloud, octomap::point3d(float(sensor_origin_W.x()), float(sensor_origin_W.y()), float(sensor_origin_W.z())),
+      max_range_m > 0.0 ? max_range_m : -1.0);
 }
 
 Occupancy OccupancyMap::query(const Eigen::Vector3d& p_W) const {
@@ -101,7 +102,8 @@ Occupancy OccupancyMap::query(const Eigen::Vector3d& p_W) const {
 }
 
 void OccupancyMap::setCell(const Eigen::Vector3d& p_W, Occupancy state) {
-  if (state == Occupancy::Unknown) throw InputError("OccupancyMap::setCell: a cell can be set Free or Occupied, not Unknown");
+  if (state == Occupancy::Unknown)
+    throw InputError("OccupancyMap::setCell: a cell can be set Free or Occupied, not Unknown");
   octomap::OcTreeKey key;
   if (!p_W.allFinite() || !impl_->tree->coordToKeyChecked(p_W.x(), p_W.y(), p_W.z(), key))
     throw InputError("OccupancyMap::setCell: point outside the map's range");
@@ -110,7 +112,8 @@ void OccupancyMap::setCell(const Eigen::Vector3d& p_W, Occupancy state) {
 }
 
 void OccupancyMap::setBox(const Eigen::AlignedBox3d& box_W, Occupancy state) {
-  if (state == Occupancy::Unknown) throw InputError("OccupancyMap::setBox: a box can be set Free or Occupied, not Unknown");
+  if (state == Occupancy::Unknown)
+    throw InputError("OccupancyMap::setBox: a box can be set Free or Occupied, not Unknown");
   const double res = resolution_m();
   const Eigen::AlignedBox3d s = detail::snapToVoxels(box_W, res);
   if (s.isEmpty()) return;
@@ -119,8 +122,7 @@ void OccupancyMap::setBox(const Eigen::AlignedBox3d& box_W, Occupancy state) {
     throw InputError("OccupancyMap::setBox: box too large for the resolution (more than 5e7 voxels)");
   for (int i = 0; i < n.x(); ++i)
     for (int j = 0; j < n.y(); ++j)
-      for (int k = 0; k < n.z(); ++k)
-        setCell(s.min() + res * Eigen::Vector3d(i + 0.5, j + 0.5, k + 0.5), state);
+      for (int k = 0; k < n.z(); ++k) setCell(s.min() + res * Eigen::Vector3d(i + 0.5, j + 0.5, k + 0.5), state);
 }
 
 bool OccupancyMap::empty() const { return impl_->tree->size() == 0; }
@@ -194,11 +196,16 @@ OccupancyMap OccupancyMap::readBinary(const std::string& path) {
     std::istringstream ls(line);
     std::string key;
     ls >> key;
-    if (key == "id") ls >> id;
-    else if (key == "res") ls >> res;
-    else if (key == "size") ls >> size;
-    else if (key == "data") have_data = true;
-    else fail("unexpected header line '" + line + "'");
+    if (key == "id")
+      ls >> id;
+    else if (key == "res")
+      ls >> res;
+    else if (key == "size")
+      ls >> size;
+    else if (key == "data")
+      have_data = true;
+    else
+      fail("unexpected header line '" + line + "'");
   }
   if (!have_data) fail("no 'data' line");
   if (id != "OcTree") fail("tree type '" + id + "', expected 'OcTree'");

@@ -148,7 +148,8 @@ std::string encodePng(const PngImage& img) {
   if (img.width < 1 || img.height < 1 || img.width > 100000 || img.height > 100000)
     throw InputError("encodePng: image size " + std::to_string(img.width) + "x" + std::to_string(img.height) +
                      " is out of range");
-  if (img.channels < 1 || img.channels > 4) throw InputError("encodePng: channels must be 1..4, found " + std::to_string(img.channels));
+  if (img.channels < 1 || img.channels > 4)
+    throw InputError("encodePng: channels must be 1..4, found " + std::to_string(img.channels));
   if (img.bit_depth != 8 && img.bit_depth != 16)
     throw InputError("encodePng: bit depth must be 8 or 16, found " + std::to_string(img.bit_depth));
   const std::size_t per_row = static_cast<std::size_t>(img.width) * img.channels;

@@ -40,7 +40,8 @@ TriangleMesh subdivide(const TriangleMesh& in, Project project) {
 }  // namespace
 
 TriangleMesh makeBoxMesh(const Eigen::Vector3d& h) {
-  if (!(h.minCoeff() > 0.0) || !h.allFinite()) throw InputError("makeBoxMesh: half extents must be positive and finite");
+  if (!(h.minCoeff() > 0.0) || !h.allFinite())
+    throw InputError("makeBoxMesh: half extents must be positive and finite");
   TriangleMesh m;
   for (int i = 0; i < 8; ++i)
     m.vertices.emplace_back((i & 1) ? h.x() : -h.x(), (i & 2) ? h.y() : -h.y(), (i & 4) ? h.z() : -h.z());
@@ -58,12 +59,12 @@ TriangleMesh makeIcosphereMesh(double radius_m, int subdivisions) {
     throw InputError("makeIcosphereMesh: expected radius > 0 and 0 <= subdivisions <= 9");
   const double p = (1.0 + std::sqrt(5.0)) / 2.0;
   TriangleMesh m;
-  const double raw[12][3] = {{-1, p, 0}, {1, p, 0}, {-1, -p, 0}, {1, -p, 0}, {0, -1, p}, {0, 1, p},
-                             {0, -1, -p}, {0, 1, -p}, {p, 0, -1}, {p, 0, 1}, {-p, 0, -1}, {-p, 0, 1}};
+  const double raw[12][3] = {{-1, p, 0},  {1, p, 0},  {-1, -p, 0}, {1, -p, 0}, {0, -1, p},  {0, 1, p},
+                             {0, -1, -p}, {0, 1, -p}, {p, 0, -1},  {p, 0, 1},  {-p, 0, -1}, {-p, 0, 1}};
   for (const auto& v : raw) m.vertices.push_back(Eigen::Vector3d(v[0], v[1], v[2]).normalized() * radius_m);
-  const int faces[20][3] = {{0, 11, 5}, {0, 5, 1},  {0, 1, 7},   {0, 7, 10}, {0, 10, 11}, {1, 5, 9}, {5, 11, 4},
+  const int faces[20][3] = {{0, 11, 5},  {0, 5, 1},  {0, 1, 7},  {0, 7, 10}, {0, 10, 11}, {1, 5, 9}, {5, 11, 4},
                             {11, 10, 2}, {10, 7, 6}, {7, 1, 8},  {3, 9, 4},  {3, 4, 2},   {3, 2, 6}, {3, 6, 8},
-                            {3, 8, 9},  {4, 9, 5},  {2, 4, 11}, {6, 2, 10}, {8, 6, 7},   {9, 8, 1}};
+                            {3, 8, 9},   {4, 9, 5},  {2, 4, 11}, {6, 2, 10}, {8, 6, 7},   {9, 8, 1}};
   for (const auto& f : faces) m.triangles.emplace_back(f[0], f[1], f[2]);
   auto onSphere = [radius_m](const Eigen::Vector3d& v) -> Eigen::Vector3d { return v.normalized() * radius_m; };
   for (int s = 0; s < subdivisions; ++s) m = subdivide(m, onSphere);

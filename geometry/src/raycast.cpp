@@ -87,11 +87,11 @@ struct PointQueryData {
 bool pointQueryCallback(RTCPointQueryFunctionArguments* args) {
   auto* d = static_cast<PointQueryData*>(args->userPtr);
   const Eigen::Vector3i& t = d->mesh->triangles[args->primID];
-  const Eigen::Vector3d q = closestOnTriangle(d->p, d->mesh->vertices[t[0]], d->mesh->vertices[t[1]],
-                                              d->mesh->vertices[t[2]]);
+  const Eigen::Vector3d q =
+      closestOnTriangle(d->p, d->mesh->vertices[t[0]], d->mesh->vertices[t[1]], d->mesh->vertices[t[2]]);
   const double dist = (q - d->p).norm();
-  if (d->found && !(dist < d->best.distance ||
-                    (dist == d->best.distance && static_cast<int>(args->primID) < d->best.triangle)))
+  if (d->found &&
+      !(dist < d->best.distance || (dist == d->best.distance && static_cast<int>(args->primID) < d->best.triangle)))
     return false;
   d->found = true;
   d->best.distance = dist;
@@ -219,8 +219,8 @@ RayCaster::~RayCaster() {
 
 const TriangleMesh& RayCaster::mesh() const { return impl_->mesh; }
 
-bool RayCaster::firstHit(const Eigen::Vector3d& origin, const Eigen::Vector3d& unit_dir, RayHit* hit,
-                         double t_min, double t_max) const {
+bool RayCaster::firstHit(const Eigen::Vector3d& origin, const Eigen::Vector3d& unit_dir, RayHit* hit, double t_min,
+                         double t_max) const {
   if (impl_->union_of_pieces) {
     const std::vector<RayHit> hits = impl_->unionHits(origin, unit_dir, t_min, t_max);
     if (hits.empty()) return false;
@@ -248,9 +248,8 @@ std::vector<RayHit> RayCaster::Impl::rawHits(const Eigen::Vector3d& origin, cons
   rtcIntersect1(scene, &cc.ctx, &rh);
 
   // Embree may report a primitive more than once (BVH leaves overlap): keep one per primitive.
-  std::sort(raw.begin(), raw.end(), [](const RawHit& a, const RawHit& b) {
-    return a.prim != b.prim ? a.prim < b.prim : a.t < b.t;
-  });
+  std::sort(raw.begin(), raw.end(),
+            [](const RawHit& a, const RawHit& b) { return a.prim != b.prim ? a.prim < b.prim : a.t < b.t; });
   raw.erase(std::unique(raw.begin(), raw.end(), [](const RawHit& a, const RawHit& b) { return a.prim == b.prim; }),
             raw.end());
   std::vector<RayHit> hits;
@@ -259,9 +258,8 @@ std::vector<RayHit> RayCaster::Impl::rawHits(const Eigen::Vector3d& origin, cons
     RayHit h = makeHit(origin, unit_dir, r.prim, r.u, r.v);
     if (h.t > t_min && h.t < t_max) hits.push_back(h);
   }
-  std::sort(hits.begin(), hits.end(), [](const RayHit& a, const RayHit& b) {
-    return a.t != b.t ? a.t < b.t : a.triangle < b.triangle;
-  });
+  std::sort(hits.begin(), hits.end(),
+            [](const RayHit& a, const RayHit& b) { return a.t != b.t ? a.t < b.t : a.triangle < b.triangle; });
   return hits;
 }
 
@@ -343,8 +341,8 @@ std::vector<char> RayCaster::Impl::insidePieces(const Eigen::Vector3d& p, const 
   return in;
 }
 
-std::vector<RayHit> RayCaster::Impl::unionHits(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir,
-                                               double t_min, double t_max) const {
+std::vector<RayHit> RayCaster::Impl::unionHits(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir, double t_min,
+                                               double t_max) const {
   // The line is walked from a point outside the bounding box, where no piece contains it, so
   // the count of pieces containing the point is known; a crossing is the union's when it takes
   // that count from 0 to 1 (entering) or from 1 to 0 (leaving). Only those in (t_min, t_max)

@@ -68,8 +68,7 @@ Eigen::Vector3d SurfaceSampler::sample(SplitMix64& rng, int* triangle) const {
   // Uniform in the triangle: sqrt trick (Osada et al. 2002).
   const double r1 = std::sqrt(rng.uniform()), r2 = rng.uniform();
   if (triangle != nullptr) *triangle = ti;
-  return (1.0 - r1) * mesh_->vertices[t[0]] + r1 * (1.0 - r2) * mesh_->vertices[t[1]] +
-         r1 * r2 * mesh_->vertices[t[2]];
+  return (1.0 - r1) * mesh_->vertices[t[0]] + r1 * (1.0 - r2) * mesh_->vertices[t[1]] + r1 * r2 * mesh_->vertices[t[2]];
 }
 
 bool SurfaceSampler::sampleSurface(SplitMix64& rng, const RayCaster& caster, Eigen::Vector3d* p, int* triangle) const {
@@ -181,7 +180,7 @@ CandidateContacts generateCandidate(const RayCaster& caster, const SurfaceSample
     if (!contactFromOutside(caster, c, d3, L, &out, "ray 5a")) return out;
   } else {
     const double phi = rng.uniform(M_PI / 2.0, 2.0 * M_PI / 3.0);  // 90 .. 120 deg from contact 1
-    const double sep = rng.uniform(2.0 * M_PI / 3.0, M_PI);       // 120 .. 180 deg apart around a
+    const double sep = rng.uniform(2.0 * M_PI / 3.0, M_PI);        // 120 .. 180 deg apart around a
     const Eigen::Vector3d d3 = std::cos(phi) * a + std::sin(phi) * around(psi);
     const Eigen::Vector3d d4 = std::cos(phi) * a + std::sin(phi) * around(psi + sep);
     if (!contactFromOutside(caster, c, d3, L, &out, "ray 5a")) return out;

@@ -99,7 +99,8 @@ Grasp validatedGrasp(Grasp grasp, int max_contacts) {
     }
     // Same bound as mesh coordinates: beyond it products like lambda (p - c) x f overflow or lose
     // all precision, and no real object is that large.
-    if (c.position.cwiseAbs().maxCoeff() > kMaxCoordinate_m || grasp.torque_origin.cwiseAbs().maxCoeff() > kMaxCoordinate_m ||
+    if (c.position.cwiseAbs().maxCoeff() > kMaxCoordinate_m ||
+        grasp.torque_origin.cwiseAbs().maxCoeff() > kMaxCoordinate_m ||
         !(grasp.torque_scale * (c.position - grasp.torque_origin).norm() <= kMaxCoordinate_m)) {
       throw InputError("contact " + std::to_string(i) + " position " + vecStr(c.position) +
                        " is absurdly large (expected metres below 1e6 and torque_scale * |p - torque_origin| <= 1e6)");

@@ -27,8 +27,9 @@
 //       enough that r provably meets F0 inside), and every other facet is either proven missed
 //       by a cheap test (a w with w . r <= 0 < w . (v_j - c) for its six vertices, w = n_F
 //       tilted towards -r or towards -n_F0, all with rounding bounds; nearly every facet) or
-//       proven positively oriented (det[v_j - c] > 0 with the margin, long double for slivers). A regular direction next to r then meets F0 (+1) and possibly some of the
-//       positively oriented facets (+1 each) and nothing else: degree >= 1.
+//       proven positively oriented (det[v_j - c] > 0 with the margin, long double for slivers). A regular direction
+//       next to r then meets F0 (+1) and possibly some of the positively oriented facets (+1 each) and nothing else:
+//       degree >= 1.
 // A map of degree >= 1 is onto, so every ray from c meets some facet simplex F. Take x in
 // Q = { x : n_F . x <= d_F for all F } and the facet F met by the ray from c through x, at
 // y = c + (x - c) / t. Then n_F . y >= d_F >= n_F . x and n_F . (y - c) > 0 give t <= 1, i.e.
@@ -135,10 +136,10 @@ T determinant(T A[6][6]) {
 inline int slotOf(const std::array<int, 6>& v, int x) {
 #if defined(__SSE2__)
   const __m128i key = _mm_set1_epi32(x);
-  const int lo = _mm_movemask_ps(_mm_castsi128_ps(
-      _mm_cmpeq_epi32(_mm_loadu_si128(reinterpret_cast<const __m128i*>(v.data())), key)));
-  const int hi = _mm_movemask_ps(_mm_castsi128_ps(
-      _mm_cmpeq_epi32(_mm_loadu_si128(reinterpret_cast<const __m128i*>(v.data() + 2)), key)));
+  const int lo = _mm_movemask_ps(
+      _mm_castsi128_ps(_mm_cmpeq_epi32(_mm_loadu_si128(reinterpret_cast<const __m128i*>(v.data())), key)));
+  const int hi = _mm_movemask_ps(
+      _mm_castsi128_ps(_mm_cmpeq_epi32(_mm_loadu_si128(reinterpret_cast<const __m128i*>(v.data() + 2)), key)));
   const int mask = lo | (hi << 2);
   return mask ? __builtin_ctz(static_cast<unsigned>(mask)) : -1;
 #else
@@ -206,8 +207,7 @@ void IncrementalHull6::freeFacet(int i) {
 
 // Plane through the facet's six points: with rows a_j = v_j - c, solve A m = 1, so the plane is
 // m . (x - c) = 1 (c is strictly inside, never on it); det(A) > 0 is the positive orientation.
-double IncrementalHull6::exactPlane(const std::array<int, 6>& v, Vec6* normal, double* offset,
-                                    double* hadamard) const {
+double IncrementalHull6::exactPlane(const std::array<int, 6>& v, Vec6* normal, double* offset, double* hadamard) const {
   double A[6][6], m[6];
   double h2 = 1.0;
   const double* cp = c_.data();
@@ -275,7 +275,10 @@ bool IncrementalHull6::build(const std::vector<Vec6>& pts) {
   for (size_t i = 0; i < pts.size(); ++i) {
     const double d = (pts[i] - mean).norm();
     if (!std::isfinite(d)) return false;
-    if (d > extent) { extent = d; first = static_cast<int>(i); }
+    if (d > extent) {
+      extent = d;
+      first = static_cast<int>(i);
+    }
   }
   if (!(extent > 0.0)) return false;
   std::vector<int> chosen = {first};
@@ -289,7 +292,11 @@ bool IncrementalHull6::build(const std::vector<Vec6>& pts) {
       for (const Vec6& b : basis) r -= b.dot(r) * b;
       for (const Vec6& b : basis) r -= b.dot(r) * b;  // twice is enough (Kahan)
       const double n = r.norm();
-      if (n > best) { best = n; arg = static_cast<int>(i); best_res = r; }
+      if (n > best) {
+        best = n;
+        arg = static_cast<int>(i);
+        best_res = r;
+      }
     }
     if (!(best > 1e-9 * extent)) return false;  // not full-dimensional at this precision
     chosen.push_back(arg);
@@ -318,7 +325,11 @@ bool IncrementalHull6::build(const std::vector<Vec6>& pts) {
     std::array<int, 6> v, owner;
     int n = 0;
     for (int m = 0; m < 7; ++m)
-      if (m != j) { v[n] = m; owner[n] = m; ++n; }
+      if (m != j) {
+        v[n] = m;
+        owner[n] = m;
+        ++n;
+      }
     bool swapped = false;
     if (!makeFacet(fid[j], v)) {
       std::swap(v[0], v[1]);
@@ -349,7 +360,10 @@ bool IncrementalHull6::build(const std::vector<Vec6>& pts) {
     for (int f = 0; f < num_slots_; ++f) {
       if (!facets_[f].alive) continue;
       const double d = distance(f, pts[i]);
-      if (d > best) { best = d; arg = f; }
+      if (d > best) {
+        best = d;
+        arg = f;
+      }
     }
     if (arg < 0) continue;  // inside (or on) the current hull
     if (add(pts[i], arg) == AddStatus::Failed) return false;
@@ -552,9 +566,15 @@ IncrementalHull6::AddStatus IncrementalHull6::add(const Vec6& p, int f0) {
         sx = s_keep;
         so = t;
       }
-      if (partner < 0 || partner == g) { ok = false; break; }
+      if (partner < 0 || partner == g) {
+        ok = false;
+        break;
+      }
       Facet& P = facets_[partner];
-      if (P.nb[partner_slot] >= 0) { ok = false; break; }  // assignments are mutual: taken = a clash
+      if (P.nb[partner_slot] >= 0) {
+        ok = false;
+        break;
+      }  // assignments are mutual: taken = a clash
       facets_[g].nb[j] = partner;
       facets_[g].nbs[j] = static_cast<signed char>(partner_slot);
       P.nb[partner_slot] = g;
@@ -690,7 +710,7 @@ inline bool IncrementalHull6::rayMisses(const Facet& f, double d_lo, double nc) 
   // F0's centroid c + r lies beneath the facet's plane by the rounding, i.e. for nearly every
   // facet (with q = r it fails for the facets around r, whose vertices reach far along r).
   const double nr_hi = f.normal.dot(ray_) + 2.1e-15 * ray_norm_;  // |n| <= 1 + 1e-9
-  if (nr_hi <= 0.0) return true;  // beta = 0: the facet faces away from r
+  if (nr_hi <= 0.0) return true;                                  // beta = 0: the facet faces away from r
   const double alpha = nr_hi / ray_r2_lo_ * (1.0 + 1e-15);
   double m = 0.0;
   for (int j = 0; j < 6; ++j) m = std::max(m, ray_dot_hi_[f.v[j]]);

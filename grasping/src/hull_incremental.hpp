@@ -22,17 +22,17 @@ using Vec6 = Eigen::Matrix<double, 6, 1>;
 
 class IncrementalHull6 {
  public:
-  struct Facet {  // 128 bytes (a shift to index; the normal 16-byte aligned for Eigen)
-    Vec6 normal;            ///< unit outward normal (working precision, see add)
-    double offset = 0.0;    ///< plane normal . x = offset
-    double dist = 0.0;      ///< scratch of add: signed distance of the point being added
-    std::array<int, 6> v;   ///< point indices, det[v_j - c] > 0 in this order
-    std::array<int, 6> nb;  ///< nb[k]: the facet across the ridge opposite v[k]
-    unsigned serial = 0;    ///< creation order within one build (restarts at each build)
-    unsigned stamp = 0;     ///< scratch of add: visited in the current add
+  struct Facet {                     // 128 bytes (a shift to index; the normal 16-byte aligned for Eigen)
+    Vec6 normal;                     ///< unit outward normal (working precision, see add)
+    double offset = 0.0;             ///< plane normal . x = offset
+    double dist = 0.0;               ///< scratch of add: signed distance of the point being added
+    std::array<int, 6> v;            ///< point indices, det[v_j - c] > 0 in this order
+    std::array<int, 6> nb;           ///< nb[k]: the facet across the ridge opposite v[k]
+    unsigned serial = 0;             ///< creation order within one build (restarts at each build)
+    unsigned stamp = 0;              ///< scratch of add: visited in the current add
     std::array<signed char, 6> nbs;  ///< nbs[k]: the slot of nb[k] that leads back here
     bool alive = false;
-    bool visible = false;   ///< scratch of add: beyond the point being added
+    bool visible = false;  ///< scratch of add: beyond the point being added
   };
 
   enum class AddStatus { Added, NotBeyond, Failed };
@@ -94,9 +94,9 @@ class IncrementalHull6 {
   /// The plane through the facet's vertices by elimination; returns det[v_j - c] (0: singular).
   double exactPlane(const std::array<int, 6>& v, Vec6* normal, double* offset, double* hadamard) const;
   bool makeFacet(int slot, const std::array<int, 6>& v);
-  int allocFacet();               // growSlots(1) + takeSlot()
-  void growSlots(int fresh);      // room for `fresh` more never-used slots (may reallocate facets_)
-  int takeSlot();                 // a free or never-used slot, marked alive (no reallocation)
+  int allocFacet();           // growSlots(1) + takeSlot()
+  void growSlots(int fresh);  // room for `fresh` more never-used slots (may reallocate facets_)
+  int takeSlot();             // a free or never-used slot, marked alive (no reallocation)
   void freeFacet(int i);
   double distance(int f, const Vec6& p) const { return facets_[f].normal.dot(p) - facets_[f].offset; }
   /// Per-facet part of the certificate: d_lo = min over the vertices of n . v (rounded down),
@@ -118,7 +118,7 @@ class IncrementalHull6 {
   void notePoint(const Vec6& p);  // caches p - c, |p - c|^2, |p| (c must be set)
 
   std::vector<Vec6> points_;
-  std::vector<Vec6> rel_;        // points_[i] - c_ as rounded once
+  std::vector<Vec6> rel_;  // points_[i] - c_ as rounded once
   std::vector<double> rel2_, norm_;
   std::vector<Facet> facets_;  // slots [0, num_slots_) in use; kept across builds
   std::vector<int> free_;      // free_[1..num_free_]: freed slots (free_[0] a dummy)
@@ -129,15 +129,15 @@ class IncrementalHull6 {
   unsigned next_serial_ = 1;
   Vec6 c_ = Vec6::Zero();
   double c_norm_ = 0.0;
-  double scale_ = 1.0;    // max |p - c| over the simplex, for the margins
-  double margin_ = 0.0;   // visibility margin
+  double scale_ = 1.0;   // max |p - c| over the simplex, for the margins
+  double margin_ = 0.0;  // visibility margin
   int num_alive_ = 0;
   bool valid_ = false;
   // Scratch reused between adds.
   std::vector<int> stack_, visible_list_;
-  std::vector<int> hz_;              // per new facet: index in the visible list << 3 | slot
-  std::vector<unsigned char> hmask_;  // per visible facet: bit k = slot k is on the horizon
-  std::vector<int> hcount_;           // per visible facet: its number of horizon slots
+  std::vector<int> hz_;                    // per new facet: index in the visible list << 3 | slot
+  std::vector<unsigned char> hmask_;       // per visible facet: bit k = slot k is on the horizon
+  std::vector<int> hcount_;                // per visible facet: its number of horizon slots
   std::vector<std::array<int, 6>> hmade_;  // per visible facet: the new facet on slot k, or -1
   // Scratch of certifiedLower (a hull is used by one thread at a time): the ray direction r,
   // its facet, rounded-down |r|^2, |r|, and per point an upper bound of max(0, r . (p - c)).

@@ -17,7 +17,7 @@ struct QhullHull6::Impl {
   size_t err_len = 0;
   FILE* err = nullptr;
   std::vector<facetT*> snapshot;  // reused between scans
-  facetT* hint = nullptr;          // the facet chosen by the last weakestFacet scan
+  facetT* hint = nullptr;         // the facet chosen by the last weakestFacet scan
 };
 
 namespace {
@@ -104,8 +104,8 @@ bool QhullHull6::build(const std::vector<Vec6>& points) {
   // No joggle (QJ would move the points off the exact wrench sets). Default merging keeps
   // precision problems from turning into errors where it can.
   char flags[] = "qhull Pp";
-  const int exitcode = qh_new_qhull(&impl_->qh, 6, num_points_, impl_->coords.data(), False, flags,
-                                    impl_->err, impl_->err);
+  const int exitcode =
+      qh_new_qhull(&impl_->qh, 6, num_points_, impl_->coords.data(), False, flags, impl_->err, impl_->err);
   if (exitcode != 0) {
     std::fflush(impl_->err);
     error_ = firstLine(impl_->err_buf, impl_->err_len);

@@ -58,7 +58,11 @@ class QhullHull6 {
     }
   }
 
-  struct FacetView { Vec6 normal; double offset; double vertex_min; };
+  struct FacetView {
+    Vec6 normal;
+    double offset;
+    double vertex_min;
+  };
   /// All facets (normal, Qhull offset, min over vertices of normal . v).
   std::vector<FacetView> facets(bool with_vertex_min) const;
 
@@ -84,7 +88,12 @@ bool QhullHull6::weakestFacet(const Weight& weight, Vec6* normal, double* ratio)
     const double w = weight(n);
     if (w > 0.0) {
       const double r = offset / w;
-      if (!found || r < best) { best = r; *normal = n; found = true; index = at; }
+      if (!found || r < best) {
+        best = r;
+        *normal = n;
+        found = true;
+        index = at;
+      }
     }
     ++at;
   });
@@ -101,7 +110,11 @@ double QhullHull6::certifiedMinRatio(const Weight& weight, Vec6* normal, double 
     const double w = weight(f.normal);
     if (!(w > 0.0)) continue;
     const double r = (f.vertex_min - vertex_error) / w;
-    if (!found || r < best) { best = r; if (normal) *normal = f.normal; found = true; }
+    if (!found || r < best) {
+      best = r;
+      if (normal) *normal = f.normal;
+      found = true;
+    }
   }
   return found ? best : 0.0;
 }

@@ -74,7 +74,7 @@ struct CandidateRecord {
   CandidateOutcome outcome = CandidateOutcome::Pending;
   PlannedGrasp grasp;
   std::vector<FingertipTarget> targets;  // contacts generator: the pose search's input
-  double score = 0.0;  // ranking key (rankingScore)
+  double score = 0.0;                    // ranking key (rankingScore)
   double t_gen = 0, t_robust = 0, t_filter = 0, t_collision = 0, t_quality = 0;
   long long rays = 0;
 };
@@ -147,14 +147,19 @@ struct PlanContext {
   std::vector<double> pad_depth;
   std::vector<Eigen::Vector3d> pad_mid_H;  ///< per preshape: the middle of that pad pair, across the approach
   std::vector<double> opening;
-  std::vector<double> palm_clearance;  ///< per preshape: the pads' midpoint ahead of the palm's front  ///< per preshape: the gap between the pads across its closing axis  ///< per preshape: the pads' mean depth along the approach in H  ///< fingers tied by cross-finger couplings (2+ each)
+  std::vector<double>
+      palm_clearance;  ///< per preshape: the pads' midpoint ahead of the palm's front  ///< per preshape: the gap
+                       ///< between the pads across its closing axis  ///< per preshape: the pads' mean depth along the
+                       ///< approach in H  ///< fingers tied by cross-finger couplings (2+ each)
   PlanContext(const TriangleMesh& m, const HandModel& h, const PlannerOptions& opt) : mesh(m), hand(h), o(opt) {}
 };
 
 // Outward unit normal of triangle t.
 Eigen::Vector3d faceNormal(const TriangleMesh& mesh, int t) {
   const Eigen::Vector3i& tri = mesh.triangles[t];
-  return (mesh.vertices[tri[1]] - mesh.vertices[tri[0]]).cross(mesh.vertices[tri[2]] - mesh.vertices[tri[0]]).normalized();
+  return (mesh.vertices[tri[1]] - mesh.vertices[tri[0]])
+      .cross(mesh.vertices[tri[2]] - mesh.vertices[tri[0]])
+      .normalized();
 }
 
 // ---- Contacts generator ---------------------------------------------------------------------
@@ -219,9 +224,12 @@ void contactsStage(const PlanContext& c, int i, CandidateRecord& rec) {
     for (const auto& t : targets)
       if (c.support_W.signedDistance(t.p_W) < c.clearance) support_ok = false;
   rec.t_filter = secondsBetween(t2, Clock::now());
-  if (!spread_ok) rec.outcome = CandidateOutcome::Spread;
-  else if (!support_ok) rec.outcome = CandidateOutcome::Support;
-  else rec.targets = std::move(targets);  // only survivors keep theirs
+  if (!spread_ok)
+    rec.outcome = CandidateOutcome::Spread;
+  else if (!support_ok)
+    rec.outcome = CandidateOutcome::Support;
+  else
+    rec.targets = std::move(targets);  // only survivors keep theirs
 }
 
 // The hand filter (§6) for the Pending records: one pose search per survivor over the
@@ -270,8 +278,7 @@ void poseStage(const PlanContext& c, const HandPoseOptions& pose_options, std::v
       seconds_of[j][s] = secondsBetween(t0, Clock::now());
       if (PoseSearch::endsSearch(seeds_of[j][s])) {
         int cur = first_end[j].load();
-        while (s < cur && !first_end[j].compare_exchange_weak(cur, s)) {
-        }
+        while (s < cur && !first_end[j].compare_exchange_weak(cur, s)) {}
       }
     }
   });
@@ -392,8 +399,8 @@ void closeAndRecord(const PlanContext& c, int i, Eigen::Isometry3d X_WH, const s
     const int first = closed[0].t <= closed[1].t ? 0 : 1, other = 1 - first;
     FingerClosing alone = closeFinger(c.hand, other, X_WH, q_pre[other], c.scene);
     if (closed[first].stop == FingerStop::Contact && alone.stop == FingerStop::Contact && alone.t > closed[other].t) {
-      const Eigen::Vector3d gap = X_WH * fingertipFK(c.hand, other, alone.q).p_H -
-                                  X_WH * fingertipFK(c.hand, other, closed[other].q).p_H;
+      const Eigen::Vector3d gap =
+          X_WH * fingertipFK(c.hand, other, alone.q).p_H - X_WH * fingertipFK(c.hand, other, closed[other].q).p_H;
       if (gap.norm() > kCoupledGap_m) {
         X_WH.pretranslate(0.5 * gap);
         closed = closeHand(c, X_WH, q_pre);
@@ -547,7 +554,8 @@ void approachStage(const PlanContext& c, int i, CandidateRecord& rec) {
       std::vector<int> fits;
       for (int j = 0; j < static_cast<int>(c.preshapes.size()); ++j)
         if (c.opening[j] >= width + 4e-3) fits.push_back(j);
-      if (!fits.empty()) preshape = fits[std::min<int>(static_cast<int>(fits.size()) - 1, static_cast<int>(preshape_u * fits.size()))];
+      if (!fits.empty())
+        preshape = fits[std::min<int>(static_cast<int>(fits.size()) - 1, static_cast<int>(preshape_u * fits.size()))];
     }
     if (preshape < 0 || c.opening[preshape] < width + 4e-3) {
       failure = std::max(failure, CandidateOutcome::Spread);
@@ -564,7 +572,8 @@ void approachStage(const PlanContext& c, int i, CandidateRecord& rec) {
     const double far = c.diag + 0.5;  // behind the object, farther than any hand part reaches
     // The pads' mid-point across the closing axis onto that line.
     X.translation() = p + shift * u - far * a;
-    X.translation() -= X.linear() * (c.pad_mid_H[preshape] - c.pad_mid_H[preshape].dot(c.hand.approachAxis_H()) * c.hand.approachAxis_H());
+    X.translation() -= X.linear() * (c.pad_mid_H[preshape] -
+                                     c.pad_mid_H[preshape].dot(c.hand.approachAxis_H()) * c.hand.approachAxis_H());
     int rays = 0;
     double to_object = 0.0;
     const double d = approachDistance(c.hand, X, q_pre, a, c.scene, 2.0 * far + c.diag, 0.01, &rays, &to_object);
@@ -640,13 +649,13 @@ void antipodalStage(const PlanContext& c, int i, CandidateRecord& rec) {
   // the planes the pads rest on, not one noisy triangle's.
   Eigen::Vector3d m1 = n1, m2 = n2;
   if (c.o.pad_footprint_normals) {
-    const RobustnessProbe f1 = probeRobustness(*c.caster, p1, n1, c.robust), f2 = probeRobustness(*c.caster, p2, n2, c.robust);
+    const RobustnessProbe f1 = probeRobustness(*c.caster, p1, n1, c.robust),
+                          f2 = probeRobustness(*c.caster, p2, n2, c.robust);
     rec.rays += f1.rays + f2.rays;
     m1 = f1.footprint_normal_W;
     m2 = f2.footprint_normal_W;
   }
-  if (std::max(angleBetween(line, -m1), angleBetween(-line, -m2)) > cone)
-    return reject(CandidateOutcome::FrictionCone);
+  if (std::max(angleBetween(line, -m1), angleBetween(-line, -m2)) > cone) return reject(CandidateOutcome::FrictionCone);
 
   // The jaw in H: its closing axis (finger 0's pad from finger 1's, across the approach axis)
   // and the pads' midpoint in the preshape.
@@ -707,7 +716,8 @@ void scoreStage(const PlanContext& c, CandidateRecord& rec) {
   g.grasp.torque_scale = c.torque_scale;
   const Clock::time_point t0 = Clock::now();
   g.quality = evaluateQuality(g.grasp, c.o.measure, c.o.ranking_quality);
-  rec.outcome = rankingScore(g, c.o.friction, c.gamma_m > 0.0, &rec.score) ? CandidateOutcome::Accepted : CandidateOutcome::NotForceClosure;
+  rec.outcome = rankingScore(g, c.o.friction, c.gamma_m > 0.0, &rec.score) ? CandidateOutcome::Accepted
+                                                                           : CandidateOutcome::NotForceClosure;
   rec.t_quality = secondsBetween(t0, Clock::now());
 }
 
@@ -715,10 +725,14 @@ void scoreStage(const PlanContext& c, CandidateRecord& rec) {
 
 const char* generatorName(Generator g) {
   switch (g) {
-    case Generator::Default: return "default";
-    case Generator::Contacts: return "contacts";
-    case Generator::Approach: return "approach";
-    case Generator::Antipodal: return "antipodal";
+    case Generator::Default:
+      return "default";
+    case Generator::Contacts:
+      return "contacts";
+    case Generator::Approach:
+      return "approach";
+    case Generator::Antipodal:
+      return "antipodal";
   }
   return "unknown";
 }
@@ -738,18 +752,30 @@ Generator resolveGenerator(Generator g, int fingers) {
 
 const char* candidateOutcomeName(CandidateOutcome o) {
   switch (o) {
-    case CandidateOutcome::Pending: return "pending";
-    case CandidateOutcome::GenerationFailed: return "generation_failed";
-    case CandidateOutcome::Approach: return "approach";
-    case CandidateOutcome::FrictionCone: return "friction_cone";
-    case CandidateOutcome::PalmCollision: return "palm_collision";
-    case CandidateOutcome::FewContacts: return "few_contacts";
-    case CandidateOutcome::Spread: return "spread";
-    case CandidateOutcome::Support: return "support";
-    case CandidateOutcome::Reach: return "reach";
-    case CandidateOutcome::Collision: return "collision";
-    case CandidateOutcome::NotForceClosure: return "not_force_closure";
-    case CandidateOutcome::Accepted: return "accepted";
+    case CandidateOutcome::Pending:
+      return "pending";
+    case CandidateOutcome::GenerationFailed:
+      return "generation_failed";
+    case CandidateOutcome::Approach:
+      return "approach";
+    case CandidateOutcome::FrictionCone:
+      return "friction_cone";
+    case CandidateOutcome::PalmCollision:
+      return "palm_collision";
+    case CandidateOutcome::FewContacts:
+      return "few_contacts";
+    case CandidateOutcome::Spread:
+      return "spread";
+    case CandidateOutcome::Support:
+      return "support";
+    case CandidateOutcome::Reach:
+      return "reach";
+    case CandidateOutcome::Collision:
+      return "collision";
+    case CandidateOutcome::NotForceClosure:
+      return "not_force_closure";
+    case CandidateOutcome::Accepted:
+      return "accepted";
   }
   return "unknown";
 }
@@ -763,13 +789,13 @@ void PlannerOptions::validate() const {
   quality.validate();
   ranking_quality.validate();
   hand_pose.validate();
-  if (support.mode == SupportMode::Plane && (!support.plane_W.normal.allFinite() ||
-                                             !(support.plane_W.normal.norm() > 0.0) || !std::isfinite(support.plane_W.d)))
+  if (support.mode == SupportMode::Plane &&
+      (!support.plane_W.normal.allFinite() || !(support.plane_W.normal.norm() > 0.0) ||
+       !std::isfinite(support.plane_W.d)))
     fail("support plane needs a finite non-zero normal and finite offset");
   if (!std::isfinite(support_clearance_m)) fail("support clearance must be finite");
   // Robustness is reported even without placement, so these always matter.
-  if (!std::isfinite(robust_radius_m) || !std::isfinite(robust_height_m))
-    fail("robust radius / height must be finite");
+  if (!std::isfinite(robust_radius_m) || !std::isfinite(robust_height_m)) fail("robust radius / height must be finite");
   if (robust_rays < 3 || robust_rays > 256) fail("robust rays must be 3..256, found " + std::to_string(robust_rays));
   if (!(torque_scale <= 0.0) && !std::isfinite(torque_scale)) fail("torque scale must be finite");
   if (!(approach_tilt_rad >= 0.0 && approach_tilt_rad <= 1.0)) fail("approach tilt must be in [0, 1] rad");
@@ -838,7 +864,8 @@ PlanResult planGrasps(const TriangleMesh& mesh_W, const HandModel& hand, const P
       c.support_W = Plane{options.support.plane_W.normal / len, options.support.plane_W.d / len};
       break;
     }
-    case SupportMode::None: break;
+    case SupportMode::None:
+      break;
   }
   result.has_support = c.has_support;
   result.support_W = c.support_W;
@@ -876,8 +903,12 @@ PlanResult planGrasps(const TriangleMesh& mesh_W, const HandModel& hand, const P
         const Eigen::Vector3d zs = R.transpose() * z;  // the approach axis in the shape's frame
         const double o = sh.X_WS.translation().dot(z);
         switch (sh.type) {
-          case HandShape::Type::Box: front = std::max(front, o + 0.5 * sh.size.cwiseProduct(zs.cwiseAbs()).sum()); break;
-          case HandShape::Type::Sphere: front = std::max(front, o + sh.size.x()); break;
+          case HandShape::Type::Box:
+            front = std::max(front, o + 0.5 * sh.size.cwiseProduct(zs.cwiseAbs()).sum());
+            break;
+          case HandShape::Type::Sphere:
+            front = std::max(front, o + sh.size.x());
+            break;
           case HandShape::Type::Cylinder:
             front = std::max(front, o + 0.5 * sh.size.y() * std::abs(zs.z()) +
                                         sh.size.x() * std::sqrt(std::max(0.0, 1.0 - zs.z() * zs.z())));
@@ -994,8 +1025,8 @@ PlanResult planGrasps(const TriangleMesh& mesh_W, const HandModel& hand, const P
   const double setup_s = secondsBetween(t_start, t_loop);
   const MeshProperties& props = result.mesh_properties;
   c.torque_origin = options.torque_origin.allFinite() ? options.torque_origin : props.center_of_mass;
-  c.torque_scale = options.torque_scale > 0.0 ? options.torque_scale
-                                              : (props.max_radius_m > 0.0 ? 1.0 / props.max_radius_m : 1.0);
+  c.torque_scale =
+      options.torque_scale > 0.0 ? options.torque_scale : (props.max_radius_m > 0.0 ? 1.0 / props.max_radius_m : 1.0);
   result.torque_origin = c.torque_origin;
   result.torque_scale = c.torque_scale;
   if (options.check_collision && c.has_support) c.world.addSupportPlane(c.support_W);
@@ -1013,7 +1044,8 @@ PlanResult planGrasps(const TriangleMesh& mesh_W, const HandModel& hand, const P
   } else if (options.check_collision) {
     HandPoseOptions pose_options = options.hand_pose;
     pose_options.collision_world = &c.world;
-    if (c.has_support && pose_options.approach_hint_W.isZero()) pose_options.approach_hint_W = -c.support_W.normal;  // from above the table
+    if (c.has_support && pose_options.approach_hint_W.isZero())
+      pose_options.approach_hint_W = -c.support_W.normal;  // from above the table
     poseStage(c, pose_options, records);
   }
 
@@ -1037,17 +1069,39 @@ PlanResult planGrasps(const TriangleMesh& mesh_W, const HandModel& hand, const P
     st.quality_s += rec.t_quality;
     st.rays_cast += rec.rays;
     switch (rec.outcome) {
-      case CandidateOutcome::Pending: RAYGRASP_CHECK(false, "every candidate has an outcome"); break;
-      case CandidateOutcome::GenerationFailed: ++st.generation_failed; break;
-      case CandidateOutcome::Approach: ++st.approach; break;
-      case CandidateOutcome::FrictionCone: ++st.friction_cone; break;
-      case CandidateOutcome::PalmCollision: ++st.palm_collision; break;
-      case CandidateOutcome::FewContacts: ++st.few_contacts; break;
-      case CandidateOutcome::Spread: ++st.spread; break;
-      case CandidateOutcome::Support: ++st.support; break;
-      case CandidateOutcome::Reach: ++st.reach; break;
-      case CandidateOutcome::Collision: ++st.collision; break;
-      case CandidateOutcome::NotForceClosure: ++st.not_force_closure; break;
+      case CandidateOutcome::Pending:
+        RAYGRASP_CHECK(false, "every candidate has an outcome");
+        break;
+      case CandidateOutcome::GenerationFailed:
+        ++st.generation_failed;
+        break;
+      case CandidateOutcome::Approach:
+        ++st.approach;
+        break;
+      case CandidateOutcome::FrictionCone:
+        ++st.friction_cone;
+        break;
+      case CandidateOutcome::PalmCollision:
+        ++st.palm_collision;
+        break;
+      case CandidateOutcome::FewContacts:
+        ++st.few_contacts;
+        break;
+      case CandidateOutcome::Spread:
+        ++st.spread;
+        break;
+      case CandidateOutcome::Support:
+        ++st.support;
+        break;
+      case CandidateOutcome::Reach:
+        ++st.reach;
+        break;
+      case CandidateOutcome::Collision:
+        ++st.collision;
+        break;
+      case CandidateOutcome::NotForceClosure:
+        ++st.not_force_closure;
+        break;
       case CandidateOutcome::Accepted:
         ++st.accepted;
         result.candidate_quality[i] = rec.score;
@@ -1055,11 +1109,9 @@ PlanResult planGrasps(const TriangleMesh& mesh_W, const HandModel& hand, const P
         break;
     }
   }
-  std::stable_sort(accepted.begin(), accepted.end(), [&](int a, int b) {
-    return records[a].score > records[b].score;
-  });
-  const std::size_t keep = options.max_grasps > 0 ? std::min<std::size_t>(accepted.size(), options.max_grasps)
-                                                  : accepted.size();
+  std::stable_sort(accepted.begin(), accepted.end(), [&](int a, int b) { return records[a].score > records[b].score; });
+  const std::size_t keep =
+      options.max_grasps > 0 ? std::min<std::size_t>(accepted.size(), options.max_grasps) : accepted.size();
   result.grasps.reserve(keep);
   for (std::size_t j = 0; j < keep; ++j) result.grasps.push_back(std::move(records[accepted[j]].grasp));
 
@@ -1070,9 +1122,8 @@ PlanResult planGrasps(const TriangleMesh& mesh_W, const HandModel& hand, const P
     g.quality = evaluateQuality(g.grasp, options.measure, options.quality);
   });
   if (k > 2 || gamma_m > 0.0)
-    std::stable_sort(result.grasps.begin(), result.grasps.end(), [](const PlannedGrasp& a, const PlannedGrasp& b) {
-      return a.quality.value > b.quality.value;
-    });
+    std::stable_sort(result.grasps.begin(), result.grasps.end(),
+                     [](const PlannedGrasp& a, const PlannedGrasp& b) { return a.quality.value > b.quality.value; });
   st.refine_s = secondsBetween(t_refine, Clock::now());
   st.setup_s = setup_s;
   st.loop_wall_s = secondsBetween(t_loop, t_end);

@@ -7,8 +7,7 @@ namespace raygrasp {
 
 double plannedTorsionalFriction_m(const HandModel& hand, const PlannerOptions& options) {
   const double a_m = hand.padContactRadius_m();
-  const ContactModel model =
-      options.contact_model.value_or(a_m > 0.0 ? ContactModel::Soft : ContactModel::Point);
+  const ContactModel model = options.contact_model.value_or(a_m > 0.0 ? ContactModel::Soft : ContactModel::Point);
   if (model == ContactModel::Point) return 0.0;
   if (!(a_m > 0.0))
     throw InputError("contact_model soft: hand '" + hand.name() +

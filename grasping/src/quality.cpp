@@ -79,11 +79,16 @@ double gwsSupport(const ConeSet& c, Measure m, const Wrench& u, Wrench* point) {
     int arg = -1;
     for (int i = 0; i < c.size(); ++i) {
       const double s = coneSupport(c, i, u, nullptr);
-      if (s > best) { best = s; arg = i; }
+      if (s > best) {
+        best = s;
+        arg = i;
+      }
     }
     if (point) {
-      if (arg >= 0) coneSupport(c, arg, u, point);
-      else point->setZero();
+      if (arg >= 0)
+        coneSupport(c, arg, u, point);
+      else
+        point->setZero();
     }
     return best;
   }
@@ -125,7 +130,10 @@ bool makeFullDimensional(const ConeSet& c, Measure m, std::vector<Vec6>* pts, do
       Wrench p;
       const double h = gwsSupport(c, m, d, &p);
       visit(d, h);
-      if (h > 1e-12 * scale) { pts->push_back(p); gained = true; }
+      if (h > 1e-12 * scale) {
+        pts->push_back(p);
+        gained = true;
+      }
     }
     if (!gained) return false;
   }
@@ -156,8 +164,8 @@ double vertexError(const ConeSet& c, Measure m, const IncrementalHull6& hull) {
 // bound and flags a proof of zero in *proven_zero.
 template <class HT, class Visit>
 bool refineIncremental(const ConeSet& c, Measure m, const HT& hT, const std::vector<std::vector<Vec6>>& starts,
-                       const QualityOptions& opt, const Visit& visit, const bool* proven_zero,
-                       const double* upper, QualityResult* res, std::vector<Vec6>* refined) {
+                       const QualityOptions& opt, const Visit& visit, const bool* proven_zero, const double* upper,
+                       QualityResult* res, std::vector<Vec6>* refined) {
   // Reused across calls (capacity kept, no allocation per grasp); one per thread, as the planner
   // evaluates from TBB workers. Nothing in a call depends on the previous call's contents.
   thread_local IncrementalHull6 hull;
@@ -232,8 +240,8 @@ bool refineIncremental(const ConeSet& c, Measure m, const HT& hT, const std::vec
 
 }  // namespace
 
-QualityResult refine(const ConeSet& c, Measure m, const std::function<double(const Wrench&)>& tws_support,
-                     bool is_ball, const QualityOptions& opt) {
+QualityResult refine(const ConeSet& c, Measure m, const std::function<double(const Wrench&)>& tws_support, bool is_ball,
+                     const QualityOptions& opt) {
   QualityResult res;
   res.hull_used = opt.hull;
   const auto hT = [&](const Wrench& u) { return is_ball ? unitBall(u) : tws_support(u); };
@@ -259,7 +267,10 @@ QualityResult refine(const ConeSet& c, Measure m, const std::function<double(con
     const double t = hT(u);
     if (!(t > 0.0)) return;
     const double r = h / t;
-    if (r < upper) { upper = r; upper_dir = u; }
+    if (r < upper) {
+      upper = r;
+      upper_dir = u;
+    }
     if (h <= zero) proven_zero = true;
   };
   for (int k = 0; k < 12; ++k) {
@@ -448,8 +459,8 @@ void QualityOptions::validate() const {
 std::string QualityResult::summary() const {
   std::ostringstream os;
   os.precision(6);
-  os << (force_closure ? "force-closure" : "not force-closure") << ": value " << value << " in [" << lower
-     << ", " << upper << "] after " << iterations << " iterations";
+  os << (force_closure ? "force-closure" : "not force-closure") << ": value " << value << " in [" << lower << ", "
+     << upper << "] after " << iterations << " iterations";
   return os.str();
 }
 

@@ -38,7 +38,7 @@ Wrench coneRay(const ConeSet& c, int i, double angle_rad, double tangent_scale =
 
 /// Largest s with s * T inside the GWS, T given by its support function h_T (positively
 /// homogeneous). `is_ball`: h_T(u) = |u| (the plain epsilon quality).
-QualityResult refine(const ConeSet& c, Measure m, const std::function<double(const Wrench&)>& tws_support,
-                     bool is_ball, const QualityOptions& options);
+QualityResult refine(const ConeSet& c, Measure m, const std::function<double(const Wrench&)>& tws_support, bool is_ball,
+                     const QualityOptions& options);
 
 }  // namespace raygrasp::detail

@@ -83,8 +83,8 @@ RobustnessProbe probeRobustness(const RayCaster& caster, const Eigen::Vector3d& 
   return probe;
 }
 
-PlacedContact placeRobustly(const RayCaster& caster, const Eigen::Vector3d& p, const Eigen::Vector3d& n,
-                            int triangle, const RobustnessOptions& o) {
+PlacedContact placeRobustly(const RayCaster& caster, const Eigen::Vector3d& p, const Eigen::Vector3d& n, int triangle,
+                            const RobustnessOptions& o) {
   PlacedContact out;
   out.p_W = p;
   out.n_W = n;
@@ -102,8 +102,7 @@ PlacedContact placeRobustly(const RayCaster& caster, const Eigen::Vector3d& p, c
   step.normalize();
   RayHit hit;
   ++out.rays;
-  if (!caster.firstHit(p + o.height_m * a + o.radius_m * step, -a, &hit, 0.0, o.height_m + o.radius_m) ||
-      !hit.entering)
+  if (!caster.firstHit(p + o.height_m * a + o.radius_m * step, -a, &hit, 0.0, o.height_m + o.radius_m) || !hit.entering)
     return out;
   const RobustnessProbe there = probeRobustness(caster, hit.point, o.footprint_plane ? a : hit.normal, o);
   out.rays += there.rays;

@@ -50,11 +50,13 @@ void TaskWrenchSpace::validate(const std::string& what) const {
     Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>> es(ellipsoid);
     if (es.eigenvalues().minCoeff() < -1e-9 * mag) {
       std::ostringstream os;
-      os << what << ": ellipsoid matrix must be positive semi-definite, found eigenvalue " << es.eigenvalues().minCoeff();
+      os << what << ": ellipsoid matrix must be positive semi-definite, found eigenvalue "
+         << es.eigenvalues().minCoeff();
       throw InputError(os.str());
     }
   }
-  if (!std::isfinite(ball_radius) || ball_radius < 0.0) throw InputError(what + ": ball radius must be finite and >= 0");
+  if (!std::isfinite(ball_radius) || ball_radius < 0.0)
+    throw InputError(what + ": ball radius must be finite and >= 0");
   bool nonzero = ball_radius > 0.0 || mag > 0.0;
   for (const Wrench& v : vertices) nonzero = nonzero || v.squaredNorm() > 0.0;
   if (!nonzero) throw InputError(what + ": is the single point 0 (expected a set with a non-zero wrench)");
@@ -66,7 +68,8 @@ QualityResult evaluateTaskQuality(const Grasp& grasp_in, Measure measure, const 
   tws.validate();
   const Grasp grasp = validatedGrasp(grasp_in);
   const detail::ConeSet cones = detail::makeCones(grasp);
-  return detail::refine(cones, measure, [&tws](const Wrench& u) { return tws.support(u); }, false, options);
+  return detail::refine(
+      cones, measure, [&tws](const Wrench& u) { return tws.support(u); }, false, options);
 }
 
 void GravityLoad::validate() const {

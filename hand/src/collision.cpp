@@ -29,7 +29,7 @@ namespace {
 using Geometry = fcl::CollisionGeometryd;
 
 struct OccupancyLayer {
-  std::shared_ptr<const OccupancyMap> map;  ///< a copy: the world outlives the caller's map
+  std::shared_ptr<const OccupancyMap> map;   ///< a copy: the world outlives the caller's map
   std::vector<Eigen::AlignedBox3d> unknown;  ///< unknown regions inside the explicit box, clipped
   Eigen::AlignedBox3d unknown_bounds;
   double res = 0.0;
@@ -47,9 +47,15 @@ struct PosedPrimitive {
 std::shared_ptr<const Geometry> makeGeometry(const HandShape& s) {
   std::shared_ptr<Geometry> g;
   switch (s.type) {
-    case HandShape::Type::Box: g = std::make_shared<fcl::Boxd>(s.size.x(), s.size.y(), s.size.z()); break;
-    case HandShape::Type::Cylinder: g = std::make_shared<fcl::Cylinderd>(s.size.x(), s.size.y()); break;
-    case HandShape::Type::Sphere: g = std::make_shared<fcl::Sphered>(s.size.x()); break;
+    case HandShape::Type::Box:
+      g = std::make_shared<fcl::Boxd>(s.size.x(), s.size.y(), s.size.z());
+      break;
+    case HandShape::Type::Cylinder:
+      g = std::make_shared<fcl::Cylinderd>(s.size.x(), s.size.y());
+      break;
+    case HandShape::Type::Sphere:
+      g = std::make_shared<fcl::Sphered>(s.size.x());
+      break;
     case HandShape::Type::Mesh:
       // The model's BVH, shared read-only by every check (its local AABB is computed at load).
       RAYGRASP_CHECK(s.collision_geometry != nullptr, "mesh shape without its collision geometry");
@@ -74,9 +80,15 @@ Eigen::AlignedBox3d worldAabb(const HandShape& s) {
   }
   Eigen::Vector3d h;
   switch (s.type) {
-    case HandShape::Type::Box: h = 0.5 * s.size; break;
-    case HandShape::Type::Cylinder: h = Eigen::Vector3d(s.size.x(), s.size.x(), 0.5 * s.size.y()); break;
-    default: h = Eigen::Vector3d::Constant(s.size.x()); break;
+    case HandShape::Type::Box:
+      h = 0.5 * s.size;
+      break;
+    case HandShape::Type::Cylinder:
+      h = Eigen::Vector3d(s.size.x(), s.size.x(), 0.5 * s.size.y());
+      break;
+    default:
+      h = Eigen::Vector3d::Constant(s.size.x());
+      break;
   }
   const Eigen::Vector3d e = s.X_WS.linear().cwiseAbs() * h;
   const Eigen::Vector3d c = s.X_WS.translation();
@@ -147,7 +159,6 @@ bool cellHits(const Eigen::AlignedBox3d& cell, const PosedPrimitive& prim, const
   return collide(prim.geom.get(), prim.tf, &box, tf);
 }
 
-
 // The object's triangles in a binary AABB tree (median split on the longest centroid axis, up
 // to 4 triangles per leaf): built in a few milliseconds where FCL's OBBRSS fit takes ~100 ms on
 // a 16k-triangle mesh. The leaf test is FCL's own primitive-triangle test (the libccd GJK solver
@@ -180,7 +191,9 @@ struct TriangleTree {
     }
     nodes.clear();
     nodes.reserve(2 * (n / 2 + 1));
-    struct Job { int node, begin, end; };
+    struct Job {
+      int node, begin, end;
+    };
     std::vector<Job> stack;
     nodes.emplace_back();
     stack.push_back({0, 0, n});
@@ -317,17 +330,28 @@ bool primitiveHitsTree(const HandShape& s, const Geometry* g, const fcl::Transfo
   o.R = s.X_WS.linear();
   o.h = Eigen::Vector3d::Constant(s.size.x());
   switch (s.type) {
-    case HandShape::Type::Box: o.h = 0.5 * s.size; break;
-    case HandShape::Type::Cylinder: o.h = Eigen::Vector3d(s.size.x(), s.size.x(), 0.5 * s.size.y()); break;
-    case HandShape::Type::Sphere: o.h = Eigen::Vector3d::Constant(s.size.x()); break;
-    case HandShape::Type::Mesh: break;  // meshHitsTree
+    case HandShape::Type::Box:
+      o.h = 0.5 * s.size;
+      break;
+    case HandShape::Type::Cylinder:
+      o.h = Eigen::Vector3d(s.size.x(), s.size.x(), 0.5 * s.size.y());
+      break;
+    case HandShape::Type::Sphere:
+      o.h = Eigen::Vector3d::Constant(s.size.x());
+      break;
+    case HandShape::Type::Mesh:
+      break;  // meshHitsTree
   }
   o.world_half = o.R.cwiseAbs() * o.h;
   switch (s.type) {
-    case HandShape::Type::Box: return shapeHitsTree(*static_cast<const fcl::Boxd*>(g), tf, o, tree);
-    case HandShape::Type::Cylinder: return shapeHitsTree(*static_cast<const fcl::Cylinderd*>(g), tf, o, tree);
-    case HandShape::Type::Sphere: return shapeHitsTree(*static_cast<const fcl::Sphered*>(g), tf, o, tree);
-    case HandShape::Type::Mesh: break;  // meshHitsTree
+    case HandShape::Type::Box:
+      return shapeHitsTree(*static_cast<const fcl::Boxd*>(g), tf, o, tree);
+    case HandShape::Type::Cylinder:
+      return shapeHitsTree(*static_cast<const fcl::Cylinderd*>(g), tf, o, tree);
+    case HandShape::Type::Sphere:
+      return shapeHitsTree(*static_cast<const fcl::Sphered*>(g), tf, o, tree);
+    case HandShape::Type::Mesh:
+      break;  // meshHitsTree
   }
   return false;
 }

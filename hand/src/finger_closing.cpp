@@ -17,7 +17,8 @@ void FingerClosingOptions::validate() const {
   if (!(contact_tolerance_m > 0.0) || !std::isfinite(contact_tolerance_m))
     throw InputError("FingerClosingOptions: contact_tolerance_m must be > 0");
   if (max_steps < 1) throw InputError("FingerClosingOptions: max_steps must be >= 1");
-  if (bisection_steps < 0 || bisection_steps > 60) throw InputError("FingerClosingOptions: bisection_steps must be 0..60");
+  if (bisection_steps < 0 || bisection_steps > 60)
+    throw InputError("FingerClosingOptions: bisection_steps must be 0..60");
 }
 
 Eigen::VectorXd closingPath(const HandModel& hand, int finger, const Eigen::VectorXd& q_preshape, double t) {
@@ -52,7 +53,8 @@ double padSpeedBound(const HandModel::Impl& m, int finger, const Eigen::VectorXd
     for (std::size_t l = k + 1; l < f.chain.size(); ++l) {
       const HandJoint& L = m.joints[f.chain[l]];
       reach += L.X_PJ.translation().norm();
-      if (L.type == HandJoint::Type::Prismatic) reach += std::max(std::abs(L.lower), std::abs(L.upper)) * std::abs(L.ratio);
+      if (L.type == HandJoint::Type::Prismatic)
+        reach += std::max(std::abs(L.lower), std::abs(L.upper)) * std::abs(L.ratio);
     }
     v += rate * reach;
   }
@@ -175,8 +177,10 @@ FingerClosing closeFinger(const HandModel& hand, int finger, const Eigen::Isomet
       for (int b = 0; b < 8; ++b) {
         const double mid = 0.5 * (lo + hi);
         pose.joint_angles[finger] = closingPath(hand, finger, q_preshape, mid);
-        if (scene.world->checkFinger(hand, pose, finger).collision) hi = mid;
-        else lo = mid;
+        if (scene.world->checkFinger(hand, pose, finger).collision)
+          hi = mid;
+        else
+          lo = mid;
       }
       out.stop = FingerStop::Link;
       out.t = lo;
@@ -252,7 +256,8 @@ double approachDistance(const HandModel& hand, const Eigen::Isometry3d& X_WH,
                         const std::vector<Eigen::VectorXd>& joint_angles, const Eigen::Vector3d& a_W,
                         const ClosingScene& scene, double max_m, double spacing_m, int* rays, double* object_m) {
   if (scene.object == nullptr) throw InputError("approachDistance: the scene has no object");
-  if (!a_W.allFinite() || std::abs(a_W.norm() - 1.0) > 1e-6) throw InputError("approachDistance: a_W must be a unit vector");
+  if (!a_W.allFinite() || std::abs(a_W.norm() - 1.0) > 1e-6)
+    throw InputError("approachDistance: a_W must be a unit vector");
   if (!(spacing_m > 0.0)) throw InputError("approachDistance: spacing_m must be > 0");
   HandPose pose;
   pose.reachable = true;

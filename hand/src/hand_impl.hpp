@@ -20,8 +20,8 @@ struct HandJoint {
   int parent_link = -1;
   int child_link = -1;
   Eigen::Isometry3d X_PJ = Eigen::Isometry3d::Identity();  ///< parent link -> joint frame
-  Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();          ///< unit, in the joint frame
-  double lower = 0.0, upper = 0.0;                          ///< URDF limits
+  Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();         ///< unit, in the joint frame
+  double lower = 0.0, upper = 0.0;                         ///< URDF limits
   // Coordinate mapping: value = ratio * q_finger[dof] + offset (dof < 0: held at `rest`).
   int finger = -1;
   int dof = -1;
@@ -36,9 +36,9 @@ struct LinkShape {
   HandShape::Type type = HandShape::Type::Sphere;
   Eigen::Vector3d size = Eigen::Vector3d::Zero();
   Eigen::Isometry3d X_LS = Eigen::Isometry3d::Identity();  ///< link -> shape
-  std::shared_ptr<const TriangleMesh> mesh;           ///< Mesh: triangles in S, scale applied
-  std::shared_ptr<const void> collision_geometry;     ///< Mesh: meshCollisionGeometry(*mesh)
-  std::string source;                                 ///< Mesh: the file it came from
+  std::shared_ptr<const TriangleMesh> mesh;                ///< Mesh: triangles in S, scale applied
+  std::shared_ptr<const void> collision_geometry;          ///< Mesh: meshCollisionGeometry(*mesh)
+  std::string source;                                      ///< Mesh: the file it came from
 };
 
 /// The FCL BVH (OBBRSS) of a mesh in its own frame, built once per loaded hand (collision.cpp:
@@ -56,12 +56,12 @@ struct HandLink {
 struct HandFinger {
   std::string name;
   int tip_link = -1;
-  std::vector<int> chain;             ///< joint indices from the palm down to the tip link
-  std::vector<int> dof_joints;        ///< master joint of each independent coordinate
+  std::vector<int> chain;       ///< joint indices from the palm down to the tip link
+  std::vector<int> dof_joints;  ///< master joint of each independent coordinate
   Eigen::VectorXd lower, upper, nominal;
   Eigen::Vector3d pad_normal_T = Eigen::Vector3d::UnitZ();  ///< in the tip link frame
-  Eigen::Vector3d base_H = Eigen::Vector3d::Zero();  ///< first movable joint's origin (nominal)
-  double reach_D_m = 0.0;             ///< |pad centre - base| at the nominal joints
+  Eigen::Vector3d base_H = Eigen::Vector3d::Zero();         ///< first movable joint's origin (nominal)
+  double reach_D_m = 0.0;                                   ///< |pad centre - base| at the nominal joints
   Eigen::Vector3d nominal_pad_H = Eigen::Vector3d::Zero();
 };
 
@@ -82,7 +82,7 @@ using CrossFingerCoupling = HandModel::FingerCoupling;
 struct HandModel::Impl {
   std::string name;
   std::string source;
-  std::vector<HandLink> links;    ///< topological order: a parent before its children
+  std::vector<HandLink> links;  ///< topological order: a parent before its children
   std::vector<HandJoint> joints;
   int palm_link = -1;
   std::vector<HandFinger> fingers;

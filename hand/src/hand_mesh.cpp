@@ -15,7 +15,8 @@ void addBox(TriangleMesh& m, const Eigen::Isometry3d& X, const Eigen::Vector3d& 
   const int b = static_cast<int>(m.vertices.size());
   const Eigen::Vector3d h = 0.5 * size;
   for (int i = 0; i < 8; ++i)
-    m.vertices.push_back(X * Eigen::Vector3d((i & 1) ? h.x() : -h.x(), (i & 2) ? h.y() : -h.y(), (i & 4) ? h.z() : -h.z()));
+    m.vertices.push_back(X *
+                         Eigen::Vector3d((i & 1) ? h.x() : -h.x(), (i & 2) ? h.y() : -h.y(), (i & 4) ? h.z() : -h.z()));
   // Faces counter-clockwise seen from outside.
   const int f[12][3] = {{0, 2, 1}, {1, 2, 3}, {4, 5, 6}, {5, 7, 6}, {0, 1, 4}, {1, 5, 4},
                         {2, 6, 3}, {3, 6, 7}, {0, 4, 2}, {2, 4, 6}, {1, 3, 5}, {3, 7, 5}};
@@ -49,7 +50,8 @@ void addSphere(TriangleMesh& m, const Eigen::Isometry3d& X, double r, int slices
     const double th = kPi * s / stacks;
     for (int i = 0; i < slices; ++i) {
       const double ph = 2.0 * kPi * i / slices;
-      m.vertices.push_back(X * Eigen::Vector3d(r * std::sin(th) * std::cos(ph), r * std::sin(th) * std::sin(ph), r * std::cos(th)));
+      m.vertices.push_back(
+          X * Eigen::Vector3d(r * std::sin(th) * std::cos(ph), r * std::sin(th) * std::sin(ph), r * std::cos(th)));
     }
   }
   const int south = static_cast<int>(m.vertices.size());
@@ -69,9 +71,15 @@ TriangleMesh posedHandMesh(const HandModel& hand, const HandPose& pose) {
   TriangleMesh mesh;
   for (const HandShape& s : posedHandShapes(hand, pose)) {
     switch (s.type) {
-      case HandShape::Type::Box: addBox(mesh, s.X_WS, s.size); break;
-      case HandShape::Type::Cylinder: addCylinder(mesh, s.X_WS, s.size.x(), s.size.y()); break;
-      case HandShape::Type::Sphere: addSphere(mesh, s.X_WS, s.size.x()); break;
+      case HandShape::Type::Box:
+        addBox(mesh, s.X_WS, s.size);
+        break;
+      case HandShape::Type::Cylinder:
+        addCylinder(mesh, s.X_WS, s.size.x(), s.size.y());
+        break;
+      case HandShape::Type::Sphere:
+        addSphere(mesh, s.X_WS, s.size.x());
+        break;
       case HandShape::Type::Mesh: {
         if (!s.mesh) break;
         const int b = static_cast<int>(mesh.vertices.size());

@@ -29,7 +29,6 @@
 namespace raygrasp {
 namespace {
 
-
 // urdfdom reports problems through console_bridge (to stderr by default). Library code must not
 // print, and the message belongs in the InputError, so capture it while parsing.
 class CaptureHandler : public console_bridge::OutputHandler {
@@ -66,9 +65,8 @@ urdf::ModelInterfaceSharedPtr parseUrdf(const std::string& xml, const std::strin
 Eigen::Isometry3d toIsometry(const urdf::Pose& p) {
   Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
   X.translation() = Eigen::Vector3d(p.position.x, p.position.y, p.position.z);
-  X.linear() = Eigen::Quaterniond(p.rotation.w, p.rotation.x, p.rotation.y, p.rotation.z)
-                   .normalized()
-                   .toRotationMatrix();
+  X.linear() =
+      Eigen::Quaterniond(p.rotation.w, p.rotation.x, p.rotation.y, p.rotation.z).normalized().toRotationMatrix();
   return X;
 }
 
@@ -96,7 +94,8 @@ struct Yaml {
       if (!std::isfinite(v)) fail("'" + key + "' must be a finite number");
       return v;
     } catch (const YAML::Exception&) {
-      fail("'" + key + "' must be a number, found '" + (n.IsScalar() ? n.Scalar() : std::string("<not a scalar>")) + "'");
+      fail("'" + key + "' must be a number, found '" + (n.IsScalar() ? n.Scalar() : std::string("<not a scalar>")) +
+           "'");
     }
   }
   std::string string(const YAML::Node& n, const std::string& key) const {
@@ -117,7 +116,8 @@ struct Yaml {
       // A non-scalar key (or a list where a mapping belongs) made as<std::string>() throw a
       // YAML::TypedBadConversion past fromFile (fuzz_hand).
       if (!kv.first.IsScalar())
-        fail((where.empty() ? std::string("the hand file") : "'" + where + "'") + " must be a mapping with plain key names");
+        fail((where.empty() ? std::string("the hand file") : "'" + where + "'") +
+             " must be a mapping with plain key names");
       const std::string k = kv.first.Scalar();
       if (!allowed.count(k)) {
         std::string list;
@@ -269,7 +269,8 @@ void parsePreshapes(const Yaml& y, const YAML::Node& root, HandModel::Impl& m) {
 
 /// Loads the mesh a URDF <mesh filename="..."> names, given the URDF's name in messages: the
 /// triangles in metres (before the URDF's scale) and the resolved file or resource name.
-using MeshLoader = std::function<std::pair<TriangleMesh, std::string>(const std::string& filename, const std::string& urdf_what)>;
+using MeshLoader =
+    std::function<std::pair<TriangleMesh, std::string>(const std::string& filename, const std::string& urdf_what)>;
 
 // Spread limits from the kinematics (the YAML gave none): the largest distance between two
 // fingers' contact points (pad centre + r * pad normal) and the smallest distance between their
@@ -321,9 +322,9 @@ struct HandHeader {
 // The URDF's links in breadth-first order from the root (with their collision shapes) and joints,
 // each indexed by name.
 struct UrdfTree {
-  Yaml u;                                        ///< errors naming the URDF
-  std::string what;                              ///< the URDF's name in messages
-  std::vector<urdf::LinkConstSharedPtr> order;   ///< links, breadth-first
+  Yaml u;                                       ///< errors naming the URDF
+  std::string what;                             ///< the URDF's name in messages
+  std::vector<urdf::LinkConstSharedPtr> order;  ///< links, breadth-first
   std::map<std::string, int> link_index, joint_index;
 };
 
@@ -331,8 +332,7 @@ struct UrdfTree {
 HandHeader parseHandHeader(const Yaml& y, const YAML::Node& root, const std::string& yaml_what, HandModel::Impl* m) {
   HandHeader h;
   h.urdf_rel = y.string(y.need(root, "urdf"), "urdf");
-  m->name = root["name"] ? y.string(root["name"], "name")
-                         : std::filesystem::path(yaml_what).stem().string();
+  m->name = root["name"] ? y.string(root["name"], "name") : std::filesystem::path(yaml_what).stem().string();
   m->pad_radius_m = y.number(y.need(root, "pad_radius_m"), "pad_radius_m");
   if (!(m->pad_radius_m > 0.0)) y.fail("pad_radius_m must be > 0, found " + fmt(m->pad_radius_m));
   // Optional: radius of the flat pad's contact patch; the planner's soft-contact gamma (DESIGN.md).
@@ -341,8 +341,7 @@ HandHeader parseHandHeader(const Yaml& y, const YAML::Node& root, const std::str
     if (!(m->pad_contact_radius_m > 0.0 && m->pad_contact_radius_m <= 1.0))
       y.fail("pad_contact_radius_m must be in (0, 1] metres, found " + fmt(m->pad_contact_radius_m));
   }
-  m->approach_H = root["approach_axis"] ? y.unit3(root["approach_axis"], "approach_axis")
-                                        : Eigen::Vector3d::UnitZ();
+  m->approach_H = root["approach_axis"] ? y.unit3(root["approach_axis"], "approach_axis") : Eigen::Vector3d::UnitZ();
   h.pad_normal_default = y.unit3(y.need(root, "pad_normal_axis"), "pad_normal_axis");
   const double max_angle_deg =
       root["max_pad_angle_deg"] ? y.number(root["max_pad_angle_deg"], "max_pad_angle_deg") : 60.0;
@@ -449,11 +448,20 @@ UrdfTree loadUrdfTree(const urdf::ModelInterfaceSharedPtr& urdf_model, const std
     hj.X_PJ = toIsometry(j->parent_to_joint_origin_transform);
     hj.axis = Eigen::Vector3d(j->axis.x, j->axis.y, j->axis.z);
     switch (j->type) {
-      case urdf::Joint::FIXED: hj.type = HandJoint::Type::Fixed; break;
-      case urdf::Joint::REVOLUTE: hj.type = HandJoint::Type::Revolute; break;
-      case urdf::Joint::CONTINUOUS: hj.type = HandJoint::Type::Revolute; break;
-      case urdf::Joint::PRISMATIC: hj.type = HandJoint::Type::Prismatic; break;
-      default: u.fail("joint '" + j->name + "': only fixed, revolute, continuous and prismatic joints are supported");
+      case urdf::Joint::FIXED:
+        hj.type = HandJoint::Type::Fixed;
+        break;
+      case urdf::Joint::REVOLUTE:
+        hj.type = HandJoint::Type::Revolute;
+        break;
+      case urdf::Joint::CONTINUOUS:
+        hj.type = HandJoint::Type::Revolute;
+        break;
+      case urdf::Joint::PRISMATIC:
+        hj.type = HandJoint::Type::Prismatic;
+        break;
+      default:
+        u.fail("joint '" + j->name + "': only fixed, revolute, continuous and prismatic joints are supported");
     }
     if (hj.type != HandJoint::Type::Fixed) {
       if (!finite3(hj.axis) || hj.axis.norm() < 1e-9) u.fail("joint '" + j->name + "': axis must be a non-zero vector");
@@ -507,8 +515,8 @@ void parseFingers(const Yaml& y, const YAML::Node& root, const HandHeader& h, co
     auto tip_it = link_index.find(tip);
     if (tip_it == link_index.end()) y.fail(where + "tip_link '" + tip + "' is not a link of " + urdf_what);
     hf.tip_link = tip_it->second;
-    hf.pad_normal_T = f["pad_normal_axis"] ? y.unit3(f["pad_normal_axis"], where + "pad_normal_axis")
-                                           : pad_normal_default;
+    hf.pad_normal_T =
+        f["pad_normal_axis"] ? y.unit3(f["pad_normal_axis"], where + "pad_normal_axis") : pad_normal_default;
     // Walk up from the tip to the palm.
     int l = hf.tip_link;
     std::vector<int> chain;
@@ -523,7 +531,8 @@ void parseFingers(const Yaml& y, const YAML::Node& root, const HandHeader& h, co
     for (int j : chain) {
       if (m->joints[j].type == HandJoint::Type::Fixed) continue;
       if (!used_joints.insert(j).second)
-        y.fail(where + "joint '" + m->joints[j].name + "' is shared with another finger (fingers must be separate chains)");
+        y.fail(where + "joint '" + m->joints[j].name +
+               "' is shared with another finger (fingers must be separate chains)");
       m->joints[j].finger = static_cast<int>(fi);
     }
     for (int j : chain) m->links[m->joints[j].child_link].finger = static_cast<int>(fi);
@@ -550,7 +559,6 @@ void parseFingers(const Yaml& y, const YAML::Node& root, const HandHeader& h, co
     }
     m->fingers.push_back(hf);
   }
-
 }
 
 // Stage 4: couplings from the YAML and the URDF's <mimic>, checked and resolved to independent
@@ -594,7 +602,8 @@ void applyCouplings(const Yaml& y, const YAML::Node& root, const UrdfTree& t, Ha
     auto ji = joint_index.find(c.joint), mi = joint_index.find(c.master);
     if (ji == joint_index.end()) e.fail("coupling: joint '" + c.joint + "' is not a joint of " + urdf_what);
     if (mi == joint_index.end())
-      e.fail((c.mimic ? "joint '" + c.joint + "': <mimic> joint '" : "coupling: master '") + c.master + "' is not a joint of " + urdf_what);
+      e.fail((c.mimic ? "joint '" + c.joint + "': <mimic> joint '" : "coupling: master '") + c.master +
+             "' is not a joint of " + urdf_what);
     const HandJoint& J = m->joints[ji->second];
     const HandJoint& M = m->joints[mi->second];
     if (J.type == HandJoint::Type::Fixed || M.type == HandJoint::Type::Fixed)
@@ -660,8 +669,8 @@ void applyCouplings(const Yaml& y, const YAML::Node& root, const UrdfTree& t, Ha
     for (int d = 0; d < n; ++d) {
       // A cross-finger follower's coordinate is its own joint value (ratio 1 in its finger).
       HandJoint& J = m->joints[hf.dof_joints[d]];
-      if (std::find_if(cross_finger.begin(), cross_finger.end(), [&](const Coupling& c) { return c.joint == J.name; }) !=
-          cross_finger.end()) {
+      if (std::find_if(cross_finger.begin(), cross_finger.end(),
+                       [&](const Coupling& c) { return c.joint == J.name; }) != cross_finger.end()) {
         J.ratio = 1.0;
         J.offset = 0.0;
       }
@@ -674,7 +683,9 @@ void applyCouplings(const Yaml& y, const YAML::Node& root, const UrdfTree& t, Ha
     hf.lower[dof] = std::max(hf.lower[dof], a);
     hf.upper[dof] = std::min(hf.upper[dof], b);
     if (!(hf.lower[dof] < hf.upper[dof]))
-      (c.mimic ? u : y).fail("coupling '" + c.joint + "' -> '" + c.master + "': no master value keeps both joints within their limits");
+      (c.mimic ? u : y)
+          .fail("coupling '" + c.joint + "' -> '" + c.master +
+                "': no master value keeps both joints within their limits");
   };
   for (const auto& c : same_finger) {
     HandJoint& J = m->joints[joint_index.at(c.joint)];
@@ -725,10 +736,10 @@ void nominalPosture(HandModel::Impl* m) {
 }
 
 // Builds the model from parsed inputs. `yaml_what`/`urdf_what` name the files in messages.
-std::unique_ptr<HandModel::Impl> buildModel(const std::string& yaml_text, const std::string& yaml_what,
-                                            const std::string& yaml_dir,
-                                            const std::function<std::pair<std::string, std::string>(const std::string&)>& read_urdf,
-                                            const MeshLoader& load_mesh) {
+std::unique_ptr<HandModel::Impl> buildModel(
+    const std::string& yaml_text, const std::string& yaml_what, const std::string& yaml_dir,
+    const std::function<std::pair<std::string, std::string>(const std::string&)>& read_urdf,
+    const MeshLoader& load_mesh) {
   Yaml y{yaml_what};
   YAML::Node root;
   try {
@@ -737,8 +748,10 @@ std::unique_ptr<HandModel::Impl> buildModel(const std::string& yaml_text, const 
     y.fail("YAML parse error: " + std::string(e.what()));
   }
   if (!root.IsMap()) y.fail("expected a YAML mapping with keys urdf, palm_link, fingers, ...");
-  y.onlyKeys(root, {"name", "urdf", "palm_link", "approach_axis", "pad_radius_m", "pad_normal_axis",
-                    "max_pad_angle_deg", "spread", "fingers", "couplings", "pad_contact_radius_m", "closing", "preshapes"}, "");
+  y.onlyKeys(root,
+             {"name", "urdf", "palm_link", "approach_axis", "pad_radius_m", "pad_normal_axis", "max_pad_angle_deg",
+              "spread", "fingers", "couplings", "pad_contact_radius_m", "closing", "preshapes"},
+             "");
 
   auto m = std::make_unique<HandModel::Impl>();
   const HandHeader h = parseHandHeader(y, root, yaml_what, m.get());
@@ -830,8 +843,8 @@ std::vector<std::string> packageSearchPath(const HandLoadOptions& options) {
   return dirs;
 }
 
-std::string resolveMeshFile(const std::string& uri, const std::filesystem::path& urdf_dir, const HandLoadOptions& options,
-                            const std::string& urdf_what) {
+std::string resolveMeshFile(const std::string& uri, const std::filesystem::path& urdf_dir,
+                            const HandLoadOptions& options, const std::string& urdf_what) {
   namespace fs = std::filesystem;
   const std::string pkg = "package://", file = "file://";
   if (uri.compare(0, pkg.size(), pkg) == 0) {
@@ -841,7 +854,8 @@ std::string resolveMeshFile(const std::string& uri, const std::filesystem::path&
     const std::size_t slash = rest.find('/');
     const std::string name = rest.substr(0, slash);
     const std::string inner = slash == std::string::npos ? std::string() : rest.substr(slash + 1);
-    if (name.empty() || inner.empty()) throw InputError(urdf_what + ": malformed URI '" + uri + "' (expected package://NAME/PATH)");
+    if (name.empty() || inner.empty())
+      throw InputError(urdf_what + ": malformed URI '" + uri + "' (expected package://NAME/PATH)");
     const std::vector<std::string> dirs = packageSearchPath(options);
     std::error_code ec;
     for (const auto& d : dirs) {
@@ -925,9 +939,7 @@ const HandFinger& fingerOf(const HandModel::Impl& m, int finger) {
 }  // namespace
 
 const std::string& HandModel::fingerName(int finger) const { return fingerOf(*impl_, finger).name; }
-int HandModel::fingerDofs(int finger) const {
-  return static_cast<int>(fingerOf(*impl_, finger).dof_joints.size());
-}
+int HandModel::fingerDofs(int finger) const { return static_cast<int>(fingerOf(*impl_, finger).dof_joints.size()); }
 std::vector<std::string> HandModel::fingerJointNames(int finger) const {
   std::vector<std::string> names;
   for (int j : fingerOf(*impl_, finger).dof_joints) names.push_back(impl_->joints[j].name);
@@ -940,9 +952,7 @@ Eigen::Vector3d HandModel::approachAxis_H() const { return impl_->approach_H; }
 double HandModel::maxPadAngle_rad() const { return impl_->max_pad_angle_rad; }
 bool HandModel::spreadFromKinematics() const { return impl_->spread_from_kinematics; }
 const std::string& HandModel::rootLinkName() const { return impl_->links.front().name; }
-Eigen::Isometry3d HandModel::X_H_root() const {
-  return allLinkPoses_H(*impl_, allJointValues(*impl_, {})).front();
-}
+Eigen::Isometry3d HandModel::X_H_root() const { return allLinkPoses_H(*impl_, allJointValues(*impl_, {})).front(); }
 namespace {
 // Finger joints and the mimic joints that follow them off the fingers.
 bool handJoint(const HandJoint& J) { return J.type != HandJoint::Type::Fixed && (J.finger >= 0 || J.follows >= 0); }
@@ -968,10 +978,12 @@ std::vector<Eigen::VectorXd> HandModel::fingerCoordinatesFromNamed(const std::ve
   std::vector<Eigen::VectorXd> q;
   for (const auto& f : impl_->fingers) q.push_back(f.nominal);
   for (std::size_t i = 0; i < names.size(); ++i) {
-    const auto it = std::find_if(impl_->joints.begin(), impl_->joints.end(), [&](const HandJoint& J) { return J.name == names[i]; });
+    const auto it = std::find_if(impl_->joints.begin(), impl_->joints.end(),
+                                 [&](const HandJoint& J) { return J.name == names[i]; });
     if (it == impl_->joints.end() || !handJoint(*it))
       throw InputError("hand '" + impl_->name + "': '" + names[i] + "' is not a finger joint");
-    if (!std::isfinite(values[i])) throw InputError("hand '" + impl_->name + "': joint '" + names[i] + "' has a non-finite value");
+    if (!std::isfinite(values[i]))
+      throw InputError("hand '" + impl_->name + "': joint '" + names[i] + "' has a non-finite value");
     // A joint that carries a coordinate gives it back (value = ratio * q + offset); a coupled
     // joint's value follows its master, which is named too.
     const bool owns = it->finger >= 0 && it->dof >= 0 &&

@@ -74,7 +74,8 @@ bool spreadFeasible(const HandModel& hand, const std::vector<FingertipTarget>& t
 }
 
 void HandPoseOptions::validate() const {
-  if (max_iterations < 1) throw InputError("HandPoseOptions: max_iterations must be >= 1, found " + std::to_string(max_iterations));
+  if (max_iterations < 1)
+    throw InputError("HandPoseOptions: max_iterations must be >= 1, found " + std::to_string(max_iterations));
   if (!(tolerance_m > 0.0) || !std::isfinite(tolerance_m)) throw InputError("HandPoseOptions: tolerance_m must be > 0");
   if (max_seeds < 1) throw InputError("HandPoseOptions: max_seeds must be >= 1, found " + std::to_string(max_seeds));
   if (!approach_hint_W.allFinite()) throw InputError("HandPoseOptions: approach_hint_W must be finite");
@@ -87,8 +88,8 @@ namespace {
 
 // Approach directions (palm -> object) to try, best first.
 std::vector<Eigen::Vector3d> approachCandidates(const std::vector<Eigen::Vector3d>& t,
-                                                const std::vector<Eigen::Vector3d>& n,
-                                                const Eigen::Vector3d& hint, int ring) {
+                                                const std::vector<Eigen::Vector3d>& n, const Eigen::Vector3d& hint,
+                                                int ring) {
   const std::size_t k = t.size();
   Eigen::Vector3d c = Eigen::Vector3d::Zero(), mean_n = Eigen::Vector3d::Zero();
   for (std::size_t i = 0; i < k; ++i) {
@@ -119,18 +120,21 @@ std::vector<Eigen::Vector3d> approachCandidates(const std::vector<Eigen::Vector3
     const Eigen::Vector3d l = svd.matrixU().col(0);
     Eigen::Vector3d u0;
     auto perp = [&](const Eigen::Vector3d& v) { return (v - v.dot(l) * l).eval(); };
-    if (has_hint && perp(h).norm() > 1e-3) u0 = perp(h).normalized();
-    else if (perp(-mean_n).norm() > 1e-3) u0 = perp(-mean_n).normalized();
-    else if (perp(-Eigen::Vector3d::UnitZ()).norm() > 1e-3) u0 = perp(-Eigen::Vector3d::UnitZ()).normalized();
-    else u0 = anyPerpendicular(l);
+    if (has_hint && perp(h).norm() > 1e-3)
+      u0 = perp(h).normalized();
+    else if (perp(-mean_n).norm() > 1e-3)
+      u0 = perp(-mean_n).normalized();
+    else if (perp(-Eigen::Vector3d::UnitZ()).norm() > 1e-3)
+      u0 = perp(-Eigen::Vector3d::UnitZ()).normalized();
+    else
+      u0 = anyPerpendicular(l);
     // Rolls about the line: 0, 180, 90, 270 deg, then the diagonals, then the 30-degree steps.
     static const double order[12] = {0, 6, 3, 9, 1.5, 10.5, 4.5, 7.5, 1, 11, 5, 7};
     for (int r = 0; r < 12; ++r) cands.push_back(Eigen::AngleAxisd(order[r] * kPi / 6.0, l) * u0);
   }
   if (has_hint)
-    std::stable_sort(cands.begin(), cands.end(), [&](const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
-      return a.dot(h) > b.dot(h) + 1e-9;
-    });
+    std::stable_sort(cands.begin(), cands.end(),
+                     [&](const Eigen::Vector3d& a, const Eigen::Vector3d& b) { return a.dot(h) > b.dot(h) + 1e-9; });
   if (k >= 3 && ring > 0) {
     // Then a ring of approaches perpendicular to the thumb's opposition axis (targets[0], the
     // thumb in the canonical order, against the other contacts' centroid), nearest to the first
@@ -265,9 +269,15 @@ PalmBlock palmBlock(const HandModel::Impl& m) {
       }
       Eigen::Vector3d h;
       switch (sh.type) {
-        case HandShape::Type::Box: h = 0.5 * sh.size; break;
-        case HandShape::Type::Cylinder: h = Eigen::Vector3d(sh.size.x(), sh.size.x(), 0.5 * sh.size.y()); break;
-        default: h = Eigen::Vector3d::Constant(sh.size.x()); break;
+        case HandShape::Type::Box:
+          h = 0.5 * sh.size;
+          break;
+        case HandShape::Type::Cylinder:
+          h = Eigen::Vector3d(sh.size.x(), sh.size.x(), 0.5 * sh.size.y());
+          break;
+        default:
+          h = Eigen::Vector3d::Constant(sh.size.x());
+          break;
       }
       const Eigen::Isometry3d X_HS = X[l] * sh.X_LS;
       for (int c = 0; c < 8; ++c) {
@@ -385,7 +395,8 @@ PoseSearch::PoseSearch(const HandModel& hand, const std::vector<FingertipTarget>
   S.preshapes.resize(fractions.size());
   for (int i = 0; i < F; ++i) {
     const HandFinger& f = m.fingers[i];
-    for (std::size_t k = 0; k < fractions.size(); ++k) S.preshapes[k].push_back(f.lower + fractions[k] * (f.upper - f.lower));
+    for (std::size_t k = 0; k < fractions.size(); ++k)
+      S.preshapes[k].push_back(f.lower + fractions[k] * (f.upper - f.lower));
   }
   for (auto& pre : S.preshapes)
     for (const CrossFingerCoupling& k : m.finger_couplings)
@@ -434,7 +445,7 @@ struct SeedProblem {
   const PoseSearch::Impl& S;
   const HandModel::Impl& m;
   std::vector<Eigen::Vector3d> c_star, n_star;  // pad targets and inward normals, in finger order
-  std::vector<int> perm;                         // target of each finger
+  std::vector<int> perm;                        // target of each finger
   Eigen::Isometry3d X_ref = Eigen::Isometry3d::Identity();
   double h_min = -std::numeric_limits<double>::infinity();
   Eigen::Matrix<double, 3, Eigen::Dynamic> Jp, Jn;  // reused across fingers and evaluations
@@ -603,10 +614,11 @@ struct SeedProblem {
         pose.reason = "finger '" + m.fingers[worst_finger].name + "' cannot reach its contact: residual " +
                       mm(pose.residual_m) + " > tolerance " + mm(options.tolerance_m);
       else
-        pose.reason = "finger '" + m.fingers[worst_angle_finger].name + "': pad normal " +
-                      std::to_string(static_cast<int>(std::lround(pose.pad_angle_rad[worst_angle_finger] * 180 / kPi))) +
-                      " deg from the inward surface normal (max " +
-                      std::to_string(static_cast<int>(std::lround(m.max_pad_angle_rad * 180 / kPi))) + " deg)";
+        pose.reason =
+            "finger '" + m.fingers[worst_angle_finger].name + "': pad normal " +
+            std::to_string(static_cast<int>(std::lround(pose.pad_angle_rad[worst_angle_finger] * 180 / kPi))) +
+            " deg from the inward surface normal (max " +
+            std::to_string(static_cast<int>(std::lround(m.max_pad_angle_rad * 180 / kPi))) + " deg)";
     }
     if (pose.reachable && options.collision_world) {
       const CollisionResult cr = options.collision_world->check(*S.hand, pose);

@@ -32,8 +32,8 @@ const HandFinger& checkedFinger(const HandModel::Impl& m, int finger, const Eige
                      std::to_string(m.fingers.size()) + ")");
   const HandFinger& f = m.fingers[finger];
   if (q && q->size() != static_cast<Eigen::Index>(f.dof_joints.size()))
-    throw InputError("hand '" + m.name + "', finger '" + f.name + "': expected " +
-                     std::to_string(f.dof_joints.size()) + " joint coordinates, found " + std::to_string(q->size()));
+    throw InputError("hand '" + m.name + "', finger '" + f.name + "': expected " + std::to_string(f.dof_joints.size()) +
+                     " joint coordinates, found " + std::to_string(q->size()));
   return f;
 }
 }  // namespace
@@ -125,8 +125,7 @@ PadFrame fingertipFK(const HandModel& hand, int finger, const Eigen::VectorXd& q
 }
 
 void fingertipJacobian(const HandModel& hand, int finger, const Eigen::VectorXd& q,
-                       Eigen::Matrix<double, 3, Eigen::Dynamic>* J_p,
-                       Eigen::Matrix<double, 3, Eigen::Dynamic>* J_n) {
+                       Eigen::Matrix<double, 3, Eigen::Dynamic>* J_p, Eigen::Matrix<double, 3, Eigen::Dynamic>* J_n) {
   checkedFinger(hand.impl(), finger, &q);
   fingerTipPose_H(hand.impl(), finger, q, J_p, J_n);
 }
@@ -134,8 +133,7 @@ void fingertipJacobian(const HandModel& hand, int finger, const Eigen::VectorXd&
 void FingerIKOptions::validate() const {
   if (max_iterations < 1) throw InputError("FingerIKOptions: max_iterations must be >= 1");
   if (num_seeds < 1) throw InputError("FingerIKOptions: num_seeds must be >= 1");
-  if (!(tolerance_m > 0.0) || !std::isfinite(tolerance_m))
-    throw InputError("FingerIKOptions: tolerance_m must be > 0");
+  if (!(tolerance_m > 0.0) || !std::isfinite(tolerance_m)) throw InputError("FingerIKOptions: tolerance_m must be > 0");
 }
 
 namespace {
@@ -220,8 +218,8 @@ FingerIKResult fingertipIK(const HandModel& hand, int finger, const FingertipTar
   return best;
 }
 
-std::vector<std::pair<std::string, Eigen::Isometry3d>> linkPoses_H(
-    const HandModel& hand, const std::vector<Eigen::VectorXd>& joint_angles) {
+std::vector<std::pair<std::string, Eigen::Isometry3d>> linkPoses_H(const HandModel& hand,
+                                                                   const std::vector<Eigen::VectorXd>& joint_angles) {
   const auto& m = hand.impl();
   const auto X = allLinkPoses_H(m, allJointValues(m, joint_angles));
   std::vector<std::pair<std::string, Eigen::Isometry3d>> out;

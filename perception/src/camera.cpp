@@ -42,7 +42,8 @@ double positiveNumber(const YAML::Node& node, const std::string& key, const std:
 // rather than ignored (a 0.1 radial k1 moves a corner pixel of a VGA image by ~10 px).
 void refuseDistortion(const std::vector<double>& d, const std::string& path) {
   for (std::size_t i = 0; i < d.size(); ++i) {
-    if (!std::isfinite(d[i])) throw InputError(path + ": distortion coefficient " + std::to_string(i) + " is not finite");
+    if (!std::isfinite(d[i]))
+      throw InputError(path + ": distortion coefficient " + std::to_string(i) + " is not finite");
     if (d[i] != 0.0) {
       std::ostringstream os;
       os << path << ": non-zero distortion coefficient " << i << " (" << d[i]
@@ -69,8 +70,7 @@ CameraIntrinsics loadOpenCvIntrinsics(const std::string& path) {
     throw InputError(path + ": not a valid OpenCV calibration file (" + e.msg + ")");
   }
   if (K.empty()) throw InputError(path + ": OpenCV calibration file has no camera_matrix");
-  if (K.rows != 3 || K.cols != 3 || K.channels() != 1)
-    throw InputError(path + ": camera_matrix must be a 3x3 matrix");
+  if (K.rows != 3 || K.cols != 3 || K.channels() != 1) throw InputError(path + ": camera_matrix must be a 3x3 matrix");
   K.convertTo(K, CV_64F);
   std::vector<double> d;
   if (!D.empty()) {

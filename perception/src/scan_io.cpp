@@ -80,8 +80,8 @@ PcdHeader validatePcd(const std::string& path, const std::string& bytes) {
       for (char& ch : u) ch = static_cast<char>(std::toupper(static_cast<unsigned char>(ch)));
       return u;
     }();
-    static const char* const kKeys[] = {"VERSION", "FIELDS", "SIZE", "TYPE", "COUNT", "WIDTH", "HEIGHT",
-                                        "VIEWPOINT", "POINTS", "DATA"};
+    static const char* const kKeys[] = {"VERSION", "FIELDS", "SIZE",      "TYPE",   "COUNT",
+                                        "WIDTH",   "HEIGHT", "VIEWPOINT", "POINTS", "DATA"};
     for (const char* k : kKeys)
       if (upper_key == k && key != k)
         throw InputError(path + ": PCD header keyword '" + key + "' must be written '" + k + "'");
@@ -137,7 +137,8 @@ PcdHeader validatePcd(const std::string& path, const std::string& bytes) {
   for (std::size_t i = 0; i < h.fields.size(); ++i) {
     const int s = h.sizes[i];
     if (s != 1 && s != 2 && s != 4 && s != 8)
-      throw InputError(path + ": PCD field '" + h.fields[i] + "' has SIZE " + std::to_string(s) + " (expected 1, 2, 4 or 8)");
+      throw InputError(path + ": PCD field '" + h.fields[i] + "' has SIZE " + std::to_string(s) +
+                       " (expected 1, 2, 4 or 8)");
     if (h.types[i] == 'F' && s != 4 && s != 8)
       throw InputError(path + ": PCD float field '" + h.fields[i] + "' must have SIZE 4 or 8");
     if (h.counts[i] < 1 || h.counts[i] > 100000)
@@ -147,9 +148,11 @@ PcdHeader validatePcd(const std::string& path, const std::string& bytes) {
   for (const char* axis : {"x", "y", "z"}) {
     auto it = std::find(h.fields.begin(), h.fields.end(), axis);
     if (it == h.fields.end()) throw InputError(path + ": PCD has no '" + std::string(axis) + "' field");
-    if (h.types[it - h.fields.begin()] != 'F') throw InputError(path + ": PCD field '" + std::string(axis) + "' is not a float");
+    if (h.types[it - h.fields.begin()] != 'F')
+      throw InputError(path + ": PCD field '" + std::string(axis) + "' is not a float");
     // Coordinates are scalars; PCL's reader mis-sizes its buffers on vector-valued x/y/z (found by fuzz_pcd).
-    if (h.counts[it - h.fields.begin()] != 1) throw InputError(path + ": PCD field '" + std::string(axis) + "' must have COUNT 1");
+    if (h.counts[it - h.fields.begin()] != 1)
+      throw InputError(path + ": PCD field '" + std::string(axis) + "' must have COUNT 1");
   }
   if (h.width < 0) throw InputError(path + ": PCD header has no WIDTH");
   if (h.height < 0) h.height = 1;
@@ -169,11 +172,12 @@ PcdHeader validatePcd(const std::string& path, const std::string& bytes) {
     std::uint32_t sizes[2];
     std::memcpy(sizes, bytes.data() + h.data_offset, 8);
     if (static_cast<long long>(sizes[1]) != needed)
-      throw InputError(path + ": PCD header promises " + std::to_string(h.points) + " points (" + std::to_string(needed) +
-                       " bytes) but the compressed block holds " + std::to_string(sizes[1]) + " bytes");
+      throw InputError(path + ": PCD header promises " + std::to_string(h.points) + " points (" +
+                       std::to_string(needed) + " bytes) but the compressed block holds " + std::to_string(sizes[1]) +
+                       " bytes");
     if (static_cast<long long>(sizes[0]) > available - 8 || sizes[0] == 0)
-      throw InputError(path + ": PCD is truncated: compressed block of " + std::to_string(sizes[0]) + " bytes, file holds " +
-                       std::to_string(available - 8));
+      throw InputError(path + ": PCD is truncated: compressed block of " + std::to_string(sizes[0]) +
+                       " bytes, file holds " + std::to_string(available - 8));
   } else {  // ascii: one line per point with all values
     long long expected_tokens = 0;
     for (int c : h.counts) expected_tokens += c;
@@ -193,17 +197,26 @@ PcdHeader validatePcd(const std::string& path, const std::string& bytes) {
       ++lines;
     }
     if (lines < h.points)
-      throw InputError(path + ": PCD is truncated: header promises " + std::to_string(h.points) + " points, file holds " +
-                       std::to_string(lines));
+      throw InputError(path + ": PCD is truncated: header promises " + std::to_string(h.points) +
+                       " points, file holds " + std::to_string(lines));
   }
   return h;
 }
 
 double readScalar(const std::uint8_t* p, std::uint8_t datatype) {
   switch (datatype) {
-    case pcl::PCLPointField::FLOAT32: { float v; std::memcpy(&v, p, 4); return v; }
-    case pcl::PCLPointField::FLOAT64: { double v; std::memcpy(&v, p, 8); return v; }
-    default: return std::numeric_limits<double>::quiet_NaN();
+    case pcl::PCLPointField::FLOAT32: {
+      float v;
+      std::memcpy(&v, p, 4);
+      return v;
+    }
+    case pcl::PCLPointField::FLOAT64: {
+      double v;
+      std::memcpy(&v, p, 8);
+      return v;
+    }
+    default:
+      return std::numeric_limits<double>::quiet_NaN();
   }
 }
 
@@ -270,7 +283,8 @@ PointCloud loadPcd(const std::string& path, const ScanLoadOptions& budget, ScanL
     if (points > cap * static_cast<long long>(ScanLoadOptions::kRefuseFactor))
       throw InputError(path + ": PCD holds " + std::to_string(points) + " points, more than " +
                            std::to_string(ScanLoadOptions::kRefuseFactor) + " x the point budget max_points (" +
-                           std::to_string(cap) + ") that are read and downsampled; raise it or downsample the file first",
+                           std::to_string(cap) +
+                           ") that are read and downsampled; raise it or downsample the file first",
                        "max_points");
     if (height > 1 && points > cap)
       throw InputError(path + ": organized PCD of " + std::to_string(width) + " x " + std::to_string(height) + " = " +
@@ -310,8 +324,10 @@ PointCloud loadPcd(const std::string& path, const ScanLoadOptions& budget, ScanL
     Eigen::Vector3f p(static_cast<float>(readScalar(base + fx->offset, fx->datatype)),
                       static_cast<float>(readScalar(base + fy->offset, fy->datatype)),
                       static_cast<float>(readScalar(base + fz->offset, fz->datatype)));
-    if (!p.allFinite()) p.setConstant(kNaN);
-    else ++finite;
+    if (!p.allFinite())
+      p.setConstant(kNaN);
+    else
+      ++finite;
     cloud.points[i] = p;
     if (frgb) {
       std::uint32_t packed;
@@ -364,9 +380,10 @@ std::vector<std::uint32_t> loadPcdLabels(const std::string& path, const std::str
   const pcl::PCLPointField* f = findField(blob, field);
   if (!f) throw InputError(path + ": PCD has no '" + field + "' field");
   using F = pcl::PCLPointField;
-  const int size = f->datatype == F::UINT8 || f->datatype == F::INT8 ? 1
+  const int size = f->datatype == F::UINT8 || f->datatype == F::INT8     ? 1
                    : f->datatype == F::UINT16 || f->datatype == F::INT16 ? 2
-                   : f->datatype == F::UINT32 || f->datatype == F::INT32 ? 4 : 0;
+                   : f->datatype == F::UINT32 || f->datatype == F::INT32 ? 4
+                                                                         : 0;
   if (size == 0) throw InputError(path + ": PCD field '" + field + "' is not an integer field");
   std::vector<std::uint32_t> out(n);
   for (std::size_t i = 0; i < n; ++i) {
@@ -385,8 +402,8 @@ PointCloud loadDepthPng(const std::string& path, const CameraIntrinsics& k, doub
   // libpng, not OpenCV's imgcodecs: see geometry/png.hpp (process start-up cost of GDAL).
   const PngImage depth = decodePng(readFile(path), path);
   if (depth.channels != 1 || depth.bit_depth != 16)
-    throw InputError(path + ": expected a 16-bit single-channel depth PNG, found " +
-                     std::to_string(depth.channels) + " channel(s) of " + std::to_string(depth.bit_depth) + "-bit");
+    throw InputError(path + ": expected a 16-bit single-channel depth PNG, found " + std::to_string(depth.channels) +
+                     " channel(s) of " + std::to_string(depth.bit_depth) + "-bit");
   if ((k.width > 0 && depth.width != k.width) || (k.height > 0 && depth.height != k.height))
     throw InputError(path + ": depth image is " + std::to_string(depth.width) + "x" + std::to_string(depth.height) +
                      " but the intrinsics say " + std::to_string(k.width) + "x" + std::to_string(k.height));
@@ -400,9 +417,8 @@ PointCloud loadDepthPng(const std::string& path, const CameraIntrinsics& k, doub
     for (int u = 0; u < depth.width; ++u) {
       if (row[u] == 0) continue;
       const double z = row[u] * depth_scale_m;
-      cloud.points[static_cast<std::size_t>(v) * depth.width + u] =
-          Eigen::Vector3f(static_cast<float>((u - k.cx) * z / k.fx), static_cast<float>((v - k.cy) * z / k.fy),
-                          static_cast<float>(z));
+      cloud.points[static_cast<std::size_t>(v) * depth.width + u] = Eigen::Vector3f(
+          static_cast<float>((u - k.cx) * z / k.fx), static_cast<float>((v - k.cy) * z / k.fy), static_cast<float>(z));
       ++finite;
     }
   }
@@ -455,7 +471,8 @@ void writePcd(const std::string& path, const PointCloud& cloud, const std::strin
   const Eigen::Quaterniond q = cloud.sensor_orientation.normalized();
   os.precision(17);
   os << "VERSION 0.7\n"
-     << (rgb ? "FIELDS x y z rgb\nSIZE 4 4 4 4\nTYPE F F F U\nCOUNT 1 1 1 1\n" : "FIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\n")
+     << (rgb ? "FIELDS x y z rgb\nSIZE 4 4 4 4\nTYPE F F F U\nCOUNT 1 1 1 1\n"
+             : "FIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\n")
      << "WIDTH " << cloud.width << "\nHEIGHT " << cloud.height << "\nVIEWPOINT " << cloud.sensor_origin.x() << " "
      << cloud.sensor_origin.y() << " " << cloud.sensor_origin.z() << " " << q.w() << " " << q.x() << " " << q.y() << " "
      << q.z() << "\nPOINTS " << cloud.points.size() << "\nDATA binary\n";

@@ -38,17 +38,20 @@ void SegmentationOptions::validate() const {
   auto need = [](bool ok, const char* what) {
     if (!ok) throw InputError(std::string("segmentation options: ") + what);
   };
-  need(min_range_m >= 0 && max_range_m > min_range_m && std::isfinite(max_range_m), "need 0 <= min_range_m < max_range_m");
+  need(min_range_m >= 0 && max_range_m > min_range_m && std::isfinite(max_range_m),
+       "need 0 <= min_range_m < max_range_m");
   need(normal_max_depth_change > 0, "normal_max_depth_change must be > 0");
   need(normal_smoothing_px >= 1, "normal_smoothing_px must be >= 1");
   need(normal_k >= 3, "normal_k must be >= 3");
   need(plane_min_inliers >= 3, "plane_min_inliers must be >= 3");
-  need(plane_angular_threshold_rad > 0 && plane_angular_threshold_rad < 1.6, "plane_angular_threshold_rad in (0, pi/2)");
+  need(plane_angular_threshold_rad > 0 && plane_angular_threshold_rad < 1.6,
+       "plane_angular_threshold_rad in (0, pi/2)");
   need(plane_distance_threshold_m > 0, "plane_distance_threshold_m must be > 0");
   need(ransac_iterations >= 1, "ransac_iterations must be >= 1");
   need(min_height_m >= 0 && max_height_m > min_height_m, "need 0 <= min_height_m < max_height_m");
   need(cluster_tolerance_m > 0, "cluster_tolerance_m must be > 0");
-  need(min_object_points >= 1 && max_object_points >= min_object_points, "need 1 <= min_object_points <= max_object_points");
+  need(min_object_points >= 1 && max_object_points >= min_object_points,
+       "need 1 <= min_object_points <= max_object_points");
   need(voxel_resolution_m >= 0.001 && voxel_resolution_m <= 0.1, "voxel_resolution_m must be in [0.001, 0.1]");
   need(seed_resolution_m >= voxel_resolution_m && seed_resolution_m <= 1.0,
        "seed_resolution_m must be in [voxel_resolution_m, 1]");
@@ -85,7 +88,8 @@ struct Hull2 {
 Hull2 convexHull(std::vector<Eigen::Vector2d> pts) {
   Hull2 h;
   if (pts.size() < 3) return h;
-  std::sort(pts.begin(), pts.end(), [](const auto& a, const auto& b) { return a.x() < b.x() || (a.x() == b.x() && a.y() < b.y()); });
+  std::sort(pts.begin(), pts.end(),
+            [](const auto& a, const auto& b) { return a.x() < b.x() || (a.x() == b.x() && a.y() < b.y()); });
   std::vector<Eigen::Vector2d> out(2 * pts.size());
   std::size_t k = 0;
   auto cross = [](const Eigen::Vector2d& o, const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
@@ -114,7 +118,6 @@ Plane orientPlane(const Eigen::Vector3d& abc, double e, const Eigen::Vector3d& s
   const Plane p = Plane::fromCoefficients(abc.x(), abc.y(), abc.z(), e);
   return p.signedDistance(sensor) < 0 ? p.flipped() : p;
 }
-
 
 // Stage 1: the workspace crop. Points outside [min_range, max_range] from the sensor become NaN
 // in `cropped` (the scan frame); `cloud_S` holds the same points in the sensor frame.
@@ -372,7 +375,8 @@ struct Junction {
 bool junctionSide(const Cloud& cloud_S, const Normals& normals_S, const std::vector<int>& a, const std::vector<int>& b,
                   double reach, Junction* out) {
   auto key = [reach](const Eigen::Vector3f& p) {
-    return std::array<long, 3>{static_cast<long>(std::floor(p.x() / reach)), static_cast<long>(std::floor(p.y() / reach)),
+    return std::array<long, 3>{static_cast<long>(std::floor(p.x() / reach)),
+                               static_cast<long>(std::floor(p.y() / reach)),
                                static_cast<long>(std::floor(p.z() / reach))};
   };
   std::map<std::array<long, 3>, std::vector<int>> grid;  // b's points, cell = reach
@@ -438,9 +442,9 @@ void mergeBySupport(const Cloud& cloud_S, const Normals& normals_S, const std::v
   auto partOf = [&](std::size_t a, std::size_t b) {
     const bool on_top = band[a].low >= band[b].high - pair_gap;
     if (!on_top) {
-      if (band[a].low <= grounded) return false;                // stands on the table
+      if (band[a].low <= grounded) return false;                 // stands on the table
       if (band[b].low >= band[a].high - pair_gap) return false;  // b is on top of a
-      return band[a].high <= band[b].high + pair_gap;           // hangs inside b's band
+      return band[a].high <= band[b].high + pair_gap;            // hangs inside b's band
     }
     Junction ja, jb;
     if (!junctionSide(cloud_S, normals_S, seg->members[a], seg->members[b], opt.seed_resolution_m, &ja) ||
@@ -560,8 +564,9 @@ SceneSegmentation segmentScene(const PointCloud& scan, const SegmentationOptions
   }
   std::vector<std::size_t> order(m);
   std::iota(order.begin(), order.end(), 0);
-  std::stable_sort(order.begin(), order.end(),
-                   [&](std::size_t a, std::size_t b) { return segments.members[a].size() > segments.members[b].size(); });
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+    return segments.members[a].size() > segments.members[b].size();
+  });
   for (std::size_t s : order) {
     const int size = static_cast<int>(segments.members[s].size());
     if (size < opt.min_object_points || size > opt.max_object_points) continue;

@@ -16,14 +16,15 @@
 // supervoxel_clustering.hpp and defined in libpcl_segmentation, which this project does not link:
 // its relocations alone cost ~1.8 s at every start of the binary, see perception/CMakeLists.txt).
 template <>
-void pcl::octree::OctreePointCloudAdjacencyContainer<pcl::PointXYZ, pcl::SupervoxelClustering<pcl::PointXYZ>::VoxelData>::addPoint(
-    const pcl::PointXYZ& p) {
+void pcl::octree::OctreePointCloudAdjacencyContainer<
+    pcl::PointXYZ, pcl::SupervoxelClustering<pcl::PointXYZ>::VoxelData>::addPoint(const pcl::PointXYZ& p) {
   ++num_points_;
   data_.xyz_ += p.getVector3fMap();
 }
 
 template <>
-void pcl::octree::OctreePointCloudAdjacencyContainer<pcl::PointXYZ, pcl::SupervoxelClustering<pcl::PointXYZ>::VoxelData>::computeData() {
+void pcl::octree::OctreePointCloudAdjacencyContainer<
+    pcl::PointXYZ, pcl::SupervoxelClustering<pcl::PointXYZ>::VoxelData>::computeData() {
   data_.xyz_ /= static_cast<float>(num_points_);
 }
 

@@ -17,7 +17,8 @@ void SyntheticScanOptions::validate() const {
   };
   need(camera.width >= 2 && camera.height >= 2 && camera.width <= 8192 && camera.height <= 8192,
        "camera size must be 2..8192 pixels");
-  need(camera.fx > 0 && camera.fy > 0 && std::isfinite(camera.cx) && std::isfinite(camera.cy), "camera fx, fy must be > 0");
+  need(camera.fx > 0 && camera.fy > 0 && std::isfinite(camera.cx) && std::isfinite(camera.cy),
+       "camera fx, fy must be > 0");
   need(noise_sigma_m >= 0 && noise_sigma_m <= 1 && std::isfinite(noise_sigma_m),
        "noise sigma must be in [0, 1] m, found " + std::to_string(noise_sigma_m));
   need(baseline_m > 0 && disparity_subpixel > 0, "baseline and disparity subpixel must be > 0");
@@ -36,9 +37,9 @@ SyntheticScan renderSyntheticScan(const TriangleMesh& mesh_O, const SyntheticVie
   const MeshProperties props = computeMassProperties(mesh_O);
   const Eigen::Vector3d target = 0.5 * (props.bbox_min + props.bbox_max);
   const double ce = std::cos(view.elevation_rad);
-  const Eigen::Vector3d eye = target + view.distance_m * Eigen::Vector3d(ce * std::cos(view.azimuth_rad),
-                                                                         ce * std::sin(view.azimuth_rad),
-                                                                         std::sin(view.elevation_rad));
+  const Eigen::Vector3d eye =
+      target + view.distance_m * Eigen::Vector3d(ce * std::cos(view.azimuth_rad), ce * std::sin(view.azimuth_rad),
+                                                 std::sin(view.elevation_rad));
   // Sensor frame in O: z toward the target, x right, y down (image up = +z of O).
   const Eigen::Vector3d z = (target - eye).normalized();
   const Eigen::Vector3d x = z.cross(Eigen::Vector3d::UnitZ()).normalized();

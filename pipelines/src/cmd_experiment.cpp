@@ -63,8 +63,8 @@ int runCandidatesExperiment(const ExperimentArgs& a) {
         if (i + 1 == ns[j]) best_of_n[gi][j++][t] = running;
       }
       if (progress)
-        std::cerr << "\rraygrasp experiment: " << generatorName(generators[gi]) << " trial " << t + 1 << "/"
-                  << a.trials << std::flush;
+        std::cerr << "\rraygrasp experiment: " << generatorName(generators[gi]) << " trial " << t + 1 << "/" << a.trials
+                  << std::flush;
     }
   }
   if (progress) std::cerr << "\n";
@@ -133,7 +133,9 @@ void addExperimentCommand(CLI::App& app, Action& action) {
   cand->add_option("--max-candidates", args->max_candidates, "largest n")
       ->capture_default_str()
       ->check(countIn(1, 1000000));
-  cand->add_option("--step", args->step, "n goes step, 2 step, ... max")->capture_default_str()->check(countIn(1, 1000000));
+  cand->add_option("--step", args->step, "n goes step, 2 step, ... max")
+      ->capture_default_str()
+      ->check(countIn(1, 1000000));
   cand->add_option("--out", args->out_dir, "output folder (created if missing)")->required();
   addPlanFlowOptions(*cand, args->plan);
   cand->callback([&action, args] { action = [args]() -> int { return runCandidatesExperiment(*args); }; });

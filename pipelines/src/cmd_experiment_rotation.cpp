@@ -142,7 +142,8 @@ int runRotationExperiment(const RotationArgs& a) {
 void addRotationExperiment(CLI::App& experiment, Action& action) {
   auto* rot = experiment.add_subcommand(
       "rotation",
-      "Paper Fig. 4: Q1 of seeded random force-closure grasps (certified Q1 >= --min-quality) with 4- and 8-edge pyramids turned (all "
+      "Paper Fig. 4: Q1 of seeded random force-closure grasps (certified Q1 >= --min-quality) with 4- and 8-edge "
+      "pyramids turned (all "
       "contacts together) in --steps steps over one symmetry period, against the certified Q1 on the "
       "exact cones. Writes DIR/rotation.csv, DIR/rotation.png (linearised / certified) and "
       "DIR/rotation.json (per grasp and pyramid: min, max, relative spread).");
@@ -156,7 +157,9 @@ void addRotationExperiment(CLI::App& experiment, Action& action) {
   rot->add_option("--contacts", args->contacts, "contacts per grasp (random on a 5 cm sphere)")
       ->capture_default_str()
       ->check(countIn(3, 6));
-  rot->add_option("--seed", args->seed, "random seed of the grasps")->capture_default_str()->check(countIn(0, 4294967295ULL));
+  rot->add_option("--seed", args->seed, "random seed of the grasps")
+      ->capture_default_str()
+      ->check(countIn(0, 4294967295ULL));
   rot->add_option("--friction", args->friction, "Coulomb friction coefficient mu")->capture_default_str();
   rot->add_option("--min-quality", args->min_quality,
                   "skip grasps whose certified Q1 is below this (near-degenerate grasps, where every "

@@ -82,9 +82,11 @@ ContactOverride parseOverride(const QualityArgs& a, bool have_gamma) {
   ContactOverride o;
   std::string m = a.contact_model;
   for (char& ch : m) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
-  if (m == "file") o.mode = ContactOverride::Mode::File;
-  else o.mode = parseContactModel(m, "--contact-model") == ContactModel::Soft ? ContactOverride::Mode::Soft
-                                                                              : ContactOverride::Mode::Point;
+  if (m == "file")
+    o.mode = ContactOverride::Mode::File;
+  else
+    o.mode = parseContactModel(m, "--contact-model") == ContactModel::Soft ? ContactOverride::Mode::Soft
+                                                                           : ContactOverride::Mode::Point;
   if (have_gamma) {
     if (!std::isfinite(a.torsional_friction_m) || a.torsional_friction_m < 0.0) {
       std::ostringstream os;
@@ -116,8 +118,10 @@ int runQuality(const QualityArgs& a, bool have_mass, bool have_gravity, bool hav
   opt.validate();
   const ContactOverride contact = parseOverride(a, have_gamma);
   std::vector<Measure> measures;
-  if (a.measure == "both") measures = {Measure::Q1, Measure::Q2};
-  else measures = {parseMeasure(a.measure)};
+  if (a.measure == "both")
+    measures = {Measure::Q1, Measure::Q2};
+  else
+    measures = {parseMeasure(a.measure)};
   std::optional<TaskWrenchSpace> tws;
   if (!a.tws_file.empty()) tws = readTaskWrenchSpace(a.tws_file);
   if (have_gravity && !have_mass) throw InputError("--gravity needs --mass KG");
@@ -131,8 +135,10 @@ int runQuality(const QualityArgs& a, bool have_mass, bool have_gravity, bool hav
     load = l;
   }
   if (a.linearized_edges > 0 && a.linearized_edges < 3)
-    throw InputError("--linearized: expected 0 (off) or K >= 3 pyramid edges, found " + std::to_string(a.linearized_edges));
-  if (a.linearized_edges > 0 && (tws || load)) throw InputError("--linearized: not with --tws or --mass (plain Q1/Q2 only)");
+    throw InputError("--linearized: expected 0 (off) or K >= 3 pyramid edges, found " +
+                     std::to_string(a.linearized_edges));
+  if (a.linearized_edges > 0 && (tws || load))
+    throw InputError("--linearized: not with --tws or --mass (plain Q1/Q2 only)");
   LinearizedOptions lin;
   lin.edges = a.linearized_edges;
 
@@ -198,10 +204,9 @@ int runQuality(const QualityArgs& a, bool have_mass, bool have_gravity, bool hav
   const auto flush = [&]() {
     if (arena) {
       arena->execute([&] {
-        tbb::parallel_for(tbb::blocked_range<size_t>(0, pending, 1),
-                          [&](const tbb::blocked_range<size_t>& r) {
-                            for (size_t i = r.begin(); i != r.end(); ++i) evaluate(batch[i]);
-                          });
+        tbb::parallel_for(tbb::blocked_range<size_t>(0, pending, 1), [&](const tbb::blocked_range<size_t>& r) {
+          for (size_t i = r.begin(); i != r.end(); ++i) evaluate(batch[i]);
+        });
       });
     } else {
       for (size_t i = 0; i < pending; ++i) evaluate(batch[i]);
@@ -248,17 +253,18 @@ int runQuality(const QualityArgs& a, bool have_mass, bool have_gravity, bool hav
 
 void addQualityCommand(CLI::App& app, Action& action) {
   auto args = std::make_shared<QualityArgs>();
-  auto* sub = app.add_subcommand(
-      "quality",
-      "Certified Ferrari-Canny quality (exact friction cones) of a grasp JSON file or a JSON Lines "
-      "file (one grasp per line, one result line each). Prints JSON on stdout; exit 1 if no grasp "
-      "is force-closure.");
+  auto* sub =
+      app.add_subcommand("quality",
+                         "Certified Ferrari-Canny quality (exact friction cones) of a grasp JSON file or a JSON Lines "
+                         "file (one grasp per line, one result line each). Prints JSON on stdout; exit 1 if no grasp "
+                         "is force-closure.");
   sub->add_option("file", args->file, "grasp JSON (DESIGN.md) or JSON Lines file")->required();
   sub->add_option("--measure", args->measure, "q1 (L1), q2 (L-infinity) or both")
       ->check(CLI::IsMember({"q1", "q2", "both"}, CLI::ignore_case))
       ->capture_default_str();
   sub->add_option("--tolerance", args->tolerance, "stop when (upper - lower) / upper <= REL")->capture_default_str();
-  sub->add_option("--max-iterations", args->max_iterations, "refinement steps per evaluation; force_closure means lower > 0 was proven, "
+  sub->add_option("--max-iterations", args->max_iterations,
+                  "refinement steps per evaluation; force_closure means lower > 0 was proven, "
                   "which a small count may leave undone")
       ->capture_default_str()
       ->check(cli::countIn(0, 100000));
@@ -270,8 +276,10 @@ void addQualityCommand(CLI::App& app, Action& action) {
   sub->add_option("--tws", args->tws_file,
                   "task wrench space JSON: {\"vertices\": [[6]...]} / {\"ellipsoid\": 6x6} / {\"ball_radius\": r}; "
                   "adds the largest s with s*TWS inside the GWS");
-  auto* mass = sub->add_option("--mass", args->mass_kg, "object mass in kg (torque_origin = centre of mass); adds a gravity block");
-  auto* grav = sub->add_option("--gravity", args->gravity, "gravity vector X,Y,Z in m/s^2 in the grasp frame")->capture_default_str();
+  auto* mass = sub->add_option("--mass", args->mass_kg,
+                               "object mass in kg (torque_origin = centre of mass); adds a gravity block");
+  auto* grav = sub->add_option("--gravity", args->gravity, "gravity vector X,Y,Z in m/s^2 in the grasp frame")
+                   ->capture_default_str();
   sub->add_option("--disturbance", args->disturbance,
                   "disturbance ball radius added to gravity (wrench units); default m*|g|");
   sub->add_option("--contact-model", args->contact_model,

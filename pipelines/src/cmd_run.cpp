@@ -76,7 +76,8 @@ int runCommand(const RunArgs& a) {
                       {"summary_rows", r.summary_rows},
                       {"exit_status", r.exit_status}};
   std::cout << j.dump() << std::endl;
-  for (const std::string& id : r.failed_ids) std::cerr << "raygrasp run: item '" << id << "' failed (see " << a.out_dir << "/items/" << id << ".json)\n";
+  for (const std::string& id : r.failed_ids)
+    std::cerr << "raygrasp run: item '" << id << "' failed (see " << a.out_dir << "/items/" << id << ".json)\n";
   return r.exit_status;
 }
 

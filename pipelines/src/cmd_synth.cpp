@@ -49,12 +49,14 @@ SyntheticView parseView(const std::string& text) {
 std::string poseSidecarPath(const std::string& pcd_path) {
   const auto dot = pcd_path.find_last_of('.');
   const auto slash = pcd_path.find_last_of('/');
-  if (dot != std::string::npos && (slash == std::string::npos || dot > slash)) return pcd_path.substr(0, dot) + ".pose.json";
+  if (dot != std::string::npos && (slash == std::string::npos || dot > slash))
+    return pcd_path.substr(0, dot) + ".pose.json";
   return pcd_path + ".pose.json";
 }
 
 int runSynth(const SynthArgs& a) {
-  if (!(a.noise >= 0) || !std::isfinite(a.noise)) throw InputError("--noise must be >= 0 m, found " + std::to_string(a.noise));
+  if (!(a.noise >= 0) || !std::isfinite(a.noise))
+    throw InputError("--noise must be >= 0 m, found " + std::to_string(a.noise));
   const SyntheticView view = parseView(a.view);
   const TriangleMesh mesh = loadMesh(a.mesh);
   SyntheticScanOptions opt;
@@ -68,9 +70,10 @@ int runSynth(const SynthArgs& a) {
     for (int c = 0; c < 4; ++c) X.push_back(scan.X_SO.matrix()(r, c));
   pose["mesh"] = a.mesh;
   pose["X_SO"] = X;
-  pose["camera"] = {{"fx", opt.camera.fx}, {"fy", opt.camera.fy}, {"cx", opt.camera.cx}, {"cy", opt.camera.cy},
-                    {"width", opt.camera.width}, {"height", opt.camera.height}};
-  pose["view"] = {{"azimuth_deg", view.azimuth_rad * 180.0 / M_PI}, {"elevation_deg", view.elevation_rad * 180.0 / M_PI},
+  pose["camera"] = {{"fx", opt.camera.fx}, {"fy", opt.camera.fy},       {"cx", opt.camera.cx},
+                    {"cy", opt.camera.cy}, {"width", opt.camera.width}, {"height", opt.camera.height}};
+  pose["view"] = {{"azimuth_deg", view.azimuth_rad * 180.0 / M_PI},
+                  {"elevation_deg", view.elevation_rad * 180.0 / M_PI},
                   {"distance_m", view.distance_m}};
   pose["noise_sigma_m"] = a.noise;
   pose["seed"] = a.seed;

@@ -159,10 +159,12 @@ std::string leftoverOwner(const std::string& name, const std::set<std::string>& 
   if (item_files.count(name)) return "";
   for (const char* ext : {".json.tmp.", ".png.tmp."}) {
     const std::size_t len = std::strlen(ext) + 6;
-    if (name.size() > len && name.compare(name.size() - len, std::strlen(ext), ext) == 0) return name.substr(0, name.size() - len);
+    if (name.size() > len && name.compare(name.size() - len, std::strlen(ext), ext) == 0)
+      return name.substr(0, name.size() - len);
   }
   const std::size_t len = std::strlen(kPrevSuffix);
-  if (name.size() > len && name.compare(name.size() - len, len, kPrevSuffix) == 0) return name.substr(0, name.size() - len);
+  if (name.size() > len && name.compare(name.size() - len, len, kPrevSuffix) == 0)
+    return name.substr(0, name.size() - len);
   return "";
 }
 
@@ -300,7 +302,8 @@ class WorkerProcess {
  private:
   void start() {
     int down[2], up[2];
-    if (::pipe2(down, O_CLOEXEC) != 0) throw InputError(std::string("run: cannot create a pipe (") + std::strerror(errno) + ")");
+    if (::pipe2(down, O_CLOEXEC) != 0)
+      throw InputError(std::string("run: cannot create a pipe (") + std::strerror(errno) + ")");
     if (::pipe2(up, O_CLOEXEC) != 0) {
       ::close(down[0]);
       ::close(down[1]);
@@ -343,7 +346,8 @@ class WorkerProcess {
       try {
         const json r = json::parse(req);
         const ManifestItem& item = manifest_.items.at(r["item"].get<std::size_t>());
-        msg = outcomeToJson(runner_(item, r["work"].get<std::string>(), r["picture"].get<std::string>(), r["threads"].get<int>()));
+        msg = outcomeToJson(
+            runner_(item, r["work"].get<std::string>(), r["picture"].get<std::string>(), r["threads"].get<int>()));
       } catch (const OutputError& e) {
         msg = {{"output_error", e.what()}};
       } catch (const InputError& e) {
@@ -366,8 +370,7 @@ class WorkerProcess {
     ::close(to_fd_);
     ::close(from_fd_);
     int status = 0;
-    while (::waitpid(pid_, &status, 0) < 0 && errno == EINTR) {
-    }
+    while (::waitpid(pid_, &status, 0) < 0 && errno == EINTR) {}
     pid_ = -1;
     to_fd_ = from_fd_ = -1;
     return status;
@@ -433,8 +436,8 @@ json withoutTiming(json j) {
   if (j.is_object()) {
     for (auto it = j.begin(); it != j.end();) {
       const std::string& k = it.key();
-      const bool timing = k == "timing" || k == "time_s" ||
-                          (k.size() >= 6 && k.compare(k.size() - 6, 6, "wall_s") == 0);
+      const bool timing =
+          k == "timing" || k == "time_s" || (k.size() >= 6 && k.compare(k.size() - 6, 6, "wall_s") == 0);
       if (timing) {
         it = j.erase(it);
       } else {
@@ -450,9 +453,12 @@ json withoutTiming(json j) {
 
 const char* itemStatusName(ItemStatus s) {
   switch (s) {
-    case ItemStatus::Ok: return "ok";
-    case ItemStatus::NoGrasp: return "no_grasp";
-    case ItemStatus::Failed: return "failed";
+    case ItemStatus::Ok:
+      return "ok";
+    case ItemStatus::NoGrasp:
+      return "no_grasp";
+    case ItemStatus::Failed:
+      return "failed";
   }
   return "failed";
 }
@@ -559,7 +565,8 @@ DatasetRunResult runDataset(const Manifest& manifest, const DatasetRunOptions& o
   std::error_code ec;
   fs::create_directories(items_dir, ec);
   if (ec || !fs::is_directory(items_dir))
-    throw OutputError(options.out_dir + ": cannot create the output folder (" + (ec ? describeErrno(ec.value()) : std::string("not a folder")) + ")");
+    throw OutputError(options.out_dir + ": cannot create the output folder (" +
+                      (ec ? describeErrno(ec.value()) : std::string("not a folder")) + ")");
   if (::access(items_dir.c_str(), W_OK) != 0) throw OutputError(items_dir.string() + ": folder is not writable");
 
   std::set<std::string> item_files;
@@ -668,7 +675,8 @@ DatasetRunResult runDataset(const Manifest& manifest, const DatasetRunOptions& o
     if (out.status != ItemStatus::Failed && item.kind == ItemKind::Scan) {
       fs::rename(work, final_dir, ec);
       if (ec) {
-        out = ItemOutcome{ItemStatus::Failed, final_dir.string() + ": cannot move the item folder in place (" + ec.message() + ")", json()};
+        out = ItemOutcome{ItemStatus::Failed,
+                          final_dir.string() + ": cannot move the item folder in place (" + ec.message() + ")", json()};
       }
     }
     fs::remove_all(work, ec);
@@ -704,16 +712,22 @@ DatasetRunResult runDataset(const Manifest& manifest, const DatasetRunOptions& o
     if (out.status == ItemStatus::Failed) res.failed_ids.push_back(item.id);
   }
   for (const auto& st : final_status) {
-    if (st.status == ItemStatus::Ok) ++res.ok;
-    else if (st.status == ItemStatus::NoGrasp) ++res.no_grasp;
-    else ++res.failed;
+    if (st.status == ItemStatus::Ok)
+      ++res.ok;
+    else if (st.status == ItemStatus::NoGrasp)
+      ++res.no_grasp;
+    else
+      ++res.failed;
     if (st.status == ItemStatus::Failed && st.timed_out) ++res.timed_out;
   }
   report(mine.size(), "");
   res.summary_rows = rebuildSummaryCsv(manifest, options.out_dir);
-  if (res.failed > 0) res.exit_status = 4;
-  else if (res.ok == 0 && res.no_grasp > 0) res.exit_status = 1;
-  else res.exit_status = 0;
+  if (res.failed > 0)
+    res.exit_status = 4;
+  else if (res.ok == 0 && res.no_grasp > 0)
+    res.exit_status = 1;
+  else
+    res.exit_status = 0;
   return res;
 }
 

@@ -52,7 +52,8 @@ std::string RobotGraspOptions::frameId(const std::string& flow_default) const {
 }
 
 void addRobotGraspFields(nlohmann::json& grasps_json, const std::vector<PlannedGrasp>& grasps, const HandModel& hand,
-                         const RobotGraspOptions& options, const std::string& flow_frame, const std::string& id_prefix) {
+                         const RobotGraspOptions& options, const std::string& flow_frame,
+                         const std::string& id_prefix) {
   const std::string frame = options.frameId(flow_frame);
   const Eigen::Isometry3d X_HR = hand.X_H_root();
   const Eigen::Vector3d approach_R = (X_HR.linear().transpose() * hand.approachAxis_H()).normalized();
@@ -139,8 +140,9 @@ Eigen::Isometry3d loadRigidTransform(const std::string& path) {
     X.linear() = q.normalized().toRotationMatrix();
     X.translation() = Eigen::Vector3d(v[0], v[1], v[2]);
   } else {
-    throw InputError(path + ": --base-from-camera: expected a 4x4 matrix (16 numbers) or x y z qx qy qz qw (7 numbers), found " +
-                     std::to_string(v.size()) + " numbers");
+    throw InputError(
+        path + ": --base-from-camera: expected a 4x4 matrix (16 numbers) or x y z qx qy qz qw (7 numbers), found " +
+        std::to_string(v.size()) + " numbers");
   }
   return X;
 }

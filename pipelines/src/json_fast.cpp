@@ -122,9 +122,12 @@ struct Cursor {
         std::string_view s;
         return string(&s);
       }
-      case 't': return literal("true", 4);
-      case 'f': return literal("false", 5);
-      case 'n': return literal("null", 4);
+      case 't':
+        return literal("true", 4);
+      case 'f':
+        return literal("false", 5);
+      case 'n':
+        return literal("null", 4);
       default: {
         double v;
         return number(&v);
@@ -144,9 +147,12 @@ struct Cursor {
   bool model(ContactModel* m) {
     std::string_view s;
     if (!string(&s)) return false;
-    if (s == "point") *m = ContactModel::Point;
-    else if (s == "soft") *m = ContactModel::Soft;
-    else return false;  // nlohmann's path names it (case-insensitive names too)
+    if (s == "point")
+      *m = ContactModel::Point;
+    else if (s == "soft")
+      *m = ContactModel::Soft;
+    else
+      return false;  // nlohmann's path names it (case-insensitive names too)
     return true;
   }
 

@@ -32,10 +32,10 @@ Eigen::Vector3d getVec3(const json& j, const std::string& key, const std::string
 }
 
 ContactModel getContactModel(const json& j, const std::string& key, const std::string& source) {
-  if (!j.is_string()) throw InputError(source + ": \"" + key + "\" must be \"point\" or \"soft\", found " + typeName(j));
+  if (!j.is_string())
+    throw InputError(source + ": \"" + key + "\" must be \"point\" or \"soft\", found " + typeName(j));
   return parseContactModel(j.get<std::string>(), source + ": \"" + key + "\"");
 }
-
 
 // Reads the first non-blank line; returns false at end of file.
 bool nextNonBlank(std::istream& in, std::string* line, int* line_no) {
@@ -52,7 +52,8 @@ Grasp finishGrasp(Grasp g, bool has_gamma, const std::string& source) {
   for (std::size_t i = 0; i < g.contacts.size(); ++i) {
     const Contact& c = g.contacts[i];
     if (c.model.value_or(g.contact_model) == ContactModel::Soft && !c.torsional_friction_m && !has_gamma)
-      throw InputError(source + ": contacts[" + std::to_string(i) + "] is a soft contact without \"torsional_friction\" "
+      throw InputError(source + ": contacts[" + std::to_string(i) +
+                       "] is a soft contact without \"torsional_friction\" "
                        "(expected gamma in metres, in the grasp or the contact)");
   }
   try {
@@ -182,8 +183,8 @@ json graspToJson(const Grasp& g) {
 json qualityToJson(const QualityResult& r) {
   json w = json::array();
   for (int k = 0; k < 6; ++k) w.push_back(r.weakest_direction[k]);
-  return {{"value", r.value},         {"lower", r.lower},           {"upper", r.upper},
-          {"force_closure", r.force_closure}, {"iterations", r.iterations}, {"weakest_direction", w}};
+  return {{"value", r.value},           {"lower", r.lower},      {"upper", r.upper}, {"force_closure", r.force_closure},
+          {"iterations", r.iterations}, {"weakest_direction", w}};
 }
 
 TaskWrenchSpace taskWrenchSpaceFromJson(const json& j, const std::string& source) {
@@ -193,10 +194,12 @@ TaskWrenchSpace taskWrenchSpaceFromJson(const json& j, const std::string& source
   TaskWrenchSpace t;
   if (j.contains("vertices")) {
     const json& vs = j.at("vertices");
-    if (!vs.is_array() || vs.empty()) throw InputError(source + ": \"vertices\" must be a non-empty array of 6-vectors");
+    if (!vs.is_array() || vs.empty())
+      throw InputError(source + ": \"vertices\" must be a non-empty array of 6-vectors");
     for (std::size_t i = 0; i < vs.size(); ++i) {
       const std::string key = "vertices[" + std::to_string(i) + "]";
-      if (!vs[i].is_array() || vs[i].size() != 6) throw InputError(source + ": " + key + " must be an array of 6 numbers");
+      if (!vs[i].is_array() || vs[i].size() != 6)
+        throw InputError(source + ": " + key + " must be an array of 6 numbers");
       Wrench w;
       for (int k = 0; k < 6; ++k) w[k] = getNumber(vs[i][k], key, source);
       t.vertices.push_back(w);
@@ -206,7 +209,8 @@ TaskWrenchSpace taskWrenchSpaceFromJson(const json& j, const std::string& source
     const json& e = j.at("ellipsoid");
     if (!e.is_array() || e.size() != 6) throw InputError(source + ": \"ellipsoid\" must be 6 rows of 6 numbers");
     for (int r = 0; r < 6; ++r) {
-      if (!e[r].is_array() || e[r].size() != 6) throw InputError(source + ": \"ellipsoid\" row " + std::to_string(r) + " must have 6 numbers");
+      if (!e[r].is_array() || e[r].size() != 6)
+        throw InputError(source + ": \"ellipsoid\" row " + std::to_string(r) + " must have 6 numbers");
       for (int c = 0; c < 6; ++c) t.ellipsoid(r, c) = getNumber(e[r][c], "ellipsoid", source);
     }
   }

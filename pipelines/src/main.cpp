@@ -15,9 +15,10 @@ namespace {
 // The command-line option behind a library options field (InputError::field), so an error names
 // what the user typed; fields without an option here are named by the library's text alone.
 std::string errorLine(const raygrasp::InputError& e) {
-  static const std::pair<const char*, const char*> kOptions[] = {
-      {"max_points", "--max-points"}, {"intrinsics_path", "--intrinsics"}, {"package_paths", "--package-path"},
-      {"depth_units_per_m", "--depth-scale"}};
+  static const std::pair<const char*, const char*> kOptions[] = {{"max_points", "--max-points"},
+                                                                 {"intrinsics_path", "--intrinsics"},
+                                                                 {"package_paths", "--package-path"},
+                                                                 {"depth_units_per_m", "--depth-scale"}};
   std::string line = e.what();
   for (const auto& [field, option] : kOptions)
     if (e.field() == field) line += " (option " + std::string(option) + ")";
@@ -31,8 +32,9 @@ int main(int argc, char** argv) {
   // A file-size limit (or quota) reached while writing must be an error with a message, never
   // a kill by SIGXFSZ with a temp file left behind (issue 19).
   ignoreFileSizeSignal();
-  CLI::App app{"raygrasp: fast, certified precision-grasp planning for robot hands "
-               "(Borst, Fischer & Hirzinger, ICRA 1999, and beyond)."};
+  CLI::App app{
+      "raygrasp: fast, certified precision-grasp planning for robot hands "
+      "(Borst, Fischer & Hirzinger, ICRA 1999, and beyond)."};
   app.require_subcommand(1, 1);
   app.set_version_flag("--version", "raygrasp 0.1.0");
   cli::Action action;

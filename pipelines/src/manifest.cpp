@@ -22,8 +22,8 @@ namespace fs = std::filesystem;
 namespace raygrasp {
 namespace {
 
-const std::set<std::string> kSettingKeys = {"hand",          "candidates",  "seed",     "measure",  "friction",
-                                            "render",        "intrinsics",  "generator", "contact_model", "item_timeout"};
+const std::set<std::string> kSettingKeys = {"hand",   "candidates", "seed",      "measure",       "friction",
+                                            "render", "intrinsics", "generator", "contact_model", "item_timeout"};
 
 struct Ctx {
   std::string source;    // manifest name for messages
@@ -46,11 +46,16 @@ struct Ctx {
 
 std::string describe(const YAML::Node& n) {
   switch (n.Type()) {
-    case YAML::NodeType::Null: return "null";
-    case YAML::NodeType::Sequence: return "a list";
-    case YAML::NodeType::Map: return "a mapping";
-    case YAML::NodeType::Scalar: return "'" + n.Scalar() + "'";
-    default: return "nothing";
+    case YAML::NodeType::Null:
+      return "null";
+    case YAML::NodeType::Sequence:
+      return "a list";
+    case YAML::NodeType::Map:
+      return "a mapping";
+    case YAML::NodeType::Scalar:
+      return "'" + n.Scalar() + "'";
+    default:
+      return "nothing";
   }
 }
 
@@ -60,8 +65,8 @@ std::string scalarString(const Ctx& c, const YAML::Node& n, const std::string& w
   return n.Scalar();
 }
 
-long long scalarInt(const Ctx& c, const YAML::Node& n, const std::string& where, const std::string& key,
-                    long long lo, long long hi) {
+long long scalarInt(const Ctx& c, const YAML::Node& n, const std::string& where, const std::string& key, long long lo,
+                    long long hi) {
   const std::string expected = "'" + key + "' must be an integer in " + std::to_string(lo) + ".." + std::to_string(hi);
   if (!n.IsScalar()) c.fail(n, where, expected + ", found " + describe(n));
   const std::string& s = n.Scalar();
@@ -108,7 +113,8 @@ std::vector<std::pair<std::string, YAML::Node>> entries(const Ctx& c, const YAML
 }
 
 /// Applies one setting key; false if `key` is not a setting.
-bool applySetting(const Ctx& c, ItemSettings& s, const std::string& key, const YAML::Node& v, const std::string& where) {
+bool applySetting(const Ctx& c, ItemSettings& s, const std::string& key, const YAML::Node& v,
+                  const std::string& where) {
   if (!kSettingKeys.count(key)) return false;
   if (key == "hand") {
     const std::string h = scalarString(c, v, where, key);
@@ -120,8 +126,9 @@ bool applySetting(const Ctx& c, ItemSettings& s, const std::string& key, const Y
       if (std::find(names.begin(), names.end(), h) == names.end()) {
         std::string list;
         for (const auto& n : names) list += (list.empty() ? "" : ", ") + n;
-        c.fail(v, where, "unknown hand '" + h + "' (expected a built-in hand: " + list +
-                             ", or a hand YAML file: a path with '/' or ending in .yaml)");
+        c.fail(v, where,
+               "unknown hand '" + h + "' (expected a built-in hand: " + list +
+                   ", or a hand YAML file: a path with '/' or ending in .yaml)");
       }
     }
     s.hand = is_file ? c.resolve(h) : h;
@@ -143,8 +150,10 @@ bool applySetting(const Ctx& c, ItemSettings& s, const std::string& key, const Y
     for (auto& ch : m) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
     if (m != "auto" && m != "point" && m != "soft")
       c.fail(v, where, "'contact_model' must be auto, point or soft, found '" + v.Scalar() + "'");
-    if (m == "auto") s.contact_model.reset();
-    else s.contact_model = parseContactModel(m, "contact_model");
+    if (m == "auto")
+      s.contact_model.reset();
+    else
+      s.contact_model = parseContactModel(m, "contact_model");
   } else if (key == "render") {
     s.render = scalarBool(c, v, where, key);
   } else if (key == "generator") {
@@ -158,7 +167,8 @@ bool applySetting(const Ctx& c, ItemSettings& s, const std::string& key, const Y
     s.intrinsics = c.resolve(scalarString(c, v, where, key));
   } else if (key == "item_timeout") {
     s.item_timeout_s = scalarDouble(c, v, where, key);
-    if (!(s.item_timeout_s <= 1e6)) c.fail(v, where, "'item_timeout' must be in (0, 1e6] seconds, found '" + v.Scalar() + "'");
+    if (!(s.item_timeout_s <= 1e6))
+      c.fail(v, where, "'item_timeout' must be in (0, 1e6] seconds, found '" + v.Scalar() + "'");
   }
   return true;
 }
@@ -219,8 +229,9 @@ Manifest parseManifest(const std::string& yaml_text, const std::string& source_n
     item.id = scalarString(c, id_node, where, "id");
     where += " (id '" + item.id + "')";
     if (!isSafeItemId(item.id))
-      c.fail(id_node, where, "id is not a safe file name (expected 1..100 characters from A-Z a-z 0-9 _ . -, "
-                             "not starting with '.')");
+      c.fail(id_node, where,
+             "id is not a safe file name (expected 1..100 characters from A-Z a-z 0-9 _ . -, "
+             "not starting with '.')");
     if (!ids.insert(item.id).second) c.fail(id_node, where, "duplicate id '" + item.id + "'");
     item.settings = m.defaults;
     bool has_source = false;

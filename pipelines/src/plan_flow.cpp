@@ -26,9 +26,12 @@ std::string lower(std::string s) {
 
 void PlanFlowOptions::setMeasure(const std::string& name) {
   const std::string m = lower(name);
-  if (m == "q1") planner.measure = Measure::Q1;
-  else if (m == "q2") planner.measure = Measure::Q2;
-  else throw InputError("--measure: expected q1 or q2, found '" + name + "'");
+  if (m == "q1")
+    planner.measure = Measure::Q1;
+  else if (m == "q2")
+    planner.measure = Measure::Q2;
+  else
+    throw InputError("--measure: expected q1 or q2, found '" + name + "'");
 }
 
 void PlanFlowOptions::setGenerator(const std::string& name) {
@@ -42,21 +45,31 @@ void PlanFlowOptions::setGenerator(const std::string& name) {
 void PlanFlowOptions::setContactModel(const std::string& name) {
   std::string m = name;
   for (char& c : m) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  if (m == "auto") planner.contact_model.reset();
-  else planner.contact_model = parseContactModel(name, "--contact-model");
+  if (m == "auto")
+    planner.contact_model.reset();
+  else
+    planner.contact_model = parseContactModel(name, "--contact-model");
 }
 
 void PlanFlowOptions::setSupport(const std::string& spec) {
   const std::string s = lower(spec);
-  if (s == "auto") { planner.support.mode = SupportMode::Auto; return; }
-  if (s == "none") { planner.support.mode = SupportMode::None; return; }
+  if (s == "auto") {
+    planner.support.mode = SupportMode::Auto;
+    return;
+  }
+  if (s == "none") {
+    planner.support.mode = SupportMode::None;
+    return;
+  }
   std::istringstream is(spec);
   double a, b, c, d;
   std::string rest;
   if (!(is >> a >> b >> c >> d) || (is >> rest) || !std::isfinite(a) || !std::isfinite(b) || !std::isfinite(c) ||
       !std::isfinite(d) || !(Eigen::Vector3d(a, b, c).norm() > 0.0))
-    throw InputError("--support: expected auto, none or \"a b c d\" (plane a x + b y + c z + d = 0, (a,b,c) "
-                     "non-zero, pointing up), found '" + spec + "'");
+    throw InputError(
+        "--support: expected auto, none or \"a b c d\" (plane a x + b y + c z + d = 0, (a,b,c) "
+        "non-zero, pointing up), found '" +
+        spec + "'");
   planner.support.mode = SupportMode::Plane;
   planner.support.plane_W = Plane::fromCoefficients(a, b, c, d);
 }
@@ -74,16 +87,17 @@ nlohmann::json planResultToJson(const PlanResult& r, const std::string& mesh_nam
   out["torque_origin"] = vec3ToJson(r.torque_origin);
   out["torque_scale"] = r.torque_scale;
   const MeshProperties& p = r.mesh_properties;
-  out["mesh_properties"] = {{"closed", p.closed},         {"area_m2", p.area_m2},
-                            {"volume_m3", p.volume_m3},   {"center_of_mass", vec3ToJson(p.center_of_mass)},
-                            {"bbox_min", vec3ToJson(p.bbox_min)}, {"bbox_max", vec3ToJson(p.bbox_max)},
+  out["mesh_properties"] = {{"closed", p.closed},
+                            {"area_m2", p.area_m2},
+                            {"volume_m3", p.volume_m3},
+                            {"center_of_mass", vec3ToJson(p.center_of_mass)},
+                            {"bbox_min", vec3ToJson(p.bbox_min)},
+                            {"bbox_max", vec3ToJson(p.bbox_max)},
                             {"max_radius_m", p.max_radius_m}};
-  if (r.has_support)
-  {
+  if (r.has_support) {
     out["support"] = planeToJson(r.support_W);
     out["support"]["mode"] = o.support.mode == SupportMode::Auto ? "auto" : "plane";
-  }
-  else
+  } else
     out["support"] = {{"mode", "none"}};
   // Soft contacts (the hand's pads): the model and gamma every grasp below carries. Point-contact
   // plans keep the original keys only.
@@ -121,7 +135,8 @@ nlohmann::json planResultToJson(const PlanResult& r, const std::string& mesh_nam
     }
     jg["X_WH"] = X;
     json ja = json::array();
-    for (const Eigen::VectorXd& q_f : g.joint_angles) ja.push_back(std::vector<double>(q_f.data(), q_f.data() + q_f.size()));
+    for (const Eigen::VectorXd& q_f : g.joint_angles)
+      ja.push_back(std::vector<double>(q_f.data(), q_f.data() + q_f.size()));
     jg["joint_angles"] = ja;
     jg["candidate"] = g.candidate;
     json fingers = json::array();
@@ -183,10 +198,14 @@ PlanFlowResult runPlanFlowOnMesh(const TriangleMesh& mesh_W, const std::string& 
   res.output = planResultToJson(plan, mesh_name, hand.name(), options.planner);
   addRobotGraspFields(res.output["grasps"], plan.grasps, hand, options.robot, "object");
   if (repair)
-    res.output["mesh_repair"] = {{"needed", repair->needed}, {"points_merged", repair->points_merged},
-                                 {"faces_removed", repair->faces_removed}, {"points_duplicated", repair->points_duplicated},
-                                 {"oriented", repair->oriented}, {"flipped", repair->flipped},
-                                 {"closed_after", repair->closed_after}, {"summary", repair->summary()}};
+    res.output["mesh_repair"] = {{"needed", repair->needed},
+                                 {"points_merged", repair->points_merged},
+                                 {"faces_removed", repair->faces_removed},
+                                 {"points_duplicated", repair->points_duplicated},
+                                 {"oriented", repair->oriented},
+                                 {"flipped", repair->flipped},
+                                 {"closed_after", repair->closed_after},
+                                 {"summary", repair->summary()}};
   if (plan.grasps.empty()) {
     res.exit_status = 1;
     res.reason = "no grasp found on " + mesh_name + ": " + plan.summary();
@@ -205,15 +224,15 @@ PlanFlowResult runPlanFlowOnMesh(const TriangleMesh& mesh_W, const std::string& 
   return res;
 }
 
-std::vector<RenderGrasp> renderGraspsOf(const std::vector<PlannedGrasp>& grasps, const HandModel& hand,
-                                        int max_grasps, const std::string& label_prefix) {
+std::vector<RenderGrasp> renderGraspsOf(const std::vector<PlannedGrasp>& grasps, const HandModel& hand, int max_grasps,
+                                        const std::string& label_prefix) {
   std::vector<RenderGrasp> out;
   for (std::size_t i = 0; i < grasps.size() && (max_grasps <= 0 || static_cast<int>(i) < max_grasps); ++i) {
     const PlannedGrasp& g = grasps[i];
     RenderGrasp rg;
     for (std::size_t c = 0; c < g.grasp.contacts.size(); ++c)
-      rg.contacts.push_back({g.grasp.contacts[c].position, g.grasp.contacts[c].normal,
-                             c < g.contacts.size() && g.contacts[c].completed});
+      rg.contacts.push_back(
+          {g.grasp.contacts[c].position, g.grasp.contacts[c].normal, c < g.contacts.size() && g.contacts[c].completed});
     rg.friction = g.grasp.friction;
     rg.quality = g.quality.value;
     rg.quality_lower = g.quality.lower;
@@ -222,7 +241,9 @@ std::vector<RenderGrasp> renderGraspsOf(const std::vector<PlannedGrasp>& grasps,
     rg.label = label_prefix + (i == 0 ? "best" : "#" + std::to_string(i + 1));
     // Two contacts: the antipodal margin too (two point contacts have Q = 0 and rank by it).
     if (g.grasp.contacts.size() == 2)
-      rg.label += " (antipodal margin " + std::to_string(static_cast<int>(std::lround(g.antipodal_margin_rad * 180.0 / 3.14159265358979))) + " deg)";
+      rg.label += " (antipodal margin " +
+                  std::to_string(static_cast<int>(std::lround(g.antipodal_margin_rad * 180.0 / 3.14159265358979))) +
+                  " deg)";
     if (!g.joint_angles.empty()) {
       HandPose pose;
       pose.reachable = true;
@@ -242,7 +263,8 @@ PlanFlowResult runPlanFlow(const std::string& mesh_path, const PlanFlowOptions& 
 }
 
 void addPlanFlowOptions(CLI::App& app, PlanFlowOptions& o) {
-  app.add_option("--hand", o.hand, "hand: built-in name (dlr4, three_finger, parallel_jaw, franka_hand) or a hand YAML file")
+  app.add_option("--hand", o.hand,
+                 "hand: built-in name (dlr4, three_finger, parallel_jaw, franka_hand) or a hand YAML file")
       ->capture_default_str();
   app.add_option("--package-path", o.hand_load.package_paths,
                  "folder holding ROS packages, for the package:// meshes of a hand's URDF (repeatable; searched "
@@ -274,8 +296,9 @@ void addPlanFlowOptions(CLI::App& app, PlanFlowOptions& o) {
          "supporting surface: auto (the mesh's lowest z, normal +z), none, or \"a b c d\" (plane "
          "ax+by+cz+d=0, normal (a,b,c) pointing up); contacts within the pad radius of it are rejected")
       ->default_str("auto");
-  app.add_flag_callback("--no-robust", [&o] { o.planner.robust_placement = false; },
-                        "do not move contacts toward smoother surface (robustness is still reported)");
+  app.add_flag_callback(
+      "--no-robust", [&o] { o.planner.robust_placement = false; },
+      "do not move contacts toward smoother surface (robustness is still reported)");
   app.add_option("--robust-radius", o.planner.robust_radius_m,
                  "robust placement circle radius r in metres (default: the hand's pad radius)");
   app.add_option("--robust-height", o.planner.robust_height_m,
@@ -283,8 +306,9 @@ void addPlanFlowOptions(CLI::App& app, PlanFlowOptions& o) {
   app.add_option("--max-grasps", o.planner.max_grasps, "grasps kept in the output, best first (0 = all)")
       ->capture_default_str()
       ->check(cli::countIn(0, 10000000));
-  app.add_flag_callback("--no-collision", [&o] { o.planner.check_collision = false; },
-                        "skip hand pose and collision filters (contacts only)");
+  app.add_flag_callback(
+      "--no-collision", [&o] { o.planner.check_collision = false; },
+      "skip hand pose and collision filters (contacts only)");
   app.add_option_function<std::string>(
          "--generator", [&o](const std::string& s) { o.setGenerator(s); },
          "candidate generator: approach (hand first: approach along a surface normal in a preshape and close the "

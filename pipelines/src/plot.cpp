@@ -13,9 +13,8 @@ namespace raygrasp {
 namespace {
 
 // Tableau-10 in BGR: distinguishable, colour-blind friendly enough for a handful of series.
-const cv::Scalar kPalette[] = {{180, 119, 31}, {14, 127, 255}, {44, 160, 44},  {40, 39, 214},
-                               {189, 103, 148}, {75, 86, 140}, {194, 119, 227}, {127, 127, 127},
-                               {34, 189, 188},  {207, 190, 23}};
+const cv::Scalar kPalette[] = {{180, 119, 31}, {14, 127, 255},  {44, 160, 44},   {40, 39, 214},  {189, 103, 148},
+                               {75, 86, 140},  {194, 119, 227}, {127, 127, 127}, {34, 189, 188}, {207, 190, 23}};
 constexpr int kFont = cv::FONT_HERSHEY_SIMPLEX;
 constexpr int kShift = 4;  // sub-pixel drawing: coordinates in 1/16 px
 constexpr double kSub = 1 << kShift;
@@ -70,21 +69,20 @@ void putText(cv::Mat& img, const std::string& s, cv::Point org, double scale, in
 }
 
 void drawMarker(cv::Mat& img, cv::Point2d p, cv::Scalar colour, int r) {
-  cv::circle(img, cv::Point(int(std::lround(p.x * kSub)), int(std::lround(p.y * kSub))),
-             r << kShift, colour, cv::FILLED, cv::LINE_AA, kShift);
+  cv::circle(img, cv::Point(int(std::lround(p.x * kSub)), int(std::lround(p.y * kSub))), r << kShift, colour,
+             cv::FILLED, cv::LINE_AA, kShift);
 }
 
 void drawLine(cv::Mat& img, cv::Point2d a, cv::Point2d b, cv::Scalar colour, int thick) {
   cv::line(img, cv::Point(int(std::lround(a.x * kSub)), int(std::lround(a.y * kSub))),
-           cv::Point(int(std::lround(b.x * kSub)), int(std::lround(b.y * kSub))), colour, thick,
-           cv::LINE_AA, kShift);
+           cv::Point(int(std::lround(b.x * kSub)), int(std::lround(b.y * kSub))), colour, thick, cv::LINE_AA, kShift);
 }
 
 void validate(const std::string& path, const std::vector<PlotSeries>& series, const PlotOptions& o) {
   const std::string where = "plot " + path + ": ";
   if (o.width_px < 200 || o.height_px < 150 || o.width_px > 8000 || o.height_px > 8000)
-    throw InputError(where + "image size must be within 200x150..8000x8000 px, found " +
-                     std::to_string(o.width_px) + "x" + std::to_string(o.height_px));
+    throw InputError(where + "image size must be within 200x150..8000x8000 px, found " + std::to_string(o.width_px) +
+                     "x" + std::to_string(o.height_px));
   if (series.empty()) throw InputError(where + "no data series");
   for (size_t i = 0; i < series.size(); ++i) {
     const PlotSeries& s = series[i];
@@ -94,8 +92,8 @@ void validate(const std::string& path, const std::vector<PlotSeries>& series, co
       throw InputError(where + name + ": x has " + std::to_string(s.x.size()) + " values, y has " +
                        std::to_string(s.y.size()));
     if (!s.y_err.empty() && s.y_err.size() != s.y.size())
-      throw InputError(where + name + ": y_err has " + std::to_string(s.y_err.size()) +
-                       " values, expected 0 or " + std::to_string(s.y.size()));
+      throw InputError(where + name + ": y_err has " + std::to_string(s.y_err.size()) + " values, expected 0 or " +
+                       std::to_string(s.y.size()));
     for (size_t k = 0; k < s.x.size(); ++k) {
       if (!std::isfinite(s.x[k]) || !std::isfinite(s.y[k]))
         throw InputError(where + name + ": point " + std::to_string(k) + " is not finite");
@@ -105,8 +103,8 @@ void validate(const std::string& path, const std::vector<PlotSeries>& series, co
   }
   auto bad_range = [](double lo, double hi) { return !std::isnan(lo) && !std::isnan(hi) && !(hi > lo); };
   auto non_finite = [](double v) { return !std::isnan(v) && !std::isfinite(v); };
-  if (bad_range(o.x_min, o.x_max) || bad_range(o.y_min, o.y_max) || non_finite(o.x_min) ||
-      non_finite(o.x_max) || non_finite(o.y_min) || non_finite(o.y_max))
+  if (bad_range(o.x_min, o.x_max) || bad_range(o.y_min, o.y_max) || non_finite(o.x_min) || non_finite(o.x_max) ||
+      non_finite(o.y_min) || non_finite(o.y_max))
     throw InputError(where + "fixed axis range must be finite with max > min");
 }
 
@@ -184,8 +182,7 @@ void writePlotPng(const std::string& path, const std::vector<PlotSeries>& series
     if (s.scatter || s.x.size() == 1) {
       for (size_t k = 0; k < s.x.size(); ++k) drawMarker(roi, px(s.x[k], s.y[k]), c, marker);
     } else {
-      for (size_t k = 1; k < s.x.size(); ++k)
-        drawLine(roi, px(s.x[k - 1], s.y[k - 1]), px(s.x[k], s.y[k]), c, thick);
+      for (size_t k = 1; k < s.x.size(); ++k) drawLine(roi, px(s.x[k - 1], s.y[k - 1]), px(s.x[k], s.y[k]), c, thick);
     }
   }
   cv::rectangle(img, area, ink, 1);

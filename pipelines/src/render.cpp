@@ -21,7 +21,7 @@ constexpr float kInf = std::numeric_limits<float>::infinity();
 constexpr int kFont = cv::FONT_HERSHEY_SIMPLEX;
 
 // Grasp colours (BGR): red, blue, green, purple, orange, teal, ...
-const cv::Vec3f kGraspPalette[] = {{40, 39, 214}, {180, 119, 31}, {44, 160, 44}, {189, 103, 148},
+const cv::Vec3f kGraspPalette[] = {{40, 39, 214},  {180, 119, 31}, {44, 160, 44},   {189, 103, 148},
                                    {14, 127, 255}, {207, 190, 23}, {194, 119, 227}, {34, 189, 188}};
 const cv::Vec3f kObjectColour(200, 212, 222);  // warm light grey
 const cv::Vec3f kHandColour(190, 140, 70);     // steel blue
@@ -306,7 +306,8 @@ cv::Mat3b toBgr8(const Layer& layer, const cv::Vec3f& background) {
   for (int y = 0; y < out.rows; ++y)
     for (int x = 0; x < out.cols; ++x) {
       const cv::Vec3f c = layer.colour(y, x);
-      out(y, x) = cv::Vec3b(cv::saturate_cast<uchar>(c[0]), cv::saturate_cast<uchar>(c[1]), cv::saturate_cast<uchar>(c[2]));
+      out(y, x) =
+          cv::Vec3b(cv::saturate_cast<uchar>(c[0]), cv::saturate_cast<uchar>(c[1]), cv::saturate_cast<uchar>(c[2]));
     }
   (void)background;
   return out;
@@ -337,8 +338,8 @@ void addFitPoints(std::vector<Eigen::Vector3d>& pts, const std::vector<RenderGra
 
 void RenderOptions::validate() const {
   if (width_px < 64 || height_px < 64 || width_px > 8000 || height_px > 8000)
-    throw InputError("render: picture size must be within 64x64..8000x8000 px, found " +
-                     std::to_string(width_px) + "x" + std::to_string(height_px));
+    throw InputError("render: picture size must be within 64x64..8000x8000 px, found " + std::to_string(width_px) +
+                     "x" + std::to_string(height_px));
   if (!view_dir_W.allFinite() || view_dir_W.norm() < 1e-12)
     throw InputError("render: view_dir_W must be a finite non-zero vector");
   if (!up_W.allFinite() || up_W.norm() < 1e-12) throw InputError("render: up_W must be a finite non-zero vector");
@@ -349,8 +350,8 @@ void RenderOptions::validate() const {
   if (!std::isfinite(cone_length_m)) throw InputError("render: cone_length_m must be finite");
 }
 
-TriangleMesh frictionConeMesh(const Eigen::Vector3d& p_W, const Eigen::Vector3d& n_W, double friction,
-                              double length_m, int segments) {
+TriangleMesh frictionConeMesh(const Eigen::Vector3d& p_W, const Eigen::Vector3d& n_W, double friction, double length_m,
+                              int segments) {
   if (!p_W.allFinite() || !n_W.allFinite() || n_W.norm() < 1e-12 || !(friction > 0) || !std::isfinite(friction) ||
       !(length_m > 0) || !std::isfinite(length_m) || segments < 3)
     throw InputError("frictionConeMesh: needs finite p, non-zero n, friction > 0, length > 0, segments >= 3");
@@ -424,7 +425,8 @@ void renderGraspPng(const std::string& path, const TriangleMesh& object_W, const
 void renderScenePng(const std::string& path, const PointCloud& scan, const std::vector<TriangleMesh>& objects,
                     const std::vector<RenderGrasp>& best_per_object, const RenderOptions& options) {
   options.validate();
-  for (size_t i = 0; i < objects.size(); ++i) checkDrawable(objects[i], "render " + path + ": object " + std::to_string(i));
+  for (size_t i = 0; i < objects.size(); ++i)
+    checkDrawable(objects[i], "render " + path + ": object " + std::to_string(i));
   validateGrasps(best_per_object, "render " + path);
   if (!scan.rgb.empty() && scan.rgb.size() != scan.points.size())
     throw InputError("render " + path + ": scan has " + std::to_string(scan.rgb.size()) + " colours for " +
@@ -446,8 +448,7 @@ void renderScenePng(const std::string& path, const PointCloud& scan, const std::
     valid.push_back(int(i));
     box.extend(p);
   }
-  if (valid.empty())
-    throw InputError("render " + path + ": the scan has no finite point in front of the sensor");
+  if (valid.empty()) throw InputError("render " + path + ": the scan has no finite point in front of the sensor");
   // Fit on a subsample of the points (the full cloud gives the same box up to a pixel).
   const size_t stride = std::max<size_t>(1, valid.size() / 20000);
   for (size_t k = 0; k < valid.size(); k += stride) fit.push_back(scan.points[valid[k]].cast<double>());

@@ -37,7 +37,9 @@ namespace {
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
 
-nlohmann::json boxJson(const Eigen::AlignedBox3d& b) { return {{"min", vec3ToJson(b.min())}, {"max", vec3ToJson(b.max())}}; }
+nlohmann::json boxJson(const Eigen::AlignedBox3d& b) {
+  return {{"min", vec3ToJson(b.min())}, {"max", vec3ToJson(b.max())}};
+}
 
 Eigen::AlignedBox3d dilate(Eigen::AlignedBox3d b, double m) {
   b.min().array() -= m;
@@ -96,7 +98,8 @@ void ScanFlowOptions::validate() const {
   if (max_grasps_per_object < 1) throw InputError("max grasps per object must be >= 1");
   if (!(completed_contact_weight >= 0 && completed_contact_weight <= 1))
     throw InputError("--completed-weight must be in [0, 1], found " + std::to_string(completed_contact_weight));
-  if (!(shell_m <= 0.1)) throw InputError("shell must be <= 0.1 m (< 0: pad radius + one cell), found " + std::to_string(shell_m));
+  if (!(shell_m <= 0.1))
+    throw InputError("shell must be <= 0.1 m (< 0: pad radius + one cell), found " + std::to_string(shell_m));
   if (!(occupancy_margin_m >= 0)) throw InputError("occupancy margin must be >= 0 m");
   if (!(depth_units_per_m > 0) || !std::isfinite(depth_units_per_m))
     throw InputError("--depth-scale must be a finite number > 0 (depth units per metre), found " +
@@ -190,7 +193,8 @@ ObjectResult planObject(const SegmentedObject& obj, const SceneContext& scene, c
     ev.has_camera = scene.has_camera && scene.scan->organized();
     ev.occupancy = scene.occupancy;
     ev.table_polygon = scene.table_polygon;
-    completion = completeBySymmetry(r.partial, pts, seg.plane, scene.scan->sensor_origin, ev, options.completion_options);
+    completion =
+        completeBySymmetry(r.partial, pts, seg.plane, scene.scan->sensor_origin, ev, options.completion_options);
   } else {
     completion.mesh = r.partial;
     completion.completed_triangles.assign(r.partial.triangles.size(), 0);
@@ -211,11 +215,15 @@ ObjectResult planObject(const SegmentedObject& obj, const SceneContext& scene, c
   }
   cj["violation"] = completion.violation;
   cj["hypotheses"] = completion.hypotheses;
-  cj["rejected"] = {{"below_table", completion.rejected_below_table}, {"off_table", completion.rejected_off_table},
-                    {"behind", completion.rejected_behind}, {"free_space", completion.rejected_free_space}};
+  cj["rejected"] = {{"below_table", completion.rejected_below_table},
+                    {"off_table", completion.rejected_off_table},
+                    {"behind", completion.rejected_behind},
+                    {"free_space", completion.rejected_free_space}};
   if (completion.completed)
     cj["model"] = {{"kind", completion.model == CompletionModel::AlphaWrap ? "alpha_wrap" : "stitched"},
-                   {"resolution_m", completion.resolution_m}, {"alpha_m", completion.alpha_m}, {"offset_m", completion.offset_m}};
+                   {"resolution_m", completion.resolution_m},
+                   {"alpha_m", completion.alpha_m},
+                   {"offset_m", completion.offset_m}};
   oj["completion"] = cj;
 
   // Plan on the completed model: the table is an obstacle, unknown space is occupied (but for
@@ -241,7 +249,8 @@ ObjectResult planObject(const SegmentedObject& obj, const SceneContext& scene, c
   const PlanningOccupancy planning = planningOccupancy(*scene.occupancy, completion.mesh, pocc);
   po.occupancy = &planning.map;
   po.unknown_as_occupied = scene.region;
-  oj["occupancy"] = {{"shell_m", pocc.shell_m}, {"volume_found", planning.volume_found},
+  oj["occupancy"] = {{"shell_m", pocc.shell_m},
+                     {"volume_found", planning.volume_found},
                      {"released_unknown_cells", planning.released_unknown},
                      {"released_occupied_cells", planning.released_occupied}};
   t = Clock::now();
@@ -264,8 +273,10 @@ ObjectResult planObject(const SegmentedObject& obj, const SceneContext& scene, c
   oj["grasps"] = pj.contains("grasps") ? pj["grasps"] : nlohmann::json::array();
   if (pj.contains("stats")) oj["stats"] = pj["stats"];
   oj["planner_wall_s"] = plan.stats.total_wall_s;
-  oj["timing"] = {{"mesh_s", r.mesh_s}, {"completion_s", r.completion_s},
-                  {"planning_occupancy_s", r.planning_occupancy_s}, {"plan_s", r.plan_s}};
+  oj["timing"] = {{"mesh_s", r.mesh_s},
+                  {"completion_s", r.completion_s},
+                  {"planning_occupancy_s", r.planning_occupancy_s},
+                  {"plan_s", r.plan_s}};
   if (plan.grasps.empty()) {
     oj["reason"] = "no force-closure, reachable, collision-free grasp among the candidates";
   } else {
@@ -386,23 +397,24 @@ ScanFlowResult runScanFlow(const std::string& scan_path, const ScanFlowOptions& 
   summary["height"] = scan.height;
   summary["finite_points"] = seg.finite_points;
   if (load_info.downsampled())
-    summary["downsampled"] = {{"points_in_file", load_info.points_in_file}, {"points_kept", load_info.points_kept},
-                              {"factor", load_info.factor()}, {"voxel_m", load_info.voxel_m}};
+    summary["downsampled"] = {{"points_in_file", load_info.points_in_file},
+                              {"points_kept", load_info.points_kept},
+                              {"factor", load_info.factor()},
+                              {"voxel_m", load_info.voxel_m}};
   summary["sensor_origin"] = vec3ToJson(scan.sensor_origin);
-  if (has_camera)
-    summary["camera"] = {{"fx", camera.fx}, {"fy", camera.fy}, {"cx", camera.cx}, {"cy", camera.cy}};
-  if (seg.plane_found)
-  {
+  if (has_camera) summary["camera"] = {{"fx", camera.fx}, {"fy", camera.fy}, {"cx", camera.cx}, {"cy", camera.cy}};
+  if (seg.plane_found) {
     summary["support_plane"] = planeToJson(seg.plane);
     summary["support_plane"]["inliers"] = seg.plane_inliers;
-  }
-  else
+  } else
     summary["support_plane"] = nullptr;
   summary["objects"] = nlohmann::json::array();
   summary["off_table"] = nlohmann::json::array();
   for (const OffTableSegment& o : seg.off_table)
-    summary["off_table"].push_back({{"points", o.indices.size()}, {"bbox", boxJson(o.bbox)},
-                                    {"centroid", vec3ToJson(o.centroid)}, {"reason", o.reason}});
+    summary["off_table"].push_back({{"points", o.indices.size()},
+                                    {"bbox", boxJson(o.bbox)},
+                                    {"centroid", vec3ToJson(o.centroid)},
+                                    {"reason", o.reason}});
 
   auto finish = [&](int status, const std::string& reason) {
     result.exit_status = status;

@@ -72,8 +72,10 @@ std::vector<Point> pointList(const TriangleMesh& m) {
 }  // namespace
 
 void AlphaWrapOptions::validate() const {
-  if (!(alpha_m > 0) || !std::isfinite(alpha_m)) throw InputError("alpha wrap options: alpha_m must be a finite number > 0");
-  if (!(offset_m > 0) || !std::isfinite(offset_m)) throw InputError("alpha wrap options: offset_m must be a finite number > 0");
+  if (!(alpha_m > 0) || !std::isfinite(alpha_m))
+    throw InputError("alpha wrap options: alpha_m must be a finite number > 0");
+  if (!(offset_m > 0) || !std::isfinite(offset_m))
+    throw InputError("alpha wrap options: offset_m must be a finite number > 0");
 }
 
 TriangleMesh alphaWrap(const TriangleMesh& input, const AlphaWrapOptions& options) {
@@ -90,7 +92,8 @@ TriangleMesh alphaWrap(const TriangleMesh& input, const AlphaWrapOptions& option
   CGAL::alpha_wrap_3(pts, faces, options.alpha_m, options.offset_m, wrap);
   // The wrap is built from the outside in; orient outward explicitly all the same (the planner's
   // ray casting reads entering/leaving from the winding).
-  if (!wrap.is_empty() && CGAL::is_closed(wrap) && !PMP::is_outward_oriented(wrap)) PMP::reverse_face_orientations(wrap);
+  if (!wrap.is_empty() && CGAL::is_closed(wrap) && !PMP::is_outward_oriented(wrap))
+    PMP::reverse_face_orientations(wrap);
   return fromSurfaceMesh(wrap);
 }
 
@@ -108,7 +111,8 @@ SurfaceCheck checkSurface(const TriangleMesh& mesh) {
   return c;
 }
 
-std::vector<std::uint8_t> flagUnseenTriangles(const TriangleMesh& model, const TriangleMesh& seen, double max_distance_m) {
+std::vector<std::uint8_t> flagUnseenTriangles(const TriangleMesh& model, const TriangleMesh& seen,
+                                              double max_distance_m) {
   std::vector<std::uint8_t> flags(model.triangles.size(), 1);
   using Triangle = K::Triangle_3;
   using Iterator = std::vector<Triangle>::const_iterator;

@@ -21,7 +21,8 @@ void CompletionOptions::validate() const {
   };
   need(max_angle_rad >= 0 && max_angle_rad < 1.6, "max_angle_rad in [0, pi/2)");
   need(angle_steps >= 1 && angle_steps <= 101, "angle_steps in [1, 101]");
-  need(offset_step_m > 0 && max_offset_m >= 0 && max_offset_m / offset_step_m < 10000, "offset_step_m > 0, max_offset_m >= 0");
+  need(offset_step_m > 0 && max_offset_m >= 0 && max_offset_m / offset_step_m < 10000,
+       "offset_step_m > 0, max_offset_m >= 0");
   need(visibility_tolerance_m >= 0, "visibility_tolerance_m must be >= 0");
   need(max_score_points >= 10, "max_score_points must be >= 10");
   need(compactness_weight >= 0, "compactness_weight must be >= 0");
@@ -185,8 +186,8 @@ void closeSeams(const TriangleMesh& partial, int nv, int max_hole_edges, const C
       }
       for (std::size_t i = 0; i < l.size(); ++i) {
         const int a = l[i], b = l[(i + 1) % l.size()];
-        mesh->triangles.emplace_back(b, a, ci);                 // fills the partial copy's hole
-        mesh->triangles.emplace_back(a + nv, b + nv, ci + 1);   // and the mirror's (reversed)
+        mesh->triangles.emplace_back(b, a, ci);                // fills the partial copy's hole
+        mesh->triangles.emplace_back(a + nv, b + nv, ci + 1);  // and the mirror's (reversed)
       }
     }
   }
@@ -207,10 +208,10 @@ struct HypothesisContext {
   // The table polygon in plane coordinates (e1, e2), counter-clockwise.
   Eigen::Vector3d e1, e2;
   std::vector<Eigen::Vector2d> polygon;
-  bool valid = false;                  // a horizontal viewing direction exists
+  bool valid = false;  // a horizontal viewing direction exists
 
-  HypothesisContext(const std::vector<Eigen::Vector3d>& seen_points, const Plane& t,
-                    const Eigen::Vector3d& sensor, const CompletionEvidence& ev, const CompletionOptions& o)
+  HypothesisContext(const std::vector<Eigen::Vector3d>& seen_points, const Plane& t, const Eigen::Vector3d& sensor,
+                    const CompletionEvidence& ev, const CompletionOptions& o)
       : seen(seen_points),
         table(t),
         opt(o),
@@ -286,8 +287,8 @@ struct HypothesisContext {
     else if (c.off_table_fraction > opt.max_off_table_fraction)
       c.reason = pct(c.off_table_fraction) + " of the mirrored points lie outside the table's extent";
     else if (c.behind_m > c.max_behind_m)
-      c.reason = "the mirrored surface reaches " + mm(c.behind_m) + " behind the seen surface (plausible: " +
-                 mm(c.max_behind_m) + ", the seen depth)";
+      c.reason = "the mirrored surface reaches " + mm(c.behind_m) +
+                 " behind the seen surface (plausible: " + mm(c.max_behind_m) + ", the seen depth)";
     else if (c.free_space_fraction > opt.max_violation)
       c.reason = pct(c.free_space_fraction) + " of the mirrored points would have been seen";
     c.accepted = c.reason.empty();
@@ -401,7 +402,9 @@ TriangleMesh clusterVertices(const TriangleMesh& in, double cell_m) {
   std::vector<int> count;
   for (std::size_t i = 0; i < in.vertices.size(); ++i) {
     const Eigen::Vector3d& v = in.vertices[i];
-    const auto key = [&](double x) { return static_cast<std::uint64_t>(static_cast<std::int64_t>(std::floor(x / cell_m)) & 0x1FFFFF); };
+    const auto key = [&](double x) {
+      return static_cast<std::uint64_t>(static_cast<std::int64_t>(std::floor(x / cell_m)) & 0x1FFFFF);
+    };
     const std::uint64_t k = key(v.x()) | (key(v.y()) << 21) | (key(v.z()) << 42);
     auto [it, fresh] = cell_index.emplace(k, static_cast<int>(out.vertices.size()));
     if (fresh) {
@@ -511,10 +514,14 @@ CompletionResult completeBySymmetry(const TriangleMesh& partial, const std::vect
       const HypothesisCheck c = ctx.check(sample, x0, m);
       const double score = c.free_space_fraction + opt.compactness_weight * (max_offset > 0 ? s / max_offset : 0.0);
       if (!c.accepted) {
-        if (c.below_table_fraction > opt.max_below_table_fraction) ++res.rejected_below_table;
-        else if (c.off_table_fraction > opt.max_off_table_fraction) ++res.rejected_off_table;
-        else if (c.behind_m > c.max_behind_m) ++res.rejected_behind;
-        else ++res.rejected_free_space;
+        if (c.below_table_fraction > opt.max_below_table_fraction)
+          ++res.rejected_below_table;
+        else if (c.off_table_fraction > opt.max_off_table_fraction)
+          ++res.rejected_off_table;
+        else if (c.behind_m > c.max_behind_m)
+          ++res.rejected_behind;
+        else
+          ++res.rejected_free_space;
         if (score < closest_rejected_score) {
           closest_rejected_score = score;
           closest_rejected = c;
@@ -598,7 +605,8 @@ CompletionResult completeBySymmetry(const TriangleMesh& partial, const std::vect
       res.model = CompletionModel::AlphaWrap;
       res.alpha_m = wo.alpha_m;
       res.offset_m = wo.offset_m;
-      res.completed_triangles = flagUnseenTriangles(wrap, partial, wo.offset_m + opt.seen_resolutions * res.resolution_m);
+      res.completed_triangles =
+          flagUnseenTriangles(wrap, partial, wo.offset_m + opt.seen_resolutions * res.resolution_m);
       res.mesh = std::move(wrap);
       return res;
     }
@@ -606,8 +614,9 @@ CompletionResult completeBySymmetry(const TriangleMesh& partial, const std::vect
   res.model = CompletionModel::Stitched;
   res.mesh = std::move(pair);
   if (opt.close_seams)
-    closeSeams(partial, nv, opt.max_hole_edges, [&](const Eigen::Vector3d& q) { return ctx.scorer.violates(q) != 0; },
-               &res.mesh);
+    closeSeams(
+        partial, nv, opt.max_hole_edges, [&](const Eigen::Vector3d& q) { return ctx.scorer.violates(q) != 0; },
+        &res.mesh);
   res.completed_triangles.assign(partial.triangles.size(), 0);
   res.completed_triangles.resize(res.mesh.triangles.size(), 1);
   return res;

@@ -24,7 +24,8 @@ int runQhull(qhT* qh, std::vector<double>& coords, int n, FILE* err) {
 }  // namespace
 
 TriangleMesh convexHullMesh(const std::vector<Eigen::Vector3d>& points, std::vector<int>* point_of_vertex) {
-  if (points.size() < 4) throw InputError("convex hull: need at least 4 points, found " + std::to_string(points.size()));
+  if (points.size() < 4)
+    throw InputError("convex hull: need at least 4 points, found " + std::to_string(points.size()));
   std::vector<double> coords;
   coords.reserve(points.size() * 3);
   Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
@@ -79,12 +80,14 @@ TriangleMesh convexHullMesh(const std::vector<Eigen::Vector3d>& points, std::vec
   std::free(err_buf);
   if (exitcode != 0 || mesh.triangles.size() < 4) {
     const auto nl = message.find('\n');
-    throw InputError("convex hull: the points are not 3-D (" + (message.empty() ? std::string("degenerate") : message.substr(0, nl)) + ")");
+    throw InputError("convex hull: the points are not 3-D (" +
+                     (message.empty() ? std::string("degenerate") : message.substr(0, nl)) + ")");
   }
   return mesh;
 }
 
-CompletionResult convexModel(const CompletionResult& completion, std::size_t num_seen_vertices, double max_seen_edge_m) {
+CompletionResult convexModel(const CompletionResult& completion, std::size_t num_seen_vertices,
+                             double max_seen_edge_m) {
   CompletionResult out = completion;
   std::vector<int> point_of_vertex;
   out.mesh = convexHullMesh(completion.points.empty() ? completion.mesh.vertices : completion.points, &point_of_vertex);

@@ -63,8 +63,10 @@ TriangleMesh compactAndOrient(const std::vector<Eigen::Vector3f>& points, const 
     const double cosang = nrm.dot(to_sensor) / len;
     if (std::abs(cosang) < min_sin) continue;  // face seen edge-on: a depth-discontinuity shadow
     const int ia = vertex(a), ib = vertex(b), ic = vertex(c);
-    if (cosang > 0) mesh.triangles.emplace_back(ia, ib, ic);
-    else mesh.triangles.emplace_back(ia, ic, ib);
+    if (cosang > 0)
+      mesh.triangles.emplace_back(ia, ib, ic);
+    else
+      mesh.triangles.emplace_back(ia, ic, ib);
   }
   return mesh;
 }

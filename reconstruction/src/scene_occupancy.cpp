@@ -25,7 +25,6 @@ void PlanningOccupancyOptions::validate() const {
 
 namespace {
 
-
 // Segment o + t (p - o), t in [0, 1], against the box (slabs): the entry and exit parameters.
 bool clipSegment(const Eigen::Vector3d& o, const Eigen::Vector3d& p, const Eigen::AlignedBox3d& box, double* t0,
                  double* t1) {
@@ -77,7 +76,9 @@ OccupancyMap buildSceneOccupancy(const PointCloud& scan, const Eigen::AlignedBox
     const std::size_t i = (static_cast<std::size_t>(d.z()) * n.y() + d.y()) * n.x() + d.x();
     return dense ? state[i] : sparse[i];
   };
-  auto inGrid = [&](const Eigen::Vector3i& c) -> bool { return (c.array() >= i0.array()).all() && (c.array() <= i1.array()).all(); };
+  auto inGrid = [&](const Eigen::Vector3i& c) -> bool {
+    return (c.array() >= i0.array()).all() && (c.array() <= i1.array()).all();
+  };
   auto cellOf = [&](const Eigen::Vector3d& q) -> Eigen::Vector3i {
     return Eigen::Vector3i((q.array() * inv).floor().cast<int>()).cwiseMax(i0).cwiseMin(i1);
   };
@@ -116,8 +117,10 @@ OccupancyMap buildSceneOccupancy(const PointCloud& scan, const Eigen::AlignedBox
       t_max[k] += t_delta[k];
       if (!inGrid(c)) break;
     }
-    if (ends_inside) at(end) = 2;
-    else if (at(end) == 0) at(end) = 1;
+    if (ends_inside)
+      at(end) = 2;
+    else if (at(end) == 0)
+      at(end) = 1;
   }
   auto set = [&](std::size_t i, std::uint8_t v) {
     if (v == 0) return;

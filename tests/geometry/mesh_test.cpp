@@ -124,7 +124,8 @@ TEST(MeshIo, HostileFilesAreRefusedNamingTheFile) {
   const std::string missing = dir.path("nope.obj");
   EXPECT_NE(expectInputError(missing).find("nope.obj"), std::string::npos);
   EXPECT_NE(expectInputError(dir.file("empty.obj", "")).find("empty"), std::string::npos);
-  expectInputError(dir.file("garbage.ply", "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nend_header\n1\n"));
+  expectInputError(
+      dir.file("garbage.ply", "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nend_header\n1\n"));
   expectInputError(dir.file("nan.obj", "v 0 0 0\nv nan 0 0\nv 0 1 0\nv 0 0 1\nf 1 2 3\nf 1 3 4\n"));
   expectInputError(dir.file("badidx.off", "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 7\n"));
   expectInputError(dir.file("flat.obj", "v 0 0 0\nv 0.1 0 0\nv 0 0.1 0\nv 0.1 0.1 0\nf 1 2 3\nf 2 4 3\n"));
@@ -137,12 +138,13 @@ TEST(MeshIo, HostileFilesAreRefusedNamingTheFile) {
 // process (ai_assert is on in Debian's build). Now an error or a mesh, never a signal.
 TEST(MeshIo, MalformedPlyFacesNeverAbort) {
   TempDir dir;
-  const std::string ply = dir.file("faces.ply",
-                                   "ply\nformat ascii 1.0\nelement vertex 8\nproperty float x\nproperty float y\n"
-                                   "property float z\nelement face 12\nproperty list uchar int vertex_indices\nend_header\n"
-                                   "-0.03 -0.03 -0.03\n0.03 -0.03 -0.03\n0.03 0.03 -0.03\n-0.03 0.03 -0.03\n"
-                                   "-0.03 -0.03 0.03\n0.03 -0.03 0.03\n0.03 0.03 0.03\n-0.03 0.03 0.03\n"
-                                   "3 0 2 1\n3 0 3 2\n3 , 5 6\n3 4 6 Y\n");
+  const std::string ply =
+      dir.file("faces.ply",
+               "ply\nformat ascii 1.0\nelement vertex 8\nproperty float x\nproperty float y\n"
+               "property float z\nelement face 12\nproperty list uchar int vertex_indices\nend_header\n"
+               "-0.03 -0.03 -0.03\n0.03 -0.03 -0.03\n0.03 0.03 -0.03\n-0.03 0.03 -0.03\n"
+               "-0.03 -0.03 0.03\n0.03 -0.03 0.03\n0.03 0.03 0.03\n-0.03 0.03 0.03\n"
+               "3 0 2 1\n3 0 3 2\n3 , 5 6\n3 4 6 Y\n");
   try {
     const TriangleMesh m = loadMesh(ply);
     EXPECT_FALSE(m.triangles.empty());
@@ -154,9 +156,10 @@ TEST(MeshIo, MalformedPlyFacesNeverAbort) {
 TEST(MeshIo, PolygonsAreFannedIntoTriangles) {
   TempDir dir;
   // A unit cube of quads (OBJ, outward winding): 6 quads -> 12 triangles, volume 1e-3.
-  const std::string obj = dir.file("cube.obj",
-                                   "v 0 0 0\nv 0.1 0 0\nv 0.1 0.1 0\nv 0 0.1 0\nv 0 0 0.1\nv 0.1 0 0.1\nv 0.1 0.1 0.1\nv 0 0.1 0.1\n"
-                                   "f 1 4 3 2\nf 5 6 7 8\nf 1 2 6 5\nf 2 3 7 6\nf 3 4 8 7\nf 4 1 5 8\n");
+  const std::string obj =
+      dir.file("cube.obj",
+               "v 0 0 0\nv 0.1 0 0\nv 0.1 0.1 0\nv 0 0.1 0\nv 0 0 0.1\nv 0.1 0 0.1\nv 0.1 0.1 0.1\nv 0 0.1 0.1\n"
+               "f 1 4 3 2\nf 5 6 7 8\nf 1 2 6 5\nf 2 3 7 6\nf 3 4 8 7\nf 4 1 5 8\n");
   const TriangleMesh m = loadMesh(obj);
   EXPECT_EQ(m.triangles.size(), 12u);
   const MeshProperties p = computeMassProperties(m);

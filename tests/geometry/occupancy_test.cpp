@@ -23,8 +23,8 @@ TEST(Occupancy, ScanClearsTheRaysAndMarksTheEnds) {
   map.insertScan(wall, Eigen::Vector3d::Zero());
   EXPECT_EQ(map.query({1.005, 0.005, 0.005}), Occupancy::Occupied);
   EXPECT_EQ(map.query({0.5, 0.0, 0.0}), Occupancy::Free);
-  EXPECT_EQ(map.query({1.5, 0.0, 0.0}), Occupancy::Unknown);   // behind the wall
-  EXPECT_EQ(map.query({0.5, 0.5, 0.0}), Occupancy::Unknown);   // outside the view
+  EXPECT_EQ(map.query({1.5, 0.0, 0.0}), Occupancy::Unknown);  // behind the wall
+  EXPECT_EQ(map.query({0.5, 0.5, 0.0}), Occupancy::Unknown);  // outside the view
   EXPECT_FALSE(map.empty());
   const Eigen::AlignedBox3d b = map.knownBounds();
   EXPECT_NEAR(b.max().x(), 1.01, 1e-9);
@@ -69,7 +69,8 @@ TEST(Occupancy, CountsAndUnknownRegions) {
   EXPECT_NEAR(vol[int(Occupancy::Free)], 32 * r * r * r, 1e-12);
   EXPECT_NEAR(vol[int(Occupancy::Unknown)], 904 * r * r * r, 1e-12);
   // Box edges not on voxel boundaries: voxels whose centre is inside count.
-  const auto c2 = map.countCells(Eigen::AlignedBox3d(Eigen::Vector3d(0.006, 0.004, 0.004), Eigen::Vector3d(0.016, 0.016, 0.016)));
+  const auto c2 =
+      map.countCells(Eigen::AlignedBox3d(Eigen::Vector3d(0.006, 0.004, 0.004), Eigen::Vector3d(0.016, 0.016, 0.016)));
   EXPECT_EQ(c2.occupied, 4u);  // x: only the centre 0.015 is inside; y, z: 0.005 and 0.015
   EXPECT_EQ(c2.free + c2.unknown, 0u);
   EXPECT_THROW(map.setCell({0, 0, 0}, Occupancy::Unknown), raygrasp::InputError);
@@ -96,8 +97,8 @@ TEST(Occupancy, BinaryRoundTripAndBadFile) {
   map.writeBinary(path);
   const OccupancyMap back = OccupancyMap::readBinary(path);
   EXPECT_DOUBLE_EQ(back.resolution_m(), 0.02);
-  for (const Eigen::Vector3d& p : {Eigen::Vector3d(0.05, 0.05, 0.05), Eigen::Vector3d(0.01, 0.01, 0.01),
-                                  Eigen::Vector3d(0.5, 0.5, 0.5)})
+  for (const Eigen::Vector3d& p :
+       {Eigen::Vector3d(0.05, 0.05, 0.05), Eigen::Vector3d(0.01, 0.01, 0.01), Eigen::Vector3d(0.5, 0.5, 0.5)})
     EXPECT_EQ(back.query(p), map.query(p));
   const OccupancyMap copy = map.clone();
   EXPECT_EQ(copy.query({0.05, 0.05, 0.05}), Occupancy::Occupied);

@@ -34,7 +34,8 @@ double pointTriangleDistance(const Eigen::Vector3d& p, const Eigen::Vector3d& a,
   const double vb = d5 * d2 - d1 * d6;
   if (vb <= 0 && d2 >= 0 && d6 <= 0) return (p - (a + d2 / (d2 - d6) * ac)).norm();
   const double va = d3 * d6 - d5 * d4;
-  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) return (p - (b + (d4 - d3) / ((d4 - d3) + (d5 - d6)) * (c - b))).norm();
+  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0)
+    return (p - (b + (d4 - d3) / ((d4 - d3) + (d5 - d6)) * (c - b))).norm();
   const double denom = 1.0 / (va + vb + vc);
   return (p - (a + ab * vb * denom + ac * vc * denom)).norm();
 }
@@ -172,8 +173,7 @@ TEST(RayCaster, OverlappingBoxesAreTheirUnion) {
   // A = [0,2] x [0,1]^2 and B = [1,3] x [0.2,0.8]^2 overlap in x in [1, 2]: the union's boundary
   // along the line y = z = 0.5 is crossed at x = 0 and x = 3 only; A's face x = 2 and B's face
   // x = 1 inside it are not surface.
-  const raygrasp::TriangleMesh m =
-      joined({boxAt({0, 0, 0}, {2, 1, 1}), boxAt({1, 0.2, 0.2}, {3, 0.8, 0.8})});
+  const raygrasp::TriangleMesh m = joined({boxAt({0, 0, 0}, {2, 1, 1}), boxAt({1, 0.2, 0.2}, {3, 0.8, 0.8})});
   const raygrasp::RayCaster caster(m);
   EXPECT_EQ(caster.numPieces(), 2);
   EXPECT_TRUE(caster.isUnionOfPieces());

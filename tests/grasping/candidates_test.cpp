@@ -67,9 +67,12 @@ TEST(SurfaceSampler, AreaUniformOnABox) {
     const Eigen::Vector3d p = s.sample(rng, &t);
     ASSERT_LT(distanceToTriangle(box, t, p), 1e-12);
     // Which axis is the face normal: the coordinate at its extreme.
-    if (std::abs(std::abs(p.x()) - 0.1) < 1e-12) ++count[0];
-    else if (std::abs(std::abs(p.y()) - 0.2) < 1e-12) ++count[1];
-    else ++count[2];
+    if (std::abs(std::abs(p.x()) - 0.1) < 1e-12)
+      ++count[0];
+    else if (std::abs(std::abs(p.y()) - 0.2) < 1e-12)
+      ++count[1];
+    else
+      ++count[2];
   }
   const double ax = 0.2 * 0.3, ay = 0.1 * 0.3, az = 0.1 * 0.2, tot = ax + ay + az;
   EXPECT_NEAR(count[0] / double(N), ax / tot, 0.01);
@@ -129,7 +132,7 @@ TEST(Candidates, FourFingerRaysSpanPlanar120PerpendicularAndTetrahedral) {
   }
   EXPECT_GE(min_phi, 90.0 - 1e-6);
   EXPECT_LE(max_phi, 120.0 + 1e-6);
-  EXPECT_LT(min_phi, 91.0);   // the whole range is used
+  EXPECT_LT(min_phi, 91.0);  // the whole range is used
   EXPECT_GT(max_phi, 119.0);
   EXPECT_GE(min_sep, 120.0 - 1e-6);
   EXPECT_LE(max_sep, 180.0 + 1e-6);
@@ -171,9 +174,12 @@ TEST(Candidates, SecondContactIsDrawnAmongAllExitsOnNonConvexObjects) {
     const CandidateContacts c = generateCandidate(rc, s, 2, 1e-6, rng);  // no tilt
     ASSERT_TRUE(c.ok) << c.failure;
     if (std::abs(c.p_W[0].x() + 0.15) > 1e-12) continue;
-    if (std::abs(c.p_W[1].x() + 0.05) < 1e-9) ++near_exit;
-    else if (std::abs(c.p_W[1].x() - 0.15) < 1e-9) ++far_exit;
-    else ADD_FAILURE() << "unexpected exit x = " << c.p_W[1].x();
+    if (std::abs(c.p_W[1].x() + 0.05) < 1e-9)
+      ++near_exit;
+    else if (std::abs(c.p_W[1].x() - 0.15) < 1e-9)
+      ++far_exit;
+    else
+      ADD_FAILURE() << "unexpected exit x = " << c.p_W[1].x();
   }
   EXPECT_GT(near_exit, 20);
   EXPECT_GT(far_exit, 20);

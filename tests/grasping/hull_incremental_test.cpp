@@ -89,7 +89,7 @@ TEST(IncrementalHull, GrowsBeyondTheWeakestFacetAndStaysClosed) {
   bool ok = false;
   EXPECT_NEAR(lower, detail::hullEpsilon(all, &ok), 1e-10);
   EXPECT_TRUE(ok);
-  EXPECT_GT(lower, 0.5);   // 70 points on the unit sphere, refined where the hull is thinnest
+  EXPECT_GT(lower, 0.5);  // 70 points on the unit sphere, refined where the hull is thinnest
   EXPECT_LT(lower, 1.0);
   // A point inside is refused; the hull is unchanged and still valid.
   const int facets = hull.numFacets();
@@ -113,7 +113,10 @@ TEST(IncrementalHull, FarPointsWithLargeVisibleSetsKeepTheComplexClosed) {
     for (int f = 0; f < hull.numFacetSlots(); ++f) {
       if (!hull.facet(f).alive) continue;
       const double d = hull.facet(f).normal.dot(p) - hull.facet(f).offset;
-      if (d > dist) { dist = d; best = f; }
+      if (d > dist) {
+        dist = d;
+        best = f;
+      }
     }
     if (best < 0) continue;
     ASSERT_EQ(hull.add(p, best), IncrementalHull6::AddStatus::Added) << step;
@@ -212,8 +215,7 @@ TEST(IncrementalHull, CertificateRayMissesWhatItClaims) {
       ++alive;
       ASSERT_GE(cls[f], 0) << "c beneath every facet";
       Mat6L A;
-      for (int j = 0; j < 6; ++j)
-        A.col(j) = (hull.point(hull.facet(f).v[j]) - hull.reference()).cast<long double>();
+      for (int j = 0; j < 6; ++j) A.col(j) = (hull.point(hull.facet(f).v[j]) - hull.reference()).cast<long double>();
       const Eigen::Matrix<long double, 6, 1> beta = A.fullPivLu().solve(ray.cast<long double>());
       const bool met = beta.minCoeff() > 0;
       hit += met;
@@ -245,8 +247,7 @@ TEST(IncrementalHull, CertificateRayMissesWhatItClaims) {
       for (int f = 0; f < hull.numFacetSlots(); ++f) {
         if (!hull.facet(f).alive) continue;
         Mat6L A;
-        for (int j = 0; j < 6; ++j)
-          A.col(j) = (hull.point(hull.facet(f).v[j]) - hull.reference()).cast<long double>();
+        for (int j = 0; j < 6; ++j) A.col(j) = (hull.point(hull.facet(f).v[j]) - hull.reference()).cast<long double>();
         const Eigen::Matrix<long double, 6, 1> beta = A.fullPivLu().solve(dir.cast<long double>());
         if (beta.minCoeff() >= 0) {
           ++met_count;

@@ -210,7 +210,8 @@ TEST(Planner, CompletedSurfaceIsFlagged) {
   o.completed_triangles.resize(sphere.triangles.size());
   for (std::size_t t = 0; t < sphere.triangles.size(); ++t) {
     const Eigen::Vector3d c = (sphere.vertices[sphere.triangles[t][0]] + sphere.vertices[sphere.triangles[t][1]] +
-                               sphere.vertices[sphere.triangles[t][2]]) / 3.0;
+                               sphere.vertices[sphere.triangles[t][2]]) /
+                              3.0;
     o.completed_triangles[t] = c.x() > 0.0;
   }
   const PlanResult r = planGrasps(sphere, hand, o);
@@ -316,14 +317,18 @@ namespace {
 
 std::shared_ptr<fcl::CollisionGeometryd> fclShape(const HandShape& s) {
   switch (s.type) {
-    case HandShape::Type::Box: return std::make_shared<fcl::Boxd>(s.size.x(), s.size.y(), s.size.z());
-    case HandShape::Type::Cylinder: return std::make_shared<fcl::Cylinderd>(s.size.x(), s.size.y());
-    case HandShape::Type::Sphere: return std::make_shared<fcl::Sphered>(s.size.x());
+    case HandShape::Type::Box:
+      return std::make_shared<fcl::Boxd>(s.size.x(), s.size.y(), s.size.z());
+    case HandShape::Type::Cylinder:
+      return std::make_shared<fcl::Cylinderd>(s.size.x(), s.size.y());
+    case HandShape::Type::Sphere:
+      return std::make_shared<fcl::Sphered>(s.size.x());
     case HandShape::Type::Mesh: {
       // Built here from the shape's triangles, not the model's own BVH.
       auto bvh = std::make_shared<fcl::BVHModel<fcl::OBBRSSd>>();
       bvh->beginModel();
-      for (const auto& t : s.mesh->triangles) bvh->addTriangle(s.mesh->vertices[t[0]], s.mesh->vertices[t[1]], s.mesh->vertices[t[2]]);
+      for (const auto& t : s.mesh->triangles)
+        bvh->addTriangle(s.mesh->vertices[t[0]], s.mesh->vertices[t[1]], s.mesh->vertices[t[2]]);
       bvh->endModel();
       return bvh;
     }
@@ -351,13 +356,15 @@ void expectPosedGraspsValid(const TriangleMesh& mesh, const HandModel& hand, con
       if (!s.pad) {
         fcl::DistanceRequestd req;
         fcl::DistanceResultd res;
-        const double d = fcl::distance(geom.get(), fcl::Transform3d(s.X_WS), bvh.get(), fcl::Transform3d::Identity(), req, res);
+        const double d =
+            fcl::distance(geom.get(), fcl::Transform3d(s.X_WS), bvh.get(), fcl::Transform3d::Identity(), req, res);
         EXPECT_GE(d, -1e-4) << "candidate " << g.candidate << ": " << s.link << " penetrates the object";
       }
       if (r.has_support) {
         fcl::CollisionRequestd req;
         fcl::CollisionResultd res;
-        EXPECT_EQ(fcl::collide(geom.get(), fcl::Transform3d(s.X_WS), &table, fcl::Transform3d::Identity(), req, res), 0u)
+        EXPECT_EQ(fcl::collide(geom.get(), fcl::Transform3d(s.X_WS), &table, fcl::Transform3d::Identity(), req, res),
+                  0u)
             << "candidate " << g.candidate << ": " << s.link << " below the support plane";
       }
     }
@@ -403,7 +410,8 @@ TEST_P(EveryGenerator, EveryBuiltinHandGraspsASphereAndABoxWithoutPenetration) {
       // sphere's perpendicular contacts 3/4 (§5: 90..120 deg from the thumb) are rarely
       // reachable (3 of 300 candidates, seed 1). Every other pairing must find grasps.
       if (GetParam() == Generator::Contacts && name == "dlr4" && mesh == &sphere) {
-        EXPECT_EQ(r.stats.reach + r.stats.collision + r.stats.spread + r.stats.accepted, r.stats.candidates) << r.summary();
+        EXPECT_EQ(r.stats.reach + r.stats.collision + r.stats.spread + r.stats.accepted, r.stats.candidates)
+            << r.summary();
         continue;
       }
       // The three-finger hand's widest opening (its "wide" preshape) is 78 mm between the pads:
@@ -498,32 +506,32 @@ TEST(Planner, AntipodalPairOnABoxHasTheBoxWidth) {
   const Eigen::Vector3d half(0.025, 0.03, 0.06);
   const TriangleMesh box = subdivideMidpoint(subdivideMidpoint(makeBoxMesh(half)));
   for (const char* name : {"parallel_jaw", "franka_hand"}) {
-  SCOPED_TRACE(name);
-  const HandModel hand = HandModel::load(name);
-  PlannerOptions o;
-  o.num_candidates = 60;
-  o.max_grasps = 0;
-  const PlanResult r = planGrasps(box, hand, o);
-  expectCountsAddUp(r);
-  EXPECT_EQ(r.generator, Generator::Antipodal);
-  ASSERT_GT(r.grasps.size(), 10u) << r.summary();
-  for (const PlannedGrasp& g : r.grasps) {
-    ASSERT_EQ(g.grasp.contacts.size(), 2u);
-    const Contact& a = g.grasp.contacts[0];
-    const Contact& b = g.grasp.contacts[1];
-    // The pads rest on the faces where they touch: their separation along the face normal is the
-    // box's width (the jaw axis follows the drawn pair, tilted within the cone, so the feet may
-    // be offset along the faces).
-    const double width = std::abs((a.position - b.position).dot(a.normal));
-    const bool along_x = std::abs(std::abs(a.position.x()) - half.x()) < 1e-6;
-    EXPECT_NEAR(width, along_x ? 2 * half.x() : 2 * half.y(), 1e-6) << "candidate " << g.candidate;
-    EXPECT_LT(a.normal.dot(b.normal), -0.95);  // a pad resting on a face's edge leans off its normal
-    EXPECT_GT(g.antipodal_margin_rad, 0.0);
-    EXPECT_EQ(g.preshape, "open");
-    for (const auto& k : hand.fingerCouplings())
-      EXPECT_NEAR(g.joint_angles[k.finger][k.dof], k.ratio * g.joint_angles[k.master_finger][k.master_dof] + k.offset,
-                  1e-12);
-  }
+    SCOPED_TRACE(name);
+    const HandModel hand = HandModel::load(name);
+    PlannerOptions o;
+    o.num_candidates = 60;
+    o.max_grasps = 0;
+    const PlanResult r = planGrasps(box, hand, o);
+    expectCountsAddUp(r);
+    EXPECT_EQ(r.generator, Generator::Antipodal);
+    ASSERT_GT(r.grasps.size(), 10u) << r.summary();
+    for (const PlannedGrasp& g : r.grasps) {
+      ASSERT_EQ(g.grasp.contacts.size(), 2u);
+      const Contact& a = g.grasp.contacts[0];
+      const Contact& b = g.grasp.contacts[1];
+      // The pads rest on the faces where they touch: their separation along the face normal is the
+      // box's width (the jaw axis follows the drawn pair, tilted within the cone, so the feet may
+      // be offset along the faces).
+      const double width = std::abs((a.position - b.position).dot(a.normal));
+      const bool along_x = std::abs(std::abs(a.position.x()) - half.x()) < 1e-6;
+      EXPECT_NEAR(width, along_x ? 2 * half.x() : 2 * half.y(), 1e-6) << "candidate " << g.candidate;
+      EXPECT_LT(a.normal.dot(b.normal), -0.95);  // a pad resting on a face's edge leans off its normal
+      EXPECT_GT(g.antipodal_margin_rad, 0.0);
+      EXPECT_EQ(g.preshape, "open");
+      for (const auto& k : hand.fingerCouplings())
+        EXPECT_NEAR(g.joint_angles[k.finger][k.dof], k.ratio * g.joint_angles[k.master_finger][k.master_dof] + k.offset,
+                    1e-12);
+    }
   }
 }
 
@@ -574,7 +582,8 @@ TEST(Planner, ApproachContactsAreWherePadsTouch) {
         const Contact& c = g.grasp.contacts[j];
         EXPECT_NEAR(c.position.norm(), R, 1.5e-3);  // the icosphere's chord error
         EXPECT_GT(c.normal.dot(c.position.normalized()), 0.99);
-        const Eigen::Vector3d pad_W = g.X_WH * fingertipFK(hand, g.contacts[j].finger, g.joint_angles[g.contacts[j].finger]).p_H;
+        const Eigen::Vector3d pad_W =
+            g.X_WH * fingertipFK(hand, g.contacts[j].finger, g.joint_angles[g.contacts[j].finger]).p_H;
         EXPECT_NEAR((pad_W - c.position).norm(), hand.padRadius_m(), 2e-4);
       }
     }

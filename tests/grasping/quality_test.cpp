@@ -355,7 +355,6 @@ TEST(Quality, CoarseToleranceStillBracketsTheFineValue) {
   EXPECT_LE(a.iterations, b.iterations);
 }
 
-
 // ---- Soft-finger contacts (Murray, Li & Sastry §5.2.1): cone plus |tau_n| <= gamma f_n. ----
 
 // Two opposed soft contacts on a sphere of radius R (p = +-R x, outward normals +-x, lambda = 1/R).
@@ -410,14 +409,15 @@ TEST(SoftContact, SupportFunctionIsTheMaximumOverTheCylinder) {
     Wrench p;
     const double h = wrenchSupport(g, Measure::Q1, u, &p);
     EXPECT_GE(h, brute - 1e-12);
-    EXPECT_LE(h, brute + 1e-6 * u.norm());  // the 20,000-gon misses at most ~1.2e-8 of mu |v_t|
+    EXPECT_LE(h, brute + 1e-6 * u.norm());      // the 20,000-gon misses at most ~1.2e-8 of mu |v_t|
     EXPECT_NEAR(u.dot(p), h, 1e-12 * (1 + h));  // the maximiser attains it
   }
 }
 
 TEST(SoftContact, TwoOpposedSoftContactsOnASphereMatchTheHandDerivedValue) {
   const double R = 0.05;
-  for (const auto& [mu, gamma] : {std::pair{0.5, 0.002}, std::pair{0.5, 0.05}, std::pair{0.8, 0.01}, std::pair{0.3, 1.0}}) {
+  for (const auto& [mu, gamma] :
+       {std::pair{0.5, 0.002}, std::pair{0.5, 0.05}, std::pair{0.8, 0.01}, std::pair{0.3, 1.0}}) {
     const double exact = opposedSoftQ1(mu, gamma, R);
     const Grasp g = opposedSoftGrasp(mu, gamma, R);
     for (QualityHull hull : {QualityHull::Incremental, QualityHull::Qhull}) {
@@ -509,7 +509,8 @@ TEST(SoftContact, TaskWrenchAndGravityStayInsideTheLinearisedBracket) {
       load.mass_kg = 0.2;
       const GravityResult gr = evaluateGravity(g, m, load, o);
       const TaskWrenchSpace counter = TaskWrenchSpace::polytope({-gravityWrench(load)});
-      const LinearizedResult gi = linearizedTaskQuality(g, m, counter, in), go = linearizedTaskQuality(g, m, counter, out);
+      const LinearizedResult gi = linearizedTaskQuality(g, m, counter, in),
+                             go = linearizedTaskQuality(g, m, counter, out);
       EXPECT_LE(gi.value, gr.resist.upper * (1 + 1e-9) + 1e-12) << s;
       if (go.hull_ok) {
         EXPECT_LE(gr.resist.lower, go.value * (1 + 1e-9) + 1e-12) << s;

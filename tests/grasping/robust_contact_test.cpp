@@ -29,7 +29,7 @@ TEST(RobustContact, ContactNearAnEdgeMovesInwardByR) {
   o.height_m = 0.01;
   const Eigen::Vector3d p(0.045, 0.0, 0.05);  // 5 mm from the +x edge of the top face
   const RobustnessProbe before = probeRobustness(rc, p, Eigen::Vector3d::UnitZ(), o);
-  EXPECT_NEAR(before.robustness, 0.0, 1e-9);  // rays past the edge miss the face
+  EXPECT_NEAR(before.robustness, 0.0, 1e-9);   // rays past the edge miss the face
   EXPECT_LT(before.smoother_dir_W.x(), -0.9);  // smoother toward -x
   const PlacedContact c = placeRobustly(rc, p, Eigen::Vector3d::UnitZ(), -1, o);
   EXPECT_TRUE(c.moved);

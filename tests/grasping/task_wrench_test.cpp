@@ -21,8 +21,8 @@ TEST(TaskWrench, BallAndEllipsoidOfRadiusRScaleTheEpsilon) {
   const QualityResult b = evaluateTaskQuality(g, Measure::Q1, TaskWrenchSpace::ball(2.0));
   EXPECT_LE(b.lower, q.upper / 2 * (1 + 1e-9));
   EXPECT_GE(b.upper, q.lower / 2 * (1 - 1e-9));
-  const QualityResult e =
-      evaluateTaskQuality(g, Measure::Q1, TaskWrenchSpace::ellipsoidShape(4.0 * Eigen::Matrix<double, 6, 6>::Identity()));
+  const QualityResult e = evaluateTaskQuality(
+      g, Measure::Q1, TaskWrenchSpace::ellipsoidShape(4.0 * Eigen::Matrix<double, 6, 6>::Identity()));
   EXPECT_NEAR(e.value, q.value / 2, 2e-4 * q.value);
 }
 

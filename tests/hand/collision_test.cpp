@@ -21,11 +21,11 @@
 #include "raygrasp/hand/kinematics.hpp"
 #include "raygrasp/geometry/occupancy.hpp"
 
-using raygrasp::kPi;
 using raygrasp::CollisionWorld;
 using raygrasp::FingertipTarget;
 using raygrasp::HandModel;
 using raygrasp::HandPose;
+using raygrasp::kPi;
 using raygrasp::Occupancy;
 using raygrasp::OccupancyMap;
 using raygrasp::TriangleMesh;
@@ -61,8 +61,7 @@ HandPose jawGrasp(const HandModel& h, double inset = 0.0) {
 
 double signedVolume(const TriangleMesh& m) {
   double v = 0.0;
-  for (const auto& t : m.triangles)
-    v += m.vertices[t[0]].dot(m.vertices[t[1]].cross(m.vertices[t[2]])) / 6.0;
+  for (const auto& t : m.triangles) v += m.vertices[t[0]].dot(m.vertices[t[1]].cross(m.vertices[t[2]])) / 6.0;
   return v;
 }
 }  // namespace
@@ -299,7 +298,8 @@ TEST(Collision, ObjectTreeAgreesWithFclBvh) {
       for (const raygrasp::HandShape& s : raygrasp::posedHandShapes(h, pose)) {
         if (s.pad) continue;
         std::shared_ptr<fcl::CollisionGeometryd> g;
-        if (s.type == raygrasp::HandShape::Type::Box) g = std::make_shared<fcl::Boxd>(s.size.x(), s.size.y(), s.size.z());
+        if (s.type == raygrasp::HandShape::Type::Box)
+          g = std::make_shared<fcl::Boxd>(s.size.x(), s.size.y(), s.size.z());
         if (s.type == raygrasp::HandShape::Type::Cylinder) g = std::make_shared<fcl::Cylinderd>(s.size.x(), s.size.y());
         if (s.type == raygrasp::HandShape::Type::Sphere) g = std::make_shared<fcl::Sphered>(s.size.x());
         fcl::CollisionRequestd req;
@@ -341,7 +341,8 @@ TEST(Collision, FrankaMeshBodyAgainstBoxes) {
   double spacing = 0.0;
   constexpr int kN = 80;
   for (const auto& t : body->mesh->triangles) {
-    const Eigen::Vector3d a = body->mesh->vertices[t[0]], b = body->mesh->vertices[t[1]], c = body->mesh->vertices[t[2]];
+    const Eigen::Vector3d a = body->mesh->vertices[t[0]], b = body->mesh->vertices[t[1]],
+                          c = body->mesh->vertices[t[2]];
     spacing = std::max(spacing, std::max({(b - a).norm(), (c - a).norm(), (c - b).norm()}) / kN);
     for (int i = 0; i <= kN; ++i)
       for (int j = 0; i + j <= kN; ++j) samples.push_back(a + (b - a) * (double(i) / kN) + (c - a) * (double(j) / kN));

@@ -121,7 +121,8 @@ TEST(FingerClosing, ALinkHittingFirstStopsTheFingerWithoutContact) {
   // finger 1's box (inner face at y = q + 8 mm, z 58..108 mm) meets it at q = 2 mm, the pad never.
   const HandModel hand = HandModel::load("parallel_jaw");
   const std::vector<Eigen::VectorXd> open = hand.preshapeJoints("open");
-  const TriangleMesh slab = translated(makeBoxMesh(Eigen::Vector3d(0.005, 0.01, 0.01)), Eigen::Vector3d(0.0, 0.0, 0.07));
+  const TriangleMesh slab =
+      translated(makeBoxMesh(Eigen::Vector3d(0.005, 0.01, 0.01)), Eigen::Vector3d(0.0, 0.0, 0.07));
   const RayCaster caster(slab);
   CollisionWorld world;
   world.setObject(slab);
@@ -156,7 +157,8 @@ TEST(FingerClosing, PadStopsAtTheSupportPlane) {
   scene.support_W = Plane{-Eigen::Vector3d::UnitY(), -0.03};  // free where y <= 0.03
   // The pad centre starts at y = 0.048 > 0.03: in the solid side already: stops at once.
   EXPECT_EQ(closeFinger(hand, 0, Eigen::Isometry3d::Identity(), open[0], scene).stop, FingerStop::Support);
-  scene.support_W = Plane{Eigen::Vector3d::UnitY(), 0.02};  // free where y >= 0.02: the pad (radius 8 mm) stops with its centre at 0.028
+  scene.support_W = Plane{Eigen::Vector3d::UnitY(),
+                          0.02};  // free where y >= 0.02: the pad (radius 8 mm) stops with its centre at 0.028
   const FingerClosing fc = closeFinger(hand, 0, Eigen::Isometry3d::Identity(), open[0], scene);
   EXPECT_EQ(fc.stop, FingerStop::Support);
   EXPECT_NEAR(fingertipFK(hand, 0, fc.q).p_H.y(), 0.02 + hand.padRadius_m(), 2e-4);

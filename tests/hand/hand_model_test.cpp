@@ -29,8 +29,8 @@ void spit(const fs::path& p, const std::string& s) { std::ofstream(p) << s; }
 class TempDir {
  public:
   TempDir() {
-    path_ = fs::temp_directory_path() / ("raygrasp_hand_test_" + std::to_string(::getpid()) + "_" +
-                                         std::to_string(counter_++));
+    path_ = fs::temp_directory_path() /
+            ("raygrasp_hand_test_" + std::to_string(::getpid()) + "_" + std::to_string(counter_++));
     fs::create_directories(path_);
   }
   ~TempDir() { fs::remove_all(path_); }
@@ -84,8 +84,8 @@ TEST(HandModel, BuiltinsLoadAndValidate) {
     int fingers;
     std::vector<int> dofs;
   };
-  for (const Expect& e : {Expect{"dlr4", 4, {3, 3, 3, 3}}, Expect{"three_finger", 3, {1, 2, 2}},
-                          Expect{"parallel_jaw", 2, {1, 1}}}) {
+  for (const Expect& e :
+       {Expect{"dlr4", 4, {3, 3, 3, 3}}, Expect{"three_finger", 3, {1, 2, 2}}, Expect{"parallel_jaw", 2, {1, 1}}}) {
     const HandModel h = HandModel::builtin(e.name);
     EXPECT_EQ(h.name(), e.name);
     EXPECT_EQ(h.source(), std::string("builtin:") + e.name);
@@ -192,11 +192,14 @@ TEST(HandModel, BadFilesNameTheFileAndTheProblem) {
        "master 'ghost' is not a joint"},
       {[](std::string& y, std::string&) { replaceOnce(y, "urdf: parallel_jaw.urdf", "urdf: missing.urdf"); }, yaml,
        "cannot read the URDF"},
-      {[](std::string&, std::string& u) { replaceOnce(u, "lower=\"0.0000\" upper=\"0.0400\"", "lower=\"0.04\" upper=\"0.0\""); },
+      {[](std::string&, std::string& u) {
+         replaceOnce(u, "lower=\"0.0000\" upper=\"0.0400\"", "lower=\"0.04\" upper=\"0.0\"");
+       },
        urdf, "limits must satisfy lower < upper"},
-      {[](std::string&, std::string& u) { u = "<robot name=\"x\"><link name=\"a\"></robot"; }, urdf, "URDF parse error"},
-      {[](std::string&, std::string& u) { replaceOnce(u, "<child link=\"finger1\"/>", "<child link=\"ghost\"/>"); }, urdf,
+      {[](std::string&, std::string& u) { u = "<robot name=\"x\"><link name=\"a\"></robot"; }, urdf,
        "URDF parse error"},
+      {[](std::string&, std::string& u) { replaceOnce(u, "<child link=\"finger1\"/>", "<child link=\"ghost\"/>"); },
+       urdf, "URDF parse error"},
   };
   for (const Case& c : cases) {
     writeHand(dir.path(), "parallel_jaw", c.edit);
@@ -273,14 +276,13 @@ TEST(HandModel, PreshapesAreWithinTheLimitsAndClosingMovesThePadsInwards) {
 
 TEST(HandModel, AHandWithoutPreshapesGetsFullyOpenAndAClosingDirection) {
   TempDir dir;
-  const fs::path yaml = writeHand(dir.path(), "parallel_jaw", [](std::string& y, std::string&) {
-    y = y.substr(0, y.find("# Closing motion"));
-  });
+  const fs::path yaml = writeHand(dir.path(), "parallel_jaw",
+                                  [](std::string& y, std::string&) { y = y.substr(0, y.find("# Closing motion")); });
   const HandModel hand = HandModel::fromFile(yaml.string());
   EXPECT_EQ(hand.preshapeNames(), std::vector<std::string>{"open"});
   for (int f = 0; f < 2; ++f) {
     EXPECT_DOUBLE_EQ(hand.preshapeJoints("open")[f][0], 0.04);  // fully open
-    EXPECT_DOUBLE_EQ(hand.closingJoints(f)[0], 0.0);           // closes to the centre
+    EXPECT_DOUBLE_EQ(hand.closingJoints(f)[0], 0.0);            // closes to the centre
   }
 }
 
@@ -289,14 +291,21 @@ TEST(HandModel, BadPreshapesNameTheFile) {
   const std::string yaml = (dir.path() / "parallel_jaw.yaml").string();
   using Edit = std::function<void(std::string&, std::string&)>;
   const std::vector<std::pair<Edit, std::string>> cases = {
-      {[](std::string& y, std::string&) { replaceOnce(y, "{finger1_joint: 0.04, finger2_joint: 0.04}", "{finger1_joint: 0.05}"); },
+      {[](std::string& y, std::string&) {
+         replaceOnce(y, "{finger1_joint: 0.04, finger2_joint: 0.04}", "{finger1_joint: 0.05}");
+       },
        "preshape 'open': joint 'finger1_joint' = 0.05 is outside the joint limits"},
-      {[](std::string& y, std::string&) { replaceOnce(y, "{finger1_joint: 0.04, finger2_joint: 0.04}", "{thumb: 0.01}"); },
+      {[](std::string& y, std::string&) {
+         replaceOnce(y, "{finger1_joint: 0.04, finger2_joint: 0.04}", "{thumb: 0.01}");
+       },
        "joint 'thumb' is not a joint of the hand"},
-      {[](std::string& y, std::string&) { replaceOnce(y, "closing: {finger1_joint: 0.0,", "closing: {finger1_joint: -1,"); },
+      {[](std::string& y, std::string&) {
+         replaceOnce(y, "closing: {finger1_joint: 0.0,", "closing: {finger1_joint: -1,");
+       },
        "closing.finger1_joint = -1 is outside the joint limits"},
       {[](std::string& y, std::string&) { y += "  - name: open\n"; }, "preshape 'open' is named twice"},
-      {[](std::string& y, std::string&) { y = y.substr(0, y.find("preshapes:")) + "preshapes: 3\n"; }, "'preshapes' must be"},
+      {[](std::string& y, std::string&) { y = y.substr(0, y.find("preshapes:")) + "preshapes: 3\n"; },
+       "'preshapes' must be"},
   };
   for (const auto& [edit, what] : cases) {
     writeHand(dir.path(), "parallel_jaw", edit);
@@ -316,15 +325,20 @@ const double kCubeV[8][3] = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}, {0, 0, 
 
 std::string cubeObj() {
   std::string s;
-  for (const auto& v : kCubeV) s += "v " + std::to_string(v[0]) + " " + std::to_string(v[1]) + " " + std::to_string(v[2]) + "\n";
-  for (const auto& t : kCubeTris) s += "f " + std::to_string(t[0] + 1) + " " + std::to_string(t[1] + 1) + " " + std::to_string(t[2] + 1) + "\n";
+  for (const auto& v : kCubeV)
+    s += "v " + std::to_string(v[0]) + " " + std::to_string(v[1]) + " " + std::to_string(v[2]) + "\n";
+  for (const auto& t : kCubeTris)
+    s += "f " + std::to_string(t[0] + 1) + " " + std::to_string(t[1] + 1) + " " + std::to_string(t[2] + 1) + "\n";
   return s;
 }
 std::string cubePly() {
-  std::string s = "ply\nformat ascii 1.0\nelement vertex 8\nproperty float x\nproperty float y\nproperty float z\n"
-                  "element face 12\nproperty list uchar int vertex_indices\nend_header\n";
-  for (const auto& v : kCubeV) s += std::to_string(v[0]) + " " + std::to_string(v[1]) + " " + std::to_string(v[2]) + "\n";
-  for (const auto& t : kCubeTris) s += "3 " + std::to_string(t[0]) + " " + std::to_string(t[1]) + " " + std::to_string(t[2]) + "\n";
+  std::string s =
+      "ply\nformat ascii 1.0\nelement vertex 8\nproperty float x\nproperty float y\nproperty float z\n"
+      "element face 12\nproperty list uchar int vertex_indices\nend_header\n";
+  for (const auto& v : kCubeV)
+    s += std::to_string(v[0]) + " " + std::to_string(v[1]) + " " + std::to_string(v[2]) + "\n";
+  for (const auto& t : kCubeTris)
+    s += "3 " + std::to_string(t[0]) + " " + std::to_string(t[1]) + " " + std::to_string(t[2]) + "\n";
   return s;
 }
 std::string cubeStl() {
@@ -332,7 +346,8 @@ std::string cubeStl() {
   for (const auto& t : kCubeTris) {
     s += " facet normal 0 0 0\n  outer loop\n";
     for (int k = 0; k < 3; ++k)
-      s += "   vertex " + std::to_string(kCubeV[t[k]][0]) + " " + std::to_string(kCubeV[t[k]][1]) + " " + std::to_string(kCubeV[t[k]][2]) + "\n";
+      s += "   vertex " + std::to_string(kCubeV[t[k]][0]) + " " + std::to_string(kCubeV[t[k]][1]) + " " +
+           std::to_string(kCubeV[t[k]][2]) + "\n";
     s += "  endloop\n endfacet\n";
   }
   return s + "endsolid cube\n";
@@ -340,18 +355,22 @@ std::string cubeStl() {
 // COLLADA, Z_UP and in centimetres: the loader keeps the axes and applies the unit (0.01 m).
 std::string cubeDae() {
   std::string pos, idx;
-  for (const auto& v : kCubeV) pos += std::to_string(100 * v[0]) + " " + std::to_string(100 * v[1]) + " " + std::to_string(100 * v[2]) + " ";
-  for (const auto& t : kCubeTris) idx += std::to_string(t[0]) + " " + std::to_string(t[1]) + " " + std::to_string(t[2]) + " ";
+  for (const auto& v : kCubeV)
+    pos += std::to_string(100 * v[0]) + " " + std::to_string(100 * v[1]) + " " + std::to_string(100 * v[2]) + " ";
+  for (const auto& t : kCubeTris)
+    idx += std::to_string(t[0]) + " " + std::to_string(t[1]) + " " + std::to_string(t[2]) + " ";
   return R"(<?xml version="1.0" encoding="utf-8"?>
 <COLLADA xmlns="http://www.collada.org/2005/11/COLLADASchema" version="1.4.1">
   <asset><unit name="centimeter" meter="0.01"/><up_axis>Z_UP</up_axis></asset>
   <library_geometries><geometry id="cube" name="cube"><mesh>
-    <source id="cube-pos"><float_array id="cube-pos-array" count="24">)" + pos + R"(</float_array>
+    <source id="cube-pos"><float_array id="cube-pos-array" count="24">)" +
+         pos + R"(</float_array>
       <technique_common><accessor source="#cube-pos-array" count="8" stride="3">
         <param name="X" type="float"/><param name="Y" type="float"/><param name="Z" type="float"/>
       </accessor></technique_common></source>
     <vertices id="cube-vtx"><input semantic="POSITION" source="#cube-pos"/></vertices>
-    <triangles count="12"><input semantic="VERTEX" source="#cube-vtx" offset="0"/><p>)" + idx + R"(</p></triangles>
+    <triangles count="12"><input semantic="VERTEX" source="#cube-vtx" offset="0"/><p>)" +
+         idx + R"(</p></triangles>
   </mesh></geometry></library_geometries>
   <library_visual_scenes><visual_scene id="scene"><node id="n"><instance_geometry url="#cube"/></node></visual_scene></library_visual_scenes>
   <scene><instance_visual_scene url="#scene"/></scene>
@@ -451,9 +470,12 @@ namespace {
 // as the Franka Hand).
 fs::path jawWithMimicFinger2(const fs::path& dir) {
   return writeHand(dir, "parallel_jaw", [](std::string&, std::string& u) {
-    replaceOnce(u, "<limit lower=\"0.0000\" upper=\"0.0400\" effort=\"10\" velocity=\"1\"/>\n  </joint>\n  <link name=\"finger2\">",
-                "<limit lower=\"0.0000\" upper=\"0.0400\" effort=\"10\" velocity=\"1\"/>\n    <mimic joint=\"finger1_joint\" "
-                "multiplier=\"0.5\" offset=\"0.01\"/>\n  </joint>\n  <link name=\"finger2\">");
+    replaceOnce(
+        u,
+        "<limit lower=\"0.0000\" upper=\"0.0400\" effort=\"10\" velocity=\"1\"/>\n  </joint>\n  <link "
+        "name=\"finger2\">",
+        "<limit lower=\"0.0000\" upper=\"0.0400\" effort=\"10\" velocity=\"1\"/>\n    <mimic joint=\"finger1_joint\" "
+        "multiplier=\"0.5\" offset=\"0.01\"/>\n  </joint>\n  <link name=\"finger2\">");
   });
 }
 }  // namespace
@@ -478,19 +500,28 @@ TEST(HandModel, MimicJointsBecomeCouplingsAndCyclesAreRefused) {
 
   // A cycle: finger1 mimics finger2 and finger2 mimics finger1.
   const fs::path cyc = writeHand(dir.path(), "parallel_jaw", [](std::string&, std::string& u) {
-    replaceOnce(u, "<limit lower=\"0.0000\" upper=\"0.0400\" effort=\"10\" velocity=\"1\"/>\n  </joint>\n  <link name=\"finger1\">",
-                "<limit lower=\"0.0000\" upper=\"0.0400\" effort=\"10\" velocity=\"1\"/>\n    <mimic joint=\"finger2_joint\"/>\n"
+    replaceOnce(u,
+                "<limit lower=\"0.0000\" upper=\"0.0400\" effort=\"10\" velocity=\"1\"/>\n  </joint>\n  <link "
+                "name=\"finger1\">",
+                "<limit lower=\"0.0000\" upper=\"0.0400\" effort=\"10\" velocity=\"1\"/>\n    <mimic "
+                "joint=\"finger2_joint\"/>\n"
                 "  </joint>\n  <link name=\"finger1\">");
-    replaceOnce(u, "<limit lower=\"0.0000\" upper=\"0.0400\" effort=\"10\" velocity=\"1\"/>\n  </joint>\n  <link name=\"finger2\">",
-                "<limit lower=\"0.0000\" upper=\"0.0400\" effort=\"10\" velocity=\"1\"/>\n    <mimic joint=\"finger1_joint\"/>\n"
+    replaceOnce(u,
+                "<limit lower=\"0.0000\" upper=\"0.0400\" effort=\"10\" velocity=\"1\"/>\n  </joint>\n  <link "
+                "name=\"finger2\">",
+                "<limit lower=\"0.0000\" upper=\"0.0400\" effort=\"10\" velocity=\"1\"/>\n    <mimic "
+                "joint=\"finger1_joint\"/>\n"
                 "  </joint>\n  <link name=\"finger2\">");
   });
   expectInputError(cyc, "parallel_jaw.urdf", "mimic cycle");
   // A mimic of an unknown joint names the URDF.
   const fs::path ghost = writeHand(dir.path(), "parallel_jaw", [](std::string&, std::string& u) {
-    replaceOnce(u, "<limit lower=\"0.0000\" upper=\"0.0400\" effort=\"10\" velocity=\"1\"/>\n  </joint>\n  <link name=\"finger2\">",
-                "<limit lower=\"0.0000\" upper=\"0.0400\" effort=\"10\" velocity=\"1\"/>\n    <mimic joint=\"ghost\"/>\n"
-                "  </joint>\n  <link name=\"finger2\">");
+    replaceOnce(
+        u,
+        "<limit lower=\"0.0000\" upper=\"0.0400\" effort=\"10\" velocity=\"1\"/>\n  </joint>\n  <link "
+        "name=\"finger2\">",
+        "<limit lower=\"0.0000\" upper=\"0.0400\" effort=\"10\" velocity=\"1\"/>\n    <mimic joint=\"ghost\"/>\n"
+        "  </joint>\n  <link name=\"finger2\">");
   });
   expectInputError(ghost, "parallel_jaw.urdf", "'ghost' is not a joint");
 }
@@ -534,10 +565,14 @@ TEST(HandModel, FrankaHandMatchesItsUrdf) {
     const std::vector<Eigen::VectorXd> qq = {Eigen::VectorXd::Constant(1, q), Eigen::VectorXd::Constant(1, q)};
     for (const auto& [name, X] : raygrasp::linkPoses_H(h, qq)) {
       Eigen::Vector3d want;
-      if (name == "panda_leftfinger") want = Eigen::Vector3d(0, q, 0.0584);
-      else if (name == "panda_rightfinger") want = Eigen::Vector3d(0, -q, 0.0584);
-      else if (name == "panda_hand_tcp") want = Eigen::Vector3d(0, 0, 0.1034);
-      else continue;
+      if (name == "panda_leftfinger")
+        want = Eigen::Vector3d(0, q, 0.0584);
+      else if (name == "panda_rightfinger")
+        want = Eigen::Vector3d(0, -q, 0.0584);
+      else if (name == "panda_hand_tcp")
+        want = Eigen::Vector3d(0, 0, 0.1034);
+      else
+        continue;
       EXPECT_NEAR((X.translation() - want).norm(), 0.0, 1e-12) << name << " at q = " << q;
       EXPECT_TRUE(X.linear().isApprox(Eigen::Matrix3d::Identity(), 1e-12)) << name;
     }
@@ -581,10 +616,12 @@ TEST(HandModel, PassiveMimicJointOffTheFingersFollowsItsMaster) {
   // chain that mimics finger1's joint, x2 + 1 mm. Its link moves with the master.
   TempDir dir;
   const fs::path yaml = writeHand(dir.path(), "parallel_jaw", [](std::string&, std::string& u) {
-    replaceOnce(u, "</robot>",
-                "  <joint name=\"knuckle_joint\" type=\"prismatic\"><parent link=\"hand\"/><child link=\"knuckle\"/>"
-                "<origin xyz=\"0 0 0.03\"/><axis xyz=\"0 1 0\"/><limit lower=\"0\" upper=\"0.1\" effort=\"1\" velocity=\"1\"/>"
-                "<mimic joint=\"finger1_joint\" multiplier=\"2\" offset=\"0.001\"/></joint>\n  <link name=\"knuckle\"/>\n</robot>");
+    replaceOnce(
+        u, "</robot>",
+        "  <joint name=\"knuckle_joint\" type=\"prismatic\"><parent link=\"hand\"/><child link=\"knuckle\"/>"
+        "<origin xyz=\"0 0 0.03\"/><axis xyz=\"0 1 0\"/><limit lower=\"0\" upper=\"0.1\" effort=\"1\" velocity=\"1\"/>"
+        "<mimic joint=\"finger1_joint\" multiplier=\"2\" offset=\"0.001\"/></joint>\n  <link "
+        "name=\"knuckle\"/>\n</robot>");
   });
   const HandModel h = HandModel::fromFile(yaml.string());
   EXPECT_EQ(h.fingerJointNamesAll(), (std::vector<std::string>{"finger1_joint", "finger2_joint", "knuckle_joint"}));

@@ -193,7 +193,8 @@ TEST(HandPose, AssignmentSearch) {
 // while its column stays clear: the pose is reachable, collision-free, palm face above the wall.
 TEST(HandPose, NarrowPinchBelowAWallTopIsReachableWithTheObject) {
   const HandModel h = HandModel::builtin("parallel_jaw");
-  const raygrasp::TriangleMesh wall = raygrasp::makeBoxMesh(Eigen::Vector3d(0.0015, 0.04, 0.05));  // x: 3 mm thick, top z = 0.05
+  const raygrasp::TriangleMesh wall =
+      raygrasp::makeBoxMesh(Eigen::Vector3d(0.0015, 0.04, 0.05));  // x: 3 mm thick, top z = 0.05
   raygrasp::CollisionWorld world;
   world.setObject(wall);
   std::vector<FingertipTarget> t(2);

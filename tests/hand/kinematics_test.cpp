@@ -38,8 +38,8 @@ TEST(Kinematics, Dlr4MatchesPlanarFormula) {
       q << 0.0, t1, t2;
       const auto pf = raygrasp::fingertipFK(h, 1, q);
       auto dir = [](double a) { return Eigen::Vector3d(-std::sin(a), 0.0, std::cos(a)); };
-      const Eigen::Vector3d p = Eigen::Vector3d(0.03, -0.035, 0.01) + 0.055 * dir(t1) + 0.025 * dir(t1 + t2) +
-                                0.020 * dir(t1 + 2 * t2);
+      const Eigen::Vector3d p =
+          Eigen::Vector3d(0.03, -0.035, 0.01) + 0.055 * dir(t1) + 0.025 * dir(t1 + t2) + 0.020 * dir(t1 + 2 * t2);
       EXPECT_LT((pf.p_H - p).norm(), 1e-12);
       // Pad normal: 45 deg between the palmar side (-x) and the finger direction, rotated.
       const double a = t1 + 2 * t2;

@@ -127,7 +127,8 @@ TEST_F(ScanIo, BinaryRoundTripKeepsLayoutNaNsColourAndViewpoint) {
   c.height = 3;
   for (int i = 0; i < 12; ++i) {
     c.points.emplace_back(0.01f * i, -0.02f * i, 1.0f + 0.1f * i);
-    c.rgb.emplace_back(static_cast<std::uint8_t>(i), static_cast<std::uint8_t>(2 * i), static_cast<std::uint8_t>(200 - i));
+    c.rgb.emplace_back(static_cast<std::uint8_t>(i), static_cast<std::uint8_t>(2 * i),
+                       static_cast<std::uint8_t>(200 - i));
   }
   c.points[5].setConstant(std::numeric_limits<float>::quiet_NaN());
   c.sensor_origin = Eigen::Vector3d(0.5, -1.0, 2.0);
@@ -151,9 +152,10 @@ TEST_F(ScanIo, BinaryRoundTripKeepsLayoutNaNsColourAndViewpoint) {
 }
 
 TEST_F(ScanIo, AsciiUnorganizedWithViewpoint) {
-  const std::string p = file("a.pcd",
-                             "# .PCD v0.7\nVERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 3\n"
-                             "HEIGHT 1\nVIEWPOINT 1 2 3 1 0 0 0\nPOINTS 3\nDATA ascii\n0 0 1\n0.5 0.25 2\nnan nan nan\n");
+  const std::string p =
+      file("a.pcd",
+           "# .PCD v0.7\nVERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 3\n"
+           "HEIGHT 1\nVIEWPOINT 1 2 3 1 0 0 0\nPOINTS 3\nDATA ascii\n0 0 1\n0.5 0.25 2\nnan nan nan\n");
   const PointCloud c = loadPcd(p);
   EXPECT_FALSE(c.organized());
   ASSERT_EQ(c.size(), 3u);
@@ -184,10 +186,17 @@ TEST_F(ScanIo, HostileFilesAreRefusedNamingTheFile) {
   expectRefused(file("lying_compressed.pcd", compressed_lie));
   expectRefused(file("garbage_compressed.pcd", compressed_garbage));
   expectRefused(file("all_nan.pcd", all_nan));
-  expectRefused(file("wh_mismatch.pcd", "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nWIDTH 2\nHEIGHT 2\nPOINTS 3\nDATA ascii\n0 0 1\n0 0 1\n0 0 1\n"));
-  expectRefused(file("bad_fields.pcd", "VERSION 0.7\nFIELDS x y z\nSIZE 4 4\nTYPE F F F\nWIDTH 1\nHEIGHT 1\nPOINTS 1\nDATA ascii\n0 0 1\n"));
-  expectRefused(file("no_z.pcd", "VERSION 0.7\nFIELDS x y\nSIZE 4 4\nTYPE F F\nWIDTH 1\nHEIGHT 1\nPOINTS 1\nDATA ascii\n0 0\n"));
-  expectRefused(file("huge.pcd", "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nWIDTH 4000000000\nHEIGHT 4000000000\nPOINTS 1\nDATA binary\n"));
+  expectRefused(file("wh_mismatch.pcd",
+                     "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nWIDTH 2\nHEIGHT 2\nPOINTS 3\nDATA ascii\n0 0 "
+                     "1\n0 0 1\n0 0 1\n"));
+  expectRefused(
+      file("bad_fields.pcd",
+           "VERSION 0.7\nFIELDS x y z\nSIZE 4 4\nTYPE F F F\nWIDTH 1\nHEIGHT 1\nPOINTS 1\nDATA ascii\n0 0 1\n"));
+  expectRefused(
+      file("no_z.pcd", "VERSION 0.7\nFIELDS x y\nSIZE 4 4\nTYPE F F\nWIDTH 1\nHEIGHT 1\nPOINTS 1\nDATA ascii\n0 0\n"));
+  expectRefused(file("huge.pcd",
+                     "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nWIDTH 4000000000\nHEIGHT 4000000000\nPOINTS "
+                     "1\nDATA binary\n"));
   expectRefused(file("scan.xyz", "0 0 1\n"));
   expectRefused((dir_ / "missing.pcd").string());
   expectRefused(file("depth.png", png16(2, 2, {0, 0, 0, 0})));  // no intrinsics
@@ -213,7 +222,8 @@ TEST_F(ScanIo, DepthPngBackProjectsWithIntrinsics) {
     EXPECT_FALSE(c.points[1].allFinite());  // 0 = no measurement, kept as NaN in place
   }
   // Wrong size for the intrinsics, missing keys, all-zero depth.
-  const std::string small = file("k_small.json", "{\"fx\": 1, \"fy\": 1, \"cx\": 0, \"cy\": 0, \"width\": 4, \"height\": 4}");
+  const std::string small =
+      file("k_small.json", "{\"fx\": 1, \"fy\": 1, \"cx\": 0, \"cy\": 0, \"width\": 4, \"height\": 4}");
   EXPECT_THROW(loadScan(png, small), InputError);
   EXPECT_THROW(loadScan(png, file("k_bad.yaml", "fx: 100\nfy: 100\ncx: 3\n")), InputError);
   EXPECT_THROW(loadScan(file("zero.png", png16(w, h, std::vector<std::uint16_t>(w * h, 0))), yaml), InputError);
@@ -228,10 +238,10 @@ TEST_F(ScanIo, DepthScaleAndOpenCvCalibration) {
   depth[2 * w + 5] = 6170;  // 1.234 m at 5000 units per metre
   const std::string png = file("tum.png", png16(w, h, depth));
   const std::string opencv_text =
-                                  "%YAML:1.0\n---\nimage_width: 8\nimage_height: 6\ncamera_matrix: !!opencv-matrix\n"
-                                  "   rows: 3\n   cols: 3\n   dt: d\n   data: [ 100., 0., 3.5, 0., 120., 2.5, 0., 0., 1. ]\n"
-                                  "distortion_coefficients: !!opencv-matrix\n   rows: 1\n   cols: 5\n   dt: d\n"
-                                  "   data: [ 0., 0., 0., 0., 0. ]\n";
+      "%YAML:1.0\n---\nimage_width: 8\nimage_height: 6\ncamera_matrix: !!opencv-matrix\n"
+      "   rows: 3\n   cols: 3\n   dt: d\n   data: [ 100., 0., 3.5, 0., 120., 2.5, 0., 0., 1. ]\n"
+      "distortion_coefficients: !!opencv-matrix\n   rows: 1\n   cols: 5\n   dt: d\n"
+      "   data: [ 0., 0., 0., 0., 0. ]\n";
   const std::string opencv = file("calib.yml", opencv_text);
   const CameraIntrinsics k = loadIntrinsics(opencv);
   EXPECT_EQ(k.fx, 100.0);
@@ -254,7 +264,8 @@ TEST_F(ScanIo, DepthScaleAndOpenCvCalibration) {
   distorted.replace(distorted.rfind("0., 0., 0., 0., 0."), 18, "0.1, -0.2, 0., 0., 0.");
   const std::string ros = "K: [100, 0, 3.5, 0, 120, 2.5, 0, 0, 1]\nD: [0.05, 0, 0, 0, 0]\n";
   const std::string ros_calib =
-      "camera_matrix:\n  data: [100, 0, 3.5, 0, 120, 2.5, 0, 0, 1]\ndistortion_coefficients:\n  data: [0, 0, 0.001, 0, 0]\n";
+      "camera_matrix:\n  data: [100, 0, 3.5, 0, 120, 2.5, 0, 0, 1]\ndistortion_coefficients:\n  data: [0, 0, 0.001, 0, "
+      "0]\n";
   for (const auto& [name, text] : std::vector<std::pair<std::string, std::string>>{
            {"d_opencv.yml", distorted}, {"d_ros.yaml", ros}, {"d_ros_calib.yaml", ros_calib}}) {
     const std::string path = file(name, text);
@@ -267,11 +278,13 @@ TEST_F(ScanIo, DepthScaleAndOpenCvCalibration) {
     }
   }
   // Zero distortion in the ROS dialect is accepted.
-  EXPECT_EQ(loadIntrinsics(file("z_ros.yaml", "K: [100, 0, 3.5, 0, 120, 2.5, 0, 0, 1]\nD: [0, 0, 0, 0, 0]\n")).fx, 100.0);
+  EXPECT_EQ(loadIntrinsics(file("z_ros.yaml", "K: [100, 0, 3.5, 0, 120, 2.5, 0, 0, 1]\nD: [0, 0, 0, 0, 0]\n")).fx,
+            100.0);
   // An OpenCV file without a camera matrix, or with a broken one.
   EXPECT_THROW(loadIntrinsics(file("no_k.yml", "%YAML:1.0\n---\nimage_width: 8\n")), InputError);
-  EXPECT_THROW(loadIntrinsics(file("bad_k.yml", "%YAML:1.0\n---\ncamera_matrix: !!opencv-matrix\n   rows: 2\n   cols: 2\n"
-                                                "   dt: d\n   data: [ 1., 0., 0., 1. ]\n")),
+  EXPECT_THROW(loadIntrinsics(file("bad_k.yml",
+                                   "%YAML:1.0\n---\ncamera_matrix: !!opencv-matrix\n   rows: 2\n   cols: 2\n"
+                                   "   dt: d\n   data: [ 1., 0., 0., 1. ]\n")),
                InputError);
 }
 
@@ -293,9 +306,7 @@ std::string refusalOfPcdRegression(const std::string& name) {
 }  // namespace
 
 // Regression (fuzz_pcd): vector-valued coordinates made PCL's reader request a ~100 TB buffer.
-TEST(ScanIoRegression, VectorValuedCoordinatesRefused) {
-  refusalOfPcdRegression("regression_vector_xyz_count.pcd");
-}
+TEST(ScanIoRegression, VectorValuedCoordinatesRefused) { refusalOfPcdRegression("regression_vector_xyz_count.pcd"); }
 
 // fuzz_pcd: 'VERSiON' passed a case-blind header check, and pcl::PCDReader (case-sensitive, no
 // VERSION = an older layout) dereferenced null on the binary data. Keywords are held to PCL's.

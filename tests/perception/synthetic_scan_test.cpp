@@ -58,8 +58,10 @@ TEST(SyntheticScan, PointsLieOnTheTrueSurfaceAndTheTable) {
     const double box_dist = q.cwiseAbs().maxCoeff() - 0.05;
     const double table_dist = std::abs(q.z() + 0.05);
     ASSERT_LT(std::min(std::abs(box_dist), table_dist), 1e-5) << q.transpose();
-    if (std::abs(box_dist) < 1e-5) ++on_box;
-    else ++on_table;
+    if (std::abs(box_dist) < 1e-5)
+      ++on_box;
+    else
+      ++on_table;
     if (table_dist < 1e-5 && std::abs(box_dist) >= 1e-5) {
       // The table plane reported in S holds for the table points.
       EXPECT_NEAR(s.table_S.signedDistance(p.cast<double>()), 0.0, 1e-5);

@@ -22,8 +22,8 @@ extern char** environ;
 namespace raygrasp::test {
 
 struct CliRun {
-  int exit_code = -1;       ///< -1 if killed by a signal or timed out
-  int signal = 0;           ///< terminating signal, 0 if none
+  int exit_code = -1;  ///< -1 if killed by a signal or timed out
+  int signal = 0;      ///< terminating signal, 0 if none
   bool timed_out = false;
   std::string out, err;
   long max_rss_kb = 0;

@@ -41,9 +41,15 @@ struct ScriptedRunner {
       if (item.id.rfind("crash", 0) == 0) throw std::runtime_error("boom");
       ItemOutcome o;
       const int n = item.settings.candidates;
-      const json stats = {{"candidates", n}, {"accepted", n / 2},
-                          {"rejected", {{"generation_failed", 0}, {"spread", n - n / 2}, {"support", 0},
-                                        {"reach", 0}, {"collision", 0}, {"not_force_closure", 0}}}};
+      const json stats = {{"candidates", n},
+                          {"accepted", n / 2},
+                          {"rejected",
+                           {{"generation_failed", 0},
+                            {"spread", n - n / 2},
+                            {"support", 0},
+                            {"reach", 0},
+                            {"collision", 0},
+                            {"not_force_closure", 0}}}};
       const bool none = item.id.rfind("none", 0) == 0;
       o.status = none ? ItemStatus::NoGrasp : ItemStatus::Ok;
       o.reason = none ? "no grasp found: 3 candidates (12.5 ms)" : "";
@@ -129,17 +135,21 @@ TEST(DatasetRun, ExitCodeOneWhenNothingFoundAndZeroOtherwise) {
   ScriptedRunner sr;
   DatasetRunOptions o;
   o.out_dir = (dir.path / "x").string();
-  EXPECT_EQ(runDataset(manifestOf("items:\n  - {id: none1, mesh: a.obj}\n  - {id: none2, mesh: b.obj}\n"), o,
-                       sr.runner()).exit_status, 1);
+  EXPECT_EQ(
+      runDataset(manifestOf("items:\n  - {id: none1, mesh: a.obj}\n  - {id: none2, mesh: b.obj}\n"), o, sr.runner())
+          .exit_status,
+      1);
   o.out_dir = (dir.path / "y").string();
-  EXPECT_EQ(runDataset(manifestOf("items:\n  - {id: none1, mesh: a.obj}\n  - {id: ok, mesh: b.obj}\n"), o,
-                       sr.runner()).exit_status, 0);
+  EXPECT_EQ(runDataset(manifestOf("items:\n  - {id: none1, mesh: a.obj}\n  - {id: ok, mesh: b.obj}\n"), o, sr.runner())
+                .exit_status,
+            0);
 }
 
 TEST(DatasetRun, ResumeSkipsResultsAndRetriesFailures) {
   TempDir dir;
-  const Manifest m = manifestOf("items:\n  - {id: a, mesh: a.obj}\n  - {id: none1, mesh: b.obj}\n"
-                                "  - {id: fail1, mesh: c.obj}\n  - {id: d, mesh: d.obj}\n");
+  const Manifest m = manifestOf(
+      "items:\n  - {id: a, mesh: a.obj}\n  - {id: none1, mesh: b.obj}\n"
+      "  - {id: fail1, mesh: c.obj}\n  - {id: d, mesh: d.obj}\n");
   ScriptedRunner sr;
   DatasetRunOptions o;
   o.out_dir = dir.path.string();
@@ -247,8 +257,9 @@ TEST(DatasetRun, ItemOverItsTimeIsRecordedAsFailedAndTheRunGoesOn) {
   TempDir dir;
   const fs::path calls = dir.path / "calls";
   fs::create_directories(calls);
-  const Manifest m = manifestOf("items:\n  - {id: a, mesh: a.obj}\n  - {id: slow1, mesh: b.obj, item_timeout: 0.3}\n"
-                                "  - {id: c, mesh: c.obj}\n");
+  const Manifest m = manifestOf(
+      "items:\n  - {id: a, mesh: a.obj}\n  - {id: slow1, mesh: b.obj, item_timeout: 0.3}\n"
+      "  - {id: c, mesh: c.obj}\n");
   DatasetRunOptions o;
   o.out_dir = (dir.path / "out").string();
   o.item_timeout_s = 600;  // the manifest's own limit wins for slow1
@@ -287,8 +298,9 @@ TEST(DatasetRun, ItemOverItsTimeIsRecordedAsFailedAndTheRunGoesOn) {
 
 TEST(DatasetRun, WorkerGivesTheSameItemFilesAsAnInProcessRun) {
   TempDir dir;
-  const std::string yaml = "items:\n  - {id: a, mesh: a.obj}\n  - {id: none1, mesh: b.obj}\n  - {id: fail1, mesh: c.obj}\n"
-                           "  - {id: s, scan: s.pcd}\n  - {id: crash1, mesh: d.obj}\n";
+  const std::string yaml =
+      "items:\n  - {id: a, mesh: a.obj}\n  - {id: none1, mesh: b.obj}\n  - {id: fail1, mesh: c.obj}\n"
+      "  - {id: s, scan: s.pcd}\n  - {id: crash1, mesh: d.obj}\n";
   ScriptedRunner sr;
   DatasetRunOptions o;
   o.out_dir = (dir.path / "inproc").string();
@@ -302,7 +314,8 @@ TEST(DatasetRun, WorkerGivesTheSameItemFilesAsAnInProcessRun) {
     y["settings"].erase("item_timeout_s");
     EXPECT_EQ(x, y) << id;
   }
-  EXPECT_TRUE(fs::is_regular_file(dir.path / "worker/items/s/summary.json")) << "the worker's scan folder is moved in place";
+  EXPECT_TRUE(fs::is_regular_file(dir.path / "worker/items/s/summary.json"))
+      << "the worker's scan folder is moved in place";
 }
 
 TEST(DatasetRun, CrashingWorkerIsAFailedItem) {
@@ -312,8 +325,8 @@ TEST(DatasetRun, CrashingWorkerIsAFailedItem) {
   DatasetRunOptions o;
   o.out_dir = (dir.path / "out").string();
   o.item_timeout_s = 60;
-  const DatasetRunResult r =
-      runDataset(manifestOf("items:\n  - {id: segv1, mesh: a.obj}\n  - {id: b, mesh: b.obj}\n"), o, markingRunner(calls));
+  const DatasetRunResult r = runDataset(manifestOf("items:\n  - {id: segv1, mesh: a.obj}\n  - {id: b, mesh: b.obj}\n"),
+                                        o, markingRunner(calls));
   EXPECT_EQ(r.exit_status, 4);
   EXPECT_EQ(r.ok, 1u);
   const json j = json::parse(readFile((dir.path / "out/items/segv1.json").string()));
@@ -327,7 +340,8 @@ TEST(DatasetRun, CrashingWorkerIsAFailedItem) {
 
 TEST(DatasetRun, WriteFaultStopsTheRunAndRestoresThePreviousResult) {
   TempDir dir;
-  const Manifest m = manifestOf("items:\n  - {id: a, mesh: a.obj}\n  - {id: b, scan: b.pcd}\n  - {id: c, mesh: c.obj}\n");
+  const Manifest m =
+      manifestOf("items:\n  - {id: a, mesh: a.obj}\n  - {id: b, scan: b.pcd}\n  - {id: c, mesh: c.obj}\n");
   ScriptedRunner sr;
   DatasetRunOptions o;
   o.out_dir = dir.path.string();
@@ -367,7 +381,8 @@ TEST(DatasetRun, WriteFaultStopsTheRunAndRestoresThePreviousResult) {
     } catch (const OutputError& e) {
       EXPECT_NE(std::string(e.what()).find("ENOSPC"), std::string::npos) << e.what();
     }
-    EXPECT_EQ(snapshot(), before) << "item b's previous result and folder, item a's new (equal) file, c and summary.csv intact";
+    EXPECT_EQ(snapshot(), before)
+        << "item b's previous result and folder, item a's new (equal) file, c and summary.csv intact";
   }
 }
 

@@ -36,8 +36,10 @@ json withoutTiming(json j) {
     j.erase("timing");
     for (auto it = j.begin(); it != j.end();) {
       const std::string& k = it.key();
-      if (k.size() >= 6 && k.compare(k.size() - 6, 6, "wall_s") == 0) it = j.erase(it);
-      else ++it;
+      if (k.size() >= 6 && k.compare(k.size() - 6, 6, "wall_s") == 0)
+        it = j.erase(it);
+      else
+        ++it;
     }
     for (auto& [k, v] : j.items()) v = withoutTiming(v);
   } else if (j.is_array()) {
@@ -86,11 +88,14 @@ void expectSameFolders(const fs::path& a, const fs::path& b) {
   for (const auto& [k, v] : fa) na.push_back(k);
   for (const auto& [k, v] : fb) nb.push_back(k);
   ASSERT_EQ(na, nb) << "both runs write the same files";
-  for (const auto& [name, bytes] : fa) EXPECT_TRUE(bytes == fb.at(name)) << name << " differs between " << a << " and " << b;
+  for (const auto& [name, bytes] : fa)
+    EXPECT_TRUE(bytes == fb.at(name)) << name << " differs between " << a << " and " << b;
 }
 
 // The one-line stderr summary ends with the wall time: "(123.4 ms)".
-std::string withoutMs(const std::string& err) { return std::regex_replace(err, std::regex(R"(\([0-9.]+ ms\))"), "(ms)"); }
+std::string withoutMs(const std::string& err) {
+  return std::regex_replace(err, std::regex(R"(\([0-9.]+ ms\))"), "(ms)");
+}
 
 const std::string kData = RAYGRASP_DATA_DIR;
 

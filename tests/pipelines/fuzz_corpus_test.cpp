@@ -20,8 +20,11 @@ namespace {
 
 const std::map<std::string, std::function<void(const uint8_t*, size_t)>>& targets() {
   static const std::map<std::string, std::function<void(const uint8_t*, size_t)>> t = {
-      {"grasp_json", raygrasp::fuzz::graspJson}, {"hand", raygrasp::fuzz::hand}, {"manifest", raygrasp::fuzz::manifest},
-      {"mesh", raygrasp::fuzz::mesh},           {"pcd", raygrasp::fuzz::pcd},
+      {"grasp_json", raygrasp::fuzz::graspJson},
+      {"hand", raygrasp::fuzz::hand},
+      {"manifest", raygrasp::fuzz::manifest},
+      {"mesh", raygrasp::fuzz::mesh},
+      {"pcd", raygrasp::fuzz::pcd},
   };
   return t;
 }
@@ -69,7 +72,8 @@ TEST_F(FuzzCorpus, HeaderlessOffWithDroppedFacesIsRefused) {
   std::ifstream in(path, std::ios::binary);
   const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   ASSERT_EQ(bytes[0] % 4, 3);  // the target's suffix selector: .off
-  const std::string off = raygrasp::fuzz::writeInput(reinterpret_cast<const uint8_t*>(bytes.data()) + 1, bytes.size() - 1, ".off");
+  const std::string off =
+      raygrasp::fuzz::writeInput(reinterpret_cast<const uint8_t*>(bytes.data()) + 1, bytes.size() - 1, ".off");
   try {
     (void)raygrasp::loadMesh(off);
     ADD_FAILURE() << "accepted";

@@ -21,7 +21,9 @@ using raygrasp::HandModel;
 
 namespace {
 
-Eigen::Vector3d v3(const json& j) { return Eigen::Vector3d(j[0].get<double>(), j[1].get<double>(), j[2].get<double>()); }
+Eigen::Vector3d v3(const json& j) {
+  return Eigen::Vector3d(j[0].get<double>(), j[1].get<double>(), j[2].get<double>());
+}
 
 raygrasp::PlanFlowResult planOn(const raygrasp::TriangleMesh& mesh, const std::string& hand, int candidates,
                                 const raygrasp::RobotGraspOptions& robot = {}) {
@@ -92,7 +94,8 @@ void checkGrasp(const HandModel& h, const json& g, const Eigen::Isometry3d& X_WB
     EXPECT_TRUE((p.joint_angles[f].array() <= h.jointUpper(f).array() + 1e-9).all());
   }
   for (const auto& k : h.fingerCouplings())
-    EXPECT_NEAR(p.joint_angles[k.finger][k.dof], k.ratio * p.joint_angles[k.master_finger][k.master_dof] + k.offset, 1e-9);
+    EXPECT_NEAR(p.joint_angles[k.finger][k.dof], k.ratio * p.joint_angles[k.master_finger][k.master_dof] + k.offset,
+                1e-9);
   // The same posed hand as the planner's own X_WH and joint angles.
   Eigen::Matrix4d X_plan;
   for (int r = 0; r < 4; ++r)
@@ -110,12 +113,14 @@ void checkGrasp(const HandModel& h, const json& g, const Eigen::Isometry3d& X_WB
 
   // Pre-grasp posture: open, every pad farther from its contact along the pad normal.
   raygrasp::HandPose open = p;
-  open.joint_angles = h.fingerCoordinatesFromNamed(g["pre_grasp_posture"]["joint_names"].get<std::vector<std::string>>(),
-                                                   g["pre_grasp_posture"]["positions"].get<std::vector<double>>());
+  open.joint_angles =
+      h.fingerCoordinatesFromNamed(g["pre_grasp_posture"]["joint_names"].get<std::vector<std::string>>(),
+                                   g["pre_grasp_posture"]["positions"].get<std::vector<double>>());
   // (A hand-first grasp's pre-grasp posture is the preshape it closed from, checked free.)
   if (g.contains("preshape")) {
     const auto pre = h.preshapeJoints(g["preshape"].get<std::string>());
-    for (int f = 0; f < h.numFingers(); ++f) EXPECT_TRUE(open.joint_angles[f].isApprox(pre[f], 1e-12)) << "finger " << f;
+    for (int f = 0; f < h.numFingers(); ++f)
+      EXPECT_TRUE(open.joint_angles[f].isApprox(pre[f], 1e-12)) << "finger " << f;
     EXPECT_FALSE(raygrasp::CollisionWorld().check(h, open).collision);
   } else {
     for (int f = 0; f < h.numFingers(); ++f) {
@@ -172,23 +177,25 @@ TEST(GraspOutput, RigidTransformFiles) {
   std::ostringstream m;
   m.precision(17);
   m << "# base from camera\n";
-  for (int r = 0; r < 4; ++r) m << X.matrix()(r, 0) << " " << X.matrix()(r, 1) << " " << X.matrix()(r, 2) << " " << X.matrix()(r, 3) << "\n";
+  for (int r = 0; r < 4; ++r)
+    m << X.matrix()(r, 0) << " " << X.matrix()(r, 1) << " " << X.matrix()(r, 2) << " " << X.matrix()(r, 3) << "\n";
   EXPECT_TRUE(raygrasp::loadRigidTransform(write("m.txt", m.str())).isApprox(X, 1e-12));
   const Eigen::Quaterniond q(X.linear());
   std::ostringstream y;
   y.precision(17);
-  y << "translation: [0.1, 0.2, 0.3]\nrotation: {x: " << q.x() << ", y: " << q.y() << ", z: " << q.z() << ", w: " << q.w() << "}\n";
+  y << "translation: [0.1, 0.2, 0.3]\nrotation: {x: " << q.x() << ", y: " << q.y() << ", z: " << q.z()
+    << ", w: " << q.w() << "}\n";
   EXPECT_TRUE(raygrasp::loadRigidTransform(write("q.yaml", y.str())).isApprox(X, 1e-12));
   EXPECT_TRUE(raygrasp::loadRigidTransform(write("q.json", "[0.1, 0.2, 0.3, " + std::to_string(q.x()) + ", " +
-                                                               std::to_string(q.y()) + ", " + std::to_string(q.z()) + ", " +
-                                                               std::to_string(q.w()) + "]"))
+                                                               std::to_string(q.y()) + ", " + std::to_string(q.z()) +
+                                                               ", " + std::to_string(q.w()) + "]"))
                   .isApprox(X, 1e-5));
-  for (const auto& [name, text] : std::vector<std::pair<std::string, std::string>>{
-           {"scaled.txt", "2 0 0 0\n0 2 0 0\n0 0 2 0\n0 0 0 1\n"},
-           {"mirror.txt", "-1 0 0 0\n0 1 0 0\n0 0 1 0\n0 0 0 1\n"},
-           {"row.txt", "1 0 0 0\n0 1 0 0\n0 0 1 0\n0 0 1 1\n"},
-           {"quat.txt", "0 0 0 0 0 0 2\n"},
-           {"count.txt", "1 2 3\n"}}) {
+  for (const auto& [name, text] :
+       std::vector<std::pair<std::string, std::string>>{{"scaled.txt", "2 0 0 0\n0 2 0 0\n0 0 2 0\n0 0 0 1\n"},
+                                                        {"mirror.txt", "-1 0 0 0\n0 1 0 0\n0 0 1 0\n0 0 0 1\n"},
+                                                        {"row.txt", "1 0 0 0\n0 1 0 0\n0 0 1 0\n0 0 1 1\n"},
+                                                        {"quat.txt", "0 0 0 0 0 0 2\n"},
+                                                        {"count.txt", "1 2 3\n"}}) {
     try {
       raygrasp::loadRigidTransform(write(name, text));
       ADD_FAILURE() << name;

@@ -75,8 +75,10 @@ void expectSameOutcome(const std::string& line) {
   std::string ea, eb;
   const bool ra = reference(line, &a, &ea), rb = fast(line, &b, &eb);
   ASSERT_EQ(ra, rb) << line << "\nreference: " << ea << "\nfast: " << eb;
-  if (ra) expectSameGrasp(a, b, line);
-  else EXPECT_EQ(ea, eb) << line;
+  if (ra)
+    expectSameGrasp(a, b, line);
+  else
+    EXPECT_EQ(ea, eb) << line;
 }
 
 const std::vector<std::string> kLines = {
@@ -87,7 +89,8 @@ const std::vector<std::string> kLines = {
     R"({"friction":0.7,"torque_scale":12345678901234567890,"contacts":[{"position":[0.1234567890123456789,9007199254740993,-1e-300],"normal":[1,2,3]},{"position":[3,2,1],"normal":[-1,-2,-3]}]})",
     // Not for the fast path (escapes, non-ASCII, duplicates, unknown model, subnormal): same result anyway.
     R"({"fri\u0063tion":0.5,"contacts":[{"position":[1,0,0],"normal":[1,0,0]},{"position":[-1,0,0],"normal":[-1,0,0]}]})",
-    "{\"friction\":0.5,\"name\":\"b\xc3\xa9" "cher\",\"contacts\":[{\"position\":[1,0,0],\"normal\":[1,0,0]},{\"position\":[-1,0,0],\"normal\":[-1,0,0]}]}",
+    "{\"friction\":0.5,\"name\":\"b\xc3\xa9"
+    "cher\",\"contacts\":[{\"position\":[1,0,0],\"normal\":[1,0,0]},{\"position\":[-1,0,0],\"normal\":[-1,0,0]}]}",
     R"({"friction":0.5,"friction":0.6,"contacts":[{"position":[1,0,0],"normal":[1,0,0]},{"position":[-1,0,0],"normal":[-1,0,0]}]})",
     R"({"friction":0.5,"contact_model":"Soft","torsional_friction":0.01,"contacts":[{"position":[1,0,0],"normal":[1,0,0]},{"position":[-1,0,0],"normal":[-1,0,0]}]})",
     R"({"friction":0.5,"contacts":[{"position":[1,0,0],"normal":[1e-310,1,0]},{"position":[-1,0,0],"normal":[-1,0,0]}]})",

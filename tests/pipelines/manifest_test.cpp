@@ -122,8 +122,9 @@ TEST(Manifest, RefusesBadManifestsNamingLineItemAndProblem) {
 TEST(Manifest, HandNamesAndHandFiles) {
   // Built-in names pass; a path (a '/' or a .yaml/.yml ending) is a hand file, resolved like item
   // paths and checked when the item runs, like its mesh.
-  const Manifest m = parse("hand: parallel_jaw\nitems:\n  - {id: a, mesh: a.obj}\n  - {id: b, mesh: b.obj, hand: my_hand.yaml}\n"
-                           "  - {id: c, mesh: c.obj, hand: hands/h}\n");
+  const Manifest m = parse(
+      "hand: parallel_jaw\nitems:\n  - {id: a, mesh: a.obj}\n  - {id: b, mesh: b.obj, hand: my_hand.yaml}\n"
+      "  - {id: c, mesh: c.obj, hand: hands/h}\n");
   EXPECT_EQ(m.items[0].settings.hand, "parallel_jaw");
   EXPECT_EQ(m.items[1].settings.hand, "/data/sets/my_hand.yaml");
   EXPECT_EQ(m.items[2].settings.hand, "/data/sets/hands/h");
@@ -131,7 +132,8 @@ TEST(Manifest, HandNamesAndHandFiles) {
 
 TEST(Manifest, SafeIds) {
   for (const char* ok : {"banana", "ycb-003_cracker.box", "A1", "x"}) EXPECT_TRUE(isSafeItemId(ok)) << ok;
-  for (const char* bad : {"", ".", "..", ".x", "a/b", "a\\b", "a b", "a:b", "é"}) EXPECT_FALSE(isSafeItemId(bad)) << bad;
+  for (const char* bad : {"", ".", "..", ".x", "a/b", "a\\b", "a b", "a:b", "é"})
+    EXPECT_FALSE(isSafeItemId(bad)) << bad;
   EXPECT_FALSE(isSafeItemId(std::string(101, 'a')));
 }
 
@@ -176,12 +178,14 @@ TEST(Shard, ShardsPartitionTheItems) {
 }
 
 TEST(Manifest, ItemTimeoutAsDefaultAndPerItem) {
-  const Manifest m = parseManifest("item_timeout: 30\nitems:\n  - {id: a, mesh: a.obj}\n"
-                                   "  - {id: b, scan: b.pcd, item_timeout: 0.5}\n",
-                                   "t.yaml", "/d");
+  const Manifest m = parseManifest(
+      "item_timeout: 30\nitems:\n  - {id: a, mesh: a.obj}\n"
+      "  - {id: b, scan: b.pcd, item_timeout: 0.5}\n",
+      "t.yaml", "/d");
   EXPECT_DOUBLE_EQ(m.items[0].settings.item_timeout_s, 30.0);
   EXPECT_DOUBLE_EQ(m.items[1].settings.item_timeout_s, 0.5);
-  EXPECT_DOUBLE_EQ(parseManifest("items:\n  - {id: a, mesh: a.obj}\n", "t.yaml", "/d").items[0].settings.item_timeout_s, 0.0)
+  EXPECT_DOUBLE_EQ(parseManifest("items:\n  - {id: a, mesh: a.obj}\n", "t.yaml", "/d").items[0].settings.item_timeout_s,
+                   0.0)
       << "none unless set";
   expectError("items:\n  - {id: a, mesh: a.obj, item_timeout: 0}\n", {"item 0 (id 'a')", "'item_timeout'"});
   expectError("items:\n  - {id: a, mesh: a.obj, item_timeout: -3}\n", {"'item_timeout'"});
@@ -192,12 +196,14 @@ TEST(Manifest, ItemTimeoutAsDefaultAndPerItem) {
 TEST(Manifest, GeneratorAsDefaultAndPerItem) {
   // Key `generator` (issue 14): run-wide and per item, case-insensitive;
   // anything else is a bad manifest naming the line, the item and the choices.
-  const Manifest m = parseManifest("generator: Contacts\nitems:\n  - {id: a, mesh: a.obj}\n"
-                                   "  - {id: b, mesh: b.obj, generator: approach}\n",
-                                   "g.yaml", "/d");
+  const Manifest m = parseManifest(
+      "generator: Contacts\nitems:\n  - {id: a, mesh: a.obj}\n"
+      "  - {id: b, mesh: b.obj, generator: approach}\n",
+      "g.yaml", "/d");
   EXPECT_EQ(m.items[0].settings.generator, Generator::Contacts);
   EXPECT_EQ(m.items[1].settings.generator, Generator::Approach);
-  EXPECT_EQ(parseManifest("items:\n  - {id: a, mesh: a.obj}\n", "g.yaml", "/d").items[0].settings.generator, Generator::Default);
+  EXPECT_EQ(parseManifest("items:\n  - {id: a, mesh: a.obj}\n", "g.yaml", "/d").items[0].settings.generator,
+            Generator::Default);
   expectError("items:\n  - {id: a, mesh: a.obj}\n  - {id: b, mesh: b.obj, generator: grid}\n",
               {":3:", "item 1 (id 'b')", "'generator' must be approach, antipodal, contacts or default", "'grid'"});
 }

@@ -19,8 +19,8 @@ namespace {
 class PlanCli : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("rg_plan_cli_" + std::to_string(::getpid()) + "_" + ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    dir_ = fs::temp_directory_path() / ("rg_plan_cli_" + std::to_string(::getpid()) + "_" +
+                                        ::testing::UnitTest::GetInstance()->current_test_info()->name());
     fs::create_directories(dir_);
   }
   void TearDown() override { fs::remove_all(dir_); }
@@ -86,7 +86,8 @@ TEST_F(PlanCli, OutputIsIdenticalForAnyThreadCountApartFromTiming) {
 
 TEST_F(PlanCli, FullFilterChainOnABundledMeshReportsEveryCandidate) {
   const std::string out = path("b.json");
-  const auto r = runCli({"plan", std::string(RAYGRASP_DATA_DIR) + "/objects/banana.obj", "--candidates", "20", "--out", out});
+  const auto r =
+      runCli({"plan", std::string(RAYGRASP_DATA_DIR) + "/objects/banana.obj", "--candidates", "20", "--out", out});
   ASSERT_TRUE(r.exit_code == 0 || r.exit_code == 1) << r.err;
   const json j = json::parse(slurp(out));
   int total = j["stats"]["accepted"].get<int>();
@@ -128,15 +129,14 @@ TEST_F(PlanCli, GeneratorIsReportedAndEveryStageCounted) {
 
 TEST_F(PlanCli, BadInputExitsTwoWithOneLine) {
   const std::string m = sphere();
-  for (const std::vector<std::string>& args :
-       {std::vector<std::string>{"plan", path("missing.obj")},
-        {"plan", m, "--measure", "q9"},
-        {"plan", m, "--support", "1 2"},
-        {"plan", m, "--candidates", "0"},
-        {"plan", m, "--hand", "octopus"},
-        {"plan", m, "--generator", "grid"},
-        {"plan", m, "--preshape", "fist"},
-        {"experiment", "candidates", m, "--trials", "0", "--out", path("e")}}) {
+  for (const std::vector<std::string>& args : {std::vector<std::string>{"plan", path("missing.obj")},
+                                               {"plan", m, "--measure", "q9"},
+                                               {"plan", m, "--support", "1 2"},
+                                               {"plan", m, "--candidates", "0"},
+                                               {"plan", m, "--hand", "octopus"},
+                                               {"plan", m, "--generator", "grid"},
+                                               {"plan", m, "--preshape", "fist"},
+                                               {"experiment", "candidates", m, "--trials", "0", "--out", path("e")}}) {
     const auto r = runCli(args);
     EXPECT_EQ(r.exit_code, 2) << args[1] << " " << r.err;
     EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
@@ -180,7 +180,10 @@ TEST_F(PlanCli, ScenePlyHoldsTheObjectHandsContactsAndConesAndReloads) {
   std::size_t found = 0;
   for (const auto& v : object.vertices)
     for (const auto& w : scene.vertices)
-      if ((v - w).norm() < 1e-6) { ++found; break; }
+      if ((v - w).norm() < 1e-6) {
+        ++found;
+        break;
+      }
   EXPECT_EQ(found, object.vertices.size());
 }
 
@@ -202,7 +205,8 @@ TEST_F(PlanCli, CandidatesExperimentWritesCsvAndPlot) {
   std::getline(csv, line);
   // The generator asked for (approach, the default for three fingers) and the paper's contacts
   // generator side by side.
-  EXPECT_EQ(line, "n,best,worst,mean,worst_over_best,contacts_best,contacts_worst,contacts_mean,contacts_worst_over_best");
+  EXPECT_EQ(line,
+            "n,best,worst,mean,worst_over_best,contacts_best,contacts_worst,contacts_mean,contacts_worst_over_best");
   int rows = 0;
   double prev_best = 0.0;
   while (std::getline(csv, line)) {

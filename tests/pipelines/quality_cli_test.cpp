@@ -65,7 +65,8 @@ TEST(QualityCli, CubeGraspQ1IsHandDerivedValue) {
 }
 
 TEST(QualityCli, JsonLinesGiveOneResultPerLineAndExit1WhenNoneIsForceClosure) {
-  const std::string two = R"({"friction": 0.5, "contacts": [{"position": [1,0,0], "normal": [1,0,0]}, {"position": [-1,0,0], "normal": [-1,0,0]}]})";
+  const std::string two =
+      R"({"friction": 0.5, "contacts": [{"position": [1,0,0], "normal": [1,0,0]}, {"position": [-1,0,0], "normal": [-1,0,0]}]})";
   const CliRun r = run("quality " + write("two.jsonl", two + "\n\n" + two + "\n"));
   EXPECT_EQ(r.code, 1) << r.err;
   EXPECT_EQ(lines(r.out), 2);
@@ -101,14 +102,27 @@ void expectBadInput(const std::string& args, const std::string& needle) {
 TEST(QualityCli, BadInputExits2WithOneLine) {
   expectBadInput("quality " + tmpPath("missing.json"), "missing.json");
   expectBadInput("quality " + write("malformed.json", "{\"friction\": 0.5, \"contacts\": ["), "malformed JSON");
-  expectBadInput("quality " + write("nan.json", R"({"friction": 0.5, "contacts": [{"position": [NaN,0,0], "normal": [1,0,0]}, {"position": [0,0,0], "normal": [1,0,0]}]})"),
-                 "nan.json");
-  expectBadInput("quality " + write("zero.json", R"({"friction": 0.5, "contacts": [{"position": [1,0,0], "normal": [0,0,0]}, {"position": [0,0,0], "normal": [1,0,0]}]})"),
-                 "normal");
-  expectBadInput("quality " + write("mu.json", R"({"friction": 0, "contacts": [{"position": [1,0,0], "normal": [1,0,0]}, {"position": [0,0,0], "normal": [1,0,0]}]})"),
-                 "friction");
-  expectBadInput("quality " + write("one.json", R"({"friction": 0.5, "contacts": [{"position": [1,0,0], "normal": [1,0,0]}]})"),
-                 "contacts");
+  expectBadInput(
+      "quality " +
+          write(
+              "nan.json",
+              R"({"friction": 0.5, "contacts": [{"position": [NaN,0,0], "normal": [1,0,0]}, {"position": [0,0,0], "normal": [1,0,0]}]})"),
+      "nan.json");
+  expectBadInput(
+      "quality " +
+          write(
+              "zero.json",
+              R"({"friction": 0.5, "contacts": [{"position": [1,0,0], "normal": [0,0,0]}, {"position": [0,0,0], "normal": [1,0,0]}]})"),
+      "normal");
+  expectBadInput(
+      "quality " +
+          write(
+              "mu.json",
+              R"({"friction": 0, "contacts": [{"position": [1,0,0], "normal": [1,0,0]}, {"position": [0,0,0], "normal": [1,0,0]}]})"),
+      "friction");
+  expectBadInput(
+      "quality " + write("one.json", R"({"friction": 0.5, "contacts": [{"position": [1,0,0], "normal": [1,0,0]}]})"),
+      "contacts");
   expectBadInput("quality " + write("type.json", R"({"friction": "high", "contacts": []})"), "friction");
   const std::string good = nlohmann::json::parse(kCube).dump();
   expectBadInput("quality " + write("line3.jsonl", good + "\n" + good + "\n{\"friction\": -1}\n"), "line3.jsonl:3");
@@ -157,7 +171,8 @@ TEST(QualityCli, JsonLinesInFlightKeepInputOrderAndStopAtTheBadLine) {
 TEST(QualityCli, SoftContactsFromTheFileOrTheCommandLine) {
   // Two opposed soft contacts on a sphere of radius 5 cm (quality_test's hand-derived case):
   // torsion-limited, Q1 = lambda gamma = 20 * 0.002.
-  const std::string pair = R"({"friction": 0.5, "torque_scale": 20, "contacts": [{"position": [0.05,0,0], "normal": [1,0,0]}, {"position": [-0.05,0,0], "normal": [-1,0,0]}]})";
+  const std::string pair =
+      R"({"friction": 0.5, "torque_scale": 20, "contacts": [{"position": [0.05,0,0], "normal": [1,0,0]}, {"position": [-0.05,0,0], "normal": [-1,0,0]}]})";
   const std::string f = write("pair.json", pair);
   const CliRun point = run("quality " + f + " --measure q1");
   EXPECT_EQ(point.code, 1);  // two point contacts: never force-closure
@@ -172,7 +187,8 @@ TEST(QualityCli, SoftContactsFromTheFileOrTheCommandLine) {
   in_file["torsional_friction"] = 0.002;
   const CliRun from_file = run("quality " + write("pair_soft.json", in_file.dump()) + " --measure q1");
   EXPECT_EQ(from_file.out, soft.out);
-  const CliRun back = run("quality " + write("pair_soft2.json", in_file.dump()) + " --measure q1 --contact-model point");
+  const CliRun back =
+      run("quality " + write("pair_soft2.json", in_file.dump()) + " --measure q1 --contact-model point");
   EXPECT_EQ(back.code, 1);
   EXPECT_EQ(back.out, point.out);
 }

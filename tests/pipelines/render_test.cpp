@@ -69,9 +69,7 @@ Blob blob(const RgbImage& img, Pred pred, int y0 = 0) {
 bool isRed(const std::uint8_t* p) { return p[0] > 150 && p[1] < 90 && p[2] < 90; }
 /// Background is a light vertical gradient, the object a shaded grey darker than it at the
 /// edges; "saturated" tells coloured overlays apart from both.
-bool isGreyish(const std::uint8_t* p) {
-  return std::max({p[0], p[1], p[2]}) - std::min({p[0], p[1], p[2]}) < 40;
-}
+bool isGreyish(const std::uint8_t* p) { return std::max({p[0], p[1], p[2]}) - std::min({p[0], p[1], p[2]}) < 40; }
 
 }  // namespace
 
@@ -90,8 +88,8 @@ TEST(Render, FrictionConeMeshIsAClosedOutwardPyramidOfTheRightSize) {
   EXPECT_TRUE(cone.vertices[0].isApprox(p));
   for (int i = 1; i <= S; ++i) {
     const Eigen::Vector3d d = cone.vertices[i] - p;
-    EXPECT_NEAR(d.dot(n), L, 1e-12);                       // rim in the plane at distance L
-    EXPECT_NEAR((d - d.dot(n) * n).norm(), R, 1e-12);      // at radius L * mu: half-angle atan(mu)
+    EXPECT_NEAR(d.dot(n), L, 1e-12);                   // rim in the plane at distance L
+    EXPECT_NEAR((d - d.dot(n) * n).norm(), R, 1e-12);  // at radius L * mu: half-angle atan(mu)
   }
   EXPECT_THROW(frictionConeMesh(p, Eigen::Vector3d::Zero(), mu, L), InputError);
   EXPECT_THROW(frictionConeMesh(p, n, 0.0, L), InputError);

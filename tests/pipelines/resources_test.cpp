@@ -42,7 +42,8 @@ TEST(Resources, JsonLinesQualityRunHasFlatMemory) {
   // Under AddressSanitizer freed blocks wait in a quarantine (256 MB) before reuse, which reads
   // as growth; without it the child's RSS follows its live heap. No effect in other builds.
   const char* asan = std::getenv("ASAN_OPTIONS");
-  ::setenv("ASAN_OPTIONS", (asan && *asan ? std::string(asan) + ":" : std::string()).append("quarantine_size_mb=0").c_str(), 1);
+  ::setenv("ASAN_OPTIONS",
+           (asan && *asan ? std::string(asan) + ":" : std::string()).append("quarantine_size_mb=0").c_str(), 1);
   // The 1,000-grasp run against 100 grasps; a tenth of both under ASan (~10x slower).
   const int n_large = raygrasp::test::kSanitizedBuild ? 400 : 1000, n_small = n_large / 10;
   const auto small = runCli({"quality", writeGraspLines(dir / "small.jsonl", n_small, 1), "--measure", "q1"}, 300);
@@ -53,14 +54,15 @@ TEST(Resources, JsonLinesQualityRunHasFlatMemory) {
   // One result line per grasp line.
   EXPECT_EQ(std::count(large.out.begin(), large.out.end(), '\n'), n_large);
   // Ten times the input must not cost ten times the memory: allow a few MB of slack.
-  EXPECT_LT(large.max_rss_kb, small.max_rss_kb + 8 * 1024)
-      << "peak RSS " << small.max_rss_kb << " kB for " << n_small << " grasps, " << large.max_rss_kb << " kB for " << n_large;
+  EXPECT_LT(large.max_rss_kb, small.max_rss_kb + 8 * 1024) << "peak RSS " << small.max_rss_kb << " kB for " << n_small
+                                                           << " grasps, " << large.max_rss_kb << " kB for " << n_large;
 }
 
 TEST(Resources, BundledScanPeakMemoryUnder500MB) {
   const fs::path out = fs::temp_directory_path() / ("rg_res_scan_" + std::to_string(::getpid()));
-  const auto r = runCli({"scan", std::string(RAYGRASP_DATA_DIR) + "/scans/table_scene_mug_stereo_textured.pcd",
-                         "--out", out.string()}, 600);
+  const auto r = runCli(
+      {"scan", std::string(RAYGRASP_DATA_DIR) + "/scans/table_scene_mug_stereo_textured.pcd", "--out", out.string()},
+      600);
   fs::remove_all(out);
   // The whole flow runs either way; exit 1 ("no grasp found") still measures the full workload.
   ASSERT_TRUE(r.exit_code == 0 || r.exit_code == 1) << r.err;

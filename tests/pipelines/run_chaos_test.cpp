@@ -142,9 +142,9 @@ std::vector<pid_t> shardProcesses(pid_t root) {
 /// (GNU parallel itself takes a while to start on a loaded machine). Returns the number of kills.
 int parallelPass(const std::string& manifest, const fs::path& out, std::mt19937& rng, double kill_s,
                  std::optional<Clock::time_point>& kill_until) {
-  std::vector<std::string> args = {"parallel", "--will-cite", "--halt", "never", "--jobs", "4",
-                                   RAYGRASP_BIN, "run", manifest, "--out", out.string(), "--shard", "{}/4",
-                                   "--threads", "1", "--resume", ":::", "0", "1", "2", "3"};
+  std::vector<std::string> args = {"parallel", "--will-cite", "--halt", "never",      "--jobs",  "4",    RAYGRASP_BIN,
+                                   "run",      manifest,      "--out",  out.string(), "--shard", "{}/4", "--threads",
+                                   "1",        "--resume",    ":::",    "0",          "1",       "2",    "3"};
   std::vector<char*> argv;
   for (auto& a : args) argv.push_back(a.data());
   argv.push_back(nullptr);
@@ -183,7 +183,8 @@ TEST(RunChaos, KilledShardsResumedUntilDoneEqualACleanRun) {
   const int reps = envInt("RAYGRASP_CHAOS_REPS", 2);
   const double kill_s = envInt("RAYGRASP_CHAOS_SECONDS", 3);
   fs::remove_all(scratch());
-  const std::string manifests[2] = {writeManifest(scratch() / "inproc", false), writeManifest(scratch() / "worker", true)};
+  const std::string manifests[2] = {writeManifest(scratch() / "inproc", false),
+                                    writeManifest(scratch() / "worker", true)};
   const fs::path refs[2] = {scratch() / "ref_inproc", scratch() / "ref_worker"};
   for (int w = 0; w < 2 && w < reps; ++w) {
     const auto r = runCli({"run", manifests[w], "--out", refs[w].string(), "--threads", "1"}, 900);
@@ -214,8 +215,8 @@ TEST(RunChaos, KilledShardsResumedUntilDoneEqualACleanRun) {
     EXPECT_TRUE(same_summary) << kills << " kills in " << passes << " passes";
     EXPECT_TRUE(left.empty()) << left.front();
     equal += same_items && same_summary && left.empty();
-    std::printf("chaos repetition %d (%s): %d kills, %d passes, %s\n", rep, w ? "worker processes" : "in process", kills,
-                passes, same_items && same_summary && left.empty() ? "equal to the clean run" : "DIFFERENT");
+    std::printf("chaos repetition %d (%s): %d kills, %d passes, %s\n", rep, w ? "worker processes" : "in process",
+                kills, passes, same_items && same_summary && left.empty() ? "equal to the clean run" : "DIFFERENT");
     fs::remove_all(out);
   }
   std::printf("chaos: %d of %d repetitions equal the clean run (%d kills)\n", equal, reps, total_kills);

@@ -174,8 +174,8 @@ TEST_F(RunCli, ResumeRerunsOnlyMissingItemsAndGivesTheSameResults) {
 TEST_F(RunCli, KilledRunLeavesNoCorruptFileAndResumeMatchesAnUninterruptedRun) {
   const CliRun& ref_run_ = reference();
   const fs::path out = scratch() / "killed";
-  std::string bin = RAYGRASP_BIN, m = manifest_, flag_out = "--out", dir = out.string(), run = "run",
-              t = "--threads", one = "1";
+  std::string bin = RAYGRASP_BIN, m = manifest_, flag_out = "--out", dir = out.string(), run = "run", t = "--threads",
+              one = "1";
   char* argv[] = {bin.data(), run.data(), m.data(), flag_out.data(), dir.data(), t.data(), one.data(), nullptr};
   posix_spawn_file_actions_t fa;
   posix_spawn_file_actions_init(&fa);
@@ -225,7 +225,8 @@ TEST_F(RunCli, ShardsSharingAFolderMergeIntoTheFullResult) {
   ASSERT_EQ(reference().exit_code, 4);
   const fs::path out = scratch() / "shards";
   for (int k = 0; k < 3; ++k) {
-    const CliRun r = runCli({"run", manifest_, "--out", out.string(), "--shard", std::to_string(k) + "/3", "--threads", "1"});
+    const CliRun r =
+        runCli({"run", manifest_, "--out", out.string(), "--shard", std::to_string(k) + "/3", "--threads", "1"});
     const json o = json::parse(r.out);
     EXPECT_EQ(o["items"], k == 2 ? 2 : 3) << "8 items: shard 0 takes items 0, 3, 6";
     // Only shard 2 (items 2, 5) holds the failing items 'missing' and 'broken'.
@@ -271,10 +272,12 @@ TEST_F(RunCli, ScanItemWritesItsFolderAtomicallyWithTheManifestSettings) {
   if (raygrasp::test::kSanitizedBuild) {
     scan = (dir / "can.pcd").string();
     hand = "hand: parallel_jaw\n";
-    const CliRun s = runCli({"synth", kData + "/objects/tomato_soup_can.obj", "--view", "20,35,0.6", "--table", "--out", scan});
+    const CliRun s =
+        runCli({"synth", kData + "/objects/tomato_soup_can.obj", "--view", "20,35,0.6", "--table", "--out", scan});
     ASSERT_EQ(s.exit_code, 0) << s.err;
   }
-  raygrasp::writeFileAtomic(m, hand + "candidates: 6\nmeasure: q2\nfriction: 0.3\nitems:\n  - {id: mug, scan: " + scan + "}\n");
+  raygrasp::writeFileAtomic(
+      m, hand + "candidates: 6\nmeasure: q2\nfriction: 0.3\nitems:\n  - {id: mug, scan: " + scan + "}\n");
   const fs::path out = dir / "out";
   CliRun r = runCli({"run", m, "--out", out.string(), "--threads", "1"}, 900);
   EXPECT_TRUE(r.exit_code == 0 || r.exit_code == 1) << r.err;
@@ -322,8 +325,8 @@ TEST_F(RunCli, ProgressBarWithEtaOnlyWhenStderrIsATerminal) {
   if (::system("command -v script > /dev/null 2>&1") != 0) GTEST_SKIP() << "script(1) (bsdutils) not installed";
   // script(1) runs the command on a pseudo-terminal and copies what it shows into a file.
   const std::string log = (dir / "tty.log").string();
-  const std::string cmd = "script -qec '" + std::string(RAYGRASP_BIN) + " run " + m + " --out " + (dir / "o2").string() +
-                          " --threads 1' /dev/null > " + log + " 2>&1";
+  const std::string cmd = "script -qec '" + std::string(RAYGRASP_BIN) + " run " + m + " --out " +
+                          (dir / "o2").string() + " --threads 1' /dev/null > " + log + " 2>&1";
   ASSERT_EQ(::system(cmd.c_str()) == -1, false);
   const std::string shown = raygrasp::readFile(log);
   EXPECT_NE(shown.find("] 0/2  a"), std::string::npos) << shown;
@@ -339,11 +342,19 @@ TEST_F(RunCli, ItemTimeoutStopsRunawayMeshAndScanItems) {
   const fs::path dir = scratch() / "timeout";
   fs::create_directories(dir);
   const std::string m = (dir / "m.yaml").string();
-  raygrasp::writeFileAtomic(m, "candidates: 6\nitems:\n"
-                               "  - {id: banana, mesh: " + kData + "/objects/banana.obj}\n"
-                               "  - {id: runaway, mesh: " + kData + "/objects/mustard_bottle.obj, candidates: 200000}\n"
-                               "  - {id: scene, scan: " + kData + "/scans/table_scene_mug_stereo_textured.pcd, item_timeout: 0.05}\n"
-                               "  - {id: can, mesh: " + kData + "/objects/tomato_soup_can.obj}\n");
+  raygrasp::writeFileAtomic(m,
+                            "candidates: 6\nitems:\n"
+                            "  - {id: banana, mesh: " +
+                                kData +
+                                "/objects/banana.obj}\n"
+                                "  - {id: runaway, mesh: " +
+                                kData +
+                                "/objects/mustard_bottle.obj, candidates: 200000}\n"
+                                "  - {id: scene, scan: " +
+                                kData +
+                                "/scans/table_scene_mug_stereo_textured.pcd, item_timeout: 0.05}\n"
+                                "  - {id: can, mesh: " +
+                                kData + "/objects/tomato_soup_can.obj}\n");
   const fs::path out = dir / "out";
   // The ordinary items need well under 1.5 s; the sanitized tree runs ~10x slower (sanitizer_build.hpp).
   const std::string limit = raygrasp::test::kSanitizedBuild ? "30" : "1.5";
@@ -360,7 +371,8 @@ TEST_F(RunCli, ItemTimeoutStopsRunawayMeshAndScanItems) {
   const json scene = readJson(out / "items" / "scene.json");
   EXPECT_EQ(scene["reason"], "timed out after 0.05 s") << "the manifest's own limit wins over --item-timeout";
   EXPECT_FALSE(fs::exists(out / "items" / "scene")) << "a stopped scan item leaves no folder";
-  for (const char* id : {"banana", "can"}) EXPECT_NE(readJson(out / "items" / (std::string(id) + ".json"))["status"], "failed") << id;
+  for (const char* id : {"banana", "can"})
+    EXPECT_NE(readJson(out / "items" / (std::string(id) + ".json"))["status"], "failed") << id;
   EXPECT_FALSE(hasTempLeftovers(out));
 
   r = runCli({"run", m, "--out", out.string(), "--resume", "--item-timeout", limit}, 600);

@@ -131,7 +131,8 @@ TEST_P(SyntheticScanFlow, GraspsHoldOnTheTrueMesh) {
     for (std::size_t k = 0; k < g["contacts"].size(); ++k) {
       const bool on_seen = g["triangles"][k].get<int>() < obj["partial_triangles"].get<int>();
       EXPECT_EQ(g["completed"][k].get<bool>(), !on_seen) << "contact " << k;
-      const Eigen::Vector3d p(g["contacts"][k]["position"][0].get<double>(), g["contacts"][k]["position"][1].get<double>(),
+      const Eigen::Vector3d p(g["contacts"][k]["position"][0].get<double>(),
+                              g["contacts"][k]["position"][1].get<double>(),
                               g["contacts"][k]["position"][2].get<double>());
       if (on_seen) {
         EXPECT_LT(closestOnMesh(partial, p).distance, 1e-5) << "seen contact off the partial model";

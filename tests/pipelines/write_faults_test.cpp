@@ -88,7 +88,8 @@ TEST_F(WriteFaults, PlanOutputsUnderAFileSizeLimit) {
   for (const auto& p : {g, png, ply}) raygrasp::writeFileAtomic(p, "old output\n");
   const auto before = snapshot(dir);
   // The parallel jaw finds grasps on the banana here, so the picture and scene have content.
-  const std::vector<std::string> plan = {"plan", kBanana, "--hand", "parallel_jaw", "--candidates", "20", "--threads", "1"};
+  const std::vector<std::string> plan = {"plan",         kBanana, "--hand",    "parallel_jaw",
+                                         "--candidates", "20",    "--threads", "1"};
   struct Case {
     std::string option, path;
     long limit;
@@ -113,10 +114,11 @@ TEST_F(WriteFaults, ScanFolderUnderAFileSizeLimit) {
   const fs::path dir = scratch() / "scan";
   fs::create_directories(dir);
   const std::string pcd = (dir / "can.pcd").string();
-  const CliRun s = runCli({"synth", kData + "/objects/tomato_soup_can.obj", "--view", "20,35,0.6", "--table", "--out", pcd});
+  const CliRun s =
+      runCli({"synth", kData + "/objects/tomato_soup_can.obj", "--view", "20,35,0.6", "--table", "--out", pcd});
   ASSERT_EQ(s.exit_code, 0) << s.err;
-  const std::vector<std::string> scan = {"scan", pcd, "--hand", "parallel_jaw", "--candidates", "10", "--max-candidates",
-                                         "10", "--threads", "1", "--out"};
+  const std::vector<std::string> scan = {
+      "scan", pcd, "--hand", "parallel_jaw", "--candidates", "10", "--max-candidates", "10", "--threads", "1", "--out"};
   // A folder with an earlier complete result: it must come out of the fault as it was.
   const fs::path out = dir / "out";
   std::vector<std::string> args = scan;
@@ -189,29 +191,29 @@ TEST_F(WriteFaults, FullFileSystem) {
   fs::create_directories(report);
   const std::string m = writeManifest(dir, /*render=*/false);
   const std::string probe = "unshare -m sh -c 'mount -t tmpfs -o size=4m tmpfs " + mnt.string() + "' > /dev/null 2>&1";
-  const std::string probe_user = "unshare -rm sh -c 'mount -t tmpfs -o size=4m tmpfs " + mnt.string() + "' > /dev/null 2>&1";
+  const std::string probe_user =
+      "unshare -rm sh -c 'mount -t tmpfs -o size=4m tmpfs " + mnt.string() + "' > /dev/null 2>&1";
   std::string unshare;
-  if (::system(probe.c_str()) == 0) unshare = "unshare -m";
-  else if (::system(probe_user.c_str()) == 0) unshare = "unshare -rm";
-  else GTEST_SKIP() << "no private mount namespace with a tmpfs on this machine (needs root or user namespaces)";
+  if (::system(probe.c_str()) == 0)
+    unshare = "unshare -m";
+  else if (::system(probe_user.c_str()) == 0)
+    unshare = "unshare -rm";
+  else
+    GTEST_SKIP() << "no private mount namespace with a tmpfs on this machine (needs root or user namespaces)";
 
   const std::string bin = RAYGRASP_BIN, M = mnt.string(), R = report.string();
   // Old outputs first (a plan's JSON and a complete run), their checksums, then the disk is filled
   // (dd stops at ENOSPC) and the same commands run again.
   const std::string script =
-      "set -u; mount -t tmpfs -o size=4m tmpfs " + M + " || exit 90\n" +
-      bin + " plan " + kBanana + " --candidates 10 --threads 1 --out " + M + "/g.json > /dev/null 2>&1\n" +
-      bin + " run " + m + " --out " + M + "/run --threads 1 > /dev/null 2>&1\n" +
-      "(cd " + M + " && find . -type f | sort | xargs sha1sum) > " + R + "/before\n" +
-      "dd if=/dev/zero of=" + M + "/fill bs=4k > /dev/null 2>&1\n" +
-      bin + " plan " + kBanana + " --candidates 10 --threads 1 --out " + M + "/g.json > " + R + "/plan.out 2> " + R +
-      "/plan.err; echo $? > " + R + "/plan.rc\n" +
-      bin + " run " + m + " --out " + M + "/run --threads 1 > " + R + "/run.out 2> " + R + "/run.err; echo $? > " + R +
-      "/run.rc\n" +
-      bin + " run " + m + " --out " + M + "/run --threads 1 --item-timeout 300 > " + R + "/runw.out 2> " + R +
-      "/runw.err; echo $? > " + R + "/runw.rc\n" +
-      "rm -f " + M + "/fill\n" +
-      "(cd " + M + " && find . -type f | sort | xargs sha1sum) > " + R + "/after\n" +
+      "set -u; mount -t tmpfs -o size=4m tmpfs " + M + " || exit 90\n" + bin + " plan " + kBanana +
+      " --candidates 10 --threads 1 --out " + M + "/g.json > /dev/null 2>&1\n" + bin + " run " + m + " --out " + M +
+      "/run --threads 1 > /dev/null 2>&1\n" + "(cd " + M + " && find . -type f | sort | xargs sha1sum) > " + R +
+      "/before\n" + "dd if=/dev/zero of=" + M + "/fill bs=4k > /dev/null 2>&1\n" + bin + " plan " + kBanana +
+      " --candidates 10 --threads 1 --out " + M + "/g.json > " + R + "/plan.out 2> " + R + "/plan.err; echo $? > " + R +
+      "/plan.rc\n" + bin + " run " + m + " --out " + M + "/run --threads 1 > " + R + "/run.out 2> " + R +
+      "/run.err; echo $? > " + R + "/run.rc\n" + bin + " run " + m + " --out " + M +
+      "/run --threads 1 --item-timeout 300 > " + R + "/runw.out 2> " + R + "/runw.err; echo $? > " + R + "/runw.rc\n" +
+      "rm -f " + M + "/fill\n" + "(cd " + M + " && find . -type f | sort | xargs sha1sum) > " + R + "/after\n" +
       "(cd " + M + " && find . -name '*.tmp*' -o -name '*.prev') > " + R + "/leftovers\n";
   raygrasp::writeFileAtomic((dir / "script.sh").string(), script);
   const int rc = ::system((unshare + " sh " + (dir / "script.sh").string()).c_str());

@@ -107,7 +107,8 @@ TEST(AlphaWrap, GappedOverlappingSoupBecomesAClosedManifoldOutwardSurface) {
   // Every input vertex is inside the wrap: odd crossings along three directions.
   const RayCaster caster(wrap);
   for (std::size_t i = 0; i < soup.vertices.size(); i += 17)
-    for (const Eigen::Vector3d& d : {Eigen::Vector3d(0.3, 0.2, 1), Eigen::Vector3d(-1, 0.1, 0.2), Eigen::Vector3d(0.1, -1, -0.3)})
+    for (const Eigen::Vector3d& d :
+         {Eigen::Vector3d(0.3, 0.2, 1), Eigen::Vector3d(-1, 0.1, 0.2), Eigen::Vector3d(0.1, -1, -0.3)})
       ASSERT_EQ(crossings(caster, soup.vertices[i], d) % 2, 1) << soup.vertices[i].transpose();
 }
 

@@ -197,8 +197,8 @@ TriangleMesh makeCupMesh(double r_out, double r_in, double height, double floor_
     m.triangles.emplace_back(ot + i, it + j, it + i);
     m.triangles.emplace_back(it + i, it + j, ib + j);  // inner wall, normal toward the axis
     m.triangles.emplace_back(it + i, ib + j, ib + i);
-    m.triangles.emplace_back(ib + i, ib + j, cf);      // inner floor, normal up
-    m.triangles.emplace_back(ob + j, ob + i, cb);      // bottom, normal down
+    m.triangles.emplace_back(ib + i, ib + j, cf);  // inner floor, normal up
+    m.triangles.emplace_back(ob + j, ob + i, cb);  // bottom, normal down
   }
   return m;
 }
@@ -301,7 +301,9 @@ TEST_P(SeeThrough, TheModelDoesNotCloseWhatTheSensorSawThrough) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Models, SeeThrough, ::testing::Values(CompletionModel::Stitched, CompletionModel::AlphaWrap),
-                         [](const auto& info) { return info.param == CompletionModel::Stitched ? "stitched" : "wrap"; });
+                         [](const auto& info) {
+                           return info.param == CompletionModel::Stitched ? "stitched" : "wrap";
+                         });
 
 namespace {
 // Analytic set-up for the hypothesis checks: a table z = 0 (normal up), the sensor at
@@ -324,8 +326,9 @@ std::vector<Eigen::Vector3d> square(double x0, double x1, double y0, double y1) 
 }  // namespace
 
 TEST(HypothesisCheck, ThePlaneThroughTheAxisIsAccepted) {
-  const HypothesisCheck c = checkSymmetryHypothesis(frontHalfCylinder(), Eigen::Vector3d::Zero(), Eigen::Vector3d::UnitX(),
-                                                    floorTable(), kSensor, CompletionEvidence{});
+  const HypothesisCheck c =
+      checkSymmetryHypothesis(frontHalfCylinder(), Eigen::Vector3d::Zero(), Eigen::Vector3d::UnitX(), floorTable(),
+                              kSensor, CompletionEvidence{});
   EXPECT_TRUE(c.accepted) << c.reason;
   EXPECT_NEAR(c.behind_m, 0.04, 1e-9);  // the mirrored back reaches x = 4 cm, the seen surface x = 0
   EXPECT_NEAR(c.max_behind_m, 0.04 + CompletionOptions{}.table_tolerance_m, 1e-9);
@@ -335,8 +338,9 @@ TEST(HypothesisCheck, ThePlaneThroughTheAxisIsAccepted) {
 TEST(HypothesisCheck, AMirrorFarBehindTheObjectIsRejected) {
   // Plane at x = 10 cm: the mirrored wall lies at x in [20, 24] cm, 24 cm behind the seen surface
   // whose own depth is 4 cm (the power-drill case of issue 16).
-  const HypothesisCheck c = checkSymmetryHypothesis(frontHalfCylinder(), Eigen::Vector3d(0.1, 0, 0),
-                                                    Eigen::Vector3d::UnitX(), floorTable(), kSensor, CompletionEvidence{});
+  const HypothesisCheck c =
+      checkSymmetryHypothesis(frontHalfCylinder(), Eigen::Vector3d(0.1, 0, 0), Eigen::Vector3d::UnitX(), floorTable(),
+                              kSensor, CompletionEvidence{});
   EXPECT_FALSE(c.accepted);
   EXPECT_NEAR(c.behind_m, 0.24, 1e-9);
   EXPECT_NE(c.reason.find("behind"), std::string::npos) << c.reason;
@@ -345,9 +349,9 @@ TEST(HypothesisCheck, AMirrorFarBehindTheObjectIsRejected) {
 TEST(HypothesisCheck, AMirrorBelowTheTableIsRejected) {
   // A plane tilted 45 degrees through (0, 0, 5 cm): points below 5 cm mirror below z = 0 ... and
   // every mirrored point of the wall lands under the table or behind; the table check comes first.
-  const HypothesisCheck c = checkSymmetryHypothesis(frontHalfCylinder(), Eigen::Vector3d(0, 0, 0.03),
-                                                    Eigen::Vector3d(-1, 0, 1).normalized(), floorTable(), kSensor,
-                                                    CompletionEvidence{});
+  const HypothesisCheck c =
+      checkSymmetryHypothesis(frontHalfCylinder(), Eigen::Vector3d(0, 0, 0.03), Eigen::Vector3d(-1, 0, 1).normalized(),
+                              floorTable(), kSensor, CompletionEvidence{});
   EXPECT_FALSE(c.accepted);
   EXPECT_GT(c.below_table_fraction, 0.2);
   EXPECT_NE(c.reason.find("below the table"), std::string::npos) << c.reason;

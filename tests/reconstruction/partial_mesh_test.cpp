@@ -61,8 +61,8 @@ TEST(PartialMesh, SyntheticBoxScanGivesTheVisibleFacesFacingTheSensor) {
     ASSERT_LT(std::abs((q.cwiseAbs() - half).maxCoeff()), 0.004) << q.transpose();
   }
   // Visible: the +x, +y and top faces, minus the strip within min_height of the table.
-  const double visible = 4 * (half.y() * half.z() + half.x() * half.z() + half.x() * half.y()) -
-                         2 * (half.x() + half.y()) * 0.008;
+  const double visible =
+      4 * (half.y() * half.z() + half.x() * half.z() + half.x() * half.y()) - 2 * (half.x() + half.y()) * 0.008;
   EXPECT_GT(area(m), 0.85 * visible);
   EXPECT_LT(area(m), 1.02 * visible);
 }

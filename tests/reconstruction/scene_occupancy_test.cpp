@@ -157,9 +157,9 @@ TEST(SceneOccupancy, APartialModelReleasesOnlyItsShell) {
   const PlanningOccupancy plan = planningOccupancy(scene, face);
   EXPECT_FALSE(plan.volume_found);
   auto after = [&](const Eigen::Vector3d& p_O) { return plan.map.query(s.scan.X_SO * p_O); };
-  EXPECT_EQ(after(Eigen::Vector3d(0.045, 0.0, 0.0)), Occupancy::Free);      // within the shell
-  EXPECT_EQ(after(Eigen::Vector3d(0.0, 0.0, 0.0)), Occupancy::Unknown);     // hidden, beyond it
-  EXPECT_EQ(after(Eigen::Vector3d(0.05, 0.0, 0.0)), Occupancy::Free);       // the face itself
+  EXPECT_EQ(after(Eigen::Vector3d(0.045, 0.0, 0.0)), Occupancy::Free);   // within the shell
+  EXPECT_EQ(after(Eigen::Vector3d(0.0, 0.0, 0.0)), Occupancy::Unknown);  // hidden, beyond it
+  EXPECT_EQ(after(Eigen::Vector3d(0.05, 0.0, 0.0)), Occupancy::Free);    // the face itself
 }
 
 TEST(SceneOccupancy, PlanningOccupancyRefusesABadShellOrModel) {
@@ -177,16 +177,16 @@ TEST(SceneOccupancy, EveryRayClearsTheCellsItCrosses) {
   PointCloud cloud;
   cloud.points = {Eigen::Vector3f(3.0f, 0.003f, 0.0003f),    // slope 0.001: y-cell 0 all the way
                   Eigen::Vector3f(3.0f, 0.0135f, 0.0003f),   // slope 0.0045: enters at y = 2.25 mm, leaves at 9 mm
-                  Eigen::Vector3f(1.5f, 0.0412f, 0.0001f)};   // ends inside the region
+                  Eigen::Vector3f(1.5f, 0.0412f, 0.0001f)};  // ends inside the region
   const Eigen::AlignedBox3d region(Eigen::Vector3d(0.5, -0.05, -0.05), Eigen::Vector3d(2.0, 0.05, 0.05));
   SceneOccupancyOptions o;
   o.resolution_m = 0.005;
   const OccupancyMap map = buildSceneOccupancy(cloud, region, o);
-  EXPECT_EQ(map.query(Eigen::Vector3d(1.8, 0.0025, 0.0025)), Occupancy::Free);   // ray 1
-  EXPECT_EQ(map.query(Eigen::Vector3d(1.8, 0.0075, 0.0025)), Occupancy::Free);   // only ray 2
-  EXPECT_EQ(map.query(Eigen::Vector3d(0.6, 0.0025, 0.0025)), Occupancy::Free);   // both, near the entry
+  EXPECT_EQ(map.query(Eigen::Vector3d(1.8, 0.0025, 0.0025)), Occupancy::Free);  // ray 1
+  EXPECT_EQ(map.query(Eigen::Vector3d(1.8, 0.0075, 0.0025)), Occupancy::Free);  // only ray 2
+  EXPECT_EQ(map.query(Eigen::Vector3d(0.6, 0.0025, 0.0025)), Occupancy::Free);  // both, near the entry
   EXPECT_EQ(map.query(Eigen::Vector3d(1.8, 0.0325, 0.0025)), Occupancy::Unknown);
-  EXPECT_EQ(map.query(Eigen::Vector3d(1.2, 0.0325, 0.0025)), Occupancy::Free);   // ray 3 on its way
+  EXPECT_EQ(map.query(Eigen::Vector3d(1.2, 0.0325, 0.0025)), Occupancy::Free);      // ray 3 on its way
   EXPECT_EQ(map.query(Eigen::Vector3d(1.5, 0.0412, 0.0001)), Occupancy::Occupied);  // ray 3's end
-  EXPECT_EQ(map.query(Eigen::Vector3d(1.8, 0.048, 0.0025)), Occupancy::Unknown);  // behind ray 3's end
+  EXPECT_EQ(map.query(Eigen::Vector3d(1.8, 0.048, 0.0025)), Occupancy::Unknown);    // behind ray 3's end
 }

@@ -51,7 +51,7 @@ namespace detail {
 }  // namespace raygrasp
 
 /// Always-on invariant check (also in release builds).
-#define RAYGRASP_CHECK(cond, msg)                                                      \
-  do {                                                                                 \
-    if (!(cond)) ::raygrasp::detail::checkFailed(#cond, __FILE__, __LINE__, (msg));   \
+#define RAYGRASP_CHECK(cond, msg)                                                   \
+  do {                                                                              \
+    if (!(cond)) ::raygrasp::detail::checkFailed(#cond, __FILE__, __LINE__, (msg)); \
   } while (0)

@@ -17,13 +17,13 @@ struct TriangleMesh {
 
 /// Mass properties of a mesh (see computeMassProperties).
 struct MeshProperties {
-  bool closed = false;          ///< every edge shared by exactly two triangles with opposite winding
+  bool closed = false;  ///< every edge shared by exactly two triangles with opposite winding
   double area_m2 = 0.0;
-  double volume_m3 = 0.0;       ///< signed volume (only meaningful when closed)
+  double volume_m3 = 0.0;                                    ///< signed volume (only meaningful when closed)
   Eigen::Vector3d center_of_mass = Eigen::Vector3d::Zero();  ///< volume centroid if closed, else area centroid
   Eigen::Vector3d bbox_min = Eigen::Vector3d::Zero();
   Eigen::Vector3d bbox_max = Eigen::Vector3d::Zero();
-  double max_radius_m = 0.0;    ///< max distance from center_of_mass to a vertex (torque scale = 1/this)
+  double max_radius_m = 0.0;  ///< max distance from center_of_mass to a vertex (torque scale = 1/this)
 };
 
 /// Loads OBJ, PLY, STL or OFF (by content, through Assimp). Throws InputError naming the file and
@@ -43,8 +43,7 @@ MeshProperties computeMassProperties(const TriangleMesh& mesh);
 
 /// Writes a binary little-endian PLY atomically; optional per-vertex RGB colours (same size as
 /// vertices, or empty).
-void writePly(const std::string& path, const TriangleMesh& mesh,
-              const std::vector<Eigen::Vector3f>& rgb = {});
+void writePly(const std::string& path, const TriangleMesh& mesh, const std::vector<Eigen::Vector3f>& rgb = {});
 
 /// Concatenates meshes (indices shifted).
 TriangleMesh mergeMeshes(const std::vector<TriangleMesh>& parts);

@@ -10,13 +10,13 @@
 namespace raygrasp {
 
 struct MeshRepairReport {
-  bool needed = false;             ///< the mesh was not closed and consistently wound
-  std::size_t points_merged = 0;   ///< duplicate points welded, or left unused (repair_polygon_soup)
-  std::size_t faces_removed = 0;   ///< degenerate, duplicate or invalid faces dropped
+  bool needed = false;                ///< the mesh was not closed and consistently wound
+  std::size_t points_merged = 0;      ///< duplicate points welded, or left unused (repair_polygon_soup)
+  std::size_t faces_removed = 0;      ///< degenerate, duplicate or invalid faces dropped
   std::size_t points_duplicated = 0;  ///< vertices split at non-manifold places to orient (orient_polygon_soup)
-  bool oriented = true;            ///< a consistent winding was found without splitting vertices
-  bool flipped = false;            ///< the closed result was inside out and was turned
-  bool closed_after = false;       ///< closed and consistently wound after the repair
+  bool oriented = true;               ///< a consistent winding was found without splitting vertices
+  bool flipped = false;               ///< the closed result was inside out and was turned
+  bool closed_after = false;          ///< closed and consistently wound after the repair
   /// One line for people, e.g. "merged 12 points, removed 3 faces; closed".
   std::string summary() const;
 };

@@ -16,7 +16,7 @@ struct PointCloud {
   int height = 1;
   std::vector<Eigen::Vector3f> points;
   std::vector<Eigen::Matrix<std::uint8_t, 3, 1>> rgb;  ///< empty, or one per point
-  std::vector<Eigen::Vector3f> normals;               ///< empty, or one per point (NaN if unknown)
+  std::vector<Eigen::Vector3f> normals;                ///< empty, or one per point (NaN if unknown)
   Eigen::Vector3d sensor_origin = Eigen::Vector3d::Zero();
   Eigen::Quaterniond sensor_orientation = Eigen::Quaterniond::Identity();
 

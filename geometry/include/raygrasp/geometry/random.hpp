@@ -11,10 +11,10 @@ class SplitMix64 {
  public:
   explicit SplitMix64(std::uint64_t seed) : state_(seed) {}
   std::uint64_t next();
-  double uniform();                 ///< [0, 1)
+  double uniform();  ///< [0, 1)
   double uniform(double a, double b) { return a + (b - a) * uniform(); }
-  double normal();                  ///< standard normal (Box-Muller)
-  int index(int n);                 ///< uniform in [0, n)
+  double normal();   ///< standard normal (Box-Muller)
+  int index(int n);  ///< uniform in [0, n)
 
  private:
   std::uint64_t state_;

@@ -19,17 +19,17 @@ namespace raygrasp {
 
 /// Closest point of the mesh to a query point.
 struct ClosestPoint {
-  double distance = 0.0;          ///< metres
+  double distance = 0.0;  ///< metres
   int triangle = -1;
   Eigen::Vector3d point = Eigen::Vector3d::Zero();
 };
 
 struct RayHit {
-  double t = 0.0;                 ///< distance along the (unit) direction, metres
+  double t = 0.0;  ///< distance along the (unit) direction, metres
   int triangle = -1;
   Eigen::Vector3d point = Eigen::Vector3d::Zero();
   Eigen::Vector3d normal = Eigen::Vector3d::Zero();  ///< unit outward face normal
-  bool entering = false;          ///< ray direction . normal < 0 (outside -> inside)
+  bool entering = false;                             ///< ray direction . normal < 0 (outside -> inside)
 };
 
 /// Immutable after construction and safe to query from many threads at once.
@@ -41,11 +41,11 @@ class RayCaster {
   RayCaster& operator=(const RayCaster&) = delete;
 
   /// First hit with t in (t_min, t_max); false if none.
-  bool firstHit(const Eigen::Vector3d& origin, const Eigen::Vector3d& unit_dir, RayHit* hit,
-                double t_min = 0.0, double t_max = 1e30) const;
+  bool firstHit(const Eigen::Vector3d& origin, const Eigen::Vector3d& unit_dir, RayHit* hit, double t_min = 0.0,
+                double t_max = 1e30) const;
   /// All hits along the ray sorted by t (t > t_min).
-  std::vector<RayHit> allHits(const Eigen::Vector3d& origin, const Eigen::Vector3d& unit_dir,
-                              double t_min = 0.0, double t_max = 1e30) const;
+  std::vector<RayHit> allHits(const Eigen::Vector3d& origin, const Eigen::Vector3d& unit_dir, double t_min = 0.0,
+                              double t_max = 1e30) const;
   const TriangleMesh& mesh() const;
 
   /// The point of the mesh closest to `p` within max_distance (Embree point query, distance in

@@ -60,11 +60,11 @@ class SurfaceSampler {
 
 struct CandidateContacts {
   bool ok = false;
-  std::string failure;                       ///< why not ok, e.g. "ray 2 has no exit"
-  std::vector<Eigen::Vector3d> p_W, n_W;     ///< contacts and outward unit normals
+  std::string failure;                    ///< why not ok, e.g. "ray 2 has no exit"
+  std::vector<Eigen::Vector3d> p_W, n_W;  ///< contacts and outward unit normals
   std::vector<int> triangles;
   Eigen::Vector3d center_W = Eigen::Vector3d::Zero();
-  int rays = 0;                              ///< rays cast
+  int rays = 0;  ///< rays cast
 };
 
 /// One candidate with `num_contacts` (2, 3 or 4) contacts. `friction` > 0 sets the ray-2 spread.

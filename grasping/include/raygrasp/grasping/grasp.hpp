@@ -34,10 +34,10 @@ struct Contact {
 /// Contacts plus the constants of the wrench map w = [f ; torque_scale * (p - torque_origin) x f].
 struct Grasp {
   std::vector<Contact> contacts;
-  double friction = 0.5;                                      ///< Coulomb coefficient mu, 0 < mu <= 1e6
-  Eigen::Vector3d torque_origin = Eigen::Vector3d::Zero();    ///< c: centre of mass / centroid
-  double torque_scale = 1.0;                                  ///< lambda, 1/m
-  ContactModel contact_model = ContactModel::Point;           ///< default of every contact
+  double friction = 0.5;                                    ///< Coulomb coefficient mu, 0 < mu <= 1e6
+  Eigen::Vector3d torque_origin = Eigen::Vector3d::Zero();  ///< c: centre of mass / centroid
+  double torque_scale = 1.0;                                ///< lambda, 1/m
+  ContactModel contact_model = ContactModel::Point;         ///< default of every contact
   /// gamma of soft contacts, metres: |tau_n| <= gamma f_n. Ignored by point contacts.
   double torsional_friction_m = 0.0;
 };

@@ -9,8 +9,8 @@
 namespace raygrasp {
 
 struct LinearizedOptions {
-  int edges = 8;               ///< k >= 3 pyramid edges per cone
-  double rotation_rad = 0.0;   ///< rotation of every pyramid about its contact normal
+  int edges = 8;              ///< k >= 3 pyramid edges per cone
+  double rotation_rad = 0.0;  ///< rotation of every pyramid about its contact normal
   /// Edges scaled by 1/cos(pi/k) so the pyramid contains the exact cone (an upper bound).
   bool circumscribed = false;
   /// Q2 only: most Minkowski-sum points kept (after hull pruning) before giving up.
@@ -18,9 +18,9 @@ struct LinearizedOptions {
 };
 
 struct LinearizedResult {
-  double value = 0.0;       ///< epsilon of the linearised GWS (0 if the origin is not interior)
-  bool hull_ok = false;     ///< Qhull built the hull (false: degenerate set, value 0)
-  int num_points = 0;       ///< points given to the final hull
+  double value = 0.0;    ///< epsilon of the linearised GWS (0 if the origin is not interior)
+  bool hull_ok = false;  ///< Qhull built the hull (false: degenerate set, value 0)
+  int num_points = 0;    ///< points given to the final hull
 };
 
 /// Q1: conv of k edges per cone (+ 0); a soft contact contributes each edge shifted by

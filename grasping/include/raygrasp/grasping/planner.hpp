@@ -65,7 +65,7 @@ Generator parseGenerator(const std::string& name);
 Generator resolveGenerator(Generator g, int fingers);
 
 struct PlannerOptions {
-  int num_candidates = 100;      ///< n of "best of n"
+  int num_candidates = 100;  ///< n of "best of n"
   Generator generator = Generator::Default;
   /// Hand-first generators: the preshape every candidate starts from (a name of
   /// HandModel::preshapeNames()); empty: drawn per candidate among all of the hand's.
@@ -87,9 +87,9 @@ struct PlannerOptions {
   /// from below the table. NaN: no sensor (only "never from below the table" applies).
   Eigen::Vector3d view_point_W = Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
   std::uint64_t seed = 1;
-  int threads = 1;               ///< TBB worker count; 0 = all cores. Never changes the result.
+  int threads = 1;  ///< TBB worker count; 0 = all cores. Never changes the result.
   Measure measure = Measure::Q1;
-  double friction = 0.5;         ///< Coulomb mu; the ray-2 deviation std dev is atan(mu)
+  double friction = 0.5;  ///< Coulomb mu; the ray-2 deviation std dev is atan(mu)
   /// Contact model of the planned grasps. Unset: soft when the hand's YAML gives a pad contact
   /// patch (HandModel::padContactRadius_m), else point. Soft contacts have gamma = (2/3) mu a
   /// (patchTorsionalFriction_m); two soft contacts can be force-closure, so jaw grasps then rank
@@ -133,7 +133,7 @@ struct PlannerOptions {
   bool robust_placement = true;
   double robust_radius_m = -1.0;
   double robust_height_m = -1.0;
-  int robust_rays = 8;           ///< rays on the circle around each contact normal
+  int robust_rays = 8;  ///< rays on the circle around each contact normal
   /// Contact normals from the pad footprint (RobustnessProbe::footprint_normal_W: the plane
   /// through the §7 circle's hits) instead of the contact triangle's normal. For scanned
   /// surfaces, whose triangle normals scatter with the sensor noise; a flat pad rests on the
@@ -152,7 +152,7 @@ struct PlannerOptions {
   Eigen::Vector3d torque_origin = Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
   double torque_scale = -1.0;
 
-  int max_grasps = 10;           ///< grasps kept in the result (best first); <= 0: all
+  int max_grasps = 10;  ///< grasps kept in the result (best first); <= 0: all
 
   /// Throws InputError naming the bad option (expected vs found).
   void validate() const;
@@ -160,21 +160,21 @@ struct PlannerOptions {
 
 /// One planned contact: the grasp contact plus where it came from.
 struct PlannedContact {
-  int triangle = -1;          ///< mesh triangle the contact lies on
-  double robustness = 0.0;    ///< §7 smoothness in [0, 1]: 1 - max deviation / r (1 = flat)
-  bool moved = false;         ///< robust placement moved it
-  bool completed = false;     ///< lies on "completed" (unseen, hypothesised) surface
-  int finger = -1;            ///< the hand's finger touching there (-1: no hand pose)
+  int triangle = -1;        ///< mesh triangle the contact lies on
+  double robustness = 0.0;  ///< §7 smoothness in [0, 1]: 1 - max deviation / r (1 = flat)
+  bool moved = false;       ///< robust placement moved it
+  bool completed = false;   ///< lies on "completed" (unseen, hypothesised) surface
+  int finger = -1;          ///< the hand's finger touching there (-1: no hand pose)
 };
 
 struct PlannedGrasp {
-  int candidate = -1;                  ///< index of the candidate that produced it
-  Grasp grasp;                         ///< a valid grasp for evaluateQuality / `raygrasp quality`
+  int candidate = -1;  ///< index of the candidate that produced it
+  Grasp grasp;         ///< a valid grasp for evaluateQuality / `raygrasp quality`
   /// Same order as grasp.contacts, in finger order. The contacts generator gives one contact per
   /// finger; the hand-first generators one per finger whose pad touches (a four-finger hand may
   /// hold with three), PlannedContact::finger names it.
   std::vector<PlannedContact> contacts;
-  std::string preshape;                ///< hand-first generators: the preshape closed from
+  std::string preshape;  ///< hand-first generators: the preshape closed from
   QualityResult quality;
   /// Two-finger hands only: atan(mu) minus the larger angle between the contact line and an
   /// inward normal (> 0: antipodal). Two point contacts have quality 0, so pairs then rank by
@@ -204,14 +204,13 @@ const char* candidateOutcomeName(CandidateOutcome o);
 
 struct PlannerStats {
   int candidates = 0;
-  int generation_failed = 0, spread = 0, support = 0, reach = 0, collision = 0,
-      not_force_closure = 0, accepted = 0;
+  int generation_failed = 0, spread = 0, support = 0, reach = 0, collision = 0, not_force_closure = 0, accepted = 0;
   int approach = 0, friction_cone = 0, palm_collision = 0, few_contacts = 0;  ///< hand-first stages
   /// Seconds summed over threads per stage (CPU time of the stage), and wall time. collision_s
   /// is the hand filter: the pose searches' set-up and every seed solved (with several threads
   /// a seed may be solved before an earlier one is known to end its search).
   double generation_s = 0.0, robust_s = 0.0, filter_s = 0.0, collision_s = 0.0, quality_s = 0.0;
-  double refine_s = 0.0;     ///< wall: re-evaluating the kept grasps with PlannerOptions::quality
+  double refine_s = 0.0;  ///< wall: re-evaluating the kept grasps with PlannerOptions::quality
   /// wall: until the candidates can start (validation and the ray caster's BVH; with one thread
   /// also the mass properties and the collision world, which with several threads are built
   /// while the candidates' first stage runs, inside loop_wall_s)
@@ -226,7 +225,7 @@ struct PlanResult {
   /// contacts, accepted = force-closure; with 2 point-contact fingers, accepted = antipodal (see
   /// antipodal_margin_rad).
   std::vector<PlannedGrasp> grasps;
-  std::vector<CandidateOutcome> outcomes;     ///< per candidate
+  std::vector<CandidateOutcome> outcomes;  ///< per candidate
   /// Per candidate, 0 unless Accepted: the ranking-pass quality (antipodal margin for two fingers).
   std::vector<double> candidate_quality;
   PlannerStats stats;

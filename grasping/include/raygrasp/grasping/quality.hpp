@@ -39,10 +39,10 @@ struct QualityOptions {
 };
 
 struct QualityResult {
-  double value = 0.0;            ///< best estimate (lower bound when certified), 0 if not force-closure
-  double lower = 0.0;            ///< certified lower bound
-  double upper = 0.0;            ///< certified upper bound
-  bool force_closure = false;    ///< lower > 0 (for a task wrench space: the grasp resists it)
+  double value = 0.0;          ///< best estimate (lower bound when certified), 0 if not force-closure
+  double lower = 0.0;          ///< certified lower bound
+  double upper = 0.0;          ///< certified upper bound
+  bool force_closure = false;  ///< lower > 0 (for a task wrench space: the grasp resists it)
   int iterations = 0;
   Wrench weakest_direction = Wrench::Zero();  ///< unit wrench direction of the binding facet
   /// The hull that produced `lower` (Qhull when the incremental hull fell back, or was not asked).

@@ -18,12 +18,12 @@ struct RobustnessOptions {
   /// contact looks rough and moves by r in a random direction (for a two-finger pair that breaks
   /// the opposition); the footprint plane leaves only real edges and bumps.
   bool footprint_plane = false;
-  void validate() const;   ///< InputError unless r > 0, h > 0 finite and 3 <= rays <= 256
+  void validate() const;  ///< InputError unless r > 0, h > 0 finite and 3 <= rays <= 256
 };
 
 struct RobustnessProbe {
-  double robustness = 0.0;               ///< 1 - min(1, max deviation / r), in [0, 1]; 1 = flat
-  double max_deviation_m = 0.0;          ///< largest |distance of a hit to the tangent plane|
+  double robustness = 0.0;                                   ///< 1 - min(1, max deviation / r), in [0, 1]; 1 = flat
+  double max_deviation_m = 0.0;                              ///< largest |distance of a hit to the tangent plane|
   Eigen::Vector3d smoother_dir_W = Eigen::Vector3d::Zero();  ///< unit tangent toward smaller
                                                              ///< deviations (0 if symmetric)
   int rays = 0;

@@ -17,7 +17,7 @@ class OccupancyMap;  // raygrasp/geometry/occupancy.hpp
 
 struct CollisionResult {
   bool collision = false;
-  std::string first_pair;   ///< e.g. "finger2_link1 vs object" (empty when free)
+  std::string first_pair;  ///< e.g. "finger2_link1 vs object" (empty when free)
 };
 
 /// Obstacles in W. Immutable once built; check() is safe to call from many threads (it builds

@@ -27,8 +27,8 @@ class CollisionWorld;  // raygrasp/hand/collision.hpp
 
 /// What the fingers close against, in W.
 struct ClosingScene {
-  const RayCaster* object = nullptr;        ///< required: the object's surface
-  bool has_support = false;                 ///< a supporting plane (normal up, into free space)
+  const RayCaster* object = nullptr;  ///< required: the object's surface
+  bool has_support = false;           ///< a supporting plane (normal up, into free space)
   Plane support_W;
   /// Optional: the exact stop test of the finger's links (object and support planes). Without
   /// it only the pad is traced.
@@ -51,14 +51,14 @@ enum class FingerStop {
 
 struct FingerClosing {
   FingerStop stop = FingerStop::Open;
-  double t = 1.0;                   ///< where along the path (0: preshape, 1: fully closed)
-  Eigen::VectorXd q;                ///< joint coordinates there
+  double t = 1.0;     ///< where along the path (0: preshape, 1: fully closed)
+  Eigen::VectorXd q;  ///< joint coordinates there
   /// Contact only: the object's closest point to the pad centre, the outward normal there
   /// (from the point to the pad centre: a sphere's contact normal), its triangle.
   Eigen::Vector3d p_W = Eigen::Vector3d::Zero();
   Eigen::Vector3d n_W = Eigen::Vector3d::UnitZ();
   int triangle = -1;
-  int queries = 0;                  ///< closest-point queries made
+  int queries = 0;  ///< closest-point queries made
 };
 
 /// The joint coordinates of `finger` at fraction t of its closing path from q_preshape.

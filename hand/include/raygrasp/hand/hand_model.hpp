@@ -39,13 +39,13 @@ class HandModel {
   static std::vector<std::string> builtinNames();
 
   const std::string& name() const;
-  int numFingers() const;              ///< 2, 3 or 4: the planner's number of contacts
-  double padRadius_m() const;          ///< fingertip pad radius
+  int numFingers() const;      ///< 2, 3 or 4: the planner's number of contacts
+  double padRadius_m() const;  ///< fingertip pad radius
   /// Radius of a flat pad's contact patch (YAML pad_contact_radius_m); 0 when the YAML gives none.
   /// Hands with a patch plan with soft contacts, gamma = (2/3) mu a (patchTorsionalFriction_m).
   double padContactRadius_m() const;
-  double minSpread_m() const;          ///< min distance between any two fingertip contacts
-  double maxSpread_m() const;          ///< max distance between any two fingertip contacts
+  double minSpread_m() const;  ///< min distance between any two fingertip contacts
+  double maxSpread_m() const;  ///< max distance between any two fingertip contacts
 
   /// "builtin:<name>" or the YAML path the hand was loaded from.
   const std::string& source() const;
@@ -53,7 +53,7 @@ class HandModel {
   /// Independent joint coordinates of a finger (coupled joints follow their master).
   int fingerDofs(int finger) const;
   std::vector<std::string> fingerJointNames(int finger) const;
-  Eigen::VectorXd jointLower(int finger) const;   ///< effective limits (couplings included), rad or m
+  Eigen::VectorXd jointLower(int finger) const;  ///< effective limits (couplings included), rad or m
   Eigen::VectorXd jointUpper(int finger) const;
   Eigen::VectorXd nominalJoints(int finger) const;  ///< mid-range: IK seed and heuristic preshape
   /// Palm normal in H: from the palm towards the object (the approach direction).
@@ -157,14 +157,14 @@ struct HandPoseOptions {
 /// maxPadAngle_rad() from -n.
 struct HandPose {
   bool reachable = false;
-  std::string reason;                          ///< why not reachable (empty if reachable)
+  std::string reason;                                      ///< why not reachable (empty if reachable)
   Eigen::Isometry3d X_WH = Eigen::Isometry3d::Identity();  ///< palm frame H in W
-  std::vector<Eigen::VectorXd> joint_angles;   ///< per finger, radians
-  double residual_m = 0.0;                     ///< max fingertip-to-target distance
-  std::vector<double> pad_angle_rad;           ///< per finger: angle between pad normal and -n
-  std::vector<int> target_of_finger;           ///< finger i touches targets[target_of_finger[i]]
-  bool collision = false;                      ///< only with HandPoseOptions::collision_world
-  std::string collision_pair;                  ///< CollisionResult::first_pair when collision
+  std::vector<Eigen::VectorXd> joint_angles;               ///< per finger, radians
+  double residual_m = 0.0;                                 ///< max fingertip-to-target distance
+  std::vector<double> pad_angle_rad;                       ///< per finger: angle between pad normal and -n
+  std::vector<int> target_of_finger;                       ///< finger i touches targets[target_of_finger[i]]
+  bool collision = false;                                  ///< only with HandPoseOptions::collision_world
+  std::string collision_pair;                              ///< CollisionResult::first_pair when collision
 };
 
 HandPose poseFromContacts(const HandModel& hand, const std::vector<FingertipTarget>& targets,

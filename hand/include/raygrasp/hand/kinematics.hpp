@@ -28,24 +28,23 @@ PadFrame fingertipFK(const HandModel& hand, int finger, const Eigen::VectorXd& q
 
 /// d p_H / d q (3 x dofs) and d n_H / d q (3 x dofs) at q, couplings included.
 void fingertipJacobian(const HandModel& hand, int finger, const Eigen::VectorXd& q,
-                       Eigen::Matrix<double, 3, Eigen::Dynamic>* J_p,
-                       Eigen::Matrix<double, 3, Eigen::Dynamic>* J_n);
+                       Eigen::Matrix<double, 3, Eigen::Dynamic>* J_p, Eigen::Matrix<double, 3, Eigen::Dynamic>* J_n);
 
 struct FingerIKOptions {
-  int max_iterations = 100;    ///< per seed
-  int num_seeds = 8;           ///< the nominal joints (or `initial`), then uniform random seeds
-  double tolerance_m = 1e-6;   ///< reachable if the pad centre is this close to its target
-  std::uint64_t seed = 1;      ///< for the random seeds
-  Eigen::VectorXd initial;     ///< first seed (empty: nominal joints)
+  int max_iterations = 100;   ///< per seed
+  int num_seeds = 8;          ///< the nominal joints (or `initial`), then uniform random seeds
+  double tolerance_m = 1e-6;  ///< reachable if the pad centre is this close to its target
+  std::uint64_t seed = 1;     ///< for the random seeds
+  Eigen::VectorXd initial;    ///< first seed (empty: nominal joints)
   void validate() const;
 };
 
 struct FingerIKResult {
   bool reachable = false;
-  std::string reason;            ///< why not (empty if reachable)
-  Eigen::VectorXd q;             ///< best joint coordinates found (always within the limits)
-  double position_error_m = 0.0; ///< |pad centre - (p + r n)|
-  double pad_angle_rad = 0.0;    ///< angle between the pad normal and -n
+  std::string reason;             ///< why not (empty if reachable)
+  Eigen::VectorXd q;              ///< best joint coordinates found (always within the limits)
+  double position_error_m = 0.0;  ///< |pad centre - (p + r n)|
+  double pad_angle_rad = 0.0;     ///< angle between the pad normal and -n
 };
 
 /// Places finger `finger`'s pad on a contact given in H: pad centre at p + r_pad * n (position
@@ -76,8 +75,8 @@ struct HandShape {
 };
 
 /// Pose of every URDF link in H for the given joint coordinates (one vector per finger).
-std::vector<std::pair<std::string, Eigen::Isometry3d>> linkPoses_H(
-    const HandModel& hand, const std::vector<Eigen::VectorXd>& joint_angles);
+std::vector<std::pair<std::string, Eigen::Isometry3d>> linkPoses_H(const HandModel& hand,
+                                                                   const std::vector<Eigen::VectorXd>& joint_angles);
 
 /// All collision primitives of the hand at `pose` (X_WH and joint angles), in W.
 std::vector<HandShape> posedHandShapes(const HandModel& hand, const HandPose& pose);

@@ -29,7 +29,6 @@ CameraIntrinsics loadIntrinsics(const std::string& path);
 /// v = fy y/z + cy over its valid points, in the sensor frame given by sensor_origin /
 /// sensor_orientation). Returns false when the cloud is not organized or has fewer than 100 valid
 /// points, or when the fit residual exceeds max_rms_px (the cloud is not a pinhole image).
-bool estimateIntrinsics(const PointCloud& organized, CameraIntrinsics* intrinsics,
-                        double max_rms_px = 2.0);
+bool estimateIntrinsics(const PointCloud& organized, CameraIntrinsics* intrinsics, double max_rms_px = 2.0);
 
 }  // namespace raygrasp

@@ -55,8 +55,7 @@ std::vector<std::uint32_t> loadPcdLabels(const std::string& path, const std::str
 /// measurement) and back-projects it with `intrinsics` into an organized cloud in the sensor
 /// frame. Throws InputError for a missing/unreadable file, a non-16-bit image, an image whose size
 /// differs from intrinsics.width/height (when those are set > 0) or an image without any depth.
-PointCloud loadDepthPng(const std::string& path, const CameraIntrinsics& intrinsics,
-                        double depth_scale_m = 0.001);
+PointCloud loadDepthPng(const std::string& path, const CameraIntrinsics& intrinsics, double depth_scale_m = 0.001);
 
 /// True for a path ending in .png (any case): a depth image; .pcd (any case) is a point cloud.
 bool isDepthImagePath(const std::string& path);

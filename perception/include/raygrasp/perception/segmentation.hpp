@@ -20,22 +20,22 @@ namespace raygrasp {
 
 struct SegmentationOptions {
   // Workspace crop (points outside become NaN; the organized structure is kept).
-  double min_range_m = 0.2;           ///< distance from the sensor origin
+  double min_range_m = 0.2;  ///< distance from the sensor origin
   double max_range_m = 2.0;
   // Normals.
-  double normal_max_depth_change = 0.02;   ///< integral-image: depth discontinuity factor
-  double normal_smoothing_px = 10.0;       ///< integral-image: smoothing window
-  int normal_k = 20;                       ///< unorganized: neighbours per normal
+  double normal_max_depth_change = 0.02;  ///< integral-image: depth discontinuity factor
+  double normal_smoothing_px = 10.0;      ///< integral-image: smoothing window
+  int normal_k = 20;                      ///< unorganized: neighbours per normal
   // Supporting plane.
-  int plane_min_inliers = 3000;            ///< smallest plane accepted as the support
-  double plane_angular_threshold_rad = 0.1;   ///< organized: normal agreement within a plane
-  double plane_distance_threshold_m = 0.02;   ///< point-to-plane tolerance
-  int ransac_iterations = 500;             ///< unorganized only
-  unsigned long seed = 1;                  ///< RANSAC seed
+  int plane_min_inliers = 3000;              ///< smallest plane accepted as the support
+  double plane_angular_threshold_rad = 0.1;  ///< organized: normal agreement within a plane
+  double plane_distance_threshold_m = 0.02;  ///< point-to-plane tolerance
+  int ransac_iterations = 500;               ///< unorganized only
+  unsigned long seed = 1;                    ///< RANSAC seed
   // Objects above the plane.
-  double min_height_m = 0.008;             ///< points closer to the plane belong to the table
-  double max_height_m = 0.5;               ///< above this: not on the table
-  double cluster_tolerance_m = 0.015;      ///< unused by the supervoxel segmentation (CLI compatibility)
+  double min_height_m = 0.008;         ///< points closer to the plane belong to the table
+  double max_height_m = 0.5;           ///< above this: not on the table
+  double cluster_tolerance_m = 0.015;  ///< unused by the supervoxel segmentation (CLI compatibility)
   int min_object_points = 300;
   int max_object_points = 200000;
   /// Objects must stand inside the table's extent: most of their points project into the convex
@@ -43,16 +43,16 @@ struct SegmentationOptions {
   bool require_above_support = true;
   // Supervoxels (pcl::SupervoxelClustering) and LCCP (pcl::LCCPSegmentation); the defaults are
   // Stein et al.'s for Kinect table-top scenes.
-  double voxel_resolution_m = 0.0075;      ///< supervoxel octree leaf size
-  double seed_resolution_m = 0.03;         ///< supervoxel seed spacing
-  double color_importance = 0.0;           ///< supervoxel distance weights
+  double voxel_resolution_m = 0.0075;  ///< supervoxel octree leaf size
+  double seed_resolution_m = 0.03;     ///< supervoxel seed spacing
+  double color_importance = 0.0;       ///< supervoxel distance weights
   double spatial_importance = 1.0;
   double normal_importance = 4.0;
-  double concavity_tolerance_deg = 10.0;   ///< LCCP: concave edges flatter than this still join
-  double smoothness_threshold = 0.1;       ///< LCCP: step between patches (in seed resolutions)
-  int lccp_k_factor = 0;                   ///< LCCP extended convexity (0 = off, 1 = on)
-  bool lccp_sanity_check = true;           ///< LCCP sanity criterion (singular convex edges do not join)
-  int min_segment_supervoxels = 3;         ///< smaller LCCP segments merge into their neighbour
+  double concavity_tolerance_deg = 10.0;  ///< LCCP: concave edges flatter than this still join
+  double smoothness_threshold = 0.1;      ///< LCCP: step between patches (in seed resolutions)
+  int lccp_k_factor = 0;                  ///< LCCP extended convexity (0 = off, 1 = on)
+  bool lccp_sanity_check = true;          ///< LCCP sanity criterion (singular convex edges do not join)
+  int min_segment_supervoxels = 3;        ///< smaller LCCP segments merge into their neighbour
   /// Support reasoning over the LCCP segments (segmentation.cpp): a segment that neither stands
   /// on the table (lowest point within support_gap_m of the table band) nor rests on, carries or
   /// rises above an adjacent segment hangs on it and is part of it; a segment on top of an
@@ -65,28 +65,28 @@ struct SegmentationOptions {
 };
 
 struct SegmentedObject {
-  int id = 0;                      ///< 0, 1, ... by decreasing point count
-  std::vector<int> indices;        ///< into SceneSegmentation::cloud
+  int id = 0;                ///< 0, 1, ... by decreasing point count
+  std::vector<int> indices;  ///< into SceneSegmentation::cloud
   /// The object's points with normals. For organized scans: the image window holding the object
   /// (pixels of other things NaN), `window_u0/v0` the window's top-left pixel in the scan.
   PointCloud cloud;
   int window_u0 = 0, window_v0 = 0;
-  Eigen::AlignedBox3d bbox;        ///< axis-aligned box of the points, scan frame
+  Eigen::AlignedBox3d bbox;  ///< axis-aligned box of the points, scan frame
   Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
 };
 
 /// A segment above the plane that is not planned: outside the table's extent.
 struct OffTableSegment {
-  std::vector<int> indices;        ///< into SceneSegmentation::cloud
+  std::vector<int> indices;  ///< into SceneSegmentation::cloud
   Eigen::AlignedBox3d bbox;
   Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
-  std::string reason;              ///< "outside the table's extent"
+  std::string reason;  ///< "outside the table's extent"
 };
 
 struct SceneSegmentation {
-  PointCloud cloud;                ///< the cropped scan with normals (same layout as the input)
+  PointCloud cloud;  ///< the cropped scan with normals (same layout as the input)
   bool plane_found = false;
-  Plane plane;                     ///< the table, scan frame, normal toward the sensor (up)
+  Plane plane;  ///< the table, scan frame, normal toward the sensor (up)
   int plane_inliers = 0;
   std::vector<int> plane_indices;  ///< support inliers, into cloud
   std::vector<SegmentedObject> objects;
@@ -94,8 +94,8 @@ struct SceneSegmentation {
   /// Convex hull of the table's inliers projected into the plane (scan frame, counter-clockwise
   /// seen from above), the table's extent.
   std::vector<Eigen::Vector3d> table_hull;
-  int finite_points = 0;           ///< finite points after the crop
-  std::string note;                ///< why no plane / no object (empty otherwise)
+  int finite_points = 0;  ///< finite points after the crop
+  std::string note;       ///< why no plane / no object (empty otherwise)
 };
 
 /// Crops, estimates normals, finds the support plane and the objects on it. Deterministic: the

@@ -25,22 +25,22 @@ struct SyntheticView {
 };
 
 struct SyntheticScanOptions {
-  CameraIntrinsics camera;            ///< default 640x480, fx = fy = 525, cx = 319.5, cy = 239.5
-  double noise_sigma_m = 0.0;         ///< depth noise at 1 m; 0 = exact depths, no quantisation
-  double baseline_m = 0.075;          ///< stereo baseline of the quantisation model
-  double disparity_subpixel = 8.0;    ///< disparity steps per pixel
-  bool table = false;                 ///< a table plane z = min z of the mesh (O frame)
-  double table_half_size_m = 0.5;     ///< square table around the target
-  double max_range_m = 4.0;           ///< farther hits are no measurement
+  CameraIntrinsics camera;          ///< default 640x480, fx = fy = 525, cx = 319.5, cy = 239.5
+  double noise_sigma_m = 0.0;       ///< depth noise at 1 m; 0 = exact depths, no quantisation
+  double baseline_m = 0.075;        ///< stereo baseline of the quantisation model
+  double disparity_subpixel = 8.0;  ///< disparity steps per pixel
+  bool table = false;               ///< a table plane z = min z of the mesh (O frame)
+  double table_half_size_m = 0.5;   ///< square table around the target
+  double max_range_m = 4.0;         ///< farther hits are no measurement
   unsigned long seed = 1;
-  void validate() const;              ///< InputError naming the invalid field
+  void validate() const;  ///< InputError naming the invalid field
 };
 
 struct SyntheticScan {
-  PointCloud cloud;                   ///< organized, sensor frame (identity VIEWPOINT)
+  PointCloud cloud;                                        ///< organized, sensor frame (identity VIEWPOINT)
   Eigen::Isometry3d X_SO = Eigen::Isometry3d::Identity();  ///< mesh frame O in the sensor frame S
-  Plane table_S;  ///< the table in S, normal up (toward the camera), if table
-  int object_pixels = 0;              ///< pixels that see the mesh
+  Plane table_S;                                           ///< the table in S, normal up (toward the camera), if table
+  int object_pixels = 0;                                   ///< pixels that see the mesh
 };
 
 /// Renders `mesh_O`. Throws InputError if the view or options are invalid.

@@ -29,8 +29,8 @@ std::optional<ItemStatus> parseItemStatus(const std::string& name);
 /// What one item's flow produced.
 struct ItemOutcome {
   ItemStatus status = ItemStatus::Ok;
-  std::string reason;         ///< one line; why no_grasp / failed
-  nlohmann::json result;      ///< the flow's output JSON (plan output, or the scan summary.json)
+  std::string reason;     ///< one line; why no_grasp / failed
+  nlohmann::json result;  ///< the flow's output JSON (plan output, or the scan summary.json)
 };
 
 /// Runs one item. `work_dir` is an empty temp folder for the item's extra files (scan items
@@ -47,16 +47,16 @@ using ItemRunner = std::function<ItemOutcome(const ManifestItem& item, const std
 ItemRunner defaultItemRunner();
 
 struct DatasetProgress {
-  std::size_t done = 0, total = 0;   ///< items of this shard finished (run or skipped) / all
-  std::string current_id;            ///< the item about to run ("" when finished)
+  std::size_t done = 0, total = 0;  ///< items of this shard finished (run or skipped) / all
+  std::string current_id;           ///< the item about to run ("" when finished)
   double elapsed_s = 0.0;
-  double eta_s = -1.0;               ///< < 0: unknown (nothing run yet)
+  double eta_s = -1.0;  ///< < 0: unknown (nothing run yet)
 };
 
 struct DatasetRunOptions {
   std::string out_dir;
   Shard shard;
-  bool resume = false;   ///< skip items whose DIR/items/<id>.json says ok or no_grasp
+  bool resume = false;  ///< skip items whose DIR/items/<id>.json says ok or no_grasp
   /// With resume: also run items again that failed by timing out (other failed items always
   /// run again on resume; a timed-out item would most likely time out again).
   bool retry_failed = false;
@@ -67,18 +67,18 @@ struct DatasetRunOptions {
   /// worker. Whatever the flow was doing (mesh loading, segmentation, planning) stops, and
   /// nothing it left behind survives. A worker that crashes is a failed item too.
   double item_timeout_s = 0.0;
-  int threads = 0;       ///< planner threads per item; 0 = all cores (never changes results)
+  int threads = 0;  ///< planner threads per item; 0 = all cores (never changes results)
   /// Called before each item and once at the end (the command line draws its progress bar).
   std::function<void(const DatasetProgress&)> on_progress;
 };
 
 struct DatasetRunResult {
-  std::size_t shard_items = 0;         ///< items of this shard
-  std::size_t run = 0, skipped = 0;    ///< run now / skipped by --resume
+  std::size_t shard_items = 0;                   ///< items of this shard
+  std::size_t run = 0, skipped = 0;              ///< run now / skipped by --resume
   std::size_t ok = 0, no_grasp = 0, failed = 0;  ///< final status of the shard's items
   std::vector<std::string> failed_ids;
-  std::size_t timed_out = 0;           ///< of `failed`: stopped by the time limit (run now or skipped)
-  std::size_t summary_rows = 0;        ///< rows of DIR/summary.csv after the rebuild
+  std::size_t timed_out = 0;     ///< of `failed`: stopped by the time limit (run now or skipped)
+  std::size_t summary_rows = 0;  ///< rows of DIR/summary.csv after the rebuild
   /// 0: no item of the shard failed and at least one found a grasp (or the shard is empty);
   /// 1: nothing failed but no item found a grasp; 4: some items failed (see failed_ids).
   int exit_status = 0;

@@ -48,9 +48,9 @@ struct RobotGraspOptions {
 ///  - "grasp_quality": the planner's quality value;
 ///  - "width" (two-finger hands): the distance between the two contacts (m).
 /// Grasps without a hand pose (planning with --no-collision) get only id and grasp_quality.
-void addRobotGraspFields(nlohmann::json& grasps_json, const std::vector<PlannedGrasp>& grasps,
-                         const HandModel& hand, const RobotGraspOptions& options,
-                         const std::string& flow_frame, const std::string& id_prefix = "");
+void addRobotGraspFields(nlohmann::json& grasps_json, const std::vector<PlannedGrasp>& grasps, const HandModel& hand,
+                         const RobotGraspOptions& options, const std::string& flow_frame,
+                         const std::string& id_prefix = "");
 
 /// Reads a rigid transform from a text file (JSON, YAML or plain): the numbers it holds, in
 /// order, are either a 4x4 matrix (16 numbers, row-major) or a position and a quaternion

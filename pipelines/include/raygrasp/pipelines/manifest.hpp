@@ -13,7 +13,8 @@
 //     - {id: mug_scene, scan: scans/table_scene_mug_stereo_textured.pcd, candidates: 50}
 //
 // Item keys: id, exactly one of mesh / scan, and overrides of any default; `intrinsics` (depth
-// PNG scans) and `item_timeout` (seconds) may be set per item or as a default. Paths are relative to the manifest's folder.
+// PNG scans) and `item_timeout` (seconds) may be set per item or as a default. Paths are relative to the manifest's
+// folder.
 
 #include <cstddef>
 #include <cstdint>
@@ -29,15 +30,15 @@ namespace raygrasp {
 
 /// The settings an item runs with: the manifest's defaults with the item's overrides applied.
 struct ItemSettings {
-  std::string hand = "dlr4";   ///< built-in name, or a hand YAML path (resolved like item paths)
-  int candidates = 100;        ///< 1 .. 1,000,000
+  std::string hand = "dlr4";  ///< built-in name, or a hand YAML path (resolved like item paths)
+  int candidates = 100;       ///< 1 .. 1,000,000
   std::uint64_t seed = 1;
   Measure measure = Measure::Q1;
-  double friction = 0.5;       ///< finite, > 0
+  double friction = 0.5;                      ///< finite, > 0
   std::optional<ContactModel> contact_model;  ///< unset ("auto"): soft for hands with pads
-  bool render = false;         ///< mesh items: write items/<id>.png
-  std::string intrinsics;      ///< depth-PNG scans: intrinsics file (resolved), else empty
-  Generator generator = Generator::Default;  ///< PlannerOptions::generator (key `generator`)
+  bool render = false;                        ///< mesh items: write items/<id>.png
+  std::string intrinsics;                     ///< depth-PNG scans: intrinsics file (resolved), else empty
+  Generator generator = Generator::Default;   ///< PlannerOptions::generator (key `generator`)
   /// Wall-time limit of the item in seconds (key `item_timeout`); 0: none here, the run's
   /// `--item-timeout` applies. An item over it is stopped and recorded as failed.
   double item_timeout_s = 0.0;
@@ -47,16 +48,16 @@ enum class ItemKind { Mesh, Scan };
 const char* itemKindName(ItemKind k);  ///< "mesh" | "scan"
 
 struct ManifestItem {
-  std::string id;               ///< a safe file name: [A-Za-z0-9_.-], 1..100 chars, not starting with '.'
+  std::string id;  ///< a safe file name: [A-Za-z0-9_.-], 1..100 chars, not starting with '.'
   ItemKind kind = ItemKind::Mesh;
-  std::string source;           ///< the mesh/scan path as written in the manifest
-  std::string path;             ///< the same, resolved against the manifest's folder
+  std::string source;  ///< the mesh/scan path as written in the manifest
+  std::string path;    ///< the same, resolved against the manifest's folder
   ItemSettings settings;
-  std::size_t index = 0;        ///< position in the manifest (0-based)
+  std::size_t index = 0;  ///< position in the manifest (0-based)
 };
 
 struct Manifest {
-  std::string path;             ///< the manifest file ("<string>" when parsed from text)
+  std::string path;  ///< the manifest file ("<string>" when parsed from text)
   ItemSettings defaults;
   std::vector<ManifestItem> items;
 };

@@ -20,13 +20,13 @@ class App;
 namespace raygrasp {
 
 struct PlanFlowOptions {
-  std::string hand = "dlr4";     ///< built-in hand name or hand YAML file
-  PlannerOptions planner;        ///< candidates, seed, threads, measure, friction, support, ...
-  std::string out_path;          ///< grasps JSON (atomic); empty: not written (caller prints)
-  std::string render_path;       ///< PNG picture of the best grasp; empty: none
-  std::string scene_ply_path;    ///< PLY scene (object + hands + contacts + cones); empty: none
-  HandLoadOptions hand_load;     ///< where a hand file's meshes are found (--package-path)
-  RobotGraspOptions robot;       ///< the moveit_msgs/Grasp fields of each grasp (--frame-id)
+  std::string hand = "dlr4";   ///< built-in hand name or hand YAML file
+  PlannerOptions planner;      ///< candidates, seed, threads, measure, friction, support, ...
+  std::string out_path;        ///< grasps JSON (atomic); empty: not written (caller prints)
+  std::string render_path;     ///< PNG picture of the best grasp; empty: none
+  std::string scene_ply_path;  ///< PLY scene (object + hands + contacts + cones); empty: none
+  HandLoadOptions hand_load;   ///< where a hand file's meshes are found (--package-path)
+  RobotGraspOptions robot;     ///< the moveit_msgs/Grasp fields of each grasp (--frame-id)
 
   /// "q1" | "q2" (case-insensitive); InputError otherwise.
   void setMeasure(const std::string& name);
@@ -41,8 +41,8 @@ struct PlanFlowOptions {
 };
 
 struct PlanFlowResult {
-  int exit_status = 0;           ///< 0: grasps found; 1: ran, no candidate survived (see reason)
-  std::string reason;            ///< one line, why exit_status is 1
+  int exit_status = 0;  ///< 0: grasps found; 1: ran, no candidate survived (see reason)
+  std::string reason;   ///< one line, why exit_status is 1
   /// {"mesh", "hand", "measure", "seed", "grasps": [...best first...], "stats": {...},
   ///  "timing": {...}}. Each grasp holds graspToJson keys (a valid `raygrasp quality` input)
   /// plus "quality", "robustness", "completed", "X_WH" (4x4 row-major), "joint_angles",
@@ -65,8 +65,8 @@ PlanFlowResult runPlanFlowOnMesh(const TriangleMesh& mesh_W, const std::string& 
                                  const PlanFlowOptions& options, const MeshRepairReport* repair = nullptr);
 
 /// The JSON of a plan result (what runPlanFlow puts in `output`).
-nlohmann::json planResultToJson(const PlanResult& result, const std::string& mesh_name,
-                                const std::string& hand_name, const PlannerOptions& options);
+nlohmann::json planResultToJson(const PlanResult& result, const std::string& mesh_name, const std::string& hand_name,
+                                const PlannerOptions& options);
 
 class HandModel;
 /// InputError naming --preshape / --generator when the hand has no such preshape or the
@@ -76,13 +76,13 @@ void checkGeneratorOptions(const HandModel& hand, const PlannerOptions& planner)
 /// The first `max_grasps` planned grasps (all when <= 0) as pictures' grasps: contacts with their
 /// completed flags, friction, quality, label ("best", "#2", ... after `label_prefix`; two-finger
 /// grasps add their antipodal margin) and the posed hand mesh when the grasp has a hand pose.
-std::vector<RenderGrasp> renderGraspsOf(const std::vector<PlannedGrasp>& grasps, const HandModel& hand,
-                                        int max_grasps, const std::string& label_prefix = "");
+std::vector<RenderGrasp> renderGraspsOf(const std::vector<PlannedGrasp>& grasps, const HandModel& hand, int max_grasps,
+                                        const std::string& label_prefix = "");
 
 /// Registers the shared planner options on a CLI11 (sub)command: --hand, --candidates, --seed,
 /// --threads, --measure, --friction, --contact-model, --support, --no-robust, --robust-radius, --robust-height,
-/// --max-grasps, --no-collision, --generator, --preshape, --package-path, --frame-id. Values land in `options` after parsing (strings are converted
-/// by a parse callback, so call nothing else).
+/// --max-grasps, --no-collision, --generator, --preshape, --package-path, --frame-id. Values land in `options` after
+/// parsing (strings are converted by a parse callback, so call nothing else).
 void addPlanFlowOptions(CLI::App& app, PlanFlowOptions& options);
 
 }  // namespace raygrasp

@@ -26,14 +26,14 @@ struct RenderContact {
 
 struct RenderGrasp {
   std::vector<RenderContact> contacts;
-  double friction = 0.5;    ///< Coulomb mu (> 0): the cone half-angle is atan(mu)
-  double quality = 0.0;     ///< shown as text ("Q=...")
+  double friction = 0.5;  ///< Coulomb mu (> 0): the cone half-angle is atan(mu)
+  double quality = 0.0;   ///< shown as text ("Q=...")
   /// The certified interval, shown after Q when both are finite ("Q=... in [lower, upper]").
   double quality_lower = std::numeric_limits<double>::quiet_NaN();
   double quality_upper = std::numeric_limits<double>::quiet_NaN();
-  bool soft = false;        ///< soft-finger contacts: "soft" after mu
-  std::string label;        ///< e.g. "best", "#2", "mug/0"; shown before the quality
-  TriangleMesh hand_W;      ///< the posed hand in W; may be empty
+  bool soft = false;    ///< soft-finger contacts: "soft" after mu
+  std::string label;    ///< e.g. "best", "#2", "mug/0"; shown before the quality
+  TriangleMesh hand_W;  ///< the posed hand in W; may be empty
 };
 
 struct RenderOptions {
@@ -54,8 +54,8 @@ struct RenderOptions {
 /// The object mesh shaded (Lambert, two-sided), with the grasps over it. InputError on a broken
 /// mesh (validateMesh), bad options, bad grasps (non-finite contacts, friction <= 0) or an
 /// unwritable path. Written atomically.
-void renderGraspPng(const std::string& path, const TriangleMesh& object_W,
-                    const std::vector<RenderGrasp>& grasps, const RenderOptions& options = {});
+void renderGraspPng(const std::string& path, const TriangleMesh& object_W, const std::vector<RenderGrasp>& grasps,
+                    const RenderOptions& options = {});
 
 /// The scan from the sensor's view (camera at scan.sensor_origin with scan.sensor_orientation,
 /// looking along its +z, +y down: the PCD convention), points in their RGB colours (or shaded by
@@ -74,7 +74,7 @@ void writeScenePly(const std::string& path, const TriangleMesh& object, const st
 
 /// The triangle mesh of a friction cone (apex at p, axis +n, half-angle atan(mu), `segments`
 /// side triangles plus a closing cap), as drawn in the pictures and the PLY.
-TriangleMesh frictionConeMesh(const Eigen::Vector3d& p_W, const Eigen::Vector3d& n_W, double friction,
-                              double length_m, int segments = 24);
+TriangleMesh frictionConeMesh(const Eigen::Vector3d& p_W, const Eigen::Vector3d& n_W, double friction, double length_m,
+                              int segments = 24);
 
 }  // namespace raygrasp

@@ -34,9 +34,9 @@ struct ScanFlowOptions {
   /// Built-in hand name or hand YAML file. The parallel jaw by default: the gripper a table-top
   /// robot carries (and the one point-cloud grasp detectors such as GPD plan for).
   std::string hand = "parallel_jaw";
-  HandLoadOptions hand_load;         ///< where a hand file's meshes are found (--package-path)
-  RobotGraspOptions robot;           ///< moveit_msgs/Grasp fields (--frame-id, --base-from-camera)
-  int candidates = 100;              ///< grasp candidates per object
+  HandLoadOptions hand_load;  ///< where a hand file's meshes are found (--package-path)
+  RobotGraspOptions robot;    ///< moveit_msgs/Grasp fields (--frame-id, --base-from-camera)
+  int candidates = 100;       ///< grasp candidates per object
   /// Candidate generator (PlannerOptions::generator); the hand-first ones approach from the
   /// sensor's side and from above the table, never through it (PlannerOptions::view_point_W).
   /// Default in a scan (scanGenerator): approach for hands of 3+ fingers, the paper's contacts
@@ -47,18 +47,18 @@ struct ScanFlowOptions {
   /// candidates are the same: the planner's streams are per candidate index) up to this many;
   /// <= candidates: never escalate.
   int max_candidates = 400;
-  unsigned long seed = 1;            ///< planner seed (objects get seed, seed+1, ...)
-  Measure measure = Measure::Q1;     ///< grasp quality measure the planner ranks by
-  double friction = 0.5;             ///< Coulomb friction coefficient mu of the contacts
+  unsigned long seed = 1;         ///< planner seed (objects get seed, seed+1, ...)
+  Measure measure = Measure::Q1;  ///< grasp quality measure the planner ranks by
+  double friction = 0.5;          ///< Coulomb friction coefficient mu of the contacts
   /// PlannerOptions::contact_model: unset = soft for a hand with pads (the parallel jaw), else point.
   std::optional<ContactModel> contact_model;
-  int threads = 0;                   ///< planner threads; 0 = all cores
-  int max_grasps_per_object = 10;    ///< best grasps kept per object in the outputs
+  int threads = 0;                 ///< planner threads; 0 = all cores
+  int max_grasps_per_object = 10;  ///< best grasps kept per object in the outputs
   /// Grasps rank by the planner's key times this per contact on completed (unseen) surface
   /// (grasping/grasp_ranking.hpp; `scan --completed-weight`). 1: completed contacts count fully.
   double completed_contact_weight = 0.5;
   double occupancy_resolution_m = 0.005;  ///< OctoMap cell size near the objects
-  bool completion = true;            ///< mirror-symmetry completion of the unseen back
+  bool completion = true;                 ///< mirror-symmetry completion of the unseen back
   /// Plan on the convex hull of the seen and mirrored points instead of the stitched mesh: closed
   /// and free of the slivers a noisy stereo surface leaves (hull triangles that bridge unseen
   /// space are flagged completed).
@@ -68,8 +68,8 @@ struct ScanFlowOptions {
   /// (synth_test), but off by default: on the synthetic mustard bottle it made the jaw settle for
   /// one marginal pair near an edge (robustness 0.6) that the triangle normals did not pick.
   bool pad_footprint_normals = false;
-  bool write_meshes = true;          ///< objects/<id>/partial.ply and completed.ply
-  bool write_picture = true;         ///< DIR/scene.png when the picture module is available
+  bool write_meshes = true;   ///< objects/<id>/partial.ply and completed.ply
+  bool write_picture = true;  ///< DIR/scene.png when the picture module is available
   /// Called with one line per stage ("segmented: 3 object(s), 0 off the table", ...), from the
   /// calling thread; empty: silent. The command line prints them on a terminal.
   std::function<void(const std::string&)> on_progress;
@@ -84,8 +84,8 @@ struct ScanFlowOptions {
   /// Point budget of the scan (`--max-points`): big unorganized clouds are voxel-downsampled on
   /// load, summary.json "downsampled" reports it (perception/scan_io.hpp ScanLoadOptions).
   ScanLoadOptions load;
-  SegmentationOptions segmentation;  ///< crop, normals, support plane, objects
-  PartialMeshOptions meshing;        ///< partial mesh per object
+  SegmentationOptions segmentation;      ///< crop, normals, support plane, objects
+  PartialMeshOptions meshing;            ///< partial mesh per object
   CompletionOptions completion_options;  ///< symmetry hypotheses and their scoring
 
   /// Throws InputError naming the first invalid option.
@@ -96,8 +96,8 @@ struct ScanFlowResult {
   /// 0: every stage ran and at least one object has a grasp; 1: ran, but no object or no grasp
   /// (see `reason`). Bad input throws InputError instead (exit 2 for the command line).
   int exit_status = 0;
-  std::string reason;          ///< why exit_status is 1 (empty otherwise)
-  nlohmann::json summary;      ///< exactly what DIR/summary.json holds
+  std::string reason;      ///< why exit_status is 1 (empty otherwise)
+  nlohmann::json summary;  ///< exactly what DIR/summary.json holds
 };
 
 /// Runs the flow on `scan_path` and writes into `out_dir` (created if missing):
@@ -107,7 +107,6 @@ struct ScanFlowResult {
 /// table (not planned) under "off_table". Identical for any `threads` apart from timing fields.
 /// Every file is written atomically. Throws InputError on a broken/empty/all-NaN scan, a bad
 /// intrinsics file, an unknown hand or an unwritable out_dir.
-ScanFlowResult runScanFlow(const std::string& scan_path, const ScanFlowOptions& options,
-                           const std::string& out_dir);
+ScanFlowResult runScanFlow(const std::string& scan_path, const ScanFlowOptions& options, const std::string& out_dir);
 
 }  // namespace raygrasp

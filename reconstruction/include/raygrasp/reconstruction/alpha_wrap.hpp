@@ -28,10 +28,10 @@ TriangleMesh alphaWrap(const TriangleMesh& input, const AlphaWrapOptions& option
 
 /// What CGAL's Polygon Mesh Processing says about a triangle mesh.
 struct SurfaceCheck {
-  bool polygon_mesh = false;       ///< the soup is a combinatorial 2-manifold (edges, vertex links)
-  bool closed = false;             ///< CGAL::is_closed: no border edge
-  bool self_intersecting = true;   ///< PMP::does_self_intersect
-  bool outward = false;            ///< PMP::is_outward_oriented (closed meshes only)
+  bool polygon_mesh = false;      ///< the soup is a combinatorial 2-manifold (edges, vertex links)
+  bool closed = false;            ///< CGAL::is_closed: no border edge
+  bool self_intersecting = true;  ///< PMP::does_self_intersect
+  bool outward = false;           ///< PMP::is_outward_oriented (closed meshes only)
 };
 SurfaceCheck checkSurface(const TriangleMesh& mesh);
 
@@ -40,6 +40,7 @@ SurfaceCheck checkSurface(const TriangleMesh& mesh);
 /// degrees of the nearest seen triangle's (outward, toward the sensor) normal.
 /// The normal test keeps the far side of a thin wrapped sheet, which is as close to the seen
 /// surface as the near side, flagged completed.
-std::vector<std::uint8_t> flagUnseenTriangles(const TriangleMesh& model, const TriangleMesh& seen, double max_distance_m);
+std::vector<std::uint8_t> flagUnseenTriangles(const TriangleMesh& model, const TriangleMesh& seen,
+                                              double max_distance_m);
 
 }  // namespace raygrasp

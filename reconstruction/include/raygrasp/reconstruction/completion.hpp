@@ -43,14 +43,14 @@ enum class CompletionModel {
 };
 
 struct CompletionOptions {
-  double max_angle_rad = 0.5;       ///< orientations in [-max, max] around the viewing direction
-  int angle_steps = 5;              ///< number of orientations (odd: includes the view direction)
-  double offset_step_m = 0.004;     ///< plane positions behind the seen centroid
-  double max_offset_m = 0.12;       ///< farthest plane position (capped by the object's extent)
+  double max_angle_rad = 0.5;            ///< orientations in [-max, max] around the viewing direction
+  int angle_steps = 5;                   ///< number of orientations (odd: includes the view direction)
+  double offset_step_m = 0.004;          ///< plane positions behind the seen centroid
+  double max_offset_m = 0.12;            ///< farthest plane position (capped by the object's extent)
   double visibility_tolerance_m = 0.01;  ///< a mirrored point this much in front of the seen depth is a contradiction
-  int max_score_points = 600;       ///< mirrored points scored per hypothesis (even subsample)
-  double compactness_weight = 0.05; ///< score += weight * offset / max offset
-  double max_violation = 0.15;      ///< more mirrored points in observed free space: rejected
+  int max_score_points = 600;            ///< mirrored points scored per hypothesis (even subsample)
+  double compactness_weight = 0.05;      ///< score += weight * offset / max offset
+  double max_violation = 0.15;           ///< more mirrored points in observed free space: rejected
   /// Mirrored points more than table_tolerance_m below the table, or outside the table's extent
   /// (CompletionEvidence::table_polygon) by more than it: a hypothesis with a larger fraction of
   /// either is rejected (an object stands on the table).
@@ -85,13 +85,13 @@ struct CompletionOptions {
   /// closed enough for ray casting.
   bool close_seams = true;
   int max_hole_edges = 200;
-  void validate() const;            ///< InputError naming the invalid field
+  void validate() const;  ///< InputError naming the invalid field
 };
 
 /// What the scorer may look at. All optional; with none, only the table constrains.
 struct CompletionEvidence {
-  const PointCloud* scan = nullptr;     ///< the organized scan (scan frame) for the image test
-  CameraIntrinsics camera;              ///< its pinhole model (valid when has_camera)
+  const PointCloud* scan = nullptr;  ///< the organized scan (scan frame) for the image test
+  CameraIntrinsics camera;           ///< its pinhole model (valid when has_camera)
   bool has_camera = false;
   const OccupancyMap* occupancy = nullptr;  ///< free-space test
   /// The table's extent: a convex polygon on the table plane (supportPolygon); empty: unbounded.
@@ -101,12 +101,12 @@ struct CompletionEvidence {
 /// The verdict on one symmetry hypothesis.
 struct HypothesisCheck {
   bool accepted = false;
-  std::string reason;                 ///< why rejected (empty when accepted)
-  double free_space_fraction = 0.0;   ///< mirrored points that would have been seen (or lie in free cells)
+  std::string reason;                ///< why rejected (empty when accepted)
+  double free_space_fraction = 0.0;  ///< mirrored points that would have been seen (or lie in free cells)
   double below_table_fraction = 0.0;
   double off_table_fraction = 0.0;
-  double behind_m = 0.0;              ///< farthest mirrored point behind the farthest seen point
-  double max_behind_m = 0.0;          ///< the plausible limit
+  double behind_m = 0.0;      ///< farthest mirrored point behind the farthest seen point
+  double max_behind_m = 0.0;  ///< the plausible limit
 };
 
 /// Checks the hypothesis "the object is symmetric about the plane through `plane_point` with unit
@@ -123,23 +123,23 @@ std::vector<Eigen::Vector3d> supportPolygon(const PointCloud& cloud, const std::
                                             const Plane& table, int stride = 8);
 
 struct CompletionResult {
-  bool completed = false;                   ///< a hypothesis was accepted
-  std::string reason;                       ///< why not (empty when completed)
+  bool completed = false;  ///< a hypothesis was accepted
+  std::string reason;      ///< why not (empty when completed)
   /// Alpha wrap: the closed wrap. Stitched: partial triangles first (same order), then the
   /// mirrored copy, seam strip and hole fills. Not completed: the partial model alone.
   TriangleMesh mesh;
   /// The seen vertices (the partial mesh's, same order), then their mirror images when completed.
   std::vector<Eigen::Vector3d> points;
-  std::vector<std::uint8_t> completed_triangles;  ///< one per triangle: 1 = hypothesised (not seen)
-  Eigen::Vector3d plane_point = Eigen::Vector3d::Zero();   ///< the symmetry plane (scan frame)
+  std::vector<std::uint8_t> completed_triangles;          ///< one per triangle: 1 = hypothesised (not seen)
+  Eigen::Vector3d plane_point = Eigen::Vector3d::Zero();  ///< the symmetry plane (scan frame)
   Eigen::Vector3d plane_normal = Eigen::Vector3d::UnitX();
-  double violation = 1.0;                   ///< fraction of contradicting points of the best hypothesis
+  double violation = 1.0;  ///< fraction of contradicting points of the best hypothesis
   int hypotheses = 0;
   /// Hypotheses rejected for each reason (one reason each, in this order of checking).
   int rejected_below_table = 0, rejected_off_table = 0, rejected_behind = 0, rejected_free_space = 0;
-  CompletionModel model = CompletionModel::Stitched;   ///< how `mesh` was built (when completed)
-  double resolution_m = 0.0;     ///< the scan's resolution r (median partial edge)
-  double alpha_m = 0.0, offset_m = 0.0;  ///< of the wrap (alpha-wrap model)
+  CompletionModel model = CompletionModel::Stitched;  ///< how `mesh` was built (when completed)
+  double resolution_m = 0.0;                          ///< the scan's resolution r (median partial edge)
+  double alpha_m = 0.0, offset_m = 0.0;               ///< of the wrap (alpha-wrap model)
 };
 
 /// Completes `partial` (scan frame) of the object whose seen points are `object_points`, standing
@@ -158,9 +158,9 @@ TriangleMesh convexHullMesh(const std::vector<Eigen::Vector3d>& points, std::vec
 std::vector<Eigen::Vector3f> completionColours(const CompletionResult& completion);
 
 /// A closed convex planning model from a completion: the hull of its points (`points`, or the
-/// mesh vertices when empty; the first `num_seen_vertices` are the seen ones). A hull triangle counts as seen only when its three
-/// vertices are seen points and its edges are at most `max_seen_edge_m` (a longer edge bridges
-/// something the sensor did not see: an opening, a handle's gap, the mirrored back).
+/// mesh vertices when empty; the first `num_seen_vertices` are the seen ones). A hull triangle counts as seen only when
+/// its three vertices are seen points and its edges are at most `max_seen_edge_m` (a longer edge bridges something the
+/// sensor did not see: an opening, a handle's gap, the mirrored back).
 CompletionResult convexModel(const CompletionResult& completion, std::size_t num_seen_vertices, double max_seen_edge_m);
 
 }  // namespace raygrasp

@@ -9,7 +9,7 @@ namespace raygrasp {
 
 struct PartialMeshOptions {
   // Organized clouds: OrganizedFastMesh on the image grid.
-  int triangle_pixel_size = 1;          ///< grid step in pixels
+  int triangle_pixel_size = 1;  ///< grid step in pixels
   /// Longest edge kept: a + b*r + c*r^2, r the range from the sensor (m); drops the faces that
   /// bridge depth discontinuities.
   double max_edge_a_m = 0.01, max_edge_b = 0.0, max_edge_c_per_m = 0.012;

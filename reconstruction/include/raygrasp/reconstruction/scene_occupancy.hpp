@@ -13,11 +13,11 @@
 namespace raygrasp {
 
 struct SceneOccupancyOptions {
-  double resolution_m = 0.005;   ///< cell size
+  double resolution_m = 0.005;  ///< cell size
   /// Unused (kept for source compatibility): every ray is traversed exactly; thinning them
   /// left cells that only a dropped ray crossed unknown.
   bool downsample = true;
-  void validate() const;         ///< InputError naming the invalid field
+  void validate() const;  ///< InputError naming the invalid field
 };
 
 /// Inserts every finite point of `scan` (scan frame, from scan.sensor_origin) whose ray passes
@@ -31,7 +31,7 @@ struct PlanningOccupancyOptions {
   /// Thickness of the shell around the object's model left to the mesh (the fingertip pads must
   /// reach its surface): the hand's pad radius plus one cell is the natural choice.
   double shell_m = 0.015;
-  void validate() const;         ///< InputError naming the invalid field
+  void validate() const;  ///< InputError naming the invalid field
 };
 
 struct PlanningOccupancy {
