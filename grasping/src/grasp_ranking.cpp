@@ -10,7 +10,7 @@
 namespace raygrasp {
 
 double seenWeightedScore(const PlannedGrasp& g, double w) {
-  const double key = g.grasp.contacts.size() == 2 ? g.antipodal_margin_rad : g.quality.value;
+  const double key = g.contacts.size() == 2 ? g.antipodal_margin_rad : g.quality.value;
   int completed = 0;
   for (const PlannedContact& c : g.contacts) completed += c.completed ? 1 : 0;
   // A negative key (never for accepted grasps) would rise when weighted: leave it as it is.

@@ -87,10 +87,12 @@ struct CandidateRecord {
 // pairs force-closure, so the certified quality accepts and ranks them, as for more fingers,
 // and the margin is only reported.
 bool rankingScore(PlannedGrasp& g, double friction, bool soft, double* score) {
-  if (g.grasp.contacts.size() == 2) {
-    const Eigen::Vector3d line = (g.grasp.contacts[1].position - g.grasp.contacts[0].position).normalized();
-    const double a0 = std::acos(std::clamp(line.dot(-g.grasp.contacts[0].normal), -1.0, 1.0));
-    const double a1 = std::acos(std::clamp((-line).dot(-g.grasp.contacts[1].normal), -1.0, 1.0));
+  if (g.contacts.size() == 2) {
+    const Contact& c0 = g.contacts[0].contact;
+    const Contact& c1 = g.contacts[1].contact;
+    const Eigen::Vector3d line = (c1.position - c0.position).normalized();
+    const double a0 = std::acos(std::clamp(line.dot(-c0.normal), -1.0, 1.0));
+    const double a1 = std::acos(std::clamp((-line).dot(-c1.normal), -1.0, 1.0));
     g.antipodal_margin_rad = std::atan(friction) - std::max(a0, a1);
     if (!soft) {
       *score = g.antipodal_margin_rad;
@@ -102,7 +104,7 @@ bool rankingScore(PlannedGrasp& g, double friction, bool soft, double* score) {
 }
 
 // Soft contacts when the hand's pads give torsional friction (planner_contact.cpp).
-void setContactModel(Grasp& grasp, double gamma_m) {
+void setContactModel(PlannedGrasp& grasp, double gamma_m) {
   if (gamma_m > 0.0) {
     grasp.contact_model = ContactModel::Soft;
     grasp.torsional_friction_m = gamma_m;
@@ -182,8 +184,8 @@ void contactsStage(const PlanContext& c, int i, CandidateRecord& rec) {
   }
   PlannedGrasp& g = rec.grasp;
   g.candidate = i;
-  g.grasp.friction = o.friction;
-  setContactModel(g.grasp, c.gamma_m);
+  g.friction = o.friction;
+  setContactModel(g, c.gamma_m);
   for (int j = 0; j < k; ++j) {
     PlacedContact pc;
     if (o.robust_placement) {
@@ -198,11 +200,9 @@ void contactsStage(const PlanContext& c, int i, CandidateRecord& rec) {
       pc.footprint_n_W = probe.footprint_normal_W;
     }
     rec.rays += pc.rays;
-    Contact contact;
-    contact.position = pc.p_W;
-    contact.normal = o.pad_footprint_normals ? pc.footprint_n_W : pc.n_W;
-    g.grasp.contacts.push_back(contact);
     PlannedContact meta;
+    meta.contact.position = pc.p_W;
+    meta.contact.normal = o.pad_footprint_normals ? pc.footprint_n_W : pc.n_W;
     meta.triangle = pc.triangle;
     meta.robustness = pc.robustness;
     meta.moved = pc.moved;
@@ -215,8 +215,8 @@ void contactsStage(const PlanContext& c, int i, CandidateRecord& rec) {
   // §6 filters, cheapest first.
   std::vector<FingertipTarget> targets(k);
   for (int j = 0; j < k; ++j) {
-    targets[j].p_W = g.grasp.contacts[j].position;
-    targets[j].n_W = g.grasp.contacts[j].normal;
+    targets[j].p_W = g.contacts[j].contact.position;
+    targets[j].n_W = g.contacts[j].contact.normal;
   }
   const bool spread_ok = spreadFeasible(c.hand, targets);
   bool support_ok = true;
@@ -300,17 +300,14 @@ void poseStage(const PlanContext& c, const HandPoseOptions& pose_options, std::v
     PlannedGrasp& g = rec.grasp;
     g.X_WH = pose.X_WH;
     g.joint_angles = pose.joint_angles;
-    // Contacts in finger order, so grasp.contacts[i] is finger i's.
-    Grasp reordered = g.grasp;
-    std::vector<PlannedContact> meta(c.k);
+    // Contacts in finger order, so contacts[i] is finger i's.
+    std::vector<PlannedContact> reordered(c.k);
     for (int f = 0; f < c.k; ++f) {
       const int src = pose.target_of_finger.empty() ? f : pose.target_of_finger[f];
-      reordered.contacts[f] = g.grasp.contacts[src];
-      meta[f] = g.contacts[src];
-      meta[f].finger = f;
+      reordered[f] = g.contacts[src];
+      reordered[f].finger = f;
     }
-    g.grasp = std::move(reordered);
-    g.contacts = std::move(meta);
+    g.contacts = std::move(reordered);
   }
 }
 
@@ -390,8 +387,8 @@ void closeAndRecord(const PlanContext& c, int i, Eigen::Isometry3d X_WH, const s
   const int need = c.k == 2 ? 2 : 3;
   PlannedGrasp& g = rec.grasp;
   g.candidate = i;
-  g.grasp.friction = c.o.friction;
-  setContactModel(g.grasp, c.gamma_m);
+  g.friction = c.o.friction;
+  setContactModel(g, c.gamma_m);
   g.preshape = c.preshape_names[preshape];
   Clock::time_point t0 = Clock::now();
   std::vector<FingerClosing> closed = closeHand(c, X_WH, q_pre);
@@ -446,11 +443,9 @@ void closeAndRecord(const PlanContext& c, int i, Eigen::Isometry3d X_WH, const s
     if (closed[f].stop != FingerStop::Contact) continue;
     const RobustnessProbe probe = probeRobustness(*c.caster, closed[f].p_W, closed[f].n_W, c.robust);
     rec.rays += probe.rays;
-    Contact contact;
-    contact.position = closed[f].p_W;
-    contact.normal = c.o.pad_footprint_normals ? probe.footprint_normal_W : closed[f].n_W;
-    g.grasp.contacts.push_back(contact);
     PlannedContact meta;
+    meta.contact.position = closed[f].p_W;
+    meta.contact.normal = c.o.pad_footprint_normals ? probe.footprint_normal_W : closed[f].n_W;
     meta.triangle = closed[f].triangle;
     meta.robustness = probe.robustness;
     meta.completed = !c.o.completed_triangles.empty() && c.o.completed_triangles[closed[f].triangle] != 0;
@@ -712,10 +707,10 @@ void antipodalStage(const PlanContext& c, int i, CandidateRecord& rec) {
 void scoreStage(const PlanContext& c, CandidateRecord& rec) {
   if (rec.outcome != CandidateOutcome::Pending) return;
   PlannedGrasp& g = rec.grasp;
-  g.grasp.torque_origin = c.torque_origin;
-  g.grasp.torque_scale = c.torque_scale;
+  g.torque_origin = c.torque_origin;
+  g.torque_scale = c.torque_scale;
   const Clock::time_point t0 = Clock::now();
-  g.quality = evaluateQuality(g.grasp, c.o.measure, c.o.ranking_quality);
+  g.quality = evaluateQuality(g.grasp(), c.o.measure, c.o.ranking_quality);
   rec.outcome = rankingScore(g, c.o.friction, c.gamma_m > 0.0, &rec.score) ? CandidateOutcome::Accepted
                                                                            : CandidateOutcome::NotForceClosure;
   rec.t_quality = secondsBetween(t0, Clock::now());
@@ -748,6 +743,18 @@ Generator parseGenerator(const std::string& name) {
 Generator resolveGenerator(Generator g, int fingers) {
   if (g != Generator::Default) return g;
   return fingers == 2 ? Generator::Antipodal : Generator::Approach;
+}
+
+Grasp PlannedGrasp::grasp() const {
+  Grasp g;
+  g.contacts.reserve(contacts.size());
+  for (const PlannedContact& c : contacts) g.contacts.push_back(c.contact);
+  g.friction = friction;
+  g.torque_origin = torque_origin;
+  g.torque_scale = torque_scale;
+  g.contact_model = contact_model;
+  g.torsional_friction_m = torsional_friction_m;
+  return g;
 }
 
 const char* candidateOutcomeName(CandidateOutcome o) {
@@ -1119,7 +1126,7 @@ PlanResult planGrasps(const TriangleMesh& mesh_W, const HandModel& hand, const P
   const Clock::time_point t_refine = Clock::now();
   forEachIndex(c.threads, static_cast<int>(keep), [&](int j) {
     PlannedGrasp& g = result.grasps[j];
-    g.quality = evaluateQuality(g.grasp, options.measure, options.quality);
+    g.quality = evaluateQuality(g.grasp(), options.measure, options.quality);
   });
   if (k > 2 || gamma_m > 0.0)
     std::stable_sort(result.grasps.begin(), result.grasps.end(),

@@ -101,13 +101,13 @@ nlohmann::json planResultToJson(const PlanResult& r, const std::string& mesh_nam
     out["support"] = {{"mode", "none"}};
   // Soft contacts (the hand's pads): the model and gamma every grasp below carries. Point-contact
   // plans keep the original keys only.
-  if (!r.grasps.empty() && r.grasps.front().grasp.contact_model == ContactModel::Soft) {
+  if (!r.grasps.empty() && r.grasps.front().contact_model == ContactModel::Soft) {
     out["contact_model"] = contactModelName(ContactModel::Soft);
-    out["torsional_friction"] = r.grasps.front().grasp.torsional_friction_m;
+    out["torsional_friction"] = r.grasps.front().torsional_friction_m;
   }
   json grasps = json::array();
   for (const PlannedGrasp& g : r.grasps) {
-    json jg = graspToJson(g.grasp);
+    json jg = graspToJson(g.grasp());
     json q = qualityToJson(g.quality);
     q["measure"] = measureName(o.measure);
     jg["quality"] = q;
@@ -143,7 +143,7 @@ nlohmann::json planResultToJson(const PlanResult& r, const std::string& mesh_nam
     for (const PlannedContact& c : g.contacts) fingers.push_back(c.finger);
     jg["fingers"] = fingers;
     if (!g.preshape.empty()) jg["preshape"] = g.preshape;
-    if (g.grasp.contacts.size() == 2) jg["antipodal_margin_rad"] = g.antipodal_margin_rad;
+    if (g.contacts.size() == 2) jg["antipodal_margin_rad"] = g.antipodal_margin_rad;
     grasps.push_back(jg);
   }
   out["grasps"] = grasps;
@@ -230,17 +230,16 @@ std::vector<RenderGrasp> renderGraspsOf(const std::vector<PlannedGrasp>& grasps,
   for (std::size_t i = 0; i < grasps.size() && (max_grasps <= 0 || static_cast<int>(i) < max_grasps); ++i) {
     const PlannedGrasp& g = grasps[i];
     RenderGrasp rg;
-    for (std::size_t c = 0; c < g.grasp.contacts.size(); ++c)
-      rg.contacts.push_back(
-          {g.grasp.contacts[c].position, g.grasp.contacts[c].normal, c < g.contacts.size() && g.contacts[c].completed});
-    rg.friction = g.grasp.friction;
+    for (const PlannedContact& c : g.contacts)
+      rg.contacts.push_back({c.contact.position, c.contact.normal, c.completed});
+    rg.friction = g.friction;
     rg.quality = g.quality.value;
     rg.quality_lower = g.quality.lower;
     rg.quality_upper = g.quality.upper;
-    rg.soft = hasSoftContact(g.grasp);
+    rg.soft = hasSoftContact(g.grasp());
     rg.label = label_prefix + (i == 0 ? "best" : "#" + std::to_string(i + 1));
     // Two contacts: the antipodal margin too (two point contacts have Q = 0 and rank by it).
-    if (g.grasp.contacts.size() == 2)
+    if (g.contacts.size() == 2)
       rg.label += " (antipodal margin " +
                   std::to_string(static_cast<int>(std::lround(g.antipodal_margin_rad * 180.0 / 3.14159265358979))) +
                   " deg)";

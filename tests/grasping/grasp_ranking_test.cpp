@@ -13,7 +13,6 @@ namespace {
 PlannedGrasp jaw(int id, double margin, bool c0, bool c1) {
   PlannedGrasp g;
   g.candidate = id;
-  g.grasp.contacts.resize(2);
   g.contacts.resize(2);
   g.contacts[0].completed = c0;
   g.contacts[1].completed = c1;
@@ -23,7 +22,6 @@ PlannedGrasp jaw(int id, double margin, bool c0, bool c1) {
 PlannedGrasp hand4(int id, double q, int completed) {
   PlannedGrasp g;
   g.candidate = id;
-  g.grasp.contacts.resize(4);
   g.contacts.resize(4);
   for (int i = 0; i < completed; ++i) g.contacts[i].completed = true;
   g.quality.value = q;

@@ -81,19 +81,19 @@ TEST(Planner, SphereFourFingersContactsOnSurfaceAndQualityBelowTheTetrahedralOpt
   ASSERT_FALSE(r.grasps.empty());
   for (std::size_t j = 0; j < r.grasps.size(); ++j) {
     const PlannedGrasp& g = r.grasps[j];
-    ASSERT_EQ(g.grasp.contacts.size(), 4u);
+    ASSERT_EQ(g.contacts.size(), 4u);
     if (j > 0) {
       EXPECT_GE(r.grasps[j - 1].quality.value, g.quality.value);
     }
     for (std::size_t c = 0; c < 4; ++c) {
-      EXPECT_LT(distanceToTriangle(sphere, g.contacts[c].triangle, g.grasp.contacts[c].position), 1e-6);
-      EXPECT_NEAR(g.grasp.contacts[c].normal.norm(), 1.0, 1e-12);
-      EXPECT_GT(g.grasp.contacts[c].normal.dot(g.grasp.contacts[c].position.normalized()), 0.98);
+      EXPECT_LT(distanceToTriangle(sphere, g.contacts[c].triangle, g.contacts[c].contact.position), 1e-6);
+      EXPECT_NEAR(g.contacts[c].contact.normal.norm(), 1.0, 1e-12);
+      EXPECT_GT(g.contacts[c].contact.normal.dot(g.contacts[c].contact.position.normalized()), 0.98);
       EXPECT_GE(g.contacts[c].robustness, 0.0);
       EXPECT_LE(g.contacts[c].robustness, 1.0);
     }
     // The reported quality is the evaluator's on exactly these contacts (certified interval).
-    const QualityResult q = evaluateQuality(g.grasp, Measure::Q1, PlannerOptions().quality);
+    const QualityResult q = evaluateQuality(g.grasp(), Measure::Q1, PlannerOptions().quality);
     EXPECT_NEAR(q.value, g.quality.value, 1e-12);
     EXPECT_LE(g.quality.lower, g.quality.upper);
   }
@@ -124,8 +124,8 @@ TEST(Planner, CubeThreeFingersOpposingFacesAndAnalyticQuality) {
   // the opposite face in most candidates, so most kept grasps have anti-parallel n1, n2.
   int opposite = 0;
   for (const PlannedGrasp& g : r.grasps) {
-    for (const Contact& c : g.grasp.contacts) EXPECT_NEAR(c.position.cwiseAbs().maxCoeff(), h, 1e-9);
-    if (g.grasp.contacts[0].normal.dot(g.grasp.contacts[1].normal) < -0.999) ++opposite;
+    for (const PlannedContact& pc : g.contacts) EXPECT_NEAR(pc.contact.position.cwiseAbs().maxCoeff(), h, 1e-9);
+    if (g.contacts[0].contact.normal.dot(g.contacts[1].contact.normal) < -0.999) ++opposite;
   }
   EXPECT_GE(opposite, static_cast<int>(r.grasps.size()) / 2);
   // Cross-check against the evaluator on a hand-made cube grasp: two opposite face centres
@@ -159,8 +159,8 @@ TEST(Planner, IdenticalForAnyThreadCount) {
     for (std::size_t j = 0; j < a.grasps.size(); ++j) {
       EXPECT_EQ(a.grasps[j].candidate, b.grasps[j].candidate);
       EXPECT_EQ(a.grasps[j].quality.value, b.grasps[j].quality.value);
-      for (std::size_t c = 0; c < a.grasps[j].grasp.contacts.size(); ++c)
-        EXPECT_EQ(a.grasps[j].grasp.contacts[c].position, b.grasps[j].grasp.contacts[c].position);
+      for (std::size_t c = 0; c < a.grasps[j].contacts.size(); ++c)
+        EXPECT_EQ(a.grasps[j].contacts[c].contact.position, b.grasps[j].contacts[c].contact.position);
     }
   }
 }
@@ -193,13 +193,13 @@ TEST(Planner, SupportFilterKeepsContactsAwayFromTheTable) {
   EXPECT_NEAR(r.support_W.d, -0.04, 1e-12);
   EXPECT_GT(r.stats.support, 0);
   for (const PlannedGrasp& g : r.grasps)
-    for (const Contact& c : g.grasp.contacts) EXPECT_GE(c.position.z() + 0.04, 0.03);
+    for (const PlannedContact& pc : g.contacts) EXPECT_GE(pc.contact.position.z() + 0.04, 0.03);
   // An explicit plane n.x = d (normalised on the way).
   o.support.mode = SupportMode::Plane;
   o.support.plane_W = Plane{Eigen::Vector3d(0, 0, 2), 0.0};  // z = 0: the lower half is within clearance or below
   const PlanResult p = planGrasps(sphere, hand, o);
   for (const PlannedGrasp& g : p.grasps)
-    for (const Contact& c : g.grasp.contacts) EXPECT_GE(c.position.z(), 0.03);
+    for (const PlannedContact& pc : g.contacts) EXPECT_GE(pc.contact.position.z(), 0.03);
 }
 
 TEST(Planner, CompletedSurfaceIsFlagged) {
@@ -258,12 +258,12 @@ TEST(Planner, SoftJawGraspsRankByTheirCertifiedQuality) {
   ASSERT_FALSE(r.grasps.empty());
   for (std::size_t j = 0; j < r.grasps.size(); ++j) {
     const PlannedGrasp& g = r.grasps[j];
-    EXPECT_EQ(g.grasp.contact_model, ContactModel::Soft);
-    EXPECT_NEAR(g.grasp.torsional_friction_m, gamma, 1e-18);
+    EXPECT_EQ(g.contact_model, ContactModel::Soft);
+    EXPECT_NEAR(g.torsional_friction_m, gamma, 1e-18);
     EXPECT_TRUE(g.quality.force_closure) << g.quality.summary();
     EXPECT_TRUE(std::isfinite(g.antipodal_margin_rad));  // reported; soft pairs rank by quality
     // Inside the bracket of the linearised soft sets (inscribed / circumscribed 12-gons x {+-gamma}).
-    raygrasp::testing::expectInsideLinearisedBracket(g.grasp, o.measure, g.quality, 12);
+    raygrasp::testing::expectInsideLinearisedBracket(g.grasp(), o.measure, g.quality, 12);
     if (j > 0) {
       EXPECT_GE(r.grasps[j - 1].quality.value, g.quality.value);
     }
@@ -272,7 +272,7 @@ TEST(Planner, SoftJawGraspsRankByTheirCertifiedQuality) {
   o.contact_model = ContactModel::Point;
   const PlanResult p = planGrasps(sphere, hand, o);
   ASSERT_FALSE(p.grasps.empty());
-  EXPECT_EQ(p.grasps.front().grasp.contact_model, ContactModel::Point);
+  EXPECT_EQ(p.grasps.front().contact_model, ContactModel::Point);
   EXPECT_EQ(p.grasps.front().quality.value, 0.0);
   // Soft contacts asked of a hand without pads are refused.
   PlannerOptions soft = contactOnly(5);
@@ -368,7 +368,6 @@ void expectPosedGraspsValid(const TriangleMesh& mesh, const HandModel& hand, con
             << "candidate " << g.candidate << ": " << s.link << " below the support plane";
       }
     }
-    ASSERT_EQ(g.contacts.size(), g.grasp.contacts.size());
     for (std::size_t j = 0; j < g.contacts.size(); ++j) {
       const int f = g.contacts[j].finger;
       ASSERT_GE(f, 0);
@@ -376,7 +375,7 @@ void expectPosedGraspsValid(const TriangleMesh& mesh, const HandModel& hand, con
       if (j > 0) {
         EXPECT_GT(f, g.contacts[j - 1].finger) << "contacts in finger order";
       }
-      const Contact& c = g.grasp.contacts[j];
+      const Contact& c = g.contacts[j].contact;
       EXPECT_LT(distanceToTriangle(mesh, g.contacts[j].triangle, c.position), 1e-6);
       const Eigen::Vector3d pad_W = g.X_WH * fingertipFK(hand, f, g.joint_angles[f]).p_H;
       EXPECT_LT((pad_W - (c.position + hand.padRadius_m() * c.normal)).norm(), 1e-3 + 1e-9)
@@ -449,9 +448,9 @@ TEST_P(EveryGenerator, PosedGraspsIdenticalForAnyThreadCount) {
         EXPECT_EQ(a.grasps[j].X_WH.matrix(), b.grasps[j].X_WH.matrix());
         for (std::size_t f = 0; f < a.grasps[j].joint_angles.size(); ++f)
           EXPECT_EQ(a.grasps[j].joint_angles[f], b.grasps[j].joint_angles[f]);
-        ASSERT_EQ(a.grasps[j].grasp.contacts.size(), b.grasps[j].grasp.contacts.size());
-        for (std::size_t c = 0; c < a.grasps[j].grasp.contacts.size(); ++c)
-          EXPECT_EQ(a.grasps[j].grasp.contacts[c].position, b.grasps[j].grasp.contacts[c].position);
+        ASSERT_EQ(a.grasps[j].contacts.size(), b.grasps[j].contacts.size());
+        for (std::size_t c = 0; c < a.grasps[j].contacts.size(); ++c)
+          EXPECT_EQ(a.grasps[j].contacts[c].contact.position, b.grasps[j].contacts[c].contact.position);
         EXPECT_EQ(a.grasps[j].quality.value, b.grasps[j].quality.value);
       }
     }
@@ -516,9 +515,9 @@ TEST(Planner, AntipodalPairOnABoxHasTheBoxWidth) {
     EXPECT_EQ(r.generator, Generator::Antipodal);
     ASSERT_GT(r.grasps.size(), 10u) << r.summary();
     for (const PlannedGrasp& g : r.grasps) {
-      ASSERT_EQ(g.grasp.contacts.size(), 2u);
-      const Contact& a = g.grasp.contacts[0];
-      const Contact& b = g.grasp.contacts[1];
+      ASSERT_EQ(g.contacts.size(), 2u);
+      const Contact& a = g.contacts[0].contact;
+      const Contact& b = g.contacts[1].contact;
       // The pads rest on the faces where they touch: their separation along the face normal is the
       // box's width (the jaw axis follows the drawn pair, tilted within the cone, so the feet may
       // be offset along the faces).
@@ -551,8 +550,8 @@ TEST(Planner, AntipodalPairsOnACylinderSpanItsDiameterWithinTheCone) {
     const PlanResult r = planGrasps(cyl, hand, o);
     ASSERT_GT(r.grasps.size(), 5u) << r.summary();
     for (const PlannedGrasp& g : r.grasps) {
-      ASSERT_EQ(g.grasp.contacts.size(), 2u);
-      const Eigen::Vector3d a = g.grasp.contacts[0].position, b = g.grasp.contacts[1].position;
+      ASSERT_EQ(g.contacts.size(), 2u);
+      const Eigen::Vector3d a = g.contacts[0].contact.position, b = g.contacts[1].contact.position;
       const double chord = Eigen::Vector2d(a.x() - b.x(), a.y() - b.y()).norm();
       EXPECT_LE(chord, 2 * R + 1e-6) << "candidate " << g.candidate;
       EXPECT_GE(chord, 2 * R * std::cos(std::atan(mu)) * std::cos(M_PI / 96) - 1e-6) << "candidate " << g.candidate;
@@ -576,10 +575,10 @@ TEST(Planner, ApproachContactsAreWherePadsTouch) {
     EXPECT_EQ(r.generator, Generator::Approach);
     ASSERT_FALSE(r.grasps.empty()) << r.summary();
     for (const PlannedGrasp& g : r.grasps) {
-      EXPECT_GE(g.grasp.contacts.size(), 3u);
+      EXPECT_GE(g.contacts.size(), 3u);
       EXPECT_TRUE(g.quality.force_closure);
       for (std::size_t j = 0; j < g.contacts.size(); ++j) {
-        const Contact& c = g.grasp.contacts[j];
+        const Contact& c = g.contacts[j].contact;
         EXPECT_NEAR(c.position.norm(), R, 1.5e-3);  // the icosphere's chord error
         EXPECT_GT(c.normal.dot(c.position.normalized()), 0.99);
         const Eigen::Vector3d pad_W =

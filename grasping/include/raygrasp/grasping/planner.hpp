@@ -158,8 +158,9 @@ struct PlannerOptions {
   void validate() const;
 };
 
-/// One planned contact: the grasp contact plus where it came from.
+/// One planned contact: the evaluator's contact and where it came from.
 struct PlannedContact {
+  Contact contact;          ///< position and (inward-facing) normal, as evaluateQuality takes it
   int triangle = -1;        ///< mesh triangle the contact lies on
   double robustness = 0.0;  ///< §7 smoothness in [0, 1]: 1 - max deviation / r (1 = flat)
   bool moved = false;       ///< robust placement moved it
@@ -169,11 +170,18 @@ struct PlannedContact {
 
 struct PlannedGrasp {
   int candidate = -1;  ///< index of the candidate that produced it
-  Grasp grasp;         ///< a valid grasp for evaluateQuality / `raygrasp quality`
-  /// Same order as grasp.contacts, in finger order. The contacts generator gives one contact per
-  /// finger; the hand-first generators one per finger whose pad touches (a four-finger hand may
-  /// hold with three), PlannedContact::finger names it.
+  /// In finger order. The contacts generator gives one contact per finger; the hand-first
+  /// generators one per finger whose pad touches (a four-finger hand may hold with three),
+  /// PlannedContact::finger names it.
   std::vector<PlannedContact> contacts;
+  /// The grasp-wide part of the evaluator's Grasp (see grasp.hpp); grasp() joins it to the contacts.
+  double friction = 0.5;
+  ContactModel contact_model = ContactModel::Point;
+  double torsional_friction_m = 0.0;
+  Eigen::Vector3d torque_origin = Eigen::Vector3d::Zero();
+  double torque_scale = 1.0;
+  /// The grasp as evaluateQuality and `raygrasp quality` take it (contacts in the same order).
+  Grasp grasp() const;
   std::string preshape;  ///< hand-first generators: the preshape closed from
   QualityResult quality;
   /// Two-finger hands only: atan(mu) minus the larger angle between the contact line and an
