@@ -4,9 +4,9 @@
 
 #include <cmath>
 #include <limits>
-#include <random>
 
 #include "raygrasp/geometry/error.hpp"
+#include "raygrasp/geometry/random.hpp"
 #include "raygrasp/geometry/raycast.hpp"
 
 namespace raygrasp {
@@ -67,8 +67,7 @@ SyntheticScan renderSyntheticScan(const TriangleMesh& mesh_O, const SyntheticVie
   cloud.points.assign(static_cast<std::size_t>(k.width) * k.height,
                       Eigen::Vector3f::Constant(std::numeric_limits<float>::quiet_NaN()));
   RayCaster caster(mesh_O);
-  std::mt19937_64 rng(opt.seed);
-  std::normal_distribution<double> gauss(0.0, 1.0);
+  SplitMix64 rng(opt.seed);  // the same noise with every standard library (geometry/random.hpp)
   for (int v = 0; v < k.height; ++v) {
     for (int u = 0; u < k.width; ++u) {
       const Eigen::Vector3d d_S((u - k.cx) / k.fx, (v - k.cy) / k.fy, 1.0);  // z = 1: t is depth per unit
@@ -93,7 +92,7 @@ SyntheticScan renderSyntheticScan(const TriangleMesh& mesh_O, const SyntheticVie
       const double norm_d = d_S.norm();
       double depth = t / norm_d;  // z in S
       if (opt.noise_sigma_m > 0) {
-        depth += opt.noise_sigma_m * depth * depth * gauss(rng);
+        depth += opt.noise_sigma_m * depth * depth * rng.normal();
         const double disparity = k.fx * opt.baseline_m / depth;
         const double dq = std::round(disparity * opt.disparity_subpixel) / opt.disparity_subpixel;
         if (!(dq > 0)) continue;
