@@ -62,8 +62,7 @@ void addRobotGraspFields(nlohmann::json& grasps_json, const std::vector<PlannedG
     nlohmann::json& jg = grasps_json[i];
     jg["id"] = id_prefix + "grasp_" + std::to_string(i);
     jg["grasp_quality"] = g.quality.value;
-    if (g.contacts.size() == 2)
-      jg["width"] = (g.contacts[0].contact.position - g.contacts[1].contact.position).norm();
+    if (g.contacts.size() == 2) jg["width"] = (g.contacts[0].contact.position - g.contacts[1].contact.position).norm();
     if (g.joint_angles.empty()) continue;  // no hand pose was computed (contacts only)
     const Eigen::Isometry3d X_BR = options.X_BW * g.X_WH * X_HR;
     Eigen::Quaterniond quat(X_BR.linear());
