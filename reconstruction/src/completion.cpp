@@ -26,6 +26,7 @@ void CompletionOptions::validate() const {
   need(visibility_tolerance_m >= 0, "visibility_tolerance_m must be >= 0");
   need(max_score_points >= 10, "max_score_points must be >= 10");
   need(compactness_weight >= 0, "compactness_weight must be >= 0");
+  need(facing_weight >= 0 && std::isfinite(facing_weight), "facing_weight must be >= 0");
   need(max_violation >= 0 && max_violation <= 1, "max_violation in [0, 1]");
   need(max_hole_edges >= 0, "max_hole_edges must be >= 0");
   need(table_tolerance_m >= 0 && std::isfinite(table_tolerance_m), "table_tolerance_m must be >= 0");
@@ -512,7 +513,8 @@ CompletionResult completeBySymmetry(const TriangleMesh& partial, const std::vect
       const Eigen::Vector3d x0 = centroid + s * m;
       ++res.hypotheses;
       const HypothesisCheck c = ctx.check(sample, x0, m);
-      const double score = c.free_space_fraction + opt.compactness_weight * (max_offset > 0 ? s / max_offset : 0.0);
+      const double score = c.free_space_fraction + opt.compactness_weight * (max_offset > 0 ? s / max_offset : 0.0) +
+                           opt.facing_weight * (opt.max_angle_rad > 0 ? std::abs(ang) / opt.max_angle_rad : 0.0);
       if (!c.accepted) {
         if (c.below_table_fraction > opt.max_below_table_fraction)
           ++res.rejected_below_table;

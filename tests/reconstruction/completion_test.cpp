@@ -29,7 +29,7 @@ struct Scene {
   std::vector<Eigen::Vector3f> points;
 };
 
-Scene cylinderScene(double noise, double azimuth) {
+Scene cylinderScene(double noise, double azimuth, std::uint64_t seed = 1) {
   Scene s;
   SyntheticView view;
   view.azimuth_rad = azimuth;
@@ -38,6 +38,7 @@ Scene cylinderScene(double noise, double azimuth) {
   SyntheticScanOptions opt;
   opt.table = true;
   opt.noise_sigma_m = noise;
+  opt.seed = seed;
   s.scan = renderSyntheticScan(makeCylinderMesh(kR, kH, 96), view, opt);
   s.seg = segmentScene(s.scan.cloud);
   EXPECT_EQ(s.seg.objects.size(), 1u);
@@ -54,13 +55,8 @@ CompletionEvidence imageEvidence(const Scene& s) {
   ev.has_camera = true;
   return ev;
 }
-}  // namespace
 
-class CylinderCompletion : public ::testing::TestWithParam<std::pair<double, double>> {};
-
-TEST_P(CylinderCompletion, MirroredBackLiesOnTheTrueCylinder) {
-  const auto [noise, azimuth] = GetParam();
-  const Scene s = cylinderScene(noise, azimuth);
+void expectMirroredBackOnTheCylinder(const Scene& s, double noise) {
   ASSERT_FALSE(s.partial.triangles.empty());
   CompletionOptions stitched;  // the layout below: partial, then its mirror image
   stitched.model = CompletionModel::Stitched;
@@ -93,7 +89,18 @@ TEST_P(CylinderCompletion, MirroredBackLiesOnTheTrueCylinder) {
   for (std::size_t t = 0; t < r.mesh.triangles.size(); ++t)
     ASSERT_EQ(r.completed_triangles[t], t < s.partial.triangles.size() ? 0 : 1);
 }
+}  // namespace
 
+class CylinderCompletion : public ::testing::TestWithParam<std::pair<double, double>> {};
+
+// Noisy views: three noise realisations, so the test does not rest on one.
+TEST_P(CylinderCompletion, MirroredBackLiesOnTheTrueCylinder) {
+  const auto [noise, azimuth] = GetParam();
+  for (std::uint64_t seed : noise > 0 ? std::vector<std::uint64_t>{1, 2, 3} : std::vector<std::uint64_t>{1}) {
+    SCOPED_TRACE("noise seed " + std::to_string(seed));
+    expectMirroredBackOnTheCylinder(cylinderScene(noise, azimuth, seed), noise);
+  }
+}
 INSTANTIATE_TEST_SUITE_P(Views, CylinderCompletion,
                          ::testing::Values(std::make_pair(0.0, 0.3), std::make_pair(0.002, 2.0)),
                          [](const auto& info) {  // noise in um, view azimuth in mrad
@@ -409,11 +416,9 @@ TEST(Completion, NoSurvivingHypothesisFallsBackToTheSeenSurface) {
   for (auto f : r.completed_triangles) EXPECT_EQ(f, 0);
 }
 
-// The alpha-wrap model: the wrap of the seen cylinder, its mirror and its base is closed,
-// 2-manifold and free of self intersections (CGAL), closed by edge pairing with about the true
-// volume (independent), and its completed surface lies on the true cylinder.
-TEST(Completion, AlphaWrappedCylinderIsClosedManifoldAndOnTheTrueSurface) {
-  const Scene s = cylinderScene(0.002, 2.0);
+namespace {
+void expectAlphaWrappedCylinder(std::uint64_t seed) {
+  const Scene s = cylinderScene(0.002, 2.0, seed);
   ASSERT_FALSE(s.partial.triangles.empty());
   CompletionOptions o;
   o.model = CompletionModel::AlphaWrap;
@@ -450,8 +455,21 @@ TEST(Completion, AlphaWrappedCylinderIsClosedManifoldAndOnTheTrueSurface) {
   EXPECT_GT(seen, 50);
   EXPECT_GT(completed, 50);
   std::sort(dist.begin(), dist.end());
+  // The wrap lies offset_m (~1.2 mm) outside the noisy points; the plane is placed to a quarter of
+  // offset_step_m (1 mm), which puts the mirrored side up to ~2 mm off: 5 mm bounds the tail.
   EXPECT_LT(dist[dist.size() / 2], 0.002);
-  EXPECT_LT(dist[dist.size() * 95 / 100], 0.004);
+  EXPECT_LT(dist[dist.size() * 95 / 100], 0.005);
+}
+}  // namespace
+
+// The alpha-wrap model: the wrap of the seen cylinder, its mirror and its base is closed,
+// 2-manifold and free of self intersections (CGAL), closed by edge pairing with about the true
+// volume (independent), and its completed surface lies on the true cylinder.
+TEST(Completion, AlphaWrappedCylinderIsClosedManifoldAndOnTheTrueSurface) {
+  for (std::uint64_t seed : {1, 2, 3}) {  // three noise realisations
+    SCOPED_TRACE("noise seed " + std::to_string(seed));
+    expectAlphaWrappedCylinder(seed);
+  }
 }
 
 // A cup seen from above at an angle: the wrap goes into the opening down to the base; no surface

@@ -123,33 +123,38 @@ TEST(PartialMesh, UnorganizedCapUsesGreedyProjection) {
 }
 
 // Taubin smoothing takes sensor noise off a synthetic box scan: the vertices come closer to the
-// true faces (analytic distance), and the silhouette does not shrink.
+// true faces (analytic distance), and the silhouette does not shrink below the box's footprint
+// (the top face is seen whole, so the seen extent is the box's). Three noise realisations.
 TEST(PartialMesh, SmoothingBringsNoisyVerticesToTheTrueSurface) {
   const Eigen::Vector3d half = kBoxHalf;
-  const SyntheticScan s = boxOnTableScan(0.004, 5);
-  const SceneSegmentation seg = segmentScene(s.cloud);
-  ASSERT_EQ(seg.objects.size(), 1u);
-  const Eigen::Isometry3d X_OS = s.X_SO.inverse();
-  auto stats = [&](int iterations, double* rms, double* extent) {
-    PartialMeshOptions o;
-    o.smoothing_iterations = iterations;
-    const TriangleMesh m = buildPartialMesh(seg.objects[0].cloud, o);
-    ASSERT_GT(m.triangles.size(), 1000u);
-    double sum = 0;
-    Eigen::AlignedBox3d box;
-    for (const auto& v : m.vertices) {
-      const Eigen::Vector3d q = X_OS * v;
-      const double d = (q.cwiseAbs() - half).maxCoeff();  // distance to the nearest face (off the edges)
-      sum += d * d;
-      box.extend(q);
-    }
-    *rms = std::sqrt(sum / m.vertices.size());
-    *extent = box.sizes().head<2>().norm();
-  };
-  double rms_raw, rms_smooth, extent_raw, extent_smooth;
-  stats(0, &rms_raw, &extent_raw);
-  stats(5, &rms_smooth, &extent_smooth);
-  EXPECT_GT(rms_raw, 4e-4);
-  EXPECT_LT(rms_smooth, 0.7 * rms_raw) << rms_raw;
-  EXPECT_GT(extent_smooth, 0.97 * extent_raw);
+  const double footprint_diagonal = 2 * half.head<2>().norm();
+  for (unsigned long seed : {5ul, 6ul, 7ul}) {
+    SCOPED_TRACE("noise seed " + std::to_string(seed));
+    const SyntheticScan s = boxOnTableScan(0.004, seed);
+    const SceneSegmentation seg = segmentScene(s.cloud);
+    ASSERT_EQ(seg.objects.size(), 1u);
+    const Eigen::Isometry3d X_OS = s.X_SO.inverse();
+    auto stats = [&](int iterations, double* rms, double* extent) {
+      PartialMeshOptions o;
+      o.smoothing_iterations = iterations;
+      const TriangleMesh m = buildPartialMesh(seg.objects[0].cloud, o);
+      ASSERT_GT(m.triangles.size(), 1000u);
+      double sum = 0;
+      Eigen::AlignedBox3d box;
+      for (const auto& v : m.vertices) {
+        const Eigen::Vector3d q = X_OS * v;
+        const double d = (q.cwiseAbs() - half).maxCoeff();  // distance to the nearest face (off the edges)
+        sum += d * d;
+        box.extend(q);
+      }
+      *rms = std::sqrt(sum / m.vertices.size());
+      *extent = box.sizes().head<2>().norm();
+    };
+    double rms_raw, rms_smooth, extent_raw, extent_smooth;
+    stats(0, &rms_raw, &extent_raw);
+    stats(5, &rms_smooth, &extent_smooth);
+    EXPECT_GT(rms_raw, 4e-4);
+    EXPECT_LT(rms_smooth, 0.7 * rms_raw) << rms_raw;
+    EXPECT_GT(extent_smooth, 0.97 * footprint_diagonal) << "raw extent " << extent_raw;
+  }
 }

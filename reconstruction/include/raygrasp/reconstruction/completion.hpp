@@ -50,7 +50,11 @@ struct CompletionOptions {
   double visibility_tolerance_m = 0.01;  ///< a mirrored point this much in front of the seen depth is a contradiction
   int max_score_points = 600;            ///< mirrored points scored per hypothesis (even subsample)
   double compactness_weight = 0.05;      ///< score += weight * offset / max offset
-  double max_violation = 0.15;           ///< more mirrored points in observed free space: rejected
+  /// score += weight * |angle| / max_angle_rad. Every vertical plane through a cylinder's axis is a
+  /// symmetry the free-space test cannot tell apart; the one facing the sensor mirrors the seen
+  /// half onto the unseen back, a turned one partly back onto the seen front (and leaves a gap).
+  double facing_weight = 0.05;
+  double max_violation = 0.15;  ///< more mirrored points in observed free space: rejected
   /// Mirrored points more than table_tolerance_m below the table, or outside the table's extent
   /// (CompletionEvidence::table_polygon) by more than it: a hypothesis with a larger fraction of
   /// either is rejected (an object stands on the table).
