@@ -8,6 +8,7 @@
 #include "hand_impl.hpp"
 #include "lsq_solver.hpp"
 #include "raygrasp/geometry/error.hpp"
+#include "raygrasp/geometry/math.hpp"
 #include "raygrasp/geometry/random.hpp"
 
 namespace raygrasp {
@@ -149,7 +150,7 @@ std::string mm(double m) {
 std::string deg(double r) {
   std::ostringstream os;
   os.precision(3);
-  os << r * 180.0 / 3.14159265358979323846 << " deg";
+  os << r * 180.0 / kPi << " deg";
   return os.str();
 }
 }  // namespace

@@ -10,6 +10,7 @@
 #include "cli_checks.hpp"
 #include "raygrasp/geometry/atomic_file.hpp"
 #include "raygrasp/geometry/error.hpp"
+#include "raygrasp/geometry/math.hpp"
 #include "raygrasp/hand/collision.hpp"
 #include "raygrasp/hand/hand_model.hpp"
 #include "raygrasp/pipelines/json_io.hpp"
@@ -241,8 +242,7 @@ std::vector<RenderGrasp> renderGraspsOf(const std::vector<PlannedGrasp>& grasps,
     // Two contacts: the antipodal margin too (two point contacts have Q = 0 and rank by it).
     if (g.contacts.size() == 2)
       rg.label += " (antipodal margin " +
-                  std::to_string(static_cast<int>(std::lround(g.antipodal_margin_rad * 180.0 / 3.14159265358979))) +
-                  " deg)";
+                  std::to_string(static_cast<int>(std::lround(g.antipodal_margin_rad * 180.0 / kPi))) + " deg)";
     if (!g.joint_angles.empty()) {
       HandPose pose;
       pose.reachable = true;
