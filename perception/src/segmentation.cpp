@@ -423,11 +423,14 @@ bool junctionSide(const Cloud& cloud_S, const Normals& normals_S, const std::vec
 //      lowest point is below its own top) and does not rise above it (its top is not above the
 //      neighbour's), it hangs inside the neighbour's height band and is part of it. An object
 //      behind another, foot hidden, is seen from over the front one's top, so it rises above it.
-//   2. Shallow stacking: a segment on top of an adjacent one is part of it when their junction
-//      bends by less than twice LCCP's concavity tolerance (mean normals of the points of each
-//      within seed_resolution_m of the other: averaging over the junction removes the noise that
-//      made single supervoxel edges concave). An object resting on another meets its top face at
-//      its own sides, a bend near 90 degrees; a bend of a few degrees is one surface's profile.
+//   2. Shallow junction: two adjacent segments are one surface when their junction bends by less
+//      than twice LCCP's concavity tolerance (mean normals of the points of each within
+//      seed_resolution_m of the other: averaging over the junction removes the noise that made
+//      single supervoxel edges concave), whatever their heights. Objects meet where their faces
+//      turn: one resting on another meets its top face at its own sides, two standing side by side
+//      meet at their sides, bends near 90 degrees; a bend of a few degrees is one surface's profile
+//      (a gently curved wall, the inside of a wide bowl, LCCP cuts wherever noise tips a single
+//      supervoxel edge concave).
 // Height comparisons between two segments allow twice support_gap_m (two noisy ends). Smallest
 // segments first, repeated until none merges; of several candidates the largest neighbour takes
 // the segment. Adjacency is LCCP's (supervoxels touching in the octree).
@@ -439,13 +442,14 @@ void mergeBySupport(const Cloud& cloud_S, const Normals& normals_S, const std::v
   const double grounded = opt.min_height_m + opt.support_gap_m;
   const double pair_gap = 2 * opt.support_gap_m;
   const double cos_shallow = std::cos(std::min(90.0, 2 * opt.concavity_tolerance_deg) * kPi / 180.0);
+  auto hangsOn = [&](std::size_t a, std::size_t b) {
+    if (band[a].low >= band[b].high - pair_gap) return false;  // a is on top of b
+    if (band[a].low <= grounded) return false;                 // a stands on the table
+    if (band[b].low >= band[a].high - pair_gap) return false;  // b is on top of a
+    return band[a].high <= band[b].high + pair_gap;            // a hangs inside b's band
+  };
   auto partOf = [&](std::size_t a, std::size_t b) {
-    const bool on_top = band[a].low >= band[b].high - pair_gap;
-    if (!on_top) {
-      if (band[a].low <= grounded) return false;                 // stands on the table
-      if (band[b].low >= band[a].high - pair_gap) return false;  // b is on top of a
-      return band[a].high <= band[b].high + pair_gap;            // hangs inside b's band
-    }
+    if (hangsOn(a, b)) return true;
     Junction ja, jb;
     if (!junctionSide(cloud_S, normals_S, seg->members[a], seg->members[b], opt.seed_resolution_m, &ja) ||
         !junctionSide(cloud_S, normals_S, seg->members[b], seg->members[a], opt.seed_resolution_m, &jb))

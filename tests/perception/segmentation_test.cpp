@@ -201,6 +201,55 @@ TEST(Segmentation, HangingPartJoinsItsObjectStackedBoxStaysApart) {
   EXPECT_EQ(two.objects.size(), 2u);
 }
 
+namespace {
+// Two boards (10 x 8 x 1 cm) standing on the table, joined along a vertical edge at x = y = 0 and
+// bent by `bend_deg` into a V that opens toward +y (concave seen from there).
+TriangleMesh boardsInV(double bend_deg) {
+  const double half_bend = bend_deg * M_PI / 360.0, arm = 0.05;
+  TriangleMesh m;
+  for (int side : {-1, 1}) {
+    const TriangleMesh board = makeBoxMesh(Eigen::Vector3d(arm, 0.005, 0.04));
+    const Eigen::Isometry3d X =
+        Eigen::Translation3d(side * arm * std::cos(half_bend), arm * std::sin(half_bend), 0.04) *
+        Eigen::AngleAxisd(side * half_bend, Eigen::Vector3d::UnitZ());
+    const int off = static_cast<int>(m.vertices.size());
+    for (const auto& v : board.vertices) m.vertices.push_back(X * v);
+    for (const auto& t : board.triangles) m.triangles.push_back(t + Eigen::Vector3i::Constant(off));
+  }
+  return m;
+}
+
+SceneSegmentation segmentBoards(double bend_deg, const SegmentationOptions& opt) {
+  SyntheticView view;
+  view.azimuth_rad = M_PI / 2;  // looking into the V
+  view.elevation_rad = 35 * M_PI / 180;
+  view.distance_m = 0.7;
+  SyntheticScanOptions sopt;
+  sopt.table = true;
+  sopt.noise_sigma_m = 0.001;
+  sopt.table_half_size_m = 0.3;
+  return segmentScene(renderSyntheticScan(boardsInV(bend_deg), view, sopt).cloud, opt);
+}
+}  // namespace
+
+// Support reasoning, shallow junction: both boards stand on the table, so neither hangs. Bent by
+// 15 degrees (more than LCCP's 10 degree tolerance, less than twice it) they are one gently
+// turning surface that LCCP cuts and the merge joins; at a 90 degree corner they meet as two
+// objects standing side by side would, and stay apart.
+TEST(Segmentation, ShallowJunctionJoinsStandingPiecesCornerStaysApart) {
+  SegmentationOptions lccp_only;
+  lccp_only.support_merge = false;
+  const SceneSegmentation cut = segmentBoards(15, lccp_only);
+  ASSERT_TRUE(cut.plane_found) << cut.note;
+  EXPECT_EQ(cut.objects.size(), 2u);  // LCCP alone cuts at the bend
+  const SceneSegmentation joined = segmentBoards(15, SegmentationOptions{});
+  ASSERT_EQ(joined.objects.size(), 1u);
+  EXPECT_GT(joined.objects[0].indices.size(), cut.objects[0].indices.size() + cut.objects[1].indices.size() * 9 / 10);
+  const SceneSegmentation corner = segmentBoards(90, SegmentationOptions{});
+  ASSERT_TRUE(corner.plane_found) << corner.note;
+  EXPECT_EQ(corner.objects.size(), 2u);
+}
+
 TEST(Segmentation, SupportGapIsValidated) {
   SegmentationOptions opt;
   opt.support_gap_m = -0.001;
