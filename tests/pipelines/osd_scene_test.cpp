@@ -119,9 +119,9 @@ bool contactOnPart(const Eigen::Vector3d& x, const Labelled& s, const std::vecto
 
 // A bundled scene and the floor its current figures must keep: parts segmented, false segments,
 // parts grasped (osd-score.py's definitions). learn33's pile holds 8 labelled parts, among them
-// the lids of two cans, each labelled apart from its can: a lid whose rim LCCP joins to the can
-// body is not segmented on its own. Grasps are the parallel jaw's on the current candidate
-// generator (most seen-only objects get none: issue 14).
+// the insides of two mugs and a bowl, each labelled apart from its outside: the inside of the far
+// mug, which the support merge joins to the mug, is not segmented on its own. Grasps are the
+// parallel jaw's on the current candidate generator (most seen-only objects get none: issue 14).
 struct SceneCase {
   std::string file;
   int max_missing_parts;  // parts - segmented <= this
