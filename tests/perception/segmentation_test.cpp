@@ -250,6 +250,24 @@ TEST(Segmentation, ShallowJunctionJoinsStandingPiecesCornerStaysApart) {
   EXPECT_EQ(corner.objects.size(), 2u);
 }
 
+// Two boxes standing side by side, touching, the front of one 1 cm nearer the sensor: the bend is
+// measured at the junction itself, where the nearer box's side meets the other's front (near
+// 90 degrees), not over the two fronts beside it (a few degrees), so they stay apart.
+TEST(Segmentation, BoxesSideBySideWithFrontsNearlyFlushStayApart) {
+  const TriangleMesh boxes = twoBoxes(Eigen::Vector3d(0.04, 0.03, 0.05), Eigen::Vector3d(0.035, 0.03, 0.04),
+                                      Eigen::Vector3d(0.075, 0.01, 0.04));
+  SyntheticView view;
+  view.azimuth_rad = M_PI / 2;
+  view.elevation_rad = 35 * M_PI / 180;
+  view.distance_m = 0.7;
+  SyntheticScanOptions sopt;
+  sopt.table = true;
+  sopt.noise_sigma_m = 0.0015;
+  const SceneSegmentation seg = segmentScene(renderSyntheticScan(boxes, view, sopt).cloud, SegmentationOptions{});
+  ASSERT_TRUE(seg.plane_found) << seg.note;
+  EXPECT_EQ(seg.objects.size(), 2u);
+}
+
 TEST(Segmentation, SupportGapIsValidated) {
   SegmentationOptions opt;
   opt.support_gap_m = -0.001;
