@@ -37,7 +37,9 @@ namespace {
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
 
-nlohmann::json boxJson(const Eigen::AlignedBox3d& b) { return {{"min", vec3ToJson(b.min())}, {"max", vec3ToJson(b.max())}}; }
+nlohmann::json boxJson(const Eigen::AlignedBox3d& b) {
+  return {{"min", vec3ToJson(b.min())}, {"max", vec3ToJson(b.max())}};
+}
 
 Eigen::AlignedBox3d dilate(Eigen::AlignedBox3d b, double m) {
   b.min().array() -= m;
@@ -96,7 +98,8 @@ void ScanFlowOptions::validate() const {
   if (max_grasps_per_object < 1) throw InputError("max grasps per object must be >= 1");
   if (!(completed_contact_weight >= 0 && completed_contact_weight <= 1))
     throw InputError("--completed-weight must be in [0, 1], found " + std::to_string(completed_contact_weight));
-  if (!(shell_m <= 0.1)) throw InputError("shell must be <= 0.1 m (< 0: pad radius + one cell), found " + std::to_string(shell_m));
+  if (!(shell_m <= 0.1))
+    throw InputError("shell must be <= 0.1 m (< 0: pad radius + one cell), found " + std::to_string(shell_m));
   if (!(occupancy_margin_m >= 0)) throw InputError("occupancy margin must be >= 0 m");
   if (!(depth_units_per_m > 0) || !std::isfinite(depth_units_per_m))
     throw InputError("--depth-scale must be a finite number > 0 (depth units per metre), found " +
@@ -154,6 +157,63 @@ Generator scanGenerator(Generator g, int fingers) {
   return fingers >= 3 ? Generator::Approach : Generator::Contacts;
 }
 
+double planningShell_m(const HandModel& hand, bool completed, double cell_m) {
+  const double touch = hand.padRadius_m() + cell_m;
+  if (!completed) return touch;
+  return std::min(kMaxPlanningShell_m, std::max(touch, 0.5 * hand.maxSpread_m() + hand.padRadius_m() + cell_m));
+}
+
+namespace {
+
+void addStats(PlannerStats* into, const PlannerStats& s) {
+  into->candidates += s.candidates;
+  into->generation_failed += s.generation_failed;
+  into->spread += s.spread;
+  into->support += s.support;
+  into->reach += s.reach;
+  into->collision += s.collision;
+  into->not_force_closure += s.not_force_closure;
+  into->accepted += s.accepted;
+  into->approach += s.approach;
+  into->friction_cone += s.friction_cone;
+  into->palm_collision += s.palm_collision;
+  into->few_contacts += s.few_contacts;
+  into->generation_s += s.generation_s;
+  into->robust_s += s.robust_s;
+  into->filter_s += s.filter_s;
+  into->collision_s += s.collision_s;
+  into->quality_s += s.quality_s;
+  into->refine_s += s.refine_s;
+  into->setup_s += s.setup_s;
+  into->loop_wall_s += s.loop_wall_s;
+  into->total_wall_s += s.total_wall_s;
+  into->rays_cast += s.rays_cast;
+}
+
+}  // namespace
+
+PlanResult escalatingPlan(const TriangleMesh& mesh_W, const HandModel& hand, const PlannerOptions& options,
+                          int max_candidates) {
+  PlanResult plan = planGrasps(mesh_W, hand, options);
+  int used = options.num_candidates;
+  for (std::uint64_t round = 1; plan.grasps.empty() && used < max_candidates; ++round) {
+    PlannerOptions more = options;
+    more.num_candidates = std::min(max_candidates, 4 * used) - used;
+    more.seed = options.seed + round * 0x9E3779B97F4A7C15ULL;  // a stream apart from the earlier rounds'
+    PlanResult next = planGrasps(mesh_W, hand, more);
+    for (PlannedGrasp& g : next.grasps) g.candidate += used;
+    next.outcomes.insert(next.outcomes.begin(), plan.outcomes.begin(), plan.outcomes.end());
+    next.candidate_quality.insert(next.candidate_quality.begin(), plan.candidate_quality.begin(),
+                                  plan.candidate_quality.end());
+    PlannerStats stats = plan.stats;
+    addStats(&stats, next.stats);
+    next.stats = stats;
+    plan = std::move(next);
+    used += more.num_candidates;
+  }
+  return plan;
+}
+
 namespace {
 
 // Mesh, completion, planning occupancy and plan of one object. Deterministic whatever runs
@@ -190,7 +250,8 @@ ObjectResult planObject(const SegmentedObject& obj, const SceneContext& scene, c
     ev.has_camera = scene.has_camera && scene.scan->organized();
     ev.occupancy = scene.occupancy;
     ev.table_polygon = scene.table_polygon;
-    completion = completeBySymmetry(r.partial, pts, seg.plane, scene.scan->sensor_origin, ev, options.completion_options);
+    completion =
+        completeBySymmetry(r.partial, pts, seg.plane, scene.scan->sensor_origin, ev, options.completion_options);
   } else {
     completion.mesh = r.partial;
     completion.completed_triangles.assign(r.partial.triangles.size(), 0);
@@ -211,11 +272,15 @@ ObjectResult planObject(const SegmentedObject& obj, const SceneContext& scene, c
   }
   cj["violation"] = completion.violation;
   cj["hypotheses"] = completion.hypotheses;
-  cj["rejected"] = {{"below_table", completion.rejected_below_table}, {"off_table", completion.rejected_off_table},
-                    {"behind", completion.rejected_behind}, {"free_space", completion.rejected_free_space}};
+  cj["rejected"] = {{"below_table", completion.rejected_below_table},
+                    {"off_table", completion.rejected_off_table},
+                    {"behind", completion.rejected_behind},
+                    {"free_space", completion.rejected_free_space}};
   if (completion.completed)
     cj["model"] = {{"kind", completion.model == CompletionModel::AlphaWrap ? "alpha_wrap" : "stitched"},
-                   {"resolution_m", completion.resolution_m}, {"alpha_m", completion.alpha_m}, {"offset_m", completion.offset_m}};
+                   {"resolution_m", completion.resolution_m},
+                   {"alpha_m", completion.alpha_m},
+                   {"offset_m", completion.offset_m}};
   oj["completion"] = cj;
 
   // Plan on the completed model: the table is an obstacle, unknown space is occupied (but for
@@ -237,25 +302,25 @@ ObjectResult planObject(const SegmentedObject& obj, const SceneContext& scene, c
   // Unknown space in the region is an obstacle, except this object's own model and the shell
   // around it where the fingertips go: the model stands in for them (CollisionWorld object).
   PlanningOccupancyOptions pocc;
-  pocc.shell_m = options.shell_m >= 0 ? options.shell_m : hand.padRadius_m() + options.occupancy_resolution_m;
+  pocc.shell_m = options.shell_m >= 0 ? options.shell_m
+                                      : planningShell_m(hand, completion.completed, options.occupancy_resolution_m);
   const PlanningOccupancy planning = planningOccupancy(*scene.occupancy, completion.mesh, pocc);
   po.occupancy = &planning.map;
   po.unknown_as_occupied = scene.region;
-  oj["occupancy"] = {{"shell_m", pocc.shell_m}, {"volume_found", planning.volume_found},
-                     {"released_unknown_cells", planning.released_unknown},
-                     {"released_occupied_cells", planning.released_occupied}};
+  oj["occupancy"] = {
+      {"shell_m", pocc.shell_m},
+      {"volume_found", planning.volume_found},
+      {"released_unknown_cells", planning.released_unknown},
+      {"released_occupied_cells", planning.released_occupied},
+  };
   t = Clock::now();
   r.planning_occupancy_s = secondsBetween(t0, t);
   t0 = t;
   po.completed_triangles = completion.completed_triangles;
   po.max_grasps = 0;  // all, ranked by seen contacts below
-  PlanResult plan = planGrasps(completion.mesh, hand, po);
-  while (plan.grasps.empty() && po.num_candidates < options.max_candidates) {
-    po.num_candidates = std::min(options.max_candidates, 4 * po.num_candidates);
-    plan = planGrasps(completion.mesh, hand, po);
-  }
+  PlanResult plan = escalatingPlan(completion.mesh, hand, po, options.max_candidates);
   rankBySeenContacts(&plan.grasps, options.completed_contact_weight, options.max_grasps_per_object);
-  oj["candidates_used"] = po.num_candidates;
+  oj["candidates_used"] = plan.stats.candidates;
   t = Clock::now();
   r.plan_s = secondsBetween(t0, t);
   nlohmann::json pj = planResultToJson(plan, "object " + std::to_string(obj.id), hand.name(), po);
@@ -264,8 +329,10 @@ ObjectResult planObject(const SegmentedObject& obj, const SceneContext& scene, c
   oj["grasps"] = pj.contains("grasps") ? pj["grasps"] : nlohmann::json::array();
   if (pj.contains("stats")) oj["stats"] = pj["stats"];
   oj["planner_wall_s"] = plan.stats.total_wall_s;
-  oj["timing"] = {{"mesh_s", r.mesh_s}, {"completion_s", r.completion_s},
-                  {"planning_occupancy_s", r.planning_occupancy_s}, {"plan_s", r.plan_s}};
+  oj["timing"] = {{"mesh_s", r.mesh_s},
+                  {"completion_s", r.completion_s},
+                  {"planning_occupancy_s", r.planning_occupancy_s},
+                  {"plan_s", r.plan_s}};
   if (plan.grasps.empty()) {
     oj["reason"] = "no force-closure, reachable, collision-free grasp among the candidates";
   } else {
@@ -386,23 +453,24 @@ ScanFlowResult runScanFlow(const std::string& scan_path, const ScanFlowOptions& 
   summary["height"] = scan.height;
   summary["finite_points"] = seg.finite_points;
   if (load_info.downsampled())
-    summary["downsampled"] = {{"points_in_file", load_info.points_in_file}, {"points_kept", load_info.points_kept},
-                              {"factor", load_info.factor()}, {"voxel_m", load_info.voxel_m}};
+    summary["downsampled"] = {{"points_in_file", load_info.points_in_file},
+                              {"points_kept", load_info.points_kept},
+                              {"factor", load_info.factor()},
+                              {"voxel_m", load_info.voxel_m}};
   summary["sensor_origin"] = vec3ToJson(scan.sensor_origin);
-  if (has_camera)
-    summary["camera"] = {{"fx", camera.fx}, {"fy", camera.fy}, {"cx", camera.cx}, {"cy", camera.cy}};
-  if (seg.plane_found)
-  {
+  if (has_camera) summary["camera"] = {{"fx", camera.fx}, {"fy", camera.fy}, {"cx", camera.cx}, {"cy", camera.cy}};
+  if (seg.plane_found) {
     summary["support_plane"] = planeToJson(seg.plane);
     summary["support_plane"]["inliers"] = seg.plane_inliers;
-  }
-  else
+  } else
     summary["support_plane"] = nullptr;
   summary["objects"] = nlohmann::json::array();
   summary["off_table"] = nlohmann::json::array();
   for (const OffTableSegment& o : seg.off_table)
-    summary["off_table"].push_back({{"points", o.indices.size()}, {"bbox", boxJson(o.bbox)},
-                                    {"centroid", vec3ToJson(o.centroid)}, {"reason", o.reason}});
+    summary["off_table"].push_back({{"points", o.indices.size()},
+                                    {"bbox", boxJson(o.bbox)},
+                                    {"centroid", vec3ToJson(o.centroid)},
+                                    {"reason", o.reason}});
 
   auto finish = [&](int status, const std::string& reason) {
     result.exit_status = status;

@@ -25,7 +25,6 @@ void PlanningOccupancyOptions::validate() const {
 
 namespace {
 
-
 // Segment o + t (p - o), t in [0, 1], against the box (slabs): the entry and exit parameters.
 bool clipSegment(const Eigen::Vector3d& o, const Eigen::Vector3d& p, const Eigen::AlignedBox3d& box, double* t0,
                  double* t1) {
@@ -77,7 +76,9 @@ OccupancyMap buildSceneOccupancy(const PointCloud& scan, const Eigen::AlignedBox
     const std::size_t i = (static_cast<std::size_t>(d.z()) * n.y() + d.y()) * n.x() + d.x();
     return dense ? state[i] : sparse[i];
   };
-  auto inGrid = [&](const Eigen::Vector3i& c) -> bool { return (c.array() >= i0.array()).all() && (c.array() <= i1.array()).all(); };
+  auto inGrid = [&](const Eigen::Vector3i& c) -> bool {
+    return (c.array() >= i0.array()).all() && (c.array() <= i1.array()).all();
+  };
   auto cellOf = [&](const Eigen::Vector3d& q) -> Eigen::Vector3i {
     return Eigen::Vector3i((q.array() * inv).floor().cast<int>()).cwiseMax(i0).cwiseMin(i1);
   };
@@ -116,8 +117,10 @@ OccupancyMap buildSceneOccupancy(const PointCloud& scan, const Eigen::AlignedBox
       t_max[k] += t_delta[k];
       if (!inGrid(c)) break;
     }
-    if (ends_inside) at(end) = 2;
-    else if (at(end) == 0) at(end) = 1;
+    if (ends_inside)
+      at(end) = 2;
+    else if (at(end) == 0)
+      at(end) = 1;
   }
   auto set = [&](std::size_t i, std::uint8_t v) {
     if (v == 0) return;
@@ -198,9 +201,67 @@ PlanningOccupancy planningOccupancy(const OccupancyMap& scene, const TriangleMes
         (*mask)[index(q.x(), q.y(), q.z())] = 1;
       }
   };
+  // The shell, whose radius grows with the hand (tens of cells), by propagating each cell's
+  // nearest surface cell through its 26 neighbours from the surface outwards (a vector
+  // propagation distance transform, Danielsson 1980): a cost per grid cell, not per surface
+  // cell times the ball's volume.
+  const auto dilateFar = [&](double radius_cells, std::vector<std::uint8_t>* mask) {
+    const double r2 = radius_cells * radius_cells + 1e-9;
+    std::vector<int> nearest(total, -1);
+    std::vector<int> d2(total, 0);
+    std::vector<std::size_t> queue;
+    queue.reserve(surface_cells.size());
+    for (std::size_t s = 0; s < surface_cells.size(); ++s) {
+      const Eigen::Vector3i& k = surface_cells[s];
+      const std::size_t i = index(k.x(), k.y(), k.z());
+      nearest[i] = static_cast<int>(s);
+      (*mask)[i] = 1;
+      queue.push_back(i);
+    }
+    for (std::size_t head = 0; head < queue.size(); ++head) {
+      const std::size_t i = queue[head];
+      const Eigen::Vector3i k(static_cast<int>(i % n.x()), static_cast<int>(i / n.x() % n.y()),
+                              static_cast<int>(i / (static_cast<std::size_t>(n.x()) * n.y())));
+      const Eigen::Vector3i& src = surface_cells[static_cast<std::size_t>(nearest[i])];
+      for (int dz = -1; dz <= 1; ++dz)
+        for (int dy = -1; dy <= 1; ++dy)
+          for (int dx = -1; dx <= 1; ++dx) {
+            const Eigen::Vector3i q = k + Eigen::Vector3i(dx, dy, dz);
+            if ((q.array() < 0).any() || (q.array() >= n.array()).any()) continue;
+            const int e2 = (q - src).squaredNorm();
+            if (e2 > r2) continue;
+            const std::size_t j = index(q.x(), q.y(), q.z());
+            if (nearest[j] >= 0 && d2[j] <= e2) continue;
+            nearest[j] = nearest[i];
+            d2[j] = e2;
+            (*mask)[j] = 1;
+            queue.push_back(j);  // again when a nearer surface cell reaches it
+          }
+    }
+  };
   std::vector<std::uint8_t> shell(total, 0), near(total, 0);
-  dilate(opt.shell_m / res + 0.5, &shell);
+  if (opt.shell_m / res + 0.5 > 4.0)
+    dilateFar(opt.shell_m / res + 0.5, &shell);
+  else
+    dilate(opt.shell_m / res + 0.5, &shell);
   dilate(std::sqrt(3.0), &near);
+
+  // The scene's state of every grid cell from one traversal of the octree (0 unknown, 1 free,
+  // 2 occupied), instead of one query per cell.
+  std::vector<std::uint8_t> state(total, 0);
+  {
+    const Eigen::AlignedBox3d grid_W(i0.cast<double>() * res, (i1 + Eigen::Vector3i::Ones()).cast<double>() * res);
+    for (const Occupancy known : {Occupancy::Free, Occupancy::Occupied})
+      scene.forEachCell(grid_W, known, [&](const Eigen::AlignedBox3d& cells) {
+        const Eigen::Vector3i a = (cells.min().array() / res + 0.5).floor().cast<int>().max(i0.array()).matrix();
+        const Eigen::Vector3i b =
+            (cells.max().array() / res - 0.5).ceil().cast<int>().min((i1 + Eigen::Vector3i::Ones()).array()).matrix();
+        for (int z = a.z(); z < b.z(); ++z)
+          for (int y = a.y(); y < b.y(); ++y)
+            for (int x = a.x(); x < b.x(); ++x)
+              state[index(x - i0.x(), y - i0.y(), z - i0.z())] = known == Occupancy::Free ? 1 : 2;
+      });
+  }
 
   // 3. Outside: flood fill (6-connected) from the grid's boundary through cells off the shell.
   std::vector<std::uint8_t> outside(total, 0);
@@ -238,7 +299,7 @@ PlanningOccupancy planningOccupancy(const OccupancyMap& scene, const TriangleMes
         const bool inside = !shell[i];
         if (inside) out.volume_found = true;
         const Eigen::Vector3d c = centre(x, y, z);
-        const Occupancy st = scene.query(c);
+        const Occupancy st = state[i] == 0 ? Occupancy::Unknown : state[i] == 1 ? Occupancy::Free : Occupancy::Occupied;
         if (st == Occupancy::Unknown) {
           out.map.setCell(c, Occupancy::Free);
           ++out.released_unknown;

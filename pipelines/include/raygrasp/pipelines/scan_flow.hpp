@@ -25,6 +25,26 @@ namespace raygrasp {
 /// contacts for two.
 Generator scanGenerator(Generator g, int fingers);
 
+/// Largest planning shell (m): the hand's own clearance is capped here.
+constexpr double kMaxPlanningShell_m = 0.1;
+
+/// The planning occupancy's shell around one object's model (PlanningOccupancyOptions::shell_m):
+/// the hand's pad radius plus one cell (the pads touch the model there); around a completed model
+/// the open hand's reach past its unseen back instead, half the hand's largest spread plus the
+/// pad radius and one cell (at most kMaxPlanningShell_m). The completed model stands in for the
+/// unseen part; the fingers of the open hand need the space beside it to close on the back (issue
+/// 16: the object's own completed volume must not block its own grasp). A seen surface alone keeps
+/// the thin shell: the space behind it is the object's unknown body, an obstacle.
+double planningShell_m(const HandModel& hand, bool completed, double cell_m);
+
+/// planGrasps with options.num_candidates; while no grasp is found and fewer than max_candidates
+/// were drawn, another round of new candidates (a seed stream apart from the earlier rounds',
+/// so no candidate is drawn twice) grows the total 4x, up to max_candidates. The result is the
+/// last round's grasps (candidate indices counted over all rounds), every round's outcomes in
+/// order and the summed stats.
+PlanResult escalatingPlan(const TriangleMesh& mesh_W, const HandModel& hand, const PlannerOptions& options,
+                          int max_candidates);
+
 struct ScanFlowOptions {
   /// Required for depth PNGs: fx fy cx cy (YAML or JSON, perception/camera.hpp) or an OpenCV
   /// calibration file (%YAML:1.0: camera_matrix, distortion_coefficients).
@@ -34,9 +54,9 @@ struct ScanFlowOptions {
   /// Built-in hand name or hand YAML file. The parallel jaw by default: the gripper a table-top
   /// robot carries (and the one point-cloud grasp detectors such as GPD plan for).
   std::string hand = "parallel_jaw";
-  HandLoadOptions hand_load;         ///< where a hand file's meshes are found (--package-path)
-  RobotGraspOptions robot;           ///< moveit_msgs/Grasp fields (--frame-id, --base-from-camera)
-  int candidates = 100;              ///< grasp candidates per object
+  HandLoadOptions hand_load;  ///< where a hand file's meshes are found (--package-path)
+  RobotGraspOptions robot;    ///< moveit_msgs/Grasp fields (--frame-id, --base-from-camera)
+  int candidates = 100;       ///< grasp candidates per object
   /// Candidate generator (PlannerOptions::generator); the hand-first ones approach from the
   /// sensor's side and from above the table, never through it (PlannerOptions::view_point_W).
   /// Default in a scan (scanGenerator): approach for hands of 3+ fingers, the paper's contacts
@@ -47,18 +67,18 @@ struct ScanFlowOptions {
   /// candidates are the same: the planner's streams are per candidate index) up to this many;
   /// <= candidates: never escalate.
   int max_candidates = 400;
-  unsigned long seed = 1;            ///< planner seed (objects get seed, seed+1, ...)
-  Measure measure = Measure::Q1;     ///< grasp quality measure the planner ranks by
-  double friction = 0.5;             ///< Coulomb friction coefficient mu of the contacts
+  unsigned long seed = 1;         ///< planner seed (objects get seed, seed+1, ...)
+  Measure measure = Measure::Q1;  ///< grasp quality measure the planner ranks by
+  double friction = 0.5;          ///< Coulomb friction coefficient mu of the contacts
   /// PlannerOptions::contact_model: unset = soft for a hand with pads (the parallel jaw), else point.
   std::optional<ContactModel> contact_model;
-  int threads = 0;                   ///< planner threads; 0 = all cores
-  int max_grasps_per_object = 10;    ///< best grasps kept per object in the outputs
+  int threads = 0;                 ///< planner threads; 0 = all cores
+  int max_grasps_per_object = 10;  ///< best grasps kept per object in the outputs
   /// Grasps rank by the planner's key times this per contact on completed (unseen) surface
   /// (grasping/grasp_ranking.hpp; `scan --completed-weight`). 1: completed contacts count fully.
   double completed_contact_weight = 0.5;
   double occupancy_resolution_m = 0.005;  ///< OctoMap cell size near the objects
-  bool completion = true;            ///< mirror-symmetry completion of the unseen back
+  bool completion = true;                 ///< mirror-symmetry completion of the unseen back
   /// Plan on the convex hull of the seen and mirrored points instead of the stitched mesh: closed
   /// and free of the slivers a noisy stereo surface leaves (hull triangles that bridge unseen
   /// space are flagged completed).
@@ -68,8 +88,8 @@ struct ScanFlowOptions {
   /// (synth_test), but off by default: on the synthetic mustard bottle it made the jaw settle for
   /// one marginal pair near an edge (robustness 0.6) that the triangle normals did not pick.
   bool pad_footprint_normals = false;
-  bool write_meshes = true;          ///< objects/<id>/partial.ply and completed.ply
-  bool write_picture = true;         ///< DIR/scene.png when the picture module is available
+  bool write_meshes = true;   ///< objects/<id>/partial.ply and completed.ply
+  bool write_picture = true;  ///< DIR/scene.png when the picture module is available
   /// Called with one line per stage ("segmented: 3 object(s), 0 off the table", ...), from the
   /// calling thread; empty: silent. The command line prints them on a terminal.
   std::function<void(const std::string&)> on_progress;
@@ -79,13 +99,13 @@ struct ScanFlowOptions {
   /// scene is not modelled.
   double occupancy_margin_m = 0.08;
   /// Shell around the object's model left to the model itself (the fingertips touch it there);
-  /// < 0: the hand's pad radius plus one occupancy cell.
+  /// < 0: planningShell_m.
   double shell_m = -1.0;
   /// Point budget of the scan (`--max-points`): big unorganized clouds are voxel-downsampled on
   /// load, summary.json "downsampled" reports it (perception/scan_io.hpp ScanLoadOptions).
   ScanLoadOptions load;
-  SegmentationOptions segmentation;  ///< crop, normals, support plane, objects
-  PartialMeshOptions meshing;        ///< partial mesh per object
+  SegmentationOptions segmentation;      ///< crop, normals, support plane, objects
+  PartialMeshOptions meshing;            ///< partial mesh per object
   CompletionOptions completion_options;  ///< symmetry hypotheses and their scoring
 
   /// Throws InputError naming the first invalid option.
@@ -96,8 +116,8 @@ struct ScanFlowResult {
   /// 0: every stage ran and at least one object has a grasp; 1: ran, but no object or no grasp
   /// (see `reason`). Bad input throws InputError instead (exit 2 for the command line).
   int exit_status = 0;
-  std::string reason;          ///< why exit_status is 1 (empty otherwise)
-  nlohmann::json summary;      ///< exactly what DIR/summary.json holds
+  std::string reason;      ///< why exit_status is 1 (empty otherwise)
+  nlohmann::json summary;  ///< exactly what DIR/summary.json holds
 };
 
 /// Runs the flow on `scan_path` and writes into `out_dir` (created if missing):
@@ -107,7 +127,6 @@ struct ScanFlowResult {
 /// table (not planned) under "off_table". Identical for any `threads` apart from timing fields.
 /// Every file is written atomically. Throws InputError on a broken/empty/all-NaN scan, a bad
 /// intrinsics file, an unknown hand or an unwritable out_dir.
-ScanFlowResult runScanFlow(const std::string& scan_path, const ScanFlowOptions& options,
-                           const std::string& out_dir);
+ScanFlowResult runScanFlow(const std::string& scan_path, const ScanFlowOptions& options, const std::string& out_dir);
 
 }  // namespace raygrasp
