@@ -17,7 +17,7 @@ set(_tests_reconstruction
 set(_tests_pipelines
   dataset_run_test determinism_test experiment_rotation_test fuzz_corpus_test grasp_output_test
   hostile_inputs_test json_io_test manifest_test osd_scene_test plan_cli_test plot_test quality_cli_test
-  render_test resources_test run_chaos_test run_cli_test scan_cli_test synth_test write_faults_test)
+  render_test resources_test run_chaos_test run_cli_test scan_cli_test scan_flow_test synth_test write_faults_test)
 foreach(_module geometry hand grasping perception reconstruction pipelines)
   foreach(_name ${_tests_${_module}})
     add_executable(${_name} ${CMAKE_CURRENT_SOURCE_DIR}/${_module}/${_name}.cpp)

@@ -47,7 +47,8 @@ std::vector<std::uint32_t> partsOf(const Labelled& s, const std::vector<int>& in
   std::vector<std::uint32_t> out;
   for (const auto& [l, idx] : s.parts) {
     std::vector<int> common;
-    std::set_intersection(indices_sorted.begin(), indices_sorted.end(), idx.begin(), idx.end(), std::back_inserter(common));
+    std::set_intersection(indices_sorted.begin(), indices_sorted.end(), idx.begin(), idx.end(),
+                          std::back_inserter(common));
     if (2 * common.size() >= idx.size()) out.push_back(l);
   }
   return out;
@@ -58,7 +59,8 @@ std::vector<std::uint32_t> partsOf(const Labelled& s, const std::vector<int>& in
 std::vector<int> flowObjectIndices(const Labelled& s, const fs::path& partial_ply) {
   constexpr double kCell = 0.005;
   auto key = [](const Eigen::Vector3d& p) {
-    return std::array<long, 3>{static_cast<long>(std::floor(p.x() / kCell)), static_cast<long>(std::floor(p.y() / kCell)),
+    return std::array<long, 3>{static_cast<long>(std::floor(p.x() / kCell)),
+                               static_cast<long>(std::floor(p.y() / kCell)),
                                static_cast<long>(std::floor(p.z() / kCell))};
   };
   std::map<std::array<long, 3>, std::vector<int>> grid;
@@ -203,7 +205,7 @@ TEST_P(OsdScene, ScanFlowGraspsLieOnTheirObjects) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Bundled, OsdScene,
-                         ::testing::Values(SceneCase{"learn20.pcd", 0, 0, 0}, SceneCase{"learn33.pcd", 1, 1, 1}),
+                         ::testing::Values(SceneCase{"learn20.pcd", 0, 0, 1}, SceneCase{"learn33.pcd", 1, 1, 1}),
                          [](const ::testing::TestParamInfo<SceneCase>& i) {
                            return i.param.file.substr(0, i.param.file.find('.'));
                          });

@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "raygrasp/geometry/error.hpp"
 #include "raygrasp/geometry/primitives.hpp"
 #include "raygrasp/geometry/mesh.hpp"
@@ -157,9 +159,9 @@ TEST(SceneOccupancy, APartialModelReleasesOnlyItsShell) {
   const PlanningOccupancy plan = planningOccupancy(scene, face);
   EXPECT_FALSE(plan.volume_found);
   auto after = [&](const Eigen::Vector3d& p_O) { return plan.map.query(s.scan.X_SO * p_O); };
-  EXPECT_EQ(after(Eigen::Vector3d(0.045, 0.0, 0.0)), Occupancy::Free);      // within the shell
-  EXPECT_EQ(after(Eigen::Vector3d(0.0, 0.0, 0.0)), Occupancy::Unknown);     // hidden, beyond it
-  EXPECT_EQ(after(Eigen::Vector3d(0.05, 0.0, 0.0)), Occupancy::Free);       // the face itself
+  EXPECT_EQ(after(Eigen::Vector3d(0.045, 0.0, 0.0)), Occupancy::Free);   // within the shell
+  EXPECT_EQ(after(Eigen::Vector3d(0.0, 0.0, 0.0)), Occupancy::Unknown);  // hidden, beyond it
+  EXPECT_EQ(after(Eigen::Vector3d(0.05, 0.0, 0.0)), Occupancy::Free);    // the face itself
 }
 
 TEST(SceneOccupancy, PlanningOccupancyRefusesABadShellOrModel) {
@@ -177,16 +179,50 @@ TEST(SceneOccupancy, EveryRayClearsTheCellsItCrosses) {
   PointCloud cloud;
   cloud.points = {Eigen::Vector3f(3.0f, 0.003f, 0.0003f),    // slope 0.001: y-cell 0 all the way
                   Eigen::Vector3f(3.0f, 0.0135f, 0.0003f),   // slope 0.0045: enters at y = 2.25 mm, leaves at 9 mm
-                  Eigen::Vector3f(1.5f, 0.0412f, 0.0001f)};   // ends inside the region
+                  Eigen::Vector3f(1.5f, 0.0412f, 0.0001f)};  // ends inside the region
   const Eigen::AlignedBox3d region(Eigen::Vector3d(0.5, -0.05, -0.05), Eigen::Vector3d(2.0, 0.05, 0.05));
   SceneOccupancyOptions o;
   o.resolution_m = 0.005;
   const OccupancyMap map = buildSceneOccupancy(cloud, region, o);
-  EXPECT_EQ(map.query(Eigen::Vector3d(1.8, 0.0025, 0.0025)), Occupancy::Free);   // ray 1
-  EXPECT_EQ(map.query(Eigen::Vector3d(1.8, 0.0075, 0.0025)), Occupancy::Free);   // only ray 2
-  EXPECT_EQ(map.query(Eigen::Vector3d(0.6, 0.0025, 0.0025)), Occupancy::Free);   // both, near the entry
+  EXPECT_EQ(map.query(Eigen::Vector3d(1.8, 0.0025, 0.0025)), Occupancy::Free);  // ray 1
+  EXPECT_EQ(map.query(Eigen::Vector3d(1.8, 0.0075, 0.0025)), Occupancy::Free);  // only ray 2
+  EXPECT_EQ(map.query(Eigen::Vector3d(0.6, 0.0025, 0.0025)), Occupancy::Free);  // both, near the entry
   EXPECT_EQ(map.query(Eigen::Vector3d(1.8, 0.0325, 0.0025)), Occupancy::Unknown);
-  EXPECT_EQ(map.query(Eigen::Vector3d(1.2, 0.0325, 0.0025)), Occupancy::Free);   // ray 3 on its way
+  EXPECT_EQ(map.query(Eigen::Vector3d(1.2, 0.0325, 0.0025)), Occupancy::Free);      // ray 3 on its way
   EXPECT_EQ(map.query(Eigen::Vector3d(1.5, 0.0412, 0.0001)), Occupancy::Occupied);  // ray 3's end
-  EXPECT_EQ(map.query(Eigen::Vector3d(1.8, 0.048, 0.0025)), Occupancy::Unknown);  // behind ray 3's end
+  EXPECT_EQ(map.query(Eigen::Vector3d(1.8, 0.048, 0.0025)), Occupancy::Unknown);    // behind ray 3's end
+}
+
+// A shell of many cells (the open hand's reach around a completed model, distance-propagated)
+// against the analytic distance to a box: in a scene where nothing is known, every cell whose
+// centre lies within the shell of the box's surface is released, and none beyond it (the surface
+// cells' and the distance propagation's rounding: up to one cell diagonal).
+TEST(SceneOccupancy, AWideShellReleasesTheCellsWithinItsDistanceOfTheModel) {
+  const OccupancyMap scene(0.005);  // all unknown
+  const Eigen::Vector3d half(0.04, 0.03, 0.05), centre(0.3, -0.2, 0.7);
+  TriangleMesh box = makeBoxMesh(half);
+  for (auto& v : box.vertices) v += centre;
+  PlanningOccupancyOptions po;
+  po.shell_m = 0.053;
+  const PlanningOccupancy plan = planningOccupancy(scene, box, po);
+  const double res = 0.005, slack = std::sqrt(3.0) * res;
+  int inside_checked = 0, beyond_checked = 0;
+  for (double x = -0.11; x <= 0.11; x += res)
+    for (double y = -0.1; y <= 0.1; y += res)
+      for (double z = -0.12; z <= 0.12; z += res) {
+        const Eigen::Vector3d p = centre + Eigen::Vector3d(x, y, z);
+        const Eigen::Vector3d c = ((p / res).array().floor() + 0.5) * res;  // the cell's centre
+        const Eigen::Vector3d q = (c - centre).cwiseAbs();
+        const double outside = (q - half).cwiseMax(0.0).norm();  // 0 inside the box
+        const Occupancy st = plan.map.query(c);
+        if (outside <= po.shell_m - slack) {
+          EXPECT_EQ(st, Occupancy::Free) << "cell " << (c - centre).transpose() << " at " << outside << " m";
+          ++inside_checked;
+        } else if (outside >= po.shell_m + slack) {
+          EXPECT_EQ(st, Occupancy::Unknown) << "cell " << (c - centre).transpose() << " at " << outside << " m";
+          ++beyond_checked;
+        }
+      }
+  EXPECT_GT(inside_checked, 10000);
+  EXPECT_GT(beyond_checked, 1000);
 }

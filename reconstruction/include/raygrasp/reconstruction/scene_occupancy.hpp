@@ -13,11 +13,11 @@
 namespace raygrasp {
 
 struct SceneOccupancyOptions {
-  double resolution_m = 0.005;   ///< cell size
+  double resolution_m = 0.005;  ///< cell size
   /// Unused (kept for source compatibility): every ray is traversed exactly; thinning them
   /// left cells that only a dropped ray crossed unknown.
   bool downsample = true;
-  void validate() const;         ///< InputError naming the invalid field
+  void validate() const;  ///< InputError naming the invalid field
 };
 
 /// Inserts every finite point of `scan` (scan frame, from scan.sensor_origin) whose ray passes
@@ -31,7 +31,7 @@ struct PlanningOccupancyOptions {
   /// Thickness of the shell around the object's model left to the mesh (the fingertip pads must
   /// reach its surface): the hand's pad radius plus one cell is the natural choice.
   double shell_m = 0.015;
-  void validate() const;         ///< InputError naming the invalid field
+  void validate() const;  ///< InputError naming the invalid field
 };
 
 struct PlanningOccupancy {
@@ -43,7 +43,8 @@ struct PlanningOccupancy {
   long long released_unknown = 0, released_occupied = 0;
   /// The model's inside could be told from its outside (the surface dilated by the shell is a
   /// closed barrier); false: only the shell was released (the rest of the unseen volume stays
-  /// an obstacle, which is conservative).
+  /// an obstacle, which is conservative). Also false when the shell is wider than the model's
+  /// half thickness: then the whole volume is shell.
   bool volume_found = false;
 };
 
