@@ -21,14 +21,16 @@ void addScanCommand(CLI::App& app, Action& action) {
       "supervoxels and LCCP (things beyond the table's edge are listed as off_table, not planned), a partial "
       "mesh per object, an OctoMap of the scene (occupied/free/unknown), mirror-symmetry completion of the unseen "
       "back, then the planner (table and unknown space as obstacles). Writes DIR/summary.json, "
-      "DIR/objects/<id>/{partial.ply,completed.ply,grasps.json}, DIR/scene.png and DIR/scene.bt (OctoMap; scan frame). Exit 1 if no "
+      "DIR/objects/<id>/{partial.ply,completed.ply,grasps.json}, DIR/scene.png and DIR/scene.bt (OctoMap; scan frame). "
+      "Exit 1 if no "
       "object or no grasp is found.");
   auto scan = std::make_shared<std::string>();
   auto out = std::make_shared<std::string>();
   auto opt = std::make_shared<ScanFlowOptions>();
   opt->threads = 0;
-  sub->add_option("SCAN", *scan,
-                  "organized or unorganized PCD (ascii/binary/binary_compressed), or a 16-bit depth PNG (see --depth-scale)")
+  sub->add_option(
+         "SCAN", *scan,
+         "organized or unorganized PCD (ascii/binary/binary_compressed), or a 16-bit depth PNG (see --depth-scale)")
       ->required();
   sub->add_option("--intrinsics", opt->intrinsics_path,
                   "camera intrinsics for a depth PNG: fx fy cx cy (YAML or JSON), a ROS camera_info, or an OpenCV "
@@ -36,7 +38,8 @@ void addScanCommand(CLI::App& app, Action& action) {
   sub->add_option("--depth-scale", opt->depth_units_per_m,
                   "depth PNG units per metre (1000: millimetres; TUM RGB-D: 5000)")
       ->capture_default_str();
-  sub->add_option("--hand", opt->hand, "built-in hand (dlr4, three_finger, parallel_jaw, franka_hand) or a hand YAML file")
+  sub->add_option("--hand", opt->hand,
+                  "built-in hand (dlr4, three_finger, parallel_jaw, franka_hand) or a hand YAML file")
       ->capture_default_str();
   sub->add_option_function<std::string>(
          "--generator",
@@ -55,12 +58,17 @@ void addScanCommand(CLI::App& app, Action& action) {
                   "folder holding ROS packages, for the package:// meshes of a hand's URDF (repeatable; searched "
                   "before ROS_PACKAGE_PATH)");
   addRobotGraspOptions(*sub, opt->robot, true);
-  sub->add_option("--candidates", opt->candidates, "grasp candidates per object")->capture_default_str()->check(countIn(1, 1000000));
+  sub->add_option("--candidates", opt->candidates, "grasp candidates per object")
+      ->capture_default_str()
+      ->check(countIn(1, 1000000));
   sub->add_option("--max-candidates", opt->max_candidates,
-                  "if an object gets no grasp, retry with 4x the candidates up to this many (<= --candidates: never)")
+                  "if an object gets no grasp, add rounds of new candidates, 4x the total each, up to this many (<= "
+                  "--candidates: never)")
       ->capture_default_str()
       ->check(countIn(0, 1000000));
-  sub->add_option("--seed", opt->seed, "planner seed (object k uses seed + k)")->capture_default_str()->check(seedValue());
+  sub->add_option("--seed", opt->seed, "planner seed (object k uses seed + k)")
+      ->capture_default_str()
+      ->check(seedValue());
   sub->add_option_function<std::string>(
          "--measure", [opt](const std::string& m) { opt->measure = parseMeasure(m); },
          "grasp quality measure: q1 (L1, sum of normal forces <= 1) or q2 (L-infinity, each <= 1)")
@@ -71,13 +79,16 @@ void addScanCommand(CLI::App& app, Action& action) {
          [opt](const std::string& m) {
            std::string s = m;
            for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-           if (s == "auto") opt->contact_model.reset();
-           else opt->contact_model = parseContactModel(m, "--contact-model");
+           if (s == "auto")
+             opt->contact_model.reset();
+           else
+             opt->contact_model = parseContactModel(m, "--contact-model");
          },
          "auto (soft when the hand's YAML gives pad_contact_radius_m, else point), point (the paper) or soft")
       ->default_str("auto");
-  sub->add_option("--threads", opt->threads,
-                  "threads for the objects (planned in parallel) and the planner (0 = all cores; never changes the result)")
+  sub->add_option(
+         "--threads", opt->threads,
+         "threads for the objects (planned in parallel) and the planner (0 = all cores; never changes the result)")
       ->capture_default_str()
       ->check(countIn(0, 1024));
   sub->add_option("--max-grasps", opt->max_grasps_per_object, "grasps kept per object (best first)")
@@ -92,9 +103,12 @@ void addScanCommand(CLI::App& app, Action& action) {
   sub->add_option_function<std::string>(
          "--completion-model",
          [opt](const std::string& m) {
-           if (m == "wrap") opt->completion_options.model = CompletionModel::AlphaWrap;
-           else if (m == "stitched") opt->completion_options.model = CompletionModel::Stitched;
-           else throw InputError("--completion-model must be wrap or stitched, found '" + m + "'");
+           if (m == "wrap")
+             opt->completion_options.model = CompletionModel::AlphaWrap;
+           else if (m == "stitched")
+             opt->completion_options.model = CompletionModel::Stitched;
+           else
+             throw InputError("--completion-model must be wrap or stitched, found '" + m + "'");
          },
          "model of an accepted symmetry hypothesis: stitched (partial + mirror + seam strip + hole fills) or wrap "
          "(CGAL alpha wrap of the seen and mirrored surface and the base: closed, 2-manifold)")
@@ -126,9 +140,10 @@ void addScanCommand(CLI::App& app, Action& action) {
   sub->add_option("--lccp-k-factor", opt->segmentation.lccp_k_factor,
                   "LCCP extended convexity: 1 = an edge is convex only if a common neighbour agrees, 0 = off")
       ->capture_default_str();
-  sub->add_flag("!--no-lccp-sanity", opt->segmentation.lccp_sanity_check,
-                "LCCP without its sanity criterion (by default singular convex edges, patches meeting at a step, do not "
-                "join)");
+  sub->add_flag(
+      "!--no-lccp-sanity", opt->segmentation.lccp_sanity_check,
+      "LCCP without its sanity criterion (by default singular convex edges, patches meeting at a step, do not "
+      "join)");
   sub->add_option("--min-segment-supervoxels", opt->segmentation.min_segment_supervoxels,
                   "LCCP segments with fewer supervoxels merge into their largest neighbour")
       ->capture_default_str();
@@ -145,10 +160,11 @@ void addScanCommand(CLI::App& app, Action& action) {
   sub->add_option("--max-object-points", opt->segmentation.max_object_points, "largest object (points)")
       ->capture_default_str()
       ->check(countIn(1, 2147483647));
-  sub->add_option("--max-points", opt->load.max_points,
-                  "point budget: an unorganized cloud with more points is voxel-downsampled on load to at most this many "
-                  "(summary.json \"downsampled\" gives the factor and cell size); an organized scan with more, or a PCD "
-                  "with more than 20x as many, is refused. 0 = no limit")
+  sub->add_option(
+         "--max-points", opt->load.max_points,
+         "point budget: an unorganized cloud with more points is voxel-downsampled on load to at most this many "
+         "(summary.json \"downsampled\" gives the factor and cell size); an organized scan with more, or a PCD "
+         "with more than 20x as many, is refused. 0 = no limit")
       ->capture_default_str()
       ->check(countIn(0, 1000000000));
   sub->add_option("--out", *out, "output folder")->required();

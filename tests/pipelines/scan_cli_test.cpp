@@ -59,7 +59,8 @@ TEST(ScanCli, RealMugScanGivesTheMugWithAGrasp) {
     EXPECT_EQ(support["equation"], "normal . x = d");
     EXPECT_EQ(support["mode"], "plane");
     EXPECT_EQ(plan["generator"], "contacts");  // the scan default for a two-finger hand
-    for (int i = 0; i < 3; ++i) EXPECT_NEAR(table["normal"][i].get<double>(), support["normal"][i].get<double>(), 1e-12);
+    for (int i = 0; i < 3; ++i)
+      EXPECT_NEAR(table["normal"][i].get<double>(), support["normal"][i].get<double>(), 1e-12);
     EXPECT_NEAR(table["d"].get<double>(), support["d"].get<double>(), 1e-12);
     const Eigen::Vector3d n(table["normal"][0].get<double>(), table["normal"][1].get<double>(),
                             table["normal"][2].get<double>());
@@ -185,8 +186,8 @@ TEST(ScanCli, RealMugScanGivesTheMugWithAGrasp) {
 TEST(ScanCli, SynthThenScan) {
   const fs::path d = tempDir("synth");
   const std::string pcd = (d / "can.pcd").string();
-  const auto s = runCli({"synth", std::string(RAYGRASP_DATA_DIR) + "/objects/tomato_soup_can.obj", "--view", "20,35,0.6",
-                         "--noise", "0.002", "--table", "--seed", "4", "--out", pcd});
+  const auto s = runCli({"synth", std::string(RAYGRASP_DATA_DIR) + "/objects/tomato_soup_can.obj", "--view",
+                         "20,35,0.6", "--noise", "0.002", "--table", "--seed", "4", "--out", pcd});
   ASSERT_EQ(s.exit_code, 0) << s.err;
   ASSERT_TRUE(fs::exists(pcd));
   const auto pose = nlohmann::json::parse(slurp((d / "can.pose.json").string()));
@@ -244,8 +245,8 @@ TEST(ScanCli, BadInputExitsTwoWithoutOutput) {
 TEST(ScanCli, PointBudgetDownsamplesUnorganizedCloudsAndRefusesTheRest) {
   const fs::path dir = tempDir("budget");
   const std::string organized = (dir / "can.pcd").string();
-  const auto s = runCli({"synth", std::string(RAYGRASP_DATA_DIR) + "/objects/tomato_soup_can.obj", "--view", "20,35,0.6",
-                         "--table", "--out", organized});
+  const auto s = runCli({"synth", std::string(RAYGRASP_DATA_DIR) + "/objects/tomato_soup_can.obj", "--view",
+                         "20,35,0.6", "--table", "--out", organized});
   ASSERT_EQ(s.exit_code, 0) << s.err;
   // The scan's finite points, each three times with a seeded 1 mm jitter, as one unorganized cloud.
   const raygrasp::PointCloud scan = raygrasp::loadPcd(organized);
@@ -263,7 +264,8 @@ TEST(ScanCli, PointBudgetDownsamplesUnorganizedCloudsAndRefusesTheRest) {
 
   const fs::path out = dir / "out";
   auto r = runCli({"scan", unorganized, "--max-points", std::to_string(budget), "--candidates", "10", "--threads", "1",
-                   "--out", out.string()}, 600);
+                   "--out", out.string()},
+                  600);
   ASSERT_TRUE(r.exit_code == 0 || r.exit_code == 1) << r.err;
   const nlohmann::json summary = nlohmann::json::parse(slurp((out / "summary.json").string()));
   ASSERT_TRUE(summary.contains("downsampled")) << summary.dump();
@@ -275,7 +277,8 @@ TEST(ScanCli, PointBudgetDownsamplesUnorganizedCloudsAndRefusesTheRest) {
   EXPECT_GT(d["voxel_m"].get<double>(), 0.0);
   EXPECT_GE(summary["objects"].size(), 1u) << "the can is still found on the downsampled cloud";
 
-  for (const auto& [file, max_points] : {std::pair<std::string, std::size_t>{organized, 1000}, {unorganized, budget / 25}}) {
+  for (const auto& [file, max_points] :
+       {std::pair<std::string, std::size_t>{organized, 1000}, {unorganized, budget / 25}}) {
     SCOPED_TRACE(file);
     const fs::path refused = dir / "refused";
     r = runCli({"scan", file, "--max-points", std::to_string(max_points), "--out", refused.string()});
@@ -297,4 +300,26 @@ TEST(ScanFlow, DefaultGeneratorDependsOnTheFingers) {
   EXPECT_EQ(raygrasp::scanGenerator(Generator::Default, 4), Generator::Approach);
   for (Generator g : {Generator::Contacts, Generator::Approach, Generator::Antipodal})
     for (int fingers : {2, 3, 4}) EXPECT_EQ(raygrasp::scanGenerator(g, fingers), g);
+}
+
+// The mug with the hands that grasp it on the real scan (issue 14's mug goal): distinct grasps
+// with the scan's default generators once the planning shell lets the open hand reach around the
+// completed back. Floors, not the goal of 5 each (three_finger gets none yet).
+TEST(ScanCli, RealMugScanGivesGraspsWithTheJawDlr4AndFranka) {
+  const std::string pcd = std::string(RAYGRASP_DATA_DIR) + "/scans/table_scene_mug_stereo_textured.pcd";
+  for (const auto& [hand, floor] :
+       std::vector<std::pair<std::string, int>>{{"parallel_jaw", 3}, {"dlr4", 3}, {"franka_hand", 2}}) {
+    const fs::path out = tempDir("mug_" + hand);
+    const auto r = runCli({"scan", pcd, "--hand", hand, "--threads", "2", "--no-picture", "--out", out.string()}, 300);
+    ASSERT_EQ(r.exit_code, 0) << hand << ": " << r.err;
+    const auto s = nlohmann::json::parse(slurp((out / "summary.json").string()));
+    ASSERT_EQ(s["objects"].size(), 1u) << hand;
+    const auto& grasps = s["objects"][0]["grasps"];
+    EXPECT_GE(static_cast<int>(grasps.size()), floor) << hand;
+    // Distinct: no two grasps share both contact positions.
+    for (std::size_t a = 0; a < grasps.size(); ++a)
+      for (std::size_t b = a + 1; b < grasps.size(); ++b)
+        EXPECT_NE(grasps[a]["contacts"].dump(), grasps[b]["contacts"].dump()) << hand << " grasps " << a << ", " << b;
+    fs::remove_all(out);
+  }
 }

@@ -63,9 +63,8 @@ struct ScanFlowOptions {
   /// for two, which on the OSD scenes and the mug scan find grasps on as many objects as the
   /// antipodal sampler (README).
   Generator generator = Generator::Default;
-  /// When an object gets no grasp from `candidates`, plan again with 4x as many (the first
-  /// candidates are the same: the planner's streams are per candidate index) up to this many;
-  /// <= candidates: never escalate.
+  /// When an object gets no grasp from `candidates`, rounds of new candidates grow the total 4x
+  /// up to this many (escalatingPlan); <= candidates: never escalate.
   int max_candidates = 400;
   unsigned long seed = 1;         ///< planner seed (objects get seed, seed+1, ...)
   Measure measure = Measure::Q1;  ///< grasp quality measure the planner ranks by
