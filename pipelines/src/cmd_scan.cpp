@@ -62,7 +62,8 @@ void addScanCommand(CLI::App& app, Action& action) {
       ->capture_default_str()
       ->check(countIn(1, 1000000));
   sub->add_option("--max-candidates", opt->max_candidates,
-                  "if an object gets no grasp, retry with 4x the candidates up to this many (<= --candidates: never)")
+                  "if an object gets no grasp, add rounds of new candidates, 4x the total each, up to this many (<= "
+                  "--candidates: never)")
       ->capture_default_str()
       ->check(countIn(0, 1000000));
   sub->add_option("--seed", opt->seed, "planner seed (object k uses seed + k)")

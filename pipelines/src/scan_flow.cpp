@@ -157,6 +157,63 @@ Generator scanGenerator(Generator g, int fingers) {
   return fingers >= 3 ? Generator::Approach : Generator::Contacts;
 }
 
+double planningShell_m(const HandModel& hand, bool completed, double cell_m) {
+  const double touch = hand.padRadius_m() + cell_m;
+  if (!completed) return touch;
+  return std::min(kMaxPlanningShell_m, std::max(touch, 0.5 * hand.maxSpread_m() + hand.padRadius_m() + cell_m));
+}
+
+namespace {
+
+void addStats(PlannerStats* into, const PlannerStats& s) {
+  into->candidates += s.candidates;
+  into->generation_failed += s.generation_failed;
+  into->spread += s.spread;
+  into->support += s.support;
+  into->reach += s.reach;
+  into->collision += s.collision;
+  into->not_force_closure += s.not_force_closure;
+  into->accepted += s.accepted;
+  into->approach += s.approach;
+  into->friction_cone += s.friction_cone;
+  into->palm_collision += s.palm_collision;
+  into->few_contacts += s.few_contacts;
+  into->generation_s += s.generation_s;
+  into->robust_s += s.robust_s;
+  into->filter_s += s.filter_s;
+  into->collision_s += s.collision_s;
+  into->quality_s += s.quality_s;
+  into->refine_s += s.refine_s;
+  into->setup_s += s.setup_s;
+  into->loop_wall_s += s.loop_wall_s;
+  into->total_wall_s += s.total_wall_s;
+  into->rays_cast += s.rays_cast;
+}
+
+}  // namespace
+
+PlanResult escalatingPlan(const TriangleMesh& mesh_W, const HandModel& hand, const PlannerOptions& options,
+                          int max_candidates) {
+  PlanResult plan = planGrasps(mesh_W, hand, options);
+  int used = options.num_candidates;
+  for (std::uint64_t round = 1; plan.grasps.empty() && used < max_candidates; ++round) {
+    PlannerOptions more = options;
+    more.num_candidates = std::min(max_candidates, 4 * used) - used;
+    more.seed = options.seed + round * 0x9E3779B97F4A7C15ULL;  // a stream apart from the earlier rounds'
+    PlanResult next = planGrasps(mesh_W, hand, more);
+    for (PlannedGrasp& g : next.grasps) g.candidate += used;
+    next.outcomes.insert(next.outcomes.begin(), plan.outcomes.begin(), plan.outcomes.end());
+    next.candidate_quality.insert(next.candidate_quality.begin(), plan.candidate_quality.begin(),
+                                  plan.candidate_quality.end());
+    PlannerStats stats = plan.stats;
+    addStats(&stats, next.stats);
+    next.stats = stats;
+    plan = std::move(next);
+    used += more.num_candidates;
+  }
+  return plan;
+}
+
 namespace {
 
 // Mesh, completion, planning occupancy and plan of one object. Deterministic whatever runs
@@ -245,26 +302,25 @@ ObjectResult planObject(const SegmentedObject& obj, const SceneContext& scene, c
   // Unknown space in the region is an obstacle, except this object's own model and the shell
   // around it where the fingertips go: the model stands in for them (CollisionWorld object).
   PlanningOccupancyOptions pocc;
-  pocc.shell_m = options.shell_m >= 0 ? options.shell_m : hand.padRadius_m() + options.occupancy_resolution_m;
+  pocc.shell_m = options.shell_m >= 0 ? options.shell_m
+                                      : planningShell_m(hand, completion.completed, options.occupancy_resolution_m);
   const PlanningOccupancy planning = planningOccupancy(*scene.occupancy, completion.mesh, pocc);
   po.occupancy = &planning.map;
   po.unknown_as_occupied = scene.region;
-  oj["occupancy"] = {{"shell_m", pocc.shell_m},
-                     {"volume_found", planning.volume_found},
-                     {"released_unknown_cells", planning.released_unknown},
-                     {"released_occupied_cells", planning.released_occupied}};
+  oj["occupancy"] = {
+      {"shell_m", pocc.shell_m},
+      {"volume_found", planning.volume_found},
+      {"released_unknown_cells", planning.released_unknown},
+      {"released_occupied_cells", planning.released_occupied},
+  };
   t = Clock::now();
   r.planning_occupancy_s = secondsBetween(t0, t);
   t0 = t;
   po.completed_triangles = completion.completed_triangles;
   po.max_grasps = 0;  // all, ranked by seen contacts below
-  PlanResult plan = planGrasps(completion.mesh, hand, po);
-  while (plan.grasps.empty() && po.num_candidates < options.max_candidates) {
-    po.num_candidates = std::min(options.max_candidates, 4 * po.num_candidates);
-    plan = planGrasps(completion.mesh, hand, po);
-  }
+  PlanResult plan = escalatingPlan(completion.mesh, hand, po, options.max_candidates);
   rankBySeenContacts(&plan.grasps, options.completed_contact_weight, options.max_grasps_per_object);
-  oj["candidates_used"] = po.num_candidates;
+  oj["candidates_used"] = plan.stats.candidates;
   t = Clock::now();
   r.plan_s = secondsBetween(t0, t);
   nlohmann::json pj = planResultToJson(plan, "object " + std::to_string(obj.id), hand.name(), po);

@@ -205,7 +205,7 @@ TEST_P(OsdScene, ScanFlowGraspsLieOnTheirObjects) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Bundled, OsdScene,
-                         ::testing::Values(SceneCase{"learn20.pcd", 0, 0, 0}, SceneCase{"learn33.pcd", 1, 1, 1}),
+                         ::testing::Values(SceneCase{"learn20.pcd", 0, 0, 1}, SceneCase{"learn33.pcd", 1, 1, 1}),
                          [](const ::testing::TestParamInfo<SceneCase>& i) {
                            return i.param.file.substr(0, i.param.file.find('.'));
                          });

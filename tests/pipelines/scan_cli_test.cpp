@@ -301,3 +301,25 @@ TEST(ScanFlow, DefaultGeneratorDependsOnTheFingers) {
   for (Generator g : {Generator::Contacts, Generator::Approach, Generator::Antipodal})
     for (int fingers : {2, 3, 4}) EXPECT_EQ(raygrasp::scanGenerator(g, fingers), g);
 }
+
+// The mug with the hands that grasp it on the real scan (issue 14's mug goal): distinct grasps
+// with the scan's default generators once the planning shell lets the open hand reach around the
+// completed back. Floors, not the goal of 5 each (three_finger gets none yet).
+TEST(ScanCli, RealMugScanGivesGraspsWithTheJawDlr4AndFranka) {
+  const std::string pcd = std::string(RAYGRASP_DATA_DIR) + "/scans/table_scene_mug_stereo_textured.pcd";
+  for (const auto& [hand, floor] :
+       std::vector<std::pair<std::string, int>>{{"parallel_jaw", 3}, {"dlr4", 3}, {"franka_hand", 2}}) {
+    const fs::path out = tempDir("mug_" + hand);
+    const auto r = runCli({"scan", pcd, "--hand", hand, "--threads", "2", "--no-picture", "--out", out.string()}, 300);
+    ASSERT_EQ(r.exit_code, 0) << hand << ": " << r.err;
+    const auto s = nlohmann::json::parse(slurp((out / "summary.json").string()));
+    ASSERT_EQ(s["objects"].size(), 1u) << hand;
+    const auto& grasps = s["objects"][0]["grasps"];
+    EXPECT_GE(static_cast<int>(grasps.size()), floor) << hand;
+    // Distinct: no two grasps share both contact positions.
+    for (std::size_t a = 0; a < grasps.size(); ++a)
+      for (std::size_t b = a + 1; b < grasps.size(); ++b)
+        EXPECT_NE(grasps[a]["contacts"].dump(), grasps[b]["contacts"].dump()) << hand << " grasps " << a << ", " << b;
+    fs::remove_all(out);
+  }
+}

@@ -25,6 +25,26 @@ namespace raygrasp {
 /// contacts for two.
 Generator scanGenerator(Generator g, int fingers);
 
+/// Largest planning shell (m): the hand's own clearance is capped here.
+constexpr double kMaxPlanningShell_m = 0.1;
+
+/// The planning occupancy's shell around one object's model (PlanningOccupancyOptions::shell_m):
+/// the hand's pad radius plus one cell (the pads touch the model there); around a completed model
+/// the open hand's reach past its unseen back instead, half the hand's largest spread plus the
+/// pad radius and one cell (at most kMaxPlanningShell_m). The completed model stands in for the
+/// unseen part; the fingers of the open hand need the space beside it to close on the back (issue
+/// 16: the object's own completed volume must not block its own grasp). A seen surface alone keeps
+/// the thin shell: the space behind it is the object's unknown body, an obstacle.
+double planningShell_m(const HandModel& hand, bool completed, double cell_m);
+
+/// planGrasps with options.num_candidates; while no grasp is found and fewer than max_candidates
+/// were drawn, another round of new candidates (a seed stream apart from the earlier rounds',
+/// so no candidate is drawn twice) grows the total 4x, up to max_candidates. The result is the
+/// last round's grasps (candidate indices counted over all rounds), every round's outcomes in
+/// order and the summed stats.
+PlanResult escalatingPlan(const TriangleMesh& mesh_W, const HandModel& hand, const PlannerOptions& options,
+                          int max_candidates);
+
 struct ScanFlowOptions {
   /// Required for depth PNGs: fx fy cx cy (YAML or JSON, perception/camera.hpp) or an OpenCV
   /// calibration file (%YAML:1.0: camera_matrix, distortion_coefficients).
@@ -43,9 +63,8 @@ struct ScanFlowOptions {
   /// for two, which on the OSD scenes and the mug scan find grasps on as many objects as the
   /// antipodal sampler (README).
   Generator generator = Generator::Default;
-  /// When an object gets no grasp from `candidates`, plan again with 4x as many (the first
-  /// candidates are the same: the planner's streams are per candidate index) up to this many;
-  /// <= candidates: never escalate.
+  /// When an object gets no grasp from `candidates`, rounds of new candidates grow the total 4x
+  /// up to this many (escalatingPlan); <= candidates: never escalate.
   int max_candidates = 400;
   unsigned long seed = 1;         ///< planner seed (objects get seed, seed+1, ...)
   Measure measure = Measure::Q1;  ///< grasp quality measure the planner ranks by
@@ -79,7 +98,7 @@ struct ScanFlowOptions {
   /// scene is not modelled.
   double occupancy_margin_m = 0.08;
   /// Shell around the object's model left to the model itself (the fingertips touch it there);
-  /// < 0: the hand's pad radius plus one occupancy cell.
+  /// < 0: planningShell_m.
   double shell_m = -1.0;
   /// Point budget of the scan (`--max-points`): big unorganized clouds are voxel-downsampled on
   /// load, summary.json "downsampled" reports it (perception/scan_io.hpp ScanLoadOptions).

@@ -43,7 +43,8 @@ struct PlanningOccupancy {
   long long released_unknown = 0, released_occupied = 0;
   /// The model's inside could be told from its outside (the surface dilated by the shell is a
   /// closed barrier); false: only the shell was released (the rest of the unseen volume stays
-  /// an obstacle, which is conservative).
+  /// an obstacle, which is conservative). Also false when the shell is wider than the model's
+  /// half thickness: then the whole volume is shell.
   bool volume_found = false;
 };
 
