@@ -119,6 +119,172 @@ Eigen::Matrix3d rotationTaking(const Eigen::Vector3d& a, const Eigen::Vector3d& 
   return Eigen::Quaterniond::FromTwoVectors(a, b).toRotationMatrix();
 }
 
+// The pads of a hand at one point of its closing path, across the approach axis z_H: the
+// closing axis and opening (the pad pair farthest apart across the approach: the thumb against
+// the other fingers' mean for a hand whose thumb opposes them, or two fingers facing each other,
+// the object then centred on the circle through them and the thumb; the opening is the gap
+// between the pads' surfaces), where the object's centre goes across the approach, and the
+// pads' mean depth along it.
+struct PadSpan {
+  double t = 0.0;                                     ///< fraction of the closing path
+  double opening = 0.0;                               ///< m
+  double depth = 0.0;                                 ///< the pads' mean depth along the approach in H
+  Eigen::Vector3d mid_H = Eigen::Vector3d::Zero();    ///< across the approach
+  Eigen::Vector3d axis_H = Eigen::Vector3d::UnitX();  ///< unit, across the approach
+};
+
+PadSpan padSpan(const HandModel& hand, const std::vector<Eigen::VectorXd>& q) {
+  const int k = hand.numFingers();
+  const Eigen::Vector3d z_H = hand.approachAxis_H();
+  PadSpan span;
+  std::vector<Eigen::Vector3d> pads;
+  for (int f = 0; f < k; ++f) {
+    const Eigen::Vector3d p_H = fingertipFK(hand, f, q[f]).p_H;
+    span.depth += p_H.dot(z_H) / k;
+    pads.push_back(p_H - p_H.dot(z_H) * z_H);
+  }
+  Eigen::Vector3d others = Eigen::Vector3d::Zero();
+  for (int f = 1; f < k; ++f) others += pads[f] / (k - 1);
+  Eigen::Vector3d u = others - pads[0];
+  for (int f = 1; f < k; ++f)
+    for (int g = f + 1; g < k; ++g)
+      if ((pads[g] - pads[f]).norm() > 1.2 * u.norm()) u = pads[g] - pads[f];
+  span.opening = u.norm() - 2.0 * hand.padRadius_m();
+  span.mid_H = 0.5 * (others + pads[0]);
+  for (int f = 1; f < k; ++f)
+    for (int g = f + 1; g < k; ++g) {
+      if ((pads[g] - pads[f] - u).norm() > 1e-12) continue;
+      // Two fingers facing each other with the thumb between them: the object goes where it
+      // touches all three pads, the centre of the circle through them (across the approach).
+      const Eigen::Vector3d e = (pads[g] - pads[f]).normalized(), m0 = 0.5 * (pads[f] + pads[g]);
+      const Eigen::Vector3d w = pads[0] - m0 - (pads[0] - m0).dot(e) * e;  // thumb off the pair's line
+      const double h = 0.5 * (pads[g] - pads[f]).norm();
+      span.mid_H = m0;
+      if (w.norm() > 1e-9) {
+        const double x = (w.squaredNorm() - h * h) / (2.0 * w.norm());  // centre along w from m0
+        span.mid_H = m0 + x * w.normalized();
+        span.opening = 2.0 * (std::hypot(x, h) - hand.padRadius_m());
+      }
+    }
+  span.axis_H = u.norm() > 1e-9 ? Eigen::Vector3d(u.normalized()) : z_H.unitOrthogonal();
+  return span;
+}
+
+// Where a preshape takes a round cross-section (issue 14; the placement GraspIt!'s auto-grasp
+// leaves to its random approaches): a disk of radius R across the approach axis, as the section
+// of a body extruded along the approach, its centre on the line from the thumb's pad towards the
+// other pads' mean. Each pad follows its closing path (sampled at kPathSteps points) until it
+// first comes within R + pad radius of the centre; there it touches with the disk's radial
+// normal. A centre is valid when no pad starts inside, at least `need` pads touch, each within
+// the pad-angle limit of its face, and the touching pads' inward normals leave no angular gap
+// of pi + atan(mu) or more (with friction cones of half-angle atan(mu) a gap up to pi + 2 atan(mu)
+// still spans the plane; half the margin is kept for sections that are not round). The fit is
+// the middle of the longest run of valid centres (2 mm apart), so a section that is not quite
+// round is still taken; its depth is the touching pads' mean depth along the approach where
+// they touch, which for fingertips that curl in towards the palm lies below their open depth.
+struct DiskFit {
+  bool ok = false;
+  Eigen::Vector3d centre_H = Eigen::Vector3d::Zero();  ///< across the approach
+  double depth = 0.0;
+};
+
+constexpr int kPathSteps = 64;
+constexpr double kDiskStep_m = 2e-3;
+
+// Per preshape: fits[j] for R = j * kDiskStep_m, j = 0 .. while R is below half the opening.
+std::vector<DiskFit> diskFits(const HandModel& hand, const std::vector<Eigen::VectorXd>& q_pre, const PadSpan& span0,
+                              double friction) {
+  const int k = hand.numFingers();
+  const int need = k == 2 ? 2 : 3;
+  const Eigen::Vector3d z = hand.approachAxis_H();
+  const double r = hand.padRadius_m(), max_angle = hand.maxPadAngle_rad();
+  const double max_gap = M_PI;
+  std::vector<std::vector<Eigen::Vector3d>> pad(k), normal(k);
+  for (int f = 0; f < k; ++f)
+    for (int s = 0; s <= kPathSteps; ++s) {
+      const auto tip = fingertipFK(hand, f, closingPath(hand, f, q_pre[f], static_cast<double>(s) / kPathSteps));
+      pad[f].push_back(tip.p_H);
+      normal[f].push_back(tip.n_H);
+    }
+  // The search line: through the span's centre, from the thumb's pad towards the others' mean.
+  Eigen::Vector3d others = Eigen::Vector3d::Zero();
+  for (int f = 1; f < k; ++f) others += pad[f][0] / (k - 1);
+  Eigen::Vector3d e = others - pad[0][0];
+  e -= e.dot(z) * z;
+  e = e.norm() > 1e-9 ? Eigen::Vector3d(e.normalized()) : span0.axis_H;
+  const Eigen::Vector3d e1 = e, e2 = z.cross(e);
+  const double reach = 0.5 * std::max(span0.opening, 0.0) + 4.0 * r;
+  const int half = static_cast<int>(std::ceil(reach / kDiskStep_m));
+  const int radii = static_cast<int>(std::ceil(0.5 * span0.opening / kDiskStep_m));
+  std::vector<std::vector<DiskFit>> line(std::max(radii, 0), std::vector<DiskFit>(2 * half + 1));
+  std::vector<std::vector<double>> dist(k, std::vector<double>(kPathSteps + 1));
+  std::vector<std::vector<Eigen::Vector3d>> inward(k, std::vector<Eigen::Vector3d>(kPathSteps + 1));
+  for (int x = -half; x <= half; ++x) {
+    const Eigen::Vector3d c = span0.mid_H + x * kDiskStep_m * e;
+    for (int f = 0; f < k; ++f)
+      for (int s = 0; s <= kPathSteps; ++s) {
+        Eigen::Vector3d d = pad[f][s] - c;
+        d -= d.dot(z) * z;
+        dist[f][s] = d.norm();
+        inward[f][s] = d.norm() > 1e-12 ? Eigen::Vector3d(-d.normalized()) : Eigen::Vector3d(-e);
+      }
+    for (int j = 0; j < radii; ++j) {
+      const double R = j * kDiskStep_m;
+      std::vector<double> angles;
+      double depth = 0.0;
+      bool inside = false;
+      for (int f = 0; f < k && !inside; ++f)
+        for (int s = 0; s <= kPathSteps; ++s) {
+          if (dist[f][s] > R + r) continue;
+          if (s == 0) {
+            inside = true;
+            break;
+          }
+          if (std::acos(std::clamp(normal[f][s].dot(inward[f][s]), -1.0, 1.0)) <= max_angle) {
+            angles.push_back(std::atan2(inward[f][s].dot(e2), inward[f][s].dot(e1)));
+            depth += pad[f][s].dot(z);
+          }
+          break;
+        }
+      if (inside || static_cast<int>(angles.size()) < need) continue;
+      std::sort(angles.begin(), angles.end());
+      double gap = angles.front() + 2.0 * M_PI - angles.back();
+      for (std::size_t g = 1; g < angles.size(); ++g) gap = std::max(gap, angles[g] - angles[g - 1]);
+      if (gap >= max_gap) continue;
+      DiskFit& fit = line[j][x + half];
+      fit.ok = true;
+      fit.centre_H = c;
+      fit.depth = depth / static_cast<double>(angles.size());
+    }
+  }
+  // Per radius, the middle of the longest run of valid centres.
+  std::vector<DiskFit> fits(line.size());
+  for (std::size_t j = 0; j < line.size(); ++j) {
+    int best_len = 0;
+    for (int a = 0; a < static_cast<int>(line[j].size());) {
+      if (!line[j][a].ok) {
+        ++a;
+        continue;
+      }
+      int b = a;
+      while (b + 1 < static_cast<int>(line[j].size()) && line[j][b + 1].ok) ++b;
+      if (b - a + 1 > best_len) {
+        best_len = b - a + 1;
+        fits[j] = line[j][(a + b) / 2];
+      }
+      a = b + 1;
+    }
+  }
+  return fits;
+}
+
+// The fit of a section of width w: the grid radius at or above w / 2 (not ok beyond the grid).
+const DiskFit* diskFitFor(const std::vector<DiskFit>& fits, double width) {
+  const int j = static_cast<int>(std::ceil(0.5 * width / kDiskStep_m - 1e-9));
+  if (j < 0 || j >= static_cast<int>(fits.size()) || !fits[j].ok) return nullptr;
+  return &fits[j];
+}
+
 // Everything the stages share; read-only once set up.
 struct PlanContext {
   const TriangleMesh& mesh;
@@ -140,17 +306,13 @@ struct PlanContext {
   std::vector<std::string> preshape_names;
   std::vector<std::vector<Eigen::VectorXd>> preshapes;
   double standoff_max = 0.0;
-  std::vector<Eigen::Vector3d> closing_axis_H;  ///< per preshape: thumb pad -> other pads, across the approach
   Eigen::Matrix3d covariance = Eigen::Matrix3d::Identity();  ///< of the mesh vertices
   ClosingScene scene;
-  std::vector<std::vector<int>> coupled_groups;
-  std::vector<double> pad_depth;
-  std::vector<Eigen::Vector3d> pad_mid_H;  ///< per preshape: the middle of that pad pair, across the approach
-  std::vector<double> opening;
-  std::vector<double>
-      palm_clearance;  ///< per preshape: the pads' midpoint ahead of the palm's front  ///< per preshape: the gap
-                       ///< between the pads across its closing axis  ///< per preshape: the pads' mean depth along the
-                       ///< approach in H  ///< fingers tied by cross-finger couplings (2+ each)
+  std::vector<std::vector<int>> coupled_groups;  ///< fingers tied by cross-finger couplings (2+ each)
+  std::vector<PadSpan> span;                     ///< per preshape: its pads in the preshape
+  std::vector<std::vector<DiskFit>> disk_fits;   ///< per preshape: where it takes round sections (diskFits)
+  std::vector<bool> judged;            ///< per preshape: it takes some round section, so its fits decide where it goes
+  std::vector<double> palm_clearance;  ///< per preshape: the pads' midpoint ahead of the palm's front
   PlanContext(const TriangleMesh& m, const HandModel& h, const PlannerOptions& opt) : mesh(m), hand(h), o(opt) {}
 };
 
@@ -530,11 +692,15 @@ void approachStage(const PlanContext& c, int i, CandidateRecord& rec) {
     // the fingers close along (the thinnest one across a, or a uniform roll of it).
     double thickness = 0.0;
     ++rec.rays;
-    for (const RayHit& h : c.caster->allHits(p, a, 1e-9 * c.diag + 1e-12, 2.0 * c.diag))
-      if (!h.entering) {
-        thickness = h.t;
-        break;
-      }
+    // Where the ray leaves the solid: crossings counted from inside at p (+1 entering, -1
+    // leaving), so the faces of overlapping pieces that a mesh left open (no union semantics in
+    // the ray caster) do not end it at the first internal face.
+    int layers = 1;
+    for (const RayHit& h : c.caster->allHits(p, a, 1e-9 * c.diag + 1e-12, 2.0 * c.diag)) {
+      layers += h.entering ? 1 : -1;
+      thickness = h.t;
+      if (layers <= 0) break;
+    }
     Eigen::Vector3d u = thinnestAcross(c, a) * (flip ? -1.0 : 1.0);
     if (!aligned) u = Eigen::AngleAxisd(roll_uniform, a) * u;
     // The object's width along u through the pads' point: the span of its boundary crossings.
@@ -545,35 +711,54 @@ void approachStage(const PlanContext& c, int i, CandidateRecord& rec) {
     // The hand goes in on the line through the middle of that span, not through p: a tilted
     // approach meets a round body off its axis.
     const double shift = across.empty() ? 0.0 : 0.5 * (across.front().t + across.back().t) - c.diag;
-    // The preshape: the fixed one, else one drawn among those whose opening takes the width (a
-    // pinch does not open round a can; the widest does not suit a pen), preferring the drawn one.
+    // The section's length across both a and u: a section at most 1.5 times longer than wide is
+    // taken as round (the preshapes whose diskFits take it), a longer one as a slab, which a row
+    // of fingers can lie along (any preshape whose opening takes the width).
+    const Eigen::Vector3d v = a.cross(u).normalized();
+    ++rec.rays;
+    const std::vector<RayHit> along = c.caster->allHits(m + shift * u - c.diag * v, v, 0.0, 2.0 * c.diag);
+    const double length = along.empty() ? 0.0 : along.back().t - along.front().t;
+    const bool round = length <= 1.5 * width;
+    // The preshape: the fixed one, else one drawn among those that take the width (diskFits: a
+    // pinch does not close round a can, the widest opening misses a pen), preferring the drawn one.
     int preshape = -1;
     if (!c.o.preshape.empty()) {
       preshape = drawPreshape(c, rng);
     } else {
       std::vector<int> fits;
+      // Those whose fit takes a round section of that width; else those the fits cannot judge
+      // (no round section fits them at all: a row of fingers pinching, a section that is not
+      // round) whose opening takes it; else any whose opening takes it (a body that is not a
+      // prism along the approach may still be held where no prism is).
       for (int j = 0; j < static_cast<int>(c.preshapes.size()); ++j)
-        if (c.opening[j] >= width + 4e-3) fits.push_back(j);
+        if (diskFitFor(c.disk_fits[j], width) != nullptr) fits.push_back(j);
+      for (int pass = round ? 0 : 1; pass < 2 && fits.empty(); ++pass)
+        for (int j = 0; j < static_cast<int>(c.preshapes.size()); ++j)
+          if ((pass == 1 || !c.judged[j]) && c.span[j].opening >= width + 4e-3) fits.push_back(j);
       if (!fits.empty())
         preshape = fits[std::min<int>(static_cast<int>(fits.size()) - 1, static_cast<int>(preshape_u * fits.size()))];
     }
-    if (preshape < 0 || c.opening[preshape] < width + 4e-3) {
+    if (preshape < 0 || c.span[preshape].opening < width + 4e-3) {
       failure = std::max(failure, CandidateOutcome::Spread);
       continue;
     }
 
     const std::vector<Eigen::VectorXd>& q_pre = c.preshapes[preshape];
+    // Where the section goes in the hand: the preshape's fit for its width, else the pads' centre
+    // and depth in the preshape.
+    const DiskFit* fit = diskFitFor(c.disk_fits[preshape], width);
+    const Eigen::Vector3d centre_H = fit != nullptr ? fit->centre_H : c.span[preshape].mid_H;
+    const double pad_depth = fit != nullptr ? fit->depth : c.span[preshape].depth;
     Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
     const Eigen::Matrix3d R0 = rotationTaking(c.hand.approachAxis_H(), a);
     // Roll that takes the preshape's closing axis onto u.
-    const Eigen::Vector3d u_W = R0 * c.closing_axis_H[preshape];
+    const Eigen::Vector3d u_W = R0 * c.span[preshape].axis_H;
     const double roll = std::atan2(u_W.cross(u).dot(a), u_W.dot(u)) + (aligned ? roll_noise : 0.0);
     X.linear() = Eigen::AngleAxisd(roll, a).toRotationMatrix() * R0;
     const double far = c.diag + 0.5;  // behind the object, farther than any hand part reaches
     // The pads' mid-point across the closing axis onto that line.
     X.translation() = p + shift * u - far * a;
-    X.translation() -= X.linear() * (c.pad_mid_H[preshape] -
-                                     c.pad_mid_H[preshape].dot(c.hand.approachAxis_H()) * c.hand.approachAxis_H());
+    X.translation() -= X.linear() * centre_H;
     int rays = 0;
     double to_object = 0.0;
     const double d = approachDistance(c.hand, X, q_pre, a, c.scene, 2.0 * far + c.diag, 0.01, &rays, &to_object);
@@ -581,11 +766,10 @@ void approachStage(const PlanContext& c, int i, CandidateRecord& rec) {
     if (!std::isfinite(to_object)) continue;  // GenerationFailed unless a later attempt gets further
     // The hand goes in until the pads are at m, or until it comes within its standoff of
     // touching the object or the table.
-    const double in =
-        std::min({far + depth_fraction * thickness - c.pad_depth[preshape], to_object - standoff, d - 1e-3});
+    const double in = std::min({far + depth_fraction * thickness - pad_depth, to_object - standoff, d - 1e-3});
     // A hand stopped well short of that (a fingertip or the palm meets the object first) would
     // close its pads on nothing: the next approach instead.
-    if (in < far + depth_fraction * thickness - c.pad_depth[preshape] - 0.5 * thickness * depth_fraction - 0.005) {
+    if (in < far + depth_fraction * thickness - pad_depth - 0.5 * thickness * depth_fraction - 0.005) {
       failure = std::max(failure, CandidateOutcome::PalmCollision);
       continue;
     }
@@ -882,13 +1066,6 @@ PlanResult planGrasps(const TriangleMesh& mesh_W, const HandModel& hand, const P
     for (const auto& q : c.preshapes)
       for (int f = 0; f < k; ++f) reach = std::max(reach, fingertipFK(hand, f, q[f]).p_H.dot(hand.approachAxis_H()));
     c.standoff_max = options.standoff_max_m > 0.0 ? options.standoff_max_m : 0.3 * reach;
-    // Per preshape, how far beyond the palm origin along the approach the pads close: the
-    // fingertips' mean depth, where the object's cross-section must be for a fingertip grasp.
-    for (const auto& q : c.preshapes) {
-      double depth = 0.0;
-      for (int f = 0; f < k; ++f) depth += fingertipFK(hand, f, q[f]).p_H.dot(hand.approachAxis_H()) / k;
-      c.pad_depth.push_back(depth);
-    }
     // Per preshape, how far the pads' midpoint is ahead of the palm's front (the foremost point
     // of the parts off the fingers) along the approach.
     for (std::size_t j = 0; j < c.preshapes.size(); ++j) {
@@ -933,42 +1110,14 @@ PlanResult planGrasps(const TriangleMesh& mesh_W, const HandModel& hand, const P
         if (root(f) == r) members.push_back(f);
       if (members.size() > 1) c.coupled_groups.push_back(members);
     }
-    const Eigen::Vector3d z_H = hand.approachAxis_H();
-    // Per preshape, its closing axis and opening: the pad pair farthest apart across the
-    // approach (thumb and the other fingers' mean for a hand whose thumb opposes them, the two
-    // fingers of a wide spread), and the gap between those pads' surfaces.
+    // Per preshape, the pads along the closing path (every finger at the same fraction t, as
+    // closeHand starts them), while they close in: where the object's cross-section goes for the
+    // pads to meet it as they close (closingSamples).
     for (const auto& q : c.preshapes) {
-      std::vector<Eigen::Vector3d> pads;
-      for (int f = 0; f < k; ++f) {
-        const Eigen::Vector3d p_H = fingertipFK(hand, f, q[f]).p_H;
-        pads.push_back(p_H - p_H.dot(z_H) * z_H);
-      }
-      Eigen::Vector3d others = Eigen::Vector3d::Zero();
-      for (int f = 1; f < k; ++f) others += pads[f] / (k - 1);
-      Eigen::Vector3d u = others - pads[0];
-      for (int f = 1; f < k; ++f)
-        for (int g = f + 1; g < k; ++g)
-          if ((pads[g] - pads[f]).norm() > 1.2 * u.norm()) u = pads[g] - pads[f];
-      double opening = u.norm() - 2.0 * hand.padRadius_m();
-      Eigen::Vector3d mid = 0.5 * (others + pads[0]);
-      for (int f = 1; f < k; ++f)
-        for (int g = f + 1; g < k; ++g) {
-          if ((pads[g] - pads[f] - u).norm() > 1e-12) continue;
-          // Two fingers facing each other with the thumb between them: the object goes where it
-          // touches all three pads, the centre of the circle through them (across the approach).
-          const Eigen::Vector3d e = (pads[g] - pads[f]).normalized(), m0 = 0.5 * (pads[f] + pads[g]);
-          const Eigen::Vector3d w = pads[0] - m0 - (pads[0] - m0).dot(e) * e;  // thumb off the pair's line
-          const double h = 0.5 * (pads[g] - pads[f]).norm();
-          mid = m0;
-          if (w.norm() > 1e-9) {
-            const double x = (w.squaredNorm() - h * h) / (2.0 * w.norm());  // centre along w from m0
-            mid = m0 + x * w.normalized();
-            opening = 2.0 * (std::hypot(x, h) - hand.padRadius_m());
-          }
-        }
-      c.opening.push_back(opening);
-      c.pad_mid_H.push_back(mid);
-      c.closing_axis_H.push_back(u.norm() > 1e-9 ? Eigen::Vector3d(u.normalized()) : z_H.unitOrthogonal());
+      c.span.push_back(padSpan(hand, q));
+      c.disk_fits.push_back(diskFits(hand, q, c.span.back(), options.friction));
+      c.judged.push_back(
+          std::any_of(c.disk_fits.back().begin(), c.disk_fits.back().end(), [](const DiskFit& f) { return f.ok; }));
     }
     Eigen::Vector3d mean = Eigen::Vector3d::Zero();
     for (const auto& v : mesh_W.vertices) mean += v / static_cast<double>(mesh_W.vertices.size());

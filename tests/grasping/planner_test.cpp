@@ -589,3 +589,43 @@ TEST(Planner, ApproachContactsAreWherePadsTouch) {
     }
   }
 }
+
+TEST(Planner, ApproachGraspsUprightCylindersWhereThePadsMeetTheirSide) {
+  // Upright cylinders on a table, 30 to 60 mm across. The hand is placed where its pads, closing
+  // along their paths, meet a round section of that width (they sink towards the palm as they
+  // close in), so most approaches end in a grasp: dlr4 accepts at least 75 of 100 from 36 mm
+  // across (a placement at the open pads' depth accepts 58 and 66 at 36 and 40 mm); three_finger,
+  // whose open fingertips lean inwards to 28 mm apart, gets at least one. Every accepted grasp is
+  // force-closure, its contacts on the surface (side within the facets' chord error, or a cap),
+  // its posed hand out of the object and the table (FCL).
+  for (const char* name : {"dlr4", "three_finger"}) {
+    const HandModel hand = HandModel::load(name);
+    for (double R : {0.015, 0.018, 0.02, 0.03}) {
+      SCOPED_TRACE(std::string(name) + " R " + std::to_string(R));
+      const double H = 0.12;
+      const TriangleMesh can = makeCylinderMesh(R, H, 48);
+      PlannerOptions o;
+      o.generator = Generator::Approach;
+      o.num_candidates = 100;
+      o.max_grasps = 0;
+      const PlanResult r = planGrasps(can, hand, o);
+      expectCountsAddUp(r);
+      expectPosedGraspsValid(can, hand, r);
+      if (std::string(name) == "dlr4" && R > 0.015) {
+        EXPECT_GE(r.stats.accepted, 75) << r.summary();
+      } else {
+        EXPECT_GE(r.stats.accepted, 1) << r.summary();
+      }
+      for (const PlannedGrasp& g : r.grasps) {
+        EXPECT_TRUE(g.quality.force_closure);
+        EXPECT_GE(g.grasp.contacts.size(), 3u);
+        for (const Contact& c : g.grasp.contacts) {
+          const double radial = std::hypot(c.position.x(), c.position.y());
+          const bool on_side = radial > R * std::cos(M_PI / 48) - 1e-6 && radial < R + 1e-6;
+          const bool on_cap = std::abs(std::abs(c.position.z()) - 0.5 * H) < 1e-6 && radial < R + 1e-6;
+          EXPECT_TRUE(on_side || on_cap) << "candidate " << g.candidate << " contact at " << c.position.transpose();
+        }
+      }
+    }
+  }
+}
