@@ -177,8 +177,8 @@ PadSpan padSpan(const HandModel& hand, const std::vector<Eigen::VectorXd>& q) {
 // first comes within R + pad radius of the centre; there it touches with the disk's radial
 // normal. A centre is valid when no pad starts inside, at least `need` pads touch, each within
 // the pad-angle limit of its face, and the touching pads' inward normals leave no angular gap
-// of pi + atan(mu) or more (with friction cones of half-angle atan(mu) a gap up to pi + 2 atan(mu)
-// still spans the plane; half the margin is kept for sections that are not round). The fit is
+// of pi or more (they span the section's plane without friction: a wider gap, which friction
+// alone closes, mostly fails the certified 3-D test on real bodies). The fit is
 // the middle of the longest run of valid centres (2 mm apart), so a section that is not quite
 // round is still taken; its depth is the touching pads' mean depth along the approach where
 // they touch, which for fingertips that curl in towards the palm lies below their open depth.
@@ -192,8 +192,7 @@ constexpr int kPathSteps = 64;
 constexpr double kDiskStep_m = 2e-3;
 
 // Per preshape: fits[j] for R = j * kDiskStep_m, j = 0 .. while R is below half the opening.
-std::vector<DiskFit> diskFits(const HandModel& hand, const std::vector<Eigen::VectorXd>& q_pre, const PadSpan& span0,
-                              double friction) {
+std::vector<DiskFit> diskFits(const HandModel& hand, const std::vector<Eigen::VectorXd>& q_pre, const PadSpan& span0) {
   const int k = hand.numFingers();
   const int need = k == 2 ? 2 : 3;
   const Eigen::Vector3d z = hand.approachAxis_H();
@@ -644,9 +643,10 @@ Eigen::Vector3d thinnestAcross(const PlanContext& c, const Eigen::Vector3d& a_W)
 // drawn towards straight down; never from below the table or the sensor's far side), the
 // direction u across a the fingers close along (the object's thinnest, or a uniform roll of
 // it), and a depth behind p where the pads are to close: a fraction of the object's thickness
-// along a. The object's width along u there picks a preshape whose opening takes it, the hand is
-// centred on that cross-section, moved in along a until its pads are at that depth (or it
-// comes within its standoff of touching), checked free in its preshape, and closed.
+// along a. The object's width along u there (and whether the section is round or a slab) picks
+// a preshape that takes it; the hand is placed where that preshape's closing pads meet such a
+// section (diskFits), moved in along a until they are at that depth (or it comes within its
+// standoff of touching), checked free in its preshape, and closed.
 // Approaches whose hand cannot get its pads there are redrawn (up to kAttempts per candidate,
 // from the candidate's own stream, so the candidate still depends on (seed, i) only): a
 // candidate is one approach that reaches its depth, its rejections count once.
@@ -1110,12 +1110,11 @@ PlanResult planGrasps(const TriangleMesh& mesh_W, const HandModel& hand, const P
         if (root(f) == r) members.push_back(f);
       if (members.size() > 1) c.coupled_groups.push_back(members);
     }
-    // Per preshape, the pads along the closing path (every finger at the same fraction t, as
-    // closeHand starts them), while they close in: where the object's cross-section goes for the
-    // pads to meet it as they close (closingSamples).
+    // Per preshape, its pads in the preshape (opening, centre, depth, closing axis) and where
+    // its closing pads take round sections (diskFits).
     for (const auto& q : c.preshapes) {
       c.span.push_back(padSpan(hand, q));
-      c.disk_fits.push_back(diskFits(hand, q, c.span.back(), options.friction));
+      c.disk_fits.push_back(diskFits(hand, q, c.span.back()));
       c.judged.push_back(
           std::any_of(c.disk_fits.back().begin(), c.disk_fits.back().end(), [](const DiskFit& f) { return f.ok; }));
     }
