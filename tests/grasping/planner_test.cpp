@@ -617,8 +617,9 @@ TEST(Planner, ApproachGraspsUprightCylindersWhereThePadsMeetTheirSide) {
       }
       for (const PlannedGrasp& g : r.grasps) {
         EXPECT_TRUE(g.quality.force_closure);
-        EXPECT_GE(g.grasp.contacts.size(), 3u);
-        for (const Contact& c : g.grasp.contacts) {
+        EXPECT_GE(g.contacts.size(), 3u);
+        for (const PlannedContact& pc : g.contacts) {
+          const Contact& c = pc.contact;
           const double radial = std::hypot(c.position.x(), c.position.y());
           const bool on_side = radial > R * std::cos(M_PI / 48) - 1e-6 && radial < R + 1e-6;
           const bool on_cap = std::abs(std::abs(c.position.z()) - 0.5 * H) < 1e-6 && radial < R + 1e-6;
