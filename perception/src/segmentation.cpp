@@ -423,16 +423,11 @@ bool junctionSide(const Cloud& cloud_S, const Normals& normals_S, const std::vec
 //      lowest point is below its own top) and does not rise above it (its top is not above the
 //      neighbour's), it hangs inside the neighbour's height band and is part of it. An object
 //      behind another, foot hidden, is seen from over the front one's top, so it rises above it.
-//   2. Shallow junction: two adjacent segments are one surface when their junction bends by less
-//      than twice LCCP's concavity tolerance, whatever their heights. The bend is the angle of the
-//      mean normals of the points of each within two voxel resolutions of the other: the junction
-//      itself, where adjacent supervoxels of the two meet, averaged along it so that the noise
-//      that made single supervoxel edges concave cancels. Objects meet where their faces turn: one
-//      resting on another meets its top face at its own sides, two standing side by side meet at
-//      their sides, bends near 90 degrees; a bend of a few degrees is one surface's profile (a
-//      gently curved wall, the inside of a wide bowl, cut wherever noise tips one supervoxel edge
-//      concave). A wider reach would average in the faces beside the junction: two boxes side by
-//      side, their fronts a centimetre apart, would look like one surface.
+//   2. Shallow stacking: a segment on top of an adjacent one is part of it when their junction
+//      bends by less than twice LCCP's concavity tolerance (mean normals of the points of each
+//      within seed_resolution_m of the other: averaging over the junction removes the noise that
+//      made single supervoxel edges concave). An object resting on another meets its top face at
+//      its own sides, a bend near 90 degrees; a bend of a few degrees is one surface's profile.
 // Height comparisons between two segments allow twice support_gap_m (two noisy ends). Smallest
 // segments first, repeated until none merges; of several candidates the largest neighbour takes
 // the segment. Adjacency is LCCP's (supervoxels touching in the octree).
@@ -444,18 +439,16 @@ void mergeBySupport(const Cloud& cloud_S, const Normals& normals_S, const std::v
   const double grounded = opt.min_height_m + opt.support_gap_m;
   const double pair_gap = 2 * opt.support_gap_m;
   const double cos_shallow = std::cos(std::min(90.0, 2 * opt.concavity_tolerance_deg) * kPi / 180.0);
-  auto hangsOn = [&](std::size_t a, std::size_t b) {
-    if (band[a].low >= band[b].high - pair_gap) return false;  // a is on top of b
-    if (band[a].low <= grounded) return false;                 // a stands on the table
-    if (band[b].low >= band[a].high - pair_gap) return false;  // b is on top of a
-    return band[a].high <= band[b].high + pair_gap;            // a hangs inside b's band
-  };
-  const double junction_reach = 2 * opt.voxel_resolution_m;
   auto partOf = [&](std::size_t a, std::size_t b) {
-    if (hangsOn(a, b)) return true;
+    const bool on_top = band[a].low >= band[b].high - pair_gap;
+    if (!on_top) {
+      if (band[a].low <= grounded) return false;                 // stands on the table
+      if (band[b].low >= band[a].high - pair_gap) return false;  // b is on top of a
+      return band[a].high <= band[b].high + pair_gap;            // hangs inside b's band
+    }
     Junction ja, jb;
-    if (!junctionSide(cloud_S, normals_S, seg->members[a], seg->members[b], junction_reach, &ja) ||
-        !junctionSide(cloud_S, normals_S, seg->members[b], seg->members[a], junction_reach, &jb))
+    if (!junctionSide(cloud_S, normals_S, seg->members[a], seg->members[b], opt.seed_resolution_m, &ja) ||
+        !junctionSide(cloud_S, normals_S, seg->members[b], seg->members[a], opt.seed_resolution_m, &jb))
       return false;
     return ja.normal.dot(jb.normal) >= cos_shallow;
   };

@@ -55,8 +55,8 @@ struct SegmentationOptions {
   int min_segment_supervoxels = 3;        ///< smaller LCCP segments merge into their neighbour
   /// Support reasoning over the LCCP segments (segmentation.cpp): a segment that neither stands
   /// on the table (lowest point within support_gap_m of the table band) nor rests on, carries or
-  /// rises above an adjacent segment hangs on it and is part of it; two adjacent segments whose
-  /// junction bends by less than 2 x concavity_tolerance_deg are one surface.
+  /// rises above an adjacent segment hangs on it and is part of it; a segment on top of an
+  /// adjacent one whose junction bends by less than 2 x concavity_tolerance_deg is part of it.
   bool support_merge = true;
   double support_gap_m = 0.005;
 
