@@ -115,14 +115,16 @@ TEST_P(SyntheticScanFlow, GraspsHoldOnTheTrueMesh) {
   // The best grasp holds on the true mesh (issue 16: every contact within 3 mm), and so does every
   // contact on seen surface of the others; their contacts on completed surface lie within 5 mm
   // (the completed surface's own 95th-percentile distance to the truth on these views, README
-  // `bench_completion`).
+  // `bench_completion`). On a noisy view the measured surface itself lies off the truth by the
+  // sensor's depth noise, sigma = noise_sigma_m * z^2 (SyntheticScanOptions): the bounds add 2 sigma.
   for (std::size_t gi = 0; gi < obj["grasps"].size(); ++gi) {
     const auto& g = obj["grasps"][gi];
     for (std::size_t k = 0; k < g["contacts"].size(); ++k) {
       const auto& ct = g["contacts"][k];
       const Eigen::Vector3d p(ct["position"][0].get<double>(), ct["position"][1].get<double>(),
                               ct["position"][2].get<double>());
-      const double bound = gi == 0 || !g["completed"][k].get<bool>() ? 0.003 : 0.005;
+      const double depth_sigma_m = c.noise * p.z() * p.z();
+      const double bound = (gi == 0 || !g["completed"][k].get<bool>() ? 0.003 : 0.005) + 2 * depth_sigma_m;
       EXPECT_LT(closestOnMesh(true_S, p).distance, bound) << "grasp " << gi << " contact " << p.transpose();
     }
   }
