@@ -929,6 +929,32 @@ Generator resolveGenerator(Generator g, int fingers) {
   return fingers == 2 ? Generator::Antipodal : Generator::Approach;
 }
 
+PlannerStats& PlannerStats::operator+=(const PlannerStats& s) {
+  candidates += s.candidates;
+  generation_failed += s.generation_failed;
+  spread += s.spread;
+  support += s.support;
+  reach += s.reach;
+  collision += s.collision;
+  not_force_closure += s.not_force_closure;
+  accepted += s.accepted;
+  approach += s.approach;
+  friction_cone += s.friction_cone;
+  palm_collision += s.palm_collision;
+  few_contacts += s.few_contacts;
+  generation_s += s.generation_s;
+  robust_s += s.robust_s;
+  filter_s += s.filter_s;
+  collision_s += s.collision_s;
+  quality_s += s.quality_s;
+  refine_s += s.refine_s;
+  setup_s += s.setup_s;
+  loop_wall_s += s.loop_wall_s;
+  total_wall_s += s.total_wall_s;
+  rays_cast += s.rays_cast;
+  return *this;
+}
+
 Grasp PlannedGrasp::grasp() const {
   Grasp g;
   g.contacts.reserve(contacts.size());

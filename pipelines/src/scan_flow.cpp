@@ -163,35 +163,6 @@ double planningShell_m(const HandModel& hand, bool completed, double cell_m) {
   return std::min(kMaxPlanningShell_m, std::max(touch, 0.5 * hand.maxSpread_m() + hand.padRadius_m() + cell_m));
 }
 
-namespace {
-
-void addStats(PlannerStats* into, const PlannerStats& s) {
-  into->candidates += s.candidates;
-  into->generation_failed += s.generation_failed;
-  into->spread += s.spread;
-  into->support += s.support;
-  into->reach += s.reach;
-  into->collision += s.collision;
-  into->not_force_closure += s.not_force_closure;
-  into->accepted += s.accepted;
-  into->approach += s.approach;
-  into->friction_cone += s.friction_cone;
-  into->palm_collision += s.palm_collision;
-  into->few_contacts += s.few_contacts;
-  into->generation_s += s.generation_s;
-  into->robust_s += s.robust_s;
-  into->filter_s += s.filter_s;
-  into->collision_s += s.collision_s;
-  into->quality_s += s.quality_s;
-  into->refine_s += s.refine_s;
-  into->setup_s += s.setup_s;
-  into->loop_wall_s += s.loop_wall_s;
-  into->total_wall_s += s.total_wall_s;
-  into->rays_cast += s.rays_cast;
-}
-
-}  // namespace
-
 PlanResult escalatingPlan(const TriangleMesh& mesh_W, const HandModel& hand, const PlannerOptions& options,
                           int max_candidates) {
   PlanResult plan = planGrasps(mesh_W, hand, options);
@@ -205,9 +176,7 @@ PlanResult escalatingPlan(const TriangleMesh& mesh_W, const HandModel& hand, con
     next.outcomes.insert(next.outcomes.begin(), plan.outcomes.begin(), plan.outcomes.end());
     next.candidate_quality.insert(next.candidate_quality.begin(), plan.candidate_quality.begin(),
                                   plan.candidate_quality.end());
-    PlannerStats stats = plan.stats;
-    addStats(&stats, next.stats);
-    next.stats = stats;
+    next.stats += plan.stats;
     plan = std::move(next);
     used += more.num_candidates;
   }

@@ -226,6 +226,8 @@ struct PlannerStats {
   double loop_wall_s = 0.0;  ///< wall: from the end of setup_s to the last candidate's verdict
   double total_wall_s = 0.0;
   long long rays_cast = 0;
+  /// Adds another plan's counts and times (rounds of candidates over one object).
+  PlannerStats& operator+=(const PlannerStats& s);
 };
 
 struct PlanResult {
