@@ -208,3 +208,21 @@ TEST(Segmentation, SupportGapIsValidated) {
   opt.support_gap_m = 0.2;
   EXPECT_THROW(opt.validate(), InputError);
 }
+
+// A segment of fewer than min_object_points (default 500) is a fragment, not an object: a 2 cm
+// cube beside a box, seen from 0.7 m, is found with a low minimum and dropped with the default.
+TEST(Segmentation, SegmentBelowTheMinimumSizeIsNoObject) {
+  const TriangleMesh scene = twoBoxes(Eigen::Vector3d(0.04, 0.04, 0.06), Eigen::Vector3d(0.009, 0.009, 0.009),
+                                      Eigen::Vector3d(0, 0.15, 0.009));
+  SegmentationOptions low;
+  low.min_object_points = 100;
+  const SceneSegmentation both = segmentTwoBoxes(scene, low);
+  ASSERT_TRUE(both.plane_found) << both.note;
+  ASSERT_EQ(both.objects.size(), 2u);
+  const int cube_points = static_cast<int>(both.objects[1].indices.size());
+  EXPECT_GE(cube_points, 100);
+  EXPECT_LT(cube_points, SegmentationOptions{}.min_object_points);
+  const SceneSegmentation box_only = segmentTwoBoxes(scene, SegmentationOptions{});
+  ASSERT_EQ(box_only.objects.size(), 1u);
+  EXPECT_EQ(box_only.objects[0].indices.size(), both.objects[0].indices.size());
+}
