@@ -1,8 +1,9 @@
 // Completion quality on synthetic single views of YCB objects with known truth (issue 16): for
-// each object, in the same run: today's completion (`today`: unchecked hypotheses, the stitched
-// model partial + mirror + seam strip + hole fills, completed contacts ranked like seen ones),
-// the checked hypotheses on the stitched model (`checked`), and the alpha wrap (`wrap`: checked
-// hypotheses, alpha-wrapped model, completed contacts weighted).
+// each object and view, in the same run: unchecked hypotheses (`unchecked`: no table, support or
+// depth checks, the stitched model partial + mirror + seam strip + hole fills, completed contacts
+// ranked like seen ones), the scan flow's defaults (`default`: checked hypotheses, stitched
+// model, completed contacts weighted), and the alpha wrap (`wrap`: the defaults with the
+// alpha-wrapped model).
 //
 // Counters per object and model:
 //   completed_med_mm, completed_p95_mm  distance of the completed-only surface (triangles flagged
@@ -15,10 +16,10 @@
 //   completion_ms                       completeBySymmetry wall time (one thread)
 //
 // Objects: every .obj in $RAYGRASP_OBJECTS_DIR, default ../shared/datasets/objects beside the
-// repository (the 8 shared YCB objects), else the bundled datasets/objects. View: azimuth 30 deg,
-// elevation 35 deg, 0.6 m, a table, no noise; the scan flow's defaults (parallel jaw, 100
-// candidates, seed 1, 2 threads). The true surface of a mesh made of overlapping closed parts
-// (V-HACD) leaves out the faces inside another part.
+// repository (the 8 shared YCB objects), else the bundled datasets/objects. Views: azimuth 30,
+// 150 and 270 deg (the benchmark's name ends in `az<deg>`), elevation 35 deg, 0.6 m, a table, no
+// noise; the scan flow's defaults (parallel jaw, 100 candidates, seed 1, 2 threads). The true surface of a mesh made of
+// overlapping closed parts (V-HACD) leaves out the faces inside another part.
 #include <benchmark/benchmark.h>
 #include <unistd.h>
 
@@ -134,13 +135,14 @@ struct View {
   std::string pcd;
 };
 
-const View& viewOf(const fs::path& mesh_path) {
+const View& viewOf(const fs::path& mesh_path, int azimuth_deg) {
   static std::map<std::string, View> cache;
-  auto it = cache.find(mesh_path.string());
+  const std::string key = mesh_path.string() + "@" + std::to_string(azimuth_deg);
+  auto it = cache.find(key);
   if (it != cache.end()) return it->second;
   View v;
   SyntheticView sv;
-  sv.azimuth_rad = 30 * M_PI / 180;
+  sv.azimuth_rad = azimuth_deg * M_PI / 180;
   sv.elevation_rad = 35 * M_PI / 180;
   sv.distance_m = 0.6;
   SyntheticScanOptions so;
@@ -149,27 +151,27 @@ const View& viewOf(const fs::path& mesh_path) {
   v.scan = renderSyntheticScan(mesh_O, sv, so);
   v.truth_S = outerSurface(mesh_O);
   for (auto& p : v.truth_S.vertices) p = v.scan.X_SO * p;
-  v.pcd = (fs::temp_directory_path() /
-           ("rg_bench_completion_" + std::to_string(::getpid()) + "_" + mesh_path.stem().string() + ".pcd"))
+  v.pcd = (fs::temp_directory_path() / ("rg_bench_completion_" + std::to_string(::getpid()) + "_" +
+                                        mesh_path.stem().string() + "_" + std::to_string(azimuth_deg) + ".pcd"))
               .string();
   writePcd(v.pcd, v.scan.cloud);
-  return cache.emplace(mesh_path.string(), std::move(v)).first->second;
+  return cache.emplace(key, std::move(v)).first->second;
 }
 
 enum class Variant {
-  Today,    // stitched model, no table/depth checks on the hypotheses, completed contacts count fully
-  Checked,  // stitched model, checked hypotheses, completed contacts count fully
-  Wrap,     // checked hypotheses, alpha wrap, completed contacts weighted (the default weight)
+  Unchecked,  // stitched model, no table/depth checks on the hypotheses, completed contacts count fully
+  Default,    // the scan flow's defaults: checked hypotheses, stitched model, completed contacts weighted
+  Wrap,       // the defaults with the alpha-wrapped model
 };
 
-void BM_Completion(benchmark::State& state, const fs::path& mesh_path, Variant variant) {
-  const View& v = viewOf(mesh_path);
+void BM_Completion(benchmark::State& state, const fs::path& mesh_path, int azimuth_deg, Variant variant) {
+  const View& v = viewOf(mesh_path, azimuth_deg);
   ScanFlowOptions flow;
   flow.threads = 2;
   flow.write_picture = false;
   flow.completion_options.model = variant == Variant::Wrap ? CompletionModel::AlphaWrap : CompletionModel::Stitched;
-  if (variant != Variant::Wrap) flow.completed_contact_weight = 1.0;
-  if (variant == Variant::Today) {
+  if (variant == Variant::Unchecked) {
+    flow.completed_contact_weight = 1.0;
     flow.completion_options.max_below_table_fraction = 1.0;
     flow.completion_options.max_off_table_fraction = 1.0;
     flow.completion_options.max_behind_ratio = 1e9;
@@ -283,14 +285,15 @@ int main(int argc, char** argv) {
   std::sort(meshes.begin(), meshes.end());
   for (const fs::path& m : meshes) {
     const std::string name = m.stem().string();
-    // Today's completion first (the baseline), then the checked hypotheses, then the alpha wrap.
-    for (const auto& [label, variant] :
-         {std::make_pair("today", Variant::Today), std::make_pair("checked", Variant::Checked),
-          std::make_pair("wrap", Variant::Wrap)})
-      benchmark::RegisterBenchmark(("BM_Completion/" + name + "/" + label).c_str(), BM_Completion, m, variant)
-          ->Unit(benchmark::kMillisecond)
-          ->UseRealTime()
-          ->Iterations(1);
+    for (int az : {30, 150, 270})
+      for (const auto& [label, variant] :
+           {std::make_pair("unchecked", Variant::Unchecked), std::make_pair("default", Variant::Default),
+            std::make_pair("wrap", Variant::Wrap)})
+        benchmark::RegisterBenchmark(("BM_Completion/" + name + "/" + label + "/az" + std::to_string(az)).c_str(),
+                                     BM_Completion, m, az, variant)
+            ->Unit(benchmark::kMillisecond)
+            ->UseRealTime()
+            ->Iterations(1);
   }
   benchmark::Initialize(&argc, argv);
   benchmark::RunSpecifiedBenchmarks();
