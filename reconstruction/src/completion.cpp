@@ -56,20 +56,30 @@ struct Scorer {
   }
   // 1 if the point lies in space the sensor saw through.
   int inFreeSpace(const Eigen::Vector3d& q) const { return inFreeSpace(q, tol); }
-  int inFreeSpace(const Eigen::Vector3d& q, double tol_m) const {
+  // With window_px > 0 the point is in free space only when every pixel within window_px of its
+  // projection saw a surface more than tol_m behind it. Accepting or rejecting a hypothesis uses
+  // a 3 x 3 window: single pixels that see past the object (dropouts to the background, mixed
+  // pixels at edges, a mesh with missing faces) would reject its true mirror image, and rounding
+  // the projection of a point seen at a grazing angle lands on the background beside it.
+  // Comparing planes a fraction of a step apart (the refinement) needs the single pixel.
+  int inFreeSpace(const Eigen::Vector3d& q, double tol_m, int window_px = 0) const {
     // With the depth image at hand it decides (it is the exact free space of this view); the
     // occupancy map's cells are coarser and mark the surface's own neighbourhood free.
     if (ev.has_camera && ev.scan) {
       const Eigen::Vector3d q_S = R_SW * (q - sensor);
       double u, v;
-      if (ev.camera.project(q_S, &u, &v)) {
-        const int iu = static_cast<int>(std::lround(u)), iv = static_cast<int>(std::lround(v));
-        if (iu >= 0 && iv >= 0 && iu < ev.scan->width && iv < ev.scan->height) {
-          const Eigen::Vector3f& seen = ev.scan->points[static_cast<std::size_t>(iv) * ev.scan->width + iu];
-          if (seen.allFinite() && q_S.norm() < (seen.cast<double>() - sensor).norm() - tol_m) return 1;
+      if (!ev.camera.project(q_S, &u, &v)) return 0;
+      const int iu = static_cast<int>(std::lround(u)), iv = static_cast<int>(std::lround(v));
+      const int w = ev.scan->width, h = ev.scan->height;
+      const double range = q_S.norm();
+      const int k = window_px;
+      if (iu - k < 0 || iv - k < 0 || iu + k >= w || iv + k >= h) return 0;
+      for (int dv = -k; dv <= k; ++dv)
+        for (int du = -k; du <= k; ++du) {
+          const Eigen::Vector3f& seen = ev.scan->points[static_cast<std::size_t>(iv + dv) * w + iu + du];
+          if (!seen.allFinite() || range >= (seen.cast<double>() - sensor).norm() - tol_m) return 0;
         }
-      }
-      return 0;
+      return 1;
     }
     if (ev.occupancy && ev.occupancy->query(q) == Occupancy::Free) return 1;
     return 0;
@@ -272,7 +282,7 @@ struct HypothesisContext {
       const Eigen::Vector3d q = mirror(p, x0, m);
       below += table.signedDistance(q) < -opt.table_tolerance_m;
       off += offTable(q);
-      free_space += scorer.inFreeSpace(q);
+      free_space += scorer.inFreeSpace(q, opt.visibility_tolerance_m, 1);
       far = std::max(far, (q - centroid).dot(view));
     }
     const double n = std::max<double>(1.0, static_cast<double>(sample.size()));

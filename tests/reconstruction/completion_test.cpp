@@ -108,6 +108,56 @@ INSTANTIATE_TEST_SUITE_P(Views, CylinderCompletion,
                                   std::to_string(static_cast<int>(info.param.second * 1e3)) + "mrad";
                          });
 
+// A ball on a table, a quarter of whose pixels see past it to the table: a contradiction needs
+// more than one pixel, so the plane through the centre is still accepted and its mirror image
+// lies on the true sphere.
+TEST(Completion, MirroredBackLiesOnTheTrueBall) {
+  constexpr double kBall = 0.032;
+  for (const auto& [noise, seed] : {std::make_pair(0.0, 1), std::make_pair(0.002, 1), std::make_pair(0.002, 2)}) {
+    SCOPED_TRACE("noise " + std::to_string(noise) + " seed " + std::to_string(seed));
+    SyntheticView view;
+    view.azimuth_rad = 0.5;
+    view.elevation_rad = 35 * M_PI / 180;
+    view.distance_m = 0.6;
+    SyntheticScanOptions opt;
+    opt.table = true;
+    opt.noise_sigma_m = noise;
+    opt.seed = static_cast<std::uint64_t>(seed);
+    Scene s;
+    s.scan = renderSyntheticScan(makeIcosphereMesh(kBall, 3), view, opt);
+    // Isolated pixels that see past the object to the table behind it (dropouts to the
+    // background, mixed pixels, a mesh with missing faces): one in four of the ball's pixels.
+    const Plane& table = s.scan.table_S;
+    for (int v = 0; v < s.scan.cloud.height; v += 2)
+      for (int u = 0; u < s.scan.cloud.width; u += 2) {
+        Eigen::Vector3f& p = s.scan.cloud.points[static_cast<std::size_t>(v) * s.scan.cloud.width + u];
+        if (!p.allFinite() || table.signedDistance(p.cast<double>()) < 0.002) continue;
+        p *= static_cast<float>(table.d / table.normal.dot(p.cast<double>()));  // along the ray, onto the table
+      }
+    s.seg = segmentScene(s.scan.cloud);
+    ASSERT_EQ(s.seg.objects.size(), 1u);
+    s.partial = buildPartialMesh(s.seg.objects[0].cloud);
+    for (int i : s.seg.objects[0].indices) s.points.push_back(s.seg.cloud.points[i]);
+    CompletionOptions stitched;
+    stitched.model = CompletionModel::Stitched;
+    const CompletionResult r =
+        completeBySymmetry(s.partial, s.points, s.seg.plane, Eigen::Vector3d::Zero(), imageEvidence(s), stitched);
+    ASSERT_TRUE(r.completed) << r.reason;
+    const Eigen::Vector3d centre_S = s.scan.X_SO * Eigen::Vector3d::Zero();
+    EXPECT_LT(std::abs((centre_S - r.plane_point).dot(r.plane_normal)), 0.0025 + noise);
+    const std::size_t nv = s.partial.vertices.size();
+    ASSERT_GT(r.mesh.vertices.size(), nv);
+    std::vector<double> off;
+    for (std::size_t i = nv; i < r.mesh.vertices.size(); ++i)
+      off.push_back(std::abs((r.mesh.vertices[i] - centre_S).norm() - kBall));
+    std::sort(off.begin(), off.end());
+    // The free-space test cannot see a mirror image inside the object, so the plane errs short of
+    // the centre by up to half a coarse step; a mirrored point is off by twice the plane's error.
+    EXPECT_LT(off[off.size() / 2], 0.003 + noise);
+    EXPECT_LT(off.back(), 0.005 + 3 * noise);
+  }
+}
+
 TEST(Completion, ContradictingEvidenceFallsBackToThePartialModel) {
   const Scene s = cylinderScene(0.0, 0.3);
   ASSERT_FALSE(s.partial.triangles.empty());

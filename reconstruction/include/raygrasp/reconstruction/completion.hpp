@@ -4,8 +4,8 @@
 // planes perpendicular to the table through the object's footprint (several orientations around
 // the horizontal viewing direction and several positions behind the seen surface); each
 // hypothesis is scored by how many mirrored points would contradict the observation:
-//  - the point projects into the depth image in front of the observed surface (it would have
-//    been seen),
+//  - the point projects into the depth image in front of the observed surface, at its pixel and
+//    the 8 around it (it would have been seen; one pixel alone may have seen past the object),
 //  - the point lies in known free space of the occupancy map,
 //  - the point lies below the table;
 // plus a small preference for compact objects. A hypothesis is checked before it is trusted
