@@ -13,6 +13,10 @@
 //   grasp_holds                         1: contacts within 3 mm and, for two fingers, antipodal on
 //                                       the true normals (force-closure on them otherwise)
 //   grasp_completed                     contacts of the best grasp on completed surface
+//   margin_deg, true_margin_deg         two fingers: the best grasp's antipodal margin (friction
+//                                       cone half-angle minus the larger angle between the
+//                                       closing line and a contact normal) on the model's
+//                                       normals and on the true mesh's
 //   completion_ms                       completeBySymmetry wall time (one thread)
 //
 // Objects: every .obj in $RAYGRASP_OBJECTS_DIR, default ../shared/datasets/objects beside the
@@ -265,8 +269,12 @@ void BM_Completion(benchmark::State& state, const fs::path& mesh_path, int azimu
     if (g.contacts.size() == 2) {
       const Eigen::Vector3d line = (g.contacts[1].position - g.contacts[0].position).normalized();
       const double cone = std::atan(g.friction);
-      holds = holds && std::acos(std::clamp(line.dot(-g.contacts[0].normal), -1.0, 1.0)) < cone &&
-              std::acos(std::clamp((-line).dot(-g.contacts[1].normal), -1.0, 1.0)) < cone;
+      const double true_margin = cone - std::max(std::acos(std::clamp(line.dot(-g.contacts[0].normal), -1.0, 1.0)),
+                                                 std::acos(std::clamp((-line).dot(-g.contacts[1].normal), -1.0, 1.0)));
+      holds = holds && true_margin > 0;
+      state.counters["true_margin_deg"] = true_margin * 180 / M_PI;
+      if (best.contains("antipodal_margin_rad"))
+        state.counters["margin_deg"] = best["antipodal_margin_rad"].get<double>() * 180 / M_PI;
     } else {
       holds = holds && evaluateQuality(g, Measure::Q1).force_closure;
     }
