@@ -3,6 +3,8 @@
 
 #include <octomap/OcTree.h>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <sstream>
 
@@ -88,7 +90,7 @@ void OccupancyMap::insertScan(const std::vector<Eigen::Vector3f>& points_W, cons
   for (const auto& p : points_W)
     if (p.allFinite()) cloud.push_back(p.x(), p.y(), p.z());
   if (cloud.size() == 0) return;
-  impl_->tree->insertPointCloud(
+  impl_->mutableTree().insertPointCloud(
       cloud, octomap::point3d(float(sensor_origin_W.x()), float(sensor_origin_W.y()), float(sensor_origin_W.z())),
       max_range_m > 0.0 ? max_range_m : -1.0);
 }
@@ -107,7 +109,7 @@ void OccupancyMap::setCell(const Eigen::Vector3d& p_W, Occupancy state) {
   octomap::OcTreeKey key;
   if (!p_W.allFinite() || !impl_->tree->coordToKeyChecked(p_W.x(), p_W.y(), p_W.z(), key))
     throw InputError("OccupancyMap::setCell: point outside the map's range");
-  auto& t = *impl_->tree;
+  auto& t = impl_->mutableTree();
   t.setNodeValue(key, state == Occupancy::Occupied ? t.getClampingThresMaxLog() : t.getClampingThresMinLog());
 }
 
@@ -128,6 +130,7 @@ void OccupancyMap::setBox(const Eigen::AlignedBox3d& box_W, Occupancy state) {
 bool OccupancyMap::empty() const { return impl_->tree->size() == 0; }
 
 Eigen::AlignedBox3d OccupancyMap::knownBounds() const {
+  if (impl_->known_bounds) return *impl_->known_bounds;
   Eigen::AlignedBox3d b;
   const auto& t = *impl_->tree;
   for (auto it = t.begin_leafs(), end = t.end_leafs(); it != end; ++it) {
@@ -220,8 +223,145 @@ OccupancyMap OccupancyMap::readBinary(const std::string& path) {
 
 OccupancyMap OccupancyMap::clone() const {
   OccupancyMap m(resolution_m());
-  m.impl_->tree = std::make_shared<octomap::OcTree>(*impl_->tree);
+  m.impl_->tree = impl_->tree;
+  m.impl_->known_bounds = impl_->known_bounds;
   return m;
+}
+
+namespace {
+
+constexpr int kKeyOffset = 32768;  // OctoMap's key of voxel index 0 (16 levels)
+constexpr int kLevels = 16;
+
+void checkGrid(const Eigen::Vector3i& i0, const Eigen::Vector3i& n, const char* what) {
+  if ((n.array() < 1).any() || (i0.array() < -kKeyOffset).any() ||
+      ((i0 + n).array().cast<long long>() > kKeyOffset).any())
+    throw InputError(std::string(what) + ": grid outside the map's range");
+}
+
+// The state of the voxels of `grid_*` inside the cube of `size` voxels at key `k0`, from the
+// octree node covering that cube (null: unknown).
+void fillGrid(const octomap::OcTree& tree, const octomap::OcTreeNode* node, const Eigen::Vector3i& k0, int size,
+              const Eigen::Vector3i& g0, const Eigen::Vector3i& n, std::uint8_t* out) {
+  const Eigen::Vector3i lo = k0.cwiseMax(g0), hi = (k0.array() + size).matrix().cwiseMin(g0 + n);
+  if ((lo.array() >= hi.array()).any()) return;
+  if (size == 1 || !tree.nodeHasChildren(node)) {
+    const std::uint8_t v = tree.isNodeOccupied(node) ? 2 : 1;
+    for (int z = lo.z(); z < hi.z(); ++z)
+      for (int y = lo.y(); y < hi.y(); ++y) {
+        std::uint8_t* row = out + (static_cast<std::size_t>(z - g0.z()) * n.y() + (y - g0.y())) * n.x();
+        std::fill(row + (lo.x() - g0.x()), row + (hi.x() - g0.x()), v);
+      }
+    return;
+  }
+  const int h = size / 2;
+  for (unsigned c = 0; c < 8; ++c)
+    if (tree.nodeChildExists(node, c))
+      fillGrid(tree, tree.getNodeChild(node, c),
+               k0 + Eigen::Vector3i((c & 1) ? h : 0, (c & 2) ? h : 0, (c & 4) ? h : 0), h, g0, n, out);
+}
+
+}  // namespace
+
+std::vector<std::uint8_t> OccupancyMap::toGrid(const Eigen::Vector3i& i0, const Eigen::Vector3i& n) const {
+  checkGrid(i0, n, "OccupancyMap::toGrid");
+  std::vector<std::uint8_t> out(static_cast<std::size_t>(n.x()) * n.y() * n.z(), 0);
+  const octomap::OcTree& t = *impl_->tree;
+  if (t.getRoot())
+    fillGrid(t, t.getRoot(), Eigen::Vector3i::Zero(), 1 << kLevels, i0 + Eigen::Vector3i::Constant(kKeyOffset), n,
+             out.data());
+  return out;
+}
+
+OccupancyMap OccupancyMap::fromGrid(double resolution_m, const Eigen::Vector3i& i0, const Eigen::Vector3i& n,
+                                    const std::vector<std::uint8_t>& state) {
+  OccupancyMap map(resolution_m);
+  checkGrid(i0, n, "OccupancyMap::fromGrid");
+  if (state.size() != static_cast<std::size_t>(n.x()) * n.y() * n.z())
+    throw InputError("OccupancyMap::fromGrid: the grid holds " + std::to_string(state.size()) + " voxels, expected " +
+                     std::to_string(static_cast<std::size_t>(n.x()) * n.y() * n.z()));
+  // A pyramid over OctoMap's keys: level L holds the cubes of 2^L voxels (key >> L) meeting the
+  // grid, each 0 (all unknown), 1 (all free), 2 (all occupied) or 3 (mixed). Uniform known cubes
+  // are the pruned leaves, mixed ones the inner nodes, all-unknown ones are absent.
+  const Eigen::Vector3i k0 = i0 + Eigen::Vector3i::Constant(kKeyOffset), k1 = k0 + n - Eigen::Vector3i::Ones();
+  struct Level {
+    Eigen::Vector3i lo, n;
+    std::vector<std::uint8_t> cls;
+    std::uint8_t at(const Eigen::Vector3i& c) const {
+      const Eigen::Vector3i d = c - lo;
+      if ((d.array() < 0).any() || (d.array() >= n.array()).any()) return 0;
+      return cls[(static_cast<std::size_t>(d.z()) * n.y() + d.y()) * n.x() + d.x()];
+    }
+  };
+  std::array<Level, kLevels + 1> levels;
+  levels[0].lo = k0;
+  levels[0].n = n;
+  levels[0].cls.resize(state.size());
+  Eigen::Vector3i b_lo = n, b_hi = Eigen::Vector3i::Constant(-1);  // the known voxels' bounds
+  for (int z = 0; z < n.z(); ++z)
+    for (int y = 0; y < n.y(); ++y)
+      for (int x = 0; x < n.x(); ++x) {
+        const std::size_t i = (static_cast<std::size_t>(z) * n.y() + y) * n.x() + x;
+        const std::uint8_t v = state[i];
+        if (v > 2) throw InputError("OccupancyMap::fromGrid: voxel states are 0, 1 or 2, found " + std::to_string(v));
+        levels[0].cls[i] = v;
+        if (v) {
+          b_lo = b_lo.cwiseMin(Eigen::Vector3i(x, y, z));
+          b_hi = b_hi.cwiseMax(Eigen::Vector3i(x, y, z));
+        }
+      }
+  if ((b_hi.array() < 0).any()) {
+    map.impl_->known_bounds = Eigen::AlignedBox3d();
+    return map;  // nothing known
+  }
+  for (int L = 1; L <= kLevels; ++L) {
+    Level& lv = levels[L];
+    const Level& below = levels[L - 1];
+    lv.lo = Eigen::Vector3i(k0.x() >> L, k0.y() >> L, k0.z() >> L);
+    lv.n = Eigen::Vector3i(k1.x() >> L, k1.y() >> L, k1.z() >> L) - lv.lo + Eigen::Vector3i::Ones();
+    lv.cls.assign(static_cast<std::size_t>(lv.n.x()) * lv.n.y() * lv.n.z(), 0);
+    std::size_t i = 0;
+    for (int z = 0; z < lv.n.z(); ++z)
+      for (int y = 0; y < lv.n.y(); ++y)
+        for (int x = 0; x < lv.n.x(); ++x, ++i) {
+          const Eigen::Vector3i c = 2 * (lv.lo + Eigen::Vector3i(x, y, z));
+          const std::uint8_t first = below.at(c);
+          std::uint8_t v = first;
+          for (int k = 1; k < 8 && v != 3; ++k)
+            if (below.at(c + Eigen::Vector3i(k & 1, (k >> 1) & 1, (k >> 2) & 1)) != first) v = 3;
+          lv.cls[i] = v;
+        }
+  }
+  // The root (level 16) is mixed: a grid of at most 2^31 voxels never fills the key space.
+  if (levels[kLevels].cls[0] != 3) throw InputError("OccupancyMap::fromGrid: grid too large");
+  // OctoMap's binary stream (AbstractOccupancyOcTree::readBinaryData): per inner node, depth
+  // first, two bytes of two bits per child (10 free leaf, 01 occupied leaf, 11 inner, 00 none).
+  std::string bits;
+  const auto emit = [&](const auto& self, int L, const Eigen::Vector3i& c) -> void {
+    std::uint8_t bytes[2] = {0, 0};
+    std::uint8_t cls[8];
+    for (int k = 0; k < 8; ++k) {
+      cls[k] = levels[L - 1].at(2 * c + Eigen::Vector3i(k & 1, (k >> 1) & 1, (k >> 2) & 1));
+      const int shift = 2 * (k & 3);
+      bytes[k >> 2] |= static_cast<std::uint8_t>((cls[k] == 1 ? 1 : cls[k] == 2 ? 2 : cls[k] == 3 ? 3 : 0) << shift);
+    }
+    bits.push_back(static_cast<char>(bytes[0]));
+    bits.push_back(static_cast<char>(bytes[1]));
+    for (int k = 0; k < 8; ++k)
+      if (cls[k] == 3) self(self, L - 1, 2 * c + Eigen::Vector3i(k & 1, (k >> 1) & 1, (k >> 2) & 1));
+  };
+  emit(emit, kLevels, Eigen::Vector3i::Zero());
+  std::istringstream is(bits);
+  octomap::OcTree& t = *map.impl_->tree;
+  t.readBinaryData(is);
+  if (!is) throw InputError("OccupancyMap::fromGrid: could not build the octree");
+  // readBinaryData leaves the root at the occupied bound; setNodeValue keeps every inner node
+  // at the maximum of its children.
+  t.getRoot()->setLogOdds(t.getRoot()->getMaxChildLogOdds());
+  const Eigen::Vector3d lo = (i0 + b_lo).cast<double>() * resolution_m;
+  const Eigen::Vector3d hi = (i0 + b_hi + Eigen::Vector3i::Ones()).cast<double>() * resolution_m;
+  map.impl_->known_bounds = Eigen::AlignedBox3d(lo, hi);
+  return map;
 }
 
 }  // namespace raygrasp

@@ -5,13 +5,24 @@
 #include <Eigen/Geometry>
 #include <functional>
 #include <memory>
+#include <optional>
 
 #include "raygrasp/geometry/occupancy.hpp"
 
 namespace raygrasp {
 
 struct OccupancyMap::Impl {
+  /// Shared by clones until one of them writes (mutableTree): a clone never writes a tree
+  /// another map reads.
   std::shared_ptr<octomap::OcTree> tree;
+  /// knownBounds() when known without a traversal (set by fromGrid, dropped by any write).
+  std::optional<Eigen::AlignedBox3d> known_bounds;
+  /// The tree for writing: a private copy first if a clone shares it.
+  octomap::OcTree& mutableTree() {
+    if (tree.use_count() > 1) tree = std::make_shared<octomap::OcTree>(*tree);
+    known_bounds.reset();
+    return *tree;
+  }
 };
 
 namespace detail {

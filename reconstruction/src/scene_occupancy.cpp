@@ -122,19 +122,17 @@ OccupancyMap buildSceneOccupancy(const PointCloud& scan, const Eigen::AlignedBox
     else if (at(end) == 0)
       at(end) = 1;
   }
-  auto set = [&](std::size_t i, std::uint8_t v) {
-    if (v == 0) return;
+  // The dense grid becomes the octree in one bottom-up pass (OccupancyMap::fromGrid: the same
+  // tree as setting each known cell); the sparse one cell by cell in index order.
+  if (dense) return OccupancyMap::fromGrid(res, i0, n, state);
+  std::vector<std::pair<std::size_t, std::uint8_t>> sorted(sparse.begin(), sparse.end());
+  std::sort(sorted.begin(), sorted.end());  // a deterministic insertion order
+  for (const auto& [i, v] : sorted) {
+    if (v == 0) continue;
     const Eigen::Vector3i d(static_cast<int>(i % n.x()), static_cast<int>(i / n.x() % n.y()),
                             static_cast<int>(i / (static_cast<std::size_t>(n.x()) * n.y())));
     const Eigen::Vector3d centre = (i0 + d).cast<double>().array() * res + 0.5 * res;
     map.setCell(centre, v == 2 ? Occupancy::Occupied : Occupancy::Free);
-  };
-  if (dense) {
-    for (std::size_t i = 0; i < state.size(); ++i) set(i, state[i]);
-  } else {
-    std::vector<std::pair<std::size_t, std::uint8_t>> sorted(sparse.begin(), sparse.end());
-    std::sort(sorted.begin(), sorted.end());  // a deterministic insertion order
-    for (const auto& [i, v] : sorted) set(i, v);
   }
   return map;
 }
@@ -145,7 +143,6 @@ PlanningOccupancy planningOccupancy(const OccupancyMap& scene, const TriangleMes
   validateMesh(model_W, "planning occupancy: object model");
   const double res = scene.resolution_m();
   PlanningOccupancy out;
-  out.map = scene.clone();
 
   // The grid: map voxels (voxel i spans [i res, (i + 1) res)) over the model's box grown by the
   // shell and two cells, so that its boundary layer is outside the dilated surface.
@@ -246,22 +243,25 @@ PlanningOccupancy planningOccupancy(const OccupancyMap& scene, const TriangleMes
     dilate(opt.shell_m / res + 0.5, &shell);
   dilate(std::sqrt(3.0), &near);
 
-  // The scene's state of every grid cell from one traversal of the octree (0 unknown, 1 free,
-  // 2 occupied), instead of one query per cell.
-  std::vector<std::uint8_t> state(total, 0);
-  {
-    const Eigen::AlignedBox3d grid_W(i0.cast<double>() * res, (i1 + Eigen::Vector3i::Ones()).cast<double>() * res);
-    for (const Occupancy known : {Occupancy::Free, Occupancy::Occupied})
-      scene.forEachCell(grid_W, known, [&](const Eigen::AlignedBox3d& cells) {
-        const Eigen::Vector3i a = (cells.min().array() / res + 0.5).floor().cast<int>().max(i0.array()).matrix();
-        const Eigen::Vector3i b =
-            (cells.max().array() / res - 0.5).ceil().cast<int>().min((i1 + Eigen::Vector3i::Ones()).array()).matrix();
-        for (int z = a.z(); z < b.z(); ++z)
-          for (int y = a.y(); y < b.y(); ++y)
-            for (int x = a.x(); x < b.x(); ++x)
-              state[index(x - i0.x(), y - i0.y(), z - i0.z())] = known == Occupancy::Free ? 1 : 2;
-      });
+  // The scene's state over the grid and the scene's known voxels together (one traversal of the
+  // octree; 0 unknown, 1 free, 2 occupied), released cells set free there and the octree built
+  // from it in one pass (OccupancyMap::fromGrid). A scene known over too large a box for a
+  // dense grid is copied and its released cells set one by one instead.
+  Eigen::Vector3i u0 = i0, u1 = i1;
+  const Eigen::AlignedBox3d known = scene.knownBounds();
+  if (!known.isEmpty()) {
+    u0 = u0.cwiseMin((known.min().array() / res + 0.5).floor().cast<int>().matrix());
+    u1 = u1.cwiseMax((known.max().array() / res - 0.5).floor().cast<int>().matrix());
   }
+  const Eigen::Vector3i nu = u1 - u0 + Eigen::Vector3i::Ones();
+  const bool whole = static_cast<double>(nu.x()) * nu.y() * nu.z() <= 2e7;
+  const Eigen::Vector3i g0 = whole ? u0 : i0, gn = whole ? nu : n;
+  std::vector<std::uint8_t> scene_state = scene.toGrid(g0, gn);
+  const auto scene_index = [&](int x, int y, int z) {  // grid cell (x, y, z) in scene_state
+    return (static_cast<std::size_t>(z + i0.z() - g0.z()) * gn.y() + (y + i0.y() - g0.y())) * gn.x() +
+           (x + i0.x() - g0.x());
+  };
+  if (!whole) out.map = scene.clone();
 
   // 3. Outside: flood fill (6-connected) from the grid's boundary through cells off the shell.
   std::vector<std::uint8_t> outside(total, 0);
@@ -298,16 +298,16 @@ PlanningOccupancy planningOccupancy(const OccupancyMap& scene, const TriangleMes
         if (outside[i]) continue;
         const bool inside = !shell[i];
         if (inside) out.volume_found = true;
-        const Eigen::Vector3d c = centre(x, y, z);
-        const Occupancy st = state[i] == 0 ? Occupancy::Unknown : state[i] == 1 ? Occupancy::Free : Occupancy::Occupied;
-        if (st == Occupancy::Unknown) {
-          out.map.setCell(c, Occupancy::Free);
-          ++out.released_unknown;
-        } else if (st == Occupancy::Occupied && (inside || near[i])) {
-          out.map.setCell(c, Occupancy::Free);
-          ++out.released_occupied;
-        }
+        std::uint8_t& st = scene_state[scene_index(x, y, z)];
+        const bool release = st == 0 || (st == 2 && (inside || near[i]));
+        if (!release) continue;
+        ++(st == 0 ? out.released_unknown : out.released_occupied);
+        if (whole)
+          st = 1;
+        else
+          out.map.setCell(centre(x, y, z), Occupancy::Free);
       }
+  if (whole) out.map = OccupancyMap::fromGrid(res, g0, gn, scene_state);
   return out;
 }
 

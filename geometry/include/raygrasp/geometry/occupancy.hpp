@@ -5,6 +5,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <cstddef>
+#include <cstdint>
 #include <functional>
 #include <memory>
 #include <string>
@@ -56,7 +57,22 @@ class OccupancyMap {
   void writeBinary(const std::string& path) const;
   /// Reads a .bt file. InputError naming the file if it is not a binary OctoMap.
   static OccupancyMap readBinary(const std::string& path);
+  /// A copy. Cheap: the copies share the octree until one of them is modified (copy on write),
+  /// so a read-only copy per planner call costs nothing.
   OccupancyMap clone() const;
+
+  /// Dense voxel grids: voxel i0 + (x, y, z), 0 <= x < n.x() etc., is entry
+  /// (z * n.y() + y) * n.x() + x of the grid; 0 unknown, 1 free, 2 occupied.
+  ///
+  /// The map whose known voxels are the grid's free and occupied ones, everything else unknown:
+  /// the same octree as setCell on each of them (clamped log-odds, inner nodes the maximum of
+  /// their children, uniform octants pruned), built bottom-up in one pass over the grid instead
+  /// of one root-to-leaf update per voxel (issue 16). InputError if the grid leaves the map's
+  /// range or `state` has not n.prod() entries.
+  static OccupancyMap fromGrid(double resolution_m, const Eigen::Vector3i& i0, const Eigen::Vector3i& n,
+                               const std::vector<std::uint8_t>& state);
+  /// The state of every voxel of the grid (i0, n) as above, from one traversal of the octree.
+  std::vector<std::uint8_t> toGrid(const Eigen::Vector3i& i0, const Eigen::Vector3i& n) const;
 
   /// Visits the octree regions intersecting `region_W` (closed box): known leaves with their
   /// state, and unknown regions (missing children, or everything if nothing is known), as whole,
