@@ -5,6 +5,7 @@
 #include <new>
 
 #include <cerrno>
+#include <malloc.h>
 
 #include "commands.hpp"
 #include "raygrasp/geometry/atomic_file.hpp"
@@ -32,6 +33,13 @@ int main(int argc, char** argv) {
   // A file-size limit (or quota) reached while writing must be an error with a message, never
   // a kill by SIGXFSZ with a temp file left behind (issue 19).
   ignoreFileSizeSignal();
+  // The big short-lived buffers (per-object voxel grids, picture layers, octrees) stay in the
+  // heap once touched: glibc's defaults map and unmap each one, a page fault per page at every
+  // reuse (issue 16: a tenth of a scan's time in the kernel). 32 MB is glibc's largest mmap
+  // threshold; freed memory is returned to the system above 256 MB.
+  mallopt(M_MMAP_THRESHOLD, 32 << 20);
+  mallopt(M_TRIM_THRESHOLD, 256 << 20);
+  mallopt(M_TOP_PAD, 16 << 20);
   CLI::App app{
       "raygrasp: fast, certified precision-grasp planning for robot hands "
       "(Borst, Fischer & Hirzinger, ICRA 1999, and beyond)."};

@@ -71,7 +71,21 @@ void fitIntrinsics(Camera& cam, const std::vector<Eigen::Vector3d>& points_W, in
 struct Layer {
   cv::Mat3f colour;
   cv::Mat1f depth;
+  /// Holds every pixel rasterTriangle wrote (outside it the layer is empty: depth kInf).
+  cv::Rect drawn;
   Layer(int W, int H) : colour(H, W, cv::Vec3f(0, 0, 0)), depth(H, W, kInf) {}
+  void mark(int x0, int y0, int x1, int y1) {
+    const cv::Rect r(x0, y0, x1 - x0 + 1, y1 - y0 + 1);
+    drawn = drawn.empty() ? r : (drawn | r);
+  }
+  /// Empty again (only the drawn pixels are reset: a layer is reused per object).
+  void clear() {
+    if (!drawn.empty()) {
+      colour(drawn).setTo(cv::Vec3f(0, 0, 0));
+      depth(drawn).setTo(kInf);
+    }
+    drawn = cv::Rect();
+  }
 };
 
 /// Lambert, two-sided, with a head light slightly from above-left so faces facing the camera
@@ -95,6 +109,7 @@ void rasterTriangle(Layer& layer, const Camera& cam, const Eigen::Vector3d& a, c
   const int y0 = std::max(0, int(std::floor(std::min({pa.y(), pb.y(), pc.y()}))));
   const int y1 = std::min(H - 1, int(std::ceil(std::max({pa.y(), pb.y(), pc.y()}))));
   if (x0 > x1 || y0 > y1) return;
+  layer.mark(x0, y0, x1, y1);
   const double iza = 1 / pa.z(), izb = 1 / pb.z(), izc = 1 / pc.z();
   for (int y = y0; y <= y1; ++y) {
     float* drow = layer.depth.ptr<float>(y);
@@ -127,8 +142,9 @@ void rasterMesh(Layer& layer, const Camera& cam, const TriangleMesh& mesh, const
 /// Blends `over` onto `base` where it has pixels: alpha_front where it is in front of the base
 /// layer's depth (+ tolerance), alpha_behind where it is hidden by it.
 void composite(Layer& base, const Layer& over, float alpha_front, float alpha_behind, float tol_m) {
-  for (int y = 0; y < base.depth.rows; ++y)
-    for (int x = 0; x < base.depth.cols; ++x) {
+  const cv::Rect& r = over.drawn;
+  for (int y = r.y; y < r.y + r.height; ++y)
+    for (int x = r.x; x < r.x + r.width; ++x) {
       const float zo = over.depth(y, x);
       if (zo == kInf) continue;
       const float a = zo <= base.depth(y, x) + tol_m ? alpha_front : alpha_behind;
@@ -512,8 +528,9 @@ void renderScenePng(const std::string& path, const PointCloud& scan, const std::
   const Eigen::Vector3d light = (-cam.viewDir_W() - 0.4 * Eigen::Vector3d(cam.R_CW.row(1).transpose())).normalized();
   // Objects: tinted translucent overlays, so the segmentation is visible over the points.
   const float tol = float(0.01 * diag);
+  Layer obj(W, H);
   for (size_t i = 0; i < objects.size(); ++i) {
-    Layer obj(W, H);
+    obj.clear();
     rasterMesh(obj, cam, objects[i], graspColour(i) * 0.5f + kObjectColour * 0.5f, light);
     composite(base, obj, 0.45f, 0.15f, std::max(tol, 0.02f));
   }
