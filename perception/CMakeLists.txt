@@ -11,6 +11,7 @@ target_compile_definitions(raygrasp_perception PRIVATE ${PCL_DEFINITIONS})
 # Only the PCL libraries whose non-template code we call: the algorithms' templates are compiled
 # from PCL's headers in segmentation.cpp (PCL_NO_PRECOMPILE). ${PCL_LIBRARIES} would also pull
 # VTK, OpenNI and every precompiled PCL module into the binary's start-up; libpcl_segmentation
-# alone adds ~1.8 s of start-up relocations.
+# alone adds ~1.8 s of start-up relocations, libpcl_io (VTK) ~0.05 s: PCD files are read in
+# scan_io.cpp.
 target_link_libraries(raygrasp_perception PRIVATE ${PCL_COMMON_LIBRARIES} ${PCL_SEARCH_LIBRARIES} ${PCL_KDTREE_LIBRARIES}
-                      ${PCL_SAMPLE_CONSENSUS_LIBRARIES} ${PCL_IO_LIBRARIES} lz4 yaml-cpp opencv_core)
+                      ${PCL_SAMPLE_CONSENSUS_LIBRARIES} lz4 yaml-cpp opencv_core)

@@ -1,10 +1,8 @@
-// Scan files: PCD (header validated here, data decoded by PCL's reader), depth PNG (libpng),
-// binary PCD writer.
+// Scan files: PCD (header validated and data decoded here, as PCL's PCDReader reads them: the
+// point-major layout of the header's fields, binary_compressed unpacked from LZF and field-major
+// order), depth PNG (libpng), binary PCD writer. Not PCL's reader: libpcl_io brings VTK and ~70
+// libraries into the process start-up (issue 16).
 #include "raygrasp/perception/scan_io.hpp"
-
-#include <pcl/PCLPointCloud2.h>
-#include <pcl/console/print.h>
-#include <pcl/io/pcd_io.h>
 
 #include <algorithm>
 #include <cctype>
@@ -34,6 +32,7 @@ struct PcdHeader {
   std::string data;
   std::size_t data_offset = 0;
   long long point_step = 0;
+  double viewpoint[7] = {0, 0, 0, 1, 0, 0, 0};  ///< tx ty tz qw qx qy qz
 };
 
 std::string lower(std::string s) {
@@ -111,11 +110,13 @@ PcdHeader validatePcd(const std::string& path, const std::string& bytes) {
       h.points = parseCount(tok[0], "POINTS", path);
     } else if (key == "viewpoint") {
       if (tok.size() != 7) throw InputError(path + ": PCD header VIEWPOINT expects 7 numbers (tx ty tz qw qx qy qz)");
-      for (auto& t : tok) {
+      for (std::size_t k = 0; k < tok.size(); ++k) {
+        const std::string& t = tok[k];
         char* e = nullptr;
         const double v = std::strtod(t.c_str(), &e);
         if (e == t.c_str() || *e != '\0' || !std::isfinite(v))
           throw InputError(path + ": PCD header VIEWPOINT has a non-numeric value '" + t + "'");
+        h.viewpoint[k] = v;
       }
     } else if (key == "data") {
       if (tok.size() != 1) throw InputError(path + ": PCD header DATA expects ascii, binary or binary_compressed");
@@ -203,54 +204,171 @@ PcdHeader validatePcd(const std::string& path, const std::string& bytes) {
   return h;
 }
 
-double readScalar(const std::uint8_t* p, std::uint8_t datatype) {
-  switch (datatype) {
-    case pcl::PCLPointField::FLOAT32: {
-      float v;
-      std::memcpy(&v, p, 4);
-      return v;
-    }
-    case pcl::PCLPointField::FLOAT64: {
-      double v;
-      std::memcpy(&v, p, 8);
-      return v;
-    }
-    default:
-      return std::numeric_limits<double>::quiet_NaN();
+// The decoded data: the header's fields at their offsets in each point's point_step bytes.
+struct PcdField {
+  std::string name;
+  std::size_t offset = 0;
+  int size = 0;
+  char type = 'F';
+};
+struct PcdBlob {
+  std::vector<PcdField> fields;
+  std::size_t point_step = 0, points = 0;
+  std::vector<std::uint8_t> data;
+  const PcdField* find(const std::string& name) const {
+    for (const auto& f : fields)
+      if (f.name == name) return &f;
+    return nullptr;
   }
+};
+
+double readScalar(const std::uint8_t* p, const PcdField& f) {
+  if (f.type == 'F' && f.size == 4) {
+    float v;
+    std::memcpy(&v, p, 4);
+    return v;
+  }
+  if (f.type == 'F' && f.size == 8) {
+    double v;
+    std::memcpy(&v, p, 8);
+    return v;
+  }
+  return std::numeric_limits<double>::quiet_NaN();
 }
 
-const pcl::PCLPointField* findField(const pcl::PCLPointCloud2& blob, const std::string& name) {
-  for (const auto& f : blob.fields)
-    if (f.name == name) return &f;
-  return nullptr;
+// LZF (liblzf's format, as PCL writes binary_compressed): literal runs (control < 32: that many
+// + 1 bytes follow) and back references (length control >> 5 (+ a byte if 7) + 2, distance from
+// the low 5 bits and the next byte + 1). False on any reference or run outside the buffers.
+bool lzfDecompress(const std::uint8_t* in, std::size_t in_len, std::uint8_t* out, std::size_t out_len) {
+  std::size_t ip = 0, op = 0;
+  while (ip < in_len) {
+    std::size_t ctrl = in[ip++];
+    if (ctrl < 32) {
+      ++ctrl;
+      if (ip + ctrl > in_len || op + ctrl > out_len) return false;
+      std::memcpy(out + op, in + ip, ctrl);
+      ip += ctrl;
+      op += ctrl;
+    } else {
+      std::size_t len = ctrl >> 5;
+      if (len == 7) {
+        if (ip >= in_len) return false;
+        len += in[ip++];
+      }
+      if (ip >= in_len) return false;
+      const std::size_t back = ((ctrl & 0x1f) << 8) + in[ip++] + 1;
+      len += 2;
+      if (back > op || op + len > out_len) return false;
+      for (std::size_t k = 0; k < len; ++k, ++op) out[op] = out[op - back];  // may overlap
+    }
+  }
+  return op == out_len;
+}
+
+// One ascii value into `dst` (the field's type and size), as PCL's reader parses it: "nan" in
+// any case is NaN, otherwise the number (a malformed one reads as atof's value).
+void parseAscii(const std::string& t, const PcdField& f, std::uint8_t* dst) {
+  const bool is_nan = t.size() == 3 && std::tolower(static_cast<unsigned char>(t[0])) == 'n' &&
+                      std::tolower(static_cast<unsigned char>(t[1])) == 'a' &&
+                      std::tolower(static_cast<unsigned char>(t[2])) == 'n';
+  const auto put = [&](auto v) { std::memcpy(dst, &v, sizeof v); };
+  if (f.type == 'F') {
+    const double v = is_nan ? std::numeric_limits<double>::quiet_NaN() : std::strtod(t.c_str(), nullptr);
+    if (f.size == 4)
+      put(static_cast<float>(v));
+    else
+      put(v);
+    return;
+  }
+  long long v = 0;
+  if (!is_nan) {
+    char* e = nullptr;
+    v = f.type == 'U' ? static_cast<long long>(std::strtoull(t.c_str(), &e, 10)) : std::strtoll(t.c_str(), &e, 10);
+    if (e == t.c_str()) v = static_cast<long long>(std::atof(t.c_str()));
+  }
+  switch (f.size) {
+    case 1:
+      put(static_cast<std::uint8_t>(v));
+      break;
+    case 2:
+      put(static_cast<std::uint16_t>(v));
+      break;
+    case 4:
+      put(static_cast<std::uint32_t>(v));
+      break;
+    default:
+      put(static_cast<std::uint64_t>(v));
+  }
 }
 
 }  // namespace
 
 namespace {
 
-// The file's data as PCL's blob, after the header checks (validatePcd), holding the header's
-// number of points; InputError naming `path` otherwise.
-PcdHeader readPcdBlob(const std::string& path, pcl::PCLPointCloud2* blob, Eigen::Vector4f* origin,
-                      Eigen::Quaternionf* orientation) {
+// The file's data after the header checks (validatePcd), holding the header's number of
+// points; InputError naming `path` otherwise.
+PcdHeader readPcdBlob(const std::string& path, PcdBlob* blob) {
   const std::string bytes = readFile(path);
   if (bytes.empty()) throw InputError(path + ": scan file is empty");
-  const PcdHeader header = validatePcd(path, bytes);
-  pcl::console::setVerbosityLevel(pcl::console::L_ALWAYS);
-  pcl::PCDReader reader;
-  int version = 0;
-  int rc = -1;
-  try {
-    rc = reader.read(path, *blob, *origin, *orientation, version);
-  } catch (const std::exception& e) {
-    throw InputError(path + ": PCD data could not be decoded (" + std::string(e.what()) + ")");
+  const PcdHeader h = validatePcd(path, bytes);
+  blob->points = static_cast<std::size_t>(h.points);
+  blob->point_step = static_cast<std::size_t>(h.point_step);
+  std::vector<std::size_t> widths;  // bytes of each field per point (size x count)
+  std::size_t offset = 0;
+  for (std::size_t i = 0; i < h.fields.size(); ++i) {
+    blob->fields.push_back({h.fields[i], offset, h.sizes[i], h.types[i]});
+    widths.push_back(static_cast<std::size_t>(h.sizes[i]) * h.counts[i]);
+    offset += widths.back();
   }
-  if (rc < 0) throw InputError(path + ": PCD data could not be decoded (corrupt data section)");
-  const std::size_t n = static_cast<std::size_t>(blob->width) * blob->height;
-  if (n != static_cast<std::size_t>(header.points) || blob->data.size() < n * blob->point_step)
-    throw InputError(path + ": PCD data holds fewer points than its header says");
-  return header;
+  const std::size_t n = blob->points, step = blob->point_step;
+  blob->data.resize(n * step);
+  const auto* src = reinterpret_cast<const std::uint8_t*>(bytes.data()) + h.data_offset;
+  if (h.data == "binary") {
+    std::memcpy(blob->data.data(), src, n * step);
+  } else if (h.data == "binary_compressed") {
+    std::uint32_t sizes[2];
+    std::memcpy(sizes, src, 8);
+    std::vector<std::uint8_t> unpacked(n * step);
+    if (!lzfDecompress(src + 8, sizes[0], unpacked.data(), unpacked.size()))
+      throw InputError(path + ": PCD data could not be decoded (corrupt compressed data section)");
+    // Field-major in the file: every point's first field, then every point's second, ...
+    std::size_t base = 0;
+    for (std::size_t f = 0; f < widths.size(); ++f) {
+      const std::size_t off = blob->fields[f].offset, w = widths[f];
+      for (std::size_t i = 0; i < n; ++i) std::memcpy(&blob->data[i * step + off], &unpacked[base + i * w], w);
+      base += n * w;
+    }
+  } else {  // ascii, one point per non-empty line (validatePcd counted the values)
+    std::size_t p = h.data_offset, point = 0;
+    std::string token;
+    while (p < bytes.size() && point < n) {
+      std::size_t e = bytes.find('\n', p);
+      if (e == std::string::npos) e = bytes.size();
+      std::size_t q = p, f = 0, k = 0, values = 0;
+      std::uint8_t* dst = &blob->data[point * step];
+      while (q < e) {
+        while (q < e && (bytes[q] == ' ' || bytes[q] == '\t' || bytes[q] == '\r')) ++q;
+        if (q >= e) break;
+        std::size_t r = q;
+        while (r < e && bytes[r] != ' ' && bytes[r] != '\t' && bytes[r] != '\r') ++r;
+        token.assign(bytes, q, r - q);
+        q = r;
+        while (f < blob->fields.size() && k >= static_cast<std::size_t>(h.counts[f])) {
+          ++f;
+          k = 0;
+        }
+        if (f >= blob->fields.size()) break;
+        const PcdField& fd = blob->fields[f];
+        parseAscii(token, fd, dst + fd.offset + k * static_cast<std::size_t>(fd.size));
+        ++k;
+        ++values;
+      }
+      p = e + 1;
+      if (values > 0) ++point;
+    }
+    if (point < n) throw InputError(path + ": PCD data holds fewer points than its header says");
+  }
+  return h;
 }
 
 }  // namespace
@@ -293,37 +411,37 @@ PointCloud loadPcd(const std::string& path, const ScanLoadOptions& budget, ScanL
                        "max_points");
   }
   probe.close();
-  pcl::PCLPointCloud2 blob;
-  Eigen::Vector4f origin = Eigen::Vector4f::Zero();
-  Eigen::Quaternionf orientation = Eigen::Quaternionf::Identity();
-  readPcdBlob(path, &blob, &origin, &orientation);
-  const std::size_t n = static_cast<std::size_t>(blob.width) * blob.height;
+  PcdBlob blob;
+  const PcdHeader header = readPcdBlob(path, &blob);
+  const std::size_t n = blob.points;
+  const double* vp = header.viewpoint;
+  const Eigen::Vector4f origin(static_cast<float>(vp[0]), static_cast<float>(vp[1]), static_cast<float>(vp[2]), 0.0f);
+  const Eigen::Quaternionf orientation(static_cast<float>(vp[3]), static_cast<float>(vp[4]), static_cast<float>(vp[5]),
+                                       static_cast<float>(vp[6]));
 
   PointCloud cloud;
-  cloud.width = static_cast<int>(blob.width);
-  cloud.height = static_cast<int>(blob.height);
+  cloud.width = static_cast<int>(header.width);
+  cloud.height = static_cast<int>(header.height);
   cloud.points.resize(n);
-  const pcl::PCLPointField* fx = findField(blob, "x");
-  const pcl::PCLPointField* fy = findField(blob, "y");
-  const pcl::PCLPointField* fz = findField(blob, "z");
+  const PcdField* fx = blob.find("x");
+  const PcdField* fy = blob.find("y");
+  const PcdField* fz = blob.find("z");
   if (!fx || !fy || !fz) throw InputError(path + ": PCD has no x/y/z fields");
-  const pcl::PCLPointField* frgb = findField(blob, "rgba");
-  if (!frgb) frgb = findField(blob, "rgb");
-  if (frgb && frgb->datatype != pcl::PCLPointField::FLOAT32 && frgb->datatype != pcl::PCLPointField::UINT32 &&
-      frgb->datatype != pcl::PCLPointField::INT32)
-    frgb = nullptr;
-  const pcl::PCLPointField* fnx = findField(blob, "normal_x");
-  const pcl::PCLPointField* fny = findField(blob, "normal_y");
-  const pcl::PCLPointField* fnz = findField(blob, "normal_z");
+  const PcdField* frgb = blob.find("rgba");
+  if (!frgb) frgb = blob.find("rgb");
+  if (frgb && frgb->size != 4) frgb = nullptr;  // F, U or I of 4 bytes: a packed 0xRRGGBB
+  const PcdField* fnx = blob.find("normal_x");
+  const PcdField* fny = blob.find("normal_y");
+  const PcdField* fnz = blob.find("normal_z");
   const bool normals = fnx && fny && fnz;
   if (frgb) cloud.rgb.resize(n);
   if (normals) cloud.normals.resize(n);
   int finite = 0;
   for (std::size_t i = 0; i < n; ++i) {
     const std::uint8_t* base = blob.data.data() + i * blob.point_step;
-    Eigen::Vector3f p(static_cast<float>(readScalar(base + fx->offset, fx->datatype)),
-                      static_cast<float>(readScalar(base + fy->offset, fy->datatype)),
-                      static_cast<float>(readScalar(base + fz->offset, fz->datatype)));
+    Eigen::Vector3f p(static_cast<float>(readScalar(base + fx->offset, *fx)),
+                      static_cast<float>(readScalar(base + fy->offset, *fy)),
+                      static_cast<float>(readScalar(base + fz->offset, *fz)));
     if (!p.allFinite())
       p.setConstant(kNaN);
     else
@@ -336,9 +454,9 @@ PointCloud loadPcd(const std::string& path, const ScanLoadOptions& budget, ScanL
           static_cast<std::uint8_t>(packed & 0xff);
     }
     if (normals) {
-      Eigen::Vector3f nv(static_cast<float>(readScalar(base + fnx->offset, fnx->datatype)),
-                         static_cast<float>(readScalar(base + fny->offset, fny->datatype)),
-                         static_cast<float>(readScalar(base + fnz->offset, fnz->datatype)));
+      Eigen::Vector3f nv(static_cast<float>(readScalar(base + fnx->offset, *fnx)),
+                         static_cast<float>(readScalar(base + fny->offset, *fny)),
+                         static_cast<float>(readScalar(base + fnz->offset, *fnz)));
       if (!nv.allFinite()) nv.setConstant(kNaN);
       cloud.normals[i] = nv;
     }
@@ -372,23 +490,16 @@ PointCloud loadPcd(const std::string& path, const ScanLoadOptions& budget, ScanL
 }
 
 std::vector<std::uint32_t> loadPcdLabels(const std::string& path, const std::string& field) {
-  pcl::PCLPointCloud2 blob;
-  Eigen::Vector4f origin = Eigen::Vector4f::Zero();
-  Eigen::Quaternionf orientation = Eigen::Quaternionf::Identity();
-  readPcdBlob(path, &blob, &origin, &orientation);
-  const std::size_t n = static_cast<std::size_t>(blob.width) * blob.height;
-  const pcl::PCLPointField* f = findField(blob, field);
+  PcdBlob blob;
+  readPcdBlob(path, &blob);
+  const std::size_t n = blob.points;
+  const PcdField* f = blob.find(field);
   if (!f) throw InputError(path + ": PCD has no '" + field + "' field");
-  using F = pcl::PCLPointField;
-  const int size = f->datatype == F::UINT8 || f->datatype == F::INT8     ? 1
-                   : f->datatype == F::UINT16 || f->datatype == F::INT16 ? 2
-                   : f->datatype == F::UINT32 || f->datatype == F::INT32 ? 4
-                                                                         : 0;
-  if (size == 0) throw InputError(path + ": PCD field '" + field + "' is not an integer field");
+  if (f->type == 'F' || f->size > 4) throw InputError(path + ": PCD field '" + field + "' is not an integer field");
   std::vector<std::uint32_t> out(n);
   for (std::size_t i = 0; i < n; ++i) {
     std::uint32_t v = 0;
-    std::memcpy(&v, blob.data.data() + i * blob.point_step + f->offset, static_cast<std::size_t>(size));
+    std::memcpy(&v, blob.data.data() + i * blob.point_step + f->offset, static_cast<std::size_t>(f->size));
     out[i] = v;
   }
   return out;

@@ -7,6 +7,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <limits>
@@ -313,4 +314,38 @@ TEST(ScanIoRegression, VectorValuedCoordinatesRefused) { refusalOfPcdRegression(
 TEST(ScanIoRegression, MisspeltKeywordRefusedBeforePcl) {
   const std::string msg = refusalOfPcdRegression("regression_misspelt_version.pcd");
   EXPECT_NE(msg.find("VERSiON"), std::string::npos) << msg;
+}
+
+// binary_compressed by hand: LZF literal runs and overlapping back references (liblzf's format),
+// field-major data (every x, then every y, then every z), and a label field of another width.
+TEST_F(ScanIo, CompressedDataIsUnpackedFromLzfFieldByField) {
+  const std::string header =
+      "VERSION 0.7\nFIELDS x y z label\nSIZE 4 4 4 2\nTYPE F F F U\nCOUNT 1 1 1 1\nWIDTH 4\nHEIGHT 1\n"
+      "VIEWPOINT 0 0 0 1 0 0 0\nPOINTS 4\nDATA binary_compressed\n";
+  // Unpacked (56 bytes): x = y = 1.0f (32 bytes of 00 00 80 3f), z = 2.0f (00 00 00 40 x 4),
+  // labels 7, 7, 7, 9.
+  const std::string lzf = std::string("\x03\x00\x00\x80\x3f", 5) +  // literal: one 1.0f
+                          std::string("\xe0\x13\x03", 3) +          // 28 bytes from 4 back
+                          std::string("\x03\x00\x00\x00\x40", 5) +  // literal: one 2.0f
+                          std::string("\xe0\x03\x03", 3) +          // 12 bytes from 4 back
+                          std::string("\x01\x07\x00", 3) +          // literal: label 7
+                          std::string("\x40\x01", 2) +              // 4 bytes from 2 back: 7, 7
+                          std::string("\x01\x09\x00", 3);           // literal: label 9
+  auto sizes = [](std::uint32_t packed, std::uint32_t unpacked) {
+    std::string s(8, '\0');
+    std::memcpy(&s[0], &packed, 4);
+    std::memcpy(&s[4], &unpacked, 4);
+    return s;
+  };
+  const std::string good = file("lzf.pcd", header + sizes(static_cast<std::uint32_t>(lzf.size()), 56) + lzf);
+  const PointCloud c = loadPcd(good);
+  ASSERT_EQ(c.points.size(), 4u);
+  for (const auto& p : c.points) EXPECT_EQ(p, Eigen::Vector3f(1, 1, 2));
+  EXPECT_EQ(loadPcdLabels(good, "label"), (std::vector<std::uint32_t>{7, 7, 7, 9}));
+  // A reference before the start of the output, and a stream one byte short, are refused.
+  std::string before = lzf;
+  before[7] = '\x04';  // 28 bytes from 5 back, with 4 bytes out
+  expectRefused(file("lzf_before.pcd", header + sizes(static_cast<std::uint32_t>(lzf.size()), 56) + before));
+  const std::string shorter = lzf.substr(0, lzf.size() - 1);
+  expectRefused(file("lzf_short.pcd", header + sizes(static_cast<std::uint32_t>(shorter.size()), 56) + shorter));
 }
