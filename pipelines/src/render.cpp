@@ -262,26 +262,28 @@ struct Overlay {
   float tol_m;  // depth tolerance for "on the surface"
 };
 
-void drawGrasps(Layer& base, const Overlay& o, const std::vector<RenderGrasp>& grasps, const Eigen::Vector3d& light_W) {
-  const int W = base.depth.cols, H = base.depth.rows;
+/// `scratch`: an empty layer of the picture's size, for the hands and the cones in turn (left
+/// empty again).
+void drawGrasps(Layer& base, Layer& scratch, const Overlay& o, const std::vector<RenderGrasp>& grasps,
+                const Eigen::Vector3d& light_W) {
   // Hands: one layer for all, opaque among themselves, translucent over the object.
-  Layer hands(W, H);
   bool any_hand = false;
   for (const auto& g : grasps)
     if (!g.hand_W.triangles.empty()) {
-      rasterMesh(hands, o.cam, g.hand_W, kHandColour, light_W);
+      rasterMesh(scratch, o.cam, g.hand_W, kHandColour, light_W);
       any_hand = true;
     }
-  if (any_hand) composite(base, hands, float(o.hand_alpha), float(o.hand_alpha) * 0.25f, o.tol_m);
+  if (any_hand) composite(base, scratch, float(o.hand_alpha), float(o.hand_alpha) * 0.25f, o.tol_m);
+  scratch.clear();
 
   // Friction cones: a translucent fill per grasp colour plus a wireframe (rim and generators).
-  Layer cones(W, H);
   for (size_t i = 0; i < grasps.size(); ++i)
     for (const auto& c : grasps[i].contacts) {
       const TriangleMesh cone = frictionConeMesh(c.p_W, c.n_W.normalized(), grasps[i].friction, o.cone_length_m);
-      rasterMesh(cones, o.cam, cone, graspColour(i), light_W);
+      rasterMesh(scratch, o.cam, cone, graspColour(i), light_W);
     }
-  composite(base, cones, 0.45f, 0.12f, o.tol_m);
+  composite(base, scratch, 0.45f, 0.12f, o.tol_m);
+  scratch.clear();
   const cv::Mat1f depth = base.depth.clone();  // object (+ scan) depth for visibility
   for (size_t i = 0; i < grasps.size(); ++i)
     for (const auto& c : grasps[i].contacts) {
@@ -426,7 +428,8 @@ void renderGraspPng(const std::string& path, const TriangleMesh& object_W, const
   rasterMesh(base, cam, object_W, kObjectColour, light);
   fillBackground(base, {250, 246, 242}, {225, 215, 205});
   const Overlay o{cam, L, options.hand_alpha, float(0.02 * diag)};
-  drawGrasps(base, o, grasps, light);
+  Layer scratch(W, H);
+  drawGrasps(base, scratch, o, grasps, light);
   cv::Mat3b img = toBgr8(base, {});
   drawContacts(img, base.depth, o, grasps);
 
@@ -534,8 +537,9 @@ void renderScenePng(const std::string& path, const PointCloud& scan, const std::
     rasterMesh(obj, cam, objects[i], graspColour(i) * 0.5f + kObjectColour * 0.5f, light);
     composite(base, obj, 0.45f, 0.15f, std::max(tol, 0.02f));
   }
+  obj.clear();
   const Overlay o{cam, L, options.hand_alpha, tol};
-  drawGrasps(base, o, best_per_object, light);
+  drawGrasps(base, obj, o, best_per_object, light);
   cv::Mat3b img = toBgr8(base, {});
   drawContacts(img, base.depth, o, best_per_object);
 
