@@ -46,6 +46,44 @@ bool clipSegment(const Eigen::Vector3d& o, const Eigen::Vector3d& p, const Eigen
   return true;
 }
 
+constexpr double kFar = 1e300;  // no site: farther than any squared distance on a grid
+
+// The squared distance of every sample q in [0, n) to the nearest q' plus f(q') (f = kFar: no
+// site there), exact on integer samples: the lower envelope of the parabolas (q - q')^2 + f(q')
+// (Felzenszwalb & Huttenlocher, Distance Transforms of Sampled Functions, 2012). v, z: scratch
+// of n and n + 1 entries.
+void distanceTransform1d(const double* f, int n, double* d, int* v, double* z) {
+  int k = -1;
+  for (int q = 0; q < n; ++q) {
+    if (f[q] >= kFar) continue;
+    if (k < 0) {
+      k = 0;
+      v[0] = q;
+      z[0] = -std::numeric_limits<double>::infinity();
+      z[1] = std::numeric_limits<double>::infinity();
+      continue;
+    }
+    // Where the new parabola meets the envelope's last one; those it hides are dropped (the
+    // first one spans from -inf: never).
+    const auto meet = [&](int p) { return ((f[q] + double(q) * q) - (f[p] + double(p) * p)) / (2.0 * q - 2.0 * p); };
+    double s = meet(v[k]);
+    while (s <= z[k]) s = meet(v[--k]);
+    ++k;
+    v[k] = q;
+    z[k] = s;
+    z[k + 1] = std::numeric_limits<double>::infinity();
+  }
+  if (k < 0) {
+    std::fill(d, d + n, kFar);
+    return;
+  }
+  k = 0;
+  for (int q = 0; q < n; ++q) {
+    while (z[k + 1] < q) ++k;
+    d[q] = (double(q) - v[k]) * (double(q) - v[k]) + f[v[k]];
+  }
+}
+
 }  // namespace
 
 OccupancyMap buildSceneOccupancy(const PointCloud& scan, const Eigen::AlignedBox3d& region_W,
@@ -183,65 +221,40 @@ PlanningOccupancy planningOccupancy(const OccupancyMap& scene, const TriangleMes
   }
 
   // 2. The shell: cells whose centre is within shell_m of a surface cell's centre, plus half a
-  //    cell for the surface's position inside its cell. `near` marks one cell diagonal.
-  const auto dilate = [&](double radius_cells, std::vector<std::uint8_t>* mask) {
-    const int r = static_cast<int>(std::floor(radius_cells));
-    std::vector<Eigen::Vector3i> offsets;
-    for (int dz = -r; dz <= r; ++dz)
-      for (int dy = -r; dy <= r; ++dy)
-        for (int dx = -r; dx <= r; ++dx)
-          if (dx * dx + dy * dy + dz * dz <= radius_cells * radius_cells + 1e-9) offsets.emplace_back(dx, dy, dz);
-    for (const auto& k : surface_cells)
-      for (const auto& d : offsets) {
-        const Eigen::Vector3i q = k + d;
-        if ((q.array() < 0).any() || (q.array() >= n.array()).any()) continue;
-        (*mask)[index(q.x(), q.y(), q.z())] = 1;
-      }
-  };
-  // The shell, whose radius grows with the hand (tens of cells), by propagating each cell's
-  // nearest surface cell through its 26 neighbours from the surface outwards (a vector
-  // propagation distance transform, Danielsson 1980): a cost per grid cell, not per surface
-  // cell times the ball's volume.
-  const auto dilateFar = [&](double radius_cells, std::vector<std::uint8_t>* mask) {
-    const double r2 = radius_cells * radius_cells + 1e-9;
-    std::vector<int> nearest(total, -1);
-    std::vector<int> d2(total, 0);
-    std::vector<std::size_t> queue;
-    queue.reserve(surface_cells.size());
-    for (std::size_t s = 0; s < surface_cells.size(); ++s) {
-      const Eigen::Vector3i& k = surface_cells[s];
-      const std::size_t i = index(k.x(), k.y(), k.z());
-      nearest[i] = static_cast<int>(s);
-      (*mask)[i] = 1;
-      queue.push_back(i);
+  //    cell for the surface's position inside its cell; `near`: within one cell diagonal. Both
+  //    from the exact squared distance (in cells) to the nearest surface cell centre, by the
+  //    separable lower-envelope transform of Felzenszwalb & Huttenlocher (2012), one pass per
+  //    axis: a cost per grid cell whatever the radius (it grows with the hand: tens of cells).
+  std::vector<double> d2(total, kFar);
+  for (const auto& k : surface_cells) d2[index(k.x(), k.y(), k.z())] = 0.0;
+  {
+    const int longest = n.maxCoeff();
+    std::vector<double> f(longest), d(longest), z(longest + 1);
+    std::vector<int> v(longest);
+    for (int axis = 0; axis < 3; ++axis) {
+      const int len = n[axis];
+      const std::size_t stride = axis == 0   ? 1
+                                 : axis == 1 ? static_cast<std::size_t>(n.x())
+                                             : std::size_t(n.x()) * n.y();
+      const int a1 = axis == 0 ? 1 : 0, a2 = axis == 2 ? 1 : 2;  // the other two axes
+      for (int j = 0; j < n[a2]; ++j)
+        for (int i = 0; i < n[a1]; ++i) {
+          Eigen::Vector3i start = Eigen::Vector3i::Zero();
+          start[a1] = i;
+          start[a2] = j;
+          const std::size_t base = index(start.x(), start.y(), start.z());
+          for (int q = 0; q < len; ++q) f[q] = d2[base + q * stride];
+          distanceTransform1d(f.data(), len, d.data(), v.data(), z.data());
+          for (int q = 0; q < len; ++q) d2[base + q * stride] = d[q];
+        }
     }
-    for (std::size_t head = 0; head < queue.size(); ++head) {
-      const std::size_t i = queue[head];
-      const Eigen::Vector3i k(static_cast<int>(i % n.x()), static_cast<int>(i / n.x() % n.y()),
-                              static_cast<int>(i / (static_cast<std::size_t>(n.x()) * n.y())));
-      const Eigen::Vector3i& src = surface_cells[static_cast<std::size_t>(nearest[i])];
-      for (int dz = -1; dz <= 1; ++dz)
-        for (int dy = -1; dy <= 1; ++dy)
-          for (int dx = -1; dx <= 1; ++dx) {
-            const Eigen::Vector3i q = k + Eigen::Vector3i(dx, dy, dz);
-            if ((q.array() < 0).any() || (q.array() >= n.array()).any()) continue;
-            const int e2 = (q - src).squaredNorm();
-            if (e2 > r2) continue;
-            const std::size_t j = index(q.x(), q.y(), q.z());
-            if (nearest[j] >= 0 && d2[j] <= e2) continue;
-            nearest[j] = nearest[i];
-            d2[j] = e2;
-            (*mask)[j] = 1;
-            queue.push_back(j);  // again when a nearer surface cell reaches it
-          }
-    }
-  };
+  }
+  const double shell_cells = opt.shell_m / res + 0.5;
   std::vector<std::uint8_t> shell(total, 0), near(total, 0);
-  if (opt.shell_m / res + 0.5 > 4.0)
-    dilateFar(opt.shell_m / res + 0.5, &shell);
-  else
-    dilate(opt.shell_m / res + 0.5, &shell);
-  dilate(std::sqrt(3.0), &near);
+  for (std::size_t i = 0; i < total; ++i) {
+    shell[i] = d2[i] <= shell_cells * shell_cells + 1e-9;
+    near[i] = d2[i] <= 3.0 + 1e-9;
+  }
 
   // The scene's state over the grid and the scene's known voxels together (one traversal of the
   // octree; 0 unknown, 1 free, 2 occupied), released cells set free there and the octree built

@@ -226,3 +226,54 @@ TEST(SceneOccupancy, AWideShellReleasesTheCellsWithinItsDistanceOfTheModel) {
   EXPECT_GT(inside_checked, 10000);
   EXPECT_GT(beyond_checked, 1000);
 }
+
+// The shell against the analytic distance, at radii on both sides of four cells: models smaller
+// than a cell (one surface cell each) in a scene where nothing is known release exactly the
+// cells whose centre is within shell + half a cell of a surface cell's centre (no inside: balls
+// enclose nothing), one ball or the union of two overlapping ones.
+TEST(SceneOccupancy, TheShellIsTheExactBallAroundTheSurfaceCellsAtAnyRadius) {
+  const double res = 0.005;
+  const OccupancyMap scene(res);  // all unknown
+  const Eigen::Vector3i a(20, -10, 60), b(27, -7, 61);
+  const auto tiny = [&](const Eigen::Vector3i& cell, TriangleMesh* m) {
+    const Eigen::Vector3d c = (cell.cast<double>().array() + 0.5) * res;
+    const int k = static_cast<int>(m->vertices.size());
+    m->vertices.push_back(c + Eigen::Vector3d(-0.001, -0.001, -0.001));  // a tetrahedron
+    m->vertices.push_back(c + Eigen::Vector3d(0.001, -0.001, -0.001));
+    m->vertices.push_back(c + Eigen::Vector3d(0, 0.001, -0.001));
+    m->vertices.push_back(c + Eigen::Vector3d(0, 0, 0.001));
+    m->triangles.emplace_back(k, k + 2, k + 1);
+    m->triangles.emplace_back(k, k + 1, k + 3);
+    m->triangles.emplace_back(k + 1, k + 2, k + 3);
+    m->triangles.emplace_back(k + 2, k, k + 3);
+  };
+  TriangleMesh one, two;
+  tiny(a, &one);
+  tiny(a, &two);
+  tiny(b, &two);
+  for (const double shell : {0.0, 0.003, 0.0075, 0.012, 0.0149, 0.0176, 0.026}) {
+    PlanningOccupancyOptions po;
+    po.shell_m = shell;
+    const double r = shell / res + 0.5;  // in cells
+    for (const TriangleMesh* m : {&one, &two}) {
+      std::vector<Eigen::Vector3i> sites{a};
+      if (m == &two) sites.push_back(b);
+      const PlanningOccupancy plan = planningOccupancy(scene, *m, po);
+      long long expected = 0;
+      const int reach = static_cast<int>(r) + 2;
+      for (int z = a.z() - reach; z <= b.z() + reach; ++z)
+        for (int y = a.y() - reach; y <= b.y() + reach; ++y)
+          for (int x = a.x() - reach; x <= b.x() + reach; ++x) {
+            const Eigen::Vector3i c(x, y, z);
+            int d2 = 1 << 30;
+            for (const auto& s : sites) d2 = std::min(d2, (c - s).squaredNorm());
+            const bool in = d2 <= r * r + 1e-9;
+            expected += in;
+            ASSERT_EQ(plan.map.query((c.cast<double>().array() + 0.5) * res), in ? Occupancy::Free : Occupancy::Unknown)
+                << "shell " << shell << " m, cell " << c.transpose() << ", " << sites.size() << " site(s)";
+          }
+      EXPECT_EQ(plan.released_unknown, expected) << "shell " << shell;
+      EXPECT_FALSE(plan.volume_found);
+    }
+  }
+}
