@@ -11,6 +11,7 @@
 #include <cstring>
 #include <fstream>
 #include <limits>
+#include <memory>
 #include <sstream>
 #include <vector>
 
@@ -321,24 +322,26 @@ PcdHeader readPcdBlob(const std::string& path, PcdBlob* blob) {
     offset += widths.back();
   }
   const std::size_t n = blob->points, step = blob->point_step;
-  blob->data.resize(n * step);
   const auto* src = reinterpret_cast<const std::uint8_t*>(bytes.data()) + h.data_offset;
   if (h.data == "binary") {
-    std::memcpy(blob->data.data(), src, n * step);
+    blob->data.assign(src, src + n * step);
   } else if (h.data == "binary_compressed") {
     std::uint32_t sizes[2];
     std::memcpy(sizes, src, 8);
-    std::vector<std::uint8_t> unpacked(n * step);
-    if (!lzfDecompress(src + 8, sizes[0], unpacked.data(), unpacked.size()))
+    // Uninitialised: a stream that claims more than it holds fails before the pages are touched.
+    const std::unique_ptr<std::uint8_t[]> unpacked(new std::uint8_t[n * step]);
+    if (!lzfDecompress(src + 8, sizes[0], unpacked.get(), n * step))
       throw InputError(path + ": PCD data could not be decoded (corrupt compressed data section)");
+    blob->data.resize(n * step);
     // Field-major in the file: every point's first field, then every point's second, ...
     std::size_t base = 0;
     for (std::size_t f = 0; f < widths.size(); ++f) {
       const std::size_t off = blob->fields[f].offset, w = widths[f];
-      for (std::size_t i = 0; i < n; ++i) std::memcpy(&blob->data[i * step + off], &unpacked[base + i * w], w);
+      for (std::size_t i = 0; i < n; ++i) std::memcpy(&blob->data[i * step + off], unpacked.get() + base + i * w, w);
       base += n * w;
     }
   } else {  // ascii, one point per non-empty line (validatePcd counted the values)
+    blob->data.assign(n * step, 0);
     std::size_t p = h.data_offset, point = 0;
     std::string token;
     while (p < bytes.size() && point < n) {
