@@ -3,6 +3,7 @@
 
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
+#include <tbb/task_group.h>
 
 #include <chrono>
 #include <cmath>
@@ -507,35 +508,61 @@ ScanFlowResult runScanFlow(const std::string& scan_path, const ScanFlowOptions& 
     completion_s += r.completion_s;
     planning_occupancy_s += r.planning_occupancy_s;
     plan_s += r.plan_s;
-    if (options.write_meshes) writeObject(r, seg.objects[k].id, fs::path(out_dir), guard);
-    if (!r.grasps_file.is_null()) object_meshes.push_back(std::move(r.model));
+    if (!r.grasps_file.is_null()) object_meshes.push_back(r.model);
     if (r.has_grasp) {
       ++objects_with_grasps;
       best_grasps.push_back(std::move(r.best));
     }
-    summary["objects"].push_back(std::move(r.summary));
-    progress("object " + std::to_string(seg.objects[k].id) + ": " +
-             std::to_string(summary["objects"].back()["grasps"].size()) + " grasp(s)");
   }
-  double write_s = secondsBetween(t0, Clock::now());
+  // The picture is drawn beside the object files' writing (independent outputs; with one thread
+  // after it).
+  std::string picture_error;
+  bool picture_written = false;
+  auto picture = [&] {
+    try {
+      renderScenePng((fs::path(out_dir) / "scene.png").string(), seg.cloud, object_meshes, best_grasps);
+      picture_written = true;
+    } catch (const InputError& e) {
+      picture_error = e.what();
+    }
+  };
+  auto write_objects = [&] {
+    for (std::size_t k = 0; k < n_objects; ++k) {
+      ObjectResult& r = objects[k];
+      if (options.write_meshes) writeObject(r, seg.objects[k].id, fs::path(out_dir), guard);
+      summary["objects"].push_back(std::move(r.summary));
+      progress("object " + std::to_string(seg.objects[k].id) + ": " +
+               std::to_string(summary["objects"].back()["grasps"].size()) + " grasp(s)");
+    }
+  };
+  if (options.write_picture) guard.willCreate(fs::path(out_dir) / "scene.png");
+  if (!options.write_picture) {
+    write_objects();
+  } else if (options.threads == 1) {
+    write_objects();
+    picture();
+  } else {
+    objectArena(options.threads).execute([&] {
+      tbb::task_group drawing;
+      drawing.run(picture);
+      try {
+        write_objects();
+      } catch (...) {
+        drawing.wait();
+        throw;
+      }
+      drawing.wait();
+    });
+  }
+  if (picture_written) summary["picture"] = "scene.png";
+  if (!picture_error.empty()) summary["picture_error"] = picture_error;
+  const double write_s = secondsBetween(t0, Clock::now());
   // Per-stage sums over the objects (CPU-side; with objects in parallel they add up to more
   // than objects_s, the stage's wall time).
   timing["mesh_s"] = mesh_s;
   timing["completion_s"] = completion_s;
   timing["planning_occupancy_s"] = planning_occupancy_s;
   timing["plan_s"] = plan_s;
-
-  if (options.write_picture) {
-    t0 = Clock::now();
-    try {
-      guard.willCreate(fs::path(out_dir) / "scene.png");
-      renderScenePng((fs::path(out_dir) / "scene.png").string(), seg.cloud, object_meshes, best_grasps);
-      summary["picture"] = "scene.png";
-    } catch (const InputError& e) {
-      summary["picture_error"] = e.what();
-    }
-    write_s += secondsBetween(t0, Clock::now());
-  }
   timing["write_s"] = write_s;
   if (objects_with_grasps == 0)
     return finish(1, "no grasp found on any of the " + std::to_string(seg.objects.size()) + " object(s)");
