@@ -9,6 +9,8 @@ target_compile_definitions(raygrasp_reconstruction PRIVATE ${PCL_DEFINITIONS})
 # (which pulls VTK) nor libpcl_features at start-up.
 target_link_libraries(raygrasp_reconstruction PRIVATE ${PCL_COMMON_LIBRARIES} ${PCL_SEARCH_LIBRARIES} ${PCL_KDTREE_LIBRARIES}
                       lz4)  # FLANN, compiled from its headers, decompresses with LZ4
+find_package(TBB REQUIRED)  # scene_occupancy.cpp: the scan's rays in parallel
+target_link_libraries(raygrasp_reconstruction PRIVATE TBB::tbb)
 find_package(Qhull REQUIRED)  # convex_model.cpp: convex planning model (reentrant libqhull_r)
 target_link_libraries(raygrasp_reconstruction PRIVATE Qhull::qhull_r)
 # alpha_wrap.cpp only: CGAL 3D Alpha Wrapping + Polygon Mesh Processing (header-only; GMP/MPFR for

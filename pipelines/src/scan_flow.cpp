@@ -473,7 +473,8 @@ ScanFlowResult runScanFlow(const std::string& scan_path, const ScanFlowOptions& 
   scene.robot = options.robot;
   SceneOccupancyOptions occ_opt;
   occ_opt.resolution_m = options.occupancy_resolution_m;
-  const OccupancyMap occupancy = buildSceneOccupancy(scan, scene.region, occ_opt);
+  OccupancyMap occupancy(options.occupancy_resolution_m);  // its rays in parallel, within --threads
+  objectArena(options.threads).execute([&] { occupancy = buildSceneOccupancy(scan, scene.region, occ_opt); });
   scene.occupancy = &occupancy;
   t = Clock::now();
   timing["occupancy_s"] = secondsBetween(t0, t);

@@ -2,7 +2,11 @@
 // and the planning occupancy of one object (its own cells released to its model).
 #include "raygrasp/reconstruction/scene_occupancy.hpp"
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -107,28 +111,22 @@ OccupancyMap buildSceneOccupancy(const PointCloud& scan, const Eigen::AlignedBox
   // Dense for a table-top region (~1e5 cells); a hash map when the objects span a whole room.
   const std::size_t cells = static_cast<std::size_t>(n.x()) * n.y() * n.z();
   const bool dense = cells <= 20000000;
-  std::vector<std::uint8_t> state(dense ? cells : 0, 0);
-  std::unordered_map<std::size_t, std::uint8_t> sparse;
-  auto at = [&](const Eigen::Vector3i& c) -> std::uint8_t& {
-    const Eigen::Vector3i d = c - i0;
-    const std::size_t i = (static_cast<std::size_t>(d.z()) * n.y() + d.y()) * n.x() + d.x();
-    return dense ? state[i] : sparse[i];
-  };
-  auto inGrid = [&](const Eigen::Vector3i& c) -> bool {
-    return (c.array() >= i0.array()).all() && (c.array() <= i1.array()).all();
-  };
+  const std::size_t sx = 1, sy = static_cast<std::size_t>(n.x()), sz = sy * n.y();  // index strides
+  const std::size_t strides[3] = {sx, sy, sz};
   auto cellOf = [&](const Eigen::Vector3d& q) -> Eigen::Vector3i {
     return Eigen::Vector3i((q.array() * inv).floor().cast<int>()).cwiseMax(i0).cwiseMin(i1);
   };
-  for (const auto& p : scan.points) {
-    if (!p.allFinite()) continue;
+  // One ray: mark(cell index, 1) for the cells crossed before the end cell; the end cell is
+  // marked 2 (occupied) when the point is in the region, else 1 too (the ray goes on beyond it).
+  const auto traverse = [&](const Eigen::Vector3f& p, const auto& mark) {
+    if (!p.allFinite()) return;
     const Eigen::Vector3d q = p.cast<double>();
     double t0, t1;
-    if (!clipSegment(o, q, region_W, &t0, &t1)) continue;
+    if (!clipSegment(o, q, region_W, &t0, &t1)) return;
     const bool ends_inside = t1 >= 1.0;  // the point itself is in the region
     const Eigen::Vector3d a = o + t0 * (q - o), b = ends_inside ? q : Eigen::Vector3d(o + t1 * (q - o));
-    const Eigen::Vector3i end = cellOf(b);
-    Eigen::Vector3i c = cellOf(a);
+    const Eigen::Vector3i end = cellOf(b) - i0;
+    Eigen::Vector3i c = cellOf(a) - i0;  // grid coordinates from here on
     const Eigen::Vector3d d = b - a;
     Eigen::Vector3i step;
     Eigen::Vector3d t_max, t_delta;
@@ -138,31 +136,56 @@ OccupancyMap buildSceneOccupancy(const PointCloud& scan, const Eigen::AlignedBox
         t_max[k] = t_delta[k] = std::numeric_limits<double>::infinity();
         continue;
       }
-      const double boundary = (c[k] + (step[k] > 0 ? 1 : 0)) * res;
+      const double boundary = (c[k] + i0[k] + (step[k] > 0 ? 1 : 0)) * res;
       t_max[k] = (boundary - a[k]) / d[k];
       t_delta[k] = res / std::abs(d[k]);
     }
-    // Cells crossed before the end cell are free; the end cell is occupied when the point is in
-    // the region, else free too (the ray goes on beyond it).
+    std::size_t i = c.z() * sz + c.y() * sy + c.x();
+    const std::size_t i_end = end.z() * sz + end.y() * sy + end.x();
     for (int guard = 0; guard < n.sum() + 3; ++guard) {
-      if (c == end) break;
-      if (at(c) == 0) at(c) = 1;
+      if (i == i_end) break;
+      mark(i, 1);
       int k = 0;
       if (t_max[1] < t_max[k]) k = 1;
       if (t_max[2] < t_max[k]) k = 2;
       if (t_max[k] > 1.0) break;
       c[k] += step[k];
       t_max[k] += t_delta[k];
-      if (!inGrid(c)) break;
+      if (c[k] < 0 || c[k] >= n[k]) break;
+      i = step[k] > 0 ? i + strides[k] : i - strides[k];
     }
-    if (ends_inside)
-      at(end) = 2;
-    else if (at(end) == 0)
-      at(end) = 1;
+    mark(i_end, ends_inside ? 2 : 1);
+  };
+  if (dense) {
+    // The rays in parallel: a cell's final state is the largest mark any ray gives it, whatever
+    // the order (a 1 only replaces a 0, a 2 anything), so any thread count gives the same grid.
+    std::vector<std::atomic<std::uint8_t>> marks(cells);  // value-initialised: 0
+    const auto mark = [&](std::size_t i, std::uint8_t v) {
+      std::atomic<std::uint8_t>& m = marks[i];
+      if (v == 2) {
+        m.store(2, std::memory_order_relaxed);
+      } else if (m.load(std::memory_order_relaxed) == 0) {
+        std::uint8_t zero = 0;
+        m.compare_exchange_strong(zero, 1, std::memory_order_relaxed);
+      }
+    };
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, scan.points.size(), 4096),
+                      [&](const tbb::blocked_range<std::size_t>& r) {
+                        for (std::size_t k = r.begin(); k < r.end(); ++k) traverse(scan.points[k], mark);
+                      });
+    std::vector<std::uint8_t> state(cells);
+    for (std::size_t i = 0; i < cells; ++i) state[i] = marks[i].load(std::memory_order_relaxed);
+    // The dense grid becomes the octree in one bottom-up pass (OccupancyMap::fromGrid: the same
+    // tree as setting each known cell).
+    return OccupancyMap::fromGrid(res, i0, n, state);
   }
-  // The dense grid becomes the octree in one bottom-up pass (OccupancyMap::fromGrid: the same
-  // tree as setting each known cell); the sparse one cell by cell in index order.
-  if (dense) return OccupancyMap::fromGrid(res, i0, n, state);
+  std::unordered_map<std::size_t, std::uint8_t> sparse;
+  for (const auto& p : scan.points)
+    traverse(p, [&](std::size_t i, std::uint8_t v) {
+      std::uint8_t& m = sparse[i];
+      m = std::max(m, v);
+    });
+  // The sparse grid cell by cell in index order.
   std::vector<std::pair<std::size_t, std::uint8_t>> sorted(sparse.begin(), sparse.end());
   std::sort(sorted.begin(), sorted.end());  // a deterministic insertion order
   for (const auto& [i, v] : sorted) {

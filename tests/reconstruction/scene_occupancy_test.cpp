@@ -3,6 +3,7 @@
 #include "raygrasp/reconstruction/scene_occupancy.hpp"
 
 #include <gtest/gtest.h>
+#include <tbb/task_arena.h>
 
 #include <cmath>
 
@@ -276,4 +277,35 @@ TEST(SceneOccupancy, TheShellIsTheExactBallAroundTheSurfaceCellsAtAnyRadius) {
       EXPECT_FALSE(plan.volume_found);
     }
   }
+}
+
+// The rays are traversed in parallel: one thread and four give the same map, cell for cell, and
+// it has all three states.
+TEST(SceneOccupancy, AnyThreadCountGivesTheSameMap) {
+  SyntheticView view;
+  view.azimuth_rad = 0.4;
+  view.elevation_rad = 0.6;
+  view.distance_m = 0.6;
+  SyntheticScanOptions opt;
+  opt.table = true;
+  const SyntheticScan s = renderSyntheticScan(makeBoxMesh(Eigen::Vector3d(0.04, 0.05, 0.06)), view, opt);
+  Eigen::AlignedBox3d region;
+  region.setEmpty();
+  for (double x : {-0.2, 0.2})
+    for (double y : {-0.2, 0.2})
+      for (double z : {-0.06, 0.2}) region.extend(s.X_SO * Eigen::Vector3d(x, y, z));
+  SceneOccupancyOptions o;
+  o.resolution_m = 0.004;
+  OccupancyMap one(o.resolution_m), four(o.resolution_m);
+  tbb::task_arena(1).execute([&] { one = buildSceneOccupancy(s.cloud, region, o); });
+  tbb::task_arena(4).execute([&] { four = buildSceneOccupancy(s.cloud, region, o); });
+  const Eigen::Vector3i i0 = (region.min().array() / o.resolution_m).floor().cast<int>() - 2;
+  const Eigen::Vector3i n = (region.sizes().array() / o.resolution_m).ceil().cast<int>() + 5;
+  const std::vector<std::uint8_t> a = one.toGrid(i0, n), b = four.toGrid(i0, n);
+  EXPECT_EQ(a, b);
+  std::size_t count[3] = {0, 0, 0};
+  for (std::uint8_t v : a) ++count[v];
+  EXPECT_GT(count[0], 1000u);
+  EXPECT_GT(count[1], 1000u);
+  EXPECT_GT(count[2], 1000u);
 }
