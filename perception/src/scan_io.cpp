@@ -205,17 +205,22 @@ PcdHeader validatePcd(const std::string& path, const std::string& bytes) {
   return h;
 }
 
-// The decoded data: the header's fields at their offsets in each point's point_step bytes.
+// The decoded data: point i's value of a field at base + i * stride (point-major: the offset in
+// each point's point_step bytes; binary_compressed: field-major, in the unpacked buffer).
 struct PcdField {
   std::string name;
   std::size_t offset = 0;
   int size = 0;
   char type = 'F';
+  const std::uint8_t* base = nullptr;
+  std::size_t stride = 0;
+  const std::uint8_t* at(std::size_t i) const { return base + i * stride; }
 };
 struct PcdBlob {
   std::vector<PcdField> fields;
   std::size_t point_step = 0, points = 0;
-  std::vector<std::uint8_t> data;
+  std::string file;                          ///< the file (binary: the data, read in place)
+  std::unique_ptr<std::uint8_t[]> unpacked;  ///< binary_compressed or ascii: the decoded data
   const PcdField* find(const std::string& name) const {
     for (const auto& f : fields)
       if (f.name == name) return &f;
@@ -309,7 +314,8 @@ namespace {
 // The file's data after the header checks (validatePcd), holding the header's number of
 // points; InputError naming `path` otherwise.
 PcdHeader readPcdBlob(const std::string& path, PcdBlob* blob) {
-  const std::string bytes = readFile(path);
+  blob->file = readFile(path);
+  const std::string& bytes = blob->file;
   if (bytes.empty()) throw InputError(path + ": scan file is empty");
   const PcdHeader h = validatePcd(path, bytes);
   blob->points = static_cast<std::size_t>(h.points);
@@ -324,31 +330,37 @@ PcdHeader readPcdBlob(const std::string& path, PcdBlob* blob) {
   const std::size_t n = blob->points, step = blob->point_step;
   const auto* src = reinterpret_cast<const std::uint8_t*>(bytes.data()) + h.data_offset;
   if (h.data == "binary") {
-    blob->data.assign(src, src + n * step);
+    for (auto& f : blob->fields) {
+      f.base = src + f.offset;
+      f.stride = step;
+    }
   } else if (h.data == "binary_compressed") {
     std::uint32_t sizes[2];
     std::memcpy(sizes, src, 8);
     // Uninitialised: a stream that claims more than it holds fails before the pages are touched.
-    const std::unique_ptr<std::uint8_t[]> unpacked(new std::uint8_t[n * step]);
-    if (!lzfDecompress(src + 8, sizes[0], unpacked.get(), n * step))
+    blob->unpacked.reset(new std::uint8_t[n * step]);
+    if (!lzfDecompress(src + 8, sizes[0], blob->unpacked.get(), n * step))
       throw InputError(path + ": PCD data could not be decoded (corrupt compressed data section)");
-    blob->data.resize(n * step);
-    // Field-major in the file: every point's first field, then every point's second, ...
+    // Field-major: every point's first field, then every point's second, ...
     std::size_t base = 0;
     for (std::size_t f = 0; f < widths.size(); ++f) {
-      const std::size_t off = blob->fields[f].offset, w = widths[f];
-      for (std::size_t i = 0; i < n; ++i) std::memcpy(&blob->data[i * step + off], unpacked.get() + base + i * w, w);
-      base += n * w;
+      blob->fields[f].base = blob->unpacked.get() + base;
+      blob->fields[f].stride = widths[f];
+      base += n * widths[f];
     }
   } else {  // ascii, one point per non-empty line (validatePcd counted the values)
-    blob->data.assign(n * step, 0);
+    blob->unpacked.reset(new std::uint8_t[n * step]());
+    for (auto& f : blob->fields) {
+      f.base = blob->unpacked.get() + f.offset;
+      f.stride = step;
+    }
     std::size_t p = h.data_offset, point = 0;
     std::string token;
     while (p < bytes.size() && point < n) {
       std::size_t e = bytes.find('\n', p);
       if (e == std::string::npos) e = bytes.size();
       std::size_t q = p, f = 0, k = 0, values = 0;
-      std::uint8_t* dst = &blob->data[point * step];
+      std::uint8_t* dst = blob->unpacked.get() + point * step;
       while (q < e) {
         while (q < e && (bytes[q] == ' ' || bytes[q] == '\t' || bytes[q] == '\r')) ++q;
         if (q >= e) break;
@@ -441,10 +453,8 @@ PointCloud loadPcd(const std::string& path, const ScanLoadOptions& budget, ScanL
   if (normals) cloud.normals.resize(n);
   int finite = 0;
   for (std::size_t i = 0; i < n; ++i) {
-    const std::uint8_t* base = blob.data.data() + i * blob.point_step;
-    Eigen::Vector3f p(static_cast<float>(readScalar(base + fx->offset, *fx)),
-                      static_cast<float>(readScalar(base + fy->offset, *fy)),
-                      static_cast<float>(readScalar(base + fz->offset, *fz)));
+    Eigen::Vector3f p(static_cast<float>(readScalar(fx->at(i), *fx)), static_cast<float>(readScalar(fy->at(i), *fy)),
+                      static_cast<float>(readScalar(fz->at(i), *fz)));
     if (!p.allFinite())
       p.setConstant(kNaN);
     else
@@ -452,14 +462,14 @@ PointCloud loadPcd(const std::string& path, const ScanLoadOptions& budget, ScanL
     cloud.points[i] = p;
     if (frgb) {
       std::uint32_t packed;
-      std::memcpy(&packed, base + frgb->offset, 4);
+      std::memcpy(&packed, frgb->at(i), 4);
       cloud.rgb[i] << static_cast<std::uint8_t>((packed >> 16) & 0xff), static_cast<std::uint8_t>((packed >> 8) & 0xff),
           static_cast<std::uint8_t>(packed & 0xff);
     }
     if (normals) {
-      Eigen::Vector3f nv(static_cast<float>(readScalar(base + fnx->offset, *fnx)),
-                         static_cast<float>(readScalar(base + fny->offset, *fny)),
-                         static_cast<float>(readScalar(base + fnz->offset, *fnz)));
+      Eigen::Vector3f nv(static_cast<float>(readScalar(fnx->at(i), *fnx)),
+                         static_cast<float>(readScalar(fny->at(i), *fny)),
+                         static_cast<float>(readScalar(fnz->at(i), *fnz)));
       if (!nv.allFinite()) nv.setConstant(kNaN);
       cloud.normals[i] = nv;
     }
@@ -502,7 +512,7 @@ std::vector<std::uint32_t> loadPcdLabels(const std::string& path, const std::str
   std::vector<std::uint32_t> out(n);
   for (std::size_t i = 0; i < n; ++i) {
     std::uint32_t v = 0;
-    std::memcpy(&v, blob.data.data() + i * blob.point_step + f->offset, static_cast<std::size_t>(f->size));
+    std::memcpy(&v, f->at(i), static_cast<std::size_t>(f->size));
     out[i] = v;
   }
   return out;
