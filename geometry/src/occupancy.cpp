@@ -320,15 +320,35 @@ OccupancyMap OccupancyMap::fromGrid(double resolution_m, const Eigen::Vector3i& 
     lv.lo = Eigen::Vector3i(k0.x() >> L, k0.y() >> L, k0.z() >> L);
     lv.n = Eigen::Vector3i(k1.x() >> L, k1.y() >> L, k1.z() >> L) - lv.lo + Eigen::Vector3i::Ones();
     lv.cls.assign(static_cast<std::size_t>(lv.n.x()) * lv.n.y() * lv.n.z(), 0);
+    // Per axis, the two children's coordinates in the level below (-1: outside it, unknown),
+    // as offsets into its array.
+    std::array<std::vector<std::array<long long, 2>>, 3> child;
+    const std::size_t below_stride[3] = {1, static_cast<std::size_t>(below.n.x()),
+                                         static_cast<std::size_t>(below.n.x()) * below.n.y()};
+    for (int a = 0; a < 3; ++a) {
+      child[a].resize(static_cast<std::size_t>(lv.n[a]));
+      for (int x = 0; x < lv.n[a]; ++x)
+        for (int h = 0; h < 2; ++h) {
+          const int c = 2 * (lv.lo[a] + x) + h - below.lo[a];
+          child[a][x][h] = c >= 0 && c < below.n[a] ? static_cast<long long>(c * below_stride[a]) : -1;
+        }
+    }
     std::size_t i = 0;
     for (int z = 0; z < lv.n.z(); ++z)
       for (int y = 0; y < lv.n.y(); ++y)
         for (int x = 0; x < lv.n.x(); ++x, ++i) {
-          const Eigen::Vector3i c = 2 * (lv.lo + Eigen::Vector3i(x, y, z));
-          const std::uint8_t first = below.at(c);
-          std::uint8_t v = first;
-          for (int k = 1; k < 8 && v != 3; ++k)
-            if (below.at(c + Eigen::Vector3i(k & 1, (k >> 1) & 1, (k >> 2) & 1)) != first) v = 3;
+          std::uint8_t v = 0;
+          bool first = true;
+          for (int k = 0; k < 8 && v != 3; ++k) {
+            const long long cx = child[0][x][k & 1], cy = child[1][y][(k >> 1) & 1], cz = child[2][z][(k >> 2) & 1];
+            const std::uint8_t c = cx < 0 || cy < 0 || cz < 0 ? 0 : below.cls[static_cast<std::size_t>(cx + cy + cz)];
+            if (first) {
+              v = c;
+              first = false;
+            } else if (c != v) {
+              v = 3;
+            }
+          }
           lv.cls[i] = v;
         }
   }
