@@ -2,7 +2,11 @@
 // and the planning occupancy of one object (its own cells released to its model).
 #include "raygrasp/reconstruction/scene_occupancy.hpp"
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -46,6 +50,44 @@ bool clipSegment(const Eigen::Vector3d& o, const Eigen::Vector3d& p, const Eigen
   return true;
 }
 
+constexpr double kFar = 1e300;  // no site: farther than any squared distance on a grid
+
+// The squared distance of every sample q in [0, n) to the nearest q' plus f(q') (f = kFar: no
+// site there), exact on integer samples: the lower envelope of the parabolas (q - q')^2 + f(q')
+// (Felzenszwalb & Huttenlocher, Distance Transforms of Sampled Functions, 2012). v, z: scratch
+// of n and n + 1 entries.
+void distanceTransform1d(const double* f, int n, double* d, int* v, double* z) {
+  int k = -1;
+  for (int q = 0; q < n; ++q) {
+    if (f[q] >= kFar) continue;
+    if (k < 0) {
+      k = 0;
+      v[0] = q;
+      z[0] = -std::numeric_limits<double>::infinity();
+      z[1] = std::numeric_limits<double>::infinity();
+      continue;
+    }
+    // Where the new parabola meets the envelope's last one; those it hides are dropped (the
+    // first one spans from -inf: never).
+    const auto meet = [&](int p) { return ((f[q] + double(q) * q) - (f[p] + double(p) * p)) / (2.0 * q - 2.0 * p); };
+    double s = meet(v[k]);
+    while (s <= z[k]) s = meet(v[--k]);
+    ++k;
+    v[k] = q;
+    z[k] = s;
+    z[k + 1] = std::numeric_limits<double>::infinity();
+  }
+  if (k < 0) {
+    std::fill(d, d + n, kFar);
+    return;
+  }
+  k = 0;
+  for (int q = 0; q < n; ++q) {
+    while (z[k + 1] < q) ++k;
+    d[q] = (double(q) - v[k]) * (double(q) - v[k]) + f[v[k]];
+  }
+}
+
 }  // namespace
 
 OccupancyMap buildSceneOccupancy(const PointCloud& scan, const Eigen::AlignedBox3d& region_W,
@@ -69,28 +111,22 @@ OccupancyMap buildSceneOccupancy(const PointCloud& scan, const Eigen::AlignedBox
   // Dense for a table-top region (~1e5 cells); a hash map when the objects span a whole room.
   const std::size_t cells = static_cast<std::size_t>(n.x()) * n.y() * n.z();
   const bool dense = cells <= 20000000;
-  std::vector<std::uint8_t> state(dense ? cells : 0, 0);
-  std::unordered_map<std::size_t, std::uint8_t> sparse;
-  auto at = [&](const Eigen::Vector3i& c) -> std::uint8_t& {
-    const Eigen::Vector3i d = c - i0;
-    const std::size_t i = (static_cast<std::size_t>(d.z()) * n.y() + d.y()) * n.x() + d.x();
-    return dense ? state[i] : sparse[i];
-  };
-  auto inGrid = [&](const Eigen::Vector3i& c) -> bool {
-    return (c.array() >= i0.array()).all() && (c.array() <= i1.array()).all();
-  };
+  const std::size_t sx = 1, sy = static_cast<std::size_t>(n.x()), sz = sy * n.y();  // index strides
+  const std::size_t strides[3] = {sx, sy, sz};
   auto cellOf = [&](const Eigen::Vector3d& q) -> Eigen::Vector3i {
     return Eigen::Vector3i((q.array() * inv).floor().cast<int>()).cwiseMax(i0).cwiseMin(i1);
   };
-  for (const auto& p : scan.points) {
-    if (!p.allFinite()) continue;
+  // One ray: mark(cell index, 1) for the cells crossed before the end cell; the end cell is
+  // marked 2 (occupied) when the point is in the region, else 1 too (the ray goes on beyond it).
+  const auto traverse = [&](const Eigen::Vector3f& p, const auto& mark) {
+    if (!p.allFinite()) return;
     const Eigen::Vector3d q = p.cast<double>();
     double t0, t1;
-    if (!clipSegment(o, q, region_W, &t0, &t1)) continue;
+    if (!clipSegment(o, q, region_W, &t0, &t1)) return;
     const bool ends_inside = t1 >= 1.0;  // the point itself is in the region
     const Eigen::Vector3d a = o + t0 * (q - o), b = ends_inside ? q : Eigen::Vector3d(o + t1 * (q - o));
-    const Eigen::Vector3i end = cellOf(b);
-    Eigen::Vector3i c = cellOf(a);
+    const Eigen::Vector3i end = cellOf(b) - i0;
+    Eigen::Vector3i c = cellOf(a) - i0;  // grid coordinates from here on
     const Eigen::Vector3d d = b - a;
     Eigen::Vector3i step;
     Eigen::Vector3d t_max, t_delta;
@@ -100,41 +136,64 @@ OccupancyMap buildSceneOccupancy(const PointCloud& scan, const Eigen::AlignedBox
         t_max[k] = t_delta[k] = std::numeric_limits<double>::infinity();
         continue;
       }
-      const double boundary = (c[k] + (step[k] > 0 ? 1 : 0)) * res;
+      const double boundary = (c[k] + i0[k] + (step[k] > 0 ? 1 : 0)) * res;
       t_max[k] = (boundary - a[k]) / d[k];
       t_delta[k] = res / std::abs(d[k]);
     }
-    // Cells crossed before the end cell are free; the end cell is occupied when the point is in
-    // the region, else free too (the ray goes on beyond it).
+    std::size_t i = c.z() * sz + c.y() * sy + c.x();
+    const std::size_t i_end = end.z() * sz + end.y() * sy + end.x();
     for (int guard = 0; guard < n.sum() + 3; ++guard) {
-      if (c == end) break;
-      if (at(c) == 0) at(c) = 1;
+      if (i == i_end) break;
+      mark(i, 1);
       int k = 0;
       if (t_max[1] < t_max[k]) k = 1;
       if (t_max[2] < t_max[k]) k = 2;
       if (t_max[k] > 1.0) break;
       c[k] += step[k];
       t_max[k] += t_delta[k];
-      if (!inGrid(c)) break;
+      if (c[k] < 0 || c[k] >= n[k]) break;
+      i = step[k] > 0 ? i + strides[k] : i - strides[k];
     }
-    if (ends_inside)
-      at(end) = 2;
-    else if (at(end) == 0)
-      at(end) = 1;
+    mark(i_end, ends_inside ? 2 : 1);
+  };
+  if (dense) {
+    // The rays in parallel: a cell's final state is the largest mark any ray gives it, whatever
+    // the order (a 1 only replaces a 0, a 2 anything), so any thread count gives the same grid.
+    std::vector<std::atomic<std::uint8_t>> marks(cells);  // value-initialised: 0
+    const auto mark = [&](std::size_t i, std::uint8_t v) {
+      std::atomic<std::uint8_t>& m = marks[i];
+      if (v == 2) {
+        m.store(2, std::memory_order_relaxed);
+      } else if (m.load(std::memory_order_relaxed) == 0) {
+        std::uint8_t zero = 0;
+        m.compare_exchange_strong(zero, 1, std::memory_order_relaxed);
+      }
+    };
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, scan.points.size(), 4096),
+                      [&](const tbb::blocked_range<std::size_t>& r) {
+                        for (std::size_t k = r.begin(); k < r.end(); ++k) traverse(scan.points[k], mark);
+                      });
+    std::vector<std::uint8_t> state(cells);
+    for (std::size_t i = 0; i < cells; ++i) state[i] = marks[i].load(std::memory_order_relaxed);
+    // The dense grid becomes the octree in one bottom-up pass (OccupancyMap::fromGrid: the same
+    // tree as setting each known cell).
+    return OccupancyMap::fromGrid(res, i0, n, state);
   }
-  auto set = [&](std::size_t i, std::uint8_t v) {
-    if (v == 0) return;
+  std::unordered_map<std::size_t, std::uint8_t> sparse;
+  for (const auto& p : scan.points)
+    traverse(p, [&](std::size_t i, std::uint8_t v) {
+      std::uint8_t& m = sparse[i];
+      m = std::max(m, v);
+    });
+  // The sparse grid cell by cell in index order.
+  std::vector<std::pair<std::size_t, std::uint8_t>> sorted(sparse.begin(), sparse.end());
+  std::sort(sorted.begin(), sorted.end());  // a deterministic insertion order
+  for (const auto& [i, v] : sorted) {
+    if (v == 0) continue;
     const Eigen::Vector3i d(static_cast<int>(i % n.x()), static_cast<int>(i / n.x() % n.y()),
                             static_cast<int>(i / (static_cast<std::size_t>(n.x()) * n.y())));
     const Eigen::Vector3d centre = (i0 + d).cast<double>().array() * res + 0.5 * res;
     map.setCell(centre, v == 2 ? Occupancy::Occupied : Occupancy::Free);
-  };
-  if (dense) {
-    for (std::size_t i = 0; i < state.size(); ++i) set(i, state[i]);
-  } else {
-    std::vector<std::pair<std::size_t, std::uint8_t>> sorted(sparse.begin(), sparse.end());
-    std::sort(sorted.begin(), sorted.end());  // a deterministic insertion order
-    for (const auto& [i, v] : sorted) set(i, v);
   }
   return map;
 }
@@ -145,7 +204,6 @@ PlanningOccupancy planningOccupancy(const OccupancyMap& scene, const TriangleMes
   validateMesh(model_W, "planning occupancy: object model");
   const double res = scene.resolution_m();
   PlanningOccupancy out;
-  out.map = scene.clone();
 
   // The grid: map voxels (voxel i spans [i res, (i + 1) res)) over the model's box grown by the
   // shell and two cells, so that its boundary layer is outside the dilated surface.
@@ -186,82 +244,60 @@ PlanningOccupancy planningOccupancy(const OccupancyMap& scene, const TriangleMes
   }
 
   // 2. The shell: cells whose centre is within shell_m of a surface cell's centre, plus half a
-  //    cell for the surface's position inside its cell. `near` marks one cell diagonal.
-  const auto dilate = [&](double radius_cells, std::vector<std::uint8_t>* mask) {
-    const int r = static_cast<int>(std::floor(radius_cells));
-    std::vector<Eigen::Vector3i> offsets;
-    for (int dz = -r; dz <= r; ++dz)
-      for (int dy = -r; dy <= r; ++dy)
-        for (int dx = -r; dx <= r; ++dx)
-          if (dx * dx + dy * dy + dz * dz <= radius_cells * radius_cells + 1e-9) offsets.emplace_back(dx, dy, dz);
-    for (const auto& k : surface_cells)
-      for (const auto& d : offsets) {
-        const Eigen::Vector3i q = k + d;
-        if ((q.array() < 0).any() || (q.array() >= n.array()).any()) continue;
-        (*mask)[index(q.x(), q.y(), q.z())] = 1;
-      }
-  };
-  // The shell, whose radius grows with the hand (tens of cells), by propagating each cell's
-  // nearest surface cell through its 26 neighbours from the surface outwards (a vector
-  // propagation distance transform, Danielsson 1980): a cost per grid cell, not per surface
-  // cell times the ball's volume.
-  const auto dilateFar = [&](double radius_cells, std::vector<std::uint8_t>* mask) {
-    const double r2 = radius_cells * radius_cells + 1e-9;
-    std::vector<int> nearest(total, -1);
-    std::vector<int> d2(total, 0);
-    std::vector<std::size_t> queue;
-    queue.reserve(surface_cells.size());
-    for (std::size_t s = 0; s < surface_cells.size(); ++s) {
-      const Eigen::Vector3i& k = surface_cells[s];
-      const std::size_t i = index(k.x(), k.y(), k.z());
-      nearest[i] = static_cast<int>(s);
-      (*mask)[i] = 1;
-      queue.push_back(i);
-    }
-    for (std::size_t head = 0; head < queue.size(); ++head) {
-      const std::size_t i = queue[head];
-      const Eigen::Vector3i k(static_cast<int>(i % n.x()), static_cast<int>(i / n.x() % n.y()),
-                              static_cast<int>(i / (static_cast<std::size_t>(n.x()) * n.y())));
-      const Eigen::Vector3i& src = surface_cells[static_cast<std::size_t>(nearest[i])];
-      for (int dz = -1; dz <= 1; ++dz)
-        for (int dy = -1; dy <= 1; ++dy)
-          for (int dx = -1; dx <= 1; ++dx) {
-            const Eigen::Vector3i q = k + Eigen::Vector3i(dx, dy, dz);
-            if ((q.array() < 0).any() || (q.array() >= n.array()).any()) continue;
-            const int e2 = (q - src).squaredNorm();
-            if (e2 > r2) continue;
-            const std::size_t j = index(q.x(), q.y(), q.z());
-            if (nearest[j] >= 0 && d2[j] <= e2) continue;
-            nearest[j] = nearest[i];
-            d2[j] = e2;
-            (*mask)[j] = 1;
-            queue.push_back(j);  // again when a nearer surface cell reaches it
-          }
-    }
-  };
-  std::vector<std::uint8_t> shell(total, 0), near(total, 0);
-  if (opt.shell_m / res + 0.5 > 4.0)
-    dilateFar(opt.shell_m / res + 0.5, &shell);
-  else
-    dilate(opt.shell_m / res + 0.5, &shell);
-  dilate(std::sqrt(3.0), &near);
-
-  // The scene's state of every grid cell from one traversal of the octree (0 unknown, 1 free,
-  // 2 occupied), instead of one query per cell.
-  std::vector<std::uint8_t> state(total, 0);
+  //    cell for the surface's position inside its cell; `near`: within one cell diagonal. Both
+  //    from the exact squared distance (in cells) to the nearest surface cell centre, by the
+  //    separable lower-envelope transform of Felzenszwalb & Huttenlocher (2012), one pass per
+  //    axis: a cost per grid cell whatever the radius (it grows with the hand: tens of cells).
+  std::vector<double> d2(total, kFar);
+  for (const auto& k : surface_cells) d2[index(k.x(), k.y(), k.z())] = 0.0;
   {
-    const Eigen::AlignedBox3d grid_W(i0.cast<double>() * res, (i1 + Eigen::Vector3i::Ones()).cast<double>() * res);
-    for (const Occupancy known : {Occupancy::Free, Occupancy::Occupied})
-      scene.forEachCell(grid_W, known, [&](const Eigen::AlignedBox3d& cells) {
-        const Eigen::Vector3i a = (cells.min().array() / res + 0.5).floor().cast<int>().max(i0.array()).matrix();
-        const Eigen::Vector3i b =
-            (cells.max().array() / res - 0.5).ceil().cast<int>().min((i1 + Eigen::Vector3i::Ones()).array()).matrix();
-        for (int z = a.z(); z < b.z(); ++z)
-          for (int y = a.y(); y < b.y(); ++y)
-            for (int x = a.x(); x < b.x(); ++x)
-              state[index(x - i0.x(), y - i0.y(), z - i0.z())] = known == Occupancy::Free ? 1 : 2;
-      });
+    const int longest = n.maxCoeff();
+    std::vector<double> f(longest), d(longest), z(longest + 1);
+    std::vector<int> v(longest);
+    for (int axis = 0; axis < 3; ++axis) {
+      const int len = n[axis];
+      const std::size_t stride = axis == 0   ? 1
+                                 : axis == 1 ? static_cast<std::size_t>(n.x())
+                                             : std::size_t(n.x()) * n.y();
+      const int a1 = axis == 0 ? 1 : 0, a2 = axis == 2 ? 1 : 2;  // the other two axes
+      for (int j = 0; j < n[a2]; ++j)
+        for (int i = 0; i < n[a1]; ++i) {
+          Eigen::Vector3i start = Eigen::Vector3i::Zero();
+          start[a1] = i;
+          start[a2] = j;
+          const std::size_t base = index(start.x(), start.y(), start.z());
+          for (int q = 0; q < len; ++q) f[q] = d2[base + q * stride];
+          distanceTransform1d(f.data(), len, d.data(), v.data(), z.data());
+          for (int q = 0; q < len; ++q) d2[base + q * stride] = d[q];
+        }
+    }
   }
+  const double shell_cells = opt.shell_m / res + 0.5;
+  std::vector<std::uint8_t> shell(total, 0), near(total, 0);
+  for (std::size_t i = 0; i < total; ++i) {
+    shell[i] = d2[i] <= shell_cells * shell_cells + 1e-9;
+    near[i] = d2[i] <= 3.0 + 1e-9;
+  }
+
+  // The scene's state over the grid and the scene's known voxels together (one traversal of the
+  // octree; 0 unknown, 1 free, 2 occupied), released cells set free there and the octree built
+  // from it in one pass (OccupancyMap::fromGrid). A scene known over too large a box for a
+  // dense grid is copied and its released cells set one by one instead.
+  Eigen::Vector3i u0 = i0, u1 = i1;
+  const Eigen::AlignedBox3d known = scene.knownBounds();
+  if (!known.isEmpty()) {
+    u0 = u0.cwiseMin((known.min().array() / res + 0.5).floor().cast<int>().matrix());
+    u1 = u1.cwiseMax((known.max().array() / res - 0.5).floor().cast<int>().matrix());
+  }
+  const Eigen::Vector3i nu = u1 - u0 + Eigen::Vector3i::Ones();
+  const bool whole = static_cast<double>(nu.x()) * nu.y() * nu.z() <= 2e7;
+  const Eigen::Vector3i g0 = whole ? u0 : i0, gn = whole ? nu : n;
+  std::vector<std::uint8_t> scene_state = scene.toGrid(g0, gn);
+  const auto scene_index = [&](int x, int y, int z) {  // grid cell (x, y, z) in scene_state
+    return (static_cast<std::size_t>(z + i0.z() - g0.z()) * gn.y() + (y + i0.y() - g0.y())) * gn.x() +
+           (x + i0.x() - g0.x());
+  };
+  if (!whole) out.map = scene.clone();
 
   // 3. Outside: flood fill (6-connected) from the grid's boundary through cells off the shell.
   std::vector<std::uint8_t> outside(total, 0);
@@ -298,16 +334,16 @@ PlanningOccupancy planningOccupancy(const OccupancyMap& scene, const TriangleMes
         if (outside[i]) continue;
         const bool inside = !shell[i];
         if (inside) out.volume_found = true;
-        const Eigen::Vector3d c = centre(x, y, z);
-        const Occupancy st = state[i] == 0 ? Occupancy::Unknown : state[i] == 1 ? Occupancy::Free : Occupancy::Occupied;
-        if (st == Occupancy::Unknown) {
-          out.map.setCell(c, Occupancy::Free);
-          ++out.released_unknown;
-        } else if (st == Occupancy::Occupied && (inside || near[i])) {
-          out.map.setCell(c, Occupancy::Free);
-          ++out.released_occupied;
-        }
+        std::uint8_t& st = scene_state[scene_index(x, y, z)];
+        const bool release = st == 0 || (st == 2 && (inside || near[i]));
+        if (!release) continue;
+        ++(st == 0 ? out.released_unknown : out.released_occupied);
+        if (whole)
+          st = 1;
+        else
+          out.map.setCell(centre(x, y, z), Occupancy::Free);
       }
+  if (whole) out.map = OccupancyMap::fromGrid(res, g0, gn, scene_state);
   return out;
 }
 
