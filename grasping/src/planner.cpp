@@ -279,6 +279,30 @@ std::vector<DiskFit> diskFits(const HandModel& hand, const std::vector<Eigen::Ve
   return fits;
 }
 
+// diskFits depends only on the hand's kinematics and the preshape, so it is computed once per
+// hand and preshape and shared by every later plan (issue 14: it costs ~3 ms of dlr4 set-up).
+// The key is the hand's source and name and the preshape's joint values (exact, hex floats):
+// equal keys give equal fits, so the cache cannot change a result.
+std::shared_ptr<const std::vector<DiskFit>> cachedDiskFits(const HandModel& hand, const std::vector<Eigen::VectorXd>& q,
+                                                           const PadSpan& span0) {
+  std::ostringstream key;
+  key << hand.source() << '\n' << hand.name() << std::hexfloat;
+  for (const Eigen::VectorXd& q_f : q) {
+    key << '|';
+    for (Eigen::Index d = 0; d < q_f.size(); ++d) key << ' ' << q_f[d];
+  }
+  static std::mutex mutex;
+  static std::map<std::string, std::shared_ptr<const std::vector<DiskFit>>> cache;
+  {
+    std::lock_guard<std::mutex> lock(mutex);
+    auto it = cache.find(key.str());
+    if (it != cache.end()) return it->second;
+  }
+  auto fits = std::make_shared<const std::vector<DiskFit>>(diskFits(hand, q, span0));
+  std::lock_guard<std::mutex> lock(mutex);
+  return cache.emplace(key.str(), fits).first->second;
+}
+
 // The fit of a section of width w: the grid radius at or above w / 2 (not ok beyond the grid).
 const DiskFit* diskFitFor(const std::vector<DiskFit>& fits, double width) {
   const int j = static_cast<int>(std::ceil(0.5 * width / kDiskStep_m - 1e-9));
@@ -311,7 +335,7 @@ struct PlanContext {
   ClosingScene scene;
   std::vector<std::vector<int>> coupled_groups;  ///< fingers tied by cross-finger couplings (2+ each)
   std::vector<PadSpan> span;                     ///< per preshape: its pads in the preshape
-  std::vector<std::vector<DiskFit>> disk_fits;   ///< per preshape: where it takes round sections (diskFits)
+  std::vector<std::shared_ptr<const std::vector<DiskFit>>> disk_fits;  ///< per preshape (cachedDiskFits)
   std::vector<bool> judged;            ///< per preshape: it takes some round section, so its fits decide where it goes
   std::vector<double> palm_clearance;  ///< per preshape: the pads' midpoint ahead of the palm's front
   PlanContext(const TriangleMesh& m, const HandModel& h, const PlannerOptions& opt) : mesh(m), hand(h), o(opt) {}
@@ -726,7 +750,7 @@ void approachStage(const PlanContext& c, int i, CandidateRecord& rec) {
       // round) whose opening takes it; else any whose opening takes it (a body that is not a
       // prism along the approach may still be held where no prism is).
       for (int j = 0; j < static_cast<int>(c.preshapes.size()); ++j)
-        if (diskFitFor(c.disk_fits[j], width) != nullptr) fits.push_back(j);
+        if (diskFitFor(*c.disk_fits[j], width) != nullptr) fits.push_back(j);
       for (int pass = round ? 0 : 1; pass < 2 && fits.empty(); ++pass)
         for (int j = 0; j < static_cast<int>(c.preshapes.size()); ++j)
           if ((pass == 1 || !c.judged[j]) && c.span[j].opening >= width + 4e-3) fits.push_back(j);
@@ -741,7 +765,7 @@ void approachStage(const PlanContext& c, int i, CandidateRecord& rec) {
     const std::vector<Eigen::VectorXd>& q_pre = c.preshapes[preshape];
     // Where the section goes in the hand: the preshape's fit for its width, else the pads' centre
     // and depth in the preshape.
-    const DiskFit* fit = diskFitFor(c.disk_fits[preshape], width);
+    const DiskFit* fit = diskFitFor(*c.disk_fits[preshape], width);
     const Eigen::Vector3d centre_H = fit != nullptr ? fit->centre_H : c.span[preshape].mid_H;
     const double pad_depth = fit != nullptr ? fit->depth : c.span[preshape].depth;
     Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
@@ -1147,9 +1171,9 @@ PlanResult planGrasps(const TriangleMesh& mesh_W, const HandModel& hand, const P
     // its closing pads take round sections (diskFits).
     for (const auto& q : c.preshapes) {
       c.span.push_back(padSpan(hand, q));
-      c.disk_fits.push_back(diskFits(hand, q, c.span.back()));
+      c.disk_fits.push_back(cachedDiskFits(hand, q, c.span.back()));
       c.judged.push_back(
-          std::any_of(c.disk_fits.back().begin(), c.disk_fits.back().end(), [](const DiskFit& f) { return f.ok; }));
+          std::any_of(c.disk_fits.back()->begin(), c.disk_fits.back()->end(), [](const DiskFit& f) { return f.ok; }));
     }
     Eigen::Vector3d mean = Eigen::Vector3d::Zero();
     for (const auto& v : mesh_W.vertices) mean += v / static_cast<double>(mesh_W.vertices.size());
