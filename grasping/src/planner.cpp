@@ -528,9 +528,11 @@ bool preshapeFree(const PlanContext& c, const Eigen::Isometry3d& X_WH, const std
 // coupling (URDF <mimic>, e.g. a jaw driven by one motor) stopped together where the first of
 // them stops, so the coupling holds in the closed posture.
 std::vector<FingerClosing> closeHand(const PlanContext& c, const Eigen::Isometry3d& X_WH,
-                                     const std::vector<Eigen::VectorXd>& q_pre) {
+                                     const std::vector<Eigen::VectorXd>& q_pre, bool link_contacts = false) {
   std::vector<FingerClosing> closed(c.k);
-  for (int f = 0; f < c.k; ++f) closed[f] = closeFinger(c.hand, f, X_WH, q_pre[f], c.scene);
+  FingerClosingOptions closing;
+  closing.link_contacts = link_contacts;
+  for (int f = 0; f < c.k; ++f) closed[f] = closeFinger(c.hand, f, X_WH, q_pre[f], c.scene, closing);
   for (const std::vector<int>& group : c.coupled_groups) {
     double t = 1.0;
     for (int f : group) t = std::min(t, closed[f].t);
@@ -564,11 +566,17 @@ bool touchesAfterAll(const PlanContext& c, int f, const Eigen::Isometry3d& X_WH,
 // Closes every finger from the preshape; the contacts are where the pads stop (a finger that
 // touches nothing keeps its preshape and adds none; so does one whose pad meets the surface
 // more than maxPadAngle_rad() off its face, the hand model's reach rule for a pad contact).
+// A power grasp (`palm` non-null; issue 14: three_finger) also takes the stops of the fingers'
+// links: a finger whose link meets the object first touches there (the link's nearest object
+// point where the swept closing stops it), one whose pad meets it touches there whatever the
+// pad angle (the tip's rounded side holds as well as its face), and the palm touches where the
+// approach stopped it (`palm`: the approach ray's hit, when the palm was the first part to
+// meet the object and is within kCoupledGap_m of it).
 // A two-finger hand whose coupled fingers do not both touch is re-centred once along the line
 // between the pads by half the gap and closed again (a coupled jaw centres on the object as its
 // fingers close). Fills the record's grasp, or rejects it (FewContacts, Collision).
 void closeAndRecord(const PlanContext& c, int i, Eigen::Isometry3d X_WH, const std::vector<Eigen::VectorXd>& q_pre,
-                    int preshape, CandidateRecord& rec) {
+                    int preshape, CandidateRecord& rec, bool power = false, const ApproachHit* palm = nullptr) {
   const int need = c.k == 2 ? 2 : 3;
   PlannedGrasp& g = rec.grasp;
   g.candidate = i;
@@ -576,7 +584,7 @@ void closeAndRecord(const PlanContext& c, int i, Eigen::Isometry3d X_WH, const s
   setContactModel(g, c.gamma_m);
   g.preshape = c.preshape_names[preshape];
   Clock::time_point t0 = Clock::now();
-  std::vector<FingerClosing> closed = closeHand(c, X_WH, q_pre);
+  std::vector<FingerClosing> closed = closeHand(c, X_WH, q_pre, power);
   if (c.k == 2 && !c.coupled_groups.empty()) {
     const int first = closed[0].t <= closed[1].t ? 0 : 1, other = 1 - first;
     FingerClosing alone = closeFinger(c.hand, other, X_WH, q_pre[other], c.scene);
@@ -596,7 +604,16 @@ void closeAndRecord(const PlanContext& c, int i, Eigen::Isometry3d X_WH, const s
     FingerClosing& fc = closed[f];
     if (fc.stop == FingerStop::Open && !c.coupled_groups.empty()) touchesAfterAll(c, f, X_WH, fc);
     g.joint_angles[f] = fc.q;
+    if (power && fc.stop == FingerStop::Link && !fc.link.empty()) {
+      fc.stop = FingerStop::Contact;  // the link's stop on the object
+      ++touching;
+      continue;
+    }
     if (fc.stop != FingerStop::Contact) continue;
+    if (power) {
+      ++touching;
+      continue;
+    }
     const Eigen::Vector3d n_pad = X_WH.linear() * fingertipFK(c.hand, f, fc.q).n_H;
     if (angleBetween(n_pad, -fc.n_W) > c.hand.maxPadAngle_rad()) {
       fc.stop = FingerStop::Link;  // touches, but not with its pad
@@ -604,6 +621,7 @@ void closeAndRecord(const PlanContext& c, int i, Eigen::Isometry3d X_WH, const s
     }
     ++touching;
   }
+  if (palm != nullptr) ++touching;
   if (touching < need) {
     rec.t_collision += secondsBetween(t0, Clock::now());
     rec.outcome = CandidateOutcome::FewContacts;
@@ -624,20 +642,35 @@ void closeAndRecord(const PlanContext& c, int i, Eigen::Isometry3d X_WH, const s
   rec.t_collision += secondsBetween(t0, t1);
   // §7: the pads rest where they touch, so the contacts are not moved; their robustness (and,
   // with pad_footprint_normals, the footprint normal) is measured there.
-  for (int f = 0; f < c.k; ++f) {
-    if (closed[f].stop != FingerStop::Contact) continue;
-    const RobustnessProbe probe = probeRobustness(*c.caster, closed[f].p_W, closed[f].n_W, c.robust);
+  auto add = [&](const Eigen::Vector3d& p_W, const Eigen::Vector3d& n_W, int triangle, int finger,
+                 const std::string& link) {
+    const RobustnessProbe probe = probeRobustness(*c.caster, p_W, n_W, c.robust);
     rec.rays += probe.rays;
     PlannedContact meta;
-    meta.contact.position = closed[f].p_W;
-    meta.contact.normal = c.o.pad_footprint_normals ? probe.footprint_normal_W : closed[f].n_W;
-    meta.triangle = closed[f].triangle;
+    meta.contact.position = p_W;
+    meta.contact.normal = c.o.pad_footprint_normals ? probe.footprint_normal_W : n_W;
+    meta.triangle = triangle;
     meta.robustness = probe.robustness;
-    meta.completed = !c.o.completed_triangles.empty() && c.o.completed_triangles[closed[f].triangle] != 0;
-    meta.finger = f;
+    meta.completed = !c.o.completed_triangles.empty() && c.o.completed_triangles[triangle] != 0;
+    meta.finger = finger;
+    meta.link = link;
     g.contacts.push_back(meta);
-  }
+  };
+  for (int f = 0; f < c.k; ++f)
+    if (closed[f].stop == FingerStop::Contact) add(closed[f].p_W, closed[f].n_W, closed[f].triangle, f, closed[f].link);
+  if (palm != nullptr) add(palm->p_W, palm->n_W, palm->triangle, -1, palm->link);  // the palm: finger -1
   rec.t_robust += secondsBetween(t1, Clock::now());
+}
+
+// The section is wider than any round section the preshapes' pads take (diskFits).
+bool noFit(const PlanContext& c, double width) {
+  for (const auto& fits : c.disk_fits)
+    for (int j = static_cast<int>(fits->size()) - 1; j >= 0; --j)
+      if ((*fits)[j].ok) {
+        if (width <= 2.0 * j * kDiskStep_m) return false;
+        break;
+      }
+  return true;
 }
 
 int drawPreshape(const PlanContext& c, SplitMix64& rng) {
@@ -655,6 +688,70 @@ Eigen::Vector3d thinnestAcross(const PlanContext& c, const Eigen::Vector3d& a_W)
   const Eigen::Matrix3d C = P * c.covariance * P + a_W * a_W.transpose() * (c.covariance.trace() + 1.0);
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(C);
   return es.eigenvectors().col(0);
+}
+
+// The hand in preshape j, its closing axis rolled onto u (plus `roll_noise`), the point centre_H
+// of H on the line through p + shift u along a, far behind the object.
+Eigen::Isometry3d handOnLine(const PlanContext& c, const Eigen::Vector3d& p, const Eigen::Vector3d& a,
+                             const Eigen::Vector3d& u, double shift, int j, const Eigen::Vector3d& centre_H,
+                             double roll_noise) {
+  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+  const Eigen::Matrix3d R0 = rotationTaking(c.hand.approachAxis_H(), a);
+  // Roll that takes the preshape's closing axis onto u.
+  const Eigen::Vector3d u_W = R0 * c.span[j].axis_H;
+  const double roll = std::atan2(u_W.cross(u).dot(a), u_W.dot(u)) + roll_noise;
+  X.linear() = Eigen::AngleAxisd(roll, a).toRotationMatrix() * R0;
+  X.translation() = p + shift * u - (c.diag + 0.5) * a;
+  X.translation() -= X.linear() * centre_H;
+  return X;
+}
+
+// A power grasp (issue 14: three_finger) for the approach a at p: the hand in preshape j goes in
+// along a until its palm touches the object (kPowerGap_m short; the palm's front sampled at
+// 5 mm, so the first touch is found to a fraction of a millimetre on a round body), the fingers
+// ignored: the section then lies in the cage between palm and fingers, if it fits there
+// (preshapeFree). The hand gets there along a, or sliding in from the side along +-v (the
+// direction across a and the closing axis u, where the cage is open between the fingers); the
+// path must be free (ray-sampled as the approach). The fingers then close with link contacts
+// (closeAndRecord). False, the record untouched but for its counters, when it cannot be placed.
+bool powerGrasp(const PlanContext& c, int i, const Eigen::Vector3d& p, const Eigen::Vector3d& a,
+                const Eigen::Vector3d& u, double shift, int j, double roll_noise, Clock::time_point t0,
+                CandidateRecord& rec) {
+  constexpr double kPowerGap_m = 2e-4;
+  const std::vector<Eigen::VectorXd>& q_pre = c.preshapes[j];
+  Eigen::Isometry3d X = handOnLine(c, p, a, u, shift, j, c.span[j].mid_H, roll_noise);
+  const double far = c.diag + 0.5;
+  int rays = 0;
+  double to_object = 0.0;
+  ApproachHit first;
+  const double palm =
+      approachDistance(c.hand, X, q_pre, a, c.scene, 2.0 * far + c.diag, 5e-3, &rays, &to_object, &first, true);
+  rec.rays += rays;
+  if (!std::isfinite(to_object) || !std::isfinite(palm)) return false;
+  const bool table_first = palm < to_object;  // the palm would meet the support first
+  const double in = table_first ? palm - 1e-3 : to_object - kPowerGap_m;
+  X.translation() += in * a;
+  const Eigen::Vector3d v = a.cross(u).normalized();
+  bool path = false;
+  for (const Eigen::Vector3d& dir : {a, v, Eigen::Vector3d(-v)}) {
+    if (path) break;
+    if (dir != a && !approachAllowed(c, dir, p)) continue;
+    const double travel = dir == a ? in : far;
+    Eigen::Isometry3d X0 = X;
+    X0.translation() -= travel * dir;
+    rays = 0;
+    const double clear = approachDistance(c.hand, X0, q_pre, dir, c.scene, travel + 1.0, 0.01, &rays);
+    rec.rays += rays;
+    path = clear >= travel - kPowerGap_m - 1e-9;
+  }
+  if (!path) return false;
+  const Clock::time_point t1 = Clock::now();
+  const bool free = preshapeFree(c, X, q_pre, &rec.rays);
+  rec.t_collision += secondsBetween(t1, Clock::now());
+  if (!free) return false;
+  rec.t_gen = secondsBetween(t0, Clock::now()) - rec.t_collision;
+  closeAndRecord(c, i, X, q_pre, j, rec, true, table_first ? nullptr : &first);
+  return true;
 }
 
 // One candidate of the approach generator (issue 14; GraspIt!'s auto-grasp, Simox GraspStudio):
@@ -757,7 +854,32 @@ void approachStage(const PlanContext& c, int i, CandidateRecord& rec) {
       if (!fits.empty())
         preshape = fits[std::min<int>(static_cast<int>(fits.size()) - 1, static_cast<int>(preshape_u * fits.size()))];
     }
+    // A section wider than every round section the preshapes' pads take (issue 14:
+    // three_finger, whose fingertips lean inwards and close round nothing wider than ~24 mm)
+    // may still be held in a power grasp (powerGrasp): where the fingertip placement below
+    // cannot be placed or its pads do not close on it, the same approach is tried as one.
+    const bool wide = noFit(c, width);
+    const int power_preshape = !c.o.preshape.empty() ? drawPreshape(c, rng)
+                                                     : std::min<int>(static_cast<int>(c.preshapes.size()) - 1,
+                                                                     static_cast<int>(preshape_u * c.preshapes.size()));
+    // A power grasp that is placed and closes on enough ends the candidate (its record
+    // replaces this one's); else the attempt goes on as without it.
+    auto power = [&] {
+      if (!wide) return false;
+      CandidateRecord power_rec;
+      power_rec.t_collision = rec.t_collision;
+      power_rec.rays = rec.rays;
+      const bool placed = powerGrasp(c, i, p, a, u, shift, power_preshape, aligned ? roll_noise : 0.0, t0, power_rec);
+      if (placed && power_rec.outcome != CandidateOutcome::FewContacts) {
+        rec = std::move(power_rec);
+        return true;
+      }
+      rec.t_collision = power_rec.t_collision;
+      rec.rays = power_rec.rays;
+      return false;
+    };
     if (preshape < 0 || c.span[preshape].opening < width + 4e-3) {
+      if (power()) return;
       failure = std::max(failure, CandidateOutcome::Spread);
       continue;
     }
@@ -768,27 +890,23 @@ void approachStage(const PlanContext& c, int i, CandidateRecord& rec) {
     const DiskFit* fit = diskFitFor(*c.disk_fits[preshape], width);
     const Eigen::Vector3d centre_H = fit != nullptr ? fit->centre_H : c.span[preshape].mid_H;
     const double pad_depth = fit != nullptr ? fit->depth : c.span[preshape].depth;
-    Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
-    const Eigen::Matrix3d R0 = rotationTaking(c.hand.approachAxis_H(), a);
-    // Roll that takes the preshape's closing axis onto u.
-    const Eigen::Vector3d u_W = R0 * c.span[preshape].axis_H;
-    const double roll = std::atan2(u_W.cross(u).dot(a), u_W.dot(u)) + (aligned ? roll_noise : 0.0);
-    X.linear() = Eigen::AngleAxisd(roll, a).toRotationMatrix() * R0;
+    Eigen::Isometry3d X = handOnLine(c, p, a, u, shift, preshape, centre_H, aligned ? roll_noise : 0.0);
     const double far = c.diag + 0.5;  // behind the object, farther than any hand part reaches
-    // The pads' mid-point across the closing axis onto that line.
-    X.translation() = p + shift * u - far * a;
-    X.translation() -= X.linear() * centre_H;
     int rays = 0;
     double to_object = 0.0;
     const double d = approachDistance(c.hand, X, q_pre, a, c.scene, 2.0 * far + c.diag, 0.01, &rays, &to_object);
     rec.rays += rays;
-    if (!std::isfinite(to_object)) continue;  // GenerationFailed unless a later attempt gets further
+    if (!std::isfinite(to_object)) {
+      if (power()) return;
+      continue;  // GenerationFailed unless a later attempt gets further
+    }
     // The hand goes in until the pads are at m, or until it comes within its standoff of
     // touching the object or the table.
     const double in = std::min({far + depth_fraction * thickness - pad_depth, to_object - standoff, d - 1e-3});
     // A hand stopped well short of that (a fingertip or the palm meets the object first) would
     // close its pads on nothing: the next approach instead.
     if (in < far + depth_fraction * thickness - pad_depth - 0.5 * thickness * depth_fraction - 0.005) {
+      if (power()) return;
       failure = std::max(failure, CandidateOutcome::PalmCollision);
       continue;
     }
@@ -797,11 +915,18 @@ void approachStage(const PlanContext& c, int i, CandidateRecord& rec) {
     const bool free = preshapeFree(c, X, q_pre, &rec.rays);
     rec.t_collision += secondsBetween(t1, Clock::now());
     if (!free) {
+      if (power()) return;
       failure = std::max(failure, CandidateOutcome::PalmCollision);
       continue;
     }
     rec.t_gen = secondsBetween(t0, Clock::now()) - rec.t_collision;  // sampling and approach rays
     closeAndRecord(c, i, X, q_pre, preshape, rec);
+    if (rec.outcome == CandidateOutcome::FewContacts) {
+      // The pads closed on too little: the same approach as a power grasp, if it can be placed.
+      const CandidateOutcome pads = rec.outcome;
+      rec.outcome = CandidateOutcome::Pending;
+      if (!power()) rec.outcome = pads;
+    }
     return;
   }
   rec.t_gen = secondsBetween(t0, Clock::now()) - rec.t_collision;

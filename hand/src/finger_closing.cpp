@@ -70,6 +70,127 @@ struct Clearance {
 
 }  // namespace
 
+namespace {
+
+// The object point nearest the segment a..b (a capsule's axis): sampled at <= step, then a
+// golden-section refinement about the best sample. Returns false if none is within max_d.
+bool nearestToSegment(const RayCaster& object, const Eigen::Vector3d& a, const Eigen::Vector3d& b, double step,
+                      double max_d, ClosestPoint* best, Eigen::Vector3d* axis_point) {
+  const double len = (b - a).norm();
+  const int n = std::max(1, static_cast<int>(std::ceil(len / step)));
+  bool found = false;
+  double s_best = 0.0;
+  auto at = [&](double s, ClosestPoint* cp) { return object.closestPoint(a + s * (b - a), cp, max_d); };
+  for (int i = 0; i <= n; ++i) {
+    ClosestPoint cp;
+    const double s = static_cast<double>(i) / n;
+    if (at(s, &cp) && (!found || cp.distance < best->distance)) {
+      *best = cp;
+      s_best = s;
+      found = true;
+    }
+  }
+  if (!found) return false;
+  // The distance along the axis is unimodal near a convex patch; refine within a sample step.
+  double lo = std::max(0.0, s_best - 1.0 / n), hi = std::min(1.0, s_best + 1.0 / n);
+  const double g = 0.5 * (std::sqrt(5.0) - 1.0);
+  for (int it = 0; it < 16; ++it) {
+    const double m1 = hi - g * (hi - lo), m2 = lo + g * (hi - lo);
+    ClosestPoint c1, c2;
+    const double d1 = at(m1, &c1) ? c1.distance : max_d, d2 = at(m2, &c2) ? c2.distance : max_d;
+    if (d1 < best->distance) {
+      *best = c1;
+      s_best = m1;
+    }
+    if (d2 < best->distance) {
+      *best = c2;
+      s_best = m2;
+    }
+    if (d1 < d2)
+      hi = m2;
+    else
+      lo = m1;
+  }
+  *axis_point = a + s_best * (b - a);
+  return true;
+}
+
+Eigen::Vector3d triangleNormal(const TriangleMesh& mesh, int t) {
+  const Eigen::Vector3i& tri = mesh.triangles[t];
+  const Eigen::Vector3d n =
+      (mesh.vertices[tri[1]] - mesh.vertices[tri[0]]).cross(mesh.vertices[tri[2]] - mesh.vertices[tri[0]]);
+  return n.norm() > 0.0 ? Eigen::Vector3d(n.normalized()) : Eigen::Vector3d::UnitZ();
+}
+
+}  // namespace
+
+bool nearestPartContact(const HandModel& hand, const HandPose& pose, int finger, const std::string& link,
+                        const RayCaster& object, double max_gap_m, PartContact* out) {
+  bool found = false;
+  auto offer = [&](const ClosestPoint& cp, double gap, const Eigen::Vector3d& n, const std::string& name) {
+    if (gap > max_gap_m || (found && gap >= out->gap_m)) return;
+    found = true;
+    out->p_W = cp.point;
+    out->n_W = n;
+    out->triangle = cp.triangle;
+    out->gap_m = gap;
+    out->link = name;
+  };
+  for (const HandShape& s : posedHandShapes(hand, pose)) {
+    if (s.finger != finger || s.pad || (!link.empty() && s.link != link)) continue;
+    const Eigen::Vector3d o = s.X_WS.translation();
+    switch (s.type) {
+      case HandShape::Type::Sphere: {
+        ClosestPoint cp;
+        const double rad = s.size.x();
+        if (object.closestPoint(o, &cp, rad + max_gap_m) && cp.distance > 1e-12)
+          offer(cp, cp.distance - rad, (o - cp.point) / cp.distance, s.link);
+        break;
+      }
+      case HandShape::Type::Cylinder: {
+        const double rad = s.size.x();
+        const Eigen::Vector3d half = 0.5 * s.size.y() * s.X_WS.linear().col(2);
+        ClosestPoint cp;
+        Eigen::Vector3d axis;
+        if (nearestToSegment(object, o - half, o + half, 0.25 * rad, rad + max_gap_m, &cp, &axis) &&
+            cp.distance > 1e-12)
+          offer(cp, cp.distance - rad, (axis - cp.point) / cp.distance, s.link);
+        break;
+      }
+      case HandShape::Type::Box:
+      case HandShape::Type::Mesh: {
+        std::vector<Eigen::Vector3d> pts;
+        if (s.type == HandShape::Type::Mesh) {
+          for (const auto& v : s.mesh->vertices) pts.push_back(s.X_WS * v);
+        } else {
+          const Eigen::Vector3d h = 0.5 * s.size;
+          for (int ax = 0; ax < 3; ++ax) {
+            const int u = (ax + 1) % 3, v = (ax + 2) % 3;
+            const int nu = std::max(1, static_cast<int>(std::ceil(s.size[u] / 2e-3)));
+            const int nv = std::max(1, static_cast<int>(std::ceil(s.size[v] / 2e-3)));
+            for (double sign : {-1.0, 1.0})
+              for (int i = 0; i <= nu; ++i)
+                for (int j = 0; j <= nv; ++j) {
+                  Eigen::Vector3d p;
+                  p[ax] = sign * h[ax];
+                  p[u] = -h[u] + s.size[u] * i / nu;
+                  p[v] = -h[v] + s.size[v] * j / nv;
+                  pts.push_back(s.X_WS * p);
+                }
+          }
+        }
+        for (const Eigen::Vector3d& x : pts) {
+          ClosestPoint cp;
+          if (object.closestPoint(x, &cp, max_gap_m))
+            offer(cp, cp.distance, triangleNormal(object.mesh(), cp.triangle), s.link);
+        }
+        break;
+      }
+    }
+  }
+  return found;
+}
+
 FingerClosing closeFinger(const HandModel& hand, int finger, const Eigen::Isometry3d& X_WH,
                           const Eigen::VectorXd& q_preshape, const ClosingScene& scene,
                           const FingerClosingOptions& options) {
@@ -171,21 +292,64 @@ FingerClosing closeFinger(const HandModel& hand, int finger, const Eigen::Isomet
     pose.X_WH = X_WH;
     for (int f = 0; f < hand.numFingers(); ++f) pose.joint_angles.push_back(hand.nominalJoints(f));
     pose.joint_angles[finger] = out.q;
-    if (scene.world->checkFinger(hand, pose, finger).collision) {
+    // With link contacts the links are swept: tested at steps that move no point of the finger
+    // more than kLinkStep_m (padSpeedBound bounds every point's speed), so a link cannot pass
+    // through a body of that size and out again unseen; the first colliding step ends the walk.
+    constexpr double kLinkStep_m = 4e-3;
+    double lo = 0.0, hi = out.t;
+    CollisionResult hit;
+    if (options.link_contacts && V > 0.0) {
+      const double dt = kLinkStep_m / V;
+      for (double s = std::min(dt, out.t);; s = std::min(s + dt, out.t)) {
+        pose.joint_angles[finger] = closingPath(hand, finger, q_preshape, s);
+        hit = scene.world->checkFinger(hand, pose, finger);
+        if (hit.collision) {
+          hi = s;
+          break;
+        }
+        lo = s;
+        if (s >= out.t) break;
+      }
+    } else {
+      hit = scene.world->checkFinger(hand, pose, finger);
+    }
+    if (hit.collision) {
       // A link hits first: find where (collision-free at lo, colliding at hi) and stop there.
-      double lo = 0.0, hi = out.t;
-      for (int b = 0; b < 8; ++b) {
+      // With link contacts the stop is bisected finer (to 1/4096 of the path), as it is then a
+      // contact.
+      const int halvings =
+          options.link_contacts ? std::max(0, static_cast<int>(std::ceil(std::log2((hi - lo) * 4096.0)))) : 8;
+      for (int b = 0; b < halvings; ++b) {
         const double mid = 0.5 * (lo + hi);
         pose.joint_angles[finger] = closingPath(hand, finger, q_preshape, mid);
-        if (scene.world->checkFinger(hand, pose, finger).collision)
+        const CollisionResult at_mid = scene.world->checkFinger(hand, pose, finger);
+        if (at_mid.collision) {
           hi = mid;
-        else
+          hit = at_mid;
+        } else {
           lo = mid;
+        }
       }
       out.stop = FingerStop::Link;
       out.t = lo;
       out.q = closingPath(hand, finger, q_preshape, lo);
       out.triangle = -1;
+      const std::string suffix = " vs object";
+      const std::string& pair = hit.first_pair;
+      if (options.link_contacts && pair.size() > suffix.size() &&
+          pair.compare(pair.size() - suffix.size(), suffix.size(), suffix) == 0) {
+        // The link that stopped it touches the object where it is nearest (the gap is the
+        // bisection's last step, well under a millimetre).
+        pose.joint_angles[finger] = out.q;
+        PartContact pc;
+        if (nearestPartContact(hand, pose, finger, pair.substr(0, pair.size() - suffix.size()), *scene.object, 2e-3,
+                               &pc)) {
+          out.link = pc.link;
+          out.p_W = pc.p_W;
+          out.n_W = pc.n_W;
+          out.triangle = pc.triangle;
+        }
+      }
     }
   }
   return out;
@@ -244,7 +408,19 @@ void frontPoints(const HandShape& s, const Eigen::Vector3d& a, double h, std::ve
           add(Eigen::Vector3d(rad * radial.x(), rad * radial.y(), z));
         }
       }
-      if (std::abs(a_S.z()) > 1e-6) add(Eigen::Vector3d(0.0, 0.0, a_S.z() > 0.0 ? 0.5 * len : -0.5 * len));
+      if (std::abs(a_S.z()) > 1e-6) {
+        // The cap facing a: its centre and rings spaced <= h (a wide palm's flat front).
+        const double z = a_S.z() > 0.0 ? 0.5 * len : -0.5 * len;
+        add(Eigen::Vector3d(0.0, 0.0, z));
+        for (int ring = 1; ring * h < rad; ++ring) {
+          const double rho = ring * h;
+          const int around = std::max(6, static_cast<int>(std::ceil(2.0 * M_PI * rho / h)));
+          for (int k = 0; k < around; ++k) {
+            const double az = 2.0 * M_PI * k / around;
+            add(Eigen::Vector3d(rho * std::cos(az), rho * std::sin(az), z));
+          }
+        }
+      }
       break;
     }
   }
@@ -254,7 +430,8 @@ void frontPoints(const HandShape& s, const Eigen::Vector3d& a, double h, std::ve
 
 double approachDistance(const HandModel& hand, const Eigen::Isometry3d& X_WH,
                         const std::vector<Eigen::VectorXd>& joint_angles, const Eigen::Vector3d& a_W,
-                        const ClosingScene& scene, double max_m, double spacing_m, int* rays, double* object_m) {
+                        const ClosingScene& scene, double max_m, double spacing_m, int* rays, double* object_m,
+                        ApproachHit* first, bool palm_only) {
   if (scene.object == nullptr) throw InputError("approachDistance: the scene has no object");
   if (!a_W.allFinite() || std::abs(a_W.norm() - 1.0) > 1e-6)
     throw InputError("approachDistance: a_W must be a unit vector");
@@ -264,18 +441,35 @@ double approachDistance(const HandModel& hand, const Eigen::Isometry3d& X_WH,
   pose.X_WH = X_WH;
   pose.joint_angles = joint_angles;
   std::vector<Eigen::Vector3d> pts;
-  for (const HandShape& s : posedHandShapes(hand, pose)) frontPoints(s, a_W, spacing_m, &pts);
+  std::vector<const HandShape*> part;  // the shape each point lies on
+  const std::vector<HandShape> shapes = posedHandShapes(hand, pose);
+  for (const HandShape& s : shapes) {
+    if (palm_only && s.finger >= 0) continue;
+    frontPoints(s, a_W, spacing_m, &pts);
+    part.resize(pts.size(), &s);
+  }
   const double inf = std::numeric_limits<double>::infinity();
   double plane_best = inf, object_best = inf;
   const bool plane = scene.has_support && scene.support_W.normal.dot(a_W) < -1e-12;
-  for (const Eigen::Vector3d& x : pts) {
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    const Eigen::Vector3d& x = pts[i];
     if (plane) {
       const double t = scene.support_W.signedDistance(x) / -scene.support_W.normal.dot(a_W);
       plane_best = std::min(plane_best, std::max(0.0, t));
     }
     RayHit h;
     if (rays != nullptr) ++*rays;
-    if (scene.object->firstHit(x, a_W, &h, 0.0, std::min(object_best, max_m))) object_best = std::min(object_best, h.t);
+    if (scene.object->firstHit(x, a_W, &h, 0.0, std::min(object_best, max_m)) && h.t < object_best) {
+      object_best = h.t;
+      if (first != nullptr) {
+        first->p_W = h.point;
+        first->n_W = h.normal;
+        first->triangle = h.triangle;
+        first->finger = part[i]->finger;
+        first->pad = part[i]->pad;
+        first->link = part[i]->link;
+      }
+    }
   }
   if (object_m != nullptr) *object_m = object_best <= max_m ? object_best : inf;
   const double best = std::min(plane_best, object_best);

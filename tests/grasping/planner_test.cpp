@@ -14,6 +14,7 @@
 #include <Eigen/Geometry>
 #include <cmath>
 #include <memory>
+#include <random>
 
 #include "grasping/grasp_samples.hpp"
 #include "raygrasp/geometry/error.hpp"
@@ -370,13 +371,30 @@ void expectPosedGraspsValid(const TriangleMesh& mesh, const HandModel& hand, con
     }
     for (std::size_t j = 0; j < g.contacts.size(); ++j) {
       const int f = g.contacts[j].finger;
+      const Contact& c = g.contacts[j].contact;
+      EXPECT_LT(distanceToTriangle(mesh, g.contacts[j].triangle, c.position), 1e-6);
+      if (!g.contacts[j].link.empty()) {
+        // A power grasp's link or palm contact: that link is within 1 mm of the contact point.
+        ASSERT_GE(f, -1);
+        ASSERT_LT(f, hand.numFingers());
+        if (f < 0) EXPECT_EQ(j + 1, g.contacts.size()) << "the palm contact comes last";
+        double nearest = 1e9;
+        const fcl::Sphered point(1e-9);
+        for (const HandShape& s : posedHandShapes(hand, pose)) {
+          if (s.link != g.contacts[j].link) continue;
+          fcl::DistanceRequestd req;
+          fcl::DistanceResultd res;
+          nearest = std::min(nearest, fcl::distance(fclShape(s).get(), fcl::Transform3d(s.X_WS), &point,
+                                                    fcl::Transform3d(Eigen::Translation3d(c.position)), req, res));
+        }
+        EXPECT_LT(nearest, 1e-3) << "candidate " << g.candidate << ", link " << g.contacts[j].link;
+        continue;
+      }
       ASSERT_GE(f, 0);
       ASSERT_LT(f, hand.numFingers());
       if (j > 0) {
         EXPECT_GT(f, g.contacts[j - 1].finger) << "contacts in finger order";
       }
-      const Contact& c = g.contacts[j].contact;
-      EXPECT_LT(distanceToTriangle(mesh, g.contacts[j].triangle, c.position), 1e-6);
       const Eigen::Vector3d pad_W = g.X_WH * fingertipFK(hand, f, g.joint_angles[f]).p_H;
       EXPECT_LT((pad_W - (c.position + hand.padRadius_m() * c.normal)).norm(), 1e-3 + 1e-9)
           << "candidate " << g.candidate << ", finger " << f;
@@ -581,6 +599,7 @@ TEST(Planner, ApproachContactsAreWherePadsTouch) {
         const Contact& c = g.contacts[j].contact;
         EXPECT_NEAR(c.position.norm(), R, 1.5e-3);  // the icosphere's chord error
         EXPECT_GT(c.normal.dot(c.position.normalized()), 0.99);
+        if (!g.contacts[j].link.empty()) continue;  // a power grasp's link or palm contact
         const Eigen::Vector3d pad_W =
             g.X_WH * fingertipFK(hand, g.contacts[j].finger, g.joint_angles[g.contacts[j].finger]).p_H;
         EXPECT_NEAR((pad_W - c.position).norm(), hand.padRadius_m(), 2e-4);
@@ -628,4 +647,78 @@ TEST(Planner, ApproachGraspsUprightCylindersWhereThePadsMeetTheirSide) {
       }
     }
   }
+}
+
+namespace {
+
+// Force closure checked independently of the planner's quality code: the contacts' friction
+// cones replaced by inscribed 8-sided pyramids (so a closure found here holds for the true
+// cones), and the origin strictly inside the convex hull of the primitive wrenches iff every
+// direction w in R^6 has some wrench with w . g > 0; w from 20000 seeded random directions and
+// the 12 axis directions.
+bool forceClosureBySampling(const PlannedGrasp& g, double mu) {
+  std::vector<Eigen::Matrix<double, 6, 1>> wrenches;
+  const double mu_in = mu * std::cos(M_PI / 8.0);
+  for (const PlannedContact& pc : g.contacts) {
+    const Eigen::Vector3d n = pc.contact.normal.normalized();
+    const Eigen::Vector3d t = n.unitOrthogonal(), b = n.cross(t);
+    for (int e = 0; e < 8; ++e) {
+      const double th = 2.0 * M_PI * e / 8.0;
+      const Eigen::Vector3d f = -n + mu_in * (std::cos(th) * t + std::sin(th) * b);
+      Eigen::Matrix<double, 6, 1> w;
+      w << f, g.torque_scale * (pc.contact.position - g.torque_origin).cross(f);
+      wrenches.push_back(w);
+    }
+  }
+  std::mt19937 rng(7);
+  std::normal_distribution<double> normal;
+  for (int s = 0; s < 20012; ++s) {
+    Eigen::Matrix<double, 6, 1> w = Eigen::Matrix<double, 6, 1>::Zero();
+    if (s < 12)
+      w[s / 2] = s % 2 == 0 ? 1.0 : -1.0;
+    else
+      for (int k = 0; k < 6; ++k) w[k] = normal(rng);
+    double best = -1e9;
+    for (const auto& g_i : wrenches) best = std::max(best, w.normalized().dot(g_i));
+    if (best <= 1e-9) return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+TEST(Planner, ThreeFingerHoldsA40mmCylinderInAPowerGrasp) {
+  // three_finger's open fingertips lean inwards to 28 mm apart and close round no section wider
+  // than ~24 mm with their pads, so a 40 mm cylinder is held by a power grasp: the palm where the
+  // approach stops it, the fingers' links where their closing stops them (issue 14). Upright
+  // on a table, 100 candidates: at least one accepted grasp has a link or palm contact; every grasp's contacts lie on
+  // the true cylinder (side within the facets' chord error, or a cap), its posed hand is out of the object and the
+  // table, and it is force-closure by an independent test (forceClosureBySampling).
+  const HandModel hand = HandModel::load("three_finger");
+  const double R = 0.02, H = 0.12;
+  const TriangleMesh can = makeCylinderMesh(R, H, 48);
+  PlannerOptions o;
+  o.generator = Generator::Approach;
+  o.num_candidates = 100;
+  o.max_grasps = 0;
+  const PlanResult r = planGrasps(can, hand, o);
+  expectCountsAddUp(r);
+  expectPosedGraspsValid(can, hand, r);
+  int power = 0;
+  for (const PlannedGrasp& g : r.grasps) {
+    SCOPED_TRACE(g.candidate);
+    EXPECT_TRUE(g.quality.force_closure);
+    EXPECT_TRUE(forceClosureBySampling(g, o.friction));
+    bool link = false;
+    for (const PlannedContact& pc : g.contacts) {
+      const Eigen::Vector3d& x = pc.contact.position;
+      const double radial = std::hypot(x.x(), x.y());
+      const bool on_side = radial > R * std::cos(M_PI / 48) - 1e-6 && radial < R + 1e-6;
+      const bool on_cap = std::abs(std::abs(x.z()) - 0.5 * H) < 1e-6 && radial < R + 1e-6;
+      EXPECT_TRUE(on_side || on_cap) << x.transpose();
+      link = link || !pc.link.empty();
+    }
+    power += link ? 1 : 0;
+  }
+  EXPECT_GE(power, 1) << r.summary();
 }

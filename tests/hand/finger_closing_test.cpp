@@ -116,7 +116,7 @@ TEST(FingerClosing, AFingerThatMeetsNothingClosesFullyAndCoupledJointsFollow) {
   }
 }
 
-TEST(FingerClosing, ALinkHittingFirstStopsTheFingerWithoutContact) {
+TEST(FingerClosing, ALinkHittingFirstStopsTheFingerWithoutPadContactAndReportsWhereItTouches) {
   // A slab below the jaw's pads (z 60..80 mm; pad spheres span z 95..111 mm) reaching y = 10 mm:
   // finger 1's box (inner face at y = q + 8 mm, z 58..108 mm) meets it at q = 2 mm, the pad never.
   const HandModel hand = HandModel::load("parallel_jaw");
@@ -139,6 +139,21 @@ TEST(FingerClosing, ALinkHittingFirstStopsTheFingerWithoutContact) {
   pose.joint_angles = open;
   pose.joint_angles[0] = fc.q;
   EXPECT_FALSE(world.checkFinger(hand, pose, 0).collision);
+  EXPECT_TRUE(fc.link.empty());
+  // With link contacts the stop reports where the finger's box touches the slab: on its face
+  // y = 10 mm (x within +-5 mm, z 60..80 mm), the face's normal +y.
+  FingerClosingOptions with_links;
+  with_links.link_contacts = true;
+  const FingerClosing lc = closeFinger(hand, 0, Eigen::Isometry3d::Identity(), open[0], scene, with_links);
+  EXPECT_EQ(lc.stop, FingerStop::Link);
+  EXPECT_FALSE(lc.link.empty());
+  EXPECT_NEAR(lc.p_W.y(), 0.01, 1e-9);
+  EXPECT_LE(std::abs(lc.p_W.x()), 0.005 + 1e-9);
+  EXPECT_GE(lc.p_W.z(), 0.06 - 1e-9);
+  EXPECT_LE(lc.p_W.z(), 0.08 + 1e-9);
+  EXPECT_NEAR(lc.n_W.y(), 1.0, 1e-9);
+  EXPECT_GE(lc.triangle, 0);
+  EXPECT_NEAR(lc.q[0], 0.002, 3e-4);
   // Without the exact link test only the pad is traced: it closes on nothing.
   scene.world = nullptr;
   EXPECT_EQ(closeFinger(hand, 0, Eigen::Isometry3d::Identity(), open[0], scene).stop, FingerStop::Open);

@@ -165,7 +165,10 @@ struct PlannedContact {
   double robustness = 0.0;  ///< §7 smoothness in [0, 1]: 1 - max deviation / r (1 = flat)
   bool moved = false;       ///< robust placement moved it
   bool completed = false;   ///< lies on "completed" (unseen, hypothesised) surface
-  int finger = -1;          ///< the hand's finger touching there (-1: no hand pose)
+  int finger = -1;          ///< the hand's finger touching there (-1: no hand pose, or the palm)
+  /// Empty: the finger's pad touches. A power grasp's link contact (issue 14): the hand link
+  /// touching there (a finger's link, finger >= 0, or a palm link, finger -1).
+  std::string link;
 };
 
 struct PlannedGrasp {

@@ -10,11 +10,13 @@
 // then bisected to contact_tolerance_m. The finger's other links are tested exactly (FCL,
 // CollisionWorld::checkFinger) where the pad stops, or at the end of the path when it touches
 // nothing; if they collide there, the finger stops where they first touch (bisected) and adds no
-// contact. A link that passes through a thin part and out again before that is not seen; the
-// planner's final check of the closed hand judges the grasp itself.
+// contact of its pad; with FingerClosingOptions::link_contacts it reports where that link
+// touches the object (the power grasp's contact on a finger link, issue 14). A link that passes through a thin part and
+// out again before that is not seen; the planner's final check of the closed hand judges the grasp itself.
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <string>
 #include <vector>
 
 #include "raygrasp/geometry/plane.hpp"
@@ -39,6 +41,9 @@ struct FingerClosingOptions {
   double contact_tolerance_m = 1e-4;  ///< the pad touches when its clearance is below this
   int max_steps = 256;                ///< trace steps along the joint path
   int bisection_steps = 20;
+  /// With a world: a finger stopped by one of its links on the object reports where that link
+  /// touches (FingerClosing::link, p_W, n_W, triangle; nearestPartContact at the stop).
+  bool link_contacts = false;
   void validate() const;  ///< InputError unless usable
 };
 
@@ -58,8 +63,32 @@ struct FingerClosing {
   Eigen::Vector3d p_W = Eigen::Vector3d::Zero();
   Eigen::Vector3d n_W = Eigen::Vector3d::UnitZ();
   int triangle = -1;
+  /// Link stops with FingerClosingOptions::link_contacts: the link that touches the object
+  /// (empty when it is the support, or no object point is within the tolerance); p_W, n_W and
+  /// triangle are then that link's contact.
+  std::string link;
   int queries = 0;  ///< closest-point queries made
 };
+
+/// Where a posed hand part touches the object: the object's surface point nearest the part, the
+/// object's outward normal there, and the gap between them.
+struct PartContact {
+  Eigen::Vector3d p_W = Eigen::Vector3d::Zero();
+  Eigen::Vector3d n_W = Eigen::Vector3d::UnitZ();
+  int triangle = -1;
+  double gap_m = 0.0;
+  std::string link;
+};
+
+/// The object point nearest the posed primitives of `finger` (-1: the parts off the fingers,
+/// the palm) on link `link` (empty: any), pads excluded, if within max_gap_m of their surface.
+/// Spheres and cylinders are measured from their centre or axis (a cylinder as its capsule,
+/// the axis sampled at a quarter radius and refined; the normal is then the common normal from
+/// the surface point to the axis); boxes and meshes from points on their surface spaced <= 2 mm
+/// (box faces) or their vertices, the normal then the object's face normal. False when none is
+/// near.
+bool nearestPartContact(const HandModel& hand, const HandPose& pose, int finger, const std::string& link,
+                        const RayCaster& object, double max_gap_m, PartContact* out);
 
 /// The joint coordinates of `finger` at fraction t of its closing path from q_preshape.
 Eigen::VectorXd closingPath(const HandModel& hand, int finger, const Eigen::VectorXd& q_preshape, double t);
@@ -75,9 +104,21 @@ FingerClosing closeFinger(const HandModel& hand, int finger, const Eigen::Isomet
 /// no ray hits within max_m. `rays` (optional) counts the rays cast; `object_m` (optional) gets
 /// the distance to the object alone (+inf if no ray meets it), so a caller can tell a hand that
 /// would meet the support plane first.
+/// `palm_only`: rays from the parts off the fingers only (where the palm alone would meet it).
+/// `first` (optional) gets the object hit of the ray that meets the object first (hit point,
+/// outward face normal, triangle; link and finger of the part it was cast from; unchanged when
+/// no ray meets it).
+struct ApproachHit {
+  Eigen::Vector3d p_W = Eigen::Vector3d::Zero();
+  Eigen::Vector3d n_W = Eigen::Vector3d::UnitZ();
+  int triangle = -1;
+  int finger = -1;  ///< -1: a part off the fingers (the palm)
+  bool pad = false;
+  std::string link;
+};
 double approachDistance(const HandModel& hand, const Eigen::Isometry3d& X_WH,
                         const std::vector<Eigen::VectorXd>& joint_angles, const Eigen::Vector3d& a_W,
                         const ClosingScene& scene, double max_m, double spacing_m = 0.01, int* rays = nullptr,
-                        double* object_m = nullptr);
+                        double* object_m = nullptr, ApproachHit* first = nullptr, bool palm_only = false);
 
 }  // namespace raygrasp
