@@ -409,10 +409,12 @@ void frontPoints(const HandShape& s, const Eigen::Vector3d& a, double h, std::ve
         }
       }
       if (std::abs(a_S.z()) > 1e-6) {
-        // The cap facing a: its centre and rings spaced <= h (a wide palm's flat front).
+        // The cap facing a: its centre, and for a fine spacing (h <= 5 mm, the power grasp's
+        // palm touch) rings spaced <= h over a wide palm's flat front; coarser, its centre and
+        // rim (the exact FCL test of the placed hand follows).
         const double z = a_S.z() > 0.0 ? 0.5 * len : -0.5 * len;
         add(Eigen::Vector3d(0.0, 0.0, z));
-        for (int ring = 1; ring * h < rad; ++ring) {
+        for (int ring = 1; ring * h < rad && h <= 5e-3; ++ring) {
           const double rho = ring * h;
           const int around = std::max(6, static_cast<int>(std::ceil(2.0 * M_PI * rho / h)));
           for (int k = 0; k < around; ++k) {
