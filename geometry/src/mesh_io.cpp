@@ -10,6 +10,7 @@
 #include <cstring>
 #include <fstream>
 #include <functional>
+#include <iterator>
 #include <sstream>
 #include <unordered_map>
 
@@ -76,6 +77,73 @@ TriangleMesh meshFromScene(Assimp::Importer& importer, const aiScene* scene, con
 void configureImporter(Assimp::Importer& importer) {
   importer.SetPropertyBool(AI_CONFIG_IMPORT_COLLADA_IGNORE_UP_DIRECTION, true);
 }
+
+// Assimp's PLY reader skips line-end bytes ('\r', '\n', '\0', '\f') where the binary data
+// begins, up to the next '\n' (assimp issue #5341): a binary PLY whose first vertex coordinate
+// starts with such a byte (x = 0, or x = 0.02f: 0x0A first in little-endian order) loads
+// shifted or fails. Such a file gets a one-byte property (a letter) in front of every instance
+// of its first element, which the reader reads and ignores. Empty: no change needed (or the
+// first element holds a list, which this does not rewrite: the file goes to Assimp as it is).
+std::string plyWithSafeDataStart(const std::string& bytes) {
+  if (bytes.compare(0, 3, "ply") != 0) return {};
+  const std::string::size_type fmt = bytes.find("format binary");
+  std::string::size_type end = bytes.find("end_header");
+  if (fmt == std::string::npos || end == std::string::npos || fmt > end) return {};
+  const std::string::size_type header_end = end;
+  end += 10;
+  if (end < bytes.size() && bytes[end] == '\r') ++end;
+  if (end < bytes.size() && bytes[end] == '\n') ++end;
+  if (end >= bytes.size()) return {};
+  const char first = bytes[end];
+  if (first != '\r' && first != '\n' && first != '\0' && first != '\f') return {};
+  // The first element: its count and the bytes of one instance (scalar properties only).
+  std::istringstream header(bytes.substr(0, header_end));
+  std::string line, element_line;
+  std::size_t count = 0, stride = 0;
+  bool in_first = false;
+  std::string::size_type first_property = std::string::npos, pos = 0;
+  while (std::getline(header, line)) {
+    const std::string::size_type line_start = pos;
+    pos += line.size() + 1;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    std::istringstream t(line);
+    std::string key;
+    t >> key;
+    if (key == "element") {
+      if (in_first) break;
+      std::string name;
+      if (!(t >> name >> count)) return {};
+      in_first = true;
+    } else if (key == "property" && in_first) {
+      std::string type;
+      t >> type;
+      static const std::unordered_map<std::string, std::size_t> kBytes = {
+          {"char", 1},  {"uchar", 1},   {"int8", 1},   {"uint8", 1},  {"short", 2}, {"ushort", 2},
+          {"int16", 2}, {"uint16", 2},  {"int", 4},    {"uint", 4},   {"int32", 4}, {"uint32", 4},
+          {"float", 4}, {"float32", 4}, {"double", 8}, {"float64", 8}};
+      const auto it = kBytes.find(type);
+      if (it == kBytes.end()) return {};  // a list (or an unknown type)
+      if (first_property == std::string::npos) first_property = line_start;
+      stride += it->second;
+    }
+  }
+  if (first_property == std::string::npos || stride == 0 || end + count * stride > bytes.size()) return {};
+  std::string out = bytes.substr(0, first_property);
+  out += "property uchar raygrasp_pad\n";
+  out.append(bytes, first_property, end - first_property);
+  out.reserve(bytes.size() + count);
+  for (std::size_t k = 0; k < count; ++k) {
+    out += 'P';
+    out.append(bytes, end + k * stride, stride);
+  }
+  out.append(bytes, end + count * stride, std::string::npos);
+  return out;
+}
+
+std::string slurpFile(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+}
 }  // namespace
 
 TriangleMesh loadMesh(const std::string& path) {
@@ -85,6 +153,15 @@ TriangleMesh loadMesh(const std::string& path) {
     if (probe.tellg() <= 0) throw InputError(path + ": empty file (expected an OBJ, PLY, STL or OFF mesh)");
   }
   detail::checkMeshHeaderSizes(path);
+  {
+    char head[3] = {0, 0, 0};
+    std::ifstream probe(path, std::ios::binary);
+    probe.read(head, 3);
+    if (std::string(head, 3) == "ply") {
+      const std::string fixed = plyWithSafeDataStart(slurpFile(path));
+      if (!fixed.empty()) return loadMeshFromMemory(fixed, path);
+    }
+  }
   Assimp::Importer importer;
   configureImporter(importer);
   // No post-processing steps: Debian's Assimp is built with assertions on, and on malformed ASCII
@@ -98,9 +175,11 @@ TriangleMesh loadMeshFromMemory(const std::string& bytes, const std::string& nam
   if (bytes.empty()) throw InputError(name + ": empty mesh data");
   const std::string::size_type dot = name.rfind('.');
   const std::string hint = dot == std::string::npos ? std::string() : name.substr(dot + 1);
+  const std::string fixed = plyWithSafeDataStart(bytes);
+  const std::string& data = fixed.empty() ? bytes : fixed;
   Assimp::Importer importer;
   configureImporter(importer);
-  return meshFromScene(importer, importer.ReadFileFromMemory(bytes.data(), bytes.size(), 0, hint.c_str()), name);
+  return meshFromScene(importer, importer.ReadFileFromMemory(data.data(), data.size(), 0, hint.c_str()), name);
 }
 
 namespace {

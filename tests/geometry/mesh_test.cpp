@@ -2,9 +2,12 @@
 
 #include <gtest/gtest.h>
 
+#include <iterator>
+
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <limits>
 #include <unistd.h>
 
@@ -108,6 +111,33 @@ TEST(MeshIo, PlyRoundTripKeepsVerticesAndColours) {
   EXPECT_TRUE(pr.closed);
   EXPECT_NEAR(ps.volume_m3, pr.volume_m3, 1e-9);
   EXPECT_THROW(writePly(dir.path("bad.ply"), s, {Eigen::Vector3f::Zero()}), InputError);
+}
+
+// Binary PLY data that begins with a line-end byte (a first vertex at x = 0.02 m: 0x0A first in
+// little-endian order; or at x = 0: 0x00) loads unshifted, from a file and from memory.
+TEST(MeshIo, BinaryPlyWhoseDataStartsWithALineEndByteLoads) {
+  TempDir dir;
+  for (double x0 : {0.02, 0.0}) {
+    SCOPED_TRACE(x0);
+    TriangleMesh m = makeCylinderMesh(0.02, 0.12, 48);  // first vertex (0.02, 0, -0.06)
+    for (auto& v : m.vertices) v.x() += x0 - 0.02;      // the first vertex at x = x0
+    const std::string path = dir.path("c.ply");
+    writePly(path, m);
+    std::ifstream in(path, std::ios::binary);
+    const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    const char first = bytes[bytes.find("end_header\n") + 11];
+    EXPECT_TRUE(first == '\n' || first == '\0') << static_cast<int>(first);
+    for (const TriangleMesh& r : {loadMesh(path), loadMeshFromMemory(bytes, "c.ply")}) {
+      ASSERT_EQ(r.triangles.size(), m.triangles.size());
+      ASSERT_EQ(r.vertices.size(), m.vertices.size());
+      for (const Eigen::Vector3d& v : m.vertices) {  // loading may reorder the vertices
+        double nearest = 1.0;
+        for (const Eigen::Vector3d& w : r.vertices) nearest = std::min(nearest, (v - w).norm());
+        EXPECT_LT(nearest, 1e-7) << v.transpose();
+      }
+      EXPECT_NEAR(computeMassProperties(r).volume_m3, computeMassProperties(m).volume_m3, 1e-9);
+    }
+  }
 }
 
 TEST(MeshIo, BundledYcbMeshLoads) {
