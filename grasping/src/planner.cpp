@@ -281,8 +281,9 @@ std::vector<DiskFit> diskFits(const HandModel& hand, const std::vector<Eigen::Ve
 
 // diskFits depends only on the hand's kinematics and the preshape, so it is computed once per
 // hand and preshape and shared by every later plan (issue 14: it costs ~3 ms of dlr4 set-up).
-// The key is the hand's source and name and the preshape's joint values (exact, hex floats):
-// equal keys give equal fits, so the cache cannot change a result.
+// The key is the hand's source and name, the preshape's joint values and a fingerprint of its
+// kinematics (pad radius; every pad's frame at the preshape and at its joint limits; exact, hex
+// floats): hands built in memory or reloaded from an edited file under one name differ there.
 std::shared_ptr<const std::vector<DiskFit>> cachedDiskFits(const HandModel& hand, const std::vector<Eigen::VectorXd>& q,
                                                            const PadSpan& span0) {
   std::ostringstream key;
@@ -291,6 +292,12 @@ std::shared_ptr<const std::vector<DiskFit>> cachedDiskFits(const HandModel& hand
     key << '|';
     for (Eigen::Index d = 0; d < q_f.size(); ++d) key << ' ' << q_f[d];
   }
+  key << '|' << hand.padRadius_m();
+  for (int f = 0; f < hand.numFingers(); ++f)
+    for (const Eigen::VectorXd& q_f : {q[f], hand.jointLower(f), hand.jointUpper(f)}) {
+      const PadFrame pad = fingertipFK(hand, f, q_f);
+      for (int d = 0; d < 3; ++d) key << ' ' << pad.p_H[d] << ' ' << pad.n_H[d];
+    }
   static std::mutex mutex;
   static std::map<std::string, std::shared_ptr<const std::vector<DiskFit>>> cache;
   {

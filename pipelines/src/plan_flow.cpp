@@ -123,6 +123,7 @@ nlohmann::json planResultToJson(const PlanResult& r, const std::string& mesh_nam
     for (std::size_t i = 0; i < g.contacts.size() && i < jg["contacts"].size(); ++i) {
       jg["contacts"][i]["robustness"] = g.contacts[i].robustness;
       jg["contacts"][i]["completed"] = g.contacts[i].completed;
+      if (!g.contacts[i].link.empty()) jg["contacts"][i]["link"] = g.contacts[i].link;
     }
     jg["robustness"] = rob;
     jg["completed"] = comp;

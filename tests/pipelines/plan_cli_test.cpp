@@ -127,6 +127,31 @@ TEST_F(PlanCli, GeneratorIsReportedAndEveryStageCounted) {
   }
 }
 
+// A power grasp's contacts on finger links and the palm are named in the grasp JSON: `fingers`
+// holds -1 for the palm and each such contact its `link` (a 40 mm upright cylinder, wider than
+// three_finger's pads close round).
+TEST_F(PlanCli, PowerGraspContactsNameTheirLinks) {
+  const std::string can = path("can.ply");
+  raygrasp::writePly(can, raygrasp::makeCylinderMesh(0.02, 0.12, 48));
+  const std::string out = path("can.json");
+  const auto r =
+      runCli({"plan", can, "--hand", "three_finger", "--candidates", "100", "--max-grasps", "0", "--out", out});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const json j = json::parse(slurp(out));
+  int linked = 0;
+  for (const auto& g : j["grasps"])
+    for (std::size_t i = 0; i < g["contacts"].size(); ++i) {
+      const int finger = g["fingers"][i].get<int>();
+      EXPECT_GE(finger, -1);
+      if (finger == -1) EXPECT_TRUE(g["contacts"][i].contains("link"));
+      if (g["contacts"][i].contains("link")) {
+        EXPECT_FALSE(g["contacts"][i]["link"].get<std::string>().empty());
+        ++linked;
+      }
+    }
+  EXPECT_GT(linked, 0);
+}
+
 TEST_F(PlanCli, BadInputExitsTwoWithOneLine) {
   const std::string m = sphere();
   for (const std::vector<std::string>& args : {std::vector<std::string>{"plan", path("missing.obj")},
