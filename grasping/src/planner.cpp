@@ -867,16 +867,22 @@ void antipodalStage(const PlanContext& c, int i, CandidateRecord& rec) {
     if (!approachAllowed(c, a, mid_W)) continue;
     any_allowed = true;
     // A ray from the pads' midpoint towards the palm: where it leaves the object must be short
-    // of the palm's front, else the open jaw's palm is in the object (one ray instead of a
-    // collision test of the whole hand for the rolls that cannot be free).
+    // of the palm's front, else the open jaw's palm would be in the object. Such a jaw goes in
+    // only as deep as its palm allows (GPD's hand search: as far forward as collision-free): the
+    // pads close on the same section line, a pad radius short of the palm meeting the surface
+    // there, and the closing finds the contacts at that depth (a pair deep down a tall box's
+    // sides becomes a grasp below its top, issue 16).
     RayHit back;
     ++rec.rays;
-    if (c.caster->firstHit(mid_W, -a, &back, 0.0, 2.0 * c.diag) && back.t > c.palm_clearance[preshape]) continue;
+    double slide = 0.0;
+    if (c.caster->firstHit(mid_W, -a, &back, 0.0, 2.0 * c.diag) && back.t > c.palm_clearance[preshape])
+      slide = back.t - c.palm_clearance[preshape] + c.hand.padRadius_m();
+    if (slide > 0.0 && slide >= back.t) continue;  // the pads would end up outside the object
     Eigen::Matrix3d B_W;
     B_W << u, a, u.cross(a);
     Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
     X.linear() = B_W * B_H.transpose();
-    X.translation() = mid_W - X.linear() * mid_H;
+    X.translation() = mid_W - slide * a - X.linear() * mid_H;
     if (!preshapeFree(c, X, q_pre, &rec.rays)) continue;
     rec.t_collision += secondsBetween(t1c, Clock::now());
     closeAndRecord(c, i, X, q_pre, preshape, rec);

@@ -2,6 +2,7 @@
 // map and the table, and closed by alpha wrapping.
 #include "raygrasp/reconstruction/completion.hpp"
 
+#include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
@@ -469,6 +470,49 @@ std::vector<Eigen::Vector3d> supportPolygon(const PointCloud& cloud, const std::
   return out;
 }
 
+namespace {
+// The angles about the table's normal, from the horizontal viewing direction, of the normals of
+// the vertical planes across the axes of the seen points' footprint on the table (each turned to
+// face away from the sensor: in [-pi/2, pi/2]). The axes are the sides of the footprint's
+// minimum-area bounding rectangle (Freeman and Shapira 1975: one side lies along an edge of the
+// convex hull), which a box's seen top and sides share whatever else is seen of it; none when
+// that rectangle is not at least 1.5 times longer than wide (a round footprint's axes are noise).
+std::vector<double> footprintAxisAngles(const std::vector<Eigen::Vector3d>& pts, const HypothesisContext& ctx) {
+  std::vector<Eigen::Vector2d> q;
+  q.reserve(pts.size());
+  for (const auto& p : pts) q.emplace_back((p - ctx.centroid).dot(ctx.e1), (p - ctx.centroid).dot(ctx.e2));
+  const std::vector<int> hull = hull2d(q);
+  if (hull.size() < 3) return {};
+  double best_area = std::numeric_limits<double>::infinity(), best_ratio = 1.0;
+  Eigen::Vector2d best_dir = Eigen::Vector2d::UnitX();
+  for (std::size_t i = 0; i < hull.size(); ++i) {
+    const Eigen::Vector2d edge = q[hull[(i + 1) % hull.size()]] - q[hull[i]];
+    if (!(edge.norm() > 1e-9)) continue;
+    const Eigen::Vector2d u = edge.normalized(), v(-u.y(), u.x());
+    double u0 = std::numeric_limits<double>::infinity(), u1 = -u0, v0 = u0, v1 = -u0;
+    for (int j : hull) {
+      u0 = std::min(u0, q[j].dot(u));
+      u1 = std::max(u1, q[j].dot(u));
+      v0 = std::min(v0, q[j].dot(v));
+      v1 = std::max(v1, q[j].dot(v));
+    }
+    const double area = (u1 - u0) * (v1 - v0);
+    if (area < best_area) {
+      best_area = area;
+      best_dir = u;
+      best_ratio = std::max(u1 - u0, v1 - v0) / std::max(1e-12, std::min(u1 - u0, v1 - v0));
+    }
+  }
+  if (!(best_ratio >= 1.5)) return {};
+  std::vector<double> out;
+  for (Eigen::Vector2d n : {best_dir, Eigen::Vector2d(-best_dir.y(), best_dir.x())}) {
+    if (n.x() < 0) n = -n;
+    out.push_back(std::atan2(n.y(), n.x()));
+  }
+  return out;
+}
+}  // namespace
+
 CompletionResult completeBySymmetry(const TriangleMesh& partial, const std::vector<Eigen::Vector3f>& object_points,
                                     const Plane& table, const Eigen::Vector3d& sensor_origin,
                                     const CompletionEvidence& ev, const CompletionOptions& opt) {
@@ -506,15 +550,27 @@ CompletionResult completeBySymmetry(const TriangleMesh& partial, const std::vect
   double closest_rejected_score = std::numeric_limits<double>::infinity();
   Eigen::Vector3d best_x0 = centroid, best_m = view;
   const int steps = opt.angle_steps;
-  for (int a = 0; a < steps; ++a) {
-    const double ang = steps == 1 ? 0.0 : -opt.max_angle_rad + 2.0 * opt.max_angle_rad * a / (steps - 1);
+  std::vector<double> angles;
+  for (int a = 0; a < steps; ++a)
+    angles.push_back(steps == 1 ? 0.0 : -opt.max_angle_rad + 2.0 * opt.max_angle_rad * a / (steps - 1));
+  // An elongated footprint (a box, a bottle lying down) is symmetric about the planes across its
+  // principal axes on the table, whatever its yaw to the sensor (issue 16: a box turned 45 deg
+  // is mirrored into a rhombus by every plane of the fan around the viewing direction). Those
+  // two orientations join the fan, facing away from the sensor.
+  for (double ang : footprintAxisAngles(pts, ctx)) {
+    bool near = false;
+    for (double b : angles) near = near || std::abs(ang - b) < 0.05;
+    if (!near) angles.push_back(ang);
+  }
+  for (double ang : angles) {
     const Eigen::Vector3d m = Eigen::AngleAxisd(ang, up) * view;
     for (double s = 0.0; s <= max_offset + 1e-12; s += opt.offset_step_m) {
       const Eigen::Vector3d x0 = centroid + s * m;
       ++res.hypotheses;
       const HypothesisCheck c = ctx.check(sample, x0, m);
-      const double score = c.free_space_fraction + opt.compactness_weight * (max_offset > 0 ? s / max_offset : 0.0) +
-                           opt.facing_weight * (opt.max_angle_rad > 0 ? std::abs(ang) / opt.max_angle_rad : 0.0);
+      const double score =
+          c.free_space_fraction + opt.compactness_weight * (max_offset > 0 ? s / max_offset : 0.0) +
+          opt.facing_weight * (opt.max_angle_rad > 0 ? std::min(1.0, std::abs(ang) / opt.max_angle_rad) : 0.0);
       if (!c.accepted) {
         if (c.below_table_fraction > opt.max_below_table_fraction)
           ++res.rejected_below_table;

@@ -501,3 +501,45 @@ TEST(Completion, AlphaWrappedCupHasNoFalseFloor) {
     }
   EXPECT_EQ(rays, 25);
 }
+
+// Issue 16: a box turned about 45 deg to the sensor. No plane of the fan around the viewing
+// direction (+-0.5 rad) is one of its symmetries, so every one of them mirrors the seen half
+// into a rhombus; the planes across the footprint's principal axes are, and their mirror image
+// lies on the true box.
+TEST(Completion, TurnedBoxIsMirroredAboutItsFootprintAxes) {
+  const Eigen::Vector3d half(0.03, 0.10, 0.06);
+  for (double azimuth : {0.785, 2.2}) {
+    SCOPED_TRACE("azimuth " + std::to_string(azimuth));
+    SyntheticView view;
+    view.azimuth_rad = azimuth;
+    view.elevation_rad = 0.6;
+    view.distance_m = 0.7;
+    SyntheticScanOptions opt;
+    opt.table = true;
+    const SyntheticScan scan = renderSyntheticScan(makeBoxMesh(half), view, opt);
+    const SceneSegmentation seg = segmentScene(scan.cloud);
+    ASSERT_EQ(seg.objects.size(), 1u);
+    const TriangleMesh partial = buildPartialMesh(seg.objects[0].cloud);
+    std::vector<Eigen::Vector3f> points;
+    for (int i : seg.objects[0].indices) points.push_back(seg.cloud.points[i]);
+    CompletionEvidence ev;
+    ev.scan = &seg.cloud;
+    ev.camera = CameraIntrinsics{};
+    ev.has_camera = true;
+    CompletionOptions stitched;
+    stitched.model = CompletionModel::Stitched;
+    const CompletionResult r = completeBySymmetry(partial, points, seg.plane, Eigen::Vector3d::Zero(), ev, stitched);
+    ASSERT_TRUE(r.completed) << r.reason;
+    const Eigen::Isometry3d X_OS = scan.X_SO.inverse();
+    // Mirrored vertices on the true box: the distance to its surface under 5 mm for 95 %.
+    std::size_t on = 0, n = 0;
+    for (std::size_t i = partial.vertices.size(); i < r.mesh.vertices.size(); ++i, ++n) {
+      const Eigen::Vector3d q = X_OS * r.mesh.vertices[i];
+      const Eigen::Vector3d d = q.cwiseAbs() - half;
+      const double outside = d.cwiseMax(0.0).norm(), inside = std::min(0.0, d.maxCoeff());
+      on += std::abs(outside + inside) < 0.005;
+    }
+    ASSERT_GT(n, 100u);
+    EXPECT_GT(on, n * 95 / 100) << on << " of " << n;
+  }
+}
