@@ -534,6 +534,35 @@ TEST(Planner, AntipodalPairOnABoxHasTheBoxWidth) {
   }
 }
 
+TEST(Planner, AntipodalJawGoesInAsDeepAsItsPalmAllows) {
+  // A 60 x 150 x 200 mm box on the table: the jaw takes it only across its 60 mm width, and its
+  // palm front is 45 mm behind the pads (parallel_jaw.urdf: pads at 103.4 mm, palm at 58.4 mm),
+  // so the pads reach at most 45 mm below the top or in from an end face. A pair drawn deeper
+  // is taken at that depth on the same section line (issue 16): most candidates on the wide
+  // faces become grasps, each with its pads within reach of the top or an end.
+  const Eigen::Vector3d half(0.03, 0.075, 0.10);
+  const TriangleMesh box = subdivideMidpoint(subdivideMidpoint(makeBoxMesh(half)));
+  const HandModel hand = HandModel::load("parallel_jaw");
+  PlannerOptions o;
+  o.num_candidates = 200;
+  o.max_grasps = 0;
+  const PlanResult r = planGrasps(box, hand, o);
+  expectCountsAddUp(r);
+  // The wide faces (2 x 150 x 200 mm) are 59 % of the area and pair across the width; a jaw
+  // placed only with its pads at the drawn pair's midpoint takes 54 of the 200 candidates.
+  EXPECT_GT(r.grasps.size(), 70u) << r.summary();
+  const double reach = 0.045 + hand.padRadius_m() + 1e-3;
+  for (const PlannedGrasp& g : r.grasps) {
+    ASSERT_EQ(g.contacts.size(), 2u);
+    for (const PlannedContact& c : g.contacts) {
+      const Eigen::Vector3d p = c.contact.position;
+      EXPECT_NEAR(std::abs(p.x()), half.x(), 1e-6) << "candidate " << g.candidate;
+      const bool below_top = half.z() - p.z() <= reach, near_end = half.y() - std::abs(p.y()) <= reach;
+      EXPECT_TRUE(below_top || near_end) << "candidate " << g.candidate << " at " << p.transpose();
+    }
+  }
+}
+
 TEST(Planner, AntipodalPairsOnACylinderSpanItsDiameterWithinTheCone) {
   // A 50 mm cylinder, 150 mm tall (taller than the 80 mm stroke): every accepted pair is a chord
   // between two side points whose radial normals are within the friction cone of the chord, so
