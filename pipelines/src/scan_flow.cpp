@@ -245,6 +245,8 @@ ObjectResult planObject(const SegmentedObject& obj, const SceneContext& scene, c
                     {"off_table", completion.rejected_off_table},
                     {"behind", completion.rejected_behind},
                     {"free_space", completion.rejected_free_space}};
+  if (!completion.completed && completion.model == CompletionModel::SupportPrism)
+    cj["model"] = {{"kind", "support_prism"}};
   if (completion.completed)
     cj["model"] = {{"kind", completion.model == CompletionModel::AlphaWrap ? "alpha_wrap" : "stitched"},
                    {"resolution_m", completion.resolution_m},
@@ -271,8 +273,10 @@ ObjectResult planObject(const SegmentedObject& obj, const SceneContext& scene, c
   // Unknown space in the region is an obstacle, except this object's own model and the shell
   // around it where the fingertips go: the model stands in for them (CollisionWorld object).
   PlanningOccupancyOptions pocc;
-  pocc.shell_m = options.shell_m >= 0 ? options.shell_m
-                                      : planningShell_m(hand, completion.completed, options.occupancy_resolution_m);
+  pocc.shell_m = options.shell_m >= 0
+                     ? options.shell_m
+                     : planningShell_m(hand, completion.completed || completion.model == CompletionModel::SupportPrism,
+                                       options.occupancy_resolution_m);
   const PlanningOccupancy planning = planningOccupancy(*scene.occupancy, completion.mesh, pocc);
   po.occupancy = &planning.map;
   po.unknown_as_occupied = scene.region;

@@ -471,13 +471,13 @@ std::vector<Eigen::Vector3d> supportPolygon(const PointCloud& cloud, const std::
 }
 
 namespace {
-// The angles about the table's normal, from the horizontal viewing direction, of the normals of
-// the vertical planes across the axes of the seen points' footprint on the table (each turned to
-// face away from the sensor: in [-pi/2, pi/2]). The axes are the sides of the footprint's
-// minimum-area bounding rectangle (Freeman and Shapira 1975: one side lies along an edge of the
-// convex hull), which a box's seen top and sides share whatever else is seen of it; none when
-// that rectangle is not at least 1.5 times longer than wide (a round footprint's axes are noise).
-std::vector<double> footprintAxisAngles(const std::vector<Eigen::Vector3d>& pts, const HypothesisContext& ctx) {
+// The angle about the table's normal, from the horizontal viewing direction, of the normal of a
+// vertical plane across an axis of the seen points' footprint on the table (turned to face away
+// from the sensor). The axes are the sides of the footprint's minimum-area bounding rectangle
+// (Freeman and Shapira 1975: one side lies along an edge of the convex hull), which a box's seen
+// top and sides share whatever else is seen of it; none when that rectangle is not at least 1.5
+// times longer than wide (a round footprint's axes are noise).
+std::vector<double> footprintAxisAngle(const std::vector<Eigen::Vector3d>& pts, const HypothesisContext& ctx) {
   std::vector<Eigen::Vector2d> q;
   q.reserve(pts.size());
   for (const auto& p : pts) q.emplace_back((p - ctx.centroid).dot(ctx.e1), (p - ctx.centroid).dot(ctx.e2));
@@ -504,12 +504,44 @@ std::vector<double> footprintAxisAngles(const std::vector<Eigen::Vector3d>& pts,
     }
   }
   if (!(best_ratio >= 1.5)) return {};
-  std::vector<double> out;
+  // Of the two sides, the plane across the one facing the sensor more (at most 45 deg off the
+  // viewing direction): it mirrors the seen front onto the unseen back; the other one mirrors the
+  // seen surface sideways onto itself and closes nothing behind it.
+  double out = 0.0;
   for (Eigen::Vector2d n : {best_dir, Eigen::Vector2d(-best_dir.y(), best_dir.x())}) {
     if (n.x() < 0) n = -n;
-    out.push_back(std::atan2(n.y(), n.x()));
+    if (n.x() >= std::abs(n.y())) out = std::atan2(n.y(), n.x());
   }
-  return out;
+  return {out};
+}
+}  // namespace
+
+namespace {
+// The fallback model when no mirror survives (issue 16): an object stands on the table (or on
+// another object), so the space under its seen surface down to its foot is its body or hidden by
+// it. The model is the convex hull of the seen vertices and their projections onto the table's
+// parallel through the lowest seen vertex (those projections the sensor saw through are left
+// out: an overhang's foot). A hull triangle is seen when its three
+// vertices are seen and its edges are at most 1.5 cm (convexModel); the rest is completed.
+void supportPrism(const TriangleMesh& partial, const HypothesisContext& ctx, CompletionResult* res) {
+  constexpr double kMaxSeenHullEdge_m = 0.015;
+  CompletionResult prism = *res;
+  prism.points = partial.vertices;
+  // Down to the object's own lowest seen height, not the table itself: an object resting on
+  // another ends on the other's top (the segmentation cuts a standing object's foot off at the
+  // table band, so its lowest seen point is just above the table).
+  double lowest = std::numeric_limits<double>::infinity();
+  for (const Eigen::Vector3d& v : partial.vertices) lowest = std::min(lowest, ctx.table.signedDistance(v));
+  for (const Eigen::Vector3d& v : partial.vertices) {
+    const Eigen::Vector3d q = v - (ctx.table.signedDistance(v) - lowest) * ctx.up;
+    if (!ctx.scorer.inFreeSpace(q)) prism.points.push_back(q);
+  }
+  try {
+    *res = convexModel(prism, partial.vertices.size(), kMaxSeenHullEdge_m);
+  } catch (const InputError&) {
+    return;  // flat or too few points: the seen surface stays alone
+  }
+  res->model = CompletionModel::SupportPrism;
 }
 }  // namespace
 
@@ -554,10 +586,10 @@ CompletionResult completeBySymmetry(const TriangleMesh& partial, const std::vect
   for (int a = 0; a < steps; ++a)
     angles.push_back(steps == 1 ? 0.0 : -opt.max_angle_rad + 2.0 * opt.max_angle_rad * a / (steps - 1));
   // An elongated footprint (a box, a bottle lying down) is symmetric about the planes across its
-  // principal axes on the table, whatever its yaw to the sensor (issue 16: a box turned 45 deg
-  // is mirrored into a rhombus by every plane of the fan around the viewing direction). Those
-  // two orientations join the fan, facing away from the sensor.
-  for (double ang : footprintAxisAngles(pts, ctx)) {
+  // axes on the table, whatever its yaw to the sensor (issue 16: a box turned 45 deg is mirrored
+  // into a rhombus by every plane of the fan around the viewing direction). The one of them that
+  // faces the sensor more joins the fan.
+  for (double ang : footprintAxisAngle(pts, ctx)) {
     bool near = false;
     for (double b : angles) near = near || std::abs(ang - b) < 0.05;
     if (!near) angles.push_back(ang);
@@ -599,6 +631,7 @@ CompletionResult completeBySymmetry(const TriangleMesh& partial, const std::vect
     res.violation = closest_rejected.free_space_fraction;
     res.reason = "no symmetry hypothesis survives its checks (" + std::to_string(res.hypotheses) +
                  " tried; the most plausible: " + closest_rejected.reason + ")";
+    if (opt.support_prism) supportPrism(partial, ctx, &res);
     return res;
   }
   // Local refinement of the plane's position at a quarter of the step, scored with the free-space

@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <map>
 #include <random>
 
 #include "raygrasp/geometry/error.hpp"
@@ -119,7 +120,10 @@ TEST(Completion, ContradictingEvidenceFallsBackToThePartialModel) {
   CompletionEvidence ev;
   ev.scan = &far;
   ev.has_camera = true;
-  const CompletionResult r = completeBySymmetry(s.partial, s.points, s.seg.plane, Eigen::Vector3d::Zero(), ev);
+  CompletionOptions seen_alone;
+  seen_alone.support_prism = false;
+  const CompletionResult r =
+      completeBySymmetry(s.partial, s.points, s.seg.plane, Eigen::Vector3d::Zero(), ev, seen_alone);
   EXPECT_FALSE(r.completed);
   EXPECT_FALSE(r.reason.empty());
   EXPECT_EQ(r.mesh.triangles.size(), s.partial.triangles.size());
@@ -408,12 +412,43 @@ TEST(Completion, NoSurvivingHypothesisFallsBackToTheSeenSurface) {
   const Eigen::Vector3d far = c - s.seg.plane.signedDistance(c) * up + 1.0 * side;
   ev.table_polygon = {far - 0.1 * side - 0.1 * side2, far + 0.1 * side - 0.1 * side2, far + 0.1 * side + 0.1 * side2,
                       far - 0.1 * side + 0.1 * side2};
-  const CompletionResult r = completeBySymmetry(s.partial, s.points, s.seg.plane, Eigen::Vector3d::Zero(), ev);
+  CompletionOptions seen_alone;
+  seen_alone.support_prism = false;
+  const CompletionResult r =
+      completeBySymmetry(s.partial, s.points, s.seg.plane, Eigen::Vector3d::Zero(), ev, seen_alone);
   EXPECT_FALSE(r.completed);
   EXPECT_NE(r.reason.find("no symmetry hypothesis survives"), std::string::npos) << r.reason;
   EXPECT_EQ(r.rejected_off_table, r.hypotheses);
   EXPECT_EQ(r.mesh.triangles.size(), s.partial.triangles.size());
   for (auto f : r.completed_triangles) EXPECT_EQ(f, 0);
+
+  // By default the model is then the support prism: the convex hull of the seen surface and its
+  // projection down to its lowest seen height, closed, inside the true (convex) cylinder, and
+  // reaching behind the seen surface to the axis.
+  const CompletionResult p = completeBySymmetry(s.partial, s.points, s.seg.plane, Eigen::Vector3d::Zero(), ev);
+  EXPECT_FALSE(p.completed);
+  ASSERT_EQ(p.model, CompletionModel::SupportPrism);
+  ASSERT_EQ(p.completed_triangles.size(), p.mesh.triangles.size());
+  std::map<std::pair<int, int>, int> edges;
+  for (const auto& t : p.mesh.triangles)
+    for (int k = 0; k < 3; ++k) ++edges[{std::min(t[k], t[(k + 1) % 3]), std::max(t[k], t[(k + 1) % 3])}];
+  for (const auto& [e, n] : edges) ASSERT_EQ(n, 2);
+  const Eigen::Isometry3d X_OS = s.scan.X_SO.inverse();
+  const Eigen::Vector3d sensor_O = X_OS * Eigen::Vector3d::Zero();
+  const Eigen::Vector2d towards_sensor = Eigen::Vector2d(sensor_O.x(), sensor_O.y()).normalized();
+  double deepest = 0.0;
+  for (const Eigen::Vector3d& v : p.mesh.vertices) {
+    const Eigen::Vector3d q = X_OS * v;
+    EXPECT_LT(std::hypot(q.x(), q.y()), kR + 0.002) << q.transpose();
+    EXPECT_GT(q.z(), -kH / 2 - 0.002);
+    EXPECT_LT(q.z(), kH / 2 + 0.002);
+    deepest = std::max(deepest, -Eigen::Vector2d(q.x(), q.y()).dot(towards_sensor));
+  }
+  EXPECT_GT(deepest, -0.002);  // the seen front half ends at the silhouette, through the axis
+  int seen = 0;
+  for (auto f : p.completed_triangles) seen += f == 0;
+  EXPECT_GT(seen, 0);
+  EXPECT_LT(seen, static_cast<int>(p.mesh.triangles.size()));
 }
 
 namespace {

@@ -40,6 +40,9 @@ class OccupancyMap;
 enum class CompletionModel {
   AlphaWrap,  ///< alpha wrap of seen + mirrored surface + base (closed, 2-manifold)
   Stitched,   ///< partial + mirrored copy + seam strip + hole fills (open where the seam fails)
+  /// No hypothesis accepted (CompletionOptions::support_prism): the convex hull of the seen
+  /// surface and its projection onto the table, the faces over unseen space completed.
+  SupportPrism,
 };
 
 struct CompletionOptions {
@@ -88,6 +91,10 @@ struct CompletionOptions {
   /// of at most max_hole_edges boundary edges (all flagged completed), so that the model is
   /// closed enough for ray casting.
   bool close_seams = true;
+  /// When no hypothesis survives, model the object as the convex hull of its seen surface and
+  /// that surface's projection onto the table (CompletionModel::SupportPrism), not the seen
+  /// surface alone: an open sheet has no back for a jaw's second pad.
+  bool support_prism = true;
   int max_hole_edges = 200;
   void validate() const;  ///< InputError naming the invalid field
 };
