@@ -4,6 +4,7 @@
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -164,14 +165,23 @@ double planningShell_m(const HandModel& hand, bool completed, double cell_m) {
 }
 
 PlanResult escalatingPlan(const TriangleMesh& mesh_W, const HandModel& hand, const PlannerOptions& options,
-                          int max_candidates) {
+                          int max_candidates, const std::function<bool(const PlannedGrasp&)>& keep, int* dropped) {
+  if (dropped) *dropped = 0;
+  auto filter = [&](PlanResult& p) {
+    if (!keep) return;
+    const auto end = std::remove_if(p.grasps.begin(), p.grasps.end(), [&](const PlannedGrasp& g) { return !keep(g); });
+    if (dropped) *dropped += static_cast<int>(p.grasps.end() - end);
+    p.grasps.erase(end, p.grasps.end());
+  };
   PlanResult plan = planGrasps(mesh_W, hand, options);
+  filter(plan);
   int used = options.num_candidates;
   for (std::uint64_t round = 1; plan.grasps.empty() && used < max_candidates; ++round) {
     PlannerOptions more = options;
     more.num_candidates = std::min(max_candidates, 4 * used) - used;
     more.seed = options.seed + round * 0x9E3779B97F4A7C15ULL;  // a stream apart from the earlier rounds'
     PlanResult next = planGrasps(mesh_W, hand, more);
+    filter(next);
     for (PlannedGrasp& g : next.grasps) g.candidate += used;
     next.outcomes.insert(next.outcomes.begin(), plan.outcomes.begin(), plan.outcomes.end());
     next.candidate_quality.insert(next.candidate_quality.begin(), plan.candidate_quality.begin(),
@@ -209,16 +219,16 @@ ObjectResult planObject(const SegmentedObject& obj, const SceneContext& scene, c
   t0 = Clock::now();
   const SceneSegmentation& seg = *scene.seg;
   CompletionResult completion;
+  CompletionEvidence ev;
+  ev.scan = scene.scan->organized() ? &seg.cloud : nullptr;
+  ev.camera = scene.camera;
+  ev.has_camera = scene.has_camera && scene.scan->organized();
+  ev.occupancy = scene.occupancy;
+  ev.table_polygon = scene.table_polygon;
   if (options.completion) {
     std::vector<Eigen::Vector3f> pts;
     pts.reserve(obj.indices.size());
     for (int i : obj.indices) pts.push_back(seg.cloud.points[i]);
-    CompletionEvidence ev;
-    ev.scan = scene.scan->organized() ? &seg.cloud : nullptr;
-    ev.camera = scene.camera;
-    ev.has_camera = scene.has_camera && scene.scan->organized();
-    ev.occupancy = scene.occupancy;
-    ev.table_polygon = scene.table_polygon;
     completion =
         completeBySymmetry(r.partial, pts, seg.plane, scene.scan->sensor_origin, ev, options.completion_options);
   } else {
@@ -291,7 +301,19 @@ ObjectResult planObject(const SegmentedObject& obj, const SceneContext& scene, c
   t0 = t;
   po.completed_triangles = completion.completed_triangles;
   po.max_grasps = 0;  // all, ranked by seen contacts below
-  PlanResult plan = escalatingPlan(completion.mesh, hand, po, options.max_candidates);
+  // A contact on completed surface in space the sensor saw through is not on the object (the
+  // completion's own free-space test and tolerance; issue 16): its grasp is dropped, and a round
+  // left without grasps escalates.
+  const Eigen::Vector3d sensor = scene.scan->sensor_origin;
+  const double tolerance = options.completion_options.visibility_tolerance_m;
+  auto on_object = [&](const PlannedGrasp& g) {
+    for (const PlannedContact& c : g.contacts)
+      if (c.completed && inSeenFreeSpace(c.contact.position, ev, sensor, tolerance)) return false;
+    return true;
+  };
+  int seen_through = 0;
+  PlanResult plan = escalatingPlan(completion.mesh, hand, po, options.max_candidates, on_object, &seen_through);
+  oj["grasps_seen_through"] = seen_through;
   rankBySeenContacts(&plan.grasps, options.completed_contact_weight, options.max_grasps_per_object);
   oj["candidates_used"] = plan.stats.candidates;
   t = Clock::now();

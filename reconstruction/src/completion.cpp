@@ -545,6 +545,16 @@ void supportPrism(const TriangleMesh& partial, const HypothesisContext& ctx, Com
 }
 }  // namespace
 
+bool inSeenFreeSpace(const Eigen::Vector3d& q, const CompletionEvidence& evidence, const Eigen::Vector3d& sensor_origin,
+                     double tolerance_m) {
+  const Plane unused;
+  const Scorer scorer{
+      evidence, unused, sensor_origin, tolerance_m,
+      evidence.scan ? Eigen::Matrix3d(evidence.scan->sensor_orientation.normalized().toRotationMatrix().transpose())
+                    : Eigen::Matrix3d(Eigen::Matrix3d::Identity())};
+  return scorer.inFreeSpace(q) != 0;
+}
+
 CompletionResult completeBySymmetry(const TriangleMesh& partial, const std::vector<Eigen::Vector3f>& object_points,
                                     const Plane& table, const Eigen::Vector3d& sensor_origin,
                                     const CompletionEvidence& ev, const CompletionOptions& opt) {

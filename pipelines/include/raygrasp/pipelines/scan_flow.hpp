@@ -41,9 +41,11 @@ double planningShell_m(const HandModel& hand, bool completed, double cell_m);
 /// were drawn, another round of new candidates (a seed stream apart from the earlier rounds',
 /// so no candidate is drawn twice) grows the total 4x, up to max_candidates. The result is the
 /// last round's grasps (candidate indices counted over all rounds), every round's outcomes in
-/// order and the summed stats.
+/// order and the summed stats. With `keep`, each round's grasps it refuses are dropped before
+/// the round is judged (counted in *dropped when given).
 PlanResult escalatingPlan(const TriangleMesh& mesh_W, const HandModel& hand, const PlannerOptions& options,
-                          int max_candidates);
+                          int max_candidates, const std::function<bool(const PlannedGrasp&)>& keep = {},
+                          int* dropped = nullptr);
 
 struct ScanFlowOptions {
   /// Required for depth PNGs: fx fy cx cy (YAML or JSON, perception/camera.hpp) or an OpenCV

@@ -153,6 +153,13 @@ struct CompletionResult {
   double alpha_m = 0.0, offset_m = 0.0;               ///< of the wrap (alpha-wrap model)
 };
 
+/// Whether `q` (scan frame) lies in space the sensor saw through: with the organized scan and
+/// camera, more than `tolerance_m` in front of the measured depth at its pixel; else a free cell
+/// of the occupancy map. The completion's own free-space test, for other hypothesised surface
+/// (a planned contact on completed surface).
+bool inSeenFreeSpace(const Eigen::Vector3d& q, const CompletionEvidence& evidence, const Eigen::Vector3d& sensor_origin,
+                     double tolerance_m);
+
 /// Completes `partial` (scan frame) of the object whose seen points are `object_points`, standing
 /// on `table`, seen from `sensor_origin`.
 CompletionResult completeBySymmetry(const TriangleMesh& partial, const std::vector<Eigen::Vector3f>& object_points,
