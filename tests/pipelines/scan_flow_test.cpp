@@ -58,3 +58,38 @@ TEST(ScanFlow, EscalatingPlanStopsAtTheFirstRoundWithAGrasp) {
   EXPECT_EQ(r.stats.candidates, 50);
   EXPECT_EQ(r.outcomes.size(), 50u);
 }
+
+// The same 4 cm cube with a filter that refuses grasps touching its top face (z = 20 mm): each
+// round's refused grasps are dropped before the round is judged, so a round left with none
+// escalates, and the kept grasps are exactly the first round's others.
+TEST(ScanFlow, EscalatingPlanDropsRefusedGraspsBeforeJudgingARound) {
+  const HandModel jaw = HandModel::load("parallel_jaw");
+  const TriangleMesh cube = makeBoxMesh(Eigen::Vector3d(0.02, 0.02, 0.02));
+  PlannerOptions po;
+  po.num_candidates = 50;
+  po.seed = 1;
+  po.threads = 1;
+  po.check_collision = false;
+  po.max_grasps = 0;
+  auto off_top = [](const PlannedGrasp& g) {
+    for (const PlannedContact& c : g.contacts)
+      if (c.contact.position.z() > 0.02 - 1e-6) return false;
+    return true;
+  };
+  const PlanResult all = planGrasps(cube, jaw, po);
+  int touching_top = 0;
+  for (const PlannedGrasp& g : all.grasps) touching_top += !off_top(g);
+  ASSERT_GT(touching_top, 0);
+  ASSERT_LT(touching_top, static_cast<int>(all.grasps.size()));
+  int dropped = -1;
+  const PlanResult r = escalatingPlan(cube, jaw, po, 400, off_top, &dropped);
+  EXPECT_EQ(dropped, touching_top);
+  EXPECT_EQ(r.grasps.size(), all.grasps.size() - touching_top);
+  for (const PlannedGrasp& g : r.grasps) EXPECT_TRUE(off_top(g));
+  // Refusing every grasp: all rounds run and none is kept.
+  const PlanResult none = escalatingPlan(
+      cube, jaw, po, 400, [](const PlannedGrasp&) { return false; }, &dropped);
+  EXPECT_TRUE(none.grasps.empty());
+  EXPECT_EQ(none.stats.candidates, 400);
+  EXPECT_GT(dropped, touching_top);
+}

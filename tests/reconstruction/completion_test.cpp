@@ -422,10 +422,13 @@ TEST(Completion, NoSurvivingHypothesisFallsBackToTheSeenSurface) {
   EXPECT_EQ(r.mesh.triangles.size(), s.partial.triangles.size());
   for (auto f : r.completed_triangles) EXPECT_EQ(f, 0);
 
-  // By default the model is then the support prism: the convex hull of the seen surface and its
-  // projection down to its lowest seen height, closed, inside the true (convex) cylinder, and
-  // reaching behind the seen surface to the axis.
-  const CompletionResult p = completeBySymmetry(s.partial, s.points, s.seg.plane, Eigen::Vector3d::Zero(), ev);
+  // With support_prism the model is then the convex hull of the seen surface and its projection
+  // down to its lowest seen height: closed, inside the true (convex) cylinder, and reaching
+  // behind the seen surface to the axis.
+  CompletionOptions prism_opt;
+  prism_opt.support_prism = true;
+  const CompletionResult p =
+      completeBySymmetry(s.partial, s.points, s.seg.plane, Eigen::Vector3d::Zero(), ev, prism_opt);
   EXPECT_FALSE(p.completed);
   ASSERT_EQ(p.model, CompletionModel::SupportPrism);
   ASSERT_EQ(p.completed_triangles.size(), p.mesh.triangles.size());
@@ -577,4 +580,19 @@ TEST(Completion, TurnedBoxIsMirroredAboutItsFootprintAxes) {
     ASSERT_GT(n, 100u);
     EXPECT_GT(on, n * 95 / 100) << on << " of " << n;
   }
+}
+
+// The free-space test on the synthetic cylinder's view: a point on the ray to a seen pixel is
+// in seen free space 2 cm in front of the measured point, not at it and not 2 cm behind it.
+TEST(Completion, InSeenFreeSpaceIsInFrontOfTheMeasuredDepth) {
+  const Scene s = cylinderScene(0.0, 0.3);
+  const CompletionEvidence ev = imageEvidence(s);
+  int checked = 0;
+  for (std::size_t k = 0; k < s.points.size(); k += 97, ++checked) {
+    const Eigen::Vector3d p = s.points[k].cast<double>(), ray = p.normalized();
+    EXPECT_TRUE(inSeenFreeSpace(p - 0.02 * ray, ev, Eigen::Vector3d::Zero(), 0.01));
+    EXPECT_FALSE(inSeenFreeSpace(p, ev, Eigen::Vector3d::Zero(), 0.01));
+    EXPECT_FALSE(inSeenFreeSpace(p + 0.02 * ray, ev, Eigen::Vector3d::Zero(), 0.01));
+  }
+  EXPECT_GT(checked, 10);
 }

@@ -12,9 +12,12 @@
 // (issue 16): it is rejected when too many of its mirrored points lie in observed free space, go
 // below the table or outside the table's extent, or when its mirrored surface reaches farther
 // behind the seen surface than the seen surface's own depth (a single view of an object sees at
-// least its near half, up to the silhouette). The best surviving hypothesis is kept; when none
-// survives, the seen surface stands alone and the unseen space behind it stays unknown, which
-// the planner's occupancy treats as an obstacle (collision-safe).
+// least its near half, up to the silhouette). The planes are a fan around the viewing direction
+// plus, for an elongated footprint, the plane across its bounding rectangle's side that faces the
+// sensor (a box turned to the sensor). The best surviving hypothesis is kept; when none survives,
+// the model is the seen surface alone, whose unseen space behind stays unknown, which the
+// planner's occupancy treats as an obstacle (collision-safe), or with support_prism the convex
+// hull of the seen surface and its projection down to its lowest seen height.
 //
 // The model of an accepted hypothesis is either the stitched one (partial + mirror + seam strip +
 // hole fills, the default) or the alpha wrap (alpha_wrap.hpp) of the seen surface, its mirror
@@ -93,8 +96,9 @@ struct CompletionOptions {
   bool close_seams = true;
   /// When no hypothesis survives, model the object as the convex hull of its seen surface and
   /// that surface's projection onto the table (CompletionModel::SupportPrism), not the seen
-  /// surface alone: an open sheet has no back for a jaw's second pad.
-  bool support_prism = true;
+  /// surface alone: an open sheet has no back for a jaw's second pad. Off by default: on the
+  /// OSD scenes some of its grasps rest on hull faces off the object (`scan --support-prism`).
+  bool support_prism = false;
   int max_hole_edges = 200;
   void validate() const;  ///< InputError naming the invalid field
 };
