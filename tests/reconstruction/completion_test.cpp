@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <map>
 #include <random>
 
 #include "raygrasp/geometry/error.hpp"
@@ -169,7 +170,10 @@ TEST(Completion, ContradictingEvidenceFallsBackToThePartialModel) {
   CompletionEvidence ev;
   ev.scan = &far;
   ev.has_camera = true;
-  const CompletionResult r = completeBySymmetry(s.partial, s.points, s.seg.plane, Eigen::Vector3d::Zero(), ev);
+  CompletionOptions seen_alone;
+  seen_alone.support_prism = false;
+  const CompletionResult r =
+      completeBySymmetry(s.partial, s.points, s.seg.plane, Eigen::Vector3d::Zero(), ev, seen_alone);
   EXPECT_FALSE(r.completed);
   EXPECT_FALSE(r.reason.empty());
   EXPECT_EQ(r.mesh.triangles.size(), s.partial.triangles.size());
@@ -458,12 +462,46 @@ TEST(Completion, NoSurvivingHypothesisFallsBackToTheSeenSurface) {
   const Eigen::Vector3d far = c - s.seg.plane.signedDistance(c) * up + 1.0 * side;
   ev.table_polygon = {far - 0.1 * side - 0.1 * side2, far + 0.1 * side - 0.1 * side2, far + 0.1 * side + 0.1 * side2,
                       far - 0.1 * side + 0.1 * side2};
-  const CompletionResult r = completeBySymmetry(s.partial, s.points, s.seg.plane, Eigen::Vector3d::Zero(), ev);
+  CompletionOptions seen_alone;
+  seen_alone.support_prism = false;
+  const CompletionResult r =
+      completeBySymmetry(s.partial, s.points, s.seg.plane, Eigen::Vector3d::Zero(), ev, seen_alone);
   EXPECT_FALSE(r.completed);
   EXPECT_NE(r.reason.find("no symmetry hypothesis survives"), std::string::npos) << r.reason;
   EXPECT_EQ(r.rejected_off_table, r.hypotheses);
   EXPECT_EQ(r.mesh.triangles.size(), s.partial.triangles.size());
   for (auto f : r.completed_triangles) EXPECT_EQ(f, 0);
+
+  // With support_prism the model is then the convex hull of the seen surface and its projection
+  // down to its lowest seen height: closed, inside the true (convex) cylinder, and reaching
+  // behind the seen surface to the axis.
+  CompletionOptions prism_opt;
+  prism_opt.support_prism = true;
+  const CompletionResult p =
+      completeBySymmetry(s.partial, s.points, s.seg.plane, Eigen::Vector3d::Zero(), ev, prism_opt);
+  EXPECT_FALSE(p.completed);
+  ASSERT_EQ(p.model, CompletionModel::SupportPrism);
+  ASSERT_EQ(p.completed_triangles.size(), p.mesh.triangles.size());
+  std::map<std::pair<int, int>, int> edges;
+  for (const auto& t : p.mesh.triangles)
+    for (int k = 0; k < 3; ++k) ++edges[{std::min(t[k], t[(k + 1) % 3]), std::max(t[k], t[(k + 1) % 3])}];
+  for (const auto& [e, n] : edges) ASSERT_EQ(n, 2);
+  const Eigen::Isometry3d X_OS = s.scan.X_SO.inverse();
+  const Eigen::Vector3d sensor_O = X_OS * Eigen::Vector3d::Zero();
+  const Eigen::Vector2d towards_sensor = Eigen::Vector2d(sensor_O.x(), sensor_O.y()).normalized();
+  double deepest = 0.0;
+  for (const Eigen::Vector3d& v : p.mesh.vertices) {
+    const Eigen::Vector3d q = X_OS * v;
+    EXPECT_LT(std::hypot(q.x(), q.y()), kR + 0.002) << q.transpose();
+    EXPECT_GT(q.z(), -kH / 2 - 0.002);
+    EXPECT_LT(q.z(), kH / 2 + 0.002);
+    deepest = std::max(deepest, -Eigen::Vector2d(q.x(), q.y()).dot(towards_sensor));
+  }
+  EXPECT_GT(deepest, -0.002);  // the seen front half ends at the silhouette, through the axis
+  int seen = 0;
+  for (auto f : p.completed_triangles) seen += f == 0;
+  EXPECT_GT(seen, 0);
+  EXPECT_LT(seen, static_cast<int>(p.mesh.triangles.size()));
 }
 
 namespace {
@@ -550,4 +588,61 @@ TEST(Completion, AlphaWrappedCupHasNoFalseFloor) {
       ++rays;
     }
   EXPECT_EQ(rays, 25);
+}
+
+// Issue 16: a box turned about 45 deg to the sensor. No plane of the fan around the viewing
+// direction (+-0.5 rad) is one of its symmetries, so every one of them mirrors the seen half
+// into a rhombus; the planes across the footprint's principal axes are, and their mirror image
+// lies on the true box.
+TEST(Completion, TurnedBoxIsMirroredAboutItsFootprintAxes) {
+  const Eigen::Vector3d half(0.03, 0.10, 0.06);
+  for (double azimuth : {0.785, 2.2}) {
+    SCOPED_TRACE("azimuth " + std::to_string(azimuth));
+    SyntheticView view;
+    view.azimuth_rad = azimuth;
+    view.elevation_rad = 0.6;
+    view.distance_m = 0.7;
+    SyntheticScanOptions opt;
+    opt.table = true;
+    const SyntheticScan scan = renderSyntheticScan(makeBoxMesh(half), view, opt);
+    const SceneSegmentation seg = segmentScene(scan.cloud);
+    ASSERT_EQ(seg.objects.size(), 1u);
+    const TriangleMesh partial = buildPartialMesh(seg.objects[0].cloud);
+    std::vector<Eigen::Vector3f> points;
+    for (int i : seg.objects[0].indices) points.push_back(seg.cloud.points[i]);
+    CompletionEvidence ev;
+    ev.scan = &seg.cloud;
+    ev.camera = CameraIntrinsics{};
+    ev.has_camera = true;
+    CompletionOptions stitched;
+    stitched.model = CompletionModel::Stitched;
+    const CompletionResult r = completeBySymmetry(partial, points, seg.plane, Eigen::Vector3d::Zero(), ev, stitched);
+    ASSERT_TRUE(r.completed) << r.reason;
+    const Eigen::Isometry3d X_OS = scan.X_SO.inverse();
+    // Mirrored vertices on the true box: the distance to its surface under 5 mm for 95 %.
+    std::size_t on = 0, n = 0;
+    for (std::size_t i = partial.vertices.size(); i < r.mesh.vertices.size(); ++i, ++n) {
+      const Eigen::Vector3d q = X_OS * r.mesh.vertices[i];
+      const Eigen::Vector3d d = q.cwiseAbs() - half;
+      const double outside = d.cwiseMax(0.0).norm(), inside = std::min(0.0, d.maxCoeff());
+      on += std::abs(outside + inside) < 0.005;
+    }
+    ASSERT_GT(n, 100u);
+    EXPECT_GT(on, n * 95 / 100) << on << " of " << n;
+  }
+}
+
+// The free-space test on the synthetic cylinder's view: a point on the ray to a seen pixel is
+// in seen free space 2 cm in front of the measured point, not at it and not 2 cm behind it.
+TEST(Completion, InSeenFreeSpaceIsInFrontOfTheMeasuredDepth) {
+  const Scene s = cylinderScene(0.0, 0.3);
+  const CompletionEvidence ev = imageEvidence(s);
+  int checked = 0;
+  for (std::size_t k = 0; k < s.points.size(); k += 97, ++checked) {
+    const Eigen::Vector3d p = s.points[k].cast<double>(), ray = p.normalized();
+    EXPECT_TRUE(inSeenFreeSpace(p - 0.02 * ray, ev, Eigen::Vector3d::Zero(), 0.01));
+    EXPECT_FALSE(inSeenFreeSpace(p, ev, Eigen::Vector3d::Zero(), 0.01));
+    EXPECT_FALSE(inSeenFreeSpace(p + 0.02 * ray, ev, Eigen::Vector3d::Zero(), 0.01));
+  }
+  EXPECT_GT(checked, 10);
 }
