@@ -562,7 +562,7 @@ bool inSeenFreeSpace(const Eigen::Vector3d& q, const CompletionEvidence& evidenc
       evidence, unused, sensor_origin, tolerance_m,
       evidence.scan ? Eigen::Matrix3d(evidence.scan->sensor_orientation.normalized().toRotationMatrix().transpose())
                     : Eigen::Matrix3d(Eigen::Matrix3d::Identity())};
-  return scorer.inFreeSpace(q) != 0;
+  return scorer.inFreeSpace(q, tolerance_m, 1) != 0;
 }
 
 CompletionResult completeBySymmetry(const TriangleMesh& partial, const std::vector<Eigen::Vector3f>& object_points,

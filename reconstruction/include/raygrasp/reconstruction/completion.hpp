@@ -158,7 +158,8 @@ struct CompletionResult {
 };
 
 /// Whether `q` (scan frame) lies in space the sensor saw through: with the organized scan and
-/// camera, more than `tolerance_m` in front of the measured depth at its pixel; else a free cell
+/// camera, more than `tolerance_m` in front of the measured depth at its pixel and the 8 around
+/// it (the hypothesis check's rule); else a free cell
 /// of the occupancy map. The completion's own free-space test, for other hypothesised surface
 /// (a planned contact on completed surface).
 bool inSeenFreeSpace(const Eigen::Vector3d& q, const CompletionEvidence& evidence, const Eigen::Vector3d& sensor_origin,
