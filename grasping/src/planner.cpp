@@ -781,6 +781,11 @@ void approachStage(const PlanContext& c, int i, CandidateRecord& rec) {
   // and is free in its preshape is closed (16 keep the stage near 1 ms a candidate on the
   // shared objects, issue 14's speed goal).
   constexpr int kAttempts = 16;
+  // Power grasps (below) sweep every link with FCL, ~10x a fingertip attempt: a candidate tries
+  // at most kPowerAttempts, so that a hand that cannot cage a section (dlr4 on a box wider than
+  // its opening) does not pay for one at every attempt.
+  constexpr int kPowerAttempts = 2;
+  int power_attempts = 0;
   for (int attempt = 0; attempt < kAttempts; ++attempt) {
     Eigen::Vector3d p, a;
     bool drawn = false, allowed = false;
@@ -872,7 +877,8 @@ void approachStage(const PlanContext& c, int i, CandidateRecord& rec) {
     // A power grasp that is placed and closes on enough ends the candidate (its record
     // replaces this one's); else the attempt goes on as without it.
     auto power = [&] {
-      if (!wide) return false;
+      if (!wide || power_attempts >= kPowerAttempts) return false;
+      ++power_attempts;
       CandidateRecord power_rec;
       power_rec.t_collision = rec.t_collision;
       power_rec.rays = rec.rays;
