@@ -54,8 +54,8 @@ long long parseCount(const std::string& token, const std::string& key, const std
   return v;
 }
 
-// Validates the header and that the data section really holds POINTS points, so that PCL's reader
-// never sees a lying file (it may read past the end or crash on those).
+// Validates the header and that the data section really holds POINTS points, so that the decoder
+// below never reads past the end of a lying file.
 PcdHeader validatePcd(const std::string& path, const std::string& bytes) {
   PcdHeader h;
   std::size_t pos = 0;
