@@ -286,7 +286,17 @@ void checkMeshHeaderSizes(const std::string& path) {
   in.read(magic, 3);
   in.seekg(0);
   const std::string head(magic, 3);
-  if (head == "ply") {
+  std::string lower = head;
+  for (char& c : lower) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  if (lower == "ply") {
+    // The magic line is exactly "ply". Assimp takes any case and then never returns on such a
+    // header (fuzz_mesh: "pLy", an ascii body).
+    std::string first;
+    std::getline(in, first);
+    if (!first.empty() && first.back() == '\r') first.pop_back();
+    if (first != "ply")
+      throw InputError(path + ": a PLY file begins with the line 'ply', found '" + excerpt(first) + "'");
+    in.seekg(0);
     checkPly(in, path, size);
   } else if (endsWithOff(path) || head == "OFF" || head == "COF" || head == "NOF" || head == "STO" || head == "4OF") {
     // The whole file, as Assimp reads it too (mesh files are small next to what it allocates).

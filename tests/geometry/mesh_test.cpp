@@ -162,6 +162,12 @@ TEST(MeshIo, HostileFilesAreRefusedNamingTheFile) {
   expectInputError(dir.file("degenerate.obj", "v 0 0 0\nv 0.1 0 0\nv 0.2 0 0\nf 1 2 3\n"));
   expectInputError(dir.file("huge.obj", "v 0 0 0\nv 1e9 0 0\nv 0 1 0\nv 0 0 1\nf 1 2 3\nf 1 3 4\n"));
   expectInputError(dir.file("points.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\n"));
+  // fuzz_mesh: Assimp takes a magic line in any case and then never returned on this header.
+  EXPECT_NE(expectInputError(dir.file("case.ply",
+                                      "pLy\nformat ascii 1.0\nelement vertex 3\nproperty float x\n"
+                                      "end_header\n1\n2\n3\n"))
+                .find("begins with the line 'ply'"),
+            std::string::npos);
 }
 
 // fuzz_mesh found it: malformed ASCII PLY face lines made Assimp's triangulation step abort the
