@@ -1,5 +1,6 @@
 #include "mesh_header_check.hpp"
 
+#include <algorithm>
 #include <cctype>
 #include <cerrno>
 #include <cstdint>
@@ -22,13 +23,8 @@ std::uintmax_t fileSize(std::ifstream& in) {
   return end < 0 ? 0 : static_cast<std::uintmax_t>(end);
 }
 
-int plyTypeBytes(const std::string& t) {
-  if (t == "char" || t == "uchar" || t == "int8" || t == "uint8") return 1;
-  if (t == "short" || t == "ushort" || t == "int16" || t == "uint16") return 2;
-  if (t == "int" || t == "uint" || t == "float" || t == "int32" || t == "uint32" || t == "float32") return 4;
-  if (t == "double" || t == "float64") return 8;
-  return 1;
-}
+// An unknown type counts as one byte here: the bound on the data's size stays a lower bound.
+int plyTypeBytes(const std::string& t) { return std::max(1, plyScalarBytes(t)); }
 
 void refuse(const std::string& path, const std::string& what, double declared, std::uintmax_t size) {
   std::ostringstream os;
@@ -277,6 +273,14 @@ bool endsWithOff(const std::string& path) {
 }
 
 }  // namespace
+
+int plyScalarBytes(const std::string& t) {
+  if (t == "char" || t == "uchar" || t == "int8" || t == "uint8") return 1;
+  if (t == "short" || t == "ushort" || t == "int16" || t == "uint16") return 2;
+  if (t == "int" || t == "uint" || t == "float" || t == "int32" || t == "uint32" || t == "float32") return 4;
+  if (t == "double" || t == "float64") return 8;
+  return 0;
+}
 
 void checkMeshHeaderSizes(const std::string& path) {
   std::ifstream in(path, std::ios::binary);

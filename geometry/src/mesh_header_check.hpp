@@ -8,4 +8,8 @@ namespace raygrasp::detail {
 /// multi-gigabyte allocation or a minutes-long parse). Other formats pass through.
 void checkMeshHeaderSizes(const std::string& path);
 
+/// Bytes of one PLY scalar property of type `type` ("float", "uchar", "int32", ...); 0 for a
+/// type PLY does not define.
+int plyScalarBytes(const std::string& type);
+
 }  // namespace raygrasp::detail

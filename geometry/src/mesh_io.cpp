@@ -117,14 +117,10 @@ std::string plyWithSafeDataStart(const std::string& bytes) {
     } else if (key == "property" && in_first) {
       std::string type;
       t >> type;
-      static const std::unordered_map<std::string, std::size_t> kBytes = {
-          {"char", 1},  {"uchar", 1},   {"int8", 1},   {"uint8", 1},  {"short", 2}, {"ushort", 2},
-          {"int16", 2}, {"uint16", 2},  {"int", 4},    {"uint", 4},   {"int32", 4}, {"uint32", 4},
-          {"float", 4}, {"float32", 4}, {"double", 8}, {"float64", 8}};
-      const auto it = kBytes.find(type);
-      if (it == kBytes.end()) return {};  // a list (or an unknown type)
+      const int bytes_of = detail::plyScalarBytes(type);
+      if (bytes_of == 0) return {};  // a list (or an unknown type)
       if (first_property == std::string::npos) first_property = line_start;
-      stride += it->second;
+      stride += static_cast<std::size_t>(bytes_of);
     }
   }
   if (first_property == std::string::npos || stride == 0 || end + count * stride > bytes.size()) return {};

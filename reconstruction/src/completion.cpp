@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <map>
 #include <unordered_map>
 
@@ -86,6 +87,12 @@ struct Scorer {
     return 0;
   }
 };
+
+// Scan frame -> sensor frame rotation of the evidence's scan (identity without one).
+Eigen::Matrix3d rotation_SW(const CompletionEvidence& ev) {
+  return ev.scan ? Eigen::Matrix3d(ev.scan->sensor_orientation.normalized().toRotationMatrix().transpose())
+                 : Eigen::Matrix3d(Eigen::Matrix3d::Identity());
+}
 
 Eigen::Vector3d mirror(const Eigen::Vector3d& p, const Eigen::Vector3d& x0, const Eigen::Vector3d& m) {
   return p - 2.0 * (p - x0).dot(m) * m;
@@ -224,12 +231,7 @@ struct HypothesisContext {
 
   HypothesisContext(const std::vector<Eigen::Vector3d>& seen_points, const Plane& t, const Eigen::Vector3d& sensor,
                     const CompletionEvidence& ev, const CompletionOptions& o)
-      : seen(seen_points),
-        table(t),
-        opt(o),
-        scorer{ev, t, sensor, o.visibility_tolerance_m,
-               ev.scan ? Eigen::Matrix3d(ev.scan->sensor_orientation.normalized().toRotationMatrix().transpose())
-                       : Eigen::Matrix3d(Eigen::Matrix3d::Identity())} {
+      : seen(seen_points), table(t), opt(o), scorer{ev, t, sensor, o.visibility_tolerance_m, rotation_SW(ev)} {
     centroid.setZero();
     for (const auto& p : seen) centroid += p;
     if (!seen.empty()) centroid /= static_cast<double>(seen.size());
@@ -487,12 +489,12 @@ namespace {
 // (Freeman and Shapira 1975: one side lies along an edge of the convex hull), which a box's seen
 // top and sides share whatever else is seen of it; none when that rectangle is not at least 1.5
 // times longer than wide (a round footprint's axes are noise).
-std::vector<double> footprintAxisAngle(const std::vector<Eigen::Vector3d>& pts, const HypothesisContext& ctx) {
+std::optional<double> footprintAxisAngle(const std::vector<Eigen::Vector3d>& pts, const HypothesisContext& ctx) {
   std::vector<Eigen::Vector2d> q;
   q.reserve(pts.size());
   for (const auto& p : pts) q.emplace_back((p - ctx.centroid).dot(ctx.e1), (p - ctx.centroid).dot(ctx.e2));
   const std::vector<int> hull = hull2d(q);
-  if (hull.size() < 3) return {};
+  if (hull.size() < 3) return std::nullopt;
   double best_area = std::numeric_limits<double>::infinity(), best_ratio = 1.0;
   Eigen::Vector2d best_dir = Eigen::Vector2d::UnitX();
   for (std::size_t i = 0; i < hull.size(); ++i) {
@@ -513,7 +515,7 @@ std::vector<double> footprintAxisAngle(const std::vector<Eigen::Vector3d>& pts, 
       best_ratio = std::max(u1 - u0, v1 - v0) / std::max(1e-12, std::min(u1 - u0, v1 - v0));
     }
   }
-  if (!(best_ratio >= 1.5)) return {};
+  if (!(best_ratio >= 1.5)) return std::nullopt;
   // Of the two sides, the plane across the one facing the sensor more (at most 45 deg off the
   // viewing direction): it mirrors the seen front onto the unseen back; the other one mirrors the
   // seen surface sideways onto itself and closes nothing behind it.
@@ -522,7 +524,7 @@ std::vector<double> footprintAxisAngle(const std::vector<Eigen::Vector3d>& pts, 
     if (n.x() < 0) n = -n;
     if (n.x() >= std::abs(n.y())) out = std::atan2(n.y(), n.x());
   }
-  return {out};
+  return out;
 }
 }  // namespace
 
@@ -558,10 +560,7 @@ void supportPrism(const TriangleMesh& partial, const HypothesisContext& ctx, Com
 bool inSeenFreeSpace(const Eigen::Vector3d& q, const CompletionEvidence& evidence, const Eigen::Vector3d& sensor_origin,
                      double tolerance_m) {
   const Plane unused;
-  const Scorer scorer{
-      evidence, unused, sensor_origin, tolerance_m,
-      evidence.scan ? Eigen::Matrix3d(evidence.scan->sensor_orientation.normalized().toRotationMatrix().transpose())
-                    : Eigen::Matrix3d(Eigen::Matrix3d::Identity())};
+  const Scorer scorer{evidence, unused, sensor_origin, tolerance_m, rotation_SW(evidence)};
   return scorer.inFreeSpace(q, tolerance_m, 1) != 0;
 }
 
@@ -609,10 +608,10 @@ CompletionResult completeBySymmetry(const TriangleMesh& partial, const std::vect
   // axes on the table, whatever its yaw to the sensor (issue 16: a box turned 45 deg is mirrored
   // into a rhombus by every plane of the fan around the viewing direction). The one of them that
   // faces the sensor more joins the fan.
-  for (double ang : footprintAxisAngle(pts, ctx)) {
+  if (const std::optional<double> ang = footprintAxisAngle(pts, ctx)) {
     bool near = false;
-    for (double b : angles) near = near || std::abs(ang - b) < 0.05;
-    if (!near) angles.push_back(ang);
+    for (double b : angles) near = near || std::abs(*ang - b) < 0.05;
+    if (!near) angles.push_back(*ang);
   }
   for (double ang : angles) {
     const Eigen::Vector3d m = Eigen::AngleAxisd(ang, up) * view;
