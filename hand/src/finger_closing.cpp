@@ -71,6 +71,23 @@ struct Clearance {
 }  // namespace
 
 namespace {
+// Grid points at most `spacing_m` apart on the face of a box (size, centred at its frame's
+// origin) whose outward normal is sign * axis `ax`; f(point) in the box frame.
+template <class F>
+void boxFaceGrid(const Eigen::Vector3d& size, int ax, double sign, double spacing_m, F&& f) {
+  const Eigen::Vector3d half = 0.5 * size;
+  const int u = (ax + 1) % 3, v = (ax + 2) % 3;
+  const int nu = std::max(1, static_cast<int>(std::ceil(size[u] / spacing_m)));
+  const int nv = std::max(1, static_cast<int>(std::ceil(size[v] / spacing_m)));
+  for (int i = 0; i <= nu; ++i)
+    for (int j = 0; j <= nv; ++j) {
+      Eigen::Vector3d p;
+      p[ax] = sign * half[ax];
+      p[u] = -half[u] + size[u] * i / nu;
+      p[v] = -half[v] + size[v] * j / nv;
+      f(p);
+    }
+}
 
 // The object point nearest the segment a..b (a capsule's axis): sampled at <= step, then a
 // golden-section refinement about the best sample. Returns false if none is within max_d.
@@ -163,21 +180,9 @@ bool nearestPartContact(const HandModel& hand, const HandPose& pose, int finger,
         if (s.type == HandShape::Type::Mesh) {
           for (const auto& v : s.mesh->vertices) pts.push_back(s.X_WS * v);
         } else {
-          const Eigen::Vector3d h = 0.5 * s.size;
-          for (int ax = 0; ax < 3; ++ax) {
-            const int u = (ax + 1) % 3, v = (ax + 2) % 3;
-            const int nu = std::max(1, static_cast<int>(std::ceil(s.size[u] / 2e-3)));
-            const int nv = std::max(1, static_cast<int>(std::ceil(s.size[v] / 2e-3)));
+          for (int ax = 0; ax < 3; ++ax)
             for (double sign : {-1.0, 1.0})
-              for (int i = 0; i <= nu; ++i)
-                for (int j = 0; j <= nv; ++j) {
-                  Eigen::Vector3d p;
-                  p[ax] = sign * h[ax];
-                  p[u] = -h[u] + s.size[u] * i / nu;
-                  p[v] = -h[v] + s.size[v] * j / nv;
-                  pts.push_back(s.X_WS * p);
-                }
-          }
+              boxFaceGrid(s.size, ax, sign, 2e-3, [&](const Eigen::Vector3d& p) { pts.push_back(s.X_WS * p); });
         }
         for (const Eigen::Vector3d& x : pts) {
           ClosestPoint cp;
@@ -378,20 +383,9 @@ void frontPoints(const HandShape& s, const Eigen::Vector3d& a, double h, std::ve
       break;
     }
     case HandShape::Type::Box: {
-      const Eigen::Vector3d half = 0.5 * s.size;
       for (int ax = 0; ax < 3; ++ax) {
         if (std::abs(a_S[ax]) < 1e-6) continue;
-        const double sign = a_S[ax] > 0.0 ? 1.0 : -1.0;
-        const int u = (ax + 1) % 3, v = (ax + 2) % 3;
-        const int nu = steps(s.size[u]), nv = steps(s.size[v]);
-        for (int i = 0; i <= nu; ++i)
-          for (int j = 0; j <= nv; ++j) {
-            Eigen::Vector3d p;
-            p[ax] = sign * half[ax];
-            p[u] = -half[u] + s.size[u] * i / nu;
-            p[v] = -half[v] + s.size[v] * j / nv;
-            add(p);
-          }
+        boxFaceGrid(s.size, ax, a_S[ax] > 0.0 ? 1.0 : -1.0, h, add);
       }
       break;
     }
