@@ -1,7 +1,7 @@
-# Plain geometric data (meshes, point clouds), mesh file IO, ray casting, scene occupancy,
+# Plain geometric data (meshes, point clouds, 2-D hulls), mesh file IO, ray casting, scene occupancy,
 # atomic file output, PNG IO.
 raygrasp_module(geometry
-  atomic_file.cpp mesh.cpp mesh_header_check.cpp mesh_io.cpp mesh_repair.cpp occupancy.cpp png.cpp
+  atomic_file.cpp hull2d.cpp mesh.cpp mesh_header_check.cpp mesh_io.cpp mesh_repair.cpp occupancy.cpp png.cpp
   primitives.cpp random.cpp raycast.cpp)
 find_package(assimp REQUIRED)   # mesh_io.cpp: OBJ / PLY / STL / OFF
 find_package(embree 3 REQUIRED) # raycast.cpp: BVH ray casting

@@ -4,7 +4,7 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 set(_tests_geometry
-  atomic_file_test mesh_repair_test mesh_test occupancy_test png_test raycast_test)
+  atomic_file_test hull2d_test mesh_repair_test mesh_test occupancy_test png_test raycast_test)
 set(_tests_hand
   collision_test finger_closing_test hand_model_test hand_pose_test kinematics_test)
 set(_tests_grasping

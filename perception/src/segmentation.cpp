@@ -29,6 +29,7 @@
 #include <set>
 
 #include "raygrasp/geometry/error.hpp"
+#include "raygrasp/geometry/hull2d.hpp"
 #include "raygrasp/geometry/math.hpp"
 #include "supervoxel_lccp.hpp"
 
@@ -69,44 +70,6 @@ namespace {
 constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
 using Cloud = pcl::PointCloud<pcl::PointXYZ>;
 using Normals = pcl::PointCloud<pcl::Normal>;
-
-struct Hull2 {
-  std::vector<Eigen::Vector2d> ccw;  // counter-clockwise hull vertices
-  bool contains(const Eigen::Vector2d& p, double margin) const {
-    if (ccw.size() < 3) return false;
-    for (std::size_t i = 0; i < ccw.size(); ++i) {
-      const Eigen::Vector2d a = ccw[i], b = ccw[(i + 1) % ccw.size()];
-      const Eigen::Vector2d e = b - a;
-      const double cross = e.x() * (p - a).y() - e.y() * (p - a).x();
-      if (cross < -margin * e.norm()) return false;
-    }
-    return true;
-  }
-};
-
-// Andrew's monotone chain.
-Hull2 convexHull(std::vector<Eigen::Vector2d> pts) {
-  Hull2 h;
-  if (pts.size() < 3) return h;
-  std::sort(pts.begin(), pts.end(),
-            [](const auto& a, const auto& b) { return a.x() < b.x() || (a.x() == b.x() && a.y() < b.y()); });
-  std::vector<Eigen::Vector2d> out(2 * pts.size());
-  std::size_t k = 0;
-  auto cross = [](const Eigen::Vector2d& o, const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
-    return (a - o).x() * (b - o).y() - (a - o).y() * (b - o).x();
-  };
-  for (std::size_t i = 0; i < pts.size(); ++i) {
-    while (k >= 2 && cross(out[k - 2], out[k - 1], pts[i]) <= 0) --k;
-    out[k++] = pts[i];
-  }
-  for (std::size_t i = pts.size() - 1, t = k + 1; i > 0; --i) {
-    while (k >= t && cross(out[k - 2], out[k - 1], pts[i - 1]) <= 0) --k;
-    out[k++] = pts[i - 1];
-  }
-  out.resize(k - 1);
-  h.ccw = out;
-  return h;
-}
 
 void planeBasis(const Eigen::Vector3d& n, Eigen::Vector3d* e1, Eigen::Vector3d* e2) {
   *e1 = n.unitOrthogonal();
@@ -524,8 +487,9 @@ SceneSegmentation segmentScene(const PointCloud& scan, const SegmentationOptions
     const Eigen::Vector3d p = (*cloud_S)[plane_idx[k]].getVector3fMap().cast<double>();
     table2.emplace_back(e1.dot(p), e2.dot(p));
   }
-  const Hull2 hull = convexHull(table2);
-  for (const Eigen::Vector2d& q : hull.ccw) {
+  std::vector<Eigen::Vector2d> hull;
+  for (int i : convexHull2d(table2)) hull.push_back(table2[i]);
+  for (const Eigen::Vector2d& q : hull) {
     const Eigen::Vector3d p_S = q.x() * e1 + q.y() * e2 + plane_S.d * plane_S.normal;
     result.table_hull.push_back(R_WS * p_S + o_W);
   }
@@ -558,7 +522,7 @@ SceneSegmentation segmentScene(const PointCloud& scan, const SegmentationOptions
     std::size_t in = 0;
     for (int i : idx) {
       const Eigen::Vector3d p = (*cloud_S)[i].getVector3fMap().cast<double>();
-      in += !opt.require_above_support || hull.contains(Eigen::Vector2d(e1.dot(p), e2.dot(p)), 0.0);
+      in += !opt.require_above_support || insideConvexPolygon(hull, Eigen::Vector2d(e1.dot(p), e2.dot(p)), 0.0);
     }
     inside[s] = !idx.empty() && 2 * in >= idx.size();
   }

@@ -12,6 +12,7 @@
 #include <unordered_map>
 
 #include "raygrasp/geometry/error.hpp"
+#include "raygrasp/geometry/hull2d.hpp"
 #include "raygrasp/geometry/occupancy.hpp"
 #include "raygrasp/reconstruction/alpha_wrap.hpp"
 
@@ -320,32 +321,6 @@ double medianEdge(const TriangleMesh& m) {
   return e[e.size() / 2];
 }
 
-// 2-D convex hull (Andrew's monotone chain), counter-clockwise; indices into pts.
-std::vector<int> hull2d(const std::vector<Eigen::Vector2d>& pts) {
-  std::vector<int> idx(pts.size());
-  for (std::size_t i = 0; i < idx.size(); ++i) idx[i] = static_cast<int>(i);
-  std::sort(idx.begin(), idx.end(), [&](int a, int b) {
-    return pts[a].x() < pts[b].x() || (pts[a].x() == pts[b].x() && pts[a].y() < pts[b].y());
-  });
-  if (idx.size() < 3) return idx;
-  auto cross = [&](int o, int a, int b) {
-    return (pts[a] - pts[o]).x() * (pts[b] - pts[o]).y() - (pts[a] - pts[o]).y() * (pts[b] - pts[o]).x();
-  };
-  std::vector<int> h(2 * idx.size());
-  std::size_t k = 0;
-  for (int i : idx) {
-    while (k >= 2 && cross(h[k - 2], h[k - 1], i) <= 0) --k;
-    h[k++] = i;
-  }
-  for (std::size_t j = idx.size() - 1, t = k + 1; j-- > 0;) {
-    const int i = idx[j];
-    while (k >= t && cross(h[k - 2], h[k - 1], i) <= 0) --k;
-    h[k++] = i;
-  }
-  h.resize(k - 1);
-  return h;
-}
-
 // The wrap's input: seen triangles, their mirror images, and the object's base: the triangles of
 // its lowest band repeated down to the table (the foot the segmentation cut off) and a fan over
 // the convex footprint at table height.
@@ -391,7 +366,7 @@ TriangleMesh wrapInput(const TriangleMesh& stitched_pair, const Plane& table, do
     foot3.push_back(p);
     foot.emplace_back(p.dot(e1), p.dot(e2));
   }
-  const std::vector<int> hull = hull2d(foot);
+  const std::vector<int> hull = convexHull2d(foot);
   if (hull.size() >= 3) {
     Eigen::Vector3d c = Eigen::Vector3d::Zero();
     for (int i : hull) c += foot3[i];
@@ -477,7 +452,7 @@ std::vector<Eigen::Vector3d> supportPolygon(const PointCloud& cloud, const std::
     p2.emplace_back(q.dot(e1), q.dot(e2));
   }
   std::vector<Eigen::Vector3d> out;
-  for (int i : hull2d(p2)) out.push_back(p3[i]);
+  for (int i : convexHull2d(p2)) out.push_back(p3[i]);
   if (out.size() < 3) out.clear();
   return out;
 }
@@ -493,7 +468,7 @@ std::optional<double> footprintAxisAngle(const std::vector<Eigen::Vector3d>& pts
   std::vector<Eigen::Vector2d> q;
   q.reserve(pts.size());
   for (const auto& p : pts) q.emplace_back((p - ctx.centroid).dot(ctx.e1), (p - ctx.centroid).dot(ctx.e2));
-  const std::vector<int> hull = hull2d(q);
+  const std::vector<int> hull = convexHull2d(q);
   if (hull.size() < 3) return std::nullopt;
   double best_area = std::numeric_limits<double>::infinity(), best_ratio = 1.0;
   Eigen::Vector2d best_dir = Eigen::Vector2d::UnitX();
