@@ -1,7 +1,7 @@
 # Scan input (PCD; depth PNGs through geometry/png.hpp), cropping, support plane and object
 # segmentation, normals (PCL).
 raygrasp_module(perception
-  camera.cpp scan_io.cpp segmentation.cpp supervoxel_lccp.cpp synthetic_scan.cpp voxel_budget.cpp)
+  camera.cpp organize.cpp scan_io.cpp segmentation.cpp supervoxel_lccp.cpp synthetic_scan.cpp voxel_budget.cpp)
 target_link_libraries(raygrasp_perception PUBLIC raygrasp::geometry)
 find_package(PCL 1.13 REQUIRED COMPONENTS common io features segmentation search kdtree filters sample_consensus)
 find_package(yaml-cpp REQUIRED)

@@ -5,10 +5,13 @@ false segments), with wall time and peak memory per run.
 
 usage: scripts/bench_osd.py [--bin build/bin/raygrasp] [--baseline OTHER_BINARY]
            [--scenes ../shared/datasets/scans/osd] [--scorer ../shared/tools/osd-score.py]
-           [--out results/bench_osd] [--repeat 1] [-- extra scan options...]
+           [--out results/bench_osd] [--repeat 1] [--unorganized] [-- extra scan options...]
 
 With --baseline, both binaries run on every scene in alternation (same machine state), so the
-two columns are a same-run comparison. Needs Debian's python3-numpy and python3-scipy (scorer).
+two columns are a same-run comparison. With --unorganized each scene is scanned as it would be
+stored after a crop or NaN filter (its finite points only, in a seeded random order, no image
+structure) and scored against its labels as usual. Needs Debian's python3-numpy and
+python3-scipy (scorer).
 """
 import argparse, glob, json, os, re, statistics, subprocess, sys, time
 
@@ -36,6 +39,24 @@ def score(scorer, scene, out):
     return json.loads(p.stdout.strip().splitlines()[-1])
 
 
+def unorganized_copy(scorer, scene, out_dir):
+    """The scene's finite points in a seeded random order as an unorganized binary PCD."""
+    import numpy as np
+    sys.path.insert(0, os.path.dirname(os.path.abspath(scorer)))
+    from pcdread import read_fields
+    F = read_fields(scene)
+    P = np.stack([F["x"], F["y"], F["z"]], 1).astype(np.float32)
+    P = P[np.isfinite(P).all(1)]
+    P = P[np.random.RandomState(0).permutation(len(P))]
+    os.makedirs(out_dir, exist_ok=True)
+    path = os.path.join(out_dir, os.path.basename(scene))
+    hdr = ("# .PCD v0.7\nVERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\n"
+           f"WIDTH {len(P)}\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS {len(P)}\nDATA binary\n")
+    with open(path, "wb") as f:
+        f.write(hdr.encode() + P.tobytes())
+    return path
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--bin", default=os.path.join(ROOT, "build/bin/raygrasp"))
@@ -44,6 +65,7 @@ def main():
     ap.add_argument("--scorer", default=os.path.join(ROOT, "../shared/tools/osd-score.py"))
     ap.add_argument("--out", default=os.path.join(ROOT, "results/bench_osd"))
     ap.add_argument("--repeat", type=int, default=1)
+    ap.add_argument("--unorganized", action="store_true")
     ap.add_argument("extra", nargs="*")
     a = ap.parse_args()
     scenes = sorted(glob.glob(os.path.join(a.scenes, "*.pcd")),
@@ -54,11 +76,12 @@ def main():
     rows = {name: [] for name, _ in bins}
     for scene in scenes:
         tag = os.path.splitext(os.path.basename(scene))[0]
+        scan = unorganized_copy(a.scorer, scene, os.path.join(a.out, "unorganized")) if a.unorganized else scene
         for rep in range(a.repeat):
             for name, binary in (bins if rep % 2 == 0 else bins[::-1]):
                 out = os.path.join(a.out, name, tag)
                 subprocess.run(["rm", "-rf", out])
-                rc, wall, rss, err = run_scan(binary, scene, out, a.extra)
+                rc, wall, rss, err = run_scan(binary, scan, out, a.extra)
                 if rep == 0:
                     rows[name].append({"scene": tag, "rc": rc, "walls": [], "rss": [],
                                        "score": score(a.scorer, scene, out)})

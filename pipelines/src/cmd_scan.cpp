@@ -170,6 +170,10 @@ void addScanCommand(CLI::App& app, Action& action) {
          "with more than 20x as many, is refused. 0 = no limit")
       ->capture_default_str()
       ->check(countIn(0, 1000000000));
+  sub->add_flag("!--keep-unorganized", opt->organize_single_view,
+                "plan an unorganized cloud as it is (by default a single-view cloud becomes the image of a virtual "
+                "camera at its VIEWPOINT, so it is segmented and checked against seen free space as an organized "
+                "scan is; summary.json \"organized_view\")");
   sub->add_option("--out", *out, "output folder")->required();
   sub->callback([&action, scan, out, opt] {
     action = [scan, out, opt]() -> int {

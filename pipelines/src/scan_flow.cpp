@@ -361,7 +361,7 @@ void writeObject(const ObjectResult& r, int id, const fs::path& out_dir, OutputG
 // The scan: a PCD, or a depth PNG back-projected with the intrinsics file (undistorted pinhole
 // only) and depth_units_per_m.
 PointCloud loadScanInput(const std::string& scan_path, const ScanFlowOptions& options, CameraIntrinsics* camera,
-                         bool* has_camera, ScanLoadInfo* load_info) {
+                         bool* has_camera, ScanLoadInfo* load_info, nlohmann::json* organized_view) {
   if (isDepthImagePath(scan_path)) {
     if (options.intrinsics_path.empty())
       throw InputError(scan_path + ": a depth PNG needs --intrinsics FILE (fx fy cx cy: YAML, JSON or OpenCV YAML)");
@@ -373,6 +373,20 @@ PointCloud loadScanInput(const std::string& scan_path, const ScanFlowOptions& op
     return scan;
   }
   PointCloud scan = loadScan(scan_path, options.intrinsics_path, options.load, load_info);
+  if (!scan.organized() && options.organize_single_view) {
+    OrganizeResult o = organizeSingleView(scan);
+    *organized_view = {
+        {"organized", o.ok}, {"hidden_fraction", o.hidden_fraction}, {"merged_fraction", o.merged_fraction}};
+    if (!o.ok) {
+      (*organized_view)["reason"] = o.reason;
+    } else {
+      (*organized_view)["width"] = o.camera.width;
+      (*organized_view)["height"] = o.camera.height;
+      *camera = o.camera;
+      *has_camera = true;
+      return std::move(o.organized);
+    }
+  }
   *has_camera = scan.organized() && estimateIntrinsics(scan, camera);
   return scan;
 }
@@ -418,7 +432,8 @@ ScanFlowResult runScanFlow(const std::string& scan_path, const ScanFlowOptions& 
   CameraIntrinsics camera;
   bool has_camera = false;
   ScanLoadInfo load_info;
-  const PointCloud scan = loadScanInput(scan_path, options, &camera, &has_camera, &load_info);
+  nlohmann::json organized_view;
+  const PointCloud scan = loadScanInput(scan_path, options, &camera, &has_camera, &load_info, &organized_view);
   auto t = Clock::now();
   timing["load_s"] = secondsBetween(t_start, t);
   progress("loaded " + std::to_string(scan.width) + "x" + std::to_string(scan.height) + " points");
@@ -448,6 +463,7 @@ ScanFlowResult runScanFlow(const std::string& scan_path, const ScanFlowOptions& 
   summary["width"] = scan.width;
   summary["height"] = scan.height;
   summary["finite_points"] = seg.finite_points;
+  if (!organized_view.is_null()) summary["organized_view"] = organized_view;
   if (load_info.downsampled())
     summary["downsampled"] = {{"points_in_file", load_info.points_in_file},
                               {"points_kept", load_info.points_kept},

@@ -19,6 +19,8 @@
 #include "osd_score.hpp"
 #include "raygrasp/geometry/mesh.hpp"
 #include "raygrasp/geometry/point_cloud.hpp"
+#include "raygrasp/geometry/random.hpp"
+#include "raygrasp/perception/camera.hpp"
 #include "raygrasp/perception/scan_io.hpp"
 #include "raygrasp/perception/segmentation.hpp"
 #include "raygrasp/pipelines/scan_flow.hpp"
@@ -202,6 +204,47 @@ TEST_P(OsdScene, ScanFlowGraspsLieOnTheirObjects) {
   for (std::size_t k = 0; k < objects.size(); ++k)
     EXPECT_EQ(again.objects[k].indices.size(), objects[k]["points"].get<std::size_t>()) << "object " << k;
   std::printf("%s: %d of %zu parts grasped\n", c.file.c_str(), grasped, s.parts.size());
+}
+
+// The scene stored unorganized (its finite points only, in a seeded random order, as a crop or
+// NaN filter leaves an organized scan) and organized again from its pixel grid segments as the
+// organized scan does: each pixel holds the same point, so the same parts come apart.
+TEST_P(OsdScene, StoredUnorganizedSegmentsAsTheOrganizedScan) {
+  const SceneCase& c = GetParam();
+  const Labelled s = load(c.file);
+  const Score organized = scoreSegmentation(s, segmentScene(s.scan));
+  std::vector<int> order;
+  for (std::size_t i = 0; i < s.scan.points.size(); ++i)
+    if (s.scan.points[i].allFinite()) order.push_back(static_cast<int>(i));
+  SplitMix64 rng(17);
+  for (std::size_t i = order.size(); i > 1; --i) std::swap(order[i - 1], order[rng.index(static_cast<int>(i))]);
+  PointCloud flat;
+  flat.width = static_cast<int>(order.size());
+  flat.sensor_origin = s.scan.sensor_origin;
+  flat.sensor_orientation = s.scan.sensor_orientation;
+  std::map<std::array<float, 3>, std::uint32_t> label_of;
+  for (int i : order) {
+    flat.points.push_back(s.scan.points[i]);
+    label_of[{s.scan.points[i].x(), s.scan.points[i].y(), s.scan.points[i].z()}] = s.label[i];
+  }
+  const OrganizeResult r = organizeSingleView(flat);
+  ASSERT_TRUE(r.ok) << r.reason;
+  Labelled t;
+  t.scan = r.organized;
+  t.label.assign(t.scan.points.size(), 0);
+  std::map<std::uint32_t, std::vector<int>> all;
+  for (std::size_t i = 0; i < t.scan.points.size(); ++i) {
+    const Eigen::Vector3f& p = t.scan.points[i];
+    if (!p.allFinite()) continue;
+    t.label[i] = label_of.at({p.x(), p.y(), p.z()});
+    if (t.label[i] >= 20) all[t.label[i]].push_back(static_cast<int>(i));
+  }
+  for (auto& [l, idx] : all)
+    if (idx.size() >= 500) t.parts[l] = idx;
+  ASSERT_EQ(t.parts.size(), s.parts.size());
+  const Score again = scoreSegmentation(t, segmentScene(t.scan));
+  EXPECT_EQ(again.segmented, organized.segmented);
+  EXPECT_EQ(again.false_segments, organized.false_segments);
 }
 
 INSTANTIATE_TEST_SUITE_P(Bundled, OsdScene,

@@ -242,6 +242,50 @@ TEST(ScanCli, BadInputExitsTwoWithoutOutput) {
 // Point budget on load (issue 19): an unorganized cloud above --max-points is voxel-downsampled
 // (summary.json says by how much), an organized one, or a file of more than 20x the budget, is
 // refused before anything is written, naming --max-points.
+// An organized scan stored unorganized (finite points only, shuffled) is put back on its pixel
+// grid: it has a camera again (the completion's free-space evidence) and completes as the
+// organized scan does; --keep-unorganized plans the cloud as it is.
+TEST(ScanCli, OrganizedScanStoredUnorganizedGetsItsCameraBack) {
+  const fs::path d = tempDir("flat");
+  const std::string organized = (d / "can.pcd").string();
+  ASSERT_EQ(runCli({"synth", std::string(RAYGRASP_DATA_DIR) + "/objects/tomato_soup_can.obj", "--view", "20,35,0.6",
+                    "--noise", "0.002", "--table", "--seed", "4", "--out", organized})
+                .exit_code,
+            0);
+  const raygrasp::PointCloud scan = raygrasp::loadPcd(organized);
+  raygrasp::PointCloud flat;
+  for (const auto& p : scan.points)
+    if (p.allFinite()) flat.points.push_back(p);
+  std::mt19937 rng(5);
+  std::shuffle(flat.points.begin(), flat.points.end(), rng);
+  flat.width = static_cast<int>(flat.points.size());
+  flat.height = 1;
+  const std::string unorganized = (d / "flat.pcd").string();
+  raygrasp::writePcd(unorganized, flat);
+  for (const bool keep : {false, true}) {
+    SCOPED_TRACE(keep ? "--keep-unorganized" : "default");
+    const fs::path out = d / (keep ? "kept" : "organized");
+    std::vector<std::string> args = {"scan", unorganized, "--candidates", "50", "--no-picture", "--out", out.string()};
+    if (keep) args.push_back("--keep-unorganized");
+    const auto r = runCli(args, 300);
+    ASSERT_TRUE(r.exit_code == 0 || r.exit_code == 1) << r.err;
+    const auto sum = nlohmann::json::parse(slurp((out / "summary.json").string()));
+    ASSERT_EQ(sum["objects"].size(), 1u);
+    if (keep) {
+      EXPECT_FALSE(sum.contains("organized_view"));
+      EXPECT_FALSE(sum.contains("camera"));
+    } else {
+      ASSERT_TRUE(sum.contains("organized_view")) << sum.dump();
+      EXPECT_TRUE(sum["organized_view"]["organized"].get<bool>());
+      EXPECT_EQ(sum["organized_view"]["hidden_fraction"].get<double>(), 0.0);
+      EXPECT_NEAR(sum["camera"]["fx"].get<double>(), 525.0, 0.5);
+      EXPECT_NEAR(sum["camera"]["fy"].get<double>(), 525.0, 0.5);
+      EXPECT_TRUE(sum["objects"][0]["completion"]["completed"].get<bool>());
+    }
+  }
+  fs::remove_all(d);
+}
+
 TEST(ScanCli, PointBudgetDownsamplesUnorganizedCloudsAndRefusesTheRest) {
   const fs::path dir = tempDir("budget");
   const std::string organized = (dir / "can.pcd").string();

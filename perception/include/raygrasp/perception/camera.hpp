@@ -4,6 +4,7 @@
 // hypothesised surface point would have been visible.
 
 #include <Eigen/Core>
+#include <string>
 
 #include "raygrasp/geometry/point_cloud.hpp"
 
@@ -30,5 +31,41 @@ CameraIntrinsics loadIntrinsics(const std::string& path);
 /// sensor_orientation). Returns false when the cloud is not organized or has fewer than 100 valid
 /// points, or when the fit residual exceeds max_rms_px (the cloud is not a pinhole image).
 bool estimateIntrinsics(const PointCloud& organized, CameraIntrinsics* intrinsics, double max_rms_px = 2.0);
+
+/// Limits of organizeSingleView.
+struct OrganizeOptions {
+  double max_half_angle_rad = 1.2;    ///< every point within this angle of the optical axis
+  double max_hidden_fraction = 0.05;  ///< share of points that may lie behind another's pixel
+  double hidden_depth_m = 0.02;       ///< "behind": farther than this past the pixel's nearest point
+  long max_pixels = 4000000;          ///< largest image
+  void validate() const;
+};
+
+/// What organizeSingleView made of a cloud.
+struct OrganizeResult {
+  bool ok = false;
+  std::string reason;          ///< why not, when !ok
+  PointCloud organized;        ///< the image (NaN where no point fell), scan frame, same sensor pose
+  CameraIntrinsics camera;     ///< the virtual pinhole camera of the image
+  bool grid = false;           ///< the points lay on a pinhole pixel grid (an organized scan stored unorganized)
+  double hidden_fraction = 0;  ///< points dropped because a nearer point took their pixel
+  double merged_fraction = 0;  ///< points dropped because one at the same depth took their pixel
+  double hole_fraction = 0;    ///< empty pixels between filled ones along the rows
+};
+
+/// The image of an unorganized cloud in the pinhole camera whose pixel grid its points lie on,
+/// at its sensor pose: an organized scan stored without its image structure (a crop or NaN filter
+/// that dropped it, as PCL's filters do by default) goes the organized way again, with image
+/// normals, planar regions and the pixels' evidence of seen free space. The grid's pitch per axis
+/// is the points' median spacing to their row and column neighbours in the image plane z = 1 of
+/// the sensor frame; its phase the circular mean of their fractional pixel coordinates; the
+/// intrinsics the least-squares fit of pixel index against image-plane coordinate, the index
+/// origin at the smallest one. Each pixel keeps its nearest point. Refused (ok false, with the
+/// reason) when the cloud is organized, has fewer than 100 finite points, has points behind the
+/// sensor or more than max_half_angle_rad off its axis, when fewer than 80 % of its points lie
+/// within 0.2 px of a grid's pixel centres (scattered points: a voxel-downsampled, laser or
+/// merged cloud stays unorganized), when the grid exceeds max_pixels, or when more than
+/// max_hidden_fraction of the points lie behind a nearer point of their pixel.
+OrganizeResult organizeSingleView(const PointCloud& cloud, const OrganizeOptions& options = {});
 
 }  // namespace raygrasp
