@@ -1,6 +1,6 @@
 # Partial meshes from segmented clouds, shape completion, scene occupancy (PCL; OctoMap via geometry/).
 raygrasp_module(reconstruction
-  alpha_wrap.cpp completion.cpp convex_model.cpp partial_mesh.cpp scene_occupancy.cpp)
+  alpha_wrap.cpp completion.cpp convex_model.cpp partial_mesh.cpp range_triangulation.cpp scene_occupancy.cpp)
 target_link_libraries(raygrasp_reconstruction PUBLIC raygrasp::geometry raygrasp::perception)
 find_package(PCL 1.13 REQUIRED COMPONENTS common features surface search kdtree)
 target_include_directories(raygrasp_reconstruction SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
@@ -11,7 +11,7 @@ target_link_libraries(raygrasp_reconstruction PRIVATE ${PCL_COMMON_LIBRARIES} ${
                       lz4)  # FLANN, compiled from its headers, decompresses with LZ4
 find_package(TBB REQUIRED)  # scene_occupancy.cpp: the scan's rays in parallel
 target_link_libraries(raygrasp_reconstruction PRIVATE TBB::tbb)
-find_package(Qhull REQUIRED)  # convex_model.cpp: convex planning model (reentrant libqhull_r)
+find_package(Qhull REQUIRED)  # convex_model.cpp, range_triangulation.cpp: hull, 2-D Delaunay (reentrant libqhull_r)
 target_link_libraries(raygrasp_reconstruction PRIVATE Qhull::qhull_r)
 # alpha_wrap.cpp only: CGAL 3D Alpha Wrapping + Polygon Mesh Processing (header-only; GMP/MPFR for
 # the exact predicates). GPL-3.0-or-later: see README "Licence".

@@ -5,12 +5,14 @@ false segments), with wall time and peak memory per run.
 
 usage: scripts/bench_osd.py [--bin build/bin/raygrasp] [--baseline OTHER_BINARY]
            [--scenes ../shared/datasets/scans/osd] [--scorer ../shared/tools/osd-score.py]
-           [--out results/bench_osd] [--repeat 1] [--unorganized] [-- extra scan options...]
+           [--out results/bench_osd] [--repeat 1] [--unorganized | --voxel CELL_M] [-- extra scan options...]
 
 With --baseline, both binaries run on every scene in alternation (same machine state), so the
 two columns are a same-run comparison. With --unorganized each scene is scanned as it would be
 stored after a crop or NaN filter (its finite points only, in a seeded random order, no image
-structure) and scored against its labels as usual. Needs Debian's python3-numpy and
+structure) and scored against its labels as usual; with --voxel CELL_M as a voxel-downsampled
+cloud (the centroid of each cell's points: scattered, no pixel grid), where only the grasped
+parts score (a segment holds the centroids, not the labelled points). Needs Debian's python3-numpy and
 python3-scipy (scorer).
 """
 import argparse, glob, json, os, re, statistics, subprocess, sys, time
@@ -39,14 +41,21 @@ def score(scorer, scene, out):
     return json.loads(p.stdout.strip().splitlines()[-1])
 
 
-def unorganized_copy(scorer, scene, out_dir):
-    """The scene's finite points in a seeded random order as an unorganized binary PCD."""
+def unorganized_copy(scorer, scene, out_dir, voxel_m=0.0):
+    """The scene's finite points in a seeded random order (or the centroids of their voxels) as an
+    unorganized binary PCD."""
     import numpy as np
     sys.path.insert(0, os.path.dirname(os.path.abspath(scorer)))
     from pcdread import read_fields
     F = read_fields(scene)
     P = np.stack([F["x"], F["y"], F["z"]], 1).astype(np.float32)
     P = P[np.isfinite(P).all(1)]
+    if voxel_m > 0:
+        _, inv = np.unique(np.floor(P / voxel_m).astype(np.int64), axis=0, return_inverse=True)
+        inv = inv.ravel()
+        C = np.zeros((inv.max() + 1, 3))
+        np.add.at(C, inv, P.astype(np.float64))
+        P = (C / np.bincount(inv)[:, None]).astype(np.float32)
     P = P[np.random.RandomState(0).permutation(len(P))]
     os.makedirs(out_dir, exist_ok=True)
     path = os.path.join(out_dir, os.path.basename(scene))
@@ -66,6 +75,7 @@ def main():
     ap.add_argument("--out", default=os.path.join(ROOT, "results/bench_osd"))
     ap.add_argument("--repeat", type=int, default=1)
     ap.add_argument("--unorganized", action="store_true")
+    ap.add_argument("--voxel", type=float, default=0.0)
     ap.add_argument("extra", nargs="*")
     a = ap.parse_args()
     scenes = sorted(glob.glob(os.path.join(a.scenes, "*.pcd")),
@@ -76,7 +86,8 @@ def main():
     rows = {name: [] for name, _ in bins}
     for scene in scenes:
         tag = os.path.splitext(os.path.basename(scene))[0]
-        scan = unorganized_copy(a.scorer, scene, os.path.join(a.out, "unorganized")) if a.unorganized else scene
+        scan = (unorganized_copy(a.scorer, scene, os.path.join(a.out, "unorganized"), a.voxel)
+                if a.unorganized or a.voxel > 0 else scene)
         for rep in range(a.repeat):
             for name, binary in (bins if rep % 2 == 0 else bins[::-1]):
                 out = os.path.join(a.out, name, tag)

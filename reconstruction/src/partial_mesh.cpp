@@ -1,4 +1,5 @@
-// Partial meshes: OrganizedFastMesh on image windows, greedy projection on unorganized points.
+// Partial meshes: OrganizedFastMesh on image windows, the viewpoint Delaunay triangulation of
+// unorganized points.
 #include "raygrasp/reconstruction/partial_mesh.hpp"
 
 // PCL's templates are instantiated here from its headers (PCL_NO_PRECOMPILE) rather than taken
@@ -6,17 +7,18 @@
 // precompiled instantiations whose relocations cost ~0.2 s at every start of the binary.
 #define PCL_NO_PRECOMPILE
 #include <pcl/console/print.h>
-#include <pcl/features/normal_3d.h>
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
-#include <pcl/search/kdtree.h>
-#include <pcl/surface/gp3.h>
 #include <pcl/surface/organized_fast_mesh.h>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <unordered_map>
 
+#include "range_triangulation.hpp"
 #include "raygrasp/geometry/error.hpp"
 
 namespace raygrasp {
@@ -28,9 +30,6 @@ void PartialMeshOptions::validate() const {
   need(triangle_pixel_size >= 1, "triangle_pixel_size must be >= 1");
   need(max_edge_a_m > 0 && max_edge_b >= 0 && max_edge_c_per_m >= 0, "max edge length terms must be >= 0 (a > 0)");
   need(shadow_angle_rad >= 0 && shadow_angle_rad < 1.5, "shadow_angle_rad in [0, 1.5)");
-  need(greedy_search_radius_m > 0, "greedy_search_radius_m must be > 0");
-  need(greedy_mu > 0, "greedy_mu must be > 0");
-  need(greedy_max_neighbours >= 3, "greedy_max_neighbours must be >= 3");
   need(smoothing_iterations >= 0 && smoothing_iterations <= 100, "smoothing_iterations in [0, 100]");
 }
 
@@ -148,61 +147,33 @@ TriangleMesh buildRawPartialMesh(const PointCloud& cloud, const PartialMeshOptio
     return compactAndOrient(cloud.points, polys, sensor, opt.shadow_angle_rad);
   }
 
-  // Unorganized: greedy projection on the finite points with normals toward the sensor.
-  std::vector<Eigen::Vector3f> pts;
-  pcl::PointCloud<pcl::PointNormal>::Ptr pn(new pcl::PointCloud<pcl::PointNormal>);
-  const bool have_normals = cloud.normals.size() == cloud.points.size();
-  pcl::PointCloud<pcl::PointXYZ>::Ptr xyz(new pcl::PointCloud<pcl::PointXYZ>);
-  for (std::size_t i = 0; i < cloud.points.size(); ++i) {
-    if (!cloud.points[i].allFinite()) continue;
-    pts.push_back(cloud.points[i]);
-    pcl::PointXYZ q;
-    q.getVector3fMap() = cloud.points[i];
-    xyz->push_back(q);
-  }
-  pcl::PointCloud<pcl::Normal> normals;
-  bool normals_ok = have_normals;
-  if (have_normals) {
-    for (std::size_t i = 0; i < cloud.points.size(); ++i) {
-      if (!cloud.points[i].allFinite()) continue;
-      pcl::Normal nn;
-      nn.getNormalVector3fMap() = cloud.normals[i];
-      if (!cloud.normals[i].allFinite()) normals_ok = false;
-      normals.push_back(nn);
+  // Unorganized: one view sees a 2.5-D surface, so the Delaunay triangulation of the points in the
+  // sensor's image plane is what the organized grid gives OrganizedFastMesh. Its triangles that
+  // bridge a depth discontinuity go: an edge longer than the organized rule allows at the
+  // nearest vertex's range, and than 3 times the median edge (scattered points can be sparser
+  // than a pixel grid), or a face grazing the viewing ray (compactAndOrient).
+  const std::vector<std::array<int, 3>> tris =
+      detail::viewpointDelaunay(cloud.points, sensor, cloud.sensor_orientation);
+  std::vector<double> edges;
+  edges.reserve(3 * tris.size());
+  for (const auto& t : tris)
+    for (int j = 0; j < 3; ++j) edges.push_back((cloud.points[t[j]] - cloud.points[t[(j + 1) % 3]]).norm());
+  if (edges.empty()) return {};
+  std::nth_element(edges.begin(), edges.begin() + edges.size() / 2, edges.end());
+  const double spacing_limit = 3.0 * edges[edges.size() / 2];
+  for (const auto& t : tris) {
+    double r = std::numeric_limits<double>::infinity(), longest = 0.0;
+    for (int j = 0; j < 3; ++j) {
+      r = std::min(r, (cloud.points[t[j]].cast<double>() - sensor).norm());
+      longest = std::max(longest, static_cast<double>((cloud.points[t[j]] - cloud.points[t[(j + 1) % 3]]).norm()));
     }
+    const double organized_limit = opt.max_edge_a_m + opt.max_edge_b * r + opt.max_edge_c_per_m * r * r;
+    if (longest > std::max(organized_limit, spacing_limit)) continue;
+    pcl::Vertices v;
+    v.vertices = {t[0], t[1], t[2]};
+    polys.push_back(std::move(v));
   }
-  if (!normals_ok) {
-    normals.clear();
-    pcl::NormalEstimation<pcl::PointXYZ, pcl::Normal> ne;
-    pcl::search::KdTree<pcl::PointXYZ>::Ptr tree(new pcl::search::KdTree<pcl::PointXYZ>);
-    ne.setSearchMethod(tree);
-    ne.setKSearch(std::min<int>(20, static_cast<int>(xyz->size()) - 1));
-    ne.setViewPoint(static_cast<float>(sensor.x()), static_cast<float>(sensor.y()), static_cast<float>(sensor.z()));
-    ne.setInputCloud(xyz);
-    ne.compute(normals);
-  }
-  for (std::size_t i = 0; i < xyz->size(); ++i) {
-    pcl::PointNormal q;
-    q.getVector3fMap() = (*xyz)[i].getVector3fMap();
-    Eigen::Vector3f nv = normals[i].getNormalVector3fMap();
-    if (!nv.allFinite()) nv = (sensor.cast<float>() - q.getVector3fMap()).normalized();
-    q.getNormalVector3fMap() = nv;
-    pn->push_back(q);
-  }
-  pcl::search::KdTree<pcl::PointNormal>::Ptr tree(new pcl::search::KdTree<pcl::PointNormal>);
-  tree->setInputCloud(pn);
-  pcl::GreedyProjectionTriangulation<pcl::PointNormal> gp3;
-  gp3.setSearchRadius(opt.greedy_search_radius_m);
-  gp3.setMu(opt.greedy_mu);
-  gp3.setMaximumNearestNeighbors(opt.greedy_max_neighbours);
-  gp3.setMaximumSurfaceAngle(M_PI / 4);
-  gp3.setMinimumAngle(M_PI / 18);
-  gp3.setMaximumAngle(2 * M_PI / 3);
-  gp3.setNormalConsistency(false);
-  gp3.setInputCloud(pn);
-  gp3.setSearchMethod(tree);
-  gp3.reconstruct(polys);
-  return compactAndOrient(pts, polys, sensor, 0.0);
+  return compactAndOrient(cloud.points, polys, sensor, opt.shadow_angle_rad);
 }
 
 }  // namespace

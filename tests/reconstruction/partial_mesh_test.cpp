@@ -1,9 +1,11 @@
 // Partial meshes against analytic geometry: a synthetic box scan (organized), a depth step (no
-// shadow faces), and an unorganized spherical cap (greedy projection).
+// shadow faces, organized and scattered), and an unorganized spherical cap (the viewpoint
+// Delaunay triangulation).
 #include "raygrasp/reconstruction/partial_mesh.hpp"
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <random>
@@ -91,7 +93,7 @@ TEST(PartialMesh, DepthStepHasNoShadowFaces) {
   EXPECT_NEAR(a, 19 * 29 * px5 * px5 + 19 * 29 * px6 * px6, 0.1 * a);
 }
 
-TEST(PartialMesh, UnorganizedCapUsesGreedyProjection) {
+TEST(PartialMesh, UnorganizedCapIsTriangulatedFromTheViewpoint) {
   // A spherical cap of radius 5 cm facing a sensor at the origin, 0.5 m away.
   std::mt19937 rng(3);
   std::uniform_real_distribution<double> U(-1.0, 1.0);
@@ -118,8 +120,39 @@ TEST(PartialMesh, UnorganizedCapUsesGreedyProjection) {
   }
   EXPECT_EQ(facing, static_cast<int>(m.triangles.size()));
   const double cap = 2 * M_PI * R * R * (1 - std::cos(M_PI / 3));
-  EXPECT_GT(area(m), 0.7 * cap);  // ragged random boundary and a few holes
-  EXPECT_LT(area(m), 1.01 * cap);
+  EXPECT_GT(area(m), 0.95 * cap);  // the random boundary cuts a little off
+  EXPECT_LT(area(m), 1.0 * cap);   // inscribed triangles
+}
+
+// Scattered points on two planes at different depths whose images meet along a line, seen from
+// the origin: no face of the viewpoint triangulation bridges the step, and each plane is covered
+// but for its ragged border.
+TEST(PartialMesh, UnorganizedDepthStepHasNoBridgingFaces) {
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> U(0.0, 1.0);
+  PointCloud c;
+  for (int i = 0; i < 4000; ++i) {
+    const bool near = i % 2 == 0;
+    const double z = near ? 0.5 : 0.6;
+    const double a = near ? -0.2 + 0.1 * U(rng) : -0.1 + 0.1 * U(rng);  // image x / z: adjacent strips
+    const double b = -0.1 + 0.2 * U(rng);
+    c.points.emplace_back(static_cast<float>(a * z), static_cast<float>(b * z), static_cast<float>(z));
+  }
+  c.width = static_cast<int>(c.points.size());
+  PartialMeshOptions raw;
+  raw.smoothing_iterations = 0;
+  const TriangleMesh m = buildPartialMesh(c, raw);
+  ASSERT_GT(m.triangles.size(), 3000u);
+  double a_near = 0, a_far = 0;
+  for (const auto& t : m.triangles) {
+    const double z0 = m.vertices[t[0]].z(), z1 = m.vertices[t[1]].z(), z2 = m.vertices[t[2]].z();
+    ASSERT_LT(std::max({z0, z1, z2}) - std::min({z0, z1, z2}), 1e-6) << "a face bridges the depth step";
+    const double a = 0.5 * (m.vertices[t[1]] - m.vertices[t[0]]).cross(m.vertices[t[2]] - m.vertices[t[0]]).norm();
+    (z0 < 0.55 ? a_near : a_far) += a;
+  }
+  // Each strip covers 0.1 x 0.2 of the image plane: 0.02 z^2 of its plane.
+  EXPECT_NEAR(a_near, 0.02 * 0.25, 0.1 * 0.02 * 0.25);
+  EXPECT_NEAR(a_far, 0.02 * 0.36, 0.1 * 0.02 * 0.36);
 }
 
 // Taubin smoothing takes sensor noise off a synthetic box scan: the vertices come closer to the
