@@ -5,12 +5,13 @@ false segments), with wall time and peak memory per run.
 
 usage: scripts/bench_osd.py [--bin build/bin/raygrasp] [--baseline OTHER_BINARY]
            [--scenes ../shared/datasets/scans/osd] [--scorer ../shared/tools/osd-score.py]
-           [--out results/bench_osd] [--repeat 1] [-- extra scan options...]
+           [--out results/bench_osd] [--repeat 1] [--new-args "OPTIONS"] [-- extra scan options...]
 
 With --baseline, both binaries run on every scene in alternation (same machine state), so the
-two columns are a same-run comparison. Needs Debian's python3-numpy and python3-scipy (scorer).
+two columns are a same-run comparison. --new-args (one shell-quoted string) goes to --bin only, for
+options the baseline does not know. Needs Debian's python3-numpy and python3-scipy (scorer).
 """
-import argparse, glob, json, os, re, statistics, subprocess, sys, time
+import argparse, glob, json, os, re, shlex, statistics, subprocess, sys, time
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
@@ -44,6 +45,7 @@ def main():
     ap.add_argument("--scorer", default=os.path.join(ROOT, "../shared/tools/osd-score.py"))
     ap.add_argument("--out", default=os.path.join(ROOT, "results/bench_osd"))
     ap.add_argument("--repeat", type=int, default=1)
+    ap.add_argument("--new-args", default="", help="scan options for --bin only (one shell-quoted string)")
     ap.add_argument("extra", nargs="*")
     a = ap.parse_args()
     scenes = sorted(glob.glob(os.path.join(a.scenes, "*.pcd")),
@@ -58,7 +60,8 @@ def main():
             for name, binary in (bins if rep % 2 == 0 else bins[::-1]):
                 out = os.path.join(a.out, name, tag)
                 subprocess.run(["rm", "-rf", out])
-                rc, wall, rss, err = run_scan(binary, scene, out, a.extra)
+                extra = a.extra + (shlex.split(a.new_args) if name == "new" else [])
+                rc, wall, rss, err = run_scan(binary, scene, out, extra)
                 if rep == 0:
                     rows[name].append({"scene": tag, "rc": rc, "walls": [], "rss": [],
                                        "score": score(a.scorer, scene, out)})

@@ -119,6 +119,17 @@ void addScanCommand(CLI::App& app, Action& action) {
   sub->add_option("--completed-weight", opt->completed_contact_weight,
                   "grasps rank by the planner's key times this per contact on completed (unseen) surface, in [0, 1]")
       ->capture_default_str();
+  sub->add_option("--silhouette-tolerance", opt->silhouette_tolerance_m,
+                  "a grasp with a contact on completed surface that projects farther than this (m) from its "
+                  "object's seen silhouette is dropped (< 0: no test)")
+      ->capture_default_str();
+  sub->add_option("--max-fallback-candidates", opt->max_fallback_candidates,
+                  "each fallback plan's escalation limit (as --max-candidates)")
+      ->capture_default_str()
+      ->check(countIn(1, 1000000));
+  sub->add_flag("!--no-fallbacks", opt->fallbacks,
+                "no fallback plans for an object without a grasp (the support prism when no symmetry plane "
+                "survives, the convex model)");
   sub->add_flag("!--no-picture", opt->write_picture, "do not write DIR/scene.png");
   sub->add_flag("--pad-normals", opt->pad_footprint_normals,
                 "contact normals from the pad footprint (plane through the robust-placement circle's hits) "

@@ -12,6 +12,7 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <vector>
 
 #include "raygrasp/geometry/atomic_file.hpp"
@@ -95,6 +96,7 @@ class OutputGuard {
 void ScanFlowOptions::validate() const {
   if (candidates < 1) throw InputError("--candidates must be >= 1, found " + std::to_string(candidates));
   if (max_candidates > 1000000) throw InputError("--max-candidates must be <= 1000000");
+  if (max_fallback_candidates > 1000000) throw InputError("--max-fallback-candidates must be <= 1000000");
   if (const std::string e = frictionError(friction); !e.empty()) throw InputError(e);
   if (threads < 0) throw InputError("--threads must be >= 0, found " + std::to_string(threads));
   if (max_grasps_per_object < 1) throw InputError("max grasps per object must be >= 1");
@@ -102,6 +104,9 @@ void ScanFlowOptions::validate() const {
     throw InputError("--completed-weight must be in [0, 1], found " + std::to_string(completed_contact_weight));
   if (!(shell_m <= 0.1))
     throw InputError("shell must be <= 0.1 m (< 0: pad radius + one cell), found " + std::to_string(shell_m));
+  if (!(silhouette_tolerance_m <= 0.05))
+    throw InputError("--silhouette-tolerance must be <= 0.05 m (< 0: no test), found " +
+                     std::to_string(silhouette_tolerance_m));
   if (!(occupancy_margin_m >= 0)) throw InputError("occupancy margin must be >= 0 m");
   if (!(depth_units_per_m > 0) || !std::isfinite(depth_units_per_m))
     throw InputError("--depth-scale must be a finite number > 0 (depth units per metre), found " +
@@ -154,6 +159,26 @@ struct ObjectResult {
 
 }  // namespace
 
+bool onSeenSilhouette(const Eigen::Vector3d& q_W, const SegmentedObject& object, const PointCloud& scan,
+                      const CameraIntrinsics& camera, bool has_camera, double tolerance_m) {
+  if (!has_camera || !scan.organized() || object.cloud.points.empty()) return true;
+  const Eigen::Matrix3d R_SW = scan.sensor_orientation.normalized().toRotationMatrix().transpose();
+  const Eigen::Vector3d q_S = R_SW * (q_W - scan.sensor_origin);
+  double u, v;
+  if (!camera.project(q_S, &u, &v)) return false;
+  // The tolerance as pixels at the point's depth (at least the pixel the point rounds to).
+  const int k = static_cast<int>(std::ceil(std::max(0.0, tolerance_m) * std::max(camera.fx, camera.fy) / q_S.z()));
+  const int iu = static_cast<int>(std::lround(u)) - object.window_u0;
+  const int iv = static_cast<int>(std::lround(v)) - object.window_v0;
+  const int w = object.cloud.width, h = static_cast<int>(object.cloud.points.size()) / std::max(1, w);
+  for (int dv = std::max(0, iv - k); dv <= std::min(h - 1, iv + k); ++dv)
+    for (int du = std::max(0, iu - k); du <= std::min(w - 1, iu + k); ++du)
+      if ((du - iu) * (du - iu) + (dv - iv) * (dv - iv) <= k * k &&
+          object.cloud.points[static_cast<std::size_t>(dv) * w + du].allFinite())
+        return true;
+  return false;
+}
+
 Generator scanGenerator(Generator g, int fingers) {
   if (g != Generator::Default) return g;
   return fingers >= 3 ? Generator::Approach : Generator::Contacts;
@@ -196,6 +221,16 @@ PlanResult escalatingPlan(const TriangleMesh& mesh_W, const HandModel& hand, con
 
 namespace {
 
+// `completion` reduced to the seen surface `partial` (no completed triangle).
+CompletionResult seenSurface(const CompletionResult& completion, const TriangleMesh& partial) {
+  CompletionResult seen = completion;
+  seen.mesh = partial;
+  seen.points = partial.vertices;
+  seen.completed_triangles.assign(partial.triangles.size(), 0);
+  seen.model = CompletionModel::Stitched;
+  return seen;
+}
+
 // Mesh, completion, planning occupancy and plan of one object. Deterministic whatever runs
 // beside it: the planner's seed is seed + object id (its streams are per candidate index).
 ObjectResult planObject(const SegmentedObject& obj, const SceneContext& scene, const ScanFlowOptions& options) {
@@ -220,6 +255,7 @@ ObjectResult planObject(const SegmentedObject& obj, const SceneContext& scene, c
   t0 = Clock::now();
   const SceneSegmentation& seg = *scene.seg;
   CompletionResult completion;
+  std::optional<CompletionResult> fallback_prism;  // the support prism, tried after the seen surface
   CompletionEvidence ev;
   ev.scan = scene.scan->organized() ? &seg.cloud : nullptr;
   ev.camera = scene.camera;
@@ -230,8 +266,17 @@ ObjectResult planObject(const SegmentedObject& obj, const SceneContext& scene, c
     std::vector<Eigen::Vector3f> pts;
     pts.reserve(obj.indices.size());
     for (int i : obj.indices) pts.push_back(seg.cloud.points[i]);
-    completion =
-        completeBySymmetry(r.partial, pts, seg.plane, scene.scan->sensor_origin, ev, options.completion_options);
+    // With fallbacks the support prism is built when no hypothesis survives. A two-finger hand
+    // plans on it (a seen surface alone has no far side to close on); a hand of 3+ fingers plans
+    // on the seen surface first, the prism only when that gave no grasp.
+    CompletionOptions copt = options.completion_options;
+    copt.support_prism = copt.support_prism || options.fallbacks;
+    completion = completeBySymmetry(r.partial, pts, seg.plane, scene.scan->sensor_origin, ev, copt);
+    if (completion.model == CompletionModel::SupportPrism && !options.completion_options.support_prism &&
+        scene.hand->numFingers() >= 3) {
+      fallback_prism = std::move(completion);
+      completion = seenSurface(*fallback_prism, r.partial);
+    }
   } else {
     completion.mesh = r.partial;
     completion.completed_triangles.assign(r.partial.triangles.size(), 0);
@@ -281,44 +326,88 @@ ObjectResult planObject(const SegmentedObject& obj, const SceneContext& scene, c
   po.pad_footprint_normals = options.pad_footprint_normals;
   po.support.mode = SupportMode::Plane;
   po.support.plane_W = seg.plane;
-  // Unknown space in the region is an obstacle, except this object's own model and the shell
-  // around it where the fingertips go: the model stands in for them (CollisionWorld object).
-  PlanningOccupancyOptions pocc;
-  pocc.shell_m = options.shell_m >= 0
-                     ? options.shell_m
-                     : planningShell_m(hand, completion.completed || completion.model == CompletionModel::SupportPrism,
-                                       options.occupancy_resolution_m);
-  const PlanningOccupancy planning = planningOccupancy(*scene.occupancy, completion.mesh, pocc);
-  po.occupancy = &planning.map;
   po.unknown_as_occupied = scene.region;
-  oj["occupancy"] = {
-      {"shell_m", pocc.shell_m},
-      {"volume_found", planning.volume_found},
-      {"released_unknown_cells", planning.released_unknown},
-      {"released_occupied_cells", planning.released_occupied},
-  };
-  t = Clock::now();
-  r.planning_occupancy_s = secondsBetween(t0, t);
-  t0 = t;
-  po.completed_triangles = completion.completed_triangles;
   po.max_grasps = 0;  // all, ranked by seen contacts below
   // A contact on completed surface in space the sensor saw through is not on the object (the
-  // completion's own free-space test and tolerance; issue 16): its grasp is dropped, and a round
+  // completion's own free-space test and tolerance; issue 16), nor one that does not project
+  // onto the object's own seen silhouette (onSeenSilhouette): its grasp is dropped, and a round
   // left without grasps escalates.
   const Eigen::Vector3d sensor = scene.scan->sensor_origin;
   const double tolerance = options.completion_options.visibility_tolerance_m;
+  int seen_through = 0, off_silhouette = 0;
   auto on_object = [&](const PlannedGrasp& g) {
-    for (const PlannedContact& c : g.contacts)
-      if (c.completed && inSeenFreeSpace(c.contact.position, ev, sensor, tolerance)) return false;
+    for (const PlannedContact& c : g.contacts) {
+      if (!c.completed) continue;
+      if (inSeenFreeSpace(c.contact.position, ev, sensor, tolerance)) {
+        ++seen_through;
+        return false;
+      }
+      if (options.silhouette_tolerance_m >= 0 && !onSeenSilhouette(c.contact.position, obj, *scene.scan, scene.camera,
+                                                                   scene.has_camera, options.silhouette_tolerance_m)) {
+        ++off_silhouette;
+        return false;
+      }
+    }
     return true;
   };
-  int seen_through = 0;
-  PlanResult plan = escalatingPlan(completion.mesh, hand, po, options.max_candidates, on_object, &seen_through);
+  // One model's plan: its planning occupancy (unknown space in the region is an obstacle, except
+  // this model and the shell around it where the fingertips go: the model stands in for them,
+  // CollisionWorld object), then the escalating rounds.
+  nlohmann::json occupancy_json;
+  auto plan_on = [&](const CompletionResult& model, const PlannerOptions& opts, int max_candidates) {
+    const auto t_occ = Clock::now();
+    PlanningOccupancyOptions pocc;
+    pocc.shell_m = options.shell_m >= 0
+                       ? options.shell_m
+                       : planningShell_m(hand, model.completed || model.model == CompletionModel::SupportPrism,
+                                         options.occupancy_resolution_m);
+    const PlanningOccupancy planning = planningOccupancy(*scene.occupancy, model.mesh, pocc);
+    occupancy_json = {
+        {"shell_m", pocc.shell_m},
+        {"volume_found", planning.volume_found},
+        {"released_unknown_cells", planning.released_unknown},
+        {"released_occupied_cells", planning.released_occupied},
+    };
+    const auto t_plan = Clock::now();
+    r.planning_occupancy_s += secondsBetween(t_occ, t_plan);
+    PlannerOptions o = opts;
+    o.occupancy = &planning.map;
+    o.completed_triangles = model.completed_triangles;
+    PlanResult p = escalatingPlan(model.mesh, hand, o, max_candidates, on_object);
+    r.plan_s += secondsBetween(t_plan, Clock::now());
+    return p;
+  };
+  PlanResult plan = plan_on(completion, po, options.max_candidates);
+  int candidates_used = plan.stats.candidates;
+  // Fallbacks while the object has no grasp (ScanFlowOptions::fallbacks): for a seen surface
+  // alone the support prism, then the convex model of the same points (closed, without the
+  // slivers and holes of a noisy stitched surface).
+  auto try_model = [&](CompletionResult&& model, const char* name, int max_candidates) {
+    PlanResult p = plan_on(model, po, max_candidates);
+    candidates_used += p.stats.candidates;
+    if (p.grasps.empty()) return;
+    plan = std::move(p);
+    completion = std::move(model);
+    oj["completion"]["fallback"] = name;
+  };
+  if (options.fallbacks && plan.grasps.empty() && fallback_prism)
+    try_model(std::move(*fallback_prism), "support_prism", options.max_candidates);
+  if (options.fallbacks && plan.grasps.empty() && !options.convex_model) {
+    // A prism is convex already: the convex model of its seen surface instead.
+    const CompletionResult& base =
+        completion.model == CompletionModel::SupportPrism ? seenSurface(completion, r.partial) : completion;
+    try {
+      try_model(convexModel(base, r.partial.vertices.size(), kMaxSeenHullEdge_m), "convex",
+                options.max_fallback_candidates);
+    } catch (const InputError&) {
+      // flat or too few points: no convex model
+    }
+  }
+  oj["occupancy"] = occupancy_json;
   oj["grasps_seen_through"] = seen_through;
+  oj["grasps_off_silhouette"] = off_silhouette;
   rankBySeenContacts(&plan.grasps, options.completed_contact_weight, options.max_grasps_per_object);
-  oj["candidates_used"] = plan.stats.candidates;
-  t = Clock::now();
-  r.plan_s = secondsBetween(t0, t);
+  oj["candidates_used"] = candidates_used;
   nlohmann::json pj = planResultToJson(plan, "object " + std::to_string(obj.id), hand.name(), po);
   pj.erase("timing");
   addRobotGraspFields(pj["grasps"], plan.grasps, hand, scene.robot, "scan", "object_" + std::to_string(obj.id) + "_");
@@ -336,7 +425,7 @@ ObjectResult planObject(const SegmentedObject& obj, const SceneContext& scene, c
     r.best = renderGraspsOf(plan.grasps, hand, 1, "object " + std::to_string(obj.id) + ": ").front();
   }
   pj["object"] = obj.id;
-  pj["completion"] = cj;
+  pj["completion"] = oj["completion"];
   r.grasps_file = std::move(pj);
   r.model_colours = completionColours(completion);
   r.model = std::move(completion.mesh);

@@ -13,6 +13,7 @@
 #include "raygrasp/grasping/planner.hpp"
 #include "raygrasp/grasping/quality.hpp"
 #include "raygrasp/hand/hand_model.hpp"
+#include "raygrasp/perception/camera.hpp"
 #include "raygrasp/perception/scan_io.hpp"
 #include "raygrasp/pipelines/grasp_output.hpp"
 #include "raygrasp/perception/segmentation.hpp"
@@ -47,6 +48,16 @@ PlanResult escalatingPlan(const TriangleMesh& mesh_W, const HandModel& hand, con
                           int max_candidates, const std::function<bool(const PlannedGrasp&)>& keep = {},
                           int* dropped = nullptr);
 
+/// Whether `q_W` (scan frame) projects onto the seen silhouette of `object` in the organized scan
+/// `scan` (pixels of its image window that hold one of its points), within `tolerance_m` at the
+/// point's depth. Every point of an object projects inside its silhouette, so completed surface
+/// outside it is not the object's: a mirror or support prism that reaches past the silhouette
+/// (into another object's pixels, the table's, or unmeasured ones) is invented there (the visual
+/// hull's constraint, Laurentini, PAMI 1994; issue 16). True when there is no image to test
+/// (an unorganized scan or no camera).
+bool onSeenSilhouette(const Eigen::Vector3d& q_W, const SegmentedObject& object, const PointCloud& scan,
+                      const CameraIntrinsics& camera, bool has_camera, double tolerance_m);
+
 struct ScanFlowOptions {
   /// Required for depth PNGs: fx fy cx cy (YAML or JSON, perception/camera.hpp) or an OpenCV
   /// calibration file (%YAML:1.0: camera_matrix, distortion_coefficients).
@@ -68,6 +79,15 @@ struct ScanFlowOptions {
   /// When an object gets no grasp from `candidates`, rounds of new candidates grow the total 4x
   /// up to this many (escalatingPlan); <= candidates: never escalate.
   int max_candidates = 400;
+  /// When the model's rounds give an object no grasp, fallback plans in turn until one finds a
+  /// grasp (`scan --no-fallbacks`: none; summary.json completion.fallback names the one used).
+  /// When no symmetry hypothesis survives, the support prism (CompletionOptions::support_prism):
+  /// a two-finger hand plans on it first (a seen surface alone has no far side to close on), a
+  /// hand of 3+ fingers after its seen surface gave no grasp ("support_prism", rounds up to
+  /// max_candidates). Then the convex model of the model's points, or of the seen surface for a
+  /// prism ("convex", convexModel), with rounds up to max_fallback_candidates.
+  bool fallbacks = true;
+  int max_fallback_candidates = 100;
   unsigned long seed = 1;         ///< planner seed (objects get seed, seed+1, ...)
   Measure measure = Measure::Q1;  ///< grasp quality measure the planner ranks by
   double friction = 0.5;          ///< Coulomb friction coefficient mu of the contacts
@@ -78,6 +98,10 @@ struct ScanFlowOptions {
   /// Grasps rank by the planner's key times this per contact on completed (unseen) surface
   /// (grasping/grasp_ranking.hpp; `scan --completed-weight`). 1: completed contacts count fully.
   double completed_contact_weight = 0.5;
+  /// A grasp with a contact on completed surface that does not project onto its object's seen
+  /// silhouette within this (onSeenSilhouette) is dropped before a round is judged, like one
+  /// with a contact in seen free space; < 0: no silhouette test.
+  double silhouette_tolerance_m = 0.005;
   double occupancy_resolution_m = 0.005;  ///< OctoMap cell size near the objects
   bool completion = true;                 ///< mirror-symmetry completion of the unseen back
   /// Plan on the convex hull of the seen and mirrored points instead of the stitched mesh: closed
