@@ -121,17 +121,19 @@ bool contactOnPart(const Eigen::Vector3d& x, const Labelled& s, const std::vecto
 // parts grasped (osd-score.py's definitions). learn33's pile holds 8 labelled parts, among them
 // the insides of two mugs and a bowl, each labelled apart from its outside: the inside of the far
 // mug, which the support merge joins to the mug, is not segmented on its own. Grasps are the
-// parallel jaw's on the current candidate generator (most seen-only objects get none: issue 14).
+// parallel jaw's with the scan's default fallbacks: objects no symmetry plane survives for (the
+// pile's mugs and bowl seen from one side) are grasped on their support prism or convex model.
 struct SceneCase {
   std::string file;
   int max_missing_parts;  // parts - segmented <= this
   int max_false_segments;
   int min_grasped;
+  int min_seen_only_grasped;  // objects without an accepted symmetry plane that get a grasp
 };
 // ctest lists a parameter by PrintTo: the scene and its floors, not the struct's bytes.
 void PrintTo(const SceneCase& c, std::ostream* os) {
   *os << c.file << ", missing <= " << c.max_missing_parts << ", false <= " << c.max_false_segments
-      << ", grasped >= " << c.min_grasped;
+      << ", grasped >= " << c.min_grasped << ", seen-only grasped >= " << c.min_seen_only_grasped;
 }
 
 class OsdScene : public ::testing::TestWithParam<SceneCase> {};
@@ -171,9 +173,14 @@ TEST_P(OsdScene, ScanFlowGraspsLieOnTheirObjects) {
   }
   const auto& objects = r.summary["objects"];
   EXPECT_TRUE(r.summary["off_table"].empty());
-  int grasped = 0;
+  int grasped = 0, seen_only_grasped = 0;
   for (std::size_t k = 0; k < objects.size(); ++k) {
     const auto& o = objects[k];
+    if (!o["completion"]["completed"].get<bool>() && !o["grasps"].empty()) {
+      ++seen_only_grasped;
+      EXPECT_TRUE(o["completion"].contains("fallback") || o["completion"]["model"]["kind"] == "support_prism")
+          << "object " << k;
+    }
     ASSERT_EQ(o["id"].get<std::size_t>(), k);
     const std::vector<int> indices = flowObjectIndices(s, out / "objects" / std::to_string(k) / "partial.ply");
     EXPECT_GT(indices.size(), o["points"].get<std::size_t>() * 9 / 10);
@@ -195,6 +202,7 @@ TEST_P(OsdScene, ScanFlowGraspsLieOnTheirObjects) {
   }
   fs::remove_all(out);
   EXPECT_GE(grasped, c.min_grasped);
+  EXPECT_GE(seen_only_grasped, c.min_seen_only_grasped);
   // The same segments again after a whole flow in this process (LCCP's graph is ordered by heap
   // address; supervoxel_lccp.cpp keeps the result independent of it).
   const SceneSegmentation again = segmentScene(s.scan);
@@ -205,7 +213,30 @@ TEST_P(OsdScene, ScanFlowGraspsLieOnTheirObjects) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Bundled, OsdScene,
-                         ::testing::Values(SceneCase{"learn20.pcd", 0, 0, 1}, SceneCase{"learn33.pcd", 1, 1, 1}),
+                         ::testing::Values(SceneCase{"learn20.pcd", 0, 0, 1, 0}, SceneCase{"learn33.pcd", 1, 1, 3, 2}),
                          [](const ::testing::TestParamInfo<SceneCase>& i) {
                            return i.param.file.substr(0, i.param.file.find('.'));
                          });
+
+// Without the fallbacks a seen surface alone gives the parallel jaw nothing to close on: none of
+// learn33's objects without an accepted symmetry plane is grasped (the cross-check of the floor
+// above: the fallbacks are what grasps them).
+TEST(OsdSceneFallbacks, SeenOnlyObjectsUngraspedWithoutFallbacks) {
+  const fs::path out = fs::temp_directory_path() / ("rg_osd_nofb_" + std::to_string(::getpid()));
+  fs::remove_all(out);
+  ScanFlowOptions opt;
+  opt.threads = 2;
+  opt.write_picture = false;
+  opt.write_meshes = false;
+  opt.fallbacks = false;
+  const ScanFlowResult r = runScanFlow(kOsd + "learn33.pcd", opt, out.string());
+  int seen_only = 0;
+  for (const auto& o : r.summary["objects"]) {
+    if (o["completion"]["completed"].get<bool>()) continue;
+    ++seen_only;
+    EXPECT_TRUE(o["grasps"].empty()) << "object " << o["id"];
+    EXPECT_FALSE(o["completion"].contains("fallback"));
+  }
+  EXPECT_GE(seen_only, 2);
+  fs::remove_all(out);
+}

@@ -232,6 +232,18 @@ TEST(ScanCli, BadInputExitsTwoWithoutOutput) {
                             "--candidates", "0", "--out", (d / "o").string()});
   EXPECT_EQ(cand.exit_code, 2);
   EXPECT_NE(cand.err.find("candidates"), std::string::npos) << cand.err;
+  for (const std::vector<std::string>& bad : {std::vector<std::string>{"--silhouette-tolerance", "0.2"},
+                                              {"--silhouette-tolerance", "nan"},
+                                              {"--max-fallback-candidates", "0"}}) {
+    std::vector<std::string> args = {"scan",
+                                     std::string(RAYGRASP_DATA_DIR) + "/scans/table_scene_mug_stereo_textured.pcd",
+                                     "--out", (d / "o").string()};
+    args.insert(args.end(), bad.begin(), bad.end());
+    const auto r = runCli(args);
+    EXPECT_EQ(r.exit_code, 2) << bad[0] << " " << bad[1];
+    EXPECT_NE(r.err.find(bad[0]), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(d / "o"));
+  }
   const auto view = runCli({"synth", std::string(RAYGRASP_DATA_DIR) + "/objects/banana.obj", "--view", "10,95,0.5",
                             "--out", (d / "x.pcd").string()});
   EXPECT_EQ(view.exit_code, 2);

@@ -1,8 +1,12 @@
 // The scan flow's per-object planning rules (scan_flow.hpp): the planning shell a hand gets
-// around its object's model, and the escalating plan's rounds.
+// around its object's model, the escalating plan's rounds, and the silhouette test of completed
+// contacts.
 #include "raygrasp/pipelines/scan_flow.hpp"
 
 #include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
 
 #include "raygrasp/geometry/primitives.hpp"
 #include "raygrasp/hand/hand_model.hpp"
@@ -93,3 +97,72 @@ TEST(ScanFlow, EscalatingPlanDropsRefusedGraspsBeforeJudgingARound) {
   EXPECT_EQ(none.stats.candidates, 400);
   EXPECT_GT(dropped, touching_top);
 }
+
+namespace raygrasp {
+namespace {
+
+// A 40 x 30 pixel object window at pixel (300, 200) of a 640 x 480 scan, 0.8 m from a sensor at
+// the origin looking down +z (identity orientation), pinhole fx = fy = 500, principal point
+// (320, 240); the window's left half holds the object's points, the right half is NaN.
+struct SilhouetteCase {
+  PointCloud scan;
+  SegmentedObject object;
+  CameraIntrinsics camera;
+  SilhouetteCase() {
+    camera.fx = camera.fy = 500;
+    camera.cx = 320;
+    camera.cy = 240;
+    scan.width = 640;
+    scan.height = 480;
+    scan.points.assign(640 * 480, Eigen::Vector3f::Constant(std::numeric_limits<float>::quiet_NaN()));
+    object.window_u0 = 300;
+    object.window_v0 = 200;
+    object.cloud.width = 40;
+    object.cloud.height = 30;
+    object.cloud.points.assign(40 * 30, Eigen::Vector3f::Constant(std::numeric_limits<float>::quiet_NaN()));
+    for (int v = 0; v < 30; ++v)
+      for (int u = 0; u < 20; ++u) object.cloud.points[v * 40 + u] = pixelPoint(300 + u, 200 + v, 0.8).cast<float>();
+  }
+  // The point at depth z (m) that projects onto pixel (u, v).
+  Eigen::Vector3d pixelPoint(double u, double v, double z) const {
+    return {(u - camera.cx) * z / camera.fx, (v - camera.cy) * z / camera.fy, z};
+  }
+};
+
+}  // namespace
+
+TEST(ScanFlow, OnSeenSilhouetteIsTheObjectsPixelsGrownByTheToleranceAtThePointsDepth) {
+  const SilhouetteCase c;
+  // Inside the object's pixels, at any depth behind them (the unseen back projects there).
+  EXPECT_TRUE(onSeenSilhouette(c.pixelPoint(310, 215, 0.8), c.object, c.scan, c.camera, true, 0.0));
+  EXPECT_TRUE(onSeenSilhouette(c.pixelPoint(310, 215, 0.9), c.object, c.scan, c.camera, true, 0.0));
+  // The window's NaN half (another thing's pixels) is outside; 5 px right of the last object
+  // column (u = 319) at 0.8 m is 8 mm: a 10 mm tolerance reaches it, a 5 mm one does not.
+  EXPECT_FALSE(onSeenSilhouette(c.pixelPoint(330, 215, 0.8), c.object, c.scan, c.camera, true, 0.0));
+  EXPECT_FALSE(onSeenSilhouette(c.pixelPoint(324, 215, 0.8), c.object, c.scan, c.camera, true, 0.005));
+  EXPECT_TRUE(onSeenSilhouette(c.pixelPoint(324, 215, 0.8), c.object, c.scan, c.camera, true, 0.010));
+  // Far outside the window, and behind the sensor.
+  EXPECT_FALSE(onSeenSilhouette(c.pixelPoint(100, 100, 0.8), c.object, c.scan, c.camera, true, 0.01));
+  EXPECT_FALSE(onSeenSilhouette(Eigen::Vector3d(0, 0, -0.5), c.object, c.scan, c.camera, true, 0.01));
+  // Without an image there is nothing to test.
+  EXPECT_TRUE(onSeenSilhouette(c.pixelPoint(100, 100, 0.8), c.object, c.scan, c.camera, false, 0.01));
+  PointCloud unorganized = c.scan;
+  unorganized.width = static_cast<int>(unorganized.points.size());
+  unorganized.height = 1;
+  EXPECT_TRUE(onSeenSilhouette(c.pixelPoint(100, 100, 0.8), c.object, unorganized, c.camera, true, 0.01));
+}
+
+TEST(ScanFlow, OnSeenSilhouetteFollowsTheSensorPose) {
+  // The same scene with the sensor moved to (1, 2, 3) and turned 90 degrees about its z axis: a
+  // point given in the scan frame is tested in the sensor frame.
+  SilhouetteCase c;
+  const Eigen::Quaterniond q(Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitZ()));
+  c.scan.sensor_origin = Eigen::Vector3d(1, 2, 3);
+  c.scan.sensor_orientation = q;
+  auto to_scan = [&](const Eigen::Vector3d& p_S) { return Eigen::Vector3d(q * p_S + c.scan.sensor_origin); };
+  EXPECT_TRUE(onSeenSilhouette(to_scan(c.pixelPoint(310, 215, 0.8)), c.object, c.scan, c.camera, true, 0.0));
+  EXPECT_FALSE(onSeenSilhouette(c.pixelPoint(310, 215, 0.8), c.object, c.scan, c.camera, true, 0.0));
+  EXPECT_FALSE(onSeenSilhouette(to_scan(c.pixelPoint(330, 215, 0.8)), c.object, c.scan, c.camera, true, 0.0));
+}
+
+}  // namespace raygrasp
