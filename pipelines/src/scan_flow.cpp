@@ -354,36 +354,49 @@ ObjectResult planObject(const SegmentedObject& obj, const SceneContext& scene, c
   // this model and the shell around it where the fingertips go: the model stands in for them,
   // CollisionWorld object), then the escalating rounds.
   nlohmann::json occupancy_json;
-  auto plan_on = [&](const CompletionResult& model, const PlannerOptions& opts, int max_candidates) {
+  // `reuse`: plan on the primary model's planning occupancy (a convex model of a completed
+  // model: the hull holds the model, and its faces lie within the open hand's shell of it).
+  std::optional<PlanningOccupancy> primary_planning;
+  auto plan_on = [&](const CompletionResult& model, const PlannerOptions& opts, int max_candidates, bool reuse) {
     const auto t_occ = Clock::now();
-    PlanningOccupancyOptions pocc;
-    pocc.shell_m = options.shell_m >= 0
-                       ? options.shell_m
-                       : planningShell_m(hand, model.completed || model.model == CompletionModel::SupportPrism,
-                                         options.occupancy_resolution_m);
-    const PlanningOccupancy planning = planningOccupancy(*scene.occupancy, model.mesh, pocc);
-    occupancy_json = {
-        {"shell_m", pocc.shell_m},
-        {"volume_found", planning.volume_found},
-        {"released_unknown_cells", planning.released_unknown},
-        {"released_occupied_cells", planning.released_occupied},
-    };
+    PlanningOccupancy own;
+    const PlanningOccupancy* planning = reuse && primary_planning ? &*primary_planning : nullptr;
+    if (!planning) {
+      PlanningOccupancyOptions pocc;
+      pocc.shell_m = options.shell_m >= 0
+                         ? options.shell_m
+                         : planningShell_m(hand, model.completed || model.model == CompletionModel::SupportPrism,
+                                           options.occupancy_resolution_m);
+      own = planningOccupancy(*scene.occupancy, model.mesh, pocc);
+      occupancy_json = {
+          {"shell_m", pocc.shell_m},
+          {"volume_found", own.volume_found},
+          {"released_unknown_cells", own.released_unknown},
+          {"released_occupied_cells", own.released_occupied},
+      };
+      if (!primary_planning) {
+        primary_planning = std::move(own);
+        planning = &*primary_planning;
+      } else {
+        planning = &own;
+      }
+    }
     const auto t_plan = Clock::now();
     r.planning_occupancy_s += secondsBetween(t_occ, t_plan);
     PlannerOptions o = opts;
-    o.occupancy = &planning.map;
+    o.occupancy = &planning->map;
     o.completed_triangles = model.completed_triangles;
     PlanResult p = escalatingPlan(model.mesh, hand, o, max_candidates, on_object);
     r.plan_s += secondsBetween(t_plan, Clock::now());
     return p;
   };
-  PlanResult plan = plan_on(completion, po, options.max_candidates);
+  PlanResult plan = plan_on(completion, po, options.max_candidates, false);
   int candidates_used = plan.stats.candidates;
   // Fallbacks while the object has no grasp (ScanFlowOptions::fallbacks): for a seen surface
   // alone the support prism, then the convex model of the same points (closed, without the
   // slivers and holes of a noisy stitched surface).
-  auto try_model = [&](CompletionResult&& model, const char* name, int max_candidates) {
-    PlanResult p = plan_on(model, po, max_candidates);
+  auto try_model = [&](CompletionResult&& model, const char* name, int max_candidates, bool reuse) {
+    PlanResult p = plan_on(model, po, max_candidates, reuse);
     candidates_used += p.stats.candidates;
     if (p.grasps.empty()) return;
     plan = std::move(p);
@@ -391,14 +404,14 @@ ObjectResult planObject(const SegmentedObject& obj, const SceneContext& scene, c
     oj["completion"]["fallback"] = name;
   };
   if (options.fallbacks && plan.grasps.empty() && fallback_prism)
-    try_model(std::move(*fallback_prism), "support_prism", options.max_candidates);
+    try_model(std::move(*fallback_prism), "support_prism", options.max_candidates, false);
   if (options.fallbacks && plan.grasps.empty() && !options.convex_model) {
     // A prism is convex already: the convex model of its seen surface instead.
     const CompletionResult& base =
         completion.model == CompletionModel::SupportPrism ? seenSurface(completion, r.partial) : completion;
     try {
       try_model(convexModel(base, r.partial.vertices.size(), kMaxSeenHullEdge_m), "convex",
-                options.max_fallback_candidates);
+                options.max_fallback_candidates, completion.completed);
     } catch (const InputError&) {
       // flat or too few points: no convex model
     }

@@ -73,8 +73,8 @@ struct ScanFlowOptions {
   /// Candidate generator (PlannerOptions::generator); the hand-first ones approach from the
   /// sensor's side and from above the table, never through it (PlannerOptions::view_point_W).
   /// Default in a scan (scanGenerator): approach for hands of 3+ fingers, the paper's contacts
-  /// for two, which on the OSD scenes and the mug scan find grasps on as many objects as the
-  /// antipodal sampler (README).
+  /// for two, which on the OSD scenes and the mug scan find more grasps than the antipodal
+  /// sampler (DESIGN.md).
   Generator generator = Generator::Default;
   /// When an object gets no grasp from `candidates`, rounds of new candidates grow the total 4x
   /// up to this many (escalatingPlan); <= candidates: never escalate.
