@@ -5,17 +5,19 @@ false segments), with wall time and peak memory per run.
 
 usage: scripts/bench_osd.py [--bin build/bin/raygrasp] [--baseline OTHER_BINARY]
            [--scenes ../shared/datasets/scans/osd] [--scorer ../shared/tools/osd-score.py]
-           [--out results/bench_osd] [--repeat 1] [--unorganized | --voxel CELL_M] [-- extra scan options...]
+           [--out results/bench_osd] [--repeat 1] [--unorganized | --voxel CELL_M] [--new-args "OPTIONS"]
+           [-- extra scan options...]
 
 With --baseline, both binaries run on every scene in alternation (same machine state), so the
-two columns are a same-run comparison. With --unorganized each scene is scanned as it would be
+two columns are a same-run comparison. --new-args (one shell-quoted string) goes to --bin only, for
+options the baseline does not know. With --unorganized each scene is scanned as it would be
 stored after a crop or NaN filter (its finite points only, in a seeded random order, no image
 structure) and scored against its labels as usual; with --voxel CELL_M as a voxel-downsampled
 cloud (the centroid of each cell's points: scattered, no pixel grid), where only the grasped
-parts score (a segment holds the centroids, not the labelled points). Needs Debian's python3-numpy and
-python3-scipy (scorer).
+parts score (a segment holds the centroids, not the labelled points). Needs Debian's
+python3-numpy and python3-scipy (scorer).
 """
-import argparse, glob, json, os, re, statistics, subprocess, sys, time
+import argparse, glob, json, os, re, shlex, statistics, subprocess, sys, time
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
@@ -76,6 +78,7 @@ def main():
     ap.add_argument("--repeat", type=int, default=1)
     ap.add_argument("--unorganized", action="store_true")
     ap.add_argument("--voxel", type=float, default=0.0)
+    ap.add_argument("--new-args", default="", help="scan options for --bin only (one shell-quoted string)")
     ap.add_argument("extra", nargs="*")
     a = ap.parse_args()
     scenes = sorted(glob.glob(os.path.join(a.scenes, "*.pcd")),
@@ -92,7 +95,8 @@ def main():
             for name, binary in (bins if rep % 2 == 0 else bins[::-1]):
                 out = os.path.join(a.out, name, tag)
                 subprocess.run(["rm", "-rf", out])
-                rc, wall, rss, err = run_scan(binary, scan, out, a.extra)
+                extra = a.extra + (shlex.split(a.new_args) if name == "new" else [])
+                rc, wall, rss, err = run_scan(binary, scan, out, extra)
                 if rep == 0:
                     rows[name].append({"scene": tag, "rc": rc, "walls": [], "rss": [],
                                        "score": score(a.scorer, scene, out)})
