@@ -2,8 +2,9 @@
 // each object and view, in the same run: unchecked hypotheses (`unchecked`: no table, support or
 // depth checks, the stitched model partial + mirror + seam strip + hole fills, completed contacts
 // ranked like seen ones), the scan flow's defaults (`default`: checked hypotheses, stitched
-// model, completed contacts weighted), and the alpha wrap (`wrap`: the defaults with the
-// alpha-wrapped model).
+// model, completed contacts weighted), the alpha wrap (`wrap`: the defaults with the
+// alpha-wrapped model), and the turn refinement (`turned`: the defaults with the symmetry plane
+// also turned where the free-space evidence favours it).
 //
 // Counters per object and model:
 //   completed_med_mm, completed_p95_mm  distance of the completed-only surface (triangles flagged
@@ -13,6 +14,8 @@
 //   grasp_holds                         1: contacts within 3 mm and, for two fingers, antipodal on
 //                                       the true normals (force-closure on them otherwise)
 //   grasp_completed                     contacts of the best grasp on completed surface
+//   grasps, grasps_holding              the object's grasps (up to the flow's 10), and how many of
+//                                       them hold (ranking or generation: is any of them good?)
 //   margin_deg, true_margin_deg         two fingers: the best grasp's antipodal margin (friction
 //                                       cone half-angle minus the larger angle between the
 //                                       closing line and a contact normal) on the model's
@@ -162,10 +165,48 @@ const View& viewOf(const fs::path& mesh_path, int azimuth_deg) {
   return cache.emplace(key, std::move(v)).first->second;
 }
 
+// Whether a grasp of the flow's JSON holds on the true surface: its contacts within 3 mm of it
+// and, for two fingers, antipodal on the true normals (force-closure on them otherwise).
+struct GraspVerdict {
+  bool holds = false, two_fingers = false;
+  double worst_m = 0, true_margin_rad = 0;
+  int on_completed = 0;
+};
+
+GraspVerdict judgeOnTruth(const nlohmann::json& grasp, const TriangleMesh& truth) {
+  GraspVerdict out;
+  Grasp g;
+  g.friction = grasp["friction"].get<double>();
+  for (const auto& ct : grasp["contacts"]) {
+    Contact cc;
+    cc.position = Eigen::Vector3d(ct["position"][0].get<double>(), ct["position"][1].get<double>(),
+                                  ct["position"][2].get<double>());
+    out.worst_m = std::max(out.worst_m, closest(truth, cc.position, &cc.normal));
+    out.on_completed += ct.value("completed", false) ? 1 : 0;
+    g.contacts.push_back(cc);
+  }
+  if (grasp.contains("torque_origin"))
+    for (int k = 0; k < 3; ++k) g.torque_origin[k] = grasp["torque_origin"][k].get<double>();
+  if (grasp.contains("torque_scale")) g.torque_scale = grasp["torque_scale"].get<double>();
+  out.holds = out.worst_m <= 0.003;
+  if (g.contacts.size() == 2) {
+    out.two_fingers = true;
+    const Eigen::Vector3d line = (g.contacts[1].position - g.contacts[0].position).normalized();
+    const double cone = std::atan(g.friction);
+    out.true_margin_rad = cone - std::max(std::acos(std::clamp(line.dot(-g.contacts[0].normal), -1.0, 1.0)),
+                                          std::acos(std::clamp((-line).dot(-g.contacts[1].normal), -1.0, 1.0)));
+    out.holds = out.holds && out.true_margin_rad > 0;
+  } else {
+    out.holds = out.holds && evaluateQuality(g, Measure::Q1).force_closure;
+  }
+  return out;
+}
+
 enum class Variant {
   Unchecked,  // stitched model, no table/depth checks on the hypotheses, completed contacts count fully
   Default,    // the scan flow's defaults: checked hypotheses, stitched model, completed contacts weighted
   Wrap,       // the defaults with the alpha-wrapped model
+  Turned,     // the defaults with the plane's turn refinement (CompletionOptions::turn_refinement_steps 4)
 };
 
 void BM_Completion(benchmark::State& state, const fs::path& mesh_path, int azimuth_deg, Variant variant) {
@@ -174,6 +215,7 @@ void BM_Completion(benchmark::State& state, const fs::path& mesh_path, int azimu
   flow.threads = 2;
   flow.write_picture = false;
   flow.completion_options.model = variant == Variant::Wrap ? CompletionModel::AlphaWrap : CompletionModel::Stitched;
+  if (variant == Variant::Turned) flow.completion_options.turn_refinement_steps = 4;
   if (variant == Variant::Unchecked) {
     flow.completed_contact_weight = 1.0;
     flow.completion_options.max_below_table_fraction = 1.0;
@@ -248,39 +290,23 @@ void BM_Completion(benchmark::State& state, const fs::path& mesh_path, int azimu
     const nlohmann::json& objs = r.summary["objects"];
     state.counters["grasp_holds"] = 0;
     if (objs.empty() || objs[0]["grasps"].empty()) continue;
-    const nlohmann::json& best = objs[0]["grasps"][0];
-    Grasp g;
-    g.friction = best["friction"].get<double>();
-    double worst = 0;
-    int on_completed = 0;
-    for (std::size_t k = 0; k < best["contacts"].size(); ++k) {
-      const auto& ct = best["contacts"][k];
-      Contact cc;
-      cc.position = Eigen::Vector3d(ct["position"][0].get<double>(), ct["position"][1].get<double>(),
-                                    ct["position"][2].get<double>());
-      worst = std::max(worst, closest(v.truth_S, cc.position, &cc.normal));
-      on_completed += ct.value("completed", false) ? 1 : 0;
-      g.contacts.push_back(cc);
+    const nlohmann::json& grasps = objs[0]["grasps"];
+    state.counters["grasps"] = static_cast<double>(grasps.size());
+    int holding = 0;
+    for (std::size_t gi = 0; gi < grasps.size(); ++gi) {
+      const GraspVerdict verdict = judgeOnTruth(grasps[gi], v.truth_S);
+      holding += verdict.holds ? 1 : 0;
+      if (gi != 0) continue;
+      state.counters["grasp_max_mm"] = 1e3 * verdict.worst_m;
+      state.counters["grasp_holds"] = verdict.holds ? 1 : 0;
+      state.counters["grasp_completed"] = verdict.on_completed;
+      if (verdict.two_fingers) {
+        state.counters["true_margin_deg"] = verdict.true_margin_rad * 180 / M_PI;
+        if (grasps[gi].contains("antipodal_margin_rad"))
+          state.counters["margin_deg"] = grasps[gi]["antipodal_margin_rad"].get<double>() * 180 / M_PI;
+      }
     }
-    if (best.contains("torque_origin"))
-      for (int k = 0; k < 3; ++k) g.torque_origin[k] = best["torque_origin"][k].get<double>();
-    if (best.contains("torque_scale")) g.torque_scale = best["torque_scale"].get<double>();
-    bool holds = worst <= 0.003;
-    if (g.contacts.size() == 2) {
-      const Eigen::Vector3d line = (g.contacts[1].position - g.contacts[0].position).normalized();
-      const double cone = std::atan(g.friction);
-      const double true_margin = cone - std::max(std::acos(std::clamp(line.dot(-g.contacts[0].normal), -1.0, 1.0)),
-                                                 std::acos(std::clamp((-line).dot(-g.contacts[1].normal), -1.0, 1.0)));
-      holds = holds && true_margin > 0;
-      state.counters["true_margin_deg"] = true_margin * 180 / M_PI;
-      if (best.contains("antipodal_margin_rad"))
-        state.counters["margin_deg"] = best["antipodal_margin_rad"].get<double>() * 180 / M_PI;
-    } else {
-      holds = holds && evaluateQuality(g, Measure::Q1).force_closure;
-    }
-    state.counters["grasp_max_mm"] = 1e3 * worst;
-    state.counters["grasp_holds"] = holds ? 1 : 0;
-    state.counters["grasp_completed"] = on_completed;
+    state.counters["grasps_holding"] = holding;
   }
 }
 
@@ -296,7 +322,7 @@ int main(int argc, char** argv) {
     for (int az : {30, 150, 270})
       for (const auto& [label, variant] :
            {std::make_pair("unchecked", Variant::Unchecked), std::make_pair("default", Variant::Default),
-            std::make_pair("wrap", Variant::Wrap)})
+            std::make_pair("wrap", Variant::Wrap), std::make_pair("turned", Variant::Turned)})
         benchmark::RegisterBenchmark(("BM_Completion/" + name + "/" + label + "/az" + std::to_string(az)).c_str(),
                                      BM_Completion, m, az, variant)
             ->Unit(benchmark::kMillisecond)

@@ -30,6 +30,8 @@ void CompletionOptions::validate() const {
   need(compactness_weight >= 0, "compactness_weight must be >= 0");
   need(facing_weight >= 0 && std::isfinite(facing_weight), "facing_weight must be >= 0");
   need(max_violation >= 0 && max_violation <= 1, "max_violation in [0, 1]");
+  need(revolution_max_rms >= 0 && revolution_max_rms <= 1, "revolution_max_rms in [0, 1]");
+  need(turn_refinement_steps >= 0 && turn_refinement_steps <= 8, "turn_refinement_steps in [0, 8]");
   need(max_hole_edges >= 0, "max_hole_edges must be >= 0");
   need(table_tolerance_m >= 0 && std::isfinite(table_tolerance_m), "table_tolerance_m must be >= 0");
   need(max_below_table_fraction >= 0 && max_below_table_fraction <= 1, "max_below_table_fraction in [0, 1]");
@@ -557,12 +559,117 @@ void supportPrism(const TriangleMesh& partial, const HypothesisContext& ctx, Com
 }
 }  // namespace
 
+namespace {
+// The axis of a surface of revolution about the table's normal, from the seen surface: every
+// normal line of such a surface meets its axis, so the axis' foot on the table is the
+// least-squares intersection of the seen normals' horizontal lines (the sides; the top's normals
+// carry no horizontal direction). The object is taken to be round only when those lines pass
+// within max_rms_ratio of the median radius of the point (RMS), and the normals span directions
+// (the smaller eigenvalue of the normal-equation matrix at least a fifth of the count: a box's
+// faces give parallel lines that meet nowhere). Such an object is symmetric about every vertical
+// plane through its axis; the one facing the sensor mirrors the seen half onto the unseen back.
+// Returns the plane (point on the axis, unit normal along the horizontal view of the axis).
+std::optional<std::pair<Eigen::Vector3d, Eigen::Vector3d>> revolutionPlane(const TriangleMesh& partial,
+                                                                           const HypothesisContext& ctx,
+                                                                           const Eigen::Vector3d& sensor,
+                                                                           double max_rms_ratio) {
+  std::vector<Eigen::Vector3d> normals(partial.vertices.size(), Eigen::Vector3d::Zero());
+  for (const auto& t : partial.triangles) {
+    const Eigen::Vector3d n =
+        (partial.vertices[t[1]] - partial.vertices[t[0]]).cross(partial.vertices[t[2]] - partial.vertices[t[0]]);
+    for (int k = 0; k < 3; ++k) normals[t[k]] += n;
+  }
+  std::vector<Eigen::Vector2d> P, N;
+  Eigen::Matrix2d A = Eigen::Matrix2d::Zero();
+  Eigen::Vector2d b = Eigen::Vector2d::Zero();
+  for (std::size_t i = 0; i < partial.vertices.size(); ++i) {
+    const double len = normals[i].norm();
+    if (!(len > 0)) continue;
+    const Eigen::Vector3d n = normals[i] / len;
+    const Eigen::Vector2d nh(n.dot(ctx.e1), n.dot(ctx.e2));
+    if (nh.norm() < 0.7) continue;  // the top, or a slope: little horizontal direction
+    const Eigen::Vector3d& v = partial.vertices[i];
+    const Eigen::Vector2d p((v - ctx.centroid).dot(ctx.e1), (v - ctx.centroid).dot(ctx.e2));
+    const Eigen::Vector2d u = nh.normalized();
+    const Eigen::Matrix2d Q = Eigen::Matrix2d::Identity() - u * u.transpose();
+    A += Q;
+    b += Q * p;
+    P.push_back(p);
+    N.push_back(u);
+  }
+  if (P.size() < 30) return std::nullopt;
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> es(A);
+  if (!(es.eigenvalues()(0) >= 0.2 * static_cast<double>(P.size()))) return std::nullopt;
+  const Eigen::Vector2d axis = A.ldlt().solve(b);
+  double sq = 0;
+  std::vector<double> radius;
+  for (std::size_t i = 0; i < P.size(); ++i) {
+    const Eigen::Vector2d d = axis - P[i];
+    const double off = d.x() * N[i].y() - d.y() * N[i].x();
+    sq += off * off;
+    radius.push_back(d.norm());
+  }
+  std::nth_element(radius.begin(), radius.begin() + radius.size() / 2, radius.end());
+  const double r = radius[radius.size() / 2];
+  const double rms = std::sqrt(sq / static_cast<double>(P.size()));
+  if (!(rms <= max_rms_ratio * r)) return std::nullopt;
+  const Eigen::Vector3d x0 = ctx.centroid + axis.x() * ctx.e1 + axis.y() * ctx.e2;
+  Eigen::Vector3d m = x0 - sensor;
+  m -= m.dot(ctx.up) * ctx.up;
+  if (!(m.norm() > 1e-9)) return std::nullopt;
+  return std::make_pair(x0, Eigen::Vector3d(m.normalized()));
+}
+}  // namespace
+
 bool inSeenFreeSpace(const Eigen::Vector3d& q, const CompletionEvidence& evidence, const Eigen::Vector3d& sensor_origin,
                      double tolerance_m) {
   const Plane unused;
   const Scorer scorer{evidence, unused, sensor_origin, tolerance_m, rotation_SW(evidence)};
   return scorer.inFreeSpace(q, tolerance_m, 1) != 0;
 }
+
+namespace {
+// Refines the accepted plane's position (in place of completeBySymmetry's own search) and turns
+// it about the table's normal by up to turn_refinement_steps eighths of the fan's angular step
+// either way (the position searched at a quarter of the offset step for each turn): a plane a half step (7 deg) off its
+// object's symmetry puts a point 2 cm beside its foot 5 mm off. Scored by the mirrored points in seen free space at the
+// scan's resolution, single pixels and 3 x 3 windows counted together; a turn is taken only when it has fewer of them
+// than the unturned plane by more than twice that count's Poisson deviation plus one (nearby planes of a noisy scan
+// differ by noise), and every move passes the hypothesis checks.
+void refineTurn(const HypothesisContext& ctx, const std::vector<Eigen::Vector3d>& sample, const CompletionOptions& opt,
+                double fine_tol, Eigen::Vector3d* x0_best, Eigen::Vector3d* m_best, HypothesisCheck* check_best) {
+  auto count = [&](const Eigen::Vector3d& x0, const Eigen::Vector3d& m) {
+    int bad = 0;
+    for (const auto& p : sample) {
+      const Eigen::Vector3d q = mirror(p, x0, m);
+      bad += ctx.scorer.inFreeSpace(q, fine_tol) + ctx.scorer.inFreeSpace(q, fine_tol, 1);
+    }
+    return bad;
+  };
+  const Eigen::Vector3d m0 = *m_best;
+  const double s0 = (*x0_best - ctx.centroid).dot(m0);
+  const double step = 2.0 * opt.max_angle_rad / (opt.angle_steps - 1) / 8.0;
+  const int unturned = count(*x0_best, m0);
+  const double needed = unturned - 2.0 * std::sqrt(static_cast<double>(unturned)) - 1.0;
+  int best = unturned;
+  for (int j = -opt.turn_refinement_steps; j <= opt.turn_refinement_steps; ++j) {
+    const Eigen::Vector3d m = Eigen::AngleAxisd(j * step, ctx.up) * m0;
+    for (int k = -4; k <= 4; ++k) {
+      const double s = s0 + k * 0.25 * opt.offset_step_m;
+      if (s < 0 || (j == 0 && k == 0)) continue;
+      const Eigen::Vector3d x0 = ctx.centroid + s * m;
+      const int bad = count(x0, m);
+      if (!(bad < best && (j == 0 || bad < needed))) continue;
+      const HypothesisCheck c = ctx.check(sample, x0, m);
+      if (!c.accepted) continue;
+      best = bad;
+      *x0_best = x0;
+      *m_best = m;
+      *check_best = c;
+    }
+  }
+}
+}  // namespace
 
 CompletionResult completeBySymmetry(const TriangleMesh& partial, const std::vector<Eigen::Vector3f>& object_points,
                                     const Plane& table, const Eigen::Vector3d& sensor_origin,
@@ -596,7 +703,7 @@ CompletionResult completeBySymmetry(const TriangleMesh& partial, const std::vect
   for (std::size_t i = 0; i < pts.size(); i += stride) sample.push_back(pts[i]);
 
   double best = std::numeric_limits<double>::infinity();
-  bool found = false;
+  bool found = false, from_axis = false;
   HypothesisCheck best_check, closest_rejected;
   double closest_rejected_score = std::numeric_limits<double>::infinity();
   Eigen::Vector3d best_x0 = centroid, best_m = view;
@@ -613,6 +720,16 @@ CompletionResult completeBySymmetry(const TriangleMesh& partial, const std::vect
     for (double b : angles) near = near || std::abs(*ang - b) < 0.05;
     if (!near) angles.push_back(*ang);
   }
+  auto countRejection = [&](const HypothesisCheck& c) {
+    if (c.below_table_fraction > opt.max_below_table_fraction)
+      ++res.rejected_below_table;
+    else if (c.off_table_fraction > opt.max_off_table_fraction)
+      ++res.rejected_off_table;
+    else if (c.behind_m > c.max_behind_m)
+      ++res.rejected_behind;
+    else
+      ++res.rejected_free_space;
+  };
   for (double ang : angles) {
     const Eigen::Vector3d m = Eigen::AngleAxisd(ang, up) * view;
     for (double s = 0.0; s <= max_offset + 1e-12; s += opt.offset_step_m) {
@@ -623,14 +740,7 @@ CompletionResult completeBySymmetry(const TriangleMesh& partial, const std::vect
           c.free_space_fraction + opt.compactness_weight * (max_offset > 0 ? s / max_offset : 0.0) +
           opt.facing_weight * (opt.max_angle_rad > 0 ? std::min(1.0, std::abs(ang) / opt.max_angle_rad) : 0.0);
       if (!c.accepted) {
-        if (c.below_table_fraction > opt.max_below_table_fraction)
-          ++res.rejected_below_table;
-        else if (c.off_table_fraction > opt.max_off_table_fraction)
-          ++res.rejected_off_table;
-        else if (c.behind_m > c.max_behind_m)
-          ++res.rejected_behind;
-        else
-          ++res.rejected_free_space;
+        countRejection(c);
         if (score < closest_rejected_score) {
           closest_rejected_score = score;
           closest_rejected = c;
@@ -646,6 +756,22 @@ CompletionResult completeBySymmetry(const TriangleMesh& partial, const std::vect
       }
     }
   }
+  // A round object's axis, found from its seen normals, places the plane directly, and wins when
+  // it survives the checks; its position is not refined by free space, whose score at the scan's
+  // resolution moves it about 1 mm off an exact cylinder's axis (completion_test).
+  if (opt.revolution_max_rms > 0)
+    if (const auto axis = revolutionPlane(partial, ctx, sensor_origin, opt.revolution_max_rms)) {
+      ++res.hypotheses;
+      const HypothesisCheck c = ctx.check(sample, axis->first, axis->second);
+      if (!c.accepted) countRejection(c);
+      if (c.accepted) {
+        found = true;
+        best_check = c;
+        best_x0 = axis->first;
+        best_m = axis->second;
+        from_axis = true;
+      }
+    }
   if (!found) {
     res.violation = closest_rejected.free_space_fraction;
     res.reason = "no symmetry hypothesis survives its checks (" + std::to_string(res.hypotheses) +
@@ -657,26 +783,30 @@ CompletionResult completeBySymmetry(const TriangleMesh& partial, const std::vect
   // test at two resolutions: the coarse score's tolerance cannot tell planes a step apart, and a
   // plane off by d puts the mirrored surface 2 d off (inside a cup's opening, say).
   res.resolution_m = medianEdge(partial);
-  if (res.resolution_m > 0) {
+  if (res.resolution_m > 0 && !from_axis) {
     const double fine_tol = 2.0 * res.resolution_m;
-    auto fineScore = [&](const Eigen::Vector3d& x0) {
-      int bad = 0;
-      for (const auto& p : sample) bad += ctx.scorer.inFreeSpace(mirror(p, x0, best_m), fine_tol);
-      return static_cast<double>(bad) / static_cast<double>(sample.size());
-    };
-    const double s_best = (best_x0 - centroid).dot(best_m);
-    double best_fine = fineScore(best_x0);
-    for (int k = -4; k <= 4; ++k) {
-      const double s = s_best + k * 0.25 * opt.offset_step_m;
-      if (k == 0 || s < 0) continue;
-      const Eigen::Vector3d x0 = centroid + s * best_m;
-      const double f = fineScore(x0);
-      if (f + 1e-12 < best_fine) {
-        const HypothesisCheck c = ctx.check(sample, x0, best_m);
-        if (!c.accepted) continue;
-        best_fine = f;
-        best_x0 = x0;
-        best_check = c;
+    if (opt.turn_refinement_steps > 0 && steps > 1) {
+      refineTurn(ctx, sample, opt, fine_tol, &best_x0, &best_m, &best_check);
+    } else {
+      auto fineScore = [&](const Eigen::Vector3d& x0) {
+        int bad = 0;
+        for (const auto& p : sample) bad += ctx.scorer.inFreeSpace(mirror(p, x0, best_m), fine_tol);
+        return static_cast<double>(bad) / static_cast<double>(sample.size());
+      };
+      const double s_best = (best_x0 - centroid).dot(best_m);
+      double best_fine = fineScore(best_x0);
+      for (int k = -4; k <= 4; ++k) {
+        const double s = s_best + k * 0.25 * opt.offset_step_m;
+        if (k == 0 || s < 0) continue;
+        const Eigen::Vector3d x0 = centroid + s * best_m;
+        const double f = fineScore(x0);
+        if (f + 1e-12 < best_fine) {
+          const HypothesisCheck c = ctx.check(sample, x0, best_m);
+          if (!c.accepted) continue;
+          best_fine = f;
+          best_x0 = x0;
+          best_check = c;
+        }
       }
     }
   }

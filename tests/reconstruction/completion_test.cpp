@@ -646,3 +646,93 @@ TEST(Completion, InSeenFreeSpaceIsInFrontOfTheMeasuredDepth) {
   }
   EXPECT_GT(checked, 10);
 }
+
+namespace {
+// The angle between a vertical plane's normal and the nearest of the given horizontal unit
+// directions (up to sign), in the object frame.
+double angleToNearest(const Eigen::Vector3d& normal_O, const std::vector<Eigen::Vector2d>& directions) {
+  const Eigen::Vector2d n = Eigen::Vector2d(normal_O.x(), normal_O.y()).normalized();
+  double best = M_PI;
+  for (const auto& d : directions) best = std::min(best, std::acos(std::min(1.0, std::abs(n.dot(d.normalized())))));
+  return best;
+}
+}  // namespace
+
+// Issue 16: a round object's plane from its axis. On views of a cylinder the least-squares
+// intersection of the seen sides' normal lines puts the plane within 0.4 mm of the true axis
+// (the fan's grid and its refinement by free space alone: 0.8 mm), and its mirrored back within
+// 2 mm of the true wall.
+TEST(Completion, RoundObjectIsMirroredAboutThePlaneThroughItsAxis) {
+  for (double azimuth : {0.3, 1.4, 2.6}) {
+    SCOPED_TRACE("azimuth " + std::to_string(azimuth));
+    const Scene s = cylinderScene(0.0, azimuth);
+    ASSERT_FALSE(s.partial.triangles.empty());
+    CompletionOptions o;
+    const CompletionResult r =
+        completeBySymmetry(s.partial, s.points, s.seg.plane, Eigen::Vector3d::Zero(), imageEvidence(s), o);
+    ASSERT_TRUE(r.completed) << r.reason;
+    const Eigen::Vector3d axis_point = s.scan.X_SO * Eigen::Vector3d::Zero();
+    EXPECT_LT(std::abs((axis_point - r.plane_point).dot(r.plane_normal)), 0.0004);
+    const Eigen::Isometry3d X_OS = s.scan.X_SO.inverse();
+    std::vector<double> d;
+    for (std::size_t i = s.partial.vertices.size(); i < 2 * s.partial.vertices.size(); ++i) {
+      const Eigen::Vector3d q = X_OS * r.mesh.vertices[i];
+      if (q.z() > kH / 2 - 0.003) continue;  // the top cap
+      d.push_back(std::abs(std::hypot(q.x(), q.y()) - kR));
+    }
+    ASSERT_GT(d.size(), 100u);
+    std::sort(d.begin(), d.end());
+    EXPECT_LT(d[d.size() * 95 / 100], 0.002);
+  }
+}
+
+// Issue 16: a square box turned 7 deg off the nearest plane of the fan around the viewing
+// direction (its symmetry planes every 45 deg; the others lie outside the fan). With the turn
+// refinement the plane comes within 2.5 deg of a symmetry plane of the box; the fan alone stays
+// about 7 deg off it.
+TEST(Completion, TurnRefinementFindsTheSymmetryBetweenTheFansPlanes) {
+  const Eigen::Vector3d half(0.04, 0.04, 0.06);
+  const std::vector<Eigen::Vector2d> symmetry{{1, 0}, {0, 1}, {1, 1}, {1, -1}};
+  for (double azimuth : {0.66, 0.66 + M_PI / 2}) {
+    SCOPED_TRACE("azimuth " + std::to_string(azimuth));
+    SyntheticView view;
+    view.azimuth_rad = azimuth;
+    view.elevation_rad = 0.6;
+    view.distance_m = 0.7;
+    SyntheticScanOptions opt;
+    opt.table = true;
+    const SyntheticScan scan = renderSyntheticScan(makeBoxMesh(half), view, opt);
+    const SceneSegmentation seg = segmentScene(scan.cloud);
+    ASSERT_EQ(seg.objects.size(), 1u);
+    const TriangleMesh partial = buildPartialMesh(seg.objects[0].cloud);
+    std::vector<Eigen::Vector3f> points;
+    for (int i : seg.objects[0].indices) points.push_back(seg.cloud.points[i]);
+    CompletionEvidence ev;
+    ev.scan = &seg.cloud;
+    ev.camera = CameraIntrinsics{};
+    ev.has_camera = true;
+    const Eigen::Isometry3d X_OS = scan.X_SO.inverse();
+    CompletionOptions fan, turned;
+    turned.turn_refinement_steps = 4;
+    const CompletionResult a = completeBySymmetry(partial, points, seg.plane, Eigen::Vector3d::Zero(), ev, fan);
+    const CompletionResult b = completeBySymmetry(partial, points, seg.plane, Eigen::Vector3d::Zero(), ev, turned);
+    ASSERT_TRUE(a.completed) << a.reason;
+    ASSERT_TRUE(b.completed) << b.reason;
+    const double off_fan = angleToNearest(X_OS.linear() * a.plane_normal, symmetry);
+    const double off_turned = angleToNearest(X_OS.linear() * b.plane_normal, symmetry);
+    EXPECT_GT(off_fan, 0.09) << off_fan * 180 / M_PI << " deg";
+    EXPECT_LT(off_turned, 0.045) << off_turned * 180 / M_PI << " deg";
+  }
+}
+
+TEST(Completion, RevolutionAndTurnOptionsAreChecked) {
+  CompletionOptions o;
+  o.revolution_max_rms = -0.1;
+  EXPECT_THROW(o.validate(), InputError);
+  o = CompletionOptions{};
+  o.turn_refinement_steps = 9;
+  EXPECT_THROW(o.validate(), InputError);
+  o.turn_refinement_steps = 0;
+  o.revolution_max_rms = 0;
+  EXPECT_NO_THROW(o.validate());
+}

@@ -14,7 +14,9 @@
 // behind the seen surface than the seen surface's own depth (a single view of an object sees at
 // least its near half, up to the silhouette). The planes are a fan around the viewing direction
 // plus, for an elongated footprint, the plane across its bounding rectangle's side that faces the
-// sensor (a box turned to the sensor). The best surviving hypothesis is kept; when none survives,
+// sensor (a box turned to the sensor), plus, for a round object, the plane through its axis (from
+// the seen normals) facing the sensor, which wins when it survives. The best surviving
+// hypothesis is kept (its position refined, optionally its orientation); when none survives,
 // the model is the seen surface alone, whose unseen space behind stays unknown, which the
 // planner's occupancy treats as an obstacle (collision-safe), or with support_prism the convex
 // hull of the seen surface and its projection down to its lowest seen height.
@@ -61,6 +63,17 @@ struct CompletionOptions {
   /// half onto the unseen back, a turned one partly back onto the seen front (and leaves a gap).
   double facing_weight = 0.05;
   double max_violation = 0.15;  ///< more mirrored points in observed free space: rejected
+  /// A round object (a surface of revolution about the table's normal) is mirrored about the
+  /// vertical plane through its axis that faces the sensor, the axis being the least-squares
+  /// intersection of the seen sides' horizontal normal lines; it counts as round when those lines
+  /// pass within this fraction of its median radius of the axis (RMS). 0: off.
+  double revolution_max_rms = 0.1;
+  /// After the plane's position is refined, turn it about the table's normal by up to this many
+  /// eighths of the fan's angular step either way when the free-space evidence clearly favours
+  /// it (issue 16: a plane half a step off a bottle's symmetry puts its mirrored side 5 mm off).
+  /// 0 (default): off; on the OSD scenes and the bundled mug scan it turns planes of real, noisy
+  /// scans away from the grasps found without it (README, bench_completion `turned`).
+  int turn_refinement_steps = 0;
   /// Mirrored points more than table_tolerance_m below the table, or outside the table's extent
   /// (CompletionEvidence::table_polygon) by more than it: a hypothesis with a larger fraction of
   /// either is rejected (an object stands on the table).
