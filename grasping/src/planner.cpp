@@ -516,12 +516,20 @@ bool approachAllowed(const PlanContext& c, const Eigen::Vector3d& a_W, const Eig
 }
 
 // The hand in its preshape at X_WH is free: no collision (object but the pads, support, other
-// fingers, occupancy) and no pad centre inside the object.
+// fingers, occupancy) and no pad centre inside the object. A pad sphere reaching into the
+// support is tested first, analytically (the collision world's pad spheres against its plane):
+// a jaw rolled so that one finger is under the table fails there without an FCL query.
 bool preshapeFree(const PlanContext& c, const Eigen::Isometry3d& X_WH, const std::vector<Eigen::VectorXd>& q,
                   long long* rays) {
+  std::vector<Eigen::Vector3d> pads(c.k);
+  for (int f = 0; f < c.k; ++f) {
+    pads[f] = X_WH * fingertipFK(c.hand, f, q[f]).p_H;
+    if (c.o.check_collision && c.has_support && c.support_W.signedDistance(pads[f]) < c.hand.padRadius_m())
+      return false;
+  }
   for (int f = 0; f < c.k; ++f) {
     ++*rays;
-    if (c.caster->inside(X_WH * fingertipFK(c.hand, f, q[f]).p_H)) return false;
+    if (c.caster->inside(pads[f])) return false;
   }
   if (!c.o.check_collision) return true;
   HandPose pose;
@@ -946,112 +954,163 @@ void approachStage(const PlanContext& c, int i, CandidateRecord& rec) {
   rec.outcome = failure;
 }
 
-// One antipodal pair (Dex-Net / GPD style) and the open jaw placed across it at up to jaw_rolls
-// rolls about its axis, then closed.
+// One antipodal candidate (Dex-Net / GPD style): a boundary point, a ray into the object tilted
+// inside the friction cone and its first exit; the open jaw placed across the pair at up to
+// jaw_rolls rolls about its axis, then closed. A point whose exit normal is outside the cone
+// is given up only after kJawTilts rays (the drawn tilt, then the bisector of the inward normal
+// and the exit's outward normal, which for a locally smooth body turns the line towards both
+// normals, kept inside the cone); a pair that does not fit the stroke, or whose jaw is placed
+// free at no roll, is redrawn (up to kJawPoints points per candidate, from the candidate's own
+// stream: the candidate still depends on (seed, i) only, and is the first pair that reaches
+// the closing). A candidate that reaches none counts once, at the farthest stage any of its
+// points got to (generation, spread, friction cone, approach, palm collision).
 void antipodalStage(const PlanContext& c, int i, CandidateRecord& rec) {
   SplitMix64 rng(candidateSeed(c.o.seed, static_cast<std::uint64_t>(i)));
   const Clock::time_point t0 = Clock::now();
   const double cone = std::atan(c.o.friction);
-  Eigen::Vector3d p1;
-  int t1 = -1;
-  const bool drawn = c.sampler->sampleSurface(rng, *c.caster, &p1, &t1);
-  // Inside half the cone, area-uniform: pairs with a margin left for the exit's normal.
-  const double tilt = 0.5 * cone * std::sqrt(rng.uniform());
-  const double azimuth = rng.uniform(0.0, 2.0 * M_PI);
-  const double roll0 = rng.uniform(0.0, 2.0 * M_PI);
+  // 8 points keep a candidate under ~1 ms on the shared objects (issue 14's speed goal) while
+  // a pair's geometric tests (rays, one FCL check per roll) stay far cheaper than its quality.
+  constexpr int kJawPoints = 8;
+  constexpr int kJawTilts = 3;
   const int preshape = drawPreshape(c, rng);
-  auto reject = [&](CandidateOutcome o) {
-    rec.t_gen = secondsBetween(t0, Clock::now());
-    rec.outcome = o;
-  };
-  if (!drawn) return reject(CandidateOutcome::GenerationFailed);
-  const Eigen::Vector3d n1 = faceNormal(c.mesh, t1);
-  const Eigen::Vector3d e1 = n1.unitOrthogonal(), e2 = n1.cross(e1);
-  const Eigen::Vector3d d =
-      -(std::cos(tilt) * n1 + std::sin(tilt) * (std::cos(azimuth) * e1 + std::sin(azimuth) * e2)).normalized();
-  ++rec.rays;
-  const std::vector<RayHit> hits = c.caster->allHits(p1, d, 1e-9 * c.diag + 1e-12, 2.0 * c.diag);
-  const RayHit* exit = nullptr;
-  for (const RayHit& h : hits)
-    if (!h.entering && h.triangle != t1) {
-      exit = &h;
-      break;
-    }
-  if (exit == nullptr) return reject(CandidateOutcome::GenerationFailed);
-  const Eigen::Vector3d p2 = exit->point, n2 = exit->normal;
-  std::vector<FingertipTarget> pair(2);
-  pair[0].p_W = p1;
-  pair[0].n_W = n1;
-  pair[1].p_W = p2;
-  pair[1].n_W = n2;
-  if ((p2 - p1).norm() < 1e-9 * c.diag || !spreadFeasible(c.hand, pair)) return reject(CandidateOutcome::Spread);
-  const Eigen::Vector3d line = (p2 - p1).normalized();
-  // With pad_footprint_normals (scans) the cone test uses the normals the grasp's contacts get:
-  // the planes the pads rest on, not one noisy triangle's.
-  Eigen::Vector3d m1 = n1, m2 = n2;
-  if (c.o.pad_footprint_normals) {
-    const RobustnessProbe f1 = probeRobustness(*c.caster, p1, n1, c.robust),
-                          f2 = probeRobustness(*c.caster, p2, n2, c.robust);
-    rec.rays += f1.rays + f2.rays;
-    m1 = f1.footprint_normal_W;
-    m2 = f2.footprint_normal_W;
-  }
-  if (std::max(angleBetween(line, -m1), angleBetween(-line, -m2)) > cone) return reject(CandidateOutcome::FrictionCone);
-
+  const std::vector<Eigen::VectorXd>& q_pre = c.preshapes[preshape];
   // The jaw in H: its closing axis (finger 0's pad from finger 1's, across the approach axis)
   // and the pads' midpoint in the preshape.
-  const std::vector<Eigen::VectorXd>& q_pre = c.preshapes[preshape];
   const Eigen::Vector3d pad0 = fingertipFK(c.hand, 0, q_pre[0]).p_H, pad1 = fingertipFK(c.hand, 1, q_pre[1]).p_H;
   const Eigen::Vector3d z_H = c.hand.approachAxis_H();
   Eigen::Vector3d y_H = pad0 - pad1;
   y_H -= y_H.dot(z_H) * z_H;
-  if (y_H.norm() < 1e-9) return reject(CandidateOutcome::GenerationFailed);
+  if (y_H.norm() < 1e-9) {
+    rec.t_gen = secondsBetween(t0, Clock::now());
+    rec.outcome = CandidateOutcome::GenerationFailed;
+    return;
+  }
   y_H.normalize();
   const Eigen::Vector3d mid_H = 0.5 * (pad0 + pad1);
   Eigen::Matrix3d B_H;
   B_H << y_H, z_H, y_H.cross(z_H);
-  const Eigen::Vector3d u = (p1 - p2).normalized();  // finger 0 goes to p1
-  const Eigen::Vector3d b1 = u.unitOrthogonal(), b2 = u.cross(b1);
-  const Eigen::Vector3d mid_W = 0.5 * (p1 + p2);
-  const Clock::time_point t1c = Clock::now();
-  rec.t_gen = secondsBetween(t0, t1c);
-  // Over a table the first roll is the one nearest straight down (the others follow evenly
-  // spaced), jittered by up to +-30 deg; else a uniform one.
-  double start = roll0;
-  if (c.has_support) {
-    const Eigen::Vector3d down = -c.support_W.normal - (-c.support_W.normal).dot(u) * u;
-    if (down.norm() > 1e-6) start = std::atan2(down.dot(b2), down.dot(b1)) + (roll0 / M_PI - 1.0) * (M_PI / 6.0);
+  // The stages a pair passes in order; a candidate that closes none reports its farthest.
+  const CandidateOutcome stages[] = {CandidateOutcome::GenerationFailed, CandidateOutcome::Spread,
+                                     CandidateOutcome::FrictionCone,     CandidateOutcome::Approach,
+                                     CandidateOutcome::PalmCollision,    CandidateOutcome::FewContacts,
+                                     CandidateOutcome::Collision};
+  int farthest = 0;
+  auto reached = [&](int stage) { farthest = std::max(farthest, stage); };
+  for (int point = 0; point < kJawPoints; ++point) {
+    Eigen::Vector3d p1;
+    int t1 = -1;
+    const bool drawn = c.sampler->sampleSurface(rng, *c.caster, &p1, &t1);
+    // Inside half the cone, area-uniform: pairs with a margin left for the exit's normal.
+    const double tilt = 0.5 * cone * std::sqrt(rng.uniform());
+    const double azimuth = rng.uniform(0.0, 2.0 * M_PI);
+    const double roll0 = rng.uniform(0.0, 2.0 * M_PI);
+    if (!drawn) break;
+    const Eigen::Vector3d n1 = faceNormal(c.mesh, t1);
+    const Eigen::Vector3d e1 = n1.unitOrthogonal(), e2 = n1.cross(e1);
+    Eigen::Vector3d d =
+        -(std::cos(tilt) * n1 + std::sin(tilt) * (std::cos(azimuth) * e1 + std::sin(azimuth) * e2)).normalized();
+    Eigen::Vector3d p2, n2;
+    bool pair_ok = false;
+    for (int ray = 0; ray < kJawTilts && !pair_ok; ++ray) {
+      ++rec.rays;
+      const std::vector<RayHit> hits = c.caster->allHits(p1, d, 1e-9 * c.diag + 1e-12, 2.0 * c.diag);
+      const RayHit* exit = nullptr;
+      for (const RayHit& h : hits)
+        if (!h.entering && h.triangle != t1) {
+          exit = &h;
+          break;
+        }
+      if (exit == nullptr) break;
+      p2 = exit->point;
+      n2 = exit->normal;
+      std::vector<FingertipTarget> pair(2);
+      pair[0].p_W = p1;
+      pair[0].n_W = n1;
+      pair[1].p_W = p2;
+      pair[1].n_W = n2;
+      reached(1);
+      if ((p2 - p1).norm() < 1e-9 * c.diag || !spreadFeasible(c.hand, pair)) break;
+      reached(2);
+      const Eigen::Vector3d line = (p2 - p1).normalized();
+      // With pad_footprint_normals (scans) the cone test uses the normals the grasp's contacts
+      // get: the planes the pads rest on, not one noisy triangle's.
+      Eigen::Vector3d m1 = n1, m2 = n2;
+      if (c.o.pad_footprint_normals) {
+        const RobustnessProbe f1 = probeRobustness(*c.caster, p1, n1, c.robust),
+                              f2 = probeRobustness(*c.caster, p2, n2, c.robust);
+        rec.rays += f1.rays + f2.rays;
+        m1 = f1.footprint_normal_W;
+        m2 = f2.footprint_normal_W;
+      }
+      if (std::max(angleBetween(line, -m1), angleBetween(-line, -m2)) <= cone) {
+        pair_ok = true;
+        break;
+      }
+      // The next ray: the bisector of the inward normal and the exit's outward normal, held
+      // inside half the cone about the inward normal.
+      Eigen::Vector3d next = (-m1 + m2).normalized();
+      if (!next.allFinite() || next.dot(-n1) <= 0.0) break;
+      const double off = angleBetween(next, -n1);
+      if (off > 0.5 * cone) {
+        const Eigen::Vector3d side = (next - next.dot(-n1) * -n1).normalized();
+        next = (std::cos(0.5 * cone) * -n1 + std::sin(0.5 * cone) * side).normalized();
+      }
+      if (angleBetween(next, d) < 1e-3) break;  // the same ray again
+      d = next;
+    }
+    if (!pair_ok) continue;
+    reached(3);
+    bool closed_on_nothing = false;
+    const Eigen::Vector3d u = (p1 - p2).normalized();  // finger 0 goes to p1
+    const Eigen::Vector3d b1 = u.unitOrthogonal(), b2 = u.cross(b1);
+    const Eigen::Vector3d mid_W = 0.5 * (p1 + p2);
+    const Clock::time_point t1c = Clock::now();
+    // Over a table the first roll is the one nearest straight down (the others follow evenly
+    // spaced), jittered by up to +-30 deg; else a uniform one.
+    double start = roll0;
+    if (c.has_support) {
+      const Eigen::Vector3d down = -c.support_W.normal - (-c.support_W.normal).dot(u) * u;
+      if (down.norm() > 1e-6) start = std::atan2(down.dot(b2), down.dot(b1)) + (roll0 / M_PI - 1.0) * (M_PI / 6.0);
+    }
+    for (int r = 0; r < std::max(1, c.o.jaw_rolls); ++r) {
+      const double roll = start + 2.0 * M_PI * r / std::max(1, c.o.jaw_rolls);
+      const Eigen::Vector3d a = std::cos(roll) * b1 + std::sin(roll) * b2;
+      if (!approachAllowed(c, a, mid_W)) continue;
+      reached(4);
+      // A ray from the pads' midpoint towards the palm: where it leaves the object must be
+      // short of the palm's front, else the open jaw's palm would be in the object. Such a jaw
+      // goes in only as deep as its palm allows (GPD's hand search: as far forward as
+      // collision-free): the pads close on the same section line, a pad radius short of the
+      // palm meeting the surface there, and the closing finds the contacts at that depth (a
+      // pair deep down a tall box's sides becomes a grasp below its top, issue 16).
+      RayHit back;
+      ++rec.rays;
+      double slide = 0.0;
+      if (c.caster->firstHit(mid_W, -a, &back, 0.0, 2.0 * c.diag) && back.t > c.palm_clearance[preshape])
+        slide = back.t - c.palm_clearance[preshape] + c.hand.padRadius_m();
+      if (slide > 0.0 && slide >= back.t) continue;  // the pads would end up outside the object
+      Eigen::Matrix3d B_W;
+      B_W << u, a, u.cross(a);
+      Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+      X.linear() = B_W * B_H.transpose();
+      X.translation() = mid_W - slide * a - X.linear() * mid_H;
+      if (!preshapeFree(c, X, q_pre, &rec.rays)) continue;
+      rec.t_collision += secondsBetween(t1c, Clock::now());
+      rec.t_gen = secondsBetween(t0, Clock::now()) - rec.t_collision;
+      closeAndRecord(c, i, X, q_pre, preshape, rec);
+      // A jaw that closes on one pad only, or collides closed, gives the point up (the next
+      // point, if any is left).
+      const bool last = point + 1 == kJawPoints;
+      if (last || (rec.outcome != CandidateOutcome::FewContacts && rec.outcome != CandidateOutcome::Collision)) return;
+      reached(rec.outcome == CandidateOutcome::FewContacts ? 5 : 6);
+      rec.outcome = CandidateOutcome::Pending;
+      closed_on_nothing = true;
+      break;
+    }
+    if (!closed_on_nothing) rec.t_collision += secondsBetween(t1c, Clock::now());
   }
-  bool any_allowed = false;
-  for (int r = 0; r < std::max(1, c.o.jaw_rolls); ++r) {
-    const double roll = start + 2.0 * M_PI * r / std::max(1, c.o.jaw_rolls);
-    const Eigen::Vector3d a = std::cos(roll) * b1 + std::sin(roll) * b2;
-    if (!approachAllowed(c, a, mid_W)) continue;
-    any_allowed = true;
-    // A ray from the pads' midpoint towards the palm: where it leaves the object must be short
-    // of the palm's front, else the open jaw's palm would be in the object. Such a jaw goes in
-    // only as deep as its palm allows (GPD's hand search: as far forward as collision-free): the
-    // pads close on the same section line, a pad radius short of the palm meeting the surface
-    // there, and the closing finds the contacts at that depth (a pair deep down a tall box's
-    // sides becomes a grasp below its top, issue 16).
-    RayHit back;
-    ++rec.rays;
-    double slide = 0.0;
-    if (c.caster->firstHit(mid_W, -a, &back, 0.0, 2.0 * c.diag) && back.t > c.palm_clearance[preshape])
-      slide = back.t - c.palm_clearance[preshape] + c.hand.padRadius_m();
-    if (slide > 0.0 && slide >= back.t) continue;  // the pads would end up outside the object
-    Eigen::Matrix3d B_W;
-    B_W << u, a, u.cross(a);
-    Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
-    X.linear() = B_W * B_H.transpose();
-    X.translation() = mid_W - slide * a - X.linear() * mid_H;
-    if (!preshapeFree(c, X, q_pre, &rec.rays)) continue;
-    rec.t_collision += secondsBetween(t1c, Clock::now());
-    closeAndRecord(c, i, X, q_pre, preshape, rec);
-    return;
-  }
-  rec.t_collision += secondsBetween(t1c, Clock::now());
-  rec.outcome = any_allowed ? CandidateOutcome::PalmCollision : CandidateOutcome::Approach;
+  rec.t_gen = secondsBetween(t0, Clock::now()) - rec.t_collision;
+  rec.outcome = stages[farthest];
 }
 
 // ---- Quality and ranking --------------------------------------------------------------------

@@ -536,12 +536,14 @@ TEST(Planner, AntipodalPairOnABoxHasTheBoxWidth) {
       ASSERT_EQ(g.contacts.size(), 2u);
       const Contact& a = g.contacts[0].contact;
       const Contact& b = g.contacts[1].contact;
-      // The pads rest on the faces where they touch: their separation along the face normal is the
-      // box's width (the jaw axis follows the drawn pair, tilted within the cone, so the feet may
-      // be offset along the faces).
-      const double width = std::abs((a.position - b.position).dot(a.normal));
-      const bool along_x = std::abs(std::abs(a.position.x()) - half.x()) < 1e-6;
-      EXPECT_NEAR(width, along_x ? 2 * half.x() : 2 * half.y(), 1e-6) << "candidate " << g.candidate;
+      // The pads rest on opposite side faces: their separation across them is the box's width
+      // (the jaw axis follows the drawn pair, tilted within the cone, so the feet may be offset
+      // along the faces; a pad resting on a vertical edge lies on two faces, and its normal
+      // leans between them).
+      const bool across_x = std::abs(std::abs(a.position.x() - b.position.x()) - 2 * half.x()) < 1e-6;
+      const bool across_y = std::abs(std::abs(a.position.y() - b.position.y()) - 2 * half.y()) < 1e-6;
+      EXPECT_TRUE(across_x || across_y) << "candidate " << g.candidate << ": " << a.position.transpose() << " / "
+                                        << b.position.transpose();
       EXPECT_LT(a.normal.dot(b.normal), -0.95);  // a pad resting on a face's edge leans off its normal
       EXPECT_GT(g.antipodal_margin_rad, 0.0);
       EXPECT_EQ(g.preshape, "open");
@@ -549,6 +551,33 @@ TEST(Planner, AntipodalPairOnABoxHasTheBoxWidth) {
         EXPECT_NEAR(g.joint_angles[k.finger][k.dof], k.ratio * g.joint_angles[k.master_finger][k.master_dof] + k.offset,
                     1e-12);
     }
+  }
+}
+
+TEST(Planner, AntipodalCandidatesRedrawPointsWhosePairTheJawCannotHold) {
+  // A free-floating 40 x 150 x 150 mm plate: only the two large faces (65 % of the area) give
+  // a pair within the 80 mm stroke; a point on a narrow face spans 150 mm. A candidate redraws
+  // such points (up to 8), so it ends at the spread test only when all its points fall on the
+  // narrow faces (0.35^8 < 1e-3), and far more than 65 % of the candidates close on the plate,
+  // always across its 40 mm.
+  const Eigen::Vector3d half(0.02, 0.075, 0.075);
+  const TriangleMesh plate = subdivideMidpoint(subdivideMidpoint(makeBoxMesh(half)));
+  const HandModel hand = HandModel::load("parallel_jaw");
+  PlannerOptions o;
+  o.num_candidates = 100;
+  o.max_grasps = 0;
+  o.seed = 3;
+  o.support.mode = SupportMode::None;
+  const PlanResult r = planGrasps(plate, hand, o);
+  expectCountsAddUp(r);
+  EXPECT_LE(r.stats.spread, 1) << r.summary();
+  EXPECT_GE(r.stats.accepted, 85) << r.summary();
+  for (const PlannedGrasp& g : r.grasps) {
+    ASSERT_EQ(g.contacts.size(), 2u);
+    const Contact& a = g.contacts[0].contact;
+    const Contact& b = g.contacts[1].contact;
+    EXPECT_NEAR(std::abs(a.position.x()), half.x(), 1e-6) << "candidate " << g.candidate;
+    EXPECT_NEAR(std::abs((a.position - b.position).dot(a.normal)), 2 * half.x(), 1e-6);
   }
 }
 
