@@ -31,6 +31,7 @@
 #include "raygrasp/geometry/occupancy.hpp"
 #include "raygrasp/geometry/raycast.hpp"
 #include "raygrasp/grasping/candidates.hpp"
+#include "raygrasp/grasping/quality.hpp"
 #include "raygrasp/grasping/robust_contact.hpp"
 #include "raygrasp/hand/collision.hpp"
 #include "raygrasp/hand/finger_closing.hpp"
@@ -769,6 +770,13 @@ bool powerGrasp(const PlanContext& c, int i, const Eigen::Vector3d& p, const Eig
   return true;
 }
 
+// provablyNotForceClosure of a closed hand-first grasp, its torque frame the plan's.
+bool closedNotForceClosure(const PlanContext& c, PlannedGrasp& g) {
+  g.torque_origin = c.torque_origin;
+  g.torque_scale = c.torque_scale;
+  return provablyNotForceClosure(g.grasp(), c.o.measure);
+}
+
 // One candidate of the approach generator (issue 14; GraspIt!'s auto-grasp, Simox GraspStudio):
 // an area-uniform boundary point p and an approach a (its inward normal tilted, over a table
 // drawn towards straight down; never from below the table or the sensor's far side), the
@@ -794,6 +802,8 @@ void approachStage(const PlanContext& c, int i, CandidateRecord& rec) {
   // its opening) does not pay for one at every attempt.
   constexpr int kPowerAttempts = 2;
   int power_attempts = 0;
+  constexpr int kClosings = 3;
+  int closings = 0;
   for (int attempt = 0; attempt < kAttempts; ++attempt) {
     Eigen::Vector3d p, a;
     bool drawn = false, allowed = false;
@@ -948,7 +958,20 @@ void approachStage(const PlanContext& c, int i, CandidateRecord& rec) {
       rec.outcome = CandidateOutcome::Pending;
       if (!power()) rec.outcome = pads;
     }
-    return;
+    // A hand that closed on too little, collides closed, or closed on contacts that provably
+    // cannot hold the object (provablyNotForceClosure), gives the approach up while the candidate
+    // has closings left (kClosings: a closing costs a few attempts' rays).
+    if (rec.outcome == CandidateOutcome::Pending && rec.grasp.contacts.size() >= 3 &&
+        closedNotForceClosure(c, rec.grasp)) {
+      rec.outcome = CandidateOutcome::NotForceClosure;
+      rec.grasp.contacts.clear();
+    }
+    const bool closed_badly = rec.outcome == CandidateOutcome::FewContacts ||
+                              rec.outcome == CandidateOutcome::Collision ||
+                              rec.outcome == CandidateOutcome::NotForceClosure;
+    if (!closed_badly || ++closings >= kClosings || attempt + 1 == kAttempts) return;
+    failure = std::max(failure, rec.outcome);
+    rec.outcome = CandidateOutcome::Pending;
   }
   rec.t_gen = secondsBetween(t0, Clock::now()) - rec.t_collision;
   rec.outcome = failure;
@@ -1141,6 +1164,54 @@ const char* generatorName(Generator g) {
       return "antipodal";
   }
   return "unknown";
+}
+
+// A certificate that a closed grasp is not force-closure, found cheaply: a wrench direction u
+// with h(u) <= 0 (the exact support function of its wrench space, wrenchSupport), i.e. a
+// direction no contact force can push the object in (Ferrari-Canny: force closure holds iff
+// h > 0 in every direction). It is sought from the 12 axis directions and 20 fixed spread ones;
+// the 4 with the lowest h then take a few subgradient steps down h on the unit sphere (the
+// maximiser w of h(u) = u.w is its subgradient). Sound either way: a grasp is only rejected
+// with a direction that proves it; a closure the search misses goes on to the certified test.
+// ~100 support evaluations of a few contacts each: far below one certified quality (~1 ms).
+bool provablyNotForceClosure(const Grasp& grasp, Measure measure) {
+  static const std::vector<Wrench> starts = [] {
+    std::vector<Wrench> u;
+    for (int k = 0; k < 6; ++k)
+      for (double sign : {1.0, -1.0}) {
+        Wrench e = Wrench::Zero();
+        e[k] = sign;
+        u.push_back(e);
+      }
+    SplitMix64 rng(0x5eedf0c1ULL);
+    for (int j = 0; j < 20; ++j) {
+      Wrench w;
+      for (int k = 0; k < 6; ++k) w[k] = rng.normal();
+      u.push_back(w.normalized());
+    }
+    return u;
+  }();
+  std::vector<std::pair<double, int>> order;
+  for (int j = 0; j < static_cast<int>(starts.size()); ++j) {
+    const double h = wrenchSupport(grasp, measure, starts[j]);
+    if (h <= 0.0) return true;
+    order.emplace_back(h, j);
+  }
+  std::sort(order.begin(), order.end());
+  for (int s = 0; s < 4; ++s) {
+    Wrench u = starts[order[s].second];
+    double step = 0.5;
+    for (int it = 0; it < 16; ++it) {
+      Wrench w;
+      const double h = wrenchSupport(grasp, measure, u, &w);
+      if (h <= 0.0) return true;
+      const Wrench tangent = w - w.dot(u) * u;
+      if (tangent.norm() < 1e-12) break;
+      u = (u - step * tangent.normalized()).normalized();
+      step *= 0.7;
+    }
+  }
+  return false;
 }
 
 Generator parseGenerator(const std::string& name) {

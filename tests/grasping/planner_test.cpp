@@ -19,6 +19,7 @@
 #include "grasping/grasp_samples.hpp"
 #include "raygrasp/geometry/error.hpp"
 #include "raygrasp/geometry/primitives.hpp"
+#include "raygrasp/geometry/random.hpp"
 #include "raygrasp/hand/hand_model.hpp"
 #include "raygrasp/hand/kinematics.hpp"
 
@@ -779,4 +780,68 @@ TEST(Planner, ThreeFingerHoldsA40mmCylinderInAPowerGrasp) {
     power += link ? 1 : 0;
   }
   EXPECT_GE(power, 1) << r.summary();
+}
+
+namespace {
+Grasp sphereGrasp(const std::vector<Eigen::Vector3d>& directions, double R, double mu, bool soft) {
+  Grasp g;
+  g.friction = mu;
+  g.torque_scale = 1.0 / R;
+  if (soft) {
+    g.contact_model = ContactModel::Soft;
+    g.torsional_friction_m = 0.003;
+  }
+  for (const auto& d : directions) {
+    Contact c;
+    c.position = R * d.normalized();
+    c.normal = d.normalized();
+    g.contacts.push_back(c);
+  }
+  return g;
+}
+}  // namespace
+
+TEST(Planner, NotForceClosureCertificateOnAnalyticGrasps) {
+  // Three pads on a sphere's cap, 30 deg from its pole: each pushes down within tan 30 deg <
+  // 1 / mu of the pole, so nothing pushes the sphere up (h(+z force) < 0).
+  const double R = 0.04, s = std::sin(M_PI / 6), c = std::cos(M_PI / 6);
+  std::vector<Eigen::Vector3d> cap;
+  for (int k = 0; k < 3; ++k) cap.emplace_back(s * std::cos(2 * M_PI * k / 3), s * std::sin(2 * M_PI * k / 3), c);
+  for (bool soft : {false, true}) {
+    const Grasp g = sphereGrasp(cap, R, 0.5, soft);
+    EXPECT_TRUE(provablyNotForceClosure(g, Measure::Q1));
+    EXPECT_FALSE(evaluateQuality(g, Measure::Q1).force_closure);
+  }
+  // Four pads at a regular tetrahedron's vertices: force-closure with any friction.
+  const std::vector<Eigen::Vector3d> tetra = {{1, 1, 1}, {1, -1, -1}, {-1, 1, -1}, {-1, -1, 1}};
+  for (bool soft : {false, true}) {
+    const Grasp g = sphereGrasp(tetra, R, 0.5, soft);
+    ASSERT_TRUE(evaluateQuality(g, Measure::Q1).force_closure);
+    EXPECT_FALSE(provablyNotForceClosure(g, Measure::Q1));
+    EXPECT_FALSE(provablyNotForceClosure(g, Measure::Q2));
+  }
+}
+
+TEST(Planner, NotForceClosureCertificateAgreesWithTheCertifiedQuality) {
+  // Random 3- and 4-pad grasps on a sphere (seeded): the certificate never rejects a grasp the
+  // certified quality finds force-closure, and catches most of those it does not.
+  SplitMix64 rng(17);
+  int nfc = 0, caught = 0, fc = 0;
+  for (int trial = 0; trial < 300; ++trial) {
+    std::vector<Eigen::Vector3d> d(3 + trial % 2);
+    for (auto& v : d) v = Eigen::Vector3d(rng.normal(), rng.normal(), rng.normal());
+    const Grasp g = sphereGrasp(d, 0.04, 0.3 + 0.4 * rng.uniform(), trial % 3 == 0);
+    const bool closure = evaluateQuality(g, Measure::Q1).force_closure;
+    const bool proven = provablyNotForceClosure(g, Measure::Q1);
+    if (closure) {
+      ++fc;
+      EXPECT_FALSE(proven) << "trial " << trial;
+    } else {
+      ++nfc;
+      caught += proven;
+    }
+  }
+  ASSERT_GT(fc, 30);
+  ASSERT_GT(nfc, 30);
+  EXPECT_GE(caught, 0.8 * nfc) << caught << " of " << nfc;
 }

@@ -256,6 +256,13 @@ struct PlanResult {
 /// whose YAML gives no pad_contact_radius_m.
 double plannedTorsionalFriction_m(const HandModel& hand, const PlannerOptions& options);
 
+/// True when a wrench direction u with h(u) <= 0 is found (h: the exact support function of the
+/// grasp's wrench space, wrenchSupport): no contact force pushes the object along u, so the grasp
+/// is certainly not force-closure. A cheap search (axis and fixed spread starts, then subgradient
+/// steps), used by the approach generator (issue 14) to give up a closing before its certified
+/// quality; false proves nothing (the certified quality decides). `grasp` must be valid.
+bool provablyNotForceClosure(const Grasp& grasp, Measure measure);
+
 /// Plans grasps on `mesh_W` (validated; InputError if broken) for `hand`.
 PlanResult planGrasps(const TriangleMesh& mesh_W, const HandModel& hand, const PlannerOptions& options = {});
 
