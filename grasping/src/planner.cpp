@@ -346,6 +346,7 @@ struct PlanContext {
   std::vector<std::shared_ptr<const std::vector<DiskFit>>> disk_fits;  ///< per preshape (cachedDiskFits)
   std::vector<bool> judged;            ///< per preshape: it takes some round section, so its fits decide where it goes
   std::vector<double> palm_clearance;  ///< per preshape: the pads' midpoint ahead of the palm's front
+  double max_opening = 0.0;            ///< the widest preshape opening (PadSpan::opening)
   PlanContext(const TriangleMesh& m, const HandModel& h, const PlannerOptions& opt) : mesh(m), hand(h), o(opt) {}
 };
 
@@ -804,6 +805,7 @@ void approachStage(const PlanContext& c, int i, CandidateRecord& rec) {
   int power_attempts = 0;
   constexpr int kClosings = 3;
   int closings = 0;
+  constexpr int kDepths = 5;
   for (int attempt = 0; attempt < kAttempts; ++attempt) {
     Eigen::Vector3d p, a;
     bool drawn = false, allowed = false;
@@ -826,7 +828,7 @@ void approachStage(const PlanContext& c, int i, CandidateRecord& rec) {
       continue;
     }
     const double standoff = rng.uniform(2e-3, std::max(2e-3, c.standoff_max));
-    const double depth_fraction = rng.uniform(0.3, 0.6);
+    double depth_fraction = rng.uniform(0.3, 0.6);
     const bool aligned = rng.uniform() < 0.75;
     const double roll_noise = 0.35 * rng.normal();
     const double roll_uniform = rng.uniform(0.0, 2.0 * M_PI);
@@ -849,6 +851,27 @@ void approachStage(const PlanContext& c, int i, CandidateRecord& rec) {
     }
     Eigen::Vector3d u = thinnestAcross(c, a) * (flip ? -1.0 : 1.0);
     if (!aligned) u = Eigen::AngleAxisd(roll_uniform, a) * u;
+    // The depth: where the section across u is widest among fractions 0.25 .. 0.65 of the
+    // thickness, of the sections the widest preshape opening still takes, the drawn fraction
+    // jittering it by +-0.05 (without such a section, the drawn fraction). The widest section is
+    // the body's equator along the approach: its normals there lie most nearly across a, so the
+    // pads squeeze the body instead of pushing it along a (a pad on a shoulder or a cap pushes
+    // it out of the hand), the largest margin to the friction cones for a given closing.
+    {
+      double widest = 0.0;
+      int best = -1;
+      for (int k = 0; k < kDepths; ++k) {
+        const Eigen::Vector3d mk = p + (0.25 + 0.1 * k) * thickness * a;
+        ++rec.rays;
+        const std::vector<RayHit> cut = c.caster->allHits(mk - c.diag * u, u, 0.0, 2.0 * c.diag);
+        const double w = cut.empty() ? 0.0 : cut.back().t - cut.front().t;
+        if (w > widest && w + 4e-3 <= c.max_opening) {
+          widest = w;
+          best = k;
+        }
+      }
+      if (best >= 0) depth_fraction = 0.25 + 0.1 * best + (depth_fraction - 0.45) / 3.0;
+    }
     // The object's width along u through the pads' point: the span of its boundary crossings.
     const Eigen::Vector3d m = p + depth_fraction * thickness * a;
     ++rec.rays;
@@ -1445,6 +1468,7 @@ PlanResult planGrasps(const TriangleMesh& mesh_W, const HandModel& hand, const P
     // its closing pads take round sections (diskFits).
     for (const auto& q : c.preshapes) {
       c.span.push_back(padSpan(hand, q));
+      c.max_opening = std::max(c.max_opening, c.span.back().opening);
       c.disk_fits.push_back(cachedDiskFits(hand, q, c.span.back()));
       c.judged.push_back(
           std::any_of(c.disk_fits.back()->begin(), c.disk_fits.back()->end(), [](const DiskFit& f) { return f.ok; }));
