@@ -806,20 +806,27 @@ void approachStage(const PlanContext& c, int i, CandidateRecord& rec) {
   constexpr int kClosings = 3;
   int closings = 0;
   constexpr int kDepths = 5;
+  constexpr int kApproaches = 3;
   for (int attempt = 0; attempt < kAttempts; ++attempt) {
-    Eigen::Vector3d p, a;
+    Eigen::Vector3d p, a, n;
     bool drawn = false, allowed = false;
+    // The approach for a boundary point p with outward normal n: its inward normal tilted, over
+    // a table drawn towards straight down.
+    auto drawApproach = [&](SplitMix64& r) {
+      const double tilt = std::min(std::abs(r.normal()) * c.o.approach_tilt_rad, 3.0 * c.o.approach_tilt_rad);
+      const double azimuth = r.uniform(0.0, 2.0 * M_PI);
+      const double down = c.has_support ? r.uniform(0.0, 1.0) : 0.0;
+      const Eigen::Vector3d e1 = n.unitOrthogonal(), e2 = n.cross(e1);
+      const Eigen::Vector3d t =
+          -(std::cos(tilt) * n + std::sin(tilt) * (std::cos(azimuth) * e1 + std::sin(azimuth) * e2));
+      return Eigen::Vector3d((t - down * c.support_W.normal).normalized());
+    };
     for (int draw = 0; draw < 8 && !allowed; ++draw) {
       int tri = -1;
       drawn = c.sampler->sampleSurface(rng, *c.caster, &p, &tri);
-      const double tilt = std::min(std::abs(rng.normal()) * c.o.approach_tilt_rad, 3.0 * c.o.approach_tilt_rad);
-      const double azimuth = rng.uniform(0.0, 2.0 * M_PI);
-      const double down = c.has_support ? rng.uniform(0.0, 1.0) : 0.0;
       if (!drawn) break;
-      const Eigen::Vector3d n = faceNormal(c.mesh, tri);
-      const Eigen::Vector3d e1 = n.unitOrthogonal(), e2 = n.cross(e1);
-      a = -(std::cos(tilt) * n + std::sin(tilt) * (std::cos(azimuth) * e1 + std::sin(azimuth) * e2));
-      a = (a - down * c.support_W.normal).normalized();
+      n = faceNormal(c.mesh, tri);
+      a = drawApproach(rng);
       allowed = approachAllowed(c, a, p);
     }
     if (!drawn) break;
@@ -834,44 +841,74 @@ void approachStage(const PlanContext& c, int i, CandidateRecord& rec) {
     const double roll_uniform = rng.uniform(0.0, 2.0 * M_PI);
     const bool flip = rng.uniform() < 0.5;
     const double preshape_u = rng.uniform();
+    // Two more approaches for the same point, from a stream of their own (seed, i, attempt), so
+    // that the candidate's main stream, and with it every attempt that keeps its drawn approach,
+    // does not depend on them; the allowed one whose section the pads can best squeeze is taken
+    // (below).
+    SplitMix64 alt_rng(candidateSeed(c.o.seed ^ 0xa17e'7a7e'a1b2'c3d4ULL,
+                                     static_cast<std::uint64_t>(i) * kAttempts + static_cast<std::uint64_t>(attempt)));
+    Eigen::Vector3d alternatives[kApproaches];
+    alternatives[0] = a;
+    for (int k = 1; k < kApproaches; ++k) alternatives[k] = drawApproach(alt_rng);
 
     // Fingertip grasps: the pads close at a depth behind p where the object has a cross-section,
     // a fraction of its thickness along a (the ray from p to its exit), across the direction u
-    // the fingers close along (the thinnest one across a, or a uniform roll of it).
-    double thickness = 0.0;
-    ++rec.rays;
-    // Where the ray leaves the solid: crossings counted from inside at p (+1 entering, -1
-    // leaving), so the faces of overlapping pieces that a mesh left open (no union semantics in
-    // the ray caster) do not end it at the first internal face.
-    int layers = 1;
-    for (const RayHit& h : c.caster->allHits(p, a, 1e-9 * c.diag + 1e-12, 2.0 * c.diag)) {
-      layers += h.entering ? 1 : -1;
-      thickness = h.t;
-      if (layers <= 0) break;
-    }
-    Eigen::Vector3d u = thinnestAcross(c, a) * (flip ? -1.0 : 1.0);
-    if (!aligned) u = Eigen::AngleAxisd(roll_uniform, a) * u;
-    // The depth: where the section across u is widest among fractions 0.25 .. 0.65 of the
-    // thickness, of the sections the widest preshape opening still takes, the drawn fraction
-    // jittering it by +-0.05 (without such a section, the drawn fraction). The widest section is
-    // the body's equator along the approach: its normals there lie most nearly across a, so the
-    // pads squeeze the body instead of pushing it along a (a pad on a shoulder or a cap pushes
-    // it out of the hand), the largest margin to the friction cones for a given closing.
-    {
+    // the fingers close along (the thinnest one across a, or a uniform roll of it). The depth is
+    // where the section across u is widest among fractions 0.25 .. 0.65 of the thickness, of the
+    // sections the widest preshape opening still takes, the drawn fraction jittering it by
+    // +-0.05 (without such a section, the drawn fraction). The widest section is the body's
+    // equator along the approach: its normals there lie most nearly across a, so the pads
+    // squeeze the body instead of pushing it along a (a pad on a shoulder or a cap pushes it out
+    // of the hand). Of the point's approaches, the one whose section's two boundary normals lean
+    // least along it is taken (the same reason), the drawn one on a tie, when none has a
+    // section the hand opens to, or for a power grasp's section.
+    struct Section {
+      double thickness = 0.0, fraction = -1.0, lean = 2.0, width = 0.0;
+      Eigen::Vector3d u = Eigen::Vector3d::Zero();
+    };
+    auto section = [&](const Eigen::Vector3d& a_try) {
+      Section sec;
+      ++rec.rays;
+      // Where the ray leaves the solid: crossings counted from inside at p (+1 entering, -1
+      // leaving), so the faces of overlapping pieces that a mesh left open (no union semantics
+      // in the ray caster) do not end it at the first internal face.
+      int layers = 1;
+      for (const RayHit& h : c.caster->allHits(p, a_try, 1e-9 * c.diag + 1e-12, 2.0 * c.diag)) {
+        layers += h.entering ? 1 : -1;
+        sec.thickness = h.t;
+        if (layers <= 0) break;
+      }
+      sec.u = thinnestAcross(c, a_try) * (flip ? -1.0 : 1.0);
+      if (!aligned) sec.u = Eigen::AngleAxisd(roll_uniform, a_try) * sec.u;
       double widest = 0.0;
-      int best = -1;
       for (int k = 0; k < kDepths; ++k) {
-        const Eigen::Vector3d mk = p + (0.25 + 0.1 * k) * thickness * a;
+        const Eigen::Vector3d mk = p + (0.25 + 0.1 * k) * sec.thickness * a_try;
         ++rec.rays;
-        const std::vector<RayHit> cut = c.caster->allHits(mk - c.diag * u, u, 0.0, 2.0 * c.diag);
+        const std::vector<RayHit> cut = c.caster->allHits(mk - c.diag * sec.u, sec.u, 0.0, 2.0 * c.diag);
         const double w = cut.empty() ? 0.0 : cut.back().t - cut.front().t;
         if (w > widest && w + 4e-3 <= c.max_opening) {
           widest = w;
-          best = k;
+          sec.width = w;
+          sec.fraction = 0.25 + 0.1 * k;
+          sec.lean = std::max(std::abs(cut.front().normal.dot(a_try)), std::abs(cut.back().normal.dot(a_try)));
         }
       }
-      if (best >= 0) depth_fraction = 0.25 + 0.1 * best + (depth_fraction - 0.45) / 3.0;
+      return sec;
+    };
+    Section chosen = section(a);
+    // Sections wider than every preshape's fit are power grasps' (the palm against the body):
+    // the drawn approach is kept for them, and an alternative is taken only with a fit.
+    for (int k = 1; k < kApproaches && !noFit(c, chosen.width); ++k) {
+      if (!approachAllowed(c, alternatives[k], p)) continue;
+      const Section other = section(alternatives[k]);
+      if (other.fraction >= 0.0 && !noFit(c, other.width) && other.lean < chosen.lean) {
+        chosen = other;
+        a = alternatives[k];
+      }
     }
+    const double thickness = chosen.thickness;
+    const Eigen::Vector3d u = chosen.u;
+    if (chosen.fraction >= 0.0) depth_fraction = chosen.fraction + (depth_fraction - 0.45) / 3.0;
     // The object's width along u through the pads' point: the span of its boundary crossings.
     const Eigen::Vector3d m = p + depth_fraction * thickness * a;
     ++rec.rays;
