@@ -1,6 +1,8 @@
 // `raygrasp scan` and `raygrasp synth` through the real binary: the bundled real mug scan gives
 // the mug with a grasp; synthetic scans round-trip through the PCD writer; bad input exits 2.
 #include <gtest/gtest.h>
+
+#include <tuple>
 #include <unistd.h>
 
 #include <algorithm>
@@ -304,13 +306,18 @@ TEST(ScanFlow, DefaultGeneratorDependsOnTheFingers) {
 
 // The mug with the hands that grasp it on the real scan (issue 14's mug goal): distinct grasps
 // with the scan's default generators once the planning shell lets the open hand reach around the
-// completed back. Floors, not the goal of 5 each (three_finger gets none yet).
+// completed back. Floors, not the goal of 5 each (three_finger gets none yet). The default flow
+// adds rounds only while an object has no grasp, so dlr4, which gets grasps in its first 100
+// candidates, is also held to the goal with 400 candidates in one round.
 TEST(ScanCli, RealMugScanGivesGraspsWithTheJawDlr4AndFranka) {
   const std::string pcd = std::string(RAYGRASP_DATA_DIR) + "/scans/table_scene_mug_stereo_textured.pcd";
-  for (const auto& [hand, floor] :
-       std::vector<std::pair<std::string, int>>{{"parallel_jaw", 3}, {"dlr4", 3}, {"franka_hand", 2}}) {
+  for (const auto& [hand, floor, candidates] : std::vector<std::tuple<std::string, int, std::string>>{
+           {"parallel_jaw", 3, "100"}, {"dlr4", 2, "100"}, {"dlr4", 5, "400"}, {"franka_hand", 2, "100"}}) {
+    SCOPED_TRACE(candidates);
     const fs::path out = tempDir("mug_" + hand);
-    const auto r = runCli({"scan", pcd, "--hand", hand, "--threads", "2", "--no-picture", "--out", out.string()}, 300);
+    const auto r = runCli({"scan", pcd, "--hand", hand, "--candidates", candidates, "--threads", "2", "--no-picture",
+                           "--out", out.string()},
+                          300);
     ASSERT_EQ(r.exit_code, 0) << hand << ": " << r.err;
     const auto s = nlohmann::json::parse(slurp((out / "summary.json").string()));
     ASSERT_EQ(s["objects"].size(), 1u) << hand;
