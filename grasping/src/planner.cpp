@@ -803,7 +803,7 @@ void approachStage(const PlanContext& c, int i, CandidateRecord& rec) {
   // its opening) does not pay for one at every attempt.
   constexpr int kPowerAttempts = 2;
   int power_attempts = 0;
-  constexpr int kClosings = 3;
+  constexpr int kClosings = 2;
   int closings = 0;
   constexpr int kDepths = 5;
   constexpr int kApproaches = 3;
