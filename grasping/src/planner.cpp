@@ -935,9 +935,15 @@ void approachStage(const PlanContext& c, int i, CandidateRecord& rec) {
       // Those whose fit takes a round section of that width; else those the fits cannot judge
       // (no round section fits them at all: a row of fingers pinching, a section that is not
       // round) whose opening takes it; else any whose opening takes it (a body that is not a
-      // prism along the approach may still be held where no prism is).
+      // prism along the approach may still be held where no prism is). A slab (not round) is
+      // also held by a row of fingers lying along it: there every preshape whose opening takes
+      // the width is drawn from as well, the fits first.
       for (int j = 0; j < static_cast<int>(c.preshapes.size()); ++j)
         if (diskFitFor(*c.disk_fits[j], width) != nullptr) fits.push_back(j);
+      if (!round && !fits.empty())
+        for (int j = 0; j < static_cast<int>(c.preshapes.size()); ++j)
+          if (std::find(fits.begin(), fits.end(), j) == fits.end() && c.span[j].opening >= width + 4e-3)
+            fits.push_back(j);
       for (int pass = round ? 0 : 1; pass < 2 && fits.empty(); ++pass)
         for (int j = 0; j < static_cast<int>(c.preshapes.size()); ++j)
           if ((pass == 1 || !c.judged[j]) && c.span[j].opening >= width + 4e-3) fits.push_back(j);
