@@ -31,6 +31,7 @@
 #include "raygrasp/geometry/occupancy.hpp"
 #include "raygrasp/geometry/raycast.hpp"
 #include "raygrasp/grasping/candidates.hpp"
+#include "raygrasp/grasping/quality.hpp"
 #include "raygrasp/grasping/robust_contact.hpp"
 #include "raygrasp/hand/collision.hpp"
 #include "raygrasp/hand/finger_closing.hpp"
@@ -345,6 +346,7 @@ struct PlanContext {
   std::vector<std::shared_ptr<const std::vector<DiskFit>>> disk_fits;  ///< per preshape (cachedDiskFits)
   std::vector<bool> judged;            ///< per preshape: it takes some round section, so its fits decide where it goes
   std::vector<double> palm_clearance;  ///< per preshape: the pads' midpoint ahead of the palm's front
+  double max_opening = 0.0;            ///< the widest preshape opening (PadSpan::opening)
   PlanContext(const TriangleMesh& m, const HandModel& h, const PlannerOptions& opt) : mesh(m), hand(h), o(opt) {}
 };
 
@@ -516,12 +518,20 @@ bool approachAllowed(const PlanContext& c, const Eigen::Vector3d& a_W, const Eig
 }
 
 // The hand in its preshape at X_WH is free: no collision (object but the pads, support, other
-// fingers, occupancy) and no pad centre inside the object.
+// fingers, occupancy) and no pad centre inside the object. A pad sphere reaching into the
+// support is tested first, analytically (the collision world's pad spheres against its plane):
+// a jaw rolled so that one finger is under the table fails there without an FCL query.
 bool preshapeFree(const PlanContext& c, const Eigen::Isometry3d& X_WH, const std::vector<Eigen::VectorXd>& q,
                   long long* rays) {
+  std::vector<Eigen::Vector3d> pads(c.k);
+  for (int f = 0; f < c.k; ++f) {
+    pads[f] = X_WH * fingertipFK(c.hand, f, q[f]).p_H;
+    if (c.o.check_collision && c.has_support && c.support_W.signedDistance(pads[f]) < c.hand.padRadius_m())
+      return false;
+  }
   for (int f = 0; f < c.k; ++f) {
     ++*rays;
-    if (c.caster->inside(X_WH * fingertipFK(c.hand, f, q[f]).p_H)) return false;
+    if (c.caster->inside(pads[f])) return false;
   }
   if (!c.o.check_collision) return true;
   HandPose pose;
@@ -761,6 +771,13 @@ bool powerGrasp(const PlanContext& c, int i, const Eigen::Vector3d& p, const Eig
   return true;
 }
 
+// provablyNotForceClosure of a closed hand-first grasp, its torque frame the plan's.
+bool closedNotForceClosure(const PlanContext& c, PlannedGrasp& g) {
+  g.torque_origin = c.torque_origin;
+  g.torque_scale = c.torque_scale;
+  return provablyNotForceClosure(g.grasp(), c.o.measure);
+}
+
 // One candidate of the approach generator (issue 14; GraspIt!'s auto-grasp, Simox GraspStudio):
 // an area-uniform boundary point p and an approach a (its inward normal tilted, over a table
 // drawn towards straight down; never from below the table or the sensor's far side), the
@@ -786,20 +803,30 @@ void approachStage(const PlanContext& c, int i, CandidateRecord& rec) {
   // its opening) does not pay for one at every attempt.
   constexpr int kPowerAttempts = 2;
   int power_attempts = 0;
+  constexpr int kClosings = 2;
+  int closings = 0;
+  constexpr int kDepths = 5;
+  constexpr int kApproaches = 3;
   for (int attempt = 0; attempt < kAttempts; ++attempt) {
-    Eigen::Vector3d p, a;
+    Eigen::Vector3d p, a, n;
     bool drawn = false, allowed = false;
+    // The approach for a boundary point p with outward normal n: its inward normal tilted, over
+    // a table drawn towards straight down.
+    auto drawApproach = [&](SplitMix64& r) {
+      const double tilt = std::min(std::abs(r.normal()) * c.o.approach_tilt_rad, 3.0 * c.o.approach_tilt_rad);
+      const double azimuth = r.uniform(0.0, 2.0 * M_PI);
+      const double down = c.has_support ? r.uniform(0.0, 1.0) : 0.0;
+      const Eigen::Vector3d e1 = n.unitOrthogonal(), e2 = n.cross(e1);
+      const Eigen::Vector3d t =
+          -(std::cos(tilt) * n + std::sin(tilt) * (std::cos(azimuth) * e1 + std::sin(azimuth) * e2));
+      return Eigen::Vector3d((t - down * c.support_W.normal).normalized());
+    };
     for (int draw = 0; draw < 8 && !allowed; ++draw) {
       int tri = -1;
       drawn = c.sampler->sampleSurface(rng, *c.caster, &p, &tri);
-      const double tilt = std::min(std::abs(rng.normal()) * c.o.approach_tilt_rad, 3.0 * c.o.approach_tilt_rad);
-      const double azimuth = rng.uniform(0.0, 2.0 * M_PI);
-      const double down = c.has_support ? rng.uniform(0.0, 1.0) : 0.0;
       if (!drawn) break;
-      const Eigen::Vector3d n = faceNormal(c.mesh, tri);
-      const Eigen::Vector3d e1 = n.unitOrthogonal(), e2 = n.cross(e1);
-      a = -(std::cos(tilt) * n + std::sin(tilt) * (std::cos(azimuth) * e1 + std::sin(azimuth) * e2));
-      a = (a - down * c.support_W.normal).normalized();
+      n = faceNormal(c.mesh, tri);
+      a = drawApproach(rng);
       allowed = approachAllowed(c, a, p);
     }
     if (!drawn) break;
@@ -808,29 +835,80 @@ void approachStage(const PlanContext& c, int i, CandidateRecord& rec) {
       continue;
     }
     const double standoff = rng.uniform(2e-3, std::max(2e-3, c.standoff_max));
-    const double depth_fraction = rng.uniform(0.3, 0.6);
+    double depth_fraction = rng.uniform(0.3, 0.6);
     const bool aligned = rng.uniform() < 0.75;
     const double roll_noise = 0.35 * rng.normal();
     const double roll_uniform = rng.uniform(0.0, 2.0 * M_PI);
     const bool flip = rng.uniform() < 0.5;
     const double preshape_u = rng.uniform();
+    // Two more approaches for the same point, from a stream of their own (seed, i, attempt), so
+    // that the candidate's main stream, and with it every attempt that keeps its drawn approach,
+    // does not depend on them; the allowed one whose section the pads can best squeeze is taken
+    // (below).
+    SplitMix64 alt_rng(candidateSeed(c.o.seed ^ 0xa17e'7a7e'a1b2'c3d4ULL,
+                                     static_cast<std::uint64_t>(i) * kAttempts + static_cast<std::uint64_t>(attempt)));
+    Eigen::Vector3d alternatives[kApproaches];
+    alternatives[0] = a;
+    for (int k = 1; k < kApproaches; ++k) alternatives[k] = drawApproach(alt_rng);
 
     // Fingertip grasps: the pads close at a depth behind p where the object has a cross-section,
     // a fraction of its thickness along a (the ray from p to its exit), across the direction u
-    // the fingers close along (the thinnest one across a, or a uniform roll of it).
-    double thickness = 0.0;
-    ++rec.rays;
-    // Where the ray leaves the solid: crossings counted from inside at p (+1 entering, -1
-    // leaving), so the faces of overlapping pieces that a mesh left open (no union semantics in
-    // the ray caster) do not end it at the first internal face.
-    int layers = 1;
-    for (const RayHit& h : c.caster->allHits(p, a, 1e-9 * c.diag + 1e-12, 2.0 * c.diag)) {
-      layers += h.entering ? 1 : -1;
-      thickness = h.t;
-      if (layers <= 0) break;
+    // the fingers close along (the thinnest one across a, or a uniform roll of it). The depth is
+    // where the section across u is widest among fractions 0.25 .. 0.65 of the thickness, of the
+    // sections the widest preshape opening still takes, the drawn fraction jittering it by
+    // +-0.05 (without such a section, the drawn fraction). The widest section is the body's
+    // equator along the approach: its normals there lie most nearly across a, so the pads
+    // squeeze the body instead of pushing it along a (a pad on a shoulder or a cap pushes it out
+    // of the hand). Of the point's approaches, the one whose section's two boundary normals lean
+    // least along it is taken (the same reason), the drawn one on a tie, when none has a
+    // section the hand opens to, or for a power grasp's section.
+    struct Section {
+      double thickness = 0.0, fraction = -1.0, lean = 2.0, width = 0.0;
+      Eigen::Vector3d u = Eigen::Vector3d::Zero();
+    };
+    auto section = [&](const Eigen::Vector3d& a_try) {
+      Section sec;
+      ++rec.rays;
+      // Where the ray leaves the solid: crossings counted from inside at p (+1 entering, -1
+      // leaving), so the faces of overlapping pieces that a mesh left open (no union semantics
+      // in the ray caster) do not end it at the first internal face.
+      int layers = 1;
+      for (const RayHit& h : c.caster->allHits(p, a_try, 1e-9 * c.diag + 1e-12, 2.0 * c.diag)) {
+        layers += h.entering ? 1 : -1;
+        sec.thickness = h.t;
+        if (layers <= 0) break;
+      }
+      sec.u = thinnestAcross(c, a_try) * (flip ? -1.0 : 1.0);
+      if (!aligned) sec.u = Eigen::AngleAxisd(roll_uniform, a_try) * sec.u;
+      double widest = 0.0;
+      for (int k = 0; k < kDepths; ++k) {
+        const Eigen::Vector3d mk = p + (0.25 + 0.1 * k) * sec.thickness * a_try;
+        ++rec.rays;
+        const std::vector<RayHit> cut = c.caster->allHits(mk - c.diag * sec.u, sec.u, 0.0, 2.0 * c.diag);
+        const double w = cut.empty() ? 0.0 : cut.back().t - cut.front().t;
+        if (w > widest && w + 4e-3 <= c.max_opening) {
+          widest = w;
+          sec.width = w;
+          sec.fraction = 0.25 + 0.1 * k;
+          sec.lean = std::max(std::abs(cut.front().normal.dot(a_try)), std::abs(cut.back().normal.dot(a_try)));
+        }
+      }
+      return sec;
+    };
+    Section chosen = section(a);
+    // Sections wider than every preshape's fit are power grasps' (the palm against the body):
+    // the drawn approach is kept for them, and an alternative is taken only with a fit.
+    for (int k = 1; k < kApproaches && !noFit(c, chosen.width); ++k) {
+      if (!approachAllowed(c, alternatives[k], p)) continue;
+      const Section other = section(alternatives[k]);
+      if (other.fraction >= 0.0 && !noFit(c, other.width) && other.lean < chosen.lean) {
+        chosen = other;
+        a = alternatives[k];
+      }
     }
-    Eigen::Vector3d u = thinnestAcross(c, a) * (flip ? -1.0 : 1.0);
-    if (!aligned) u = Eigen::AngleAxisd(roll_uniform, a) * u;
+    const double thickness = chosen.thickness;
+    const Eigen::Vector3d u = chosen.u;
+    if (chosen.fraction >= 0.0) depth_fraction = chosen.fraction + (depth_fraction - 0.45) / 3.0;
     // The object's width along u through the pads' point: the span of its boundary crossings.
     const Eigen::Vector3d m = p + depth_fraction * thickness * a;
     ++rec.rays;
@@ -857,9 +935,15 @@ void approachStage(const PlanContext& c, int i, CandidateRecord& rec) {
       // Those whose fit takes a round section of that width; else those the fits cannot judge
       // (no round section fits them at all: a row of fingers pinching, a section that is not
       // round) whose opening takes it; else any whose opening takes it (a body that is not a
-      // prism along the approach may still be held where no prism is).
+      // prism along the approach may still be held where no prism is). A slab (not round) is
+      // also held by a row of fingers lying along it: there every preshape whose opening takes
+      // the width is drawn from as well, the fits first.
       for (int j = 0; j < static_cast<int>(c.preshapes.size()); ++j)
         if (diskFitFor(*c.disk_fits[j], width) != nullptr) fits.push_back(j);
+      if (!round && !fits.empty())
+        for (int j = 0; j < static_cast<int>(c.preshapes.size()); ++j)
+          if (std::find(fits.begin(), fits.end(), j) == fits.end() && c.span[j].opening >= width + 4e-3)
+            fits.push_back(j);
       for (int pass = round ? 0 : 1; pass < 2 && fits.empty(); ++pass)
         for (int j = 0; j < static_cast<int>(c.preshapes.size()); ++j)
           if ((pass == 1 || !c.judged[j]) && c.span[j].opening >= width + 4e-3) fits.push_back(j);
@@ -940,118 +1024,182 @@ void approachStage(const PlanContext& c, int i, CandidateRecord& rec) {
       rec.outcome = CandidateOutcome::Pending;
       if (!power()) rec.outcome = pads;
     }
-    return;
+    // A hand that closed on too little, collides closed, or closed on contacts that provably
+    // cannot hold the object (provablyNotForceClosure), gives the approach up while the candidate
+    // has closings left (kClosings: a closing costs a few attempts' rays).
+    if (rec.outcome == CandidateOutcome::Pending && rec.grasp.contacts.size() >= 3 &&
+        closedNotForceClosure(c, rec.grasp)) {
+      rec.outcome = CandidateOutcome::NotForceClosure;
+      rec.grasp.contacts.clear();
+    }
+    const bool closed_badly = rec.outcome == CandidateOutcome::FewContacts ||
+                              rec.outcome == CandidateOutcome::Collision ||
+                              rec.outcome == CandidateOutcome::NotForceClosure;
+    if (!closed_badly || ++closings >= kClosings || attempt + 1 == kAttempts) return;
+    failure = std::max(failure, rec.outcome);
+    rec.outcome = CandidateOutcome::Pending;
   }
   rec.t_gen = secondsBetween(t0, Clock::now()) - rec.t_collision;
   rec.outcome = failure;
 }
 
-// One antipodal pair (Dex-Net / GPD style) and the open jaw placed across it at up to jaw_rolls
-// rolls about its axis, then closed.
+// One antipodal candidate (Dex-Net / GPD style): a boundary point, a ray into the object tilted
+// inside the friction cone and its first exit; the open jaw placed across the pair at up to
+// jaw_rolls rolls about its axis, then closed. A point whose exit normal is outside the cone
+// is given up only after kJawTilts rays (the drawn tilt, then the bisector of the inward normal
+// and the exit's outward normal, which for a locally smooth body turns the line towards both
+// normals, kept inside the cone); a pair that does not fit the stroke, or whose jaw is placed
+// free at no roll, is redrawn (up to kJawPoints points per candidate, from the candidate's own
+// stream: the candidate still depends on (seed, i) only, and is the first pair that reaches
+// the closing). A candidate that reaches none counts once, at the farthest stage any of its
+// points got to (generation, spread, friction cone, approach, palm collision).
 void antipodalStage(const PlanContext& c, int i, CandidateRecord& rec) {
   SplitMix64 rng(candidateSeed(c.o.seed, static_cast<std::uint64_t>(i)));
   const Clock::time_point t0 = Clock::now();
   const double cone = std::atan(c.o.friction);
-  Eigen::Vector3d p1;
-  int t1 = -1;
-  const bool drawn = c.sampler->sampleSurface(rng, *c.caster, &p1, &t1);
-  // Inside half the cone, area-uniform: pairs with a margin left for the exit's normal.
-  const double tilt = 0.5 * cone * std::sqrt(rng.uniform());
-  const double azimuth = rng.uniform(0.0, 2.0 * M_PI);
-  const double roll0 = rng.uniform(0.0, 2.0 * M_PI);
+  // 8 points keep a candidate under ~1 ms on the shared objects (issue 14's speed goal) while
+  // a pair's geometric tests (rays, one FCL check per roll) stay far cheaper than its quality.
+  constexpr int kJawPoints = 8;
+  constexpr int kJawTilts = 3;
   const int preshape = drawPreshape(c, rng);
-  auto reject = [&](CandidateOutcome o) {
-    rec.t_gen = secondsBetween(t0, Clock::now());
-    rec.outcome = o;
-  };
-  if (!drawn) return reject(CandidateOutcome::GenerationFailed);
-  const Eigen::Vector3d n1 = faceNormal(c.mesh, t1);
-  const Eigen::Vector3d e1 = n1.unitOrthogonal(), e2 = n1.cross(e1);
-  const Eigen::Vector3d d =
-      -(std::cos(tilt) * n1 + std::sin(tilt) * (std::cos(azimuth) * e1 + std::sin(azimuth) * e2)).normalized();
-  ++rec.rays;
-  const std::vector<RayHit> hits = c.caster->allHits(p1, d, 1e-9 * c.diag + 1e-12, 2.0 * c.diag);
-  const RayHit* exit = nullptr;
-  for (const RayHit& h : hits)
-    if (!h.entering && h.triangle != t1) {
-      exit = &h;
-      break;
-    }
-  if (exit == nullptr) return reject(CandidateOutcome::GenerationFailed);
-  const Eigen::Vector3d p2 = exit->point, n2 = exit->normal;
-  std::vector<FingertipTarget> pair(2);
-  pair[0].p_W = p1;
-  pair[0].n_W = n1;
-  pair[1].p_W = p2;
-  pair[1].n_W = n2;
-  if ((p2 - p1).norm() < 1e-9 * c.diag || !spreadFeasible(c.hand, pair)) return reject(CandidateOutcome::Spread);
-  const Eigen::Vector3d line = (p2 - p1).normalized();
-  // With pad_footprint_normals (scans) the cone test uses the normals the grasp's contacts get:
-  // the planes the pads rest on, not one noisy triangle's.
-  Eigen::Vector3d m1 = n1, m2 = n2;
-  if (c.o.pad_footprint_normals) {
-    const RobustnessProbe f1 = probeRobustness(*c.caster, p1, n1, c.robust),
-                          f2 = probeRobustness(*c.caster, p2, n2, c.robust);
-    rec.rays += f1.rays + f2.rays;
-    m1 = f1.footprint_normal_W;
-    m2 = f2.footprint_normal_W;
-  }
-  if (std::max(angleBetween(line, -m1), angleBetween(-line, -m2)) > cone) return reject(CandidateOutcome::FrictionCone);
-
+  const std::vector<Eigen::VectorXd>& q_pre = c.preshapes[preshape];
   // The jaw in H: its closing axis (finger 0's pad from finger 1's, across the approach axis)
   // and the pads' midpoint in the preshape.
-  const std::vector<Eigen::VectorXd>& q_pre = c.preshapes[preshape];
   const Eigen::Vector3d pad0 = fingertipFK(c.hand, 0, q_pre[0]).p_H, pad1 = fingertipFK(c.hand, 1, q_pre[1]).p_H;
   const Eigen::Vector3d z_H = c.hand.approachAxis_H();
   Eigen::Vector3d y_H = pad0 - pad1;
   y_H -= y_H.dot(z_H) * z_H;
-  if (y_H.norm() < 1e-9) return reject(CandidateOutcome::GenerationFailed);
+  if (y_H.norm() < 1e-9) {
+    rec.t_gen = secondsBetween(t0, Clock::now());
+    rec.outcome = CandidateOutcome::GenerationFailed;
+    return;
+  }
   y_H.normalize();
   const Eigen::Vector3d mid_H = 0.5 * (pad0 + pad1);
   Eigen::Matrix3d B_H;
   B_H << y_H, z_H, y_H.cross(z_H);
-  const Eigen::Vector3d u = (p1 - p2).normalized();  // finger 0 goes to p1
-  const Eigen::Vector3d b1 = u.unitOrthogonal(), b2 = u.cross(b1);
-  const Eigen::Vector3d mid_W = 0.5 * (p1 + p2);
-  const Clock::time_point t1c = Clock::now();
-  rec.t_gen = secondsBetween(t0, t1c);
-  // Over a table the first roll is the one nearest straight down (the others follow evenly
-  // spaced), jittered by up to +-30 deg; else a uniform one.
-  double start = roll0;
-  if (c.has_support) {
-    const Eigen::Vector3d down = -c.support_W.normal - (-c.support_W.normal).dot(u) * u;
-    if (down.norm() > 1e-6) start = std::atan2(down.dot(b2), down.dot(b1)) + (roll0 / M_PI - 1.0) * (M_PI / 6.0);
+  // The stages a pair passes in order; a candidate that closes none reports its farthest.
+  const CandidateOutcome stages[] = {CandidateOutcome::GenerationFailed, CandidateOutcome::Spread,
+                                     CandidateOutcome::FrictionCone,     CandidateOutcome::Approach,
+                                     CandidateOutcome::PalmCollision,    CandidateOutcome::FewContacts,
+                                     CandidateOutcome::Collision};
+  int farthest = 0;
+  auto reached = [&](int stage) { farthest = std::max(farthest, stage); };
+  for (int point = 0; point < kJawPoints; ++point) {
+    Eigen::Vector3d p1;
+    int t1 = -1;
+    const bool drawn = c.sampler->sampleSurface(rng, *c.caster, &p1, &t1);
+    // Inside half the cone, area-uniform: pairs with a margin left for the exit's normal.
+    const double tilt = 0.5 * cone * std::sqrt(rng.uniform());
+    const double azimuth = rng.uniform(0.0, 2.0 * M_PI);
+    const double roll0 = rng.uniform(0.0, 2.0 * M_PI);
+    if (!drawn) break;
+    const Eigen::Vector3d n1 = faceNormal(c.mesh, t1);
+    const Eigen::Vector3d e1 = n1.unitOrthogonal(), e2 = n1.cross(e1);
+    Eigen::Vector3d d =
+        -(std::cos(tilt) * n1 + std::sin(tilt) * (std::cos(azimuth) * e1 + std::sin(azimuth) * e2)).normalized();
+    Eigen::Vector3d p2, n2;
+    bool pair_ok = false;
+    for (int ray = 0; ray < kJawTilts && !pair_ok; ++ray) {
+      ++rec.rays;
+      const std::vector<RayHit> hits = c.caster->allHits(p1, d, 1e-9 * c.diag + 1e-12, 2.0 * c.diag);
+      const RayHit* exit = nullptr;
+      for (const RayHit& h : hits)
+        if (!h.entering && h.triangle != t1) {
+          exit = &h;
+          break;
+        }
+      if (exit == nullptr) break;
+      p2 = exit->point;
+      n2 = exit->normal;
+      std::vector<FingertipTarget> pair(2);
+      pair[0].p_W = p1;
+      pair[0].n_W = n1;
+      pair[1].p_W = p2;
+      pair[1].n_W = n2;
+      reached(1);
+      if ((p2 - p1).norm() < 1e-9 * c.diag || !spreadFeasible(c.hand, pair)) break;
+      reached(2);
+      const Eigen::Vector3d line = (p2 - p1).normalized();
+      // With pad_footprint_normals (scans) the cone test uses the normals the grasp's contacts
+      // get: the planes the pads rest on, not one noisy triangle's.
+      Eigen::Vector3d m1 = n1, m2 = n2;
+      if (c.o.pad_footprint_normals) {
+        const RobustnessProbe f1 = probeRobustness(*c.caster, p1, n1, c.robust),
+                              f2 = probeRobustness(*c.caster, p2, n2, c.robust);
+        rec.rays += f1.rays + f2.rays;
+        m1 = f1.footprint_normal_W;
+        m2 = f2.footprint_normal_W;
+      }
+      if (std::max(angleBetween(line, -m1), angleBetween(-line, -m2)) <= cone) {
+        pair_ok = true;
+        break;
+      }
+      // The next ray: the bisector of the inward normal and the exit's outward normal, held
+      // inside half the cone about the inward normal.
+      Eigen::Vector3d next = (-m1 + m2).normalized();
+      if (!next.allFinite() || next.dot(-n1) <= 0.0) break;
+      const double off = angleBetween(next, -n1);
+      if (off > 0.5 * cone) {
+        const Eigen::Vector3d side = (next - next.dot(-n1) * -n1).normalized();
+        next = (std::cos(0.5 * cone) * -n1 + std::sin(0.5 * cone) * side).normalized();
+      }
+      if (angleBetween(next, d) < 1e-3) break;  // the same ray again
+      d = next;
+    }
+    if (!pair_ok) continue;
+    reached(3);
+    bool closed_on_nothing = false;
+    const Eigen::Vector3d u = (p1 - p2).normalized();  // finger 0 goes to p1
+    const Eigen::Vector3d b1 = u.unitOrthogonal(), b2 = u.cross(b1);
+    const Eigen::Vector3d mid_W = 0.5 * (p1 + p2);
+    const Clock::time_point t1c = Clock::now();
+    // Over a table the first roll is the one nearest straight down (the others follow evenly
+    // spaced), jittered by up to +-30 deg; else a uniform one.
+    double start = roll0;
+    if (c.has_support) {
+      const Eigen::Vector3d down = -c.support_W.normal - (-c.support_W.normal).dot(u) * u;
+      if (down.norm() > 1e-6) start = std::atan2(down.dot(b2), down.dot(b1)) + (roll0 / M_PI - 1.0) * (M_PI / 6.0);
+    }
+    for (int r = 0; r < std::max(1, c.o.jaw_rolls); ++r) {
+      const double roll = start + 2.0 * M_PI * r / std::max(1, c.o.jaw_rolls);
+      const Eigen::Vector3d a = std::cos(roll) * b1 + std::sin(roll) * b2;
+      if (!approachAllowed(c, a, mid_W)) continue;
+      reached(4);
+      // A ray from the pads' midpoint towards the palm: where it leaves the object must be
+      // short of the palm's front, else the open jaw's palm would be in the object. Such a jaw
+      // goes in only as deep as its palm allows (GPD's hand search: as far forward as
+      // collision-free): the pads close on the same section line, a pad radius short of the
+      // palm meeting the surface there, and the closing finds the contacts at that depth (a
+      // pair deep down a tall box's sides becomes a grasp below its top, issue 16).
+      RayHit back;
+      ++rec.rays;
+      double slide = 0.0;
+      if (c.caster->firstHit(mid_W, -a, &back, 0.0, 2.0 * c.diag) && back.t > c.palm_clearance[preshape])
+        slide = back.t - c.palm_clearance[preshape] + c.hand.padRadius_m();
+      if (slide > 0.0 && slide >= back.t) continue;  // the pads would end up outside the object
+      Eigen::Matrix3d B_W;
+      B_W << u, a, u.cross(a);
+      Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+      X.linear() = B_W * B_H.transpose();
+      X.translation() = mid_W - slide * a - X.linear() * mid_H;
+      if (!preshapeFree(c, X, q_pre, &rec.rays)) continue;
+      rec.t_collision += secondsBetween(t1c, Clock::now());
+      rec.t_gen = secondsBetween(t0, Clock::now()) - rec.t_collision;
+      closeAndRecord(c, i, X, q_pre, preshape, rec);
+      // A jaw that closes on one pad only, or collides closed, gives the point up (the next
+      // point, if any is left).
+      const bool last = point + 1 == kJawPoints;
+      if (last || (rec.outcome != CandidateOutcome::FewContacts && rec.outcome != CandidateOutcome::Collision)) return;
+      reached(rec.outcome == CandidateOutcome::FewContacts ? 5 : 6);
+      rec.outcome = CandidateOutcome::Pending;
+      closed_on_nothing = true;
+      break;
+    }
+    if (!closed_on_nothing) rec.t_collision += secondsBetween(t1c, Clock::now());
   }
-  bool any_allowed = false;
-  for (int r = 0; r < std::max(1, c.o.jaw_rolls); ++r) {
-    const double roll = start + 2.0 * M_PI * r / std::max(1, c.o.jaw_rolls);
-    const Eigen::Vector3d a = std::cos(roll) * b1 + std::sin(roll) * b2;
-    if (!approachAllowed(c, a, mid_W)) continue;
-    any_allowed = true;
-    // A ray from the pads' midpoint towards the palm: where it leaves the object must be short
-    // of the palm's front, else the open jaw's palm would be in the object. Such a jaw goes in
-    // only as deep as its palm allows (GPD's hand search: as far forward as collision-free): the
-    // pads close on the same section line, a pad radius short of the palm meeting the surface
-    // there, and the closing finds the contacts at that depth (a pair deep down a tall box's
-    // sides becomes a grasp below its top, issue 16).
-    RayHit back;
-    ++rec.rays;
-    double slide = 0.0;
-    if (c.caster->firstHit(mid_W, -a, &back, 0.0, 2.0 * c.diag) && back.t > c.palm_clearance[preshape])
-      slide = back.t - c.palm_clearance[preshape] + c.hand.padRadius_m();
-    if (slide > 0.0 && slide >= back.t) continue;  // the pads would end up outside the object
-    Eigen::Matrix3d B_W;
-    B_W << u, a, u.cross(a);
-    Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
-    X.linear() = B_W * B_H.transpose();
-    X.translation() = mid_W - slide * a - X.linear() * mid_H;
-    if (!preshapeFree(c, X, q_pre, &rec.rays)) continue;
-    rec.t_collision += secondsBetween(t1c, Clock::now());
-    closeAndRecord(c, i, X, q_pre, preshape, rec);
-    return;
-  }
-  rec.t_collision += secondsBetween(t1c, Clock::now());
-  rec.outcome = any_allowed ? CandidateOutcome::PalmCollision : CandidateOutcome::Approach;
+  rec.t_gen = secondsBetween(t0, Clock::now()) - rec.t_collision;
+  rec.outcome = stages[farthest];
 }
 
 // ---- Quality and ranking --------------------------------------------------------------------
@@ -1082,6 +1230,54 @@ const char* generatorName(Generator g) {
       return "antipodal";
   }
   return "unknown";
+}
+
+// A certificate that a closed grasp is not force-closure, found cheaply: a wrench direction u
+// with h(u) <= 0 (the exact support function of its wrench space, wrenchSupport), i.e. a
+// direction no contact force can push the object in (Ferrari-Canny: force closure holds iff
+// h > 0 in every direction). It is sought from the 12 axis directions and 20 fixed spread ones;
+// the 4 with the lowest h then take a few subgradient steps down h on the unit sphere (the
+// maximiser w of h(u) = u.w is its subgradient). Sound either way: a grasp is only rejected
+// with a direction that proves it; a closure the search misses goes on to the certified test.
+// ~100 support evaluations of a few contacts each: far below one certified quality (~1 ms).
+bool provablyNotForceClosure(const Grasp& grasp, Measure measure) {
+  static const std::vector<Wrench> starts = [] {
+    std::vector<Wrench> u;
+    for (int k = 0; k < 6; ++k)
+      for (double sign : {1.0, -1.0}) {
+        Wrench e = Wrench::Zero();
+        e[k] = sign;
+        u.push_back(e);
+      }
+    SplitMix64 rng(0x5eedf0c1ULL);
+    for (int j = 0; j < 20; ++j) {
+      Wrench w;
+      for (int k = 0; k < 6; ++k) w[k] = rng.normal();
+      u.push_back(w.normalized());
+    }
+    return u;
+  }();
+  std::vector<std::pair<double, int>> order;
+  for (int j = 0; j < static_cast<int>(starts.size()); ++j) {
+    const double h = wrenchSupport(grasp, measure, starts[j]);
+    if (h <= 0.0) return true;
+    order.emplace_back(h, j);
+  }
+  std::sort(order.begin(), order.end());
+  for (int s = 0; s < 4; ++s) {
+    Wrench u = starts[order[s].second];
+    double step = 0.5;
+    for (int it = 0; it < 16; ++it) {
+      Wrench w;
+      const double h = wrenchSupport(grasp, measure, u, &w);
+      if (h <= 0.0) return true;
+      const Wrench tangent = w - w.dot(u) * u;
+      if (tangent.norm() < 1e-12) break;
+      u = (u - step * tangent.normalized()).normalized();
+      step *= 0.7;
+    }
+  }
+  return false;
 }
 
 Generator parseGenerator(const std::string& name) {
@@ -1315,6 +1511,7 @@ PlanResult planGrasps(const TriangleMesh& mesh_W, const HandModel& hand, const P
     // its closing pads take round sections (diskFits).
     for (const auto& q : c.preshapes) {
       c.span.push_back(padSpan(hand, q));
+      c.max_opening = std::max(c.max_opening, c.span.back().opening);
       c.disk_fits.push_back(cachedDiskFits(hand, q, c.span.back()));
       c.judged.push_back(
           std::any_of(c.disk_fits.back()->begin(), c.disk_fits.back()->end(), [](const DiskFit& f) { return f.ok; }));

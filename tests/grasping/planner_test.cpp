@@ -19,6 +19,7 @@
 #include "grasping/grasp_samples.hpp"
 #include "raygrasp/geometry/error.hpp"
 #include "raygrasp/geometry/primitives.hpp"
+#include "raygrasp/geometry/random.hpp"
 #include "raygrasp/hand/hand_model.hpp"
 #include "raygrasp/hand/kinematics.hpp"
 
@@ -536,12 +537,14 @@ TEST(Planner, AntipodalPairOnABoxHasTheBoxWidth) {
       ASSERT_EQ(g.contacts.size(), 2u);
       const Contact& a = g.contacts[0].contact;
       const Contact& b = g.contacts[1].contact;
-      // The pads rest on the faces where they touch: their separation along the face normal is the
-      // box's width (the jaw axis follows the drawn pair, tilted within the cone, so the feet may
-      // be offset along the faces).
-      const double width = std::abs((a.position - b.position).dot(a.normal));
-      const bool along_x = std::abs(std::abs(a.position.x()) - half.x()) < 1e-6;
-      EXPECT_NEAR(width, along_x ? 2 * half.x() : 2 * half.y(), 1e-6) << "candidate " << g.candidate;
+      // The pads rest on opposite side faces: their separation across them is the box's width
+      // (the jaw axis follows the drawn pair, tilted within the cone, so the feet may be offset
+      // along the faces; a pad resting on a vertical edge lies on two faces, and its normal
+      // leans between them).
+      const bool across_x = std::abs(std::abs(a.position.x() - b.position.x()) - 2 * half.x()) < 1e-6;
+      const bool across_y = std::abs(std::abs(a.position.y() - b.position.y()) - 2 * half.y()) < 1e-6;
+      EXPECT_TRUE(across_x || across_y) << "candidate " << g.candidate << ": " << a.position.transpose() << " / "
+                                        << b.position.transpose();
       EXPECT_LT(a.normal.dot(b.normal), -0.95);  // a pad resting on a face's edge leans off its normal
       EXPECT_GT(g.antipodal_margin_rad, 0.0);
       EXPECT_EQ(g.preshape, "open");
@@ -549,6 +552,33 @@ TEST(Planner, AntipodalPairOnABoxHasTheBoxWidth) {
         EXPECT_NEAR(g.joint_angles[k.finger][k.dof], k.ratio * g.joint_angles[k.master_finger][k.master_dof] + k.offset,
                     1e-12);
     }
+  }
+}
+
+TEST(Planner, AntipodalCandidatesRedrawPointsWhosePairTheJawCannotHold) {
+  // A free-floating 40 x 150 x 150 mm plate: only the two large faces (65 % of the area) give
+  // a pair within the 80 mm stroke; a point on a narrow face spans 150 mm. A candidate redraws
+  // such points (up to 8), so it ends at the spread test only when all its points fall on the
+  // narrow faces (0.35^8 < 1e-3), and far more than 65 % of the candidates close on the plate,
+  // always across its 40 mm.
+  const Eigen::Vector3d half(0.02, 0.075, 0.075);
+  const TriangleMesh plate = subdivideMidpoint(subdivideMidpoint(makeBoxMesh(half)));
+  const HandModel hand = HandModel::load("parallel_jaw");
+  PlannerOptions o;
+  o.num_candidates = 100;
+  o.max_grasps = 0;
+  o.seed = 3;
+  o.support.mode = SupportMode::None;
+  const PlanResult r = planGrasps(plate, hand, o);
+  expectCountsAddUp(r);
+  EXPECT_LE(r.stats.spread, 1) << r.summary();
+  EXPECT_GE(r.stats.accepted, 85) << r.summary();
+  for (const PlannedGrasp& g : r.grasps) {
+    ASSERT_EQ(g.contacts.size(), 2u);
+    const Contact& a = g.contacts[0].contact;
+    const Contact& b = g.contacts[1].contact;
+    EXPECT_NEAR(std::abs(a.position.x()), half.x(), 1e-6) << "candidate " << g.candidate;
+    EXPECT_NEAR(std::abs((a.position - b.position).dot(a.normal)), 2 * half.x(), 1e-6);
   }
 }
 
@@ -681,13 +711,14 @@ TEST(Planner, ApproachGraspsUprightCylindersWhereThePadsMeetTheirSide) {
 namespace {
 
 // Force closure checked independently of the planner's quality code: the contacts' friction
-// cones replaced by inscribed 8-sided pyramids (so a closure found here holds for the true
-// cones), and the origin strictly inside the convex hull of the primitive wrenches iff every
-// direction w in R^6 has some wrench with w . g > 0; w from 20000 seeded random directions and
-// the 12 axis directions.
-bool forceClosureBySampling(const PlannedGrasp& g, double mu) {
+// cones replaced by 8-sided pyramids, inscribed (a closure found holds for the true cones) or
+// circumscribed (a failure found holds for them: a marginal grasp, closed within the true cones
+// but not within the inscribed ones, is not a planner error), and the origin strictly inside
+// the convex hull of the primitive wrenches iff every direction w in R^6 has some wrench with
+// w . g > 0; w from 20000 seeded random directions and the 12 axis directions.
+bool forceClosureBySampling(const PlannedGrasp& g, double mu, bool circumscribed = false) {
   std::vector<Eigen::Matrix<double, 6, 1>> wrenches;
-  const double mu_in = mu * std::cos(M_PI / 8.0);
+  const double mu_in = circumscribed ? mu / std::cos(M_PI / 8.0) : mu * std::cos(M_PI / 8.0);
   for (const PlannedContact& pc : g.contacts) {
     const Eigen::Vector3d n = pc.contact.normal.normalized();
     const Eigen::Vector3d t = n.unitOrthogonal(), b = n.cross(t);
@@ -722,7 +753,8 @@ TEST(Planner, ThreeFingerHoldsA40mmCylinderInAPowerGrasp) {
   // approach stops it, the fingers' links where their closing stops them (issue 14). Upright
   // on a table, 100 candidates: at least one accepted grasp has a link or palm contact; every grasp's contacts lie on
   // the true cylinder (side within the facets' chord error, or a cap), its posed hand is out of the object and the
-  // table, and it is force-closure by an independent test (forceClosureBySampling).
+  // table, and it is force-closure by an independent test (forceClosureBySampling; a marginal
+  // grasp within the circumscribed pyramids only).
   const HandModel hand = HandModel::load("three_finger");
   const double R = 0.02, H = 0.12;
   const TriangleMesh can = makeCylinderMesh(R, H, 48);
@@ -737,7 +769,9 @@ TEST(Planner, ThreeFingerHoldsA40mmCylinderInAPowerGrasp) {
   for (const PlannedGrasp& g : r.grasps) {
     SCOPED_TRACE(g.candidate);
     EXPECT_TRUE(g.quality.force_closure);
-    EXPECT_TRUE(forceClosureBySampling(g, o.friction));
+    EXPECT_TRUE(forceClosureBySampling(g, o.friction, /*circumscribed=*/true)) << g.quality.summary();
+    // A grasp with a clear margin holds within the inscribed pyramids too.
+    if (g.quality.lower > 0.01) EXPECT_TRUE(forceClosureBySampling(g, o.friction)) << g.quality.summary();
     bool link = false;
     for (const PlannedContact& pc : g.contacts) {
       const Eigen::Vector3d& x = pc.contact.position;
@@ -750,4 +784,68 @@ TEST(Planner, ThreeFingerHoldsA40mmCylinderInAPowerGrasp) {
     power += link ? 1 : 0;
   }
   EXPECT_GE(power, 1) << r.summary();
+}
+
+namespace {
+Grasp sphereGrasp(const std::vector<Eigen::Vector3d>& directions, double R, double mu, bool soft) {
+  Grasp g;
+  g.friction = mu;
+  g.torque_scale = 1.0 / R;
+  if (soft) {
+    g.contact_model = ContactModel::Soft;
+    g.torsional_friction_m = 0.003;
+  }
+  for (const auto& d : directions) {
+    Contact c;
+    c.position = R * d.normalized();
+    c.normal = d.normalized();
+    g.contacts.push_back(c);
+  }
+  return g;
+}
+}  // namespace
+
+TEST(Planner, NotForceClosureCertificateOnAnalyticGrasps) {
+  // Three pads on a sphere's cap, 30 deg from its pole: each pushes down within tan 30 deg <
+  // 1 / mu of the pole, so nothing pushes the sphere up (h(+z force) < 0).
+  const double R = 0.04, s = std::sin(M_PI / 6), c = std::cos(M_PI / 6);
+  std::vector<Eigen::Vector3d> cap;
+  for (int k = 0; k < 3; ++k) cap.emplace_back(s * std::cos(2 * M_PI * k / 3), s * std::sin(2 * M_PI * k / 3), c);
+  for (bool soft : {false, true}) {
+    const Grasp g = sphereGrasp(cap, R, 0.5, soft);
+    EXPECT_TRUE(provablyNotForceClosure(g, Measure::Q1));
+    EXPECT_FALSE(evaluateQuality(g, Measure::Q1).force_closure);
+  }
+  // Four pads at a regular tetrahedron's vertices: force-closure with any friction.
+  const std::vector<Eigen::Vector3d> tetra = {{1, 1, 1}, {1, -1, -1}, {-1, 1, -1}, {-1, -1, 1}};
+  for (bool soft : {false, true}) {
+    const Grasp g = sphereGrasp(tetra, R, 0.5, soft);
+    ASSERT_TRUE(evaluateQuality(g, Measure::Q1).force_closure);
+    EXPECT_FALSE(provablyNotForceClosure(g, Measure::Q1));
+    EXPECT_FALSE(provablyNotForceClosure(g, Measure::Q2));
+  }
+}
+
+TEST(Planner, NotForceClosureCertificateAgreesWithTheCertifiedQuality) {
+  // Random 3- and 4-pad grasps on a sphere (seeded): the certificate never rejects a grasp the
+  // certified quality finds force-closure, and catches most of those it does not.
+  SplitMix64 rng(17);
+  int nfc = 0, caught = 0, fc = 0;
+  for (int trial = 0; trial < 300; ++trial) {
+    std::vector<Eigen::Vector3d> d(3 + trial % 2);
+    for (auto& v : d) v = Eigen::Vector3d(rng.normal(), rng.normal(), rng.normal());
+    const Grasp g = sphereGrasp(d, 0.04, 0.3 + 0.4 * rng.uniform(), trial % 3 == 0);
+    const bool closure = evaluateQuality(g, Measure::Q1).force_closure;
+    const bool proven = provablyNotForceClosure(g, Measure::Q1);
+    if (closure) {
+      ++fc;
+      EXPECT_FALSE(proven) << "trial " << trial;
+    } else {
+      ++nfc;
+      caught += proven;
+    }
+  }
+  ASSERT_GT(fc, 30);
+  ASSERT_GT(nfc, 30);
+  EXPECT_GE(caught, 0.8 * nfc) << caught << " of " << nfc;
 }
