@@ -13,8 +13,11 @@
 
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <cmath>
 #include <cstdint>
+#include <memory>
+#include <mutex>
 #include <unordered_set>
 #include <sstream>
 
@@ -173,6 +176,24 @@ struct TriangleTree {
   std::vector<std::array<Eigen::Vector3d, 3>> tri;  ///< triangles in leaf order
   std::vector<Eigen::AlignedBox3d> tri_box;
 
+  /// The whole object as one FCL BVH, built on first use and read-only after, shared by every
+  /// check of every thread (meshHitsTree).
+  const MeshBvh& bvh() const {
+    std::call_once(bvh_once_, [this] {
+      auto m = std::make_unique<MeshBvh>();
+      m->beginModel(static_cast<int>(tri.size()), static_cast<int>(3 * tri.size()));
+      for (const auto& t : tri) m->addTriangle(t[0], t[1], t[2]);
+      m->endModel();
+      m->computeLocalAABB();
+      bvh_ = std::move(m);
+    });
+    return *bvh_;
+  }
+  mutable std::once_flag bvh_once_;
+  mutable std::unique_ptr<MeshBvh> bvh_;
+  /// Object triangles put into per-check BVHs so far (meshHitsTree's switch to bvh()).
+  mutable std::atomic<std::size_t> subset_triangles_{0};
+
   void build(const TriangleMesh& mesh) {
     const int n = static_cast<int>(mesh.triangles.size());
     // Centroids and indices side by side, partitioned in place: each level's scans and
@@ -289,9 +310,12 @@ bool shapeHitsTree(const Shape& shape, const fcl::Transform3d& tf, const Obb& ob
   return false;
 }
 
-// A mesh shape against the object: the object triangles whose boxes meet the mesh's oriented
-// bounding box go into a BVH of their own, tested triangle against triangle with the shape's BVH
-// by fcl::collide (both OBBRSS). A palm clear of the object, the usual case, builds nothing.
+// A mesh shape against the object, triangle against triangle (fcl::collide, OBBRSS): the object
+// triangles whose boxes meet the mesh's oriented bounding box go into a BVH of their own, until
+// the triangles so put in exceed twice the object's; from then on the whole object's BVH, built
+// once, serves every check (a big hand mesh near a big model, checked many times). Any triangle
+// that meets the mesh has a box that meets its bounding box, so both give the whole object's
+// answer. A palm clear of the object, the usual case, builds nothing.
 bool meshHitsTree(const HandShape& s, const Geometry* g, const fcl::Transform3d& tf, const TriangleTree& tree) {
   if (tree.nodes.empty()) return false;
   const Eigen::AlignedBox3d local = meshLocalBox(s);
@@ -315,6 +339,8 @@ bool meshHitsTree(const HandShape& s, const Geometry* g, const fcl::Transform3d&
     stack.push_back(nd.left);
   }
   if (hits.empty()) return false;
+  if (tree.subset_triangles_.fetch_add(hits.size()) + hits.size() > 2 * tree.tri.size())
+    return collide(g, tf, &tree.bvh(), fcl::Transform3d::Identity());
   MeshBvh part;
   part.beginModel(static_cast<int>(hits.size()), static_cast<int>(3 * hits.size()));
   for (int i : hits) part.addTriangle(tree.tri[i][0], tree.tri[i][1], tree.tri[i][2]);

@@ -375,6 +375,36 @@ TEST(Collision, FrankaMeshBodyAgainstBoxes) {
   EXPECT_GT(frees, 40);
 }
 
+// A mesh link checked many times against one object: the first checks build a BVH of the object
+// triangles near the link, later ones use the whole object's BVH (CollisionWorld's switch once
+// the per-check BVHs have taken twice the object's triangles). The answers must be the same
+// as a fresh world's, whose one check always takes the first way, on every pose (a faceted
+// sphere the Franka body's box covers whole, the body moved around and through it).
+TEST(Collision, MeshLinkAnswersDoNotDependOnHowOftenTheObjectWasChecked) {
+  const HandModel h = HandModel::builtin("franka_hand");
+  const TriangleMesh ball = raygrasp::makeIcosphereMesh(0.03, 3);
+  CollisionWorld shared;
+  shared.setObject(ball);
+  std::mt19937_64 rng(23);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  int hits = 0, frees = 0;
+  for (int trial = 0; trial < 300; ++trial) {
+    HandPose pose;
+    pose.reachable = true;
+    pose.joint_angles = {Eigen::VectorXd::Constant(1, 0.04), Eigen::VectorXd::Constant(1, 0.04)};
+    pose.X_WH.linear() = Eigen::Quaterniond(u(rng), u(rng), u(rng), u(rng)).normalized().toRotationMatrix();
+    pose.X_WH.translation() = Eigen::Vector3d(u(rng), u(rng), u(rng)) * 0.08;
+    CollisionWorld fresh;
+    fresh.setObject(ball);
+    const raygrasp::CollisionResult a = shared.check(h, pose), b = fresh.check(h, pose);
+    ASSERT_EQ(a.collision, b.collision) << "trial " << trial << ": " << a.first_pair << " / " << b.first_pair;
+    EXPECT_EQ(a.first_pair, b.first_pair) << "trial " << trial;
+    (a.collision && a.first_pair == "panda_hand vs object" ? hits : frees)++;
+  }
+  EXPECT_GT(hits, 30);
+  EXPECT_GT(frees, 30);
+}
+
 // The Franka Hand grasping a 5 cm cube from above: free; lowered until its body meets the cube:
 // the body's mesh is what collides.
 TEST(Collision, FrankaGraspOnACube) {
