@@ -70,13 +70,9 @@ void expectSamePixels(const OrganizeResult& r, const Unorganized& u, int du, int
   EXPECT_EQ(finite, u.cloud.points.size());
 }
 
-}  // namespace
-
-TEST(OrganizeSingleView, RecoversTheRenderingCameraOfAShuffledScan) {
-  const CameraIntrinsics camera;  // 640 x 480, fx = fy = 525
-  const SyntheticScan s = boxOnTable(camera, 0.002);
-  const Unorganized u = dropStructure(s.cloud, 0, 0, camera.width, camera.height, 3);
-  const OrganizeResult r = organizeSingleView(u.cloud);
+// The image has `camera`'s focal lengths, its principal point shifted by the window's corner (the
+// smallest pixel of u's points), and every point at its pixel.
+void expectRenderingCamera(const OrganizeResult& r, const CameraIntrinsics& camera, const Unorganized& u) {
   ASSERT_TRUE(r.ok) << r.reason;
   int umin = camera.width, vmin = camera.height;
   for (const auto& p : u.pixel) umin = std::min(umin, p.x()), vmin = std::min(vmin, p.y());
@@ -84,9 +80,19 @@ TEST(OrganizeSingleView, RecoversTheRenderingCameraOfAShuffledScan) {
   EXPECT_NEAR(r.camera.fy, camera.fy, 1e-3 * camera.fy);
   EXPECT_NEAR(r.camera.cx, camera.cx - umin, 0.05);
   EXPECT_NEAR(r.camera.cy, camera.cy - vmin, 0.05);
+  expectSamePixels(r, u, umin, vmin);
+}
+
+}  // namespace
+
+TEST(OrganizeSingleView, RecoversTheRenderingCameraOfAShuffledScan) {
+  const CameraIntrinsics camera;  // 640 x 480, fx = fy = 525
+  const SyntheticScan s = boxOnTable(camera, 0.002);
+  const Unorganized u = dropStructure(s.cloud, 0, 0, camera.width, camera.height, 3);
+  const OrganizeResult r = organizeSingleView(u.cloud);
+  expectRenderingCamera(r, camera, u);
   EXPECT_EQ(r.hidden_fraction, 0.0);
   EXPECT_EQ(r.merged_fraction, 0.0);
-  expectSamePixels(r, u, umin, vmin);
 }
 
 TEST(OrganizeSingleView, RecoversAnOffCentreCropOfACameraWithUnequalFocalLengths) {
@@ -98,15 +104,7 @@ TEST(OrganizeSingleView, RecoversAnOffCentreCropOfACameraWithUnequalFocalLengths
   const SyntheticScan s = boxOnTable(camera, 0.0);
   const Unorganized u = dropStructure(s.cloud, 350, 40, 640, 300, 9);  // right half, upper part
   ASSERT_GT(u.cloud.points.size(), 10000u);
-  const OrganizeResult r = organizeSingleView(u.cloud);
-  ASSERT_TRUE(r.ok) << r.reason;
-  int umin = camera.width, vmin = camera.height;
-  for (const auto& p : u.pixel) umin = std::min(umin, p.x()), vmin = std::min(vmin, p.y());
-  EXPECT_NEAR(r.camera.fx, camera.fx, 1e-3 * camera.fx);
-  EXPECT_NEAR(r.camera.fy, camera.fy, 1e-3 * camera.fy);
-  EXPECT_NEAR(r.camera.cx, camera.cx - umin, 0.05);
-  EXPECT_NEAR(r.camera.cy, camera.cy - vmin, 0.05);
-  expectSamePixels(r, u, umin, vmin);
+  expectRenderingCamera(organizeSingleView(u.cloud), camera, u);
 }
 
 TEST(OrganizeSingleView, RefusesScatteredPoints) {
