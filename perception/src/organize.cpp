@@ -66,12 +66,12 @@ class CellHash {
     return Eigen::Vector2i(static_cast<int>(std::floor((q.x() - p_.box.min().x()) / h_)),
                            static_cast<int>(std::floor((q.y() - p_.box.min().y()) / h_)));
   }
-  static std::int64_t key(const Eigen::Vector2i& c) {
-    return (static_cast<std::int64_t>(c.x()) << 32) ^ static_cast<std::uint32_t>(c.y());
+  static std::uint64_t key(const Eigen::Vector2i& c) {
+    return (static_cast<std::uint64_t>(static_cast<std::uint32_t>(c.x())) << 32) | static_cast<std::uint32_t>(c.y());
   }
   const Projected& p_;
   double h_;
-  std::unordered_map<std::int64_t, std::vector<int>> cells_;
+  std::unordered_map<std::uint64_t, std::vector<int>> cells_;
 };
 
 double median(std::vector<double> v) {
@@ -90,7 +90,9 @@ struct Spacing {
 Spacing measureSpacing(const Projected& p) {
   Spacing s;
   const double n = static_cast<double>(p.q.size());
-  const double h = std::sqrt(p.box.sizes().prod() / n);  // >= the spacing: points cover less than their box
+  // >= the spacing (points cover less than their box), and at least a millionth of the box's
+  // length (cell indices stay small on a degenerate, line-like box).
+  const double h = std::max(std::sqrt(p.box.sizes().prod() / n), 1e-6 * p.box.sizes().maxCoeff());
   if (!(h > 0) || !std::isfinite(h)) return s;
   std::vector<int> queries;
   for (std::size_t i = 0; i < p.q.size(); i += std::max<std::size_t>(1, p.q.size() / 4000))
@@ -130,8 +132,10 @@ inline long pixelOf(double a, double f, double c) { return std::lround(a * f + c
 
 // When the points lie on a pixel grid of pitch (px, py) (at least 80 % within 0.2 px of its
 // centres in both axes), the grid's intrinsics: the least-squares line through (a, pixel index)
-// per axis, the index origin at the smallest one.
-bool fitGrid(const Projected& p, double px, double py, CameraIntrinsics* k) {
+// per axis, the index origin at the smallest one. `too_large` when that grid would have more
+// than max_pixels pixels.
+bool fitGrid(const Projected& p, double px, double py, long max_pixels, CameraIntrinsics* k, bool* too_large) {
+  *too_large = false;
   if (!(px > 0 && py > 0)) return false;
   const double fx0 = 1.0 / px, fy0 = 1.0 / py;
   // The grid's phase per axis: the circular mean of the fractional pixel coordinates.
@@ -169,6 +173,11 @@ bool fitGrid(const Projected& p, double px, double py, CameraIntrinsics* k) {
   };
   CameraIntrinsics g;
   if (!fit(false, fx0, phx, &g.fx, &g.cx) || !fit(true, fy0, phy, &g.fy, &g.cy)) return false;
+  const double w = p.box.sizes().x() * g.fx + 2, h = p.box.sizes().y() * g.fy + 2;  // pixels, with rounding
+  if (!(w * h <= static_cast<double>(max_pixels))) {
+    *too_large = true;
+    return false;
+  }
   // Shift the index origin to the smallest pixel.
   long umin = std::numeric_limits<long>::max(), vmin = umin, umax = std::numeric_limits<long>::min(), vmax = umax;
   for (const auto& q : p.q) {
@@ -258,12 +267,10 @@ OrganizeResult organizeSingleView(const PointCloud& cloud, const OrganizeOptions
     return res;
   }
   CameraIntrinsics k;
-  if (!fitGrid(p, sp.along_x, sp.along_y, &k)) {
-    res.reason = "the points do not lie on a pixel grid";
-    return res;
-  }
-  if (static_cast<long>(k.width) * k.height > opt.max_pixels) {
-    res.reason = "the pixel grid is larger than " + std::to_string(opt.max_pixels) + " pixels";
+  bool too_large = false;
+  if (!fitGrid(p, sp.along_x, sp.along_y, opt.max_pixels, &k, &too_large)) {
+    res.reason = too_large ? "the pixel grid is larger than " + std::to_string(opt.max_pixels) + " pixels"
+                           : "the points do not lie on a pixel grid";
     return res;
   }
   const Raster r = rasterize(p, k, opt.hidden_depth_m);

@@ -155,3 +155,22 @@ TEST(OrganizeSingleView, RefusesOrganizedCloudsAndPointsBehindTheSensor) {
   EXPECT_FALSE(r.ok);
   EXPECT_NE(r.reason.find("behind the sensor"), std::string::npos) << r.reason;
 }
+
+TEST(OrganizeSingleView, RefusesGridsOverThePixelCapAndDegenerateClouds) {
+  const SyntheticScan s = boxOnTable(CameraIntrinsics{}, 0.0);
+  const Unorganized u = dropStructure(s.cloud, 0, 0, 640, 480, 5);
+  OrganizeOptions small;
+  small.max_pixels = 1000;
+  const OrganizeResult r = organizeSingleView(u.cloud, small);
+  EXPECT_FALSE(r.ok);
+  EXPECT_NE(r.reason.find("larger than 1000 pixels"), std::string::npos) << r.reason;
+  // The same point 200 times, and 200 points on one ray-plane line: no grid, no crash.
+  PointCloud same, line;
+  for (int i = 0; i < 200; ++i) {
+    same.points.emplace_back(0.1f, 0.2f, 1.0f);
+    line.points.emplace_back(0.001f * static_cast<float>(i), 0.0f, 1.0f);
+  }
+  same.width = line.width = 200;
+  EXPECT_FALSE(organizeSingleView(same).ok);
+  EXPECT_FALSE(organizeSingleView(line).ok);
+}
