@@ -182,9 +182,9 @@ void addScanCommand(CLI::App& app, Action& action) {
       ->capture_default_str()
       ->check(countIn(0, 1000000000));
   sub->add_flag("!--keep-unorganized", opt->organize_single_view,
-                "plan an unorganized cloud as it is (by default a single-view cloud becomes the image of a virtual "
-                "camera at its VIEWPOINT, so it is segmented and checked against seen free space as an organized "
-                "scan is; summary.json \"organized_view\")");
+                "plan an unorganized cloud as it is (by default an organized scan stored unorganized, its points on "
+                "a pixel grid seen from its VIEWPOINT, is put back on that grid, so it is segmented and checked "
+                "against seen free space as the organized scan is; summary.json \"organized_view\")");
   sub->add_option("--out", *out, "output folder")->required();
   sub->callback([&action, scan, out, opt] {
     action = [scan, out, opt]() -> int {

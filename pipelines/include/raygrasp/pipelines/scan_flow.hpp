@@ -129,9 +129,10 @@ struct ScanFlowOptions {
   /// Point budget of the scan (`--max-points`): big unorganized clouds are voxel-downsampled on
   /// load, summary.json "downsampled" reports it (perception/scan_io.hpp ScanLoadOptions).
   ScanLoadOptions load;
-  /// An unorganized cloud is made the image of a virtual camera at its sensor pose when it is a
-  /// single view (perception/camera.hpp organizeSingleView), so it takes the organized path;
-  /// summary.json "organized_view" says what was made of it (`--keep-unorganized`: off).
+  /// An unorganized cloud whose points lie on a pixel grid seen from its sensor pose (an
+  /// organized scan stored unorganized) is put back on that grid, so it takes the organized path
+  /// (perception/camera.hpp organizeSingleView); summary.json "organized_view" says what was
+  /// made of it (`--keep-unorganized`: off).
   bool organize_single_view = true;
   SegmentationOptions segmentation;      ///< crop, normals, support plane, objects
   PartialMeshOptions meshing;            ///< partial mesh per object
