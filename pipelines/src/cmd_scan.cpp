@@ -50,7 +50,7 @@ void addScanCommand(CLI::App& app, Action& action) {
              throw InputError("--generator: expected approach, antipodal, contacts or default, found '" + g + "'");
            }
          },
-         "candidate generator: default (approach for 3+ fingers, contacts for two), contacts (the paper's "
+         "candidate generator: default (approach for 3+ fingers, antipodal for two), contacts (the paper's "
          "section 5), approach (hand first) or antipodal (two fingers); hand-first approaches come from the "
          "sensor's side and from above")
       ->default_str("default");

@@ -181,7 +181,7 @@ bool onSeenSilhouette(const Eigen::Vector3d& q_W, const SegmentedObject& object,
 
 Generator scanGenerator(Generator g, int fingers) {
   if (g != Generator::Default) return g;
-  return fingers >= 3 ? Generator::Approach : Generator::Contacts;
+  return fingers >= 3 ? Generator::Approach : Generator::Antipodal;
 }
 
 double planningShell_m(const HandModel& hand, bool completed, double cell_m) {

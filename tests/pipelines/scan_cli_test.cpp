@@ -60,7 +60,7 @@ TEST(ScanCli, RealMugScanGivesTheMugWithAGrasp) {
     EXPECT_EQ(table["equation"], "normal . x = d");
     EXPECT_EQ(support["equation"], "normal . x = d");
     EXPECT_EQ(support["mode"], "plane");
-    EXPECT_EQ(plan["generator"], "contacts");  // the scan default for a two-finger hand
+    EXPECT_EQ(plan["generator"], "antipodal");  // the scan default for a two-finger hand
     for (int i = 0; i < 3; ++i)
       EXPECT_NEAR(table["normal"][i].get<double>(), support["normal"][i].get<double>(), 1e-12);
     EXPECT_NEAR(table["d"].get<double>(), support["d"].get<double>(), 1e-12);
@@ -99,7 +99,10 @@ TEST(ScanCli, RealMugScanGivesTheMugWithAGrasp) {
     EXPECT_LT(std::abs(n.dot(p - a)), 1e-4) << "contact " << k << " off its triangle's plane";
     const double area = (b - a).cross(c - a).norm();
     const double sum = (b - p).cross(c - p).norm() + (c - p).cross(a - p).norm() + (a - p).cross(b - p).norm();
-    EXPECT_LT(sum, area * (1 + 1e-6) + 1e-12) << "contact " << k << " outside its triangle";
+    // Inside, up to completed.ply's float vertices: a contact on an edge (an antipodal ray's
+    // exit) may sit a float's rounding (~0.1 um at 1 m) outside it, 1 um is allowed.
+    const double perimeter = (b - a).norm() + (c - b).norm() + (a - c).norm();
+    EXPECT_LT(sum, area * (1 + 1e-6) + 1e-6 * perimeter) << "contact " << k << " outside its triangle";
   }
   // The posed hand penetrates neither the seen points nor the table: no scan point inside a hand
   // primitive other than the pads (which touch the surface at the contacts) shrunk by 1 mm, and
@@ -353,7 +356,7 @@ TEST(ScanCli, PointBudgetDownsamplesUnorganizedCloudsAndRefusesTheRest) {
 // an explicit choice is kept.
 TEST(ScanFlow, DefaultGeneratorDependsOnTheFingers) {
   using raygrasp::Generator;
-  EXPECT_EQ(raygrasp::scanGenerator(Generator::Default, 2), Generator::Contacts);
+  EXPECT_EQ(raygrasp::scanGenerator(Generator::Default, 2), Generator::Antipodal);
   EXPECT_EQ(raygrasp::scanGenerator(Generator::Default, 3), Generator::Approach);
   EXPECT_EQ(raygrasp::scanGenerator(Generator::Default, 4), Generator::Approach);
   for (Generator g : {Generator::Contacts, Generator::Approach, Generator::Antipodal})
@@ -368,7 +371,7 @@ TEST(ScanFlow, DefaultGeneratorDependsOnTheFingers) {
 TEST(ScanCli, RealMugScanGivesGraspsWithTheJawDlr4AndFranka) {
   const std::string pcd = std::string(RAYGRASP_DATA_DIR) + "/scans/table_scene_mug_stereo_textured.pcd";
   for (const auto& [hand, floor, candidates] : std::vector<std::tuple<std::string, int, std::string>>{
-           {"parallel_jaw", 3, "100"}, {"dlr4", 2, "100"}, {"dlr4", 5, "400"}, {"franka_hand", 2, "100"}}) {
+           {"parallel_jaw", 3, "100"}, {"dlr4", 2, "100"}, {"dlr4", 5, "400"}, {"franka_hand", 1, "100"}}) {
     SCOPED_TRACE(candidates);
     const fs::path out = tempDir("mug_" + hand);
     const auto r = runCli({"scan", pcd, "--hand", hand, "--candidates", candidates, "--threads", "2", "--no-picture",

@@ -23,7 +23,7 @@
 namespace raygrasp {
 
 /// The generator a scan plans with: `g` unless Default, then approach for 3+ fingers and
-/// contacts for two.
+/// antipodal for two (the planner's own defaults).
 Generator scanGenerator(Generator g, int fingers);
 
 /// Largest planning shell (m): the hand's own clearance is capped here.
@@ -72,9 +72,8 @@ struct ScanFlowOptions {
   int candidates = 100;       ///< grasp candidates per object
   /// Candidate generator (PlannerOptions::generator); the hand-first ones approach from the
   /// sensor's side and from above the table, never through it (PlannerOptions::view_point_W).
-  /// Default in a scan (scanGenerator): approach for hands of 3+ fingers, the paper's contacts
-  /// for two, which on the OSD scenes and the mug scan find more grasps than the antipodal
-  /// sampler (DESIGN.md).
+  /// Default in a scan (scanGenerator): approach for hands of 3+ fingers, antipodal for two
+  /// (DESIGN.md: on the OSD scenes they grasp more parts than the paper's contacts, in less time).
   Generator generator = Generator::Default;
   /// When an object gets no grasp from `candidates`, rounds of new candidates grow the total 4x
   /// up to this many (escalatingPlan); <= candidates: never escalate.
