@@ -49,6 +49,24 @@ Scene cylinderScene(double noise, double azimuth, std::uint64_t seed = 1) {
   return s;
 }
 
+// A box of half extents `half` on the table, from `azimuth` (elevation 0.6, 0.7 m, no noise).
+Scene boxScene(const Eigen::Vector3d& half, double azimuth) {
+  Scene s;
+  SyntheticView view;
+  view.azimuth_rad = azimuth;
+  view.elevation_rad = 0.6;
+  view.distance_m = 0.7;
+  SyntheticScanOptions opt;
+  opt.table = true;
+  s.scan = renderSyntheticScan(makeBoxMesh(half), view, opt);
+  s.seg = segmentScene(s.scan.cloud);
+  EXPECT_EQ(s.seg.objects.size(), 1u);
+  if (s.seg.objects.empty()) return s;
+  s.partial = buildPartialMesh(s.seg.objects[0].cloud);
+  for (int i : s.seg.objects[0].indices) s.points.push_back(s.seg.cloud.points[i]);
+  return s;
+}
+
 CompletionEvidence imageEvidence(const Scene& s) {
   CompletionEvidence ev;
   ev.scan = &s.seg.cloud;
@@ -598,30 +616,17 @@ TEST(Completion, TurnedBoxIsMirroredAboutItsFootprintAxes) {
   const Eigen::Vector3d half(0.03, 0.10, 0.06);
   for (double azimuth : {0.785, 2.2}) {
     SCOPED_TRACE("azimuth " + std::to_string(azimuth));
-    SyntheticView view;
-    view.azimuth_rad = azimuth;
-    view.elevation_rad = 0.6;
-    view.distance_m = 0.7;
-    SyntheticScanOptions opt;
-    opt.table = true;
-    const SyntheticScan scan = renderSyntheticScan(makeBoxMesh(half), view, opt);
-    const SceneSegmentation seg = segmentScene(scan.cloud);
-    ASSERT_EQ(seg.objects.size(), 1u);
-    const TriangleMesh partial = buildPartialMesh(seg.objects[0].cloud);
-    std::vector<Eigen::Vector3f> points;
-    for (int i : seg.objects[0].indices) points.push_back(seg.cloud.points[i]);
-    CompletionEvidence ev;
-    ev.scan = &seg.cloud;
-    ev.camera = CameraIntrinsics{};
-    ev.has_camera = true;
+    const Scene s = boxScene(half, azimuth);
+    ASSERT_EQ(s.seg.objects.size(), 1u);
     CompletionOptions stitched;
     stitched.model = CompletionModel::Stitched;
-    const CompletionResult r = completeBySymmetry(partial, points, seg.plane, Eigen::Vector3d::Zero(), ev, stitched);
+    const CompletionResult r =
+        completeBySymmetry(s.partial, s.points, s.seg.plane, Eigen::Vector3d::Zero(), imageEvidence(s), stitched);
     ASSERT_TRUE(r.completed) << r.reason;
-    const Eigen::Isometry3d X_OS = scan.X_SO.inverse();
+    const Eigen::Isometry3d X_OS = s.scan.X_SO.inverse();
     // Mirrored vertices on the true box: the distance to its surface under 5 mm for 95 %.
     std::size_t on = 0, n = 0;
-    for (std::size_t i = partial.vertices.size(); i < r.mesh.vertices.size(); ++i, ++n) {
+    for (std::size_t i = s.partial.vertices.size(); i < r.mesh.vertices.size(); ++i, ++n) {
       const Eigen::Vector3d q = X_OS * r.mesh.vertices[i];
       const Eigen::Vector3d d = q.cwiseAbs() - half;
       const double outside = d.cwiseMax(0.0).norm(), inside = std::min(0.0, d.maxCoeff());
@@ -695,27 +700,15 @@ TEST(Completion, TurnRefinementFindsTheSymmetryBetweenTheFansPlanes) {
   const std::vector<Eigen::Vector2d> symmetry{{1, 0}, {0, 1}, {1, 1}, {1, -1}};
   for (double azimuth : {0.66, 0.66 + M_PI / 2}) {
     SCOPED_TRACE("azimuth " + std::to_string(azimuth));
-    SyntheticView view;
-    view.azimuth_rad = azimuth;
-    view.elevation_rad = 0.6;
-    view.distance_m = 0.7;
-    SyntheticScanOptions opt;
-    opt.table = true;
-    const SyntheticScan scan = renderSyntheticScan(makeBoxMesh(half), view, opt);
-    const SceneSegmentation seg = segmentScene(scan.cloud);
-    ASSERT_EQ(seg.objects.size(), 1u);
-    const TriangleMesh partial = buildPartialMesh(seg.objects[0].cloud);
-    std::vector<Eigen::Vector3f> points;
-    for (int i : seg.objects[0].indices) points.push_back(seg.cloud.points[i]);
-    CompletionEvidence ev;
-    ev.scan = &seg.cloud;
-    ev.camera = CameraIntrinsics{};
-    ev.has_camera = true;
-    const Eigen::Isometry3d X_OS = scan.X_SO.inverse();
+    const Scene s = boxScene(half, azimuth);
+    ASSERT_EQ(s.seg.objects.size(), 1u);
+    const CompletionEvidence ev = imageEvidence(s);
+    const Eigen::Isometry3d X_OS = s.scan.X_SO.inverse();
     CompletionOptions fan, turned;
     turned.turn_refinement_steps = 4;
-    const CompletionResult a = completeBySymmetry(partial, points, seg.plane, Eigen::Vector3d::Zero(), ev, fan);
-    const CompletionResult b = completeBySymmetry(partial, points, seg.plane, Eigen::Vector3d::Zero(), ev, turned);
+    const CompletionResult a = completeBySymmetry(s.partial, s.points, s.seg.plane, Eigen::Vector3d::Zero(), ev, fan);
+    const CompletionResult b =
+        completeBySymmetry(s.partial, s.points, s.seg.plane, Eigen::Vector3d::Zero(), ev, turned);
     ASSERT_TRUE(a.completed) << a.reason;
     ASSERT_TRUE(b.completed) << b.reason;
     const double off_fan = angleToNearest(X_OS.linear() * a.plane_normal, symmetry);
