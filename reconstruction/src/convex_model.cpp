@@ -1,27 +1,12 @@
 // Convex planning model of a completed object: the convex hull (Qhull, reentrant libqhull_r) of
 // the seen and the hypothesised points.
 #include <Eigen/Geometry>
-#include <cstdio>
-#include <cstdlib>
 
+#include "range_triangulation.hpp"
 #include "raygrasp/geometry/error.hpp"
 #include "raygrasp/reconstruction/completion.hpp"
 
-extern "C" {
-#include <libqhull_r/qhull_ra.h>
-}
-
 namespace raygrasp {
-
-namespace {
-
-// No C++ objects with destructors live in this frame: Qhull longjmps out of errors.
-int runQhull(qhT* qh, std::vector<double>& coords, int n, FILE* err) {
-  char flags[] = "qhull Qt";  // triangulated output
-  return qh_new_qhull(qh, 3, n, coords.data(), False, flags, nullptr, err);
-}
-
-}  // namespace
 
 TriangleMesh convexHullMesh(const std::vector<Eigen::Vector3d>& points, std::vector<int>* point_of_vertex) {
   if (points.size() < 4)
@@ -34,55 +19,31 @@ TriangleMesh convexHullMesh(const std::vector<Eigen::Vector3d>& points, std::vec
     coords.insert(coords.end(), {p.x(), p.y(), p.z()});
     centroid += p / static_cast<double>(points.size());
   }
-  char* err_buf = nullptr;
-  size_t err_len = 0;
-  FILE* err = open_memstream(&err_buf, &err_len);
-  qhT qh_storage;
-  qhT* qh = &qh_storage;
-  qh_zero(qh, err);
-  const int exitcode = runQhull(qh, coords, static_cast<int>(points.size()), err);
+  std::vector<std::array<int, 3>> hull;
+  std::string message;
+  const bool ok = detail::qhullTriangles(3, coords, "Qt", &hull, &message);  // Qt: triangulated output
   TriangleMesh mesh;
   std::vector<int> vertex_of_point(points.size(), -1);
   if (point_of_vertex) point_of_vertex->clear();
-  if (exitcode == 0) {
-    facetT* facet;
-    FORALLfacets {
-      if (facet->upperdelaunay || !facet->simplicial) continue;
-      int ids[3], k = 0;
-      vertexT *vertex, **vertexp;
-      FOREACHvertex_(facet->vertices) {
-        if (k < 3) ids[k] = qh_pointid(qh, vertex->point);
-        ++k;
+  for (const std::array<int, 3>& ids : hull) {
+    Eigen::Vector3i tri;
+    for (int j = 0; j < 3; ++j) {
+      int& v = vertex_of_point[ids[j]];
+      if (v < 0) {
+        v = static_cast<int>(mesh.vertices.size());
+        mesh.vertices.push_back(points[ids[j]]);
+        if (point_of_vertex) point_of_vertex->push_back(ids[j]);
       }
-      if (k != 3) continue;
-      Eigen::Vector3i tri;
-      for (int j = 0; j < 3; ++j) {
-        int& v = vertex_of_point[ids[j]];
-        if (v < 0) {
-          v = static_cast<int>(mesh.vertices.size());
-          mesh.vertices.push_back(points[ids[j]]);
-          if (point_of_vertex) point_of_vertex->push_back(ids[j]);
-        }
-        tri[j] = v;
-      }
-      // Outward: the hull's interior (the centroid) lies behind the triangle.
-      const Eigen::Vector3d a = mesh.vertices[tri[0]], b = mesh.vertices[tri[1]], c = mesh.vertices[tri[2]];
-      if ((b - a).cross(c - a).dot(a - centroid) < 0) std::swap(tri[1], tri[2]);
-      mesh.triangles.push_back(tri);
+      tri[j] = v;
     }
+    // Outward: the hull's interior (the centroid) lies behind the triangle.
+    const Eigen::Vector3d a = mesh.vertices[tri[0]], b = mesh.vertices[tri[1]], c = mesh.vertices[tri[2]];
+    if ((b - a).cross(c - a).dot(a - centroid) < 0) std::swap(tri[1], tri[2]);
+    mesh.triangles.push_back(tri);
   }
-  std::fflush(err);
-  std::string message = err_buf && err_len ? std::string(err_buf, err_len) : std::string();
-  qh_freeqhull(qh, !qh_ALL);
-  int curlong, totlong;
-  qh_memfreeshort(qh, &curlong, &totlong);
-  std::fclose(err);
-  std::free(err_buf);
-  if (exitcode != 0 || mesh.triangles.size() < 4) {
-    const auto nl = message.find('\n');
-    throw InputError("convex hull: the points are not 3-D (" +
-                     (message.empty() ? std::string("degenerate") : message.substr(0, nl)) + ")");
-  }
+  if (!ok || mesh.triangles.size() < 4)
+    throw InputError("convex hull: the points are not 3-D (" + (message.empty() ? std::string("degenerate") : message) +
+                     ")");
   return mesh;
 }
 
