@@ -11,7 +11,7 @@ set(_tests_grasping
   candidates_test grasp_ranking_test hull_incremental_test planner_test quality_test
   robust_contact_test task_wrench_test)
 set(_tests_perception
-  organize_test scan_io_test segmentation_test synthetic_scan_test)
+  camera_test organize_test scan_io_test segmentation_test synthetic_scan_test)
 set(_tests_reconstruction
   alpha_wrap_test completion_test partial_mesh_test scene_occupancy_test)
 set(_tests_pipelines

@@ -1,10 +1,11 @@
 // Pinhole model, intrinsics files (yaml-cpp reads YAML and JSON; OpenCV's cv::FileStorage its own
-// %YAML:1.0 calibration files) and intrinsics estimation.
+// %YAML:1.0 calibration files), intrinsics estimation and camera resection.
 #include "raygrasp/perception/camera.hpp"
 
 #include <yaml-cpp/yaml.h>
 
 #include <Eigen/Dense>
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <opencv2/core.hpp>
@@ -204,6 +205,104 @@ bool estimateIntrinsics(const PointCloud& cloud, CameraIntrinsics* intrinsics, d
   }
   if (m == 0 || std::sqrt(sq / m) > max_rms_px) return false;
   *intrinsics = k;
+  return true;
+}
+
+bool resectOrganizedView(const PointCloud& cloud, ResectedView* view, double max_rms_px) {
+  if (!cloud.organized() || cloud.width <= 0) return false;
+  const int step = std::max<int>(1, static_cast<int>(cloud.size() / 20000));
+  std::vector<Eigen::Vector3d> X;
+  std::vector<Eigen::Vector2d> x;
+  for (std::size_t i = 0; i < cloud.size(); i += step) {
+    if (!cloud.points[i].allFinite()) continue;
+    X.push_back(cloud.points[i].cast<double>());
+    x.emplace_back(static_cast<double>(i % cloud.width), static_cast<double>(i / cloud.width));
+  }
+  if (X.size() < 100) return false;
+  // Normalisation: points and pixels centred, scaled to a mean distance of sqrt(3) and sqrt(2).
+  Eigen::Vector3d X0 = Eigen::Vector3d::Zero();
+  Eigen::Vector2d x0 = Eigen::Vector2d::Zero();
+  for (std::size_t k = 0; k < X.size(); ++k) {
+    X0 += X[k];
+    x0 += x[k];
+  }
+  X0 /= static_cast<double>(X.size());
+  x0 /= static_cast<double>(x.size());
+  double sX = 0.0, sx = 0.0;
+  for (std::size_t k = 0; k < X.size(); ++k) {
+    sX += (X[k] - X0).norm();
+    sx += (x[k] - x0).norm();
+  }
+  sX = std::sqrt(3.0) * static_cast<double>(X.size()) / std::max(sX, 1e-12);
+  sx = std::sqrt(2.0) * static_cast<double>(x.size()) / std::max(sx, 1e-12);
+  // A^T A of the DLT's two rows per correspondence; its eigenvector of the least eigenvalue is P.
+  Eigen::Matrix<double, 12, 12> AtA = Eigen::Matrix<double, 12, 12>::Zero();
+  for (std::size_t k = 0; k < X.size(); ++k) {
+    const Eigen::Vector4d Xh((X[k] - X0).x() * sX, (X[k] - X0).y() * sX, (X[k] - X0).z() * sX, 1.0);
+    const Eigen::Vector2d xn = (x[k] - x0) * sx;
+    Eigen::Matrix<double, 12, 1> r1 = Eigen::Matrix<double, 12, 1>::Zero(), r2 = r1;
+    r1.segment<4>(0) = Xh;
+    r1.segment<4>(8) = -xn.x() * Xh;
+    r2.segment<4>(4) = Xh;
+    r2.segment<4>(8) = -xn.y() * Xh;
+    AtA.selfadjointView<Eigen::Lower>().rankUpdate(r1);
+    AtA.selfadjointView<Eigen::Lower>().rankUpdate(r2);
+  }
+  AtA = AtA.selfadjointView<Eigen::Lower>();
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 12, 12>> eig(AtA);
+  if (eig.info() != Eigen::Success) return false;
+  const Eigen::Matrix<double, 12, 1> p = eig.eigenvectors().col(0);
+  Eigen::Matrix<double, 3, 4> Pn;
+  Pn << p.segment<4>(0).transpose(), p.segment<4>(4).transpose(), p.segment<4>(8).transpose();
+  // Undo the normalisation: P = T_x^-1 Pn T_X.
+  Eigen::Matrix3d Tx_inv = Eigen::Matrix3d::Identity();
+  Tx_inv.topLeftCorner<2, 2>() /= sx;
+  Tx_inv.topRightCorner<2, 1>() = x0;
+  Eigen::Matrix4d TX = Eigen::Matrix4d::Identity();
+  TX.topLeftCorner<3, 3>() *= sX;
+  TX.topRightCorner<3, 1>() = -sX * X0;
+  Eigen::Matrix<double, 3, 4> P = Tx_inv * Pn * TX;
+  // The sign that puts the points in front of the camera (positive homogeneous depth).
+  double depth_sum = 0.0;
+  for (const Eigen::Vector3d& q : X) depth_sum += P.row(2).head<3>().dot(q) + P(2, 3);
+  if (depth_sum < 0.0) P = -P;
+  const Eigen::Matrix3d M = P.leftCols<3>();
+  if (!(M.determinant() > 0.0)) return false;  // a mirrored grid: not the optical frame
+  // RQ decomposition M = K R via the QR decomposition of the row- and column-reversed transpose.
+  Eigen::Matrix3d J = Eigen::Matrix3d::Zero();
+  J(0, 2) = J(1, 1) = J(2, 0) = 1.0;
+  const Eigen::HouseholderQR<Eigen::Matrix3d> qr((J * M).transpose());
+  const Eigen::Matrix3d Q = qr.householderQ();
+  const Eigen::Matrix3d Rt = qr.matrixQR().triangularView<Eigen::Upper>();
+  Eigen::Matrix3d K = J * Rt.transpose() * J;
+  Eigen::Matrix3d R = J * Q.transpose();
+  const Eigen::Vector3d signs(K(0, 0) < 0 ? -1.0 : 1.0, K(1, 1) < 0 ? -1.0 : 1.0, K(2, 2) < 0 ? -1.0 : 1.0);
+  K = K * signs.asDiagonal();
+  R = signs.asDiagonal() * R;
+  if (!(std::abs(R.determinant() - 1.0) < 1e-6) || !(K(2, 2) > 0.0)) return false;
+  K /= K(2, 2);
+  if (!(K(0, 0) > 0.0 && K(1, 1) > 0.0) || std::abs(K(0, 1)) > 1e-3 * K(0, 0)) return false;
+  const Eigen::Vector3d C = -M.colPivHouseholderQr().solve(P.col(3));
+  ResectedView out;
+  out.origin_W = C;
+  out.R_WS = Eigen::Quaterniond(R.transpose()).normalized();
+  if (out.R_WS.w() < 0.0) out.R_WS.coeffs() *= -1.0;  // one of the two signs: w >= 0, as grasp poses
+  out.camera.fx = K(0, 0);
+  out.camera.fy = K(1, 1);
+  out.camera.cx = K(0, 2);
+  out.camera.cy = K(1, 2);
+  out.camera.width = cloud.width;
+  out.camera.height = cloud.height;
+  if (!C.allFinite() || !std::isfinite(out.camera.fx + out.camera.fy + out.camera.cx + out.camera.cy)) return false;
+  double sq = 0.0;
+  for (std::size_t k = 0; k < X.size(); ++k) {
+    double u, v;
+    if (!out.camera.project(R * (X[k] - C), &u, &v)) return false;
+    sq += (u - x[k].x()) * (u - x[k].x()) + (v - x[k].y()) * (v - x[k].y());
+  }
+  out.rms_px = std::sqrt(sq / static_cast<double>(X.size()));
+  if (!(out.rms_px <= max_rms_px)) return false;
+  *view = out;
   return true;
 }
 

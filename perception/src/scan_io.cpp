@@ -4,6 +4,8 @@
 // libraries into the process start-up (issue 16).
 #include "raygrasp/perception/scan_io.hpp"
 
+#include "raygrasp/perception/camera.hpp"
+
 #include <algorithm>
 #include <cctype>
 #include <cmath>
@@ -495,8 +497,24 @@ PointCloud loadPcd(const std::string& path, const ScanLoadOptions& budget, ScanL
   };
   if (in_front(cloud.sensor_orientation) < 0.05 && in_front(Eigen::Quaterniond::Identity()) > 0.95)
     cloud.sensor_orientation = Eigen::Quaterniond::Identity();
+  // An organized scan whose VIEWPOINT does not project its points onto their pixels was moved to
+  // another frame without it (pcl::transformPointCloud keeps the cloud's sensor pose as it was):
+  // its pixel grid still fixes the camera, found by resection. Every use of the sensor pose
+  // (the supporting plane's up side, seen free space, the completion's visibility checks) needs
+  // the true one.
+  ResectedView resected;
+  CameraIntrinsics stated;
+  const bool resect = cloud.organized() && !estimateIntrinsics(cloud, &stated) && resectOrganizedView(cloud, &resected);
+  if (resect) {
+    cloud.sensor_origin = resected.origin_W;
+    cloud.sensor_orientation = resected.R_WS;
+  }
   // Point budget, part 2: a big unorganized cloud is voxel-downsampled (voxel_budget.hpp).
-  if (info) *info = ScanLoadInfo{n, n, 0.0};
+  if (info) {
+    *info = ScanLoadInfo{n, n, 0.0};
+    info->viewpoint_resected = resect;
+    info->viewpoint_rms_px = resect ? resected.rms_px : 0.0;
+  }
   if (budget.max_points > 0 && !cloud.organized() && n > budget.max_points)
     detail::voxelDownsampleToBudget(cloud, budget.max_points, info);
   return cloud;

@@ -572,6 +572,11 @@ ScanFlowResult runScanFlow(const std::string& scan_path, const ScanFlowOptions& 
                               {"factor", load_info.factor()},
                               {"voxel_m", load_info.voxel_m}};
   summary["sensor_origin"] = vec3ToJson(scan.sensor_origin);
+  if (load_info.viewpoint_resected)
+    summary["viewpoint_resected"] = {{"orientation",
+                                      {scan.sensor_orientation.x(), scan.sensor_orientation.y(),
+                                       scan.sensor_orientation.z(), scan.sensor_orientation.w()}},
+                                     {"rms_px", load_info.viewpoint_rms_px}};
   if (has_camera) summary["camera"] = {{"fx", camera.fx}, {"fy", camera.fy}, {"cx", camera.cx}, {"cy", camera.cy}};
   if (seg.plane_found) {
     summary["support_plane"] = planeToJson(seg.plane);

@@ -13,6 +13,8 @@
 #include <limits>
 
 #include "raygrasp/geometry/error.hpp"
+#include "raygrasp/geometry/primitives.hpp"
+#include "raygrasp/perception/synthetic_scan.hpp"
 
 using namespace raygrasp;
 namespace fs = std::filesystem;
@@ -120,6 +122,48 @@ TEST_F(ScanIo, BundledMugScanIsOrganizedWithColourAndNaNs) {
     if (p.allFinite()) zsum += p.z();
   EXPECT_GT(zsum / finite, 0.5);
   EXPECT_LT(zsum / finite, 2.0);
+}
+
+// An organized scan written in another frame (a robot's base B) keeps its VIEWPOINT when the
+// writer moved it (the stated pose is used), and gets its own camera's pose back when the writer
+// left the VIEWPOINT at the identity (pcl::transformPointCloud does).
+TEST_F(ScanIo, MovedOrganizedScanWithoutItsViewpointGetsItsSensorPoseBack) {
+  SyntheticScanOptions opt;
+  opt.table = true;
+  SyntheticView view;
+  view.elevation_rad = 0.7;
+  const PointCloud scan_S = renderSyntheticScan(makeBoxMesh(Eigen::Vector3d(0.08, 0.05, 0.12)), view, opt).cloud;
+  Eigen::Isometry3d X_BS = Eigen::Isometry3d::Identity();
+  X_BS.linear() = Eigen::AngleAxisd(2.5, Eigen::Vector3d(0.3, -1.0, 0.2).normalized()).toRotationMatrix();
+  X_BS.translation() = Eigen::Vector3d(-0.2, 0.5, 0.9);
+  PointCloud moved = scan_S;
+  for (Eigen::Vector3f& p : moved.points)
+    if (p.allFinite()) p = (X_BS * p.cast<double>()).cast<float>();
+  const std::string bare = (dir_ / "bare.pcd").string(), posed = (dir_ / "posed.pcd").string();
+  writePcd(bare, moved);  // VIEWPOINT 0 0 0 1 0 0 0
+  moved.sensor_origin = X_BS.translation();
+  moved.sensor_orientation = Eigen::Quaterniond(X_BS.linear());
+  writePcd(posed, moved);
+  for (const std::string& path : {bare, posed}) {
+    ScanLoadInfo info;
+    const PointCloud c = loadPcd(path, ScanLoadOptions{}, &info);
+    EXPECT_EQ(info.viewpoint_resected, path == bare) << path;
+    EXPECT_LT((c.sensor_origin - X_BS.translation()).norm(), 1e-4) << path;
+    EXPECT_LT(c.sensor_orientation.angularDistance(Eigen::Quaterniond(X_BS.linear())), 1e-4) << path;
+    CameraIntrinsics k;
+    ASSERT_TRUE(estimateIntrinsics(c, &k)) << path;
+    EXPECT_NEAR(k.fx, opt.camera.fx, 0.05);
+    EXPECT_NEAR(k.cy, opt.camera.cy, 0.05);
+  }
+  // A scan in its sensor frame, and the bundled mug (VIEWPOINT a half turn: the identity), keep theirs.
+  for (const std::string& path : {kMug, (dir_ / "sensor.pcd").string()}) {
+    if (path != kMug) writePcd(path, scan_S);
+    ScanLoadInfo info;
+    const PointCloud c = loadPcd(path, ScanLoadOptions{}, &info);
+    EXPECT_FALSE(info.viewpoint_resected) << path;
+    EXPECT_TRUE(c.sensor_origin.isZero()) << path;
+    EXPECT_LT(c.sensor_orientation.angularDistance(Eigen::Quaterniond::Identity()), 1e-9) << path;
+  }
 }
 
 TEST_F(ScanIo, BinaryRoundTripKeepsLayoutNaNsColourAndViewpoint) {

@@ -255,6 +255,35 @@ TEST_P(OsdScene, StoredUnorganizedSegmentsAsTheOrganizedScan) {
   EXPECT_EQ(again.false_segments, organized.false_segments);
 }
 
+// The scene moved into a robot's base frame and written without its VIEWPOINT (as
+// pcl::transformPointCloud leaves a cloud's sensor pose) gets its camera back from its pixel grid
+// on load and segments as in the sensor frame: same parts, same false segments.
+TEST_P(OsdScene, MovedToABaseFrameWithoutItsViewpointSegmentsAsInTheSensorFrame) {
+  const SceneCase& c = GetParam();
+  const Labelled s = load(c.file);
+  const Score in_sensor_frame = scoreSegmentation(s, segmentScene(s.scan));
+  Eigen::Isometry3d X_BS = Eigen::Isometry3d::Identity();
+  X_BS.linear() = (Eigen::AngleAxisd(0.7, Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(-2.2, Eigen::Vector3d::UnitX()))
+                      .toRotationMatrix();
+  X_BS.translation() = Eigen::Vector3d(0.4, -0.1, 1.1);
+  PointCloud moved = s.scan;
+  for (Eigen::Vector3f& p : moved.points)
+    if (p.allFinite()) p = (X_BS * p.cast<double>()).cast<float>();
+  moved.sensor_origin.setZero();
+  moved.sensor_orientation.setIdentity();
+  const fs::path file = fs::temp_directory_path() / ("rg_osd_moved_" + std::to_string(::getpid()) + c.file);
+  writePcd(file.string(), moved);
+  ScanLoadInfo info;
+  Labelled t = s;
+  t.scan = loadPcd(file.string(), ScanLoadOptions{}, &info);
+  fs::remove(file);
+  EXPECT_TRUE(info.viewpoint_resected);
+  EXPECT_LT((t.scan.sensor_origin - X_BS.translation()).norm(), 1e-3);
+  const Score again = scoreSegmentation(t, segmentScene(t.scan));
+  EXPECT_EQ(again.segmented, in_sensor_frame.segmented);
+  EXPECT_EQ(again.false_segments, in_sensor_frame.false_segments);
+}
+
 INSTANTIATE_TEST_SUITE_P(Bundled, OsdScene,
                          ::testing::Values(SceneCase{"learn20.pcd", 0, 0, 1, 0}, SceneCase{"learn33.pcd", 1, 1, 3, 2}),
                          [](const ::testing::TestParamInfo<SceneCase>& i) {

@@ -4,6 +4,7 @@
 // hypothesised surface point would have been visible.
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <string>
 
 #include "raygrasp/geometry/point_cloud.hpp"
@@ -31,6 +32,26 @@ CameraIntrinsics loadIntrinsics(const std::string& path);
 /// sensor_orientation). Returns false when the cloud is not organized or has fewer than 100 valid
 /// points, or when the fit residual exceeds max_rms_px (the cloud is not a pinhole image).
 bool estimateIntrinsics(const PointCloud& organized, CameraIntrinsics* intrinsics, double max_rms_px = 2.0);
+
+/// The pinhole camera of an organized cloud, found from its points alone: its pose in the cloud's
+/// frame and its intrinsics.
+struct ResectedView {
+  Eigen::Vector3d origin_W = Eigen::Vector3d::Zero();        ///< optical centre, cloud frame
+  Eigen::Quaterniond R_WS = Eigen::Quaterniond::Identity();  ///< sensor frame S in the cloud frame
+  CameraIntrinsics camera;                                   ///< zero skew; the cloud's width and height
+  double rms_px = 0.0;                                       ///< reprojection residual of the fit
+};
+
+/// Camera resection of an organized cloud stored in any frame (a scan transformed into a robot's
+/// base frame, its VIEWPOINT left at the identity as pcl::transformPointCloud leaves it): the
+/// direct linear transform of pixel (column, row) against point, normalised (Hartley and
+/// Zisserman, Multiple View Geometry, 2nd ed., algorithm 7.1), its 3x3 part split by an RQ
+/// decomposition into upper-triangular intrinsics and a rotation, the optical centre its null
+/// space. The points' depths come out positive (they are in front of the camera). Returns false
+/// when the cloud is not organized or has fewer than 100 valid points, or when the camera found
+/// is not the optical frame's (+x right, +y down: a mirrored grid), has a skew over 1e-3 of its
+/// focal length, or reprojects the points with an RMS over max_rms_px.
+bool resectOrganizedView(const PointCloud& organized, ResectedView* view, double max_rms_px = 0.5);
 
 /// Limits of organizeSingleView.
 struct OrganizeOptions {

@@ -30,6 +30,10 @@ struct ScanLoadInfo {
   std::size_t points_in_file = 0;  ///< points the file holds
   std::size_t points_kept = 0;     ///< points after downsampling (== points_in_file if none)
   double voxel_m = 0.0;            ///< voxel cell size used; 0: not downsampled
+  /// The VIEWPOINT did not project an organized scan's points onto their pixels, and the sensor
+  /// pose is the scan's own camera, found by resection (resectOrganizedView), at this RMS.
+  bool viewpoint_resected = false;
+  double viewpoint_rms_px = 0.0;
   bool downsampled() const { return voxel_m > 0.0; }
   /// points_in_file / points_kept (1 when not downsampled).
   double factor() const { return points_kept ? static_cast<double>(points_in_file) / points_kept : 1.0; }
