@@ -5,7 +5,7 @@ false segments), with wall time and peak memory per run.
 
 usage: scripts/bench_osd.py [--bin build/bin/raygrasp] [--baseline OTHER_BINARY]
            [--scenes ../shared/datasets/scans/osd] [--scorer ../shared/tools/osd-score.py]
-           [--out results/bench_osd] [--repeat 1] [--unorganized | --voxel CELL_M] [--new-args "OPTIONS"]
+           [--out results/bench_osd] [--repeat 1] [--unorganized | --voxel CELL_M | --moved] [--new-args "OPTIONS"]
            [-- extra scan options...]
 
 With --baseline, both binaries run on every scene in alternation (same machine state), so the
@@ -14,7 +14,10 @@ options the baseline does not know. With --unorganized each scene is scanned as 
 stored after a crop or NaN filter (its finite points only, in a seeded random order, no image
 structure) and scored against its labels as usual; with --voxel CELL_M as a voxel-downsampled
 cloud (the centroid of each cell's points: scattered, no pixel grid), where only the grasped
-parts score (a segment holds the centroids, not the labelled points). Needs Debian's
+parts score (a segment holds the centroids, not the labelled points); with --moved as moved into
+a robot's base frame by a fixed rigid transform and written with VIEWPOINT at the identity (as
+pcl::transformPointCloud leaves it: organized, sensor pose lost), the output mapped back to the
+sensor frame before it is scored. Needs Debian's
 python3-numpy and python3-scipy (scorer).
 """
 import argparse, glob, json, os, re, shlex, statistics, subprocess, sys, time
@@ -68,6 +71,69 @@ def unorganized_copy(scorer, scene, out_dir, voxel_m=0.0):
     return path
 
 
+# The base frame of --moved: the sensor 1.1 m up, turned about x and z (X_BS).
+def moved_pose():
+    import numpy as np
+    c, s = np.cos(-2.2), np.sin(-2.2)
+    Rx = np.array([[1, 0, 0], [0, c, -s], [0, s, c]])
+    c, s = np.cos(0.7), np.sin(0.7)
+    Rz = np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
+    return Rz @ Rx, np.array([0.4, -0.1, 1.1])
+
+
+def moved_copy(scorer, scene, out_dir):
+    """The organized scene's points (NaNs in place, colour kept) in the base frame, VIEWPOINT identity."""
+    import numpy as np
+    sys.path.insert(0, os.path.dirname(os.path.abspath(scorer)))
+    from pcdread import read_fields
+    F = read_fields(scene)
+    P = np.stack([F["x"], F["y"], F["z"]], 1).astype(np.float64)
+    R, t = moved_pose()
+    rec = np.zeros(len(P), dtype=[("x", "<f4"), ("y", "<f4"), ("z", "<f4"), ("rgba", "<u4")])
+    Q = P @ R.T + t
+    rec["x"], rec["y"], rec["z"] = Q[:, 0], Q[:, 1], Q[:, 2]
+    rec["rgba"] = F["rgba"] if "rgba" in F else 0
+    os.makedirs(out_dir, exist_ok=True)
+    path = os.path.join(out_dir, os.path.basename(scene))
+    with open(scene, "rb") as f:
+        head = f.read(4096).decode("latin-1")
+    width = int(re.search(r"\nWIDTH (\d+)", head).group(1)); height = int(re.search(r"\nHEIGHT (\d+)", head).group(1))
+    hdr = ("# .PCD v0.7\nVERSION 0.7\nFIELDS x y z rgba\nSIZE 4 4 4 4\nTYPE F F F U\nCOUNT 1 1 1 1\n"
+           f"WIDTH {width}\nHEIGHT {height}\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS {len(P)}\nDATA binary\n")
+    with open(path, "wb") as f:
+        f.write(hdr.encode() + rec.tobytes())
+    return path
+
+
+def back_to_sensor(scorer, out, dst):
+    """A --moved scan's segments (partial.ply vertices) and grasp contacts in the sensor frame."""
+    import numpy as np
+    sys.path.insert(0, os.path.dirname(os.path.abspath(scorer)))
+    ns = {"__file__": os.path.abspath(scorer)}
+    exec(open(scorer).read().split("def main")[0], ns)
+    R, t = moved_pose()
+    subprocess.run(["rm", "-rf", dst])
+    if not os.path.exists(os.path.join(out, "summary.json")):
+        return
+    s = json.load(open(os.path.join(out, "summary.json")))
+    for o in s.get("objects", []):
+        for g in o.get("grasps", []):
+            for c in g["contacts"]:
+                c["position"] = ((np.asarray(c["position"]) - t) @ R).tolist()
+        ply = os.path.join(out, "objects", str(o["id"]), "partial.ply")
+        d = os.path.join(dst, "objects", str(o["id"]))
+        os.makedirs(d, exist_ok=True)
+        if not os.path.exists(ply):
+            continue
+        V = (ns["read_ply_vertices"](ply) - t) @ R
+        with open(os.path.join(d, "partial.ply"), "w") as f:
+            f.write(f"ply\nformat ascii 1.0\nelement vertex {len(V)}\nproperty float x\nproperty float y\n"
+                    "property float z\nend_header\n" + "".join("%.7f %.7f %.7f\n" % tuple(p) for p in V))
+    os.makedirs(dst, exist_ok=True)
+    with open(os.path.join(dst, "summary.json"), "w") as f:
+        json.dump(s, f)
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--bin", default=os.path.join(ROOT, "build/bin/raygrasp"))
@@ -78,6 +144,7 @@ def main():
     ap.add_argument("--repeat", type=int, default=1)
     ap.add_argument("--unorganized", action="store_true")
     ap.add_argument("--voxel", type=float, default=0.0)
+    ap.add_argument("--moved", action="store_true")
     ap.add_argument("--new-args", default="", help="scan options for --bin only (one shell-quoted string)")
     ap.add_argument("extra", nargs="*")
     a = ap.parse_args()
@@ -89,8 +156,12 @@ def main():
     rows = {name: [] for name, _ in bins}
     for scene in scenes:
         tag = os.path.splitext(os.path.basename(scene))[0]
-        scan = (unorganized_copy(a.scorer, scene, os.path.join(a.out, "unorganized"), a.voxel)
-                if a.unorganized or a.voxel > 0 else scene)
+        if a.moved:
+            scan = moved_copy(a.scorer, scene, os.path.join(a.out, "moved"))
+        elif a.unorganized or a.voxel > 0:
+            scan = unorganized_copy(a.scorer, scene, os.path.join(a.out, "unorganized"), a.voxel)
+        else:
+            scan = scene
         for rep in range(a.repeat):
             for name, binary in (bins if rep % 2 == 0 else bins[::-1]):
                 out = os.path.join(a.out, name, tag)
@@ -98,8 +169,12 @@ def main():
                 extra = a.extra + (shlex.split(a.new_args) if name == "new" else [])
                 rc, wall, rss, err = run_scan(binary, scan, out, extra)
                 if rep == 0:
+                    scored = out
+                    if a.moved:
+                        scored = out + "_sensor_frame"
+                        back_to_sensor(a.scorer, out, scored)
                     rows[name].append({"scene": tag, "rc": rc, "walls": [], "rss": [],
-                                       "score": score(a.scorer, scene, out)})
+                                       "score": score(a.scorer, scene, scored)})
                 rows[name][-1]["walls"].append(wall)
                 rows[name][-1]["rss"].append(rss)
         for name, _ in bins:
