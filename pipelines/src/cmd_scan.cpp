@@ -10,6 +10,7 @@
 #include "commands.hpp"
 #include "raygrasp/geometry/error.hpp"
 #include "raygrasp/grasping/quality.hpp"
+#include "raygrasp/pipelines/grasp_output.hpp"
 #include "raygrasp/pipelines/scan_flow.hpp"
 
 namespace raygrasp::cli {
@@ -38,6 +39,10 @@ void addScanCommand(CLI::App& app, Action& action) {
   sub->add_option("--depth-scale", opt->depth_units_per_m,
                   "depth PNG units per metre (1000: millimetres; TUM RGB-D: 5000)")
       ->capture_default_str();
+  sub->add_option_function<std::string>(
+      "--sensor-pose", [opt](const std::string& path) { opt->X_WS = loadRigidTransform(path, "--sensor-pose"); },
+      "pose of the sensor in the PCD's frame, instead of its VIEWPOINT (a cloud moved into a robot's frame without "
+      "it): a file with a 4x4 matrix (row-major) or x y z qx qy qz qw");
   sub->add_option("--hand", opt->hand,
                   "built-in hand (dlr4, three_finger, parallel_jaw, franka_hand) or a hand YAML file")
       ->capture_default_str();

@@ -85,7 +85,7 @@ void addRobotGraspFields(nlohmann::json& grasps_json, const std::vector<PlannedG
   }
 }
 
-Eigen::Isometry3d loadRigidTransform(const std::string& path) {
+Eigen::Isometry3d loadRigidTransform(const std::string& path, const std::string& option) {
   const std::string text = readFile(path);
   // Every number in the file, in order (brackets, commas, keys and comments skipped).
   std::vector<double> v;
@@ -110,7 +110,7 @@ Eigen::Isometry3d loadRigidTransform(const std::string& path) {
     ++i;
   }
   for (double x : v)
-    if (!std::isfinite(x)) throw InputError(path + ": --base-from-camera: non-finite number");
+    if (!std::isfinite(x)) throw InputError(path + ": " + option + ": non-finite number");
   Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
   if (v.size() == 16) {
     Eigen::Matrix4d M;
@@ -121,7 +121,7 @@ Eigen::Isometry3d loadRigidTransform(const std::string& path) {
     const double bottom = (M.row(3) - Eigen::RowVector4d(0, 0, 0, 1)).cwiseAbs().maxCoeff();
     if (orth > 1e-4 || bottom > 1e-4 || R.determinant() < 0.0) {
       std::ostringstream os;
-      os << path << ": --base-from-camera is not a rigid transform (|R^T R - I| = " << orth
+      os << path << ": " << option << " is not a rigid transform (|R^T R - I| = " << orth
          << ", det R = " << R.determinant() << ", last row off by " << bottom << ")";
       throw InputError(os.str());
     }
@@ -133,15 +133,15 @@ Eigen::Isometry3d loadRigidTransform(const std::string& path) {
     Eigen::Quaterniond q(v[6], v[3], v[4], v[5]);
     if (std::abs(q.norm() - 1.0) > 1e-3) {
       std::ostringstream os;
-      os << path << ": --base-from-camera is not a rigid transform (quaternion norm " << q.norm() << ", expected 1)";
+      os << path << ": " << option << " is not a rigid transform (quaternion norm " << q.norm() << ", expected 1)";
       throw InputError(os.str());
     }
     X.linear() = q.normalized().toRotationMatrix();
     X.translation() = Eigen::Vector3d(v[0], v[1], v[2]);
   } else {
-    throw InputError(
-        path + ": --base-from-camera: expected a 4x4 matrix (16 numbers) or x y z qx qy qz qw (7 numbers), found " +
-        std::to_string(v.size()) + " numbers");
+    throw InputError(path + ": " + option +
+                     ": expected a 4x4 matrix (16 numbers) or x y z qx qy qz qw (7 numbers), found " +
+                     std::to_string(v.size()) + " numbers");
   }
   return X;
 }

@@ -17,6 +17,7 @@
 
 #include "raygrasp/geometry/atomic_file.hpp"
 #include "raygrasp/geometry/error.hpp"
+#include "raygrasp/geometry/hull2d.hpp"
 #include "raygrasp/geometry/math.hpp"
 #include "raygrasp/geometry/mesh.hpp"
 #include "raygrasp/grasping/grasp_ranking.hpp"
@@ -465,6 +466,8 @@ void writeObject(const ObjectResult& r, int id, const fs::path& out_dir, OutputG
 PointCloud loadScanInput(const std::string& scan_path, const ScanFlowOptions& options, CameraIntrinsics* camera,
                          bool* has_camera, ScanLoadInfo* load_info, nlohmann::json* organized_view) {
   if (isDepthImagePath(scan_path)) {
+    if (options.X_WS)
+      throw InputError(scan_path + ": --sensor-pose is for PCD scans (a depth image's points are in its sensor frame)");
     if (options.intrinsics_path.empty())
       throw InputError(scan_path + ": a depth PNG needs --intrinsics FILE (fx fy cx cy: YAML, JSON or OpenCV YAML)");
     *camera = loadIntrinsics(options.intrinsics_path);
@@ -475,6 +478,11 @@ PointCloud loadScanInput(const std::string& scan_path, const ScanFlowOptions& op
     return scan;
   }
   PointCloud scan = loadScan(scan_path, options.intrinsics_path, options.load, load_info);
+  if (options.X_WS) {
+    scan.sensor_origin = options.X_WS->translation();
+    scan.sensor_orientation = Eigen::Quaterniond(options.X_WS->linear()).normalized();
+    load_info->viewpoint_resected = false;
+  }
   if (!scan.organized() && options.organize_single_view) {
     OrganizeResult o = organizeSingleView(scan);
     *organized_view = {
@@ -491,6 +499,25 @@ PointCloud loadScanInput(const std::string& scan_path, const ScanFlowOptions& op
   }
   *has_camera = scan.organized() && estimateIntrinsics(scan, camera);
   return scan;
+}
+
+// Points more than depth_m under the supporting plane inside its outline. A sensor above a table
+// cannot see there (the table hides it), so a scan with many such points had its plane's up side,
+// taken towards the sensor, wrong: its sensor pose is not the scan's.
+std::size_t pointsUnderTheTable(const PointCloud& scan, const SceneSegmentation& seg, double depth_m) {
+  const Eigen::Vector3d n = seg.plane.normal, e1 = n.unitOrthogonal(), e2 = n.cross(e1);
+  std::vector<Eigen::Vector2d> outline;
+  for (const Eigen::Vector3d& p : seg.table_hull) outline.emplace_back(e1.dot(p), e2.dot(p));
+  std::vector<Eigen::Vector2d> ccw;
+  for (int i : convexHull2d(outline)) ccw.push_back(outline[i]);
+  std::size_t under = 0;
+  for (const Eigen::Vector3f& pf : scan.points) {
+    if (!pf.allFinite()) continue;
+    const Eigen::Vector3d p = pf.cast<double>();
+    if (seg.plane.signedDistance(p) < -depth_m && insideConvexPolygon(ccw, Eigen::Vector2d(e1.dot(p), e2.dot(p)), 0.0))
+      ++under;
+  }
+  return under;
 }
 
 // The occupancy region: the objects' boxes grown by the margin, within the table's region (its
@@ -572,11 +599,17 @@ ScanFlowResult runScanFlow(const std::string& scan_path, const ScanFlowOptions& 
                               {"factor", load_info.factor()},
                               {"voxel_m", load_info.voxel_m}};
   summary["sensor_origin"] = vec3ToJson(scan.sensor_origin);
-  if (load_info.viewpoint_resected)
-    summary["viewpoint_resected"] = {{"orientation",
-                                      {scan.sensor_orientation.x(), scan.sensor_orientation.y(),
-                                       scan.sensor_orientation.z(), scan.sensor_orientation.w()}},
-                                     {"rms_px", load_info.viewpoint_rms_px}};
+  {
+    // Where the sensor pose came from: the file's VIEWPOINT, --sensor-pose, or the resection of
+    // an organized scan whose VIEWPOINT did not project its points onto their pixels.
+    const Eigen::Quaterniond q = scan.sensor_orientation.normalized();
+    const double s = q.w() < 0.0 ? -1.0 : 1.0;
+    summary["sensor_pose"] = {
+        {"source", options.X_WS ? "option" : (load_info.viewpoint_resected ? "resected" : "viewpoint")},
+        {"origin", vec3ToJson(scan.sensor_origin)},
+        {"orientation", {s * q.x(), s * q.y(), s * q.z(), s * q.w()}}};
+    if (load_info.viewpoint_resected) summary["sensor_pose"]["rms_px"] = load_info.viewpoint_rms_px;
+  }
   if (has_camera) summary["camera"] = {{"fx", camera.fx}, {"fy", camera.fy}, {"cx", camera.cx}, {"cy", camera.cy}};
   if (seg.plane_found) {
     summary["support_plane"] = planeToJson(seg.plane);
@@ -605,7 +638,15 @@ ScanFlowResult runScanFlow(const std::string& scan_path, const ScanFlowOptions& 
     return result;
   };
   if (!seg.plane_found) return finish(1, scan_path + ": no supporting plane found: " + seg.note);
-  if (seg.objects.empty()) return finish(1, scan_path + ": no object found on the supporting plane: " + seg.note);
+  if (seg.objects.empty()) {
+    std::string why = scan_path + ": no object found on the supporting plane: " + seg.note;
+    const std::size_t under = pointsUnderTheTable(scan, seg, 0.02);
+    if (under >= static_cast<std::size_t>(options.segmentation.min_object_points))
+      why += "; " + std::to_string(under) +
+             " points lie under it inside its outline, as if the sensor were below the table: is the sensor pose "
+             "right (the PCD's VIEWPOINT; --sensor-pose gives it)?";
+    return finish(1, why);
+  }
 
   // The scene occupancy, once for all objects, over the table's region. Every measured ray, not
   // only the cropped workspace: a return beyond the workspace (the room behind the table) still

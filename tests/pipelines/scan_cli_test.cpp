@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <nlohmann/json.hpp>
 #include <random>
 
@@ -300,6 +301,79 @@ TEST(ScanCli, OrganizedScanStoredUnorganizedGetsItsCameraBack) {
       EXPECT_TRUE(sum["objects"][0]["completion"]["completed"].get<bool>());
     }
   }
+  fs::remove_all(d);
+}
+
+// A scan moved into a robot's base frame, its VIEWPOINT left at the identity: organized, its camera
+// comes back from its pixel grid; unorganized (a crop after the move), the scan says the sensor
+// pose is wrong, and --sensor-pose gives it.
+TEST(ScanCli, ScanMovedToABaseFrameWithoutItsViewpoint) {
+  const fs::path d = tempDir("moved");
+  const std::string organized = (d / "can.pcd").string();
+  ASSERT_EQ(runCli({"synth", std::string(RAYGRASP_DATA_DIR) + "/objects/tomato_soup_can.obj", "--view", "20,35,0.6",
+                    "--noise", "0.002", "--table", "--seed", "4", "--out", organized})
+                .exit_code,
+            0);
+  Eigen::Isometry3d X_BS = Eigen::Isometry3d::Identity();
+  X_BS.linear() = (Eigen::AngleAxisd(0.7, Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(-2.2, Eigen::Vector3d::UnitX()))
+                      .toRotationMatrix();
+  X_BS.translation() = Eigen::Vector3d(0.4, -0.1, 1.1);
+  raygrasp::PointCloud moved = raygrasp::loadPcd(organized), flat;
+  for (auto& p : moved.points)
+    if (p.allFinite()) {
+      p = (X_BS * p.cast<double>()).cast<float>();
+      flat.points.push_back(p);
+    }
+  std::mt19937 rng(5);
+  std::shuffle(flat.points.begin(), flat.points.end(), rng);
+  flat.width = static_cast<int>(flat.points.size());
+  flat.height = 1;
+  const std::string moved_pcd = (d / "moved.pcd").string(), flat_pcd = (d / "flat.pcd").string();
+  raygrasp::writePcd(moved_pcd, moved);
+  raygrasp::writePcd(flat_pcd, flat);
+  const Eigen::Quaterniond q(X_BS.linear());
+  const std::string pose = (d / "pose.txt").string();
+  {
+    std::ofstream f(pose);
+    f.precision(17);
+    f << X_BS.translation().transpose() << " " << q.x() << " " << q.y() << " " << q.z() << " " << q.w() << "\n";
+  }
+  auto scan = [&](const std::string& pcd, const std::string& tag, std::vector<std::string> more) {
+    std::vector<std::string> args = {"scan", pcd, "--candidates", "50", "--no-picture", "--out", (d / tag).string()};
+    args.insert(args.end(), more.begin(), more.end());
+    return runCli(args, 300);
+  };
+  // Organized: resected.
+  auto r = scan(moved_pcd, "organized", {});
+  ASSERT_TRUE(r.exit_code == 0 || r.exit_code == 1) << r.err;
+  auto sum = nlohmann::json::parse(slurp((d / "organized" / "summary.json").string()));
+  EXPECT_EQ(sum["sensor_pose"]["source"], "resected");
+  const auto& o = sum["sensor_pose"]["origin"];
+  EXPECT_LT((Eigen::Vector3d(o[0].get<double>(), o[1].get<double>(), o[2].get<double>()) - X_BS.translation()).norm(),
+            1e-3);
+  EXPECT_EQ(sum["objects"].size(), 1u);
+  // Unorganized: nothing stands on the table seen from the base frame's origin, and the reason
+  // says why.
+  r = scan(flat_pcd, "flat", {});
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_NE(r.err.find("--sensor-pose"), std::string::npos) << r.err;
+  // With the sensor pose: the pixel grid, the camera and the can come back.
+  r = scan(flat_pcd, "posed", {"--sensor-pose", pose});
+  ASSERT_TRUE(r.exit_code == 0 || r.exit_code == 1) << r.err;
+  sum = nlohmann::json::parse(slurp((d / "posed" / "summary.json").string()));
+  EXPECT_EQ(sum["sensor_pose"]["source"], "option");
+  EXPECT_TRUE(sum["organized_view"]["organized"].get<bool>());
+  EXPECT_NEAR(sum["camera"]["fx"].get<double>(), 525.0, 0.5);
+  ASSERT_EQ(sum["objects"].size(), 1u);
+  EXPECT_TRUE(sum["objects"][0]["completion"]["completed"].get<bool>());
+  // A pose file that is no rigid transform: exit 2 naming it and the option, nothing written.
+  const std::string bad = (d / "bad.txt").string();
+  std::ofstream(bad) << "1 2 3 4 5\n";
+  r = scan(flat_pcd, "bad", {"--sensor-pose", bad});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find(bad), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("--sensor-pose"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(d / "bad"));
   fs::remove_all(d);
 }
 

@@ -55,8 +55,9 @@ void addRobotGraspFields(nlohmann::json& grasps_json, const std::vector<PlannedG
 /// Reads a rigid transform from a text file (JSON, YAML or plain): the numbers it holds, in
 /// order, are either a 4x4 matrix (16 numbers, row-major) or a position and a quaternion
 /// (7 numbers: x y z qx qy qz qw). InputError naming the file unless it is rigid (rotation
-/// orthonormal with det +1 and last row 0 0 0 1 within 1e-4; a unit quaternion within 1e-3).
-Eigen::Isometry3d loadRigidTransform(const std::string& path);
+/// orthonormal with det +1 and last row 0 0 0 1 within 1e-4; a unit quaternion within 1e-3);
+/// `option` is the command-line option its messages name.
+Eigen::Isometry3d loadRigidTransform(const std::string& path, const std::string& option = "--base-from-camera");
 
 /// Registers --frame-id on a command and, when `with_base`, --base-from-camera.
 void addRobotGraspOptions(CLI::App& app, RobotGraspOptions& options, bool with_base);

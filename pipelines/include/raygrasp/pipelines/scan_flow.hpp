@@ -64,6 +64,10 @@ struct ScanFlowOptions {
   std::string intrinsics_path;
   /// Depth PNG units per metre: 1000 for millimetres (Kinect, RealSense), 5000 for TUM RGB-D.
   double depth_units_per_m = 1000.0;
+  /// The sensor's pose in a PCD scan's frame (`--sensor-pose FILE`), instead of the file's
+  /// VIEWPOINT: for a cloud moved into another frame whose writer did not move its VIEWPOINT with
+  /// it (an organized scan's own camera is found without it: perception/scan_io.hpp).
+  std::optional<Eigen::Isometry3d> X_WS;
   /// Built-in hand name or hand YAML file. The parallel jaw by default: the gripper a table-top
   /// robot carries (and the one point-cloud grasp detectors such as GPD plan for).
   std::string hand = "parallel_jaw";
