@@ -25,6 +25,7 @@
 #include "raygrasp/geometry/atomic_file.hpp"
 #include "raygrasp/geometry/error.hpp"
 #include "raygrasp/pipelines/plan_flow.hpp"
+#include "raygrasp/pipelines/grasp_output.hpp"
 #include "raygrasp/pipelines/scan_flow.hpp"
 
 namespace fs = std::filesystem;
@@ -114,6 +115,7 @@ json settingsJson(const ManifestItem& item, double timeout_s) {
     j["render"] = s.render;
   }
   if (!s.intrinsics.empty()) j["intrinsics"] = s.intrinsics;
+  if (!s.sensor_pose.empty()) j["sensor_pose"] = s.sensor_pose;
   if (s.generator != Generator::Default) j["generator"] = generatorName(s.generator);
   if (s.contact_model) j["contact_model"] = contactModelName(*s.contact_model);
   if (timeout_s > 0) j["item_timeout_s"] = timeout_s;
@@ -499,6 +501,7 @@ ItemRunner defaultItemRunner() {
       o.measure = s.measure;
       o.contact_model = s.contact_model;
       o.intrinsics_path = s.intrinsics;
+      if (!s.sensor_pose.empty()) o.X_WS = loadRigidTransform(s.sensor_pose, "sensor_pose");
       o.generator = s.generator;
       const ScanFlowResult r = runScanFlow(item.path, o, work_dir);
       out.status = r.exit_status == 0 ? ItemStatus::Ok : ItemStatus::NoGrasp;

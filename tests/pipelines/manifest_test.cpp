@@ -207,3 +207,15 @@ TEST(Manifest, GeneratorAsDefaultAndPerItem) {
   expectError("items:\n  - {id: a, mesh: a.obj}\n  - {id: b, mesh: b.obj, generator: grid}\n",
               {":3:", "item 1 (id 'b')", "'generator' must be approach, antipodal, contacts or default", "'grid'"});
 }
+
+TEST(Manifest, SensorPoseAsDefaultAndPerItem) {
+  // Key `sensor_pose` (scan --sensor-pose): a file, resolved against the manifest's folder.
+  const Manifest m = parseManifest(
+      "sensor_pose: poses/cam.txt\nitems:\n  - {id: a, scan: a.pcd}\n"
+      "  - {id: b, scan: b.pcd, sensor_pose: /abs/b.txt}\n",
+      "p.yaml", "/d");
+  EXPECT_EQ(m.items[0].settings.sensor_pose, "/d/poses/cam.txt");
+  EXPECT_EQ(m.items[1].settings.sensor_pose, "/abs/b.txt");
+  EXPECT_EQ(parseManifest("items:\n  - {id: a, scan: a.pcd}\n", "p.yaml", "/d").items[0].settings.sensor_pose, "");
+  expectError("items:\n  - {id: a, scan: a.pcd, sensor_pose: [1, 2]}\n", {"item 0 (id 'a')", "'sensor_pose'"});
+}

@@ -300,6 +300,22 @@ TEST_F(RunCli, ScanItemWritesItsFolderAtomicallyWithTheManifestSettings) {
   EXPECT_EQ(json::parse(r.out)["skipped"], 1);
 }
 
+// Key sensor_pose reaches the scan: a pose file that is missing fails the item, naming the file.
+TEST_F(RunCli, ScanItemSensorPoseFileIsRead) {
+  const fs::path dir = scratch() / "pose";
+  fs::create_directories(dir);
+  const std::string m = (dir / "m.yaml").string();
+  raygrasp::writeFileAtomic(m, "items:\n  - {id: mug, scan: " + kData +
+                                   "/scans/table_scene_mug_stereo_textured.pcd, sensor_pose: no_such_pose.txt}\n");
+  const fs::path out = dir / "out";
+  const CliRun r = runCli({"run", m, "--out", out.string(), "--threads", "1"}, 300);
+  EXPECT_EQ(r.exit_code, 4) << r.err;
+  const json j = readJson(out / "items" / "mug.json");
+  EXPECT_EQ(j["status"], "failed");
+  EXPECT_NE(j["reason"].get<std::string>().find("no_such_pose.txt"), std::string::npos) << j["reason"];
+  EXPECT_EQ(j["settings"]["sensor_pose"], (dir / "no_such_pose.txt").string());
+}
+
 TEST_F(RunCli, GnuParallelExampleScriptRuns) {
   if (::system("command -v parallel > /dev/null 2>&1") != 0) GTEST_SKIP() << "GNU parallel not installed";
   ASSERT_EQ(reference().exit_code, 4);

@@ -13,7 +13,8 @@
 //     - {id: mug_scene, scan: scans/table_scene_mug_stereo_textured.pcd, candidates: 50}
 //
 // Item keys: id, exactly one of mesh / scan, and overrides of any default; `intrinsics` (depth
-// PNG scans) and `item_timeout` (seconds) may be set per item or as a default. Paths are relative to the manifest's
+// PNG scans), `sensor_pose` (PCD scans: a pose file, as `scan --sensor-pose`) and `item_timeout`
+// (seconds) may be set per item or as a default. Paths are relative to the manifest's
 // folder.
 
 #include <cstddef>
@@ -38,7 +39,10 @@ struct ItemSettings {
   std::optional<ContactModel> contact_model;  ///< unset ("auto"): soft for hands with pads
   bool render = false;                        ///< mesh items: write items/<id>.png
   std::string intrinsics;                     ///< depth-PNG scans: intrinsics file (resolved), else empty
-  Generator generator = Generator::Default;   ///< PlannerOptions::generator (key `generator`)
+  /// PCD scans: a file with the sensor's pose in the scan's frame (resolved; `scan --sensor-pose`),
+  /// else empty: the PCD's VIEWPOINT.
+  std::string sensor_pose;
+  Generator generator = Generator::Default;  ///< PlannerOptions::generator (key `generator`)
   /// Wall-time limit of the item in seconds (key `item_timeout`); 0: none here, the run's
   /// `--item-timeout` applies. An item over it is stopped and recorded as failed.
   double item_timeout_s = 0.0;
