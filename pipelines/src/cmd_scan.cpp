@@ -43,6 +43,10 @@ void addScanCommand(CLI::App& app, Action& action) {
       "--sensor-pose", [opt](const std::string& path) { opt->X_WS = loadRigidTransform(path, "--sensor-pose"); },
       "pose of the sensor in the PCD's frame, instead of its VIEWPOINT (a cloud moved into a robot's frame without "
       "it): a file with a 4x4 matrix (row-major) or x y z qx qy qz qw");
+  sub->add_option("--scan-scale", opt->pcd_scale,
+                  "metres per unit of a PCD's coordinates (0.001: a scan in millimetres, as structured-light "
+                  "cameras export them)")
+      ->capture_default_str();
   sub->add_option("--hand", opt->hand,
                   "built-in hand (dlr4, three_finger, parallel_jaw, franka_hand) or a hand YAML file")
       ->capture_default_str();

@@ -109,6 +109,8 @@ void ScanFlowOptions::validate() const {
     throw InputError("--silhouette-tolerance must be <= 0.05 m (< 0: no test), found " +
                      std::to_string(silhouette_tolerance_m));
   if (!(occupancy_margin_m >= 0)) throw InputError("occupancy margin must be >= 0 m");
+  if (!(pcd_scale > 0) || !std::isfinite(pcd_scale))
+    throw InputError("--scan-scale must be a finite number > 0 (metres per unit), found " + std::to_string(pcd_scale));
   if (!(depth_units_per_m > 0) || !std::isfinite(depth_units_per_m))
     throw InputError("--depth-scale must be a finite number > 0 (depth units per metre), found " +
                      std::to_string(depth_units_per_m));
@@ -468,6 +470,8 @@ PointCloud loadScanInput(const std::string& scan_path, const ScanFlowOptions& op
   if (isDepthImagePath(scan_path)) {
     if (options.X_WS)
       throw InputError(scan_path + ": --sensor-pose is for PCD scans (a depth image's points are in its sensor frame)");
+    if (options.pcd_scale != 1.0)
+      throw InputError(scan_path + ": --scan-scale is for PCD scans (a depth image's units are --depth-scale's)");
     if (options.intrinsics_path.empty())
       throw InputError(scan_path + ": a depth PNG needs --intrinsics FILE (fx fy cx cy: YAML, JSON or OpenCV YAML)");
     *camera = loadIntrinsics(options.intrinsics_path);
@@ -482,6 +486,28 @@ PointCloud loadScanInput(const std::string& scan_path, const ScanFlowOptions& op
     scan.sensor_origin = options.X_WS->translation();
     scan.sensor_orientation = Eigen::Quaterniond(options.X_WS->linear()).normalized();
     load_info->viewpoint_resected = false;
+  }
+  if (options.pcd_scale != 1.0) {
+    const float s = static_cast<float>(options.pcd_scale);
+    for (Eigen::Vector3f& p : scan.points) p *= s;
+    scan.sensor_origin *= options.pcd_scale;
+    load_info->voxel_m *= options.pcd_scale;
+  }
+  // A scan whose points lie, in median, farther from the sensor than any table-top scene (100x
+  // the workspace) is in other units than metres: say so rather than find nothing.
+  {
+    std::vector<float> range;
+    const std::size_t step = std::max<std::size_t>(1, scan.points.size() / 5000);
+    for (std::size_t i = 0; i < scan.points.size(); i += step)
+      if (scan.points[i].allFinite())
+        range.push_back((scan.points[i].cast<double>() - scan.sensor_origin).cast<float>().norm());
+    if (!range.empty()) {
+      std::nth_element(range.begin(), range.begin() + range.size() / 2, range.end());
+      const double median = range[range.size() / 2];
+      if (median > 100.0 * options.segmentation.max_range_m)
+        throw InputError(scan_path + ": the points lie " + std::to_string(static_cast<long>(std::lround(median))) +
+                         " m from the sensor in median: a scan in millimetres? (--scan-scale 0.001)");
+    }
   }
   if (!scan.organized() && options.organize_single_view) {
     OrganizeResult o = organizeSingleView(scan);

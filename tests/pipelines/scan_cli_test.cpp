@@ -377,6 +377,44 @@ TEST(ScanCli, ScanMovedToABaseFrameWithoutItsViewpoint) {
   fs::remove_all(d);
 }
 
+// A scan in millimetres: refused with the hint, planned with --scan-scale 0.001 as the scan in
+// metres is.
+TEST(ScanCli, ScanInMillimetres) {
+  const fs::path d = tempDir("mm");
+  const std::string metres = (d / "can.pcd").string(), mm = (d / "can_mm.pcd").string();
+  ASSERT_EQ(runCli({"synth", std::string(RAYGRASP_DATA_DIR) + "/objects/tomato_soup_can.obj", "--view", "20,35,0.6",
+                    "--noise", "0.002", "--table", "--seed", "4", "--out", metres})
+                .exit_code,
+            0);
+  raygrasp::PointCloud scan = raygrasp::loadPcd(metres);
+  for (auto& p : scan.points) p *= 1000.0f;
+  raygrasp::writePcd(mm, scan);
+  auto r = runCli({"scan", mm, "--no-picture", "--out", (d / "refused").string()});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find(mm), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("--scan-scale 0.001"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(d / "refused"));
+  std::vector<nlohmann::json> objects;
+  for (const bool in_mm : {false, true}) {
+    const fs::path out = d / (in_mm ? "mm" : "m");
+    std::vector<std::string> args = {"scan",  in_mm ? mm : metres, "--candidates", "30", "--no-picture",
+                                     "--out", out.string()};
+    if (in_mm) args.insert(args.end(), {"--scan-scale", "0.001"});
+    r = runCli(args, 300);
+    ASSERT_TRUE(r.exit_code == 0 || r.exit_code == 1) << r.err;
+    objects.push_back(nlohmann::json::parse(slurp((out / "summary.json").string()))["objects"]);
+  }
+  ASSERT_EQ(objects[0].size(), 1u);
+  ASSERT_EQ(objects[1].size(), 1u);
+  EXPECT_EQ(objects[1][0]["points"], objects[0][0]["points"]);
+  for (int k = 0; k < 3; ++k)
+    EXPECT_NEAR(objects[1][0]["centroid"][k].get<double>(), objects[0][0]["centroid"][k].get<double>(), 1e-4);
+  r = runCli({"scan", metres, "--scan-scale", "-1", "--out", (d / "neg").string()});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("--scan-scale"), std::string::npos) << r.err;
+  fs::remove_all(d);
+}
+
 TEST(ScanCli, PointBudgetDownsamplesUnorganizedCloudsAndRefusesTheRest) {
   const fs::path dir = tempDir("budget");
   const std::string organized = (dir / "can.pcd").string();

@@ -68,6 +68,10 @@ struct ScanFlowOptions {
   /// VIEWPOINT: for a cloud moved into another frame whose writer did not move its VIEWPOINT with
   /// it (an organized scan's own camera is found without it: perception/scan_io.hpp).
   std::optional<Eigen::Isometry3d> X_WS;
+  /// Metres per unit of a PCD scan's coordinates (`--scan-scale`): 0.001 for a scan in
+  /// millimetres, as industrial structured-light cameras export them. Scales the points and the
+  /// VIEWPOINT's (or --sensor-pose's) position.
+  double pcd_scale = 1.0;
   /// Built-in hand name or hand YAML file. The parallel jaw by default: the gripper a table-top
   /// robot carries (and the one point-cloud grasp detectors such as GPD plan for).
   std::string hand = "parallel_jaw";
