@@ -1,11 +1,13 @@
 // loadMesh through Assimp: OBJ, PLY, STL, OFF (and whatever else Assimp reads), then welding,
-// degenerate-triangle removal, validation and outward orientation of closed meshes.
+// degenerate-triangle removal, validation and outward orientation of closed meshes; loadPlyPoints
+// through the same reader.
 #include <assimp/Importer.hpp>
 #include <assimp/config.h>
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
 
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <fstream>
@@ -17,6 +19,7 @@
 #include "mesh_header_check.hpp"
 #include "raygrasp/geometry/error.hpp"
 #include "raygrasp/geometry/mesh.hpp"
+#include "raygrasp/geometry/point_cloud.hpp"
 
 namespace raygrasp {
 
@@ -165,6 +168,54 @@ TriangleMesh loadMesh(const std::string& path) {
   // its vertex joining dies with SIGBUS (both found by fuzz_mesh). collect() checks every index,
   // fans polygons into triangles, and loadMesh welds equal positions itself.
   return meshFromScene(importer, importer.ReadFile(path, 0), path);
+}
+
+PointCloud loadPlyPoints(const std::string& path) {
+  {
+    std::ifstream probe(path, std::ios::binary | std::ios::ate);
+    if (!probe) throw InputError(path + ": cannot open PLY file (missing or unreadable)");
+    if (probe.tellg() <= 0) throw InputError(path + ": empty file (expected a PLY point cloud)");
+  }
+  detail::checkMeshHeaderSizes(path);
+  const std::string bytes = slurpFile(path);
+  if (bytes.compare(0, 3, "ply") != 0) throw InputError(path + ": not a PLY file (no 'ply' magic)");
+  const std::string fixed = plyWithSafeDataStart(bytes);
+  const std::string& data = fixed.empty() ? bytes : fixed;
+  Assimp::Importer importer;
+  configureImporter(importer);
+  // No post-processing (see loadMesh): the vertices as the file lists them.
+  const aiScene* scene = importer.ReadFileFromMemory(data.data(), data.size(), 0, "ply");
+  if (scene == nullptr) {
+    std::string why = importer.GetErrorString();
+    for (char& c : why)
+      if (c == '\n' || c == '\r') c = ' ';
+    throw InputError(path + ": not a readable PLY file (" + (why.empty() ? std::string("unknown error") : why) + ")");
+  }
+  PointCloud cloud;
+  bool all_colour = true, all_normals = true;
+  for (unsigned m = 0; m < scene->mNumMeshes; ++m) {
+    all_colour = all_colour && scene->mMeshes[m]->HasVertexColors(0);
+    all_normals = all_normals && scene->mMeshes[m]->HasNormals();
+  }
+  for (unsigned m = 0; m < scene->mNumMeshes; ++m) {
+    const aiMesh* mesh = scene->mMeshes[m];
+    for (unsigned i = 0; i < mesh->mNumVertices; ++i) {
+      const aiVector3D& v = mesh->mVertices[i];
+      cloud.points.emplace_back(v.x, v.y, v.z);
+      if (all_colour) {
+        const aiColor4D& c = mesh->mColors[0][i];
+        auto byte = [](float x) {
+          return static_cast<std::uint8_t>(std::lround(std::min(1.0f, std::max(0.0f, x)) * 255.0f));
+        };
+        cloud.rgb.emplace_back(byte(c.r), byte(c.g), byte(c.b));
+      }
+      if (all_normals) cloud.normals.emplace_back(mesh->mNormals[i].x, mesh->mNormals[i].y, mesh->mNormals[i].z);
+    }
+  }
+  if (cloud.points.empty()) throw InputError(path + ": PLY file has no vertex");
+  cloud.width = static_cast<int>(cloud.points.size());
+  cloud.height = 1;
+  return cloud;
 }
 
 TriangleMesh loadMeshFromMemory(const std::string& bytes, const std::string& name) {

@@ -597,7 +597,25 @@ PointCloud loadScan(const std::string& path, const std::string& intrinsics_path,
     if (info) *info = ScanLoadInfo{cloud.size(), cloud.size(), 0.0};
     return cloud;
   }
-  throw InputError(path + ": unknown scan format (expected .pcd or a 16-bit depth .png)");
+  if (ext == "ply") {
+    PointCloud cloud = loadPlyPoints(path);
+    const std::size_t n = cloud.size();
+    // A PLY carries no sensor pose: the sensor is at the origin, looking along +z (a camera's
+    // optical frame), or along -z with +y up (the half turn about x that Open3D's and the
+    // OpenGL convention apply), whichever has the points in front of it.
+    std::size_t front = 0, total = 0;
+    for (std::size_t i = 0; i < n; i += std::max<std::size_t>(1, n / 5000)) {
+      if (!cloud.points[i].allFinite()) continue;
+      ++total;
+      front += cloud.points[i].z() > 0.0f ? 1 : 0;
+    }
+    if (total > 0 && front < total / 20)
+      cloud.sensor_orientation = Eigen::Quaterniond(Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()));
+    if (info) *info = ScanLoadInfo{n, n, 0.0};
+    if (budget.max_points > 0 && n > budget.max_points) detail::voxelDownsampleToBudget(cloud, budget.max_points, info);
+    return cloud;
+  }
+  throw InputError(path + ": unknown scan format (expected .pcd, a .ply point cloud or a 16-bit depth .png)");
 }
 
 void writePcd(const std::string& path, const PointCloud& cloud, const std::string& comment) {

@@ -31,7 +31,8 @@ void addScanCommand(CLI::App& app, Action& action) {
   opt->threads = 0;
   sub->add_option(
          "SCAN", *scan,
-         "organized or unorganized PCD (ascii/binary/binary_compressed), or a 16-bit depth PNG (see --depth-scale)")
+         "organized or unorganized PCD (ascii/binary/binary_compressed), a PLY point cloud (its vertices; sensor at "
+         "the origin looking along +z, or -z when the points lie there), or a 16-bit depth PNG (see --depth-scale)")
       ->required();
   sub->add_option("--intrinsics", opt->intrinsics_path,
                   "camera intrinsics for a depth PNG: fx fy cx cy (YAML or JSON), a ROS camera_info, or an OpenCV "

@@ -12,6 +12,7 @@
 #include <unistd.h>
 
 #include "raygrasp/geometry/error.hpp"
+#include "raygrasp/geometry/point_cloud.hpp"
 #include "raygrasp/geometry/primitives.hpp"
 
 namespace fs = std::filesystem;
@@ -201,6 +202,56 @@ TEST(MeshIo, PolygonsAreFannedIntoTriangles) {
   const MeshProperties p = computeMassProperties(m);
   EXPECT_TRUE(p.closed);
   EXPECT_NEAR(p.volume_m3, 1e-3, 1e-9);  // float coordinates in the loader
+}
+
+// PLY point clouds (loadPlyPoints): ASCII with colours and normals, binary little-endian whose
+// data starts with a line-end byte (x = 0: assimp issue #5341), and files that hold no cloud.
+TEST(PlyPoints, VerticesColoursAndNormalsAsTheFileListsThem) {
+  TempDir dir;
+  std::ofstream(dir.path("a.ply"))
+      << "ply\nformat ascii 1.0\ncomment written by hand\nelement vertex 3\nproperty float x\nproperty float y\n"
+         "property float z\nproperty float nx\nproperty float ny\nproperty float nz\nproperty uchar red\n"
+         "property uchar green\nproperty uchar blue\nend_header\n"
+         "0.1 0.2 1.5 0 0 -1 255 0 10\n-0.3 0.25 0.75 0 1 0 0 128 0\n0 0 2 1 0 0 7 8 9\n";
+  const PointCloud a = loadPlyPoints(dir.path("a.ply"));
+  ASSERT_EQ(a.size(), 3u);
+  EXPECT_EQ(a.width, 3);
+  EXPECT_EQ(a.height, 1);
+  EXPECT_FALSE(a.organized());
+  EXPECT_TRUE(a.points[1].isApprox(Eigen::Vector3f(-0.3f, 0.25f, 0.75f)));
+  ASSERT_EQ(a.rgb.size(), 3u);
+  EXPECT_EQ(a.rgb[0], (Eigen::Matrix<std::uint8_t, 3, 1>(255, 0, 10)));
+  EXPECT_EQ(a.rgb[2], (Eigen::Matrix<std::uint8_t, 3, 1>(7, 8, 9)));
+  ASSERT_EQ(a.normals.size(), 3u);
+  EXPECT_TRUE(a.normals[1].isApprox(Eigen::Vector3f(0, 1, 0)));
+  EXPECT_TRUE(a.sensor_origin.isZero());
+
+  std::vector<float> xyz = {0.0f, 0.5f, 1.0f, 0.25f, -0.5f, 1.25f};
+  std::string bin =
+      "ply\nformat binary_little_endian 1.0\nelement vertex 2\nproperty float x\nproperty float y\n"
+      "property float z\nend_header\n";
+  bin.append(reinterpret_cast<const char*>(xyz.data()), xyz.size() * sizeof(float));
+  std::ofstream(dir.path("b.ply"), std::ios::binary) << bin;
+  const PointCloud b = loadPlyPoints(dir.path("b.ply"));
+  ASSERT_EQ(b.size(), 2u);
+  EXPECT_EQ(b.points[0], Eigen::Vector3f(0.0f, 0.5f, 1.0f));
+  EXPECT_EQ(b.points[1], Eigen::Vector3f(0.25f, -0.5f, 1.25f));
+  EXPECT_TRUE(b.rgb.empty());
+  EXPECT_TRUE(b.normals.empty());
+
+  std::ofstream(dir.path("none.ply")) << "ply\nformat ascii 1.0\nelement vertex 0\nproperty float x\nproperty float y\n"
+                                         "property float z\nend_header\n";
+  std::ofstream(dir.path("obj.ply")) << "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n";
+  std::ofstream(dir.path("lying.ply")) << "ply\nformat ascii 1.0\nelement vertex 100000000\nproperty float x\n"
+                                          "property float y\nproperty float z\nend_header\n0 0 1\n";
+  for (const std::string name : {"none.ply", "obj.ply", "lying.ply", "missing.ply"}) {
+    try {
+      loadPlyPoints(dir.path(name));
+      ADD_FAILURE() << name << " accepted";
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find(name), std::string::npos) << e.what();
+    }
+  }
 }
 
 TEST(MeshValidate, RejectsBrokenPlainData) {

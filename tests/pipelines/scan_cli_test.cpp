@@ -11,6 +11,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <random>
+#include <sstream>
 
 #include "pipelines/cli_runner.hpp"
 #include "raygrasp/geometry/mesh.hpp"
@@ -412,6 +413,45 @@ TEST(ScanCli, ScanInMillimetres) {
   r = runCli({"scan", metres, "--scan-scale", "-1", "--out", (d / "neg").string()});
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("--scan-scale"), std::string::npos) << r.err;
+  fs::remove_all(d);
+}
+
+// A PLY point cloud of a scan (its finite points, as RealSense's viewer or Open3D save one) is
+// scanned as the PCD is, also with Open3D's axes (+y up, looking along -z).
+TEST(ScanCli, PlyPointCloudScansAsThePcd) {
+  const fs::path d = tempDir("ply");
+  const std::string pcd = (d / "can.pcd").string();
+  ASSERT_EQ(runCli({"synth", std::string(RAYGRASP_DATA_DIR) + "/objects/tomato_soup_can.obj", "--view", "20,35,0.6",
+                    "--noise", "0.002", "--table", "--seed", "4", "--out", pcd})
+                .exit_code,
+            0);
+  const raygrasp::PointCloud scan = raygrasp::loadPcd(pcd);
+  for (const bool flipped : {false, true}) {
+    std::ostringstream ply;
+    std::size_t n = 0;
+    for (const auto& p : scan.points)
+      if (p.allFinite()) {
+        ply << p.x() << " " << (flipped ? -p.y() : p.y()) << " " << (flipped ? -p.z() : p.z()) << "\n";
+        ++n;
+      }
+    const std::string file = (d / (flipped ? "flipped.ply" : "can.ply")).string();
+    std::ofstream(file) << "ply\nformat ascii 1.0\nelement vertex " << n
+                        << "\nproperty float x\nproperty float y\nproperty float z\nend_header\n"
+                        << ply.str();
+    std::vector<nlohmann::json> objects;
+    for (const std::string& input : {pcd, file}) {
+      const fs::path out = d / ("out_" + fs::path(input).stem().string());
+      const auto r = runCli({"scan", input, "--candidates", "30", "--no-picture", "--out", out.string()}, 300);
+      ASSERT_TRUE(r.exit_code == 0 || r.exit_code == 1) << input << r.err;
+      const auto sum = nlohmann::json::parse(slurp((out / "summary.json").string()));
+      if (input == file) EXPECT_TRUE(sum["organized_view"]["organized"].get<bool>()) << input;
+      objects.push_back(sum["objects"]);
+    }
+    ASSERT_EQ(objects[0].size(), 1u);
+    ASSERT_EQ(objects[1].size(), 1u) << (flipped ? "flipped" : "as seen");
+    EXPECT_EQ(objects[1][0]["points"], objects[0][0]["points"]);
+    EXPECT_FALSE(objects[1][0]["grasps"].empty());
+  }
   fs::remove_all(d);
 }
 

@@ -5,6 +5,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <cstdint>
+#include <string>
 #include <vector>
 
 namespace raygrasp {
@@ -23,5 +24,11 @@ struct PointCloud {
   bool organized() const { return height > 1; }
   std::size_t size() const { return points.size(); }
 };
+
+/// The vertices of a PLY file (a point cloud as RealSense's viewer, Open3D, CloudCompare or
+/// MeshLab write one; faces, if any, are not read) as an unorganized cloud, in the file's frame,
+/// with their colours and normals when it has them and the identity sensor pose. Read by Assimp,
+/// ASCII or binary. Throws InputError naming the file when it cannot be read or holds no vertex.
+PointCloud loadPlyPoints(const std::string& path);
 
 }  // namespace raygrasp
