@@ -62,10 +62,14 @@ void addScanCommand(CLI::App& app, Action& action) {
       ->capture_default_str()
       ->check(countIn(1, 1000000));
   sub->add_option("--max-candidates", opt->max_candidates,
-                  "if an object gets no grasp, add rounds of new candidates, 4x the total each, up to this many (<= "
-                  "--candidates: never)")
+                  "while an object has fewer than --min-grasps grasps, add rounds of new candidates, 4x the total "
+                  "each, up to this many (<= --candidates: never)")
       ->capture_default_str()
       ->check(countIn(0, 1000000));
+  sub->add_option("--min-grasps", opt->min_grasps,
+                  "an object's model plans further rounds (up to --max-candidates) while it has fewer grasps than this")
+      ->capture_default_str()
+      ->check(countIn(1, 1000000));
   sub->add_option("--seed", opt->seed, "planner seed (object k uses seed + k)")
       ->capture_default_str()
       ->check(seedValue());

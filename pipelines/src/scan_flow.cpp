@@ -96,6 +96,7 @@ class OutputGuard {
 void ScanFlowOptions::validate() const {
   if (candidates < 1) throw InputError("--candidates must be >= 1, found " + std::to_string(candidates));
   if (max_candidates > 1000000) throw InputError("--max-candidates must be <= 1000000");
+  if (min_grasps < 1) throw InputError("--min-grasps must be >= 1, found " + std::to_string(min_grasps));
   if (max_fallback_candidates > 1000000) throw InputError("--max-fallback-candidates must be <= 1000000");
   if (const std::string e = frictionError(friction); !e.empty()) throw InputError(e);
   if (threads < 0) throw InputError("--threads must be >= 0, found " + std::to_string(threads));
@@ -191,7 +192,8 @@ double planningShell_m(const HandModel& hand, bool completed, double cell_m) {
 }
 
 PlanResult escalatingPlan(const TriangleMesh& mesh_W, const HandModel& hand, const PlannerOptions& options,
-                          int max_candidates, const std::function<bool(const PlannedGrasp&)>& keep, int* dropped) {
+                          int max_candidates, const std::function<bool(const PlannedGrasp&)>& keep, int* dropped,
+                          int min_grasps) {
   if (dropped) *dropped = 0;
   auto filter = [&](PlanResult& p) {
     if (!keep) return;
@@ -202,13 +204,16 @@ PlanResult escalatingPlan(const TriangleMesh& mesh_W, const HandModel& hand, con
   PlanResult plan = planGrasps(mesh_W, hand, options);
   filter(plan);
   int used = options.num_candidates;
-  for (std::uint64_t round = 1; plan.grasps.empty() && used < max_candidates; ++round) {
+  const std::size_t wanted = static_cast<std::size_t>(std::max(1, min_grasps));
+  for (std::uint64_t round = 1; plan.grasps.size() < wanted && used < max_candidates; ++round) {
     PlannerOptions more = options;
     more.num_candidates = std::min(max_candidates, 4 * used) - used;
     more.seed = options.seed + round * 0x9E3779B97F4A7C15ULL;  // a stream apart from the earlier rounds'
     PlanResult next = planGrasps(mesh_W, hand, more);
     filter(next);
     for (PlannedGrasp& g : next.grasps) g.candidate += used;
+    next.grasps.insert(next.grasps.begin(), std::make_move_iterator(plan.grasps.begin()),
+                       std::make_move_iterator(plan.grasps.end()));
     next.outcomes.insert(next.outcomes.begin(), plan.outcomes.begin(), plan.outcomes.end());
     next.candidate_quality.insert(next.candidate_quality.begin(), plan.candidate_quality.begin(),
                                   plan.candidate_quality.end());
@@ -357,7 +362,8 @@ ObjectResult planObject(const SegmentedObject& obj, const SceneContext& scene, c
   // `reuse`: plan on the primary model's planning occupancy (a convex model of a completed
   // model: the hull holds the model, and its faces lie within the open hand's shell of it).
   std::optional<PlanningOccupancy> primary_planning;
-  auto plan_on = [&](const CompletionResult& model, const PlannerOptions& opts, int max_candidates, bool reuse) {
+  auto plan_on = [&](const CompletionResult& model, const PlannerOptions& opts, int max_candidates, bool reuse,
+                     int min_grasps) {
     const auto t_occ = Clock::now();
     PlanningOccupancy own;
     const PlanningOccupancy* planning = reuse && primary_planning ? &*primary_planning : nullptr;
@@ -386,17 +392,17 @@ ObjectResult planObject(const SegmentedObject& obj, const SceneContext& scene, c
     PlannerOptions o = opts;
     o.occupancy = &planning->map;
     o.completed_triangles = model.completed_triangles;
-    PlanResult p = escalatingPlan(model.mesh, hand, o, max_candidates, on_object);
+    PlanResult p = escalatingPlan(model.mesh, hand, o, max_candidates, on_object, nullptr, min_grasps);
     r.plan_s += secondsBetween(t_plan, Clock::now());
     return p;
   };
-  PlanResult plan = plan_on(completion, po, options.max_candidates, false);
+  PlanResult plan = plan_on(completion, po, options.max_candidates, false, options.min_grasps);
   int candidates_used = plan.stats.candidates;
   // Fallbacks while the object has no grasp (ScanFlowOptions::fallbacks): for a seen surface
   // alone the support prism, then the convex model of the same points (closed, without the
   // slivers and holes of a noisy stitched surface).
   auto try_model = [&](CompletionResult&& model, const char* name, int max_candidates, bool reuse) {
-    PlanResult p = plan_on(model, po, max_candidates, reuse);
+    PlanResult p = plan_on(model, po, max_candidates, reuse, 1);
     candidates_used += p.stats.candidates;
     if (p.grasps.empty()) return;
     plan = std::move(p);
@@ -412,6 +418,19 @@ ObjectResult planObject(const SegmentedObject& obj, const SceneContext& scene, c
     try {
       try_model(convexModel(base, r.partial.vertices.size(), kMaxSeenHullEdge_m), "convex",
                 options.max_fallback_candidates, completion.completed);
+    } catch (const InputError&) {
+      // flat or too few points: no convex model
+    }
+  }
+  if (options.fallbacks && plan.grasps.empty() && !options.convex_model && completion.completed) {
+    // The accepted mirror and its hull gave no grasp (a mirrored back too thick for the hand, or
+    // one that fills the space its fingers need): the hull of the seen surface alone, with the
+    // seen surface's thin shell. Its back faces lie inside the object's unseen body, so a closing
+    // hand meets the true back no later than the hull's; its completed contacts pass the same
+    // seen-through and silhouette tests.
+    try {
+      try_model(convexModel(seenSurface(completion, r.partial), r.partial.vertices.size(), kMaxSeenHullEdge_m),
+                "seen_convex", options.max_fallback_candidates, false);
     } catch (const InputError&) {
       // flat or too few points: no convex model
     }

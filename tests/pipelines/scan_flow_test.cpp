@@ -7,6 +7,7 @@
 
 #include <cmath>
 #include <limits>
+#include <set>
 
 #include "raygrasp/geometry/primitives.hpp"
 #include "raygrasp/hand/hand_model.hpp"
@@ -96,6 +97,40 @@ TEST(ScanFlow, EscalatingPlanDropsRefusedGraspsBeforeJudgingARound) {
   EXPECT_TRUE(none.grasps.empty());
   EXPECT_EQ(none.stats.candidates, 400);
   EXPECT_GT(dropped, touching_top);
+}
+
+// The same 4 cm cube asking for more grasps than its first round gives: further rounds run (each
+// 4x the total) until there are enough or the limit is reached, and every round's grasps are kept,
+// the first round's first and unchanged, later ones with the candidate indices of their rounds.
+TEST(ScanFlow, EscalatingPlanKeepsEveryRoundsGraspsWhileFewerThanTheMinimum) {
+  const HandModel jaw = HandModel::load("parallel_jaw");
+  const TriangleMesh cube = makeBoxMesh(Eigen::Vector3d(0.02, 0.02, 0.02));
+  PlannerOptions po;
+  po.num_candidates = 20;
+  po.seed = 1;
+  po.threads = 1;
+  po.check_collision = false;
+  po.max_grasps = 0;
+  const PlanResult first = planGrasps(cube, jaw, po);
+  const int n_first = static_cast<int>(first.grasps.size());
+  ASSERT_GT(n_first, 0);
+  const PlanResult r = escalatingPlan(cube, jaw, po, 320, {}, nullptr, n_first + 1);
+  EXPECT_EQ(r.stats.candidates, 80);  // 20, then 60 more: on this cube most candidates hold
+  EXPECT_EQ(r.outcomes.size(), 80u);
+  ASSERT_GT(static_cast<int>(r.grasps.size()), n_first);
+  for (int i = 0; i < n_first; ++i) EXPECT_EQ(r.grasps[i].candidate, first.grasps[i].candidate);
+  std::set<int> seen;
+  for (std::size_t i = 0; i < r.grasps.size(); ++i) {
+    const int c = r.grasps[i].candidate;
+    EXPECT_TRUE(seen.insert(c).second) << "candidate " << c << " twice";
+    EXPECT_EQ(r.outcomes[c], CandidateOutcome::Accepted) << "candidate " << c;
+    if (static_cast<int>(i) >= n_first) EXPECT_GE(c, 20);
+  }
+  int accepted = 0;
+  for (CandidateOutcome o : r.outcomes) accepted += o == CandidateOutcome::Accepted;
+  EXPECT_EQ(accepted, static_cast<int>(r.grasps.size()));
+  // A minimum no round can reach: every round runs, up to the limit.
+  EXPECT_EQ(escalatingPlan(cube, jaw, po, 320, {}, nullptr, 1000).stats.candidates, 320);
 }
 
 namespace raygrasp {

@@ -38,15 +38,16 @@ constexpr double kMaxPlanningShell_m = 0.1;
 /// the thin shell: the space behind it is the object's unknown body, an obstacle.
 double planningShell_m(const HandModel& hand, bool completed, double cell_m);
 
-/// planGrasps with options.num_candidates; while no grasp is found and fewer than max_candidates
-/// were drawn, another round of new candidates (a seed stream apart from the earlier rounds',
-/// so no candidate is drawn twice) grows the total 4x, up to max_candidates. The result is the
-/// last round's grasps (candidate indices counted over all rounds), every round's outcomes in
-/// order and the summed stats. With `keep`, each round's grasps it refuses are dropped before
-/// the round is judged (counted in *dropped when given).
+/// planGrasps with options.num_candidates; while fewer than min_grasps (at least 1) grasps are
+/// found and fewer than max_candidates were drawn, another round of new candidates (a seed stream
+/// apart from the earlier rounds', so no candidate is drawn twice) grows the total 4x, up to
+/// max_candidates. The result is every round's grasps in round order (candidate indices counted
+/// over all rounds), every round's outcomes in order and the summed stats. With `keep`, each
+/// round's grasps it refuses are dropped before the round is judged (counted in *dropped when
+/// given).
 PlanResult escalatingPlan(const TriangleMesh& mesh_W, const HandModel& hand, const PlannerOptions& options,
                           int max_candidates, const std::function<bool(const PlannedGrasp&)>& keep = {},
-                          int* dropped = nullptr);
+                          int* dropped = nullptr, int min_grasps = 1);
 
 /// Whether `q_W` (scan frame) projects onto the seen silhouette of `object` in the organized scan
 /// `scan` (pixels of its image window that hold one of its points), within `tolerance_m` at the
@@ -78,6 +79,10 @@ struct ScanFlowOptions {
   /// When an object gets no grasp from `candidates`, rounds of new candidates grow the total 4x
   /// up to this many (escalatingPlan); <= candidates: never escalate.
   int max_candidates = 400;
+  /// An object's model plans further rounds (up to max_candidates) while it has fewer than this
+  /// many grasps (escalatingPlan's min_grasps): a robot needs alternatives when the best grasp is
+  /// unreachable in its arm's workspace or blocked by what the scan did not see (issue 16).
+  int min_grasps = 5;
   /// When the model's rounds give an object no grasp, fallback plans in turn until one finds a
   /// grasp (`scan --no-fallbacks`: none; summary.json completion.fallback names the one used).
   /// When no symmetry hypothesis survives, the support prism (CompletionOptions::support_prism):
