@@ -207,7 +207,16 @@ PlanResult escalatingPlan(const TriangleMesh& mesh_W, const HandModel& hand, con
   const std::size_t wanted = static_cast<std::size_t>(std::max(1, min_grasps));
   for (std::uint64_t round = 1; plan.grasps.size() < wanted && used < max_candidates; ++round) {
     PlannerOptions more = options;
-    more.num_candidates = std::min(max_candidates, 4 * used) - used;
+    // Without a grasp the total grows 4x. With some, the round draws what the yield so far
+    // (kept grasps per candidate) needs for the missing ones, 1.5 times over, at least a quarter
+    // of the total and at most 3 times it.
+    const std::size_t have = plan.grasps.size();
+    std::int64_t draw = 3LL * used;
+    if (have > 0)
+      draw = std::clamp<std::int64_t>(
+          static_cast<std::int64_t>(std::ceil(1.5 * static_cast<double>(wanted - have) * used / have)),
+          std::max(1, used / 4), draw);
+    more.num_candidates = static_cast<int>(std::min<std::int64_t>(max_candidates - used, draw));
     more.seed = options.seed + round * 0x9E3779B97F4A7C15ULL;  // a stream apart from the earlier rounds'
     PlanResult next = planGrasps(mesh_W, hand, more);
     filter(next);

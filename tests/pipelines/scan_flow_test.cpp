@@ -115,8 +115,11 @@ TEST(ScanFlow, EscalatingPlanKeepsEveryRoundsGraspsWhileFewerThanTheMinimum) {
   const int n_first = static_cast<int>(first.grasps.size());
   ASSERT_GT(n_first, 0);
   const PlanResult r = escalatingPlan(cube, jaw, po, 320, {}, nullptr, n_first + 1);
-  EXPECT_EQ(r.stats.candidates, 80);  // 20, then 60 more: on this cube most candidates hold
-  EXPECT_EQ(r.outcomes.size(), 80u);
+  // 20, then what the first round's yield needs for one more grasp, 1.5 times over, but at least
+  // a quarter of the total: 5 (on this cube most candidates hold, so one round is enough).
+  const int second = std::max(20 / 4, static_cast<int>(std::ceil(1.5 * 20 / n_first)));
+  EXPECT_EQ(r.stats.candidates, 20 + second);
+  EXPECT_EQ(r.outcomes.size(), static_cast<std::size_t>(20 + second));
   ASSERT_GT(static_cast<int>(r.grasps.size()), n_first);
   for (int i = 0; i < n_first; ++i) EXPECT_EQ(r.grasps[i].candidate, first.grasps[i].candidate);
   std::set<int> seen;

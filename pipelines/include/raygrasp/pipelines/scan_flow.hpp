@@ -40,11 +40,11 @@ double planningShell_m(const HandModel& hand, bool completed, double cell_m);
 
 /// planGrasps with options.num_candidates; while fewer than min_grasps (at least 1) grasps are
 /// found and fewer than max_candidates were drawn, another round of new candidates (a seed stream
-/// apart from the earlier rounds', so no candidate is drawn twice) grows the total 4x, up to
-/// max_candidates. The result is every round's grasps in round order (candidate indices counted
-/// over all rounds), every round's outcomes in order and the summed stats. With `keep`, each
-/// round's grasps it refuses are dropped before the round is judged (counted in *dropped when
-/// given).
+/// apart from the earlier rounds', so no candidate is drawn twice), up to max_candidates: with no
+/// grasp yet the total grows 4x; with some, the round draws 1.5 times what the yield so far needs
+/// for the missing grasps (at least a quarter of the total, at most 3 times it). The result is every round's grasps in
+/// round order (candidate indices counted over all rounds), every round's outcomes in order and the summed stats. With
+/// `keep`, each round's grasps it refuses are dropped before the round is judged (counted in *dropped when given).
 PlanResult escalatingPlan(const TriangleMesh& mesh_W, const HandModel& hand, const PlannerOptions& options,
                           int max_candidates, const std::function<bool(const PlannedGrasp&)>& keep = {},
                           int* dropped = nullptr, int min_grasps = 1);
