@@ -6,6 +6,7 @@ false segments), with wall time and peak memory per run.
 usage: scripts/bench_osd.py [--bin build/bin/raygrasp] [--baseline OTHER_BINARY]
            [--scenes ../shared/datasets/scans/osd] [--scorer ../shared/tools/osd-score.py]
            [--out results/bench_osd] [--repeat 1] [--unorganized | --voxel CELL_M] [--new-args "OPTIONS"]
+           [--causes]
            [-- extra scan options...]
 
 With --baseline, both binaries run on every scene in alternation (same machine state), so the
@@ -14,7 +15,8 @@ options the baseline does not know. With --unorganized each scene is scanned as 
 stored after a crop or NaN filter (its finite points only, in a seeded random order, no image
 structure) and scored against its labels as usual; with --voxel CELL_M as a voxel-downsampled
 cloud (the centroid of each cell's points: scattered, no pixel grid), where only the grasped
-parts score (a segment holds the centroids, not the labelled points). Needs Debian's
+parts score (a segment holds the centroids, not the labelled points). With --causes, each part
+not grasped is listed with its cause (part_causes; organized scans only). Needs Debian's
 python3-numpy and python3-scipy (scorer).
 """
 import argparse, glob, json, os, re, shlex, statistics, subprocess, sys, time
@@ -41,6 +43,108 @@ def score(scorer, scene, out):
         sys.stderr.write(p.stderr)
         return None
     return json.loads(p.stdout.strip().splitlines()[-1])
+
+
+def part_causes(scorer, scene, out):
+    """Per labelled part (>= 500 points, as the scorer): the segment that matches it best, its
+    completion and plan, and why it is not grasped: not segmented (best IoU < 0.5), no grasp (the
+    planner's most frequent rejection), every grasp dropped (contacts seen through or off the seen
+    silhouette), or the best grasp's contacts off the part (how the first one fails the scorer's
+    test). min_width_mm is the narrowest horizontal width of the part's seen points (table plane)."""
+    import numpy as np
+    from scipy.spatial import cKDTree, ConvexHull
+    from scipy.ndimage import binary_dilation
+    sys.path.insert(0, os.path.dirname(os.path.abspath(scorer)))
+    from pcdread import read_fields
+    F = read_fields(scene)
+    W, H = 640, 480
+    P = np.stack([F["x"], F["y"], F["z"]], 1).astype(float)
+    L = F["label"].astype(int)
+    ok = np.isfinite(P).all(1)
+    if len(P) != W * H or not os.path.exists(os.path.join(out, "summary.json")):
+        return []
+    idx = np.arange(len(P))
+    fx, cx = np.linalg.lstsq(np.stack([P[ok, 0] / P[ok, 2], np.ones(ok.sum())], 1), (idx % W)[ok], rcond=None)[0]
+    fy, cy = np.linalg.lstsq(np.stack([P[ok, 1] / P[ok, 2], np.ones(ok.sum())], 1), (idx // W)[ok], rcond=None)[0]
+    depth = np.where(ok, P[:, 2], np.nan).reshape(H, W)
+    parts = [l for l in np.unique(L[ok]) if l >= 20 and (L == l).sum() >= 500]
+    tree = cKDTree(P[ok])
+    lab_ok = L[ok]
+    s = json.load(open(os.path.join(out, "summary.json")))
+    if not s.get("support_plane"):
+        return [{"part": int(l), "cause": "no table"} for l in parts]
+    n = np.array(s["support_plane"]["normal"])
+    a = np.cross(n, [1.0, 0, 0]); a /= np.linalg.norm(a); b = np.cross(n, a)
+    import importlib.util
+    spec = importlib.util.spec_from_file_location("osd_score", scorer)
+    scorer_module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(scorer_module)
+    segs = []
+    for o in s.get("objects", []):
+        ply = os.path.join(out, "objects", str(o["id"]), "partial.ply")
+        S = set()
+        if os.path.exists(ply):
+            V = scorer_module.read_ply_vertices(ply)
+            d, j = tree.query(V, distance_upper_bound=0.005)
+            S = set(np.unique(j[np.isfinite(d)]).tolist())
+        segs.append((o, S))
+
+    def contact_test(x, t, mask):
+        if t.query(x)[0] <= 0.010:
+            return "on"
+        uu, vv = int(round(fx * x[0] / x[2] + cx)), int(round(fy * x[1] / x[2] + cy))
+        if not (0 <= uu < W and 0 <= vv < H and mask[vv, uu]):
+            return "off_mask"
+        dz = x[2] - np.nanmin(depth[max(0, vv - 3):vv + 4, max(0, uu - 3):uu + 4])
+        return "behind" if -0.005 <= dz <= 0.15 else "depth_%+.0fmm" % (1e3 * dz)
+
+    rows = []
+    for l in parts:
+        g = set(np.flatnonzero(lab_ok == l).tolist())
+        pts = P[L == l]
+        Q = np.stack([pts @ a, pts @ b], 1)
+        wmin = 0.0
+        try:
+            V2 = Q[ConvexHull(Q).vertices]
+            wmin = min(float(np.ptp(V2 @ (np.array([-e[1], e[0]]) / max(1e-12, np.linalg.norm(e))))) for e in
+                       (np.roll(V2, -1, 0) - V2))
+        except Exception:
+            pass
+        mask = binary_dilation((L == l).reshape(H, W), iterations=3)
+        t = cKDTree(pts)
+        best, bo = 0.0, None
+        for o, S in segs:
+            iou = len(S & g) / max(1, len(S | g))
+            if iou > best:
+                best, bo = iou, o
+        grasped = any(o.get("grasps") and all(contact_test(np.array(c["position"]), t, mask) in ("on", "behind")
+                                              for c in o["grasps"][0]["contacts"]) for o, _ in segs)
+        r = {"part": int(l), "points": len(pts), "min_width_mm": round(1e3 * wmin), "iou": round(best, 2)}
+        if bo is not None:
+            c = bo.get("completion", {})
+            st = bo.get("stats", {})
+            rej = {k: v for k, v in st.get("rejected", {}).items() if v}
+            r.update({"segment": bo["id"], "grasps": len(bo.get("grasps", [])),
+                      "model": c.get("fallback") or (c.get("model") or {}).get("kind") or "seen",
+                      "candidates": bo.get("candidates_used"), "rejected": rej,
+                      "seen_through": bo.get("grasps_seen_through", 0),
+                      "off_silhouette": bo.get("grasps_off_silhouette", 0)})
+        if grasped:
+            r["cause"] = "grasped"
+        elif best < 0.5:
+            r["cause"] = "not segmented"
+        elif not bo.get("grasps"):
+            if r["seen_through"] + r["off_silhouette"] > 0:
+                r["cause"] = "grasps dropped (seen through / off silhouette)"
+            else:
+                top = max(r["rejected"].items(), key=lambda kv: kv[1]) if r["rejected"] else ("none", 0)
+                r["cause"] = "no grasp: %s %d of %s" % (top[0], top[1], st.get("candidates"))
+        else:
+            tests = [contact_test(np.array(cc["position"]), t, mask) + ("(completed)" if cc.get("completed") else "")
+                     for cc in bo["grasps"][0]["contacts"]]
+            r["cause"] = "contacts off the part: " + " ".join(tests)
+        rows.append(r)
+    return rows
 
 
 def unorganized_copy(scorer, scene, out_dir, voxel_m=0.0):
@@ -79,6 +183,8 @@ def main():
     ap.add_argument("--unorganized", action="store_true")
     ap.add_argument("--voxel", type=float, default=0.0)
     ap.add_argument("--new-args", default="", help="scan options for --bin only (one shell-quoted string)")
+    ap.add_argument("--causes", action="store_true",
+                    help="per labelled part, why it is not grasped (report.json rows' `parts`, printed per scene)")
     ap.add_argument("extra", nargs="*")
     a = ap.parse_args()
     scenes = sorted(glob.glob(os.path.join(a.scenes, "*.pcd")),
@@ -100,6 +206,8 @@ def main():
                 if rep == 0:
                     rows[name].append({"scene": tag, "rc": rc, "walls": [], "rss": [],
                                        "score": score(a.scorer, scene, out)})
+                    if a.causes and scan == scene:
+                        rows[name][-1]["parts"] = part_causes(a.scorer, scene, out)
                 rows[name][-1]["walls"].append(wall)
                 rows[name][-1]["rss"].append(rss)
         for name, _ in bins:
@@ -110,6 +218,11 @@ def main():
             print(f"{name:5s} {tag:8s} rc={r['rc']} parts={s.get('gt_objects', '-')} segmented={s.get('segmented', '-')} "
                   f"grasped={s.get('grasped', '-')} segments={s.get('segments', '-')} false={s.get('false_segments', '-')} "
                   f"wall={r['wall_s']:.2f}s rss={r['rss_mb']:.0f}MB", flush=True)
+            for p in r.get("parts", []):
+                if p["cause"] != "grasped":
+                    print(f"      part {p['part']} ({p['points']} points, {p['min_width_mm']} mm wide): {p['cause']}"
+                          f" [segment {p.get('segment', '-')}, model {p.get('model', '-')}, "
+                          f"{p.get('candidates', '-')} candidates]", flush=True)
     report = {}
     for name, _ in bins:
         R = rows[name]
