@@ -431,19 +431,6 @@ ObjectResult planObject(const SegmentedObject& obj, const SceneContext& scene, c
       // flat or too few points: no convex model
     }
   }
-  if (options.fallbacks && plan.grasps.empty() && !options.convex_model && completion.completed) {
-    // The accepted mirror and its hull gave no grasp (a mirrored back too thick for the hand, or
-    // one that fills the space its fingers need): the hull of the seen surface alone, with the
-    // seen surface's thin shell. Its back faces lie inside the object's unseen body, so a closing
-    // hand meets the true back no later than the hull's; its completed contacts pass the same
-    // seen-through and silhouette tests.
-    try {
-      try_model(convexModel(seenSurface(completion, r.partial), r.partial.vertices.size(), kMaxSeenHullEdge_m),
-                "seen_convex", options.max_fallback_candidates, false);
-    } catch (const InputError&) {
-      // flat or too few points: no convex model
-    }
-  }
   oj["occupancy"] = occupancy_json;
   oj["grasps_seen_through"] = seen_through;
   oj["grasps_off_silhouette"] = off_silhouette;

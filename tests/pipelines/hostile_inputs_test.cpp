@@ -553,8 +553,8 @@ TEST_F(HostileInputs, CountOptionsOfEveryCommand) {
   const std::vector<std::pair<std::vector<std::string>, std::vector<std::string>>> commands = {
       {{"plan", mesh}, {"--candidates", "--seed", "--threads", "--max-grasps"}},
       {{"scan", pcd, "--out", out("c_scan")},
-       {"--candidates", "--max-candidates", "--seed", "--threads", "--max-grasps", "--min-object-points",
-        "--max-object-points"}},
+       {"--candidates", "--max-candidates", "--min-grasps", "--seed", "--threads", "--max-grasps",
+        "--min-object-points", "--max-object-points"}},
       {{"run", yaml, "--out", out("c_run")}, {"--threads"}},
       {{"experiment", "candidates", mesh, "--out", out("c_ex")},
        {"--trials", "--max-candidates", "--step", "--candidates", "--seed", "--threads"}},
@@ -581,6 +581,11 @@ TEST_F(HostileInputs, CountOptionsOfEveryCommand) {
     const auto r = runCli({"quality", grasp, "--max-iterations", ok}, 60.0);
     EXPECT_TRUE(r.exit_code == 0 || r.exit_code == 1) << ok << ": exit " << r.exit_code << " " << r.err;
   }
+  expectClean({"scan --min-grasps 0",
+               {"scan", pcd, "--out", out("c_scan"), "--min-grasps", "0"},
+               {2},
+               "--min-grasps",
+               out("c_scan")});
   for (const std::string bad : {"0x10", "1e308", "99999999999999999999999", "", "+-3", "010a"})
     expectClean({"scan --max-candidates '" + bad + "'",
                  {"scan", pcd, "--out", out("c_scan"), "--max-candidates", bad},
