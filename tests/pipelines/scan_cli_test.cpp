@@ -444,7 +444,9 @@ TEST(ScanCli, PlyPointCloudScansAsThePcd) {
       const auto r = runCli({"scan", input, "--candidates", "30", "--no-picture", "--out", out.string()}, 300);
       ASSERT_TRUE(r.exit_code == 0 || r.exit_code == 1) << input << r.err;
       const auto sum = nlohmann::json::parse(slurp((out / "summary.json").string()));
-      if (input == file) EXPECT_TRUE(sum["organized_view"]["organized"].get<bool>()) << input;
+      if (input == file) {
+        EXPECT_TRUE(sum["organized_view"]["organized"].get<bool>()) << input;
+      }
       objects.push_back(sum["objects"]);
     }
     ASSERT_EQ(objects[0].size(), 1u);

@@ -127,7 +127,9 @@ TEST(ScanFlow, EscalatingPlanKeepsEveryRoundsGraspsWhileFewerThanTheMinimum) {
     const int c = r.grasps[i].candidate;
     EXPECT_TRUE(seen.insert(c).second) << "candidate " << c << " twice";
     EXPECT_EQ(r.outcomes[c], CandidateOutcome::Accepted) << "candidate " << c;
-    if (static_cast<int>(i) >= n_first) EXPECT_GE(c, 20);
+    if (static_cast<int>(i) >= n_first) {
+      EXPECT_GE(c, 20);
+    }
   }
   int accepted = 0;
   for (CandidateOutcome o : r.outcomes) accepted += o == CandidateOutcome::Accepted;
