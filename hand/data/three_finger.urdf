@@ -2,14 +2,16 @@
 <!-- raygrasp built-in hand "three_finger": a Barrett BH8-282-like hand. See three_finger.yaml for
      the figures and sources. finger1/finger2 rotate about the palm normal (spread) and each has an
      inner and an outer flexion joint (outer coupled to inner in the YAML); the thumb (the Barrett F3)
-     has no spread. Finger frames: z along the extended finger, -x = palmar side. -->
+     has no spread. Finger frames: z along the extended finger, -x = palmar side. The inner joints'
+     origins pitch the finger 85 deg out from standing along the approach, so joint zero is the
+     BH8-282's open hand (fingers across the palm, 5 deg up; three_finger.yaml). -->
 <robot name="three_finger">
   <link name="palm">
     <collision><origin xyz="0 0 -0.04"/><geometry><cylinder radius="0.06" length="0.08"/></geometry></collision>
   </link>
   <joint name="thumb_inner" type="revolute">
     <parent link="palm"/><child link="thumb_inner_link"/>
-    <origin xyz="-0.05 0 0.005" rpy="0 0 3.14159265358979"/>
+    <origin xyz="-0.05 0 0.005" rpy="0 1.48352986 3.14159265358979"/>
     <axis xyz="0 -1 0"/>
     <limit lower="0.0000" upper="2.4435" effort="10" velocity="1"/>
   </joint>
@@ -39,7 +41,7 @@
   </joint>
   <joint name="finger1_inner" type="revolute">
     <parent link="finger1_knuckle"/><child link="finger1_inner_link"/>
-    <origin xyz="0.05 0 0" rpy="0 0 0"/>
+    <origin xyz="0.05 0 0" rpy="0 1.48352986 0"/>
     <axis xyz="0 -1 0"/>
     <limit lower="0.0000" upper="2.4435" effort="10" velocity="1"/>
   </joint>
@@ -69,7 +71,7 @@
   </joint>
   <joint name="finger2_inner" type="revolute">
     <parent link="finger2_knuckle"/><child link="finger2_inner_link"/>
-    <origin xyz="0.05 0 0" rpy="0 0 0"/>
+    <origin xyz="0.05 0 0" rpy="0 1.48352986 0"/>
     <axis xyz="0 -1 0"/>
     <limit lower="0.0000" upper="2.4435" effort="10" velocity="1"/>
   </joint>

@@ -13,10 +13,13 @@
 
 #include <Eigen/Geometry>
 #include <cmath>
+#include <filesystem>
 #include <memory>
 #include <random>
+#include <unistd.h>
 
 #include "grasping/grasp_samples.hpp"
+#include "hand/leaning_three_finger.hpp"
 #include "raygrasp/geometry/error.hpp"
 #include "raygrasp/geometry/primitives.hpp"
 #include "raygrasp/geometry/random.hpp"
@@ -671,13 +674,16 @@ TEST(Planner, ApproachGraspsUprightCylindersWhereThePadsMeetTheirSide) {
   // Upright cylinders on a table, 30 to 60 mm across. The hand is placed where its pads, closing
   // along their paths, meet a round section of that width (they sink towards the palm as they
   // close in), so most approaches end in a grasp: dlr4 accepts at least 75 of 100 from 36 mm
-  // across (a placement at the open pads' depth accepts 58 and 66 at 36 and 40 mm); three_finger,
-  // whose open fingertips lean inwards to 28 mm apart, gets at least one. Every accepted grasp is
-  // force-closure, its contacts on the surface (side within the facets' chord error, or a cap),
-  // its posed hand out of the object and the table (FCL).
+  // across (a placement at the open pads' depth accepts 58 and 66 at 36 and 40 mm). three_finger
+  // (the BH8-282's kinematics, whose preshapes open its pads 110 to 200 mm apart) also takes a
+  // soda can (66 mm) and a 100 mm can with its fingertips: at least 30 of 100 each, and at least
+  // one from 30 mm. Every accepted grasp is force-closure, its contacts on the surface (side
+  // within the facets' chord error, or a cap), its posed hand out of the object and the table (FCL).
   for (const char* name : {"dlr4", "three_finger"}) {
     const HandModel hand = HandModel::load(name);
-    for (double R : {0.015, 0.018, 0.02, 0.03}) {
+    const bool barrett = std::string(name) == "three_finger";
+    for (double R :
+         barrett ? std::vector<double>{0.015, 0.02, 0.033, 0.05} : std::vector<double>{0.015, 0.018, 0.02, 0.03}) {
       SCOPED_TRACE(std::string(name) + " R " + std::to_string(R));
       const double H = 0.12;
       const TriangleMesh can = makeCylinderMesh(R, H, 48);
@@ -688,8 +694,10 @@ TEST(Planner, ApproachGraspsUprightCylindersWhereThePadsMeetTheirSide) {
       const PlanResult r = planGrasps(can, hand, o);
       expectCountsAddUp(r);
       expectPosedGraspsValid(can, hand, r);
-      if (std::string(name) == "dlr4" && R > 0.015) {
+      if (!barrett && R > 0.015) {
         EXPECT_GE(r.stats.accepted, 75) << r.summary();
+      } else if (barrett && R > 0.03) {
+        EXPECT_GE(r.stats.accepted, 30) << r.summary();
       } else {
         EXPECT_GE(r.stats.accepted, 1) << r.summary();
       }
@@ -747,15 +755,19 @@ bool forceClosureBySampling(const PlannedGrasp& g, double mu, bool circumscribed
 
 }  // namespace
 
-TEST(Planner, ThreeFingerHoldsA40mmCylinderInAPowerGrasp) {
-  // three_finger's open fingertips lean inwards to 28 mm apart and close round no section wider
-  // than ~24 mm with their pads, so a 40 mm cylinder is held by a power grasp: the palm where the
-  // approach stops it, the fingers' links where their closing stops them (issue 14). Upright
-  // on a table, 100 candidates: at least one accepted grasp has a link or palm contact; every grasp's contacts lie on
-  // the true cylinder (side within the facets' chord error, or a cap), its posed hand is out of the object and the
-  // table, and it is force-closure by an independent test (forceClosureBySampling; a marginal
-  // grasp within the circumscribed pyramids only).
-  const HandModel hand = HandModel::load("three_finger");
+TEST(Planner, LeaningThreeFingerHoldsA40mmCylinderInAPowerGrasp) {
+  // A Barrett-like hand whose open fingertips lean inwards to 28 mm apart closes round no
+  // section wider than ~24 mm with its pads (leaning_three_finger.hpp), so a 40 mm cylinder is
+  // held by a power grasp: the palm where the approach stops it, the fingers' links where their
+  // closing stops them (issue 14). Upright on a table, 100 candidates: at least one accepted
+  // grasp has a link or palm contact; every grasp's contacts lie on the true cylinder (side within
+  // the facets' chord error, or a cap), its posed hand is out of the object and the table, and it
+  // is force-closure by an independent test (forceClosureBySampling; a marginal grasp within the
+  // circumscribed pyramids only).
+  const std::filesystem::path dir =
+      std::filesystem::temp_directory_path() / ("rg_planner_leaning_" + std::to_string(::getpid()));
+  const HandModel hand = HandModel::load(raygrasp::test::writeLeaningThreeFinger(dir));
+  std::filesystem::remove_all(dir);
   const double R = 0.02, H = 0.12;
   const TriangleMesh can = makeCylinderMesh(R, H, 48);
   PlannerOptions o;

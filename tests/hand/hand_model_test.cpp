@@ -128,6 +128,37 @@ TEST(HandModel, SpreadLimitsMatchTheKinematics) {
   }
 }
 
+TEST(HandModel, ThreeFingerFollowsTheBarrettDhChain) {
+  // three_finger's fingertip pads against GraspIt!'s BH8 DH chain (models/robots/Barrett/
+  // Barrett.xml), written out in the plane of each finger: the inner flexion axis 50 mm out
+  // from the spread axis, 5 mm above the palm; the inner link (70 mm) at d + 5 deg up from the
+  // palm's radial direction, the outer link to the pad (42 mm) a further d / 3 + 40 deg. The
+  // thumb reaches out along -x, finger1 at spread 0 along +x beside the palm's axis (y = 25 mm).
+  // Joint zero is the open hand (fingers across the palm), ~85 deg stands the inner link along
+  // the approach, 140 deg curls the pads in over the palm.
+  const HandModel h = HandModel::builtin("three_finger");
+  ASSERT_EQ(h.fingerJointNames(0), std::vector<std::string>{"thumb_inner"});
+  const std::vector<std::string> f1 = h.fingerJointNames(1);
+  ASSERT_EQ(f1.size(), 2u);
+  const int inner = f1[0] == "finger1_inner" ? 0 : 1;
+  const double deg = M_PI / 180.0;
+  for (double d : {0.0, 0.5, 85.0 * deg, 2.4435}) {
+    SCOPED_TRACE(d);
+    const double a = 5.0 * deg + d, b = a + d / 3.0 + 40.0 * deg;
+    const double r = 0.05 + 0.07 * std::cos(a) + 0.042 * std::cos(b);
+    const double z = 0.005 + 0.07 * std::sin(a) + 0.042 * std::sin(b);
+    EXPECT_TRUE(
+        raygrasp::fingertipFK(h, 0, Eigen::VectorXd::Constant(1, d)).p_H.isApprox(Eigen::Vector3d(-r, 0.0, z), 1e-6));
+    Eigen::VectorXd q(2);
+    q[inner] = d;
+    q[1 - inner] = 0.0;  // spread 0: opposite the thumb
+    EXPECT_TRUE(raygrasp::fingertipFK(h, 1, q).p_H.isApprox(Eigen::Vector3d(r, 0.025, z), 1e-6))
+        << raygrasp::fingertipFK(h, 1, q).p_H.transpose();
+  }
+  // Open, the hand spans ~300 mm between opposite pads: the BH8 takes cans and boxes.
+  EXPECT_GT(-2.0 * raygrasp::fingertipFK(h, 0, Eigen::VectorXd::Zero(1)).p_H.x(), 0.28);
+}
+
 TEST(HandModel, UnknownNameOrMissingFile) {
   try {
     HandModel::load("no_such_hand");

@@ -5,6 +5,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
+#include "hand/leaning_three_finger.hpp"
 #include "pipelines/cli_runner.hpp"
 #include "raygrasp/geometry/mesh.hpp"
 #include "raygrasp/geometry/primitives.hpp"
@@ -129,13 +130,14 @@ TEST_F(PlanCli, GeneratorIsReportedAndEveryStageCounted) {
 
 // A power grasp's contacts on finger links and the palm are named in the grasp JSON: `fingers`
 // holds -1 for the palm and each such contact its `link` (a 40 mm upright cylinder, wider than
-// three_finger's pads close round).
+// the pads of a three-finger hand with inward-leaning open fingertips close round:
+// leaning_three_finger.hpp).
 TEST_F(PlanCli, PowerGraspContactsNameTheirLinks) {
   const std::string can = path("can.ply");
   raygrasp::writePly(can, raygrasp::makeCylinderMesh(0.02, 0.12, 48));
   const std::string out = path("can.json");
-  const auto r =
-      runCli({"plan", can, "--hand", "three_finger", "--candidates", "100", "--max-grasps", "0", "--out", out});
+  const auto r = runCli({"plan", can, "--hand", raygrasp::test::writeLeaningThreeFinger(path("hand")), "--candidates",
+                         "100", "--max-grasps", "0", "--out", out});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const json j = json::parse(slurp(out));
   int linked = 0;
