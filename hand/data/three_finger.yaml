@@ -34,10 +34,11 @@ closing: {thumb_inner: 2.4435, finger1_inner: 2.4435, finger2_inner: 2.4435}
 # Preshapes (radians; joints not named take the "open" value: inner joints at 0, the flat open
 # hand, spread at mid-range), as a BH8 is pre-flexed before it closes on an object: the open pads
 # reach ~100 mm (cylindrical, inner 30 deg: pads ~200 mm apart), 45 deg (spherical, wide:
-# ~150 mm) and 55 deg (pinch: ~110 mm) out from the palm's axis, so the pads close on sections
-# from a few mm to over 100 mm across. cylindrical and pinch: both fingers opposite the thumb
-# (spread 0); spherical: fingers 60 deg round, three-fold symmetric; wide: the fingers spread
-# 90 deg to face each other, the thumb closing across them.
+# ~150 mm), 55 deg (pinch: ~110 mm) and 70 deg (tip: ~55 mm) out from the palm's axis, so the
+# pads close on sections from a few mm to over 100 mm across. cylindrical and pinch: both
+# fingers opposite the thumb (spread 0); spherical: fingers 60 deg round, three-fold symmetric;
+# wide: the fingers spread 90 deg to face each other, the thumb closing across them; tip: pinch
+# pre-flexed 70 deg, for small bodies and thin ones lying on a table.
 preshapes:
   - name: cylindrical
     joints: {finger1_spread: 0.0, finger2_spread: 0.0, thumb_inner: 0.5236, finger1_inner: 0.5236, finger2_inner: 0.5236}
@@ -47,3 +48,5 @@ preshapes:
     joints: {finger1_spread: 0.0, finger2_spread: 0.0, thumb_inner: 0.9599, finger1_inner: 0.9599, finger2_inner: 0.9599}
   - name: wide
     joints: {finger1_spread: 1.5708, finger2_spread: 1.5708, thumb_inner: 0.7854, finger1_inner: 0.7854, finger2_inner: 0.7854}
+  - name: tip
+    joints: {finger1_spread: 0.0, finger2_spread: 0.0, thumb_inner: 1.2217, finger1_inner: 1.2217, finger2_inner: 1.2217}

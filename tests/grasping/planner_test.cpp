@@ -435,9 +435,6 @@ TEST_P(EveryGenerator, EveryBuiltinHandGraspsASphereAndABoxWithoutPenetration) {
             << r.summary();
         continue;
       }
-      // The three-finger hand's widest opening (its "wide" preshape) is 78 mm between the pads:
-      // the 80 mm ball does not fit it.
-      if (GetParam() == Generator::Default && name == "three_finger" && mesh == &sphere) continue;
       EXPECT_GT(r.stats.accepted, 0) << r.summary();
       // The antipodal generator accepts far more than the §5 contacts.
       if (GetParam() == Generator::Default && name == "parallel_jaw") {
