@@ -1216,6 +1216,122 @@ void scoreStage(const PlanContext& c, CandidateRecord& rec) {
   rec.t_quality = secondsBetween(t0, Clock::now());
 }
 
+// Local refinement of the approach generator's running best (issue 14, Fig. 7; as GraspIt!'s
+// planners and Simox's grasp refinement search around a grasp for a better one): every
+// accepted candidate that ranks above all accepted candidates before it is re-placed
+// refine_steps times per round: turned about the approach axis (N(0, 0.15 rad)) and tilted
+// (N(0, 0.08 rad)) about its contacts' centroid, shifted across and along the approach
+// (N(0, 3 mm) each), the steps halving each round. Each placement must be free in the grasp's
+// preshape; it is closed from there and scored as a candidate is. The best that ranks higher
+// replaces the grasp (ties: the lower step), so the plan's best climbs towards its local optimum
+// and plans of different seeds end nearer one another. Whether candidate i is refined depends on
+// the candidates 0..i only, and its steps' draws on (seed, i, round) only, so candidate i still
+// depends on (seed, i) alone (a plan of n candidates is the first n of a longer one) and the
+// result is the same for any thread count (every step fills its own slot). Power grasps (link
+// contacts) are left as they are.
+void refineStage(const PlanContext& c, std::vector<CandidateRecord>& records) {
+  const PlannerOptions& o = c.o;
+  if (!o.refine || o.refine_steps <= 0 || o.refine_rounds <= 0) return;
+  // The candidates that rank above every accepted candidate before them (the running best).
+  std::vector<int> best;
+  double running = -std::numeric_limits<double>::infinity();
+  for (int i = 0; i < static_cast<int>(records.size()); ++i) {
+    if (records[i].outcome != CandidateOutcome::Accepted || !(records[i].score > running)) continue;
+    running = records[i].score;
+    if (std::none_of(records[i].grasp.contacts.begin(), records[i].grasp.contacts.end(),
+                     [](const PlannedContact& pc) { return !pc.link.empty(); }))
+      best.push_back(i);
+  }
+  const int m = o.refine_steps;
+  const Eigen::Vector3d z_H = c.hand.approachAxis_H();
+  for (int round = 0; round < o.refine_rounds; ++round) {
+    const double scale = std::ldexp(1.0, -round);
+    std::vector<CandidateRecord> trials(best.size() * m);
+    forEachIndex(c.threads, static_cast<int>(trials.size()), [&](int t) {
+      const int i = best[t / m];
+      const CandidateRecord& base = records[i];
+      CandidateRecord& trial = trials[t];
+      const PlannedGrasp& g = base.grasp;
+      const int preshape = static_cast<int>(std::find(c.preshape_names.begin(), c.preshape_names.end(), g.preshape) -
+                                            c.preshape_names.begin());
+      if (preshape >= static_cast<int>(c.preshapes.size())) {
+        trial.outcome = CandidateOutcome::GenerationFailed;
+        return;
+      }
+      // Step t % m of this grasp's round: its draws skip those of the steps before it.
+      SplitMix64 rng(candidateSeed(o.seed ^ 0x7e71'4e5e'a2c4'0b1dULL,
+                                   static_cast<std::uint64_t>(i) * 64 + static_cast<std::uint64_t>(round)));
+      double draws[6] = {};
+      for (int s = 0; s <= t % m; ++s)
+        for (double& d : draws) d = rng.normal();
+      const Eigen::Vector3d a = (g.X_WH.linear() * z_H).normalized();
+      Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
+      for (const PlannedContact& pc : g.contacts)
+        centroid += pc.contact.position / static_cast<double>(g.contacts.size());
+      const Eigen::Vector3d e1 = a.unitOrthogonal(), e2 = a.cross(e1);
+      const Eigen::Vector3d tilt_axis = (draws[1] * e1 + draws[2] * e2).normalized();
+      const Eigen::Matrix3d turn = (Eigen::AngleAxisd(scale * 0.15 * draws[0], a) *
+                                    Eigen::AngleAxisd(scale * 0.08 * std::hypot(draws[1], draws[2]), tilt_axis))
+                                       .toRotationMatrix();
+      Eigen::Isometry3d X = g.X_WH;
+      X.linear() = turn * X.linear();
+      X.translation() = centroid + turn * (g.X_WH.translation() - centroid) +
+                        scale * 3e-3 * (draws[3] * e1 + draws[4] * e2 + draws[5] * a);
+      const std::vector<Eigen::VectorXd>& q_pre = c.preshapes[preshape];
+      const Clock::time_point t0 = Clock::now();
+      const bool free = preshapeFree(c, X, q_pre, &trial.rays);
+      trial.t_collision += secondsBetween(t0, Clock::now());
+      if (!free) {
+        trial.outcome = CandidateOutcome::PalmCollision;
+        return;
+      }
+      closeAndRecord(c, i, X, q_pre, preshape, trial);
+      if (trial.outcome != CandidateOutcome::Pending) return;
+      // A step replaces a grasp only where each pad rests on its contact (its centre a pad radius
+      // from it, within 0.5 mm): a closing that stopped a pad short of the surface it reports is
+      // not an improvement.
+      for (const PlannedContact& pc : trial.grasp.contacts) {
+        if (pc.finger < 0 || !pc.link.empty()) continue;
+        const Eigen::Vector3d pad = X * fingertipFK(c.hand, pc.finger, trial.grasp.joint_angles[pc.finger]).p_H;
+        if (std::abs((pad - pc.contact.position).norm() - c.hand.padRadius_m()) > 5e-4) {
+          trial.outcome = CandidateOutcome::FewContacts;
+          return;
+        }
+      }
+      if (closedNotForceClosure(c, trial.grasp)) {
+        trial.outcome = CandidateOutcome::NotForceClosure;
+        return;
+      }
+      scoreStage(c, trial);
+    });
+    for (std::size_t b = 0; b < best.size(); ++b) {
+      CandidateRecord& rec = records[best[b]];
+      int pick = -1;
+      double score = rec.score;
+      for (int s = 0; s < m; ++s) {
+        const CandidateRecord& trial = trials[b * m + s];
+        rec.t_collision += trial.t_collision;
+        rec.t_quality += trial.t_quality;
+        rec.t_robust += trial.t_robust;
+        rec.rays += trial.rays;
+        if (trial.outcome == CandidateOutcome::Accepted && trial.score > score) {
+          score = trial.score;
+          pick = s;
+        }
+      }
+      if (pick < 0) continue;
+      CandidateRecord& trial = trials[b * m + pick];
+      trial.t_gen = rec.t_gen;
+      trial.t_collision = rec.t_collision;
+      trial.t_quality = rec.t_quality;
+      trial.t_robust = rec.t_robust;
+      trial.t_filter = rec.t_filter;
+      trial.rays = rec.rays;
+      rec = std::move(trial);
+    }
+  }
+}
+
 }  // namespace
 
 const char* generatorName(Generator g) {
@@ -1382,6 +1498,8 @@ void PlannerOptions::validate() const {
   if (!(approach_tilt_rad >= 0.0 && approach_tilt_rad <= 1.0)) fail("approach tilt must be in [0, 1] rad");
   if (!std::isfinite(standoff_max_m) || standoff_max_m > 1.0) fail("standoff max must be finite and <= 1 m");
   if (jaw_rolls < 1 || jaw_rolls > 64) fail("jaw rolls must be 1..64, found " + std::to_string(jaw_rolls));
+  if (refine_steps < 0 || refine_steps > 64 || refine_rounds < 0 || refine_rounds > 16)
+    fail("refinement must be 0..64 steps, 0..16 rounds");
   if (!view_point_W.allFinite() && !view_point_W.hasNaN()) fail("view point must be finite or NaN");
 }
 
@@ -1580,6 +1698,7 @@ PlanResult planGrasps(const TriangleMesh& mesh_W, const HandModel& hand, const P
   // ---- Generator stages.
   if (hand_first) {
     c.scene.object = c.caster.get();
+    c.scene.object_box = bbox_W;
     c.scene.has_support = c.has_support;
     c.scene.support_W = c.support_W;
     c.scene.world = options.check_collision ? &c.world : nullptr;
@@ -1597,6 +1716,7 @@ PlanResult planGrasps(const TriangleMesh& mesh_W, const HandModel& hand, const P
 
   // ---- Quality and ranking of every candidate still pending.
   forEachIndex(c.threads, n, [&](int i) { scoreStage(c, records[i]); });
+  if (hand_first && c.generator == Generator::Approach) refineStage(c, records);
   const Clock::time_point t_end = Clock::now();
 
   // ---- Best of n.

@@ -362,6 +362,25 @@ FingerClosing closeFinger(const HandModel& hand, int finger, const Eigen::Isomet
 
 namespace {
 
+// Whether the segment x + t a, t in [0, t_max], meets the box (slab test; the box is grown by
+// a micrometre so that a ray grazing a face is still cast).
+bool segmentMeetsBox(const Eigen::AlignedBox3d& box, const Eigen::Vector3d& x, const Eigen::Vector3d& a, double t_max) {
+  double lo = 0.0, hi = t_max;
+  for (int d = 0; d < 3; ++d) {
+    const double b0 = box.min()[d] - 1e-6, b1 = box.max()[d] + 1e-6;
+    if (std::abs(a[d]) < 1e-300) {
+      if (x[d] < b0 || x[d] > b1) return false;
+      continue;
+    }
+    double t0 = (b0 - x[d]) / a[d], t1 = (b1 - x[d]) / a[d];
+    if (t0 > t1) std::swap(t0, t1);
+    lo = std::max(lo, t0);
+    hi = std::min(hi, t1);
+    if (lo > hi) return false;
+  }
+  return true;
+}
+
 // Points on the front (facing a) of a posed primitive, spaced <= h.
 void frontPoints(const HandShape& s, const Eigen::Vector3d& a, double h, std::vector<Eigen::Vector3d>* out) {
   const Eigen::Matrix3d R = s.X_WS.linear();
@@ -453,9 +472,11 @@ double approachDistance(const HandModel& hand, const Eigen::Isometry3d& X_WH,
       const double t = scene.support_W.signedDistance(x) / -scene.support_W.normal.dot(a_W);
       plane_best = std::min(plane_best, std::max(0.0, t));
     }
+    const double reach = std::min(object_best, max_m);
+    if (!scene.object_box.isEmpty() && !segmentMeetsBox(scene.object_box, x, a_W, reach)) continue;
     RayHit h;
     if (rays != nullptr) ++*rays;
-    if (scene.object->firstHit(x, a_W, &h, 0.0, std::min(object_best, max_m)) && h.t < object_best) {
+    if (scene.object->firstHit(x, a_W, &h, 0.0, reach) && h.t < object_best) {
       object_best = h.t;
       if (first != nullptr) {
         first->p_W = h.point;

@@ -492,6 +492,45 @@ TEST_P(EveryGenerator, CandidatePrefixDoesNotDependOnN) {
   }
 }
 
+TEST(Planner, RefinementRaisesOnlyTheRunningBestAndKeepsThePrefix) {
+  // The approach generator's local refinement (issue 14) against the same plan without it:
+  // every outcome is the same, a candidate's score changes only when it ranked above every
+  // accepted candidate before it (the running best, from the unrefined plan) and then never
+  // drops; on a soup-can-sized cylinder some running best rises (the refinement does something);
+  // and a plan of 40 candidates is the first 40 of a plan of 100.
+  const HandModel hand = HandModel::load("dlr4");
+  const TriangleMesh can = makeCylinderMesh(0.033, 0.1, 48);
+  PlannerOptions o;
+  o.generator = Generator::Approach;
+  o.num_candidates = 100;
+  o.refine = false;
+  const PlanResult plain = planGrasps(can, hand, o);
+  o.refine = true;
+  const PlanResult refined = planGrasps(can, hand, o);
+  ASSERT_EQ(plain.outcomes.size(), refined.outcomes.size());
+  double running = -1.0;
+  int raised = 0;
+  for (std::size_t i = 0; i < plain.outcomes.size(); ++i) {
+    EXPECT_EQ(plain.outcomes[i], refined.outcomes[i]) << i;
+    const double before = plain.candidate_quality[i], after = refined.candidate_quality[i];
+    const bool leads = plain.outcomes[i] == CandidateOutcome::Accepted && before > running;
+    if (plain.outcomes[i] == CandidateOutcome::Accepted) running = std::max(running, before);
+    if (!leads) {
+      EXPECT_EQ(before, after) << i;
+      continue;
+    }
+    EXPECT_GE(after, before) << i;
+    raised += after > before ? 1 : 0;
+  }
+  EXPECT_GE(raised, 1);
+  o.num_candidates = 40;
+  const PlanResult prefix = planGrasps(can, hand, o);
+  for (int i = 0; i < 40; ++i) {
+    EXPECT_EQ(prefix.outcomes[i], refined.outcomes[i]) << i;
+    EXPECT_EQ(prefix.candidate_quality[i], refined.candidate_quality[i]) << i;
+  }
+}
+
 INSTANTIATE_TEST_SUITE_P(Generators, EveryGenerator, ::testing::Values(Generator::Contacts, Generator::Default),
                          [](const ::testing::TestParamInfo<Generator>& info) {
                            return std::string(generatorName(info.param));

@@ -35,6 +35,10 @@ struct ClosingScene {
   /// Optional: the exact stop test of the finger's links (object and support planes). Without
   /// it only the pad is traced.
   const CollisionWorld* world = nullptr;
+  /// Optional: a box holding the whole object (empty: unknown). approachDistance casts no ray
+  /// whose segment misses it (such a ray cannot meet the object), which saves most of the rays
+  /// of a hand larger than the object.
+  Eigen::AlignedBox3d object_box;
 };
 
 struct FingerClosingOptions {
