@@ -1161,8 +1161,13 @@ void antipodalStage(const PlanContext& c, int i, CandidateRecord& rec) {
       const Eigen::Vector3d down = -c.support_W.normal - (-c.support_W.normal).dot(u) * u;
       if (down.norm() > 1e-6) start = std::atan2(down.dot(b2), down.dot(b1)) + (roll0 / M_PI - 1.0) * (M_PI / 6.0);
     }
-    for (int r = 0; r < std::max(1, c.o.jaw_rolls); ++r) {
-      const double roll = start + 2.0 * M_PI * r / std::max(1, c.o.jaw_rolls);
+    // Every roll at the depth its palm allows first; only if none is free there, every roll once
+    // more backing out along its approach (below).
+    const int rolls = std::max(1, c.o.jaw_rolls);
+    for (int pass_roll = 0; pass_roll < 2 * rolls; ++pass_roll) {
+      const int r = pass_roll % rolls;
+      const bool back_off = pass_roll >= rolls;
+      const double roll = start + 2.0 * M_PI * r / rolls;
       const Eigen::Vector3d a = std::cos(roll) * b1 + std::sin(roll) * b2;
       if (!approachAllowed(c, a, mid_W)) continue;
       reached(4);
@@ -1183,7 +1188,17 @@ void antipodalStage(const PlanContext& c, int i, CandidateRecord& rec) {
       Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
       X.linear() = B_W * B_H.transpose();
       X.translation() = mid_W - slide * a - X.linear() * mid_H;
-      if (!preshapeFree(c, X, q_pre, &rec.rays)) continue;
+      // A jaw whose open hand collides at every roll (the scene's unknown space, the table) backs
+      // out along the approach (Simox GraspStudio's approach movement) in steps of a pad radius,
+      // up to 3, while its pads stay on the object's side of the exit (issue 14: the mug scan).
+      bool free = !back_off && preshapeFree(c, X, q_pre, &rec.rays);
+      for (int step = 1; step <= 3 && back_off && !free; ++step) {
+        const double out = slide + step * c.hand.padRadius_m();
+        if (!(out < back.t)) break;
+        X.translation() = mid_W - out * a - X.linear() * mid_H;
+        free = preshapeFree(c, X, q_pre, &rec.rays);
+      }
+      if (!free) continue;
       rec.t_collision += secondsBetween(t1c, Clock::now());
       rec.t_gen = secondsBetween(t0, Clock::now()) - rec.t_collision;
       closeAndRecord(c, i, X, q_pre, preshape, rec);
