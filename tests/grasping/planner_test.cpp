@@ -13,10 +13,13 @@
 
 #include <Eigen/Geometry>
 #include <cmath>
+#include <filesystem>
 #include <memory>
 #include <random>
+#include <unistd.h>
 
 #include "grasping/grasp_samples.hpp"
+#include "hand/leaning_three_finger.hpp"
 #include "raygrasp/geometry/error.hpp"
 #include "raygrasp/geometry/primitives.hpp"
 #include "raygrasp/geometry/random.hpp"
@@ -432,9 +435,6 @@ TEST_P(EveryGenerator, EveryBuiltinHandGraspsASphereAndABoxWithoutPenetration) {
             << r.summary();
         continue;
       }
-      // The three-finger hand's widest opening (its "wide" preshape) is 78 mm between the pads:
-      // the 80 mm ball does not fit it.
-      if (GetParam() == Generator::Default && name == "three_finger" && mesh == &sphere) continue;
       EXPECT_GT(r.stats.accepted, 0) << r.summary();
       // The antipodal generator accepts far more than the §5 contacts.
       if (GetParam() == Generator::Default && name == "parallel_jaw") {
@@ -489,6 +489,45 @@ TEST_P(EveryGenerator, CandidatePrefixDoesNotDependOnN) {
   for (int i = 0; i < 12; ++i) {
     EXPECT_EQ(a.outcomes[i], b.outcomes[i]);
     EXPECT_EQ(a.candidate_quality[i], b.candidate_quality[i]);
+  }
+}
+
+TEST(Planner, RefinementRaisesOnlyTheRunningBestAndKeepsThePrefix) {
+  // The approach generator's local refinement (issue 14) against the same plan without it:
+  // every outcome is the same, a candidate's score changes only when it ranked above every
+  // accepted candidate before it (the running best, from the unrefined plan) and then never
+  // drops; on a soup-can-sized cylinder some running best rises (the refinement does something);
+  // and a plan of 40 candidates is the first 40 of a plan of 100.
+  const HandModel hand = HandModel::load("dlr4");
+  const TriangleMesh can = makeCylinderMesh(0.033, 0.1, 48);
+  PlannerOptions o;
+  o.generator = Generator::Approach;
+  o.num_candidates = 100;
+  o.refine = false;
+  const PlanResult plain = planGrasps(can, hand, o);
+  o.refine = true;
+  const PlanResult refined = planGrasps(can, hand, o);
+  ASSERT_EQ(plain.outcomes.size(), refined.outcomes.size());
+  double running = -1.0;
+  int raised = 0;
+  for (std::size_t i = 0; i < plain.outcomes.size(); ++i) {
+    EXPECT_EQ(plain.outcomes[i], refined.outcomes[i]) << i;
+    const double before = plain.candidate_quality[i], after = refined.candidate_quality[i];
+    const bool leads = plain.outcomes[i] == CandidateOutcome::Accepted && before > running;
+    if (plain.outcomes[i] == CandidateOutcome::Accepted) running = std::max(running, before);
+    if (!leads) {
+      EXPECT_EQ(before, after) << i;
+      continue;
+    }
+    EXPECT_GE(after, before) << i;
+    raised += after > before ? 1 : 0;
+  }
+  EXPECT_GE(raised, 1);
+  o.num_candidates = 40;
+  const PlanResult prefix = planGrasps(can, hand, o);
+  for (int i = 0; i < 40; ++i) {
+    EXPECT_EQ(prefix.outcomes[i], refined.outcomes[i]) << i;
+    EXPECT_EQ(prefix.candidate_quality[i], refined.candidate_quality[i]) << i;
   }
 }
 
@@ -671,13 +710,16 @@ TEST(Planner, ApproachGraspsUprightCylindersWhereThePadsMeetTheirSide) {
   // Upright cylinders on a table, 30 to 60 mm across. The hand is placed where its pads, closing
   // along their paths, meet a round section of that width (they sink towards the palm as they
   // close in), so most approaches end in a grasp: dlr4 accepts at least 75 of 100 from 36 mm
-  // across (a placement at the open pads' depth accepts 58 and 66 at 36 and 40 mm); three_finger,
-  // whose open fingertips lean inwards to 28 mm apart, gets at least one. Every accepted grasp is
-  // force-closure, its contacts on the surface (side within the facets' chord error, or a cap),
-  // its posed hand out of the object and the table (FCL).
+  // across (a placement at the open pads' depth accepts 58 and 66 at 36 and 40 mm). three_finger
+  // (the BH8-282's kinematics, whose preshapes open its pads 110 to 200 mm apart) also takes a
+  // soda can (66 mm) and a 100 mm can with its fingertips: at least 30 of 100 each, and at least
+  // one from 30 mm. Every accepted grasp is force-closure, its contacts on the surface (side
+  // within the facets' chord error, or a cap), its posed hand out of the object and the table (FCL).
   for (const char* name : {"dlr4", "three_finger"}) {
     const HandModel hand = HandModel::load(name);
-    for (double R : {0.015, 0.018, 0.02, 0.03}) {
+    const bool barrett = std::string(name) == "three_finger";
+    for (double R :
+         barrett ? std::vector<double>{0.015, 0.02, 0.033, 0.05} : std::vector<double>{0.015, 0.018, 0.02, 0.03}) {
       SCOPED_TRACE(std::string(name) + " R " + std::to_string(R));
       const double H = 0.12;
       const TriangleMesh can = makeCylinderMesh(R, H, 48);
@@ -688,8 +730,10 @@ TEST(Planner, ApproachGraspsUprightCylindersWhereThePadsMeetTheirSide) {
       const PlanResult r = planGrasps(can, hand, o);
       expectCountsAddUp(r);
       expectPosedGraspsValid(can, hand, r);
-      if (std::string(name) == "dlr4" && R > 0.015) {
+      if (!barrett && R > 0.015) {
         EXPECT_GE(r.stats.accepted, 75) << r.summary();
+      } else if (barrett && R > 0.03) {
+        EXPECT_GE(r.stats.accepted, 30) << r.summary();
       } else {
         EXPECT_GE(r.stats.accepted, 1) << r.summary();
       }
@@ -747,15 +791,19 @@ bool forceClosureBySampling(const PlannedGrasp& g, double mu, bool circumscribed
 
 }  // namespace
 
-TEST(Planner, ThreeFingerHoldsA40mmCylinderInAPowerGrasp) {
-  // three_finger's open fingertips lean inwards to 28 mm apart and close round no section wider
-  // than ~24 mm with their pads, so a 40 mm cylinder is held by a power grasp: the palm where the
-  // approach stops it, the fingers' links where their closing stops them (issue 14). Upright
-  // on a table, 100 candidates: at least one accepted grasp has a link or palm contact; every grasp's contacts lie on
-  // the true cylinder (side within the facets' chord error, or a cap), its posed hand is out of the object and the
-  // table, and it is force-closure by an independent test (forceClosureBySampling; a marginal
-  // grasp within the circumscribed pyramids only).
-  const HandModel hand = HandModel::load("three_finger");
+TEST(Planner, LeaningThreeFingerHoldsA40mmCylinderInAPowerGrasp) {
+  // A Barrett-like hand whose open fingertips lean inwards to 28 mm apart closes round no
+  // section wider than ~24 mm with its pads (leaning_three_finger.hpp), so a 40 mm cylinder is
+  // held by a power grasp: the palm where the approach stops it, the fingers' links where their
+  // closing stops them (issue 14). Upright on a table, 100 candidates: at least one accepted
+  // grasp has a link or palm contact; every grasp's contacts lie on the true cylinder (side within
+  // the facets' chord error, or a cap), its posed hand is out of the object and the table, and it
+  // is force-closure by an independent test (forceClosureBySampling; a marginal grasp within the
+  // circumscribed pyramids only).
+  const std::filesystem::path dir =
+      std::filesystem::temp_directory_path() / ("rg_planner_leaning_" + std::to_string(::getpid()));
+  const HandModel hand = HandModel::load(raygrasp::test::writeLeaningThreeFinger(dir));
+  std::filesystem::remove_all(dir);
   const double R = 0.02, H = 0.12;
   const TriangleMesh can = makeCylinderMesh(R, H, 48);
   PlannerOptions o;
