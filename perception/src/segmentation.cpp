@@ -63,6 +63,7 @@ void SegmentationOptions::validate() const {
   need(lccp_k_factor == 0 || lccp_k_factor == 1, "lccp_k_factor must be 0 or 1");
   need(min_segment_supervoxels >= 0, "min_segment_supervoxels must be >= 0");
   need(support_gap_m >= 0 && support_gap_m <= 0.1, "support_gap_m must be in [0, 0.1]");
+  need(depth_discontinuity_ratio > 0 && depth_discontinuity_ratio <= 1, "depth_discontinuity_ratio must be in (0, 1]");
 }
 
 namespace {
@@ -375,6 +376,39 @@ bool junctionSide(const Cloud& cloud_S, const Normals& normals_S, const std::vec
   return true;
 }
 
+// Whether segment `a` is seen past the edge of segment `b` rather than attached to it: across
+// their boundary in the organized image (pixel pairs of 4-neighbours, one in each), the pairs
+// where `a` lies behind `b` by more than `ratio` of the depth (b occludes a) outnumber the pairs
+// that are depth-continuous. The inside of a container's far wall, seen over its front rim,
+// meets the outer wall that way: along the rim it is hidden behind the front wall and touches it
+// only at the rim's two ends; a handle or a piece of the same surface is attached along the
+// boundary. False when the cloud has no image or the two share no image boundary (no evidence).
+bool occludedBy(const Cloud& cloud_S, const std::vector<int>& owner, const std::vector<int>& members_a, std::size_t b,
+                double ratio) {
+  if (cloud_S.height <= 1) return false;
+  const int w = static_cast<int>(cloud_S.width), h = static_cast<int>(cloud_S.height);
+  const int ib = static_cast<int>(b);
+  std::size_t continuous = 0, behind = 0;
+  for (int i : members_a) {
+    const int u = i % w, v = i / w;
+    const float za = cloud_S[i].z;
+    const int step[4][2] = {{1, 0}, {-1, 0}, {0, 1}, {0, -1}};
+    for (const auto& d : step) {
+      const int uu = u + d[0], vv = v + d[1];
+      if (uu < 0 || vv < 0 || uu >= w || vv >= h) continue;
+      const int j = vv * w + uu;
+      if (owner[j] != ib) continue;
+      const float zb = cloud_S[j].z;
+      const double tol = ratio * std::min(za, zb);
+      if (za > zb + tol)
+        ++behind;
+      else if (zb <= za + tol)
+        ++continuous;
+    }
+  }
+  return behind > continuous;
+}
+
 // Support reasoning over LCCP's segments (the support relations of Silberman et al., ECCV 2012;
 // Jia et al., CVPR 2013). LCCP cuts at every concave edge, so one object whose surface turns
 // concavely comes out in pieces: a mug's handle, the inside of its far wall seen over the rim, a
@@ -384,8 +418,12 @@ bool junctionSide(const Cloud& cloud_S, const Normals& normals_S, const std::vec
 //      (min_height_m) does not stand on the table. If it is not on top of an adjacent segment
 //      (its lowest point is below that neighbour's top), does not carry it (the neighbour's
 //      lowest point is below its own top) and does not rise above it (its top is not above the
-//      neighbour's), it hangs inside the neighbour's height band and is part of it. An object
-//      behind another, foot hidden, is seen from over the front one's top, so it rises above it.
+//      neighbour's), it hangs inside the neighbour's height band and is part of it, unless the
+//      organized image shows it seen past the neighbour's edge (occludedBy: mostly behind it
+//      across their boundary), not attached to it. An object behind another, foot hidden, is seen
+//      from over the front one's top, so it rises above it; the inside of a container seen over
+//      its rim is hidden behind the front wall along their boundary: OSD (Richtsfeld et al., IROS
+//      2012) labels it a part of its own, as it does a bowl's inside.
 //   2. Shallow stacking: a segment on top of an adjacent one is part of it when their junction
 //      bends by less than twice LCCP's concavity tolerance (mean normals of the points of each
 //      within seed_resolution_m of the other: averaging over the junction removes the noise that
@@ -402,12 +440,17 @@ void mergeBySupport(const Cloud& cloud_S, const Normals& normals_S, const std::v
   const double grounded = opt.min_height_m + opt.support_gap_m;
   const double pair_gap = 2 * opt.support_gap_m;
   const double cos_shallow = std::cos(std::min(90.0, 2 * opt.concavity_tolerance_deg) * kPi / 180.0);
+  std::vector<int> owner(cloud_S.size(), -1);  // segment of each pixel (organized images)
+  if (cloud_S.height > 1)
+    for (std::size_t s = 0; s < m; ++s)
+      for (int i : seg->members[s]) owner[i] = static_cast<int>(s);
   auto partOf = [&](std::size_t a, std::size_t b) {
     const bool on_top = band[a].low >= band[b].high - pair_gap;
     if (!on_top) {
-      if (band[a].low <= grounded) return false;                 // stands on the table
-      if (band[b].low >= band[a].high - pair_gap) return false;  // b is on top of a
-      return band[a].high <= band[b].high + pair_gap;            // hangs inside b's band
+      if (band[a].low <= grounded) return false;                                              // stands on the table
+      if (band[b].low >= band[a].high - pair_gap) return false;                               // b is on top of a
+      if (band[a].high > band[b].high + pair_gap) return false;                               // rises above b
+      return !occludedBy(cloud_S, owner, seg->members[a], b, opt.depth_discontinuity_ratio);  // hangs on b
     }
     Junction ja, jb;
     if (!junctionSide(cloud_S, normals_S, seg->members[a], seg->members[b], opt.seed_resolution_m, &ja) ||
@@ -431,6 +474,8 @@ void mergeBySupport(const Cloud& cloud_S, const Normals& normals_S, const std::v
         if (partOf(a, b)) into = b;
       }
       if (into == m) continue;
+      if (cloud_S.height > 1)
+        for (int i : seg->members[a]) owner[i] = static_cast<int>(into);
       absorb(seg, a, into);
       band[into].low = std::min(band[into].low, band[a].low);
       band[into].high = std::max(band[into].high, band[a].high);

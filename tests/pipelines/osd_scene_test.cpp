@@ -121,8 +121,9 @@ bool contactOnPart(const Eigen::Vector3d& x, const Labelled& s, const std::vecto
 
 // A bundled scene and the floor its current figures must keep: parts segmented, false segments,
 // parts grasped (osd-score.py's definitions). learn33's pile holds 8 labelled parts, among them
-// the insides of two mugs and a bowl, each labelled apart from its outside: the inside of the far
-// mug, which the support merge joins to the mug, is not segmented on its own. Grasps are the
+// the insides of two mugs and a bowl, each labelled apart from its outside and each segmented on
+// its own (the far mug's inside hangs inside the mug's height band but is seen past its front
+// rim, not attached to it). Grasps are the
 // parallel jaw's with the scan's default fallbacks: objects no symmetry plane survives for (the
 // pile's mugs and bowl seen from one side) are grasped on their support prism or convex model.
 struct SceneCase {
@@ -256,7 +257,7 @@ TEST_P(OsdScene, StoredUnorganizedSegmentsAsTheOrganizedScan) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Bundled, OsdScene,
-                         ::testing::Values(SceneCase{"learn20.pcd", 0, 0, 1, 0}, SceneCase{"learn33.pcd", 1, 1, 3, 2}),
+                         ::testing::Values(SceneCase{"learn20.pcd", 0, 0, 1, 0}, SceneCase{"learn33.pcd", 0, 0, 3, 2}),
                          [](const ::testing::TestParamInfo<SceneCase>& i) {
                            return i.param.file.substr(0, i.param.file.find('.'));
                          });

@@ -58,10 +58,16 @@ struct SegmentationOptions {
   int min_segment_supervoxels = 3;        ///< smaller LCCP segments merge into their neighbour
   /// Support reasoning over the LCCP segments (segmentation.cpp): a segment that neither stands
   /// on the table (lowest point within support_gap_m of the table band) nor rests on, carries or
-  /// rises above an adjacent segment hangs on it and is part of it; a segment on top of an
+  /// rises above an adjacent segment, nor is seen past its edge in the organized image (see
+  /// depth_discontinuity_ratio), hangs on it and is part of it; a segment on top of an
   /// adjacent one whose junction bends by less than 2 x concavity_tolerance_deg is part of it.
   bool support_merge = true;
   double support_gap_m = 0.005;
+  /// Two neighbouring pixels lie across a depth discontinuity (one occludes the other) when their
+  /// depths differ by more than this fraction of the nearer depth: 2 % is 16 mm at 0.8 m, several
+  /// times a structured-light sensor's depth step there and less than a mug's diameter. The
+  /// support merge does not join a hanging segment to a neighbour it is mostly hidden behind.
+  double depth_discontinuity_ratio = 0.02;
 
   /// Throws InputError naming the first invalid field.
   void validate() const;
