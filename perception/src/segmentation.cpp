@@ -64,6 +64,7 @@ void SegmentationOptions::validate() const {
   need(min_segment_supervoxels >= 0, "min_segment_supervoxels must be >= 0");
   need(support_gap_m >= 0 && support_gap_m <= 0.1, "support_gap_m must be in [0, 0.1]");
   need(depth_discontinuity_ratio > 0 && depth_discontinuity_ratio <= 1, "depth_discontinuity_ratio must be in (0, 1]");
+  need(floor_min_rise_m >= 0 && floor_min_rise_m <= min_height_m, "floor_min_rise_m must be in [0, min_height_m]");
 }
 
 namespace {
@@ -409,6 +410,95 @@ bool occludedBy(const Cloud& cloud_S, const std::vector<int>& owner, const std::
   return behind > continuous;
 }
 
+// Regions of the table band (heights below min_height_m) that the organized image shows enclosed
+// by objects: connected (4-neighbours, depth-continuous within `ratio` of the depth), and every
+// pixel around them finite and in a segment: no path to the table through table pixels, the
+// image border, unmeasured pixels or a depth discontinuity. Seen over an object's rim, such a
+// region is the object's floor (a bowl's or a box's inside bottom, as low as the table within a
+// sensor's noise), not the table; OSD labels it a part of its own. A region must hold `min_points`
+// pixels and rise `min_rise` above the table around it (the table seen through a gap or a
+// handle's loop lies on the table's plane). In pixel order, deterministic.
+std::vector<std::vector<int>> enclosedFloors(const Cloud& cloud_S, const std::vector<float>& height,
+                                             const std::vector<int>& owner, double min_height, double ratio,
+                                             int min_points, double min_rise) {
+  std::vector<std::vector<int>> floors;
+  if (cloud_S.height <= 1) return floors;
+  const int w = static_cast<int>(cloud_S.width), h = static_cast<int>(cloud_S.height);
+  const std::size_t n = cloud_S.size();
+  // Unmeasured pixels (dropouts inside a region, shadows beside objects) are walked through:
+  // a dropout inside a floor leaves it enclosed, a shadow reaching the table joins the table.
+  auto unmeasured = [&](std::size_t i) { return !std::isfinite(cloud_S[i].z); };
+  auto band = [&](std::size_t i) { return !unmeasured(i) && std::isfinite(height[i]) && height[i] < min_height; };
+  std::vector<int> seen(n, 0);  // 1 + the seed of the region a pixel was walked from
+  const int step[4][2] = {{1, 0}, {-1, 0}, {0, 1}, {0, -1}};
+  std::vector<int> region, queue;
+  for (std::size_t seed = 0; seed < n; ++seed) {
+    if (seen[seed] || !band(seed)) continue;
+    region.clear();
+    queue.assign(1, static_cast<int>(seed));
+    const int id = static_cast<int>(seed) + 1;
+    seen[seed] = id;
+    bool enclosed = true;
+    while (!queue.empty()) {
+      const int i = queue.back();
+      queue.pop_back();
+      const bool measured = !unmeasured(i);
+      if (measured) region.push_back(i);
+      const int u = i % w, v = i / w;
+      const float zi = cloud_S[i].z;
+      for (const auto& d : step) {
+        const int uu = u + d[0], vv = v + d[1];
+        if (uu < 0 || vv < 0 || uu >= w || vv >= h) {
+          enclosed = false;
+          continue;
+        }
+        const int j = vv * w + uu;
+        if (unmeasured(j) || band(j)) {
+          const float zj = cloud_S[j].z;
+          if (measured && !unmeasured(j) && std::abs(zi - zj) > ratio * std::min(zi, zj)) {
+            enclosed = false;  // a table-band pixel across a depth discontinuity
+            continue;
+          }
+          if (!seen[j]) {
+            seen[j] = id;
+            queue.push_back(j);
+          }
+        } else if (owner[j] < 0) {
+          enclosed = false;  // a measured pixel in no segment (beyond the height band)
+        }
+      }
+    }
+    if (!enclosed || static_cast<int>(region.size()) < min_points) continue;
+    // Raised above the table around it: the region's median height against the median of the
+    // table-band pixels in its image box grown by the box's size on each side (the plane's local
+    // offset there), so the table seen through a gap or a handle's loop is not taken for a floor.
+    int u0 = w, v0 = h, u1 = -1, v1 = -1;
+    std::vector<float> inner;
+    for (int i : region) {
+      u0 = std::min(u0, i % w), u1 = std::max(u1, i % w);
+      v0 = std::min(v0, i / w), v1 = std::max(v1, i / w);
+      inner.push_back(height[i]);
+    }
+    const int gu = u1 - u0 + 1, gv = v1 - v0 + 1;
+    std::vector<float> around;
+    for (int v = std::max(0, v0 - gv); v <= std::min(h - 1, v1 + gv); ++v)
+      for (int u = std::max(0, u0 - gu); u <= std::min(w - 1, u1 + gu); ++u) {
+        const std::size_t j = static_cast<std::size_t>(v) * w + u;
+        if (band(j) && seen[j] != id) around.push_back(height[j]);
+      }
+    if (around.size() < region.size()) continue;  // too little table around to compare with
+    auto median = [](std::vector<float>* x) {
+      std::nth_element(x->begin(), x->begin() + static_cast<std::ptrdiff_t>(x->size() / 2), x->end());
+      return (*x)[x->size() / 2];
+    };
+    const float rise = median(&inner) - median(&around);
+    if (rise < min_rise) continue;
+    std::sort(region.begin(), region.end());
+    floors.push_back(region);
+  }
+  return floors;
+}
+
 // Support reasoning over LCCP's segments (the support relations of Silberman et al., ECCV 2012;
 // Jia et al., CVPR 2013). LCCP cuts at every concave edge, so one object whose surface turns
 // concavely comes out in pieces: a mug's handle, the inside of its far wall seen over the rim, a
@@ -556,6 +646,16 @@ SceneSegmentation segmentScene(const PointCloud& scan, const SegmentationOptions
   for (auto& members : segments.members)
     for (int& k : members) k = above[k];
   if (opt.support_merge) mergeBySupport(*cloud_S, *normals_S, height, opt, &segments);
+  if (scan.organized() && opt.enclosed_floors) {
+    std::vector<int> owner(n, -1);
+    for (std::size_t s = 0; s < segments.members.size(); ++s)
+      for (int i : segments.members[s]) owner[i] = static_cast<int>(s);
+    for (auto& floor : enclosedFloors(*cloud_S, height, owner, opt.min_height_m, opt.depth_discontinuity_ratio,
+                                      opt.min_object_points, opt.floor_min_rise_m)) {
+      segments.members.push_back(std::move(floor));
+      segments.neighbours.emplace_back();
+    }
+  }
 
   // A segment is on the table when most of its points project into the table's hull (the
   // ExtractPolygonalPrismData idiom, per segment): things beyond the table's edge are not. Its

@@ -68,6 +68,15 @@ struct SegmentationOptions {
   /// times a structured-light sensor's depth step there and less than a mug's diameter. The
   /// support merge does not join a hanging segment to a neighbour it is mostly hidden behind.
   double depth_discontinuity_ratio = 0.02;
+  /// Organized images: a region of the table band (below min_height_m) that objects enclose in
+  /// the image (no path to the table through table pixels, the border, dropouts reaching out or a
+  /// depth discontinuity), of at least min_object_points pixels and whose median height rises at
+  /// least floor_min_rise_m above the table pixels around it, is an object's floor seen over its
+  /// rim (a bowl's inside bottom, as low as the table within the band): a segment of its own, as
+  /// OSD labels it. The table seen through a gap or a handle's loop lies on the table's plane
+  /// (within ~0.5 mm at 0.8 m; a floor rises by its bottom's thickness).
+  bool enclosed_floors = true;
+  double floor_min_rise_m = 0.002;
 
   /// Throws InputError naming the first invalid field.
   void validate() const;
