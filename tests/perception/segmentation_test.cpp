@@ -226,3 +226,65 @@ TEST(Segmentation, SegmentBelowTheMinimumSizeIsNoObject) {
   ASSERT_EQ(box_only.objects.size(), 1u);
   EXPECT_EQ(box_only.objects[0].indices.size(), both.objects[0].indices.size());
 }
+
+namespace {
+// An open square tray (O frame, z up, the table at z = 0): four walls 6 cm high, 5 mm thick,
+// around a 14 cm square, and a floor plate `floor_m` thick (none when 0), seen from above.
+SceneSegmentation segmentTray(double floor_m, const SegmentationOptions& opt) {
+  TriangleMesh m;
+  auto add = [&m](const Eigen::Vector3d& half, const Eigen::Vector3d& centre) {
+    const TriangleMesh b = makeBoxMesh(half);
+    const int off = static_cast<int>(m.vertices.size());
+    for (const auto& v : b.vertices) m.vertices.push_back(v + centre);
+    for (const auto& t : b.triangles) m.triangles.push_back(t + Eigen::Vector3i::Constant(off));
+  };
+  const double a = 0.07, t = 0.0025, h = 0.03;
+  add(Eigen::Vector3d(a + 2 * t, t, h), Eigen::Vector3d(0, a + t, h));
+  add(Eigen::Vector3d(a + 2 * t, t, h), Eigen::Vector3d(0, -a - t, h));
+  add(Eigen::Vector3d(t, a, h), Eigen::Vector3d(a + t, 0, h));
+  add(Eigen::Vector3d(t, a, h), Eigen::Vector3d(-a - t, 0, h));
+  if (floor_m > 0) add(Eigen::Vector3d(a, a, floor_m / 2), Eigen::Vector3d(0, 0, floor_m / 2));
+  SyntheticView view;
+  view.azimuth_rad = 0.3;
+  view.elevation_rad = 1.0;
+  view.distance_m = 0.7;
+  SyntheticScanOptions sopt;
+  sopt.table = true;
+  sopt.noise_sigma_m = 0.001;
+  sopt.seed = 7;
+  sopt.table_half_size_m = 0.3;
+  return segmentScene(renderSyntheticScan(m, view, sopt).cloud, opt);
+}
+
+// Objects of a segmentation whose points all lie in the table band (below min_height_m).
+int floorObjects(const SceneSegmentation& seg, const SegmentationOptions& opt) {
+  int floors = 0;
+  for (const SegmentedObject& o : seg.objects) {
+    bool low = true;
+    for (int i : o.indices)
+      low = low && seg.plane.signedDistance(seg.cloud.points[i].cast<double>()) < opt.min_height_m;
+    floors += low;
+  }
+  return floors;
+}
+}  // namespace
+
+// Enclosed floors: a tray's 4 mm floor lies in the table band, so no object holds it unless the
+// image shows it enclosed by the tray and raised above the table around it; the table seen
+// through a bottomless frame of the same walls is enclosed too but lies on the table's plane.
+TEST(Segmentation, EnclosedFloorIsASegmentTableSeenThroughAFrameIsNot) {
+  const SegmentationOptions opt;
+  const SceneSegmentation tray = segmentTray(0.004, opt);
+  ASSERT_TRUE(tray.plane_found) << tray.note;
+  EXPECT_EQ(floorObjects(tray, opt), 1);
+  SegmentationOptions off = opt;
+  off.enclosed_floors = false;
+  const SceneSegmentation without = segmentTray(0.004, off);
+  EXPECT_EQ(floorObjects(without, off), 0);
+  EXPECT_EQ(without.objects.size() + 1, tray.objects.size());
+
+  const SceneSegmentation frame = segmentTray(0.0, opt);
+  ASSERT_TRUE(frame.plane_found) << frame.note;
+  EXPECT_GE(frame.objects.size(), 1u);
+  EXPECT_EQ(floorObjects(frame, opt), 0);
+}
