@@ -63,6 +63,8 @@ void SegmentationOptions::validate() const {
   need(lccp_k_factor == 0 || lccp_k_factor == 1, "lccp_k_factor must be 0 or 1");
   need(min_segment_supervoxels >= 0, "min_segment_supervoxels must be >= 0");
   need(support_gap_m >= 0 && support_gap_m <= 0.1, "support_gap_m must be in [0, 0.1]");
+  need(depth_discontinuity_ratio > 0 && depth_discontinuity_ratio <= 1, "depth_discontinuity_ratio must be in (0, 1]");
+  need(floor_min_rise_m >= 0 && floor_min_rise_m <= min_height_m, "floor_min_rise_m must be in [0, min_height_m]");
 }
 
 namespace {
@@ -375,6 +377,128 @@ bool junctionSide(const Cloud& cloud_S, const Normals& normals_S, const std::vec
   return true;
 }
 
+// Whether segment `a` is seen past the edge of segment `b` rather than attached to it: across
+// their boundary in the organized image (pixel pairs of 4-neighbours, one in each), the pairs
+// where `a` lies behind `b` by more than `ratio` of the depth (b occludes a) outnumber the pairs
+// that are depth-continuous. The inside of a container's far wall, seen over its front rim,
+// meets the outer wall that way: along the rim it is hidden behind the front wall and touches it
+// only at the rim's two ends; a handle or a piece of the same surface is attached along the
+// boundary. False when the cloud has no image or the two share no image boundary (no evidence).
+bool occludedBy(const Cloud& cloud_S, const std::vector<int>& owner, const std::vector<int>& members_a, std::size_t b,
+                double ratio) {
+  if (cloud_S.height <= 1) return false;
+  const int w = static_cast<int>(cloud_S.width), h = static_cast<int>(cloud_S.height);
+  const int ib = static_cast<int>(b);
+  std::size_t continuous = 0, behind = 0;
+  for (int i : members_a) {
+    const int u = i % w, v = i / w;
+    const float za = cloud_S[i].z;
+    const int step[4][2] = {{1, 0}, {-1, 0}, {0, 1}, {0, -1}};
+    for (const auto& d : step) {
+      const int uu = u + d[0], vv = v + d[1];
+      if (uu < 0 || vv < 0 || uu >= w || vv >= h) continue;
+      const int j = vv * w + uu;
+      if (owner[j] != ib) continue;
+      const float zb = cloud_S[j].z;
+      const double tol = ratio * std::min(za, zb);
+      if (za > zb + tol)
+        ++behind;
+      else if (zb <= za + tol)
+        ++continuous;
+    }
+  }
+  return behind > continuous;
+}
+
+// Regions of the table band (heights below min_height_m) that the organized image shows enclosed
+// by objects: connected (4-neighbours, depth-continuous within `ratio` of the depth), and every
+// pixel around them finite and in a segment: no path to the table through table pixels, the
+// image border, unmeasured pixels or a depth discontinuity. Seen over an object's rim, such a
+// region is the object's floor (a bowl's or a box's inside bottom, as low as the table within a
+// sensor's noise), not the table; OSD labels it a part of its own. A region must hold `min_points`
+// pixels and rise `min_rise` above the table around it (the table seen through a gap or a
+// handle's loop lies on the table's plane). In pixel order, deterministic.
+std::vector<std::vector<int>> enclosedFloors(const Cloud& cloud_S, const std::vector<float>& height,
+                                             const std::vector<int>& owner, double min_height, double ratio,
+                                             int min_points, double min_rise) {
+  std::vector<std::vector<int>> floors;
+  if (cloud_S.height <= 1) return floors;
+  const int w = static_cast<int>(cloud_S.width), h = static_cast<int>(cloud_S.height);
+  const std::size_t n = cloud_S.size();
+  // Unmeasured pixels (dropouts inside a region, shadows beside objects) are walked through:
+  // a dropout inside a floor leaves it enclosed, a shadow reaching the table joins the table.
+  auto unmeasured = [&](std::size_t i) { return !std::isfinite(cloud_S[i].z); };
+  auto band = [&](std::size_t i) { return !unmeasured(i) && std::isfinite(height[i]) && height[i] < min_height; };
+  std::vector<int> seen(n, 0);  // 1 + the seed of the region a pixel was walked from
+  const int step[4][2] = {{1, 0}, {-1, 0}, {0, 1}, {0, -1}};
+  std::vector<int> region, queue;
+  for (std::size_t seed = 0; seed < n; ++seed) {
+    if (seen[seed] || !band(seed)) continue;
+    region.clear();
+    queue.assign(1, static_cast<int>(seed));
+    const int id = static_cast<int>(seed) + 1;
+    seen[seed] = id;
+    bool enclosed = true;
+    while (!queue.empty()) {
+      const int i = queue.back();
+      queue.pop_back();
+      const bool measured = !unmeasured(i);
+      if (measured) region.push_back(i);
+      const int u = i % w, v = i / w;
+      const float zi = cloud_S[i].z;
+      for (const auto& d : step) {
+        const int uu = u + d[0], vv = v + d[1];
+        if (uu < 0 || vv < 0 || uu >= w || vv >= h) {
+          enclosed = false;
+          continue;
+        }
+        const int j = vv * w + uu;
+        if (unmeasured(j) || band(j)) {
+          const float zj = cloud_S[j].z;
+          if (measured && !unmeasured(j) && std::abs(zi - zj) > ratio * std::min(zi, zj)) {
+            enclosed = false;  // a table-band pixel across a depth discontinuity
+            continue;
+          }
+          if (!seen[j]) {
+            seen[j] = id;
+            queue.push_back(j);
+          }
+        } else if (owner[j] < 0) {
+          enclosed = false;  // a measured pixel in no segment (beyond the height band)
+        }
+      }
+    }
+    if (!enclosed || static_cast<int>(region.size()) < min_points) continue;
+    // Raised above the table around it: the region's median height against the median of the
+    // table-band pixels in its image box grown by the box's size on each side (the plane's local
+    // offset there), so the table seen through a gap or a handle's loop is not taken for a floor.
+    int u0 = w, v0 = h, u1 = -1, v1 = -1;
+    std::vector<float> inner;
+    for (int i : region) {
+      u0 = std::min(u0, i % w), u1 = std::max(u1, i % w);
+      v0 = std::min(v0, i / w), v1 = std::max(v1, i / w);
+      inner.push_back(height[i]);
+    }
+    const int gu = u1 - u0 + 1, gv = v1 - v0 + 1;
+    std::vector<float> around;
+    for (int v = std::max(0, v0 - gv); v <= std::min(h - 1, v1 + gv); ++v)
+      for (int u = std::max(0, u0 - gu); u <= std::min(w - 1, u1 + gu); ++u) {
+        const std::size_t j = static_cast<std::size_t>(v) * w + u;
+        if (band(j) && seen[j] != id) around.push_back(height[j]);
+      }
+    if (around.size() < region.size()) continue;  // too little table around to compare with
+    auto median = [](std::vector<float>* x) {
+      std::nth_element(x->begin(), x->begin() + static_cast<std::ptrdiff_t>(x->size() / 2), x->end());
+      return (*x)[x->size() / 2];
+    };
+    const float rise = median(&inner) - median(&around);
+    if (rise < min_rise) continue;
+    std::sort(region.begin(), region.end());
+    floors.push_back(region);
+  }
+  return floors;
+}
+
 // Support reasoning over LCCP's segments (the support relations of Silberman et al., ECCV 2012;
 // Jia et al., CVPR 2013). LCCP cuts at every concave edge, so one object whose surface turns
 // concavely comes out in pieces: a mug's handle, the inside of its far wall seen over the rim, a
@@ -384,8 +508,12 @@ bool junctionSide(const Cloud& cloud_S, const Normals& normals_S, const std::vec
 //      (min_height_m) does not stand on the table. If it is not on top of an adjacent segment
 //      (its lowest point is below that neighbour's top), does not carry it (the neighbour's
 //      lowest point is below its own top) and does not rise above it (its top is not above the
-//      neighbour's), it hangs inside the neighbour's height band and is part of it. An object
-//      behind another, foot hidden, is seen from over the front one's top, so it rises above it.
+//      neighbour's), it hangs inside the neighbour's height band and is part of it, unless the
+//      organized image shows it seen past the neighbour's edge (occludedBy: mostly behind it
+//      across their boundary), not attached to it. An object behind another, foot hidden, is seen
+//      from over the front one's top, so it rises above it; the inside of a container seen over
+//      its rim is hidden behind the front wall along their boundary: OSD (Richtsfeld et al., IROS
+//      2012) labels it a part of its own, as it does a bowl's inside.
 //   2. Shallow stacking: a segment on top of an adjacent one is part of it when their junction
 //      bends by less than twice LCCP's concavity tolerance (mean normals of the points of each
 //      within seed_resolution_m of the other: averaging over the junction removes the noise that
@@ -402,12 +530,17 @@ void mergeBySupport(const Cloud& cloud_S, const Normals& normals_S, const std::v
   const double grounded = opt.min_height_m + opt.support_gap_m;
   const double pair_gap = 2 * opt.support_gap_m;
   const double cos_shallow = std::cos(std::min(90.0, 2 * opt.concavity_tolerance_deg) * kPi / 180.0);
+  std::vector<int> owner(cloud_S.size(), -1);  // segment of each pixel (organized images)
+  if (cloud_S.height > 1)
+    for (std::size_t s = 0; s < m; ++s)
+      for (int i : seg->members[s]) owner[i] = static_cast<int>(s);
   auto partOf = [&](std::size_t a, std::size_t b) {
     const bool on_top = band[a].low >= band[b].high - pair_gap;
     if (!on_top) {
-      if (band[a].low <= grounded) return false;                 // stands on the table
-      if (band[b].low >= band[a].high - pair_gap) return false;  // b is on top of a
-      return band[a].high <= band[b].high + pair_gap;            // hangs inside b's band
+      if (band[a].low <= grounded) return false;                                              // stands on the table
+      if (band[b].low >= band[a].high - pair_gap) return false;                               // b is on top of a
+      if (band[a].high > band[b].high + pair_gap) return false;                               // rises above b
+      return !occludedBy(cloud_S, owner, seg->members[a], b, opt.depth_discontinuity_ratio);  // hangs on b
     }
     Junction ja, jb;
     if (!junctionSide(cloud_S, normals_S, seg->members[a], seg->members[b], opt.seed_resolution_m, &ja) ||
@@ -431,6 +564,8 @@ void mergeBySupport(const Cloud& cloud_S, const Normals& normals_S, const std::v
         if (partOf(a, b)) into = b;
       }
       if (into == m) continue;
+      if (cloud_S.height > 1)
+        for (int i : seg->members[a]) owner[i] = static_cast<int>(into);
       absorb(seg, a, into);
       band[into].low = std::min(band[into].low, band[a].low);
       band[into].high = std::max(band[into].high, band[a].high);
@@ -511,6 +646,16 @@ SceneSegmentation segmentScene(const PointCloud& scan, const SegmentationOptions
   for (auto& members : segments.members)
     for (int& k : members) k = above[k];
   if (opt.support_merge) mergeBySupport(*cloud_S, *normals_S, height, opt, &segments);
+  if (scan.organized() && opt.enclosed_floors) {
+    std::vector<int> owner(n, -1);
+    for (std::size_t s = 0; s < segments.members.size(); ++s)
+      for (int i : segments.members[s]) owner[i] = static_cast<int>(s);
+    for (auto& floor : enclosedFloors(*cloud_S, height, owner, opt.min_height_m, opt.depth_discontinuity_ratio,
+                                      opt.min_object_points, opt.floor_min_rise_m)) {
+      segments.members.push_back(std::move(floor));
+      segments.neighbours.emplace_back();
+    }
+  }
 
   // A segment is on the table when most of its points project into the table's hull (the
   // ExtractPolygonalPrismData idiom, per segment): things beyond the table's edge are not. Its
