@@ -187,7 +187,13 @@ TEST_P(OsdScene, ScanFlowGraspsLieOnTheirObjects) {
     ASSERT_EQ(o["id"].get<std::size_t>(), k);
     const std::vector<int> indices = flowObjectIndices(s, out / "objects" / std::to_string(k) / "partial.ply");
     EXPECT_GT(indices.size(), o["points"].get<std::size_t>() * 9 / 10);
-    const std::vector<std::uint32_t> parts = partsOf(s, indices);
+    std::vector<std::uint32_t> parts = partsOf(s, indices);
+    // A contact may lie on another labelled part of the same object (mOSD labels: object * 10 +
+    // part): a jaw pinching a mug's wall touches its outside and its inside, which the
+    // segmentation keeps apart when the image shows the inside seen over the rim.
+    for (const auto& [l, idx] : s.parts)
+      for (std::size_t j = 0, n = parts.size(); j < n; ++j)
+        if (l / 10 == parts[j] / 10 && std::find(parts.begin(), parts.end(), l) == parts.end()) parts.push_back(l);
     int segmented_parts = 0;  // parts this object segments (IoU >= 0.5)
     for (const auto& [l, idx] : s.parts) segmented_parts += osd::iou(indices, idx) >= 0.5;
     for (std::size_t g = 0; g < o["grasps"].size(); ++g) {
