@@ -8,25 +8,14 @@
 #include <cmath>
 #include <limits>
 
-#include "raygrasp/geometry/primitives.hpp"
 #include "raygrasp/geometry/random.hpp"
-#include "raygrasp/perception/synthetic_scan.hpp"
+#include "perception/box_on_table.hpp"
 
 using namespace raygrasp;
 
 namespace {
 
-PointCloud boxScan(const CameraIntrinsics& camera, double noise) {
-  SyntheticScanOptions opt;
-  opt.camera = camera;
-  opt.table = true;
-  opt.noise_sigma_m = noise;
-  SyntheticView view;
-  view.azimuth_rad = 0.4;
-  view.elevation_rad = 0.6;
-  view.distance_m = 0.8;
-  return renderSyntheticScan(makeBoxMesh(Eigen::Vector3d(0.06, 0.1, 0.15)), view, opt).cloud;
-}
+PointCloud boxScan(const CameraIntrinsics& camera, double noise) { return test::boxOnTable(camera, noise).cloud; }
 
 // The scan's points in a base frame B (X_BS: the sensor's pose there), its stated pose left at
 // the identity.

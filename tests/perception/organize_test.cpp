@@ -10,22 +10,13 @@
 #include "raygrasp/geometry/random.hpp"
 #include "raygrasp/perception/camera.hpp"
 #include "raygrasp/perception/synthetic_scan.hpp"
+#include "perception/box_on_table.hpp"
 
 using namespace raygrasp;
 
 namespace {
 
-SyntheticScan boxOnTable(const CameraIntrinsics& camera, double noise) {
-  SyntheticScanOptions opt;
-  opt.camera = camera;
-  opt.table = true;
-  opt.noise_sigma_m = noise;
-  SyntheticView view;
-  view.azimuth_rad = 0.4;
-  view.elevation_rad = 0.6;
-  view.distance_m = 0.8;
-  return renderSyntheticScan(makeBoxMesh(Eigen::Vector3d(0.06, 0.1, 0.15)), view, opt);
-}
+using test::boxOnTable;
 
 // The finite points of an organized cloud in a seeded random order, with their pixels; only
 // those in the image window [u0, u1) x [v0, v1).

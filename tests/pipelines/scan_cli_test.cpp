@@ -32,6 +32,13 @@ fs::path tempDir(const std::string& tag) {
   fs::create_directories(d);
   return d;
 }
+// The synthetic soup can on a table the scan tests share (20 deg azimuth, 35 deg elevation,
+// 0.6 m; 2 mm depth noise, seed 4), written to `pcd`.
+bool synthCan(const std::string& pcd) {
+  return runCli({"synth", std::string(RAYGRASP_DATA_DIR) + "/objects/tomato_soup_can.obj", "--view", "20,35,0.6",
+                 "--noise", "0.002", "--table", "--seed", "4", "--out", pcd})
+             .exit_code == 0;
+}
 }  // namespace
 
 // The bundled real stereo scan: the mug is segmented, completed and grasped by the default hand
@@ -267,10 +274,7 @@ TEST(ScanCli, BadInputExitsTwoWithoutOutput) {
 TEST(ScanCli, OrganizedScanStoredUnorganizedGetsItsCameraBack) {
   const fs::path d = tempDir("flat");
   const std::string organized = (d / "can.pcd").string();
-  ASSERT_EQ(runCli({"synth", std::string(RAYGRASP_DATA_DIR) + "/objects/tomato_soup_can.obj", "--view", "20,35,0.6",
-                    "--noise", "0.002", "--table", "--seed", "4", "--out", organized})
-                .exit_code,
-            0);
+  ASSERT_TRUE(synthCan(organized));
   const raygrasp::PointCloud scan = raygrasp::loadPcd(organized);
   raygrasp::PointCloud flat;
   for (const auto& p : scan.points)
@@ -311,10 +315,7 @@ TEST(ScanCli, OrganizedScanStoredUnorganizedGetsItsCameraBack) {
 TEST(ScanCli, ScanMovedToABaseFrameWithoutItsViewpoint) {
   const fs::path d = tempDir("moved");
   const std::string organized = (d / "can.pcd").string();
-  ASSERT_EQ(runCli({"synth", std::string(RAYGRASP_DATA_DIR) + "/objects/tomato_soup_can.obj", "--view", "20,35,0.6",
-                    "--noise", "0.002", "--table", "--seed", "4", "--out", organized})
-                .exit_code,
-            0);
+  ASSERT_TRUE(synthCan(organized));
   Eigen::Isometry3d X_BS = Eigen::Isometry3d::Identity();
   X_BS.linear() = (Eigen::AngleAxisd(0.7, Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(-2.2, Eigen::Vector3d::UnitX()))
                       .toRotationMatrix();
@@ -383,10 +384,7 @@ TEST(ScanCli, ScanMovedToABaseFrameWithoutItsViewpoint) {
 TEST(ScanCli, ScanInMillimetres) {
   const fs::path d = tempDir("mm");
   const std::string metres = (d / "can.pcd").string(), mm = (d / "can_mm.pcd").string();
-  ASSERT_EQ(runCli({"synth", std::string(RAYGRASP_DATA_DIR) + "/objects/tomato_soup_can.obj", "--view", "20,35,0.6",
-                    "--noise", "0.002", "--table", "--seed", "4", "--out", metres})
-                .exit_code,
-            0);
+  ASSERT_TRUE(synthCan(metres));
   raygrasp::PointCloud scan = raygrasp::loadPcd(metres);
   for (auto& p : scan.points) p *= 1000.0f;
   raygrasp::writePcd(mm, scan);
@@ -421,10 +419,7 @@ TEST(ScanCli, ScanInMillimetres) {
 TEST(ScanCli, PlyPointCloudScansAsThePcd) {
   const fs::path d = tempDir("ply");
   const std::string pcd = (d / "can.pcd").string();
-  ASSERT_EQ(runCli({"synth", std::string(RAYGRASP_DATA_DIR) + "/objects/tomato_soup_can.obj", "--view", "20,35,0.6",
-                    "--noise", "0.002", "--table", "--seed", "4", "--out", pcd})
-                .exit_code,
-            0);
+  ASSERT_TRUE(synthCan(pcd));
   const raygrasp::PointCloud scan = raygrasp::loadPcd(pcd);
   for (const bool flipped : {false, true}) {
     std::ostringstream ply;
