@@ -392,6 +392,24 @@ PcdHeader readPcdBlob(const std::string& path, PcdBlob* blob) {
 
 PointCloud loadPcd(const std::string& path) { return loadPcd(path, ScanLoadOptions{}); }
 
+namespace {
+
+// The share of a cloud's finite points (a sample of about 5,000) in front of a sensor at its
+// sensor_origin with orientation R_WS (along the sensor's +z); 1 for a cloud without one.
+double shareInFront(const PointCloud& cloud, const Eigen::Quaterniond& R_WS) {
+  const Eigen::Vector3d z_W = R_WS.toRotationMatrix().col(2);
+  const std::size_t n = cloud.size();
+  std::size_t front = 0, total = 0;
+  for (std::size_t i = 0; i < n; i += std::max<std::size_t>(1, n / 5000)) {
+    if (!cloud.points[i].allFinite()) continue;
+    ++total;
+    front += (cloud.points[i].cast<double>() - cloud.sensor_origin).dot(z_W) > 0 ? 1 : 0;
+  }
+  return total ? static_cast<double>(front) / total : 1.0;
+}
+
+}  // namespace
+
 PointCloud loadPcd(const std::string& path, const ScanLoadOptions& budget, ScanLoadInfo* info) {
   std::ifstream probe(path, std::ios::binary);
   if (!probe) throw InputError(path + ": cannot open scan file");
@@ -484,18 +502,8 @@ PointCloud loadPcd(const std::string& path, const ScanLoadOptions& budget, ScanL
   // Files written by old PCL versions (e.g. PCL's own table_scene_mug_stereo_textured.pcd) carry
   // VIEWPOINT 0 0 0 0 1 0 0, a half turn about x that would put every point behind the sensor.
   // A scan cannot see behind itself: in that case the orientation is taken as the identity.
-  auto in_front = [&](const Eigen::Quaterniond& q) {
-    const Eigen::Vector3d z_W = q.toRotationMatrix().col(2);
-    std::size_t front = 0, total = 0;
-    const std::size_t step = std::max<std::size_t>(1, n / 5000);
-    for (std::size_t i = 0; i < n; i += step) {
-      if (!cloud.points[i].allFinite()) continue;
-      ++total;
-      front += (cloud.points[i].cast<double>() - cloud.sensor_origin).dot(z_W) > 0 ? 1 : 0;
-    }
-    return total ? static_cast<double>(front) / total : 1.0;
-  };
-  if (in_front(cloud.sensor_orientation) < 0.05 && in_front(Eigen::Quaterniond::Identity()) > 0.95)
+  if (shareInFront(cloud, cloud.sensor_orientation) < 0.05 &&
+      shareInFront(cloud, Eigen::Quaterniond::Identity()) > 0.95)
     cloud.sensor_orientation = Eigen::Quaterniond::Identity();
   // An organized scan whose VIEWPOINT does not project its points onto their pixels was moved to
   // another frame without it (pcl::transformPointCloud keeps the cloud's sensor pose as it was):
@@ -603,13 +611,7 @@ PointCloud loadScan(const std::string& path, const std::string& intrinsics_path,
     // A PLY carries no sensor pose: the sensor is at the origin, looking along +z (a camera's
     // optical frame), or along -z with +y up (the half turn about x that Open3D's and the
     // OpenGL convention apply), whichever has the points in front of it.
-    std::size_t front = 0, total = 0;
-    for (std::size_t i = 0; i < n; i += std::max<std::size_t>(1, n / 5000)) {
-      if (!cloud.points[i].allFinite()) continue;
-      ++total;
-      front += cloud.points[i].z() > 0.0f ? 1 : 0;
-    }
-    if (total > 0 && front < total / 20)
+    if (shareInFront(cloud, Eigen::Quaterniond::Identity()) < 0.05)
       cloud.sensor_orientation = Eigen::Quaterniond(Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()));
     if (info) *info = ScanLoadInfo{n, n, 0.0};
     if (budget.max_points > 0 && n > budget.max_points) detail::voxelDownsampleToBudget(cloud, budget.max_points, info);

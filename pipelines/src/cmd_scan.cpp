@@ -42,10 +42,11 @@ void addScanCommand(CLI::App& app, Action& action) {
       ->capture_default_str();
   sub->add_option_function<std::string>(
       "--sensor-pose", [opt](const std::string& path) { opt->X_WS = loadRigidTransform(path, "--sensor-pose"); },
-      "pose of the sensor in the PCD's frame, instead of its VIEWPOINT (a cloud moved into a robot's frame without "
+      "pose of the sensor in the PCD's (or PLY's) frame, instead of its VIEWPOINT (a cloud moved into a robot's frame "
+      "without "
       "it): a file with a 4x4 matrix (row-major) or x y z qx qy qz qw");
   sub->add_option("--scan-scale", opt->pcd_scale,
-                  "metres per unit of a PCD's coordinates (0.001: a scan in millimetres, as structured-light "
+                  "metres per unit of a PCD's or PLY's coordinates (0.001: a scan in millimetres, as structured-light "
                   "cameras export them)")
       ->capture_default_str();
   sub->add_option("--hand", opt->hand,

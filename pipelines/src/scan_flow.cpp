@@ -484,9 +484,11 @@ PointCloud loadScanInput(const std::string& scan_path, const ScanFlowOptions& op
                          bool* has_camera, ScanLoadInfo* load_info, nlohmann::json* organized_view) {
   if (isDepthImagePath(scan_path)) {
     if (options.X_WS)
-      throw InputError(scan_path + ": --sensor-pose is for PCD scans (a depth image's points are in its sensor frame)");
+      throw InputError(scan_path +
+                       ": --sensor-pose is for PCD and PLY scans (a depth image's points are in its sensor frame)");
     if (options.pcd_scale != 1.0)
-      throw InputError(scan_path + ": --scan-scale is for PCD scans (a depth image's units are --depth-scale's)");
+      throw InputError(scan_path +
+                       ": --scan-scale is for PCD and PLY scans (a depth image's units are --depth-scale's)");
     if (options.intrinsics_path.empty())
       throw InputError(scan_path + ": a depth PNG needs --intrinsics FILE (fx fy cx cy: YAML, JSON or OpenCV YAML)");
     *camera = loadIntrinsics(options.intrinsics_path);
@@ -515,7 +517,7 @@ PointCloud loadScanInput(const std::string& scan_path, const ScanFlowOptions& op
     const std::size_t step = std::max<std::size_t>(1, scan.points.size() / 5000);
     for (std::size_t i = 0; i < scan.points.size(); i += step)
       if (scan.points[i].allFinite())
-        range.push_back((scan.points[i].cast<double>() - scan.sensor_origin).cast<float>().norm());
+        range.push_back(static_cast<float>((scan.points[i].cast<double>() - scan.sensor_origin).norm()));
     if (!range.empty()) {
       std::nth_element(range.begin(), range.begin() + range.size() / 2, range.end());
       const double median = range[range.size() / 2];

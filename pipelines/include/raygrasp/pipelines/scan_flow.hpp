@@ -65,11 +65,12 @@ struct ScanFlowOptions {
   std::string intrinsics_path;
   /// Depth PNG units per metre: 1000 for millimetres (Kinect, RealSense), 5000 for TUM RGB-D.
   double depth_units_per_m = 1000.0;
-  /// The sensor's pose in a PCD scan's frame (`--sensor-pose FILE`), instead of the file's
-  /// VIEWPOINT: for a cloud moved into another frame whose writer did not move its VIEWPOINT with
-  /// it (an organized scan's own camera is found without it: perception/scan_io.hpp).
+  /// The sensor's pose in a PCD or PLY scan's frame (`--sensor-pose FILE`), instead of the
+  /// file's VIEWPOINT (a PLY's: the origin, looking along +z or -z): for a cloud moved into
+  /// another frame whose writer did not move its VIEWPOINT with it (an organized scan's own
+  /// camera is found without it: perception/scan_io.hpp).
   std::optional<Eigen::Isometry3d> X_WS;
-  /// Metres per unit of a PCD scan's coordinates (`--scan-scale`): 0.001 for a scan in
+  /// Metres per unit of a PCD or PLY scan's coordinates (`--scan-scale`): 0.001 for a scan in
   /// millimetres, as industrial structured-light cameras export them. Scales the points and the
   /// VIEWPOINT's (or --sensor-pose's) position.
   double pcd_scale = 1.0;
