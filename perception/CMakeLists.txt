@@ -5,7 +5,7 @@ raygrasp_module(perception
 target_link_libraries(raygrasp_perception PUBLIC raygrasp::geometry)
 find_package(PCL 1.13 REQUIRED COMPONENTS common io features segmentation search kdtree filters sample_consensus)
 find_package(yaml-cpp REQUIRED)
-find_package(OpenCV REQUIRED COMPONENTS core)  # cv::FileStorage for OpenCV calibration files
+find_package(OpenCV REQUIRED COMPONENTS core imgproc calib3d)  # calibration files; undistorting depth images
 target_include_directories(raygrasp_perception SYSTEM PRIVATE ${PCL_INCLUDE_DIRS} ${OpenCV_INCLUDE_DIRS})
 target_compile_definitions(raygrasp_perception PRIVATE ${PCL_DEFINITIONS})
 # Only the PCL libraries whose non-template code we call: the algorithms' templates are compiled
@@ -14,4 +14,4 @@ target_compile_definitions(raygrasp_perception PRIVATE ${PCL_DEFINITIONS})
 # alone adds ~1.8 s of start-up relocations, libpcl_io (VTK) ~0.05 s: PCD files are read in
 # scan_io.cpp.
 target_link_libraries(raygrasp_perception PRIVATE ${PCL_COMMON_LIBRARIES} ${PCL_SEARCH_LIBRARIES} ${PCL_KDTREE_LIBRARIES}
-                      ${PCL_SAMPLE_CONSENSUS_LIBRARIES} lz4 yaml-cpp opencv_core)
+                      ${PCL_SAMPLE_CONSENSUS_LIBRARIES} lz4 yaml-cpp opencv_core opencv_imgproc opencv_calib3d)

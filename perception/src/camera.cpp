@@ -8,7 +8,10 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <opencv2/calib3d.hpp>
 #include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
+#include <stdexcept>
 #include <sstream>
 #include <vector>
 
@@ -27,6 +30,31 @@ Eigen::Vector3d CameraIntrinsics::rayDirection(double u, double v) const {
   return Eigen::Vector3d((u - cx) / fx, (v - cy) / fy, 1.0).normalized();
 }
 
+bool CameraIntrinsics::distorted() const {
+  return std::any_of(distortion.begin(), distortion.end(), [](double d) { return d != 0.0; });
+}
+
+std::vector<std::uint16_t> undistortDepthImage(const std::vector<std::uint16_t>& depth, int width, int height,
+                                               const CameraIntrinsics& k) {
+  if (!k.distorted()) return depth;
+  if (width <= 0 || height <= 0 || depth.size() != static_cast<std::size_t>(width) * height)
+    throw std::invalid_argument("undistortDepthImage: depth size does not match width x height");
+  const cv::Matx33d K(k.fx, 0, k.cx, 0, k.fy, k.cy, 0, 0, 1);
+  const cv::Mat D(1, static_cast<int>(k.distortion.size()), CV_64F, const_cast<double*>(k.distortion.data()));
+  cv::Mat map_x, map_y;
+  // The output camera is the input's pinhole part (same K, no rectifying rotation): for each output
+  // pixel the maps hold where its ray lands in the recorded, distorted image.
+  if (k.distortion_model == DistortionModel::kEquidistant)
+    cv::fisheye::initUndistortRectifyMap(K, D, cv::Matx33d::eye(), K, cv::Size(width, height), CV_32FC1, map_x, map_y);
+  else
+    cv::initUndistortRectifyMap(K, D, cv::Matx33d::eye(), K, cv::Size(width, height), CV_32FC1, map_x, map_y);
+  const cv::Mat in(height, width, CV_16UC1, const_cast<std::uint16_t*>(depth.data()));
+  std::vector<std::uint16_t> out(depth.size(), 0);
+  cv::Mat out_mat(height, width, CV_16UC1, out.data());
+  cv::remap(in, out_mat, map_x, map_y, cv::INTER_NEAREST, cv::BORDER_CONSTANT, cv::Scalar(0));
+  return out;
+}
+
 namespace {
 double positiveNumber(const YAML::Node& node, const std::string& key, const std::string& path) {
   double value = 0.0;
@@ -39,20 +67,37 @@ double positiveNumber(const YAML::Node& node, const std::string& key, const std:
   return value;
 }
 
-// A pinhole back-projection is exact only for an undistorted image: non-zero distortion is refused
-// rather than ignored (a 0.1 radial k1 moves a corner pixel of a VGA image by ~10 px).
-void refuseDistortion(const std::vector<double>& d, const std::string& path) {
-  for (std::size_t i = 0; i < d.size(); ++i) {
+// The distortion coefficients and their model, checked: every coefficient finite, a count the
+// model has (OpenCV: 4, 5, 8, 12 or 14 for the radial-tangential model, 4 for the fisheye).
+void setDistortion(const std::vector<double>& d, const std::string& model_name, const std::string& path,
+                   CameraIntrinsics* k) {
+  for (std::size_t i = 0; i < d.size(); ++i)
     if (!std::isfinite(d[i]))
       throw InputError(path + ": distortion coefficient " + std::to_string(i) + " is not finite");
-    if (d[i] != 0.0) {
-      std::ostringstream os;
-      os << path << ": non-zero distortion coefficient " << i << " (" << d[i]
-         << "): depth images must be undistorted (e.g. cv::initUndistortRectifyMap + cv::remap with INTER_NEAREST) "
-            "and given with zero distortion";
-      throw InputError(os.str());
-    }
+  std::string model = model_name;
+  std::transform(model.begin(), model.end(), model.begin(), [](unsigned char c) { return std::tolower(c); });
+  if (model.empty() || model == "plumb_bob" || model == "rational_polynomial" || model == "radtan" ||
+      model == "radial-tangential") {
+    k->distortion_model = DistortionModel::kRadialTangential;
+  } else if (model == "equidistant" || model == "fisheye" || model == "kannala_brandt") {
+    k->distortion_model = DistortionModel::kEquidistant;
+  } else {
+    throw InputError(path + ": unknown distortion_model '" + model_name +
+                     "' (plumb_bob, rational_polynomial or equidistant)");
   }
+  const bool any = std::any_of(d.begin(), d.end(), [](double x) { return x != 0.0; });
+  if (any) {
+    const std::size_t n = d.size();
+    const bool count_ok = k->distortion_model == DistortionModel::kEquidistant
+                              ? n == 4
+                              : (n == 4 || n == 5 || n == 8 || n == 12 || n == 14);
+    if (!count_ok)
+      throw InputError(path + ": " + std::to_string(n) + " distortion coefficients do not fit the " +
+                       (k->distortion_model == DistortionModel::kEquidistant ? "equidistant model (4: k1 k2 k3 k4)"
+                                                                             : "radial-tangential model (4, 5, 8, 12 "
+                                                                               "or 14: k1 k2 p1 p2 [k3 ...])"));
+  }
+  k->distortion = any ? d : std::vector<double>{};
 }
 
 // OpenCV's calibration output (cv::FileStorage, %YAML:1.0): camera_matrix (3x3),
@@ -60,6 +105,7 @@ void refuseDistortion(const std::vector<double>& d, const std::string& path) {
 CameraIntrinsics loadOpenCvIntrinsics(const std::string& path) {
   cv::Mat K, D;
   int width = 0, height = 0;
+  std::string model;
   try {
     cv::FileStorage fs(path, cv::FileStorage::READ | cv::FileStorage::FORMAT_YAML);
     if (!fs.isOpened()) throw InputError(path + ": cannot open intrinsics file");
@@ -67,6 +113,7 @@ CameraIntrinsics loadOpenCvIntrinsics(const std::string& path) {
     fs["distortion_coefficients"] >> D;
     if (!fs["image_width"].empty()) fs["image_width"] >> width;
     if (!fs["image_height"].empty()) fs["image_height"] >> height;
+    if (!fs["distortion_model"].empty()) fs["distortion_model"] >> model;
   } catch (const cv::Exception& e) {
     throw InputError(path + ": not a valid OpenCV calibration file (" + e.msg + ")");
   }
@@ -78,8 +125,8 @@ CameraIntrinsics loadOpenCvIntrinsics(const std::string& path) {
     D.convertTo(D, CV_64F);
     d.assign(D.begin<double>(), D.end<double>());
   }
-  refuseDistortion(d, path);
   CameraIntrinsics k;
+  setDistortion(d, model, path, &k);
   k.fx = K.at<double>(0, 0);
   k.fy = K.at<double>(1, 1);
   k.cx = K.at<double>(0, 2);
@@ -146,10 +193,21 @@ CameraIntrinsics loadIntrinsics(const std::string& path) {
     k.cx = positiveNumber(root["cx"], "cx", path);
     k.cy = positiveNumber(root["cy"], "cy", path);
   }
-  // ROS camera_info: D (plumb_bob k1 k2 t1 t2 k3); ROS calibration YAML: distortion_coefficients.data.
-  if (root["D"]) refuseDistortion(numbers(root["D"], "D", path), path);
-  if (root["distortion_coefficients"] && root["distortion_coefficients"]["data"])
-    refuseDistortion(numbers(root["distortion_coefficients"]["data"], "distortion_coefficients", path), path);
+  // ROS camera_info: D and distortion_model; ROS calibration YAML: distortion_coefficients.data.
+  std::string model;
+  if (root["distortion_model"]) {
+    try {
+      model = root["distortion_model"].as<std::string>();
+    } catch (const YAML::Exception&) {
+      throw InputError(path + ": intrinsics key 'distortion_model' is not a name");
+    }
+  }
+  if (root["D"])
+    setDistortion(numbers(root["D"], "D (distortion)", path), model, path, &k);
+  else if (root["distortion_coefficients"] && root["distortion_coefficients"]["data"])
+    setDistortion(numbers(root["distortion_coefficients"]["data"], "distortion_coefficients", path), model, path, &k);
+  else
+    setDistortion({}, model, path, &k);
   const char* wkey = root["width"] ? "width" : (root["image_width"] ? "image_width" : nullptr);
   const char* hkey = root["height"] ? "height" : (root["image_height"] ? "image_height" : nullptr);
   if (wkey) k.width = static_cast<int>(positiveNumber(root[wkey], wkey, path));

@@ -557,13 +557,16 @@ PointCloud loadDepthPng(const std::string& path, const CameraIntrinsics& k, doub
   if ((k.width > 0 && depth.width != k.width) || (k.height > 0 && depth.height != k.height))
     throw InputError(path + ": depth image is " + std::to_string(depth.width) + "x" + std::to_string(depth.height) +
                      " but the intrinsics say " + std::to_string(k.width) + "x" + std::to_string(k.height));
+  // A lens-distorted image goes onto its pinhole grid first: the back-projection below, the
+  // resection and every seen-free-space test assume a pinhole camera.
+  const std::vector<std::uint16_t> samples = undistortDepthImage(depth.samples, depth.width, depth.height, k);
   PointCloud cloud;
   cloud.width = depth.width;
   cloud.height = depth.height;
   cloud.points.assign(static_cast<std::size_t>(depth.width) * depth.height, Eigen::Vector3f::Constant(kNaN));
   int finite = 0;
   for (int v = 0; v < depth.height; ++v) {
-    const std::uint16_t* row = depth.samples.data() + static_cast<std::size_t>(v) * depth.width;
+    const std::uint16_t* row = samples.data() + static_cast<std::size_t>(v) * depth.width;
     for (int u = 0; u < depth.width; ++u) {
       if (row[u] == 0) continue;
       const double z = row[u] * depth_scale_m;

@@ -34,9 +34,11 @@ void addScanCommand(CLI::App& app, Action& action) {
          "organized or unorganized PCD (ascii/binary/binary_compressed), a PLY point cloud (its vertices; sensor at "
          "the origin looking along +z, or -z when the points lie there), or a 16-bit depth PNG (see --depth-scale)")
       ->required();
-  sub->add_option("--intrinsics", opt->intrinsics_path,
-                  "camera intrinsics for a depth PNG: fx fy cx cy (YAML or JSON), a ROS camera_info, or an OpenCV "
-                  "calibration file (%YAML:1.0, camera_matrix); non-zero distortion is refused");
+  sub->add_option(
+      "--intrinsics", opt->intrinsics_path,
+      "camera intrinsics for a depth PNG: fx fy cx cy (YAML or JSON), a ROS camera_info, or an OpenCV "
+      "calibration file (%YAML:1.0, camera_matrix); a lens distortion (plumb_bob, rational_polynomial, equidistant) "
+      "is undistorted onto the pinhole grid");
   sub->add_option("--depth-scale", opt->depth_units_per_m,
                   "depth PNG units per metre (1000: millimetres; TUM RGB-D: 5000)")
       ->capture_default_str();

@@ -109,3 +109,107 @@ TEST(Resection, RefusesGridsNoOpticalFramePinholeGives) {
     if (p.allFinite() && ++kept > 50) p.setConstant(std::numeric_limits<float>::quiet_NaN());
   EXPECT_FALSE(resectOrganizedView(sparse, &v));
 }
+
+// Undistortion of a depth image against an independent forward lens model. The recorded image
+// is rendered here by forward-mapping: a fine grid of pinhole rays hits a tilted plane, each hit
+// is moved by the lens model written out below (Brown-Conrady radial-tangential, or the
+// equidistant fisheye) into the distorted image, where the nearest pixel keeps the nearest depth.
+// Undistorted and back-projected, every point must lie on the plane; the same image read as a
+// pinhole one must not (so the check can fail).
+namespace {
+
+// The tilted plane z = 1 + 0.4 x + 0.2 y (sensor frame): the depth along the pinhole ray (x, y, 1).
+double planeDepth(double x, double y) { return 1.0 / (1.0 - 0.4 * x - 0.2 * y); }
+
+double offPlane(const Eigen::Vector3f& p) {
+  return std::abs(p.z() - 1.0 - 0.4 * p.x() - 0.2 * p.y()) / std::sqrt(1.0 + 0.16 + 0.04);
+}
+
+Eigen::Vector2d distortNormalized(const Eigen::Vector2d& xy, const CameraIntrinsics& k) {
+  const std::vector<double>& d = k.distortion;
+  const double x = xy.x(), y = xy.y(), r2 = x * x + y * y;
+  if (k.distortion_model == DistortionModel::kEquidistant) {
+    const double r = std::sqrt(r2);
+    if (r < 1e-12) return xy;
+    const double t = std::atan(r), t2 = t * t;
+    const double td = t * (1 + d[0] * t2 + d[1] * t2 * t2 + d[2] * t2 * t2 * t2 + d[3] * t2 * t2 * t2 * t2);
+    return xy * (td / r);
+  }
+  const double radial = 1 + d[0] * r2 + d[1] * r2 * r2 + d[4] * r2 * r2 * r2;
+  return Eigen::Vector2d(x * radial + 2 * d[2] * x * y + d[3] * (r2 + 2 * x * x),
+                         y * radial + d[2] * (r2 + 2 * y * y) + 2 * d[3] * x * y);
+}
+
+std::vector<std::uint16_t> distortedPlaneImage(const CameraIntrinsics& k) {
+  std::vector<std::uint16_t> image(static_cast<std::size_t>(k.width) * k.height, 0);
+  const int s = 4;  // sub-pixel rays per pixel and axis: no holes where the lens magnifies
+  for (int v = -40 * s; v < (k.height + 40) * s; ++v)
+    for (int u = -40 * s; u < (k.width + 40) * s; ++u) {
+      const Eigen::Vector2d xy(((u + 0.5) / s - 0.5 - k.cx) / k.fx, ((v + 0.5) / s - 0.5 - k.cy) / k.fy);
+      const Eigen::Vector2d xd = distortNormalized(xy, k);
+      const long ud = std::lround(k.fx * xd.x() + k.cx), vd = std::lround(k.fy * xd.y() + k.cy);
+      if (ud < 0 || vd < 0 || ud >= k.width || vd >= k.height) continue;
+      const auto z = static_cast<std::uint16_t>(std::lround(planeDepth(xy.x(), xy.y()) * 1000.0));
+      std::uint16_t& px = image[static_cast<std::size_t>(vd) * k.width + ud];
+      if (px == 0 || z < px) px = z;
+    }
+  return image;
+}
+
+struct PlaneFit {
+  double worst_m = 0;
+  int points = 0;
+};
+
+PlaneFit backProjectedOnPlane(const std::vector<std::uint16_t>& image, const CameraIntrinsics& k) {
+  PlaneFit fit;
+  for (int v = 0; v < k.height; ++v)
+    for (int u = 0; u < k.width; ++u) {
+      const std::uint16_t d = image[static_cast<std::size_t>(v) * k.width + u];
+      if (d == 0) continue;
+      const double z = d / 1000.0;
+      const Eigen::Vector3f p(static_cast<float>((u - k.cx) * z / k.fx), static_cast<float>((v - k.cy) * z / k.fy),
+                              static_cast<float>(z));
+      fit.worst_m = std::max(fit.worst_m, offPlane(p));
+      ++fit.points;
+    }
+  return fit;
+}
+
+}  // namespace
+
+TEST(Undistortion, DepthImageLandsOnItsPinholeGrid) {
+  for (const DistortionModel model : {DistortionModel::kRadialTangential, DistortionModel::kEquidistant}) {
+    CameraIntrinsics k;
+    k.width = 320;
+    k.height = 240;
+    k.fx = 262.0;
+    k.fy = 259.0;
+    k.cx = 161.3;
+    k.cy = 118.7;
+    k.distortion_model = model;
+    k.distortion = model == DistortionModel::kEquidistant ? std::vector<double>{0.08, -0.03, 0.01, -0.002}
+                                                          : std::vector<double>{-0.28, 0.09, 0.001, -0.0015, -0.01};
+    SCOPED_TRACE(model == DistortionModel::kEquidistant ? "equidistant" : "radial-tangential");
+    const std::vector<std::uint16_t> recorded = distortedPlaneImage(k);
+    const PlaneFit as_pinhole = backProjectedOnPlane(recorded, k);
+    const PlaneFit undistorted = backProjectedOnPlane(undistortDepthImage(recorded, k.width, k.height, k), k);
+    // Nearest-neighbour twice (the rendering and the remap): a ray up to a pixel off (~3 mm across
+    // the plane at 1.3 m) plus the
+    // millimetre quantisation of the depths.
+    EXPECT_LT(undistorted.worst_m, 0.006);
+    EXPECT_GT(undistorted.points, k.width * k.height * 8 / 10);
+    EXPECT_GT(as_pinhole.worst_m, 0.02);
+  }
+}
+
+TEST(Undistortion, PinholeImageUnchanged) {
+  CameraIntrinsics k;
+  k.width = 4;
+  k.height = 3;
+  const std::vector<std::uint16_t> image{1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12};
+  EXPECT_EQ(undistortDepthImage(image, 4, 3, k), image);
+  k.distortion = {0, 0, 0, 0, 0};
+  EXPECT_EQ(undistortDepthImage(image, 4, 3, k), image);
+  EXPECT_FALSE(k.distorted());
+}

@@ -304,15 +304,39 @@ TEST_F(ScanIo, DepthScaleAndOpenCvCalibration) {
   EXPECT_NEAR(loadScan(png, opencv).points[2 * w + 5].z(), 6.17f, 1e-5);
   EXPECT_THROW(loadScan(png, opencv, -5000.0), InputError);
   EXPECT_THROW(loadScan(png, opencv, 0.0), InputError);
-  // Non-zero distortion is refused, naming the file, in every intrinsics dialect.
+  // Distortion is read in every intrinsics dialect, with its model; a count the model does not
+  // have, an unknown model or a non-finite coefficient is refused, naming the file.
   std::string distorted = opencv_text;
   distorted.replace(distorted.rfind("0., 0., 0., 0., 0."), 18, "0.1, -0.2, 0., 0., 0.");
-  const std::string ros = "K: [100, 0, 3.5, 0, 120, 2.5, 0, 0, 1]\nD: [0.05, 0, 0, 0, 0]\n";
-  const std::string ros_calib =
-      "camera_matrix:\n  data: [100, 0, 3.5, 0, 120, 2.5, 0, 0, 1]\ndistortion_coefficients:\n  data: [0, 0, 0.001, 0, "
-      "0]\n";
+  const CameraIntrinsics kd = loadIntrinsics(file("d_opencv.yml", distorted));
+  EXPECT_TRUE(kd.distorted());
+  EXPECT_EQ(kd.distortion, (std::vector<double>{0.1, -0.2, 0, 0, 0}));
+  EXPECT_EQ(kd.distortion_model, DistortionModel::kRadialTangential);
+  const CameraIntrinsics kr =
+      loadIntrinsics(file("d_ros.yaml", "K: [100, 0, 3.5, 0, 120, 2.5, 0, 0, 1]\nD: [0.05, 0, 0, 0, 0]\n"));
+  EXPECT_EQ(kr.distortion, (std::vector<double>{0.05, 0, 0, 0, 0}));
+  const CameraIntrinsics kf = loadIntrinsics(
+      file("d_fisheye.yaml",
+           "K: [100, 0, 3.5, 0, 120, 2.5, 0, 0, 1]\ndistortion_model: equidistant\nD: [0.01, -0.002, 0, 0.0003]\n"));
+  EXPECT_EQ(kf.distortion_model, DistortionModel::kEquidistant);
+  EXPECT_EQ(kf.distortion.size(), 4u);
+  const CameraIntrinsics kc =
+      loadIntrinsics(file("d_ros_calib.yaml",
+                          "camera_matrix:\n  data: [100, 0, 3.5, 0, 120, 2.5, 0, 0, 1]\ndistortion_model: plumb_bob\n"
+                          "distortion_coefficients:\n  data: [0, 0, 0.001, 0, 0]\n"));
+  EXPECT_EQ(kc.distortion, (std::vector<double>{0, 0, 0.001, 0, 0}));
+  // A pixel next to the principal point stays where it is (the lens moves it by 1e-4 px).
+  std::vector<std::uint16_t> centre(w * h, 0);
+  centre[2 * w + 3] = 5000;
+  const PointCloud cd = loadScan(file("centre.png", png16(w, h, centre)), file("d_opencv2.yml", distorted), 5000.0);
+  EXPECT_NEAR(cd.points[2 * w + 3].z(), 1.0f, 1e-6);
   for (const auto& [name, text] : std::vector<std::pair<std::string, std::string>>{
-           {"d_opencv.yml", distorted}, {"d_ros.yaml", ros}, {"d_ros_calib.yaml", ros_calib}}) {
+           {"d_count.yaml", "K: [100, 0, 3.5, 0, 120, 2.5, 0, 0, 1]\nD: [0.05, 0, 0]\n"},
+           {"d_fisheye5.yaml",
+            "K: [100, 0, 3.5, 0, 120, 2.5, 0, 0, 1]\ndistortion_model: fisheye\nD: [0.05, 0, 0, 0, 0]\n"},
+           {"d_model.yaml",
+            "K: [100, 0, 3.5, 0, 120, 2.5, 0, 0, 1]\ndistortion_model: division\nD: [0.05, 0, 0, 0, 0]\n"},
+           {"d_nan.yaml", "K: [100, 0, 3.5, 0, 120, 2.5, 0, 0, 1]\nD: [.nan, 0, 0, 0, 0]\n"}}) {
     const std::string path = file(name, text);
     try {
       (void)loadIntrinsics(path);

@@ -5,16 +5,33 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <cstdint>
 #include <string>
+#include <vector>
 
 #include "raygrasp/geometry/point_cloud.hpp"
 
 namespace raygrasp {
 
+/// Lens models of an intrinsics file's distortion coefficients (OpenCV's and ROS's names).
+enum class DistortionModel {
+  kRadialTangential,  ///< OpenCV's default, ROS plumb_bob / rational_polynomial: k1 k2 p1 p2 [k3 [k4 k5 k6 [s1..s4 [tx
+                      ///< ty]]]]
+  kEquidistant,       ///< cv::fisheye, ROS equidistant: k1 k2 k3 k4
+};
+
 struct CameraIntrinsics {
   double fx = 525.0, fy = 525.0;  ///< focal lengths, pixels
   double cx = 319.5, cy = 239.5;  ///< principal point, pixels
   int width = 640, height = 480;  ///< image size, pixels
+  /// Lens distortion of the recorded image, OpenCV's coefficient order; empty or all zero for a
+  /// pinhole image. project() and rayDirection() are the pinhole model: a distorted depth image is
+  /// resampled onto the pinhole grid (undistortDepthImage) before it is back-projected.
+  std::vector<double> distortion;
+  DistortionModel distortion_model = DistortionModel::kRadialTangential;
+
+  /// Whether any distortion coefficient is non-zero.
+  bool distorted() const;
 
   /// Pixel (u, v) of a point in the sensor frame; false if z <= 0.
   bool project(const Eigen::Vector3d& p_S, double* u, double* v) const;
@@ -24,8 +41,22 @@ struct CameraIntrinsics {
 
 /// Reads fx fy cx cy (and optional width height) from a YAML or JSON file: either the keys
 /// fx, fy, cx, cy at the top level or a ROS camera_info `K`/`camera_matrix.data` 3x3 row-major
-/// matrix. Throws InputError naming the file and the missing/invalid key.
+/// matrix; or from an OpenCV calibration file (%YAML:1.0, camera_matrix). Distortion: ROS `D` or
+/// `distortion_coefficients.data`, OpenCV `distortion_coefficients`, with an optional
+/// `distortion_model` (plumb_bob, rational_polynomial, equidistant / fisheye). Throws InputError
+/// naming the file and the missing/invalid key, a coefficient count the model does not have, or
+/// an unknown model.
 CameraIntrinsics loadIntrinsics(const std::string& path);
+
+/// The depth image (row-major, width x height, 0 = no depth) as a pinhole camera with the same
+/// fx fy cx cy would have recorded it: each output pixel takes the depth of the input pixel
+/// nearest to where its ray falls in the distorted image (cv::initUndistortRectifyMap or
+/// cv::fisheye::initUndistortRectifyMap, cv::remap with INTER_NEAREST; interpolating would invent
+/// depths between surfaces at depth edges). A depth is the z coordinate of the point, which the
+/// lens moves across the image but not along the optical axis. Returns the input when
+/// !intrinsics.distorted().
+std::vector<std::uint16_t> undistortDepthImage(const std::vector<std::uint16_t>& depth, int width, int height,
+                                               const CameraIntrinsics& intrinsics);
 
 /// Least-squares fit of the pinhole intrinsics of an organized cloud (u = fx x/z + cx,
 /// v = fy y/z + cy over its valid points, in the sensor frame given by sensor_origin /

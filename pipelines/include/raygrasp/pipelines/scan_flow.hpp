@@ -61,7 +61,8 @@ bool onSeenSilhouette(const Eigen::Vector3d& q_W, const SegmentedObject& object,
 
 struct ScanFlowOptions {
   /// Required for depth PNGs: fx fy cx cy (YAML or JSON, perception/camera.hpp) or an OpenCV
-  /// calibration file (%YAML:1.0: camera_matrix, distortion_coefficients).
+  /// calibration file (%YAML:1.0: camera_matrix, distortion_coefficients); a distorted image is
+  /// resampled onto its pinhole grid (undistortDepthImage).
   std::string intrinsics_path;
   /// Depth PNG units per metre: 1000 for millimetres (Kinect, RealSense), 5000 for TUM RGB-D.
   double depth_units_per_m = 1000.0;
