@@ -471,9 +471,9 @@ TEST_F(HostileInputs, ScanFiles) {
                "--depth-scale",
                o + "/summary.json",
                o});
-  expectClean({"distorted intrinsics",
+  expectClean({"distortion coefficients no lens model has",
                {"scan", (dir_ / "d.png").string(), "--intrinsics",
-                file("kd.yaml", "K: [525, 0, 319.5, 0, 525, 239.5, 0, 0, 1]\nD: [0.1, 0, 0, 0, 0]\n"), "--out", o},
+                file("kd.yaml", "K: [525, 0, 319.5, 0, 525, 239.5, 0, 0, 1]\nD: [0.1, 0, 0]\n"), "--out", o},
                {2},
                "kd.yaml",
                o + "/summary.json",
