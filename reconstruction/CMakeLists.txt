@@ -11,8 +11,6 @@ target_link_libraries(raygrasp_reconstruction PRIVATE ${PCL_COMMON_LIBRARIES} ${
                       lz4)  # FLANN, compiled from its headers, decompresses with LZ4
 find_package(TBB REQUIRED)  # scene_occupancy.cpp: the scan's rays in parallel
 target_link_libraries(raygrasp_reconstruction PRIVATE TBB::tbb)
-find_package(Qhull REQUIRED)  # range_triangulation.cpp: 3-D hull, 2-D Delaunay (reentrant libqhull_r)
-target_link_libraries(raygrasp_reconstruction PRIVATE Qhull::qhull_r)
 # alpha_wrap.cpp only: CGAL 3D Alpha Wrapping + Polygon Mesh Processing (header-only; GMP/MPFR for
 # the exact predicates). GPL-3.0-or-later: see README "Licence".
 find_package(CGAL 5.5 REQUIRED)

@@ -1,10 +1,12 @@
-// Collision of the posed hand (FCL primitives, and FCL BVH models for URDF mesh geometry)
+// Collision of the posed hand (FCL primitives; URDF mesh geometry as an FCL convex polytope when
+// it is one, else an FCL BVH model)
 // against the object mesh (an AABB tree whose leaves use FCL's primitive-triangle test), support planes
 // (FCL halfspaces), other fingers, and occupancy (OctoMap cells tested with FCL boxes).
 #include "raygrasp/hand/collision.hpp"
 
 #include <fcl/geometry/bvh/BVH_model.h>
 #include <fcl/geometry/shape/box.h>
+#include <fcl/geometry/shape/convex.h>
 #include <fcl/geometry/shape/cylinder.h>
 #include <fcl/geometry/shape/halfspace.h>
 #include <fcl/geometry/shape/sphere.h>
@@ -16,13 +18,17 @@
 #include <atomic>
 #include <cmath>
 #include <cstdint>
+#include <map>
 #include <memory>
 #include <mutex>
 #include <unordered_set>
 #include <sstream>
+#include <utility>
 
 #include "hand_impl.hpp"
+#include "raygrasp/geometry/convex_hull.hpp"
 #include "raygrasp/geometry/error.hpp"
+#include "raygrasp/geometry/mesh.hpp"
 #include "raygrasp/geometry/occupancy.hpp"
 #include "raygrasp/hand/kinematics.hpp"
 
@@ -39,6 +45,56 @@ struct OccupancyLayer {
 };
 
 using MeshBvh = fcl::BVHModel<fcl::OBBRSSd>;
+
+// A hand mesh's collision geometry (HandShape::collision_geometry): its BVH, and its convex hull
+// as an FCL convex polytope when the mesh is convex. A convex link is checked as a convex solid,
+// like the boxes and cylinders: GJK against each nearby object triangle and occupancy cell, with
+// no BVH built per check, and an object triangle wholly inside the link collides. A non-convex
+// link is checked triangle against triangle (FCL's BVH test), which sees only crossing surfaces.
+struct MeshCollision {
+  MeshBvh bvh;
+  std::shared_ptr<const fcl::Convexd> convex;  ///< null unless the mesh is a closed convex polytope
+};
+
+const MeshCollision& meshCollision(const HandShape& s) {
+  RAYGRASP_CHECK(s.collision_geometry != nullptr, "mesh shape without its collision geometry");
+  return *static_cast<const MeshCollision*>(s.collision_geometry.get());
+}
+
+// The mesh as a convex polytope, or null: its convex hull (Qhull), when the mesh is a closed,
+// outward solid (its vertices welded where their coordinates are equal: an STL file repeats each
+// vertex per triangle) whose hull adds at most 0.5 % to its volume. Such a link is convex up to
+// the rounding of its file's facets, and its hull only adds to what collides (never a missed
+// collision).
+std::shared_ptr<const fcl::Convexd> convexPolytope(const TriangleMesh& input) {
+  TriangleMesh mesh;
+  std::map<std::array<double, 3>, int> welded;
+  std::vector<int> to(input.vertices.size());
+  for (std::size_t i = 0; i < input.vertices.size(); ++i) {
+    const Eigen::Vector3d& v = input.vertices[i];
+    const auto [it, added] =
+        welded.emplace(std::array<double, 3>{v.x(), v.y(), v.z()}, static_cast<int>(mesh.vertices.size()));
+    if (added) mesh.vertices.push_back(v);
+    to[i] = it->second;
+  }
+  for (const auto& t : input.triangles) mesh.triangles.emplace_back(to[t[0]], to[t[1]], to[t[2]]);
+  const MeshProperties props = computeMassProperties(mesh);
+  if (!props.closed || !(props.volume_m3 > 0.0) || mesh.vertices.size() < 4) return nullptr;
+  TriangleMesh hull;
+  try {
+    hull = convexHullMesh(mesh.vertices);
+  } catch (const InputError&) {
+    return nullptr;  // flat
+  }
+  if (computeMassProperties(hull).volume_m3 > 1.005 * props.volume_m3) return nullptr;
+  auto vertices = std::make_shared<std::vector<Eigen::Vector3d>>(hull.vertices);
+  auto faces = std::make_shared<std::vector<int>>();
+  faces->reserve(4 * hull.triangles.size());
+  for (const auto& t : hull.triangles) faces->insert(faces->end(), {3, t[0], t[1], t[2]});
+  auto convex = std::make_shared<fcl::Convexd>(vertices, static_cast<int>(hull.triangles.size()), faces);
+  convex->computeLocalAABB();
+  return convex;
+}
 
 struct PosedPrimitive {
   const HandShape* shape = nullptr;
@@ -59,10 +115,12 @@ std::shared_ptr<const Geometry> makeGeometry(const HandShape& s) {
     case HandShape::Type::Sphere:
       g = std::make_shared<fcl::Sphered>(s.size.x());
       break;
-    case HandShape::Type::Mesh:
-      // The model's BVH, shared read-only by every check (its local AABB is computed at load).
-      RAYGRASP_CHECK(s.collision_geometry != nullptr, "mesh shape without its collision geometry");
-      return std::static_pointer_cast<const MeshBvh>(s.collision_geometry);
+    case HandShape::Type::Mesh: {
+      // The model's convex polytope or BVH, shared read-only by every check (built at load).
+      const MeshCollision& m = meshCollision(s);
+      if (m.convex) return m.convex;
+      return std::shared_ptr<const Geometry>(s.collision_geometry, &m.bvh);
+    }
   }
   g->computeLocalAABB();
   return g;
@@ -70,8 +128,8 @@ std::shared_ptr<const Geometry> makeGeometry(const HandShape& s) {
 
 // A mesh shape's bounding box in its own frame S.
 Eigen::AlignedBox3d meshLocalBox(const HandShape& s) {
-  const auto* bvh = static_cast<const MeshBvh*>(s.collision_geometry.get());
-  return Eigen::AlignedBox3d(bvh->aabb_local.min_, bvh->aabb_local.max_);
+  const MeshBvh& bvh = meshCollision(s).bvh;
+  return Eigen::AlignedBox3d(bvh.aabb_local.min_, bvh.aabb_local.max_);
 }
 
 Eigen::AlignedBox3d worldAabb(const HandShape& s) {
@@ -350,7 +408,16 @@ bool meshHitsTree(const HandShape& s, const Geometry* g, const fcl::Transform3d&
 }
 
 bool primitiveHitsTree(const HandShape& s, const Geometry* g, const fcl::Transform3d& tf, const TriangleTree& tree) {
-  if (s.type == HandShape::Type::Mesh) return meshHitsTree(s, g, tf, tree);
+  if (s.type == HandShape::Type::Mesh) {
+    if (!meshCollision(s).convex) return meshHitsTree(s, g, tf, tree);
+    const Eigen::AlignedBox3d local = meshLocalBox(s);
+    Obb o;
+    o.c = s.X_WS * local.center();
+    o.R = s.X_WS.linear();
+    o.h = 0.5 * local.sizes();
+    o.world_half = o.R.cwiseAbs() * o.h;
+    return shapeHitsTree(*meshCollision(s).convex, tf, o, tree);
+  }
   Obb o;
   o.c = s.X_WS.translation();
   o.R = s.X_WS.linear();
@@ -386,15 +453,20 @@ bool primitiveHitsTree(const HandShape& s, const Geometry* g, const fcl::Transfo
 
 std::shared_ptr<const void> meshCollisionGeometry(const TriangleMesh& mesh) {
   if (mesh.vertices.empty() || mesh.triangles.empty()) throw InputError("mesh collision geometry: the mesh is empty");
-  auto bvh = std::make_shared<MeshBvh>();
-  bvh->beginModel(static_cast<int>(mesh.triangles.size()), static_cast<int>(mesh.vertices.size()));
+  auto m = std::make_shared<MeshCollision>();
+  m->bvh.beginModel(static_cast<int>(mesh.triangles.size()), static_cast<int>(mesh.vertices.size()));
   std::vector<fcl::Triangle> tris;
   tris.reserve(mesh.triangles.size());
   for (const auto& t : mesh.triangles) tris.emplace_back(t[0], t[1], t[2]);
-  bvh->addSubModel(mesh.vertices, tris);
-  bvh->endModel();
-  bvh->computeLocalAABB();
-  return bvh;
+  m->bvh.addSubModel(mesh.vertices, tris);
+  m->bvh.endModel();
+  m->bvh.computeLocalAABB();
+  m->convex = convexPolytope(mesh);
+  return m;
+}
+
+bool meshIsConvexPolytope(const HandShape& s) {
+  return s.type == HandShape::Type::Mesh && meshCollision(s).convex != nullptr;
 }
 
 struct CollisionWorld::Impl {

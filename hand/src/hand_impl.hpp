@@ -41,9 +41,13 @@ struct LinkShape {
   std::string source;                                      ///< Mesh: the file it came from
 };
 
-/// The FCL BVH (OBBRSS) of a mesh in its own frame, built once per loaded hand (collision.cpp:
-/// the only place FCL types are complete). InputError on an empty mesh.
+/// The FCL BVH (OBBRSS) of a mesh in its own frame, and the mesh as an FCL convex polytope when
+/// it is a closed convex one, built once per loaded hand (collision.cpp: the only place FCL types
+/// are complete). InputError on an empty mesh.
 std::shared_ptr<const void> meshCollisionGeometry(const TriangleMesh& mesh);
+
+/// Whether a mesh shape is checked as a convex polytope (meshCollisionGeometry found it convex).
+bool meshIsConvexPolytope(const HandShape& s);
 
 struct HandLink {
   std::string name;

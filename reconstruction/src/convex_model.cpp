@@ -1,51 +1,11 @@
-// Convex planning model of a completed object: the convex hull (Qhull, reentrant libqhull_r) of
-// the seen and the hypothesised points.
+// Convex planning model of a completed object: the convex hull (geometry/convex_hull.hpp) of the
+// seen and the hypothesised points.
 #include <Eigen/Geometry>
 
-#include "range_triangulation.hpp"
-#include "raygrasp/geometry/error.hpp"
+#include "raygrasp/geometry/convex_hull.hpp"
 #include "raygrasp/reconstruction/completion.hpp"
 
 namespace raygrasp {
-
-TriangleMesh convexHullMesh(const std::vector<Eigen::Vector3d>& points, std::vector<int>* point_of_vertex) {
-  if (points.size() < 4)
-    throw InputError("convex hull: need at least 4 points, found " + std::to_string(points.size()));
-  std::vector<double> coords;
-  coords.reserve(points.size() * 3);
-  Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
-  for (const Eigen::Vector3d& p : points) {
-    if (!p.allFinite()) throw InputError("convex hull: non-finite point");
-    coords.insert(coords.end(), {p.x(), p.y(), p.z()});
-    centroid += p / static_cast<double>(points.size());
-  }
-  std::vector<std::array<int, 3>> hull;
-  std::string message;
-  const bool ok = detail::qhullTriangles(3, coords, "Qt", &hull, &message);  // Qt: triangulated output
-  TriangleMesh mesh;
-  std::vector<int> vertex_of_point(points.size(), -1);
-  if (point_of_vertex) point_of_vertex->clear();
-  for (const std::array<int, 3>& ids : hull) {
-    Eigen::Vector3i tri;
-    for (int j = 0; j < 3; ++j) {
-      int& v = vertex_of_point[ids[j]];
-      if (v < 0) {
-        v = static_cast<int>(mesh.vertices.size());
-        mesh.vertices.push_back(points[ids[j]]);
-        if (point_of_vertex) point_of_vertex->push_back(ids[j]);
-      }
-      tri[j] = v;
-    }
-    // Outward: the hull's interior (the centroid) lies behind the triangle.
-    const Eigen::Vector3d a = mesh.vertices[tri[0]], b = mesh.vertices[tri[1]], c = mesh.vertices[tri[2]];
-    if ((b - a).cross(c - a).dot(a - centroid) < 0) std::swap(tri[1], tri[2]);
-    mesh.triangles.push_back(tri);
-  }
-  if (!ok || mesh.triangles.size() < 4)
-    throw InputError("convex hull: the points are not 3-D (" + (message.empty() ? std::string("degenerate") : message) +
-                     ")");
-  return mesh;
-}
 
 CompletionResult convexModel(const CompletionResult& completion, std::size_t num_seen_vertices,
                              double max_seen_edge_m) {

@@ -1,68 +1,9 @@
-// qhullTriangles and viewpointDelaunay (range_triangulation.hpp).
+// viewpointDelaunay (range_triangulation.hpp).
 #include "range_triangulation.hpp"
 
-#include <cstdio>
-#include <cstdlib>
-#include <cstring>
-
-extern "C" {
-#include <libqhull_r/qhull_ra.h>
-}
+#include "raygrasp/geometry/convex_hull.hpp"
 
 namespace raygrasp::detail {
-
-namespace {
-
-// No C++ objects with destructors live in this frame: Qhull longjmps out of errors.
-int runQhull(qhT* qh, int dim, std::vector<double>& coords, char* flags, FILE* err) {
-  return qh_new_qhull(qh, dim, static_cast<int>(coords.size()) / dim, coords.data(), False, flags, nullptr, err);
-}
-
-}  // namespace
-
-bool qhullTriangles(int dim, std::vector<double>& coords, const char* flags, std::vector<std::array<int, 3>>* triangles,
-                    std::string* message) {
-  triangles->clear();
-  const int n = static_cast<int>(coords.size()) / dim;
-  std::string command = std::string("qhull ") + flags;
-  std::vector<char> command_buf(command.begin(), command.end());
-  command_buf.push_back('\0');
-  char* err_buf = nullptr;
-  size_t err_len = 0;
-  FILE* err = open_memstream(&err_buf, &err_len);
-  qhT qh_storage;
-  qhT* qh = &qh_storage;
-  qh_zero(qh, err);
-  const int exitcode = runQhull(qh, dim, coords, command_buf.data(), err);
-  if (exitcode == 0) {
-    facetT* facet;
-    FORALLfacets {
-      if (facet->upperdelaunay || !facet->simplicial) continue;
-      std::array<int, 3> t{};
-      int k = 0;
-      bool finite = true;
-      vertexT *vertex, **vertexp;
-      FOREACHvertex_(facet->vertices) {
-        const int id = qh_pointid(qh, vertex->point);
-        if (id < 0 || id >= n) finite = false;  // Qz's point at infinity
-        if (k < 3 && finite) t[k] = id;
-        ++k;
-      }
-      if (finite && k == 3) triangles->push_back(t);
-    }
-  }
-  qh_freeqhull(qh, !qh_ALL);
-  int curlong, totlong;
-  qh_memfreeshort(qh, &curlong, &totlong);
-  std::fflush(err);
-  if (message != nullptr) {
-    const std::string text = err_buf != nullptr && err_len > 0 ? std::string(err_buf, err_len) : std::string();
-    *message = text.substr(0, text.find('\n'));
-  }
-  std::fclose(err);
-  std::free(err_buf);
-  return exitcode == 0;
-}
 
 std::vector<std::array<int, 3>> viewpointDelaunay(const std::vector<Eigen::Vector3f>& points,
                                                   const Eigen::Vector3d& origin_W, const Eigen::Quaterniond& R_WS) {

@@ -11,10 +11,16 @@
 #include <fcl/math/bv/OBBRSS.h>
 #include <fcl/narrowphase/collision.h>
 
+#include <unistd.h>
+
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 #include <random>
+#include <string>
 #include <thread>
 
+#include "hand_impl.hpp"
 #include "raygrasp/geometry/math.hpp"
 #include "raygrasp/geometry/error.hpp"
 #include "raygrasp/geometry/primitives.hpp"
@@ -320,12 +326,14 @@ TEST(Collision, ObjectTreeAgreesWithFclBvh) {
   }
 }
 
-// The Franka Hand's body is a mesh (the upstream STL, an FCL BVH): random 8-25 mm boxes around
-// it collide exactly when they meet its surface. The reference is independent of FCL: points
-// sampled densely on the STL's triangles (at most `spacing` apart) inside the box mean the surface
-// crosses it (a hit); no sample within `spacing` of the box means it does not (free, whether the
-// box is outside the body or wholly inside it). Boxes in between are skipped. The fingers sit
-// open and away from every box (their links are pads: they may touch the object).
+// The Franka Hand's body is a mesh (the upstream STL), convex to the rounding of its facets, so
+// it is checked as a convex solid: random 8-25 mm boxes around it collide exactly when they meet
+// the solid. The reference is independent of FCL: points sampled densely on the STL's triangles
+// (at most `spacing` apart) inside the box mean the surface crosses it (a hit); with no sample
+// within `spacing` of the box, the box is wholly inside the body (a hit) or wholly outside (free),
+// told by its centre against the STL's facet planes (inside: more than 1 mm behind every one).
+// Boxes in between are skipped. The fingers sit open and away from every box (their links are
+// pads: they may touch the object).
 TEST(Collision, FrankaMeshBodyAgainstBoxes) {
   const HandModel h = HandModel::builtin("franka_hand");
   HandPose pose;
@@ -350,38 +358,111 @@ TEST(Collision, FrankaMeshBodyAgainstBoxes) {
   ASSERT_LT(spacing, 3e-3);
   std::mt19937_64 rng(18);
   std::uniform_real_distribution<double> ux(-0.05, 0.05), uy(-0.12, 0.12), uz(-0.04, 0.057), us(0.008, 0.025);
-  int hits = 0, frees = 0;
+  // Height of a point over the body's facet planes (the largest; negative inside the body).
+  auto over_facets = [&](const Eigen::Vector3d& p) {
+    double worst = -1e9;
+    for (const auto& t : body->mesh->triangles) {
+      const Eigen::Vector3d a = body->mesh->vertices[t[0]], b = body->mesh->vertices[t[1]],
+                            c = body->mesh->vertices[t[2]];
+      worst = std::max(worst, (b - a).cross(c - a).normalized().dot(p - a));
+    }
+    return worst;
+  };
+  int hits = 0, frees = 0, contained = 0;
   for (int trial = 0; trial < 400; ++trial) {
     const Eigen::Vector3d c(ux(rng), uy(rng), uz(rng));
     const Eigen::Vector3d half = 0.5 * Eigen::Vector3d(us(rng), us(rng), us(rng));
     const Eigen::AlignedBox3d box(c - half, c + half);
-    bool inside = false;
+    bool crosses = false;
     double nearest = 1e9;
     for (const auto& p : samples) {
-      if (box.contains(p)) inside = true;
+      if (box.contains(p)) crosses = true;
       nearest = std::min(nearest, box.exteriorDistance(p));
     }
-    if (!inside && nearest <= spacing) continue;  // grazing: undecided by the samples
+    if (!crosses && nearest <= spacing) continue;  // grazing: undecided by the samples
+    const double centre_over = over_facets(c);
+    if (!crosses && std::abs(centre_over) <= 1e-3) continue;  // undecided by the facet planes
+    const bool within = !crosses && centre_over < 0.0;
+    const bool meets = crosses || within;
     CollisionWorld world;
     world.setObject(boxMesh(box.min(), box.max()));
     const raygrasp::CollisionResult r = world.check(h, pose);
-    EXPECT_EQ(r.collision, inside) << "box " << box.min().transpose() << " .. " << box.max().transpose();
+    EXPECT_EQ(r.collision, meets) << "box " << box.min().transpose() << " .. " << box.max().transpose();
     if (r.collision) {
       EXPECT_EQ(r.first_pair, "panda_hand vs object");
     }
-    (inside ? hits : frees)++;
+    (meets ? hits : frees)++;
+    contained += within ? 1 : 0;
   }
   EXPECT_GT(hits, 40);
   EXPECT_GT(frees, 40);
+  EXPECT_GT(contained, 10);
 }
 
-// A mesh link checked many times against one object: the first checks build a BVH of the object
-// triangles near the link, later ones use the whole object's BVH (CollisionWorld's switch once
-// the per-check BVHs have taken twice the object's triangles). The answers must be the same
-// as a fresh world's, whose one check always takes the first way, on every pose (a faceted
-// sphere the Franka body's box covers whole, the body moved around and through it).
+namespace {
+
+// The Franka Hand with its body replaced by a non-convex mesh: a 45 mm ball whose top cap is
+// pressed in into a crater (the cap mirrored about z = 15 mm), written as OBJ beside a copy of
+// the built-in URDF and YAML. It is closed and outward, and its hull is far larger than it, so
+// it is checked triangle against triangle.
+HandModel frankaWithDentedBody(const std::filesystem::path& dir) {
+  namespace fs = std::filesystem;
+  fs::create_directories(dir);
+  TriangleMesh body = raygrasp::makeIcosphereMesh(0.045, 3);
+  for (auto& v : body.vertices)
+    if (v.z() > 0.015) v.z() = 0.03 - v.z();
+  std::ofstream obj(dir / "dented.obj");
+  for (const auto& v : body.vertices) obj << "v " << v.x() << " " << v.y() << " " << v.z() << "\n";
+  for (const auto& t : body.triangles) obj << "f " << t[0] + 1 << " " << t[1] + 1 << " " << t[2] + 1 << "\n";
+  obj.close();
+  const fs::path data = fs::path(RAYGRASP_SOURCE_DIR) / "hand" / "data";
+  auto slurp = [](const fs::path& p) {
+    std::ifstream in(p);
+    return std::string(std::istreambuf_iterator<char>(in), {});
+  };
+  std::string urdf = slurp(data / "franka_hand.urdf");
+  const std::string stl = "package://franka_description/meshes/collision/hand.stl";
+  const auto at = urdf.find(stl);
+  EXPECT_NE(at, std::string::npos);
+  urdf.replace(at, stl.size(), (dir / "dented.obj").string());
+  std::ofstream(dir / "franka_hand.urdf") << urdf;
+  std::ofstream(dir / "franka_hand.yaml") << slurp(data / "franka_hand.yaml");
+  return HandModel::fromFile((dir / "franka_hand.yaml").string());
+}
+
+}  // namespace
+
+// The Franka body (convex to 0.74 mm of facet rounding; its hull adds 0.01 % to its volume) is
+// checked as a convex solid; the dented ball (its hull adds a third) as triangles.
+TEST(Collision, ConvexMeshLinksAreCheckedAsConvexSolids) {
+  const std::filesystem::path dir =
+      std::filesystem::temp_directory_path() / ("raygrasp_collision_test_convex_" + std::to_string(::getpid()));
+  const HandModel dented = frankaWithDentedBody(dir);
+  std::filesystem::remove_all(dir);
+  HandPose pose;
+  pose.reachable = true;
+  pose.joint_angles = {Eigen::VectorXd::Constant(1, 0.04), Eigen::VectorXd::Constant(1, 0.04)};
+  for (const auto& [hand, convex] : {std::pair<HandModel, bool>{HandModel::builtin("franka_hand"), true},
+                                     std::pair<HandModel, bool>{dented, false}}) {
+    int meshes = 0;
+    for (const auto& s : raygrasp::posedHandShapes(hand, pose))
+      if (s.type == raygrasp::HandShape::Type::Mesh) {
+        ++meshes;
+        EXPECT_EQ(raygrasp::meshIsConvexPolytope(s), convex) << s.link;
+      }
+    EXPECT_EQ(meshes, 1);
+  }
+}
+
+// A non-convex mesh link checked many times against one object: the first checks build a BVH of
+// the object triangles near the link, later ones use the whole object's BVH (CollisionWorld's
+// switch once the per-check BVHs have taken twice the object's triangles). The answers must be
+// the same as a fresh world's, whose first check of each pose builds only the per-check BVH.
 TEST(Collision, MeshLinkAnswersDoNotDependOnHowOftenTheObjectWasChecked) {
-  const HandModel h = HandModel::builtin("franka_hand");
+  const std::filesystem::path dir =
+      std::filesystem::temp_directory_path() / ("raygrasp_collision_test_" + std::to_string(::getpid()));
+  const HandModel h = frankaWithDentedBody(dir);
+  std::filesystem::remove_all(dir);
   const TriangleMesh ball = raygrasp::makeIcosphereMesh(0.03, 3);
   CollisionWorld shared;
   shared.setObject(ball);

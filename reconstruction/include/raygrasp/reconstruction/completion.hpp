@@ -32,6 +32,7 @@
 #include <string>
 #include <vector>
 
+#include "raygrasp/geometry/convex_hull.hpp"  // convexHullMesh, for the convex model
 #include "raygrasp/geometry/mesh.hpp"
 #include "raygrasp/geometry/point_cloud.hpp"
 #include "raygrasp/perception/camera.hpp"
@@ -183,11 +184,6 @@ bool inSeenFreeSpace(const Eigen::Vector3d& q, const CompletionEvidence& evidenc
 CompletionResult completeBySymmetry(const TriangleMesh& partial, const std::vector<Eigen::Vector3f>& object_points,
                                     const Plane& table, const Eigen::Vector3d& sensor_origin,
                                     const CompletionEvidence& evidence, const CompletionOptions& options = {});
-
-/// The convex hull of `points` as a closed, outward-oriented triangle mesh (Qhull). Optionally the
-/// index in `points` of each mesh vertex. InputError when there are fewer than 4 points, a
-/// non-finite one, or they are flat.
-TriangleMesh convexHullMesh(const std::vector<Eigen::Vector3d>& points, std::vector<int>* point_of_vertex = nullptr);
 
 /// Vertex colours for completed.ply: grey where every triangle around the vertex is seen, orange
 /// where one is completed.
