@@ -6,6 +6,7 @@
 #include <array>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <random>
@@ -20,9 +21,23 @@ struct CliRun {
   std::string out, err;
 };
 
-std::string tmpPath(const std::string& name) {
-  return ::testing::TempDir() + "/rg_quality_" + std::to_string(getpid()) + "_" + name;
+// This process's scratch folder, removed when its tests end.
+const std::string& scratchDir() {
+  static const std::string dir = [] {
+    const std::string d = ::testing::TempDir() + "/rg_quality_" + std::to_string(getpid());
+    std::filesystem::create_directories(d);
+    return d;
+  }();
+  return dir;
 }
+
+class RemoveScratch : public ::testing::Environment {
+ public:
+  void TearDown() override { std::filesystem::remove_all(scratchDir()); }
+};
+::testing::Environment* const kRemoveScratch = ::testing::AddGlobalTestEnvironment(new RemoveScratch);
+
+std::string tmpPath(const std::string& name) { return scratchDir() + "/" + name; }
 
 CliRun run(const std::string& args) {
   const std::string err_path = tmpPath("stderr.txt");
