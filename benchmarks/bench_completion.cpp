@@ -3,8 +3,10 @@
 // depth checks, the stitched model partial + mirror + seam strip + hole fills, completed contacts
 // ranked like seen ones), the scan flow's defaults (`default`: checked hypotheses, stitched
 // model, completed contacts weighted), the alpha wrap (`wrap`: the defaults with the
-// alpha-wrapped model), and the turn refinement (`turned`: the defaults with the symmetry plane
-// also turned where the free-space evidence favours it).
+// alpha-wrapped model), the turn refinement (`turned`: the defaults with the symmetry plane
+// also turned where the free-space evidence favours it), and the robust ranking (`robust`: the
+// defaults with two-finger grasps ranked by their margin with each friction cone shrunk by the
+// model's normal variation under the pad, grasp_ranking.hpp).
 //
 // Counters per object and model:
 //   completed_med_mm, completed_p95_mm  distance of the completed-only surface (triangles flagged
@@ -33,6 +35,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <map>
@@ -202,11 +205,44 @@ GraspVerdict judgeOnTruth(const nlohmann::json& grasp, const TriangleMesh& truth
   return out;
 }
 
+// RAYGRASP_BENCH_DUMP=1: every grasp of a view on stderr, one line each: whether it holds, its
+// antipodal margin, and per contact seen (S) or completed (C), the distance to the true mesh, the
+// distance to the nearest seen vertex, the §7 robustness, the angle between the model's and the
+// true normal, and the largest angle between that true normal and the true faces facing the same
+// way within the pad's 5 mm (a crease or an edge under the pad).
+void dumpGrasp(const std::string& name, int index, const nlohmann::json& grasp, const GraspVerdict& verdict,
+               const TriangleMesh& truth, const TriangleMesh& partial) {
+  const auto vec = [](const nlohmann::json& j) {
+    return Eigen::Vector3d(j[0].get<double>(), j[1].get<double>(), j[2].get<double>());
+  };
+  std::fprintf(stderr, "%s g%d holds %d margin %.1f true %.1f deg", name.c_str(), index, verdict.holds ? 1 : 0,
+               grasp.value("antipodal_margin_rad", 0.0) * 180 / M_PI, verdict.true_margin_rad * 180 / M_PI);
+  for (const auto& ct : grasp["contacts"]) {
+    const Eigen::Vector3d p = vec(ct["position"]), n_model = vec(ct["normal"]).normalized();
+    Eigen::Vector3d n_true;
+    const double d = closest(truth, p, &n_true);
+    double seen = std::numeric_limits<double>::infinity();
+    for (const auto& q : partial.vertices) seen = std::min(seen, (q - p).norm());
+    double spread = 0;
+    for (const auto& t : truth.triangles) {
+      const Eigen::Vector3d &a = truth.vertices[t[0]], &b = truth.vertices[t[1]], &c = truth.vertices[t[2]];
+      const Eigen::Vector3d n = (b - a).cross(c - a);
+      if (n.norm() < 1e-15 || n.dot(n_true) <= 0 || (closestOnTriangle(p, a, b, c) - p).norm() > 0.005) continue;
+      spread = std::max(spread, std::acos(std::clamp(n.normalized().dot(n_true), -1.0, 1.0)));
+    }
+    std::fprintf(stderr, " | %c %.2f mm, seen %.1f mm, rob %.2f, normal %.1f deg, true spread %.1f deg",
+                 ct.value("completed", false) ? 'C' : 'S', 1e3 * d, 1e3 * seen, ct.value("robustness", -1.0),
+                 std::acos(std::clamp(n_model.dot(n_true), -1.0, 1.0)) * 180 / M_PI, spread * 180 / M_PI);
+  }
+  std::fprintf(stderr, "\n");
+}
+
 enum class Variant {
   Unchecked,  // stitched model, no table/depth checks on the hypotheses, completed contacts count fully
   Default,    // the scan flow's defaults: checked hypotheses, stitched model, completed contacts weighted
   Wrap,       // the defaults with the alpha-wrapped model
   Turned,     // the defaults with the plane's turn refinement (CompletionOptions::turn_refinement_steps 4)
+  Robust,     // the defaults with two-finger grasps ranked by robustAntipodalMargin (ScanFlowOptions::patch_radius_m)
 };
 
 void BM_Completion(benchmark::State& state, const fs::path& mesh_path, int azimuth_deg, Variant variant) {
@@ -214,6 +250,7 @@ void BM_Completion(benchmark::State& state, const fs::path& mesh_path, int azimu
   ScanFlowOptions flow;
   flow.threads = 2;
   flow.write_picture = false;
+  if (variant == Variant::Robust) flow.patch_radius_m = -1;  // the pad's contact radius
   flow.completion_options.model = variant == Variant::Wrap ? CompletionModel::AlphaWrap : CompletionModel::Stitched;
   if (variant == Variant::Turned) flow.completion_options.turn_refinement_steps = 4;
   if (variant == Variant::Unchecked) {
@@ -296,6 +333,9 @@ void BM_Completion(benchmark::State& state, const fs::path& mesh_path, int azimu
     for (std::size_t gi = 0; gi < grasps.size(); ++gi) {
       const GraspVerdict verdict = judgeOnTruth(grasps[gi], v.truth_S);
       holding += verdict.holds ? 1 : 0;
+      if (std::getenv("RAYGRASP_BENCH_DUMP"))
+        dumpGrasp(mesh_path.stem().string() + " az" + std::to_string(azimuth_deg), static_cast<int>(gi), grasps[gi],
+                  verdict, v.truth_S, partial);
       if (gi != 0) continue;
       state.counters["grasp_max_mm"] = 1e3 * verdict.worst_m;
       state.counters["grasp_holds"] = verdict.holds ? 1 : 0;
@@ -322,7 +362,8 @@ int main(int argc, char** argv) {
     for (int az : {30, 150, 270})
       for (const auto& [label, variant] :
            {std::make_pair("unchecked", Variant::Unchecked), std::make_pair("default", Variant::Default),
-            std::make_pair("wrap", Variant::Wrap), std::make_pair("turned", Variant::Turned)})
+            std::make_pair("wrap", Variant::Wrap), std::make_pair("turned", Variant::Turned),
+            std::make_pair("robust", Variant::Robust)})
         benchmark::RegisterBenchmark(("BM_Completion/" + name + "/" + label + "/az" + std::to_string(az)).c_str(),
                                      BM_Completion, m, az, variant)
             ->Unit(benchmark::kMillisecond)

@@ -3,25 +3,86 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <string>
 
 #include "raygrasp/geometry/error.hpp"
+#include "raygrasp/grasping/robust_contact.hpp"
 
 namespace raygrasp {
+
+double contactNormalVariation(const RayCaster& model, const PlannedContact& contact, double radius_m, int rays) {
+  if (!(radius_m > 0)) return 0.0;
+  RobustnessOptions o;
+  o.radius_m = radius_m;
+  o.height_m = radius_m;
+  o.rays = rays;
+  o.footprint_plane = true;
+  o.validate();
+  const Eigen::Vector3d n = contact.contact.normal.normalized();
+  const RobustnessProbe probe = probeRobustness(model, contact.contact.position, n, o);
+  if (probe.footprint_hits < 3) return M_PI / 2;
+  const Eigen::Vector3d& m = probe.footprint_normal_W;
+  const double tilt = std::acos(std::clamp(m.dot(n), -1.0, 1.0));
+  // The footprint plane passes through the contact: its hits' distances from it, as the probe
+  // measured them, are in max_deviation_m only when every ray hit the sheet; re-measure from
+  // the hits alone.
+  const Eigen::Vector3d helper = std::abs(n.x()) < 0.9 ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitY();
+  const Eigen::Vector3d e1 = n.cross(helper).normalized(), e2 = n.cross(e1);
+  double farthest = 0.0;
+  for (int k = 0; k < rays; ++k) {
+    const double a = 2.0 * M_PI * k / rays;
+    const Eigen::Vector3d dir = std::cos(a) * e1 + std::sin(a) * e2;
+    RayHit hit;
+    if (!model.firstHit(contact.contact.position + radius_m * n + radius_m * dir, -n, &hit, 0.0, 2 * radius_m))
+      continue;
+    if (std::abs(hit.t - radius_m) >= radius_m) continue;  // another sheet
+    farthest = std::max(farthest, std::abs(m.dot(hit.point - contact.contact.position)));
+  }
+  return std::max(tilt, std::atan(farthest / radius_m));
+}
+
+double robustAntipodalMargin(const RayCaster& model, const PlannedGrasp& g, double radius_m) {
+  if (g.contacts.size() != 2 || !(radius_m > 0)) return g.antipodal_margin_rad;
+  const Eigen::Vector3d d = g.contacts[1].contact.position - g.contacts[0].contact.position;
+  if (!(d.norm() > 0)) return g.antipodal_margin_rad;
+  // The closing line points into the object at contact 0 and out of it at contact 1: it must lie
+  // in contact 0's cone about its inward normal and, reversed, in contact 1's.
+  const Eigen::Vector3d into[2] = {d.normalized(), -d.normalized()};
+  double worst = 0.0;
+  for (int i = 0; i < 2; ++i) {
+    const Contact& c = g.contacts[i].contact;
+    const double angle = std::acos(std::clamp(into[i].dot(-c.normal.normalized()), -1.0, 1.0));
+    worst = std::max(worst, angle + contactNormalVariation(model, g.contacts[i], radius_m));
+  }
+  return std::atan(g.friction) - worst;
+}
 
 double seenWeightedScore(const PlannedGrasp& g, double w) {
   const double key = g.contacts.size() == 2 ? g.antipodal_margin_rad : g.quality.value;
   int completed = 0;
   for (const PlannedContact& c : g.contacts) completed += c.completed ? 1 : 0;
-  // A negative key (never for accepted grasps) would rise when weighted: leave it as it is.
-  return key > 0 ? key * std::pow(w, completed) : key;
+  const double factor = std::pow(w, completed);
+  if (key >= 0) return key * factor;
+  return factor > 0 ? key / factor : -std::numeric_limits<double>::infinity();
 }
 
-void rankBySeenContacts(std::vector<PlannedGrasp>* grasps, double w, int max_grasps) {
+void rankBySeenContacts(std::vector<PlannedGrasp>* grasps, double w, int max_grasps, const RayCaster* model,
+                        double patch_radius_m) {
   if (!(w >= 0 && w <= 1)) throw InputError("completed contact weight must be in [0, 1], found " + std::to_string(w));
+  if (!(patch_radius_m >= 0)) throw InputError("patch radius must be >= 0 m, found " + std::to_string(patch_radius_m));
   std::vector<std::pair<double, std::size_t>> keys;
   keys.reserve(grasps->size());
-  for (std::size_t i = 0; i < grasps->size(); ++i) keys.emplace_back(seenWeightedScore((*grasps)[i], w), i);
+  for (std::size_t i = 0; i < grasps->size(); ++i) {
+    const PlannedGrasp& g = (*grasps)[i];
+    double key = seenWeightedScore(g, w);
+    if (model && patch_radius_m > 0 && g.contacts.size() == 2) {
+      PlannedGrasp robust = g;
+      robust.antipodal_margin_rad = robustAntipodalMargin(*model, g, patch_radius_m);
+      key = seenWeightedScore(robust, w);
+    }
+    keys.emplace_back(key, i);
+  }
   std::stable_sort(keys.begin(), keys.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
   std::vector<PlannedGrasp> out;
   const std::size_t keep = max_grasps > 0 ? std::min<std::size_t>(keys.size(), max_grasps) : keys.size();

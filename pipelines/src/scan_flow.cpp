@@ -104,6 +104,9 @@ void ScanFlowOptions::validate() const {
   if (max_grasps_per_object < 1) throw InputError("max grasps per object must be >= 1");
   if (!(completed_contact_weight >= 0 && completed_contact_weight <= 1))
     throw InputError("--completed-weight must be in [0, 1], found " + std::to_string(completed_contact_weight));
+  if (!(patch_radius_m <= 0.05))
+    throw InputError("patch radius must be <= 0.05 m (< 0: the pad's contact radius), found " +
+                     std::to_string(patch_radius_m));
   if (!(shell_m <= 0.1))
     throw InputError("shell must be <= 0.1 m (< 0: pad radius + one cell), found " + std::to_string(shell_m));
   if (!(silhouette_tolerance_m <= 0.05))
@@ -437,7 +440,14 @@ ObjectResult planObject(const SegmentedObject& obj, const SceneContext& scene, c
   oj["occupancy"] = occupancy_json;
   oj["grasps_seen_through"] = seen_through;
   oj["grasps_off_silhouette"] = off_silhouette;
-  rankBySeenContacts(&plan.grasps, options.completed_contact_weight, options.max_grasps_per_object);
+  // Two-finger grasps rank by their margin with each friction cone shrunk by the normal variation
+  // under the pad (grasp_ranking.hpp): a contact at a crease or on a rough patch of the model
+  // holds only if the normals around it do.
+  const double patch_radius = options.patch_radius_m >= 0 ? options.patch_radius_m : hand.padContactRadius_m();
+  std::optional<RayCaster> ranking_caster;
+  if (patch_radius > 0 && hand.numFingers() == 2 && !plan.grasps.empty()) ranking_caster.emplace(completion.mesh);
+  rankBySeenContacts(&plan.grasps, options.completed_contact_weight, options.max_grasps_per_object,
+                     ranking_caster ? &*ranking_caster : nullptr, patch_radius);
   oj["candidates_used"] = candidates_used;
   nlohmann::json pj = planResultToJson(plan, "object " + std::to_string(obj.id), hand.name(), po);
   pj.erase("timing");

@@ -1,11 +1,17 @@
 // Ranking by seen contacts: the key is the planner's key times weight^(completed contacts), worked
 // out by hand for a few grasps; weight 1 keeps the planner's order, 0 puts every grasp with a
-// completed contact last.
+// completed contact last. The robust margin's normal variation against surfaces whose normals
+// are known in closed form: a plane (0), a roof of slope theta seen from its ridge (theta), a
+// sphere (atan of its sagitta over the radius).
 #include "raygrasp/grasping/grasp_ranking.hpp"
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <limits>
+
 #include "raygrasp/geometry/error.hpp"
+#include "raygrasp/geometry/primitives.hpp"
 
 using namespace raygrasp;
 
@@ -26,6 +32,37 @@ PlannedGrasp hand4(int id, double q, int completed) {
   for (int i = 0; i < completed; ++i) g.contacts[i].completed = true;
   g.quality.value = q;
   return g;
+}
+// A square sheet of side 2 * half at height z (normal +z), split into a fine grid so that no
+// triangle edge happens to sit under the contact.
+TriangleMesh sheet(double half, double z) {
+  TriangleMesh m;
+  const int n = 8;
+  for (int i = 0; i <= n; ++i)
+    for (int j = 0; j <= n; ++j) m.vertices.emplace_back(-half + 2 * half * i / n, -half + 2 * half * j / n, z);
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j) {
+      const int a = i * (n + 1) + j, b = a + n + 1;
+      m.triangles.push_back({a, b, b + 1});
+      m.triangles.push_back({a, b + 1, a + 1});
+    }
+  return m;
+}
+// A roof along y with its ridge at z = 0, each side sloping down at `slope` rad (outward normals up
+// and to the side), 2 * half wide.
+TriangleMesh roof(double half, double slope) {
+  TriangleMesh m;
+  const double drop = half * std::tan(slope);
+  m.vertices = {{-half, -half, -drop}, {0, -half, 0}, {half, -half, -drop},
+                {-half, half, -drop},  {0, half, 0},  {half, half, -drop}};
+  m.triangles = {{0, 1, 4}, {0, 4, 3}, {1, 2, 5}, {1, 5, 4}};
+  return m;
+}
+PlannedContact at(const Eigen::Vector3d& p, const Eigen::Vector3d& n) {
+  PlannedContact c;
+  c.contact.position = p;
+  c.contact.normal = n.normalized();
+  return c;
 }
 std::vector<int> ids(const std::vector<PlannedGrasp>& gs) {
   std::vector<int> out;
@@ -61,4 +98,84 @@ TEST(GraspRanking, WeightOutsideZeroOneIsRefused) {
   std::vector<PlannedGrasp> gs = {jaw(0, 0.1, false, false)};
   EXPECT_THROW(rankBySeenContacts(&gs, 1.5, 0), InputError);
   EXPECT_THROW(rankBySeenContacts(&gs, -0.1, 0), InputError);
+}
+
+TEST(GraspRanking, NegativeKeysFallFurtherPerCompletedContact) {
+  EXPECT_DOUBLE_EQ(seenWeightedScore(jaw(0, -0.1, false, true), 0.5), -0.2);
+  EXPECT_DOUBLE_EQ(seenWeightedScore(jaw(0, -0.1, false, false), 0.5), -0.1);
+  EXPECT_EQ(seenWeightedScore(jaw(0, -0.1, true, false), 0.0), -std::numeric_limits<double>::infinity());
+}
+
+TEST(GraspRanking, NormalVariationIsZeroOnAPlane) {
+  const RayCaster box(makeBoxMesh(Eigen::Vector3d(0.05, 0.05, 0.05)));
+  EXPECT_NEAR(contactNormalVariation(box, at({0.001, 0.002, 0.05}, Eigen::Vector3d::UnitZ()), 0.005), 0.0, 1e-9);
+  // Radius 0: the contact's own normal is trusted.
+  EXPECT_EQ(contactNormalVariation(box, at({0, 0, 0.05}, Eigen::Vector3d::UnitZ()), 0.0), 0.0);
+}
+
+TEST(GraspRanking, NormalVariationOnARidgeIsTheSlope) {
+  // On the ridge with the mean (vertical) normal, the pad's circle spans both sides: the farthest
+  // hit lies r tan(slope) below the horizontal plane through the contact, the true normals are
+  // +-slope off the vertical.
+  for (double slope : {0.2, 0.5}) {
+    const RayCaster ridge(roof(0.05, slope));
+    EXPECT_NEAR(contactNormalVariation(ridge, at({0, 0.001, 0}, Eigen::Vector3d::UnitZ()), 0.005), slope, 1e-6)
+        << slope;
+  }
+}
+
+TEST(GraspRanking, NormalVariationOnASphereIsItsSagittaOverTheRadius) {
+  const double R = 0.03, r = 0.005;
+  const RayCaster ball(subdivideMidpoint(makeIcosphereMesh(R, 5)));
+  const Eigen::Vector3d n = Eigen::Vector3d(0.3, -0.2, 0.93).normalized();
+  const double expected = std::atan((R - std::sqrt(R * R - r * r)) / r);  // ~4.8 deg
+  EXPECT_NEAR(contactNormalVariation(ball, at(R * n, n), r), expected, 0.01);
+}
+
+TEST(GraspRanking, NormalVariationWithoutASheetAroundIsARightAngle) {
+  // On a 2 mm cube every ray of the 5 mm circle misses: no footprint plane to trust the normal by.
+  const RayCaster tiny(makeBoxMesh(Eigen::Vector3d(0.001, 0.001, 0.001)));
+  EXPECT_DOUBLE_EQ(contactNormalVariation(tiny, at({0, 0, 0.001}, Eigen::Vector3d::UnitZ()), 0.005), M_PI / 2);
+}
+
+TEST(GraspRanking, RobustMarginShrinksTheConeByTheVariation) {
+  // A slab: a sheet on top (z = 0.02, normal up), a ridge below it (the roof turned over, normal
+  // down at its ridge). The closing line is vertical: the planner's margin is atan(mu) at both
+  // contacts; the ridge's variation takes its slope off.
+  const double slope = 0.3, mu = 0.5;
+  TriangleMesh m = sheet(0.05, 0.02);
+  TriangleMesh under = roof(0.05, slope);
+  const int base = static_cast<int>(m.vertices.size());
+  for (auto v : under.vertices) m.vertices.emplace_back(v.x(), v.y(), -v.z());  // ridge at z = 0, pointing down
+  for (auto t : under.triangles) m.triangles.push_back({base + t[0], base + t[2], base + t[1]});
+  const RayCaster slab(m);
+  PlannedGrasp g;
+  g.friction = mu;
+  g.contacts = {at({0, 0.001, 0.02}, Eigen::Vector3d::UnitZ()), at({0, 0.001, 0}, -Eigen::Vector3d::UnitZ())};
+  g.antipodal_margin_rad = std::atan(mu);
+  EXPECT_NEAR(robustAntipodalMargin(slab, g, 0.005), std::atan(mu) - slope, 1e-6);
+  EXPECT_DOUBLE_EQ(robustAntipodalMargin(slab, g, 0.0), std::atan(mu));
+
+  // Ranked with the model, a flat pair with a smaller planner margin beats the ridge pair.
+  PlannedGrasp flat = g;
+  flat.candidate = 1;
+  flat.contacts = {at({0.03, 0.001, 0.02}, Eigen::Vector3d::UnitZ()),
+                   at({0.03, 0.001, 0.02 - 0.01}, -Eigen::Vector3d::UnitZ())};
+  g.candidate = 0;
+  // The flat pair's lower contact on a sheet of its own at z = 0.01 under x = 0.03.
+  TriangleMesh both = m;
+  TriangleMesh low = sheet(0.004, 0.0);
+  const int b2 = static_cast<int>(both.vertices.size());
+  for (auto v : low.vertices) both.vertices.emplace_back(v.x() + 0.03, v.y(), 0.01);
+  for (auto t : low.triangles) both.triangles.push_back({b2 + t[0], b2 + t[2], b2 + t[1]});
+  const RayCaster model(both);
+  flat.antipodal_margin_rad = std::atan(mu) - 0.1;
+  flat.contacts[1].contact.position.z() = 0.01;
+  std::vector<PlannedGrasp> gs = {g, flat};
+  std::vector<PlannedGrasp> plain = gs;
+  rankBySeenContacts(&plain, 0.5, 0);
+  EXPECT_EQ(ids(plain), (std::vector<int>{0, 1}));
+  rankBySeenContacts(&gs, 0.5, 0, &model, 0.003);
+  EXPECT_EQ(ids(gs), (std::vector<int>{1, 0}));
+  EXPECT_THROW(rankBySeenContacts(&gs, 0.5, 0, &model, -0.001), InputError);
 }

@@ -1,23 +1,47 @@
 #pragma once
 // Ranking of planned grasps by how much of them rests on measured surface (issue 16): a contact on
 // completed (hypothesised, unseen) surface counts for less, because the surface it presses on may
-// not be where the completion put it.
+// not be where the completion put it. Two-finger grasps rank by their antipodal margin with each
+// contact's friction cone shrunk by the normal variation of the surface its pad presses on
+// (Borst, Fischer & Hirzinger 1999, §7): the normal of the one triangle under a contact is
+// trusted only as far as the surface within the pad's radius is flat.
 
 #include <vector>
 
+#include "raygrasp/geometry/raycast.hpp"
 #include "raygrasp/grasping/planner.hpp"
 
 namespace raygrasp {
 
+/// How far the normal of the surface around a contact may differ from its triangle's (radians):
+/// the larger of the angle between the contact's normal and the pad-footprint plane's
+/// (probeRobustness with footprint_plane: the least-squares plane through the contact and the
+/// hits of `rays` rays cast back along the normal from a circle of radius `radius_m`) and the
+/// tilt atan(d / radius_m) of the farthest of those hits from that plane (d). Hits farther than
+/// the radius from the tangent plane belong to another sheet and misses to no surface: neither
+/// counts (they are the §7 robustness's business). 0 on a plane; pi / 2 when fewer than 3 rays
+/// hit the contact's sheet (no plane to trust the normal by).
+double contactNormalVariation(const RayCaster& model, const PlannedContact& contact, double radius_m, int rays = 8);
+
+/// The antipodal margin of a two-finger grasp with each contact's friction cone shrunk by its
+/// contactNormalVariation: atan(mu) minus the largest over the two contacts of (angle between the
+/// closing line and the inward normal + the variation). Equal to the planner's
+/// antipodal_margin_rad on flat patches; with radius 0, the planner's margin.
+double robustAntipodalMargin(const RayCaster& model, const PlannedGrasp& grasp, double radius_m);
+
 /// The ranking key of a planned grasp: the planner's own key (the quality value; the antipodal
 /// margin for two fingers, whose point-contact quality is 0) times
-/// completed_contact_weight ^ (number of contacts on completed surface).
+/// completed_contact_weight ^ (number of contacts on completed surface); a negative key is divided
+/// by that factor instead (it falls further), -infinity when the factor is 0.
 double seenWeightedScore(const PlannedGrasp& grasp, double completed_contact_weight);
 
 /// Sorts `grasps` by seenWeightedScore, best first (stable: equal keys keep the planner's order),
 /// and keeps the first `max_grasps` (<= 0: all). A weight of 1 keeps the planner's order; 0 puts
-/// every grasp with a contact on completed surface after every grasp without one. InputError when
-/// the weight is outside [0, 1].
-void rankBySeenContacts(std::vector<PlannedGrasp>* grasps, double completed_contact_weight, int max_grasps);
+/// every grasp with a contact on completed surface after every grasp without one. With `model`
+/// (the mesh the grasps were planned on) and a positive `patch_radius_m`, a two-finger grasp's key
+/// is its robustAntipodalMargin instead of the planner's margin. InputError when the weight is
+/// outside [0, 1] or the radius negative.
+void rankBySeenContacts(std::vector<PlannedGrasp>* grasps, double completed_contact_weight, int max_grasps,
+                        const RayCaster* model = nullptr, double patch_radius_m = 0.0);
 
 }  // namespace raygrasp

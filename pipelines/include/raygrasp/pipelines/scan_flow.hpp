@@ -111,6 +111,12 @@ struct ScanFlowOptions {
   /// Grasps rank by the planner's key times this per contact on completed (unseen) surface
   /// (grasping/grasp_ranking.hpp; `scan --completed-weight`). 1: completed contacts count fully.
   double completed_contact_weight = 0.5;
+  /// > 0: a two-finger grasp ranks by its antipodal margin with each contact's cone shrunk by the
+  /// normal variation of the model within this radius (robustAntipodalMargin); < 0: the same with
+  /// the hand's pad contact radius (HandModel::padContactRadius_m); 0 (default): the planner's
+  /// margin. Off by default: on the synthetic views of bench_completion (`robust`) it moves the
+  /// best grasp off creases onto completed surface that is farther from the truth (README).
+  double patch_radius_m = 0.0;
   /// A grasp with a contact on completed surface that does not project onto its object's seen
   /// silhouette within this (onSeenSilhouette) is dropped before a round is judged, like one
   /// with a contact in seen free space; < 0: no silhouette test.
