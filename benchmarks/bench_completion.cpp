@@ -230,9 +230,26 @@ void dumpGrasp(const std::string& name, int index, const nlohmann::json& grasp, 
       if (n.norm() < 1e-15 || n.dot(n_true) <= 0 || (closestOnTriangle(p, a, b, c) - p).norm() > 0.005) continue;
       spread = std::max(spread, std::acos(std::clamp(n.normalized().dot(n_true), -1.0, 1.0)));
     }
-    std::fprintf(stderr, " | %c %.2f mm, seen %.1f mm, rob %.2f, normal %.1f deg, true spread %.1f deg",
+    // The closing line's angle to the nearest true face's inward normal, and to the best-aligned
+    // true face within 1 mm (a pad pressing at a crease may press either face).
+    double line_nearest = 0, line_best = M_PI;
+    if (grasp["contacts"].size() == 2) {
+      const Eigen::Vector3d p0 = vec(grasp["contacts"][0]["position"]), p1 = vec(grasp["contacts"][1]["position"]);
+      const Eigen::Vector3d into = (&ct == &grasp["contacts"][0] ? 1.0 : -1.0) * (p1 - p0).normalized();
+      line_nearest = std::acos(std::clamp(into.dot(-n_true), -1.0, 1.0));
+      for (const auto& t : truth.triangles) {
+        const Eigen::Vector3d &a = truth.vertices[t[0]], &b = truth.vertices[t[1]], &c = truth.vertices[t[2]];
+        const Eigen::Vector3d n = (b - a).cross(c - a);
+        if (n.norm() < 1e-15 || (closestOnTriangle(p, a, b, c) - p).norm() > d + 0.001) continue;
+        line_best = std::min(line_best, std::acos(std::clamp(into.dot(-n.normalized()), -1.0, 1.0)));
+      }
+    }
+    std::fprintf(stderr,
+                 " | %c %.2f mm, seen %.1f mm, rob %.2f, normal %.1f deg, true spread %.1f deg, line to true normal "
+                 "%.1f (best within 1 mm %.1f) deg",
                  ct.value("completed", false) ? 'C' : 'S', 1e3 * d, 1e3 * seen, ct.value("robustness", -1.0),
-                 std::acos(std::clamp(n_model.dot(n_true), -1.0, 1.0)) * 180 / M_PI, spread * 180 / M_PI);
+                 std::acos(std::clamp(n_model.dot(n_true), -1.0, 1.0)) * 180 / M_PI, spread * 180 / M_PI,
+                 line_nearest * 180 / M_PI, line_best * 180 / M_PI);
   }
   std::fprintf(stderr, "\n");
 }
@@ -336,6 +353,21 @@ void BM_Completion(benchmark::State& state, const fs::path& mesh_path, int azimu
       if (std::getenv("RAYGRASP_BENCH_DUMP"))
         dumpGrasp(mesh_path.stem().string() + " az" + std::to_string(azimuth_deg), static_cast<int>(gi), grasps[gi],
                   verdict, v.truth_S, partial);
+      if (std::getenv("RAYGRASP_BENCH_DUMP") && grasps[gi].contains("triangles")) {
+        std::fprintf(stderr, "   parts:");
+        for (const auto& t : grasps[gi]["triangles"]) {
+          const int tt = t.get<int>();
+          const int np = static_cast<int>(partial.triangles.size());
+          double edge = 0;
+          if (tt >= 0 && tt < static_cast<int>(c.mesh.triangles.size()))
+            for (int e = 0; e < 3; ++e)
+              edge = std::max(
+                  edge, (c.mesh.vertices[c.mesh.triangles[tt][e]] - c.mesh.vertices[c.mesh.triangles[tt][(e + 1) % 3]])
+                            .norm());
+          std::fprintf(stderr, " %s/%.1f", tt < np ? "seen" : tt < 2 * np ? "mirror" : "seam/fill", 1e3 * edge);
+        }
+        std::fprintf(stderr, " (model %zu tris)\n", c.mesh.triangles.size());
+      }
       if (gi != 0) continue;
       state.counters["grasp_max_mm"] = 1e3 * verdict.worst_m;
       state.counters["grasp_holds"] = verdict.holds ? 1 : 0;

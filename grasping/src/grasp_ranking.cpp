@@ -67,28 +67,50 @@ double seenWeightedScore(const PlannedGrasp& g, double w) {
   return factor > 0 ? key / factor : -std::numeric_limits<double>::infinity();
 }
 
-void rankBySeenContacts(std::vector<PlannedGrasp>* grasps, double w, int max_grasps, const RayCaster* model,
-                        double patch_radius_m) {
+void rankGrasps(std::vector<PlannedGrasp>* grasps, const RankingOptions& o) {
+  const double w = o.completed_contact_weight;
   if (!(w >= 0 && w <= 1)) throw InputError("completed contact weight must be in [0, 1], found " + std::to_string(w));
-  if (!(patch_radius_m >= 0)) throw InputError("patch radius must be >= 0 m, found " + std::to_string(patch_radius_m));
-  std::vector<std::pair<double, std::size_t>> keys;
+  if (!(o.patch_radius_m >= 0))
+    throw InputError("patch radius must be >= 0 m, found " + std::to_string(o.patch_radius_m));
+  struct Key {
+    int bridging;
+    double score;
+    std::size_t index;
+  };
+  std::vector<Key> keys;
   keys.reserve(grasps->size());
   for (std::size_t i = 0; i < grasps->size(); ++i) {
     const PlannedGrasp& g = (*grasps)[i];
-    double key = seenWeightedScore(g, w);
-    if (model && patch_radius_m > 0 && g.contacts.size() == 2) {
+    double score = seenWeightedScore(g, w);
+    if (o.model && o.patch_radius_m > 0 && g.contacts.size() == 2) {
       PlannedGrasp robust = g;
-      robust.antipodal_margin_rad = robustAntipodalMargin(*model, g, patch_radius_m);
-      key = seenWeightedScore(robust, w);
+      robust.antipodal_margin_rad = robustAntipodalMargin(*o.model, g, o.patch_radius_m);
+      score = seenWeightedScore(robust, w);
     }
-    keys.emplace_back(key, i);
+    int bridging = 0;
+    for (const PlannedContact& c : g.contacts)
+      bridging += c.triangle >= 0 && static_cast<std::size_t>(c.triangle) < o.bridging_triangles.size() &&
+                  o.bridging_triangles[c.triangle] != 0;
+    keys.push_back({bridging, score, i});
   }
-  std::stable_sort(keys.begin(), keys.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
+  std::stable_sort(keys.begin(), keys.end(), [](const Key& a, const Key& b) {
+    return a.bridging != b.bridging ? a.bridging < b.bridging : a.score > b.score;
+  });
   std::vector<PlannedGrasp> out;
-  const std::size_t keep = max_grasps > 0 ? std::min<std::size_t>(keys.size(), max_grasps) : keys.size();
+  const std::size_t keep = o.max_grasps > 0 ? std::min<std::size_t>(keys.size(), o.max_grasps) : keys.size();
   out.reserve(keep);
-  for (std::size_t j = 0; j < keep; ++j) out.push_back(std::move((*grasps)[keys[j].second]));
+  for (std::size_t j = 0; j < keep; ++j) out.push_back(std::move((*grasps)[keys[j].index]));
   grasps->swap(out);
+}
+
+void rankBySeenContacts(std::vector<PlannedGrasp>* grasps, double w, int max_grasps, const RayCaster* model,
+                        double patch_radius_m) {
+  RankingOptions o;
+  o.completed_contact_weight = w;
+  o.max_grasps = max_grasps;
+  o.model = model;
+  o.patch_radius_m = patch_radius_m;
+  rankGrasps(grasps, o);
 }
 
 }  // namespace raygrasp

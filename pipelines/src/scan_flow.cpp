@@ -440,14 +440,21 @@ ObjectResult planObject(const SegmentedObject& obj, const SceneContext& scene, c
   oj["occupancy"] = occupancy_json;
   oj["grasps_seen_through"] = seen_through;
   oj["grasps_off_silhouette"] = off_silhouette;
-  // Two-finger grasps rank by their margin with each friction cone shrunk by the normal variation
-  // under the pad (grasp_ranking.hpp): a contact at a crease or on a rough patch of the model
-  // holds only if the normals around it do.
-  const double patch_radius = options.patch_radius_m >= 0 ? options.patch_radius_m : hand.padContactRadius_m();
+  // Ranking (grasp_ranking.hpp): grasps with fewer contacts on completed triangles longer than
+  // the longest seen edge first (those bridge unseen space: a seam strip, a hole fill, a hull
+  // face), then by the key weighted per completed contact; with patch_radius_m, two-finger keys
+  // have each friction cone shrunk by the normal variation under the pad.
+  RankingOptions ro;
+  ro.completed_contact_weight = options.completed_contact_weight;
+  ro.max_grasps = options.max_grasps_per_object;
+  ro.patch_radius_m = options.patch_radius_m >= 0 ? options.patch_radius_m : hand.padContactRadius_m();
   std::optional<RayCaster> ranking_caster;
-  if (patch_radius > 0 && hand.numFingers() == 2 && !plan.grasps.empty()) ranking_caster.emplace(completion.mesh);
-  rankBySeenContacts(&plan.grasps, options.completed_contact_weight, options.max_grasps_per_object,
-                     ranking_caster ? &*ranking_caster : nullptr, patch_radius);
+  if (ro.patch_radius_m > 0 && hand.numFingers() == 2 && !plan.grasps.empty()) {
+    ranking_caster.emplace(completion.mesh);
+    ro.model = &*ranking_caster;
+  }
+  ro.bridging_triangles = bridgingTriangles(completion, longestEdge(r.partial));
+  rankGrasps(&plan.grasps, ro);
   oj["candidates_used"] = candidates_used;
   nlohmann::json pj = planResultToJson(plan, "object " + std::to_string(obj.id), hand.name(), po);
   pj.erase("timing");

@@ -837,6 +837,24 @@ CompletionResult completeBySymmetry(const TriangleMesh& partial, const std::vect
   return res;
 }
 
+double longestEdge(const TriangleMesh& m) {
+  double out = 0.0;
+  for (const auto& t : m.triangles)
+    for (int k = 0; k < 3; ++k) out = std::max(out, (m.vertices[t[k]] - m.vertices[t[(k + 1) % 3]]).norm());
+  return out;
+}
+
+std::vector<std::uint8_t> bridgingTriangles(const CompletionResult& model, double seen_edge_m) {
+  std::vector<std::uint8_t> out(model.mesh.triangles.size(), 0);
+  for (std::size_t t = 0; t < out.size() && t < model.completed_triangles.size(); ++t) {
+    if (!model.completed_triangles[t]) continue;
+    const auto& f = model.mesh.triangles[t];
+    for (int k = 0; k < 3; ++k)
+      if ((model.mesh.vertices[f[k]] - model.mesh.vertices[f[(k + 1) % 3]]).norm() > seen_edge_m) out[t] = 1;
+  }
+  return out;
+}
+
 std::vector<Eigen::Vector3f> completionColours(const CompletionResult& completion) {
   std::vector<Eigen::Vector3f> colours(completion.mesh.vertices.size(), Eigen::Vector3f(0.75f, 0.75f, 0.75f));
   for (std::size_t t = 0; t < completion.mesh.triangles.size() && t < completion.completed_triangles.size(); ++t)

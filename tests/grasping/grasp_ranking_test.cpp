@@ -179,3 +179,25 @@ TEST(GraspRanking, RobustMarginShrinksTheConeByTheVariation) {
   EXPECT_EQ(ids(gs), (std::vector<int>{1, 0}));
   EXPECT_THROW(rankBySeenContacts(&gs, 0.5, 0, &model, -0.001), InputError);
 }
+
+TEST(GraspRanking, ContactsOnBridgingTrianglesRankLastWhateverTheKey) {
+  // Triangles 0-3; 2 and 3 bridge unseen space. Keys (weight 0.5): 0.40 * 0.25 = 0.10 with both
+  // contacts on bridging triangles, 0.30 * 0.5 = 0.15 with one, 0.05 on seen triangles only.
+  auto on = [](int id, double margin, int t0, int t1, bool c0, bool c1) {
+    PlannedGrasp g = jaw(id, margin, c0, c1);
+    g.contacts[0].triangle = t0;
+    g.contacts[1].triangle = t1;
+    return g;
+  };
+  std::vector<PlannedGrasp> gs = {on(0, 0.40, 2, 3, true, true), on(1, 0.30, 0, 2, false, true),
+                                  on(2, 0.05, 0, 1, false, false), on(3, 0.20, 1, -1, false, false)};
+  RankingOptions o;
+  o.completed_contact_weight = 0.5;
+  o.bridging_triangles = {0, 0, 1, 1};
+  std::vector<PlannedGrasp> tiers = gs;
+  rankGrasps(&tiers, o);
+  EXPECT_EQ(ids(tiers), (std::vector<int>{3, 2, 1, 0}));  // a contact without a triangle bridges nothing
+  o.bridging_triangles.clear();                           // without flags: by key, 0.20, 0.15, 0.10, 0.05
+  rankGrasps(&gs, o);
+  EXPECT_EQ(ids(gs), (std::vector<int>{3, 1, 0, 2}));
+}

@@ -729,3 +729,22 @@ TEST(Completion, RevolutionAndTurnOptionsAreChecked) {
   o.revolution_max_rms = 0;
   EXPECT_NO_THROW(o.validate());
 }
+
+// Bridging triangles: completed ones with an edge longer than the seen surface's longest. A seen
+// triangle of any size, and a completed one no longer than the seen edges, bridge nothing.
+TEST(Completion, BridgingTrianglesAreTheCompletedOnesLongerThanAnySeenEdge) {
+  CompletionResult c;
+  c.mesh.vertices = {{0, 0, 0}, {0.01, 0, 0}, {0, 0.01, 0}, {0.05, 0, 0}, {0, 0.05, 0}, {0.01, 0.01, 0}};
+  c.mesh.triangles = {{0, 1, 2},   // seen, 14 mm hypotenuse
+                      {1, 5, 2},   // completed, 10 / 10 / 14 mm
+                      {0, 3, 4},   // completed, 50 mm legs
+                      {0, 3, 4}};  // seen, however long
+  c.completed_triangles = {0, 1, 1, 0};
+  TriangleMesh seen;
+  seen.vertices = c.mesh.vertices;
+  seen.triangles = {c.mesh.triangles[0]};
+  EXPECT_NEAR(longestEdge(seen), 0.01 * std::sqrt(2.0), 1e-12);
+  EXPECT_EQ(bridgingTriangles(c, longestEdge(seen)), (std::vector<std::uint8_t>{0, 0, 1, 0}));
+  EXPECT_EQ(bridgingTriangles(c, 0.005), (std::vector<std::uint8_t>{0, 1, 1, 0}));
+  EXPECT_EQ(longestEdge(TriangleMesh{}), 0.0);
+}

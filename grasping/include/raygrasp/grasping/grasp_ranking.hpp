@@ -6,6 +6,7 @@
 // (Borst, Fischer & Hirzinger 1999, §7): the normal of the one triangle under a contact is
 // trusted only as far as the surface within the pad's radius is flat.
 
+#include <cstdint>
 #include <vector>
 
 #include "raygrasp/geometry/raycast.hpp"
@@ -35,12 +36,31 @@ double robustAntipodalMargin(const RayCaster& model, const PlannedGrasp& grasp, 
 /// by that factor instead (it falls further), -infinity when the factor is 0.
 double seenWeightedScore(const PlannedGrasp& grasp, double completed_contact_weight);
 
-/// Sorts `grasps` by seenWeightedScore, best first (stable: equal keys keep the planner's order),
-/// and keeps the first `max_grasps` (<= 0: all). A weight of 1 keeps the planner's order; 0 puts
-/// every grasp with a contact on completed surface after every grasp without one. With `model`
-/// (the mesh the grasps were planned on) and a positive `patch_radius_m`, a two-finger grasp's key
-/// is its robustAntipodalMargin instead of the planner's margin. InputError when the weight is
-/// outside [0, 1] or the radius negative.
+/// How rankGrasps orders an object's grasps.
+struct RankingOptions {
+  /// Per contact on completed surface, the key is multiplied by this (seenWeightedScore).
+  double completed_contact_weight = 0.5;
+  int max_grasps = 0;  ///< kept, best first (<= 0: all)
+  /// The mesh the grasps were planned on, and a radius > 0: a two-finger grasp's key is its
+  /// robustAntipodalMargin instead of the planner's margin.
+  const RayCaster* model = nullptr;
+  double patch_radius_m = 0.0;
+  /// Per triangle of that mesh, 1 where it bridges space no measurement supports (a completed
+  /// triangle longer than any seen one: a seam strip or hole fill across unseen space, a hull face
+  /// over it). A grasp with fewer contacts on such triangles ranks first, whatever its key: the
+  /// surface there is an interpolation, off the true one by up to its sagitta, which no seen or
+  /// mirrored point bounds. Empty: none.
+  std::vector<std::uint8_t> bridging_triangles;
+};
+
+/// Sorts `grasps` best first: fewest contacts on bridging triangles, then the largest
+/// seenWeightedScore (stable: equal keys keep the planner's order), and keeps the first
+/// `max_grasps`. A weight of 1 keeps the planner's order; 0 puts every grasp with a contact on
+/// completed surface after every grasp without one. InputError when the weight is outside [0, 1]
+/// or the radius negative.
+void rankGrasps(std::vector<PlannedGrasp>* grasps, const RankingOptions& options);
+
+/// rankGrasps with these options and no bridging triangles.
 void rankBySeenContacts(std::vector<PlannedGrasp>* grasps, double completed_contact_weight, int max_grasps,
                         const RayCaster* model = nullptr, double patch_radius_m = 0.0);
 

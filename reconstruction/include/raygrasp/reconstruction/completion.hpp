@@ -178,6 +178,16 @@ struct CompletionResult {
 bool inSeenFreeSpace(const Eigen::Vector3d& q, const CompletionEvidence& evidence, const Eigen::Vector3d& sensor_origin,
                      double tolerance_m);
 
+/// The longest edge of a mesh's triangles (0 for none).
+double longestEdge(const TriangleMesh& mesh);
+
+/// Per triangle of `model.mesh`, 1 where a completed triangle has an edge longer than
+/// `seen_edge_m` (pass the partial mesh's longestEdge): no seen triangle, nor its mirror image,
+/// is that long, so it spans space no measurement supports (a seam strip or hole fill across
+/// unseen space, a support prism's or convex model's face over it). Its surface is an
+/// interpolation whose error no seen point bounds (grasp_ranking.hpp ranks contacts there last).
+std::vector<std::uint8_t> bridgingTriangles(const CompletionResult& model, double seen_edge_m);
+
 /// Completes `partial` (scan frame) of the object whose seen points are `object_points`, standing
 /// on `table`, seen from `sensor_origin`.
 CompletionResult completeBySymmetry(const TriangleMesh& partial, const std::vector<Eigen::Vector3f>& object_points,
