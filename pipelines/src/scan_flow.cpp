@@ -104,6 +104,9 @@ void ScanFlowOptions::validate() const {
   if (max_grasps_per_object < 1) throw InputError("max grasps per object must be >= 1");
   if (!(completed_contact_weight >= 0 && completed_contact_weight <= 1))
     throw InputError("--completed-weight must be in [0, 1], found " + std::to_string(completed_contact_weight));
+  if (!(patch_radius_m <= 0.05))
+    throw InputError("patch radius must be <= 0.05 m (< 0: the pad's contact radius), found " +
+                     std::to_string(patch_radius_m));
   if (!(shell_m <= 0.1))
     throw InputError("shell must be <= 0.1 m (< 0: pad radius + one cell), found " + std::to_string(shell_m));
   if (!(silhouette_tolerance_m <= 0.05))
@@ -437,7 +440,21 @@ ObjectResult planObject(const SegmentedObject& obj, const SceneContext& scene, c
   oj["occupancy"] = occupancy_json;
   oj["grasps_seen_through"] = seen_through;
   oj["grasps_off_silhouette"] = off_silhouette;
-  rankBySeenContacts(&plan.grasps, options.completed_contact_weight, options.max_grasps_per_object);
+  // Ranking (grasp_ranking.hpp): grasps with fewer contacts on completed triangles longer than
+  // the longest seen edge first (those bridge unseen space: a seam strip, a hole fill, a hull
+  // face), then by the key weighted per completed contact; with patch_radius_m, two-finger keys
+  // have each friction cone shrunk by the normal variation under the pad.
+  RankingOptions ro;
+  ro.completed_contact_weight = options.completed_contact_weight;
+  ro.max_grasps = options.max_grasps_per_object;
+  ro.patch_radius_m = options.patch_radius_m >= 0 ? options.patch_radius_m : hand.padContactRadius_m();
+  std::optional<RayCaster> ranking_caster;
+  if (ro.patch_radius_m > 0 && hand.numFingers() == 2 && !plan.grasps.empty()) {
+    ranking_caster.emplace(completion.mesh);
+    ro.model = &*ranking_caster;
+  }
+  ro.bridging_triangles = bridgingTriangles(completion, longestEdge(r.partial));
+  rankGrasps(&plan.grasps, ro);
   oj["candidates_used"] = candidates_used;
   nlohmann::json pj = planResultToJson(plan, "object " + std::to_string(obj.id), hand.name(), po);
   pj.erase("timing");
