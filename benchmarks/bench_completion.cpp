@@ -145,8 +145,18 @@ struct View {
   std::string pcd;
 };
 
+// The rendered views, their PCD files removed when the benchmark ends.
+struct ViewCache {
+  std::map<std::string, View> views;
+  ~ViewCache() {
+    std::error_code ec;
+    for (const auto& [key, v] : views) fs::remove(v.pcd, ec);
+  }
+};
+
 const View& viewOf(const fs::path& mesh_path, int azimuth_deg) {
-  static std::map<std::string, View> cache;
+  static ViewCache views;
+  std::map<std::string, View>& cache = views.views;
   const std::string key = mesh_path.string() + "@" + std::to_string(azimuth_deg);
   auto it = cache.find(key);
   if (it != cache.end()) return it->second;
