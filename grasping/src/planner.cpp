@@ -1233,13 +1233,14 @@ void scoreStage(const PlanContext& c, CandidateRecord& rec) {
 
 // Local refinement of the approach generator's running best (issue 14, Fig. 7; as GraspIt!'s
 // planners and Simox's grasp refinement search around a grasp for a better one): every
-// accepted candidate that ranks above all accepted candidates before it is re-placed
-// refine_steps times per round: turned about the approach axis (N(0, 0.15 rad)) and tilted
+// accepted candidate among the refine_top (2) best of the accepted candidates up to it is
+// re-placed refine_steps times per round: turned about the approach axis (N(0, 0.15 rad)) and tilted
 // (N(0, 0.08 rad)) about its contacts' centroid, shifted across and along the approach
 // (N(0, 3 mm) each), the steps halving each round. Each placement must be free in the grasp's
 // preshape; it is closed from there and scored as a candidate is. The best that ranks higher
 // replaces the grasp (ties: the lower step), so the plan's best climbs towards its local optimum
-// and plans of different seeds end nearer one another. Whether candidate i is refined depends on
+// and plans of different seeds end nearer one another; the second best gives a plan whose best
+// sits in a poor basin a second one to climb in. Whether candidate i is refined depends on
 // the candidates 0..i only, and its steps' draws on (seed, i, round) only, so candidate i still
 // depends on (seed, i) alone (a plan of n candidates is the first n of a longer one) and the
 // result is the same for any thread count (every step fills its own slot). Power grasps (link
@@ -1247,12 +1248,19 @@ void scoreStage(const PlanContext& c, CandidateRecord& rec) {
 void refineStage(const PlanContext& c, std::vector<CandidateRecord>& records) {
   const PlannerOptions& o = c.o;
   if (!o.refine || o.refine_steps <= 0 || o.refine_rounds <= 0) return;
-  // The candidates that rank above every accepted candidate before them (the running best).
+  // The candidates among the refine_top best of the accepted candidates up to them: a candidate
+  // is refined unless refine_top accepted candidates before it rank at least as high (`top`
+  // holds the refine_top highest scores so far, highest first).
   std::vector<int> best;
-  double running = -std::numeric_limits<double>::infinity();
+  std::vector<double> top;
   for (int i = 0; i < static_cast<int>(records.size()); ++i) {
-    if (records[i].outcome != CandidateOutcome::Accepted || !(records[i].score > running)) continue;
-    running = records[i].score;
+    if (records[i].outcome != CandidateOutcome::Accepted) continue;
+    const double score = records[i].score;
+    const auto at = std::find_if(top.begin(), top.end(), [score](double v) { return v < score; });
+    const bool ranks = at - top.begin() < o.refine_top;
+    top.insert(at, score);
+    if (static_cast<int>(top.size()) > o.refine_top) top.pop_back();
+    if (!ranks) continue;
     if (std::none_of(records[i].grasp.contacts.begin(), records[i].grasp.contacts.end(),
                      [](const PlannedContact& pc) { return !pc.link.empty(); }))
       best.push_back(i);
@@ -1513,8 +1521,9 @@ void PlannerOptions::validate() const {
   if (!(approach_tilt_rad >= 0.0 && approach_tilt_rad <= 1.0)) fail("approach tilt must be in [0, 1] rad");
   if (!std::isfinite(standoff_max_m) || standoff_max_m > 1.0) fail("standoff max must be finite and <= 1 m");
   if (jaw_rolls < 1 || jaw_rolls > 64) fail("jaw rolls must be 1..64, found " + std::to_string(jaw_rolls));
-  if (refine_steps < 0 || refine_steps > 64 || refine_rounds < 0 || refine_rounds > 16)
-    fail("refinement must be 0..64 steps, 0..16 rounds");
+  if (refine_steps < 0 || refine_steps > 64 || refine_rounds < 0 || refine_rounds > 16 || refine_top < 1 ||
+      refine_top > 64)
+    fail("refinement must be 0..64 steps, 0..16 rounds, 1..64 of the running best");
   if (!view_point_W.allFinite() && !view_point_W.hasNaN()) fail("view point must be finite or NaN");
 }
 

@@ -494,10 +494,10 @@ TEST_P(EveryGenerator, CandidatePrefixDoesNotDependOnN) {
 
 TEST(Planner, RefinementRaisesOnlyTheRunningBestAndKeepsThePrefix) {
   // The approach generator's local refinement (issue 14) against the same plan without it:
-  // every outcome is the same, a candidate's score changes only when it ranked above every
-  // accepted candidate before it (the running best, from the unrefined plan) and then never
-  // drops; on a soup-can-sized cylinder some running best rises (the refinement does something);
-  // and a plan of 40 candidates is the first 40 of a plan of 100.
+  // every outcome is the same, a candidate's score changes only when fewer than refine_top
+  // accepted candidates before it scored at least as high in the unrefined plan (counted here
+  // over all pairs) and then never drops; on a soup-can-sized cylinder some of them rise (the
+  // refinement does something); and a plan of 40 candidates is the first 40 of a plan of 100.
   const HandModel hand = HandModel::load("dlr4");
   const TriangleMesh can = makeCylinderMesh(0.033, 0.1, 48);
   PlannerOptions o;
@@ -505,29 +505,38 @@ TEST(Planner, RefinementRaisesOnlyTheRunningBestAndKeepsThePrefix) {
   o.num_candidates = 100;
   o.refine = false;
   const PlanResult plain = planGrasps(can, hand, o);
-  o.refine = true;
-  const PlanResult refined = planGrasps(can, hand, o);
-  ASSERT_EQ(plain.outcomes.size(), refined.outcomes.size());
-  double running = -1.0;
-  int raised = 0;
-  for (std::size_t i = 0; i < plain.outcomes.size(); ++i) {
-    EXPECT_EQ(plain.outcomes[i], refined.outcomes[i]) << i;
-    const double before = plain.candidate_quality[i], after = refined.candidate_quality[i];
-    const bool leads = plain.outcomes[i] == CandidateOutcome::Accepted && before > running;
-    if (plain.outcomes[i] == CandidateOutcome::Accepted) running = std::max(running, before);
-    if (!leads) {
-      EXPECT_EQ(before, after) << i;
-      continue;
+  for (int top : {1, 2, 3}) {
+    SCOPED_TRACE(top);
+    o.num_candidates = 100;
+    o.refine = true;
+    o.refine_top = top;
+    const PlanResult refined = planGrasps(can, hand, o);
+    ASSERT_EQ(plain.outcomes.size(), refined.outcomes.size());
+    int raised = 0, leaders = 0;
+    for (std::size_t i = 0; i < plain.outcomes.size(); ++i) {
+      EXPECT_EQ(plain.outcomes[i], refined.outcomes[i]) << i;
+      const double before = plain.candidate_quality[i], after = refined.candidate_quality[i];
+      int at_least_as_high = 0;
+      for (std::size_t j = 0; j < i; ++j)
+        at_least_as_high +=
+            plain.outcomes[j] == CandidateOutcome::Accepted && plain.candidate_quality[j] >= before ? 1 : 0;
+      const bool leads = plain.outcomes[i] == CandidateOutcome::Accepted && at_least_as_high < top;
+      if (!leads) {
+        EXPECT_EQ(before, after) << i;
+        continue;
+      }
+      ++leaders;
+      EXPECT_GE(after, before) << i;
+      raised += after > before ? 1 : 0;
     }
-    EXPECT_GE(after, before) << i;
-    raised += after > before ? 1 : 0;
-  }
-  EXPECT_GE(raised, 1);
-  o.num_candidates = 40;
-  const PlanResult prefix = planGrasps(can, hand, o);
-  for (int i = 0; i < 40; ++i) {
-    EXPECT_EQ(prefix.outcomes[i], refined.outcomes[i]) << i;
-    EXPECT_EQ(prefix.candidate_quality[i], refined.candidate_quality[i]) << i;
+    EXPECT_GE(raised, 1);
+    EXPECT_GE(leaders, top);  // the first refine_top accepted candidates lead
+    o.num_candidates = 40;
+    const PlanResult prefix = planGrasps(can, hand, o);
+    for (int i = 0; i < 40; ++i) {
+      EXPECT_EQ(prefix.outcomes[i], refined.outcomes[i]) << i;
+      EXPECT_EQ(prefix.candidate_quality[i], refined.candidate_quality[i]) << i;
+    }
   }
 }
 

@@ -78,15 +78,18 @@ struct PlannerOptions {
   /// reach beyond the palm origin.
   double standoff_max_m = -1.0;
   /// Approach generator: local refinement of the running best (GraspIt!-style hill climbing,
-  /// issue 14): every accepted candidate that ranks above all accepted candidates before it is
-  /// re-placed refine_steps times per round (the hand turned about the approach and tilted about
-  /// the contacts' centroid, shifted across and along the approach; the steps halve each round),
-  /// closed again from the same preshape, and the best closing that ranks higher replaces it.
+  /// issue 14): every accepted candidate that ranks above all but at most refine_top - 1 of the
+  /// accepted candidates before it (among the refine_top best so far) is re-placed refine_steps times per round (the
+  /// hand turned about the approach and tilted about the contacts' centroid, shifted across and along the approach; the
+  /// steps halve each round), closed again from the same preshape, and the best closing that ranks higher replaces it.
   /// Which candidates are refined depends on the candidates before them only, so candidate i
   /// still depends on (seed, i) alone. false: off.
   bool refine = true;
   int refine_steps = 6;
   int refine_rounds = 3;
+  /// Refining the second best so far as well gives a plan a second basin to climb in: the worst
+  /// of 100 seeds' best of 100 (Fig. 7) ends nearer the best for ~10 % more plan time.
+  int refine_top = 2;
   /// Antipodal generator: rolls of the jaw about the pair's axis tried per candidate (evenly
   /// spaced from a random one), the first whose open jaw is free is closed. A roll whose palm
   /// would be inside the object (the ray from the pair's midpoint towards the palm leaves the
