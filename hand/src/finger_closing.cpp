@@ -5,6 +5,8 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <utility>
+#include <vector>
 
 #include "hand_impl.hpp"
 #include "raygrasp/geometry/error.hpp"
@@ -215,12 +217,12 @@ FingerClosing closeFinger(const HandModel& hand, int finger, const Eigen::Isomet
   const double horizon = V + r + 0.01;
 
   FingerClosing out;
-  auto clearance = [&](double t) {
+  auto clearance = [&](double t, double reach) {
     const Eigen::VectorXd q = closingPath(hand, finger, q_preshape, t);
     const Eigen::Vector3d c = X_WH * fingerTipPose_H(m, finger, q).translation();
     Clearance cl;
     ++out.queries;
-    if (scene.object->closestPoint(c, &cl.closest, horizon)) {
+    if (scene.object->closestPoint(c, &cl.closest, reach)) {
       cl.has_closest = true;
       cl.value = cl.closest.distance - r;
     }
@@ -236,13 +238,16 @@ FingerClosing closeFinger(const HandModel& hand, int finger, const Eigen::Isomet
   const double tol = options.contact_tolerance_m;
 
   double t = 0.0;
-  Clearance cl = clearance(0.0);
+  Clearance cl = clearance(0.0, horizon);
   bool stopped = cl.value <= tol;
   if (!stopped && V > 0.0) {
     for (int step = 0; step < options.max_steps && t < 1.0; ++step) {
       const double dt = std::max(cl.value, 0.25 * r) / V;
       const double t_next = std::min(1.0, t + dt);
-      const Clearance next = clearance(t_next);
+      // The pad moves at most V dt, so the object is within d(t) + V dt of it at t_next: a query
+      // that far (and a pad radius more, for rounding) finds what one to the horizon finds.
+      const Clearance next =
+          clearance(t_next, cl.has_closest ? std::min(horizon, cl.closest.distance + V * (t_next - t) + r) : horizon);
       if (next.value > tol) {
         t = t_next;
         cl = next;
@@ -253,7 +258,11 @@ FingerClosing closeFinger(const HandModel& hand, int finger, const Eigen::Isomet
       Clearance at_lo = cl, at_hi = next;
       for (int b = 0; b < options.bisection_steps; ++b) {
         const double mid = 0.5 * (lo + hi);
-        const Clearance c = clearance(mid);
+        // Likewise from hi: within d(hi) + V (hi - mid), far fewer triangles once the bracket
+        // is small.
+        const double reach =
+            at_hi.has_closest ? std::min(horizon, at_hi.closest.distance + V * (hi - mid) + r) : horizon;
+        const Clearance c = clearance(mid, reach);
         if (c.value > tol) {
           lo = mid;
           at_lo = c;
@@ -362,23 +371,52 @@ FingerClosing closeFinger(const HandModel& hand, int finger, const Eigen::Isomet
 
 namespace {
 
-// Whether the segment x + t a, t in [0, t_max], meets the box (slab test; the box is grown by
-// a micrometre so that a ray grazing a face is still cast).
-bool segmentMeetsBox(const Eigen::AlignedBox3d& box, const Eigen::Vector3d& x, const Eigen::Vector3d& a, double t_max) {
+// Where the segment x + t a, t in [0, t_max], enters the box (slab test; the box is grown by a
+// micrometre so that a ray grazing a face is still cast); +inf if it misses the box.
+double segmentBoxEntry(const Eigen::AlignedBox3d& box, const Eigen::Vector3d& x, const Eigen::Vector3d& a,
+                       double t_max) {
+  const double miss = std::numeric_limits<double>::infinity();
   double lo = 0.0, hi = t_max;
   for (int d = 0; d < 3; ++d) {
     const double b0 = box.min()[d] - 1e-6, b1 = box.max()[d] + 1e-6;
     if (std::abs(a[d]) < 1e-300) {
-      if (x[d] < b0 || x[d] > b1) return false;
+      if (x[d] < b0 || x[d] > b1) return miss;
       continue;
     }
     double t0 = (b0 - x[d]) / a[d], t1 = (b1 - x[d]) / a[d];
     if (t0 > t1) std::swap(t0, t1);
     lo = std::max(lo, t0);
     hi = std::min(hi, t1);
-    if (lo > hi) return false;
+    if (lo > hi) return miss;
   }
-  return true;
+  return lo;
+}
+
+// The sphere's front points' cos and sin: two polar angles (~52 and ~86 deg off the front), six
+// azimuths each (k pi / 3, the outer ring turned by pi / 6), and a cylinder's side, computed once.
+struct FrontTrig {
+  double cos_polar[2], sin_polar[2], cos_az[2][6], sin_az[2][6];
+  double cos_around[8], sin_around[8];  // a cylinder's 8 points around
+  FrontTrig() {
+    for (int k = 0; k < 8; ++k) {
+      cos_around[k] = std::cos(2.0 * M_PI * k / 8);
+      sin_around[k] = std::sin(2.0 * M_PI * k / 8);
+    }
+    const double polar[2] = {0.9, 1.5};
+    for (int r = 0; r < 2; ++r) {
+      cos_polar[r] = std::cos(polar[r]);
+      sin_polar[r] = std::sin(polar[r]);
+      for (int k = 0; k < 6; ++k) {
+        const double az = k * M_PI / 3.0 + (r == 1 ? M_PI / 6.0 : 0.0);
+        cos_az[r][k] = std::cos(az);
+        sin_az[r][k] = std::sin(az);
+      }
+    }
+  }
+};
+const FrontTrig& frontTrig() {
+  static const FrontTrig trig;
+  return trig;
 }
 
 // Points on the front (facing a) of a posed primitive, spaced <= h.
@@ -393,12 +431,10 @@ void frontPoints(const HandShape& s, const Eigen::Vector3d& a, double h, std::ve
       const double rad = s.size.x();
       add(rad * a_S);
       const Eigen::Vector3d e1 = a_S.unitOrthogonal(), e2 = a_S.cross(e1);
-      for (double polar : {0.9, 1.5}) {  // ~52 and ~86 deg off the front
-        for (int k = 0; k < 6; ++k) {
-          const double az = k * M_PI / 3.0 + (polar > 1.0 ? M_PI / 6.0 : 0.0);
-          add(rad * (std::cos(polar) * a_S + std::sin(polar) * (std::cos(az) * e1 + std::sin(az) * e2)));
-        }
-      }
+      const FrontTrig& trig = frontTrig();
+      for (int r = 0; r < 2; ++r)
+        for (int k = 0; k < 6; ++k)
+          add(rad * (trig.cos_polar[r] * a_S + trig.sin_polar[r] * (trig.cos_az[r][k] * e1 + trig.sin_az[r][k] * e2)));
       break;
     }
     case HandShape::Type::Box: {
@@ -412,11 +448,11 @@ void frontPoints(const HandShape& s, const Eigen::Vector3d& a, double h, std::ve
       const double rad = s.size.x(), len = s.size.y();
       const int ns = steps(len);
       constexpr int kAround = 8;
+      const FrontTrig& trig = frontTrig();
       for (int i = 0; i <= ns; ++i) {
         const double z = -0.5 * len + len * i / ns;
         for (int k = 0; k < kAround; ++k) {
-          const double az = 2.0 * M_PI * k / kAround;
-          const Eigen::Vector3d radial(std::cos(az), std::sin(az), 0.0);
+          const Eigen::Vector3d radial(trig.cos_around[k], trig.sin_around[k], 0.0);
           if (radial.dot(a_S) < -1e-6 && i != 0 && i != ns) continue;  // the back of the side
           add(Eigen::Vector3d(rad * radial.x(), rad * radial.y(), z));
         }
@@ -458,6 +494,8 @@ double approachDistance(const HandModel& hand, const Eigen::Isometry3d& X_WH,
   std::vector<Eigen::Vector3d> pts;
   std::vector<const HandShape*> part;  // the shape each point lies on
   const std::vector<HandShape> shapes = posedHandShapes(hand, pose);
+  pts.reserve(64 * shapes.size());
+  part.reserve(64 * shapes.size());
   for (const HandShape& s : shapes) {
     if (palm_only && s.finger >= 0) continue;
     frontPoints(s, a_W, spacing_m, &pts);
@@ -466,18 +504,33 @@ double approachDistance(const HandModel& hand, const Eigen::Isometry3d& X_WH,
   const double inf = std::numeric_limits<double>::infinity();
   double plane_best = inf, object_best = inf;
   const bool plane = scene.has_support && scene.support_W.normal.dot(a_W) < -1e-12;
+  // The rays are cast in the order their segments enter the object's box (their index on a
+  // tie): a ray entering it beyond the nearest hit so far cannot meet the object nearer, so
+  // the rest are not cast. The result is that of casting every ray: the nearest hit, and among
+  // equally near ones the lowest point's (each ray reaches to just past the nearest hit so far).
+  std::vector<std::pair<double, int>> order;
+  order.reserve(pts.size());
+  const bool boxed = !scene.object_box.isEmpty();
   for (std::size_t i = 0; i < pts.size(); ++i) {
     const Eigen::Vector3d& x = pts[i];
     if (plane) {
       const double t = scene.support_W.signedDistance(x) / -scene.support_W.normal.dot(a_W);
       plane_best = std::min(plane_best, std::max(0.0, t));
     }
-    const double reach = std::min(object_best, max_m);
-    if (!scene.object_box.isEmpty() && !segmentMeetsBox(scene.object_box, x, a_W, reach)) continue;
+    const double entry = boxed ? segmentBoxEntry(scene.object_box, x, a_W, max_m) : 0.0;
+    if (entry < inf) order.emplace_back(entry, static_cast<int>(i));
+  }
+  std::sort(order.begin(), order.end());
+  int best_i = -1;
+  for (const auto& [entry, i] : order) {
+    const double reach = object_best < max_m ? std::nextafter(object_best, inf) : max_m;
+    if (entry > reach) break;
+    const Eigen::Vector3d& x = pts[i];
     RayHit h;
     if (rays != nullptr) ++*rays;
-    if (scene.object->firstHit(x, a_W, &h, 0.0, reach) && h.t < object_best) {
+    if (scene.object->firstHit(x, a_W, &h, 0.0, reach) && (h.t < object_best || (h.t == object_best && i < best_i))) {
       object_best = h.t;
+      best_i = i;
       if (first != nullptr) {
         first->p_W = h.point;
         first->n_W = h.normal;

@@ -7,6 +7,7 @@
 
 #include "raygrasp/geometry/error.hpp"
 #include "raygrasp/geometry/primitives.hpp"
+#include "raygrasp/geometry/random.hpp"
 #include "raygrasp/hand/collision.hpp"
 #include "raygrasp/hand/kinematics.hpp"
 
@@ -208,6 +209,51 @@ TEST(FingerClosing, ApproachDistanceIsTheGapBetweenTheLowestHandPointAndTheTable
   EXPECT_NEAR(approachDistance(hand, X, open, -Eigen::Vector3d::UnitZ(), scene, 1.0), lowest - 0.05, 1e-9);
   // Nothing within reach: infinite.
   EXPECT_TRUE(std::isinf(approachDistance(hand, X, open, Eigen::Vector3d::UnitZ(), ClosingScene{&caster}, 1.0)));
+}
+
+TEST(FingerClosing, ApproachDistanceWithTheObjectBoxCastsWhatMatters) {
+  // The object's box lets approachDistance skip rays that miss it and stop once the rest enter
+  // it beyond the nearest hit: against the same scene without a box (every ray cast, in order),
+  // the distances, the object distance and the first hit are the same, with fewer rays, for
+  // dlr4 approaching a cylinder from random poses (seeded).
+  const HandModel hand = HandModel::load("dlr4");
+  const std::vector<Eigen::VectorXd> open = hand.preshapeJoints("spherical");
+  const TriangleMesh can = makeCylinderMesh(0.04, 0.12, 32);
+  const RayCaster caster(can);
+  ClosingScene boxed;
+  boxed.object = &caster;
+  boxed.object_box = Eigen::AlignedBox3d(Eigen::Vector3d(-0.04, -0.04, -0.06), Eigen::Vector3d(0.04, 0.04, 0.06));
+  boxed.has_support = true;
+  boxed.support_W = Plane{Eigen::Vector3d::UnitZ(), 0.06};
+  ClosingScene plain = boxed;
+  plain.object_box = Eigen::AlignedBox3d();
+  SplitMix64 rng(7);
+  int met = 0, fewer = 0;
+  for (int k = 0; k < 40; ++k) {
+    const Eigen::Vector3d a = Eigen::Vector3d(rng.normal(), rng.normal(), rng.normal()).normalized();
+    Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+    X.linear() = (Eigen::Quaterniond::FromTwoVectors(hand.approachAxis_H(), a) *
+                  Eigen::AngleAxisd(rng.uniform(0.0, 2.0 * M_PI), hand.approachAxis_H()))
+                     .toRotationMatrix();
+    X.translation() = -0.4 * a + 0.03 * Eigen::Vector3d(rng.normal(), rng.normal(), rng.normal());
+    int rays_boxed = 0, rays_plain = 0;
+    double object_boxed = 0.0, object_plain = 0.0;
+    ApproachHit first_boxed, first_plain;
+    const double d_boxed =
+        approachDistance(hand, X, open, a, boxed, 1.0, 0.01, &rays_boxed, &object_boxed, &first_boxed);
+    const double d_plain =
+        approachDistance(hand, X, open, a, plain, 1.0, 0.01, &rays_plain, &object_plain, &first_plain);
+    EXPECT_EQ(d_boxed, d_plain) << k;
+    EXPECT_EQ(object_boxed, object_plain) << k;
+    EXPECT_EQ(first_boxed.triangle, first_plain.triangle) << k;
+    EXPECT_EQ(first_boxed.link, first_plain.link) << k;
+    EXPECT_EQ(first_boxed.p_W, first_plain.p_W) << k;
+    EXPECT_LE(rays_boxed, rays_plain) << k;
+    met += std::isfinite(object_plain) ? 1 : 0;
+    fewer += rays_boxed < rays_plain ? 1 : 0;
+  }
+  EXPECT_GE(met, 10);  // the poses do meet the can
+  EXPECT_GE(fewer, 10);
 }
 
 TEST(FingerClosing, RejectsBadInput) {
