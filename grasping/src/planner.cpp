@@ -346,6 +346,7 @@ struct PlanContext {
   std::vector<std::shared_ptr<const std::vector<DiskFit>>> disk_fits;  ///< per preshape (cachedDiskFits)
   std::vector<bool> judged;            ///< per preshape: it takes some round section, so its fits decide where it goes
   std::vector<double> palm_clearance;  ///< per preshape: the pads' midpoint ahead of the palm's front
+  std::vector<ApproachFront> fronts;   ///< per preshape: approachDistance's ray origins along the approach axis
   double max_opening = 0.0;            ///< the widest preshape opening (PadSpan::opening)
   PlanContext(const TriangleMesh& m, const HandModel& h, const PlannerOptions& opt) : mesh(m), hand(h), o(opt) {}
 };
@@ -991,7 +992,7 @@ void approachStage(const PlanContext& c, int i, CandidateRecord& rec) {
     const double far = c.diag + 0.5;  // behind the object, farther than any hand part reaches
     int rays = 0;
     double to_object = 0.0;
-    const double d = approachDistance(c.hand, X, q_pre, a, c.scene, 2.0 * far + c.diag, 0.01, &rays, &to_object);
+    const double d = approachDistance(c.fronts[preshape], X, a, c.scene, 2.0 * far + c.diag, &rays, &to_object);
     rec.rays += rays;
     if (!std::isfinite(to_object)) {
       if (power()) return;
@@ -1637,6 +1638,7 @@ PlanResult planGrasps(const TriangleMesh& mesh_W, const HandModel& hand, const P
       double mid = 0.0;
       for (int f = 0; f < k; ++f) mid += fingertipFK(hand, f, c.preshapes[j][f]).p_H.dot(z) / k;
       c.palm_clearance.push_back(std::isfinite(front) ? mid - front : std::numeric_limits<double>::infinity());
+      c.fronts.push_back(approachFront(hand, c.preshapes[j], z, 0.01));
     }
     // Fingers tied across fingers (union of the couplings' finger pairs).
     std::vector<int> group(k);

@@ -256,7 +256,9 @@ FingerClosing closeFinger(const HandModel& hand, int finger, const Eigen::Isomet
       // The pad touches between t (clear) and t_next: bisect to the last clear parameter.
       double lo = t, hi = t_next;
       Clearance at_lo = cl, at_hi = next;
-      for (int b = 0; b < options.bisection_steps; ++b) {
+      // Until the pad's step between lo and hi is below 1 % of the tolerance (it moves at most
+      // V (hi - lo)): a finer stop moves the contact by less than a micrometre.
+      for (int b = 0; b < options.bisection_steps && V * (hi - lo) > 0.01 * tol; ++b) {
         const double mid = 0.5 * (lo + hi);
         // Likewise from hi: within d(hi) + V (hi - mid), far fewer triangles once the bracket
         // is small.
@@ -479,28 +481,18 @@ void frontPoints(const HandShape& s, const Eigen::Vector3d& a, double h, std::ve
 
 }  // namespace
 
-double approachDistance(const HandModel& hand, const Eigen::Isometry3d& X_WH,
-                        const std::vector<Eigen::VectorXd>& joint_angles, const Eigen::Vector3d& a_W,
-                        const ClosingScene& scene, double max_m, double spacing_m, int* rays, double* object_m,
-                        ApproachHit* first, bool palm_only) {
+namespace {
+
+void checkApproach(const ClosingScene& scene, const Eigen::Vector3d& a_W) {
   if (scene.object == nullptr) throw InputError("approachDistance: the scene has no object");
   if (!a_W.allFinite() || std::abs(a_W.norm() - 1.0) > 1e-6)
     throw InputError("approachDistance: a_W must be a unit vector");
-  if (!(spacing_m > 0.0)) throw InputError("approachDistance: spacing_m must be > 0");
-  HandPose pose;
-  pose.reachable = true;
-  pose.X_WH = X_WH;
-  pose.joint_angles = joint_angles;
-  std::vector<Eigen::Vector3d> pts;
-  std::vector<const HandShape*> part;  // the shape each point lies on
-  const std::vector<HandShape> shapes = posedHandShapes(hand, pose);
-  pts.reserve(64 * shapes.size());
-  part.reserve(64 * shapes.size());
-  for (const HandShape& s : shapes) {
-    if (palm_only && s.finger >= 0) continue;
-    frontPoints(s, a_W, spacing_m, &pts);
-    part.resize(pts.size(), &s);
-  }
+}
+
+// The nearest hit along a_W of rays from pts (approachDistance); part_of(i) names point i's part.
+template <typename PartOf>
+double nearestAlong(const std::vector<Eigen::Vector3d>& pts, const PartOf& part_of, const Eigen::Vector3d& a_W,
+                    const ClosingScene& scene, double max_m, int* rays, double* object_m, ApproachHit* first) {
   const double inf = std::numeric_limits<double>::infinity();
   double plane_best = inf, object_best = inf;
   const bool plane = scene.has_support && scene.support_W.normal.dot(a_W) < -1e-12;
@@ -535,15 +527,84 @@ double approachDistance(const HandModel& hand, const Eigen::Isometry3d& X_WH,
         first->p_W = h.point;
         first->n_W = h.normal;
         first->triangle = h.triangle;
-        first->finger = part[i]->finger;
-        first->pad = part[i]->pad;
-        first->link = part[i]->link;
+        part_of(i, first);
       }
     }
   }
   if (object_m != nullptr) *object_m = object_best <= max_m ? object_best : inf;
   const double best = std::min(plane_best, object_best);
   return best <= max_m ? best : inf;
+}
+
+}  // namespace
+
+double approachDistance(const HandModel& hand, const Eigen::Isometry3d& X_WH,
+                        const std::vector<Eigen::VectorXd>& joint_angles, const Eigen::Vector3d& a_W,
+                        const ClosingScene& scene, double max_m, double spacing_m, int* rays, double* object_m,
+                        ApproachHit* first, bool palm_only) {
+  checkApproach(scene, a_W);
+  if (!(spacing_m > 0.0)) throw InputError("approachDistance: spacing_m must be > 0");
+  HandPose pose;
+  pose.reachable = true;
+  pose.X_WH = X_WH;
+  pose.joint_angles = joint_angles;
+  std::vector<Eigen::Vector3d> pts;
+  std::vector<const HandShape*> part;  // the shape each point lies on
+  const std::vector<HandShape> shapes = posedHandShapes(hand, pose);
+  pts.reserve(64 * shapes.size());
+  part.reserve(64 * shapes.size());
+  for (const HandShape& s : shapes) {
+    if (palm_only && s.finger >= 0) continue;
+    frontPoints(s, a_W, spacing_m, &pts);
+    part.resize(pts.size(), &s);
+  }
+  return nearestAlong(
+      pts,
+      [&part](int i, ApproachHit* h) {
+        h->finger = part[i]->finger;
+        h->pad = part[i]->pad;
+        h->link = part[i]->link;
+      },
+      a_W, scene, max_m, rays, object_m, first);
+}
+
+ApproachFront approachFront(const HandModel& hand, const std::vector<Eigen::VectorXd>& joint_angles,
+                            const Eigen::Vector3d& a_H, double spacing_m, bool palm_only) {
+  if (!a_H.allFinite() || std::abs(a_H.norm() - 1.0) > 1e-6)
+    throw InputError("approachFront: a_H must be a unit vector");
+  if (!(spacing_m > 0.0)) throw InputError("approachFront: spacing_m must be > 0");
+  HandPose pose;
+  pose.reachable = true;
+  pose.joint_angles = joint_angles;
+  ApproachFront front;
+  front.a_H = a_H;
+  for (const HandShape& s : posedHandShapes(hand, pose)) {
+    if (palm_only && s.finger >= 0) continue;
+    frontPoints(s, a_H, spacing_m, &front.p_H);
+    ApproachHit name;
+    name.finger = s.finger;
+    name.pad = s.pad;
+    name.link = s.link;
+    front.parts.push_back(name);
+    front.part.resize(front.p_H.size(), static_cast<int>(front.parts.size()) - 1);
+  }
+  return front;
+}
+
+double approachDistance(const ApproachFront& front, const Eigen::Isometry3d& X_WH, const Eigen::Vector3d& a_W,
+                        const ClosingScene& scene, double max_m, int* rays, double* object_m, ApproachHit* first) {
+  checkApproach(scene, a_W);
+  std::vector<Eigen::Vector3d> pts(front.p_H.size());
+  for (std::size_t i = 0; i < pts.size(); ++i) pts[i] = X_WH * front.p_H[i];
+  return nearestAlong(
+      pts,
+      [&front](int i, ApproachHit* h) {
+        const ApproachHit& name = front.parts[front.part[i]];
+        h->finger = name.finger;
+        h->pad = name.pad;
+        h->link = name.link;
+      },
+      a_W, scene, max_m, rays, object_m, first);
 }
 
 }  // namespace raygrasp

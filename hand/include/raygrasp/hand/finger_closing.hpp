@@ -44,7 +44,7 @@ struct ClosingScene {
 struct FingerClosingOptions {
   double contact_tolerance_m = 1e-4;  ///< the pad touches when its clearance is below this
   int max_steps = 256;                ///< trace steps along the joint path
-  int bisection_steps = 20;
+  int bisection_steps = 20;           ///< at most; they end once the pad's bracket is under 1 % of the tolerance
   /// With a world: a finger stopped by one of its links on the object reports where that link
   /// touches (FingerClosing::link, p_W, n_W, triangle; nearestPartContact at the stop).
   bool link_contacts = false;
@@ -124,5 +124,23 @@ double approachDistance(const HandModel& hand, const Eigen::Isometry3d& X_WH,
                         const std::vector<Eigen::VectorXd>& joint_angles, const Eigen::Vector3d& a_W,
                         const ClosingScene& scene, double max_m, double spacing_m = 0.01, int* rays = nullptr,
                         double* object_m = nullptr, ApproachHit* first = nullptr, bool palm_only = false);
+
+/// approachDistance's ray origins for a hand at `joint_angles` moving along a_H of its own frame,
+/// in the hand frame: a hand that approaches along the same axis of its frame in the same
+/// posture many times (the approach generator, one per preshape) computes them once and places
+/// them per approach (the overload below). `parts[part[i]]` names the part point i lies on
+/// (its finger, pad and link; the other members unused).
+struct ApproachFront {
+  Eigen::Vector3d a_H = Eigen::Vector3d::UnitZ();
+  std::vector<Eigen::Vector3d> p_H;
+  std::vector<int> part;
+  std::vector<ApproachHit> parts;
+};
+ApproachFront approachFront(const HandModel& hand, const std::vector<Eigen::VectorXd>& joint_angles,
+                            const Eigen::Vector3d& a_H, double spacing_m = 0.01, bool palm_only = false);
+/// approachDistance of `front` placed at X_WH, moving along a_W (X_WH's rotation of front.a_H).
+double approachDistance(const ApproachFront& front, const Eigen::Isometry3d& X_WH, const Eigen::Vector3d& a_W,
+                        const ClosingScene& scene, double max_m, int* rays = nullptr, double* object_m = nullptr,
+                        ApproachHit* first = nullptr);
 
 }  // namespace raygrasp
