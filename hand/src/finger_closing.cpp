@@ -373,26 +373,38 @@ FingerClosing closeFinger(const HandModel& hand, int finger, const Eigen::Isomet
 
 namespace {
 
-// Where the segment x + t a, t in [0, t_max], enters the box (slab test; the box is grown by a
-// micrometre so that a ray grazing a face is still cast); +inf if it misses the box.
-double segmentBoxEntry(const Eigen::AlignedBox3d& box, const Eigen::Vector3d& x, const Eigen::Vector3d& a,
-                       double t_max) {
-  const double miss = std::numeric_limits<double>::infinity();
-  double lo = 0.0, hi = t_max;
-  for (int d = 0; d < 3; ++d) {
-    const double b0 = box.min()[d] - 1e-6, b1 = box.max()[d] + 1e-6;
-    if (std::abs(a[d]) < 1e-300) {
-      if (x[d] < b0 || x[d] > b1) return miss;
-      continue;
+// Where segments x + t a, t in [0, t_max], enter a box (slab test; the box is grown by a
+// micrometre so that a ray grazing a face is still cast, and a hit is never before its segment's
+// entry, whatever the rounding of the reciprocals taken once for all the segments along a); +inf
+// where one misses it.
+struct BoxEntry {
+  Eigen::Vector3d b0, b1, inv;
+  bool parallel[3];
+  BoxEntry(const Eigen::AlignedBox3d& box, const Eigen::Vector3d& a) {
+    b0 = box.min().array() - 1e-6;
+    b1 = box.max().array() + 1e-6;
+    for (int d = 0; d < 3; ++d) {
+      parallel[d] = std::abs(a[d]) < 1e-300;
+      inv[d] = parallel[d] ? 0.0 : 1.0 / a[d];
     }
-    double t0 = (b0 - x[d]) / a[d], t1 = (b1 - x[d]) / a[d];
-    if (t0 > t1) std::swap(t0, t1);
-    lo = std::max(lo, t0);
-    hi = std::min(hi, t1);
-    if (lo > hi) return miss;
   }
-  return lo;
-}
+  double operator()(const Eigen::Vector3d& x, double t_max) const {
+    const double miss = std::numeric_limits<double>::infinity();
+    double lo = 0.0, hi = t_max;
+    for (int d = 0; d < 3; ++d) {
+      if (parallel[d]) {
+        if (x[d] < b0[d] || x[d] > b1[d]) return miss;
+        continue;
+      }
+      double t0 = (b0[d] - x[d]) * inv[d], t1 = (b1[d] - x[d]) * inv[d];
+      if (t0 > t1) std::swap(t0, t1);
+      lo = std::max(lo, t0);
+      hi = std::min(hi, t1);
+      if (lo > hi) return miss;
+    }
+    return lo;
+  }
+};
 
 // The sphere's front points' cos and sin: two polar angles (~52 and ~86 deg off the front), six
 // azimuths each (k pi / 3, the outer ring turned by pi / 6), and a cylinder's side, computed once.
@@ -503,13 +515,15 @@ double nearestAlong(const std::vector<Eigen::Vector3d>& pts, const PartOf& part_
   std::vector<std::pair<double, int>> order;
   order.reserve(pts.size());
   const bool boxed = !scene.object_box.isEmpty();
+  const BoxEntry box_entry(
+      boxed ? scene.object_box : Eigen::AlignedBox3d(Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()), a_W);
   for (std::size_t i = 0; i < pts.size(); ++i) {
     const Eigen::Vector3d& x = pts[i];
     if (plane) {
       const double t = scene.support_W.signedDistance(x) / -scene.support_W.normal.dot(a_W);
       plane_best = std::min(plane_best, std::max(0.0, t));
     }
-    const double entry = boxed ? segmentBoxEntry(scene.object_box, x, a_W, max_m) : 0.0;
+    const double entry = boxed ? box_entry(x, max_m) : 0.0;
     if (entry < inf) order.emplace_back(entry, static_cast<int>(i));
   }
   std::sort(order.begin(), order.end());
