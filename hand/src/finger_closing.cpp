@@ -5,6 +5,8 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <utility>
+#include <vector>
 
 #include "hand_impl.hpp"
 #include "raygrasp/geometry/error.hpp"
@@ -215,12 +217,12 @@ FingerClosing closeFinger(const HandModel& hand, int finger, const Eigen::Isomet
   const double horizon = V + r + 0.01;
 
   FingerClosing out;
-  auto clearance = [&](double t) {
+  auto clearance = [&](double t, double reach) {
     const Eigen::VectorXd q = closingPath(hand, finger, q_preshape, t);
     const Eigen::Vector3d c = X_WH * fingerTipPose_H(m, finger, q).translation();
     Clearance cl;
     ++out.queries;
-    if (scene.object->closestPoint(c, &cl.closest, horizon)) {
+    if (scene.object->closestPoint(c, &cl.closest, reach)) {
       cl.has_closest = true;
       cl.value = cl.closest.distance - r;
     }
@@ -236,13 +238,16 @@ FingerClosing closeFinger(const HandModel& hand, int finger, const Eigen::Isomet
   const double tol = options.contact_tolerance_m;
 
   double t = 0.0;
-  Clearance cl = clearance(0.0);
+  Clearance cl = clearance(0.0, horizon);
   bool stopped = cl.value <= tol;
   if (!stopped && V > 0.0) {
     for (int step = 0; step < options.max_steps && t < 1.0; ++step) {
       const double dt = std::max(cl.value, 0.25 * r) / V;
       const double t_next = std::min(1.0, t + dt);
-      const Clearance next = clearance(t_next);
+      // The pad moves at most V dt, so the object is within d(t) + V dt of it at t_next: a query
+      // that far (and a pad radius more, for rounding) finds what one to the horizon finds.
+      const Clearance next =
+          clearance(t_next, cl.has_closest ? std::min(horizon, cl.closest.distance + V * (t_next - t) + r) : horizon);
       if (next.value > tol) {
         t = t_next;
         cl = next;
@@ -251,9 +256,15 @@ FingerClosing closeFinger(const HandModel& hand, int finger, const Eigen::Isomet
       // The pad touches between t (clear) and t_next: bisect to the last clear parameter.
       double lo = t, hi = t_next;
       Clearance at_lo = cl, at_hi = next;
-      for (int b = 0; b < options.bisection_steps; ++b) {
+      // Until the pad's step between lo and hi is below 1 % of the tolerance (it moves at most
+      // V (hi - lo)): a finer stop moves the contact by less than a micrometre.
+      for (int b = 0; b < options.bisection_steps && V * (hi - lo) > 0.01 * tol; ++b) {
         const double mid = 0.5 * (lo + hi);
-        const Clearance c = clearance(mid);
+        // Likewise from hi: within d(hi) + V (hi - mid), far fewer triangles once the bracket
+        // is small.
+        const double reach =
+            at_hi.has_closest ? std::min(horizon, at_hi.closest.distance + V * (hi - mid) + r) : horizon;
+        const Clearance c = clearance(mid, reach);
         if (c.value > tol) {
           lo = mid;
           at_lo = c;
@@ -362,23 +373,64 @@ FingerClosing closeFinger(const HandModel& hand, int finger, const Eigen::Isomet
 
 namespace {
 
-// Whether the segment x + t a, t in [0, t_max], meets the box (slab test; the box is grown by
-// a micrometre so that a ray grazing a face is still cast).
-bool segmentMeetsBox(const Eigen::AlignedBox3d& box, const Eigen::Vector3d& x, const Eigen::Vector3d& a, double t_max) {
-  double lo = 0.0, hi = t_max;
-  for (int d = 0; d < 3; ++d) {
-    const double b0 = box.min()[d] - 1e-6, b1 = box.max()[d] + 1e-6;
-    if (std::abs(a[d]) < 1e-300) {
-      if (x[d] < b0 || x[d] > b1) return false;
-      continue;
+// Where segments x + t a, t in [0, t_max], enter a box (slab test; the box is grown by a
+// micrometre so that a ray grazing a face is still cast, and a hit is never before its segment's
+// entry, whatever the rounding of the reciprocals taken once for all the segments along a); +inf
+// where one misses it.
+struct BoxEntry {
+  Eigen::Vector3d b0, b1, inv;
+  bool parallel[3];
+  BoxEntry(const Eigen::AlignedBox3d& box, const Eigen::Vector3d& a) {
+    b0 = box.min().array() - 1e-6;
+    b1 = box.max().array() + 1e-6;
+    for (int d = 0; d < 3; ++d) {
+      parallel[d] = std::abs(a[d]) < 1e-300;
+      inv[d] = parallel[d] ? 0.0 : 1.0 / a[d];
     }
-    double t0 = (b0 - x[d]) / a[d], t1 = (b1 - x[d]) / a[d];
-    if (t0 > t1) std::swap(t0, t1);
-    lo = std::max(lo, t0);
-    hi = std::min(hi, t1);
-    if (lo > hi) return false;
   }
-  return true;
+  double operator()(const Eigen::Vector3d& x, double t_max) const {
+    const double miss = std::numeric_limits<double>::infinity();
+    double lo = 0.0, hi = t_max;
+    for (int d = 0; d < 3; ++d) {
+      if (parallel[d]) {
+        if (x[d] < b0[d] || x[d] > b1[d]) return miss;
+        continue;
+      }
+      double t0 = (b0[d] - x[d]) * inv[d], t1 = (b1[d] - x[d]) * inv[d];
+      if (t0 > t1) std::swap(t0, t1);
+      lo = std::max(lo, t0);
+      hi = std::min(hi, t1);
+      if (lo > hi) return miss;
+    }
+    return lo;
+  }
+};
+
+// The sphere's front points' cos and sin: two polar angles (~52 and ~86 deg off the front), six
+// azimuths each (k pi / 3, the outer ring turned by pi / 6), and a cylinder's side, computed once.
+struct FrontTrig {
+  double cos_polar[2], sin_polar[2], cos_az[2][6], sin_az[2][6];
+  double cos_around[8], sin_around[8];  // a cylinder's 8 points around
+  FrontTrig() {
+    for (int k = 0; k < 8; ++k) {
+      cos_around[k] = std::cos(2.0 * M_PI * k / 8);
+      sin_around[k] = std::sin(2.0 * M_PI * k / 8);
+    }
+    const double polar[2] = {0.9, 1.5};
+    for (int r = 0; r < 2; ++r) {
+      cos_polar[r] = std::cos(polar[r]);
+      sin_polar[r] = std::sin(polar[r]);
+      for (int k = 0; k < 6; ++k) {
+        const double az = k * M_PI / 3.0 + (r == 1 ? M_PI / 6.0 : 0.0);
+        cos_az[r][k] = std::cos(az);
+        sin_az[r][k] = std::sin(az);
+      }
+    }
+  }
+};
+const FrontTrig& frontTrig() {
+  static const FrontTrig trig;
+  return trig;
 }
 
 // Points on the front (facing a) of a posed primitive, spaced <= h.
@@ -393,12 +445,10 @@ void frontPoints(const HandShape& s, const Eigen::Vector3d& a, double h, std::ve
       const double rad = s.size.x();
       add(rad * a_S);
       const Eigen::Vector3d e1 = a_S.unitOrthogonal(), e2 = a_S.cross(e1);
-      for (double polar : {0.9, 1.5}) {  // ~52 and ~86 deg off the front
-        for (int k = 0; k < 6; ++k) {
-          const double az = k * M_PI / 3.0 + (polar > 1.0 ? M_PI / 6.0 : 0.0);
-          add(rad * (std::cos(polar) * a_S + std::sin(polar) * (std::cos(az) * e1 + std::sin(az) * e2)));
-        }
-      }
+      const FrontTrig& trig = frontTrig();
+      for (int r = 0; r < 2; ++r)
+        for (int k = 0; k < 6; ++k)
+          add(rad * (trig.cos_polar[r] * a_S + trig.sin_polar[r] * (trig.cos_az[r][k] * e1 + trig.sin_az[r][k] * e2)));
       break;
     }
     case HandShape::Type::Box: {
@@ -412,11 +462,11 @@ void frontPoints(const HandShape& s, const Eigen::Vector3d& a, double h, std::ve
       const double rad = s.size.x(), len = s.size.y();
       const int ns = steps(len);
       constexpr int kAround = 8;
+      const FrontTrig& trig = frontTrig();
       for (int i = 0; i <= ns; ++i) {
         const double z = -0.5 * len + len * i / ns;
         for (int k = 0; k < kAround; ++k) {
-          const double az = 2.0 * M_PI * k / kAround;
-          const Eigen::Vector3d radial(std::cos(az), std::sin(az), 0.0);
+          const Eigen::Vector3d radial(trig.cos_around[k], trig.sin_around[k], 0.0);
           if (radial.dot(a_S) < -1e-6 && i != 0 && i != ns) continue;  // the back of the side
           add(Eigen::Vector3d(rad * radial.x(), rad * radial.y(), z));
         }
@@ -443,13 +493,70 @@ void frontPoints(const HandShape& s, const Eigen::Vector3d& a, double h, std::ve
 
 }  // namespace
 
+namespace {
+
+void checkApproach(const ClosingScene& scene, const Eigen::Vector3d& a_W) {
+  if (scene.object == nullptr) throw InputError("approachDistance: the scene has no object");
+  if (!a_W.allFinite() || std::abs(a_W.norm() - 1.0) > 1e-6)
+    throw InputError("approachDistance: a_W must be a unit vector");
+}
+
+// The nearest hit along a_W of rays from pts (approachDistance); part_of(i) names point i's part.
+template <typename PartOf>
+double nearestAlong(const std::vector<Eigen::Vector3d>& pts, const PartOf& part_of, const Eigen::Vector3d& a_W,
+                    const ClosingScene& scene, double max_m, int* rays, double* object_m, ApproachHit* first) {
+  const double inf = std::numeric_limits<double>::infinity();
+  double plane_best = inf, object_best = inf;
+  const bool plane = scene.has_support && scene.support_W.normal.dot(a_W) < -1e-12;
+  // The rays are cast in the order their segments enter the object's box (their index on a
+  // tie): a ray entering it beyond the nearest hit so far cannot meet the object nearer, so
+  // the rest are not cast. The result is that of casting every ray: the nearest hit, and among
+  // equally near ones the lowest point's (each ray reaches to just past the nearest hit so far).
+  std::vector<std::pair<double, int>> order;
+  order.reserve(pts.size());
+  const bool boxed = !scene.object_box.isEmpty();
+  const BoxEntry box_entry(
+      boxed ? scene.object_box : Eigen::AlignedBox3d(Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()), a_W);
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    const Eigen::Vector3d& x = pts[i];
+    if (plane) {
+      const double t = scene.support_W.signedDistance(x) / -scene.support_W.normal.dot(a_W);
+      plane_best = std::min(plane_best, std::max(0.0, t));
+    }
+    const double entry = boxed ? box_entry(x, max_m) : 0.0;
+    if (entry < inf) order.emplace_back(entry, static_cast<int>(i));
+  }
+  std::sort(order.begin(), order.end());
+  int best_i = -1;
+  for (const auto& [entry, i] : order) {
+    const double reach = object_best < max_m ? std::nextafter(object_best, inf) : max_m;
+    if (entry > reach) break;
+    const Eigen::Vector3d& x = pts[i];
+    RayHit h;
+    if (rays != nullptr) ++*rays;
+    if (scene.object->firstHit(x, a_W, &h, 0.0, reach) && (h.t < object_best || (h.t == object_best && i < best_i))) {
+      object_best = h.t;
+      best_i = i;
+      if (first != nullptr) {
+        first->p_W = h.point;
+        first->n_W = h.normal;
+        first->triangle = h.triangle;
+        part_of(i, first);
+      }
+    }
+  }
+  if (object_m != nullptr) *object_m = object_best <= max_m ? object_best : inf;
+  const double best = std::min(plane_best, object_best);
+  return best <= max_m ? best : inf;
+}
+
+}  // namespace
+
 double approachDistance(const HandModel& hand, const Eigen::Isometry3d& X_WH,
                         const std::vector<Eigen::VectorXd>& joint_angles, const Eigen::Vector3d& a_W,
                         const ClosingScene& scene, double max_m, double spacing_m, int* rays, double* object_m,
                         ApproachHit* first, bool palm_only) {
-  if (scene.object == nullptr) throw InputError("approachDistance: the scene has no object");
-  if (!a_W.allFinite() || std::abs(a_W.norm() - 1.0) > 1e-6)
-    throw InputError("approachDistance: a_W must be a unit vector");
+  checkApproach(scene, a_W);
   if (!(spacing_m > 0.0)) throw InputError("approachDistance: spacing_m must be > 0");
   HandPose pose;
   pose.reachable = true;
@@ -458,39 +565,60 @@ double approachDistance(const HandModel& hand, const Eigen::Isometry3d& X_WH,
   std::vector<Eigen::Vector3d> pts;
   std::vector<const HandShape*> part;  // the shape each point lies on
   const std::vector<HandShape> shapes = posedHandShapes(hand, pose);
+  pts.reserve(64 * shapes.size());
+  part.reserve(64 * shapes.size());
   for (const HandShape& s : shapes) {
     if (palm_only && s.finger >= 0) continue;
     frontPoints(s, a_W, spacing_m, &pts);
     part.resize(pts.size(), &s);
   }
-  const double inf = std::numeric_limits<double>::infinity();
-  double plane_best = inf, object_best = inf;
-  const bool plane = scene.has_support && scene.support_W.normal.dot(a_W) < -1e-12;
-  for (std::size_t i = 0; i < pts.size(); ++i) {
-    const Eigen::Vector3d& x = pts[i];
-    if (plane) {
-      const double t = scene.support_W.signedDistance(x) / -scene.support_W.normal.dot(a_W);
-      plane_best = std::min(plane_best, std::max(0.0, t));
-    }
-    const double reach = std::min(object_best, max_m);
-    if (!scene.object_box.isEmpty() && !segmentMeetsBox(scene.object_box, x, a_W, reach)) continue;
-    RayHit h;
-    if (rays != nullptr) ++*rays;
-    if (scene.object->firstHit(x, a_W, &h, 0.0, reach) && h.t < object_best) {
-      object_best = h.t;
-      if (first != nullptr) {
-        first->p_W = h.point;
-        first->n_W = h.normal;
-        first->triangle = h.triangle;
-        first->finger = part[i]->finger;
-        first->pad = part[i]->pad;
-        first->link = part[i]->link;
-      }
-    }
+  return nearestAlong(
+      pts,
+      [&part](int i, ApproachHit* h) {
+        h->finger = part[i]->finger;
+        h->pad = part[i]->pad;
+        h->link = part[i]->link;
+      },
+      a_W, scene, max_m, rays, object_m, first);
+}
+
+ApproachFront approachFront(const HandModel& hand, const std::vector<Eigen::VectorXd>& joint_angles,
+                            const Eigen::Vector3d& a_H, double spacing_m, bool palm_only) {
+  if (!a_H.allFinite() || std::abs(a_H.norm() - 1.0) > 1e-6)
+    throw InputError("approachFront: a_H must be a unit vector");
+  if (!(spacing_m > 0.0)) throw InputError("approachFront: spacing_m must be > 0");
+  HandPose pose;
+  pose.reachable = true;
+  pose.joint_angles = joint_angles;
+  ApproachFront front;
+  front.a_H = a_H;
+  for (const HandShape& s : posedHandShapes(hand, pose)) {
+    if (palm_only && s.finger >= 0) continue;
+    frontPoints(s, a_H, spacing_m, &front.p_H);
+    ApproachHit name;
+    name.finger = s.finger;
+    name.pad = s.pad;
+    name.link = s.link;
+    front.parts.push_back(name);
+    front.part.resize(front.p_H.size(), static_cast<int>(front.parts.size()) - 1);
   }
-  if (object_m != nullptr) *object_m = object_best <= max_m ? object_best : inf;
-  const double best = std::min(plane_best, object_best);
-  return best <= max_m ? best : inf;
+  return front;
+}
+
+double approachDistance(const ApproachFront& front, const Eigen::Isometry3d& X_WH, const Eigen::Vector3d& a_W,
+                        const ClosingScene& scene, double max_m, int* rays, double* object_m, ApproachHit* first) {
+  checkApproach(scene, a_W);
+  std::vector<Eigen::Vector3d> pts(front.p_H.size());
+  for (std::size_t i = 0; i < pts.size(); ++i) pts[i] = X_WH * front.p_H[i];
+  return nearestAlong(
+      pts,
+      [&front](int i, ApproachHit* h) {
+        const ApproachHit& name = front.parts[front.part[i]];
+        h->finger = name.finger;
+        h->pad = name.pad;
+        h->link = name.link;
+      },
+      a_W, scene, max_m, rays, object_m, first);
 }
 
 }  // namespace raygrasp
