@@ -451,6 +451,21 @@ void frontPoints(const HandShape& s, const Eigen::Vector3d& a, double h, std::ve
           add(rad * (trig.cos_polar[r] * a_S + trig.sin_polar[r] * (trig.cos_az[r][k] * e1 + trig.sin_az[r][k] * e2)));
       break;
     }
+    case HandShape::Type::Mesh: {
+      // The triangles facing a: their corners and points of a barycentric grid at most h apart
+      // (a URDF link given as a mesh sweeps its front like a primitive does).
+      for (const auto& t : s.mesh->triangles) {
+        const Eigen::Vector3d& p0 = s.mesh->vertices[t[0]];
+        const Eigen::Vector3d& p1 = s.mesh->vertices[t[1]];
+        const Eigen::Vector3d& p2 = s.mesh->vertices[t[2]];
+        if ((p1 - p0).cross(p2 - p0).dot(a_S) <= 0.0) continue;
+        const double longest = std::max({(p1 - p0).norm(), (p2 - p1).norm(), (p0 - p2).norm()});
+        const int n = steps(longest);
+        for (int u = 0; u <= n; ++u)
+          for (int v = 0; u + v <= n; ++v) add(p0 + (p1 - p0) * (double(u) / n) + (p2 - p0) * (double(v) / n));
+      }
+      break;
+    }
     case HandShape::Type::Box: {
       for (int ax = 0; ax < 3; ++ax) {
         if (std::abs(a_S[ax]) < 1e-6) continue;

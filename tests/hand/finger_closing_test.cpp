@@ -211,6 +211,46 @@ TEST(FingerClosing, ApproachDistanceIsTheGapBetweenTheLowestHandPointAndTheTable
   EXPECT_TRUE(std::isinf(approachDistance(hand, X, open, Eigen::Vector3d::UnitZ(), ClosingScene{&caster}, 1.0)));
 }
 
+// A link given as a mesh sweeps its front too: the Franka Hand's body (its collision STL) moving
+// along its approach axis onto a wide slab stops where its foremost vertex meets the slab, for
+// the palm alone and, tilted, for the whole hand (the body or a finger first, whichever is ahead).
+TEST(FingerClosing, ApproachDistanceSweepsMeshLinks) {
+  const HandModel hand = HandModel::load("franka_hand");
+  const std::vector<Eigen::VectorXd> open = {Eigen::VectorXd::Constant(1, 0.04), Eigen::VectorXd::Constant(1, 0.04)};
+  const TriangleMesh slab = translated(makeBoxMesh(Eigen::Vector3d(0.5, 0.5, 0.05)), Eigen::Vector3d(0, 0, 0.35));
+  const RayCaster caster(slab);
+  ClosingScene scene;
+  scene.object = &caster;
+  for (const double tilt : {0.0, 0.3}) {
+    Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+    X.linear() = Eigen::AngleAxisd(tilt, Eigen::Vector3d::UnitX()).toRotationMatrix();
+    HandPose pose;
+    pose.X_WH = X;
+    pose.joint_angles = open;
+    double body_front = -1e9, front = -1e9;
+    for (const HandShape& s : posedHandShapes(hand, pose)) {
+      double shape_front = -1e9;
+      if (s.type == HandShape::Type::Mesh) {
+        for (const auto& v : s.mesh->vertices) shape_front = std::max(shape_front, (s.X_WS * v).z());
+        body_front = shape_front;
+      } else if (s.type == HandShape::Type::Box) {
+        for (int k = 0; k < 8; ++k) {
+          const Eigen::Vector3d c(((k & 1) ? 0.5 : -0.5) * s.size.x(), ((k & 2) ? 0.5 : -0.5) * s.size.y(),
+                                  ((k & 4) ? 0.5 : -0.5) * s.size.z());
+          shape_front = std::max(shape_front, (s.X_WS * c).z());
+        }
+      }
+      front = std::max(front, shape_front);
+    }
+    ASSERT_GT(body_front, -1e9) << "the built-in franka_hand's body is a mesh";
+    const Eigen::Vector3d a = Eigen::Vector3d::UnitZ();
+    EXPECT_NEAR(approachDistance(hand, X, open, a, scene, 2.0, 0.01, nullptr, nullptr, nullptr, true), 0.3 - body_front,
+                1e-9)
+        << "tilt " << tilt;
+    EXPECT_NEAR(approachDistance(hand, X, open, a, scene, 2.0, 0.01), 0.3 - front, 1e-9) << "tilt " << tilt;
+  }
+}
+
 TEST(FingerClosing, ApproachDistanceWithTheObjectBoxCastsWhatMatters) {
   // The object's box lets approachDistance skip rays that miss it and stop once the rest enter
   // it beyond the nearest hit: against the same scene without a box (every ray cast, in order),
