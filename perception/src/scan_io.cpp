@@ -620,12 +620,10 @@ PointCloud loadScan(const std::string& path, const std::string& intrinsics_path,
   throw InputError(path + ": unknown scan format (expected .pcd, a .ply point cloud or a 16-bit depth .png)");
 }
 
-void writePcd(const std::string& path, const PointCloud& cloud, const std::string& comment) {
-  if (cloud.points.empty()) throw InputError(path + ": refusing to write an empty cloud");
-  if (static_cast<std::size_t>(cloud.width) * cloud.height != cloud.points.size())
-    throw InputError(path + ": cloud width*height != number of points");
-  const bool rgb = !cloud.rgb.empty();
-  if (rgb && cloud.rgb.size() != cloud.points.size()) throw InputError(path + ": rgb size differs from points");
+namespace {
+
+// The header of writePcd and writeLabelledPcd, up to and including "DATA binary".
+std::string pcdHeader(const PointCloud& cloud, const std::string& comment, const char* fields) {
   std::ostringstream os;
   os << "# .PCD v0.7 - Point Cloud Data file format\n";
   std::istringstream cs(comment);
@@ -633,12 +631,32 @@ void writePcd(const std::string& path, const PointCloud& cloud, const std::strin
   const Eigen::Quaterniond q = cloud.sensor_orientation.normalized();
   os.precision(17);
   os << "VERSION 0.7\n"
-     << (rgb ? "FIELDS x y z rgb\nSIZE 4 4 4 4\nTYPE F F F U\nCOUNT 1 1 1 1\n"
-             : "FIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\n")
-     << "WIDTH " << cloud.width << "\nHEIGHT " << cloud.height << "\nVIEWPOINT " << cloud.sensor_origin.x() << " "
-     << cloud.sensor_origin.y() << " " << cloud.sensor_origin.z() << " " << q.w() << " " << q.x() << " " << q.y() << " "
-     << q.z() << "\nPOINTS " << cloud.points.size() << "\nDATA binary\n";
-  std::string out = os.str();
+     << fields << "WIDTH " << cloud.width << "\nHEIGHT " << cloud.height << "\nVIEWPOINT " << cloud.sensor_origin.x()
+     << " " << cloud.sensor_origin.y() << " " << cloud.sensor_origin.z() << " " << q.w() << " " << q.x() << " " << q.y()
+     << " " << q.z() << "\nPOINTS " << cloud.points.size() << "\nDATA binary\n";
+  return os.str();
+}
+
+std::uint32_t packRgb(const Eigen::Matrix<std::uint8_t, 3, 1>& c) {
+  return (static_cast<std::uint32_t>(c[0]) << 16) | (static_cast<std::uint32_t>(c[1]) << 8) | c[2];
+}
+
+void checkCloudToWrite(const std::string& path, const PointCloud& cloud) {
+  if (cloud.points.empty()) throw InputError(path + ": refusing to write an empty cloud");
+  if (static_cast<std::size_t>(cloud.width) * cloud.height != cloud.points.size())
+    throw InputError(path + ": cloud width*height != number of points");
+  if (!cloud.rgb.empty() && cloud.rgb.size() != cloud.points.size())
+    throw InputError(path + ": rgb size differs from points");
+}
+
+}  // namespace
+
+void writePcd(const std::string& path, const PointCloud& cloud, const std::string& comment) {
+  checkCloudToWrite(path, cloud);
+  const bool rgb = !cloud.rgb.empty();
+  std::string out = pcdHeader(cloud, comment,
+                              rgb ? "FIELDS x y z rgb\nSIZE 4 4 4 4\nTYPE F F F U\nCOUNT 1 1 1 1\n"
+                                  : "FIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\n");
   const std::size_t step = rgb ? 16 : 12;
   const std::size_t head = out.size();
   out.resize(head + step * cloud.points.size());
@@ -646,10 +664,28 @@ void writePcd(const std::string& path, const PointCloud& cloud, const std::strin
   for (std::size_t i = 0; i < cloud.points.size(); ++i, dst += step) {
     std::memcpy(dst, cloud.points[i].data(), 12);
     if (rgb) {
-      const std::uint32_t packed = (static_cast<std::uint32_t>(cloud.rgb[i][0]) << 16) |
-                                   (static_cast<std::uint32_t>(cloud.rgb[i][1]) << 8) | cloud.rgb[i][2];
+      const std::uint32_t packed = packRgb(cloud.rgb[i]);
       std::memcpy(dst + 12, &packed, 4);
     }
+  }
+  writeFileAtomic(path, out);
+}
+
+void writeLabelledPcd(const std::string& path, const PointCloud& cloud, const std::vector<std::uint32_t>& labels,
+                      const std::string& comment) {
+  checkCloudToWrite(path, cloud);
+  if (labels.size() != cloud.points.size()) throw InputError(path + ": label count differs from points");
+  std::string out =
+      pcdHeader(cloud, comment, "FIELDS label x y z rgba\nSIZE 4 4 4 4 4\nTYPE U F F F U\nCOUNT 1 1 1 1 1\n");
+  const std::size_t step = 20;
+  const std::size_t head = out.size();
+  out.resize(head + step * cloud.points.size());
+  char* dst = &out[head];
+  for (std::size_t i = 0; i < cloud.points.size(); ++i, dst += step) {
+    const std::uint32_t rgba = 0xff000000u | (cloud.rgb.empty() ? 0u : packRgb(cloud.rgb[i]));
+    std::memcpy(dst, &labels[i], 4);
+    std::memcpy(dst + 4, cloud.points[i].data(), 12);
+    std::memcpy(dst + 16, &rgba, 4);
   }
   writeFileAtomic(path, out);
 }

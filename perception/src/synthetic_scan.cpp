@@ -26,7 +26,7 @@ void SyntheticScanOptions::validate() const {
 }
 
 SyntheticScan renderSyntheticScan(const TriangleMesh& mesh_O, const SyntheticView& view,
-                                  const SyntheticScanOptions& opt) {
+                                  const SyntheticScanOptions& opt, std::vector<int>* triangle_of_pixel) {
   opt.validate();
   validateMesh(mesh_O, "synthetic scan mesh");
   // The distance bound is the mesh-coordinate bound: a farther camera overflows Embree's float
@@ -66,6 +66,7 @@ SyntheticScan renderSyntheticScan(const TriangleMesh& mesh_O, const SyntheticVie
   cloud.height = k.height;
   cloud.points.assign(static_cast<std::size_t>(k.width) * k.height,
                       Eigen::Vector3f::Constant(std::numeric_limits<float>::quiet_NaN()));
+  if (triangle_of_pixel) triangle_of_pixel->assign(cloud.points.size(), -1);
   RayCaster caster(mesh_O);
   SplitMix64 rng(opt.seed);  // the same noise with every standard library (geometry/random.hpp)
   for (int v = 0; v < k.height; ++v) {
@@ -100,7 +101,10 @@ SyntheticScan renderSyntheticScan(const TriangleMesh& mesh_O, const SyntheticVie
       }
       if (!(depth > 0)) continue;
       cloud.points[static_cast<std::size_t>(v) * k.width + u] = (d_S * depth).cast<float>();
-      if (object) ++out.object_pixels;
+      if (object) {
+        ++out.object_pixels;
+        if (triangle_of_pixel) (*triangle_of_pixel)[static_cast<std::size_t>(v) * k.width + u] = hit.triangle;
+      }
     }
   }
   return out;

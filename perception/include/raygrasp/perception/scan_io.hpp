@@ -78,4 +78,10 @@ PointCloud loadScan(const std::string& path, const std::string& intrinsics_path,
 /// into the header.
 void writePcd(const std::string& path, const PointCloud& cloud, const std::string& comment = "");
 
+/// Writes a labelled binary PCD in the layout of the (m)OSD scenes: fields `label x y z rgba`
+/// (label and rgba uint32; rgba = 0xffRRGGBB, the cloud's rgb or 0), one label per point
+/// (`labels.size()` = number of points), atomically. Same header as writePcd.
+void writeLabelledPcd(const std::string& path, const PointCloud& cloud, const std::vector<std::uint32_t>& labels,
+                      const std::string& comment = "");
+
 }  // namespace raygrasp

@@ -10,6 +10,7 @@
 // d = fx * baseline / z rounded to 1/subpixel pixels, z = fx * baseline / d.
 
 #include <Eigen/Geometry>
+#include <vector>
 
 #include "raygrasp/geometry/mesh.hpp"
 #include "raygrasp/geometry/plane.hpp"
@@ -43,8 +44,63 @@ struct SyntheticScan {
   int object_pixels = 0;                                   ///< pixels that see the mesh
 };
 
-/// Renders `mesh_O`. Throws InputError if the view or options are invalid.
+/// Renders `mesh_O`. Throws InputError if the view or options are invalid. With
+/// `triangle_of_pixel`, also the mesh triangle each pixel sees (-1: table, nothing or dropped).
 SyntheticScan renderSyntheticScan(const TriangleMesh& mesh_O, const SyntheticView& view,
-                                  const SyntheticScanOptions& options = {});
+                                  const SyntheticScanOptions& options = {},
+                                  std::vector<int>* triangle_of_pixel = nullptr);
+
+// ---- Cluttered table-top scenes with ground truth (issue 16: a held-out segmentation benchmark)
+//
+// Table frame W: the table is z = 0, z up. Each object rests, with its lowest point on the table
+// (or on the top face of a box when stacked) and a random yaw, in one of its resting poses drawn
+// at random: as the mesh is given (z up), or on a face of its bounding box when that is stable
+// (the centre of mass 2 mm or more inside the convex hull of the vertices touching the table:
+// a box on any side, a can upright only). The
+// first object stands at a random point of the placement region; every further one is pushed
+// along a random horizontal direction toward an object already placed until its gap to the
+// nearest placed object is the drawn gap (touching, or uniform in [0, max_gap_m]), the gap being
+// FCL's mesh-mesh distance. An object must keep its whole footprint inside the region and must
+// not collide with any placed object (FCL triangle tests, plus a containment test of one vertex
+// of each mesh in the other for a mesh entirely inside another).
+
+/// One placed object: an index into the scene's mesh list and the pose of its frame O in W.
+struct SceneObject {
+  int mesh = 0;
+  Eigen::Isometry3d X_WO = Eigen::Isometry3d::Identity();
+};
+
+struct ClutterOptions {
+  int count = 3;                  ///< objects to place (the meshes drawn in a seeded shuffled cycle)
+  double region_half_x_m = 0.30;  ///< footprints stay inside |x| <= this, |y| <= region_half_y_m
+  double region_half_y_m = 0.22;
+  double max_gap_m = 0.010;        ///< gaps between neighbours: uniform in [0, this] ...
+  double touching_fraction = 0.3;  ///< ... or, with this probability, touching_gap_m
+  double touching_gap_m = 0.0005;  ///< "touching": far below the sensor's depth resolution
+  bool stack = false;              ///< the last object rests on the top face of a placed box
+  int tries_per_object = 200;
+  unsigned long seed = 1;
+  void validate() const;  ///< InputError naming the invalid field
+};
+
+/// Places `options.count` objects drawn from `meshes_O` (each used once before any repeats, in a
+/// seeded order). Throws InputError("no room ...") when an object cannot be placed in the region
+/// within tries_per_object draws, or when stack finds no box with a flat top to carry it.
+std::vector<SceneObject> placeClutter(const std::vector<TriangleMesh>& meshes_O, const ClutterOptions& options);
+
+/// A seeded camera for a table-top scene, Kinect-like: azimuth uniform in [0, 360) degrees,
+/// elevation in [40, 60] degrees, 0.7-1.0 m from the scene's centre.
+SyntheticView randomTableView(unsigned long seed);
+
+struct SyntheticScene {
+  SyntheticScan scan;              ///< X_SO is X_SW here (the table frame in S)
+  std::vector<int> labels;         ///< per pixel: 0 table, background or no depth; object k -> k + 1
+  std::vector<int> object_pixels;  ///< pixels that see each object
+};
+
+/// Renders the posed objects (view about the centre of their bounding box, as renderSyntheticScan)
+/// on the table plane z = 0 of W (when options.table).
+SyntheticScene renderSyntheticScene(const std::vector<TriangleMesh>& meshes_O, const std::vector<SceneObject>& objects,
+                                    const SyntheticView& view, const SyntheticScanOptions& options = {});
 
 }  // namespace raygrasp
