@@ -2,8 +2,8 @@
 """Held-out segmentation benchmark on synthetic cluttered table-tops (issue 16): `raygrasp synth`
 renders K seeded scenes per scene size (objects drawn from a folder of meshes, placed touching or
 up to 10 mm apart, boxes on any stable side, every second scene with one object stacked on a
-box; one organized Kinect-like view with depth noise), `raygrasp scan` runs on each, and the
-reference scorer (osd-score.py, as scripts/bench_osd.py: parts >= 500 points segmented with
+box when one has a flat top to carry it; one organized Kinect-like view with depth noise),
+`raygrasp scan` runs on each, and the reference scorer (osd-score.py, as scripts/bench_osd.py: parts >= 500 points segmented with
 IoU >= 0.5, parts grasped, false segments) scores it against the rendered labels.
 
 usage: scripts/bench_clutter.py [--bin build/bin/raygrasp] [--baseline OTHER_BINARY]
@@ -84,6 +84,9 @@ def main():
             cmd = [a.bin, "synth"] + meshes + ["--clutter", str(n), "--seed", str(seed), "--noise", str(a.noise),
                                                "--out", pcd] + (["--stack"] if k % 2 == 1 and n >= 2 else [])
             p = subprocess.run(cmd, capture_output=True, text=True)
+            if p.returncode == 2 and "--stack" in cmd:  # no flat top in this draw: the scene unstacked
+                cmd.remove("--stack")
+                p = subprocess.run(cmd, capture_output=True, text=True)
             if p.returncode not in (0, 1):
                 print(f"      {tag}: synth failed ({p.returncode}): {p.stderr.strip()}", flush=True)
                 continue
