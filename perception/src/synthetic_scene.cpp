@@ -45,19 +45,22 @@ RestPose restOn(const TriangleMesh& m, const Eigen::Matrix3d& R) {
   return r;
 }
 
-// Stable when the centre of mass projects 2 mm or more inside the convex hull of the vertices
-// within 2 mm of the bottom (the contact polygon; a line contact, as a can on its side, is not).
+// Stable when tipping it takes a tilt of 15 degrees or more: the centre of mass projects inside
+// the convex hull of the vertices within 0.5 mm of the bottom (the contact polygon) by at least
+// tan(15 deg) times its height. A can on its side (a line contact, or the narrow facets of a
+// faceted mesh) rolls; a box stands on any face that is not too narrow for its height.
 bool stable(const TriangleMesh& m, const RestPose& r, const Eigen::Vector3d& com_O) {
   std::vector<Eigen::Vector2d> feet;
   for (const auto& v : m.vertices) {
     const Eigen::Vector3d w = r.X_RO * v;
-    if (w.z() <= 0.002) feet.push_back(w.head<2>());
+    if (w.z() <= 0.0005) feet.push_back(w.head<2>());
   }
   const std::vector<int> hull = convexHull2d(feet);
   if (hull.size() < 3) return false;
   std::vector<Eigen::Vector2d> ccw;
   for (int i : hull) ccw.push_back(feet[i]);
-  return insideConvexPolygon(ccw, (r.X_RO * com_O).head<2>(), -0.002);
+  const Eigen::Vector3d c = r.X_RO * com_O;
+  return insideConvexPolygon(ccw, c.head<2>(), -std::tan(15.0 * M_PI / 180.0) * std::max(0.0, c.z()));
 }
 
 Placeable makePlaceable(const TriangleMesh& m) {
@@ -203,12 +206,14 @@ std::vector<SceneObject> placeClutter(const std::vector<TriangleMesh>& meshes_O,
   std::vector<Placed> placed;
   for (int k = 0; k < opt.count; ++k) {
     if (k > 0 && k % static_cast<int>(order.size()) == 0) shuffle();
-    const int mi = order[k % order.size()];
-    const Placeable& p = meshes[mi];
     const RestPose* rest = nullptr;
     const bool stacked = opt.stack && k == opt.count - 1;
     bool done = false;
     for (int attempt = 0; attempt < opt.tries_per_object && !done; ++attempt) {
+      // The stacked object is the first mesh of the order, from its drawn one on, that some
+      // placed object's top carries: its attempts cycle through the meshes.
+      const int mi = order[(k + (stacked ? attempt : 0)) % order.size()];
+      const Placeable& p = meshes[mi];
       rest = &p.rests[rng.next() % p.rests.size()];
       const double yaw = rng.uniform(0.0, 2 * M_PI);
       Eigen::Isometry3d X;

@@ -7,8 +7,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <random>
 #include <sstream>
@@ -213,6 +215,79 @@ TEST(ScanCli, SynthThenScan) {
   const auto sum = nlohmann::json::parse(slurp((d / "out" / "summary.json").string()));
   ASSERT_EQ(sum["objects"].size(), 1u);
   EXPECT_TRUE(sum["objects"][0]["completion"]["completed"].get<bool>());
+  fs::remove_all(d);
+}
+
+// A cluttered scene of the shipped meshes: the OSD layout (label x y z rgba, 640 x 480) that
+// osd-score.py reads, labels 0 and 20.. only, each object's labelled pixels as the sidecar lists
+// them; the same seed writes the same bytes; the labelled scene scans into segments.
+TEST(ScanCli, SynthSceneWritesTheOsdLayoutDeterministically) {
+  const fs::path d = tempDir("scene");
+  const std::string obj = std::string(RAYGRASP_DATA_DIR) + "/objects/";
+  const std::vector<std::string> meshes = {obj + "cracker_box.obj", obj + "tomato_soup_can.obj",
+                                           obj + "mustard_bottle.obj"};
+  auto synth = [&](const std::string& out, const std::string& seed) {
+    std::vector<std::string> args = {"synth"};
+    args.insert(args.end(), meshes.begin(), meshes.end());
+    for (const char* a : {"--clutter", "4", "--noise", "0.0015", "--seed"}) args.push_back(a);
+    args.push_back(seed);
+    args.push_back("--out");
+    args.push_back(out);
+    return runCli(args, 300);
+  };
+  const std::string a = (d / "a.pcd").string(), b = (d / "b.pcd").string(), c = (d / "c.pcd").string();
+  ASSERT_EQ(synth(a, "3").exit_code, 0);
+  ASSERT_EQ(synth(b, "3").exit_code, 0);
+  ASSERT_EQ(synth(c, "4").exit_code, 0);
+  // The header names the sidecar's path; the points and labels follow "DATA binary".
+  auto body = [](const std::string& f) {
+    const std::string all = slurp(f);
+    return all.substr(std::min(all.size(), all.find("DATA binary\n") + 12));
+  };
+  const std::string bytes = slurp(a);
+  EXPECT_TRUE(body(a) == body(b)) << "same seed, other points";
+  EXPECT_FALSE(body(a) == body(c)) << "other seed, same points";
+  EXPECT_NE(bytes.find("\nFIELDS label x y z rgba\nSIZE 4 4 4 4 4\nTYPE U F F F U\n"), std::string::npos);
+  EXPECT_NE(bytes.find("\nWIDTH 640\nHEIGHT 480\n"), std::string::npos);
+  const std::size_t data = bytes.find("DATA binary\n") + 12;
+  ASSERT_EQ(bytes.size() - data, 640u * 480u * 20u);
+  std::map<std::uint32_t, int> count;
+  for (std::size_t i = 0; i < 640u * 480u; ++i) {
+    std::uint32_t label;
+    std::memcpy(&label, bytes.data() + data + 20 * i, 4);
+    ++count[label];
+  }
+  const auto pose = nlohmann::json::parse(slurp((d / "a.pose.json").string()));
+  ASSERT_EQ(pose["objects"].size(), 4u);
+  for (const auto& o : pose["objects"]) {
+    EXPECT_EQ(count[o["label"].get<std::uint32_t>()], o["pixels"].get<int>());
+    EXPECT_EQ(o["X_SO"].size(), 16u);
+  }
+  for (const auto& [label, n] : count) EXPECT_TRUE(label == 0 || (label >= 20 && label < 24)) << label;
+  const auto r = runCli({"scan", a, "--candidates", "30", "--no-picture", "--out", (d / "out").string()}, 300);
+  ASSERT_TRUE(r.exit_code == 0 || r.exit_code == 1) << r.err;
+  const auto sum = nlohmann::json::parse(slurp((d / "out" / "summary.json").string()));
+  EXPECT_GE(sum["objects"].size(), 2u);
+  fs::remove_all(d);
+}
+
+// Bad scene input exits 2, names the problem and writes neither the PCD nor its sidecar.
+TEST(ScanCli, SynthSceneBadInputWritesNothing) {
+  const fs::path d = tempDir("scenebad");
+  const std::string obj = std::string(RAYGRASP_DATA_DIR) + "/objects/";
+  const std::string out = (d / "s.pcd").string();
+  const std::vector<std::pair<std::vector<std::string>, std::string>> cases = {
+      {{"synth", obj + "cracker_box.obj", (d / "nope.obj").string(), "--clutter", "3", "--out", out}, "nope.obj"},
+      {{"synth", obj + "cracker_box.obj", "--clutter", "20", "--region", "0.3,0.3", "--out", out}, "no room"},
+      {{"synth", obj + "cracker_box.obj", "--clutter", "3", "--region", "0,1", "--out", out}, "--region"},
+      {{"synth", obj + "tomato_soup_can.obj", "--out", out}, "--view"}};
+  for (const auto& [args, what] : cases) {
+    const auto r = runCli(args, 300);
+    EXPECT_EQ(r.exit_code, 2) << what << ": " << r.err;
+    EXPECT_NE(r.err.find(what), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(out)) << what;
+    EXPECT_FALSE(fs::exists(d / "s.pose.json")) << what;
+  }
   fs::remove_all(d);
 }
 

@@ -55,8 +55,9 @@ SyntheticScan renderSyntheticScan(const TriangleMesh& mesh_O, const SyntheticVie
 // Table frame W: the table is z = 0, z up. Each object rests, with its lowest point on the table
 // (or on the top face of a box when stacked) and a random yaw, in one of its resting poses drawn
 // at random: as the mesh is given (z up), or on a face of its bounding box when that is stable
-// (the centre of mass 2 mm or more inside the convex hull of the vertices touching the table:
-// a box on any side, a can upright only). The
+// (tipping it takes 15 degrees or more: the centre of mass projects inside the convex hull of
+// the vertices within 0.5 mm of the table by tan(15 deg) times its height: a box on its faces
+// that are not too narrow, a can upright only). The
 // first object stands at a random point of the placement region; every further one is pushed
 // along a random horizontal direction toward an object already placed until its gap to the
 // nearest placed object is the drawn gap (touching, or uniform in [0, max_gap_m]), the gap being
@@ -77,7 +78,7 @@ struct ClutterOptions {
   double max_gap_m = 0.010;        ///< gaps between neighbours: uniform in [0, this] ...
   double touching_fraction = 0.3;  ///< ... or, with this probability, touching_gap_m
   double touching_gap_m = 0.0005;  ///< "touching": far below the sensor's depth resolution
-  bool stack = false;              ///< the last object rests on the top face of a placed box
+  bool stack = false;              ///< the last object (the first mesh a placed top carries) rests on a flat top
   int tries_per_object = 200;
   unsigned long seed = 1;
   void validate() const;  ///< InputError naming the invalid field
