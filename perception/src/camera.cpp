@@ -41,17 +41,23 @@ std::vector<std::uint16_t> undistortDepthImage(const std::vector<std::uint16_t>&
     throw std::invalid_argument("undistortDepthImage: depth size does not match width x height");
   const cv::Matx33d K(k.fx, 0, k.cx, 0, k.fy, k.cy, 0, 0, 1);
   const cv::Mat D(1, static_cast<int>(k.distortion.size()), CV_64F, const_cast<double*>(k.distortion.data()));
-  cv::Mat map_x, map_y;
-  // The output camera is the input's pinhole part (same K, no rectifying rotation): for each output
-  // pixel the maps hold where its ray lands in the recorded, distorted image.
-  if (k.distortion_model == DistortionModel::kEquidistant)
-    cv::fisheye::initUndistortRectifyMap(K, D, cv::Matx33d::eye(), K, cv::Size(width, height), CV_32FC1, map_x, map_y);
-  else
-    cv::initUndistortRectifyMap(K, D, cv::Matx33d::eye(), K, cv::Size(width, height), CV_32FC1, map_x, map_y);
-  const cv::Mat in(height, width, CV_16UC1, const_cast<std::uint16_t*>(depth.data()));
   std::vector<std::uint16_t> out(depth.size(), 0);
-  cv::Mat out_mat(height, width, CV_16UC1, out.data());
-  cv::remap(in, out_mat, map_x, map_y, cv::INTER_NEAREST, cv::BORDER_CONSTANT, cv::Scalar(0));
+  try {
+    cv::Mat map_x, map_y;
+    // The output camera is the input's pinhole part (same K, no rectifying rotation): for each output
+    // pixel the maps hold where its ray lands in the recorded, distorted image.
+    if (k.distortion_model == DistortionModel::kEquidistant)
+      cv::fisheye::initUndistortRectifyMap(K, D, cv::Matx33d::eye(), K, cv::Size(width, height), CV_32FC1, map_x,
+                                           map_y);
+    else
+      cv::initUndistortRectifyMap(K, D, cv::Matx33d::eye(), K, cv::Size(width, height), CV_32FC1, map_x, map_y);
+    const cv::Mat in(height, width, CV_16UC1, const_cast<std::uint16_t*>(depth.data()));
+    cv::Mat out_mat(height, width, CV_16UC1, out.data());
+    cv::remap(in, out_mat, map_x, map_y, cv::INTER_NEAREST, cv::BORDER_CONSTANT, cv::Scalar(0));
+  } catch (const cv::Exception& e) {
+    // OpenCV's own failures (its maps take 8 bytes a pixel) are the input's: too large an image.
+    throw InputError("depth image undistortion failed (" + e.msg + ")");
+  }
   return out;
 }
 

@@ -179,8 +179,10 @@ void ClutterOptions::validate() const {
   need(count >= 1 && count <= 64, "object count must be 1..64, found " + std::to_string(count));
   need(region_half_x_m > 0 && region_half_y_m > 0 && region_half_x_m <= 5 && region_half_y_m <= 5,
        "placement region must be within (0, 5] m");
-  need(max_gap_m >= 0 && max_gap_m <= 1 && touching_gap_m >= 0 && touching_gap_m <= max_gap_m + 1e-9,
-       "gaps must be 0 <= touching <= max <= 1 m");
+  // A touching gap of 0 could never be reached: the placement's distance query reports 0 for
+  // meshes in contact, which it cannot tell from interpenetrating ones.
+  need(max_gap_m >= 0 && max_gap_m <= 1 && touching_gap_m > 0 && touching_gap_m <= max_gap_m + 1e-9,
+       "gaps must be 0 < touching <= max <= 1 m");
   need(touching_fraction >= 0 && touching_fraction <= 1, "touching fraction must be in [0, 1]");
   need(tries_per_object >= 1, "tries per object must be >= 1");
   need(!stack || count >= 2, "stacking needs at least 2 objects");

@@ -9,6 +9,7 @@
 // S, "objects": [{"label", "mesh", "X_WO", "X_SO", "pixels"}], "camera", "view", "noise_sigma_m",
 // "seed", "table_S"}.
 #include <cmath>
+#include <filesystem>
 #include <tuple>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -88,6 +89,18 @@ std::string poseSidecarPath(const std::string& pcd_path) {
   return pcd_path + ".pose.json";
 }
 
+// The pose sidecar beside a written PCD; the PCD is removed when the sidecar cannot be written,
+// so that no scan is left without its poses.
+void writeSidecarOrRemove(const std::string& pcd_path, const nlohmann::json& pose) {
+  try {
+    writeFileAtomic(poseSidecarPath(pcd_path), pose.dump(2) + "\n");
+  } catch (...) {
+    std::error_code ec;
+    std::filesystem::remove(pcd_path, ec);
+    throw;
+  }
+}
+
 int runScene(const SynthArgs& a) {
   ClutterOptions co;
   co.count = a.clutter > 0 ? a.clutter : static_cast<int>(a.meshes.size());
@@ -147,7 +160,7 @@ int runScene(const SynthArgs& a) {
   const std::string comment =
       "raygrasp synth scene of " + std::to_string(objects.size()) + " objects; poses in " + poseSidecarPath(a.out);
   writeLabelledPcd(a.out, cloud, labels, comment);
-  writeFileAtomic(poseSidecarPath(a.out), pose.dump(2) + "\n");
+  writeSidecarOrRemove(a.out, pose);
   return visible > 0 ? 0 : 1;
 }
 
@@ -181,7 +194,7 @@ int runSynth(const SynthArgs& a) {
   pose["object_pixels"] = scan.object_pixels;
   const std::string comment = "raygrasp synth of " + a.meshes[0] + "; object pose in " + poseSidecarPath(a.out);
   writePcd(a.out, scan.cloud, comment);
-  writeFileAtomic(poseSidecarPath(a.out), pose.dump(2) + "\n");
+  writeSidecarOrRemove(a.out, pose);
   return scan.object_pixels > 0 ? 0 : 1;
 }
 

@@ -495,8 +495,8 @@ void writeObject(const ObjectResult& r, int id, const fs::path& out_dir, OutputG
   writeFileAtomic((odir / "grasps.json").string(), r.grasps_file.dump(2) + "\n");
 }
 
-// The scan: a PCD, or a depth PNG back-projected with the intrinsics file (undistorted pinhole
-// only) and depth_units_per_m.
+// The scan: a PCD, or a depth PNG back-projected with the intrinsics file (a distorted image
+// resampled onto its pinhole grid first) and depth_units_per_m.
 PointCloud loadScanInput(const std::string& scan_path, const ScanFlowOptions& options, CameraIntrinsics* camera,
                          bool* has_camera, ScanLoadInfo* load_info, nlohmann::json* organized_view) {
   if (isDepthImagePath(scan_path)) {

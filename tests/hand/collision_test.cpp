@@ -17,6 +17,7 @@
 #include <filesystem>
 #include <fstream>
 #include <random>
+#include <stdexcept>
 #include <string>
 #include <thread>
 
@@ -423,7 +424,7 @@ HandModel frankaWithDentedBody(const std::filesystem::path& dir) {
   std::string urdf = slurp(data / "franka_hand.urdf");
   const std::string stl = "package://franka_description/meshes/collision/hand.stl";
   const auto at = urdf.find(stl);
-  EXPECT_NE(at, std::string::npos);
+  if (at == std::string::npos) throw std::runtime_error("franka_hand.urdf no longer names " + stl);
   urdf.replace(at, stl.size(), (dir / "dented.obj").string());
   std::ofstream(dir / "franka_hand.urdf") << urdf;
   std::ofstream(dir / "franka_hand.yaml") << slurp(data / "franka_hand.yaml");

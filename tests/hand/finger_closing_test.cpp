@@ -4,6 +4,8 @@
 
 #include <cmath>
 #include <limits>
+#include <string>
+#include <vector>
 
 #include "raygrasp/geometry/error.hpp"
 #include "raygrasp/geometry/primitives.hpp"
@@ -248,6 +250,51 @@ TEST(FingerClosing, ApproachDistanceSweepsMeshLinks) {
                 1e-9)
         << "tilt " << tilt;
     EXPECT_NEAR(approachDistance(hand, X, open, a, scene, 2.0, 0.01), 0.3 - front, 1e-9) << "tilt " << tilt;
+  }
+}
+
+// The front sampled once per preshape (approachFront, the planner's path) and placed per pose
+// gives what sampling it in the pose gives: distance, object distance and first hit, for dlr4
+// (primitives) and franka_hand (a mesh body) approaching a can from random poses (seeded); an
+// approach direction other than the front's is refused.
+TEST(FingerClosing, ApproachFrontPlacedPerPoseEqualsSamplingInThePose) {
+  const TriangleMesh can = makeCylinderMesh(0.04, 0.12, 32);
+  const RayCaster caster(can);
+  ClosingScene scene;
+  scene.object = &caster;
+  scene.object_box = Eigen::AlignedBox3d(Eigen::Vector3d(-0.04, -0.04, -0.06), Eigen::Vector3d(0.04, 0.04, 0.06));
+  scene.has_support = true;
+  scene.support_W = Plane{Eigen::Vector3d::UnitZ(), -0.06};
+  for (const std::string name : {"dlr4", "franka_hand"}) {
+    const HandModel hand = HandModel::load(name);
+    const std::vector<Eigen::VectorXd> open =
+        name == "dlr4"
+            ? hand.preshapeJoints("spherical")
+            : std::vector<Eigen::VectorXd>{Eigen::VectorXd::Constant(1, 0.04), Eigen::VectorXd::Constant(1, 0.04)};
+    const Eigen::Vector3d a_H = hand.approachAxis_H();
+    const ApproachFront front = approachFront(hand, open, a_H, 0.01);
+    SplitMix64 rng(11);
+    int finite = 0;
+    for (int trial = 0; trial < 40; ++trial) {
+      const Eigen::Vector3d a_W = Eigen::Vector3d(rng.normal(), rng.normal(), rng.normal() - 1.5).normalized();
+      Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+      X.linear() = (Eigen::AngleAxisd(rng.uniform(-M_PI, M_PI), a_W) * Eigen::Quaterniond::FromTwoVectors(a_H, a_W))
+                       .toRotationMatrix();
+      X.translation() = Eigen::Vector3d(rng.uniform(-0.03, 0.03), rng.uniform(-0.03, 0.03), 0.0) - 0.4 * a_W;
+      double obj_a = 0, obj_b = 0;
+      ApproachHit hit_a, hit_b;
+      const double d_a = approachDistance(hand, X, open, a_W, scene, 1.0, 0.01, nullptr, &obj_a, &hit_a);
+      const double d_b = approachDistance(front, X, a_W, scene, 1.0, nullptr, &obj_b, &hit_b);
+      SCOPED_TRACE(name + " trial " + std::to_string(trial));
+      EXPECT_NEAR(d_a, d_b, 1e-9);
+      if (std::isfinite(obj_a) || std::isfinite(obj_b)) EXPECT_NEAR(obj_a, obj_b, 1e-9);
+      EXPECT_EQ(hit_a.triangle, hit_b.triangle);
+      EXPECT_EQ(hit_a.link, hit_b.link);
+      finite += std::isfinite(obj_a) ? 1 : 0;
+    }
+    EXPECT_GT(finite, 10) << name;
+    EXPECT_THROW(approachDistance(front, Eigen::Isometry3d::Identity(), Eigen::Vector3d(1, 0, 0), scene, 1.0),
+                 InputError);
   }
 }
 

@@ -55,9 +55,9 @@ struct RankingOptions {
 
 /// Sorts `grasps` best first: fewest contacts on bridging triangles, then the largest
 /// seenWeightedScore (stable: equal keys keep the planner's order), and keeps the first
-/// `max_grasps`. A weight of 1 keeps the planner's order; 0 puts every grasp with a contact on
-/// completed surface after every grasp without one. InputError when the weight is outside [0, 1]
-/// or the radius negative.
+/// `max_grasps`. With no bridging flags and no model, a weight of 1 keeps the planner's order; 0 puts every grasp with
+/// a contact on completed surface after every grasp without one. InputError when the weight is outside [0, 1] or the
+/// radius negative.
 void rankGrasps(std::vector<PlannedGrasp>* grasps, const RankingOptions& options);
 
 /// rankGrasps with these options and no bridging triangles.

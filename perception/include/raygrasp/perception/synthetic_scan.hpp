@@ -60,7 +60,7 @@ SyntheticScan renderSyntheticScan(const TriangleMesh& mesh_O, const SyntheticVie
 // that are not too narrow, a can upright only). The
 // first object stands at a random point of the placement region; every further one is pushed
 // along a random horizontal direction toward an object already placed until its gap to the
-// nearest placed object is the drawn gap (touching, or uniform in [0, max_gap_m]), the gap being
+// nearest placed object is the drawn gap (touching, or uniform in [touching_gap_m, max_gap_m]), the gap being
 // FCL's mesh-mesh distance. An object must keep its whole footprint inside the region and must
 // not collide with any placed object (FCL triangle tests, plus a containment test of one vertex
 // of each mesh in the other for a mesh entirely inside another).
@@ -75,7 +75,7 @@ struct ClutterOptions {
   int count = 3;                  ///< objects to place (the meshes drawn in a seeded shuffled cycle)
   double region_half_x_m = 0.30;  ///< footprints stay inside |x| <= this, |y| <= region_half_y_m
   double region_half_y_m = 0.22;
-  double max_gap_m = 0.010;        ///< gaps between neighbours: uniform in [0, this] ...
+  double max_gap_m = 0.010;        ///< gaps between neighbours: uniform in [touching_gap_m, this] ...
   double touching_fraction = 0.3;  ///< ... or, with this probability, touching_gap_m
   double touching_gap_m = 0.0005;  ///< "touching": far below the sensor's depth resolution
   bool stack = false;              ///< the last object (the first mesh a placed top carries) rests on a flat top
