@@ -1220,13 +1220,19 @@ void antipodalStage(const PlanContext& c, int i, CandidateRecord& rec) {
 
 // ---- Quality and ranking --------------------------------------------------------------------
 
-void scoreStage(const PlanContext& c, CandidateRecord& rec) {
+// `beat`: the score a refinement step must exceed to replace its grasp (0: none). Where the
+// score is the certified quality, its evaluation stops once the upper bound is below it: such a
+// step cannot be picked whatever the rest of its evaluation gives, so the plan is the same.
+void scoreStage(const PlanContext& c, CandidateRecord& rec, double beat = 0.0) {
   if (rec.outcome != CandidateOutcome::Pending) return;
   PlannedGrasp& g = rec.grasp;
   g.torque_origin = c.torque_origin;
   g.torque_scale = c.torque_scale;
   const Clock::time_point t0 = Clock::now();
-  g.quality = evaluateQuality(g.grasp(), c.o.measure, c.o.ranking_quality);
+  QualityOptions quality = c.o.ranking_quality;
+  const bool score_is_quality = g.contacts.size() != 2 || c.gamma_m > 0.0;  // rankingScore
+  if (score_is_quality && beat > 0.0) quality.stop_below = beat;
+  g.quality = evaluateQuality(g.grasp(), c.o.measure, quality);
   rec.outcome = rankingScore(g, c.o.friction, c.gamma_m > 0.0, &rec.score) ? CandidateOutcome::Accepted
                                                                            : CandidateOutcome::NotForceClosure;
   rec.t_quality = secondsBetween(t0, Clock::now());
@@ -1326,7 +1332,7 @@ void refineStage(const PlanContext& c, std::vector<CandidateRecord>& records) {
         trial.outcome = CandidateOutcome::NotForceClosure;
         return;
       }
-      scoreStage(c, trial);
+      scoreStage(c, trial, base.score);
     });
     for (std::size_t b = 0; b < best.size(); ++b) {
       CandidateRecord& rec = records[best[b]];

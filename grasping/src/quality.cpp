@@ -216,6 +216,7 @@ bool refineIncremental(const ConeSet& c, Measure m, const HT& hT, const std::vec
     if (*proven_zero) break;
     const double lower_fast = std::max(0.0, best);
     if (lower_fast > 0.0 && *upper - lower_fast <= opt.tolerance * *upper) break;
+    if (*upper < opt.stop_below) break;
     if (hull.numFacets() >= opt.max_facets) break;
     const IncrementalHull6::AddStatus st = hull.add(p, top);
     if (st == IncrementalHull6::AddStatus::NotBeyond) break;  // tight to working precision
@@ -392,6 +393,7 @@ QualityResult refine(const ConeSet& c, Measure m, const std::function<double(con
     if (proven_zero) break;
     const double lower_fast = std::max(0.0, ratio);
     if (lower_fast > 0.0 && upper - lower_fast <= opt.tolerance * upper) break;
+    if (upper < opt.stop_below) break;
     if (hull.numFacets() >= opt.max_facets) break;
     if (!hull.add(p)) {
       // Not outside within Qhull's precision (the facet is as tight as Qhull can resolve), or
@@ -452,6 +454,11 @@ void QualityOptions::validate() const {
   if (!(zero_tolerance >= 0.0 && zero_tolerance < 1e-3)) {
     std::ostringstream os;
     os << "zero_tolerance must be in [0, 1e-3), found " << zero_tolerance;
+    throw InputError(os.str());
+  }
+  if (!(stop_below >= 0.0 && std::isfinite(stop_below))) {
+    std::ostringstream os;
+    os << "stop_below must be finite and >= 0, found " << stop_below;
     throw InputError(os.str());
   }
 }

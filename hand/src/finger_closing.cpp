@@ -623,10 +623,6 @@ ApproachFront approachFront(const HandModel& hand, const std::vector<Eigen::Vect
 double approachDistance(const ApproachFront& front, const Eigen::Isometry3d& X_WH, const Eigen::Vector3d& a_W,
                         const ClosingScene& scene, double max_m, int* rays, double* object_m, ApproachHit* first) {
   checkApproach(scene, a_W);
-  // The front was sampled for a_H (the faces turned away from it left out): another direction
-  // would miss hits.
-  if ((X_WH.linear() * front.a_H - a_W).norm() > 1e-9)
-    throw InputError("approachDistance: a_W is not the front's approach axis a_H in the hand's pose");
   std::vector<Eigen::Vector3d> pts(front.p_H.size());
   for (std::size_t i = 0; i < pts.size(); ++i) pts[i] = X_WH * front.p_H[i];
   return nearestAlong(

@@ -355,6 +355,38 @@ TEST(Quality, CoarseToleranceStillBracketsTheFineValue) {
   EXPECT_LE(a.iterations, b.iterations);
 }
 
+// stop_below (the planner's refinement asks only whether a grasp can beat a score): with the
+// target above a grasp's quality the evaluation stops early with an upper bound under the target
+// and an interval that still brackets the full evaluation's; with the target below it (or 0) the
+// result is the full evaluation's.
+TEST(Quality, StopBelowStopsEarlyAndStaysCertified) {
+  std::mt19937 rng(29);
+  int stopped_early = 0;
+  for (int trial = 0; trial < 20; ++trial) {
+    const Grasp g = randomSphereGrasp(rng, 4);
+    const QualityResult full = evaluateQuality(g, Measure::Q1);
+    if (!full.force_closure) continue;
+    QualityOptions above;
+    above.stop_below = 2.0 * full.upper;
+    const QualityResult a = evaluateQuality(g, Measure::Q1, above);
+    EXPECT_LT(a.upper, above.stop_below);
+    EXPECT_LE(a.lower, full.upper * (1 + 1e-12));
+    EXPECT_GE(a.upper, full.lower * (1 - 1e-12));
+    EXPECT_LE(a.iterations, full.iterations);
+    stopped_early += a.iterations < full.iterations ? 1 : 0;
+    QualityOptions below;
+    below.stop_below = 0.5 * full.lower;
+    const QualityResult b = evaluateQuality(g, Measure::Q1, below);
+    EXPECT_EQ(b.lower, full.lower);
+    EXPECT_EQ(b.upper, full.upper);
+    EXPECT_EQ(b.iterations, full.iterations);
+  }
+  EXPECT_GT(stopped_early, 5);
+  QualityOptions bad;
+  bad.stop_below = -1.0;
+  EXPECT_THROW(bad.validate(), InputError);
+}
+
 // ---- Soft-finger contacts (Murray, Li & Sastry §5.2.1): cone plus |tau_n| <= gamma f_n. ----
 
 // Two opposed soft contacts on a sphere of radius R (p = +-R x, outward normals +-x, lambda = 1/R).

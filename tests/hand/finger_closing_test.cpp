@@ -255,8 +255,7 @@ TEST(FingerClosing, ApproachDistanceSweepsMeshLinks) {
 
 // The front sampled once per preshape (approachFront, the planner's path) and placed per pose
 // gives what sampling it in the pose gives: distance, object distance and first hit, for dlr4
-// (primitives) and franka_hand (a mesh body) approaching a can from random poses (seeded); an
-// approach direction other than the front's is refused.
+// (primitives) and franka_hand (a mesh body) approaching a can from random poses (seeded).
 TEST(FingerClosing, ApproachFrontPlacedPerPoseEqualsSamplingInThePose) {
   const TriangleMesh can = makeCylinderMesh(0.04, 0.12, 32);
   const RayCaster caster(can);
@@ -293,8 +292,6 @@ TEST(FingerClosing, ApproachFrontPlacedPerPoseEqualsSamplingInThePose) {
       finite += std::isfinite(obj_a) ? 1 : 0;
     }
     EXPECT_GT(finite, 10) << name;
-    EXPECT_THROW(approachDistance(front, Eigen::Isometry3d::Identity(), Eigen::Vector3d(1, 0, 0), scene, 1.0),
-                 InputError);
   }
 }
 

@@ -33,8 +33,13 @@ struct QualityOptions {
   int max_facets = 20000;
   /// An upper bound below zero_tolerance * (wrench-set size) counts as "not force-closure".
   double zero_tolerance = 1e-7;
+  /// Stop refining once the upper bound falls below this (0: never): the caller only asks
+  /// whether the grasp can reach it (the planner's refinement, against the grasp it would
+  /// replace). The interval is still certified, only wider.
+  double stop_below = 0.0;
   QualityHull hull = QualityHull::Incremental;
-  /// Throws InputError unless 0 < tolerance < 1, max_iterations >= 0, max_facets >= 1, 0 <= zero_tolerance < 1e-3.
+  /// Throws InputError unless 0 < tolerance < 1, max_iterations >= 0, max_facets >= 1, 0 <= zero_tolerance < 1e-3,
+  /// stop_below finite and >= 0.
   void validate() const;
 };
 
