@@ -368,6 +368,17 @@ bool shapeHitsTree(const Shape& shape, const fcl::Transform3d& tf, const Obb& ob
   return false;
 }
 
+// A mesh shape's oriented bounding box in W (its local box, posed).
+Obb meshObb(const HandShape& s) {
+  const Eigen::AlignedBox3d local = meshLocalBox(s);
+  Obb o;
+  o.c = s.X_WS * local.center();
+  o.R = s.X_WS.linear();
+  o.h = 0.5 * local.sizes();
+  o.world_half = o.R.cwiseAbs() * o.h;
+  return o;
+}
+
 // A mesh shape against the object, triangle against triangle (fcl::collide, OBBRSS): the object
 // triangles whose boxes meet the mesh's oriented bounding box go into a BVH of their own, until
 // the triangles so put in exceed twice the object's; from then on the whole object's BVH, built
@@ -376,12 +387,7 @@ bool shapeHitsTree(const Shape& shape, const fcl::Transform3d& tf, const Obb& ob
 // answer. A palm clear of the object, the usual case, builds nothing.
 bool meshHitsTree(const HandShape& s, const Geometry* g, const fcl::Transform3d& tf, const TriangleTree& tree) {
   if (tree.nodes.empty()) return false;
-  const Eigen::AlignedBox3d local = meshLocalBox(s);
-  Obb o;
-  o.c = s.X_WS * local.center();
-  o.R = s.X_WS.linear();
-  o.h = 0.5 * local.sizes();
-  o.world_half = o.R.cwiseAbs() * o.h;
+  const Obb o = meshObb(s);
   std::vector<int> hits;
   std::vector<int> stack{0};
   while (!stack.empty()) {
@@ -410,13 +416,7 @@ bool meshHitsTree(const HandShape& s, const Geometry* g, const fcl::Transform3d&
 bool primitiveHitsTree(const HandShape& s, const Geometry* g, const fcl::Transform3d& tf, const TriangleTree& tree) {
   if (s.type == HandShape::Type::Mesh) {
     if (!meshCollision(s).convex) return meshHitsTree(s, g, tf, tree);
-    const Eigen::AlignedBox3d local = meshLocalBox(s);
-    Obb o;
-    o.c = s.X_WS * local.center();
-    o.R = s.X_WS.linear();
-    o.h = 0.5 * local.sizes();
-    o.world_half = o.R.cwiseAbs() * o.h;
-    return shapeHitsTree(*meshCollision(s).convex, tf, o, tree);
+    return shapeHitsTree(*meshCollision(s).convex, tf, meshObb(s), tree);
   }
   Obb o;
   o.c = s.X_WS.translation();

@@ -89,6 +89,17 @@ std::string poseSidecarPath(const std::string& pcd_path) {
   return pcd_path + ".pose.json";
 }
 
+// The sidecar's camera, view, noise and seed (both modes).
+void addViewJson(const CameraIntrinsics& camera, const SyntheticView& view, const SynthArgs& a, nlohmann::json* pose) {
+  (*pose)["camera"] = {{"fx", camera.fx}, {"fy", camera.fy},       {"cx", camera.cx},
+                       {"cy", camera.cy}, {"width", camera.width}, {"height", camera.height}};
+  (*pose)["view"] = {{"azimuth_deg", view.azimuth_rad * 180.0 / M_PI},
+                     {"elevation_deg", view.elevation_rad * 180.0 / M_PI},
+                     {"distance_m", view.distance_m}};
+  (*pose)["noise_sigma_m"] = a.noise;
+  (*pose)["seed"] = a.seed;
+}
+
 // The pose sidecar beside a written PCD; the PCD is removed when the sidecar cannot be written,
 // so that no scan is left without its poses.
 void writeSidecarOrRemove(const std::string& pcd_path, const nlohmann::json& pose) {
@@ -149,13 +160,7 @@ int runScene(const SynthArgs& a) {
                                {"pixels", scene.object_pixels[k]}});
     visible += scene.object_pixels[k] > 0;
   }
-  pose["camera"] = {{"fx", opt.camera.fx}, {"fy", opt.camera.fy},       {"cx", opt.camera.cx},
-                    {"cy", opt.camera.cy}, {"width", opt.camera.width}, {"height", opt.camera.height}};
-  pose["view"] = {{"azimuth_deg", view.azimuth_rad * 180.0 / M_PI},
-                  {"elevation_deg", view.elevation_rad * 180.0 / M_PI},
-                  {"distance_m", view.distance_m}};
-  pose["noise_sigma_m"] = a.noise;
-  pose["seed"] = a.seed;
+  addViewJson(opt.camera, view, a, &pose);
   pose["table_S"] = planeToJson(scene.scan.table_S);
   const std::string comment =
       "raygrasp synth scene of " + std::to_string(objects.size()) + " objects; poses in " + poseSidecarPath(a.out);
@@ -178,18 +183,9 @@ int runSynth(const SynthArgs& a) {
   opt.seed = a.seed;
   const SyntheticScan scan = renderSyntheticScan(mesh, view, opt);
   nlohmann::json pose;
-  nlohmann::json X = nlohmann::json::array();
-  for (int r = 0; r < 4; ++r)
-    for (int c = 0; c < 4; ++c) X.push_back(scan.X_SO.matrix()(r, c));
   pose["mesh"] = a.meshes[0];
-  pose["X_SO"] = X;
-  pose["camera"] = {{"fx", opt.camera.fx}, {"fy", opt.camera.fy},       {"cx", opt.camera.cx},
-                    {"cy", opt.camera.cy}, {"width", opt.camera.width}, {"height", opt.camera.height}};
-  pose["view"] = {{"azimuth_deg", view.azimuth_rad * 180.0 / M_PI},
-                  {"elevation_deg", view.elevation_rad * 180.0 / M_PI},
-                  {"distance_m", view.distance_m}};
-  pose["noise_sigma_m"] = a.noise;
-  pose["seed"] = a.seed;
+  pose["X_SO"] = matrixJson(scan.X_SO);
+  addViewJson(opt.camera, view, a, &pose);
   pose["table_S"] = a.table ? planeToJson(scan.table_S) : nlohmann::json(nullptr);
   pose["object_pixels"] = scan.object_pixels;
   const std::string comment = "raygrasp synth of " + a.meshes[0] + "; object pose in " + poseSidecarPath(a.out);
