@@ -301,10 +301,12 @@ TEST(SyntheticScene, LabelledPointsLieOnTheirPosedMesh) {
         // Noise moves the point along the ray; its distance to the surface is at most that.
         EXPECT_LE(c.distance, tol / std::max(1e-3, p.cast<double>().normalized().z())) << "object " << k;
       } else if (sigma == 0) {
+        // Off every object, except where an object's base meets the table (z = 0): a table point
+        // beside a resting object's rim is within rounding of both.
         bool on_object = false;
         for (const auto& cs : casters) {
           ClosestPoint c;
-          on_object |= cs->closestPoint(w, &c, 1e-6);
+          on_object |= cs->closestPoint(w, &c, 1e-6) && std::abs(c.point.z()) > 1e-5;
         }
         EXPECT_TRUE(std::abs(w.z()) <= 1e-5 && !on_object) << "table point at z " << w.z();
       }
