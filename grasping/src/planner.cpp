@@ -87,6 +87,10 @@ struct CandidateRecord {
 // contacts (torsional friction > 0) the pads' torsion makes antipodal (and nearly antipodal)
 // pairs force-closure, so the certified quality accepts and ranks them, as for more fingers,
 // and the margin is only reported.
+// Whether a grasp's ranking score is its certified quality (rankingScore): every grasp but a
+// two-contact one with point contacts, which ranks by its antipodal margin.
+bool scoreIsQuality(const PlannedGrasp& g, bool soft) { return g.contacts.size() != 2 || soft; }
+
 bool rankingScore(PlannedGrasp& g, double friction, bool soft, double* score) {
   if (g.contacts.size() == 2) {
     const Contact& c0 = g.contacts[0].contact;
@@ -95,7 +99,7 @@ bool rankingScore(PlannedGrasp& g, double friction, bool soft, double* score) {
     const double a0 = std::acos(std::clamp(line.dot(-c0.normal), -1.0, 1.0));
     const double a1 = std::acos(std::clamp((-line).dot(-c1.normal), -1.0, 1.0));
     g.antipodal_margin_rad = std::atan(friction) - std::max(a0, a1);
-    if (!soft) {
+    if (!scoreIsQuality(g, soft)) {
       *score = g.antipodal_margin_rad;
       return g.antipodal_margin_rad > 0.0;
     }
@@ -1230,8 +1234,7 @@ void scoreStage(const PlanContext& c, CandidateRecord& rec, double beat = 0.0) {
   g.torque_scale = c.torque_scale;
   const Clock::time_point t0 = Clock::now();
   QualityOptions quality = c.o.ranking_quality;
-  const bool score_is_quality = g.contacts.size() != 2 || c.gamma_m > 0.0;  // rankingScore
-  if (score_is_quality && beat > 0.0) quality.stop_below = beat;
+  if (beat > 0.0 && scoreIsQuality(g, c.gamma_m > 0.0)) quality.stop_below = beat;
   g.quality = evaluateQuality(g.grasp(), c.o.measure, quality);
   rec.outcome = rankingScore(g, c.o.friction, c.gamma_m > 0.0, &rec.score) ? CandidateOutcome::Accepted
                                                                            : CandidateOutcome::NotForceClosure;

@@ -559,12 +559,15 @@ PointCloud loadDepthPng(const std::string& path, const CameraIntrinsics& k, doub
                      " but the intrinsics say " + std::to_string(k.width) + "x" + std::to_string(k.height));
   // A lens-distorted image goes onto its pinhole grid first: the back-projection below, the
   // resection and every seen-free-space test assume a pinhole camera.
-  std::vector<std::uint16_t> samples;
-  try {
-    samples = undistortDepthImage(depth.samples, depth.width, depth.height, k);
-  } catch (const InputError& e) {
-    throw InputError(path + ": " + e.what());
+  std::vector<std::uint16_t> undistorted;
+  if (k.distorted()) {
+    try {
+      undistorted = undistortDepthImage(depth.samples, depth.width, depth.height, k);
+    } catch (const InputError& e) {
+      throw InputError(path + ": " + e.what());
+    }
   }
+  const std::vector<std::uint16_t>& samples = k.distorted() ? undistorted : depth.samples;
   PointCloud cloud;
   cloud.width = depth.width;
   cloud.height = depth.height;

@@ -253,17 +253,26 @@ TEST(FingerClosing, ApproachDistanceSweepsMeshLinks) {
   }
 }
 
+// The scene of the approach tests: the 80 x 120 mm can `caster` casts (centred at the origin),
+// its box, and a support plane z = support_z.
+namespace {
+ClosingScene canScene(const RayCaster& caster, double support_z) {
+  ClosingScene scene;
+  scene.object = &caster;
+  scene.object_box = Eigen::AlignedBox3d(Eigen::Vector3d(-0.04, -0.04, -0.06), Eigen::Vector3d(0.04, 0.04, 0.06));
+  scene.has_support = true;
+  scene.support_W = Plane{Eigen::Vector3d::UnitZ(), support_z};
+  return scene;
+}
+}  // namespace
+
 // The front sampled once per preshape (approachFront, the planner's path) and placed per pose
 // gives what sampling it in the pose gives: distance, object distance and first hit, for dlr4
 // (primitives) and franka_hand (a mesh body) approaching a can from random poses (seeded).
 TEST(FingerClosing, ApproachFrontPlacedPerPoseEqualsSamplingInThePose) {
   const TriangleMesh can = makeCylinderMesh(0.04, 0.12, 32);
   const RayCaster caster(can);
-  ClosingScene scene;
-  scene.object = &caster;
-  scene.object_box = Eigen::AlignedBox3d(Eigen::Vector3d(-0.04, -0.04, -0.06), Eigen::Vector3d(0.04, 0.04, 0.06));
-  scene.has_support = true;
-  scene.support_W = Plane{Eigen::Vector3d::UnitZ(), -0.06};
+  const ClosingScene scene = canScene(caster, -0.06);
   for (const std::string name : {"dlr4", "franka_hand"}) {
     const HandModel hand = HandModel::load(name);
     const std::vector<Eigen::VectorXd> open =
@@ -304,11 +313,7 @@ TEST(FingerClosing, ApproachDistanceWithTheObjectBoxCastsWhatMatters) {
   const std::vector<Eigen::VectorXd> open = hand.preshapeJoints("spherical");
   const TriangleMesh can = makeCylinderMesh(0.04, 0.12, 32);
   const RayCaster caster(can);
-  ClosingScene boxed;
-  boxed.object = &caster;
-  boxed.object_box = Eigen::AlignedBox3d(Eigen::Vector3d(-0.04, -0.04, -0.06), Eigen::Vector3d(0.04, 0.04, 0.06));
-  boxed.has_support = true;
-  boxed.support_W = Plane{Eigen::Vector3d::UnitZ(), 0.06};
+  const ClosingScene boxed = canScene(caster, 0.06);
   ClosingScene plain = boxed;
   plain.object_box = Eigen::AlignedBox3d();
   SplitMix64 rng(7);
