@@ -112,6 +112,11 @@ struct Yaml {
     return v.normalized();
   }
   void onlyKeys(const YAML::Node& n, const std::set<std::string>& allowed, const std::string& where) const {
+    // Iterating a list yields entries without keys, whose Type() throws YAML::InvalidNode
+    // past fromFile (fuzz_hand: `spread:` given as a list).
+    if (!n.IsMap())
+      fail((where.empty() ? std::string("the hand file") : "'" + where.substr(0, where.size() - 1) + "'") +
+           " must be a mapping");
     for (const auto& kv : n) {
       // A non-scalar key (or a list where a mapping belongs) made as<std::string>() throw a
       // YAML::TypedBadConversion past fromFile (fuzz_hand).

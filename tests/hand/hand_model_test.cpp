@@ -214,6 +214,10 @@ TEST(HandModel, BadFilesNameTheFileAndTheProblem) {
        "'pad_radius_m' must be a number"},
       {[](std::string& y, std::string&) { replaceOnce(y, "{min_m: 0.004, max_m: 0.08}", "{min_m: 0.1, max_m: 0.08}"); },
        yaml, "spread limits"},
+      {[](std::string& y, std::string&) {
+         replaceOnce(y, "{min_m: 0.004, max_m: 0.08}", "\n  - {name: finger2, tip_link: finger2_pad}");
+       },
+       yaml, "'spread' must be a mapping"},
       {[](std::string& y, std::string&) { replaceOnce(y, "palm_link: hand", "palm_link: hand\ncolour: red"); }, yaml,
        "unknown key 'colour'"},
       {[](std::string& y, std::string&) { replaceOnce(y, "palm_link: hand\n", ""); }, yaml, "missing key 'palm_link'"},
