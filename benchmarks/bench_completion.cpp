@@ -225,7 +225,8 @@ void dumpGrasp(const std::string& name, int index, const nlohmann::json& grasp, 
   const auto vec = [](const nlohmann::json& j) {
     return Eigen::Vector3d(j[0].get<double>(), j[1].get<double>(), j[2].get<double>());
   };
-  std::fprintf(stderr, "%s g%d holds %d margin %.1f true %.1f deg", name.c_str(), index, verdict.holds ? 1 : 0,
+  std::fprintf(stderr, "%s g%d holds %d contradicted %d unsupported %d margin %.1f true %.1f deg", name.c_str(), index,
+               verdict.holds ? 1 : 0, grasp.value("contradicted_normals", -1), grasp.value("unsupported_contacts", -1),
                grasp.value("antipodal_margin_rad", 0.0) * 180 / M_PI, verdict.true_margin_rad * 180 / M_PI);
   for (const auto& ct : grasp["contacts"]) {
     const Eigen::Vector3d p = vec(ct["position"]), n_model = vec(ct["normal"]).normalized();

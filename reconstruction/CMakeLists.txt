@@ -1,6 +1,7 @@
 # Partial meshes from segmented clouds, shape completion, scene occupancy (PCL; OctoMap via geometry/).
 raygrasp_module(reconstruction
-  alpha_wrap.cpp completion.cpp convex_model.cpp partial_mesh.cpp range_triangulation.cpp scene_occupancy.cpp)
+  alpha_wrap.cpp completion.cpp convex_model.cpp partial_mesh.cpp range_triangulation.cpp scene_occupancy.cpp
+  surface_fit.cpp)
 target_link_libraries(raygrasp_reconstruction PUBLIC raygrasp::geometry raygrasp::perception)
 find_package(PCL 1.13 REQUIRED COMPONENTS common features surface search kdtree)
 target_include_directories(raygrasp_reconstruction SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})

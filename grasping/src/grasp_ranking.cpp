@@ -58,6 +58,46 @@ double robustAntipodalMargin(const RayCaster& model, const PlannedGrasp& g, doub
   return std::atan(g.friction) - worst;
 }
 
+bool normalSupportsClosing(const PlannedGrasp& g, int i, const MeasuredNormal& m) {
+  if (g.contacts.size() != 2 || i < 0 || i > 1 || !m.valid) return false;
+  const Eigen::Vector3d d = g.contacts[1].contact.position - g.contacts[0].contact.position;
+  if (!(d.norm() > 0)) return false;
+  // As robustAntipodalMargin: the closing line points into the object at contact 0 and out of it
+  // at contact 1.
+  const Eigen::Vector3d into = (i == 0 ? 1.0 : -1.0) * d.normalized();
+  const double cone = std::atan(g.friction);
+  const auto angle = [&](const Eigen::Vector3d& n) {
+    return std::acos(std::clamp(into.dot(-n.normalized()), -1.0, 1.0));
+  };
+  return angle(g.contacts[i].contact.normal) < cone && angle(m.normal) + m.uncertainty_rad < cone;
+}
+
+int unsupportedContacts(const PlannedGrasp& g, const RankingOptions& o) {
+  const bool check = o.measured_normal && g.contacts.size() == 2;
+  int n = 0;
+  for (const PlannedContact& c : g.contacts) {
+    const bool bridging = c.triangle >= 0 && static_cast<std::size_t>(c.triangle) < o.bridging_triangles.size() &&
+                          o.bridging_triangles[c.triangle] != 0;
+    bool poorly_seen = false;
+    if (check && !c.completed) {
+      const MeasuredNormal m = o.measured_normal(c);
+      poorly_seen = !m.valid || m.grazing;
+    }
+    n += bridging || poorly_seen ? 1 : 0;
+  }
+  return n;
+}
+
+int contradictedNormals(const PlannedGrasp& g, const RankingOptions& o) {
+  if (!o.measured_normal || g.contacts.size() != 2) return 0;
+  int n = 0;
+  for (int i = 0; i < 2; ++i) {
+    const MeasuredNormal m = o.measured_normal(g.contacts[i]);
+    n += m.valid && !normalSupportsClosing(g, i, m) ? 1 : 0;
+  }
+  return n;
+}
+
 double seenWeightedScore(const PlannedGrasp& g, double w) {
   const double key = g.contacts.size() == 2 ? g.antipodal_margin_rad : g.quality.value;
   int completed = 0;
@@ -73,7 +113,8 @@ void rankGrasps(std::vector<PlannedGrasp>* grasps, const RankingOptions& o) {
   if (!(o.patch_radius_m >= 0))
     throw InputError("patch radius must be >= 0 m, found " + std::to_string(o.patch_radius_m));
   struct Key {
-    int bridging;
+    bool contradicted;
+    int unsupported;
     double score;
     std::size_t index;
   };
@@ -87,14 +128,11 @@ void rankGrasps(std::vector<PlannedGrasp>* grasps, const RankingOptions& o) {
       robust.antipodal_margin_rad = robustAntipodalMargin(*o.model, g, o.patch_radius_m);
       score = seenWeightedScore(robust, w);
     }
-    int bridging = 0;
-    for (const PlannedContact& c : g.contacts)
-      bridging += c.triangle >= 0 && static_cast<std::size_t>(c.triangle) < o.bridging_triangles.size() &&
-                  o.bridging_triangles[c.triangle] != 0;
-    keys.push_back({bridging, score, i});
+    keys.push_back({contradictedNormals(g, o) > 0, unsupportedContacts(g, o), score, i});
   }
   std::stable_sort(keys.begin(), keys.end(), [](const Key& a, const Key& b) {
-    return a.bridging != b.bridging ? a.bridging < b.bridging : a.score > b.score;
+    if (a.contradicted != b.contradicted) return !a.contradicted;
+    return a.unsupported != b.unsupported ? a.unsupported < b.unsupported : a.score > b.score;
   });
   std::vector<PlannedGrasp> out;
   const std::size_t keep = o.max_grasps > 0 ? std::min<std::size_t>(keys.size(), o.max_grasps) : keys.size();

@@ -34,6 +34,7 @@
 #include "raygrasp/reconstruction/completion.hpp"
 #include "raygrasp/reconstruction/partial_mesh.hpp"
 #include "raygrasp/reconstruction/scene_occupancy.hpp"
+#include "raygrasp/reconstruction/surface_fit.hpp"
 
 namespace raygrasp {
 namespace {
@@ -454,11 +455,41 @@ ObjectResult planObject(const SegmentedObject& obj, const SceneContext& scene, c
     ro.model = &*ranking_caster;
   }
   ro.bridging_triangles = bridgingTriangles(completion, longestEdge(r.partial));
+  // The measured normal under a two-finger contact (issue 16): the local quadric of the
+  // completion's seen and mirrored points within the pad's contact radius (the pad's radius for a
+  // hand without a contact patch), reconstruction/surface_fit.hpp. Surface no point lies under
+  // (hull faces, hole fills) has none.
+  std::optional<PointSurface> measured;
+  constexpr double kGrazingIncidence_rad = 75.0 * M_PI / 180.0;
+  const double fit_radius = hand.padContactRadius_m() > 0 ? hand.padContactRadius_m() : hand.padRadius_m();
+  if (options.check_measured_normals && hand.numFingers() == 2 && !plan.grasps.empty() && fit_radius > 0) {
+    measured.emplace(completion.points.empty() ? completion.mesh.vertices : completion.points);
+    ro.measured_normal = [&](const PlannedContact& c) {
+      const LocalSurfaceFit f = measured->fit(c.contact.position, c.contact.normal, fit_radius);
+      MeasuredNormal m;
+      // A seen triangle the sensor saw at grazing incidence has no normal to trust either: its
+      // vertices' depths err along the ray, which there runs nearly along the surface.
+      const Eigen::Vector3d ray = (sensor - c.contact.position).normalized();
+      m.grazing = !c.completed && std::abs(ray.dot(c.contact.normal.normalized())) < std::cos(kGrazingIncidence_rad);
+      m.valid = f.valid;
+      m.normal = f.normal;
+      m.uncertainty_rad = f.tilt_rad;
+      return m;
+    };
+  }
   rankGrasps(&plan.grasps, ro);
+  std::vector<std::pair<int, int>> unsupported;  // contradicted normals, unsupported contacts
+  for (const PlannedGrasp& g : plan.grasps)
+    unsupported.emplace_back(contradictedNormals(g, ro), unsupportedContacts(g, ro));
   oj["candidates_used"] = candidates_used;
   nlohmann::json pj = planResultToJson(plan, "object " + std::to_string(obj.id), hand.name(), po);
   pj.erase("timing");
   addRobotGraspFields(pj["grasps"], plan.grasps, hand, scene.robot, "scan", "object_" + std::to_string(obj.id) + "_");
+  if (pj.contains("grasps"))
+    for (std::size_t k = 0; k < pj["grasps"].size() && k < unsupported.size(); ++k) {
+      pj["grasps"][k]["contradicted_normals"] = unsupported[k].first;
+      pj["grasps"][k]["unsupported_contacts"] = unsupported[k].second;
+    }
   oj["grasps"] = pj.contains("grasps") ? pj["grasps"] : nlohmann::json::array();
   if (pj.contains("stats")) oj["stats"] = pj["stats"];
   oj["planner_wall_s"] = plan.stats.total_wall_s;

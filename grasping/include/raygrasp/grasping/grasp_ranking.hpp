@@ -7,6 +7,7 @@
 // trusted only as far as the surface within the pad's radius is flat.
 
 #include <cstdint>
+#include <functional>
 #include <vector>
 
 #include "raygrasp/geometry/raycast.hpp"
@@ -36,6 +37,24 @@ double robustAntipodalMargin(const RayCaster& model, const PlannedGrasp& grasp, 
 /// by that factor instead (it falls further), -infinity when the factor is 0.
 double seenWeightedScore(const PlannedGrasp& grasp, double completed_contact_weight);
 
+/// A contact's surface normal as the measured points under its pad give it (a local plane fit,
+/// reconstruction/surface_fit.hpp), with how far it may tilt.
+struct MeasuredNormal {
+  bool valid = false;  ///< false: no measured points define a plane there (the normal is unsupported)
+  Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();  ///< unit, same sign convention as Contact::normal
+  double uncertainty_rad = 0.0;                       ///< the surface's possible tilt under the pad
+  /// The seen surface there was measured at grazing incidence (its triangle's normal near
+  /// perpendicular to the viewing ray): its depths err nearly along the surface.
+  bool grazing = false;
+};
+
+/// Whether the closing line of a two-finger grasp lies, at contact i, inside the friction cone
+/// (half-angle atan(mu)) about both the contact's own normal and the measured one, with the
+/// measured normal's uncertainty taken off the cone: the grasp is antipodal on every surface
+/// the measurements allow under the pad, and on the model's triangle. False when the measurement
+/// is not valid, and for grasps of other than two contacts (i in {0, 1}).
+bool normalSupportsClosing(const PlannedGrasp& grasp, int i, const MeasuredNormal& measured);
+
 /// How rankGrasps orders an object's grasps.
 struct RankingOptions {
   /// Per contact on completed surface, the key is multiplied by this (seenWeightedScore).
@@ -51,9 +70,28 @@ struct RankingOptions {
   /// surface there is an interpolation, off the true one by up to its sagitta, which no seen or
   /// mirrored point bounds. Empty: none.
   std::vector<std::uint8_t> bridging_triangles;
+  /// Two-finger grasps: the measured normal under a contact (empty: not checked). A grasp with a
+  /// contact whose valid measured normal does not support the closing line
+  /// (normalSupportsClosing) ranks after every grasp without one: the pad presses on a crease, an
+  /// edge or a silhouette the triangle's normal does not show, so the grasp may slip although its
+  /// model margin is positive. A contact on seen surface with no valid measurement (too few points
+  /// under the pad: a long triangle at the seen surface's boundary) or measured at grazing
+  /// incidence counts like one on a bridging triangle: the seen surface is measured densely
+  /// everywhere else. (A completed contact without points under it, on a hole fill or seam strip,
+  /// already counts for less by completed_contact_weight, and by bridging_triangles when long.)
+  std::function<MeasuredNormal(const PlannedContact&)> measured_normal;
 };
 
-/// Sorts `grasps` best first: fewest contacts on bridging triangles, then the largest
+/// The contacts of `grasp` on surface no measurement supports: on options.bridging_triangles or,
+/// with options.measured_normal and two contacts, on seen surface without a valid measured
+/// normal or measured at grazing incidence.
+int unsupportedContacts(const PlannedGrasp& grasp, const RankingOptions& options);
+/// With options.measured_normal and two contacts, the contacts whose valid measured normal does
+/// not support the closing line (normalSupportsClosing); 0 otherwise.
+int contradictedNormals(const PlannedGrasp& grasp, const RankingOptions& options);
+
+/// Sorts `grasps` best first: those without contradicted normals (contradictedNormals), then
+/// fewest unsupported contacts (unsupportedContacts), then the largest
 /// seenWeightedScore (stable: equal keys keep the planner's order), and keeps the first
 /// `max_grasps`. With no bridging flags and no model, a weight of 1 keeps the planner's order; 0 puts every grasp with
 /// a contact on completed surface after every grasp without one. InputError when the weight is outside [0, 1] or the

@@ -118,6 +118,12 @@ struct ScanFlowOptions {
   /// margin. Off by default: on the synthetic views of bench_completion (`robust`) it moves the
   /// best grasp off creases onto completed surface that is farther from the truth (README).
   double patch_radius_m = 0.0;
+  /// Two-finger grasps: a grasp with a contact whose normal the measured points under the pad
+  /// contradict ranks after the others, and a seen contact without such points or seen at grazing
+  /// incidence (> 75 deg) like one on a bridging triangle (RankingOptions::measured_normal: the
+  /// quadric fitted to the completion's seen and mirrored points within the pad's contact radius,
+  /// its tilt taken off the friction cone). false: triangle normals are taken as they are.
+  bool check_measured_normals = true;
   /// A grasp with a contact on completed surface that does not project onto its object's seen
   /// silhouette within this (onSeenSilhouette) is dropped before a round is judged, like one
   /// with a contact in seen free space; < 0: no silhouette test.
