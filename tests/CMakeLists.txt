@@ -13,7 +13,7 @@ set(_tests_grasping
 set(_tests_perception
   camera_test organize_test scan_io_test segmentation_test synthetic_scan_test)
 set(_tests_reconstruction
-  alpha_wrap_test completion_test partial_mesh_test scene_occupancy_test)
+  alpha_wrap_test completion_test partial_mesh_test scene_occupancy_test surface_fit_test)
 set(_tests_pipelines
   dataset_run_test determinism_test experiment_rotation_test fuzz_corpus_test grasp_output_test
   hostile_inputs_test json_io_test manifest_test osd_scene_test plan_cli_test plot_test quality_cli_test

@@ -201,3 +201,89 @@ TEST(GraspRanking, ContactsOnBridgingTrianglesRankLastWhateverTheKey) {
   rankGrasps(&gs, o);
   EXPECT_EQ(ids(gs), (std::vector<int>{3, 1, 0, 2}));
 }
+
+namespace {
+// A jaw closing along +x between (0,0,0) and (0.05,0,0) on outward normals -x and +x (friction
+// 0.5: cone half-angle atan(0.5) = 26.6 deg), contact 1's normal turned by `tilt1` about z.
+PlannedGrasp closing(int id, double margin, double tilt1 = 0.0) {
+  PlannedGrasp g = jaw(id, margin, false, false);
+  g.friction = 0.5;
+  g.contacts[0] = at({0, 0, 0}, -Eigen::Vector3d::UnitX());
+  g.contacts[1] = at({0.05, 0, 0}, Eigen::Vector3d(std::cos(tilt1), std::sin(tilt1), 0));
+  g.contacts[0].triangle = 0;
+  g.contacts[1].triangle = 1;
+  return g;
+}
+MeasuredNormal measured(const Eigen::Vector3d& n, double uncertainty, bool valid = true) {
+  MeasuredNormal m;
+  m.valid = valid;
+  m.normal = n.normalized();
+  m.uncertainty_rad = uncertainty;
+  return m;
+}
+Eigen::Vector3d turned(double a) { return Eigen::Vector3d(std::cos(a), std::sin(a), 0); }
+}  // namespace
+
+TEST(GraspRanking, MeasuredNormalSupportsTheClosingLineInsideTheShrunkCone) {
+  const double cone = std::atan(0.5), deg = M_PI / 180;
+  const PlannedGrasp g = closing(0, cone);
+  // Contact 1 (closing line -x out of it, normal +x): a measured normal 20 deg off with 5 deg of
+  // tilt is inside the 26.6 deg cone, with 10 deg it is not.
+  EXPECT_TRUE(normalSupportsClosing(g, 1, measured(turned(20 * deg), 5 * deg)));
+  EXPECT_FALSE(normalSupportsClosing(g, 1, measured(turned(20 * deg), 10 * deg)));
+  EXPECT_FALSE(normalSupportsClosing(g, 1, measured(turned(30 * deg), 0)));
+  // Contact 0's inward direction is +x, its outward normal -x.
+  EXPECT_TRUE(normalSupportsClosing(g, 0, measured(-turned(10 * deg), 0)));
+  EXPECT_FALSE(normalSupportsClosing(g, 0, measured(turned(0), 0)));  // the wrong side
+  // No measurement, or the model's own normal outside the cone: not supported.
+  EXPECT_FALSE(normalSupportsClosing(g, 1, measured(turned(0), 0, false)));
+  EXPECT_FALSE(normalSupportsClosing(closing(1, -0.1, 30 * deg), 1, measured(turned(0), 0)));
+  // Not a two-finger grasp.
+  EXPECT_FALSE(normalSupportsClosing(hand4(2, 0.1, 0), 0, measured(turned(0), 0)));
+}
+
+TEST(GraspRanking, ContradictedNormalsRankLastAndPoorlySeenContactsLikeBridgingOnes) {
+  // Planner order by margin: 0 (contact 1's measured normal 40 deg off: a crease under the pad),
+  // 1 (contact 1 seen without points under its pad), 2 (contact 1 completed without points under
+  // it), 3 (contact 1 seen at grazing incidence), 4 (both measured flat). Contact 0 lies on
+  // triangle 0, measured flat; contact 1 of grasp k on triangle 10 + k.
+  const double deg = M_PI / 180;
+  std::vector<PlannedGrasp> gs = {closing(0, 0.40), closing(1, 0.30), closing(2, 0.20), closing(3, 0.15),
+                                  closing(4, 0.10)};
+  for (PlannedGrasp& g : gs) g.contacts[1].triangle = 10 + g.candidate;
+  gs[2].contacts[1].completed = true;
+  RankingOptions o;
+  o.completed_contact_weight = 1.0;
+  o.measured_normal = [&](const PlannedContact& c) {
+    if (c.triangle == 0) return measured(-turned(0), 0.0);
+    MeasuredNormal m = measured(turned(0), 0.0);
+    const int k = c.triangle - 10;
+    if (k == 0) m = measured(turned(40 * deg), 0.0);
+    if (k == 1 || k == 2) m.valid = false;
+    if (k == 3) m.grazing = true;
+    return m;
+  };
+  const std::vector<PlannedGrasp> planned = gs;
+  EXPECT_EQ(contradictedNormals(planned[0], o), 1);
+  EXPECT_EQ(unsupportedContacts(planned[0], o), 0);
+  EXPECT_EQ(unsupportedContacts(planned[1], o), 1);  // seen, no points under the pad
+  EXPECT_EQ(unsupportedContacts(planned[2], o), 0);  // completed: weighted as such, not here
+  EXPECT_EQ(unsupportedContacts(planned[3], o), 1);  // seen at grazing incidence
+  EXPECT_EQ(contradictedNormals(planned[4], o), 0);
+  EXPECT_EQ(unsupportedContacts(planned[4], o), 0);
+  rankGrasps(&gs, o);
+  EXPECT_EQ(ids(gs), (std::vector<int>{2, 4, 1, 3, 0}));
+  // A bridging triangle under grasp 4's contact 1 puts it with the poorly seen ones, after them
+  // by its key.
+  std::vector<PlannedGrasp> bridged = planned;
+  o.bridging_triangles.assign(20, 0);
+  o.bridging_triangles[14] = 1;
+  rankGrasps(&bridged, o);
+  EXPECT_EQ(ids(bridged), (std::vector<int>{2, 1, 3, 4, 0}));
+  // Without the measurements the planner's order is kept (weight 1, no bridging).
+  std::vector<PlannedGrasp> plain = planned;
+  RankingOptions none;
+  none.completed_contact_weight = 1.0;
+  rankGrasps(&plain, none);
+  EXPECT_EQ(ids(plain), (std::vector<int>{0, 1, 2, 3, 4}));
+}

@@ -90,6 +90,14 @@ TEST(ScanCli, RealMugScanGivesTheMugWithAGrasp) {
     // The jaw's pads are soft contacts: a real, certified quality (issue 15).
     EXPECT_EQ(g["contact_model"], "soft");
     EXPECT_GT(g["torsional_friction"].get<double>(), 0.0);
+    // Grasps whose measured normals contradict the closing line come after every other (issue 16).
+    bool contradicted_seen = false;
+    for (const auto& gi : mug["grasps"]) {
+      ASSERT_TRUE(gi.contains("contradicted_normals") && gi.contains("unsupported_contacts"));
+      const bool contradicted = gi["contradicted_normals"].get<int>() > 0;
+      EXPECT_FALSE(contradicted_seen && !contradicted);
+      contradicted_seen = contradicted_seen || contradicted;
+    }
   }
   EXPECT_GT(g["quality"]["lower"].get<double>(), 0.0);
   EXPECT_GE(g["quality"]["upper"].get<double>(), g["quality"]["lower"].get<double>());
