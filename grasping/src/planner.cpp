@@ -36,6 +36,7 @@
 #include "raygrasp/hand/collision.hpp"
 #include "raygrasp/hand/finger_closing.hpp"
 #include "raygrasp/hand/kinematics.hpp"
+#include "quality_core.hpp"
 
 namespace raygrasp {
 
@@ -1406,9 +1407,11 @@ bool provablyNotForceClosure(const Grasp& grasp, Measure measure) {
     }
     return u;
   }();
+  // The cones once for every evaluation (wrenchSupport would build them per direction).
+  const detail::ConeSet cones = detail::makeCones(grasp);
   std::vector<std::pair<double, int>> order;
   for (int j = 0; j < static_cast<int>(starts.size()); ++j) {
-    const double h = wrenchSupport(grasp, measure, starts[j]);
+    const double h = detail::gwsSupport(cones, measure, starts[j], nullptr);
     if (h <= 0.0) return true;
     order.emplace_back(h, j);
   }
@@ -1418,7 +1421,7 @@ bool provablyNotForceClosure(const Grasp& grasp, Measure measure) {
     double step = 0.5;
     for (int it = 0; it < 16; ++it) {
       Wrench w;
-      const double h = wrenchSupport(grasp, measure, u, &w);
+      const double h = detail::gwsSupport(cones, measure, u, &w);
       if (h <= 0.0) return true;
       const Wrench tangent = w - w.dot(u) * u;
       if (tangent.norm() < 1e-12) break;

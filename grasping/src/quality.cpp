@@ -165,13 +165,15 @@ double vertexError(const ConeSet& c, Measure m, const IncrementalHull6& hull) {
 template <class HT, class Visit>
 bool refineIncremental(const ConeSet& c, Measure m, const HT& hT, const std::vector<std::vector<Vec6>>& starts,
                        const QualityOptions& opt, const Visit& visit, const bool* proven_zero, const double* upper,
-                       QualityResult* res, std::vector<Vec6>* refined) {
+                       QualityResult* res, std::vector<Vec6>* refined, std::size_t* first_start = nullptr) {
   // Reused across calls (capacity kept, no allocation per grasp); one per thread, as the planner
   // evaluates from TBB workers. Nothing in a call depends on the previous call's contents.
   thread_local IncrementalHull6 hull;
   bool built = false;
-  for (const std::vector<Vec6>& pts : starts)
-    if ((built = hull.build(pts))) break;
+  std::size_t s0 = first_start != nullptr ? *first_start : 0;
+  for (; s0 < starts.size(); ++s0)
+    if ((built = hull.build(starts[s0]))) break;
+  if (first_start != nullptr) *first_start = s0;
   if (!built) return false;
   // On a later failure the caller hands the points found so far (all on the exact GWS) to Qhull.
   const auto fail = [&]() {
@@ -324,7 +326,16 @@ QualityResult refine(const ConeSet& c, Measure m, const std::function<double(con
     starts[1].insert(starts[1].end(), pts.begin() + static_cast<std::ptrdiff_t>(rays_end), pts.end());
     QualityResult r;
     std::vector<Vec6> refined;
-    bool done = refineIncremental(c, m, hT, starts, opt, visit, &proven_zero, &upper, &r, &refined);
+    std::size_t used = 0;
+    bool done = refineIncremental(c, m, hT, starts, opt, visit, &proven_zero, &upper, &r, &refined, &used);
+    // A hull that failed on its way (a thin wrench set, e.g. contacts nearly in one plane) is
+    // grown once more from the next start before the Qhull path (far costlier in 6-D) takes over:
+    // any start's hull is an inner polytope, and the upper bound found so far still holds.
+    if (!done && !refined.empty() && ++used < starts.size()) {
+      std::vector<Vec6> again;
+      done = refineIncremental(c, m, hT, starts, opt, visit, &proven_zero, &upper, &r, &again, &used);
+      refined.insert(refined.end(), again.begin(), again.end());
+    }
     if (!done && refined.empty()) {  // no start was full-dimensional
       full = makeFullDimensional(c, m, &pts, scale, visit);
       full_checked = true;

@@ -253,13 +253,29 @@ FingerClosing closeFinger(const HandModel& hand, int finger, const Eigen::Isomet
         cl = next;
         continue;
       }
-      // The pad touches between t (clear) and t_next: bisect to the last clear parameter.
+      // The pad touches between t (clear) and t_next: narrow the bracket to the last clear
+      // parameter, until the pad's step between lo and hi is below 1 % of the tolerance (it moves
+      // at most V (hi - lo)): a finer stop moves the contact by less than a micrometre.
       double lo = t, hi = t_next;
       Clearance at_lo = cl, at_hi = next;
-      // Until the pad's step between lo and hi is below 1 % of the tolerance (it moves at most
-      // V (hi - lo)): a finer stop moves the contact by less than a micrometre.
-      for (int b = 0; b < options.bisection_steps && V * (hi - lo) > 0.01 * tol; ++b) {
-        const double mid = 0.5 * (lo + hi);
+      const double width = 0.01 * tol / V;
+      // The probe: where the clearance, interpolated linearly between lo and hi, reaches the
+      // tolerance (false position; near a touch the clearance is close to linear in t), moved by
+      // 0.4 of the final width towards the end the last probe did not move, so that a good estimate
+      // closes the bracket from both sides in two probes (bisection needs about 12 to narrow a
+      // pad-radius step). A probe that did not halve the bracket is followed by a
+      // bisection, so the bracket at least halves every second probe (a safeguarded false
+      // position, as in Brent's method). The stop is the same to the bracket's width.
+      bool bisect = false;
+      int side = -1;
+      for (int b = 0; b < 2 * options.bisection_steps && hi - lo > width; ++b) {
+        double mid = 0.5 * (lo + hi);
+        const double span = at_lo.value - at_hi.value;
+        if (!bisect && std::isfinite(at_lo.value) && span > 0.0) {
+          const double guess = lo + (at_lo.value - tol) / span * (hi - lo) + side * 0.4 * width;
+          mid = std::clamp(guess, lo + 0.1 * width, hi - 0.1 * width);
+        }
+        const double before = hi - lo;
         // Likewise from hi: within d(hi) + V (hi - mid), far fewer triangles once the bracket
         // is small.
         const double reach =
@@ -268,10 +284,13 @@ FingerClosing closeFinger(const HandModel& hand, int finger, const Eigen::Isomet
         if (c.value > tol) {
           lo = mid;
           at_lo = c;
+          side = 1;
         } else {
           hi = mid;
           at_hi = c;
+          side = -1;
         }
+        bisect = !bisect && hi - lo > 0.5 * before;
       }
       // The obstacle touching at hi stopped the pad; the contact is the closest point at lo.
       t = lo;

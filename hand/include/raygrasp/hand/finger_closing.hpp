@@ -44,7 +44,9 @@ struct ClosingScene {
 struct FingerClosingOptions {
   double contact_tolerance_m = 1e-4;  ///< the pad touches when its clearance is below this
   int max_steps = 256;                ///< trace steps along the joint path
-  int bisection_steps = 20;           ///< at most; they end once the pad's bracket is under 1 % of the tolerance
+  /// At most this many halvings of the stop's bracket (twice as many probes: false-position
+  /// probes alternate with bisections); they end once the pad's bracket is under 1 % of the tolerance.
+  int bisection_steps = 20;
   /// With a world: a finger stopped by one of its links on the object reports where that link
   /// touches (FingerClosing::link, p_W, n_W, triangle; nearestPartContact at the stop).
   bool link_contacts = false;
