@@ -642,6 +642,10 @@ ApproachFront approachFront(const HandModel& hand, const std::vector<Eigen::Vect
 double approachDistance(const ApproachFront& front, const Eigen::Isometry3d& X_WH, const Eigen::Vector3d& a_W,
                         const ClosingScene& scene, double max_m, int* rays, double* object_m, ApproachHit* first) {
   checkApproach(scene, a_W);
+  // The front's points face a_H: along any other direction they would miss the parts' leading
+  // side (a tilted hand's travel measured from the points of its untilted front).
+  if ((X_WH.linear() * front.a_H - a_W).norm() > 1e-6)
+    throw InputError("approachDistance: a_W must be X_WH's rotation of the front's approach axis");
   std::vector<Eigen::Vector3d> pts(front.p_H.size());
   for (std::size_t i = 0; i < pts.size(); ++i) pts[i] = X_WH * front.p_H[i];
   return nearestAlong(

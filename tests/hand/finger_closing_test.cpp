@@ -304,6 +304,92 @@ TEST(FingerClosing, ApproachFrontPlacedPerPoseEqualsSamplingInThePose) {
   }
 }
 
+// A tilted approach to a box on a table (issue 14's approach generator: the hand travels along
+// its own tilted axis): the open jaw, turned 35 deg off straight down, moves along its approach
+// axis onto a box (400 x 400 x 40 mm, wider than the jaw's reach around the aim) standing on the
+// table z = 0. The front sampled once along
+// the hand's axis and placed in the tilted pose gives the distance at which the foremost corner of
+// the jaw's box parts along that direction, or a pad sphere, first meets the box top or the table
+// (computed here from the shapes' lowest points, independently of the sampling), and travelling along any
+// other direction with that front is refused.
+TEST(FingerClosing, ATiltedApproachOntoABoxOnATableIsMeasuredAlongTheTravel) {
+  const HandModel hand = HandModel::load("parallel_jaw");
+  const std::vector<Eigen::VectorXd> open = hand.preshapeJoints("open");
+  const Eigen::Vector3d a_H = hand.approachAxis_H();
+  const ApproachFront front = approachFront(hand, open, a_H, 0.01);
+  const TriangleMesh box = translated(makeBoxMesh(Eigen::Vector3d(0.2, 0.2, 0.02)), Eigen::Vector3d(0.0, 0.0, 0.02));
+  const RayCaster caster(box);
+  ClosingScene scene;
+  scene.object = &caster;
+  scene.object_box = Eigen::AlignedBox3d(Eigen::Vector3d(-0.2, -0.2, 0.0), Eigen::Vector3d(0.2, 0.2, 0.04));
+  scene.has_support = true;
+  scene.support_W = Plane{Eigen::Vector3d::UnitZ(), 0.0};
+  const double tilt = 35.0 * M_PI / 180.0;
+  const Eigen::Vector3d a_W = Eigen::Vector3d(std::sin(tilt), 0.0, -std::cos(tilt));
+  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+  X.linear() = Eigen::Quaterniond::FromTwoVectors(a_H, a_W).toRotationMatrix();
+  // The jaw's pads 0.25 m up the approach line through the box top's centre.
+  X.translation() = Eigen::Vector3d(0.0, 0.0, 0.04) - 0.25 * a_W;
+  HandPose pose;
+  pose.X_WH = X;
+  pose.joint_angles = open;
+  // Exact first touch along a_W of the hand's parts with the box top (z = 0.04, |x|, |y| <= 0.2)
+  // or the table: box parts by their corners, spheres by their lowest point; every touch lands
+  // well inside the top (checked), so the box's sides play no part.
+  double expected = std::numeric_limits<double>::infinity();
+  auto touch = [&](const Eigen::Vector3d& q, double lowest_offset) {
+    const double t_top = (q.z() - lowest_offset - 0.04) / -a_W.z();
+    const Eigen::Vector3d at = q + t_top * a_W;
+    if (t_top >= 0.0) {
+      EXPECT_LT(at.head<2>().cwiseAbs().maxCoeff(), 0.15);
+      expected = std::min(expected, t_top);
+    }
+    expected = std::min(expected, (q.z() - lowest_offset) / -a_W.z());  // the table
+  };
+  int parts = 0;
+  for (const HandShape& s : posedHandShapes(hand, pose)) {
+    if (s.type == HandShape::Type::Sphere) {
+      touch(s.X_WS.translation(), s.size.x());
+      ++parts;
+    } else if (s.type == HandShape::Type::Cylinder) {
+      // Radius size.x, length size.y along the shape's z: its lowest point lies below its centre
+      // by half the length times |axis.z| plus the radius times the axis's horizontal share.
+      const double az = std::abs(s.X_WS.linear().col(2).z());
+      touch(s.X_WS.translation(), 0.5 * s.size.y() * az + s.size.x() * std::sqrt(std::max(0.0, 1.0 - az * az)));
+      ++parts;
+    } else if (s.type == HandShape::Type::Mesh) {
+      for (const Eigen::Vector3d& v : s.mesh->vertices) touch(s.X_WS * v, 0.0);
+      ++parts;
+    } else if (s.type == HandShape::Type::Cylinder) {
+      // Radius size.x, length size.y along the shape's z: its lowest point lies below its centre
+      // by half the length times |axis.z| plus the radius times the axis's horizontal share.
+      const double az = std::abs(s.X_WS.linear().col(2).z());
+      touch(s.X_WS.translation(), 0.5 * s.size.y() * az + s.size.x() * std::sqrt(std::max(0.0, 1.0 - az * az)));
+      ++parts;
+    } else if (s.type == HandShape::Type::Mesh) {
+      for (const Eigen::Vector3d& v : s.mesh->vertices) touch(s.X_WS * v, 0.0);
+      ++parts;
+    } else if (s.type == HandShape::Type::Box) {
+      for (int k = 0; k < 8; ++k)
+        touch(s.X_WS * Eigen::Vector3d(((k & 1) ? 0.5 : -0.5) * s.size.x(), ((k & 2) ? 0.5 : -0.5) * s.size.y(),
+                                       ((k & 4) ? 0.5 : -0.5) * s.size.z()),
+              0.0);
+      ++parts;
+    }
+  }
+  ASSERT_GT(parts, 0);
+  double object_m = 0.0;
+  const double d = approachDistance(front, X, a_W, scene, 1.0, nullptr, &object_m);
+  // A sphere's front is sampled (its point along a_W and two rings), not its exact lowest point:
+  // within the sampling's sag for a 35 deg tilt (a pad of radius r: r (1 - cos 35 deg) < 2 mm).
+  EXPECT_LE(d, expected + 2e-3);
+  EXPECT_GE(d, expected - 1e-9);
+  EXPECT_NEAR(d, approachDistance(hand, X, open, a_W, scene, 1.0, 0.01), 1e-9);
+  EXPECT_TRUE(std::isfinite(object_m));
+  // The untilted axis (straight down) is not this front's travel.
+  EXPECT_THROW(approachDistance(front, X, -Eigen::Vector3d::UnitZ(), scene, 1.0), InputError);
+}
+
 TEST(FingerClosing, ApproachDistanceWithTheObjectBoxCastsWhatMatters) {
   // The object's box lets approachDistance skip rays that miss it and stop once the rest enter
   // it beyond the nearest hit: against the same scene without a box (every ray cast, in order),

@@ -140,7 +140,8 @@ struct ApproachFront {
 };
 ApproachFront approachFront(const HandModel& hand, const std::vector<Eigen::VectorXd>& joint_angles,
                             const Eigen::Vector3d& a_H, double spacing_m = 0.01, bool palm_only = false);
-/// approachDistance of `front` placed at X_WH, moving along a_W (X_WH's rotation of front.a_H).
+/// approachDistance of `front` placed at X_WH, moving along a_W, which must be X_WH's rotation of
+/// front.a_H (within 1e-6; InputError otherwise: the front was sampled for that direction only).
 double approachDistance(const ApproachFront& front, const Eigen::Isometry3d& X_WH, const Eigen::Vector3d& a_W,
                         const ClosingScene& scene, double max_m, int* rays = nullptr, double* object_m = nullptr,
                         ApproachHit* first = nullptr);
