@@ -121,10 +121,15 @@ double angleBetween(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
   return std::atan2(a.cross(b).norm(), a.dot(b));
 }
 
-// Rotation taking unit a to unit b (a half turn about a perpendicular when they are opposite).
+// Rotation taking unit a to unit b. When they point apart (a.b < 0), a half turn about a
+// perpendicular of a first takes a to -a, and the shortest-arc rotation takes -a on to b: the
+// shortest-arc quaternion of nearly opposite vectors is ill-conditioned (its error grows as
+// eps / (1 + a.b): ~1e-6 rad for an approach straight down a hand's axis), and the approach
+// generator measures the hand's travel along R a with a front sampled for a (approachDistance).
 Eigen::Matrix3d rotationTaking(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
-  if (a.dot(b) < -1.0 + 1e-12) return Eigen::AngleAxisd(M_PI, a.unitOrthogonal()).toRotationMatrix();
-  return Eigen::Quaterniond::FromTwoVectors(a, b).toRotationMatrix();
+  if (a.dot(b) >= 0.0) return Eigen::Quaterniond::FromTwoVectors(a, b).toRotationMatrix();
+  const Eigen::Matrix3d half = Eigen::AngleAxisd(M_PI, a.unitOrthogonal()).toRotationMatrix();
+  return Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d(-a), b).toRotationMatrix() * half;
 }
 
 // The pads of a hand at one point of its closing path, across the approach axis z_H: the
