@@ -36,6 +36,7 @@
 #include "raygrasp/hand/collision.hpp"
 #include "raygrasp/hand/finger_closing.hpp"
 #include "raygrasp/hand/kinematics.hpp"
+#include "quality_core.hpp"
 
 namespace raygrasp {
 
@@ -120,10 +121,15 @@ double angleBetween(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
   return std::atan2(a.cross(b).norm(), a.dot(b));
 }
 
-// Rotation taking unit a to unit b (a half turn about a perpendicular when they are opposite).
+// Rotation taking unit a to unit b. When they point apart (a.b < 0), a half turn about a
+// perpendicular of a first takes a to -a, and the shortest-arc rotation takes -a on to b: the
+// shortest-arc quaternion of nearly opposite vectors is ill-conditioned (its error grows as
+// eps / (1 + a.b): ~1e-6 rad for an approach straight down a hand's axis), and the approach
+// generator measures the hand's travel along R a with a front sampled for a (approachDistance).
 Eigen::Matrix3d rotationTaking(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
-  if (a.dot(b) < -1.0 + 1e-12) return Eigen::AngleAxisd(M_PI, a.unitOrthogonal()).toRotationMatrix();
-  return Eigen::Quaterniond::FromTwoVectors(a, b).toRotationMatrix();
+  if (a.dot(b) >= 0.0) return Eigen::Quaterniond::FromTwoVectors(a, b).toRotationMatrix();
+  const Eigen::Matrix3d half = Eigen::AngleAxisd(M_PI, a.unitOrthogonal()).toRotationMatrix();
+  return Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d(-a), b).toRotationMatrix() * half;
 }
 
 // The pads of a hand at one point of its closing path, across the approach axis z_H: the
@@ -1406,9 +1412,11 @@ bool provablyNotForceClosure(const Grasp& grasp, Measure measure) {
     }
     return u;
   }();
+  // The cones once for every evaluation (wrenchSupport would build them per direction).
+  const detail::ConeSet cones = detail::makeCones(grasp);
   std::vector<std::pair<double, int>> order;
   for (int j = 0; j < static_cast<int>(starts.size()); ++j) {
-    const double h = wrenchSupport(grasp, measure, starts[j]);
+    const double h = detail::gwsSupport(cones, measure, starts[j], nullptr);
     if (h <= 0.0) return true;
     order.emplace_back(h, j);
   }
@@ -1418,7 +1426,7 @@ bool provablyNotForceClosure(const Grasp& grasp, Measure measure) {
     double step = 0.5;
     for (int it = 0; it < 16; ++it) {
       Wrench w;
-      const double h = wrenchSupport(grasp, measure, u, &w);
+      const double h = detail::gwsSupport(cones, measure, u, &w);
       if (h <= 0.0) return true;
       const Wrench tangent = w - w.dot(u) * u;
       if (tangent.norm() < 1e-12) break;

@@ -44,7 +44,9 @@ struct ClosingScene {
 struct FingerClosingOptions {
   double contact_tolerance_m = 1e-4;  ///< the pad touches when its clearance is below this
   int max_steps = 256;                ///< trace steps along the joint path
-  int bisection_steps = 20;           ///< at most; they end once the pad's bracket is under 1 % of the tolerance
+  /// At most this many halvings of the stop's bracket (twice as many probes: false-position
+  /// probes alternate with bisections); they end once the pad's bracket is under 1 % of the tolerance.
+  int bisection_steps = 20;
   /// With a world: a finger stopped by one of its links on the object reports where that link
   /// touches (FingerClosing::link, p_W, n_W, triangle; nearestPartContact at the stop).
   bool link_contacts = false;
@@ -138,7 +140,8 @@ struct ApproachFront {
 };
 ApproachFront approachFront(const HandModel& hand, const std::vector<Eigen::VectorXd>& joint_angles,
                             const Eigen::Vector3d& a_H, double spacing_m = 0.01, bool palm_only = false);
-/// approachDistance of `front` placed at X_WH, moving along a_W (X_WH's rotation of front.a_H).
+/// approachDistance of `front` placed at X_WH, moving along a_W, which must be X_WH's rotation of
+/// front.a_H (within 1e-6; InputError otherwise: the front was sampled for that direction only).
 double approachDistance(const ApproachFront& front, const Eigen::Isometry3d& X_WH, const Eigen::Vector3d& a_W,
                         const ClosingScene& scene, double max_m, int* rays = nullptr, double* object_m = nullptr,
                         ApproachHit* first = nullptr);
