@@ -31,6 +31,7 @@
 #include "raygrasp/geometry/error.hpp"
 #include "raygrasp/geometry/hull2d.hpp"
 #include "raygrasp/geometry/math.hpp"
+#include "raygrasp/perception/camera.hpp"
 #include "supervoxel_lccp.hpp"
 
 namespace raygrasp {
@@ -410,6 +411,61 @@ bool occludedBy(const Cloud& cloud_S, const std::vector<int>& owner, const std::
   return behind > continuous;
 }
 
+// Dropouts walked through past a lower edge: the shadow a depth camera leaves there spans a few
+// pixels at table-top range.
+constexpr int kLowerEdgeReachPx = 10;
+
+struct LowerEdge {
+  std::size_t on_b = 0, on_table = 0, other = 0;
+};
+
+// What the lower edge of segment `a` borders in the organized image (issue 16). From each pixel of
+// `a` whose neighbour one pixel "down" (the image direction of -plane normal at that point, by the
+// pinhole `cam`) is outside `a`, the first measured pixel in that direction outside `a` (dropouts,
+// the shadow a depth camera leaves beside an edge, walked through up to `reach_px` pixels): in
+// segment `b`, in the table band (below `table_height`) or something else. Where the lower edge
+// borders the table band, the unseen space behind it (along the camera's rays past `a`'s lowest
+// seen points) reaches the table: an object whose bottom turns away from the camera (a can or a
+// banana lying on the table, seen from above) shows its lowest point centimetres above the table
+// and stands there out of sight. A handle or a collar hangs on its body: its lower edge borders
+// the body.
+LowerEdge lowerEdge(const Cloud& cloud_S, const CameraIntrinsics& cam, const Plane& plane_S,
+                    const std::vector<float>& height, const std::vector<int>& owner, const std::vector<int>& members_a,
+                    std::size_t a, std::size_t b, double table_height, int reach_px) {
+  LowerEdge e;
+  const int w = static_cast<int>(cloud_S.width), h = static_cast<int>(cloud_S.height);
+  const int ia = static_cast<int>(a), ib = static_cast<int>(b);
+  for (int i : members_a) {
+    const Eigen::Vector3d p = cloud_S[i].getVector3fMap().cast<double>();
+    double u0, v0, u1, v1;
+    if (!cam.project(p, &u0, &v0) || !cam.project(p - 0.01 * plane_S.normal, &u1, &v1)) continue;
+    const double du = u1 - u0, dv = v1 - v0, len = std::hypot(du, dv);
+    if (!(len > 1e-6)) continue;
+    const int u = i % w, v = i / w;
+    auto at = [&](int k) {
+      const int uu = u + static_cast<int>(std::lround(k * du / len)),
+                vv = v + static_cast<int>(std::lround(k * dv / len));
+      return (uu < 0 || vv < 0 || uu >= w || vv >= h) ? -1 : vv * w + uu;
+    };
+    const int first = at(1);
+    if (first < 0 || owner[first] == ia) continue;
+    for (int k = 1; k <= reach_px; ++k) {
+      const int j = at(k);
+      if (j < 0) break;
+      if (owner[j] == ia) continue;
+      if (!std::isfinite(cloud_S[j].z)) continue;
+      if (owner[j] == ib)
+        ++e.on_b;
+      else if (owner[j] < 0 && std::isfinite(height[j]) && height[j] < table_height)
+        ++e.on_table;
+      else
+        ++e.other;
+      break;
+    }
+  }
+  return e;
+}
+
 // Regions of the table band (heights below min_height_m) that the organized image shows enclosed
 // by objects: connected (4-neighbours, depth-continuous within `ratio` of the depth), and every
 // pixel around them finite and in a segment: no path to the table through table pixels, the
@@ -510,10 +566,12 @@ std::vector<std::vector<int>> enclosedFloors(const Cloud& cloud_S, const std::ve
 //      lowest point is below its own top) and does not rise above it (its top is not above the
 //      neighbour's), it hangs inside the neighbour's height band and is part of it, unless the
 //      organized image shows it seen past the neighbour's edge (occludedBy: mostly behind it
-//      across their boundary), not attached to it. An object behind another, foot hidden, is seen
-//      from over the front one's top, so it rises above it; the inside of a container seen over
-//      its rim is hidden behind the front wall along their boundary: OSD (Richtsfeld et al., IROS
-//      2012) labels it a part of its own, as it does a bowl's inside.
+//      across their boundary), not attached to it, or its lower edge borders the table band more
+//      than the neighbour (lowerEdge: its foot may stand on the table out of sight). An object
+//      behind another, foot hidden, is seen from over the front one's top, so it rises above it;
+//      the inside of a container seen over its rim is hidden behind the front wall along their
+//      boundary: OSD (Richtsfeld et al., IROS 2012) labels it a part of its own, as it does a
+//      bowl's inside.
 //   2. Shallow stacking: a segment on top of an adjacent one is part of it when their junction
 //      bends by less than twice LCCP's concavity tolerance (mean normals of the points of each
 //      within seed_resolution_m of the other: averaging over the junction removes the noise that
@@ -521,9 +579,10 @@ std::vector<std::vector<int>> enclosedFloors(const Cloud& cloud_S, const std::ve
 //      its own sides, a bend near 90 degrees; a bend of a few degrees is one surface's profile.
 // Height comparisons between two segments allow twice support_gap_m (two noisy ends). Smallest
 // segments first, repeated until none merges; of several candidates the largest neighbour takes
-// the segment. Adjacency is LCCP's (supervoxels touching in the octree).
+// the segment. Adjacency is LCCP's (supervoxels touching in the octree). `cam` is the organized
+// image's pinhole fit (null without one: the lower-edge test has no evidence and rule 1 joins).
 void mergeBySupport(const Cloud& cloud_S, const Normals& normals_S, const std::vector<float>& height,
-                    const SegmentationOptions& opt, Segments* seg) {
+                    const Plane& plane_S, const CameraIntrinsics* cam, const SegmentationOptions& opt, Segments* seg) {
   const std::size_t m = seg->members.size();
   std::vector<Band> band(m);
   for (std::size_t s = 0; s < m; ++s) band[s] = heightBand(seg->members[s], height);
@@ -537,10 +596,16 @@ void mergeBySupport(const Cloud& cloud_S, const Normals& normals_S, const std::v
   auto partOf = [&](std::size_t a, std::size_t b) {
     const bool on_top = band[a].low >= band[b].high - pair_gap;
     if (!on_top) {
-      if (band[a].low <= grounded) return false;                                              // stands on the table
-      if (band[b].low >= band[a].high - pair_gap) return false;                               // b is on top of a
-      if (band[a].high > band[b].high + pair_gap) return false;                               // rises above b
-      return !occludedBy(cloud_S, owner, seg->members[a], b, opt.depth_discontinuity_ratio);  // hangs on b
+      if (band[a].low <= grounded) return false;                 // stands on the table
+      if (band[b].low >= band[a].high - pair_gap) return false;  // b is on top of a
+      if (band[a].high > band[b].high + pair_gap) return false;  // rises above b
+      if (occludedBy(cloud_S, owner, seg->members[a], b, opt.depth_discontinuity_ratio)) return false;
+      if (cam) {  // its lower edge borders the table more than b: it may stand there, unseen
+        const LowerEdge e = lowerEdge(cloud_S, *cam, plane_S, height, owner, seg->members[a], a, b, opt.min_height_m,
+                                      kLowerEdgeReachPx);
+        if (e.on_table > e.on_b) return false;
+      }
+      return true;  // hangs on b
     }
     Junction ja, jb;
     if (!junctionSide(cloud_S, normals_S, seg->members[a], seg->members[b], opt.seed_resolution_m, &ja) ||
@@ -645,7 +710,10 @@ SceneSegmentation segmentScene(const PointCloud& scan, const SegmentationOptions
   Segments segments = segmentSupervoxelsLccp(above_S, scan.organized(), opt);
   for (auto& members : segments.members)
     for (int& k : members) k = above[k];
-  if (opt.support_merge) mergeBySupport(*cloud_S, *normals_S, height, opt, &segments);
+  CameraIntrinsics cam;
+  const bool has_cam = scan.organized() && estimateIntrinsics(scan, &cam);
+  if (opt.support_merge)
+    mergeBySupport(*cloud_S, *normals_S, height, plane_S, has_cam ? &cam : nullptr, opt, &segments);
   if (scan.organized() && opt.enclosed_floors) {
     std::vector<int> owner(n, -1);
     for (std::size_t s = 0; s < segments.members.size(); ++s)
