@@ -13,7 +13,8 @@ nearest labelled scan point within 5 mm.
 
 usage: scripts/seg_misses.py SCENE_DIR SCAN_OUT_DIR [--json FILE]
   SCENE_DIR holds the labelled PCDs (TAG.pcd), SCAN_OUT_DIR the scan outputs (TAG/summary.json);
-  prints one line per missed part and the counts per cause and per scene size (nN_ prefix).
+  prints one line per missed part and, per scene size (nN_ prefix), the counts per cause and the
+  false segments (IoU < 0.2 with every part, as osd-score.py).
 Needs Debian's python3-numpy and python3-scipy, and pcdread.py of the shared tools (--tools).
 """
 import argparse, collections, glob, json, os, sys
@@ -75,7 +76,12 @@ def analyse(pcd, out, read_fields, read_ply_vertices, min_height=0.008):
             detail = f"covered={covered:.2f} below_band={low:.2f}"
         misses.append({"part": int(l), "points": size, "best_iou": round(float(best_iou), 3), "cause": cause,
                        "detail": detail})
-    return len(parts), misses
+    false = 0
+    for sid in np.unique(owner[owner >= 0]):
+        S = owner == sid
+        best = max([(S & (Lk == l)).sum() / (S | (Lk == l)).sum() for l in parts] or [0.0])
+        false += best < 0.2
+    return len(parts), misses, int(false)
 
 
 def main():
@@ -94,6 +100,7 @@ def main():
     spec.loader.exec_module(m)
     by_size = collections.defaultdict(collections.Counter)
     parts_by_size = collections.Counter()
+    false_by_size = collections.Counter()
     report = {}
     for out in sorted(glob.glob(os.path.join(a.outs, "*", "summary.json"))):
         tag = os.path.basename(os.path.dirname(out))
@@ -101,15 +108,17 @@ def main():
         if not os.path.exists(pcd):
             continue
         size = tag.split("_")[0] if tag.startswith("n") and "_" in tag else "all"
-        nparts, misses = analyse(pcd, os.path.dirname(out), read_fields, m.read_ply_vertices)
+        nparts, misses, false = analyse(pcd, os.path.dirname(out), read_fields, m.read_ply_vertices)
         parts_by_size[size] += nparts
+        false_by_size[size] += false
         report[tag] = misses
         for x in misses:
             by_size[size][x["cause"]] += 1
             print(f"{tag:12s} part {x['part']} ({x['points']} pts) iou={x['best_iou']:.2f} {x['cause']:13s} {x['detail']}")
     for size in sorted(parts_by_size, key=lambda t: (len(t), t)):
         c = by_size[size]
-        print(f"{size:5s} parts={parts_by_size[size]:4d} missed={sum(c.values()):3d} " +
+        print(f"{size:5s} parts={parts_by_size[size]:4d} missed={sum(c.values()):3d} "
+              f"false_segments={false_by_size[size]:3d} " +
               " ".join(f"{k}={v}" for k, v in sorted(c.items())))
     if a.json:
         with open(a.json, "w") as f:

@@ -9,6 +9,7 @@
 #include <limits>
 
 #include "raygrasp/geometry/error.hpp"
+#include "raygrasp/geometry/mesh.hpp"
 #include "raygrasp/geometry/primitives.hpp"
 #include "raygrasp/perception/scan_io.hpp"
 #include "raygrasp/perception/synthetic_scan.hpp"
@@ -287,4 +288,52 @@ TEST(Segmentation, EnclosedFloorIsASegmentTableSeenThroughAFrameIsNot) {
   ASSERT_TRUE(frame.plane_found) << frame.note;
   EXPECT_GE(frame.objects.size(), 1u);
   EXPECT_EQ(floorObjects(frame, opt), 0);
+}
+
+namespace {
+// The IoU of a segment's points with the pixels labelled `label` (both pixel indices).
+double labelIou(const std::vector<int>& segment, const std::vector<int>& labels, int label) {
+  std::size_t inter = 0, size = 0;
+  for (int l : labels) size += l == label;
+  for (int i : segment) inter += labels[i] == label;
+  const double uni = static_cast<double>(segment.size() + size - inter);
+  return uni > 0 ? static_cast<double>(inter) / uni : 0.0;
+}
+}  // namespace
+
+// Issue 16, a cluttered YCB scene (`raygrasp synth --clutter 6 --seed 6001` on the five meshes of
+// datasets/objects, as scripts/bench_clutter.py renders it): the last banana lies on the table
+// beside the upright soup can, below its top. Its bottom turns away from the camera, so its
+// lowest seen point is 13 mm above the table, and LCCP cuts it from the can; its lower edge in the
+// image borders the table, so it may stand there out of sight and does not hang on the can. Each
+// is one segment (IoU >= 0.5 with its labelled pixels, as osd-score.py scores), not the same one.
+TEST(Segmentation, ObjectLyingBesideATallerOneIsNotHungOnIt) {
+  std::vector<TriangleMesh> meshes;
+  for (const char* name : {"banana", "cracker_box", "medium_clamp_vhacd", "mustard_bottle", "tomato_soup_can"})
+    meshes.push_back(loadMesh(std::string(RAYGRASP_DATA_DIR) + "/objects/" + name + ".obj"));
+  ClutterOptions co;
+  co.count = 6;
+  co.seed = 6001;
+  co.region_half_x_m = 0.3;
+  co.region_half_y_m = 0.22;
+  const auto objects = placeClutter(meshes, co);
+  SyntheticScanOptions opt;
+  opt.table = true;
+  opt.noise_sigma_m = 0.0015;
+  opt.table_half_size_m = 0.5;
+  opt.seed = co.seed;
+  const SyntheticScene scene = renderSyntheticScene(meshes, objects, randomTableView(co.seed), opt);
+  const SceneSegmentation seg = segmentScene(scene.scan.cloud, SegmentationOptions{});
+  ASSERT_TRUE(seg.plane_found) << seg.note;
+  ASSERT_EQ(objects.size(), 6u);
+  ASSERT_EQ(objects[4].mesh, 4);  // the can (label 5)
+  ASSERT_EQ(objects[5].mesh, 0);  // the banana (label 6)
+  int can_segment = -1, banana_segment = -1;
+  for (const SegmentedObject& o : seg.objects) {
+    if (labelIou(o.indices, scene.labels, 5) >= 0.5) can_segment = o.id;
+    if (labelIou(o.indices, scene.labels, 6) >= 0.5) banana_segment = o.id;
+  }
+  EXPECT_GE(can_segment, 0);
+  EXPECT_GE(banana_segment, 0);
+  EXPECT_NE(can_segment, banana_segment);
 }
