@@ -98,6 +98,13 @@ int contradictedNormals(const PlannedGrasp& g, const RankingOptions& o) {
   return n;
 }
 
+int occludedContacts(const PlannedGrasp& g, const RankingOptions& o) {
+  if (!o.occluded) return 0;
+  int n = 0;
+  for (const PlannedContact& c : g.contacts) n += c.completed && o.occluded(c) ? 1 : 0;
+  return n;
+}
+
 double seenWeightedScore(const PlannedGrasp& g, double w) {
   const double key = g.contacts.size() == 2 ? g.antipodal_margin_rad : g.quality.value;
   int completed = 0;
@@ -114,6 +121,7 @@ void rankGrasps(std::vector<PlannedGrasp>* grasps, const RankingOptions& o) {
     throw InputError("patch radius must be >= 0 m, found " + std::to_string(o.patch_radius_m));
   struct Key {
     bool contradicted;
+    int occluded;
     int unsupported;
     double score;
     std::size_t index;
@@ -128,10 +136,11 @@ void rankGrasps(std::vector<PlannedGrasp>* grasps, const RankingOptions& o) {
       robust.antipodal_margin_rad = robustAntipodalMargin(*o.model, g, o.patch_radius_m);
       score = seenWeightedScore(robust, w);
     }
-    keys.push_back({contradictedNormals(g, o) > 0, unsupportedContacts(g, o), score, i});
+    keys.push_back({contradictedNormals(g, o) > 0, occludedContacts(g, o), unsupportedContacts(g, o), score, i});
   }
   std::stable_sort(keys.begin(), keys.end(), [](const Key& a, const Key& b) {
     if (a.contradicted != b.contradicted) return !a.contradicted;
+    if (a.occluded != b.occluded) return a.occluded < b.occluded;
     return a.unsupported != b.unsupported ? a.unsupported < b.unsupported : a.score > b.score;
   });
   std::vector<PlannedGrasp> out;

@@ -140,6 +140,9 @@ struct SceneContext {
   bool has_camera = false;
   const HandModel* hand = nullptr;
   std::vector<Eigen::Vector3d> table_polygon;  ///< the support's outline, for the completion checks
+  /// Per pixel of an organized scan: the object (its id) or off-table segment (objects + its
+  /// index) whose point it holds, -1 for none (the table, unsegmented, unmeasured).
+  std::vector<int> segment_of_pixel;
   RobotGraspOptions robot;
 };
 
@@ -184,6 +187,30 @@ bool onSeenSilhouette(const Eigen::Vector3d& q_W, const SegmentedObject& object,
       if ((du - iu) * (du - iu) + (dv - iv) * (dv - iv) <= k * k &&
           object.cloud.points[static_cast<std::size_t>(dv) * w + du].allFinite())
         return true;
+  return false;
+}
+
+bool hiddenByOtherSurface(const Eigen::Vector3d& q_W, int own, const std::vector<int>& segment_of_pixel,
+                          const PointCloud& scan, const CameraIntrinsics& camera, bool has_camera, double window_m,
+                          double margin_m) {
+  if (!has_camera || !scan.organized() || segment_of_pixel.size() != scan.points.size()) return false;
+  const Eigen::Matrix3d R_SW = scan.sensor_orientation.normalized().toRotationMatrix().transpose();
+  const Eigen::Vector3d q_S = R_SW * (q_W - scan.sensor_origin);
+  double u, v;
+  if (!camera.project(q_S, &u, &v)) return false;
+  const int w = scan.width, h = scan.height;
+  const int pu = static_cast<int>(std::lround(u)), pv = static_cast<int>(std::lround(v));
+  if (pu < 0 || pv < 0 || pu >= w || pv >= h) return false;
+  if (segment_of_pixel[static_cast<std::size_t>(pv) * w + pu] == own) return false;  // its own unseen back
+  const int k = static_cast<int>(std::ceil(std::max(0.0, window_m) * std::max(camera.fx, camera.fy) / q_S.z()));
+  for (int y = std::max(0, pv - k); y <= std::min(h - 1, pv + k); ++y)
+    for (int x = std::max(0, pu - k); x <= std::min(w - 1, pu + k); ++x) {
+      const std::size_t i = static_cast<std::size_t>(y) * w + x;
+      if ((x - pu) * (x - pu) + (y - pv) * (y - pv) > k * k || segment_of_pixel[i] < 0 || segment_of_pixel[i] == own)
+        continue;
+      const Eigen::Vector3f& p = scan.points[i];
+      if (p.allFinite() && (R_SW * (p.cast<double>() - scan.sensor_origin)).z() < q_S.z() - margin_m) return true;
+    }
   return false;
 }
 
@@ -477,18 +504,29 @@ ObjectResult planObject(const SegmentedObject& obj, const SceneContext& scene, c
       return m;
     };
   }
+  // A completed contact behind another segment's seen surface (hiddenByOtherSurface: within the
+  // silhouette tolerance in the image, nearer by more than the completion's visibility tolerance):
+  // surface in unknown space beside an occluder (issue 16).
+  ro.occluded = [&](const PlannedContact& c) {
+    return hiddenByOtherSurface(c.contact.position, obj.id, scene.segment_of_pixel, *scene.scan, scene.camera,
+                                scene.has_camera, std::max(0.0, options.silhouette_tolerance_m), tolerance);
+  };
   rankGrasps(&plan.grasps, ro);
-  std::vector<std::pair<int, int>> unsupported;  // contradicted normals, unsupported contacts
+  struct Flags {
+    int contradicted, occluded, unsupported;
+  };
+  std::vector<Flags> flags;
   for (const PlannedGrasp& g : plan.grasps)
-    unsupported.emplace_back(contradictedNormals(g, ro), unsupportedContacts(g, ro));
+    flags.push_back({contradictedNormals(g, ro), occludedContacts(g, ro), unsupportedContacts(g, ro)});
   oj["candidates_used"] = candidates_used;
   nlohmann::json pj = planResultToJson(plan, "object " + std::to_string(obj.id), hand.name(), po);
   pj.erase("timing");
   addRobotGraspFields(pj["grasps"], plan.grasps, hand, scene.robot, "scan", "object_" + std::to_string(obj.id) + "_");
   if (pj.contains("grasps"))
-    for (std::size_t k = 0; k < pj["grasps"].size() && k < unsupported.size(); ++k) {
-      pj["grasps"][k]["contradicted_normals"] = unsupported[k].first;
-      pj["grasps"][k]["unsupported_contacts"] = unsupported[k].second;
+    for (std::size_t k = 0; k < pj["grasps"].size() && k < flags.size(); ++k) {
+      pj["grasps"][k]["contradicted_normals"] = flags[k].contradicted;
+      pj["grasps"][k]["occluded_contacts"] = flags[k].occluded;
+      pj["grasps"][k]["unsupported_contacts"] = flags[k].unsupported;
     }
   oj["grasps"] = pj.contains("grasps") ? pj["grasps"] : nlohmann::json::array();
   if (pj.contains("stats")) oj["stats"] = pj["stats"];
@@ -747,6 +785,13 @@ ScanFlowResult runScanFlow(const std::string& scan_path, const ScanFlowOptions& 
   scene.scan = &scan;
   scene.seg = &seg;
   scene.region = occupancyRegion(seg, options.occupancy_margin_m);
+  if (scan.organized() && seg.cloud.points.size() == scan.points.size()) {
+    scene.segment_of_pixel.assign(scan.points.size(), -1);
+    for (const SegmentedObject& o : seg.objects)
+      for (int i : o.indices) scene.segment_of_pixel[i] = o.id;
+    for (std::size_t j = 0; j < seg.off_table.size(); ++j)
+      for (int i : seg.off_table[j].indices) scene.segment_of_pixel[i] = static_cast<int>(seg.objects.size() + j);
+  }
   scene.camera = camera;
   scene.has_camera = has_camera;
   scene.hand = &hand;

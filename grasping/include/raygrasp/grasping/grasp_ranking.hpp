@@ -80,6 +80,13 @@ struct RankingOptions {
   /// everywhere else. (A completed contact without points under it, on a hole fill or seam strip,
   /// already counts for less by completed_contact_weight, and by bridging_triangles when long.)
   std::function<MeasuredNormal(const PlannedContact&)> measured_normal;
+  /// Whether a contact on completed surface lies hidden behind another thing's seen surface: its
+  /// pixel holds a measurement nearer the sensor that is not its object's own (empty: not
+  /// checked). A grasp with fewer such contacts ranks first, after the contradicted-normal key:
+  /// completed surface behind another object is unknown space no free-space test bounds, and the
+  /// finger reaching it must pass beside that object (issue 16). Contacts on the object's own
+  /// unseen back (self-hidden) are not counted.
+  std::function<bool(const PlannedContact&)> occluded;
 };
 
 /// The contacts of `grasp` on surface no measurement supports: on options.bridging_triangles or,
@@ -89,13 +96,14 @@ int unsupportedContacts(const PlannedGrasp& grasp, const RankingOptions& options
 /// With options.measured_normal and two contacts, the contacts whose valid measured normal does
 /// not support the closing line (normalSupportsClosing); 0 otherwise.
 int contradictedNormals(const PlannedGrasp& grasp, const RankingOptions& options);
+/// With options.occluded, the contacts on completed surface it calls occluded; 0 otherwise.
+int occludedContacts(const PlannedGrasp& grasp, const RankingOptions& options);
 
 /// Sorts `grasps` best first: those without contradicted normals (contradictedNormals), then
-/// fewest unsupported contacts (unsupportedContacts), then the largest
-/// seenWeightedScore (stable: equal keys keep the planner's order), and keeps the first
-/// `max_grasps`. With no bridging flags and no model, a weight of 1 keeps the planner's order; 0 puts every grasp with
-/// a contact on completed surface after every grasp without one. InputError when the weight is outside [0, 1] or the
-/// radius negative.
+/// fewest occluded contacts (occludedContacts), then fewest unsupported contacts (unsupportedContacts), then the
+/// largest seenWeightedScore (stable: equal keys keep the planner's order), and keeps the first `max_grasps`. With no
+/// bridging flags and no model, a weight of 1 keeps the planner's order; 0 puts every grasp with a contact on completed
+/// surface after every grasp without one. InputError when the weight is outside [0, 1] or the radius negative.
 void rankGrasps(std::vector<PlannedGrasp>* grasps, const RankingOptions& options);
 
 /// rankGrasps with these options and no bridging triangles.

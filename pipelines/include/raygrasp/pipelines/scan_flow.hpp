@@ -59,6 +59,20 @@ PlanResult escalatingPlan(const TriangleMesh& mesh_W, const HandModel& hand, con
 bool onSeenSilhouette(const Eigen::Vector3d& q_W, const SegmentedObject& object, const PointCloud& scan,
                       const CameraIntrinsics& camera, bool has_camera, double tolerance_m);
 
+/// Whether `q_W` (scan frame) lies hidden behind another segment's seen surface in the organized
+/// scan `scan`: its pixel is not one of segment `own`'s, and a pixel within `window_m` of it (at
+/// q's depth; at least the pixel itself) holds a point of another segment (`segment_of_pixel`:
+/// per pixel of `scan`, its segment, < 0 for none) more than `margin_m` nearer the sensor (depth
+/// along the optical axis). The window reaches over the band of missing depth a structured-light
+/// or stereo sensor leaves beside a near surface's edge, where the far surface is not measured
+/// either. Such surface is unknown space behind an occluder, which no free-space test bounds, and a
+/// finger reaching it passes beside the occluder (issue 16); a point behind the object's own seen
+/// surface (its unseen back) is not hidden. False when there is no image to test (no camera, an
+/// unorganized scan, labels of another size) or the point projects outside it or behind the sensor.
+bool hiddenByOtherSurface(const Eigen::Vector3d& q_W, int own, const std::vector<int>& segment_of_pixel,
+                          const PointCloud& scan, const CameraIntrinsics& camera, bool has_camera, double window_m,
+                          double margin_m);
+
 struct ScanFlowOptions {
   /// Required for depth PNGs: fx fy cx cy (YAML or JSON, perception/camera.hpp) or an OpenCV
   /// calibration file (%YAML:1.0: camera_matrix, distortion_coefficients); a distorted image is
