@@ -287,3 +287,36 @@ TEST(GraspRanking, ContradictedNormalsRankLastAndPoorlySeenContactsLikeBridgingO
   rankGrasps(&plain, none);
   EXPECT_EQ(ids(plain), (std::vector<int>{0, 1, 2, 3, 4}));
 }
+
+TEST(GraspRanking, OccludedContactsRankAfterContradictedNormalsAndBeforeUnsupportedOnes) {
+  // Planner order by margin: 0 (contact 1 completed and occluded), 1 (contact 1 seen, its
+  // triangle flagged occluded: only completed contacts count), 2 (contact 1 on a bridging
+  // triangle), 3 (contact 1's measured normal contradicts the closing line), 4 (plain). Contact
+  // 1 of grasp k lies on triangle 10 + k; weight 1.
+  std::vector<PlannedGrasp> gs = {closing(0, 0.40), closing(1, 0.30), closing(2, 0.20), closing(3, 0.15),
+                                  closing(4, 0.10)};
+  for (PlannedGrasp& g : gs) g.contacts[1].triangle = 10 + g.candidate;
+  gs[0].contacts[1].completed = true;
+  RankingOptions o;
+  o.completed_contact_weight = 1.0;
+  o.bridging_triangles.assign(20, 0);
+  o.bridging_triangles[12] = 1;
+  o.measured_normal = [&](const PlannedContact& c) {
+    if (c.triangle == 13) return measured(turned(40 * M_PI / 180), 0.0);
+    return measured(c.triangle == 0 ? -turned(0) : turned(0), 0.0);
+  };
+  o.occluded = [](const PlannedContact& c) { return c.triangle == 10 || c.triangle == 11; };
+  const std::vector<PlannedGrasp> planned = gs;
+  EXPECT_EQ(occludedContacts(planned[0], o), 1);
+  EXPECT_EQ(occludedContacts(planned[1], o), 0);  // seen surface is never hidden surface
+  for (int k = 2; k < 5; ++k) EXPECT_EQ(occludedContacts(planned[k], o), 0) << k;
+  EXPECT_EQ(contradictedNormals(planned[3], o), 1);
+  rankGrasps(&gs, o);
+  EXPECT_EQ(ids(gs), (std::vector<int>{1, 4, 2, 0, 3}));
+  // Without the test the occluded grasp keeps its place by its key.
+  std::vector<PlannedGrasp> unchecked = planned;
+  o.occluded = nullptr;
+  EXPECT_EQ(occludedContacts(planned[0], o), 0);
+  rankGrasps(&unchecked, o);
+  EXPECT_EQ(ids(unchecked), (std::vector<int>{0, 1, 4, 2, 3}));
+}

@@ -7,10 +7,14 @@
 
 #include <cmath>
 #include <limits>
+#include <random>
 #include <set>
+#include <utility>
 
 #include "raygrasp/geometry/primitives.hpp"
+#include "raygrasp/geometry/raycast.hpp"
 #include "raygrasp/hand/hand_model.hpp"
+#include "raygrasp/perception/synthetic_scan.hpp"
 
 using namespace raygrasp;
 
@@ -203,6 +207,127 @@ TEST(ScanFlow, OnSeenSilhouetteFollowsTheSensorPose) {
   EXPECT_TRUE(onSeenSilhouette(to_scan(c.pixelPoint(310, 215, 0.8)), c.object, c.scan, c.camera, true, 0.0));
   EXPECT_FALSE(onSeenSilhouette(c.pixelPoint(310, 215, 0.8), c.object, c.scan, c.camera, true, 0.0));
   EXPECT_FALSE(onSeenSilhouette(to_scan(c.pixelPoint(330, 215, 0.8)), c.object, c.scan, c.camera, true, 0.0));
+}
+
+}  // namespace raygrasp
+
+namespace raygrasp {
+namespace {
+
+// SilhouetteCase's image with segment labels: the object (segment 0) holds its window's left half
+// (u 300..319) at 0.8 m, an occluder (segment 1) the columns u 322..331 at 0.5 m (a 2 px band of
+// missing depth between them), the table (-1) the columns u 340..359 at 0.6 m; rows 200..229.
+struct OcclusionCase : SilhouetteCase {
+  std::vector<int> labels;
+  OcclusionCase() {
+    labels.assign(scan.points.size(), -1);
+    for (int v = 200; v < 230; ++v) {
+      for (int u = 300; u < 320; ++u) set(u, v, 0.8, 0);
+      for (int u = 322; u < 332; ++u) set(u, v, 0.5, 1);
+      for (int u = 340; u < 360; ++u) set(u, v, 0.6, -1);
+    }
+  }
+  void set(int u, int v, double z, int label) {
+    scan.points[v * 640 + u] = pixelPoint(u, v, z).cast<float>();
+    labels[v * 640 + u] = label;
+  }
+  bool hidden(double u, double v, double z, double window_m, double margin_m = 0.01) const {
+    return hiddenByOtherSurface(pixelPoint(u, v, z), 0, labels, scan, camera, true, window_m, margin_m);
+  }
+};
+
+}  // namespace
+
+TEST(ScanFlow, HiddenByOtherSurfaceIsBehindAnotherSegmentsPixelsGrownByTheWindow) {
+  const OcclusionCase c;
+  // Behind the occluder's pixels, by more than the margin: hidden; in front of them, or within the
+  // margin (0.5 m + 8 mm), not.
+  EXPECT_TRUE(c.hidden(326, 215, 0.9, 0.0));
+  EXPECT_FALSE(c.hidden(326, 215, 0.45, 0.0));
+  EXPECT_FALSE(c.hidden(326, 215, 0.508, 0.0));
+  EXPECT_TRUE(c.hidden(326, 215, 0.508, 0.0, 0.005));
+  // The object's own pixels: its unseen back, never hidden, even with the occluder within the
+  // window (u 319 to 322 is 3 px = 4.8 mm at 0.8 m).
+  EXPECT_FALSE(c.hidden(319, 215, 1.0, 0.01));
+  EXPECT_FALSE(c.hidden(310, 215, 1.0, 0.01));
+  // The band of missing depth between them (u 321): 1 px from the occluder. 1 px at 0.8 m is
+  // 1.6 mm: a window of 2 mm reaches it, none does not.
+  EXPECT_FALSE(c.hidden(321, 215, 0.8, 0.0));
+  EXPECT_TRUE(c.hidden(321, 215, 0.8, 0.002));
+  // Behind the table's pixels (no segment): not hidden by another object.
+  EXPECT_FALSE(c.hidden(350, 215, 0.9, 0.01));
+  // Outside the image, behind the sensor, without a camera or with labels of another size.
+  EXPECT_FALSE(hiddenByOtherSurface(Eigen::Vector3d(0, 0, -0.5), 0, c.labels, c.scan, c.camera, true, 0.01, 0.01));
+  EXPECT_FALSE(hiddenByOtherSurface(c.pixelPoint(700, 215, 0.9), 0, c.labels, c.scan, c.camera, true, 0.01, 0.01));
+  EXPECT_FALSE(hiddenByOtherSurface(c.pixelPoint(326, 215, 0.9), 0, c.labels, c.scan, c.camera, false, 0.0, 0.01));
+  EXPECT_FALSE(hiddenByOtherSurface(c.pixelPoint(326, 215, 0.9), 0, {}, c.scan, c.camera, true, 0.0, 0.01));
+  // Another object's own back is hidden by the object it is seen behind.
+  EXPECT_TRUE(hiddenByOtherSurface(c.pixelPoint(310, 215, 0.9), 1, c.labels, c.scan, c.camera, true, 0.0, 0.01));
+}
+
+TEST(ScanFlow, HiddenByOtherSurfaceAgreesWithRayCastingOnASyntheticScanOfTwoBoxes) {
+  // A small box in front of a taller one, both on z = 0, seen from 0.8 m at 20 deg elevation
+  // along -x: the front box hides part of the rear box's front face and its far sides. Points
+  // on the rear box's six faces are hidden (window 0) exactly where the ray from the sensor to
+  // them passes through the front box more than the margin before them; points whose pixel
+  // rays 1 px either way disagree (the front box's silhouette) are not compared.
+  TriangleMesh front = makeBoxMesh({0.03, 0.03, 0.05}), rear = makeBoxMesh({0.05, 0.05, 0.08});
+  for (auto& p : front.vertices) p += Eigen::Vector3d(0.12, 0.03, 0.05);
+  for (auto& p : rear.vertices) p += Eigen::Vector3d(-0.08, -0.02, 0.08);
+  TriangleMesh both = front;
+  const int nf = static_cast<int>(front.triangles.size()), nv = static_cast<int>(front.vertices.size());
+  for (const auto& p : rear.vertices) both.vertices.push_back(p);
+  for (const auto& t : rear.triangles) both.triangles.push_back(t + Eigen::Vector3i::Constant(nv));
+  SyntheticView view;
+  view.azimuth_rad = 0.0;
+  view.elevation_rad = 20 * M_PI / 180;
+  view.distance_m = 0.8;
+  std::vector<int> tri;
+  const SyntheticScan s = renderSyntheticScan(both, view, {}, &tri);
+  std::vector<int> labels(tri.size(), -1);
+  for (std::size_t i = 0; i < tri.size(); ++i)
+    if (tri[i] >= 0) labels[i] = tri[i] < nf ? 1 : 0;
+  TriangleMesh front_S = front;
+  for (auto& p : front_S.vertices) p = s.X_SO * p;
+  const RayCaster caster(front_S);
+  const CameraIntrinsics& cam = SyntheticScanOptions().camera;
+  const double margin = 0.01;
+  auto truth = [&](const Eigen::Vector3d& q_S, double du, double dv, bool* hidden) {
+    double u, v;
+    if (!cam.project(q_S, &u, &v)) return false;
+    const Eigen::Vector3d d = cam.rayDirection(std::lround(u) + du, std::lround(v) + dv);
+    RayHit hit;
+    // The ray through the pixel meets the front box more than the margin (in depth) before q.
+    *hidden = caster.firstHit(Eigen::Vector3d::Zero(), d, &hit) && hit.point.z() < q_S.z() - margin;
+    return true;
+  };
+  int compared[2] = {0, 0};
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  for (int k = 0; k < 3000; ++k) {
+    // A point on a random face of the rear box.
+    Eigen::Vector3d p(unit(rng), unit(rng), unit(rng));
+    const int axis = k % 3;
+    p[axis] = p[axis] < 0 ? -1.0 : 1.0;
+    const Eigen::Vector3d q_O = Eigen::Vector3d(-0.08, -0.02, 0.08) + p.cwiseProduct(Eigen::Vector3d(0.05, 0.05, 0.08));
+    const Eigen::Vector3d q_S = s.X_SO * q_O;
+    bool t0 = false, agree = true;
+    if (!truth(q_S, 0, 0, &t0)) continue;
+    for (const auto& [du, dv] : {std::pair{-1.0, 0.0}, {1.0, 0.0}, {0.0, -1.0}, {0.0, 1.0}}) {
+      bool t = false;
+      agree = agree && truth(q_S, du, dv, &t) && t == t0;
+    }
+    if (!agree) continue;
+    double u, v;
+    ASSERT_TRUE(cam.project(q_S, &u, &v));
+    // Hidden behind the front box, or on the rear box's pixels (its own unseen back, or seen).
+    const bool own = labels[static_cast<std::size_t>(std::lround(v)) * 640 + std::lround(u)] == 0;
+    EXPECT_EQ(hiddenByOtherSurface(q_S, 0, labels, s.cloud, cam, true, 0.0, margin), t0 && !own)
+        << q_O.transpose() << " at (" << u << ", " << v << ")";
+    ++compared[t0 && !own ? 1 : 0];
+  }
+  EXPECT_GT(compared[0], 100);
+  EXPECT_GT(compared[1], 100);
 }
 
 }  // namespace raygrasp
