@@ -94,6 +94,9 @@ TEST(ScanCli, RealMugScanGivesTheMugWithAGrasp) {
     bool contradicted_seen = false;
     for (const auto& gi : mug["grasps"]) {
       ASSERT_TRUE(gi.contains("contradicted_normals") && gi.contains("unsupported_contacts"));
+      // The mug stands alone: no contact lies behind another object.
+      ASSERT_TRUE(gi.contains("occluded_contacts"));
+      EXPECT_EQ(gi["occluded_contacts"].get<int>(), 0);
       const bool contradicted = gi["contradicted_normals"].get<int>() > 0;
       EXPECT_FALSE(contradicted_seen && !contradicted);
       contradicted_seen = contradicted_seen || contradicted;
