@@ -222,6 +222,15 @@ MeasuredNormal measured(const Eigen::Vector3d& n, double uncertainty, bool valid
   return m;
 }
 Eigen::Vector3d turned(double a) { return Eigen::Vector3d(std::cos(a), std::sin(a), 0); }
+// Five jaw grasps in the planner's order by margin (0.40 down to 0.10); contact 1 of grasp k
+// lies on triangle 10 + k, contact 0 on triangle 0.
+std::vector<PlannedGrasp> fiveClosings() {
+  std::vector<PlannedGrasp> gs = {closing(0, 0.40), closing(1, 0.30), closing(2, 0.20), closing(3, 0.15),
+                                  closing(4, 0.10)};
+  for (PlannedGrasp& g : gs) g.contacts[1].triangle = 10 + g.candidate;
+  return gs;
+}
+
 }  // namespace
 
 TEST(GraspRanking, MeasuredNormalSupportsTheClosingLineInsideTheShrunkCone) {
@@ -248,9 +257,7 @@ TEST(GraspRanking, ContradictedNormalsRankLastAndPoorlySeenContactsLikeBridgingO
   // it), 3 (contact 1 seen at grazing incidence), 4 (both measured flat). Contact 0 lies on
   // triangle 0, measured flat; contact 1 of grasp k on triangle 10 + k.
   const double deg = M_PI / 180;
-  std::vector<PlannedGrasp> gs = {closing(0, 0.40), closing(1, 0.30), closing(2, 0.20), closing(3, 0.15),
-                                  closing(4, 0.10)};
-  for (PlannedGrasp& g : gs) g.contacts[1].triangle = 10 + g.candidate;
+  std::vector<PlannedGrasp> gs = fiveClosings();
   gs[2].contacts[1].completed = true;
   RankingOptions o;
   o.completed_contact_weight = 1.0;
@@ -293,9 +300,7 @@ TEST(GraspRanking, OccludedContactsRankAfterContradictedNormalsAndBeforeUnsuppor
   // triangle flagged occluded: only completed contacts count), 2 (contact 1 on a bridging
   // triangle), 3 (contact 1's measured normal contradicts the closing line), 4 (plain). Contact
   // 1 of grasp k lies on triangle 10 + k; weight 1.
-  std::vector<PlannedGrasp> gs = {closing(0, 0.40), closing(1, 0.30), closing(2, 0.20), closing(3, 0.15),
-                                  closing(4, 0.10)};
-  for (PlannedGrasp& g : gs) g.contacts[1].triangle = 10 + g.candidate;
+  std::vector<PlannedGrasp> gs = fiveClosings();
   gs[0].contacts[1].completed = true;
   RankingOptions o;
   o.completed_contact_weight = 1.0;

@@ -360,15 +360,6 @@ TEST(FingerClosing, ATiltedApproachOntoABoxOnATableIsMeasuredAlongTheTravel) {
     } else if (s.type == HandShape::Type::Mesh) {
       for (const Eigen::Vector3d& v : s.mesh->vertices) touch(s.X_WS * v, 0.0);
       ++parts;
-    } else if (s.type == HandShape::Type::Cylinder) {
-      // Radius size.x, length size.y along the shape's z: its lowest point lies below its centre
-      // by half the length times |axis.z| plus the radius times the axis's horizontal share.
-      const double az = std::abs(s.X_WS.linear().col(2).z());
-      touch(s.X_WS.translation(), 0.5 * s.size.y() * az + s.size.x() * std::sqrt(std::max(0.0, 1.0 - az * az)));
-      ++parts;
-    } else if (s.type == HandShape::Type::Mesh) {
-      for (const Eigen::Vector3d& v : s.mesh->vertices) touch(s.X_WS * v, 0.0);
-      ++parts;
     } else if (s.type == HandShape::Type::Box) {
       for (int k = 0; k < 8; ++k)
         touch(s.X_WS * Eigen::Vector3d(((k & 1) ? 0.5 : -0.5) * s.size.x(), ((k & 2) ? 0.5 : -0.5) * s.size.y(),
