@@ -311,23 +311,38 @@ TEST(Segmentation, ObjectLyingBesideATallerOneIsNotHungOnIt) {
   std::vector<TriangleMesh> meshes;
   for (const char* name : {"banana", "cracker_box", "medium_clamp_vhacd", "mustard_bottle", "tomato_soup_can"})
     meshes.push_back(loadMesh(std::string(RAYGRASP_DATA_DIR) + "/objects/" + name + ".obj"));
-  ClutterOptions co;
-  co.count = 6;
-  co.seed = 6001;
-  co.region_half_x_m = 0.3;
-  co.region_half_y_m = 0.22;
-  const auto objects = placeClutter(meshes, co);
+  // The placement and view placeClutter / randomTableView draw for seed 6001 (count 6, region
+  // 0.6 x 0.44 m), written out: the placement's FCL distances round differently between
+  // compilers, and the rule is tested on this one scene. Rows: mesh, yaw's cos and sin, x, y, z.
+  const double rows[6][6] = {
+      {0, -0.1939684075124895, 0.98100777616034662, 0.0389110595642152, -0.053688738347729262, 0.0035159999970346689},
+      {2, 0.31590357449566997, 0.94879130035053483, -0.0070348373721967495, -0.05432547533779708,
+       -0.028062000870704651},
+      {3, 0.54746376989164458, 0.83682938563128173, 0.13694749147879476, -0.10819510709530689, 0.083972997963428497},
+      {1, -0.73338926338926758, -0.67980893517616214, -0.039270198160456023, 0.091227588576793306, 0.11157999932765961},
+      {4, 0.58855291716201563, -0.8084586963476128, -0.1031933598017977, -0.085628523823158498, 0.058334000408649445},
+      {0, 0.98421579363761413, -0.17697251638116382, -0.20796847931047377, -0.1015288943328302, 0.0035159999970346689}};
+  std::vector<SceneObject> objects;
+  for (const auto& r : rows) {
+    SceneObject o;
+    o.mesh = static_cast<int>(r[0]);
+    o.X_WO.linear() << r[1], -r[2], 0, r[2], r[1], 0, 0, 0, 1;
+    o.X_WO.translation() << r[3], r[4], r[5];
+    objects.push_back(o);
+  }
+  SyntheticView view;
+  view.azimuth_rad = 3.7004618276897356;
+  view.elevation_rad = 0.7575639435603877;
+  view.distance_m = 0.80087795175987297;
   SyntheticScanOptions opt;
   opt.table = true;
   opt.noise_sigma_m = 0.0015;
   opt.table_half_size_m = 0.5;
-  opt.seed = co.seed;
-  const SyntheticScene scene = renderSyntheticScene(meshes, objects, randomTableView(co.seed), opt);
+  opt.seed = 6001;
+  const SyntheticScene scene = renderSyntheticScene(meshes, objects, view, opt);
   const SceneSegmentation seg = segmentScene(scene.scan.cloud, SegmentationOptions{});
   ASSERT_TRUE(seg.plane_found) << seg.note;
-  ASSERT_EQ(objects.size(), 6u);
-  ASSERT_EQ(objects[4].mesh, 4);  // the can (label 5)
-  ASSERT_EQ(objects[5].mesh, 0);  // the banana (label 6)
+  // Label k + 1 is object k: the can is label 5, the last banana label 6.
   int can_segment = -1, banana_segment = -1;
   for (const SegmentedObject& o : seg.objects) {
     if (labelIou(o.indices, scene.labels, 5) >= 0.5) can_segment = o.id;
