@@ -22,7 +22,7 @@ import argparse, collections, glob, json, os, shlex, statistics, subprocess, sys
 
 ROOT = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, ROOT)
-from bench_osd import run_scan, score  # noqa: E402
+from bench_osd import print_row, run_scan, score, totals  # noqa: E402
 
 REPO = os.path.dirname(ROOT)
 
@@ -100,12 +100,7 @@ def main():
                 rows[name][n].append({"scene": tag, "rc": rc, "wall_s": wall, "rss_mb": rss,
                                       "score": score(a.scorer, pcd, out)})
             for name, _ in bins:
-                r = rows[name][n][-1]
-                s = r["score"] or {}
-                print(f"{name:5s} {tag:10s} rc={r['rc']} parts={s.get('gt_objects', '-')} "
-                      f"segmented={s.get('segmented', '-')} grasped={s.get('grasped', '-')} "
-                      f"segments={s.get('segments', '-')} false={s.get('false_segments', '-')} "
-                      f"wall={r['wall_s']:.2f}s rss={r['rss_mb']:.0f}MB", flush=True)
+                print_row(name, tag, rows[name][n][-1], 10)
     report = {"meshes": meshes, "skipped_open_meshes": skipped, "noise": a.noise, "sizes": {}}
     med = lambda xs: statistics.median(xs) if xs else float("nan")
     print(f"{'objects':>7s} {'binary':6s} {'scenes':>6s} {'parts':>5s} {'segmented':>13s} {'grasped':>13s} "
@@ -115,11 +110,7 @@ def main():
         for name, _ in bins:
             R = rows[name][n]
             S = [r["score"] for r in R if r["score"]]
-            parts = sum(s["gt_objects"] for s in S)
-            seg = sum(s["segmented"] for s in S)
-            gr = sum(s["grasped"] for s in S)
-            segs = sum(s["segments"] for s in S)
-            false = sum(s["false_segments"] for s in S)
+            parts, seg, gr, segs, false = totals(S)
             e = {"binary": dict(bins)[name], "scenes": len(R), "scored": len(S), "parts": parts, "segmented": seg,
                  "grasped": gr, "segments": segs, "false_segments": false,
                  "median_segmented_pct": med([100.0 * s["segmented"] / max(1, s["gt_objects"]) for s in S]),

@@ -238,6 +238,19 @@ def back_to_sensor(scorer, out, dst):
         json.dump(s, f)
 
 
+def print_row(name, tag, r, width):
+    """One scene's line: the scorer's counts, wall and peak RSS (`width`: the tag column)."""
+    s = r["score"] or {}
+    print(f"{name:5s} {tag:{width}s} rc={r['rc']} parts={s.get('gt_objects', '-')} segmented={s.get('segmented', '-')} "
+          f"grasped={s.get('grasped', '-')} segments={s.get('segments', '-')} false={s.get('false_segments', '-')} "
+          f"wall={r['wall_s']:.2f}s rss={r['rss_mb']:.0f}MB", flush=True)
+
+
+def totals(S):
+    """Sums over scored scenes: parts, segmented, grasped, segments, false segments."""
+    return tuple(sum(s[k] for s in S) for k in ("gt_objects", "segmented", "grasped", "segments", "false_segments"))
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--bin", default=os.path.join(ROOT, "build/bin/raygrasp"))
@@ -289,10 +302,7 @@ def main():
             r = rows[name][-1]
             r["wall_s"] = statistics.median(r["walls"])
             r["rss_mb"] = max(r["rss"])
-            s = r["score"] or {}
-            print(f"{name:5s} {tag:8s} rc={r['rc']} parts={s.get('gt_objects', '-')} segmented={s.get('segmented', '-')} "
-                  f"grasped={s.get('grasped', '-')} segments={s.get('segments', '-')} false={s.get('false_segments', '-')} "
-                  f"wall={r['wall_s']:.2f}s rss={r['rss_mb']:.0f}MB", flush=True)
+            print_row(name, tag, r, 8)
             for p in r.get("parts", []):
                 if p["cause"] != "grasped":
                     print(f"      part {p['part']} ({p['points']} points, {p['min_width_mm']} mm wide): {p['cause']}"
@@ -302,11 +312,7 @@ def main():
     for name, _ in bins:
         R = rows[name]
         S = [r["score"] for r in R if r["score"]]
-        parts = sum(s["gt_objects"] for s in S)
-        seg = sum(s["segmented"] for s in S)
-        gr = sum(s["grasped"] for s in S)
-        segs = sum(s["segments"] for s in S)
-        false = sum(s["false_segments"] for s in S)
+        parts, seg, gr, segs, false = totals(S)
         report[name] = {
             "binary": dict(bins)[name], "scenes": len(R), "parts": parts,
             "segmented": seg, "segmented_pct": 100.0 * seg / max(1, parts),
