@@ -72,38 +72,30 @@ bool normalSupportsClosing(const PlannedGrasp& g, int i, const MeasuredNormal& m
   return angle(g.contacts[i].contact.normal) < cone && angle(m.normal) + m.uncertainty_rad < cone;
 }
 
-int unsupportedContacts(const PlannedGrasp& g, const RankingOptions& o) {
+RankingFlags rankingFlags(const PlannedGrasp& g, const RankingOptions& o) {
   const bool check = o.measured_normal && g.contacts.size() == 2;
-  int n = 0;
-  for (const PlannedContact& c : g.contacts) {
+  RankingFlags f;
+  for (std::size_t i = 0; i < g.contacts.size(); ++i) {
+    const PlannedContact& c = g.contacts[i];
     const bool bridging = c.triangle >= 0 && static_cast<std::size_t>(c.triangle) < o.bridging_triangles.size() &&
                           o.bridging_triangles[c.triangle] != 0;
     bool poorly_seen = false;
-    if (check && !c.completed) {
+    if (check) {
       const MeasuredNormal m = o.measured_normal(c);
-      poorly_seen = !m.valid || m.grazing;
+      f.contradicted += m.valid && !normalSupportsClosing(g, static_cast<int>(i), m) ? 1 : 0;
+      poorly_seen = !c.completed && (!m.valid || m.grazing);
     }
-    n += bridging || poorly_seen ? 1 : 0;
+    f.unsupported += bridging || poorly_seen ? 1 : 0;
+    f.occluded += o.occluded && c.completed && o.occluded(c) ? 1 : 0;
   }
-  return n;
+  return f;
 }
 
-int contradictedNormals(const PlannedGrasp& g, const RankingOptions& o) {
-  if (!o.measured_normal || g.contacts.size() != 2) return 0;
-  int n = 0;
-  for (int i = 0; i < 2; ++i) {
-    const MeasuredNormal m = o.measured_normal(g.contacts[i]);
-    n += m.valid && !normalSupportsClosing(g, i, m) ? 1 : 0;
-  }
-  return n;
-}
+int unsupportedContacts(const PlannedGrasp& g, const RankingOptions& o) { return rankingFlags(g, o).unsupported; }
 
-int occludedContacts(const PlannedGrasp& g, const RankingOptions& o) {
-  if (!o.occluded) return 0;
-  int n = 0;
-  for (const PlannedContact& c : g.contacts) n += c.completed && o.occluded(c) ? 1 : 0;
-  return n;
-}
+int contradictedNormals(const PlannedGrasp& g, const RankingOptions& o) { return rankingFlags(g, o).contradicted; }
+
+int occludedContacts(const PlannedGrasp& g, const RankingOptions& o) { return rankingFlags(g, o).occluded; }
 
 double seenWeightedScore(const PlannedGrasp& g, double w) {
   const double key = g.contacts.size() == 2 ? g.antipodal_margin_rad : g.quality.value;
@@ -114,15 +106,13 @@ double seenWeightedScore(const PlannedGrasp& g, double w) {
   return factor > 0 ? key / factor : -std::numeric_limits<double>::infinity();
 }
 
-void rankGrasps(std::vector<PlannedGrasp>* grasps, const RankingOptions& o) {
+void rankGrasps(std::vector<PlannedGrasp>* grasps, const RankingOptions& o, std::vector<RankingFlags>* kept_flags) {
   const double w = o.completed_contact_weight;
   if (!(w >= 0 && w <= 1)) throw InputError("completed contact weight must be in [0, 1], found " + std::to_string(w));
   if (!(o.patch_radius_m >= 0))
     throw InputError("patch radius must be >= 0 m, found " + std::to_string(o.patch_radius_m));
   struct Key {
-    bool contradicted;
-    int occluded;
-    int unsupported;
+    RankingFlags flags;
     double score;
     std::size_t index;
   };
@@ -136,18 +126,24 @@ void rankGrasps(std::vector<PlannedGrasp>* grasps, const RankingOptions& o) {
       robust.antipodal_margin_rad = robustAntipodalMargin(*o.model, g, o.patch_radius_m);
       score = seenWeightedScore(robust, w);
     }
-    keys.push_back({contradictedNormals(g, o) > 0, occludedContacts(g, o), unsupportedContacts(g, o), score, i});
+    keys.push_back({rankingFlags(g, o), score, i});
   }
   std::stable_sort(keys.begin(), keys.end(), [](const Key& a, const Key& b) {
-    if (a.contradicted != b.contradicted) return !a.contradicted;
-    if (a.occluded != b.occluded) return a.occluded < b.occluded;
-    return a.unsupported != b.unsupported ? a.unsupported < b.unsupported : a.score > b.score;
+    const bool ca = a.flags.contradicted > 0, cb = b.flags.contradicted > 0;
+    if (ca != cb) return !ca;
+    if (a.flags.occluded != b.flags.occluded) return a.flags.occluded < b.flags.occluded;
+    if (a.flags.unsupported != b.flags.unsupported) return a.flags.unsupported < b.flags.unsupported;
+    return a.score > b.score;
   });
   std::vector<PlannedGrasp> out;
   const std::size_t keep = o.max_grasps > 0 ? std::min<std::size_t>(keys.size(), o.max_grasps) : keys.size();
   out.reserve(keep);
   for (std::size_t j = 0; j < keep; ++j) out.push_back(std::move((*grasps)[keys[j].index]));
   grasps->swap(out);
+  if (kept_flags) {
+    kept_flags->clear();
+    for (std::size_t j = 0; j < keep; ++j) kept_flags->push_back(keys[j].flags);
+  }
 }
 
 void rankBySeenContacts(std::vector<PlannedGrasp>* grasps, double w, int max_grasps, const RayCaster* model,

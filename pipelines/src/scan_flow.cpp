@@ -168,50 +168,59 @@ struct ObjectResult {
   double mesh_s = 0, completion_s = 0, planning_occupancy_s = 0, plan_s = 0;
 };
 
+// A world point's pixel and, as a radius in pixels at its depth, a window of `window_m` (at least
+// the pixel it rounds to); false when it does not project.
+struct PixelWindow {
+  Eigen::Vector3d q_S;
+  int u = 0, v = 0, k = 0;
+};
+bool pixelWindow(const Eigen::Vector3d& q_W, const PointCloud& scan, const CameraIntrinsics& camera, double window_m,
+                 PixelWindow* out) {
+  const Eigen::Matrix3d R_SW = scan.sensor_orientation.normalized().toRotationMatrix().transpose();
+  out->q_S = R_SW * (q_W - scan.sensor_origin);
+  double u, v;
+  if (!camera.project(out->q_S, &u, &v)) return false;
+  out->u = static_cast<int>(std::lround(u));
+  out->v = static_cast<int>(std::lround(v));
+  out->k = static_cast<int>(std::ceil(std::max(0.0, window_m) * std::max(camera.fx, camera.fy) / out->q_S.z()));
+  return true;
+}
+// Whether `hit(x, y)` holds for a pixel of the disc of radius k about (u, v) inside a w x h image.
+template <class Hit>
+bool anyInDisc(int u, int v, int k, int w, int h, const Hit& hit) {
+  for (int y = std::max(0, v - k); y <= std::min(h - 1, v + k); ++y)
+    for (int x = std::max(0, u - k); x <= std::min(w - 1, u + k); ++x)
+      if ((x - u) * (x - u) + (y - v) * (y - v) <= k * k && hit(x, y)) return true;
+  return false;
+}
 }  // namespace
 
 bool onSeenSilhouette(const Eigen::Vector3d& q_W, const SegmentedObject& object, const PointCloud& scan,
                       const CameraIntrinsics& camera, bool has_camera, double tolerance_m) {
   if (!has_camera || !scan.organized() || object.cloud.points.empty()) return true;
-  const Eigen::Matrix3d R_SW = scan.sensor_orientation.normalized().toRotationMatrix().transpose();
-  const Eigen::Vector3d q_S = R_SW * (q_W - scan.sensor_origin);
-  double u, v;
-  if (!camera.project(q_S, &u, &v)) return false;
-  // The tolerance as pixels at the point's depth (at least the pixel the point rounds to).
-  const int k = static_cast<int>(std::ceil(std::max(0.0, tolerance_m) * std::max(camera.fx, camera.fy) / q_S.z()));
-  const int iu = static_cast<int>(std::lround(u)) - object.window_u0;
-  const int iv = static_cast<int>(std::lround(v)) - object.window_v0;
+  PixelWindow p;
+  if (!pixelWindow(q_W, scan, camera, tolerance_m, &p)) return false;
   const int w = object.cloud.width, h = static_cast<int>(object.cloud.points.size()) / std::max(1, w);
-  for (int dv = std::max(0, iv - k); dv <= std::min(h - 1, iv + k); ++dv)
-    for (int du = std::max(0, iu - k); du <= std::min(w - 1, iu + k); ++du)
-      if ((du - iu) * (du - iu) + (dv - iv) * (dv - iv) <= k * k &&
-          object.cloud.points[static_cast<std::size_t>(dv) * w + du].allFinite())
-        return true;
-  return false;
+  return anyInDisc(p.u - object.window_u0, p.v - object.window_v0, p.k, w, h,
+                   [&](int x, int y) { return object.cloud.points[static_cast<std::size_t>(y) * w + x].allFinite(); });
 }
 
 bool hiddenByOtherSurface(const Eigen::Vector3d& q_W, int own, const std::vector<int>& segment_of_pixel,
                           const PointCloud& scan, const CameraIntrinsics& camera, bool has_camera, double window_m,
                           double margin_m) {
   if (!has_camera || !scan.organized() || segment_of_pixel.size() != scan.points.size()) return false;
-  const Eigen::Matrix3d R_SW = scan.sensor_orientation.normalized().toRotationMatrix().transpose();
-  const Eigen::Vector3d q_S = R_SW * (q_W - scan.sensor_origin);
-  double u, v;
-  if (!camera.project(q_S, &u, &v)) return false;
+  PixelWindow p;
+  if (!pixelWindow(q_W, scan, camera, window_m, &p)) return false;
   const int w = scan.width, h = scan.height;
-  const int pu = static_cast<int>(std::lround(u)), pv = static_cast<int>(std::lround(v));
-  if (pu < 0 || pv < 0 || pu >= w || pv >= h) return false;
-  if (segment_of_pixel[static_cast<std::size_t>(pv) * w + pu] == own) return false;  // its own unseen back
-  const int k = static_cast<int>(std::ceil(std::max(0.0, window_m) * std::max(camera.fx, camera.fy) / q_S.z()));
-  for (int y = std::max(0, pv - k); y <= std::min(h - 1, pv + k); ++y)
-    for (int x = std::max(0, pu - k); x <= std::min(w - 1, pu + k); ++x) {
-      const std::size_t i = static_cast<std::size_t>(y) * w + x;
-      if ((x - pu) * (x - pu) + (y - pv) * (y - pv) > k * k || segment_of_pixel[i] < 0 || segment_of_pixel[i] == own)
-        continue;
-      const Eigen::Vector3f& p = scan.points[i];
-      if (p.allFinite() && (R_SW * (p.cast<double>() - scan.sensor_origin)).z() < q_S.z() - margin_m) return true;
-    }
-  return false;
+  if (p.u < 0 || p.v < 0 || p.u >= w || p.v >= h) return false;
+  if (segment_of_pixel[static_cast<std::size_t>(p.v) * w + p.u] == own) return false;  // its own unseen back
+  const Eigen::Matrix3d R_SW = scan.sensor_orientation.normalized().toRotationMatrix().transpose();
+  return anyInDisc(p.u, p.v, p.k, w, h, [&](int x, int y) {
+    const std::size_t i = static_cast<std::size_t>(y) * w + x;
+    if (segment_of_pixel[i] < 0 || segment_of_pixel[i] == own) return false;
+    const Eigen::Vector3f& q = scan.points[i];
+    return q.allFinite() && (R_SW * (q.cast<double>() - scan.sensor_origin)).z() < p.q_S.z() - margin_m;
+  });
 }
 
 Generator scanGenerator(Generator g, int fingers) {
@@ -511,13 +520,8 @@ ObjectResult planObject(const SegmentedObject& obj, const SceneContext& scene, c
     return hiddenByOtherSurface(c.contact.position, obj.id, scene.segment_of_pixel, *scene.scan, scene.camera,
                                 scene.has_camera, std::max(0.0, options.silhouette_tolerance_m), tolerance);
   };
-  rankGrasps(&plan.grasps, ro);
-  struct Flags {
-    int contradicted, occluded, unsupported;
-  };
-  std::vector<Flags> flags;
-  for (const PlannedGrasp& g : plan.grasps)
-    flags.push_back({contradictedNormals(g, ro), occludedContacts(g, ro), unsupportedContacts(g, ro)});
+  std::vector<RankingFlags> flags;
+  rankGrasps(&plan.grasps, ro, &flags);
   oj["candidates_used"] = candidates_used;
   nlohmann::json pj = planResultToJson(plan, "object " + std::to_string(obj.id), hand.name(), po);
   pj.erase("timing");

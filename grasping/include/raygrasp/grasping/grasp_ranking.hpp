@@ -99,12 +99,22 @@ int contradictedNormals(const PlannedGrasp& grasp, const RankingOptions& options
 /// With options.occluded, the contacts on completed surface it calls occluded; 0 otherwise.
 int occludedContacts(const PlannedGrasp& grasp, const RankingOptions& options);
 
+/// The three counts rankGrasps orders by, with each contact's measured normal taken once.
+struct RankingFlags {
+  int contradicted = 0;  ///< contradictedNormals
+  int occluded = 0;      ///< occludedContacts
+  int unsupported = 0;   ///< unsupportedContacts
+};
+RankingFlags rankingFlags(const PlannedGrasp& grasp, const RankingOptions& options);
+
 /// Sorts `grasps` best first: those without contradicted normals (contradictedNormals), then
 /// fewest occluded contacts (occludedContacts), then fewest unsupported contacts (unsupportedContacts), then the
 /// largest seenWeightedScore (stable: equal keys keep the planner's order), and keeps the first `max_grasps`. With no
 /// bridging flags and no model, a weight of 1 keeps the planner's order; 0 puts every grasp with a contact on completed
 /// surface after every grasp without one. InputError when the weight is outside [0, 1] or the radius negative.
-void rankGrasps(std::vector<PlannedGrasp>* grasps, const RankingOptions& options);
+/// `kept_flags` (optional) receives the kept grasps' rankingFlags, in their new order.
+void rankGrasps(std::vector<PlannedGrasp>* grasps, const RankingOptions& options,
+                std::vector<RankingFlags>* kept_flags = nullptr);
 
 /// rankGrasps with these options and no bridging triangles.
 void rankBySeenContacts(std::vector<PlannedGrasp>* grasps, double completed_contact_weight, int max_grasps,
