@@ -416,7 +416,7 @@ bool occludedBy(const Cloud& cloud_S, const std::vector<int>& owner, const std::
 constexpr int kLowerEdgeReachPx = 10;
 
 struct LowerEdge {
-  std::size_t on_b = 0, on_table = 0, other = 0;
+  std::size_t on_b = 0, on_table = 0;
 };
 
 // What the lower edge of segment `a` borders in the organized image (issue 16). From each pixel of
@@ -458,9 +458,7 @@ LowerEdge lowerEdge(const Cloud& cloud_S, const CameraIntrinsics& cam, const Pla
         ++e.on_b;
       else if (owner[j] < 0 && std::isfinite(height[j]) && height[j] < table_height)
         ++e.on_table;
-      else
-        ++e.other;
-      break;
+      break;  // the first measured pixel past the edge decides (anything else counts for neither)
     }
   }
   return e;
@@ -710,10 +708,11 @@ SceneSegmentation segmentScene(const PointCloud& scan, const SegmentationOptions
   Segments segments = segmentSupervoxelsLccp(above_S, scan.organized(), opt);
   for (auto& members : segments.members)
     for (int& k : members) k = above[k];
-  CameraIntrinsics cam;
-  const bool has_cam = scan.organized() && estimateIntrinsics(scan, &cam);
-  if (opt.support_merge)
+  if (opt.support_merge) {
+    CameraIntrinsics cam;
+    const bool has_cam = scan.organized() && estimateIntrinsics(scan, &cam);
     mergeBySupport(*cloud_S, *normals_S, height, plane_S, has_cam ? &cam : nullptr, opt, &segments);
+  }
   if (scan.organized() && opt.enclosed_floors) {
     std::vector<int> owner(n, -1);
     for (std::size_t s = 0; s < segments.members.size(); ++s)
