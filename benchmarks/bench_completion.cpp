@@ -6,7 +6,8 @@
 // alpha-wrapped model), the turn refinement (`turned`: the defaults with the symmetry plane
 // also turned where the free-space evidence favours it), and the robust ranking (`robust`: the
 // defaults with two-finger grasps ranked by their margin with each friction cone shrunk by the
-// model's normal variation under the pad, grasp_ranking.hpp).
+// model's normal variation under the pad, grasp_ranking.hpp), and the defaults without the
+// support-gap ranking key (`nogap`).
 //
 // Counters per object and model:
 //   completed_med_mm, completed_p95_mm  distance of the completed-only surface (triangles flagged
@@ -26,7 +27,8 @@
 //
 // Objects: every .obj in $RAYGRASP_OBJECTS_DIR, default ../shared/datasets/objects beside the
 // repository (the 8 shared YCB objects), else the bundled datasets/objects. Views: azimuth 30,
-// 150 and 270 deg (the benchmark's name ends in `az<deg>`), elevation 35 deg, 0.6 m, a table, no
+// 150 and 270 deg, or those of $RAYGRASP_BENCH_AZIMUTHS (comma-separated degrees; the benchmark's
+// name ends in `az<deg>`), elevation 35 deg, 0.6 m, a table, no
 // noise; the scan flow's defaults (parallel jaw, 100 candidates, seed 1, 2 threads). The true surface of a mesh made of
 // overlapping closed parts (V-HACD) leaves out the faces inside another part.
 #include <benchmark/benchmark.h>
@@ -215,13 +217,14 @@ GraspVerdict judgeOnTruth(const nlohmann::json& grasp, const TriangleMesh& truth
   return out;
 }
 
-// RAYGRASP_BENCH_DUMP=1: every grasp of a view on stderr, one line each: whether it holds, its
-// antipodal margin, and per contact seen (S) or completed (C), the distance to the true mesh, the
-// distance to the nearest seen vertex, the §7 robustness, the angle between the model's and the
-// true normal, and the largest angle between that true normal and the true faces facing the same
-// way within the pad's 5 mm (a crease or an edge under the pad).
+// RAYGRASP_BENCH_DUMP=1: every grasp of a view on stderr (RAYGRASP_BENCH_ALL=1: all of them, not
+// only the flow's best 10), one line each: whether it holds, its antipodal margin, and per
+// contact seen (S) or completed (C), the distance to the true mesh, the distance to the nearest
+// seen vertex and to the nearest seen or mirrored point (`sup`), the §7 robustness, the angle between the model's and
+// the true normal, and the largest angle between that true normal and the true faces facing the same way within the
+// pad's 5 mm (a crease or an edge under the pad).
 void dumpGrasp(const std::string& name, int index, const nlohmann::json& grasp, const GraspVerdict& verdict,
-               const TriangleMesh& truth, const TriangleMesh& partial) {
+               const TriangleMesh& truth, const TriangleMesh& partial, const std::vector<Eigen::Vector3d>& support) {
   const auto vec = [](const nlohmann::json& j) {
     return Eigen::Vector3d(j[0].get<double>(), j[1].get<double>(), j[2].get<double>());
   };
@@ -232,8 +235,9 @@ void dumpGrasp(const std::string& name, int index, const nlohmann::json& grasp, 
     const Eigen::Vector3d p = vec(ct["position"]), n_model = vec(ct["normal"]).normalized();
     Eigen::Vector3d n_true;
     const double d = closest(truth, p, &n_true);
-    double seen = std::numeric_limits<double>::infinity();
+    double seen = std::numeric_limits<double>::infinity(), sup = seen;
     for (const auto& q : partial.vertices) seen = std::min(seen, (q - p).norm());
+    for (const auto& q : support) sup = std::min(sup, (q - p).norm());
     double spread = 0;
     for (const auto& t : truth.triangles) {
       const Eigen::Vector3d &a = truth.vertices[t[0]], &b = truth.vertices[t[1]], &c = truth.vertices[t[2]];
@@ -256,9 +260,10 @@ void dumpGrasp(const std::string& name, int index, const nlohmann::json& grasp, 
       }
     }
     std::fprintf(stderr,
-                 " | %c %.2f mm, seen %.1f mm, rob %.2f, normal %.1f deg, true spread %.1f deg, line to true normal "
+                 " | %c %.2f mm, seen %.1f mm, sup %.1f mm, rob %.2f, normal %.1f deg, true spread %.1f deg, line to "
+                 "true normal "
                  "%.1f (best within 1 mm %.1f) deg",
-                 ct.value("completed", false) ? 'C' : 'S', 1e3 * d, 1e3 * seen, ct.value("robustness", -1.0),
+                 ct.value("completed", false) ? 'C' : 'S', 1e3 * d, 1e3 * seen, 1e3 * sup, ct.value("robustness", -1.0),
                  std::acos(std::clamp(n_model.dot(n_true), -1.0, 1.0)) * 180 / M_PI, spread * 180 / M_PI,
                  line_nearest * 180 / M_PI, line_best * 180 / M_PI);
   }
@@ -271,6 +276,7 @@ enum class Variant {
   Wrap,       // the defaults with the alpha-wrapped model
   Turned,     // the defaults with the plane's turn refinement (CompletionOptions::turn_refinement_steps 4)
   Robust,     // the defaults with two-finger grasps ranked by robustAntipodalMargin (ScanFlowOptions::patch_radius_m)
+  NoGap,      // the defaults without the support-gap ranking key (ScanFlowOptions::rank_by_support_gap false)
 };
 
 void BM_Completion(benchmark::State& state, const fs::path& mesh_path, int azimuth_deg, Variant variant) {
@@ -278,7 +284,9 @@ void BM_Completion(benchmark::State& state, const fs::path& mesh_path, int azimu
   ScanFlowOptions flow;
   flow.threads = 2;
   flow.write_picture = false;
+  if (std::getenv("RAYGRASP_BENCH_ALL")) flow.max_grasps_per_object = 1000;
   if (variant == Variant::Robust) flow.patch_radius_m = -1;  // the pad's contact radius
+  if (variant == Variant::NoGap) flow.rank_by_support_gap = false;
   flow.completion_options.model = variant == Variant::Wrap ? CompletionModel::AlphaWrap : CompletionModel::Stitched;
   if (variant == Variant::Turned) flow.completion_options.turn_refinement_steps = 4;
   if (variant == Variant::Unchecked) {
@@ -363,7 +371,7 @@ void BM_Completion(benchmark::State& state, const fs::path& mesh_path, int azimu
       holding += verdict.holds ? 1 : 0;
       if (std::getenv("RAYGRASP_BENCH_DUMP"))
         dumpGrasp(mesh_path.stem().string() + " az" + std::to_string(azimuth_deg), static_cast<int>(gi), grasps[gi],
-                  verdict, v.truth_S, partial);
+                  verdict, v.truth_S, partial, c.points);
       if (std::getenv("RAYGRASP_BENCH_DUMP") && grasps[gi].contains("triangles")) {
         std::fprintf(stderr, "   parts:");
         for (const auto& t : grasps[gi]["triangles"]) {
@@ -400,13 +408,28 @@ int main(int argc, char** argv) {
   for (const auto& e : fs::directory_iterator(objectsDir()))
     if (e.path().extension() == ".obj") meshes.push_back(e.path());
   std::sort(meshes.begin(), meshes.end());
+  // RAYGRASP_BENCH_AZIMUTHS: other views (comma-separated degrees), a held-out set.
+  std::vector<int> azimuths = {30, 150, 270};
+  if (const char* env = std::getenv("RAYGRASP_BENCH_AZIMUTHS")) {
+    azimuths.clear();
+    for (const char* p = env; *p;) {
+      char* end = nullptr;
+      const long az = std::strtol(p, &end, 10);
+      if (end == p) {
+        std::fprintf(stderr, "RAYGRASP_BENCH_AZIMUTHS: expected comma-separated degrees, found '%s'\n", env);
+        return 2;
+      }
+      azimuths.push_back(static_cast<int>(az));
+      p = *end == ',' ? end + 1 : end;
+    }
+  }
   for (const fs::path& m : meshes) {
     const std::string name = m.stem().string();
-    for (int az : {30, 150, 270})
+    for (int az : azimuths)
       for (const auto& [label, variant] :
            {std::make_pair("unchecked", Variant::Unchecked), std::make_pair("default", Variant::Default),
             std::make_pair("wrap", Variant::Wrap), std::make_pair("turned", Variant::Turned),
-            std::make_pair("robust", Variant::Robust)})
+            std::make_pair("robust", Variant::Robust), std::make_pair("nogap", Variant::NoGap)})
         benchmark::RegisterBenchmark(("BM_Completion/" + name + "/" + label + "/az" + std::to_string(az)).c_str(),
                                      BM_Completion, m, az, variant)
             ->Unit(benchmark::kMillisecond)

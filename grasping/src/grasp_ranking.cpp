@@ -87,6 +87,12 @@ RankingFlags rankingFlags(const PlannedGrasp& g, const RankingOptions& o) {
     }
     f.unsupported += bridging || poorly_seen ? 1 : 0;
     f.occluded += o.occluded && c.completed && o.occluded(c) ? 1 : 0;
+    if (o.support_gap) f.support_gap_m = std::max(f.support_gap_m, o.support_gap(c));
+  }
+  if (o.support_gap && o.support_gap_unit_m > 0) {
+    // Capped: a contact with no point anywhere (an infinite gap) ranks with the farthest.
+    constexpr double kMaxUnits = 1e6;
+    f.support_gap_units = static_cast<int>(std::floor(std::min(f.support_gap_m / o.support_gap_unit_m, kMaxUnits)));
   }
   return f;
 }
@@ -111,6 +117,8 @@ void rankGrasps(std::vector<PlannedGrasp>* grasps, const RankingOptions& o, std:
   if (!(w >= 0 && w <= 1)) throw InputError("completed contact weight must be in [0, 1], found " + std::to_string(w));
   if (!(o.patch_radius_m >= 0))
     throw InputError("patch radius must be >= 0 m, found " + std::to_string(o.patch_radius_m));
+  if (o.support_gap && !(o.support_gap_unit_m > 0))
+    throw InputError("support gap unit must be > 0 m, found " + std::to_string(o.support_gap_unit_m));
   struct Key {
     RankingFlags flags;
     double score;
@@ -133,6 +141,8 @@ void rankGrasps(std::vector<PlannedGrasp>* grasps, const RankingOptions& o, std:
     if (ca != cb) return !ca;
     if (a.flags.occluded != b.flags.occluded) return a.flags.occluded < b.flags.occluded;
     if (a.flags.unsupported != b.flags.unsupported) return a.flags.unsupported < b.flags.unsupported;
+    if (a.flags.support_gap_units != b.flags.support_gap_units)
+      return a.flags.support_gap_units < b.flags.support_gap_units;
     return a.score > b.score;
   });
   std::vector<PlannedGrasp> out;

@@ -498,8 +498,14 @@ ObjectResult planObject(const SegmentedObject& obj, const SceneContext& scene, c
   std::optional<PointSurface> measured;
   constexpr double kGrazingIncidence_rad = 75.0 * M_PI / 180.0;
   const double fit_radius = hand.padContactRadius_m() > 0 ? hand.padContactRadius_m() : hand.padRadius_m();
-  if (options.check_measured_normals && hand.numFingers() == 2 && !plan.grasps.empty() && fit_radius > 0) {
+  if (!plan.grasps.empty() && fit_radius > 0 &&
+      (options.rank_by_support_gap || (options.check_measured_normals && hand.numFingers() == 2)))
     measured.emplace(completion.points.empty() ? completion.mesh.vertices : completion.points);
+  if (options.rank_by_support_gap && measured) {
+    ro.support_gap = [&](const PlannedContact& c) { return measured->nearestDistance(c.contact.position); };
+    ro.support_gap_unit_m = fit_radius;
+  }
+  if (options.check_measured_normals && hand.numFingers() == 2 && measured) {
     ro.measured_normal = [&](const PlannedContact& c) {
       const LocalSurfaceFit f = measured->fit(c.contact.position, c.contact.normal, fit_radius);
       MeasuredNormal m;
@@ -531,6 +537,7 @@ ObjectResult planObject(const SegmentedObject& obj, const SceneContext& scene, c
       pj["grasps"][k]["contradicted_normals"] = flags[k].contradicted;
       pj["grasps"][k]["occluded_contacts"] = flags[k].occluded;
       pj["grasps"][k]["unsupported_contacts"] = flags[k].unsupported;
+      if (ro.support_gap) pj["grasps"][k]["support_gap_m"] = flags[k].support_gap_m;
     }
   oj["grasps"] = pj.contains("grasps") ? pj["grasps"] : nlohmann::json::array();
   if (pj.contains("stats")) oj["stats"] = pj["stats"];

@@ -10,6 +10,7 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace raygrasp {
 
@@ -32,6 +33,16 @@ PointSurface::PointSurface(const std::vector<Eigen::Vector3d>& points) : impl_(s
 PointSurface::~PointSurface() = default;
 
 std::size_t PointSurface::size() const { return impl_->points.size(); }
+
+double PointSurface::nearestDistance(const Eigen::Vector3d& p) const {
+  if (impl_->points.empty() || !p.allFinite()) return std::numeric_limits<double>::infinity();
+  std::vector<int> idx(1);
+  std::vector<float> d2(1);
+  const pcl::PointXYZ q(static_cast<float>(p.x()), static_cast<float>(p.y()), static_cast<float>(p.z()));
+  if (impl_->tree.nearestKSearch(q, 1, idx, d2) < 1) return std::numeric_limits<double>::infinity();
+  // The distance in double from the stored point (the tree's is in float).
+  return (impl_->points[idx[0]] - p).norm();
+}
 
 LocalSurfaceFit PointSurface::fit(const Eigen::Vector3d& p, const Eigen::Vector3d& hint, double radius_m) const {
   LocalSurfaceFit out;

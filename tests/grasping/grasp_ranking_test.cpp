@@ -325,3 +325,49 @@ TEST(GraspRanking, OccludedContactsRankAfterContradictedNormalsAndBeforeUnsuppor
   rankGrasps(&unchecked, o);
   EXPECT_EQ(ids(unchecked), (std::vector<int>{0, 1, 4, 2, 3}));
 }
+
+TEST(GraspRanking, SupportGapRanksInWholePadRadiiAfterUnsupportedContacts) {
+  // Planner order by margin: 0.40 .. 0.10. Contact 1 of grasp k (triangle 10 + k) lies these
+  // distances from the nearest seen or mirrored point; contact 0 (triangle 0) 1 mm. With a 5 mm
+  // unit: grasp 0 two units, 3 one, the others none (4.9 mm is less than one unit).
+  std::vector<PlannedGrasp> gs = fiveClosings();
+  const double gap[5] = {0.012, 0.002, 0.0049, 0.006, 0.0};
+  RankingOptions o;
+  o.completed_contact_weight = 1.0;
+  o.support_gap = [&](const PlannedContact& c) { return c.triangle == 0 ? 0.001 : gap[c.triangle - 10]; };
+  o.support_gap_unit_m = 0.005;
+  const std::vector<PlannedGrasp> planned = gs;
+  const RankingFlags f0 = rankingFlags(planned[0], o), f4 = rankingFlags(planned[4], o);
+  EXPECT_DOUBLE_EQ(f0.support_gap_m, 0.012);  // the worst contact's
+  EXPECT_EQ(f0.support_gap_units, 2);
+  EXPECT_DOUBLE_EQ(f4.support_gap_m, 0.001);
+  EXPECT_EQ(f4.support_gap_units, 0);
+  std::vector<RankingFlags> kept;
+  rankGrasps(&gs, o, &kept);
+  EXPECT_EQ(ids(gs), (std::vector<int>{1, 2, 4, 3, 0}));
+  ASSERT_EQ(kept.size(), 5u);
+  EXPECT_EQ(kept[3].support_gap_units, 1);
+  EXPECT_EQ(kept[4].support_gap_units, 2);
+  // An unsupported contact (a bridging triangle) ranks before the gap: grasp 4 falls behind all.
+  gs = planned;
+  o.bridging_triangles.assign(20, 0);
+  o.bridging_triangles[14] = 1;
+  rankGrasps(&gs, o);
+  EXPECT_EQ(ids(gs), (std::vector<int>{1, 2, 3, 0, 4}));
+  // A contact with no point anywhere ranks with the farthest, after the finite gaps.
+  gs = planned;
+  o.bridging_triangles.clear();
+  o.support_gap = [&](const PlannedContact& c) {
+    return c.triangle == 11 ? std::numeric_limits<double>::infinity() : 0.001;
+  };
+  rankGrasps(&gs, o);
+  EXPECT_EQ(ids(gs), (std::vector<int>{0, 2, 3, 4, 1}));
+  // Without the gap, the planner's order; a gap without a positive unit is refused.
+  gs = planned;
+  o.support_gap = nullptr;
+  rankGrasps(&gs, o);
+  EXPECT_EQ(ids(gs), (std::vector<int>{0, 1, 2, 3, 4}));
+  o.support_gap = [](const PlannedContact&) { return 0.0; };
+  o.support_gap_unit_m = 0.0;
+  EXPECT_THROW(rankGrasps(&gs, o), InputError);
+}

@@ -1,7 +1,8 @@
 // Local quadric fits against surfaces whose normals are known in closed form: a tilted plane
 // (its normal, no tilt), a sphere (the radial normal at an off-centre query, a residual far below
 // the pad's), a roof ridge (a normal between the faces', a tilt that grows with the ridge's
-// angle), points on a line or too few (no surface), and a query off the surface (its offset).
+// angle), points on a line or too few (no surface), a query off the surface (its offset), and the
+// nearest point's distance against a brute-force search.
 // Seeded random samples; independent of the points' order.
 #include "raygrasp/reconstruction/surface_fit.hpp"
 
@@ -11,6 +12,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <random>
 
 using namespace raygrasp;
@@ -121,4 +123,21 @@ TEST(SurfaceFit, ResultDoesNotDependOnThePointsOrder) {
   EXPECT_EQ(a.points, b.points);
   EXPECT_LT(angle(a.normal, b.normal), 1e-9);
   EXPECT_NEAR(a.rms_m, b.rms_m, 1e-12);
+}
+
+TEST(SurfaceFit, NearestDistanceIsTheBruteForceMinimum) {
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> u(-0.05, 0.05);
+  std::vector<Eigen::Vector3d> pts;
+  for (int i = 0; i < 300; ++i) pts.emplace_back(u(rng), u(rng), u(rng));
+  const PointSurface s(pts);
+  for (int q = 0; q < 50; ++q) {
+    // Queries inside the cloud's box and well outside it.
+    const Eigen::Vector3d p = Eigen::Vector3d(u(rng), u(rng), u(rng)) * (q % 2 ? 1.0 : 4.0);
+    double best = std::numeric_limits<double>::infinity();
+    for (const Eigen::Vector3d& x : pts) best = std::min(best, (x - p).norm());
+    EXPECT_NEAR(s.nearestDistance(p), best, 1e-6) << q;  // the tree searches in float
+  }
+  EXPECT_EQ(s.nearestDistance(pts[7]), 0.0);
+  EXPECT_EQ(PointSurface({}).nearestDistance(Eigen::Vector3d::Zero()), std::numeric_limits<double>::infinity());
 }

@@ -87,6 +87,16 @@ struct RankingOptions {
   /// finger reaching it must pass beside that object (issue 16). Contacts on the object's own
   /// unseen back (self-hidden) are not counted.
   std::function<bool(const PlannedContact&)> occluded;
+  /// The distance from a contact to the nearest seen or mirrored point of the model (empty: not
+  /// checked), compared in whole multiples of support_gap_unit_m (> 0: the pad's contact radius).
+  /// After the unsupported key, grasps rank by their worst contact's gap in those units, fewest
+  /// first (issue 16): a surface interpolated across unseen space (a hole fill over a box's
+  /// face, a seam strip around a curved back) is pinned to the truth only at the measured or
+  /// mirrored points it joins, and is off a curved or non-planar true surface by more the
+  /// farther from them it is (its sagitta grows with the span). Gaps within the same multiple of
+  /// the pad's radius are not told apart: the patch the pad presses on is that wide.
+  std::function<double(const PlannedContact&)> support_gap;
+  double support_gap_unit_m = 0.0;
 };
 
 /// The contacts of `grasp` on surface no measurement supports: on options.bridging_triangles or,
@@ -104,15 +114,20 @@ struct RankingFlags {
   int contradicted = 0;  ///< contradictedNormals
   int occluded = 0;      ///< occludedContacts
   int unsupported = 0;   ///< unsupportedContacts
+  /// With options.support_gap: the largest over the contacts of that gap (metres), and it in
+  /// whole support_gap_unit_m (floor); 0 otherwise.
+  double support_gap_m = 0.0;
+  int support_gap_units = 0;
 };
 RankingFlags rankingFlags(const PlannedGrasp& grasp, const RankingOptions& options);
 
 /// Sorts `grasps` best first: those without contradicted normals (contradictedNormals), then
 /// fewest occluded contacts (occludedContacts), then fewest unsupported contacts (unsupportedContacts), then the
-/// largest seenWeightedScore (stable: equal keys keep the planner's order), and keeps the first `max_grasps`. With no
-/// bridging flags and no model, a weight of 1 keeps the planner's order; 0 puts every grasp with a contact on completed
-/// surface after every grasp without one. InputError when the weight is outside [0, 1] or the radius negative.
-/// `kept_flags` (optional) receives the kept grasps' rankingFlags, in their new order.
+/// fewest support_gap_units (RankingFlags), then the largest seenWeightedScore (stable: equal keys keep the planner's
+/// order), and keeps the first `max_grasps`. With no bridging flags and no model, a weight of 1 keeps the planner's
+/// order; 0 puts every grasp with a contact on completed surface after every grasp without one. InputError when the
+/// weight is outside [0, 1], the radius negative, or a support_gap given without a positive unit. `kept_flags`
+/// (optional) receives the kept grasps' rankingFlags, in their new order.
 void rankGrasps(std::vector<PlannedGrasp>* grasps, const RankingOptions& options,
                 std::vector<RankingFlags>* kept_flags = nullptr);
 

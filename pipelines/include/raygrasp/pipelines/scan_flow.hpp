@@ -138,6 +138,11 @@ struct ScanFlowOptions {
   /// quadric fitted to the completion's seen and mirrored points within the pad's contact radius,
   /// its tilt taken off the friction cone). false: triangle normals are taken as they are.
   bool check_measured_normals = true;
+  /// Grasps rank, after the unsupported key, by their worst contact's distance to the nearest
+  /// seen or mirrored point in whole pad contact radii (the pad's radius for a hand without a
+  /// contact patch; RankingOptions::support_gap): interpolated surface far from any point may be
+  /// far from the truth. false: not ranked by it.
+  bool rank_by_support_gap = true;
   /// A grasp with a contact on completed surface that does not project onto its object's seen
   /// silhouette within this (onSeenSilhouette) is dropped before a round is judged, like one
   /// with a contact in seen free space; < 0: no silhouette test.

@@ -47,6 +47,10 @@ class PointSurface {
   /// radius) of `p`, in the frame of their principal axes (z the least spread) with its origin at
   /// `p`; its normal on the side of `hint` (any non-zero vector; the contact's own normal).
   LocalSurfaceFit fit(const Eigen::Vector3d& p, const Eigen::Vector3d& hint, double radius_m) const;
+  /// The distance from `p` to the nearest of the points (infinity when there are none): how far a
+  /// surface point lies from anything measured or mirrored, the span an interpolated surface
+  /// (a hole fill, a seam strip, a hull face) bridges there.
+  double nearestDistance(const Eigen::Vector3d& p) const;
   std::size_t size() const;
 
  private:
