@@ -224,7 +224,8 @@ GraspVerdict judgeOnTruth(const nlohmann::json& grasp, const TriangleMesh& truth
 // the true normal, and the largest angle between that true normal and the true faces facing the same way within the
 // pad's 5 mm (a crease or an edge under the pad).
 void dumpGrasp(const std::string& name, int index, const nlohmann::json& grasp, const GraspVerdict& verdict,
-               const TriangleMesh& truth, const TriangleMesh& partial, const std::vector<Eigen::Vector3d>& support) {
+               const TriangleMesh& truth, const TriangleMesh& partial, const std::vector<Eigen::Vector3d>& support,
+               const Eigen::Vector3d& plane_point, const Eigen::Vector3d& plane_normal, const Eigen::Vector3d& up) {
   const auto vec = [](const nlohmann::json& j) {
     return Eigen::Vector3d(j[0].get<double>(), j[1].get<double>(), j[2].get<double>());
   };
@@ -238,6 +239,8 @@ void dumpGrasp(const std::string& name, int index, const nlohmann::json& grasp, 
     double seen = std::numeric_limits<double>::infinity(), sup = seen;
     for (const auto& q : partial.vertices) seen = std::min(seen, (q - p).norm());
     for (const auto& q : support) sup = std::min(sup, (q - p).norm());
+    const Eigen::Vector3d rel = p - plane_point;
+    const double lever = (rel - rel.dot(up) * up - rel.dot(plane_normal) * plane_normal).norm();
     double spread = 0;
     for (const auto& t : truth.triangles) {
       const Eigen::Vector3d &a = truth.vertices[t[0]], &b = truth.vertices[t[1]], &c = truth.vertices[t[2]];
@@ -260,12 +263,13 @@ void dumpGrasp(const std::string& name, int index, const nlohmann::json& grasp, 
       }
     }
     std::fprintf(stderr,
-                 " | %c %.2f mm, seen %.1f mm, sup %.1f mm, rob %.2f, normal %.1f deg, true spread %.1f deg, line to "
+                 " | %c %.2f mm, seen %.1f mm, sup %.1f mm, lever %.1f mm, rob %.2f, normal %.1f deg, true spread %.1f "
+                 "deg, line to "
                  "true normal "
                  "%.1f (best within 1 mm %.1f) deg",
-                 ct.value("completed", false) ? 'C' : 'S', 1e3 * d, 1e3 * seen, 1e3 * sup, ct.value("robustness", -1.0),
-                 std::acos(std::clamp(n_model.dot(n_true), -1.0, 1.0)) * 180 / M_PI, spread * 180 / M_PI,
-                 line_nearest * 180 / M_PI, line_best * 180 / M_PI);
+                 ct.value("completed", false) ? 'C' : 'S', 1e3 * d, 1e3 * seen, 1e3 * sup, 1e3 * lever,
+                 ct.value("robustness", -1.0), std::acos(std::clamp(n_model.dot(n_true), -1.0, 1.0)) * 180 / M_PI,
+                 spread * 180 / M_PI, line_nearest * 180 / M_PI, line_best * 180 / M_PI);
   }
   std::fprintf(stderr, "\n");
 }
@@ -371,7 +375,7 @@ void BM_Completion(benchmark::State& state, const fs::path& mesh_path, int azimu
       holding += verdict.holds ? 1 : 0;
       if (std::getenv("RAYGRASP_BENCH_DUMP"))
         dumpGrasp(mesh_path.stem().string() + " az" + std::to_string(azimuth_deg), static_cast<int>(gi), grasps[gi],
-                  verdict, v.truth_S, partial, c.points);
+                  verdict, v.truth_S, partial, c.points, c.plane_point, c.plane_normal, seg.plane.normal);
       if (std::getenv("RAYGRASP_BENCH_DUMP") && grasps[gi].contains("triangles")) {
         std::fprintf(stderr, "   parts:");
         for (const auto& t : grasps[gi]["triangles"]) {

@@ -1,8 +1,6 @@
 // `raygrasp scan` and `raygrasp synth` through the real binary: the bundled real mug scan gives
 // the mug with a grasp; synthetic scans round-trip through the PCD writer; bad input exits 2.
 #include <gtest/gtest.h>
-
-#include <tuple>
 #include <unistd.h>
 
 #include <algorithm>
@@ -10,10 +8,12 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <random>
 #include <sstream>
+#include <tuple>
 
 #include "pipelines/cli_runner.hpp"
 #include "raygrasp/geometry/mesh.hpp"
@@ -125,6 +125,28 @@ TEST(ScanCli, RealMugScanGivesTheMugWithAGrasp) {
     // exit) may sit a float's rounding (~0.1 um at 1 m) outside it, 1 um is allowed.
     const double perimeter = (b - a).norm() + (c - b).norm() + (a - c).norm();
     EXPECT_LT(sum, area * (1 + 1e-6) + 1e-6 * perimeter) << "contact " << k << " outside its triangle";
+  }
+  // The support gap (issue 16) is at least the distance to the nearest vertex of the model (the
+  // seen and mirrored points are among them, the seam and fill triangles join them), and within
+  // each class of the earlier keys it does not fall in whole pad contact radii (the jaw's 5 mm).
+  const auto key = [](const nlohmann::json& gi) {
+    return std::make_tuple(gi["contradicted_normals"].get<int>() > 0, gi["occluded_contacts"].get<int>(),
+                           gi["unsupported_contacts"].get<int>());
+  };
+  for (std::size_t i = 0; i < mug["grasps"].size(); ++i) {
+    const auto& gi = mug["grasps"][i];
+    ASSERT_TRUE(gi.contains("support_gap_m"));
+    double nearest = 0;
+    for (const auto& ct : gi["contacts"]) {
+      double d = std::numeric_limits<double>::infinity();
+      for (const auto& v : model.vertices) d = std::min(d, (v - vec3(ct["position"])).norm());
+      nearest = std::max(nearest, d);
+    }
+    EXPECT_GE(gi["support_gap_m"].get<double>(), nearest - 1e-6) << i;  // completed.ply's float vertices
+    if (i > 0 && key(mug["grasps"][i - 1]) == key(gi) && g["contacts"].size() == 2)
+      EXPECT_LE(std::floor(mug["grasps"][i - 1]["support_gap_m"].get<double>() / 0.005),
+                std::floor(gi["support_gap_m"].get<double>() / 0.005))
+          << i;
   }
   // The posed hand penetrates neither the seen points nor the table: no scan point inside a hand
   // primitive other than the pads (which touch the surface at the contacts) shrunk by 1 mm, and
