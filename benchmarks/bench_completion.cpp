@@ -220,9 +220,11 @@ GraspVerdict judgeOnTruth(const nlohmann::json& grasp, const TriangleMesh& truth
 // RAYGRASP_BENCH_DUMP=1: every grasp of a view on stderr (RAYGRASP_BENCH_ALL=1: all of them, not
 // only the flow's best 10), one line each: whether it holds, its antipodal margin, and per
 // contact seen (S) or completed (C), the distance to the true mesh, the distance to the nearest
-// seen vertex and to the nearest seen or mirrored point (`sup`), the §7 robustness, the angle between the model's and
-// the true normal, and the largest angle between that true normal and the true faces facing the same way within the
-// pad's 5 mm (a crease or an edge under the pad).
+// seen vertex and to the nearest seen or mirrored point (`sup`), the horizontal distance within
+// the symmetry plane from the plane's point (`lever`: the arm of a turn of the plane), the §7
+// robustness, the angle between the model's and the true normal, and the largest angle between
+// that true normal and the true faces facing the same way within the pad's 5 mm (a crease or an
+// edge under the pad).
 void dumpGrasp(const std::string& name, int index, const nlohmann::json& grasp, const GraspVerdict& verdict,
                const TriangleMesh& truth, const TriangleMesh& partial, const std::vector<Eigen::Vector3d>& support,
                const Eigen::Vector3d& plane_point, const Eigen::Vector3d& plane_normal, const Eigen::Vector3d& up) {
