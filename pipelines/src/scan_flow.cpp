@@ -501,15 +501,8 @@ ObjectResult planObject(const SegmentedObject& obj, const SceneContext& scene, c
   if (!plan.grasps.empty() && fit_radius > 0 &&
       (options.rank_by_support_gap || (options.check_measured_normals && hand.numFingers() == 2)))
     measured.emplace(completion.points.empty() ? completion.mesh.vertices : completion.points);
-  // The support gap's points are measured or mirrored ones only: a support prism's points also
-  // hold the seen surface's projections onto the table, its own premise, not evidence.
-  std::optional<PointSurface> seen_only;
-  if (options.rank_by_support_gap && measured && !completion.completed &&
-      completion.points.size() > r.partial.vertices.size())
-    seen_only.emplace(r.partial.vertices);
   if (options.rank_by_support_gap && measured) {
-    const PointSurface& support = seen_only ? *seen_only : *measured;
-    ro.support_gap = [&support](const PlannedContact& c) { return support.nearestDistance(c.contact.position); };
+    ro.support_gap = [&](const PlannedContact& c) { return measured->nearestDistance(c.contact.position); };
     ro.support_gap_unit_m = fit_radius;
   }
   if (options.check_measured_normals && hand.numFingers() == 2 && measured) {
