@@ -479,8 +479,9 @@ ObjectResult planObject(const SegmentedObject& obj, const SceneContext& scene, c
   oj["grasps_off_silhouette"] = off_silhouette;
   // Ranking (grasp_ranking.hpp): grasps with fewer contacts on completed triangles longer than
   // the longest seen edge first (those bridge unseen space: a seam strip, a hole fill, a hull
-  // face), then by the key weighted per completed contact; with patch_radius_m, two-finger keys
-  // have each friction cone shrunk by the normal variation under the pad.
+  // face), then by their worst contact's distance to the nearest seen or mirrored point in pad
+  // radii (support_gap), then by the key weighted per completed contact; with patch_radius_m,
+  // two-finger keys have each friction cone shrunk by the normal variation under the pad.
   RankingOptions ro;
   ro.completed_contact_weight = options.completed_contact_weight;
   ro.max_grasps = options.max_grasps_per_object;
@@ -537,7 +538,8 @@ ObjectResult planObject(const SegmentedObject& obj, const SceneContext& scene, c
       pj["grasps"][k]["contradicted_normals"] = flags[k].contradicted;
       pj["grasps"][k]["occluded_contacts"] = flags[k].occluded;
       pj["grasps"][k]["unsupported_contacts"] = flags[k].unsupported;
-      if (ro.support_gap) pj["grasps"][k]["support_gap_m"] = flags[k].support_gap_m;
+      if (ro.support_gap && std::isfinite(flags[k].support_gap_m))
+        pj["grasps"][k]["support_gap_m"] = flags[k].support_gap_m;
     }
   oj["grasps"] = pj.contains("grasps") ? pj["grasps"] : nlohmann::json::array();
   if (pj.contains("stats")) oj["stats"] = pj["stats"];
