@@ -479,8 +479,9 @@ ObjectResult planObject(const SegmentedObject& obj, const SceneContext& scene, c
   oj["grasps_off_silhouette"] = off_silhouette;
   // Ranking (grasp_ranking.hpp): grasps with fewer contacts on completed triangles longer than
   // the longest seen edge first (those bridge unseen space: a seam strip, a hole fill, a hull
-  // face), then by the key weighted per completed contact; with patch_radius_m, two-finger keys
-  // have each friction cone shrunk by the normal variation under the pad.
+  // face), then by their worst contact's distance to the nearest seen or mirrored point in pad
+  // radii (support_gap), then by the key weighted per completed contact; with patch_radius_m,
+  // two-finger keys have each friction cone shrunk by the normal variation under the pad.
   RankingOptions ro;
   ro.completed_contact_weight = options.completed_contact_weight;
   ro.max_grasps = options.max_grasps_per_object;
@@ -498,8 +499,14 @@ ObjectResult planObject(const SegmentedObject& obj, const SceneContext& scene, c
   std::optional<PointSurface> measured;
   constexpr double kGrazingIncidence_rad = 75.0 * M_PI / 180.0;
   const double fit_radius = hand.padContactRadius_m() > 0 ? hand.padContactRadius_m() : hand.padRadius_m();
-  if (options.check_measured_normals && hand.numFingers() == 2 && !plan.grasps.empty() && fit_radius > 0) {
+  if (!plan.grasps.empty() && fit_radius > 0 &&
+      (options.rank_by_support_gap || (options.check_measured_normals && hand.numFingers() == 2)))
     measured.emplace(completion.points.empty() ? completion.mesh.vertices : completion.points);
+  if (options.rank_by_support_gap && measured) {
+    ro.support_gap = [&](const PlannedContact& c) { return measured->nearestDistance(c.contact.position); };
+    ro.support_gap_unit_m = fit_radius;
+  }
+  if (options.check_measured_normals && hand.numFingers() == 2 && measured) {
     ro.measured_normal = [&](const PlannedContact& c) {
       const LocalSurfaceFit f = measured->fit(c.contact.position, c.contact.normal, fit_radius);
       MeasuredNormal m;
@@ -531,6 +538,8 @@ ObjectResult planObject(const SegmentedObject& obj, const SceneContext& scene, c
       pj["grasps"][k]["contradicted_normals"] = flags[k].contradicted;
       pj["grasps"][k]["occluded_contacts"] = flags[k].occluded;
       pj["grasps"][k]["unsupported_contacts"] = flags[k].unsupported;
+      if (ro.support_gap && std::isfinite(flags[k].support_gap_m))
+        pj["grasps"][k]["support_gap_m"] = flags[k].support_gap_m;
     }
   oj["grasps"] = pj.contains("grasps") ? pj["grasps"] : nlohmann::json::array();
   if (pj.contains("stats")) oj["stats"] = pj["stats"];
