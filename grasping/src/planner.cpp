@@ -1054,6 +1054,70 @@ void approachStage(const PlanContext& c, int i, CandidateRecord& rec) {
   rec.outcome = failure;
 }
 
+// Over a table, the open jaw's pads must clear it by their radius (preshapeFree's analytic
+// test) and a millimetre: the clearance the jaw's pads keep above the table.
+double jawTableClearance(const PlanContext& c) { return c.hand.padRadius_m() + 1e-3; }
+
+// The jaw's closing line across the antipodal pair p1 (finger 0) - p2, as a unit vector from p2
+// towards p1: the pair's own line, unless over a table the open jaw's lower pad (`half_open`
+// from the pads' midpoint along it) would be nearer the table than its clearance. Then (issue
+// 16) the line is turned towards the table's plane, along the arc from the pair's line to its
+// projection onto the plane, by the least angle that clears the table, or as far as both
+// contacts' friction cones (normals m1, m2, half-angle `cone`) allow: two spherical caps smaller
+// than a hemisphere meet in a convex set, so the allowed part of the arc is an interval from the
+// pair's own line, and the lower pad rises monotonically along it (both bisected). The pads close
+// along the line and find their contacts where they stop, so it need only keep both surfaces'
+// normals inside the cones. A pair drawn down a curved side (a banana's, a can's lying down) is
+// steeper than an 80 mm opening allows that low over the table, while the jaw closes on the
+// same two sides level.
+Eigen::Vector3d jawClosingLine(const PlanContext& c, const Eigen::Vector3d& p1, const Eigen::Vector3d& p2,
+                               const Eigen::Vector3d& m1, const Eigen::Vector3d& m2, double cone, double half_open) {
+  const Eigen::Vector3d u = (p1 - p2).normalized();
+  if (!c.has_support) return u;
+  const Eigen::Vector3d& up = c.support_W.normal;
+  const double h = c.support_W.signedDistance(0.5 * (p1 + p2)), need = jawTableClearance(c);
+  const auto clears = [&](const Eigen::Vector3d& v) { return h - half_open * std::abs(v.dot(up)) >= need; };
+  const Eigen::Vector3d level = u - u.dot(up) * up;
+  if (clears(u) || level.norm() < 1e-6) return u;  // a pair along the normal has no level direction
+  // u points from the pair's second contact to its first: inside the cones when -u is within
+  // the cone about finger 0's inward normal -m1 and u within finger 1's, -m2.
+  const auto holds = [&](const Eigen::Vector3d& v) {
+    return angleBetween(-v, -m1) <= cone && angleBetween(v, -m2) <= cone;
+  };
+  const Eigen::Vector3d flat = level.normalized();
+  const auto along = [&](double t) { return ((1.0 - t) * u + t * flat).normalized(); };
+  double allowed = 1.0;  // the arc's end inside both cones
+  if (!holds(flat)) {
+    double lo = 0.0, hi = 1.0;  // along(lo) holds (the pair's own line), along(hi) does not
+    for (int k = 0; k < 12; ++k) {
+      const double t = 0.5 * (lo + hi);
+      (holds(along(t)) ? lo : hi) = t;
+    }
+    allowed = lo;
+  }
+  if (!clears(along(allowed))) return along(allowed);
+  double lo = 0.0, hi = allowed;  // along(lo) does not clear, along(hi) does
+  for (int k = 0; k < 12; ++k) {
+    const double t = 0.5 * (lo + hi);
+    (clears(along(t)) ? hi : lo) = t;
+  }
+  return along(hi);
+}
+
+// The point the jaw's pads close on: the pair's midpoint, raised over a table until the open
+// jaw's lower pad on the closing line u (`half_open` from it) clears the table when it would not
+// (issue 16: a pad sphere of radius r reaches no contact less than r above the table; on a low
+// object the pads close higher up the same sides, where they stop on it).
+Eigen::Vector3d jawMidpoint(const PlanContext& c, const Eigen::Vector3d& p1, const Eigen::Vector3d& p2,
+                            const Eigen::Vector3d& u, double half_open) {
+  const Eigen::Vector3d mid = 0.5 * (p1 + p2);
+  if (!c.has_support) return mid;
+  const Eigen::Vector3d& up = c.support_W.normal;
+  const double lowest = c.support_W.signedDistance(mid) - half_open * std::abs(u.dot(up));
+  const double need = jawTableClearance(c);
+  return lowest < need ? Eigen::Vector3d(mid + (need - lowest) * up) : mid;
+}
+
 // One antipodal candidate (Dex-Net / GPD style): a boundary point, a ray into the object tilted
 // inside the friction cone and its first exit; the open jaw placed across the pair at up to
 // jaw_rolls rolls about its axis, then closed. A point whose exit normal is outside the cone
@@ -1087,6 +1151,7 @@ void antipodalStage(const PlanContext& c, int i, CandidateRecord& rec) {
   }
   y_H.normalize();
   const Eigen::Vector3d mid_H = 0.5 * (pad0 + pad1);
+  const double half_open = 0.5 * (pad0 - pad1).norm();
   Eigen::Matrix3d B_H;
   B_H << y_H, z_H, y_H.cross(z_H);
   // The stages a pair passes in order; a candidate that closes none reports its farthest.
@@ -1096,7 +1161,11 @@ void antipodalStage(const PlanContext& c, int i, CandidateRecord& rec) {
                                      CandidateOutcome::Collision};
   int farthest = 0;
   auto reached = [&](int stage) { farthest = std::max(farthest, stage); };
-  for (int point = 0; point < kJawPoints; ++point) {
+  // Pairs the open jaw cannot be placed across over the table (below) are drawn again without
+  // counting as points, up to kJawDraws draws (rays only, no FCL query).
+  constexpr int kJawDraws = 4 * kJawPoints;
+  int draws = 0;
+  for (int point = 0; point < kJawPoints && draws < kJawDraws; ++point, ++draws) {
     Eigen::Vector3d p1;
     int t1 = -1;
     const bool drawn = c.sampler->sampleSurface(rng, *c.caster, &p1, &t1);
@@ -1109,7 +1178,7 @@ void antipodalStage(const PlanContext& c, int i, CandidateRecord& rec) {
     const Eigen::Vector3d e1 = n1.unitOrthogonal(), e2 = n1.cross(e1);
     Eigen::Vector3d d =
         -(std::cos(tilt) * n1 + std::sin(tilt) * (std::cos(azimuth) * e1 + std::sin(azimuth) * e2)).normalized();
-    Eigen::Vector3d p2, n2;
+    Eigen::Vector3d p2, n2, m1 = n1, m2;
     bool pair_ok = false;
     for (int ray = 0; ray < kJawTilts && !pair_ok; ++ray) {
       ++rec.rays;
@@ -1134,7 +1203,8 @@ void antipodalStage(const PlanContext& c, int i, CandidateRecord& rec) {
       const Eigen::Vector3d line = (p2 - p1).normalized();
       // With pad_footprint_normals (scans) the cone test uses the normals the grasp's contacts
       // get: the planes the pads rest on, not one noisy triangle's.
-      Eigen::Vector3d m1 = n1, m2 = n2;
+      m1 = n1;
+      m2 = n2;
       if (c.o.pad_footprint_normals) {
         const RobustnessProbe f1 = probeRobustness(*c.caster, p1, n1, c.robust),
                               f2 = probeRobustness(*c.caster, p2, n2, c.robust);
@@ -1161,9 +1231,19 @@ void antipodalStage(const PlanContext& c, int i, CandidateRecord& rec) {
     if (!pair_ok) continue;
     reached(3);
     bool closed_on_nothing = false;
-    const Eigen::Vector3d u = (p1 - p2).normalized();  // finger 0 goes to p1
+    const Eigen::Vector3d u = jawClosingLine(c, p1, p2, m1, m2, cone, half_open);  // finger 0 goes to p1
     const Eigen::Vector3d b1 = u.unitOrthogonal(), b2 = u.cross(b1);
-    const Eigen::Vector3d mid_W = 0.5 * (p1 + p2);
+    const Eigen::Vector3d mid_W = jawMidpoint(c, p1, p2, u, half_open);
+    // A line raised off the object (a pair low on a body lower than the pads' clearance) is
+    // placed at no roll: the pair is drawn again.
+    if (mid_W != 0.5 * (p1 + p2)) {
+      ++rec.rays;
+      if (!c.caster->inside(mid_W)) {
+        reached(4);
+        --point;
+        continue;
+      }
+    }
     const Clock::time_point t1c = Clock::now();
     // Over a table the first roll is the one nearest straight down (the others follow evenly
     // spaced), jittered by up to +-30 deg; else a uniform one.

@@ -684,6 +684,49 @@ TEST(Planner, AntipodalPairsOnACylinderSpanItsDiameterWithinTheCone) {
   }
 }
 
+TEST(Planner, AntipodalJawClosesLevelOnACylinderLyingOnTheTable) {
+  // A 30 mm cylinder, 120 mm long, lying on the table (issue 16: a can or a banana lying down):
+  // the open jaw's pads are 40 mm either side of the pair's midpoint on its line, and a pad
+  // sphere must clear the table by its radius (8 mm) and the jaw's 1 mm, so a pair through a
+  // section 15 mm high is placed as drawn only when its line is within asin(6 / 40) = 8.6 deg of
+  // level (for a chord through the axis). Every other pair whose normals keep a level line
+  // inside both friction cones (the whole section: a chord's normals lean from it by at most the
+  // ray's tilt, half the cone) closes along a line turned towards level through its midpoint;
+  // the two end caps are 120 mm apart (past the stroke). So nearly every candidate closes on the
+  // side; a jaw that takes the pairs only as drawn closes on 63 of these 100.
+  const double R = 0.015, L = 0.12, mu = 0.5;
+  TriangleMesh cyl = makeCylinderMesh(R, L, 96);
+  const Eigen::Matrix3d lay = Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  for (auto& v : cyl.vertices) v = lay * v;  // the axis along x, on z = 0
+  const HandModel hand = HandModel::load("parallel_jaw");
+  PlannerOptions o;
+  o.num_candidates = 100;
+  o.max_grasps = 0;
+  o.friction = mu;
+  o.support.mode = SupportMode::Plane;
+  o.support.plane_W = Plane{Eigen::Vector3d::UnitZ(), -R};
+  const PlanResult r = planGrasps(cyl, hand, o);
+  expectCountsAddUp(r);
+  // The side is L / (L + R) = 89 % of the area, and a candidate draws up to 32 points.
+  EXPECT_GE(r.stats.accepted, 80) << r.summary();
+  const double sag = R * (1.0 - std::cos(M_PI / 96));  // the facets' depth under the circle
+  for (const PlannedGrasp& g : r.grasps) {
+    ASSERT_EQ(g.contacts.size(), 2u);
+    const Eigen::Vector3d a = g.contacts[0].contact.position, b = g.contacts[1].contact.position;
+    for (const Eigen::Vector3d& p : {a, b}) {
+      const double radial = Eigen::Vector2d(p.y(), p.z()).norm();
+      EXPECT_LE(radial, R + 1e-6) << "candidate " << g.candidate;
+      EXPECT_GE(radial, R - sag - 1e-6) << "candidate " << g.candidate;
+    }
+    // The open jaw (the preshape it closed from, both fingers 40 mm out) on the same pose: its
+    // pads clear the table by their radius.
+    for (int f = 0; f < 2; ++f) {
+      const Eigen::Vector3d open = g.X_WH * fingertipFK(hand, f, Eigen::VectorXd::Constant(1, 0.04)).p_H;
+      EXPECT_GE(open.z() + R, hand.padRadius_m() - 1e-9) << "candidate " << g.candidate;
+    }
+  }
+}
+
 TEST(Planner, ApproachContactsAreWherePadsTouch) {
   // On a sphere, each contact of an approach grasp is on the surface, its normal radial, and the
   // finger's pad sphere touches there (pad centre at distance R + r from the centre).
