@@ -2,6 +2,9 @@
 """Why labelled parts are not segmented: for every `raygrasp scan` output of a labelled scene (OSD
 layout, as scripts/bench_osd.py and scripts/bench_clutter.py write them), each part the reference
 scorer counts (>= 500 points) that no segment matches with IoU >= 0.5 is given one cause:
+  merged:stacked  as merged:part, where one of the two parts rests on the other (its lowest 1 % of
+                points are more than 15 mm above the table and within 15 mm of the other's highest
+                1 %): an object on top of another joined to it
   merged:part   one segment holds most of the part and as much again of another labelled part
   merged:table  one segment holds most of the part and as much again of table/background points
   split         no segment holds half of it, the segments together do (cut in pieces)
@@ -65,6 +68,13 @@ def analyse(pcd, out, read_fields, read_ply_vertices, min_height=0.008):
             other = collections.Counter(int(x) for x in extra if x >= 20)
             table = int((extra < 20).sum())
             cause = "merged:part" if other and max(other.values()) >= table else "merged:table"
+            if cause == "merged:part":
+                o = max(other, key=other.get)
+                ha, hb = height[inP], height[Lk == o]
+                for up, down in ((ha, hb), (hb, ha)):
+                    lo = np.percentile(up, 1)
+                    if lo > 0.015 and abs(lo - np.percentile(down, 99)) < 0.015:
+                        cause = "merged:stacked"
             detail = f"with {dict(other)} table={table}"
         elif covered >= 0.5:
             cause, detail = "split", f"pieces={dict(zip(ids.tolist(), cnt.tolist()))}"

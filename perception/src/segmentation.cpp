@@ -16,6 +16,7 @@
 #include <pcl/sample_consensus/method_types.h>
 #include <pcl/sample_consensus/model_types.h>
 #include <pcl/search/kdtree.h>
+#include <pcl/segmentation/extract_clusters.h>
 #include <pcl/segmentation/organized_multi_plane_segmentation.h>
 #include <pcl/segmentation/sac_segmentation.h>
 
@@ -637,6 +638,106 @@ void mergeBySupport(const Cloud& cloud_S, const Normals& normals_S, const std::v
   }
 }
 
+// Objects standing on an object (issue 16): the support reasoning of the table, applied to a
+// horizontal top face inside a segment. LCCP joins an object lying on a box's top face to the box
+// wherever the object's underside curves away from the camera: there the two surfaces meet at a
+// convex edge. A segment's top face is a set of at least min_object_points / 2 points whose
+// normals lie within plane_angular_threshold_rad of the table's and whose heights lie within
+// support_gap_m of one another, more than support_gap_m above the table band. The segment's points
+// more than min_height_m above the face (its table band) are clustered (Euclidean, 2 x
+// voxel_resolution_m: the supervoxel octree's adjacency); a cluster of at least min_object_points
+// points of which most project, along the table's normal, into the face's convex hull stands on
+// the face: it is an object of its own, as an object on the table is not part of the table. A box
+// has nothing above its own top face; a bowl's rim and a mug's wall rise around their floor, not
+// over it. The segment's remainder must keep min_object_points points. Faces from the densest
+// window down; new segments are searched in turn (a stack of three). Deterministic: in member
+// order.
+void splitStacked(const Cloud& cloud_S, const Normals& normals_S, const std::vector<float>& height,
+                  const Plane& plane_S, const SegmentationOptions& opt, Segments* seg) {
+  const double cos_face = std::cos(opt.plane_angular_threshold_rad);
+  const double grounded = opt.min_height_m + opt.support_gap_m;
+  const std::size_t min_face = static_cast<std::size_t>(std::max(3, opt.min_object_points / 2));
+  const std::size_t min_obj = static_cast<std::size_t>(opt.min_object_points);
+  Eigen::Vector3d e1, e2;
+  planeBasis(plane_S.normal, &e1, &e2);
+  auto flat = [&](int i) {
+    const Eigen::Vector3d p = cloud_S[i].getVector3fMap().cast<double>();
+    return Eigen::Vector2d(e1.dot(p), e2.dot(p));
+  };
+  for (std::size_t s = 0; s < seg->members.size(); ++s) {
+    if (seg->members[s].size() < 2 * min_obj) continue;
+    // Candidate face points: horizontal normals above the table band, by height.
+    std::vector<std::pair<float, int>> cand;
+    for (int i : seg->members[s]) {
+      const Eigen::Vector3f nv = normals_S[i].getNormalVector3fMap();
+      if (!nv.allFinite() || !std::isfinite(height[i]) || height[i] <= grounded) continue;
+      if (nv.cast<double>().dot(plane_S.normal) >= cos_face) cand.emplace_back(height[i], i);
+    }
+    std::sort(cand.begin(), cand.end());
+    bool split = false;
+    for (int attempt = 0; attempt < 4 && !split && cand.size() >= min_face; ++attempt) {
+      // The densest window of heights 2 x support_gap_m wide.
+      std::size_t best_lo = 0, best_n = 0;
+      for (std::size_t lo = 0, hi = 0; lo < cand.size(); ++lo) {
+        while (hi < cand.size() && cand[hi].first <= cand[lo].first + 2 * opt.support_gap_m) ++hi;
+        if (hi - lo > best_n) best_n = hi - lo, best_lo = lo;
+      }
+      if (best_n < min_face) break;
+      const float face_h = cand[best_lo + best_n / 2].first;
+      std::vector<Eigen::Vector2d> face2;
+      for (std::size_t k = best_lo; k < best_lo + best_n; ++k) face2.push_back(flat(cand[k].second));
+      std::vector<Eigen::Vector2d> hull;
+      for (int k : convexHull2d(face2)) hull.push_back(face2[k]);
+      cand.erase(cand.begin() + static_cast<std::ptrdiff_t>(best_lo),
+                 cand.begin() + static_cast<std::ptrdiff_t>(best_lo + best_n));
+      std::vector<int> above;
+      for (int i : seg->members[s])
+        if (height[i] > face_h + opt.min_height_m) above.push_back(i);
+      if (above.size() < min_obj || seg->members[s].size() - above.size() < min_obj) continue;
+      Cloud::Ptr pts(new Cloud);
+      pts->points.reserve(above.size());
+      for (int i : above) pts->push_back(cloud_S[i]);
+      pcl::search::KdTree<pcl::PointXYZ>::Ptr tree(new pcl::search::KdTree<pcl::PointXYZ>);
+      tree->setInputCloud(pts);
+      pcl::EuclideanClusterExtraction<pcl::PointXYZ> ec;
+      ec.setClusterTolerance(2 * opt.voxel_resolution_m);
+      ec.setMinClusterSize(static_cast<int>(min_obj));
+      ec.setMaxClusterSize(std::numeric_limits<int>::max());
+      ec.setSearchMethod(tree);
+      ec.setInputCloud(pts);
+      std::vector<pcl::PointIndices> clusters;
+      ec.extract(clusters);
+      std::vector<char> moved(cloud_S.size(), 0);
+      std::size_t moved_n = 0;
+      std::vector<std::vector<int>> parts;
+      for (const auto& c : clusters) {
+        std::size_t in = 0;
+        for (int k : c.indices) in += insideConvexPolygon(hull, flat(above[k]), 0.0);
+        if (2 * in < c.indices.size()) continue;
+        if (seg->members[s].size() - moved_n - c.indices.size() < min_obj) continue;
+        std::vector<int> part;
+        for (int k : c.indices) part.push_back(above[k]);
+        std::sort(part.begin(), part.end());
+        for (int i : part) moved[i] = 1;
+        moved_n += part.size();
+        parts.push_back(std::move(part));
+      }
+      if (parts.empty()) continue;
+      std::vector<int> rest;
+      for (int i : seg->members[s])
+        if (!moved[i]) rest.push_back(i);
+      seg->members[s] = std::move(rest);
+      for (auto& part : parts) {
+        seg->members.push_back(std::move(part));
+        seg->neighbours.emplace_back(std::set<std::size_t>{s});
+        seg->neighbours[s].insert(seg->members.size() - 1);
+      }
+      split = true;
+    }
+    if (split) --s;  // the remainder may carry another stack on another face
+  }
+}
+
 }  // namespace
 
 SceneSegmentation segmentScene(const PointCloud& scan, const SegmentationOptions& opt) {
@@ -713,6 +814,7 @@ SceneSegmentation segmentScene(const PointCloud& scan, const SegmentationOptions
     const bool has_cam = scan.organized() && estimateIntrinsics(scan, &cam);
     mergeBySupport(*cloud_S, *normals_S, height, plane_S, has_cam ? &cam : nullptr, opt, &segments);
   }
+  if (opt.split_stacked) splitStacked(*cloud_S, *normals_S, height, plane_S, opt, &segments);
   if (scan.organized() && opt.enclosed_floors) {
     std::vector<int> owner(n, -1);
     for (std::size_t s = 0; s < segments.members.size(); ++s)

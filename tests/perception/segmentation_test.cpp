@@ -9,6 +9,7 @@
 #include <limits>
 
 #include "raygrasp/geometry/error.hpp"
+#include "raygrasp/geometry/math.hpp"
 #include "raygrasp/geometry/mesh.hpp"
 #include "raygrasp/geometry/primitives.hpp"
 #include "raygrasp/perception/scan_io.hpp"
@@ -351,4 +352,57 @@ TEST(Segmentation, ObjectLyingBesideATallerOneIsNotHungOnIt) {
   EXPECT_GE(can_segment, 0);
   EXPECT_GE(banana_segment, 0);
   EXPECT_NE(can_segment, banana_segment);
+}
+
+// Issue 16, a stacked YCB scene (`raygrasp synth --clutter 3 --stack --seed 3002` on the five
+// meshes of datasets/objects, as scripts/bench_clutter.py renders it): the clamp lies on the
+// cracker box's top face. Its underside curves away from the camera, so LCCP sees a convex edge
+// where it meets the face and joins it to the box. The clamp stands over the face's extent, more
+// than the table band above it: it is a segment of its own, and the box keeps its own. Each is one
+// segment (IoU >= 0.5 with its labelled pixels, as osd-score.py scores), not the same one.
+TEST(Segmentation, ObjectLyingOnABoxTopIsItsOwnSegment) {
+  std::vector<TriangleMesh> meshes;
+  for (const char* name : {"banana", "cracker_box", "medium_clamp_vhacd", "mustard_bottle", "tomato_soup_can"})
+    meshes.push_back(loadMesh(std::string(RAYGRASP_DATA_DIR) + "/objects/" + name + ".obj"));
+  // The placement and view placeClutter / randomTableView draw for seed 3002 (count 3, stacked),
+  // written out as the sidecar pose.json gives them (the placement's FCL distances round
+  // differently between compilers). Rows: mesh, yaw's cos and sin, x, y, z.
+  const double rows[3][6] = {
+      {1, 0.5005463741647452, 0.8657097246251348, -0.14652728707375814, 0.07292775616952252, 0.11157999932765961},
+      {3, 0.6638682665568331, -0.7478495334349188, -0.2510119319476205, 0.1363521836011773, 0.0839729979634285},
+      {2, 0.7170498979447837, -0.6970218388668861, -0.12016805526443017, 0.08512061658267865, 0.18592499840259552}};
+  std::vector<SceneObject> objects;
+  for (const auto& r : rows) {
+    SceneObject o;
+    o.mesh = static_cast<int>(r[0]);
+    o.X_WO.linear() << r[1], -r[2], 0, r[2], r[1], 0, 0, 0, 1;
+    o.X_WO.translation() << r[3], r[4], r[5];
+    objects.push_back(o);
+  }
+  SyntheticView view;
+  view.azimuth_rad = 250.50732991403132 * kPi / 180.0;
+  view.elevation_rad = 46.926063810018334 * kPi / 180.0;
+  view.distance_m = 0.9449688608492672;
+  SyntheticScanOptions opt;
+  opt.table = true;
+  opt.noise_sigma_m = 0.0015;
+  opt.table_half_size_m = 0.5;
+  opt.seed = 3002;
+  const SyntheticScene scene = renderSyntheticScene(meshes, objects, view, opt);
+  // Label k + 1 is object k: the box is label 1, the clamp on it label 3.
+  auto segmentOf = [&](const SceneSegmentation& seg, int label) {
+    for (const SegmentedObject& o : seg.objects)
+      if (labelIou(o.indices, scene.labels, label) >= 0.5) return o.id;
+    return -1;
+  };
+  const SceneSegmentation seg = segmentScene(scene.scan.cloud, SegmentationOptions{});
+  ASSERT_TRUE(seg.plane_found) << seg.note;
+  EXPECT_GE(segmentOf(seg, 1), 0);
+  EXPECT_GE(segmentOf(seg, 3), 0);
+  EXPECT_NE(segmentOf(seg, 1), segmentOf(seg, 3));
+  // Without the split the clamp is part of the box's segment (the error this guards against).
+  SegmentationOptions joined;
+  joined.split_stacked = false;
+  const SceneSegmentation lccp = segmentScene(scene.scan.cloud, joined);
+  EXPECT_LT(segmentOf(lccp, 3), 0);
 }

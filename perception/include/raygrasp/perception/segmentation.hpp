@@ -63,6 +63,10 @@ struct SegmentationOptions {
   /// adjacent one whose junction bends by less than 2 x concavity_tolerance_deg is part of it.
   bool support_merge = true;
   double support_gap_m = 0.005;
+  /// An object resting on another's horizontal top face is a segment of its own (segmentation.cpp,
+  /// splitStacked): the segment's points standing over the face's extent, more than min_height_m
+  /// above it, in one cluster of at least min_object_points points.
+  bool split_stacked = true;
   /// Two neighbouring pixels lie across a depth discontinuity (one occludes the other) when their
   /// depths differ by more than this fraction of the nearer depth: 2 % is 16 mm at 0.8 m, several
   /// times a structured-light sensor's depth step there and less than a mug's diameter. The
