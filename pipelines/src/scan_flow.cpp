@@ -236,7 +236,7 @@ double planningShell_m(const HandModel& hand, bool completed, double cell_m) {
 
 PlanResult escalatingPlan(const TriangleMesh& mesh_W, const HandModel& hand, const PlannerOptions& options,
                           int max_candidates, const std::function<bool(const PlannedGrasp&)>& keep, int* dropped,
-                          int min_grasps) {
+                          int min_grasps, const std::function<bool(const PlannedGrasp&)>& counts) {
   if (dropped) *dropped = 0;
   auto filter = [&](PlanResult& p) {
     if (!keep) return;
@@ -244,16 +244,20 @@ PlanResult escalatingPlan(const TriangleMesh& mesh_W, const HandModel& hand, con
     if (dropped) *dropped += static_cast<int>(p.grasps.end() - end);
     p.grasps.erase(end, p.grasps.end());
   };
+  auto counted = [&](const PlanResult& p) {
+    if (!counts) return p.grasps.size();
+    return static_cast<std::size_t>(std::count_if(p.grasps.begin(), p.grasps.end(), counts));
+  };
   PlanResult plan = planGrasps(mesh_W, hand, options);
   filter(plan);
   int used = options.num_candidates;
   const std::size_t wanted = static_cast<std::size_t>(std::max(1, min_grasps));
-  for (std::uint64_t round = 1; plan.grasps.size() < wanted && used < max_candidates; ++round) {
+  for (std::uint64_t round = 1; counted(plan) < wanted && used < max_candidates; ++round) {
     PlannerOptions more = options;
-    // Without a grasp the total grows 4x. With some, the round draws what the yield so far
-    // (kept grasps per candidate) needs for the missing ones, 1.5 times over, at least a quarter
-    // of the total and at most 3 times it.
-    const std::size_t have = plan.grasps.size();
+    // Without a counted grasp the total grows 4x. With some, the round draws what the yield so
+    // far (counted grasps per candidate) needs for the missing ones, 1.5 times over, at least a
+    // quarter of the total and at most 3 times it.
+    const std::size_t have = counted(plan);
     std::int64_t draw = 3LL * used;
     if (have > 0)
       draw = std::clamp<std::int64_t>(
@@ -407,6 +411,18 @@ ObjectResult planObject(const SegmentedObject& obj, const SceneContext& scene, c
     }
     return true;
   };
+  // A completed contact behind another segment's seen surface (hiddenByOtherSurface: within the
+  // silhouette tolerance in the image, nearer by more than the completion's visibility tolerance):
+  // surface in unknown space beside an occluder (issue 16). Its grasps rank after the others and
+  // do not count towards min_grasps, so the rounds go on looking for grasps without one.
+  auto hidden = [&](const PlannedContact& c) {
+    return hiddenByOtherSurface(c.contact.position, obj.id, scene.segment_of_pixel, *scene.scan, scene.camera,
+                                scene.has_camera, std::max(0.0, options.silhouette_tolerance_m), tolerance);
+  };
+  auto unhidden = [&](const PlannedGrasp& g) {
+    return std::none_of(g.contacts.begin(), g.contacts.end(),
+                        [&](const PlannedContact& c) { return c.completed && hidden(c); });
+  };
   // One model's plan: its planning occupancy (unknown space in the region is an obstacle, except
   // this model and the shell around it where the fingertips go: the model stands in for them,
   // CollisionWorld object), then the escalating rounds.
@@ -444,7 +460,7 @@ ObjectResult planObject(const SegmentedObject& obj, const SceneContext& scene, c
     PlannerOptions o = opts;
     o.occupancy = &planning->map;
     o.completed_triangles = model.completed_triangles;
-    PlanResult p = escalatingPlan(model.mesh, hand, o, max_candidates, on_object, nullptr, min_grasps);
+    PlanResult p = escalatingPlan(model.mesh, hand, o, max_candidates, on_object, nullptr, min_grasps, unhidden);
     r.plan_s += secondsBetween(t_plan, Clock::now());
     return p;
   };
@@ -520,13 +536,7 @@ ObjectResult planObject(const SegmentedObject& obj, const SceneContext& scene, c
       return m;
     };
   }
-  // A completed contact behind another segment's seen surface (hiddenByOtherSurface: within the
-  // silhouette tolerance in the image, nearer by more than the completion's visibility tolerance):
-  // surface in unknown space beside an occluder (issue 16).
-  ro.occluded = [&](const PlannedContact& c) {
-    return hiddenByOtherSurface(c.contact.position, obj.id, scene.segment_of_pixel, *scene.scan, scene.camera,
-                                scene.has_camera, std::max(0.0, options.silhouette_tolerance_m), tolerance);
-  };
+  ro.occluded = hidden;
   std::vector<RankingFlags> flags;
   rankGrasps(&plan.grasps, ro, &flags);
   oj["candidates_used"] = candidates_used;

@@ -142,6 +142,47 @@ TEST(ScanFlow, EscalatingPlanKeepsEveryRoundsGraspsWhileFewerThanTheMinimum) {
   EXPECT_EQ(escalatingPlan(cube, jaw, po, 320, {}, nullptr, 1000).stats.candidates, 320);
 }
 
+// The same 4 cm cube with `counts` refusing grasps that touch its top face: they stay in the
+// result (unlike `keep`'s refusals) but do not count towards the minimum, so the rounds go on
+// while fewer than it are off the top, and the first round's grasps are all kept, in order.
+TEST(ScanFlow, EscalatingPlanCountsOnlyTheGraspsCountsAccepts) {
+  const HandModel jaw = HandModel::load("parallel_jaw");
+  const TriangleMesh cube = makeBoxMesh(Eigen::Vector3d(0.02, 0.02, 0.02));
+  PlannerOptions po;
+  po.num_candidates = 20;
+  po.seed = 1;
+  po.threads = 1;
+  po.check_collision = false;
+  po.max_grasps = 0;
+  auto off_top = [](const PlannedGrasp& g) {
+    for (const PlannedContact& c : g.contacts)
+      if (c.contact.position.z() > 0.02 - 1e-6) return false;
+    return true;
+  };
+  const PlanResult first = planGrasps(cube, jaw, po);
+  const int n_first = static_cast<int>(first.grasps.size());
+  int off_top_first = 0;
+  for (const PlannedGrasp& g : first.grasps) off_top_first += off_top(g);
+  ASSERT_GT(n_first - off_top_first, 0);  // some touch the top
+  ASSERT_GT(off_top_first, 0);
+  // Asking for as many grasps as the first round gives in all: enough without `counts`.
+  EXPECT_EQ(escalatingPlan(cube, jaw, po, 320, {}, nullptr, n_first).stats.candidates, 20);
+  const PlanResult r = escalatingPlan(cube, jaw, po, 320, {}, nullptr, n_first, off_top);
+  EXPECT_GT(r.stats.candidates, 20);
+  ASSERT_GE(static_cast<int>(r.grasps.size()), n_first);
+  for (int i = 0; i < n_first; ++i) EXPECT_EQ(r.grasps[i].candidate, first.grasps[i].candidate);
+  int counted = 0;
+  for (const PlannedGrasp& g : r.grasps) counted += off_top(g);
+  EXPECT_TRUE(counted >= n_first || r.stats.candidates == 320) << counted << " off the top";
+  // Counting none: every round runs, and every grasp is still returned.
+  const PlanResult none = escalatingPlan(cube, jaw, po, 320, {}, nullptr, 1, [](const PlannedGrasp&) { return false; });
+  EXPECT_EQ(none.stats.candidates, 320);
+  int accepted = 0;
+  for (CandidateOutcome o : none.outcomes) accepted += o == CandidateOutcome::Accepted;
+  EXPECT_EQ(accepted, static_cast<int>(none.grasps.size()));
+  EXPECT_GT(accepted, n_first);
+}
+
 namespace raygrasp {
 namespace {
 

@@ -45,9 +45,13 @@ double planningShell_m(const HandModel& hand, bool completed, double cell_m);
 /// for the missing grasps (at least a quarter of the total, at most 3 times it). The result is every round's grasps in
 /// round order (candidate indices counted over all rounds), every round's outcomes in order and the summed stats. With
 /// `keep`, each round's grasps it refuses are dropped before the round is judged (counted in *dropped when given).
+/// With `counts`, only the kept grasps it accepts count towards min_grasps (the others stay in the result): a grasp
+/// the ranking puts after every sound one (a contact hidden behind another object) is no alternative to look no
+/// further for.
 PlanResult escalatingPlan(const TriangleMesh& mesh_W, const HandModel& hand, const PlannerOptions& options,
                           int max_candidates, const std::function<bool(const PlannedGrasp&)>& keep = {},
-                          int* dropped = nullptr, int min_grasps = 1);
+                          int* dropped = nullptr, int min_grasps = 1,
+                          const std::function<bool(const PlannedGrasp&)>& counts = {});
 
 /// Whether `q_W` (scan frame) projects onto the seen silhouette of `object` in the organized scan
 /// `scan` (pixels of its image window that hold one of its points), within `tolerance_m` at the
