@@ -80,7 +80,8 @@ void addScanCommand(CLI::App& app, Action& action) {
       ->capture_default_str()
       ->check(countIn(0, 1000000));
   sub->add_option("--min-grasps", opt->min_grasps,
-                  "an object's model plans further rounds (up to --max-candidates) while it has fewer grasps than this")
+                  "an object's model plans further rounds (up to --max-candidates) while it has fewer grasps than this "
+                  "(grasps with a contact hidden behind another object do not count)")
       ->capture_default_str()
       ->check(countIn(1, 1000000));
   sub->add_option("--seed", opt->seed, "planner seed (object k uses seed + k)")

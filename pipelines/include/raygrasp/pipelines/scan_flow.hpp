@@ -109,7 +109,8 @@ struct ScanFlowOptions {
   int max_candidates = 400;
   /// An object's model plans further rounds (up to max_candidates) while it has fewer than this
   /// many grasps (escalatingPlan's min_grasps): a robot needs alternatives when the best grasp is
-  /// unreachable in its arm's workspace or blocked by what the scan did not see (issue 16).
+  /// unreachable in its arm's workspace or blocked by what the scan did not see (issue 16). Grasps
+  /// with a completed contact hidden behind another object do not count.
   int min_grasps = 5;
   /// When the model's rounds give an object no grasp, fallback plans in turn until one finds a
   /// grasp (`scan --no-fallbacks`: none; summary.json completion.fallback names the one used).
