@@ -5,7 +5,9 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 
 #include "raygrasp/geometry/error.hpp"
@@ -300,6 +302,35 @@ double labelIou(const std::vector<int>& segment, const std::vector<int>& labels,
   const double uni = static_cast<double>(segment.size() + size - inter);
   return uni > 0 ? static_cast<double>(inter) / uni : 0.0;
 }
+
+// The five meshes of datasets/objects scripts/bench_clutter.py draws from, in its order.
+std::vector<TriangleMesh> clutterMeshes() {
+  std::vector<TriangleMesh> meshes;
+  for (const char* name : {"banana", "cracker_box", "medium_clamp_vhacd", "mustard_bottle", "tomato_soup_can"})
+    meshes.push_back(loadMesh(std::string(RAYGRASP_DATA_DIR) + "/objects/" + name + ".obj"));
+  return meshes;
+}
+
+// A cluttered scene `raygrasp synth` renders, from its placement and view written out (the
+// placement's FCL distances round differently between compilers). Rows: mesh, yaw's cos and sin,
+// x, y, z. Kinect-like noise, a 1 m table, the scene's seed.
+SyntheticScene writtenOutScene(const std::vector<TriangleMesh>& meshes, const std::vector<std::array<double, 6>>& rows,
+                               const SyntheticView& view, std::uint64_t seed) {
+  std::vector<SceneObject> objects;
+  for (const auto& r : rows) {
+    SceneObject o;
+    o.mesh = static_cast<int>(r[0]);
+    o.X_WO.linear() << r[1], -r[2], 0, r[2], r[1], 0, 0, 0, 1;
+    o.X_WO.translation() << r[3], r[4], r[5];
+    objects.push_back(o);
+  }
+  SyntheticScanOptions opt;
+  opt.table = true;
+  opt.noise_sigma_m = 0.0015;
+  opt.table_half_size_m = 0.5;
+  opt.seed = seed;
+  return renderSyntheticScene(meshes, objects, view, opt);
+}
 }  // namespace
 
 // Issue 16, a cluttered YCB scene (`raygrasp synth --clutter 6 --seed 6001` on the five meshes of
@@ -309,13 +340,9 @@ double labelIou(const std::vector<int>& segment, const std::vector<int>& labels,
 // image borders the table, so it may stand there out of sight and does not hang on the can. Each
 // is one segment (IoU >= 0.5 with its labelled pixels, as osd-score.py scores), not the same one.
 TEST(Segmentation, ObjectLyingBesideATallerOneIsNotHungOnIt) {
-  std::vector<TriangleMesh> meshes;
-  for (const char* name : {"banana", "cracker_box", "medium_clamp_vhacd", "mustard_bottle", "tomato_soup_can"})
-    meshes.push_back(loadMesh(std::string(RAYGRASP_DATA_DIR) + "/objects/" + name + ".obj"));
   // The placement and view placeClutter / randomTableView draw for seed 6001 (count 6, region
-  // 0.6 x 0.44 m), written out: the placement's FCL distances round differently between
-  // compilers, and the rule is tested on this one scene. Rows: mesh, yaw's cos and sin, x, y, z.
-  const double rows[6][6] = {
+  // 0.6 x 0.44 m): the rule is tested on this one scene.
+  const std::vector<std::array<double, 6>> rows = {
       {0, -0.1939684075124895, 0.98100777616034662, 0.0389110595642152, -0.053688738347729262, 0.0035159999970346689},
       {2, 0.31590357449566997, 0.94879130035053483, -0.0070348373721967495, -0.05432547533779708,
        -0.028062000870704651},
@@ -323,24 +350,11 @@ TEST(Segmentation, ObjectLyingBesideATallerOneIsNotHungOnIt) {
       {1, -0.73338926338926758, -0.67980893517616214, -0.039270198160456023, 0.091227588576793306, 0.11157999932765961},
       {4, 0.58855291716201563, -0.8084586963476128, -0.1031933598017977, -0.085628523823158498, 0.058334000408649445},
       {0, 0.98421579363761413, -0.17697251638116382, -0.20796847931047377, -0.1015288943328302, 0.0035159999970346689}};
-  std::vector<SceneObject> objects;
-  for (const auto& r : rows) {
-    SceneObject o;
-    o.mesh = static_cast<int>(r[0]);
-    o.X_WO.linear() << r[1], -r[2], 0, r[2], r[1], 0, 0, 0, 1;
-    o.X_WO.translation() << r[3], r[4], r[5];
-    objects.push_back(o);
-  }
   SyntheticView view;
   view.azimuth_rad = 3.7004618276897356;
   view.elevation_rad = 0.7575639435603877;
   view.distance_m = 0.80087795175987297;
-  SyntheticScanOptions opt;
-  opt.table = true;
-  opt.noise_sigma_m = 0.0015;
-  opt.table_half_size_m = 0.5;
-  opt.seed = 6001;
-  const SyntheticScene scene = renderSyntheticScene(meshes, objects, view, opt);
+  const SyntheticScene scene = writtenOutScene(clutterMeshes(), rows, view, 6001);
   const SceneSegmentation seg = segmentScene(scene.scan.cloud, SegmentationOptions{});
   ASSERT_TRUE(seg.plane_found) << seg.note;
   // Label k + 1 is object k: the can is label 5, the last banana label 6.
@@ -361,34 +375,17 @@ TEST(Segmentation, ObjectLyingBesideATallerOneIsNotHungOnIt) {
 // than the table band above it: it is a segment of its own, and the box keeps its own. Each is one
 // segment (IoU >= 0.5 with its labelled pixels, as osd-score.py scores), not the same one.
 TEST(Segmentation, ObjectLyingOnABoxTopIsItsOwnSegment) {
-  std::vector<TriangleMesh> meshes;
-  for (const char* name : {"banana", "cracker_box", "medium_clamp_vhacd", "mustard_bottle", "tomato_soup_can"})
-    meshes.push_back(loadMesh(std::string(RAYGRASP_DATA_DIR) + "/objects/" + name + ".obj"));
   // The placement and view placeClutter / randomTableView draw for seed 3002 (count 3, stacked),
-  // written out as the sidecar pose.json gives them (the placement's FCL distances round
-  // differently between compilers). Rows: mesh, yaw's cos and sin, x, y, z.
-  const double rows[3][6] = {
+  // as the sidecar pose.json gives them.
+  const std::vector<std::array<double, 6>> rows = {
       {1, 0.5005463741647452, 0.8657097246251348, -0.14652728707375814, 0.07292775616952252, 0.11157999932765961},
       {3, 0.6638682665568331, -0.7478495334349188, -0.2510119319476205, 0.1363521836011773, 0.0839729979634285},
       {2, 0.7170498979447837, -0.6970218388668861, -0.12016805526443017, 0.08512061658267865, 0.18592499840259552}};
-  std::vector<SceneObject> objects;
-  for (const auto& r : rows) {
-    SceneObject o;
-    o.mesh = static_cast<int>(r[0]);
-    o.X_WO.linear() << r[1], -r[2], 0, r[2], r[1], 0, 0, 0, 1;
-    o.X_WO.translation() << r[3], r[4], r[5];
-    objects.push_back(o);
-  }
   SyntheticView view;
   view.azimuth_rad = 250.50732991403132 * kPi / 180.0;
   view.elevation_rad = 46.926063810018334 * kPi / 180.0;
   view.distance_m = 0.9449688608492672;
-  SyntheticScanOptions opt;
-  opt.table = true;
-  opt.noise_sigma_m = 0.0015;
-  opt.table_half_size_m = 0.5;
-  opt.seed = 3002;
-  const SyntheticScene scene = renderSyntheticScene(meshes, objects, view, opt);
+  const SyntheticScene scene = writtenOutScene(clutterMeshes(), rows, view, 3002);
   // Label k + 1 is object k: the box is label 1, the clamp on it label 3.
   auto segmentOf = [&](const SceneSegmentation& seg, int label) {
     for (const SegmentedObject& o : seg.objects)

@@ -68,23 +68,37 @@ TEST(ScanFlow, EscalatingPlanStopsAtTheFirstRoundWithAGrasp) {
   EXPECT_EQ(r.outcomes.size(), 50u);
 }
 
+namespace {
+// A 4 cm cube, which fits the jaw, and a plan on it without collision checks that keeps all
+// its grasps; `offTop`: a grasp none of whose contacts lies on the cube's top face (z = 20 mm).
+const TriangleMesh& smallCube() {
+  static const TriangleMesh cube = makeBoxMesh(Eigen::Vector3d(0.02, 0.02, 0.02));
+  return cube;
+}
+PlannerOptions allGraspsOnTheCube(int candidates) {
+  PlannerOptions po;
+  po.num_candidates = candidates;
+  po.seed = 1;
+  po.threads = 1;
+  po.check_collision = false;
+  po.max_grasps = 0;
+  return po;
+}
+bool offTop(const PlannedGrasp& g) {
+  for (const PlannedContact& c : g.contacts)
+    if (c.contact.position.z() > 0.02 - 1e-6) return false;
+  return true;
+}
+}  // namespace
+
 // The same 4 cm cube with a filter that refuses grasps touching its top face (z = 20 mm): each
 // round's refused grasps are dropped before the round is judged, so a round left with none
 // escalates, and the kept grasps are exactly the first round's others.
 TEST(ScanFlow, EscalatingPlanDropsRefusedGraspsBeforeJudgingARound) {
   const HandModel jaw = HandModel::load("parallel_jaw");
-  const TriangleMesh cube = makeBoxMesh(Eigen::Vector3d(0.02, 0.02, 0.02));
-  PlannerOptions po;
-  po.num_candidates = 50;
-  po.seed = 1;
-  po.threads = 1;
-  po.check_collision = false;
-  po.max_grasps = 0;
-  auto off_top = [](const PlannedGrasp& g) {
-    for (const PlannedContact& c : g.contacts)
-      if (c.contact.position.z() > 0.02 - 1e-6) return false;
-    return true;
-  };
+  const TriangleMesh& cube = smallCube();
+  const PlannerOptions po = allGraspsOnTheCube(50);
+  const auto off_top = offTop;
   const PlanResult all = planGrasps(cube, jaw, po);
   int touching_top = 0;
   for (const PlannedGrasp& g : all.grasps) touching_top += !off_top(g);
@@ -108,13 +122,8 @@ TEST(ScanFlow, EscalatingPlanDropsRefusedGraspsBeforeJudgingARound) {
 // the first round's first and unchanged, later ones with the candidate indices of their rounds.
 TEST(ScanFlow, EscalatingPlanKeepsEveryRoundsGraspsWhileFewerThanTheMinimum) {
   const HandModel jaw = HandModel::load("parallel_jaw");
-  const TriangleMesh cube = makeBoxMesh(Eigen::Vector3d(0.02, 0.02, 0.02));
-  PlannerOptions po;
-  po.num_candidates = 20;
-  po.seed = 1;
-  po.threads = 1;
-  po.check_collision = false;
-  po.max_grasps = 0;
+  const TriangleMesh& cube = smallCube();
+  const PlannerOptions po = allGraspsOnTheCube(20);
   const PlanResult first = planGrasps(cube, jaw, po);
   const int n_first = static_cast<int>(first.grasps.size());
   ASSERT_GT(n_first, 0);
@@ -147,18 +156,9 @@ TEST(ScanFlow, EscalatingPlanKeepsEveryRoundsGraspsWhileFewerThanTheMinimum) {
 // while fewer than it are off the top, and the first round's grasps are all kept, in order.
 TEST(ScanFlow, EscalatingPlanCountsOnlyTheGraspsCountsAccepts) {
   const HandModel jaw = HandModel::load("parallel_jaw");
-  const TriangleMesh cube = makeBoxMesh(Eigen::Vector3d(0.02, 0.02, 0.02));
-  PlannerOptions po;
-  po.num_candidates = 20;
-  po.seed = 1;
-  po.threads = 1;
-  po.check_collision = false;
-  po.max_grasps = 0;
-  auto off_top = [](const PlannedGrasp& g) {
-    for (const PlannedContact& c : g.contacts)
-      if (c.contact.position.z() > 0.02 - 1e-6) return false;
-    return true;
-  };
+  const TriangleMesh& cube = smallCube();
+  const PlannerOptions po = allGraspsOnTheCube(20);
+  const auto off_top = offTop;
   const PlanResult first = planGrasps(cube, jaw, po);
   const int n_first = static_cast<int>(first.grasps.size());
   int off_top_first = 0;
