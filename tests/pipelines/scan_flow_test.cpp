@@ -98,17 +98,16 @@ TEST(ScanFlow, EscalatingPlanDropsRefusedGraspsBeforeJudgingARound) {
   const HandModel jaw = HandModel::load("parallel_jaw");
   const TriangleMesh& cube = smallCube();
   const PlannerOptions po = allGraspsOnTheCube(50);
-  const auto off_top = offTop;
   const PlanResult all = planGrasps(cube, jaw, po);
   int touching_top = 0;
-  for (const PlannedGrasp& g : all.grasps) touching_top += !off_top(g);
+  for (const PlannedGrasp& g : all.grasps) touching_top += !offTop(g);
   ASSERT_GT(touching_top, 0);
   ASSERT_LT(touching_top, static_cast<int>(all.grasps.size()));
   int dropped = -1;
-  const PlanResult r = escalatingPlan(cube, jaw, po, 400, off_top, &dropped);
+  const PlanResult r = escalatingPlan(cube, jaw, po, 400, offTop, &dropped);
   EXPECT_EQ(dropped, touching_top);
   EXPECT_EQ(r.grasps.size(), all.grasps.size() - touching_top);
-  for (const PlannedGrasp& g : r.grasps) EXPECT_TRUE(off_top(g));
+  for (const PlannedGrasp& g : r.grasps) EXPECT_TRUE(offTop(g));
   // Refusing every grasp: all rounds run and none is kept.
   const PlanResult none = escalatingPlan(
       cube, jaw, po, 400, [](const PlannedGrasp&) { return false; }, &dropped);
@@ -158,21 +157,20 @@ TEST(ScanFlow, EscalatingPlanCountsOnlyTheGraspsCountsAccepts) {
   const HandModel jaw = HandModel::load("parallel_jaw");
   const TriangleMesh& cube = smallCube();
   const PlannerOptions po = allGraspsOnTheCube(20);
-  const auto off_top = offTop;
   const PlanResult first = planGrasps(cube, jaw, po);
   const int n_first = static_cast<int>(first.grasps.size());
   int off_top_first = 0;
-  for (const PlannedGrasp& g : first.grasps) off_top_first += off_top(g);
+  for (const PlannedGrasp& g : first.grasps) off_top_first += offTop(g);
   ASSERT_GT(n_first - off_top_first, 0);  // some touch the top
   ASSERT_GT(off_top_first, 0);
   // Asking for as many grasps as the first round gives in all: enough without `counts`.
   EXPECT_EQ(escalatingPlan(cube, jaw, po, 320, {}, nullptr, n_first).stats.candidates, 20);
-  const PlanResult r = escalatingPlan(cube, jaw, po, 320, {}, nullptr, n_first, off_top);
+  const PlanResult r = escalatingPlan(cube, jaw, po, 320, {}, nullptr, n_first, offTop);
   EXPECT_GT(r.stats.candidates, 20);
   ASSERT_GE(static_cast<int>(r.grasps.size()), n_first);
   for (int i = 0; i < n_first; ++i) EXPECT_EQ(r.grasps[i].candidate, first.grasps[i].candidate);
   int counted = 0;
-  for (const PlannedGrasp& g : r.grasps) counted += off_top(g);
+  for (const PlannedGrasp& g : r.grasps) counted += offTop(g);
   EXPECT_TRUE(counted >= n_first || r.stats.candidates == 320) << counted << " off the top";
   // Counting none: every round runs, and every grasp is still returned.
   const PlanResult none = escalatingPlan(cube, jaw, po, 320, {}, nullptr, 1, [](const PlannedGrasp&) { return false; });
