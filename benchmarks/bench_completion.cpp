@@ -7,12 +7,17 @@
 // also turned where the free-space evidence favours it), and the robust ranking (`robust`: the
 // defaults with two-finger grasps ranked by their margin with each friction cone shrunk by the
 // model's normal variation under the pad, grasp_ranking.hpp), and the defaults without the
-// support-gap ranking key (`nogap`).
+// support-gap ranking key (`nogap`), and the defaults without the plane's overlap refinement
+// (`unrefined`).
 //
 // Counters per object and model:
 //   completed_med_mm, completed_p95_mm  distance of the completed-only surface (triangles flagged
 //                                       completed, 4,000 area-weighted samples) to the true mesh
 //   completed_cm2                       its area (0 when no hypothesis survived)
+//   {mirror,seam,fill}_{pct,med_mm,p95_mm}  the stitched model: the same samples by the part they
+//                                       fall on (the mirrored copy, the seam strip along the
+//                                       silhouette, the hole fills), its share of the completed
+//                                       area and its distances (parts without samples: none)
 //   grasp_max_mm                        the best grasp's farthest contact from the true mesh
 //   grasp_holds                         1: contacts within 3 mm and, for two fingers, antipodal on
 //                                       the true normals (force-closure on them otherwise)
@@ -283,6 +288,7 @@ enum class Variant {
   Turned,     // the defaults with the plane's turn refinement (CompletionOptions::turn_refinement_steps 4)
   Robust,     // the defaults with two-finger grasps ranked by robustAntipodalMargin (ScanFlowOptions::patch_radius_m)
   NoGap,      // the defaults without the support-gap ranking key (ScanFlowOptions::rank_by_support_gap false)
+  Unrefined,  // the defaults without the plane's overlap refinement (CompletionOptions::overlap_refinement false)
 };
 
 void BM_Completion(benchmark::State& state, const fs::path& mesh_path, int azimuth_deg, Variant variant) {
@@ -295,6 +301,7 @@ void BM_Completion(benchmark::State& state, const fs::path& mesh_path, int azimu
   if (variant == Variant::NoGap) flow.rank_by_support_gap = false;
   flow.completion_options.model = variant == Variant::Wrap ? CompletionModel::AlphaWrap : CompletionModel::Stitched;
   if (variant == Variant::Turned) flow.completion_options.turn_refinement_steps = 4;
+  if (variant == Variant::Unrefined) flow.completion_options.overlap_refinement = false;
   if (variant == Variant::Unchecked) {
     flow.completed_contact_weight = 1.0;
     flow.completion_options.max_below_table_fraction = 1.0;
@@ -348,14 +355,32 @@ void BM_Completion(benchmark::State& state, const fs::path& mesh_path, int azimu
       std::mt19937_64 rng(7);
       std::uniform_real_distribution<double> u(0.0, 1.0);
       std::vector<double> d;
+      // The stitched model's completed parts: the mirrored copy [np, 2 np), then seam quads and
+      // hole fills (a fill's fan has its centre beyond both copies' vertices, index >= 2 nv).
+      const int np = static_cast<int>(partial.triangles.size());
+      const int nv = static_cast<int>(partial.vertices.size());
+      const bool stitched = c.model == CompletionModel::Stitched;
+      std::vector<double> by_part[3];  // mirror, seam, fill
       for (int s = 0; s < 4000; ++s) {
         const std::size_t k = std::lower_bound(cum.begin(), cum.end(), u(rng) * area) - cum.begin();
-        const auto& f = c.mesh.triangles[tri[std::min(k, tri.size() - 1)]];
+        const int t = tri[std::min(k, tri.size() - 1)];
+        const auto& f = c.mesh.triangles[t];
         double a = u(rng), b = u(rng);
         if (a + b > 1) a = 1 - a, b = 1 - b;
         const Eigen::Vector3d p = c.mesh.vertices[f[0]] + a * (c.mesh.vertices[f[1]] - c.mesh.vertices[f[0]]) +
                                   b * (c.mesh.vertices[f[2]] - c.mesh.vertices[f[0]]);
         d.push_back(closest(v.truth_S, p));
+        if (stitched && t >= np)
+          by_part[t < 2 * np ? 0 : std::max({f[0], f[1], f[2]}) >= 2 * nv ? 2 : 1].push_back(d.back());
+      }
+      static const char* kPart[3] = {"mirror", "seam", "fill"};
+      for (int q = 0; q < 3; ++q) {
+        std::vector<double>& e = by_part[q];
+        if (e.empty()) continue;
+        std::sort(e.begin(), e.end());
+        state.counters[std::string(kPart[q]) + "_pct"] = 100.0 * static_cast<double>(e.size()) / 4000.0;
+        state.counters[std::string(kPart[q]) + "_med_mm"] = 1e3 * e[e.size() / 2];
+        state.counters[std::string(kPart[q]) + "_p95_mm"] = 1e3 * e[e.size() * 95 / 100];
       }
       std::sort(d.begin(), d.end());
       state.counters["completed_med_mm"] = 1e3 * d[d.size() / 2];
@@ -435,7 +460,8 @@ int main(int argc, char** argv) {
       for (const auto& [label, variant] :
            {std::make_pair("unchecked", Variant::Unchecked), std::make_pair("default", Variant::Default),
             std::make_pair("wrap", Variant::Wrap), std::make_pair("turned", Variant::Turned),
-            std::make_pair("robust", Variant::Robust), std::make_pair("nogap", Variant::NoGap)})
+            std::make_pair("robust", Variant::Robust), std::make_pair("nogap", Variant::NoGap),
+            std::make_pair("unrefined", Variant::Unrefined)})
         benchmark::RegisterBenchmark(("BM_Completion/" + name + "/" + label + "/az" + std::to_string(az)).c_str(),
                                      BM_Completion, m, az, variant)
             ->Unit(benchmark::kMillisecond)

@@ -2,6 +2,7 @@
 // map and the table, and closed by alpha wrapping.
 #include "raygrasp/reconstruction/completion.hpp"
 
+#include <Eigen/Dense>
 #include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 #include <algorithm>
@@ -15,6 +16,12 @@
 #include "raygrasp/geometry/hull2d.hpp"
 #include "raygrasp/geometry/occupancy.hpp"
 #include "raygrasp/reconstruction/alpha_wrap.hpp"
+
+// PCL's k-d tree compiled from its headers (as surface_fit.cpp: no precompiled instantiations).
+#define PCL_NO_PRECOMPILE
+#include <pcl/kdtree/kdtree_flann.h>
+#include <pcl/point_cloud.h>
+#include <pcl/point_types.h>
 
 namespace raygrasp {
 
@@ -646,6 +653,140 @@ void refineTurn(const HypothesisContext& ctx, const std::vector<Eigen::Vector3d>
 }
 }  // namespace
 
+namespace {
+// Refines the accepted plane (its offset and its turn about the table's normal, within one step
+// of the search's grid either way) on the seen surface's overlap with its own mirror image: a
+// seen point whose image lands on the seen surface (within three mesh edges of a seen vertex whose
+// normal agrees with the image's within 30 deg: a box's side face, a bottle's shoulder, a handle's
+// seen side; at an edge the nearest vertex can lie on the other face) lands on it exactly under the
+// object's symmetry plane, so the plane minimises the images' point-to-plane distances to the
+// seen surface there (Gauss-Newton on ICP's correspondences, Chen and Medioni 1992). A direction
+// the overlap leaves undetermined (a side face constrains the turn, not the offset) keeps its
+// value (pseudo-inverse). Taken only when the hypothesis still passes its checks, the overlap's
+// RMS distance drops and no more mirrored points fall in seen free space (at two mesh edges, the
+// position refinement's tolerance). Returns whether the plane moved.
+bool refineOnOverlap(const HypothesisContext& ctx, const TriangleMesh& partial,
+                     const std::vector<Eigen::Vector3d>& sample, const CompletionOptions& opt, double resolution_m,
+                     Eigen::Vector3d* x0_best, Eigen::Vector3d* m_best, HypothesisCheck* check_best) {
+  const int nv = static_cast<int>(partial.vertices.size());
+  if (nv < 10 || !(resolution_m > 0)) return false;
+  std::vector<Eigen::Vector3d> normals(nv, Eigen::Vector3d::Zero());
+  for (const auto& t : partial.triangles) {
+    const Eigen::Vector3d n =
+        (partial.vertices[t[1]] - partial.vertices[t[0]]).cross(partial.vertices[t[2]] - partial.vertices[t[0]]);
+    for (int k = 0; k < 3; ++k) normals[t[k]] += n;
+  }
+  pcl::PointCloud<pcl::PointXYZ>::Ptr cloud(new pcl::PointCloud<pcl::PointXYZ>);
+  std::vector<int> index;  // cloud point -> partial vertex
+  for (int i = 0; i < nv; ++i) {
+    const double len = normals[i].norm();
+    if (!(len > 0) || !partial.vertices[i].allFinite()) continue;
+    normals[i] /= len;
+    const Eigen::Vector3f v = partial.vertices[i].cast<float>();
+    cloud->push_back(pcl::PointXYZ(v.x(), v.y(), v.z()));
+    index.push_back(i);
+  }
+  if (cloud->size() < 10) return false;
+  pcl::KdTreeFLANN<pcl::PointXYZ> tree;
+  tree.setInputCloud(cloud);
+  const Eigen::Vector3d c = ctx.centroid, up = ctx.up, m0 = *m_best;
+  double size2 = 0;
+  for (const auto& p : sample) size2 += (p - c).squaredNorm();
+  const double length = std::sqrt(size2 / static_cast<double>(sample.size()));  // turn's lever
+  if (!(length > 0)) return false;
+  const double s0 = (*x0_best - c).dot(m0);
+  const double max_ds = opt.offset_step_m;
+  const double max_turn = opt.angle_steps > 1 ? 2.0 * opt.max_angle_rad / (opt.angle_steps - 1) : 0.0;
+  const double tol = 3.0 * resolution_m;
+  const std::size_t min_pairs = std::max<std::size_t>(30, sample.size() / 10);
+  // Sources: seen vertices with their normals, about as many as the hypothesis score's sample.
+  std::vector<int> sources;
+  const std::size_t stride = std::max<std::size_t>(1, index.size() / sample.size());
+  for (std::size_t k = 0; k < index.size(); k += stride) sources.push_back(index[k]);
+  const double min_cos = std::cos(30.0 * M_PI / 180.0);
+  struct Pair {
+    int p, v;  // the source vertex and the seen vertex its image lands on
+  };
+  // An image pairs with the nearest seen vertex within tol whose normal agrees with the image's
+  // (within 30 deg): at an edge the nearest vertex can lie on the other face.
+  auto pairsAt = [&](double s, double turn) {
+    const Eigen::Vector3d m = Eigen::AngleAxisd(turn, up) * m0;
+    const Eigen::Vector3d x0 = c + s * m;
+    std::vector<Pair> out;
+    std::vector<int> idx(1);
+    std::vector<float> d2(1);
+    for (int i : sources) {
+      const Eigen::Vector3f q = mirror(partial.vertices[i], x0, m).cast<float>();
+      if (tree.nearestKSearch(pcl::PointXYZ(q.x(), q.y(), q.z()), 1, idx, d2) < 1 || d2[0] > tol * tol) continue;
+      const int v = index[idx[0]];
+      const Eigen::Vector3d n_image = normals[i] - 2.0 * normals[i].dot(m) * m;
+      if (n_image.dot(normals[v]) >= min_cos) out.push_back({i, v});
+    }
+    return out;
+  };
+  auto rms = [&](const std::vector<Pair>& pairs, double s, double turn) {
+    const Eigen::Vector3d m = Eigen::AngleAxisd(turn, up) * m0;
+    const Eigen::Vector3d x0 = c + s * m;
+    double sq = 0;
+    for (const Pair& q : pairs) {
+      const double r = normals[q.v].dot(mirror(partial.vertices[q.p], x0, m) - partial.vertices[q.v]);
+      sq += r * r;
+    }
+    return std::sqrt(sq / static_cast<double>(pairs.size()));
+  };
+  const std::vector<Pair> initial = pairsAt(s0, 0.0);
+  if (initial.size() < min_pairs) return false;
+  double s = s0, turn = 0.0;
+  std::vector<Pair> pairs = initial;
+  for (int iter = 0; iter < 10; ++iter) {
+    const Eigen::Vector3d m = Eigen::AngleAxisd(turn, up) * m0;
+    const Eigen::Vector3d t = up.cross(m);  // d m / d turn
+    Eigen::Matrix2d A = Eigen::Matrix2d::Zero();
+    Eigen::Vector2d g = Eigen::Vector2d::Zero();
+    for (const Pair& q : pairs) {
+      const Eigen::Vector3d& n = normals[q.v];
+      const Eigen::Vector3d& p = partial.vertices[q.p];
+      const double d = (p - c).dot(m) - s;  // the point's signed distance from the plane
+      const Eigen::Vector3d image = p - 2.0 * d * m;
+      const double r = n.dot(image - partial.vertices[q.v]);
+      // Columns: d/ds and d/d(turn * length), both in metres.
+      const Eigen::Vector2d j(2.0 * n.dot(m), -2.0 * ((p - c).dot(t) * n.dot(m) + d * n.dot(t)) / length);
+      A += j * j.transpose();
+      g += j * r;
+    }
+    Eigen::CompleteOrthogonalDecomposition<Eigen::Matrix2d> cod(A);
+    cod.setThreshold(1e-3);
+    const Eigen::Vector2d step = -cod.solve(g);
+    if (!step.allFinite()) return false;
+    const double s_new = std::clamp(s + step(0), s0 - max_ds, s0 + max_ds);
+    const double turn_new = std::clamp(turn + step(1) / length, -max_turn, max_turn);
+    const bool converged = std::abs(s_new - s) < 1e-5 && std::abs(turn_new - turn) * length < 1e-5;
+    s = std::max(0.0, s_new);
+    turn = turn_new;
+    if (converged) break;
+    pairs = pairsAt(s, turn);
+    if (pairs.size() < min_pairs) return false;
+  }
+  if (!(rms(pairs, s, turn) < rms(initial, s0, 0.0))) return false;
+  const Eigen::Vector3d m = Eigen::AngleAxisd(turn, up) * m0;
+  const Eigen::Vector3d x0 = c + s * m;
+  // The observation outranks the overlap: no more mirrored points in seen free space than before.
+  const double free_tol = 2.0 * resolution_m;
+  int seen_through = 0, seen_through_before = 0;
+  for (const auto& p : sample) {
+    seen_through += ctx.scorer.inFreeSpace(mirror(p, x0, m), free_tol);
+    seen_through_before += ctx.scorer.inFreeSpace(mirror(p, *x0_best, m0), free_tol);
+  }
+  if (seen_through > seen_through_before) return false;
+  const HypothesisCheck check = ctx.check(sample, x0, m);
+  if (!check.accepted) return false;
+  *x0_best = x0;
+  *m_best = m;
+  *check_best = check;
+  return true;
+}
+}  // namespace
+
 CompletionResult completeBySymmetry(const TriangleMesh& partial, const std::vector<Eigen::Vector3f>& object_points,
                                     const Plane& table, const Eigen::Vector3d& sensor_origin,
                                     const CompletionEvidence& ev, const CompletionOptions& opt) {
@@ -785,6 +926,8 @@ CompletionResult completeBySymmetry(const TriangleMesh& partial, const std::vect
       }
     }
   }
+  if (opt.overlap_refinement && !from_axis)
+    refineOnOverlap(ctx, partial, sample, opt, res.resolution_m, &best_x0, &best_m, &best_check);
   res.violation = best_check.free_space_fraction;
   res.plane_point = best_x0;
   res.plane_normal = best_m;

@@ -705,6 +705,8 @@ TEST(Completion, TurnRefinementFindsTheSymmetryBetweenTheFansPlanes) {
     const CompletionEvidence ev = imageEvidence(s);
     const Eigen::Isometry3d X_OS = s.scan.X_SO.inverse();
     CompletionOptions fan, turned;
+    fan.overlap_refinement = false;
+    turned.overlap_refinement = false;
     turned.turn_refinement_steps = 4;
     const CompletionResult a = completeBySymmetry(s.partial, s.points, s.seg.plane, Eigen::Vector3d::Zero(), ev, fan);
     const CompletionResult b =
@@ -715,6 +717,49 @@ TEST(Completion, TurnRefinementFindsTheSymmetryBetweenTheFansPlanes) {
     const double off_turned = angleToNearest(X_OS.linear() * b.plane_normal, symmetry);
     EXPECT_GT(off_fan, 0.09) << off_fan * 180 / M_PI << " deg";
     EXPECT_LT(off_turned, 0.045) << off_turned * 180 / M_PI << " deg";
+  }
+}
+
+// Issue 16: a square box turned 4-10 deg off the fan's nearest plane, one side face seen
+// obliquely. Under the box's symmetry plane parallel to the face in front that side face mirrors
+// onto itself, so the overlap refinement turns the plane onto it (within 1 deg) and the mirrored
+// copy onto the true box: its vertices' distance to the box's surface, 95th percentile, under
+// 2.5 mm (the fan's plane alone: over 3 mm). A box seen corner-on shows no such overlap (its
+// seen faces mirror onto hidden ones) and keeps the fan's plane.
+TEST(Completion, OverlapRefinementTurnsThePlaneOntoTheBoxsSymmetry) {
+  const Eigen::Vector3d half(0.04, 0.04, 0.06);
+  const std::vector<Eigen::Vector2d> symmetry{{1, 0}, {0, 1}, {1, 1}, {1, -1}};
+  for (double azimuth : {0.18, -0.32}) {
+    SCOPED_TRACE("azimuth " + std::to_string(azimuth));
+    const Scene s = boxScene(half, azimuth);
+    ASSERT_EQ(s.seg.objects.size(), 1u);
+    const CompletionEvidence ev = imageEvidence(s);
+    const Eigen::Isometry3d X_OS = s.scan.X_SO.inverse();
+    CompletionOptions fan, refined;
+    fan.overlap_refinement = false;
+    fan.model = refined.model = CompletionModel::Stitched;
+    const CompletionResult a = completeBySymmetry(s.partial, s.points, s.seg.plane, Eigen::Vector3d::Zero(), ev, fan);
+    const CompletionResult b =
+        completeBySymmetry(s.partial, s.points, s.seg.plane, Eigen::Vector3d::Zero(), ev, refined);
+    ASSERT_TRUE(a.completed) << a.reason;
+    ASSERT_TRUE(b.completed) << b.reason;
+    const double off_fan = angleToNearest(X_OS.linear() * a.plane_normal, symmetry);
+    const double off_refined = angleToNearest(X_OS.linear() * b.plane_normal, symmetry);
+    EXPECT_GT(off_fan, 0.06) << off_fan * 180 / M_PI << " deg";
+    EXPECT_LT(off_refined, 1.0 * M_PI / 180) << off_refined * 180 / M_PI << " deg";
+    auto p95 = [&](const CompletionResult& r) {
+      std::vector<double> d;
+      const std::size_t nv = s.partial.vertices.size();
+      for (std::size_t i = nv; i < 2 * nv && i < r.mesh.vertices.size(); ++i) {
+        const Eigen::Vector3d q = X_OS * r.mesh.vertices[i];
+        const Eigen::Vector3d e = q.cwiseAbs() - half;
+        d.push_back(std::abs(e.cwiseMax(0.0).norm() + std::min(0.0, e.maxCoeff())));
+      }
+      std::sort(d.begin(), d.end());
+      return d.empty() ? 1.0 : d[d.size() * 95 / 100];
+    };
+    EXPECT_LT(p95(b), 0.0025);
+    EXPECT_GT(p95(a), 0.003);
   }
 }
 

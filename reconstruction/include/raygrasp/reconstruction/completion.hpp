@@ -75,6 +75,11 @@ struct CompletionOptions {
   /// 0 (default): off; on the OSD scenes and the bundled mug scan it turns planes of real, noisy
   /// scans away from the grasps found without it (README, bench_completion `turned`).
   int turn_refinement_steps = 0;
+  /// Refine the accepted plane (offset, and turn about the table's normal, within one grid step
+  /// either way) so that seen points whose mirror image lands on the seen surface land on it
+  /// exactly (point-to-plane least squares on that overlap; issue 16). Not for a round object's
+  /// axis plane, which is placed directly.
+  bool overlap_refinement = true;
   /// Mirrored points more than table_tolerance_m below the table, or outside the table's extent
   /// (CompletionEvidence::table_polygon) by more than it: a hypothesis with a larger fraction of
   /// either is rejected (an object stands on the table).
