@@ -143,10 +143,11 @@ TEST(ScanCli, RealMugScanGivesTheMugWithAGrasp) {
       nearest = std::max(nearest, d);
     }
     EXPECT_GE(gi["support_gap_m"].get<double>(), nearest - 1e-6) << i;  // completed.ply's float vertices
-    if (i > 0 && key(mug["grasps"][i - 1]) == key(gi) && g["contacts"].size() == 2)
+    if (i > 0 && key(mug["grasps"][i - 1]) == key(gi) && g["contacts"].size() == 2) {
       EXPECT_LE(std::floor(mug["grasps"][i - 1]["support_gap_m"].get<double>() / 0.005),
                 std::floor(gi["support_gap_m"].get<double>() / 0.005))
           << i;
+    }
   }
   // The posed hand penetrates neither the seen points nor the table: no scan point inside a hand
   // primitive other than the pads (which touch the surface at the contacts) shrunk by 1 mm, and
