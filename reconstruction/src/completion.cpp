@@ -542,6 +542,18 @@ void supportPrism(const TriangleMesh& partial, const HypothesisContext& ctx, Com
 }  // namespace
 
 namespace {
+// Each vertex's normal as the sum of its triangles' (v1 - v0) x (v2 - v0): weighted by their
+// areas, not normalised (zero at a vertex no triangle uses).
+std::vector<Eigen::Vector3d> areaWeightedNormals(const TriangleMesh& mesh) {
+  std::vector<Eigen::Vector3d> normals(mesh.vertices.size(), Eigen::Vector3d::Zero());
+  for (const auto& t : mesh.triangles) {
+    const Eigen::Vector3d n =
+        (mesh.vertices[t[1]] - mesh.vertices[t[0]]).cross(mesh.vertices[t[2]] - mesh.vertices[t[0]]);
+    for (int k = 0; k < 3; ++k) normals[t[k]] += n;
+  }
+  return normals;
+}
+
 // The axis of a surface of revolution about the table's normal, from the seen surface: every
 // normal line of such a surface meets its axis, so the axis' foot on the table is the
 // least-squares intersection of the seen normals' horizontal lines (the sides; the top's normals
@@ -555,12 +567,7 @@ std::optional<std::pair<Eigen::Vector3d, Eigen::Vector3d>> revolutionPlane(const
                                                                            const HypothesisContext& ctx,
                                                                            const Eigen::Vector3d& sensor,
                                                                            double max_rms_ratio) {
-  std::vector<Eigen::Vector3d> normals(partial.vertices.size(), Eigen::Vector3d::Zero());
-  for (const auto& t : partial.triangles) {
-    const Eigen::Vector3d n =
-        (partial.vertices[t[1]] - partial.vertices[t[0]]).cross(partial.vertices[t[2]] - partial.vertices[t[0]]);
-    for (int k = 0; k < 3; ++k) normals[t[k]] += n;
-  }
+  const std::vector<Eigen::Vector3d> normals = areaWeightedNormals(partial);
   std::vector<Eigen::Vector2d> P, N;
   Eigen::Matrix2d A = Eigen::Matrix2d::Zero();
   Eigen::Vector2d b = Eigen::Vector2d::Zero();
@@ -670,12 +677,7 @@ bool refineOnOverlap(const HypothesisContext& ctx, const TriangleMesh& partial,
                      Eigen::Vector3d* x0_best, Eigen::Vector3d* m_best, HypothesisCheck* check_best) {
   const int nv = static_cast<int>(partial.vertices.size());
   if (nv < 10 || !(resolution_m > 0)) return false;
-  std::vector<Eigen::Vector3d> normals(nv, Eigen::Vector3d::Zero());
-  for (const auto& t : partial.triangles) {
-    const Eigen::Vector3d n =
-        (partial.vertices[t[1]] - partial.vertices[t[0]]).cross(partial.vertices[t[2]] - partial.vertices[t[0]]);
-    for (int k = 0; k < 3; ++k) normals[t[k]] += n;
-  }
+  std::vector<Eigen::Vector3d> normals = areaWeightedNormals(partial);
   pcl::PointCloud<pcl::PointXYZ>::Ptr cloud(new pcl::PointCloud<pcl::PointXYZ>);
   std::vector<int> index;  // cloud point -> partial vertex
   for (int i = 0; i < nv; ++i) {
