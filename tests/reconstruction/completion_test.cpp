@@ -661,6 +661,26 @@ double angleToNearest(const Eigen::Vector3d& normal_O, const std::vector<Eigen::
   for (const auto& d : directions) best = std::min(best, std::acos(std::min(1.0, std::abs(n.dot(d.normalized())))));
   return best;
 }
+
+// One box scene completed with two option sets (both completed), and each plane's angle to the
+// nearest of the box's vertical symmetry planes (object frame).
+struct TwoPlanes {
+  CompletionResult a, b;
+  double off_a = 0, off_b = 0;
+};
+TwoPlanes completeTwice(const Scene& s, const CompletionOptions& oa, const CompletionOptions& ob) {
+  const std::vector<Eigen::Vector2d> symmetry{{1, 0}, {0, 1}, {1, 1}, {1, -1}};
+  const CompletionEvidence ev = imageEvidence(s);
+  const Eigen::Isometry3d X_OS = s.scan.X_SO.inverse();
+  TwoPlanes r;
+  r.a = completeBySymmetry(s.partial, s.points, s.seg.plane, Eigen::Vector3d::Zero(), ev, oa);
+  r.b = completeBySymmetry(s.partial, s.points, s.seg.plane, Eigen::Vector3d::Zero(), ev, ob);
+  EXPECT_TRUE(r.a.completed) << r.a.reason;
+  EXPECT_TRUE(r.b.completed) << r.b.reason;
+  r.off_a = angleToNearest(X_OS.linear() * r.a.plane_normal, symmetry);
+  r.off_b = angleToNearest(X_OS.linear() * r.b.plane_normal, symmetry);
+  return r;
+}
 }  // namespace
 
 // Issue 16: a round object's plane from its axis. On views of a cylinder the least-squares
@@ -697,24 +717,17 @@ TEST(Completion, RoundObjectIsMirroredAboutThePlaneThroughItsAxis) {
 // about 7 deg off it.
 TEST(Completion, TurnRefinementFindsTheSymmetryBetweenTheFansPlanes) {
   const Eigen::Vector3d half(0.04, 0.04, 0.06);
-  const std::vector<Eigen::Vector2d> symmetry{{1, 0}, {0, 1}, {1, 1}, {1, -1}};
   for (double azimuth : {0.66, 0.66 + M_PI / 2}) {
     SCOPED_TRACE("azimuth " + std::to_string(azimuth));
     const Scene s = boxScene(half, azimuth);
     ASSERT_EQ(s.seg.objects.size(), 1u);
-    const CompletionEvidence ev = imageEvidence(s);
-    const Eigen::Isometry3d X_OS = s.scan.X_SO.inverse();
     CompletionOptions fan, turned;
     fan.overlap_refinement = false;
     turned.overlap_refinement = false;
     turned.turn_refinement_steps = 4;
-    const CompletionResult a = completeBySymmetry(s.partial, s.points, s.seg.plane, Eigen::Vector3d::Zero(), ev, fan);
-    const CompletionResult b =
-        completeBySymmetry(s.partial, s.points, s.seg.plane, Eigen::Vector3d::Zero(), ev, turned);
-    ASSERT_TRUE(a.completed) << a.reason;
-    ASSERT_TRUE(b.completed) << b.reason;
-    const double off_fan = angleToNearest(X_OS.linear() * a.plane_normal, symmetry);
-    const double off_turned = angleToNearest(X_OS.linear() * b.plane_normal, symmetry);
+    const TwoPlanes r = completeTwice(s, fan, turned);
+    ASSERT_TRUE(r.a.completed && r.b.completed);
+    const double off_fan = r.off_a, off_turned = r.off_b;
     EXPECT_GT(off_fan, 0.09) << off_fan * 180 / M_PI << " deg";
     EXPECT_LT(off_turned, 0.045) << off_turned * 180 / M_PI << " deg";
   }
@@ -728,23 +741,18 @@ TEST(Completion, TurnRefinementFindsTheSymmetryBetweenTheFansPlanes) {
 // seen faces mirror onto hidden ones) and keeps the fan's plane.
 TEST(Completion, OverlapRefinementTurnsThePlaneOntoTheBoxsSymmetry) {
   const Eigen::Vector3d half(0.04, 0.04, 0.06);
-  const std::vector<Eigen::Vector2d> symmetry{{1, 0}, {0, 1}, {1, 1}, {1, -1}};
   for (double azimuth : {0.18, -0.32}) {
     SCOPED_TRACE("azimuth " + std::to_string(azimuth));
     const Scene s = boxScene(half, azimuth);
     ASSERT_EQ(s.seg.objects.size(), 1u);
-    const CompletionEvidence ev = imageEvidence(s);
     const Eigen::Isometry3d X_OS = s.scan.X_SO.inverse();
     CompletionOptions fan, refined;
     fan.overlap_refinement = false;
     fan.model = refined.model = CompletionModel::Stitched;
-    const CompletionResult a = completeBySymmetry(s.partial, s.points, s.seg.plane, Eigen::Vector3d::Zero(), ev, fan);
-    const CompletionResult b =
-        completeBySymmetry(s.partial, s.points, s.seg.plane, Eigen::Vector3d::Zero(), ev, refined);
-    ASSERT_TRUE(a.completed) << a.reason;
-    ASSERT_TRUE(b.completed) << b.reason;
-    const double off_fan = angleToNearest(X_OS.linear() * a.plane_normal, symmetry);
-    const double off_refined = angleToNearest(X_OS.linear() * b.plane_normal, symmetry);
+    const TwoPlanes r = completeTwice(s, fan, refined);
+    ASSERT_TRUE(r.a.completed && r.b.completed);
+    const CompletionResult &a = r.a, &b = r.b;
+    const double off_fan = r.off_a, off_refined = r.off_b;
     EXPECT_GT(off_fan, 0.06) << off_fan * 180 / M_PI << " deg";
     EXPECT_LT(off_refined, 1.0 * M_PI / 180) << off_refined * 180 / M_PI << " deg";
     auto p95 = [&](const CompletionResult& r) {
