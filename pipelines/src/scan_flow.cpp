@@ -244,20 +244,21 @@ PlanResult escalatingPlan(const TriangleMesh& mesh_W, const HandModel& hand, con
     if (dropped) *dropped += static_cast<int>(p.grasps.end() - end);
     p.grasps.erase(end, p.grasps.end());
   };
+  // Each round's grasps are counted once, when the round is judged.
   auto counted = [&](const PlanResult& p) {
     if (!counts) return p.grasps.size();
     return static_cast<std::size_t>(std::count_if(p.grasps.begin(), p.grasps.end(), counts));
   };
   PlanResult plan = planGrasps(mesh_W, hand, options);
   filter(plan);
+  std::size_t have = counted(plan);
   int used = options.num_candidates;
   const std::size_t wanted = static_cast<std::size_t>(std::max(1, min_grasps));
-  for (std::uint64_t round = 1; counted(plan) < wanted && used < max_candidates; ++round) {
+  for (std::uint64_t round = 1; have < wanted && used < max_candidates; ++round) {
     PlannerOptions more = options;
     // Without a counted grasp the total grows 4x. With some, the round draws what the yield so
     // far (counted grasps per candidate) needs for the missing ones, 1.5 times over, at least a
     // quarter of the total and at most 3 times it.
-    const std::size_t have = counted(plan);
     std::int64_t draw = 3LL * used;
     if (have > 0)
       draw = std::clamp<std::int64_t>(
@@ -267,6 +268,7 @@ PlanResult escalatingPlan(const TriangleMesh& mesh_W, const HandModel& hand, con
     more.seed = options.seed + round * 0x9E3779B97F4A7C15ULL;  // a stream apart from the earlier rounds'
     PlanResult next = planGrasps(mesh_W, hand, more);
     filter(next);
+    have += counted(next);
     for (PlannedGrasp& g : next.grasps) g.candidate += used;
     next.grasps.insert(next.grasps.begin(), std::make_move_iterator(plan.grasps.begin()),
                        std::make_move_iterator(plan.grasps.end()));
