@@ -495,10 +495,19 @@ void CollisionWorld::setObject(const TriangleMesh& mesh_W) {
   tree->build(mesh_W);
   impl_->object = tree;
 
-  // Surface samples, at most one per cube of side s (first come first kept: deterministic).
+  // Surface samples, at most one per cube of side s (first come first kept: deterministic). A
+  // surface of area A holds about A / s^2 of them: s grows past 10 mm on a surface so large that
+  // they would outnumber kMaxObjectSamples (they only seed the palm's placement, check() is exact).
   Eigen::AlignedBox3d box;
   for (const auto& v : mesh_W.vertices) box.extend(v);
-  const double s = std::clamp(box.diagonal().norm() / 50.0, 1.5e-3, 1e-2);
+  double area = 0;
+  for (const auto& t : mesh_W.triangles)
+    area +=
+        0.5 *
+        (mesh_W.vertices[t.y()] - mesh_W.vertices[t.x()]).cross(mesh_W.vertices[t.z()] - mesh_W.vertices[t.x()]).norm();
+  constexpr double kMaxObjectSamples = 200000;
+  const double s =
+      std::max(std::clamp(box.diagonal().norm() / 50.0, 1.5e-3, 1e-2), std::sqrt(area / kMaxObjectSamples));
   impl_->sample_spacing = s;
   impl_->samples.clear();
   std::unordered_set<std::uint64_t> taken;

@@ -34,7 +34,7 @@ int runCandidatesExperiment(const ExperimentArgs& a) {
   std::filesystem::create_directories(a.out_dir, ec);
   if (ec || !std::filesystem::is_directory(a.out_dir))
     throw InputError(a.out_dir + ": cannot create output folder (" + ec.message() + ")");
-  const TriangleMesh mesh = loadMesh(a.mesh);
+  const TriangleMesh mesh = loadMeshInMetres(a.mesh, a.plan.mesh_scale);
   const HandModel hand = HandModel::load(a.plan.hand, a.plan.hand_load);
   checkGeneratorOptions(hand, a.plan.planner);
   PlannerOptions po = a.plan.planner;

@@ -118,6 +118,7 @@ json settingsJson(const ManifestItem& item, double timeout_s) {
   if (!s.sensor_pose.empty()) j["sensor_pose"] = s.sensor_pose;
   if (s.generator != Generator::Default) j["generator"] = generatorName(s.generator);
   if (s.contact_model) j["contact_model"] = contactModelName(*s.contact_model);
+  if (s.scale != 1.0) j["scale"] = s.scale;
   if (timeout_s > 0) j["item_timeout_s"] = timeout_s;
   return j;
 }
@@ -486,6 +487,7 @@ ItemRunner defaultItemRunner() {
       o.planner.measure = s.measure;
       o.planner.generator = s.generator;
       o.planner.contact_model = s.contact_model;
+      o.mesh_scale = s.scale;
       o.render_path = picture_path;
       const PlanFlowResult r = runPlanFlow(item.path, o);
       out.status = r.exit_status == 0 ? ItemStatus::Ok : ItemStatus::NoGrasp;
@@ -501,6 +503,7 @@ ItemRunner defaultItemRunner() {
       o.measure = s.measure;
       o.contact_model = s.contact_model;
       o.intrinsics_path = s.intrinsics;
+      o.pcd_scale = s.scale;
       if (!s.sensor_pose.empty()) o.X_WS = loadRigidTransform(s.sensor_pose, "sensor_pose");
       o.generator = s.generator;
       const ScanFlowResult r = runScanFlow(item.path, o, work_dir);

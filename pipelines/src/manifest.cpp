@@ -22,9 +22,9 @@ namespace fs = std::filesystem;
 namespace raygrasp {
 namespace {
 
-const std::set<std::string> kSettingKeys = {"hand",          "candidates",   "seed",       "measure",
-                                            "friction",      "render",       "intrinsics", "generator",
-                                            "contact_model", "item_timeout", "sensor_pose"};
+const std::set<std::string> kSettingKeys = {"hand",          "candidates",   "seed",        "measure",
+                                            "friction",      "render",       "intrinsics",  "generator",
+                                            "contact_model", "item_timeout", "sensor_pose", "scale"};
 
 struct Ctx {
   std::string source;    // manifest name for messages
@@ -168,6 +168,8 @@ bool applySetting(const Ctx& c, ItemSettings& s, const std::string& key, const Y
     s.intrinsics = c.resolve(scalarString(c, v, where, key));
   } else if (key == "sensor_pose") {
     s.sensor_pose = c.resolve(scalarString(c, v, where, key));
+  } else if (key == "scale") {
+    s.scale = scalarDouble(c, v, where, key);  // metres per unit
   } else if (key == "item_timeout") {
     s.item_timeout_s = scalarDouble(c, v, where, key);
     if (!(s.item_timeout_s <= 1e6))

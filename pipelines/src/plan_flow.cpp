@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <cstdio>
 #include <sstream>
 
 #include "cli_checks.hpp"
@@ -256,8 +257,28 @@ std::vector<RenderGrasp> renderGraspsOf(const std::vector<PlannedGrasp>& grasps,
   return out;
 }
 
-PlanFlowResult runPlanFlow(const std::string& mesh_path, const PlanFlowOptions& options) {
+TriangleMesh loadMeshInMetres(const std::string& mesh_path, double mesh_scale) {
+  if (!(mesh_scale > 0) || !std::isfinite(mesh_scale))
+    throw InputError("--mesh-scale must be a finite number > 0 (metres per unit), found " + std::to_string(mesh_scale));
   TriangleMesh mesh = loadMesh(mesh_path);
+  if (mesh_scale != 1.0)
+    for (Eigen::Vector3d& v : mesh.vertices) v *= mesh_scale;
+  Eigen::AlignedBox3d box;
+  for (const Eigen::Vector3d& v : mesh.vertices) box.extend(v);
+  const double diagonal_m = box.isEmpty() ? 0.0 : box.diagonal().norm();
+  if (diagonal_m > kMaxMeshDiagonal_m) {
+    char size[64];
+    std::snprintf(size, sizeof size, "%.4g", diagonal_m);
+    throw InputError(mesh_path + ": the mesh is " + size +
+                     " m across (bounding-box diagonal), larger than any object a hand grasps; raygrasp reads "
+                     "metres: for a mesh in millimetres pass --mesh-scale 0.001");
+  }
+  return mesh;
+}
+
+PlanFlowResult runPlanFlow(const std::string& mesh_path, const PlanFlowOptions& options) {
+  // Scaled before the repair, whose tolerances are in metres.
+  TriangleMesh mesh = loadMeshInMetres(mesh_path, options.mesh_scale);
   const MeshRepairReport repair = repairMesh(mesh, mesh_path);
   return runPlanFlowOnMesh(mesh, mesh_path, options, &repair);
 }
@@ -270,6 +291,10 @@ void addPlanFlowOptions(CLI::App& app, PlanFlowOptions& o) {
                  "folder holding ROS packages, for the package:// meshes of a hand's URDF (repeatable; searched "
                  "before ROS_PACKAGE_PATH)");
   addRobotGraspOptions(app, o.robot, false);
+  app.add_option("--mesh-scale", o.mesh_scale,
+                 "metres per unit of the mesh file's coordinates (0.001: a CAD export in millimetres); outputs are "
+                 "in metres")
+      ->capture_default_str();
   app.add_option("--candidates", o.planner.num_candidates, "number of grasp candidates n (best of n)")
       ->capture_default_str()
       ->check(cli::countIn(1, 10000000));

@@ -562,12 +562,13 @@ std::vector<Eigen::Vector3d> areaWeightedNormals(const TriangleMesh& mesh) {
 // (the smaller eigenvalue of the normal-equation matrix at least a fifth of the count: a box's
 // faces give parallel lines that meet nowhere). Such an object is symmetric about every vertical
 // plane through its axis; the one facing the sensor mirrors the seen half onto the unseen back.
-// Returns the plane (point on the axis, unit normal along the horizontal view of the axis).
+// `normals`: areaWeightedNormals(partial). Returns the plane (point on the axis, unit normal along
+// the horizontal view of the axis).
 std::optional<std::pair<Eigen::Vector3d, Eigen::Vector3d>> revolutionPlane(const TriangleMesh& partial,
+                                                                           const std::vector<Eigen::Vector3d>& normals,
                                                                            const HypothesisContext& ctx,
                                                                            const Eigen::Vector3d& sensor,
                                                                            double max_rms_ratio) {
-  const std::vector<Eigen::Vector3d> normals = areaWeightedNormals(partial);
   std::vector<Eigen::Vector2d> P, N;
   Eigen::Matrix2d A = Eigen::Matrix2d::Zero();
   Eigen::Vector2d b = Eigen::Vector2d::Zero();
@@ -671,13 +672,13 @@ namespace {
 // the overlap leaves undetermined (a side face constrains the turn, not the offset) keeps its
 // value (pseudo-inverse). Taken only when the hypothesis still passes its checks, the overlap's
 // RMS distance drops and no more mirrored points fall in seen free space (at two mesh edges, the
-// position refinement's tolerance). Returns whether the plane moved.
-bool refineOnOverlap(const HypothesisContext& ctx, const TriangleMesh& partial,
+// position refinement's tolerance). `normals`: areaWeightedNormals(partial), normalised here.
+// Returns whether the plane moved.
+bool refineOnOverlap(const HypothesisContext& ctx, const TriangleMesh& partial, std::vector<Eigen::Vector3d> normals,
                      const std::vector<Eigen::Vector3d>& sample, const CompletionOptions& opt, double resolution_m,
                      Eigen::Vector3d* x0_best, Eigen::Vector3d* m_best, HypothesisCheck* check_best) {
   const int nv = static_cast<int>(partial.vertices.size());
   if (nv < 10 || !(resolution_m > 0)) return false;
-  std::vector<Eigen::Vector3d> normals = areaWeightedNormals(partial);
   pcl::PointCloud<pcl::PointXYZ>::Ptr cloud(new pcl::PointCloud<pcl::PointXYZ>);
   std::vector<int> index;  // cloud point -> partial vertex
   for (int i = 0; i < nv; ++i) {
@@ -877,8 +878,11 @@ CompletionResult completeBySymmetry(const TriangleMesh& partial, const std::vect
   // A round object's axis, found from its seen normals, places the plane directly, and wins when
   // it survives the checks; its position is not refined by free space, whose score at the scan's
   // resolution moves it about 1 mm off an exact cylinder's axis (completion_test).
+  // The seen surface's area-weighted vertex normals (not normalised), for the axis search and
+  // the overlap refinement.
+  const std::vector<Eigen::Vector3d> normals = areaWeightedNormals(partial);
   if (opt.revolution_max_rms > 0)
-    if (const auto axis = revolutionPlane(partial, ctx, sensor_origin, opt.revolution_max_rms)) {
+    if (const auto axis = revolutionPlane(partial, normals, ctx, sensor_origin, opt.revolution_max_rms)) {
       ++res.hypotheses;
       const HypothesisCheck c = ctx.check(sample, axis->first, axis->second);
       if (!c.accepted) countRejection(c);
@@ -929,7 +933,7 @@ CompletionResult completeBySymmetry(const TriangleMesh& partial, const std::vect
     }
   }
   if (opt.overlap_refinement && !from_axis)
-    refineOnOverlap(ctx, partial, sample, opt, res.resolution_m, &best_x0, &best_m, &best_check);
+    refineOnOverlap(ctx, partial, normals, sample, opt, res.resolution_m, &best_x0, &best_m, &best_check);
   res.violation = best_check.free_space_fraction;
   res.plane_point = best_x0;
   res.plane_normal = best_m;

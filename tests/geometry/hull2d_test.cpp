@@ -87,7 +87,9 @@ TEST(Hull2d, InsideConvexPolygonAgainstTheUnitSquare) {
     // How far q lies outside the square's farthest edge line (<= 0: inside).
     const double outside = std::max({-q.x(), q.x() - 1, -q.y(), q.y() - 1});
     EXPECT_EQ(insideConvexPolygon(square, q, 0.0), outside <= 0) << q.transpose();
-    if (std::abs(outside - 0.1) > 1e-9) EXPECT_EQ(insideConvexPolygon(square, q, 0.1), outside <= 0.1) << q.transpose();
+    if (std::abs(outside - 0.1) > 1e-9) {
+      EXPECT_EQ(insideConvexPolygon(square, q, 0.1), outside <= 0.1) << q.transpose();
+    }
   }
   EXPECT_FALSE(insideConvexPolygon({{0, 0}, {1, 0}}, {0.5, 0}, 1.0));
 }

@@ -381,7 +381,9 @@ void expectPosedGraspsValid(const TriangleMesh& mesh, const HandModel& hand, con
         // A power grasp's link or palm contact: that link is within 1 mm of the contact point.
         ASSERT_GE(f, -1);
         ASSERT_LT(f, hand.numFingers());
-        if (f < 0) EXPECT_EQ(j + 1, g.contacts.size()) << "the palm contact comes last";
+        if (f < 0) {
+          EXPECT_EQ(j + 1, g.contacts.size()) << "the palm contact comes last";
+        }
         double nearest = 1e9;
         const fcl::Sphered point(1e-9);
         for (const HandShape& s : posedHandShapes(hand, pose)) {
@@ -871,7 +873,9 @@ TEST(Planner, LeaningThreeFingerHoldsA40mmCylinderInAPowerGrasp) {
     EXPECT_TRUE(g.quality.force_closure);
     EXPECT_TRUE(forceClosureBySampling(g, o.friction, /*circumscribed=*/true)) << g.quality.summary();
     // A grasp with a clear margin holds within the inscribed pyramids too.
-    if (g.quality.lower > 0.01) EXPECT_TRUE(forceClosureBySampling(g, o.friction)) << g.quality.summary();
+    if (g.quality.lower > 0.01) {
+      EXPECT_TRUE(forceClosureBySampling(g, o.friction)) << g.quality.summary();
+    }
     bool link = false;
     for (const PlannedContact& pc : g.contacts) {
       const Eigen::Vector3d& x = pc.contact.position;

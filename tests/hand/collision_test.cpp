@@ -513,3 +513,26 @@ TEST(Collision, FrankaGraspOnACube) {
   EXPECT_TRUE(r.collision);
   EXPECT_EQ(r.first_pair, "panda_hand vs object");
 }
+
+// The palm-seeding samples: one per cube of the spacing, the spacing the bounding-box diagonal /
+// 50 on a graspable object; on a surface of square metres (a mesh read in the wrong units) the
+// spacing widens so that the count stays bounded instead of growing with the area.
+TEST(Collision, ObjectSamplesStayBoundedOnHugeSurfaces) {
+  CollisionWorld small;
+  const double half = 0.03;  // a 6 cm cube: diagonal 6 sqrt(3) cm, spacing 2.08 mm
+  small.setObject(raygrasp::makeBoxMesh(Eigen::Vector3d::Constant(half)));
+  EXPECT_NEAR(small.objectSampleSpacing_m(), 2 * half * std::sqrt(3.0) / 50.0, 1e-12);
+  // A face of side 6 cm holds (60 / 2.08)^2 ~ 830 cubes of the spacing; six faces ~5,000.
+  EXPECT_GT(small.objectSamples_W().size(), 2000u);
+  EXPECT_LT(small.objectSamples_W().size(), 8000u);
+
+  CollisionWorld huge;
+  const double big = 30.0;  // a 60 m cube: 21,600 m^2 of surface
+  huge.setObject(raygrasp::makeBoxMesh(Eigen::Vector3d::Constant(big)));
+  const double area = 6 * (2 * big) * (2 * big);
+  EXPECT_NEAR(huge.objectSampleSpacing_m(), std::sqrt(area / 200000.0), 1e-9);
+  // At most one sample per cube of the spacing: ~200,000 on the surface (edges and corners
+  // share cubes, a face's grid can straddle one extra row).
+  EXPECT_LT(huge.objectSamples_W().size(), 260000u);
+  EXPECT_GT(huge.objectSamples_W().size(), 100000u);
+}

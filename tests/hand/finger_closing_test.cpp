@@ -210,7 +210,9 @@ TEST(FingerClosing, ApproachDistanceIsTheGapBetweenTheLowestHandPointAndTheTable
   scene.support_W = Plane{Eigen::Vector3d::UnitZ(), 0.05};
   EXPECT_NEAR(approachDistance(hand, X, open, -Eigen::Vector3d::UnitZ(), scene, 1.0), lowest - 0.05, 1e-9);
   // Nothing within reach: infinite.
-  EXPECT_TRUE(std::isinf(approachDistance(hand, X, open, Eigen::Vector3d::UnitZ(), ClosingScene{&caster}, 1.0)));
+  ClosingScene noSupport;
+  noSupport.object = &caster;
+  EXPECT_TRUE(std::isinf(approachDistance(hand, X, open, Eigen::Vector3d::UnitZ(), noSupport, 1.0)));
 }
 
 // A link given as a mesh sweeps its front too: the Franka Hand's body (its collision STL) moving
@@ -295,7 +297,9 @@ TEST(FingerClosing, ApproachFrontPlacedPerPoseEqualsSamplingInThePose) {
       const double d_b = approachDistance(front, X, a_W, scene, 1.0, nullptr, &obj_b, &hit_b);
       SCOPED_TRACE(name + " trial " + std::to_string(trial));
       EXPECT_NEAR(d_a, d_b, 1e-9);
-      if (std::isfinite(obj_a) || std::isfinite(obj_b)) EXPECT_NEAR(obj_a, obj_b, 1e-9);
+      if (std::isfinite(obj_a) || std::isfinite(obj_b)) {
+        EXPECT_NEAR(obj_a, obj_b, 1e-9);
+      }
       EXPECT_EQ(hit_a.triangle, hit_b.triangle);
       EXPECT_EQ(hit_a.link, hit_b.link);
       finite += std::isfinite(obj_a) ? 1 : 0;

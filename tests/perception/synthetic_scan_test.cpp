@@ -212,8 +212,11 @@ TEST(SyntheticScene, PlacedObjectsDoNotInterpenetrateAndStayInTheRegion) {
         EXPECT_GT(zmin, 0.01) << "seed " << seed;
       else
         EXPECT_NEAR(zmin, 0.0, 1e-9) << "seed " << seed << " object " << i;
-      for (std::size_t j = 0; j < w.size(); ++j)
-        if (i != j) EXPECT_FALSE(interpenetrate(w[i], w[j])) << "seed " << seed << ": " << i << " and " << j;
+      for (std::size_t j = 0; j < w.size(); ++j) {
+        if (i != j) {
+          EXPECT_FALSE(interpenetrate(w[i], w[j])) << "seed " << seed << ": " << i << " and " << j;
+        }
+      }
     }
   }
 }

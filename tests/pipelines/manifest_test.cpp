@@ -219,3 +219,16 @@ TEST(Manifest, SensorPoseAsDefaultAndPerItem) {
   EXPECT_EQ(parseManifest("items:\n  - {id: a, scan: a.pcd}\n", "p.yaml", "/d").items[0].settings.sensor_pose, "");
   expectError("items:\n  - {id: a, scan: a.pcd, sensor_pose: [1, 2]}\n", {"item 0 (id 'a')", "'sensor_pose'"});
 }
+
+TEST(Manifest, ScaleAsDefaultAndPerItem) {
+  const Manifest m = parseManifest(
+      "scale: 0.001\nitems:\n  - {id: a, mesh: a_mm.obj}\n"
+      "  - {id: b, scan: b.pcd, scale: 1}\n",
+      "t.yaml", "/d");
+  EXPECT_DOUBLE_EQ(m.items[0].settings.scale, 0.001);
+  EXPECT_DOUBLE_EQ(m.items[1].settings.scale, 1.0);
+  EXPECT_DOUBLE_EQ(parseManifest("items:\n  - {id: a, mesh: a.obj}\n", "t.yaml", "/d").items[0].settings.scale, 1.0);
+  expectError("items:\n  - {id: a, mesh: a.obj, scale: 0}\n", {"item 0 (id 'a')", "'scale'"});
+  expectError("items:\n  - {id: a, mesh: a.obj, scale: -0.001}\n", {"'scale'"});
+  expectError("scale: mm\nitems:\n  - {id: a, mesh: a.obj}\n", {":1:", "'scale'", "'mm'"});
+}

@@ -145,7 +145,9 @@ TEST_F(PlanCli, PowerGraspContactsNameTheirLinks) {
     for (std::size_t i = 0; i < g["contacts"].size(); ++i) {
       const int finger = g["fingers"][i].get<int>();
       EXPECT_GE(finger, -1);
-      if (finger == -1) EXPECT_TRUE(g["contacts"][i].contains("link"));
+      if (finger == -1) {
+        EXPECT_TRUE(g["contacts"][i].contains("link"));
+      }
       if (g["contacts"][i].contains("link")) {
         EXPECT_FALSE(g["contacts"][i]["link"].get<std::string>().empty());
         ++linked;
@@ -175,11 +177,47 @@ TEST_F(PlanCli, BadInputExitsTwoWithOneLine) {
   EXPECT_FALSE(fs::exists(path("o.json")));
 }
 
+// A mesh in millimetres (a CAD export): refused with one line naming the file and the hint,
+// nothing written; with --mesh-scale 0.001 planned in metres.
+TEST_F(PlanCli, MeshInMillimetresIsRefusedWithTheHintAndPlannedWithMeshScale) {
+  raygrasp::TriangleMesh mm = raygrasp::makeIcosphereMesh(0.04, 3);
+  for (Eigen::Vector3d& v : mm.vertices) v *= 1000.0;
+  const std::string mm_path = path("sphere_mm.ply");
+  raygrasp::writePly(mm_path, mm);
+  auto r = runCli({"plan", mm_path, "--out", path("refused.json")});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  EXPECT_NE(r.err.find(mm_path), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("--mesh-scale 0.001"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(path("refused.json")));
+
+  // The file's float coordinates times 0.001 are not bit for bit the sphere's in metres, so the
+  // candidates differ: the grasps must lie on the 40 mm sphere, in metres.
+  r = runCli({"plan", mm_path, "--mesh-scale", "0.001", "--no-collision", "--support", "none", "--candidates", "20"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const json j = json::parse(r.out);
+  ASSERT_FALSE(j["grasps"].empty());
+  for (const json& g : j["grasps"]) {
+    EXPECT_GT(g["quality"]["value"].get<double>(), 0.0);
+    for (const json& c : g["contacts"]) {
+      const Eigen::Vector3d p(c["position"][0].get<double>(), c["position"][1].get<double>(),
+                              c["position"][2].get<double>());
+      EXPECT_NEAR(p.norm(), 0.04, 0.001) << p.transpose();
+    }
+  }
+
+  for (const char* bad : {"0", "-1", "nan"}) {
+    r = runCli({"plan", sphere(), "--mesh-scale", bad});
+    EXPECT_EQ(r.exit_code, 2) << bad;
+    EXPECT_NE(r.err.find("--mesh-scale"), std::string::npos) << r.err;
+  }
+}
+
 TEST_F(PlanCli, HelpDescribesTheOptions) {
   const auto r = runCli({"plan", "--help"});
   EXPECT_EQ(r.exit_code, 0);
   for (const char* opt : {"--candidates", "--seed", "--threads", "--measure", "--support", "--friction", "--render",
-                          "--generator", "--preshape"})
+                          "--generator", "--preshape", "--mesh-scale"})
     EXPECT_NE(r.out.find(opt), std::string::npos) << opt;
 }
 

@@ -83,7 +83,9 @@ TEST(SurfaceFit, RidgeGivesANormalBetweenTheFacesAndATiltGrowingWithTheirAngle) 
     ASSERT_TRUE(f.valid);
     EXPECT_LT(angle(f.normal, Eigen::Vector3d::UnitZ()), 0.5 * slope) << slope;
     EXPECT_LT(std::abs(f.normal.y()), 0.01) << slope;
-    if (slope < 0.5) EXPECT_LT(angle(f.normal, Eigen::Vector3d::UnitZ()), 1.0 * M_PI / 180) << slope;
+    if (slope < 0.5) {
+      EXPECT_LT(angle(f.normal, Eigen::Vector3d::UnitZ()), 1.0 * M_PI / 180) << slope;
+    }
     EXPECT_GT(f.rms_m, 0.02 * kPad * std::tan(slope)) << slope;
     EXPECT_GT(f.tilt_rad, last_tilt) << slope;
     last_tilt = f.tilt_rad;

@@ -63,7 +63,8 @@ class CollisionWorld {
   /// cube of objectSampleSpacing_m(). poseFromContacts uses them to keep the palm out of the
   /// object before the exact check.
   const std::vector<Eigen::Vector3d>& objectSamples_W() const;
-  /// The sample spacing: the object's bounding-box diagonal / 50, clamped to [1.5 mm, 10 mm].
+  /// The sample spacing: the object's bounding-box diagonal / 50, clamped to [1.5 mm, 10 mm], and
+  /// at least sqrt(surface area / 200,000) (a bounded count on a surface of square metres).
   double objectSampleSpacing_m() const;
 
  private:

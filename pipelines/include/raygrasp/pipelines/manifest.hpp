@@ -43,6 +43,9 @@ struct ItemSettings {
   /// else empty: the PCD's VIEWPOINT.
   std::string sensor_pose;
   Generator generator = Generator::Default;  ///< PlannerOptions::generator (key `generator`)
+  /// Metres per unit of the item file's coordinates (key `scale`): a mesh's (`plan --mesh-scale`)
+  /// or a PCD/PLY scan's (`scan --scan-scale`); finite, > 0.
+  double scale = 1.0;
   /// Wall-time limit of the item in seconds (key `item_timeout`); 0: none here, the run's
   /// `--item-timeout` applies. An item over it is stopped and recorded as failed.
   double item_timeout_s = 0.0;

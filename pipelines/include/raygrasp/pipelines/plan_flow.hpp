@@ -27,6 +27,9 @@ struct PlanFlowOptions {
   std::string scene_ply_path;  ///< PLY scene (object + hands + contacts + cones); empty: none
   HandLoadOptions hand_load;   ///< where a hand file's meshes are found (--package-path)
   RobotGraspOptions robot;     ///< the moveit_msgs/Grasp fields of each grasp (--frame-id)
+  /// Metres per unit of the mesh file's coordinates (--mesh-scale; 0.001: a CAD export in
+  /// millimetres). The mesh is scaled on load; every output is in metres.
+  double mesh_scale = 1.0;
 
   /// "q1" | "q2" (case-insensitive); InputError otherwise.
   void setMeasure(const std::string& name);
@@ -54,7 +57,16 @@ struct PlanFlowResult {
   nlohmann::json output;
 };
 
-/// Loads `mesh_path` (InputError naming it if broken), repairs it when it is not closed and
+/// Largest object a mesh may describe (bounding-box diagonal after mesh_scale): no hand grasps
+/// anything near this size, and a mesh past it is almost always in millimetres.
+constexpr double kMaxMeshDiagonal_m = 10.0;
+
+/// loadMesh, its vertices times `mesh_scale` (metres per unit). InputError on a scale that is not
+/// finite and > 0, or when the bounding-box diagonal exceeds kMaxMeshDiagonal_m (the message names
+/// the file and --mesh-scale).
+TriangleMesh loadMeshInMetres(const std::string& mesh_path, double mesh_scale);
+
+/// Loads `mesh_path` (loadMeshInMetres with options.mesh_scale), repairs it when it is not closed and
 /// consistently wound (repairMesh; reported under "mesh_repair"), plans and writes the outputs that
 /// `options` names. Throws InputError on bad options, unknown hand, or unwritable outputs.
 PlanFlowResult runPlanFlow(const std::string& mesh_path, const PlanFlowOptions& options);
