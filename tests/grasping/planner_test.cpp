@@ -426,15 +426,7 @@ TEST_P(EveryGenerator, EveryBuiltinHandGraspsASphereAndABoxWithoutPenetration) {
       const PlanResult r = planGrasps(*mesh, hand, o);
       expectCountsAddUp(r);
       expectPosedGraspsValid(*mesh, hand, r);
-      // dlr4's three fingers sit in a row opposite the thumb and abduct +-30 deg: a pad can face
-      // at most ~66 deg away from the thumb-finger plane, past its 60 deg pad-angle limit, so the
-      // sphere's perpendicular contacts 3/4 (§5: 90..120 deg from the thumb) are rarely
-      // reachable (3 of 300 candidates, seed 1). Every other pairing must find grasps.
-      if (GetParam() == Generator::Contacts && name == "dlr4" && mesh == &sphere) {
-        EXPECT_EQ(r.stats.reach + r.stats.collision + r.stats.spread + r.stats.accepted, r.stats.candidates)
-            << r.summary();
-        continue;
-      }
+      // Every pairing must find grasps.
       EXPECT_GT(r.stats.accepted, 0) << r.summary();
       // The antipodal generator accepts far more than the §5 contacts.
       if (GetParam() == Generator::Default && name == "parallel_jaw") {

@@ -302,7 +302,7 @@ TEST(HandModel, PreshapesAreWithinTheLimitsAndClosingMovesThePadsInwards) {
     }
   }
   const HandModel dlr4 = HandModel::load("dlr4");
-  EXPECT_EQ(dlr4.preshapeNames(), (std::vector<std::string>{"cylindrical", "spherical", "tripod", "pinch"}));
+  EXPECT_EQ(dlr4.preshapeNames(), (std::vector<std::string>{"cylindrical", "spherical", "tripod", "pinch", "wide"}));
   EXPECT_EQ(HandModel::load("three_finger").preshapeNames(),
             (std::vector<std::string>{"cylindrical", "spherical", "pinch", "wide", "tip"}));
   EXPECT_FALSE(std::isfinite(dlr4.closingJoints(0)[0]));  // abduction keeps its preshape value

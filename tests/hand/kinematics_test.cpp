@@ -29,7 +29,7 @@ FingertipTarget contactOf(const HandModel& h, const raygrasp::PadFrame& pf) {
 }  // namespace
 
 TEST(Kinematics, Dlr4MatchesPlanarFormula) {
-  // Index finger, no abduction: a planar 3-link chain (55/25/20 mm to the pad centre) flexing
+  // Index finger, no abduction: a planar 3-link chain (75/40/30 mm to the pad centre) flexing
   // about -y from the base at (0.03, -0.035, 0.01); distal angle = middle angle.
   const HandModel h = HandModel::builtin("dlr4");
   for (double t1 : {0.0, 0.3, 1.2}) {
@@ -39,7 +39,7 @@ TEST(Kinematics, Dlr4MatchesPlanarFormula) {
       const auto pf = raygrasp::fingertipFK(h, 1, q);
       auto dir = [](double a) { return Eigen::Vector3d(-std::sin(a), 0.0, std::cos(a)); };
       const Eigen::Vector3d p =
-          Eigen::Vector3d(0.03, -0.035, 0.01) + 0.055 * dir(t1) + 0.025 * dir(t1 + t2) + 0.020 * dir(t1 + 2 * t2);
+          Eigen::Vector3d(0.03, -0.035, 0.01) + 0.075 * dir(t1) + 0.040 * dir(t1 + t2) + 0.030 * dir(t1 + 2 * t2);
       EXPECT_LT((pf.p_H - p).norm(), 1e-12);
       // Pad normal: 45 deg between the palmar side (-x) and the finger direction, rotated.
       const double a = t1 + 2 * t2;
@@ -49,8 +49,52 @@ TEST(Kinematics, Dlr4MatchesPlanarFormula) {
   }
   // The thumb is mirrored (rotated by pi about z): at zero it faces +x.
   const auto thumb = raygrasp::fingertipFK(h, 0, Eigen::Vector3d(0, 0, 0));
-  EXPECT_LT((thumb.p_H - Eigen::Vector3d(-0.04, 0, 0.11)).norm(), 1e-12);
+  EXPECT_LT((thumb.p_H - Eigen::Vector3d(-0.04, 0, 0.155)).norm(), 1e-12);
   EXPECT_LT((thumb.n_H - Eigen::Vector3d(1, 0, 1).normalized()).norm(), 1e-12);
+}
+
+TEST(Kinematics, Dlr4MatchesTheDlrHandIIDataSheet) {
+  // DLR's data sheet of the DLR Hand II: links proximal 75, medial 40, distal 40 mm; abduction
+  // +-37 deg, proximal extension / flexion -55 / 75 deg, medial and distal -20 / 105 deg, the
+  // distal joint coupled 1:1 to the medial one. The pad (radius r) is centred r short of the
+  // distal link's end, so a straight finger reaches 75 + 40 + 40 mm from its base to the pad's
+  // far side. Checked by forward kinematics from the joint limits and link poses the model gives.
+  const HandModel h = HandModel::builtin("dlr4");
+  const double deg = M_PI / 180.0;
+  for (int f = 0; f < h.numFingers(); ++f) {
+    SCOPED_TRACE(h.fingerName(f));
+    ASSERT_EQ(h.fingerDofs(f), 3);
+    const Eigen::Vector3d lower(-37 * deg, -55 * deg, -20 * deg), upper(37 * deg, 75 * deg, 105 * deg);
+    for (int d = 0; d < 3; ++d) {
+      EXPECT_NEAR(h.jointLower(f)[d], lower[d], 1e-4) << d;
+      EXPECT_NEAR(h.jointUpper(f)[d], upper[d], 1e-4) << d;
+    }
+    // Straight finger: base (the abduction / proximal joint) to pad centre, and on to its far side.
+    std::vector<Eigen::VectorXd> q;
+    for (int g = 0; g < h.numFingers(); ++g) q.push_back(Eigen::Vector3d::Zero());
+    Eigen::Isometry3d base, medial, distal;
+    const std::string name = h.fingerName(f);
+    for (const auto& [link, X] : raygrasp::linkPoses_H(h, q)) {
+      if (link == name + "_proximal") base = X;
+      if (link == name + "_middle") medial = X;
+      if (link == name + "_distal") distal = X;
+    }
+    const auto pf = raygrasp::fingertipFK(h, f, q[f]);
+    const Eigen::Vector3d along = base.linear().col(2);  // the straight finger's direction
+    EXPECT_NEAR((medial.translation() - base.translation()).norm(), 0.075, 1e-9);
+    EXPECT_NEAR((distal.translation() - medial.translation()).norm(), 0.040, 1e-9);
+    EXPECT_NEAR((pf.p_H - base.translation()).norm(), 0.075 + 0.040 + 0.040 - h.padRadius_m(), 1e-3);
+    EXPECT_NEAR((pf.p_H - base.translation()).dot(along) + h.padRadius_m(), 0.155, 1e-3);
+    // The distal joint follows the medial one 1:1, also at the limits.
+    for (double m : {-20 * deg, 105 * deg}) {
+      q[f] = Eigen::Vector3d(0.0, 0.0, m);
+      for (const auto& [link, X] : raygrasp::linkPoses_H(h, q)) {
+        if (link == name + "_middle") medial = X;
+        if (link == name + "_distal") distal = X;
+      }
+      EXPECT_NEAR(Eigen::AngleAxisd((medial.linear().transpose() * distal.linear()).eval()).angle(), std::abs(m), 1e-9);
+    }
+  }
 }
 
 TEST(Kinematics, ParallelJawStroke) {
