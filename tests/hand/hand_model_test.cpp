@@ -278,7 +278,7 @@ TEST(HandModel, PreshapesAreWithinTheLimitsAndClosingMovesThePadsInwards) {
       pose.reachable = true;
       pose.joint_angles = q;
       EXPECT_FALSE(raygrasp::CollisionWorld().check(hand, pose).collision) << p;
-      const bool check_closing = p == names.front() && p != "pinch";
+      const bool check_closing = (p == names.front() || p == "wide") && p != "pinch";
       ASSERT_EQ(static_cast<int>(q.size()), hand.numFingers());
       for (int f = 0; f < hand.numFingers(); ++f) {
         EXPECT_TRUE((q[f].array() >= hand.jointLower(f).array()).all()) << p;
@@ -286,7 +286,7 @@ TEST(HandModel, PreshapesAreWithinTheLimitsAndClosingMovesThePadsInwards) {
         const Eigen::VectorXd close = hand.closingJoints(f);
         ASSERT_TRUE(close.array().isFinite().any());
         if (!check_closing) continue;
-        // From the first (widest) preshape, closing starts by bringing the pad nearer the
+        // From the first preshape and from a wide one, closing starts by bringing the pad nearer the
         // approach axis through the pads' centroid.
         Eigen::VectorXd q1 = q[f];
         for (Eigen::Index d = 0; d < q1.size(); ++d)

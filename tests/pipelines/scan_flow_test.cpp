@@ -19,14 +19,14 @@
 using namespace raygrasp;
 
 // The figures of the hands' YAML files: the jaw's pads 8 mm, its stroke 80 mm; dlr4's largest
-// spread 190 mm.
+// spread, sampled from its kinematics, ~360 mm.
 TEST(ScanFlow, PlanningShellIsThePadAroundASeenSurfaceAndTheOpenHandAroundACompletedModel) {
   const HandModel jaw = HandModel::load("parallel_jaw");
   EXPECT_NEAR(planningShell_m(jaw, false, 0.005), 0.008 + 0.005, 1e-12);
   EXPECT_NEAR(planningShell_m(jaw, true, 0.005), 0.5 * 0.08 + 0.008 + 0.005, 1e-12);
   const HandModel dlr4 = HandModel::load("dlr4");
   EXPECT_NEAR(planningShell_m(dlr4, false, 0.005), dlr4.padRadius_m() + 0.005, 1e-12);
-  EXPECT_DOUBLE_EQ(planningShell_m(dlr4, true, 0.005), kMaxPlanningShell_m);  // 95 mm + pad + cell, capped
+  EXPECT_DOUBLE_EQ(planningShell_m(dlr4, true, 0.005), kMaxPlanningShell_m);  // ~180 mm + pad + cell, capped
 }
 
 // A 30 cm cube: wider than the jaw's 80 mm stroke every way, so no candidate becomes a grasp.
