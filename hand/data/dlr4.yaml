@@ -8,12 +8,13 @@
 # M. Grebenstein, H. Liu, G. Hirzinger, "DLR-Hand II: Next Generation of a Dextrous Robot Hand",
 # ICRA 2001. The URDF takes the links and ranges as printed. The proximal joint's 55 deg of
 # extension is more than a human finger's base joint allows, but its whole range (130 deg) is
-# no wider than the medial joint's (125 deg) and no other source gives another, so it is used as
-# printed (of the preshapes below only "wide" uses it). Not from the data sheet: the pad (a
-# 10 mm sphere centred 30 mm along the distal link, so it ends at the link's end), the links'
-# collision cylinders (8 mm radius), and the palm layout (a 100 x 130 mm plate; thumb opposing
-# three fingers spaced 35 mm, their bases 70 mm from the thumb's), round figures chosen for
-# raygrasp. The palm's extra DoF is not modelled: the thumb stays fixed opposite the fingers.
+# close to the medial joint's (125 deg) and no other source gives another, so it is used as
+# printed (of the preshapes below only "wide" extends a base joint past 10 deg). Not from the
+# data sheet: the pad (a 10 mm sphere centred 30 mm along the distal link, so it ends at the
+# link's end), the links' collision cylinders (8 mm radius), and the palm layout (a 100 x 130 mm
+# plate; thumb opposing three fingers spaced 35 mm, their bases 70 mm from the thumb's), round
+# figures chosen for raygrasp. The palm's extra DoF is not modelled: the thumb stays fixed
+# opposite the fingers.
 name: dlr4
 urdf: dlr4.urdf
 palm_link: palm
