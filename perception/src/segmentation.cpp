@@ -417,19 +417,20 @@ bool occludedBy(const Cloud& cloud_S, const std::vector<int>& owner, const std::
 constexpr int kLowerEdgeReachPx = 10;
 
 struct LowerEdge {
-  std::size_t on_b = 0, on_table = 0;
+  std::size_t on_b = 0, on_table = 0, on_other = 0;  ///< on_other: a segment other than a and b
 };
 
 // What the lower edge of segment `a` borders in the organized image (issue 16). From each pixel of
 // `a` whose neighbour one pixel "down" (the image direction of -plane normal at that point, by the
 // pinhole `cam`) is outside `a`, the first measured pixel in that direction outside `a` (dropouts,
 // the shadow a depth camera leaves beside an edge, walked through up to `reach_px` pixels): in
-// segment `b`, in the table band (below `table_height`) or something else. Where the lower edge
-// borders the table band, the unseen space behind it (along the camera's rays past `a`'s lowest
-// seen points) reaches the table: an object whose bottom turns away from the camera (a can or a
-// banana lying on the table, seen from above) shows its lowest point centimetres above the table
-// and stands there out of sight. A handle or a collar hangs on its body: its lower edge borders
-// the body.
+// segment `b`, in another segment, in the table band (below `table_height`) or something else.
+// Where the lower edge borders the table band, the unseen space behind it (along the camera's rays
+// past `a`'s lowest seen points) reaches the table: an object whose bottom turns away from the
+// camera (a can or a banana lying on the table, seen from above) shows its lowest point
+// centimetres above the table and stands there out of sight. Where it borders a third segment,
+// `a` is seen over or beside that one and its foot may stand behind it. A handle or a collar
+// hangs on its body: its lower edge borders the body.
 LowerEdge lowerEdge(const Cloud& cloud_S, const CameraIntrinsics& cam, const Plane& plane_S,
                     const std::vector<float>& height, const std::vector<int>& owner, const std::vector<int>& members_a,
                     std::size_t a, std::size_t b, double table_height, int reach_px) {
@@ -457,7 +458,9 @@ LowerEdge lowerEdge(const Cloud& cloud_S, const CameraIntrinsics& cam, const Pla
       if (!std::isfinite(cloud_S[j].z)) continue;
       if (owner[j] == ib)
         ++e.on_b;
-      else if (owner[j] < 0 && std::isfinite(height[j]) && height[j] < table_height)
+      else if (owner[j] >= 0)
+        ++e.on_other;
+      else if (std::isfinite(height[j]) && height[j] < table_height)
         ++e.on_table;
       break;  // the first measured pixel past the edge decides (anything else counts for neither)
     }
@@ -566,11 +569,14 @@ std::vector<std::vector<int>> enclosedFloors(const Cloud& cloud_S, const std::ve
 //      neighbour's), it hangs inside the neighbour's height band and is part of it, unless the
 //      organized image shows it seen past the neighbour's edge (occludedBy: mostly behind it
 //      across their boundary), not attached to it, or its lower edge borders the table band more
-//      than the neighbour (lowerEdge: its foot may stand on the table out of sight). An object
-//      behind another, foot hidden, is seen from over the front one's top, so it rises above it;
-//      the inside of a container seen over its rim is hidden behind the front wall along their
-//      boundary: OSD (Richtsfeld et al., IROS 2012) labels it a part of its own, as it does a
-//      bowl's inside.
+//      than the neighbour (lowerEdge: its foot may stand on the table out of sight), or borders
+//      the table band and other segments more than the neighbour while their junction bends by a
+//      right angle or more (junction normals pointing apart: two bodies side by side meet at a
+//      crease, one surface cut by noise or a rim bends less; a can seen over a bottle, beside a
+//      taller box, its foot hidden behind the bottle). An object behind another, foot hidden, is
+//      mostly seen from over the front one's top, so it rises above it; the inside of a container
+//      seen over its rim is hidden behind the front wall along their boundary: OSD (Richtsfeld et
+//      al., IROS 2012) labels it a part of its own, as it does a bowl's inside.
 //   2. Shallow stacking: a segment on top of an adjacent one is part of it when their junction
 //      bends by less than twice LCCP's concavity tolerance (mean normals of the points of each
 //      within seed_resolution_m of the other: averaging over the junction removes the noise that
@@ -592,6 +598,14 @@ void mergeBySupport(const Cloud& cloud_S, const Normals& normals_S, const std::v
   if (cloud_S.height > 1)
     for (std::size_t s = 0; s < m; ++s)
       for (int i : seg->members[s]) owner[i] = static_cast<int>(s);
+  // Cosine of the bend across the junction of a and b (-1 without a junction).
+  auto junctionCos = [&](std::size_t a, std::size_t b) {
+    Junction ja, jb;
+    if (!junctionSide(cloud_S, normals_S, seg->members[a], seg->members[b], opt.seed_resolution_m, &ja) ||
+        !junctionSide(cloud_S, normals_S, seg->members[b], seg->members[a], opt.seed_resolution_m, &jb))
+      return -1.0;
+    return ja.normal.dot(jb.normal);
+  };
   auto partOf = [&](std::size_t a, std::size_t b) {
     const bool on_top = band[a].low >= band[b].high - pair_gap;
     if (!on_top) {
@@ -603,14 +617,11 @@ void mergeBySupport(const Cloud& cloud_S, const Normals& normals_S, const std::v
         const LowerEdge e = lowerEdge(cloud_S, *cam, plane_S, height, owner, seg->members[a], a, b, opt.min_height_m,
                                       kLowerEdgeReachPx);
         if (e.on_table > e.on_b) return false;
+        if (e.on_table + e.on_other > e.on_b && junctionCos(a, b) <= 0) return false;
       }
       return true;  // hangs on b
     }
-    Junction ja, jb;
-    if (!junctionSide(cloud_S, normals_S, seg->members[a], seg->members[b], opt.seed_resolution_m, &ja) ||
-        !junctionSide(cloud_S, normals_S, seg->members[b], seg->members[a], opt.seed_resolution_m, &jb))
-      return false;
-    return ja.normal.dot(jb.normal) >= cos_shallow;
+    return junctionCos(a, b) >= cos_shallow;
   };
   for (bool changed = true; changed;) {
     changed = false;

@@ -9,6 +9,8 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <utility>
+#include <vector>
 
 #include "raygrasp/geometry/error.hpp"
 #include "raygrasp/geometry/math.hpp"
@@ -314,6 +316,16 @@ std::vector<TriangleMesh> clutterMeshes() {
 // A cluttered scene `raygrasp synth` renders, from its placement and view written out (the
 // placement's FCL distances round differently between compilers). Rows: mesh, yaw's cos and sin,
 // x, y, z. Kinect-like noise, a 1 m table, the scene's seed.
+SyntheticScene writtenOutScene(const std::vector<TriangleMesh>& meshes, const std::vector<SceneObject>& objects,
+                               const SyntheticView& view, std::uint64_t seed) {
+  SyntheticScanOptions opt;
+  opt.table = true;
+  opt.noise_sigma_m = 0.0015;
+  opt.table_half_size_m = 0.5;
+  opt.seed = seed;
+  return renderSyntheticScene(meshes, objects, view, opt);
+}
+
 SyntheticScene writtenOutScene(const std::vector<TriangleMesh>& meshes, const std::vector<std::array<double, 6>>& rows,
                                const SyntheticView& view, std::uint64_t seed) {
   std::vector<SceneObject> objects;
@@ -324,12 +336,23 @@ SyntheticScene writtenOutScene(const std::vector<TriangleMesh>& meshes, const st
     o.X_WO.translation() << r[3], r[4], r[5];
     objects.push_back(o);
   }
-  SyntheticScanOptions opt;
-  opt.table = true;
-  opt.noise_sigma_m = 0.0015;
-  opt.table_half_size_m = 0.5;
-  opt.seed = seed;
-  return renderSyntheticScene(meshes, objects, view, opt);
+  return writtenOutScene(meshes, objects, view, seed);
+}
+
+// The same from whole poses (a mesh may rest on another face than its own bottom): mesh and the
+// top three rows of X_WO, row-major, as the sidecar pose.json gives them.
+SyntheticScene writtenOutScene(const std::vector<TriangleMesh>& meshes,
+                               const std::vector<std::pair<int, std::array<double, 12>>>& poses,
+                               const SyntheticView& view, std::uint64_t seed) {
+  std::vector<SceneObject> objects;
+  for (const auto& [mesh, X] : poses) {
+    SceneObject o;
+    o.mesh = mesh;
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 4; ++c) o.X_WO.matrix()(r, c) = X[4 * r + c];
+    objects.push_back(o);
+  }
+  return writtenOutScene(meshes, objects, view, seed);
 }
 }  // namespace
 
@@ -366,6 +389,65 @@ TEST(Segmentation, ObjectLyingBesideATallerOneIsNotHungOnIt) {
   EXPECT_GE(can_segment, 0);
   EXPECT_GE(banana_segment, 0);
   EXPECT_NE(can_segment, banana_segment);
+}
+
+// Issue 16, a cluttered YCB scene (`raygrasp synth --clutter 10 --seed 10009` on the five meshes of
+// datasets/objects, as scripts/bench_clutter.py renders it): a soup can stands behind a mustard
+// bottle, beside the standing cracker box and below its top, its foot hidden. Only its top is
+// seen; LCCP cuts it from the box. Its lower edge in the image borders the bottle in front of it,
+// not the box, and their junction bends by more than a right angle (two bodies meeting, not one
+// surface), so it may stand on the table out of sight and does not hang on the box. Each is one
+// segment (IoU >= 0.5 with its labelled pixels, as osd-score.py scores), not the same one.
+TEST(Segmentation, ObjectSeenOverAnotherIsNotHungOnItsNeighbour) {
+  // The placement and view of seed 10009 (count 10), as the sidecar pose.json gives them.
+  const std::vector<std::pair<int, std::array<double, 12>>> poses = {
+      {1,
+       {0.16981425012209556, 0.9854760882210539, 0, 0.03760336929754976, -0.9854760882210539, 0.16981425012209556, 0,
+        0.04899617239657844, 0, 0, 1.0, 0.1115799993276596}},
+      {4,
+       {0.8931767803191607, -0.4497057250010252, 0, 0.05376316900479905, 0.4497057250010252, 0.8931767803191607, 0,
+        -0.06083419548702183, 0, 0, 1.0, 0.05833400040864944}},
+      {3,
+       {-0.03726034518934498, -0.9993055922371149, 0, 0.11169012896725516, 0.9993055922371149, -0.03726034518934498, 0,
+        -0.06271507701739369, 0, 0, 1.0, 0.0839729979634285}},
+      {2,
+       {-0.5691255801497235, 0.8222506150920416, 0, 0.08893598280486459, -0.8222506150920416, -0.5691255801497235, 0,
+        -0.12345817486439631, 0, 0, 1.0, -0.02806200087070465}},
+      {0,
+       {-0.6844862651249582, 0.7290257559615335, 0, -0.04253873765750496, -0.7290257559615335, -0.6844862651249582, 0,
+        0.08106580093178106, 0, 0, 0.9999999999999999, 0.00351599999703467}},
+      {3,
+       {0.6311855444798063, -0.7756318768847309, 0, -0.03011599871349556, 0.7756318768847309, 0.6311855444798063, 0,
+        -0.06984531454352357, 0, 0, 1.0, 0.0839729979634285}},
+      {2,
+       {0.2075439607730571, -0.9782256919272933, 0, -0.0801739868492556, 0.9782256919272933, 0.2075439607730571, 0,
+        -0.03327599761956507, 0, 0, 1.0, -0.02806200087070465}},
+      {4,
+       {0.6963583906898323, -0.717694218811791, 0, 0.08103763747526299, -0.717694218811791, -0.6963583906898323, 0,
+        0.10445095421988346, 0, 0, -1.0, 0.04370300099253654}},
+      {0,
+       {0.19857510442941861, 0.9800856737555373, 0, 0.2170061596526122, -0.9800856737555373, 0.19857510442941861, 0,
+        -0.09464106201098975, 0, 0, 1.0, 0.00351599999703467}},
+      {1,
+       {-0.05775741522868127, 0.9983306471235378, 0, 0.0953247070083561, -0.9983306471235378, -0.05775741522868127, 0,
+        0.1989197743439538, 0, 0, 1.0, 0.1115799993276596}},
+  };
+  SyntheticView view;
+  view.azimuth_rad = 7.479932893076344 * kPi / 180.0;
+  view.elevation_rad = 59.662336437025246 * kPi / 180.0;
+  view.distance_m = 0.9498744476318735;
+  const SyntheticScene scene = writtenOutScene(clutterMeshes(), poses, view, 10009);
+  const SceneSegmentation seg = segmentScene(scene.scan.cloud, SegmentationOptions{});
+  ASSERT_TRUE(seg.plane_found) << seg.note;
+  // Label k + 1 is object k: the box is label 1, the can label 2.
+  int box_segment = -1, can_segment = -1;
+  for (const SegmentedObject& o : seg.objects) {
+    if (labelIou(o.indices, scene.labels, 1) >= 0.5) box_segment = o.id;
+    if (labelIou(o.indices, scene.labels, 2) >= 0.5) can_segment = o.id;
+  }
+  EXPECT_GE(box_segment, 0);
+  EXPECT_GE(can_segment, 0);
+  EXPECT_NE(box_segment, can_segment);
 }
 
 // Issue 16, a stacked YCB scene (`raygrasp synth --clutter 3 --stack --seed 3002` on the five

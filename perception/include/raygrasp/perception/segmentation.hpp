@@ -59,8 +59,10 @@ struct SegmentationOptions {
   /// Support reasoning over the LCCP segments (segmentation.cpp): a segment that neither stands
   /// on the table (lowest point within support_gap_m of the table band) nor rests on, carries or
   /// rises above an adjacent segment, nor is seen past its edge in the organized image (see
-  /// depth_discontinuity_ratio), hangs on it and is part of it; a segment on top of an
-  /// adjacent one whose junction bends by less than 2 x concavity_tolerance_deg is part of it.
+  /// depth_discontinuity_ratio), nor may stand out of sight (its lower edge in the image borders
+  /// the table, or other segments across a crease with it), hangs on it and is part of it; a
+  /// segment on top of an adjacent one whose junction bends by less than 2 x
+  /// concavity_tolerance_deg is part of it.
   bool support_merge = true;
   double support_gap_m = 0.005;
   /// An object resting on another's horizontal top face is a segment of its own (segmentation.cpp,
