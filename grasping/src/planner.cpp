@@ -688,6 +688,15 @@ void closeAndRecord(const PlanContext& c, int i, Eigen::Isometry3d X_WH, const s
     if (closed[f].stop == FingerStop::Contact) add(closed[f].p_W, closed[f].n_W, closed[f].triangle, f, closed[f].link);
   if (palm != nullptr) add(palm->p_W, palm->n_W, palm->triangle, -1, palm->link);  // the palm: finger -1
   rec.t_robust += secondsBetween(t1, Clock::now());
+  // Completed surface the scan refutes (issue 16: seen through, off the seen silhouette) is not
+  // known to be the object's: the closing is given up, and the generator tries its next point.
+  if (c.o.completed_contact_on_object &&
+      std::any_of(g.contacts.begin(), g.contacts.end(), [&](const PlannedContact& pc) {
+        return pc.completed && !c.o.completed_contact_on_object(pc.contact.position);
+      })) {
+    g.contacts.clear();
+    rec.outcome = CandidateOutcome::OffObject;
+  }
 }
 
 // The section is wider than any round section the preshapes' pads take (diskFits).
@@ -978,7 +987,8 @@ void approachStage(const PlanContext& c, int i, CandidateRecord& rec) {
       power_rec.t_collision = rec.t_collision;
       power_rec.rays = rec.rays;
       const bool placed = powerGrasp(c, i, p, a, u, shift, power_preshape, aligned ? roll_noise : 0.0, t0, power_rec);
-      if (placed && power_rec.outcome != CandidateOutcome::FewContacts) {
+      if (placed && power_rec.outcome != CandidateOutcome::FewContacts &&
+          power_rec.outcome != CandidateOutcome::OffObject) {
         rec = std::move(power_rec);
         return true;
       }
@@ -1043,9 +1053,9 @@ void approachStage(const PlanContext& c, int i, CandidateRecord& rec) {
       rec.outcome = CandidateOutcome::NotForceClosure;
       rec.grasp.contacts.clear();
     }
-    const bool closed_badly = rec.outcome == CandidateOutcome::FewContacts ||
-                              rec.outcome == CandidateOutcome::Collision ||
-                              rec.outcome == CandidateOutcome::NotForceClosure;
+    const bool closed_badly =
+        rec.outcome == CandidateOutcome::FewContacts || rec.outcome == CandidateOutcome::Collision ||
+        rec.outcome == CandidateOutcome::NotForceClosure || rec.outcome == CandidateOutcome::OffObject;
     if (!closed_badly || ++closings >= kClosings || attempt + 1 == kAttempts) return;
     failure = std::max(failure, rec.outcome);
     rec.outcome = CandidateOutcome::Pending;
@@ -1158,7 +1168,7 @@ void antipodalStage(const PlanContext& c, int i, CandidateRecord& rec) {
   const CandidateOutcome stages[] = {CandidateOutcome::GenerationFailed, CandidateOutcome::Spread,
                                      CandidateOutcome::FrictionCone,     CandidateOutcome::Approach,
                                      CandidateOutcome::PalmCollision,    CandidateOutcome::FewContacts,
-                                     CandidateOutcome::Collision};
+                                     CandidateOutcome::Collision,        CandidateOutcome::OffObject};
   int farthest = 0;
   auto reached = [&](int stage) { farthest = std::max(farthest, stage); };
   // Pairs the open jaw cannot be placed across over the table (below) are drawn again without
@@ -1293,11 +1303,13 @@ void antipodalStage(const PlanContext& c, int i, CandidateRecord& rec) {
       rec.t_collision += secondsBetween(t1c, Clock::now());
       rec.t_gen = secondsBetween(t0, Clock::now()) - rec.t_collision;
       closeAndRecord(c, i, X, q_pre, preshape, rec);
-      // A jaw that closes on one pad only, or collides closed, gives the point up (the next
-      // point, if any is left).
+      // A jaw that closes on one pad only, collides closed, or closes on completed surface the
+      // scan refutes, gives the point up (the next point, if any is left).
       const bool last = point + 1 == kJawPoints;
-      if (last || (rec.outcome != CandidateOutcome::FewContacts && rec.outcome != CandidateOutcome::Collision)) return;
-      reached(rec.outcome == CandidateOutcome::FewContacts ? 5 : 6);
+      if (last || (rec.outcome != CandidateOutcome::FewContacts && rec.outcome != CandidateOutcome::Collision &&
+                   rec.outcome != CandidateOutcome::OffObject))
+        return;
+      reached(rec.outcome == CandidateOutcome::FewContacts ? 5 : rec.outcome == CandidateOutcome::Collision ? 6 : 7);
       rec.outcome = CandidateOutcome::Pending;
       closed_on_nothing = true;
       break;
@@ -1543,6 +1555,7 @@ PlannerStats& PlannerStats::operator+=(const PlannerStats& s) {
   friction_cone += s.friction_cone;
   palm_collision += s.palm_collision;
   few_contacts += s.few_contacts;
+  off_object += s.off_object;
   generation_s += s.generation_s;
   robust_s += s.robust_s;
   filter_s += s.filter_s;
@@ -1592,6 +1605,8 @@ const char* candidateOutcomeName(CandidateOutcome o) {
       return "collision";
     case CandidateOutcome::NotForceClosure:
       return "not_force_closure";
+    case CandidateOutcome::OffObject:
+      return "off_object";
     case CandidateOutcome::Accepted:
       return "accepted";
   }
@@ -1632,7 +1647,7 @@ std::string PlanResult::summary() const {
      << stats.collision << " collision, " << stats.not_force_closure << " not force-closure";
   if (generator != Generator::Contacts)
     os << ", " << stats.approach << " approach, " << stats.friction_cone << " friction cone, " << stats.palm_collision
-       << " palm collision, " << stats.few_contacts << " few contacts";
+       << " palm collision, " << stats.few_contacts << " few contacts, " << stats.off_object << " off object";
   os << " [" << generatorName(generator) << "]";
   if (!grasps.empty()) os << "; best " << grasps.front().quality.value;
   os << " (" << stats.total_wall_s * 1e3 << " ms)";
@@ -1890,6 +1905,9 @@ PlanResult planGrasps(const TriangleMesh& mesh_W, const HandModel& hand, const P
         break;
       case CandidateOutcome::NotForceClosure:
         ++st.not_force_closure;
+        break;
+      case CandidateOutcome::OffObject:
+        ++st.off_object;
         break;
       case CandidateOutcome::Accepted:
         ++st.accepted;

@@ -38,7 +38,8 @@ using Clock = std::chrono::steady_clock;
 
 const char* const kRejections[] = {"generation_failed", "spread", "support", "reach", "collision", "not_force_closure"};
 // The hand-first generators' stages (issue 14): summed and reported in the figures' JSON.
-const char* const kHandFirstRejections[] = {"approach", "friction_cone", "palm_collision", "few_contacts"};
+const char* const kHandFirstRejections[] = {"approach", "friction_cone", "palm_collision", "few_contacts",
+                                            "off_object"};
 
 // '#' never occurs in an item id, so a temp folder ".tmp#<id>#..." belongs to exactly one item.
 std::string tempDirPrefix(const std::string& id) { return ".tmp#" + id + "#"; }

@@ -162,7 +162,8 @@ nlohmann::json planResultToJson(const PlanResult& r, const std::string& mesh_nam
                     {"approach", s.approach},
                     {"friction_cone", s.friction_cone},
                     {"palm_collision", s.palm_collision},
-                    {"few_contacts", s.few_contacts}}},
+                    {"few_contacts", s.few_contacts},
+                    {"off_object", s.off_object}}},
                   {"rays_cast", s.rays_cast}};
   out["timing"] = {{"threads", o.threads},
                    {"setup_s", s.setup_s},

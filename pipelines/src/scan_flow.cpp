@@ -393,20 +393,29 @@ ObjectResult planObject(const SegmentedObject& obj, const SceneContext& scene, c
   po.max_grasps = 0;  // all, ranked by seen contacts below
   // A contact on completed surface in space the sensor saw through is not on the object (the
   // completion's own free-space test and tolerance; issue 16), nor one that does not project
-  // onto the object's own seen silhouette (onSeenSilhouette): its grasp is dropped, and a round
-  // left without grasps escalates.
+  // onto the object's own seen silhouette (onSeenSilhouette). The hand-first generators give
+  // such a closing up and go on with the candidate's next point or approach
+  // (PlannerOptions::completed_contact_on_object); a grasp that still has one (the contacts
+  // generator's) is dropped, and a round left without grasps escalates.
   const Eigen::Vector3d sensor = scene.scan->sensor_origin;
   const double tolerance = options.completion_options.visibility_tolerance_m;
+  auto seen_through_at = [&](const Eigen::Vector3d& p) { return inSeenFreeSpace(p, ev, sensor, tolerance); };
+  auto off_silhouette_at = [&](const Eigen::Vector3d& p) {
+    return options.silhouette_tolerance_m >= 0 &&
+           !onSeenSilhouette(p, obj, *scene.scan, scene.camera, scene.has_camera, options.silhouette_tolerance_m);
+  };
+  po.completed_contact_on_object = [&](const Eigen::Vector3d& p) {
+    return !seen_through_at(p) && !off_silhouette_at(p);
+  };
   int seen_through = 0, off_silhouette = 0;
   auto on_object = [&](const PlannedGrasp& g) {
     for (const PlannedContact& c : g.contacts) {
       if (!c.completed) continue;
-      if (inSeenFreeSpace(c.contact.position, ev, sensor, tolerance)) {
+      if (seen_through_at(c.contact.position)) {
         ++seen_through;
         return false;
       }
-      if (options.silhouette_tolerance_m >= 0 && !onSeenSilhouette(c.contact.position, obj, *scene.scan, scene.camera,
-                                                                   scene.has_camera, options.silhouette_tolerance_m)) {
+      if (off_silhouette_at(c.contact.position)) {
         ++off_silhouette;
         return false;
       }

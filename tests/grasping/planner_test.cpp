@@ -52,7 +52,7 @@ PlannerOptions contactOnly(int n = 100) {
 void expectCountsAddUp(const PlanResult& r) {
   const PlannerStats& s = r.stats;
   EXPECT_EQ(s.generation_failed + s.spread + s.support + s.reach + s.collision + s.not_force_closure + s.accepted +
-                s.approach + s.friction_cone + s.palm_collision + s.few_contacts,
+                s.approach + s.friction_cone + s.palm_collision + s.few_contacts + s.off_object,
             s.candidates);
   ASSERT_EQ(static_cast<int>(r.outcomes.size()), s.candidates);
   int accepted = 0;
@@ -600,6 +600,43 @@ TEST(Planner, AntipodalPairOnABoxHasTheBoxWidth) {
         EXPECT_NEAR(g.joint_angles[k.finger][k.dof], k.ratio * g.joint_angles[k.master_finger][k.master_dof] + k.offset,
                     1e-12);
     }
+  }
+}
+
+TEST(Planner, HandFirstClosingsOnRefutedCompletedSurfaceAreRedrawn) {
+  // A 50 x 60 x 120 mm box standing on the table, its x > 0 half "completed", of which the
+  // scan refutes y > 0 (completed_contact_on_object). No accepted grasp may have a completed
+  // contact there, and a candidate whose closing lands there goes on with its next point or
+  // approach: at least as many grasps are accepted as the unchecked plan keeps once filtered.
+  const Eigen::Vector3d half(0.025, 0.03, 0.06);
+  const TriangleMesh box = subdivideMidpoint(subdivideMidpoint(makeBoxMesh(half)));
+  std::vector<std::uint8_t> completed(box.triangles.size());
+  for (std::size_t t = 0; t < box.triangles.size(); ++t) {
+    const Eigen::Vector3i& f = box.triangles[t];
+    completed[t] = (box.vertices[f[0]] + box.vertices[f[1]] + box.vertices[f[2]]).x() > 0.0;
+  }
+  auto refuted = [](const Eigen::Vector3d& p) { return p.y() > 1e-9; };
+  auto kept = [&](const PlannedGrasp& g) {
+    return std::none_of(g.contacts.begin(), g.contacts.end(),
+                        [&](const PlannedContact& c) { return c.completed && refuted(c.contact.position); });
+  };
+  for (const char* name : {"parallel_jaw", "dlr4"}) {
+    SCOPED_TRACE(name);
+    const HandModel hand = HandModel::load(name);
+    PlannerOptions o;
+    o.num_candidates = 60;
+    o.max_grasps = 0;
+    o.seed = 5;
+    o.completed_triangles = completed;
+    const PlanResult unchecked = planGrasps(box, hand, o);
+    const auto survivors = std::count_if(unchecked.grasps.begin(), unchecked.grasps.end(), kept);
+    ASSERT_LT(survivors, static_cast<long>(unchecked.grasps.size())) << "the refuted part is never touched";
+    o.completed_contact_on_object = [&](const Eigen::Vector3d& p) { return !refuted(p); };
+    const PlanResult r = planGrasps(box, hand, o);
+    expectCountsAddUp(r);
+    for (const PlannedGrasp& g : r.grasps) EXPECT_TRUE(kept(g)) << "candidate " << g.candidate;
+    EXPECT_GE(static_cast<long>(r.grasps.size()), survivors) << r.summary();
+    EXPECT_GT(r.grasps.size(), 0u) << r.summary();
   }
 }
 

@@ -45,7 +45,7 @@ TEST(ScanFlow, EscalatingPlanDrawsEachRoundsNewCandidatesOnly) {
   EXPECT_EQ(r.outcomes.size(), 160u);
   const PlannerStats& s = r.stats;
   EXPECT_EQ(s.generation_failed + s.spread + s.support + s.reach + s.collision + s.not_force_closure + s.accepted +
-                s.approach + s.friction_cone + s.palm_collision + s.few_contacts,
+                s.approach + s.friction_cone + s.palm_collision + s.few_contacts + s.off_object,
             160);
   // The first round is the plain plan's.
   po.num_candidates = 10;

@@ -21,6 +21,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <cstdint>
+#include <functional>
 #include <limits>
 #include <optional>
 #include <string>
@@ -160,6 +161,13 @@ struct PlannerOptions {
   /// Per-triangle flags (empty, or one per triangle): 1 = "completed" (hypothesised, unseen)
   /// surface. Contacts on such triangles are flagged in the result.
   std::vector<std::uint8_t> completed_triangles;
+  /// Scan pipeline: whether a contact at p_W on completed surface may lie on the object (the
+  /// scan's own evidence, e.g. not in space the sensor saw through, inside the object's seen
+  /// silhouette). A hand-first closing with a completed contact it refuses is given up as one
+  /// that closed on too little: the candidate goes on with its next point or approach
+  /// (CandidateOutcome::OffObject when none is left). Called from any thread; empty: every
+  /// contact may. The contacts generator does not consult it.
+  std::function<bool(const Eigen::Vector3d& p_W)> completed_contact_on_object;
   /// Torque origin / scale of the wrench map; NaN origin or scale <= 0: from the mesh
   /// (centre of mass, 1 / max radius: DESIGN.md).
   Eigen::Vector3d torque_origin = Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
@@ -222,6 +230,8 @@ enum class CandidateOutcome {
   Reach,             ///< no hand pose reaches the contacts
   Collision,         ///< the posed (closed) hand collides with object, support or occupied space
   NotForceClosure,   ///< quality 0 (two fingers: not antipodal)
+  OffObject,         ///< hand-first: a contact on completed surface the scan refutes
+                     ///< (PlannerOptions::completed_contact_on_object)
   Accepted,
 };
 const char* candidateOutcomeName(CandidateOutcome o);
@@ -230,6 +240,7 @@ struct PlannerStats {
   int candidates = 0;
   int generation_failed = 0, spread = 0, support = 0, reach = 0, collision = 0, not_force_closure = 0, accepted = 0;
   int approach = 0, friction_cone = 0, palm_collision = 0, few_contacts = 0;  ///< hand-first stages
+  int off_object = 0;  ///< hand-first: closings on completed surface the scan refutes, none left
   /// Seconds summed over threads per stage (CPU time of the stage), and wall time. collision_s
   /// is the hand filter: the pose searches' set-up and every seed solved (with several threads
   /// a seed may be solved before an earlier one is known to end its search).
