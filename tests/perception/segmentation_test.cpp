@@ -305,6 +305,18 @@ double labelIou(const std::vector<int>& segment, const std::vector<int>& labels,
   return uni > 0 ? static_cast<double>(inter) / uni : 0.0;
 }
 
+// Labels a and b each have a segment (IoU >= 0.5, as osd-score.py scores), and not the same one.
+void expectSegmentedApart(const SceneSegmentation& seg, const std::vector<int>& labels, int a, int b) {
+  int segment_a = -1, segment_b = -1;
+  for (const SegmentedObject& o : seg.objects) {
+    if (labelIou(o.indices, labels, a) >= 0.5) segment_a = o.id;
+    if (labelIou(o.indices, labels, b) >= 0.5) segment_b = o.id;
+  }
+  EXPECT_GE(segment_a, 0) << "label " << a;
+  EXPECT_GE(segment_b, 0) << "label " << b;
+  EXPECT_NE(segment_a, segment_b);
+}
+
 // The five meshes of datasets/objects scripts/bench_clutter.py draws from, in its order.
 std::vector<TriangleMesh> clutterMeshes() {
   std::vector<TriangleMesh> meshes;
@@ -381,14 +393,7 @@ TEST(Segmentation, ObjectLyingBesideATallerOneIsNotHungOnIt) {
   const SceneSegmentation seg = segmentScene(scene.scan.cloud, SegmentationOptions{});
   ASSERT_TRUE(seg.plane_found) << seg.note;
   // Label k + 1 is object k: the can is label 5, the last banana label 6.
-  int can_segment = -1, banana_segment = -1;
-  for (const SegmentedObject& o : seg.objects) {
-    if (labelIou(o.indices, scene.labels, 5) >= 0.5) can_segment = o.id;
-    if (labelIou(o.indices, scene.labels, 6) >= 0.5) banana_segment = o.id;
-  }
-  EXPECT_GE(can_segment, 0);
-  EXPECT_GE(banana_segment, 0);
-  EXPECT_NE(can_segment, banana_segment);
+  expectSegmentedApart(seg, scene.labels, 5, 6);
 }
 
 // Issue 16, a cluttered YCB scene (`raygrasp synth --clutter 10 --seed 10009` on the five meshes of
@@ -440,14 +445,7 @@ TEST(Segmentation, ObjectSeenOverAnotherIsNotHungOnItsNeighbour) {
   const SceneSegmentation seg = segmentScene(scene.scan.cloud, SegmentationOptions{});
   ASSERT_TRUE(seg.plane_found) << seg.note;
   // Label k + 1 is object k: the box is label 1, the can label 2.
-  int box_segment = -1, can_segment = -1;
-  for (const SegmentedObject& o : seg.objects) {
-    if (labelIou(o.indices, scene.labels, 1) >= 0.5) box_segment = o.id;
-    if (labelIou(o.indices, scene.labels, 2) >= 0.5) can_segment = o.id;
-  }
-  EXPECT_GE(box_segment, 0);
-  EXPECT_GE(can_segment, 0);
-  EXPECT_NE(box_segment, can_segment);
+  expectSegmentedApart(seg, scene.labels, 1, 2);
 }
 
 // Issue 16, a stacked YCB scene (`raygrasp synth --clutter 3 --stack --seed 3002` on the five
