@@ -301,7 +301,13 @@ TEST(FingerClosing, ApproachFrontPlacedPerPoseEqualsSamplingInThePose) {
         EXPECT_NEAR(obj_a, obj_b, 1e-9);
       }
       EXPECT_EQ(hit_a.triangle, hit_b.triangle);
-      EXPECT_EQ(hit_a.link, hit_b.link);
+      // Adjacent links of one finger share the sample points around their joint: a first hit
+      // there, at the same distance on the same triangle, may be reported on either of them
+      // (which one depends on the last bit of the two rays' arithmetic).
+      if (hit_a.link != hit_b.link) {
+        EXPECT_EQ(hit_a.finger, hit_b.finger) << hit_a.link << " / " << hit_b.link;
+        EXPECT_NE(hit_a.finger, -1) << hit_a.link << " / " << hit_b.link;
+      }
       finite += std::isfinite(obj_a) ? 1 : 0;
     }
     EXPECT_GT(finite, 10) << name;
