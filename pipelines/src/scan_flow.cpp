@@ -395,8 +395,9 @@ ObjectResult planObject(const SegmentedObject& obj, const SceneContext& scene, c
   // completion's own free-space test and tolerance; issue 16), nor one that does not project
   // onto the object's own seen silhouette (onSeenSilhouette). The hand-first generators give
   // such a closing up and go on with the candidate's next point or approach
-  // (PlannerOptions::completed_contact_on_object); a grasp that still has one (the contacts
-  // generator's) is dropped, and a round left without grasps escalates.
+  // (PlannerOptions::completed_contact_on_object: every closing, the refinement's too, so their
+  // grasps never hold one); a grasp of the contacts generator that does is dropped after the
+  // plan (on_object), and a round left without grasps escalates.
   const Eigen::Vector3d sensor = scene.scan->sensor_origin;
   const double tolerance = options.completion_options.visibility_tolerance_m;
   auto seen_through_at = [&](const Eigen::Vector3d& p) { return inSeenFreeSpace(p, ev, sensor, tolerance); };
@@ -471,7 +472,9 @@ ObjectResult planObject(const SegmentedObject& obj, const SceneContext& scene, c
     PlannerOptions o = opts;
     o.occupancy = &planning->map;
     o.completed_triangles = model.completed_triangles;
-    PlanResult p = escalatingPlan(model.mesh, hand, o, max_candidates, on_object, nullptr, min_grasps, unhidden);
+    const std::function<bool(const PlannedGrasp&)> keep =
+        o.generator == Generator::Contacts ? std::function<bool(const PlannedGrasp&)>(on_object) : nullptr;
+    PlanResult p = escalatingPlan(model.mesh, hand, o, max_candidates, keep, nullptr, min_grasps, unhidden);
     r.plan_s += secondsBetween(t_plan, Clock::now());
     return p;
   };
