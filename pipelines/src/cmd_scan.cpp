@@ -116,8 +116,8 @@ void addScanCommand(CLI::App& app, Action& action) {
       ->capture_default_str();
   sub->add_flag("!--no-completion", opt->completion, "plan on the partial mesh alone (no symmetry completion)");
   sub->add_flag("--support-prism", opt->completion_options.support_prism,
-                "when no symmetry plane survives its checks, plan on the convex hull of the seen surface and its "
-                "projection down to the object's lowest seen height (else on the seen surface alone)");
+                "when no symmetry plane survives its checks, plan on the space under the seen surface down to the "
+                "object's lowest seen height (an alpha wrap of it; else on the seen surface alone)");
   sub->add_flag("--convex", opt->convex_model,
                 "plan on the convex hull of the seen (and mirrored) points: a closed model without the slivers of a "
                 "noisy surface; hull faces over unseen space are flagged completed");

@@ -234,6 +234,11 @@ double planningShell_m(const HandModel& hand, bool completed, double cell_m) {
   return std::min(kMaxPlanningShell_m, std::max(touch, 0.5 * hand.maxSpread_m() + hand.padRadius_m() + cell_m));
 }
 
+std::vector<Eigen::Vector3d> supportGapPoints(const CompletionResult& model, const TriangleMesh& partial) {
+  if (!model.completed && model.model == CompletionModel::SupportPrism) return partial.vertices;
+  return model.points.empty() ? model.mesh.vertices : model.points;
+}
+
 PlanResult escalatingPlan(const TriangleMesh& mesh_W, const HandModel& hand, const PlannerOptions& options,
                           int max_candidates, const std::function<bool(const PlannedGrasp&)>& keep, int* dropped,
                           int min_grasps, const std::function<bool(const PlannedGrasp&)>& counts) {
@@ -494,7 +499,9 @@ ObjectResult planObject(const SegmentedObject& obj, const SceneContext& scene, c
   if (options.fallbacks && plan.grasps.empty() && fallback_prism)
     try_model(std::move(*fallback_prism), "support_prism", options.max_candidates, false);
   if (options.fallbacks && plan.grasps.empty() && !options.convex_model) {
-    // A prism is convex already: the convex model of its seen surface instead.
+    // For a prism, the convex model of its seen surface: the hull of the prism's points (its
+    // projections onto the table included) would span the space between the object's parts that
+    // the prism leaves out.
     const CompletionResult& base =
         completion.model == CompletionModel::SupportPrism ? seenSurface(completion, r.partial) : completion;
     try {
@@ -532,8 +539,12 @@ ObjectResult planObject(const SegmentedObject& obj, const SceneContext& scene, c
   if (!plan.grasps.empty() && fit_radius > 0 &&
       (options.rank_by_support_gap || (options.check_measured_normals && hand.numFingers() == 2)))
     measured.emplace(completion.points.empty() ? completion.mesh.vertices : completion.points);
+  std::optional<PointSurface> gap_points;
   if (options.rank_by_support_gap && measured) {
-    ro.support_gap = [&](const PlannedContact& c) { return measured->nearestDistance(c.contact.position); };
+    const bool prism = !completion.completed && completion.model == CompletionModel::SupportPrism;
+    if (prism) gap_points.emplace(supportGapPoints(completion, r.partial));
+    const PointSurface* gap = prism ? &*gap_points : &*measured;
+    ro.support_gap = [gap](const PlannedContact& c) { return gap->nearestDistance(c.contact.position); };
     ro.support_gap_unit_m = fit_radius;
   }
   if (options.check_measured_normals && hand.numFingers() == 2 && measured) {

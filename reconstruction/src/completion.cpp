@@ -513,12 +513,46 @@ std::optional<double> footprintAxisAngle(const std::vector<Eigen::Vector3d>& pts
 }  // namespace
 
 namespace {
+// The triangle soup of the space under a seen surface down to the height `lowest` above the
+// table: the seen triangles, their projections onto that parallel and, along the seen surface's
+// border edges (edges of one triangle: its silhouette and holes), the vertical walls between an
+// edge and its projection. A triangle whose projection the sensor saw through (an overhang's
+// foot: a handle over the table) keeps no projection, nor do its border edges walls.
+TriangleMesh columnSoup(const TriangleMesh& partial, const HypothesisContext& ctx, double lowest) {
+  const int nv = static_cast<int>(partial.vertices.size());
+  TriangleMesh soup = partial;
+  std::vector<char> free_below(nv, 0);
+  for (int i = 0; i < nv; ++i) {
+    const Eigen::Vector3d& v = partial.vertices[i];
+    soup.vertices.push_back(v - (ctx.table.signedDistance(v) - lowest) * ctx.up);
+    free_below[i] = ctx.scorer.inFreeSpace(soup.vertices.back()) ? 1 : 0;
+  }
+  std::map<std::pair<int, int>, int> edge_uses;
+  for (const auto& t : partial.triangles) {
+    const bool grounded = !free_below[t[0]] && !free_below[t[1]] && !free_below[t[2]];
+    if (grounded) soup.triangles.emplace_back(t[0] + nv, t[2] + nv, t[1] + nv);
+    for (int k = 0; k < 3; ++k) ++edge_uses[std::minmax(t[k], t[(k + 1) % 3])];
+  }
+  for (const auto& [e, uses] : edge_uses) {
+    if (uses != 1 || free_below[e.first] || free_below[e.second]) continue;
+    soup.triangles.emplace_back(e.first, e.second, e.second + nv);
+    soup.triangles.emplace_back(e.first, e.second + nv, e.first + nv);
+  }
+  return soup;
+}
+
 // The fallback model when no mirror survives (issue 16): an object stands on the table (or on
 // another object), so the space under its seen surface down to its foot is its body or hidden by
-// it. The model is the convex hull of the seen vertices and their projections onto the table's
-// parallel through the lowest seen vertex (those projections the sensor saw through are left
-// out: an overhang's foot). A hull triangle is seen when its three
-// vertices are seen and its edges are at most 1.5 cm (convexModel); the rest is completed.
+// it. The model is the alpha wrap (alpha_resolutions, offset_resolutions, as the wrapped model) of
+// that space (columnSoup, down to the table's parallel through the lowest seen vertex): the union
+// of the columns under the seen surface, not their convex hull, which would also claim the space
+// between an object's parts (between a clamp's handles, inside a banana's curve) and put the
+// pads on hull faces spanning it, at the parts' tips. Its triangles near the seen surface and
+// facing the same way are seen (flagUnseenTriangles, seen_resolutions); the rest is completed.
+// Without a scan resolution, or when the wrap fails, the convex hull of the seen vertices and
+// their projections (a hull triangle seen when its three vertices are seen and its edges are at
+// most 1.5 cm, convexModel). `points` are the seen vertices and the projections the sensor did
+// not see through either way.
 void supportPrism(const TriangleMesh& partial, const HypothesisContext& ctx, CompletionResult* res) {
   constexpr double kMaxSeenHullEdge_m = 0.015;
   CompletionResult prism = *res;
@@ -531,6 +565,28 @@ void supportPrism(const TriangleMesh& partial, const HypothesisContext& ctx, Com
   for (const Eigen::Vector3d& v : partial.vertices) {
     const Eigen::Vector3d q = v - (ctx.table.signedDistance(v) - lowest) * ctx.up;
     if (!ctx.scorer.inFreeSpace(q)) prism.points.push_back(q);
+  }
+  const double r = medianEdge(partial);
+  if (r > 0) {
+    AlphaWrapOptions wo;
+    wo.alpha_m = ctx.opt.alpha_resolutions * r;
+    wo.offset_m = ctx.opt.offset_resolutions * r;
+    try {
+      TriangleMesh wrap =
+          alphaWrap(clusterVertices(columnSoup(partial, ctx, lowest), ctx.opt.input_cell_alphas * wo.alpha_m), wo);
+      if (wrap.triangles.size() >= 4) {
+        res->completed_triangles = flagUnseenTriangles(wrap, partial, wo.offset_m + ctx.opt.seen_resolutions * r);
+        res->mesh = std::move(wrap);
+        res->points = std::move(prism.points);
+        res->resolution_m = r;
+        res->alpha_m = wo.alpha_m;
+        res->offset_m = wo.offset_m;
+        res->model = CompletionModel::SupportPrism;
+        return;
+      }
+    } catch (const InputError&) {
+      // a degenerate soup (a flat seen patch): the hull below
+    }
   }
   try {
     *res = convexModel(prism, partial.vertices.size(), kMaxSeenHullEdge_m);

@@ -32,6 +32,30 @@ TEST(ScanFlow, PlanningShellIsThePadAroundASeenSurfaceAndTheOpenHandAroundACompl
 // A 30 cm cube: wider than the jaw's 80 mm stroke every way, so no candidate becomes a grasp.
 // Every round runs: 10, then 30 more (40), then 120 more (160), each candidate counted once in
 // one bucket and one outcome.
+// The support gap of a support prism's contacts is measured to its seen vertices, not to its
+// projections onto the table (its premise); a symmetry completion's to its seen and mirrored points.
+TEST(ScanFlow, SupportGapPointsAreMeasuredOrMirroredNotAPrismsProjections) {
+  TriangleMesh partial;
+  partial.vertices = {{0, 0, 0.05}, {0.01, 0, 0.05}, {0, 0.01, 0.05}};
+  partial.triangles = {{0, 1, 2}};
+  CompletionResult prism;
+  prism.model = CompletionModel::SupportPrism;
+  prism.completed = false;
+  prism.points = partial.vertices;
+  for (const auto& v : partial.vertices) prism.points.emplace_back(v.x(), v.y(), 0.0);
+  prism.mesh = makeBoxMesh(Eigen::Vector3d(0.02, 0.02, 0.03));
+  const std::vector<Eigen::Vector3d> seen = supportGapPoints(prism, partial);
+  ASSERT_EQ(seen.size(), partial.vertices.size());
+  for (std::size_t i = 0; i < seen.size(); ++i) EXPECT_EQ(seen[i], partial.vertices[i]);
+
+  CompletionResult mirrored = prism;
+  mirrored.model = CompletionModel::Stitched;
+  mirrored.completed = true;
+  EXPECT_EQ(supportGapPoints(mirrored, partial).size(), prism.points.size());
+  mirrored.points.clear();
+  EXPECT_EQ(supportGapPoints(mirrored, partial).size(), mirrored.mesh.vertices.size());
+}
+
 TEST(ScanFlow, EscalatingPlanDrawsEachRoundsNewCandidatesOnly) {
   const HandModel jaw = HandModel::load("parallel_jaw");
   const TriangleMesh cube = makeBoxMesh(Eigen::Vector3d(0.15, 0.15, 0.15));

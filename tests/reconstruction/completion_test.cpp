@@ -522,6 +522,68 @@ TEST(Completion, NoSurvivingHypothesisFallsBackToTheSeenSurface) {
   EXPECT_LT(seen, static_cast<int>(p.mesh.triangles.size()));
 }
 
+// A U-shaped object (two arms and a back wall, open toward the sensor) whose hypotheses are all
+// rejected: the support prism is the space under its seen surface, not the convex hull of it, so
+// the U's inside, which the sensor saw down to the table, stays out of the model while the arms
+// and the wall are in it. The convex hull of the seen vertices and their projections holds the
+// inside (it spans the U's opening): pads closing on that hull rest on its tips.
+TEST(Completion, SupportPrismLeavesTheSpaceBetweenAnObjectsPartsOut) {
+  constexpr double kArmX = 0.03, kHalfH = 0.015;
+  TriangleMesh u;
+  const auto add_box = [&](const Eigen::Vector3d& half, const Eigen::Vector3d& centre) {
+    const TriangleMesh b = makeBoxMesh(half);
+    const int base = static_cast<int>(u.vertices.size());
+    for (const auto& v : b.vertices) u.vertices.push_back(v + centre);
+    for (const auto& t : b.triangles) u.triangles.emplace_back(t[0] + base, t[1] + base, t[2] + base);
+  };
+  add_box({0.008, 0.03, kHalfH}, {-kArmX, 0.0, 0.0});
+  add_box({0.008, 0.03, kHalfH}, {kArmX, 0.0, 0.0});
+  add_box({0.038, 0.008, kHalfH}, {0.0, 0.03, 0.0});
+  SyntheticView view;
+  view.azimuth_rad = -M_PI / 2;  // the sensor on the U's open side
+  view.elevation_rad = 0.6;
+  view.distance_m = 0.6;
+  SyntheticScanOptions so;
+  so.table = true;
+  Scene s;
+  s.scan = renderSyntheticScan(u, view, so);
+  s.seg = segmentScene(s.scan.cloud);
+  ASSERT_EQ(s.seg.objects.size(), 1u);
+  s.partial = buildPartialMesh(s.seg.objects[0].cloud);
+  for (int i : s.seg.objects[0].indices) s.points.push_back(s.seg.cloud.points[i]);
+  ASSERT_FALSE(s.partial.triangles.empty());
+  CompletionEvidence ev = imageEvidence(s);
+  // A table that does not hold the object (every hypothesis off the table), as above.
+  const Eigen::Vector3d c = s.scan.X_SO * Eigen::Vector3d::Zero();
+  const Eigen::Vector3d up = s.seg.plane.normal, side = up.unitOrthogonal(), side2 = up.cross(side);
+  const Eigen::Vector3d far = c - s.seg.plane.signedDistance(c) * up + 1.0 * side;
+  ev.table_polygon = {far - 0.1 * side - 0.1 * side2, far + 0.1 * side - 0.1 * side2, far + 0.1 * side + 0.1 * side2,
+                      far - 0.1 * side + 0.1 * side2};
+  CompletionOptions o;
+  o.support_prism = true;
+  const CompletionResult p = completeBySymmetry(s.partial, s.points, s.seg.plane, Eigen::Vector3d::Zero(), ev, o);
+  ASSERT_FALSE(p.completed);
+  ASSERT_EQ(p.model, CompletionModel::SupportPrism);
+  ASSERT_EQ(p.completed_triangles.size(), p.mesh.triangles.size());
+  const RayCaster model(p.mesh);
+  const Eigen::Isometry3d& X_SO = s.scan.X_SO;
+  // The U's inside at mid-height, halfway in: seen through down to the table.
+  const Eigen::Vector3d inside_u = X_SO * Eigen::Vector3d(0.0, -0.005, 0.0);
+  EXPECT_FALSE(model.inside(inside_u));
+  EXPECT_TRUE(model.inside(X_SO * Eigen::Vector3d(-kArmX, -0.01, 0.0)));  // the arms and the wall
+  EXPECT_TRUE(model.inside(X_SO * Eigen::Vector3d(kArmX, -0.01, 0.0)));
+  EXPECT_TRUE(model.inside(X_SO * Eigen::Vector3d(0.0, 0.03, 0.0)));
+  // The hull of the same points spans the opening.
+  CompletionResult hull_input = p;
+  hull_input.mesh = s.partial;
+  const CompletionResult hull = convexModel(hull_input, s.partial.vertices.size(), 0.015);
+  EXPECT_TRUE(RayCaster(hull.mesh).inside(inside_u));
+  int seen = 0;
+  for (auto f : p.completed_triangles) seen += f == 0;
+  EXPECT_GT(seen, 0);
+  EXPECT_LT(seen, static_cast<int>(p.mesh.triangles.size()));
+}
+
 namespace {
 void expectAlphaWrappedCylinder(std::uint64_t seed) {
   const Scene s = cylinderScene(0.002, 2.0, seed);

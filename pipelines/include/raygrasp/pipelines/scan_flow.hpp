@@ -77,6 +77,15 @@ bool hiddenByOtherSurface(const Eigen::Vector3d& q_W, int own, const std::vector
                           const PointCloud& scan, const CameraIntrinsics& camera, bool has_camera, double window_m,
                           double margin_m);
 
+/// The points a contact's support gap is measured to (ScanFlowOptions::rank_by_support_gap):
+/// the seen and mirrored points of a symmetry completion (`model.points`, or its mesh's vertices
+/// when it has none), the seen vertices (`partial`) alone of a support prism. A prism's
+/// projections onto the table are its premise (the object fills the column under its seen
+/// surface down to the table), not a measurement: an object lying on a round side meets the
+/// table under its middle, not under its silhouette, and the prism's wall below the silhouette
+/// is off its true side by up to about 0.4 of its radius; near the seen silhouette it is not.
+std::vector<Eigen::Vector3d> supportGapPoints(const CompletionResult& model, const TriangleMesh& partial);
+
 struct ScanFlowOptions {
   /// Required for depth PNGs: fx fy cx cy (YAML or JSON, perception/camera.hpp) or an OpenCV
   /// calibration file (%YAML:1.0: camera_matrix, distortion_coefficients); a distorted image is

@@ -18,8 +18,8 @@
 // the seen normals) facing the sensor, which wins when it survives. The best surviving
 // hypothesis is kept (its position refined, optionally its orientation); when none survives,
 // the model is the seen surface alone, whose unseen space behind stays unknown, which the
-// planner's occupancy treats as an obstacle (collision-safe), or with support_prism the convex
-// hull of the seen surface and its projection down to its lowest seen height.
+// planner's occupancy treats as an obstacle (collision-safe), or with support_prism the alpha
+// wrap of the columns under the seen surface down to its lowest seen height (the support prism).
 //
 // The model of an accepted hypothesis is either the stitched one (partial + mirror + seam strip +
 // hole fills, the default) or the alpha wrap (alpha_wrap.hpp) of the seen surface, its mirror
@@ -46,8 +46,10 @@ class OccupancyMap;
 enum class CompletionModel {
   AlphaWrap,  ///< alpha wrap of seen + mirrored surface + base (closed, 2-manifold)
   Stitched,   ///< partial + mirrored copy + seam strip + hole fills (open where the seam fails)
-  /// No hypothesis accepted (CompletionOptions::support_prism): the convex hull of the seen
-  /// surface and its projection onto the table, the faces over unseen space completed.
+  /// No hypothesis accepted (CompletionOptions::support_prism): the alpha wrap of the space under
+  /// the seen surface down to its lowest seen height (the columns under it, not their convex
+  /// hull), the faces away from the seen surface completed; without a scan resolution, or when
+  /// the wrap fails, the convex hull of the seen surface and that projection.
   SupportPrism,
 };
 
@@ -113,9 +115,9 @@ struct CompletionOptions {
   /// of at most max_hole_edges boundary edges (all flagged completed), so that the model is
   /// closed enough for ray casting.
   bool close_seams = true;
-  /// When no hypothesis survives, model the object as the convex hull of its seen surface and
-  /// that surface's projection onto the table (CompletionModel::SupportPrism), not the seen
-  /// surface alone: an open sheet has no back for a jaw's second pad. Off by default: on the
+  /// When no hypothesis survives, model the object as the space under its seen surface down to
+  /// the table (CompletionModel::SupportPrism), not the seen surface alone: an open sheet has no
+  /// back for a jaw's second pad. Off by default: on the
   /// OSD scenes some of its grasps rest on hull faces off the object (`scan --support-prism`).
   bool support_prism = false;
   int max_hole_edges = 200;
