@@ -183,34 +183,59 @@ PadSpan padSpan(const HandModel& hand, const std::vector<Eigen::VectorXd>& q) {
   return span;
 }
 
-// Where a preshape takes a round cross-section (issue 14; the placement GraspIt!'s auto-grasp
-// leaves to its random approaches): a disk of radius R across the approach axis, as the section
-// of a body extruded along the approach, its centre on the line from the thumb's pad towards the
-// other pads' mean. Each pad follows its closing path (sampled at kPathSteps points) until it
-// first comes within R + pad radius of the centre; there it touches with the disk's radial
-// normal. A centre is valid when no pad starts inside, at least `need` pads touch, each within
-// the pad-angle limit of its face, and the touching pads' inward normals leave no angular gap
-// of pi or more (they span the section's plane without friction: a wider gap, which friction
-// alone closes, mostly fails the certified 3-D test on real bodies). The fit is
-// the middle of the longest run of valid centres (2 mm apart), so a section that is not quite
-// round is still taken; its depth is the touching pads' mean depth along the approach where
-// they touch, which for fingertips that curl in towards the palm lies below their open depth.
+// Where a preshape takes a cross-section of a body extruded along the approach (issue 14; the
+// placement GraspIt!'s auto-grasp leaves to its random approaches), its centre on the line e from
+// the thumb's pad towards the other pads' mean. Two shapes of half-width R: a round section (a
+// disk of radius R across the approach axis) and a slab (two parallel planes R either side of
+// the centre across e, unbounded along the approach and along the pads' row, z x e): the long
+// section a row of fingers lies along, thumb and fingers closing onto its two faces. Each pad
+// follows its closing path (sampled at kPathSteps points) until it first comes within R + pad
+// radius of the centre (disk) or of its plane through the centre (slab); there it touches with
+// the section's inward normal (radial; +-e). A centre is valid when no pad starts inside, at
+// least `need` pads touch, each within the pad-angle limit of its face (a pad that meets the
+// section with its side or back closes on nothing: closeAndRecord's rule), and the touching
+// pads' inward normals leave no angular gap of pi or more (disk: they span the section's plane
+// without friction; a wider gap, which friction alone closes, mostly fails the certified 3-D
+// test on real bodies) or touch both faces (slab: the normals +-e leave a gap of exactly pi).
+// So a preshape whose pads sweep past a narrow section before they face it, or reach it only
+// with their tips turned back towards the palm, takes no such section. The fit is the middle of
+// the longest run of valid centres (2 mm apart), so a section that is not quite round is still
+// taken; its depth is the touching pads' mean depth along the approach where they touch, which
+// for fingertips that curl in towards the palm lies below their open depth.
+enum class SectionShape { Disk, Slab };
+
 struct DiskFit {
   bool ok = false;
   Eigen::Vector3d centre_H = Eigen::Vector3d::Zero();  ///< across the approach
   double depth = 0.0;
+  std::vector<int> touch_step;      ///< per finger: the path sample where its pad touches; -1: none
+  std::vector<double> touch_angle;  ///< per finger touching: its inward normal's angle about the approach
 };
 
 constexpr int kPathSteps = 64;
 constexpr double kDiskStep_m = 2e-3;
 
+// The touching pads hold the section: at least `need` of them, their inward normals' angles
+// (about the approach axis) leaving no gap of max_gap or more.
+bool padsHoldSection(std::vector<double> angles, int need, double max_gap) {
+  if (static_cast<int>(angles.size()) < need) return false;
+  std::sort(angles.begin(), angles.end());
+  double gap = angles.front() + 2.0 * M_PI - angles.back();
+  for (std::size_t g = 1; g < angles.size(); ++g) gap = std::max(gap, angles[g] - angles[g - 1]);
+  return gap < max_gap;
+}
+
+double sectionMaxGap(SectionShape shape) { return shape == SectionShape::Slab ? M_PI + 1e-6 : M_PI; }
+
 // Per preshape: fits[j] for R = j * kDiskStep_m, j = 0 .. while R is below half the opening.
-std::vector<DiskFit> diskFits(const HandModel& hand, const std::vector<Eigen::VectorXd>& q_pre, const PadSpan& span0) {
+std::vector<DiskFit> diskFits(const HandModel& hand, const std::vector<Eigen::VectorXd>& q_pre, const PadSpan& span0,
+                              SectionShape shape) {
   const int k = hand.numFingers();
   const int need = k == 2 ? 2 : 3;
+  const bool slab = shape == SectionShape::Slab;
   const Eigen::Vector3d z = hand.approachAxis_H();
   const double r = hand.padRadius_m(), max_angle = hand.maxPadAngle_rad();
-  const double max_gap = M_PI;
+  const double max_gap = sectionMaxGap(shape);
   std::vector<std::vector<Eigen::Vector3d>> pad(k), normal(k);
   for (int f = 0; f < k; ++f)
     for (int s = 0; s <= kPathSteps; ++s) {
@@ -237,12 +262,15 @@ std::vector<DiskFit> diskFits(const HandModel& hand, const std::vector<Eigen::Ve
       for (int s = 0; s <= kPathSteps; ++s) {
         Eigen::Vector3d d = pad[f][s] - c;
         d -= d.dot(z) * z;
+        if (slab) d = d.dot(e) * e;
         dist[f][s] = d.norm();
         inward[f][s] = d.norm() > 1e-12 ? Eigen::Vector3d(-d.normalized()) : Eigen::Vector3d(-e);
       }
     for (int j = 0; j < radii; ++j) {
       const double R = j * kDiskStep_m;
       std::vector<double> angles;
+      std::vector<int> step(k, -1);
+      std::vector<double> angle(k, 0.0);
       double depth = 0.0;
       bool inside = false;
       for (int f = 0; f < k && !inside; ++f)
@@ -254,19 +282,19 @@ std::vector<DiskFit> diskFits(const HandModel& hand, const std::vector<Eigen::Ve
           }
           if (std::acos(std::clamp(normal[f][s].dot(inward[f][s]), -1.0, 1.0)) <= max_angle) {
             angles.push_back(std::atan2(inward[f][s].dot(e2), inward[f][s].dot(e1)));
+            step[f] = s;
+            angle[f] = angles.back();
             depth += pad[f][s].dot(z);
           }
           break;
         }
-      if (inside || static_cast<int>(angles.size()) < need) continue;
-      std::sort(angles.begin(), angles.end());
-      double gap = angles.front() + 2.0 * M_PI - angles.back();
-      for (std::size_t g = 1; g < angles.size(); ++g) gap = std::max(gap, angles[g] - angles[g - 1]);
-      if (gap >= max_gap) continue;
+      if (inside || !padsHoldSection(angles, need, max_gap)) continue;
       DiskFit& fit = line[j][x + half];
       fit.ok = true;
       fit.centre_H = c;
       fit.depth = depth / static_cast<double>(angles.size());
+      fit.touch_step = std::move(step);
+      fit.touch_angle = std::move(angle);
     }
   }
   // Per radius, the middle of the longest run of valid centres.
@@ -296,9 +324,11 @@ std::vector<DiskFit> diskFits(const HandModel& hand, const std::vector<Eigen::Ve
 // kinematics (pad radius; every pad's frame at the preshape and at its joint limits; exact, hex
 // floats): hands built in memory or reloaded from an edited file under one name differ there.
 std::shared_ptr<const std::vector<DiskFit>> cachedDiskFits(const HandModel& hand, const std::vector<Eigen::VectorXd>& q,
-                                                           const PadSpan& span0) {
+                                                           const PadSpan& span0, SectionShape shape) {
   std::ostringstream key;
-  key << hand.source() << '\n' << hand.name() << std::hexfloat;
+  key << (shape == SectionShape::Slab ? "slab" : "disk") << '\n'
+      << hand.source() << '\n'
+      << hand.name() << std::hexfloat;
   for (const Eigen::VectorXd& q_f : q) {
     key << '|';
     for (Eigen::Index d = 0; d < q_f.size(); ++d) key << ' ' << q_f[d];
@@ -316,7 +346,7 @@ std::shared_ptr<const std::vector<DiskFit>> cachedDiskFits(const HandModel& hand
     auto it = cache.find(key.str());
     if (it != cache.end()) return it->second;
   }
-  auto fits = std::make_shared<const std::vector<DiskFit>>(diskFits(hand, q, span0));
+  auto fits = std::make_shared<const std::vector<DiskFit>>(diskFits(hand, q, span0, shape));
   std::lock_guard<std::mutex> lock(mutex);
   return cache.emplace(key.str(), fits).first->second;
 }
@@ -353,8 +383,13 @@ struct PlanContext {
   ClosingScene scene;
   std::vector<std::vector<int>> coupled_groups;  ///< fingers tied by cross-finger couplings (2+ each)
   std::vector<PadSpan> span;                     ///< per preshape: its pads in the preshape
-  std::vector<std::shared_ptr<const std::vector<DiskFit>>> disk_fits;  ///< per preshape (cachedDiskFits)
+  std::vector<std::shared_ptr<const std::vector<DiskFit>>>
+      disk_fits;  ///< per preshape: round sections (cachedDiskFits)
+  std::vector<std::shared_ptr<const std::vector<DiskFit>>> slab_fits;  ///< per preshape: slabs (cachedDiskFits)
+  /// per preshape and finger: the pad centre at the kPathSteps + 1 samples of its closing path (hand frame)
+  std::vector<std::vector<std::vector<Eigen::Vector3d>>> pad_path_H;
   std::vector<bool> judged;            ///< per preshape: it takes some round section, so its fits decide where it goes
+  std::vector<bool> slab_judged;       ///< per preshape: it takes some slab, so its slab fits decide where it goes
   std::vector<double> palm_clearance;  ///< per preshape: the pads' midpoint ahead of the palm's front
   std::vector<ApproachFront> fronts;   ///< per preshape: approachDistance's ray origins along the approach axis
   double max_opening = 0.0;            ///< the widest preshape opening (PadSpan::opening)
@@ -529,20 +564,26 @@ bool approachAllowed(const PlanContext& c, const Eigen::Vector3d& a_W, const Eig
 }
 
 // The hand in its preshape at X_WH is free: no collision (object but the pads, support, other
-// fingers, occupancy) and no pad centre inside the object. A pad sphere reaching into the
+// fingers, occupancy) and no pad centre inside the object; with `pads_off_surface` also no pad
+// sphere reaching into the object by more than the closing's contact tolerance (a pad that
+// starts in the surface stops there at once, its contact up to a pad radius inside the
+// object). A pad sphere reaching into the
 // support is tested first, analytically (the collision world's pad spheres against its plane):
 // a jaw rolled so that one finger is under the table fails there without an FCL query.
 bool preshapeFree(const PlanContext& c, const Eigen::Isometry3d& X_WH, const std::vector<Eigen::VectorXd>& q,
-                  long long* rays) {
+                  long long* rays, bool pads_off_surface = false) {
   std::vector<Eigen::Vector3d> pads(c.k);
   for (int f = 0; f < c.k; ++f) {
     pads[f] = X_WH * fingertipFK(c.hand, f, q[f]).p_H;
     if (c.o.check_collision && c.has_support && c.support_W.signedDistance(pads[f]) < c.hand.padRadius_m())
       return false;
   }
+  const double overlap = c.hand.padRadius_m() - FingerClosingOptions{}.contact_tolerance_m;
   for (int f = 0; f < c.k; ++f) {
     ++*rays;
     if (c.caster->inside(pads[f])) return false;
+    ClosestPoint cp;
+    if (pads_off_surface && overlap > 0.0 && c.caster->closestPoint(pads[f], &cp, overlap)) return false;
   }
   if (!c.o.check_collision) return true;
   HandPose pose;
@@ -708,6 +749,27 @@ bool noFit(const PlanContext& c, double width) {
         break;
       }
   return true;
+}
+
+// Whether preshape j, posed at X_WH, closes onto the section of its fit before its pads meet the
+// support: the fit's touching pads whose paths keep their centres at least a pad radius above it
+// up to the touch (the closing stops a pad on the support: FingerStop::Support) still hold the
+// section (padsHoldSection). A pad's path is not straight across the approach: a preshape that
+// opens its pads wide by extending the fingers' base joints swings them deeper along the approach
+// as they close, and a wide opening tilted with the approach puts one side's pads lower, so near
+// a table the pads of such a preshape can meet the table before a low object's side.
+bool closesClearOfSupport(const PlanContext& c, int j, const DiskFit& fit, SectionShape shape,
+                          const Eigen::Isometry3d& X_WH) {
+  if (!c.has_support) return true;
+  std::vector<double> angles;
+  for (int f = 0; f < c.k; ++f) {
+    if (fit.touch_step[f] < 0) continue;
+    bool clear = true;
+    for (int s = 0; s <= fit.touch_step[f] && clear; ++s)
+      clear = c.support_W.signedDistance(X_WH * c.pad_path_H[j][f][s]) >= c.hand.padRadius_m();
+    if (clear) angles.push_back(fit.touch_angle[f]);
+  }
+  return padsHoldSection(angles, c.k == 2 ? 2 : 3, sectionMaxGap(shape));
 }
 
 int drawPreshape(const PlanContext& c, SplitMix64& rng) {
@@ -945,28 +1007,32 @@ void approachStage(const PlanContext& c, int i, CandidateRecord& rec) {
     const std::vector<RayHit> along = c.caster->allHits(m + shift * u - c.diag * v, v, 0.0, 2.0 * c.diag);
     const double length = along.empty() ? 0.0 : along.back().t - along.front().t;
     const bool round = length <= 1.5 * width;
-    // The preshape: the fixed one, else one drawn among those that take the width (diskFits: a
-    // pinch does not close round a can, the widest opening misses a pen), preferring the drawn one.
+    // Where preshape j takes the section (diskFits): a round one by its disk fit; a slab, which
+    // a row of fingers can lie along, by its slab fit, else its disk fit. nullptr: neither.
+    auto sectionFit = [&](int j, SectionShape* shape) -> const DiskFit* {
+      const DiskFit* slab = round ? nullptr : diskFitFor(*c.slab_fits[j], width);
+      *shape = slab != nullptr ? SectionShape::Slab : SectionShape::Disk;
+      return slab != nullptr ? slab : diskFitFor(*c.disk_fits[j], width);
+    };
+    // The preshape: the fixed one, else one drawn among those that take the section (diskFits:
+    // a pinch does not close round a can, the widest opening misses a pen), preferring the
+    // drawn one.
     int preshape = -1;
     if (!c.o.preshape.empty()) {
       preshape = drawPreshape(c, rng);
     } else {
       std::vector<int> fits;
-      // Those whose fit takes a round section of that width; else those the fits cannot judge
-      // (no round section fits them at all: a row of fingers pinching, a section that is not
-      // round) whose opening takes it; else any whose opening takes it (a body that is not a
-      // prism along the approach may still be held where no prism is). A slab (not round) is
-      // also held by a row of fingers lying along it: there every preshape whose opening takes
-      // the width is drawn from as well, the fits first.
+      // Those whose fit takes the section; else those the fits cannot judge (no fit of the
+      // section's shape at any size: a row of fingers pinching) whose opening takes it; else,
+      // for a round section, any whose opening takes it (a body that is not a prism along the
+      // approach may still be held where no prism is).
+      SectionShape shape = SectionShape::Disk;
       for (int j = 0; j < static_cast<int>(c.preshapes.size()); ++j)
-        if (diskFitFor(*c.disk_fits[j], width) != nullptr) fits.push_back(j);
-      if (!round && !fits.empty())
+        if (sectionFit(j, &shape) != nullptr) fits.push_back(j);
+      for (int pass = 0; pass < (round ? 2 : 1) && fits.empty(); ++pass)
         for (int j = 0; j < static_cast<int>(c.preshapes.size()); ++j)
-          if (std::find(fits.begin(), fits.end(), j) == fits.end() && c.span[j].opening >= width + 4e-3)
+          if ((pass == 1 || !(round ? c.judged[j] : c.slab_judged[j])) && c.span[j].opening >= width + 4e-3)
             fits.push_back(j);
-      for (int pass = round ? 0 : 1; pass < 2 && fits.empty(); ++pass)
-        for (int j = 0; j < static_cast<int>(c.preshapes.size()); ++j)
-          if ((pass == 1 || !c.judged[j]) && c.span[j].opening >= width + 4e-3) fits.push_back(j);
       if (!fits.empty())
         preshape = fits[std::min<int>(static_cast<int>(fits.size()) - 1, static_cast<int>(preshape_u * fits.size()))];
     }
@@ -1003,9 +1069,10 @@ void approachStage(const PlanContext& c, int i, CandidateRecord& rec) {
     }
 
     const std::vector<Eigen::VectorXd>& q_pre = c.preshapes[preshape];
-    // Where the section goes in the hand: the preshape's fit for its width, else the pads' centre
-    // and depth in the preshape.
-    const DiskFit* fit = diskFitFor(*c.disk_fits[preshape], width);
+    // Where the section goes in the hand: the preshape's fit for the section, else the pads'
+    // centre and depth in the preshape.
+    SectionShape fit_shape = SectionShape::Disk;
+    const DiskFit* fit = sectionFit(preshape, &fit_shape);
     const Eigen::Vector3d centre_H = fit != nullptr ? fit->centre_H : c.span[preshape].mid_H;
     const double pad_depth = fit != nullptr ? fit->depth : c.span[preshape].depth;
     Eigen::Isometry3d X = handOnLine(c, p, a, u, shift, preshape, centre_H, aligned ? roll_noise : 0.0);
@@ -1029,8 +1096,15 @@ void approachStage(const PlanContext& c, int i, CandidateRecord& rec) {
       continue;
     }
     X.translation() += in * a;
+    // Pads that would meet the table before the section (closesClearOfSupport) close on too
+    // little: the next approach instead, the closing saved.
+    if (fit != nullptr && !closesClearOfSupport(c, preshape, *fit, fit_shape, X)) {
+      if (power()) return;
+      failure = std::max(failure, CandidateOutcome::FewContacts);
+      continue;
+    }
     const Clock::time_point t1 = Clock::now();
-    const bool free = preshapeFree(c, X, q_pre, &rec.rays);
+    const bool free = preshapeFree(c, X, q_pre, &rec.rays, true);
     rec.t_collision += secondsBetween(t1, Clock::now());
     if (!free) {
       if (power()) return;
@@ -1764,11 +1838,19 @@ PlanResult planGrasps(const TriangleMesh& mesh_W, const HandModel& hand, const P
       if (members.size() > 1) c.coupled_groups.push_back(members);
     }
     // Per preshape, its pads in the preshape (opening, centre, depth, closing axis) and where
-    // its closing pads take round sections (diskFits).
+    // its closing pads take round sections and slabs (diskFits).
     for (const auto& q : c.preshapes) {
       c.span.push_back(padSpan(hand, q));
       c.max_opening = std::max(c.max_opening, c.span.back().opening);
-      c.disk_fits.push_back(cachedDiskFits(hand, q, c.span.back()));
+      c.disk_fits.push_back(cachedDiskFits(hand, q, c.span.back(), SectionShape::Disk));
+      c.slab_fits.push_back(cachedDiskFits(hand, q, c.span.back(), SectionShape::Slab));
+      std::vector<std::vector<Eigen::Vector3d>> paths(k);
+      for (int f = 0; f < k; ++f)
+        for (int s = 0; s <= kPathSteps; ++s)
+          paths[f].push_back(fingertipFK(hand, f, closingPath(hand, f, q[f], static_cast<double>(s) / kPathSteps)).p_H);
+      c.pad_path_H.push_back(std::move(paths));
+      c.slab_judged.push_back(
+          std::any_of(c.slab_fits.back()->begin(), c.slab_fits.back()->end(), [](const DiskFit& f) { return f.ok; }));
       c.judged.push_back(
           std::any_of(c.disk_fits.back()->begin(), c.disk_fits.back()->end(), [](const DiskFit& f) { return f.ok; }));
     }

@@ -835,6 +835,47 @@ TEST(Planner, ApproachGraspsUprightCylindersWhereThePadsMeetTheirSide) {
   }
 }
 
+TEST(Planner, ApproachDrawsPreshapesWhosePadsMeetALowSlabBeforeTheTable) {
+  // Boxes lying flat on a table (support: the lowest z), seen from above as slabs: 36 mm and
+  // 150 mm wide, 240 mm long, 30 and 40 mm high. dlr4's preshapes open its pads 50 to 210 mm
+  // apart; `wide` (the base joints extended) swings its pads up to ~14 mm deeper along the
+  // approach as they close and, tilted with the approach, puts one side's pads lower, so at a
+  // low slab's mid-height its pads can reach the table before the slab's sides. A slab's
+  // preshape is drawn and placed by its slab fit (the pads at the section's depth where they
+  // touch its two faces), and a placement whose pads would meet the table first is redrawn
+  // before it closes: so at most 8 of 100 candidates end with too few pads touching and at
+  // least 80 are accepted (a draw by opening alone, placed at the open pads' depth, ends 19 in
+  // few_contacts on the 36 mm box and accepts 70), and the 150 mm box, which only `wide` opens
+  // to, is still taken by it.
+  // Every accepted grasp is force-closure, its posed hand out of the box and the table (FCL), its
+  // contacts on the box's surface.
+  const HandModel hand = HandModel::load("dlr4");
+  for (double half_width : {0.018, 0.075}) {
+    SCOPED_TRACE("width " + std::to_string(2.0 * half_width));
+    const Eigen::Vector3d h(half_width, 0.12, half_width < 0.05 ? 0.015 : 0.02);
+    const TriangleMesh box = makeBoxMesh(h);
+    PlannerOptions o;
+    o.generator = Generator::Approach;
+    o.num_candidates = 100;
+    o.max_grasps = 0;
+    const PlanResult r = planGrasps(box, hand, o);
+    expectCountsAddUp(r);
+    expectPosedGraspsValid(box, hand, r);
+    EXPECT_LE(r.stats.few_contacts, 8) << r.summary();
+    EXPECT_GE(r.stats.accepted, 80) << r.summary();
+    for (const PlannedGrasp& g : r.grasps) {
+      EXPECT_TRUE(g.quality.force_closure);
+      if (half_width > 0.05) {
+        EXPECT_EQ(g.preshape, "wide");
+      }
+      for (const PlannedContact& pc : g.contacts) {
+        const Eigen::Vector3d q = pc.contact.position.cwiseAbs();
+        EXPECT_TRUE((q - h).maxCoeff() < 1e-6 && (h - q).minCoeff() < 1e-6) << pc.contact.position.transpose();
+      }
+    }
+  }
+}
+
 namespace {
 
 // Force closure checked independently of the planner's quality code: the contacts' friction
