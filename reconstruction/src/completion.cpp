@@ -849,15 +849,25 @@ CompletionResult completeBySymmetry(const TriangleMesh& partial, const std::vect
     else
       ++res.rejected_free_space;
   };
+  // The surviving hypotheses, each with its count of mirrored points in seen free space and its
+  // prior (compactness and facing terms of the score).
+  struct Survivor {
+    HypothesisCheck check;
+    Eigen::Vector3d x0, m;
+    int seen_through;
+    double prior;
+  };
+  std::vector<Survivor> survivors;
   for (double ang : angles) {
     const Eigen::Vector3d m = Eigen::AngleAxisd(ang, up) * view;
     for (double s = 0.0; s <= max_offset + 1e-12; s += opt.offset_step_m) {
       const Eigen::Vector3d x0 = centroid + s * m;
       ++res.hypotheses;
       const HypothesisCheck c = ctx.check(sample, x0, m);
-      const double score =
-          c.free_space_fraction + opt.compactness_weight * (max_offset > 0 ? s / max_offset : 0.0) +
+      const double prior =
+          opt.compactness_weight * (max_offset > 0 ? s / max_offset : 0.0) +
           opt.facing_weight * (opt.max_angle_rad > 0 ? std::min(1.0, std::abs(ang) / opt.max_angle_rad) : 0.0);
+      const double score = c.free_space_fraction + prior;
       if (!c.accepted) {
         countRejection(c);
         if (score < closest_rejected_score) {
@@ -866,14 +876,26 @@ CompletionResult completeBySymmetry(const TriangleMesh& partial, const std::vect
         }
         continue;
       }
-      if (score < best) {
-        best = score;
-        found = true;
-        best_check = c;
-        best_x0 = x0;
-        best_m = m;
-      }
+      survivors.push_back(
+          {c, x0, m, static_cast<int>(std::lround(c.free_space_fraction * static_cast<double>(sample.size()))), prior});
     }
+  }
+  // The evidence ranks first, the priors only break its ties: of the survivors whose count of
+  // mirrored points in seen free space is within its Poisson deviation plus one of the fewest
+  // (planes the observation cannot tell apart, as every plane through a cylinder's axis), the
+  // one with the smallest prior wins. A prior added to the fraction would outweigh the evidence:
+  // its 0.05 is 30 of 600 mirrored points, which a plane 25 deg off a bottle's symmetry, turned
+  // to face the sensor, puts in seen free space beyond the true plane's none (issue 16).
+  int fewest = std::numeric_limits<int>::max();
+  for (const Survivor& h : survivors) fewest = std::min(fewest, h.seen_through);
+  const double tied = fewest + std::sqrt(static_cast<double>(std::max(0, fewest))) + 1.0;
+  for (const Survivor& h : survivors) {
+    if (h.seen_through > tied || !(h.prior < best)) continue;
+    best = h.prior;
+    found = true;
+    best_check = h.check;
+    best_x0 = h.x0;
+    best_m = h.m;
   }
   // A round object's axis, found from its seen normals, places the plane directly, and wins when
   // it survives the checks; its position is not refined by free space, whose score at the scan's
