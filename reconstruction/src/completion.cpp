@@ -880,22 +880,29 @@ CompletionResult completeBySymmetry(const TriangleMesh& partial, const std::vect
           {c, x0, m, static_cast<int>(std::lround(c.free_space_fraction * static_cast<double>(sample.size()))), prior});
     }
   }
-  // The evidence ranks first, the priors only break its ties: of the survivors whose count of
-  // mirrored points in seen free space is within its Poisson deviation plus one of the fewest
-  // (planes the observation cannot tell apart, as every plane through a cylinder's axis), the
-  // one with the smallest prior wins. A prior added to the fraction would outweigh the evidence:
-  // its 0.05 is 30 of 600 mirrored points, which a plane 25 deg off a bottle's symmetry, turned
-  // to face the sensor, puts in seen free space beyond the true plane's none (issue 16).
+  // Two candidates: the smallest sum of the evidence (the fraction of mirrored points in seen
+  // free space) and the prior, and the evidence's own winner: of the survivors whose count is
+  // within its Poisson deviation plus one of the fewest (planes the observation cannot tell
+  // apart, as every plane through a cylinder's axis) the one with the smallest prior. The sum
+  // lets the prior outweigh the evidence (its 0.05 is 30 of 600 points: a plane turned 25 deg off
+  // a bottle's symmetry to face the sensor beats the symmetry plane with none, issue 16); the
+  // fan's planes are 0.25 rad apart, so neither count tells which plane lies nearer a symmetry
+  // that the refinements below reach. Both are refined, and their refined counts decide.
   int fewest = std::numeric_limits<int>::max();
   for (const Survivor& h : survivors) fewest = std::min(fewest, h.seen_through);
-  const double tied = fewest + std::sqrt(static_cast<double>(std::max(0, fewest))) + 1.0;
+  auto tiedWith = [](int count) { return count + std::sqrt(static_cast<double>(std::max(0, count))) + 1.0; };
+  const Survivor* by_sum = nullptr;
+  const Survivor* by_evidence = nullptr;
   for (const Survivor& h : survivors) {
-    if (h.seen_through > tied || !(h.prior < best)) continue;
-    best = h.prior;
+    if (!by_sum || h.prior + h.check.free_space_fraction < by_sum->prior + by_sum->check.free_space_fraction)
+      by_sum = &h;
+    if (h.seen_through <= tiedWith(fewest) && (!by_evidence || h.prior < by_evidence->prior)) by_evidence = &h;
+  }
+  if (by_sum) {
     found = true;
-    best_check = h.check;
-    best_x0 = h.x0;
-    best_m = h.m;
+    best_check = by_sum->check;
+    best_x0 = by_sum->x0;
+    best_m = by_sum->m;
   }
   // A round object's axis, found from its seen normals, places the plane directly, and wins when
   // it survives the checks; its position is not refined by free space, whose score at the scan's
@@ -927,35 +934,56 @@ CompletionResult completeBySymmetry(const TriangleMesh& partial, const std::vect
   // test at two resolutions: the coarse score's tolerance cannot tell planes a step apart, and a
   // plane off by d puts the mirrored surface 2 d off (inside a cup's opening, say).
   res.resolution_m = medianEdge(partial);
-  if (res.resolution_m > 0 && !from_axis) {
-    const double fine_tol = 2.0 * res.resolution_m;
-    if (opt.turn_refinement_steps > 0 && steps > 1) {
-      refineTurn(ctx, sample, opt, fine_tol, &best_x0, &best_m, &best_check);
-    } else {
-      auto fineScore = [&](const Eigen::Vector3d& x0) {
-        int bad = 0;
-        for (const auto& p : sample) bad += ctx.scorer.inFreeSpace(mirror(p, x0, best_m), fine_tol);
-        return static_cast<double>(bad) / static_cast<double>(sample.size());
-      };
-      const double s_best = (best_x0 - centroid).dot(best_m);
-      double best_fine = fineScore(best_x0);
-      for (int k = -4; k <= 4; ++k) {
-        const double s = s_best + k * 0.25 * opt.offset_step_m;
-        if (k == 0 || s < 0) continue;
-        const Eigen::Vector3d x0 = centroid + s * best_m;
-        const double f = fineScore(x0);
-        if (f + 1e-12 < best_fine) {
-          const HypothesisCheck c = ctx.check(sample, x0, best_m);
-          if (!c.accepted) continue;
-          best_fine = f;
-          best_x0 = x0;
-          best_check = c;
+  auto refine = [&](Eigen::Vector3d* x0_best, Eigen::Vector3d* m_best, HypothesisCheck* check_best) {
+    if (res.resolution_m > 0) {
+      const double fine_tol = 2.0 * res.resolution_m;
+      if (opt.turn_refinement_steps > 0 && steps > 1) {
+        refineTurn(ctx, sample, opt, fine_tol, x0_best, m_best, check_best);
+      } else {
+        auto fineScore = [&](const Eigen::Vector3d& x0) {
+          int bad = 0;
+          for (const auto& p : sample) bad += ctx.scorer.inFreeSpace(mirror(p, x0, *m_best), fine_tol);
+          return static_cast<double>(bad) / static_cast<double>(sample.size());
+        };
+        const double s_best = (*x0_best - centroid).dot(*m_best);
+        double best_fine = fineScore(*x0_best);
+        for (int k = -4; k <= 4; ++k) {
+          const double s = s_best + k * 0.25 * opt.offset_step_m;
+          if (k == 0 || s < 0) continue;
+          const Eigen::Vector3d x0 = centroid + s * *m_best;
+          const double f = fineScore(x0);
+          if (f + 1e-12 < best_fine) {
+            const HypothesisCheck c = ctx.check(sample, x0, *m_best);
+            if (!c.accepted) continue;
+            best_fine = f;
+            *x0_best = x0;
+            *check_best = c;
+          }
         }
       }
     }
+    if (opt.overlap_refinement)
+      refineOnOverlap(ctx, partial, normals, sample, opt, res.resolution_m, x0_best, m_best, check_best);
+  };
+  if (!from_axis) {
+    refine(&best_x0, &best_m, &best_check);
+    if (by_evidence && by_evidence != by_sum) {
+      Eigen::Vector3d x0 = by_evidence->x0, m = by_evidence->m;
+      HypothesisCheck c = by_evidence->check;
+      refine(&x0, &m, &c);
+      const auto count = [&](const Eigen::Vector3d& x0_, const Eigen::Vector3d& m_) {
+        int bad = 0;
+        for (const auto& p : sample) bad += ctx.scorer.inFreeSpace(mirror(p, x0_, m_), 2.0 * res.resolution_m, 1);
+        return bad;
+      };
+      const int n_sum = count(best_x0, best_m), n_evidence = count(x0, m);
+      if (n_sum > tiedWith(n_evidence)) {
+        best_x0 = x0;
+        best_m = m;
+        best_check = c;
+      }
+    }
   }
-  if (opt.overlap_refinement && !from_axis)
-    refineOnOverlap(ctx, partial, normals, sample, opt, res.resolution_m, &best_x0, &best_m, &best_check);
   res.violation = best_check.free_space_fraction;
   res.plane_point = best_x0;
   res.plane_normal = best_m;

@@ -737,8 +737,9 @@ TEST(Completion, TurnRefinementFindsTheSymmetryBetweenTheFansPlanes) {
 // obliquely. Under the box's symmetry plane parallel to the face in front that side face mirrors
 // onto itself, so the overlap refinement turns the plane onto it (within 1 deg) and the mirrored
 // copy onto the true box: its vertices' distance to the box's surface, 95th percentile, under
-// 2.5 mm (the fan's plane alone: over 3 mm). A box seen corner-on shows no such overlap (its
-// seen faces mirror onto hidden ones) and keeps the fan's plane.
+// 2.5 mm (the fan's plane alone: over 1.7 deg off, its 95th percentile over twice the refined
+// one's). A box seen corner-on shows no such overlap (its seen faces mirror onto hidden ones) and
+// keeps the fan's plane.
 TEST(Completion, OverlapRefinementTurnsThePlaneOntoTheBoxsSymmetry) {
   const Eigen::Vector3d half(0.04, 0.04, 0.06);
   for (double azimuth : {0.18, -0.32}) {
@@ -753,7 +754,7 @@ TEST(Completion, OverlapRefinementTurnsThePlaneOntoTheBoxsSymmetry) {
     ASSERT_TRUE(r.a.completed && r.b.completed);
     const CompletionResult &a = r.a, &b = r.b;
     const double off_fan = r.off_a, off_refined = r.off_b;
-    EXPECT_GT(off_fan, 0.06) << off_fan * 180 / M_PI << " deg";
+    EXPECT_GT(off_fan, 0.03) << off_fan * 180 / M_PI << " deg";
     EXPECT_LT(off_refined, 1.0 * M_PI / 180) << off_refined * 180 / M_PI << " deg";
     auto p95 = [&](const CompletionResult& r) {
       std::vector<double> d;
@@ -767,7 +768,57 @@ TEST(Completion, OverlapRefinementTurnsThePlaneOntoTheBoxsSymmetry) {
       return d.empty() ? 1.0 : d[d.size() * 95 / 100];
     };
     EXPECT_LT(p95(b), 0.0025);
-    EXPECT_GT(p95(a), 0.003);
+    EXPECT_GT(p95(a), 2.0 * p95(b));
+  }
+}
+
+// Issue 16: an elliptic cylinder (semi-axes 48 x 29 mm, like a bottle's body), its symmetry
+// plane across the long axis 25 deg off the horizontal viewing direction, the fan's planes
+// 14 deg apart. The planes nearer the sensor's direction mirror more points into seen free
+// space, but fewer than the facing prior's weight; ranked by the evidence after refinement, the
+// chosen plane lies within 4 deg of a symmetry plane and the mirrored copy on the true surface
+// (its vertices below the top cap within 3 mm of it for 95 %). With the prior added to the
+// evidence a plane 11 deg off won, its mirrored copy's 95th percentile 8-9 mm off.
+TEST(Completion, EvidenceOutranksTheFacingPriorOnAnEllipticCylinder) {
+  constexpr double kA = 0.048, kB = 0.029, kHeight = 0.15;
+  TriangleMesh ellipse = makeCylinderMesh(1.0, kHeight, 96);
+  for (auto& v : ellipse.vertices) v = Eigen::Vector3d(kA * v.x(), kB * v.y(), v.z());
+  std::vector<Eigen::Vector2d> outline;  // dense samples of the true cross-section
+  for (int k = 0; k < 4000; ++k)
+    outline.emplace_back(kA * std::cos(2 * M_PI * k / 4000), kB * std::sin(2 * M_PI * k / 4000));
+  for (double azimuth_deg : {25.0, 155.0}) {
+    SCOPED_TRACE("azimuth " + std::to_string(azimuth_deg));
+    Scene s;
+    SyntheticView view;
+    view.azimuth_rad = azimuth_deg * M_PI / 180;
+    view.elevation_rad = 35 * M_PI / 180;
+    view.distance_m = 0.6;
+    SyntheticScanOptions opt;
+    opt.table = true;
+    s.scan = renderSyntheticScan(ellipse, view, opt);
+    s.seg = segmentScene(s.scan.cloud);
+    ASSERT_EQ(s.seg.objects.size(), 1u);
+    s.partial = buildPartialMesh(s.seg.objects[0].cloud);
+    for (int i : s.seg.objects[0].indices) s.points.push_back(s.seg.cloud.points[i]);
+    CompletionOptions o;
+    o.model = CompletionModel::Stitched;
+    const CompletionResult r =
+        completeBySymmetry(s.partial, s.points, s.seg.plane, Eigen::Vector3d::Zero(), imageEvidence(s), o);
+    ASSERT_TRUE(r.completed) << r.reason;
+    const Eigen::Isometry3d X_OS = s.scan.X_SO.inverse();
+    const double off = angleToNearest(X_OS.linear() * r.plane_normal, {{1, 0}, {0, 1}});
+    EXPECT_LT(off, 4 * M_PI / 180) << off * 180 / M_PI << " deg";
+    std::vector<double> d;
+    for (std::size_t i = s.partial.vertices.size(); i < 2 * s.partial.vertices.size(); ++i) {
+      const Eigen::Vector3d q = X_OS * r.mesh.vertices[i];
+      if (q.z() > kHeight / 2 - 0.003) continue;  // the top cap
+      double nearest = std::numeric_limits<double>::infinity();
+      for (const auto& e : outline) nearest = std::min(nearest, (q.head<2>() - e).norm());
+      d.push_back(nearest);
+    }
+    ASSERT_GT(d.size(), 100u);
+    std::sort(d.begin(), d.end());
+    EXPECT_LT(d[d.size() * 95 / 100], 0.003);
   }
 }
 
