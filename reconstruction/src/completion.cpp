@@ -821,7 +821,6 @@ CompletionResult completeBySymmetry(const TriangleMesh& partial, const std::vect
   const std::size_t stride = std::max<std::size_t>(1, pts.size() / static_cast<std::size_t>(opt.max_score_points));
   for (std::size_t i = 0; i < pts.size(); i += stride) sample.push_back(pts[i]);
 
-  double best = std::numeric_limits<double>::infinity();
   bool found = false, from_axis = false;
   HypothesisCheck best_check, closest_rejected;
   double closest_rejected_score = std::numeric_limits<double>::infinity();
@@ -880,14 +879,16 @@ CompletionResult completeBySymmetry(const TriangleMesh& partial, const std::vect
           {c, x0, m, static_cast<int>(std::lround(c.free_space_fraction * static_cast<double>(sample.size()))), prior});
     }
   }
-  // Two candidates: the smallest sum of the evidence (the fraction of mirrored points in seen
-  // free space) and the prior, and the evidence's own winner: of the survivors whose count is
-  // within its Poisson deviation plus one of the fewest (planes the observation cannot tell
-  // apart, as every plane through a cylinder's axis) the one with the smallest prior. The sum
-  // lets the prior outweigh the evidence (its 0.05 is 30 of 600 points: a plane turned 25 deg off
-  // a bottle's symmetry to face the sensor beats the symmetry plane with none, issue 16); the
-  // fan's planes are 0.25 rad apart, so neither count tells which plane lies nearer a symmetry
-  // that the refinements below reach. Both are refined, and their refined counts decide.
+  // Two candidates from the fan: the smallest sum of evidence (the fraction of mirrored points in
+  // seen free space) and prior, and the evidence's own winner: of the survivors whose count lies
+  // within the fewest count's Poisson deviation plus one (planes the observation cannot tell
+  // apart, as every plane through a cylinder's axis), the one with the smallest prior. In the
+  // sum the prior can outweigh the evidence (its 0.05 is 30 of 600 points: a plane turned 25 deg
+  // off a bottle's symmetry to face the sensor beat the footprint's plane with none, issue 16);
+  // but the fan's planes are 0.25 rad apart, so a raw count does not tell which candidate lies
+  // nearer a symmetry that the refinements below reach either. Both are refined; the evidence's
+  // winner is kept when the sum's then has more mirrored points in seen free space at 2 r than
+  // its tie band.
   int fewest = std::numeric_limits<int>::max();
   for (const Survivor& h : survivors) fewest = std::min(fewest, h.seen_through);
   auto tiedWith = [](int count) { return count + std::sqrt(static_cast<double>(std::max(0, count))) + 1.0; };

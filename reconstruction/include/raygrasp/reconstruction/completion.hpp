@@ -8,15 +8,17 @@
 //    the 8 around it (it would have been seen; one pixel alone may have seen past the object),
 //  - the point lies in known free space of the occupancy map,
 //  - the point lies below the table;
-// plus a small preference for compact objects. A hypothesis is checked before it is trusted
+// plus small priors for compact objects and planes facing the sensor. A hypothesis is checked before it is trusted
 // (issue 16): it is rejected when too many of its mirrored points lie in observed free space, go
 // below the table or outside the table's extent, or when its mirrored surface reaches farther
 // behind the seen surface than the seen surface's own depth (a single view of an object sees at
 // least its near half, up to the silhouette). The planes are a fan around the viewing direction
 // plus, for an elongated footprint, the plane across its bounding rectangle's side that faces the
 // sensor (a box turned to the sensor), plus, for a round object, the plane through its axis (from
-// the seen normals) facing the sensor, which wins when it survives. The best surviving
-// hypothesis is kept (its position refined, optionally its orientation); when none survives,
+// the seen normals) facing the sensor, which wins when it survives. Of the fan's survivors, the
+// best by evidence plus priors and the best by evidence alone (the priors breaking only its
+// ties) are refined (position, turn), and the second is kept when the first then contradicts the
+// observation clearly more; when none survives,
 // the model is the seen surface alone, whose unseen space behind stays unknown, which the
 // planner's occupancy treats as an obstacle (collision-safe), or with support_prism the convex
 // hull of the seen surface and its projection down to its lowest seen height.
@@ -58,10 +60,12 @@ struct CompletionOptions {
   double max_offset_m = 0.12;            ///< farthest plane position (capped by the object's extent)
   double visibility_tolerance_m = 0.01;  ///< a mirrored point this much in front of the seen depth is a contradiction
   int max_score_points = 600;            ///< mirrored points scored per hypothesis (even subsample)
-  double compactness_weight = 0.05;      ///< score += weight * offset / max offset
-  /// score += weight * |angle| / max_angle_rad. Every vertical plane through a cylinder's axis is a
+  double compactness_weight = 0.05;      ///< prior += weight * offset / max offset
+  /// prior += weight * |angle| / max_angle_rad. Every vertical plane through a cylinder's axis is a
   /// symmetry the free-space test cannot tell apart; the one facing the sensor mirrors the seen
   /// half onto the unseen back, a turned one partly back onto the seen front (and leaves a gap).
+  /// The prior is added to the fraction of mirrored points in seen free space for one candidate
+  /// and breaks ties of that count (within its Poisson deviation plus one) for the other.
   double facing_weight = 0.05;
   double max_violation = 0.15;  ///< more mirrored points in observed free space: rejected
   /// A round object (a surface of revolution about the table's normal) is mirrored about the
