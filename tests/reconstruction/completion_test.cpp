@@ -30,6 +30,16 @@ struct Scene {
   std::vector<Eigen::Vector3f> points;
 };
 
+// Segments the scene's scan and meshes its one object: the partial mesh and its points.
+bool segmentTheObject(Scene* s) {
+  s->seg = segmentScene(s->scan.cloud);
+  EXPECT_EQ(s->seg.objects.size(), 1u);
+  if (s->seg.objects.empty()) return false;
+  s->partial = buildPartialMesh(s->seg.objects[0].cloud);
+  for (int i : s->seg.objects[0].indices) s->points.push_back(s->seg.cloud.points[i]);
+  return true;
+}
+
 Scene cylinderScene(double noise, double azimuth, std::uint64_t seed = 1) {
   Scene s;
   SyntheticView view;
@@ -41,11 +51,7 @@ Scene cylinderScene(double noise, double azimuth, std::uint64_t seed = 1) {
   opt.noise_sigma_m = noise;
   opt.seed = seed;
   s.scan = renderSyntheticScan(makeCylinderMesh(kR, kH, 96), view, opt);
-  s.seg = segmentScene(s.scan.cloud);
-  EXPECT_EQ(s.seg.objects.size(), 1u);
-  if (s.seg.objects.empty()) return s;
-  s.partial = buildPartialMesh(s.seg.objects[0].cloud);
-  for (int i : s.seg.objects[0].indices) s.points.push_back(s.seg.cloud.points[i]);
+  segmentTheObject(&s);
   return s;
 }
 
@@ -59,11 +65,7 @@ Scene boxScene(const Eigen::Vector3d& half, double azimuth) {
   SyntheticScanOptions opt;
   opt.table = true;
   s.scan = renderSyntheticScan(makeBoxMesh(half), view, opt);
-  s.seg = segmentScene(s.scan.cloud);
-  EXPECT_EQ(s.seg.objects.size(), 1u);
-  if (s.seg.objects.empty()) return s;
-  s.partial = buildPartialMesh(s.seg.objects[0].cloud);
-  for (int i : s.seg.objects[0].indices) s.points.push_back(s.seg.cloud.points[i]);
+  segmentTheObject(&s);
   return s;
 }
 
@@ -72,6 +74,18 @@ CompletionEvidence imageEvidence(const Scene& s) {
   ev.scan = &s.seg.cloud;
   ev.camera = CameraIntrinsics{};  // the synthetic camera: 525, 525, 319.5, 239.5
   ev.has_camera = true;
+  return ev;
+}
+
+// The image evidence with a table that does not hold the object: a 20 cm square 1 m to its side,
+// so every symmetry hypothesis is rejected off the table.
+CompletionEvidence evidenceWithTableAside(const Scene& s) {
+  CompletionEvidence ev = imageEvidence(s);
+  const Eigen::Vector3d c = s.scan.X_SO * Eigen::Vector3d::Zero();
+  const Eigen::Vector3d up = s.seg.plane.normal, side = up.unitOrthogonal(), side2 = up.cross(side);
+  const Eigen::Vector3d far = c - s.seg.plane.signedDistance(c) * up + 1.0 * side;
+  ev.table_polygon = {far - 0.1 * side - 0.1 * side2, far + 0.1 * side - 0.1 * side2, far + 0.1 * side + 0.1 * side2,
+                      far - 0.1 * side + 0.1 * side2};
   return ev;
 }
 
@@ -153,10 +167,7 @@ TEST(Completion, MirroredBackLiesOnTheTrueBall) {
         if (!p.allFinite() || table.signedDistance(p.cast<double>()) < 0.002) continue;
         p *= static_cast<float>(table.d / table.normal.dot(p.cast<double>()));  // along the ray, onto the table
       }
-    s.seg = segmentScene(s.scan.cloud);
-    ASSERT_EQ(s.seg.objects.size(), 1u);
-    s.partial = buildPartialMesh(s.seg.objects[0].cloud);
-    for (int i : s.seg.objects[0].indices) s.points.push_back(s.seg.cloud.points[i]);
+    ASSERT_TRUE(segmentTheObject(&s));
     CompletionOptions stitched;
     stitched.model = CompletionModel::Stitched;
     const CompletionResult r =
@@ -473,13 +484,7 @@ TEST(HypothesisCheck, SupportPolygonIsTheHullOfTheInliers) {
 TEST(Completion, NoSurvivingHypothesisFallsBackToTheSeenSurface) {
   const Scene s = cylinderScene(0.0, 0.3);
   ASSERT_FALSE(s.partial.triangles.empty());
-  CompletionEvidence ev = imageEvidence(s);
-  // A table that does not hold the object: 1 m to its side.
-  const Eigen::Vector3d c = s.scan.X_SO * Eigen::Vector3d::Zero();
-  const Eigen::Vector3d up = s.seg.plane.normal, side = up.unitOrthogonal(), side2 = up.cross(side);
-  const Eigen::Vector3d far = c - s.seg.plane.signedDistance(c) * up + 1.0 * side;
-  ev.table_polygon = {far - 0.1 * side - 0.1 * side2, far + 0.1 * side - 0.1 * side2, far + 0.1 * side + 0.1 * side2,
-                      far - 0.1 * side + 0.1 * side2};
+  const CompletionEvidence ev = evidenceWithTableAside(s);
   CompletionOptions seen_alone;
   seen_alone.support_prism = false;
   const CompletionResult r =
@@ -490,9 +495,9 @@ TEST(Completion, NoSurvivingHypothesisFallsBackToTheSeenSurface) {
   EXPECT_EQ(r.mesh.triangles.size(), s.partial.triangles.size());
   for (auto f : r.completed_triangles) EXPECT_EQ(f, 0);
 
-  // With support_prism the model is then the convex hull of the seen surface and its projection
-  // down to its lowest seen height: closed, inside the true (convex) cylinder, and reaching
-  // behind the seen surface to the axis.
+  // With support_prism the model is then the space under the seen surface down to its lowest
+  // seen height (its alpha wrap): closed, inside the true cylinder, and reaching behind the seen
+  // surface to the axis.
   CompletionOptions prism_opt;
   prism_opt.support_prism = true;
   const CompletionResult p =
@@ -547,18 +552,9 @@ TEST(Completion, SupportPrismLeavesTheSpaceBetweenAnObjectsPartsOut) {
   so.table = true;
   Scene s;
   s.scan = renderSyntheticScan(u, view, so);
-  s.seg = segmentScene(s.scan.cloud);
-  ASSERT_EQ(s.seg.objects.size(), 1u);
-  s.partial = buildPartialMesh(s.seg.objects[0].cloud);
-  for (int i : s.seg.objects[0].indices) s.points.push_back(s.seg.cloud.points[i]);
+  ASSERT_TRUE(segmentTheObject(&s));
   ASSERT_FALSE(s.partial.triangles.empty());
-  CompletionEvidence ev = imageEvidence(s);
-  // A table that does not hold the object (every hypothesis off the table), as above.
-  const Eigen::Vector3d c = s.scan.X_SO * Eigen::Vector3d::Zero();
-  const Eigen::Vector3d up = s.seg.plane.normal, side = up.unitOrthogonal(), side2 = up.cross(side);
-  const Eigen::Vector3d far = c - s.seg.plane.signedDistance(c) * up + 1.0 * side;
-  ev.table_polygon = {far - 0.1 * side - 0.1 * side2, far + 0.1 * side - 0.1 * side2, far + 0.1 * side + 0.1 * side2,
-                      far - 0.1 * side + 0.1 * side2};
+  const CompletionEvidence ev = evidenceWithTableAside(s);
   CompletionOptions o;
   o.support_prism = true;
   const CompletionResult p = completeBySymmetry(s.partial, s.points, s.seg.plane, Eigen::Vector3d::Zero(), ev, o);
@@ -858,10 +854,7 @@ TEST(Completion, EvidenceOutranksTheFacingPriorOnAnEllipticCylinder) {
     SyntheticScanOptions opt;
     opt.table = true;
     s.scan = renderSyntheticScan(ellipse, view, opt);
-    s.seg = segmentScene(s.scan.cloud);
-    ASSERT_EQ(s.seg.objects.size(), 1u);
-    s.partial = buildPartialMesh(s.seg.objects[0].cloud);
-    for (int i : s.seg.objects[0].indices) s.points.push_back(s.seg.cloud.points[i]);
+    ASSERT_TRUE(segmentTheObject(&s));
     CompletionOptions o;
     o.model = CompletionModel::Stitched;
     const CompletionResult r =
