@@ -215,6 +215,27 @@ struct DiskFit {
 constexpr int kPathSteps = 64;
 constexpr double kDiskStep_m = 2e-3;
 
+// Pads that must touch for a closing to hold: both of a two-finger hand's, three of more.
+int padsNeeded(int fingers) { return fingers == 2 ? 2 : 3; }
+
+// Per finger: its pad's centre and face normal at the kPathSteps + 1 samples of its closing
+// path from the preshape q_pre (hand frame).
+struct PadPaths {
+  std::vector<std::vector<Eigen::Vector3d>> p_H, n_H;
+};
+
+PadPaths padPaths(const HandModel& hand, const std::vector<Eigen::VectorXd>& q_pre) {
+  const int k = hand.numFingers();
+  PadPaths paths{std::vector<std::vector<Eigen::Vector3d>>(k), std::vector<std::vector<Eigen::Vector3d>>(k)};
+  for (int f = 0; f < k; ++f)
+    for (int s = 0; s <= kPathSteps; ++s) {
+      const auto tip = fingertipFK(hand, f, closingPath(hand, f, q_pre[f], static_cast<double>(s) / kPathSteps));
+      paths.p_H[f].push_back(tip.p_H);
+      paths.n_H[f].push_back(tip.n_H);
+    }
+  return paths;
+}
+
 // The touching pads hold the section: at least `need` of them, their inward normals' angles
 // (about the approach axis) leaving no gap of max_gap or more.
 bool padsHoldSection(std::vector<double> angles, int need, double max_gap) {
@@ -231,18 +252,13 @@ double sectionMaxGap(SectionShape shape) { return shape == SectionShape::Slab ? 
 std::vector<DiskFit> diskFits(const HandModel& hand, const std::vector<Eigen::VectorXd>& q_pre, const PadSpan& span0,
                               SectionShape shape) {
   const int k = hand.numFingers();
-  const int need = k == 2 ? 2 : 3;
+  const int need = padsNeeded(k);
   const bool slab = shape == SectionShape::Slab;
   const Eigen::Vector3d z = hand.approachAxis_H();
   const double r = hand.padRadius_m(), max_angle = hand.maxPadAngle_rad();
   const double max_gap = sectionMaxGap(shape);
-  std::vector<std::vector<Eigen::Vector3d>> pad(k), normal(k);
-  for (int f = 0; f < k; ++f)
-    for (int s = 0; s <= kPathSteps; ++s) {
-      const auto tip = fingertipFK(hand, f, closingPath(hand, f, q_pre[f], static_cast<double>(s) / kPathSteps));
-      pad[f].push_back(tip.p_H);
-      normal[f].push_back(tip.n_H);
-    }
+  const PadPaths paths = padPaths(hand, q_pre);
+  const std::vector<std::vector<Eigen::Vector3d>>&pad = paths.p_H, &normal = paths.n_H;
   // The search line: through the span's centre, from the thumb's pad towards the others' mean.
   Eigen::Vector3d others = Eigen::Vector3d::Zero();
   for (int f = 1; f < k; ++f) others += pad[f][0] / (k - 1);
@@ -386,8 +402,7 @@ struct PlanContext {
   std::vector<std::shared_ptr<const std::vector<DiskFit>>>
       disk_fits;  ///< per preshape: round sections (cachedDiskFits)
   std::vector<std::shared_ptr<const std::vector<DiskFit>>> slab_fits;  ///< per preshape: slabs (cachedDiskFits)
-  /// per preshape and finger: the pad centre at the kPathSteps + 1 samples of its closing path (hand frame)
-  std::vector<std::vector<std::vector<Eigen::Vector3d>>> pad_path_H;
+  std::vector<PadPaths> pad_paths;     ///< per preshape: its pads along their closing paths
   std::vector<bool> judged;            ///< per preshape: it takes some round section, so its fits decide where it goes
   std::vector<bool> slab_judged;       ///< per preshape: it takes some slab, so its slab fits decide where it goes
   std::vector<double> palm_clearance;  ///< per preshape: the pads' midpoint ahead of the palm's front
@@ -646,7 +661,7 @@ bool touchesAfterAll(const PlanContext& c, int f, const Eigen::Isometry3d& X_WH,
 // fingers close). Fills the record's grasp, or rejects it (FewContacts, Collision).
 void closeAndRecord(const PlanContext& c, int i, Eigen::Isometry3d X_WH, const std::vector<Eigen::VectorXd>& q_pre,
                     int preshape, CandidateRecord& rec, bool power = false, const ApproachHit* palm = nullptr) {
-  const int need = c.k == 2 ? 2 : 3;
+  const int need = padsNeeded(c.k);
   PlannedGrasp& g = rec.grasp;
   g.candidate = i;
   g.friction = c.o.friction;
@@ -766,10 +781,10 @@ bool closesClearOfSupport(const PlanContext& c, int j, const DiskFit& fit, Secti
     if (fit.touch_step[f] < 0) continue;
     bool clear = true;
     for (int s = 0; s <= fit.touch_step[f] && clear; ++s)
-      clear = c.support_W.signedDistance(X_WH * c.pad_path_H[j][f][s]) >= c.hand.padRadius_m();
+      clear = c.support_W.signedDistance(X_WH * c.pad_paths[j].p_H[f][s]) >= c.hand.padRadius_m();
     if (clear) angles.push_back(fit.touch_angle[f]);
   }
-  return padsHoldSection(angles, c.k == 2 ? 2 : 3, sectionMaxGap(shape));
+  return padsHoldSection(angles, padsNeeded(c.k), sectionMaxGap(shape));
 }
 
 int drawPreshape(const PlanContext& c, SplitMix64& rng) {
@@ -1383,7 +1398,7 @@ void antipodalStage(const PlanContext& c, int i, CandidateRecord& rec) {
       if (last || (rec.outcome != CandidateOutcome::FewContacts && rec.outcome != CandidateOutcome::Collision &&
                    rec.outcome != CandidateOutcome::OffObject))
         return;
-      reached(rec.outcome == CandidateOutcome::FewContacts ? 5 : rec.outcome == CandidateOutcome::Collision ? 6 : 7);
+      reached(static_cast<int>(std::find(std::begin(stages), std::end(stages), rec.outcome) - std::begin(stages)));
       rec.outcome = CandidateOutcome::Pending;
       closed_on_nothing = true;
       break;
@@ -1844,11 +1859,7 @@ PlanResult planGrasps(const TriangleMesh& mesh_W, const HandModel& hand, const P
       c.max_opening = std::max(c.max_opening, c.span.back().opening);
       c.disk_fits.push_back(cachedDiskFits(hand, q, c.span.back(), SectionShape::Disk));
       c.slab_fits.push_back(cachedDiskFits(hand, q, c.span.back(), SectionShape::Slab));
-      std::vector<std::vector<Eigen::Vector3d>> paths(k);
-      for (int f = 0; f < k; ++f)
-        for (int s = 0; s <= kPathSteps; ++s)
-          paths[f].push_back(fingertipFK(hand, f, closingPath(hand, f, q[f], static_cast<double>(s) / kPathSteps)).p_H);
-      c.pad_path_H.push_back(std::move(paths));
+      c.pad_paths.push_back(padPaths(hand, q));
       c.slab_judged.push_back(
           std::any_of(c.slab_fits.back()->begin(), c.slab_fits.back()->end(), [](const DiskFit& f) { return f.ok; }));
       c.judged.push_back(

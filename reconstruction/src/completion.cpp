@@ -905,12 +905,12 @@ CompletionResult completeBySymmetry(const TriangleMesh& partial, const std::vect
       ++res.rejected_free_space;
   };
   // The surviving hypotheses, each with its count of mirrored points in seen free space and its
-  // prior (compactness and facing terms of the score).
+  // prior (compactness and facing terms) and score (the free-space fraction plus the prior).
   struct Survivor {
     HypothesisCheck check;
     Eigen::Vector3d x0, m;
     int seen_through;
-    double prior;
+    double prior, score;
   };
   std::vector<Survivor> survivors;
   for (double ang : angles) {
@@ -931,8 +931,9 @@ CompletionResult completeBySymmetry(const TriangleMesh& partial, const std::vect
         }
         continue;
       }
-      survivors.push_back(
-          {c, x0, m, static_cast<int>(std::lround(c.free_space_fraction * static_cast<double>(sample.size()))), prior});
+      survivors.push_back({c, x0, m,
+                           static_cast<int>(std::lround(c.free_space_fraction * static_cast<double>(sample.size()))),
+                           prior, score});
     }
   }
   // Two candidates from the fan: the smallest sum of evidence (the fraction of mirrored points in
@@ -951,8 +952,7 @@ CompletionResult completeBySymmetry(const TriangleMesh& partial, const std::vect
   const Survivor* by_sum = nullptr;
   const Survivor* by_evidence = nullptr;
   for (const Survivor& h : survivors) {
-    if (!by_sum || h.prior + h.check.free_space_fraction < by_sum->prior + by_sum->check.free_space_fraction)
-      by_sum = &h;
+    if (!by_sum || h.score < by_sum->score) by_sum = &h;
     if (h.seen_through <= tiedWith(fewest) && (!by_evidence || h.prior < by_evidence->prior)) by_evidence = &h;
   }
   if (by_sum) {
