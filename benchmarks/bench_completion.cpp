@@ -12,8 +12,9 @@
 //
 // Counters per object and model:
 //   completed_med_mm, completed_p95_mm  distance of the completed-only surface (triangles flagged
-//                                       completed, 4,000 area-weighted samples) to the true mesh
-//   completed_cm2                       its area (0 when no hypothesis survived)
+//                                       completed, 4,000 area-weighted samples) to the true mesh;
+//                                       without a surviving plane, the support prism's (completed 0)
+//   completed_cm2                       its area (0 when neither a plane nor the prism gave one)
 //   {mirror,seam,fill}_{pct,med_mm,p95_mm}  the stitched model: the same samples by the part they
 //                                       fall on (the mirrored copy, the seam strip along the
 //                                       silhouette, the hole fills), its share of the completed
@@ -331,8 +332,10 @@ void BM_Completion(benchmark::State& state, const fs::path& mesh_path, int azimu
     ev.occupancy = &occ;
     ev.table_polygon = supportPolygon(seg.cloud, seg.plane_indices, seg.plane);
     const auto t0 = std::chrono::steady_clock::now();
-    const CompletionResult c =
-        completeBySymmetry(partial, pts, seg.plane, v.scan.cloud.sensor_origin, ev, flow.completion_options);
+    // The flow builds the support prism when no hypothesis survives (ScanFlowOptions::fallbacks).
+    CompletionOptions copt = flow.completion_options;
+    copt.support_prism = copt.support_prism || flow.fallbacks;
+    const CompletionResult c = completeBySymmetry(partial, pts, seg.plane, v.scan.cloud.sensor_origin, ev, copt);
     state.counters["completion_ms"] =
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 
