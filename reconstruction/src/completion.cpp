@@ -96,6 +96,29 @@ struct Scorer {
     if (ev.occupancy && ev.occupancy->query(q) == Occupancy::Free) return 1;
     return 0;
   }
+  // 1 if the point lies in space the sensor saw through, judged by the rays around it: the sensor
+  // samples the rays through its pixels' centres and sees nothing between them, so a point whose
+  // projection falls between rays is in seen free space only when each of the four rays around it
+  // saw a surface more than tol_m behind it. Rounding to the nearest pixel instead reads the
+  // background for a point a fraction of a pixel outside a silhouette, and on a surface seen at a
+  // grazing angle the depth of a ray up to half a pixel away, whose difference from the point's
+  // own is that offset's footprint times the surface's slope to the ray.
+  int inFreeSpaceBetweenRays(const Eigen::Vector3d& q, double tol_m) const {
+    if (!(ev.has_camera && ev.scan)) return inFreeSpace(q, tol_m);
+    const Eigen::Vector3d q_S = R_SW * (q - sensor);
+    double u, v;
+    if (!ev.camera.project(q_S, &u, &v)) return 0;
+    const int u0 = static_cast<int>(std::floor(u)), v0 = static_cast<int>(std::floor(v));
+    const int w = ev.scan->width, h = ev.scan->height;
+    if (u0 < 0 || v0 < 0 || u0 + 1 >= w || v0 + 1 >= h) return 0;
+    const double range = q_S.norm();
+    for (int dv = 0; dv <= 1; ++dv)
+      for (int du = 0; du <= 1; ++du) {
+        const Eigen::Vector3f& seen = ev.scan->points[static_cast<std::size_t>(v0 + dv) * w + u0 + du];
+        if (!seen.allFinite() || range >= (seen.cast<double>() - sensor).norm() - tol_m) return 0;
+      }
+    return 1;
+  }
 };
 
 // Scan frame -> sensor frame rotation of the evidence's scan (identity without one).
@@ -674,6 +697,13 @@ bool inSeenFreeSpace(const Eigen::Vector3d& q, const CompletionEvidence& evidenc
   return scorer.inFreeSpace(q, tolerance_m, 1) != 0;
 }
 
+bool inSeenFreeSpaceBetweenRays(const Eigen::Vector3d& q, const CompletionEvidence& evidence,
+                                const Eigen::Vector3d& sensor_origin, double tolerance_m) {
+  const Plane unused;
+  const Scorer scorer{evidence, unused, sensor_origin, tolerance_m, rotation_SW(evidence)};
+  return scorer.inFreeSpaceBetweenRays(q, tolerance_m) != 0;
+}
+
 namespace {
 // Refines the accepted plane's position (in place of completeBySymmetry's own search) and turns
 // it about the table's normal by up to turn_refinement_steps eighths of the fan's angular step
@@ -719,7 +749,9 @@ void refineTurn(const HypothesisContext& ctx, const std::vector<Eigen::Vector3d>
 
 namespace {
 // Refines the accepted plane (its offset and its turn about the table's normal, within one step
-// of the search's grid either way) on the seen surface's overlap with its own mirror image: a
+// of the search's grid either way of the fan's plane: `s_grid` is that plane's offset, before the
+// position search, which scores silhouettes and may have moved the plane away from the symmetry
+// the overlap finds) on the seen surface's overlap with its own mirror image: a
 // seen point whose image lands on the seen surface (within three mesh edges of a seen vertex whose
 // normal agrees with the image's within 30 deg: a box's side face, a bottle's shoulder, a handle's
 // seen side; at an edge the nearest vertex can lie on the other face) lands on it exactly under the
@@ -728,11 +760,13 @@ namespace {
 // the overlap leaves undetermined (a side face constrains the turn, not the offset) keeps its
 // value (pseudo-inverse). Taken only when the hypothesis still passes its checks, the overlap's
 // RMS distance drops and no more mirrored points fall in seen free space (at two mesh edges, the
-// position refinement's tolerance). `normals`: areaWeightedNormals(partial), normalised here.
+// position refinement's tolerance, judged by the rays around each point: a plane that moved a
+// fraction of a pixel puts images of silhouette points between a ray that saw the object and one
+// that saw past it). `normals`: areaWeightedNormals(partial), normalised here.
 // Returns whether the plane moved.
 bool refineOnOverlap(const HypothesisContext& ctx, const TriangleMesh& partial, std::vector<Eigen::Vector3d> normals,
                      const std::vector<Eigen::Vector3d>& sample, const CompletionOptions& opt, double resolution_m,
-                     Eigen::Vector3d* x0_best, Eigen::Vector3d* m_best, HypothesisCheck* check_best) {
+                     double s_grid, Eigen::Vector3d* x0_best, Eigen::Vector3d* m_best, HypothesisCheck* check_best) {
   const int nv = static_cast<int>(partial.vertices.size());
   if (nv < 10 || !(resolution_m > 0)) return false;
   pcl::PointCloud<pcl::PointXYZ>::Ptr cloud(new pcl::PointCloud<pcl::PointXYZ>);
@@ -817,7 +851,7 @@ bool refineOnOverlap(const HypothesisContext& ctx, const TriangleMesh& partial, 
     cod.setThreshold(1e-3);
     const Eigen::Vector2d step = -cod.solve(g);
     if (!step.allFinite()) return false;
-    const double s_new = std::clamp(s + step(0), s0 - max_ds, s0 + max_ds);
+    const double s_new = std::clamp(s + step(0), s_grid - max_ds, s_grid + max_ds);
     const double turn_new = std::clamp(turn + step(1) / length, -max_turn, max_turn);
     const bool converged = std::abs(s_new - s) < 1e-5 && std::abs(turn_new - turn) * length < 1e-5;
     s = std::max(0.0, s_new);
@@ -833,8 +867,8 @@ bool refineOnOverlap(const HypothesisContext& ctx, const TriangleMesh& partial, 
   const double free_tol = 2.0 * resolution_m;
   int seen_through = 0, seen_through_before = 0;
   for (const auto& p : sample) {
-    seen_through += ctx.scorer.inFreeSpace(mirror(p, x0, m), free_tol);
-    seen_through_before += ctx.scorer.inFreeSpace(mirror(p, *x0_best, m0), free_tol);
+    seen_through += ctx.scorer.inFreeSpaceBetweenRays(mirror(p, x0, m), free_tol);
+    seen_through_before += ctx.scorer.inFreeSpaceBetweenRays(mirror(p, *x0_best, m0), free_tol);
   }
   if (seen_through > seen_through_before) return false;
   const HypothesisCheck check = ctx.check(sample, x0, m);
@@ -992,6 +1026,7 @@ CompletionResult completeBySymmetry(const TriangleMesh& partial, const std::vect
   // plane off by d puts the mirrored surface 2 d off (inside a cup's opening, say).
   res.resolution_m = medianEdge(partial);
   auto refine = [&](Eigen::Vector3d* x0_best, Eigen::Vector3d* m_best, HypothesisCheck* check_best) {
+    const double s_grid = (*x0_best - centroid).dot(*m_best);  // the fan's plane, before the position search
     if (res.resolution_m > 0) {
       const double fine_tol = 2.0 * res.resolution_m;
       if (opt.turn_refinement_steps > 0 && steps > 1) {
@@ -1020,7 +1055,7 @@ CompletionResult completeBySymmetry(const TriangleMesh& partial, const std::vect
       }
     }
     if (opt.overlap_refinement)
-      refineOnOverlap(ctx, partial, normals, sample, opt, res.resolution_m, x0_best, m_best, check_best);
+      refineOnOverlap(ctx, partial, normals, sample, opt, res.resolution_m, s_grid, x0_best, m_best, check_best);
   };
   if (!from_axis) {
     refine(&best_x0, &best_m, &best_check);

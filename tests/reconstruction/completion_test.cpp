@@ -710,6 +710,53 @@ TEST(Completion, InSeenFreeSpaceIsInFrontOfTheMeasuredDepth) {
   EXPECT_GT(checked, 10);
 }
 
+// The rays-around test at the cylinder's silhouette: on rows where the object's last pixel u is
+// followed by pixels that saw the table more than 2 cm farther, a point at the object's range
+// projecting to u + 0.7 (nearest pixel: the table's) lies between a ray that saw the object and
+// one that saw past it, so it is not known to be free; at u + 1.7 both rays around it saw past
+// it, and it is. 2 cm in front of a seen point it is free, at the point it is not.
+TEST(Completion, FreeSpaceBetweenRaysNeedsEveryRayAroundThePoint) {
+  const Scene s = cylinderScene(0.0, 0.3);
+  const CompletionEvidence ev = imageEvidence(s);
+  const PointCloud& cloud = s.seg.cloud;
+  const int w = cloud.width, h = cloud.height;
+  std::vector<std::uint8_t> object(cloud.points.size(), 0);
+  for (int i : s.seg.objects[0].indices) object[i] = 1;
+  const CameraIntrinsics camera;
+  auto range = [&](int u, int v) {
+    const Eigen::Vector3f& p = cloud.points[static_cast<std::size_t>(v) * w + u];
+    return p.allFinite() ? static_cast<double>(p.norm()) : std::numeric_limits<double>::infinity();
+  };
+  auto lastObjectPixel = [&](int v) {
+    for (int u = w - 4; u >= 0; --u)
+      if (object[static_cast<std::size_t>(v) * w + u]) return u;
+    return -1;
+  };
+  int rows = 0;
+  for (int v = 1; v + 2 < h; ++v) {
+    const int u = lastObjectPixel(v);
+    if (u < 0 || u != lastObjectPixel(v + 1)) continue;
+    const double r = range(u, v);
+    bool background = true;
+    for (int dv = 0; dv <= 1; ++dv)
+      for (int du = 1; du <= 2; ++du) background = background && range(u + du, v + dv) > r + 0.02;
+    if (!background || !(range(u, v + 1) < r + 0.005)) continue;
+    const Eigen::Vector3d between = camera.rayDirection(u + 0.7, v + 0.3) * r;
+    const Eigen::Vector3d beyond = camera.rayDirection(u + 1.7, v + 0.3) * r;
+    EXPECT_FALSE(inSeenFreeSpaceBetweenRays(between, ev, Eigen::Vector3d::Zero(), 0.005)) << "row " << v;
+    EXPECT_TRUE(inSeenFreeSpaceBetweenRays(beyond, ev, Eigen::Vector3d::Zero(), 0.005)) << "row " << v;
+    ++rows;
+  }
+  EXPECT_GT(rows, 10);
+  int checked = 0;
+  for (std::size_t k = 0; k < s.points.size(); k += 97, ++checked) {
+    const Eigen::Vector3d p = s.points[k].cast<double>(), ray = p.normalized();
+    EXPECT_TRUE(inSeenFreeSpaceBetweenRays(p - 0.02 * ray, ev, Eigen::Vector3d::Zero(), 0.01));
+    EXPECT_FALSE(inSeenFreeSpaceBetweenRays(p, ev, Eigen::Vector3d::Zero(), 0.01));
+  }
+  EXPECT_GT(checked, 10);
+}
+
 namespace {
 // The angle between a vertical plane's normal and the nearest of the given horizontal unit
 // directions (up to sign), in the object frame.

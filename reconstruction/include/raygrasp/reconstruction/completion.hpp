@@ -190,6 +190,15 @@ struct CompletionResult {
 bool inSeenFreeSpace(const Eigen::Vector3d& q, const CompletionEvidence& evidence, const Eigen::Vector3d& sensor_origin,
                      double tolerance_m);
 
+/// Whether `q` (scan frame) lies in space the sensor saw through, judged by the rays around it:
+/// with the organized scan and camera, more than `tolerance_m` in front of the measured depth on
+/// each of the four rays (pixel centres) around its projection, as the overlap refinement judges
+/// a moved plane (a point between a ray that saw the object and one that saw past it, a fraction
+/// of a pixel outside a silhouette, is not known to be free); else a free cell of the occupancy
+/// map.
+bool inSeenFreeSpaceBetweenRays(const Eigen::Vector3d& q, const CompletionEvidence& evidence,
+                                const Eigen::Vector3d& sensor_origin, double tolerance_m);
+
 /// The longest edge of a mesh's triangles (0 for none).
 double longestEdge(const TriangleMesh& mesh);
 
