@@ -58,18 +58,39 @@ double robustAntipodalMargin(const RayCaster& model, const PlannedGrasp& g, doub
   return std::atan(g.friction) - worst;
 }
 
-bool normalSupportsClosing(const PlannedGrasp& g, int i, const MeasuredNormal& m) {
+namespace {
+
+// The angles between the closing line at contact i of a two-finger grasp and the inward
+// contact and measured normals; false when there is no such line or measurement.
+bool closingAngles(const PlannedGrasp& g, int i, const MeasuredNormal& m, double* contact_rad, double* measured_rad) {
   if (g.contacts.size() != 2 || i < 0 || i > 1 || !m.valid) return false;
   const Eigen::Vector3d d = g.contacts[1].contact.position - g.contacts[0].contact.position;
   if (!(d.norm() > 0)) return false;
   // As robustAntipodalMargin: the closing line points into the object at contact 0 and out of it
   // at contact 1.
   const Eigen::Vector3d into = (i == 0 ? 1.0 : -1.0) * d.normalized();
-  const double cone = std::atan(g.friction);
   const auto angle = [&](const Eigen::Vector3d& n) {
     return std::acos(std::clamp(into.dot(-n.normalized()), -1.0, 1.0));
   };
-  return angle(g.contacts[i].contact.normal) < cone && angle(m.normal) + m.uncertainty_rad < cone;
+  *contact_rad = angle(g.contacts[i].contact.normal);
+  *measured_rad = angle(m.normal);
+  return true;
+}
+
+}  // namespace
+
+bool normalSupportsClosing(const PlannedGrasp& g, int i, const MeasuredNormal& m) {
+  double contact = 0, measured = 0;
+  if (!closingAngles(g, i, m, &contact, &measured)) return false;
+  const double cone = std::atan(g.friction);
+  return contact < cone && measured + m.uncertainty_rad < cone;
+}
+
+bool normalContradictsClosing(const PlannedGrasp& g, int i, const MeasuredNormal& m) {
+  double contact = 0, measured = 0;
+  if (!closingAngles(g, i, m, &contact, &measured)) return false;
+  const double cone = std::atan(g.friction);
+  return contact >= cone || measured >= cone;
 }
 
 RankingFlags rankingFlags(const PlannedGrasp& g, const RankingOptions& o) {
@@ -82,8 +103,10 @@ RankingFlags rankingFlags(const PlannedGrasp& g, const RankingOptions& o) {
     bool poorly_seen = false;
     if (check) {
       const MeasuredNormal m = o.measured_normal(c);
-      f.contradicted += m.valid && !normalSupportsClosing(g, static_cast<int>(i), m) ? 1 : 0;
-      poorly_seen = !c.completed && (!m.valid || m.grazing);
+      const int k = static_cast<int>(i);
+      const bool contradicted = normalContradictsClosing(g, k, m);
+      f.contradicted += contradicted ? 1 : 0;
+      poorly_seen = !c.completed && (m.grazing || (!contradicted && !normalSupportsClosing(g, k, m)));
     }
     f.unsupported += bridging || poorly_seen ? 1 : 0;
     f.occluded += o.occluded && c.completed && o.occluded(c) ? 1 : 0;

@@ -251,6 +251,52 @@ TEST(GraspRanking, MeasuredNormalSupportsTheClosingLineInsideTheShrunkCone) {
   EXPECT_FALSE(normalSupportsClosing(hand4(2, 0.1, 0), 0, measured(turned(0), 0)));
 }
 
+TEST(GraspRanking, MeasuredNormalContradictsTheClosingLineOutsideTheConeItself) {
+  const double cone = std::atan(0.5), deg = M_PI / 180;
+  const PlannedGrasp g = closing(0, cone);
+  // Contact 1: a measured normal 20 deg off with 10 deg of tilt neither supports the line (20 +
+  // 10 > 26.6) nor contradicts it (20 < 26.6); 30 deg off contradicts it whatever the tilt.
+  EXPECT_FALSE(normalSupportsClosing(g, 1, measured(turned(20 * deg), 10 * deg)));
+  EXPECT_FALSE(normalContradictsClosing(g, 1, measured(turned(20 * deg), 10 * deg)));
+  EXPECT_FALSE(normalContradictsClosing(g, 1, measured(turned(20 * deg), 0)));
+  EXPECT_TRUE(normalContradictsClosing(g, 1, measured(turned(30 * deg), 0)));
+  EXPECT_TRUE(normalContradictsClosing(g, 1, measured(turned(30 * deg), 20 * deg)));
+  // Contact 0's inward direction is +x: its outward normal -x, the wrong side +x.
+  EXPECT_FALSE(normalContradictsClosing(g, 0, measured(-turned(10 * deg), 0)));
+  EXPECT_TRUE(normalContradictsClosing(g, 0, measured(turned(0), 0)));
+  // The model's own normal outside the cone: contradicted by a valid measurement.
+  EXPECT_TRUE(normalContradictsClosing(closing(1, -0.1, 30 * deg), 1, measured(turned(0), 0)));
+  // No measurement, or not a two-finger grasp: nothing to contradict.
+  EXPECT_FALSE(normalContradictsClosing(g, 1, measured(turned(40 * deg), 0, false)));
+  EXPECT_FALSE(normalContradictsClosing(hand4(2, 0.1, 0), 0, measured(turned(90 * deg), 0)));
+}
+
+TEST(GraspRanking, AnUnconfirmedNormalCountsAsUnsupportedOnSeenSurfaceNotAsContradicted) {
+  // Planner order by margin: 0 (contact 1 seen, measured 40 deg off: contradicted), 1 (contact 1
+  // seen, measured 20 deg off with 10 deg of tilt: unconfirmed), 2 (contact 1 completed,
+  // measured likewise), 3 (contact 1 seen without points under the pad), 4 (measured flat).
+  const double deg = M_PI / 180;
+  std::vector<PlannedGrasp> gs = fiveClosings();
+  gs[2].contacts[1].completed = true;
+  RankingOptions o;
+  o.completed_contact_weight = 1.0;
+  o.measured_normal = [&](const PlannedContact& c) {
+    if (c.triangle == 0) return measured(-turned(0), 0.0);
+    const int k = c.triangle - 10;
+    if (k == 0) return measured(turned(40 * deg), 0.0);
+    if (k == 1 || k == 2) return measured(turned(20 * deg), 10 * deg);
+    return measured(turned(0), 0.0, k != 3);
+  };
+  const std::vector<PlannedGrasp> planned = gs;
+  const int contradicted[5] = {1, 0, 0, 0, 0}, unsupported[5] = {0, 1, 0, 1, 0};
+  for (int k = 0; k < 5; ++k) {
+    EXPECT_EQ(contradictedNormals(planned[k], o), contradicted[k]) << k;
+    EXPECT_EQ(unsupportedContacts(planned[k], o), unsupported[k]) << k;
+  }
+  rankGrasps(&gs, o);
+  EXPECT_EQ(ids(gs), (std::vector<int>{2, 4, 1, 3, 0}));
+}
+
 TEST(GraspRanking, ContradictedNormalsRankLastAndPoorlySeenContactsLikeBridgingOnes) {
   // Planner order by margin: 0 (contact 1's measured normal 40 deg off: a crease under the pad),
   // 1 (contact 1 seen without points under its pad), 2 (contact 1 completed without points under

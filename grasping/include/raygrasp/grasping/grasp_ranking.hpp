@@ -55,6 +55,14 @@ struct MeasuredNormal {
 /// is not valid, and for grasps of other than two contacts (i in {0, 1}).
 bool normalSupportsClosing(const PlannedGrasp& grasp, int i, const MeasuredNormal& measured);
 
+/// Whether the measurement at contact i of a two-finger grasp contradicts its closing line: the
+/// line lies outside the friction cone about the contact's own normal or about the measured
+/// normal itself (the measurement's best estimate of the surface under the pad). A measured
+/// normal inside the cone but within its uncertainty of the cone's edge neither supports
+/// (normalSupportsClosing) nor contradicts the line: the points under the pad do not tell.
+/// False when the measurement is not valid, and for grasps of other than two contacts.
+bool normalContradictsClosing(const PlannedGrasp& grasp, int i, const MeasuredNormal& measured);
+
 /// How rankGrasps orders an object's grasps.
 struct RankingOptions {
   /// Per contact on completed surface, the key is multiplied by this (seenWeightedScore).
@@ -71,14 +79,16 @@ struct RankingOptions {
   /// mirrored point bounds. Empty: none.
   std::vector<std::uint8_t> bridging_triangles;
   /// Two-finger grasps: the measured normal under a contact (empty: not checked). A grasp with a
-  /// contact whose valid measured normal does not support the closing line
-  /// (normalSupportsClosing) ranks after every grasp without one: the pad presses on a crease, an
-  /// edge or a silhouette the triangle's normal does not show, so the grasp may slip although its
-  /// model margin is positive. A contact on seen surface with no valid measurement (too few points
-  /// under the pad: a long triangle at the seen surface's boundary) or measured at grazing
-  /// incidence counts like one on a bridging triangle: the seen surface is measured densely
-  /// everywhere else. (A completed contact without points under it, on a hole fill or seam strip,
-  /// already counts for less by completed_contact_weight, and by bridging_triangles when long.)
+  /// contact whose measured normal contradicts the closing line (normalContradictsClosing) ranks
+  /// after every grasp without one: the pad presses on a crease, an edge or a silhouette the
+  /// triangle's normal does not show, so the grasp may slip although its model margin is
+  /// positive. A contact on seen surface that the measurement does not confirm (no valid
+  /// measurement: too few points under the pad, a long triangle at the seen surface's boundary;
+  /// measured at grazing incidence; or a measured normal within its uncertainty of the cone's
+  /// edge, normalSupportsClosing false) counts like one on a bridging triangle: the seen surface
+  /// is measured densely everywhere else. (A completed contact the measurement does not confirm,
+  /// on a hole fill, a seam strip or where the seen and mirrored points disagree, already counts
+  /// for less by completed_contact_weight, and by bridging_triangles when long.)
   std::function<MeasuredNormal(const PlannedContact&)> measured_normal;
   /// Whether a contact on completed surface lies hidden behind another thing's seen surface: its
   /// pixel holds a measurement nearer the sensor that is not its object's own (empty: not
@@ -100,11 +110,12 @@ struct RankingOptions {
 };
 
 /// The contacts of `grasp` on surface no measurement supports: on options.bridging_triangles or,
-/// with options.measured_normal and two contacts, on seen surface without a valid measured
-/// normal or measured at grazing incidence.
+/// with options.measured_normal and two contacts, on seen surface measured at grazing incidence
+/// or whose measured normal does not support the closing line (normalSupportsClosing false:
+/// none valid, or within its uncertainty of the cone's edge) without contradicting it.
 int unsupportedContacts(const PlannedGrasp& grasp, const RankingOptions& options);
-/// With options.measured_normal and two contacts, the contacts whose valid measured normal does
-/// not support the closing line (normalSupportsClosing); 0 otherwise.
+/// With options.measured_normal and two contacts, the contacts whose measured normal contradicts
+/// the closing line (normalContradictsClosing); 0 otherwise.
 int contradictedNormals(const PlannedGrasp& grasp, const RankingOptions& options);
 /// With options.occluded, the contacts on completed surface it calls occluded; 0 otherwise.
 int occludedContacts(const PlannedGrasp& grasp, const RankingOptions& options);

@@ -147,10 +147,11 @@ struct ScanFlowOptions {
   /// best grasp off creases onto completed surface that is farther from the truth (README).
   double patch_radius_m = 0.0;
   /// Two-finger grasps: a grasp with a contact whose normal the measured points under the pad
-  /// contradict ranks after the others, and a seen contact without such points or seen at grazing
-  /// incidence (> 75 deg) like one on a bridging triangle (RankingOptions::measured_normal: the
-  /// quadric fitted to the completion's seen and mirrored points within the pad's contact radius,
-  /// its tilt taken off the friction cone). false: triangle normals are taken as they are.
+  /// contradict ranks after the others, and a seen contact they do not confirm (no such points,
+  /// or a fitted normal within its tilt of the friction cone's edge) or seen at grazing incidence
+  /// (> 75 deg) like one on a bridging triangle (RankingOptions::measured_normal: the quadric
+  /// fitted to the completion's seen and mirrored points within the pad's contact radius).
+  /// false: triangle normals are taken as they are.
   bool check_measured_normals = true;
   /// Grasps rank, after the unsupported key, by their worst contact's distance to the nearest
   /// seen or mirrored point in whole pad contact radii (the pad's radius for a hand without a
