@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <functional>
 #include <limits>
 
 #include "raygrasp/geometry/error.hpp"
@@ -230,6 +231,16 @@ std::vector<PlannedGrasp> fiveClosings() {
   for (PlannedGrasp& g : gs) g.contacts[1].triangle = 10 + g.candidate;
   return gs;
 }
+// Weight 1 and a measured normal per contact: contact 0 (triangle 0) measured flat, contact 1 of
+// grasp k as `contact1(k)` says.
+RankingOptions measuredOptions(std::function<MeasuredNormal(int)> contact1) {
+  RankingOptions o;
+  o.completed_contact_weight = 1.0;
+  o.measured_normal = [contact1](const PlannedContact& c) {
+    return c.triangle == 0 ? measured(-turned(0), 0.0) : contact1(c.triangle - 10);
+  };
+  return o;
+}
 
 }  // namespace
 
@@ -278,15 +289,11 @@ TEST(GraspRanking, AnUnconfirmedNormalCountsAsUnsupportedOnSeenSurfaceNotAsContr
   const double deg = M_PI / 180;
   std::vector<PlannedGrasp> gs = fiveClosings();
   gs[2].contacts[1].completed = true;
-  RankingOptions o;
-  o.completed_contact_weight = 1.0;
-  o.measured_normal = [&](const PlannedContact& c) {
-    if (c.triangle == 0) return measured(-turned(0), 0.0);
-    const int k = c.triangle - 10;
+  RankingOptions o = measuredOptions([&](int k) {
     if (k == 0) return measured(turned(40 * deg), 0.0);
     if (k == 1 || k == 2) return measured(turned(20 * deg), 10 * deg);
     return measured(turned(0), 0.0, k != 3);
-  };
+  });
   const std::vector<PlannedGrasp> planned = gs;
   const int contradicted[5] = {1, 0, 0, 0, 0}, unsupported[5] = {0, 1, 0, 1, 0};
   for (int k = 0; k < 5; ++k) {
@@ -305,17 +312,13 @@ TEST(GraspRanking, ContradictedNormalsRankLastAndPoorlySeenContactsLikeBridgingO
   const double deg = M_PI / 180;
   std::vector<PlannedGrasp> gs = fiveClosings();
   gs[2].contacts[1].completed = true;
-  RankingOptions o;
-  o.completed_contact_weight = 1.0;
-  o.measured_normal = [&](const PlannedContact& c) {
-    if (c.triangle == 0) return measured(-turned(0), 0.0);
+  RankingOptions o = measuredOptions([&](int k) {
     MeasuredNormal m = measured(turned(0), 0.0);
-    const int k = c.triangle - 10;
     if (k == 0) m = measured(turned(40 * deg), 0.0);
     if (k == 1 || k == 2) m.valid = false;
     if (k == 3) m.grazing = true;
     return m;
-  };
+  });
   const std::vector<PlannedGrasp> planned = gs;
   EXPECT_EQ(contradictedNormals(planned[0], o), 1);
   EXPECT_EQ(unsupportedContacts(planned[0], o), 0);
