@@ -408,6 +408,19 @@ void expectPosedGraspsValid(const TriangleMesh& mesh, const HandModel& hand, con
   }
 }
 
+// Every grasp accepted of 100 approach candidates on `mesh` (max_grasps 0), its counts and posed
+// hands checked (expectCountsAddUp, expectPosedGraspsValid).
+PlanResult planApproachChecked(const TriangleMesh& mesh, const HandModel& hand) {
+  PlannerOptions o;
+  o.generator = Generator::Approach;
+  o.num_candidates = 100;
+  o.max_grasps = 0;
+  const PlanResult r = planGrasps(mesh, hand, o);
+  expectCountsAddUp(r);
+  expectPosedGraspsValid(mesh, hand, r);
+  return r;
+}
+
 }  // namespace
 
 class EveryGenerator : public ::testing::TestWithParam<Generator> {};
@@ -806,13 +819,7 @@ TEST(Planner, ApproachGraspsUprightCylindersWhereThePadsMeetTheirSide) {
       SCOPED_TRACE(std::string(name) + " R " + std::to_string(R));
       const double H = 0.12;
       const TriangleMesh can = makeCylinderMesh(R, H, 48);
-      PlannerOptions o;
-      o.generator = Generator::Approach;
-      o.num_candidates = 100;
-      o.max_grasps = 0;
-      const PlanResult r = planGrasps(can, hand, o);
-      expectCountsAddUp(r);
-      expectPosedGraspsValid(can, hand, r);
+      const PlanResult r = planApproachChecked(can, hand);
       if (!barrett && R > 0.015) {
         EXPECT_GE(r.stats.accepted, 75) << r.summary();
       } else if (barrett && R > 0.03) {
@@ -854,13 +861,7 @@ TEST(Planner, ApproachDrawsPreshapesWhosePadsMeetALowSlabBeforeTheTable) {
     SCOPED_TRACE("width " + std::to_string(2.0 * half_width));
     const Eigen::Vector3d h(half_width, 0.12, half_width < 0.05 ? 0.015 : 0.02);
     const TriangleMesh box = makeBoxMesh(h);
-    PlannerOptions o;
-    o.generator = Generator::Approach;
-    o.num_candidates = 100;
-    o.max_grasps = 0;
-    const PlanResult r = planGrasps(box, hand, o);
-    expectCountsAddUp(r);
-    expectPosedGraspsValid(box, hand, r);
+    const PlanResult r = planApproachChecked(box, hand);
     EXPECT_LE(r.stats.few_contacts, 8) << r.summary();
     EXPECT_GE(r.stats.accepted, 80) << r.summary();
     for (const PlannedGrasp& g : r.grasps) {
@@ -930,21 +931,15 @@ TEST(Planner, LeaningThreeFingerHoldsA40mmCylinderInAPowerGrasp) {
   std::filesystem::remove_all(dir);
   const double R = 0.02, H = 0.12;
   const TriangleMesh can = makeCylinderMesh(R, H, 48);
-  PlannerOptions o;
-  o.generator = Generator::Approach;
-  o.num_candidates = 100;
-  o.max_grasps = 0;
-  const PlanResult r = planGrasps(can, hand, o);
-  expectCountsAddUp(r);
-  expectPosedGraspsValid(can, hand, r);
+  const PlanResult r = planApproachChecked(can, hand);
   int power = 0;
   for (const PlannedGrasp& g : r.grasps) {
     SCOPED_TRACE(g.candidate);
     EXPECT_TRUE(g.quality.force_closure);
-    EXPECT_TRUE(forceClosureBySampling(g, o.friction, /*circumscribed=*/true)) << g.quality.summary();
+    EXPECT_TRUE(forceClosureBySampling(g, g.friction, /*circumscribed=*/true)) << g.quality.summary();
     // A grasp with a clear margin holds within the inscribed pyramids too.
     if (g.quality.lower > 0.01) {
-      EXPECT_TRUE(forceClosureBySampling(g, o.friction)) << g.quality.summary();
+      EXPECT_TRUE(forceClosureBySampling(g, g.friction)) << g.quality.summary();
     }
     bool link = false;
     for (const PlannedContact& pc : g.contacts) {

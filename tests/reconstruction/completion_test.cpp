@@ -40,17 +40,23 @@ bool segmentTheObject(Scene* s) {
   return true;
 }
 
+// `mesh` standing on a table, seen from (azimuth, elevation) at `distance_m` (`opt.table` is set).
+SyntheticScan scanOnTable(const TriangleMesh& mesh, double azimuth_rad, double elevation_rad, double distance_m,
+                          SyntheticScanOptions opt = {}) {
+  SyntheticView view;
+  view.azimuth_rad = azimuth_rad;
+  view.elevation_rad = elevation_rad;
+  view.distance_m = distance_m;
+  opt.table = true;
+  return renderSyntheticScan(mesh, view, opt);
+}
+
 Scene cylinderScene(double noise, double azimuth, std::uint64_t seed = 1) {
   Scene s;
-  SyntheticView view;
-  view.azimuth_rad = azimuth;
-  view.elevation_rad = 0.55;
-  view.distance_m = 0.65;
   SyntheticScanOptions opt;
-  opt.table = true;
   opt.noise_sigma_m = noise;
   opt.seed = seed;
-  s.scan = renderSyntheticScan(makeCylinderMesh(kR, kH, 96), view, opt);
+  s.scan = scanOnTable(makeCylinderMesh(kR, kH, 96), azimuth, 0.55, 0.65, opt);
   segmentTheObject(&s);
   return s;
 }
@@ -58,13 +64,7 @@ Scene cylinderScene(double noise, double azimuth, std::uint64_t seed = 1) {
 // A box of half extents `half` on the table, from `azimuth` (elevation 0.6, 0.7 m, no noise).
 Scene boxScene(const Eigen::Vector3d& half, double azimuth) {
   Scene s;
-  SyntheticView view;
-  view.azimuth_rad = azimuth;
-  view.elevation_rad = 0.6;
-  view.distance_m = 0.7;
-  SyntheticScanOptions opt;
-  opt.table = true;
-  s.scan = renderSyntheticScan(makeBoxMesh(half), view, opt);
+  s.scan = scanOnTable(makeBoxMesh(half), azimuth, 0.6, 0.7);
   segmentTheObject(&s);
   return s;
 }
@@ -148,16 +148,11 @@ TEST(Completion, MirroredBackLiesOnTheTrueBall) {
   constexpr double kBall = 0.032;
   for (const auto& [noise, seed] : {std::make_pair(0.0, 1), std::make_pair(0.002, 1), std::make_pair(0.002, 2)}) {
     SCOPED_TRACE("noise " + std::to_string(noise) + " seed " + std::to_string(seed));
-    SyntheticView view;
-    view.azimuth_rad = 0.5;
-    view.elevation_rad = 35 * M_PI / 180;
-    view.distance_m = 0.6;
     SyntheticScanOptions opt;
-    opt.table = true;
     opt.noise_sigma_m = noise;
     opt.seed = static_cast<std::uint64_t>(seed);
     Scene s;
-    s.scan = renderSyntheticScan(makeIcosphereMesh(kBall, 3), view, opt);
+    s.scan = scanOnTable(makeIcosphereMesh(kBall, 3), 0.5, 35 * M_PI / 180, 0.6, opt);
     // Isolated pixels that see past the object to the table behind it (dropouts to the
     // background, mixed pixels, a mesh with missing faces): one in four of the ball's pixels.
     const Plane& table = s.scan.table_S;
@@ -332,13 +327,7 @@ struct CupView {
   CompletionResult r;
 };
 void completeCupView(const TriangleMesh& cup, CompletionModel model, CupView* out) {
-  SyntheticView view;
-  view.azimuth_rad = 0.4;
-  view.elevation_rad = 0.7;
-  view.distance_m = 0.6;
-  SyntheticScanOptions opt;
-  opt.table = true;
-  out->scan = renderSyntheticScan(cup, view, opt);
+  out->scan = scanOnTable(cup, 0.4, 0.7, 0.6);
   const SceneSegmentation seg = segmentScene(out->scan.cloud);
   ASSERT_EQ(seg.objects.size(), 1u);
   const TriangleMesh partial = buildPartialMesh(seg.objects[0].cloud);
@@ -544,14 +533,8 @@ TEST(Completion, SupportPrismLeavesTheSpaceBetweenAnObjectsPartsOut) {
   add_box({0.008, 0.03, kHalfH}, {-kArmX, 0.0, 0.0});
   add_box({0.008, 0.03, kHalfH}, {kArmX, 0.0, 0.0});
   add_box({0.038, 0.008, kHalfH}, {0.0, 0.03, 0.0});
-  SyntheticView view;
-  view.azimuth_rad = -M_PI / 2;  // the sensor on the U's open side
-  view.elevation_rad = 0.6;
-  view.distance_m = 0.6;
-  SyntheticScanOptions so;
-  so.table = true;
   Scene s;
-  s.scan = renderSyntheticScan(u, view, so);
+  s.scan = scanOnTable(u, -M_PI / 2, 0.6, 0.6);  // the sensor on the U's open side
   ASSERT_TRUE(segmentTheObject(&s));
   ASSERT_FALSE(s.partial.triangles.empty());
   const CompletionEvidence ev = evidenceWithTableAside(s);
@@ -894,13 +877,7 @@ TEST(Completion, EvidenceOutranksTheFacingPriorOnAnEllipticCylinder) {
   for (double azimuth_deg : {25.0, 155.0}) {
     SCOPED_TRACE("azimuth " + std::to_string(azimuth_deg));
     Scene s;
-    SyntheticView view;
-    view.azimuth_rad = azimuth_deg * M_PI / 180;
-    view.elevation_rad = 35 * M_PI / 180;
-    view.distance_m = 0.6;
-    SyntheticScanOptions opt;
-    opt.table = true;
-    s.scan = renderSyntheticScan(ellipse, view, opt);
+    s.scan = scanOnTable(ellipse, azimuth_deg * M_PI / 180, 35 * M_PI / 180, 0.6);
     ASSERT_TRUE(segmentTheObject(&s));
     CompletionOptions o;
     o.model = CompletionModel::Stitched;
