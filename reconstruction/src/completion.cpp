@@ -131,6 +131,15 @@ Eigen::Vector3d mirror(const Eigen::Vector3d& p, const Eigen::Vector3d& x0, cons
   return p - 2.0 * (p - x0).dot(m) * m;
 }
 
+// How many of `sample`'s mirror images in the plane (x0, m) lie in seen free space
+// (Scorer::inFreeSpace at tol_m and window_px).
+int mirroredInFreeSpace(const Scorer& scorer, const std::vector<Eigen::Vector3d>& sample, const Eigen::Vector3d& x0,
+                        const Eigen::Vector3d& m, double tol_m, int window_px = 0) {
+  int n = 0;
+  for (const auto& p : sample) n += scorer.inFreeSpace(mirror(p, x0, m), tol_m, window_px);
+  return n;
+}
+
 // Boundary loops of a mesh: directed edges (a -> b, as wound in their triangle) whose reverse
 // is not in the mesh and that are used once, chained head to tail.
 std::vector<std::vector<int>> boundaryLoops(const TriangleMesh& m) {
@@ -1033,14 +1042,12 @@ CompletionResult completeBySymmetry(const TriangleMesh& partial, const std::vect
         refineTurn(ctx, sample, opt, fine_tol, x0_best, m_best, check_best);
       } else {
         auto fineScore = [&](const Eigen::Vector3d& x0) {
-          int bad = 0;
-          for (const auto& p : sample) bad += ctx.scorer.inFreeSpace(mirror(p, x0, *m_best), fine_tol);
-          return static_cast<double>(bad) / static_cast<double>(sample.size());
+          return static_cast<double>(mirroredInFreeSpace(ctx.scorer, sample, x0, *m_best, fine_tol)) /
+                 static_cast<double>(sample.size());
         };
-        const double s_best = (*x0_best - centroid).dot(*m_best);
         double best_fine = fineScore(*x0_best);
         for (int k = -4; k <= 4; ++k) {
-          const double s = s_best + k * 0.25 * opt.offset_step_m;
+          const double s = s_grid + k * 0.25 * opt.offset_step_m;
           if (k == 0 || s < 0) continue;
           const Eigen::Vector3d x0 = centroid + s * *m_best;
           const double f = fineScore(x0);
@@ -1063,12 +1070,9 @@ CompletionResult completeBySymmetry(const TriangleMesh& partial, const std::vect
       Eigen::Vector3d x0 = by_evidence->x0, m = by_evidence->m;
       HypothesisCheck c = by_evidence->check;
       refine(&x0, &m, &c);
-      const auto count = [&](const Eigen::Vector3d& x0_, const Eigen::Vector3d& m_) {
-        int bad = 0;
-        for (const auto& p : sample) bad += ctx.scorer.inFreeSpace(mirror(p, x0_, m_), 2.0 * res.resolution_m, 1);
-        return bad;
-      };
-      const int n_sum = count(best_x0, best_m), n_evidence = count(x0, m);
+      const double tol = 2.0 * res.resolution_m;
+      const int n_sum = mirroredInFreeSpace(ctx.scorer, sample, best_x0, best_m, tol, 1);
+      const int n_evidence = mirroredInFreeSpace(ctx.scorer, sample, x0, m, tol, 1);
       if (n_sum > tiedWith(n_evidence)) {
         best_x0 = x0;
         best_m = m;
