@@ -47,10 +47,13 @@
 #include <cstdlib>
 #include <filesystem>
 #include <map>
+#include <optional>
 #include <random>
 
 #include "raygrasp/geometry/mesh.hpp"
+#include "raygrasp/geometry/raycast.hpp"
 #include "raygrasp/grasping/quality.hpp"
+#include "raygrasp/hand/hand_model.hpp"
 #include "raygrasp/perception/camera.hpp"
 #include "raygrasp/perception/scan_io.hpp"
 #include "raygrasp/perception/segmentation.hpp"
@@ -59,6 +62,7 @@
 #include "raygrasp/reconstruction/completion.hpp"
 #include "raygrasp/reconstruction/partial_mesh.hpp"
 #include "raygrasp/reconstruction/scene_occupancy.hpp"
+#include "raygrasp/reconstruction/surface_fit.hpp"
 #include "triangle_distance.hpp"
 
 using namespace raygrasp;
@@ -224,22 +228,40 @@ GraspVerdict judgeOnTruth(const nlohmann::json& grasp, const TriangleMesh& truth
 }
 
 // RAYGRASP_BENCH_DUMP=1: every grasp of a view on stderr (RAYGRASP_BENCH_ALL=1: all of them, not
-// only the flow's best 10), one line each: whether it holds, its antipodal margin, and per
-// contact seen (S) or completed (C), the distance to the true mesh, the distance to the nearest
+// only the flow's best 10), one line each: whether it holds, its ranking flags (contradicted,
+// occluded, support gap, unsupported), its antipodal margin, its width and quality, and per
+// contact the local fit of the seen and mirrored points under the pad (offset of the contact
+// from it, rms, points) and its depth behind the seen surface along the sensor ray; seen (S) or
+// completed (C), the distance to the true mesh, the distance to the nearest
 // seen vertex and to the nearest seen or mirrored point (`sup`), the horizontal distance within
 // the symmetry plane from the plane's point (`lever`: the arm of a turn of the plane), the §7
 // robustness, the angle between the model's and the true normal, and the largest angle between
 // that true normal and the true faces facing the same way within the pad's 5 mm (a crease or an
 // edge under the pad).
+// The scan's evidence under a contact, as the scan flow's ranking takes it.
+struct DumpEvidence {
+  const PointSurface* points;  // the completion's seen and mirrored points
+  const RayCaster* seen;       // the partial mesh
+  Eigen::Vector3d sensor;
+  double pad_radius_m;  // the hand's pad contact radius (its pad radius without one)
+};
+
 void dumpGrasp(const std::string& name, int index, const nlohmann::json& grasp, const GraspVerdict& verdict,
                const TriangleMesh& truth, const TriangleMesh& partial, const std::vector<Eigen::Vector3d>& support,
-               const Eigen::Vector3d& plane_point, const Eigen::Vector3d& plane_normal, const Eigen::Vector3d& up) {
+               const Eigen::Vector3d& plane_point, const Eigen::Vector3d& plane_normal, const Eigen::Vector3d& up,
+               const DumpEvidence& evidence) {
   const auto vec = [](const nlohmann::json& j) {
     return Eigen::Vector3d(j[0].get<double>(), j[1].get<double>(), j[2].get<double>());
   };
-  std::fprintf(stderr, "%s g%d holds %d contradicted %d unsupported %d margin %.1f true %.1f deg", name.c_str(), index,
-               verdict.holds ? 1 : 0, grasp.value("contradicted_normals", -1), grasp.value("unsupported_contacts", -1),
-               grasp.value("antipodal_margin_rad", 0.0) * 180 / M_PI, verdict.true_margin_rad * 180 / M_PI);
+  std::fprintf(stderr, "%s g%d holds %d contradicted %d occluded %d gap %.2f unsupported %d margin %.1f true %.1f deg",
+               name.c_str(), index, verdict.holds ? 1 : 0, grasp.value("contradicted_normals", -1),
+               grasp.value("occluded_contacts", -1), 1e3 * grasp.value("support_gap_m", -1.0),
+               grasp.value("unsupported_contacts", -1), grasp.value("antipodal_margin_rad", 0.0) * 180 / M_PI,
+               verdict.true_margin_rad * 180 / M_PI);
+  if (grasp["contacts"].size() == 2)
+    std::fprintf(stderr, " width %.2f mm score %.4f",
+                 1e3 * (vec(grasp["contacts"][0]["position"]) - vec(grasp["contacts"][1]["position"])).norm(),
+                 grasp.contains("quality") ? grasp["quality"].value("value", 0.0) : 0.0);
   for (const auto& ct : grasp["contacts"]) {
     const Eigen::Vector3d p = vec(ct["position"]), n_model = vec(ct["normal"]).normalized();
     Eigen::Vector3d n_true;
@@ -270,6 +292,20 @@ void dumpGrasp(const std::string& name, int index, const nlohmann::json& grasp, 
         line_best = std::min(line_best, std::acos(std::clamp(into.dot(-n.normalized()), -1.0, 1.0)));
       }
     }
+    // What the ranking sees under the pad (scan_flow.cpp's measured normals): the quadric of the
+    // seen and mirrored points within the pad's contact radius, and the contact's depth behind
+    // the seen surface along its sensor ray (negative: in front of it; none: the ray misses it).
+    const LocalSurfaceFit f = evidence.points->fit(p, n_model, evidence.pad_radius_m);
+    if (f.valid)
+      std::fprintf(stderr, " | fit off %.2f mm rms %.2f mm n %d", 1e3 * f.offset_m, 1e3 * f.rms_m, f.points);
+    else
+      std::fprintf(stderr, " | no fit n %d", f.points);
+    const Eigen::Vector3d ray = (p - evidence.sensor).normalized();
+    RayHit seen_hit;
+    if (evidence.seen->firstHit(evidence.sensor, ray, &seen_hit))
+      std::fprintf(stderr, ", behind seen %.2f mm", 1e3 * ((p - evidence.sensor).norm() - seen_hit.t));
+    else
+      std::fprintf(stderr, ", behind seen none");
     std::fprintf(stderr,
                  " | %c %.2f mm, seen %.1f mm, sup %.1f mm, lever %.1f mm, rob %.2f, normal %.1f deg, true spread %.1f "
                  "deg, line to "
@@ -400,12 +436,22 @@ void BM_Completion(benchmark::State& state, const fs::path& mesh_path, int azimu
     const nlohmann::json& grasps = objs[0]["grasps"];
     state.counters["grasps"] = static_cast<double>(grasps.size());
     int holding = 0;
+    std::optional<PointSurface> fit_points;
+    std::optional<RayCaster> seen_caster;
+    std::optional<DumpEvidence> evidence;
+    if (std::getenv("RAYGRASP_BENCH_DUMP")) {
+      fit_points.emplace(c.points.empty() ? c.mesh.vertices : c.points);
+      seen_caster.emplace(partial);
+      const HandModel hand = HandModel::load(flow.hand);
+      evidence = DumpEvidence{&*fit_points, &*seen_caster, v.scan.cloud.sensor_origin.cast<double>(),
+                              hand.padContactRadius_m() > 0 ? hand.padContactRadius_m() : hand.padRadius_m()};
+    }
     for (std::size_t gi = 0; gi < grasps.size(); ++gi) {
       const GraspVerdict verdict = judgeOnTruth(grasps[gi], v.truth_S);
       holding += verdict.holds ? 1 : 0;
       if (std::getenv("RAYGRASP_BENCH_DUMP"))
         dumpGrasp(mesh_path.stem().string() + " az" + std::to_string(azimuth_deg), static_cast<int>(gi), grasps[gi],
-                  verdict, v.truth_S, partial, c.points, c.plane_point, c.plane_normal, seg.plane.normal);
+                  verdict, v.truth_S, partial, c.points, c.plane_point, c.plane_normal, seg.plane.normal, *evidence);
       if (std::getenv("RAYGRASP_BENCH_DUMP") && grasps[gi].contains("triangles")) {
         std::fprintf(stderr, "   parts:");
         for (const auto& t : grasps[gi]["triangles"]) {

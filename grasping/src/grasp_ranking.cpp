@@ -160,8 +160,7 @@ void rankGrasps(std::vector<PlannedGrasp>* grasps, const RankingOptions& o, std:
     keys.push_back({rankingFlags(g, o), score, i});
   }
   std::stable_sort(keys.begin(), keys.end(), [](const Key& a, const Key& b) {
-    const bool ca = a.flags.contradicted > 0, cb = b.flags.contradicted > 0;
-    if (ca != cb) return !ca;
+    if (a.flags.contradicted != b.flags.contradicted) return a.flags.contradicted < b.flags.contradicted;
     if (a.flags.occluded != b.flags.occluded) return a.flags.occluded < b.flags.occluded;
     if (a.flags.unsupported != b.flags.unsupported) return a.flags.unsupported < b.flags.unsupported;
     if (a.flags.support_gap_units != b.flags.support_gap_units)

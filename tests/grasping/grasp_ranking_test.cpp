@@ -420,3 +420,33 @@ TEST(GraspRanking, SupportGapRanksInWholePadRadiiAfterUnsupportedContacts) {
   o.support_gap_unit_m = 0.0;
   EXPECT_THROW(rankGrasps(&gs, o), InputError);
 }
+
+TEST(GraspRanking, MoreContradictedContactsRankAfterFewerWhateverTheLaterKeys) {
+  // Planner order by margin: 0 (both contacts' measured normals contradict the closing line:
+  // contact 0 on triangle 5 measured facing the wrong way, contact 1 measured 40 deg off), 1
+  // (contact 1 measured 40 deg off and on a bridging triangle: one contradicted, one
+  // unsupported), 2 (measured flat). Contact 1 of grasp k lies on triangle 10 + k; weight 1.
+  std::vector<PlannedGrasp> gs = {closing(0, 0.40), closing(1, 0.30), closing(2, 0.20)};
+  for (PlannedGrasp& g : gs) g.contacts[1].triangle = 10 + g.candidate;
+  gs[0].contacts[0].triangle = 5;
+  RankingOptions o;
+  o.completed_contact_weight = 1.0;
+  o.bridging_triangles.assign(20, 0);
+  o.bridging_triangles[11] = 1;
+  o.measured_normal = [](const PlannedContact& c) {
+    if (c.triangle == 5) return measured(turned(0), 0.0);
+    if (c.triangle == 10 || c.triangle == 11) return measured(turned(40 * M_PI / 180), 0.0);
+    return measured(c.triangle == 0 ? -turned(0) : turned(0), 0.0);
+  };
+  const std::vector<PlannedGrasp> planned = gs;
+  const int contradicted[3] = {2, 1, 0}, unsupported[3] = {0, 1, 0};
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_EQ(contradictedNormals(planned[k], o), contradicted[k]) << k;
+    EXPECT_EQ(unsupportedContacts(planned[k], o), unsupported[k]) << k;
+  }
+  std::vector<RankingFlags> kept;
+  rankGrasps(&gs, o, &kept);
+  EXPECT_EQ(ids(gs), (std::vector<int>{2, 1, 0}));
+  ASSERT_EQ(kept.size(), 3u);
+  EXPECT_EQ(kept[2].contradicted, 2);
+}

@@ -78,14 +78,16 @@ struct RankingOptions {
   /// surface there is an interpolation, off the true one by up to its sagitta, which no seen or
   /// mirrored point bounds. Empty: none.
   std::vector<std::uint8_t> bridging_triangles;
-  /// Two-finger grasps: the measured normal under a contact (empty: not checked). A grasp with a
-  /// contact whose measured normal contradicts the closing line (normalContradictsClosing) ranks
-  /// after every grasp without one: the pad presses on a crease, an edge or a silhouette the
-  /// triangle's normal does not show, so the grasp may slip although its model margin is
-  /// positive. A contact on seen surface that the measurement does not confirm (no valid
-  /// measurement: too few points under the pad, a long triangle at the seen surface's boundary;
-  /// measured at grazing incidence; or a measured normal within its uncertainty of the cone's
-  /// edge, normalSupportsClosing false) counts like one on a bridging triangle: the seen surface
+  /// Two-finger grasps: the measured normal under a contact (empty: not checked). Grasps rank
+  /// first by how many of their contacts have a measured normal that contradicts the closing
+  /// line (normalContradictsClosing), fewest first: such a pad presses on a crease, an edge or a
+  /// silhouette the triangle's normal does not show, so the grasp may slip although its model
+  /// margin is positive, and each contradicted contact is a further way for it to slip (a grasp
+  /// contradicted at both pads ranks after one contradicted at one, whatever its other keys). A
+  /// contact on seen surface that the measurement does not confirm (no valid measurement: too few
+  /// points under the pad, a long triangle at the seen surface's boundary; measured at grazing
+  /// incidence; or a measured normal within its uncertainty of the cone's edge,
+  /// normalSupportsClosing false) counts like one on a bridging triangle: the seen surface
   /// is measured densely everywhere else. (A completed contact the measurement does not confirm,
   /// on a hole fill, a seam strip or where the seen and mirrored points disagree, already counts
   /// for less by completed_contact_weight, and by bridging_triangles when long.)
@@ -132,7 +134,7 @@ struct RankingFlags {
 };
 RankingFlags rankingFlags(const PlannedGrasp& grasp, const RankingOptions& options);
 
-/// Sorts `grasps` best first: those without contradicted normals (contradictedNormals), then
+/// Sorts `grasps` best first: fewest contradicted normals (contradictedNormals), then
 /// fewest occluded contacts (occludedContacts), then fewest unsupported contacts (unsupportedContacts), then the
 /// fewest support_gap_units (RankingFlags), then the largest seenWeightedScore (stable: equal keys keep the planner's
 /// order), and keeps the first `max_grasps`. With no bridging flags and no model, a weight of 1 keeps the planner's
