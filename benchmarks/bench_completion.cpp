@@ -229,7 +229,8 @@ GraspVerdict judgeOnTruth(const nlohmann::json& grasp, const TriangleMesh& truth
 
 // RAYGRASP_BENCH_DUMP=1: every grasp of a view on stderr (RAYGRASP_BENCH_ALL=1: all of them, not
 // only the flow's best 10), one line each: whether it holds, its ranking flags (contradicted,
-// occluded, support gap, unsupported), its antipodal margin, its width and quality, and per
+// occluded, support gap, unsupported), its antipodal margin, its width and quality, the depth of
+// its closing segment's middle behind the seen surface along the sensor ray, and per
 // contact the local fit of the seen and mirrored points under the pad (offset of the contact
 // from it, rms, points) and its depth behind the seen surface along the sensor ray; seen (S) or
 // completed (C), the distance to the true mesh, the distance to the nearest
@@ -258,10 +259,18 @@ void dumpGrasp(const std::string& name, int index, const nlohmann::json& grasp, 
                grasp.value("occluded_contacts", -1), 1e3 * grasp.value("support_gap_m", -1.0),
                grasp.value("unsupported_contacts", -1), grasp.value("antipodal_margin_rad", 0.0) * 180 / M_PI,
                verdict.true_margin_rad * 180 / M_PI);
-  if (grasp["contacts"].size() == 2)
-    std::fprintf(stderr, " width %.2f mm score %.4f",
-                 1e3 * (vec(grasp["contacts"][0]["position"]) - vec(grasp["contacts"][1]["position"])).norm(),
+  if (grasp["contacts"].size() == 2) {
+    const Eigen::Vector3d p0 = vec(grasp["contacts"][0]["position"]), p1 = vec(grasp["contacts"][1]["position"]);
+    std::fprintf(stderr, " width %.2f mm score %.4f", 1e3 * (p0 - p1).norm(),
                  grasp.contains("quality") ? grasp["quality"].value("value", 0.0) : 0.0);
+    // The closing segment's middle behind the seen surface along its sensor ray (negative: in
+    // front of it, where the sensor saw past: no material between the pads there).
+    const Eigen::Vector3d mid = 0.5 * (p0 + p1), ray = (mid - evidence.sensor).normalized();
+    RayHit mh;
+    std::fprintf(
+        stderr, " midbehind %.2f",
+        evidence.seen->firstHit(evidence.sensor, ray, &mh) ? 1e3 * ((mid - evidence.sensor).norm() - mh.t) : -1000.0);
+  }
   for (const auto& ct : grasp["contacts"]) {
     const Eigen::Vector3d p = vec(ct["position"]), n_model = vec(ct["normal"]).normalized();
     Eigen::Vector3d n_true;
