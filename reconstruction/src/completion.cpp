@@ -545,18 +545,152 @@ std::optional<double> footprintAxisAngle(const std::vector<Eigen::Vector3d>& pts
 }  // namespace
 
 namespace {
+std::vector<Eigen::Vector3d> areaWeightedNormals(const TriangleMesh& mesh);
+
+// Samples of the hidden continuation past each border vertex of the seen surface (the vertex
+// first), kContourSamples + 1 of them; a border vertex where the seen surface meets the
+// silhouette at a crease keeps the vertex alone (repeated).
+//
+// At a smooth occluding contour the surface normal is perpendicular to the viewing ray and the
+// hidden surface continues past the contour, turning away from the sensor with the curvature the
+// seen surface has there (Koenderink 1984, "What does the occluding contour tell us about solid
+// shape?"); a wall straight down from the contour lies inside it wherever the contour's normal
+// points upward (a lying cylinder of radius r seen at elevation e: r (1 - sin e) inside at
+// mid-height). A border vertex is such a contour when the seen cross-section through it (the
+// seen vertices within kContourSpan_res resolutions of it, in the slab one resolution thick
+// across the border's direction) is a circle that
+//  - turns measurably: the fitted arc spans at least kMinTurn_rad (a flat face meeting the
+//    silhouette, a box's top edge, has no curvature to continue with);
+//  - fits: RMS residual at most half a resolution;
+//  - is convex towards the sensor, and
+//  - is tangent to the ray through the vertex within the footprint of a pixel's diagonal at the
+//    vertex's range (range / fx * sqrt 2; one resolution without a camera): the last seen
+//    sample lies within a pixel of the contour. At a crease the ray meets the surface at an
+//    angle and passes the circle's far side by much more.
+// The continuation follows that circle from the vertex until its normal is horizontal (where a
+// vertical wall would touch it: the wall then goes down from there), only where the contour's
+// normal points upward and the continuation descends (under a contour facing down the wall is
+// outside the true surface already). It stops before a sample in seen free space (the rays that
+// passed the silhouette bound the hidden surface: Scorer::inFreeSpaceBetweenRays at two
+// resolutions) or below `lowest`.
+constexpr int kContourSamples = 8;
+constexpr double kContourSpan_res = 12.0;
+constexpr double kMinTurn_rad = 0.3;
+std::vector<std::vector<Eigen::Vector3d>> contourContinuations(const TriangleMesh& partial,
+                                                               const HypothesisContext& ctx, double lowest, double r) {
+  const int nv = static_cast<int>(partial.vertices.size());
+  const auto& V = partial.vertices;
+  std::vector<std::vector<Eigen::Vector3d>> arcs(nv);
+  std::map<std::pair<int, int>, int> uses;
+  for (const auto& t : partial.triangles)
+    for (int k = 0; k < 3; ++k) ++uses[std::minmax(t[k], t[(k + 1) % 3])];
+  std::vector<Eigen::Vector3d> tangent(nv, Eigen::Vector3d::Zero());
+  std::vector<char> border(nv, 0);
+  for (const auto& t : partial.triangles)
+    for (int k = 0; k < 3; ++k) {
+      const int a = t[k], b = t[(k + 1) % 3];
+      if (uses[std::minmax(a, b)] != 1) continue;
+      tangent[a] += V[b] - V[a];
+      tangent[b] += V[b] - V[a];
+      border[a] = border[b] = 1;
+    }
+  const std::vector<Eigen::Vector3d> normals = areaWeightedNormals(partial);
+  const Eigen::Vector3d& sensor = ctx.scorer.sensor;
+  const Eigen::Vector3d& up = ctx.up;
+  const double span = kContourSpan_res * r;
+  for (int i = 0; i < nv; ++i) {
+    const Eigen::Vector3d& v = V[i];
+    arcs[i].assign(kContourSamples + 1, v);
+    if (!border[i] || !(r > 0) || !(tangent[i].norm() > 1e-12)) continue;
+    const Eigen::Vector3d t = tangent[i].normalized();
+    Eigen::Vector3d u1 = up - up.dot(t) * t;
+    if (!(u1.norm() > 1e-6)) continue;  // a vertical border: its wall is its own line
+    u1.normalize();
+    const Eigen::Vector3d u2 = t.cross(u1);
+    // The cross-section: Kasa's algebraic circle fit, x^2 + y^2 + D x + E y + F = 0.
+    std::vector<Eigen::Vector2d> q;
+    Eigen::Vector3d n_mesh = Eigen::Vector3d::Zero();
+    for (int j = 0; j < nv; ++j) {
+      const Eigen::Vector3d w = V[j] - v;
+      if (std::abs(w.dot(t)) > r || w.squaredNorm() > span * span) continue;
+      q.emplace_back(w.dot(u1), w.dot(u2));
+      n_mesh += normals[j];
+    }
+    if (q.size() < 6) continue;
+    if (n_mesh.dot(sensor - v) < 0) n_mesh = -n_mesh;
+    Eigen::MatrixXd A(q.size(), 3);
+    Eigen::VectorXd rhs(q.size());
+    for (std::size_t k = 0; k < q.size(); ++k) {
+      A.row(k) << q[k].x(), q[k].y(), 1.0;
+      rhs(k) = -q[k].squaredNorm();
+    }
+    const Eigen::Vector3d f = A.colPivHouseholderQr().solve(rhs);
+    if (!f.allFinite()) continue;
+    const Eigen::Vector2d c(-0.5 * f(0), -0.5 * f(1));
+    const double rho2 = c.squaredNorm() - f(2);
+    if (!(rho2 > 0) || !(c.norm() > 1e-9)) continue;
+    const double rho = std::sqrt(rho2);
+    double sq = 0, turn = 0;
+    for (const auto& p : q) {
+      const double e = (p - c).norm() - rho;
+      sq += e * e;
+      turn = std::max(turn, std::acos(std::clamp((p - c).normalized().dot(-c.normalized()), -1.0, 1.0)));
+    }
+    if (!(std::sqrt(sq / static_cast<double>(q.size())) <= 0.5 * r) || turn < kMinTurn_rad) continue;
+    // The circle's outward normal at the vertex, convex towards the sensor.
+    const Eigen::Vector2d n2 = -c.normalized();
+    const Eigen::Vector3d n = n2.x() * u1 + n2.y() * u2;
+    if (n.dot(n_mesh) <= 0) continue;
+    // Tangency of the ray through the vertex, within the cross-section's plane.
+    Eigen::Vector3d d = v - sensor;
+    const double range = d.norm();
+    d -= d.dot(t) * t;
+    if (!(d.norm() > 1e-9)) continue;
+    const Eigen::Vector2d d2 = Eigen::Vector2d(d.dot(u1), d.dot(u2)).normalized();
+    const double h = std::abs(c.x() * d2.y() - c.y() * d2.x());  // circle centre to the ray
+    const double footprint =
+        ctx.scorer.ev.has_camera && ctx.scorer.ev.camera.fx > 0 ? std::sqrt(2.0) * range / ctx.scorer.ev.camera.fx : r;
+    if (rho - h > footprint) continue;
+    // Across the border away from the seen surface: the circle's tangent at the vertex.
+    Eigen::Vector2d b2(-n2.y(), n2.x());
+    Eigen::Vector2d mean = Eigen::Vector2d::Zero();
+    for (const auto& p : q) mean += p;
+    if (b2.dot(mean) > 0) b2 = -b2;
+    const Eigen::Vector3d b = b2.x() * u1 + b2.y() * u2;
+    if (!(n.dot(up) > 0) || !(b.dot(up) < 0)) continue;
+    // The surface's own contour: the rays two pixels past it, beside the vertex, saw farther
+    // (an occluding nearer surface ends the seen surface as well, and this one goes on under it).
+    const Eigen::Vector3d ray = (v - sensor).normalized();
+    Eigen::Vector3d into = mean.x() * u1 + mean.y() * u2;
+    into -= into.dot(ray) * ray;
+    if (!(into.norm() > 1e-9) || !ctx.scorer.inFreeSpace(v - 2.0 * footprint * into.normalized(), r)) continue;
+    const double end = std::atan2(n.dot(up), -b.dot(up));  // the normal horizontal
+    for (int k = 1; k <= kContourSamples; ++k) {
+      const double phi = end * k / kContourSamples;
+      const Eigen::Vector3d p = v + rho * std::sin(phi) * b - rho * (1.0 - std::cos(phi)) * n;
+      if (ctx.table.signedDistance(p) < lowest || ctx.scorer.inFreeSpaceBetweenRays(p, 2.0 * r)) break;
+      for (int m = k; m <= kContourSamples; ++m) arcs[i][m] = p;
+    }
+  }
+  return arcs;
+}
+
 // The triangle soup of the space under a seen surface down to the height `lowest` above the
 // table: the seen triangles, their projections onto that parallel and, along the seen surface's
 // border edges (edges of one triangle: its silhouette and holes), the vertical walls between an
-// edge and its projection. A triangle whose projection the sensor saw through (an overhang's
-// foot: a handle over the table) keeps no projection, nor do its border edges walls.
-TriangleMesh columnSoup(const TriangleMesh& partial, const HypothesisContext& ctx, double lowest) {
+// edge and its projection. Where the border is a smooth occluding contour the soup also holds
+// the hidden continuation past it (contourContinuations), the wall under the continuation's end
+// and the floor between the two walls. A triangle whose projection the sensor saw through (an
+// overhang's foot: a handle over the table) keeps no projection, nor do its border edges walls.
+TriangleMesh columnSoup(const TriangleMesh& partial, const HypothesisContext& ctx, double lowest, double r) {
   const int nv = static_cast<int>(partial.vertices.size());
   TriangleMesh soup = partial;
   std::vector<char> free_below(nv, 0);
+  auto below = [&](const Eigen::Vector3d& v) {
+    return Eigen::Vector3d(v - (ctx.table.signedDistance(v) - lowest) * ctx.up);
+  };
   for (int i = 0; i < nv; ++i) {
-    const Eigen::Vector3d& v = partial.vertices[i];
-    soup.vertices.push_back(v - (ctx.table.signedDistance(v) - lowest) * ctx.up);
+    soup.vertices.push_back(below(partial.vertices[i]));
     free_below[i] = ctx.scorer.inFreeSpace(soup.vertices.back()) ? 1 : 0;
   }
   std::map<std::pair<int, int>, int> edge_uses;
@@ -565,10 +699,39 @@ TriangleMesh columnSoup(const TriangleMesh& partial, const HypothesisContext& ct
     if (grounded) soup.triangles.emplace_back(t[0] + nv, t[2] + nv, t[1] + nv);
     for (int k = 0; k < 3; ++k) ++edge_uses[std::minmax(t[k], t[(k + 1) % 3])];
   }
+  const std::vector<std::vector<Eigen::Vector3d>> arcs = contourContinuations(partial, ctx, lowest, r);
+  // Each continued vertex's samples and the foot of its last: indices into soup.vertices.
+  std::vector<int> arc_first(nv, -1);
+  for (int i = 0; i < nv; ++i) {
+    if (arcs[i].back() == partial.vertices[i]) continue;
+    arc_first[i] = static_cast<int>(soup.vertices.size());
+    for (int k = 1; k <= kContourSamples; ++k) soup.vertices.push_back(arcs[i][k]);
+    soup.vertices.push_back(below(arcs[i].back()));
+  }
+  // Sample k of vertex i's continuation (k = 0: the vertex), and its foot (k = kContourSamples + 1).
+  auto sample = [&](int i, int k) {
+    if (k == 0) return i;
+    if (arc_first[i] < 0) return k > kContourSamples ? i + nv : i;
+    return arc_first[i] + k - 1;
+  };
+  auto add = [&](int a, int b, int c) {
+    if (a != b && b != c && a != c) soup.triangles.emplace_back(a, b, c);
+  };
   for (const auto& [e, uses] : edge_uses) {
     if (uses != 1 || free_below[e.first] || free_below[e.second]) continue;
     soup.triangles.emplace_back(e.first, e.second, e.second + nv);
     soup.triangles.emplace_back(e.first, e.second + nv, e.first + nv);
+    if (arc_first[e.first] < 0 && arc_first[e.second] < 0) continue;
+    const int a_foot = sample(e.first, kContourSamples + 1), b_foot = sample(e.second, kContourSamples + 1);
+    if (ctx.scorer.inFreeSpace(soup.vertices[a_foot]) || ctx.scorer.inFreeSpace(soup.vertices[b_foot])) continue;
+    for (int k = 0; k <= kContourSamples; ++k) {
+      const int a0 = sample(e.first, k), b0 = sample(e.second, k);
+      const int a1 = sample(e.first, k + 1), b1 = sample(e.second, k + 1);
+      add(a0, b0, b1);
+      add(a0, b1, a1);
+    }
+    add(e.first + nv, e.second + nv, b_foot);
+    add(e.first + nv, b_foot, a_foot);
   }
   return soup;
 }
@@ -605,7 +768,7 @@ void supportPrism(const TriangleMesh& partial, const HypothesisContext& ctx, Com
     wo.offset_m = ctx.opt.offset_resolutions * r;
     try {
       TriangleMesh wrap =
-          alphaWrap(clusterVertices(columnSoup(partial, ctx, lowest), ctx.opt.input_cell_alphas * wo.alpha_m), wo);
+          alphaWrap(clusterVertices(columnSoup(partial, ctx, lowest, r), ctx.opt.input_cell_alphas * wo.alpha_m), wo);
       if (wrap.triangles.size() >= 4) {
         res->completed_triangles = flagUnseenTriangles(wrap, partial, wo.offset_m + ctx.opt.seen_resolutions * r);
         res->mesh = std::move(wrap);

@@ -564,6 +564,49 @@ TEST(Completion, SupportPrismLeavesTheSpaceBetweenAnObjectsPartsOut) {
 }
 
 namespace {
+// The support prism of `mesh` (object frame: resting on z = min z, centred on x = y = 0) seen
+// across from the +y side, every hypothesis rejected (the table aside); returns the prism's far
+// side at mid-height, x = 0: the y of the first hit of a horizontal ray from far behind (-y)
+// towards the sensor, in the object frame. NaN when the ray misses.
+double prismFarSideAtMidHeight(const TriangleMesh& mesh, double mid_z) {
+  Scene s;
+  s.scan = scanOnTable(mesh, M_PI / 2 + 0.15, 0.6, 0.6);
+  if (!segmentTheObject(&s) || s.partial.triangles.empty()) return std::nan("");
+  CompletionOptions o;
+  o.support_prism = true;
+  const CompletionResult p =
+      completeBySymmetry(s.partial, s.points, s.seg.plane, Eigen::Vector3d::Zero(), evidenceWithTableAside(s), o);
+  EXPECT_FALSE(p.completed);
+  EXPECT_EQ(p.model, CompletionModel::SupportPrism);
+  const RayCaster model(p.mesh);
+  const Eigen::Isometry3d& X_SO = s.scan.X_SO;
+  RayHit hit;
+  if (!model.firstHit(X_SO * Eigen::Vector3d(0.0, -0.2, mid_z), X_SO.linear() * Eigen::Vector3d::UnitY(), &hit))
+    return std::nan("");
+  return (X_SO.inverse() * hit.point).y();
+}
+}  // namespace
+
+// A lying cylinder's far silhouette is a smooth occluding contour (the seen normal there is
+// perpendicular to the ray): its hidden surface turns on past the contour at the seen curvature
+// down to where its normal is horizontal, r from the axis, while a wall straight down from the
+// contour stands r sin(elevation) from it (17 mm of the true 30). A box's far top edge is a
+// crease: its wall stays on the box's far face.
+TEST(Completion, SupportPrismFollowsASmoothContourPastTheSilhouetteAndKeepsACreasesWall) {
+  constexpr double kRadius = 0.03, kLength = 0.12;
+  TriangleMesh lying = makeCylinderMesh(kRadius, kLength, 128);
+  for (auto& v : lying.vertices) v = Eigen::Vector3d(v.z(), v.y(), -v.x());  // the axis along x
+  const double cylinder = prismFarSideAtMidHeight(lying, 0.0);
+  ASSERT_TRUE(std::isfinite(cylinder));
+  // The wrap lies offset_m (~1 mm) outside its input.
+  EXPECT_NEAR(cylinder, -kRadius, 0.004);
+  const Eigen::Vector3d half(0.05, 0.03, 0.03);
+  const double box = prismFarSideAtMidHeight(makeBoxMesh(half), 0.0);
+  ASSERT_TRUE(std::isfinite(box));
+  EXPECT_NEAR(box, -half.y(), 0.0025);
+}
+
+namespace {
 void expectAlphaWrappedCylinder(std::uint64_t seed) {
   const Scene s = cylinderScene(0.002, 2.0, seed);
   ASSERT_FALSE(s.partial.triangles.empty());
