@@ -562,11 +562,14 @@ std::vector<Eigen::Vector3d> areaWeightedNormals(const TriangleMesh& mesh);
 //  - turns measurably: the fitted arc spans at least kMinTurn_rad (a flat face meeting the
 //    silhouette, a box's top edge, has no curvature to continue with);
 //  - fits: RMS residual at most half a resolution;
-//  - is convex towards the sensor, and
+//  - is convex towards the sensor;
 //  - is tangent to the ray through the vertex within the footprint of a pixel's diagonal at the
 //    vertex's range (range / fx * sqrt 2; one resolution without a camera): the last seen
-//    sample lies within a pixel of the contour. At a crease the ray meets the surface at an
-//    angle and passes the circle's far side by much more.
+//    sample lies within a pixel of the contour. At a crease where the ray meets the surface at
+//    an angle a, it passes the circle's far side by rho (1 - cos a): more than a pixel unless
+//    the circle is small (a rounded edge of a few millimetres is not told from a crease), and
+//  - the rays two pixels past the vertex saw farther (the surface's own contour: an
+//    occluding nearer surface ends the seen surface as well, and this one goes on under it).
 // The continuation follows that circle from the vertex until its normal is horizontal (where a
 // vertical wall would touch it: the wall then goes down from there), only where the contour's
 // normal points upward and the continuation descends (under a contour facing down the wall is
