@@ -547,9 +547,10 @@ std::optional<double> footprintAxisAngle(const std::vector<Eigen::Vector3d>& pts
 namespace {
 std::vector<Eigen::Vector3d> areaWeightedNormals(const TriangleMesh& mesh);
 
-// Samples of the hidden continuation past each border vertex of the seen surface (the vertex
-// first), kContourSamples + 1 of them; a border vertex where the seen surface meets the
-// silhouette at a crease keeps the vertex alone (repeated).
+// Samples of the hidden continuation past each border vertex of the seen surface,
+// kContourSamples of them after the vertex (the last repeated where the continuation stops
+// early); empty for a vertex without one (inside the seen surface, or where it meets the
+// silhouette at a crease). `edge_uses`: how many of `partial`'s triangles use each edge.
 //
 // At a smooth occluding contour the surface normal is perpendicular to the viewing ray and the
 // hidden surface continues past the contour, turning away from the sensor with the curvature the
@@ -580,40 +581,59 @@ constexpr int kContourSamples = 8;
 constexpr double kContourSpan_res = 12.0;
 constexpr double kMinTurn_rad = 0.3;
 std::vector<std::vector<Eigen::Vector3d>> contourContinuations(const TriangleMesh& partial,
+                                                               const std::map<std::pair<int, int>, int>& edge_uses,
                                                                const HypothesisContext& ctx, double lowest, double r) {
   const int nv = static_cast<int>(partial.vertices.size());
   const auto& V = partial.vertices;
   std::vector<std::vector<Eigen::Vector3d>> arcs(nv);
-  std::map<std::pair<int, int>, int> uses;
-  for (const auto& t : partial.triangles)
-    for (int k = 0; k < 3; ++k) ++uses[std::minmax(t[k], t[(k + 1) % 3])];
+  if (!(r > 0)) return arcs;
   std::vector<Eigen::Vector3d> tangent(nv, Eigen::Vector3d::Zero());
   std::vector<char> border(nv, 0);
   for (const auto& t : partial.triangles)
     for (int k = 0; k < 3; ++k) {
       const int a = t[k], b = t[(k + 1) % 3];
-      if (uses[std::minmax(a, b)] != 1) continue;
+      if (edge_uses.at(std::minmax(a, b)) != 1) continue;
       tangent[a] += V[b] - V[a];
       tangent[b] += V[b] - V[a];
       border[a] = border[b] = 1;
     }
+  // The seen vertices, for the cross-sections' neighbourhoods.
+  pcl::PointCloud<pcl::PointXYZ>::Ptr cloud(new pcl::PointCloud<pcl::PointXYZ>);
+  std::vector<int> index;  // cloud point -> partial vertex
+  for (int j = 0; j < nv; ++j) {
+    if (!V[j].allFinite()) continue;
+    const Eigen::Vector3f p = V[j].cast<float>();
+    cloud->push_back(pcl::PointXYZ(p.x(), p.y(), p.z()));
+    index.push_back(j);
+  }
+  if (cloud->empty()) return arcs;
+  pcl::KdTreeFLANN<pcl::PointXYZ> tree;
+  tree.setInputCloud(cloud);
   const std::vector<Eigen::Vector3d> normals = areaWeightedNormals(partial);
   const Eigen::Vector3d& sensor = ctx.scorer.sensor;
   const Eigen::Vector3d& up = ctx.up;
   const double span = kContourSpan_res * r;
+  std::vector<int> near;
+  std::vector<float> near_d2;
   for (int i = 0; i < nv; ++i) {
     const Eigen::Vector3d& v = V[i];
-    arcs[i].assign(kContourSamples + 1, v);
-    if (!border[i] || !(r > 0) || !(tangent[i].norm() > 1e-12)) continue;
+    if (!border[i] || !(tangent[i].norm() > 1e-12) || !v.allFinite()) continue;
     const Eigen::Vector3d t = tangent[i].normalized();
     Eigen::Vector3d u1 = up - up.dot(t) * t;
     if (!(u1.norm() > 1e-6)) continue;  // a vertical border: its wall is its own line
     u1.normalize();
     const Eigen::Vector3d u2 = t.cross(u1);
     // The cross-section: Kasa's algebraic circle fit, x^2 + y^2 + D x + E y + F = 0.
+    // Candidates from the tree (its float radius widened by a rounding margin), taken in vertex
+    // order and judged in double precision.
+    const Eigen::Vector3f vf = v.cast<float>();
+    tree.radiusSearch(pcl::PointXYZ(vf.x(), vf.y(), vf.z()), static_cast<float>(span * (1.0 + 1e-5) + 1e-6), near,
+                      near_d2);
+    for (int& k : near) k = index[static_cast<std::size_t>(k)];
+    std::sort(near.begin(), near.end());
     std::vector<Eigen::Vector2d> q;
     Eigen::Vector3d n_mesh = Eigen::Vector3d::Zero();
-    for (int j = 0; j < nv; ++j) {
+    for (const int j : near) {
       const Eigen::Vector3d w = V[j] - v;
       if (std::abs(w.dot(t)) > r || w.squaredNorm() > span * span) continue;
       q.emplace_back(w.dot(u1), w.dot(u2));
@@ -672,8 +692,9 @@ std::vector<std::vector<Eigen::Vector3d>> contourContinuations(const TriangleMes
       const double phi = end * k / kContourSamples;
       const Eigen::Vector3d p = v + rho * std::sin(phi) * b - rho * (1.0 - std::cos(phi)) * n;
       if (ctx.table.signedDistance(p) < lowest || ctx.scorer.inFreeSpaceBetweenRays(p, 2.0 * r)) break;
-      for (int m = k; m <= kContourSamples; ++m) arcs[i][m] = p;
+      arcs[i].push_back(p);
     }
+    if (!arcs[i].empty()) arcs[i].resize(kContourSamples, arcs[i].back());
   }
   return arcs;
 }
@@ -702,13 +723,13 @@ TriangleMesh columnSoup(const TriangleMesh& partial, const HypothesisContext& ct
     if (grounded) soup.triangles.emplace_back(t[0] + nv, t[2] + nv, t[1] + nv);
     for (int k = 0; k < 3; ++k) ++edge_uses[std::minmax(t[k], t[(k + 1) % 3])];
   }
-  const std::vector<std::vector<Eigen::Vector3d>> arcs = contourContinuations(partial, ctx, lowest, r);
+  const std::vector<std::vector<Eigen::Vector3d>> arcs = contourContinuations(partial, edge_uses, ctx, lowest, r);
   // Each continued vertex's samples and the foot of its last: indices into soup.vertices.
   std::vector<int> arc_first(nv, -1);
   for (int i = 0; i < nv; ++i) {
-    if (arcs[i].back() == partial.vertices[i]) continue;
+    if (arcs[i].empty()) continue;
     arc_first[i] = static_cast<int>(soup.vertices.size());
-    for (int k = 1; k <= kContourSamples; ++k) soup.vertices.push_back(arcs[i][k]);
+    soup.vertices.insert(soup.vertices.end(), arcs[i].begin(), arcs[i].end());
     soup.vertices.push_back(below(arcs[i].back()));
   }
   // Sample k of vertex i's continuation (k = 0: the vertex), and its foot (k = kContourSamples + 1).
