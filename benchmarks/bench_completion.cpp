@@ -254,6 +254,13 @@ void dumpGrasp(const std::string& name, int index, const nlohmann::json& grasp, 
   const auto vec = [](const nlohmann::json& j) {
     return Eigen::Vector3d(j[0].get<double>(), j[1].get<double>(), j[2].get<double>());
   };
+  // A point's depth behind the seen surface along its sensor ray, in mm (negative: in front of
+  // it); none when the ray misses the seen surface.
+  const auto behindSeen_mm = [&](const Eigen::Vector3d& q) -> std::optional<double> {
+    RayHit hit;
+    if (!evidence.seen->firstHit(evidence.sensor, (q - evidence.sensor).normalized(), &hit)) return std::nullopt;
+    return 1e3 * ((q - evidence.sensor).norm() - hit.t);
+  };
   std::fprintf(stderr, "%s g%d holds %d contradicted %d occluded %d gap %.2f unsupported %d margin %.1f true %.1f deg",
                name.c_str(), index, verdict.holds ? 1 : 0, grasp.value("contradicted_normals", -1),
                grasp.value("occluded_contacts", -1), 1e3 * grasp.value("support_gap_m", -1.0),
@@ -265,11 +272,7 @@ void dumpGrasp(const std::string& name, int index, const nlohmann::json& grasp, 
                  grasp.contains("quality") ? grasp["quality"].value("value", 0.0) : 0.0);
     // The closing segment's middle behind the seen surface along its sensor ray (negative: in
     // front of it, where the sensor saw past: no material between the pads there).
-    const Eigen::Vector3d mid = 0.5 * (p0 + p1), ray = (mid - evidence.sensor).normalized();
-    RayHit mh;
-    std::fprintf(
-        stderr, " midbehind %.2f",
-        evidence.seen->firstHit(evidence.sensor, ray, &mh) ? 1e3 * ((mid - evidence.sensor).norm() - mh.t) : -1000.0);
+    std::fprintf(stderr, " midbehind %.2f", behindSeen_mm(0.5 * (p0 + p1)).value_or(-1000.0));
   }
   for (const auto& ct : grasp["contacts"]) {
     const Eigen::Vector3d p = vec(ct["position"]), n_model = vec(ct["normal"]).normalized();
@@ -309,10 +312,8 @@ void dumpGrasp(const std::string& name, int index, const nlohmann::json& grasp, 
       std::fprintf(stderr, " | fit off %.2f mm rms %.2f mm n %d", 1e3 * f.offset_m, 1e3 * f.rms_m, f.points);
     else
       std::fprintf(stderr, " | no fit n %d", f.points);
-    const Eigen::Vector3d ray = (p - evidence.sensor).normalized();
-    RayHit seen_hit;
-    if (evidence.seen->firstHit(evidence.sensor, ray, &seen_hit))
-      std::fprintf(stderr, ", behind seen %.2f mm", 1e3 * ((p - evidence.sensor).norm() - seen_hit.t));
+    if (const std::optional<double> behind = behindSeen_mm(p))
+      std::fprintf(stderr, ", behind seen %.2f mm", *behind);
     else
       std::fprintf(stderr, ", behind seen none");
     std::fprintf(stderr,
